@@ -1,0 +1,6 @@
+brushlab_add_library(NAME acquisition
+  SRCS grid_plan.cc
+  PUBLIC_LINK_LIBS brushlab_datasets)
+
+brushlab_add_test(NAME acquisition/grid_plan_test SRCS grid_plan_test.cc
+  LINK_LIBS brushlab_acquisition)

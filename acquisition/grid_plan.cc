@@ -1,0 +1,277 @@
+#include "acquisition/grid_plan.h"
+
+#include <algorithm>
+#include <cmath>
+#include <iomanip>
+#include <map>
+#include <sstream>
+
+#include "datasets/error.h"
+
+namespace brushlab {
+namespace {
+
+std::string Mm(double value) {
+  std::ostringstream out;
+  out << std::fixed << std::setprecision(1) << value << " mm";
+  return out.str();
+}
+
+void CheckAscending(const std::vector<double>& values, const std::string& name) {
+  for (std::size_t i = 1; i < values.size(); ++i) {
+    if (!(values[i] > values[i - 1])) {
+      throw Error(name + " must be strictly ascending (" + std::to_string(values[i - 1]) +
+                  " then " + std::to_string(values[i]) + ")");
+    }
+  }
+}
+
+double ParseNumber(const std::string& text, const std::string& what) {
+  std::size_t used = 0;
+  double value = 0.0;
+  try {
+    value = std::stod(text, &used);
+  } catch (const std::exception&) {
+    used = 0;
+  }
+  if (used == 0 || used != text.size() || !std::isfinite(value)) {
+    throw Error(what + ": '" + text + "' is not a number");
+  }
+  return value;
+}
+
+}  // namespace
+
+void GridOptions::Check() const {
+  if (inclinations_deg.empty()) throw Error("the grid needs at least one inclination");
+  if (pressures_mm.empty()) throw Error("the grid needs at least one pressure");
+  CheckAscending(inclinations_deg, "inclinations");
+  CheckAscending(pressures_mm, "pressures");
+  for (double t : inclinations_deg) {
+    if (!(t >= 0.0 && t < 90.0)) {
+      throw Error("inclination " + std::to_string(t) + " deg is outside [0, 90)");
+    }
+  }
+  for (double d : pressures_mm) {
+    if (!(d >= 0.0)) throw Error("pressure " + std::to_string(d) + " mm is negative");
+  }
+}
+
+std::vector<double> ParseValueList(const std::string& text, const std::string& what) {
+  std::vector<double> values;
+  if (text.find(':') != std::string::npos) {
+    std::vector<std::string> parts;
+    std::stringstream in(text);
+    for (std::string part; std::getline(in, part, ':');) parts.push_back(part);
+    if (parts.size() != 3) throw Error(what + ": '" + text + "' is not START:STOP:STEP");
+    const double start = ParseNumber(parts[0], what);
+    const double stop = ParseNumber(parts[1], what);
+    const double step = ParseNumber(parts[2], what);
+    if (!(step > 0.0)) throw Error(what + ": step must be > 0 in '" + text + "'");
+    if (stop < start) throw Error(what + ": stop < start in '" + text + "'");
+    const long n = std::lround(std::floor((stop - start) / step + 1e-9)) + 1;
+    if (n > 100000) throw Error(what + ": '" + text + "' gives too many values");
+    for (long i = 0; i < n; ++i) values.push_back(start + static_cast<double>(i) * step);
+    return values;
+  }
+  std::stringstream in(text);
+  for (std::string part; std::getline(in, part, ',');) values.push_back(ParseNumber(part, what));
+  if (values.empty()) throw Error(what + ": no values in '" + text + "'");
+  return values;
+}
+
+void LayoutOptions::Check() const {
+  auto positive = [](double v, const char* name) {
+    if (!(v > 0.0) || !std::isfinite(v)) {
+      throw Error(std::string("layout: ") + name + " must be > 0 (got " + std::to_string(v) + ")");
+    }
+  };
+  auto non_negative = [](double v, const char* name) {
+    if (!(v >= 0.0) || !std::isfinite(v)) {
+      throw Error(std::string("layout: ") + name + " must be >= 0 (got " + std::to_string(v) +
+                  ")");
+    }
+  };
+  positive(sheet_width_mm, "sheet_width_mm");
+  positive(sheet_height_mm, "sheet_height_mm");
+  non_negative(margin_mm, "margin_mm");
+  positive(stroke_length_mm, "stroke_length_mm");
+  positive(stroke_spacing_mm, "stroke_spacing_mm");
+  non_negative(row_gap_mm, "row_gap_mm");
+  positive(reference_length_mm, "reference_length_mm");
+  positive(reference_offset_mm, "reference_offset_mm");
+  positive(marker_size_mm, "marker_size_mm");
+  non_negative(marker_gap_mm, "marker_gap_mm");
+  non_negative(dwell_s, "dwell_s");
+  if (reink_every_strokes < 1) throw Error("layout: reink_every_strokes must be >= 1");
+  if (reference_offset_mm + reference_length_mm >= stroke_spacing_mm) {
+    throw Error("layout: the reference line (offset " + Mm(reference_offset_mm) + " + length " +
+                Mm(reference_length_mm) + ") reaches the next stroke (spacing " +
+                Mm(stroke_spacing_mm) + ")");
+  }
+  if (!(workspace_max_x_mm > workspace_min_x_mm) || !(workspace_max_y_mm > workspace_min_y_mm)) {
+    throw Error("layout: the workspace is empty (max <= min)");
+  }
+  MarkerDictionarySize(marker_dictionary);
+}
+
+// Every numeric option, named with its unit, in a fixed order.
+#define BRUSHLAB_LAYOUT_FIELDS(X)                                                         \
+  X(sheet_width_mm) X(sheet_height_mm) X(margin_mm) X(stroke_length_mm)                  \
+  X(stroke_spacing_mm) X(row_gap_mm) X(reference_length_mm) X(reference_offset_mm)       \
+  X(marker_size_mm) X(marker_gap_mm) X(dwell_s) X(sheet_origin_x_mm) X(sheet_origin_y_mm) \
+  X(workspace_min_x_mm) X(workspace_max_x_mm) X(workspace_min_y_mm) X(workspace_max_y_mm) \
+  X(ink_well_x_mm) X(ink_well_y_mm)
+
+std::vector<std::pair<std::string, double>> LayoutOptions::ToNamedValues() const {
+  std::vector<std::pair<std::string, double>> values;
+#define BRUSHLAB_ADD(name) values.emplace_back(#name, name);
+  BRUSHLAB_LAYOUT_FIELDS(BRUSHLAB_ADD)
+#undef BRUSHLAB_ADD
+  values.emplace_back("reink_every_strokes", reink_every_strokes);
+  return values;
+}
+
+LayoutOptions LayoutOptions::FromNamedValues(
+    const std::vector<std::pair<std::string, double>>& values) {
+  LayoutOptions layout;
+  for (const auto& [key, value] : values) {
+#define BRUSHLAB_SET(name) \
+  if (key == #name) layout.name = value;
+    BRUSHLAB_LAYOUT_FIELDS(BRUSHLAB_SET)
+#undef BRUSHLAB_SET
+    if (key == "reink_every_strokes") layout.reink_every_strokes = static_cast<int>(value);
+  }
+  return layout;
+}
+
+int MarkerDictionarySize(const std::string& dictionary) {
+  static const std::map<std::string, int> kSizes = {
+      {"DICT_4X4_50", 50},     {"DICT_4X4_100", 100},   {"DICT_4X4_250", 250},
+      {"DICT_4X4_1000", 1000}, {"DICT_5X5_50", 50},     {"DICT_5X5_100", 100},
+      {"DICT_5X5_250", 250},   {"DICT_5X5_1000", 1000}, {"DICT_6X6_50", 50},
+      {"DICT_6X6_100", 100},   {"DICT_6X6_250", 250},   {"DICT_6X6_1000", 1000},
+      {"DICT_7X7_50", 50},     {"DICT_7X7_100", 100},   {"DICT_7X7_250", 250},
+      {"DICT_7X7_1000", 1000}, {"DICT_ARUCO_ORIGINAL", 1024}};
+  const auto it = kSizes.find(dictionary);
+  if (it == kSizes.end()) {
+    throw Error("unknown marker dictionary '" + dictionary + "' (e.g. DICT_4X4_50, DICT_5X5_100)");
+  }
+  return it->second;
+}
+
+Plan MakeGridPlan(const GridOptions& grid, const LayoutOptions& layout) {
+  grid.Check();
+  layout.Check();
+  const double w = layout.sheet_width_mm;
+  const double h = layout.sheet_height_mm;
+  const double m = layout.margin_mm;
+  const double band = layout.marker_size_mm + layout.marker_gap_mm;
+
+  // The stroke area: inside the margins, between the marker bands.
+  const double area_x0 = m;
+  const double area_x1 = w - m;
+  const double area_y0 = m + band;
+  const double area_y1 = h - m - band;
+  // A row band: the stroke, then room for the footprint's front beyond the
+  // dwell position.
+  const double row_height = layout.stroke_length_mm + layout.row_gap_mm;
+  const double row_pitch = layout.stroke_length_mm + layout.row_gap_mm;
+  if (area_y1 - area_y0 < row_height) {
+    throw Error("layout does not fit: a row of strokes needs " + Mm(row_height) +
+                " but the sheet leaves " + Mm(area_y1 - area_y0) + " between the marker bands (" +
+                Mm(row_height - (area_y1 - area_y0)) + " short)");
+  }
+  // A stroke occupies half a spacing to its left and, to its right, its
+  // reference line; the first stroke sits half a spacing in.
+  const double half = layout.stroke_spacing_mm / 2.0;
+  const double right_extent = layout.reference_offset_mm + layout.reference_length_mm;
+  const double first_x = area_x0 + half;
+  if (first_x + right_extent > area_x1) {
+    throw Error("layout does not fit: one stroke with its reference line needs " +
+                Mm(half + right_extent) + " across but the sheet leaves " +
+                Mm(area_x1 - area_x0) + " (" + Mm(half + right_extent - (area_x1 - area_x0)) +
+                " short)");
+  }
+  const int columns =
+      1 + static_cast<int>(std::floor((area_x1 - right_extent - first_x) / layout.stroke_spacing_mm + 1e-9));
+  const int rows = 1 + static_cast<int>(std::floor((area_y1 - area_y0 - row_height) / row_pitch + 1e-9));
+  const int per_sheet = columns * rows;
+  const int total = static_cast<int>(grid.inclinations_deg.size() * grid.pressures_mm.size());
+  const int sheets = (total + per_sheet - 1) / per_sheet;
+
+  // Markers: four corners and the middle of the top and bottom edges.
+  const double s = layout.marker_size_mm;
+  const std::vector<std::pair<double, double>> marker_centres = {
+      {m + s / 2, m + s / 2},     {w / 2, m + s / 2},     {w - m - s / 2, m + s / 2},
+      {m + s / 2, h - m - s / 2}, {w / 2, h - m - s / 2}, {w - m - s / 2, h - m - s / 2}};
+  const int markers_per_sheet = static_cast<int>(marker_centres.size());
+  const int dictionary_size = MarkerDictionarySize(layout.marker_dictionary);
+  if (sheets * markers_per_sheet > dictionary_size) {
+    throw Error("layout does not fit: " + std::to_string(sheets) + " sheets need " +
+                std::to_string(sheets * markers_per_sheet) + " distinct markers but " +
+                layout.marker_dictionary + " has " + std::to_string(dictionary_size) +
+                "; use a larger dictionary or larger sheets");
+  }
+  if (w / 2 - s / 2 < m + s || w / 2 + s / 2 > w - m - s) {
+    throw Error("layout does not fit: the sheet is too narrow for three markers of " + Mm(s) +
+                " per edge");
+  }
+
+  // The whole sheet must lie in the robot's workspace.
+  const double over_x = std::max(layout.workspace_min_x_mm - layout.sheet_origin_x_mm,
+                                 layout.sheet_origin_x_mm + w - layout.workspace_max_x_mm);
+  const double over_y = std::max(layout.workspace_min_y_mm - layout.sheet_origin_y_mm,
+                                 layout.sheet_origin_y_mm + h - layout.workspace_max_y_mm);
+  if (over_x > 1e-9 || over_y > 1e-9) {
+    throw Error("layout does not fit: the sheet reaches " + Mm(std::max(over_x, over_y)) +
+                " beyond the robot's workspace in " + (over_x >= over_y ? "x" : "y"));
+  }
+  const auto inside_workspace = [&](double x, double y) {
+    return x >= layout.workspace_min_x_mm && x <= layout.workspace_max_x_mm &&
+           y >= layout.workspace_min_y_mm && y <= layout.workspace_max_y_mm;
+  };
+  if (!inside_workspace(layout.ink_well_x_mm, layout.ink_well_y_mm)) {
+    throw Error("layout: the ink well (" + Mm(layout.ink_well_x_mm) + ", " +
+                Mm(layout.ink_well_y_mm) + ") is outside the robot's workspace");
+  }
+
+  Plan plan;
+  plan.grid.inclinations_deg = grid.inclinations_deg;
+  plan.grid.pressures_mm = grid.pressures_mm;
+  plan.layout = layout.ToNamedValues();
+  for (int k = 0; k < sheets; ++k) {
+    SheetPlan sheet;
+    sheet.width_mm = w;
+    sheet.height_mm = h;
+    sheet.dictionary = layout.marker_dictionary;
+    for (int i = 0; i < markers_per_sheet; ++i) {
+      sheet.markers.push_back({k * markers_per_sheet + i, marker_centres[i].first,
+                               marker_centres[i].second, s});
+    }
+    plan.sheets.push_back(std::move(sheet));
+  }
+  int n = 0;
+  for (double inclination : grid.inclinations_deg) {
+    for (double pressure : grid.pressures_mm) {
+      const int on_sheet = n % per_sheet;
+      const int row = on_sheet / columns;
+      const int column = on_sheet % columns;
+      PlannedStroke stroke;
+      stroke.stroke = n;
+      stroke.inclination_deg = inclination;
+      stroke.pressure_mm = pressure;
+      stroke.sheet = n / per_sheet;
+      stroke.x_mm = first_x + column * layout.stroke_spacing_mm;
+      // Rows from the top: the dwell end of row r is r pitches below the top.
+      stroke.y_mm = area_y1 - layout.row_gap_mm - row * row_pitch;
+      stroke.direction_deg = 90.0;
+      stroke.length_mm = layout.stroke_length_mm;
+      plan.strokes.push_back(stroke);
+      ++n;
+    }
+  }
+  return plan;
+}
+
+}  // namespace brushlab

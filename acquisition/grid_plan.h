@@ -1,0 +1,91 @@
+#pragma once
+
+// The calibration grid and its layout on sheets (paper section III.B): one
+// test stroke per (inclination, pressure), each a straight line in +y of the
+// sheet frame ending at its dwell position, with a short reference line
+// beside it, perpendicular to it, at the dwell position; fiducial markers in
+// the corners and the middle of the top and bottom edges of every sheet.
+//
+//   y ^   [M]          [M]          [M]      <- markers (top band)
+//     |    |  |  |  |  |  |  |  |  ...       <- row: strokes drawn upwards,
+//     |    |- |- |- |- |- |- |- |-  ...         reference line at the dwell end
+//     |   [M]          [M]          [M]      <- markers (bottom band)
+//     +----------------------------------> x
+//
+// Strokes fill rows left to right, rows top to bottom, sheets in turn, in
+// grid order (inclination major, pressure minor).
+
+#include <string>
+#include <vector>
+
+#include "datasets/session.h"
+
+namespace brushlab {
+
+struct GridOptions {
+  // Inclinations of the brush from the vertical, deg, ascending, in [0, 90).
+  std::vector<double> inclinations_deg = {5, 10, 15, 20, 25, 30, 35, 40, 45, 50};
+  // Pressures (insertion depths), mm, ascending, >= 0.
+  std::vector<double> pressures_mm = {1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15};
+
+  // Throws brushlab::Error naming the violated constraint.
+  void Check() const;
+};
+
+// Parses "5:50:5" (start:stop:step, stop included) or "5,10,20" into values.
+std::vector<double> ParseValueList(const std::string& text, const std::string& what);
+
+struct LayoutOptions {
+  // Paper size, mm (default A3 landscape).
+  double sheet_width_mm = 420.0;
+  double sheet_height_mm = 297.0;
+  // Free border on every side of the sheet, mm.
+  double margin_mm = 10.0;
+  // Length of each test stroke, start to dwell position, mm.
+  double stroke_length_mm = 50.0;
+  // Distance between neighbouring strokes of a row, centre to centre, mm.
+  double stroke_spacing_mm = 20.0;
+  // Space between rows, dwell end of one row to start of the next, mm; room
+  // for the footprint's front beyond the dwell position.
+  double row_gap_mm = 15.0;
+  // Reference line: its length and the distance from the stroke's centre
+  // line to its near end, mm (it lies to the right of the stroke).
+  double reference_length_mm = 5.0;
+  double reference_offset_mm = 7.0;
+  // Side of the square fiducial markers, and their gap to the stroke area, mm.
+  double marker_size_mm = 20.0;
+  double marker_gap_mm = 5.0;
+  // OpenCV aruco dictionary the markers come from.
+  std::string marker_dictionary = "DICT_4X4_50";
+  // Dwell at the end of each stroke, s.
+  double dwell_s = 4.0;
+  // Re-ink before the first stroke and every this many strokes.
+  int reink_every_strokes = 10;
+  // Where the sheet's lower-left corner lies in the robot's frame, mm.
+  double sheet_origin_x_mm = 40.0;
+  double sheet_origin_y_mm = 50.0;
+  // The robot's reachable x and y range, mm.
+  double workspace_min_x_mm = 0.0;
+  double workspace_max_x_mm = 500.0;
+  double workspace_min_y_mm = 0.0;
+  double workspace_max_y_mm = 400.0;
+  // The ink well, in the robot's frame, mm (outside the sheet).
+  double ink_well_x_mm = 20.0;
+  double ink_well_y_mm = 200.0;
+
+  void Check() const;
+  // The options as named numbers for /plan/layout, and back.
+  std::vector<std::pair<std::string, double>> ToNamedValues() const;
+  static LayoutOptions FromNamedValues(const std::vector<std::pair<std::string, double>>& values);
+};
+
+// Number of markers a dictionary holds ("DICT_4X4_50" -> 50); throws for
+// an unknown name.
+int MarkerDictionarySize(const std::string& dictionary);
+
+// Lays out every stroke of the grid. Throws brushlab::Error when the layout
+// cannot fit, saying by how much (a row taller than the stroke area, a sheet
+// beyond the workspace, more sheets than the dictionary has markers for).
+Plan MakeGridPlan(const GridOptions& grid, const LayoutOptions& layout);
+
+}  // namespace brushlab

@@ -1,0 +1,7 @@
+add_executable(brushlab
+  main.cc
+  dataset_commands.cc
+  demo_command.cc)
+target_link_libraries(brushlab PRIVATE
+  brushlab_datasets brushlab_acquisition brushlab_calibration brushlab_modeling
+  brushlab_planner brushlab_reports CLI11::CLI11)

@@ -1,0 +1,20 @@
+#pragma once
+
+// The subcommands of `brushlab`, one Register* per area. Each adds its
+// subcommands to the app and runs them through the libraries; no algorithm
+// lives in the CLI.
+
+#include <CLI/CLI.hpp>
+
+namespace brushlab::cli {
+
+void RegisterDatasetCommands(CLI::App& app);  // session new, dataset info/validate/schema
+void RegisterDemoCommand(CLI::App& app);      // demo
+
+// Thrown by a command to end with an exit code without an error message
+// (e.g. `dataset validate` found problems and has printed them).
+struct ExitCode {
+  int code;
+};
+
+}  // namespace brushlab::cli

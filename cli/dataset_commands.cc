@@ -1,0 +1,128 @@
+// session new, dataset info, dataset validate, dataset schema.
+
+#include <algorithm>
+#include <iostream>
+#include <map>
+#include <memory>
+
+#include "acquisition/grid_plan.h"
+#include "cli/commands.h"
+#include "datasets/schema.h"
+#include "datasets/session.h"
+#include "datasets/summary.h"
+
+namespace brushlab::cli {
+namespace {
+
+struct SessionNewArgs {
+  std::string file;
+  std::string inclinations = "5:50:5";
+  std::string pressures = "1:15:1";
+  SessionMetadata metadata;
+  std::string dictionary = LayoutOptions().marker_dictionary;
+  std::map<std::string, double> layout;
+};
+
+std::string Dashed(std::string name) {
+  std::replace(name.begin(), name.end(), '_', '-');
+  return name;
+}
+
+void RunSessionNew(const SessionNewArgs& args) {
+  GridOptions grid;
+  grid.inclinations_deg = ParseValueList(args.inclinations, "--inclinations-deg");
+  grid.pressures_mm = ParseValueList(args.pressures, "--pressures-mm");
+  LayoutOptions layout = LayoutOptions::FromNamedValues({args.layout.begin(), args.layout.end()});
+  layout.marker_dictionary = args.dictionary;
+  const Plan plan = MakeGridPlan(grid, layout);
+  CreateSessionFile(args.file, args.metadata, plan);
+  std::cout << FormatSessionSummary(SummarizeSession(args.file));
+}
+
+void RunDatasetValidate(const std::vector<std::string>& files, bool quiet_warnings) {
+  int failed = 0;
+  for (const std::string& file : files) {
+    const ValidationReport report = ValidateFile(file);
+    std::cout << report.BriefReport() << "\n";
+    for (const ValidationIssue& issue : report.issues) {
+      if (quiet_warnings && issue.severity == ValidationIssue::Severity::kWarning) continue;
+      std::cout << "  " << issue.ToString() << "\n";
+    }
+    if (!report.IsValid()) ++failed;
+  }
+  if (failed > 0) {
+    std::cerr << "brushlab: " << failed << " of " << files.size() << " file"
+              << (files.size() == 1 ? "" : "s") << " failed validation\n";
+    throw ExitCode{1};
+  }
+}
+
+}  // namespace
+
+void RegisterDatasetCommands(CLI::App& app) {
+  // --- session new ---------------------------------------------------------
+  CLI::App* session = app.add_subcommand("session", "Create acquisition sessions.");
+  session->require_subcommand(1);
+  auto args = std::make_shared<SessionNewArgs>();
+  CLI::App* create = session->add_subcommand(
+      "new", "Create a session file for a calibration grid, laid out on sheets.");
+  create->add_option("FILE", args->file, "The new session file (never overwritten).")
+      ->required();
+  create
+      ->add_option("--inclinations-deg", args->inclinations,
+                   "Inclinations, START:STOP:STEP or a list A,B,C (deg).")
+      ->capture_default_str();
+  create
+      ->add_option("--pressures-mm", args->pressures,
+                   "Pressures (insertion depths), START:STOP:STEP or A,B,C (mm).")
+      ->capture_default_str();
+  create->add_option("--operator", args->metadata.operator_name, "Who runs the session.");
+  create->add_option("--brush", args->metadata.brush, "The brush (free text).");
+  create->add_option("--paper", args->metadata.paper, "The paper (free text).");
+  create->add_option("--ink", args->metadata.ink, "The ink (free text).");
+  create->add_option("--notes", args->metadata.notes, "Anything else worth keeping.");
+  create->add_option("--marker-dictionary", args->dictionary, "OpenCV aruco dictionary.")
+      ->capture_default_str();
+  for (const auto& [name, value] : LayoutOptions().ToNamedValues()) {
+    args->layout[name] = value;
+    create->add_option("--" + Dashed(name), args->layout[name], "Layout: " + name + ".")
+        ->capture_default_str()
+        ->group("Layout");
+  }
+  create->set_config("--layout", "", "A TOML/INI file setting any of these options by name.");
+  create->footer(
+      "Examples:\n"
+      "  brushlab session new s.h5 --operator Lam --brush 'wolf hair #3'\n"
+      "  brushlab session new small.h5 --inclinations-deg 10,20,30 --pressures-mm 2:10:2\n"
+      "  brushlab session new a4.h5 --sheet-width-mm 297 --sheet-height-mm 210\n"
+      "  brushlab session new s.h5 --layout lab-layout.toml");
+  create->callback([args] { RunSessionNew(*args); });
+
+  // --- dataset ------------------------------------------------------------
+  CLI::App* dataset = app.add_subcommand("dataset", "See and check session and model files.");
+  dataset->require_subcommand(1);
+
+  auto info_file = std::make_shared<std::string>();
+  CLI::App* info = dataset->add_subcommand(
+      "info", "What a file holds: grid, sheets, stages done and counts (or a model's fit).");
+  info->add_option("FILE", *info_file, "A session or model file.")->required();
+  info->footer("Example:\n  brushlab dataset info session.h5");
+  info->callback([info_file] { std::cout << DescribeFile(*info_file); });
+
+  auto validate_files = std::make_shared<std::vector<std::string>>();
+  auto errors_only = std::make_shared<bool>(false);
+  CLI::App* validate = dataset->add_subcommand(
+      "validate", "Check files against the schema; list every problem; exit 1 if any.");
+  validate->add_option("FILE", *validate_files, "Session or model files.")->required();
+  validate->add_flag("--errors-only", *errors_only, "Do not list warnings.");
+  validate->footer("Example:\n  brushlab dataset validate archive/*.h5");
+  validate->callback(
+      [validate_files, errors_only] { RunDatasetValidate(*validate_files, *errors_only); });
+
+  CLI::App* schema = dataset->add_subcommand(
+      "schema", "Print the schema document (docs/schema.md) of session and model files.");
+  schema->footer("Example:\n  brushlab dataset schema > schema.md");
+  schema->callback([] { std::cout << SchemaDocument(); });
+}
+
+}  // namespace brushlab::cli

@@ -1,0 +1,50 @@
+// brushlab: the command line of the calligraphy lab's workbench.
+//
+// Exit codes: 0 success, 1 a problem with the input or the run (one line on
+// stderr saying what and where), 2 wrong usage.
+
+#include <CLI/CLI.hpp>
+
+#include <iostream>
+
+#include "brushlab_version.h"
+#include "cli/commands.h"
+#include "datasets/error.h"
+
+int main(int argc, char** argv) {
+  CLI::App app{"brushlab: footprint acquisition, calibration, modelling and trajectory planning "
+               "for a robotic Chinese calligraphy lab."};
+  app.set_version_flag("--version", std::string("brushlab ") + BRUSHLAB_VERSION);
+  app.require_subcommand(1);
+  app.footer(
+      "Examples:\n"
+      "  brushlab demo                                # the whole job on the virtual robot\n"
+      "  brushlab session new s.h5 --operator Lam     # a session for the default grid\n"
+      "  brushlab dataset info s.h5                   # what is in a file\n"
+      "  brushlab dataset validate s.h5 model.h5      # check files, exit 1 on any problem\n"
+      "Run 'brushlab COMMAND --help' for a command's options.");
+  brushlab::cli::RegisterDatasetCommands(app);
+  brushlab::cli::RegisterDemoCommand(app);
+
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::CallForHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::CallForAllHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::CallForVersion& e) {
+    return app.exit(e);
+  } catch (const CLI::ParseError& e) {
+    std::cerr << "brushlab: " << e.what() << "\nRun 'brushlab --help' for usage.\n";
+    return 2;
+  } catch (const brushlab::cli::ExitCode& e) {
+    return e.code;
+  } catch (const brushlab::Error& e) {
+    std::cerr << "brushlab: error: " << e.what() << "\n";
+    return 1;
+  } catch (const std::exception& e) {
+    std::cerr << "brushlab: internal error: " << e.what() << "\n";
+    return 1;
+  }
+  return 0;
+}

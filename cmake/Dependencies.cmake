@@ -1,0 +1,24 @@
+# Every external dependency is found here, with the version Debian bookworm
+# ships (tools/debian-packages.txt installs them).
+
+# FindHDF5 needs the C language enabled (project(... C CXX)).
+find_package(HDF5 1.10 REQUIRED COMPONENTS C HL)
+find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+find_package(OpenSSL 3 REQUIRED)
+find_package(CLI11 2.1 REQUIRED)
+find_package(GTest 1.12 REQUIRED)
+find_package(benchmark 1.7 REQUIRED)
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(UUID REQUIRED IMPORTED_TARGET uuid)
+# The interoperability tests read files with Debian's python3-h5py: prefer
+# the system interpreter, which is the one that has it.
+find_program(BRUSHLAB_PYTHON3 python3 PATHS /usr/bin NO_DEFAULT_PATH)
+if(NOT BRUSHLAB_PYTHON3)
+  find_program(BRUSHLAB_PYTHON3 python3 REQUIRED)
+endif()
+find_program(H5DUMP_EXECUTABLE h5dump REQUIRED)
+
+add_library(brushlab_hdf5 INTERFACE)
+target_include_directories(brushlab_hdf5 SYSTEM INTERFACE ${HDF5_INCLUDE_DIRS})
+target_link_libraries(brushlab_hdf5 INTERFACE ${HDF5_HL_LIBRARIES} ${HDF5_C_LIBRARIES})
+target_compile_definitions(brushlab_hdf5 INTERFACE ${HDF5_DEFINITIONS})

@@ -1,0 +1,20 @@
+brushlab_add_library(NAME datasets
+  SRCS
+    brushlab_file.cc
+    file_transaction.cc
+    h5.cc
+    model_file.cc
+    provenance.cc
+    schema.cc
+    session.cc
+    summary.cc
+  PRIVATE_LINK_LIBS brushlab_hdf5 OpenSSL::Crypto PkgConfig::UUID)
+
+brushlab_add_test(NAME datasets/h5_test SRCS h5_test.cc
+  LINK_LIBS brushlab_datasets brushlab_hdf5)
+brushlab_add_test(NAME datasets/session_test SRCS session_test.cc
+  LINK_LIBS brushlab_datasets brushlab_hdf5)
+brushlab_add_test(NAME datasets/schema_test SRCS schema_test.cc
+  LINK_LIBS brushlab_datasets brushlab_hdf5)
+brushlab_add_test(NAME datasets/file_transaction_test SRCS file_transaction_test.cc
+  LINK_LIBS brushlab_datasets brushlab_hdf5)

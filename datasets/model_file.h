@@ -1,0 +1,63 @@
+#pragma once
+
+// Model files (schema brushlab.model): fitted footprint-model coefficients,
+// their basis and variable scaling, the exact training set and fit figures.
+// docs/schema.md documents every name. The fitting itself lives in
+// modeling/; this is the file format.
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+namespace brushlab {
+
+// One session a model was trained on.
+struct TrainingSession {
+  std::string session_id;
+  std::string content_sha256;
+  std::string file_name;
+  std::int64_t footprints = 0;
+};
+
+// Coefficients of f(d, θ) = Σ_{i<=order_d} Σ_{j<=order_theta} a_ij s_d^i s_θ^j
+// for each of the 16 vertex coordinates (u1, v1, ..., u8, v8), where s_d and
+// s_θ are d and θ scaled linearly from their training range to [-1, 1].
+struct ModelFileData {
+  std::string model_id;
+  std::string created_utc;
+  std::string software_version;
+  std::string brush;
+  std::string notes;
+  int order_d = 3;
+  int order_theta = 3;
+  // Row-major (16, (order_d+1)*(order_theta+1)); column i*(order_theta+1)+j
+  // holds a_ij, in mm.
+  std::vector<double> coefficients;
+  double pressure_min_mm = 0.0;
+  double pressure_max_mm = 1.0;
+  double inclination_min_deg = 0.0;
+  double inclination_max_deg = 1.0;
+  std::vector<TrainingSession> training;
+  // Fit figures: RMS residual per coordinate (16), numerical rank of the
+  // design matrix, its condition number, footprints used.
+  std::vector<double> rms_mm;
+  std::int64_t rank = 0;
+  double condition_number = 0.0;
+  std::int64_t footprints = 0;
+
+  std::size_t num_terms() const {
+    return static_cast<std::size_t>((order_d + 1) * (order_theta + 1));
+  }
+};
+
+// Names of the 16 coordinates, in the order of the coefficient rows.
+const std::vector<std::string>& ModelCoordinateNames();
+
+// Writes a new model file at `path` crash-safely; never replaces an existing
+// file unless `replace` is set (then atomically).
+void WriteModelFile(const std::string& path, const ModelFileData& model, bool replace = false);
+
+// Reads and checks a model file (header, shapes, orders).
+ModelFileData ReadModelFile(const std::string& path);
+
+}  // namespace brushlab

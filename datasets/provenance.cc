@@ -1,0 +1,77 @@
+#include "datasets/provenance.h"
+
+#include <openssl/evp.h>
+#include <uuid/uuid.h>
+
+#include <cerrno>
+#include <cstring>
+#include <ctime>
+#include <fstream>
+#include <iterator>
+
+#include "datasets/error.h"
+
+namespace brushlab {
+
+std::string NewUuid() {
+  uuid_t uuid;
+  uuid_generate_random(uuid);
+  char text[37];
+  uuid_unparse_lower(uuid, text);
+  return text;
+}
+
+std::string UtcNowIso8601() {
+  const std::time_t now = std::time(nullptr);
+  std::tm utc{};
+  gmtime_r(&now, &utc);
+  char text[32];
+  std::strftime(text, sizeof(text), "%Y-%m-%dT%H:%M:%SZ", &utc);
+  return text;
+}
+
+struct Sha256::Impl {
+  EVP_MD_CTX* context = nullptr;
+};
+
+Sha256::Sha256() : impl_(std::make_unique<Impl>()) {
+  impl_->context = EVP_MD_CTX_new();
+  THROW_CHECK(impl_->context != nullptr);
+  THROW_CHECK(EVP_DigestInit_ex(impl_->context, EVP_sha256(), nullptr) == 1);
+}
+
+Sha256::~Sha256() { EVP_MD_CTX_free(impl_->context); }
+
+void Sha256::Update(const void* data, std::size_t size) {
+  THROW_CHECK(EVP_DigestUpdate(impl_->context, data, size) == 1);
+}
+
+std::string Sha256::Hex() {
+  unsigned char digest[EVP_MAX_MD_SIZE];
+  unsigned int length = 0;
+  THROW_CHECK(EVP_DigestFinal_ex(impl_->context, digest, &length) == 1);
+  static const char* kHex = "0123456789abcdef";
+  std::string hex;
+  for (unsigned int i = 0; i < length; ++i) {
+    hex += kHex[digest[i] >> 4];
+    hex += kHex[digest[i] & 15];
+  }
+  return hex;
+}
+
+std::string Sha256Hex(const void* data, std::size_t size) {
+  Sha256 sha;
+  sha.Update(data, size);
+  return sha.Hex();
+}
+
+std::vector<std::uint8_t> ReadFileBytes(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw Error(path + ": cannot read: " + std::strerror(errno));
+  std::vector<std::uint8_t> bytes((std::istreambuf_iterator<char>(in)),
+                                  std::istreambuf_iterator<char>());
+  if (in.bad()) throw Error(path + ": read failed");
+  return bytes;
+}
+
+}  // namespace brushlab

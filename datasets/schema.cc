@@ -1,0 +1,717 @@
+#include "datasets/schema.h"
+
+#include <algorithm>
+#include <cmath>
+#include <map>
+#include <regex>
+#include <set>
+#include <sstream>
+
+#include "datasets/brushlab_file.h"
+#include "datasets/error.h"
+#include "datasets/h5.h"
+
+namespace brushlab {
+namespace {
+
+using Kind = SchemaEntry::Kind;
+
+SchemaEntry Group(std::string path, bool required, std::string description) {
+  SchemaEntry e;
+  e.kind = Kind::kGroup;
+  e.path = std::move(path);
+  e.required = required;
+  e.description = std::move(description);
+  return e;
+}
+
+SchemaEntry Data(std::string path, std::string dtype, std::vector<std::string> shape,
+                 std::string units, bool required, std::string description) {
+  SchemaEntry e;
+  e.kind = Kind::kDataset;
+  e.path = std::move(path);
+  e.dtype = std::move(dtype);
+  e.shape = std::move(shape);
+  e.units = std::move(units);
+  e.required = required;
+  e.description = std::move(description);
+  return e;
+}
+
+SchemaEntry Table(std::string path, std::string shape_symbol, bool required,
+                  std::string description, std::vector<FieldSpec> fields) {
+  SchemaEntry e = Data(std::move(path), "compound", {std::move(shape_symbol)}, "", required,
+                       std::move(description));
+  e.fields = std::move(fields);
+  return e;
+}
+
+SchemaEntry Attr(std::string path, std::string name, std::string dtype, bool required,
+                 std::string description) {
+  SchemaEntry e;
+  e.kind = Kind::kAttribute;
+  e.path = std::move(path);
+  e.attribute = std::move(name);
+  e.dtype = std::move(dtype);
+  e.required = required;
+  e.description = std::move(description);
+  return e;
+}
+
+// Root attributes shared by both kinds.
+void AddHeader(std::vector<SchemaEntry>& s, FileKind kind) {
+  s.push_back(Attr("/", "schema", "string", true,
+                   "`" + FileKindToString(kind) + "`: what kind of brushlab file this is."));
+  s.push_back(Attr("/", "schema_version", "int64", true,
+                   "Version of this layout (" +
+                       std::to_string(kind == FileKind::kSession ? kSessionSchemaVersion
+                                                                 : kModelSchemaVersion) +
+                       "). A reader refuses a newer version."));
+  s.push_back(Attr("/", "software_version", "string", true,
+                   "The brushlab that last wrote the file, e.g. `brushlab 0.1.0`."));
+  s.push_back(Attr("/", "created_utc", "string", true, "ISO 8601 UTC time of creation."));
+  s.push_back(Attr("/", "modified_utc", "string", true, "ISO 8601 UTC time of the last write."));
+  s.push_back(Attr("/", "content_sha256", "string", true,
+                   "SHA-256 (hex) over every dataset's path, type, shape and values in path "
+                   "order; attributes are not part of it. Equal data, equal hash."));
+}
+
+std::vector<SchemaEntry> MakeSessionSchema() {
+  std::vector<SchemaEntry> s;
+  AddHeader(s, FileKind::kSession);
+  s.push_back(Attr("/", "session_id", "string", true,
+                   "RFC 4122 UUID of the session, made at creation, never changed."));
+  s.push_back(Attr("/", "operator", "string", true, "Free text: who ran the session."));
+  s.push_back(Attr("/", "brush", "string", true, "Free text: the brush used."));
+  s.push_back(Attr("/", "paper", "string", true, "Free text: the paper used."));
+  s.push_back(Attr("/", "ink", "string", true, "Free text: the ink used."));
+  s.push_back(Attr("/", "notes", "string", true, "Free text."));
+
+  s.push_back(Group("/plan", true, "What the session is to draw."));
+  s.push_back(Group("/plan/grid", true, "The (inclination, pressure) grid measured."));
+  s.push_back(Data("/plan/grid/inclinations_deg", "float64", {"n_theta"}, "deg", true,
+                   "Inclinations of the brush from the vertical, ascending."));
+  s.push_back(Data("/plan/grid/pressures_mm", "float64", {"n_d"}, "mm", true,
+                   "Pressures (insertion depths below the touch height), ascending."));
+  s.push_back(Table(
+      "/plan/strokes", "N", true,
+      "One row per test stroke, in drawing order. The dwell position is where the tool point "
+      "stops, in the sheet frame; the stroke starts `length_mm` before it along `direction_deg`.",
+      {{"stroke", "int32", "1", "Stroke number 0..N-1 (row index)."},
+       {"inclination_deg", "float64", "deg", "Inclination of the brush."},
+       {"pressure_mm", "float64", "mm", "Pressure (insertion depth)."},
+       {"sheet", "int32", "1", "Sheet the stroke is drawn on (a child of /plan/sheets)."},
+       {"x_mm", "float64", "mm", "Dwell position, sheet frame."},
+       {"y_mm", "float64", "mm", "Dwell position, sheet frame."},
+       {"direction_deg", "float64", "deg",
+        "Direction of travel, 0 = +x, counter-clockwise seen from above."},
+       {"length_mm", "float64", "mm", "Stroke length, start to dwell position."}}));
+  s.push_back(Group("/plan/sheets", true, "One numbered child group per sheet: 0, 1, ..."));
+  s.push_back(Group("/plan/sheets/<k>", true, "Sheet k."));
+  s.push_back(Attr("/plan/sheets/<k>", "width_mm", "float64", true, "Sheet width (x), mm."));
+  s.push_back(Attr("/plan/sheets/<k>", "height_mm", "float64", true, "Sheet height (y), mm."));
+  s.push_back(Table("/plan/sheets/<k>/markers", "*", true,
+                    "Fiducial markers printed on sheet k.",
+                    {{"id", "int32", "1", "Marker id in the dictionary."},
+                     {"x_mm", "float64", "mm", "Marker centre, sheet frame."},
+                     {"y_mm", "float64", "mm", "Marker centre, sheet frame."},
+                     {"size_mm", "float64", "mm", "Marker side (outer black square)."}}));
+  s.push_back(Attr("/plan/sheets/<k>/markers", "dictionary", "string", true,
+                   "OpenCV name of the marker dictionary, e.g. `DICT_4X4_50`."));
+  s.push_back(Group("/plan/layout", true,
+                    "The layout the plan was made with: float64 attributes named with their "
+                    "unit (`stroke_length_mm`, `dwell_s`, ...)."));
+
+  s.push_back(Group("/photos", false, "Raw photos as imported, numbered 0, 1, ..."));
+  s.push_back(Data("/photos/<k>", "uint8", {"*"}, "byte", true,
+                   "The photo file's original bytes, unchanged."));
+  s.push_back(Attr("/photos/<k>", "sheet", "int64", true, "Sheet the photo shows."));
+  s.push_back(Attr("/photos/<k>", "file_name", "string", true, "Name of the imported file."));
+  s.push_back(Attr("/photos/<k>", "mime_type", "string", true,
+                   "`image/png`, `image/jpeg` or `image/tiff`."));
+  s.push_back(Attr("/photos/<k>", "sha256", "string", true, "SHA-256 (hex) of the bytes."));
+  s.push_back(Attr("/photos/<k>", "imported_utc", "string", true, "ISO 8601 UTC import time."));
+
+  s.push_back(Group("/calibration", false, "Results of calibrating the photos."));
+  s.push_back(Group("/calibration/sheets", true, "One numbered child group per sheet."));
+  s.push_back(Group("/calibration/sheets/<k>", false, "Calibration of sheet k."));
+  s.push_back(Data("/calibration/sheets/<k>/top_view", "uint8", {"H", "W", "*"}, "1", false,
+                   "The photo rectified to the sheet frame: an HDF5 image (`CLASS=IMAGE`), "
+                   "(H, W) grayscale or (H, W, 3) RGB, chunked in 256x256 tiles, shuffled, "
+                   "deflated. Row 0 is the top of the sheet (largest y)."));
+  s.push_back(Attr("/calibration/sheets/<k>/top_view", "px_per_mm", "float64", true,
+                   "Resolution of the top view, pixels per mm."));
+
+  s.push_back(Group("/footprints", false, "Footprints measured from the photos."));
+  s.push_back(Group("/footprints/auto", false,
+                    "What the automatic extraction found; never overwritten by corrections."));
+  s.push_back(Data("/footprints/auto/vertices", "float64", {"N", "8", "2"}, "mm", true,
+                   "Vertices 1..8 (u, v) of each stroke's footprint, footprint frame; NaN "
+                   "where none was found."));
+  s.push_back(Data("/footprints/auto/quality", "float64", {"N"}, "1", true,
+                   "Quality figure per footprint, higher is better; NaN where missing."));
+  s.push_back(Data("/footprints/auto/flags", "uint32", {"N"}, "1", true,
+                   "Bit set of problems found, 0 = none; attribute `flag_names` names bit "
+                   "0, 1, ..."));
+  s.push_back(Attr("/footprints/auto/flags", "flag_names", "string", true,
+                   "Name of each flag bit, in bit order."));
+  s.push_back(Group("/footprints/final", false,
+                    "The footprints models are fitted from: automatic, corrected by hand, "
+                    "or rejected."));
+  s.push_back(Data("/footprints/final/vertices", "float64", {"N", "8", "2"}, "mm", true,
+                   "Vertices 1..8 (u, v), footprint frame; NaN where a stroke has none."));
+  s.push_back(Data("/footprints/final/source", "string", {"N"}, "", true,
+                   "Per stroke: `auto`, `corrected`, `rejected` or `missing`."));
+  return s;
+}
+
+std::vector<SchemaEntry> MakeModelSchema() {
+  std::vector<SchemaEntry> s;
+  AddHeader(s, FileKind::kModel);
+  s.push_back(Attr("/", "model_id", "string", true, "RFC 4122 UUID of the model."));
+  s.push_back(Attr("/", "brush", "string", true, "Free text: the brush modelled."));
+  s.push_back(Attr("/", "notes", "string", true, "Free text."));
+  s.push_back(Group("/model", true,
+                    "The polynomial footprint model f(d, θ) = Σ_i Σ_j a_ij s_d^i s_θ^j of each "
+                    "of the 16 vertex coordinates."));
+  s.push_back(Attr("/model", "order_d", "int64", true, "Highest power i of the pressure."));
+  s.push_back(Attr("/model", "order_theta", "int64", true,
+                   "Highest power j of the inclination."));
+  s.push_back(Attr("/model", "basis", "string", true,
+                   "The basis and column order, in words: column i*(order_theta+1)+j holds "
+                   "a_ij; s = 2*(x - min)/(max - min) - 1."));
+  s.push_back(Data("/model/coefficients", "float64", {"16", "P"}, "mm", true,
+                   "a_ij per coordinate: row r is coordinate r of /model/coordinates, "
+                   "P = (order_d+1)*(order_theta+1)."));
+  s.push_back(Data("/model/coordinates", "string", {"16"}, "", true,
+                   "Names of the rows: `u1_mm`, `v1_mm`, ..., `u8_mm`, `v8_mm`."));
+  s.push_back(Data("/model/pressure_range_mm", "float64", {"2"}, "mm", true,
+                   "[min, max] of the training pressures: the scaling of d."));
+  s.push_back(Data("/model/inclination_range_deg", "float64", {"2"}, "deg", true,
+                   "[min, max] of the training inclinations: the scaling of θ."));
+  s.push_back(Group("/training", true, "The exact training set."));
+  s.push_back(Table("/training/sessions", "S", true, "One row per session trained on.",
+                    {{"session_id", "string", "", "The session's `session_id`."},
+                     {"content_sha256", "string", "", "The session's `content_sha256`."},
+                     {"file_name", "string", "", "The file it was read from."},
+                     {"footprints", "int64", "1", "Footprints used from it."}}));
+  s.push_back(Group("/fit", true, "Fit figures."));
+  s.push_back(Attr("/fit", "rank", "int64", true, "Numerical rank of the design matrix."));
+  s.push_back(Attr("/fit", "condition_number", "float64", true,
+                   "Condition number of the (scaled) design matrix."));
+  s.push_back(Attr("/fit", "footprints", "int64", true, "Footprints fitted."));
+  s.push_back(Data("/fit/rms_mm", "float64", {"16"}, "mm", true,
+                   "RMS residual of each coordinate over the training set."));
+  return s;
+}
+
+// ---------------------------------------------------------------------------
+// Validation
+
+bool TypeMatches(const std::string& dtype, const h5::TypeInfo& type) {
+  using C = h5::TypeInfo::Class;
+  if (dtype == "float64" || dtype == "float32") return type.type_class == C::kFloat;
+  if (dtype == "string") return type.type_class == C::kString;
+  if (dtype == "compound") return type.type_class == C::kCompound;
+  if (dtype == "uint8" || dtype == "uint32" || dtype == "int32" || dtype == "int64") {
+    return type.type_class == C::kInteger;
+  }
+  return false;
+}
+
+// Concrete paths matching a pattern with "<k>" components that exist in the
+// file. Non-numbered children where numbered ones are expected are reported.
+std::vector<std::string> Expand(const h5::File& file, const std::string& pattern,
+                                std::vector<ValidationIssue>& issues) {
+  std::vector<std::string> current = {""};
+  std::stringstream parts(pattern);
+  std::string part;
+  static const std::regex kNumber("^(0|[1-9][0-9]*)$");
+  std::vector<std::string> components;
+  while (std::getline(parts, part, '/')) {
+    if (!part.empty()) components.push_back(part);
+  }
+  for (std::size_t c = 0; c < components.size(); ++c) {
+    std::vector<std::string> next;
+    for (const std::string& prefix : current) {
+      if (components[c] != "<k>") {
+        next.push_back(prefix + "/" + components[c]);
+        continue;
+      }
+      const std::string parent = prefix.empty() ? "/" : prefix;
+      if (!file.IsGroup(parent)) continue;
+      for (const std::string& child : file.OpenGroup(parent).Children()) {
+        if (std::regex_match(child, kNumber)) {
+          next.push_back(prefix + "/" + child);
+        } else if (c + 1 == components.size()) {
+          issues.push_back({ValidationIssue::Severity::kError, prefix + "/" + child,
+                            "expected a numbered child (0, 1, ...) here"});
+        }
+      }
+    }
+    current = std::move(next);
+  }
+  if (components.empty()) return {"/"};
+  return current;
+}
+
+std::string Parent(const std::string& path) {
+  const auto slash = path.rfind('/');
+  return slash == 0 || slash == std::string::npos ? "/" : path.substr(0, slash);
+}
+
+std::string ShapeString(const h5::Shape& shape) {
+  std::string s = "(";
+  for (std::size_t i = 0; i < shape.size(); ++i) s += (i ? ", " : "") + std::to_string(shape[i]);
+  return s + (shape.size() == 1 ? ",)" : ")");
+}
+
+std::string SymbolicShapeString(const std::vector<std::string>& shape) {
+  std::string s = "(";
+  for (std::size_t i = 0; i < shape.size(); ++i) s += (i ? ", " : "") + shape[i];
+  return s + (shape.size() == 1 ? ",)" : ")");
+}
+
+class Validator {
+ public:
+  Validator(const h5::File& file, FileKind kind, ValidationReport& report)
+      : file_(file), kind_(kind), report_(report) {}
+
+  void Run() {
+    for (const SchemaEntry& entry : SchemaEntries(kind_)) CheckEntry(entry);
+    FindUndocumented();
+    CrossChecks();
+    CheckContentHash();
+  }
+
+ private:
+  void Error(const std::string& path, const std::string& message) {
+    report_.issues.push_back({ValidationIssue::Severity::kError, path, message});
+  }
+  void Warning(const std::string& path, const std::string& message) {
+    report_.issues.push_back({ValidationIssue::Severity::kWarning, path, message});
+  }
+
+  // An entry is checked wherever its parent exists (an attribute: wherever
+  // its object exists); "<k>" components expand to the numbered children.
+  void CheckEntry(const SchemaEntry& entry) {
+    std::vector<ValidationIssue> expand_issues;
+    const std::vector<std::string> paths = Expand(file_, entry.path, expand_issues);
+    if (entry.kind != Kind::kAttribute) {
+      for (auto& issue : expand_issues) report_.issues.push_back(issue);
+    }
+    for (const std::string& path : paths) {
+      const std::string parent = entry.kind == Kind::kAttribute ? path : Parent(path);
+      if (parent == "/" || file_.Exists(parent)) Check(entry, path);
+    }
+  }
+
+  void Check(const SchemaEntry& entry, const std::string& path) {
+    documented_.insert(path);
+    switch (entry.kind) {
+      case Kind::kGroup:
+        if (!file_.Exists(path)) {
+          if (entry.required) Error(path, "missing group");
+        } else if (!file_.IsGroup(path)) {
+          Error(path, "expected a group");
+        }
+        break;
+      case Kind::kAttribute: CheckAttribute(entry, path); break;
+      case Kind::kDataset: CheckDataset(entry, path); break;
+    }
+  }
+
+  void CheckAttribute(const SchemaEntry& entry, const std::string& path) {
+    if (!file_.Exists(path)) return;
+    const h5::Object* object = nullptr;
+    h5::Group group;
+    h5::Dataset dataset;
+    if (file_.IsGroup(path)) {
+      group = path == "/" ? file_.OpenGroup("/") : file_.OpenGroup(path);
+      object = &group;
+    } else {
+      dataset = file_.OpenDataset(path);
+      object = &dataset;
+    }
+    if (!object->HasAttribute(entry.attribute)) {
+      if (entry.required) Error(path, "missing attribute '" + entry.attribute + "'");
+      return;
+    }
+    const h5::TypeInfo type = object->AttributeType(entry.attribute);
+    if (!TypeMatches(entry.dtype, type)) {
+      Error(path, "attribute '" + entry.attribute + "' is " + type.ToString() + ", expected " +
+                      entry.dtype);
+    }
+  }
+
+  bool Bind(const std::string& symbol, std::uint64_t value, const std::string& path,
+            std::size_t axis) {
+    if (symbol == "*") return true;
+    if (std::all_of(symbol.begin(), symbol.end(), ::isdigit)) {
+      if (std::stoull(symbol) == value) return true;
+      Error(path, "dimension " + std::to_string(axis) + " is " + std::to_string(value) +
+                      ", expected " + symbol);
+      return false;
+    }
+    auto [it, inserted] = symbols_.emplace(symbol, std::make_pair(value, path));
+    if (inserted || it->second.first == value) return true;
+    Error(path, "dimension " + std::to_string(axis) + " is " + std::to_string(value) +
+                    ", but " + symbol + " = " + std::to_string(it->second.first) + " (from " +
+                    it->second.second + ")");
+    return false;
+  }
+
+  void CheckDataset(const SchemaEntry& entry, const std::string& path) {
+    if (!file_.Exists(path)) {
+      if (entry.required) Error(path, "missing dataset");
+      return;
+    }
+    if (!file_.IsDataset(path)) {
+      Error(path, "expected a dataset");
+      return;
+    }
+    const h5::Dataset dataset = file_.OpenDataset(path);
+    const h5::TypeInfo type = dataset.type();
+    if (!TypeMatches(entry.dtype, type)) {
+      Error(path, "type is " + type.ToString() + ", expected " + entry.dtype);
+      return;
+    }
+    const h5::Shape shape = dataset.shape();
+    // A trailing "*" axis of an image is optional: (H, W) or (H, W, 3).
+    std::vector<std::string> expected = entry.shape;
+    if (expected.size() == 3 && expected[2] == "*" && shape.size() == 2) expected.pop_back();
+    if (expected.size() == 3 && expected[2] == "*" && shape.size() == 3 && shape[2] != 3) {
+      Error(path, "shape " + ShapeString(shape) + ": an image has 1 or 3 channels");
+    }
+    if (shape.size() != expected.size()) {
+      Error(path, "shape " + ShapeString(shape) + ", expected " +
+                      SymbolicShapeString(entry.shape));
+    } else {
+      for (std::size_t i = 0; i < shape.size(); ++i) Bind(expected[i], shape[i], path, i);
+    }
+    if (entry.dtype == "compound") {
+      CheckFields(entry, dataset, type, path);
+    } else if (entry.dtype != "string") {
+      if (!dataset.HasAttribute("units")) {
+        Error(path, "missing attribute 'units' (expected '" + entry.units + "')");
+      } else if (dataset.AttributeType("units").type_class != h5::TypeInfo::Class::kString) {
+        Error(path, "attribute 'units' is not a string");
+      } else if (const std::string units = dataset.GetStringsAttribute("units").front();
+                 units != entry.units) {
+        Error(path, "units are '" + units + "', expected '" + entry.units + "'");
+      }
+    }
+  }
+
+  void CheckFields(const SchemaEntry& entry, const h5::Dataset& dataset,
+                   const h5::TypeInfo& type, const std::string& path) {
+    std::vector<std::string> units;
+    if (dataset.HasAttribute("units")) {
+      units = dataset.GetStringsAttribute("units");
+      if (units.size() != type.field_names.size()) {
+        Error(path, "attribute 'units' has " + std::to_string(units.size()) +
+                        " entries for " + std::to_string(type.field_names.size()) + " fields");
+        units.clear();
+      }
+    } else {
+      Error(path, "missing attribute 'units' (one entry per field)");
+    }
+    for (const FieldSpec& field : entry.fields) {
+      const auto it = std::find(type.field_names.begin(), type.field_names.end(), field.name);
+      if (it == type.field_names.end()) {
+        Error(path, "missing field '" + field.name + "'");
+        continue;
+      }
+      const std::size_t i = static_cast<std::size_t>(it - type.field_names.begin());
+      if (!TypeMatches(field.dtype, type.field_types[i])) {
+        Error(path, "field '" + field.name + "' is " + type.field_types[i].ToString() +
+                        ", expected " + field.dtype);
+      }
+      if (!units.empty() && units[i] != field.units) {
+        Error(path, "field '" + field.name + "' has units '" + units[i] + "', expected '" +
+                        field.units + "'");
+      }
+    }
+  }
+
+  void FindUndocumented() {
+    std::vector<std::string> all = file_.GroupPathsRecursive();
+    const std::vector<std::string> datasets = file_.DatasetPathsRecursive();
+    all.insert(all.end(), datasets.begin(), datasets.end());
+    for (const std::string& path : all) {
+      if (!documented_.count(path)) {
+        Warning(path, "not described by the schema (written by another tool?)");
+      }
+    }
+  }
+
+  void CrossChecks() {
+    if (kind_ == FileKind::kSession) {
+      SessionCrossChecks();
+    } else {
+      ModelCrossChecks();
+    }
+  }
+
+  void SessionCrossChecks() {
+    if (!file_.IsDataset("/plan/strokes")) return;
+    try {
+      const h5::Dataset strokes = file_.OpenDataset("/plan/strokes");
+      const h5::TypeInfo type = strokes.type();
+      auto has = [&](const char* f) {
+        return std::find(type.field_names.begin(), type.field_names.end(), f) !=
+               type.field_names.end();
+      };
+      if (has("stroke")) {
+        const auto index = strokes.ReadIntField("stroke");
+        for (std::size_t i = 0; i < index.size(); ++i) {
+          if (index[i] != static_cast<std::int64_t>(i)) {
+            Error("/plan/strokes", "row " + std::to_string(i) + " has stroke number " +
+                                       std::to_string(index[i]) + "; strokes are numbered 0..N-1");
+            break;
+          }
+        }
+      }
+      if (has("sheet")) {
+        const auto sheet = strokes.ReadIntField("sheet");
+        for (std::size_t i = 0; i < sheet.size(); ++i) {
+          if (!file_.IsGroup("/plan/sheets/" + std::to_string(sheet[i]))) {
+            Error("/plan/strokes", "stroke " + std::to_string(i) + " is on sheet " +
+                                       std::to_string(sheet[i]) + ", which /plan/sheets lacks");
+            break;
+          }
+        }
+      }
+      for (const char* field : {"inclination_deg", "pressure_mm", "x_mm", "y_mm",
+                                "direction_deg", "length_mm"}) {
+        if (!has(field)) continue;
+        const auto values = strokes.ReadDoubleField(field);
+        for (std::size_t i = 0; i < values.size(); ++i) {
+          if (!std::isfinite(values[i])) {
+            Error("/plan/strokes", "stroke " + std::to_string(i) + ": " + field +
+                                       " is not a finite number");
+            break;
+          }
+        }
+      }
+      if (file_.IsDataset("/footprints/final/source")) {
+        const auto source = file_.OpenDataset("/footprints/final/source").ReadStrings();
+        for (std::size_t i = 0; i < source.size(); ++i) {
+          const std::string& s = source[i];
+          if (s != "auto" && s != "corrected" && s != "rejected" && s != "missing") {
+            Error("/footprints/final/source",
+                  "stroke " + std::to_string(i) + ": unknown source '" + s + "'");
+            break;
+          }
+        }
+      }
+    } catch (const brushlab::Error& e) {
+      Error("/plan/strokes", e.what());
+    }
+  }
+
+  void ModelCrossChecks() {
+    if (!file_.IsGroup("/model") || !file_.IsDataset("/model/coefficients")) return;
+    try {
+      const h5::Group m = file_.OpenGroup("/model");
+      if (!m.HasAttribute("order_d") || !m.HasAttribute("order_theta")) return;
+      const std::int64_t od = m.GetIntAttribute("order_d");
+      const std::int64_t ot = m.GetIntAttribute("order_theta");
+      if (od < 0 || ot < 0) {
+        Error("/model", "orders must be >= 0");
+        return;
+      }
+      const h5::Shape shape = m.OpenDataset("coefficients").shape();
+      const std::uint64_t p = static_cast<std::uint64_t>((od + 1) * (ot + 1));
+      if (shape.size() == 2 && shape[1] != p) {
+        Error("/model/coefficients",
+              "has " + std::to_string(shape[1]) + " columns, but orders (" + std::to_string(od) +
+                  ", " + std::to_string(ot) + ") need " + std::to_string(p));
+      }
+    } catch (const brushlab::Error& e) {
+      Error("/model", e.what());
+    }
+  }
+
+  void CheckContentHash() {
+    if (!file_.HasAttribute("content_sha256")) return;
+    try {
+      const std::string stored = file_.GetStringAttribute("content_sha256");
+      const std::string actual = ComputeContentHash(file_);
+      if (stored != actual) {
+        Error("/", "content_sha256 does not match the data: the file was changed outside "
+                   "brushlab or is damaged");
+      }
+    } catch (const brushlab::Error& e) {
+      Error("/", std::string("cannot read all data: ") + e.what());
+    }
+  }
+
+  const h5::File& file_;
+  FileKind kind_;
+  ValidationReport& report_;
+  std::map<std::string, std::pair<std::uint64_t, std::string>> symbols_;
+  std::set<std::string> documented_;
+};
+
+void AppendEntryTable(std::ostringstream& out, FileKind kind) {
+  const auto& entries = SchemaEntries(kind);
+  out << "| path | kind | type | shape | units | required | meaning |\n";
+  out << "| --- | --- | --- | --- | --- | --- | --- |\n";
+  for (const SchemaEntry& e : entries) {
+    std::string kind_text, path = "`" + e.path + "`";
+    switch (e.kind) {
+      case Kind::kGroup: kind_text = "group"; break;
+      case Kind::kDataset: kind_text = e.dtype == "compound" ? "table" : "dataset"; break;
+      case Kind::kAttribute:
+        kind_text = "attribute";
+        path = "`" + e.path + "` @`" + e.attribute + "`";
+        break;
+    }
+    const std::string shape = e.kind == Kind::kDataset ? SymbolicShapeString(e.shape) : "";
+    const std::string units = e.kind == Kind::kDataset && e.dtype != "compound" &&
+                                      e.dtype != "string"
+                                  ? "`" + e.units + "`"
+                                  : "";
+    out << "| " << path << " | " << kind_text << " | " << e.dtype << " | " << shape << " | "
+        << units << " | " << (e.required ? "yes" : "no") << " | " << e.description << " |\n";
+  }
+  for (const SchemaEntry& e : entries) {
+    if (e.fields.empty()) continue;
+    out << "\nFields of `" << e.path << "` (in this order; readers find them by name):\n\n";
+    out << "| field | type | units | meaning |\n| --- | --- | --- | --- |\n";
+    for (const FieldSpec& f : e.fields) {
+      out << "| `" << f.name << "` | " << f.dtype << " | "
+          << (f.units.empty() ? "" : "`" + f.units + "`") << " | " << f.description << " |\n";
+    }
+  }
+}
+
+}  // namespace
+
+std::string FileKindToString(FileKind kind) {
+  return kind == FileKind::kSession ? "brushlab.session" : "brushlab.model";
+}
+
+const std::vector<SchemaEntry>& SchemaEntries(FileKind kind) {
+  static const std::vector<SchemaEntry> session = MakeSessionSchema();
+  static const std::vector<SchemaEntry> model = MakeModelSchema();
+  return kind == FileKind::kSession ? session : model;
+}
+
+std::string SchemaDocument() {
+  std::ostringstream out;
+  out << R"(# brushlab file schema
+
+<!-- Generated by `brushlab dataset schema` from datasets/schema.cc; a test
+     fails when this file and the code differ. Do not edit by hand. -->
+
+brushlab keeps its data in HDF5 files that any HDF5 tool reads (h5py,
+h5dump, HDFView) without brushlab code. Two kinds exist: **session files**
+(`schema = brushlab.session`) and **model files** (`schema = brushlab.model`).
+
+## Conventions
+
+- Frames (DESIGN.md): the **sheet frame** is in mm, x to the right, y away
+  from the operator, origin at the sheet's lower-left corner, seen from
+  above. The **footprint frame** (u, v) is in mm, origin at the vertical
+  projection of the tool point at the dwell position, +v the direction of
+  travel, +u to the right of travel; vertices are numbered 1..8 clockwise
+  from the tip (vertex 1, most negative v). In arrays, vertex k is at index
+  k-1.
+- Numbers start at 0: stroke n is row n of `/plan/strokes`, sheet k is
+  `/plan/sheets/<k>`.
+- Every numeric dataset has a string attribute `units` (`mm`, `deg`, `s`,
+  `byte`, `1` for counts, indices, flags and dimensionless figures). A table
+  (HDF5 compound dataset) has instead a string-array `units` with one entry
+  per field, in field order (empty for text fields).
+- Strings are variable-length UTF-8: h5py reads attributes as `str` and
+  string datasets with `.asstr()`. The HDF5 image attributes (`CLASS`,
+  `IMAGE_VERSION`, `IMAGE_SUBCLASS`, `INTERLACE_MODE`) are fixed-length
+  ASCII, as the HDF5 image specification and `H5IMmake_image_24bit` write
+  them.
+- Arrays are row-major (C order), as numpy shows them; shapes below are in
+  that order. Floats are little-endian IEEE float64, integers little-endian.
+  Readers accept any integer width where an integer is listed and float32
+  where float64 is (files written by other tools).
+- Shape symbols: `N` = number of strokes (rows of `/plan/strokes`),
+  `n_theta`, `n_d` = grid sizes, `S` = training sessions,
+  `P` = (order_d+1)*(order_theta+1), `H`, `W` = image size, `*` = any.
+  The same symbol means the same size everywhere in a file.
+- "required" means required whenever the parent group exists; `<k>` stands
+  for numbered children 0, 1, 2, ...
+- NaN marks a missing value (a stroke with no footprint); it is never a
+  guess.
+
+## Versions and compatibility
+
+`schema_version` grows when a reader of the previous version would misread
+a file. Adding an optional group, dataset, attribute or table field does not
+change it: readers find fields by name and ignore what they do not know
+(`dataset validate` lists unknown objects as warnings). A file with a newer
+`schema_version` than the reader's is refused with "written by a newer
+brushlab: schema_version N > M".
+
+## Safety
+
+Every write makes the new version beside the file (`.NAME.tmp-*`), syncs it
+to disk and renames it over the old one: a crash or `kill -9` at any moment
+leaves the previous complete version or the new one. A writer holds an
+exclusive lock on `.NAME.lock` beside the file (released by the kernel when
+the writer exits or dies); a second writer is refused with the first one's
+process id. `content_sha256` lets `dataset validate` detect a file changed
+outside brushlab or damaged.
+
+## Session files (`brushlab.session`, version )"
+      << kSessionSchemaVersion << ")\n\n";
+  AppendEntryTable(out, FileKind::kSession);
+  out << "\n## Model files (`brushlab.model`, version " << kModelSchemaVersion << ")\n\n";
+  AppendEntryTable(out, FileKind::kModel);
+  return out.str();
+}
+
+std::string ValidationIssue::ToString() const {
+  return std::string(severity == Severity::kError ? "error" : "warning") + ": " + path + ": " +
+         message;
+}
+
+int ValidationReport::NumErrors() const {
+  return static_cast<int>(std::count_if(issues.begin(), issues.end(), [](const auto& i) {
+    return i.severity == ValidationIssue::Severity::kError;
+  }));
+}
+
+int ValidationReport::NumWarnings() const {
+  return static_cast<int>(issues.size()) - NumErrors();
+}
+
+std::string ValidationReport::BriefReport() const {
+  std::ostringstream out;
+  out << file << ": ";
+  if (!readable) {
+    out << "not readable";
+  } else {
+    out << FileKindToString(kind) << " v" << schema_version << ", ";
+    out << (NumErrors() == 0 ? "valid" : "INVALID") << " (" << NumErrors() << " errors, "
+        << NumWarnings() << " warnings)";
+  }
+  return out.str();
+}
+
+ValidationReport ValidateFile(const std::string& path) {
+  ValidationReport report;
+  report.file = path;
+  try {
+    CheckReadableHdf5(path);
+    const h5::File file = h5::File::Open(path, h5::File::Access::kReadOnly);
+    report.kind = ReadFileKind(file, path);
+    report.schema_version = CheckHeader(file, report.kind, path);
+    report.readable = true;
+    Validator(file, report.kind, report).Run();
+  } catch (const Error& e) {
+    report.issues.push_back({ValidationIssue::Severity::kError, "/", e.what()});
+  }
+  return report;
+}
+
+}  // namespace brushlab

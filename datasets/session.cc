@@ -1,0 +1,369 @@
+#include "datasets/session.h"
+
+#include <algorithm>
+#include <cmath>
+#include <filesystem>
+
+#include "datasets/brushlab_file.h"
+#include "datasets/error.h"
+#include "datasets/provenance.h"
+
+namespace brushlab {
+namespace {
+
+constexpr const char* kMetadataFields[][2] = {
+    {"operator", "operator_name"}, {"brush", "brush"}, {"paper", "paper"},
+    {"ink", "ink"},                {"notes", "notes"},
+};
+
+std::string* MetadataField(SessionMetadata& m, const std::string& member) {
+  if (member == "operator_name") return &m.operator_name;
+  if (member == "brush") return &m.brush;
+  if (member == "paper") return &m.paper;
+  if (member == "ink") return &m.ink;
+  return &m.notes;
+}
+
+// Reads a numeric dataset and checks its shape against `expected` (0 = any).
+template <typename T>
+std::vector<T> ReadChecked(const h5::Group& root, const std::string& path,
+                           const std::vector<std::uint64_t>& expected) {
+  const h5::Dataset dataset = root.OpenDataset(path);
+  const h5::Shape shape = dataset.shape();
+  bool ok = shape.size() == expected.size();
+  for (std::size_t i = 0; ok && i < shape.size(); ++i) {
+    ok = expected[i] == 0 || expected[i] == shape[i];
+  }
+  if (!ok) {
+    std::string want, got;
+    for (auto d : expected) want += (want.empty() ? "" : ", ") + (d ? std::to_string(d) : "*");
+    for (auto d : shape) got += (got.empty() ? "" : ", ") + std::to_string(d);
+    throw Error(dataset.Where() + ": shape (" + got + "), expected (" + want + ")");
+  }
+  return dataset.Read<T>();
+}
+
+std::string SheetPath(int sheet) { return "/plan/sheets/" + std::to_string(sheet); }
+
+}  // namespace
+
+std::string FootprintSourceToString(FootprintSource source) {
+  switch (source) {
+    case FootprintSource::kAuto: return "auto";
+    case FootprintSource::kCorrected: return "corrected";
+    case FootprintSource::kRejected: return "rejected";
+    case FootprintSource::kMissing: return "missing";
+  }
+  return "?";
+}
+
+FootprintSource StringToFootprintSource(const std::string& text) {
+  for (auto s : {FootprintSource::kAuto, FootprintSource::kCorrected, FootprintSource::kRejected,
+                 FootprintSource::kMissing}) {
+    if (FootprintSourceToString(s) == text) return s;
+  }
+  throw Error("unknown footprint source '" + text +
+              "' (expected auto, corrected, rejected or missing)");
+}
+
+SessionMetadata ReadSessionMetadata(const h5::File& file) {
+  SessionMetadata m;
+  auto get = [&](const char* name) {
+    return file.HasAttribute(name) ? file.GetStringAttribute(name) : std::string();
+  };
+  m.session_id = get("session_id");
+  m.created_utc = get("created_utc");
+  m.software_version = get("software_version");
+  for (const auto& [attribute, member] : kMetadataFields) {
+    *MetadataField(m, member) = get(attribute);
+  }
+  return m;
+}
+
+void WriteSessionMetadata(const h5::File& file, const SessionMetadata& metadata) {
+  THROW_CHECK(!metadata.session_id.empty());
+  file.SetAttribute("session_id", metadata.session_id);
+  if (!metadata.created_utc.empty()) file.SetAttribute("created_utc", metadata.created_utc);
+  SessionMetadata copy = metadata;
+  for (const auto& [attribute, member] : kMetadataFields) {
+    file.SetAttribute(attribute, *MetadataField(copy, member));
+  }
+}
+
+Plan ReadPlan(const h5::Group& root) {
+  Plan plan;
+  plan.grid.inclinations_deg = ReadChecked<double>(root, "/plan/grid/inclinations_deg", {0});
+  plan.grid.pressures_mm = ReadChecked<double>(root, "/plan/grid/pressures_mm", {0});
+
+  const h5::Dataset strokes = root.OpenDataset("/plan/strokes");
+  if (strokes.shape().size() != 1) throw Error(strokes.Where() + ": expected a 1-D table");
+  const auto index = strokes.ReadIntField("stroke");
+  const auto inclination = strokes.ReadDoubleField("inclination_deg");
+  const auto pressure = strokes.ReadDoubleField("pressure_mm");
+  const auto sheet = strokes.ReadIntField("sheet");
+  const auto x = strokes.ReadDoubleField("x_mm");
+  const auto y = strokes.ReadDoubleField("y_mm");
+  const auto direction = strokes.ReadDoubleField("direction_deg");
+  const auto length = strokes.ReadDoubleField("length_mm");
+  for (std::size_t i = 0; i < index.size(); ++i) {
+    plan.strokes.push_back({static_cast<std::int32_t>(index[i]), inclination[i], pressure[i],
+                            static_cast<std::int32_t>(sheet[i]), x[i], y[i], direction[i],
+                            length[i]});
+  }
+
+  const h5::Group sheets = root.OpenGroup("/plan/sheets");
+  const std::size_t num_sheets = sheets.Children().size();
+  for (std::size_t k = 0; k < num_sheets; ++k) {
+    const std::string path = SheetPath(static_cast<int>(k));
+    if (!root.IsGroup(path)) {
+      throw Error(sheets.Where() + ": sheets must be numbered 0.." +
+                  std::to_string(num_sheets - 1) + "; " + path + " is missing");
+    }
+    const h5::Group group = root.OpenGroup(path);
+    SheetPlan sheet_plan;
+    sheet_plan.width_mm = group.GetDoubleAttribute("width_mm");
+    sheet_plan.height_mm = group.GetDoubleAttribute("height_mm");
+    const h5::Dataset markers = group.OpenDataset("markers");
+    sheet_plan.dictionary = markers.GetStringAttribute("dictionary");
+    const auto id = markers.ReadIntField("id");
+    const auto mx = markers.ReadDoubleField("x_mm");
+    const auto my = markers.ReadDoubleField("y_mm");
+    const auto size = markers.ReadDoubleField("size_mm");
+    for (std::size_t i = 0; i < id.size(); ++i) {
+      sheet_plan.markers.push_back({static_cast<std::int32_t>(id[i]), mx[i], my[i], size[i]});
+    }
+    plan.sheets.push_back(std::move(sheet_plan));
+  }
+
+  if (root.IsGroup("/plan/layout")) {
+    const h5::Group layout = root.OpenGroup("/plan/layout");
+    for (const std::string& name : layout.AttributeNames()) {
+      plan.layout.emplace_back(name, layout.GetDoubleAttribute(name));
+    }
+  }
+  return plan;
+}
+
+void WritePlan(const h5::Group& root, const Plan& plan) {
+  if (root.Exists("/plan")) root.Remove("/plan");
+  const h5::Group group = root.CreateGroup("/plan");
+  group.Write<double>("grid/inclinations_deg", {plan.grid.inclinations_deg.size()},
+                      plan.grid.inclinations_deg, "deg");
+  group.Write<double>("grid/pressures_mm", {plan.grid.pressures_mm.size()},
+                      plan.grid.pressures_mm, "mm");
+
+  std::vector<std::int32_t> index, sheet;
+  std::vector<double> inclination, pressure, x, y, direction, length;
+  for (const PlannedStroke& s : plan.strokes) {
+    index.push_back(s.stroke);
+    inclination.push_back(s.inclination_deg);
+    pressure.push_back(s.pressure_mm);
+    sheet.push_back(s.sheet);
+    x.push_back(s.x_mm);
+    y.push_back(s.y_mm);
+    direction.push_back(s.direction_deg);
+    length.push_back(s.length_mm);
+  }
+  h5::Table strokes;
+  strokes.Add("stroke", index, "1")
+      .Add("inclination_deg", inclination, "deg")
+      .Add("pressure_mm", pressure, "mm")
+      .Add("sheet", sheet, "1")
+      .Add("x_mm", x, "mm")
+      .Add("y_mm", y, "mm")
+      .Add("direction_deg", direction, "deg")
+      .Add("length_mm", length, "mm");
+  group.WriteTable("strokes", strokes);
+
+  const h5::Group sheets = group.CreateGroup("sheets");
+  for (std::size_t k = 0; k < plan.sheets.size(); ++k) {
+    const SheetPlan& sheet_plan = plan.sheets[k];
+    const h5::Group sheet_group = sheets.CreateGroup(std::to_string(k));
+    sheet_group.SetAttribute("width_mm", sheet_plan.width_mm);
+    sheet_group.SetAttribute("height_mm", sheet_plan.height_mm);
+    std::vector<std::int32_t> id;
+    std::vector<double> mx, my, size;
+    for (const Marker& m : sheet_plan.markers) {
+      id.push_back(m.id);
+      mx.push_back(m.x_mm);
+      my.push_back(m.y_mm);
+      size.push_back(m.size_mm);
+    }
+    h5::Table markers;
+    markers.Add("id", id, "1").Add("x_mm", mx, "mm").Add("y_mm", my, "mm").Add("size_mm", size, "mm");
+    sheet_group.WriteTable("markers", markers).SetAttribute("dictionary", sheet_plan.dictionary);
+  }
+
+  const h5::Group layout = group.CreateGroup("layout");
+  for (const auto& [name, value] : plan.layout) layout.SetAttribute(name, value);
+}
+
+std::vector<RawPhoto> ReadRawPhotoIndex(const h5::Group& root) {
+  std::vector<RawPhoto> photos;
+  if (!root.IsGroup("/photos")) return photos;
+  const std::size_t n = root.OpenGroup("/photos").Children().size();
+  for (std::size_t i = 0; i < n; ++i) {
+    const std::string path = "/photos/" + std::to_string(i);
+    const h5::Dataset dataset = root.OpenDataset(path);
+    RawPhoto photo;
+    photo.sheet = static_cast<std::int32_t>(dataset.GetIntAttribute("sheet"));
+    photo.file_name = dataset.GetStringAttribute("file_name");
+    photo.mime_type = dataset.GetStringAttribute("mime_type");
+    photo.sha256 = dataset.GetStringAttribute("sha256");
+    photo.imported_utc = dataset.GetStringAttribute("imported_utc");
+    photos.push_back(std::move(photo));
+  }
+  return photos;
+}
+
+RawPhoto ReadRawPhoto(const h5::Group& root, int index) {
+  std::vector<RawPhoto> photos = ReadRawPhotoIndex(root);
+  if (index < 0 || static_cast<std::size_t>(index) >= photos.size()) {
+    throw Error(root.file_name() + ":/photos: no photo " + std::to_string(index) + " (there are " +
+                std::to_string(photos.size()) + ")");
+  }
+  RawPhoto photo = std::move(photos[static_cast<std::size_t>(index)]);
+  const h5::Dataset dataset = root.OpenDataset("/photos/" + std::to_string(index));
+  photo.bytes = dataset.Read<std::uint8_t>();
+  if (Sha256Hex(photo.bytes.data(), photo.bytes.size()) != photo.sha256) {
+    throw Error(dataset.Where() + ": bytes do not match their sha256: the photo is damaged");
+  }
+  return photo;
+}
+
+int AddRawPhoto(const h5::Group& root, const RawPhoto& photo) {
+  const h5::Group photos = root.OpenOrCreateGroup("/photos");
+  const int index = static_cast<int>(photos.Children().size());
+  h5::StorageOptions storage;
+  storage.chunk = {1 << 20};  // already compressed formats: chunked, not deflated
+  const h5::Dataset dataset = photos.Write<std::uint8_t>(
+      std::to_string(index), {photo.bytes.size()}, photo.bytes, "byte", storage);
+  dataset.SetAttribute("sheet", static_cast<std::int64_t>(photo.sheet));
+  dataset.SetAttribute("file_name", photo.file_name);
+  dataset.SetAttribute("mime_type", photo.mime_type);
+  dataset.SetAttribute("sha256", photo.sha256.empty()
+                                     ? Sha256Hex(photo.bytes.data(), photo.bytes.size())
+                                     : photo.sha256);
+  dataset.SetAttribute("imported_utc",
+                       photo.imported_utc.empty() ? UtcNowIso8601() : photo.imported_utc);
+  return index;
+}
+
+std::optional<TopView> ReadTopView(const h5::Group& root, int sheet) {
+  const std::string path = "/calibration/sheets/" + std::to_string(sheet) + "/top_view";
+  if (!root.IsDataset(path)) return std::nullopt;
+  const h5::Dataset dataset = root.OpenDataset(path);
+  const h5::Shape shape = dataset.shape();
+  if (shape.size() != 2 && !(shape.size() == 3 && shape[2] == 3)) {
+    throw Error(dataset.Where() + ": expected an image of shape (H, W) or (H, W, 3)");
+  }
+  TopView view;
+  view.sheet = sheet;
+  view.px_per_mm = dataset.GetDoubleAttribute("px_per_mm");
+  view.image.height = shape[0];
+  view.image.width = shape[1];
+  view.image.channels = shape.size() == 3 ? 3 : 1;
+  view.image.pixels = dataset.Read<std::uint8_t>();
+  return view;
+}
+
+void WriteTopView(const h5::Group& root, const TopView& view) {
+  const Image8& image = view.image;
+  THROW_CHECK(image.channels == 1 || image.channels == 3);
+  THROW_CHECK(image.pixels.size() == image.height * image.width * image.channels);
+  const h5::Group group =
+      root.OpenOrCreateGroup("/calibration/sheets/" + std::to_string(view.sheet));
+  h5::Shape shape = {image.height, image.width};
+  if (image.channels == 3) shape.push_back(3);
+  group.WriteImage("top_view", shape, image.pixels).SetAttribute("px_per_mm", view.px_per_mm);
+}
+
+std::optional<AutoFootprints> ReadAutoFootprints(const h5::Group& root) {
+  if (!root.IsGroup("/footprints/auto")) return std::nullopt;
+  AutoFootprints f;
+  f.quality = ReadChecked<double>(root, "/footprints/auto/quality", {0});
+  const std::uint64_t n = f.quality.size();
+  f.vertices_mm = ReadChecked<double>(root, "/footprints/auto/vertices", {n, 8, 2});
+  f.flags = ReadChecked<std::uint32_t>(root, "/footprints/auto/flags", {n});
+  const h5::Dataset flags = root.OpenDataset("/footprints/auto/flags");
+  if (flags.HasAttribute("flag_names")) f.flag_names = flags.GetStringsAttribute("flag_names");
+  return f;
+}
+
+void WriteAutoFootprints(const h5::Group& root, const AutoFootprints& f) {
+  const std::uint64_t n = f.quality.size();
+  THROW_CHECK(f.vertices_mm.size() == n * 16 && f.flags.size() == n);
+  const h5::Group group = root.OpenOrCreateGroup("/footprints/auto");
+  group.Write<double>("vertices", {n, 8, 2}, f.vertices_mm, "mm");
+  group.Write<double>("quality", {n}, f.quality, "1");
+  group.Write<std::uint32_t>("flags", {n}, f.flags, "1").SetAttribute("flag_names", f.flag_names);
+}
+
+std::optional<FinalFootprints> ReadFinalFootprints(const h5::Group& root) {
+  if (!root.IsGroup("/footprints/final")) return std::nullopt;
+  FinalFootprints f;
+  const h5::Dataset source = root.OpenDataset("/footprints/final/source");
+  for (const std::string& s : source.ReadStrings()) {
+    try {
+      f.source.push_back(StringToFootprintSource(s));
+    } catch (const Error& e) {
+      throw Error(source.Where() + ": " + e.what());
+    }
+  }
+  f.vertices_mm =
+      ReadChecked<double>(root, "/footprints/final/vertices", {f.source.size(), 8, 2});
+  return f;
+}
+
+void WriteFinalFootprints(const h5::Group& root, const FinalFootprints& f) {
+  const std::uint64_t n = f.source.size();
+  THROW_CHECK(f.vertices_mm.size() == n * 16);
+  const h5::Group group = root.OpenOrCreateGroup("/footprints/final");
+  group.Write<double>("vertices", {n, 8, 2}, f.vertices_mm, "mm");
+  std::vector<std::string> source;
+  for (auto s : f.source) source.push_back(FootprintSourceToString(s));
+  group.WriteStrings("source", source);
+}
+
+SessionMetadata CreateSessionFile(const std::string& path, SessionMetadata metadata,
+                                  const Plan& plan) {
+  if (metadata.session_id.empty()) metadata.session_id = NewUuid();
+  if (metadata.created_utc.empty()) metadata.created_utc = UtcNowIso8601();
+  const WriteLock lock = WriteLock::Acquire(path);
+  TransactionOptions options;
+  options.create = true;
+  options.finalize = [](h5::File& file) { StampHeader(file, FileKind::kSession); };
+  WriteTransaction(
+      path, lock,
+      [&](h5::File& file) {
+        WriteSessionMetadata(file, metadata);
+        WritePlan(file, plan);
+      },
+      options);
+  return metadata;
+}
+
+h5::File OpenSessionFile(const std::string& path) {
+  return OpenBrushlabFile(path, FileKind::kSession);
+}
+
+namespace {
+// Checks the file before taking its lock, so that a wrong path leaves nothing.
+WriteLock LockExistingSession(const std::string& path) {
+  OpenSessionFile(path);
+  return WriteLock::Acquire(path);
+}
+}  // namespace
+
+SessionWriter::SessionWriter(const std::string& path)
+    : path_(path), lock_(LockExistingSession(path)) {
+  RemoveStaleTemporaries(path, lock_);
+}
+
+void SessionWriter::Commit(const std::function<void(h5::File&)>& edit) {
+  TransactionOptions options;
+  options.finalize = [](h5::File& file) { StampHeader(file, FileKind::kSession); };
+  WriteTransaction(path_, lock_, edit, options);
+}
+
+}  // namespace brushlab

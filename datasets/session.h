@@ -1,0 +1,183 @@
+#pragma once
+
+// Session files (schema brushlab.session): one acquisition session, whole.
+// docs/schema.md lists every group, dataset, shape, type and unit; this
+// header is the C++ view of them. Frames and units follow DESIGN.md: sheet
+// frame in mm (x right, y away from the operator), footprint frame (u, v) in
+// mm, angles in degrees. Stroke and sheet numbers start at 0.
+
+#include <cstdint>
+#include <optional>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "datasets/file_transaction.h"
+#include "datasets/h5.h"
+
+namespace brushlab {
+
+// Free-text fields and ids kept as root attributes.
+struct SessionMetadata {
+  // RFC 4122 UUID, made when the session is created; never changes.
+  std::string session_id;
+  // ISO 8601 UTC; set when the file is first written.
+  std::string created_utc;
+  std::string software_version;
+  std::string operator_name;
+  std::string brush;
+  std::string paper;
+  std::string ink;
+  std::string notes;
+};
+
+// The (inclination, pressure) grid the session measures.
+struct Grid {
+  std::vector<double> inclinations_deg;
+  std::vector<double> pressures_mm;
+
+  std::size_t size() const { return inclinations_deg.size() * pressures_mm.size(); }
+};
+
+// One test stroke, as planned. The dwell position (x_mm, y_mm) is where the
+// tool point stops, in the sheet frame; the stroke starts length_mm before it
+// along direction_deg (0 = +x, counter-clockwise).
+struct PlannedStroke {
+  std::int32_t stroke = 0;
+  double inclination_deg = 0.0;
+  double pressure_mm = 0.0;
+  std::int32_t sheet = 0;
+  double x_mm = 0.0;
+  double y_mm = 0.0;
+  double direction_deg = 90.0;
+  double length_mm = 50.0;
+};
+
+// A square fiducial marker: centre and side in the sheet frame.
+struct Marker {
+  std::int32_t id = 0;
+  double x_mm = 0.0;
+  double y_mm = 0.0;
+  double size_mm = 0.0;
+};
+
+struct SheetPlan {
+  double width_mm = 0.0;
+  double height_mm = 0.0;
+  // OpenCV name of the marker dictionary, e.g. "DICT_4X4_50".
+  std::string dictionary = "DICT_4X4_50";
+  std::vector<Marker> markers;
+};
+
+struct Plan {
+  Grid grid;
+  std::vector<PlannedStroke> strokes;
+  std::vector<SheetPlan> sheets;
+  // The layout the plan was made with: numbers named with their unit
+  // ("stroke_length_mm", "dwell_s", "reink_every_strokes"), kept as
+  // attributes of /plan/layout so that a plan can be remade and explained.
+  std::vector<std::pair<std::string, double>> layout;
+};
+
+// A raw photo, kept as the original file's bytes.
+struct RawPhoto {
+  std::int32_t sheet = 0;
+  std::string file_name;
+  // "image/png", "image/jpeg", "image/tiff".
+  std::string mime_type;
+  // SHA-256 of `bytes`, lower-case hex.
+  std::string sha256;
+  std::string imported_utc;
+  std::vector<std::uint8_t> bytes;
+};
+
+// An 8-bit image, row-major: (height, width) or (height, width, 3) RGB.
+struct Image8 {
+  std::uint64_t height = 0;
+  std::uint64_t width = 0;
+  std::uint64_t channels = 1;
+  std::vector<std::uint8_t> pixels;
+};
+
+// The rectified top view of one sheet.
+struct TopView {
+  std::int32_t sheet = 0;
+  double px_per_mm = 10.0;
+  Image8 image;
+};
+
+// N footprints, 8 vertices each, in the footprint frame (u, v) in mm, row
+// major as (N, 8, 2): vertices[(n * 8 + k) * 2 + 0] is u of vertex k+1 of
+// stroke n. NaN where a stroke has no footprint.
+struct AutoFootprints {
+  std::vector<double> vertices_mm;
+  // Per stroke, higher is better; NaN where missing.
+  std::vector<double> quality;
+  // Per stroke, a bit set of FootprintFlag; 0 = no flag.
+  std::vector<std::uint32_t> flags;
+  // Name of each flag bit, in bit order (stored with the flags).
+  std::vector<std::string> flag_names;
+
+  std::size_t size() const { return quality.size(); }
+};
+
+enum class FootprintSource { kAuto, kCorrected, kRejected, kMissing };
+std::string FootprintSourceToString(FootprintSource source);
+FootprintSource StringToFootprintSource(const std::string& text);
+
+struct FinalFootprints {
+  std::vector<double> vertices_mm;  // (N, 8, 2) as in AutoFootprints
+  std::vector<FootprintSource> source;
+
+  std::size_t size() const { return source.size(); }
+};
+
+// Reading and writing the parts of a session on an open file. Readers check
+// presence, shapes and types and throw brushlab::Error naming the HDF5 path;
+// writers replace what was there.
+SessionMetadata ReadSessionMetadata(const h5::File& file);
+void WriteSessionMetadata(const h5::File& file, const SessionMetadata& metadata);
+
+Plan ReadPlan(const h5::Group& root);
+void WritePlan(const h5::Group& root, const Plan& plan);
+
+std::vector<RawPhoto> ReadRawPhotoIndex(const h5::Group& root);  // without bytes
+RawPhoto ReadRawPhoto(const h5::Group& root, int index);
+// Appends a photo; returns its index under /photos.
+int AddRawPhoto(const h5::Group& root, const RawPhoto& photo);
+
+std::optional<TopView> ReadTopView(const h5::Group& root, int sheet);
+void WriteTopView(const h5::Group& root, const TopView& view);
+
+std::optional<AutoFootprints> ReadAutoFootprints(const h5::Group& root);
+void WriteAutoFootprints(const h5::Group& root, const AutoFootprints& footprints);
+
+std::optional<FinalFootprints> ReadFinalFootprints(const h5::Group& root);
+void WriteFinalFootprints(const h5::Group& root, const FinalFootprints& footprints);
+
+// Makes a new session file at `path` (never replacing one): metadata (a new
+// session id when empty) and plan. Takes and releases the write lock.
+SessionMetadata CreateSessionFile(const std::string& path, SessionMetadata metadata,
+                                  const Plan& plan);
+
+// Opens a session file read-only, after checking that it is one and that its
+// schema version is one this build reads.
+h5::File OpenSessionFile(const std::string& path);
+
+// The one way to change a session: holds the write lock for its lifetime
+// (an acquisition run, a review server) and applies each Commit as one
+// crash-safe transaction (see file_transaction.h), stamping the header and
+// the content hash.
+class SessionWriter {
+ public:
+  explicit SessionWriter(const std::string& path);
+
+  void Commit(const std::function<void(h5::File&)>& edit);
+  const std::string& path() const { return path_; }
+
+ private:
+  std::string path_;
+  WriteLock lock_;
+};
+
+}  // namespace brushlab

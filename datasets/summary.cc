@@ -1,0 +1,150 @@
+#include "datasets/summary.h"
+
+#include <cmath>
+#include <iomanip>
+#include <set>
+#include <sstream>
+
+#include "datasets/brushlab_file.h"
+#include "datasets/error.h"
+
+namespace brushlab {
+namespace {
+
+std::string Range(const std::vector<double>& values, const char* unit) {
+  std::ostringstream out;
+  out << std::setprecision(6);
+  if (values.empty()) return "none";
+  out << values.size() << " (" << values.front();
+  if (values.size() > 1) out << ".." << values.back();
+  out << " " << unit << ")";
+  return out.str();
+}
+
+std::string OrDash(const std::string& text) { return text.empty() ? "-" : text; }
+
+}  // namespace
+
+SessionSummary SummarizeSession(const std::string& path) {
+  const h5::File file = OpenSessionFile(path);
+  SessionSummary s;
+  s.file = path;
+  s.schema_version = file.GetIntAttribute("schema_version");
+  if (file.HasAttribute("content_sha256")) s.content_sha256 = file.GetStringAttribute("content_sha256");
+  if (file.HasAttribute("modified_utc")) s.modified_utc = file.GetStringAttribute("modified_utc");
+  s.metadata = ReadSessionMetadata(file);
+  const Plan plan = ReadPlan(file);
+  s.grid = plan.grid;
+  s.strokes = plan.strokes.size();
+  s.sheets = plan.sheets;
+
+  const std::vector<RawPhoto> photos = ReadRawPhotoIndex(file);
+  s.photos = photos.size();
+  std::set<int> photographed;
+  for (const RawPhoto& p : photos) photographed.insert(p.sheet);
+  s.sheets_photographed = photographed.size();
+  for (std::size_t k = 0; k < plan.sheets.size(); ++k) {
+    if (file.IsDataset("/calibration/sheets/" + std::to_string(k) + "/top_view")) {
+      ++s.sheets_rectified;
+    }
+  }
+  if (const auto automatic = ReadAutoFootprints(file)) {
+    s.auto_extracted = true;
+    for (std::size_t n = 0; n < automatic->size(); ++n) {
+      if (std::isfinite(automatic->vertices_mm[n * 16])) ++s.auto_found;
+      if (automatic->flags[n] != 0) ++s.auto_flagged;
+    }
+  }
+  if (const auto final_footprints = ReadFinalFootprints(file)) {
+    s.final_built = true;
+    for (FootprintSource source : final_footprints->source) {
+      switch (source) {
+        case FootprintSource::kAuto: ++s.final_auto; break;
+        case FootprintSource::kCorrected: ++s.final_corrected; break;
+        case FootprintSource::kRejected: ++s.final_rejected; break;
+        case FootprintSource::kMissing: ++s.final_missing; break;
+      }
+    }
+  }
+  return s;
+}
+
+std::string FormatSessionSummary(const SessionSummary& s) {
+  std::ostringstream out;
+  const std::size_t num_sheets = s.sheets.size();
+  out << s.file << ": brushlab session (schema v" << s.schema_version << ")\n";
+  out << "  session id   " << s.metadata.session_id << "\n";
+  out << "  created      " << OrDash(s.metadata.created_utc) << "  modified "
+      << OrDash(s.modified_utc) << "  by " << OrDash(s.metadata.software_version) << "\n";
+  out << "  operator     " << OrDash(s.metadata.operator_name) << "\n";
+  out << "  brush        " << OrDash(s.metadata.brush) << "\n";
+  out << "  paper, ink   " << OrDash(s.metadata.paper) << ", " << OrDash(s.metadata.ink) << "\n";
+  if (!s.metadata.notes.empty()) out << "  notes        " << s.metadata.notes << "\n";
+  out << "  grid         " << Range(s.grid.inclinations_deg, "deg") << " inclinations x "
+      << Range(s.grid.pressures_mm, "mm") << " pressures = " << s.grid.size() << "\n";
+  out << "  strokes      " << s.strokes << " planned on " << num_sheets << " sheet"
+      << (num_sheets == 1 ? "" : "s");
+  if (num_sheets > 0) {
+    out << " (" << s.sheets.front().width_mm << " x " << s.sheets.front().height_mm << " mm, "
+        << s.sheets.front().markers.size() << " markers each, " << s.sheets.front().dictionary
+        << ")";
+  }
+  out << "\n  stages\n";
+  out << "    plan              done\n";
+  out << "    photos            " << s.photos << " photo" << (s.photos == 1 ? "" : "s") << ", "
+      << s.sheets_photographed << " of " << num_sheets << " sheets\n";
+  out << "    top views         " << s.sheets_rectified << " of " << num_sheets << " sheets\n";
+  if (s.auto_extracted) {
+    out << "    auto footprints   " << s.auto_found << " of " << s.strokes << " found, "
+        << s.auto_flagged << " flagged\n";
+  } else {
+    out << "    auto footprints   not extracted\n";
+  }
+  if (s.final_built) {
+    out << "    final footprints  " << s.final_auto << " auto, " << s.final_corrected
+        << " corrected, " << s.final_rejected << " rejected, " << s.final_missing
+        << " missing\n";
+  } else {
+    out << "    final footprints  not built\n";
+  }
+  out << "  content      sha256 " << OrDash(s.content_sha256) << "\n";
+  return out.str();
+}
+
+std::string FormatModelSummary(const std::string& path, const ModelFileData& m) {
+  std::ostringstream out;
+  out << path << ": brushlab model\n";
+  out << "  model id     " << m.model_id << "\n";
+  out << "  created      " << OrDash(m.created_utc) << "  by " << OrDash(m.software_version)
+      << "\n";
+  out << "  brush        " << OrDash(m.brush) << "\n";
+  out << "  orders       d^" << m.order_d << " x theta^" << m.order_theta << " ("
+      << m.num_terms() << " terms per coordinate)\n";
+  out << "  range        pressure " << m.pressure_min_mm << ".." << m.pressure_max_mm
+      << " mm, inclination " << m.inclination_min_deg << ".." << m.inclination_max_deg
+      << " deg\n";
+  out << "  training     " << m.footprints << " footprints from " << m.training.size()
+      << " session" << (m.training.size() == 1 ? "" : "s") << "\n";
+  for (const TrainingSession& t : m.training) {
+    out << "    " << t.session_id << "  " << t.footprints << " footprints  " << t.file_name
+        << "\n";
+  }
+  double worst = 0.0;
+  for (double r : m.rms_mm) worst = std::max(worst, std::isfinite(r) ? r : 0.0);
+  out << "  fit          rank " << m.rank << ", condition " << m.condition_number
+      << ", worst coordinate RMS " << worst << " mm\n";
+  return out.str();
+}
+
+std::string DescribeFile(const std::string& path) {
+  CheckReadableHdf5(path);
+  FileKind kind;
+  {
+    const h5::File file = h5::File::Open(path, h5::File::Access::kReadOnly);
+    kind = ReadFileKind(file, path);
+  }
+  if (kind == FileKind::kModel) return FormatModelSummary(path, ReadModelFile(path));
+  return FormatSessionSummary(SummarizeSession(path));
+}
+
+}  // namespace brushlab

@@ -1,0 +1,50 @@
+#pragma once
+
+// What a person wants to see first about a file (`brushlab dataset info`):
+// for a session its grid, sheets, which stages are done and the counts; for a
+// model its orders, training set and fit figures.
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "datasets/model_file.h"
+#include "datasets/schema.h"
+#include "datasets/session.h"
+
+namespace brushlab {
+
+struct SessionSummary {
+  std::string file;
+  std::int64_t schema_version = 0;
+  std::string content_sha256;
+  std::string modified_utc;
+  SessionMetadata metadata;
+  Grid grid;
+  std::size_t strokes = 0;
+  std::vector<SheetPlan> sheets;  // without markers' detail needed
+  std::size_t photos = 0;
+  // Sheets with at least one photo / with a top view.
+  std::size_t sheets_photographed = 0;
+  std::size_t sheets_rectified = 0;
+  // Automatic footprints: whether extracted, found (finite), flagged.
+  bool auto_extracted = false;
+  std::size_t auto_found = 0;
+  std::size_t auto_flagged = 0;
+  // Final footprints by source.
+  bool final_built = false;
+  std::size_t final_auto = 0;
+  std::size_t final_corrected = 0;
+  std::size_t final_rejected = 0;
+  std::size_t final_missing = 0;
+};
+
+SessionSummary SummarizeSession(const std::string& path);
+std::string FormatSessionSummary(const SessionSummary& summary);
+
+std::string FormatModelSummary(const std::string& path, const ModelFileData& model);
+
+// Summarises any brushlab file, whatever its kind.
+std::string DescribeFile(const std::string& path);
+
+}  // namespace brushlab
