@@ -6,6 +6,7 @@
 #include <memory>
 
 #include "acquisition/grid_plan.h"
+#include "datasets/error.h"
 #include "cli/commands.h"
 #include "datasets/schema.h"
 #include "datasets/session.h"
@@ -21,6 +22,7 @@ struct SessionNewArgs {
   SessionMetadata metadata;
   std::string dictionary = LayoutOptions().marker_dictionary;
   std::map<std::string, double> layout;
+  std::string layout_file;
 };
 
 std::string Dashed(std::string name) {
@@ -28,7 +30,53 @@ std::string Dashed(std::string name) {
   return name;
 }
 
-void RunSessionNew(const SessionNewArgs& args) {
+std::string Underscored(std::string name) {
+  std::replace(name.begin(), name.end(), '-', '_');
+  return name;
+}
+
+// Applies a TOML/INI layout file: every key names an option of `session new`
+// (with - or _); options given on the command line win over the file.
+void ApplyLayoutFile(const CLI::App& command, SessionNewArgs& args) {
+  std::vector<CLI::ConfigItem> items;
+  try {
+    items = CLI::ConfigTOML().from_file(args.layout_file);
+  } catch (const CLI::Error& e) {
+    throw Error(args.layout_file + ": cannot read the layout file: " + e.what());
+  }
+  for (const CLI::ConfigItem& item : items) {
+    const std::string key = Underscored(item.name);
+    if (item.inputs.size() != 1) {
+      throw Error(args.layout_file + ": '" + item.name + "' needs exactly one value");
+    }
+    const std::string& value = item.inputs.front();
+    const CLI::Option* option = command.get_option_no_throw("--" + Dashed(key));
+    if (option == nullptr || key == "layout") {
+      throw Error(args.layout_file + ": unknown option '" + item.name + "'");
+    }
+    if (option->count() > 0) continue;
+    if (args.layout.count(key)) {
+      try {
+        std::size_t used = 0;
+        args.layout[key] = std::stod(value, &used);
+        if (used != value.size()) throw std::invalid_argument(value);
+      } catch (const std::exception&) {
+        throw Error(args.layout_file + ": '" + item.name + "' = '" + value + "' is not a number");
+      }
+    } else if (key == "inclinations_deg") {
+      args.inclinations = value;
+    } else if (key == "pressures_mm") {
+      args.pressures = value;
+    } else if (key == "marker_dictionary") {
+      args.dictionary = value;
+    } else {
+      throw Error(args.layout_file + ": '" + item.name + "' cannot be set in a layout file");
+    }
+  }
+}
+
+void RunSessionNew(const CLI::App& command, SessionNewArgs& args) {
+  if (!args.layout_file.empty()) ApplyLayoutFile(command, args);
   GridOptions grid;
   grid.inclinations_deg = ParseValueList(args.inclinations, "--inclinations-deg");
   grid.pressures_mm = ParseValueList(args.pressures, "--pressures-mm");
@@ -89,14 +137,16 @@ void RegisterDatasetCommands(CLI::App& app) {
         ->capture_default_str()
         ->group("Layout");
   }
-  create->set_config("--layout", "", "A TOML/INI file setting any of these options by name.");
+  create->add_option("--layout", args->layout_file,
+                      "A TOML/INI file setting the grid or layout options by name "
+                      "(sheet-width-mm = 297); the command line wins.");
   create->footer(
       "Examples:\n"
       "  brushlab session new s.h5 --operator Lam --brush 'wolf hair #3'\n"
       "  brushlab session new small.h5 --inclinations-deg 10,20,30 --pressures-mm 2:10:2\n"
       "  brushlab session new a4.h5 --sheet-width-mm 297 --sheet-height-mm 210\n"
       "  brushlab session new s.h5 --layout lab-layout.toml");
-  create->callback([args] { RunSessionNew(*args); });
+  create->callback([create, args] { RunSessionNew(*create, *args); });
 
   // --- dataset ------------------------------------------------------------
   CLI::App* dataset = app.add_subcommand("dataset", "See and check session and model files.");

@@ -107,6 +107,13 @@ std::string RandomSuffix() {
 WriteLock WriteLock::Acquire(const std::string& path) {
   WriteLock lock;
   lock.path_ = Sidecar(path, ".lock");
+  // The lock file usually exists already (every write leaves it), and then
+  // opening it succeeds in a folder that is not writable: check the folder
+  // itself, so that a writer is refused before any work, not at its first
+  // commit.
+  if (::faccessat(AT_FDCWD, Folder(path).c_str(), W_OK, AT_EACCESS) != 0) {
+    throw Error(path + ": cannot write in folder " + Folder(path) + ": " + std::strerror(errno));
+  }
   lock.fd_ = ::open(lock.path_.c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0644);
   if (lock.fd_ < 0) {
     throw Error(path + ": cannot write in folder " + Folder(path) + ": " + std::strerror(errno));

@@ -1,0 +1,197 @@
+// The brushlab program as a user runs it: exit codes, one-line errors, help
+// with examples, and files never damaged by bad input.
+
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+#include "datasets/h5.h"
+#include "datasets/provenance.h"
+#include "tests/test_support.h"
+
+namespace brushlab {
+namespace {
+
+using ::brushlab::test::TempDir;
+
+struct Result {
+  int code = 0;
+  std::string out;
+  std::string err;
+};
+
+std::string Slurp(const std::string& path) {
+  std::ifstream in(path);
+  std::stringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+class Cli : public ::testing::Test {
+ protected:
+  Result Run(const std::string& args) {
+    const std::string out = dir_.File(".out"), err = dir_.File(".err");
+    const std::string command = "cd '" + dir_.path().string() + "' && " BRUSHLAB_EXE " " + args +
+                                " >'" + out + "' 2>'" + err + "' </dev/null";
+    Result r;
+    r.code = test::RunCommand("(" + command + ")", nullptr);
+    r.out = Slurp(out);
+    r.err = Slurp(err);
+    return r;
+  }
+
+  // A failed run: exit code 1 and exactly one line on stderr containing `text`.
+  void ExpectOneLineError(const Result& r, const std::string& text) {
+    EXPECT_EQ(r.code, 1) << r.out << r.err;
+    EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
+    EXPECT_NE(r.err.find(text), std::string::npos) << r.err;
+  }
+
+  TempDir dir_;
+};
+
+TEST_F(Cli, Version) {
+  const Result r = Run("--version");
+  EXPECT_EQ(r.code, 0);
+  EXPECT_EQ(r.out.rfind("brushlab ", 0), 0u) << r.out;
+}
+
+TEST_F(Cli, EveryCommandHasHelpWithAnExample) {
+  for (const char* command : {"", "session new", "dataset info", "dataset validate",
+                              "dataset schema", "demo"}) {
+    const Result r = Run(std::string(command) + " --help");
+    EXPECT_EQ(r.code, 0) << command;
+    EXPECT_NE(r.out.find("Example"), std::string::npos) << command << ":\n" << r.out;
+  }
+}
+
+TEST_F(Cli, WrongUsageExitsWithTwo) {
+  EXPECT_EQ(Run("").code, 2);
+  EXPECT_EQ(Run("frobnicate").code, 2);
+  EXPECT_EQ(Run("session new").code, 2);  // FILE missing
+  EXPECT_EQ(Run("session new s.h5 --no-such-flag").code, 2);
+  EXPECT_EQ(Run("session new s.h5 --dwell-s abc").code, 2);
+  EXPECT_FALSE(std::filesystem::exists(dir_.File("s.h5")));
+}
+
+TEST_F(Cli, NewInfoValidateOnTheDefaultGrid) {
+  Result r = Run("session new s.h5 --operator Lam --brush 'wolf hair' --paper xuan --ink sumi");
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_NE(r.out.find("150 planned on 3 sheets"), std::string::npos) << r.out;
+  r = Run("dataset info s.h5");
+  ASSERT_EQ(r.code, 0) << r.err;
+  for (const char* text : {"Lam", "wolf hair", "xuan", "sumi", "10 (5..50 deg) inclinations",
+                           "15 (1..15 mm) pressures = 150", "auto footprints   not extracted",
+                           "0 of 3 sheets", "sha256"}) {
+    EXPECT_NE(r.out.find(text), std::string::npos) << text << " in\n" << r.out;
+  }
+  r = Run("dataset validate s.h5");
+  EXPECT_EQ(r.code, 0) << r.out << r.err;
+  EXPECT_NE(r.out.find("valid (0 errors, 0 warnings)"), std::string::npos) << r.out;
+}
+
+TEST_F(Cli, OtherGridsAndLayoutFiles) {
+  Result r = Run("session new g.h5 --inclinations-deg 10,20 --pressures-mm 2:10:2");
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_NE(r.out.find("= 10\n"), std::string::npos) << r.out;
+  std::ofstream(dir_.File("a4.toml"))
+      << "# an A4 layout\nsheet-width-mm = 297\nsheet_height_mm = 210\npressures-mm = \"1:5:1\"\n";
+  r = Run("session new a4.h5 --layout a4.toml --pressures-mm 1,2");
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_NE(r.out.find("(297 x 210 mm"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("2 (1..2 mm) pressures"), std::string::npos) << "command line wins";
+  std::ofstream(dir_.File("typo.toml")) << "sheet-widht-mm = 297\n";
+  ExpectOneLineError(Run("session new t.h5 --layout typo.toml"), "unknown option 'sheet-widht-mm'");
+  ExpectOneLineError(Run("session new t.h5 --layout none.toml"), "none.toml");
+}
+
+TEST_F(Cli, LayoutThatDoesNotFit) {
+  const Result r = Run("session new s.h5 --sheet-height-mm 100");
+  ExpectOneLineError(r, "mm short");
+  EXPECT_FALSE(std::filesystem::exists(dir_.File("s.h5")));
+}
+
+TEST_F(Cli, ExistingFileIsNeverOverwritten) {
+  ASSERT_EQ(Run("session new s.h5").code, 0);
+  const auto before = ReadFileBytes(dir_.File("s.h5"));
+  ExpectOneLineError(Run("session new s.h5 --operator other"), "exists already");
+  EXPECT_EQ(ReadFileBytes(dir_.File("s.h5")), before);
+}
+
+TEST_F(Cli, BadInputGetsOneClearLine) {
+  std::ofstream(dir_.File("text.h5")) << "plain text";
+  {
+    h5::File plain = h5::File::Create(dir_.File("plain.h5"));
+    plain.Write<double>("x", {1}, {1.0}, "1");
+    plain.Close();
+  }
+  ASSERT_EQ(Run("session new s.h5").code, 0);
+  const auto bytes = ReadFileBytes(dir_.File("s.h5"));
+  std::ofstream(dir_.File("cut.h5"), std::ios::binary)
+      .write(reinterpret_cast<const char*>(bytes.data()),
+             static_cast<std::streamsize>(bytes.size() / 3));
+  std::filesystem::copy_file(dir_.File("s.h5"), dir_.File("future.h5"));
+  {
+    h5::File future = h5::File::Open(dir_.File("future.h5"), h5::File::Access::kReadWrite);
+    future.SetAttribute("schema_version", 99);
+    future.Close();
+  }
+  const std::vector<std::pair<std::string, std::string>> cases = {
+      {"missing.h5", "no such file"},
+      {"text.h5", "not an HDF5 file"},
+      {"cut.h5", "truncated or damaged"},
+      {"plain.h5", "not a brushlab file"},
+      {"future.h5", "written by a newer brushlab: schema_version 99 > 1"},
+      {".", "is a folder"},
+  };
+  for (const auto& [file, message] : cases) {
+    SCOPED_TRACE(file);
+    const auto before = std::filesystem::exists(dir_.File(file)) &&
+                                !std::filesystem::is_directory(dir_.File(file))
+                            ? ReadFileBytes(dir_.File(file))
+                            : std::vector<std::uint8_t>();
+    ExpectOneLineError(Run("dataset info " + file), message);
+    const Result v = Run("dataset validate " + file);
+    EXPECT_EQ(v.code, 1);
+    EXPECT_NE(v.out.find(message), std::string::npos) << v.out;
+    if (!before.empty()) {
+      EXPECT_EQ(ReadFileBytes(dir_.File(file)), before);
+    }
+  }
+}
+
+TEST_F(Cli, ValidateListsEveryFileAndFailsIfAnyFails) {
+  ASSERT_EQ(Run("session new a.h5").code, 0);
+  ASSERT_EQ(Run("session new b.h5").code, 0);
+  std::ofstream(dir_.File("bad.h5")) << "x";
+  Result r = Run("dataset validate a.h5 b.h5");
+  EXPECT_EQ(r.code, 0);
+  r = Run("dataset validate a.h5 bad.h5 b.h5");
+  EXPECT_EQ(r.code, 1);
+  EXPECT_NE(r.out.find("a.h5: brushlab.session v1, valid"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("b.h5: brushlab.session v1, valid"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("bad.h5: not readable"), std::string::npos) << r.out;
+  EXPECT_NE(r.err.find("1 of 3 files failed validation"), std::string::npos) << r.err;
+}
+
+TEST_F(Cli, SchemaCommandPrintsTheDocument) {
+  const Result r = Run("dataset schema");
+  EXPECT_EQ(r.code, 0);
+  const char* source = std::getenv("BRUSHLAB_SOURCE_DIR");
+  ASSERT_NE(source, nullptr);
+  EXPECT_EQ(r.out, Slurp(std::string(source) + "/docs/schema.md"));
+}
+
+TEST_F(Cli, DemoMakesAValidSession) {
+  const Result r = Run("demo --out out");
+  ASSERT_EQ(r.code, 0) << r.out << r.err;
+  EXPECT_TRUE(std::filesystem::exists(dir_.File("out/demo-session.h5")));
+  EXPECT_NE(r.out.find("valid (0 errors"), std::string::npos) << r.out;
+  // Running it again replaces its own output.
+  EXPECT_EQ(Run("demo --out out").code, 0);
+}
+
+}  // namespace
+}  // namespace brushlab
