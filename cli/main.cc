@@ -11,6 +11,16 @@
 #include "cli/commands.h"
 #include "datasets/error.h"
 
+namespace {
+// Errors are printed as one line, whatever a library below put in them.
+std::string OneLine(std::string text) {
+  for (char& c : text) {
+    if (c == '\n' || c == '\r') c = ' ';
+  }
+  return text;
+}
+}  // namespace
+
 int main(int argc, char** argv) {
   CLI::App app{"brushlab: footprint acquisition, calibration, modelling and trajectory planning "
                "for a robotic Chinese calligraphy lab."};
@@ -40,10 +50,10 @@ int main(int argc, char** argv) {
   } catch (const brushlab::cli::ExitCode& e) {
     return e.code;
   } catch (const brushlab::Error& e) {
-    std::cerr << "brushlab: error: " << e.what() << "\n";
+    std::cerr << "brushlab: error: " << OneLine(e.what()) << "\n";
     return 1;
   } catch (const std::exception& e) {
-    std::cerr << "brushlab: internal error: " << e.what() << "\n";
+    std::cerr << "brushlab: internal error: " << OneLine(e.what()) << "\n";
     return 1;
   }
   return 0;

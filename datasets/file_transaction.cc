@@ -186,6 +186,15 @@ void WriteTransaction(const std::string& path, const WriteLock& lock,
       throw Error(path + ": cannot replace: " + std::strerror(errno));
     }
     FsyncPath(Folder(path), true);
+  } catch (const Error& e) {
+    std::error_code ignored;
+    fs::remove(temporary, ignored);
+    // Name the user's file, not the hidden temporary one.
+    std::string message = e.what();
+    for (std::size_t at; (at = message.find(temporary)) != std::string::npos;) {
+      message.replace(at, temporary.size(), path);
+    }
+    throw Error(message);
   } catch (...) {
     std::error_code ignored;
     fs::remove(temporary, ignored);

@@ -26,11 +26,21 @@ herr_t InnermostMessage(unsigned n, const H5E_error2_t* error, void* data) {
   return 0;
 }
 
+// One line: HDF5's low-level messages carry newlines (its time stamps).
 std::string Hdf5Message() {
   std::string message;
   H5Ewalk2(H5E_DEFAULT, H5E_WALK_UPWARD, InnermostMessage, &message);
   H5Eclear2(H5E_DEFAULT);
-  return message;
+  std::string line;
+  for (char c : message) {
+    if (c == '\n' || c == '\r') {
+      if (!line.empty() && line.back() != ' ') line += ' ';
+    } else {
+      line += c;
+    }
+  }
+  while (!line.empty() && line.back() == ' ') line.pop_back();
+  return line;
 }
 
 [[noreturn]] void Fail(const std::string& what) {
@@ -979,8 +989,15 @@ void File::Close() {
   if (!id_.valid()) return;
   const std::string name = file_name();
   const herr_t flushed = H5Fflush(id_.get(), H5F_SCOPE_LOCAL);
+  // Taken before H5Fclose, whose own failure after a failed flush would
+  // replace the cause (a full disk) with an internal HDF5 message.
+  const std::string flush_detail = flushed < 0 ? Hdf5Message() : std::string();
   const herr_t closed = H5Fclose(id_.Release());
-  if (flushed < 0 || closed < 0) Fail("cannot write " + name);
+  if (flushed < 0) {
+    throw Error(flush_detail.empty() ? "cannot write " + name
+                                     : "cannot write " + name + ": " + flush_detail);
+  }
+  if (closed < 0) Fail("cannot write " + name);
 }
 
 }  // namespace brushlab::h5

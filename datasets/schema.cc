@@ -137,8 +137,9 @@ std::vector<SchemaEntry> MakeSessionSchema() {
   s.push_back(Group("/calibration/sheets/<k>", false, "Calibration of sheet k."));
   s.push_back(Data("/calibration/sheets/<k>/top_view", "uint8", {"H", "W", "*"}, "1", false,
                    "The photo rectified to the sheet frame: an HDF5 image (`CLASS=IMAGE`), "
-                   "(H, W) grayscale or (H, W, 3) RGB, chunked in 256x256 tiles, shuffled, "
-                   "deflated. Row 0 is the top of the sheet (largest y)."));
+                   "(H, W) grayscale or (H, W, 3) RGB, chunked in 256x256 tiles (smaller "
+                   "for a smaller image), shuffled, deflated. Row 0 is the top of the sheet "
+                   "(largest y)."));
   s.push_back(Attr("/calibration/sheets/<k>/top_view", "px_per_mm", "float64", true,
                    "Resolution of the top view, pixels per mm."));
 
@@ -625,8 +626,9 @@ h5dump, HDFView) without brushlab code. Two kinds exist: **session files**
   `byte`, `1` for counts, indices, flags and dimensionless figures). A table
   (HDF5 compound dataset) has instead a string-array `units` with one entry
   per field, in field order (empty for text fields).
-- Strings are variable-length UTF-8: h5py reads attributes as `str` and
-  string datasets with `.asstr()`. The HDF5 image attributes (`CLASS`,
+- Strings are variable-length UTF-8: h5py reads attributes as `str`,
+  string datasets with `.asstr()`, and the text fields of a table as
+  `bytes` to decode as UTF-8. The HDF5 image attributes (`CLASS`,
   `IMAGE_VERSION`, `IMAGE_SUBCLASS`, `INTERLACE_MODE`) are fixed-length
   ASCII, as the HDF5 image specification and `H5IMmake_image_24bit` write
   them.

@@ -5,11 +5,34 @@ target_link_libraries(brushlab_test_main PUBLIC GTest::gtest GTest::gmock)
 
 # Tests that cross modules or run the CLI as a user does.
 brushlab_add_test(NAME tests/cli_test SRCS cli_test.cc LINK_LIBS brushlab_datasets brushlab_hdf5)
-add_dependencies(tests_cli_test brushlab crash_writer)
-target_compile_definitions(tests_cli_test PRIVATE
-  BRUSHLAB_EXE="$<TARGET_FILE:brushlab>" CRASH_WRITER_EXE="$<TARGET_FILE:crash_writer>")
+add_dependencies(tests_cli_test brushlab)
+target_compile_definitions(tests_cli_test PRIVATE BRUSHLAB_EXE="$<TARGET_FILE:brushlab>")
 
 # A writer that commits numbered versions of a session in a loop, for the
 # kill -9 test.
 add_executable(crash_writer crash_writer.cc)
 target_link_libraries(crash_writer PRIVATE brushlab_datasets brushlab_acquisition)
+
+# Crash safety and locking of session writes: kill -9, a second writer, a
+# full disk, a read-only folder.
+brushlab_add_test(NAME tests/crash_test SRCS crash_test.cc
+  LINK_LIBS brushlab_datasets brushlab_acquisition)
+add_dependencies(tests_crash_test crash_writer)
+target_compile_definitions(tests_crash_test PRIVATE CRASH_WRITER_EXE="$<TARGET_FILE:crash_writer>")
+
+# Interoperability: files written by brushlab, read back by h5py (Debian
+# python3-h5py, with numpy) and by h5dump, with no brushlab code, against the
+# names, types, shapes and units docs/schema.md documents. Each test writes
+# its files afresh into its own folder of the build tree.
+add_executable(interop_make_files interop/make_files.cc)
+target_link_libraries(interop_make_files PRIVATE brushlab_datasets brushlab_acquisition)
+foreach(reader h5py h5dump)
+  add_test(NAME tests/interop.${reader}
+    COMMAND ${BRUSHLAB_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/interop/check_files.py
+      --reader ${reader}
+      --make-files $<TARGET_FILE:interop_make_files>
+      --dir ${CMAKE_CURRENT_BINARY_DIR}/interop-${reader}
+      --schema ${PROJECT_SOURCE_DIR}/docs/schema.md
+      --h5dump ${H5DUMP_EXECUTABLE})
+  set_tests_properties(tests/interop.${reader} PROPERTIES TIMEOUT 120)
+endforeach()
