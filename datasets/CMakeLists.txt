@@ -2,6 +2,7 @@ brushlab_add_library(NAME datasets
   SRCS
     brushlab_file.cc
     file_transaction.cc
+    footprint.cc
     h5.cc
     model_file.cc
     provenance.cc
@@ -18,3 +19,5 @@ brushlab_add_test(NAME datasets/schema_test SRCS schema_test.cc
   LINK_LIBS brushlab_datasets brushlab_hdf5)
 brushlab_add_test(NAME datasets/file_transaction_test SRCS file_transaction_test.cc
   LINK_LIBS brushlab_datasets brushlab_hdf5)
+brushlab_add_test(NAME datasets/footprint_test SRCS footprint_test.cc
+  LINK_LIBS brushlab_datasets)
