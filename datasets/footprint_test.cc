@@ -52,14 +52,14 @@ TEST(Footprint, EllipseGivesTheAnalyticVertices) {
 TEST(Footprint, TiltedTipUsesTheMiddleCentreLine) {
   // A triangle whose tip and bottom are not on one vertical line: the centre
   // line lies half way between them.
-  const std::vector<Point2> outline = {{0, 0}, {-2, 6}, {4, 8}, {6, 6}};
+  const std::vector<Point2> outline = {{0, 0}, {-2, 6}, {4, 8}, {7, 6}};
   const auto x = ConstructVertices(outline);
   ASSERT_TRUE(x.has_value());
   EXPECT_DOUBLE_EQ((*x)[0].u, 0);
   EXPECT_DOUBLE_EQ((*x)[4].u, 4);
-  // v = 4 (1/2): left edge (0,0)-(-2,6) at u = -4/3, right edge (0,0)-(6,6) at 4.
+  // v = 4 (1/2): left edge (0,0)-(-2,6) at u = -4/3, right edge (0,0)-(7,6) at 14/3.
   EXPECT_NEAR((*x)[2].u, -4.0 / 3.0, 1e-12);
-  EXPECT_NEAR((*x)[6].u, 4.0, 1e-12);
+  EXPECT_NEAR((*x)[6].u, 14.0 / 3.0, 1e-12);
   for (int k = 1; k <= 3; ++k) {
     EXPECT_LT((*x)[static_cast<std::size_t>(k)].u, 2.0);
     EXPECT_GT((*x)[static_cast<std::size_t>(8 - k)].u, 2.0);
