@@ -113,6 +113,49 @@ void LayoutOptions::Check() const {
     throw Error("layout: the workspace is empty (max <= min)");
   }
   MarkerDictionarySize(marker_dictionary);
+
+  auto finite = [](double v, const char* name) {
+    if (!std::isfinite(v)) {
+      throw Error(std::string("layout: ") + name + " must be a finite number (got " +
+                  std::to_string(v) + ")");
+    }
+  };
+  positive(brush_length_mm, "brush_length_mm");
+  positive(safe_height_mm, "safe_height_mm");
+  positive(plunge_feed_mm_per_min, "plunge_feed_mm_per_min");
+  positive(draw_feed_mm_per_min, "draw_feed_mm_per_min");
+  positive(hair_turn_feed_deg_per_min, "hair_turn_feed_deg_per_min");
+  if (!(pressure_ramp_fraction > 0.0 && pressure_ramp_fraction <= 1.0)) {
+    throw Error("layout: pressure_ramp_fraction must be in (0, 1] (got " +
+                std::to_string(pressure_ramp_fraction) + ")");
+  }
+  non_negative(reference_pressure_mm, "reference_pressure_mm");
+  non_negative(ink_dip_depth_mm, "ink_dip_depth_mm");
+  non_negative(ink_dip_s, "ink_dip_s");
+  non_negative(blot_pressure_mm, "blot_pressure_mm");
+  finite(ink_surface_z_mm, "ink_surface_z_mm");
+  finite(blot_surface_z_mm, "blot_surface_z_mm");
+  finite(blot_x_mm, "blot_x_mm");
+  finite(blot_y_mm, "blot_y_mm");
+  finite(park_x_mm, "park_x_mm");
+  finite(park_y_mm, "park_y_mm");
+  finite(hair_turn_deg, "hair_turn_deg");
+  finite(workspace_min_z_mm, "workspace_min_z_mm");
+  finite(workspace_max_z_mm, "workspace_max_z_mm");
+  if (!(workspace_max_z_mm > workspace_min_z_mm)) {
+    throw Error("layout: the workspace's z range is empty "
+                "(workspace_max_z_mm <= workspace_min_z_mm)");
+  }
+  if (!(workspace_max_tilt_deg > 0.0 && workspace_max_tilt_deg < 90.0)) {
+    throw Error("layout: workspace_max_tilt_deg must be in (0, 90) (got " +
+                std::to_string(workspace_max_tilt_deg) + ")");
+  }
+  if (!(safe_height_mm > ink_surface_z_mm) || !(safe_height_mm > blot_surface_z_mm)) {
+    throw Error("layout: safe_height_mm (" + Mm(safe_height_mm) +
+                ") must be above the ink's surface (" + Mm(ink_surface_z_mm) +
+                ") and the blotting pad (" + Mm(blot_surface_z_mm) +
+                "), or the brush hits them while travelling");
+  }
 }
 
 // Every numeric option, named with its unit, in a fixed order.
@@ -121,7 +164,12 @@ void LayoutOptions::Check() const {
   X(stroke_spacing_mm) X(row_gap_mm) X(reference_length_mm) X(reference_offset_mm)       \
   X(marker_size_mm) X(marker_gap_mm) X(dwell_s) X(sheet_origin_x_mm) X(sheet_origin_y_mm) \
   X(workspace_min_x_mm) X(workspace_max_x_mm) X(workspace_min_y_mm) X(workspace_max_y_mm) \
-  X(ink_well_x_mm) X(ink_well_y_mm)
+  X(ink_well_x_mm) X(ink_well_y_mm) X(brush_length_mm) X(safe_height_mm)                  \
+  X(plunge_feed_mm_per_min) X(draw_feed_mm_per_min) X(pressure_ramp_fraction)             \
+  X(reference_pressure_mm) X(ink_surface_z_mm) X(ink_dip_depth_mm) X(ink_dip_s)           \
+  X(blot_x_mm) X(blot_y_mm) X(blot_surface_z_mm) X(blot_pressure_mm) X(hair_turn_deg)     \
+  X(hair_turn_feed_deg_per_min) X(park_x_mm) X(park_y_mm) X(workspace_min_z_mm)           \
+  X(workspace_max_z_mm) X(workspace_max_tilt_deg)
 
 std::vector<std::pair<std::string, double>> LayoutOptions::ToNamedValues() const {
   std::vector<std::pair<std::string, double>> values;
@@ -234,6 +282,14 @@ Plan MakeGridPlan(const GridOptions& grid, const LayoutOptions& layout) {
   if (!inside_workspace(layout.ink_well_x_mm, layout.ink_well_y_mm)) {
     throw Error("layout: the ink well (" + Mm(layout.ink_well_x_mm) + ", " +
                 Mm(layout.ink_well_y_mm) + ") is outside the robot's workspace");
+  }
+  if (!inside_workspace(layout.blot_x_mm, layout.blot_y_mm)) {
+    throw Error("layout: the blotting pad (" + Mm(layout.blot_x_mm) + ", " +
+                Mm(layout.blot_y_mm) + ") is outside the robot's workspace");
+  }
+  if (!inside_workspace(layout.park_x_mm, layout.park_y_mm)) {
+    throw Error("layout: the park position (" + Mm(layout.park_x_mm) + ", " +
+                Mm(layout.park_y_mm) + ") is outside the robot's workspace");
   }
 
   Plan plan;

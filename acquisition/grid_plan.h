@@ -73,6 +73,48 @@ struct LayoutOptions {
   double ink_well_x_mm = 20.0;
   double ink_well_y_mm = 200.0;
 
+  // The robot program (acquisition/motion.h), machine frame of kinematics.h.
+  // Tool point (roll/pitch head centre) to the tip of the undeformed brush, mm.
+  double brush_length_mm = 40.0;
+  // Least clearance of the brush tip above z = 0 while travelling, mm; it
+  // must also clear the ink well's rim and the blotting pad.
+  double safe_height_mm = 10.0;
+  // Feed descending to touch and lifting off (paper, ink, pad), mm/min.
+  double plunge_feed_mm_per_min = 300.0;
+  // Feed along strokes and reference lines, mm/min.
+  double draw_feed_mm_per_min = 600.0;
+  // Part of each stroke, from its start, over which the pressure rises from
+  // 0 to the target, in (0, 1]; the rest is drawn at full pressure.
+  double pressure_ramp_fraction = 1.0 / 3.0;
+  // Insertion of the vertical brush drawing the reference line, mm.
+  double reference_pressure_mm = 1.0;
+  // Height of the ink's surface in the well, mm.
+  double ink_surface_z_mm = 0.0;
+  // How far the tip goes below the ink's surface, mm.
+  double ink_dip_depth_mm = 10.0;
+  // How long the brush stays in the ink, s.
+  double ink_dip_s = 1.0;
+  // Centre of the blotting pad (takes the excess ink), machine frame, mm.
+  double blot_x_mm = 20.0;
+  double blot_y_mm = 120.0;
+  // Height of the blotting pad's surface, mm.
+  double blot_surface_z_mm = 0.0;
+  // How far the tip is pressed into the blotting pad, mm.
+  double blot_pressure_mm = 3.0;
+  // Axial servo (C) turn that straightens the hairs on the pad, there and back, deg.
+  double hair_turn_deg = 180.0;
+  // Speed of that turn, deg/min.
+  double hair_turn_feed_deg_per_min = 3600.0;
+  // Where the lifted brush waits while the operator changes the sheet, and
+  // at the end, machine frame, mm (off the sheet).
+  double park_x_mm = 20.0;
+  double park_y_mm = 380.0;
+  // The robot's reachable tool point height, mm.
+  double workspace_min_z_mm = -20.0;
+  double workspace_max_z_mm = 200.0;
+  // The largest |A| (roll) and |B| (pitch) the head reaches, deg.
+  double workspace_max_tilt_deg = 70.0;
+
   void Check() const;
   // The options as named numbers for /plan/layout, and back.
   std::vector<std::pair<std::string, double>> ToNamedValues() const;

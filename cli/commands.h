@@ -10,6 +10,9 @@ namespace brushlab::cli {
 
 void RegisterDatasetCommands(CLI::App& app);  // session new, dataset info/validate/schema
 void RegisterDemoCommand(CLI::App& app);      // demo
+void RegisterAcquireCommands(CLI::App& app);  // acquire export
+// acquire run, robot sim; after RegisterAcquireCommands (it adds to `acquire`).
+void RegisterRobotCommands(CLI::App& app);
 
 // Thrown by a command to end with an exit code without an error message
 // (e.g. `dataset validate` found problems and has printed them).

@@ -1,11 +1,18 @@
 // demo: the whole job on the virtual robot, end to end. It grows with each
-// capability; today it plans the default grid into a new session file and
-// shows what the file holds.
+// capability; today: plan the default grid into a new session, start the
+// virtual robot on loopback, run the acquisition against it, and leave the
+// session, the sheet photos and the robot's ground truth in the output folder.
 
+#include <atomic>
 #include <filesystem>
 #include <iostream>
+#include <thread>
 
+#include "acquisition/acquisition_run.h"
+#include "acquisition/brush_profile.h"
 #include "acquisition/grid_plan.h"
+#include "acquisition/motion.h"
+#include "acquisition/virtual_robot.h"
 #include "cli/commands.h"
 #include "datasets/error.h"
 #include "datasets/schema.h"
@@ -17,42 +24,120 @@ namespace {
 
 namespace fs = std::filesystem;
 
-void RunDemo(const std::string& out_dir) {
+struct DemoArgs {
+  std::string out_dir = "demo-output";
+  std::string brush = "fresh";
+  double time_scale = 0.0;
+  PhotoOptions photo;
+};
+
+void RunDemo(const DemoArgs& args) {
   std::error_code error;
-  fs::create_directories(out_dir, error);
-  if (error) throw Error(out_dir + ": cannot create the output folder: " + error.message());
-  const std::string session = (fs::path(out_dir) / "demo-session.h5").string();
+  fs::create_directories(args.out_dir, error);
+  if (error) throw Error(args.out_dir + ": cannot create the output folder: " + error.message());
+  const std::string session = (fs::path(args.out_dir) / "demo-session.h5").string();
+  const std::string photos = (fs::path(args.out_dir) / "photos").string();
   // The demo's own previous output is replaced; nothing else is touched.
   fs::remove(session, error);
+  fs::remove_all(photos, error);
 
-  std::cout << "[1/2] planning the default grid into " << session << "\n";
+  std::cout << "[1/3] planning the default grid into " << session << "\n";
   SessionMetadata metadata;
   metadata.operator_name = "demo";
-  metadata.brush = "virtual brush";
+  metadata.brush = "virtual brush '" + args.brush + "'";
   metadata.paper = "virtual paper";
   metadata.ink = "virtual ink";
   metadata.notes = "made by brushlab demo";
-  CreateSessionFile(session, metadata, MakeGridPlan(GridOptions(), LayoutOptions()));
-  std::cout << FormatSessionSummary(SummarizeSession(session));
+  const Plan plan = MakeGridPlan(GridOptions(), LayoutOptions());
+  CreateSessionFile(session, metadata, plan);
 
-  std::cout << "[2/2] validating\n";
+  std::cout << "[2/3] drawing the grid with the virtual robot over loopback\n";
+  const BrushProfile profile = LoadBrushProfile(args.brush);
+  VirtualController controller(ControllerOptionsFor(plan, profile));
+  VirtualRobotOptions robot;
+  robot.time_scale = args.time_scale;
+  std::atomic<bool> stop{false}, listening{false};
+  std::string address;
+  std::exception_ptr robot_error;
+  std::thread server([&] {
+    try {
+      ServeVirtualRobot(
+          robot, controller, stop,
+          [&](const std::string& bound) {
+            address = "tcp://" + bound;
+            listening = true;
+          },
+          [&](const VirtualController& drawn) {
+            std::cout << "      photographing " << drawn.ink().size() << " sheets\n";
+            for (const std::string& file :
+                 WriteSheetPhotosAndTruth(drawn, plan.sheets, profile, args.photo, photos)) {
+              std::cout << "      wrote " << file << "\n";
+            }
+          });
+    } catch (...) {
+      robot_error = std::current_exception();
+      listening = true;
+    }
+  });
+  while (!listening) std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  if (robot_error) {
+    server.join();
+    std::rethrow_exception(robot_error);
+  }
+  RunOptions options;
+  options.robot = address;
+  std::size_t last_shown = 0;
+  options.progress = [&](const RunProgress& p) {
+    if (p.completed == p.total || p.completed >= last_shown + 25) {
+      std::cout << "      " << p.completed << "/" << p.total << " strokes\n";
+      last_shown = p.completed;
+    }
+  };
+  std::vector<ProgramLineRecord> program;
+  for (const ProgramLine& line : ToProgramLines(MakeRobotProgram(plan))) {
+    program.push_back({line.text, line.stroke, line.ends_stroke});
+  }
+  RunSummary summary;
+  try {
+    summary = RunAcquisition(session, program, options);
+  } catch (...) {
+    stop = true;
+    server.join();
+    throw;
+  }
+  // The robot photographs when the program ends (M2); give it the time.
+  stop = true;
+  server.join();
+  if (robot_error) std::rethrow_exception(robot_error);
+  std::cout << "      " << summary.BriefReport() << "\n";
+
+  std::cout << "[3/3] the session\n";
+  std::cout << FormatSessionSummary(SummarizeSession(session));
   const ValidationReport report = ValidateFile(session);
   std::cout << report.BriefReport() << "\n";
   for (const ValidationIssue& issue : report.issues) std::cout << "  " << issue.ToString() << "\n";
   if (!report.IsValid()) throw Error(session + ": the demo's session does not validate");
-  std::cout << "demo output in " << out_dir << "\n";
+  std::cout << "demo output in " << args.out_dir << ": " << fs::path(session).filename().string()
+            << ", photos/sheet-*.jpg, photos/truth.csv\n";
 }
 
 }  // namespace
 
 void RegisterDemoCommand(CLI::App& app) {
-  auto out_dir = std::make_shared<std::string>("demo-output");
+  auto args = std::make_shared<DemoArgs>();
   CLI::App* demo = app.add_subcommand(
       "demo", "Run the lab's whole job on the virtual robot and leave the results in a folder.");
-  demo->add_option("--out", *out_dir, "Output folder (the demo replaces its own files there).")
+  demo->add_option("--out", args->out_dir, "Output folder (the demo replaces its own files there).")
       ->capture_default_str();
-  demo->footer("Example:\n  brushlab demo --out /tmp/brushlab-demo");
-  demo->callback([out_dir] { RunDemo(*out_dir); });
+  demo->add_option("--brush", args->brush, "The virtual robot's brush: fresh, worn, or a JSON file.")
+      ->capture_default_str();
+  demo->add_option("--time-scale", args->time_scale,
+                   "Simulated robot time: 1 = real time (about an hour), 0 = instant.")
+      ->capture_default_str();
+  demo->add_option("--width-px", args->photo.width_px, "Photo width.")->capture_default_str();
+  demo->add_option("--height-px", args->photo.height_px, "Photo height.")->capture_default_str();
+  demo->footer("Examples:\n  brushlab demo --out /tmp/brushlab-demo\n  brushlab demo --brush worn");
+  demo->callback([args] { RunDemo(*args); });
 }
 
 }  // namespace brushlab::cli

@@ -34,6 +34,8 @@ int main(int argc, char** argv) {
       "  brushlab dataset validate s.h5 model.h5      # check files, exit 1 on any problem\n"
       "Run 'brushlab COMMAND --help' for a command's options.");
   brushlab::cli::RegisterDatasetCommands(app);
+  brushlab::cli::RegisterAcquireCommands(app);
+  brushlab::cli::RegisterRobotCommands(app);
   brushlab::cli::RegisterDemoCommand(app);
 
   try {

@@ -122,6 +122,42 @@ std::vector<SchemaEntry> MakeSessionSchema() {
                     "The layout the plan was made with: float64 attributes named with their "
                     "unit (`stroke_length_mm`, `dwell_s`, ...)."));
 
+  s.push_back(Group("/acquisition", false,
+                    "The robot program and what became of it, updated durably after every "
+                    "completed stroke."));
+  s.push_back(Table("/acquisition/program", "L", true,
+                    "The program streamed to the controller, one row per G-code line.",
+                    {{"text", "string", "", "The G-code line as sent."},
+                     {"stroke", "int32", "1", "Stroke the line belongs to, -1 none."},
+                     {"ends_stroke", "int32", "1",
+                      "1 if the controller's `ok` to this line completes the stroke (a G4 "
+                      "after all of the stroke's motion)."}}));
+  s.push_back(Table("/acquisition/strokes", "N", true,
+                    "Per planned stroke: whether it was completed.",
+                    {{"stroke", "int32", "1", "Stroke number (row of /plan/strokes)."},
+                     {"state", "string", "",
+                      "`pending`, `started` (its first line was sent), `completed` (its "
+                      "ending line acknowledged), or `interrupted` (started, never "
+                      "acknowledged, found so by a resuming run: possibly half drawn, never "
+                      "redrawn)."},
+                     {"run", "int32", "1", "Run (row of /acquisition/runs) that completed or "
+                                           "interrupted it, -1 none."},
+                     {"completed_utc", "string", "", "ISO 8601 UTC time of completion."}}));
+  s.push_back(Table("/acquisition/runs", "R", true, "One row per run of `acquire run`.",
+                    {{"run", "int32", "1", "Run number 0, 1, ..."},
+                     {"started_utc", "string", "", "ISO 8601 UTC."},
+                     {"ended_utc", "string", "", "ISO 8601 UTC; empty while running."},
+                     {"robot", "string", "", "The controller's address."},
+                     {"outcome", "string", "",
+                      "`running`, `completed`, `connection lost`, `controller error`, "
+                      "`alarm`, `stopped`."},
+                     {"message", "string", "", "What the controller or the link said."},
+                     {"last_acknowledged_line", "int64", "1",
+                      "Row of /acquisition/program last acknowledged, -1 none."},
+                     {"last_position", "string", "",
+                      "The controller's last status report position, e.g. `MPos:...`."},
+                     {"resumed", "int32", "1", "1 if the run resumed an earlier one."}}));
+
   s.push_back(Group("/photos", false, "Raw photos as imported, numbered 0, 1, ..."));
   s.push_back(Data("/photos/<k>", "uint8", {"*"}, "byte", true,
                    "The photo file's original bytes, unchanged."));
@@ -637,7 +673,8 @@ h5dump, HDFView) without brushlab code. Two kinds exist: **session files**
   Readers accept any integer width where an integer is listed and float32
   where float64 is (files written by other tools).
 - Shape symbols: `N` = number of strokes (rows of `/plan/strokes`),
-  `n_theta`, `n_d` = grid sizes, `S` = training sessions,
+  `n_theta`, `n_d` = grid sizes, `L` = program lines, `R` = runs,
+  `S` = training sessions,
   `P` = (order_d+1)*(order_theta+1), `H`, `W` = image size, `*` = any.
   The same symbol means the same size everywhere in a file.
 - "required" means required whenever the parent group exists; `<k>` stands

@@ -325,6 +325,126 @@ void WriteFinalFootprints(const h5::Group& root, const FinalFootprints& f) {
   group.WriteStrings("source", source);
 }
 
+std::string StrokeStateToString(StrokeState state) {
+  switch (state) {
+    case StrokeState::kPending: return "pending";
+    case StrokeState::kStarted: return "started";
+    case StrokeState::kCompleted: return "completed";
+    case StrokeState::kInterrupted: return "interrupted";
+  }
+  return "?";
+}
+
+StrokeState StringToStrokeState(const std::string& text) {
+  for (auto s : {StrokeState::kPending, StrokeState::kStarted, StrokeState::kCompleted,
+                 StrokeState::kInterrupted}) {
+    if (StrokeStateToString(s) == text) return s;
+  }
+  throw Error("unknown stroke state '" + text + "' (expected pending, started, completed, interrupted)");
+}
+
+std::size_t AcquisitionRecord::NumCompleted() const {
+  return static_cast<std::size_t>(std::count_if(strokes.begin(), strokes.end(), [](const auto& s) {
+    return s.state == StrokeState::kCompleted;
+  }));
+}
+
+std::optional<AcquisitionRecord> ReadAcquisition(const h5::Group& root) {
+  if (!root.IsGroup("/acquisition")) return std::nullopt;
+  AcquisitionRecord record;
+  const h5::Dataset program = root.OpenDataset("/acquisition/program");
+  const auto text = program.ReadStringField("text");
+  const auto stroke = program.ReadIntField("stroke");
+  const auto ends = program.ReadIntField("ends_stroke");
+  for (std::size_t i = 0; i < text.size(); ++i) {
+    record.program.push_back({text[i], static_cast<std::int32_t>(stroke[i]), ends[i] != 0});
+  }
+  const h5::Dataset strokes = root.OpenDataset("/acquisition/strokes");
+  const auto state = strokes.ReadStringField("state");
+  const auto run = strokes.ReadIntField("run");
+  const auto completed = strokes.ReadStringField("completed_utc");
+  for (std::size_t i = 0; i < state.size(); ++i) {
+    try {
+      record.strokes.push_back(
+          {StringToStrokeState(state[i]), static_cast<std::int32_t>(run[i]), completed[i]});
+    } catch (const Error& e) {
+      throw Error(strokes.Where() + ": stroke " + std::to_string(i) + ": " + e.what());
+    }
+  }
+  const h5::Dataset runs = root.OpenDataset("/acquisition/runs");
+  const auto number = runs.ReadIntField("run");
+  const auto started = runs.ReadStringField("started_utc");
+  const auto ended = runs.ReadStringField("ended_utc");
+  const auto robot = runs.ReadStringField("robot");
+  const auto outcome = runs.ReadStringField("outcome");
+  const auto message = runs.ReadStringField("message");
+  const auto last_line = runs.ReadIntField("last_acknowledged_line");
+  const auto position = runs.ReadStringField("last_position");
+  const auto resumed = runs.ReadIntField("resumed");
+  for (std::size_t i = 0; i < number.size(); ++i) {
+    record.runs.push_back({static_cast<std::int32_t>(number[i]), started[i], ended[i], robot[i],
+                           outcome[i], message[i], last_line[i], position[i], resumed[i] != 0});
+  }
+  return record;
+}
+
+void WriteAcquisition(const h5::Group& root, const AcquisitionRecord& record) {
+  const h5::Group group = root.OpenOrCreateGroup("/acquisition");
+  {
+    std::vector<std::string> text;
+    std::vector<std::int32_t> stroke, ends;
+    for (const auto& line : record.program) {
+      text.push_back(line.text);
+      stroke.push_back(line.stroke);
+      ends.push_back(line.ends_stroke ? 1 : 0);
+    }
+    h5::Table table;
+    table.Add("text", text).Add("stroke", stroke, "1").Add("ends_stroke", ends, "1");
+    group.WriteTable("program", table);
+  }
+  {
+    std::vector<std::string> state, completed;
+    std::vector<std::int32_t> index, run;
+    for (std::size_t i = 0; i < record.strokes.size(); ++i) {
+      index.push_back(static_cast<std::int32_t>(i));
+      state.push_back(StrokeStateToString(record.strokes[i].state));
+      run.push_back(record.strokes[i].run);
+      completed.push_back(record.strokes[i].completed_utc);
+    }
+    h5::Table table;
+    table.Add("stroke", index, "1").Add("state", state).Add("run", run, "1")
+        .Add("completed_utc", completed);
+    group.WriteTable("strokes", table);
+  }
+  {
+    std::vector<std::int32_t> number, resumed;
+    std::vector<std::string> started, ended, robot, outcome, message, position;
+    std::vector<std::int64_t> last_line;
+    for (const RunRecord& r : record.runs) {
+      number.push_back(r.run);
+      started.push_back(r.started_utc);
+      ended.push_back(r.ended_utc);
+      robot.push_back(r.robot);
+      outcome.push_back(r.outcome);
+      message.push_back(r.message);
+      last_line.push_back(r.last_acknowledged_line);
+      position.push_back(r.last_position);
+      resumed.push_back(r.resumed ? 1 : 0);
+    }
+    h5::Table table;
+    table.Add("run", number, "1")
+        .Add("started_utc", started)
+        .Add("ended_utc", ended)
+        .Add("robot", robot)
+        .Add("outcome", outcome)
+        .Add("message", message)
+        .Add("last_acknowledged_line", last_line, "1")
+        .Add("last_position", position)
+        .Add("resumed", resumed, "1");
+    group.WriteTable("runs", table);
+  }
+}
+
 SessionMetadata CreateSessionFile(const std::string& path, SessionMetadata metadata,
                                   const Plan& plan) {
   if (metadata.session_id.empty()) metadata.session_id = NewUuid();

@@ -132,6 +132,53 @@ struct FinalFootprints {
   std::size_t size() const { return source.size(); }
 };
 
+// The robot program of a session and what became of it: which strokes were
+// completed (acknowledged by the controller), by which run, and each run's
+// outcome. Updated durably after every completed stroke.
+struct ProgramLineRecord {
+  std::string text;
+  std::int32_t stroke = -1;  // the stroke the line belongs to, -1 none
+  bool ends_stroke = false;  // its `ok` completes the stroke
+};
+
+// pending -> started (recorded before its first line is sent) -> completed
+// (its ending line acknowledged). A run that resumes turns started strokes
+// into interrupted ones: possibly half drawn, never drawn again.
+enum class StrokeState { kPending, kStarted, kCompleted, kInterrupted };
+std::string StrokeStateToString(StrokeState state);
+StrokeState StringToStrokeState(const std::string& text);
+
+struct StrokeRecord {
+  StrokeState state = StrokeState::kPending;
+  std::int32_t run = -1;      // the run that completed or interrupted it
+  std::string completed_utc;  // ISO 8601 UTC, empty unless completed
+};
+
+struct RunRecord {
+  std::int32_t run = 0;
+  std::string started_utc;
+  std::string ended_utc;
+  std::string robot;    // the controller's address
+  std::string outcome;  // running, completed, connection lost, controller error, stopped
+  std::string message;  // what the controller or the link said
+  // Index of the last program line the controller acknowledged, -1 none.
+  std::int64_t last_acknowledged_line = -1;
+  // The controller's last status report ("MPos:x,y,z,a,b,c"), "" if none.
+  std::string last_position;
+  bool resumed = false;
+};
+
+struct AcquisitionRecord {
+  std::vector<ProgramLineRecord> program;
+  std::vector<StrokeRecord> strokes;  // one per planned stroke
+  std::vector<RunRecord> runs;
+
+  std::size_t NumCompleted() const;
+};
+
+std::optional<AcquisitionRecord> ReadAcquisition(const h5::Group& root);
+void WriteAcquisition(const h5::Group& root, const AcquisitionRecord& record);
+
 // Reading and writing the parts of a session on an open file. Readers check
 // presence, shapes and types and throw brushlab::Error naming the HDF5 path;
 // writers replace what was there.

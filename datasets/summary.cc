@@ -38,6 +38,18 @@ SessionSummary SummarizeSession(const std::string& path) {
   s.strokes = plan.strokes.size();
   s.sheets = plan.sheets;
 
+  if (const auto acquisition = ReadAcquisition(file)) {
+    s.acquired = true;
+    s.strokes_completed = acquisition->NumCompleted();
+    for (const StrokeRecord& r : acquisition->strokes) {
+      s.strokes_interrupted += r.state == StrokeState::kInterrupted;
+    }
+    s.runs = acquisition->runs.size();
+    if (!acquisition->runs.empty()) {
+      const RunRecord& last = acquisition->runs.back();
+      s.last_run_outcome = last.outcome + (last.message.empty() ? "" : ": " + last.message);
+    }
+  }
   const std::vector<RawPhoto> photos = ReadRawPhotoIndex(file);
   s.photos = photos.size();
   std::set<int> photographed;
@@ -91,6 +103,15 @@ std::string FormatSessionSummary(const SessionSummary& s) {
   }
   out << "\n  stages\n";
   out << "    plan              done\n";
+  if (s.acquired) {
+    out << "    acquisition       " << s.strokes_completed << " of " << s.strokes
+        << " strokes completed";
+    if (s.strokes_interrupted > 0) out << ", " << s.strokes_interrupted << " interrupted";
+    out << " in " << s.runs << " run" << (s.runs == 1 ? "" : "s") << " (last: "
+        << s.last_run_outcome << ")\n";
+  } else {
+    out << "    acquisition       not run\n";
+  }
   out << "    photos            " << s.photos << " photo" << (s.photos == 1 ? "" : "s") << ", "
       << s.sheets_photographed << " of " << num_sheets << " sheets\n";
   out << "    top views         " << s.sheets_rectified << " of " << num_sheets << " sheets\n";

@@ -23,6 +23,12 @@ struct SessionSummary {
   Grid grid;
   std::size_t strokes = 0;
   std::vector<SheetPlan> sheets;  // without markers' detail needed
+  // Acquisition runs: strokes completed and interrupted, runs, last outcome.
+  bool acquired = false;
+  std::size_t strokes_completed = 0;
+  std::size_t strokes_interrupted = 0;
+  std::size_t runs = 0;
+  std::string last_run_outcome;
   std::size_t photos = 0;
   // Sheets with at least one photo / with a top view.
   std::size_t sheets_photographed = 0;

@@ -36,3 +36,10 @@ foreach(reader h5py h5dump)
       --h5dump ${H5DUMP_EXECUTABLE})
   set_tests_properties(tests/interop.${reader} PROPERTIES TIMEOUT 120)
 endforeach()
+
+# Acquisition sessions against the virtual robot over loopback: a full
+# session, resumption after faults and kill -9, bad controllers.
+brushlab_add_test(NAME tests/acquisition_run_test SRCS acquisition_run_test.cc
+  LINK_LIBS brushlab_acquisition brushlab_datasets brushlab_hdf5)
+add_dependencies(tests_acquisition_run_test brushlab)
+target_compile_definitions(tests_acquisition_run_test PRIVATE BRUSHLAB_EXE="$<TARGET_FILE:brushlab>")

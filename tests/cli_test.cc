@@ -60,7 +60,8 @@ TEST_F(Cli, Version) {
 
 TEST_F(Cli, EveryCommandHasHelpWithAnExample) {
   for (const char* command : {"", "session new", "dataset info", "dataset validate",
-                              "dataset schema", "demo"}) {
+                              "dataset schema", "demo", "acquire export", "acquire run",
+                              "robot sim"}) {
     const Result r = Run(std::string(command) + " --help");
     EXPECT_EQ(r.code, 0) << command;
     EXPECT_NE(r.out.find("Example"), std::string::npos) << command << ":\n" << r.out;
@@ -176,6 +177,19 @@ TEST_F(Cli, ValidateListsEveryFileAndFailsIfAnyFails) {
   EXPECT_NE(r.err.find("1 of 3 files failed validation"), std::string::npos) << r.err;
 }
 
+TEST_F(Cli, AcquireRunBadInput) {
+  ExpectOneLineError(Run("acquire run missing.h5 --robot tcp://127.0.0.1:1"), "no such file");
+  ASSERT_EQ(Run("session new s.h5 --inclinations-deg 10 --pressures-mm 2").code, 0);
+  ExpectOneLineError(Run("acquire run s.h5 --robot tcp://127.0.0.1:1"), "cannot connect");
+  ExpectOneLineError(Run("acquire run s.h5 --robot robot.local"), "is not tcp://HOST:PORT");
+  EXPECT_EQ(Run("acquire run s.h5").code, 2);  // --robot is required
+  // The failed connection is on record; the session still validates.
+  const Result info = Run("dataset info s.h5");
+  EXPECT_NE(info.out.find("0 of 1 strokes completed"), std::string::npos) << info.out;
+  EXPECT_EQ(Run("dataset validate s.h5").code, 0);
+  ExpectOneLineError(Run("robot sim --listen nowhere"), "is not HOST:PORT");
+}
+
 TEST_F(Cli, SchemaCommandPrintsTheDocument) {
   const Result r = Run("dataset schema");
   EXPECT_EQ(r.code, 0);
@@ -185,12 +199,18 @@ TEST_F(Cli, SchemaCommandPrintsTheDocument) {
 }
 
 TEST_F(Cli, DemoMakesAValidSession) {
-  const Result r = Run("demo --out out");
+  const std::string demo = "demo --out out --width-px 900 --height-px 600";
+  const Result r = Run(demo);
   ASSERT_EQ(r.code, 0) << r.out << r.err;
   EXPECT_TRUE(std::filesystem::exists(dir_.File("out/demo-session.h5")));
+  for (int k = 0; k < 3; ++k) {
+    EXPECT_TRUE(std::filesystem::exists(dir_.File("out/photos/sheet-" + std::to_string(k) + ".jpg")));
+  }
+  EXPECT_TRUE(std::filesystem::exists(dir_.File("out/photos/truth.csv")));
+  EXPECT_NE(r.out.find("150 of 150 strokes completed in 1 run"), std::string::npos) << r.out;
   EXPECT_NE(r.out.find("valid (0 errors"), std::string::npos) << r.out;
   // Running it again replaces its own output.
-  EXPECT_EQ(Run("demo --out out").code, 0);
+  EXPECT_EQ(Run(demo).code, 0);
 }
 
 }  // namespace

@@ -184,9 +184,26 @@ int Run(const fs::path& out_dir) {
     }
   }
 
+  // --- acquisition record: a program, strokes completed by two runs --------
+  AcquisitionRecord acquisition;
+  acquisition.program = {{"G21 G90 G94", -1, false},
+                         {"(stroke 0: inclination 5 deg, pressure 1 mm, sheet 0)", 0, false},
+                         {"G4 P0.01", 0, true}};
+  acquisition.strokes.assign(n, StrokeRecord{});
+  for (std::size_t i = 0; i < n; ++i) {
+    if (i < 100) acquisition.strokes[i] = {StrokeState::kCompleted, i < 60 ? 0 : 1, "2026-01-01T00:00:00Z"};
+  }
+  acquisition.strokes[60].state = StrokeState::kInterrupted;
+  acquisition.runs = {{0, "2026-01-01T00:00:00Z", "2026-01-01T00:10:00Z", "tcp://127.0.0.1:1",
+                       "connection lost", "the controller closed the connection", 2,
+                       "MPos:1.000,2.000,3.000,0.000,0.000,0.000", false},
+                      {1, "2026-01-01T01:00:00Z", "2026-01-01T01:10:00Z", "tcp://127.0.0.1:1",
+                       "completed", "", 2, "", true}};
+
   {
     SessionWriter writer(session_path);
     writer.Commit([&](h5::File& file) {
+      WriteAcquisition(file, acquisition);
       AddRawPhoto(file, photo);
       WriteTopView(file, view);
       WriteAutoFootprints(file, found);

@@ -1,0 +1,816 @@
+#include "acquisition/sheet_renderer.h"
+
+#include <algorithm>
+#include <cctype>
+#include <cmath>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <sstream>
+
+#include <opencv2/aruco.hpp>
+#include <opencv2/core.hpp>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include "acquisition/virtual_brush.h"
+#include "datasets/error.h"
+
+namespace brushlab {
+namespace {
+
+constexpr double kPi = 3.14159265358979323846;
+constexpr double kRad = kPi / 180.0;
+// Fixed-point bits of polygon vertices (exact in the hull computation).
+constexpr int kShift = 8;
+constexpr double kOne = 1 << kShift;
+// Outline points of a footprint in the swept body (the dwell footprint uses
+// the full truth resolution, 256).
+constexpr int kBodyOutlinePoints = 72;
+// The sweep is a chain of convex hulls of consecutive footprints; these bound
+// how much the footprint may change from one to the next.
+constexpr double kMaxStepPressureMm = 0.25;
+constexpr double kMaxStepInclinationDeg = 1.0;
+constexpr double kMaxStepHeadingDeg = 2.0;
+constexpr double kMaxStepTravelMm = 3.0;
+// How far dropped samples may lie from the straight interpolation between the
+// samples kept, mm (and mm of pressure).
+constexpr double kSampleTolerance = 0.02;
+
+using Matrix3 = std::array<double, 9>;
+
+Matrix3 Multiply(const Matrix3& a, const Matrix3& b) {
+  Matrix3 c{};
+  for (int i = 0; i < 3; ++i) {
+    for (int j = 0; j < 3; ++j) {
+      for (int k = 0; k < 3; ++k) c[i * 3 + j] += a[i * 3 + k] * b[k * 3 + j];
+    }
+  }
+  return c;
+}
+
+// The raster of the sheet: pixel (c, r) centred at sheet point
+// ((c + 0.5) / s, height - (r + 0.5) / s).
+struct SheetRaster {
+  double px_per_mm = 10.0;
+  double height_mm = 0.0;
+
+  double Col(double x_mm) const { return x_mm * px_per_mm - 0.5; }
+  double Row(double y_mm) const { return (height_mm - y_mm) * px_per_mm - 0.5; }
+  cv::Point Fixed(double x_mm, double y_mm) const {
+    return {static_cast<int>(std::lround(Col(x_mm) * kOne)),
+            static_cast<int>(std::lround(Row(y_mm) * kOne))};
+  }
+  // raster pixel <- sheet mm, and back.
+  Matrix3 FromSheet() const {
+    return {px_per_mm, 0.0, -0.5, 0.0, -px_per_mm, height_mm * px_per_mm - 0.5, 0.0, 0.0, 1.0};
+  }
+  Matrix3 ToSheet() const {
+    return {1.0 / px_per_mm, 0.0,  0.5 / px_per_mm, 0.0, -1.0 / px_per_mm,
+            height_mm - 0.5 / px_per_mm, 0.0, 0.0, 1.0};
+  }
+};
+
+cv::aruco::PREDEFINED_DICTIONARY_NAME DictionaryByName(const std::string& name) {
+  using D = cv::aruco::PREDEFINED_DICTIONARY_NAME;
+  static const std::map<std::string, D> kByName = {
+      {"DICT_4X4_50", cv::aruco::DICT_4X4_50},       {"DICT_4X4_100", cv::aruco::DICT_4X4_100},
+      {"DICT_4X4_250", cv::aruco::DICT_4X4_250},     {"DICT_4X4_1000", cv::aruco::DICT_4X4_1000},
+      {"DICT_5X5_50", cv::aruco::DICT_5X5_50},       {"DICT_5X5_100", cv::aruco::DICT_5X5_100},
+      {"DICT_5X5_250", cv::aruco::DICT_5X5_250},     {"DICT_5X5_1000", cv::aruco::DICT_5X5_1000},
+      {"DICT_6X6_50", cv::aruco::DICT_6X6_50},       {"DICT_6X6_100", cv::aruco::DICT_6X6_100},
+      {"DICT_6X6_250", cv::aruco::DICT_6X6_250},     {"DICT_6X6_1000", cv::aruco::DICT_6X6_1000},
+      {"DICT_7X7_50", cv::aruco::DICT_7X7_50},       {"DICT_7X7_100", cv::aruco::DICT_7X7_100},
+      {"DICT_7X7_250", cv::aruco::DICT_7X7_250},     {"DICT_7X7_1000", cv::aruco::DICT_7X7_1000},
+      {"DICT_ARUCO_ORIGINAL", cv::aruco::DICT_ARUCO_ORIGINAL}};
+  const auto it = kByName.find(name);
+  if (it == kByName.end()) {
+    throw Error("sheet: unknown marker dictionary '" + name + "' (e.g. DICT_4X4_50)");
+  }
+  return it->second;
+}
+
+// Markers: each cell of the marker's bitmap (one pixel per bit, border
+// included) covers size/(n+2) mm; a raster pixel takes the value of the cell
+// its centre falls in, so edges are placed to the raster's sampling.
+void DrawMarkers(const SheetPlan& sheet, const SheetRaster& raster, cv::Mat* canvas) {
+  if (sheet.markers.empty()) return;
+  const cv::Ptr<cv::aruco::Dictionary> dictionary =
+      cv::aruco::getPredefinedDictionary(DictionaryByName(sheet.dictionary));
+  const int cells = dictionary->markerSize + 2;
+  for (const Marker& marker : sheet.markers) {
+    if (marker.id < 0 || marker.id >= dictionary->bytesList.rows) {
+      throw Error("sheet: marker id " + std::to_string(marker.id) + " is not in " +
+                  sheet.dictionary);
+    }
+    if (!(marker.size_mm > 0.0)) {
+      throw Error("sheet: marker " + std::to_string(marker.id) + " has no size");
+    }
+    cv::Mat bits;
+    dictionary->drawMarker(marker.id, cells, bits, 1);
+    const double x0 = marker.x_mm - marker.size_mm / 2;
+    const double y1 = marker.y_mm + marker.size_mm / 2;
+    const double cell_mm = marker.size_mm / cells;
+    const int c_lo = std::max(0, static_cast<int>(std::floor(raster.Col(x0))));
+    const int c_hi = std::min(canvas->cols - 1,
+                              static_cast<int>(std::ceil(raster.Col(x0 + marker.size_mm))));
+    const int r_lo = std::max(0, static_cast<int>(std::floor(raster.Row(y1))));
+    const int r_hi = std::min(canvas->rows - 1,
+                              static_cast<int>(std::ceil(raster.Row(y1 - marker.size_mm))));
+    for (int r = r_lo; r <= r_hi; ++r) {
+      const double y = raster.height_mm - (r + 0.5) / raster.px_per_mm;
+      const double bit_row = (y1 - y) / cell_mm;
+      if (bit_row < 0.0 || bit_row >= cells) continue;
+      std::uint8_t* row = canvas->ptr<std::uint8_t>(r);
+      const std::uint8_t* bit = bits.ptr<std::uint8_t>(static_cast<int>(bit_row));
+      for (int c = c_lo; c <= c_hi; ++c) {
+        const double x = (c + 0.5) / raster.px_per_mm;
+        const double bit_col = (x - x0) / cell_mm;
+        if (bit_col < 0.0 || bit_col >= cells) continue;
+        row[c] = bit[static_cast<int>(bit_col)] ? 255 : 0;
+      }
+    }
+  }
+}
+
+// Fills exactly the pixels whose centres lie inside the polygon (vertices in
+// fixed point, kShift bits; even-odd rule, rows half-open so that each
+// crossing counts once). cv::fillPoly also draws the edges, which fills
+// pixels up to ~0.7 px outside: a bias the ground truth cannot have.
+class PolygonFiller {
+ public:
+  void Fill(const std::vector<cv::Point>& polygon, std::uint8_t value, cv::Mat* canvas) {
+    crossings_.clear();
+    const std::size_t n = polygon.size();
+    for (std::size_t i = 0; i < n; ++i) {
+      const cv::Point& a = polygon[i];
+      const cv::Point& b = polygon[(i + 1) % n];
+      if (a.y == b.y) continue;
+      const double ya = a.y / kOne, yb = b.y / kOne;
+      const double xa = a.x / kOne, xb = b.x / kOne;
+      const double lo = std::min(ya, yb), hi = std::max(ya, yb);
+      const int r0 = std::max(0, static_cast<int>(std::ceil(lo)));
+      const int r1 = std::min(canvas->rows - 1, static_cast<int>(std::ceil(hi)) - 1);
+      const double slope = (xb - xa) / (yb - ya);
+      for (int r = r0; r <= r1; ++r) crossings_.push_back({r, xa + (r - ya) * slope});
+    }
+    std::sort(crossings_.begin(), crossings_.end(), [](const Crossing& p, const Crossing& q) {
+      return p.row < q.row || (p.row == q.row && p.x < q.x);
+    });
+    for (std::size_t i = 0; i + 1 < crossings_.size(); i += 2) {
+      const Crossing& left = crossings_[i];
+      const Crossing& right = crossings_[i + 1];
+      if (left.row != right.row) {  // cannot happen for a closed polygon
+        --i;
+        continue;
+      }
+      const int c0 = std::max(0, static_cast<int>(std::ceil(left.x)));
+      const int c1 = std::min(canvas->cols - 1, static_cast<int>(std::floor(right.x)));
+      if (c1 >= c0) std::memset(canvas->ptr<std::uint8_t>(left.row) + c0, value, c1 - c0 + 1);
+    }
+  }
+
+ private:
+  struct Crossing {
+    int row;
+    double x;
+  };
+  std::vector<Crossing> crossings_;
+};
+
+// A brush state along a trace.
+struct BrushState {
+  double x = 0, y = 0, d = 0, theta = 0, heading = 0;
+};
+
+double HeadingDelta(double from_deg, double to_deg) {
+  double delta = std::fmod(to_deg - from_deg, 360.0);
+  if (delta > 180.0) delta -= 360.0;
+  if (delta < -180.0) delta += 360.0;
+  return delta;
+}
+
+BrushState StateOf(const ContactSample& s) {
+  return {s.x_mm, s.y_mm, s.pressure_mm, s.inclination_deg, s.heading_deg};
+}
+
+BrushState Lerp(const BrushState& a, const BrushState& b, double t) {
+  return {a.x + t * (b.x - a.x), a.y + t * (b.y - a.y), a.d + t * (b.d - a.d),
+          a.theta + t * (b.theta - a.theta), a.heading + t * HeadingDelta(a.heading, b.heading)};
+}
+
+// How many hull steps the change from a to b needs.
+int StepsBetween(const BrushState& a, const BrushState& b) {
+  const double n = std::max({std::abs(b.d - a.d) / kMaxStepPressureMm,
+                             std::abs(b.theta - a.theta) / kMaxStepInclinationDeg,
+                             std::abs(HeadingDelta(a.heading, b.heading)) / kMaxStepHeadingDeg,
+                             std::hypot(b.x - a.x, b.y - a.y) / kMaxStepTravelMm});
+  return std::max(1, static_cast<int>(std::ceil(n - 1e-9)));
+}
+
+// The states the sweep is drawn through: the samples that straight
+// interpolation cannot stand in for (a dense trace from the controller is
+// thinned), then each gap subdivided so that footprints change little.
+std::vector<BrushState> SweepStates(const std::vector<ContactSample>& run) {
+  std::vector<std::size_t> keys = {0};
+  for (std::size_t j = 2; j < run.size(); ++j) {
+    const std::size_t i = keys.back();
+    const BrushState a = StateOf(run[i]);
+    const BrushState b = StateOf(run[j]);
+    bool ok = StepsBetween(a, b) == 1 && run[j - 1].dwell_s <= 0.0;
+    for (std::size_t k = i + 1; ok && k < j; ++k) {
+      const double t = static_cast<double>(k - i) / static_cast<double>(j - i);
+      const BrushState m = Lerp(a, b, t);
+      const BrushState& s = StateOf(run[k]);
+      ok = std::hypot(s.x - m.x, s.y - m.y) <= kSampleTolerance &&
+           std::abs(s.d - m.d) <= kSampleTolerance &&
+           std::abs(s.theta - m.theta) <= 0.1 && std::abs(HeadingDelta(m.heading, s.heading)) <= 0.2;
+    }
+    if (!ok) keys.push_back(j - 1);
+  }
+  if (run.size() > 1) keys.push_back(run.size() - 1);
+
+  std::vector<BrushState> states = {StateOf(run[keys[0]])};
+  for (std::size_t k = 1; k < keys.size(); ++k) {
+    const BrushState a = StateOf(run[keys[k - 1]]);
+    const BrushState b = StateOf(run[keys[k]]);
+    const int n = StepsBetween(a, b);
+    for (int i = 1; i <= n; ++i) states.push_back(Lerp(a, b, static_cast<double>(i) / n));
+  }
+  return states;
+}
+
+// A footprint outline placed on the sheet, in fixed-point raster pixels.
+std::vector<cv::Point> PlacedOutline(const BrushProfile& profile, const BrushState& s,
+                                     int num_points, const SheetRaster& raster) {
+  const std::vector<Point2> outline =
+      FootprintOutline(profile, s.d, s.theta, num_points);
+  // +v along the heading, +u to its right.
+  const double c = std::cos(s.heading * kRad);
+  const double n = std::sin(s.heading * kRad);
+  std::vector<cv::Point> placed;
+  placed.reserve(outline.size());
+  for (const Point2& p : outline) {
+    placed.push_back(raster.Fixed(s.x + p.u * n + p.v * c, s.y - p.u * c + p.v * n));
+  }
+  return placed;
+}
+
+std::uint8_t Level(double brightness) {
+  return static_cast<std::uint8_t>(std::clamp(std::lround(brightness * 255.0), 0L, 255L));
+}
+
+void CheckSample(const ContactSample& s, int stroke) {
+  if (!std::isfinite(s.x_mm) || !std::isfinite(s.y_mm) || !std::isfinite(s.pressure_mm) ||
+      !std::isfinite(s.inclination_deg) || !std::isfinite(s.heading_deg) ||
+      !std::isfinite(s.dwell_s) || s.dwell_s < 0.0) {
+    throw Error("ink trace of stroke " + std::to_string(stroke) +
+                ": a sample has a non-finite value or a negative dwell");
+  }
+  if (s.pressure_mm >= 0.0 && !(s.inclination_deg >= 0.0 && s.inclination_deg < 90.0)) {
+    throw Error("ink trace of stroke " + std::to_string(stroke) + ": inclination " +
+                std::to_string(s.inclination_deg) + " deg is outside [0, 90)");
+  }
+}
+
+// The sheet's brightness before any camera: paper 255, ink and markers
+// darker.
+cv::Mat RenderInk(const SheetPlan& sheet, const std::vector<InkTrace>& traces,
+                  const BrushProfile& profile, double px_per_mm) {
+  if (!(sheet.width_mm > 0.0) || !(sheet.height_mm > 0.0)) {
+    throw Error("sheet: width and height must be > 0");
+  }
+  profile.Check();
+  const SheetRaster raster{px_per_mm, sheet.height_mm};
+  const int cols = static_cast<int>(std::ceil(sheet.width_mm * px_per_mm - 1e-9));
+  const int rows = static_cast<int>(std::ceil(sheet.height_mm * px_per_mm - 1e-9));
+  cv::Mat canvas(rows, cols, CV_8UC1, cv::Scalar(255));
+
+  const BrushInk& ink = profile.ink;
+  const std::uint8_t body = Level(ink.body_transmittance);
+  struct Dwell {
+    double brightness;
+    std::vector<cv::Point> outline;
+  };
+  std::vector<Dwell> dwells;
+  std::vector<cv::Point> hull;
+  PolygonFiller filler;
+  for (const InkTrace& trace : traces) {
+    for (const ContactSample& s : trace.samples) CheckSample(s, trace.stroke);
+    // Contact runs: consecutive samples with d >= 0.
+    std::size_t begin = 0;
+    while (begin < trace.samples.size()) {
+      if (trace.samples[begin].pressure_mm < 0.0) {
+        ++begin;
+        continue;
+      }
+      std::size_t end = begin;
+      while (end < trace.samples.size() && trace.samples[end].pressure_mm >= 0.0) ++end;
+      const std::vector<ContactSample> run(trace.samples.begin() + begin,
+                                           trace.samples.begin() + end);
+      const std::vector<BrushState> states = SweepStates(run);
+      std::vector<cv::Point> previous = PlacedOutline(profile, states[0], kBodyOutlinePoints, raster);
+      if (states.size() == 1) filler.Fill(previous, body, &canvas);
+      for (std::size_t i = 1; i < states.size(); ++i) {
+        std::vector<cv::Point> current = PlacedOutline(profile, states[i], kBodyOutlinePoints, raster);
+        std::vector<cv::Point> both = previous;
+        both.insert(both.end(), current.begin(), current.end());
+        cv::convexHull(both, hull);
+        filler.Fill(hull, body, &canvas);
+        previous = std::move(current);
+      }
+      for (const ContactSample& s : run) {
+        if (s.dwell_s <= 0.0) continue;
+        const double darkening =
+            ink.dwell_contrast * -std::expm1(-s.dwell_s / ink.dwell_time_constant_s);
+        dwells.push_back({ink.body_transmittance * (1.0 - darkening),
+                          PlacedOutline(profile, StateOf(s), 256, raster)});
+      }
+      begin = end;
+    }
+  }
+  // Darker last, so that where footprints overlap the darkest wins.
+  std::stable_sort(dwells.begin(), dwells.end(),
+                   [](const Dwell& a, const Dwell& b) { return a.brightness > b.brightness; });
+  for (const Dwell& dwell : dwells) {
+    filler.Fill(dwell.outline, Level(dwell.brightness), &canvas);
+  }
+  DrawMarkers(sheet, raster, &canvas);
+  return canvas;
+}
+
+Image8 ToImage8(const cv::Mat& mat) {
+  Image8 image;
+  image.height = static_cast<std::uint64_t>(mat.rows);
+  image.width = static_cast<std::uint64_t>(mat.cols);
+  image.channels = static_cast<std::uint64_t>(mat.channels());
+  const std::size_t row_bytes = static_cast<std::size_t>(mat.cols) * mat.channels();
+  image.pixels.resize(row_bytes * mat.rows);
+  for (int r = 0; r < mat.rows; ++r) {
+    std::memcpy(image.pixels.data() + row_bytes * r, mat.ptr(r), row_bytes);
+  }
+  return image;
+}
+
+// ---------------------------------------------------------------- camera --
+
+struct Camera {
+  double f_px = 0.0;
+  double cx = 0.0, cy = 0.0;
+  // Rows: the camera's x (image right), y (image down), z (optical axis) in
+  // the sheet frame.
+  std::array<double, 9> rotation{};
+  std::array<double, 3> centre{};
+
+  Matrix3 PhotoFromSheet() const {
+    const auto& r = rotation;
+    // t = -R C; H = K [r1 r2 t] for points on z = 0.
+    std::array<double, 3> t{};
+    for (int i = 0; i < 3; ++i) {
+      t[i] = -(r[i * 3 + 0] * centre[0] + r[i * 3 + 1] * centre[1] + r[i * 3 + 2] * centre[2]);
+    }
+    const Matrix3 rt = {r[0], r[1], t[0], r[3], r[4], t[1], r[6], r[7], t[2]};
+    const Matrix3 k = {f_px, 0.0, cx, 0.0, f_px, cy, 0.0, 0.0, 1.0};
+    return Multiply(k, rt);
+  }
+};
+
+std::array<double, 3> Cross(const std::array<double, 3>& a, const std::array<double, 3>& b) {
+  return {a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]};
+}
+
+Camera MakeCamera(const SheetPlan& sheet, const PhotoOptions& o, double distance_mm) {
+  Camera camera;
+  camera.f_px = o.focal_length_mm * o.width_px / o.sensor_width_mm;
+  camera.cx = 0.5 * (o.width_px - 1);
+  camera.cy = 0.5 * (o.height_px - 1);
+  const double t = o.tilt_deg * kRad;
+  const double az = o.azimuth_deg * kRad;
+  const std::array<double, 3> toward_camera = {std::sin(t) * std::cos(az),
+                                               std::sin(t) * std::sin(az), std::cos(t)};
+  const std::array<double, 3> z = {-toward_camera[0], -toward_camera[1], -toward_camera[2]};
+  const std::array<double, 3> x0 = {-std::sin(az), std::cos(az), 0.0};
+  const std::array<double, 3> y0 = Cross(z, x0);
+  const double roll = o.roll_deg * kRad;
+  std::array<double, 3> x{}, y{};
+  for (int i = 0; i < 3; ++i) {
+    x[i] = std::cos(roll) * x0[i] + std::sin(roll) * y0[i];
+    y[i] = -std::sin(roll) * x0[i] + std::cos(roll) * y0[i];
+  }
+  camera.rotation = {x[0], x[1], x[2], y[0], y[1], y[2], z[0], z[1], z[2]};
+  for (int i = 0; i < 3; ++i) {
+    const double target = i == 0 ? sheet.width_mm / 2 : i == 1 ? sheet.height_mm / 2 : 0.0;
+    camera.centre[i] = target + distance_mm * toward_camera[i];
+  }
+  return camera;
+}
+
+std::array<std::array<double, 2>, 4> SheetCorners(const SheetPlan& sheet) {
+  return {{{0.0, 0.0}, {sheet.width_mm, 0.0}, {sheet.width_mm, sheet.height_mm},
+           {0.0, sheet.height_mm}}};
+}
+
+bool SheetFits(const SheetPlan& sheet, const PhotoOptions& o, double distance_mm) {
+  const Matrix3 h = MakeCamera(sheet, o, distance_mm).PhotoFromSheet();
+  const double mx = o.margin_fraction * o.width_px;
+  const double my = o.margin_fraction * o.height_px;
+  for (const auto& [x, y] : SheetCorners(sheet)) {
+    const double w = h[6] * x + h[7] * y + h[8];
+    if (!(w > 1e-9)) return false;
+    const double u = (h[0] * x + h[1] * y + h[2]) / w;
+    const double v = (h[3] * x + h[4] * y + h[5]) / w;
+    if (u < mx - 0.5 || u > o.width_px - 0.5 - mx || v < my - 0.5 || v > o.height_px - 0.5 - my) {
+      return false;
+    }
+  }
+  return true;
+}
+
+double CameraDistance(const SheetPlan& sheet, const PhotoOptions& o) {
+  if (o.distance_mm > 0.0) return o.distance_mm;
+  double lo = 1.0, hi = 1e7;
+  if (!SheetFits(sheet, o, hi)) throw Error("photo: the sheet does not fit in the frame");
+  for (int i = 0; i < 100 && hi / lo > 1.0 + 1e-9; ++i) {
+    const double mid = std::sqrt(lo * hi);
+    (SheetFits(sheet, o, mid) ? hi : lo) = mid;
+  }
+  return hi;
+}
+
+// The homography's local scale at a sheet point, px per mm: the largest
+// singular value of its Jacobian and the geometric mean of both.
+struct Scale {
+  double largest = 0.0;
+  double mean = 0.0;
+};
+Scale LocalScale(const Matrix3& h, double x, double y) {
+  const double w = h[6] * x + h[7] * y + h[8];
+  const double u = (h[0] * x + h[1] * y + h[2]) / w;
+  const double v = (h[3] * x + h[4] * y + h[5]) / w;
+  const double a = (h[0] - u * h[6]) / w, b = (h[1] - u * h[7]) / w;
+  const double c = (h[3] - v * h[6]) / w, d = (h[4] - v * h[7]) / w;
+  const double det = std::abs(a * d - b * c);
+  const double s1 = a * a + b * b + c * c + d * d;
+  const double s2 = std::sqrt(std::max(0.0, s1 * s1 - 4.0 * det * det));
+  return {std::sqrt(0.5 * (s1 + s2)), std::sqrt(det)};
+}
+
+// The largest scale of the homography over the sheet, px per mm.
+double FinestScale(const Matrix3& h, const SheetPlan& sheet) {
+  double finest = 0.0;
+  for (int i = 0; i <= 4; ++i) {
+    for (int j = 0; j <= 4; ++j) {
+      finest = std::max(finest,
+                        LocalScale(h, sheet.width_mm * i / 4.0, sheet.height_mm * j / 4.0).largest);
+    }
+  }
+  return finest;
+}
+
+// A fast deterministic generator for the sensor noise (xorshift64*).
+class NoiseSource {
+ public:
+  NoiseSource(std::uint64_t seed, double sigma) : state_(Mix(seed) | 1) {
+    cv::RNG rng(Mix(seed ^ 0x9E3779B97F4A7C15ULL));
+    for (float& value : table_) value = static_cast<float>(rng.gaussian(sigma));
+  }
+  // Four noise values from one draw.
+  void Next4(float* out) {
+    state_ ^= state_ >> 12;
+    state_ ^= state_ << 25;
+    state_ ^= state_ >> 27;
+    const std::uint64_t bits = state_ * 0x2545F4914F6CDD1DULL;
+    out[0] = table_[bits & 0xFFF];
+    out[1] = table_[(bits >> 16) & 0xFFF];
+    out[2] = table_[(bits >> 32) & 0xFFF];
+    out[3] = table_[(bits >> 48) & 0xFFF];
+  }
+
+ private:
+  static std::uint64_t Mix(std::uint64_t z) {
+    z += 0x9E3779B97F4A7C15ULL;
+    z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ULL;
+    z = (z ^ (z >> 27)) * 0x94D049BB133111EBULL;
+    return z ^ (z >> 31);
+  }
+  std::uint64_t state_;
+  std::array<float, 4096> table_;
+};
+
+// Smooth zero-mean unit-variance noise: white noise blurred by sigma (px).
+cv::Mat SmoothNoise(cv::RNG* rng, int rows, int cols, double sigma) {
+  cv::Mat noise(rows, cols, CV_32F);
+  rng->fill(noise, cv::RNG::NORMAL, 0.0, 1.0);
+  if (sigma > 0.0) cv::GaussianBlur(noise, noise, cv::Size(0, 0), sigma, sigma, cv::BORDER_REFLECT);
+  cv::Scalar mean, stddev;
+  cv::meanStdDev(noise, mean, stddev);
+  noise = (noise - mean[0]) / std::max(stddev[0], 1e-12);
+  return noise;
+}
+
+// One stretch of a photo row: light * (black + (top - black) * reflectance)
+// + noise, per channel, rounded and clamped to 8 bits.
+template <int kChannels>
+void ComposeRow(int begin, int end, const float* light, const float* reflectance,
+                const float* noise, const std::array<float, 3>& black,
+                const std::array<float, 3>& top, float reflectance_scale, std::uint8_t* out) {
+  for (int c = begin; c < end; ++c) {
+    const float ref = std::min(1.0f, reflectance[c] * reflectance_scale);
+    for (int k = 0; k < kChannels; ++k) {
+      const float value =
+          light[c] * (black[k] + (top[k] - black[k]) * ref) + noise[c * kChannels + k] + 0.5f;
+      out[c * kChannels + k] = static_cast<std::uint8_t>(std::clamp(value, 0.0f, 255.0f));
+    }
+  }
+}
+
+}  // namespace
+
+void TopViewOptions::Check() const {
+  if (!(px_per_mm >= 0.5 && px_per_mm <= 200.0)) {
+    throw Error("top view: px_per_mm must be in [0.5, 200] (got " + std::to_string(px_per_mm) + ")");
+  }
+}
+
+std::string PhotoFormatToString(PhotoFormat format) {
+  return format == PhotoFormat::kPng ? "png" : "jpeg";
+}
+
+PhotoFormat StringToPhotoFormat(const std::string& text) {
+  if (text == "jpeg" || text == "jpg") return PhotoFormat::kJpeg;
+  if (text == "png") return PhotoFormat::kPng;
+  throw Error("unknown photo format '" + text + "' (jpeg or png)");
+}
+
+std::string PhotoMimeType(PhotoFormat format) {
+  return format == PhotoFormat::kPng ? "image/png" : "image/jpeg";
+}
+
+void PhotoOptions::Check() const {
+  const auto fail = [](const std::string& what) { throw Error("photo options: " + what); };
+  if (width_px < 16 || height_px < 16 || width_px > 20000 || height_px > 20000) {
+    fail("width_px and height_px must be in [16, 20000]");
+  }
+  if (!(focal_length_mm > 0.0) || !(sensor_width_mm > 0.0)) {
+    fail("focal_length_mm and sensor_width_mm must be > 0");
+  }
+  if (!(tilt_deg >= 0.0 && tilt_deg <= 75.0)) fail("tilt_deg must be in [0, 75]");
+  if (!std::isfinite(azimuth_deg) || !std::isfinite(roll_deg)) {
+    fail("azimuth_deg and roll_deg must be finite");
+  }
+  if (!(distance_mm >= 0.0) || !std::isfinite(distance_mm)) fail("distance_mm must be >= 0");
+  if (!(margin_fraction >= 0.0 && margin_fraction < 0.4)) fail("margin_fraction must be in [0, 0.4)");
+  if (!(ink_px_per_mm == 0.0 || (ink_px_per_mm >= 1.0 && ink_px_per_mm <= 100.0))) {
+    fail("ink_px_per_mm must be 0 (auto) or in [1, 100]");
+  }
+  if (!(blur_sigma_px >= 0.0 && blur_sigma_px <= 50.0)) fail("blur_sigma_px must be in [0, 50]");
+  if (!(vignette >= 0.0 && vignette < 1.0)) fail("vignette must be in [0, 1)");
+  if (!(light_gradient >= 0.0 && light_gradient < 1.0)) fail("light_gradient must be in [0, 1)");
+  if (!std::isfinite(light_gradient_deg)) fail("light_gradient_deg must be finite");
+  if (!(paper_texture >= 0.0 && paper_texture <= 0.5)) fail("paper_texture must be in [0, 0.5]");
+  if (!(noise_sigma >= 0.0 && noise_sigma <= 100.0)) fail("noise_sigma must be in [0, 100]");
+  if (!(black_level >= 0.0 && black_level < paper_level && paper_level <= 255.0)) {
+    fail("levels must satisfy 0 <= black_level < paper_level <= 255");
+  }
+  if (!(table_level >= 0.0 && table_level <= 255.0)) fail("table_level must be in [0, 255]");
+  if (jpeg_quality < 1 || jpeg_quality > 100) fail("jpeg_quality must be in [1, 100]");
+}
+
+RenderedPhoto RenderTopView(const SheetPlan& sheet, const std::vector<InkTrace>& traces,
+                            const BrushProfile& profile, const TopViewOptions& options) {
+  options.Check();
+  const cv::Mat canvas = RenderInk(sheet, traces, profile, options.px_per_mm);
+  RenderedPhoto photo;
+  photo.image = ToImage8(canvas);
+  photo.photo_from_sheet = SheetRaster{options.px_per_mm, sheet.height_mm}.FromSheet();
+  return photo;
+}
+
+std::array<double, 9> PhotoFromSheet(const SheetPlan& sheet, const PhotoOptions& options) {
+  options.Check();
+  if (!(sheet.width_mm > 0.0) || !(sheet.height_mm > 0.0)) {
+    throw Error("sheet: width and height must be > 0");
+  }
+  return MakeCamera(sheet, options, CameraDistance(sheet, options)).PhotoFromSheet();
+}
+
+void ApplyHomography(const std::array<double, 9>& h, double x, double y, double* out_x,
+                     double* out_y) {
+  const double w = h[6] * x + h[7] * y + h[8];
+  *out_x = (h[0] * x + h[1] * y + h[2]) / w;
+  *out_y = (h[3] * x + h[4] * y + h[5]) / w;
+}
+
+RenderedPhoto RenderSheetPhoto(const SheetPlan& sheet, const std::vector<InkTrace>& traces,
+                               const BrushProfile& profile, const PhotoOptions& o) {
+  const Matrix3 photo_from_sheet = PhotoFromSheet(sheet, o);
+  const double finest = FinestScale(photo_from_sheet, sheet);
+  const double ink_px_per_mm =
+      o.ink_px_per_mm > 0.0 ? o.ink_px_per_mm : std::clamp(std::ceil(finest), 1.0, 100.0);
+  const cv::Mat ink = RenderInk(sheet, traces, profile, ink_px_per_mm);
+  const SheetRaster raster{ink_px_per_mm, sheet.height_mm};
+
+  // The camera sees the raster; outside the sheet, the table.
+  const Matrix3 photo_from_ink = Multiply(photo_from_sheet, raster.ToSheet());
+  const cv::Mat m(3, 3, CV_64F, const_cast<double*>(photo_from_ink.data()));
+  // The table's reflectance relative to the paper (kept above 0: the composite
+  // divides by it to give the table its own colour).
+  const double table = std::clamp(o.table_level / o.paper_level, 0.02, 1.0) * 255.0;
+  cv::Mat seen;
+  cv::warpPerspective(ink, seen, m, cv::Size(o.width_px, o.height_px), cv::INTER_LINEAR,
+                      cv::BORDER_CONSTANT, cv::Scalar(table));
+  // Lens blur and the ink's bleed (at the sheet's mean scale), one pass.
+  const double centre_scale =
+      LocalScale(photo_from_sheet, sheet.width_mm / 2, sheet.height_mm / 2).mean;
+  const double bleed_px = profile.ink.bleed_mm * centre_scale;
+  const double sigma = std::hypot(o.blur_sigma_px, bleed_px);
+  if (sigma >= 0.05) cv::GaussianBlur(seen, seen, cv::Size(0, 0), sigma, sigma, cv::BORDER_REPLICATE);
+
+  // Smooth fields on a coarse grid (every kStep photo pixels): lighting times
+  // paper texture, and the ink's uneven density; interpolated per pixel.
+  constexpr int kStep = 4;
+  const int grid_cols = o.width_px / kStep + 2;
+  const int grid_rows = o.height_px / kStep + 2;
+  cv::RNG rng(o.seed * 0x9E3779B97F4A7C15ULL + 0x632BE59BD9B4E019ULL);
+  const auto coarse_noise = [&](int factor, double sigma) {
+    cv::Mat coarse = SmoothNoise(&rng, grid_rows / factor + 2, grid_cols / factor + 2, sigma);
+    cv::Mat fine;
+    cv::resize(coarse, fine, cv::Size(grid_cols, grid_rows), 0, 0, cv::INTER_CUBIC);
+    return fine;
+  };
+  const cv::Mat fibres = SmoothNoise(&rng, grid_rows, grid_cols, 0.7);
+  const cv::Mat mottle = coarse_noise(12, 1.0);
+  const cv::Mat density = coarse_noise(6, 1.0);
+  cv::Mat gain(grid_rows, grid_cols, CV_32F);
+  cv::Mat ink_gain(grid_rows, grid_cols, CV_32F);
+  const double half_diagonal = 0.5 * std::hypot(o.width_px, o.height_px);
+  const double gx = std::cos(o.light_gradient_deg * kRad);
+  const double gy = std::sin(o.light_gradient_deg * kRad);
+  for (int r = 0; r < grid_rows; ++r) {
+    for (int c = 0; c < grid_cols; ++c) {
+      const double px = c * kStep - 0.5 * (o.width_px - 1);
+      const double py = r * kStep - 0.5 * (o.height_px - 1);
+      const double radius2 = (px * px + py * py) / (half_diagonal * half_diagonal);
+      const double light = (1.0 - o.vignette * radius2) *
+                           (1.0 + o.light_gradient * (gx * px / o.width_px - gy * py / o.height_px));
+      const double texture = 1.0 + o.paper_texture * (0.9 * fibres.at<float>(r, c) +
+                                                      0.4 * mottle.at<float>(r, c));
+      gain.at<float>(r, c) = static_cast<float>(std::max(0.0, light * texture));
+      ink_gain.at<float>(r, c) =
+          static_cast<float>(1.0 + profile.ink.body_variation * density.at<float>(r, c));
+    }
+  }
+
+  // Where the sheet lies on each photo row (its outline is convex).
+  std::array<std::array<double, 2>, 4> quad{};
+  {
+    int i = 0;
+    for (const auto& [x, y] : SheetCorners(sheet)) {
+      ApplyHomography(photo_from_sheet, x, y, &quad[i][0], &quad[i][1]);
+      ++i;
+    }
+  }
+  const auto sheet_span = [&](double y, int* begin, int* end) {
+    double lo = 1e18, hi = -1e18;
+    for (int i = 0; i < 4; ++i) {
+      const auto& a = quad[i];
+      const auto& b = quad[(i + 1) % 4];
+      if ((a[1] <= y && b[1] > y) || (b[1] <= y && a[1] > y)) {
+        const double x = a[0] + (y - a[1]) / (b[1] - a[1]) * (b[0] - a[0]);
+        lo = std::min(lo, x);
+        hi = std::max(hi, x);
+      }
+    }
+    *begin = static_cast<int>(std::clamp(std::ceil(lo), 0.0, static_cast<double>(o.width_px)));
+    *end = static_cast<int>(std::clamp(std::floor(hi) + 1.0, static_cast<double>(*begin),
+                                       static_cast<double>(o.width_px)));
+  };
+
+  // Paper and ink tints (warm xuan paper, neutral black ink), table wood.
+  const int channels = o.color ? 3 : 1;
+  const std::array<float, 3> paper_tint = {1.0f, 0.975f, 0.925f};
+  const std::array<float, 3> table_tint = {1.0f, 0.78f, 0.58f};
+  const std::array<float, 3> black_tint = {0.97f, 0.98f, 1.0f};
+  std::array<float, 3> paper{}, black{}, table_color{};
+  for (int k = 0; k < 3; ++k) {
+    paper[k] = static_cast<float>(o.paper_level) * (o.color ? paper_tint[k] : 1.0f);
+    black[k] = static_cast<float>(o.black_level) * (o.color ? black_tint[k] : 1.0f);
+    table_color[k] = static_cast<float>(o.table_level) * (o.color ? table_tint[k] : 1.0f);
+  }
+
+  RenderedPhoto photo;
+  photo.photo_from_sheet = photo_from_sheet;
+  Image8& image = photo.image;
+  image.width = static_cast<std::uint64_t>(o.width_px);
+  image.height = static_cast<std::uint64_t>(o.height_px);
+  image.channels = static_cast<std::uint64_t>(channels);
+  image.pixels.resize(image.width * image.height * image.channels);
+
+  const int width = o.width_px;
+  std::vector<int> grid_col(static_cast<std::size_t>(width));
+  std::vector<float> grid_weight(static_cast<std::size_t>(width));
+  for (int c = 0; c < width; ++c) {
+    grid_col[c] = c / kStep;
+    grid_weight[c] = static_cast<float>(c % kStep) / kStep;
+  }
+  std::vector<float> gain_row(static_cast<std::size_t>(grid_cols));
+  std::vector<float> ink_row(static_cast<std::size_t>(grid_cols));
+  std::vector<float> light(static_cast<std::size_t>(width));
+  std::vector<float> reflectance(static_cast<std::size_t>(width));
+  std::vector<float> noise_row(static_cast<std::size_t>(width) * channels + 4);
+  NoiseSource noise(o.seed, o.noise_sigma);
+  const float table_reflectance = static_cast<float>(table) / 255.0f;
+  for (int r = 0; r < o.height_px; ++r) {
+    const int g0 = r / kStep;
+    const float wy = static_cast<float>(r % kStep) / kStep;
+    const float* gain0 = gain.ptr<float>(g0);
+    const float* gain1 = gain.ptr<float>(g0 + 1);
+    const float* ink0 = ink_gain.ptr<float>(g0);
+    const float* ink1 = ink_gain.ptr<float>(g0 + 1);
+    for (int c = 0; c < grid_cols; ++c) {
+      gain_row[c] = gain0[c] + wy * (gain1[c] - gain0[c]);
+      ink_row[c] = ink0[c] + wy * (ink1[c] - ink0[c]);
+    }
+    int sheet_begin = 0, sheet_end = 0;
+    sheet_span(r, &sheet_begin, &sheet_end);
+    const std::uint8_t* in = seen.ptr<std::uint8_t>(r);
+    for (int c = 0; c < width; ++c) {
+      const int gc = grid_col[c];
+      const float wx = grid_weight[c];
+      light[c] = gain_row[gc] + wx * (gain_row[gc + 1] - gain_row[gc]);
+      reflectance[c] = in[c] * (1.0f / 255.0f);
+    }
+    // On the sheet the ink's density varies; the table is its own colour.
+    for (int c = sheet_begin; c < sheet_end; ++c) {
+      const int gc = grid_col[c];
+      const float wx = grid_weight[c];
+      const float density = ink_row[gc] + wx * (ink_row[gc + 1] - ink_row[gc]);
+      reflectance[c] = std::max(0.0f, 1.0f - (1.0f - reflectance[c]) * density);
+    }
+    for (int i = 0; i < width * channels; i += 4) noise.Next4(&noise_row[i]);
+    std::uint8_t* out = image.pixels.data() + static_cast<std::size_t>(r) * width * channels;
+    const auto compose = [&](int begin, int end, const std::array<float, 3>& top,
+                             float reflectance_scale) {
+      if (channels == 1) {
+        ComposeRow<1>(begin, end, light.data(), reflectance.data(), noise_row.data(), black, top,
+                      reflectance_scale, out);
+      } else {
+        ComposeRow<3>(begin, end, light.data(), reflectance.data(), noise_row.data(), black, top,
+                      reflectance_scale, out);
+      }
+    };
+    compose(0, sheet_begin, table_color, 1.0f / table_reflectance);
+    compose(sheet_begin, sheet_end, paper, 1.0f);
+    compose(sheet_end, width, table_color, 1.0f / table_reflectance);
+  }
+  return photo;
+}
+
+std::vector<std::uint8_t> EncodePhoto(const Image8& image, PhotoFormat format, int jpeg_quality) {
+  if (image.channels != 1 && image.channels != 3) {
+    throw Error("photo: cannot encode an image with " + std::to_string(image.channels) +
+                " channels");
+  }
+  if (image.pixels.size() != image.width * image.height * image.channels || image.width == 0) {
+    throw Error("photo: the image's pixels do not match its size");
+  }
+  if (jpeg_quality < 1 || jpeg_quality > 100) throw Error("photo: jpeg quality must be in [1, 100]");
+  const int type = image.channels == 3 ? CV_8UC3 : CV_8UC1;
+  cv::Mat view(static_cast<int>(image.height), static_cast<int>(image.width), type,
+               const_cast<std::uint8_t*>(image.pixels.data()));
+  cv::Mat bgr;
+  if (image.channels == 3) {
+    cv::cvtColor(view, bgr, cv::COLOR_RGB2BGR);
+  } else {
+    bgr = view;
+  }
+  std::vector<std::uint8_t> bytes;
+  bool ok = false;
+  if (format == PhotoFormat::kJpeg) {
+    ok = cv::imencode(".jpg", bgr, bytes, {cv::IMWRITE_JPEG_QUALITY, jpeg_quality});
+  } else {
+    ok = cv::imencode(".png", bgr, bytes, {cv::IMWRITE_PNG_COMPRESSION, 3});
+  }
+  if (!ok) throw Error("photo: encoding as " + PhotoFormatToString(format) + " failed");
+  return bytes;
+}
+
+void WritePhoto(const Image8& image, const std::string& path, int jpeg_quality) {
+  std::string extension = std::filesystem::path(path).extension().string();
+  std::transform(extension.begin(), extension.end(), extension.begin(),
+                 [](unsigned char ch) { return static_cast<char>(std::tolower(ch)); });
+  PhotoFormat format = PhotoFormat::kJpeg;
+  if (extension == ".png") {
+    format = PhotoFormat::kPng;
+  } else if (extension != ".jpg" && extension != ".jpeg") {
+    throw Error(path + ": unknown photo extension '" + extension + "' (.jpg, .jpeg or .png)");
+  }
+  const std::vector<std::uint8_t> bytes = EncodePhoto(image, format, jpeg_quality);
+  std::ofstream out(path, std::ios::binary | std::ios::trunc);
+  out.write(reinterpret_cast<const char*>(bytes.data()), static_cast<std::streamsize>(bytes.size()));
+  out.close();
+  if (!out) throw Error(path + ": cannot write the photo");
+}
+
+}  // namespace brushlab

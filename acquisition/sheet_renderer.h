@@ -1,0 +1,154 @@
+#pragma once
+
+// The virtual robot's sheets: what the brush drew (ink traces of contact
+// samples) and the sheet's fiducial markers, rendered as a clean top view
+// (tests: exact geometry, no camera) or as a photo taken from the side
+// (perspective, lens blur, uneven lighting, paper texture, sensor noise), with
+// the true homography so that calibration can be checked.
+//
+// Ink (paper section III.B): each trace is the union of the brush's
+// footprint outlines (virtual_brush.h) swept along its samples, interpolated
+// so that the sweep is continuous; a sample where the brush dwelt gets its
+// footprint darkened by the profile's dwell contrast, so the final footprint
+// shows darker than the body.
+//
+// Markers: each is drawn from its OpenCV aruco dictionary as a black square
+// of side size_mm (the marker's own one-bit black border included) centred at
+// (x_mm, y_mm); the white quiet zone around it is the paper. The marker
+// bitmap's top row faces +y (away from the operator), so cv::aruco's corner 0
+// is the marker's (-x, +y) corner, then (+x, +y), (+x, -y), (-x, -y).
+//
+// Pixel convention (OpenCV's): pixel (column c, row r) has its centre at
+// image coordinates (c, r). Images are row-major with row 0 at the top.
+
+#include <array>
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "acquisition/brush_profile.h"
+#include "datasets/session.h"
+
+namespace brushlab {
+
+// The brush touching the paper at one instant.
+struct ContactSample {
+  // Vertical projection of the tool point, sheet frame, mm.
+  double x_mm = 0.0;
+  double y_mm = 0.0;
+  // Insertion depth d (< 0: not touching, nothing drawn), mm.
+  double pressure_mm = 0.0;
+  double inclination_deg = 0.0;
+  // Direction of travel (the footprint's +v), sheet frame, 0 = +x,
+  // counter-clockwise, deg.
+  double heading_deg = 90.0;
+  // How long the brush stayed still here, s (0 while moving).
+  double dwell_s = 0.0;
+};
+
+// One contact run: from touching down to lifting off.
+struct InkTrace {
+  // The planned stroke it belongs to (-1: none).
+  int stroke = -1;
+  std::vector<ContactSample> samples;
+};
+
+// The clean top view: sheet frame to pixels by px_per_mm, y up -> row 0 at
+// the top (y = height_mm). Paper 255, stroke body 255 * body_transmittance,
+// the dwell footprint darker, markers 0; no texture, blur or noise.
+struct TopViewOptions {
+  double px_per_mm = 20.0;
+
+  void Check() const;
+};
+
+enum class PhotoFormat { kJpeg, kPng };
+std::string PhotoFormatToString(PhotoFormat format);  // "jpeg", "png"
+PhotoFormat StringToPhotoFormat(const std::string& text);
+std::string PhotoMimeType(PhotoFormat format);  // "image/jpeg", "image/png"
+
+// The camera and what it adds. The camera is a pinhole (no lens distortion,
+// so that a homography maps the sheet exactly) standing on the operator's
+// side by default, looking at the sheet's centre from `tilt_deg` off the
+// vertical.
+struct PhotoOptions {
+  // Image size, px (default 24 MP, 3:2).
+  int width_px = 6000;
+  int height_px = 4000;
+  // Lens focal length and sensor width, mm (APS-C).
+  double focal_length_mm = 35.0;
+  double sensor_width_mm = 23.5;
+  // Angle between the optical axis and the sheet's normal, deg, in [0, 75].
+  double tilt_deg = 30.0;
+  // Where the camera stands, seen from the sheet's centre, sheet frame, deg
+  // (-90 = the operator's side, -y).
+  double azimuth_deg = -90.0;
+  // Rotation of the camera about its optical axis, deg.
+  double roll_deg = 1.0;
+  // Camera centre to the sheet's centre, mm; 0 = as close as keeps the whole
+  // sheet in the frame with `margin_fraction` of the image free on each side.
+  double distance_mm = 0.0;
+  double margin_fraction = 0.04;
+  // Resolution the ink is rendered at before the camera sees it, px/mm;
+  // 0 = the photo's finest resolution on the sheet.
+  double ink_px_per_mm = 0.0;
+  // Gaussian lens blur, photo px (the ink's bleed is added to it).
+  double blur_sigma_px = 1.0;
+  // Lighting: brightness lost in the image corners (vignette), the relative
+  // brightness change across the image and its direction (deg, image x to
+  // the right, y up).
+  double vignette = 0.25;
+  double light_gradient = 0.15;
+  double light_gradient_deg = 60.0;
+  // Relative standard deviation of the paper's fibre texture.
+  double paper_texture = 0.03;
+  // Sensor noise, standard deviation in 8-bit levels.
+  double noise_sigma = 2.5;
+  // Levels of the paper, of black and of the table around the sheet under
+  // full light, 0..255.
+  double paper_level = 228.0;
+  double black_level = 14.0;
+  double table_level = 70.0;
+  // RGB (warm paper) or grey.
+  bool color = true;
+  // How the photo is to be stored: EncodePhoto(image, format, jpeg_quality).
+  PhotoFormat format = PhotoFormat::kJpeg;
+  int jpeg_quality = 92;
+  // Seed of the paper texture, the ink's unevenness and the noise: the same seed gives the
+  // same photo.
+  std::uint64_t seed = 1;
+
+  void Check() const;
+};
+
+struct RenderedPhoto {
+  // 8-bit grey or RGB (datasets/session.h Image8).
+  Image8 image;
+  // The true homography, sheet mm -> photo pixels (row-major 3x3, pixel
+  // centres at integer coordinates): p ~ H (x_mm, y_mm, 1).
+  std::array<double, 9> photo_from_sheet{};
+};
+
+// The clean top view of a sheet.
+RenderedPhoto RenderTopView(const SheetPlan& sheet, const std::vector<InkTrace>& traces,
+                            const BrushProfile& profile, const TopViewOptions& options = {});
+
+// A photo of a sheet. Deterministic for a given options.seed.
+RenderedPhoto RenderSheetPhoto(const SheetPlan& sheet, const std::vector<InkTrace>& traces,
+                               const BrushProfile& profile, const PhotoOptions& options = {});
+
+// The camera alone: the homography RenderSheetPhoto uses for this sheet.
+std::array<double, 9> PhotoFromSheet(const SheetPlan& sheet, const PhotoOptions& options);
+
+// Applies a row-major homography to a point.
+void ApplyHomography(const std::array<double, 9>& h, double x, double y, double* out_x,
+                     double* out_y);
+
+// Encodes an image as JPEG (quality 1..100) or PNG.
+std::vector<std::uint8_t> EncodePhoto(const Image8& image, PhotoFormat format,
+                                      int jpeg_quality = 92);
+// Writes an image to `path`, its format by extension (.jpg, .jpeg, .png).
+// Throws brushlab::Error for another extension or a failed write.
+void WritePhoto(const Image8& image, const std::string& path, int jpeg_quality = 92);
+
+}  // namespace brushlab

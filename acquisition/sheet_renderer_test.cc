@@ -1,0 +1,549 @@
+#include "acquisition/sheet_renderer.h"
+
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <fstream>
+#include <opencv2/aruco.hpp>
+#include <opencv2/core.hpp>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+#include <string>
+#include <tuple>
+#include <vector>
+
+#include "acquisition/grid_plan.h"
+#include "acquisition/synthetic_ink.h"
+#include "acquisition/virtual_brush.h"
+#include "datasets/error.h"
+#include "tests/test_support.h"
+
+namespace brushlab {
+namespace {
+
+using ::testing::HasSubstr;
+
+constexpr double kPi = 3.14159265358979323846;
+constexpr double kPxPerMm = 20.0;
+constexpr double kPx = 1.0 / kPxPerMm;  // one pixel, mm
+
+cv::Mat AsMat(const Image8& image) {
+  return cv::Mat(static_cast<int>(image.height), static_cast<int>(image.width),
+                 image.channels == 3 ? CV_8UC3 : CV_8UC1,
+                 const_cast<std::uint8_t*>(image.pixels.data()));
+}
+
+SheetPlan BlankSheet(double width_mm = 100.0, double height_mm = 100.0) {
+  SheetPlan sheet;
+  sheet.width_mm = width_mm;
+  sheet.height_mm = height_mm;
+  return sheet;
+}
+
+// Where a footprint frame lies on the sheet: tool point and heading.
+struct Placement {
+  double x_mm = 0.0, y_mm = 0.0, heading_deg = 90.0;
+};
+
+// Written here, not taken from the renderer: footprint frame <-> sheet.
+Point2 SheetToFootprint(const Placement& at, double x, double y) {
+  const double c = std::cos(at.heading_deg * kPi / 180.0);
+  const double s = std::sin(at.heading_deg * kPi / 180.0);
+  const double dx = x - at.x_mm, dy = y - at.y_mm;
+  return {dx * s - dy * c, dx * c + dy * s};
+}
+
+// A placement that puts the footprint's middle at the sheet's centre.
+Placement Centred(const BrushProfile& profile, double d, double theta, double heading,
+                  const SheetPlan& sheet) {
+  const FootprintVertices v = TrueVertices(profile, d, theta);
+  const double mid_v = 0.5 * (v[0].v + v[4].v);
+  const double c = std::cos(heading * kPi / 180.0), s = std::sin(heading * kPi / 180.0);
+  // The footprint point (0, mid_v) goes to the centre.
+  return {sheet.width_mm / 2 - mid_v * c, sheet.height_mm / 2 - mid_v * s, heading};
+}
+
+// The outline of the largest region darker than `threshold`, in the
+// footprint frame. cv::findContours traces the region's boundary pixels,
+// whose centres lie up to a pixel inside the edge; the edge itself crosses
+// the segment from each boundary pixel to each of its 4-neighbours outside,
+// so the outline is made of those segments' midpoints (within half a pixel
+// of the edge), in order around the region (a droplet is star-shaped about
+// its centroid). Pixel (c, r) is the sheet point ((c + 0.5) / s,
+// height - (r + 0.5) / s).
+std::vector<Point2> SegmentDarker(const RenderedPhoto& view, const SheetPlan& sheet,
+                                  int threshold, const Placement& at) {
+  const cv::Mat image = AsMat(view.image);
+  const cv::Mat mask = image < threshold;
+  std::vector<std::vector<cv::Point>> contours;
+  cv::findContours(mask, contours, cv::RETR_EXTERNAL, cv::CHAIN_APPROX_NONE);
+  EXPECT_FALSE(contours.empty());
+  if (contours.empty()) return {};
+  const auto largest = std::max_element(
+      contours.begin(), contours.end(),
+      [](const auto& a, const auto& b) { return cv::contourArea(a) < cv::contourArea(b); });
+  std::vector<cv::Point2d> cracks;
+  const auto inside = [&](int c, int r) {
+    return c >= 0 && r >= 0 && c < mask.cols && r < mask.rows && mask.at<std::uint8_t>(r, c) != 0;
+  };
+  for (const cv::Point& p : *largest) {
+    for (const auto& [dc, dr] : {std::pair{1, 0}, {-1, 0}, {0, 1}, {0, -1}}) {
+      if (!inside(p.x + dc, p.y + dr)) cracks.emplace_back(p.x + 0.5 * dc, p.y + 0.5 * dr);
+    }
+  }
+  std::sort(cracks.begin(), cracks.end(), [](const cv::Point2d& a, const cv::Point2d& b) {
+    return a.x < b.x || (a.x == b.x && a.y < b.y);
+  });
+  cracks.erase(std::unique(cracks.begin(), cracks.end()), cracks.end());
+  cv::Point2d centroid(0, 0);
+  for (const cv::Point2d& p : cracks) centroid += p;
+  centroid *= 1.0 / static_cast<double>(cracks.size());
+  std::sort(cracks.begin(), cracks.end(), [&](const cv::Point2d& a, const cv::Point2d& b) {
+    return std::atan2(a.y - centroid.y, a.x - centroid.x) <
+           std::atan2(b.y - centroid.y, b.x - centroid.x);
+  });
+  std::vector<Point2> outline;
+  for (const cv::Point2d& p : cracks) {
+    outline.push_back(SheetToFootprint(at, (p.x + 0.5) / kPxPerMm,
+                                       sheet.height_mm - (p.y + 0.5) / kPxPerMm));
+  }
+  return outline;
+}
+
+double DistanceToSegment(const Point2& p, const Point2& a, const Point2& b) {
+  const double du = b.u - a.u, dv = b.v - a.v;
+  const double length2 = du * du + dv * dv;
+  const double t =
+      length2 > 0 ? std::clamp(((p.u - a.u) * du + (p.v - a.v) * dv) / length2, 0.0, 1.0) : 0.0;
+  return std::hypot(p.u - (a.u + t * du), p.v - (a.v + t * dv));
+}
+
+double DistanceToPolygon(const Point2& p, const std::vector<Point2>& polygon) {
+  double best = 1e18;
+  for (std::size_t i = 0; i < polygon.size(); ++i) {
+    best = std::min(best, DistanceToSegment(p, polygon[i], polygon[(i + 1) % polygon.size()]));
+  }
+  return best;
+}
+
+double Hausdorff(const std::vector<Point2>& a, const std::vector<Point2>& b) {
+  double worst = 0.0;
+  for (const Point2& p : a) worst = std::max(worst, DistanceToPolygon(p, b));
+  for (const Point2& p : b) worst = std::max(worst, DistanceToPolygon(p, a));
+  return worst;
+}
+
+int Level(double brightness) { return static_cast<int>(std::lround(brightness * 255.0)); }
+
+int DwellLevel(const BrushProfile& profile, double dwell_s) {
+  const BrushInk& ink = profile.ink;
+  return Level(ink.body_transmittance *
+               (1.0 - ink.dwell_contrast * (1.0 - std::exp(-dwell_s / ink.dwell_time_constant_s))));
+}
+
+// A stroke as the robot draws it: touch down `length_mm` before the dwell
+// point, press down over the first third, dwell. `step_mm` 0: only the
+// three corner samples (the renderer interpolates).
+InkTrace Stroke(const Placement& at, double d, double theta, double length_mm, double dwell_s,
+                double step_mm = 0.0) {
+  const double c = std::cos(at.heading_deg * kPi / 180.0), s = std::sin(at.heading_deg * kPi / 180.0);
+  InkTrace trace{0, {}};
+  const auto add = [&](double back, double pressure, double dwell) {
+    trace.samples.push_back({at.x_mm - back * c, at.y_mm - back * s, pressure, theta,
+                             at.heading_deg, dwell});
+  };
+  if (step_mm <= 0.0) {
+    add(length_mm, 0.0, 0.0);
+    add(length_mm * 2 / 3, d, 0.0);
+    add(0.0, d, dwell_s);
+    return trace;
+  }
+  const int n = static_cast<int>(std::lround(length_mm / step_mm));
+  for (int i = 0; i <= n; ++i) {
+    const double t = static_cast<double>(i) / n;
+    add((1 - t) * length_mm, d * std::min(1.0, 3 * t), i == n ? dwell_s : 0.0);
+  }
+  return trace;
+}
+
+// ------------------------------------------------ ground truth of footprints
+
+struct FootprintCase {
+  const char* profile;
+  double pressure_mm;
+  double inclination_deg;
+  double heading_deg;
+};
+
+std::ostream& operator<<(std::ostream& out, const FootprintCase& c) {
+  return out << c.profile << " d=" << c.pressure_mm << " theta=" << c.inclination_deg
+             << " heading=" << c.heading_deg;
+}
+
+class FootprintTruthTest : public ::testing::TestWithParam<FootprintCase> {
+ protected:
+  void Check(const std::vector<Point2>& segmented) {
+    const FootprintCase& c = GetParam();
+    const BrushProfile profile = ShippedBrushProfile(c.profile);
+    const std::vector<Point2> truth =
+        FootprintOutline(profile, c.pressure_mm, c.inclination_deg);
+    const double hausdorff = Hausdorff(segmented, truth);
+    EXPECT_LE(hausdorff, 1.0 * kPx);
+    RecordProperty("hausdorff_px", std::to_string(hausdorff / kPx));
+
+    const std::optional<FootprintVertices> measured = ConstructVertices(segmented);
+    ASSERT_TRUE(measured.has_value());
+    const FootprintVertices expected = TrueVertices(profile, c.pressure_mm, c.inclination_deg);
+    for (int k = 0; k < 8; ++k) {
+      if (k == 4) {
+        // The bottom is the extreme point of a round front: its v is sharp,
+        // its u is not (a pixel along v is sqrt(2 R px) across); the
+        // construction only uses its v.
+        EXPECT_NEAR((*measured)[k].v, expected[k].v, 1.0 * kPx) << "vertex 5";
+        continue;
+      }
+      EXPECT_LE(std::hypot((*measured)[k].u - expected[k].u, (*measured)[k].v - expected[k].v),
+                1.0 * kPx)
+          << "vertex " << k + 1;
+    }
+    // Two edges, each found to within half a pixel and a little.
+    EXPECT_NEAR(FootprintWidth(*measured), FootprintWidth(expected), 1.5 * kPx);
+  }
+};
+
+// The dwell footprint alone (no body): paper and footprint.
+TEST_P(FootprintTruthTest, SegmentedDwellFootprintMatchesTheTrueOutline) {
+  const FootprintCase& c = GetParam();
+  const BrushProfile profile = ShippedBrushProfile(c.profile);
+  const SheetPlan sheet = BlankSheet();
+  const Placement at = Centred(profile, c.pressure_mm, c.inclination_deg, c.heading_deg, sheet);
+  const InkTrace dwell{0, {{at.x_mm, at.y_mm, c.pressure_mm, c.inclination_deg, c.heading_deg, 4.0}}};
+  const RenderedPhoto view = RenderTopView(sheet, {dwell}, profile, TopViewOptions{kPxPerMm});
+  Check(SegmentDarker(view, sheet, (255 + DwellLevel(profile, 4.0)) / 2, at));
+}
+
+// A whole stroke: the footprint is segmented as the part darker than the
+// body, as calibration does.
+TEST_P(FootprintTruthTest, SegmentedDarkerPartOfAStrokeMatchesTheTrueOutline) {
+  const FootprintCase& c = GetParam();
+  const BrushProfile profile = ShippedBrushProfile(c.profile);
+  const SheetPlan sheet = BlankSheet();
+  const Placement at = Centred(profile, c.pressure_mm, c.inclination_deg, c.heading_deg, sheet);
+  const InkTrace stroke = Stroke(at, c.pressure_mm, c.inclination_deg, 30.0, 4.0);
+  const RenderedPhoto view = RenderTopView(sheet, {stroke}, profile, TopViewOptions{kPxPerMm});
+  const int body = Level(profile.ink.body_transmittance);
+  const int dwell = DwellLevel(profile, 4.0);
+  ASSERT_LT(dwell, body);
+  Check(SegmentDarker(view, sheet, (body + dwell + 1) / 2, at));
+}
+
+INSTANTIATE_TEST_SUITE_P(
+    Grid, FootprintTruthTest,
+    ::testing::Values(FootprintCase{"fresh", 1.0, 5.0, 90.0}, FootprintCase{"fresh", 8.0, 25.0, 90.0},
+                      FootprintCase{"fresh", 15.0, 50.0, 90.0}, FootprintCase{"fresh", 12.0, 35.0, 37.0},
+                      FootprintCase{"fresh", 4.0, 10.0, 200.0}, FootprintCase{"worn", 1.0, 5.0, 90.0},
+                      FootprintCase{"worn", 10.0, 30.0, 90.0}, FootprintCase{"worn", 15.0, 50.0, -60.0}));
+
+// ------------------------------------------------------------------ strokes
+
+TEST(SheetRendererTest, StrokeBodyIsContinuousAndAsWideAsTheFootprint) {
+  const BrushProfile profile = ShippedBrushProfile("fresh");
+  const SheetPlan sheet = BlankSheet(60.0, 100.0);
+  const Placement at{30.0, 80.0, 90.0};
+  const double d = 10.0, theta = 20.0;
+  const RenderedPhoto view =
+      RenderTopView(sheet, {Stroke(at, d, theta, 50.0, 4.0)}, profile, TopViewOptions{kPxPerMm});
+  const cv::Mat ink = AsMat(view.image) < 250;
+  cv::Mat labels;
+  EXPECT_EQ(cv::connectedComponents(ink, labels), 2);  // background and one stroke
+  // Well past the ramp and behind the dwell footprint, the sweep of the
+  // widest part of the footprint is as wide as the footprint.
+  const FootprintVertices v = TrueVertices(profile, d, theta);
+  const double y = at.y_mm + v[0].v - 5.0;
+  const int row = static_cast<int>(std::lround((sheet.height_mm - y) * kPxPerMm - 0.5));
+  const double width_mm = cv::countNonZero(ink.row(row)) / kPxPerMm;
+  EXPECT_NEAR(width_mm, TrueFootprintSize(profile, d, theta).width_mm, 1.5 * kPx);
+}
+
+TEST(SheetRendererTest, DenseAndSparseTracesDrawTheSameStroke) {
+  // The controller samples every 0.1 mm; a program's corners alone must give
+  // the same ink (the renderer thins and interpolates).
+  const BrushProfile profile = ShippedBrushProfile("worn");
+  const SheetPlan sheet = BlankSheet(80.0, 100.0);
+  const Placement at{45.0, 75.0, 75.0};
+  const RenderedPhoto sparse = RenderTopView(sheet, {Stroke(at, 12.0, 40.0, 50.0, 4.0)}, profile,
+                                             TopViewOptions{kPxPerMm});
+  const RenderedPhoto dense = RenderTopView(sheet, {Stroke(at, 12.0, 40.0, 50.0, 4.0, 0.1)},
+                                            profile, TopViewOptions{kPxPerMm});
+  cv::Mat diff;
+  cv::absdiff(AsMat(sparse.image), AsMat(dense.image), diff);
+  const int inked = cv::countNonZero(AsMat(sparse.image) < 250);
+  EXPECT_LT(cv::countNonZero(diff), inked / 100);
+}
+
+TEST(SheetRendererTest, DwellDarkensTheFootprintWithTime) {
+  const BrushProfile profile = ShippedBrushProfile("fresh");
+  const SheetPlan sheet = BlankSheet(60.0, 60.0);
+  const Placement at{30.0, 40.0, 90.0};
+  const auto darkest = [&](double dwell_s, const BrushProfile& p) {
+    const RenderedPhoto view =
+        RenderTopView(sheet, {Stroke(at, 8.0, 15.0, 20.0, dwell_s)}, p, TopViewOptions{10.0});
+    double lowest = 0.0;
+    cv::minMaxLoc(AsMat(view.image), &lowest);
+    return static_cast<int>(lowest);
+  };
+  const int body = Level(profile.ink.body_transmittance);
+  EXPECT_EQ(darkest(0.0, profile), body);
+  EXPECT_EQ(darkest(1.0, profile), DwellLevel(profile, 1.0));
+  EXPECT_LT(darkest(1.0, profile), body);
+  EXPECT_LT(darkest(4.0, profile), darkest(1.0, profile));
+  BrushProfile no_contrast = profile;
+  no_contrast.ink.dwell_contrast = 0.0;
+  EXPECT_EQ(darkest(4.0, no_contrast), body);
+}
+
+TEST(SheetRendererTest, LiftingOffSplitsATrace) {
+  const BrushProfile profile = ShippedBrushProfile("fresh");
+  const SheetPlan sheet = BlankSheet(80.0, 40.0);
+  InkTrace trace{3, {{15, 20, 3.0, 0.0, 0.0, 0.0}, {20, 20, 3.0, 0.0, 0.0, 0.0},
+                     {40, 20, -1.0, 0.0, 0.0, 0.0}, {60, 20, 3.0, 0.0, 0.0, 0.0},
+                     {65, 20, 3.0, 0.0, 0.0, 0.0}}};
+  const RenderedPhoto view = RenderTopView(sheet, {trace}, profile, TopViewOptions{10.0});
+  cv::Mat labels;
+  EXPECT_EQ(cv::connectedComponents(AsMat(view.image) < 250, labels), 3);
+}
+
+TEST(SheetRendererTest, TopViewMapsTheSheetFrameYUp) {
+  const SheetPlan sheet = BlankSheet(30.0, 20.0);
+  const RenderedPhoto view = RenderTopView(sheet, {}, ShippedBrushProfile("fresh"), TopViewOptions{10.0});
+  EXPECT_EQ(view.image.width, 300u);
+  EXPECT_EQ(view.image.height, 200u);
+  EXPECT_EQ(view.image.channels, 1u);
+  double c = 0, r = 0;
+  ApplyHomography(view.photo_from_sheet, 0.0, 20.0, &c, &r);  // top-left corner of the sheet
+  EXPECT_DOUBLE_EQ(c, -0.5);
+  EXPECT_DOUBLE_EQ(r, -0.5);
+  ApplyHomography(view.photo_from_sheet, 30.0, 0.0, &c, &r);
+  EXPECT_DOUBLE_EQ(c, 299.5);
+  EXPECT_DOUBLE_EQ(r, 199.5);
+}
+
+// ------------------------------------------------------------------ markers
+
+// The marker's corners in the sheet frame in cv::aruco's order.
+std::array<std::array<double, 2>, 4> MarkerCorners(const Marker& m) {
+  const double h = m.size_mm / 2;
+  return {{{m.x_mm - h, m.y_mm + h}, {m.x_mm + h, m.y_mm + h}, {m.x_mm + h, m.y_mm - h},
+           {m.x_mm - h, m.y_mm - h}}};
+}
+
+// Detects the markers and returns the worst corner distance to the true
+// homography's projection, px; fails if a marker is missing or unknown.
+double WorstMarkerCornerError(const RenderedPhoto& photo, const SheetPlan& sheet) {
+  cv::Mat gray = AsMat(photo.image);
+  if (photo.image.channels == 3) cv::cvtColor(gray, gray, cv::COLOR_RGB2GRAY);
+  const cv::Ptr<cv::aruco::Dictionary> dictionary =
+      cv::aruco::getPredefinedDictionary(cv::aruco::DICT_4X4_50);
+  cv::Ptr<cv::aruco::DetectorParameters> parameters = cv::aruco::DetectorParameters::create();
+  parameters->cornerRefinementMethod = cv::aruco::CORNER_REFINE_SUBPIX;
+  std::vector<std::vector<cv::Point2f>> corners;
+  std::vector<int> ids;
+  cv::aruco::detectMarkers(gray, dictionary, corners, ids, parameters);
+  EXPECT_EQ(ids.size(), sheet.markers.size());
+  double worst = 0.0;
+  for (const Marker& marker : sheet.markers) {
+    const auto it = std::find(ids.begin(), ids.end(), marker.id);
+    if (it == ids.end()) {
+      ADD_FAILURE() << "marker " << marker.id << " not detected";
+      continue;
+    }
+    const auto& found = corners[static_cast<std::size_t>(it - ids.begin())];
+    const auto expected = MarkerCorners(marker);
+    for (int k = 0; k < 4; ++k) {
+      double c = 0, r = 0;
+      ApplyHomography(photo.photo_from_sheet, expected[k][0], expected[k][1], &c, &r);
+      worst = std::max(worst, std::hypot(found[k].x - c, found[k].y - r));
+    }
+  }
+  return worst;
+}
+
+Plan DefaultPlan() { return MakeGridPlan(GridOptions(), LayoutOptions()); }
+
+TEST(SheetRendererTest, MarkersInTheTopViewSitWhereThePlanSays) {
+  const Plan plan = DefaultPlan();
+  const RenderedPhoto view =
+      RenderTopView(plan.sheets[0], {}, ShippedBrushProfile("fresh"), TopViewOptions{4.0});
+  EXPECT_LE(WorstMarkerCornerError(view, plan.sheets[0]), 0.5);
+}
+
+struct CameraCase {
+  double tilt_deg;
+  double azimuth_deg;
+  int width_px;
+  int height_px;
+  bool color;
+  std::uint64_t seed;
+};
+
+class PhotoTest : public ::testing::TestWithParam<CameraCase> {};
+
+// A perspective photo with blur, uneven light, texture and noise: the
+// detected marker corners agree with the true homography.
+TEST_P(PhotoTest, DetectedMarkersAgreeWithTheTrueHomography) {
+  const CameraCase& c = GetParam();
+  const Plan plan = DefaultPlan();
+  PhotoOptions options;
+  options.tilt_deg = c.tilt_deg;
+  options.azimuth_deg = c.azimuth_deg;
+  options.width_px = c.width_px;
+  options.height_px = c.height_px;
+  options.color = c.color;
+  options.seed = c.seed;
+  const RenderedPhoto photo = RenderSheetPhoto(plan.sheets[1], SynthesizePlanInk(plan, 1),
+                                               ShippedBrushProfile("worn"), options);
+  EXPECT_EQ(photo.image.width, static_cast<std::uint64_t>(c.width_px));
+  EXPECT_EQ(photo.image.channels, c.color ? 3u : 1u);
+  EXPECT_LE(WorstMarkerCornerError(photo, plan.sheets[1]), 1.5);
+}
+
+INSTANTIATE_TEST_SUITE_P(Cameras, PhotoTest,
+                         ::testing::Values(CameraCase{30.0, -90.0, 3000, 2000, true, 1},
+                                           CameraCase{45.0, -70.0, 3000, 2000, false, 2},
+                                           CameraCase{0.0, -90.0, 2400, 1600, true, 3},
+                                           CameraCase{30.0, -90.0, 6000, 4000, true, 4}));
+
+TEST(SheetRendererTest, TheWholeSheetIsInTheFrame) {
+  const Plan plan = DefaultPlan();
+  PhotoOptions options;
+  options.tilt_deg = 40.0;
+  const std::array<double, 9> h = PhotoFromSheet(plan.sheets[0], options);
+  double tightest = 1e9;
+  for (const auto& [x, y] : {std::pair{0.0, 0.0}, {420.0, 0.0}, {0.0, 297.0}, {420.0, 297.0}}) {
+    double c = 0, r = 0;
+    ApplyHomography(h, x, y, &c, &r);
+    const double mx = options.margin_fraction * options.width_px;
+    const double my = options.margin_fraction * options.height_px;
+    EXPECT_GE(c, mx - 0.5 - 1e-6);
+    EXPECT_LE(c, options.width_px - 0.5 - mx + 1e-6);
+    EXPECT_GE(r, my - 0.5 - 1e-6);
+    EXPECT_LE(r, options.height_px - 0.5 - my + 1e-6);
+    tightest = std::min({tightest, c - mx + 0.5, options.width_px - 0.5 - mx - c, r - my + 0.5,
+                         options.height_px - 0.5 - my - r});
+  }
+  EXPECT_LT(tightest, 1.0);  // as close as fits
+  // The far edge (y = height) is at the top of the photo.
+  double c0, r0, c1, r1;
+  ApplyHomography(h, 210.0, 0.0, &c0, &r0);
+  ApplyHomography(h, 210.0, 297.0, &c1, &r1);
+  EXPECT_GT(r0, r1);
+}
+
+TEST(SheetRendererTest, PhotosAreDeterministicPerSeed) {
+  const Plan plan = DefaultPlan();
+  const std::vector<InkTrace> traces = SynthesizePlanInk(plan, 0);
+  PhotoOptions options;
+  options.width_px = 900;
+  options.height_px = 600;
+  const BrushProfile profile = ShippedBrushProfile("fresh");
+  const RenderedPhoto a = RenderSheetPhoto(plan.sheets[0], traces, profile, options);
+  const RenderedPhoto b = RenderSheetPhoto(plan.sheets[0], traces, profile, options);
+  EXPECT_EQ(a.image.pixels, b.image.pixels);
+  EXPECT_EQ(a.photo_from_sheet, PhotoFromSheet(plan.sheets[0], options));
+  options.seed = 2;
+  const RenderedPhoto c = RenderSheetPhoto(plan.sheets[0], traces, profile, options);
+  EXPECT_NE(a.image.pixels, c.image.pixels);
+  EXPECT_EQ(a.photo_from_sheet, c.photo_from_sheet);
+}
+
+// ------------------------------------------------------------- files, errors
+
+TEST(SheetRendererTest, WritesPhotosByExtension) {
+  test::TempDir dir;
+  Image8 image;
+  image.width = 4;
+  image.height = 2;
+  image.channels = 3;
+  image.pixels.assign(4 * 2 * 3, 0);
+  image.pixels[0] = 255;  // pixel (0, 0) pure red (RGB)
+  WritePhoto(image, dir.File("a.png"));
+  const cv::Mat back = cv::imread(dir.File("a.png"), cv::IMREAD_UNCHANGED);
+  ASSERT_EQ(back.type(), CV_8UC3);
+  EXPECT_EQ(back.at<cv::Vec3b>(0, 0), cv::Vec3b(0, 0, 255));  // OpenCV reads BGR
+  EXPECT_EQ(back.at<cv::Vec3b>(1, 3), cv::Vec3b(0, 0, 0));
+  WritePhoto(image, dir.File("b.JPG"), 90);
+  EXPECT_EQ(cv::imread(dir.File("b.JPG")).cols, 4);
+  const std::vector<std::uint8_t> jpeg = EncodePhoto(image, PhotoFormat::kJpeg);
+  ASSERT_GT(jpeg.size(), 3u);
+  EXPECT_EQ(jpeg[0], 0xFF);
+  EXPECT_EQ(jpeg[1], 0xD8);
+  EXPECT_EQ(PhotoMimeType(StringToPhotoFormat(PhotoFormatToString(PhotoFormat::kPng))),
+            "image/png");
+  EXPECT_THROW(WritePhoto(image, dir.File("c.bmp")), Error);
+  EXPECT_THROW(WritePhoto(image, dir.File("no/such/folder/d.png")), Error);
+  image.pixels.pop_back();
+  EXPECT_THROW(EncodePhoto(image, PhotoFormat::kPng), Error);
+}
+
+TEST(SheetRendererTest, BadInputIsAnError) {
+  const BrushProfile profile = ShippedBrushProfile("fresh");
+  PhotoOptions options;
+  options.tilt_deg = 80.0;
+  try {
+    PhotoFromSheet(BlankSheet(), options);
+    FAIL();
+  } catch (const Error& e) {
+    EXPECT_THAT(e.what(), HasSubstr("tilt_deg"));
+  }
+  EXPECT_THROW(RenderTopView(BlankSheet(), {}, profile, TopViewOptions{0.0}), Error);
+  EXPECT_THROW(RenderTopView(BlankSheet(0.0, 10.0), {}, profile), Error);
+  SheetPlan sheet = BlankSheet();
+  sheet.dictionary = "DICT_3X3_1";
+  sheet.markers.push_back({0, 20, 20, 10});
+  EXPECT_THROW(RenderTopView(sheet, {}, profile, TopViewOptions{2.0}), Error);
+  sheet.dictionary = "DICT_4X4_50";
+  sheet.markers[0].id = 50;
+  EXPECT_THROW(RenderTopView(sheet, {}, profile, TopViewOptions{2.0}), Error);
+  const InkTrace bad{7, {{10, 10, 2.0, 95.0, 0.0, 0.0}}};
+  try {
+    RenderTopView(BlankSheet(), {bad}, profile, TopViewOptions{2.0});
+    FAIL();
+  } catch (const Error& e) {
+    EXPECT_THAT(e.what(), HasSubstr("stroke 7"));
+  }
+  const InkTrace nan{8, {{NAN, 10, 2.0, 5.0, 0.0, 0.0}}};
+  EXPECT_THROW(RenderTopView(BlankSheet(), {nan}, profile, TopViewOptions{2.0}), Error);
+  BrushProfile broken = profile;
+  broken.geometry.max_width_mm = -1.0;
+  EXPECT_THROW(RenderTopView(BlankSheet(), {}, broken, TopViewOptions{2.0}), Error);
+  EXPECT_THROW(StringToPhotoFormat("tiff"), Error);
+}
+
+TEST(SyntheticInkTest, OneBodyAndOneReferenceLinePerStrokeOfTheSheet) {
+  const Plan plan = DefaultPlan();
+  const std::vector<InkTrace> traces = SynthesizePlanInk(plan, 0);
+  int on_sheet = 0;
+  for (const PlannedStroke& s : plan.strokes) on_sheet += s.sheet == 0;
+  ASSERT_EQ(traces.size(), 2u * on_sheet);
+  const PlannedStroke& first = plan.strokes[0];
+  const InkTrace& body = traces[0];
+  EXPECT_EQ(body.stroke, first.stroke);
+  EXPECT_NEAR(body.samples.back().x_mm, first.x_mm, 1e-9);
+  EXPECT_NEAR(body.samples.back().y_mm, first.y_mm, 1e-9);
+  EXPECT_EQ(body.samples.back().pressure_mm, first.pressure_mm);
+  EXPECT_EQ(body.samples.back().dwell_s, LayoutOptions().dwell_s);
+  EXPECT_EQ(body.samples.front().pressure_mm, 0.0);
+  EXPECT_NEAR(std::hypot(body.samples.back().x_mm - body.samples.front().x_mm,
+                         body.samples.back().y_mm - body.samples.front().y_mm),
+              first.length_mm, 1e-9);
+  const InkTrace& reference = traces[1];
+  // Beside the dwell point, to the right of travel (+x for a stroke in +y).
+  EXPECT_NEAR(reference.samples.front().x_mm - first.x_mm, LayoutOptions().reference_offset_mm, 1e-9);
+  EXPECT_NEAR(reference.samples.front().y_mm, first.y_mm, 1e-9);
+  EXPECT_THROW(SynthesizePlanInk(plan, 99), Error);
+}
+
+}  // namespace
+}  // namespace brushlab

@@ -1,0 +1,63 @@
+#pragma once
+
+// The virtual robot: a VirtualController served over TCP on loopback with
+// the GRBL line protocol, as `brushlab robot sim --listen 127.0.0.1:PORT`.
+// It serves one client at a time and keeps its state (position, ink on the
+// sheets, fault counters) across connections, so that a client can lose the
+// connection and resume. When a program ends (M2/M30), and when the server
+// stops with ink not yet photographed, it hands what it drew to `on_photos`.
+
+#include <atomic>
+#include <functional>
+#include <string>
+
+#include "acquisition/virtual_controller.h"
+#include "datasets/session.h"
+
+namespace brushlab {
+
+struct VirtualRobotOptions {
+  // "HOST:PORT" to listen on; port 0 picks a free one. Loopback by default.
+  std::string listen = "127.0.0.1:0";
+  // Simulated machine time runs this many times slower than real time:
+  // 1 = real time, 0 = instant (tests).
+  double time_scale = 1.0;
+  VirtualControllerOptions controller;
+};
+
+// The controller of a virtual robot for a session's plan (its machine
+// limits, sheet placement and size, home at the park position) holding the
+// brush of `profile` (its true length and placement error).
+VirtualControllerOptions ControllerOptionsFor(const Plan& plan, const BrushProfile& profile);
+
+// Serves `controller` until `stop` becomes true. `on_listening` receives the
+// bound "HOST:PORT" once the socket listens; `on_photos` gets the controller
+// when its ink should be photographed. Throws brushlab::Error if it cannot
+// listen. (options.controller is not used here: the caller made `controller`.)
+void ServeVirtualRobot(const VirtualRobotOptions& options, VirtualController& controller,
+                       const std::atomic<bool>& stop,
+                       const std::function<void(const std::string&)>& on_listening,
+                       const std::function<void(const VirtualController&)>& on_photos);
+
+// The same over a pseudo-terminal, as a serial port: `on_listening` gets
+// "serial:///dev/pts/N" for clients to open.
+void ServeVirtualRobotOnTerminal(const VirtualRobotOptions& options, VirtualController& controller,
+                                 const std::atomic<bool>& stop,
+                                 const std::function<void(const std::string&)>& on_listening,
+                                 const std::function<void(const VirtualController&)>& on_photos);
+
+// What the virtual robot leaves for the operator when it photographs: for
+// every sheet it drew on, a photo `sheet-K.jpg` (or .png), and `truth.csv`
+// with, per stroke, how often the brush touched down, where it really
+// dwelt (sheet frame, with the placement error), the true pressure and
+// inclination there, and the true 8 vertices (footprint frame, origin at the
+// true dwell position: the reference line is drawn there) from the brush
+// profile by the construction of datasets/footprint.h. Returns the files
+// written.
+std::vector<std::string> WriteSheetPhotosAndTruth(const VirtualController& controller,
+                                                  const std::vector<SheetPlan>& sheets,
+                                                  const BrushProfile& profile,
+                                                  const PhotoOptions& photo,
+                                                  const std::string& out_dir);
+
+}  // namespace brushlab

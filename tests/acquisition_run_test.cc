@@ -1,0 +1,500 @@
+// Acquisition sessions against the virtual robot over loopback: a full
+// session, resumption after a dropped connection, a controller error and a
+// kill -9 of the client, and the bad inputs a run must survive. The virtual
+// robot's own count of what it drew is the ground truth: every completed
+// stroke drawn exactly once, none drawn twice.
+
+#include <arpa/inet.h>
+#include <netinet/in.h>
+#include <signal.h>
+#include <sys/socket.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <gtest/gtest.h>
+
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <thread>
+
+#include "acquisition/acquisition_run.h"
+#include "acquisition/grid_plan.h"
+#include "acquisition/motion.h"
+#include "acquisition/virtual_robot.h"
+#include "datasets/error.h"
+#include "datasets/schema.h"
+#include "datasets/session.h"
+#include "tests/test_support.h"
+
+namespace brushlab {
+namespace {
+
+using ::brushlab::test::TempDir;
+
+// Body and reference line: the touch-downs of one completely drawn stroke.
+constexpr int kTouchdownsPerStroke = 2;
+
+std::vector<ProgramLineRecord> ProgramOf(const Plan& plan) {
+  std::vector<ProgramLineRecord> lines;
+  for (const ProgramLine& line : ToProgramLines(MakeRobotProgram(plan))) {
+    lines.push_back({line.text, line.stroke, line.ends_stroke});
+  }
+  return lines;
+}
+
+// A virtual robot served from a thread of the test, instant (time scale 0).
+class Robot {
+ public:
+  // Holds a brush of the plan's length with no placement error, and the
+  // faults of `faults`.
+  explicit Robot(const Plan& plan, const VirtualControllerOptions& faults = {}) {
+    BrushProfile brush;
+    brush.geometry.brush_length_mm = LayoutOptions::FromNamedValues(plan.layout).brush_length_mm;
+    brush.placement = {0.0, 0.0};
+    VirtualControllerOptions options = ControllerOptionsFor(plan, brush);
+    options.drop_at_line = faults.drop_at_line;
+    options.error_at_line = faults.error_at_line;
+    options.stall_at_line = faults.stall_at_line;
+    controller_ = std::make_unique<VirtualController>(options);
+    VirtualRobotOptions robot;
+    robot.time_scale = 0.0;
+    std::atomic<bool> listening{false};
+    thread_ = std::thread([this, robot, &listening] {
+      ServeVirtualRobot(
+          robot, *controller_, stop_,
+          [&](const std::string& bound) {
+            address_ = "tcp://" + bound;
+            listening = true;
+          },
+          nullptr);
+    });
+    while (!listening) std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  }
+  ~Robot() {
+    stop_ = true;
+    thread_.join();
+  }
+  const std::string& address() const { return address_; }
+  const VirtualController& controller() const { return *controller_; }
+
+ private:
+  std::unique_ptr<VirtualController> controller_;
+  std::atomic<bool> stop_{false};
+  std::thread thread_;
+  std::string address_;
+};
+
+class AcquisitionRun : public ::testing::Test {
+ protected:
+  void MakeSession(const GridOptions& grid = GridOptions()) {
+    path_ = dir_.File("s.h5");
+    plan_ = MakeGridPlan(grid, LayoutOptions());
+    CreateSessionFile(path_, {}, plan_);
+  }
+  RunOptions Options(const std::string& robot) {
+    RunOptions options;
+    options.robot = robot;
+    options.silence_timeout_s = 3.0;
+    return options;
+  }
+  AcquisitionRecord Record() { return *ReadAcquisition(OpenSessionFile(path_)); }
+
+  // Every completed stroke drawn exactly once; nothing drawn twice; the
+  // session valid.
+  void ExpectDrawnOnce(const Robot& robot) { ExpectDrawnOnceBy(robot.controller()); }
+  void ExpectDrawnOnceBy(const VirtualController& controller) {
+    const AcquisitionRecord record = Record();
+    for (std::size_t n = 0; n < record.strokes.size(); ++n) {
+      const int touchdowns = controller.TouchdownsOf(static_cast<int>(n));
+      switch (record.strokes[n].state) {
+        case StrokeState::kCompleted:
+          EXPECT_EQ(touchdowns, kTouchdownsPerStroke) << "stroke " << n;
+          break;
+        case StrokeState::kPending:
+          EXPECT_EQ(touchdowns, 0) << "stroke " << n;
+          break;
+        default:
+          EXPECT_LE(touchdowns, kTouchdownsPerStroke) << "stroke " << n;
+      }
+    }
+    const ValidationReport report = ValidateFile(path_);
+    EXPECT_TRUE(report.IsValid()) << (report.issues.empty() ? "" : report.issues[0].ToString());
+  }
+
+  TempDir dir_;
+  std::string path_;
+  Plan plan_;
+};
+
+TEST_F(AcquisitionRun, FullDefaultSessionOverLoopback) {
+  MakeSession();
+  Robot robot(plan_);
+  std::size_t progress_calls = 0;
+  RunOptions options = Options(robot.address());
+  options.progress = [&](const RunProgress& p) {
+    ++progress_calls;
+    EXPECT_EQ(p.total, 150u);
+    EXPECT_EQ(p.completed, progress_calls);
+  };
+  const RunSummary summary = RunAcquisition(path_, ProgramOf(plan_), options);
+  EXPECT_TRUE(summary.IsUsable()) << summary.BriefReport();
+  EXPECT_EQ(summary.completed_now, 150u);
+  EXPECT_EQ(progress_calls, 150u);
+  const AcquisitionRecord record = Record();
+  EXPECT_EQ(record.NumCompleted(), 150u);
+  ASSERT_EQ(record.runs.size(), 1u);
+  EXPECT_EQ(record.runs[0].outcome, "completed");
+  EXPECT_FALSE(record.runs[0].last_position.empty());
+  ExpectDrawnOnce(robot);
+  // The robot dwelt where the plan says, at the planned pressure and
+  // inclination (true brush length = the plan's; no placement error here),
+  // to the resolution of the program's numbers (1e-4 mm, 1e-4 deg).
+  for (const PlannedStroke& s : plan_.strokes) {
+    const DrawnStroke& drawn = robot.controller().strokes().at(s.stroke);
+    ASSERT_TRUE(drawn.dwelt) << s.stroke;
+    EXPECT_EQ(drawn.sheet, s.sheet);
+    EXPECT_NEAR(drawn.dwell_x_mm, s.x_mm, 1e-3) << s.stroke;
+    EXPECT_NEAR(drawn.dwell_y_mm, s.y_mm, 1e-3) << s.stroke;
+    EXPECT_NEAR(drawn.pressure_mm, s.pressure_mm, 1e-3) << s.stroke;
+    EXPECT_NEAR(drawn.inclination_deg, s.inclination_deg, 1e-3) << s.stroke;
+    EXPECT_NEAR(std::remainder(drawn.heading_deg - s.direction_deg, 360.0), 0.0, 1e-3);
+  }
+  // Running again without --resume is refused; with it there is nothing left.
+  EXPECT_THROW(RunAcquisition(path_, ProgramOf(plan_), options), Error);
+  options.resume = true;
+  EXPECT_EQ(RunAcquisition(path_, ProgramOf(plan_), options).completed_now, 0u);
+}
+
+TEST_F(AcquisitionRun, ResumeAfterADroppedConnection) {
+  GridOptions grid;
+  grid.inclinations_deg = {10, 30};
+  grid.pressures_mm = {2, 4, 6, 8};
+  MakeSession(grid);
+  const auto program = ProgramOf(plan_);
+  std::uniform_int_distribution<int> line(20, static_cast<int>(program.size()) - 20);
+  VirtualControllerOptions faults;
+  faults.drop_at_line = line(test::Rng());
+  Robot robot(plan_, faults);
+  try {
+    RunAcquisition(path_, program, Options(robot.address()));
+    FAIL() << "expected the run to stop";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("connection lost"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("--resume"), std::string::npos) << e.what();
+  }
+  AcquisitionRecord record = Record();
+  ASSERT_EQ(record.runs.size(), 1u);
+  EXPECT_EQ(record.runs[0].outcome, "connection lost");
+  EXPECT_EQ(record.runs[0].last_acknowledged_line, faults.drop_at_line - 2);
+  const std::size_t done = record.NumCompleted();
+  EXPECT_LT(done, plan_.strokes.size());
+  ExpectDrawnOnce(robot);
+
+  RunOptions resume = Options(robot.address());
+  resume.resume = true;
+  const RunSummary summary = RunAcquisition(path_, program, resume);
+  EXPECT_TRUE(summary.IsUsable());
+  record = Record();
+  EXPECT_EQ(record.runs.size(), 2u);
+  EXPECT_TRUE(record.runs[1].resumed);
+  EXPECT_EQ(record.NumCompleted() + summary.interrupted, plan_.strokes.size());
+  EXPECT_LE(summary.interrupted, 1u);
+  EXPECT_GE(record.NumCompleted(), done);
+  ExpectDrawnOnce(robot);
+}
+
+TEST_F(AcquisitionRun, ResumeAfterAControllerError) {
+  GridOptions grid;
+  grid.inclinations_deg = {10, 30};
+  grid.pressures_mm = {2, 4, 6};
+  MakeSession(grid);
+  const auto program = ProgramOf(plan_);
+  VirtualControllerOptions faults;
+  faults.error_at_line = static_cast<int>(program.size()) / 2;
+  Robot robot(plan_, faults);
+  try {
+    RunAcquisition(path_, program, Options(robot.address()));
+    FAIL() << "expected the run to stop";
+  } catch (const Error& e) {
+    const std::string message = e.what();
+    EXPECT_NE(message.find("error:20"), std::string::npos) << message;
+    EXPECT_NE(message.find("line " + std::to_string(faults.error_at_line)), std::string::npos)
+        << message;
+  }
+  EXPECT_EQ(Record().runs[0].outcome, "controller error");
+  RunOptions resume = Options(robot.address());
+  resume.resume = true;
+  EXPECT_TRUE(RunAcquisition(path_, program, resume).IsUsable());
+  ExpectDrawnOnce(robot);
+}
+
+TEST_F(AcquisitionRun, KillNineOfTheClientNeverLosesOrRedrawsAStroke) {
+  GridOptions grid;
+  grid.inclinations_deg = {10, 20, 30};
+  grid.pressures_mm = {2, 4, 6, 8, 10};
+  MakeSession(grid);
+  Robot robot(plan_);
+  std::uniform_int_distribution<int> delay_ms(50, 600);
+  int killed_mid_run = 0;
+  for (int attempt = 0; attempt < 5; ++attempt) {
+    const pid_t child = fork();
+    ASSERT_GE(child, 0);
+    if (child == 0) {
+      RunOptions options = Options(robot.address());
+      options.resume = attempt > 0;
+      try {
+        RunAcquisition(path_, ProgramOf(plan_), options);
+      } catch (...) {
+        _exit(1);
+      }
+      _exit(0);
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(delay_ms(test::Rng())));
+    kill(child, SIGKILL);
+    int status = 0;
+    waitpid(child, &status, 0);
+    if (WIFSIGNALED(status) && Record().NumCompleted() < plan_.strokes.size()) ++killed_mid_run;
+    ExpectDrawnOnce(robot);
+  }
+  EXPECT_GE(killed_mid_run, 1) << "no kill landed during a run: the test tested nothing";
+  RunOptions options = Options(robot.address());
+  options.resume = true;
+  const RunSummary summary = RunAcquisition(path_, ProgramOf(plan_), options);
+  EXPECT_TRUE(summary.IsUsable());
+  const AcquisitionRecord record = Record();
+  EXPECT_EQ(record.NumCompleted() + summary.interrupted, plan_.strokes.size());
+  ExpectDrawnOnce(robot);
+}
+
+// The serial path: the same protocol over a pseudo-terminal.
+TEST_F(AcquisitionRun, SerialPortSession) {
+  GridOptions grid;
+  grid.inclinations_deg = {10, 40};
+  grid.pressures_mm = {3, 12};
+  MakeSession(grid);
+  BrushProfile brush;
+  brush.placement = {0.0, 0.0};
+  VirtualController controller(ControllerOptionsFor(plan_, brush));
+  std::atomic<bool> stop{false}, listening{false};
+  std::string address;
+  VirtualRobotOptions robot;
+  robot.time_scale = 0.0;
+  std::thread server([&] {
+    ServeVirtualRobotOnTerminal(
+        robot, controller, stop,
+        [&](const std::string& bound) {
+          address = bound + "?baud=115200&dtr=off";
+          listening = true;
+        },
+        nullptr);
+  });
+  while (!listening) std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  RunOptions options = Options(address);
+  options.connect_timeout_s = 1.0;
+  const RunSummary summary = RunAcquisition(path_, ProgramOf(plan_), options);
+  stop = true;
+  server.join();
+  EXPECT_TRUE(summary.IsUsable()) << summary.BriefReport();
+  EXPECT_EQ(Record().NumCompleted(), 4u);
+  for (int n = 0; n < 4; ++n) EXPECT_EQ(controller.TouchdownsOf(n), kTouchdownsPerStroke);
+}
+
+// Ctrl-C of `brushlab acquire run`: feed hold, brush lifted, run recorded
+// as stopped, and a resume finishes the session.
+TEST_F(AcquisitionRun, CtrlCHoldsLiftsAndRecords) {
+  GridOptions grid;
+  grid.inclinations_deg = {10, 20};
+  grid.pressures_mm = {2, 4, 6};
+  MakeSession(grid);
+  BrushProfile brush;
+  brush.placement = {0.0, 0.0};
+  VirtualController controller(ControllerOptionsFor(plan_, brush));
+  std::atomic<bool> stop{false}, listening{false};
+  std::string address;
+  VirtualRobotOptions robot;
+  robot.time_scale = 0.05;  // a stroke takes about a second
+  std::thread server([&] {
+    ServeVirtualRobot(
+        robot, controller, stop,
+        [&](const std::string& bound) {
+          address = "tcp://" + bound;
+          listening = true;
+        },
+        nullptr);
+  });
+  while (!listening) std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  const pid_t child = fork();
+  ASSERT_GE(child, 0);
+  if (child == 0) {
+    execl(BRUSHLAB_EXE, BRUSHLAB_EXE, "acquire", "run", path_.c_str(), "--robot", address.c_str(),
+          "--yes", static_cast<char*>(nullptr));
+    _exit(127);
+  }
+  std::this_thread::sleep_for(std::chrono::milliseconds(2500));
+  kill(child, SIGINT);
+  int status = 0;
+  waitpid(child, &status, 0);
+  ASSERT_TRUE(WIFEXITED(status));
+  EXPECT_EQ(WEXITSTATUS(status), 1);
+  AcquisitionRecord record = Record();
+  EXPECT_EQ(record.runs.back().outcome, "stopped");
+  EXPECT_LT(record.NumCompleted(), plan_.strokes.size());
+  // The brush is off the paper.
+  const Pose6 pose = controller.pose();
+  const Axis3 axis = BrushAxis({pose.a, pose.b});
+  EXPECT_GT(pose.z - brush.geometry.brush_length_mm * axis.z, 0.0);
+  RunOptions options = Options(address);
+  options.resume = true;
+  const RunSummary summary = RunAcquisition(path_, ProgramOf(plan_), options);
+  stop = true;
+  server.join();
+  EXPECT_TRUE(summary.IsUsable());
+  record = Record();
+  EXPECT_EQ(record.NumCompleted() + summary.interrupted, plan_.strokes.size());
+  ExpectDrawnOnceBy(controller);
+}
+
+TEST_F(AcquisitionRun, UnreachableRobotFailsInSeconds) {
+  MakeSession();
+  // A port nobody listens on.
+  const int probe = socket(AF_INET, SOCK_STREAM, 0);
+  sockaddr_in address{};
+  address.sin_family = AF_INET;
+  address.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+  bind(probe, reinterpret_cast<sockaddr*>(&address), sizeof(address));
+  socklen_t length = sizeof(address);
+  getsockname(probe, reinterpret_cast<sockaddr*>(&address), &length);
+  close(probe);
+  const auto start = std::chrono::steady_clock::now();
+  try {
+    RunAcquisition(path_, ProgramOf(plan_),
+                   Options("tcp://127.0.0.1:" + std::to_string(ntohs(address.sin_port))));
+    FAIL() << "expected an error";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("cannot connect"), std::string::npos) << e.what();
+  }
+  EXPECT_LT(std::chrono::steady_clock::now() - start, std::chrono::seconds(10));
+  EXPECT_EQ(Record().runs.back().outcome, "connection lost");
+  EXPECT_THROW(RunAcquisition(path_, ProgramOf(plan_), Options("ftp://robot")), Error);
+}
+
+// A TCP peer that accepts and then answers every line with `answer` (or
+// nothing at all).
+class FakeController {
+ public:
+  explicit FakeController(std::string answer) : answer_(std::move(answer)) {
+    server_ = socket(AF_INET, SOCK_STREAM, 0);
+    sockaddr_in address{};
+    address.sin_family = AF_INET;
+    address.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+    bind(server_, reinterpret_cast<sockaddr*>(&address), sizeof(address));
+    listen(server_, 1);
+    socklen_t length = sizeof(address);
+    getsockname(server_, reinterpret_cast<sockaddr*>(&address), &length);
+    port_ = ntohs(address.sin_port);
+    thread_ = std::thread([this] {
+      const int client = accept(server_, nullptr, nullptr);
+      char buffer[1024];
+      while (!stop_) {
+        const ssize_t n = recv(client, buffer, sizeof(buffer), MSG_DONTWAIT);
+        if (n == 0) break;
+        if (n > 0 && !answer_.empty()) send(client, answer_.data(), answer_.size(), MSG_NOSIGNAL);
+        std::this_thread::sleep_for(std::chrono::milliseconds(10));
+      }
+      close(client);
+    });
+  }
+  ~FakeController() {
+    stop_ = true;
+    shutdown(server_, SHUT_RDWR);
+    thread_.join();
+    close(server_);
+  }
+  std::string address() const { return "tcp://127.0.0.1:" + std::to_string(port_); }
+
+ private:
+  std::string answer_;
+  int server_ = -1;
+  int port_ = 0;
+  std::atomic<bool> stop_{false};
+  std::thread thread_;
+};
+
+TEST_F(AcquisitionRun, GarbageAndSilenceAreClearErrors) {
+  MakeSession();
+  {
+    FakeController garbage("what?\r\nhuh\r\n");
+    RunOptions options = Options(garbage.address());
+    options.connect_timeout_s = 0.5;
+    try {
+      RunAcquisition(path_, ProgramOf(plan_), options);
+      FAIL() << "expected an error";
+    } catch (const Error& e) {
+      EXPECT_NE(std::string(e.what()).find("garbage"), std::string::npos) << e.what();
+    }
+  }
+  {
+    FakeController silent("");
+    RunOptions options = Options(silent.address());
+    options.connect_timeout_s = 0.5;
+    options.silence_timeout_s = 1.0;
+    options.resume = true;
+    const auto start = std::chrono::steady_clock::now();
+    try {
+      RunAcquisition(path_, ProgramOf(plan_), options);
+      FAIL() << "expected an error";
+    } catch (const Error& e) {
+      EXPECT_NE(std::string(e.what()).find("stopped answering"), std::string::npos) << e.what();
+    }
+    EXPECT_LT(std::chrono::steady_clock::now() - start, std::chrono::seconds(10));
+  }
+  const AcquisitionRecord record = Record();
+  EXPECT_EQ(record.NumCompleted(), 0u);
+  EXPECT_TRUE(ValidateFile(path_).IsValid());
+}
+
+TEST_F(AcquisitionRun, StalledControllerIsALostConnection) {
+  GridOptions grid;
+  grid.inclinations_deg = {10};
+  grid.pressures_mm = {2, 4};
+  MakeSession(grid);
+  VirtualControllerOptions faults;
+  faults.stall_at_line = 30;
+  Robot robot(plan_, faults);
+  RunOptions options = Options(robot.address());
+  options.silence_timeout_s = 1.0;
+  try {
+    RunAcquisition(path_, ProgramOf(plan_), options);
+    FAIL() << "expected an error";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("stopped answering"), std::string::npos) << e.what();
+  }
+  EXPECT_EQ(Record().runs.back().outcome, "connection lost");
+}
+
+TEST_F(AcquisitionRun, NothingToResumeAndBrokenSessions) {
+  MakeSession();
+  RunOptions options = Options("tcp://127.0.0.1:1");
+  options.resume = true;
+  try {
+    RunAcquisition(path_, ProgramOf(plan_), options);
+    FAIL() << "expected an error";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("nothing to resume"), std::string::npos) << e.what();
+  }
+  {
+    h5::File file = h5::File::Open(path_, h5::File::Access::kReadWrite);
+    file.Remove("/plan/strokes");
+    file.Close();
+  }
+  try {
+    RunAcquisition(path_, {}, Options("tcp://127.0.0.1:1"));
+    FAIL() << "expected an error";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("/plan/strokes"), std::string::npos) << e.what();
+  }
+}
+
+}  // namespace
+}  // namespace brushlab
