@@ -177,6 +177,24 @@ TEST_F(Cli, ValidateListsEveryFileAndFailsIfAnyFails) {
   EXPECT_NE(r.err.find("1 of 3 files failed validation"), std::string::npos) << r.err;
 }
 
+TEST_F(Cli, AcquireExportWritesTheProgramOnce) {
+  ASSERT_EQ(Run("session new s.h5 --inclinations-deg 10,20 --pressures-mm 2,4").code, 0);
+  Result r = Run("acquire export s.h5 -o grid.ngc --waypoints grid.csv");
+  ASSERT_EQ(r.code, 0) << r.err;
+  const std::string program = Slurp(dir_.File("grid.ngc"));
+  EXPECT_NE(program.find("G21"), std::string::npos);
+  for (int n = 0; n < 4; ++n) {
+    EXPECT_NE(program.find("(stroke " + std::to_string(n) + ":"), std::string::npos) << n;
+  }
+  const std::string csv = Slurp(dir_.File("grid.csv"));
+  EXPECT_EQ(csv.rfind("index,kind,x_mm,y_mm,z_mm,a_deg,b_deg,c_deg", 0), 0u) << csv.substr(0, 80);
+  // Existing outputs are kept unless --force.
+  ExpectOneLineError(Run("acquire export s.h5 -o grid.ngc"), "grid.ngc");
+  EXPECT_EQ(Slurp(dir_.File("grid.ngc")), program);
+  EXPECT_EQ(Run("acquire export s.h5 -o grid.ngc --force").code, 0);
+  ExpectOneLineError(Run("acquire export missing.h5 -o x.ngc"), "no such file");
+}
+
 TEST_F(Cli, AcquireRunBadInput) {
   ExpectOneLineError(Run("acquire run missing.h5 --robot tcp://127.0.0.1:1"), "no such file");
   ASSERT_EQ(Run("session new s.h5 --inclinations-deg 10 --pressures-mm 2").code, 0);
