@@ -10,6 +10,7 @@
 #include "datasets/brushlab_file.h"
 #include "datasets/error.h"
 #include "datasets/h5.h"
+#include "datasets/session.h"
 
 namespace brushlab {
 namespace {
@@ -534,10 +535,10 @@ class Validator {
       if (file_.IsDataset("/footprints/final/source")) {
         const auto source = file_.OpenDataset("/footprints/final/source").ReadStrings();
         for (std::size_t i = 0; i < source.size(); ++i) {
-          const std::string& s = source[i];
-          if (s != "auto" && s != "corrected" && s != "rejected" && s != "missing") {
-            Error("/footprints/final/source",
-                  "stroke " + std::to_string(i) + ": unknown source '" + s + "'");
+          try {
+            StringToFootprintSource(source[i]);
+          } catch (const brushlab::Error& e) {
+            Error("/footprints/final/source", "stroke " + std::to_string(i) + ": " + e.what());
             break;
           }
         }

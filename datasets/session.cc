@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <filesystem>
+#include <initializer_list>
 
 #include "datasets/brushlab_file.h"
 #include "datasets/error.h"
@@ -45,6 +46,18 @@ std::vector<T> ReadChecked(const h5::Group& root, const std::string& path,
 
 std::string SheetPath(int sheet) { return "/plan/sheets/" + std::to_string(sheet); }
 
+// The enum value whose name is `text`, or an error listing the names.
+template <typename Enum>
+Enum ParseEnum(const std::string& text, std::initializer_list<Enum> values,
+               std::string (*to_string)(Enum), const char* what) {
+  std::string names;
+  for (Enum value : values) {
+    if (to_string(value) == text) return value;
+    names += (names.empty() ? "" : ", ") + to_string(value);
+  }
+  throw Error("unknown " + std::string(what) + " '" + text + "' (expected " + names + ")");
+}
+
 }  // namespace
 
 std::string FootprintSourceToString(FootprintSource source) {
@@ -58,12 +71,9 @@ std::string FootprintSourceToString(FootprintSource source) {
 }
 
 FootprintSource StringToFootprintSource(const std::string& text) {
-  for (auto s : {FootprintSource::kAuto, FootprintSource::kCorrected, FootprintSource::kRejected,
-                 FootprintSource::kMissing}) {
-    if (FootprintSourceToString(s) == text) return s;
-  }
-  throw Error("unknown footprint source '" + text +
-              "' (expected auto, corrected, rejected or missing)");
+  return ParseEnum(text, {FootprintSource::kAuto, FootprintSource::kCorrected,
+                          FootprintSource::kRejected, FootprintSource::kMissing},
+                   FootprintSourceToString, "footprint source");
 }
 
 SessionMetadata ReadSessionMetadata(const h5::File& file) {
@@ -336,11 +346,9 @@ std::string StrokeStateToString(StrokeState state) {
 }
 
 StrokeState StringToStrokeState(const std::string& text) {
-  for (auto s : {StrokeState::kPending, StrokeState::kStarted, StrokeState::kCompleted,
-                 StrokeState::kInterrupted}) {
-    if (StrokeStateToString(s) == text) return s;
-  }
-  throw Error("unknown stroke state '" + text + "' (expected pending, started, completed, interrupted)");
+  return ParseEnum(text, {StrokeState::kPending, StrokeState::kStarted, StrokeState::kCompleted,
+                          StrokeState::kInterrupted},
+                   StrokeStateToString, "stroke state");
 }
 
 std::size_t AcquisitionRecord::NumCompleted() const {
