@@ -43,42 +43,53 @@ std::vector<ProgramLineRecord> ProgramOf(const Plan& plan) {
   return lines;
 }
 
-// A virtual robot served from a thread of the test, instant (time scale 0).
+// A virtual robot served from a thread of the test: over TCP, or over a
+// pseudo-terminal as a serial port; instant unless `time_scale` says.
 class Robot {
  public:
+  struct Options {
+    VirtualControllerOptions faults;
+    double time_scale = 0.0;
+    bool serial = false;
+  };
+
   // Holds a brush of the plan's length with no placement error, and the
-  // faults of `faults`.
-  explicit Robot(const Plan& plan, const VirtualControllerOptions& faults = {}) {
-    BrushProfile brush;
-    brush.geometry.brush_length_mm = LayoutOptions::FromNamedValues(plan.layout).brush_length_mm;
-    brush.placement = {0.0, 0.0};
-    VirtualControllerOptions options = ControllerOptionsFor(plan, brush);
-    options.drop_at_line = faults.drop_at_line;
-    options.error_at_line = faults.error_at_line;
-    options.stall_at_line = faults.stall_at_line;
-    controller_ = std::make_unique<VirtualController>(options);
+  // faults of `options`.
+  Robot(const Plan& plan, const Options& options) {
+    brush_.geometry.brush_length_mm =
+        LayoutOptions::FromNamedValues(plan.layout).brush_length_mm;
+    brush_.placement = {0.0, 0.0};
+    VirtualControllerOptions controller = ControllerOptionsFor(plan, brush_);
+    controller.drop_at_line = options.faults.drop_at_line;
+    controller.error_at_line = options.faults.error_at_line;
+    controller.stall_at_line = options.faults.stall_at_line;
+    controller_ = std::make_unique<VirtualController>(controller);
     VirtualRobotOptions robot;
-    robot.time_scale = 0.0;
+    robot.time_scale = options.time_scale;
     std::atomic<bool> listening{false};
-    thread_ = std::thread([this, robot, &listening] {
-      ServeVirtualRobot(
+    thread_ = std::thread([this, robot, options, &listening] {
+      (options.serial ? ServeVirtualRobotOnTerminal : ServeVirtualRobot)(
           robot, *controller_, stop_,
           [&](const std::string& bound) {
-            address_ = "tcp://" + bound;
+            address_ = options.serial ? bound + "?baud=115200&dtr=off" : "tcp://" + bound;
             listening = true;
           },
           nullptr);
     });
     while (!listening) std::this_thread::sleep_for(std::chrono::milliseconds(5));
   }
+  explicit Robot(const Plan& plan, const VirtualControllerOptions& faults = {})
+      : Robot(plan, Options{faults, 0.0, false}) {}
   ~Robot() {
     stop_ = true;
     thread_.join();
   }
   const std::string& address() const { return address_; }
   const VirtualController& controller() const { return *controller_; }
+  const BrushProfile& brush() const { return brush_; }
 
  private:
+  BrushProfile brush_;
   std::unique_ptr<VirtualController> controller_;
   std::atomic<bool> stop_{false};
   std::thread thread_;
@@ -102,11 +113,10 @@ class AcquisitionRun : public ::testing::Test {
 
   // Every completed stroke drawn exactly once; nothing drawn twice; the
   // session valid.
-  void ExpectDrawnOnce(const Robot& robot) { ExpectDrawnOnceBy(robot.controller()); }
-  void ExpectDrawnOnceBy(const VirtualController& controller) {
+  void ExpectDrawnOnce(const Robot& robot) {
     const AcquisitionRecord record = Record();
     for (std::size_t n = 0; n < record.strokes.size(); ++n) {
-      const int touchdowns = controller.TouchdownsOf(static_cast<int>(n));
+      const int touchdowns = robot.controller().TouchdownsOf(static_cast<int>(n));
       switch (record.strokes[n].state) {
         case StrokeState::kCompleted:
           EXPECT_EQ(touchdowns, kTouchdownsPerStroke) << "stroke " << n;
@@ -273,31 +283,13 @@ TEST_F(AcquisitionRun, SerialPortSession) {
   grid.inclinations_deg = {10, 40};
   grid.pressures_mm = {3, 12};
   MakeSession(grid);
-  BrushProfile brush;
-  brush.placement = {0.0, 0.0};
-  VirtualController controller(ControllerOptionsFor(plan_, brush));
-  std::atomic<bool> stop{false}, listening{false};
-  std::string address;
-  VirtualRobotOptions robot;
-  robot.time_scale = 0.0;
-  std::thread server([&] {
-    ServeVirtualRobotOnTerminal(
-        robot, controller, stop,
-        [&](const std::string& bound) {
-          address = bound + "?baud=115200&dtr=off";
-          listening = true;
-        },
-        nullptr);
-  });
-  while (!listening) std::this_thread::sleep_for(std::chrono::milliseconds(5));
-  RunOptions options = Options(address);
+  const Robot robot(plan_, Robot::Options{{}, 0.0, /*serial=*/true});
+  RunOptions options = Options(robot.address());
   options.connect_timeout_s = 1.0;
   const RunSummary summary = RunAcquisition(path_, ProgramOf(plan_), options);
-  stop = true;
-  server.join();
   EXPECT_TRUE(summary.IsUsable()) << summary.BriefReport();
   EXPECT_EQ(Record().NumCompleted(), 4u);
-  for (int n = 0; n < 4; ++n) EXPECT_EQ(controller.TouchdownsOf(n), kTouchdownsPerStroke);
+  ExpectDrawnOnce(robot);
 }
 
 // Ctrl-C of `brushlab acquire run`: feed hold, brush lifted, run recorded
@@ -307,31 +299,21 @@ TEST_F(AcquisitionRun, CtrlCHoldsLiftsAndRecords) {
   grid.inclinations_deg = {10, 20};
   grid.pressures_mm = {2, 4, 6};
   MakeSession(grid);
-  BrushProfile brush;
-  brush.placement = {0.0, 0.0};
-  VirtualController controller(ControllerOptionsFor(plan_, brush));
-  std::atomic<bool> stop{false}, listening{false};
-  std::string address;
-  VirtualRobotOptions robot;
-  robot.time_scale = 0.05;  // a stroke takes about a second
-  std::thread server([&] {
-    ServeVirtualRobot(
-        robot, controller, stop,
-        [&](const std::string& bound) {
-          address = "tcp://" + bound;
-          listening = true;
-        },
-        nullptr);
-  });
-  while (!listening) std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  const Robot robot(plan_, Robot::Options{{}, /*time_scale=*/0.05, false});  // ~1 s a stroke
   const pid_t child = fork();
   ASSERT_GE(child, 0);
   if (child == 0) {
-    execl(BRUSHLAB_EXE, BRUSHLAB_EXE, "acquire", "run", path_.c_str(), "--robot", address.c_str(),
-          "--yes", static_cast<char*>(nullptr));
+    execl(BRUSHLAB_EXE, BRUSHLAB_EXE, "acquire", "run", path_.c_str(), "--robot",
+          robot.address().c_str(), "--yes", static_cast<char*>(nullptr));
     _exit(127);
   }
-  std::this_thread::sleep_for(std::chrono::milliseconds(2500));
+  // Interrupt once the run is under way: a stroke done, others to go.
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(60);
+  while (std::chrono::steady_clock::now() < deadline) {
+    const auto record = ReadAcquisition(OpenSessionFile(path_));
+    if (record && record->NumCompleted() >= 1) break;
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  }
   kill(child, SIGINT);
   int status = 0;
   waitpid(child, &status, 0);
@@ -341,18 +323,16 @@ TEST_F(AcquisitionRun, CtrlCHoldsLiftsAndRecords) {
   EXPECT_EQ(record.runs.back().outcome, "stopped");
   EXPECT_LT(record.NumCompleted(), plan_.strokes.size());
   // The brush is off the paper.
-  const Pose6 pose = controller.pose();
+  const Pose6 pose = robot.controller().pose();
   const Axis3 axis = BrushAxis({pose.a, pose.b});
-  EXPECT_GT(pose.z - brush.geometry.brush_length_mm * axis.z, 0.0);
-  RunOptions options = Options(address);
+  EXPECT_GT(pose.z - robot.brush().geometry.brush_length_mm * axis.z, 0.0);
+  RunOptions options = Options(robot.address());
   options.resume = true;
   const RunSummary summary = RunAcquisition(path_, ProgramOf(plan_), options);
-  stop = true;
-  server.join();
   EXPECT_TRUE(summary.IsUsable());
   record = Record();
   EXPECT_EQ(record.NumCompleted() + summary.interrupted, plan_.strokes.size());
-  ExpectDrawnOnceBy(controller);
+  ExpectDrawnOnce(robot);
 }
 
 TEST_F(AcquisitionRun, UnreachableRobotFailsInSeconds) {
