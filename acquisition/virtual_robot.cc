@@ -76,9 +76,21 @@ int Listen(const std::string& listen, std::string* bound) {
 // One client's session.
 class Connection {
  public:
-  Connection(int fd, VirtualController& controller, double time_scale,
+  Connection(int fd, VirtualController& controller, const VirtualRobotOptions& options,
              const std::atomic<bool>& stop)
-      : fd_(fd), controller_(controller), time_scale_(time_scale), stop_(stop) {}
+      : fd_(fd),
+        controller_(controller),
+        time_scale_(options.time_scale),
+        mutex_(options.state_mutex),
+        stop_(stop) {}
+
+  // Runs `f` under the state lock, when there is one.
+  template <typename F>
+  auto Locked(F f) -> decltype(f()) {
+    if (mutex_ == nullptr) return f();
+    std::lock_guard<std::mutex> lock(*mutex_);
+    return f();
+  }
 
   // Serves until the client leaves, a fault drops it, or the server stops.
   void Serve(const std::function<void()>& on_program_end) {
@@ -87,7 +99,7 @@ class Connection {
       if (!lines_.empty() && !held_) {
         const std::string line = lines_.front();
         lines_.pop_front();
-        const ControllerReaction reaction = controller_.OnLine(line);
+        const ControllerReaction reaction = Locked([&] { return controller_.OnLine(line); });
         if (reaction.drop_connection) return;
         if (reaction.stall) stalled_ = true;
         if (stalled_) continue;
@@ -125,7 +137,9 @@ class Connection {
           lines_.clear();
           partial_.clear();
         }
-        if (auto reply = controller_.OnRealtime(c)) SendAll(fd_, *reply + "\r\n");
+        if (auto reply = Locked([&] { return controller_.OnRealtime(c); })) {
+          SendAll(fd_, *reply + "\r\n");
+        }
       } else if (c == '\n') {
         lines_.push_back(partial_);
         partial_.clear();
@@ -152,6 +166,7 @@ class Connection {
   int fd_;
   VirtualController& controller_;
   double time_scale_;
+  std::mutex* mutex_;
   const std::atomic<bool>& stop_;
   std::deque<std::string> lines_;
   std::string partial_;
@@ -179,7 +194,7 @@ void ServeVirtualRobot(const VirtualRobotOptions& options, VirtualController& co
     if (::poll(&p, 1, 100) <= 0) continue;
     const int client = ::accept4(server, nullptr, nullptr, SOCK_CLOEXEC);
     if (client < 0) continue;
-    Connection(client, controller, options.time_scale, stop).Serve(photograph);
+    Connection(client, controller, options, stop).Serve(photograph);
     ::close(client);
   }
   ::close(server);
@@ -233,7 +248,7 @@ void ServeVirtualRobotOnTerminal(const VirtualRobotOptions& options, VirtualCont
   // Keeping the slave open lets clients come and go (a pty's master reads
   // EIO while no one holds the slave); a closed client is not noticed, which
   // is how a serial line behaves too.
-  while (!stop) Connection(master, controller, options.time_scale, stop).Serve(photograph);
+  while (!stop) Connection(master, controller, options, stop).Serve(photograph);
   ::close(master);
   ::close(slave);
   if (!controller.ink().empty()) photograph();

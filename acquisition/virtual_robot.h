@@ -9,6 +9,7 @@
 
 #include <atomic>
 #include <functional>
+#include <mutex>
 #include <string>
 
 #include "acquisition/virtual_controller.h"
@@ -23,6 +24,9 @@ struct VirtualRobotOptions {
   // 1 = real time, 0 = instant (tests).
   double time_scale = 1.0;
   VirtualControllerOptions controller;
+  // When set, held whenever the server changes the controller's state, so
+  // that another thread (a test) can look at it safely under the same lock.
+  std::mutex* state_mutex = nullptr;
 };
 
 // The controller of a virtual robot for a session's plan (its machine

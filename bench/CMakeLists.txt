@@ -8,3 +8,8 @@ endfunction()
 # One default sheet photo (24 MP) of the virtual robot, on one core.
 brushlab_add_benchmark(render_benchmark render_benchmark.cc)
 target_link_libraries(render_benchmark PRIVATE brushlab_acquisition ${OpenCV_LIBS})
+
+# The footprint model: fit one session, evaluate 1,000,000 points, 5-fold
+# cross-validation over orders, robust fit, reading session files.
+brushlab_add_benchmark(modeling_benchmark modeling_benchmark.cc)
+target_link_libraries(modeling_benchmark PRIVATE brushlab_modeling brushlab_test_synthetic)

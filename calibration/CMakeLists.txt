@@ -1,4 +1,12 @@
-# Marker detection, homography, footprint extraction, corrections, the review
-# server. Sources arrive with the calibration issue; the target fixes the
-# module's place in the dependency graph now.
-brushlab_add_library(NAME calibration PUBLIC_LINK_LIBS brushlab_datasets)
+# Marker detection, homography, footprint extraction, corrections.
+brushlab_add_library(NAME calibration
+  SRCS
+    calibrate_session.cc
+    corrections.cc
+    footprint_extraction.cc
+    sheet_homography.cc
+  PUBLIC_LINK_LIBS brushlab_datasets
+  PRIVATE_LINK_LIBS ${OpenCV_LIBS})
+
+brushlab_add_test(NAME calibration/calibration_test SRCS calibration_test.cc
+  LINK_LIBS brushlab_calibration brushlab_acquisition brushlab_datasets brushlab_hdf5)

@@ -11,8 +11,11 @@ namespace brushlab::cli {
 void RegisterDatasetCommands(CLI::App& app);  // session new, dataset info/validate/schema
 void RegisterDemoCommand(CLI::App& app);      // demo
 void RegisterAcquireCommands(CLI::App& app);  // acquire export
+void RegisterModelCommands(CLI::App& app);    // fit, model show/predict
 // acquire run, robot sim; after RegisterAcquireCommands (it adds to `acquire`).
 void RegisterRobotCommands(CLI::App& app);
+// calibrate, calibrate evaluate, correct, report calibration.
+void RegisterCalibrateCommands(CLI::App& app);
 
 // Thrown by a command to end with an exit code without an error message
 // (e.g. `dataset validate` found problems and has printed them).

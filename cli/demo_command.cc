@@ -13,6 +13,7 @@
 #include "acquisition/grid_plan.h"
 #include "acquisition/motion.h"
 #include "acquisition/virtual_robot.h"
+#include "calibration/calibrate_session.h"
 #include "cli/commands.h"
 #include "datasets/error.h"
 #include "datasets/schema.h"
@@ -41,7 +42,7 @@ void RunDemo(const DemoArgs& args) {
   fs::remove(session, error);
   fs::remove_all(photos, error);
 
-  std::cout << "[1/3] planning the default grid into " << session << "\n";
+  std::cout << "[1/4] planning the default grid into " << session << "\n";
   SessionMetadata metadata;
   metadata.operator_name = "demo";
   metadata.brush = "virtual brush '" + args.brush + "'";
@@ -51,7 +52,7 @@ void RunDemo(const DemoArgs& args) {
   const Plan plan = MakeGridPlan(GridOptions(), LayoutOptions());
   CreateSessionFile(session, metadata, plan);
 
-  std::cout << "[2/3] drawing the grid with the virtual robot over loopback\n";
+  std::cout << "[2/4] drawing the grid with the virtual robot over loopback\n";
   const BrushProfile profile = LoadBrushProfile(args.brush);
   VirtualController controller(ControllerOptionsFor(plan, profile));
   VirtualRobotOptions robot;
@@ -111,7 +112,18 @@ void RunDemo(const DemoArgs& args) {
   if (robot_error) std::rethrow_exception(robot_error);
   std::cout << "      " << summary.BriefReport() << "\n";
 
-  std::cout << "[3/3] the session\n";
+  std::cout << "[3/4] calibrating the photos\n";
+  {
+    SessionWriter writer(session);
+    for (const auto& [sheet, path] : FindSheetPhotos(photos)) {
+      std::cout << "      " << CalibrateSheetPhoto(writer, sheet, path).BriefReport() << "\n";
+    }
+  }
+  std::cout << "      against the robot's truth: "
+            << EvaluateAgainstTruth(session, (fs::path(photos) / "truth.csv").string()).BriefReport()
+            << "\n";
+
+  std::cout << "[4/4] the session\n";
   std::cout << FormatSessionSummary(SummarizeSession(session));
   const ValidationReport report = ValidateFile(session);
   std::cout << report.BriefReport() << "\n";

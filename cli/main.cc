@@ -36,6 +36,8 @@ int main(int argc, char** argv) {
   brushlab::cli::RegisterDatasetCommands(app);
   brushlab::cli::RegisterAcquireCommands(app);
   brushlab::cli::RegisterRobotCommands(app);
+  brushlab::cli::RegisterModelCommands(app);
+  brushlab::cli::RegisterCalibrateCommands(app);
   brushlab::cli::RegisterDemoCommand(app);
 
   try {

@@ -28,6 +28,11 @@ void WriteModelFile(const std::string& path, const ModelFileData& input, bool re
   if (model.order_d < 0 || model.order_theta < 0) throw Error("model orders must be >= 0");
   THROW_CHECK(model.coefficients.size() == 16 * model.num_terms());
   THROW_CHECK(model.rms_mm.empty() || model.rms_mm.size() == 16);
+  THROW_CHECK(model.sigma_mm.empty() || model.sigma_mm.size() == 16);
+  THROW_CHECK(model.covariance_unscaled.empty() ||
+              model.covariance_unscaled.size() == model.num_terms() * model.num_terms());
+  THROW_CHECK(model.coefficient_standard_errors_mm.empty() ||
+              model.coefficient_standard_errors_mm.size() == 16 * model.num_terms());
   if (model.model_id.empty()) model.model_id = NewUuid();
   if (model.created_utc.empty()) model.created_utc = UtcNowIso8601();
 
@@ -79,6 +84,51 @@ void WriteModelFile(const std::string& path, const ModelFileData& input, bool re
         std::vector<double> rms = model.rms_mm;
         if (rms.empty()) rms.assign(16, std::numeric_limits<double>::quiet_NaN());
         fit.Write<double>("rms_mm", {16}, rms, "mm");
+        fit.SetAttribute("method", model.fit_method);
+        if (!model.sigma_mm.empty()) fit.Write<double>("sigma_mm", {16}, model.sigma_mm, "mm");
+        if (!model.covariance_unscaled.empty()) {
+          fit.Write<double>("covariance_unscaled", {model.num_terms(), model.num_terms()},
+                            model.covariance_unscaled, "1");
+        }
+        if (!model.coefficient_standard_errors_mm.empty()) {
+          fit.Write<double>("coefficient_standard_errors_mm", {16, model.num_terms()},
+                            model.coefficient_standard_errors_mm, "mm");
+        }
+        if (!model.cross_validation.empty()) {
+          std::vector<std::int64_t> od, ot;
+          std::vector<double> cv_rms, cv_se;
+          for (const auto& row : model.cross_validation) {
+            od.push_back(row.order_d);
+            ot.push_back(row.order_theta);
+            cv_rms.push_back(row.rms_mm);
+            cv_se.push_back(row.standard_error_mm);
+          }
+          h5::Table cv;
+          cv.Add("order_d", od, "1")
+              .Add("order_theta", ot, "1")
+              .Add("rms_mm", cv_rms, "mm")
+              .Add("standard_error_mm", cv_se, "mm");
+          const h5::Dataset d = fit.WriteTable("cross_validation", cv);
+          d.SetAttribute("method", model.cv_method);
+          d.SetAttribute("folds", model.cv_folds);
+        }
+        if (!model.outliers.empty()) {
+          std::vector<std::string> sid;
+          std::vector<std::int64_t> stroke;
+          std::vector<double> orms, ostd;
+          for (const auto& row : model.outliers) {
+            sid.push_back(row.session_id);
+            stroke.push_back(row.stroke);
+            orms.push_back(row.rms_residual_mm);
+            ostd.push_back(row.standardized);
+          }
+          h5::Table out;
+          out.Add("session_id", sid)
+              .Add("stroke", stroke, "1")
+              .Add("rms_residual_mm", orms, "mm")
+              .Add("standardized", ostd, "1");
+          fit.WriteTable("outliers", out);
+        }
       },
       options);
 }
@@ -134,6 +184,43 @@ ModelFileData ReadModelFile(const std::string& path) {
   model.condition_number = fit.GetDoubleAttribute("condition_number");
   model.footprints = fit.GetIntAttribute("footprints");
   model.rms_mm = fit.OpenDataset("rms_mm").Read<double>();
+  if (fit.HasAttribute("method")) model.fit_method = fit.GetStringAttribute("method");
+  const std::size_t p = model.num_terms();
+  auto read_checked = [&](const char* name, const h5::Shape& shape) {
+    const h5::Dataset d = fit.OpenDataset(name);
+    if (d.shape() != shape) throw Error(d.Where() + ": shape does not match the orders");
+    return d.Read<double>();
+  };
+  if (fit.IsDataset("sigma_mm")) model.sigma_mm = read_checked("sigma_mm", {16});
+  if (fit.IsDataset("covariance_unscaled")) {
+    model.covariance_unscaled = read_checked("covariance_unscaled", {p, p});
+  }
+  if (fit.IsDataset("coefficient_standard_errors_mm")) {
+    model.coefficient_standard_errors_mm =
+        read_checked("coefficient_standard_errors_mm", {16, p});
+  }
+  if (fit.IsDataset("cross_validation")) {
+    const h5::Dataset d = fit.OpenDataset("cross_validation");
+    model.cv_method = d.HasAttribute("method") ? d.GetStringAttribute("method") : "";
+    model.cv_folds = d.HasAttribute("folds") ? d.GetIntAttribute("folds") : 0;
+    const auto od = d.ReadIntField("order_d");
+    const auto ot = d.ReadIntField("order_theta");
+    const auto cv_rms = d.ReadDoubleField("rms_mm");
+    const auto cv_se = d.ReadDoubleField("standard_error_mm");
+    for (std::size_t i = 0; i < od.size(); ++i) {
+      model.cross_validation.push_back({od[i], ot[i], cv_rms[i], cv_se[i]});
+    }
+  }
+  if (fit.IsDataset("outliers")) {
+    const h5::Dataset d = fit.OpenDataset("outliers");
+    const auto sid = d.ReadStringField("session_id");
+    const auto stroke = d.ReadIntField("stroke");
+    const auto orms = d.ReadDoubleField("rms_residual_mm");
+    const auto ostd = d.ReadDoubleField("standardized");
+    for (std::size_t i = 0; i < sid.size(); ++i) {
+      model.outliers.push_back({sid[i], stroke[i], orms[i], ostd[i]});
+    }
+  }
   return model;
 }
 

@@ -44,6 +44,38 @@ struct ModelFileData {
   std::int64_t rank = 0;
   double condition_number = 0.0;
   std::int64_t footprints = 0;
+  // How the coefficients were fitted: "least_squares", "huber", "cauchy".
+  std::string fit_method = "least_squares";
+  // Per coordinate (16): residual standard deviation sqrt(RSS / (N - P)) (for
+  // a robust fit the robust scale), mm; empty if unknown.
+  std::vector<double> sigma_mm;
+  // (X^T X)^{-1} of the scaled design matrix, (P, P) row-major; the
+  // covariance of coordinate r's coefficients is sigma_mm[r]^2 times it.
+  // Empty if unknown.
+  std::vector<double> covariance_unscaled;
+  // Standard error of each coefficient, (16, P) row-major, mm; empty if
+  // unknown.
+  std::vector<double> coefficient_standard_errors_mm;
+
+  // Cross-validation over orders, when run ("kfold", "loso"; empty: none).
+  struct CrossValidationRow {
+    std::int64_t order_d = 0;
+    std::int64_t order_theta = 0;
+    double rms_mm = 0.0;
+    double standard_error_mm = 0.0;
+  };
+  std::string cv_method;
+  std::int64_t cv_folds = 0;
+  std::vector<CrossValidationRow> cross_validation;
+
+  // Footprints whose residual stayed large in a robust fit.
+  struct OutlierRow {
+    std::string session_id;
+    std::int64_t stroke = -1;
+    double rms_residual_mm = 0.0;
+    double standardized = 0.0;
+  };
+  std::vector<OutlierRow> outliers;
 
   std::size_t num_terms() const {
     return static_cast<std::size_t>((order_d + 1) * (order_theta + 1));

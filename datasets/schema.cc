@@ -179,6 +179,30 @@ std::vector<SchemaEntry> MakeSessionSchema() {
                    "(largest y)."));
   s.push_back(Attr("/calibration/sheets/<k>/top_view", "px_per_mm", "float64", true,
                    "Resolution of the top view, pixels per mm."));
+  s.push_back(Attr("/calibration/sheets/<k>", "photo", "int64", false,
+                   "The photo (child of /photos) the sheet was calibrated from."));
+  s.push_back(Attr("/calibration/sheets/<k>", "rms_px", "float64", false,
+                   "Reprojection RMS of the homography over the inlier marker corners, photo px."));
+  s.push_back(Attr("/calibration/sheets/<k>", "markers_found", "string", false,
+                   "Ids of the plan's markers found in the photo, comma-separated."));
+  s.push_back(Attr("/calibration/sheets/<k>", "calibrated_utc", "string", false,
+                   "ISO 8601 UTC time of the calibration."));
+  s.push_back(Data("/calibration/sheets/<k>/sheet_from_image", "float64", {"3", "3"}, "mm/px",
+                   false,
+                   "Homography, row-major: (x_mm, y_mm, 1) ~ H (col, row, 1), photo pixel "
+                   "centres at integer coordinates (OpenCV), sheet frame in mm; H[2][2] = 1."));
+  s.push_back(Table("/calibration/sheets/<k>/corner_residuals", "*", false,
+                    "One row per marker corner found: where it is in the photo and the sheet, "
+                    "and how far the homography maps the sheet corner from it.",
+                    {{"marker_id", "int32", "1", "Marker id."},
+                     {"corner", "int32", "1",
+                      "0 = the marker's (-x, +y) corner, 1 = (+x, +y), 2 = (+x, -y), 3 = (-x, -y)."},
+                     {"image_x_px", "float64", "px", "Detected corner, photo column."},
+                     {"image_y_px", "float64", "px", "Detected corner, photo row."},
+                     {"sheet_x_mm", "float64", "mm", "The corner in the sheet frame (plan)."},
+                     {"sheet_y_mm", "float64", "mm", "The corner in the sheet frame (plan)."},
+                     {"residual_px", "float64", "px", "Reprojection residual."},
+                     {"inlier", "int32", "1", "1 if the corner was used (RANSAC inlier)."}}));
 
   s.push_back(Group("/footprints", false, "Footprints measured from the photos."));
   s.push_back(Group("/footprints/auto", false,
@@ -193,6 +217,31 @@ std::vector<SchemaEntry> MakeSessionSchema() {
                    "0, 1, ..."));
   s.push_back(Attr("/footprints/auto/flags", "flag_names", "string", true,
                    "Name of each flag bit, in bit order."));
+  s.push_back(Table("/footprints/auto/outlines", "*", false,
+                    "The sub-pixel outline of each footprint found, a closed polygon per "
+                    "stroke, its points in order, footprint frame (origin at the measured "
+                    "dwell position). Vertices 2-4 and 6-8 are recomputed from it when an "
+                    "operator moves vertex 1 or 5.",
+                    {{"stroke", "int32", "1", "Stroke (row of /plan/strokes)."},
+                     {"u_mm", "float64", "mm", "Outline point, footprint frame."},
+                     {"v_mm", "float64", "mm", "Outline point, footprint frame."}}));
+  s.push_back(Table("/footprints/auto/strokes", "N", false,
+                    "Per stroke, what the extraction measured; NaN where not measured.",
+                    {{"stroke", "int32", "1", "Stroke number."},
+                     {"sheet", "int32", "1", "Sheet of the stroke."},
+                     {"dwell_x_mm", "float64", "mm", "Measured dwell position, sheet frame."},
+                     {"dwell_y_mm", "float64", "mm", "Measured dwell position, sheet frame."},
+                     {"offset_along_mm", "float64", "mm",
+                      "Measured minus planned dwell position along the stroke (from the "
+                      "reference line's centre)."},
+                     {"offset_across_mm", "float64", "mm",
+                      "The same across the stroke, +u (from the stroke body's centre line)."},
+                     {"reference_end_offset_across_mm", "float64", "mm",
+                      "Across offset from the reference line's near end instead (a check)."},
+                     {"contrast_snr", "float64", "1",
+                      "(body - footprint) darkness over the body's noise."},
+                     {"edge_fraction", "float64", "1", "Part of the outline whose edge was located."},
+                     {"edge_width_mm", "float64", "mm", "Mean 10-90 % width of the footprint's edges."}}));
   s.push_back(Group("/footprints/final", false,
                     "The footprints models are fitted from: automatic, corrected by hand, "
                     "or rejected."));
@@ -200,6 +249,19 @@ std::vector<SchemaEntry> MakeSessionSchema() {
                    "Vertices 1..8 (u, v), footprint frame; NaN where a stroke has none."));
   s.push_back(Data("/footprints/final/source", "string", {"N"}, "", true,
                    "Per stroke: `auto`, `corrected`, `rejected` or `missing`."));
+  s.push_back(Table("/footprints/corrections", "*", false,
+                    "Append-only log of manual corrections, in the order made; "
+                    "/footprints/final is rebuilt from /footprints/auto, the outlines and "
+                    "this log. Vertex 0 rejects the stroke's footprint.",
+                    {{"stroke", "int32", "1", "Stroke number."},
+                     {"vertex", "int32", "1", "Vertex 1..8 moved, or 0 = rejected."},
+                     {"old_u_mm", "float64", "mm", "The vertex before (NaN for a rejection)."},
+                     {"old_v_mm", "float64", "mm", "The vertex before."},
+                     {"new_u_mm", "float64", "mm", "The vertex as given by the operator."},
+                     {"new_v_mm", "float64", "mm", "The vertex as given by the operator."},
+                     {"operator", "string", "", "Who made the correction."},
+                     {"time_utc", "string", "", "ISO 8601 UTC time of the correction."},
+                     {"note", "string", "", "The operator's note."}}));
   return s;
 }
 
@@ -240,6 +302,33 @@ std::vector<SchemaEntry> MakeModelSchema() {
   s.push_back(Attr("/fit", "footprints", "int64", true, "Footprints fitted."));
   s.push_back(Data("/fit/rms_mm", "float64", {"16"}, "mm", true,
                    "RMS residual of each coordinate over the training set."));
+  s.push_back(Attr("/fit", "method", "string", false,
+                   "How the coefficients were fitted: `least_squares` (column-pivoted QR), "
+                   "`huber` or `cauchy` (robust, Ceres)."));
+  s.push_back(Data("/fit/sigma_mm", "float64", {"16"}, "mm", false,
+                   "Residual standard deviation sqrt(RSS / (N - P)) of each coordinate (for a "
+                   "robust fit, the robust scale 1.4826 MAD)."));
+  s.push_back(Data("/fit/covariance_unscaled", "float64", {"P", "P"}, "1", false,
+                   "(X^T X)^{-1} of the scaled design matrix (robust fit: X^T W X with the final "
+                   "weights). Covariance of row r's coefficients = sigma_mm[r]^2 times it; the "
+                   "standard error of a prediction at basis vector phi is "
+                   "sigma_mm[r] sqrt(phi^T C phi)."));
+  s.push_back(Data("/fit/coefficient_standard_errors_mm", "float64", {"16", "P"}, "mm", false,
+                   "Standard error of each coefficient of /model/coefficients."));
+  s.push_back(Table("/fit/cross_validation", "K", false,
+                    "Cross-validation over orders, one row per order tried (infeasible orders: "
+                    "inf); attributes `method` (`kfold`, `loso`) and `folds`.",
+                    {{"order_d", "int64", "1", "m."},
+                     {"order_theta", "int64", "1", "n."},
+                     {"rms_mm", "float64", "mm", "sqrt of the mean held-out squared error."},
+                     {"standard_error_mm", "float64", "mm", "Its standard error over folds."}}));
+  s.push_back(Table("/fit/outliers", "O", false,
+                    "Footprints whose residual stayed large in a robust fit (kept in the fit, "
+                    "down-weighted; to be sent back to review).",
+                    {{"session_id", "string", "", "The session."},
+                     {"stroke", "int64", "1", "The stroke of that session."},
+                     {"rms_residual_mm", "float64", "mm", "RMS residual over 16 coordinates."},
+                     {"standardized", "float64", "1", "The same in robust sigmas."}}));
   return s;
 }
 

@@ -1,3 +1,21 @@
 # The polynomial footprint model: fit, evaluate, select order, robust fit.
-# Sources arrive with the modelling issue.
-brushlab_add_library(NAME modeling PUBLIC_LINK_LIBS brushlab_datasets)
+brushlab_add_library(NAME modeling
+  SRCS
+    footprint_model.cc
+    model_io.cc
+    model_selection.cc
+    robust_fit.cc
+    synthetic.cc
+    training_set.cc
+  PUBLIC_LINK_LIBS brushlab_datasets Eigen3::Eigen
+  PRIVATE_LINK_LIBS Ceres::ceres)
+
+brushlab_add_test(NAME modeling/footprint_model_test SRCS footprint_model_test.cc
+  LINK_LIBS brushlab_modeling)
+target_compile_definitions(modeling_footprint_model_test PRIVATE
+  BRUSHLAB_PYTHON3="${BRUSHLAB_PYTHON3}"
+  LSTSQ_SCRIPT="${CMAKE_CURRENT_SOURCE_DIR}/testdata/lstsq_fit.py")
+brushlab_add_test(NAME modeling/model_selection_test SRCS model_selection_test.cc
+  LINK_LIBS brushlab_modeling)
+brushlab_add_test(NAME modeling/robust_fit_test SRCS robust_fit_test.cc
+  LINK_LIBS brushlab_modeling Ceres::ceres)

@@ -43,3 +43,16 @@ brushlab_add_test(NAME tests/acquisition_run_test SRCS acquisition_run_test.cc
   LINK_LIBS brushlab_acquisition brushlab_datasets brushlab_hdf5)
 add_dependencies(tests_acquisition_run_test brushlab)
 target_compile_definitions(tests_acquisition_run_test PRIVATE BRUSHLAB_EXE="$<TARGET_FILE:brushlab>")
+
+# Modelling across modules: the virtual brush's truth and session files
+# with synthetic footprints (shared with bench/), the fit against the truth,
+# and `brushlab fit` / `model show` / `model predict` run as a user does.
+add_library(brushlab_test_synthetic STATIC synthetic_brush.cc)
+target_link_libraries(brushlab_test_synthetic PUBLIC brushlab_modeling brushlab_acquisition
+  brushlab_datasets)
+brushlab_add_test(NAME tests/modeling_truth_test SRCS modeling_truth_test.cc
+  LINK_LIBS brushlab_test_synthetic)
+brushlab_add_test(NAME tests/model_cli_test SRCS model_cli_test.cc
+  LINK_LIBS brushlab_test_synthetic brushlab_hdf5)
+add_dependencies(tests_model_cli_test brushlab)
+target_compile_definitions(tests_model_cli_test PRIVATE BRUSHLAB_EXE="$<TARGET_FILE:brushlab>")

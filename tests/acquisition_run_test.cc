@@ -16,6 +16,7 @@
 #include <atomic>
 #include <chrono>
 #include <cmath>
+#include <mutex>
 #include <thread>
 
 #include "acquisition/acquisition_run.h"
@@ -66,6 +67,7 @@ class Robot {
     controller_ = std::make_unique<VirtualController>(controller);
     VirtualRobotOptions robot;
     robot.time_scale = options.time_scale;
+    robot.state_mutex = &mutex_;
     std::atomic<bool> listening{false};
     thread_ = std::thread([this, robot, options, &listening] {
       (options.serial ? ServeVirtualRobotOnTerminal : ServeVirtualRobot)(
@@ -85,10 +87,24 @@ class Robot {
     thread_.join();
   }
   const std::string& address() const { return address_; }
-  const VirtualController& controller() const { return *controller_; }
   const BrushProfile& brush() const { return brush_; }
+  // The controller's state, read under the server's lock: a killed client's
+  // last lines may still be in the server's hands.
+  int TouchdownsOf(int stroke) const {
+    std::lock_guard<std::mutex> lock(mutex_);
+    return controller_->TouchdownsOf(stroke);
+  }
+  Pose6 pose() const {
+    std::lock_guard<std::mutex> lock(mutex_);
+    return controller_->pose();
+  }
+  DrawnStroke Drawn(int stroke) const {
+    std::lock_guard<std::mutex> lock(mutex_);
+    return controller_->strokes().at(stroke);
+  }
 
  private:
+  mutable std::mutex mutex_;
   BrushProfile brush_;
   std::unique_ptr<VirtualController> controller_;
   std::atomic<bool> stop_{false};
@@ -109,14 +125,21 @@ class AcquisitionRun : public ::testing::Test {
     options.silence_timeout_s = 3.0;
     return options;
   }
-  AcquisitionRecord Record() { return *ReadAcquisition(OpenSessionFile(path_)); }
+  // The session's acquisition record; a client killed before its first
+  // commit leaves none: every stroke pending.
+  AcquisitionRecord Record() {
+    AcquisitionRecord record =
+        ReadAcquisition(OpenSessionFile(path_)).value_or(AcquisitionRecord{});
+    if (record.strokes.empty()) record.strokes.assign(plan_.strokes.size(), StrokeRecord{});
+    return record;
+  }
 
   // Every completed stroke drawn exactly once; nothing drawn twice; the
   // session valid.
   void ExpectDrawnOnce(const Robot& robot) {
     const AcquisitionRecord record = Record();
     for (std::size_t n = 0; n < record.strokes.size(); ++n) {
-      const int touchdowns = robot.controller().TouchdownsOf(static_cast<int>(n));
+      const int touchdowns = robot.TouchdownsOf(static_cast<int>(n));
       switch (record.strokes[n].state) {
         case StrokeState::kCompleted:
           EXPECT_EQ(touchdowns, kTouchdownsPerStroke) << "stroke " << n;
@@ -161,7 +184,7 @@ TEST_F(AcquisitionRun, FullDefaultSessionOverLoopback) {
   // inclination (true brush length = the plan's; no placement error here),
   // to the resolution of the program's numbers (1e-4 mm, 1e-4 deg).
   for (const PlannedStroke& s : plan_.strokes) {
-    const DrawnStroke& drawn = robot.controller().strokes().at(s.stroke);
+    const DrawnStroke drawn = robot.Drawn(s.stroke);
     ASSERT_TRUE(drawn.dwelt) << s.stroke;
     EXPECT_EQ(drawn.sheet, s.sheet);
     EXPECT_NEAR(drawn.dwell_x_mm, s.x_mm, 1e-3) << s.stroke;
@@ -241,11 +264,13 @@ TEST_F(AcquisitionRun, ResumeAfterAControllerError) {
 
 TEST_F(AcquisitionRun, KillNineOfTheClientNeverLosesOrRedrawsAStroke) {
   GridOptions grid;
-  grid.inclinations_deg = {10, 20, 30};
-  grid.pressures_mm = {2, 4, 6, 8, 10};
+  grid.inclinations_deg = {10, 20, 30, 40, 50};
+  grid.pressures_mm = {2, 4, 6, 8, 10, 12};
   MakeSession(grid);
   Robot robot(plan_);
-  std::uniform_int_distribution<int> delay_ms(50, 600);
+  // A run of these 30 strokes takes from half a second (idle machine) to
+  // several: the kills land before, inside and after runs.
+  std::uniform_int_distribution<int> delay_ms(20, 300);
   int killed_mid_run = 0;
   for (int attempt = 0; attempt < 5; ++attempt) {
     const pid_t child = fork();
@@ -255,7 +280,8 @@ TEST_F(AcquisitionRun, KillNineOfTheClientNeverLosesOrRedrawsAStroke) {
       options.resume = attempt > 0;
       try {
         RunAcquisition(path_, ProgramOf(plan_), options);
-      } catch (...) {
+      } catch (const std::exception& e) {
+        std::fprintf(stderr, "run %d ended: %s\n", attempt, e.what());
         _exit(1);
       }
       _exit(0);
@@ -323,7 +349,7 @@ TEST_F(AcquisitionRun, CtrlCHoldsLiftsAndRecords) {
   EXPECT_EQ(record.runs.back().outcome, "stopped");
   EXPECT_LT(record.NumCompleted(), plan_.strokes.size());
   // The brush is off the paper.
-  const Pose6 pose = robot.controller().pose();
+  const Pose6 pose = robot.pose();
   const Axis3 axis = BrushAxis({pose.a, pose.b});
   EXPECT_GT(pose.z - robot.brush().geometry.brush_length_mm * axis.z, 0.0);
   RunOptions options = Options(robot.address());

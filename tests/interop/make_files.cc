@@ -208,6 +208,51 @@ int Run(const fs::path& out_dir) {
       WriteTopView(file, view);
       WriteAutoFootprints(file, found);
       WriteFinalFootprints(file, final_fp);
+      // Calibration results (calibration/calibrate_session.cc, corrections.cc).
+      const h5::Group sheet = file.OpenGroup("/calibration/sheets/0");
+      sheet.SetAttribute("photo", static_cast<std::int64_t>(0));
+      sheet.SetAttribute("rms_px", 0.25);
+      sheet.SetAttribute("markers_found", "0,1,2,3,4,5");
+      sheet.SetAttribute("calibrated_utc", "2026-01-01T02:00:00Z");
+      sheet.Write<double>("sheet_from_image", {3, 3}, {0.1, 0, -5, 0, -0.1, 300, 0, 0, 1}, "mm/px");
+      h5::Table corners;
+      corners.Add("marker_id", std::vector<std::int32_t>{0, 0}, "1")
+          .Add("corner", std::vector<std::int32_t>{0, 1}, "1")
+          .Add("image_x_px", std::vector<double>{100.5, 300.25}, "px")
+          .Add("image_y_px", std::vector<double>{200.5, 201.0}, "px")
+          .Add("sheet_x_mm", std::vector<double>{10, 30}, "mm")
+          .Add("sheet_y_mm", std::vector<double>{280, 280}, "mm")
+          .Add("residual_px", std::vector<double>{0.2, 0.3}, "px")
+          .Add("inlier", std::vector<std::int32_t>{1, 1}, "1");
+      sheet.WriteTable("corner_residuals", corners);
+      const std::size_t n = found.size();
+      h5::Table outlines;
+      outlines.Add("stroke", std::vector<std::int32_t>{0, 0, 0}, "1")
+          .Add("u_mm", std::vector<double>{0, 1, -1}, "mm")
+          .Add("v_mm", std::vector<double>{-2, 1, 1}, "mm");
+      file.OpenGroup("/footprints/auto").WriteTable("outlines", outlines);
+      std::vector<std::int32_t> index(n), zero(n, 0);
+      for (std::size_t i = 0; i < n; ++i) index[i] = static_cast<std::int32_t>(i);
+      const std::vector<double> values(n, 0.01);
+      h5::Table strokes;
+      strokes.Add("stroke", index, "1").Add("sheet", zero, "1")
+          .Add("dwell_x_mm", values, "mm").Add("dwell_y_mm", values, "mm")
+          .Add("offset_along_mm", values, "mm").Add("offset_across_mm", values, "mm")
+          .Add("reference_end_offset_across_mm", values, "mm")
+          .Add("contrast_snr", values, "1").Add("edge_fraction", values, "1")
+          .Add("edge_width_mm", values, "mm");
+      file.OpenGroup("/footprints/auto").WriteTable("strokes", strokes);
+      h5::Table corrections;
+      corrections.Add("stroke", std::vector<std::int32_t>{0}, "1")
+          .Add("vertex", std::vector<std::int32_t>{1}, "1")
+          .Add("old_u_mm", std::vector<double>{0.0}, "mm")
+          .Add("old_v_mm", std::vector<double>{-2.0}, "mm")
+          .Add("new_u_mm", std::vector<double>{0.1}, "mm")
+          .Add("new_v_mm", std::vector<double>{-2.2}, "mm")
+          .Add("operator", std::vector<std::string>{"Lam"})
+          .Add("time_utc", std::vector<std::string>{"2026-01-01T03:00:00Z"})
+          .Add("note", std::vector<std::string>{"tip moved"});
+      file.OpenGroup("/footprints").WriteTable("corrections", corrections);
     });
   }
 
@@ -241,6 +286,16 @@ int Run(const fs::path& out_dir) {
   model.rank = 16;
   model.condition_number = 42.5;
   model.footprints = 294;
+  model.fit_method = "huber";
+  for (std::size_t r = 0; r < 16; ++r) model.sigma_mm.push_back(0.1 + 0.01 * static_cast<double>(r));
+  for (std::size_t i = 0; i < p * p; ++i) {
+    model.covariance_unscaled.push_back(i % (p + 1) == 0 ? 0.5 : 0.0);
+  }
+  for (std::size_t i = 0; i < 16 * p; ++i) model.coefficient_standard_errors_mm.push_back(0.01);
+  model.cv_method = "kfold";
+  model.cv_folds = 5;
+  model.cross_validation = {{1, 1, 0.4, 0.01}, {3, 3, 0.05, 0.002}};
+  model.outliers = {{metadata.session_id, 17, 1.25, 12.5}};
   WriteModelFile(model_path, model);
   std::string model_id;
   {
@@ -378,7 +433,9 @@ int Run(const fs::path& out_dir) {
   j << "    \"schema_version\": " << kModelSchemaVersion << ",\n";
   j << "    \"order_d\": " << model.order_d << ",\n";
   j << "    \"order_theta\": " << model.order_theta << ",\n";
-  j << "    \"symbols\": {\"P\": " << p << ", \"S\": " << model.training.size() << "},\n";
+  j << "    \"symbols\": {\"P\": " << p << ", \"S\": " << model.training.size()
+    << ", \"K\": " << model.cross_validation.size() << ", \"O\": " << model.outliers.size()
+    << "},\n";
   j << "    \"coefficients\": [";
   const std::size_t coefficient_idx[][2] = {{0, 0}, {0, 15}, {1, 0}, {3, 5}, {15, 0}, {15, 15}};
   for (std::size_t i = 0; i < std::size(coefficient_idx); ++i) {

@@ -1,0 +1,399 @@
+#include "calibration/calibrate_session.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <iomanip>
+#include <limits>
+#include <map>
+#include <regex>
+#include <sstream>
+
+#include "calibration/corrections.h"
+#include "datasets/error.h"
+#include "datasets/provenance.h"
+
+namespace brushlab {
+namespace {
+
+namespace fs = std::filesystem;
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+using Clock = std::chrono::steady_clock;
+
+double Seconds(Clock::time_point a, Clock::time_point b) {
+  return std::chrono::duration<double>(b - a).count();
+}
+
+double LayoutValue(const Plan& plan, const std::string& name, double fallback) {
+  for (const auto& [key, value] : plan.layout) {
+    if (key == name) return value;
+  }
+  return fallback;
+}
+
+double Quantile(std::vector<double> v, double q) {
+  if (v.empty()) return kNaN;
+  std::sort(v.begin(), v.end());
+  const double pos = q * (v.size() - 1);
+  const std::size_t i = static_cast<std::size_t>(std::floor(pos));
+  const std::size_t j = std::min(v.size() - 1, i + 1);
+  return v[i] + (pos - i) * (v[j] - v[i]);
+}
+
+AutoFootprints EmptyAutoFootprints(std::size_t n) {
+  AutoFootprints f;
+  f.vertices_mm.assign(n * 16, kNaN);
+  f.quality.assign(n, kNaN);
+  f.flags.assign(n, kFlagMissing | kFlagNotPhotographed);
+  f.flag_names = FootprintFlagNames();
+  return f;
+}
+
+void WriteSheetCalibration(h5::File& file, const SheetCalibrationSummary& s) {
+  const std::string path = "/calibration/sheets/" + std::to_string(s.sheet);
+  const h5::Group group = file.OpenOrCreateGroup(path);
+  const SheetHomography& h = s.homography;
+  group.Write<double>("sheet_from_image", {3, 3},
+                      std::vector<double>(h.sheet_from_image.begin(), h.sheet_from_image.end()),
+                      "mm/px");
+  std::vector<std::int32_t> id, corner, inlier;
+  std::vector<double> ix, iy, sx, sy, res;
+  for (const CornerResidual& c : h.corners) {
+    id.push_back(c.marker_id);
+    corner.push_back(c.corner);
+    ix.push_back(c.image_x_px);
+    iy.push_back(c.image_y_px);
+    sx.push_back(c.sheet_x_mm);
+    sy.push_back(c.sheet_y_mm);
+    res.push_back(c.residual_px);
+    inlier.push_back(c.inlier ? 1 : 0);
+  }
+  h5::Table table;
+  table.Add("marker_id", id, "1").Add("corner", corner, "1")
+      .Add("image_x_px", ix, "px").Add("image_y_px", iy, "px")
+      .Add("sheet_x_mm", sx, "mm").Add("sheet_y_mm", sy, "mm")
+      .Add("residual_px", res, "px").Add("inlier", inlier, "1");
+  group.WriteTable("corner_residuals", table);
+  group.SetAttribute("photo", static_cast<std::int64_t>(s.photo_index));
+  group.SetAttribute("rms_px", h.rms_px);
+  std::string found;
+  for (int m : h.markers_found) found += (found.empty() ? "" : ",") + std::to_string(m);
+  group.SetAttribute("markers_found", found);
+  group.SetAttribute("calibrated_utc", UtcNowIso8601());
+}
+
+}  // namespace
+
+void CalibrateOptions::Check() const {
+  decode.Check();
+  homography.Check();
+  top_view.Check();
+  extraction.Check();
+}
+
+std::string SheetCalibrationSummary::BriefReport() const {
+  std::ostringstream out;
+  out << std::fixed << std::setprecision(3);
+  out << "sheet " << sheet << ": " << homography.BriefReport(markers_planned) << "; " << strokes
+      << " strokes, " << found << " found, " << unflagged << " unflagged; decode " << decode_s
+      << " s, markers+homography " << markers_s << " s, top view " << top_view_s
+      << " s, extraction " << extraction_s << " s, write " << write_s << " s, total " << total_s
+      << " s";
+  return out.str();
+}
+
+SheetCalibrationSummary CalibrateSheetPhoto(SessionWriter& writer, int sheet,
+                                            const std::string& photo_path,
+                                            const CalibrateOptions& options) {
+  options.Check();
+  const auto t0 = Clock::now();
+  Plan plan;
+  {
+    const h5::File file = OpenSessionFile(writer.path());
+    plan = ReadPlan(file);
+  }
+  if (sheet < 0 || static_cast<std::size_t>(sheet) >= plan.sheets.size()) {
+    throw Error(writer.path() + ": the plan has no sheet " + std::to_string(sheet) + " (sheets 0.." +
+                std::to_string(static_cast<int>(plan.sheets.size()) - 1) + ")");
+  }
+  SheetCalibrationSummary s;
+  s.sheet = sheet;
+  s.photo = photo_path;
+  RawPhoto raw;
+  raw.sheet = sheet;
+  raw.file_name = fs::path(photo_path).filename().string();
+  raw.bytes = ReadFileBytes(photo_path);
+  raw.mime_type = PhotoMimeTypeOf(raw.bytes, photo_path);
+  raw.sha256 = Sha256Hex(raw.bytes.data(), raw.bytes.size());
+  raw.imported_utc = UtcNowIso8601();
+  const Image8 gray = DecodePhotoGray(raw.bytes, photo_path, options.decode);
+  const auto t1 = Clock::now();
+  const SheetPlan& sheet_plan = plan.sheets[static_cast<std::size_t>(sheet)];
+  s.markers_planned = static_cast<int>(sheet_plan.markers.size());
+  s.homography = EstimateSheetHomography(gray, sheet_plan, photo_path + " (sheet " + std::to_string(sheet) + ")",
+                                         options.homography);
+  const auto t2 = Clock::now();
+  TopView top;
+  if (options.write_top_view) top = RenderRectifiedTopView(gray, s.homography, sheet_plan, sheet, options.top_view);
+  const auto t3 = Clock::now();
+  std::vector<PlannedStroke> strokes;
+  for (const PlannedStroke& p : plan.strokes) {
+    if (p.sheet == sheet) strokes.push_back(p);
+  }
+  const std::vector<FootprintExtraction> extracted =
+      ExtractFootprints(gray, s.homography, strokes, LayoutValue(plan, "reference_offset_mm", 7.0),
+                        LayoutValue(plan, "reference_length_mm", 5.0), options.extraction);
+  const auto t4 = Clock::now();
+  s.strokes = static_cast<int>(extracted.size());
+  for (const auto& e : extracted) {
+    s.found += e.found;
+    s.unflagged += e.found && e.flags == 0;
+  }
+  const std::size_t n = plan.strokes.size();
+  writer.Commit([&](h5::File& file) {
+    s.photo_index = AddRawPhoto(file, raw);
+    WriteSheetCalibration(file, s);
+    if (options.write_top_view) WriteTopView(file, top);
+    AutoFootprints automatic = ReadAutoFootprints(file).value_or(EmptyAutoFootprints(n));
+    if (automatic.size() != n) {
+      throw Error(file.file_name() + ":/footprints/auto: " + std::to_string(automatic.size()) +
+                  " footprints for a plan of " + std::to_string(n) + " strokes");
+    }
+    automatic.flag_names = FootprintFlagNames();
+    std::vector<std::vector<Point2>> outlines = ReadOutlines(file, n);
+    // Per-stroke extraction figures, kept beside the footprints.
+    h5::Table old_strokes;
+    std::vector<std::int32_t> index(n), sheet_of(n);
+    std::vector<double> dx(n, kNaN), dy(n, kNaN), along(n, kNaN), across(n, kNaN), ref_across(n, kNaN),
+        snr(n, kNaN), edge_fraction(n, kNaN), edge_width(n, kNaN);
+    if (file.IsDataset("/footprints/auto/strokes")) {
+      const h5::Table t = file.OpenDataset("/footprints/auto/strokes").ReadTable();
+      if (t.rows() == n) {
+        dx = t.Doubles("dwell_x_mm");
+        dy = t.Doubles("dwell_y_mm");
+        along = t.Doubles("offset_along_mm");
+        across = t.Doubles("offset_across_mm");
+        ref_across = t.Doubles("reference_end_offset_across_mm");
+        snr = t.Doubles("contrast_snr");
+        edge_fraction = t.Doubles("edge_fraction");
+        edge_width = t.Doubles("edge_width_mm");
+      }
+    }
+    for (std::size_t i = 0; i < n; ++i) {
+      index[i] = static_cast<std::int32_t>(i);
+      sheet_of[i] = plan.strokes[i].sheet;
+    }
+    for (const FootprintExtraction& e : extracted) {
+      const std::size_t i = static_cast<std::size_t>(e.stroke);
+      for (int k = 0; k < 8; ++k) {
+        automatic.vertices_mm[(i * 8 + static_cast<std::size_t>(k)) * 2] = e.vertices[static_cast<std::size_t>(k)].u;
+        automatic.vertices_mm[(i * 8 + static_cast<std::size_t>(k)) * 2 + 1] = e.vertices[static_cast<std::size_t>(k)].v;
+      }
+      automatic.quality[i] = e.quality;
+      automatic.flags[i] = e.flags;
+      outlines[i] = e.outline;
+      dx[i] = e.dwell_x_mm;
+      dy[i] = e.dwell_y_mm;
+      along[i] = e.offset_along_mm;
+      across[i] = e.offset_across_mm;
+      ref_across[i] = e.reference_end_offset_across_mm;
+      snr[i] = e.contrast_snr;
+      edge_fraction[i] = e.edge_fraction;
+      edge_width[i] = e.edge_width_mm;
+    }
+    WriteAutoFootprints(file, automatic);
+    WriteOutlines(file, outlines);
+    h5::Table table;
+    table.Add("stroke", index, "1").Add("sheet", sheet_of, "1")
+        .Add("dwell_x_mm", dx, "mm").Add("dwell_y_mm", dy, "mm")
+        .Add("offset_along_mm", along, "mm").Add("offset_across_mm", across, "mm")
+        .Add("reference_end_offset_across_mm", ref_across, "mm")
+        .Add("contrast_snr", snr, "1").Add("edge_fraction", edge_fraction, "1")
+        .Add("edge_width_mm", edge_width, "mm");
+    file.OpenGroup("/footprints/auto").WriteTable("strokes", table);
+    RebuildFinalFootprints(file);
+  });
+  const auto t5 = Clock::now();
+  s.decode_s = Seconds(t0, t1);
+  s.markers_s = Seconds(t1, t2);
+  s.top_view_s = Seconds(t2, t3);
+  s.extraction_s = Seconds(t3, t4);
+  s.write_s = Seconds(t4, t5);
+  s.total_s = Seconds(t0, t5);
+  return s;
+}
+
+std::vector<std::pair<int, std::string>> FindSheetPhotos(const std::string& dir) {
+  std::error_code error;
+  if (!fs::is_directory(dir, error)) throw Error(dir + ": not a folder");
+  static const std::regex kName(R"(sheet-(\d+)\.(jpg|jpeg|png|tif|tiff|JPG|JPEG|PNG|TIF|TIFF))");
+  std::vector<std::pair<int, std::string>> out;
+  for (const auto& entry : fs::directory_iterator(dir)) {
+    std::smatch m;
+    const std::string name = entry.path().filename().string();
+    if (std::regex_match(name, m, kName)) out.emplace_back(std::stoi(m[1]), entry.path().string());
+  }
+  std::sort(out.begin(), out.end());
+  for (std::size_t i = 1; i < out.size(); ++i) {
+    if (out[i].first == out[i - 1].first) {
+      throw Error(dir + ": two photos of sheet " + std::to_string(out[i].first) + ": " +
+                  out[i - 1].second + " and " + out[i].second);
+    }
+  }
+  if (out.empty()) throw Error(dir + ": no photos named sheet-K.jpg/.png/.tif");
+  return out;
+}
+
+std::string EvaluationSummary::BriefReport() const {
+  std::ostringstream out;
+  out << std::fixed << std::setprecision(3);
+  out << "vertex error over " << vertex_errors_mm.size() << " vertices of " << found << "/" << strokes
+      << " footprints: median " << median_mm << " mm, p95 " << p95_mm << " mm, max " << max_mm
+      << " mm; unflagged " << unflagged << " (" << std::setprecision(1) << UnflaggedPercent()
+      << " %), their median " << std::setprecision(3) << unflagged_median_mm << " mm, p95 "
+      << unflagged_p95_mm << " mm; footprints over " << bad_mm << " mm without a flag: " << silent_bad
+      << "; dwell position error median along " << dwell_along_median_mm << " mm, across "
+      << dwell_across_median_mm << " mm";
+  return out.str();
+}
+
+EvaluationSummary EvaluateAgainstTruth(const std::string& session_path, const std::string& truth_csv,
+                                       double bad_mm) {
+  const h5::File file = OpenSessionFile(session_path);
+  const auto automatic = ReadAutoFootprints(file);
+  if (!automatic) throw Error(session_path + ": no /footprints/auto (run brushlab calibrate first)");
+  std::vector<double> dwell_x, dwell_y;
+  if (file.IsDataset("/footprints/auto/strokes")) {
+    const h5::Table t = file.OpenDataset("/footprints/auto/strokes").ReadTable();
+    dwell_x = t.Doubles("dwell_x_mm");
+    dwell_y = t.Doubles("dwell_y_mm");
+  }
+  const Plan plan = ReadPlan(file);
+  std::ifstream in(truth_csv);
+  if (!in) throw Error(truth_csv + ": cannot open");
+  std::string line;
+  std::getline(in, line);
+  std::map<std::string, std::size_t> col;
+  {
+    std::stringstream header(line);
+    std::string name;
+    for (std::size_t i = 0; std::getline(header, name, ','); ++i) col[name] = i;
+  }
+  for (const char* needed : {"stroke", "dwelt", "dwell_x_mm", "dwell_y_mm", "u1_mm", "v8_mm"}) {
+    if (!col.count(needed)) throw Error(truth_csv + " line 1: no column '" + needed + "'");
+  }
+  EvaluationSummary s;
+  s.bad_mm = bad_mm;
+  std::vector<double> unflagged_errors, along, across;
+  int number = 1;
+  while (std::getline(in, line)) {
+    ++number;
+    if (line.empty()) continue;
+    std::vector<std::string> f;
+    std::stringstream fields(line);
+    std::string x;
+    while (std::getline(fields, x, ',')) f.push_back(x);
+    const auto num = [&](const std::string& name) {
+      const std::size_t i = col.at(name);
+      if (i >= f.size()) throw Error(truth_csv + " line " + std::to_string(number) + ": too few columns");
+      return std::stod(f[i]);
+    };
+    const int stroke = static_cast<int>(num("stroke"));
+    if (num("dwelt") == 0) continue;
+    if (stroke < 0 || static_cast<std::size_t>(stroke) >= automatic->size()) {
+      throw Error(truth_csv + " line " + std::to_string(number) + ": stroke " + std::to_string(stroke) +
+                  " is not in the session");
+    }
+    const std::size_t i = static_cast<std::size_t>(stroke);
+    ++s.strokes;
+    const bool found = std::isfinite(automatic->vertices_mm[i * 16]);
+    if (!found) continue;
+    ++s.found;
+    const bool flagged = automatic->flags[i] != 0;
+    double worst = 0;
+    for (int k = 1; k <= 8; ++k) {
+      const double tu = num("u" + std::to_string(k) + "_mm"), tv = num("v" + std::to_string(k) + "_mm");
+      const double mu = automatic->vertices_mm[(i * 8 + k - 1) * 2];
+      const double mv = automatic->vertices_mm[(i * 8 + k - 1) * 2 + 1];
+      const double err = std::hypot(mu - tu, mv - tv);
+      s.vertex_errors_mm.push_back(err);
+      if (!flagged) unflagged_errors.push_back(err);
+      worst = std::max(worst, err);
+    }
+    if (!flagged) ++s.unflagged;
+    if (!flagged && worst > bad_mm) {
+      ++s.silent_bad;
+      s.silent_bad_strokes.push_back(stroke);
+    }
+    if (i < dwell_x.size()) {
+      const double phi = plan.strokes[i].direction_deg * 3.14159265358979323846 / 180.0;
+      const double ex = dwell_x[i] - num("dwell_x_mm"), ey = dwell_y[i] - num("dwell_y_mm");
+      along.push_back(std::abs(ex * std::cos(phi) + ey * std::sin(phi)));
+      across.push_back(std::abs(ex * std::sin(phi) - ey * std::cos(phi)));
+    }
+  }
+  s.median_mm = Quantile(s.vertex_errors_mm, 0.5);
+  s.p95_mm = Quantile(s.vertex_errors_mm, 0.95);
+  s.max_mm = s.vertex_errors_mm.empty() ? kNaN : *std::max_element(s.vertex_errors_mm.begin(), s.vertex_errors_mm.end());
+  s.unflagged_median_mm = Quantile(unflagged_errors, 0.5);
+  s.unflagged_p95_mm = Quantile(unflagged_errors, 0.95);
+  s.dwell_along_median_mm = Quantile(along, 0.5);
+  s.dwell_across_median_mm = Quantile(across, 0.5);
+  return s;
+}
+
+std::string FormatCalibrationReport(const std::string& session_path) {
+  const h5::File file = OpenSessionFile(session_path);
+  const Plan plan = ReadPlan(file);
+  std::ostringstream out;
+  out << std::fixed << std::setprecision(3);
+  out << "calibration of " << session_path << "\n\nsheets:\n";
+  for (std::size_t k = 0; k < plan.sheets.size(); ++k) {
+    const std::string path = "/calibration/sheets/" + std::to_string(k);
+    if (!file.IsGroup(path) || !file.OpenGroup(path).HasAttribute("rms_px")) {
+      out << "  sheet " << k << ": not calibrated\n";
+      continue;
+    }
+    const h5::Group g = file.OpenGroup(path);
+    out << "  sheet " << k << ": photo " << g.GetIntAttribute("photo") << ", markers "
+        << g.GetStringAttribute("markers_found") << " of " << plan.sheets[k].markers.size()
+        << ", homography RMS " << g.GetDoubleAttribute("rms_px") << " px\n";
+  }
+  const auto automatic = ReadAutoFootprints(file);
+  if (!automatic) {
+    out << "\nno automatic footprints yet (brushlab calibrate)\n";
+    return out.str();
+  }
+  const auto final_footprints = ReadFinalFootprints(file);
+  out << "\nstrokes (quality higher is better; flags name the problems):\n";
+  out << "  stroke sheet  incl_deg press_mm  quality  width_mm  source     flags\n";
+  std::vector<std::pair<double, int>> review;
+  for (std::size_t i = 0; i < automatic->size(); ++i) {
+    const auto& p = plan.strokes[i];
+    double width = kNaN;
+    if (std::isfinite(automatic->vertices_mm[i * 16])) {
+      width = std::abs(automatic->vertices_mm[(i * 8 + 6) * 2] - automatic->vertices_mm[(i * 8 + 2) * 2]);
+    }
+    const std::string source =
+        final_footprints && i < final_footprints->size() ? FootprintSourceToString(final_footprints->source[i]) : "-";
+    out << "  " << std::setw(6) << i << std::setw(6) << p.sheet << std::setw(10) << std::setprecision(1)
+        << p.inclination_deg << std::setw(9) << p.pressure_mm << std::setprecision(3) << std::setw(9)
+        << automatic->quality[i] << std::setw(10) << width << "  " << std::left << std::setw(10) << source
+        << std::right << " " << FootprintFlagsToString(automatic->flags[i]) << "\n";
+    const bool done = final_footprints && i < final_footprints->size() &&
+                      (final_footprints->source[i] == FootprintSource::kCorrected ||
+                       final_footprints->source[i] == FootprintSource::kRejected);
+    if ((automatic->flags[i] != 0 || !(automatic->quality[i] >= 0.5)) && !done) {
+      review.push_back({std::isfinite(automatic->quality[i]) ? automatic->quality[i] : -1.0, static_cast<int>(i)});
+    }
+  }
+  std::sort(review.begin(), review.end());
+  out << "\nto review (" << review.size() << ", worst first):";
+  for (const auto& [q, stroke] : review) out << " " << stroke;
+  out << "\n";
+  return out.str();
+}
+
+}  // namespace brushlab

@@ -1,0 +1,95 @@
+#pragma once
+
+// Calibrating a session's photos, evaluating the result against the virtual
+// robot's ground truth, and the calibration report.
+//
+// CalibrateSheetPhoto is one crash-safe commit per sheet: the raw photo
+// (bytes, file name, SHA-256), /calibration/sheets/<k> (homography, corner
+// residuals, markers, top view), that sheet's rows of /footprints/auto and
+// its outlines, and /footprints/final rebuilt (corrections kept). Nothing is
+// written when the photo fails (bad file, markers missing, residual over
+// the limit).
+
+#include <string>
+#include <vector>
+
+#include "calibration/footprint_extraction.h"
+#include "calibration/sheet_homography.h"
+#include "datasets/session.h"
+
+namespace brushlab {
+
+struct CalibrateOptions {
+  DecodeOptions decode;
+  HomographyOptions homography;
+  TopViewRenderOptions top_view;
+  ExtractionOptions extraction;
+  // Store the rectified top view.
+  bool write_top_view = true;
+
+  void Check() const;
+};
+
+struct SheetCalibrationSummary {
+  int sheet = 0;
+  int photo_index = -1;
+  std::string photo;
+  SheetHomography homography;
+  int markers_planned = 0;
+  int strokes = 0;
+  int found = 0;
+  int unflagged = 0;
+  // Wall time of each stage, s.
+  double decode_s = 0.0;
+  double markers_s = 0.0;  // detection and homography
+  double top_view_s = 0.0;
+  double extraction_s = 0.0;
+  double write_s = 0.0;
+  double total_s = 0.0;
+
+  // "sheet 0: 6/6 markers, 24/24 corners, RMS 0.11 px; 50 strokes, 50 found,
+  // 49 unflagged; decode 0.31 s, markers 0.12 s, ..."
+  std::string BriefReport() const;
+};
+
+// Calibrates sheet `sheet` of the session from the photo file at
+// `photo_path`, through `writer`.
+SheetCalibrationSummary CalibrateSheetPhoto(SessionWriter& writer, int sheet,
+                                            const std::string& photo_path,
+                                            const CalibrateOptions& options = {});
+
+// The photos `sheet-K.{jpg,jpeg,png,tif,tiff}` in `dir`, by sheet; throws
+// brushlab::Error naming the folder when it holds none.
+std::vector<std::pair<int, std::string>> FindSheetPhotos(const std::string& dir);
+
+// Accuracy of /footprints/auto against a truth.csv of the virtual robot.
+struct EvaluationSummary {
+  int strokes = 0;           // strokes in the truth that dwelt
+  int found = 0;             // of them, with a footprint
+  int unflagged = 0;         // found without a flag
+  std::vector<double> vertex_errors_mm;  // every vertex of every found footprint
+  double median_mm = 0.0;
+  double p95_mm = 0.0;
+  double max_mm = 0.0;
+  double unflagged_median_mm = 0.0;
+  double unflagged_p95_mm = 0.0;
+  // Footprints whose worst vertex error exceeds `bad_mm` and have no flag.
+  int silent_bad = 0;
+  std::vector<int> silent_bad_strokes;
+  double bad_mm = 0.5;
+  // Dwell position error (measured vs true), mm: median of |along|, |across|.
+  double dwell_along_median_mm = 0.0;
+  double dwell_across_median_mm = 0.0;
+
+  double UnflaggedPercent() const { return strokes ? 100.0 * unflagged / strokes : 0.0; }
+  std::string BriefReport() const;
+};
+
+EvaluationSummary EvaluateAgainstTruth(const std::string& session_path,
+                                       const std::string& truth_csv, double bad_mm = 0.5);
+
+// The calibration report as text: per sheet the homography, per stroke the
+// quality and flags, the footprints to review.
+std::string FormatCalibrationReport(const std::string& session_path);
+
+}  // namespace brushlab

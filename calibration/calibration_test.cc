@@ -1,0 +1,271 @@
+// Calibration against the renderer's ground truth: homography, extraction,
+// bad photos, corrections, schema validity of a calibrated session.
+
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <fstream>
+
+#include "acquisition/brush_profile.h"
+#include "acquisition/grid_plan.h"
+#include "acquisition/sheet_renderer.h"
+#include "acquisition/synthetic_ink.h"
+#include "acquisition/virtual_brush.h"
+#include "calibration/calibrate_session.h"
+#include "calibration/corrections.h"
+#include "calibration/footprint_extraction.h"
+#include "calibration/sheet_homography.h"
+#include "datasets/error.h"
+#include "datasets/schema.h"
+#include "datasets/session.h"
+#include "tests/test_support.h"
+
+namespace brushlab {
+namespace {
+
+Plan SmallPlan() {
+  GridOptions grid;
+  grid.inclinations_deg = {10, 30};
+  grid.pressures_mm = {4, 8, 12};
+  return MakeGridPlan(grid, LayoutOptions());
+}
+
+PhotoOptions SmallPhoto() {
+  PhotoOptions o;
+  o.width_px = 4500;
+  o.height_px = 3000;
+  return o;
+}
+
+// One rendered photo of sheet 0 of SmallPlan, shared by the tests.
+struct Rendered {
+  Plan plan = SmallPlan();
+  BrushProfile profile = LoadBrushProfile("fresh");
+  RenderedPhoto photo;
+  std::vector<std::uint8_t> jpeg;
+  Rendered() {
+    photo = RenderSheetPhoto(plan.sheets[0], SynthesizePlanInk(plan, 0), profile, SmallPhoto());
+    jpeg = EncodePhoto(photo.image, PhotoFormat::kJpeg, 92);
+  }
+};
+
+const Rendered& Shared() {
+  static const Rendered* r = new Rendered();
+  return *r;
+}
+
+std::string ErrorOf(const std::function<void()>& f) {
+  try {
+    f();
+  } catch (const Error& e) {
+    return e.what();
+  }
+  return "";
+}
+
+TEST(SheetHomography, MatchesTheRenderersTrueHomography) {
+  const Rendered& r = Shared();
+  const Image8 gray = DecodePhotoGray(r.jpeg, "sheet-0.jpg");
+  const SheetHomography h = EstimateSheetHomography(gray, r.plan.sheets[0], "sheet-0.jpg");
+  EXPECT_EQ(h.markers_found.size(), r.plan.sheets[0].markers.size());
+  EXPECT_EQ(h.num_inliers, 4 * static_cast<int>(r.plan.sheets[0].markers.size()));
+  EXPECT_LT(h.rms_px, 0.6);
+  // Over the stroke area, the estimated and the true mapping agree to a
+  // fraction of a pixel.
+  double worst = 0;
+  for (double x = 20; x <= 400; x += 20) {
+    for (double y = 20; y <= 280; y += 20) {
+      double ex, ey, tx, ty;
+      MapPoint(h.image_from_sheet, x, y, &ex, &ey);
+      ApplyHomography(r.photo.photo_from_sheet, x, y, &tx, &ty);
+      worst = std::max(worst, std::hypot(ex - tx, ey - ty));
+    }
+  }
+  EXPECT_LT(worst, 0.5) << "px";
+}
+
+TEST(SheetHomography, BlankPhotoNamesTheMarkersFound) {
+  const Rendered& r = Shared();
+  Image8 blank;
+  blank.width = 1200;
+  blank.height = 800;
+  blank.pixels.assign(1200 * 800, 200);
+  const std::string message =
+      ErrorOf([&] { EstimateSheetHomography(blank, r.plan.sheets[0], "blank.png"); });
+  EXPECT_NE(message.find("blank.png: found markers none of 0, 1"), std::string::npos) << message;
+}
+
+TEST(SheetHomography, PhotoOfAnotherSheetIsRefused) {
+  const Rendered& r = Shared();
+  SheetPlan other = r.plan.sheets[0];
+  for (Marker& m : other.markers) m.id += 20;
+  const Image8 gray = DecodePhotoGray(r.jpeg, "sheet-0.jpg");
+  const std::string message = ErrorOf([&] { EstimateSheetHomography(gray, other, "sheet-0.jpg"); });
+  EXPECT_NE(message.find("found markers none of 20"), std::string::npos) << message;
+  EXPECT_NE(message.find("this sheet does not have"), std::string::npos) << message;
+}
+
+TEST(DecodePhoto, TruncatedCorruptAndHugeImagesAreRefused) {
+  const Rendered& r = Shared();
+  std::vector<std::uint8_t> truncated(r.jpeg.begin(), r.jpeg.begin() + r.jpeg.size() / 2);
+  EXPECT_NE(ErrorOf([&] { DecodePhotoGray(truncated, "t.jpg"); }).find("t.jpg: the JPEG is truncated"),
+            std::string::npos);
+  std::vector<std::uint8_t> garbage(1000, 7);
+  EXPECT_NE(ErrorOf([&] { DecodePhotoGray(garbage, "g.jpg"); }).find("g.jpg: not a PNG, JPEG or TIFF"),
+            std::string::npos);
+  std::vector<std::uint8_t> corrupt = r.jpeg;
+  std::fill(corrupt.begin() + 200, corrupt.begin() + 2000, 0xFF);
+  EXPECT_FALSE(ErrorOf([&] { DecodePhotoGray(corrupt, "c.jpg"); }).empty());
+  DecodeOptions small;
+  small.max_pixels = 1'000'000;
+  EXPECT_NE(ErrorOf([&] { DecodePhotoGray(r.jpeg, "big.jpg", small); }).find("over the limit"),
+            std::string::npos);
+}
+
+TEST(FootprintExtraction, DwellPositionAndFootprintsAgainstTruth) {
+  const Rendered& r = Shared();
+  const Image8 gray = DecodePhotoGray(r.jpeg, "sheet-0.jpg");
+  const SheetHomography h = EstimateSheetHomography(gray, r.plan.sheets[0], "sheet-0.jpg");
+  const auto extracted = ExtractFootprints(gray, h, r.plan.strokes, 7.0, 5.0);
+  ASSERT_EQ(extracted.size(), r.plan.strokes.size());
+  int found = 0;
+  std::vector<double> errors;
+  for (std::size_t i = 0; i < extracted.size(); ++i) {
+    const FootprintExtraction& e = extracted[i];
+    // The synthetic ink has no placement error: the measured dwell position
+    // is the planned one.
+    if (!(e.flags & kFlagReferenceNotFound)) {
+      EXPECT_LT(std::abs(e.offset_along_mm), 0.1) << "stroke " << i;
+    }
+    EXPECT_LT(std::abs(e.offset_across_mm), 0.1) << "stroke " << i;
+    if (!e.found) {
+      EXPECT_TRUE(e.flags & kFlagMissing);
+      EXPECT_TRUE(std::isnan(e.vertices[0].u));
+      continue;
+    }
+    ++found;
+    const FootprintVertices truth =
+        TrueVertices(r.profile, r.plan.strokes[i].pressure_mm, r.plan.strokes[i].inclination_deg);
+    double worst = 0;
+    for (int k = 0; k < 8; ++k) {
+      const double err = std::hypot(e.vertices[k].u - truth[k].u, e.vertices[k].v - truth[k].v);
+      errors.push_back(err);
+      worst = std::max(worst, err);
+    }
+    // Never a silent bad footprint.
+    if (e.flags == 0) {
+      EXPECT_LT(worst, 1.0) << "stroke " << i << " unflagged";
+    }
+  }
+  EXPECT_GE(found, 4);
+  std::sort(errors.begin(), errors.end());
+  ASSERT_FALSE(errors.empty());
+  EXPECT_LT(errors[errors.size() / 2], 0.5) << "median vertex error, mm";
+}
+
+TEST(FootprintExtraction, BlankSheetIsAllMissing) {
+  const Rendered& r = Shared();
+  const RenderedPhoto blank = RenderSheetPhoto(r.plan.sheets[0], {}, r.profile, SmallPhoto());
+  const Image8 gray = DecodePhotoGray(EncodePhoto(blank.image, PhotoFormat::kPng), "blank.png");
+  const SheetHomography h = EstimateSheetHomography(gray, r.plan.sheets[0], "blank.png");
+  for (const FootprintExtraction& e : ExtractFootprints(gray, h, r.plan.strokes, 7.0, 5.0)) {
+    EXPECT_FALSE(e.found);
+    EXPECT_TRUE(e.flags & kFlagMissing);
+    EXPECT_TRUE(std::isnan(e.vertices[4].v));
+  }
+}
+
+TEST(CalibrateSession, CalibratedSessionValidatesAndCorrectionsRoundTrip) {
+  const Rendered& r = Shared();
+  test::TempDir dir;
+  const std::string session = dir.File("s.h5");
+  CreateSessionFile(session, {}, r.plan);
+  const std::string photo = dir.File("sheet-0.jpg");
+  {
+    std::ofstream out(photo, std::ios::binary);
+    out.write(reinterpret_cast<const char*>(r.jpeg.data()), static_cast<std::streamsize>(r.jpeg.size()));
+  }
+  SessionWriter writer(session);
+  const SheetCalibrationSummary s = CalibrateSheetPhoto(writer, 0, photo);
+  EXPECT_EQ(s.strokes, static_cast<int>(r.plan.strokes.size()));
+  EXPECT_EQ(s.photo_index, 0);
+  {
+    const ValidationReport report = ValidateFile(session);
+    EXPECT_TRUE(report.IsValid()) << report.BriefReport();
+    for (const auto& issue : report.issues) ADD_FAILURE() << issue.ToString();
+  }
+  // A stroke with an outline to correct.
+  int stroke = -1;
+  {
+    const h5::File file = OpenSessionFile(session);
+    const auto automatic = ReadAutoFootprints(file);
+    ASSERT_TRUE(automatic);
+    for (std::size_t i = 0; i < automatic->size(); ++i) {
+      if (std::isfinite(automatic->vertices_mm[i * 16])) stroke = static_cast<int>(i);
+    }
+    const auto final_footprints = ReadFinalFootprints(file);
+    ASSERT_TRUE(final_footprints);
+  }
+  ASSERT_GE(stroke, 0);
+  std::vector<Point2> outline;
+  FootprintVertices before;
+  {
+    const h5::File file = OpenSessionFile(session);
+    outline = ReadOutlines(file, r.plan.strokes.size())[static_cast<std::size_t>(stroke)];
+    const auto automatic = ReadAutoFootprints(file);
+    for (int k = 0; k < 8; ++k) {
+      before[k] = {automatic->vertices_mm[(stroke * 8 + k) * 2], automatic->vertices_mm[(stroke * 8 + k) * 2 + 1]};
+    }
+  }
+  const Point2 tip{before[0].u + 0.1, before[0].v + 0.4};
+  const std::string csv = dir.File("fix.csv");
+  {
+    std::ofstream out(csv);
+    out << "stroke,vertex,u_mm,v_mm,note\n" << stroke << ",1," << tip.u << "," << tip.v << ",tip moved\n";
+  }
+  writer.Commit([&](h5::File& file) { ApplyCorrections(file, ReadCorrectionsCsv(csv), "tester"); });
+  {
+    const h5::File file = OpenSessionFile(session);
+    const auto log = ReadCorrectionLog(file);
+    ASSERT_EQ(log.size(), 1u);
+    EXPECT_EQ(log[0].operator_name, "tester");
+    EXPECT_DOUBLE_EQ(log[0].old_u_mm, before[0].u);
+    EXPECT_EQ(log[0].note, "tip moved");
+    const auto final_footprints = ReadFinalFootprints(file);
+    EXPECT_EQ(final_footprints->source[static_cast<std::size_t>(stroke)], FootprintSource::kCorrected);
+    const auto expected =
+        ConstructVertices(outline, {log[0].new_u_mm, log[0].new_v_mm}, before[4]);
+    ASSERT_TRUE(expected);
+    for (int k = 0; k < 8; ++k) {
+      EXPECT_NEAR(final_footprints->vertices_mm[(stroke * 8 + k) * 2], (*expected)[k].u, 1e-9);
+      EXPECT_NEAR(final_footprints->vertices_mm[(stroke * 8 + k) * 2 + 1], (*expected)[k].v, 1e-9);
+    }
+    // The automatic result is untouched.
+    const auto automatic = ReadAutoFootprints(file);
+    EXPECT_DOUBLE_EQ(automatic->vertices_mm[stroke * 16], before[0].u);
+    const ValidationReport report = ValidateFile(session);
+    EXPECT_TRUE(report.IsValid()) << report.BriefReport();
+    EXPECT_TRUE(report.issues.empty()) << report.BriefReport();
+  }
+  // Bad corrections: named by line, nothing written.
+  const auto bad = [&](const std::string& body) {
+    std::ofstream(csv) << "stroke,vertex,u_mm,v_mm,note\n" << body;
+    return ErrorOf([&] {
+      writer.Commit([&](h5::File& file) { ApplyCorrections(file, ReadCorrectionsCsv(csv), "t"); });
+    });
+  };
+  EXPECT_NE(bad("999,1,0,0,x\n").find("line 2: unknown stroke 999"), std::string::npos);
+  EXPECT_NE(bad(std::to_string(stroke) + ",1,abc,0,x\n").find("line 2: u_mm 'abc' is not a finite number"),
+            std::string::npos);
+  EXPECT_NE(bad(std::to_string(stroke) + ",9,0,0,x\n").find("line 2: vertex must be 1..8"), std::string::npos);
+  EXPECT_NE(bad(std::to_string(stroke) + ",3,100,100,x\n").find("outside the stroke"), std::string::npos);
+  {
+    const h5::File file = OpenSessionFile(session);
+    EXPECT_EQ(ReadCorrectionLog(file).size(), 1u);
+  }
+  EXPECT_FALSE(FormatCalibrationReport(session).empty());
+}
+
+}  // namespace
+}  // namespace brushlab

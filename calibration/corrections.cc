@@ -1,0 +1,350 @@
+#include "calibration/corrections.h"
+
+#include <algorithm>
+#include <cmath>
+#include <fstream>
+#include <limits>
+#include <map>
+#include <sstream>
+
+#include "datasets/error.h"
+#include "datasets/provenance.h"
+
+namespace brushlab {
+namespace {
+
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+
+std::vector<std::string> SplitCsv(const std::string& line) {
+  std::vector<std::string> out;
+  std::string field;
+  bool quoted = false;
+  for (std::size_t i = 0; i < line.size(); ++i) {
+    const char c = line[i];
+    if (quoted) {
+      if (c == '"' && i + 1 < line.size() && line[i + 1] == '"') {
+        field += '"';
+        ++i;
+      } else if (c == '"') {
+        quoted = false;
+      } else {
+        field += c;
+      }
+    } else if (c == '"') {
+      quoted = true;
+    } else if (c == ',') {
+      out.push_back(field);
+      field.clear();
+    } else if (c != '\r') {
+      field += c;
+    }
+  }
+  out.push_back(field);
+  return out;
+}
+
+std::string Trim(const std::string& s) {
+  const auto a = s.find_first_not_of(" \t");
+  if (a == std::string::npos) return "";
+  return s.substr(a, s.find_last_not_of(" \t") - a + 1);
+}
+
+double ParseNumber(const std::string& text, const std::string& where, const std::string& column) {
+  const std::string t = Trim(text);
+  std::size_t used = 0;
+  double value = kNaN;
+  try {
+    value = std::stod(t, &used);
+  } catch (const std::exception&) {
+    used = 0;
+  }
+  if (t.empty() || used != t.size() || !std::isfinite(value)) {
+    throw Error(where + ": " + column + " '" + t + "' is not a finite number");
+  }
+  return value;
+}
+
+Point2 Vertex(const std::vector<double>& v, std::size_t stroke, int k) {
+  return {v[(stroke * 8 + static_cast<std::size_t>(k)) * 2], v[(stroke * 8 + static_cast<std::size_t>(k)) * 2 + 1]};
+}
+
+}  // namespace
+
+std::vector<Correction> ReadCorrectionsCsv(const std::string& path) {
+  std::ifstream in(path);
+  if (!in) throw Error(path + ": cannot open the corrections file");
+  std::string line;
+  int number = 0;
+  std::map<std::string, std::size_t> column;
+  std::vector<Correction> out;
+  while (std::getline(in, line)) {
+    ++number;
+    const std::string where = path + " line " + std::to_string(number);
+    if (Trim(line).empty() || Trim(line)[0] == '#') continue;
+    const std::vector<std::string> fields = SplitCsv(line);
+    if (column.empty()) {
+      for (std::size_t i = 0; i < fields.size(); ++i) column[Trim(fields[i])] = i;
+      for (const char* required : {"stroke", "vertex", "u_mm", "v_mm"}) {
+        if (!column.count(required)) {
+          throw Error(where + ": the header lacks column '" + required +
+                      "' (expected stroke,vertex,u_mm,v_mm,note)");
+        }
+      }
+      continue;
+    }
+    const auto get = [&](const std::string& name) -> std::string {
+      const auto it = column.find(name);
+      if (it == column.end()) return "";
+      if (it->second >= fields.size()) throw Error(where + ": no value for column '" + name + "'");
+      return fields[it->second];
+    };
+    Correction c;
+    c.origin = where;
+    const double stroke = ParseNumber(get("stroke"), where, "stroke");
+    const double vertex = ParseNumber(get("vertex"), where, "vertex");
+    if (stroke != std::floor(stroke) || stroke < 0) throw Error(where + ": stroke must be an integer >= 0");
+    if (vertex != std::floor(vertex) || vertex < 0 || vertex > 8) {
+      throw Error(where + ": vertex must be 1..8 (or 0 to reject the footprint)");
+    }
+    c.stroke = static_cast<int>(stroke);
+    c.vertex = static_cast<int>(vertex);
+    if (c.vertex != 0) {
+      c.u_mm = ParseNumber(get("u_mm"), where, "u_mm");
+      c.v_mm = ParseNumber(get("v_mm"), where, "v_mm");
+    } else {
+      c.u_mm = c.v_mm = kNaN;
+    }
+    c.note = column.count("note") ? get("note") : "";
+    out.push_back(c);
+  }
+  if (column.empty()) throw Error(path + ": empty corrections file (expected a header stroke,vertex,u_mm,v_mm,note)");
+  return out;
+}
+
+std::vector<std::vector<Point2>> ReadOutlines(const h5::Group& root, std::size_t n) {
+  std::vector<std::vector<Point2>> out(n);
+  if (!root.IsDataset("/footprints/auto/outlines")) return out;
+  const h5::Dataset d = root.OpenDataset("/footprints/auto/outlines");
+  const auto stroke = d.ReadIntField("stroke");
+  const auto u = d.ReadDoubleField("u_mm");
+  const auto v = d.ReadDoubleField("v_mm");
+  for (std::size_t i = 0; i < stroke.size(); ++i) {
+    if (stroke[i] < 0 || static_cast<std::size_t>(stroke[i]) >= n) {
+      throw Error(d.Where() + ": row " + std::to_string(i) + " names stroke " +
+                  std::to_string(stroke[i]) + ", which the plan does not have");
+    }
+    out[static_cast<std::size_t>(stroke[i])].push_back({u[i], v[i]});
+  }
+  return out;
+}
+
+void WriteOutlines(const h5::Group& root, const std::vector<std::vector<Point2>>& outlines) {
+  std::vector<std::int32_t> stroke;
+  std::vector<double> u, v;
+  for (std::size_t s = 0; s < outlines.size(); ++s) {
+    for (const Point2& p : outlines[s]) {
+      stroke.push_back(static_cast<std::int32_t>(s));
+      u.push_back(p.u);
+      v.push_back(p.v);
+    }
+  }
+  h5::Table table;
+  table.Add("stroke", stroke, "1").Add("u_mm", u, "mm").Add("v_mm", v, "mm");
+  root.OpenOrCreateGroup("/footprints/auto").WriteTable("outlines", table);
+}
+
+std::vector<CorrectionRecord> ReadCorrectionLog(const h5::Group& root) {
+  std::vector<CorrectionRecord> out;
+  if (!root.IsDataset("/footprints/corrections")) return out;
+  const h5::Dataset d = root.OpenDataset("/footprints/corrections");
+  const auto stroke = d.ReadIntField("stroke");
+  const auto vertex = d.ReadIntField("vertex");
+  const auto ou = d.ReadDoubleField("old_u_mm");
+  const auto ov = d.ReadDoubleField("old_v_mm");
+  const auto nu = d.ReadDoubleField("new_u_mm");
+  const auto nv = d.ReadDoubleField("new_v_mm");
+  const auto op = d.ReadStringField("operator");
+  const auto t = d.ReadStringField("time_utc");
+  const auto note = d.ReadStringField("note");
+  for (std::size_t i = 0; i < stroke.size(); ++i) {
+    out.push_back({static_cast<int>(stroke[i]), static_cast<int>(vertex[i]), ou[i], ov[i], nu[i],
+                   nv[i], op[i], t[i], note[i]});
+  }
+  return out;
+}
+
+namespace {
+void WriteCorrectionLog(const h5::Group& root, const std::vector<CorrectionRecord>& log) {
+  std::vector<std::int32_t> stroke, vertex;
+  std::vector<double> ou, ov, nu, nv;
+  std::vector<std::string> op, t, note;
+  for (const auto& r : log) {
+    stroke.push_back(r.stroke);
+    vertex.push_back(r.vertex);
+    ou.push_back(r.old_u_mm);
+    ov.push_back(r.old_v_mm);
+    nu.push_back(r.new_u_mm);
+    nv.push_back(r.new_v_mm);
+    op.push_back(r.operator_name);
+    t.push_back(r.time_utc);
+    note.push_back(r.note);
+  }
+  h5::Table table;
+  table.Add("stroke", stroke, "1").Add("vertex", vertex, "1")
+      .Add("old_u_mm", ou, "mm").Add("old_v_mm", ov, "mm")
+      .Add("new_u_mm", nu, "mm").Add("new_v_mm", nv, "mm")
+      .Add("operator", op).Add("time_utc", t).Add("note", note);
+  root.OpenOrCreateGroup("/footprints").WriteTable("corrections", table);
+}
+}  // namespace
+
+FinalFootprints BuildFinalFootprints(const AutoFootprints& automatic,
+                                     const std::vector<std::vector<Point2>>& outlines,
+                                     const std::vector<CorrectionRecord>& log) {
+  const std::size_t n = automatic.size();
+  FinalFootprints f;
+  f.vertices_mm = automatic.vertices_mm;
+  f.source.assign(n, FootprintSource::kAuto);
+  for (std::size_t s = 0; s < n; ++s) {
+    if (!std::isfinite(f.vertices_mm[s * 16])) f.source[s] = FootprintSource::kMissing;
+  }
+  // Per stroke: latest tip/bottom, latest other vertices, rejected.
+  std::map<int, std::map<int, Point2>> moved;
+  std::map<int, bool> rejected;
+  for (const auto& r : log) {
+    if (r.stroke < 0 || static_cast<std::size_t>(r.stroke) >= n) continue;
+    if (r.vertex == 0) {
+      rejected[r.stroke] = true;
+    } else {
+      moved[r.stroke][r.vertex] = {r.new_u_mm, r.new_v_mm};
+      rejected[r.stroke] = false;
+    }
+  }
+  for (const auto& [stroke, vertices] : moved) {
+    const std::size_t s = static_cast<std::size_t>(stroke);
+    FootprintVertices current;
+    for (int k = 0; k < 8; ++k) current[static_cast<std::size_t>(k)] = Vertex(f.vertices_mm, s, k);
+    const bool has_ends = vertices.count(1) || vertices.count(5);
+    if (has_ends) {
+      const Point2 tip = vertices.count(1) ? vertices.at(1) : current[0];
+      const Point2 bottom = vertices.count(5) ? vertices.at(5) : current[4];
+      if (const auto rebuilt = ConstructVertices(outlines[s], tip, bottom)) current = *rebuilt;
+      current[0] = tip;
+      current[4] = bottom;
+    }
+    for (const auto& [k, point] : vertices) current[static_cast<std::size_t>(k - 1)] = point;
+    for (int k = 0; k < 8; ++k) {
+      f.vertices_mm[(s * 8 + static_cast<std::size_t>(k)) * 2] = current[static_cast<std::size_t>(k)].u;
+      f.vertices_mm[(s * 8 + static_cast<std::size_t>(k)) * 2 + 1] = current[static_cast<std::size_t>(k)].v;
+    }
+    const bool complete = std::all_of(current.begin(), current.end(), [](const Point2& p) {
+      return std::isfinite(p.u) && std::isfinite(p.v);
+    });
+    f.source[s] = complete ? FootprintSource::kCorrected : FootprintSource::kMissing;
+  }
+  for (const auto& [stroke, is_rejected] : rejected) {
+    if (!is_rejected) continue;
+    const std::size_t s = static_cast<std::size_t>(stroke);
+    f.source[s] = FootprintSource::kRejected;
+    std::fill(f.vertices_mm.begin() + static_cast<std::ptrdiff_t>(s * 16),
+              f.vertices_mm.begin() + static_cast<std::ptrdiff_t>(s * 16 + 16), kNaN);
+  }
+  return f;
+}
+
+std::string CorrectionSummary::BriefReport() const {
+  return std::to_string(applied) + " corrections applied; " + std::to_string(corrected_strokes) +
+         " strokes corrected, " + std::to_string(rejected_strokes) + " rejected";
+}
+
+void RebuildFinalFootprints(const h5::Group& root) {
+  const auto automatic = ReadAutoFootprints(root);
+  if (!automatic) return;
+  WriteFinalFootprints(root, BuildFinalFootprints(*automatic, ReadOutlines(root, automatic->size()),
+                                                  ReadCorrectionLog(root)));
+}
+
+CorrectionSummary ApplyCorrections(const h5::Group& root, const std::vector<Correction>& corrections,
+                                   const std::string& operator_name, double max_distance_mm) {
+  const auto automatic = ReadAutoFootprints(root);
+  if (!automatic) {
+    throw Error(root.file_name() + ": no automatic footprints to correct (run brushlab calibrate first)");
+  }
+  const std::size_t n = automatic->size();
+  const auto outlines = ReadOutlines(root, n);
+  std::vector<CorrectionRecord> log = ReadCorrectionLog(root);
+  const std::string now = UtcNowIso8601();
+  CorrectionSummary summary;
+  for (const Correction& c : corrections) {
+    if (c.stroke < 0 || static_cast<std::size_t>(c.stroke) >= n) {
+      throw Error(c.origin + ": unknown stroke " + std::to_string(c.stroke) + " (the session has " +
+                  std::to_string(n) + " strokes, 0.." + std::to_string(n - 1) + ")");
+    }
+    const FinalFootprints current = BuildFinalFootprints(*automatic, outlines, log);
+    const std::size_t s = static_cast<std::size_t>(c.stroke);
+    CorrectionRecord r;
+    r.stroke = c.stroke;
+    r.vertex = c.vertex;
+    r.operator_name = operator_name;
+    r.time_utc = now;
+    r.note = c.note;
+    r.new_u_mm = c.u_mm;
+    r.new_v_mm = c.v_mm;
+    if (c.vertex == 0) {
+      r.old_u_mm = r.old_v_mm = kNaN;
+    } else {
+      const Point2 old = Vertex(current.vertices_mm, s, c.vertex - 1);
+      r.old_u_mm = old.u;
+      r.old_v_mm = old.v;
+      // The new vertex must lie near the stroke's footprint (its outline, or
+      // its current vertices).
+      std::vector<Point2> near = outlines[s];
+      for (int k = 0; k < 8; ++k) {
+        const Point2 p = Vertex(current.vertices_mm, s, k);
+        if (std::isfinite(p.u)) near.push_back(p);
+      }
+      if (near.empty() && c.vertex != 0) {
+        const bool all_given = [&] {
+          std::vector<bool> seen(9, false);
+          for (const Correction& o : corrections) if (o.stroke == c.stroke && o.vertex > 0) seen[static_cast<std::size_t>(o.vertex)] = true;
+          return std::all_of(seen.begin() + 1, seen.end(), [](bool b) { return b; });
+        }();
+        if (!all_given) {
+          throw Error(c.origin + ": stroke " + std::to_string(c.stroke) +
+                      " has no automatic footprint or outline; give all 8 vertices");
+        }
+      } else {
+        double best = std::numeric_limits<double>::infinity();
+        for (const Point2& p : near) best = std::min(best, std::hypot(p.u - c.u_mm, p.v - c.v_mm));
+        if (best > max_distance_mm) {
+          std::ostringstream out;
+          out << c.origin << ": vertex " << c.vertex << " of stroke " << c.stroke << " at ("
+              << c.u_mm << ", " << c.v_mm << ") mm is " << best
+              << " mm from the stroke's footprint: outside the stroke";
+          throw Error(out.str());
+        }
+      }
+    }
+    log.push_back(r);
+    // Tip before bottom along the stroke after this correction.
+    const FinalFootprints after = BuildFinalFootprints(*automatic, outlines, log);
+    if (c.vertex == 1 || c.vertex == 5) {
+      const Point2 tip = Vertex(after.vertices_mm, s, 0), bottom = Vertex(after.vertices_mm, s, 4);
+      if (std::isfinite(tip.v) && std::isfinite(bottom.v) && !(tip.v < bottom.v)) {
+        throw Error(c.origin + ": stroke " + std::to_string(c.stroke) +
+                    ": the tip (vertex 1) must have a smaller v than the bottom (vertex 5)");
+      }
+    }
+    ++summary.applied;
+  }
+  WriteCorrectionLog(root, log);
+  const FinalFootprints final_footprints = BuildFinalFootprints(*automatic, outlines, log);
+  WriteFinalFootprints(root, final_footprints);
+  for (FootprintSource s : final_footprints.source) {
+    summary.corrected_strokes += s == FootprintSource::kCorrected;
+    summary.rejected_strokes += s == FootprintSource::kRejected;
+  }
+  return summary;
+}
+
+}  // namespace brushlab

@@ -1,0 +1,81 @@
+#pragma once
+
+// Manual corrections of automatic footprints, and the final footprints.
+//
+// An operator moves a vertex (u, v in the footprint frame, mm). Moving the
+// tip (1) or the bottom (5) recomputes vertices 2-4 and 6-8 from the stored
+// outline by the construction of datasets/footprint.h; moving another vertex
+// moves that vertex alone. Vertex 0 rejects the stroke's footprint (it is
+// not fitted). Every correction is appended to /footprints/corrections
+// (never rewritten); /footprints/final is rebuilt from /footprints/auto, the
+// outlines and the whole log, in log order, so that it can always be
+// remade from what is stored.
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "datasets/footprint.h"
+#include "datasets/h5.h"
+#include "datasets/session.h"
+
+namespace brushlab {
+
+struct Correction {
+  int stroke = 0;
+  // 1..8, or 0 to reject the footprint.
+  int vertex = 0;
+  double u_mm = 0.0;
+  double v_mm = 0.0;
+  std::string note;
+  // Where it came from, for messages ("fix.csv line 3").
+  std::string origin;
+};
+
+struct CorrectionRecord {
+  int stroke = 0;
+  int vertex = 0;
+  double old_u_mm = 0.0;
+  double old_v_mm = 0.0;
+  double new_u_mm = 0.0;
+  double new_v_mm = 0.0;
+  std::string operator_name;
+  std::string time_utc;
+  std::string note;
+};
+
+// Reads a corrections file: a header `stroke,vertex,u_mm,v_mm,note` (note
+// optional), one correction per line. Throws brushlab::Error naming the file
+// and line for a missing column, a bad number, a vertex outside 0..8.
+std::vector<Correction> ReadCorrectionsCsv(const std::string& path);
+
+// The outline of each stroke (empty where none), from /footprints/auto/outlines.
+std::vector<std::vector<Point2>> ReadOutlines(const h5::Group& root, std::size_t num_strokes);
+void WriteOutlines(const h5::Group& root, const std::vector<std::vector<Point2>>& outlines);
+
+std::vector<CorrectionRecord> ReadCorrectionLog(const h5::Group& root);
+
+// The final footprints from the automatic ones, the outlines and the log.
+FinalFootprints BuildFinalFootprints(const AutoFootprints& automatic,
+                                     const std::vector<std::vector<Point2>>& outlines,
+                                     const std::vector<CorrectionRecord>& log);
+
+struct CorrectionSummary {
+  int applied = 0;
+  int rejected_strokes = 0;
+  int corrected_strokes = 0;
+  std::string BriefReport() const;
+};
+
+// Checks every correction (known stroke, a footprint or outline to correct,
+// the new vertex within `max_distance_mm` of the stroke's footprint, tip
+// before bottom), then appends them to the log with `operator_name` and the
+// current time and rebuilds /footprints/final. Throws brushlab::Error naming
+// the correction's origin before anything is written.
+CorrectionSummary ApplyCorrections(const h5::Group& root, const std::vector<Correction>& corrections,
+                                   const std::string& operator_name, double max_distance_mm = 10.0);
+
+// Rebuilds /footprints/final from what the file holds.
+void RebuildFinalFootprints(const h5::Group& root);
+
+}  // namespace brushlab

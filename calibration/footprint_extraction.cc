@@ -1,0 +1,589 @@
+#include "calibration/footprint_extraction.h"
+
+#include <algorithm>
+#include <atomic>
+#include <cmath>
+#include <limits>
+#include <sstream>
+#include <thread>
+
+#include <opencv2/imgproc.hpp>
+
+#include "datasets/error.h"
+
+namespace brushlab {
+namespace {
+
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+constexpr double kPi = 3.14159265358979323846;
+
+double Median(std::vector<double> v) {
+  if (v.empty()) return kNaN;
+  const auto mid = v.begin() + static_cast<std::ptrdiff_t>(v.size() / 2);
+  std::nth_element(v.begin(), mid, v.end());
+  return *mid;
+}
+
+// Otsu's threshold of values in [lo, hi], 256 bins.
+double OtsuThreshold(const std::vector<float>& values, double lo, double hi) {
+  std::vector<double> hist(256, 0.0);
+  for (float x : values) {
+    const int b = std::clamp(static_cast<int>((x - lo) / (hi - lo) * 255.0), 0, 255);
+    hist[static_cast<std::size_t>(b)] += 1.0;
+  }
+  double total = 0, sum = 0;
+  for (int i = 0; i < 256; ++i) {
+    total += hist[i];
+    sum += i * hist[i];
+  }
+  double w0 = 0, sum0 = 0, best = -1;
+  int best_i = 127;
+  for (int i = 0; i < 255; ++i) {
+    w0 += hist[i];
+    sum0 += i * hist[i];
+    const double w1 = total - w0;
+    if (w0 <= 0 || w1 <= 0) continue;
+    const double m0 = sum0 / w0, m1 = (sum - sum0) / w1;
+    const double between = w0 * w1 * (m0 - m1) * (m0 - m1);
+    if (between > best) {
+      best = between;
+      best_i = i;
+    }
+  }
+  return lo + (best_i + 0.5) / 255.0 * (hi - lo);
+}
+
+float Bilinear(const cv::Mat& m, double x, double y) {
+  const int x0 = static_cast<int>(std::floor(x)), y0 = static_cast<int>(std::floor(y));
+  if (x0 < 0 || y0 < 0 || x0 + 1 >= m.cols || y0 + 1 >= m.rows) return std::nanf("");
+  const double fx = x - x0, fy = y - y0;
+  const float* r0 = m.ptr<float>(y0);
+  const float* r1 = m.ptr<float>(y0 + 1);
+  return static_cast<float>((1 - fy) * ((1 - fx) * r0[x0] + fx * r0[x0 + 1]) +
+                            fy * ((1 - fx) * r1[x0] + fx * r1[x0 + 1]));
+}
+
+// Sub-pixel crossing of `level` along a sampled profile between i and i+1.
+double Cross(double a, double b, double level) { return (level - a) / (b - a); }
+
+struct Patch {
+  cv::Mat r;       // reflectance, CV_32F
+  cv::Mat smooth;  // smoothed reflectance
+  double s = 16;   // px/mm
+  double u0 = 0;   // u of column 0
+  double v0 = 0;   // v of row 0 (rows go up in v)
+  double U(double col) const { return u0 + col / s; }
+  double V(double row) const { return v0 + row / s; }
+  double Col(double u) const { return (u - u0) * s; }
+  double Row(double v) const { return (v - v0) * s; }
+};
+
+// Resamples the photo on the footprint-frame grid of the planned stroke.
+bool MakePatch(const cv::Mat& image, const SheetHomography& h, const PlannedStroke& stroke,
+               double u_min, double u_max, double v_min, double v_max, double s, Patch* patch) {
+  const double phi = stroke.direction_deg * kPi / 180.0;
+  const double tx = std::cos(phi), ty = std::sin(phi);  // +v
+  const double rx = std::sin(phi), ry = -std::cos(phi);  // +u
+  const int cols = static_cast<int>(std::ceil((u_max - u_min) * s)) + 1;
+  const int rows = static_cast<int>(std::ceil((v_max - v_min) * s)) + 1;
+  // patch (col, row) -> sheet mm
+  const cv::Matx33d sheet_from_patch(rx / s, tx / s, stroke.x_mm + u_min * rx + v_min * tx,
+                                     ry / s, ty / s, stroke.y_mm + u_min * ry + v_min * ty, 0, 0, 1);
+  cv::Matx33d image_from_sheet;
+  for (int i = 0; i < 9; ++i) image_from_sheet.val[i] = h.image_from_sheet[static_cast<std::size_t>(i)];
+  const cv::Matx33d image_from_patch = image_from_sheet * sheet_from_patch;
+  // The photo region the patch covers, converted to float alone.
+  double x_lo = 1e18, x_hi = -1e18, y_lo = 1e18, y_hi = -1e18;
+  for (double c : {0.0, cols - 1.0}) {
+    for (double r : {0.0, rows - 1.0}) {
+      const cv::Vec3d p = image_from_patch * cv::Vec3d(c, r, 1);
+      x_lo = std::min(x_lo, p[0] / p[2]);
+      x_hi = std::max(x_hi, p[0] / p[2]);
+      y_lo = std::min(y_lo, p[1] / p[2]);
+      y_hi = std::max(y_hi, p[1] / p[2]);
+    }
+  }
+  const int x0 = std::max(0, static_cast<int>(std::floor(x_lo)) - 2);
+  const int y0 = std::max(0, static_cast<int>(std::floor(y_lo)) - 2);
+  const int x1 = std::min(image.cols, static_cast<int>(std::ceil(x_hi)) + 3);
+  const int y1 = std::min(image.rows, static_cast<int>(std::ceil(y_hi)) + 3);
+  if (x1 - x0 < 8 || y1 - y0 < 8) return false;
+  cv::Mat roi;
+  image(cv::Rect(x0, y0, x1 - x0, y1 - y0)).convertTo(roi, CV_32F);
+  const cv::Matx33d shift(1, 0, -x0, 0, 1, -y0, 0, 0, 1);
+  cv::Mat raw;
+  cv::warpPerspective(roi, raw, cv::Mat(shift * image_from_patch), cv::Size(cols, rows),
+                      cv::INTER_LINEAR | cv::WARP_INVERSE_MAP, cv::BORDER_CONSTANT,
+                      cv::Scalar(std::numeric_limits<float>::quiet_NaN()));
+  // Lighting: plane through the paper pixels (the brightest), twice.
+  std::vector<float> sample;
+  for (int r = 0; r < rows; r += 3) {
+    for (int c = 0; c < cols; c += 3) {
+      const float x = raw.at<float>(r, c);
+      if (std::isfinite(x)) sample.push_back(x);
+    }
+  }
+  if (sample.size() < 100) return false;
+  std::vector<float> sorted = sample;
+  std::nth_element(sorted.begin(), sorted.begin() + sorted.size() * 7 / 10, sorted.end());
+  const double p70 = sorted[sorted.size() * 7 / 10];
+  cv::Vec3d plane(p70, 0, 0);
+  for (int pass = 0; pass < 3; ++pass) {
+    cv::Matx33d a = cv::Matx33d::zeros();
+    cv::Vec3d b(0, 0, 0);
+    for (int r = 0; r < rows; r += 3) {
+      for (int c = 0; c < cols; c += 3) {
+        const float x = raw.at<float>(r, c);
+        if (!std::isfinite(x)) continue;
+        const double expected = plane[0] + plane[1] * c + plane[2] * r;
+        if (x < 0.88 * expected || x > 1.12 * expected) continue;
+        const cv::Vec3d f(1, c, r);
+        a += f * f.t();
+        b += f * x;
+      }
+    }
+    if (cv::determinant(a) == 0) return false;
+    plane = a.solve(b, cv::DECOMP_CHOLESKY);
+  }
+  patch->r.create(rows, cols, CV_32F);
+  for (int r = 0; r < rows; ++r) {
+    float* out = patch->r.ptr<float>(r);
+    const float* in = raw.ptr<float>(r);
+    for (int c = 0; c < cols; ++c) {
+      const double bg = plane[0] + plane[1] * c + plane[2] * r;
+      out[c] = std::isfinite(in[c]) && bg > 1 ? static_cast<float>(in[c] / bg) : 1.0f;
+    }
+  }
+  patch->s = s;
+  patch->u0 = u_min;
+  patch->v0 = v_min;
+  return true;
+}
+
+// Sub-pixel left/right paper edges of the ink run through column `c_hint`
+// on row `row`; false if none.
+bool RowEdges(const Patch& p, int row, int c_hint, double paper, double* left, double* right) {
+  const float* r = p.r.ptr<float>(row);
+  const int n = p.r.cols;
+  // The run's inside level: the darkest near the hint.
+  if (c_hint < 1 || c_hint >= n - 1) return false;
+  int a = c_hint, b = c_hint;
+  double inside = r[c_hint];
+  const double ink_level = 0.5 * (paper + inside);
+  if (!(inside < 0.75 * paper)) return false;
+  while (a > 0 && r[a - 1] < ink_level) --a;
+  while (b < n - 1 && r[b + 1] < ink_level) ++b;
+  if (a == 0 || b == n - 1) return false;
+  // Inside level near each edge (0.35 mm in), outside level (0.35 mm out).
+  const int k = std::max(2, static_cast<int>(0.35 * p.s));
+  const double in_l = r[std::min(a + k, b)], out_l = r[std::max(0, a - k)];
+  const double in_r = r[std::max(b - k, a)], out_r = r[std::min(n - 1, b + k)];
+  const double lev_l = 0.5 * (in_l + out_l), lev_r = 0.5 * (in_r + out_r);
+  int i = a;
+  while (i > 0 && r[i - 1] < lev_l) --i;
+  while (i < b && r[i] >= lev_l) ++i;
+  if (i == 0) return false;
+  *left = (i - 1) + Cross(r[i - 1], r[i], lev_l);
+  int j = b;
+  while (j < n - 1 && r[j + 1] < lev_r) ++j;
+  while (j > a && r[j] >= lev_r) --j;
+  if (j == n - 1) return false;
+  *right = j + Cross(r[j], r[j + 1], lev_r);
+  return true;
+}
+
+FootprintExtraction ExtractOne(const cv::Mat& image, const SheetHomography& h,
+                               const PlannedStroke& stroke, double ref_offset, double ref_length,
+                               const ExtractionOptions& o) {
+  FootprintExtraction e;
+  e.stroke = stroke.stroke;
+  for (Point2& p : e.vertices) p = {kNaN, kNaN};
+  e.quality = kNaN;
+  e.dwell_x_mm = stroke.x_mm;
+  e.dwell_y_mm = stroke.y_mm;
+  e.reference_end_offset_across_mm = kNaN;
+  const auto missing = [&](std::uint32_t more) {
+    e.flags |= kFlagMissing | more;
+    e.found = false;
+    e.outline.clear();
+    for (Point2& p : e.vertices) p = {kNaN, kNaN};
+    e.quality = kNaN;
+    return e;
+  };
+  const double u_min = -o.side_margin_mm;
+  const double u_max = ref_offset + ref_length + 3.0;
+  const double v_min = -stroke.length_mm - 4.0;
+  const double v_max = o.end_margin_mm;
+  Patch p;
+  if (!MakePatch(image, h, stroke, u_min, u_max, v_min, v_max, o.patch_px_per_mm, &p)) {
+    return missing(0);
+  }
+  const double sigma_px = std::max(0.5, o.smoothing_mm * p.s);
+  cv::GaussianBlur(p.r, p.smooth, cv::Size(0, 0), sigma_px);
+
+  // Ink: Otsu over the patch.
+  std::vector<float> all(p.smooth.begin<float>(), p.smooth.end<float>());
+  const double ink_t = std::min(0.8, OtsuThreshold(all, 0.0, 1.3));
+  cv::Mat ink = p.smooth < ink_t;
+  cv::Mat labels, stats, centroids;
+  const int n = cv::connectedComponentsWithStats(ink, labels, stats, centroids, 8, CV_32S);
+  // The stroke: the component with most pixels in the corridor |u| < 2 mm
+  // along the stroke's first part (behind any footprint).
+  std::vector<int> votes(static_cast<std::size_t>(n), 0);
+  const int c_lo = static_cast<int>(p.Col(-2.0)), c_hi = static_cast<int>(p.Col(2.0));
+  const int r_lo = static_cast<int>(p.Row(-stroke.length_mm + 3)), r_hi = static_cast<int>(p.Row(-stroke.length_mm * 0.4));
+  for (int r = std::max(0, r_lo); r < std::min(p.r.rows, r_hi); ++r) {
+    for (int c = std::max(0, c_lo); c < std::min(p.r.cols, c_hi); ++c) {
+      const int l = labels.at<int>(r, c);
+      if (l > 0) ++votes[static_cast<std::size_t>(l)];
+    }
+  }
+  const int body_label = static_cast<int>(std::max_element(votes.begin(), votes.end()) - votes.begin());
+  if (body_label == 0 || votes[static_cast<std::size_t>(body_label)] < 20) return missing(0);
+  const cv::Mat body = labels == body_label;
+  {
+    const int x = stats.at<int>(body_label, cv::CC_STAT_LEFT);
+    const int w = stats.at<int>(body_label, cv::CC_STAT_WIDTH);
+    const int y = stats.at<int>(body_label, cv::CC_STAT_TOP);
+    const int hgt = stats.at<int>(body_label, cv::CC_STAT_HEIGHT);
+    (void)y;
+    (void)hgt;
+    // Ink running out of the patch sideways joins a neighbour's stroke or
+    // reference line (the ends of the patch reach the next row's strokes).
+    if (x <= 1 || x + w >= p.r.cols - 1) {
+      e.flags |= kFlagTouchesOtherInk;
+    }
+  }
+
+  // u of the tool path: the body's centre line over its full-pressure part,
+  // rows from 40 % of the stroke to 2 mm behind the dwell point.
+  std::vector<double> centres, widths;
+  const int c0 = static_cast<int>(std::lround(p.Col(0.0)));
+  for (int r = static_cast<int>(p.Row(-0.6 * stroke.length_mm)); r < static_cast<int>(p.Row(-2.0)); r += 2) {
+    if (r < 0 || r >= p.r.rows) continue;
+    // Hint: the darkest pixel within 3 mm of the planned centre.
+    int best = -1;
+    float darkest = 10;
+    for (int c = std::max(1, c0 - static_cast<int>(3 * p.s)); c < std::min(p.r.cols - 1, c0 + static_cast<int>(3 * p.s)); ++c) {
+      if (body.at<std::uint8_t>(r, c) && p.smooth.at<float>(r, c) < darkest) {
+        darkest = p.smooth.at<float>(r, c);
+        best = c;
+      }
+    }
+    if (best < 0) continue;
+    double left, right;
+    if (RowEdges(p, r, best, 1.0, &left, &right)) {
+      centres.push_back(0.5 * (left + right));
+      widths.push_back(right - left);
+    }
+  }
+  if (centres.size() < 10) return missing(0);
+  // Keep the rows of full width (the ramp narrows the start).
+  const double full_width = Median(widths);
+  std::vector<double> full_centres;
+  for (std::size_t i = 0; i < centres.size(); ++i) {
+    if (std::abs(widths[i] - full_width) < 0.05 * full_width + 2) full_centres.push_back(centres[i]);
+  }
+  const double u_path = p.U(Median(full_centres));
+
+  // Reference line: per column of its middle part, the ink run near v = 0
+  // outside the body; its centre from the two sub-pixel crossings.
+  double v_ref = kNaN;
+  {
+    std::vector<double> vs;
+    const double half_cross = 4.0;
+    for (double u = ref_offset + 0.25 * ref_length; u <= ref_offset + 0.75 * ref_length; u += 1.0 / p.s) {
+      const int c = static_cast<int>(std::lround(p.Col(u)));
+      if (c < 0 || c >= p.r.cols) continue;
+      const int ra = std::max(1, static_cast<int>(p.Row(-half_cross)));
+      const int rb = std::min(p.r.rows - 2, static_cast<int>(p.Row(half_cross)));
+      int best = -1;
+      float darkest = 10;
+      for (int r = ra; r <= rb; ++r) {
+        if (!body.at<std::uint8_t>(r, c) && ink.at<std::uint8_t>(r, c) && p.smooth.at<float>(r, c) < darkest) {
+          darkest = p.smooth.at<float>(r, c);
+          best = r;
+        }
+      }
+      if (best < 0) continue;
+      // Column profile of r.
+      const double level_in = p.r.at<float>(best, c);
+      const int k = std::max(2, static_cast<int>(0.6 * p.s));
+      int a = best, b = best;
+      const double lev0 = 0.5 * (1.0 + level_in);
+      while (a > ra && p.r.at<float>(a - 1, c) < lev0) --a;
+      while (b < rb && p.r.at<float>(b + 1, c) < lev0) ++b;
+      if (a <= ra || b >= rb || (b - a) > 3.0 * p.s) continue;
+      const double out_a = p.r.at<float>(std::max(0, a - k), c);
+      const double out_b = p.r.at<float>(std::min(p.r.rows - 1, b + k), c);
+      const double la = 0.5 * (level_in + out_a), lb = 0.5 * (level_in + out_b);
+      int i = a;
+      while (i > 0 && p.r.at<float>(i - 1, c) < la) --i;
+      while (i < best && p.r.at<float>(i, c) >= la) ++i;
+      int j = b;
+      while (j < p.r.rows - 1 && p.r.at<float>(j + 1, c) < lb) ++j;
+      while (j > best && p.r.at<float>(j, c) >= lb) --j;
+      if (i <= 0 || j >= p.r.rows - 1) continue;
+      const double lo = (i - 1) + Cross(p.r.at<float>(i - 1, c), p.r.at<float>(i, c), la);
+      const double hi = j + Cross(p.r.at<float>(j, c), p.r.at<float>(j + 1, c), lb);
+      vs.push_back(0.5 * (lo + hi));
+    }
+    const double expected = 0.5 * ref_length * p.s;
+    if (vs.size() >= 0.5 * expected) {
+      v_ref = p.V(Median(vs));
+      // Near end: along the line's centre row, where it first reaches half
+      // its darkness, searched from the stroke side.
+      const double row = p.Row(v_ref);
+      const double level_in = Bilinear(p.r, p.Col(ref_offset + 0.5 * ref_length), row);
+      double u_end = kNaN;
+      for (double u = ref_offset + 0.5 * ref_length; u > ref_offset - 2.0; u -= 1.0 / p.s) {
+        const float a = Bilinear(p.r, p.Col(u), row);
+        const float b = Bilinear(p.r, p.Col(u - 1.0 / p.s), row);
+        const double lev = 0.5 * (level_in + 1.0);
+        if (a < lev && b >= lev) {
+          u_end = u - Cross(a, b, lev) / p.s;
+          break;
+        }
+      }
+      if (std::isfinite(u_end)) e.reference_end_offset_across_mm = u_end - ref_offset;
+    }
+  }
+  if (!std::isfinite(v_ref)) {
+    e.flags |= kFlagReferenceNotFound;
+    v_ref = 0.0;
+  }
+  e.offset_across_mm = u_path;
+  e.offset_along_mm = v_ref;
+  if (std::isfinite(e.reference_end_offset_across_mm) &&
+      std::abs(e.reference_end_offset_across_mm - u_path) > o.reference_tolerance_mm) {
+    e.flags |= kFlagReferenceDisagrees;
+  }
+  if (std::hypot(u_path, v_ref) > o.max_plan_offset_mm) e.flags |= kFlagFarFromPlan;
+  {
+    const double phi = stroke.direction_deg * kPi / 180.0;
+    e.dwell_x_mm = stroke.x_mm + u_path * std::sin(phi) + v_ref * std::cos(phi);
+    e.dwell_y_mm = stroke.y_mm - u_path * std::cos(phi) + v_ref * std::sin(phi);
+  }
+
+  // Body and footprint levels: Otsu over the stroke's interior (eroded by
+  // 0.3 mm so that edge pixels do not count).
+  cv::Mat interior;
+  const int erode = std::max(1, static_cast<int>(0.3 * p.s));
+  cv::erode(body, interior, cv::getStructuringElement(cv::MORPH_ELLIPSE, cv::Size(2 * erode + 1, 2 * erode + 1)));
+  std::vector<float> inside;
+  for (int r = 0; r < p.r.rows; ++r) {
+    for (int c = 0; c < p.r.cols; ++c) {
+      if (interior.at<std::uint8_t>(r, c)) inside.push_back(p.smooth.at<float>(r, c));
+    }
+  }
+  if (inside.size() < 100) return missing(0);
+  const float lo = *std::min_element(inside.begin(), inside.end());
+  const float hi = *std::max_element(inside.begin(), inside.end());
+  const double t_dwell = OtsuThreshold(inside, lo, hi + 1e-3);
+  std::vector<double> body_values, dwell_values;
+  for (float x : inside) (x > t_dwell ? body_values : dwell_values).push_back(x);
+  if (body_values.size() < 20 || dwell_values.size() < 20) return missing(kFlagLowContrast);
+  const double body_level = Median(body_values);
+  const double dwell_level = Median(dwell_values);
+  std::vector<double> deviation;
+  for (double x : body_values) deviation.push_back(std::abs(x - body_level));
+  const double noise = std::max(1e-4, 1.4826 * Median(deviation));
+  e.contrast_snr = (body_level - dwell_level) / noise;
+  if (e.contrast_snr < o.min_contrast_snr) e.flags |= kFlagLowContrast;
+
+  // The footprint: the largest dark component inside the stroke.
+  const double t_mid = 0.5 * (body_level + dwell_level);
+  cv::Mat dark = (p.smooth < t_mid) & body;
+  cv::morphologyEx(dark, dark, cv::MORPH_OPEN, cv::getStructuringElement(cv::MORPH_ELLIPSE, cv::Size(3, 3)));
+  cv::Mat dl, ds, dc;
+  const int dn = cv::connectedComponentsWithStats(dark, dl, ds, dc, 8, CV_32S);
+  int best = 0, second = 0, best_area = 0, second_area = 0;
+  for (int l = 1; l < dn; ++l) {
+    const int area = ds.at<int>(l, cv::CC_STAT_AREA);
+    if (area > best_area) {
+      second = best;
+      second_area = best_area;
+      best = l;
+      best_area = area;
+    } else if (area > second_area) {
+      second = l;
+      second_area = area;
+    }
+  }
+  (void)second;
+  if (best == 0 || best_area < 0.5 * p.s * p.s) return missing(0);
+  if (second_area > 0.25 * best_area && second_area > 2 * p.s * p.s) e.flags |= kFlagMultipleFootprints;
+  cv::Mat region = dl == best;
+  cv::Mat filled = region.clone();
+  std::vector<std::vector<cv::Point>> contours;
+  cv::findContours(filled, contours, cv::RETR_EXTERNAL, cv::CHAIN_APPROX_NONE);
+  if (contours.empty()) return missing(0);
+  const auto& contour = *std::max_element(contours.begin(), contours.end(),
+                                          [](const auto& a, const auto& b) { return a.size() < b.size(); });
+  // Edge relocation along normals of the smoothed image.
+  cv::Mat gx, gy;
+  cv::Sobel(p.smooth, gx, CV_32F, 1, 0, 3);
+  cv::Sobel(p.smooth, gy, CV_32F, 0, 1, 3);
+  const double step = 0.25;  // px along the normal
+  const int reach = static_cast<int>(std::ceil(0.8 * p.s / step));
+  const int out_from = static_cast<int>(0.35 * p.s / step);
+  std::vector<Point2> outline;
+  double width_sum = 0;
+  int width_n = 0;
+  for (const cv::Point& q : contour) {
+    double nx = gx.at<float>(q), ny = gy.at<float>(q);
+    const double g = std::hypot(nx, ny);
+    if (g < 1e-6) continue;
+    nx /= g;
+    ny /= g;  // outward: brightness increases
+    std::vector<double> prof(static_cast<std::size_t>(2 * reach + 1));
+    bool ok = true;
+    for (int k = -reach; k <= reach; ++k) {
+      const float x = Bilinear(p.r, q.x + k * step * nx, q.y + k * step * ny);
+      if (!std::isfinite(x)) {
+        ok = false;
+        break;
+      }
+      prof[static_cast<std::size_t>(k + reach)] = x;
+    }
+    if (!ok) continue;
+    std::vector<double> outside(prof.begin() + reach + out_from, prof.end());
+    const double out_level = Median(outside);
+    if (!(out_level > dwell_level + 0.5 * (body_level - dwell_level))) continue;
+    double level = 0.5 * (dwell_level + out_level);
+    // A band of body between the footprint and the paper (the body is the
+    // sweep of earlier footprints, wider than this one behind its widest
+    // part): the footprint's edge is then its step down to the body level,
+    // not the paper edge beyond.
+    {
+      const double body_mid = 0.5 * (dwell_level + body_level);
+      int kb = reach;
+      while (kb > 0 && prof[static_cast<std::size_t>(kb)] >= body_mid) --kb;
+      while (kb < 2 * reach && prof[static_cast<std::size_t>(kb + 1)] < body_mid) ++kb;
+      const int blur = static_cast<int>(std::ceil(0.15 * p.s / step));
+      if (kb + blur < 2 * reach) {
+        const double after = prof[static_cast<std::size_t>(kb + blur)];
+        if (after < 0.5 * (body_level + out_level) && out_level > body_level + 0.5 * (body_level - dwell_level)) {
+          level = body_mid;
+        }
+      }
+    }
+    // First crossing outward from the darkest point near the boundary.
+    int k = reach;
+    while (k > 0 && prof[static_cast<std::size_t>(k)] >= level) --k;
+    if (k == 0) continue;
+    while (k < 2 * reach && prof[static_cast<std::size_t>(k + 1)] < level) ++k;
+    if (k >= 2 * reach) continue;
+    const double t = (k - reach + Cross(prof[static_cast<std::size_t>(k)], prof[static_cast<std::size_t>(k + 1)], level)) * step;
+    if (std::abs(t) > 0.5 * p.s) continue;
+    outline.push_back({p.U(q.x + t * nx) - u_path, p.V(q.y + t * ny) - v_ref});
+    // 10-90 % width from the profile.
+    const double l10 = dwell_level + 0.1 * (out_level - dwell_level);
+    const double l90 = dwell_level + 0.9 * (out_level - dwell_level);
+    int a = k, b = k + 1;
+    while (a > 0 && prof[static_cast<std::size_t>(a)] > l10) --a;
+    while (b < 2 * reach && prof[static_cast<std::size_t>(b)] < l90) ++b;
+    width_sum += (b - a) * step / p.s;
+    ++width_n;
+  }
+  e.edge_fraction = contour.empty() ? 0.0 : static_cast<double>(outline.size()) / contour.size();
+  e.edge_width_mm = width_n ? width_sum / width_n : kNaN;
+  if (outline.size() < 16) return missing(kFlagIrregularOutline);
+  if (e.edge_fraction < o.min_edge_fraction) e.flags |= kFlagIrregularOutline;
+  // Light smoothing along the outline (±1 point) against pixel noise.
+  std::vector<Point2> smoothed(outline.size());
+  const std::size_t m = outline.size();
+  for (std::size_t i = 0; i < m; ++i) {
+    const Point2& a = outline[(i + m - 1) % m];
+    const Point2& b = outline[i];
+    const Point2& c = outline[(i + 1) % m];
+    smoothed[i] = {(a.u + 2 * b.u + c.u) / 4, (a.v + 2 * b.v + c.v) / 4};
+  }
+  const auto vertices = ConstructVertices(smoothed);
+  if (!vertices) return missing(kFlagIrregularOutline);
+  e.vertices = *vertices;
+  e.outline = std::move(smoothed);
+  e.found = true;
+  // Quality in [0, 1]: contrast, edges found, agreement with the plan.
+  const double contrast_term = std::min(1.0, e.contrast_snr / (3.0 * o.min_contrast_snr));
+  const double plan_term = std::exp(-std::hypot(u_path, v_ref) / o.max_plan_offset_mm);
+  e.quality = contrast_term * e.edge_fraction * (0.5 + 0.5 * plan_term);
+  return e;
+}
+
+}  // namespace
+
+std::vector<std::string> FootprintFlagNames() {
+  return {"missing",        "low_contrast",       "reference_not_found",
+          "touches_other_ink", "far_from_plan",   "irregular_outline",
+          "reference_disagrees", "multiple_footprints", "not_photographed"};
+}
+
+std::string FootprintFlagsToString(std::uint32_t flags) {
+  const auto names = FootprintFlagNames();
+  std::string s;
+  for (std::size_t b = 0; b < names.size(); ++b) {
+    if (flags & (1u << b)) s += (s.empty() ? "" : "|") + names[b];
+  }
+  return s;
+}
+
+void ExtractionOptions::Check() const {
+  if (!(patch_px_per_mm >= 4 && patch_px_per_mm <= 64)) {
+    throw Error("ExtractionOptions: patch_px_per_mm must be in [4, 64]");
+  }
+  if (!(side_margin_mm > 0 && end_margin_mm > 0)) throw Error("ExtractionOptions: margins must be > 0");
+  if (!(max_plan_offset_mm > 0)) throw Error("ExtractionOptions: max_plan_offset_mm must be > 0");
+  if (!(min_contrast_snr > 0)) throw Error("ExtractionOptions: min_contrast_snr must be > 0");
+  if (!(reference_tolerance_mm > 0)) throw Error("ExtractionOptions: reference_tolerance_mm must be > 0");
+  if (!(min_edge_fraction >= 0 && min_edge_fraction <= 1)) {
+    throw Error("ExtractionOptions: min_edge_fraction must be in [0, 1]");
+  }
+  if (!(smoothing_mm >= 0)) throw Error("ExtractionOptions: smoothing_mm must be >= 0");
+  if (threads < 0) throw Error("ExtractionOptions: threads must be >= 0");
+}
+
+std::vector<FootprintExtraction> ExtractFootprints(const Image8& gray,
+                                                   const SheetHomography& homography,
+                                                   const std::vector<PlannedStroke>& strokes,
+                                                   double reference_offset_mm,
+                                                   double reference_length_mm,
+                                                   const ExtractionOptions& options) {
+  options.Check();
+  THROW_CHECK(gray.channels == 1);
+  const cv::Mat image(static_cast<int>(gray.height), static_cast<int>(gray.width), CV_8U,
+                      const_cast<std::uint8_t*>(gray.pixels.data()));
+  std::vector<FootprintExtraction> out(strokes.size());
+  std::atomic<std::size_t> next{0};
+  const auto work = [&] {
+    for (std::size_t i = next++; i < strokes.size(); i = next++) {
+      out[i] = ExtractOne(image, homography, strokes[i], reference_offset_mm, reference_length_mm,
+                          options);
+    }
+  };
+  const int threads = options.threads > 0
+                          ? options.threads
+                          : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+  std::vector<std::thread> pool;
+  for (int t = 1; t < threads; ++t) pool.emplace_back(work);
+  work();
+  for (auto& t : pool) t.join();
+  return out;
+}
+
+std::string ExtractionBriefReport(const std::vector<FootprintExtraction>& extractions) {
+  int found = 0, clean = 0;
+  std::vector<double> quality;
+  for (const auto& e : extractions) {
+    found += e.found;
+    clean += e.found && e.flags == 0;
+    if (e.found) quality.push_back(e.quality);
+  }
+  std::ostringstream out;
+  out.precision(3);
+  out << found << "/" << extractions.size() << " found, " << clean << " unflagged, median quality "
+      << (quality.empty() ? kNaN : Median(quality));
+  return out.str();
+}
+
+}  // namespace brushlab

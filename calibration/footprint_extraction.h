@@ -1,0 +1,124 @@
+#pragma once
+
+// Automatic extraction of each stroke's dwell footprint from a calibrated
+// photo (paper section III.B), in the footprint frame of DESIGN.md.
+//
+// Per stroke, a patch around the planned stroke is resampled from the photo
+// in footprint-frame coordinates (the homography maps coordinates: a patch
+// pixel is an exact (u, v), bilinear in the photo, so edges keep sub-pixel
+// precision). Then:
+//  1. lighting: a plane fitted (robustly, to the paper pixels) to the
+//     patch's brightness divides it out: reflectance R, paper ~ 1;
+//  2. ink: Otsu on the patch's R; the stroke is the ink component on the
+//     planned stroke's corridor;
+//  3. dwell position: v from the reference line's centre across its length
+//     (it is drawn at the dwell point, perpendicular to the stroke, by a
+//     vertical brush whose cross-section is symmetric); u from the stroke
+//     body's centre line (the midpoint of its two sharp paper edges over its
+//     full-pressure part: many high-contrast edge samples, immune to the
+//     reference line's faint touch-down end). The reference line's near
+//     end minus reference_offset_mm is measured too and a disagreement
+//     beyond `reference_tolerance_mm` is flagged (an asymmetric brush, a
+//     misplaced line);
+//  4. footprint: two classes (body, dwell) by Otsu on the stroke's own
+//     interior histogram (lightly smoothed, so that a footprint only a little
+//     darker than the body still separates); the dwell region is the largest
+//     dark component;
+//  5. outline: every boundary point of that region is moved along the local
+//     normal to where the profile crosses half-way between the footprint's
+//     level and the level just outside (paper or body, whichever it borders):
+//     the half-way point of a symmetric blur is the true edge whatever the
+//     blur; then ConstructVertices (datasets/footprint.h).
+// A footprint that cannot be found is NaN with the `missing` flag.
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "calibration/sheet_homography.h"
+#include "datasets/footprint.h"
+#include "datasets/session.h"
+
+namespace brushlab {
+
+// Bits of /footprints/auto/flags.
+enum FootprintFlag : std::uint32_t {
+  kFlagMissing = 1u << 0,             // no footprint found: vertices NaN
+  kFlagLowContrast = 1u << 1,         // footprint barely darker than the body
+  kFlagReferenceNotFound = 1u << 2,   // no reference line: v from the plan
+  kFlagTouchesOtherInk = 1u << 3,     // the stroke's ink runs into another stroke
+  kFlagFarFromPlan = 1u << 4,         // dwell position far from the planned one
+  kFlagIrregularOutline = 1u << 5,    // edges not found all round the footprint
+  kFlagReferenceDisagrees = 1u << 6,  // reference line end and body centre disagree
+  kFlagMultipleFootprints = 1u << 7,  // more than one dark region (drawn twice?)
+  kFlagNotPhotographed = 1u << 8,     // the stroke's sheet has no calibrated photo
+};
+// Names of the bits in bit order, as stored in the flags' `flag_names`.
+std::vector<std::string> FootprintFlagNames();
+// "low_contrast|touches_other_ink", "" for 0.
+std::string FootprintFlagsToString(std::uint32_t flags);
+
+struct ExtractionOptions {
+  // Resolution of the resampled patch, px/mm.
+  double patch_px_per_mm = 16.0;
+  // Patch extent around the stroke: beyond its sides and its ends, mm.
+  double side_margin_mm = 11.0;
+  double end_margin_mm = 22.0;
+  // Largest distance of the dwell position from the plan before it is
+  // flagged far_from_plan, mm.
+  double max_plan_offset_mm = 2.0;
+  // Least footprint/body contrast in units of the body's noise; below it,
+  // low_contrast.
+  double min_contrast_snr = 6.0;
+  // Largest disagreement between the reference line's end and the body
+  // centre, mm.
+  double reference_tolerance_mm = 0.6;
+  // Least fraction of the outline's points whose edge was found.
+  double min_edge_fraction = 0.85;
+  // Smoothing of the patch for the segmentation (not for the edges), mm.
+  double smoothing_mm = 0.12;
+  // Worker threads over strokes (0 = hardware concurrency).
+  int threads = 0;
+
+  void Check() const;
+};
+
+struct FootprintExtraction {
+  int stroke = -1;
+  bool found = false;
+  // Footprint frame, origin at the measured dwell position; NaN if !found.
+  FootprintVertices vertices{};
+  // The sub-pixel outline (closed polygon), same frame.
+  std::vector<Point2> outline;
+  std::uint32_t flags = 0;
+  double quality = 0.0;
+  // Measured dwell position, sheet frame, mm, and its offset from the plan
+  // along the stroke (v) and across it (u).
+  double dwell_x_mm = 0.0;
+  double dwell_y_mm = 0.0;
+  double offset_along_mm = 0.0;
+  double offset_across_mm = 0.0;
+  // u origin from the reference line's near end (NaN if not found), plan frame, mm.
+  double reference_end_offset_across_mm = 0.0;
+  // (body - footprint) / noise of the body.
+  double contrast_snr = 0.0;
+  // Fraction of outline points whose edge was located.
+  double edge_fraction = 0.0;
+  // Mean 10-90 % edge width, mm.
+  double edge_width_mm = 0.0;
+};
+
+// Extracts every stroke of `strokes` (all on the photographed sheet).
+// `reference_offset_mm` and `reference_length_mm` come from the plan's
+// layout. Never throws for a bad photo: what cannot be found is flagged.
+std::vector<FootprintExtraction> ExtractFootprints(const Image8& gray,
+                                                   const SheetHomography& homography,
+                                                   const std::vector<PlannedStroke>& strokes,
+                                                   double reference_offset_mm,
+                                                   double reference_length_mm,
+                                                   const ExtractionOptions& options = {});
+
+// "47/50 found, 46 unflagged, median quality 0.93"
+std::string ExtractionBriefReport(const std::vector<FootprintExtraction>& extractions);
+
+}  // namespace brushlab

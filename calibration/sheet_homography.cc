@@ -1,0 +1,334 @@
+#include "calibration/sheet_homography.h"
+
+#include <algorithm>
+#include <cmath>
+#include <map>
+#include <set>
+#include <sstream>
+
+#include <opencv2/aruco.hpp>
+#include <opencv2/calib3d.hpp>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include "datasets/error.h"
+
+namespace brushlab {
+namespace {
+
+std::string IdList(const std::vector<int>& ids) {
+  if (ids.empty()) return "none";
+  std::string s;
+  for (std::size_t i = 0; i < ids.size(); ++i) s += (i ? ", " : "") + std::to_string(ids[i]);
+  return s;
+}
+
+int DictionaryId(const std::string& name) {
+  static const std::map<std::string, int> kNames = {
+      {"DICT_4X4_50", cv::aruco::DICT_4X4_50},     {"DICT_4X4_100", cv::aruco::DICT_4X4_100},
+      {"DICT_4X4_250", cv::aruco::DICT_4X4_250},   {"DICT_4X4_1000", cv::aruco::DICT_4X4_1000},
+      {"DICT_5X5_50", cv::aruco::DICT_5X5_50},     {"DICT_5X5_100", cv::aruco::DICT_5X5_100},
+      {"DICT_5X5_250", cv::aruco::DICT_5X5_250},   {"DICT_5X5_1000", cv::aruco::DICT_5X5_1000},
+      {"DICT_6X6_50", cv::aruco::DICT_6X6_50},     {"DICT_6X6_100", cv::aruco::DICT_6X6_100},
+      {"DICT_6X6_250", cv::aruco::DICT_6X6_250},   {"DICT_6X6_1000", cv::aruco::DICT_6X6_1000},
+      {"DICT_7X7_50", cv::aruco::DICT_7X7_50},     {"DICT_7X7_100", cv::aruco::DICT_7X7_100},
+      {"DICT_7X7_250", cv::aruco::DICT_7X7_250},   {"DICT_7X7_1000", cv::aruco::DICT_7X7_1000},
+      {"DICT_ARUCO_ORIGINAL", cv::aruco::DICT_ARUCO_ORIGINAL}};
+  const auto it = kNames.find(name);
+  if (it == kNames.end()) throw Error("unknown marker dictionary '" + name + "'");
+  return it->second;
+}
+
+// Width and height from a PNG or JPEG header, {0, 0} when not found.
+std::pair<std::uint64_t, std::uint64_t> HeaderSize(const std::vector<std::uint8_t>& b) {
+  if (b.size() >= 24 && b[0] == 0x89 && b[1] == 'P') {
+    auto be32 = [&](std::size_t i) {
+      return (std::uint64_t{b[i]} << 24) | (std::uint64_t{b[i + 1]} << 16) |
+             (std::uint64_t{b[i + 2]} << 8) | b[i + 3];
+    };
+    return {be32(16), be32(20)};
+  }
+  if (b.size() >= 4 && b[0] == 0xFF && b[1] == 0xD8) {
+    std::size_t i = 2;
+    while (i + 9 < b.size()) {
+      if (b[i] != 0xFF) return {0, 0};
+      const std::uint8_t marker = b[i + 1];
+      const std::size_t length = (std::size_t{b[i + 2]} << 8) | b[i + 3];
+      const bool sof = marker >= 0xC0 && marker <= 0xCF && marker != 0xC4 && marker != 0xC8 &&
+                       marker != 0xCC;
+      if (sof) {
+        return {(std::uint64_t{b[i + 7]} << 8) | b[i + 8], (std::uint64_t{b[i + 5]} << 8) | b[i + 6]};
+      }
+      i += 2 + length;
+    }
+  }
+  return {0, 0};
+}
+
+bool EndsWithJpegEoi(const std::vector<std::uint8_t>& b) {
+  std::size_t n = b.size();
+  while (n > 0 && b[n - 1] == 0) --n;  // some writers pad
+  return n >= 2 && b[n - 2] == 0xFF && b[n - 1] == 0xD9;
+}
+
+bool HasPngEnd(const std::vector<std::uint8_t>& b) {
+  static const std::uint8_t kIend[] = {'I', 'E', 'N', 'D'};
+  return b.size() >= 12 &&
+         std::search(b.end() - std::min<std::size_t>(b.size(), 64), b.end(), std::begin(kIend),
+                     std::end(kIend)) != b.end();
+}
+
+// The sheet position of corner `c` of a marker (order of the header).
+cv::Point2d CornerInSheet(const Marker& m, int c) {
+  const double h = 0.5 * m.size_mm;
+  static const int kSx[4] = {-1, 1, 1, -1};
+  static const int kSy[4] = {1, 1, -1, -1};
+  return {m.x_mm + kSx[c] * h, m.y_mm + kSy[c] * h};
+}
+
+std::array<double, 9> ToArray(const cv::Mat& h) {
+  std::array<double, 9> a{};
+  cv::Mat n = h / h.at<double>(2, 2);
+  for (int i = 0; i < 9; ++i) a[static_cast<std::size_t>(i)] = n.at<double>(i / 3, i % 3);
+  return a;
+}
+
+}  // namespace
+
+void DecodeOptions::Check() const {
+  if (max_pixels == 0) throw Error("DecodeOptions: max_pixels must be > 0");
+}
+
+void HomographyOptions::Check() const {
+  if (detection_max_side_px < 0) throw Error("HomographyOptions: detection_max_side_px must be >= 0");
+  if (corner_refine_half_window_px < 1) {
+    throw Error("HomographyOptions: corner_refine_half_window_px must be >= 1");
+  }
+  if (!(ransac_threshold_px > 0)) throw Error("HomographyOptions: ransac_threshold_px must be > 0");
+  if (min_markers < 2) throw Error("HomographyOptions: min_markers must be >= 2 (8 corners)");
+  if (!(max_rms_px > 0)) throw Error("HomographyOptions: max_rms_px must be > 0");
+}
+
+void TopViewRenderOptions::Check() const {
+  if (!(px_per_mm > 0 && px_per_mm <= 100)) {
+    throw Error("TopViewRenderOptions: px_per_mm must be in (0, 100]");
+  }
+}
+
+std::string PhotoMimeTypeOf(const std::vector<std::uint8_t>& b, const std::string& what) {
+  if (b.size() >= 8 && b[0] == 0x89 && b[1] == 'P' && b[2] == 'N' && b[3] == 'G') return "image/png";
+  if (b.size() >= 3 && b[0] == 0xFF && b[1] == 0xD8 && b[2] == 0xFF) return "image/jpeg";
+  if (b.size() >= 4 && ((b[0] == 'I' && b[1] == 'I' && b[2] == 42 && b[3] == 0) ||
+                        (b[0] == 'M' && b[1] == 'M' && b[2] == 0 && b[3] == 42))) {
+    return "image/tiff";
+  }
+  throw Error(what + ": not a PNG, JPEG or TIFF image (" + std::to_string(b.size()) + " bytes)");
+}
+
+Image8 DecodePhotoGray(const std::vector<std::uint8_t>& bytes, const std::string& what,
+                       const DecodeOptions& options) {
+  options.Check();
+  const std::string mime = PhotoMimeTypeOf(bytes, what);
+  if (mime == "image/jpeg" && !EndsWithJpegEoi(bytes)) {
+    throw Error(what + ": the JPEG is truncated (no end-of-image marker)");
+  }
+  if (mime == "image/png" && !HasPngEnd(bytes)) {
+    throw Error(what + ": the PNG is truncated (no IEND chunk)");
+  }
+  const auto [w, h] = HeaderSize(bytes);
+  if (w * h > options.max_pixels) {
+    throw Error(what + ": the image is " + std::to_string(w) + " x " + std::to_string(h) +
+                " px, over the limit of " + std::to_string(options.max_pixels) + " pixels");
+  }
+  cv::Mat image;
+  try {
+    image = cv::imdecode(cv::Mat(1, static_cast<int>(bytes.size()), CV_8U,
+                                 const_cast<std::uint8_t*>(bytes.data())),
+                         cv::IMREAD_GRAYSCALE);
+  } catch (const cv::Exception& e) {
+    throw Error(what + ": cannot decode the image: " + e.what());
+  }
+  if (image.empty()) throw Error(what + ": cannot decode the image (corrupt " + mime + ")");
+  if (static_cast<std::uint64_t>(image.total()) > options.max_pixels) {
+    throw Error(what + ": the image has " + std::to_string(image.total()) +
+                " pixels, over the limit of " + std::to_string(options.max_pixels));
+  }
+  Image8 out;
+  out.height = static_cast<std::uint64_t>(image.rows);
+  out.width = static_cast<std::uint64_t>(image.cols);
+  out.channels = 1;
+  out.pixels.resize(image.total());
+  if (image.isContinuous()) {
+    std::copy(image.data, image.data + image.total(), out.pixels.begin());
+  } else {
+    for (int r = 0; r < image.rows; ++r) {
+      std::copy(image.ptr(r), image.ptr(r) + image.cols, out.pixels.begin() + r * image.cols);
+    }
+  }
+  return out;
+}
+
+void MapPoint(const std::array<double, 9>& h, double x, double y, double* ox, double* oy) {
+  const double w = h[6] * x + h[7] * y + h[8];
+  *ox = (h[0] * x + h[1] * y + h[2]) / w;
+  *oy = (h[3] * x + h[4] * y + h[5]) / w;
+}
+
+std::string SheetHomography::BriefReport(int markers_planned) const {
+  std::ostringstream out;
+  out.precision(3);
+  out << markers_found.size() << "/" << markers_planned << " markers, " << num_inliers << "/"
+      << corners.size() << " corners, RMS " << rms_px << " px";
+  return out.str();
+}
+
+SheetHomography EstimateSheetHomography(const Image8& gray, const SheetPlan& sheet,
+                                        const std::string& what,
+                                        const HomographyOptions& options) {
+  options.Check();
+  THROW_CHECK(gray.channels == 1 && gray.pixels.size() == gray.width * gray.height);
+  const cv::Mat full(static_cast<int>(gray.height), static_cast<int>(gray.width), CV_8U,
+                     const_cast<std::uint8_t*>(gray.pixels.data()));
+  const int longest = std::max(full.cols, full.rows);
+  double scale = 1.0;
+  cv::Mat small = full;
+  if (options.detection_max_side_px > 0 && longest > options.detection_max_side_px) {
+    scale = static_cast<double>(longest) / options.detection_max_side_px;
+    cv::resize(full, small, cv::Size(), 1.0 / scale, 1.0 / scale, cv::INTER_AREA);
+  }
+  const cv::Ptr<cv::aruco::Dictionary> dictionary =
+      cv::aruco::getPredefinedDictionary(DictionaryId(sheet.dictionary));
+  cv::Ptr<cv::aruco::DetectorParameters> parameters = cv::aruco::DetectorParameters::create();
+  parameters->cornerRefinementMethod = cv::aruco::CORNER_REFINE_SUBPIX;
+  std::vector<std::vector<cv::Point2f>> found_corners;
+  std::vector<int> found_ids;
+  cv::aruco::detectMarkers(small, dictionary, found_corners, found_ids, parameters);
+
+  std::map<int, const Marker*> planned;
+  for (const Marker& m : sheet.markers) planned[m.id] = &m;
+  SheetHomography result;
+  result.image_width_px = full.cols;
+  result.image_height_px = full.rows;
+  std::vector<cv::Point2f> image_points;
+  std::vector<cv::Point2f> sheet_points;
+  std::set<int> seen;
+  for (std::size_t i = 0; i < found_ids.size(); ++i) {
+    const int id = found_ids[i];
+    const auto it = planned.find(id);
+    if (it == planned.end() || seen.count(id)) {
+      result.foreign_markers.push_back(id);
+      continue;
+    }
+    seen.insert(id);
+    std::vector<cv::Point2f> corners;
+    for (const cv::Point2f& p : found_corners[i]) {
+      corners.emplace_back(static_cast<float>((p.x + 0.5) * scale - 0.5),
+                           static_cast<float>((p.y + 0.5) * scale - 0.5));
+    }
+    const int window = options.corner_refine_half_window_px;
+    cv::cornerSubPix(full, corners, cv::Size(window, window), cv::Size(-1, -1),
+                     cv::TermCriteria(cv::TermCriteria::EPS + cv::TermCriteria::COUNT, 40, 0.001));
+    for (int c = 0; c < 4; ++c) {
+      const cv::Point2d s = CornerInSheet(*it->second, c);
+      CornerResidual r;
+      r.marker_id = id;
+      r.corner = c;
+      r.image_x_px = corners[static_cast<std::size_t>(c)].x;
+      r.image_y_px = corners[static_cast<std::size_t>(c)].y;
+      r.sheet_x_mm = s.x;
+      r.sheet_y_mm = s.y;
+      result.corners.push_back(r);
+      image_points.push_back(corners[static_cast<std::size_t>(c)]);
+      sheet_points.emplace_back(static_cast<float>(s.x), static_cast<float>(s.y));
+    }
+  }
+  result.markers_found.assign(seen.begin(), seen.end());
+  std::sort(result.foreign_markers.begin(), result.foreign_markers.end());
+  std::vector<int> planned_ids;
+  for (const Marker& m : sheet.markers) planned_ids.push_back(m.id);
+  const std::string found_text = "found markers " + IdList(result.markers_found) + " of " +
+                                 IdList(planned_ids) +
+                                 (result.foreign_markers.empty()
+                                      ? std::string()
+                                      : ", and markers " + IdList(result.foreign_markers) +
+                                            " this sheet does not have");
+  if (static_cast<int>(result.markers_found.size()) < options.min_markers) {
+    throw Error(what + ": " + found_text + "; at least " + std::to_string(options.min_markers) +
+                " are needed (is this a photo of this session's sheet?)");
+  }
+  // Sheet mm -> image px: the residuals are in photo pixels.
+  std::vector<unsigned char> mask;
+  cv::Mat h = cv::findHomography(sheet_points, image_points, cv::RANSAC,
+                                 options.ransac_threshold_px, mask, 2000, 0.999);
+  if (h.empty()) throw Error(what + ": " + found_text + "; no homography fits their corners");
+  std::vector<cv::Point2f> in_sheet, in_image;
+  for (std::size_t i = 0; i < mask.size(); ++i) {
+    if (mask[i]) {
+      in_sheet.push_back(sheet_points[i]);
+      in_image.push_back(image_points[i]);
+    }
+  }
+  if (in_sheet.size() >= 8) {
+    const cv::Mat refined = cv::findHomography(in_sheet, in_image, 0);
+    if (!refined.empty()) h = refined;
+  }
+  result.image_from_sheet = ToArray(h);
+  result.sheet_from_image = ToArray(h.inv());
+  double sum = 0.0;
+  std::set<int> inlier_markers;
+  for (std::size_t i = 0; i < result.corners.size(); ++i) {
+    CornerResidual& r = result.corners[i];
+    double x, y;
+    MapPoint(result.image_from_sheet, r.sheet_x_mm, r.sheet_y_mm, &x, &y);
+    r.residual_px = std::hypot(x - r.image_x_px, y - r.image_y_px);
+    r.inlier = mask[i] != 0;
+    if (r.inlier) {
+      sum += r.residual_px * r.residual_px;
+      ++result.num_inliers;
+      inlier_markers.insert(r.marker_id);
+    }
+  }
+  result.rms_px = result.num_inliers ? std::sqrt(sum / result.num_inliers) : 0.0;
+  if (static_cast<int>(inlier_markers.size()) < options.min_markers) {
+    throw Error(what + ": " + found_text + "; only markers " +
+                IdList({inlier_markers.begin(), inlier_markers.end()}) +
+                " agree on one homography, at least " + std::to_string(options.min_markers) +
+                " are needed");
+  }
+  if (result.rms_px > options.max_rms_px) {
+    std::ostringstream out;
+    out << what << ": " << found_text << "; the homography's reprojection RMS is "
+        << result.rms_px << " px, over the limit of " << options.max_rms_px << " px";
+    throw Error(out.str());
+  }
+  return result;
+}
+
+TopView RenderRectifiedTopView(const Image8& gray, const SheetHomography& homography,
+                               const SheetPlan& sheet, int sheet_index,
+                               const TopViewRenderOptions& options) {
+  options.Check();
+  const cv::Mat full(static_cast<int>(gray.height), static_cast<int>(gray.width), CV_8U,
+                     const_cast<std::uint8_t*>(gray.pixels.data()));
+  const double s = options.px_per_mm;
+  const int width = static_cast<int>(std::lround(sheet.width_mm * s));
+  const int height = static_cast<int>(std::lround(sheet.height_mm * s));
+  // top-view px -> sheet mm -> image px.
+  const cv::Matx33d sheet_from_top(1 / s, 0, 0.5 / s, 0, -1 / s, sheet.height_mm - 0.5 / s, 0, 0, 1);
+  cv::Matx33d image_from_sheet;
+  for (int i = 0; i < 9; ++i) image_from_sheet.val[i] = homography.image_from_sheet[static_cast<std::size_t>(i)];
+  const cv::Matx33d image_from_top = image_from_sheet * sheet_from_top;
+  cv::Mat top;
+  cv::warpPerspective(full, top, cv::Mat(image_from_top), cv::Size(width, height),
+                      cv::INTER_LINEAR | cv::WARP_INVERSE_MAP, cv::BORDER_CONSTANT, cv::Scalar(0));
+  TopView view;
+  view.sheet = sheet_index;
+  view.px_per_mm = s;
+  view.image.height = static_cast<std::uint64_t>(height);
+  view.image.width = static_cast<std::uint64_t>(width);
+  view.image.channels = 1;
+  view.image.pixels.assign(top.data, top.data + top.total());
+  return view;
+}
+
+}  // namespace brushlab

@@ -1,0 +1,123 @@
+#pragma once
+
+// Photo decoding, fiducial markers and the homography photo -> sheet.
+//
+// Photos are decoded to 8-bit grey (the ink is black, the markers are black
+// and white: colour carries nothing the measurements use, and a grey JPEG
+// decode skips the chroma work). A truncated file, a file that is not an
+// image, or an image larger than `max_pixels` is refused with a message
+// naming the file.
+//
+// Markers: cv::aruco with the plan's dictionary, detected on a downscaled
+// copy (speed) and their corners refined on the full image (cornerSubPix).
+// Corner order (acquisition/sheet_renderer.h): 0 = the marker's (-x, +y)
+// corner in the sheet frame, then (+x, +y), (+x, -y), (-x, -y); the corners
+// are the outer corners of the black square of side size_mm.
+//
+// Homography: all corners of the plan's markers that were found; RANSAC
+// (rejects a marker detected at the wrong place, e.g. a stray id), then a
+// least-squares fit on the inliers refined by Levenberg-Marquardt on the
+// reprojection error in photo pixels.
+
+#include <array>
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "datasets/session.h"
+
+namespace brushlab {
+
+struct DecodeOptions {
+  // Refuse images with more pixels than this (a huge image would exhaust
+  // memory), px.
+  std::uint64_t max_pixels = 100'000'000;
+
+  void Check() const;
+};
+
+// "image/png", "image/jpeg", "image/tiff" from the file's signature; throws
+// brushlab::Error naming `what` for anything else.
+std::string PhotoMimeTypeOf(const std::vector<std::uint8_t>& bytes, const std::string& what);
+
+// Decodes a PNG, JPEG or TIFF to grey. Throws brushlab::Error naming `what`
+// (the file name) for an unknown format, a truncated or corrupt file, or an
+// image over options.max_pixels.
+Image8 DecodePhotoGray(const std::vector<std::uint8_t>& bytes, const std::string& what,
+                       const DecodeOptions& options = {});
+
+struct HomographyOptions {
+  // Longest side of the downscaled copy markers are detected on, px
+  // (0 = detect on the full image).
+  int detection_max_side_px = 2000;
+  // Half side of the corner refinement window on the full image, px.
+  int corner_refine_half_window_px = 5;
+  // RANSAC inlier threshold, photo px.
+  double ransac_threshold_px = 3.0;
+  // Least number of the plan's markers that must be found (4 corners each).
+  int min_markers = 3;
+  // Largest acceptable reprojection RMS over the inlier corners, px.
+  double max_rms_px = 1.5;
+
+  void Check() const;
+};
+
+struct CornerResidual {
+  int marker_id = 0;
+  int corner = 0;  // 0..3, see above
+  double image_x_px = 0.0;
+  double image_y_px = 0.0;
+  double sheet_x_mm = 0.0;
+  double sheet_y_mm = 0.0;
+  // Distance between the detected corner and the sheet corner mapped into
+  // the photo by the estimated homography, px.
+  double residual_px = 0.0;
+  bool inlier = true;
+};
+
+struct SheetHomography {
+  // Row-major 3x3, (x_mm, y_mm, 1) ~ H (col, row, 1); pixel centres at
+  // integer coordinates (OpenCV convention).
+  std::array<double, 9> sheet_from_image{};
+  std::array<double, 9> image_from_sheet{};
+  std::vector<CornerResidual> corners;
+  // Ids of the plan's markers found, ascending; ids found that the plan
+  // does not have on this sheet.
+  std::vector<int> markers_found;
+  std::vector<int> foreign_markers;
+  // Reprojection RMS over the inlier corners, px.
+  double rms_px = 0.0;
+  int num_inliers = 0;
+  double image_width_px = 0.0;
+  double image_height_px = 0.0;
+
+  bool IsUsable() const { return num_inliers >= 8; }
+  // "6/6 markers, 24/24 corners, RMS 0.12 px"
+  std::string BriefReport(int markers_planned) const;
+};
+
+// Finds the markers and estimates the homography. Throws brushlab::Error
+// naming `what` and the markers found when fewer than options.min_markers of
+// the plan's markers are found or the RMS is over options.max_rms_px.
+SheetHomography EstimateSheetHomography(const Image8& gray, const SheetPlan& sheet,
+                                        const std::string& what,
+                                        const HomographyOptions& options = {});
+
+// Applies a row-major homography.
+void MapPoint(const std::array<double, 9>& h, double x, double y, double* out_x, double* out_y);
+
+struct TopViewRenderOptions {
+  // Resolution of the top view, px/mm.
+  double px_per_mm = 10.0;
+
+  void Check() const;
+};
+
+// The photo rectified to the sheet frame: row 0 at y = height_mm, pixel
+// (c, r) centred at x = (c + 0.5) / px_per_mm, y = height_mm - (r + 0.5) /
+// px_per_mm. For viewing; measurements map coordinates instead.
+TopView RenderRectifiedTopView(const Image8& gray, const SheetHomography& homography,
+                               const SheetPlan& sheet, int sheet_index,
+                               const TopViewRenderOptions& options = {});
+
+}  // namespace brushlab

@@ -1,0 +1,147 @@
+// calibrate (one photo or a folder), calibrate evaluate, correct, report calibration.
+
+#include <iomanip>
+#include <iostream>
+#include <memory>
+
+#include "calibration/calibrate_session.h"
+#include "calibration/corrections.h"
+#include "cli/commands.h"
+#include "datasets/error.h"
+#include "datasets/session.h"
+
+namespace brushlab::cli {
+namespace {
+
+struct CalibrateArgs {
+  std::string session;
+  int sheet = -1;
+  std::string image;
+  std::string all_dir;
+  CalibrateOptions options;
+  bool no_top_view = false;
+};
+
+void RunCalibrate(CalibrateArgs& args) {
+  if (args.all_dir.empty() == args.image.empty()) {
+    throw Error("give either --sheet K --image PHOTO or --all DIR");
+  }
+  if (!args.image.empty() && args.sheet < 0) throw Error("--image needs --sheet K");
+  args.options.write_top_view = !args.no_top_view;
+  std::vector<std::pair<int, std::string>> photos;
+  if (!args.image.empty()) {
+    photos.emplace_back(args.sheet, args.image);
+  } else {
+    photos = FindSheetPhotos(args.all_dir);
+  }
+  SessionWriter writer(args.session);
+  double total = 0;
+  for (const auto& [sheet, path] : photos) {
+    const SheetCalibrationSummary s = CalibrateSheetPhoto(writer, sheet, path, args.options);
+    std::cout << s.BriefReport() << "\n";
+    total += s.total_s;
+  }
+  std::cout << std::fixed << std::setprecision(3) << photos.size() << " photos calibrated in "
+            << total << " s\n";
+}
+
+struct EvaluateArgs {
+  std::string session;
+  std::string truth;
+  double bad_mm = 0.5;
+};
+
+void RunEvaluate(const EvaluateArgs& args) {
+  const EvaluationSummary s = EvaluateAgainstTruth(args.session, args.truth, args.bad_mm);
+  std::cout << s.BriefReport() << "\n";
+  if (!s.silent_bad_strokes.empty()) {
+    std::cout << "unflagged footprints over " << args.bad_mm << " mm:";
+    for (int stroke : s.silent_bad_strokes) std::cout << " " << stroke;
+    std::cout << "\n";
+  }
+}
+
+struct CorrectArgs {
+  std::string session;
+  std::string apply;
+  std::string operator_name = "operator";
+};
+
+void RunCorrect(const CorrectArgs& args) {
+  const std::vector<Correction> corrections = ReadCorrectionsCsv(args.apply);
+  SessionWriter writer(args.session);
+  CorrectionSummary summary;
+  writer.Commit([&](h5::File& file) {
+    summary = ApplyCorrections(file, corrections, args.operator_name);
+  });
+  std::cout << summary.BriefReport() << "\n";
+}
+
+}  // namespace
+
+void RegisterCalibrateCommands(CLI::App& app) {
+  auto args = std::make_shared<CalibrateArgs>();
+  CLI::App* calibrate = app.add_subcommand(
+      "calibrate", "Homography and automatic footprints from sheet photos, into the session.");
+  calibrate->add_option("SESSION", args->session, "The session file.");
+  calibrate->add_option("--sheet", args->sheet, "The sheet the photo shows (with --image).");
+  calibrate->add_option("--image", args->image, "A photo (PNG, JPEG, TIFF) of sheet --sheet.");
+  calibrate->add_option("--all", args->all_dir, "A folder of photos named sheet-K.jpg/.png/.tif.");
+  calibrate->add_option("--top-view-px-per-mm", args->options.top_view.px_per_mm,
+                        "Resolution of the stored top view.")
+      ->capture_default_str();
+  calibrate->add_flag("--no-top-view", args->no_top_view, "Do not store the rectified top view.");
+  calibrate->add_option("--max-rms-px", args->options.homography.max_rms_px,
+                        "Largest acceptable homography reprojection RMS, px.")
+      ->capture_default_str();
+  calibrate->add_option("--max-pixels", args->options.decode.max_pixels,
+                        "Refuse photos with more pixels than this.")
+      ->capture_default_str();
+  calibrate->footer(
+      "Examples:\n"
+      "  brushlab calibrate s.h5 --sheet 0 --image sheet-0.jpg\n"
+      "  brushlab calibrate s.h5 --all photos/\n"
+      "  brushlab calibrate evaluate s.h5 --truth photos/truth.csv");
+  calibrate->callback([args, calibrate] {
+    if (calibrate->get_subcommands().empty()) {
+      if (args->session.empty()) throw CLI::RequiredError("SESSION");
+      RunCalibrate(*args);
+    }
+  });
+
+  auto eval = std::make_shared<EvaluateArgs>();
+  CLI::App* evaluate = calibrate->add_subcommand(
+      "evaluate", "Accuracy of the automatic footprints against the virtual robot's truth.csv.");
+  evaluate->add_option("SESSION", eval->session, "The calibrated session file.")->required();
+  evaluate->add_option("--truth", eval->truth, "truth.csv written with the photos.")->required();
+  evaluate->add_option("--bad-mm", eval->bad_mm, "A footprint worse than this must be flagged.")
+      ->capture_default_str();
+  evaluate->callback([eval] { RunEvaluate(*eval); });
+
+  auto corr = std::make_shared<CorrectArgs>();
+  CLI::App* correct = app.add_subcommand(
+      "correct", "Apply manual vertex corrections from a CSV file and rebuild /footprints/final.");
+  correct->add_option("SESSION", corr->session, "The session file.")->required();
+  correct->add_option("--apply", corr->apply,
+                      "CSV with columns stroke,vertex,u_mm,v_mm,note (vertex 0 rejects).")
+      ->required();
+  correct->add_option("--operator", corr->operator_name, "Who corrects.")->capture_default_str();
+  correct->footer("Example:\n  brushlab correct s.h5 --apply fixes.csv --operator Lam");
+  correct->callback([corr] { RunCorrect(*corr); });
+
+  CLI::App* report = nullptr;
+  for (CLI::App* sub : app.get_subcommands([](CLI::App* a) { return a->get_name() == "report"; })) {
+    report = sub;
+  }
+  if (report == nullptr) {
+    report = app.add_subcommand("report", "Reports a person reads.");
+    report->require_subcommand(1);
+  }
+  auto report_session = std::make_shared<std::string>();
+  CLI::App* calibration = report->add_subcommand(
+      "calibration", "Per sheet the homography, per stroke quality and flags, what to review.");
+  calibration->add_option("SESSION", *report_session, "The session file.")->required();
+  calibration->callback([report_session] { std::cout << FormatCalibrationReport(*report_session); });
+}
+
+}  // namespace brushlab::cli

@@ -1,0 +1,140 @@
+#include "modeling/training_set.h"
+
+#include <algorithm>
+#include <cmath>
+#include <filesystem>
+
+#include "datasets/brushlab_file.h"
+#include "datasets/error.h"
+#include "datasets/session.h"
+
+namespace brushlab {
+namespace {
+
+bool IsSessionFile(const std::filesystem::path& path) {
+  try {
+    CheckReadableHdf5(path.string());
+    const h5::File file = h5::File::Open(path.string(), h5::File::Access::kReadOnly);
+    return ReadFileKind(file, path.string()) == FileKind::kSession;
+  } catch (const std::exception&) {
+    return false;
+  }
+}
+
+}  // namespace
+
+std::vector<std::string> ExpandSessionPaths(const std::vector<std::string>& inputs) {
+  namespace fs = std::filesystem;
+  if (inputs.empty()) throw Error("no sessions given: name session files or folders of them");
+  std::vector<std::string> paths;
+  for (const std::string& input : inputs) {
+    std::error_code ec;
+    if (fs::is_directory(input, ec)) {
+      std::vector<std::string> found;
+      for (auto it = fs::recursive_directory_iterator(input, ec);
+           !ec && it != fs::recursive_directory_iterator(); it.increment(ec)) {
+        if (!it->is_regular_file()) continue;
+        const std::string ext = it->path().extension().string();
+        if (ext != ".h5" && ext != ".hdf5") continue;
+        if (IsSessionFile(it->path())) found.push_back(it->path().string());
+      }
+      if (ec) throw Error(input + ": cannot list the folder: " + ec.message());
+      if (found.empty()) throw Error(input + ": no session file under this folder");
+      std::sort(found.begin(), found.end());
+      paths.insert(paths.end(), found.begin(), found.end());
+    } else if (fs::exists(input, ec)) {
+      paths.push_back(input);
+    } else {
+      throw Error(input + ": no such file or folder");
+    }
+  }
+  return paths;
+}
+
+TrainingSet ReadTrainingSet(const std::vector<std::string>& paths,
+                            const TrainingSetOptions& options,
+                            const TrainingProgress& progress) {
+  options.Check();
+  if (paths.empty()) throw Error("no sessions to fit");
+  TrainingSet set;
+  std::vector<double> pressure, inclination, coordinates;
+  std::vector<int> session, stroke;
+  for (std::size_t s = 0; s < paths.size(); ++s) {
+    const std::string& path = paths[s];
+    const h5::File file = OpenSessionFile(path);
+    const SessionMetadata metadata = ReadSessionMetadata(file);
+    const Plan plan = ReadPlan(file);
+    const std::optional<FinalFootprints> final = ReadFinalFootprints(file);
+    if (!final) {
+      throw Error(path + ": /footprints/final is missing: the session has no final footprints "
+                         "yet (calibrate it and review the footprints first)");
+    }
+    if (final->size() != plan.strokes.size() ||
+        final->vertices_mm.size() != 16 * final->size()) {
+      throw Error(path + ": /footprints/final holds " + std::to_string(final->size()) +
+                  " footprints but /plan/strokes " + std::to_string(plan.strokes.size()) +
+                  " strokes");
+    }
+    if (s == 0) {
+      set.brush = metadata.brush;
+    } else if (metadata.brush != set.brush) {
+      const std::string message = path + ": brush '" + metadata.brush +
+                                  "' differs from the first session's '" + set.brush + "'";
+      if (options.strict_brush) throw Error(message + " (strict)");
+      set.warnings.push_back(message);
+    }
+    std::int64_t used = 0;
+    for (std::size_t k = 0; k < final->size(); ++k) {
+      const FootprintSource source = final->source[k];
+      if (source == FootprintSource::kRejected) {
+        ++set.rejected;
+        continue;
+      }
+      if (source == FootprintSource::kMissing) {
+        ++set.missing;
+        continue;
+      }
+      const PlannedStroke& planned = plan.strokes[k];
+      if (!std::isfinite(planned.pressure_mm) || !std::isfinite(planned.inclination_deg)) {
+        throw Error(path + ": /plan/strokes: stroke " + std::to_string(k) +
+                    ": pressure or inclination is not finite");
+      }
+      for (int c = 0; c < 16; ++c) {
+        const double value = final->vertices_mm[16 * k + c];
+        if (!std::isfinite(value)) {
+          throw Error(path + ": /footprints/final/vertices: stroke " + std::to_string(k) +
+                      " (source " + FootprintSourceToString(source) + "): " +
+                      ModelCoordinateNames()[static_cast<std::size_t>(c)] +
+                      " is NaN or infinite; reject the footprint or correct it");
+        }
+        coordinates.push_back(value);
+      }
+      pressure.push_back(planned.pressure_mm);
+      inclination.push_back(planned.inclination_deg);
+      session.push_back(static_cast<int>(s));
+      stroke.push_back(static_cast<int>(k));
+      ++used;
+    }
+    if (used == 0) {
+      throw Error(path + ": all " + std::to_string(final->size()) +
+                  " footprints are rejected or missing: nothing to fit from this session");
+    }
+    TrainingSession record;
+    record.session_id = metadata.session_id;
+    record.content_sha256 =
+        file.HasAttribute("content_sha256") ? file.GetStringAttribute("content_sha256") : "";
+    record.file_name = std::filesystem::path(path).filename().string();
+    record.footprints = used;
+    set.sessions.push_back(record);
+    if (progress) progress(s + 1, paths.size(), path);
+  }
+  set.data.pressure_mm = std::move(pressure);
+  set.data.inclination_deg = std::move(inclination);
+  set.data.session = std::move(session);
+  set.data.stroke = std::move(stroke);
+  set.data.coordinates_mm = Eigen::Map<const CoordinateMatrix>(
+      coordinates.data(), static_cast<Eigen::Index>(set.data.pressure_mm.size()), 16);
+  return set;
+}
+
+}  // namespace brushlab

@@ -1,0 +1,55 @@
+#pragma once
+
+// The training set of a model fit, read from session files: each session's
+// final footprints (/footprints/final; sources `auto` and `corrected` are
+// used, `rejected` and `missing` are not) with the plan's pressure and
+// inclination of each stroke (/plan/strokes). Reads no images, so that an
+// archive of thousands of sessions refits quickly.
+
+#include <functional>
+#include <string>
+#include <vector>
+
+#include "datasets/model_file.h"
+#include "modeling/footprint_model.h"
+
+namespace brushlab {
+
+// Session files named by `inputs`: a file stands for itself; a folder for
+// every brushlab session file under it (recursively, by their `schema`
+// attribute, in path order; model files and other files are skipped).
+// Throws brushlab::Error for a name that does not exist, a folder with no
+// session file, or no input at all.
+std::vector<std::string> ExpandSessionPaths(const std::vector<std::string>& inputs);
+
+struct TrainingSetOptions {
+  // A session whose `brush` differs from the first session's is an error
+  // (otherwise a warning).
+  bool strict_brush = false;
+
+  void Check() const {}
+};
+
+struct TrainingSet {
+  FootprintData data;  // session = index into sessions
+  std::vector<TrainingSession> sessions;
+  // The brush of the first session.
+  std::string brush;
+  // Problems that do not stop the fit (mixed brushes), one line each.
+  std::vector<std::string> warnings;
+  std::int64_t rejected = 0;
+  std::int64_t missing = 0;
+};
+
+// Called after each session is read: (sessions done, sessions in all, path).
+using TrainingProgress = std::function<void(std::size_t, std::size_t, const std::string&)>;
+
+// Throws brushlab::Error naming the file (and HDF5 path, stroke) for: a file
+// that is not a session or is of a newer schema version, a session without
+// /footprints/final, a session whose footprints are all rejected or missing,
+// a non-finite vertex of a used footprint or a non-finite plan value.
+TrainingSet ReadTrainingSet(const std::vector<std::string>& paths,
+                            const TrainingSetOptions& options = TrainingSetOptions(),
+                            const TrainingProgress& progress = nullptr);
+
+}  // namespace brushlab
