@@ -7,6 +7,7 @@
 #include <sstream>
 
 #include "datasets/error.h"
+#include "datasets/marker_dictionary.h"
 
 namespace brushlab {
 namespace {
@@ -194,18 +195,7 @@ LayoutOptions LayoutOptions::FromNamedValues(
 }
 
 int MarkerDictionarySize(const std::string& dictionary) {
-  static const std::map<std::string, int> kSizes = {
-      {"DICT_4X4_50", 50},     {"DICT_4X4_100", 100},   {"DICT_4X4_250", 250},
-      {"DICT_4X4_1000", 1000}, {"DICT_5X5_50", 50},     {"DICT_5X5_100", 100},
-      {"DICT_5X5_250", 250},   {"DICT_5X5_1000", 1000}, {"DICT_6X6_50", 50},
-      {"DICT_6X6_100", 100},   {"DICT_6X6_250", 250},   {"DICT_6X6_1000", 1000},
-      {"DICT_7X7_50", 50},     {"DICT_7X7_100", 100},   {"DICT_7X7_250", 250},
-      {"DICT_7X7_1000", 1000}, {"DICT_ARUCO_ORIGINAL", 1024}};
-  const auto it = kSizes.find(dictionary);
-  if (it == kSizes.end()) {
-    throw Error("unknown marker dictionary '" + dictionary + "' (e.g. DICT_4X4_50, DICT_5X5_100)");
-  }
-  return it->second;
+  return FindMarkerDictionary(dictionary).size;
 }
 
 Plan MakeGridPlan(const GridOptions& grid, const LayoutOptions& layout) {

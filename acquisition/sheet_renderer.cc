@@ -16,6 +16,7 @@
 
 #include "acquisition/virtual_brush.h"
 #include "datasets/error.h"
+#include "datasets/marker_dictionary.h"
 
 namespace brushlab {
 namespace {
@@ -72,23 +73,12 @@ struct SheetRaster {
   }
 };
 
+// The shared table's id, checked against OpenCV's enumeration.
 cv::aruco::PREDEFINED_DICTIONARY_NAME DictionaryByName(const std::string& name) {
-  using D = cv::aruco::PREDEFINED_DICTIONARY_NAME;
-  static const std::map<std::string, D> kByName = {
-      {"DICT_4X4_50", cv::aruco::DICT_4X4_50},       {"DICT_4X4_100", cv::aruco::DICT_4X4_100},
-      {"DICT_4X4_250", cv::aruco::DICT_4X4_250},     {"DICT_4X4_1000", cv::aruco::DICT_4X4_1000},
-      {"DICT_5X5_50", cv::aruco::DICT_5X5_50},       {"DICT_5X5_100", cv::aruco::DICT_5X5_100},
-      {"DICT_5X5_250", cv::aruco::DICT_5X5_250},     {"DICT_5X5_1000", cv::aruco::DICT_5X5_1000},
-      {"DICT_6X6_50", cv::aruco::DICT_6X6_50},       {"DICT_6X6_100", cv::aruco::DICT_6X6_100},
-      {"DICT_6X6_250", cv::aruco::DICT_6X6_250},     {"DICT_6X6_1000", cv::aruco::DICT_6X6_1000},
-      {"DICT_7X7_50", cv::aruco::DICT_7X7_50},       {"DICT_7X7_100", cv::aruco::DICT_7X7_100},
-      {"DICT_7X7_250", cv::aruco::DICT_7X7_250},     {"DICT_7X7_1000", cv::aruco::DICT_7X7_1000},
-      {"DICT_ARUCO_ORIGINAL", cv::aruco::DICT_ARUCO_ORIGINAL}};
-  const auto it = kByName.find(name);
-  if (it == kByName.end()) {
-    throw Error("sheet: unknown marker dictionary '" + name + "' (e.g. DICT_4X4_50)");
-  }
-  return it->second;
+  static_assert(cv::aruco::DICT_4X4_50 == 0 && cv::aruco::DICT_7X7_1000 == 15 &&
+                    cv::aruco::DICT_ARUCO_ORIGINAL == 16,
+                "datasets/marker_dictionary.cc follows cv::aruco's numbering");
+  return static_cast<cv::aruco::PREDEFINED_DICTIONARY_NAME>(FindMarkerDictionary(name).opencv_id);
 }
 
 // Markers: each cell of the marker's bitmap (one pixel per bit, border

@@ -12,6 +12,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include "datasets/error.h"
+#include "datasets/marker_dictionary.h"
 
 namespace brushlab {
 namespace {
@@ -23,20 +24,12 @@ std::string IdList(const std::vector<int>& ids) {
   return s;
 }
 
+// The shared table's id, checked against OpenCV's enumeration.
 int DictionaryId(const std::string& name) {
-  static const std::map<std::string, int> kNames = {
-      {"DICT_4X4_50", cv::aruco::DICT_4X4_50},     {"DICT_4X4_100", cv::aruco::DICT_4X4_100},
-      {"DICT_4X4_250", cv::aruco::DICT_4X4_250},   {"DICT_4X4_1000", cv::aruco::DICT_4X4_1000},
-      {"DICT_5X5_50", cv::aruco::DICT_5X5_50},     {"DICT_5X5_100", cv::aruco::DICT_5X5_100},
-      {"DICT_5X5_250", cv::aruco::DICT_5X5_250},   {"DICT_5X5_1000", cv::aruco::DICT_5X5_1000},
-      {"DICT_6X6_50", cv::aruco::DICT_6X6_50},     {"DICT_6X6_100", cv::aruco::DICT_6X6_100},
-      {"DICT_6X6_250", cv::aruco::DICT_6X6_250},   {"DICT_6X6_1000", cv::aruco::DICT_6X6_1000},
-      {"DICT_7X7_50", cv::aruco::DICT_7X7_50},     {"DICT_7X7_100", cv::aruco::DICT_7X7_100},
-      {"DICT_7X7_250", cv::aruco::DICT_7X7_250},   {"DICT_7X7_1000", cv::aruco::DICT_7X7_1000},
-      {"DICT_ARUCO_ORIGINAL", cv::aruco::DICT_ARUCO_ORIGINAL}};
-  const auto it = kNames.find(name);
-  if (it == kNames.end()) throw Error("unknown marker dictionary '" + name + "'");
-  return it->second;
+  static_assert(cv::aruco::DICT_4X4_50 == 0 && cv::aruco::DICT_7X7_1000 == 15 &&
+                    cv::aruco::DICT_ARUCO_ORIGINAL == 16,
+                "datasets/marker_dictionary.cc follows cv::aruco's numbering");
+  return static_cast<cv::aruco::PREDEFINED_DICTIONARY_NAME>(FindMarkerDictionary(name).opencv_id);
 }
 
 // Width and height from a PNG or JPEG header, {0, 0} when not found.

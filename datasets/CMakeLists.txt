@@ -3,6 +3,7 @@ brushlab_add_library(NAME datasets
     brushlab_file.cc
     file_transaction.cc
     footprint.cc
+    marker_dictionary.cc
     h5.cc
     model_file.cc
     provenance.cc

@@ -277,7 +277,9 @@ TEST_F(AcquisitionRun, KillNineOfTheClientNeverLosesOrRedrawsAStroke) {
     ASSERT_GE(child, 0);
     if (child == 0) {
       RunOptions options = Options(robot.address());
-      options.resume = attempt > 0;
+      // The operator resumes once a run is on record (a client killed
+      // before its first commit leaves none: then it starts afresh).
+      options.resume = ReadAcquisition(OpenSessionFile(path_)).has_value();
       try {
         RunAcquisition(path_, ProgramOf(plan_), options);
       } catch (const std::exception& e) {
@@ -295,7 +297,7 @@ TEST_F(AcquisitionRun, KillNineOfTheClientNeverLosesOrRedrawsAStroke) {
   }
   EXPECT_GE(killed_mid_run, 1) << "no kill landed during a run: the test tested nothing";
   RunOptions options = Options(robot.address());
-  options.resume = true;
+  options.resume = ReadAcquisition(OpenSessionFile(path_)).has_value();
   const RunSummary summary = RunAcquisition(path_, ProgramOf(plan_), options);
   EXPECT_TRUE(summary.IsUsable());
   const AcquisitionRecord record = Record();
