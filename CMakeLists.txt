@@ -20,6 +20,11 @@ add_compile_options(-Wall -Wextra)
 if(BRUSHLAB_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer)
   add_link_options(-fsanitize=address,undefined)
+  # Under AddressSanitizer Eigen stops trusting malloc's alignment and frees
+  # with its own scheme, which then mismatches matrices that Debian's
+  # (uninstrumented) Ceres allocated. glibc's malloc is 16-byte aligned on
+  # the targets we build for, which is all Eigen needs without AVX.
+  add_compile_definitions(EIGEN_MALLOC_ALREADY_ALIGNED=1)
 endif()
 
 include(cmake/Dependencies.cmake)
