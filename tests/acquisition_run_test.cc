@@ -365,15 +365,21 @@ TEST_F(AcquisitionRun, CtrlCHoldsLiftsAndRecords) {
 
 TEST_F(AcquisitionRun, UnreachableRobotFailsInSeconds) {
   MakeSession();
-  // A port nobody listens on.
+  // A port nobody listens on: bound here and held for the whole test (so no
+  // test running beside this one can take it), but never listened on, so a
+  // connection to it is refused.
   const int probe = socket(AF_INET, SOCK_STREAM, 0);
+  ASSERT_GE(probe, 0);
   sockaddr_in address{};
   address.sin_family = AF_INET;
   address.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
-  bind(probe, reinterpret_cast<sockaddr*>(&address), sizeof(address));
+  ASSERT_EQ(bind(probe, reinterpret_cast<sockaddr*>(&address), sizeof(address)), 0);
   socklen_t length = sizeof(address);
   getsockname(probe, reinterpret_cast<sockaddr*>(&address), &length);
-  close(probe);
+  struct ClosePort {
+    int fd;
+    ~ClosePort() { close(fd); }
+  } hold{probe};
   const auto start = std::chrono::steady_clock::now();
   try {
     RunAcquisition(path_, ProgramOf(plan_),
