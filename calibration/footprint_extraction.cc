@@ -6,6 +6,7 @@
 #include <limits>
 #include <sstream>
 #include <thread>
+#include <tuple>
 
 #include <opencv2/imgproc.hpp>
 
@@ -65,6 +66,187 @@ float Bilinear(const cv::Mat& m, double x, double y) {
 
 // Sub-pixel crossing of `level` along a sampled profile between i and i+1.
 double Cross(double a, double b, double level) { return (level - a) / (b - a); }
+
+// ------------------------------------------------------------ edge models --
+//
+// An edge in the photo is a step in reflectance blurred by the lens, the ink's
+// bleed and the resampling: close to a Gaussian-blurred step,
+// lo + (hi - lo) Phi((x - edge) / sigma). The footprint's edge is either one
+// such step (footprint to paper) or two (footprint to body, then body to
+// paper: behind the footprint's widest part the body, swept by the wider
+// footprints before it, runs beside it). Both are fitted by Gauss-Newton.
+
+double Phi(double z) { return 0.5 * std::erfc(-z * 0.70710678118654752); }
+double PhiDensity(double z) { return 0.39894228040143268 * std::exp(-0.5 * z * z); }
+
+// Solves the 2x2 system [a b; b c] x = (p, q) with a little damping; false
+// if singular.
+bool Solve2(double a, double b, double c, double p, double q, double* x, double* y) {
+  a *= 1.0 + 1e-9;
+  c *= 1.0 + 1e-9;
+  const double det = a * c - b * b;
+  if (!(std::abs(det) > 1e-300)) return false;
+  *x = (c * p - b * q) / det;
+  *y = (a * q - b * p) / det;
+  return std::isfinite(*x) && std::isfinite(*y);
+}
+
+// One blurred step fitted to samples y[k] at x = x0 + k dx: edge and sigma
+// by Gauss-Newton, the two levels by linear least squares at each step.
+struct StepFit {
+  bool ok = false;
+  double edge = 0, sigma = 0, lo = 0, hi = 0, rms = 0;
+};
+
+StepFit FitBlurredStep(const std::vector<double>& y, double x0, double dx, double edge,
+                       double sigma) {
+  StepFit f;
+  const std::size_t n = y.size();
+  if (n < 6) return f;
+  double lo = 0, hi = 0;
+  const auto levels = [&](double e, double s) {
+    double s1 = 0, sp = 0, spp = 0, sy = 0, spy = 0;
+    for (std::size_t k = 0; k < n; ++k) {
+      const double ph = Phi((x0 + k * dx - e) / s);
+      s1 += 1;
+      sp += ph;
+      spp += ph * ph;
+      sy += y[k];
+      spy += ph * y[k];
+    }
+    double a, b;  // lo, hi - lo
+    if (!Solve2(s1, sp, spp, sy, spy, &a, &b)) return false;
+    lo = a;
+    hi = a + b;
+    return true;
+  };
+  for (int it = 0; it < 12; ++it) {
+    if (!levels(edge, sigma)) return f;
+    double jee = 0, jes = 0, jss = 0, je_r = 0, js_r = 0;
+    for (std::size_t k = 0; k < n; ++k) {
+      const double z = (x0 + k * dx - edge) / sigma;
+      const double r = y[k] - (lo + (hi - lo) * Phi(z));
+      const double g = -(hi - lo) * PhiDensity(z) / sigma;  // d model / d edge
+      const double gs = g * z;                             // d model / d sigma
+      jee += g * g;
+      jes += g * gs;
+      jss += gs * gs;
+      je_r += g * r;
+      js_r += gs * r;
+    }
+    double de, ds;
+    if (!Solve2(jee, jes, jss, je_r, js_r, &de, &ds)) return f;
+    de = std::clamp(de, -2.0 * sigma, 2.0 * sigma);
+    ds = std::clamp(ds, -0.5 * sigma, 0.5 * sigma);
+    edge += de;
+    sigma = std::max(0.05 * std::abs(dx) + 1e-3, sigma + ds);
+    if (std::abs(de) < 1e-4 * std::abs(dx) && std::abs(ds) < 1e-4 * std::abs(dx)) break;
+  }
+  if (!levels(edge, sigma)) return f;
+  double sse = 0;
+  for (std::size_t k = 0; k < n; ++k) {
+    const double r = y[k] - (lo + (hi - lo) * Phi((x0 + k * dx - edge) / sigma));
+    sse += r * r;
+  }
+  f.ok = edge > x0 && edge < x0 + (n - 1) * dx;
+  f.edge = edge;
+  f.sigma = sigma;
+  f.lo = lo;
+  f.hi = hi;
+  f.rms = std::sqrt(sse / n);
+  return f;
+}
+
+// The footprint's edge on a profile y[k] at x = k dx - centre (outward):
+// footprint level `dwell` inside, then a step to `body` at e1 and a step to
+// an outer level P (paper, fitted) at e1 + w, w >= 0 (w = 0: straight to
+// paper), blur `sigma`. Returns e1 and the outer level.
+struct FootprintEdgeFit {
+  bool ok = false;
+  double edge = 0;   // e1
+  double band = 0;   // w
+  double outer = 0;  // P
+  double rms = 0;
+};
+
+FootprintEdgeFit FitFootprintEdge(const std::vector<double>& y, double x0, double dx, double dwell,
+                                  double body, double sigma, double e1, double w) {
+  FootprintEdgeFit f;
+  const std::size_t n = y.size();
+  double outer = body;
+  const auto outer_level = [&](double a, double b) {
+    double num = 0, den = 0;
+    for (std::size_t k = 0; k < n; ++k) {
+      const double x = x0 + k * dx;
+      const double p2 = Phi((x - a - b) / sigma);
+      num += (y[k] - dwell - (body - dwell) * Phi((x - a) / sigma) + body * p2) * p2;
+      den += p2 * p2;
+    }
+    outer = den > 1e-6 ? num / den : body;
+  };
+  const auto sse_at = [&](double a, double b) {
+    double sse = 0;
+    for (std::size_t k = 0; k < n; ++k) {
+      const double x = x0 + k * dx;
+      const double m = dwell + (body - dwell) * Phi((x - a) / sigma) + (outer - body) * Phi((x - a - b) / sigma);
+      sse += (y[k] - m) * (y[k] - m);
+    }
+    return sse;
+  };
+  outer_level(e1, w);
+  double sse = sse_at(e1, w);
+  for (int it = 0; it < 10; ++it) {
+    double j11 = 0, j12 = 0, j22 = 0, g1 = 0, g2 = 0;
+    for (std::size_t k = 0; k < n; ++k) {
+      const double x = x0 + k * dx;
+      const double z1 = (x - e1) / sigma, z2 = (x - e1 - w) / sigma;
+      const double m = dwell + (body - dwell) * Phi(z1) + (outer - body) * Phi(z2);
+      const double r = y[k] - m;
+      const double dw = -(outer - body) * PhiDensity(z2) / sigma;
+      const double de = -(body - dwell) * PhiDensity(z1) / sigma + dw;
+      j11 += de * de;
+      j12 += de * dw;
+      j22 += dw * dw;
+      g1 += de * r;
+      g2 += dw * r;
+    }
+    double d1, d2;
+    if (!Solve2(j11, j12, j22 + 1e-12, g1, g2, &d1, &d2)) break;
+    d1 = std::clamp(d1, -sigma, sigma);
+    d2 = std::clamp(d2, -sigma, sigma);
+    // Backtracking: accept only steps that lower the squared error.
+    bool moved = false;
+    for (double t = 1.0; t > 0.1; t *= 0.5) {
+      const double a = e1 + t * d1, b = std::max(0.0, w + t * d2);
+      const double keep = outer;
+      outer_level(a, b);
+      const double s = sse_at(a, b);
+      if (s < sse) {
+        e1 = a;
+        w = b;
+        sse = s;
+        moved = true;
+        break;
+      }
+      outer = keep;
+    }
+    if (!moved || (std::abs(d1) < 1e-3 * std::abs(dx) && std::abs(d2) < 1e-3 * std::abs(dx))) break;
+  }
+  f.ok = e1 > x0 && e1 < x0 + (n - 1) * dx;
+  f.edge = e1;
+  f.band = w;
+  f.outer = outer;
+  f.rms = std::sqrt(sse / std::max<std::size_t>(1, n));
+  return f;
+}
+
+// First sub-pixel crossing of `level` going up from index `from` on y.
+double CrossingUp(const std::vector<double>& y, std::size_t from, double level) {
+  for (std::size_t k = from; k + 1 < y.size(); ++k) {
+    if (y[k] < level && y[k + 1] >= level) return k + Cross(y[k], y[k + 1], level);
+  }
+  return kNaN;
+}
 
 struct Patch {
   cv::Mat r;       // reflectance, CV_32F
@@ -258,6 +440,7 @@ FootprintExtraction ExtractOne(const cv::Mat& image, const SheetHomography& h,
   // u of the tool path: the body's centre line over its full-pressure part,
   // rows from 40 % of the stroke to 2 mm behind the dwell point.
   std::vector<double> centres, widths;
+  std::vector<std::tuple<int, double, double>> side_edges;  // row, left, right (px)
   const int c0 = static_cast<int>(std::lround(p.Col(0.0)));
   for (int r = static_cast<int>(p.Row(-0.6 * stroke.length_mm)); r < static_cast<int>(p.Row(-2.0)); r += 2) {
     if (r < 0 || r >= p.r.rows) continue;
@@ -275,6 +458,7 @@ FootprintExtraction ExtractOne(const cv::Mat& image, const SheetHomography& h,
     if (RowEdges(p, r, best, 1.0, &left, &right)) {
       centres.push_back(0.5 * (left + right));
       widths.push_back(right - left);
+      side_edges.push_back({r, left, right});
     }
   }
   if (centres.size() < 10) return missing(0);
@@ -365,24 +549,128 @@ FootprintExtraction ExtractOne(const cv::Mat& image, const SheetHomography& h,
     e.dwell_y_mm = stroke.y_mm - u_path * std::cos(phi) + v_ref * std::sin(phi);
   }
 
-  // Body and footprint levels: Otsu over the stroke's interior (eroded by
-  // 0.3 mm so that edge pixels do not count).
+  // Blur here: Gaussian-blurred steps fitted to the body's paper edges
+  // (patch px; the sweep's sides are clean single steps).
+  double blur_px = kNaN;
+  {
+    std::vector<double> sigmas;
+    const int half = std::max(6, static_cast<int>(std::lround(0.6 * p.s)));
+    const std::size_t stride = std::max<std::size_t>(1, side_edges.size() / 24);
+    for (std::size_t i = 0; i < side_edges.size(); i += stride) {
+      const auto& [row, left, right] = side_edges[i];
+      const float* r = p.r.ptr<float>(row);
+      for (const double edge : {left, right}) {
+        const int c0e = static_cast<int>(std::lround(edge));
+        if (c0e - half < 0 || c0e + half >= p.r.cols) continue;
+        std::vector<double> y;
+        for (int c = c0e - half; c <= c0e + half; ++c) y.push_back(r[c]);
+        // Outward positive on both sides.
+        if (edge == left) std::reverse(y.begin(), y.end());
+        const double x0 = -half;
+        const double start = edge == left ? c0e - edge : edge - c0e;
+        const StepFit f = FitBlurredStep(y, x0, 1.0, start, 1.5);
+        if (f.ok && f.sigma < 0.5 * p.s && f.hi > f.lo) sigmas.push_back(f.sigma);
+      }
+    }
+    if (sigmas.size() >= 4) blur_px = Median(sigmas);
+  }
+  if (!std::isfinite(blur_px)) return missing(kFlagIrregularOutline);
+
+  // Footprint and body levels from the stroke's centre line: a band along
+  // v reads the body's level behind the footprint's tip and the darker
+  // footprint's from the tip to the front. One breakpoint by least squares
+  // (a step along the stroke, whatever the footprint's share of it: Otsu
+  // over the whole stroke fails when the footprint is small).
   cv::Mat interior;
   const int erode = std::max(1, static_cast<int>(0.3 * p.s));
   cv::erode(body, interior, cv::getStructuringElement(cv::MORPH_ELLIPSE, cv::Size(2 * erode + 1, 2 * erode + 1)));
-  std::vector<float> inside;
-  for (int r = 0; r < p.r.rows; ++r) {
-    for (int c = 0; c < p.r.cols; ++c) {
-      if (interior.at<std::uint8_t>(r, c)) inside.push_back(p.smooth.at<float>(r, c));
+  const int cu = static_cast<int>(std::lround(p.Col(u_path)));
+  const int band = std::max(1, static_cast<int>(std::lround(std::min(1.0, 0.15 * full_width / p.s) * p.s)));
+  // The body's run along the centre line, from the frontmost row whose
+  // sides were found.
+  int r_start = -1;
+  for (const auto& [row, left, right] : side_edges) {
+    if (cu >= 0 && cu < p.r.cols && body.at<std::uint8_t>(row, cu)) r_start = std::max(r_start, row);
+  }
+  if (r_start < 0) return missing(0);
+  int r_front = r_start;
+  while (r_front + 1 < p.r.rows && body.at<std::uint8_t>(r_front + 1, cu)) ++r_front;
+  int r_back = r_start;
+  while (r_back > 0 && body.at<std::uint8_t>(r_back - 1, cu)) --r_back;
+  const int edge_rows = static_cast<int>(std::ceil(0.2 * p.s + 3 * blur_px));
+  std::vector<double> along;  // band mean per row, from the back
+  std::vector<int> along_rows;
+  for (int r = r_back + edge_rows; r <= r_front - edge_rows; ++r) {
+    double sum = 0;
+    int count = 0;
+    for (int c = std::max(0, cu - band); c <= std::min(p.r.cols - 1, cu + band); ++c) {
+      if (interior.at<std::uint8_t>(r, c)) {
+        sum += p.smooth.at<float>(r, c);
+        ++count;
+      }
+    }
+    if (count == 0) continue;
+    along.push_back(sum / count);
+    along_rows.push_back(r);
+  }
+  if (along.size() < 8) return missing(0);
+  // The footprint's level just behind the front end, the body's from the
+  // lighter part of the run; then the tip: walking back from the front,
+  // where the run first stays above half-way for 0.3 mm. Levels again from
+  // each side of that tip.
+  std::size_t split = 0;
+  {
+    const std::size_t n_all = along.size();
+    const std::size_t front_rows = std::max<std::size_t>(2, static_cast<std::size_t>(0.5 * p.s));
+    std::vector<double> front(along.end() - static_cast<std::ptrdiff_t>(std::min(n_all, front_rows)), along.end());
+    double d_level = Median(front);
+    std::vector<double> sorted = along;
+    std::sort(sorted.begin(), sorted.end());
+    double b_level = sorted[sorted.size() * 3 / 4];
+    // The tip is a blurred step darker ahead, sharp unlike the ink's slow
+    // unevenness: walking back from the front, the first row where the
+    // darkening gradient along v reaches half that of such a step.
+    cv::Mat gv;
+    cv::Sobel(p.smooth, gv, CV_32F, 0, 1, 3);
+    const double sigma_total = std::hypot(blur_px, sigma_px);
+    const double want = 0.5 * 8.0 * (b_level - d_level) / (sigma_total * 2.5066282746);
+    if (b_level > d_level) {
+      double best_g = 0;
+      for (std::size_t k = n_all; k-- > 0;) {
+        const int r = along_rows[k];
+        double g = 0;
+        for (int c = std::max(0, cu - band); c <= std::min(p.r.cols - 1, cu + band); ++c) {
+          if (interior.at<std::uint8_t>(r, c)) g = std::max(g, -static_cast<double>(gv.at<float>(r, c)));
+        }
+        if (g > want && g >= best_g) {
+          best_g = g;
+          split = k;
+        } else if (best_g > 0 && g < 0.5 * best_g) {
+          break;  // past the peak of the first strong edge
+        }
+      }
+      if (split > 0 && split < n_all) {
+        std::vector<double> behind(along.begin(), along.begin() + static_cast<std::ptrdiff_t>(split));
+        std::vector<double> ahead(along.begin() + static_cast<std::ptrdiff_t>(split), along.end());
+        b_level = Median(behind);
+        d_level = Median(ahead);
+      } else {
+        split = 0;
+      }
     }
   }
-  if (inside.size() < 100) return missing(0);
-  const float lo = *std::min_element(inside.begin(), inside.end());
-  const float hi = *std::max_element(inside.begin(), inside.end());
-  const double t_dwell = OtsuThreshold(inside, lo, hi + 1e-3);
+  const int r_tip = along_rows[split];
+  // Levels: medians of the pixels on each side of the tip, away from it.
   std::vector<double> body_values, dwell_values;
-  for (float x : inside) (x > t_dwell ? body_values : dwell_values).push_back(x);
-  if (body_values.size() < 20 || dwell_values.size() < 20) return missing(kFlagLowContrast);
+  for (int r = r_back + edge_rows; r <= r_front - edge_rows; ++r) {
+    const bool is_body = r < r_tip - edge_rows;
+    const bool is_dwell = r > r_tip + edge_rows;
+    if (!is_body && !is_dwell) continue;
+    for (int c = std::max(0, cu - band); c <= std::min(p.r.cols - 1, cu + band); ++c) {
+      if (interior.at<std::uint8_t>(r, c)) (is_body ? body_values : dwell_values).push_back(p.smooth.at<float>(r, c));
+    }
+  }
+  if (body_values.size() < 20 || dwell_values.size() < 4) return missing(kFlagLowContrast);
   const double body_level = Median(body_values);
   const double dwell_level = Median(dwell_values);
   std::vector<double> deviation;
@@ -390,47 +678,90 @@ FootprintExtraction ExtractOne(const cv::Mat& image, const SheetHomography& h,
   const double noise = std::max(1e-4, 1.4826 * Median(deviation));
   e.contrast_snr = (body_level - dwell_level) / noise;
   if (e.contrast_snr < o.min_contrast_snr) e.flags |= kFlagLowContrast;
+  if (!(body_level > dwell_level)) return missing(kFlagLowContrast);
 
-  // The footprint: the largest dark component inside the stroke.
+  // The footprint: the dark region (below half-way between the levels)
+  // that holds the centre line's dark run, not reaching far behind its tip.
   const double t_mid = 0.5 * (body_level + dwell_level);
-  cv::Mat dark = (p.smooth < t_mid) & body;
-  cv::morphologyEx(dark, dark, cv::MORPH_OPEN, cv::getStructuringElement(cv::MORPH_ELLIPSE, cv::Size(3, 3)));
-  cv::Mat dl, ds, dc;
-  const int dn = cv::connectedComponentsWithStats(dark, dl, ds, dc, 8, CV_32S);
-  int best = 0, second = 0, best_area = 0, second_area = 0;
-  for (int l = 1; l < dn; ++l) {
-    const int area = ds.at<int>(l, cv::CC_STAT_AREA);
-    if (area > best_area) {
-      second = best;
-      second_area = best_area;
-      best = l;
-      best_area = area;
-    } else if (area > second_area) {
-      second = l;
-      second_area = area;
-    }
-  }
-  (void)second;
-  if (best == 0 || best_area < 0.5 * p.s * p.s) return missing(0);
-  if (second_area > 0.25 * best_area && second_area > 2 * p.s * p.s) e.flags |= kFlagMultipleFootprints;
-  cv::Mat region = dl == best;
-  cv::Mat filled = region.clone();
-  std::vector<std::vector<cv::Point>> contours;
-  cv::findContours(filled, contours, cv::RETR_EXTERNAL, cv::CHAIN_APPROX_NONE);
-  if (contours.empty()) return missing(0);
-  const auto& contour = *std::max_element(contours.begin(), contours.end(),
-                                          [](const auto& a, const auto& b) { return a.size() < b.size(); });
-  // Edge relocation along normals of the smoothed image.
+  // The ink's slow unevenness can be as deep as the footprint's darkening,
+  // but it is smooth; the footprint's edge is a blurred step. So the region
+  // is bounded by edges as strong as half that step's, not by a level alone.
   cv::Mat gx, gy;
   cv::Sobel(p.smooth, gx, CV_32F, 1, 0, 3);
   cv::Sobel(p.smooth, gy, CV_32F, 0, 1, 3);
-  const double step = 0.25;  // px along the normal
-  const int reach = static_cast<int>(std::ceil(0.8 * p.s / step));
-  const int out_from = static_cast<int>(0.35 * p.s / step);
+  cv::Mat edge;
+  {
+    const double sigma_total = std::hypot(blur_px, sigma_px);
+    const double step_gradient = 8.0 * (body_level - dwell_level) / (sigma_total * 2.5066282746);
+    cv::Mat magnitude;
+    cv::magnitude(gx, gy, magnitude);
+    edge = magnitude > 0.5 * step_gradient;
+    cv::dilate(edge, edge, cv::getStructuringElement(cv::MORPH_ELLIPSE, cv::Size(3, 3)));
+  }
+  const double t_lenient = body_level - 0.2 * (body_level - dwell_level);
+  cv::Mat dark = (p.smooth < t_lenient) & body & ~edge;
+  cv::morphologyEx(dark, dark, cv::MORPH_OPEN, cv::getStructuringElement(cv::MORPH_ELLIPSE, cv::Size(3, 3)));
+  const int behind = static_cast<int>(std::ceil(0.5 * p.s + 0.1 * (r_front - r_tip)));
+  cv::Mat behind_tip = dark.clone();
+  behind_tip.rowRange(std::max(0, r_tip - behind), behind_tip.rows).setTo(0);
+  dark.rowRange(0, std::max(0, r_tip - behind)).setTo(0);
+  cv::Mat dl, ds, dc;
+  const int dn = cv::connectedComponentsWithStats(dark, dl, ds, dc, 8, CV_32S);
+  int best = 0;
+  {
+    // The label under the centre line's dark run, nearest its middle.
+    const int r_mid = (r_tip + r_front) / 2;
+    int best_distance = std::numeric_limits<int>::max();
+    for (int r = r_tip; r <= r_front; ++r) {
+      for (int c = std::max(0, cu - band); c <= std::min(p.r.cols - 1, cu + band); ++c) {
+        const int l = dl.at<int>(r, c);
+        const int distance = std::abs(r - r_mid) + std::abs(c - cu);
+        if (l > 0 && distance < best_distance) {
+          best_distance = distance;
+          best = l;
+        }
+      }
+    }
+  }
+  if (best == 0) return missing(0);
+  const int best_area = ds.at<int>(best, cv::CC_STAT_AREA);
+  if (best_area < 0.25 * p.s * p.s) return missing(0);
+  {
+    // Another dark region as large elsewhere on the stroke: drawn twice?
+    for (int l = 1; l < dn; ++l) {
+      const int area = ds.at<int>(l, cv::CC_STAT_AREA);
+      if (l != best && area > 0.25 * best_area && area > 2 * p.s * p.s) e.flags |= kFlagMultipleFootprints;
+    }
+    cv::Mat bl, bs, bc;
+    const int bn = cv::connectedComponentsWithStats(behind_tip, bl, bs, bc, 8, CV_32S);
+    for (int l = 1; l < bn; ++l) {
+      const int area = bs.at<int>(l, cv::CC_STAT_AREA);
+      if (area > 0.25 * best_area && area > 2 * p.s * p.s) e.flags |= kFlagMultipleFootprints;
+    }
+  }
+  cv::Mat region = dl == best;
+  // Back over the edge band the barrier took away.
+  cv::dilate(region, region, cv::getStructuringElement(cv::MORPH_ELLIPSE, cv::Size(5, 5)));
+  region &= body;
+  std::vector<std::vector<cv::Point>> contours;
+  cv::findContours(region, contours, cv::RETR_EXTERNAL, cv::CHAIN_APPROX_NONE);
+  if (contours.empty()) return missing(0);
+  const auto& contour = *std::max_element(contours.begin(), contours.end(),
+                                          [](const auto& a, const auto& b) { return a.size() < b.size(); });
+  // Edges: along the normal of each boundary point (every ~0.06 mm), the
+  // profile of the unsmoothed reflectance fitted by the footprint-edge model.
+  const double step = 0.5;  // px along the normal
+  const double reach_px = std::max(0.5 * p.s, 5.0 * blur_px);
+  const int reach = static_cast<int>(std::ceil(reach_px / step));
+  const std::size_t every = std::max<std::size_t>(1, static_cast<std::size_t>(std::lround(0.06 * p.s)));
   std::vector<Point2> outline;
+  std::size_t tried = 0;
   double width_sum = 0;
   int width_n = 0;
-  for (const cv::Point& q : contour) {
+  const double body_mid = t_mid;
+  for (std::size_t qi = 0; qi < contour.size(); qi += every) {
+    const cv::Point& q = contour[qi];
+    ++tried;
     double nx = gx.at<float>(q), ny = gy.at<float>(q);
     const double g = std::hypot(nx, ny);
     if (g < 1e-6) continue;
@@ -447,46 +778,39 @@ FootprintExtraction ExtractOne(const cv::Mat& image, const SheetHomography& h,
       prof[static_cast<std::size_t>(k + reach)] = x;
     }
     if (!ok) continue;
-    std::vector<double> outside(prof.begin() + reach + out_from, prof.end());
-    const double out_level = Median(outside);
-    if (!(out_level > dwell_level + 0.5 * (body_level - dwell_level))) continue;
-    double level = 0.5 * (dwell_level + out_level);
-    // A band of body between the footprint and the paper (the body is the
-    // sweep of earlier footprints, wider than this one behind its widest
-    // part): the footprint's edge is then its step down to the body level,
-    // not the paper edge beyond.
+    const double x0 = -reach * step;
+    // Start: the darkest point near the boundary, then the crossings of
+    // the half-way levels footprint/body and body/outside.
+    std::size_t k_in = static_cast<std::size_t>(reach);
+    while (k_in > 0 && prof[k_in] >= body_mid) --k_in;
+    const double c_body = CrossingUp(prof, k_in, body_mid);
+    if (!std::isfinite(c_body)) continue;
+    double outer = *std::max_element(prof.begin() + static_cast<std::ptrdiff_t>(c_body), prof.end());
+    const double c_outer = CrossingUp(prof, static_cast<std::size_t>(c_body), 0.5 * (body_level + outer));
+    FootprintEdgeFit fit;
     {
-      const double body_mid = 0.5 * (dwell_level + body_level);
-      int kb = reach;
-      while (kb > 0 && prof[static_cast<std::size_t>(kb)] >= body_mid) --kb;
-      while (kb < 2 * reach && prof[static_cast<std::size_t>(kb + 1)] < body_mid) ++kb;
-      const int blur = static_cast<int>(std::ceil(0.15 * p.s / step));
-      if (kb + blur < 2 * reach) {
-        const double after = prof[static_cast<std::size_t>(kb + blur)];
-        if (after < 0.5 * (body_level + out_level) && out_level > body_level + 0.5 * (body_level - dwell_level)) {
-          level = body_mid;
-        }
+      // Two starts: straight to the outer level, or a band of body first.
+      const double c_half = CrossingUp(prof, k_in, 0.5 * (dwell_level + outer));
+      const double e_single = x0 + step * (std::isfinite(c_half) ? c_half : c_body);
+      const FootprintEdgeFit single = FitFootprintEdge(prof, x0, step, dwell_level, body_level, blur_px, e_single, 0.0);
+      fit = single;
+      if (std::isfinite(c_outer)) {
+        const double e_band = x0 + step * c_body;
+        const double w_band = std::max(0.0, step * (c_outer - c_body));
+        const FootprintEdgeFit banded = FitFootprintEdge(prof, x0, step, dwell_level, body_level, blur_px, e_band, w_band);
+        if (banded.ok && (!single.ok || banded.rms < single.rms)) fit = banded;
       }
     }
-    // First crossing outward from the darkest point near the boundary.
-    int k = reach;
-    while (k > 0 && prof[static_cast<std::size_t>(k)] >= level) --k;
-    if (k == 0) continue;
-    while (k < 2 * reach && prof[static_cast<std::size_t>(k + 1)] < level) ++k;
-    if (k >= 2 * reach) continue;
-    const double t = (k - reach + Cross(prof[static_cast<std::size_t>(k)], prof[static_cast<std::size_t>(k + 1)], level)) * step;
-    if (std::abs(t) > 0.5 * p.s) continue;
-    outline.push_back({p.U(q.x + t * nx) - u_path, p.V(q.y + t * ny) - v_ref});
-    // 10-90 % width from the profile.
-    const double l10 = dwell_level + 0.1 * (out_level - dwell_level);
-    const double l90 = dwell_level + 0.9 * (out_level - dwell_level);
-    int a = k, b = k + 1;
-    while (a > 0 && prof[static_cast<std::size_t>(a)] > l10) --a;
-    while (b < 2 * reach && prof[static_cast<std::size_t>(b)] < l90) ++b;
-    width_sum += (b - a) * step / p.s;
+    if (!fit.ok || std::abs(fit.edge) > 0.5 * p.s) continue;
+    // The fit must explain the profile to the noise (a bad model: another
+    // ink, a leak into the body).
+    if (fit.rms > 3.0 * noise + 0.02) continue;
+    if (!(fit.outer > dwell_level + 0.5 * (body_level - dwell_level))) continue;
+    outline.push_back({p.U(q.x + fit.edge * nx) - u_path, p.V(q.y + fit.edge * ny) - v_ref});
+    width_sum += 2.563 * blur_px / p.s;
     ++width_n;
   }
-  e.edge_fraction = contour.empty() ? 0.0 : static_cast<double>(outline.size()) / contour.size();
+  e.edge_fraction = tried ? static_cast<double>(outline.size()) / tried : 0.0;
   e.edge_width_mm = width_n ? width_sum / width_n : kNaN;
   if (outline.size() < 16) return missing(kFlagIrregularOutline);
   if (e.edge_fraction < o.min_edge_fraction) e.flags |= kFlagIrregularOutline;
@@ -498,6 +822,57 @@ FootprintExtraction ExtractOne(const cv::Mat& image, const SheetHomography& h,
     const Point2& b = outline[i];
     const Point2& c = outline[(i + 1) % m];
     smoothed[i] = {(a.u + 2 * b.u + c.u) / 4, (a.v + 2 * b.v + c.v) / 4};
+  }
+  // A pointed tip: blur rounds a wedge, and the rounded outline's extreme
+  // point lies inside the true apex. Where the sides just beyond the
+  // rounding are straight and meet at a sharp angle, the apex is where
+  // they meet.
+  {
+    const double sigma_mm = std::hypot(blur_px, 0.0) / p.s;
+    const auto tip_it = std::min_element(smoothed.begin(), smoothed.end(),
+                                         [](const Point2& a, const Point2& b) { return a.v < b.v; });
+    const Point2 tip = *tip_it;
+    const double from = tip.v + 3.0 * sigma_mm, to = from + 3.0 * sigma_mm + 0.5;
+    // Least-squares lines u = a + b v on each side.
+    double sl[5] = {0, 0, 0, 0, 0}, sr[5] = {0, 0, 0, 0, 0};
+    std::vector<Point2> left_points, right_points;
+    for (const Point2& q : smoothed) {
+      if (q.v < from || q.v > to) continue;
+      double* acc = q.u < tip.u ? sl : sr;
+      (q.u < tip.u ? left_points : right_points).push_back(q);
+      acc[0] += 1;
+      acc[1] += q.v;
+      acc[2] += q.v * q.v;
+      acc[3] += q.u;
+      acc[4] += q.u * q.v;
+    }
+    double al, bl, ar, br;
+    if (sl[0] >= 4 && sr[0] >= 4 && Solve2(sl[0], sl[1], sl[2], sl[3], sl[4], &al, &bl) &&
+        Solve2(sr[0], sr[1], sr[2], sr[3], sr[4], &ar, &br) && br - bl > 1e-6) {
+      double worst = 0;
+      for (const Point2& q : left_points) worst = std::max(worst, std::abs(q.u - (al + bl * q.v)));
+      for (const Point2& q : right_points) worst = std::max(worst, std::abs(q.u - (ar + br * q.v)));
+      const double v_apex = (al - ar) / (br - bl);
+      const double u_apex = al + bl * v_apex;
+      const double opening_deg = (std::atan(br) - std::atan(bl)) * 180.0 / kPi;
+      const double recess = tip.v - v_apex;
+      if (worst < 0.03 && opening_deg > 0 && opening_deg < 90.0 && recess > 0 &&
+          recess < 3.0 * sigma_mm + 0.05) {
+        // Replace the rounded points by the apex.
+        std::vector<Point2> sharp;
+        bool placed = false;
+        for (const Point2& q : smoothed) {
+          if (q.v < v_apex + recess + 2.0 * sigma_mm && std::abs(q.u - u_apex) < 0.5 * (br - bl) * (q.v - v_apex) + 0.02 &&
+              q.v < from) {
+            if (!placed) sharp.push_back({u_apex, v_apex});
+            placed = true;
+            continue;
+          }
+          sharp.push_back(q);
+        }
+        if (placed && sharp.size() >= 16) smoothed = std::move(sharp);
+      }
+    }
   }
   const auto vertices = ConstructVertices(smoothed);
   if (!vertices) return missing(kFlagIrregularOutline);

@@ -20,15 +20,21 @@
 //     end minus reference_offset_mm is measured too and a disagreement
 //     beyond `reference_tolerance_mm` is flagged (an asymmetric brush, a
 //     misplaced line);
-//  4. footprint: two classes (body, dwell) by Otsu on the stroke's own
-//     interior histogram (lightly smoothed, so that a footprint only a little
-//     darker than the body still separates); the dwell region is the largest
-//     dark component;
-//  5. outline: every boundary point of that region is moved along the local
-//     normal to where the profile crosses half-way between the footprint's
-//     level and the level just outside (paper or body, whichever it borders):
-//     the half-way point of a symmetric blur is the true edge whatever the
-//     blur; then ConstructVertices (datasets/footprint.h).
+//  4. footprint: the blur is measured on the body's paper edges (fitted
+//     Gaussian-blurred steps). Along the body's centre line, walking back
+//     from its front end, the tip is the first step darker-ahead as sharp
+//     as a blurred step (the ink's slow unevenness can be as deep as the
+//     footprint's darkening, but it is smooth); the footprint and body
+//     levels are the medians on either side. The footprint region is the
+//     dark part bounded by such edges that holds the centre line's dark
+//     run;
+//  5. outline: on the normal of every boundary point, the profile is fitted
+//     (Gauss-Newton) by the footprint-edge model: footprint level, a step to
+//     the body level, a step to the outer level (paper), both blurred by the
+//     measured blur, the band between them >= 0 (0: straight to paper). The
+//     first step is the edge, whatever the blur. A pointed tip, rounded by
+//     the blur, is restored where the sides beyond the rounding are straight
+//     and meet at a sharp angle. Then ConstructVertices (datasets/footprint.h).
 // A footprint that cannot be found is NaN with the `missing` flag.
 
 #include <cstdint>
@@ -72,7 +78,7 @@ struct ExtractionOptions {
   double min_contrast_snr = 6.0;
   // Largest disagreement between the reference line's end and the body
   // centre, mm.
-  double reference_tolerance_mm = 0.6;
+  double reference_tolerance_mm = 3.0;
   // Least fraction of the outline's points whose edge was found.
   double min_edge_fraction = 0.85;
   // Smoothing of the patch for the segmentation (not for the edges), mm.

@@ -117,6 +117,7 @@ void RegisterCalibrateCommands(CLI::App& app) {
   evaluate->add_option("--bad-mm", eval->bad_mm, "A footprint worse than this must be flagged.")
       ->capture_default_str();
   evaluate->callback([eval] { RunEvaluate(*eval); });
+  AddCalibrateBenchmark(calibrate);
 
   auto corr = std::make_shared<CorrectArgs>();
   CLI::App* correct = app.add_subcommand(

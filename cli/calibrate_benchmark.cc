@@ -1,0 +1,233 @@
+// calibrate benchmark: the footprint extraction measured against the
+// virtual robot's ground truth on photos rendered here, one scenario at a
+// time (default photos, harder photos, placement error, the worn brush).
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <iomanip>
+#include <iostream>
+#include <map>
+#include <memory>
+#include <random>
+#include <sstream>
+
+#include "acquisition/brush_profile.h"
+#include "acquisition/grid_plan.h"
+#include "acquisition/sheet_renderer.h"
+#include "acquisition/synthetic_ink.h"
+#include "acquisition/virtual_brush.h"
+#include "calibration/footprint_extraction.h"
+#include "calibration/sheet_homography.h"
+#include "cli/commands.h"
+#include "datasets/error.h"
+
+namespace brushlab::cli {
+namespace {
+
+constexpr double kRad = 3.14159265358979323846 / 180.0;
+
+struct Scenario {
+  std::string name;
+  std::string what;
+  std::string brush = "fresh";
+  PhotoOptions photo;
+  double placement_sigma_mm = 0.0;
+  double dwell_contrast = -1.0;  // < 0: the brush's own
+};
+
+std::vector<Scenario> Scenarios() {
+  std::vector<Scenario> all;
+  {
+    Scenario s;
+    s.name = "default";
+    s.what = "side-view camera (30 deg), blur, uneven light, noise, JPEG";
+    all.push_back(s);
+  }
+  {
+    Scenario s;
+    s.name = "hard";
+    s.what = "stronger perspective (50 deg), lighting gradient, footprint only slightly darker";
+    s.photo.tilt_deg = 50.0;
+    s.photo.light_gradient = 0.4;
+    s.photo.vignette = 0.35;
+    s.dwell_contrast = 0.12;
+    all.push_back(s);
+  }
+  {
+    Scenario s;
+    s.name = "placement";
+    s.what = "default photos, robot placement error along the stroke (sigma 0.3 mm)";
+    s.placement_sigma_mm = 0.3;
+    all.push_back(s);
+  }
+  {
+    Scenario s;
+    s.name = "worn";
+    s.what = "default photos, the worn brush (asymmetric, bent tip)";
+    s.brush = "worn";
+    all.push_back(s);
+  }
+  {
+    Scenario s;
+    s.name = "clean";
+    s.what = "diagnostic: camera straight above, light blur, no noise, even light, PNG";
+    s.photo.tilt_deg = 0.0;
+    s.photo.blur_sigma_px = 0.5;
+    s.photo.noise_sigma = 0.0;
+    s.photo.paper_texture = 0.0;
+    s.photo.vignette = 0.0;
+    s.photo.light_gradient = 0.0;
+    s.photo.format = PhotoFormat::kPng;
+    all.push_back(s);
+  }
+  return all;
+}
+
+double Percentile(std::vector<double> v, double q) {
+  if (v.empty()) return std::nan("");
+  std::sort(v.begin(), v.end());
+  const std::size_t i = std::min(v.size() - 1, static_cast<std::size_t>(q * (v.size() - 1) + 0.5));
+  return v[i];
+}
+
+struct BenchmarkArgs {
+  std::vector<std::string> scenarios = {"default", "hard", "placement"};
+  int sheets = 0;
+  double bad_mm = 0.5;
+  std::uint64_t seed = 1;
+  bool per_stroke = false;
+};
+
+void RunScenario(const Scenario& scenario, const BenchmarkArgs& args) {
+  const Plan plan = MakeGridPlan(GridOptions(), LayoutOptions());
+  const LayoutOptions layout = LayoutOptions::FromNamedValues(plan.layout);
+  BrushProfile profile = LoadBrushProfile(scenario.brush);
+  if (scenario.dwell_contrast >= 0.0) profile.ink.dwell_contrast = scenario.dwell_contrast;
+  std::mt19937_64 random(args.seed);
+  std::normal_distribution<double> along(0.0, 1.0);
+  const int sheets = args.sheets > 0 ? std::min<int>(args.sheets, plan.sheets.size())
+                                     : static_cast<int>(plan.sheets.size());
+  std::cout << "scenario " << scenario.name << ": " << scenario.what << "\n";
+  std::vector<double> errors, unflagged_errors;
+  std::vector<std::vector<double>> du(8), dv(8);
+  int strokes = 0, found = 0, unflagged = 0, silent_bad = 0;
+  std::vector<int> silent_bad_strokes;
+  double total_decode = 0, total_markers = 0, total_extract = 0;
+  for (int sheet = 0; sheet < sheets; ++sheet) {
+    std::vector<InkTrace> traces = SynthesizePlanInk(plan, sheet);
+    // Placement error: the stroke and its reference line move together
+    // along the stroke (the line is drawn at the dwell point as reached).
+    std::map<int, double> offset;
+    for (const PlannedStroke& s : plan.strokes) {
+      if (s.sheet == sheet) offset[s.stroke] = scenario.placement_sigma_mm * along(random);
+    }
+    for (InkTrace& t : traces) {
+      const PlannedStroke& s = plan.strokes[static_cast<std::size_t>(t.stroke)];
+      const double delta = offset[t.stroke];
+      for (ContactSample& c : t.samples) {
+        c.x_mm += delta * std::cos(s.direction_deg * kRad);
+        c.y_mm += delta * std::sin(s.direction_deg * kRad);
+      }
+    }
+    PhotoOptions photo = scenario.photo;
+    photo.seed = args.seed + static_cast<std::uint64_t>(sheet);
+    const RenderedPhoto rendered = RenderSheetPhoto(plan.sheets[sheet], traces, profile, photo);
+    const std::vector<std::uint8_t> bytes = EncodePhoto(rendered.image, photo.format, photo.jpeg_quality);
+    const auto t0 = std::chrono::steady_clock::now();
+    const Image8 gray = DecodePhotoGray(bytes, "sheet-" + std::to_string(sheet));
+    const auto t1 = std::chrono::steady_clock::now();
+    const SheetHomography h = EstimateSheetHomography(gray, plan.sheets[sheet], "sheet-" + std::to_string(sheet));
+    const auto t2 = std::chrono::steady_clock::now();
+    std::vector<PlannedStroke> on_sheet;
+    for (const PlannedStroke& s : plan.strokes) {
+      if (s.sheet == sheet) on_sheet.push_back(s);
+    }
+    const std::vector<FootprintExtraction> extracted =
+        ExtractFootprints(gray, h, on_sheet, layout.reference_offset_mm, layout.reference_length_mm);
+    const auto t3 = std::chrono::steady_clock::now();
+    const auto seconds = [](auto a, auto b) { return std::chrono::duration<double>(b - a).count(); };
+    total_decode += seconds(t0, t1);
+    total_markers += seconds(t1, t2);
+    total_extract += seconds(t2, t3);
+    std::cout << std::fixed << std::setprecision(3) << "  sheet " << sheet << ": "
+              << ExtractionBriefReport(extracted) << "; decode " << seconds(t0, t1) << " s, markers+homography "
+              << seconds(t1, t2) << " s, extraction " << seconds(t2, t3) << " s\n";
+    for (std::size_t i = 0; i < extracted.size(); ++i) {
+      const FootprintExtraction& e = extracted[i];
+      const PlannedStroke& s = on_sheet[i];
+      ++strokes;
+      if (!e.found) continue;
+      ++found;
+      const FootprintVertices truth = TrueVertices(profile, s.pressure_mm, s.inclination_deg);
+      double worst = 0;
+      std::ostringstream line;
+      line << std::setprecision(2);
+      for (int k = 0; k < 8; ++k) {
+        const double err = std::hypot(e.vertices[k].u - truth[k].u, e.vertices[k].v - truth[k].v);
+        errors.push_back(err);
+        du[k].push_back(e.vertices[k].u - truth[k].u);
+        dv[k].push_back(e.vertices[k].v - truth[k].v);
+        if (e.flags == 0) unflagged_errors.push_back(err);
+        worst = std::max(worst, err);
+        line << " " << err;
+      }
+      if (e.flags == 0) ++unflagged;
+      if (e.flags == 0 && worst > args.bad_mm) {
+        ++silent_bad;
+        silent_bad_strokes.push_back(s.stroke);
+      }
+      if (args.per_stroke) {
+        std::cout << "    stroke " << s.stroke << " d " << s.pressure_mm << " theta " << s.inclination_deg
+                  << " flags " << FootprintFlagsToString(e.flags) << " errors" << line.str() << "\n";
+      }
+    }
+  }
+  std::cout << std::fixed << std::setprecision(3) << "  " << found << "/" << strokes << " found, "
+            << unflagged << " unflagged (" << std::setprecision(1) << 100.0 * unflagged / std::max(1, strokes)
+            << " %)" << std::setprecision(3) << "; vertex error median " << Percentile(errors, 0.5)
+            << " mm, p95 " << Percentile(errors, 0.95) << " mm, max " << Percentile(errors, 1.0)
+            << " mm; unflagged median " << Percentile(unflagged_errors, 0.5) << " mm, p95 "
+            << Percentile(unflagged_errors, 0.95) << " mm; unflagged over " << args.bad_mm
+            << " mm: " << silent_bad;
+  for (int s : silent_bad_strokes) std::cout << " " << s;
+  std::cout << "\n  median signed error per vertex (du, dv), mm:";
+  for (int k = 0; k < 8; ++k) std::cout << " " << k + 1 << " (" << Percentile(du[k], 0.5) << ", " << Percentile(dv[k], 0.5) << ")";
+  std::cout << "\n  per sheet: decode " << total_decode / sheets << " s, markers+homography "
+            << total_markers / sheets << " s, extraction " << total_extract / sheets << " s\n";
+}
+
+}  // namespace
+
+void AddCalibrateBenchmark(CLI::App* calibrate) {
+  auto args = std::make_shared<BenchmarkArgs>();
+  CLI::App* bench = calibrate->add_subcommand(
+      "benchmark",
+      "Footprint extraction against the virtual robot's ground truth on freshly rendered photos: "
+      "figures per scenario.");
+  std::string names;
+  for (const Scenario& s : Scenarios()) names += "\n  " + s.name + ": " + s.what;
+  bench->add_option("--scenario", args->scenarios, "Scenarios to run:" + names)
+      ->capture_default_str()
+      ->delimiter(',');
+  bench->add_option("--sheets", args->sheets, "Only the first N sheets (0 = all).")->capture_default_str();
+  bench->add_option("--bad-mm", args->bad_mm, "A footprint worse than this must be flagged.")
+      ->capture_default_str();
+  bench->add_option("--seed", args->seed, "Seed of the photos and the placement errors.")
+      ->capture_default_str();
+  bench->add_flag("--per-stroke", args->per_stroke, "Print every stroke's vertex errors.");
+  bench->footer(
+      "Examples:\n"
+      "  brushlab calibrate benchmark                       # default, hard, placement\n"
+      "  brushlab calibrate benchmark --scenario worn --sheets 1 --per-stroke");
+  bench->callback([args] {
+    const std::vector<Scenario> all = Scenarios();
+    for (const std::string& name : args->scenarios) {
+      const auto it = std::find_if(all.begin(), all.end(), [&](const Scenario& s) { return s.name == name; });
+      if (it == all.end()) throw Error("calibrate benchmark: no scenario '" + name + "'");
+      RunScenario(*it, *args);
+    }
+  });
+}
+
+}  // namespace brushlab::cli
