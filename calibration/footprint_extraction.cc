@@ -4,6 +4,7 @@
 #include <atomic>
 #include <cmath>
 #include <limits>
+#include <optional>
 #include <sstream>
 #include <thread>
 #include <tuple>
@@ -258,6 +259,13 @@ struct Patch {
   double V(double row) const { return v0 + row / s; }
   double Col(double u) const { return (u - u0) * s; }
   double Row(double v) const { return (v - v0) * s; }
+  // The photo's blur seen in the patch: a blur isotropic in the photo is,
+  // in patch pixels, sigma^2 n^T m n along a unit normal n (m = J^-1 J^-T,
+  // J = d photo / d patch at the patch's centre).
+  double m00 = 1, m01 = 0, m11 = 1;
+  double BlurScale(double nx, double ny) const {
+    return std::sqrt(std::max(1e-12, m00 * nx * nx + 2 * m01 * nx * ny + m11 * ny * ny));
+  }
 };
 
 // Resamples the photo on the footprint-frame grid of the planned stroke.
@@ -335,6 +343,24 @@ bool MakePatch(const cv::Mat& image, const SheetHomography& h, const PlannedStro
       const double bg = plane[0] + plane[1] * c + plane[2] * r;
       out[c] = std::isfinite(in[c]) && bg > 1 ? static_cast<float>(in[c] / bg) : 1.0f;
     }
+  }
+  {
+    const double c = 0.5 * (cols - 1), r = 0.5 * (rows - 1);
+    const auto map = [&](double x, double y, double* px, double* py) {
+      const cv::Vec3d q = image_from_patch * cv::Vec3d(x, y, 1);
+      *px = q[0] / q[2];
+      *py = q[1] / q[2];
+    };
+    double x0, y0, x1, y1, x2, y2;
+    map(c, r, &x0, &y0);
+    map(c + 1, r, &x1, &y1);
+    map(c, r + 1, &x2, &y2);
+    const cv::Matx22d jac(x1 - x0, x2 - x0, y1 - y0, y2 - y0);
+    const cv::Matx22d inv = jac.inv();
+    const cv::Matx22d m = inv * inv.t();
+    patch->m00 = m(0, 0);
+    patch->m01 = m(0, 1);
+    patch->m11 = m(1, 1);
   }
   patch->s = s;
   patch->u0 = u_min;
@@ -572,9 +598,14 @@ FootprintExtraction ExtractOne(const cv::Mat& image, const SheetHomography& h,
         if (f.ok && f.sigma < 0.5 * p.s && f.hi > f.lo) sigmas.push_back(f.sigma);
       }
     }
-    if (sigmas.size() >= 4) blur_px = Median(sigmas);
+    // As the photo's own blur, px of the photo.
+    if (sigmas.size() >= 4) blur_px = Median(sigmas) / p.BlurScale(1.0, 0.0);
   }
   if (!std::isfinite(blur_px)) return missing(kFlagIrregularOutline);
+  // In patch px along v (rows), along u (columns), the larger.
+  const double blur_v = blur_px * p.BlurScale(0.0, 1.0);
+  const double blur_u = blur_px * p.BlurScale(1.0, 0.0);
+  const double blur_max = std::max(blur_u, blur_v);
 
   // Footprint and body levels from the stroke's centre line: a band along
   // v reads the body's level behind the footprint's tip and the darker
@@ -597,7 +628,7 @@ FootprintExtraction ExtractOne(const cv::Mat& image, const SheetHomography& h,
   while (r_front + 1 < p.r.rows && body.at<std::uint8_t>(r_front + 1, cu)) ++r_front;
   int r_back = r_start;
   while (r_back > 0 && body.at<std::uint8_t>(r_back - 1, cu)) --r_back;
-  const int edge_rows = static_cast<int>(std::ceil(0.2 * p.s + 3 * blur_px));
+  const int edge_rows = static_cast<int>(std::ceil(0.2 * p.s + 3 * blur_v));
   std::vector<double> along;  // band mean per row, from the back
   std::vector<int> along_rows;
   for (int r = r_back + edge_rows; r <= r_front - edge_rows; ++r) {
@@ -632,21 +663,32 @@ FootprintExtraction ExtractOne(const cv::Mat& image, const SheetHomography& h,
     // darkening gradient along v reaches half that of such a step.
     cv::Mat gv;
     cv::Sobel(p.smooth, gv, CV_32F, 0, 1, 3);
-    const double sigma_total = std::hypot(blur_px, sigma_px);
-    const double want = 0.5 * 8.0 * (b_level - d_level) / (sigma_total * 2.5066282746);
-    if (b_level > d_level) {
-      double best_g = 0;
-      for (std::size_t k = n_all; k-- > 0;) {
-        const int r = along_rows[k];
-        double g = 0;
-        for (int c = std::max(0, cu - band); c <= std::min(p.r.cols - 1, cu + band); ++c) {
-          if (interior.at<std::uint8_t>(r, c)) g = std::max(g, -static_cast<double>(gv.at<float>(r, c)));
-        }
-        if (g > want && g >= best_g) {
-          best_g = g;
+    // The darkening gradient per row; the tip is the first peak walking
+    // back from the front at least half as strong as the strongest, which
+    // must stand out of the gradient's own noise.
+    // Only well inside the body: its paper edges are strong steps too.
+    cv::Mat inside_distance;
+    cv::distanceTransform(body, inside_distance, cv::DIST_L2, 3);
+    const double clear = std::max(0.3 * p.s, 3.0 * std::hypot(blur_max, sigma_px) + 1.0);
+    // On a narrow band: on a wide one the wedge's sides, which cross it
+    // ahead of the apex, would be taken for the tip.
+    const int narrow = std::max(1, static_cast<int>(std::lround(0.1 * p.s)));
+    std::vector<double> g(n_all, 0.0);
+    for (std::size_t k = 0; k < n_all; ++k) {
+      const int r = along_rows[k];
+      for (int c = std::max(0, cu - narrow); c <= std::min(p.r.cols - 1, cu + narrow); ++c) {
+        if (inside_distance.at<float>(r, c) > clear) g[k] = std::max(g[k], -static_cast<double>(gv.at<float>(r, c)));
+      }
+    }
+    const double g_max = *std::max_element(g.begin(), g.end());
+    std::vector<double> g_abs;
+    for (std::size_t k = 0; k < n_all; ++k) g_abs.push_back(std::abs(g[k]));
+    const double g_noise = 1.4826 * Median(g_abs);
+    if (b_level > d_level && g_max > 4.0 * g_noise) {
+      for (std::size_t k = n_all - 1; k-- > 1;) {
+        if (g[k] >= 0.5 * g_max && g[k] >= g[k - 1] && g[k] >= g[k + 1]) {
           split = k;
-        } else if (best_g > 0 && g < 0.5 * best_g) {
-          break;  // past the peak of the first strong edge
+          break;
         }
       }
       if (split > 0 && split < n_all) {
@@ -676,8 +718,24 @@ FootprintExtraction ExtractOne(const cv::Mat& image, const SheetHomography& h,
   std::vector<double> deviation;
   for (double x : body_values) deviation.push_back(std::abs(x - body_level));
   const double noise = std::max(1e-4, 1.4826 * Median(deviation));
-  e.contrast_snr = (body_level - dwell_level) / noise;
-  if (e.contrast_snr < o.min_contrast_snr) e.flags |= kFlagLowContrast;
+  // The pixel noise (what the edges' positions suffer from), apart from the
+  // ink's slow unevenness: the body's pixels less their smoothed values.
+  double pixel_noise = noise;
+  {
+    std::vector<double> fine;
+    for (int r = r_back + edge_rows; r < r_tip - edge_rows; r += 2) {
+      for (int c = std::max(0, cu - band); c <= std::min(p.r.cols - 1, cu + band); ++c) {
+        if (interior.at<std::uint8_t>(r, c)) fine.push_back(std::abs(p.r.at<float>(r, c) - p.smooth.at<float>(r, c)));
+      }
+    }
+    if (fine.size() >= 20) pixel_noise = std::max(1e-4, 1.4826 * Median(fine));
+  }
+  e.contrast_snr = (body_level - dwell_level) / pixel_noise;
+  // Standard error of one edge point on the footprint/body step: for a
+  // blurred step of height A in noise s sampled each pixel,
+  // s / A sqrt(2 sqrt(pi) sigma) px.
+  const double edge_se_mm = std::sqrt(3.5449077 * blur_max) / std::max(1e-6, e.contrast_snr) / p.s;
+  if (edge_se_mm > o.max_edge_se_mm) e.flags |= kFlagLowContrast;
   if (!(body_level > dwell_level)) return missing(kFlagLowContrast);
 
   // The footprint: the dark region (below half-way between the levels)
@@ -691,7 +749,7 @@ FootprintExtraction ExtractOne(const cv::Mat& image, const SheetHomography& h,
   cv::Sobel(p.smooth, gy, CV_32F, 0, 1, 3);
   cv::Mat edge;
   {
-    const double sigma_total = std::hypot(blur_px, sigma_px);
+    const double sigma_total = std::hypot(blur_v, sigma_px);
     const double step_gradient = 8.0 * (body_level - dwell_level) / (sigma_total * 2.5066282746);
     cv::Mat magnitude;
     cv::magnitude(gx, gy, magnitude);
@@ -701,7 +759,8 @@ FootprintExtraction ExtractOne(const cv::Mat& image, const SheetHomography& h,
   const double t_lenient = body_level - 0.2 * (body_level - dwell_level);
   cv::Mat dark = (p.smooth < t_lenient) & body & ~edge;
   cv::morphologyEx(dark, dark, cv::MORPH_OPEN, cv::getStructuringElement(cv::MORPH_ELLIPSE, cv::Size(3, 3)));
-  const int behind = static_cast<int>(std::ceil(0.5 * p.s + 0.1 * (r_front - r_tip)));
+  // A loose guard behind the tip: the edges bound the region.
+  const int behind = static_cast<int>(std::ceil(2.0 * p.s + 0.3 * (r_front - r_tip)));
   cv::Mat behind_tip = dark.clone();
   behind_tip.rowRange(std::max(0, r_tip - behind), behind_tip.rows).setTo(0);
   dark.rowRange(0, std::max(0, r_tip - behind)).setTo(0);
@@ -727,16 +786,27 @@ FootprintExtraction ExtractOne(const cv::Mat& image, const SheetHomography& h,
   const int best_area = ds.at<int>(best, cv::CC_STAT_AREA);
   if (best_area < 0.25 * p.s * p.s) return missing(0);
   {
-    // Another dark region as large elsewhere on the stroke: drawn twice?
+    // Another dark region as large elsewhere on the stroke, and bounded by
+    // sharp edges as a footprint is (not a smooth patch of uneven ink):
+    // drawn twice?
+    const cv::Mat ring_kernel = cv::getStructuringElement(cv::MORPH_ELLIPSE, cv::Size(5, 5));
+    const auto footprint_like = [&](const cv::Mat& labels, int label, const cv::Mat& stats) {
+      const int area = stats.at<int>(label, cv::CC_STAT_AREA);
+      if (!(area > 0.25 * best_area && area > 2 * p.s * p.s)) return false;
+      const cv::Mat component = labels == label;
+      cv::Mat ring;
+      cv::dilate(component, ring, ring_kernel);
+      ring &= ~component & body;
+      const int ring_pixels = cv::countNonZero(ring);
+      return ring_pixels > 0 && cv::countNonZero(ring & edge) > 0.5 * ring_pixels;
+    };
     for (int l = 1; l < dn; ++l) {
-      const int area = ds.at<int>(l, cv::CC_STAT_AREA);
-      if (l != best && area > 0.25 * best_area && area > 2 * p.s * p.s) e.flags |= kFlagMultipleFootprints;
+      if (l != best && footprint_like(dl, l, ds)) e.flags |= kFlagMultipleFootprints;
     }
     cv::Mat bl, bs, bc;
     const int bn = cv::connectedComponentsWithStats(behind_tip, bl, bs, bc, 8, CV_32S);
     for (int l = 1; l < bn; ++l) {
-      const int area = bs.at<int>(l, cv::CC_STAT_AREA);
-      if (area > 0.25 * best_area && area > 2 * p.s * p.s) e.flags |= kFlagMultipleFootprints;
+      if (footprint_like(bl, l, bs)) e.flags |= kFlagMultipleFootprints;
     }
   }
   cv::Mat region = dl == best;
@@ -751,7 +821,7 @@ FootprintExtraction ExtractOne(const cv::Mat& image, const SheetHomography& h,
   // Edges: along the normal of each boundary point (every ~0.06 mm), the
   // profile of the unsmoothed reflectance fitted by the footprint-edge model.
   const double step = 0.5;  // px along the normal
-  const double reach_px = std::max(0.5 * p.s, 5.0 * blur_px);
+  const double reach_px = std::max(0.5 * p.s, 5.0 * blur_max);
   const int reach = static_cast<int>(std::ceil(reach_px / step));
   const std::size_t every = std::max<std::size_t>(1, static_cast<std::size_t>(std::lround(0.06 * p.s)));
   std::vector<Point2> outline;
@@ -779,6 +849,7 @@ FootprintExtraction ExtractOne(const cv::Mat& image, const SheetHomography& h,
     }
     if (!ok) continue;
     const double x0 = -reach * step;
+    const double blur_n = blur_px * p.BlurScale(nx, ny);
     // Start: the darkest point near the boundary, then the crossings of
     // the half-way levels footprint/body and body/outside.
     std::size_t k_in = static_cast<std::size_t>(reach);
@@ -792,12 +863,12 @@ FootprintExtraction ExtractOne(const cv::Mat& image, const SheetHomography& h,
       // Two starts: straight to the outer level, or a band of body first.
       const double c_half = CrossingUp(prof, k_in, 0.5 * (dwell_level + outer));
       const double e_single = x0 + step * (std::isfinite(c_half) ? c_half : c_body);
-      const FootprintEdgeFit single = FitFootprintEdge(prof, x0, step, dwell_level, body_level, blur_px, e_single, 0.0);
+      const FootprintEdgeFit single = FitFootprintEdge(prof, x0, step, dwell_level, body_level, blur_n, e_single, 0.0);
       fit = single;
       if (std::isfinite(c_outer)) {
         const double e_band = x0 + step * c_body;
         const double w_band = std::max(0.0, step * (c_outer - c_body));
-        const FootprintEdgeFit banded = FitFootprintEdge(prof, x0, step, dwell_level, body_level, blur_px, e_band, w_band);
+        const FootprintEdgeFit banded = FitFootprintEdge(prof, x0, step, dwell_level, body_level, blur_n, e_band, w_band);
         if (banded.ok && (!single.ok || banded.rms < single.rms)) fit = banded;
       }
     }
@@ -807,13 +878,32 @@ FootprintExtraction ExtractOne(const cv::Mat& image, const SheetHomography& h,
     if (fit.rms > 3.0 * noise + 0.02) continue;
     if (!(fit.outer > dwell_level + 0.5 * (body_level - dwell_level))) continue;
     outline.push_back({p.U(q.x + fit.edge * nx) - u_path, p.V(q.y + fit.edge * ny) - v_ref});
-    width_sum += 2.563 * blur_px / p.s;
+    width_sum += 2.563 * blur_n / p.s;
     ++width_n;
   }
   e.edge_fraction = tried ? static_cast<double>(outline.size()) / tried : 0.0;
   e.edge_width_mm = width_n ? width_sum / width_n : kNaN;
   if (outline.size() < 16) return missing(kFlagIrregularOutline);
   if (e.edge_fraction < o.min_edge_fraction) e.flags |= kFlagIrregularOutline;
+  // Spikes along the outline (a profile whose fit took another edge): a
+  // point far from both its neighbours, which are close to each other.
+  {
+    const std::size_t m0 = outline.size();
+    const auto gap = [&](std::size_t i, std::size_t j) {
+      return std::hypot(outline[i % m0].u - outline[j % m0].u, outline[i % m0].v - outline[j % m0].v);
+    };
+    std::vector<double> spacing;
+    for (std::size_t i = 0; i < m0; ++i) spacing.push_back(gap(i, i + 1));
+    const double typical = Median(spacing);
+    std::vector<Point2> kept;
+    for (std::size_t i = 0; i < m0; ++i) {
+      const double before = gap(i + m0 - 1, i), after = gap(i, i + 1), across = gap(i + m0 - 1, i + 1);
+      const bool spike = before > 3.0 * typical + 0.05 && after > 3.0 * typical + 0.05 &&
+                         across < 0.5 * std::min(before, after);
+      if (!spike) kept.push_back(outline[i]);
+    }
+    if (kept.size() >= 16) outline = std::move(kept);
+  }
   // Light smoothing along the outline (±1 point) against pixel noise.
   std::vector<Point2> smoothed(outline.size());
   const std::size_t m = outline.size();
@@ -828,7 +918,7 @@ FootprintExtraction ExtractOne(const cv::Mat& image, const SheetHomography& h,
   // rounding are straight and meet at a sharp angle, the apex is where
   // they meet.
   {
-    const double sigma_mm = std::hypot(blur_px, 0.0) / p.s;
+    const double sigma_mm = blur_v / p.s;
     const auto tip_it = std::min_element(smoothed.begin(), smoothed.end(),
                                          [](const Point2& a, const Point2& b) { return a.v < b.v; });
     const Point2 tip = *tip_it;
@@ -849,20 +939,43 @@ FootprintExtraction ExtractOne(const cv::Mat& image, const SheetHomography& h,
     double al, bl, ar, br;
     if (sl[0] >= 4 && sr[0] >= 4 && Solve2(sl[0], sl[1], sl[2], sl[3], sl[4], &al, &bl) &&
         Solve2(sr[0], sr[1], sr[2], sr[3], sr[4], &ar, &br) && br - bl > 1e-6) {
-      double worst = 0;
-      for (const Point2& q : left_points) worst = std::max(worst, std::abs(q.u - (al + bl * q.v)));
-      for (const Point2& q : right_points) worst = std::max(worst, std::abs(q.u - (ar + br * q.v)));
-      const double v_apex = (al - ar) / (br - bl);
-      const double u_apex = al + bl * v_apex;
+      double sum2 = 0;
+      for (const Point2& q : left_points) sum2 += std::pow(q.u - (al + bl * q.v), 2);
+      for (const Point2& q : right_points) sum2 += std::pow(q.u - (ar + br * q.v), 2);
+      const double rms = std::sqrt(sum2 / (left_points.size() + right_points.size()));
+      const double v_cross = (al - ar) / (br - bl);
       const double opening_deg = (std::atan(br) - std::atan(bl)) * 180.0 / kPi;
-      const double recess = tip.v - v_apex;
-      if (worst < 0.03 && opening_deg > 0 && opening_deg < 90.0 && recess > 0 &&
-          recess < 3.0 * sigma_mm + 0.05) {
+      // How far the half-way contour of a wedge of this opening, blurred by
+      // sigma, lies inside its apex, in sigmas (numerical integration of the
+      // blurred wedge on its axis).
+      static constexpr double kOpening[] = {20, 30, 40, 50, 60, 70, 80, 90, 100, 120};
+      static constexpr double kRecess[] = {3.884, 2.604, 1.960, 1.562, 1.285, 1.076, 0.909, 0.771, 0.652, 0.454};
+      double recess = kNaN;
+      for (int i = 0; i + 1 < 10; ++i) {
+        if (opening_deg >= kOpening[i] && opening_deg <= kOpening[i + 1]) {
+          const double t = (opening_deg - kOpening[i]) / (kOpening[i + 1] - kOpening[i]);
+          recess = sigma_mm * (kRecess[i] + t * (kRecess[i + 1] - kRecess[i]));
+        }
+      }
+      // Along the wedge's bisector, away from the opening.
+      const double dl = std::hypot(bl, 1.0), dr = std::hypot(br, 1.0);
+      double axis_u = bl / dl + br / dr, axis_v = 1.0 / dl + 1.0 / dr;
+      const double axis_n = std::hypot(axis_u, axis_v);
+      axis_u /= axis_n;
+      axis_v /= axis_n;
+      // The apex is where the sides meet, when that is no further inside
+      // than a few times the blur's rounding.
+      const double v_apex = v_cross;
+      const double u_apex = al + bl * v_cross;
+      const double extrapolated = std::hypot(tip.u - u_apex, tip.v - v_apex);
+      (void)axis_u;
+      (void)axis_v;
+      if (rms < 0.03 && std::isfinite(recess) && v_cross < tip.v && extrapolated < 3.0 * recess + 0.05) {
         // Replace the rounded points by the apex.
         std::vector<Point2> sharp;
         bool placed = false;
         for (const Point2& q : smoothed) {
-          if (q.v < v_apex + recess + 2.0 * sigma_mm && std::abs(q.u - u_apex) < 0.5 * (br - bl) * (q.v - v_apex) + 0.02 &&
+          if (q.v < tip.v + 2.0 * sigma_mm && std::abs(q.u - u_apex) < 0.5 * (br - bl) * (q.v - v_apex) + 0.02 &&
               q.v < from) {
             if (!placed) sharp.push_back({u_apex, v_apex});
             placed = true;
@@ -874,13 +987,55 @@ FootprintExtraction ExtractOne(const cv::Mat& image, const SheetHomography& h,
       }
     }
   }
-  const auto vertices = ConstructVertices(smoothed);
+  // The bottom (5), the extreme point of a front that is often blunt: the
+  // top of a parabola v(u) fitted to the front's points, not the single
+  // highest point (whose u is noise along a flat front).
+  std::optional<FootprintVertices> vertices;
+  {
+    const auto lowest = std::min_element(smoothed.begin(), smoothed.end(),
+                                         [](const Point2& a, const Point2& b) { return a.v < b.v; });
+    const auto highest = std::max_element(smoothed.begin(), smoothed.end(),
+                                          [](const Point2& a, const Point2& b) { return a.v < b.v; });
+    Point2 bottom = *highest;
+    const double depth = std::max(0.04, blur_v / p.s);
+    cv::Matx33d a = cv::Matx33d::zeros();
+    cv::Vec3d b(0, 0, 0);
+    int n_front = 0;
+    for (const Point2& q : smoothed) {
+      if (q.v < highest->v - depth) continue;
+      const double x = q.u - highest->u;
+      const cv::Vec3d f(1, x, x * x);
+      a += f * f.t();
+      b += f * q.v;
+      ++n_front;
+    }
+    if (n_front >= 5 && cv::determinant(a) > 1e-18) {
+      const cv::Vec3d c = a.solve(b, cv::DECOMP_CHOLESKY);
+      if (c[2] < 0) {
+        const double x = -c[1] / (2 * c[2]);
+        if (std::abs(x) < 0.5 * std::max(0.1, (*highest).v - (*lowest).v)) {
+          bottom = {highest->u + x, c[0] + c[1] * x + c[2] * x * x};
+        }
+      }
+    }
+    vertices = ConstructVertices(smoothed, *lowest, bottom);
+  }
   if (!vertices) return missing(kFlagIrregularOutline);
   e.vertices = *vertices;
+  // Cross-checks with the centre line: the tip where its sharp step is, the
+  // front where the body ends (the stroke stops at the dwell).
+  {
+    const double v_tip_line = p.V(r_tip) - v_ref;
+    const double v_front_line = p.V(r_front + 0.5) - v_ref;
+    if (std::abs(e.vertices[0].v - v_tip_line) > 0.3 ||
+        std::abs(e.vertices[4].v - v_front_line) > 0.2) {
+      e.flags |= kFlagIrregularOutline;
+    }
+  }
   e.outline = std::move(smoothed);
   e.found = true;
   // Quality in [0, 1]: contrast, edges found, agreement with the plan.
-  const double contrast_term = std::min(1.0, e.contrast_snr / (3.0 * o.min_contrast_snr));
+  const double contrast_term = std::min(1.0, 0.5 * o.max_edge_se_mm / edge_se_mm);
   const double plan_term = std::exp(-std::hypot(u_path, v_ref) / o.max_plan_offset_mm);
   e.quality = contrast_term * e.edge_fraction * (0.5 + 0.5 * plan_term);
   return e;
@@ -909,7 +1064,7 @@ void ExtractionOptions::Check() const {
   }
   if (!(side_margin_mm > 0 && end_margin_mm > 0)) throw Error("ExtractionOptions: margins must be > 0");
   if (!(max_plan_offset_mm > 0)) throw Error("ExtractionOptions: max_plan_offset_mm must be > 0");
-  if (!(min_contrast_snr > 0)) throw Error("ExtractionOptions: min_contrast_snr must be > 0");
+  if (!(max_edge_se_mm > 0)) throw Error("ExtractionOptions: max_edge_se_mm must be > 0");
   if (!(reference_tolerance_mm > 0)) throw Error("ExtractionOptions: reference_tolerance_mm must be > 0");
   if (!(min_edge_fraction >= 0 && min_edge_fraction <= 1)) {
     throw Error("ExtractionOptions: min_edge_fraction must be in [0, 1]");

@@ -73,9 +73,10 @@ struct ExtractionOptions {
   // Largest distance of the dwell position from the plan before it is
   // flagged far_from_plan, mm.
   double max_plan_offset_mm = 2.0;
-  // Least footprint/body contrast in units of the body's noise; below it,
+  // Largest standard error of an edge point on the footprint/body step
+  // (from the contrast, the pixel noise and the blur), mm; above it,
   // low_contrast.
-  double min_contrast_snr = 6.0;
+  double max_edge_se_mm = 0.025;
   // Largest disagreement between the reference line's end and the body
   // centre, mm.
   double reference_tolerance_mm = 3.0;
@@ -106,7 +107,7 @@ struct FootprintExtraction {
   double offset_across_mm = 0.0;
   // u origin from the reference line's near end (NaN if not found), plan frame, mm.
   double reference_end_offset_across_mm = 0.0;
-  // (body - footprint) / noise of the body.
+  // (body - footprint) / the pixel noise.
   double contrast_snr = 0.0;
   // Fraction of outline points whose edge was located.
   double edge_fraction = 0.0;

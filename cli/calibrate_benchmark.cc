@@ -73,7 +73,7 @@ std::vector<Scenario> Scenarios() {
     s.name = "clean";
     s.what = "diagnostic: camera straight above, light blur, no noise, even light, PNG";
     s.photo.tilt_deg = 0.0;
-    s.photo.blur_sigma_px = 0.5;
+    s.photo.blur_sigma_px = 1.0;
     s.photo.noise_sigma = 0.0;
     s.photo.paper_texture = 0.0;
     s.photo.vignette = 0.0;
