@@ -77,8 +77,35 @@ double Cross(double a, double b, double level) { return (level - a) / (b - a); }
 // paper: behind the footprint's widest part the body, swept by the wider
 // footprints before it, runs beside it). Both are fitted by Gauss-Newton.
 
-double Phi(double z) { return 0.5 * std::erfc(-z * 0.70710678118654752); }
-double PhiDensity(double z) { return 0.39894228040143268 * std::exp(-0.5 * z * z); }
+// Tabulated (the fits evaluate them millions of times per photo), linear
+// between entries 1/512 apart: errors below 1e-6.
+struct NormalTable {
+  static constexpr double kRange = 8.0;
+  static constexpr int kPerUnit = 512;
+  static constexpr int kSize = static_cast<int>(2 * kRange * kPerUnit) + 2;
+  std::vector<double> cdf, pdf;
+  NormalTable() : cdf(kSize), pdf(kSize) {
+    for (int i = 0; i < kSize; ++i) {
+      const double z = -kRange + static_cast<double>(i) / kPerUnit;
+      cdf[static_cast<std::size_t>(i)] = 0.5 * std::erfc(-z * 0.70710678118654752);
+      pdf[static_cast<std::size_t>(i)] = 0.39894228040143268 * std::exp(-0.5 * z * z);
+    }
+  }
+  static double Lookup(const std::vector<double>& t, double z, double below, double above) {
+    if (!(z > -kRange)) return below;
+    if (!(z < kRange)) return above;
+    const double x = (z + kRange) * kPerUnit;
+    const int i = static_cast<int>(x);
+    const double f = x - i;
+    return t[static_cast<std::size_t>(i)] + f * (t[static_cast<std::size_t>(i) + 1] - t[static_cast<std::size_t>(i)]);
+  }
+};
+const NormalTable& Normal() {
+  static const NormalTable table;
+  return table;
+}
+double Phi(double z) { return NormalTable::Lookup(Normal().cdf, z, 0.0, 1.0); }
+double PhiDensity(double z) { return NormalTable::Lookup(Normal().pdf, z, 0.0, 0.0); }
 
 // Solves the 2x2 system [a b; b c] x = (p, q) with a little damping; false
 // if singular.
@@ -914,76 +941,95 @@ FootprintExtraction ExtractOne(const cv::Mat& image, const SheetHomography& h,
     smoothed[i] = {(a.u + 2 * b.u + c.u) / 4, (a.v + 2 * b.v + c.v) / 4};
   }
   // A pointed tip: blur rounds a wedge, and the rounded outline's extreme
-  // point lies inside the true apex. Where the sides just beyond the
-  // rounding are straight and meet at a sharp angle, the apex is where
-  // they meet.
+  // point lies inside the true apex. Beyond the rounding (3 sigma) the sides
+  // are measured well; each is fitted by a quadratic u(v) and the apex is
+  // where they meet, when the tip is sharp (opening under 120 deg) and the
+  // apex no further inside than a few times the rounding a blurred wedge of
+  // that opening has.
   {
     const double sigma_mm = blur_v / p.s;
     const auto tip_it = std::min_element(smoothed.begin(), smoothed.end(),
                                          [](const Point2& a, const Point2& b) { return a.v < b.v; });
     const Point2 tip = *tip_it;
-    const double from = tip.v + 3.0 * sigma_mm, to = from + 3.0 * sigma_mm + 0.5;
-    // Least-squares lines u = a + b v on each side.
-    double sl[5] = {0, 0, 0, 0, 0}, sr[5] = {0, 0, 0, 0, 0};
-    std::vector<Point2> left_points, right_points;
+    const double v_top = std::max_element(smoothed.begin(), smoothed.end(),
+                                          [](const Point2& a, const Point2& b) { return a.v < b.v; })->v;
+    const double from = tip.v + 3.0 * sigma_mm;
+    const double to = from + std::max(0.5, 0.2 * (v_top - tip.v));
+    struct Side {
+      cv::Matx33d a = cv::Matx33d::zeros();
+      cv::Vec3d b{0, 0, 0};
+      std::vector<Point2> points;
+      cv::Vec3d c{0, 0, 0};  // u = c0 + c1 x + c2 x^2, x = v - tip.v
+    } left, right;
     for (const Point2& q : smoothed) {
       if (q.v < from || q.v > to) continue;
-      double* acc = q.u < tip.u ? sl : sr;
-      (q.u < tip.u ? left_points : right_points).push_back(q);
-      acc[0] += 1;
-      acc[1] += q.v;
-      acc[2] += q.v * q.v;
-      acc[3] += q.u;
-      acc[4] += q.u * q.v;
+      Side& side = q.u < tip.u ? left : right;
+      const double x = q.v - tip.v;
+      const cv::Vec3d f(1, x, x * x);
+      side.a += f * f.t();
+      side.b += f * q.u;
+      side.points.push_back(q);
     }
-    double al, bl, ar, br;
-    if (sl[0] >= 4 && sr[0] >= 4 && Solve2(sl[0], sl[1], sl[2], sl[3], sl[4], &al, &bl) &&
-        Solve2(sr[0], sr[1], sr[2], sr[3], sr[4], &ar, &br) && br - bl > 1e-6) {
-      double sum2 = 0;
-      for (const Point2& q : left_points) sum2 += std::pow(q.u - (al + bl * q.v), 2);
-      for (const Point2& q : right_points) sum2 += std::pow(q.u - (ar + br * q.v), 2);
-      const double rms = std::sqrt(sum2 / (left_points.size() + right_points.size()));
-      const double v_cross = (al - ar) / (br - bl);
-      const double opening_deg = (std::atan(br) - std::atan(bl)) * 180.0 / kPi;
-      // How far the half-way contour of a wedge of this opening, blurred by
-      // sigma, lies inside its apex, in sigmas (numerical integration of the
-      // blurred wedge on its axis).
-      static constexpr double kOpening[] = {20, 30, 40, 50, 60, 70, 80, 90, 100, 120};
-      static constexpr double kRecess[] = {3.884, 2.604, 1.960, 1.562, 1.285, 1.076, 0.909, 0.771, 0.652, 0.454};
-      double recess = kNaN;
-      for (int i = 0; i + 1 < 10; ++i) {
-        if (opening_deg >= kOpening[i] && opening_deg <= kOpening[i + 1]) {
-          const double t = (opening_deg - kOpening[i]) / (kOpening[i + 1] - kOpening[i]);
-          recess = sigma_mm * (kRecess[i] + t * (kRecess[i + 1] - kRecess[i]));
-        }
+    bool ok = left.points.size() >= 6 && right.points.size() >= 6;
+    double sum2 = 0;
+    for (Side* side : {&left, &right}) {
+      if (!ok || !(cv::determinant(side->a) > 1e-18)) {
+        ok = false;
+        break;
       }
-      // Along the wedge's bisector, away from the opening.
-      const double dl = std::hypot(bl, 1.0), dr = std::hypot(br, 1.0);
-      double axis_u = bl / dl + br / dr, axis_v = 1.0 / dl + 1.0 / dr;
-      const double axis_n = std::hypot(axis_u, axis_v);
-      axis_u /= axis_n;
-      axis_v /= axis_n;
-      // The apex is where the sides meet, when that is no further inside
-      // than a few times the blur's rounding.
-      const double v_apex = v_cross;
-      const double u_apex = al + bl * v_cross;
-      const double extrapolated = std::hypot(tip.u - u_apex, tip.v - v_apex);
-      (void)axis_u;
-      (void)axis_v;
-      if (rms < 0.03 && std::isfinite(recess) && v_cross < tip.v && extrapolated < 3.0 * recess + 0.05) {
-        // Replace the rounded points by the apex.
-        std::vector<Point2> sharp;
-        bool placed = false;
-        for (const Point2& q : smoothed) {
-          if (q.v < tip.v + 2.0 * sigma_mm && std::abs(q.u - u_apex) < 0.5 * (br - bl) * (q.v - v_apex) + 0.02 &&
-              q.v < from) {
-            if (!placed) sharp.push_back({u_apex, v_apex});
-            placed = true;
-            continue;
-          }
-          sharp.push_back(q);
+      side->c = side->a.solve(side->b, cv::DECOMP_CHOLESKY);
+      for (const Point2& q : side->points) {
+        const double x = q.v - tip.v;
+        sum2 += std::pow(q.u - (side->c[0] + side->c[1] * x + side->c[2] * x * x), 2);
+      }
+    }
+    if (ok) {
+      const double rms = std::sqrt(sum2 / (left.points.size() + right.points.size()));
+      // Where the sides meet: (right - left)(x) = 0, the root just below
+      // the measured tip (x < 0), by Newton from the sides' tangents at 0.
+      const cv::Vec3d d = right.c - left.c;
+      double x = d[1] > 1e-9 ? -d[0] / d[1] : kNaN;
+      for (int it = 0; it < 8 && std::isfinite(x); ++it) {
+        const double f = d[0] + d[1] * x + d[2] * x * x;
+        const double df = d[1] + 2 * d[2] * x;
+        if (!(df > 1e-9)) {
+          x = kNaN;
+          break;
         }
-        if (placed && sharp.size() >= 16) smoothed = std::move(sharp);
+        x -= f / df;
+      }
+      if (std::isfinite(x) && x < 0) {
+        const double slope_l = left.c[1] + 2 * left.c[2] * x;
+        const double slope_r = right.c[1] + 2 * right.c[2] * x;
+        const double opening_deg = (std::atan(slope_r) - std::atan(slope_l)) * 180.0 / kPi;
+        // How far the half-way contour of a wedge of this opening, blurred
+        // by sigma, lies inside its apex, in sigmas (the blurred wedge
+        // integrated numerically on its axis).
+        static constexpr double kOpening[] = {20, 30, 40, 50, 60, 70, 80, 90, 100, 120};
+        static constexpr double kRecess[] = {3.884, 2.604, 1.960, 1.562, 1.285, 1.076, 0.909, 0.771, 0.652, 0.454};
+        double recess = kNaN;
+        for (int i = 0; i + 1 < 10; ++i) {
+          if (opening_deg >= kOpening[i] && opening_deg <= kOpening[i + 1]) {
+            const double t = (opening_deg - kOpening[i]) / (kOpening[i + 1] - kOpening[i]);
+            recess = sigma_mm * (kRecess[i] + t * (kRecess[i + 1] - kRecess[i]));
+          }
+        }
+        const double v_apex = tip.v + x;
+        const double u_apex = left.c[0] + left.c[1] * x + left.c[2] * x * x;
+        if (rms < 0.03 && std::isfinite(recess) && -x < 3.0 * recess + 0.05) {
+          // The rounded points give way to the apex.
+          std::vector<Point2> sharp;
+          bool placed = false;
+          for (const Point2& q : smoothed) {
+            if (q.v < from) {
+              if (!placed) sharp.push_back({u_apex, v_apex});
+              placed = true;
+              continue;
+            }
+            sharp.push_back(q);
+          }
+          if (placed && sharp.size() >= 16) smoothed = std::move(sharp);
+        }
       }
     }
   }
