@@ -1068,6 +1068,17 @@ FootprintExtraction ExtractOne(const cv::Mat& image, const SheetHomography& h,
   }
   if (!vertices) return missing(kFlagIrregularOutline);
   e.vertices = *vertices;
+  // A gap in the outline (edges not found over a stretch): the
+  // construction's crossings there fall on a chord.
+  {
+    double widest = 0;
+    for (std::size_t i = 0; i < smoothed.size(); ++i) {
+      const Point2& a = smoothed[i];
+      const Point2& b = smoothed[(i + 1) % smoothed.size()];
+      widest = std::max(widest, std::hypot(a.u - b.u, a.v - b.v));
+    }
+    if (widest > o.max_outline_gap_mm) e.flags |= kFlagIrregularOutline;
+  }
   // Cross-checks with the centre line: the tip where its sharp step is, the
   // front where the body ends (the stroke stops at the dwell).
   {
@@ -1116,6 +1127,7 @@ void ExtractionOptions::Check() const {
     throw Error("ExtractionOptions: min_edge_fraction must be in [0, 1]");
   }
   if (!(smoothing_mm >= 0)) throw Error("ExtractionOptions: smoothing_mm must be >= 0");
+  if (!(max_outline_gap_mm > 0)) throw Error("ExtractionOptions: max_outline_gap_mm must be > 0");
   if (threads < 0) throw Error("ExtractionOptions: threads must be >= 0");
 }
 

@@ -80,6 +80,8 @@ struct ExtractionOptions {
   // Largest disagreement between the reference line's end and the body
   // centre, mm.
   double reference_tolerance_mm = 3.0;
+  // Longest stretch of the outline without a located edge, mm.
+  double max_outline_gap_mm = 0.6;
   // Least fraction of the outline's points whose edge was found.
   double min_edge_fraction = 0.85;
   // Smoothing of the patch for the segmentation (not for the edges), mm.
