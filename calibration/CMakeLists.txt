@@ -10,3 +10,4 @@ brushlab_add_library(NAME calibration
 
 brushlab_add_test(NAME calibration/calibration_test SRCS calibration_test.cc
   LINK_LIBS brushlab_calibration brushlab_acquisition brushlab_datasets brushlab_hdf5)
+add_subdirectory(review)

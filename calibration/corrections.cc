@@ -213,14 +213,17 @@ FinalFootprints BuildFinalFootprints(const AutoFootprints& automatic,
   std::map<int, bool> rejected;
   for (const auto& r : log) {
     if (r.stroke < 0 || static_cast<std::size_t>(r.stroke) >= n) continue;
-    if (r.vertex == 0) {
-      rejected[r.stroke] = true;
-    } else {
-      moved[r.stroke][r.vertex] = {r.new_u_mm, r.new_v_mm};
-      rejected[r.stroke] = false;
+    if (r.vertex >= 1 && r.vertex <= 8) {
+      if (std::isfinite(r.new_u_mm) && std::isfinite(r.new_v_mm)) {
+        moved[r.stroke][r.vertex] = {r.new_u_mm, r.new_v_mm};
+      } else {
+        moved[r.stroke].erase(r.vertex);
+      }
     }
+    if (r.vertex != kCodeFlag) rejected[r.stroke] = r.vertex == kCodeReject;
   }
   for (const auto& [stroke, vertices] : moved) {
+    if (vertices.empty()) continue;
     const std::size_t s = static_cast<std::size_t>(stroke);
     FootprintVertices current;
     for (int k = 0; k < 8; ++k) current[static_cast<std::size_t>(k)] = Vertex(f.vertices_mm, s, k);
@@ -290,8 +293,19 @@ CorrectionSummary ApplyCorrections(const h5::Group& root, const std::vector<Corr
     r.note = c.note;
     r.new_u_mm = c.u_mm;
     r.new_v_mm = c.v_mm;
-    if (c.vertex == 0) {
+    const bool revert = c.vertex >= 1 && !(std::isfinite(c.u_mm) && std::isfinite(c.v_mm));
+    if (c.vertex < kCodeClearVerdict || c.vertex > 8) {
+      throw Error(c.origin + ": vertex " + std::to_string(c.vertex) +
+                  " is neither 1..8 nor a verdict code (0 reject, -1 accept, -2 flag, -3 clear)");
+    }
+    if (c.vertex <= 0) {
       r.old_u_mm = r.old_v_mm = kNaN;
+      r.new_u_mm = r.new_v_mm = kNaN;
+    } else if (revert) {
+      const Point2 old = Vertex(current.vertices_mm, s, c.vertex - 1);
+      r.old_u_mm = old.u;
+      r.old_v_mm = old.v;
+      r.new_u_mm = r.new_v_mm = kNaN;
     } else {
       const Point2 old = Vertex(current.vertices_mm, s, c.vertex - 1);
       r.old_u_mm = old.u;

@@ -10,6 +10,10 @@
 // (never rewritten); /footprints/final is rebuilt from /footprints/auto, the
 // outlines and the whole log, in log order, so that it can always be
 // remade from what is stored.
+//
+// The review tool (brushlab review) writes the same log, with verdicts as
+// vertex codes below 1 (see CorrectionCode) and a non-finite new (u, v) for
+// a vertex that goes back to its automatic value (an undo).
 
 #include <cstdint>
 #include <string>
@@ -21,9 +25,19 @@
 
 namespace brushlab {
 
+// Values of Correction::vertex other than the vertices 1..8. Every code but
+// kFlag clears a rejection; kFlag and kAccept leave the vertices as they are.
+enum CorrectionCode : int {
+  kCodeReject = 0,        // no usable footprint
+  kCodeAccept = -1,       // checked, good as it is
+  kCodeFlag = -2,         // needs a second look (the note says why)
+  kCodeClearVerdict = -3  // withdraws an accept, flag or rejection
+};
+
 struct Correction {
   int stroke = 0;
-  // 1..8, or 0 to reject the footprint.
+  // 1..8 (a non-finite u_mm or v_mm puts the vertex back to its automatic
+  // value), or a CorrectionCode.
   int vertex = 0;
   double u_mm = 0.0;
   double v_mm = 0.0;
@@ -67,7 +81,8 @@ struct CorrectionSummary {
   std::string BriefReport() const;
 };
 
-// Checks every correction (known stroke, a footprint or outline to correct,
+// Checks every correction (known stroke, a vertex 1..8 or CorrectionCode, a
+// footprint or outline to correct,
 // the new vertex within `max_distance_mm` of the stroke's footprint, tip
 // before bottom), then appends them to the log with `operator_name` and the
 // current time and rebuilds /footprints/final. Throws brushlab::Error naming

@@ -26,3 +26,6 @@ add_library(brushlab_hdf5 INTERFACE)
 target_include_directories(brushlab_hdf5 SYSTEM INTERFACE ${HDF5_INCLUDE_DIRS})
 target_link_libraries(brushlab_hdf5 INTERFACE ${HDF5_HL_LIBRARIES} ${HDF5_C_LIBRARIES})
 target_compile_definitions(brushlab_hdf5 INTERFACE ${HDF5_DEFINITIONS})
+# The local web server of `brushlab review` (calibration/review/): Debian
+# ships cpp-httplib with a pkg-config file and no CMake package.
+pkg_check_modules(HTTPLIB REQUIRED IMPORTED_TARGET cpp-httplib>=0.11)

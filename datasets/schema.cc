@@ -252,12 +252,17 @@ std::vector<SchemaEntry> MakeSessionSchema() {
   s.push_back(Table("/footprints/corrections", "*", false,
                     "Append-only log of manual corrections, in the order made; "
                     "/footprints/final is rebuilt from /footprints/auto, the outlines and "
-                    "this log. Vertex 0 rejects the stroke's footprint.",
+                    "this log. Vertex 0 rejects the stroke's footprint; -1, -2, -3 are "
+                    "the review tool's verdicts (accepted, flagged, withdrawn).",
                     {{"stroke", "int32", "1", "Stroke number."},
-                     {"vertex", "int32", "1", "Vertex 1..8 moved, or 0 = rejected."},
+                     {"vertex", "int32", "1",
+                      "Vertex 1..8 moved, or 0 = rejected, -1 = accepted as it is, -2 = flagged "
+                      "for a second look (the note says why), -3 = verdict withdrawn."},
                      {"old_u_mm", "float64", "mm", "The vertex before (NaN for a rejection)."},
                      {"old_v_mm", "float64", "mm", "The vertex before."},
-                     {"new_u_mm", "float64", "mm", "The vertex as given by the operator."},
+                     {"new_u_mm", "float64", "mm",
+                      "The vertex as given by the operator; NaN = back to the automatic value "
+                      "(an undo), or a verdict."},
                      {"new_v_mm", "float64", "mm", "The vertex as given by the operator."},
                      {"operator", "string", "", "Who made the correction."},
                      {"time_utc", "string", "", "ISO 8601 UTC time of the correction."},

@@ -56,3 +56,11 @@ brushlab_add_test(NAME tests/model_cli_test SRCS model_cli_test.cc
   LINK_LIBS brushlab_test_synthetic brushlab_hdf5)
 add_dependencies(tests_model_cli_test brushlab)
 target_compile_definitions(tests_model_cli_test PRIVATE BRUSHLAB_EXE="$<TARGET_FILE:brushlab>")
+
+# The review tool: a small calibrated session (tests/calibrated_session.h)
+# for its HTTP tests.
+add_library(brushlab_test_calibrated STATIC calibrated_session.cc)
+target_link_libraries(brushlab_test_calibrated PUBLIC brushlab_calibration brushlab_acquisition
+  brushlab_datasets)
+add_executable(make_calibrated_session make_calibrated_session.cc)
+target_link_libraries(make_calibrated_session PRIVATE brushlab_test_calibrated)

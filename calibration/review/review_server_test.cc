@@ -1,0 +1,371 @@
+// The review server's HTTP API, spoken to with httplib's client as the page
+// does: the security rules (token, Host, static files, sizes), corrections
+// landing in the session's log with the same result as `brushlab correct`
+// and the footprint construction, stale revisions, restarts.
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <memory>
+#include <thread>
+
+#include <httplib.h>
+#include <nlohmann/json.hpp>
+
+#include "calibration/corrections.h"
+#include "calibration/review/review_server.h"
+#include "calibration/review/review_session.h"
+#include "datasets/error.h"
+#include "datasets/footprint.h"
+#include "datasets/session.h"
+#include "tests/calibrated_session.h"
+#include "tests/test_support.h"
+
+namespace brushlab {
+namespace {
+
+namespace fs = std::filesystem;
+using Json = nlohmann::json;
+
+// One calibrated session for every test; each test works on its own copy.
+const std::string& SharedSession() {
+  static test::TempDir* dir = new test::TempDir();
+  static const std::string path = [] {
+    const std::string p = dir->File("calibrated.h5");
+    test::MakeCalibratedSession(p);
+    return p;
+  }();
+  return path;
+}
+
+// A review server on a free loopback port, serving in a thread.
+struct Running {
+  std::unique_ptr<ReviewSession> session;
+  std::unique_ptr<ReviewServer> server;
+  std::thread thread;
+
+  explicit Running(const std::string& path, ReviewServerOptions options = {}) {
+    session = std::make_unique<ReviewSession>(path);
+    options.port = 0;
+    server = std::make_unique<ReviewServer>(*session, options);
+    thread = std::thread([this] { server->Run(); });
+  }
+  ~Running() {
+    server->Stop();
+    thread.join();
+  }
+  httplib::Client Client() const {
+    httplib::Client client("127.0.0.1", server->port());
+    client.set_connection_timeout(5, 0);
+    return client;
+  }
+  std::string Q(const std::string& path) const {
+    return path + (path.find('?') == std::string::npos ? "?" : "&") + "token=" + server->token();
+  }
+};
+
+class ReviewServerTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    path_ = dir_.File("s.h5");
+    fs::copy_file(SharedSession(), path_);
+    const h5::File file = OpenSessionFile(path_);
+    automatic_ = *ReadAutoFootprints(file);
+    outlines_ = ReadOutlines(file, automatic_.size());
+    for (std::size_t s = 0; s < automatic_.size(); ++s) {
+      if (std::isfinite(automatic_.vertices_mm[s * 16]) && outlines_[s].size() > 10) {
+        stroke_ = static_cast<int>(s);
+        break;
+      }
+    }
+    ASSERT_GE(stroke_, 0) << "the test session has no footprint with an outline";
+  }
+
+  Point2 AutoVertex(int k) const {
+    const std::size_t s = static_cast<std::size_t>(stroke_);
+    return {automatic_.vertices_mm[(s * 8 + static_cast<std::size_t>(k)) * 2],
+            automatic_.vertices_mm[(s * 8 + static_cast<std::size_t>(k)) * 2 + 1]};
+  }
+
+  static std::string Move(long revision, int vertex, Point2 p) {
+    return Json{{"revision", revision}, {"action", "move"}, {"vertex", vertex}, {"u_mm", p.u}, {"v_mm", p.v}}.dump();
+  }
+
+  std::vector<CorrectionRecord> Log() const { return ReadCorrectionLog(OpenSessionFile(path_)); }
+
+  test::TempDir dir_;
+  std::string path_;
+  AutoFootprints automatic_;
+  std::vector<std::vector<Point2>> outlines_;
+  int stroke_ = -1;
+};
+
+TEST_F(ReviewServerTest, EveryRequestNeedsTheToken) {
+  Running r(path_);
+  httplib::Client client = r.Client();
+  for (const std::string target : {"/", "/index.html", "/review.js", "/api/session", "/api/footprints/0"}) {
+    auto res = client.Get(target);
+    ASSERT_TRUE(res) << target;
+    EXPECT_EQ(res->status, 403) << target;
+    res = client.Get(target + "?token=0123456789abcdef0123456789abcdef");
+    ASSERT_TRUE(res);
+    EXPECT_EQ(res->status, 403) << target;
+  }
+  auto res = client.Post("/api/footprints/" + std::to_string(stroke_), Move(0, 3, AutoVertex(2)), "application/json");
+  ASSERT_TRUE(res);
+  EXPECT_EQ(res->status, 403);
+  EXPECT_TRUE(Log().empty());
+
+  res = client.Get(r.Q("/"));
+  ASSERT_TRUE(res);
+  EXPECT_EQ(res->status, 200);
+  EXPECT_NE(res->body.find("<html"), std::string::npos);
+  // The page's later requests carry the cookie set by the first load.
+  const std::string cookie = res->get_header_value("Set-Cookie");
+  ASSERT_NE(cookie.find(r.server->token()), std::string::npos);
+  const std::string pair = cookie.substr(0, cookie.find(';'));
+  res = client.Get("/api/session", {{"Cookie", pair}});
+  ASSERT_TRUE(res);
+  EXPECT_EQ(res->status, 200);
+  EXPECT_EQ(Json::parse(res->body)["strokes"], automatic_.size());
+}
+
+TEST_F(ReviewServerTest, OtherHostHeadersAreRefused) {
+  Running r(path_);
+  httplib::Client client = r.Client();
+  const std::string port = std::to_string(r.server->port());
+  for (const std::string& host : std::vector<std::string>{"attacker.example:" + port, "attacker.example", "127.0.0.1",
+                                  "127.0.0.1:1", "10.0.0.1:" + port}) {
+    const auto res = client.Get(r.Q("/api/session"), {{"Host", host}});
+    ASSERT_TRUE(res) << host;
+    EXPECT_EQ(res->status, 421) << host;
+    EXPECT_EQ(res->body.find("footprints"), std::string::npos);
+  }
+  for (const std::string& host : std::vector<std::string>{"127.0.0.1:" + port, "localhost:" + port}) {
+    const auto res = client.Get(r.Q("/api/session"), {{"Host", host}});
+    ASSERT_TRUE(res);
+    EXPECT_EQ(res->status, 200) << host;
+  }
+}
+
+TEST_F(ReviewServerTest, OnlyThePagesFilesAreServed) {
+  Running r(path_);
+  httplib::Client client = r.Client();
+  // Files beside and above the web folder, reached in every spelling.
+  for (const std::string target :
+       {"/../review_session.cc", "/%2e%2e/review_session.cc", "/..%2freview_session.cc",
+        "/%2e%2e%2f%2e%2e%2fCMakeLists.txt", "/web/../../CMakeLists.txt", "/review_session.cc",
+        "/./index.html/../../review_server.h", "/..", "/.%2e/CMakeLists.txt", "//etc/passwd",
+        "/%2fetc%2fpasswd", "/index.html%00.js"}) {
+    const auto res = client.Get(r.Q(target));
+    ASSERT_TRUE(res) << target;
+    EXPECT_NE(res->status, 200) << target;
+    EXPECT_GE(res->status, 400) << target;
+    EXPECT_EQ(res->body.find("#include"), std::string::npos) << target;
+    EXPECT_EQ(res->body.find("root:"), std::string::npos) << target;
+  }
+  for (const std::string name : {"index.html", "review.js", "review.css"}) {
+    const auto res = client.Get(r.Q("/" + name));
+    ASSERT_TRUE(res);
+    EXPECT_EQ(res->status, 200) << name;
+  }
+}
+
+TEST_F(ReviewServerTest, OversizedAndMalformedRequestsWriteNothing) {
+  Running r(path_);
+  httplib::Client client = r.Client();
+  const std::string target = r.Q("/api/footprints/" + std::to_string(stroke_));
+  Json big = Json::parse(Move(0, 3, AutoVertex(2)));
+  big["note"] = std::string(200 * 1024, 'x');
+  auto res = client.Post(target, big.dump(), "application/json");
+  ASSERT_TRUE(res);
+  EXPECT_EQ(res->status, 413);
+  for (const std::string& body :
+       {std::string("{not json"), std::string("[]"), std::string("{\"action\":\"move\"}"),
+        Json{{"revision", 0}, {"action", "move"}, {"vertex", 9}, {"u_mm", 0}, {"v_mm", 0}}.dump(),
+        Json{{"revision", 0}, {"action", "move"}, {"vertex", 3}, {"u_mm", "a"}, {"v_mm", 0}}.dump(),
+        Json{{"revision", 0}, {"action", "move"}, {"vertex", 3}, {"u_mm", 80.0}, {"v_mm", 80.0}}.dump(),
+        Json{{"revision", 0}, {"action", "explode"}}.dump(),
+        Json{{"revision", 0}, {"action", "restore"}, {"state", {{"moved", {{"12", {0, 0}}}}}}}.dump()}) {
+    res = client.Post(target, body, "application/json");
+    ASSERT_TRUE(res);
+    EXPECT_EQ(res->status, 400) << body;
+    EXPECT_NE(Json::parse(res->body)["error"].get<std::string>(), "") << body;
+  }
+  res = client.Post(r.Q("/api/footprints/99999"), Move(0, 3, AutoVertex(2)), "application/json");
+  ASSERT_TRUE(res);
+  EXPECT_EQ(res->status, 404);
+  EXPECT_TRUE(Log().empty());
+}
+
+TEST_F(ReviewServerTest, MovingTheTipIsTheCorrectionOfBrushlabCorrect) {
+  // What `brushlab correct` does with the same move, on a copy.
+  const std::string reference = dir_.File("reference.h5");
+  fs::copy_file(path_, reference);
+  const Point2 tip{AutoVertex(0).u + 0.15, AutoVertex(0).v + 0.4};
+  {
+    SessionWriter writer(reference);
+    Correction c;
+    c.stroke = stroke_;
+    c.vertex = 1;
+    c.u_mm = tip.u;
+    c.v_mm = tip.v;
+    writer.Commit([&](h5::File& file) { ApplyCorrections(file, {c}, "operator"); });
+  }
+  {
+    Running r(path_);
+    httplib::Client client = r.Client();
+    const auto res = client.Post(r.Q("/api/footprints/" + std::to_string(stroke_)), Move(0, 1, tip),
+                                 "application/json");
+    ASSERT_TRUE(res);
+    ASSERT_EQ(res->status, 200) << res->body;
+    const Json footprint = Json::parse(res->body);
+    EXPECT_EQ(footprint["revision"], 1);
+    EXPECT_EQ(footprint["source"], "corrected");
+    EXPECT_EQ(footprint["history"].size(), 1u);
+  }
+  const h5::File file = OpenSessionFile(path_);
+  const auto log = ReadCorrectionLog(file);
+  ASSERT_EQ(log.size(), 1u);
+  EXPECT_EQ(log[0].stroke, stroke_);
+  EXPECT_EQ(log[0].vertex, 1);
+  EXPECT_DOUBLE_EQ(log[0].old_u_mm, AutoVertex(0).u);
+  EXPECT_DOUBLE_EQ(log[0].new_u_mm, tip.u);
+  EXPECT_DOUBLE_EQ(log[0].new_v_mm, tip.v);
+  const auto final_footprints = ReadFinalFootprints(file);
+  const auto expected_file = ReadFinalFootprints(OpenSessionFile(reference));
+  // The ground truth: the construction from the outline with the new tip
+  // and the automatic bottom.
+  const auto constructed = ConstructVertices(outlines_[static_cast<std::size_t>(stroke_)], tip, AutoVertex(4));
+  ASSERT_TRUE(constructed);
+  const std::size_t s = static_cast<std::size_t>(stroke_);
+  for (int k = 0; k < 8; ++k) {
+    const std::size_t at = (s * 8 + static_cast<std::size_t>(k)) * 2;
+    EXPECT_NEAR(final_footprints->vertices_mm[at], (*constructed)[static_cast<std::size_t>(k)].u, 1e-9) << k;
+    EXPECT_NEAR(final_footprints->vertices_mm[at + 1], (*constructed)[static_cast<std::size_t>(k)].v, 1e-9) << k;
+    EXPECT_EQ(final_footprints->vertices_mm[at], expected_file->vertices_mm[at]);
+    EXPECT_EQ(final_footprints->vertices_mm[at + 1], expected_file->vertices_mm[at + 1]);
+  }
+  // Vertices 2-4 and 6-8 moved with the tip.
+  EXPECT_GT(std::abs(final_footprints->vertices_mm[(s * 8 + 2) * 2 + 1] - AutoVertex(2).v), 0.05);
+  // The automatic result is untouched.
+  const auto automatic = ReadAutoFootprints(file);
+  ASSERT_EQ(automatic->vertices_mm.size(), automatic_.vertices_mm.size());
+  EXPECT_EQ(std::memcmp(automatic->vertices_mm.data(), automatic_.vertices_mm.data(),
+                        automatic_.vertices_mm.size() * sizeof(double)), 0);
+}
+
+TEST_F(ReviewServerTest, AnEditOnAStaleRevisionIsRefused) {
+  Running r(path_);
+  httplib::Client client = r.Client();
+  const std::string target = r.Q("/api/footprints/" + std::to_string(stroke_));
+  const Point2 p3 = AutoVertex(2);
+  // Two tabs both loaded revision 0.
+  auto first = client.Post(target, Move(0, 3, {p3.u - 0.2, p3.v}), "application/json");
+  ASSERT_TRUE(first);
+  ASSERT_EQ(first->status, 200) << first->body;
+  auto second = client.Post(target, Move(0, 3, {p3.u - 0.4, p3.v}), "application/json");
+  ASSERT_TRUE(second);
+  EXPECT_EQ(second->status, 409);
+  const Json conflict = Json::parse(second->body);
+  EXPECT_NE(conflict["error"].get<std::string>().find("changed elsewhere"), std::string::npos);
+  EXPECT_EQ(conflict["footprint"]["revision"], 1);
+  const auto log = Log();
+  ASSERT_EQ(log.size(), 1u);
+  EXPECT_DOUBLE_EQ(log[0].new_u_mm, p3.u - 0.2);
+  // On the latest revision it goes through.
+  second = client.Post(target, Move(1, 3, {p3.u - 0.4, p3.v}), "application/json");
+  ASSERT_TRUE(second);
+  EXPECT_EQ(second->status, 200);
+  EXPECT_EQ(Log().size(), 2u);
+}
+
+TEST_F(ReviewServerTest, VerdictsUndoAndARestartKeepTheState) {
+  const std::string target = "/api/footprints/" + std::to_string(stroke_);
+  Json before, after_edits;
+  {
+    Running r(path_);
+    httplib::Client client = r.Client();
+    auto res = client.Get(r.Q(target));
+    ASSERT_TRUE(res);
+    before = Json::parse(res->body);
+    EXPECT_EQ(before["source"], "auto");
+    EXPECT_EQ(before["status"], "to_review");
+    res = client.Post(r.Q(target), Move(0, 5, {AutoVertex(4).u + 0.1, AutoVertex(4).v - 0.3}), "application/json");
+    ASSERT_EQ(res->status, 200) << res->body;
+    res = client.Post(r.Q(target), Json{{"revision", 1}, {"action", "flag"}, {"note", "bottom unclear"}}.dump(),
+                      "application/json");
+    ASSERT_EQ(res->status, 200) << res->body;
+    after_edits = Json::parse(res->body);
+    EXPECT_EQ(after_edits["status"], "flagged");
+    EXPECT_EQ(after_edits["state"]["note"], "bottom unclear");
+    res = client.Post(r.Q("/api/footprints/" + std::to_string((stroke_ + 1) % 6)),
+                      Json{{"revision", 0}, {"action", "reject"}}.dump(), "application/json");
+    ASSERT_EQ(res->status, 200) << res->body;
+  }
+  // A new server on the same file shows the same state.
+  {
+    Running r(path_);
+    httplib::Client client = r.Client();
+    auto res = client.Get(r.Q(target));
+    ASSERT_TRUE(res);
+    Json again = Json::parse(res->body);
+    EXPECT_EQ(again["vertices"], after_edits["vertices"]);
+    EXPECT_EQ(again["state"], after_edits["state"]);
+    EXPECT_EQ(again["revision"], 2);
+    res = client.Get(r.Q("/api/session"));
+    const Json counts = Json::parse(res->body)["counts"];
+    EXPECT_EQ(counts["flagged"], 1);
+    EXPECT_EQ(counts["rejected"], 1);
+    // Undo everything: back to the automatic footprint.
+    res = client.Post(r.Q(target), Json{{"revision", 2}, {"action", "restore"}, {"state", before["state"]}}.dump(),
+                      "application/json");
+    ASSERT_EQ(res->status, 200) << res->body;
+    again = Json::parse(res->body);
+    EXPECT_EQ(again["source"], "auto");
+    EXPECT_EQ(again["status"], "to_review");
+    EXPECT_EQ(again["vertices"], before["auto_vertices"]);
+  }
+  const auto final_footprints = ReadFinalFootprints(OpenSessionFile(path_));
+  EXPECT_EQ(final_footprints->source[static_cast<std::size_t>(stroke_)], FootprintSource::kAuto);
+  EXPECT_EQ(final_footprints->source[static_cast<std::size_t>((stroke_ + 1) % 6)], FootprintSource::kRejected);
+  // The log kept every step.
+  EXPECT_GE(Log().size(), 5u);
+}
+
+TEST_F(ReviewServerTest, APortInUseIsAClearError) {
+  ReviewSession session(path_);
+  ReviewServerOptions options;
+  options.port = 0;
+  ReviewServer first(session, options);
+  options.port = first.port();
+  try {
+    ReviewServer second(session, options);
+    FAIL() << "a second server took port " << options.port;
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("in use"), std::string::npos) << e.what();
+  }
+}
+
+TEST_F(ReviewServerTest, ASessionWithoutCalibrationSaysWhatToRun) {
+  const std::string bare = dir_.File("bare.h5");
+  CreateSessionFile(bare, {}, ReadPlan(OpenSessionFile(path_)));
+  Running r(bare);
+  httplib::Client client = r.Client();
+  const auto res = client.Get(r.Q("/api/session"));
+  ASSERT_TRUE(res);
+  ASSERT_EQ(res->status, 200);
+  const Json session = Json::parse(res->body);
+  EXPECT_EQ(session["calibrated"], false);
+  EXPECT_NE(session["message"].get<std::string>().find("brushlab calibrate"), std::string::npos);
+  const auto edit = client.Post(r.Q("/api/footprints/0"), Json{{"revision", 0}, {"action", "reject"}}.dump(),
+                                "application/json");
+  ASSERT_TRUE(edit);
+  EXPECT_EQ(edit->status, 404);
+}
+
+}  // namespace
+}  // namespace brushlab

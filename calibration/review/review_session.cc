@@ -1,0 +1,556 @@
+#include "calibration/review/review_session.h"
+
+#include <algorithm>
+#include <cmath>
+#include <filesystem>
+#include <limits>
+#include <map>
+#include <mutex>
+#include <optional>
+
+#include <nlohmann/json.hpp>
+#include <opencv2/core.hpp>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include "calibration/corrections.h"
+#include "calibration/footprint_extraction.h"
+#include "datasets/footprint.h"
+#include "datasets/model_file.h"
+#include "datasets/session.h"
+#include "modeling/footprint_model.h"
+#include "modeling/model_io.h"
+
+namespace brushlab {
+namespace {
+
+using Json = nlohmann::json;
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+constexpr double kPi = 3.14159265358979323846;
+
+// What an operator has done to one stroke, replayed from the log: the
+// vertices placed by hand and the latest verdict.
+struct ManualState {
+  std::map<int, Point2> moved;
+  // "", "accepted", "flagged" or "rejected".
+  std::string verdict;
+  std::string note;
+};
+
+ManualState Replay(const std::vector<CorrectionRecord>& log, int stroke) {
+  ManualState state;
+  for (const CorrectionRecord& r : log) {
+    if (r.stroke != stroke) continue;
+    if (r.vertex >= 1 && r.vertex <= 8) {
+      if (std::isfinite(r.new_u_mm) && std::isfinite(r.new_v_mm)) {
+        state.moved[r.vertex] = {r.new_u_mm, r.new_v_mm};
+      } else {
+        state.moved.erase(r.vertex);
+      }
+      // Moving a vertex of a rejected footprint takes it back (as
+      // BuildFinalFootprints does).
+      if (state.verdict == "rejected") state.verdict.clear();
+    } else if (r.vertex == kCodeReject) {
+      state.verdict = "rejected";
+      state.note = r.note;
+    } else if (r.vertex == kCodeAccept) {
+      state.verdict = "accepted";
+      state.note = r.note;
+    } else if (r.vertex == kCodeFlag) {
+      state.verdict = "flagged";
+      state.note = r.note;
+    } else if (r.vertex == kCodeClearVerdict) {
+      state.verdict.clear();
+      state.note.clear();
+    }
+  }
+  return state;
+}
+
+int VerdictCode(const std::string& verdict) {
+  if (verdict == "accepted") return kCodeAccept;
+  if (verdict == "flagged") return kCodeFlag;
+  if (verdict == "rejected") return kCodeReject;
+  if (verdict.empty()) return kCodeClearVerdict;
+  throw Error("unknown verdict '" + verdict + "' (expected accepted, flagged, rejected or \"\")");
+}
+
+Json Point(double u, double v) {
+  if (!std::isfinite(u) || !std::isfinite(v)) return nullptr;
+  return Json::array({u, v});
+}
+
+Json Vertices(const std::vector<double>& vertices_mm, std::size_t stroke) {
+  Json out = Json::array();
+  for (std::size_t k = 0; k < 8; ++k) {
+    out.push_back(Point(vertices_mm[(stroke * 8 + k) * 2], vertices_mm[(stroke * 8 + k) * 2 + 1]));
+  }
+  return out;
+}
+
+Json StateJson(const ManualState& state) {
+  Json moved = Json::object();
+  for (const auto& [k, p] : state.moved) moved[std::to_string(k)] = Json::array({p.u, p.v});
+  return {{"moved", moved}, {"verdict", state.verdict}, {"note", state.note}};
+}
+
+ManualState StateFromJson(const Json& json) {
+  if (!json.is_object()) throw Error("'state' must be an object");
+  ManualState state;
+  if (json.contains("moved")) {
+    if (!json["moved"].is_object()) throw Error("'state.moved' must be an object");
+    for (const auto& [key, value] : json["moved"].items()) {
+      int k = 0;
+      try {
+        k = std::stoi(key);
+      } catch (const std::exception&) {
+        k = 0;
+      }
+      if (k < 1 || k > 8 || std::to_string(k) != key) throw Error("'state.moved' key '" + key + "' is not a vertex 1..8");
+      if (!value.is_array() || value.size() != 2 || !value[0].is_number() || !value[1].is_number()) {
+        throw Error("'state.moved." + key + "' must be [u_mm, v_mm]");
+      }
+      state.moved[k] = {value[0].get<double>(), value[1].get<double>()};
+    }
+  }
+  if (json.contains("verdict")) {
+    if (!json["verdict"].is_string()) throw Error("'state.verdict' must be a string");
+    state.verdict = json["verdict"].get<std::string>();
+    VerdictCode(state.verdict);
+  }
+  if (json.contains("note")) {
+    if (!json["note"].is_string()) throw Error("'state.note' must be a string");
+    state.note = json["note"].get<std::string>();
+  }
+  return state;
+}
+
+std::string ActionName(const CorrectionRecord& r) {
+  switch (r.vertex) {
+    case kCodeReject: return "reject";
+    case kCodeAccept: return "accept";
+    case kCodeFlag: return "flag";
+    case kCodeClearVerdict: return "clear";
+    default: break;
+  }
+  return std::isfinite(r.new_u_mm) ? "move" : "revert";
+}
+
+double NumberField(const Json& json, const char* name) {
+  if (!json.contains(name) || !json[name].is_number()) {
+    throw Error(std::string("'") + name + "' must be a number");
+  }
+  const double value = json[name].get<double>();
+  if (!std::isfinite(value)) throw Error(std::string("'") + name + "' must be finite");
+  return value;
+}
+
+std::vector<std::uint8_t> Encode(const char* extension, const cv::Mat& image,
+                                 const std::vector<int>& params) {
+  std::vector<std::uint8_t> bytes;
+  if (!cv::imencode(extension, image, bytes, params)) {
+    throw Error(std::string("cannot encode the ") + extension + " image");
+  }
+  return bytes;
+}
+
+}  // namespace
+
+void ReviewSessionOptions::Check() const {
+  if (preview_max_px < 16) throw Error("preview_max_px must be >= 16");
+  if (!(crop_px_per_mm > 0)) throw Error("crop_px_per_mm must be > 0");
+  if (!(crop_margin_mm >= 0)) throw Error("crop_margin_mm must be >= 0");
+  if (!(max_distance_mm > 0)) throw Error("max_distance_mm must be > 0");
+}
+
+struct ReviewSession::Impl {
+  ReviewSessionOptions options;
+  SessionWriter writer;
+  std::string session_id;
+  Plan plan;
+  std::optional<AutoFootprints> automatic;
+  std::vector<std::vector<Point2>> outlines;
+  std::vector<CorrectionRecord> log;
+  FinalFootprints final_footprints;
+  // Measured dwell position per stroke (the footprint frame's origin), sheet
+  // frame, mm; the planned one where none was measured.
+  std::vector<double> origin_x_mm, origin_y_mm;
+  std::map<int, TopView> top_views;
+  mutable std::map<int, std::vector<std::uint8_t>> previews;
+  // (N, 16) prediction of the model, empty without one.
+  std::vector<double> prediction_mm;
+  std::string model_name;
+  mutable std::mutex mutex;
+
+  Impl(const std::string& path, const ReviewSessionOptions& o) : options(o), writer(path) {
+    options.Check();
+    const h5::File file = OpenSessionFile(path);
+    session_id = ReadSessionMetadata(file).session_id;
+    plan = ReadPlan(file);
+    const std::size_t n = plan.strokes.size();
+    automatic = ReadAutoFootprints(file);
+    if (automatic && automatic->size() != n) {
+      throw Error(path + ": /footprints/auto has " + std::to_string(automatic->size()) +
+                  " footprints for a plan of " + std::to_string(n) + " strokes");
+    }
+    outlines = ReadOutlines(file, n);
+    origin_x_mm.resize(n);
+    origin_y_mm.resize(n);
+    std::vector<double> dx, dy;
+    if (file.IsDataset("/footprints/auto/strokes")) {
+      const h5::Table t = file.OpenDataset("/footprints/auto/strokes").ReadTable();
+      if (t.Has("dwell_x_mm") && t.Has("dwell_y_mm")) {
+        dx = t.Doubles("dwell_x_mm");
+        dy = t.Doubles("dwell_y_mm");
+      }
+    }
+    for (std::size_t i = 0; i < n; ++i) {
+      const bool measured = i < dx.size() && i < dy.size() && std::isfinite(dx[i]) && std::isfinite(dy[i]);
+      origin_x_mm[i] = measured ? dx[i] : plan.strokes[i].x_mm;
+      origin_y_mm[i] = measured ? dy[i] : plan.strokes[i].y_mm;
+    }
+    for (std::size_t k = 0; k < plan.sheets.size(); ++k) {
+      if (auto view = ReadTopView(file, static_cast<int>(k))) top_views[static_cast<int>(k)] = std::move(*view);
+    }
+    if (!options.model_path.empty()) {
+      const FootprintModel model = ModelFromFileData(ReadModelFile(options.model_path));
+      std::vector<double> d, theta;
+      for (const PlannedStroke& s : plan.strokes) {
+        d.push_back(s.pressure_mm);
+        theta.push_back(s.inclination_deg);
+      }
+      EvaluateOptions eval;
+      eval.derivatives = false;
+      const ModelPrediction p = model.Evaluate(d, theta, eval);
+      prediction_mm.resize(n * 16);
+      for (std::size_t i = 0; i < n; ++i) {
+        for (int c = 0; c < 16; ++c) prediction_mm[i * 16 + static_cast<std::size_t>(c)] = p.coordinates_mm(static_cast<Eigen::Index>(i), c);
+      }
+      model_name = std::filesystem::path(options.model_path).filename().string();
+    }
+    Reload(file);
+  }
+
+  void Reload(const h5::File& file) {
+    log = ReadCorrectionLog(file);
+    if (automatic) final_footprints = BuildFinalFootprints(*automatic, outlines, log);
+  }
+
+  std::size_t Size() const { return plan.strokes.size(); }
+
+  void CheckStroke(int stroke) const {
+    if (stroke < 0 || static_cast<std::size_t>(stroke) >= Size()) {
+      throw ReviewNotFound("no stroke " + std::to_string(stroke) + " (the session has " +
+                           std::to_string(Size()) + ")");
+    }
+    if (!automatic) throw ReviewNotFound("the session has no automatic footprints yet");
+  }
+
+  long Revision(int stroke) const {
+    return std::count_if(log.begin(), log.end(), [&](const CorrectionRecord& r) { return r.stroke == stroke; });
+  }
+
+  std::string Status(std::size_t s, const ManualState& state) const {
+    const FootprintSource source = final_footprints.source[s];
+    if (source == FootprintSource::kRejected) return "rejected";
+    if (state.verdict == "flagged") return "flagged";
+    if (source == FootprintSource::kCorrected) return "corrected";
+    if (state.verdict == "accepted") return "accepted";
+    return "to_review";
+  }
+
+  Json Summary(int stroke) const {
+    const std::size_t s = static_cast<std::size_t>(stroke);
+    const PlannedStroke& p = plan.strokes[s];
+    const ManualState state = Replay(log, stroke);
+    Json flags = Json::array();
+    for (std::size_t b = 0; b < automatic->flag_names.size() && b < 32; ++b) {
+      if (automatic->flags[s] & (1u << b)) flags.push_back(automatic->flag_names[b]);
+    }
+    Json j = {{"stroke", stroke},
+              {"sheet", p.sheet},
+              {"pressure_mm", p.pressure_mm},
+              {"inclination_deg", p.inclination_deg},
+              {"quality", std::isfinite(automatic->quality[s]) ? Json(automatic->quality[s]) : Json(nullptr)},
+              {"flags", flags},
+              {"source", FootprintSourceToString(final_footprints.source[s])},
+              {"status", Status(s, state)},
+              {"revision", Revision(stroke)},
+              {"state", StateJson(state)},
+              {"vertices", Vertices(final_footprints.vertices_mm, s)},
+              {"auto_vertices", Vertices(automatic->vertices_mm, s)},
+              {"to_sheet", {{"x_mm", origin_x_mm[s]}, {"y_mm", origin_y_mm[s]}, {"direction_deg", p.direction_deg}}}};
+    j["prediction"] = prediction_mm.empty() ? Json(nullptr) : Vertices(prediction_mm, s);
+    return j;
+  }
+
+  Json Counts() const {
+    Json counts = {{"accepted", 0}, {"corrected", 0}, {"rejected", 0}, {"flagged", 0}, {"to_review", 0}};
+    if (!automatic) return counts;
+    for (std::size_t s = 0; s < Size(); ++s) {
+      const std::string status = Status(s, Replay(log, static_cast<int>(s)));
+      counts[status] = counts[status].get<int>() + 1;
+    }
+    return counts;
+  }
+
+  // The close-up's extent in the footprint frame.
+  struct Crop {
+    double u_min, v_max, px_per_mm;
+    int width, height;
+  };
+  Crop CropOf(int stroke) const {
+    const std::size_t s = static_cast<std::size_t>(stroke);
+    double u_lo = 1e300, u_hi = -1e300, v_lo = 1e300, v_hi = -1e300;
+    const auto add = [&](double u, double v) {
+      if (!std::isfinite(u) || !std::isfinite(v)) return;
+      u_lo = std::min(u_lo, u), u_hi = std::max(u_hi, u), v_lo = std::min(v_lo, v), v_hi = std::max(v_hi, v);
+    };
+    for (const Point2& p : outlines[s]) add(p.u, p.v);
+    for (std::size_t k = 0; k < 8; ++k) {
+      add(automatic->vertices_mm[(s * 8 + k) * 2], automatic->vertices_mm[(s * 8 + k) * 2 + 1]);
+      add(final_footprints.vertices_mm[(s * 8 + k) * 2], final_footprints.vertices_mm[(s * 8 + k) * 2 + 1]);
+    }
+    if (u_lo > u_hi) u_lo = -6, u_hi = 6, v_lo = -10, v_hi = 4;
+    const double m = options.crop_margin_mm;
+    u_lo -= m, u_hi += m, v_lo -= m, v_hi += m;
+    // At most about 1.5 Mpx.
+    double q = options.crop_px_per_mm;
+    q = std::min(q, std::sqrt(1.5e6 / ((u_hi - u_lo) * (v_hi - v_lo))));
+    return {u_lo, v_hi, q, static_cast<int>(std::ceil((u_hi - u_lo) * q)) + 1,
+            static_cast<int>(std::ceil((v_hi - v_lo) * q)) + 1};
+  }
+};
+
+ReviewSession::ReviewSession(const std::string& session_path, const ReviewSessionOptions& options)
+    : impl_(std::make_unique<Impl>(session_path, options)) {}
+
+ReviewSession::~ReviewSession() = default;
+
+const std::string& ReviewSession::path() const { return impl_->writer.path(); }
+
+std::string ReviewSession::SessionJson() const {
+  const std::lock_guard<std::mutex> hold(impl_->mutex);
+  const Impl& m = *impl_;
+  Json sheets = Json::array();
+  for (std::size_t k = 0; k < m.plan.sheets.size(); ++k) {
+    Json sheet = {{"sheet", k}, {"width_mm", m.plan.sheets[k].width_mm}, {"height_mm", m.plan.sheets[k].height_mm}};
+    const auto it = m.top_views.find(static_cast<int>(k));
+    sheet["has_top_view"] = it != m.top_views.end();
+    if (it != m.top_views.end()) {
+      const double w = static_cast<double>(it->second.image.width), h = static_cast<double>(it->second.image.height);
+      const double scale = std::min(1.0, m.options.preview_max_px / std::max(w, h));
+      sheet["preview_width"] = static_cast<int>(std::lround(w * scale));
+      sheet["preview_height"] = static_cast<int>(std::lround(h * scale));
+    }
+    sheets.push_back(sheet);
+  }
+  Json out = {{"session", std::filesystem::path(path()).filename().string()},
+              {"session_id", m.session_id},
+              {"operator", m.options.operator_name},
+              {"strokes", m.Size()},
+              {"calibrated", m.automatic.has_value()},
+              {"model", m.model_name.empty() ? Json(nullptr) : Json(m.model_name)},
+              {"sheets", sheets},
+              {"counts", m.Counts()}};
+  if (!m.automatic) {
+    out["message"] = "This session has no automatic footprints yet: run `brushlab calibrate " +
+                     std::filesystem::path(path()).filename().string() +
+                     " --all PHOTOS/` first, then start `brushlab review` again.";
+  }
+  Json footprints = Json::array();
+  if (m.automatic) {
+    for (std::size_t s = 0; s < m.Size(); ++s) footprints.push_back(m.Summary(static_cast<int>(s)));
+  }
+  out["footprints"] = footprints;
+  return out.dump();
+}
+
+std::string ReviewSession::FootprintJson(int stroke) const {
+  const std::lock_guard<std::mutex> hold(impl_->mutex);
+  const Impl& m = *impl_;
+  m.CheckStroke(stroke);
+  const std::size_t s = static_cast<std::size_t>(stroke);
+  Json j = m.Summary(stroke);
+  Json outline = Json::array();
+  for (const Point2& p : m.outlines[s]) outline.push_back(Json::array({p.u, p.v}));
+  j["outline"] = outline;
+  const Impl::Crop crop = m.CropOf(stroke);
+  j["crop"] = {{"u_min", crop.u_min}, {"v_max", crop.v_max}, {"px_per_mm", crop.px_per_mm},
+               {"width", crop.width}, {"height", crop.height},
+               {"has_image", m.top_views.count(m.plan.strokes[s].sheet) > 0}};
+  Json history = Json::array();
+  for (std::size_t i = 0; i < m.log.size(); ++i) {
+    const CorrectionRecord& r = m.log[i];
+    if (r.stroke != stroke) continue;
+    history.push_back({{"row", i}, {"action", ActionName(r)}, {"vertex", r.vertex},
+                       {"old", Point(r.old_u_mm, r.old_v_mm)}, {"new", Point(r.new_u_mm, r.new_v_mm)},
+                       {"operator", r.operator_name}, {"time_utc", r.time_utc}, {"note", r.note}});
+  }
+  j["history"] = history;
+  j["counts"] = m.Counts();
+  return j.dump();
+}
+
+std::string ReviewSession::Edit(int stroke, const std::string& request_json) {
+  {
+    const std::lock_guard<std::mutex> hold(impl_->mutex);
+    Impl& m = *impl_;
+    m.CheckStroke(stroke);
+    Json request;
+    try {
+      request = Json::parse(request_json);
+    } catch (const Json::exception& e) {
+      throw Error(std::string("malformed request: ") + e.what());
+    }
+    if (!request.is_object()) throw Error("malformed request: expected a JSON object");
+    if (!request.contains("revision") || !request["revision"].is_number_integer()) {
+      throw Error("'revision' must be an integer (the footprint's revision the edit was made on)");
+    }
+    if (!request.contains("action") || !request["action"].is_string()) {
+      throw Error("'action' must be one of move, accept, reject, flag, clear, restore");
+    }
+    const long revision = request["revision"].get<long>();
+    const std::string action = request["action"].get<std::string>();
+    std::string note;
+    if (request.contains("note")) {
+      if (!request["note"].is_string()) throw Error("'note' must be a string");
+      note = request["note"].get<std::string>();
+      if (note.size() > 2000) throw Error("'note' is longer than 2000 bytes");
+    }
+    const long current = m.Revision(stroke);
+    if (revision != current) {
+      throw ReviewConflict("footprint " + std::to_string(stroke) + " was changed elsewhere (revision " +
+                           std::to_string(current) + ", the edit was made on " +
+                           std::to_string(revision) + "); it has been reloaded");
+    }
+    const auto make = [&](int vertex, double u, double v, const std::string& text) {
+      Correction c;
+      c.stroke = stroke;
+      c.vertex = vertex;
+      c.u_mm = u;
+      c.v_mm = v;
+      c.note = text;
+      c.origin = "review of stroke " + std::to_string(stroke);
+      return c;
+    };
+    std::vector<Correction> corrections;
+    if (action == "move") {
+      if (!request.contains("vertex") || !request["vertex"].is_number_integer() ||
+          request["vertex"].get<int>() < 1 || request["vertex"].get<int>() > 8) {
+        throw Error("'vertex' must be an integer 1..8");
+      }
+      corrections.push_back(make(request["vertex"].get<int>(), NumberField(request, "u_mm"),
+                                 NumberField(request, "v_mm"), note));
+    } else if (action == "accept") {
+      corrections.push_back(make(kCodeAccept, kNaN, kNaN, note));
+    } else if (action == "reject") {
+      corrections.push_back(make(kCodeReject, kNaN, kNaN, note));
+    } else if (action == "flag") {
+      corrections.push_back(make(kCodeFlag, kNaN, kNaN, note));
+    } else if (action == "clear") {
+      corrections.push_back(make(kCodeClearVerdict, kNaN, kNaN, note));
+    } else if (action == "restore") {
+      if (!request.contains("state")) throw Error("'restore' needs 'state'");
+      const ManualState target = StateFromJson(request["state"]);
+      // The entries that turn the current state into the target: vertices
+      // back to automatic, vertices placed, then the verdict.
+      std::vector<CorrectionRecord> replay = m.log;
+      const auto append = [&](const Correction& c) {
+        corrections.push_back(c);
+        CorrectionRecord r;
+        r.stroke = c.stroke;
+        r.vertex = c.vertex;
+        r.new_u_mm = c.u_mm;
+        r.new_v_mm = c.v_mm;
+        r.note = c.note;
+        replay.push_back(r);
+      };
+      const ManualState now = Replay(m.log, stroke);
+      for (const auto& [k, p] : now.moved) {
+        if (!target.moved.count(k)) append(make(k, kNaN, kNaN, "undo"));
+      }
+      for (const auto& [k, p] : target.moved) {
+        const auto it = now.moved.find(k);
+        if (it == now.moved.end() || it->second.u != p.u || it->second.v != p.v) append(make(k, p.u, p.v, "undo"));
+      }
+      const ManualState after = Replay(replay, stroke);
+      if (after.verdict != target.verdict || after.note != target.note) {
+        append(make(VerdictCode(target.verdict), kNaN, kNaN, target.note));
+      }
+    } else {
+      throw Error("unknown action '" + action + "' (expected move, accept, reject, flag, clear, restore)");
+    }
+    if (!corrections.empty()) {
+      bool stale = false;
+      try {
+        m.writer.Commit([&](h5::File& file) {
+          // The lock is ours, so the file cannot have moved on; checked anyway.
+          const auto on_file = ReadCorrectionLog(file);
+          if (on_file.size() != m.log.size()) {
+            stale = true;
+            throw Error("the session's correction log changed on disk");
+          }
+          ApplyCorrections(file, corrections, m.options.operator_name, m.options.max_distance_mm);
+        });
+      } catch (const Error& e) {
+        if (stale) throw ReviewConflict(e.what());
+        throw;
+      }
+      m.Reload(OpenSessionFile(path()));
+    }
+  }
+  return FootprintJson(stroke);
+}
+
+std::vector<std::uint8_t> ReviewSession::SheetPreviewJpeg(int sheet) const {
+  const std::lock_guard<std::mutex> hold(impl_->mutex);
+  const Impl& m = *impl_;
+  const auto it = m.top_views.find(sheet);
+  if (it == m.top_views.end()) throw ReviewNotFound("no top view of sheet " + std::to_string(sheet));
+  auto& cached = m.previews[sheet];
+  if (cached.empty()) {
+    const Image8& image = it->second.image;
+    const cv::Mat full(static_cast<int>(image.height), static_cast<int>(image.width),
+                       CV_8UC(static_cast<int>(image.channels)), const_cast<std::uint8_t*>(image.pixels.data()));
+    const double w = static_cast<double>(image.width), h = static_cast<double>(image.height);
+    const double scale = std::min(1.0, m.options.preview_max_px / std::max(w, h));
+    cv::Mat small;
+    cv::resize(full, small, cv::Size(static_cast<int>(std::lround(w * scale)), static_cast<int>(std::lround(h * scale))),
+               0, 0, cv::INTER_AREA);
+    if (small.channels() == 3) cv::cvtColor(small, small, cv::COLOR_RGB2BGR);
+    cached = Encode(".jpg", small, {cv::IMWRITE_JPEG_QUALITY, 85});
+  }
+  return cached;
+}
+
+std::vector<std::uint8_t> ReviewSession::CropPng(int stroke) const {
+  const std::lock_guard<std::mutex> hold(impl_->mutex);
+  const Impl& m = *impl_;
+  m.CheckStroke(stroke);
+  const std::size_t s = static_cast<std::size_t>(stroke);
+  const PlannedStroke& p = m.plan.strokes[s];
+  const auto it = m.top_views.find(p.sheet);
+  if (it == m.top_views.end()) throw ReviewNotFound("no top view of sheet " + std::to_string(p.sheet));
+  const TopView& view = it->second;
+  const Impl::Crop crop = m.CropOf(stroke);
+  // Crop pixel (c, r) is (u, v) = (u_min + c/q, v_max - r/q); the sheet
+  // point is origin + u * (+u axis) + v * (+v axis); top-view pixel centres
+  // are at x = (col + 0.5)/s, y = H - (row + 0.5)/s (sheet_homography.h).
+  const double q = crop.px_per_mm, sp = view.px_per_mm, height_mm = m.plan.sheets[static_cast<std::size_t>(p.sheet)].height_mm;
+  const double phi = p.direction_deg * kPi / 180.0, c = std::cos(phi), sn = std::sin(phi);
+  const double x0 = m.origin_x_mm[s] + crop.u_min * sn + crop.v_max * c;
+  const double y0 = m.origin_y_mm[s] - crop.u_min * c + crop.v_max * sn;
+  const cv::Matx23d top_from_crop(sp * sn / q, -sp * c / q, x0 * sp - 0.5,
+                                  sp * c / q, sp * sn / q, (height_mm - y0) * sp - 0.5);
+  const Image8& image = view.image;
+  const cv::Mat full(static_cast<int>(image.height), static_cast<int>(image.width),
+                     CV_8UC(static_cast<int>(image.channels)), const_cast<std::uint8_t*>(image.pixels.data()));
+  cv::Mat out;
+  cv::warpAffine(full, out, cv::Mat(top_from_crop), cv::Size(crop.width, crop.height),
+                 cv::INTER_LINEAR | cv::WARP_INVERSE_MAP, cv::BORDER_CONSTANT, cv::Scalar::all(128));
+  if (out.channels() == 3) cv::cvtColor(out, out, cv::COLOR_RGB2BGR);
+  return Encode(".png", out, {cv::IMWRITE_PNG_COMPRESSION, 1});
+}
+
+}  // namespace brushlab

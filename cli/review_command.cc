@@ -1,0 +1,76 @@
+// review: the browser review and correction tool over a session.
+
+#include <pthread.h>
+#include <signal.h>
+
+#include <iostream>
+#include <memory>
+#include <thread>
+
+#include "calibration/review/review_server.h"
+#include "calibration/review/review_session.h"
+#include "cli/commands.h"
+#include "datasets/error.h"
+
+namespace brushlab::cli {
+namespace {
+
+struct ReviewArgs {
+  std::string session;
+  ReviewSessionOptions session_options;
+  ReviewServerOptions server_options;
+};
+
+void RunReview(const ReviewArgs& args) {
+  ReviewSession session(args.session, args.session_options);
+  // Ctrl-C and SIGTERM are taken by one thread (sigwait) that stops the
+  // server; every other thread, the server's included, has them blocked.
+  sigset_t stop_signals;
+  sigemptyset(&stop_signals);
+  sigaddset(&stop_signals, SIGINT);
+  sigaddset(&stop_signals, SIGTERM);
+  pthread_sigmask(SIG_BLOCK, &stop_signals, nullptr);
+  ReviewServer server(session, args.server_options);
+  std::thread waiter([&] {
+    int signal_number = 0;
+    sigwait(&stop_signals, &signal_number);
+    server.Stop();
+  });
+  std::cout << "brushlab review: " << args.session << " at " << server.Url() << "\n"
+            << "Open that address in a browser on this machine; Ctrl-C stops." << std::endl;
+  server.Run();
+  pthread_kill(waiter.native_handle(), SIGTERM);
+  waiter.join();
+  pthread_sigmask(SIG_UNBLOCK, &stop_signals, nullptr);
+  std::cout << "brushlab review: stopped; every change is saved in " << args.session << std::endl;
+}
+
+}  // namespace
+
+void RegisterReviewCommand(CLI::App& app) {
+  auto args = std::make_shared<ReviewArgs>();
+  CLI::App* review = app.add_subcommand(
+      "review", "Review and correct the footprints of a session in a browser (a local web page).");
+  review->add_option("SESSION", args->session, "The calibrated session file.")->required();
+  review->add_option("--port", args->server_options.port, "Port to listen on (0 = any free port).")
+      ->capture_default_str();
+  review->add_option("--bind", args->server_options.bind_address,
+                     "Address to listen on; anything but loopback lets other machines in.")
+      ->capture_default_str();
+  review->add_option("--model", args->session_options.model_path,
+                     "A model file: its prediction at each stroke's (d, theta) is drawn too.");
+  review->add_option("--operator", args->session_options.operator_name,
+                     "Who reviews (recorded with every correction).")
+      ->capture_default_str();
+  review->footer(
+      "Prints the page's address (with its secret token) and serves until Ctrl-C. Every\n"
+      "change is written to the session's correction log at once, as `brushlab correct`\n"
+      "does. Keys on the page: D / A next / previous, Enter accept, R reject, F flag,\n"
+      "Ctrl+Z / Ctrl+Y undo / redo, Ctrl+F fit, arrows nudge the selected vertex.\n"
+      "Examples:\n"
+      "  brushlab review s.h5\n"
+      "  brushlab review s.h5 --port 0 --model model.h5 --operator Lam");
+  review->callback([args] { RunReview(*args); });
+}
+
+}  // namespace brushlab::cli
