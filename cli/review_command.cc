@@ -22,14 +22,19 @@ struct ReviewArgs {
 };
 
 void RunReview(const ReviewArgs& args) {
-  ReviewSession session(args.session, args.session_options);
   // Ctrl-C and SIGTERM are taken by one thread (sigwait) that stops the
-  // server; every other thread, the server's included, has them blocked.
+  // server; every other thread (the server's, OpenCV's) has them blocked,
+  // so they are blocked before any thread starts.
   sigset_t stop_signals;
   sigemptyset(&stop_signals);
   sigaddset(&stop_signals, SIGINT);
   sigaddset(&stop_signals, SIGTERM);
   pthread_sigmask(SIG_BLOCK, &stop_signals, nullptr);
+  struct Unblock {
+    sigset_t* set;
+    ~Unblock() { pthread_sigmask(SIG_UNBLOCK, set, nullptr); }
+  } unblock{&stop_signals};
+  ReviewSession session(args.session, args.session_options);
   ReviewServer server(session, args.server_options);
   std::thread waiter([&] {
     int signal_number = 0;
@@ -41,7 +46,6 @@ void RunReview(const ReviewArgs& args) {
   server.Run();
   pthread_kill(waiter.native_handle(), SIGTERM);
   waiter.join();
-  pthread_sigmask(SIG_UNBLOCK, &stop_signals, nullptr);
   std::cout << "brushlab review: stopped; every change is saved in " << args.session << std::endl;
 }
 

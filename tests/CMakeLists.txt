@@ -58,9 +58,24 @@ add_dependencies(tests_model_cli_test brushlab)
 target_compile_definitions(tests_model_cli_test PRIVATE BRUSHLAB_EXE="$<TARGET_FILE:brushlab>")
 
 # The review tool: a small calibrated session (tests/calibrated_session.h)
-# for its HTTP tests.
+# for its HTTP tests, and the browser test (Playwright driving Debian's
+# chromium) against `brushlab review`.
 add_library(brushlab_test_calibrated STATIC calibrated_session.cc)
 target_link_libraries(brushlab_test_calibrated PUBLIC brushlab_calibration brushlab_acquisition
   brushlab_datasets)
 add_executable(make_calibrated_session make_calibrated_session.cc)
 target_link_libraries(make_calibrated_session PRIVATE brushlab_test_calibrated)
+find_program(BRUSHLAB_NODE node)
+find_program(BRUSHLAB_CHROMIUM chromium PATHS /usr/bin)
+if(BRUSHLAB_NODE AND BRUSHLAB_CHROMIUM)
+  add_test(NAME tests/browser.review
+    COMMAND ${BRUSHLAB_NODE} ${CMAKE_CURRENT_SOURCE_DIR}/browser/review.test.mjs
+      --brushlab $<TARGET_FILE:brushlab>
+      --make-session $<TARGET_FILE:make_calibrated_session>
+      --chromium ${BRUSHLAB_CHROMIUM}
+      --python ${BRUSHLAB_PYTHON3}
+      --dir ${CMAKE_CURRENT_BINARY_DIR}/browser-review)
+  set_tests_properties(tests/browser.review PROPERTIES TIMEOUT 300)
+else()
+  message(WARNING "node or chromium not found: the browser test of brushlab review is not registered")
+endif()

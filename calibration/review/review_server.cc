@@ -159,6 +159,11 @@ struct ReviewServer::Impl {
     server.set_read_timeout(10, 0);
     server.set_write_timeout(10, 0);
     server.set_keep_alive_max_count(100);
+    // A browser keeps up to six idle connections per tab, each holding a
+    // worker while it waits: enough workers for a few tabs, and idle
+    // connections closed soon.
+    server.set_keep_alive_timeout(2);
+    server.new_task_queue = [] { return new httplib::ThreadPool(24); };
     Routes();
 
     if (options.port == 0) {

@@ -176,7 +176,7 @@ struct ReviewSession::Impl {
   // frame, mm; the planned one where none was measured.
   std::vector<double> origin_x_mm, origin_y_mm;
   std::map<int, TopView> top_views;
-  mutable std::map<int, std::vector<std::uint8_t>> previews;
+  std::map<int, std::vector<std::uint8_t>> previews;
   // (N, 16) prediction of the model, empty without one.
   std::vector<double> prediction_mm;
   std::string model_name;
@@ -229,6 +229,21 @@ struct ReviewSession::Impl {
       model_name = std::filesystem::path(options.model_path).filename().string();
     }
     Reload(file);
+    // The sheet previews are made once, here, so that the first page load
+    // does not wait for them.
+    for (const auto& [k, view] : top_views) previews[k] = MakePreview(view.image);
+  }
+
+  std::vector<std::uint8_t> MakePreview(const Image8& image) const {
+    const cv::Mat full(static_cast<int>(image.height), static_cast<int>(image.width),
+                       CV_8UC(static_cast<int>(image.channels)), const_cast<std::uint8_t*>(image.pixels.data()));
+    const double w = static_cast<double>(image.width), h = static_cast<double>(image.height);
+    const double scale = std::min(1.0, options.preview_max_px / std::max(w, h));
+    cv::Mat small;
+    cv::resize(full, small, cv::Size(static_cast<int>(std::lround(w * scale)), static_cast<int>(std::lround(h * scale))),
+               0, 0, cv::INTER_AREA);
+    if (small.channels() == 3) cv::cvtColor(small, small, cv::COLOR_RGB2BGR);
+    return Encode(".jpg", small, {cv::IMWRITE_JPEG_QUALITY, 85});
   }
 
   void Reload(const h5::File& file) {
@@ -307,9 +322,10 @@ struct ReviewSession::Impl {
       u_lo = std::min(u_lo, u), u_hi = std::max(u_hi, u), v_lo = std::min(v_lo, v), v_hi = std::max(v_hi, v);
     };
     for (const Point2& p : outlines[s]) add(p.u, p.v);
+    // The automatic result only, so that the close-up stays put while the
+    // footprint is edited.
     for (std::size_t k = 0; k < 8; ++k) {
       add(automatic->vertices_mm[(s * 8 + k) * 2], automatic->vertices_mm[(s * 8 + k) * 2 + 1]);
-      add(final_footprints.vertices_mm[(s * 8 + k) * 2], final_footprints.vertices_mm[(s * 8 + k) * 2 + 1]);
     }
     if (u_lo > u_hi) u_lo = -6, u_hi = 6, v_lo = -10, v_hi = 4;
     const double m = options.crop_margin_mm;
@@ -467,12 +483,13 @@ std::string ReviewSession::Edit(int stroke, const std::string& request_json) {
         replay.push_back(r);
       };
       const ManualState now = Replay(m.log, stroke);
+      const std::string why = note.empty() ? "undo" : note;
       for (const auto& [k, p] : now.moved) {
-        if (!target.moved.count(k)) append(make(k, kNaN, kNaN, "undo"));
+        if (!target.moved.count(k)) append(make(k, kNaN, kNaN, why));
       }
       for (const auto& [k, p] : target.moved) {
         const auto it = now.moved.find(k);
-        if (it == now.moved.end() || it->second.u != p.u || it->second.v != p.v) append(make(k, p.u, p.v, "undo"));
+        if (it == now.moved.end() || it->second.u != p.u || it->second.v != p.v) append(make(k, p.u, p.v, why));
       }
       const ManualState after = Replay(replay, stroke);
       if (after.verdict != target.verdict || after.note != target.note) {
@@ -508,19 +525,7 @@ std::vector<std::uint8_t> ReviewSession::SheetPreviewJpeg(int sheet) const {
   const Impl& m = *impl_;
   const auto it = m.top_views.find(sheet);
   if (it == m.top_views.end()) throw ReviewNotFound("no top view of sheet " + std::to_string(sheet));
-  auto& cached = m.previews[sheet];
-  if (cached.empty()) {
-    const Image8& image = it->second.image;
-    const cv::Mat full(static_cast<int>(image.height), static_cast<int>(image.width),
-                       CV_8UC(static_cast<int>(image.channels)), const_cast<std::uint8_t*>(image.pixels.data()));
-    const double w = static_cast<double>(image.width), h = static_cast<double>(image.height);
-    const double scale = std::min(1.0, m.options.preview_max_px / std::max(w, h));
-    cv::Mat small;
-    cv::resize(full, small, cv::Size(static_cast<int>(std::lround(w * scale)), static_cast<int>(std::lround(h * scale))),
-               0, 0, cv::INTER_AREA);
-    if (small.channels() == 3) cv::cvtColor(small, small, cv::COLOR_RGB2BGR);
-    cached = Encode(".jpg", small, {cv::IMWRITE_JPEG_QUALITY, 85});
-  }
+  const auto& cached = m.previews.at(sheet);
   return cached;
 }
 
