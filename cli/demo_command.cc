@@ -131,6 +131,7 @@ void RunDemo(const DemoArgs& args) {
   if (!report.IsValid()) throw Error(session + ": the demo's session does not validate");
   std::cout << "demo output in " << args.out_dir << ": " << fs::path(session).filename().string()
             << ", photos/sheet-*.jpg, photos/truth.csv\n";
+  std::cout << "review and correct its footprints in a browser: brushlab review " << session << "\n";
 }
 
 }  // namespace

@@ -11,5 +11,5 @@ target_compile_definitions(brushlab_review PRIVATE
   BRUSHLAB_REVIEW_SOURCE_WEB="${CMAKE_CURRENT_SOURCE_DIR}/web")
 
 brushlab_add_test(NAME calibration/review_server_test SRCS review_server_test.cc
-  LINK_LIBS brushlab_review brushlab_test_calibrated brushlab_calibration brushlab_hdf5
+  LINK_LIBS brushlab_review brushlab_test_calibrated brushlab_calibration brushlab_modeling brushlab_hdf5
     PkgConfig::HTTPLIB nlohmann_json::nlohmann_json)

@@ -12,7 +12,6 @@
 #include <memory>
 #include <thread>
 
-#include <httplib.h>
 #include <nlohmann/json.hpp>
 
 #include "calibration/corrections.h"
@@ -20,9 +19,16 @@
 #include "calibration/review/review_session.h"
 #include "datasets/error.h"
 #include "datasets/footprint.h"
+#include "datasets/model_file.h"
 #include "datasets/session.h"
+#include "modeling/footprint_model.h"
+#include "modeling/model_io.h"
 #include "tests/calibrated_session.h"
 #include "tests/test_support.h"
+
+// After Eigen (modeling/): httplib.h brings <resolv.h>, whose `_res` macro
+// breaks Eigen's headers.
+#include <httplib.h>
 
 namespace brushlab {
 namespace {
@@ -365,6 +371,39 @@ TEST_F(ReviewServerTest, ASessionWithoutCalibrationSaysWhatToRun) {
                                 "application/json");
   ASSERT_TRUE(edit);
   EXPECT_EQ(edit->status, 404);
+}
+
+TEST_F(ReviewServerTest, TheModelsPredictionIsShownAtTheStrokesPressureAndInclination) {
+  // A bilinear model, f = a00 + a01 s_theta + a10 s_d + a11 s_d s_theta for
+  // coordinate r with a_ij = r + 1, 0.1 (r + 1), -0.2, 0.05 in the basis
+  // order i * 2 + j, over d in [2, 14] mm and theta in [5, 45] deg.
+  std::vector<double> coefficients;
+  for (int r = 0; r < 16; ++r) {
+    for (const double a : {r + 1.0, 0.1 * (r + 1), -0.2, 0.05}) coefficients.push_back(a);
+  }
+  const FootprintModel model(1, 1, {2, 14}, {5, 45}, coefficients);
+  FitSummary summary;
+  summary.order_d = summary.order_theta = 1;
+  summary.num_terms = summary.rank = 4;
+  summary.rms_mm.assign(16, 0.0);
+  summary.sigma_mm.assign(16, 0.0);
+  const std::string model_path = dir_.File("model.h5");
+  WriteModelFile(model_path, MakeModelFileData(model, summary));
+  ReviewSessionOptions options;
+  options.model_path = model_path;
+  ReviewSession session(path_, options);
+  const Plan plan = ReadPlan(OpenSessionFile(path_));
+  for (std::size_t s = 0; s < plan.strokes.size(); ++s) {
+    const Json footprint = Json::parse(session.FootprintJson(static_cast<int>(s)));
+    const double sd = 2 * (plan.strokes[s].pressure_mm - 2) / 12 - 1;
+    const double st = 2 * (plan.strokes[s].inclination_deg - 5) / 40 - 1;
+    ASSERT_EQ(footprint["prediction"].size(), 8u);
+    for (int r = 0; r < 16; ++r) {
+      const double expected = (r + 1.0) + 0.1 * (r + 1) * st - 0.2 * sd + 0.05 * sd * st;
+      EXPECT_NEAR(footprint["prediction"][r / 2][r % 2].get<double>(), expected, 1e-12) << s << " " << r;
+    }
+  }
+  EXPECT_EQ(Json::parse(session.SessionJson())["model"], "model.h5");
 }
 
 }  // namespace
