@@ -260,8 +260,8 @@ try {
   assert.equal((await current(second)).stroke, stroke);
   await second.keyboard.press('Enter');  // accept, in the second tab
   await waitRevision(second, 4);
-  await page.bringToFront();
-  await page.evaluate(() => { window.brushlabReview.byStroke.get(window.brushlabReview.current).revision = 3; });
+  // The first tab has not seen the accept: it still shows revision 3.
+  assert.equal((await current(page)).revision, 3);
   await page.keyboard.press('f');  // flag, in the first tab, on revision 3
   await page.waitForSelector('#banner:not([hidden])');
   assert.match(await page.textContent('#banner'), /changed elsewhere/);
