@@ -220,7 +220,7 @@ FinalFootprints BuildFinalFootprints(const AutoFootprints& automatic,
         moved[r.stroke].erase(r.vertex);
       }
     }
-    if (r.vertex != kCodeFlag) rejected[r.stroke] = r.vertex == kCodeReject;
+    rejected[r.stroke] = r.vertex == kCodeReject;
   }
   for (const auto& [stroke, vertices] : moved) {
     if (vertices.empty()) continue;

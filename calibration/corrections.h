@@ -25,8 +25,9 @@
 
 namespace brushlab {
 
-// Values of Correction::vertex other than the vertices 1..8. Every code but
-// kFlag clears a rejection; kFlag and kAccept leave the vertices as they are.
+// Values of Correction::vertex other than the vertices 1..8. Every entry but
+// a kCodeReject clears a rejection; the verdicts leave the vertices as they
+// are.
 enum CorrectionCode : int {
   kCodeReject = 0,        // no usable footprint
   kCodeAccept = -1,       // checked, good as it is

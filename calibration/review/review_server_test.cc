@@ -342,6 +342,25 @@ TEST_F(ReviewServerTest, VerdictsUndoAndARestartKeepTheState) {
   EXPECT_GE(Log().size(), 5u);
 }
 
+TEST_F(ReviewServerTest, UndoingARejectionGivesTheFootprintBack) {
+  ReviewSession session(path_);
+  const auto edit = [&](const Json& body) { return Json::parse(session.Edit(stroke_, body.dump())); };
+  const Json flagged = edit({{"revision", 0}, {"action", "flag"}, {"note", "look again"}});
+  const Json rejected = edit({{"revision", 1}, {"action", "reject"}});
+  EXPECT_EQ(rejected["source"], "rejected");
+  EXPECT_EQ(rejected["vertices"][0], nullptr);
+  const Json back = edit({{"revision", 2}, {"action", "restore"}, {"state", flagged["state"]}});
+  EXPECT_EQ(back["status"], "flagged");
+  EXPECT_EQ(back["source"], "auto");
+  EXPECT_EQ(back["vertices"], back["auto_vertices"]);
+  EXPECT_EQ(back["state"]["note"], "look again");
+  const auto final_footprints = ReadFinalFootprints(OpenSessionFile(path_));
+  EXPECT_EQ(final_footprints->source[static_cast<std::size_t>(stroke_)], FootprintSource::kAuto);
+  // Nothing to change: nothing written.
+  edit({{"revision", 3}, {"action", "restore"}, {"state", back["state"]}});
+  EXPECT_EQ(Log().size(), 3u);
+}
+
 TEST_F(ReviewServerTest, APortInUseIsAClearError) {
   ReviewSession session(path_);
   ReviewServerOptions options;
