@@ -12,7 +12,7 @@
 //   --chromium PATH --python PATH --dir FOLDER
 
 import assert from 'node:assert/strict';
-import {spawn, execFileSync} from 'node:child_process';
+import {spawn, spawnSync, execFileSync} from 'node:child_process';
 import fs from 'node:fs';
 import path from 'node:path';
 import {chromium} from 'playwright-core';
@@ -120,6 +120,21 @@ assert.equal(truth.log.length, 0);
 let server = startServer();
 let url = await server.url;
 step('server at ' + url.replace(/token=.*/, 'token=…'));
+
+{
+  // While it runs: a second server on the session, or on its port, is one
+  // clear line and exit code 1; so is `brushlab correct` (the lock).
+  const port = new URL(url).port;
+  for (const argv of [['review', session, '--port', '0'], ['review', path.join(dir, 'other.h5'), '--port', port],
+    ['correct', session, '--apply', path.join(dir, 'none.csv')]]) {
+    if (argv[0] === 'review' && argv[1].endsWith('other.h5')) fs.copyFileSync(session, argv[1]);
+    if (argv[0] === 'correct') fs.writeFileSync(argv[3], 'stroke,vertex,u_mm,v_mm,note\n');
+    const r = spawnSync(args.brushlab, argv, {encoding: 'utf8', timeout: 60000});
+    assert.equal(r.status, 1, argv.join(' ') + ': ' + r.stdout + r.stderr);
+    assert.equal(r.stderr.trim().split('\n').length, 1, r.stderr);
+    assert.match(r.stderr, argv[1].endsWith('other.h5') ? /in use/ : /lock|pid|writ/i);
+  }
+}
 
 const browser = await chromium.launch({executablePath: args.chromium, headless: true, args: ['--no-sandbox']});
 let failed = null;
