@@ -60,8 +60,8 @@ print(json.dumps(out))
   return JSON.parse(execFileSync(args.python, ['-c', script, session], {encoding: 'utf8'}));
 }
 
-function startServer() {
-  const child = spawn(args.brushlab, ['review', session, '--port', '0', '--operator', 'browser-test'],
+function startServer(file = session) {
+  const child = spawn(args.brushlab, ['review', file, '--port', '0', '--operator', 'browser-test'],
       {stdio: ['ignore', 'pipe', 'pipe']});
   let output = '';
   const url = new Promise((resolve, reject) => {
@@ -295,6 +295,17 @@ try {
   assert.deepEqual(file.log.map((r) => [r.stroke, r.vertex, r.new_u_mm === null]),
       [[stroke, 1, false], [stroke, 1, true], [stroke, 1, false], [other, 0, true], [stroke, -1, true]]);
   execFileSync(args.brushlab, ['dataset', 'validate', session], {stdio: 'inherit'});
+
+  step('a session without calibration: the page says what to run first');
+  const bareSession = path.join(dir, 'bare.h5');
+  execFileSync(args.brushlab, ['session', 'new', bareSession, '--inclinations-deg', '10', '--pressures-mm', '4'], {stdio: 'ignore'});
+  server = startServer(bareSession);
+  await page.goto(await server.url);
+  await page.waitForSelector('#not-calibrated:not([hidden])');
+  assert.match(await page.textContent('#not-calibrated'), /brushlab calibrate bare\.h5/);
+  assert.equal(await page.isVisible('#workspace'), false);
+  server.child.kill('SIGINT');
+  assert.equal(await stopped(server.child), 0);
   await context.close();
 } catch (e) {
   failed = e;
