@@ -6,7 +6,9 @@ add_executable(brushlab
   model_commands.cc
   robot_commands.cc
   calibrate_commands.cc
-  calibrate_benchmark.cc)
+  calibrate_benchmark.cc
+  review_command.cc)
 target_link_libraries(brushlab PRIVATE
   brushlab_datasets brushlab_acquisition brushlab_calibration brushlab_modeling
   brushlab_planner brushlab_reports CLI11::CLI11)
+target_link_libraries(brushlab PRIVATE brushlab_review)

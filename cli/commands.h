@@ -18,6 +18,7 @@ void RegisterRobotCommands(CLI::App& app);
 void RegisterCalibrateCommands(CLI::App& app);
 // `calibrate benchmark` (cli/calibrate_benchmark.cc), under `calibrate`.
 void AddCalibrateBenchmark(CLI::App* calibrate);
+void RegisterReviewCommand(CLI::App& app);  // review
 
 // Thrown by a command to end with an exit code without an error message
 // (e.g. `dataset validate` found problems and has printed them).
