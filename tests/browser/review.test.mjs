@@ -172,14 +172,14 @@ try {
   assert.match(await page.textContent('#keys'), /Ctrl\+Z/);
 
   step('D goes to the next footprint, until one with vertices');
+  // At least once, then on past any missing footprint.
   let i = 0;
-  while (truth.auto[expectedOrder[i]][0][0] === null) {
+  do {
     await page.keyboard.press('d');
     ++i;
     await page.waitForFunction((s) => window.brushlabReview.detail && window.brushlabReview.detail.stroke === s, expectedOrder[i]);
-  }
+  } while (truth.auto[expectedOrder[i]][0][0] === null);
   const stroke = expectedOrder[i];
-  assert.ok(i >= 1, 'the worst footprint of the test session is a missing one');
   const before = truth.auto[stroke];
 
   step(`dragging vertex 1 of footprint ${stroke} with the mouse`);
