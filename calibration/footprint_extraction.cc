@@ -940,6 +940,22 @@ FootprintExtraction ExtractOne(const cv::Mat& image, const SheetHomography& h,
     const Point2& c = outline[(i + 1) % m];
     smoothed[i] = {(a.u + 2 * b.u + c.u) / 4, (a.v + 2 * b.v + c.v) / 4};
   }
+  // A gap in the outline (edges not found over a stretch): the
+  // construction's crossings there fall on a chord.
+  {
+    double widest = 0;
+    for (std::size_t i = 0; i < smoothed.size(); ++i) {
+      const Point2& a = smoothed[i];
+      const Point2& b = smoothed[(i + 1) % smoothed.size()];
+      widest = std::max(widest, std::hypot(a.u - b.u, a.v - b.v));
+    }
+    if (widest > o.max_outline_gap_mm) e.flags |= kFlagIrregularOutline;
+  }
+  // The tip as the half-way contour has it, before any apex restoration
+  // (compared below with the centre line's step, the same contour).
+  const double v_tip_contour = std::min_element(smoothed.begin(), smoothed.end(), [](const Point2& a, const Point2& b) {
+                                 return a.v < b.v;
+                               })->v;
   // A pointed tip: blur rounds a wedge, and the rounded outline's extreme
   // point lies inside the true apex. Beyond the rounding (3 sigma) the sides
   // are measured well; each is fitted by a quadratic u(v) and the apex is
@@ -1068,23 +1084,12 @@ FootprintExtraction ExtractOne(const cv::Mat& image, const SheetHomography& h,
   }
   if (!vertices) return missing(kFlagIrregularOutline);
   e.vertices = *vertices;
-  // A gap in the outline (edges not found over a stretch): the
-  // construction's crossings there fall on a chord.
-  {
-    double widest = 0;
-    for (std::size_t i = 0; i < smoothed.size(); ++i) {
-      const Point2& a = smoothed[i];
-      const Point2& b = smoothed[(i + 1) % smoothed.size()];
-      widest = std::max(widest, std::hypot(a.u - b.u, a.v - b.v));
-    }
-    if (widest > o.max_outline_gap_mm) e.flags |= kFlagIrregularOutline;
-  }
   // Cross-checks with the centre line: the tip where its sharp step is, the
   // front where the body ends (the stroke stops at the dwell).
   {
     const double v_tip_line = p.V(r_tip) - v_ref;
     const double v_front_line = p.V(r_front + 0.5) - v_ref;
-    if (std::abs(e.vertices[0].v - v_tip_line) > 0.3 ||
+    if (std::abs(v_tip_contour - v_tip_line) > 0.3 ||
         std::abs(e.vertices[4].v - v_front_line) > 0.2) {
       e.flags |= kFlagIrregularOutline;
     }
