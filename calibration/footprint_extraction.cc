@@ -817,13 +817,20 @@ FootprintExtraction ExtractOne(const cv::Mat& image, const SheetHomography& h,
     // sharp edges as a footprint is (not a smooth patch of uneven ink):
     // drawn twice?
     const cv::Mat ring_kernel = cv::getStructuringElement(cv::MORPH_ELLIPSE, cv::Size(5, 5));
+    cv::Mat well_inside;
+    {
+      cv::Mat distance;
+      cv::distanceTransform(body, distance, cv::DIST_L2, 3);
+      well_inside = distance > std::max(0.3 * p.s, 3.0 * std::hypot(blur_max, sigma_px) + 1.0);
+    }
     const auto footprint_like = [&](const cv::Mat& labels, int label, const cv::Mat& stats) {
       const int area = stats.at<int>(label, cv::CC_STAT_AREA);
       if (!(area > 0.25 * best_area && area > 2 * p.s * p.s)) return false;
       const cv::Mat component = labels == label;
       cv::Mat ring;
       cv::dilate(component, ring, ring_kernel);
-      ring &= ~component & body;
+      // Only inside the body: its paper edges bound everything on it.
+      ring &= ~component & well_inside;
       const int ring_pixels = cv::countNonZero(ring);
       return ring_pixels > 0 && cv::countNonZero(ring & edge) > 0.5 * ring_pixels;
     };
