@@ -32,6 +32,7 @@ int main(int argc, char** argv) {
       "  brushlab session new s.h5 --operator Lam     # a session for the default grid\n"
       "  brushlab dataset info s.h5                   # what is in a file\n"
       "  brushlab dataset validate s.h5 model.h5      # check files, exit 1 on any problem\n"
+      "  brushlab plan 永 --model model.h5 -o yong.h5  # trajectories for a character\n"
       "Run 'brushlab COMMAND --help' for a command's options.");
   brushlab::cli::RegisterDatasetCommands(app);
   brushlab::cli::RegisterAcquireCommands(app);
@@ -39,6 +40,7 @@ int main(int argc, char** argv) {
   brushlab::cli::RegisterModelCommands(app);
   brushlab::cli::RegisterCalibrateCommands(app);
   brushlab::cli::RegisterDemoCommand(app);
+  brushlab::cli::RegisterPlanCommands(app);
 
   try {
     app.parse(argc, argv);

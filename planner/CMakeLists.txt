@@ -1,3 +1,19 @@
-# Character input, medial axes, trajectory search, kinematics, simulation.
-# Sources arrive with the planner issue.
-brushlab_add_library(NAME planner PUBLIC_LINK_LIBS brushlab_modeling)
+# Character input, medial axes, trajectory search, robot program, simulation.
+brushlab_add_library(NAME planner
+  SRCS
+    character.cc
+    evaluation.cc
+    medial_axis.cc
+    plan_file.cc
+    plan_program.cc
+    simulation.cc
+    trajectory.cc
+  PUBLIC_LINK_LIBS brushlab_modeling brushlab_acquisition
+  PRIVATE_LINK_LIBS ${OpenCV_LIBS} nlohmann_json::nlohmann_json)
+# The default data folder: the source tree's node_modules (tools/setup).
+target_compile_definitions(brushlab_planner PRIVATE BRUSHLAB_SOURCE_TREE="${PROJECT_SOURCE_DIR}")
+
+brushlab_add_test(NAME planner/character_test SRCS character_test.cc
+  LINK_LIBS brushlab_planner)
+brushlab_add_test(NAME planner/trajectory_test SRCS trajectory_test.cc
+  LINK_LIBS brushlab_planner brushlab_test_synthetic)

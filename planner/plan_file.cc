@@ -1,0 +1,224 @@
+#include "planner/plan_file.h"
+
+#include <filesystem>
+
+#include "brushlab_version.h"
+#include "datasets/error.h"
+#include "datasets/file_transaction.h"
+#include "datasets/h5.h"
+#include "datasets/provenance.h"
+
+namespace brushlab {
+namespace {
+
+constexpr std::int64_t kPlanSchemaVersion = 1;
+
+std::vector<double> Flatten(const Polyline2& points) {
+  std::vector<double> out;
+  out.reserve(points.size() * 2);
+  for (const Vec2& p : points) {
+    out.push_back(p.x());
+    out.push_back(p.y());
+  }
+  return out;
+}
+
+Polyline2 Unflatten(const std::vector<double>& values) {
+  Polyline2 out;
+  for (std::size_t i = 0; i + 1 < values.size(); i += 2) out.emplace_back(values[i], values[i + 1]);
+  return out;
+}
+
+std::uint64_t U(std::size_t n) { return static_cast<std::uint64_t>(n); }
+
+}  // namespace
+
+void WritePlanFile(const std::string& path, const PlanFileData& input, bool replace) {
+  PlanFileData plan = input;
+  if (plan.plan_id.empty()) plan.plan_id = NewUuid();
+  if (plan.created_utc.empty()) plan.created_utc = UtcNowIso8601();
+  if (plan.software_version.empty()) plan.software_version = std::string("brushlab ") + BRUSHLAB_VERSION;
+  THROW_CHECK(plan.poses.empty() || plan.poses.size() == plan.strokes.size());
+  if (!replace && std::filesystem::exists(path)) {
+    throw Error(path + ": exists; choose another name or pass --force to replace it");
+  }
+  const WriteLock lock = WriteLock::Acquire(path);
+  TransactionOptions options;
+  options.create = !(replace && std::filesystem::exists(path));
+  WriteTransaction(
+      path, lock,
+      [&](h5::File& file) {
+        for (const auto& child : file.Children()) file.Remove(child);
+        for (const auto& name : file.AttributeNames()) file.DeleteAttribute(name);
+        file.SetAttribute("schema", "brushlab.plan");
+        file.SetAttribute("schema_version", kPlanSchemaVersion);
+        file.SetAttribute("plan_id", plan.plan_id);
+        file.SetAttribute("created_utc", plan.created_utc);
+        file.SetAttribute("software_version", plan.software_version);
+        file.SetAttribute("text", plan.text);
+        file.SetAttribute("character_source", plan.character_source);
+        file.SetAttribute("model_file", plan.model_file);
+        file.SetAttribute("model_id", plan.model_id);
+        file.SetAttribute("model_sha256", plan.model_sha256);
+        file.SetAttribute("model_brush", plan.model_brush);
+        file.SetAttribute("method", plan.method);
+        file.SetAttribute("frame", "sheet frame: mm, x right, y away from the operator, origin "
+                                   "at the sheet's lower-left corner; poses in the machine "
+                                   "frame of acquisition/kinematics.h");
+
+        const h5::Group options_group = file.CreateGroup("/options");
+        for (const auto& [name, value] : plan.options) options_group.SetAttribute(name, value);
+
+        h5::Table characters;
+        std::vector<double> cx, cy, cs;
+        for (const CharacterPlacement& p : plan.placements) {
+          cx.push_back(p.x_mm);
+          cy.push_back(p.y_mm);
+          cs.push_back(p.size_mm);
+        }
+        characters.Add("x_mm", cx, "mm").Add("y_mm", cy, "mm").Add("size_mm", cs, "mm");
+        if (!plan.placements.empty()) file.WriteTable("characters", characters);
+
+        const h5::Group strokes = file.CreateGroup("/strokes");
+        strokes.SetAttribute("count", static_cast<std::int64_t>(plan.strokes.size()));
+        for (std::size_t k = 0; k < plan.strokes.size(); ++k) {
+          const StrokeTrajectory& s = plan.strokes[k];
+          const h5::Group g = strokes.CreateGroup(std::to_string(k));
+          g.SetAttribute("character", static_cast<std::int64_t>(s.character));
+          g.SetAttribute("stroke", static_cast<std::int64_t>(s.stroke));
+          g.Write<double>("outline", {U(s.outline.size()), 2}, Flatten(s.outline), "mm");
+          g.Write<double>("median", {U(s.median.size()), 2}, Flatten(s.median), "mm");
+          const std::size_t n = s.samples.size();
+          std::vector<double> medial, centre, sw, d, t, md, mt, heading, arc, outside, fp;
+          for (const PlannedSample& p : s.samples) {
+            medial.insert(medial.end(), {p.medial.point.x(), p.medial.point.y()});
+            centre.insert(centre.end(), {p.centre.x(), p.centre.y()});
+            sw.push_back(p.medial.width_mm());
+            d.push_back(p.pressure_mm);
+            t.push_back(p.inclination_deg);
+            md.push_back(p.matched_pressure_mm);
+            mt.push_back(p.matched_inclination_deg);
+            heading.push_back(p.heading_deg);
+            arc.push_back(p.medial.arc_mm);
+            outside.push_back(p.outside_mm);
+            for (const Vec2& v : p.footprint) fp.insert(fp.end(), {v.x(), v.y()});
+          }
+          g.Write<double>("samples", {U(n), 2}, medial, "mm");
+          g.Write<double>("arc_mm", {U(n)}, arc, "mm");
+          g.Write<double>("centres", {U(n), 2}, centre, "mm");
+          g.Write<double>("stroke_width_mm", {U(n)}, sw, "mm");
+          g.Write<double>("pressure_mm", {U(n)}, d, "mm");
+          g.Write<double>("inclination_deg", {U(n)}, t, "deg");
+          g.Write<double>("matched_pressure_mm", {U(n)}, md, "mm");
+          g.Write<double>("matched_inclination_deg", {U(n)}, mt, "deg");
+          g.Write<double>("heading_deg", {U(n)}, heading, "deg");
+          g.Write<double>("outside_mm", {U(n)}, outside, "mm");
+          g.Write<double>("footprints", {U(n), 8, 2}, fp, "mm");
+          if (!plan.poses.empty()) {
+            std::vector<double> poses;
+            for (const auto& pose : plan.poses[k]) poses.insert(poses.end(), pose.begin(), pose.end());
+            g.Write<double>("poses", {U(plan.poses[k].size()), 5}, poses, "mm, mm, mm, deg, deg")
+                .SetAttribute("columns", std::vector<std::string>{"x_mm", "y_mm", "z_mm", "roll_deg",
+                                                                  "pitch_deg"});
+          }
+        }
+        if (!plan.figures.empty()) {
+          h5::Table figures;
+          std::vector<std::string> kind, brush;
+          std::vector<double> coverage, outlying, iou, target;
+          for (const PlanFigures& f : plan.figures) {
+            kind.push_back(f.kind);
+            brush.push_back(f.brush);
+            coverage.push_back(f.metrics.coverage());
+            outlying.push_back(f.metrics.outlying());
+            iou.push_back(f.metrics.iou());
+            target.push_back(f.metrics.target_mm2);
+          }
+          figures.Add("kind", kind).Add("brush", brush).Add("coverage", coverage, "1")
+              .Add("outlying", outlying, "1").Add("iou", iou, "1")
+              .Add("target_area_mm2", target, "mm^2");
+          file.WriteTable("figures", figures);
+        }
+        if (!plan.gcode.empty()) file.WriteStrings("gcode", {plan.gcode});
+      },
+      options);
+}
+
+PlanFileData ReadPlanFile(const std::string& path) {
+  if (!std::filesystem::is_regular_file(path)) throw Error(path + ": no such file");
+  if (!h5::File::IsHdf5(path)) throw Error(path + ": not an HDF5 file");
+  const h5::File file = h5::File::Open(path, h5::File::Access::kReadOnly);
+  if (!file.HasAttribute("schema") || file.GetStringAttribute("schema") != "brushlab.plan") {
+    throw Error(path + ": not a brushlab plan file (root attribute schema is not brushlab.plan)");
+  }
+  if (file.GetIntAttribute("schema_version") > kPlanSchemaVersion) {
+    throw Error(path + ": written by a newer brushlab: schema_version " +
+                std::to_string(file.GetIntAttribute("schema_version")) + " > " +
+                std::to_string(kPlanSchemaVersion));
+  }
+  PlanFileData plan;
+  plan.plan_id = file.GetStringAttribute("plan_id");
+  plan.created_utc = file.GetStringAttribute("created_utc");
+  plan.software_version = file.GetStringAttribute("software_version");
+  plan.text = file.GetStringAttribute("text");
+  plan.character_source = file.GetStringAttribute("character_source");
+  plan.model_file = file.GetStringAttribute("model_file");
+  plan.model_id = file.GetStringAttribute("model_id");
+  plan.model_sha256 = file.GetStringAttribute("model_sha256");
+  plan.model_brush = file.GetStringAttribute("model_brush");
+  plan.method = file.GetStringAttribute("method");
+  const h5::Group strokes = file.OpenGroup("/strokes");
+  const std::int64_t count = strokes.GetIntAttribute("count");
+  for (std::int64_t k = 0; k < count; ++k) {
+    const h5::Group g = strokes.OpenGroup(std::to_string(k));
+    StrokeTrajectory s;
+    s.character = static_cast<int>(g.GetIntAttribute("character"));
+    s.stroke = static_cast<int>(g.GetIntAttribute("stroke"));
+    s.outline = Unflatten(g.OpenDataset("outline").Read<double>());
+    s.median = Unflatten(g.OpenDataset("median").Read<double>());
+    const Polyline2 medial = Unflatten(g.OpenDataset("samples").Read<double>());
+    const Polyline2 centres = Unflatten(g.OpenDataset("centres").Read<double>());
+    const auto arc = g.OpenDataset("arc_mm").Read<double>();
+    const auto sw = g.OpenDataset("stroke_width_mm").Read<double>();
+    const auto d = g.OpenDataset("pressure_mm").Read<double>();
+    const auto t = g.OpenDataset("inclination_deg").Read<double>();
+    const auto heading = g.OpenDataset("heading_deg").Read<double>();
+    const auto fp = g.OpenDataset("footprints").Read<double>();
+    const std::size_t n = medial.size();
+    if (centres.size() != n || sw.size() != n || d.size() != n || t.size() != n ||
+        heading.size() != n || arc.size() != n || fp.size() != 16 * n) {
+      throw Error(path + ": /strokes/" + std::to_string(k) + ": datasets of different lengths");
+    }
+    for (std::size_t i = 0; i < n; ++i) {
+      PlannedSample p;
+      p.medial.point = medial[i];
+      p.medial.arc_mm = arc[i];
+      p.medial.left_mm = p.medial.right_mm = 0.5 * sw[i];
+      const double a = heading[i] * 3.14159265358979323846 / 180.0;
+      p.medial.tangent = Vec2(std::cos(a), std::sin(a));
+      p.centre = centres[i];
+      p.pressure_mm = d[i];
+      p.inclination_deg = t[i];
+      p.heading_deg = heading[i];
+      for (int v = 0; v < 8; ++v) p.footprint[v] = Vec2(fp[16 * i + 2 * v], fp[16 * i + 2 * v + 1]);
+      s.samples.push_back(p);
+    }
+    plan.strokes.push_back(std::move(s));
+  }
+  if (file.Exists("figures")) {
+    const h5::Table table = file.OpenDataset("figures").ReadTable();
+    for (std::size_t i = 0; i < table.rows(); ++i) {
+      PlanFigures f;
+      f.kind = table.Strings("kind")[i];
+      f.brush = table.Strings("brush")[i];
+      // Only the ratios are stored; areas are relative to the target.
+      f.metrics.target_mm2 = table.Doubles("target_area_mm2")[i];
+      f.metrics.covered_mm2 = table.Doubles("coverage")[i] * f.metrics.target_mm2;
+      f.metrics.outlying_mm2 = table.Doubles("outlying")[i] * f.metrics.target_mm2;
+      plan.figures.push_back(f);
+    }
+  }
+  return plan;
+}
+
+}  // namespace brushlab

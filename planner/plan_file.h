@@ -1,0 +1,62 @@
+#pragma once
+
+// Plan files (schema `brushlab.plan`, version 1; docs/schema.md): the
+// planned trajectories of a passage, enough for another tool to redo the
+// comparison with no brushlab code: per stroke the medial samples, SW, d, θ,
+// the predicted footprints and the robot poses, and the target outline, all
+// in sheet millimetres; the provenance (character source, model file and
+// its hash, options); the figures of the simulation and of the check on the
+// virtual robot when they were computed.
+
+#include <string>
+#include <vector>
+
+#include "planner/character.h"
+#include "planner/simulation.h"
+#include "planner/trajectory.h"
+
+namespace brushlab {
+
+struct PlanFigures {
+  // "simulated" (the model's footprints) or "robot" (written by the virtual
+  // robot with brush `brush`).
+  std::string kind;
+  std::string brush;
+  CoverageMetrics metrics;
+};
+
+struct PlanFileData {
+  std::string plan_id;
+  std::string created_utc;
+  std::string software_version;
+  // The text (UTF-8), where the characters came from (hanzi-writer-data
+  // and its version, a JSON file, an image).
+  std::string text;
+  std::string character_source;
+  std::vector<CharacterPlacement> placements;
+  // The model: file name, id, SHA-256 of the file's bytes, brush.
+  std::string model_file;
+  std::string model_id;
+  std::string model_sha256;
+  std::string model_brush;
+  std::string method;
+  // Options as name = value, for the record.
+  std::vector<std::pair<std::string, double>> options;
+  std::vector<StrokeTrajectory> strokes;
+  // Machine poses per stroke, per sample: x, y, z (mm), roll, pitch (deg).
+  std::vector<std::vector<std::array<double, 5>>> poses;
+  std::vector<PlanFigures> figures;
+  // The G-code program, as written with --gcode (may be empty).
+  std::string gcode;
+};
+
+// Writes atomically (a new file, or with `replace` a new version). Throws
+// brushlab::Error naming the file.
+void WritePlanFile(const std::string& path, const PlanFileData& plan, bool replace = false);
+
+// Reads what WritePlanFile wrote (strokes with outline, median, samples'
+// centre, SW, d, θ, heading, footprints; poses; figures). Throws
+// brushlab::Error naming the file and the HDF5 path.
+PlanFileData ReadPlanFile(const std::string& path);
+
+}  // namespace brushlab

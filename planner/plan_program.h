@@ -1,0 +1,64 @@
+#pragma once
+
+// The planned strokes as a robot program: 5-DOF poses of the tool point
+// (kinematics and roll/pitch convention of acquisition/kinematics.h) per
+// sample, linearly interpolated by the controller, with lift moves between
+// strokes and re-inking before every character; G-code by the acquisition
+// program writer (acquisition/motion.h ToGcode), and the check by writing
+// it with the virtual robot (acquisition/virtual_controller.h).
+//
+// Per stroke: travel lifted to above the first sample's tool point with
+// A/B of its (θ, heading) already set; down to the tip at safe height;
+// plunge until the tip just touches (insertion 0); then one G1 per sample
+// to (tool point, z = ToolPointZ(d, θ, L), A, B of (θ, heading)); straight
+// up to safe height, up to travel height; G4 P0.01 as the stroke's
+// completion marker. The block's title "stroke N: character C stroke K,
+// sheet S" names the stroke for the controller (and the virtual robot).
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "acquisition/brush_profile.h"
+#include "acquisition/grid_plan.h"
+#include "acquisition/motion.h"
+#include "planner/simulation.h"
+#include "planner/trajectory.h"
+
+namespace brushlab {
+
+// The robot pose of one planned sample (machine frame: sheet + origin).
+Pose5 SamplePose(const PlannedSample& sample, const LayoutOptions& layout);
+
+// The program for the strokes (in order; a new character re-inks). Throws
+// brushlab::Error naming the character, the stroke and the waypoint when a
+// pose leaves the robot's workspace or a footprint leaves the sheet.
+RobotProgram MakePlanProgram(const std::vector<StrokeTrajectory>& strokes,
+                             const LayoutOptions& layout, const std::string& description = "");
+
+struct VirtualWritingOptions {
+  // The virtual robot's true brush: a shipped profile name or a profile file.
+  std::string brush = "fresh";
+  // Apply the profile's placement error per stroke.
+  bool placement_error = true;
+  std::uint64_t seed = 1;
+};
+
+struct VirtualWriting {
+  // The written ink on `frame`, and the clean top view it came from (grey).
+  Mask ink;
+  std::vector<std::uint8_t> grey;
+  int lines = 0;
+  int touchdowns = 0;
+};
+
+// Streams the program's G-code lines to a virtual controller (the GRBL
+// line protocol in process, as `robot sim` serves it), renders the sheet it
+// drew as a top view at frame.px_per_mm and takes the ink darker than half
+// way between paper and the brush's body. Throws brushlab::Error naming the
+// line the controller refused.
+VirtualWriting WriteWithVirtualRobot(const RobotProgram& program, const LayoutOptions& layout,
+                                     const RasterFrame& frame,
+                                     const VirtualWritingOptions& options = {});
+
+}  // namespace brushlab

@@ -1,0 +1,378 @@
+#include "planner/trajectory.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+#include "datasets/error.h"
+
+namespace brushlab {
+namespace {
+
+constexpr double kPi = 3.14159265358979323846;
+
+// Distance from p to segment ab and the closest point.
+double SegmentDistance(const Vec2& p, const Vec2& a, const Vec2& b, Vec2* closest) {
+  const Vec2 e = b - a;
+  const double length2 = e.squaredNorm();
+  const double t = length2 > 0.0 ? std::clamp((p - a).dot(e) / length2, 0.0, 1.0) : 0.0;
+  *closest = a + t * e;
+  return (p - *closest).norm();
+}
+
+// Signed distance and its gradient (unit vector pointing away from the
+// polygon, i.e. the direction in which the signed distance grows).
+double SignedDistanceWithGradient(const Vec2& p, const Polyline2& polygon, Vec2* gradient) {
+  double best = std::numeric_limits<double>::infinity();
+  Vec2 nearest = p;
+  bool inside = false;
+  const std::size_t n = polygon.size();
+  for (std::size_t i = 0, j = n - 1; i < n; j = i++) {
+    const Vec2& a = polygon[j];
+    const Vec2& b = polygon[i];
+    if ((b.y() > p.y()) != (a.y() > p.y()) &&
+        p.x() < (a.x() - b.x()) * (p.y() - b.y()) / (a.y() - b.y()) + b.x()) {
+      inside = !inside;
+    }
+    Vec2 c;
+    const double d = SegmentDistance(p, a, b, &c);
+    if (d < best) {
+      best = d;
+      nearest = c;
+    }
+  }
+  if (gradient != nullptr) {
+    const Vec2 away = p - nearest;
+    *gradient = away.norm() > 1e-12 ? Vec2((inside ? -1.0 : 1.0) * away.normalized()) : Vec2::Zero();
+  }
+  return inside ? -best : best;
+}
+
+Vec2 Right(const Vec2& forward) { return Vec2(forward.y(), -forward.x()); }
+
+// The footprint at the evaluator's current (d, θ), its centre at `centre`,
+// turned to `forward`.
+struct Placed {
+  std::array<Vec2, 8> vertices;
+  Vec2 tool = Vec2::Zero();
+};
+
+Placed Place(const FootprintEvaluator& e, const Vec2& centre, const Vec2& forward) {
+  Placed out;
+  out.tool = centre - SheetFromFootprint(Vec2::Zero(), forward, e.centre());
+  for (int k = 0; k < 8; ++k) out.vertices[k] = SheetFromFootprint(out.tool, forward, e.vertex(k));
+  return out;
+}
+
+// D of eq. (5): the worst vertex's distance outside the outline (0 if all
+// are inside), its index and the distance field's gradient there.
+double OutsideDistance(const Placed& placed, const Polyline2& outline, int* worst,
+                       Vec2* gradient) {
+  double d_max = 0.0;
+  *worst = -1;
+  for (int k = 0; k < 8; ++k) {
+    Vec2 g;
+    const double d = SignedDistanceWithGradient(placed.vertices[k], outline, &g);
+    if (d > d_max) {
+      d_max = d;
+      *worst = k;
+      *gradient = g;
+    }
+  }
+  return d_max;
+}
+
+struct Bounds {
+  double d_min, d_max, t_min, t_max;
+};
+
+// Paper eq. (4): projected Gauss-Newton on r = u7 - u3 - SW.
+int MatchWidth(FootprintEvaluator& e, double target, const Bounds& b, bool fix_theta,
+               const PlannerOptions& o, double* d, double* t) {
+  int iterations = 0;
+  e.Evaluate(*d, *t);
+  double r = e.width_mm() - target;
+  for (; iterations < o.max_width_iterations && std::abs(r) > o.width_tolerance_mm; ++iterations) {
+    const double gd = e.by_pressure(6).x() - e.by_pressure(2).x();
+    const double gt = fix_theta ? 0.0 : (e.by_inclination(6).x() - e.by_inclination(2).x());
+    // Minimum-norm step in scaled variables; a variable at the bound it
+    // would cross is held.
+    bool hold_d = false, hold_t = fix_theta;
+    double step_d = 0.0, step_t = 0.0;
+    for (int pass = 0; pass < 2; ++pass) {
+      const double a = hold_d ? 0.0 : gd;
+      const double c = hold_t ? 0.0 : gt * o.inclination_scale_deg;
+      const double n2 = a * a + c * c;
+      if (n2 < 1e-18) break;
+      step_d = -r * a / n2;
+      step_t = -r * c / n2 * o.inclination_scale_deg;
+      const bool d_blocked = !hold_d && ((*d <= b.d_min && step_d < 0) || (*d >= b.d_max && step_d > 0));
+      const bool t_blocked = !hold_t && ((*t <= b.t_min && step_t < 0) || (*t >= b.t_max && step_t > 0));
+      if (!d_blocked && !t_blocked) break;
+      hold_d = hold_d || d_blocked;
+      hold_t = hold_t || t_blocked;
+      step_d = step_t = 0.0;
+    }
+    if (step_d == 0.0 && step_t == 0.0) break;
+    bool improved = false;
+    for (int halving = 0; halving < 12; ++halving) {
+      const double nd = std::clamp(*d + step_d, b.d_min, b.d_max);
+      const double nt = std::clamp(*t + step_t, b.t_min, b.t_max);
+      e.Evaluate(nd, nt);
+      const double nr = e.width_mm() - target;
+      if (std::abs(nr) < std::abs(r)) {
+        *d = nd;
+        *t = nt;
+        r = nr;
+        improved = true;
+        break;
+      }
+      step_d *= 0.5;
+      step_t *= 0.5;
+    }
+    if (!improved) break;
+  }
+  e.Evaluate(*d, *t);
+  return iterations;
+}
+
+// Paper eq. (6) by steepest descent: λ1 D + λ2 |θ - θ0| + λ3 |d - d0|.
+void PaperShrink(FootprintEvaluator& e, const Polyline2& outline, const Vec2& centre,
+                 const Vec2& forward, const Bounds& b, const PlannerOptions& o, double* d,
+                 double* t) {
+  const double d0 = *d, t0 = *t;
+  const auto cost = [&](double dd, double tt, double distance) {
+    return o.lambda_distance * distance + o.lambda_inclination * std::abs(tt - t0) +
+           o.lambda_pressure * std::abs(dd - d0);
+  };
+  // The subgradient component that descends fastest for a penalty |x - x0|.
+  const auto component = [](double slope, double weight, double x, double x0) {
+    if (x != x0) return slope + weight * (x > x0 ? 1.0 : -1.0);
+    if (std::abs(slope) <= weight) return 0.0;
+    return slope > 0 ? slope - weight : slope + weight;
+  };
+  for (int it = 0; it < o.max_shrink_iterations; ++it) {
+    e.Evaluate(*d, *t);
+    Placed placed = Place(e, centre, forward);
+    int worst = -1;
+    Vec2 g;
+    const double distance = OutsideDistance(placed, outline, &worst, &g);
+    if (worst < 0) return;
+    // The vertex moves with (d, θ) relative to the centre, which stays put.
+    const Vec2 c_d = 0.5 * (e.by_pressure(2) + e.by_pressure(6));
+    const Vec2 c_t = 0.5 * (e.by_inclination(2) + e.by_inclination(6));
+    const Vec2 p_d = SheetFromFootprint(Vec2::Zero(), forward, e.by_pressure(worst) - c_d);
+    const Vec2 p_t = SheetFromFootprint(Vec2::Zero(), forward, e.by_inclination(worst) - c_t);
+    const double gd = component(o.lambda_distance * g.dot(p_d), o.lambda_pressure, *d, d0);
+    const double gt = component(o.lambda_distance * g.dot(p_t), o.lambda_inclination, *t, t0);
+    if (gd == 0.0 && gt == 0.0) return;
+    const double current = cost(*d, *t, distance);
+    bool improved = false;
+    for (double alpha = 2.0; alpha > 1e-4; alpha *= 0.5) {
+      const double nd = std::clamp(*d - alpha * gd, b.d_min, b.d_max);
+      const double nt = std::clamp(*t - alpha * gt, b.t_min, b.t_max);
+      e.Evaluate(nd, nt);
+      int w2 = -1;
+      Vec2 g2;
+      const double nd_out = OutsideDistance(Place(e, centre, forward), outline, &w2, &g2);
+      if (cost(nd, nt, nd_out) < current - 1e-9) {
+        *d = nd;
+        *t = nt;
+        improved = true;
+        break;
+      }
+    }
+    if (!improved) return;
+  }
+}
+
+// The largest d in [0, d] whose footprint is inside (bisection; D grows with d).
+void ShrinkInside(FootprintEvaluator& e, const Polyline2& outline, const Vec2& centre,
+                  const Vec2& forward, const PlannerOptions& o, double min_d, double* d,
+                  double t) {
+  const auto outside = [&](double dd) {
+    e.Evaluate(dd, t);
+    int worst = -1;
+    Vec2 g;
+    return OutsideDistance(Place(e, centre, forward), outline, &worst, &g);
+  };
+  if (outside(*d) <= o.inside_tolerance_mm) return;
+  double lo = min_d, hi = *d;
+  if (outside(lo) > o.inside_tolerance_mm) {
+    *d = lo;
+    return;
+  }
+  for (int it = 0; it < 14; ++it) {
+    const double mid = 0.5 * (lo + hi);
+    (outside(mid) <= o.inside_tolerance_mm ? lo : hi) = mid;
+  }
+  *d = lo;
+}
+
+}  // namespace
+
+std::string PlannerMethodToString(PlannerMethod method) {
+  switch (method) {
+    case PlannerMethod::kWidth: return "width";
+    case PlannerMethod::kPaper: return "paper";
+    case PlannerMethod::kInside: return "inside";
+  }
+  THROW_CHECK_MSG(false, "unknown planner method");
+}
+
+PlannerMethod StringToPlannerMethod(const std::string& text) {
+  if (text == "width") return PlannerMethod::kWidth;
+  if (text == "paper") return PlannerMethod::kPaper;
+  if (text == "inside") return PlannerMethod::kInside;
+  throw Error("unknown planner method '" + text + "' (width, paper or inside)");
+}
+
+void PlannerOptions::Check() const {
+  medial.Check();
+  const auto require = [](bool ok, const std::string& what) {
+    if (!ok) throw Error("planner options: " + what);
+  };
+  require(min_inclination_deg >= 0.0 && min_inclination_deg <= max_inclination_deg &&
+              max_inclination_deg < 90.0,
+          "need 0 <= min_inclination_deg <= max_inclination_deg < 90");
+  require(std::isfinite(max_pressure_mm), "max_pressure_mm must be finite");
+  require(start_pressure_mm >= 0.0, "start_pressure_mm must be >= 0");
+  require(inclination_scale_deg > 0.0, "inclination_scale_deg must be > 0");
+  require(max_width_iterations >= 1 && max_shrink_iterations >= 0, "iteration limits must be >= 1");
+  require(width_tolerance_mm > 0.0, "width_tolerance_mm must be > 0");
+  require(lambda_distance > 0.0 && lambda_inclination >= 0.0 && lambda_pressure >= 0.0,
+          "need lambda_distance > 0 and lambda_inclination, lambda_pressure >= 0");
+  require(inside_tolerance_mm >= 0.0, "inside_tolerance_mm must be >= 0");
+  require(max_pressure_rate >= 0.0 && max_inclination_rate_deg_per_mm >= 0.0,
+          "rate limits must be >= 0 (0 = unlimited)");
+}
+
+FootprintEvaluator::FootprintEvaluator(const FootprintModel& model)
+    : model_(model), d_(1, 0.0), t_(1, 0.0) {}
+
+void FootprintEvaluator::Evaluate(double pressure_mm, double inclination_deg) {
+  d_[0] = pressure_mm;
+  t_[0] = inclination_deg;
+  EvaluateOptions options;
+  options.derivatives = true;
+  model_.EvaluateInto(d_, t_, options, &prediction_);
+}
+
+Vec2 FootprintEvaluator::vertex(int k) const {
+  return Vec2(prediction_.coordinates_mm(0, 2 * k), prediction_.coordinates_mm(0, 2 * k + 1));
+}
+Vec2 FootprintEvaluator::by_pressure(int k) const {
+  return Vec2(prediction_.d_by_pressure(0, 2 * k), prediction_.d_by_pressure(0, 2 * k + 1));
+}
+Vec2 FootprintEvaluator::by_inclination(int k) const {
+  return Vec2(prediction_.d_by_inclination(0, 2 * k),
+              prediction_.d_by_inclination(0, 2 * k + 1));
+}
+
+double SignedDistanceToPolygon(const Vec2& p, const Polyline2& polygon) {
+  return SignedDistanceWithGradient(p, polygon, nullptr);
+}
+
+bool InsidePolygon(const Vec2& p, const Polyline2& polygon) {
+  return SignedDistanceWithGradient(p, polygon, nullptr) < 0.0;
+}
+
+Vec2 SheetFromFootprint(const Vec2& origin, const Vec2& forward, const Vec2& p_in_footprint) {
+  return origin + p_in_footprint.x() * Right(forward) + p_in_footprint.y() * forward;
+}
+
+StrokeTrajectory PlanStroke(const CharacterStroke& stroke, const FootprintModel& model,
+                            const PlannerOptions& options) {
+  options.Check();
+  if (model.order_d() < 1) {
+    throw Error("the model has order 0 in pressure: its width does not depend on d, so no "
+                "width can be matched");
+  }
+  const bool inside = options.method == PlannerMethod::kInside;
+  Bounds bounds;
+  bounds.d_min = 0.0;
+  bounds.d_max = options.max_pressure_mm > 0.0 ? options.max_pressure_mm
+                                               : model.pressure_range_mm().max;
+  bounds.t_min = options.min_inclination_deg;
+  bounds.t_max = options.max_inclination_deg;
+
+  StrokeTrajectory out;
+  out.outline = stroke.outline;
+  out.median = stroke.median;
+  const std::vector<MedialSample> medial =
+      SampleMedialAxis(stroke.median, stroke.outline, options.medial);
+  FootprintEvaluator e(model);
+  double d = options.start_pressure_mm;
+  double t = inside ? bounds.t_min : std::clamp(options.start_inclination_deg, bounds.t_min, bounds.t_max);
+  out.samples.resize(medial.size());
+  for (std::size_t i = 0; i < medial.size(); ++i) {
+    PlannedSample& s = out.samples[i];
+    s.medial = medial[i];
+    s.centre = inside && options.centre_on_chord ? medial[i].chord_midpoint() : medial[i].point;
+    s.heading_deg = std::atan2(medial[i].tangent.y(), medial[i].tangent.x()) * 180.0 / kPi;
+    out.width_iterations += MatchWidth(e, medial[i].width_mm(), bounds, inside, options, &d, &t);
+    s.matched_pressure_mm = d;
+    s.matched_inclination_deg = t;
+    double fd = d, ft = t;
+    if (options.method == PlannerMethod::kPaper) {
+      PaperShrink(e, stroke.outline, s.centre, medial[i].tangent, bounds, options, &fd, &ft);
+    } else if (inside) {
+      ShrinkInside(e, stroke.outline, s.centre, medial[i].tangent, options, bounds.d_min, &fd, ft);
+    }
+    if (fd != d || ft != t) ++out.shrunk;
+    s.pressure_mm = fd;
+    s.inclination_deg = ft;
+  }
+  // Rate limits only lower d (or pull θ toward the earlier value), so a
+  // footprint that was inside stays inside.
+  if (options.max_pressure_rate > 0.0) {
+    for (std::size_t i = 1; i < out.samples.size(); ++i) {
+      const double ds = out.samples[i].medial.arc_mm - out.samples[i - 1].medial.arc_mm;
+      out.samples[i].pressure_mm = std::min(
+          out.samples[i].pressure_mm, out.samples[i - 1].pressure_mm + options.max_pressure_rate * ds);
+    }
+    for (std::size_t i = out.samples.size(); i-- > 1;) {
+      const double ds = out.samples[i].medial.arc_mm - out.samples[i - 1].medial.arc_mm;
+      out.samples[i - 1].pressure_mm = std::min(
+          out.samples[i - 1].pressure_mm, out.samples[i].pressure_mm + options.max_pressure_rate * ds);
+    }
+  }
+  if (options.max_inclination_rate_deg_per_mm > 0.0) {
+    for (std::size_t i = 1; i < out.samples.size(); ++i) {
+      const double ds = out.samples[i].medial.arc_mm - out.samples[i - 1].medial.arc_mm;
+      const double limit = options.max_inclination_rate_deg_per_mm * ds;
+      const double prev = out.samples[i - 1].inclination_deg;
+      out.samples[i].inclination_deg =
+          std::clamp(out.samples[i].inclination_deg, prev - limit, prev + limit);
+    }
+  }
+  for (PlannedSample& s : out.samples) {
+    e.Evaluate(s.pressure_mm, s.inclination_deg);
+    const Placed placed = Place(e, s.centre, s.medial.tangent);
+    s.tool = placed.tool;
+    s.footprint = placed.vertices;
+    s.width_mm = e.width_mm();
+    int worst = -1;
+    Vec2 g;
+    s.outside_mm = OutsideDistance(placed, stroke.outline, &worst, &g);
+    if (s.outside_mm > options.inside_tolerance_mm) ++out.outside;
+  }
+  return out;
+}
+
+std::vector<StrokeTrajectory> PlanCharacters(const std::vector<Character>& characters,
+                                             const FootprintModel& model,
+                                             const PlannerOptions& options) {
+  std::vector<StrokeTrajectory> out;
+  for (std::size_t c = 0; c < characters.size(); ++c) {
+    for (std::size_t k = 0; k < characters[c].strokes.size(); ++k) {
+      StrokeTrajectory s = PlanStroke(characters[c].strokes[k], model, options);
+      s.character = static_cast<int>(c);
+      s.stroke = static_cast<int>(k);
+      out.push_back(std::move(s));
+    }
+  }
+  return out;
+}
+
+}  // namespace brushlab

@@ -1,0 +1,161 @@
+#pragma once
+
+// Trajectory search along a stroke's medial axis (paper section IV).
+//
+// At each medial sample the footprint of the model (modeling/
+// footprint_model.h, footprint frame: +v = travel, +u = right of travel,
+// vertex 1 the trailing tip, 3 and 7 the widest pair) is turned to the
+// direction of travel and placed with its centre (midpoint of vertices 3
+// and 7) on the medial axis. Then:
+//
+//  1. Width matching (paper IV.A, eq. (4)): choose (d, θ) minimising
+//     (u7 - u3 - SW)^2 with d >= 0 and 5° <= θ <= 20°, by projected
+//     Gauss-Newton on the model's analytic derivatives (minimum-norm steps,
+//     d in mm and θ in units of `inclination_scale_deg`), warm-started from
+//     the previous sample; the search at the first sample starts from the
+//     touch-down (0 mm, 5°).
+//  2. Improvement (paper IV.B, eq. (5)-(6)): a footprint with a vertex
+//     outside the stroke outline is shrunk by steepest descent on
+//     λ1·D + λ2·|ΔI| + λ3·|ΔB| (D = distance of the worst vertex outside the
+//     outline, mm; ΔI, ΔB = change of inclination (deg) and pressure (mm)
+//     from the width-matched values), repeated until the footprint is inside
+//     or the cost stops falling.
+//
+// Beyond the paper (the planner's default, PlannerMethod::kInside): the
+// centre sits on the chord's midpoint (the stroke's true middle where the
+// medial axis is off-centre); θ stays at its lower bound (for a given width
+// the shortest footprint, so the least ink beyond turns and stroke ends);
+// every footprint that sticks out is shrunk by bisection on d until its
+// vertices are inside (to `inside_tolerance_mm`); and d may change only so
+// fast along the stroke, so that the tool point keeps moving forward and
+// the robot does not vibrate.
+
+#include <array>
+#include <string>
+#include <vector>
+
+#include "modeling/footprint_model.h"
+#include "planner/character.h"
+#include "planner/medial_axis.h"
+
+namespace brushlab {
+
+enum class PlannerMethod {
+  kWidth,   // "width": width matching only (paper IV.A)
+  kPaper,   // "paper": width matching, then the paper's shrink (IV.B)
+  kInside,  // "inside": this planner's default, see above
+};
+std::string PlannerMethodToString(PlannerMethod method);
+PlannerMethod StringToPlannerMethod(const std::string& text);
+
+struct PlannerOptions {
+  PlannerMethod method = PlannerMethod::kInside;
+  MedialAxisOptions medial;
+  // Bounds of the search (paper: θ in [5°, 20°], d >= 0). The largest
+  // pressure is the model's training maximum when <= 0, mm.
+  double min_inclination_deg = 5.0;
+  double max_inclination_deg = 20.0;
+  double max_pressure_mm = 0.0;
+  // Where the search at a stroke's first sample starts (the touch-down),
+  // mm and deg.
+  double start_pressure_mm = 0.0;
+  double start_inclination_deg = 5.0;
+  // Gauss-Newton: a change of θ by this much costs as much as 1 mm of d in
+  // the minimum-norm step, deg, > 0.
+  double inclination_scale_deg = 5.0;
+  // Gauss-Newton iterations per sample, and the width error that ends them, mm.
+  int max_width_iterations = 30;
+  double width_tolerance_mm = 1e-3;
+  // Paper eq. (6) weights (per mm of D, per deg of ΔI, per mm of ΔB).
+  double lambda_distance = 1.0;
+  double lambda_inclination = 0.8;
+  double lambda_pressure = 0.5;
+  int max_shrink_iterations = 50;
+  // kInside: a vertex this far outside counts as inside, mm, >= 0.
+  double inside_tolerance_mm = 0.05;
+  // kInside: centre on the chord's midpoint instead of the medial axis.
+  bool centre_on_chord = true;
+  // Largest change of d per mm of travel (0 = unlimited; kInside default),
+  // mm/mm, and of θ, deg/mm. Applied by lowering, never raising, d.
+  double max_pressure_rate = 0.5;
+  double max_inclination_rate_deg_per_mm = 0.0;
+
+  // Throws brushlab::Error naming the violated constraint.
+  void Check() const;
+};
+
+// The model at one (d, θ) with derivatives, reusing storage.
+class FootprintEvaluator {
+ public:
+  explicit FootprintEvaluator(const FootprintModel& model);
+  // Vertices 1..8 in the footprint frame (u, v), mm, and their derivatives.
+  void Evaluate(double pressure_mm, double inclination_deg);
+  Vec2 vertex(int k) const;  // k = 0..7
+  Vec2 by_pressure(int k) const;
+  Vec2 by_inclination(int k) const;
+  // u7 - u3 and its derivatives.
+  double width_mm() const { return vertex(6).x() - vertex(2).x(); }
+  Vec2 centre() const { return 0.5 * (vertex(2) + vertex(6)); }
+  const FootprintModel& model() const { return model_; }
+
+ private:
+  const FootprintModel& model_;
+  std::vector<double> d_, t_;
+  ModelPrediction prediction_;
+};
+
+// One footprint on the sheet.
+struct PlannedSample {
+  // The medial sample it was planned at.
+  MedialSample medial;
+  // Footprint centre (midpoint of vertices 3 and 7) and the tool point's
+  // vertical projection, sheet frame, mm.
+  Vec2 centre = Vec2::Zero();
+  Vec2 tool = Vec2::Zero();
+  // Direction of travel (the footprint's +v), deg, 0 = +x, counter-clockwise.
+  double heading_deg = 0.0;
+  // After width matching, and finally (after the improvement), mm and deg.
+  double matched_pressure_mm = 0.0;
+  double matched_inclination_deg = 0.0;
+  double pressure_mm = 0.0;
+  double inclination_deg = 0.0;
+  // The footprint's width u7 - u3 at the final (d, θ), mm.
+  double width_mm = 0.0;
+  // The worst vertex's distance outside the stroke outline, mm (0 = inside).
+  double outside_mm = 0.0;
+  // Vertices 1..8, sheet frame, mm.
+  std::array<Vec2, 8> footprint;
+};
+
+struct StrokeTrajectory {
+  // Index of the character in the passage and of the stroke in it (0-based).
+  int character = 0;
+  int stroke = 0;
+  Polyline2 outline;
+  Polyline2 median;
+  std::vector<PlannedSample> samples;
+  // Gauss-Newton iterations, samples shrunk, samples still outside.
+  int width_iterations = 0;
+  int shrunk = 0;
+  int outside = 0;
+};
+
+// Plans one stroke (sheet frame, mm). Throws brushlab::Error for options
+// that fail Check() or a model of order 0 in d (no width to match).
+StrokeTrajectory PlanStroke(const CharacterStroke& stroke, const FootprintModel& model,
+                            const PlannerOptions& options);
+
+// Plans every stroke of the (placed) characters, in order.
+std::vector<StrokeTrajectory> PlanCharacters(const std::vector<Character>& characters,
+                                             const FootprintModel& model,
+                                             const PlannerOptions& options);
+
+// Signed distance of p from the closed polygon's boundary: > 0 outside,
+// < 0 inside, mm.
+double SignedDistanceToPolygon(const Vec2& p, const Polyline2& polygon);
+bool InsidePolygon(const Vec2& p, const Polyline2& polygon);
+
+// The footprint frame of a sample on the sheet: +v = heading, +u = its right.
+Vec2 SheetFromFootprint(const Vec2& origin, const Vec2& forward, const Vec2& p_in_footprint);
+
+}  // namespace brushlab
