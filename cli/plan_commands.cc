@@ -14,6 +14,7 @@
 
 #include "acquisition/grid_plan.h"
 #include "acquisition/motion.h"
+#include "acquisition/sheet_renderer.h"
 #include "cli/commands.h"
 #include "datasets/error.h"
 #include "datasets/model_file.h"
@@ -34,7 +35,9 @@ struct PlannerArgs {
   std::string lambdas = "1,0.8,0.5";
   double max_pressure_rate = -1.0;
   double max_inclination_rate = 0.0;
-  double inside_tolerance_mm = 0.05;
+  double inside_tolerance_mm = PlannerOptions().inside_tolerance_mm;
+  double width_margin_mm = PlannerOptions().width_margin_mm;
+  double split_turn_deg = PlannerOptions().split_turn_deg;
   bool centre_on_medial_axis = false;
 };
 
@@ -52,9 +55,27 @@ struct PlanArgs {
   double gap_mm = 10.0;
   std::string robot_brush = "fresh";
   double px_per_mm = 10.0;
+  std::string images;
   bool force = false;
   PlannerArgs planner;
 };
+
+// Overlays (covered grey, outlying red, missed blue) as PNG files.
+void WriteOverlays(const std::string& dir, const PlanCheck& check) {
+  fs::create_directories(dir);
+  const auto write = [&](const std::string& name, const Mask& ink) {
+    Image8 image;
+    image.width = static_cast<std::uint64_t>(check.frame.width_px);
+    image.height = static_cast<std::uint64_t>(check.frame.height_px);
+    image.channels = 3;
+    image.pixels = OverlayImage(check.target, ink);
+    const std::string path = (fs::path(dir) / name).string();
+    WritePhoto(image, path);
+    std::cout << "wrote " << path << "\n";
+  };
+  write("simulated.png", check.simulated);
+  if (check.written) write("robot.png", *check.written);
+}
 
 std::vector<double> ParseNumbers(const std::string& text, std::size_t count, const std::string& flag,
                                  const std::string& example) {
@@ -93,6 +114,8 @@ PlannerOptions MakePlannerOptions(const PlannerArgs& a) {
                                                              : 0.0;
   o.max_inclination_rate_deg_per_mm = a.max_inclination_rate;
   o.inside_tolerance_mm = a.inside_tolerance_mm;
+  o.width_margin_mm = a.width_margin_mm;
+  o.split_turn_deg = a.split_turn_deg;
   o.centre_on_chord = !a.centre_on_medial_axis;
   o.Check();
   return o;
@@ -108,13 +131,20 @@ void AddPlannerOptions(CLI::App* app, PlannerArgs& a) {
   app->add_option("--lambda", a.lambdas, "Weights λ1,λ2,λ3 of the paper's shrink (eq. (6)).")
       ->capture_default_str();
   app->add_option("--max-pressure-rate", a.max_pressure_rate,
-                  "Largest change of d per mm of travel, mm/mm (0 = unlimited; default 0.5 for "
+                  "Largest change of d per mm of travel, mm/mm (0 = unlimited; default 2 for "
                   "inside, 0 for the paper's methods).");
   app->add_option("--max-inclination-rate", a.max_inclination_rate,
                   "Largest change of θ per mm of travel, deg/mm (0 = unlimited).")
       ->capture_default_str();
   app->add_option("--inside-tolerance-mm", a.inside_tolerance_mm,
                   "inside: a vertex this far outside the outline counts as inside.")
+      ->capture_default_str();
+  app->add_option("--width-margin-mm", a.width_margin_mm,
+                  "inside: match the footprint to SW plus this much.")
+      ->capture_default_str();
+  app->add_option("--split-turn-deg", a.split_turn_deg,
+                  "inside: lift and press again where the stroke turns by more than this (0 = "
+                  "never).")
       ->capture_default_str();
   app->add_flag("--centre-on-medial-axis", a.centre_on_medial_axis,
                 "inside: keep the footprint centre on the medial axis, not the chord's middle.");
@@ -220,6 +250,8 @@ void RunPlan(const PlanArgs& args) {
     std::cout << "written by the virtual robot (brush " << args.robot_brush
               << "): " << Figures(*check.written_metrics) << "\n";
   }
+
+  if (!args.images.empty()) WriteOverlays(args.images, check);
 
   PlanFileData file;
   file.text = text;
@@ -394,6 +426,9 @@ void RegisterPlanCommands(CLI::App& app) {
       ->capture_default_str();
   plan->add_option("--px-per-mm", args->px_per_mm, "Resolution of the comparison.")
       ->capture_default_str();
+  plan->add_option("--images", args->images,
+                   "Write overlays of target and ink here (simulated.png, robot.png: covered "
+                   "grey, outlying red, missed blue).");
   plan->add_flag("--force", args->force, "Replace the output files if they exist.");
   AddPlannerOptions(plan, args->planner);
   plan->footer(

@@ -86,6 +86,7 @@ void WritePlanFile(const std::string& path, const PlanFileData& input, bool repl
           const h5::Group g = strokes.CreateGroup(std::to_string(k));
           g.SetAttribute("character", static_cast<std::int64_t>(s.character));
           g.SetAttribute("stroke", static_cast<std::int64_t>(s.stroke));
+          g.SetAttribute("part", static_cast<std::int64_t>(s.part));
           g.Write<double>("outline", {U(s.outline.size()), 2}, Flatten(s.outline), "mm");
           g.Write<double>("median", {U(s.median.size()), 2}, Flatten(s.median), "mm");
           const std::size_t n = s.samples.size();
@@ -167,6 +168,13 @@ PlanFileData ReadPlanFile(const std::string& path) {
   plan.model_sha256 = file.GetStringAttribute("model_sha256");
   plan.model_brush = file.GetStringAttribute("model_brush");
   plan.method = file.GetStringAttribute("method");
+  if (file.Exists("characters")) {
+    const h5::Table table = file.OpenDataset("characters").ReadTable();
+    for (std::size_t i = 0; i < table.rows(); ++i) {
+      plan.placements.push_back({table.Doubles("x_mm")[i], table.Doubles("y_mm")[i],
+                                 table.Doubles("size_mm")[i]});
+    }
+  }
   const h5::Group strokes = file.OpenGroup("/strokes");
   const std::int64_t count = strokes.GetIntAttribute("count");
   for (std::int64_t k = 0; k < count; ++k) {
@@ -174,6 +182,7 @@ PlanFileData ReadPlanFile(const std::string& path) {
     StrokeTrajectory s;
     s.character = static_cast<int>(g.GetIntAttribute("character"));
     s.stroke = static_cast<int>(g.GetIntAttribute("stroke"));
+    s.part = static_cast<int>(g.GetIntAttribute("part"));
     s.outline = Unflatten(g.OpenDataset("outline").Read<double>());
     s.median = Unflatten(g.OpenDataset("median").Read<double>());
     const Polyline2 medial = Unflatten(g.OpenDataset("samples").Read<double>());

@@ -43,7 +43,8 @@ void CheckWorkspace(const Waypoint& w, const LayoutOptions& l, const std::string
 }
 
 std::string StrokeWhere(const StrokeTrajectory& s) {
-  return "character " + std::to_string(s.character + 1) + " stroke " + std::to_string(s.stroke + 1);
+  return "character " + std::to_string(s.character + 1) + " stroke " + std::to_string(s.stroke + 1) +
+         (s.part > 0 ? " part " + std::to_string(s.part + 1) : "");
 }
 
 }  // namespace
@@ -153,8 +154,7 @@ RobotProgram MakePlanProgram(const std::vector<StrokeTrajectory>& strokes,
     block.kind = ProgramBlock::Kind::kStroke;
     block.stroke = static_cast<int>(n);
     block.sheet = 0;
-    block.title = "stroke " + std::to_string(n) + ": character " + std::to_string(s.character + 1) +
-                  " stroke " + std::to_string(s.stroke + 1) + ", " +
+    block.title = "stroke " + std::to_string(n) + ": " + where + ", " +
                   std::to_string(s.samples.size()) + " samples, sheet 0";
     add_block(block, std::move(w));
   }

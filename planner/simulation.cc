@@ -227,10 +227,15 @@ PartCosts AttributeCosts(const std::vector<StrokeTrajectory>& strokes, const Mas
   cv::Mat seed_label(f.height_px, f.width_px, CV_32S, cv::Scalar(0));
   cv::Mat overlap(f.height_px, f.width_px, CV_8U, cv::Scalar(0));
   for (std::size_t k = 0; k < strokes.size(); ++k) {
-    cv::Mat one(f.height_px, f.width_px, CV_8U, cv::Scalar(0));
-    const std::vector<std::vector<cv::Point>> polygon{ToPixels(f, strokes[k].outline)};
-    cv::fillPoly(one, polygon, cv::Scalar(1), cv::LINE_8, kShift);
-    overlap += one;
+    // The parts of a split stroke share its outline: count it once.
+    const bool same_stroke = k > 0 && strokes[k - 1].character == strokes[k].character &&
+                             strokes[k - 1].stroke == strokes[k].stroke;
+    if (!same_stroke) {
+      cv::Mat one(f.height_px, f.width_px, CV_8U, cv::Scalar(0));
+      const std::vector<std::vector<cv::Point>> polygon{ToPixels(f, strokes[k].outline)};
+      cv::fillPoly(one, polygon, cv::Scalar(1), cv::LINE_8, kShift);
+      overlap += one;
+    }
     for (std::size_t i = 0; i < strokes[k].samples.size(); ++i) {
       const Vec2 q = f.PixelFromSheet(strokes[k].samples[i].centre);
       const int c = std::clamp(static_cast<int>(std::lround(q.x())), 0, f.width_px - 1);

@@ -64,6 +64,81 @@ Placed Place(const FootprintEvaluator& e, const Vec2& centre, const Vec2& forwar
   return out;
 }
 
+Placed PlaceAtTool(const FootprintEvaluator& e, const Vec2& tool, const Vec2& forward) {
+  Placed out;
+  out.tool = tool;
+  for (int k = 0; k < 8; ++k) out.vertices[k] = SheetFromFootprint(tool, forward, e.vertex(k));
+  return out;
+}
+
+// The path the footprint centres should follow, with arc lengths; beyond
+// its end it goes on straight along its last direction.
+class CentrePath {
+ public:
+  explicit CentrePath(Polyline2 points) : points_(std::move(points)), arc_(points_.size(), 0.0) {
+    for (std::size_t i = 1; i < points_.size(); ++i) {
+      arc_[i] = arc_[i - 1] + (points_[i] - points_[i - 1]).norm();
+    }
+  }
+  double length() const { return arc_.back(); }
+  Vec2 At(double s) const {
+    if (points_.size() < 2) return points_.front();
+    if (s <= 0.0) return points_.front() + s * Direction(1);
+    if (s >= arc_.back()) return points_.back() + (s - arc_.back()) * Direction(points_.size() - 1);
+    std::size_t i = static_cast<std::size_t>(
+        std::upper_bound(arc_.begin(), arc_.end(), s) - arc_.begin());
+    i = std::clamp<std::size_t>(i, 1, points_.size() - 1);
+    const double t = (s - arc_[i - 1]) / std::max(arc_[i] - arc_[i - 1], 1e-12);
+    return points_[i - 1] + t * (points_[i] - points_[i - 1]);
+  }
+
+ private:
+  // Unit direction of segment i-1 -> i, or of the nearest longer one.
+  Vec2 Direction(std::size_t i) const {
+    const Vec2 d = points_[i] - points_[i - 1];
+    if (d.norm() > 1e-9) return d.normalized();
+    const Vec2 all = points_.back() - points_.front();
+    return all.norm() > 1e-9 ? Vec2(all.normalized()) : Vec2::UnitX();
+  }
+  Polyline2 points_;
+  std::vector<double> arc_;
+};
+
+// Where the tool point was at the previous sample and where it headed.
+struct Trail {
+  bool started = false;
+  double arc_mm = 0.0;
+  Vec2 point = Vec2::Zero();
+  Vec2 tool = Vec2::Zero();
+  Vec2 heading = Vec2::UnitX();
+};
+
+// The brush trails the tool point: the robot (and the virtual robot) turn
+// the footprint to the direction the tool point moves in, and the footprint
+// centre c (footprint frame, c_v < 0: behind the tool point) follows it like
+// a trailer. The tool point therefore runs ahead on the centre path, at arc
+// length s - c_v for a sample at s (pure pursuit), never backwards, and the
+// footprint is turned to the direction of its last move; on curves the
+// centre cuts inside the path by about c_v^2 / (2 R). The first sample heads
+// along the medial tangent.
+Trail PursuitPlacement(const FootprintEvaluator& e, const Trail& previous, const CentrePath& path,
+                       double arc_mm, const Vec2& tangent) {
+  const Vec2 c = e.centre();
+  Trail out;
+  out.started = true;
+  out.arc_mm = arc_mm - c.y();
+  if (previous.started) out.arc_mm = std::max(out.arc_mm, previous.arc_mm + 1e-3);
+  out.point = path.At(out.arc_mm);
+  if (previous.started) {
+    const Vec2 move = out.point - previous.point;
+    out.heading = move.norm() > 1e-9 ? Vec2(move.normalized()) : previous.heading;
+  } else {
+    out.heading = tangent;
+  }
+  out.tool = out.point - c.x() * Right(out.heading);
+  return out;
+}
+
 // D of eq. (5): the worst vertex's distance outside the outline (0 if all
 // are inside), its index and the distance field's gradient there.
 double OutsideDistance(const Placed& placed, const Polyline2& outline, int* worst,
@@ -187,14 +262,15 @@ void PaperShrink(FootprintEvaluator& e, const Polyline2& outline, const Vec2& ce
 }
 
 // The largest d in [0, d] whose footprint is inside (bisection; D grows with d).
-void ShrinkInside(FootprintEvaluator& e, const Polyline2& outline, const Vec2& centre,
-                  const Vec2& forward, const PlannerOptions& o, double min_d, double* d,
-                  double t) {
+void ShrinkInside(FootprintEvaluator& e, const Polyline2& outline, const Trail& trail,
+                  const CentrePath& path, double arc_mm, const Vec2& tangent, const PlannerOptions& o, double min_d,
+                  double* d, double t) {
   const auto outside = [&](double dd) {
     e.Evaluate(dd, t);
+    const Trail here = PursuitPlacement(e, trail, path, arc_mm, tangent);
     int worst = -1;
     Vec2 g;
-    return OutsideDistance(Place(e, centre, forward), outline, &worst, &g);
+    return OutsideDistance(PlaceAtTool(e, here.tool, here.heading), outline, &worst, &g);
   };
   if (outside(*d) <= o.inside_tolerance_mm) return;
   double lo = min_d, hi = *d;
@@ -243,6 +319,9 @@ void PlannerOptions::Check() const {
   require(lambda_distance > 0.0 && lambda_inclination >= 0.0 && lambda_pressure >= 0.0,
           "need lambda_distance > 0 and lambda_inclination, lambda_pressure >= 0");
   require(inside_tolerance_mm >= 0.0, "inside_tolerance_mm must be >= 0");
+  require(width_margin_mm >= 0.0 && width_margin_mm < 5.0, "width_margin_mm must be in [0, 5)");
+  require(split_turn_deg >= 0.0 && split_turn_deg < 180.0 && split_window_mm > 0.0,
+          "need 0 <= split_turn_deg < 180 and split_window_mm > 0");
   require(max_pressure_rate >= 0.0 && max_inclination_rate_deg_per_mm >= 0.0,
           "rate limits must be >= 0 (0 = unlimited)");
 }
@@ -302,55 +381,113 @@ StrokeTrajectory PlanStroke(const CharacterStroke& stroke, const FootprintModel&
   const std::vector<MedialSample> medial =
       SampleMedialAxis(stroke.median, stroke.outline, options.medial);
   FootprintEvaluator e(model);
+  const std::size_t n = medial.size();
+  out.samples.resize(n);
+
+  // 1. Width matching, warm-started along the stroke.
   double d = options.start_pressure_mm;
-  double t = inside ? bounds.t_min : std::clamp(options.start_inclination_deg, bounds.t_min, bounds.t_max);
-  out.samples.resize(medial.size());
-  for (std::size_t i = 0; i < medial.size(); ++i) {
+  double t = inside ? bounds.t_min
+                    : std::clamp(options.start_inclination_deg, bounds.t_min, bounds.t_max);
+  for (std::size_t i = 0; i < n; ++i) {
     PlannedSample& s = out.samples[i];
     s.medial = medial[i];
     s.centre = inside && options.centre_on_chord ? medial[i].chord_midpoint() : medial[i].point;
-    s.heading_deg = std::atan2(medial[i].tangent.y(), medial[i].tangent.x()) * 180.0 / kPi;
-    out.width_iterations += MatchWidth(e, medial[i].width_mm(), bounds, inside, options, &d, &t);
+    const double target = medial[i].width_mm() + (inside && medial[i].width_mm() > 0.0 ? options.width_margin_mm : 0.0);
+    out.width_iterations += MatchWidth(e, target, bounds, inside, options, &d, &t);
     s.matched_pressure_mm = d;
     s.matched_inclination_deg = t;
-    double fd = d, ft = t;
-    if (options.method == PlannerMethod::kPaper) {
-      PaperShrink(e, stroke.outline, s.centre, medial[i].tangent, bounds, options, &fd, &ft);
-    } else if (inside) {
-      ShrinkInside(e, stroke.outline, s.centre, medial[i].tangent, options, bounds.d_min, &fd, ft);
-    }
-    if (fd != d || ft != t) ++out.shrunk;
-    s.pressure_mm = fd;
-    s.inclination_deg = ft;
+    s.pressure_mm = d;
+    s.inclination_deg = t;
   }
-  // Rate limits only lower d (or pull θ toward the earlier value), so a
-  // footprint that was inside stays inside.
-  if (options.max_pressure_rate > 0.0) {
-    for (std::size_t i = 1; i < out.samples.size(); ++i) {
-      const double ds = out.samples[i].medial.arc_mm - out.samples[i - 1].medial.arc_mm;
-      out.samples[i].pressure_mm = std::min(
-          out.samples[i].pressure_mm, out.samples[i - 1].pressure_mm + options.max_pressure_rate * ds);
+  // 2. The rate limits, forward (growth) and backward (drops): they only
+  // lower d and pull θ toward its neighbour's value.
+  const auto limit_rates = [&] {
+    if (options.max_pressure_rate > 0.0) {
+      for (std::size_t i = 1; i < n; ++i) {
+        const double ds = out.samples[i].medial.arc_mm - out.samples[i - 1].medial.arc_mm;
+        out.samples[i].pressure_mm = std::min(out.samples[i].pressure_mm,
+                                              out.samples[i - 1].pressure_mm + options.max_pressure_rate * ds);
+      }
+      for (std::size_t i = n; i-- > 1;) {
+        const double ds = out.samples[i].medial.arc_mm - out.samples[i - 1].medial.arc_mm;
+        out.samples[i - 1].pressure_mm = std::min(out.samples[i - 1].pressure_mm,
+                                                  out.samples[i].pressure_mm + options.max_pressure_rate * ds);
+      }
     }
-    for (std::size_t i = out.samples.size(); i-- > 1;) {
-      const double ds = out.samples[i].medial.arc_mm - out.samples[i - 1].medial.arc_mm;
-      out.samples[i - 1].pressure_mm = std::min(
-          out.samples[i - 1].pressure_mm, out.samples[i].pressure_mm + options.max_pressure_rate * ds);
+    if (options.max_inclination_rate_deg_per_mm > 0.0) {
+      for (std::size_t i = 1; i < n; ++i) {
+        const double ds = out.samples[i].medial.arc_mm - out.samples[i - 1].medial.arc_mm;
+        const double limit = options.max_inclination_rate_deg_per_mm * ds;
+        const double prev = out.samples[i - 1].inclination_deg;
+        out.samples[i].inclination_deg = std::clamp(out.samples[i].inclination_deg, prev - limit, prev + limit);
+      }
     }
+  };
+  limit_rates();
+
+  // 3. Placement along the stroke with the brush trailing the tool point
+  // (see PursuitPlacement), and the improvement at the heading the robot
+  // will really have.
+  Polyline2 targets;
+  for (const PlannedSample& s : out.samples) targets.push_back(s.centre);
+  if (inside && options.centre_on_chord) {
+    // Chord midpoints jitter where the outline is ragged: a moving average over about 1 mm.
+    const int half = std::max(1, static_cast<int>(std::lround(1.0 / options.medial.step_mm)));
+    Polyline2 smooth(targets.size());
+    for (std::size_t i = 0; i < targets.size(); ++i) {
+      Vec2 sum = Vec2::Zero();
+      int count = 0;
+      for (int k = -half; k <= half; ++k) {
+        const long j = static_cast<long>(i) + k;
+        if (j < 0 || j >= static_cast<long>(targets.size())) continue;
+        sum += targets[static_cast<std::size_t>(j)];
+        ++count;
+      }
+      smooth[i] = sum / count;
+    }
+    targets = smooth;
   }
-  if (options.max_inclination_rate_deg_per_mm > 0.0) {
-    for (std::size_t i = 1; i < out.samples.size(); ++i) {
-      const double ds = out.samples[i].medial.arc_mm - out.samples[i - 1].medial.arc_mm;
-      const double limit = options.max_inclination_rate_deg_per_mm * ds;
-      const double prev = out.samples[i - 1].inclination_deg;
-      out.samples[i].inclination_deg =
-          std::clamp(out.samples[i].inclination_deg, prev - limit, prev + limit);
+  const CentrePath path(targets);
+  const auto place_all = [&](bool improve) {
+    Trail trail;
+    for (std::size_t i = 0; i < n; ++i) {
+      PlannedSample& s = out.samples[i];
+      double fd = s.pressure_mm, ft = s.inclination_deg;
+      e.Evaluate(fd, ft);
+      const Trail here = PursuitPlacement(e, trail, path, s.medial.arc_mm, s.medial.tangent);
+      if (improve && options.method == PlannerMethod::kPaper) {
+        PaperShrink(e, stroke.outline, SheetFromFootprint(here.tool, here.heading, e.centre()),
+                    here.heading, bounds, options, &fd, &ft);
+      } else if (improve && inside) {
+        ShrinkInside(e, stroke.outline, trail, path, s.medial.arc_mm, s.medial.tangent, options,
+                     bounds.d_min, &fd, ft);
+      }
+      if (improve && (fd != s.pressure_mm || ft != s.inclination_deg)) ++out.shrunk;
+      s.pressure_mm = fd;
+      s.inclination_deg = ft;
+      e.Evaluate(fd, ft);
+      trail = PursuitPlacement(e, trail, path, s.medial.arc_mm, s.medial.tangent);
     }
+  };
+  place_all(true);
+  limit_rates();
+  // A drop spread backwards moves the tool points before it; check those
+  // footprints again (shrinking only lowers d, so this settles).
+  if (inside) {
+    place_all(true);
+    limit_rates();
   }
+
+  // 4. The final placement and figures.
+  Trail trail;
   for (PlannedSample& s : out.samples) {
     e.Evaluate(s.pressure_mm, s.inclination_deg);
-    const Placed placed = Place(e, s.centre, s.medial.tangent);
+    trail = PursuitPlacement(e, trail, path, s.medial.arc_mm, s.medial.tangent);
+    const Placed placed = PlaceAtTool(e, trail.tool, trail.heading);
     s.tool = placed.tool;
     s.footprint = placed.vertices;
+    s.centre = 0.5 * (placed.vertices[2] + placed.vertices[6]);
+    s.heading_deg = std::atan2(trail.heading.y(), trail.heading.x()) * 180.0 / kPi;
     s.width_mm = e.width_mm();
     int worst = -1;
     Vec2 g;
@@ -360,16 +497,59 @@ StrokeTrajectory PlanStroke(const CharacterStroke& stroke, const FootprintModel&
   return out;
 }
 
+std::vector<Polyline2> SplitAtSharpTurns(const Polyline2& median, double turn_deg,
+                                         double window_mm) {
+  if (turn_deg <= 0.0 || median.size() < 3) return {median};
+  std::vector<double> arc(median.size(), 0.0);
+  for (std::size_t i = 1; i < median.size(); ++i) arc[i] = arc[i - 1] + (median[i] - median[i - 1]).norm();
+  const auto at = [&](double s) {
+    s = std::clamp(s, 0.0, arc.back());
+    std::size_t i = 1;
+    while (i + 1 < arc.size() && arc[i] < s) ++i;
+    const double t = (s - arc[i - 1]) / std::max(arc[i] - arc[i - 1], 1e-12);
+    return Vec2(median[i - 1] + t * (median[i] - median[i - 1]));
+  };
+  std::vector<Polyline2> parts;
+  Polyline2 current{median.front()};
+  double last_cut = 0.0;
+  for (std::size_t i = 1; i + 1 < median.size(); ++i) {
+    current.push_back(median[i]);
+    const Vec2 before = median[i] - at(arc[i] - window_mm);
+    const Vec2 after = at(arc[i] + window_mm) - median[i];
+    if (before.norm() < 1e-9 || after.norm() < 1e-9) continue;
+    const double turn = std::acos(std::clamp(before.normalized().dot(after.normalized()), -1.0, 1.0)) *
+                        180.0 / kPi;
+    // A part shorter than the window is no part: keep it with its neighbour.
+    if (turn > turn_deg && arc[i] - last_cut >= window_mm && arc.back() - arc[i] >= 0.5 * window_mm) {
+      parts.push_back(current);
+      current = Polyline2{median[i]};
+      last_cut = arc[i];
+    }
+  }
+  current.push_back(median.back());
+  parts.push_back(current);
+  return parts;
+}
+
 std::vector<StrokeTrajectory> PlanCharacters(const std::vector<Character>& characters,
                                              const FootprintModel& model,
                                              const PlannerOptions& options) {
   std::vector<StrokeTrajectory> out;
+  const bool split = options.method == PlannerMethod::kInside && options.split_turn_deg > 0.0;
   for (std::size_t c = 0; c < characters.size(); ++c) {
     for (std::size_t k = 0; k < characters[c].strokes.size(); ++k) {
-      StrokeTrajectory s = PlanStroke(characters[c].strokes[k], model, options);
-      s.character = static_cast<int>(c);
-      s.stroke = static_cast<int>(k);
-      out.push_back(std::move(s));
+      const CharacterStroke& stroke = characters[c].strokes[k];
+      const std::vector<Polyline2> parts =
+          split ? SplitAtSharpTurns(stroke.median, options.split_turn_deg, options.split_window_mm)
+                : std::vector<Polyline2>{stroke.median};
+      for (std::size_t p = 0; p < parts.size(); ++p) {
+        CharacterStroke piece{stroke.outline, parts[p]};
+        StrokeTrajectory s = PlanStroke(piece, model, options);
+        s.character = static_cast<int>(c);
+        s.stroke = static_cast<int>(k);
+        s.part = static_cast<int>(p);
+        out.push_back(std::move(s));
+      }
     }
   }
   return out;

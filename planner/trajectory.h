@@ -21,14 +21,22 @@
 //     from the width-matched values), repeated until the footprint is inside
 //     or the cost stops falling.
 //
+// The direction of travel is the direction the tool point moves in: that
+// is where a robot (and the virtual robot) turns the footprint. The centre
+// lies c_v behind the tool point's projection, so the tool point runs ahead
+// on the centre path and the footprint trails it (PlanStroke, pure
+// pursuit); where the path curves the centre cuts the curve slightly.
+//
 // Beyond the paper (the planner's default, PlannerMethod::kInside): the
-// centre sits on the chord's midpoint (the stroke's true middle where the
-// medial axis is off-centre); θ stays at its lower bound (for a given width
-// the shortest footprint, so the least ink beyond turns and stroke ends);
-// every footprint that sticks out is shrunk by bisection on d until its
-// vertices are inside (to `inside_tolerance_mm`); and d may change only so
-// fast along the stroke, so that the tool point keeps moving forward and
-// the robot does not vibrate.
+// centre path runs through the chords' midpoints (the stroke's true middle
+// where the medial axis is off-centre); θ stays at its lower bound (for a
+// given width the shortest footprint, so the least ink beyond turns and
+// stroke ends); the width target is SW plus a small margin; every footprint
+// that sticks out is shrunk by bisection on d until its vertices are
+// inside (to `inside_tolerance_mm`); d changes only so fast along the
+// stroke, so that the tool point keeps moving forward and the robot does
+// not vibrate; and a stroke is split where it turns sharply (the brush
+// lifts and presses again).
 
 #include <array>
 #include <string>
@@ -72,12 +80,23 @@ struct PlannerOptions {
   double lambda_pressure = 0.5;
   int max_shrink_iterations = 50;
   // kInside: a vertex this far outside counts as inside, mm, >= 0.
-  double inside_tolerance_mm = 0.05;
+  double inside_tolerance_mm = 0.2;
   // kInside: centre on the chord's midpoint instead of the medial axis.
   bool centre_on_chord = true;
-  // Largest change of d per mm of travel (0 = unlimited; kInside default),
-  // mm/mm, and of θ, deg/mm. Applied by lowering, never raising, d.
-  double max_pressure_rate = 0.5;
+  // kInside: the footprint is matched to SW + this much, so that small
+  // heading and centring errors leave no unpainted rim along the edges, mm.
+  double width_margin_mm = 0.2;
+  // kInside: where the medial axis turns by more than this within
+  // `split_window_mm` on either side, the stroke is written in two parts (the
+  // brush lifts and presses again, as a calligrapher does at a sharp turn);
+  // deg, 0 = never.
+  double split_turn_deg = 60.0;
+  double split_window_mm = 3.0;
+  // Largest change of d per mm of travel, mm/mm, and of θ, deg/mm (0 =
+  // unlimited). Applied by lowering d, never raising it. The tool point
+  // keeps moving forward while the centre offset c_v changes slower than
+  // the travel (|dc_v/dd| is about 0.4 for the virtual brushes).
+  double max_pressure_rate = 2.0;
   double max_inclination_rate_deg_per_mm = 0.0;
 
   // Throws brushlab::Error naming the violated constraint.
@@ -112,7 +131,8 @@ struct PlannedSample {
   // vertical projection, sheet frame, mm.
   Vec2 centre = Vec2::Zero();
   Vec2 tool = Vec2::Zero();
-  // Direction of travel (the footprint's +v), deg, 0 = +x, counter-clockwise.
+  // Direction of travel of the tool point (the footprint's +v), deg, 0 = +x,
+  // counter-clockwise.
   double heading_deg = 0.0;
   // After width matching, and finally (after the improvement), mm and deg.
   double matched_pressure_mm = 0.0;
@@ -131,6 +151,8 @@ struct StrokeTrajectory {
   // Index of the character in the passage and of the stroke in it (0-based).
   int character = 0;
   int stroke = 0;
+  // The part of the stroke (a stroke split at a sharp turn has several).
+  int part = 0;
   Polyline2 outline;
   Polyline2 median;
   std::vector<PlannedSample> samples;
@@ -145,7 +167,13 @@ struct StrokeTrajectory {
 StrokeTrajectory PlanStroke(const CharacterStroke& stroke, const FootprintModel& model,
                             const PlannerOptions& options);
 
-// Plans every stroke of the (placed) characters, in order.
+// The medial axis cut at its sharp turns (see PlannerOptions::split_turn_deg):
+// each part ends where the next begins. One part when nothing turns sharply.
+std::vector<Polyline2> SplitAtSharpTurns(const Polyline2& median, double turn_deg,
+                                         double window_mm);
+
+// Plans every stroke of the (placed) characters, in order; kInside splits
+// strokes at sharp turns.
 std::vector<StrokeTrajectory> PlanCharacters(const std::vector<Character>& characters,
                                              const FootprintModel& model,
                                              const PlannerOptions& options);

@@ -56,3 +56,10 @@ brushlab_add_test(NAME tests/model_cli_test SRCS model_cli_test.cc
   LINK_LIBS brushlab_test_synthetic brushlab_hdf5)
 add_dependencies(tests_model_cli_test brushlab)
 target_compile_definitions(tests_model_cli_test PRIVATE BRUSHLAB_EXE="$<TARGET_FILE:brushlab>")
+
+# `brushlab plan` as a user runs it: a model fitted from the virtual brush's
+# truth, 永 planned, simulated and written by the virtual robot.
+brushlab_add_test(NAME tests/plan_cli_test SRCS plan_cli_test.cc
+  LINK_LIBS brushlab_test_synthetic brushlab_planner)
+add_dependencies(tests_plan_cli_test brushlab)
+target_compile_definitions(tests_plan_cli_test PRIVATE BRUSHLAB_EXE="$<TARGET_FILE:brushlab>")

@@ -1,0 +1,134 @@
+// `brushlab plan` run as a user runs it: a model fitted by `brushlab fit`
+// from a session holding the virtual robot's true fresh-brush footprints,
+// the plan of 永 checked against its target outline (simulated and written
+// by the virtual robot), the plan file read with h5py-independent code, and
+// every bad input ending in one clear line and exit code 1 (2 for usage).
+
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <regex>
+
+#include "planner/plan_file.h"
+#include "tests/synthetic_brush.h"
+#include "tests/test_support.h"
+
+namespace brushlab {
+namespace {
+
+using ::testing::HasSubstr;
+namespace fs = std::filesystem;
+
+class PlanCli : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    dir_ = new test::TempDir();
+    const Plan plan = test::DefaultPlan();
+    FootprintData data = test::PlanPoints(plan);
+    test::SynthesizeVirtualBrush("fresh", &data);
+    test::WriteSyntheticSession(dir_->File("truth.h5"), plan, data);
+    std::string output;
+    ASSERT_EQ(Run("fit truth.h5 -o model.h5", &output), 0) << output;
+  }
+  static void TearDownTestSuite() {
+    delete dir_;
+    dir_ = nullptr;
+  }
+
+  static int Run(const std::string& args, std::string* output) {
+    const std::string command = "cd '" + dir_->path().string() + "' && " BRUSHLAB_EXE " " + args;
+    return test::RunCommand(command, output);
+  }
+
+  // The figure after `label` in the output ("coverage 0.97, ...").
+  static double Figure(const std::string& output, const std::string& line_start,
+                       const std::string& name) {
+    const std::size_t at = output.find(line_start);
+    if (at == std::string::npos) return -1;
+    const std::string line = output.substr(at, output.find('\n', at) - at);
+    std::smatch m;
+    if (!std::regex_search(line, m, std::regex(name + " ([0-9.]+)"))) return -1;
+    return std::stod(m[1].str());
+  }
+
+  static test::TempDir* dir_;
+};
+
+test::TempDir* PlanCli::dir_ = nullptr;
+
+// Against the target outline (ground truth), loose bounds: the model's
+// footprints cover the character and stay near it; the virtual robot's true
+// brush, which is not the model, writes it nearly as well.
+TEST_F(PlanCli, PlansYongAndWritesItWithTheVirtualRobot) {
+  std::string output;
+  ASSERT_EQ(Run("plan 永 --model model.h5 -o yong.h5 --gcode yong.ngc", &output), 0) << output;
+  const double sim_cov = Figure(output, "simulated", "coverage");
+  const double sim_out = Figure(output, "simulated", "outlying");
+  const double sim_iou = Figure(output, "simulated", "IoU");
+  const double robot_iou = Figure(output, "written by the virtual robot", "IoU");
+  EXPECT_GT(sim_cov, 0.85) << output;
+  EXPECT_LT(sim_out, 0.15) << output;
+  EXPECT_GT(sim_iou, 0.75) << output;
+  EXPECT_GT(robot_iou, 0.7) << output;
+
+  const PlanFileData plan = ReadPlanFile(dir_->File("yong.h5"));
+  EXPECT_EQ(plan.text, "永");
+  // Five strokes, some written in parts (split at sharp turns).
+  ASSERT_GE(plan.strokes.size(), 5u);
+  EXPECT_EQ(plan.strokes.back().stroke, 4);
+  EXPECT_EQ(plan.method, "inside");
+  EXPECT_EQ(plan.model_sha256.size(), 64u);
+  for (const StrokeTrajectory& s : plan.strokes) {
+    EXPECT_GT(s.samples.size(), 5u);
+    for (const PlannedSample& p : s.samples) {
+      EXPECT_GE(p.inclination_deg, 5.0 - 1e-9);
+      EXPECT_LE(p.inclination_deg, 20.0 + 1e-9);
+      EXPECT_GE(p.pressure_mm, 0.0);
+    }
+  }
+  // The G-code is the acquisition writer's: its header and a stroke block.
+  std::ifstream in(dir_->File("yong.ngc"));
+  std::stringstream gcode;
+  gcode << in.rdbuf();
+  EXPECT_THAT(gcode.str(), HasSubstr("brushlab robot program"));
+  EXPECT_THAT(gcode.str(), HasSubstr(": character 1 stroke 5"));
+  EXPECT_THAT(gcode.str(), HasSubstr("M2"));
+}
+
+TEST_F(PlanCli, PassageInColumns) {
+  std::string output;
+  ASSERT_EQ(Run("plan --text 永和 --model model.h5 -o passage.h5 --size-mm 60 --robot-brush none",
+                &output),
+            0)
+      << output;
+  const PlanFileData plan = ReadPlanFile(dir_->File("passage.h5"));
+  ASSERT_EQ(plan.placements.size(), 2u);
+  // One column: the second character below the first.
+  EXPECT_DOUBLE_EQ(plan.placements[0].x_mm, plan.placements[1].x_mm);
+  EXPECT_GT(plan.placements[0].y_mm, plan.placements[1].y_mm);
+}
+
+TEST_F(PlanCli, BadInputIsOneClearLine) {
+  const auto refused = [](const std::string& args, const std::string& message, int code = 1) {
+    std::string output;
+    EXPECT_EQ(Run(args, &output), code) << args << "\n" << output;
+    EXPECT_THAT(output, HasSubstr(message)) << args;
+  };
+  refused("plan A --model model.h5 -o a.h5", "'A' (U+0041) is not in hanzi-writer-data");
+  refused("plan 永 --model missing.h5 -o a.h5", "missing.h5");
+  {
+    std::ofstream bad(dir_->File("bad.json"));
+    bad << R"({"strokes": ["M 0 0 L 10 0 Q 5"], "medians": [[[0, 0], [5, 5]]]})";
+  }
+  refused("plan --json bad.json --model model.h5 -o a.h5", "bad.json: stroke 1: bad SVG path");
+  refused("plan 永 --model model.h5 -o a.h5 --size-mm 600", "off the sheet");
+  refused("plan 永 --model model.h5 -o a.h5 --method fastest", "unknown planner method 'fastest'");
+  refused("plan 永 --model model.h5", "plan needs --model MODEL and -o PLAN", 2);
+  EXPECT_FALSE(fs::exists(dir_->File("a.h5")));
+}
+
+}  // namespace
+}  // namespace brushlab
