@@ -22,6 +22,7 @@
 #include "modeling/model_io.h"
 #include "planner/character.h"
 #include "planner/evaluation.h"
+#include "planner/image_input.h"
 #include "planner/plan_file.h"
 
 namespace brushlab::cli {
@@ -38,6 +39,7 @@ struct PlannerArgs {
   double inside_tolerance_mm = PlannerOptions().inside_tolerance_mm;
   double width_margin_mm = PlannerOptions().width_margin_mm;
   double split_turn_deg = PlannerOptions().split_turn_deg;
+  double extend_ends_mm = PlannerOptions().extend_ends_mm;
   bool centre_on_medial_axis = false;
 };
 
@@ -45,6 +47,8 @@ struct PlanArgs {
   std::vector<std::string> text_words;
   std::string text;
   std::string json;
+  std::string image;
+  double threshold = -1.0;
   std::string data_dir;
   std::string model;
   std::string output;
@@ -75,6 +79,15 @@ void WriteOverlays(const std::string& dir, const PlanCheck& check) {
   };
   write("simulated.png", check.simulated);
   if (check.written) write("robot.png", *check.written);
+  if (!check.written_grey.empty()) {
+    Image8 grey;
+    grey.width = static_cast<std::uint64_t>(check.frame.width_px);
+    grey.height = static_cast<std::uint64_t>(check.frame.height_px);
+    grey.pixels = check.written_grey;
+    const std::string path = (fs::path(dir) / "robot-top-view.png").string();
+    WritePhoto(grey, path);
+    std::cout << "wrote " << path << "\n";
+  }
 }
 
 std::vector<double> ParseNumbers(const std::string& text, std::size_t count, const std::string& flag,
@@ -116,6 +129,7 @@ PlannerOptions MakePlannerOptions(const PlannerArgs& a) {
   o.inside_tolerance_mm = a.inside_tolerance_mm;
   o.width_margin_mm = a.width_margin_mm;
   o.split_turn_deg = a.split_turn_deg;
+  o.extend_ends_mm = a.extend_ends_mm;
   o.centre_on_chord = !a.centre_on_medial_axis;
   o.Check();
   return o;
@@ -145,6 +159,10 @@ void AddPlannerOptions(CLI::App* app, PlannerArgs& a) {
   app->add_option("--split-turn-deg", a.split_turn_deg,
                   "inside: lift and press again where the stroke turns by more than this (0 = "
                   "never).")
+      ->capture_default_str();
+  app->add_option("--extend-ends-mm", a.extend_ends_mm,
+                  "inside: extend the medial axis into the stroke's start and end caps by up "
+                  "to this much.")
       ->capture_default_str();
   app->add_flag("--centre-on-medial-axis", a.centre_on_medial_axis,
                 "inside: keep the footprint centre on the medial axis, not the chord's middle.");
@@ -189,8 +207,10 @@ void RunPlan(const PlanArgs& args) {
   }
   std::string text = args.text;
   for (const std::string& w : args.text_words) text += w;
-  if (text.empty() == args.json.empty()) {
-    throw Error("plan: give the characters (e.g. 'brushlab plan 永' or --text 永和九年) or --json FILE");
+  const int sources = !text.empty() + !args.json.empty() + !args.image.empty();
+  if (sources != 1) {
+    throw Error("plan: give one of: the characters (e.g. 'brushlab plan 永' or --text 永和九年), "
+                "--json FILE or --image FILE");
   }
   if (!args.force && fs::exists(args.output)) {
     throw Error(args.output + ": exists; choose another name or pass --force to replace it");
@@ -201,7 +221,13 @@ void RunPlan(const PlanArgs& args) {
 
   std::vector<Character> em;
   std::string source;
-  if (!args.json.empty()) {
+  if (!args.image.empty()) {
+    ImageInputOptions image;
+    image.threshold = args.threshold;
+    em.push_back(LoadCharacterImage(args.image, image));
+    source = "image " + fs::path(args.image).filename().string();
+    text = em.back().name;
+  } else if (!args.json.empty()) {
     em.push_back(LoadCharacterJson(args.json));
     source = "json file " + fs::path(args.json).filename().string();
     text = em.back().name;
@@ -406,6 +432,11 @@ void RegisterPlanCommands(CLI::App& app) {
                                          "right to left, top to bottom.");
   plan->add_option("--json", args->json, "One character from a JSON file in the hanzi-writer-data "
                                          "format (strokes: SVG paths, medians).");
+  plan->add_option("--image", args->image,
+                   "One character from an image of calligraphy (scan or photo from above, dark "
+                   "ink on light paper, with a margin): skeleton paths become strokes.");
+  plan->add_option("--threshold", args->threshold,
+                   "--image: ink is darker than this grey level (default: Otsu's threshold).");
   plan->add_option("--data-dir", args->data_dir,
                    "hanzi-writer-data's folder (default: $BRUSHLAB_HANZI_DATA, else "
                    "node_modules/hanzi-writer-data of the source tree).");
@@ -428,7 +459,7 @@ void RegisterPlanCommands(CLI::App& app) {
       ->capture_default_str();
   plan->add_option("--images", args->images,
                    "Write overlays of target and ink here (simulated.png, robot.png: covered "
-                   "grey, outlying red, missed blue).");
+                   "grey, outlying red, missed blue) and the robot's sheet (robot-top-view.png).");
   plan->add_flag("--force", args->force, "Replace the output files if they exist.");
   AddPlannerOptions(plan, args->planner);
   plan->footer(
@@ -437,6 +468,7 @@ void RegisterPlanCommands(CLI::App& app) {
       "  brushlab plan --text 永和九年 --model model.h5 -o passage.h5 --size-mm 80\n"
       "  brushlab plan --json my-character.json --model model.h5 -o mine.h5 --at 200,150\n"
       "  brushlab plan 永 --model model.h5 -o paper.h5 --method paper\n"
+      "  brushlab plan --image scan.png --model model.h5 -o scan.h5 --size-mm 120\n"
       "  brushlab plan evaluate --model model.h5          # the fixed set, every method");
   plan->callback([plan, args] {
     if (plan->get_subcommands().empty()) RunPlan(*args);

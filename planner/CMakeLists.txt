@@ -3,6 +3,7 @@ brushlab_add_library(NAME planner
   SRCS
     character.cc
     evaluation.cc
+    image_input.cc
     medial_axis.cc
     plan_file.cc
     plan_program.cc
@@ -17,3 +18,5 @@ brushlab_add_test(NAME planner/character_test SRCS character_test.cc
   LINK_LIBS brushlab_planner)
 brushlab_add_test(NAME planner/trajectory_test SRCS trajectory_test.cc
   LINK_LIBS brushlab_planner brushlab_test_synthetic)
+brushlab_add_test(NAME planner/image_input_test SRCS image_input_test.cc
+  LINK_LIBS brushlab_planner ${OpenCV_LIBS})

@@ -375,6 +375,7 @@ Character PlaceCharacter(const Character& em, const CharacterPlacement& placemen
   for (CharacterStroke& s : out.strokes) {
     for (Vec2& p : s.outline) p = SheetFromEm(placement, p);
     for (Vec2& p : s.median) p = SheetFromEm(placement, p);
+    for (double& w : s.median_width) w *= placement.size_mm / kEmUnits;
   }
   return out;
 }

@@ -35,6 +35,9 @@ struct CharacterStroke {
   Polyline2 outline;
   // Medial axis from the stroke's start to its end (at least 2 points).
   Polyline2 median;
+  // The stroke's width at each median point, when the source knows it (an
+  // image's distance transform); empty = measure chords of the outline.
+  std::vector<double> median_width;
 };
 
 struct Character {

@@ -47,9 +47,8 @@ PlanCheck CheckPlan(const PassagePlan& plan, const LayoutOptions& layout,
 
 const std::string& EvaluationCharacters() {
   static const std::string kSet =
-      "永的一是不了人我在有他这中大来上国个到说们为子和你地出道也时年得就那要下以生会自着去之过家"
-      "学对可她里后小么心多天而能好都然没日于起还发成事只作当想看文无开手十用主行方又如前所本见经"
-      "头面公同三已老从动两长知民样现分";
+      "永的一是不了人我在有他这中大来上国个到说们为子和你地出道也时年得就那要下以生会自着去之过家学对可她里"
+      "后小么心多天而能好都然没日于起还发成事只作当想看文无开手十用主行方又如前所本见经头面公同三已老从动两";
   return kSet;
 }
 

@@ -59,7 +59,7 @@ PlanCheck CheckPlan(const PassagePlan& plan, const LayoutOptions& layout,
                     const PlanCheckOptions& options);
 
 // The fixed evaluation set: 100 common characters of hanzi-writer-data
-// (the first 100 distinct of a frequency list), "永" first.
+// (永, then the most frequent characters of modern Chinese text).
 const std::string& EvaluationCharacters();
 
 struct EvaluationOptions {

@@ -52,9 +52,11 @@ double RayToPolygon(const Vec2& p, const Vec2& dir, const Polyline2& polygon) {
 }
 
 std::vector<MedialSample> SampleMedialAxis(const Polyline2& median, const Polyline2& outline,
-                                           const MedialAxisOptions& options) {
+                                           const MedialAxisOptions& options,
+                                           const std::vector<double>& widths) {
   options.Check();
   THROW_CHECK(median.size() >= 2);
+  THROW_CHECK(widths.empty() || widths.size() == median.size());
   std::vector<double> arc(median.size(), 0.0);
   for (std::size_t i = 1; i < median.size(); ++i) {
     arc[i] = arc[i - 1] + (median[i] - median[i - 1]).norm();
@@ -72,6 +74,14 @@ std::vector<MedialSample> SampleMedialAxis(const Polyline2& median, const Polyli
     if (chord.norm() < 1e-9) chord = median.back() - median.front();
     if (chord.norm() < 1e-9) chord = Vec2::UnitX();
     s.tangent = chord.normalized();
+    if (!widths.empty()) {
+      std::size_t i = 1;
+      while (i + 1 < arc.size() && arc[i] < s.arc_mm) ++i;
+      const double t = std::clamp((s.arc_mm - arc[i - 1]) / std::max(arc[i] - arc[i - 1], 1e-12), 0.0, 1.0);
+      s.left_mm = s.right_mm = 0.5 * ((1 - t) * widths[i - 1] + t * widths[i]);
+      samples.push_back(s);
+      continue;
+    }
     const Vec2 left(-s.tangent.y(), s.tangent.x());
     const double l = RayToPolygon(s.point, left, outline);
     const double r = RayToPolygon(s.point, -left, outline);

@@ -41,9 +41,11 @@ struct MedialSample {
 
 // Samples `median` (>= 2 points) evenly, about every options.step_mm, from
 // its start to its end (both included) and measures the chord of `outline`
-// at each sample.
+// at each sample; with `widths` (one per median point) the width is
+// interpolated from them instead, centred on the medial axis.
 std::vector<MedialSample> SampleMedialAxis(const Polyline2& median, const Polyline2& outline,
-                                           const MedialAxisOptions& options = {});
+                                           const MedialAxisOptions& options = {},
+                                           const std::vector<double>& widths = {});
 
 // Distance along the ray p + t·dir (t > 0, dir unit) to the first crossing
 // of the closed polygon's boundary; +infinity if none.

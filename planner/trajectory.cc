@@ -319,6 +319,8 @@ void PlannerOptions::Check() const {
   require(lambda_distance > 0.0 && lambda_inclination >= 0.0 && lambda_pressure >= 0.0,
           "need lambda_distance > 0 and lambda_inclination, lambda_pressure >= 0");
   require(inside_tolerance_mm >= 0.0, "inside_tolerance_mm must be >= 0");
+  require(extend_ends_mm >= 0.0 && extend_clearance_mm >= 0.0,
+          "extend_ends_mm and extend_clearance_mm must be >= 0");
   require(width_margin_mm >= 0.0 && width_margin_mm < 5.0, "width_margin_mm must be in [0, 5)");
   require(split_turn_deg >= 0.0 && split_turn_deg < 180.0 && split_window_mm > 0.0,
           "need 0 <= split_turn_deg < 180 and split_window_mm > 0");
@@ -378,8 +380,30 @@ StrokeTrajectory PlanStroke(const CharacterStroke& stroke, const FootprintModel&
   StrokeTrajectory out;
   out.outline = stroke.outline;
   out.median = stroke.median;
+  Polyline2 median = stroke.median;
+  std::vector<double> widths = stroke.median_width;
+  if (inside && options.extend_ends_mm > 0.0 && median.size() >= 2) {
+    const auto extend = [&](const Vec2& end, const Vec2& towards) {
+      const Vec2 d = end - towards;
+      if (d.norm() < 1e-9) return end;
+      const Vec2 u = d.normalized();
+      const double room = RayToPolygon(end, u, stroke.outline) - options.extend_clearance_mm;
+      if (!std::isfinite(room) || room <= 0.0 || !InsidePolygon(end, stroke.outline)) return end;
+      return Vec2(end + std::min(room, options.extend_ends_mm) * u);
+    };
+    const Vec2 first = extend(median.front(), median[1]);
+    const Vec2 last = extend(median.back(), median[median.size() - 2]);
+    if ((first - median.front()).norm() > 1e-9) {
+      median.insert(median.begin(), first);
+      if (!widths.empty()) widths.insert(widths.begin(), widths.front());
+    }
+    if ((last - median.back()).norm() > 1e-9) {
+      median.push_back(last);
+      if (!widths.empty()) widths.push_back(widths.back());
+    }
+  }
   const std::vector<MedialSample> medial =
-      SampleMedialAxis(stroke.median, stroke.outline, options.medial);
+      SampleMedialAxis(median, stroke.outline, options.medial, widths);
   FootprintEvaluator e(model);
   const std::size_t n = medial.size();
   out.samples.resize(n);
@@ -540,10 +564,10 @@ std::vector<StrokeTrajectory> PlanCharacters(const std::vector<Character>& chara
     for (std::size_t k = 0; k < characters[c].strokes.size(); ++k) {
       const CharacterStroke& stroke = characters[c].strokes[k];
       const std::vector<Polyline2> parts =
-          split ? SplitAtSharpTurns(stroke.median, options.split_turn_deg, options.split_window_mm)
+          split && stroke.median_width.empty() ? SplitAtSharpTurns(stroke.median, options.split_turn_deg, options.split_window_mm)
                 : std::vector<Polyline2>{stroke.median};
       for (std::size_t p = 0; p < parts.size(); ++p) {
-        CharacterStroke piece{stroke.outline, parts[p]};
+        CharacterStroke piece{stroke.outline, parts[p], parts.size() == 1 ? stroke.median_width : std::vector<double>{}};
         StrokeTrajectory s = PlanStroke(piece, model, options);
         s.character = static_cast<int>(c);
         s.stroke = static_cast<int>(k);

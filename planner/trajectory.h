@@ -92,6 +92,12 @@ struct PlannerOptions {
   // deg, 0 = never.
   double split_turn_deg = 60.0;
   double split_window_mm = 3.0;
+  // kInside: the medial axis is extended at both ends along its end
+  // directions by up to this much, stopping this far short of the outline
+  // (`extend_clearance_mm`), so that the (shrunk) footprints reach into the
+  // stroke's start and end caps, mm; 0 = never.
+  double extend_ends_mm = 4.0;
+  double extend_clearance_mm = 0.5;
   // Largest change of d per mm of travel, mm/mm, and of θ, deg/mm (0 =
   // unlimited). Applied by lowering d, never raising it. The tool point
   // keeps moving forward while the centre offset c_v changes slower than

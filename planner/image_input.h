@@ -1,0 +1,43 @@
+#pragma once
+
+// A character from an image of calligraphy (a scan or a photo taken from
+// above): binarised (Otsu's threshold unless given), its skeleton
+// (cv::ximgproc::thinning, Zhang-Suen), the skeleton split into paths
+// between end points and junctions, each path a stroke whose widths come
+// from the distance transform of the ink.
+//
+// Order and orientation (the rule of thumb of stroke order): a path runs
+// from its left end to its right end when it is more horizontal than
+// vertical (|Δx| > |Δy| between its ends), otherwise from its upper end to
+// its lower end; paths are written by their start, top to bottom, and
+// left to right among starts within 5 % of the image's height. Skeleton
+// spurs (free-ended paths shorter than `min_path_px` or than 1.2 times the
+// ink's width where they leave the skeleton) are dropped, and two paths
+// that then meet alone are joined. A stroke's outline is the outer contour
+// of the ink blob it lies in (holes are not kept).
+//
+// Coordinates: the image is scaled so that its longer side spans the em
+// box (1024 units, character.h) and centred in it, y flipped to point up.
+
+#include <string>
+
+#include "planner/character.h"
+
+namespace brushlab {
+
+struct ImageInputOptions {
+  // Ink is darker than this grey level (0..255); < 0 = Otsu's threshold.
+  double threshold = -1.0;
+  // Skeleton paths shorter than this that end freely are spurs, px.
+  double min_path_px = 12.0;
+  // Ink blobs smaller than this are specks and ignored, px^2.
+  double min_blob_px2 = 30.0;
+
+  void Check() const;
+};
+
+// Throws brushlab::Error naming the file: it cannot be read, it has no
+// ink, or the ink touches the image's border (the character may be cut).
+Character LoadCharacterImage(const std::string& path, const ImageInputOptions& options = {});
+
+}  // namespace brushlab

@@ -1,0 +1,87 @@
+#include "planner/image_input.h"
+
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include <fstream>
+#include <functional>
+
+#include "datasets/error.h"
+#include "tests/test_support.h"
+
+namespace brushlab {
+namespace {
+
+using ::testing::HasSubstr;
+
+// White paper, black strokes of a known width: the skeleton paths and their
+// widths against the drawing.
+class ImageInput : public ::testing::Test {
+ protected:
+  std::string Draw(const std::string& name, const std::function<void(cv::Mat&)>& draw) {
+    cv::Mat image(400, 400, CV_8U, cv::Scalar(235));
+    draw(image);
+    const std::string path = dir_.File(name);
+    cv::imwrite(path, image);
+    return path;
+  }
+  test::TempDir dir_;
+};
+
+TEST_F(ImageInput, AnLIsOneStrokeWithItsWidth) {
+  // 30 px wide: em scale 1024 / 400 = 2.56 units a pixel.
+  const std::string path = Draw("l.png", [](cv::Mat& m) {
+    cv::rectangle(m, cv::Point(100, 60), cv::Point(129, 300), cv::Scalar(20), cv::FILLED);
+    cv::rectangle(m, cv::Point(100, 271), cv::Point(320, 300), cv::Scalar(20), cv::FILLED);
+  });
+  const Character c = LoadCharacterImage(path);
+  ASSERT_EQ(c.strokes.size(), 1u);
+  const CharacterStroke& s = c.strokes[0];
+  ASSERT_EQ(s.median.size(), s.median_width.size());
+  // Down first (more vertical than horizontal), from the top (larger em y).
+  EXPECT_GT(s.median.front().y(), s.median.back().y());
+  // Away from the ends and the corner the width is the bar's.
+  const std::size_t mid = s.median.size() / 4;
+  EXPECT_NEAR(s.median_width[mid], 30 * 1024.0 / 400, 2 * 2.56 + 1e-9);
+  EXPECT_GT(s.outline.size(), 4u);
+}
+
+TEST_F(ImageInput, HorizontalStrokesRunLeftToRightTopFirst) {
+  const std::string path = Draw("two.png", [](cv::Mat& m) {
+    cv::rectangle(m, cv::Point(60, 250), cv::Point(340, 275), cv::Scalar(10), cv::FILLED);
+    cv::rectangle(m, cv::Point(80, 100), cv::Point(320, 125), cv::Scalar(10), cv::FILLED);
+  });
+  const Character c = LoadCharacterImage(path);
+  ASSERT_EQ(c.strokes.size(), 2u);
+  for (const CharacterStroke& s : c.strokes) EXPECT_LT(s.median.front().x(), s.median.back().x());
+  // The upper bar (image rows 100..125) first.
+  EXPECT_GT(c.strokes[0].median.front().y(), c.strokes[1].median.front().y());
+}
+
+TEST_F(ImageInput, BadImagesNameTheProblem) {
+  const auto message = [](const std::string& path) {
+    try {
+      LoadCharacterImage(path);
+    } catch (const Error& e) {
+      return std::string(e.what());
+    }
+    return std::string("no error");
+  };
+  EXPECT_THAT(message(Draw("blank.png", [](cv::Mat&) {})), HasSubstr("no ink found"));
+  EXPECT_THAT(message(Draw("cut.png", [](cv::Mat& m) {
+                cv::rectangle(m, cv::Point(0, 100), cv::Point(200, 130), cv::Scalar(0), cv::FILLED);
+              })),
+              HasSubstr("the ink touches the image border at pixel (0, 100)"));
+  EXPECT_THAT(message(dir_.File("missing.png")), HasSubstr("missing.png: no such image file"));
+  {
+    std::ofstream bad(dir_.File("bad.png"));
+    bad << "not an image";
+  }
+  EXPECT_THAT(message(dir_.File("bad.png")), HasSubstr("cannot read the image"));
+}
+
+}  // namespace
+}  // namespace brushlab
