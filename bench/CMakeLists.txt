@@ -13,3 +13,8 @@ target_link_libraries(render_benchmark PRIVATE brushlab_acquisition ${OpenCV_LIB
 # cross-validation over orders, robust fit, reading session files.
 brushlab_add_benchmark(modeling_benchmark modeling_benchmark.cc)
 target_link_libraries(modeling_benchmark PRIVATE brushlab_modeling brushlab_test_synthetic)
+
+# The planner: one character (both stages), the simulation of one, and
+# every character of hanzi-writer-data (--benchmark_filter=PlanAll).
+brushlab_add_benchmark(planner_benchmark planner_benchmark.cc)
+target_link_libraries(planner_benchmark PRIVATE brushlab_planner brushlab_test_synthetic)

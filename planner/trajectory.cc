@@ -48,6 +48,20 @@ double SignedDistanceWithGradient(const Vec2& p, const Polyline2& polygon, Vec2*
   return inside ? -best : best;
 }
 
+bool InsidePolygonFast(const Vec2& p, const Polyline2& polygon) {
+  bool inside = false;
+  const std::size_t n = polygon.size();
+  for (std::size_t i = 0, j = n - 1; i < n; j = i++) {
+    const Vec2& a = polygon[j];
+    const Vec2& b = polygon[i];
+    if ((b.y() > p.y()) != (a.y() > p.y()) &&
+        p.x() < (a.x() - b.x()) * (p.y() - b.y()) / (a.y() - b.y()) + b.x()) {
+      inside = !inside;
+    }
+  }
+  return inside;
+}
+
 Vec2 Right(const Vec2& forward) { return Vec2(forward.y(), -forward.x()); }
 
 // The footprint at the evaluator's current (d, θ), its centre at `centre`,
@@ -146,6 +160,9 @@ double OutsideDistance(const Placed& placed, const Polyline2& outline, int* wors
   double d_max = 0.0;
   *worst = -1;
   for (int k = 0; k < 8; ++k) {
+    // The parity test alone settles a vertex inside; only those outside need
+    // the distance.
+    if (InsidePolygonFast(placed.vertices[k], outline)) continue;
     Vec2 g;
     const double d = SignedDistanceWithGradient(placed.vertices[k], outline, &g);
     if (d > d_max) {
@@ -278,7 +295,7 @@ void ShrinkInside(FootprintEvaluator& e, const Polyline2& outline, const Trail& 
     *d = lo;
     return;
   }
-  for (int it = 0; it < 14; ++it) {
+  for (int it = 0; it < 10; ++it) {
     const double mid = 0.5 * (lo + hi);
     (outside(mid) <= o.inside_tolerance_mm ? lo : hi) = mid;
   }
