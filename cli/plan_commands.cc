@@ -24,6 +24,7 @@
 #include "planner/evaluation.h"
 #include "planner/image_input.h"
 #include "planner/plan_file.h"
+#include "planner/plan_report.h"
 
 namespace brushlab::cli {
 namespace {
@@ -60,9 +61,19 @@ struct PlanArgs {
   std::string robot_brush = "fresh";
   double px_per_mm = 10.0;
   std::string images;
+  bool no_compare = false;
   bool force = false;
   PlannerArgs planner;
 };
+
+PlanImage MakeImage(const std::string& name, const PlanCheck& check, const Mask& ink) {
+  PlanImage image;
+  image.name = name;
+  image.width_px = check.frame.width_px;
+  image.height_px = check.frame.height_px;
+  image.rgb = OverlayImage(check.target, ink);
+  return image;
+}
 
 // Overlays (covered grey, outlying red, missed blue) as PNG files.
 void WriteOverlays(const std::string& dir, const PlanCheck& check) {
@@ -309,8 +320,32 @@ void RunPlan(const PlanArgs& args) {
     }
     file.poses.push_back(std::move(poses));
   }
-  file.figures.push_back({"simulated", "", check.simulated_metrics});
-  if (check.written_metrics) file.figures.push_back({"robot", args.robot_brush, *check.written_metrics});
+  const std::string method = PlannerMethodToString(planner.method);
+  file.figures.push_back({"simulated", "", check.simulated_metrics, method});
+  file.images.push_back(MakeImage("simulated", check, check.simulated));
+  if (check.written_metrics) {
+    file.figures.push_back({"robot", args.robot_brush, *check.written_metrics, method});
+    file.images.push_back(MakeImage("robot", check, *check.written));
+  }
+  // The paper's two methods beside it (its Fig. 10), for the report.
+  if (!args.no_compare) {
+    for (const std::string other : {"width", "paper"}) {
+      if (other == method) continue;
+      PlannerArgs a = args.planner;
+      a.method = other;
+      const PassagePlan beside = PlanPassage(em, placements, model, MakePlannerOptions(a), layout);
+      const PlanCheck c = CheckPlan(beside, layout, check_options);
+      file.figures.push_back({"simulated", "", c.simulated_metrics, other});
+      file.images.push_back(MakeImage(other + "/simulated", c, c.simulated));
+      std::cout << "  " << other << ": simulated " << Figures(c.simulated_metrics);
+      if (c.written_metrics) {
+        file.figures.push_back({"robot", args.robot_brush, *c.written_metrics, other});
+        file.images.push_back(MakeImage(other + "/robot", c, *c.written));
+        std::cout << "; robot " << Figures(*c.written_metrics);
+      }
+      std::cout << "\n";
+    }
+  }
   const std::string gcode = ToGcode(plan.program);
   file.gcode = gcode;
   WritePlanFile(args.output, file, args.force);
@@ -460,6 +495,8 @@ void RegisterPlanCommands(CLI::App& app) {
   plan->add_option("--images", args->images,
                    "Write overlays of target and ink here (simulated.png, robot.png: covered "
                    "grey, outlying red, missed blue) and the robot's sheet (robot-top-view.png).");
+  plan->add_flag("--no-compare", args->no_compare,
+                 "Do not plan the paper's width and paper methods beside it for the report.");
   plan->add_flag("--force", args->force, "Replace the output files if they exist.");
   AddPlannerOptions(plan, args->planner);
   plan->footer(
@@ -496,6 +533,37 @@ void RegisterPlanCommands(CLI::App& app) {
       "  brushlab plan evaluate --model model.h5 --chars 永和九年 --methods inside --csv e.csv\n"
       "  brushlab plan evaluate --model model.h5 --robot-brush none   # simulation only");
   evaluate->callback([eval] { RunEvaluate(*eval); });
+
+  // report plan: beside the other reports.
+  CLI::App* report = nullptr;
+  try {
+    report = app.get_subcommand("report");
+  } catch (const CLI::OptionNotFound&) {
+    report = app.add_subcommand("report", "Pages a person reads.");
+    report->require_subcommand(1);
+  }
+  struct ReportArgs {
+    std::string plan;
+    std::string output;
+  };
+  auto report_args = std::make_shared<ReportArgs>();
+  CLI::App* report_plan = report->add_subcommand(
+      "plan", "A page about a plan: target, simulated and robot-written character overlaid, the "
+              "figures of the width-only, paper and default methods side by side, d and θ per "
+              "stroke.");
+  report_plan->add_option("PLAN", report_args->plan, "A plan file (brushlab plan).")->required();
+  report_plan->add_option("-o,--output", report_args->output, "The report folder.")->required();
+  report_plan->footer("Example:\n  brushlab report plan yong.h5 -o yong-report/");
+  report_plan->callback([report_args] {
+    const PlanFileData plan = ReadPlanFile(report_args->plan);
+    const std::vector<std::string> files = WritePlanReport(plan, report_args->plan, report_args->output);
+    for (const PlanFigures& f : plan.figures) {
+      std::cout << f.method << " " << f.kind << (f.brush.empty() ? "" : " (" + f.brush + ")") << ": "
+                << f.metrics.BriefReport() << "\n";
+    }
+    std::cout << "wrote " << (fs::path(report_args->output) / "index.html").string() << " and "
+              << files.size() - 1 << " other files\n";
+  });
 }
 
 }  // namespace brushlab::cli

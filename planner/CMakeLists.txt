@@ -6,6 +6,7 @@ brushlab_add_library(NAME planner
     image_input.cc
     medial_axis.cc
     plan_file.cc
+    plan_report.cc
     plan_program.cc
     simulation.cc
     trajectory.cc

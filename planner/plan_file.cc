@@ -125,22 +125,30 @@ void WritePlanFile(const std::string& path, const PlanFileData& input, bool repl
         }
         if (!plan.figures.empty()) {
           h5::Table figures;
-          std::vector<std::string> kind, brush;
+          std::vector<std::string> kind, brush, method;
           std::vector<double> coverage, outlying, iou, target;
           for (const PlanFigures& f : plan.figures) {
             kind.push_back(f.kind);
             brush.push_back(f.brush);
+            method.push_back(f.method);
             coverage.push_back(f.metrics.coverage());
             outlying.push_back(f.metrics.outlying());
             iou.push_back(f.metrics.iou());
             target.push_back(f.metrics.target_mm2);
           }
-          figures.Add("kind", kind).Add("brush", brush).Add("coverage", coverage, "1")
+          figures.Add("kind", kind).Add("brush", brush).Add("method", method).Add("coverage", coverage, "1")
               .Add("outlying", outlying, "1").Add("iou", iou, "1")
               .Add("target_area_mm2", target, "mm^2");
           file.WriteTable("figures", figures);
         }
         if (!plan.gcode.empty()) file.WriteStrings("gcode", {plan.gcode});
+        for (const PlanImage& image : plan.images) {
+          const h5::Group images = file.OpenOrCreateGroup("/images");
+          std::string name = image.name;
+          for (char& c : name) if (c == '/') c = '_';
+          images.WriteImage(name, {U(image.height_px), U(image.width_px), 3}, image.rgb)
+              .SetAttribute("title", image.name);
+        }
       },
       options);
 }
@@ -220,11 +228,26 @@ PlanFileData ReadPlanFile(const std::string& path) {
       PlanFigures f;
       f.kind = table.Strings("kind")[i];
       f.brush = table.Strings("brush")[i];
+      if (table.Has("method")) f.method = table.Strings("method")[i];
       // Only the ratios are stored; areas are relative to the target.
       f.metrics.target_mm2 = table.Doubles("target_area_mm2")[i];
       f.metrics.covered_mm2 = table.Doubles("coverage")[i] * f.metrics.target_mm2;
       f.metrics.outlying_mm2 = table.Doubles("outlying")[i] * f.metrics.target_mm2;
       plan.figures.push_back(f);
+    }
+  }
+  if (file.Exists("images")) {
+    const h5::Group images = file.OpenGroup("/images");
+    for (const std::string& name : images.Children()) {
+      const h5::Dataset d = images.OpenDataset(name);
+      const h5::Shape shape = d.shape();
+      if (shape.size() != 3 || shape[2] != 3) continue;
+      PlanImage image;
+      image.name = d.HasAttribute("title") ? d.GetStringAttribute("title") : name;
+      image.height_px = static_cast<int>(shape[0]);
+      image.width_px = static_cast<int>(shape[1]);
+      image.rgb = d.Read<std::uint8_t>();
+      plan.images.push_back(std::move(image));
     }
   }
   return plan;

@@ -8,6 +8,7 @@
 // its hash, options); the figures of the simulation and of the check on the
 // virtual robot when they were computed.
 
+#include <cstdint>
 #include <string>
 #include <vector>
 
@@ -23,6 +24,17 @@ struct PlanFigures {
   std::string kind;
   std::string brush;
   CoverageMetrics metrics;
+  // The planner method the figures are of (the plan's own, or one planned
+  // beside it for comparison).
+  std::string method;
+};
+
+// An RGB overlay (covered grey, outlying red, missed blue) kept for the report.
+struct PlanImage {
+  std::string name;  // "simulated", "robot", "width/simulated", ...
+  int width_px = 0;
+  int height_px = 0;
+  std::vector<std::uint8_t> rgb;
 };
 
 struct PlanFileData {
@@ -46,6 +58,7 @@ struct PlanFileData {
   // Machine poses per stroke, per sample: x, y, z (mm), roll, pitch (deg).
   std::vector<std::vector<std::array<double, 5>>> poses;
   std::vector<PlanFigures> figures;
+  std::vector<PlanImage> images;
   // The G-code program, as written with --gcode (may be empty).
   std::string gcode;
 };

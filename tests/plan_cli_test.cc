@@ -96,6 +96,21 @@ TEST_F(PlanCli, PlansYongAndWritesItWithTheVirtualRobot) {
   EXPECT_THAT(gcode.str(), HasSubstr("brushlab robot program"));
   EXPECT_THAT(gcode.str(), HasSubstr(": character 1 stroke 5"));
   EXPECT_THAT(gcode.str(), HasSubstr("M2"));
+
+  // The paper's methods are planned beside it; the report shows all three.
+  ASSERT_EQ(Run("report plan yong.h5 -o report", &output), 0) << output;
+  std::ifstream page(dir_->File("report/index.html"));
+  std::stringstream html;
+  html << page.rdbuf();
+  for (const char* m : {"<th>width", "<th>paper", "<th>inside (this plan)"}) {
+    EXPECT_THAT(html.str(), HasSubstr(m));
+  }
+  EXPECT_TRUE(fs::exists(dir_->File("report/robot.png")));
+  EXPECT_TRUE(fs::exists(dir_->File("report/width-robot.png")));
+  // The default method beats width matching alone on the robot, as the
+  // paper's improvement does (its Fig. 10).
+  const double width_iou = Figure(output, "width robot", "IoU");
+  EXPECT_GT(robot_iou, width_iou + 0.1) << output;
 }
 
 TEST_F(PlanCli, PassageInColumns) {
