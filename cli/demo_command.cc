@@ -1,7 +1,10 @@
 // demo: the whole job on the virtual robot, end to end. It grows with each
 // capability; today: plan the default grid into a new session, start the
-// virtual robot on loopback, run the acquisition against it, and leave the
-// session, the sheet photos and the robot's ground truth in the output folder.
+// virtual robot on loopback, run the acquisition against it, calibrate the
+// photos, fit a model from the session, plan 永 with it, write it with the
+// virtual robot and compare with the target; it leaves the session, the sheet
+// photos, the robot's ground truth, the plan and its report in the output
+// folder.
 
 #include <atomic>
 #include <filesystem>
@@ -19,6 +22,11 @@
 #include "datasets/schema.h"
 #include "datasets/session.h"
 #include "datasets/summary.h"
+#include "modeling/robust_fit.h"
+#include "modeling/training_set.h"
+#include "planner/evaluation.h"
+#include "planner/plan_file.h"
+#include "planner/plan_report.h"
 
 namespace brushlab::cli {
 namespace {
@@ -42,7 +50,7 @@ void RunDemo(const DemoArgs& args) {
   fs::remove(session, error);
   fs::remove_all(photos, error);
 
-  std::cout << "[1/4] planning the default grid into " << session << "\n";
+  std::cout << "[1/5] planning the default grid into " << session << "\n";
   SessionMetadata metadata;
   metadata.operator_name = "demo";
   metadata.brush = "virtual brush '" + args.brush + "'";
@@ -52,7 +60,7 @@ void RunDemo(const DemoArgs& args) {
   const Plan plan = MakeGridPlan(GridOptions(), LayoutOptions());
   CreateSessionFile(session, metadata, plan);
 
-  std::cout << "[2/4] drawing the grid with the virtual robot over loopback\n";
+  std::cout << "[2/5] drawing the grid with the virtual robot over loopback\n";
   const BrushProfile profile = LoadBrushProfile(args.brush);
   VirtualController controller(ControllerOptionsFor(plan, profile));
   VirtualRobotOptions robot;
@@ -112,7 +120,7 @@ void RunDemo(const DemoArgs& args) {
   if (robot_error) std::rethrow_exception(robot_error);
   std::cout << "      " << summary.BriefReport() << "\n";
 
-  std::cout << "[3/4] calibrating the photos\n";
+  std::cout << "[3/5] calibrating the photos\n";
   {
     SessionWriter writer(session);
     for (const auto& [sheet, path] : FindSheetPhotos(photos)) {
@@ -123,14 +131,58 @@ void RunDemo(const DemoArgs& args) {
             << EvaluateAgainstTruth(session, (fs::path(photos) / "truth.csv").string()).BriefReport()
             << "\n";
 
-  std::cout << "[4/4] the session\n";
+  std::cout << "[4/5] the session\n";
   std::cout << FormatSessionSummary(SummarizeSession(session));
   const ValidationReport report = ValidateFile(session);
   std::cout << report.BriefReport() << "\n";
   for (const ValidationIssue& issue : report.issues) std::cout << "  " << issue.ToString() << "\n";
   if (!report.IsValid()) throw Error(session + ": the demo's session does not validate");
+
+  std::cout << "[5/5] planning 永 with a model fitted from this session, writing it with the "
+               "virtual robot, comparing with the target\n";
+  const TrainingSet set = ReadTrainingSet({session});
+  RobustFitOptions robust;
+  robust.loss = RobustLoss::kHuber;
+  RobustFitSummary fitted;
+  const FootprintModel model = RobustFitFootprintModel(set.data, FitOptions(), robust, &fitted);
+  std::cout << "      model: " << fitted.BriefReport() << "\n";
+  const LayoutOptions layout;
+  CharacterPlacement placement;
+  placement.x_mm = layout.sheet_width_mm / 2.0;
+  placement.y_mm = layout.sheet_height_mm / 2.0;
+  const PassagePlan yong = PlanPassage({LoadHanziCharacter("永", FindHanziDataDir())}, {placement},
+                                       model, PlannerOptions(), layout);
+  PlanCheckOptions check_options;
+  check_options.robot_brush = args.brush;
+  const PlanCheck check = CheckPlan(yong, layout, check_options);
+  PlanFileData plan_file;
+  plan_file.text = "永";
+  plan_file.character_source = "hanzi-writer-data";
+  plan_file.placements = yong.placements;
+  plan_file.model_file = "(fitted by the demo from " + fs::path(session).filename().string() + ")";
+  plan_file.model_brush = args.brush;
+  plan_file.method = PlannerMethodToString(PlannerOptions().method);
+  plan_file.strokes = yong.strokes;
+  plan_file.gcode = ToGcode(yong.program);
+  plan_file.figures.push_back({"simulated", "", check.simulated_metrics, plan_file.method});
+  if (check.written_metrics) {
+    plan_file.figures.push_back({"robot", args.brush, *check.written_metrics, plan_file.method});
+    PlanImage image{"robot", check.frame.width_px, check.frame.height_px,
+                    OverlayImage(check.target, *check.written)};
+    plan_file.images.push_back(std::move(image));
+  }
+  const std::string plan_path = (fs::path(args.out_dir) / "yong-plan.h5").string();
+  fs::remove(plan_path, error);
+  WritePlanFile(plan_path, plan_file);
+  const std::string report_dir = (fs::path(args.out_dir) / "yong-report").string();
+  WritePlanReport(plan_file, plan_path, report_dir);
+  std::cout << "      simulated (model footprints): " << check.simulated_metrics.BriefReport() << "\n";
+  if (check.written_metrics) {
+    std::cout << "      written by the virtual robot: " << check.written_metrics->BriefReport() << "\n";
+  }
+  std::cout << "      wrote " << plan_path << " and " << report_dir << "/index.html\n";
   std::cout << "demo output in " << args.out_dir << ": " << fs::path(session).filename().string()
-            << ", photos/sheet-*.jpg, photos/truth.csv\n";
+            << ", photos/sheet-*.jpg, photos/truth.csv, yong-plan.h5, yong-report/\n";
 }
 
 }  // namespace
