@@ -17,8 +17,6 @@ PassagePlan PlanPassage(const std::vector<Character>& em_characters,
     plan.characters.push_back(PlaceCharacter(em_characters[c], placements[c]));
   }
   plan.strokes = PlanCharacters(plan.characters, model, options);
-  std::string text;
-  for (const Character& c : em_characters) text += c.name;
   plan.program = MakePlanProgram(plan.strokes, layout, "planned characters: " + std::to_string(em_characters.size()) +
                                                            ", method " +
                                                            PlannerMethodToString(options.method));
