@@ -61,6 +61,7 @@ struct PlanArgs {
   std::string robot_brush = "fresh";
   double px_per_mm = 10.0;
   std::string images;
+  bool photo = false;
   bool no_compare = false;
   bool force = false;
   PlannerArgs planner;
@@ -281,6 +282,7 @@ void RunPlan(const PlanArgs& args) {
   PlanCheckOptions check_options;
   check_options.simulation.px_per_mm = args.px_per_mm;
   check_options.robot_brush = args.robot_brush == "none" ? "" : args.robot_brush;
+  check_options.writing.photo = args.photo;
   const PlanCheck check = CheckPlan(plan, layout, check_options);
   std::cout << "simulated (model footprints): " << Figures(check.simulated_metrics) << "\n";
   if (check.written_metrics) {
@@ -365,6 +367,7 @@ struct EvaluateArgs {
   double size_mm = 100.0;
   double px_per_mm = 10.0;
   std::string csv;
+  bool photo = false;
   PlannerArgs planner;
 };
 
@@ -384,6 +387,7 @@ void RunEvaluate(const EvaluateArgs& args) {
   options.planner = MakePlannerOptions(args.planner);
   options.check.simulation.px_per_mm = args.px_per_mm;
   options.check.robot_brush = args.robot_brush == "none" ? "" : args.robot_brush;
+  options.check.writing.photo = args.photo;
   options.size_mm = args.size_mm;
   const bool terminal = ::isatty(STDERR_FILENO) != 0;
   std::vector<MethodEvaluation> results;
@@ -495,6 +499,9 @@ void RegisterPlanCommands(CLI::App& app) {
   plan->add_option("--images", args->images,
                    "Write overlays of target and ink here (simulated.png, robot.png: covered "
                    "grey, outlying red, missed blue) and the robot's sheet (robot-top-view.png).");
+  plan->add_flag("--photo", args->photo,
+                 "Compare the virtual robot's photo of the sheet (side view, blur, light, noise), "
+                 "rectified, instead of its clean top view.");
   plan->add_flag("--no-compare", args->no_compare,
                  "Do not plan the paper's width and paper methods beside it for the report.");
   plan->add_flag("--force", args->force, "Replace the output files if they exist.");
@@ -526,6 +533,8 @@ void RegisterPlanCommands(CLI::App& app) {
   evaluate->add_option("--size-mm", eval->size_mm, "Em box side, mm.")->capture_default_str();
   evaluate->add_option("--px-per-mm", eval->px_per_mm, "Resolution.")->capture_default_str();
   evaluate->add_option("--csv", eval->csv, "Per character figures as CSV.");
+  evaluate->add_flag("--photo", eval->photo,
+                     "Compare the virtual robot's rectified photo instead of its top view.");
   AddPlannerOptions(evaluate, eval->planner);
   evaluate->footer(
       "Examples:\n"

@@ -4,6 +4,8 @@
 #include <cmath>
 #include <sstream>
 
+#include <opencv2/imgproc.hpp>
+
 #include "acquisition/kinematics.h"
 #include "acquisition/sheet_renderer.h"
 #include "acquisition/virtual_controller.h"
@@ -225,6 +227,35 @@ VirtualWriting WriteWithVirtualRobot(const RobotProgram& program, const LayoutOp
   SheetPlan sheet;
   sheet.width_mm = frame.width_px / frame.px_per_mm;
   sheet.height_mm = frame.height_px / frame.px_per_mm;
+  if (options.photo) {
+    const RenderedPhoto photo = RenderSheetPhoto(sheet, traces, profile, options.photo_options);
+    const int type = photo.image.channels == 3 ? CV_8UC3 : CV_8UC1;
+    const cv::Mat image(static_cast<int>(photo.image.height), static_cast<int>(photo.image.width),
+                        type, const_cast<std::uint8_t*>(photo.image.pixels.data()));
+    cv::Mat grey;
+    if (photo.image.channels == 3) {
+      cv::cvtColor(image, grey, cv::COLOR_RGB2GRAY);
+    } else {
+      grey = image;
+    }
+    // Raster pixel -> sheet mm -> photo pixel.
+    const double s = frame.px_per_mm;
+    const cv::Matx33d sheet_from_raster(1.0 / s, 0.0, 0.5 / s, 0.0, -1.0 / s,
+                                        sheet.height_mm - 0.5 / s, 0.0, 0.0, 1.0);
+    const cv::Matx33d photo_from_sheet(photo.photo_from_sheet.data());
+    const cv::Matx33d photo_from_raster = photo_from_sheet * sheet_from_raster;
+    cv::Mat rectified;
+    cv::warpPerspective(grey, rectified, cv::Mat(photo_from_raster),
+                        cv::Size(frame.width_px, frame.height_px),
+                        cv::INTER_LINEAR | cv::WARP_INVERSE_MAP, cv::BORDER_REPLICATE);
+    // The frame is the photographed sheet: its outermost pixels mix in the
+    // table around it. The target lies margin_mm inside, so they hold no ink.
+    const int band = 3;
+    cv::rectangle(rectified, cv::Rect(0, 0, frame.width_px, frame.height_px), cv::Scalar(255), 2 * band);
+    out.grey.assign(rectified.datastart, rectified.dataend);
+    out.ink = MaskFromGrey(frame, out.grey, -1.0);
+    return out;
+  }
   TopViewOptions top;
   top.px_per_mm = frame.px_per_mm;
   const RenderedPhoto view = RenderTopView(sheet, traces, profile, top);

@@ -22,6 +22,7 @@
 #include "acquisition/brush_profile.h"
 #include "acquisition/grid_plan.h"
 #include "acquisition/motion.h"
+#include "acquisition/sheet_renderer.h"
 #include "planner/simulation.h"
 #include "planner/trajectory.h"
 
@@ -42,6 +43,17 @@ struct VirtualWritingOptions {
   // Apply the profile's placement error per stroke.
   bool placement_error = true;
   std::uint64_t seed = 1;
+  // Compare a photo instead of the clean top view: the sheet photographed
+  // from the side (sheet_renderer.h: perspective, blur, uneven light, paper
+  // texture, noise, JPEG-free), rectified back onto the raster with the
+  // camera's homography, ink by Otsu's threshold.
+  bool photo = false;
+  PhotoOptions photo_options = [] {
+    PhotoOptions o;
+    o.width_px = 2400;
+    o.height_px = 1600;
+    return o;
+  }();
 };
 
 struct VirtualWriting {
@@ -55,8 +67,9 @@ struct VirtualWriting {
 // Streams the program's G-code lines to a virtual controller (the GRBL
 // line protocol in process, as `robot sim` serves it), renders the sheet it
 // drew as a top view at frame.px_per_mm and takes the ink darker than half
-// way between paper and the brush's body. Throws brushlab::Error naming the
-// line the controller refused.
+// way between paper and the brush's body (or, with options.photo, takes
+// its photo and rectifies it). Throws brushlab::Error naming the line the
+// controller refused.
 VirtualWriting WriteWithVirtualRobot(const RobotProgram& program, const LayoutOptions& layout,
                                      const RasterFrame& frame,
                                      const VirtualWritingOptions& options = {});

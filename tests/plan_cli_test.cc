@@ -113,6 +113,18 @@ TEST_F(PlanCli, PlansYongAndWritesItWithTheVirtualRobot) {
   EXPECT_GT(robot_iou, width_iou + 0.1) << output;
 }
 
+// The check on the virtual robot's photo (side view, blur, uneven light,
+// noise), rectified, agrees with the check on its top view.
+TEST_F(PlanCli, ChecksThePhotoOfTheSheet) {
+  std::string top, photo;
+  ASSERT_EQ(Run("plan 永 --model model.h5 -o top.h5 --no-compare", &top), 0) << top;
+  ASSERT_EQ(Run("plan 永 --model model.h5 -o photo.h5 --no-compare --photo", &photo), 0) << photo;
+  const double top_iou = Figure(top, "written by the virtual robot", "IoU");
+  const double photo_iou = Figure(photo, "written by the virtual robot", "IoU");
+  EXPECT_GT(photo_iou, 0.7) << photo;
+  EXPECT_NEAR(photo_iou, top_iou, 0.05) << top << photo;
+}
+
 TEST_F(PlanCli, PassageInColumns) {
   std::string output;
   ASSERT_EQ(Run("plan --text 永和 --model model.h5 -o passage.h5 --size-mm 60 --robot-brush none",
