@@ -12,6 +12,7 @@
 #include <memory>
 #include <sstream>
 
+#include "acquisition/brush_profile.h"
 #include "acquisition/grid_plan.h"
 #include "acquisition/motion.h"
 #include "acquisition/sheet_renderer.h"
@@ -279,6 +280,16 @@ void RunPlan(const PlanArgs& args) {
             << outside << " footprint(s) still outside their stroke\n";
   std::cout << "program: " << plan.program.BriefReport() << "\n";
 
+  // A model of one shipped brush checked with another is allowed (that is
+  // how a worn brush shows), but it should not go unnoticed.
+  if (args.robot_brush != "none" && !model_file.brush.empty()) {
+    for (const std::string& shipped : ShippedBrushProfileNames()) {
+      if (shipped != args.robot_brush && model_file.brush.find("'" + shipped + "'") != std::string::npos) {
+        std::cerr << "brushlab: warning: " << args.model << " models brush '" << model_file.brush
+                  << "' but the virtual robot holds '" << args.robot_brush << "'\n";
+      }
+    }
+  }
   PlanCheckOptions check_options;
   check_options.simulation.px_per_mm = args.px_per_mm;
   check_options.robot_brush = args.robot_brush == "none" ? "" : args.robot_brush;
