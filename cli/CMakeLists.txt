@@ -7,7 +7,8 @@ add_executable(brushlab
   robot_commands.cc
   calibrate_commands.cc
   calibrate_benchmark.cc
-  review_command.cc)
+  review_command.cc
+  plan_commands.cc)
 target_link_libraries(brushlab PRIVATE
   brushlab_datasets brushlab_acquisition brushlab_calibration brushlab_modeling
   brushlab_planner brushlab_reports CLI11::CLI11)

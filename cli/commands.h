@@ -19,6 +19,8 @@ void RegisterCalibrateCommands(CLI::App& app);
 // `calibrate benchmark` (cli/calibrate_benchmark.cc), under `calibrate`.
 void AddCalibrateBenchmark(CLI::App* calibrate);
 void RegisterReviewCommand(CLI::App& app);  // review
+// plan, plan evaluate.
+void RegisterPlanCommands(CLI::App& app);
 
 // Thrown by a command to end with an exit code without an error message
 // (e.g. `dataset validate` found problems and has printed them).

@@ -79,3 +79,9 @@ if(BRUSHLAB_NODE AND BRUSHLAB_CHROMIUM)
 else()
   message(WARNING "node or chromium not found: the browser test of brushlab review is not registered")
 endif()
+# `brushlab plan` as a user runs it: a model fitted from the virtual brush's
+# truth, 永 planned, simulated and written by the virtual robot.
+brushlab_add_test(NAME tests/plan_cli_test SRCS plan_cli_test.cc
+  LINK_LIBS brushlab_test_synthetic brushlab_planner)
+add_dependencies(tests_plan_cli_test brushlab)
+target_compile_definitions(tests_plan_cli_test PRIVATE BRUSHLAB_EXE="$<TARGET_FILE:brushlab>")
