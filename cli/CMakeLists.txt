@@ -5,7 +5,8 @@ add_executable(brushlab
   acquire_commands.cc
   model_commands.cc
   robot_commands.cc
-  calibrate_commands.cc)
+  calibrate_commands.cc
+  report_commands.cc)
 target_link_libraries(brushlab PRIVATE
   brushlab_datasets brushlab_acquisition brushlab_calibration brushlab_modeling
   brushlab_planner brushlab_reports CLI11::CLI11)

@@ -16,6 +16,7 @@ void RegisterModelCommands(CLI::App& app);    // fit, model show/predict
 void RegisterRobotCommands(CLI::App& app);
 // calibrate, calibrate evaluate, correct, report calibration.
 void RegisterCalibrateCommands(CLI::App& app);
+void RegisterReportCommands(CLI::App& app);  // report fit
 
 // Thrown by a command to end with an exit code without an error message
 // (e.g. `dataset validate` found problems and has printed them).

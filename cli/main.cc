@@ -38,6 +38,7 @@ int main(int argc, char** argv) {
   brushlab::cli::RegisterRobotCommands(app);
   brushlab::cli::RegisterModelCommands(app);
   brushlab::cli::RegisterCalibrateCommands(app);
+  brushlab::cli::RegisterReportCommands(app);
   brushlab::cli::RegisterDemoCommand(app);
 
   try {

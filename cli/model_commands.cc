@@ -14,9 +14,11 @@
 #include "cli/commands.h"
 #include "datasets/error.h"
 #include "datasets/model_file.h"
+#include "datasets/provenance.h"
 #include "modeling/footprint_model.h"
 #include "modeling/model_io.h"
 #include "modeling/model_selection.h"
+#include "modeling/outlier_review.h"
 #include "modeling/robust_fit.h"
 #include "modeling/training_set.h"
 
@@ -32,6 +34,7 @@ struct FitArgs {
   std::string robust = "none";
   bool strict = false;
   bool force = false;
+  bool flag_outliers = false;
   std::string notes;
 };
 
@@ -56,6 +59,9 @@ void RunFit(const FitArgs& args) {
   std::pair<int, int> order{3, 3};
   if (!auto_order) order = ParseOrder(args.order);
   const RobustLoss loss = StringToRobustLoss(args.robust);
+  if (args.flag_outliers && loss == RobustLoss::kNone) {
+    throw CLI::ValidationError("--flag-outliers", "needs a robust fit (--robust huber or cauchy)");
+  }
   CrossValidationOptions cv_options;
   cv_options.method = StringToCrossValidationMethod(args.cv_method);
   cv_options.folds = args.cv_folds > 0 ? args.cv_folds : 5;
@@ -65,6 +71,7 @@ void RunFit(const FitArgs& args) {
   const bool terminal = ::isatty(STDERR_FILENO) != 0;
   TrainingSetOptions options;
   options.strict_brush = args.strict;
+  options.strict_grid = args.strict;
   const TrainingSet set = ReadTrainingSet(
       paths, options, [&](std::size_t done, std::size_t total, const std::string& path) {
         if (!terminal) return;
@@ -110,6 +117,18 @@ void RunFit(const FitArgs& args) {
   file.notes = args.notes;
   if (cv) AddCrossValidation(*cv, &file);
   if (loss != RobustLoss::kNone) AddOutliers(robust.outliers, set.sessions, &file);
+  if (args.flag_outliers && !robust.outliers.empty()) {
+    // The sessions change (a review request each): the model records the
+    // versions that hold the requests, whose footprints it was fitted on.
+    file.model_id = NewUuid();
+    for (const FlaggedSession& f : RequestReviewOfOutliers(paths, robust.outliers, file.model_id)) {
+      for (std::size_t s = 0; s < paths.size(); ++s) {
+        if (paths[s] == f.path) file.training[s].content_sha256 = f.content_sha256;
+      }
+      std::cout << f.path << ": " << f.outliers << " outlier(s) sent back to review ("
+                << f.added << " new request(s) in /footprints/review_requests)\n";
+    }
+  }
   WriteModelFile(args.output, file, args.force);
 
   std::cout << (loss == RobustLoss::kNone ? summary.BriefReport() : robust.BriefReport()) << "\n";
@@ -329,9 +348,20 @@ void RegisterModelCommands(CLI::App& app) {
       ->capture_default_str();
   fit->add_option("--robust", args->robust, "none, huber or cauchy (Ceres; lists outliers).")
       ->capture_default_str();
-  fit->add_flag("--strict", args->strict, "A session with another brush is an error.");
+  fit->add_flag("--strict", args->strict,
+                "A session with another brush or grid than the first is an error (otherwise a "
+                "warning, and sessions of different grids are pooled over (d, theta)).");
+  fit->add_flag("--flag-outliers", args->flag_outliers,
+                "With --robust: send each outlier back to review (a request in its session's "
+                "/footprints/review_requests; no footprint is changed).");
   fit->add_flag("--force", args->force, "Replace MODEL if it exists (atomically).");
   fit->add_option("--notes", args->notes, "Free text kept in the model.");
+  fit->footer(
+      "Examples:\n"
+      "  brushlab fit s.h5 -o model.h5                        # order 3,3, least squares\n"
+      "  brushlab fit archive/ -o model.h5 --order auto       # CV picks the order\n"
+      "  brushlab fit archive/ -o model.h5 --robust cauchy --flag-outliers\n"
+      "  brushlab report fit model.h5 -o report/              # the fit-error report");
   fit->callback([args] { RunFit(*args); });
 
   CLI::App* model = app.add_subcommand("model", "Inspect and use model files.");

@@ -21,6 +21,10 @@ if(NOT BRUSHLAB_PYTHON3)
   find_program(BRUSHLAB_PYTHON3 python3 REQUIRED)
 endif()
 find_program(H5DUMP_EXECUTABLE h5dump REQUIRED)
+# Browser tests and PDF reports: Debian's chromium, driven by Node.js with
+# npm playwright-core (package-lock.json).
+find_program(BRUSHLAB_CHROMIUM NAMES chromium chromium-browser)
+find_program(BRUSHLAB_NODE node)
 
 add_library(brushlab_hdf5 INTERFACE)
 target_include_directories(brushlab_hdf5 SYSTEM INTERFACE ${HDF5_INCLUDE_DIRS})

@@ -7,6 +7,7 @@ brushlab_add_library(NAME datasets
     h5.cc
     model_file.cc
     provenance.cc
+    review_requests.cc
     schema.cc
     session.cc
     summary.cc

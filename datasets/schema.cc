@@ -262,6 +262,17 @@ std::vector<SchemaEntry> MakeSessionSchema() {
                      {"operator", "string", "", "Who made the correction."},
                      {"time_utc", "string", "", "ISO 8601 UTC time of the correction."},
                      {"note", "string", "", "The operator's note."}}));
+  s.push_back(Table("/footprints/review_requests", "*", false,
+                    "Append-only log of requests to review a footprint, e.g. an outlier of a "
+                    "robust model fit (`brushlab fit --flag-outliers`). A request changes no "
+                    "footprint; the operator corrects, rejects or keeps it.",
+                    {{"stroke", "int32", "1", "Stroke number."},
+                     {"reason", "string", "", "Why: `model_outlier`."},
+                     {"requested_by", "string", "", "Who asks: the model's `model_id`."},
+                     {"rms_residual_mm", "float64", "mm",
+                      "RMS residual of the footprint over its 16 coordinates."},
+                     {"standardized", "float64", "1", "The same in robust sigmas."},
+                     {"time_utc", "string", "", "ISO 8601 UTC time of the request."}}));
   return s;
 }
 

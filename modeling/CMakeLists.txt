@@ -4,6 +4,7 @@ brushlab_add_library(NAME modeling
     footprint_model.cc
     model_io.cc
     model_selection.cc
+    outlier_review.cc
     robust_fit.cc
     synthetic.cc
     training_set.cc

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <filesystem>
+#include <sstream>
 
 #include "datasets/brushlab_file.h"
 #include "datasets/error.h"
@@ -21,7 +22,32 @@ bool IsSessionFile(const std::filesystem::path& path) {
   }
 }
 
+std::string Range(const std::vector<double>& values, const std::string& unit) {
+  if (values.empty()) return "none";
+  std::ostringstream out;
+  out << values.front();
+  if (values.size() > 1) out << ".." << values.back();
+  out << " " << unit;
+  return out.str();
+}
+
 }  // namespace
+
+std::string DescribeGrid(const Grid& grid) {
+  return std::to_string(grid.inclinations_deg.size()) + " inclinations " +
+         Range(grid.inclinations_deg, "deg") + " x " + std::to_string(grid.pressures_mm.size()) +
+         " pressures " + Range(grid.pressures_mm, "mm");
+}
+
+bool TrainingSet::GridsDiffer() const {
+  for (const Grid& g : grids) {
+    if (g.inclinations_deg != grids.front().inclinations_deg ||
+        g.pressures_mm != grids.front().pressures_mm) {
+      return true;
+    }
+  }
+  return false;
+}
 
 std::vector<std::string> ExpandSessionPaths(const std::vector<std::string>& inputs) {
   namespace fs = std::filesystem;
@@ -83,6 +109,14 @@ TrainingSet ReadTrainingSet(const std::vector<std::string>& paths,
       if (options.strict_brush) throw Error(message + " (strict)");
       set.warnings.push_back(message);
     }
+    if (s > 0 && (plan.grid.inclinations_deg != set.grids.front().inclinations_deg ||
+                  plan.grid.pressures_mm != set.grids.front().pressures_mm)) {
+      const std::string message = path + ": grid (" + DescribeGrid(plan.grid) +
+                                  ") differs from the first session's (" +
+                                  DescribeGrid(set.grids.front()) + ")";
+      if (options.strict_grid) throw Error(message + " (strict)");
+      set.warnings.push_back(message + ": footprints pooled over (d, θ)");
+    }
     std::int64_t used = 0;
     for (std::size_t k = 0; k < final->size(); ++k) {
       const FootprintSource source = final->source[k];
@@ -126,6 +160,7 @@ TrainingSet ReadTrainingSet(const std::vector<std::string>& paths,
     record.file_name = std::filesystem::path(path).filename().string();
     record.footprints = used;
     set.sessions.push_back(record);
+    set.grids.push_back(plan.grid);
     if (progress) progress(s + 1, paths.size(), path);
   }
   set.data.pressure_mm = std::move(pressure);

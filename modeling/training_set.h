@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "datasets/model_file.h"
+#include "datasets/session.h"
 #include "modeling/footprint_model.h"
 
 namespace brushlab {
@@ -26,6 +27,11 @@ struct TrainingSetOptions {
   // A session whose `brush` differs from the first session's is an error
   // (otherwise a warning).
   bool strict_brush = false;
+  // A session whose grid (/plan/grid) differs from the first session's is
+  // an error. Otherwise the sessions are pooled with a warning: the model is
+  // a function of (d, θ), so footprints from any grid inform it, but the
+  // reader should know (the fit report shows each grid).
+  bool strict_grid = false;
 
   void Check() const {}
 };
@@ -33,13 +39,22 @@ struct TrainingSetOptions {
 struct TrainingSet {
   FootprintData data;  // session = index into sessions
   std::vector<TrainingSession> sessions;
+  // The plan's grid of each session (parallel to sessions).
+  std::vector<Grid> grids;
   // The brush of the first session.
   std::string brush;
-  // Problems that do not stop the fit (mixed brushes), one line each.
+  // Problems that do not stop the fit (mixed brushes, mixed grids), one
+  // line each.
   std::vector<std::string> warnings;
   std::int64_t rejected = 0;
   std::int64_t missing = 0;
+
+  // True when some session's grid differs from the first session's.
+  bool GridsDiffer() const;
 };
+
+// "10 inclinations 5..50 deg x 15 pressures 1..15 mm".
+std::string DescribeGrid(const Grid& grid);
 
 // Called after each session is read: (sessions done, sessions in all, path).
 using TrainingProgress = std::function<void(std::size_t, std::size_t, const std::string&)>;

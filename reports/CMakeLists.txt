@@ -1,4 +1,8 @@
-# Fit-error and planner reports. Sources arrive with the report issues; it
-# reads the results of the modules below it.
+# Pages a person reads: the fit-error report of a footprint model (HTML with
+# inline SVG figures, summary.json, residuals.csv, a PDF through Chromium).
 brushlab_add_library(NAME reports
-  PUBLIC_LINK_LIBS brushlab_datasets brushlab_modeling brushlab_calibration brushlab_planner)
+  SRCS
+    fit_report.cc
+    svg_plot.cc
+  PUBLIC_LINK_LIBS brushlab_datasets brushlab_modeling brushlab_calibration brushlab_planner
+  PRIVATE_LINK_LIBS nlohmann_json::nlohmann_json)

@@ -56,3 +56,18 @@ brushlab_add_test(NAME tests/model_cli_test SRCS model_cli_test.cc
   LINK_LIBS brushlab_test_synthetic brushlab_hdf5)
 add_dependencies(tests_model_cli_test brushlab)
 target_compile_definitions(tests_model_cli_test PRIVATE BRUSHLAB_EXE="$<TARGET_FILE:brushlab>")
+
+# The fit-error report and outliers sent back to review: against the truth,
+# an independent computation (h5py, numpy) and a real browser (Debian's
+# chromium driven by npm playwright-core).
+brushlab_add_test(NAME tests/fit_report_test SRCS fit_report_test.cc
+  LINK_LIBS brushlab_test_synthetic brushlab_hdf5 nlohmann_json::nlohmann_json)
+add_dependencies(tests_fit_report_test brushlab)
+target_compile_definitions(tests_fit_report_test PRIVATE
+  BRUSHLAB_EXE="$<TARGET_FILE:brushlab>"
+  BRUSHLAB_PYTHON3="${BRUSHLAB_PYTHON3}"
+  BRUSHLAB_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+  CHECK_SCRIPT="${CMAKE_CURRENT_SOURCE_DIR}/report/check_fit_report.py"
+  BROWSER_SCRIPT="${CMAKE_CURRENT_SOURCE_DIR}/report/check_fit_report_browser.mjs"
+  NODE_EXE="${BRUSHLAB_NODE}"
+  CHROMIUM_EXE="${BRUSHLAB_CHROMIUM}")
