@@ -20,6 +20,7 @@
 #include "modeling/model_selection.h"
 #include "modeling/outlier_review.h"
 #include "modeling/robust_fit.h"
+#include "modeling/session_fit.h"
 #include "modeling/training_set.h"
 
 namespace brushlab::cli {
@@ -84,39 +85,19 @@ void RunFit(const FitArgs& args) {
             << " footprints used, " << set.rejected << " rejected, " << set.missing
             << " missing\n";
 
-  std::unique_ptr<CrossValidationSummary> cv;
-  if (auto_order || args.cv_folds > 0 ||
-      cv_options.method == CrossValidationMethod::kLeaveOneSessionOut) {
-    cv = std::make_unique<CrossValidationSummary>(CrossValidateOrders(set.data, cv_options));
-    std::cout << cv->BriefReport() << "\n";
-    if (auto_order) {
-      if (!cv->IsUsable()) throw Error("--order auto: no order from (1, 1) to (5, 5) is feasible");
-      const OrderScore& chosen = cv->scores[static_cast<std::size_t>(cv->chosen)];
-      order = {chosen.order_d, chosen.order_theta};
-    }
-  }
-
-  FitOptions fit;
-  fit.order_d = order.first;
-  fit.order_theta = order.second;
-  FitSummary summary;
-  RobustFitSummary robust;
-  FootprintModel model;
-  if (loss == RobustLoss::kNone) {
-    model = FitFootprintModel(set.data, fit, &summary);
-  } else {
-    RobustFitOptions robust_options;
-    robust_options.loss = loss;
-    model = RobustFitFootprintModel(set.data, fit, robust_options, &robust);
-    summary = robust.robust;
-  }
-  ModelFileData file =
-      MakeModelFileData(model, summary, loss == RobustLoss::kNone ? "least_squares" : args.robust);
-  file.training = set.sessions;
-  file.brush = set.brush;
-  file.notes = args.notes;
-  if (cv) AddCrossValidation(*cv, &file);
-  if (loss != RobustLoss::kNone) AddOutliers(robust.outliers, set.sessions, &file);
+  SessionFitOptions fit_options;
+  fit_options.order_d = order.first;
+  fit_options.order_theta = order.second;
+  fit_options.auto_order = auto_order;
+  fit_options.cross_validate =
+      args.cv_folds > 0 || cv_options.method == CrossValidationMethod::kLeaveOneSessionOut;
+  fit_options.cv = cv_options;
+  fit_options.loss = loss;
+  fit_options.notes = args.notes;
+  SessionFit fit = FitTrainingSet(set, fit_options);
+  if (fit.cv) std::cout << fit.cv->BriefReport() << "\n";
+  ModelFileData& file = fit.file;
+  const RobustFitSummary& robust = fit.robust;
   if (args.flag_outliers && !robust.outliers.empty()) {
     // The sessions change (a review request each): the model records the
     // versions that hold the requests, whose footprints it was fitted on.
@@ -131,7 +112,7 @@ void RunFit(const FitArgs& args) {
   }
   WriteModelFile(args.output, file, args.force);
 
-  std::cout << (loss == RobustLoss::kNone ? summary.BriefReport() : robust.BriefReport()) << "\n";
+  std::cout << fit.BriefReport() << "\n";
   if (loss != RobustLoss::kNone) {
     for (const auto& o : file.outliers) {
       std::cout << "  outlier: session " << o.session_id << " stroke " << o.stroke << ": RMS "

@@ -6,6 +6,7 @@ brushlab_add_library(NAME modeling
     model_selection.cc
     outlier_review.cc
     robust_fit.cc
+    session_fit.cc
     synthetic.cc
     training_set.cc
   PUBLIC_LINK_LIBS brushlab_datasets Eigen3::Eigen
