@@ -10,6 +10,7 @@
 #include <limits>
 #include <set>
 #include <sstream>
+#include <thread>
 #include <utility>
 
 #include "datasets/error.h"
@@ -49,6 +50,94 @@ void AdviseHugePages(CoordinateMatrix& m) {
 #else
   (void)m;
 #endif
+}
+
+// Everything the evaluation of rows needs; outputs row-major (N, 16), null
+// when not asked for.
+struct EvaluationKernel {
+  const double* at = nullptr;  // a^T, (P, 16) row-major
+  int order_d = 0;
+  int order_theta = 0;
+  VariableRange pressure;
+  VariableRange inclination;
+  const double* pressure_mm = nullptr;
+  const double* inclination_deg = nullptr;
+  double* f = nullptr;
+  double* f_d = nullptr;
+  double* f_t = nullptr;
+  double* se = nullptr;
+  const double* covariance = nullptr;  // (P, P), symmetric
+  const double* sigma = nullptr;       // 16
+};
+
+// GCC builds the hot loop twice, for AVX2 + FMA and for any x86-64, and
+// picks one when the program starts: the default build stays portable.
+#if defined(__GNUC__) && !defined(__clang__) && defined(__x86_64__) && defined(__linux__)
+#define BRUSHLAB_VECTOR_CLONES __attribute__((target_clones("arch=x86-64-v3", "default")))
+#else
+#define BRUSHLAB_VECTOR_CLONES
+#endif
+
+// Rows [begin, end): basis phi (and its derivatives) per point, then the
+// 16 coordinates as sums over terms, 16 contiguous coordinates per term.
+BRUSHLAB_VECTOR_CLONES
+void EvaluateRows(const EvaluationKernel& k, std::int64_t begin, std::int64_t end) {
+  constexpr int kMaxTerms = 21 * 21;
+  const int nt = k.order_theta + 1;
+  const int p = (k.order_d + 1) * nt;
+  const double ds_dd = k.pressure.ScaleDerivative();
+  const double ds_dt = k.inclination.ScaleDerivative();
+  double pd[21], dpd[21], pt[21], dpt[21];
+  alignas(64) double phi[kMaxTerms], phi_d[kMaxTerms], phi_t[kMaxTerms];
+  for (std::int64_t row = begin; row < end; ++row) {
+    Powers(k.pressure.Scale(k.pressure_mm[row]), k.order_d, pd, dpd);
+    Powers(k.inclination.Scale(k.inclination_deg[row]), k.order_theta, pt, dpt);
+    for (int i = 0; i <= k.order_d; ++i) {
+      for (int j = 0; j < nt; ++j) {
+        phi[i * nt + j] = pd[i] * pt[j];
+        phi_d[i * nt + j] = dpd[i] * ds_dd * pt[j];
+        phi_t[i * nt + j] = pd[i] * dpt[j] * ds_dt;
+      }
+    }
+    alignas(64) double f[16] = {}, fd[16] = {}, ft[16] = {};
+    if (k.f_d != nullptr) {
+      for (int term = 0; term < p; ++term) {
+        const double* a = k.at + 16 * term;
+        const double w = phi[term], wd = phi_d[term], wt = phi_t[term];
+        for (int c = 0; c < 16; ++c) {
+          f[c] += a[c] * w;
+          fd[c] += a[c] * wd;
+          ft[c] += a[c] * wt;
+        }
+      }
+      double* out_d = k.f_d + 16 * row;
+      double* out_t = k.f_t + 16 * row;
+      for (int c = 0; c < 16; ++c) {
+        out_d[c] = fd[c];
+        out_t[c] = ft[c];
+      }
+    } else {
+      for (int term = 0; term < p; ++term) {
+        const double* a = k.at + 16 * term;
+        const double w = phi[term];
+        for (int c = 0; c < 16; ++c) f[c] += a[c] * w;
+      }
+    }
+    double* out_f = k.f + 16 * row;
+    for (int c = 0; c < 16; ++c) out_f[c] = f[c];
+    if (k.se != nullptr) {
+      // phi^T C phi, C = (X^T X)^{-1}: the leverage of the query.
+      double q = 0.0;
+      for (int i = 0; i < p; ++i) {
+        double sum = 0.0;
+        for (int j = 0; j < p; ++j) sum += k.covariance[static_cast<std::size_t>(i) * p + j] * phi[j];
+        q += phi[i] * sum;
+      }
+      const double root = std::sqrt(std::max(0.0, q));
+      double* out_se = k.se + 16 * row;
+      for (int c = 0; c < 16; ++c) out_se[c] = k.sigma[c] * root;
+    }
+  }
 }
 
 std::string Where(const FootprintData& data, std::size_t k) {
@@ -232,7 +321,6 @@ void FootprintModel::EvaluateInto(const std::vector<double>& pressure_mm,
   THROW_CHECK(a_.cols() == num_terms());
   const Eigen::Index n = static_cast<Eigen::Index>(pressure_mm.size());
   const int p = num_terms();
-  const int nt = order_theta_ + 1;
   const bool derivatives = options.derivatives;
   const bool se = options.standard_errors && HasStandardErrors();
   // resize() keeps the storage when the size is unchanged: a caller that
@@ -256,17 +344,7 @@ void FootprintModel::EvaluateInto(const std::vector<double>& pressure_mm,
   AdviseHugePages(out->d_by_pressure);
   AdviseHugePages(out->d_by_inclination);
   AdviseHugePages(out->standard_error_mm);
-  const double ds_dd = pressure_.ScaleDerivative();
-  const double ds_dt = inclination_.ScaleDerivative();
-
-  // a^T, (P, 16) row-major: term k's 16 coefficients are contiguous, so
-  // the inner loop over coordinates vectorises.
-  std::vector<double> at(static_cast<std::size_t>(16 * p));
-  for (int k = 0; k < p; ++k) {
-    for (int c = 0; c < 16; ++c) at[static_cast<std::size_t>(16 * k + c)] = a_(c, k);
-  }
-  std::vector<double> pd(order_d_ + 1), dpd(order_d_ + 1), pt(nt), dpt(nt);
-  std::vector<double> phi(p), phi_d(p), phi_t(p), c_phi(p);
+  // Queries are checked, and flagged, before any work is shared out.
   for (Eigen::Index row = 0; row < n; ++row) {
     const std::size_t k = static_cast<std::size_t>(row);
     const double d = pressure_mm[k];
@@ -276,54 +354,43 @@ void FootprintModel::EvaluateInto(const std::vector<double>& pressure_mm,
                   ", " + std::to_string(t) + ") is not finite");
     }
     out->out_of_range[k] = !pressure_.Contains(d) || !inclination_.Contains(t);
-    Powers(pressure_.Scale(d), order_d_, pd.data(), dpd.data());
-    Powers(inclination_.Scale(t), order_theta_, pt.data(), dpt.data());
-    for (int i = 0; i <= order_d_; ++i) {
-      for (int j = 0; j < nt; ++j) {
-        phi[i * nt + j] = pd[i] * pt[j];
-        phi_d[i * nt + j] = dpd[i] * ds_dd * pt[j];
-        phi_t[i * nt + j] = pd[i] * dpt[j] * ds_dt;
-      }
-    }
-    double f[16] = {}, fd[16] = {}, ft[16] = {};
-    if (derivatives) {
-      for (int term = 0; term < p; ++term) {
-        const double* a = at.data() + 16 * term;
-        const double w = phi[term], wd = phi_d[term], wt = phi_t[term];
-        for (int c = 0; c < 16; ++c) {
-          f[c] += a[c] * w;
-          fd[c] += a[c] * wd;
-          ft[c] += a[c] * wt;
-        }
-      }
-      double* out_d = out->d_by_pressure.data() + 16 * row;
-      double* out_t = out->d_by_inclination.data() + 16 * row;
-      for (int c = 0; c < 16; ++c) {
-        out_d[c] = fd[c];
-        out_t[c] = ft[c];
-      }
-    } else {
-      for (int term = 0; term < p; ++term) {
-        const double* a = at.data() + 16 * term;
-        const double w = phi[term];
-        for (int c = 0; c < 16; ++c) f[c] += a[c] * w;
-      }
-    }
-    double* out_f = out->coordinates_mm.data() + 16 * row;
-    for (int c = 0; c < 16; ++c) out_f[c] = f[c];
-    if (se) {
-      // phi^T C phi, C = (X^T X)^{-1}: the leverage of the query.
-      double q = 0.0;
-      for (int i = 0; i < p; ++i) {
-        double sum = 0.0;
-        for (int j = 0; j < p; ++j) sum += covariance_unscaled_(i, j) * phi[j];
-        q += phi[i] * sum;
-      }
-      const double root = std::sqrt(std::max(0.0, q));
-      double* out_se = out->standard_error_mm.data() + 16 * row;
-      for (int c = 0; c < 16; ++c) out_se[c] = sigma_[c] * root;
-    }
   }
+
+  // a^T, (P, 16) row-major: term k's 16 coefficients are contiguous, so
+  // the inner loop over coordinates vectorises.
+  std::vector<double> at(static_cast<std::size_t>(16 * p));
+  for (int k = 0; k < p; ++k) {
+    for (int c = 0; c < 16; ++c) at[static_cast<std::size_t>(16 * k + c)] = a_(c, k);
+  }
+  EvaluationKernel kernel;
+  kernel.at = at.data();
+  kernel.order_d = order_d_;
+  kernel.order_theta = order_theta_;
+  kernel.pressure = pressure_;
+  kernel.inclination = inclination_;
+  kernel.pressure_mm = pressure_mm.data();
+  kernel.inclination_deg = inclination_deg.data();
+  kernel.f = out->coordinates_mm.data();
+  kernel.f_d = derivatives ? out->d_by_pressure.data() : nullptr;
+  kernel.f_t = derivatives ? out->d_by_inclination.data() : nullptr;
+  kernel.se = se ? out->standard_error_mm.data() : nullptr;
+  kernel.covariance = se ? covariance_unscaled_.data() : nullptr;
+  kernel.sigma = se ? sigma_.data() : nullptr;
+  // Large batches are shared between the cores: each thread also takes the
+  // page faults of its part of a fresh output.
+  const std::int64_t threads =
+      n < 65536 ? 1
+                : std::clamp<std::int64_t>(std::thread::hardware_concurrency(), 1, 8);
+  if (threads == 1) {
+    EvaluateRows(kernel, 0, n);
+    return;
+  }
+  std::vector<std::thread> workers;
+  for (std::int64_t w = 0; w < threads; ++w) {
+    const std::int64_t begin = n * w / threads, end = n * (w + 1) / threads;
+    workers.emplace_back([&kernel, begin, end] { EvaluateRows(kernel, begin, end); });
+  }
+  for (std::thread& worker : workers) worker.join();
 }
 
 Eigen::MatrixXd DesignMatrix(const std::vector<double>& pressure_mm,

@@ -5,6 +5,7 @@
 
 #include <Eigen/SVD>
 
+#include <algorithm>
 #include <cmath>
 #include <fstream>
 #include <iomanip>
@@ -216,6 +217,40 @@ TEST(FootprintModel, FlagsQueriesOutsideTheTrainingRange) {
   EXPECT_EQ(p.NumOutOfRange(), 3u);
   EXPECT_THROW(truth.Evaluate({std::nan("")}, {5.0}), Error);
   EXPECT_THROW(truth.Evaluate({1.0, 2.0}, {5.0}), Error);
+}
+
+// A large batch is shared between threads; it must equal the same points
+// evaluated in small batches (one thread), bit for bit, and flag the same
+// extrapolations.
+TEST(FootprintModel, LargeBatchesEqualSmallOnes) {
+  FootprintData data = SynthesizeGrid(SyntheticGridOptions());
+  SynthesizeFootprints(SynthesizeModel(ModelOptions(3, 3)), &data);
+  SynthesizeNoise(0.02, test::Rng()(), &data);
+  const FootprintModel model = FitFootprintModel(data, FitOptions());
+  std::uniform_real_distribution<double> d(0.0, 16.0), t(4.0, 52.0);
+  std::vector<double> qd(100000), qt(100000);
+  for (std::size_t k = 0; k < qd.size(); ++k) {
+    qd[k] = d(test::Rng());
+    qt[k] = t(test::Rng());
+  }
+  EvaluateOptions options;
+  options.standard_errors = true;
+  const ModelPrediction all = model.Evaluate(qd, qt, options);
+  for (std::size_t begin = 0; begin < qd.size(); begin += 25000) {
+    const std::vector<double> bd(qd.begin() + begin, qd.begin() + begin + 1000);
+    const std::vector<double> bt(qt.begin() + begin, qt.begin() + begin + 1000);
+    const ModelPrediction part = model.Evaluate(bd, bt, options);
+    const Eigen::Index row = static_cast<Eigen::Index>(begin);
+    EXPECT_EQ(part.coordinates_mm, all.coordinates_mm.middleRows(row, 1000));
+    EXPECT_EQ(part.d_by_pressure, all.d_by_pressure.middleRows(row, 1000));
+    EXPECT_EQ(part.d_by_inclination, all.d_by_inclination.middleRows(row, 1000));
+    EXPECT_EQ(part.standard_error_mm, all.standard_error_mm.middleRows(row, 1000));
+    EXPECT_TRUE(std::equal(part.out_of_range.begin(), part.out_of_range.end(),
+                           all.out_of_range.begin() + static_cast<std::ptrdiff_t>(begin)));
+  }
+  EXPECT_GT(all.NumOutOfRange(), 5000u);
+  qd[77777] = std::nan("");
+  EXPECT_THROW(model.Evaluate(qd, qt, options), Error);
 }
 
 TEST(FootprintModel, RefusesRankDeficientFits) {

@@ -1,9 +1,12 @@
 #include "modeling/model_selection.h"
 
+#include <Eigen/QR>
+
 #include <algorithm>
 #include <cmath>
 #include <iomanip>
 #include <limits>
+#include <map>
 #include <numeric>
 #include <random>
 #include <sstream>
@@ -81,13 +84,105 @@ CrossValidationSummary CrossValidateOrders(const FootprintData& data,
     std::shuffle(order.begin(), order.end(), rng);
     for (std::size_t r = 0; r < n; ++r) fold[order[r]] = static_cast<int>(r % folds);
   }
-  std::vector<FootprintData> train(static_cast<std::size_t>(folds));
-  std::vector<FootprintData> test(static_cast<std::size_t>(folds));
+  // Footprints at the same (d, θ) -- every session of a grid repeats its
+  // points -- enter a least-squares fit only through their count and mean:
+  // sum_k |y_k - x a|^2 = sum_g [n_g |ybar_g - x_g a|^2 + scatter_g]. So
+  // each fold's fit factors one weighted row per distinct (d, θ) (X^T X and
+  // X^T y are unchanged, the QR is still of X, never of X^T X), and each
+  // held-out error is summed per distinct point; 150,000 footprints of a
+  // 150-point grid cost no more than 150. Results equal fitting every fold
+  // from its footprints (the polynomial space does not depend on the
+  // affine scaling, so one scaling over all data serves every fold).
+  std::map<std::pair<double, double>, int> group_of;
+  std::vector<int> group(n);
+  std::vector<std::pair<double, double>> points;
+  for (std::size_t k = 0; k < n; ++k) {
+    const auto [it, added] = group_of.try_emplace({data.pressure_mm[k], data.inclination_deg[k]},
+                                                  static_cast<int>(points.size()));
+    if (added) points.push_back(it->first);
+    group[k] = it->second;
+  }
+  const std::size_t num_groups = points.size();
+  // Cells: (fold, group) pairs that hold footprints.
+  std::map<std::pair<int, int>, int> cell_of;
+  std::vector<int> cell(n);
+  std::vector<int> cell_fold, cell_group;
+  for (std::size_t k = 0; k < n; ++k) {
+    const auto [it, added] = cell_of.try_emplace({fold[k], group[k]}, static_cast<int>(cell_fold.size()));
+    if (added) {
+      cell_fold.push_back(fold[k]);
+      cell_group.push_back(group[k]);
+    }
+    cell[k] = it->second;
+  }
+  const std::size_t num_cells = cell_fold.size();
+  std::vector<double> cell_count(num_cells, 0.0);
+  Eigen::MatrixXd cell_sum = Eigen::MatrixXd::Zero(static_cast<Eigen::Index>(num_cells), 16);
+  for (std::size_t k = 0; k < n; ++k) {
+    cell_count[static_cast<std::size_t>(cell[k])] += 1.0;
+    cell_sum.row(cell[k]) += data.coordinates_mm.row(static_cast<Eigen::Index>(k));
+  }
+  Eigen::MatrixXd cell_mean = cell_sum;
+  for (std::size_t c = 0; c < num_cells; ++c) cell_mean.row(static_cast<Eigen::Index>(c)) /= cell_count[c];
+  // Scatter about the cell mean, second pass (stable).
+  std::vector<double> cell_scatter(num_cells, 0.0);
+  for (std::size_t k = 0; k < n; ++k) {
+    cell_scatter[static_cast<std::size_t>(cell[k])] +=
+        (data.coordinates_mm.row(static_cast<Eigen::Index>(k)) - cell_mean.row(cell[k])).squaredNorm();
+  }
+  std::vector<double> group_count(num_groups, 0.0);
+  Eigen::MatrixXd group_sum = Eigen::MatrixXd::Zero(static_cast<Eigen::Index>(num_groups), 16);
+  for (std::size_t c = 0; c < num_cells; ++c) {
+    group_count[static_cast<std::size_t>(cell_group[c])] += cell_count[c];
+    group_sum.row(cell_group[c]) += cell_sum.row(static_cast<Eigen::Index>(c));
+  }
+  std::vector<std::vector<int>> cells_of_fold(static_cast<std::size_t>(folds));
+  for (std::size_t c = 0; c < num_cells; ++c) cells_of_fold[static_cast<std::size_t>(cell_fold[c])].push_back(static_cast<int>(c));
+
+  // The design of every distinct point at the highest order; an order's
+  // columns are a subset.
+  const int max_order = options.max_order;
+  const int nt_max = max_order + 1;
+  std::vector<double> pd, pt;
+  for (const auto& [d, t] : points) {
+    pd.push_back(d);
+    pt.push_back(t);
+  }
+  FootprintData range_data;
+  range_data.pressure_mm = data.pressure_mm;
+  range_data.inclination_deg = data.inclination_deg;
+  const Eigen::MatrixXd design = DesignMatrix(pd, pt, max_order, max_order, PressureRange(range_data),
+                                              InclinationRange(range_data));
+
+  // Per fold: the training points (weight, mean) and the held-out cells.
+  struct FoldData {
+    std::vector<int> train_groups;
+    Eigen::VectorXd sqrt_weight;
+    Eigen::MatrixXd train_mean;  // (G_train, 16)
+    double test_count = 0.0;
+  };
+  std::vector<FoldData> fold_data(static_cast<std::size_t>(folds));
   for (int f = 0; f < folds; ++f) {
-    std::vector<std::size_t> in, out;
-    for (std::size_t k = 0; k < n; ++k) (fold[k] == f ? out : in).push_back(k);
-    train[static_cast<std::size_t>(f)] = data.Subset(in);
-    test[static_cast<std::size_t>(f)] = data.Subset(out);
+    FoldData& fd = fold_data[static_cast<std::size_t>(f)];
+    std::vector<double> out_count(num_groups, 0.0);
+    Eigen::MatrixXd out_sum = Eigen::MatrixXd::Zero(static_cast<Eigen::Index>(num_groups), 16);
+    for (int c : cells_of_fold[static_cast<std::size_t>(f)]) {
+      out_count[static_cast<std::size_t>(cell_group[static_cast<std::size_t>(c)])] += cell_count[static_cast<std::size_t>(c)];
+      out_sum.row(cell_group[static_cast<std::size_t>(c)]) += cell_sum.row(c);
+      fd.test_count += cell_count[static_cast<std::size_t>(c)];
+    }
+    for (std::size_t g = 0; g < num_groups; ++g) {
+      if (group_count[g] - out_count[g] > 0.5) fd.train_groups.push_back(static_cast<int>(g));
+    }
+    const Eigen::Index rows = static_cast<Eigen::Index>(fd.train_groups.size());
+    fd.sqrt_weight.resize(rows);
+    fd.train_mean.resize(rows, 16);
+    for (Eigen::Index r = 0; r < rows; ++r) {
+      const int g = fd.train_groups[static_cast<std::size_t>(r)];
+      const double w = group_count[static_cast<std::size_t>(g)] - out_count[static_cast<std::size_t>(g)];
+      fd.sqrt_weight[r] = std::sqrt(w);
+      fd.train_mean.row(r) = (group_sum.row(g) - out_sum.row(g)) / w;
+    }
   }
 
   CrossValidationSummary summary;
@@ -99,19 +194,45 @@ CrossValidationSummary CrossValidateOrders(const FootprintData& data,
       score.order_d = m;
       score.order_theta = t;
       score.feasible = true;
+      const int p = (m + 1) * (t + 1);
+      std::vector<Eigen::Index> columns;
+      for (int i = 0; i <= m; ++i) {
+        for (int j = 0; j <= t; ++j) columns.push_back(i * nt_max + j);
+      }
       std::vector<double> errors;
-      FitOptions fit;
-      fit.order_d = m;
-      fit.order_theta = t;
-      fit.rank_tolerance = options.rank_tolerance;
       for (int f = 0; f < folds && score.feasible; ++f) {
-        try {
-          const FootprintModel model = FitFootprintModel(train[static_cast<std::size_t>(f)], fit);
-          const CoordinateMatrix e = Residuals(model, test[static_cast<std::size_t>(f)]);
-          errors.push_back(e.squaredNorm() / static_cast<double>(e.size()));
-        } catch (const Error&) {
+        const FoldData& fd = fold_data[static_cast<std::size_t>(f)];
+        const Eigen::Index rows = static_cast<Eigen::Index>(fd.train_groups.size());
+        // As FitFootprintModel: fewer footprints than terms, or rank < p,
+        // is an order the fold cannot support.
+        if (static_cast<double>(n) - fd.test_count < p || rows < p) {
           score.feasible = false;
+          break;
         }
+        Eigen::MatrixXd x(rows, p);
+        for (Eigen::Index r = 0; r < rows; ++r) {
+          for (int c = 0; c < p; ++c) {
+            x(r, c) = fd.sqrt_weight[r] * design(fd.train_groups[static_cast<std::size_t>(r)], columns[static_cast<std::size_t>(c)]);
+          }
+        }
+        Eigen::ColPivHouseholderQR<Eigen::MatrixXd> qr(rows, p);
+        qr.setThreshold(options.rank_tolerance);
+        qr.compute(x);
+        if (qr.rank() < p) {
+          score.feasible = false;
+          break;
+        }
+        const Eigen::MatrixXd y = fd.sqrt_weight.asDiagonal() * fd.train_mean;
+        const Eigen::MatrixXd a = qr.solve(y);  // (p, 16)
+        double sse = 0.0;
+        for (int c : cells_of_fold[static_cast<std::size_t>(f)]) {
+          const std::size_t cc = static_cast<std::size_t>(c);
+          Eigen::RowVectorXd phi(p);
+          for (int j = 0; j < p; ++j) phi[j] = design(cell_group[cc], columns[static_cast<std::size_t>(j)]);
+          const Eigen::RowVectorXd e = cell_mean.row(c) - phi * a;
+          sse += cell_scatter[cc] + cell_count[cc] * e.squaredNorm();
+        }
+        errors.push_back(sse / (16.0 * fd.test_count));
       }
       if (score.feasible) {
         const double k = static_cast<double>(errors.size());
