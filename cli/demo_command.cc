@@ -1,7 +1,9 @@
 // demo: the whole job on the virtual robot, end to end. It grows with each
 // capability; today: plan the default grid into a new session, start the
-// virtual robot on loopback, run the acquisition against it, and leave the
-// session, the sheet photos and the robot's ground truth in the output folder.
+// virtual robot on loopback, run the acquisition against it, calibrate the
+// photos, fit the footprint model from the session's final footprints and
+// write its fit-error report, and leave the session, the sheet photos, the
+// robot's ground truth, the model and the report in the output folder.
 
 #include <atomic>
 #include <filesystem>
@@ -16,9 +18,13 @@
 #include "calibration/calibrate_session.h"
 #include "cli/commands.h"
 #include "datasets/error.h"
+#include "datasets/model_file.h"
 #include "datasets/schema.h"
 #include "datasets/session.h"
 #include "datasets/summary.h"
+#include "modeling/session_fit.h"
+#include "modeling/training_set.h"
+#include "reports/fit_report.h"
 
 namespace brushlab::cli {
 namespace {
@@ -42,7 +48,7 @@ void RunDemo(const DemoArgs& args) {
   fs::remove(session, error);
   fs::remove_all(photos, error);
 
-  std::cout << "[1/4] planning the default grid into " << session << "\n";
+  std::cout << "[1/5] planning the default grid into " << session << "\n";
   SessionMetadata metadata;
   metadata.operator_name = "demo";
   metadata.brush = "virtual brush '" + args.brush + "'";
@@ -52,7 +58,7 @@ void RunDemo(const DemoArgs& args) {
   const Plan plan = MakeGridPlan(GridOptions(), LayoutOptions());
   CreateSessionFile(session, metadata, plan);
 
-  std::cout << "[2/4] drawing the grid with the virtual robot over loopback\n";
+  std::cout << "[2/5] drawing the grid with the virtual robot over loopback\n";
   const BrushProfile profile = LoadBrushProfile(args.brush);
   VirtualController controller(ControllerOptionsFor(plan, profile));
   VirtualRobotOptions robot;
@@ -112,7 +118,7 @@ void RunDemo(const DemoArgs& args) {
   if (robot_error) std::rethrow_exception(robot_error);
   std::cout << "      " << summary.BriefReport() << "\n";
 
-  std::cout << "[3/4] calibrating the photos\n";
+  std::cout << "[3/5] calibrating the photos\n";
   {
     SessionWriter writer(session);
     for (const auto& [sheet, path] : FindSheetPhotos(photos)) {
@@ -123,14 +129,48 @@ void RunDemo(const DemoArgs& args) {
             << EvaluateAgainstTruth(session, (fs::path(photos) / "truth.csv").string()).BriefReport()
             << "\n";
 
-  std::cout << "[4/4] the session\n";
+  std::cout << "[4/5] the session\n";
   std::cout << FormatSessionSummary(SummarizeSession(session));
   const ValidationReport report = ValidateFile(session);
   std::cout << report.BriefReport() << "\n";
   for (const ValidationIssue& issue : report.issues) std::cout << "  " << issue.ToString() << "\n";
   if (!report.IsValid()) throw Error(session + ": the demo's session does not validate");
+
+  // A robust fit: footprints the calibration got wrong are down-weighted and
+  // listed as outliers instead of bending the model.
+  std::cout << "[5/5] fitting the footprint model (order 3,3, robust Cauchy loss) and writing "
+               "the fit report\n";
+  const std::string model = (fs::path(args.out_dir) / "demo-model.h5").string();
+  const std::string report_dir = (fs::path(args.out_dir) / "fit-report").string();
+  fs::remove(model, error);
+  fs::remove_all(report_dir, error);
+  std::string report_page;
+  try {
+    const TrainingSet set = ReadTrainingSet({session});
+    std::cout << "      " << set.data.size() << " footprints used, " << set.rejected
+              << " rejected, " << set.missing << " missing\n";
+    SessionFitOptions fit_options;
+    fit_options.loss = RobustLoss::kCauchy;
+    fit_options.cross_validate = true;
+    fit_options.notes = "made by brushlab demo";
+    const SessionFit fit = FitTrainingSet(set, fit_options);
+    WriteModelFile(model, fit.file);
+    std::cout << "      " << fit.BriefReport() << "\n";
+    FitReportOptions report_options;
+    report_options.output_dir = report_dir;
+    const FitReportSummary fit_report = WriteFitReport(model, {session}, report_options);
+    std::cout << "      " << fit_report.BriefReport() << "\n";
+    report_page = fit_report.html_path;
+  } catch (const Error& e) {
+    // The calibration may leave too few footprints for a model; the rest of
+    // the demo still stands.
+    std::cout << "      no model: " << e.what() << "\n";
+  }
   std::cout << "demo output in " << args.out_dir << ": " << fs::path(session).filename().string()
-            << ", photos/sheet-*.jpg, photos/truth.csv\n";
+            << ", photos/sheet-*.jpg, photos/truth.csv";
+  if (!report_page.empty()) std::cout << ", demo-model.h5, fit-report/";
+  std::cout << "\n";
+  if (!report_page.empty()) std::cout << "fit report: " << report_page << "\n";
 }
 
 }  // namespace

@@ -6,3 +6,5 @@ brushlab_add_library(NAME reports
     svg_plot.cc
   PUBLIC_LINK_LIBS brushlab_datasets brushlab_modeling brushlab_calibration brushlab_planner
   PRIVATE_LINK_LIBS nlohmann_json::nlohmann_json)
+
+brushlab_add_test(NAME reports/svg_plot_test SRCS svg_plot_test.cc LINK_LIBS brushlab_reports)

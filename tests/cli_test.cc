@@ -227,6 +227,10 @@ TEST_F(Cli, DemoMakesAValidSession) {
   EXPECT_TRUE(std::filesystem::exists(dir_.File("out/photos/truth.csv")));
   EXPECT_NE(r.out.find("150 of 150 strokes completed in 1 run"), std::string::npos) << r.out;
   EXPECT_NE(r.out.find("valid (0 errors"), std::string::npos) << r.out;
+  // The model fitted from the session's footprints, and its fit report.
+  EXPECT_TRUE(std::filesystem::exists(dir_.File("out/demo-model.h5"))) << r.out;
+  EXPECT_TRUE(std::filesystem::exists(dir_.File("out/fit-report/index.html"))) << r.out;
+  EXPECT_NE(r.out.find("fit report: out/fit-report/index.html"), std::string::npos) << r.out;
   // Running it again replaces its own output.
   EXPECT_EQ(Run(demo).code, 0);
 }
