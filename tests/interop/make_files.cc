@@ -28,6 +28,7 @@
 #include "acquisition/grid_plan.h"
 #include "datasets/brushlab_file.h"
 #include "datasets/model_file.h"
+#include "datasets/review_requests.h"
 #include "datasets/provenance.h"
 #include "datasets/schema.h"
 #include "datasets/session.h"
@@ -253,6 +254,8 @@ int Run(const fs::path& out_dir) {
           .Add("time_utc", std::vector<std::string>{"2026-01-01T03:00:00Z"})
           .Add("note", std::vector<std::string>{"tip moved"});
       file.OpenGroup("/footprints").WriteTable("corrections", corrections);
+      AppendReviewRequests(file, {{17, "model_outlier", "a-model-id", 0.75, 14.5,
+                                   "2026-01-01T04:00:00Z"}});
     });
   }
 
