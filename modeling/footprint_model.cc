@@ -78,8 +78,9 @@ struct EvaluationKernel {
 #define BRUSHLAB_VECTOR_CLONES
 #endif
 
-// Rows [begin, end): basis phi (and its derivatives) per point, then the
-// 16 coordinates as sums over terms, 16 contiguous coordinates per term.
+// Rows [begin, end), nested like Horner's scheme: per power i of d, the 16
+// coordinates' polynomial in θ, b_i = sum_j a_ij s_θ^j (and d b_i / d θ),
+// then f = sum_i s_d^i b_i; 16 contiguous coordinates per term vectorise.
 BRUSHLAB_VECTOR_CLONES
 void EvaluateRows(const EvaluationKernel& k, std::int64_t begin, std::int64_t end) {
   constexpr int kMaxTerms = 21 * 21;
@@ -87,46 +88,52 @@ void EvaluateRows(const EvaluationKernel& k, std::int64_t begin, std::int64_t en
   const int p = (k.order_d + 1) * nt;
   const double ds_dd = k.pressure.ScaleDerivative();
   const double ds_dt = k.inclination.ScaleDerivative();
+  const bool derivatives = k.f_d != nullptr;
   double pd[21], dpd[21], pt[21], dpt[21];
-  alignas(64) double phi[kMaxTerms], phi_d[kMaxTerms], phi_t[kMaxTerms];
+  alignas(64) double phi[kMaxTerms];
   for (std::int64_t row = begin; row < end; ++row) {
     Powers(k.pressure.Scale(k.pressure_mm[row]), k.order_d, pd, dpd);
     Powers(k.inclination.Scale(k.inclination_deg[row]), k.order_theta, pt, dpt);
+    for (int j = 0; j < nt; ++j) dpt[j] *= ds_dt;
+    alignas(64) double f[16] = {}, fd[16] = {}, ft[16] = {};
     for (int i = 0; i <= k.order_d; ++i) {
-      for (int j = 0; j < nt; ++j) {
-        phi[i * nt + j] = pd[i] * pt[j];
-        phi_d[i * nt + j] = dpd[i] * ds_dd * pt[j];
-        phi_t[i * nt + j] = pd[i] * dpt[j] * ds_dt;
+      alignas(64) double b[16] = {}, bt[16] = {};
+      const double* a = k.at + 16 * i * nt;
+      if (derivatives) {
+        for (int j = 0; j < nt; ++j, a += 16) {
+          for (int c = 0; c < 16; ++c) {
+            b[c] += a[c] * pt[j];
+            bt[c] += a[c] * dpt[j];
+          }
+        }
+        const double w = pd[i], wd = dpd[i] * ds_dd;
+        for (int c = 0; c < 16; ++c) {
+          f[c] += w * b[c];
+          fd[c] += wd * b[c];
+          ft[c] += w * bt[c];
+        }
+      } else {
+        for (int j = 0; j < nt; ++j, a += 16) {
+          for (int c = 0; c < 16; ++c) b[c] += a[c] * pt[j];
+        }
+        for (int c = 0; c < 16; ++c) f[c] += pd[i] * b[c];
       }
     }
-    alignas(64) double f[16] = {}, fd[16] = {}, ft[16] = {};
-    if (k.f_d != nullptr) {
-      for (int term = 0; term < p; ++term) {
-        const double* a = k.at + 16 * term;
-        const double w = phi[term], wd = phi_d[term], wt = phi_t[term];
-        for (int c = 0; c < 16; ++c) {
-          f[c] += a[c] * w;
-          fd[c] += a[c] * wd;
-          ft[c] += a[c] * wt;
-        }
-      }
+    double* out_f = k.f + 16 * row;
+    for (int c = 0; c < 16; ++c) out_f[c] = f[c];
+    if (derivatives) {
       double* out_d = k.f_d + 16 * row;
       double* out_t = k.f_t + 16 * row;
       for (int c = 0; c < 16; ++c) {
         out_d[c] = fd[c];
         out_t[c] = ft[c];
       }
-    } else {
-      for (int term = 0; term < p; ++term) {
-        const double* a = k.at + 16 * term;
-        const double w = phi[term];
-        for (int c = 0; c < 16; ++c) f[c] += a[c] * w;
-      }
     }
-    double* out_f = k.f + 16 * row;
-    for (int c = 0; c < 16; ++c) out_f[c] = f[c];
     if (k.se != nullptr) {
       // phi^T C phi, C = (X^T X)^{-1}: the leverage of the query.
+      for (int i = 0; i <= k.order_d; ++i) {
+        for (int j = 0; j < nt; ++j) phi[i * nt + j] = pd[i] * pt[j];
+      }
       double q = 0.0;
       for (int i = 0; i < p; ++i) {
         double sum = 0.0;
