@@ -350,6 +350,7 @@ void RegisterModelCommands(CLI::App& app) {
   auto show_file = std::make_shared<std::string>();
   CLI::App* show = model->add_subcommand("show", "Orders, training set and fit figures.");
   show->add_option("MODEL", *show_file, "A model file.")->required();
+  show->footer("Example:\n  brushlab model show model.h5");
   show->callback([show_file] { RunModelShow(*show_file); });
 
   struct PredictArgs {
@@ -367,6 +368,10 @@ void RegisterModelCommands(CLI::App& app) {
                       "CSV with columns pressure_mm, inclination_deg.");
   predict->add_option("-o,--output", predict_args->output,
                       "CSV: pressure_mm, inclination_deg, u1_mm, v1_mm, ..., u8_mm, v8_mm.");
+  predict->footer(
+      "Examples:\n"
+      "  brushlab model predict model.h5 --at 5,20 --at 8,30\n"
+      "  brushlab model predict model.h5 --points in.csv -o out.csv");
   predict->callback([predict_args] {
     RunModelPredict(predict_args->model, predict_args->at, predict_args->points,
                     predict_args->output);

@@ -270,6 +270,14 @@ TEST_F(FitReport, SessionsOfDifferentGridsArePooledAndReported) {
   ExpectIndependentCheckPasses("held-out", "model.h5", dir_.File("new/far.h5"));
 }
 
+TEST_F(FitReport, CommandsHaveHelpWithExamples) {
+  for (const char* command : {"fit", "model show", "model predict", "report fit"}) {
+    std::string output;
+    EXPECT_EQ(Run(std::string(command) + " --help", &output), 0) << command;
+    EXPECT_THAT(output, HasSubstr("Example")) << command << ":\n" << output;
+  }
+}
+
 TEST_F(FitReport, BadInputIsOneClearLine) {
   std::string output;
   EXPECT_EQ(Run("report fit missing.h5 -o report", &output), 1) << output;
