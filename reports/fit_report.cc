@@ -282,7 +282,8 @@ std::string ErrorHeatMap(const ReportData& r, int vertex) {
   map.title = VertexName(vertex) + ": RMS error";
   map.x_label = "d (mm)";
   map.y_label = "θ (deg)";
-  map.value_label = r.error_colour_saturates ? "mm (and above)" : "mm";
+  map.value_label = "mm";
+  map.saturates = r.error_colour_saturates;
   map.x = r.pressures;
   map.y = r.inclinations;
   map.values.resize(nx * ny);

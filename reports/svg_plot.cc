@@ -242,13 +242,14 @@ void Figure::Axes(const Scale& x, const Scale& y, const std::string& x_label,
 }
 
 void Figure::ColorBar(double x, double y, double w, double h, double min, double max,
-                      const std::string& label) {
+                      const std::string& label, bool saturates) {
   constexpr int kSteps = 32;
   for (int i = 0; i < kSteps; ++i) {
     const double t = (i + 0.5) / kSteps;
     Rect(x, y + h - (i + 1) * h / kSteps, w, h / kSteps + 0.3, Viridis(t).Hex());
   }
-  Text(x + w + 3, y + 8, Number(max, 3), "start", 9, "class=\"colorbar-max\"");
+  Text(x + w + 3, y + 8, (saturates ? "≥" : "") + Number(max, 3), "start", 9,
+       "class=\"colorbar-max\"");
   Text(x + w + 3, y + h, Number(min, 3), "start", 9, "class=\"colorbar-min\"");
   Text(x + w + 3, y + 0.5 * h + 3, label, "start", 9);
 }
@@ -325,7 +326,7 @@ std::string RenderHeatMap(const HeatMap& map) {
   }
   // Axes framed on the cells' outer edges.
   figure.Axes(sx, sy, map.x_label, map.y_label, 5, 5);
-  figure.ColorBar(right + 10, top, 10, bottom - top, lo, hi, map.value_label);
+  figure.ColorBar(right + 10, top, 10, bottom - top, lo, hi, map.value_label, map.saturates);
   return figure.ToString();
 }
 

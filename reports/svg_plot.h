@@ -78,8 +78,9 @@ class Figure {
   void Axes(const Scale& x, const Scale& y, const std::string& x_label,
             const std::string& y_label, int x_ticks = 6, int y_ticks = 5);
   // A vertical colour bar for [min, max] at (x, y), size (w, h).
+  // `saturates`: values above max are drawn in its colour (label "≥ max").
   void ColorBar(double x, double y, double w, double h, double min, double max,
-                const std::string& label);
+                const std::string& label, bool saturates = false);
 
   double width() const { return width_; }
   double height() const { return height_; }
@@ -106,6 +107,8 @@ struct HeatMap {
   // Colour range; NaN = from the finite values.
   double min = std::numeric_limits<double>::quiet_NaN();
   double max = std::numeric_limits<double>::quiet_NaN();
+  // Values above max exist and are drawn in max's colour.
+  bool saturates = false;
   // Iso-lines at these values (marching squares; for fine grids).
   std::vector<double> contours;
   double width = 300.0;
