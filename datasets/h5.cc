@@ -585,7 +585,19 @@ void ReadField(const Dataset& dataset, const std::string& field, hid_t mem_type,
       Check(H5Tcreate(H5T_COMPOUND, element_size), Id::Kind::kDatatype, "cannot make a type");
   Check(H5Tinsert(compound.get(), field.c_str(), 0, mem_type), "cannot make a type");
   if (dataset.num_elements() == 0) return;
-  Check(H5Dread(dataset.id(), compound.get(), H5S_ALL, H5S_ALL, H5P_DEFAULT, out),
+  // HDF5 converts through a buffer of 1 MB by default, allocated and zeroed
+  // for every read; sized to the table instead (with room for the native,
+  // padded layout of a row, and 64 KB at least), reading a session's plan
+  // costs no megabytes of page faults (archive refits read thousands).
+  Id file_type = Check(H5Dget_type(dataset.id()), Id::Kind::kDatatype,
+                       "cannot read the type of " + dataset.Where());
+  const std::size_t unit = std::max(H5Tget_size(file_type.get()), element_size);
+  const std::size_t buffer = std::clamp<std::size_t>(4 * unit * dataset.num_elements(),
+                                                     std::size_t{64} << 10, std::size_t{1} << 20);
+  Id transfer = Check(H5Pcreate(H5P_DATASET_XFER), Id::Kind::kPropertyList,
+                      "cannot read " + dataset.Where());
+  Check(H5Pset_buffer(transfer.get(), buffer, nullptr, nullptr), "cannot read " + dataset.Where());
+  Check(H5Dread(dataset.id(), compound.get(), H5S_ALL, H5S_ALL, transfer.get(), out),
         "cannot read field '" + field + "' of " + dataset.Where());
 }
 }  // namespace
