@@ -587,13 +587,13 @@ void ReadField(const Dataset& dataset, const std::string& field, hid_t mem_type,
   if (dataset.num_elements() == 0) return;
   // HDF5 converts through a buffer of 1 MB by default, allocated and zeroed
   // for every read; sized to the table instead (with room for the native,
-  // padded layout of a row, and 64 KB at least), reading a session's plan
+  // padded layout of a row, and 4 KB at least), reading a session's plan
   // costs no megabytes of page faults (archive refits read thousands).
   Id file_type = Check(H5Dget_type(dataset.id()), Id::Kind::kDatatype,
                        "cannot read the type of " + dataset.Where());
   const std::size_t unit = std::max(H5Tget_size(file_type.get()), element_size);
   const std::size_t buffer = std::clamp<std::size_t>(4 * unit * dataset.num_elements(),
-                                                     std::size_t{64} << 10, std::size_t{1} << 20);
+                                                     std::size_t{4} << 10, std::size_t{1} << 20);
   Id transfer = Check(H5Pcreate(H5P_DATASET_XFER), Id::Kind::kPropertyList,
                       "cannot read " + dataset.Where());
   Check(H5Pset_buffer(transfer.get(), buffer, nullptr, nullptr), "cannot read " + dataset.Where());
