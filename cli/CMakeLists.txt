@@ -8,7 +8,9 @@ add_executable(brushlab
   calibrate_commands.cc
   calibrate_benchmark.cc
   review_command.cc
-  plan_commands.cc)
+  plan_commands.cc
+
+  report_commands.cc)
 target_link_libraries(brushlab PRIVATE
   brushlab_datasets brushlab_acquisition brushlab_calibration brushlab_modeling
   brushlab_planner brushlab_reports CLI11::CLI11)

@@ -21,6 +21,7 @@ void AddCalibrateBenchmark(CLI::App* calibrate);
 void RegisterReviewCommand(CLI::App& app);  // review
 // plan, plan evaluate.
 void RegisterPlanCommands(CLI::App& app);
+void RegisterReportCommands(CLI::App& app);  // report fit
 
 // Thrown by a command to end with an exit code without an error message
 // (e.g. `dataset validate` found problems and has printed them).

@@ -1,10 +1,11 @@
 // demo: the whole job on the virtual robot, end to end. It grows with each
 // capability; today: plan the default grid into a new session, start the
 // virtual robot on loopback, run the acquisition against it, calibrate the
-// photos, fit a model from the session, plan 永 with it, write it with the
+// photos, fit the footprint model from the session's final footprints and
+// write its fit-error report, plan 永 with the model, write it with the
 // virtual robot and compare with the target; it leaves the session, the sheet
-// photos, the robot's ground truth, the plan and its report in the output
-// folder.
+// photos, the robot's ground truth, the model, the reports and the plan in
+// the output folder.
 
 #include <atomic>
 #include <filesystem>
@@ -19,14 +20,17 @@
 #include "calibration/calibrate_session.h"
 #include "cli/commands.h"
 #include "datasets/error.h"
+#include "datasets/model_file.h"
 #include "datasets/schema.h"
 #include "datasets/session.h"
 #include "datasets/summary.h"
-#include "modeling/robust_fit.h"
+#include "modeling/model_io.h"
+#include "modeling/session_fit.h"
 #include "modeling/training_set.h"
 #include "planner/evaluation.h"
 #include "planner/plan_file.h"
 #include "planner/plan_report.h"
+#include "reports/fit_report.h"
 
 namespace brushlab::cli {
 namespace {
@@ -50,7 +54,7 @@ void RunDemo(const DemoArgs& args) {
   fs::remove(session, error);
   fs::remove_all(photos, error);
 
-  std::cout << "[1/5] planning the default grid into " << session << "\n";
+  std::cout << "[1/6] planning the default grid into " << session << "\n";
   SessionMetadata metadata;
   metadata.operator_name = "demo";
   metadata.brush = "virtual brush '" + args.brush + "'";
@@ -60,7 +64,7 @@ void RunDemo(const DemoArgs& args) {
   const Plan plan = MakeGridPlan(GridOptions(), LayoutOptions());
   CreateSessionFile(session, metadata, plan);
 
-  std::cout << "[2/5] drawing the grid with the virtual robot over loopback\n";
+  std::cout << "[2/6] drawing the grid with the virtual robot over loopback\n";
   const BrushProfile profile = LoadBrushProfile(args.brush);
   VirtualController controller(ControllerOptionsFor(plan, profile));
   VirtualRobotOptions robot;
@@ -120,7 +124,7 @@ void RunDemo(const DemoArgs& args) {
   if (robot_error) std::rethrow_exception(robot_error);
   std::cout << "      " << summary.BriefReport() << "\n";
 
-  std::cout << "[3/5] calibrating the photos\n";
+  std::cout << "[3/6] calibrating the photos\n";
   {
     SessionWriter writer(session);
     for (const auto& [sheet, path] : FindSheetPhotos(photos)) {
@@ -131,58 +135,91 @@ void RunDemo(const DemoArgs& args) {
             << EvaluateAgainstTruth(session, (fs::path(photos) / "truth.csv").string()).BriefReport()
             << "\n";
 
-  std::cout << "[4/5] the session\n";
+  std::cout << "[4/6] the session\n";
   std::cout << FormatSessionSummary(SummarizeSession(session));
   const ValidationReport report = ValidateFile(session);
   std::cout << report.BriefReport() << "\n";
   for (const ValidationIssue& issue : report.issues) std::cout << "  " << issue.ToString() << "\n";
   if (!report.IsValid()) throw Error(session + ": the demo's session does not validate");
 
-  std::cout << "[5/5] planning 永 with a model fitted from this session, writing it with the "
-               "virtual robot, comparing with the target\n";
-  const TrainingSet set = ReadTrainingSet({session});
-  RobustFitOptions robust;
-  robust.loss = RobustLoss::kHuber;
-  RobustFitSummary fitted;
-  const FootprintModel model = RobustFitFootprintModel(set.data, FitOptions(), robust, &fitted);
-  std::cout << "      model: " << fitted.BriefReport() << "\n";
-  const LayoutOptions layout;
-  CharacterPlacement placement;
-  placement.x_mm = layout.sheet_width_mm / 2.0;
-  placement.y_mm = layout.sheet_height_mm / 2.0;
-  const PassagePlan yong = PlanPassage({LoadHanziCharacter("永", FindHanziDataDir())}, {placement},
-                                       model, PlannerOptions(), layout);
-  PlanCheckOptions check_options;
-  check_options.robot_brush = args.brush;
-  const PlanCheck check = CheckPlan(yong, layout, check_options);
-  PlanFileData plan_file;
-  plan_file.text = "永";
-  plan_file.character_source = "hanzi-writer-data";
-  plan_file.placements = yong.placements;
-  plan_file.model_file = "(fitted by the demo from " + fs::path(session).filename().string() + ")";
-  plan_file.model_brush = args.brush;
-  plan_file.method = PlannerMethodToString(PlannerOptions().method);
-  plan_file.strokes = yong.strokes;
-  plan_file.gcode = ToGcode(yong.program);
-  plan_file.figures.push_back({"simulated", "", check.simulated_metrics, plan_file.method});
-  if (check.written_metrics) {
-    plan_file.figures.push_back({"robot", args.brush, *check.written_metrics, plan_file.method});
-    PlanImage image{"robot", check.frame.width_px, check.frame.height_px,
-                    OverlayImage(check.target, *check.written)};
-    plan_file.images.push_back(std::move(image));
+  // A robust fit: footprints the calibration got wrong are down-weighted and
+  // listed as outliers instead of bending the model.
+  std::cout << "[5/6] fitting the footprint model (order 3,3, robust Cauchy loss) and writing "
+               "the fit report\n";
+  const std::string model = (fs::path(args.out_dir) / "demo-model.h5").string();
+  const std::string report_dir = (fs::path(args.out_dir) / "fit-report").string();
+  fs::remove(model, error);
+  fs::remove_all(report_dir, error);
+  std::string report_page;
+  try {
+    const TrainingSet set = ReadTrainingSet({session});
+    std::cout << "      " << set.data.size() << " footprints used, " << set.rejected
+              << " rejected, " << set.missing << " missing\n";
+    SessionFitOptions fit_options;
+    fit_options.loss = RobustLoss::kCauchy;
+    fit_options.cross_validate = true;
+    fit_options.notes = "made by brushlab demo";
+    const SessionFit fit = FitTrainingSet(set, fit_options);
+    WriteModelFile(model, fit.file);
+    std::cout << "      " << fit.BriefReport() << "\n";
+    FitReportOptions report_options;
+    report_options.output_dir = report_dir;
+    const FitReportSummary fit_report = WriteFitReport(model, {session}, report_options);
+    std::cout << "      " << fit_report.BriefReport() << "\n";
+    report_page = fit_report.html_path;
+  } catch (const Error& e) {
+    // The calibration may leave too few footprints for a model; the rest of
+    // the demo still stands.
+    std::cout << "      no model: " << e.what() << "\n";
   }
-  const std::string plan_path = (fs::path(args.out_dir) / "yong-plan.h5").string();
-  fs::remove(plan_path, error);
-  WritePlanFile(plan_path, plan_file);
-  const std::string report_dir = (fs::path(args.out_dir) / "yong-report").string();
-  WritePlanReport(plan_file, plan_path, report_dir);
-  std::cout << "      simulated (model footprints): " << check.simulated_metrics.BriefReport() << "\n";
-  if (check.written_metrics) {
-    std::cout << "      written by the virtual robot: " << check.written_metrics->BriefReport() << "\n";
+  if (!report_page.empty()) {
+    const FootprintModel model_fitted = ModelFromFileData(ReadModelFile(model));
+    const FootprintModel& fitted_model = model_fitted;
+    std::cout << "[6/6] planning 永 with that model, writing it with the virtual robot, comparing "
+                 "with the target\n";
+    const LayoutOptions layout;
+    CharacterPlacement placement;
+    placement.x_mm = layout.sheet_width_mm / 2.0;
+    placement.y_mm = layout.sheet_height_mm / 2.0;
+    const PassagePlan yong = PlanPassage({LoadHanziCharacter("永", FindHanziDataDir())}, {placement},
+                                         fitted_model, PlannerOptions(), layout);
+    PlanCheckOptions check_options;
+    check_options.robot_brush = args.brush;
+    const PlanCheck check = CheckPlan(yong, layout, check_options);
+    PlanFileData plan_file;
+    plan_file.text = "永";
+    plan_file.character_source = "hanzi-writer-data";
+    plan_file.placements = yong.placements;
+    plan_file.model_file = fs::path(model).filename().string();
+    plan_file.model_brush = args.brush;
+    plan_file.method = PlannerMethodToString(PlannerOptions().method);
+    plan_file.strokes = yong.strokes;
+    plan_file.gcode = ToGcode(yong.program);
+    plan_file.figures.push_back({"simulated", "", check.simulated_metrics, plan_file.method});
+    if (check.written_metrics) {
+      plan_file.figures.push_back({"robot", args.brush, *check.written_metrics, plan_file.method});
+      PlanImage image{"robot", check.frame.width_px, check.frame.height_px,
+                      OverlayImage(check.target, *check.written)};
+      plan_file.images.push_back(std::move(image));
+    }
+    const std::string plan_path = (fs::path(args.out_dir) / "yong-plan.h5").string();
+    fs::remove(plan_path, error);
+    WritePlanFile(plan_path, plan_file);
+    const std::string report_dir = (fs::path(args.out_dir) / "yong-report").string();
+    WritePlanReport(plan_file, plan_path, report_dir);
+    std::cout << "      simulated (model footprints): " << check.simulated_metrics.BriefReport() << "\n";
+    if (check.written_metrics) {
+      std::cout << "      written by the virtual robot: " << check.written_metrics->BriefReport() << "\n";
+    }
+    std::cout << "      wrote " << plan_path << " and " << report_dir << "/index.html\n";
+  } else {
+    std::cout << "[6/6] no model, so no plan\n";
   }
-  std::cout << "      wrote " << plan_path << " and " << report_dir << "/index.html\n";
   std::cout << "demo output in " << args.out_dir << ": " << fs::path(session).filename().string()
-            << ", photos/sheet-*.jpg, photos/truth.csv, yong-plan.h5, yong-report/\n";
+            << ", photos/sheet-*.jpg, photos/truth.csv";
+  if (!report_page.empty()) std::cout << ", demo-model.h5, fit-report/, yong-plan.h5, yong-report/";
+  std::cout << "\n";
+  if (!report_page.empty()) std::cout << "fit report: " << report_page << "\n";
   std::cout << "review and correct its footprints in a browser: brushlab review " << session << "\n";
 }
 

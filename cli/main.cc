@@ -40,6 +40,7 @@ int main(int argc, char** argv) {
   brushlab::cli::RegisterModelCommands(app);
   brushlab::cli::RegisterCalibrateCommands(app);
   brushlab::cli::RegisterReviewCommand(app);
+  brushlab::cli::RegisterReportCommands(app);
   brushlab::cli::RegisterDemoCommand(app);
   brushlab::cli::RegisterPlanCommands(app);
 

@@ -14,10 +14,13 @@
 #include "cli/commands.h"
 #include "datasets/error.h"
 #include "datasets/model_file.h"
+#include "datasets/provenance.h"
 #include "modeling/footprint_model.h"
 #include "modeling/model_io.h"
 #include "modeling/model_selection.h"
+#include "modeling/outlier_review.h"
 #include "modeling/robust_fit.h"
+#include "modeling/session_fit.h"
 #include "modeling/training_set.h"
 
 namespace brushlab::cli {
@@ -32,6 +35,7 @@ struct FitArgs {
   std::string robust = "none";
   bool strict = false;
   bool force = false;
+  bool flag_outliers = false;
   std::string notes;
 };
 
@@ -56,6 +60,9 @@ void RunFit(const FitArgs& args) {
   std::pair<int, int> order{3, 3};
   if (!auto_order) order = ParseOrder(args.order);
   const RobustLoss loss = StringToRobustLoss(args.robust);
+  if (args.flag_outliers && loss == RobustLoss::kNone) {
+    throw CLI::ValidationError("--flag-outliers", "needs a robust fit (--robust huber or cauchy)");
+  }
   CrossValidationOptions cv_options;
   cv_options.method = StringToCrossValidationMethod(args.cv_method);
   cv_options.folds = args.cv_folds > 0 ? args.cv_folds : 5;
@@ -65,6 +72,7 @@ void RunFit(const FitArgs& args) {
   const bool terminal = ::isatty(STDERR_FILENO) != 0;
   TrainingSetOptions options;
   options.strict_brush = args.strict;
+  options.strict_grid = args.strict;
   const TrainingSet set = ReadTrainingSet(
       paths, options, [&](std::size_t done, std::size_t total, const std::string& path) {
         if (!terminal) return;
@@ -77,42 +85,34 @@ void RunFit(const FitArgs& args) {
             << " footprints used, " << set.rejected << " rejected, " << set.missing
             << " missing\n";
 
-  std::unique_ptr<CrossValidationSummary> cv;
-  if (auto_order || args.cv_folds > 0 ||
-      cv_options.method == CrossValidationMethod::kLeaveOneSessionOut) {
-    cv = std::make_unique<CrossValidationSummary>(CrossValidateOrders(set.data, cv_options));
-    std::cout << cv->BriefReport() << "\n";
-    if (auto_order) {
-      if (!cv->IsUsable()) throw Error("--order auto: no order from (1, 1) to (5, 5) is feasible");
-      const OrderScore& chosen = cv->scores[static_cast<std::size_t>(cv->chosen)];
-      order = {chosen.order_d, chosen.order_theta};
+  SessionFitOptions fit_options;
+  fit_options.order_d = order.first;
+  fit_options.order_theta = order.second;
+  fit_options.auto_order = auto_order;
+  fit_options.cross_validate =
+      args.cv_folds > 0 || cv_options.method == CrossValidationMethod::kLeaveOneSessionOut;
+  fit_options.cv = cv_options;
+  fit_options.loss = loss;
+  fit_options.notes = args.notes;
+  SessionFit fit = FitTrainingSet(set, fit_options);
+  if (fit.cv) std::cout << fit.cv->BriefReport() << "\n";
+  ModelFileData& file = fit.file;
+  const RobustFitSummary& robust = fit.robust;
+  if (args.flag_outliers && !robust.outliers.empty()) {
+    // The sessions change (a review request each): the model records the
+    // versions that hold the requests, whose footprints it was fitted on.
+    file.model_id = NewUuid();
+    for (const FlaggedSession& f : RequestReviewOfOutliers(paths, robust.outliers, file.model_id)) {
+      for (std::size_t s = 0; s < paths.size(); ++s) {
+        if (paths[s] == f.path) file.training[s].content_sha256 = f.content_sha256;
+      }
+      std::cout << f.path << ": " << f.outliers << " outlier(s) sent back to review ("
+                << f.added << " new request(s) in /footprints/review_requests)\n";
     }
   }
-
-  FitOptions fit;
-  fit.order_d = order.first;
-  fit.order_theta = order.second;
-  FitSummary summary;
-  RobustFitSummary robust;
-  FootprintModel model;
-  if (loss == RobustLoss::kNone) {
-    model = FitFootprintModel(set.data, fit, &summary);
-  } else {
-    RobustFitOptions robust_options;
-    robust_options.loss = loss;
-    model = RobustFitFootprintModel(set.data, fit, robust_options, &robust);
-    summary = robust.robust;
-  }
-  ModelFileData file =
-      MakeModelFileData(model, summary, loss == RobustLoss::kNone ? "least_squares" : args.robust);
-  file.training = set.sessions;
-  file.brush = set.brush;
-  file.notes = args.notes;
-  if (cv) AddCrossValidation(*cv, &file);
-  if (loss != RobustLoss::kNone) AddOutliers(robust.outliers, set.sessions, &file);
   WriteModelFile(args.output, file, args.force);
 
-  std::cout << (loss == RobustLoss::kNone ? summary.BriefReport() : robust.BriefReport()) << "\n";
+  std::cout << fit.BriefReport() << "\n";
   if (loss != RobustLoss::kNone) {
     for (const auto& o : file.outliers) {
       std::cout << "  outlier: session " << o.session_id << " stroke " << o.stroke << ": RMS "
@@ -329,9 +329,20 @@ void RegisterModelCommands(CLI::App& app) {
       ->capture_default_str();
   fit->add_option("--robust", args->robust, "none, huber or cauchy (Ceres; lists outliers).")
       ->capture_default_str();
-  fit->add_flag("--strict", args->strict, "A session with another brush is an error.");
+  fit->add_flag("--strict", args->strict,
+                "A session with another brush or grid than the first is an error (otherwise a "
+                "warning, and sessions of different grids are pooled over (d, theta)).");
+  fit->add_flag("--flag-outliers", args->flag_outliers,
+                "With --robust: send each outlier back to review (a request in its session's "
+                "/footprints/review_requests; no footprint is changed).");
   fit->add_flag("--force", args->force, "Replace MODEL if it exists (atomically).");
   fit->add_option("--notes", args->notes, "Free text kept in the model.");
+  fit->footer(
+      "Examples:\n"
+      "  brushlab fit s.h5 -o model.h5                        # order 3,3, least squares\n"
+      "  brushlab fit archive/ -o model.h5 --order auto       # CV picks the order\n"
+      "  brushlab fit archive/ -o model.h5 --robust cauchy --flag-outliers\n"
+      "  brushlab report fit model.h5 -o report/              # the fit-error report");
   fit->callback([args] { RunFit(*args); });
 
   CLI::App* model = app.add_subcommand("model", "Inspect and use model files.");
@@ -339,6 +350,7 @@ void RegisterModelCommands(CLI::App& app) {
   auto show_file = std::make_shared<std::string>();
   CLI::App* show = model->add_subcommand("show", "Orders, training set and fit figures.");
   show->add_option("MODEL", *show_file, "A model file.")->required();
+  show->footer("Example:\n  brushlab model show model.h5");
   show->callback([show_file] { RunModelShow(*show_file); });
 
   struct PredictArgs {
@@ -356,6 +368,10 @@ void RegisterModelCommands(CLI::App& app) {
                       "CSV with columns pressure_mm, inclination_deg.");
   predict->add_option("-o,--output", predict_args->output,
                       "CSV: pressure_mm, inclination_deg, u1_mm, v1_mm, ..., u8_mm, v8_mm.");
+  predict->footer(
+      "Examples:\n"
+      "  brushlab model predict model.h5 --at 5,20 --at 8,30\n"
+      "  brushlab model predict model.h5 --points in.csv -o out.csv");
   predict->callback([predict_args] {
     RunModelPredict(predict_args->model, predict_args->at, predict_args->points,
                     predict_args->output);

@@ -4,7 +4,9 @@ brushlab_add_library(NAME modeling
     footprint_model.cc
     model_io.cc
     model_selection.cc
+    outlier_review.cc
     robust_fit.cc
+    session_fit.cc
     synthetic.cc
     training_set.cc
   PUBLIC_LINK_LIBS brushlab_datasets Eigen3::Eigen
