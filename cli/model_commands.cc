@@ -34,6 +34,7 @@ struct FitArgs {
   std::string cv_method = "kfold";
   std::string robust = "none";
   bool strict = false;
+  bool pool_grids = false;
   bool force = false;
   bool flag_outliers = false;
   std::string notes;
@@ -72,7 +73,7 @@ void RunFit(const FitArgs& args) {
   const bool terminal = ::isatty(STDERR_FILENO) != 0;
   TrainingSetOptions options;
   options.strict_brush = args.strict;
-  options.strict_grid = args.strict;
+  options.strict_grid = !args.pool_grids;
   const TrainingSet set = ReadTrainingSet(
       paths, options, [&](std::size_t done, std::size_t total, const std::string& path) {
         if (!terminal) return;
@@ -330,8 +331,10 @@ void RegisterModelCommands(CLI::App& app) {
   fit->add_option("--robust", args->robust, "none, huber or cauchy (Ceres; lists outliers).")
       ->capture_default_str();
   fit->add_flag("--strict", args->strict,
-                "A session with another brush or grid than the first is an error (otherwise a "
-                "warning, and sessions of different grids are pooled over (d, theta)).");
+                "A session with another brush than the first is an error (otherwise a warning).");
+  fit->add_flag("--pool-grids", args->pool_grids,
+                "Fit sessions of different grids together over (d, theta), with a warning "
+                "(without it, a session whose grid differs from the first's is an error).");
   fit->add_flag("--flag-outliers", args->flag_outliers,
                 "With --robust: send each outlier back to review (a request in its session's "
                 "/footprints/review_requests; no footprint is changed).");

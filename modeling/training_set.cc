@@ -114,7 +114,9 @@ TrainingSet ReadTrainingSet(const std::vector<std::string>& paths,
       const std::string message = path + ": grid (" + DescribeGrid(plan.grid) +
                                   ") differs from the first session's (" +
                                   DescribeGrid(set.grids.front()) + ")";
-      if (options.strict_grid) throw Error(message + " (strict)");
+      if (options.strict_grid) {
+        throw Error(message + "; give --pool-grids to fit them together over (d, θ)");
+      }
       set.warnings.push_back(message + ": footprints pooled over (d, θ)");
     }
     std::int64_t used = 0;

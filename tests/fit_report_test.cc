@@ -224,7 +224,7 @@ TEST_F(FitReport, OutliersAreSentBackToReviewNeverChanged) {
   EXPECT_THAT(page.str(), HasSubstr("id=\"fp-0-17\""));
 }
 
-TEST_F(FitReport, SessionsOfDifferentGridsArePooledAndReported) {
+TEST_F(FitReport, SessionsOfDifferentGridsAreRefusedOrPooledAndReported) {
   GridOptions coarse;
   coarse.inclinations_deg = {10, 20, 30, 40, 50, 60};
   coarse.pressures_mm = {2, 4, 6, 8, 10, 12, 14, 16};
@@ -232,12 +232,12 @@ TEST_F(FitReport, SessionsOfDifferentGridsArePooledAndReported) {
   test::WriteSyntheticSession(dir_.File("fine.h5"), plan_, Footprints(plan_, 0.02));
   test::WriteSyntheticSession(dir_.File("coarse.h5"), other, Footprints(other, 0.02));
   std::string output;
-  ASSERT_EQ(Run("fit fine.h5 coarse.h5 -o strict.h5 --strict", &output), 1) << output;
+  ASSERT_EQ(Run("fit fine.h5 coarse.h5 -o strict.h5", &output), 1) << output;
   EXPECT_THAT(output, HasSubstr("coarse.h5: grid (6 inclinations 10..60 deg x 8 pressures 2..16 mm) "
                                 "differs from the first session's (10 inclinations 5..50 deg x 15 "
-                                "pressures 1..15 mm) (strict)"));
+                                "pressures 1..15 mm); give --pool-grids"));
   EXPECT_FALSE(fs::exists(dir_.File("strict.h5")));
-  ASSERT_EQ(Run("fit fine.h5 coarse.h5 -o model.h5", &output), 0) << output;
+  ASSERT_EQ(Run("fit fine.h5 coarse.h5 -o model.h5 --pool-grids", &output), 0) << output;
   EXPECT_THAT(output, HasSubstr("warning: "));
   EXPECT_THAT(output, HasSubstr("pooled over (d, θ)"));
   const ModelFileData model = ReadModelFile(dir_.File("model.h5"));
