@@ -20,6 +20,7 @@
 #include "datasets/error.h"
 #include "datasets/footprint.h"
 #include "datasets/model_file.h"
+#include "datasets/review_requests.h"
 #include "datasets/session.h"
 #include "modeling/footprint_model.h"
 #include "modeling/model_io.h"
@@ -423,6 +424,33 @@ TEST_F(ReviewServerTest, TheModelsPredictionIsShownAtTheStrokesPressureAndInclin
     }
   }
   EXPECT_EQ(Json::parse(session.SessionJson())["model"], "model.h5");
+}
+
+TEST_F(ReviewServerTest, AModelsOutliersAreSentBackToReview) {
+  // As `brushlab fit --robust cauchy --flag-outliers` leaves them.
+  {
+    SessionWriter writer(path_);
+    writer.Commit([&](h5::File& file) {
+      ReviewRequest request;
+      request.stroke = stroke_;
+      request.reason = "model_outlier";
+      request.requested_by = "a-model-id";
+      request.rms_residual_mm = 1.5;
+      request.standardized = 9.0;
+      AppendReviewRequests(file, {request});
+    });
+  }
+  ReviewSession session(path_);
+  const Json footprint = Json::parse(session.FootprintJson(stroke_));
+  const auto& flags = footprint["flags"];
+  EXPECT_NE(std::find(flags.begin(), flags.end(), "model_outlier"), flags.end()) << footprint.dump();
+  // The others are not.
+  const Plan plan = ReadPlan(OpenSessionFile(path_));
+  for (std::size_t s = 0; s < plan.strokes.size(); ++s) {
+    if (static_cast<int>(s) == stroke_) continue;
+    const Json other = Json::parse(session.FootprintJson(static_cast<int>(s)));
+    EXPECT_EQ(std::find(other["flags"].begin(), other["flags"].end(), "model_outlier"), other["flags"].end());
+  }
 }
 
 }  // namespace

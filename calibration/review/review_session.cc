@@ -7,6 +7,7 @@
 #include <map>
 #include <mutex>
 #include <optional>
+#include <set>
 
 #include <nlohmann/json.hpp>
 #include <opencv2/core.hpp>
@@ -17,6 +18,7 @@
 #include "calibration/footprint_extraction.h"
 #include "datasets/footprint.h"
 #include "datasets/model_file.h"
+#include "datasets/review_requests.h"
 #include "datasets/session.h"
 #include "modeling/footprint_model.h"
 #include "modeling/model_io.h"
@@ -171,6 +173,8 @@ struct ReviewSession::Impl {
   std::optional<AutoFootprints> automatic;
   std::vector<std::vector<Point2>> outlines;
   std::vector<CorrectionRecord> log;
+  // Why a stroke was sent back to review (e.g. a model fit's outlier), by stroke.
+  std::map<int, std::set<std::string>> requested;
   FinalFootprints final_footprints;
   // Measured dwell position per stroke (the footprint frame's origin), sheet
   // frame, mm; the planned one where none was measured.
@@ -248,6 +252,8 @@ struct ReviewSession::Impl {
 
   void Reload(const h5::File& file) {
     log = ReadCorrectionLog(file);
+    requested.clear();
+    for (const ReviewRequest& r : ReadReviewRequests(file)) requested[r.stroke].insert(r.reason);
     if (automatic) final_footprints = BuildFinalFootprints(*automatic, outlines, log);
   }
 
@@ -281,6 +287,10 @@ struct ReviewSession::Impl {
     Json flags = Json::array();
     for (std::size_t b = 0; b < automatic->flag_names.size() && b < 32; ++b) {
       if (automatic->flags[s] & (1u << b)) flags.push_back(automatic->flag_names[b]);
+    }
+    // Requests to look again (a model's outlier) count as flags.
+    if (const auto it = requested.find(stroke); it != requested.end()) {
+      for (const std::string& reason : it->second) flags.push_back(reason);
     }
     Json j = {{"stroke", stroke},
               {"sheet", p.sheet},
