@@ -9,12 +9,15 @@ brushlab_add_library(NAME datasets
     provenance.cc
     schema.cc
     session.cc
+    session_journal.cc
     summary.cc
   PRIVATE_LINK_LIBS brushlab_hdf5 OpenSSL::Crypto PkgConfig::UUID)
 
 brushlab_add_test(NAME datasets/h5_test SRCS h5_test.cc
   LINK_LIBS brushlab_datasets brushlab_hdf5)
 brushlab_add_test(NAME datasets/session_test SRCS session_test.cc
+  LINK_LIBS brushlab_datasets brushlab_hdf5)
+brushlab_add_test(NAME datasets/session_journal_test SRCS session_journal_test.cc
   LINK_LIBS brushlab_datasets brushlab_hdf5)
 brushlab_add_test(NAME datasets/schema_test SRCS schema_test.cc
   LINK_LIBS brushlab_datasets brushlab_hdf5)

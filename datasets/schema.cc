@@ -87,6 +87,9 @@ std::vector<SchemaEntry> MakeSessionSchema() {
   s.push_back(Attr("/", "paper", "string", true, "Free text: the paper used."));
   s.push_back(Attr("/", "ink", "string", true, "Free text: the ink used."));
   s.push_back(Attr("/", "notes", "string", true, "Free text."));
+  s.push_back(Attr("/", "journal_sequence", "int64", false,
+                   "Number of the last record of the write-ahead journal `.NAME.journal` folded "
+                   "into the file (see Safety); absent until the first."));
 
   s.push_back(Group("/plan", true, "What the session is to draw."));
   s.push_back(Group("/plan/grid", true, "The (inclination, pressure) grid measured."));
@@ -795,6 +798,16 @@ exclusive lock on `.NAME.lock` beside the file (released by the kernel when
 the writer exits or dies); a second writer is refused with the first one's
 process id. `content_sha256` lets `dataset validate` detect a file changed
 outside brushlab or damaged.
+
+The review tool (`brushlab review`) saves each edit first in the session's
+write-ahead journal `.NAME.journal` beside the file (one record per edit,
+length and CRC-32 framed, synced to disk before the edit is answered; a torn
+last record is ignored) and folds the journal into the file by the crash-safe
+write above when edits pause. The root attribute `journal_sequence` is the
+number of the last journal record folded in, so no record is folded twice.
+Whatever opens the session for writing (any brushlab command, or the next
+review) folds in a journal left by a killed writer first. Readers that only
+read the file (`dataset info`, h5py) see a review edit once it is folded in.
 
 ## Session files (`brushlab.session`, version )"
       << kSessionSchemaVersion << ")\n\n";

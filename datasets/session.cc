@@ -4,10 +4,12 @@
 #include <cmath>
 #include <filesystem>
 #include <initializer_list>
+#include <mutex>
 
 #include "datasets/brushlab_file.h"
 #include "datasets/error.h"
 #include "datasets/provenance.h"
+#include "datasets/session_journal.h"
 
 namespace brushlab {
 namespace {
@@ -483,15 +485,126 @@ WriteLock LockExistingSession(const std::string& path) {
 }
 }  // namespace
 
+struct SessionWriter::JournalState {
+  // Held for the whole of a Commit; taken before `mutex` when both are.
+  std::mutex commit_mutex;
+  // Guards the members below.
+  mutable std::mutex mutex;
+  std::string journal_path;
+  JournalFile file;
+  // Journaled, not yet in the session file, in sequence order.
+  std::vector<JournalRecord> pending;
+  std::string session_id;
+  std::int64_t next_sequence = 1;
+};
+
+namespace {
+std::int64_t FoldedSequence(const h5::File& file) {
+  return file.HasAttribute(kJournalSequenceAttribute) ? file.GetIntAttribute(kJournalSequenceAttribute) : 0;
+}
+}  // namespace
+
 SessionWriter::SessionWriter(const std::string& path)
-    : path_(path), lock_(LockExistingSession(path)) {
+    : path_(path), lock_(LockExistingSession(path)), journal_(std::make_unique<JournalState>()) {
   RemoveStaleTemporaries(path, lock_);
+  journal_->journal_path = JournalPath(path);
+  Replay();
+}
+
+SessionWriter::~SessionWriter() {
+  if (!journal_) return;
+  try {
+    FoldJournal();
+  } catch (const std::exception&) {
+    // The records stay in the journal; the next SessionWriter folds them in.
+  }
+}
+
+SessionWriter::SessionWriter(SessionWriter&&) noexcept = default;
+SessionWriter& SessionWriter::operator=(SessionWriter&&) noexcept = default;
+
+void SessionWriter::Replay() {
+  JournalState& j = *journal_;
+  std::int64_t last = 0;
+  {
+    const h5::File file = OpenSessionFile(path_);
+    j.session_id = ReadSessionMetadata(file).session_id;
+    last = FoldedSequence(file);
+  }
+  std::error_code error;
+  if (std::filesystem::exists(j.journal_path, error)) {
+    for (const JournalRecord& r : ReadJournal(j.journal_path)) {
+      if (r.session_id != j.session_id) {
+        throw Error(path_ + ": " + j.journal_path + " holds edits of another session (" +
+                    r.session_id + "); move it away");
+      }
+      if (r.sequence <= last) continue;
+      j.pending.push_back(r);
+      last = r.sequence;
+    }
+    if (j.pending.empty()) RemoveJournal(j.journal_path);
+  }
+  j.next_sequence = last + 1;
+  FoldJournal();
 }
 
 void SessionWriter::Commit(const std::function<void(h5::File&)>& edit) {
+  JournalState& j = *journal_;
+  const std::lock_guard<std::mutex> committing(j.commit_mutex);
+  std::vector<JournalRecord> batch;
+  {
+    const std::lock_guard<std::mutex> hold(j.mutex);
+    batch = j.pending;
+  }
   TransactionOptions options;
   options.finalize = [](h5::File& file) { StampHeader(file, FileKind::kSession); };
-  WriteTransaction(path_, lock_, edit, options);
+  WriteTransaction(
+      path_, lock_,
+      [&](h5::File& file) {
+        for (const JournalRecord& r : batch) {
+          try {
+            ApplyJournalRecord(file, r);
+          } catch (const Error& e) {
+            throw Error(path_ + ": journal record " + std::to_string(r.sequence) + ": " + e.what());
+          }
+        }
+        if (!batch.empty()) file.SetAttribute(kJournalSequenceAttribute, batch.back().sequence);
+        edit(file);
+      },
+      options);
+  if (batch.empty()) return;
+  const std::lock_guard<std::mutex> hold(j.mutex);
+  const std::int64_t folded = batch.back().sequence;
+  j.pending.erase(std::remove_if(j.pending.begin(), j.pending.end(),
+                                 [&](const JournalRecord& r) { return r.sequence <= folded; }),
+                  j.pending.end());
+  if (j.pending.empty()) {
+    // Everything is in the file: the journal goes (a crash before this
+    // leaves records that the sequence number marks as folded).
+    j.file = JournalFile();
+    RemoveJournal(j.journal_path);
+  }
+}
+
+std::int64_t SessionWriter::Journal(const std::string& kind, const std::string& payload) {
+  JournalState& j = *journal_;
+  const std::lock_guard<std::mutex> hold(j.mutex);
+  if (!j.file.is_open()) j.file = JournalFile::Open(j.journal_path);
+  JournalRecord record{j.next_sequence, j.session_id, kind, payload};
+  j.file.Append(record);
+  ++j.next_sequence;
+  j.pending.push_back(std::move(record));
+  return j.pending.back().sequence;
+}
+
+void SessionWriter::FoldJournal() {
+  if (JournalPending() == 0) return;
+  Commit([](h5::File&) {});
+}
+
+std::size_t SessionWriter::JournalPending() const {
+  const std::lock_guard<std::mutex> hold(journal_->mutex);
+  return journal_->pending.size();
 }
 
 }  // namespace brushlab

@@ -7,6 +7,7 @@
 // mm, angles in degrees. Stroke and sheet numbers start at 0.
 
 #include <cstdint>
+#include <memory>
 #include <optional>
 #include <string>
 #include <utility>
@@ -215,16 +216,44 @@ h5::File OpenSessionFile(const std::string& path);
 // (an acquisition run, a review server) and applies each Commit as one
 // crash-safe transaction (see file_transaction.h), stamping the header and
 // the content hash.
+//
+// Small edits that must be saved faster than a commit (the review's) go to
+// the session's write-ahead journal (session_journal.h) instead: Journal
+// returns once the record is durable, and the next Commit or FoldJournal
+// folds every pending record into the file, in order, in its transaction.
+// Opening a SessionWriter first folds in whatever journal a killed writer
+// left behind, so every writer (and every reader that opens one) starts from
+// a session holding every saved edit. Read-only readers see journaled edits
+// once they are folded in.
 class SessionWriter {
  public:
   explicit SessionWriter(const std::string& path);
+  // Folds pending journal records in; on failure they stay in the journal
+  // and are folded in by the next SessionWriter.
+  ~SessionWriter();
+  SessionWriter(SessionWriter&&) noexcept;
+  SessionWriter& operator=(SessionWriter&&) noexcept;
 
+  // Folds pending journal records in, then runs `edit`, in one transaction.
+  // Safe to call while another thread calls Journal.
   void Commit(const std::function<void(h5::File&)>& edit);
+  // Appends a record of `kind` (see RegisterJournalApplier) to the journal;
+  // durable on return. Returns its sequence number. Throws brushlab::Error
+  // (and the edit does not count) if the journal cannot be written.
+  std::int64_t Journal(const std::string& kind, const std::string& payload);
+  // Commits the pending journal records, if any.
+  void FoldJournal();
+  // Journaled records not yet folded into the file.
+  std::size_t JournalPending() const;
   const std::string& path() const { return path_; }
 
  private:
+  struct JournalState;
+  void Replay();
+
   std::string path_;
   WriteLock lock_;
+  std::unique_ptr<JournalState> journal_;
 };
 
 }  // namespace brushlab
