@@ -6,7 +6,7 @@ brushlab_add_library(NAME calibration
     footprint_extraction.cc
     sheet_homography.cc
   PUBLIC_LINK_LIBS brushlab_datasets
-  PRIVATE_LINK_LIBS ${OpenCV_LIBS})
+  PRIVATE_LINK_LIBS ${OpenCV_LIBS} nlohmann_json::nlohmann_json)
 
 brushlab_add_test(NAME calibration/calibration_test SRCS calibration_test.cc
   LINK_LIBS brushlab_calibration brushlab_acquisition brushlab_datasets brushlab_hdf5)

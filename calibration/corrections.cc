@@ -7,8 +7,11 @@
 #include <map>
 #include <sstream>
 
+#include <nlohmann/json.hpp>
+
 #include "datasets/error.h"
 #include "datasets/provenance.h"
+#include "datasets/session_journal.h"
 
 namespace brushlab {
 namespace {
@@ -267,23 +270,20 @@ void RebuildFinalFootprints(const h5::Group& root) {
                                                   ReadCorrectionLog(root)));
 }
 
-CorrectionSummary ApplyCorrections(const h5::Group& root, const std::vector<Correction>& corrections,
-                                   const std::string& operator_name, double max_distance_mm) {
-  const auto automatic = ReadAutoFootprints(root);
-  if (!automatic) {
-    throw Error(root.file_name() + ": no automatic footprints to correct (run brushlab calibrate first)");
-  }
-  const std::size_t n = automatic->size();
-  const auto outlines = ReadOutlines(root, n);
-  std::vector<CorrectionRecord> log = ReadCorrectionLog(root);
-  const std::string now = UtcNowIso8601();
-  CorrectionSummary summary;
+std::vector<CorrectionRecord> ResolveCorrections(const AutoFootprints& automatic,
+                                                 const std::vector<std::vector<Point2>>& outlines,
+                                                 const std::vector<CorrectionRecord>& existing_log,
+                                                 const std::vector<Correction>& corrections,
+                                                 const std::string& operator_name,
+                                                 double max_distance_mm, const std::string& now) {
+  const std::size_t n = automatic.size();
+  std::vector<CorrectionRecord> log = existing_log;
   for (const Correction& c : corrections) {
     if (c.stroke < 0 || static_cast<std::size_t>(c.stroke) >= n) {
       throw Error(c.origin + ": unknown stroke " + std::to_string(c.stroke) + " (the session has " +
                   std::to_string(n) + " strokes, 0.." + std::to_string(n - 1) + ")");
     }
-    const FinalFootprints current = BuildFinalFootprints(*automatic, outlines, log);
+    const FinalFootprints current = BuildFinalFootprints(automatic, outlines, log);
     const std::size_t s = static_cast<std::size_t>(c.stroke);
     CorrectionRecord r;
     r.stroke = c.stroke;
@@ -341,7 +341,7 @@ CorrectionSummary ApplyCorrections(const h5::Group& root, const std::vector<Corr
     }
     log.push_back(r);
     // Tip before bottom along the stroke after this correction.
-    const FinalFootprints after = BuildFinalFootprints(*automatic, outlines, log);
+    const FinalFootprints after = BuildFinalFootprints(automatic, outlines, log);
     if (c.vertex == 1 || c.vertex == 5) {
       const Point2 tip = Vertex(after.vertices_mm, s, 0), bottom = Vertex(after.vertices_mm, s, 4);
       if (std::isfinite(tip.v) && std::isfinite(bottom.v) && !(tip.v < bottom.v)) {
@@ -349,8 +349,92 @@ CorrectionSummary ApplyCorrections(const h5::Group& root, const std::vector<Corr
                     ": the tip (vertex 1) must have a smaller v than the bottom (vertex 5)");
       }
     }
-    ++summary.applied;
   }
+  return std::vector<CorrectionRecord>(log.begin() + static_cast<std::ptrdiff_t>(existing_log.size()), log.end());
+}
+
+void AppendCorrectionRecords(const h5::Group& root, const std::vector<CorrectionRecord>& records) {
+  const auto automatic = ReadAutoFootprints(root);
+  if (!automatic) {
+    throw Error(root.file_name() + ": no automatic footprints to correct (run brushlab calibrate first)");
+  }
+  std::vector<CorrectionRecord> log = ReadCorrectionLog(root);
+  log.insert(log.end(), records.begin(), records.end());
+  WriteCorrectionLog(root, log);
+  WriteFinalFootprints(root, BuildFinalFootprints(*automatic, ReadOutlines(root, automatic->size()), log));
+}
+
+namespace {
+using Json = nlohmann::json;
+
+Json Number(double value) { return std::isfinite(value) ? Json(value) : Json(nullptr); }
+
+double NumberOf(const Json& json, const char* name) {
+  const Json& value = json.at(name);
+  return value.is_null() ? kNaN : value.get<double>();
+}
+
+// Journal records of kind kCorrectionJournalKind fold in as AppendCorrectionRecords.
+const bool kCorrectionJournalRegistered = [] {
+  RegisterJournalApplier(kCorrectionJournalKind, [](h5::File& file, const std::string& payload) {
+    AppendCorrectionRecords(file, DecodeCorrectionRecords(payload));
+  });
+  return true;
+}();
+}  // namespace
+
+std::string EncodeCorrectionRecords(const std::vector<CorrectionRecord>& records) {
+  Json out = Json::array();
+  for (const CorrectionRecord& r : records) {
+    out.push_back({{"stroke", r.stroke}, {"vertex", r.vertex},
+                   {"old_u_mm", Number(r.old_u_mm)}, {"old_v_mm", Number(r.old_v_mm)},
+                   {"new_u_mm", Number(r.new_u_mm)}, {"new_v_mm", Number(r.new_v_mm)},
+                   {"operator", r.operator_name}, {"time_utc", r.time_utc}, {"note", r.note}});
+  }
+  return out.dump();
+}
+
+std::vector<CorrectionRecord> DecodeCorrectionRecords(const std::string& payload) {
+  std::vector<CorrectionRecord> records;
+  try {
+    for (const Json& j : Json::parse(payload)) {
+      CorrectionRecord r;
+      r.stroke = j.at("stroke").get<int>();
+      r.vertex = j.at("vertex").get<int>();
+      r.old_u_mm = NumberOf(j, "old_u_mm");
+      r.old_v_mm = NumberOf(j, "old_v_mm");
+      r.new_u_mm = NumberOf(j, "new_u_mm");
+      r.new_v_mm = NumberOf(j, "new_v_mm");
+      r.operator_name = j.at("operator").get<std::string>();
+      r.time_utc = j.at("time_utc").get<std::string>();
+      r.note = j.at("note").get<std::string>();
+      records.push_back(std::move(r));
+    }
+  } catch (const Json::exception& e) {
+    throw Error(std::string("malformed correction records: ") + e.what());
+  }
+  return records;
+}
+
+std::int64_t JournalCorrectionRecords(SessionWriter& writer, const std::vector<CorrectionRecord>& records) {
+  (void)kCorrectionJournalRegistered;
+  return writer.Journal(kCorrectionJournalKind, EncodeCorrectionRecords(records));
+}
+
+CorrectionSummary ApplyCorrections(const h5::Group& root, const std::vector<Correction>& corrections,
+                                   const std::string& operator_name, double max_distance_mm) {
+  const auto automatic = ReadAutoFootprints(root);
+  if (!automatic) {
+    throw Error(root.file_name() + ": no automatic footprints to correct (run brushlab calibrate first)");
+  }
+  const std::size_t n = automatic->size();
+  const auto outlines = ReadOutlines(root, n);
+  std::vector<CorrectionRecord> log = ReadCorrectionLog(root);
+  const std::vector<CorrectionRecord> added =
+      ResolveCorrections(*automatic, outlines, log, corrections, operator_name, max_distance_mm, UtcNowIso8601());
+  log.insert(log.end(), added.begin(), added.end());
+  CorrectionSummary summary;
+  summary.applied = static_cast<int>(added.size());
   WriteCorrectionLog(root, log);
   const FinalFootprints final_footprints = BuildFinalFootprints(*automatic, outlines, log);
   WriteFinalFootprints(root, final_footprints);

@@ -91,6 +91,30 @@ struct CorrectionSummary {
 CorrectionSummary ApplyCorrections(const h5::Group& root, const std::vector<Correction>& corrections,
                                    const std::string& operator_name, double max_distance_mm = 10.0);
 
+// The log entries that `corrections` add to `log`, checked as
+// ApplyCorrections checks them (same errors), stamped with `operator_name`
+// and `time_utc`. Writes nothing.
+std::vector<CorrectionRecord> ResolveCorrections(const AutoFootprints& automatic,
+                                                 const std::vector<std::vector<Point2>>& outlines,
+                                                 const std::vector<CorrectionRecord>& log,
+                                                 const std::vector<Correction>& corrections,
+                                                 const std::string& operator_name,
+                                                 double max_distance_mm, const std::string& time_utc);
+
+// Appends resolved entries to the log and rebuilds /footprints/final.
+void AppendCorrectionRecords(const h5::Group& root, const std::vector<CorrectionRecord>& records);
+
+// The review saves its edits through the session's journal (see
+// SessionWriter::Journal): one record of this kind per edit, holding the
+// resolved log entries; folding it in is AppendCorrectionRecords. Any
+// program linking this module can fold such records in.
+inline constexpr char kCorrectionJournalKind[] = "corrections";
+std::string EncodeCorrectionRecords(const std::vector<CorrectionRecord>& records);
+// Throws brushlab::Error for a payload that is not EncodeCorrectionRecords'.
+std::vector<CorrectionRecord> DecodeCorrectionRecords(const std::string& payload);
+// Journals `records` (durable on return); returns the record's sequence.
+std::int64_t JournalCorrectionRecords(SessionWriter& writer, const std::vector<CorrectionRecord>& records);
+
 // Rebuilds /footprints/final from what the file holds.
 void RebuildFinalFootprints(const h5::Group& root);
 

@@ -46,6 +46,10 @@ void RunReview(const ReviewArgs& args) {
   server.Run();
   pthread_kill(waiter.native_handle(), SIGTERM);
   waiter.join();
+  // Every change is already saved (in the journal); this folds the last
+  // ones into the file itself. A failure is an error line and exit code 1,
+  // and the changes stay in the journal for the next brushlab command.
+  session.FoldJournal();
   std::cout << "brushlab review: stopped; every change is saved in " << args.session << std::endl;
 }
 
@@ -68,8 +72,13 @@ void RegisterReviewCommand(CLI::App& app) {
       ->capture_default_str();
   review->footer(
       "Prints the page's address (with its secret token) and serves until Ctrl-C. Every\n"
-      "change is written to the session's correction log at once, as `brushlab correct`\n"
-      "does. Keys on the page: D / A next / previous, Enter accept, R reject, F flag,\n"
+      "change goes to the session's correction log, as `brushlab correct` does: it is\n"
+      "saved at once in the journal .SESSION.journal beside the file (synced to disk\n"
+      "before the page hears back) and folded into the file when edits pause and at\n"
+      "Ctrl-C. Readers that only read the file (dataset info, h5py) see a change once\n"
+      "it is folded in; after a crash or kill -9 the next brushlab command that opens\n"
+      "the session (or the next review) folds the journal in first.\n"
+      "Keys on the page: D / A next / previous, Enter accept, R reject, F flag,\n"
       "Ctrl+Z / Ctrl+Y undo / redo, Ctrl+F fit, arrows nudge the selected vertex.\n"
       "Examples:\n"
       "  brushlab review s.h5\n"

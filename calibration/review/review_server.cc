@@ -4,6 +4,7 @@
 #include <unistd.h>
 
 #include <array>
+#include <chrono>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
@@ -265,7 +266,12 @@ struct ReviewServer::Impl {
                 guarded([this, stroke_of](const httplib::Request& req, httplib::Response& res) {
                   const int stroke = stroke_of(req);
                   try {
+                    const auto started = std::chrono::steady_clock::now();
                     res.set_content(session.Edit(stroke, req.body), "application/json");
+                    // How long the server took to check, save (journal) and
+                    // answer the edit, for the page's timing figures.
+                    const std::chrono::duration<double, std::milli> took = std::chrono::steady_clock::now() - started;
+                    res.set_header("Server-Timing", "save;dur=" + std::to_string(took.count()));
                   } catch (const ReviewConflict& e) {
                     // The page reloads the footprint from what it gets back.
                     res.status = 409;

@@ -4,7 +4,10 @@
 // and the footprint construction, stale revisions, restarts.
 
 #include <gtest/gtest.h>
+#include <sys/wait.h>
+#include <unistd.h>
 
+#include <chrono>
 #include <cmath>
 #include <cstring>
 #include <filesystem>
@@ -21,6 +24,7 @@
 #include "datasets/footprint.h"
 #include "datasets/model_file.h"
 #include "datasets/session.h"
+#include "datasets/session_journal.h"
 #include "modeling/footprint_model.h"
 #include "modeling/model_io.h"
 #include "tests/calibrated_session.h"
@@ -279,6 +283,10 @@ TEST_F(ReviewServerTest, AnEditOnAStaleRevisionIsRefused) {
   const Json conflict = Json::parse(second->body);
   EXPECT_NE(conflict["error"].get<std::string>().find("changed elsewhere"), std::string::npos);
   EXPECT_EQ(conflict["footprint"]["revision"], 1);
+  // The revision counted the edit while it was only in the journal.
+  EXPECT_EQ(r.session->UnfoldedEdits(), 1u);
+  r.session->FoldJournal();
+  EXPECT_EQ(r.session->UnfoldedEdits(), 0u);
   const auto log = Log();
   ASSERT_EQ(log.size(), 1u);
   EXPECT_DOUBLE_EQ(log[0].new_u_mm, p3.u - 0.2);
@@ -286,6 +294,7 @@ TEST_F(ReviewServerTest, AnEditOnAStaleRevisionIsRefused) {
   second = client.Post(target, Move(1, 3, {p3.u - 0.4, p3.v}), "application/json");
   ASSERT_TRUE(second);
   EXPECT_EQ(second->status, 200);
+  r.session->FoldJournal();
   EXPECT_EQ(Log().size(), 2u);
 }
 
@@ -354,11 +363,95 @@ TEST_F(ReviewServerTest, UndoingARejectionGivesTheFootprintBack) {
   EXPECT_EQ(back["source"], "auto");
   EXPECT_EQ(back["vertices"], back["auto_vertices"]);
   EXPECT_EQ(back["state"]["note"], "look again");
+  session.FoldJournal();
   const auto final_footprints = ReadFinalFootprints(OpenSessionFile(path_));
   EXPECT_EQ(final_footprints->source[static_cast<std::size_t>(stroke_)], FootprintSource::kAuto);
   // Nothing to change: nothing written.
   edit({{"revision", 3}, {"action", "restore"}, {"state", back["state"]}});
+  EXPECT_EQ(session.UnfoldedEdits(), 0u);
   EXPECT_EQ(Log().size(), 3u);
+}
+
+TEST_F(ReviewServerTest, TheCommitterFoldsTheJournalInWhenEditsPause) {
+  ReviewSessionOptions options;
+  options.fold_idle_s = 0.05;
+  options.fold_max_delay_s = 0.2;
+  ReviewSession session(path_, options);
+  session.Edit(stroke_, Json{{"revision", 0}, {"action", "accept"}}.dump());
+  for (int i = 0; i < 600 && session.UnfoldedEdits() > 0; ++i) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  }
+  EXPECT_EQ(session.UnfoldedEdits(), 0u);
+  ASSERT_EQ(Log().size(), 1u);
+  EXPECT_EQ(Log()[0].vertex, kCodeAccept);
+  EXPECT_FALSE(fs::exists(JournalPath(path_)));
+}
+
+TEST_F(ReviewServerTest, AServerKilledBeforeFoldingLosesNothing) {
+  const Point2 tip{AutoVertex(0).u + 0.15, AutoVertex(0).v + 0.4};
+  const int other = (stroke_ + 1) % 6;
+  // What `brushlab correct` makes of the same edits, on a copy.
+  const std::string reference = dir_.File("reference.h5");
+  fs::copy_file(path_, reference);
+  {
+    Correction move, reject;
+    move.stroke = stroke_, move.vertex = 1, move.u_mm = tip.u, move.v_mm = tip.v;
+    reject.stroke = other, reject.vertex = kCodeReject, reject.note = "ink blot";
+    SessionWriter writer(reference);
+    writer.Commit([&](h5::File& file) { ApplyCorrections(file, {move, reject}, "operator"); });
+  }
+  const pid_t child = ::fork();
+  ASSERT_GE(child, 0);
+  if (child == 0) {
+    // As kill -9 of the server: the edits are answered (journaled), never
+    // folded, no destructor runs.
+    int status = 1;
+    try {
+      ReviewSessionOptions options;
+      options.fold_idle_s = options.fold_max_delay_s = 3600;
+      ReviewSession session(path_, options);
+      session.Edit(stroke_, Move(0, 1, tip));
+      session.Edit(other, Json{{"revision", 0}, {"action", "reject"}, {"note", "ink blot"}}.dump());
+      status = 0;
+      ::_exit(status);
+    } catch (...) {
+    }
+    ::_exit(status);
+  }
+  int status = 0;
+  ASSERT_EQ(::waitpid(child, &status, 0), child);
+  ASSERT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 0);
+  // Not in the file yet: in the journal.
+  EXPECT_TRUE(Log().empty());
+  EXPECT_EQ(ReadJournal(JournalPath(path_)).size(), 2u);
+  // The next writer of the session (here `brushlab correct`'s) folds them in
+  // first, through the same log.
+  { SessionWriter writer(path_); }
+  EXPECT_FALSE(fs::exists(JournalPath(path_)));
+  const auto log = Log();
+  const auto expected = ReadCorrectionLog(OpenSessionFile(reference));
+  ASSERT_EQ(log.size(), 2u);
+  for (std::size_t i = 0; i < log.size(); ++i) {
+    EXPECT_EQ(log[i].stroke, expected[i].stroke);
+    EXPECT_EQ(log[i].vertex, expected[i].vertex);
+    const auto same = [](double a, double b) { return a == b || (std::isnan(a) && std::isnan(b)); };
+    EXPECT_TRUE(same(log[i].new_u_mm, expected[i].new_u_mm)) << i;
+    EXPECT_TRUE(same(log[i].new_v_mm, expected[i].new_v_mm)) << i;
+    EXPECT_TRUE(same(log[i].old_u_mm, expected[i].old_u_mm)) << i;
+    EXPECT_EQ(log[i].note, expected[i].note);
+  }
+  const auto final_footprints = ReadFinalFootprints(OpenSessionFile(path_));
+  const auto expected_final = ReadFinalFootprints(OpenSessionFile(reference));
+  EXPECT_EQ(final_footprints->source, expected_final->source);
+  for (std::size_t i = 0; i < expected_final->vertices_mm.size(); ++i) {
+    const double a = final_footprints->vertices_mm[i], b = expected_final->vertices_mm[i];
+    EXPECT_TRUE(a == b || (std::isnan(a) && std::isnan(b))) << "coordinate " << i;
+  }
+  // A review started afterwards shows the same state.
+  ReviewSession again(path_);
+  const Json footprint = Json::parse(again.FootprintJson(stroke_));
+  EXPECT_EQ(footprint["revision"], 1);
+  EXPECT_EQ(footprint["source"], "corrected");
 }
 
 TEST_F(ReviewServerTest, APortInUseIsAClearError) {

@@ -5,7 +5,10 @@
 #include <filesystem>
 #include <limits>
 #include <map>
+#include <chrono>
+#include <condition_variable>
 #include <mutex>
+#include <thread>
 #include <optional>
 
 #include <nlohmann/json.hpp>
@@ -17,6 +20,7 @@
 #include "calibration/footprint_extraction.h"
 #include "datasets/footprint.h"
 #include "datasets/model_file.h"
+#include "datasets/provenance.h"
 #include "datasets/session.h"
 #include "modeling/footprint_model.h"
 #include "modeling/model_io.h"
@@ -161,6 +165,8 @@ void ReviewSessionOptions::Check() const {
   if (!(crop_px_per_mm > 0)) throw Error("crop_px_per_mm must be > 0");
   if (!(crop_margin_mm >= 0)) throw Error("crop_margin_mm must be >= 0");
   if (!(max_distance_mm > 0)) throw Error("max_distance_mm must be > 0");
+  if (!(fold_idle_s >= 0)) throw Error("fold_idle_s must be >= 0");
+  if (!(fold_max_delay_s >= fold_idle_s)) throw Error("fold_max_delay_s must be >= fold_idle_s");
 }
 
 struct ReviewSession::Impl {
@@ -181,6 +187,61 @@ struct ReviewSession::Impl {
   std::vector<double> prediction_mm;
   std::string model_name;
   mutable std::mutex mutex;
+
+  // The committer: folds the journal into the file when edits pause.
+  using Clock = std::chrono::steady_clock;
+  std::mutex fold_mutex;
+  std::condition_variable fold_wake;
+  bool stopping = false;
+  // When the first pending and the latest edit were journaled.
+  std::optional<Clock::time_point> first_pending, last_edit;
+  std::thread committer;
+
+  void Journaled() {
+    {
+      const std::lock_guard<std::mutex> hold(fold_mutex);
+      const auto now = Clock::now();
+      if (!first_pending) first_pending = now;
+      last_edit = now;
+    }
+    fold_wake.notify_all();
+  }
+
+  void RunCommitter() {
+    const auto idle = std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(options.fold_idle_s));
+    const auto longest = std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(options.fold_max_delay_s));
+    std::unique_lock<std::mutex> hold(fold_mutex);
+    while (!stopping) {
+      if (!first_pending) {
+        fold_wake.wait(hold);
+        continue;
+      }
+      const auto due = std::min(*last_edit + idle, *first_pending + longest);
+      if (Clock::now() < due) {
+        fold_wake.wait_until(hold, due);
+        continue;
+      }
+      first_pending.reset();
+      hold.unlock();
+      try {
+        writer.FoldJournal();
+      } catch (const std::exception&) {
+        // The edits stay in the journal (saved); tried again after the next
+        // pause, and at the latest by the next SessionWriter.
+      }
+      hold.lock();
+      if (!first_pending && writer.JournalPending() > 0) first_pending = last_edit = Clock::now();
+    }
+  }
+
+  void StopCommitter() {
+    {
+      const std::lock_guard<std::mutex> hold(fold_mutex);
+      stopping = true;
+    }
+    fold_wake.notify_all();
+    if (committer.joinable()) committer.join();
+  }
 
   Impl(const std::string& path, const ReviewSessionOptions& o) : options(o), writer(path) {
     options.Check();
@@ -232,6 +293,7 @@ struct ReviewSession::Impl {
     // The sheet previews are made once, here, so that the first page load
     // does not wait for them.
     for (const auto& [k, view] : top_views) previews[k] = MakePreview(view.image);
+    committer = std::thread([this] { RunCommitter(); });
   }
 
   std::vector<std::uint8_t> MakePreview(const Image8& image) const {
@@ -341,7 +403,18 @@ struct ReviewSession::Impl {
 ReviewSession::ReviewSession(const std::string& session_path, const ReviewSessionOptions& options)
     : impl_(std::make_unique<Impl>(session_path, options)) {}
 
-ReviewSession::~ReviewSession() = default;
+ReviewSession::~ReviewSession() {
+  impl_->StopCommitter();
+  try {
+    impl_->writer.FoldJournal();
+  } catch (const std::exception&) {
+    // Saved in the journal; the next SessionWriter folds it in.
+  }
+}
+
+void ReviewSession::FoldJournal() { impl_->writer.FoldJournal(); }
+
+std::size_t ReviewSession::UnfoldedEdits() const { return impl_->writer.JournalPending(); }
 
 const std::string& ReviewSession::path() const { return impl_->writer.path(); }
 
@@ -499,22 +572,15 @@ std::string ReviewSession::Edit(int stroke, const std::string& request_json) {
       throw Error("unknown action '" + action + "' (expected move, accept, reject, flag, clear, restore)");
     }
     if (!corrections.empty()) {
-      bool stale = false;
-      try {
-        m.writer.Commit([&](h5::File& file) {
-          // The lock is ours, so the file cannot have moved on; checked anyway.
-          const auto on_file = ReadCorrectionLog(file);
-          if (on_file.size() != m.log.size()) {
-            stale = true;
-            throw Error("the session's correction log changed on disk");
-          }
-          ApplyCorrections(file, corrections, m.options.operator_name, m.options.max_distance_mm);
-        });
-      } catch (const Error& e) {
-        if (stale) throw ReviewConflict(e.what());
-        throw;
-      }
-      m.Reload(OpenSessionFile(path()));
+      // Checked and resolved against the log as the file will hold it (the
+      // journaled edits included), saved in the journal, then shown.
+      const std::vector<CorrectionRecord> records =
+          ResolveCorrections(*m.automatic, m.outlines, m.log, corrections, m.options.operator_name,
+                             m.options.max_distance_mm, UtcNowIso8601());
+      JournalCorrectionRecords(m.writer, records);
+      m.log.insert(m.log.end(), records.begin(), records.end());
+      m.final_footprints = BuildFinalFootprints(*m.automatic, m.outlines, m.log);
+      m.Journaled();
     }
   }
   return FootprintJson(stroke);
@@ -530,7 +596,9 @@ std::vector<std::uint8_t> ReviewSession::SheetPreviewJpeg(int sheet) const {
 }
 
 std::vector<std::uint8_t> ReviewSession::CropPng(int stroke) const {
-  const std::lock_guard<std::mutex> hold(impl_->mutex);
+  // Only the plan, the automatic footprints and the top views are read here,
+  // which never change after construction: no lock, so that a close-up
+  // being made never holds up an edit.
   const Impl& m = *impl_;
   m.CheckStroke(stroke);
   const std::size_t s = static_cast<std::size_t>(stroke);

@@ -2,12 +2,19 @@
 
 // The state behind the review page (brushlab review): one session's
 // footprints, outlines, correction log and top views, and the edits an
-// operator makes. Every edit is one crash-safe commit through the correction
-// log of calibration/corrections.h (the code `brushlab correct` runs), so
-// the page never holds anything the file does not.
+// operator makes. Every edit goes to the correction log of
+// calibration/corrections.h (the code `brushlab correct` runs): it is saved
+// at once as one record of the session's write-ahead journal (durable when
+// Edit returns, a few ms), and a committer thread folds the journal into the
+// session file by crash-safe commits when edits pause (fold_idle_s, at the
+// latest fold_max_delay_s) and on destruction. A journal left by a killed
+// server is folded in by the next SessionWriter (any brushlab command that
+// writes the session, or the next review), so the page never holds anything
+// the file and its journal do not. Readers that only read the file (dataset
+// info, h5py) see an edit once it is folded in.
 //
 // Concurrency: each footprint has a revision, the number of rows the log
-// holds for its stroke. An edit names the revision it was made on; one made
+// holds for its stroke, journaled rows included. An edit names the revision it was made on; one made
 // on an older revision is refused with ReviewConflict and nothing is written.
 // The session's write lock is held for the object's lifetime, so no other
 // writer can change the file under it.
@@ -16,6 +23,7 @@
 // mm; the sheet frame in mm. JSON is produced and parsed here so that the
 // server (review_server.h) only routes requests.
 
+#include <cstddef>
 #include <cstdint>
 #include <memory>
 #include <string>
@@ -52,6 +60,10 @@ struct ReviewSessionOptions {
   // Largest distance of a moved vertex from the footprint, mm (as
   // ApplyCorrections).
   double max_distance_mm = 10.0;
+  // The journal is folded into the file once no edit came for this long, s.
+  double fold_idle_s = 0.5;
+  // ... or at the latest this long after the first edit not yet folded, s.
+  double fold_max_delay_s = 5.0;
 
   void Check() const;
 };
@@ -90,6 +102,13 @@ class ReviewSession {
   // The close-up of a stroke in its footprint frame (PNG); its geometry is
   // FootprintJson's "crop". Throws ReviewNotFound.
   std::vector<std::uint8_t> CropPng(int stroke) const;
+
+  // Folds the journaled edits into the session file now (the committer
+  // does it on its own); throws brushlab::Error if the commit fails (the
+  // edits stay saved in the journal).
+  void FoldJournal();
+  // Edits saved in the journal and not yet folded into the file.
+  std::size_t UnfoldedEdits() const;
 
   const std::string& path() const;
 

@@ -60,6 +60,17 @@ print(json.dumps(out))
   return JSON.parse(execFileSync(args.python, ['-c', script, session], {encoding: 'utf8'}));
 }
 
+// The server answers an edit once it is saved in the session's journal and
+// folds the journal into the file when edits pause: wait until the file
+// holds `rows` log entries.
+async function folded(rows) {
+  for (let i = 0; ; ++i) {
+    const file = readSession();
+    if (file.log.length >= rows || i === 300) return file;
+    await new Promise((resolve) => setTimeout(resolve, 100));
+  }
+}
+
 function startServer(file = session) {
   const child = spawn(args.brushlab, ['review', file, '--port', '0', '--operator', 'browser-test'],
       {stdio: ['ignore', 'pipe', 'pipe']});
@@ -191,9 +202,11 @@ try {
   await page.mouse.move(v1.x + du * v1.pxPerMm, v1.y - dv * v1.pxPerMm, {steps: 4});
   await page.mouse.up();
   await waitRevision(page, 1);
-  const saveMs = await page.evaluate(() => window.brushlabReview.timing.saves.at(-1));
-  console.log(`benchmark: vertex drag answered and saved in ${saveMs.toFixed(1)} ms`);
-  let file = readSession();
+  const [saveMs, serverMs] = await page.evaluate(() =>
+    [window.brushlabReview.timing.saves.at(-1), window.brushlabReview.timing.serverSaves.at(-1)]);
+  console.log(`benchmark: vertex drag answered and saved in ${saveMs.toFixed(1)} ms ` +
+      `(the server's part: checked and saved in the journal in ${serverMs.toFixed(1)} ms)`);
+  let file = await folded(1);
   assert.equal(file.log.length, 1);
   const move = file.log[0];
   assert.equal(move.stroke, stroke);
@@ -217,13 +230,13 @@ try {
   step('Ctrl+Z undoes the drag, Ctrl+Y redoes it');
   await page.keyboard.press('Control+z');
   await waitRevision(page, 2);
-  file = readSession();
+  file = await folded(2);
   assert.equal(file.source[stroke], 'auto');
   assert.deepEqual(file.final[stroke], before);
   assert.equal((await current(page)).status, 'to_review');
   await page.keyboard.press('Control+y');
   await waitRevision(page, 3);
-  file = readSession();
+  file = await folded(3);
   assert.equal(file.source[stroke], 'corrected');
   assert.deepEqual(file.final[stroke], dragged);
 
@@ -235,7 +248,7 @@ try {
   await page.focus('#closeup');
   await page.keyboard.press('r');
   await page.waitForFunction(() => window.brushlabReview.detail.status === 'rejected');
-  file = readSession();
+  file = await folded(4);
   assert.equal(file.source[other], 'rejected');
   assert.ok(file.final[other].every((p) => p[0] === null && p[1] === null));
   assert.equal(file.log.at(-1).note, 'ink blot');
@@ -282,7 +295,7 @@ try {
   assert.match(await page.textContent('#banner'), /changed elsewhere/);
   await waitRevision(page, 4);
   assert.equal((await current(page)).state.verdict, 'accepted');
-  file = readSession();
+  file = await folded(5);
   assert.equal(file.log.length, 5);
   assert.equal(file.log.at(-1).vertex, -1);  // the accept; the stale flag is not there
   await page.screenshot({path: path.join(dir, 'review-conflict.png')});

@@ -22,7 +22,8 @@ const state = {
   undo: [],
   redo: [],
   queue: Promise.resolve(),
-  timing: {loadMs: null, saves: []},
+  // Per saved edit: the round trip, and the server's part of it, ms.
+  timing: {loadMs: null, saves: [], serverSaves: []},
 };
 window.brushlabReview = state;
 
@@ -38,7 +39,8 @@ async function api(path, body) {
   const response = await fetch(path, options);
   let json = null;
   try { json = await response.json(); } catch (e) { json = {error: 'not JSON (HTTP ' + response.status + ')'}; }
-  return {status: response.status, json};
+  const timing = /dur=([0-9.]+)/.exec(response.headers.get('Server-Timing') || '');
+  return {status: response.status, json, serverMs: timing ? Number(timing[1]) : null};
 }
 
 function storageKey() { return 'brushlab-review-' + (state.session ? state.session.session_id : ''); }
@@ -129,10 +131,11 @@ function edit(stroke, body, record = true) {
     const before = state.byStroke.get(stroke);
     body.revision = before.revision;
     const started = performance.now();
-    const {status, json} = await api('api/footprints/' + stroke, body);
+    const {status, json, serverMs} = await api('api/footprints/' + stroke, body);
     const ms = performance.now() - started;
     if (status === 200) {
       state.timing.saves.push(ms);
+      state.timing.serverSaves.push(serverMs);
       if (record) {
         state.undo.push({stroke, before: before.state, after: json.state});
         if (state.undo.length > 500) state.undo.shift();
