@@ -5,11 +5,15 @@
 //
 // It works the page as an operator does (keys, mouse drags, reloads, two
 // tabs) and checks the session file itself with h5py after every step that
-// must have written it. The page's load time and the time to save a drag
-// are printed as benchmark figures, not checked.
+// must have written it (once the server has folded its journal in). The
+// page's load time and the time to save a drag are printed as benchmark
+// figures, not checked.
 //
 // node tests/browser/review.test.mjs --brushlab EXE --make-session EXE
-//   --chromium PATH --python PATH --dir FOLDER
+//   --chromium PATH --python PATH --dir FOLDER [--session FILE]
+//
+// --session works on a copy of FILE instead of a new small session, e.g.
+// the demo's (demo-output/demo-session.h5) for the figures at full size.
 
 import assert from 'node:assert/strict';
 import {spawn, spawnSync, execFileSync} from 'node:child_process';
@@ -19,8 +23,11 @@ import {chromium} from 'playwright-core';
 
 const args = {};
 for (let i = 2; i < process.argv.length; i += 2) args[process.argv[i].replace(/^--/, '')] = process.argv[i + 1];
-for (const name of ['brushlab', 'make-session', 'chromium', 'python', 'dir']) {
-  if (!args[name]) { console.error('usage: review.test.mjs --brushlab EXE --make-session EXE --chromium PATH --python PATH --dir DIR'); process.exit(2); }
+for (const name of ['brushlab', 'chromium', 'python', 'dir']) {
+  if (!args[name] || !(args['make-session'] || args.session)) {
+    console.error('usage: review.test.mjs --brushlab EXE --make-session EXE --chromium PATH --python PATH --dir DIR [--session FILE]');
+    process.exit(2);
+  }
 }
 
 const dir = args.dir;
@@ -123,8 +130,13 @@ async function vertexOnPage(page, k) {
 
 const near = (a, b, tol) => Math.abs(a - b) <= tol;
 
-step('making a calibrated session with the virtual brush');
-execFileSync(args['make-session'], [session], {stdio: 'inherit'});
+if (args.session) {
+  step('working on a copy of ' + path.basename(args.session));
+  fs.copyFileSync(args.session, session);
+} else {
+  step('making a calibrated session with the virtual brush');
+  execFileSync(args['make-session'], [session], {stdio: 'inherit'});
+}
 const truth = readSession();
 assert.equal(truth.log.length, 0);
 
@@ -277,7 +289,10 @@ try {
   assert.equal(shown.revision, 3);
   assert.deepEqual(shown.vertices, dragged);
   assert.equal(await page.textContent('#count-rejected b'), '1');
-  await page.waitForFunction(() => { const i = window.brushlabReview.sheets.get(0); return i && i.complete; });
+  await page.waitForFunction(() => {
+    const s = window.brushlabReview, i = s.sheets.get(s.detail.sheet);
+    return i && i.complete;
+  });
   await page.screenshot({path: path.join(dir, 'review.png')});
 
   step('two tabs on the same footprint: the stale save is refused and the page says so');

@@ -31,6 +31,7 @@
 #include "datasets/provenance.h"
 #include "datasets/schema.h"
 #include "datasets/session.h"
+#include "datasets/session_journal.h"
 
 namespace brushlab {
 namespace {
@@ -254,6 +255,14 @@ int Run(const fs::path& out_dir) {
           .Add("note", std::vector<std::string>{"tip moved"});
       file.OpenGroup("/footprints").WriteTable("corrections", corrections);
     });
+  }
+  {
+    // One journal record folded in, as the review's are: the root attribute
+    // journal_sequence (the record itself changes nothing here).
+    RegisterJournalApplier("interop", [](h5::File&, const std::string&) {});
+    SessionWriter writer(session_path);
+    writer.Journal("interop", "");
+    writer.FoldJournal();
   }
 
   std::string session_sha256;
