@@ -4,6 +4,7 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <array>
 #include <cerrno>
 #include <cstring>
@@ -121,15 +122,13 @@ std::string EncodeJournalRecord(const JournalRecord& record) {
   return out + body;
 }
 
-std::vector<JournalRecord> ReadJournal(const std::string& journal_path) {
+namespace {
+// The complete records of `bytes`, and where the first torn or missing one
+// starts.
+std::vector<JournalRecord> ParseJournal(const std::string& bytes, std::size_t* end) {
   std::vector<JournalRecord> records;
-  std::error_code error;
-  if (!fs::exists(journal_path, error)) return records;
-  std::ifstream in(journal_path, std::ios::binary);
-  if (!in) throw Error(journal_path + ": cannot read: " + std::strerror(errno));
-  const std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-  if (in.bad()) throw Error(journal_path + ": cannot read: " + std::strerror(errno));
   Reader file{bytes.data(), bytes.size()};
+  *end = 0;
   for (;;) {
     std::uint32_t length = 0, crc = 0;
     if (!file.U32(&length) || !file.U32(&crc)) break;
@@ -143,8 +142,31 @@ std::vector<JournalRecord> ReadJournal(const std::string& journal_path) {
     r.sequence = static_cast<std::int64_t>(sequence);
     r.payload.assign(body.p, body.left);
     records.push_back(std::move(r));
+    *end = bytes.size() - file.left;
   }
   return records;
+}
+
+std::string ReadAll(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw Error(path + ": cannot read: " + std::strerror(errno));
+  std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  if (in.bad()) throw Error(path + ": cannot read: " + std::strerror(errno));
+  return bytes;
+}
+
+// The journal grows by zero-filled blocks of this size, synced once, so that
+// an append overwrites allocated zeros and its fdatasync has no metadata to
+// commit (it does not wait behind a large file being written elsewhere on
+// the same file system, such as a session commit).
+constexpr std::size_t kGrowBytes = 1 << 20;
+}  // namespace
+
+std::vector<JournalRecord> ReadJournal(const std::string& journal_path) {
+  std::error_code error;
+  if (!fs::exists(journal_path, error)) return {};
+  std::size_t end = 0;
+  return ParseJournal(ReadAll(journal_path), &end);
 }
 
 JournalFile JournalFile::Open(const std::string& journal_path) {
@@ -152,17 +174,38 @@ JournalFile JournalFile::Open(const std::string& journal_path) {
   const bool existed = fs::exists(journal_path, error);
   JournalFile journal;
   journal.path_ = journal_path;
-  journal.fd_ = ::open(journal_path.c_str(), O_WRONLY | O_CREAT | O_APPEND | O_CLOEXEC, 0644);
+  if (existed) {
+    std::size_t end = 0;
+    const std::string bytes = ReadAll(journal_path);
+    ParseJournal(bytes, &end);
+    journal.end_ = end;
+    journal.capacity_ = bytes.size();
+  }
+  journal.fd_ = ::open(journal_path.c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0644);
   if (journal.fd_ < 0) {
     throw Error(journal_path + ": cannot open the session's journal: " + std::strerror(errno));
   }
   if (!existed) {
-    if (::fsync(journal.fd_) != 0) {
-      throw Error(journal_path + ": cannot sync to disk: " + std::strerror(errno));
-    }
+    journal.Grow(kGrowBytes);
     SyncFolder(journal_path);
   }
   return journal;
+}
+
+void JournalFile::Grow(std::size_t at_least) {
+  const std::size_t grow = std::max(kGrowBytes, at_least);
+  const std::string zeros(grow, '\0');
+  std::size_t done = 0;
+  while (done < grow) {
+    const ssize_t n = ::pwrite(fd_, zeros.data() + done, grow - done, static_cast<off_t>(capacity_ + done));
+    if (n < 0) {
+      if (errno == EINTR) continue;
+      throw Error(path_ + ": cannot grow the session's journal: " + std::strerror(errno));
+    }
+    done += static_cast<std::size_t>(n);
+  }
+  if (::fsync(fd_) != 0) throw Error(path_ + ": cannot sync to disk: " + std::strerror(errno));
+  capacity_ += grow;
 }
 
 JournalFile::~JournalFile() {
@@ -170,7 +213,7 @@ JournalFile::~JournalFile() {
 }
 
 JournalFile::JournalFile(JournalFile&& other) noexcept
-    : path_(std::move(other.path_)), fd_(other.fd_) {
+    : path_(std::move(other.path_)), fd_(other.fd_), end_(other.end_), capacity_(other.capacity_) {
   other.fd_ = -1;
 }
 
@@ -179,6 +222,8 @@ JournalFile& JournalFile::operator=(JournalFile&& other) noexcept {
     if (fd_ >= 0) ::close(fd_);
     path_ = std::move(other.path_);
     fd_ = other.fd_;
+    end_ = other.end_;
+    capacity_ = other.capacity_;
     other.fd_ = -1;
   }
   return *this;
@@ -187,12 +232,12 @@ JournalFile& JournalFile::operator=(JournalFile&& other) noexcept {
 void JournalFile::Append(const JournalRecord& record) {
   if (fd_ < 0) throw Error(path_ + ": the session's journal is not open");
   const std::string bytes = EncodeJournalRecord(record);
-  struct stat before {};
-  const bool sized = ::fstat(fd_, &before) == 0;
+  // Zeros after the record (as the reader's end mark) are always allocated.
+  if (end_ + bytes.size() + 8 > capacity_) Grow(bytes.size() + 8);
   std::size_t done = 0;
   int failure = 0;
   while (done < bytes.size()) {
-    const ssize_t n = ::write(fd_, bytes.data() + done, bytes.size() - done);
+    const ssize_t n = ::pwrite(fd_, bytes.data() + done, bytes.size() - done, static_cast<off_t>(end_ + done));
     if (n < 0) {
       if (errno == EINTR) continue;
       failure = errno;
@@ -202,11 +247,12 @@ void JournalFile::Append(const JournalRecord& record) {
   }
   if (failure == 0 && ::fdatasync(fd_) != 0) failure = errno;
   if (failure != 0) {
-    // Cut the partial record off, so that the next one is not behind a torn
-    // one (which would hide it).
-    if (sized && ::ftruncate(fd_, before.st_size) == 0) ::fdatasync(fd_);
+    // Zero the partial record again, so that it cannot be taken for one.
+    const std::string zeros(bytes.size(), '\0');
+    if (::pwrite(fd_, zeros.data(), zeros.size(), static_cast<off_t>(end_)) >= 0) ::fdatasync(fd_);
     throw Error(path_ + ": cannot save the edit in the session's journal: " + std::strerror(failure));
   }
+  end_ += bytes.size();
 }
 
 void RemoveJournal(const std::string& journal_path) {

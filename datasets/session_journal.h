@@ -11,10 +11,11 @@
 //   u32 body length | u32 CRC-32 of the body | body
 //   body = i64 sequence | u32 n | session id (n bytes) | u32 n | kind | payload
 //
-// (integers little-endian). A record is appended with one write and made
-// durable with fdatasync; a kill -9 or power loss during the write leaves a
-// torn last record, which fails its length or checksum and is ignored with
-// everything after it: an edit counts as saved once Append returned.
+// (integers little-endian), then zeros: the file grows by zero-filled,
+// synced blocks, and a record overwrites zeros with one write made durable
+// by fdatasync. A kill -9 or power loss during the write leaves a torn last
+// record, which fails its length or checksum and is ignored with everything
+// after it: an edit counts as saved once Append returned.
 //
 // Sequence numbers grow by one per record over the session's life; the
 // session records the last one folded in (root attribute `journal_sequence`),
@@ -54,8 +55,9 @@ std::vector<JournalRecord> ReadJournal(const std::string& journal_path);
 // An open journal, appended to. Move-only; closed on destruction.
 class JournalFile {
  public:
-  // Opens `journal_path` for appending, creating it (and syncing the folder)
-  // if missing. Throws brushlab::Error naming the file.
+  // Opens `journal_path` for appending after its complete records (over a
+  // torn one), creating it (and syncing the folder) if missing. Throws
+  // brushlab::Error naming the file.
   static JournalFile Open(const std::string& journal_path);
 
   JournalFile() = default;
@@ -72,8 +74,14 @@ class JournalFile {
   bool is_open() const { return fd_ >= 0; }
 
  private:
+  // Appends `at_least` zero bytes (or more) and syncs the file.
+  void Grow(std::size_t at_least);
+
   std::string path_;
   int fd_ = -1;
+  // Where the next record goes, and the file's size (zeros after end_).
+  std::size_t end_ = 0;
+  std::size_t capacity_ = 0;
 };
 
 // Removes the journal (if any) and syncs the folder.

@@ -111,6 +111,19 @@ TEST_F(SessionJournalTest, ATornOrCorruptLastRecordIsIgnored) {
   EXPECT_FALSE(std::filesystem::exists(JournalPath(path_)));
 }
 
+TEST_F(SessionJournalTest, AppendingAfterATornRecordOverwritesIt) {
+  const std::string b = EncodeJournalRecord(Record(2, "torn"));
+  WriteRaw(EncodeJournalRecord(Record(1, "a")) + b.substr(0, b.size() - 3));
+  {
+    JournalFile journal = JournalFile::Open(JournalPath(path_));
+    journal.Append(Record(2, "b"));
+  }
+  const auto records = ReadJournal(JournalPath(path_));
+  ASSERT_EQ(records.size(), 2u);
+  EXPECT_EQ(records[0].payload, "a");
+  EXPECT_EQ(records[1].payload, "b");
+}
+
 TEST_F(SessionJournalTest, OpeningAWriterFoldsInExactlyThePendingRecordsOnce) {
   {
     SessionWriter writer(path_);
