@@ -5,11 +5,15 @@
 //
 // It works the page as an operator does (keys, mouse drags, reloads, two
 // tabs) and checks the session file itself with h5py after every step that
-// must have written it. The page's load time and the time to save a drag
-// are printed as benchmark figures, not checked.
+// must have written it (once the server has folded its journal in). The
+// page's load time and the time to save a drag are printed as benchmark
+// figures, not checked.
 //
 // node tests/browser/review.test.mjs --brushlab EXE --make-session EXE
-//   --chromium PATH --python PATH --dir FOLDER
+//   --chromium PATH --python PATH --dir FOLDER [--session FILE]
+//
+// --session works on a copy of FILE instead of a new small session, e.g.
+// the demo's (demo-output/demo-session.h5) for the figures at full size.
 
 import assert from 'node:assert/strict';
 import {spawn, spawnSync, execFileSync} from 'node:child_process';
@@ -19,8 +23,11 @@ import {chromium} from 'playwright-core';
 
 const args = {};
 for (let i = 2; i < process.argv.length; i += 2) args[process.argv[i].replace(/^--/, '')] = process.argv[i + 1];
-for (const name of ['brushlab', 'make-session', 'chromium', 'python', 'dir']) {
-  if (!args[name]) { console.error('usage: review.test.mjs --brushlab EXE --make-session EXE --chromium PATH --python PATH --dir DIR'); process.exit(2); }
+for (const name of ['brushlab', 'chromium', 'python', 'dir']) {
+  if (!args[name] || !(args['make-session'] || args.session)) {
+    console.error('usage: review.test.mjs --brushlab EXE --make-session EXE --chromium PATH --python PATH --dir DIR [--session FILE]');
+    process.exit(2);
+  }
 }
 
 const dir = args.dir;
@@ -58,6 +65,17 @@ if '/footprints/corrections' in f:
 print(json.dumps(out))
 `;
   return JSON.parse(execFileSync(args.python, ['-c', script, session], {encoding: 'utf8'}));
+}
+
+// The server answers an edit once it is saved in the session's journal and
+// folds the journal into the file when edits pause: wait until the file
+// holds `rows` log entries.
+async function folded(rows) {
+  for (let i = 0; ; ++i) {
+    const file = readSession();
+    if (file.log.length >= rows || i === 300) return file;
+    await new Promise((resolve) => setTimeout(resolve, 100));
+  }
 }
 
 function startServer(file = session) {
@@ -112,8 +130,13 @@ async function vertexOnPage(page, k) {
 
 const near = (a, b, tol) => Math.abs(a - b) <= tol;
 
-step('making a calibrated session with the virtual brush');
-execFileSync(args['make-session'], [session], {stdio: 'inherit'});
+if (args.session) {
+  step('working on a copy of ' + path.basename(args.session));
+  fs.copyFileSync(args.session, session);
+} else {
+  step('making a calibrated session with the virtual brush');
+  execFileSync(args['make-session'], [session], {stdio: 'inherit'});
+}
 const truth = readSession();
 assert.equal(truth.log.length, 0);
 
@@ -191,9 +214,11 @@ try {
   await page.mouse.move(v1.x + du * v1.pxPerMm, v1.y - dv * v1.pxPerMm, {steps: 4});
   await page.mouse.up();
   await waitRevision(page, 1);
-  const saveMs = await page.evaluate(() => window.brushlabReview.timing.saves.at(-1));
-  console.log(`benchmark: vertex drag answered and saved in ${saveMs.toFixed(1)} ms`);
-  let file = readSession();
+  const [saveMs, serverMs] = await page.evaluate(() =>
+    [window.brushlabReview.timing.saves.at(-1), window.brushlabReview.timing.serverSaves.at(-1)]);
+  console.log(`benchmark: vertex drag answered and saved in ${saveMs.toFixed(1)} ms ` +
+      `(the server's part: checked and saved in the journal in ${serverMs.toFixed(1)} ms)`);
+  let file = await folded(1);
   assert.equal(file.log.length, 1);
   const move = file.log[0];
   assert.equal(move.stroke, stroke);
@@ -217,13 +242,13 @@ try {
   step('Ctrl+Z undoes the drag, Ctrl+Y redoes it');
   await page.keyboard.press('Control+z');
   await waitRevision(page, 2);
-  file = readSession();
+  file = await folded(2);
   assert.equal(file.source[stroke], 'auto');
   assert.deepEqual(file.final[stroke], before);
   assert.equal((await current(page)).status, 'to_review');
   await page.keyboard.press('Control+y');
   await waitRevision(page, 3);
-  file = readSession();
+  file = await folded(3);
   assert.equal(file.source[stroke], 'corrected');
   assert.deepEqual(file.final[stroke], dragged);
 
@@ -235,7 +260,7 @@ try {
   await page.focus('#closeup');
   await page.keyboard.press('r');
   await page.waitForFunction(() => window.brushlabReview.detail.status === 'rejected');
-  file = readSession();
+  file = await folded(4);
   assert.equal(file.source[other], 'rejected');
   assert.ok(file.final[other].every((p) => p[0] === null && p[1] === null));
   assert.equal(file.log.at(-1).note, 'ink blot');
@@ -264,7 +289,10 @@ try {
   assert.equal(shown.revision, 3);
   assert.deepEqual(shown.vertices, dragged);
   assert.equal(await page.textContent('#count-rejected b'), '1');
-  await page.waitForFunction(() => { const i = window.brushlabReview.sheets.get(0); return i && i.complete; });
+  await page.waitForFunction(() => {
+    const s = window.brushlabReview, i = s.sheets.get(s.detail.sheet);
+    return i && i.complete;
+  });
   await page.screenshot({path: path.join(dir, 'review.png')});
 
   step('two tabs on the same footprint: the stale save is refused and the page says so');
@@ -282,7 +310,7 @@ try {
   assert.match(await page.textContent('#banner'), /changed elsewhere/);
   await waitRevision(page, 4);
   assert.equal((await current(page)).state.verdict, 'accepted');
-  file = readSession();
+  file = await folded(5);
   assert.equal(file.log.length, 5);
   assert.equal(file.log.at(-1).vertex, -1);  // the accept; the stale flag is not there
   await page.screenshot({path: path.join(dir, 'review-conflict.png')});

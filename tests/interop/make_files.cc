@@ -32,6 +32,7 @@
 #include "datasets/provenance.h"
 #include "datasets/schema.h"
 #include "datasets/session.h"
+#include "datasets/session_journal.h"
 
 namespace brushlab {
 namespace {
@@ -257,6 +258,14 @@ int Run(const fs::path& out_dir) {
       AppendReviewRequests(file, {{17, "model_outlier", "a-model-id", 0.75, 14.5,
                                    "2026-01-01T04:00:00Z"}});
     });
+  }
+  {
+    // One journal record folded in, as the review's are: the root attribute
+    // journal_sequence (the record itself changes nothing here).
+    RegisterJournalApplier("interop", [](h5::File&, const std::string&) {});
+    SessionWriter writer(session_path);
+    writer.Journal("interop", "");
+    writer.FoldJournal();
   }
 
   std::string session_sha256;
