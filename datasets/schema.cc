@@ -242,9 +242,9 @@ std::vector<SchemaEntry> MakeSessionSchema() {
                      {"reference_end_offset_across_mm", "float64", "mm",
                       "Across offset from the reference line's near end instead (a check)."},
                      {"contrast_snr", "float64", "1",
-                      "(body - footprint) darkness over the body's noise."},
+                      "(body - footprint) darkness over the photo's pixel noise in the body."},
                      {"edge_fraction", "float64", "1", "Part of the outline whose edge was located."},
-                     {"edge_width_mm", "float64", "mm", "Mean 10-90 % width of the footprint's edges."}}));
+                     {"edge_width_mm", "float64", "mm", "Mean 10-90 % width of the footprint's edges (from the measured blur)."}}));
   s.push_back(Group("/footprints/final", false,
                     "The footprints models are fitted from: automatic, corrected by hand, "
                     "or rejected."));
