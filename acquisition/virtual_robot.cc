@@ -201,8 +201,8 @@ void ServeVirtualRobot(const VirtualRobotOptions& options, VirtualController& co
   if (!controller.ink().empty()) photograph();
 }
 
-VirtualControllerOptions ControllerOptionsFor(const Plan& plan, const BrushProfile& profile) {
-  const LayoutOptions layout = LayoutOptions::FromNamedValues(plan.layout);
+VirtualControllerOptions ControllerOptionsFor(const LayoutOptions& layout,
+                                              const BrushProfile& profile) {
   VirtualControllerOptions c;
   c.min_x_mm = layout.workspace_min_x_mm;
   c.max_x_mm = layout.workspace_max_x_mm;
@@ -213,16 +213,24 @@ VirtualControllerOptions ControllerOptionsFor(const Plan& plan, const BrushProfi
   c.max_tilt_deg = layout.workspace_max_tilt_deg;
   c.sheet_origin_x_mm = layout.sheet_origin_x_mm;
   c.sheet_origin_y_mm = layout.sheet_origin_y_mm;
-  if (!plan.sheets.empty()) {
-    c.sheet_width_mm = plan.sheets.front().width_mm;
-    c.sheet_height_mm = plan.sheets.front().height_mm;
-  }
+  c.sheet_width_mm = layout.sheet_width_mm;
+  c.sheet_height_mm = layout.sheet_height_mm;
   c.brush_length_mm = profile.geometry.brush_length_mm;
   c.placement_sigma_along_mm = profile.placement.sigma_along_mm;
   c.placement_sigma_across_mm = profile.placement.sigma_across_mm;
   c.home_x_mm = layout.park_x_mm;
   c.home_y_mm = layout.park_y_mm;
   c.home_z_mm = std::min(layout.workspace_max_z_mm, 100.0);
+  return c;
+}
+
+VirtualControllerOptions ControllerOptionsFor(const Plan& plan, const BrushProfile& profile) {
+  VirtualControllerOptions c =
+      ControllerOptionsFor(LayoutOptions::FromNamedValues(plan.layout), profile);
+  if (!plan.sheets.empty()) {
+    c.sheet_width_mm = plan.sheets.front().width_mm;
+    c.sheet_height_mm = plan.sheets.front().height_mm;
+  }
   return c;
 }
 

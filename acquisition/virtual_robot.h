@@ -12,6 +12,7 @@
 #include <mutex>
 #include <string>
 
+#include "acquisition/grid_plan.h"
 #include "acquisition/virtual_controller.h"
 #include "datasets/session.h"
 
@@ -33,6 +34,9 @@ struct VirtualRobotOptions {
 // limits, sheet placement and size, home at the park position) holding the
 // brush of `profile` (its true length and placement error).
 VirtualControllerOptions ControllerOptionsFor(const Plan& plan, const BrushProfile& profile);
+// The same for a layout alone (the sheet of the layout's size).
+VirtualControllerOptions ControllerOptionsFor(const LayoutOptions& layout,
+                                              const BrushProfile& profile);
 
 // Serves `controller` until `stop` becomes true. `on_listening` receives the
 // bound "HOST:PORT" once the socket listens; `on_photos` gets the controller

@@ -9,6 +9,7 @@
 #include "acquisition/kinematics.h"
 #include "acquisition/sheet_renderer.h"
 #include "acquisition/virtual_controller.h"
+#include "acquisition/virtual_robot.h"
 #include "datasets/error.h"
 
 namespace brushlab {
@@ -176,26 +177,8 @@ VirtualWriting WriteWithVirtualRobot(const RobotProgram& program, const LayoutOp
                                      const RasterFrame& frame,
                                      const VirtualWritingOptions& options) {
   const BrushProfile profile = LoadBrushProfile(options.brush);
-  VirtualControllerOptions c;
-  c.min_x_mm = layout.workspace_min_x_mm;
-  c.max_x_mm = layout.workspace_max_x_mm;
-  c.min_y_mm = layout.workspace_min_y_mm;
-  c.max_y_mm = layout.workspace_max_y_mm;
-  c.min_z_mm = layout.workspace_min_z_mm;
-  c.max_z_mm = layout.workspace_max_z_mm;
-  c.max_tilt_deg = layout.workspace_max_tilt_deg;
-  c.sheet_origin_x_mm = layout.sheet_origin_x_mm;
-  c.sheet_origin_y_mm = layout.sheet_origin_y_mm;
-  c.sheet_width_mm = layout.sheet_width_mm;
-  c.sheet_height_mm = layout.sheet_height_mm;
-  c.brush_length_mm = profile.geometry.brush_length_mm;
-  if (options.placement_error) {
-    c.placement_sigma_along_mm = profile.placement.sigma_along_mm;
-    c.placement_sigma_across_mm = profile.placement.sigma_across_mm;
-  }
-  c.home_x_mm = layout.park_x_mm;
-  c.home_y_mm = layout.park_y_mm;
-  c.home_z_mm = std::min(layout.workspace_max_z_mm, 100.0);
+  VirtualControllerOptions c = ControllerOptionsFor(layout, profile);
+  if (!options.placement_error) c.placement_sigma_along_mm = c.placement_sigma_across_mm = 0.0;
   c.seed = options.seed;
   VirtualController controller(c);
 
