@@ -18,6 +18,7 @@
 #include "acquisition/sheet_renderer.h"
 #include "cli/commands.h"
 #include "datasets/error.h"
+#include "datasets/file_transaction.h"
 #include "datasets/model_file.h"
 #include "datasets/provenance.h"
 #include "modeling/model_io.h"
@@ -198,18 +199,7 @@ std::string FileSha256(const std::string& path) {
 
 void WriteText(const std::string& path, const std::string& text, bool force) {
   if (!force && fs::exists(path)) throw Error(path + ": exists; use --force to replace it");
-  const std::string temporary = path + ".partial";
-  {
-    std::ofstream out(temporary, std::ios::binary);
-    if (!out) throw Error(path + ": cannot write");
-    out << text;
-    out.flush();
-    if (!out) {
-      fs::remove(temporary);
-      throw Error(path + ": write failed");
-    }
-  }
-  fs::rename(temporary, path);
+  WriteTextFileAtomically(path, text);
 }
 
 std::string Figures(const CoverageMetrics& m) { return m.BriefReport(); }

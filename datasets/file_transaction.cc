@@ -9,6 +9,7 @@
 #include <cerrno>
 #include <cstring>
 #include <filesystem>
+#include <fstream>
 #include <random>
 #include <string_view>
 
@@ -199,6 +200,27 @@ void WriteTransaction(const std::string& path, const WriteLock& lock,
     std::error_code ignored;
     fs::remove(temporary, ignored);
     throw;
+  }
+}
+
+void WriteTextFileAtomically(const std::string& path, const std::string& text) {
+  const std::string temporary = path + ".partial";
+  {
+    std::ofstream out(temporary, std::ios::binary);
+    if (!out) throw Error(path + ": cannot write");
+    out << text;
+    out.flush();
+    if (!out) {
+      out.close();
+      std::filesystem::remove(temporary);
+      throw Error(path + ": write failed (disk full?)");
+    }
+  }
+  std::error_code error;
+  std::filesystem::rename(temporary, path, error);
+  if (error) {
+    std::filesystem::remove(temporary);
+    throw Error(path + ": cannot replace: " + error.message());
   }
 }
 

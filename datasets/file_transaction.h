@@ -61,4 +61,9 @@ void WriteTransaction(const std::string& path, const WriteLock& lock,
 // lock, so that no live writer's file is removed.
 void RemoveStaleTemporaries(const std::string& path, const WriteLock& lock);
 
+// Writes `text` to `path` (a report page, a program, a CSV) through a
+// temporary beside it and a rename: a reader sees the old file or the whole
+// new one, never half. Throws brushlab::Error naming `path`.
+void WriteTextFileAtomically(const std::string& path, const std::string& text);
+
 }  // namespace brushlab

@@ -9,6 +9,7 @@
 
 #include "acquisition/sheet_renderer.h"
 #include "datasets/error.h"
+#include "datasets/file_transaction.h"
 
 namespace brushlab {
 namespace {
@@ -168,9 +169,7 @@ std::vector<std::string> WritePlanReport(const PlanFileData& plan, const std::st
 
   const auto write_text = [&](const std::string& name, const std::string& text) {
     const std::string path = (fs::path(dir) / name).string();
-    std::ofstream out(path, std::ios::binary);
-    out << text;
-    if (!out) throw Error(path + ": cannot write");
+    WriteTextFileAtomically(path, text);
     written.push_back(path);
   };
   write_text("summary.csv", csv.str());

@@ -23,6 +23,7 @@
 
 #include "brushlab_version.h"
 #include "datasets/error.h"
+#include "datasets/file_transaction.h"
 #include "datasets/h5.h"
 #include "datasets/session.h"
 #include "modeling/footprint_model.h"
@@ -120,28 +121,6 @@ std::vector<double> Spread(const std::vector<double>& sorted, int count) {
     if (out.empty() || out.back() != sorted[i]) out.push_back(sorted[i]);
   }
   return out;
-}
-
-// Writes `text` to `path` through a temporary beside it and a rename.
-void WriteTextFile(const std::string& path, const std::string& text) {
-  const std::string temporary = path + ".partial";
-  {
-    std::ofstream out(temporary, std::ios::binary);
-    if (!out) throw Error(path + ": cannot write");
-    out << text;
-    out.flush();
-    if (!out) {
-      out.close();
-      fs::remove(temporary);
-      throw Error(path + ": write failed (disk full?)");
-    }
-  }
-  std::error_code error;
-  fs::rename(temporary, path, error);
-  if (error) {
-    fs::remove(temporary);
-    throw Error(path + ": cannot replace: " + error.message());
-  }
 }
 
 std::string VertexName(int v) { return "vertex " + std::to_string(v + 1); }
@@ -965,9 +944,9 @@ FitReportSummary WriteFitReport(const std::string& model_path,
   s.residuals_path = (dir / "residuals.csv").string();
   double threshold = kNaN;
   if (!r.model.cross_validation.empty()) CrossValidationChart(r.model, &threshold);
-  WriteTextFile(s.residuals_path, ResidualsCsv(r));
-  WriteTextFile(s.summary_path, Json(r, threshold).dump(2) + "\n");
-  WriteTextFile(s.html_path, Html(r));
+  WriteTextFileAtomically(s.residuals_path, ResidualsCsv(r));
+  WriteTextFileAtomically(s.summary_path, Json(r, threshold).dump(2) + "\n");
+  WriteTextFileAtomically(s.html_path, Html(r));
   if (options.pdf) {
     s.pdf_path = (dir / "report.pdf").string();
     PrintHtmlToPdf(s.html_path, s.pdf_path, options.chromium);
