@@ -164,6 +164,78 @@ TEST(FootprintExtraction, DwellPositionAndFootprintsAgainstTruth) {
   EXPECT_LT(errors[errors.size() / 2], 0.5) << "median vertex error, mm";
 }
 
+// Figures of one sheet of the default grid on a default photo (24 MP,
+// side view, blur, uneven light, noise, JPEG) and on a hard one (stronger
+// perspective, lighting gradient, footprint barely darker than the body),
+// against the renderer's true footprints. The bounds are looser than the
+// figures `brushlab calibrate benchmark` prints, so that they hold for
+// other seeds.
+struct SheetFigures {
+  int strokes = 0, found = 0, unflagged = 0, silent_bad = 0;
+  double median = 0, p95 = 0;
+};
+
+SheetFigures MeasureSheet(double tilt_deg, double light_gradient, double dwell_contrast,
+                          std::uint64_t seed) {
+  const Plan plan = MakeGridPlan(GridOptions(), LayoutOptions());
+  BrushProfile profile = LoadBrushProfile("fresh");
+  if (dwell_contrast > 0) profile.ink.dwell_contrast = dwell_contrast;
+  PhotoOptions photo;
+  photo.tilt_deg = tilt_deg;
+  photo.light_gradient = light_gradient;
+  photo.seed = seed;
+  const RenderedPhoto rendered = RenderSheetPhoto(plan.sheets[0], SynthesizePlanInk(plan, 0), profile, photo);
+  const Image8 gray = DecodePhotoGray(EncodePhoto(rendered.image, PhotoFormat::kJpeg, 92), "sheet-0.jpg");
+  const SheetHomography h = EstimateSheetHomography(gray, plan.sheets[0], "sheet-0.jpg");
+  std::vector<PlannedStroke> strokes;
+  for (const PlannedStroke& s : plan.strokes) {
+    if (s.sheet == 0) strokes.push_back(s);
+  }
+  const LayoutOptions layout = LayoutOptions::FromNamedValues(plan.layout);
+  const auto extracted =
+      ExtractFootprints(gray, h, strokes, layout.reference_offset_mm, layout.reference_length_mm);
+  SheetFigures f;
+  std::vector<double> errors;
+  for (std::size_t i = 0; i < extracted.size(); ++i) {
+    const FootprintExtraction& e = extracted[i];
+    ++f.strokes;
+    if (!e.found) continue;
+    ++f.found;
+    const FootprintVertices truth = TrueVertices(profile, strokes[i].pressure_mm, strokes[i].inclination_deg);
+    double worst = 0;
+    for (int k = 0; k < 8; ++k) {
+      const double err = std::hypot(e.vertices[k].u - truth[k].u, e.vertices[k].v - truth[k].v);
+      errors.push_back(err);
+      worst = std::max(worst, err);
+    }
+    if (e.flags == 0) {
+      ++f.unflagged;
+      if (worst > 0.5) ++f.silent_bad;
+    }
+  }
+  std::sort(errors.begin(), errors.end());
+  if (!errors.empty()) {
+    f.median = errors[errors.size() / 2];
+    f.p95 = errors[static_cast<std::size_t>(0.95 * (errors.size() - 1))];
+  }
+  return f;
+}
+
+TEST(FootprintExtraction, DefaultPhotoAgainstTruth) {
+  const SheetFigures f = MeasureSheet(30.0, 0.0, -1.0, 7);
+  EXPECT_EQ(f.strokes, 57);
+  EXPECT_GE(f.found, 54);
+  EXPECT_GE(f.unflagged, 0.75 * f.strokes);
+  EXPECT_EQ(f.silent_bad, 0) << "unflagged footprints with a vertex over 0.5 mm off";
+  EXPECT_LT(f.median, 0.07) << "median vertex error, mm";
+  EXPECT_LT(f.p95, 0.35) << "95th percentile vertex error, mm";
+}
+
+TEST(FootprintExtraction, HardPhotoHasNoSilentBadFootprint) {
+  const SheetFigures f = MeasureSheet(50.0, 0.4, 0.12, 7);
+  EXPECT_EQ(f.silent_bad, 0) << "unflagged footprints with a vertex over 0.5 mm off";
+}
+
 TEST(FootprintExtraction, BlankSheetIsAllMissing) {
   const Rendered& r = Shared();
   const RenderedPhoto blank = RenderSheetPhoto(r.plan.sheets[0], {}, r.profile, SmallPhoto());

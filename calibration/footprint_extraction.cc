@@ -73,9 +73,9 @@ double Cross(double a, double b, double level) { return (level - a) / (b - a); }
 // An edge in the photo is a step in reflectance blurred by the lens, the ink's
 // bleed and the resampling: close to a Gaussian-blurred step,
 // lo + (hi - lo) Phi((x - edge) / sigma). The footprint's edge is either one
-// such step (footprint to paper) or two (footprint to body, then body to
-// paper: behind the footprint's widest part the body, swept by the wider
-// footprints before it, runs beside it). Both are fitted by Gauss-Newton.
+// such step (footprint to paper, ahead of its widest part) or two (footprint
+// to body, then body to paper: behind its widest part the body, swept by the
+// footprints before it, runs beside it out to its straight sides).
 
 // Tabulated (the fits evaluate them millions of times per photo), linear
 // between entries 1/512 apart: errors below 1e-6.
@@ -185,95 +185,122 @@ StepFit FitBlurredStep(const std::vector<double>& y, double x0, double dx, doubl
   return f;
 }
 
-// The footprint's edge on a profile y[k] at x = k dx - centre (outward):
-// footprint level `dwell` inside, then a step to `body` at e1 and a step to
-// an outer level P (paper, fitted) at e1 + w, w >= 0 (w = 0: straight to
-// paper), blur `sigma`. Returns e1 and the outer level.
-struct FootprintEdgeFit {
+// The footprint's edge on a profile y[k] at x = x0 + k dx (outward), the
+// blur `sigma` known: a step at e1 from the footprint's level to the level
+// outside it, and, when the body's paper edge lies further out on this
+// normal (at `outer`, known from the body's straight sides; NaN or beyond
+// the profile: none), a second step there from the body to the paper. The
+// levels are fitted (linear least squares for each e1, so the ink's slow
+// unevenness does not bias the edge); e1 by a scan then golden section,
+// over [lo, hi]. The outer step's place is measured, not fitted: fitted,
+// two steps could stand in for one anywhere between them.
+struct EdgeFit {
   bool ok = false;
-  double edge = 0;   // e1
-  double band = 0;   // w
-  double outer = 0;  // P
+  double edge = 0;
+  double inside = 0, beyond = 0;  // levels either side of e1
+  double band = 0;                // outer - e1 when two steps were fitted
   double rms = 0;
 };
 
-FootprintEdgeFit FitFootprintEdge(const std::vector<double>& y, double x0, double dx, double dwell,
-                                  double body, double sigma, double e1, double w) {
-  FootprintEdgeFit f;
+EdgeFit FitEdgeProfile(const std::vector<double>& y, double x0, double dx, double sigma,
+                       double outer, double lo, double hi, double fixed_body = kNaN) {
   const std::size_t n = y.size();
-  double outer = body;
-  const auto outer_level = [&](double a, double b) {
-    double num = 0, den = 0;
-    for (std::size_t k = 0; k < n; ++k) {
-      const double x = x0 + k * dx;
-      const double p2 = Phi((x - a - b) / sigma);
-      num += (y[k] - dwell - (body - dwell) * Phi((x - a) / sigma) + body * p2) * p2;
-      den += p2 * p2;
-    }
-    outer = den > 1e-6 ? num / den : body;
-  };
-  const auto sse_at = [&](double a, double b) {
-    double sse = 0;
-    for (std::size_t k = 0; k < n; ++k) {
-      const double x = x0 + k * dx;
-      const double m = dwell + (body - dwell) * Phi((x - a) / sigma) + (outer - body) * Phi((x - a - b) / sigma);
-      sse += (y[k] - m) * (y[k] - m);
-    }
-    return sse;
-  };
-  outer_level(e1, w);
-  double sse = sse_at(e1, w);
-  for (int it = 0; it < 10; ++it) {
-    double j11 = 0, j12 = 0, j22 = 0, g1 = 0, g2 = 0;
-    for (std::size_t k = 0; k < n; ++k) {
-      const double x = x0 + k * dx;
-      const double z1 = (x - e1) / sigma, z2 = (x - e1 - w) / sigma;
-      const double m = dwell + (body - dwell) * Phi(z1) + (outer - body) * Phi(z2);
-      const double r = y[k] - m;
-      const double dw = -(outer - body) * PhiDensity(z2) / sigma;
-      const double de = -(body - dwell) * PhiDensity(z1) / sigma + dw;
-      j11 += de * de;
-      j12 += de * dw;
-      j22 += dw * dw;
-      g1 += de * r;
-      g2 += dw * r;
-    }
-    double d1, d2;
-    if (!Solve2(j11, j12, j22 + 1e-12, g1, g2, &d1, &d2)) break;
-    d1 = std::clamp(d1, -sigma, sigma);
-    d2 = std::clamp(d2, -sigma, sigma);
-    // Backtracking: accept only steps that lower the squared error.
-    bool moved = false;
-    for (double t = 1.0; t > 0.1; t *= 0.5) {
-      const double a = e1 + t * d1, b = std::max(0.0, w + t * d2);
-      const double keep = outer;
-      outer_level(a, b);
-      const double s = sse_at(a, b);
-      if (s < sse) {
-        e1 = a;
-        w = b;
-        sse = s;
-        moved = true;
-        break;
+  const double x_end = x0 + (n - 1) * dx;
+  const bool has_outer = std::isfinite(outer) && outer < x_end + 2.5 * sigma;
+  EdgeFit best;
+  const auto fit_at = [&](double e1) {
+    EdgeFit f;
+    f.edge = e1;
+    if (std::isfinite(fixed_body) && has_outer) {
+      // The body's level known: y - B (P1 - P2) = D (1 - P1) + P P2, one
+      // step when e1 reaches the outer edge.
+      const double e = std::min(e1, outer);
+      f.edge = e;
+      double a11 = 0, a12 = 0, a22 = 0, b1 = 0, b2 = 0;
+      std::vector<double> r(n);
+      for (std::size_t k = 0; k < n; ++k) {
+        const double x = x0 + k * dx;
+        const double p1 = Phi((x - e) / sigma), p2 = Phi((x - outer) / sigma);
+        const double t = y[k] - fixed_body * (p1 - p2);
+        a11 += (1 - p1) * (1 - p1);
+        a12 += (1 - p1) * p2;
+        a22 += p2 * p2;
+        b1 += (1 - p1) * t;
+        b2 += p2 * t;
       }
-      outer = keep;
+      double dwell, paper;
+      if (!Solve2(a11, a12, a22, b1, b2, &dwell, &paper)) return f;
+      double sse = 0;
+      for (std::size_t k = 0; k < n; ++k) {
+        const double x = x0 + k * dx;
+        const double p1 = Phi((x - e) / sigma), p2 = Phi((x - outer) / sigma);
+        const double m = dwell * (1 - p1) + fixed_body * (p1 - p2) + paper * p2;
+        sse += (y[k] - m) * (y[k] - m);
+      }
+      f.inside = dwell;
+      f.beyond = outer - e > 0.5 * sigma ? fixed_body : paper;
+      f.rms = std::sqrt(sse / n);
+      f.ok = true;
+      return f;
     }
-    if (!moved || (std::abs(d1) < 1e-3 * std::abs(dx) && std::abs(d2) < 1e-3 * std::abs(dx))) break;
+    // Two steps only while they are apart; closer, they are one.
+    const bool two = has_outer && outer - e1 > 0.5 * sigma;
+    cv::Matx33d a = cv::Matx33d::zeros();
+    cv::Vec3d b(0, 0, 0);
+    double yy = 0;
+    for (std::size_t k = 0; k < n; ++k) {
+      const double x = x0 + k * dx;
+      const cv::Vec3d g(1.0, Phi((x - e1) / sigma), two ? Phi((x - outer) / sigma) : 0.0);
+      a += g * g.t();
+      b += g * y[k];
+      yy += y[k] * y[k];
+    }
+    if (!two) a(2, 2) = 1.0;
+    cv::Vec3d c;
+    if (!cv::solve(a, b, c, cv::DECOMP_CHOLESKY)) return f;
+    f.inside = c[0];
+    f.beyond = c[0] + c[1];
+    f.band = two ? outer - e1 : 0.0;
+    const double sse = std::max(0.0, yy - c.dot(b));
+    f.rms = std::sqrt(sse / n);
+    f.ok = true;
+    return f;
+  };
+  if (std::isfinite(fixed_body) && has_outer) hi = std::min(hi, outer);
+  if (!(hi > lo)) return best;
+  const double step = std::max(0.05, 0.25 * sigma);
+  double best_e = kNaN;
+  for (double e = lo; e <= hi; e += step) {
+    const EdgeFit f = fit_at(e);
+    if (f.ok && f.beyond > f.inside && (!best.ok || f.rms < best.rms)) {
+      best = f;
+      best_e = e;
+    }
   }
-  f.ok = e1 > x0 && e1 < x0 + (n - 1) * dx;
-  f.edge = e1;
-  f.band = w;
-  f.outer = outer;
-  f.rms = std::sqrt(sse / std::max<std::size_t>(1, n));
-  return f;
-}
-
-// First sub-pixel crossing of `level` going up from index `from` on y.
-double CrossingUp(const std::vector<double>& y, std::size_t from, double level) {
-  for (std::size_t k = from; k + 1 < y.size(); ++k) {
-    if (y[k] < level && y[k + 1] >= level) return k + Cross(y[k], y[k + 1], level);
+  if (!best.ok) return best;
+  double a = std::max(lo, best_e - step), b = std::min(hi, best_e + step);
+  constexpr double kGolden = 0.6180339887498949;
+  double c = b - kGolden * (b - a), d = a + kGolden * (b - a);
+  EdgeFit fc = fit_at(c), fd = fit_at(d);
+  for (int it = 0; it < 14; ++it) {
+    if (fc.ok && (!fd.ok || fc.rms < fd.rms)) {
+      b = d;
+      d = c;
+      fd = fc;
+      c = b - kGolden * (b - a);
+      fc = fit_at(c);
+    } else {
+      a = c;
+      c = d;
+      fc = fd;
+      d = a + kGolden * (b - a);
+      fd = fit_at(d);
+    }
   }
-  return kNaN;
+  const EdgeFit f = fit_at(0.5 * (a + b));
+  if (f.ok && f.beyond > f.inside && f.rms <= best.rms) best = f;
+  best.ok = best.edge > x0 && best.edge < x_end;
+  return best;
 }
 
 struct Patch {
@@ -522,6 +549,30 @@ FootprintExtraction ExtractOne(const cv::Mat& image, const SheetHomography& h,
     if (std::abs(widths[i] - full_width) < 0.05 * full_width + 2) full_centres.push_back(centres[i]);
   }
   const double u_path = p.U(Median(full_centres));
+  // The body's straight sides over its full-pressure part, col = at0 +
+  // slope * row (patch px), extended to the footprint.
+  struct SideLine {
+    double at0 = 0, slope = 0;
+  };
+  SideLine left_side, right_side;
+  {
+    cv::Matx22d a = cv::Matx22d::zeros();
+    cv::Vec2d bl(0, 0), br(0, 0);
+    for (const auto& [row, left, right] : side_edges) {
+      if (std::abs(right - left - full_width) >= 0.05 * full_width + 2) continue;
+      const cv::Vec2d f(1.0, row);
+      a += f * f.t();
+      bl += f * left;
+      br += f * right;
+    }
+    cv::Vec2d cl, cr;
+    if (cv::solve(a, bl, cl, cv::DECOMP_CHOLESKY) && cv::solve(a, br, cr, cv::DECOMP_CHOLESKY)) {
+      left_side = {cl[0], cl[1]};
+      right_side = {cr[0], cr[1]};
+    } else {
+      return missing(kFlagIrregularOutline);
+    }
+  }
 
   // Reference line: per column of its middle part, the ink run near v = 0
   // outside the body; its centre from the two sub-pixel crossings.
@@ -767,7 +818,6 @@ FootprintExtraction ExtractOne(const cv::Mat& image, const SheetHomography& h,
 
   // The footprint: the dark region (below half-way between the levels)
   // that holds the centre line's dark run, not reaching far behind its tip.
-  const double t_mid = 0.5 * (body_level + dwell_level);
   // The ink's slow unevenness can be as deep as the footprint's darkening,
   // but it is smooth; the footprint's edge is a blurred step. So the region
   // is bounded by edges as strong as half that step's, not by a level alone.
@@ -862,57 +912,103 @@ FootprintExtraction ExtractOne(const cv::Mat& image, const SheetHomography& h,
   std::size_t tried = 0;
   double width_sum = 0;
   int width_n = 0;
-  const double body_mid = t_mid;
-  for (std::size_t qi = 0; qi < contour.size(); qi += every) {
-    const cv::Point& q = contour[qi];
-    ++tried;
+  // One boundary point's edge: its normal, the outer step (see below) and
+  // the fit, with the body's level fitted or, where the band of body
+  // beside the footprint is too narrow to show it, given.
+  struct Located {
+    bool ok = false;
+    Point2 at;
+    double nx = 0, ny = 0, blur = 0, outer = kNaN;
+    EdgeFit fit;
+  };
+  const auto locate = [&](const cv::Point& q, double fixed_body) {
+    Located l;
     double nx = gx.at<float>(q), ny = gy.at<float>(q);
     const double g = std::hypot(nx, ny);
-    if (g < 1e-6) continue;
+    if (g < 1e-6) return l;
     nx /= g;
     ny /= g;  // outward: brightness increases
-    std::vector<double> prof(static_cast<std::size_t>(2 * reach + 1));
-    bool ok = true;
-    for (int k = -reach; k <= reach; ++k) {
-      const float x = Bilinear(p.r, q.x + k * step * nx, q.y + k * step * ny);
-      if (!std::isfinite(x)) {
-        ok = false;
-        break;
-      }
-      prof[static_cast<std::size_t>(k + reach)] = x;
-    }
-    if (!ok) continue;
-    const double x0 = -reach * step;
+    l.nx = nx;
+    l.ny = ny;
     const double blur_n = blur_px * p.BlurScale(nx, ny);
-    // Start: the darkest point near the boundary, then the crossings of
-    // the half-way levels footprint/body and body/outside.
-    std::size_t k_in = static_cast<std::size_t>(reach);
-    while (k_in > 0 && prof[k_in] >= body_mid) --k_in;
-    const double c_body = CrossingUp(prof, k_in, body_mid);
-    if (!std::isfinite(c_body)) continue;
-    double outer = *std::max_element(prof.begin() + static_cast<std::ptrdiff_t>(c_body), prof.end());
-    const double c_outer = CrossingUp(prof, static_cast<std::size_t>(c_body), 0.5 * (body_level + outer));
-    FootprintEdgeFit fit;
-    {
-      // Two starts: straight to the outer level, or a band of body first.
-      const double c_half = CrossingUp(prof, k_in, 0.5 * (dwell_level + outer));
-      const double e_single = x0 + step * (std::isfinite(c_half) ? c_half : c_body);
-      const FootprintEdgeFit single = FitFootprintEdge(prof, x0, step, dwell_level, body_level, blur_n, e_single, 0.0);
-      fit = single;
-      if (std::isfinite(c_outer)) {
-        const double e_band = x0 + step * c_body;
-        const double w_band = std::max(0.0, step * (c_outer - c_body));
-        const FootprintEdgeFit banded = FitFootprintEdge(prof, x0, step, dwell_level, body_level, blur_n, e_band, w_band);
-        if (banded.ok && (!single.ok || banded.rms < single.rms)) fit = banded;
+    l.blur = blur_n;
+    const double x0 = -reach * step;
+    // Ahead of its widest part the footprint meets the paper (the stroke
+    // ends with it); behind, the body swept by the footprints before it
+    // runs beside it, out to the body's straight sides: the outer step is
+    // where this normal meets them (distance from q, px).
+    double outer_q = kNaN;
+    if (ny < 0) {
+      for (const SideLine& line : {left_side, right_side}) {
+        const double denom = nx - line.slope * ny;
+        if (std::abs(denom) < 1e-9) continue;
+        const double t = (line.at0 + line.slope * q.y - q.x) / denom;
+        if (t > -reach_px && (!std::isfinite(outer_q) || t < outer_q)) outer_q = t;
       }
     }
-    if (!fit.ok || std::abs(fit.edge) > 0.5 * p.s) continue;
+    l.outer = outer_q;
+    // The region's boundary can lie a few pixels off the edge (next to a
+    // strong edge the region stops short): the profile is re-centred on
+    // the edge found until it sits in its middle.
+    std::vector<double> prof(static_cast<std::size_t>(2 * reach + 1));
+    const double search = std::min(0.6 * reach_px, std::max(4.0, 3.0 * blur_n));
+    double centre = 0.0;
+    EdgeFit fit;
+    for (int pass = 0; pass < 3; ++pass) {
+      bool ok = true;
+      for (int k = -reach; k <= reach; ++k) {
+        const double t = centre + k * step;
+        const float x = Bilinear(p.r, q.x + t * nx, q.y + t * ny);
+        if (!std::isfinite(x)) {
+          ok = false;
+          break;
+        }
+        prof[static_cast<std::size_t>(k + reach)] = x;
+      }
+      if (!ok) return l;
+      fit = FitEdgeProfile(prof, x0, step, blur_n, outer_q - centre, -search, search, fixed_body);
+      if (!fit.ok) return l;
+      fit.edge += centre;
+      if (std::abs(fit.edge - centre) < 0.5 * search) break;
+      centre = fit.edge;
+    }
+    if (std::abs(fit.edge) > 0.5 * p.s) return l;
     // The fit must explain the profile to the noise (a bad model: another
-    // ink, a leak into the body).
-    if (fit.rms > 3.0 * noise + 0.02) continue;
-    if (!(fit.outer > dwell_level + 0.5 * (body_level - dwell_level))) continue;
-    outline.push_back({p.U(q.x + fit.edge * nx) - u_path, p.V(q.y + fit.edge * ny) - v_ref});
-    width_sum += 2.563 * blur_n / p.s;
+    // ink, a leak into the body), and the step be the footprint's.
+    if (fit.rms > 3.0 * noise + 0.02) return l;
+    if (!(fit.beyond - fit.inside > 0.5 * (body_level - dwell_level))) return l;
+    l.fit = fit;
+    l.at = {p.U(q.x + fit.edge * nx) - u_path, p.V(q.y + fit.edge * ny) - v_ref};
+    l.ok = true;
+    return l;
+  };
+  std::vector<cv::Point> sampled;
+  for (std::size_t qi = 0; qi < contour.size(); qi += every) sampled.push_back(contour[qi]);
+  std::vector<Located> located;
+  for (const cv::Point& q : sampled) located.push_back(locate(q, kNaN));
+  // The body's level beside the footprint, per side, from the fits whose
+  // band of body was wide enough to show it; then the narrow bands (near
+  // the widest part, where footprint edge and body edge merge) again with
+  // that level given: fitted there, two steps close together could stand
+  // in for one.
+  {
+    std::vector<double> levels[2];
+    for (const Located& l : located) {
+      if (l.ok && l.fit.band > 3.0 * l.blur) levels[l.nx > 0].push_back(l.fit.beyond);
+    }
+    for (std::size_t i = 0; i < located.size(); ++i) {
+      Located& l = located[i];
+      if (!std::isfinite(l.outer) || (l.ok && l.fit.band > 3.0 * l.blur)) continue;
+      const std::vector<double>& side = levels[l.nx > 0];
+      if (side.size() < 3) continue;
+      l = locate(sampled[i], Median(side));
+    }
+  }
+  for (const Located& l : located) {
+    ++tried;
+    if (!l.ok) continue;
+    outline.push_back(l.at);
+    width_sum += 2.563 * l.blur / p.s;
     ++width_n;
   }
   e.edge_fraction = tried ? static_cast<double>(outline.size()) / tried : 0.0;
@@ -947,6 +1043,22 @@ FootprintExtraction ExtractOne(const cv::Mat& image, const SheetHomography& h,
     const Point2& c = outline[(i + 1) % m];
     smoothed[i] = {(a.u + 2 * b.u + c.u) / 4, (a.v + 2 * b.v + c.v) / 4};
   }
+  // A ragged outline (edges taken from another step here and there, as
+  // where the footprint barely stands out of the body): the RMS distance
+  // of each point from the midpoint of its second neighbours, against what
+  // a smooth outline's curvature and the edges' own noise give.
+  {
+    const std::size_t m2 = smoothed.size();
+    double sum = 0;
+    for (std::size_t i = 0; i < m2; ++i) {
+      const Point2& a = smoothed[(i + m2 - 2) % m2];
+      const Point2& b = smoothed[i];
+      const Point2& c = smoothed[(i + 2) % m2];
+      sum += std::pow(b.u - 0.5 * (a.u + c.u), 2) + std::pow(b.v - 0.5 * (a.v + c.v), 2);
+    }
+    e.outline_roughness_mm = std::sqrt(sum / std::max<std::size_t>(1, m2));
+    if (e.outline_roughness_mm > o.max_outline_roughness_mm + edge_se_mm) e.flags |= kFlagIrregularOutline;
+  }
   // A gap in the outline (edges not found over a stretch): the
   // construction's crossings there fall on a chord.
   {
@@ -963,96 +1075,172 @@ FootprintExtraction ExtractOne(const cv::Mat& image, const SheetHomography& h,
   const double v_tip_contour = std::min_element(smoothed.begin(), smoothed.end(), [](const Point2& a, const Point2& b) {
                                  return a.v < b.v;
                                })->v;
-  // A pointed tip: blur rounds a wedge, and the rounded outline's extreme
-  // point lies inside the true apex. Beyond the rounding (3 sigma) the sides
-  // are measured well; each is fitted by a quadratic u(v) and the apex is
-  // where they meet, when the tip is sharp (opening under 120 deg) and the
-  // apex no further inside than a few times the rounding a blurred wedge of
-  // that opening has.
+  // The tip: blur rounds it, and the rounded outline's extreme point lies
+  // inside the true one (by over a sigma at a sharp wedge). Beyond the
+  // rounding (3 sigma) the sides are measured well; each is fitted by a
+  // quadratic u(v). Near the tip the footprint is taken as the region
+  // between them cut off at v_a, blurred by the measured blur, and v_a is
+  // fitted to the body's pixels around the tip (levels by least squares):
+  // a sharp wedge gives the apex where the sides meet, a blunt tip its
+  // extreme point.
   {
-    const double sigma_mm = blur_v / p.s;
+    const double su = blur_u / p.s, sv = blur_v / p.s;  // mm
+    const double sigma_mm = std::max(su, sv);
     const auto tip_it = std::min_element(smoothed.begin(), smoothed.end(),
                                          [](const Point2& a, const Point2& b) { return a.v < b.v; });
     const Point2 tip = *tip_it;
     const double v_top = std::max_element(smoothed.begin(), smoothed.end(),
                                           [](const Point2& a, const Point2& b) { return a.v < b.v; })->v;
-    const double from = tip.v + 3.0 * sigma_mm;
-    const double to = from + std::max(0.5, 0.2 * (v_top - tip.v));
     struct Side {
-      cv::Matx33d a = cv::Matx33d::zeros();
-      cv::Vec3d b{0, 0, 0};
-      std::vector<Point2> points;
-      cv::Vec3d c{0, 0, 0};  // u = c0 + c1 x + c2 x^2, x = v - tip.v
+      cv::Vec3d c{0, 0, 0};  // u = c0 + c1 x + c2 x^2, x = v - tip_v
+      double tip_v = 0;
+      double At(double v) const {
+        const double x = v - tip_v;
+        return c[0] + c[1] * x + c[2] * x * x;
+      }
     } left, right;
-    for (const Point2& q : smoothed) {
-      if (q.v < from || q.v > to) continue;
-      Side& side = q.u < tip.u ? left : right;
-      const double x = q.v - tip.v;
-      const cv::Vec3d f(1, x, x * x);
-      side.a += f * f.t();
-      side.b += f * q.u;
-      side.points.push_back(q);
-    }
-    bool ok = left.points.size() >= 6 && right.points.size() >= 6;
-    double sum2 = 0;
-    for (Side* side : {&left, &right}) {
-      if (!ok || !(cv::determinant(side->a) > 1e-18)) {
-        ok = false;
-        break;
-      }
-      side->c = side->a.solve(side->b, cv::DECOMP_CHOLESKY);
-      for (const Point2& q : side->points) {
+    left.tip_v = right.tip_v = tip.v;
+    // The sides from where the wedge is wide enough (5 sigma) that each
+    // side's edge is clear of the other's blur: nearer the apex both are
+    // drawn in.
+    const auto fit_sides = [&](double lo, double hi) {
+      cv::Matx33d a[2] = {cv::Matx33d::zeros(), cv::Matx33d::zeros()};
+      cv::Vec3d b[2] = {{0, 0, 0}, {0, 0, 0}};
+      int n[2] = {0, 0};
+      for (const Point2& q : smoothed) {
+        if (q.v < lo || q.v > hi) continue;
+        const int side = q.u < tip.u ? 0 : 1;
         const double x = q.v - tip.v;
-        sum2 += std::pow(q.u - (side->c[0] + side->c[1] * x + side->c[2] * x * x), 2);
+        const cv::Vec3d f(1, x, x * x);
+        a[side] += f * f.t();
+        b[side] += f * q.u;
+        ++n[side];
+      }
+      for (int i = 0; i < 2; ++i) {
+        if (n[i] < 6 || !(cv::determinant(a[i]) > 1e-18)) return false;
+      }
+      left.c = a[0].solve(b[0], cv::DECOMP_CHOLESKY);
+      right.c = a[1].solve(b[1], cv::DECOMP_CHOLESKY);
+      return true;
+    };
+    double from = tip.v + 3.0 * sigma_mm;
+    const double span = std::max(0.8, 0.3 * (v_top - tip.v));
+    bool ok = fit_sides(from, from + span);
+    if (ok) {
+      double v = from;
+      while (v < from + 0.5 * span && right.At(v) - left.At(v) < 5.0 * su) v += 0.01;
+      if (v > from) {
+        from = v;
+        ok = fit_sides(from, from + span);
       }
     }
+    // Rows of the region, finely (h mm apart), from well below the tip up
+    // to beyond the window; pixels of the window well inside the body.
+    const double h = 0.25 / p.s;
+    const double v_lo = tip.v - 6.0 * sigma_mm - 0.3;
+    const double v_win_lo = tip.v - 4.0 * sigma_mm - 0.2, v_win_hi = from + 0.1;
+    const double v_hi = v_win_hi + 4.0 * sv;
+    std::vector<double> rows_v;
+    for (double v = v_lo; v <= v_hi; v += h) rows_v.push_back(v);
+    // Where the sides cross below the tip, the region ends.
+    double v_cross = -1e9;
+    for (double v : rows_v) {
+      if (v < tip.v && left.At(v) >= right.At(v)) v_cross = std::max(v_cross, v);
+    }
+    struct Pixel {
+      double value;
+      std::vector<float> weights;  // per fine row
+    };
+    std::vector<Pixel> pixels;
     if (ok) {
-      const double rms = std::sqrt(sum2 / (left.points.size() + right.points.size()));
-      // Where the sides meet: (right - left)(x) = 0, the root just below
-      // the measured tip (x < 0), by Newton from the sides' tangents at 0.
-      const cv::Vec3d d = right.c - left.c;
-      double x = d[1] > 1e-9 ? -d[0] / d[1] : kNaN;
-      for (int it = 0; it < 8 && std::isfinite(x); ++it) {
-        const double f = d[0] + d[1] * x + d[2] * x * x;
-        const double df = d[1] + 2 * d[2] * x;
-        if (!(df > 1e-9)) {
-          x = kNaN;
-          break;
-        }
-        x -= f / df;
+      double u_lo = 1e9, u_hi = -1e9;
+      for (double v = std::max(v_win_lo, v_cross); v <= v_win_hi; v += h) {
+        u_lo = std::min(u_lo, left.At(v));
+        u_hi = std::max(u_hi, right.At(v));
       }
-      if (std::isfinite(x) && x < 0) {
-        const double slope_l = left.c[1] + 2 * left.c[2] * x;
-        const double slope_r = right.c[1] + 2 * right.c[2] * x;
-        const double opening_deg = (std::atan(slope_r) - std::atan(slope_l)) * 180.0 / kPi;
-        // How far the half-way contour of a wedge of this opening, blurred
-        // by sigma, lies inside its apex, in sigmas (the blurred wedge
-        // integrated numerically on its axis).
-        static constexpr double kOpening[] = {20, 30, 40, 50, 60, 70, 80, 90, 100, 120};
-        static constexpr double kRecess[] = {3.884, 2.604, 1.960, 1.562, 1.285, 1.076, 0.909, 0.771, 0.652, 0.454};
-        double recess = kNaN;
-        for (int i = 0; i + 1 < 10; ++i) {
-          if (opening_deg >= kOpening[i] && opening_deg <= kOpening[i + 1]) {
-            const double t = (opening_deg - kOpening[i]) / (kOpening[i + 1] - kOpening[i]);
-            recess = sigma_mm * (kRecess[i] + t * (kRecess[i + 1] - kRecess[i]));
+      u_lo -= 3.0 * su + 0.1;
+      u_hi += 3.0 * su + 0.1;
+      const double margin = 3.0 * std::hypot(blur_max, 1.0) + 1.0;
+      cv::Mat body_distance;
+      cv::distanceTransform(body, body_distance, cv::DIST_L2, 3);
+      const int c_a = std::max(0, static_cast<int>(std::floor(p.Col(u_lo + u_path))));
+      const int c_b = std::min(p.r.cols - 1, static_cast<int>(std::ceil(p.Col(u_hi + u_path))));
+      const int r_a = std::max(0, static_cast<int>(std::floor(p.Row(v_win_lo + v_ref))));
+      const int r_b = std::min(p.r.rows - 1, static_cast<int>(std::ceil(p.Row(v_win_hi + v_ref))));
+      for (int r = r_a; r <= r_b; ++r) {
+        for (int c = c_a; c <= c_b; ++c) {
+          if (body_distance.at<float>(r, c) <= margin) continue;
+          const double u = p.U(c) - u_path, v = p.V(r) - v_ref;
+          Pixel px{p.r.at<float>(r, c), std::vector<float>(rows_v.size(), 0.0f)};
+          for (std::size_t k = 0; k < rows_v.size(); ++k) {
+            const double dv = (v - rows_v[k]) / sv;
+            if (std::abs(dv) > 4.0 || rows_v[k] < v_cross) continue;
+            const double l = left.At(rows_v[k]), rr = right.At(rows_v[k]);
+            if (!(rr > l)) continue;
+            const double across = Phi((rr - u) / su) - Phi((l - u) / su);
+            px.weights[k] = static_cast<float>(across * PhiDensity(dv) * h / sv);
           }
+          pixels.push_back(std::move(px));
         }
-        const double v_apex = tip.v + x;
-        const double u_apex = left.c[0] + left.c[1] * x + left.c[2] * x * x;
-        if (rms < 0.03 && std::isfinite(recess) && -x < 3.0 * recess + 0.05) {
-          // The rounded points give way to the apex.
-          std::vector<Point2> sharp;
-          bool placed = false;
-          for (const Point2& q : smoothed) {
-            if (q.v < from) {
-              if (!placed) sharp.push_back({u_apex, v_apex});
-              placed = true;
-              continue;
-            }
-            sharp.push_back(q);
+      }
+    }
+    if (ok && pixels.size() >= 30) {
+      // The region's blurred indicator for each cut: sums from the top.
+      const std::size_t nk = rows_v.size();
+      std::vector<double> sse(nk, kNaN);
+      std::vector<double> cover(pixels.size(), 0.0);
+      std::size_t k_first = 0;
+      while (k_first < nk && rows_v[k_first] < v_cross) ++k_first;
+      std::size_t k_last = k_first;
+      while (k_last + 1 < nk && rows_v[k_last + 1] <= tip.v + 2.0 * sigma_mm) ++k_last;
+      // Start the sums above the last cut tried.
+      for (std::size_t i = 0; i < pixels.size(); ++i) {
+        for (std::size_t k = k_last + 1; k < nk; ++k) cover[i] += pixels[i].weights[k];
+      }
+      for (std::size_t k = k_last + 1; k-- > k_first;) {
+        double s1 = 0, sc = 0, scc = 0, sy = 0, scy = 0, syy = 0;
+        for (std::size_t i = 0; i < pixels.size(); ++i) {
+          cover[i] += pixels[i].weights[k];
+          const double c = cover[i], y = pixels[i].value;
+          s1 += 1;
+          sc += c;
+          scc += c * c;
+          sy += y;
+          scy += c * y;
+          syy += y * y;
+        }
+        double outer_level, step_level;  // y = B + (D - B) c
+        if (!Solve2(s1, sc, scc, sy, scy, &outer_level, &step_level)) continue;
+        if (!(step_level < 0)) continue;
+        sse[k] = syy - outer_level * sy - step_level * scy;
+      }
+      std::size_t best = nk;
+      for (std::size_t k = k_first; k <= k_last; ++k) {
+        if (std::isfinite(sse[k]) && (best == nk || sse[k] < sse[best])) best = k;
+      }
+      // At the first row the sides meet: the wedge's apex.
+      if (best < nk && best >= k_first && best < k_last) {
+        // Parabola through the minimum and its neighbours.
+        double shift = 0;
+        if (best > k_first) {
+          const double a = sse[best - 1], b = sse[best], c = sse[best + 1];
+          if (std::isfinite(a) && std::isfinite(c) && a + c - 2 * b > 0) shift = 0.5 * (a - c) / (a + c - 2 * b);
+        }
+        const double v_apex = rows_v[best] + std::clamp(shift, -1.0, 1.0) * h;
+        const double l = left.At(v_apex), rr = right.At(v_apex);
+        const double u_apex = 0.5 * (l + rr);
+        // The rounded points give way to the tip.
+        std::vector<Point2> sharp;
+        bool placed = false;
+        for (const Point2& q : smoothed) {
+          if (q.v < from) {
+            if (!placed) sharp.push_back({u_apex, v_apex});
+            placed = true;
+            continue;
           }
-          if (placed && sharp.size() >= 16) smoothed = std::move(sharp);
+          sharp.push_back(q);
         }
+        if (placed && sharp.size() >= 16) smoothed = std::move(sharp);
       }
     }
   }

@@ -29,12 +29,19 @@
 //     dark part bounded by such edges that holds the centre line's dark
 //     run;
 //  5. outline: on the normal of every boundary point, the profile is fitted
-//     (Gauss-Newton) by the footprint-edge model: footprint level, a step to
-//     the body level, a step to the outer level (paper), both blurred by the
-//     measured blur, the band between them >= 0 (0: straight to paper). The
-//     first step is the edge, whatever the blur. A pointed tip, rounded by
-//     the blur, is restored where the sides beyond the rounding are straight
-//     and meet at a sharp angle. Then ConstructVertices (datasets/footprint.h).
+//     by a blurred step (the measured blur; the levels by least squares, so
+//     the ink's slow unevenness does not bias it), re-centred until the
+//     step sits in the profile's middle. Ahead of the footprint's widest
+//     part the step goes to the paper; behind it a second step, at the
+//     body's straight sides (measured on the body behind, extended), goes
+//     from the body to the paper. Where that band of body is too narrow to
+//     show its level, the level is the one the wide band gave on that side;
+//  6. tip: blur rounds it. The sides beyond the rounding are fitted by
+//     quadratics; near the tip the footprint is the region between them
+//     cut off at v_a, blurred by the measured blur and compared with the
+//     body's pixels there; v_a is fitted (a sharp wedge: where the sides
+//     meet; a blunt tip: its extreme point). Bottom from a parabola on the
+//     front. Then ConstructVertices (datasets/footprint.h).
 // A footprint that cannot be found is NaN with the `missing` flag.
 
 #include <cstdint>
@@ -82,6 +89,10 @@ struct ExtractionOptions {
   double reference_tolerance_mm = 3.0;
   // Longest stretch of the outline without a located edge, mm.
   double max_outline_gap_mm = 0.6;
+  // Largest RMS distance of an outline point from the midpoint of its
+  // second neighbours (~0.12 mm apart), beyond the edges' standard error,
+  // mm; above it, irregular_outline.
+  double max_outline_roughness_mm = 0.04;
   // Least fraction of the outline's points whose edge was found.
   double min_edge_fraction = 0.85;
   // Smoothing of the patch for the segmentation (not for the edges), mm.
@@ -113,6 +124,9 @@ struct FootprintExtraction {
   double contrast_snr = 0.0;
   // Fraction of outline points whose edge was located.
   double edge_fraction = 0.0;
+  // RMS distance of an outline point from the midpoint of its second
+  // neighbours, mm (a smooth outline: a few thousandths).
+  double outline_roughness_mm = 0.0;
   // Mean 10-90 % edge width, mm.
   double edge_width_mm = 0.0;
 };

@@ -13,5 +13,5 @@ add_executable(brushlab
   report_commands.cc)
 target_link_libraries(brushlab PRIVATE
   brushlab_datasets brushlab_acquisition brushlab_calibration brushlab_modeling
-  brushlab_planner brushlab_reports CLI11::CLI11)
+  brushlab_planner brushlab_reports CLI11::CLI11 ${OpenCV_LIBS})
 target_link_libraries(brushlab PRIVATE brushlab_review)

@@ -12,6 +12,9 @@
 #include <random>
 #include <sstream>
 
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+
 #include "acquisition/brush_profile.h"
 #include "acquisition/grid_plan.h"
 #include "acquisition/sheet_renderer.h"
@@ -97,7 +100,56 @@ struct BenchmarkArgs {
   double bad_mm = 0.5;
   std::uint64_t seed = 1;
   bool per_stroke = false;
+  std::string dump_dir;
 };
+
+// A close-up of one footprint: the photo resampled in the true footprint
+// frame, the true outline and vertices in green, the extracted in red.
+void DumpOverlay(const Image8& gray, const SheetHomography& h, const PlannedStroke& s,
+                 double along_mm, const BrushProfile& profile, const FootprintExtraction& e,
+                 const std::string& path) {
+  const std::vector<Point2> truth_outline = FootprintOutline(profile, s.pressure_mm, s.inclination_deg, 256);
+  double u_lo = 1e9, u_hi = -1e9, v_lo = 1e9, v_hi = -1e9;
+  for (const Point2& q : truth_outline) {
+    u_lo = std::min(u_lo, q.u);
+    u_hi = std::max(u_hi, q.u);
+    v_lo = std::min(v_lo, q.v);
+    v_hi = std::max(v_hi, q.v);
+  }
+  u_lo -= 1.0, u_hi += 1.0, v_lo -= 1.5, v_hi += 1.0;
+  const double px = 60.0;
+  const int cols = static_cast<int>((u_hi - u_lo) * px), rows = static_cast<int>((v_hi - v_lo) * px);
+  const double phi = s.direction_deg * kRad;
+  const double tx = std::cos(phi), ty = std::sin(phi), rx = std::sin(phi), ry = -std::cos(phi);
+  const double X = s.x_mm + along_mm * tx, Y = s.y_mm + along_mm * ty;
+  // image (col, row): u = u_lo + col / px, v = v_hi - row / px.
+  const cv::Matx33d sheet_from_out(rx / px, -tx / px, X + u_lo * rx + v_hi * tx,
+                                   ry / px, -ty / px, Y + u_lo * ry + v_hi * ty, 0, 0, 1);
+  cv::Matx33d image_from_sheet;
+  for (int i = 0; i < 9; ++i) image_from_sheet.val[i] = h.image_from_sheet[static_cast<std::size_t>(i)];
+  const cv::Mat src(static_cast<int>(gray.height), static_cast<int>(gray.width), CV_8UC1,
+                    const_cast<std::uint8_t*>(gray.pixels.data()));
+  cv::Mat out;
+  cv::warpPerspective(src, out, cv::Mat(image_from_sheet * sheet_from_out), cv::Size(cols, rows),
+                      cv::INTER_LINEAR | cv::WARP_INVERSE_MAP);
+  cv::normalize(out, out, 0, 255, cv::NORM_MINMAX);
+  cv::cvtColor(out, out, cv::COLOR_GRAY2BGR);
+  const auto to_px = [&](const Point2& q) {
+    return cv::Point(static_cast<int>(std::lround((q.u - u_lo) * px * 16)),
+                     static_cast<int>(std::lround((v_hi - q.v) * px * 16)));
+  };
+  const auto draw = [&](const std::vector<Point2>& outline, const FootprintVertices& v, cv::Scalar colour) {
+    std::vector<cv::Point> poly;
+    for (const Point2& q : outline) poly.push_back(to_px(q));
+    if (!poly.empty()) cv::polylines(out, poly, true, colour, 1, cv::LINE_AA, 4);
+    for (const Point2& q : v) {
+      if (std::isfinite(q.u)) cv::circle(out, to_px(q), 3 * 16, colour, 1, cv::LINE_AA, 4);
+    }
+  };
+  draw(truth_outline, TrueVertices(profile, s.pressure_mm, s.inclination_deg), cv::Scalar(0, 200, 0));
+  draw(e.outline, e.vertices, cv::Scalar(0, 0, 255));
+  cv::imwrite(path, out);
+}
 
 void RunScenario(const Scenario& scenario, const BenchmarkArgs& args) {
   const Plan plan = MakeGridPlan(GridOptions(), LayoutOptions());
@@ -177,6 +229,46 @@ void RunScenario(const Scenario& scenario, const BenchmarkArgs& args) {
         ++silent_bad;
         silent_bad_strokes.push_back(s.stroke);
       }
+      double mu = 0, mv = 0;
+      for (int k = 0; k < 8; ++k) {
+        mu += (e.vertices[k].u - truth[k].u) / 8;
+        mv += (e.vertices[k].v - truth[k].v) / 8;
+      }
+      double shape = 0;
+      for (int k = 0; k < 8; ++k) {
+        shape = std::max(shape, std::hypot(e.vertices[k].u - truth[k].u - mu, e.vertices[k].v - truth[k].v - mv));
+      }
+      {
+        // Signed distance of the extracted outline's points to the true
+        // outline (> 0 outside), front half and back half.
+        const std::vector<Point2> t = FootprintOutline(profile, s.pressure_mm, s.inclination_deg, 256);
+        const double vmid = 0.5 * (truth[0].v + truth[4].v);
+        std::vector<double> front_d, back_d;
+        for (const Point2& q : e.outline) {
+          double best = 1e9;
+          for (std::size_t i = 0; i < t.size(); ++i) {
+            const Point2& a = t[i];
+            const Point2& b = t[(i + 1) % t.size()];
+            const double ex = b.u - a.u, ey = b.v - a.v;
+            const double l2 = ex * ex + ey * ey;
+            const double w = std::clamp(((q.u - a.u) * ex + (q.v - a.v) * ey) / std::max(l2, 1e-12), 0.0, 1.0);
+            best = std::min(best, std::hypot(q.u - a.u - w * ex, q.v - a.v - w * ey));
+          }
+          bool inside = false;
+          for (std::size_t i = 0, j = t.size() - 1; i < t.size(); j = i++) {
+            if ((t[i].v > q.v) != (t[j].v > q.v) &&
+                q.u < (t[j].u - t[i].u) * (q.v - t[i].v) / (t[j].v - t[i].v) + t[i].u) inside = !inside;
+          }
+          (q.v > vmid ? front_d : back_d).push_back(inside ? -best : best);
+        }
+        line << " | tip dv " << e.vertices[0].v - truth[0].v;
+      line << " | outline front " << Percentile(front_d, 0.5) << " back " << Percentile(back_d, 0.5);
+      }
+      line << " | dwell " << e.offset_along_mm - offset[s.stroke] << " " << e.offset_across_mm << " | shift " << mu << " " << mv << " shape max " << shape;
+      if (!args.dump_dir.empty()) {
+        DumpOverlay(gray, h, s, offset[s.stroke], profile, e,
+                    args.dump_dir + "/" + scenario.name + "-stroke-" + std::to_string(s.stroke) + ".png");
+      }
       if (args.per_stroke) {
         std::cout << "    stroke " << s.stroke << " d " << s.pressure_mm << " theta " << s.inclination_deg
                   << " flags " << FootprintFlagsToString(e.flags) << " errors" << line.str() << "\n";
@@ -216,6 +308,9 @@ void AddCalibrateBenchmark(CLI::App* calibrate) {
   bench->add_option("--seed", args->seed, "Seed of the photos and the placement errors.")
       ->capture_default_str();
   bench->add_flag("--per-stroke", args->per_stroke, "Print every stroke's vertex errors.");
+  bench->add_option("--dump", args->dump_dir,
+                    "Write a close-up per footprint to this folder: the photo in the true footprint "
+                    "frame, the true outline and vertices (green) and the extracted ones (red).");
   bench->footer(
       "Examples:\n"
       "  brushlab calibrate benchmark                       # default, hard, placement\n"
