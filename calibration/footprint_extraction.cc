@@ -104,8 +104,10 @@ const NormalTable& Normal() {
   static const NormalTable table;
   return table;
 }
-double Phi(double z) { return NormalTable::Lookup(Normal().cdf, z, 0.0, 1.0); }
-double PhiDensity(double z) { return NormalTable::Lookup(Normal().pdf, z, 0.0, 0.0); }
+const std::vector<double>& kCdf = Normal().cdf;
+const std::vector<double>& kPdf = Normal().pdf;
+inline double Phi(double z) { return NormalTable::Lookup(kCdf, z, 0.0, 1.0); }
+inline double PhiDensity(double z) { return NormalTable::Lookup(kPdf, z, 0.0, 0.0); }
 
 // Solves the 2x2 system [a b; b c] x = (p, q) with a little damping; false
 // if singular.
@@ -208,60 +210,62 @@ EdgeFit FitEdgeProfile(const std::vector<double>& y, double x0, double dx, doubl
   const double x_end = x0 + (n - 1) * dx;
   const bool has_outer = std::isfinite(outer) && outer < x_end + 2.5 * sigma;
   EdgeFit best;
+  // What does not move with e1: the outer step's column and the sums.
+  const double inv_sigma = 1.0 / sigma;
+  std::vector<double> p2(n, 0.0);
+  double s1 = static_cast<double>(n), s2 = 0, s22 = 0, sy = 0, s2y = 0, syy = 0;
+  for (std::size_t k = 0; k < n; ++k) {
+    const double x = x0 + k * dx;
+    if (has_outer) p2[k] = Phi((x - outer) * inv_sigma);
+    s2 += p2[k];
+    s22 += p2[k] * p2[k];
+    sy += y[k];
+    s2y += p2[k] * y[k];
+    syy += y[k] * y[k];
+  }
   const auto fit_at = [&](double e1) {
     EdgeFit f;
-    f.edge = e1;
-    if (std::isfinite(fixed_body) && has_outer) {
-      // The body's level known: y - B (P1 - P2) = D (1 - P1) + P P2, one
+    const bool given = std::isfinite(fixed_body) && has_outer;
+    const double e = given ? std::min(e1, outer) : e1;
+    f.edge = e;
+    double s_1 = 0, s_11 = 0, s_12 = 0, s_1y = 0;
+    for (std::size_t k = 0; k < n; ++k) {
+      const double p1 = Phi((x0 + k * dx - e) * inv_sigma);
+      s_1 += p1;
+      s_11 += p1 * p1;
+      s_12 += p1 * p2[k];
+      s_1y += p1 * y[k];
+    }
+    if (given) {
+      // The body's level B known: y - B (P1 - P2) = D (1 - P1) + P P2, one
       // step when e1 reaches the outer edge.
-      const double e = std::min(e1, outer);
-      f.edge = e;
-      double a11 = 0, a12 = 0, a22 = 0, b1 = 0, b2 = 0;
-      std::vector<double> r(n);
-      for (std::size_t k = 0; k < n; ++k) {
-        const double x = x0 + k * dx;
-        const double p1 = Phi((x - e) / sigma), p2 = Phi((x - outer) / sigma);
-        const double t = y[k] - fixed_body * (p1 - p2);
-        a11 += (1 - p1) * (1 - p1);
-        a12 += (1 - p1) * p2;
-        a22 += p2 * p2;
-        b1 += (1 - p1) * t;
-        b2 += p2 * t;
-      }
+      const double B = fixed_body;
+      const double a11 = s1 - 2 * s_1 + s_11, a12 = s2 - s_12, a22 = s22;
+      // t = y - B (p1 - p2)
+      const double st_q1 = (sy - s_1y) - B * ((s_1 - s_11) - (s2 - s_12));  // sum (1 - p1) t
+      const double st_p2 = s2y - B * (s_12 - s22);                          // sum p2 t
       double dwell, paper;
-      if (!Solve2(a11, a12, a22, b1, b2, &dwell, &paper)) return f;
-      double sse = 0;
-      for (std::size_t k = 0; k < n; ++k) {
-        const double x = x0 + k * dx;
-        const double p1 = Phi((x - e) / sigma), p2 = Phi((x - outer) / sigma);
-        const double m = dwell * (1 - p1) + fixed_body * (p1 - p2) + paper * p2;
-        sse += (y[k] - m) * (y[k] - m);
-      }
+      if (!Solve2(a11, a12, a22, st_q1, st_p2, &dwell, &paper)) return f;
+      // sum t^2 - solution . rhs
+      const double stt = syy - 2 * B * (s_1y - s2y) + B * B * (s_11 - 2 * s_12 + s22);
+      const double sse = std::max(0.0, stt - dwell * st_q1 - paper * st_p2);
       f.inside = dwell;
-      f.beyond = outer - e > 0.5 * sigma ? fixed_body : paper;
+      f.beyond = outer - e > 0.5 * sigma ? B : paper;
       f.rms = std::sqrt(sse / n);
       f.ok = true;
       return f;
     }
     // Two steps only while they are apart; closer, they are one.
-    const bool two = has_outer && outer - e1 > 0.5 * sigma;
-    cv::Matx33d a = cv::Matx33d::zeros();
-    cv::Vec3d b(0, 0, 0);
-    double yy = 0;
-    for (std::size_t k = 0; k < n; ++k) {
-      const double x = x0 + k * dx;
-      const cv::Vec3d g(1.0, Phi((x - e1) / sigma), two ? Phi((x - outer) / sigma) : 0.0);
-      a += g * g.t();
-      b += g * y[k];
-      yy += y[k] * y[k];
-    }
-    if (!two) a(2, 2) = 1.0;
+    const bool two = has_outer && outer - e > 0.5 * sigma;
+    cv::Matx33d a(s1, s_1, two ? s2 : 0.0, s_1, s_11, two ? s_12 : 0.0, two ? s2 : 0.0,
+                  two ? s_12 : 0.0, two ? s22 : 1.0);
+    cv::Vec3d b(sy, s_1y, two ? s2y : 0.0);
     cv::Vec3d c;
     if (!cv::solve(a, b, c, cv::DECOMP_CHOLESKY)) return f;
     f.inside = c[0];
     f.beyond = c[0] + c[1];
-    f.band = two ? outer - e1 : 0.0;
-    const double sse = std::max(0.0, yy - c.dot(b));
+    f.band = two ? outer - e : 0.0;
+    const double sse = std::max(0.0, syy - c.dot(b));
     f.rms = std::sqrt(sse / n);
     f.ok = true;
     return f;
@@ -503,6 +507,9 @@ FootprintExtraction ExtractOne(const cv::Mat& image, const SheetHomography& h,
   const int body_label = static_cast<int>(std::max_element(votes.begin(), votes.end()) - votes.begin());
   if (body_label == 0 || votes[static_cast<std::size_t>(body_label)] < 20) return missing(0);
   const cv::Mat body = labels == body_label;
+  // Distance of each body pixel from the body's edge, px.
+  cv::Mat body_distance;
+  cv::distanceTransform(body, body_distance, cv::DIST_L2, 3);
   {
     const int x = stats.at<int>(body_label, cv::CC_STAT_LEFT);
     const int w = stats.at<int>(body_label, cv::CC_STAT_WIDTH);
@@ -745,8 +752,7 @@ FootprintExtraction ExtractOne(const cv::Mat& image, const SheetHomography& h,
     // back from the front at least half as strong as the strongest, which
     // must stand out of the gradient's own noise.
     // Only well inside the body: its paper edges are strong steps too.
-    cv::Mat inside_distance;
-    cv::distanceTransform(body, inside_distance, cv::DIST_L2, 3);
+    const cv::Mat& inside_distance = body_distance;
     const double clear = std::max(0.3 * p.s, 3.0 * std::hypot(blur_max, sigma_px) + 1.0);
     // On a narrow band: on a wide one the wedge's sides, which cross it
     // ahead of the apex, would be taken for the tip.
@@ -867,12 +873,7 @@ FootprintExtraction ExtractOne(const cv::Mat& image, const SheetHomography& h,
     // sharp edges as a footprint is (not a smooth patch of uneven ink):
     // drawn twice?
     const cv::Mat ring_kernel = cv::getStructuringElement(cv::MORPH_ELLIPSE, cv::Size(5, 5));
-    cv::Mat well_inside;
-    {
-      cv::Mat distance;
-      cv::distanceTransform(body, distance, cv::DIST_L2, 3);
-      well_inside = distance > std::max(0.3 * p.s, 3.0 * std::hypot(blur_max, sigma_px) + 1.0);
-    }
+    const cv::Mat well_inside = body_distance > std::max(0.3 * p.s, 3.0 * std::hypot(blur_max, sigma_px) + 1.0);
     const auto footprint_like = [&](const cv::Mat& labels, int label, const cv::Mat& stats) {
       const int area = stats.at<int>(label, cv::CC_STAT_AREA);
       if (!(area > 0.25 * best_area && area > 2 * p.s * p.s)) return false;
@@ -1161,8 +1162,6 @@ FootprintExtraction ExtractOne(const cv::Mat& image, const SheetHomography& h,
       u_lo -= 3.0 * su + 0.1;
       u_hi += 3.0 * su + 0.1;
       const double margin = 3.0 * std::hypot(blur_max, 1.0) + 1.0;
-      cv::Mat body_distance;
-      cv::distanceTransform(body, body_distance, cv::DIST_L2, 3);
       const int c_a = std::max(0, static_cast<int>(std::floor(p.Col(u_lo + u_path))));
       const int c_b = std::min(p.r.cols - 1, static_cast<int>(std::ceil(p.Col(u_hi + u_path))));
       const int r_a = std::max(0, static_cast<int>(std::floor(p.Row(v_win_lo + v_ref))));
