@@ -1125,7 +1125,7 @@ FootprintExtraction ExtractOne(const cv::Mat& image, const SheetHomography& h,
       return true;
     };
     double from = tip.v + 3.0 * sigma_mm;
-    const double span = std::max(0.8, 0.3 * (v_top - tip.v));
+    const double span = std::max(1.2, 0.4 * (v_top - tip.v));
     bool ok = fit_sides(from, from + span);
     if (ok) {
       double v = from;
@@ -1216,6 +1216,15 @@ FootprintExtraction ExtractOne(const cv::Mat& image, const SheetHomography& h,
       std::size_t best = nk;
       for (std::size_t k = k_first; k <= k_last; ++k) {
         if (std::isfinite(sse[k]) && (best == nk || sse[k] < sse[best])) best = k;
+      }
+      // Cutting a thin wedge's end changes little: where the data cannot
+      // tell a cut from the full wedge (the squared error within 4 residual
+      // variances, 2 sigma for one parameter), the wedge's apex is taken;
+      // the minimum alone would lean forward, the cut only ever being ahead
+      // of where the sides meet.
+      if (best < nk && best > k_first && std::isfinite(sse[k_first])) {
+        const double variance = sse[best] / std::max<double>(1.0, static_cast<double>(pixels.size()) - 3.0);
+        if (sse[k_first] - sse[best] < 4.0 * variance) best = k_first;
       }
       // At the first row the sides meet: the wedge's apex.
       if (best < nk && best >= k_first && best < k_last) {
