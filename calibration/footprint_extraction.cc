@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <atomic>
 #include <cmath>
+#include <iomanip>
 #include <limits>
 #include <optional>
 #include <sstream>
@@ -208,7 +209,9 @@ EdgeFit FitEdgeProfile(const std::vector<double>& y, double x0, double dx, doubl
                        double outer, double lo, double hi, double fixed_body = kNaN) {
   const std::size_t n = y.size();
   const double x_end = x0 + (n - 1) * dx;
-  const bool has_outer = std::isfinite(outer) && outer < x_end + 2.5 * sigma;
+  // An outer edge behind the search's start (the body's side at the
+  // footprint's widest part) leaves one step.
+  const bool has_outer = std::isfinite(outer) && outer < x_end + 2.5 * sigma && outer > lo;
   EdgeFit best;
   // What does not move with e1: the outer step's column and the sums.
   const double inv_sigma = 1.0 / sigma;
@@ -468,6 +471,17 @@ FootprintExtraction ExtractOne(const cv::Mat& image, const SheetHomography& h,
   e.dwell_x_mm = stroke.x_mm;
   e.dwell_y_mm = stroke.y_mm;
   e.reference_end_offset_across_mm = kNaN;
+  // Sets a flag and says why, in words and figures (shown to the operator).
+  const auto flag = [&](std::uint32_t bit, const std::string& why) {
+    e.flags |= bit;
+    if (!e.why.empty()) e.why += "; ";
+    e.why += why;
+  };
+  const auto figure = [](double x) {
+    std::ostringstream out;
+    out << std::setprecision(3) << x;
+    return out.str();
+  };
   const auto missing = [&](std::uint32_t more) {
     e.flags |= kFlagMissing | more;
     e.found = false;
@@ -520,7 +534,7 @@ FootprintExtraction ExtractOne(const cv::Mat& image, const SheetHomography& h,
     // Ink running out of the patch sideways joins a neighbour's stroke or
     // reference line (the ends of the patch reach the next row's strokes).
     if (x <= 1 || x + w >= p.r.cols - 1) {
-      e.flags |= kFlagTouchesOtherInk;
+      flag(kFlagTouchesOtherInk, "the stroke's ink runs out of its patch sideways");
     }
   }
 
@@ -651,9 +665,12 @@ FootprintExtraction ExtractOne(const cv::Mat& image, const SheetHomography& h,
   e.offset_along_mm = v_ref;
   if (std::isfinite(e.reference_end_offset_across_mm) &&
       std::abs(e.reference_end_offset_across_mm - u_path) > o.reference_tolerance_mm) {
-    e.flags |= kFlagReferenceDisagrees;
+    flag(kFlagReferenceDisagrees, "reference line end " + figure(e.reference_end_offset_across_mm) +
+                                      " mm across vs body centre " + figure(u_path) + " mm");
   }
-  if (std::hypot(u_path, v_ref) > o.max_plan_offset_mm) e.flags |= kFlagFarFromPlan;
+  if (std::hypot(u_path, v_ref) > o.max_plan_offset_mm) {
+    flag(kFlagFarFromPlan, "dwell " + figure(std::hypot(u_path, v_ref)) + " mm from the plan");
+  }
   {
     const double phi = stroke.direction_deg * kPi / 180.0;
     e.dwell_x_mm = stroke.x_mm + u_path * std::sin(phi) + v_ref * std::cos(phi);
@@ -819,7 +836,10 @@ FootprintExtraction ExtractOne(const cv::Mat& image, const SheetHomography& h,
   // blurred step of height A in noise s sampled each pixel,
   // s / A sqrt(2 sqrt(pi) sigma) px.
   const double edge_se_mm = std::sqrt(3.5449077 * blur_max) / std::max(1e-6, e.contrast_snr) / p.s;
-  if (edge_se_mm > o.max_edge_se_mm) e.flags |= kFlagLowContrast;
+  if (edge_se_mm > o.max_edge_se_mm) {
+    flag(kFlagLowContrast, "edge standard error " + figure(edge_se_mm) + " mm (contrast/noise " +
+                               figure(e.contrast_snr) + ")");
+  }
   if (!(body_level > dwell_level)) return missing(kFlagLowContrast);
 
   // The footprint: the dark region (below half-way between the levels)
@@ -878,6 +898,9 @@ FootprintExtraction ExtractOne(const cv::Mat& image, const SheetHomography& h,
       const int area = stats.at<int>(label, cv::CC_STAT_AREA);
       if (!(area > 0.25 * best_area && area > 2 * p.s * p.s)) return false;
       const cv::Mat component = labels == label;
+      // As dark as a footprint, not a patch of uneven ink just below the
+      // lenient level.
+      if (!(cv::mean(p.smooth, component)[0] < body_level - 0.5 * (body_level - dwell_level))) return false;
       cv::Mat ring;
       cv::dilate(component, ring, ring_kernel);
       // Only inside the body: its paper edges bound everything on it.
@@ -886,12 +909,18 @@ FootprintExtraction ExtractOne(const cv::Mat& image, const SheetHomography& h,
       return ring_pixels > 0 && cv::countNonZero(ring & edge) > 0.5 * ring_pixels;
     };
     for (int l = 1; l < dn; ++l) {
-      if (l != best && footprint_like(dl, l, ds)) e.flags |= kFlagMultipleFootprints;
+      if (l != best && footprint_like(dl, l, ds)) {
+        flag(kFlagMultipleFootprints, "another edge-bounded dark region of " +
+                                          figure(ds.at<int>(l, cv::CC_STAT_AREA) / (p.s * p.s)) + " mm2 on the stroke");
+      }
     }
     cv::Mat bl, bs, bc;
     const int bn = cv::connectedComponentsWithStats(behind_tip, bl, bs, bc, 8, CV_32S);
     for (int l = 1; l < bn; ++l) {
-      if (footprint_like(bl, l, bs)) e.flags |= kFlagMultipleFootprints;
+      if (footprint_like(bl, l, bs)) {
+        flag(kFlagMultipleFootprints, "an edge-bounded dark region of " +
+                                          figure(bs.at<int>(l, cv::CC_STAT_AREA) / (p.s * p.s)) + " mm2 behind the tip");
+      }
     }
   }
   cv::Mat region = dl == best;
@@ -910,7 +939,6 @@ FootprintExtraction ExtractOne(const cv::Mat& image, const SheetHomography& h,
   const int reach = static_cast<int>(std::ceil(reach_px / step));
   const std::size_t every = std::max<std::size_t>(1, static_cast<std::size_t>(std::lround(0.06 * p.s)));
   std::vector<Point2> outline;
-  std::size_t tried = 0;
   double width_sum = 0;
   int width_n = 0;
   // One boundary point's edge: its normal, the outer step (see below) and
@@ -955,7 +983,7 @@ FootprintExtraction ExtractOne(const cv::Mat& image, const SheetHomography& h,
     const double search = std::min(0.6 * reach_px, std::max(4.0, 3.0 * blur_n));
     double centre = 0.0;
     EdgeFit fit;
-    for (int pass = 0; pass < 3; ++pass) {
+    for (int pass = 0; pass < 4; ++pass) {
       bool ok = true;
       for (int k = -reach; k <= reach; ++k) {
         const double t = centre + k * step;
@@ -973,11 +1001,16 @@ FootprintExtraction ExtractOne(const cv::Mat& image, const SheetHomography& h,
       if (std::abs(fit.edge - centre) < 0.5 * search) break;
       centre = fit.edge;
     }
-    if (std::abs(fit.edge) > 0.5 * p.s) return l;
+    // The dark region stops short of the footprint's strong edges (up to
+    // ~0.75 mm at the front): the edge may lie up to 1 mm from it.
+    if (std::abs(fit.edge) > 1.0 * p.s) return l;
     // The fit must explain the profile to the noise (a bad model: another
     // ink, a leak into the body), and the step be the footprint's.
     if (fit.rms > 3.0 * noise + 0.02) return l;
     if (!(fit.beyond - fit.inside > 0.5 * (body_level - dwell_level))) return l;
+    // Ahead of the widest part the step is to the paper (reflectance ~1
+    // after the lighting is divided out), not a fold of uneven ink inside.
+    if (ny >= 0 && !(fit.beyond > body_level + 0.5 * (1.0 - body_level))) return l;
     l.fit = fit;
     l.at = {p.U(q.x + fit.edge * nx) - u_path, p.V(q.y + fit.edge * ny) - v_ref};
     l.ok = true;
@@ -1006,16 +1039,32 @@ FootprintExtraction ExtractOne(const cv::Mat& image, const SheetHomography& h,
     }
   }
   for (const Located& l : located) {
-    ++tried;
     if (!l.ok) continue;
     outline.push_back(l.at);
     width_sum += 2.563 * l.blur / p.s;
     ++width_n;
   }
-  e.edge_fraction = tried ? static_cast<double>(outline.size()) / tried : 0.0;
   e.edge_width_mm = width_n ? width_sum / width_n : kNaN;
   if (outline.size() < 16) return missing(kFlagIrregularOutline);
-  if (e.edge_fraction < o.min_edge_fraction) e.flags |= kFlagIrregularOutline;
+  // The tip's rounding (a blurred wedge, not a step: its profiles fail
+  // the step fit) is the tip model's; the checks of the edges found leave
+  // it out.
+  const double tip_zone_v =
+      std::min_element(outline.begin(), outline.end(), [](const Point2& a, const Point2& b) { return a.v < b.v; })->v +
+      std::max(0.3, 4.0 * blur_max / p.s);
+  {
+    std::size_t counted = 0, ok = 0;
+    for (std::size_t i = 0; i < located.size(); ++i) {
+      const double v = located[i].ok ? located[i].at.v : p.V(sampled[i].y) - v_ref;
+      if (v < tip_zone_v) continue;
+      ++counted;
+      if (located[i].ok) ++ok;
+    }
+    e.edge_fraction = counted ? static_cast<double>(ok) / counted : 0.0;
+  }
+  if (e.edge_fraction < o.min_edge_fraction) {
+    flag(kFlagIrregularOutline, "edges found on " + figure(100 * e.edge_fraction) + " % of the outline");
+  }
   // Spikes along the outline (a profile whose fit took another edge): a
   // point far from both its neighbours, which are close to each other.
   {
@@ -1045,20 +1094,23 @@ FootprintExtraction ExtractOne(const cv::Mat& image, const SheetHomography& h,
     smoothed[i] = {(a.u + 2 * b.u + c.u) / 4, (a.v + 2 * b.v + c.v) / 4};
   }
   // A ragged outline (edges taken from another step here and there, as
-  // where the footprint barely stands out of the body): the RMS distance
-  // of each point from the midpoint of its second neighbours, against what
+  // where the footprint barely stands out of the body): the distance of
+  // each point from the midpoint of its second neighbours, robustly (1.48
+  // median: a lone spike or the tip's corner does not count), against what
   // a smooth outline's curvature and the edges' own noise give.
   {
     const std::size_t m2 = smoothed.size();
-    double sum = 0;
+    std::vector<double> deviation;
     for (std::size_t i = 0; i < m2; ++i) {
       const Point2& a = smoothed[(i + m2 - 2) % m2];
       const Point2& b = smoothed[i];
       const Point2& c = smoothed[(i + 2) % m2];
-      sum += std::pow(b.u - 0.5 * (a.u + c.u), 2) + std::pow(b.v - 0.5 * (a.v + c.v), 2);
+      deviation.push_back(std::hypot(b.u - 0.5 * (a.u + c.u), b.v - 0.5 * (a.v + c.v)));
     }
-    e.outline_roughness_mm = std::sqrt(sum / std::max<std::size_t>(1, m2));
-    if (e.outline_roughness_mm > o.max_outline_roughness_mm + edge_se_mm) e.flags |= kFlagIrregularOutline;
+    e.outline_roughness_mm = 1.4826 * Median(deviation);
+    if (e.outline_roughness_mm > o.max_outline_roughness_mm + edge_se_mm) {
+      flag(kFlagIrregularOutline, "ragged outline (" + figure(e.outline_roughness_mm) + " mm)");
+    }
   }
   // A gap in the outline (edges not found over a stretch): the
   // construction's crossings there fall on a chord.
@@ -1067,9 +1119,12 @@ FootprintExtraction ExtractOne(const cv::Mat& image, const SheetHomography& h,
     for (std::size_t i = 0; i < smoothed.size(); ++i) {
       const Point2& a = smoothed[i];
       const Point2& b = smoothed[(i + 1) % smoothed.size()];
+      if (a.v < tip_zone_v && b.v < tip_zone_v) continue;
       widest = std::max(widest, std::hypot(a.u - b.u, a.v - b.v));
     }
-    if (widest > o.max_outline_gap_mm) e.flags |= kFlagIrregularOutline;
+    if (widest > o.max_outline_gap_mm) {
+      flag(kFlagIrregularOutline, "no edge over " + figure(widest) + " mm of the outline");
+    }
   }
   // The tip as the half-way contour has it, before any apex restoration
   // (compared below with the centre line's step, the same contour).
@@ -1292,9 +1347,13 @@ FootprintExtraction ExtractOne(const cv::Mat& image, const SheetHomography& h,
   {
     const double v_tip_line = p.V(r_tip) - v_ref;
     const double v_front_line = p.V(r_front + 0.5) - v_ref;
-    if (std::abs(v_tip_contour - v_tip_line) > 0.3 ||
-        std::abs(e.vertices[4].v - v_front_line) > 0.2) {
-      e.flags |= kFlagIrregularOutline;
+    if (std::abs(v_tip_contour - v_tip_line) > 0.3) {
+      flag(kFlagIrregularOutline, "tip " + figure(v_tip_contour - v_tip_line) +
+                                      " mm from the centre line's darkening step");
+    }
+    if (std::abs(e.vertices[4].v - v_front_line) > 0.2) {
+      flag(kFlagIrregularOutline, "bottom " + figure(e.vertices[4].v - v_front_line) +
+                                      " mm from the body's front end");
     }
   }
   e.outline = std::move(smoothed);

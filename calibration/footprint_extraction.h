@@ -111,6 +111,8 @@ struct FootprintExtraction {
   // The sub-pixel outline (closed polygon), same frame.
   std::vector<Point2> outline;
   std::uint32_t flags = 0;
+  // Why each flag was raised, in words and figures ("" if none).
+  std::string why;
   double quality = 0.0;
   // Measured dwell position, sheet frame, mm, and its offset from the plan
   // along the stroke (v) and across it (u).

@@ -271,7 +271,8 @@ void RunScenario(const Scenario& scenario, const BenchmarkArgs& args) {
       }
       if (args.per_stroke) {
         std::cout << "    stroke " << s.stroke << " d " << s.pressure_mm << " theta " << s.inclination_deg
-                  << " flags " << FootprintFlagsToString(e.flags) << " errors" << line.str() << "\n";
+                  << " flags " << FootprintFlagsToString(e.flags) << " errors" << line.str()
+                  << (e.why.empty() ? "" : " | why: " + e.why) << "\n";
       }
     }
   }
