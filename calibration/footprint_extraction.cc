@@ -1084,6 +1084,32 @@ FootprintExtraction ExtractOne(const cv::Mat& image, const SheetHomography& h,
     }
     if (kept.size() >= 16) outline = std::move(kept);
   }
+  // Points off the outline (fits that took another step, in a zigzag or a
+  // notch): far from the midpoint of their second neighbours compared with
+  // the outline's own roughness; removed a few times over, leaving gaps the
+  // checks below weigh. The tip's corner is left to the tip model.
+  {
+    const double zone = std::min_element(outline.begin(), outline.end(), [](const Point2& a, const Point2& b) {
+                          return a.v < b.v;
+                        })->v + std::max(0.3, 4.0 * blur_max / p.s);
+    for (int pass = 0; pass < 3 && outline.size() >= 16; ++pass) {
+      const std::size_t m0 = outline.size();
+      std::vector<double> deviation(m0);
+      for (std::size_t i = 0; i < m0; ++i) {
+        const Point2& a = outline[(i + m0 - 2) % m0];
+        const Point2& b = outline[i];
+        const Point2& c = outline[(i + 2) % m0];
+        deviation[i] = std::hypot(b.u - 0.5 * (a.u + c.u), b.v - 0.5 * (a.v + c.v));
+      }
+      const double limit = std::max(0.03, 4.0 * 1.4826 * Median(deviation));
+      std::vector<Point2> kept;
+      for (std::size_t i = 0; i < m0; ++i) {
+        if (deviation[i] <= limit || outline[i].v < zone) kept.push_back(outline[i]);
+      }
+      if (kept.size() == m0 || kept.size() < 16) break;
+      outline = std::move(kept);
+    }
+  }
   // Light smoothing along the outline (±1 point) against pixel noise.
   std::vector<Point2> smoothed(outline.size());
   const std::size_t m = outline.size();
@@ -1115,15 +1141,30 @@ FootprintExtraction ExtractOne(const cv::Mat& image, const SheetHomography& h,
   // A gap in the outline (edges not found over a stretch): the
   // construction's crossings there fall on a chord.
   {
-    double widest = 0;
-    for (std::size_t i = 0; i < smoothed.size(); ++i) {
+    // A gap matters by how far its chord may lie from the outline: on an
+    // arc, g * (turn across it) / 8; the turn from the outline's direction
+    // either side of the gap.
+    const std::size_t m3 = smoothed.size();
+    const auto direction = [&](std::size_t from, std::size_t to) {
+      const Point2& a = smoothed[from % m3];
+      const Point2& b = smoothed[to % m3];
+      return std::atan2(b.v - a.v, b.u - a.u);
+    };
+    double widest = 0, worst_sag = 0;
+    for (std::size_t i = 0; i < m3; ++i) {
       const Point2& a = smoothed[i];
-      const Point2& b = smoothed[(i + 1) % smoothed.size()];
+      const Point2& b = smoothed[(i + 1) % m3];
       if (a.v < tip_zone_v && b.v < tip_zone_v) continue;
-      widest = std::max(widest, std::hypot(a.u - b.u, a.v - b.v));
+      const double g = std::hypot(a.u - b.u, a.v - b.v);
+      if (g <= o.max_outline_gap_mm) continue;
+      double turn = std::abs(direction(i + m3 - 3, i) - direction(i + 1, i + 4));
+      if (turn > kPi) turn = 2 * kPi - turn;
+      widest = std::max(widest, g);
+      worst_sag = std::max(worst_sag, g * turn / 8.0);
     }
-    if (widest > o.max_outline_gap_mm) {
-      flag(kFlagIrregularOutline, "no edge over " + figure(widest) + " mm of the outline");
+    if (widest > 4.0 * o.max_outline_gap_mm || worst_sag > o.max_gap_sag_mm) {
+      flag(kFlagIrregularOutline, "no edge over " + figure(widest) + " mm of the outline (chord up to " +
+                                      figure(worst_sag) + " mm off)");
     }
   }
   // The tip as the half-way contour has it, before any apex restoration

@@ -87,14 +87,18 @@ struct ExtractionOptions {
   // Largest disagreement between the reference line's end and the body
   // centre, mm.
   double reference_tolerance_mm = 3.0;
-  // Longest stretch of the outline without a located edge, mm.
+  // Stretches of the outline without a located edge longer than this are
+  // bridged by a chord, mm; flagged irregular_outline when the chord may
+  // lie more than max_gap_sag_mm from the outline (from the outline's turn
+  // across the gap), or when over 4 times this long.
   double max_outline_gap_mm = 0.6;
+  double max_gap_sag_mm = 0.03;
   // Largest RMS distance of an outline point from the midpoint of its
   // second neighbours (~0.12 mm apart), beyond the edges' standard error,
   // mm; above it, irregular_outline.
   double max_outline_roughness_mm = 0.04;
   // Least fraction of the outline's points whose edge was found.
-  double min_edge_fraction = 0.85;
+  double min_edge_fraction = 0.7;
   // Smoothing of the patch for the segmentation (not for the edges), mm.
   double smoothing_mm = 0.12;
   // Worker threads over strokes (0 = hardware concurrency).
