@@ -927,6 +927,123 @@ FootprintExtraction ExtractOne(const cv::Mat& image, const SheetHomography& h,
   // Back over the edge band the barrier took away.
   cv::dilate(region, region, cv::getStructuringElement(cv::MORPH_ELLIPSE, cv::Size(5, 5)));
   region &= body;
+  // The footprint ends the stroke: ahead of its widest part (where the
+  // body, walking back from its front, first reaches its full width) it is
+  // the body. Behind, its back is found along rays from the widest part's
+  // centre, fanning backwards from one side to the other: on each ray the
+  // step from dark to lighter body (not to the paper: that is the body's
+  // side), chosen jointly over the rays by dynamic programming so that the
+  // back is one smooth curve. Edges, not levels: where the footprint barely
+  // stands out of the body the ink's slow unevenness is as deep as the
+  // footprint's darkening, and the dark region above then stops short or
+  // leaks.
+  {
+    const auto row_width = [&](int r) {
+      int a = cu, b = cu;
+      while (a > 0 && body.at<std::uint8_t>(r, a - 1)) --a;
+      while (b + 1 < body.cols && body.at<std::uint8_t>(r, b + 1)) ++b;
+      return b - a + 1;
+    };
+    int r_wide = -1;
+    for (int r = r_front; r > r_back; --r) {
+      if (body.at<std::uint8_t>(r, cu) && row_width(r) >= full_width - std::max(2.0, 0.03 * full_width)) {
+        r_wide = r;
+        break;
+      }
+    }
+    const double cx = p.Col(u_path), cy = r_wide;
+    const int w = std::max(3, static_cast<int>(std::lround(0.3 * p.s)));
+    const int n_angles = 181;
+    const int n_radii = static_cast<int>(std::max(3.0 * full_width, 3.0 * p.s));
+    const int r_min = std::max(2 * w, static_cast<int>(0.15 * full_width));
+    const double paper_gate = 0.5 * (body_level + 1.0);
+    std::vector<std::vector<float>> strength(n_angles, std::vector<float>(n_radii, 0.0f));
+    std::vector<int> reach_of(n_angles, 0);
+    if (r_wide > 0) {
+      std::vector<float> ray(n_radii + w + 1);
+      std::vector<char> in_body(n_radii + w + 1);
+      for (int k = 0; k < n_angles; ++k) {
+        const double a = kPi + kPi * k / (n_angles - 1);
+        const double dx = std::cos(a), dy = std::sin(a);
+        int last = 0;
+        for (int j = 0; j < n_radii + w + 1; ++j) {
+          const double x = cx + j * dx, y = cy + j * dy;
+          const int xi = static_cast<int>(std::lround(x)), yi = static_cast<int>(std::lround(y));
+          // On the body and clear of its paper edges (their blur).
+          in_body[j] = xi >= 0 && yi >= 0 && xi < body.cols && yi < body.rows &&
+                       body_distance.at<float>(yi, xi) > 3.0 * blur_max + 1.0;
+          ray[j] = in_body[j] ? Bilinear(p.smooth, x, y) : 1.0f;
+          if (in_body[j] && last == j - 1) last = j;
+        }
+        reach_of[k] = last;
+        for (int j = r_min; j + w <= last && j < n_radii; ++j) {
+          double inside = 0, outside = 0;
+          for (int t = 1; t <= w; ++t) {
+            inside += ray[j - t];
+            outside += ray[j + t - 1];
+          }
+          inside /= w;
+          outside /= w;
+          if (outside < paper_gate) strength[k][j] = static_cast<float>(outside - inside);
+        }
+      }
+      // Best path: the sum of the steps taken, less a little per pixel of
+      // change from one ray to the next.
+      const int max_jump = std::max(4, static_cast<int>(0.6 * p.s));
+      const double lambda = 0.05 * pixel_noise;
+      std::vector<std::vector<double>> score(n_angles, std::vector<double>(n_radii, -1e18));
+      std::vector<std::vector<int>> from(n_angles, std::vector<int>(n_radii, -1));
+      for (int j = 0; j < n_radii; ++j) score[0][j] = strength[0][j];
+      for (int k = 1; k < n_angles; ++k) {
+        for (int j = 0; j < n_radii; ++j) {
+          for (int d = -max_jump; d <= max_jump; ++d) {
+            const int i = j + d;
+            if (i < 0 || i >= n_radii || score[k - 1][i] <= -1e17) continue;
+            const double v = score[k - 1][i] - lambda * std::abs(d);
+            if (v > score[k][j]) {
+              score[k][j] = v;
+              from[k][j] = i;
+            }
+          }
+          score[k][j] += strength[k][j];
+        }
+      }
+      int j_end = static_cast<int>(std::max_element(score.back().begin(), score.back().end()) - score.back().begin());
+      std::vector<int> path(n_angles);
+      for (int k = n_angles - 1; k >= 0; --k) {
+        path[k] = j_end;
+        if (k > 0) j_end = from[k][j_end];
+        if (j_end < 0) break;
+      }
+      // Accept only a back that stands out of the noise: on the middle
+      // rays (the sides run close to the body's edges), its mean step at
+      // least 4 noise levels.
+      double sum = 0;
+      int counted = 0;
+      for (int k = n_angles / 5; k < n_angles - n_angles / 5; ++k) {
+        if (path[k] >= r_min && path[k] + w <= reach_of[k]) {
+          sum += strength[k][path[k]];
+          ++counted;
+        }
+      }
+      const double step_noise = pixel_noise * std::sqrt(2.0 / w);
+      if (counted > n_angles / 4 && sum / counted > 4.0 * step_noise) {
+        std::vector<cv::Point> polygon;
+        for (int k = 0; k < n_angles; ++k) {
+          const double a = kPi + kPi * k / (n_angles - 1);
+          const double radius = std::min(path[k], reach_of[k]);
+          polygon.push_back(cv::Point(static_cast<int>(std::lround(cx + radius * std::cos(a))),
+                                      static_cast<int>(std::lround(cy + radius * std::sin(a)))));
+        }
+        cv::Mat back = cv::Mat::zeros(body.size(), CV_8U);
+        cv::fillPoly(back, std::vector<std::vector<cv::Point>>{polygon}, cv::Scalar(255));
+        back.rowRange(r_wide, back.rows).setTo(255);
+        // With the dark region, which reaches the sides where the rays stop
+        // short of the body's edges.
+        region = (back | region) & body;
+      }
+    }
+  }
   std::vector<std::vector<cv::Point>> contours;
   cv::findContours(region, contours, cv::RETR_EXTERNAL, cv::CHAIN_APPROX_NONE);
   if (contours.empty()) return missing(0);
