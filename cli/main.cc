@@ -3,6 +3,8 @@
 // Exit codes: 0 success, 1 a problem with the input or the run (one line on
 // stderr saying what and where), 2 wrong usage.
 
+#include <malloc.h>
+
 #include <CLI/CLI.hpp>
 
 #include <iostream>
@@ -22,6 +24,11 @@ std::string OneLine(std::string text) {
 }  // namespace
 
 int main(int argc, char** argv) {
+  // Calibration works through many large per-stroke images: keep freed
+  // blocks for reuse instead of handing each back to the kernel (and
+  // faulting its pages in again for the next stroke).
+  mallopt(M_MMAP_THRESHOLD, 64 << 20);
+  mallopt(M_TRIM_THRESHOLD, 256 << 20);
   CLI::App app{"brushlab: footprint acquisition, calibration, modelling and trajectory planning "
                "for a robotic Chinese calligraphy lab."};
   app.set_version_flag("--version", std::string("brushlab ") + BRUSHLAB_VERSION);
