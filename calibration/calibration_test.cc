@@ -236,6 +236,33 @@ TEST(FootprintExtraction, HardPhotoHasNoSilentBadFootprint) {
   EXPECT_EQ(f.silent_bad, 0) << "unflagged footprints with a vertex over 0.5 mm off";
 }
 
+TEST(FootprintExtraction, AStrokeDrawnTwiceIsFlagged) {
+  const Rendered& r = Shared();
+  std::vector<InkTrace> traces = SynthesizePlanInk(r.plan, 0);
+  // The first stroke drawn again, 6 mm short of where it should stop: its
+  // second footprint lies on the first's body.
+  const PlannedStroke& twice = r.plan.strokes[0];
+  InkTrace again = traces[0];
+  ASSERT_EQ(again.stroke, twice.stroke);
+  const double kRadians = 3.14159265358979323846 / 180.0;
+  for (ContactSample& c : again.samples) {
+    c.x_mm -= 6.0 * std::cos(twice.direction_deg * kRadians);
+    c.y_mm -= 6.0 * std::sin(twice.direction_deg * kRadians);
+  }
+  traces.push_back(again);
+  const RenderedPhoto photo = RenderSheetPhoto(r.plan.sheets[0], traces, r.profile, SmallPhoto());
+  const Image8 gray = DecodePhotoGray(EncodePhoto(photo.image, PhotoFormat::kJpeg, 92), "twice.jpg");
+  const SheetHomography h = EstimateSheetHomography(gray, r.plan.sheets[0], "twice.jpg");
+  const auto extracted = ExtractFootprints(gray, h, r.plan.strokes, 7.0, 5.0);
+  ASSERT_EQ(extracted.size(), r.plan.strokes.size());
+  EXPECT_TRUE(extracted[0].flags & kFlagMultipleFootprints)
+      << FootprintFlagsToString(extracted[0].flags) << ": " << extracted[0].why;
+  EXPECT_NE(extracted[0].why.find("footprint"), std::string::npos) << extracted[0].why;
+  for (std::size_t i = 1; i < extracted.size(); ++i) {
+    EXPECT_FALSE(extracted[i].flags & kFlagMultipleFootprints) << "stroke " << i << ": " << extracted[i].why;
+  }
+}
+
 TEST(FootprintExtraction, BlankSheetIsAllMissing) {
   const Rendered& r = Shared();
   const RenderedPhoto blank = RenderSheetPhoto(r.plan.sheets[0], {}, r.profile, SmallPhoto());

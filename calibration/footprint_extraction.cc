@@ -482,8 +482,8 @@ FootprintExtraction ExtractOne(const cv::Mat& image, const SheetHomography& h,
     out << std::setprecision(3) << x;
     return out.str();
   };
-  const auto missing = [&](std::uint32_t more) {
-    e.flags |= kFlagMissing | more;
+  const auto missing = [&](std::uint32_t more, const std::string& why) {
+    flag(kFlagMissing | more, why);
     e.found = false;
     e.outline.clear();
     for (Point2& p : e.vertices) p = {kNaN, kNaN};
@@ -496,7 +496,7 @@ FootprintExtraction ExtractOne(const cv::Mat& image, const SheetHomography& h,
   const double v_max = o.end_margin_mm;
   Patch p;
   if (!MakePatch(image, h, stroke, u_min, u_max, v_min, v_max, o.patch_px_per_mm, &p)) {
-    return missing(0);
+    return missing(0, "the photo does not cover the stroke");
   }
   const double sigma_px = std::max(0.5, o.smoothing_mm * p.s);
   cv::GaussianBlur(p.r, p.smooth, cv::Size(0, 0), sigma_px);
@@ -519,7 +519,7 @@ FootprintExtraction ExtractOne(const cv::Mat& image, const SheetHomography& h,
     }
   }
   const int body_label = static_cast<int>(std::max_element(votes.begin(), votes.end()) - votes.begin());
-  if (body_label == 0 || votes[static_cast<std::size_t>(body_label)] < 20) return missing(0);
+  if (body_label == 0 || votes[static_cast<std::size_t>(body_label)] < 20) return missing(0, "no ink on the planned stroke");
   const cv::Mat body = labels == body_label;
   // Distance of each body pixel from the body's edge, px.
   cv::Mat body_distance;
@@ -562,7 +562,7 @@ FootprintExtraction ExtractOne(const cv::Mat& image, const SheetHomography& h,
       side_edges.push_back({r, left, right});
     }
   }
-  if (centres.size() < 10) return missing(0);
+  if (centres.size() < 10) return missing(0, "the stroke body's sides not found");
   // Keep the rows of full width (the ramp narrows the start).
   const double full_width = Median(widths);
   std::vector<double> full_centres;
@@ -591,7 +591,7 @@ FootprintExtraction ExtractOne(const cv::Mat& image, const SheetHomography& h,
       left_side = {cl[0], cl[1]};
       right_side = {cr[0], cr[1]};
     } else {
-      return missing(kFlagIrregularOutline);
+      return missing(kFlagIrregularOutline, "the stroke body's sides are not straight lines");
     }
   }
 
@@ -703,7 +703,7 @@ FootprintExtraction ExtractOne(const cv::Mat& image, const SheetHomography& h,
     // As the photo's own blur, px of the photo.
     if (sigmas.size() >= 4) blur_px = Median(sigmas) / p.BlurScale(1.0, 0.0);
   }
-  if (!std::isfinite(blur_px)) return missing(kFlagIrregularOutline);
+  if (!std::isfinite(blur_px)) return missing(kFlagIrregularOutline, "the blur could not be measured on the body's edges");
   // In patch px along v (rows), along u (columns), the larger.
   const double blur_v = blur_px * p.BlurScale(0.0, 1.0);
   const double blur_u = blur_px * p.BlurScale(1.0, 0.0);
@@ -725,7 +725,7 @@ FootprintExtraction ExtractOne(const cv::Mat& image, const SheetHomography& h,
   for (const auto& [row, left, right] : side_edges) {
     if (cu >= 0 && cu < p.r.cols && body.at<std::uint8_t>(row, cu)) r_start = std::max(r_start, row);
   }
-  if (r_start < 0) return missing(0);
+  if (r_start < 0) return missing(0, "the body's centre line not found");
   int r_front = r_start;
   while (r_front + 1 < p.r.rows && body.at<std::uint8_t>(r_front + 1, cu)) ++r_front;
   int r_back = r_start;
@@ -746,7 +746,7 @@ FootprintExtraction ExtractOne(const cv::Mat& image, const SheetHomography& h,
     along.push_back(sum / count);
     along_rows.push_back(r);
   }
-  if (along.size() < 8) return missing(0);
+  if (along.size() < 8) return missing(0, "the body's centre line too short");
   // The footprint's level just behind the front end, the body's from the
   // lighter part of the run; then the tip: walking back from the front,
   // where the run first stays above half-way for 0.3 mm. Levels again from
@@ -813,7 +813,7 @@ FootprintExtraction ExtractOne(const cv::Mat& image, const SheetHomography& h,
       if (interior.at<std::uint8_t>(r, c)) (is_body ? body_values : dwell_values).push_back(p.smooth.at<float>(r, c));
     }
   }
-  if (body_values.size() < 20 || dwell_values.size() < 4) return missing(kFlagLowContrast);
+  if (body_values.size() < 20 || dwell_values.size() < 4) return missing(kFlagLowContrast, "no darker footprint on the centre line");
   const double body_level = Median(body_values);
   const double dwell_level = Median(dwell_values);
   std::vector<double> deviation;
@@ -840,7 +840,7 @@ FootprintExtraction ExtractOne(const cv::Mat& image, const SheetHomography& h,
     flag(kFlagLowContrast, "edge standard error " + figure(edge_se_mm) + " mm (contrast/noise " +
                                figure(e.contrast_snr) + ")");
   }
-  if (!(body_level > dwell_level)) return missing(kFlagLowContrast);
+  if (!(body_level > dwell_level)) return missing(kFlagLowContrast, "the footprint is not darker than the body");
 
   // The footprint: the dark region (below half-way between the levels)
   // that holds the centre line's dark run, not reaching far behind its tip.
@@ -885,9 +885,9 @@ FootprintExtraction ExtractOne(const cv::Mat& image, const SheetHomography& h,
       }
     }
   }
-  if (best == 0) return missing(0);
+  if (best == 0) return missing(0, "no dark region at the stroke's end");
   const int best_area = ds.at<int>(best, cv::CC_STAT_AREA);
-  if (best_area < 0.25 * p.s * p.s) return missing(0);
+  if (best_area < 0.25 * p.s * p.s) return missing(0, "the dark region at the stroke's end is too small");
   {
     // Another dark region as large elsewhere on the stroke, and bounded by
     // sharp edges as a footprint is (not a smooth patch of uneven ink):
@@ -906,7 +906,20 @@ FootprintExtraction ExtractOne(const cv::Mat& image, const SheetHomography& h,
       // Only inside the body: its paper edges bound everything on it.
       ring &= ~component & well_inside;
       const int ring_pixels = cv::countNonZero(ring);
-      return ring_pixels > 0 && cv::countNonZero(ring & edge) > 0.5 * ring_pixels;
+      if (!(ring_pixels > 0 && cv::countNonZero(ring & edge) > 0.5 * ring_pixels)) return false;
+      // And a step as deep as the footprint's down from the body around
+      // it (0.2-0.5 mm out), not a slope of uneven ink.
+      const int near_px = std::max(2, static_cast<int>(std::lround(0.2 * p.s)));
+      const int far_px = std::max(near_px + 2, static_cast<int>(std::lround(0.5 * p.s)));
+      cv::Mat near_zone, far_zone;
+      cv::dilate(component, near_zone,
+                 cv::getStructuringElement(cv::MORPH_ELLIPSE, cv::Size(2 * near_px + 1, 2 * near_px + 1)));
+      cv::dilate(component, far_zone,
+                 cv::getStructuringElement(cv::MORPH_ELLIPSE, cv::Size(2 * far_px + 1, 2 * far_px + 1)));
+      const cv::Mat around = far_zone & ~near_zone & well_inside;
+      if (cv::countNonZero(around) < 10) return false;
+      const double step_down = cv::mean(p.smooth, around)[0] - cv::mean(p.smooth, component)[0];
+      return step_down > 0.6 * (body_level - dwell_level);
     };
     for (int l = 1; l < dn; ++l) {
       if (l != best && footprint_like(dl, l, ds)) {
@@ -1046,7 +1059,7 @@ FootprintExtraction ExtractOne(const cv::Mat& image, const SheetHomography& h,
   }
   std::vector<std::vector<cv::Point>> contours;
   cv::findContours(region, contours, cv::RETR_EXTERNAL, cv::CHAIN_APPROX_NONE);
-  if (contours.empty()) return missing(0);
+  if (contours.empty()) return missing(0, "no footprint outline");
   const auto& contour = *std::max_element(contours.begin(), contours.end(),
                                           [](const auto& a, const auto& b) { return a.size() < b.size(); });
   // Edges: along the normal of each boundary point (every ~0.06 mm), the
@@ -1162,7 +1175,7 @@ FootprintExtraction ExtractOne(const cv::Mat& image, const SheetHomography& h,
     ++width_n;
   }
   e.edge_width_mm = width_n ? width_sum / width_n : kNaN;
-  if (outline.size() < 16) return missing(kFlagIrregularOutline);
+  if (outline.size() < 16) return missing(kFlagIrregularOutline, "edges found at too few outline points");
   // The tip's rounding (a blurred wedge, not a step: its profiles fail
   // the step fit) is the tip model's; the checks of the edges found leave
   // it out.
@@ -1282,6 +1295,22 @@ FootprintExtraction ExtractOne(const cv::Mat& image, const SheetHomography& h,
     if (widest > 4.0 * o.max_outline_gap_mm || worst_sag > o.max_gap_sag_mm) {
       flag(kFlagIrregularOutline, "no edge over " + figure(widest) + " mm of the outline (chord up to " +
                                       figure(worst_sag) + " mm off)");
+    }
+  }
+  // A footprint is convex; two overlapping ones (a stroke drawn twice,
+  // stopping short the second time) make one dark region with a notch
+  // where their outlines cross: the outline's deepest point inside its
+  // convex hull.
+  {
+    std::vector<cv::Point2f> points;
+    for (const Point2& q : smoothed) points.emplace_back(static_cast<float>(q.u), static_cast<float>(q.v));
+    std::vector<cv::Point2f> hull;
+    cv::convexHull(points, hull);
+    double concave = 0;
+    for (const cv::Point2f& q : points) concave = std::max(concave, std::abs(cv::pointPolygonTest(hull, q, true)));
+    if (concave > o.max_concavity_mm) {
+      flag(kFlagMultipleFootprints, "the outline is concave (" + figure(concave) +
+                                        " mm deep): two footprints overlapping?");
     }
   }
   // The tip as the half-way contour has it, before any apex restoration
@@ -1498,7 +1527,7 @@ FootprintExtraction ExtractOne(const cv::Mat& image, const SheetHomography& h,
     }
     vertices = ConstructVertices(smoothed, *lowest, bottom);
   }
-  if (!vertices) return missing(kFlagIrregularOutline);
+  if (!vertices) return missing(kFlagIrregularOutline, "the 8-vertex construction failed on the outline");
   e.vertices = *vertices;
   // Cross-checks with the centre line: the tip where its sharp step is, the
   // front where the body ends (the stroke stops at the dwell).

@@ -97,6 +97,9 @@ struct ExtractionOptions {
   // second neighbours (~0.12 mm apart), beyond the edges' standard error,
   // mm; above it, irregular_outline.
   double max_outline_roughness_mm = 0.04;
+  // Deepest point of the outline inside its convex hull, mm; beyond it,
+  // multiple_footprints (a footprint is convex; two overlapping are not).
+  double max_concavity_mm = 0.35;
   // Least fraction of the outline's points whose edge was found.
   double min_edge_fraction = 0.7;
   // Smoothing of the patch for the segmentation (not for the edges), mm.

@@ -209,7 +209,13 @@ void RunScenario(const Scenario& scenario, const BenchmarkArgs& args) {
       const FootprintExtraction& e = extracted[i];
       const PlannedStroke& s = on_sheet[i];
       ++strokes;
-      if (!e.found) continue;
+      if (!e.found) {
+        if (args.per_stroke) {
+          std::cout << "    stroke " << s.stroke << " d " << s.pressure_mm << " theta " << s.inclination_deg
+                    << " flags " << FootprintFlagsToString(e.flags) << " | why: " << e.why << "\n";
+        }
+        continue;
+      }
       ++found;
       const FootprintVertices truth = TrueVertices(profile, s.pressure_mm, s.inclination_deg);
       double worst = 0;
