@@ -1,6 +1,7 @@
 #include "calibration/calibrate_session.h"
 
 #include <algorithm>
+#include <bit>
 #include <chrono>
 #include <cmath>
 #include <filesystem>
@@ -42,12 +43,47 @@ double Quantile(std::vector<double> v, double q) {
   return v[i] + (pos - i) * (v[j] - v[i]);
 }
 
-AutoFootprints EmptyAutoFootprints(std::size_t n) {
+// What each flag means, in bit order: the reason given for a flag raised
+// without words.
+std::string FlagMeaning(std::uint32_t bit) {
+  switch (bit) {
+    case kFlagMissing: return "no footprint found";
+    case kFlagLowContrast: return "footprint barely darker than the body";
+    case kFlagReferenceNotFound: return "no reference line found: dwell position along the stroke from the plan";
+    case kFlagTouchesOtherInk: return "the stroke's ink runs into another stroke";
+    case kFlagFarFromPlan: return "dwell position far from the planned one";
+    case kFlagIrregularOutline: return "edges not found all round the footprint outline";
+    case kFlagReferenceDisagrees: return "reference line end and body centre disagree";
+    case kFlagMultipleFootprints: return "more than one dark region (drawn twice?)";
+    case kFlagNotPhotographed: return "the stroke's sheet has no calibrated photo";
+    default: return "flag bit " + std::to_string(std::countr_zero(bit));
+  }
+}
+
+// The reasons stored for a stroke: the extraction's own words, or, for flags
+// raised without words, what the flags mean; "" without a flag.
+std::string FlagReasons(std::uint32_t flags, const std::string& why) {
+  if (flags == 0) return "";
+  if (!why.empty()) return why;
+  std::string out;
+  for (std::uint32_t b = 0; b < 32; ++b) {
+    if (flags & (1u << b)) out += (out.empty() ? "" : "; ") + FlagMeaning(1u << b);
+  }
+  return out;
+}
+
+std::string NotPhotographedReason(int sheet) {
+  return "sheet " + std::to_string(sheet) + " has no calibrated photo";
+}
+
+AutoFootprints EmptyAutoFootprints(const Plan& plan) {
+  const std::size_t n = plan.strokes.size();
   AutoFootprints f;
   f.vertices_mm.assign(n * 16, kNaN);
   f.quality.assign(n, kNaN);
   f.flags.assign(n, kFlagMissing | kFlagNotPhotographed);
   f.flag_names = FootprintFlagNames();
+  for (const PlannedStroke& p : plan.strokes) f.flag_reasons.push_back(NotPhotographedReason(p.sheet));
   return f;
 }
 
@@ -156,12 +192,20 @@ SheetCalibrationSummary CalibrateSheetPhoto(SessionWriter& writer, int sheet,
     s.photo_index = AddRawPhoto(file, raw);
     WriteSheetCalibration(file, s);
     if (options.write_top_view) WriteTopView(file, top);
-    AutoFootprints automatic = ReadAutoFootprints(file).value_or(EmptyAutoFootprints(n));
+    AutoFootprints automatic = ReadAutoFootprints(file).value_or(EmptyAutoFootprints(plan));
     if (automatic.size() != n) {
       throw Error(file.file_name() + ":/footprints/auto: " + std::to_string(automatic.size()) +
                   " footprints for a plan of " + std::to_string(n) + " strokes");
     }
     automatic.flag_names = FootprintFlagNames();
+    // A session calibrated before the reasons were stored has none: the
+    // strokes of sheets not yet photographed get theirs now.
+    automatic.flag_reasons.resize(n);
+    for (std::size_t i = 0; i < n; ++i) {
+      if (automatic.flag_reasons[i].empty() && automatic.flags[i] == (kFlagMissing | kFlagNotPhotographed)) {
+        automatic.flag_reasons[i] = NotPhotographedReason(plan.strokes[i].sheet);
+      }
+    }
     std::vector<std::vector<Point2>> outlines = ReadOutlines(file, n);
     // Per-stroke extraction figures, kept beside the footprints.
     h5::Table old_strokes;
@@ -193,6 +237,7 @@ SheetCalibrationSummary CalibrateSheetPhoto(SessionWriter& writer, int sheet,
       }
       automatic.quality[i] = e.quality;
       automatic.flags[i] = e.flags;
+      automatic.flag_reasons[i] = FlagReasons(e.flags, e.why);
       outlines[i] = e.outline;
       dx[i] = e.dwell_x_mm;
       dy[i] = e.dwell_y_mm;
@@ -393,6 +438,23 @@ std::string FormatCalibrationReport(const std::string& session_path) {
   out << "\nto review (" << review.size() << ", worst first):";
   for (const auto& [q, stroke] : review) out << " " << stroke;
   out << "\n";
+  // Why each is to be reviewed: its flags and their reasons, or its quality.
+  for (const auto& [q, stroke] : review) {
+    const std::size_t i = static_cast<std::size_t>(stroke);
+    out << "  stroke " << stroke << ": ";
+    if (automatic->flags[i] != 0) {
+      const std::string& reasons = automatic->flag_reasons[i];
+      out << FootprintFlagsToString(automatic->flags[i]);
+      if (!reasons.empty()) out << ": " << reasons;
+    } else {
+      if (std::isfinite(automatic->quality[i])) {
+        out << "quality " << automatic->quality[i] << " below 0.5";
+      } else {
+        out << "no quality figure";
+      }
+    }
+    out << "\n";
+  }
   return out.str();
 }
 

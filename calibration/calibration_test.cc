@@ -267,6 +267,31 @@ TEST(CalibrateSession, CalibratedSessionValidatesAndCorrectionsRoundTrip) {
     EXPECT_TRUE(report.IsValid()) << report.BriefReport();
     for (const auto& issue : report.issues) ADD_FAILURE() << issue.ToString();
   }
+  // Why each flag was raised: one entry per stroke, "" exactly where there
+  // is no flag; the report gives each flagged stroke's reasons.
+  {
+    const h5::File file = OpenSessionFile(session);
+    ASSERT_TRUE(file.IsDataset("/footprints/auto/flag_reasons"));
+    EXPECT_EQ(file.OpenDataset("/footprints/auto/flag_reasons").shape(), h5::Shape{r.plan.strokes.size()});
+    const auto automatic = ReadAutoFootprints(file);
+    ASSERT_TRUE(automatic);
+    ASSERT_EQ(automatic->flag_reasons.size(), r.plan.strokes.size());
+    const std::string text = FormatCalibrationReport(session);
+    int unflagged = 0;
+    for (std::size_t i = 0; i < automatic->size(); ++i) {
+      if (automatic->flags[i] == 0) {
+        ++unflagged;
+        EXPECT_EQ(automatic->flag_reasons[i], "") << "stroke " << i;
+      } else {
+        EXPECT_FALSE(automatic->flag_reasons[i].empty()) << "stroke " << i;
+        const std::string line = "  stroke " + std::to_string(i) + ": " +
+                                 FootprintFlagsToString(automatic->flags[i]) + ": " +
+                                 automatic->flag_reasons[i] + "\n";
+        EXPECT_NE(text.find(line), std::string::npos) << line << "\n" << text;
+      }
+    }
+    EXPECT_GT(unflagged, 0);
+  }
   // A stroke with an outline to correct.
   int stroke = -1;
   {
@@ -337,6 +362,90 @@ TEST(CalibrateSession, CalibratedSessionValidatesAndCorrectionsRoundTrip) {
     EXPECT_EQ(ReadCorrectionLog(file).size(), 1u);
   }
   EXPECT_FALSE(FormatCalibrationReport(session).empty());
+}
+
+TEST(CalibrateSession, FlagReasonsNameTheFlagsSubjectAndMayBeAbsent) {
+  const Rendered& r = Shared();
+  test::TempDir dir;
+  const auto write = [&](const std::string& name, const std::vector<std::uint8_t>& bytes) {
+    std::ofstream out(dir.File(name), std::ios::binary);
+    out.write(reinterpret_cast<const char*>(bytes.data()), static_cast<std::streamsize>(bytes.size()));
+    return dir.File(name);
+  };
+  const std::string photo = write("sheet-0.jpg", r.jpeg);
+  // Every footprint found is far from the plan by this limit.
+  const std::string session = dir.File("far.h5");
+  CreateSessionFile(session, {}, r.plan);
+  SessionWriter writer(session);
+  CalibrateOptions options;
+  options.extraction.max_plan_offset_mm = 1e-9;
+  CalibrateSheetPhoto(writer, 0, photo, options);
+  int far = 0;
+  {
+    const h5::File file = OpenSessionFile(session);
+    const auto automatic = ReadAutoFootprints(file);
+    ASSERT_TRUE(automatic);
+    const std::string text = FormatCalibrationReport(session);
+    for (std::size_t i = 0; i < automatic->size(); ++i) {
+      if (!(automatic->flags[i] & kFlagFarFromPlan)) continue;
+      ++far;
+      const std::string& why = automatic->flag_reasons[i];
+      EXPECT_NE(why.find("plan"), std::string::npos) << "stroke " << i << ": " << why;
+      EXPECT_NE(text.find("  stroke " + std::to_string(i) + ": "), std::string::npos) << text;
+      EXPECT_NE(text.find(why), std::string::npos) << text;
+    }
+  }
+  EXPECT_GT(far, 0);
+
+  // A photo of the sheet without ink: every footprint missing, each with a
+  // reason even where the extraction gave none in words.
+  const RenderedPhoto blank = RenderSheetPhoto(r.plan.sheets[0], {}, r.profile, SmallPhoto());
+  const std::string blank_photo = write("blank-0.png", EncodePhoto(blank.image, PhotoFormat::kPng));
+  const std::string empty = dir.File("blank.h5");
+  CreateSessionFile(empty, {}, r.plan);
+  {
+    SessionWriter blank_writer(empty);
+    CalibrateSheetPhoto(blank_writer, 0, blank_photo);
+  }
+  {
+    const h5::File file = OpenSessionFile(empty);
+    const auto automatic = ReadAutoFootprints(file);
+    ASSERT_TRUE(automatic);
+    for (std::size_t i = 0; i < automatic->size(); ++i) {
+      EXPECT_TRUE(automatic->flags[i] & kFlagMissing);
+      EXPECT_FALSE(automatic->flag_reasons[i].empty()) << "stroke " << i;
+    }
+  }
+
+  // A session calibrated before the reasons were stored: read as all "",
+  // valid, and reported with the flags alone.
+  writer.Commit([&](h5::File& file) { file.Remove("/footprints/auto/flag_reasons"); });
+  {
+    const h5::File file = OpenSessionFile(session);
+    ASSERT_FALSE(file.Exists("/footprints/auto/flag_reasons"));
+    const auto automatic = ReadAutoFootprints(file);
+    ASSERT_TRUE(automatic);
+    EXPECT_EQ(automatic->flag_reasons, std::vector<std::string>(automatic->size()));
+    const ValidationReport report = ValidateFile(session);
+    EXPECT_TRUE(report.IsValid()) << report.BriefReport();
+    EXPECT_TRUE(report.issues.empty()) << report.BriefReport();
+    const std::string text = FormatCalibrationReport(session);
+    for (std::size_t i = 0; i < automatic->size(); ++i) {
+      if (automatic->flags[i] == 0) continue;
+      const std::string line =
+          "  stroke " + std::to_string(i) + ": " + FootprintFlagsToString(automatic->flags[i]) + "\n";
+      EXPECT_NE(text.find(line), std::string::npos) << line << "\n" << text;
+    }
+  }
+  // Calibrating it again stores them again.
+  CalibrateSheetPhoto(writer, 0, photo, options);
+  {
+    const h5::File file = OpenSessionFile(session);
+    const auto automatic = ReadAutoFootprints(file);
+    for (std::size_t i = 0; i < automatic->size(); ++i) {
+      EXPECT_EQ(automatic->flags[i] == 0, automatic->flag_reasons[i].empty()) << "stroke " << i;
+    }
+  }
 }
 
 }  // namespace

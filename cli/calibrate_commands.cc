@@ -140,7 +140,8 @@ void RegisterCalibrateCommands(CLI::App& app) {
   }
   auto report_session = std::make_shared<std::string>();
   CLI::App* calibration = report->add_subcommand(
-      "calibration", "Per sheet the homography, per stroke quality and flags, what to review.");
+      "calibration",
+      "Per sheet the homography, per stroke quality and flags, what to review and why.");
   calibration->add_option("SESSION", *report_session, "The session file.")->required();
   calibration->callback([report_session] { std::cout << FormatCalibrationReport(*report_session); });
 }

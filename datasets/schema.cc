@@ -220,6 +220,10 @@ std::vector<SchemaEntry> MakeSessionSchema() {
                    "0, 1, ..."));
   s.push_back(Attr("/footprints/auto/flags", "flag_names", "string", true,
                    "Name of each flag bit, in bit order."));
+  s.push_back(Data("/footprints/auto/flag_reasons", "string", {"N"}, "", false,
+                   "Per stroke, why it was flagged, in words and figures (reasons separated "
+                   "by `; `); empty where no flag was raised. Sessions calibrated before it "
+                   "was stored lack it: read as all empty."));
   s.push_back(Table("/footprints/auto/outlines", "*", false,
                     "The sub-pixel outline of each footprint found, a closed polygon per "
                     "stroke, its points in order, footprint frame (origin at the measured "

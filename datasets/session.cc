@@ -299,16 +299,33 @@ std::optional<AutoFootprints> ReadAutoFootprints(const h5::Group& root) {
   f.flags = ReadChecked<std::uint32_t>(root, "/footprints/auto/flags", {n});
   const h5::Dataset flags = root.OpenDataset("/footprints/auto/flags");
   if (flags.HasAttribute("flag_names")) f.flag_names = flags.GetStringsAttribute("flag_names");
+  // Optional: sessions calibrated before the reasons were stored lack it.
+  if (root.Exists("/footprints/auto/flag_reasons")) {
+    if (!root.IsDataset("/footprints/auto/flag_reasons")) {
+      throw Error(root.file_name() + ":/footprints/auto/flag_reasons: expected a dataset");
+    }
+    const h5::Dataset reasons = root.OpenDataset("/footprints/auto/flag_reasons");
+    if (reasons.shape() != h5::Shape{n}) {
+      throw Error(reasons.Where() + ": expected shape (" + std::to_string(n) + ",), one per stroke");
+    }
+    f.flag_reasons = reasons.ReadStrings();
+  } else {
+    f.flag_reasons.assign(n, "");
+  }
   return f;
 }
 
 void WriteAutoFootprints(const h5::Group& root, const AutoFootprints& f) {
   const std::uint64_t n = f.quality.size();
   THROW_CHECK(f.vertices_mm.size() == n * 16 && f.flags.size() == n);
+  THROW_CHECK(f.flag_reasons.empty() || f.flag_reasons.size() == n);
   const h5::Group group = root.OpenOrCreateGroup("/footprints/auto");
   group.Write<double>("vertices", {n, 8, 2}, f.vertices_mm, "mm");
   group.Write<double>("quality", {n}, f.quality, "1");
   group.Write<std::uint32_t>("flags", {n}, f.flags, "1").SetAttribute("flag_names", f.flag_names);
+  // Always written, so that no reasons of an earlier calibration outlive it.
+  group.WriteStrings("flag_reasons",
+                     f.flag_reasons.empty() ? std::vector<std::string>(n) : f.flag_reasons);
 }
 
 std::optional<FinalFootprints> ReadFinalFootprints(const h5::Group& root) {

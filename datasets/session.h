@@ -118,6 +118,10 @@ struct AutoFootprints {
   std::vector<std::uint32_t> flags;
   // Name of each flag bit, in bit order (stored with the flags).
   std::vector<std::string> flag_names;
+  // Per stroke, why it was flagged, in words and figures, reasons separated
+  // by "; "; "" when unflagged. Read as all "" from sessions written before
+  // the reasons were stored; written as all "" when left empty.
+  std::vector<std::string> flag_reasons;
 
   std::size_t size() const { return quality.size(); }
 };
