@@ -7,6 +7,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <bit>
 #include <chrono>
 #include <cmath>
 #include <cstring>
@@ -484,6 +485,60 @@ TEST_F(ReviewServerTest, ASessionWithoutCalibrationSaysWhatToRun) {
                                 "application/json");
   ASSERT_TRUE(edit);
   EXPECT_EQ(edit->status, 404);
+}
+
+TEST_F(ReviewServerTest, TheFlagsReasonsAreServedWithTheFlags) {
+  // As calibration stored them: "" exactly where there is no flag.
+  {
+    ReviewSession session(path_);
+    const Json all = Json::parse(session.SessionJson());
+    ASSERT_EQ(automatic_.flag_reasons.size(), automatic_.size());
+    for (std::size_t s = 0; s < automatic_.size(); ++s) {
+      EXPECT_EQ(automatic_.flags[s] == 0, automatic_.flag_reasons[s].empty()) << "stroke " << s;
+      const Json footprint = Json::parse(session.FootprintJson(static_cast<int>(s)));
+      EXPECT_EQ(footprint["flag_reasons"], automatic_.flag_reasons[s]) << "stroke " << s;
+      EXPECT_EQ(all["footprints"][s]["flag_reasons"], automatic_.flag_reasons[s]) << "stroke " << s;
+    }
+  }
+  // Any text reaches the page unchanged (the page shows it as text).
+  const std::string text = "ragged <b>outline</b> & \"tip\" 0.2 mm; d\u00e9j\u00e0 vu </script>";
+  {
+    SessionWriter writer(path_);
+    writer.Commit([&](h5::File& file) {
+      std::vector<std::string> reasons(automatic_.size());
+      reasons[static_cast<std::size_t>(stroke_)] = text;
+      file.OpenGroup("/footprints/auto").WriteStrings("flag_reasons", reasons);
+    });
+  }
+  {
+    Running r(path_);
+    httplib::Client client = r.Client();
+    const auto res = client.Get(r.Q("/api/footprints/" + std::to_string(stroke_)));
+    ASSERT_TRUE(res);
+    ASSERT_EQ(res->status, 200);
+    EXPECT_EQ(Json::parse(res->body)["flag_reasons"], text);
+  }
+  // A session calibrated before the reasons were stored: served as "".
+  {
+    SessionWriter writer(path_);
+    writer.Commit([&](h5::File& file) { file.Remove("/footprints/auto/flag_reasons"); });
+  }
+  Running r(path_);
+  httplib::Client client = r.Client();
+  const auto res = client.Get(r.Q("/api/session"));
+  ASSERT_TRUE(res);
+  ASSERT_EQ(res->status, 200);
+  const Json all = Json::parse(res->body);
+  ASSERT_EQ(all["footprints"].size(), automatic_.size());
+  for (std::size_t s = 0; s < automatic_.size(); ++s) {
+    EXPECT_EQ(all["footprints"][s]["flag_reasons"], "") << "stroke " << s;
+    const auto one = client.Get(r.Q("/api/footprints/" + std::to_string(s)));
+    ASSERT_TRUE(one);
+    ASSERT_EQ(one->status, 200);
+    const Json footprint = Json::parse(one->body);
+    EXPECT_EQ(footprint["flag_reasons"], "") << "stroke " << s;
+    EXPECT_EQ(footprint["flags"].size(), static_cast<std::size_t>(std::popcount(automatic_.flags[s])));
+  }
 }
 
 TEST_F(ReviewServerTest, TheModelsPredictionIsShownAtTheStrokesPressureAndInclination) {

@@ -360,6 +360,9 @@ struct ReviewSession::Impl {
               {"inclination_deg", p.inclination_deg},
               {"quality", std::isfinite(automatic->quality[s]) ? Json(automatic->quality[s]) : Json(nullptr)},
               {"flags", flags},
+              // Why the automatic extraction raised its flags ("" if none,
+              // or if the session was calibrated before reasons were stored).
+              {"flag_reasons", s < automatic->flag_reasons.size() ? automatic->flag_reasons[s] : std::string()},
               {"source", FootprintSourceToString(final_footprints.source[s])},
               {"status", Status(s, state)},
               {"revision", Revision(stroke)},

@@ -48,6 +48,8 @@ out = {
   'auto': [clean(v) for v in f['/footprints/auto/vertices'][()]],
   'quality': [None if not np.isfinite(q) else float(q) for q in f['/footprints/auto/quality'][()]],
   'flags': [int(x) for x in f['/footprints/auto/flags'][()]],
+  'reasons': (list(f['/footprints/auto/flag_reasons'].asstr()[()]) if '/footprints/auto/flag_reasons' in f
+              else [''] * len(f['/footprints/auto/flags'])),
   'final': [clean(v) for v in f['/footprints/final/vertices'][()]],
   'source': [s.decode() if isinstance(s, bytes) else s for s in f['/footprints/final/source'][()]],
   'log': [],
@@ -191,6 +193,18 @@ try {
   const rows = await page.$$eval('#list tbody tr', (trs) => trs.map((tr) => Number(tr.dataset.stroke)));
   assert.deepEqual(rows, expectedOrder);
   assert.equal((await current(page)).stroke, expectedOrder[0]);
+
+  step('the reasons for the flags, beside them, as text');
+  for (const s of expectedOrder) {
+    const title = await page.getAttribute(`#list tbody tr[data-stroke="${s}"] td.flags`, 'title');
+    assert.equal(title, truth.reasons[s] || null, `list row ${s}`);
+  }
+  {
+    const s = expectedOrder[0];
+    const shown = await page.$$eval('#detail-reasons .reasons div', (divs) => divs.map((d) => d.textContent));
+    assert.deepEqual(shown, truth.reasons[s] ? truth.reasons[s].split('; ') : [], `details of ${s}`);
+    if (!truth.reasons[s]) assert.equal(await page.textContent('#detail-reasons'), '—');
+  }
   assert.equal(await page.textContent('#count-to_review b'), String(n));
   assert.match(await page.textContent('#keys'), /Ctrl\+Z/);
 

@@ -237,8 +237,23 @@ function renderListRow(stroke) {
   const flags = document.createElement('td');
   flags.className = 'flags';
   flags.textContent = f.flags.join(' ');
+  // Why they were raised, on hover (plain text).
+  if (f.flag_reasons) flags.title = f.flag_reasons;
   tr.append(flags);
   tr.classList.toggle('selected', stroke === state.current);
+}
+
+// The extraction's reasons for its flags, one per line, as text nodes.
+function flagReasons(text) {
+  if (!text) return '—';
+  const box = document.createElement('div');
+  box.className = 'reasons';
+  for (const reason of text.split('; ')) {
+    const line = document.createElement('div');
+    line.textContent = reason;
+    box.append(line);
+  }
+  return box;
 }
 
 function renderDetail() {
@@ -251,6 +266,7 @@ function renderDetail() {
     ['revision', String(f.revision)],
     ['pressure d', fmt(f.pressure_mm, 2) + ' mm'], ['inclination θ', fmt(f.inclination_deg, 2) + '°'],
     ['quality', fmt(f.quality, 3)], ['flags', f.flags.join(', ') || 'none'],
+    ['reasons', flagReasons(f.flag_reasons)],
     ['width |u7-u3|', f.vertices[2] && f.vertices[6] ? fmt(Math.abs(f.vertices[6][0] - f.vertices[2][0]), 2) + ' mm' : '—'],
     ['note', f.state.note || '—'], ['selected vertex', state.selectedVertex ? String(state.selectedVertex) : 'none']];
   for (const [k, v] of rows) {
