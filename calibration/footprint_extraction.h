@@ -27,7 +27,12 @@
 //     footprint's darkening, but it is smooth); the footprint and body
 //     levels are the medians on either side. The footprint region is the
 //     dark part bounded by such edges that holds the centre line's dark
-//     run;
+//     run, joined with the region a search along rays finds: the footprint
+//     ends the stroke, so ahead of its widest part (where the body first
+//     has its full width) it is the body, and behind, its back is on each
+//     ray from the widest part's centre the step from dark to lighter body,
+//     chosen jointly over the rays by dynamic programming (one smooth
+//     curve; edges, not levels);
 //  5. outline: on the normal of every boundary point, the profile is fitted
 //     by a blurred step (the measured blur; the levels by least squares, so
 //     the ink's slow unevenness does not bias it), re-centred until the
@@ -42,7 +47,12 @@
 //     body's pixels there; v_a is fitted (a sharp wedge: where the sides
 //     meet; a blunt tip: its extreme point). Bottom from a parabola on the
 //     front. Then ConstructVertices (datasets/footprint.h).
-// A footprint that cannot be found is NaN with the `missing` flag.
+// Flags: low_contrast from an edge point's predicted standard error;
+// multiple_footprints for another edge-bounded region as dark as a footprint
+// on the stroke, or a concave outline (two overlapping); irregular_outline
+// for too few edges, a ragged outline, a gap whose chord may lie off it, a
+// tip or bottom that disagrees with the centre line. `why` says which, with
+// figures. A footprint that cannot be found is NaN with the `missing` flag.
 
 #include <cstdint>
 #include <string>
