@@ -570,6 +570,11 @@ FootprintExtraction ExtractOne(const cv::Mat& image, const SheetHomography& h,
     if (std::abs(widths[i] - full_width) < 0.05 * full_width + 2) full_centres.push_back(centres[i]);
   }
   const double u_path = p.U(Median(full_centres));
+  // Across, the footprint frame's origin is the tool path: the robot's
+  // planned path (it is placed accurately across; the body's centre line
+  // would take an asymmetric brush's offset out of its footprints), or on
+  // request the body's centre line (a sheet placed off the robot's frame).
+  const double u_origin = o.across_from_body ? u_path : 0.0;
   // The body's straight sides over its full-pressure part, col = at0 +
   // slope * row (patch px), extended to the footprint.
   struct SideLine {
@@ -661,7 +666,8 @@ FootprintExtraction ExtractOne(const cv::Mat& image, const SheetHomography& h,
     e.flags |= kFlagReferenceNotFound;
     v_ref = 0.0;
   }
-  e.offset_across_mm = u_path;
+  e.offset_across_mm = u_origin;
+  e.body_centre_offset_mm = u_path;
   e.offset_along_mm = v_ref;
   if (std::isfinite(e.reference_end_offset_across_mm) &&
       std::abs(e.reference_end_offset_across_mm - u_path) > o.reference_tolerance_mm) {
@@ -673,8 +679,8 @@ FootprintExtraction ExtractOne(const cv::Mat& image, const SheetHomography& h,
   }
   {
     const double phi = stroke.direction_deg * kPi / 180.0;
-    e.dwell_x_mm = stroke.x_mm + u_path * std::sin(phi) + v_ref * std::cos(phi);
-    e.dwell_y_mm = stroke.y_mm - u_path * std::cos(phi) + v_ref * std::sin(phi);
+    e.dwell_x_mm = stroke.x_mm + u_origin * std::sin(phi) + v_ref * std::cos(phi);
+    e.dwell_y_mm = stroke.y_mm - u_origin * std::cos(phi) + v_ref * std::sin(phi);
   }
 
   // Blur here: Gaussian-blurred steps fitted to the body's paper edges
@@ -1142,7 +1148,7 @@ FootprintExtraction ExtractOne(const cv::Mat& image, const SheetHomography& h,
     // after the lighting is divided out), not a fold of uneven ink inside.
     if (ny >= 0 && !(fit.beyond > body_level + 0.5 * (1.0 - body_level))) return l;
     l.fit = fit;
-    l.at = {p.U(q.x + fit.edge * nx) - u_path, p.V(q.y + fit.edge * ny) - v_ref};
+    l.at = {p.U(q.x + fit.edge * nx) - u_origin, p.V(q.y + fit.edge * ny) - v_ref};
     l.ok = true;
     return l;
   };
@@ -1404,14 +1410,14 @@ FootprintExtraction ExtractOne(const cv::Mat& image, const SheetHomography& h,
       u_lo -= 3.0 * su + 0.1;
       u_hi += 3.0 * su + 0.1;
       const double margin = 3.0 * std::hypot(blur_max, 1.0) + 1.0;
-      const int c_a = std::max(0, static_cast<int>(std::floor(p.Col(u_lo + u_path))));
-      const int c_b = std::min(p.r.cols - 1, static_cast<int>(std::ceil(p.Col(u_hi + u_path))));
+      const int c_a = std::max(0, static_cast<int>(std::floor(p.Col(u_lo + u_origin))));
+      const int c_b = std::min(p.r.cols - 1, static_cast<int>(std::ceil(p.Col(u_hi + u_origin))));
       const int r_a = std::max(0, static_cast<int>(std::floor(p.Row(v_win_lo + v_ref))));
       const int r_b = std::min(p.r.rows - 1, static_cast<int>(std::ceil(p.Row(v_win_hi + v_ref))));
       for (int r = r_a; r <= r_b; ++r) {
         for (int c = c_a; c <= c_b; ++c) {
           if (body_distance.at<float>(r, c) <= margin) continue;
-          const double u = p.U(c) - u_path, v = p.V(r) - v_ref;
+          const double u = p.U(c) - u_origin, v = p.V(r) - v_ref;
           Pixel px{p.r.at<float>(r, c), std::vector<float>(rows_v.size(), 0.0f)};
           for (std::size_t k = 0; k < rows_v.size(); ++k) {
             const double dv = (v - rows_v[k]) / sv;

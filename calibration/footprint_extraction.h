@@ -13,10 +13,10 @@
 //     planned stroke's corridor;
 //  3. dwell position: v from the reference line's centre across its length
 //     (it is drawn at the dwell point, perpendicular to the stroke, by a
-//     vertical brush whose cross-section is symmetric); u from the stroke
-//     body's centre line (the midpoint of its two sharp paper edges over its
-//     full-pressure part: many high-contrast edge samples, immune to the
-//     reference line's faint touch-down end). The reference line's near
+//     vertical brush whose cross-section is symmetric); u from the planned
+//     path (the robot is accurate across; `across_from_body` takes the
+//     stroke body's centre line instead: the midpoint of its two sharp paper
+//     edges over its full-pressure part). The reference line's near
 //     end minus reference_offset_mm is measured too and a disagreement
 //     beyond `reference_tolerance_mm` is flagged (an asymmetric brush, a
 //     misplaced line);
@@ -114,6 +114,11 @@ struct ExtractionOptions {
   double min_edge_fraction = 0.7;
   // Smoothing of the patch for the segmentation (not for the edges), mm.
   double smoothing_mm = 0.12;
+  // Where the footprint frame's origin lies across the stroke: false, on
+  // the planned path (the robot is accurate across; an asymmetric brush
+  // keeps its offset from the tool point); true, on the stroke body's
+  // measured centre line.
+  bool across_from_body = false;
   // Worker threads over strokes (0 = hardware concurrency).
   int threads = 0;
 
@@ -137,6 +142,9 @@ struct FootprintExtraction {
   double dwell_y_mm = 0.0;
   double offset_along_mm = 0.0;
   double offset_across_mm = 0.0;
+  // The stroke body's centre line across, from the plan, mm (an asymmetric
+  // brush's offset from its tool path, or a misplaced stroke).
+  double body_centre_offset_mm = 0.0;
   // u origin from the reference line's near end (NaN if not found), plan frame, mm.
   double reference_end_offset_across_mm = 0.0;
   // (body - footprint) / the pixel noise.

@@ -101,6 +101,7 @@ struct BenchmarkArgs {
   std::uint64_t seed = 1;
   bool per_stroke = false;
   std::string dump_dir;
+  ExtractionOptions extraction;
 };
 
 // A close-up of one footprint: the photo resampled in the true footprint
@@ -196,7 +197,8 @@ void RunScenario(const Scenario& scenario, const BenchmarkArgs& args) {
       if (s.sheet == sheet) on_sheet.push_back(s);
     }
     const std::vector<FootprintExtraction> extracted =
-        ExtractFootprints(gray, h, on_sheet, layout.reference_offset_mm, layout.reference_length_mm);
+        ExtractFootprints(gray, h, on_sheet, layout.reference_offset_mm, layout.reference_length_mm,
+                          args.extraction);
     const auto t3 = std::chrono::steady_clock::now();
     const auto seconds = [](auto a, auto b) { return std::chrono::duration<double>(b - a).count(); };
     total_decode += seconds(t0, t1);
@@ -315,6 +317,9 @@ void AddCalibrateBenchmark(CLI::App* calibrate) {
   bench->add_option("--seed", args->seed, "Seed of the photos and the placement errors.")
       ->capture_default_str();
   bench->add_flag("--per-stroke", args->per_stroke, "Print every stroke's vertex errors.");
+  bench->add_flag("--across-from-body", args->extraction.across_from_body,
+                  "The footprint frame's origin across the stroke on the body's centre line, not "
+                  "the planned path.");
   bench->add_option("--dump", args->dump_dir,
                     "Write a close-up per footprint to this folder: the photo in the true footprint "
                     "frame, the true outline and vertices (green) and the extracted ones (red).");
