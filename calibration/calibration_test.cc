@@ -140,7 +140,9 @@ TEST(FootprintExtraction, DwellPositionAndFootprintsAgainstTruth) {
     }
     EXPECT_LT(std::abs(e.offset_across_mm), 0.1) << "stroke " << i;
     // The fresh brush is symmetric: its body's centre line is the path.
-    if (e.found) EXPECT_LT(std::abs(e.body_centre_offset_mm), 0.1) << "stroke " << i;
+    if (e.found) {
+      EXPECT_LT(std::abs(e.body_centre_offset_mm), 0.1) << "stroke " << i;
+    }
     if (!e.found) {
       EXPECT_TRUE(e.flags & kFlagMissing);
       EXPECT_TRUE(std::isnan(e.vertices[0].u));
