@@ -956,6 +956,8 @@ FootprintExtraction ExtractOne(const cv::Mat& image, const SheetHomography& h,
   // stands out of the body the ink's slow unevenness is as deep as the
   // footprint's darkening, and the dark region above then stops short or
   // leaks.
+  double v_tip_rays = kNaN;  // the back's furthest point along the rays, frame mm
+  double v_widest = kNaN;    // where the body first has its full width, frame mm
   {
     const auto row_width = [&](int r) {
       int a = cu, b = cu;
@@ -971,6 +973,7 @@ FootprintExtraction ExtractOne(const cv::Mat& image, const SheetHomography& h,
       }
     }
     const double cx = p.Col(u_path), cy = r_wide;
+    if (r_wide > 0) v_widest = p.V(r_wide) - v_ref;
     const int w = std::max(3, static_cast<int>(std::lround(0.3 * p.s)));
     const int n_angles = 181;
     const int n_radii = static_cast<int>(std::max(3.0 * full_width, 3.0 * p.s));
@@ -1060,6 +1063,10 @@ FootprintExtraction ExtractOne(const cv::Mat& image, const SheetHomography& h,
         // With the dark region, which reaches the sides where the rays stop
         // short of the body's edges.
         region = (back | region) & body;
+        for (const cv::Point& q : polygon) {
+          const double v = p.V(q.y) - v_ref;
+          if (!std::isfinite(v_tip_rays) || v < v_tip_rays) v_tip_rays = v;
+        }
       }
     }
   }
@@ -1485,6 +1492,12 @@ FootprintExtraction ExtractOne(const cv::Mat& image, const SheetHomography& h,
         const double v_apex = rows_v[best] + std::clamp(shift, -1.0, 1.0) * h;
         const double l = left.At(v_apex), rr = right.At(v_apex);
         const double u_apex = 0.5 * (l + rr);
+        // The blur only ever rounds a tip inwards: a cut ahead of the
+        // outline's own tip is the model's mistake.
+        if (v_apex > tip.v + 0.1) {
+          flag(kFlagIrregularOutline, "the tip model cuts " + figure(v_apex - tip.v) +
+                                          " mm ahead of the outline's tip");
+        }
         // The rounded points give way to the tip.
         std::vector<Point2> sharp;
         bool placed = false;
@@ -1535,12 +1548,41 @@ FootprintExtraction ExtractOne(const cv::Mat& image, const SheetHomography& h,
   }
   if (!vertices) return missing(kFlagIrregularOutline, "the 8-vertex construction failed on the outline");
   e.vertices = *vertices;
+  // Behind its widest part a footprint narrows: outline points well behind
+  // it (a third of the way to the tip) lying on the body's straight sides
+  // are the body's edge taken for the footprint's.
+  if (std::isfinite(v_widest)) {
+    const double v_check = v_widest - (v_widest - e.vertices[0].v) / 3.0;
+    const double tolerance = std::max(0.02, 0.5 * blur_max / p.s);
+    int on_sides = 0;
+    for (const Point2& q : e.outline) {
+      if (q.v > v_check || q.v < e.vertices[0].v) continue;
+      const double row = p.Row(q.v + v_ref);
+      for (const SideLine& line : {left_side, right_side}) {
+        const double u_side = p.U(line.at0 + line.slope * row) - u_origin;
+        if (std::abs(q.u - u_side) < tolerance) ++on_sides;
+      }
+    }
+    if (on_sides >= 3) {
+      flag(kFlagIrregularOutline, std::to_string(on_sides) +
+                                      " outline points behind the widest part lie on the body's sides");
+    }
+  }
   // Cross-checks with the centre line: the tip where its sharp step is, the
   // front where the body ends (the stroke stops at the dwell).
   {
     const double v_tip_line = p.V(r_tip) - v_ref;
     const double v_front_line = p.V(r_front + 0.5) - v_ref;
-    if (std::abs(v_tip_contour - v_tip_line) > 0.3) {
+    // Against the back the rays found, and against the centre line's
+    // first sharp step. That step can be a fold of uneven ink on a long
+    // footprint: where the footprint stands out well (an edge's standard
+    // error under half the limit) the rays' agreement outweighs it.
+    const bool rays_agree = std::isfinite(v_tip_rays) && std::abs(v_tip_contour - v_tip_rays) <= 0.3;
+    if (std::isfinite(v_tip_rays) && !rays_agree) {
+      flag(kFlagIrregularOutline, "tip " + figure(v_tip_contour - v_tip_rays) +
+                                      " mm from the back the rays found");
+    }
+    if (std::abs(v_tip_contour - v_tip_line) > 0.3 && !(rays_agree && edge_se_mm < 0.5 * o.max_edge_se_mm)) {
       flag(kFlagIrregularOutline, "tip " + figure(v_tip_contour - v_tip_line) +
                                       " mm from the centre line's darkening step");
     }
