@@ -894,6 +894,13 @@ FootprintExtraction ExtractOne(const cv::Mat& image, const SheetHomography& h,
   if (best == 0) return missing(0, "no dark region at the stroke's end");
   const int best_area = ds.at<int>(best, cv::CC_STAT_AREA);
   if (best_area < 0.25 * p.s * p.s) return missing(0, "the dark region at the stroke's end is too small");
+  // Dark regions on the stroke besides the footprint (drawn twice?); judged
+  // against the footprint's final outline at the end.
+  struct OtherFootprint {
+    cv::Mat mask;
+    std::string why;
+  };
+  std::vector<OtherFootprint> other_footprints;
   {
     // Another dark region as large elsewhere on the stroke, and bounded by
     // sharp edges as a footprint is (not a smooth patch of uneven ink):
@@ -929,16 +936,18 @@ FootprintExtraction ExtractOne(const cv::Mat& image, const SheetHomography& h,
     };
     for (int l = 1; l < dn; ++l) {
       if (l != best && footprint_like(dl, l, ds)) {
-        flag(kFlagMultipleFootprints, "another edge-bounded dark region of " +
-                                          figure(ds.at<int>(l, cv::CC_STAT_AREA) / (p.s * p.s)) + " mm2 on the stroke");
+        other_footprints.push_back({dl == l, "another edge-bounded dark region of " +
+                                                 figure(ds.at<int>(l, cv::CC_STAT_AREA) / (p.s * p.s)) +
+                                                 " mm2 on the stroke"});
       }
     }
     cv::Mat bl, bs, bc;
     const int bn = cv::connectedComponentsWithStats(behind_tip, bl, bs, bc, 8, CV_32S);
     for (int l = 1; l < bn; ++l) {
       if (footprint_like(bl, l, bs)) {
-        flag(kFlagMultipleFootprints, "an edge-bounded dark region of " +
-                                          figure(bs.at<int>(l, cv::CC_STAT_AREA) / (p.s * p.s)) + " mm2 behind the tip");
+        other_footprints.push_back({bl == l, "an edge-bounded dark region of " +
+                                                 figure(bs.at<int>(l, cv::CC_STAT_AREA) / (p.s * p.s)) +
+                                                 " mm2 behind the tip"});
       }
     }
   }
@@ -1548,6 +1557,20 @@ FootprintExtraction ExtractOne(const cv::Mat& image, const SheetHomography& h,
   }
   if (!vertices) return missing(kFlagIrregularOutline, "the 8-vertex construction failed on the outline");
   e.vertices = *vertices;
+  // The other dark regions that are not part of the footprint found.
+  {
+    std::vector<cv::Point> polygon;
+    for (const Point2& q : e.outline) {
+      polygon.emplace_back(static_cast<int>(std::lround(p.Col(q.u + u_origin))),
+                           static_cast<int>(std::lround(p.Row(q.v + v_ref))));
+    }
+    cv::Mat footprint = cv::Mat::zeros(body.size(), CV_8U);
+    if (polygon.size() >= 3) cv::fillPoly(footprint, std::vector<std::vector<cv::Point>>{polygon}, cv::Scalar(255));
+    for (const OtherFootprint& other : other_footprints) {
+      const int area = cv::countNonZero(other.mask);
+      if (cv::countNonZero(other.mask & footprint) < 0.2 * area) flag(kFlagMultipleFootprints, other.why);
+    }
+  }
   // Behind its widest part a footprint narrows: outline points well behind
   // it (a third of the way to the tip) lying on the body's straight sides
   // are the body's edge taken for the footprint's.
