@@ -570,11 +570,12 @@ FootprintExtraction ExtractOne(const cv::Mat& image, const SheetHomography& h,
     if (std::abs(widths[i] - full_width) < 0.05 * full_width + 2) full_centres.push_back(centres[i]);
   }
   const double u_path = p.U(Median(full_centres));
-  // Across, the footprint frame's origin is the tool path: the robot's
-  // planned path (it is placed accurately across; the body's centre line
-  // would take an asymmetric brush's offset out of its footprints), or on
-  // request the body's centre line (a sheet placed off the robot's frame).
-  const double u_origin = o.across_from_body ? u_path : 0.0;
+  // Across, the footprint frame's origin is the tool path: the body's
+  // centre line follows the path the robot actually took (its deviations
+  // across, a sheet placed off its frame), or on request the planned path
+  // (a perfectly placed robot: an asymmetric brush keeps its offset from
+  // the tool point, which the centre line takes out).
+  const double u_origin = o.across_from_plan ? 0.0 : u_path;
   // The body's straight sides over its full-pressure part, col = at0 +
   // slope * row (patch px), extended to the footprint.
   struct SideLine {

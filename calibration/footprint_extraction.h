@@ -13,10 +13,10 @@
 //     planned stroke's corridor;
 //  3. dwell position: v from the reference line's centre across its length
 //     (it is drawn at the dwell point, perpendicular to the stroke, by a
-//     vertical brush whose cross-section is symmetric); u from the planned
-//     path (the robot is accurate across; `across_from_body` takes the
-//     stroke body's centre line instead: the midpoint of its two sharp paper
-//     edges over its full-pressure part). The reference line's near
+//     vertical brush whose cross-section is symmetric); u from the stroke
+//     body's centre line (the midpoint of its two sharp paper edges over its
+//     full-pressure part: it follows the path the robot actually took;
+//     `across_from_plan` takes the planned path instead). The reference line's near
 //     end minus reference_offset_mm is measured too and a disagreement
 //     beyond `reference_tolerance_mm` is flagged (an asymmetric brush, a
 //     misplaced line);
@@ -115,10 +115,11 @@ struct ExtractionOptions {
   // Smoothing of the patch for the segmentation (not for the edges), mm.
   double smoothing_mm = 0.12;
   // Where the footprint frame's origin lies across the stroke: false, on
-  // the planned path (the robot is accurate across; an asymmetric brush
-  // keeps its offset from the tool point); true, on the stroke body's
-  // measured centre line.
-  bool across_from_body = false;
+  // the stroke body's measured centre line (the path the robot took; an
+  // asymmetric brush's offset from its tool point is taken out); true, on
+  // the planned path (right for a robot placed exactly across: the
+  // asymmetry is kept).
+  bool across_from_plan = false;
   // Worker threads over strokes (0 = hardware concurrency).
   int threads = 0;
 

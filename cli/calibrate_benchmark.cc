@@ -317,9 +317,9 @@ void AddCalibrateBenchmark(CLI::App* calibrate) {
   bench->add_option("--seed", args->seed, "Seed of the photos and the placement errors.")
       ->capture_default_str();
   bench->add_flag("--per-stroke", args->per_stroke, "Print every stroke's vertex errors.");
-  bench->add_flag("--across-from-body", args->extraction.across_from_body,
-                  "The footprint frame's origin across the stroke on the body's centre line, not "
-                  "the planned path.");
+  bench->add_flag("--across-from-plan", args->extraction.across_from_plan,
+                  "The footprint frame's origin across the stroke on the planned path, not the "
+                  "body's centre line.");
   bench->add_option("--dump", args->dump_dir,
                     "Write a close-up per footprint to this folder: the photo in the true footprint "
                     "frame, the true outline and vertices (green) and the extracted ones (red).");

@@ -97,10 +97,10 @@ void RegisterCalibrateCommands(CLI::App& app) {
   calibrate->add_option("--max-pixels", args->options.decode.max_pixels,
                         "Refuse photos with more pixels than this.")
       ->capture_default_str();
-  calibrate->add_flag("--across-from-body", args->options.extraction.across_from_body,
-                      "Put the footprint frame's origin across the stroke on the stroke body's "
-                      "measured centre line instead of the planned path (a sheet placed off the "
-                      "robot's frame; an asymmetric brush's offset is then lost).");
+  calibrate->add_flag("--across-from-plan", args->options.extraction.across_from_plan,
+                      "Put the footprint frame's origin across the stroke on the planned path "
+                      "instead of the stroke body's measured centre line (for a robot placed "
+                      "exactly across: an asymmetric brush then keeps its offset).");
   calibrate->footer(
       "Examples:\n"
       "  brushlab calibrate s.h5 --sheet 0 --image sheet-0.jpg\n"
