@@ -675,6 +675,14 @@ FootprintExtraction ExtractOne(const cv::Mat& image, const SheetHomography& h,
     flag(kFlagReferenceDisagrees, "reference line end " + figure(e.reference_end_offset_across_mm) +
                                       " mm across vs body centre " + figure(u_path) + " mm");
   }
+  // Across, the frame's origin is the body's centre line: a line well off
+  // the planned path is an asymmetric brush (its offset then missing from
+  // the footprint) or a misplaced stroke; the footprint is not to be
+  // trusted across by that much.
+  if (!o.across_from_plan && std::abs(u_path) > o.max_across_offset_mm) {
+    flag(kFlagFarFromPlan, "the body's centre line is " + figure(u_path) +
+                               " mm across from the planned path (an asymmetric brush or a misplaced stroke)");
+  }
   if (std::hypot(u_path, v_ref) > o.max_plan_offset_mm) {
     flag(kFlagFarFromPlan, "dwell " + figure(std::hypot(u_path, v_ref)) + " mm from the plan");
   }

@@ -120,6 +120,10 @@ struct ExtractionOptions {
   // the planned path (right for a robot placed exactly across: the
   // asymmetry is kept).
   bool across_from_plan = false;
+  // Largest distance of the body's centre line from the planned path
+  // before the footprint is flagged far_from_plan (its origin across is
+  // then in doubt), mm.
+  double max_across_offset_mm = 0.25;
   // Worker threads over strokes (0 = hardware concurrency).
   int threads = 0;
 
