@@ -948,7 +948,7 @@ Dataset Group::WriteImage(const std::string& name, const Shape& shape,
   if (shape.size() == 3) storage.chunk.push_back(3);
   storage.shuffle = true;
   // Level 1: images are large and written at every calibration; level 4
-  // saved under 1 % on the top views at three times the time.
+  // saved under 1 % on the top views and cost ~0.2 s more per sheet.
   storage.deflate_level = 1;
   Dataset dataset = Write<std::uint8_t>(name, shape, pixels, "1", storage);
   // The attributes H5IMmake_image_24bit / _8bit write (HDF5 image spec 1.2).
