@@ -975,7 +975,6 @@ FootprintExtraction ExtractOne(const cv::Mat& image, const SheetHomography& h,
   // footprint's darkening, and the dark region above then stops short or
   // leaks.
   double v_tip_rays = kNaN;  // the back's furthest point along the rays, frame mm
-  double v_widest = kNaN;    // where the body first has its full width, frame mm
   {
     const auto row_width = [&](int r) {
       int a = cu, b = cu;
@@ -991,7 +990,6 @@ FootprintExtraction ExtractOne(const cv::Mat& image, const SheetHomography& h,
       }
     }
     const double cx = p.Col(u_path), cy = r_wide;
-    if (r_wide > 0) v_widest = p.V(r_wide) - v_ref;
     const int w = std::max(3, static_cast<int>(std::lround(0.3 * p.s)));
     const int n_angles = 181;
     const int n_radii = static_cast<int>(std::max(3.0 * full_width, 3.0 * p.s));
@@ -1569,7 +1567,7 @@ FootprintExtraction ExtractOne(const cv::Mat& image, const SheetHomography& h,
   // The other dark regions that are not part of the footprint found.
   {
     std::vector<cv::Point> polygon;
-    for (const Point2& q : e.outline) {
+    for (const Point2& q : smoothed) {
       polygon.emplace_back(static_cast<int>(std::lround(p.Col(q.u + u_origin))),
                            static_cast<int>(std::lround(p.Row(q.v + v_ref))));
     }
@@ -1578,26 +1576,6 @@ FootprintExtraction ExtractOne(const cv::Mat& image, const SheetHomography& h,
     for (const OtherFootprint& other : other_footprints) {
       const int area = cv::countNonZero(other.mask);
       if (cv::countNonZero(other.mask & footprint) < 0.2 * area) flag(kFlagMultipleFootprints, other.why);
-    }
-  }
-  // Behind its widest part a footprint narrows: outline points well behind
-  // it (a third of the way to the tip) lying on the body's straight sides
-  // are the body's edge taken for the footprint's.
-  if (std::isfinite(v_widest)) {
-    const double v_check = v_widest - (v_widest - e.vertices[0].v) / 3.0;
-    const double tolerance = std::max(0.02, 0.5 * blur_max / p.s);
-    int on_sides = 0;
-    for (const Point2& q : e.outline) {
-      if (q.v > v_check || q.v < e.vertices[0].v) continue;
-      const double row = p.Row(q.v + v_ref);
-      for (const SideLine& line : {left_side, right_side}) {
-        const double u_side = p.U(line.at0 + line.slope * row) - u_origin;
-        if (std::abs(q.u - u_side) < tolerance) ++on_sides;
-      }
-    }
-    if (on_sides >= 3) {
-      flag(kFlagIrregularOutline, std::to_string(on_sides) +
-                                      " outline points behind the widest part lie on the body's sides");
     }
   }
   // Cross-checks with the centre line: the tip where its sharp step is, the
