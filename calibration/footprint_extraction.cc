@@ -69,6 +69,28 @@ float Bilinear(const cv::Mat& m, double x, double y) {
 // Sub-pixel crossing of `level` along a sampled profile between i and i+1.
 double Cross(double a, double b, double level) { return (level - a) / (b - a); }
 
+// The outline's points furthest back (the tip's side) and forward.
+std::vector<Point2>::const_iterator Rearmost(const std::vector<Point2>& outline) {
+  return std::min_element(outline.begin(), outline.end(), [](const Point2& a, const Point2& b) { return a.v < b.v; });
+}
+std::vector<Point2>::const_iterator Foremost(const std::vector<Point2>& outline) {
+  return std::max_element(outline.begin(), outline.end(), [](const Point2& a, const Point2& b) { return a.v < b.v; });
+}
+
+// Per point of a closed outline, its distance from the midpoint of its
+// second neighbours (what a smooth outline keeps small).
+std::vector<double> SecondNeighbourDeviations(const std::vector<Point2>& outline) {
+  const std::size_t m = outline.size();
+  std::vector<double> deviation(m);
+  for (std::size_t i = 0; i < m; ++i) {
+    const Point2& a = outline[(i + m - 2) % m];
+    const Point2& b = outline[i];
+    const Point2& c = outline[(i + 2) % m];
+    deviation[i] = std::hypot(b.u - 0.5 * (a.u + c.u), b.v - 0.5 * (a.v + c.v));
+  }
+  return deviation;
+}
+
 // ------------------------------------------------------------ edge models --
 //
 // An edge in the photo is a step in reflectance blurred by the lens, the ink's
@@ -565,9 +587,10 @@ FootprintExtraction ExtractOne(const cv::Mat& image, const SheetHomography& h,
   if (centres.size() < 10) return missing(0, "the stroke body's sides not found");
   // Keep the rows of full width (the ramp narrows the start).
   const double full_width = Median(widths);
+  const auto at_full_width = [&](double width) { return std::abs(width - full_width) < 0.05 * full_width + 2; };
   std::vector<double> full_centres;
   for (std::size_t i = 0; i < centres.size(); ++i) {
-    if (std::abs(widths[i] - full_width) < 0.05 * full_width + 2) full_centres.push_back(centres[i]);
+    if (at_full_width(widths[i])) full_centres.push_back(centres[i]);
   }
   const double u_path = p.U(Median(full_centres));
   // Across, the footprint frame's origin is the tool path: the body's
@@ -586,7 +609,7 @@ FootprintExtraction ExtractOne(const cv::Mat& image, const SheetHomography& h,
     cv::Matx22d a = cv::Matx22d::zeros();
     cv::Vec2d bl(0, 0), br(0, 0);
     for (const auto& [row, left, right] : side_edges) {
-      if (std::abs(right - left - full_width) >= 0.05 * full_width + 2) continue;
+      if (!at_full_width(right - left)) continue;
       const cv::Vec2d f(1.0, row);
       a += f * f.t();
       bl += f * left;
@@ -784,7 +807,6 @@ FootprintExtraction ExtractOne(const cv::Mat& image, const SheetHomography& h,
     // back from the front at least half as strong as the strongest, which
     // must stand out of the gradient's own noise.
     // Only well inside the body: its paper edges are strong steps too.
-    const cv::Mat& inside_distance = body_distance;
     const double clear = std::max(0.3 * p.s, 3.0 * std::hypot(blur_max, sigma_px) + 1.0);
     // On a narrow band: on a wide one the wedge's sides, which cross it
     // ahead of the apex, would be taken for the tip.
@@ -793,7 +815,7 @@ FootprintExtraction ExtractOne(const cv::Mat& image, const SheetHomography& h,
     for (std::size_t k = 0; k < n_all; ++k) {
       const int r = along_rows[k];
       for (int c = std::max(0, cu - narrow); c <= std::min(p.r.cols - 1, cu + narrow); ++c) {
-        if (inside_distance.at<float>(r, c) > clear) g[k] = std::max(g[k], -static_cast<double>(gv.at<float>(r, c)));
+        if (body_distance.at<float>(r, c) > clear) g[k] = std::max(g[k], -static_cast<double>(gv.at<float>(r, c)));
       }
     }
     const double g_max = *std::max_element(g.begin(), g.end());
@@ -992,6 +1014,9 @@ FootprintExtraction ExtractOne(const cv::Mat& image, const SheetHomography& h,
     const double cx = p.Col(u_path), cy = r_wide;
     const int w = std::max(3, static_cast<int>(std::lround(0.3 * p.s)));
     const int n_angles = 181;
+    // Ray k's direction: from one side (pi) through straight back to the
+    // other (2 pi).
+    const auto ray_angle = [&](int k) { return kPi + kPi * k / (n_angles - 1); };
     const int n_radii = static_cast<int>(std::max(3.0 * full_width, 3.0 * p.s));
     const int r_min = std::max(2 * w, static_cast<int>(0.15 * full_width));
     const double paper_gate = 0.5 * (body_level + 1.0);
@@ -1001,7 +1026,7 @@ FootprintExtraction ExtractOne(const cv::Mat& image, const SheetHomography& h,
       std::vector<float> ray(n_radii + w + 1);
       std::vector<char> in_body(n_radii + w + 1);
       for (int k = 0; k < n_angles; ++k) {
-        const double a = kPi + kPi * k / (n_angles - 1);
+        const double a = ray_angle(k);
         const double dx = std::cos(a), dy = std::sin(a);
         int last = 0;
         for (int j = 0; j < n_radii + w + 1; ++j) {
@@ -1068,7 +1093,7 @@ FootprintExtraction ExtractOne(const cv::Mat& image, const SheetHomography& h,
       if (counted > n_angles / 4 && sum / counted > 4.0 * step_noise) {
         std::vector<cv::Point> polygon;
         for (int k = 0; k < n_angles; ++k) {
-          const double a = kPi + kPi * k / (n_angles - 1);
+          const double a = ray_angle(k);
           const double radius = std::min(path[k], reach_of[k]);
           polygon.push_back(cv::Point(static_cast<int>(std::lround(cx + radius * std::cos(a))),
                                       static_cast<int>(std::lround(cy + radius * std::sin(a)))));
@@ -1208,9 +1233,8 @@ FootprintExtraction ExtractOne(const cv::Mat& image, const SheetHomography& h,
   // The tip's rounding (a blurred wedge, not a step: its profiles fail
   // the step fit) is the tip model's; the checks of the edges found leave
   // it out.
-  const double tip_zone_v =
-      std::min_element(outline.begin(), outline.end(), [](const Point2& a, const Point2& b) { return a.v < b.v; })->v +
-      std::max(0.3, 4.0 * blur_max / p.s);
+  const double tip_zone_mm = std::max(0.3, 4.0 * blur_max / p.s);
+  const double tip_zone_v = Rearmost(outline)->v + tip_zone_mm;
   {
     std::size_t counted = 0, ok = 0;
     for (std::size_t i = 0; i < located.size(); ++i) {
@@ -1248,18 +1272,10 @@ FootprintExtraction ExtractOne(const cv::Mat& image, const SheetHomography& h,
   // the outline's own roughness; removed a few times over, leaving gaps the
   // checks below weigh. The tip's corner is left to the tip model.
   {
-    const double zone = std::min_element(outline.begin(), outline.end(), [](const Point2& a, const Point2& b) {
-                          return a.v < b.v;
-                        })->v + std::max(0.3, 4.0 * blur_max / p.s);
+    const double zone = Rearmost(outline)->v + tip_zone_mm;
     for (int pass = 0; pass < 3 && outline.size() >= 16; ++pass) {
       const std::size_t m0 = outline.size();
-      std::vector<double> deviation(m0);
-      for (std::size_t i = 0; i < m0; ++i) {
-        const Point2& a = outline[(i + m0 - 2) % m0];
-        const Point2& b = outline[i];
-        const Point2& c = outline[(i + 2) % m0];
-        deviation[i] = std::hypot(b.u - 0.5 * (a.u + c.u), b.v - 0.5 * (a.v + c.v));
-      }
+      const std::vector<double> deviation = SecondNeighbourDeviations(outline);
       const double limit = std::max(0.03, 4.0 * 1.4826 * Median(deviation));
       std::vector<Point2> kept;
       for (std::size_t i = 0; i < m0; ++i) {
@@ -1284,15 +1300,7 @@ FootprintExtraction ExtractOne(const cv::Mat& image, const SheetHomography& h,
   // median: a lone spike or the tip's corner does not count), against what
   // a smooth outline's curvature and the edges' own noise give.
   {
-    const std::size_t m2 = smoothed.size();
-    std::vector<double> deviation;
-    for (std::size_t i = 0; i < m2; ++i) {
-      const Point2& a = smoothed[(i + m2 - 2) % m2];
-      const Point2& b = smoothed[i];
-      const Point2& c = smoothed[(i + 2) % m2];
-      deviation.push_back(std::hypot(b.u - 0.5 * (a.u + c.u), b.v - 0.5 * (a.v + c.v)));
-    }
-    e.outline_roughness_mm = 1.4826 * Median(deviation);
+    e.outline_roughness_mm = 1.4826 * Median(SecondNeighbourDeviations(smoothed));
     if (e.outline_roughness_mm > o.max_outline_roughness_mm + edge_se_mm) {
       flag(kFlagIrregularOutline, "ragged outline (" + figure(e.outline_roughness_mm) + " mm)");
     }
@@ -1344,9 +1352,7 @@ FootprintExtraction ExtractOne(const cv::Mat& image, const SheetHomography& h,
   }
   // The tip as the half-way contour has it, before any apex restoration
   // (compared below with the centre line's step, the same contour).
-  const double v_tip_contour = std::min_element(smoothed.begin(), smoothed.end(), [](const Point2& a, const Point2& b) {
-                                 return a.v < b.v;
-                               })->v;
+  const double v_tip_contour = Rearmost(smoothed)->v;
   // The tip: blur rounds it, and the rounded outline's extreme point lies
   // inside the true one (by over a sigma at a sharp wedge). Beyond the
   // rounding (3 sigma) the sides are measured well; each is fitted by a
@@ -1358,11 +1364,8 @@ FootprintExtraction ExtractOne(const cv::Mat& image, const SheetHomography& h,
   {
     const double su = blur_u / p.s, sv = blur_v / p.s;  // mm
     const double sigma_mm = std::max(su, sv);
-    const auto tip_it = std::min_element(smoothed.begin(), smoothed.end(),
-                                         [](const Point2& a, const Point2& b) { return a.v < b.v; });
-    const Point2 tip = *tip_it;
-    const double v_top = std::max_element(smoothed.begin(), smoothed.end(),
-                                          [](const Point2& a, const Point2& b) { return a.v < b.v; })->v;
+    const Point2 tip = *Rearmost(smoothed);
+    const double v_top = Foremost(smoothed)->v;
     struct Side {
       cv::Vec3d c{0, 0, 0};  // u = c0 + c1 x + c2 x^2, x = v - tip_v
       double tip_v = 0;
@@ -1534,10 +1537,8 @@ FootprintExtraction ExtractOne(const cv::Mat& image, const SheetHomography& h,
   // highest point (whose u is noise along a flat front).
   std::optional<FootprintVertices> vertices;
   {
-    const auto lowest = std::min_element(smoothed.begin(), smoothed.end(),
-                                         [](const Point2& a, const Point2& b) { return a.v < b.v; });
-    const auto highest = std::max_element(smoothed.begin(), smoothed.end(),
-                                          [](const Point2& a, const Point2& b) { return a.v < b.v; });
+    const auto lowest = Rearmost(smoothed);
+    const auto highest = Foremost(smoothed);
     Point2 bottom = *highest;
     const double depth = std::max(0.04, blur_v / p.s);
     cv::Matx33d a = cv::Matx33d::zeros();
