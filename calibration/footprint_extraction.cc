@@ -687,7 +687,7 @@ FootprintExtraction ExtractOne(const cv::Mat& image, const SheetHomography& h,
     }
   }
   if (!std::isfinite(v_ref)) {
-    e.flags |= kFlagReferenceNotFound;
+    flag(kFlagReferenceNotFound, "no reference line beside the stroke: the dwell position along it is the plan's");
     v_ref = 0.0;
   }
   e.offset_across_mm = u_origin;
