@@ -1,7 +1,6 @@
 #include "calibration/calibrate_session.h"
 
 #include <algorithm>
-#include <bit>
 #include <chrono>
 #include <cmath>
 #include <filesystem>
@@ -41,35 +40,6 @@ double Quantile(std::vector<double> v, double q) {
   const std::size_t i = static_cast<std::size_t>(std::floor(pos));
   const std::size_t j = std::min(v.size() - 1, i + 1);
   return v[i] + (pos - i) * (v[j] - v[i]);
-}
-
-// What each flag means, in bit order: the reason given for a flag raised
-// without words.
-std::string FlagMeaning(std::uint32_t bit) {
-  switch (bit) {
-    case kFlagMissing: return "no footprint found";
-    case kFlagLowContrast: return "footprint barely darker than the body";
-    case kFlagReferenceNotFound: return "no reference line found: dwell position along the stroke from the plan";
-    case kFlagTouchesOtherInk: return "the stroke's ink runs into another stroke";
-    case kFlagFarFromPlan: return "dwell position far from the planned one";
-    case kFlagIrregularOutline: return "edges not found all round the footprint outline";
-    case kFlagReferenceDisagrees: return "reference line end and body centre disagree";
-    case kFlagMultipleFootprints: return "more than one dark region (drawn twice?)";
-    case kFlagNotPhotographed: return "the stroke's sheet has no calibrated photo";
-    default: return "flag bit " + std::to_string(std::countr_zero(bit));
-  }
-}
-
-// The reasons stored for a stroke: the extraction's own words, or, for flags
-// raised without words, what the flags mean; "" without a flag.
-std::string FlagReasons(std::uint32_t flags, const std::string& why) {
-  if (flags == 0) return "";
-  if (!why.empty()) return why;
-  std::string out;
-  for (std::uint32_t b = 0; b < 32; ++b) {
-    if (flags & (1u << b)) out += (out.empty() ? "" : "; ") + FlagMeaning(1u << b);
-  }
-  return out;
 }
 
 std::string NotPhotographedReason(int sheet) {
@@ -237,7 +207,7 @@ SheetCalibrationSummary CalibrateSheetPhoto(SessionWriter& writer, int sheet,
       }
       automatic.quality[i] = e.quality;
       automatic.flags[i] = e.flags;
-      automatic.flag_reasons[i] = FlagReasons(e.flags, e.why);
+      automatic.flag_reasons[i] = e.why;  // the extraction gives every flag its reasons
       outlines[i] = e.outline;
       dx[i] = e.dwell_x_mm;
       dy[i] = e.dwell_y_mm;
