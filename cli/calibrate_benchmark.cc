@@ -237,42 +237,34 @@ void RunScenario(const Scenario& scenario, const BenchmarkArgs& args) {
         ++silent_bad;
         silent_bad_strokes.push_back(s.stroke);
       }
-      double mu = 0, mv = 0;
-      for (int k = 0; k < 8; ++k) {
-        mu += (e.vertices[k].u - truth[k].u) / 8;
-        mv += (e.vertices[k].v - truth[k].v) / 8;
-      }
-      double shape = 0;
-      for (int k = 0; k < 8; ++k) {
-        shape = std::max(shape, std::hypot(e.vertices[k].u - truth[k].u - mu, e.vertices[k].v - truth[k].v - mv));
-      }
-      {
-        // Signed distance of the extracted outline's points to the true
-        // outline (> 0 outside), front half and back half.
-        const std::vector<Point2> t = FootprintOutline(profile, s.pressure_mm, s.inclination_deg, 256);
+      if (args.per_stroke) {
+        // Diagnostics: the tip's error along the stroke; the signed distance
+        // of the extracted outline's points to the true outline (> 0
+        // outside), median over its front half and its back half; the dwell
+        // position's error; the vertices' common shift and the largest
+        // error left once it is taken out.
+        double mu = 0, mv = 0;
+        for (int k = 0; k < 8; ++k) {
+          mu += du[k].back() / 8;
+          mv += dv[k].back() / 8;
+        }
+        double shape = 0;
+        for (int k = 0; k < 8; ++k) shape = std::max(shape, std::hypot(du[k].back() - mu, dv[k].back() - mv));
+        std::vector<cv::Point2f> true_outline;
+        for (const Point2& q : FootprintOutline(profile, s.pressure_mm, s.inclination_deg, 256)) {
+          true_outline.emplace_back(static_cast<float>(q.u), static_cast<float>(q.v));
+        }
         const double vmid = 0.5 * (truth[0].v + truth[4].v);
         std::vector<double> front_d, back_d;
         for (const Point2& q : e.outline) {
-          double best = 1e9;
-          for (std::size_t i = 0; i < t.size(); ++i) {
-            const Point2& a = t[i];
-            const Point2& b = t[(i + 1) % t.size()];
-            const double ex = b.u - a.u, ey = b.v - a.v;
-            const double l2 = ex * ex + ey * ey;
-            const double w = std::clamp(((q.u - a.u) * ex + (q.v - a.v) * ey) / std::max(l2, 1e-12), 0.0, 1.0);
-            best = std::min(best, std::hypot(q.u - a.u - w * ex, q.v - a.v - w * ey));
-          }
-          bool inside = false;
-          for (std::size_t i = 0, j = t.size() - 1; i < t.size(); j = i++) {
-            if ((t[i].v > q.v) != (t[j].v > q.v) &&
-                q.u < (t[j].u - t[i].u) * (q.v - t[i].v) / (t[j].v - t[i].v) + t[i].u) inside = !inside;
-          }
-          (q.v > vmid ? front_d : back_d).push_back(inside ? -best : best);
+          const double inside = cv::pointPolygonTest(
+              true_outline, cv::Point2f(static_cast<float>(q.u), static_cast<float>(q.v)), true);
+          (q.v > vmid ? front_d : back_d).push_back(-inside);
         }
-        line << " | tip dv " << e.vertices[0].v - truth[0].v;
-      line << " | outline front " << Percentile(front_d, 0.5) << " back " << Percentile(back_d, 0.5);
+        line << " | tip dv " << dv[0].back() << " | outline front " << Percentile(front_d, 0.5) << " back "
+             << Percentile(back_d, 0.5) << " | dwell " << e.offset_along_mm - offset[s.stroke] << " "
+             << e.offset_across_mm << " | shift " << mu << " " << mv << " shape max " << shape;
       }
-      line << " | dwell " << e.offset_along_mm - offset[s.stroke] << " " << e.offset_across_mm << " | shift " << mu << " " << mv << " shape max " << shape;
       if (!args.dump_dir.empty()) {
         DumpOverlay(gray, h, s, offset[s.stroke], profile, e,
                     args.dump_dir + "/" + scenario.name + "-stroke-" + std::to_string(s.stroke) + ".png");
