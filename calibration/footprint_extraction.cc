@@ -942,6 +942,15 @@ FootprintExtraction ExtractOne(const cv::Mat& image, const SheetHomography& h,
       const int area = stats.at<int>(label, cv::CC_STAT_AREA);
       if (!(area > 0.25 * best_area && area > 2 * p.s * p.s)) return false;
       const cv::Mat component = labels == label;
+      // Solid and convex as a footprint is, not a mottled patch of ink
+      // (holes and ragged sides): its area most of its convex hull's.
+      {
+        std::vector<cv::Point> points, hull;
+        cv::findNonZero(component, points);
+        cv::convexHull(points, hull);
+        const double solidity = area / std::max(1.0, cv::contourArea(hull));
+        if (solidity < 0.8) return false;
+      }
       // As dark as a footprint, not a patch of uneven ink just below the
       // lenient level.
       if (!(cv::mean(p.smooth, component)[0] < body_level - 0.5 * (body_level - dwell_level))) return false;
@@ -1116,12 +1125,50 @@ FootprintExtraction ExtractOne(const cv::Mat& image, const SheetHomography& h,
   if (contours.empty()) return missing(0, "no footprint outline");
   const auto& contour = *std::max_element(contours.begin(), contours.end(),
                                           [](const auto& a, const auto& b) { return a.size() < b.size(); });
+  // Where the edges are looked for: the region's convex hull (a footprint
+  // is convex), every ~0.06 mm, each with the hull's outward normal. The
+  // region's own boundary has notches where it stops short of a strong
+  // edge (beside the widest part, where the footprint meets the paper);
+  // there the brightness gradient inside the footprint points anywhere.
+  struct Sample {
+    double x, y, nx, ny;
+  };
+  std::vector<Sample> sampled;
+  {
+    std::vector<cv::Point> hull;
+    cv::convexHull(contour, hull);
+    const double spacing = std::max(1.0, 0.06 * p.s);
+    std::vector<cv::Point2d> walk;
+    for (std::size_t i = 0; i < hull.size(); ++i) {
+      const cv::Point2d a = hull[i], b = hull[(i + 1) % hull.size()];
+      const double length = cv::norm(b - a);
+      const double start = walk.empty() ? 0.0 : spacing - cv::norm(a - walk.back());
+      for (double t = std::max(0.0, start); t < length; t += spacing) walk.push_back(a + (b - a) * (t / length));
+    }
+    cv::Point2d centre(0, 0);
+    for (const cv::Point2d& q : walk) centre += q;
+    centre *= 1.0 / std::max<std::size_t>(1, walk.size());
+    // The normal from the hull's direction over ±0.15 mm, so that a corner
+    // turns it over a few samples.
+    const std::size_t n = walk.size();
+    const std::size_t k = std::max<std::size_t>(1, static_cast<std::size_t>(std::lround(0.15 * p.s / spacing)));
+    for (std::size_t i = 0; i < n && n > 2 * k; ++i) {
+      const cv::Point2d d = walk[(i + k) % n] - walk[(i + n - k) % n];
+      double nx = d.y, ny = -d.x;
+      const double g = std::hypot(nx, ny);
+      if (g < 1e-9) continue;
+      if (nx * (walk[i].x - centre.x) + ny * (walk[i].y - centre.y) < 0) {
+        nx = -nx;
+        ny = -ny;
+      }
+      sampled.push_back({walk[i].x, walk[i].y, nx / g, ny / g});
+    }
+  }
   // Edges: along the normal of each boundary point (every ~0.06 mm), the
   // profile of the unsmoothed reflectance fitted by the footprint-edge model.
   const double step = 0.5;  // px along the normal
   const double reach_px = std::max(0.5 * p.s, 5.0 * blur_max);
   const int reach = static_cast<int>(std::ceil(reach_px / step));
-  const std::size_t every = std::max<std::size_t>(1, static_cast<std::size_t>(std::lround(0.06 * p.s)));
   std::vector<Point2> outline;
   double width_sum = 0;
   int width_n = 0;
@@ -1134,13 +1181,9 @@ FootprintExtraction ExtractOne(const cv::Mat& image, const SheetHomography& h,
     double nx = 0, ny = 0, blur = 0, outer = kNaN;
     EdgeFit fit;
   };
-  const auto locate = [&](const cv::Point& q, double fixed_body) {
+  const auto locate_along = [&](const Sample& q, double fixed_body) {
     Located l;
-    double nx = gx.at<float>(q), ny = gy.at<float>(q);
-    const double g = std::hypot(nx, ny);
-    if (g < 1e-6) return l;
-    nx /= g;
-    ny /= g;  // outward: brightness increases
+    const double nx = q.nx, ny = q.ny;
     l.nx = nx;
     l.ny = ny;
     const double blur_n = blur_px * p.BlurScale(nx, ny);
@@ -1200,10 +1243,28 @@ FootprintExtraction ExtractOne(const cv::Mat& image, const SheetHomography& h,
     l.ok = true;
     return l;
   };
-  std::vector<cv::Point> sampled;
-  for (std::size_t qi = 0; qi < contour.size(); qi += every) sampled.push_back(contour[qi]);
+  // The hull's normal can be off the edge's by several degrees (a long
+  // straight stretch across a notch), enough to put the outer step where
+  // there is none: once found, the edge is fitted again along the
+  // brightness gradient there, which is its normal.
+  const auto locate = [&](const Sample& q, double fixed_body) {
+    const Located l = locate_along(q, fixed_body);
+    if (!l.ok) return l;
+    const double ex = q.x + l.fit.edge * q.nx, ey = q.y + l.fit.edge * q.ny;
+    const double gxe = Bilinear(gx, ex, ey), gye = Bilinear(gy, ex, ey);
+    const double g = std::hypot(gxe, gye);
+    if (!(g > 1e-6)) return l;
+    const Sample along_gradient{ex, ey, gxe / g, gye / g};
+    const double turn = along_gradient.nx * q.nx + along_gradient.ny * q.ny;
+    if (turn > std::cos(3.0 * kPi / 180) || turn < 0.5) return l;
+    Located again = locate_along(along_gradient, fixed_body);
+    if (!again.ok) return l;
+    const double moved = std::hypot(ex + again.fit.edge * along_gradient.nx - q.x,
+                                    ey + again.fit.edge * along_gradient.ny - q.y);
+    return moved <= 1.0 * p.s ? again : l;
+  };
   std::vector<Located> located;
-  for (const cv::Point& q : sampled) located.push_back(locate(q, kNaN));
+  for (const Sample& q : sampled) located.push_back(locate(q, kNaN));
   // The body's level beside the footprint, per side, from the fits whose
   // band of body was wide enough to show it; then the narrow bands (near
   // the widest part, where footprint edge and body edge merge) again with
