@@ -92,8 +92,10 @@ struct ExtractionOptions {
   double max_plan_offset_mm = 2.0;
   // Largest standard error of an edge point on the footprint/body step
   // (from the contrast, the pixel noise and the blur), mm; above it,
-  // low_contrast.
-  double max_edge_se_mm = 0.025;
+  // low_contrast. A vertex comes from many such points (a cross line's
+  // crossing of the smoothed outline, the tip's fitted sides), so this
+  // allows vertex errors well under the 0.05 mm a model needs.
+  double max_edge_se_mm = 0.035;
   // Largest disagreement between the reference line's end and the body
   // centre, mm.
   double reference_tolerance_mm = 3.0;
