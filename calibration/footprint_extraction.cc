@@ -1238,6 +1238,11 @@ FootprintExtraction ExtractOne(const cv::Mat& image, const SheetHomography& h,
     // Ahead of the widest part the step is to the paper (reflectance ~1
     // after the lighting is divided out), not a fold of uneven ink inside.
     if (ny >= 0 && !(fit.beyond > body_level + 0.5 * (1.0 - body_level))) return l;
+    // Behind it, a band of body wide enough to show its level is body, not
+    // paper (a step taken at the body's own side).
+    if (std::isfinite(outer_q) && fit.band > 3.0 * blur_n && !(fit.beyond < body_level + 0.5 * (1.0 - body_level))) {
+      return l;
+    }
     l.fit = fit;
     l.at = {p.U(q.x + fit.edge * nx) - u_origin, p.V(q.y + fit.edge * ny) - v_ref};
     l.ok = true;
@@ -1626,6 +1631,17 @@ FootprintExtraction ExtractOne(const cv::Mat& image, const SheetHomography& h,
   }
   if (!vertices) return missing(kFlagIrregularOutline, "the 8-vertex construction failed on the outline");
   e.vertices = *vertices;
+  // A brush's footprint narrows from its widest part to the tip: at the
+  // 1/4 line it is not as wide as the body it swept. There, the outline
+  // took the body's sides for the footprint's back.
+  {
+    const double width_mm = full_width / p.s;
+    const double quarter = std::abs(e.vertices[1].u - e.vertices[7].u);
+    if (quarter > 0.95 * width_mm) {
+      flag(kFlagIrregularOutline, "as wide at the 1/4 line as the body (" + figure(quarter) + " of " +
+                                      figure(width_mm) + " mm): its back along the body's sides?");
+    }
+  }
   // The other dark regions that are not part of the footprint found.
   {
     std::vector<cv::Point> polygon;
