@@ -269,6 +269,41 @@ TEST(FootprintExtraction, AStrokeDrawnTwiceIsFlagged) {
   }
 }
 
+TEST(FootprintExtraction, InkTouchingTheFrontIsCutOffAndFlagged) {
+  const Rendered& r = Shared();
+  std::vector<InkTrace> traces = SynthesizePlanInk(r.plan, 0);
+  // The sheet's last stroke (its largest footprint) and, starting just
+  // ahead of its front, a thin stroke (1 mm pressure) along the same line,
+  // as a long footprint reaches the next row's stroke.
+  const std::size_t k = static_cast<std::size_t>(traces.back().stroke);
+  const PlannedStroke& first = r.plan.strokes[k];
+  ASSERT_EQ(first.sheet, 0);
+  const FootprintVertices truth = TrueVertices(r.profile, first.pressure_mm, first.inclination_deg);
+  // Its body (the first of its traces; its reference line follows).
+  InkTrace next = *std::find_if(traces.begin(), traces.end(),
+                                [&](const InkTrace& t) { return t.stroke == static_cast<int>(k); });
+  next.stroke = -1;
+  const double shift = first.length_mm + truth[4].v + 0.3;
+  const double kRadians = 3.14159265358979323846 / 180.0;
+  for (ContactSample& c : next.samples) {
+    c.x_mm += shift * std::cos(first.direction_deg * kRadians);
+    c.y_mm += shift * std::sin(first.direction_deg * kRadians);
+    c.pressure_mm = std::min(c.pressure_mm, 1.0);
+  }
+  traces.push_back(next);
+  const RenderedPhoto photo = RenderSheetPhoto(r.plan.sheets[0], traces, r.profile, SmallPhoto());
+  const Image8 gray = DecodePhotoGray(EncodePhoto(photo.image, PhotoFormat::kJpeg, 92), "touching.jpg");
+  const SheetHomography h = EstimateSheetHomography(gray, r.plan.sheets[0], "touching.jpg");
+  const auto extracted = ExtractFootprints(gray, h, r.plan.strokes, 7.0, 5.0);
+  ASSERT_EQ(extracted.size(), r.plan.strokes.size());
+  const FootprintExtraction& e = extracted[k];
+  EXPECT_TRUE(e.flags & kFlagTouchesOtherInk) << FootprintFlagsToString(e.flags) << ": " << e.why;
+  ASSERT_TRUE(e.found) << e.why;
+  for (int i = 0; i < 8; ++i) {
+    EXPECT_LT(std::hypot(e.vertices[i].u - truth[i].u, e.vertices[i].v - truth[i].v), 0.3) << "vertex " << i + 1;
+  }
+}
+
 TEST(FootprintExtraction, BlankSheetIsAllMissing) {
   const Rendered& r = Shared();
   const RenderedPhoto blank = RenderSheetPhoto(r.plan.sheets[0], {}, r.profile, SmallPhoto());

@@ -542,7 +542,36 @@ FootprintExtraction ExtractOne(const cv::Mat& image, const SheetHomography& h,
   }
   const int body_label = static_cast<int>(std::max_element(votes.begin(), votes.end()) - votes.begin());
   if (body_label == 0 || votes[static_cast<std::size_t>(body_label)] < 20) return missing(0, "no ink on the planned stroke");
-  const cv::Mat body = labels == body_label;
+  cv::Mat body = labels == body_label;
+  // Another stroke's ink can touch the footprint's front (a long footprint
+  // reaching the next row's stroke). Walking forwards along the path from
+  // the stroke's middle, the front narrows to its end within a fraction of
+  // its width once under half of it; ink running on for more than that
+  // width is another's: cut where the narrowing stops (the neck).
+  {
+    const int r0 = std::max(0, static_cast<int>(p.Row(-0.5 * stroke.length_mm)));
+    std::vector<int> widths;  // body pixels per row, from r0
+    int widest = 0, half = -1;
+    for (int r = r0; r < body.rows; ++r) {
+      const int w = cv::countNonZero(body.row(r));
+      if (w == 0) break;  // the body ends on its own
+      widths.push_back(w);
+      const int i = r - r0;
+      if (half < 0) {
+        widest = std::max(widest, w);
+        if (w < 0.5 * widest) half = i;
+        continue;
+      }
+      if (i - half <= widest) continue;
+      const int floor_width = *std::min_element(widths.begin() + half, widths.end());
+      int neck = half;
+      while (widths[static_cast<std::size_t>(neck)] > floor_width + std::max(2.0, 0.25 * floor_width)) ++neck;
+      body.rowRange(r0 + neck + 1, body.rows).setTo(0);
+      flag(kFlagTouchesOtherInk, "other ink runs on from the footprint's front (cut at a neck " +
+                                     figure(widths[static_cast<std::size_t>(neck)] / p.s) + " mm wide)");
+      break;
+    }
+  }
   // Distance of each body pixel from the body's edge, px.
   cv::Mat body_distance;
   cv::distanceTransform(body, body_distance, cv::DIST_L2, 3);
