@@ -1587,13 +1587,17 @@ FootprintExtraction ExtractOne(const cv::Mat& image, const SheetHomography& h,
         if (std::isfinite(sse[k]) && (best == nk || sse[k] < sse[best])) best = k;
       }
       // Cutting a thin wedge's end changes little: where the data cannot
-      // tell a cut from the full wedge (the squared error within 4 residual
-      // variances, 2 sigma for one parameter), the wedge's apex is taken;
-      // the minimum alone would lean forward, the cut only ever being ahead
-      // of where the sides meet.
+      // tell a cut from the full wedge, the wedge's apex is taken; the
+      // minimum alone would lean forward, the cut only ever being ahead of
+      // where the sides meet. "Cannot tell": the squared error within 4
+      // residual variances (2 sigma for one parameter) per independent
+      // pixel: the residuals (pixel noise through the blur, the ink's
+      // unevenness) are alike over about the blur's area (that of its
+      // Gaussian, 2 pi sigma_u sigma_v), not pixel by pixel.
       if (best < nk && best > k_first && std::isfinite(sse[k_first])) {
         const double variance = sse[best] / std::max<double>(1.0, static_cast<double>(pixels.size()) - 3.0);
-        if (sse[k_first] - sse[best] < 4.0 * variance) best = k_first;
+        const double correlated = std::max(1.0, 2.0 * kPi * blur_u * blur_v);
+        if (sse[k_first] - sse[best] < 4.0 * correlated * variance) best = k_first;
       }
       // At the first row the sides meet: the wedge's apex.
       if (best < nk && best >= k_first && best < k_last) {
