@@ -512,6 +512,10 @@ FootprintExtraction ExtractOne(const cv::Mat& image, const SheetHomography& h,
     e.quality = kNaN;
     return e;
   };
+  // Checks failed so far beyond what a measurement survives (the outline
+  // mostly a guess): the footprint is then given as missing, with the
+  // reasons, not as vertices a model would be fitted to.
+  bool guess = false;
   const double u_min = -o.side_margin_mm;
   const double u_max = ref_offset + ref_length + 3.0;
   const double v_min = -stroke.length_mm - 4.0;
@@ -1342,6 +1346,7 @@ FootprintExtraction ExtractOne(const cv::Mat& image, const SheetHomography& h,
   }
   if (e.edge_fraction < o.min_edge_fraction) {
     flag(kFlagIrregularOutline, "edges found on " + figure(100 * e.edge_fraction) + " % of the outline");
+    guess |= e.edge_fraction < 0.5;
   }
   // Spikes along the outline (a profile whose fit took another edge): a
   // point far from both its neighbours, which are close to each other.
@@ -1427,6 +1432,7 @@ FootprintExtraction ExtractOne(const cv::Mat& image, const SheetHomography& h,
     if (widest > 4.0 * o.max_outline_gap_mm || worst_sag > o.max_gap_sag_mm) {
       flag(kFlagIrregularOutline, "no edge over " + figure(widest) + " mm of the outline (chord up to " +
                                       figure(worst_sag) + " mm off)");
+      guess |= worst_sag > 0.2;
     }
   }
   // A footprint is convex; two overlapping ones (a stroke drawn twice,
@@ -1673,6 +1679,7 @@ FootprintExtraction ExtractOne(const cv::Mat& image, const SheetHomography& h,
     if (quarter > 0.95 * width_mm) {
       flag(kFlagIrregularOutline, "as wide at the 1/4 line as the body (" + figure(quarter) + " of " +
                                       figure(width_mm) + " mm): its back along the body's sides?");
+      guess = true;
     }
   }
   // The other dark regions that are not part of the footprint found.
@@ -1702,6 +1709,7 @@ FootprintExtraction ExtractOne(const cv::Mat& image, const SheetHomography& h,
     if (std::isfinite(v_tip_rays) && !rays_agree) {
       flag(kFlagIrregularOutline, "tip " + figure(v_tip_contour - v_tip_rays) +
                                       " mm from the back the rays found");
+      guess |= std::abs(v_tip_contour - v_tip_rays) > 1.0;
     }
     if (std::abs(v_tip_contour - v_tip_line) > 0.3 && !(rays_agree && edge_se_mm < 0.5 * o.max_edge_se_mm)) {
       flag(kFlagIrregularOutline, "tip " + figure(v_tip_contour - v_tip_line) +
@@ -1710,8 +1718,10 @@ FootprintExtraction ExtractOne(const cv::Mat& image, const SheetHomography& h,
     if (std::abs(e.vertices[4].v - v_front_line) > 0.2) {
       flag(kFlagIrregularOutline, "bottom " + figure(e.vertices[4].v - v_front_line) +
                                       " mm from the body's front end");
+      guess |= std::abs(e.vertices[4].v - v_front_line) > 1.0;
     }
   }
+  if (guess) return missing(kFlagIrregularOutline, "too uncertain to give");
   e.outline = std::move(smoothed);
   e.found = true;
   // Quality in [0, 1]: contrast, edges found, agreement with the plan.
