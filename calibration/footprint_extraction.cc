@@ -1622,18 +1622,26 @@ FootprintExtraction ExtractOne(const cv::Mat& image, const SheetHomography& h,
           flag(kFlagIrregularOutline, "the tip model cuts " + figure(v_apex - tip.v) +
                                           " mm ahead of the outline's tip");
         }
+        // And it rounds a tip back along the wedge's axis, not sideways
+        // (the axis tilted 15 degrees at most): sides that meet well aside
+        // of the outline's own tip (extrapolated from a short footprint's
+        // curved sides) do not give its apex, and the outline's tip stays.
+        const double aside = std::abs(u_apex - tip.u);
+        const bool along_axis = aside <= 2.0 * su + 0.27 * std::abs(tip.v - v_apex) + 0.05;
         // The rounded points give way to the tip.
-        std::vector<Point2> sharp;
-        bool placed = false;
-        for (const Point2& q : smoothed) {
-          if (q.v < from) {
-            if (!placed) sharp.push_back({u_apex, v_apex});
-            placed = true;
-            continue;
+        if (along_axis) {
+          std::vector<Point2> sharp;
+          bool placed = false;
+          for (const Point2& q : smoothed) {
+            if (q.v < from) {
+              if (!placed) sharp.push_back({u_apex, v_apex});
+              placed = true;
+              continue;
+            }
+            sharp.push_back(q);
           }
-          sharp.push_back(q);
+          if (placed && sharp.size() >= 16) smoothed = std::move(sharp);
         }
-        if (placed && sharp.size() >= 16) smoothed = std::move(sharp);
       }
     }
   }
@@ -1680,6 +1688,18 @@ FootprintExtraction ExtractOne(const cv::Mat& image, const SheetHomography& h,
       flag(kFlagIrregularOutline, "as wide at the 1/4 line as the body (" + figure(quarter) + " of " +
                                       figure(width_mm) + " mm): its back along the body's sides?");
       guess = true;
+    }
+  }
+  // A footprint's tip lies near its axis: one far to the side of the
+  // bottom is the extreme point of a back too flat to locate it.
+  {
+    const double width = std::max({std::abs(e.vertices[1].u - e.vertices[7].u),
+                                   std::abs(e.vertices[2].u - e.vertices[6].u),
+                                   std::abs(e.vertices[3].u - e.vertices[5].u)});
+    const double aside = std::abs(e.vertices[0].u - e.vertices[4].u);
+    if (aside > 0.3 * width) {
+      flag(kFlagIrregularOutline, "the tip " + figure(aside) + " mm aside of the bottom, on a footprint " +
+                                      figure(width) + " mm wide");
     }
   }
   // The other dark regions that are not part of the footprint found.

@@ -73,6 +73,25 @@ std::vector<Scenario> Scenarios() {
   }
   {
     Scenario s;
+    s.name = "camera";
+    s.what = "another camera and light: 12 MP, camera from the other side (20 deg), more blur "
+             "and noise, greyer paper, lower JPEG quality";
+    s.photo.width_px = 4240;
+    s.photo.height_px = 2832;
+    s.photo.tilt_deg = 20.0;
+    s.photo.azimuth_deg = 90.0;
+    s.photo.roll_deg = -2.0;
+    s.photo.blur_sigma_px = 1.6;
+    s.photo.noise_sigma = 4.0;
+    s.photo.paper_level = 200.0;
+    s.photo.black_level = 30.0;
+    s.photo.light_gradient = 0.25;
+    s.photo.light_gradient_deg = 200.0;
+    s.photo.jpeg_quality = 80;
+    all.push_back(s);
+  }
+  {
+    Scenario s;
     s.name = "clean";
     s.what = "diagnostic: camera straight above, light blur, no noise, even light, PNG";
     s.photo.tilt_deg = 0.0;
