@@ -242,6 +242,24 @@ TEST(FootprintExtraction, HardPhotoHasNoSilentBadFootprint) {
   EXPECT_LT(f.median, 0.3) << "median vertex error of the footprints found, mm";
 }
 
+// A trace moved along its stroke's direction by `mm` (ahead: > 0).
+void MoveAlong(InkTrace& trace, const PlannedStroke& stroke, double mm) {
+  const double kRadians = 3.14159265358979323846 / 180.0;
+  for (ContactSample& c : trace.samples) {
+    c.x_mm += mm * std::cos(stroke.direction_deg * kRadians);
+    c.y_mm += mm * std::sin(stroke.direction_deg * kRadians);
+  }
+}
+
+// Sheet 0 of the shared plan drawn with `traces`, photographed (small
+// photo, JPEG) and its footprints extracted.
+std::vector<FootprintExtraction> ExtractDrawn(const Rendered& r, const std::vector<InkTrace>& traces) {
+  const RenderedPhoto photo = RenderSheetPhoto(r.plan.sheets[0], traces, r.profile, SmallPhoto());
+  const Image8 gray = DecodePhotoGray(EncodePhoto(photo.image, PhotoFormat::kJpeg, 92), "drawn.jpg");
+  const SheetHomography h = EstimateSheetHomography(gray, r.plan.sheets[0], "drawn.jpg");
+  return ExtractFootprints(gray, h, r.plan.strokes, 7.0, 5.0);
+}
+
 TEST(FootprintExtraction, AStrokeDrawnTwiceIsFlagged) {
   const Rendered& r = Shared();
   std::vector<InkTrace> traces = SynthesizePlanInk(r.plan, 0);
@@ -250,16 +268,9 @@ TEST(FootprintExtraction, AStrokeDrawnTwiceIsFlagged) {
   const PlannedStroke& twice = r.plan.strokes[0];
   InkTrace again = traces[0];
   ASSERT_EQ(again.stroke, twice.stroke);
-  const double kRadians = 3.14159265358979323846 / 180.0;
-  for (ContactSample& c : again.samples) {
-    c.x_mm -= 6.0 * std::cos(twice.direction_deg * kRadians);
-    c.y_mm -= 6.0 * std::sin(twice.direction_deg * kRadians);
-  }
+  MoveAlong(again, twice, -6.0);
   traces.push_back(again);
-  const RenderedPhoto photo = RenderSheetPhoto(r.plan.sheets[0], traces, r.profile, SmallPhoto());
-  const Image8 gray = DecodePhotoGray(EncodePhoto(photo.image, PhotoFormat::kJpeg, 92), "twice.jpg");
-  const SheetHomography h = EstimateSheetHomography(gray, r.plan.sheets[0], "twice.jpg");
-  const auto extracted = ExtractFootprints(gray, h, r.plan.strokes, 7.0, 5.0);
+  const auto extracted = ExtractDrawn(r, traces);
   ASSERT_EQ(extracted.size(), r.plan.strokes.size());
   EXPECT_TRUE(extracted[0].flags & kFlagMultipleFootprints)
       << FootprintFlagsToString(extracted[0].flags) << ": " << extracted[0].why;
@@ -283,18 +294,10 @@ TEST(FootprintExtraction, InkTouchingTheFrontIsCutOffAndFlagged) {
   InkTrace next = *std::find_if(traces.begin(), traces.end(),
                                 [&](const InkTrace& t) { return t.stroke == static_cast<int>(k); });
   next.stroke = -1;
-  const double shift = first.length_mm + truth[4].v + 0.3;
-  const double kRadians = 3.14159265358979323846 / 180.0;
-  for (ContactSample& c : next.samples) {
-    c.x_mm += shift * std::cos(first.direction_deg * kRadians);
-    c.y_mm += shift * std::sin(first.direction_deg * kRadians);
-    c.pressure_mm = std::min(c.pressure_mm, 1.0);
-  }
+  MoveAlong(next, first, first.length_mm + truth[4].v + 0.3);
+  for (ContactSample& c : next.samples) c.pressure_mm = std::min(c.pressure_mm, 1.0);
   traces.push_back(next);
-  const RenderedPhoto photo = RenderSheetPhoto(r.plan.sheets[0], traces, r.profile, SmallPhoto());
-  const Image8 gray = DecodePhotoGray(EncodePhoto(photo.image, PhotoFormat::kJpeg, 92), "touching.jpg");
-  const SheetHomography h = EstimateSheetHomography(gray, r.plan.sheets[0], "touching.jpg");
-  const auto extracted = ExtractFootprints(gray, h, r.plan.strokes, 7.0, 5.0);
+  const auto extracted = ExtractDrawn(r, traces);
   ASSERT_EQ(extracted.size(), r.plan.strokes.size());
   const FootprintExtraction& e = extracted[k];
   EXPECT_TRUE(e.flags & kFlagTouchesOtherInk) << FootprintFlagsToString(e.flags) << ": " << e.why;
