@@ -12,6 +12,7 @@
 #include <fstream>
 #include <random>
 #include <string_view>
+#include <vector>
 
 #include "datasets/error.h"
 #include "datasets/provenance.h"
@@ -42,6 +43,36 @@ void FsyncPath(const std::string& path, bool directory) {
   if (status != 0) throw Error(path + ": cannot sync to disk: " + std::strerror(saved));
 }
 
+// Copies what is left of `in` to `out` in the kernel, without bringing the
+// bytes through this process (or sharing the blocks, where the file system
+// can). Returns 0 when done, the errno of a failure, or -1 when the kernel
+// refuses such a copy here (another file system, an old kernel): then the
+// offsets tell how far it went.
+int KernelCopy(int in, int out) {
+  for (;;) {
+    const ssize_t n = ::copy_file_range(in, nullptr, out, nullptr, std::size_t{1} << 30, 0);
+    if (n > 0) continue;
+    if (n == 0) return 0;
+    if (errno == EXDEV || errno == ENOSYS || errno == EOPNOTSUPP || errno == EINVAL) return -1;
+    return errno;
+  }
+}
+
+// Copies what is left of `in` to `out` through a buffer; 0 or an errno.
+int BufferedCopy(int in, int out) {
+  std::vector<char> buffer(1 << 20);
+  for (;;) {
+    const ssize_t n = ::read(in, buffer.data(), buffer.size());
+    if (n < 0) return errno;
+    if (n == 0) return 0;
+    for (ssize_t done = 0; done < n;) {
+      const ssize_t w = ::write(out, buffer.data() + done, static_cast<std::size_t>(n - done));
+      if (w < 0) return errno;
+      done += w;
+    }
+  }
+}
+
 // Copies `from` to the new file `to` (O_EXCL), reporting a full disk as such.
 void CopyFile(const std::string& from, const std::string& to) {
   const int in = ::open(from.c_str(), O_RDONLY | O_CLOEXEC);
@@ -52,26 +83,8 @@ void CopyFile(const std::string& from, const std::string& to) {
     ::close(in);
     throw Error(Folder(to) + ": cannot write a new file here: " + std::strerror(saved));
   }
-  std::vector<char> buffer(1 << 20);
-  int failure = 0;
-  for (;;) {
-    const ssize_t n = ::read(in, buffer.data(), buffer.size());
-    if (n < 0) {
-      failure = errno;
-      break;
-    }
-    if (n == 0) break;
-    ssize_t done = 0;
-    while (done < n) {
-      const ssize_t w = ::write(out, buffer.data() + done, static_cast<std::size_t>(n - done));
-      if (w < 0) {
-        failure = errno;
-        break;
-      }
-      done += w;
-    }
-    if (failure != 0) break;
-  }
+  int failure = KernelCopy(in, out);
+  if (failure < 0) failure = BufferedCopy(in, out);
   ::close(in);
   if (::close(out) != 0 && failure == 0) failure = errno;
   if (failure != 0) {
