@@ -14,6 +14,8 @@ find_package(nlohmann_json 3.11 REQUIRED)
 find_package(Ceres 2.1 REQUIRED)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(UUID REQUIRED IMPORTED_TARGET uuid)
+# Deflating and inflating the chunks of images on every core (datasets/deflated_chunks.h).
+pkg_check_modules(LIBDEFLATE REQUIRED IMPORTED_TARGET libdeflate>=1.14)
 # The interoperability tests read files with Debian's python3-h5py: prefer
 # the system interpreter, which is the one that has it.
 find_program(BRUSHLAB_PYTHON3 python3 PATHS /usr/bin NO_DEFAULT_PATH)

@@ -1,6 +1,7 @@
 brushlab_add_library(NAME datasets
   SRCS
     brushlab_file.cc
+    deflated_chunks.cc
     file_transaction.cc
     footprint.cc
     marker_dictionary.cc
@@ -12,9 +13,11 @@ brushlab_add_library(NAME datasets
     session.cc
     session_journal.cc
     summary.cc
-  PRIVATE_LINK_LIBS brushlab_hdf5 OpenSSL::Crypto PkgConfig::UUID)
+  PRIVATE_LINK_LIBS brushlab_hdf5 OpenSSL::Crypto PkgConfig::UUID PkgConfig::LIBDEFLATE)
 
 brushlab_add_test(NAME datasets/h5_test SRCS h5_test.cc
+  LINK_LIBS brushlab_datasets brushlab_hdf5)
+brushlab_add_test(NAME datasets/deflated_chunks_test SRCS deflated_chunks_test.cc
   LINK_LIBS brushlab_datasets brushlab_hdf5)
 brushlab_add_test(NAME datasets/session_test SRCS session_test.cc
   LINK_LIBS brushlab_datasets brushlab_hdf5)

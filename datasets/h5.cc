@@ -8,6 +8,7 @@
 #include <mutex>
 #include <sstream>
 
+#include "datasets/deflated_chunks.h"
 #include "datasets/error.h"
 
 namespace brushlab::h5 {
@@ -546,10 +547,11 @@ std::vector<T> Dataset::Read() const {
     throw Error(Where() + ": is " + info.ToString() + ", expected numbers");
   }
   std::vector<T> values(num_elements());
-  if (!values.empty()) {
-    Check(H5Dread(id(), NativeType<T>(), H5S_ALL, H5S_ALL, H5P_DEFAULT, values.data()),
-          "cannot read " + Where());
-  }
+  if (values.empty()) return values;
+  const auto chunks = FindDeflatedChunkLayout(id(), NativeType<T>());
+  if (chunks && ReadDeflatedChunks(id(), *chunks, values.data(), Where())) return values;
+  Check(H5Dread(id(), NativeType<T>(), H5S_ALL, H5S_ALL, H5P_DEFAULT, values.data()),
+        "cannot read " + Where());
   return values;
 }
 
@@ -660,10 +662,11 @@ std::vector<unsigned char> Dataset::ReadNativeBytes() const {
   Id native = Check(H5Tget_native_type(stored.get(), H5T_DIR_ASCEND), Id::Kind::kDatatype,
                     "cannot read " + Where());
   std::vector<unsigned char> bytes(num_elements() * H5Tget_size(native.get()));
-  if (!bytes.empty()) {
-    Check(H5Dread(id(), native.get(), H5S_ALL, H5S_ALL, H5P_DEFAULT, bytes.data()),
-          "cannot read " + Where());
-  }
+  if (bytes.empty()) return bytes;
+  const auto chunks = FindDeflatedChunkLayout(id(), native.get());
+  if (chunks && ReadDeflatedChunks(id(), *chunks, bytes.data(), Where())) return bytes;
+  Check(H5Dread(id(), native.get(), H5S_ALL, H5S_ALL, H5P_DEFAULT, bytes.data()),
+        "cannot read " + Where());
   return bytes;
 }
 
@@ -814,8 +817,13 @@ Dataset Group::Write(const std::string& name, const Shape& shape, const std::vec
                                    dcpl.get(), H5P_DEFAULT),
                         Id::Kind::kDataset, "cannot create " + where));
   if (!values.empty()) {
-    Check(H5Dwrite(dataset.id(), NativeType<T>(), H5S_ALL, H5S_ALL, H5P_DEFAULT, values.data()),
-          "cannot write " + where);
+    const auto chunks = FindDeflatedChunkLayout(dataset.id(), NativeType<T>());
+    if (chunks) {
+      WriteDeflatedChunks(dataset.id(), *chunks, storage.deflate_level, values.data(), where);
+    } else {
+      Check(H5Dwrite(dataset.id(), NativeType<T>(), H5S_ALL, H5S_ALL, H5P_DEFAULT, values.data()),
+            "cannot write " + where);
+    }
   }
   dataset.SetAttribute("units", units);
   return dataset;
