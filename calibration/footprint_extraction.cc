@@ -235,13 +235,14 @@ EdgeFit FitEdgeProfile(const std::vector<double>& y, double x0, double dx, doubl
   // footprint's widest part) leaves one step.
   const bool has_outer = std::isfinite(outer) && outer < x_end + 2.5 * sigma && outer > lo;
   EdgeFit best;
-  // What does not move with e1: the outer step's column and the sums.
+  // What does not move with e1: the samples' places, the outer step's
+  // column and the sums.
   const double inv_sigma = 1.0 / sigma;
-  std::vector<double> p2(n, 0.0);
+  std::vector<double> xs(n), p2(n, 0.0);
   double s1 = static_cast<double>(n), s2 = 0, s22 = 0, sy = 0, s2y = 0, syy = 0;
   for (std::size_t k = 0; k < n; ++k) {
-    const double x = x0 + k * dx;
-    if (has_outer) p2[k] = Phi((x - outer) * inv_sigma);
+    xs[k] = x0 + k * dx;
+    if (has_outer) p2[k] = Phi((xs[k] - outer) * inv_sigma);
     s2 += p2[k];
     s22 += p2[k] * p2[k];
     sy += y[k];
@@ -255,7 +256,7 @@ EdgeFit FitEdgeProfile(const std::vector<double>& y, double x0, double dx, doubl
     f.edge = e;
     double s_1 = 0, s_11 = 0, s_12 = 0, s_1y = 0;
     for (std::size_t k = 0; k < n; ++k) {
-      const double p1 = Phi((x0 + k * dx - e) * inv_sigma);
+      const double p1 = Phi((xs[k] - e) * inv_sigma);
       s_1 += p1;
       s_11 += p1 * p1;
       s_12 += p1 * p2[k];
@@ -524,7 +525,9 @@ FootprintExtraction ExtractOne(const cv::Mat& image, const SheetHomography& h,
   cv::GaussianBlur(p.r, p.smooth, cv::Size(0, 0), sigma_px);
 
   // Ink: Otsu over the patch.
-  std::vector<float> all(p.smooth.begin<float>(), p.smooth.end<float>());
+  THROW_CHECK(p.smooth.isContinuous());  // GaussianBlur allocates it whole
+  const float* smooth = p.smooth.ptr<float>();
+  std::vector<float> all(smooth, smooth + p.smooth.total());
   const double ink_t = std::min(0.8, OtsuThreshold(all, 0.0, 1.3));
   cv::Mat ink = p.smooth < ink_t;
   cv::Mat labels, stats, centroids;
