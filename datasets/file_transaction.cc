@@ -85,6 +85,9 @@ void CopyFile(const std::string& from, const std::string& to) {
   }
   int failure = KernelCopy(in, out);
   if (failure < 0) failure = BufferedCopy(in, out);
+  // The disk starts on the copy now, while the edit runs: the fsync that
+  // ends the transaction then waits for little more than the edit's pages.
+  if (failure == 0) ::sync_file_range(out, 0, 0, SYNC_FILE_RANGE_WRITE);
   ::close(in);
   if (::close(out) != 0 && failure == 0) failure = errno;
   if (failure != 0) {
