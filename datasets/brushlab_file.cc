@@ -3,6 +3,9 @@
 #include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <future>
+#include <string_view>
+#include <vector>
 
 #include "brushlab_version.h"
 #include "datasets/error.h"
@@ -31,9 +34,65 @@ bool HasHdf5Signature(const std::string& path) {
   return false;
 }
 
-void HashUInt64(Sha256& sha, std::uint64_t value) { sha.Update(&value, sizeof(value)); }
+// SHA-256 on a second thread: one dataset's bytes are hashed while the
+// next one is read (and inflated). The bytes go in in the order given, so
+// the digest is the one a single thread computes.
+class PipelinedSha256 {
+ public:
+  PipelinedSha256() = default;
+  PipelinedSha256(const PipelinedSha256&) = delete;
+  PipelinedSha256& operator=(const PipelinedSha256&) = delete;
+  ~PipelinedSha256() {
+    if (hashing_.valid()) hashing_.wait();
+  }
 
-void HashStrings(Sha256& sha, const std::vector<std::string>& strings) {
+  void Update(const void* data, std::size_t size) {
+    if (batch_.empty() || batch_.back().size() >= kPiece) batch_.emplace_back();
+    const auto* bytes = static_cast<const unsigned char*>(data);
+    batch_.back().insert(batch_.back().end(), bytes, bytes + size);
+    batch_bytes_ += size;
+  }
+  void Update(std::string_view text) { Update(text.data(), text.size()); }
+  // Takes a dataset's bytes without copying them.
+  void Update(std::vector<unsigned char> bytes) {
+    batch_bytes_ += bytes.size();
+    batch_.push_back(std::move(bytes));
+    batch_.emplace_back();  // what follows goes after them
+  }
+
+  // Hands what was given so far to the hashing thread once it is worth one.
+  void MaybeFlush() {
+    if (batch_bytes_ >= kFlush) Flush();
+  }
+
+  std::string Hex() {
+    Flush();
+    hashing_.get();
+    return sha_.Hex();
+  }
+
+ private:
+  static constexpr std::size_t kPiece = 64 << 10;
+  static constexpr std::size_t kFlush = 1 << 20;
+
+  void Flush() {
+    if (hashing_.valid()) hashing_.get();
+    hashing_ = std::async(std::launch::async, [this, batch = std::move(batch_)] {
+      for (const auto& piece : batch) sha_.Update(piece.data(), piece.size());
+    });
+    batch_.clear();
+    batch_bytes_ = 0;
+  }
+
+  Sha256 sha_;
+  std::vector<std::vector<unsigned char>> batch_;
+  std::size_t batch_bytes_ = 0;
+  std::future<void> hashing_;
+};
+
+void HashUInt64(PipelinedSha256& sha, std::uint64_t value) { sha.Update(&value, sizeof(value)); }
+
+void HashStrings(PipelinedSha256& sha, const std::vector<std::string>& strings) {
   for (const auto& s : strings) {
     HashUInt64(sha, s.size());
     sha.Update(s);
@@ -89,7 +148,7 @@ h5::File OpenBrushlabFile(const std::string& path, FileKind expected) {
 }
 
 std::string ComputeContentHash(const h5::Group& root) {
-  Sha256 sha;
+  PipelinedSha256 sha;
   for (const std::string& path : root.DatasetPathsRecursive()) {
     const h5::Dataset dataset = root.OpenDataset(path);
     const h5::TypeInfo type = dataset.type();
@@ -120,11 +179,9 @@ std::string ComputeContentHash(const h5::Group& root) {
           }
         }
         break;
-      default: {
-        const auto bytes = dataset.ReadNativeBytes();
-        sha.Update(bytes.data(), bytes.size());
-      }
+      default: sha.Update(dataset.ReadNativeBytes());
     }
+    sha.MaybeFlush();
   }
   return sha.Hex();
 }
