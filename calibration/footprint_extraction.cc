@@ -9,6 +9,7 @@
 #include <sstream>
 #include <thread>
 #include <tuple>
+#include <utility>
 
 #include <opencv2/imgproc.hpp>
 
@@ -54,6 +55,42 @@ double OtsuThreshold(const std::vector<float>& values, double lo, double hi) {
     }
   }
   return lo + (best_i + 0.5) / 255.0 * (hi - lo);
+}
+
+// 8-connected components of a mask and the area of each. Labelled by
+// cv::connectedComponents, as cv::connectedComponentsWithStats labels them
+// (the same labelling), the areas counted here: that function's
+// statistics, most of which nothing here uses, cost it ten times the
+// labelling (~2.5 ms a patch on one thread, three times per stroke).
+struct Components {
+  cv::Mat labels;         // CV_32S, 0 = background
+  std::vector<int> area;  // pixels per label, label 0 included
+  int count() const { return static_cast<int>(area.size()); }
+};
+
+Components LabelComponents(const cv::Mat& mask) {
+  Components c;
+  const int n = cv::connectedComponents(mask, c.labels, 8, CV_32S);
+  c.area.assign(static_cast<std::size_t>(n), 0);
+  for (int r = 0; r < c.labels.rows; ++r) {
+    const int* row = c.labels.ptr<int>(r);
+    for (int col = 0; col < c.labels.cols; ++col) ++c.area[static_cast<std::size_t>(row[col])];
+  }
+  return c;
+}
+
+// The first and last columns holding `label`; {-1, -1} if none does.
+std::pair<int, int> ColumnSpan(const cv::Mat& labels, int label) {
+  int first = -1, last = -1;
+  for (int r = 0; r < labels.rows; ++r) {
+    const int* row = labels.ptr<int>(r);
+    for (int col = 0; col < labels.cols; ++col) {
+      if (row[col] != label) continue;
+      if (first < 0 || col < first) first = col;
+      last = std::max(last, col);
+    }
+  }
+  return {first, last};
 }
 
 float Bilinear(const cv::Mat& m, double x, double y) {
@@ -530,8 +567,9 @@ FootprintExtraction ExtractOne(const cv::Mat& image, const SheetHomography& h,
   std::vector<float> all(smooth, smooth + p.smooth.total());
   const double ink_t = std::min(0.8, OtsuThreshold(all, 0.0, 1.3));
   cv::Mat ink = p.smooth < ink_t;
-  cv::Mat labels, stats, centroids;
-  const int n = cv::connectedComponentsWithStats(ink, labels, stats, centroids, 8, CV_32S);
+  const Components ink_components = LabelComponents(ink);
+  const cv::Mat& labels = ink_components.labels;
+  const int n = ink_components.count();
   // The stroke: the component with most pixels in the corridor |u| < 2 mm
   // along the stroke's first part (behind any footprint).
   std::vector<int> votes(static_cast<std::size_t>(n), 0);
@@ -550,12 +588,8 @@ FootprintExtraction ExtractOne(const cv::Mat& image, const SheetHomography& h,
   cv::Mat body_distance;
   cv::distanceTransform(body, body_distance, cv::DIST_L2, 3);
   {
-    const int x = stats.at<int>(body_label, cv::CC_STAT_LEFT);
-    const int w = stats.at<int>(body_label, cv::CC_STAT_WIDTH);
-    const int y = stats.at<int>(body_label, cv::CC_STAT_TOP);
-    const int hgt = stats.at<int>(body_label, cv::CC_STAT_HEIGHT);
-    (void)y;
-    (void)hgt;
+    const auto [x, x_last] = ColumnSpan(labels, body_label);
+    const int w = x_last - x + 1;
     // Ink running out of the patch sideways joins a neighbour's stroke or
     // reference line (the ends of the patch reach the next row's strokes).
     if (x <= 1 || x + w >= p.r.cols - 1) {
@@ -907,8 +941,9 @@ FootprintExtraction ExtractOne(const cv::Mat& image, const SheetHomography& h,
   cv::Mat behind_tip = dark.clone();
   behind_tip.rowRange(std::max(0, r_tip - behind), behind_tip.rows).setTo(0);
   dark.rowRange(0, std::max(0, r_tip - behind)).setTo(0);
-  cv::Mat dl, ds, dc;
-  const int dn = cv::connectedComponentsWithStats(dark, dl, ds, dc, 8, CV_32S);
+  const Components dark_components = LabelComponents(dark);
+  const cv::Mat& dl = dark_components.labels;
+  const int dn = dark_components.count();
   int best = 0;
   {
     // The label under the centre line's dark run, nearest its middle.
@@ -926,7 +961,7 @@ FootprintExtraction ExtractOne(const cv::Mat& image, const SheetHomography& h,
     }
   }
   if (best == 0) return missing(0, "no dark region at the stroke's end");
-  const int best_area = ds.at<int>(best, cv::CC_STAT_AREA);
+  const int best_area = dark_components.area[static_cast<std::size_t>(best)];
   if (best_area < 0.25 * p.s * p.s) return missing(0, "the dark region at the stroke's end is too small");
   // Dark regions on the stroke besides the footprint (drawn twice?); judged
   // against the footprint's final outline at the end.
@@ -941,8 +976,9 @@ FootprintExtraction ExtractOne(const cv::Mat& image, const SheetHomography& h,
     // drawn twice?
     const cv::Mat ring_kernel = cv::getStructuringElement(cv::MORPH_ELLIPSE, cv::Size(5, 5));
     const cv::Mat well_inside = body_distance > std::max(0.3 * p.s, 3.0 * std::hypot(blur_max, sigma_px) + 1.0);
-    const auto footprint_like = [&](const cv::Mat& labels, int label, const cv::Mat& stats) {
-      const int area = stats.at<int>(label, cv::CC_STAT_AREA);
+    const auto footprint_like = [&](const Components& components, int label) {
+      const cv::Mat& labels = components.labels;
+      const int area = components.area[static_cast<std::size_t>(label)];
       if (!(area > 0.25 * best_area && area > 2 * p.s * p.s)) return false;
       const cv::Mat component = labels == label;
       // As dark as a footprint, not a patch of uneven ink just below the
@@ -969,18 +1005,18 @@ FootprintExtraction ExtractOne(const cv::Mat& image, const SheetHomography& h,
       return step_down > 0.6 * (body_level - dwell_level);
     };
     for (int l = 1; l < dn; ++l) {
-      if (l != best && footprint_like(dl, l, ds)) {
+      if (l != best && footprint_like(dark_components, l)) {
         other_footprints.push_back({dl == l, "another edge-bounded dark region of " +
-                                                 figure(ds.at<int>(l, cv::CC_STAT_AREA) / (p.s * p.s)) +
+                                                 figure(dark_components.area[static_cast<std::size_t>(l)] / (p.s * p.s)) +
                                                  " mm2 on the stroke"});
       }
     }
-    cv::Mat bl, bs, bc;
-    const int bn = cv::connectedComponentsWithStats(behind_tip, bl, bs, bc, 8, CV_32S);
-    for (int l = 1; l < bn; ++l) {
-      if (footprint_like(bl, l, bs)) {
+    const Components behind_components = LabelComponents(behind_tip);
+    const cv::Mat& bl = behind_components.labels;
+    for (int l = 1; l < behind_components.count(); ++l) {
+      if (footprint_like(behind_components, l)) {
         other_footprints.push_back({bl == l, "an edge-bounded dark region of " +
-                                                 figure(bs.at<int>(l, cv::CC_STAT_AREA) / (p.s * p.s)) +
+                                                 figure(behind_components.area[static_cast<std::size_t>(l)] / (p.s * p.s)) +
                                                  " mm2 behind the tip"});
       }
     }
