@@ -826,6 +826,10 @@ FootprintExtraction ExtractOne(const cv::Mat& image, const SheetHomography& h,
   // lighter part of the run; then the tip: walking back from the front,
   // where the run first stays above half-way for 0.3 mm. Levels again from
   // each side of that tip.
+  // The smoothed reflectance's gradient along v (rows): for the tip here,
+  // for the footprint's edges below.
+  cv::Mat gy;
+  cv::Sobel(p.smooth, gy, CV_32F, 0, 1, 3);
   std::size_t split = 0;
   {
     const std::size_t n_all = along.size();
@@ -838,8 +842,6 @@ FootprintExtraction ExtractOne(const cv::Mat& image, const SheetHomography& h,
     // The tip is a blurred step darker ahead, sharp unlike the ink's slow
     // unevenness: walking back from the front, the first row where the
     // darkening gradient along v reaches half that of such a step.
-    cv::Mat gv;
-    cv::Sobel(p.smooth, gv, CV_32F, 0, 1, 3);
     // The darkening gradient per row; the tip is the first peak walking
     // back from the front at least half as strong as the strongest, which
     // must stand out of the gradient's own noise.
@@ -852,7 +854,7 @@ FootprintExtraction ExtractOne(const cv::Mat& image, const SheetHomography& h,
     for (std::size_t k = 0; k < n_all; ++k) {
       const int r = along_rows[k];
       for (int c = std::max(0, cu - narrow); c <= std::min(p.r.cols - 1, cu + narrow); ++c) {
-        if (body_distance.at<float>(r, c) > clear) g[k] = std::max(g[k], -static_cast<double>(gv.at<float>(r, c)));
+        if (body_distance.at<float>(r, c) > clear) g[k] = std::max(g[k], -static_cast<double>(gy.at<float>(r, c)));
       }
     }
     const double g_max = *std::max_element(g.begin(), g.end());
@@ -921,9 +923,8 @@ FootprintExtraction ExtractOne(const cv::Mat& image, const SheetHomography& h,
   // The ink's slow unevenness can be as deep as the footprint's darkening,
   // but it is smooth; the footprint's edge is a blurred step. So the region
   // is bounded by edges as strong as half that step's, not by a level alone.
-  cv::Mat gx, gy;
+  cv::Mat gx;
   cv::Sobel(p.smooth, gx, CV_32F, 1, 0, 3);
-  cv::Sobel(p.smooth, gy, CV_32F, 0, 1, 3);
   cv::Mat edge;
   {
     const double sigma_total = std::hypot(blur_v, sigma_px);
