@@ -9,7 +9,6 @@
 #include <sstream>
 #include <thread>
 #include <tuple>
-#include <utility>
 
 #include <opencv2/imgproc.hpp>
 
@@ -64,7 +63,7 @@ double OtsuThreshold(const std::vector<float>& values, double lo, double hi) {
 // labelling (~2.5 ms a patch on one thread, three times per stroke).
 struct Components {
   cv::Mat labels;         // CV_32S, 0 = background
-  std::vector<int> area;  // pixels per label, label 0 included
+  std::vector<int> area;  // pixels per label; the background's is not counted
   int count() const { return static_cast<int>(area.size()); }
 };
 
@@ -74,23 +73,11 @@ Components LabelComponents(const cv::Mat& mask) {
   c.area.assign(static_cast<std::size_t>(n), 0);
   for (int r = 0; r < c.labels.rows; ++r) {
     const int* row = c.labels.ptr<int>(r);
-    for (int col = 0; col < c.labels.cols; ++col) ++c.area[static_cast<std::size_t>(row[col])];
-  }
-  return c;
-}
-
-// The first and last columns holding `label`; {-1, -1} if none does.
-std::pair<int, int> ColumnSpan(const cv::Mat& labels, int label) {
-  int first = -1, last = -1;
-  for (int r = 0; r < labels.rows; ++r) {
-    const int* row = labels.ptr<int>(r);
-    for (int col = 0; col < labels.cols; ++col) {
-      if (row[col] != label) continue;
-      if (first < 0 || col < first) first = col;
-      last = std::max(last, col);
+    for (int col = 0; col < c.labels.cols; ++col) {
+      if (row[col] != 0) ++c.area[static_cast<std::size_t>(row[col])];
     }
   }
-  return {first, last};
+  return c;
 }
 
 float Bilinear(const cv::Mat& m, double x, double y) {
@@ -457,11 +444,16 @@ bool MakePatch(const cv::Mat& image, const SheetHomography& h, const PlannedStro
     plane = a.solve(b, cv::DECOMP_CHOLESKY);
   }
   patch->r.create(rows, cols, CV_32F);
+  // The plane's part along a row once: plane[0] + plane[1] c + plane[2] r
+  // is (plane[0] + plane[1] c) + plane[2] r, the same sum.
+  std::vector<double> along_row(static_cast<std::size_t>(cols));
+  for (int c = 0; c < cols; ++c) along_row[static_cast<std::size_t>(c)] = plane[0] + plane[1] * c;
   for (int r = 0; r < rows; ++r) {
     float* out = patch->r.ptr<float>(r);
     const float* in = raw.ptr<float>(r);
+    const double across = plane[2] * r;
     for (int c = 0; c < cols; ++c) {
-      const double bg = plane[0] + plane[1] * c + plane[2] * r;
+      const double bg = along_row[static_cast<std::size_t>(c)] + across;
       out[c] = std::isfinite(in[c]) && bg > 1 ? static_cast<float>(in[c] / bg) : 1.0f;
     }
   }
@@ -567,9 +559,8 @@ FootprintExtraction ExtractOne(const cv::Mat& image, const SheetHomography& h,
   std::vector<float> all(smooth, smooth + p.smooth.total());
   const double ink_t = std::min(0.8, OtsuThreshold(all, 0.0, 1.3));
   cv::Mat ink = p.smooth < ink_t;
-  const Components ink_components = LabelComponents(ink);
-  const cv::Mat& labels = ink_components.labels;
-  const int n = ink_components.count();
+  cv::Mat labels;
+  const int n = cv::connectedComponents(ink, labels, 8, CV_32S);
   // The stroke: the component with most pixels in the corridor |u| < 2 mm
   // along the stroke's first part (behind any footprint).
   std::vector<int> votes(static_cast<std::size_t>(n), 0);
@@ -588,8 +579,9 @@ FootprintExtraction ExtractOne(const cv::Mat& image, const SheetHomography& h,
   cv::Mat body_distance;
   cv::distanceTransform(body, body_distance, cv::DIST_L2, 3);
   {
-    const auto [x, x_last] = ColumnSpan(labels, body_label);
-    const int w = x_last - x + 1;
+    const cv::Rect box = cv::boundingRect(body);
+    const int x = box.x;
+    const int w = box.width;
     // Ink running out of the patch sideways joins a neighbour's stroke or
     // reference line (the ends of the patch reach the next row's strokes).
     if (x <= 1 || x + w >= p.r.cols - 1) {
@@ -1097,18 +1089,24 @@ FootprintExtraction ExtractOne(const cv::Mat& image, const SheetHomography& h,
       std::vector<std::vector<double>> score(n_angles, std::vector<double>(n_radii, -1e18));
       std::vector<std::vector<int>> from(n_angles, std::vector<int>(n_radii, -1));
       for (int j = 0; j < n_radii; ++j) score[0][j] = strength[0][j];
+      std::vector<double> penalty(static_cast<std::size_t>(2 * max_jump + 1));  // by jump + max_jump
+      for (int d = -max_jump; d <= max_jump; ++d) penalty[static_cast<std::size_t>(d + max_jump)] = lambda * std::abs(d);
       for (int k = 1; k < n_angles; ++k) {
+        const std::vector<double>& previous = score[k - 1];
         for (int j = 0; j < n_radii; ++j) {
-          for (int d = -max_jump; d <= max_jump; ++d) {
-            const int i = j + d;
-            if (i < 0 || i >= n_radii || score[k - 1][i] <= -1e17) continue;
-            const double v = score[k - 1][i] - lambda * std::abs(d);
-            if (v > score[k][j]) {
-              score[k][j] = v;
-              from[k][j] = i;
+          // The best predecessor within max_jump; of equal ones, the lowest i.
+          double best = score[k][j];
+          int best_i = from[k][j];
+          for (int i = std::max(0, j - max_jump); i <= std::min(n_radii - 1, j + max_jump); ++i) {
+            if (previous[i] <= -1e17) continue;
+            const double v = previous[i] - penalty[static_cast<std::size_t>(i - j + max_jump)];
+            if (v > best) {
+              best = v;
+              best_i = i;
             }
           }
-          score[k][j] += strength[k][j];
+          score[k][j] = best + strength[k][j];
+          from[k][j] = best_i;
         }
       }
       int j_end = static_cast<int>(std::max_element(score.back().begin(), score.back().end()) - score.back().begin());
