@@ -146,11 +146,8 @@ Image8 DecodePhotoGray(const std::vector<std::uint8_t>& bytes, const std::string
     throw Error(what + ": the image has " + std::to_string(image.total()) +
                 " pixels, over the limit of " + std::to_string(options.max_pixels));
   }
-  Image8 out;
-  out.height = static_cast<std::uint64_t>(image.rows);
-  out.width = static_cast<std::uint64_t>(image.cols);
-  out.channels = 1;
-  out.pixels.resize(image.total());
+  Image8 out = AllocateImage(static_cast<std::uint64_t>(image.rows),
+                             static_cast<std::uint64_t>(image.cols), 1);
   if (image.isContinuous()) {
     std::copy(image.data, image.data + image.total(), out.pixels.begin());
   } else {
@@ -311,16 +308,16 @@ TopView RenderRectifiedTopView(const Image8& gray, const SheetHomography& homogr
   cv::Matx33d image_from_sheet;
   for (int i = 0; i < 9; ++i) image_from_sheet.val[i] = homography.image_from_sheet[static_cast<std::size_t>(i)];
   const cv::Matx33d image_from_top = image_from_sheet * sheet_from_top;
-  cv::Mat top;
-  cv::warpPerspective(full, top, cv::Mat(image_from_top), cv::Size(width, height),
-                      cv::INTER_LINEAR | cv::WARP_INVERSE_MAP, cv::BORDER_CONSTANT, cv::Scalar(0));
   TopView view;
   view.sheet = sheet_index;
   view.px_per_mm = s;
-  view.image.height = static_cast<std::uint64_t>(height);
-  view.image.width = static_cast<std::uint64_t>(width);
-  view.image.channels = 1;
-  view.image.pixels.assign(top.data, top.data + top.total());
+  view.image = AllocateImage(static_cast<std::uint64_t>(height), static_cast<std::uint64_t>(width), 1);
+  // Rendered in place: warpPerspective keeps a destination of the right
+  // size and type.
+  cv::Mat top(height, width, CV_8U, view.image.pixels.data());
+  cv::warpPerspective(full, top, cv::Mat(image_from_top), cv::Size(width, height),
+                      cv::INTER_LINEAR | cv::WARP_INVERSE_MAP, cv::BORDER_CONSTANT, cv::Scalar(0));
+  THROW_CHECK(top.data == view.image.pixels.data());
   return view;
 }
 

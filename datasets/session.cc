@@ -1,6 +1,9 @@
 #include "datasets/session.h"
 
+#include <sys/mman.h>
+
 #include <algorithm>
+#include <cstdint>
 #include <cmath>
 #include <filesystem>
 #include <initializer_list>
@@ -61,6 +64,22 @@ Enum ParseEnum(const std::string& text, std::initializer_list<Enum> values,
 }
 
 }  // namespace
+
+Image8 AllocateImage(std::uint64_t height, std::uint64_t width, std::uint64_t channels) {
+  Image8 image;
+  image.height = height;
+  image.width = width;
+  image.channels = channels;
+  const std::size_t bytes = height * width * channels;
+  image.pixels.reserve(bytes);
+  constexpr std::uintptr_t kHugePage = std::uintptr_t{2} << 20;
+  const auto begin = reinterpret_cast<std::uintptr_t>(image.pixels.data());
+  const std::uintptr_t first = (begin + kHugePage - 1) & ~(kHugePage - 1);
+  const std::uintptr_t end = (begin + bytes) & ~(kHugePage - 1);
+  if (end > first) ::madvise(reinterpret_cast<void*>(first), end - first, MADV_HUGEPAGE);
+  image.pixels.resize(bytes);
+  return image;
+}
 
 std::string FootprintSourceToString(FootprintSource source) {
   switch (source) {
