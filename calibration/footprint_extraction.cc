@@ -427,19 +427,30 @@ bool MakePatch(const cv::Mat& image, const SheetHomography& h, const PlannedStro
   const double p70 = sorted[sorted.size() * 7 / 10];
   cv::Vec3d plane(p70, 0, 0);
   for (int pass = 0; pass < 3; ++pass) {
-    cv::Matx33d a = cv::Matx33d::zeros();
-    cv::Vec3d b(0, 0, 0);
+    // The normal equations a = sum f f^T, b = sum f x of f = (1, c, r),
+    // summed element by element (Matx expressions per sample cost more
+    // than the sums): the same products, added in the same order.
+    double s1 = 0, sc = 0, sr = 0, scc = 0, scr = 0, srr = 0, sx = 0, scx = 0, srx = 0;
     for (int r = 0; r < rows; r += 3) {
       for (int c = 0; c < cols; c += 3) {
         const float x = raw.at<float>(r, c);
         if (!std::isfinite(x)) continue;
         const double expected = plane[0] + plane[1] * c + plane[2] * r;
         if (x < 0.88 * expected || x > 1.12 * expected) continue;
-        const cv::Vec3d f(1, c, r);
-        a += f * f.t();
-        b += f * x;
+        const double fc = c, fr = r, fx = x;
+        s1 += 1.0;
+        sc += fc;
+        sr += fr;
+        scc += fc * fc;
+        scr += fc * fr;
+        srr += fr * fr;
+        sx += fx;
+        scx += fc * fx;
+        srx += fr * fx;
       }
     }
+    const cv::Matx33d a(s1, sc, sr, sc, scc, scr, sr, scr, srr);
+    const cv::Vec3d b(sx, scx, srx);
     if (cv::determinant(a) == 0) return false;
     plane = a.solve(b, cv::DECOMP_CHOLESKY);
   }
