@@ -168,6 +168,29 @@ bool Solve2(double a, double b, double c, double p, double q, double* x, double*
   return std::isfinite(*x) && std::isfinite(*y);
 }
 
+// Solves the 3x3 system a x = b by Cramer's rule; false if singular. This
+// is what cv::solve does for a 3x3 system (its small-matrix path, the same
+// operations in the same order, so the fits keep their exact results),
+// without the Mat headers it builds at each call: the edge fit solves
+// millions of these per photo.
+bool Solve3(const cv::Matx33d& a, const cv::Vec3d& b, cv::Vec3d* x) {
+  double d = a(0, 0) * (a(1, 1) * a(2, 2) - a(1, 2) * a(2, 1)) -
+             a(0, 1) * (a(1, 0) * a(2, 2) - a(1, 2) * a(2, 0)) +
+             a(0, 2) * (a(1, 0) * a(2, 1) - a(1, 1) * a(2, 0));
+  if (d == 0.) return false;
+  d = 1. / d;
+  (*x)[0] = ((a(1, 1) * a(2, 2) - a(1, 2) * a(2, 1)) * b[0] +
+             (a(0, 2) * a(2, 1) - a(0, 1) * a(2, 2)) * b[1] +
+             (a(0, 1) * a(1, 2) - a(0, 2) * a(1, 1)) * b[2]) * d;
+  (*x)[1] = ((a(1, 2) * a(2, 0) - a(1, 0) * a(2, 2)) * b[0] +
+             (a(0, 0) * a(2, 2) - a(0, 2) * a(2, 0)) * b[1] +
+             (a(0, 2) * a(1, 0) - a(0, 0) * a(1, 2)) * b[2]) * d;
+  (*x)[2] = ((a(1, 0) * a(2, 1) - a(1, 1) * a(2, 0)) * b[0] +
+             (a(0, 1) * a(2, 0) - a(0, 0) * a(2, 1)) * b[1] +
+             (a(0, 0) * a(1, 1) - a(0, 1) * a(1, 0)) * b[2]) * d;
+  return true;
+}
+
 // One blurred step fitted to samples y[k] at x = x0 + k dx: edge and sigma
 // by Gauss-Newton, the two levels by linear least squares at each step.
 struct StepFit {
@@ -311,7 +334,7 @@ EdgeFit FitEdgeProfile(const std::vector<double>& y, double x0, double dx, doubl
                   two ? s_12 : 0.0, two ? s22 : 1.0);
     cv::Vec3d b(sy, s_1y, two ? s2y : 0.0);
     cv::Vec3d c;
-    if (!cv::solve(a, b, c, cv::DECOMP_CHOLESKY)) return f;
+    if (!Solve3(a, b, &c)) return f;
     f.inside = c[0];
     f.beyond = c[0] + c[1];
     f.band = two ? outer - e : 0.0;
