@@ -118,6 +118,53 @@ std::string PhotoMimeTypeOf(const std::vector<std::uint8_t>& b, const std::strin
   throw Error(what + ": not a PNG, JPEG or TIFF image (" + std::to_string(b.size()) + " bytes)");
 }
 
+// Lends OpenCV the pixels of an image as the memory of the first Mat it
+// allocates with this allocator when that Mat has exactly their size, so
+// that a photo is decoded straight into them: no second 24 MB buffer (new
+// memory, dear to touch), no copy. Any other Mat gets memory of its own.
+class LendingAllocator : public cv::MatAllocator {
+ public:
+  explicit LendingAllocator(std::vector<std::uint8_t>& pixels) : pixels_(pixels) {}
+
+  cv::UMatData* allocate(int dims, const int* sizes, int type, void* data, size_t* step,
+                         cv::AccessFlag /*flags*/, cv::UMatUsageFlags /*usage*/) const override {
+    // Continuous, as cv::Mat::create asks for.
+    std::size_t total = CV_ELEM_SIZE(type);
+    for (int i = dims - 1; i >= 0; --i) {
+      if (step != nullptr) step[i] = total;
+      total *= static_cast<std::size_t>(sizes[i]);
+    }
+    auto* u = new cv::UMatData(this);
+    if (data == nullptr && !lent_ && total == pixels_.size()) {
+      data = pixels_.data();
+      lent_ = true;
+    }
+    if (data != nullptr) {
+      u->flags |= cv::UMatData::USER_ALLOCATED;
+    } else {
+      data = cv::fastMalloc(total);
+    }
+    u->data = u->origdata = static_cast<uchar*>(data);
+    u->size = total;
+    return u;
+  }
+
+  bool allocate(cv::UMatData* u, cv::AccessFlag /*flags*/,
+                cv::UMatUsageFlags /*usage*/) const override {
+    return u != nullptr;
+  }
+
+  void deallocate(cv::UMatData* u) const override {
+    if (u == nullptr) return;
+    if (!(u->flags & cv::UMatData::USER_ALLOCATED)) cv::fastFree(u->origdata);
+    delete u;
+  }
+
+ private:
+  std::vector<std::uint8_t>& pixels_;
+  mutable bool lent_ = false;
+};
+
 Image8 DecodePhotoGray(const std::vector<std::uint8_t>& bytes, const std::string& what,
                        const DecodeOptions& options) {
   options.Check();
@@ -133,11 +180,17 @@ Image8 DecodePhotoGray(const std::vector<std::uint8_t>& bytes, const std::string
     throw Error(what + ": the image is " + std::to_string(w) + " x " + std::to_string(h) +
                 " px, over the limit of " + std::to_string(options.max_pixels) + " pixels");
   }
+  // Decoded into the result's pixels where the header tells the size;
+  // copied into them where it does not, or where OpenCV turns the photo
+  // (EXIF orientation).
+  Image8 out = AllocateImage(h, w, 1);
+  LendingAllocator lend(out.pixels);
   cv::Mat image;
+  image.allocator = &lend;
   try {
-    image = cv::imdecode(cv::Mat(1, static_cast<int>(bytes.size()), CV_8U,
-                                 const_cast<std::uint8_t*>(bytes.data())),
-                         cv::IMREAD_GRAYSCALE);
+    cv::imdecode(cv::Mat(1, static_cast<int>(bytes.size()), CV_8U,
+                         const_cast<std::uint8_t*>(bytes.data())),
+                 cv::IMREAD_GRAYSCALE, &image);
   } catch (const cv::Exception& e) {
     throw Error(what + ": cannot decode the image: " + e.what());
   }
@@ -146,15 +199,17 @@ Image8 DecodePhotoGray(const std::vector<std::uint8_t>& bytes, const std::string
     throw Error(what + ": the image has " + std::to_string(image.total()) +
                 " pixels, over the limit of " + std::to_string(options.max_pixels));
   }
-  Image8 out = AllocateImage(static_cast<std::uint64_t>(image.rows),
-                             static_cast<std::uint64_t>(image.cols), 1);
-  if (image.isContinuous()) {
-    std::copy(image.data, image.data + image.total(), out.pixels.begin());
-  } else {
-    for (int r = 0; r < image.rows; ++r) {
-      std::copy(image.ptr(r), image.ptr(r) + image.cols, out.pixels.begin() + r * image.cols);
-    }
+  if (image.data == out.pixels.data() && image.isContinuous() &&
+      static_cast<std::uint64_t>(image.rows) == h && static_cast<std::uint64_t>(image.cols) == w) {
+    return out;
   }
+  Image8 copy = AllocateImage(static_cast<std::uint64_t>(image.rows),
+                              static_cast<std::uint64_t>(image.cols), 1);
+  for (int r = 0; r < image.rows; ++r) {
+    std::copy(image.ptr(r), image.ptr(r) + image.cols, copy.pixels.begin() + r * image.cols);
+  }
+  image.release();
+  return copy;
   return out;
 }
 
