@@ -6,6 +6,7 @@ brushlab_add_library(NAME datasets
     footprint.cc
     marker_dictionary.cc
     h5.cc
+    huge_pages.cc
     model_file.cc
     provenance.cc
     review_requests.cc

@@ -10,6 +10,7 @@
 
 #include "datasets/deflated_chunks.h"
 #include "datasets/error.h"
+#include "datasets/huge_pages.h"
 
 namespace brushlab::h5 {
 namespace {
@@ -546,7 +547,7 @@ std::vector<T> Dataset::Read() const {
   if (info.type_class != TypeInfo::Class::kFloat && info.type_class != TypeInfo::Class::kInteger) {
     throw Error(Where() + ": is " + info.ToString() + ", expected numbers");
   }
-  std::vector<T> values(num_elements());
+  std::vector<T> values = LargeVector<T>(num_elements());
   if (values.empty()) return values;
   const auto chunks = FindDeflatedChunkLayout(id(), NativeType<T>());
   if (chunks && ReadDeflatedChunks(id(), *chunks, values.data(), Where())) return values;
@@ -661,7 +662,8 @@ std::vector<unsigned char> Dataset::ReadNativeBytes() const {
   Id stored(H5Dget_type(id()), Id::Kind::kDatatype);
   Id native = Check(H5Tget_native_type(stored.get(), H5T_DIR_ASCEND), Id::Kind::kDatatype,
                     "cannot read " + Where());
-  std::vector<unsigned char> bytes(num_elements() * H5Tget_size(native.get()));
+  std::vector<unsigned char> bytes =
+      LargeVector<unsigned char>(num_elements() * H5Tget_size(native.get()));
   if (bytes.empty()) return bytes;
   const auto chunks = FindDeflatedChunkLayout(id(), native.get());
   if (chunks && ReadDeflatedChunks(id(), *chunks, bytes.data(), Where())) return bytes;

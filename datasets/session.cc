@@ -1,7 +1,5 @@
 #include "datasets/session.h"
 
-#include <sys/mman.h>
-
 #include <algorithm>
 #include <cstdint>
 #include <cmath>
@@ -11,6 +9,7 @@
 
 #include "datasets/brushlab_file.h"
 #include "datasets/error.h"
+#include "datasets/huge_pages.h"
 #include "datasets/provenance.h"
 #include "datasets/session_journal.h"
 
@@ -70,14 +69,7 @@ Image8 AllocateImage(std::uint64_t height, std::uint64_t width, std::uint64_t ch
   image.height = height;
   image.width = width;
   image.channels = channels;
-  const std::size_t bytes = height * width * channels;
-  image.pixels.reserve(bytes);
-  constexpr std::uintptr_t kHugePage = std::uintptr_t{2} << 20;
-  const auto begin = reinterpret_cast<std::uintptr_t>(image.pixels.data());
-  const std::uintptr_t first = (begin + kHugePage - 1) & ~(kHugePage - 1);
-  const std::uintptr_t end = (begin + bytes) & ~(kHugePage - 1);
-  if (end > first) ::madvise(reinterpret_cast<void*>(first), end - first, MADV_HUGEPAGE);
-  image.pixels.resize(bytes);
+  image.pixels = LargeVector<std::uint8_t>(height * width * channels);
   return image;
 }
 

@@ -100,11 +100,8 @@ struct Image8 {
   std::vector<std::uint8_t> pixels;
 };
 
-// An image of that shape, its pixels zero. A photo's pixels are tens of MB
-// new to the process, and on a virtual machine each 4 KB page's first
-// touch is dear (a 24 MP photo's 6000 page faults took ~0.2 s here): where
-// the kernel offers transparent huge pages they are asked for, one fault
-// per 2 MB. Only advice: without them the image is the same.
+// An image of that shape, its pixels zero, on huge pages where offered (a
+// photo's pixels are tens of MB new to the process: datasets/huge_pages.h).
 Image8 AllocateImage(std::uint64_t height, std::uint64_t width, std::uint64_t channels);
 
 // The rectified top view of one sheet.
