@@ -9,5 +9,5 @@ brushlab_add_library(NAME calibration
   PRIVATE_LINK_LIBS ${OpenCV_LIBS} nlohmann_json::nlohmann_json)
 
 brushlab_add_test(NAME calibration/calibration_test SRCS calibration_test.cc
-  LINK_LIBS brushlab_calibration brushlab_acquisition brushlab_datasets brushlab_hdf5)
+  LINK_LIBS brushlab_calibration brushlab_acquisition brushlab_datasets brushlab_hdf5 ${OpenCV_LIBS})
 add_subdirectory(review)

@@ -7,6 +7,9 @@
 #include <cmath>
 #include <fstream>
 
+#include <opencv2/core.hpp>
+#include <opencv2/imgcodecs.hpp>
+
 #include "acquisition/brush_profile.h"
 #include "acquisition/grid_plan.h"
 #include "acquisition/sheet_renderer.h"
@@ -121,6 +124,25 @@ TEST(DecodePhoto, TruncatedCorruptAndHugeImagesAreRefused) {
   small.max_pixels = 1'000'000;
   EXPECT_NE(ErrorOf([&] { DecodePhotoGray(r.jpeg, "big.jpg", small); }).find("over the limit"),
             std::string::npos);
+}
+
+// A PNG's header gives the size (decoded in place), a TIFF's is not read
+// (decoded by OpenCV, then copied): the same pixels either way.
+TEST(DecodePhoto, PngAndTiffGiveTheSamePixels) {
+  cv::Mat image(37, 53, CV_8U);
+  cv::randu(image, 0, 256);
+  std::vector<std::uint8_t> png, tiff;
+  ASSERT_TRUE(cv::imencode(".png", image, png));
+  ASSERT_TRUE(cv::imencode(".tif", image, tiff));
+  const std::vector<std::uint8_t> expected(image.data, image.data + image.total());
+  const Image8 from_png = DecodePhotoGray(png, "a.png");
+  EXPECT_EQ(from_png.height, 37u);
+  EXPECT_EQ(from_png.width, 53u);
+  EXPECT_EQ(from_png.pixels, expected);
+  const Image8 from_tiff = DecodePhotoGray(tiff, "a.tif");
+  EXPECT_EQ(from_tiff.height, 37u);
+  EXPECT_EQ(from_tiff.width, 53u);
+  EXPECT_EQ(from_tiff.pixels, expected);
 }
 
 TEST(FootprintExtraction, DwellPositionAndFootprintsAgainstTruth) {
