@@ -56,6 +56,30 @@ double OtsuThreshold(const std::vector<float>& values, double lo, double hi) {
   return lo + (best_i + 0.5) / 255.0 * (hi - lo);
 }
 
+// 8-connected components of a mask and the area of each. Labelled by
+// cv::connectedComponents, as cv::connectedComponentsWithStats labels them
+// (the same labelling), the areas counted here: that function's
+// statistics, most of which nothing here uses, cost it ten times the
+// labelling (~2.5 ms a patch on one thread, three times per stroke).
+struct Components {
+  cv::Mat labels;         // CV_32S, 0 = background
+  std::vector<int> area;  // pixels per label; the background's is not counted
+  int count() const { return static_cast<int>(area.size()); }
+};
+
+Components LabelComponents(const cv::Mat& mask) {
+  Components c;
+  const int n = cv::connectedComponents(mask, c.labels, 8, CV_32S);
+  c.area.assign(static_cast<std::size_t>(n), 0);
+  for (int r = 0; r < c.labels.rows; ++r) {
+    const int* row = c.labels.ptr<int>(r);
+    for (int col = 0; col < c.labels.cols; ++col) {
+      if (row[col] != 0) ++c.area[static_cast<std::size_t>(row[col])];
+    }
+  }
+  return c;
+}
+
 float Bilinear(const cv::Mat& m, double x, double y) {
   const int x0 = static_cast<int>(std::floor(x)), y0 = static_cast<int>(std::floor(y));
   if (x0 < 0 || y0 < 0 || x0 + 1 >= m.cols || y0 + 1 >= m.rows) return std::nanf("");
@@ -142,6 +166,29 @@ bool Solve2(double a, double b, double c, double p, double q, double* x, double*
   *x = (c * p - b * q) / det;
   *y = (a * q - b * p) / det;
   return std::isfinite(*x) && std::isfinite(*y);
+}
+
+// Solves the 3x3 system a x = b by Cramer's rule; false if singular. This
+// is what cv::solve does for a 3x3 system (its small-matrix path, the same
+// operations in the same order, so the fits keep their exact results),
+// without the Mat headers it builds at each call: the edge fit solves
+// millions of these per photo.
+bool Solve3(const cv::Matx33d& a, const cv::Vec3d& b, cv::Vec3d* x) {
+  double d = a(0, 0) * (a(1, 1) * a(2, 2) - a(1, 2) * a(2, 1)) -
+             a(0, 1) * (a(1, 0) * a(2, 2) - a(1, 2) * a(2, 0)) +
+             a(0, 2) * (a(1, 0) * a(2, 1) - a(1, 1) * a(2, 0));
+  if (d == 0.) return false;
+  d = 1. / d;
+  (*x)[0] = ((a(1, 1) * a(2, 2) - a(1, 2) * a(2, 1)) * b[0] +
+             (a(0, 2) * a(2, 1) - a(0, 1) * a(2, 2)) * b[1] +
+             (a(0, 1) * a(1, 2) - a(0, 2) * a(1, 1)) * b[2]) * d;
+  (*x)[1] = ((a(1, 2) * a(2, 0) - a(1, 0) * a(2, 2)) * b[0] +
+             (a(0, 0) * a(2, 2) - a(0, 2) * a(2, 0)) * b[1] +
+             (a(0, 2) * a(1, 0) - a(0, 0) * a(1, 2)) * b[2]) * d;
+  (*x)[2] = ((a(1, 0) * a(2, 1) - a(1, 1) * a(2, 0)) * b[0] +
+             (a(0, 1) * a(2, 0) - a(0, 0) * a(2, 1)) * b[1] +
+             (a(0, 0) * a(1, 1) - a(0, 1) * a(1, 0)) * b[2]) * d;
+  return true;
 }
 
 // One blurred step fitted to samples y[k] at x = x0 + k dx: edge and sigma
@@ -235,13 +282,14 @@ EdgeFit FitEdgeProfile(const std::vector<double>& y, double x0, double dx, doubl
   // footprint's widest part) leaves one step.
   const bool has_outer = std::isfinite(outer) && outer < x_end + 2.5 * sigma && outer > lo;
   EdgeFit best;
-  // What does not move with e1: the outer step's column and the sums.
+  // What does not move with e1: the samples' places, the outer step's
+  // column and the sums.
   const double inv_sigma = 1.0 / sigma;
-  std::vector<double> p2(n, 0.0);
+  std::vector<double> xs(n), p2(n, 0.0);
   double s1 = static_cast<double>(n), s2 = 0, s22 = 0, sy = 0, s2y = 0, syy = 0;
   for (std::size_t k = 0; k < n; ++k) {
-    const double x = x0 + k * dx;
-    if (has_outer) p2[k] = Phi((x - outer) * inv_sigma);
+    xs[k] = x0 + k * dx;
+    if (has_outer) p2[k] = Phi((xs[k] - outer) * inv_sigma);
     s2 += p2[k];
     s22 += p2[k] * p2[k];
     sy += y[k];
@@ -255,7 +303,7 @@ EdgeFit FitEdgeProfile(const std::vector<double>& y, double x0, double dx, doubl
     f.edge = e;
     double s_1 = 0, s_11 = 0, s_12 = 0, s_1y = 0;
     for (std::size_t k = 0; k < n; ++k) {
-      const double p1 = Phi((x0 + k * dx - e) * inv_sigma);
+      const double p1 = Phi((xs[k] - e) * inv_sigma);
       s_1 += p1;
       s_11 += p1 * p1;
       s_12 += p1 * p2[k];
@@ -286,7 +334,7 @@ EdgeFit FitEdgeProfile(const std::vector<double>& y, double x0, double dx, doubl
                   two ? s_12 : 0.0, two ? s22 : 1.0);
     cv::Vec3d b(sy, s_1y, two ? s2y : 0.0);
     cv::Vec3d c;
-    if (!cv::solve(a, b, c, cv::DECOMP_CHOLESKY)) return f;
+    if (!Solve3(a, b, &c)) return f;
     f.inside = c[0];
     f.beyond = c[0] + c[1];
     f.band = two ? outer - e : 0.0;
@@ -402,28 +450,44 @@ bool MakePatch(const cv::Mat& image, const SheetHomography& h, const PlannedStro
   const double p70 = sorted[sorted.size() * 7 / 10];
   cv::Vec3d plane(p70, 0, 0);
   for (int pass = 0; pass < 3; ++pass) {
-    cv::Matx33d a = cv::Matx33d::zeros();
-    cv::Vec3d b(0, 0, 0);
+    // The normal equations a = sum f f^T, b = sum f x of f = (1, c, r),
+    // summed element by element (Matx expressions per sample cost more
+    // than the sums): the same products, added in the same order.
+    double s1 = 0, sc = 0, sr = 0, scc = 0, scr = 0, srr = 0, sx = 0, scx = 0, srx = 0;
     for (int r = 0; r < rows; r += 3) {
       for (int c = 0; c < cols; c += 3) {
         const float x = raw.at<float>(r, c);
         if (!std::isfinite(x)) continue;
         const double expected = plane[0] + plane[1] * c + plane[2] * r;
         if (x < 0.88 * expected || x > 1.12 * expected) continue;
-        const cv::Vec3d f(1, c, r);
-        a += f * f.t();
-        b += f * x;
+        const double fc = c, fr = r, fx = x;
+        s1 += 1.0;
+        sc += fc;
+        sr += fr;
+        scc += fc * fc;
+        scr += fc * fr;
+        srr += fr * fr;
+        sx += fx;
+        scx += fc * fx;
+        srx += fr * fx;
       }
     }
+    const cv::Matx33d a(s1, sc, sr, sc, scc, scr, sr, scr, srr);
+    const cv::Vec3d b(sx, scx, srx);
     if (cv::determinant(a) == 0) return false;
     plane = a.solve(b, cv::DECOMP_CHOLESKY);
   }
   patch->r.create(rows, cols, CV_32F);
+  // The plane's part along a row once: plane[0] + plane[1] c + plane[2] r
+  // is (plane[0] + plane[1] c) + plane[2] r, the same sum.
+  std::vector<double> along_row(static_cast<std::size_t>(cols));
+  for (int c = 0; c < cols; ++c) along_row[static_cast<std::size_t>(c)] = plane[0] + plane[1] * c;
   for (int r = 0; r < rows; ++r) {
     float* out = patch->r.ptr<float>(r);
     const float* in = raw.ptr<float>(r);
+    const double across = plane[2] * r;
     for (int c = 0; c < cols; ++c) {
-      const double bg = plane[0] + plane[1] * c + plane[2] * r;
+      const double bg = along_row[static_cast<std::size_t>(c)] + across;
       out[c] = std::isfinite(in[c]) && bg > 1 ? static_cast<float>(in[c] / bg) : 1.0f;
     }
   }
@@ -528,11 +592,13 @@ FootprintExtraction ExtractOne(const cv::Mat& image, const SheetHomography& h,
   cv::GaussianBlur(p.r, p.smooth, cv::Size(0, 0), sigma_px);
 
   // Ink: Otsu over the patch.
-  std::vector<float> all(p.smooth.begin<float>(), p.smooth.end<float>());
+  THROW_CHECK(p.smooth.isContinuous());  // GaussianBlur allocates it whole
+  const float* smooth = p.smooth.ptr<float>();
+  std::vector<float> all(smooth, smooth + p.smooth.total());
   const double ink_t = std::min(0.8, OtsuThreshold(all, 0.0, 1.3));
   cv::Mat ink = p.smooth < ink_t;
-  cv::Mat labels, stats, centroids;
-  const int n = cv::connectedComponentsWithStats(ink, labels, stats, centroids, 8, CV_32S);
+  cv::Mat labels;
+  const int n = cv::connectedComponents(ink, labels, 8, CV_32S);
   // The stroke: the component with most pixels in the corridor |u| < 2 mm
   // along the stroke's first part (behind any footprint).
   std::vector<int> votes(static_cast<std::size_t>(n), 0);
@@ -580,12 +646,9 @@ FootprintExtraction ExtractOne(const cv::Mat& image, const SheetHomography& h,
   cv::Mat body_distance;
   cv::distanceTransform(body, body_distance, cv::DIST_L2, 3);
   {
-    const int x = stats.at<int>(body_label, cv::CC_STAT_LEFT);
-    const int w = stats.at<int>(body_label, cv::CC_STAT_WIDTH);
-    const int y = stats.at<int>(body_label, cv::CC_STAT_TOP);
-    const int hgt = stats.at<int>(body_label, cv::CC_STAT_HEIGHT);
-    (void)y;
-    (void)hgt;
+    const cv::Rect box = cv::boundingRect(body);
+    const int x = box.x;
+    const int w = box.width;
     // Ink running out of the patch sideways joins a neighbour's stroke or
     // reference line (the ends of the patch reach the next row's strokes).
     if (x <= 1 || x + w >= p.r.cols - 1) {
@@ -822,6 +885,10 @@ FootprintExtraction ExtractOne(const cv::Mat& image, const SheetHomography& h,
   // lighter part of the run; then the tip: walking back from the front,
   // where the run first stays above half-way for 0.3 mm. Levels again from
   // each side of that tip.
+  // The smoothed reflectance's gradient along v (rows): for the tip here,
+  // for the footprint's edges below.
+  cv::Mat gy;
+  cv::Sobel(p.smooth, gy, CV_32F, 0, 1, 3);
   std::size_t split = 0;
   {
     const std::size_t n_all = along.size();
@@ -834,8 +901,6 @@ FootprintExtraction ExtractOne(const cv::Mat& image, const SheetHomography& h,
     // The tip is a blurred step darker ahead, sharp unlike the ink's slow
     // unevenness: walking back from the front, the first row where the
     // darkening gradient along v reaches half that of such a step.
-    cv::Mat gv;
-    cv::Sobel(p.smooth, gv, CV_32F, 0, 1, 3);
     // The darkening gradient per row; the tip is the first peak walking
     // back from the front at least half as strong as the strongest, which
     // must stand out of the gradient's own noise.
@@ -848,7 +913,7 @@ FootprintExtraction ExtractOne(const cv::Mat& image, const SheetHomography& h,
     for (std::size_t k = 0; k < n_all; ++k) {
       const int r = along_rows[k];
       for (int c = std::max(0, cu - narrow); c <= std::min(p.r.cols - 1, cu + narrow); ++c) {
-        if (body_distance.at<float>(r, c) > clear) g[k] = std::max(g[k], -static_cast<double>(gv.at<float>(r, c)));
+        if (body_distance.at<float>(r, c) > clear) g[k] = std::max(g[k], -static_cast<double>(gy.at<float>(r, c)));
       }
     }
     const double g_max = *std::max_element(g.begin(), g.end());
@@ -917,9 +982,8 @@ FootprintExtraction ExtractOne(const cv::Mat& image, const SheetHomography& h,
   // The ink's slow unevenness can be as deep as the footprint's darkening,
   // but it is smooth; the footprint's edge is a blurred step. So the region
   // is bounded by edges as strong as half that step's, not by a level alone.
-  cv::Mat gx, gy;
+  cv::Mat gx;
   cv::Sobel(p.smooth, gx, CV_32F, 1, 0, 3);
-  cv::Sobel(p.smooth, gy, CV_32F, 0, 1, 3);
   cv::Mat edge;
   {
     const double sigma_total = std::hypot(blur_v, sigma_px);
@@ -937,8 +1001,9 @@ FootprintExtraction ExtractOne(const cv::Mat& image, const SheetHomography& h,
   cv::Mat behind_tip = dark.clone();
   behind_tip.rowRange(std::max(0, r_tip - behind), behind_tip.rows).setTo(0);
   dark.rowRange(0, std::max(0, r_tip - behind)).setTo(0);
-  cv::Mat dl, ds, dc;
-  const int dn = cv::connectedComponentsWithStats(dark, dl, ds, dc, 8, CV_32S);
+  const Components dark_components = LabelComponents(dark);
+  const cv::Mat& dl = dark_components.labels;
+  const int dn = dark_components.count();
   int best = 0;
   {
     // The label under the centre line's dark run, nearest its middle.
@@ -956,7 +1021,7 @@ FootprintExtraction ExtractOne(const cv::Mat& image, const SheetHomography& h,
     }
   }
   if (best == 0) return missing(0, "no dark region at the stroke's end");
-  const int best_area = ds.at<int>(best, cv::CC_STAT_AREA);
+  const int best_area = dark_components.area[static_cast<std::size_t>(best)];
   if (best_area < 0.25 * p.s * p.s) return missing(0, "the dark region at the stroke's end is too small");
   // Dark regions on the stroke besides the footprint (drawn twice?); judged
   // against the footprint's final outline at the end.
@@ -971,8 +1036,9 @@ FootprintExtraction ExtractOne(const cv::Mat& image, const SheetHomography& h,
     // drawn twice?
     const cv::Mat ring_kernel = cv::getStructuringElement(cv::MORPH_ELLIPSE, cv::Size(5, 5));
     const cv::Mat well_inside = body_distance > std::max(0.3 * p.s, 3.0 * std::hypot(blur_max, sigma_px) + 1.0);
-    const auto footprint_like = [&](const cv::Mat& labels, int label, const cv::Mat& stats) {
-      const int area = stats.at<int>(label, cv::CC_STAT_AREA);
+    const auto footprint_like = [&](const Components& components, int label) {
+      const cv::Mat& labels = components.labels;
+      const int area = components.area[static_cast<std::size_t>(label)];
       if (!(area > 0.25 * best_area && area > 2 * p.s * p.s)) return false;
       const cv::Mat component = labels == label;
       // Solid and convex as a footprint is, not a mottled patch of ink
@@ -1008,18 +1074,18 @@ FootprintExtraction ExtractOne(const cv::Mat& image, const SheetHomography& h,
       return step_down > 0.6 * (body_level - dwell_level);
     };
     for (int l = 1; l < dn; ++l) {
-      if (l != best && footprint_like(dl, l, ds)) {
+      if (l != best && footprint_like(dark_components, l)) {
         other_footprints.push_back({dl == l, "another edge-bounded dark region of " +
-                                                 figure(ds.at<int>(l, cv::CC_STAT_AREA) / (p.s * p.s)) +
+                                                 figure(dark_components.area[static_cast<std::size_t>(l)] / (p.s * p.s)) +
                                                  " mm2 on the stroke"});
       }
     }
-    cv::Mat bl, bs, bc;
-    const int bn = cv::connectedComponentsWithStats(behind_tip, bl, bs, bc, 8, CV_32S);
-    for (int l = 1; l < bn; ++l) {
-      if (footprint_like(bl, l, bs)) {
+    const Components behind_components = LabelComponents(behind_tip);
+    const cv::Mat& bl = behind_components.labels;
+    for (int l = 1; l < behind_components.count(); ++l) {
+      if (footprint_like(behind_components, l)) {
         other_footprints.push_back({bl == l, "an edge-bounded dark region of " +
-                                                 figure(bs.at<int>(l, cv::CC_STAT_AREA) / (p.s * p.s)) +
+                                                 figure(behind_components.area[static_cast<std::size_t>(l)] / (p.s * p.s)) +
                                                  " mm2 behind the tip"});
       }
     }
@@ -1099,18 +1165,24 @@ FootprintExtraction ExtractOne(const cv::Mat& image, const SheetHomography& h,
       std::vector<std::vector<double>> score(n_angles, std::vector<double>(n_radii, -1e18));
       std::vector<std::vector<int>> from(n_angles, std::vector<int>(n_radii, -1));
       for (int j = 0; j < n_radii; ++j) score[0][j] = strength[0][j];
+      std::vector<double> penalty(static_cast<std::size_t>(2 * max_jump + 1));  // by jump + max_jump
+      for (int d = -max_jump; d <= max_jump; ++d) penalty[static_cast<std::size_t>(d + max_jump)] = lambda * std::abs(d);
       for (int k = 1; k < n_angles; ++k) {
+        const std::vector<double>& previous = score[k - 1];
         for (int j = 0; j < n_radii; ++j) {
-          for (int d = -max_jump; d <= max_jump; ++d) {
-            const int i = j + d;
-            if (i < 0 || i >= n_radii || score[k - 1][i] <= -1e17) continue;
-            const double v = score[k - 1][i] - lambda * std::abs(d);
-            if (v > score[k][j]) {
-              score[k][j] = v;
-              from[k][j] = i;
+          // The best predecessor within max_jump; of equal ones, the lowest i.
+          double best = score[k][j];
+          int best_i = from[k][j];
+          for (int i = std::max(0, j - max_jump); i <= std::min(n_radii - 1, j + max_jump); ++i) {
+            if (previous[i] <= -1e17) continue;
+            const double v = previous[i] - penalty[static_cast<std::size_t>(i - j + max_jump)];
+            if (v > best) {
+              best = v;
+              best_i = i;
             }
           }
-          score[k][j] += strength[k][j];
+          score[k][j] = best + strength[k][j];
+          from[k][j] = best_i;
         }
       }
       int j_end = static_cast<int>(std::max_element(score.back().begin(), score.back().end()) - score.back().begin());

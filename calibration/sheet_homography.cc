@@ -118,6 +118,53 @@ std::string PhotoMimeTypeOf(const std::vector<std::uint8_t>& b, const std::strin
   throw Error(what + ": not a PNG, JPEG or TIFF image (" + std::to_string(b.size()) + " bytes)");
 }
 
+// Lends OpenCV the pixels of an image as the memory of the first Mat it
+// allocates with this allocator when that Mat has exactly their size, so
+// that a photo is decoded straight into them: no second 24 MB buffer (new
+// memory, dear to touch), no copy. Any other Mat gets memory of its own.
+class LendingAllocator : public cv::MatAllocator {
+ public:
+  explicit LendingAllocator(std::vector<std::uint8_t>& pixels) : pixels_(pixels) {}
+
+  cv::UMatData* allocate(int dims, const int* sizes, int type, void* data, size_t* step,
+                         cv::AccessFlag /*flags*/, cv::UMatUsageFlags /*usage*/) const override {
+    // Continuous, as cv::Mat::create asks for.
+    std::size_t total = CV_ELEM_SIZE(type);
+    for (int i = dims - 1; i >= 0; --i) {
+      if (step != nullptr) step[i] = total;
+      total *= static_cast<std::size_t>(sizes[i]);
+    }
+    auto* u = new cv::UMatData(this);
+    if (data == nullptr && !lent_ && total == pixels_.size()) {
+      data = pixels_.data();
+      lent_ = true;
+    }
+    if (data != nullptr) {
+      u->flags |= cv::UMatData::USER_ALLOCATED;
+    } else {
+      data = cv::fastMalloc(total);
+    }
+    u->data = u->origdata = static_cast<uchar*>(data);
+    u->size = total;
+    return u;
+  }
+
+  bool allocate(cv::UMatData* u, cv::AccessFlag /*flags*/,
+                cv::UMatUsageFlags /*usage*/) const override {
+    return u != nullptr;
+  }
+
+  void deallocate(cv::UMatData* u) const override {
+    if (u == nullptr) return;
+    if (!(u->flags & cv::UMatData::USER_ALLOCATED)) cv::fastFree(u->origdata);
+    delete u;
+  }
+
+ private:
+  std::vector<std::uint8_t>& pixels_;
+  mutable bool lent_ = false;
+};
+
 Image8 DecodePhotoGray(const std::vector<std::uint8_t>& bytes, const std::string& what,
                        const DecodeOptions& options) {
   options.Check();
@@ -133,11 +180,17 @@ Image8 DecodePhotoGray(const std::vector<std::uint8_t>& bytes, const std::string
     throw Error(what + ": the image is " + std::to_string(w) + " x " + std::to_string(h) +
                 " px, over the limit of " + std::to_string(options.max_pixels) + " pixels");
   }
+  // Decoded into the result's pixels where the header tells the size;
+  // copied into them where it does not, or where OpenCV turns the photo
+  // (EXIF orientation).
+  Image8 out = AllocateImage(h, w, 1);
+  LendingAllocator lend(out.pixels);
   cv::Mat image;
+  image.allocator = &lend;
   try {
-    image = cv::imdecode(cv::Mat(1, static_cast<int>(bytes.size()), CV_8U,
-                                 const_cast<std::uint8_t*>(bytes.data())),
-                         cv::IMREAD_GRAYSCALE);
+    cv::imdecode(cv::Mat(1, static_cast<int>(bytes.size()), CV_8U,
+                         const_cast<std::uint8_t*>(bytes.data())),
+                 cv::IMREAD_GRAYSCALE, &image);
   } catch (const cv::Exception& e) {
     throw Error(what + ": cannot decode the image: " + e.what());
   }
@@ -146,18 +199,17 @@ Image8 DecodePhotoGray(const std::vector<std::uint8_t>& bytes, const std::string
     throw Error(what + ": the image has " + std::to_string(image.total()) +
                 " pixels, over the limit of " + std::to_string(options.max_pixels));
   }
-  Image8 out;
-  out.height = static_cast<std::uint64_t>(image.rows);
-  out.width = static_cast<std::uint64_t>(image.cols);
-  out.channels = 1;
-  out.pixels.resize(image.total());
-  if (image.isContinuous()) {
-    std::copy(image.data, image.data + image.total(), out.pixels.begin());
-  } else {
-    for (int r = 0; r < image.rows; ++r) {
-      std::copy(image.ptr(r), image.ptr(r) + image.cols, out.pixels.begin() + r * image.cols);
-    }
+  if (image.data == out.pixels.data() && image.isContinuous() &&
+      static_cast<std::uint64_t>(image.rows) == h && static_cast<std::uint64_t>(image.cols) == w) {
+    return out;
   }
+  Image8 copy = AllocateImage(static_cast<std::uint64_t>(image.rows),
+                              static_cast<std::uint64_t>(image.cols), 1);
+  for (int r = 0; r < image.rows; ++r) {
+    std::copy(image.ptr(r), image.ptr(r) + image.cols, copy.pixels.begin() + r * image.cols);
+  }
+  image.release();
+  return copy;
   return out;
 }
 
@@ -311,16 +363,16 @@ TopView RenderRectifiedTopView(const Image8& gray, const SheetHomography& homogr
   cv::Matx33d image_from_sheet;
   for (int i = 0; i < 9; ++i) image_from_sheet.val[i] = homography.image_from_sheet[static_cast<std::size_t>(i)];
   const cv::Matx33d image_from_top = image_from_sheet * sheet_from_top;
-  cv::Mat top;
-  cv::warpPerspective(full, top, cv::Mat(image_from_top), cv::Size(width, height),
-                      cv::INTER_LINEAR | cv::WARP_INVERSE_MAP, cv::BORDER_CONSTANT, cv::Scalar(0));
   TopView view;
   view.sheet = sheet_index;
   view.px_per_mm = s;
-  view.image.height = static_cast<std::uint64_t>(height);
-  view.image.width = static_cast<std::uint64_t>(width);
-  view.image.channels = 1;
-  view.image.pixels.assign(top.data, top.data + top.total());
+  view.image = AllocateImage(static_cast<std::uint64_t>(height), static_cast<std::uint64_t>(width), 1);
+  // Rendered in place: warpPerspective keeps a destination of the right
+  // size and type.
+  cv::Mat top(height, width, CV_8U, view.image.pixels.data());
+  cv::warpPerspective(full, top, cv::Mat(image_from_top), cv::Size(width, height),
+                      cv::INTER_LINEAR | cv::WARP_INVERSE_MAP, cv::BORDER_CONSTANT, cv::Scalar(0));
+  THROW_CHECK(top.data == view.image.pixels.data());
   return view;
 }
 

@@ -1,6 +1,7 @@
 #include "datasets/session.h"
 
 #include <algorithm>
+#include <cstdint>
 #include <cmath>
 #include <filesystem>
 #include <initializer_list>
@@ -8,6 +9,7 @@
 
 #include "datasets/brushlab_file.h"
 #include "datasets/error.h"
+#include "datasets/huge_pages.h"
 #include "datasets/provenance.h"
 #include "datasets/session_journal.h"
 
@@ -61,6 +63,15 @@ Enum ParseEnum(const std::string& text, std::initializer_list<Enum> values,
 }
 
 }  // namespace
+
+Image8 AllocateImage(std::uint64_t height, std::uint64_t width, std::uint64_t channels) {
+  Image8 image;
+  image.height = height;
+  image.width = width;
+  image.channels = channels;
+  image.pixels = LargeVector<std::uint8_t>(height * width * channels);
+  return image;
+}
 
 std::string FootprintSourceToString(FootprintSource source) {
   switch (source) {

@@ -100,6 +100,10 @@ struct Image8 {
   std::vector<std::uint8_t> pixels;
 };
 
+// An image of that shape, its pixels zero, on huge pages where offered (a
+// photo's pixels are tens of MB new to the process: datasets/huge_pages.h).
+Image8 AllocateImage(std::uint64_t height, std::uint64_t width, std::uint64_t channels);
+
 // The rectified top view of one sheet.
 struct TopView {
   std::int32_t sheet = 0;
