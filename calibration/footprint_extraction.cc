@@ -1795,15 +1795,15 @@ FootprintExtraction ExtractOne(const cv::Mat& image, const SheetHomography& h,
     const double v_front_line = p.V(r_front + 0.5) - v_ref;
     // Against the back the rays found, and against the centre line's
     // first sharp step. That step can be a fold of uneven ink on a long
-    // footprint: where the footprint stands out well (an edge's standard
-    // error under half the limit) the rays' agreement outweighs it.
+    // footprint, or lost in a blurred photo's noise: the rays' agreement
+    // (a whole back, not one line) outweighs it.
     const bool rays_agree = std::isfinite(v_tip_rays) && std::abs(v_tip_contour - v_tip_rays) <= 0.3;
     if (std::isfinite(v_tip_rays) && !rays_agree) {
       flag(kFlagIrregularOutline, "tip " + figure(v_tip_contour - v_tip_rays) +
                                       " mm from the back the rays found");
       guess |= std::abs(v_tip_contour - v_tip_rays) > 1.0;
     }
-    if (std::abs(v_tip_contour - v_tip_line) > 0.3 && !(rays_agree && edge_se_mm < 0.5 * o.max_edge_se_mm)) {
+    if (std::abs(v_tip_contour - v_tip_line) > 0.3 && !rays_agree) {
       flag(kFlagIrregularOutline, "tip " + figure(v_tip_contour - v_tip_line) +
                                       " mm from the centre line's darkening step");
     }
