@@ -937,18 +937,54 @@ FootprintExtraction ExtractOne(const cv::Mat& image, const SheetHomography& h,
       }
     }
   }
-  const int r_tip = along_rows[split];
   // Levels: medians of the pixels on each side of the tip, away from it.
   std::vector<double> body_values, dwell_values;
-  for (int r = r_back + edge_rows; r <= r_front - edge_rows; ++r) {
-    const bool is_body = r < r_tip - edge_rows;
-    const bool is_dwell = r > r_tip + edge_rows;
-    if (!is_body && !is_dwell) continue;
-    for (int c = std::max(0, cu - band); c <= std::min(p.r.cols - 1, cu + band); ++c) {
-      if (interior.at<std::uint8_t>(r, c)) (is_body ? body_values : dwell_values).push_back(p.smooth.at<float>(r, c));
+  const auto take_levels = [&](int r_split) {
+    body_values.clear();
+    dwell_values.clear();
+    for (int r = r_back + edge_rows; r <= r_front - edge_rows; ++r) {
+      const bool is_body = r < r_split - edge_rows;
+      const bool is_dwell = r > r_split + edge_rows;
+      if (!is_body && !is_dwell) continue;
+      for (int c = std::max(0, cu - band); c <= std::min(p.r.cols - 1, cu + band); ++c) {
+        if (interior.at<std::uint8_t>(r, c)) (is_body ? body_values : dwell_values).push_back(p.smooth.at<float>(r, c));
+      }
     }
+    return body_values.size() >= 20 && dwell_values.size() >= 4;
+  };
+  int r_tip = along_rows[split];
+  if (!take_levels(r_tip)) {
+    // No sharp step stands out of the gradient's noise (a blurred, noisy
+    // photo; a footprint darkening gradually from its tip): the one
+    // breakpoint of two levels that fits the run best, darker ahead. The
+    // tip itself comes from the outline; this only sets the levels.
+    const std::size_t n_all = along.size();
+    const std::size_t min_rows = std::max<std::size_t>(4, static_cast<std::size_t>(0.5 * p.s));
+    std::vector<double> sum(n_all + 1, 0.0), sum2(n_all + 1, 0.0);
+    for (std::size_t k = 0; k < n_all; ++k) {
+      sum[k + 1] = sum[k] + along[k];
+      sum2[k + 1] = sum2[k] + along[k] * along[k];
+    }
+    const auto sse = [&](std::size_t a, std::size_t b) {  // of [a, b) about its mean
+      const double n = static_cast<double>(b - a), m = (sum[b] - sum[a]) / n;
+      return (sum2[b] - sum2[a]) - n * m * m;
+    };
+    std::size_t best_k = 0;
+    double best_sse = 0;
+    for (std::size_t k = min_rows; k + min_rows <= n_all; ++k) {
+      const double mean_behind = sum[k] / k, mean_ahead = (sum[n_all] - sum[k]) / (n_all - k);
+      if (!(mean_behind > mean_ahead)) continue;
+      const double e = sse(0, k) + sse(k, n_all);
+      if (best_k == 0 || e < best_sse) {
+        best_k = k;
+        best_sse = e;
+      }
+    }
+    if (best_k == 0 || !take_levels(along_rows[best_k])) {
+      return missing(kFlagLowContrast, "no darker footprint on the centre line");
+    }
+    r_tip = along_rows[best_k];
   }
-  if (body_values.size() < 20 || dwell_values.size() < 4) return missing(kFlagLowContrast, "no darker footprint on the centre line");
   const double body_level = Median(body_values);
   const double dwell_level = Median(dwell_values);
   std::vector<double> deviation;
