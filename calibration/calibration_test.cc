@@ -251,17 +251,17 @@ TEST(FootprintExtraction, DefaultPhotoAgainstTruth) {
   const SheetFigures f = MeasureSheet(30.0, 0.0, -1.0, 7);
   EXPECT_EQ(f.strokes, 57);
   EXPECT_GE(f.found, 55);
-  EXPECT_GE(f.unflagged, 0.9 * f.strokes);
+  EXPECT_GE(f.unflagged, 0.95 * f.strokes);
   EXPECT_EQ(f.silent_bad, 0) << "unflagged footprints with a vertex over 0.5 mm off";
-  EXPECT_LT(f.median, 0.05) << "median vertex error, mm";
-  EXPECT_LT(f.p95, 0.2) << "95th percentile vertex error, mm";
+  EXPECT_LT(f.median, 0.045) << "median vertex error, mm";
+  EXPECT_LT(f.p95, 0.15) << "95th percentile vertex error, mm";
 }
 
 TEST(FootprintExtraction, HardPhotoHasNoSilentBadFootprint) {
   const SheetFigures f = MeasureSheet(50.0, 0.4, 0.12, 7);
   EXPECT_EQ(f.silent_bad, 0) << "unflagged footprints with a vertex over 0.5 mm off";
   EXPECT_GE(f.found, 15);
-  EXPECT_LT(f.median, 0.3) << "median vertex error of the footprints found, mm";
+  EXPECT_LT(f.median, 0.15) << "median vertex error of the footprints found, mm";
 }
 
 // A trace moved along its stroke's direction by `mm` (ahead: > 0).
