@@ -47,15 +47,24 @@ struct Case {
   bool noise;
 };
 
-class DeflatedChunksTest : public ::testing::TestWithParam<Case> {};
+// Per case: as many bytes and doubles as its dataset holds, and a folder
+// for the file.
+class DeflatedChunksTest : public ::testing::TestWithParam<Case> {
+ protected:
+  void SetUp() override {
+    for (hsize_t d : c.dims) n *= d;
+    bytes = Pattern<std::uint8_t>(n, c.noise);
+    doubles = Pattern<double>(n, c.noise);
+  }
 
-TEST_P(DeflatedChunksTest, WrittenChunksReadThroughHdf5) {
   const Case c = GetParam();
   std::size_t n = 1;
-  for (hsize_t d : c.dims) n *= d;
-  const std::vector<std::uint8_t> bytes = Pattern<std::uint8_t>(n, c.noise);
-  const std::vector<double> doubles = Pattern<double>(n, c.noise);
+  std::vector<std::uint8_t> bytes;
+  std::vector<double> doubles;
   TempDir dir;
+};
+
+TEST_P(DeflatedChunksTest, WrittenChunksReadThroughHdf5) {
   const hid_t file = H5Fcreate(dir.File("a.h5").c_str(), H5F_ACC_EXCL, H5P_DEFAULT, H5P_DEFAULT);
   for (const auto& [name, type, data] :
        {std::tuple{"bytes", H5T_NATIVE_UINT8, static_cast<const void*>(bytes.data())},
@@ -83,12 +92,6 @@ TEST_P(DeflatedChunksTest, WrittenChunksReadThroughHdf5) {
 }
 
 TEST_P(DeflatedChunksTest, ReadsChunksHdf5Wrote) {
-  const Case c = GetParam();
-  std::size_t n = 1;
-  for (hsize_t d : c.dims) n *= d;
-  const std::vector<std::uint8_t> bytes = Pattern<std::uint8_t>(n, c.noise);
-  const std::vector<double> doubles = Pattern<double>(n, c.noise);
-  TempDir dir;
   const hid_t file = H5Fcreate(dir.File("a.h5").c_str(), H5F_ACC_EXCL, H5P_DEFAULT, H5P_DEFAULT);
   const hid_t b = CreateDeflated(file, "bytes", H5T_NATIVE_UINT8, c.dims, c.chunk, c.shuffle);
   ASSERT_GE(H5Dwrite(b, H5T_NATIVE_UINT8, H5S_ALL, H5S_ALL, H5P_DEFAULT, bytes.data()), 0);
