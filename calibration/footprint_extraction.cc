@@ -845,7 +845,7 @@ FootprintExtraction ExtractOne(const cv::Mat& image, const SheetHomography& h,
 
   // Footprint and body levels from the stroke's centre line: a band along
   // v reads the body's level behind the footprint's tip and the darker
-  // footprint's from the tip to the front. One breakpoint by least squares
+  // footprint's from the tip to the front, split at the tip found below
   // (a step along the stroke, whatever the footprint's share of it: Otsu
   // over the whole stroke fails when the footprint is small).
   cv::Mat interior;

@@ -10,7 +10,9 @@
 //  1. lighting: a plane fitted (robustly, to the paper pixels) to the
 //     patch's brightness divides it out: reflectance R, paper ~ 1;
 //  2. ink: Otsu on the patch's R; the stroke is the ink component on the
-//     planned stroke's corridor;
+//     planned stroke's corridor. Ink running on from the footprint's front
+//     (another stroke touching it: the front does not end within its own
+//     width once under half of it) is cut off at the neck;
 //  3. dwell position: v from the reference line's centre across its length
 //     (it is drawn at the dwell point, perpendicular to the stroke, by a
 //     vertical brush whose cross-section is symmetric); u from the stroke
@@ -25,7 +27,9 @@
 //     from its front end, the tip is the first step darker-ahead as sharp
 //     as a blurred step (the ink's slow unevenness can be as deep as the
 //     footprint's darkening, but it is smooth); the footprint and body
-//     levels are the medians on either side. The footprint region is the
+//     levels are the medians on either side. Where no such step stands out
+//     of the noise, the levels come from the run's best two-level
+//     breakpoint. The footprint region is the
 //     dark part bounded by such edges that holds the centre line's dark
 //     run, joined with the region a search along rays finds: the footprint
 //     ends the stroke, so ahead of its widest part (where the body first
@@ -33,8 +37,9 @@
 //     ray from the widest part's centre the step from dark to lighter body,
 //     chosen jointly over the rays by dynamic programming (one smooth
 //     curve; edges, not levels);
-//  5. outline: on the normal of every boundary point, the profile is fitted
-//     by a blurred step (the measured blur; the levels by least squares, so
+//  5. outline: along the normal of the region's convex hull every ~0.06 mm,
+//     then again along the brightness gradient where the edge was found,
+//     the profile is fitted by a blurred step (the measured blur; the levels by least squares, so
 //     the ink's slow unevenness does not bias it), re-centred until the
 //     step sits in the profile's middle. Ahead of the footprint's widest
 //     part the step goes to the paper; behind it a second step, at the
@@ -45,14 +50,20 @@
 //     quadratics; near the tip the footprint is the region between them
 //     cut off at v_a, blurred by the measured blur and compared with the
 //     body's pixels there; v_a is fitted (a sharp wedge: where the sides
-//     meet; a blunt tip: its extreme point). Bottom from a parabola on the
-//     front. Then ConstructVertices (datasets/footprint.h).
+//     meet, taken unless the cut fits better by more than 4 residual
+//     variances per blur area, and only along the wedge's axis; a blunt
+//     tip: its extreme point). Bottom from a parabola on the front. Then
+//     ConstructVertices (datasets/footprint.h).
 // Flags: low_contrast from an edge point's predicted standard error;
-// multiple_footprints for another edge-bounded region as dark as a footprint
-// on the stroke, or a concave outline (two overlapping); irregular_outline
-// for too few edges, a ragged outline, a gap whose chord may lie off it, a
-// tip or bottom that disagrees with the centre line. `why` says which, with
-// figures. A footprint that cannot be found is NaN with the `missing` flag.
+// touches_other_ink for ink running out of the patch sideways or on from the
+// front; multiple_footprints for another solid edge-bounded region as dark
+// as a footprint on the stroke, or a concave outline (two overlapping);
+// irregular_outline for too few edges, a ragged outline, a gap whose chord
+// may lie off it, a tip or bottom that disagrees with the rays' back or the
+// body's end, a tip far aside of the bottom, a footprint as wide at its 1/4
+// line as the body. `why` says which, with figures. A footprint that cannot
+// be found, or whose checks fail far beyond their limits, is NaN with the
+// `missing` flag and its reasons, never a guess.
 
 #include <cstdint>
 #include <string>
