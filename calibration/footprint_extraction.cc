@@ -1753,6 +1753,36 @@ FootprintExtraction ExtractOne(const cv::Mat& image, const SheetHomography& h,
       }
     }
   }
+  // The outline refined by a model of the footprint's pixels: edges, tip,
+  // levels, blur and halo fitted at once.
+  if (o.refine) {
+    RefinementProblem problem;
+    problem.reflectance = p.r;
+    {
+      // Not the pixels of another stroke's ink or of the reference line.
+      cv::Mat other = ink & ~body;
+      const int grow = std::max(1, static_cast<int>(std::lround(0.3 * p.s)));
+      cv::dilate(other, other, cv::getStructuringElement(cv::MORPH_ELLIPSE, cv::Size(2 * grow + 1, 2 * grow + 1)));
+      problem.usable = ~other;
+    }
+    problem.px_per_mm = p.s;
+    for (const Point2& q : smoothed) problem.outline.emplace_back(p.Col(q.u + u_origin), p.Row(q.v + v_ref));
+    problem.tip = static_cast<std::size_t>(Rearmost(smoothed) - smoothed.begin());
+    problem.left = {left_side.at0, left_side.slope};
+    problem.right = {right_side.at0, right_side.slope};
+    problem.blur_col_px = blur_u;
+    problem.blur_row_px = blur_v;
+    problem.photo_px_per_patch_px = 1.0 / std::sqrt(p.BlurScale(1.0, 0.0) * p.BlurScale(0.0, 1.0));
+    const RefinementResult refined = RefineFootprintOutline(problem, o.refinement);
+    if (refined.ok) {
+      // About one point per patch pixel of outline, as before.
+      std::vector<Point2> outline_mm;
+      for (std::size_t i = 0; i < refined.outline.size(); i += 2) {
+        outline_mm.push_back({p.U(refined.outline[i].x) - u_origin, p.V(refined.outline[i].y) - v_ref});
+      }
+      if (outline_mm.size() >= 16) smoothed = std::move(outline_mm);
+    }
+  }
   // The bottom (5), the extreme point of a front that is often blunt: the
   // top of a parabola v(u) fitted to the front's points, not the single
   // highest point (whose u is noise along a flat front).

@@ -69,6 +69,7 @@
 #include <string>
 #include <vector>
 
+#include "calibration/extraction/footprint_refinement.h"
 #include "calibration/sheet_homography.h"
 #include "datasets/footprint.h"
 #include "datasets/session.h"
@@ -137,6 +138,12 @@ struct ExtractionOptions {
   // before the footprint is flagged far_from_plan (its origin across is
   // then in doubt), mm.
   double max_across_offset_mm = 0.25;
+  // Refine each footprint's outline by fitting a model of its pixels
+  // (calibration/extraction/footprint_refinement.h): the outline, levels,
+  // blur and halo at once. Off until it beats the edge fits on every kind
+  // of photo (calibrate benchmark --refine).
+  bool refine = false;
+  RefinementOptions refinement;
   // Worker threads over strokes (0 = hardware concurrency).
   int threads = 0;
 

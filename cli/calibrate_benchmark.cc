@@ -331,6 +331,9 @@ void AddCalibrateBenchmark(CLI::App* calibrate) {
   bench->add_flag("--across-from-plan", args->extraction.across_from_plan,
                   "The footprint frame's origin across the stroke on the planned path, not the "
                   "body's centre line.");
+  bench->add_flag("--refine", args->extraction.refine,
+                  "Refine each outline by a model of its pixels (outline, levels, blur and halo "
+                  "fitted at once).");
   bench->add_option("--dump", args->dump_dir,
                     "Write a close-up per footprint to this folder: the photo in the true footprint "
                     "frame, the true outline and vertices (green) and the extracted ones (red).");

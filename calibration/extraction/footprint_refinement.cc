@@ -44,11 +44,24 @@ constexpr double kTipSmoothnessRelief = 4.0;
 // sigmas (the stretch the blur rounds, and the wedge's sides beyond).
 constexpr double kTipBlendMm = 0.75;
 constexpr double kTipBlendSigmas = 6.0;
+// A pixel is well inside an ink (for its local level) where the blurred
+// model gives that ink this share of it.
+constexpr float kPlateauShare = 0.97f;
+// And this far from the footprint's outline, mm or blur sigmas.
+constexpr double kPlateauMarginMm = 0.25;
+constexpr double kPlateauMarginSigmas = 3.0;
+// Weight of an ink's median in its local level, in pixels' worth (where the
+// ink's own pixels are few nearby).
+constexpr double kFieldPrior = 0.05;
+// Passes of local levels (from the pixels well inside each ink, then from
+// the band's residuals), each followed by the fit.
+constexpr int kLevelPasses = 3;
 // Prior standard deviations of the blur's and the halo length's log scales.
 constexpr double kBlurLogSd = 0.7;
 constexpr double kHaloLogSd = 1.5;
-// The halo's length scale stays within these, mm.
-constexpr double kMinHaloMm = 0.02, kMaxHaloMm = 1.0;
+// The halo's length scale stays within these, mm (shorter, it would stand
+// in for the edge's own profile).
+constexpr double kMinHaloMm = 0.06, kMaxHaloMm = 1.0;
 
 double Phi(double z) { return 0.5 * std::erfc(-z * 0.70710678118654752); }
 
@@ -257,9 +270,18 @@ bool MakeWindow(const RefinementProblem& problem, const std::vector<cv::Point2d>
 
 // ------------------------------------------------------------- the model --
 
-// Parameters: the knots' displacements (px), the body sides' shifts (px),
-// the blur's log scale, the halo length's log (mm), and the levels.
-enum Level { kPaper = 0, kBody, kBodyU, kBodyV, kFoot, kFootU, kFootV, kHalo, kLevels };
+// Parameters: the knots' displacements (px), the tip's extension and the
+// body sides' shifts (px), the blur's log scale, the halo length's log (mm),
+// and the levels: offsets of the paper's, the body's and the footprint's
+// from their local fields, and the halo's amplitude.
+enum Level { kPaper = 0, kBody, kFoot, kHalo, kLevels };
+
+// The inks' local levels over the window (CV_32F each), from the pixels
+// well inside each (normalised convolution): the ink's slow unevenness and
+// the paper's texture, so that they do not bend the edges.
+struct LevelFields {
+  cv::Mat paper, body, foot;
+};
 
 struct Parameters {
   std::vector<double> displacement;
@@ -285,6 +307,8 @@ class FootprintModel {
   FootprintModel(const RefinementProblem& problem, const RefinementOptions& options,
                  const OutlineGeometry& geometry, const FitWindow& window)
       : problem_(problem), options_(options), geometry_(geometry), window_(window) {}
+
+  void SetFields(LevelFields fields) { fields_ = std::move(fields); }
 
   BodySide Left(const Parameters& p) const { return Shifted(problem_.left, p.left_shift); }
   BodySide Right(const Parameters& p) const { return Shifted(problem_.right, p.right_shift); }
@@ -364,31 +388,57 @@ class FootprintModel {
     return r;
   }
 
-  // The level columns of band pixel j.
+  // The level columns of band pixel j: what each level offset multiplies.
   std::array<double, kLevels> Columns(const Rendered& r, std::size_t j) const {
     const cv::Point& q = window_.pixels[j];
     const double f = r.foot.at<float>(q.y, q.x), i = r.ink.at<float>(q.y, q.x);
     const double h = r.halo.empty() ? 0.0 : r.halo.at<float>(q.y, q.x);
-    const double u = window_.u_mm[j], v = window_.v_mm[j];
-    return {1.0 - i, i - f, (i - f) * u, (i - f) * v, f, f * u, f * v, -h};
+    return {1.0 - i, i - f, f, -h};
   }
 
   double Predict(const Parameters& p, const Rendered& r, std::size_t j) const {
     const auto x = Columns(r, j);
-    double sum = 0.0;
-    for (int k = 0; k < kLevels; ++k) sum += p.level[static_cast<std::size_t>(k)] * x[static_cast<std::size_t>(k)];
-    return sum;
+    const cv::Point& q = window_.pixels[j];
+    return Field(fields_.paper, q) * x[kPaper] + Field(fields_.body, q) * x[kBody] +
+           Field(fields_.foot, q) * x[kFoot] + p.level[kPaper] * x[kPaper] + p.level[kBody] * x[kBody] +
+           p.level[kFoot] * x[kFoot] + p.level[kHalo] * x[kHalo];
   }
 
-  double FootLevelAt(const Parameters& p, const cv::Point2d& q) const {
-    const double u = (q.x - 0.5 * (window_.cols - 1)) / problem_.px_per_mm;
-    const double v = (q.y - 0.5 * (window_.rows - 1)) / problem_.px_per_mm;
-    return p.level[kFoot] + p.level[kFootU] * u + p.level[kFootV] * v;
+  // Adds to each ink's level field the smooth offset that best explains the
+  // band's residuals given each ink's share of each pixel (the fitted level
+  // offsets folded in first).
+  void UpdateFields(const Parameters& p, const Rendered& r, const std::vector<double>& residuals,
+                    double scale_px) {
+    const int factor = std::max(1, static_cast<int>(std::floor(scale_px / 3.0)));
+    const cv::Size coarse(std::max(1, window_.cols / factor), std::max(1, window_.rows / factor));
+    cv::Mat* field[3] = {&fields_.paper, &fields_.body, &fields_.foot};
+    for (int k = 0; k < 3; ++k) {
+      cv::Mat sr = cv::Mat::zeros(window_.rows, window_.cols, CV_32F);
+      cv::Mat ss = cv::Mat::zeros(window_.rows, window_.cols, CV_32F);
+      for (std::size_t j = 0; j < window_.pixels.size(); ++j) {
+        const double share = Columns(r, j)[static_cast<std::size_t>(k)];
+        sr.at<float>(window_.pixels[j]) = static_cast<float>(share * residuals[j]);
+        ss.at<float>(window_.pixels[j]) = static_cast<float>(share * share);
+      }
+      cv::resize(sr, sr, coarse, 0, 0, cv::INTER_AREA);
+      cv::resize(ss, ss, coarse, 0, 0, cv::INTER_AREA);
+      const double sigma = std::max(0.5, scale_px / factor);
+      cv::GaussianBlur(sr, sr, cv::Size(0, 0), sigma, sigma, cv::BORDER_REPLICATE);
+      cv::GaussianBlur(ss, ss, cv::Size(0, 0), sigma, sigma, cv::BORDER_REPLICATE);
+      cv::Mat offset = sr / (ss + kFieldPrior);
+      cv::resize(offset, offset, cv::Size(window_.cols, window_.rows), 0, 0, cv::INTER_LINEAR);
+      *field[k] += offset + static_cast<float>(p.level[static_cast<std::size_t>(k)]);
+    }
+  }
+
+  double PaperLevelAt(const Parameters& p, const cv::Point2d& q) const {
+    return Field(fields_.paper, Nearest(q)) + p.level[kPaper];
   }
   double BodyLevelAt(const Parameters& p, const cv::Point2d& q) const {
-    const double u = (q.x - 0.5 * (window_.cols - 1)) / problem_.px_per_mm;
-    const double v = (q.y - 0.5 * (window_.rows - 1)) / problem_.px_per_mm;
-    return p.level[kBody] + p.level[kBodyU] * u + p.level[kBodyV] * v;
+    return Field(fields_.body, Nearest(q)) + p.level[kBody];
+  }
+  double FootLevelAt(const Parameters& p, const cv::Point2d& q) const {
+    return Field(fields_.foot, Nearest(q)) + p.level[kFoot];
   }
 
   double Displacement(const Parameters& p, std::size_t i) const {
@@ -403,12 +453,79 @@ class FootprintModel {
     side.at0 += shift;
     return side;
   }
+  static double Field(const cv::Mat& field, const cv::Point& q) { return field.at<float>(q.y, q.x); }
+  cv::Point Nearest(const cv::Point2d& q) const {
+    return {std::clamp(static_cast<int>(std::lround(q.x)), 0, window_.cols - 1),
+            std::clamp(static_cast<int>(std::lround(q.y)), 0, window_.rows - 1)};
+  }
 
   const RefinementProblem& problem_;
   const RefinementOptions& options_;
   const OutlineGeometry& geometry_;
   const FitWindow& window_;
+  LevelFields fields_;
 };
+
+// The local levels at the geometry `r`: per ink, a normalised convolution
+// (over `scale_px`) of the pixels well inside it, computed at a coarser
+// resolution; where an ink has no such pixels near, its median.
+LevelFields EstimateFields(const cv::Mat& observed, const cv::Mat& usable, const Rendered& r,
+                           double scale_px, double margin_px) {
+  const int rows = observed.rows, cols = observed.cols;
+  // Clear of the footprint's outline by `margin_px` either way: where it
+  // lies is what is being fitted (a body level taken from a footprint's
+  // missed tip would let the tip grow into it).
+  cv::Mat inside = r.foot > 0.5f, d_in, d_out;
+  cv::distanceTransform(inside, d_in, cv::DIST_L2, cv::DIST_MASK_5);
+  cv::distanceTransform(~inside, d_out, cv::DIST_L2, cv::DIST_MASK_5);
+  cv::Mat w[3], v[3];
+  for (int k = 0; k < 3; ++k) {
+    w[k] = cv::Mat::zeros(rows, cols, CV_32F);
+    v[k] = cv::Mat::zeros(rows, cols, CV_32F);
+  }
+  std::vector<float> values[3];
+  for (int y = 0; y < rows; ++y) {
+    const float* f = r.foot.ptr<float>(y);
+    const float* i = r.ink.ptr<float>(y);
+    const float* o = observed.ptr<float>(y);
+    const std::uint8_t* u = usable.empty() ? nullptr : usable.ptr<std::uint8_t>(y);
+    for (int x = 0; x < cols; ++x) {
+      if ((u && !u[x]) || !std::isfinite(o[x])) continue;
+      if (d_in.at<float>(y, x) + d_out.at<float>(y, x) < margin_px) continue;
+      const float share[3] = {1.0f - i[x], i[x] - f[x], f[x]};
+      for (int k = 0; k < 3; ++k) {
+        if (share[k] < kPlateauShare) continue;
+        w[k].at<float>(y, x) = 1.0f;
+        v[k].at<float>(y, x) = o[x];
+        values[k].push_back(o[x]);
+      }
+    }
+  }
+  const int factor = std::max(1, static_cast<int>(std::floor(scale_px / 3.0)));
+  const cv::Size coarse(std::max(1, cols / factor), std::max(1, rows / factor));
+  LevelFields out;
+  cv::Mat* field[3] = {&out.paper, &out.body, &out.foot};
+  for (int k = 0; k < 3; ++k) {
+    double fallback = 1.0;
+    if (!values[k].empty()) {
+      auto mid = values[k].begin() + static_cast<std::ptrdiff_t>(values[k].size() / 2);
+      std::nth_element(values[k].begin(), mid, values[k].end());
+      fallback = *mid;
+    } else if (k > 0) {
+      fallback = k == 1 ? 0.5 : 0.3;
+    }
+    cv::Mat wc, vc;
+    cv::resize(w[k], wc, coarse, 0, 0, cv::INTER_AREA);
+    cv::resize(v[k], vc, coarse, 0, 0, cv::INTER_AREA);
+    const double sigma = std::max(0.5, scale_px / factor);
+    cv::GaussianBlur(wc, wc, cv::Size(0, 0), sigma, sigma, cv::BORDER_REPLICATE);
+    cv::GaussianBlur(vc, vc, cv::Size(0, 0), sigma, sigma, cv::BORDER_REPLICATE);
+    // A little of the median where the ink's own pixels are few.
+    cv::Mat level = (vc + kFieldPrior * fallback) / (wc + kFieldPrior);
+    cv::resize(level, *field[k], cv::Size(cols, rows), 0, 0, cv::INTER_LINEAR);
+  }
+  return out;
+}
 
 // ------------------------------------------------------- the linearisation --
 
@@ -499,8 +616,7 @@ struct Curvature {
 
 struct Priors {
   // Second differences of the displacement (divided differences scaled to
-  // the regular knot spacing), not centred at the tip or its two neighbours
-  // (the tip is a corner).
+  // the regular knot spacing), not centred at the tip (a corner).
   std::vector<Curvature> curvature;
   double smooth_sd_px = 1.0;
   double side_sd_px = 1.0;
@@ -567,7 +683,7 @@ void Linearise(const FootprintModel& model, const OutlineGeometry& g, const FitW
     // nu's orientation: the same as the initial normals' (both from the
     // points' order).
     const double normal_speed = std::abs(nu.dot(g.normals[i]));
-    const double outside = model.InStrip(p, r, q) ? model.BodyLevelAt(p, q) : p.level[kPaper];
+    const double outside = model.InStrip(p, r, q) ? model.BodyLevelAt(p, q) : model.PaperLevelAt(p, q);
     const double weight = ds * normal_speed * (model.FootLevelAt(p, q) - outside);
     const int k = g.knot[i];
     Splat(w, q, sc, sr, weight, k, (k + 1) % g.knots, g.weight[i], &rows);
@@ -589,7 +705,7 @@ void Linearise(const FootprintModel& model, const OutlineGeometry& g, const FitW
         if (xi < 0 || xi >= w.cols || yi < 0 || yi >= w.rows) continue;
         // Only near the band and outside F.
         if (r.foot.at<float>(yi, xi) > 0.5f) continue;
-        const double step = model.BodyLevelAt(p, q) - p.level[kPaper];
+        const double step = model.BodyLevelAt(p, q) - model.PaperLevelAt(p, q);
         // Moving the left side to larger columns narrows the body.
         const double weight = (side == 0 ? -0.5 : 0.5) * step;
         const int param = side == 0 ? layout.left : layout.right;
@@ -617,7 +733,8 @@ void Linearise(const FootprintModel& model, const OutlineGeometry& g, const FitW
     const double lf = laplace(r.foot), li = laplace(r.ink);
     const double body = model.BodyLevelAt(p, cv::Point2d(q.x, q.y));
     const double foot = model.FootLevelAt(p, cv::Point2d(q.x, q.y));
-    double d_blur = (body - p.level[kPaper]) * li + (foot - body) * lf;
+    const double paper = model.PaperLevelAt(p, cv::Point2d(q.x, q.y));
+    double d_blur = (body - paper) * li + (foot - body) * lf;
     if (fit_halo) d_blur -= p.level[kHalo] * laplace(r.halo);
     dense[0] = d_blur;
     dense[1] = fit_halo ? -p.level[kHalo] * r.halo_by_length.at<float>(q.y, q.x) : 0.0;
@@ -679,8 +796,6 @@ void Linearise(const FootprintModel& model, const OutlineGeometry& g, const FitW
     Pin(layout.left, h, grad);
     Pin(layout.right, h, grad);
     Pin(layout.level0 + kBody, h, grad);
-    Pin(layout.level0 + kBodyU, h, grad);
-    Pin(layout.level0 + kBodyV, h, grad);
   }
 }
 
@@ -714,6 +829,7 @@ Parameters Step(const Parameters& p, const Layout& layout, const Eigen::VectorXd
 // The levels alone, by linear least squares at fixed geometry (the start).
 bool SolveLevels(const FootprintModel& model, const FitWindow& w, const Rendered& r, bool fit_halo,
                  Parameters* p) {
+  p->level = {};
   Eigen::Matrix<double, kLevels, kLevels> a = Eigen::Matrix<double, kLevels, kLevels>::Zero();
   Eigen::Matrix<double, kLevels, 1> b = Eigen::Matrix<double, kLevels, 1>::Zero();
   for (std::size_t j = 0; j < w.pixels.size(); ++j) {
@@ -722,7 +838,7 @@ bool SolveLevels(const FootprintModel& model, const FitWindow& w, const Rendered
     for (int k = 0; k < kLevels; ++k) f(k) = x[static_cast<std::size_t>(k)];
     if (!fit_halo) f(kHalo) = 0.0;
     a += f * f.transpose();
-    b += f * w.observed[j];
+    b += f * (w.observed[j] - model.Predict(*p, r, j));
   }
   a.diagonal().array() += 1e-9 * std::max(1.0, a.diagonal().maxCoeff());
   if (!fit_halo) a(kHalo, kHalo) = 1.0;
@@ -747,9 +863,10 @@ void RefinementOptions::Check() const {
   if (!(convergence_mm > 0.0)) throw Error("RefinementOptions: convergence_mm must be > 0");
   if (!(huber_sigmas > 0.0)) throw Error("RefinementOptions: huber_sigmas must be > 0");
   if (!(initial_halo_mm >= kMinHaloMm && initial_halo_mm <= kMaxHaloMm)) {
-    throw Error("RefinementOptions: initial_halo_mm must be in [0.02, 1]");
+    throw Error("RefinementOptions: initial_halo_mm must be in [0.06, 1]");
   }
   if (!(min_blur_px > 0.0)) throw Error("RefinementOptions: min_blur_px must be > 0");
+  if (!(level_scale_mm > 0.0)) throw Error("RefinementOptions: level_scale_mm must be > 0");
 }
 
 RefinementResult RefineFootprintOutline(const RefinementProblem& problem,
@@ -784,7 +901,7 @@ RefinementResult RefineFootprintOutline(const RefinementProblem& problem,
                       &geometry, &result.failure)) {
     return result;
   }
-  const FootprintModel model(shifted, options, geometry, window);
+  FootprintModel model(shifted, options, geometry, window);
   const Layout layout(geometry.knots);
   Priors priors;
   priors.smooth_sd_px = options.smoothness_mm * s;
@@ -795,7 +912,10 @@ RefinementResult RefineFootprintOutline(const RefinementProblem& problem,
     // Looser in the tip's zone of fine knots: the blur rounds a corner
     // there, which the displacement must be free to undo.
     const double zone = std::max(kTipKnotZoneMm * s, 2.0 * tip_spacing_px);
-    for (int i = 2; i < k - 1; ++i) {
+    // Every knot but the tip's is a centre: the tip's own displacement
+    // then follows its neighbours' on both sides (no needle of no area),
+    // while its corner stays free; the tip's extension lengthens it.
+    for (int i = 1; i < k; ++i) {
       const double at = geometry.knot_at[static_cast<std::size_t>(i)];
       const bool near_tip = at < zone || at > geometry.length_px - zone;
       const double h1 = geometry.knot_at[static_cast<std::size_t>(i)] - geometry.knot_at[static_cast<std::size_t>(i - 1)];
@@ -815,63 +935,81 @@ RefinementResult RefineFootprintOutline(const RefinementProblem& problem,
   p.displacement.assign(static_cast<std::size_t>(geometry.knots), 0.0);
   p.log_halo_mm = priors.halo_log0;
   Rendered rendered = model.Render(p, true);
-  if (!SolveLevels(model, window, rendered, options.fit_halo, &p)) {
-    result.failure = "the levels could not be fitted";
-    return result;
-  }
+  const cv::Rect area(window.col0, window.row0, window.cols, window.rows);
+  const cv::Mat observed = problem.reflectance(area);
+  const cv::Mat usable = problem.usable.empty() ? cv::Mat() : problem.usable(area);
   std::vector<double> residuals;
-  DataCost(model, window, p, rendered, 1.0, 1e9, &residuals);
-  double scale = RobustScale(residuals);
-  double cost = DataCost(model, window, p, rendered, scale, options.huber_sigmas, &residuals) +
-                PriorCost(p, priors, scale);
-  double mu = 1e-3;
+  double scale = 1.0, cost = 0.0;
   Eigen::MatrixXd h;
   Eigen::VectorXd grad;
   const double converged_px = options.convergence_mm * s;
   int iteration = 0;
-  for (; iteration < options.max_iterations; ++iteration) {
-    Linearise(model, geometry, window, layout, p, rendered, residuals, scale, options.huber_sigmas,
-              priors, options.fit_halo, problem.has_body, &h, &grad);
-    const Eigen::VectorXd diagonal = h.diagonal().cwiseMax(1e-12 * std::max(1.0, h.diagonal().maxCoeff()));
-    bool accepted = false;
-    double largest = 0.0;
-    for (int attempt = 0; attempt < 6 && !accepted; ++attempt) {
-      Eigen::MatrixXd damped = h;
-      damped.diagonal() += mu * diagonal;
-      const Eigen::VectorXd delta = damped.ldlt().solve(grad);
-      if (!delta.allFinite()) {
-        mu *= 10.0;
-        continue;
-      }
-      Parameters trial = Step(p, layout, delta, std::max(0.5 * band_px, band_px - 3.0 * sigma));
-      Rendered trial_rendered = model.Render(trial, true);
-      std::vector<double> trial_residuals;
-      const double trial_cost =
-          DataCost(model, window, trial, trial_rendered, scale, options.huber_sigmas, &trial_residuals) +
-          PriorCost(trial, priors, scale);
-      if (trial_cost < cost) {
-        largest = delta.head(layout.knots).cwiseAbs().maxCoeff();
-        p = std::move(trial);
-        rendered = std::move(trial_rendered);
-        residuals = std::move(trial_residuals);
-        cost = trial_cost;
-        mu = std::max(1e-7, mu * 0.25);
-        accepted = true;
-      } else {
-        mu *= 8.0;
-      }
+  // The local levels depend on where the inks are: estimated at the start,
+  // and again once the outline has settled.
+  for (int pass = 0; pass < kLevelPasses; ++pass) {
+    if (pass == 0) {
+      model.SetFields(EstimateFields(observed, usable, rendered, options.level_scale_mm * s,
+                                     std::max(kPlateauMarginMm * s, kPlateauMarginSigmas * sigma)));
+    } else {
+      // Then from the band's own residuals, each ink's by its share of
+      // the pixel: the levels next to the edges (a thin tip's, a band's
+      // between two edges) where no pixel lies well inside an ink.
+      model.UpdateFields(p, rendered, residuals, options.level_scale_mm * s);
     }
-    if (!accepted) break;
-    // The residuals' scale as the fit improves (and the cost with it).
-    const double new_scale = RobustScale(residuals);
-    if (std::abs(new_scale - scale) > 0.02 * scale) {
-      scale = new_scale;
-      cost = DataCost(model, window, p, rendered, scale, options.huber_sigmas, &residuals) +
-             PriorCost(p, priors, scale);
+    p.level = {};
+    if (!SolveLevels(model, window, rendered, options.fit_halo, &p)) {
+      result.failure = "the levels could not be fitted";
+      return result;
     }
-    if (largest < converged_px) {
-      ++iteration;
-      break;
+    DataCost(model, window, p, rendered, 1.0, 1e9, &residuals);
+    scale = RobustScale(residuals);
+    cost = DataCost(model, window, p, rendered, scale, options.huber_sigmas, &residuals) +
+           PriorCost(p, priors, scale);
+    double mu = 1e-3;
+    for (int it = 0; it < options.max_iterations; ++it, ++iteration) {
+      Linearise(model, geometry, window, layout, p, rendered, residuals, scale, options.huber_sigmas,
+                priors, options.fit_halo, problem.has_body, &h, &grad);
+      const Eigen::VectorXd diagonal = h.diagonal().cwiseMax(1e-12 * std::max(1.0, h.diagonal().maxCoeff()));
+      bool accepted = false;
+      double largest = 0.0;
+      for (int attempt = 0; attempt < 6 && !accepted; ++attempt) {
+        Eigen::MatrixXd damped = h;
+        damped.diagonal() += mu * diagonal;
+        const Eigen::VectorXd delta = damped.ldlt().solve(grad);
+        if (!delta.allFinite()) {
+          mu *= 10.0;
+          continue;
+        }
+        Parameters trial = Step(p, layout, delta, std::max(0.5 * band_px, band_px - 3.0 * sigma));
+        Rendered trial_rendered = model.Render(trial, true);
+        std::vector<double> trial_residuals;
+        const double trial_cost =
+            DataCost(model, window, trial, trial_rendered, scale, options.huber_sigmas, &trial_residuals) +
+            PriorCost(trial, priors, scale);
+        if (trial_cost < cost) {
+          largest = std::max(delta.head(layout.knots).cwiseAbs().maxCoeff(), std::abs(delta(layout.tip)));
+          p = std::move(trial);
+          rendered = std::move(trial_rendered);
+          residuals = std::move(trial_residuals);
+          cost = trial_cost;
+          mu = std::max(1e-7, mu * 0.25);
+          accepted = true;
+        } else {
+          mu *= 8.0;
+        }
+      }
+      if (!accepted) break;
+      // The residuals' scale as the fit improves (and the cost with it).
+      const double new_scale = RobustScale(residuals);
+      if (std::abs(new_scale - scale) > 0.02 * scale) {
+        scale = new_scale;
+        cost = DataCost(model, window, p, rendered, scale, options.huber_sigmas, &residuals) +
+               PriorCost(p, priors, scale);
+      }
+      if (largest < converged_px) {
+        ++iteration;
+        break;
+      }
     }
   }
   result.iterations = iteration;
@@ -951,7 +1089,7 @@ RefinementResult RefineFootprintOutline(const RefinementProblem& problem,
   }
   result.blur_scale = std::exp(p.log_blur);
   const cv::Point2d centre(0.5 * (window.cols - 1), 0.5 * (window.rows - 1));
-  result.paper_level = p.level[kPaper];
+  result.paper_level = model.PaperLevelAt(p, centre);
   result.body_level = model.BodyLevelAt(p, centre);
   result.footprint_level = model.FootLevelAt(p, centre);
   result.halo_amplitude = options.fit_halo ? p.level[kHalo] : 0.0;

@@ -13,8 +13,10 @@
 // F is the footprint (its outline is what is fitted), I = F u S the
 // stroke's ink, S the stroke body behind the footprint's widest row (the band
 // between the body's two straight sides: the footprints swept before the
-// dwell), B* the blur, c_p the paper's level, c_b and c_f the body's and the
-// footprint's levels (linear over the patch: uneven ink), and E a halo of ink
+// dwell), B* the blur, c_p, c_b and c_f the paper's, the body's and the
+// footprint's levels (local fields taken from the pixels well inside each,
+// over ~`level_scale_mm`, plus a fitted offset each: the ink's unevenness and
+// the paper's texture do not bend the edges), and E a halo of ink
 // feathered into the paper, exp(-distance from I / lambda) beyond I (h and
 // lambda fitted; h = 0 is no halo). A pixel's reflectance is the patch's
 // (lighting divided out); every level is fitted, none assumed.
@@ -62,7 +64,7 @@ struct RefinementOptions {
   double band_blur_sigmas = 5.0;
   // Prior standard deviation of the displacement's second difference
   // between neighbouring knots, mm (a footprint's outline bends smoothly).
-  double smoothness_mm = 0.02;
+  double smoothness_mm = 0.005;
   // Prior standard deviation of the body sides' shifts from their measured
   // lines, mm (they are measured well on the body behind).
   double side_shift_sd_mm = 0.1;
@@ -72,6 +74,10 @@ struct RefinementOptions {
   double convergence_mm = 0.0005;
   // Residuals beyond this many robust sigmas count linearly (Huber).
   double huber_sigmas = 2.0;
+  // Scale over which the inks' levels are taken as constant, mm: the ink's
+  // slow unevenness and the paper's texture vary over longer distances, an
+  // edge's blur over far shorter ones.
+  double level_scale_mm = 0.8;
   // Fit a halo of feathered ink beyond the stroke's ink; its length scale
   // to start from, mm.
   bool fit_halo = true;

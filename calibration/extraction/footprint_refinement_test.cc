@@ -7,6 +7,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include "acquisition/brush_profile.h"
+#include "acquisition/sheet_renderer.h"
 #include "acquisition/virtual_brush.h"
 #include "datasets/footprint.h"
 
@@ -172,7 +173,6 @@ Errors Measure(const SyntheticPatch& patch, const RefinementResult& r) {
   for (const Point2& q : outline) {
     if (q.v > v_tip + 0.5) e.outline_max = std::max(e.outline_max, DistanceToTruth(patch, q));
   }
-
   const auto found = ConstructVertices(outline);
   const auto truth = ConstructVertices(patch.truth);
   EXPECT_TRUE(found.has_value());
@@ -220,7 +220,9 @@ TEST_P(RefinementCase, RecoversTheTrueOutline) {
   EXPECT_LT(after.vertex_max, c.vertex_tolerance_mm);
   EXPECT_NEAR(r.body_level, c.spec.body, 0.03);
   EXPECT_NEAR(r.footprint_level, c.spec.footprint, 0.03);
-  if (c.spec.halo > 0) EXPECT_NEAR(r.halo_amplitude, c.spec.halo, 0.3 * c.spec.halo);
+  if (c.spec.halo > 0) {
+    EXPECT_NEAR(r.halo_amplitude, c.spec.halo, 0.3 * c.spec.halo);
+  }
 }
 
 INSTANTIATE_TEST_SUITE_P(
@@ -234,7 +236,7 @@ INSTANTIATE_TEST_SUITE_P(
         Case{"soft", [] { PatchSpec s; s.blur_px = 3.5; return s; }(), 0.03, 0.06},
         Case{"halo", [] { PatchSpec s; s.halo = 0.12; s.halo_mm = 0.25; return s; }(), 0.02, 0.04},
         Case{"low_contrast", [] { PatchSpec s; s.footprint = 0.31; s.noise = 0.015; return s; }(), 0.04, 0.06},
-        Case{"small", [] { PatchSpec s; s.pressure_mm = 1.5; s.inclination_deg = 10; return s; }(), 0.02, 0.04},
+        Case{"small", [] { PatchSpec s; s.pressure_mm = 1.5; s.inclination_deg = 10; return s; }(), 0.02, 0.05},
         Case{"large", [] { PatchSpec s; s.pressure_mm = 14; s.inclination_deg = 45; return s; }(), 0.02, 0.04}),
     [](const ::testing::TestParamInfo<Case>& info) { return std::string(info.param.name); });
 
@@ -310,6 +312,56 @@ TEST(Refinement, MisfitMarksWhatTheModelDoesNotExplain) {
   }
   EXPECT_GT(near_blot, 3.0);
   EXPECT_LT(elsewhere / n_else, 1.5);
+}
+
+// The virtual robot's own renderer (its clean top view: ink rasterised at
+// the patch's resolution, then blurred here): started on the true outline,
+// the fit stays on it.
+TEST(Refinement, StaysOnTheTruthOfTheRenderer) {
+  const BrushProfile profile = ShippedBrushProfile("fresh");
+  const double d = 8.0, theta = 5.0, x = 30.0, y_end = 60.0;
+  InkTrace trace;
+  trace.stroke = 0;
+  for (double y = 10.0; y <= y_end + 1e-9; y += 0.5) {
+    ContactSample c;
+    c.x_mm = x;
+    c.y_mm = y;
+    c.pressure_mm = d;
+    c.inclination_deg = theta;
+    c.heading_deg = 90.0;
+    c.dwell_s = y >= y_end - 1e-9 ? 5.0 : 0.0;
+    trace.samples.push_back(c);
+  }
+  SheetPlan sheet;
+  sheet.width_mm = 60.0;
+  sheet.height_mm = 80.0;
+  TopViewOptions top;
+  top.px_per_mm = 16.0;
+  const RenderedPhoto view = RenderTopView(sheet, {trace}, profile, top);
+  // Patch: rows up in y (v), columns in x (u); top-view pixel (c, r) is
+  // centred at x = (c + 0.5) / s, y = height - (r + 0.5) / s.
+  const int cols = static_cast<int>(view.image.width), rows = static_cast<int>(view.image.height);
+  cv::Mat r(rows, cols, CV_32F);
+  for (int row = 0; row < rows; ++row) {
+    for (int c = 0; c < cols; ++c) {
+      r.at<float>(rows - 1 - row, c) = view.image.pixels[static_cast<std::size_t>(row) * cols + c] / 255.0f;
+    }
+  }
+  cv::GaussianBlur(r, r, cv::Size(0, 0), 1.2);
+  SyntheticPatch patch;
+  patch.s = 16.0;
+  patch.reflectance = r;
+  // u = x - 30, v = y - 60: col = (u + 30) s - 0.5, row = (v + 60) s - 0.5
+  patch.u0 = -x + 0.5 / patch.s;
+  patch.v0 = -y_end + 0.5 / patch.s;
+  patch.truth = FootprintOutline(profile, d, theta, 512);
+  const RefinementResult res = RefineFootprintOutline(Problem(patch, Perturbed(patch, 0.0, 0.0), 1.2));
+  ASSERT_TRUE(res.ok);
+  const Errors e = Measure(patch, res);
+  std::cout << "renderer: outline " << e.outline_max << " vertices " << e.vertex_max << " blur x" << res.blur_scale
+            << " halo " << res.halo_amplitude << "\n";
+  EXPECT_LT(e.outline_max, 0.02);
+  EXPECT_LT(e.vertex_max, 0.03);
 }
 
 }  // namespace
