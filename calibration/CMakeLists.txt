@@ -5,9 +5,22 @@ brushlab_add_library(NAME calibration
     corrections.cc
     footprint_extraction.cc
     sheet_homography.cc
+    truth_comparison.cc
   PUBLIC_LINK_LIBS brushlab_datasets
   PRIVATE_LINK_LIBS ${OpenCV_LIBS} nlohmann_json::nlohmann_json)
 
+# The extraction measured on the virtual robot's photos: links the renderer,
+# which the calibration library itself does not.
+brushlab_add_library(NAME calibration_benchmark
+  SRCS
+    benchmark_overlay.cc
+    extraction_benchmark.cc
+  PUBLIC_LINK_LIBS brushlab_calibration brushlab_acquisition
+  PRIVATE_LINK_LIBS ${OpenCV_LIBS})
+
+brushlab_add_test(NAME calibration/truth_comparison_test SRCS truth_comparison_test.cc
+  LINK_LIBS brushlab_calibration)
 brushlab_add_test(NAME calibration/calibration_test SRCS calibration_test.cc
-  LINK_LIBS brushlab_calibration brushlab_acquisition brushlab_datasets brushlab_hdf5 ${OpenCV_LIBS})
+  LINK_LIBS brushlab_calibration_benchmark brushlab_calibration brushlab_acquisition brushlab_datasets
+    brushlab_hdf5 ${OpenCV_LIBS})
 add_subdirectory(review)

@@ -8,10 +8,12 @@
 #include <iomanip>
 #include <limits>
 #include <map>
+#include <numbers>
 #include <regex>
 #include <sstream>
 
 #include "calibration/corrections.h"
+#include "calibration/truth_comparison.h"
 #include "datasets/error.h"
 #include "datasets/provenance.h"
 
@@ -31,15 +33,6 @@ double LayoutValue(const Plan& plan, const std::string& name, double fallback) {
     if (key == name) return value;
   }
   return fallback;
-}
-
-double Quantile(std::vector<double> v, double q) {
-  if (v.empty()) return kNaN;
-  std::sort(v.begin(), v.end());
-  const double pos = q * (v.size() - 1);
-  const std::size_t i = static_cast<std::size_t>(std::floor(pos));
-  const std::size_t j = std::min(v.size() - 1, i + 1);
-  return v[i] + (pos - i) * (v[j] - v[i]);
 }
 
 std::string NotPhotographedReason(int sheet) {
@@ -262,15 +255,16 @@ std::vector<std::pair<int, std::string>> FindSheetPhotos(const std::string& dir)
 }
 
 std::string EvaluationSummary::BriefReport() const {
+  const TruthComparisonSummary& f = footprints;
   std::ostringstream out;
   out << std::fixed << std::setprecision(3);
-  out << "vertex error over " << vertex_errors_mm.size() << " vertices of " << found << "/" << strokes
-      << " footprints: median " << median_mm << " mm, p95 " << p95_mm << " mm, max " << max_mm
-      << " mm; unflagged " << unflagged << " (" << std::setprecision(1) << UnflaggedPercent()
-      << " %), their median " << std::setprecision(3) << unflagged_median_mm << " mm, p95 "
-      << unflagged_p95_mm << " mm; footprints over " << bad_mm << " mm without a flag: " << silent_bad
-      << "; dwell position error median along " << dwell_along_median_mm << " mm, across "
-      << dwell_across_median_mm << " mm";
+  out << "vertex error over " << f.vertex_errors_mm.size() << " vertices of " << f.found << "/"
+      << f.strokes << " footprints: median " << f.median_mm << " mm, p95 " << f.p95_mm << " mm, max "
+      << f.max_mm << " mm; unflagged " << f.unflagged << " (" << std::setprecision(1)
+      << f.UnflaggedPercent() << " %), their median " << std::setprecision(3)
+      << f.unflagged_median_mm << " mm, p95 " << f.unflagged_p95_mm << " mm; footprints over "
+      << f.bad_mm << " mm without a flag: " << f.silent_bad << "; dwell position error median along "
+      << dwell_along_median_mm << " mm, across " << dwell_across_median_mm << " mm";
   return out.str();
 }
 
@@ -299,9 +293,8 @@ EvaluationSummary EvaluateAgainstTruth(const std::string& session_path, const st
   for (const char* needed : {"stroke", "dwelt", "dwell_x_mm", "dwell_y_mm", "u1_mm", "v8_mm"}) {
     if (!col.count(needed)) throw Error(truth_csv + " line 1: no column '" + needed + "'");
   }
-  EvaluationSummary s;
-  s.bad_mm = bad_mm;
-  std::vector<double> unflagged_errors, along, across;
+  TruthComparison comparison(bad_mm);
+  std::vector<double> along, across;
   int number = 1;
   while (std::getline(in, line)) {
     ++number;
@@ -322,38 +315,21 @@ EvaluationSummary EvaluateAgainstTruth(const std::string& session_path, const st
                   " is not in the session");
     }
     const std::size_t i = static_cast<std::size_t>(stroke);
-    ++s.strokes;
-    const bool found = std::isfinite(automatic->vertices_mm[i * 16]);
-    if (!found) continue;
-    ++s.found;
-    const bool flagged = automatic->flags[i] != 0;
-    double worst = 0;
-    for (int k = 1; k <= 8; ++k) {
-      const double tu = num("u" + std::to_string(k) + "_mm"), tv = num("v" + std::to_string(k) + "_mm");
-      const double mu = automatic->vertices_mm[(i * 8 + k - 1) * 2];
-      const double mv = automatic->vertices_mm[(i * 8 + k - 1) * 2 + 1];
-      const double err = std::hypot(mu - tu, mv - tv);
-      s.vertex_errors_mm.push_back(err);
-      if (!flagged) unflagged_errors.push_back(err);
-      worst = std::max(worst, err);
+    FootprintVertices truth, measured;
+    for (int k = 0; k < 8; ++k) {
+      truth[k] = {num("u" + std::to_string(k + 1) + "_mm"), num("v" + std::to_string(k + 1) + "_mm")};
+      measured[k] = {automatic->vertices_mm[(i * 8 + k) * 2], automatic->vertices_mm[(i * 8 + k) * 2 + 1]};
     }
-    if (!flagged) ++s.unflagged;
-    if (!flagged && worst > bad_mm) {
-      ++s.silent_bad;
-      s.silent_bad_strokes.push_back(stroke);
-    }
+    if (!comparison.Add(stroke, measured, automatic->flags[i], truth).found) continue;
     if (i < dwell_x.size()) {
-      const double phi = plan.strokes[i].direction_deg * 3.14159265358979323846 / 180.0;
+      const double phi = plan.strokes[i].direction_deg * std::numbers::pi / 180.0;
       const double ex = dwell_x[i] - num("dwell_x_mm"), ey = dwell_y[i] - num("dwell_y_mm");
       along.push_back(std::abs(ex * std::cos(phi) + ey * std::sin(phi)));
       across.push_back(std::abs(ex * std::sin(phi) - ey * std::cos(phi)));
     }
   }
-  s.median_mm = Quantile(s.vertex_errors_mm, 0.5);
-  s.p95_mm = Quantile(s.vertex_errors_mm, 0.95);
-  s.max_mm = s.vertex_errors_mm.empty() ? kNaN : *std::max_element(s.vertex_errors_mm.begin(), s.vertex_errors_mm.end());
-  s.unflagged_median_mm = Quantile(unflagged_errors, 0.5);
-  s.unflagged_p95_mm = Quantile(unflagged_errors, 0.95);
+  EvaluationSummary s;
+  s.footprints = comparison.Summary();
   s.dwell_along_median_mm = Quantile(along, 0.5);
   s.dwell_across_median_mm = Quantile(across, 0.5);
   return s;

@@ -15,6 +15,7 @@
 
 #include "calibration/footprint_extraction.h"
 #include "calibration/sheet_homography.h"
+#include "calibration/truth_comparison.h"
 #include "datasets/session.h"
 
 namespace brushlab {
@@ -64,24 +65,12 @@ std::vector<std::pair<int, std::string>> FindSheetPhotos(const std::string& dir)
 
 // Accuracy of /footprints/auto against a truth.csv of the virtual robot.
 struct EvaluationSummary {
-  int strokes = 0;           // strokes in the truth that dwelt
-  int found = 0;             // of them, with a footprint
-  int unflagged = 0;         // found without a flag
-  std::vector<double> vertex_errors_mm;  // every vertex of every found footprint
-  double median_mm = 0.0;
-  double p95_mm = 0.0;
-  double max_mm = 0.0;
-  double unflagged_median_mm = 0.0;
-  double unflagged_p95_mm = 0.0;
-  // Footprints whose worst vertex error exceeds `bad_mm` and have no flag.
-  int silent_bad = 0;
-  std::vector<int> silent_bad_strokes;
-  double bad_mm = 0.5;
+  // Every stroke of the truth that dwelt against its automatic footprint.
+  TruthComparisonSummary footprints;
   // Dwell position error (measured vs true), mm: median of |along|, |across|.
   double dwell_along_median_mm = 0.0;
   double dwell_across_median_mm = 0.0;
 
-  double UnflaggedPercent() const { return strokes ? 100.0 * unflagged / strokes : 0.0; }
   std::string BriefReport() const;
 };
 

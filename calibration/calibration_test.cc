@@ -17,8 +17,10 @@
 #include "acquisition/virtual_brush.h"
 #include "calibration/calibrate_session.h"
 #include "calibration/corrections.h"
+#include "calibration/extraction_benchmark.h"
 #include "calibration/footprint_extraction.h"
 #include "calibration/sheet_homography.h"
+#include "calibration/truth_comparison.h"
 #include "datasets/error.h"
 #include "datasets/schema.h"
 #include "datasets/session.h"
@@ -151,8 +153,7 @@ TEST(FootprintExtraction, DwellPositionAndFootprintsAgainstTruth) {
   const SheetHomography h = EstimateSheetHomography(gray, r.plan.sheets[0], "sheet-0.jpg");
   const auto extracted = ExtractFootprints(gray, h, r.plan.strokes, 7.0, 5.0);
   ASSERT_EQ(extracted.size(), r.plan.strokes.size());
-  int found = 0;
-  std::vector<double> errors;
+  TruthComparison comparison(1.0);
   for (std::size_t i = 0; i < extracted.size(); ++i) {
     const FootprintExtraction& e = extracted[i];
     // The synthetic ink has no placement error: the measured dwell position
@@ -168,26 +169,15 @@ TEST(FootprintExtraction, DwellPositionAndFootprintsAgainstTruth) {
     if (!e.found) {
       EXPECT_TRUE(e.flags & kFlagMissing);
       EXPECT_TRUE(std::isnan(e.vertices[0].u));
-      continue;
     }
-    ++found;
-    const FootprintVertices truth =
-        TrueVertices(r.profile, r.plan.strokes[i].pressure_mm, r.plan.strokes[i].inclination_deg);
-    double worst = 0;
-    for (int k = 0; k < 8; ++k) {
-      const double err = std::hypot(e.vertices[k].u - truth[k].u, e.vertices[k].v - truth[k].v);
-      errors.push_back(err);
-      worst = std::max(worst, err);
-    }
-    // Never a silent bad footprint.
-    if (e.flags == 0) {
-      EXPECT_LT(worst, 1.0) << "stroke " << i << " unflagged";
-    }
+    comparison.Add(static_cast<int>(i), e.vertices, e.flags,
+                   TrueVertices(r.profile, r.plan.strokes[i].pressure_mm, r.plan.strokes[i].inclination_deg));
   }
-  EXPECT_GE(found, 4);
-  std::sort(errors.begin(), errors.end());
-  ASSERT_FALSE(errors.empty());
-  EXPECT_LT(errors[errors.size() / 2], 0.5) << "median vertex error, mm";
+  const TruthComparisonSummary s = comparison.Summary();
+  EXPECT_GE(s.found, 4);
+  // Never a silent bad footprint.
+  EXPECT_EQ(s.silent_bad, 0) << "unflagged footprints with a vertex over 1 mm off";
+  EXPECT_LT(s.median_mm, 0.5) << "median vertex error, mm";
 }
 
 // Figures of one sheet of the default grid on a default photo (24 MP,
@@ -196,13 +186,8 @@ TEST(FootprintExtraction, DwellPositionAndFootprintsAgainstTruth) {
 // against the renderer's true footprints. The bounds are looser than the
 // figures `brushlab calibrate benchmark` prints, so that they hold for
 // other seeds.
-struct SheetFigures {
-  int strokes = 0, found = 0, unflagged = 0, silent_bad = 0;
-  double median = 0, p95 = 0;
-};
-
-SheetFigures MeasureSheet(double tilt_deg, double light_gradient, double dwell_contrast,
-                          std::uint64_t seed) {
+TruthComparisonSummary MeasureSheet(double tilt_deg, double light_gradient, double dwell_contrast,
+                                    std::uint64_t seed) {
   const Plan plan = MakeGridPlan(GridOptions(), LayoutOptions());
   BrushProfile profile = LoadBrushProfile("fresh");
   if (dwell_contrast > 0) profile.ink.dwell_contrast = dwell_contrast;
@@ -210,58 +195,27 @@ SheetFigures MeasureSheet(double tilt_deg, double light_gradient, double dwell_c
   photo.tilt_deg = tilt_deg;
   photo.light_gradient = light_gradient;
   photo.seed = seed;
-  const RenderedPhoto rendered = RenderSheetPhoto(plan.sheets[0], SynthesizePlanInk(plan, 0), profile, photo);
-  const Image8 gray = DecodePhotoGray(EncodePhoto(rendered.image, PhotoFormat::kJpeg, 92), "sheet-0.jpg");
-  const SheetHomography h = EstimateSheetHomography(gray, plan.sheets[0], "sheet-0.jpg");
-  std::vector<PlannedStroke> strokes;
-  for (const PlannedStroke& s : plan.strokes) {
-    if (s.sheet == 0) strokes.push_back(s);
-  }
-  const LayoutOptions layout = LayoutOptions::FromNamedValues(plan.layout);
-  const auto extracted =
-      ExtractFootprints(gray, h, strokes, layout.reference_offset_mm, layout.reference_length_mm);
-  SheetFigures f;
-  std::vector<double> errors;
-  for (std::size_t i = 0; i < extracted.size(); ++i) {
-    const FootprintExtraction& e = extracted[i];
-    ++f.strokes;
-    if (!e.found) continue;
-    ++f.found;
-    const FootprintVertices truth = TrueVertices(profile, strokes[i].pressure_mm, strokes[i].inclination_deg);
-    double worst = 0;
-    for (int k = 0; k < 8; ++k) {
-      const double err = std::hypot(e.vertices[k].u - truth[k].u, e.vertices[k].v - truth[k].v);
-      errors.push_back(err);
-      worst = std::max(worst, err);
-    }
-    if (e.flags == 0) {
-      ++f.unflagged;
-      if (worst > 0.5) ++f.silent_bad;
-    }
-  }
-  std::sort(errors.begin(), errors.end());
-  if (!errors.empty()) {
-    f.median = errors[errors.size() / 2];
-    f.p95 = errors[static_cast<std::size_t>(0.95 * (errors.size() - 1))];
-  }
-  return f;
+  const SheetMeasurement m = MeasureSheetPhoto(plan, 0, SynthesizePlanInk(plan, 0), profile, photo);
+  TruthComparison comparison(0.5);
+  for (const FootprintTruthError& e : m.errors) comparison.Add(e);
+  return comparison.Summary();
 }
 
 TEST(FootprintExtraction, DefaultPhotoAgainstTruth) {
-  const SheetFigures f = MeasureSheet(30.0, 0.0, -1.0, 7);
+  const TruthComparisonSummary f = MeasureSheet(30.0, 0.0, -1.0, 7);
   EXPECT_EQ(f.strokes, 57);
   EXPECT_GE(f.found, 55);
   EXPECT_GE(f.unflagged, 0.95 * f.strokes);
   EXPECT_EQ(f.silent_bad, 0) << "unflagged footprints with a vertex over 0.5 mm off";
-  EXPECT_LT(f.median, 0.045) << "median vertex error, mm";
-  EXPECT_LT(f.p95, 0.15) << "95th percentile vertex error, mm";
+  EXPECT_LT(f.median_mm, 0.045) << "median vertex error, mm";
+  EXPECT_LT(f.p95_mm, 0.15) << "95th percentile vertex error, mm";
 }
 
 TEST(FootprintExtraction, HardPhotoHasNoSilentBadFootprint) {
-  const SheetFigures f = MeasureSheet(50.0, 0.4, 0.12, 7);
+  const TruthComparisonSummary f = MeasureSheet(50.0, 0.4, 0.12, 7);
   EXPECT_EQ(f.silent_bad, 0) << "unflagged footprints with a vertex over 0.5 mm off";
   EXPECT_GE(f.found, 15);
-  EXPECT_LT(f.median, 0.15) << "median vertex error of the footprints found, mm";
+  EXPECT_LT(f.median_mm, 0.15) << "median vertex error of the footprints found, mm";
 }
 
 // A trace moved along its stroke's direction by `mm` (ahead: > 0).

@@ -54,9 +54,9 @@ struct EvaluateArgs {
 void RunEvaluate(const EvaluateArgs& args) {
   const EvaluationSummary s = EvaluateAgainstTruth(args.session, args.truth, args.bad_mm);
   std::cout << s.BriefReport() << "\n";
-  if (!s.silent_bad_strokes.empty()) {
+  if (!s.footprints.silent_bad_strokes.empty()) {
     std::cout << "unflagged footprints over " << args.bad_mm << " mm:";
-    for (int stroke : s.silent_bad_strokes) std::cout << " " << stroke;
+    for (int stroke : s.footprints.silent_bad_strokes) std::cout << " " << stroke;
     std::cout << "\n";
   }
 }

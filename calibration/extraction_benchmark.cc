@@ -1,0 +1,276 @@
+#include "calibration/extraction_benchmark.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <iomanip>
+#include <map>
+#include <numbers>
+#include <random>
+#include <sstream>
+
+#include <opencv2/imgproc.hpp>
+
+#include "acquisition/grid_plan.h"
+#include "acquisition/synthetic_ink.h"
+#include "acquisition/virtual_brush.h"
+#include "calibration/benchmark_overlay.h"
+#include "datasets/error.h"
+
+namespace brushlab {
+namespace {
+
+constexpr double kRad = std::numbers::pi / 180.0;
+
+double Seconds(std::chrono::steady_clock::time_point a, std::chrono::steady_clock::time_point b) {
+  return std::chrono::duration<double>(b - a).count();
+}
+
+// One stroke's line of --per-stroke: its vertex errors and, for a found
+// footprint, diagnostics: the tip's error along the stroke; the signed
+// distance of the extracted outline's points to the true outline (> 0
+// outside), median over its front half and its back half; the dwell
+// position's error; the vertices' common shift and the largest error left
+// once it is taken out.
+std::string StrokeLine(const PlannedStroke& s, const FootprintExtraction& e,
+                       const FootprintTruthError& error, const BrushProfile& profile,
+                       double placement_along_mm) {
+  std::ostringstream out;
+  out << std::fixed << std::setprecision(3) << "    stroke " << s.stroke << " d " << s.pressure_mm
+      << " theta " << s.inclination_deg << " flags " << FootprintFlagsToString(e.flags);
+  if (!e.found) {
+    out << " | why: " << e.why;
+    return out.str();
+  }
+  // The errors in two significant digits (not fixed-point).
+  out << " errors" << std::defaultfloat << std::setprecision(2);
+  for (int k = 0; k < 8; ++k) out << " " << error.error_mm[k];
+  double mu = 0, mv = 0;
+  for (int k = 0; k < 8; ++k) {
+    mu += error.delta_mm[k].u / 8;
+    mv += error.delta_mm[k].v / 8;
+  }
+  double shape = 0;
+  for (int k = 0; k < 8; ++k) {
+    shape = std::max(shape, std::hypot(error.delta_mm[k].u - mu, error.delta_mm[k].v - mv));
+  }
+  std::vector<cv::Point2f> true_outline;
+  for (const Point2& q : FootprintOutline(profile, s.pressure_mm, s.inclination_deg, 256)) {
+    true_outline.emplace_back(static_cast<float>(q.u), static_cast<float>(q.v));
+  }
+  const FootprintVertices truth = TrueVertices(profile, s.pressure_mm, s.inclination_deg);
+  const double v_mid = 0.5 * (truth[0].v + truth[4].v);
+  std::vector<double> front, back;
+  for (const Point2& q : e.outline) {
+    const double inside = cv::pointPolygonTest(
+        true_outline, cv::Point2f(static_cast<float>(q.u), static_cast<float>(q.v)), true);
+    (q.v > v_mid ? front : back).push_back(-inside);
+  }
+  out << " | tip dv " << error.delta_mm[0].v << " | outline front " << Quantile(front, 0.5)
+      << " back " << Quantile(back, 0.5) << " | dwell " << e.offset_along_mm - placement_along_mm
+      << " " << e.offset_across_mm << " | shift " << mu << " " << mv << " shape max " << shape;
+  if (!e.why.empty()) out << " | why: " << e.why;
+  return out.str();
+}
+
+}  // namespace
+
+std::vector<BenchmarkScenario> NamedBenchmarkScenarios() {
+  std::vector<BenchmarkScenario> all;
+  {
+    BenchmarkScenario s;
+    s.name = "default";
+    s.what = "side-view camera (30 deg), blur, uneven light, noise, JPEG";
+    all.push_back(s);
+  }
+  {
+    BenchmarkScenario s;
+    s.name = "hard";
+    s.what = "stronger perspective (50 deg), lighting gradient, footprint only slightly darker";
+    s.photo.tilt_deg = 50.0;
+    s.photo.light_gradient = 0.4;
+    s.photo.vignette = 0.35;
+    s.dwell_contrast = 0.12;
+    all.push_back(s);
+  }
+  {
+    BenchmarkScenario s;
+    s.name = "placement";
+    s.what = "default photos, robot placement error along the stroke (sigma 0.3 mm)";
+    s.placement_sigma_mm = 0.3;
+    all.push_back(s);
+  }
+  {
+    BenchmarkScenario s;
+    s.name = "worn";
+    s.what = "default photos, the worn brush (asymmetric, bent tip)";
+    s.brush = "worn";
+    all.push_back(s);
+  }
+  {
+    BenchmarkScenario s;
+    s.name = "camera";
+    s.what = "another camera and light: 12 MP, camera from the other side (20 deg), more blur "
+             "and noise, greyer paper, lower JPEG quality";
+    s.photo.width_px = 4240;
+    s.photo.height_px = 2832;
+    s.photo.tilt_deg = 20.0;
+    s.photo.azimuth_deg = 90.0;
+    s.photo.roll_deg = -2.0;
+    s.photo.blur_sigma_px = 1.6;
+    s.photo.noise_sigma = 4.0;
+    s.photo.paper_level = 200.0;
+    s.photo.black_level = 30.0;
+    s.photo.light_gradient = 0.25;
+    s.photo.light_gradient_deg = 200.0;
+    s.photo.jpeg_quality = 80;
+    all.push_back(s);
+  }
+  {
+    BenchmarkScenario s;
+    s.name = "clean";
+    s.what = "diagnostic: camera straight above, light blur, no noise, even light, PNG";
+    s.photo.tilt_deg = 0.0;
+    s.photo.blur_sigma_px = 1.0;
+    s.photo.noise_sigma = 0.0;
+    s.photo.paper_texture = 0.0;
+    s.photo.vignette = 0.0;
+    s.photo.light_gradient = 0.0;
+    s.photo.format = PhotoFormat::kPng;
+    all.push_back(s);
+  }
+  return all;
+}
+
+BenchmarkScenario FindNamedBenchmarkScenario(const std::string& name) {
+  std::string names;
+  for (const BenchmarkScenario& s : NamedBenchmarkScenarios()) {
+    if (s.name == name) return s;
+    names += (names.empty() ? "" : ", ") + s.name;
+  }
+  throw Error("calibrate benchmark: no scenario '" + name + "' (there are " + names + ")");
+}
+
+std::string SheetMeasurement::BriefReport() const {
+  std::ostringstream out;
+  out << std::fixed << std::setprecision(3) << "sheet " << sheet << ": "
+      << ExtractionBriefReport(extracted) << "; decode " << decode_s << " s, markers+homography "
+      << markers_s << " s, extraction " << extraction_s << " s";
+  return out.str();
+}
+
+SheetMeasurement MeasureSheetPhoto(const Plan& plan, int sheet, const std::vector<InkTrace>& traces,
+                                   const BrushProfile& profile, const PhotoOptions& photo,
+                                   const ExtractionOptions& extraction) {
+  if (sheet < 0 || sheet >= static_cast<int>(plan.sheets.size())) {
+    throw Error("benchmark: the plan has no sheet " + std::to_string(sheet));
+  }
+  const LayoutOptions layout = LayoutOptions::FromNamedValues(plan.layout);
+  const std::string name = "sheet-" + std::to_string(sheet);
+  const RenderedPhoto rendered = RenderSheetPhoto(plan.sheets[sheet], traces, profile, photo);
+  const std::vector<std::uint8_t> bytes = EncodePhoto(rendered.image, photo.format, photo.jpeg_quality);
+
+  SheetMeasurement m;
+  m.sheet = sheet;
+  const auto t0 = std::chrono::steady_clock::now();
+  m.gray = DecodePhotoGray(bytes, name);
+  const auto t1 = std::chrono::steady_clock::now();
+  m.homography = EstimateSheetHomography(m.gray, plan.sheets[sheet], name);
+  const auto t2 = std::chrono::steady_clock::now();
+  for (const PlannedStroke& s : plan.strokes) {
+    if (s.sheet == sheet) m.strokes.push_back(s);
+  }
+  m.extracted = ExtractFootprints(m.gray, m.homography, m.strokes, layout.reference_offset_mm,
+                                  layout.reference_length_mm, extraction);
+  const auto t3 = std::chrono::steady_clock::now();
+  m.decode_s = Seconds(t0, t1);
+  m.markers_s = Seconds(t1, t2);
+  m.extraction_s = Seconds(t2, t3);
+  for (std::size_t i = 0; i < m.extracted.size(); ++i) {
+    const PlannedStroke& s = m.strokes[i];
+    m.errors.push_back(CompareWithTruth(s.stroke, m.extracted[i].vertices, m.extracted[i].flags,
+                                        TrueVertices(profile, s.pressure_mm, s.inclination_deg)));
+  }
+  return m;
+}
+
+void BenchmarkOptions::Check() const {
+  if (sheets < 0) throw Error("benchmark options: sheets must be >= 0");
+  if (!(bad_mm > 0.0)) throw Error("benchmark options: bad_mm must be > 0");
+  extraction.Check();
+}
+
+std::string ScenarioSummary::BriefReport() const { return figures.BriefReport(); }
+
+std::string ScenarioSummary::Report() const {
+  std::ostringstream out;
+  out << std::fixed << std::setprecision(3) << "  " << figures.BriefReport()
+      << "\n  median signed error per vertex (du, dv), mm:";
+  for (int k = 0; k < 8; ++k) {
+    out << " " << k + 1 << " (" << figures.median_delta_mm[k].u << ", "
+        << figures.median_delta_mm[k].v << ")";
+  }
+  out << "\n  per sheet: decode " << decode_s << " s, markers+homography " << markers_s
+      << " s, extraction " << extraction_s << " s\n";
+  return out.str();
+}
+
+ScenarioSummary RunBenchmarkScenario(const BenchmarkScenario& scenario,
+                                     const BenchmarkOptions& options) {
+  options.Check();
+  const auto say = [&](const std::string& line) {
+    if (options.progress) options.progress(line);
+  };
+  const Plan plan = MakeGridPlan(GridOptions(), LayoutOptions());
+  BrushProfile profile = LoadBrushProfile(scenario.brush);
+  if (scenario.dwell_contrast >= 0.0) profile.ink.dwell_contrast = scenario.dwell_contrast;
+  std::mt19937_64 random(options.seed);
+  std::normal_distribution<double> along(0.0, 1.0);
+  const int sheets = options.sheets > 0
+                         ? std::min<int>(options.sheets, static_cast<int>(plan.sheets.size()))
+                         : static_cast<int>(plan.sheets.size());
+  ScenarioSummary summary;
+  summary.name = scenario.name;
+  summary.what = scenario.what;
+  summary.sheets = sheets;
+  say("scenario " + scenario.name + ": " + scenario.what);
+  TruthComparison comparison(options.bad_mm);
+  for (int sheet = 0; sheet < sheets; ++sheet) {
+    std::vector<InkTrace> traces = SynthesizePlanInk(plan, sheet);
+    // Placement error: the stroke and its reference line move together
+    // along the stroke (the line is drawn at the dwell point as reached).
+    std::map<int, double> offset;
+    for (const PlannedStroke& s : plan.strokes) {
+      if (s.sheet == sheet) offset[s.stroke] = scenario.placement_sigma_mm * along(random);
+    }
+    for (InkTrace& t : traces) {
+      const PlannedStroke& s = plan.strokes[static_cast<std::size_t>(t.stroke)];
+      const double delta = offset[t.stroke];
+      for (ContactSample& c : t.samples) {
+        c.x_mm += delta * std::cos(s.direction_deg * kRad);
+        c.y_mm += delta * std::sin(s.direction_deg * kRad);
+      }
+    }
+    PhotoOptions photo = scenario.photo;
+    photo.seed = options.seed + static_cast<std::uint64_t>(sheet);
+    const SheetMeasurement m = MeasureSheetPhoto(plan, sheet, traces, profile, photo, options.extraction);
+    summary.decode_s += m.decode_s / sheets;
+    summary.markers_s += m.markers_s / sheets;
+    summary.extraction_s += m.extraction_s / sheets;
+    say("  " + m.BriefReport());
+    for (std::size_t i = 0; i < m.extracted.size(); ++i) {
+      const PlannedStroke& s = m.strokes[i];
+      comparison.Add(m.errors[i]);
+      if (options.per_stroke) say(StrokeLine(s, m.extracted[i], m.errors[i], profile, offset[s.stroke]));
+      if (!options.dump_dir.empty() && m.extracted[i].found) {
+        WriteBenchmarkOverlay(m.gray, m.homography, s, offset[s.stroke], profile, m.extracted[i],
+                              options.dump_dir + "/" + scenario.name + "-stroke-" +
+                                  std::to_string(s.stroke) + ".png");
+      }
+    }
+  }
+  summary.figures = comparison.Summary();
+  return summary;
+}
+
+}  // namespace brushlab

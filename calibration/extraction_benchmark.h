@@ -1,0 +1,122 @@
+#pragma once
+
+// The footprint extraction measured against the virtual robot's ground truth
+// on photos rendered for the purpose (`brushlab calibrate benchmark`).
+//
+// One photo is measured by MeasureSheetPhoto: the sheet's ink rendered by the
+// virtual robot's renderer with a known brush, encoded as the camera stores
+// it, decoded, its homography estimated from the markers, every footprint
+// extracted and compared with ConstructVertices of the brush's true outline
+// (truth_comparison.h). A named scenario (NamedBenchmarkScenarios) is one
+// fixed look of the photos, run over the default grid's sheets with a seed.
+//
+// This library links the renderer (acquisition) and the extraction
+// (calibration); the calibration library itself does not know the renderer.
+
+#include <cstdint>
+#include <functional>
+#include <string>
+#include <vector>
+
+#include "acquisition/brush_profile.h"
+#include "acquisition/sheet_renderer.h"
+#include "calibration/footprint_extraction.h"
+#include "calibration/sheet_homography.h"
+#include "calibration/truth_comparison.h"
+#include "datasets/session.h"
+
+namespace brushlab {
+
+// One fixed look of the photos.
+struct BenchmarkScenario {
+  std::string name;
+  // One line for --help.
+  std::string what;
+  // Shipped brush profile's name or a profile file.
+  std::string brush = "fresh";
+  // The camera; its seed is replaced per sheet (options seed + sheet).
+  PhotoOptions photo;
+  // Robot placement error along the stroke (the stroke and its reference
+  // line move together), standard deviation, mm.
+  double placement_sigma_mm = 0.0;
+  // The footprint's darkening over the body; < 0 keeps the brush's own.
+  double dwell_contrast = -1.0;
+};
+
+// default, hard, placement, worn, camera, clean.
+std::vector<BenchmarkScenario> NamedBenchmarkScenarios();
+// Throws brushlab::Error naming the scenario and the names there are.
+BenchmarkScenario FindNamedBenchmarkScenario(const std::string& name);
+
+// One photo's measurement: what was extracted, its comparison with the
+// truth, and the time each stage took.
+struct SheetMeasurement {
+  int sheet = 0;
+  // The strokes planned on the sheet, in plan order, and their extractions.
+  std::vector<PlannedStroke> strokes;
+  std::vector<FootprintExtraction> extracted;
+  // Per stroke (same order), against the true vertices.
+  std::vector<FootprintTruthError> errors;
+  // The decoded grey photo and its homography (for close-ups).
+  Image8 gray;
+  SheetHomography homography;
+  // Wall time, s.
+  double decode_s = 0.0;
+  double markers_s = 0.0;  // marker detection and homography
+  double extraction_s = 0.0;
+
+  // "sheet 0: 57/57 found, ...; decode 0.3 s, markers+homography 0.1 s,
+  // extraction 1.2 s"
+  std::string BriefReport() const;
+};
+
+// Renders sheet `sheet` of `plan` drawn with `traces` by the brush
+// `profile`, photographed with `photo` and stored as its format says, then
+// decodes, calibrates and extracts it (`extraction`) and compares every
+// footprint planned on the sheet with `profile`'s truth. Throws
+// brushlab::Error when the photo's markers are not found.
+SheetMeasurement MeasureSheetPhoto(const Plan& plan, int sheet, const std::vector<InkTrace>& traces,
+                                   const BrushProfile& profile, const PhotoOptions& photo,
+                                   const ExtractionOptions& extraction = {});
+
+struct BenchmarkOptions {
+  // Only the first N sheets of the grid (0 = all).
+  int sheets = 0;
+  // A footprint with a vertex further off than this must be flagged, mm.
+  double bad_mm = 0.5;
+  // Seed of the photos (photo seed = seed + sheet) and the placement errors.
+  std::uint64_t seed = 1;
+  // Report every stroke's vertex errors and diagnostics.
+  bool per_stroke = false;
+  // Folder for a close-up per footprint (BenchmarkOverlay); "" = none.
+  std::string dump_dir;
+  ExtractionOptions extraction;
+  // Called with each line of progress (a sheet's figures, a stroke's
+  // errors) as the run goes; may be empty.
+  std::function<void(const std::string&)> progress;
+
+  void Check() const;
+};
+
+struct ScenarioSummary {
+  std::string name;
+  std::string what;
+  int sheets = 0;
+  TruthComparisonSummary figures;
+  // Mean wall time per sheet, s.
+  double decode_s = 0.0;
+  double markers_s = 0.0;
+  double extraction_s = 0.0;
+
+  // "57/57 found, 55 unflagged (96.5 %); vertex error median 0.027 mm, ..."
+  std::string BriefReport() const;
+  // The figures, the median signed error per vertex and the times, one
+  // line each, indented as the benchmark prints them.
+  std::string Report() const;
+};
+
+// Runs one scenario over the default grid's sheets.
+ScenarioSummary RunBenchmarkScenario(const BenchmarkScenario& scenario,
+                                     const BenchmarkOptions& options);
+
+}  // namespace brushlab

@@ -1,0 +1,98 @@
+#include "calibration/truth_comparison.h"
+
+#include <algorithm>
+#include <cmath>
+#include <iomanip>
+#include <limits>
+#include <sstream>
+
+namespace brushlab {
+namespace {
+
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+
+}  // namespace
+
+double Quantile(std::vector<double> values, double q) {
+  if (values.empty()) return kNaN;
+  std::sort(values.begin(), values.end());
+  const double position = std::clamp(q, 0.0, 1.0) * static_cast<double>(values.size() - 1);
+  return values[std::min(values.size() - 1, static_cast<std::size_t>(position + 0.5))];
+}
+
+FootprintTruthError CompareWithTruth(int stroke, const FootprintVertices& measured,
+                                     std::uint32_t flags, const FootprintVertices& truth) {
+  FootprintTruthError e;
+  e.stroke = stroke;
+  e.flags = flags;
+  e.found = std::all_of(measured.begin(), measured.end(), [](const Point2& p) {
+    return std::isfinite(p.u) && std::isfinite(p.v);
+  });
+  if (!e.found) {
+    e.delta_mm.fill({kNaN, kNaN});
+    e.error_mm.fill(kNaN);
+    e.worst_mm = kNaN;
+    return e;
+  }
+  e.worst_mm = 0.0;
+  for (int k = 0; k < 8; ++k) {
+    e.delta_mm[k] = {measured[k].u - truth[k].u, measured[k].v - truth[k].v};
+    e.error_mm[k] = std::hypot(e.delta_mm[k].u, e.delta_mm[k].v);
+    e.worst_mm = std::max(e.worst_mm, e.error_mm[k]);
+  }
+  return e;
+}
+
+TruthComparison::TruthComparison(double bad_mm) : bad_mm_(bad_mm) {}
+
+FootprintTruthError TruthComparison::Add(int stroke, const FootprintVertices& measured,
+                                         std::uint32_t flags, const FootprintVertices& truth) {
+  FootprintTruthError e = CompareWithTruth(stroke, measured, flags, truth);
+  footprints_.push_back(e);
+  return e;
+}
+
+void TruthComparison::Add(const FootprintTruthError& error) { footprints_.push_back(error); }
+
+TruthComparisonSummary TruthComparison::Summary() const {
+  TruthComparisonSummary s;
+  s.bad_mm = bad_mm_;
+  std::array<std::vector<double>, 8> du, dv;
+  for (const FootprintTruthError& e : footprints_) {
+    ++s.strokes;
+    if (!e.found) continue;
+    ++s.found;
+    for (int k = 0; k < 8; ++k) {
+      s.vertex_errors_mm.push_back(e.error_mm[k]);
+      if (e.flags == 0) s.unflagged_vertex_errors_mm.push_back(e.error_mm[k]);
+      du[k].push_back(e.delta_mm[k].u);
+      dv[k].push_back(e.delta_mm[k].v);
+    }
+    if (e.flags != 0) continue;
+    ++s.unflagged;
+    if (e.worst_mm > bad_mm_) {
+      ++s.silent_bad;
+      s.silent_bad_strokes.push_back(e.stroke);
+    }
+  }
+  s.median_mm = Quantile(s.vertex_errors_mm, 0.5);
+  s.p95_mm = Quantile(s.vertex_errors_mm, 0.95);
+  s.max_mm = Quantile(s.vertex_errors_mm, 1.0);
+  s.unflagged_median_mm = Quantile(s.unflagged_vertex_errors_mm, 0.5);
+  s.unflagged_p95_mm = Quantile(s.unflagged_vertex_errors_mm, 0.95);
+  for (int k = 0; k < 8; ++k) s.median_delta_mm[k] = {Quantile(du[k], 0.5), Quantile(dv[k], 0.5)};
+  return s;
+}
+
+std::string TruthComparisonSummary::BriefReport() const {
+  std::ostringstream out;
+  out << std::fixed << std::setprecision(3) << found << "/" << strokes << " found, " << unflagged
+      << " unflagged (" << std::setprecision(1) << UnflaggedPercent() << " %)" << std::setprecision(3)
+      << "; vertex error median " << median_mm << " mm, p95 " << p95_mm << " mm, max " << max_mm
+      << " mm; unflagged median " << unflagged_median_mm << " mm, p95 " << unflagged_p95_mm
+      << " mm; unflagged over " << bad_mm << " mm: " << silent_bad;
+  for (int stroke : silent_bad_strokes) out << " " << stroke;
+  return out.str();
+}
+
+}  // namespace brushlab
