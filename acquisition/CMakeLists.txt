@@ -10,8 +10,10 @@ brushlab_add_library(NAME acquisition
     brush_profile.cc
     grbl.cc
     grid_plan.cc
+    ink_effects.cc
     kinematics.cc
     motion.cc
+    photo_optics.cc
     sheet_renderer.cc
     ${CMAKE_CURRENT_BINARY_DIR}/shipped_brushes.cc
     synthetic_ink.cc
@@ -34,6 +36,10 @@ brushlab_add_test(NAME acquisition/brush_profile_test SRCS brush_profile_test.cc
 brushlab_add_test(NAME acquisition/virtual_brush_test SRCS virtual_brush_test.cc
   LINK_LIBS brushlab_acquisition Eigen3::Eigen)
 brushlab_add_test(NAME acquisition/sheet_renderer_test SRCS sheet_renderer_test.cc
+  LINK_LIBS brushlab_acquisition ${OpenCV_LIBS})
+brushlab_add_test(NAME acquisition/photo_optics_test SRCS photo_optics_test.cc
+  LINK_LIBS brushlab_acquisition ${OpenCV_LIBS})
+brushlab_add_test(NAME acquisition/ink_effects_test SRCS ink_effects_test.cc
   LINK_LIBS brushlab_acquisition ${OpenCV_LIBS})
 brushlab_add_test(NAME acquisition/grbl_test SRCS grbl_test.cc
   LINK_LIBS brushlab_acquisition)

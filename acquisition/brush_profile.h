@@ -61,6 +61,13 @@ struct BrushGeometry {
   // (+ = to the right of travel), in [-0.5, 0.5].
   double asymmetry = 0.0;
   double tip_bend = 0.0;
+  // A split tip: the hairs part into two prongs with a V-shaped notch
+  // between them, split_depth of the contact length deep (in [0, 0.4]), the
+  // prongs' tips split_gap of the width apart (in [0, 0.5]); the right prong
+  // is the shorter by a tenth of the notch, so the tip (vertex 1) is the left
+  // prong's. 0 = no split.
+  double split_depth = 0.0;
+  double split_gap = 0.0;
 };
 
 struct BrushInk {
@@ -78,6 +85,17 @@ struct BrushInk {
   double body_variation = 0.04;
   // Ink spreading into the paper at the edges, mm (a blur; photos only).
   double bleed_mm = 0.04;
+  // Feathering: ink wicks into the paper fibres beyond every mark, a faint
+  // halo that darkens the paper next to the mark by about halo_darkening (a
+  // part of its brightness) and fades out over halo_mm; the mark keeps its
+  // own edge. halo_mm in [0, 2] (0 = none), halo_darkening in [0, 0.5].
+  double halo_mm = 0.0;
+  double halo_darkening = 0.0;
+  // Mottled drying: the dwell footprint's darkening over the body varies by
+  // this relative standard deviation, in [0, 1] (0 = even), over patches of
+  // about mottle_scale_mm, in [0.1, 20].
+  double dwell_mottle = 0.0;
+  double mottle_scale_mm = 1.0;
 };
 
 // The robot's placement error, applied by the virtual controller per stroke.

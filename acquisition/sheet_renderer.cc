@@ -14,6 +14,8 @@
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
+#include "acquisition/ink_effects.h"
+#include "acquisition/photo_optics.h"
 #include "acquisition/virtual_brush.h"
 #include "datasets/error.h"
 #include "datasets/marker_dictionary.h"
@@ -265,9 +267,9 @@ void CheckSample(const ContactSample& s, int stroke) {
 }
 
 // The sheet's brightness before any camera: paper 255, ink and markers
-// darker.
+// darker. `seed`: of the ink's effects (ink_effects.h).
 cv::Mat RenderInk(const SheetPlan& sheet, const std::vector<InkTrace>& traces,
-                  const BrushProfile& profile, double px_per_mm) {
+                  const BrushProfile& profile, double px_per_mm, std::uint64_t seed) {
   if (!(sheet.width_mm > 0.0) || !(sheet.height_mm > 0.0)) {
     throw Error("sheet: width and height must be > 0");
   }
@@ -326,6 +328,7 @@ cv::Mat RenderInk(const SheetPlan& sheet, const std::vector<InkTrace>& traces,
   for (const Dwell& dwell : dwells) {
     filler.Fill(dwell.outline, Level(dwell.brightness), &canvas);
   }
+  ApplyInkEffects(ink, px_per_mm, body, seed, &canvas);
   DrawMarkers(sheet, raster, &canvas);
   return canvas;
 }
@@ -446,6 +449,19 @@ Scale LocalScale(const Matrix3& h, double x, double y) {
   return {std::sqrt(0.5 * (s1 + s2)), std::sqrt(det)};
 }
 
+// The Jacobian (row-major 2x2) of photo pixels by ink raster pixels at the
+// sheet's centre (the raster's rows run down the sheet's y).
+std::array<double, 4> PhotoFromRasterJacobian(const Matrix3& h, const SheetPlan& sheet,
+                                              double px_per_mm) {
+  const double x = sheet.width_mm / 2, y = sheet.height_mm / 2;
+  const double w = h[6] * x + h[7] * y + h[8];
+  const double u = (h[0] * x + h[1] * y + h[2]) / w;
+  const double v = (h[3] * x + h[4] * y + h[5]) / w;
+  const double a = (h[0] - u * h[6]) / w, b = (h[1] - u * h[7]) / w;
+  const double c = (h[3] - v * h[6]) / w, d = (h[4] - v * h[7]) / w;
+  return {a / px_per_mm, -b / px_per_mm, c / px_per_mm, -d / px_per_mm};
+}
+
 // The largest scale of the homography over the sheet, px per mm.
 double FinestScale(const Matrix3& h, const SheetPlan& sheet) {
   double finest = 0.0;
@@ -555,6 +571,12 @@ void PhotoOptions::Check() const {
     fail("ink_px_per_mm must be 0 (auto) or in [1, 100]");
   }
   if (!(blur_sigma_px >= 0.0 && blur_sigma_px <= 50.0)) fail("blur_sigma_px must be in [0, 50]");
+  if (!(defocus_radius_px >= 0.0 && defocus_radius_px <= 20.0)) {
+    fail("defocus_radius_px must be in [0, 20]");
+  }
+  if (!(motion_length_px >= 0.0 && motion_length_px <= 20.0)) fail("motion_length_px must be in [0, 20]");
+  if (!std::isfinite(motion_deg)) fail("motion_deg must be finite");
+  if (sensor_supersampling < 1 || sensor_supersampling > 4) fail("sensor_supersampling must be in [1, 4]");
   if (!(vignette >= 0.0 && vignette < 1.0)) fail("vignette must be in [0, 1)");
   if (!(light_gradient >= 0.0 && light_gradient < 1.0)) fail("light_gradient must be in [0, 1)");
   if (!std::isfinite(light_gradient_deg)) fail("light_gradient_deg must be finite");
@@ -570,7 +592,7 @@ void PhotoOptions::Check() const {
 RenderedPhoto RenderTopView(const SheetPlan& sheet, const std::vector<InkTrace>& traces,
                             const BrushProfile& profile, const TopViewOptions& options) {
   options.Check();
-  const cv::Mat canvas = RenderInk(sheet, traces, profile, options.px_per_mm);
+  const cv::Mat canvas = RenderInk(sheet, traces, profile, options.px_per_mm, options.seed);
   RenderedPhoto photo;
   photo.image = ToImage8(canvas);
   photo.photo_from_sheet = SheetRaster{options.px_per_mm, sheet.height_mm}.FromSheet();
@@ -596,10 +618,23 @@ RenderedPhoto RenderSheetPhoto(const SheetPlan& sheet, const std::vector<InkTrac
                                const BrushProfile& profile, const PhotoOptions& o) {
   const Matrix3 photo_from_sheet = PhotoFromSheet(sheet, o);
   const double finest = FinestScale(photo_from_sheet, sheet);
-  const double ink_px_per_mm =
-      o.ink_px_per_mm > 0.0 ? o.ink_px_per_mm : std::clamp(std::ceil(finest), 1.0, 100.0);
-  const cv::Mat ink = RenderInk(sheet, traces, profile, ink_px_per_mm);
+  const int supersampling = o.sensor_supersampling;
+  const double ink_px_per_mm = o.ink_px_per_mm > 0.0
+                                   ? o.ink_px_per_mm
+                                   : std::clamp(std::ceil(finest * supersampling), 1.0, 100.0);
+  cv::Mat ink = RenderInk(sheet, traces, profile, ink_px_per_mm, o.seed);
   const SheetRaster raster{ink_px_per_mm, sheet.height_mm};
+  if (supersampling > 1) {
+    // The Gaussian blur and the ink's bleed as the default path has them,
+    // less what the bilinear sampling of the raster adds (a triangle of one
+    // raster pixel: variance 1/6 raster px^2), and the pixel's area.
+    const double scale = LocalScale(photo_from_sheet, sheet.width_mm / 2, sheet.height_mm / 2).mean;
+    const double bleed = profile.ink.bleed_mm * scale;
+    const double spacing = scale / ink_px_per_mm;
+    const double variance = o.blur_sigma_px * o.blur_sigma_px + bleed * bleed - spacing * spacing / 6.0;
+    AverageOverPhotoPixels(PhotoFromRasterJacobian(photo_from_sheet, sheet, ink_px_per_mm),
+                           std::sqrt(std::max(0.0, variance)), &ink);
+  }
 
   // The camera sees the raster; outside the sheet, the table.
   const Matrix3 photo_from_ink = Multiply(photo_from_sheet, raster.ToSheet());
@@ -614,8 +649,13 @@ RenderedPhoto RenderSheetPhoto(const SheetPlan& sheet, const std::vector<InkTrac
   const double centre_scale =
       LocalScale(photo_from_sheet, sheet.width_mm / 2, sheet.height_mm / 2).mean;
   const double bleed_px = profile.ink.bleed_mm * centre_scale;
-  const double sigma = std::hypot(o.blur_sigma_px, bleed_px);
-  if (sigma >= 0.05) cv::GaussianBlur(seen, seen, cv::Size(0, 0), sigma, sigma, cv::BORDER_REPLICATE);
+  const double sigma = supersampling > 1 ? 0.0 : std::hypot(o.blur_sigma_px, bleed_px);
+  if (o.defocus_radius_px > 0.0 || o.motion_length_px > 0.0) {
+    const cv::Mat psf = PsfKernel(sigma, o.defocus_radius_px, o.motion_length_px, o.motion_deg);
+    cv::filter2D(seen, seen, -1, psf, cv::Point(-1, -1), 0.0, cv::BORDER_REPLICATE);
+  } else if (sigma >= 0.05) {
+    cv::GaussianBlur(seen, seen, cv::Size(0, 0), sigma, sigma, cv::BORDER_REPLICATE);
+  }
 
   // Smooth fields on a coarse grid (every kStep photo pixels): lighting times
   // paper texture, and the ink's uneven density; interpolated per pixel.

@@ -58,6 +58,8 @@ struct InkTrace {
 // the dwell footprint darker, markers 0; no texture, blur or noise.
 struct TopViewOptions {
   double px_per_mm = 20.0;
+  // Seed of the ink's mottled drying (BrushInk::dwell_mottle).
+  std::uint64_t seed = 1;
 
   void Check() const;
 };
@@ -94,6 +96,20 @@ struct PhotoOptions {
   double ink_px_per_mm = 0.0;
   // Gaussian lens blur, photo px (the ink's bleed is added to it).
   double blur_sigma_px = 1.0;
+  // Point-spread function beyond the Gaussian, convolved with it: a defocus
+  // disc of this radius (photo px, 0 = none) and a straight motion smear of
+  // this length (photo px, 0 = none) along motion_deg (image x to the right,
+  // y up).
+  double defocus_radius_px = 0.0;
+  double motion_length_px = 0.0;
+  double motion_deg = 0.0;
+  // The sensor integrates light over each pixel. 1: the photo samples the
+  // blurred ink at pixel centres (a blur of a pixel or more hides the
+  // difference). 2..4: the ink is rendered this many times finer than the
+  // photo's finest resolution and the Gaussian blur and the pixel's area (its
+  // footprint at the sheet's centre) are applied there before sampling: the
+  // sharp photo's edges are those of a real sensor, not of the ink raster.
+  int sensor_supersampling = 1;
   // Lighting: brightness lost in the image corners (vignette), the relative
   // brightness change across the image and its direction (deg, image x to
   // the right, y up).

@@ -61,26 +61,53 @@ std::vector<Point2> FootprintOutline(const BrushProfile& profile, double pressur
   const double f_max = std::pow(s_widest, p) * std::pow(1.0 - s_widest, q);
   const double half_left = 0.5 * width * (1.0 - g.asymmetry) / f_max;
   const double half_right = 0.5 * width * (1.0 + g.asymmetry) / f_max;
+  // A split tip: the two halves stand g(s) aside of the centre line, g
+  // falling linearly from half the gap at the tip to 0 at the notch's apex;
+  // the right prong is the shorter by `right_short` (v).
+  const double s_split = g.split_depth;
+  const double half_gap = 0.5 * g.split_gap * width;
+  const bool split = s_split > 0.0 && half_gap > 0.0;
+  const double right_short = 0.1 * s_split * length;
+  const auto gap_at = [&](double s) { return split && s < s_split ? half_gap * (1.0 - s / s_split) : 0.0; };
+  const auto shorten_at = [&](double s) { return split && s < s_split ? right_short * (1.0 - s / s_split) : 0.0; };
+  const auto u_centre_at = [&](double s) { return g.tip_bend * width * (1.0 - s) * (1.0 - s); };
   const auto point_at = [&](double t, bool right) {
     // Cosine spacing: dense at the tip and at the front, where the outline
     // turns fastest.
     const double s = 0.5 * (1.0 - std::cos(kPi * t));
     const double f = std::pow(s, p) * std::pow(1.0 - s, q);
-    const double u_centre = g.tip_bend * width * (1.0 - s) * (1.0 - s);
-    return Point2{right ? u_centre + half_right * f : u_centre - half_left * f, v_tip + length * s};
+    const double u_centre = u_centre_at(s);
+    const double gap = gap_at(s);
+    return right ? Point2{u_centre + gap + half_right * f, v_tip + length * s + shorten_at(s)}
+                 : Point2{u_centre - gap - half_left * f, v_tip + length * s};
   };
 
   // Tip, the left side upwards, the front, the right side downwards:
-  // clockwise seen from above.
-  const int left = (num_points - 1) / 2;
-  const int right = num_points - 2 - left;
+  // clockwise seen from above; a split tip then runs from the right prong's
+  // tip up the notch and down to the left prong's tip.
+  const int notch = split ? std::max(2, num_points / 16) : 0;
+  const int sides = num_points - 2 - (split ? 2 * notch + 2 : 0);
+  const int left = (sides + 1) / 2;
+  const int right = sides - left;
   std::vector<Point2> outline;
   outline.reserve(static_cast<std::size_t>(num_points));
-  outline.push_back({g.tip_bend * width, v_tip});
+  outline.push_back({u_centre_at(0.0) - gap_at(0.0), v_tip});
   for (int k = 1; k <= left; ++k) outline.push_back(point_at(static_cast<double>(k) / (left + 1), false));
   outline.push_back({0.0, v_tip + length});
   for (int k = 1; k <= right; ++k) {
     outline.push_back(point_at(1.0 - static_cast<double>(k) / (right + 1), true));
+  }
+  if (split) {
+    // The right prong's tip, its inner edge up to the apex, the left
+    // prong's inner edge down (the left tip closes the polygon).
+    const auto inner = [&](double s, bool right_prong) {
+      const double u = u_centre_at(s) + (right_prong ? gap_at(s) : -gap_at(s));
+      return Point2{u, v_tip + length * s + (right_prong ? shorten_at(s) : 0.0)};
+    };
+    outline.push_back(inner(0.0, true));
+    for (int k = 1; k <= notch; ++k) outline.push_back(inner(s_split * k / (notch + 1.0), true));
+    outline.push_back(inner(s_split, true));
+    for (int k = notch; k >= 1; --k) outline.push_back(inner(s_split * k / (notch + 1.0), false));
   }
   return outline;
 }

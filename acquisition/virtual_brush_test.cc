@@ -233,5 +233,54 @@ TEST(VirtualBrushProfilesTest, FreshIsSymmetricWornIsNot) {
   EXPECT_GT(std::abs(worn[0].u - worn[4].u), 0.3);
 }
 
+// Point-in-polygon by the crossing rule.
+bool Inside(const std::vector<Point2>& outline, const Point2& q) {
+  bool inside = false;
+  for (std::size_t i = 0, j = outline.size() - 1; i < outline.size(); j = i++) {
+    const Point2& a = outline[i];
+    const Point2& b = outline[j];
+    if ((a.v > q.v) != (b.v > q.v) && q.u < a.u + (q.v - a.v) / (b.v - a.v) * (b.u - a.u)) {
+      inside = !inside;
+    }
+  }
+  return inside;
+}
+
+// A split tip: two prongs and a notch between them, as the geometry says;
+// the left prong's tip is the footprint's tip; the rest of the outline is
+// the droplet's.
+TEST(VirtualBrushSplitTest, TwoProngsAndANotch) {
+  const BrushProfile fresh = ShippedBrushProfile("fresh");
+  BrushProfile split = fresh;
+  split.geometry.split_depth = 0.2;
+  split.geometry.split_gap = 0.3;
+  const FootprintSize size = TrueFootprintSize(split, 10.0, 30.0);
+  const std::vector<Point2> outline = FootprintOutline(split, 10.0, 30.0, 256);
+  const std::vector<Point2> droplet = FootprintOutline(fresh, 10.0, 30.0, 256);
+  ASSERT_EQ(outline.size(), 256u);
+  EXPECT_EQ(SignedArea(outline) > 0.0, SignedArea(droplet) > 0.0) << "same orientation";
+  // Point 0 is the unique most negative v, half the gap left of the centre.
+  const double v_tip = droplet[0].v;
+  EXPECT_DOUBLE_EQ(outline[0].v, v_tip);
+  EXPECT_NEAR(outline[0].u, -0.15 * size.width_mm, 1e-12);
+  for (std::size_t i = 1; i < outline.size(); ++i) EXPECT_GT(outline[i].v, v_tip) << i;
+  // The notch: on the centre line, inside the droplet but outside the split
+  // outline up to 0.2 of the length; the prongs beside it are inside.
+  const double notch_v = v_tip + 0.1 * size.length_mm;
+  EXPECT_TRUE(Inside(droplet, {0.0, notch_v}));
+  EXPECT_FALSE(Inside(outline, {0.0, notch_v}));
+  EXPECT_TRUE(Inside(outline, {0.0, v_tip + 0.25 * size.length_mm}));
+  EXPECT_TRUE(Inside(outline, {-0.1 * size.width_mm, notch_v}));
+  EXPECT_TRUE(Inside(outline, {0.1 * size.width_mm, notch_v + 0.02 * size.length_mm}));
+  // Ahead of the notch the sides are the droplet's.
+  const Extent e = ExtentOf(outline);
+  EXPECT_NEAR(e.v_max, ExtentOf(droplet).v_max, 1e-12);
+  EXPECT_NEAR(e.width(), ExtentOf(droplet).width(), 0.02 * size.width_mm);
+  // The truth's construction still works and takes the left prong's tip.
+  const FootprintVertices v = TrueVertices(split, 10.0, 30.0);
+  EXPECT_NEAR(v[0].u, outline[0].u, 1e-12);
+  EXPECT_NEAR(v[0].v, v_tip, 1e-12);
+}
+
 }  // namespace
 }  // namespace brushlab
