@@ -13,6 +13,7 @@ brushlab_add_library(NAME calibration
 # which the calibration library itself does not.
 brushlab_add_library(NAME calibration_benchmark
   SRCS
+    benchmark_families.cc
     benchmark_overlay.cc
     extraction_benchmark.cc
   PUBLIC_LINK_LIBS brushlab_calibration brushlab_acquisition
@@ -20,6 +21,10 @@ brushlab_add_library(NAME calibration_benchmark
 
 brushlab_add_test(NAME calibration/truth_comparison_test SRCS truth_comparison_test.cc
   LINK_LIBS brushlab_calibration)
+brushlab_add_test(NAME calibration/extraction_benchmark_test SRCS extraction_benchmark_test.cc
+  LINK_LIBS brushlab_calibration_benchmark)
+brushlab_add_test(NAME calibration/benchmark_families_test SRCS benchmark_families_test.cc
+  LINK_LIBS brushlab_calibration_benchmark)
 brushlab_add_test(NAME calibration/calibration_test SRCS calibration_test.cc
   LINK_LIBS brushlab_calibration_benchmark brushlab_calibration brushlab_acquisition brushlab_datasets
     brushlab_hdf5 ${OpenCV_LIBS})

@@ -1,9 +1,11 @@
 // calibrate benchmark: the footprint extraction measured against the
-// virtual robot's ground truth (calibration/extraction_benchmark.h).
+// virtual robot's ground truth (calibration/extraction_benchmark.h,
+// calibration/benchmark_families.h).
 
 #include <iostream>
 #include <memory>
 
+#include "calibration/benchmark_families.h"
 #include "calibration/extraction_benchmark.h"
 #include "cli/commands.h"
 
@@ -12,14 +14,35 @@ namespace {
 
 struct BenchmarkArgs {
   std::vector<std::string> scenarios = {"default", "hard", "placement"};
+  std::vector<std::string> families;
+  std::string split = "both";
   BenchmarkOptions options;
+  FamilyRunOptions family;
+  CLI::Option* scenario_option = nullptr;
 };
 
 void RunBenchmark(BenchmarkArgs& args) {
-  args.options.progress = [](const std::string& line) { std::cout << line << "\n" << std::flush; };
-  for (const std::string& name : args.scenarios) {
-    std::cout << RunBenchmarkScenario(FindNamedBenchmarkScenario(name), args.options).Report();
+  const auto print = [](const std::string& line) { std::cout << line << "\n" << std::flush; };
+  args.options.progress = print;
+  const bool named = args.families.empty() || args.scenario_option->count() > 0;
+  if (named) {
+    for (const std::string& name : args.scenarios) {
+      std::cout << RunBenchmarkScenario(FindNamedBenchmarkScenario(name), args.options).Report();
+    }
   }
+  if (args.families.empty()) return;
+  if (args.families == std::vector<std::string>{"all"}) args.families = BenchmarkFamilyNames();
+  args.family.splits = args.split == "both"
+                           ? std::vector<BenchmarkSplit>{BenchmarkSplit::kTune, BenchmarkSplit::kHeldOut}
+                           : std::vector<BenchmarkSplit>{StringToBenchmarkSplit(args.split)};
+  args.family.bad_mm = args.options.bad_mm;
+  args.family.extraction = args.options.extraction;
+  args.family.progress = print;
+  std::vector<FamilySummary> all;
+  for (const std::string& family : args.families) {
+    for (FamilySummary& s : RunBenchmarkFamily(family, args.family)) all.push_back(std::move(s));
+  }
+  std::cout << "\n" << FormatFamilyTable(all);
 }
 
 }  // namespace
@@ -29,29 +52,51 @@ void AddCalibrateBenchmark(CLI::App* calibrate) {
   CLI::App* bench = calibrate->add_subcommand(
       "benchmark",
       "Footprint extraction against the virtual robot's ground truth on freshly rendered photos: "
-      "figures per scenario.");
+      "figures per named scenario, or per randomised family of photos.");
   std::string names;
   for (const BenchmarkScenario& s : NamedBenchmarkScenarios()) names += "\n  " + s.name + ": " + s.what;
-  bench->add_option("--scenario", args->scenarios, "Scenarios to run:" + names)
-      ->capture_default_str()
+  args->scenario_option = bench->add_option("--scenario", args->scenarios, "Named scenarios to run:" + names)
+                              ->capture_default_str()
+                              ->delimiter(',');
+  std::string families;
+  for (const std::string& f : BenchmarkFamilyNames()) {
+    families += "\n  " + f + ": " + BenchmarkFamilyDescription(f);
+  }
+  bench->add_option("--family", args->families,
+                    "Randomised families to run (all: every one); without --scenario, only them:" +
+                        families)
       ->delimiter(',');
+  bench->add_option("--split", args->split,
+                    "The families' seeds: tune (to tune on), held-out (never tuned on) or both.")
+      ->capture_default_str()
+      ->check(CLI::IsMember({"tune", "held-out", "both"}));
+  bench->add_option("--photos", args->family.photos, "Photos per family and split.")->capture_default_str();
+  bench->add_option("--index", args->family.index,
+                    "Only this photo of each family and split (reproduce one photo alone).");
+  bench->add_flag("--verbose", args->family.verbose,
+                  "Print each family photo's drawn parameters and figures.");
   BenchmarkOptions& o = args->options;
-  bench->add_option("--sheets", o.sheets, "Only the first N sheets (0 = all).")->capture_default_str();
+  bench->add_option("--sheets", o.sheets, "Named scenarios: only the first N sheets (0 = all).")
+      ->capture_default_str();
   bench->add_option("--bad-mm", o.bad_mm, "A footprint worse than this must be flagged.")
       ->capture_default_str();
-  bench->add_option("--seed", o.seed, "Seed of the photos and the placement errors.")
+  bench->add_option("--seed", o.seed, "Named scenarios: seed of the photos and the placement errors.")
       ->capture_default_str();
-  bench->add_flag("--per-stroke", o.per_stroke, "Print every stroke's vertex errors.");
+  bench->add_flag("--per-stroke", o.per_stroke, "Named scenarios: print every stroke's vertex errors.");
   bench->add_flag("--across-from-plan", o.extraction.across_from_plan,
                   "The footprint frame's origin across the stroke on the planned path, not the "
                   "body's centre line.");
   bench->add_option("--dump", o.dump_dir,
-                    "Write a close-up per footprint to this folder: the photo in the true footprint "
-                    "frame, the true outline and vertices (green) and the extracted ones (red).");
+                    "Named scenarios: write a close-up per footprint to this folder: the photo in "
+                    "the true footprint frame, the true outline and vertices (green) and the "
+                    "extracted ones (red).");
   bench->footer(
       "Examples:\n"
       "  brushlab calibrate benchmark                       # default, hard, placement\n"
-      "  brushlab calibrate benchmark --scenario worn --sheets 1 --per-stroke");
+      "  brushlab calibrate benchmark --scenario worn --sheets 1 --per-stroke\n"
+      "  brushlab calibrate benchmark --family all          # every family, both splits, 3 photos each\n"
+      "  brushlab calibrate benchmark --family sharp,ink --split tune --photos 6\n"
+      "  brushlab calibrate benchmark --family ink --split held-out --index 3 --verbose");
   bench->callback([args] { RunBenchmark(*args); });
 }
 
