@@ -1,5 +1,7 @@
 #include "calibration/truth_comparison.h"
 
+#include "calibration/footprint_extraction.h"
+
 #include <algorithm>
 #include <cmath>
 #include <iomanip>
@@ -60,6 +62,7 @@ TruthComparisonSummary TruthComparison::Summary() const {
   std::array<std::vector<double>, 8> du, dv;
   for (const FootprintTruthError& e : footprints_) {
     ++s.strokes;
+    for (int bit = 0; bit < 32; ++bit) s.flag_counts[static_cast<std::size_t>(bit)] += (e.flags >> bit) & 1u;
     if (!e.found) continue;
     ++s.found;
     for (int k = 0; k < 8; ++k) {
@@ -92,6 +95,13 @@ std::string TruthComparisonSummary::BriefReport() const {
       << " mm; unflagged median " << unflagged_median_mm << " mm, p95 " << unflagged_p95_mm
       << " mm; unflagged over " << bad_mm << " mm: " << silent_bad;
   for (int stroke : silent_bad_strokes) out << " " << stroke;
+  // Which checks flag most: where the extraction loses its yield.
+  const std::vector<std::string> names = FootprintFlagNames();
+  std::string flags;
+  for (std::size_t bit = 0; bit < names.size(); ++bit) {
+    if (flag_counts[bit] > 0) flags += (flags.empty() ? "" : ", ") + names[bit] + " " + std::to_string(flag_counts[bit]);
+  }
+  if (!flags.empty()) out << "; flags: " << flags;
   return out.str();
 }
 

@@ -63,11 +63,15 @@ struct TruthComparisonSummary {
   std::vector<int> silent_bad_strokes;
   // Median signed error per vertex (du, dv), mm.
   std::array<Point2, 8> median_delta_mm{};
+  // Per bit of the extraction's flags (footprint_extraction.h), how many
+  // footprints carry it (missing ones included).
+  std::array<int, 32> flag_counts{};
 
   double FoundPercent() const { return strokes ? 100.0 * found / strokes : 0.0; }
   double UnflaggedPercent() const { return strokes ? 100.0 * unflagged / strokes : 0.0; }
   // "150/150 found, 148 unflagged (98.7 %); vertex error median 0.029 mm,
-  // p95 0.100 mm, max 0.412 mm; unflagged median ... ; unflagged over 0.5 mm: 0"
+  // p95 0.100 mm, max 0.412 mm; unflagged median ... ; unflagged over 0.5 mm: 0;
+  // flags: missing 1, irregular_outline 1" (the flags only when any)
   std::string BriefReport() const;
 };
 
