@@ -18,6 +18,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include "calibration/corrections.h"
+#include "calibration/footprint_crop.h"
 #include "calibration/footprint_extraction.h"
 #include "datasets/footprint.h"
 #include "datasets/model_file.h"
@@ -32,7 +33,6 @@ namespace {
 
 using Json = nlohmann::json;
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
-constexpr double kPi = 3.14159265358979323846;
 
 // What an operator has done to one stroke, replayed from the log: the
 // vertices placed by hand and the latest verdict.
@@ -385,31 +385,18 @@ struct ReviewSession::Impl {
   }
 
   // The close-up's extent in the footprint frame.
-  struct Crop {
-    double u_min, v_max, px_per_mm;
-    int width, height;
-  };
-  Crop CropOf(int stroke) const {
+  FootprintCropBox CropOf(int stroke) const {
     const std::size_t s = static_cast<std::size_t>(stroke);
-    double u_lo = 1e300, u_hi = -1e300, v_lo = 1e300, v_hi = -1e300;
-    const auto add = [&](double u, double v) {
-      if (!std::isfinite(u) || !std::isfinite(v)) return;
-      u_lo = std::min(u_lo, u), u_hi = std::max(u_hi, u), v_lo = std::min(v_lo, v), v_hi = std::max(v_hi, v);
-    };
-    for (const Point2& p : outlines[s]) add(p.u, p.v);
+    std::vector<Point2> points = outlines[s];
     // The automatic result only, so that the close-up stays put while the
     // footprint is edited.
     for (std::size_t k = 0; k < 8; ++k) {
-      add(automatic->vertices_mm[(s * 8 + k) * 2], automatic->vertices_mm[(s * 8 + k) * 2 + 1]);
+      points.push_back({automatic->vertices_mm[(s * 8 + k) * 2], automatic->vertices_mm[(s * 8 + k) * 2 + 1]});
     }
-    if (u_lo > u_hi) u_lo = -6, u_hi = 6, v_lo = -10, v_hi = 4;
-    const double m = options.crop_margin_mm;
-    u_lo -= m, u_hi += m, v_lo -= m, v_hi += m;
-    // At most about 1.5 Mpx.
-    double q = options.crop_px_per_mm;
-    q = std::min(q, std::sqrt(1.5e6 / ((u_hi - u_lo) * (v_hi - v_lo))));
-    return {u_lo, v_hi, q, static_cast<int>(std::ceil((u_hi - u_lo) * q)) + 1,
-            static_cast<int>(std::ceil((v_hi - v_lo) * q)) + 1};
+    FootprintCropOptions crop;
+    crop.margin_mm = options.crop_margin_mm;
+    crop.px_per_mm = options.crop_px_per_mm;
+    return FootprintCropBoxAround(points, crop);
   }
 };
 
@@ -477,7 +464,7 @@ std::string ReviewSession::FootprintJson(int stroke) const {
   Json outline = Json::array();
   for (const Point2& p : m.outlines[s]) outline.push_back(Json::array({p.u, p.v}));
   j["outline"] = outline;
-  const Impl::Crop crop = m.CropOf(stroke);
+  const FootprintCropBox crop = m.CropOf(stroke);
   j["crop"] = {{"u_min", crop.u_min}, {"v_max", crop.v_max}, {"px_per_mm", crop.px_per_mm},
                {"width", crop.width}, {"height", crop.height},
                {"has_image", m.top_views.count(m.plan.strokes[s].sheet) > 0}};
@@ -619,24 +606,10 @@ std::vector<std::uint8_t> ReviewSession::CropPng(int stroke) const {
   const auto it = m.top_views.find(p.sheet);
   if (it == m.top_views.end()) throw ReviewNotFound("no top view of sheet " + std::to_string(p.sheet));
   const TopView& view = it->second;
-  const Impl::Crop crop = m.CropOf(stroke);
-  // Crop pixel (c, r) is (u, v) = (u_min + c/q, v_max - r/q); the sheet
-  // point is origin + u * (+u axis) + v * (+v axis); top-view pixel centres
-  // are at x = (col + 0.5)/s, y = H - (row + 0.5)/s (sheet_homography.h).
-  const double q = crop.px_per_mm, sp = view.px_per_mm, height_mm = m.plan.sheets[static_cast<std::size_t>(p.sheet)].height_mm;
-  const double phi = p.direction_deg * kPi / 180.0, c = std::cos(phi), sn = std::sin(phi);
-  const double x0 = m.origin_x_mm[s] + crop.u_min * sn + crop.v_max * c;
-  const double y0 = m.origin_y_mm[s] - crop.u_min * c + crop.v_max * sn;
-  const cv::Matx23d top_from_crop(sp * sn / q, -sp * c / q, x0 * sp - 0.5,
-                                  sp * c / q, sp * sn / q, (height_mm - y0) * sp - 0.5);
-  const Image8& image = view.image;
-  const cv::Mat full(static_cast<int>(image.height), static_cast<int>(image.width),
-                     CV_8UC(static_cast<int>(image.channels)), const_cast<std::uint8_t*>(image.pixels.data()));
-  cv::Mat out;
-  cv::warpAffine(full, out, cv::Mat(top_from_crop), cv::Size(crop.width, crop.height),
-                 cv::INTER_LINEAR | cv::WARP_INVERSE_MAP, cv::BORDER_CONSTANT, cv::Scalar::all(128));
-  if (out.channels() == 3) cv::cvtColor(out, out, cv::COLOR_RGB2BGR);
-  return Encode(".png", out, {cv::IMWRITE_PNG_COMPRESSION, 1});
+  const FootprintCropBox crop = m.CropOf(stroke);
+  const Image8 image = CropTopView(view, m.plan.sheets[static_cast<std::size_t>(p.sheet)].height_mm,
+                                   m.origin_x_mm[s], m.origin_y_mm[s], p.direction_deg, crop);
+  return EncodePng(image, 1);
 }
 
 }  // namespace brushlab

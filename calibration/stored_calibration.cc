@@ -1,0 +1,114 @@
+#include "calibration/stored_calibration.h"
+
+#include <cmath>
+#include <limits>
+#include <sstream>
+
+#include "datasets/error.h"
+
+namespace brushlab {
+namespace {
+
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+
+std::vector<int> ParseIds(const std::string& text, const std::string& where) {
+  std::vector<int> ids;
+  std::stringstream in(text);
+  for (std::string item; std::getline(in, item, ',');) {
+    if (item.empty()) continue;
+    try {
+      ids.push_back(std::stoi(item));
+    } catch (const std::exception&) {
+      throw Error(where + ": '" + item + "' is not a marker id");
+    }
+  }
+  return ids;
+}
+
+// The column `name` if the table has it, else `rows` NaNs.
+std::vector<double> DoublesOrNaN(const h5::Table& table, const std::string& name, std::size_t rows) {
+  return table.Has(name) ? table.Doubles(name) : std::vector<double>(rows, kNaN);
+}
+
+}  // namespace
+
+bool StoredSheetCalibration::HasLensModel() const { return std::isfinite(rms_before_distortion_px); }
+
+std::optional<StoredSheetCalibration> ReadSheetCalibration(const h5::Group& root, int sheet) {
+  const std::string path = "/calibration/sheets/" + std::to_string(sheet);
+  if (!root.IsGroup(path)) return std::nullopt;
+  const h5::Group group = root.OpenGroup(path);
+  if (!group.HasAttribute("rms_px") || !root.IsDataset(path + "/sheet_from_image")) return std::nullopt;
+  StoredSheetCalibration s;
+  s.sheet = sheet;
+  s.photo = group.HasAttribute("photo") ? static_cast<int>(group.GetIntAttribute("photo")) : -1;
+  s.rms_px = group.GetDoubleAttribute("rms_px");
+  if (group.HasAttribute("rms_before_distortion_px")) {
+    s.rms_before_distortion_px = group.GetDoubleAttribute("rms_before_distortion_px");
+  }
+  if (group.HasAttribute("markers_found")) {
+    s.markers_found = ParseIds(group.GetStringAttribute("markers_found"), group.Where() + "@markers_found");
+  }
+  if (group.HasAttribute("calibrated_utc")) s.calibrated_utc = group.GetStringAttribute("calibrated_utc");
+  const h5::Dataset h = root.OpenDataset(path + "/sheet_from_image");
+  const std::vector<double> values = h.Read<double>();
+  if (values.size() != 9) throw Error(h.Where() + ": expected a 3x3 homography");
+  std::copy(values.begin(), values.end(), s.sheet_from_image.begin());
+  if (root.IsDataset(path + "/corner_residuals")) {
+    const h5::Dataset dataset = root.OpenDataset(path + "/corner_residuals");
+    const h5::Table t = dataset.ReadTable();
+    for (const char* needed : {"marker_id", "corner", "image_x_px", "image_y_px", "sheet_x_mm",
+                               "sheet_y_mm", "residual_px", "inlier"}) {
+      if (!t.Has(needed)) throw Error(dataset.Where() + ": no field '" + needed + "'");
+    }
+    const std::size_t n = t.rows();
+    const std::vector<double> rx = DoublesOrNaN(t, "residual_x_px", n);
+    const std::vector<double> ry = DoublesOrNaN(t, "residual_y_px", n);
+    const std::vector<double> before = DoublesOrNaN(t, "residual_before_distortion_px", n);
+    for (std::size_t i = 0; i < n; ++i) {
+      StoredCorner c;
+      c.corner.marker_id = t.Int32s("marker_id")[i];
+      c.corner.corner = t.Int32s("corner")[i];
+      c.corner.image_x_px = t.Doubles("image_x_px")[i];
+      c.corner.image_y_px = t.Doubles("image_y_px")[i];
+      c.corner.sheet_x_mm = t.Doubles("sheet_x_mm")[i];
+      c.corner.sheet_y_mm = t.Doubles("sheet_y_mm")[i];
+      c.corner.residual_px = t.Doubles("residual_px")[i];
+      c.corner.inlier = t.Int32s("inlier")[i] != 0;
+      c.residual_x_px = rx[i];
+      c.residual_y_px = ry[i];
+      c.residual_before_distortion_px = before[i];
+      s.corners.push_back(c);
+    }
+  }
+  s.has_top_view = root.IsDataset(path + "/top_view");
+  return s;
+}
+
+StoredStrokeFigures ReadStoredStrokeFigures(const h5::Group& root, std::size_t n) {
+  StoredStrokeFigures f;
+  h5::Table t;
+  const std::string path = "/footprints/auto/strokes";
+  if (root.IsDataset(path)) {
+    const h5::Dataset dataset = root.OpenDataset(path);
+    t = dataset.ReadTable();
+    if (t.rows() != n) {
+      throw Error(dataset.Where() + ": " + std::to_string(t.rows()) + " rows for a plan of " +
+                  std::to_string(n) + " strokes");
+    }
+  }
+  const std::size_t rows = t.rows() == n ? n : 0;
+  auto column = [&](const char* name) {
+    return rows > 0 && t.Has(name) ? t.Doubles(name) : std::vector<double>(n, kNaN);
+  };
+  f.dwell_x_mm = column("dwell_x_mm");
+  f.dwell_y_mm = column("dwell_y_mm");
+  f.offset_along_mm = column("offset_along_mm");
+  f.offset_across_mm = column("offset_across_mm");
+  f.contrast_snr = column("contrast_snr");
+  f.edge_fraction = column("edge_fraction");
+  f.edge_width_mm = column("edge_width_mm");
+  return f;
+}
+
+}  // namespace brushlab

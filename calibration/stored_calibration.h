@@ -1,0 +1,76 @@
+#pragma once
+
+// What a calibration stored in a session, read back for those that show or
+// check it (the calibration report): a sheet's homography and its marker
+// corners (/calibration/sheets/<k>), and the extraction's per-stroke
+// figures (/footprints/auto/strokes). calibrate_session.cc writes them;
+// docs/schema.md documents every name.
+//
+// A session calibrated with a lens model also holds, per sheet, the
+// attribute `rms_before_distortion_px` and, per corner, the residual as a
+// vector after the distortion correction (`residual_x_px`, `residual_y_px`)
+// and its length before it (`residual_before_distortion_px`). They are read
+// where present; elsewhere NaN.
+
+#include <array>
+#include <limits>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "calibration/sheet_homography.h"
+#include "datasets/h5.h"
+
+namespace brushlab {
+
+struct StoredCorner {
+  // The corner as calibrate wrote it: detected in the photo, planned on
+  // the sheet, the residual's length, RANSAC inlier.
+  CornerResidual corner;
+  // The residual as a vector, detected minus mapped corner, photo px
+  // (column, row); NaN without a lens model.
+  double residual_x_px = std::numeric_limits<double>::quiet_NaN();
+  double residual_y_px = std::numeric_limits<double>::quiet_NaN();
+  // The residual's length before the distortion correction, photo px; NaN
+  // without a lens model.
+  double residual_before_distortion_px = std::numeric_limits<double>::quiet_NaN();
+};
+
+struct StoredSheetCalibration {
+  int sheet = 0;
+  // The photo (child of /photos) the sheet was calibrated from.
+  int photo = -1;
+  // Row-major, (x_mm, y_mm, 1) ~ H (col, row, 1).
+  std::array<double, 9> sheet_from_image{};
+  // Reprojection RMS over the inlier corners, photo px.
+  double rms_px = 0.0;
+  // The same before the distortion correction; NaN without a lens model.
+  double rms_before_distortion_px = std::numeric_limits<double>::quiet_NaN();
+  std::vector<int> markers_found;
+  std::string calibrated_utc;
+  std::vector<StoredCorner> corners;
+  bool has_top_view = false;
+
+  // The session's calibration corrected the photo's lens distortion.
+  bool HasLensModel() const;
+};
+
+// Sheet `sheet`'s calibration, or nullopt when that sheet was never
+// calibrated. Throws brushlab::Error naming the HDF5 path when what is
+// stored is malformed.
+std::optional<StoredSheetCalibration> ReadSheetCalibration(const h5::Group& root, int sheet);
+
+// /footprints/auto/strokes, by stroke (n rows: the plan's strokes); NaN
+// where a figure was not measured or the table is absent.
+struct StoredStrokeFigures {
+  std::vector<double> dwell_x_mm;
+  std::vector<double> dwell_y_mm;
+  std::vector<double> offset_along_mm;
+  std::vector<double> offset_across_mm;
+  std::vector<double> contrast_snr;
+  std::vector<double> edge_fraction;
+  std::vector<double> edge_width_mm;
+};
+StoredStrokeFigures ReadStoredStrokeFigures(const h5::Group& root, std::size_t n);
+
+}  // namespace brushlab
