@@ -1,24 +1,14 @@
 #include "reports/fit_report.h"
 
-#include <fcntl.h>
-#include <signal.h>
-#include <spawn.h>
-#include <sys/wait.h>
-#include <unistd.h>
-
 #include <nlohmann/json.hpp>
 
 #include <algorithm>
-#include <chrono>
 #include <cmath>
-#include <cstdlib>
-#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <map>
 #include <set>
 #include <sstream>
-#include <thread>
 #include <tuple>
 
 #include "brushlab_version.h"
@@ -28,9 +18,8 @@
 #include "datasets/session.h"
 #include "modeling/footprint_model.h"
 #include "modeling/model_io.h"
+#include "reports/html_page.h"
 #include "reports/svg_plot.h"
-
-extern char** environ;
 
 namespace brushlab {
 namespace {
@@ -479,29 +468,13 @@ std::string FootprintAnchor(int session, int stroke) {
   return "fp-" + std::to_string(session) + "-" + std::to_string(stroke);
 }
 
-std::string Cell(double value, int precision, const std::string& id = "") {
-  return "<td class=\"num\"" + (id.empty() ? std::string() : " id=\"" + id + "\"") +
-         " data-value=\"" + svg::Exact(value) + "\">" + Number(value, precision) + "</td>";
-}
-
 std::string Html(const ReportData& r) {
   const ModelFileData& m = r.model;
   const FitReportSummary& s = r.summary;
   const FootprintData& data = r.set.data;
   const auto& names = ModelCoordinateNames();
   std::ostringstream h;
-  h << "<!DOCTYPE html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\">\n"
-    << "<title>Fit-error report: " << Escape(fs::path(r.model_path).filename().string())
-    << "</title>\n<style>\n"
-    << "body{font-family:sans-serif;margin:2em auto;max-width:1200px;color:#222;line-height:1.4}\n"
-    << "h1{font-size:1.5em}h2{font-size:1.2em;border-bottom:1px solid #ccc;margin-top:2em}\n"
-    << "table{border-collapse:collapse;margin:0.5em 0}td,th{border:1px solid #ccc;padding:2px 8px}"
-    << "th{background:#f0f0f0}td.num{text-align:right;font-variant-numeric:tabular-nums}\n"
-    << ".figures{display:flex;flex-wrap:wrap;gap:8px}.warn{color:#a40}\n"
-    << "svg{max-width:100%;height:auto}\n"
-    << "@media print{body{margin:0;max-width:none}h2{break-before:auto}"
-       ".figures,table,svg{break-inside:avoid}}\n"
-    << "</style>\n</head>\n<body>\n";
+  h << html::PageStart("Fit-error report: " + fs::path(r.model_path).filename().string());
   h << "<h1>Fit-error report: " << Escape(fs::path(r.model_path).filename().string()) << "</h1>\n";
   h << "<p>Model <code>" << Escape(m.model_id) << "</code>, orders (d, θ) = (<span id=\"order-d\">"
     << m.order_d << "</span>, <span id=\"order-theta\">" << m.order_theta << "</span>), "
@@ -533,13 +506,13 @@ std::string Html(const ReportData& r) {
     for (int c : {2 * v, 2 * v + 1}) {
       const ErrorFigures& f = s.coordinates[static_cast<std::size_t>(c)];
       const std::string n = names[static_cast<std::size_t>(c)];
-      h << Cell(f.rms_mm, 4, "rms-" + n) << Cell(f.max_mm, 4, "max-" + n)
-        << Cell(f.p95_mm, 4, "p95-" + n);
+      h << html::NumberCell(f.rms_mm, 4, "rms-" + n) << html::NumberCell(f.max_mm, 4, "max-" + n)
+        << html::NumberCell(f.p95_mm, 4, "p95-" + n);
     }
     const ErrorFigures& f = s.vertices[static_cast<std::size_t>(v)];
     const std::string n = "vertex" + std::to_string(v + 1);
-    h << Cell(f.rms_mm, 4, "rms-" + n) << Cell(f.max_mm, 4, "max-" + n)
-      << Cell(f.p95_mm, 4, "p95-" + n) << "</tr>\n";
+    h << html::NumberCell(f.rms_mm, 4, "rms-" + n) << html::NumberCell(f.max_mm, 4, "max-" + n)
+      << html::NumberCell(f.p95_mm, 4, "p95-" + n) << "</tr>\n";
   }
   h << "</table>\n<p>All in mm. u, v: |measured − predicted| of the coordinate; distance: between "
        "the measured and the predicted vertex. 95%: the 95th percentile.</p>\n";
@@ -614,8 +587,8 @@ std::string Html(const ReportData& r) {
          "</tr>\n";
     for (int v = 0; v < 8; ++v) {
       h << "<tr><td>" << v + 1 << "</td>"
-        << Cell(r.se_mean[static_cast<std::size_t>(v)], 5, "se-mean-vertex" + std::to_string(v + 1))
-        << Cell(r.se_max[static_cast<std::size_t>(v)], 5, "se-max-vertex" + std::to_string(v + 1))
+        << html::NumberCell(r.se_mean[static_cast<std::size_t>(v)], 5, "se-mean-vertex" + std::to_string(v + 1))
+        << html::NumberCell(r.se_max[static_cast<std::size_t>(v)], 5, "se-max-vertex" + std::to_string(v + 1))
         << "</tr>\n";
     }
     h << "</table>\n<div class=\"figures\" id=\"se-map\">" << StandardErrorMap(fine) << "</div>\n";
@@ -655,7 +628,7 @@ std::string Html(const ReportData& r) {
         }
       }
       h << "<tr class=\"outlier\"><td>" << where << "</td><td>" << stroke << "</td>"
-        << Cell(d, 1) << Cell(t, 1) << Cell(o.rms_residual_mm, 4) << Cell(o.standardized, 1)
+        << html::NumberCell(d, 1) << html::NumberCell(t, 1) << html::NumberCell(o.rms_residual_mm, 4) << html::NumberCell(o.standardized, 1)
         << "</tr>\n";
     }
     h << "</table>\n<div class=\"figures\">\n";
@@ -702,7 +675,7 @@ std::string Html(const ReportData& r) {
       << "</td><td><code>" << Escape(t.content_sha256.substr(0, 16)) << "…</code></td></tr>\n";
   }
   h << "</table>\n<p>" << r.set.rejected << " footprint(s) rejected and " << r.set.missing
-    << " missing in these sessions were left out.</p>\n</body>\n</html>\n";
+    << " missing in these sessions were left out.</p>\n" << html::PageEnd();
   return h.str();
 }
 
@@ -850,83 +823,7 @@ std::string ResidualsCsv(const ReportData& r) {
   return out.str();
 }
 
-std::string FindChromium(const std::string& requested) {
-  if (!requested.empty()) return requested;
-  if (const char* env = std::getenv("BRUSHLAB_CHROMIUM"); env != nullptr && *env) return env;
-  const char* path = std::getenv("PATH");
-  std::stringstream dirs(path != nullptr ? path : "");
-  std::vector<std::string> folders;
-  for (std::string dir; std::getline(dirs, dir, ':');) folders.push_back(dir.empty() ? "." : dir);
-  for (const char* name : {"chromium", "chromium-browser", "google-chrome"}) {
-    for (const std::string& dir : folders) {
-      const fs::path candidate = fs::path(dir) / name;
-      if (::access(candidate.c_str(), X_OK) == 0) return candidate.string();
-    }
-  }
-  throw Error("no Chromium found to print the PDF (install Debian's chromium, or set "
-              "BRUSHLAB_CHROMIUM)");
-}
-
 }  // namespace
-
-void PrintHtmlToPdf(const std::string& html_path, const std::string& pdf_path,
-                    const std::string& chromium) {
-  const std::string browser = FindChromium(chromium);
-  const std::string temporary = pdf_path + ".partial.pdf";
-  std::error_code error;
-  fs::remove(temporary, error);
-  const fs::path profile = fs::temp_directory_path() / ("brushlab-chromium-" + std::to_string(::getpid()));
-  fs::create_directories(profile, error);
-  std::vector<std::string> args = {browser,
-                                   "--headless",
-                                   "--disable-gpu",
-                                   "--no-first-run",
-                                   "--no-default-browser-check",
-                                   "--user-data-dir=" + profile.string(),
-                                   "--no-pdf-header-footer",
-                                   "--print-to-pdf=" + temporary,
-                                   "file://" + fs::absolute(html_path).string()};
-  // Chromium refuses to run as root inside its sandbox.
-  if (::geteuid() == 0) args.insert(args.begin() + 1, "--no-sandbox");
-  std::vector<char*> argv;
-  for (std::string& a : args) argv.push_back(a.data());
-  argv.push_back(nullptr);
-  posix_spawn_file_actions_t actions;
-  posix_spawn_file_actions_init(&actions);
-  posix_spawn_file_actions_addopen(&actions, STDIN_FILENO, "/dev/null", O_RDONLY, 0);
-  posix_spawn_file_actions_addopen(&actions, STDOUT_FILENO, "/dev/null", O_WRONLY, 0);
-  posix_spawn_file_actions_addopen(&actions, STDERR_FILENO, "/dev/null", O_WRONLY, 0);
-  pid_t pid = 0;
-  const int spawned = posix_spawn(&pid, browser.c_str(), &actions, nullptr, argv.data(), environ);
-  posix_spawn_file_actions_destroy(&actions);
-  if (spawned != 0) {
-    fs::remove_all(profile, error);
-    throw Error(browser + ": cannot run it to print the PDF: " + std::strerror(spawned));
-  }
-  // A browser that hangs must not hang the report: 120 s is ample for one page.
-  int status = 0;
-  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(120);
-  while (::waitpid(pid, &status, WNOHANG) == 0) {
-    if (std::chrono::steady_clock::now() > deadline) {
-      ::kill(pid, SIGKILL);
-      ::waitpid(pid, &status, 0);
-      fs::remove_all(profile, error);
-      fs::remove(temporary, error);
-      throw Error(browser + ": still printing the PDF after 120 s; stopped it");
-    }
-    std::this_thread::sleep_for(std::chrono::milliseconds(50));
-  }
-  fs::remove_all(profile, error);
-  std::ifstream pdf(temporary, std::ios::binary);
-  char magic[5] = {};
-  pdf.read(magic, 5);
-  if (!WIFEXITED(status) || WEXITSTATUS(status) != 0 || std::string(magic, 5) != "%PDF-") {
-    fs::remove(temporary, error);
-    throw Error(browser + ": printing " + html_path + " to PDF failed");
-  }
-  fs::rename(temporary, pdf_path, error);
-  if (error) throw Error(pdf_path + ": cannot write: " + error.message());
-}
 
 FitReportSummary WriteFitReport(const std::string& model_path,
                                 const std::vector<std::string>& sessions,

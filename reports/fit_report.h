@@ -102,10 +102,4 @@ FitReportSummary WriteFitReport(const std::string& model_path,
                                 const FitReportOptions& options,
                                 const TrainingProgress& progress = nullptr);
 
-// Prints `html_path` to `pdf_path` with a headless Chromium (see
-// FitReportOptions::chromium); throws brushlab::Error when no Chromium is
-// found or it fails. The PDF appears complete or not at all.
-void PrintHtmlToPdf(const std::string& html_path, const std::string& pdf_path,
-                    const std::string& chromium = "");
-
 }  // namespace brushlab

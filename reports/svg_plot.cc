@@ -4,6 +4,7 @@
 #include <array>
 #include <cmath>
 #include <cstdio>
+#include <numbers>
 #include <sstream>
 
 namespace brushlab::svg {
@@ -241,6 +242,42 @@ void Figure::Axes(const Scale& x, const Scale& y, const std::string& x_label,
            "transform=\"rotate(-90 12 " + Number(cy) + ")\">" + Escape(y_label) + "</text>\n";
 }
 
+void Figure::Arrow(double x1, double y1, double x2, double y2, const std::string& stroke,
+                   double width, double head, const std::string& extra) {
+  const double dx = x2 - x1, dy = y2 - y1, length = std::hypot(dx, dy);
+  body_ += "<g" + (extra.empty() ? std::string() : " " + extra) + ">\n";
+  if (!(length > head)) {
+    Line(x1, y1, x2, y2, stroke, width);
+  } else {
+    const double ux = dx / length, uy = dy / length;
+    const double bx = x2 - head * ux, by = y2 - head * uy, half = 0.45 * head;
+    Line(x1, y1, bx, by, stroke, width);
+    Polyline({{x2, y2}, {bx - half * uy, by + half * ux}, {bx + half * uy, by - half * ux}}, "none", 1.0,
+             true, "", stroke);
+  }
+  body_ += "</g>\n";
+}
+
+void Figure::Image(double x, double y, double w, double h, const std::string& href,
+                   const std::string& extra) {
+  body_ += "<image" + Attr("x", x) + Attr("y", y) + Attr("width", w) + Attr("height", h) +
+           " preserveAspectRatio=\"none\" image-rendering=\"pixelated\" href=\"" + Escape(href) +
+           "\"" + (extra.empty() ? "" : " " + extra) + "/>\n";
+}
+
+void Figure::BeginLink(const std::string& href, const std::string& tooltip, const std::string& extra) {
+  body_ += "<a href=\"" + Escape(href) + "\"" + (extra.empty() ? "" : " " + extra) + ">" +
+           TooltipElement(tooltip) + "\n";
+}
+
+void Figure::EndLink() { body_ += "</a>\n"; }
+
+void Figure::BeginGroup(const std::string& tooltip, const std::string& extra) {
+  body_ += "<g" + (extra.empty() ? std::string() : " " + extra) + ">" + TooltipElement(tooltip) + "\n";
+}
+
+void Figure::EndGroup() { body_ += "</g>\n"; }
+
 void Figure::ColorBar(double x, double y, double w, double h, double min, double max,
                       const std::string& label, bool saturates) {
   constexpr int kSteps = 32;
@@ -428,8 +465,10 @@ std::string RenderBarChart(const BarChart& chart) {
   figure.Line(left, bottom, right, bottom, "#333");
   figure.Line(left, bottom, left, top, "#333");
   for (double t : NiceTicks(0.0, 1.08 * hi, 5)) {
+    if (chart.tick_precision == 0 && t != std::round(t)) continue;  // counts: whole ticks only
     figure.Line(left - 4, sy(t), left, sy(t), "#333");
-    figure.Text(left - 6, sy(t) + 3.5, Number(t, hi < 0.1 ? 3 : 2), "end", 10);
+    figure.Text(left - 6, sy(t) + 3.5,
+                Number(t, chart.tick_precision >= 0 ? chart.tick_precision : (hi < 0.1 ? 3 : 2)), "end", 10);
   }
   const double cy = 0.5 * (top + bottom);
   for (std::size_t c = 0; c < nc; ++c) {
@@ -454,6 +493,87 @@ std::string RenderBarChart(const BarChart& chart) {
   }
   figure.Text(12, cy, chart.y_label, "middle", 11,
               "transform=\"rotate(-90 12 " + Number(cy) + ")\"");
+  return figure.ToString();
+}
+
+std::string RenderScatterChart(const ScatterChart& chart) {
+  Figure figure(chart.width, chart.height, chart.title);
+  const double left = 56, right = chart.width - 20, top = 26, bottom = chart.height - 58;
+  figure.Text(0.5 * (left + right), 14, chart.title, "middle", 12, "font-weight=\"bold\"");
+  std::vector<double> xs, ys;
+  for (const ScatterSeries& s : chart.series) {
+    for (std::size_t k = 0; k < s.x.size() && k < s.y.size(); ++k) {
+      if (!std::isfinite(s.x[k]) || !std::isfinite(s.y[k])) continue;
+      xs.push_back(s.x[k]);
+      ys.push_back(s.y[k]);
+    }
+  }
+  if (std::isfinite(chart.reference_radius)) {
+    for (double sign : {-1.0, 1.0}) {
+      xs.push_back(sign * chart.reference_radius);
+      ys.push_back(sign * chart.reference_radius);
+    }
+  }
+  if (xs.empty()) {
+    figure.Text(0.5 * chart.width, 0.5 * chart.height, "no data");
+    return figure.ToString();
+  }
+  auto [x0, x1] = FiniteRange(xs);
+  auto [y0, y1] = FiniteRange(ys);
+  if (chart.equal_aspect) {
+    // The origin in view, and one mm (or unit) the same length both ways.
+    x0 = std::min(x0, 0.0), x1 = std::max(x1, 0.0), y0 = std::min(y0, 0.0), y1 = std::max(y1, 0.0);
+    const double cx = 0.5 * (x0 + x1), cy = 0.5 * (y0 + y1);
+    const double per_px = 1.1 * std::max((x1 - x0) / (right - left), (y1 - y0) / (bottom - top));
+    x0 = cx - 0.5 * per_px * (right - left), x1 = cx + 0.5 * per_px * (right - left);
+    y0 = cy - 0.5 * per_px * (bottom - top), y1 = cy + 0.5 * per_px * (bottom - top);
+  } else {
+    const double pad_x = 0.06 * (x1 - x0), pad_y = 0.06 * (y1 - y0);
+    x0 -= pad_x, x1 += pad_x, y0 -= pad_y, y1 += pad_y;
+  }
+  const Scale sx{x0, x1, left, right};
+  const Scale sy{y0, y1, bottom, top};
+  figure.Axes(sx, sy, chart.x_label, chart.y_label);
+  if (x0 < 0 && x1 > 0) figure.Line(sx(0), top, sx(0), bottom, "#ccc", 1.0);
+  if (y0 < 0 && y1 > 0) figure.Line(left, sy(0), right, sy(0), "#ccc", 1.0);
+  if (std::isfinite(chart.reference_radius)) {
+    const double rx = std::abs(sx(chart.reference_radius) - sx(0));
+    const double ry = std::abs(sy(chart.reference_radius) - sy(0));
+    std::vector<Point> ring;
+    for (int i = 0; i <= 72; ++i) {
+      const double a = 2.0 * std::numbers::pi * i / 72.0;
+      ring.push_back({sx(0) + rx * std::cos(a), sy(0) + ry * std::sin(a)});
+    }
+    figure.Polyline(ring, "#888", 1.0, true,
+                    "stroke-dasharray=\"5 3\" class=\"reference\" data-radius=\"" +
+                        Number(chart.reference_radius, 6) + "\"");
+  }
+  double legend_x = left;
+  for (std::size_t si = 0; si < chart.series.size(); ++si) {
+    const ScatterSeries& s = chart.series[si];
+    const std::string color = Category(static_cast<int>(si)).Hex();
+    for (std::size_t k = 0; k < s.x.size() && k < s.y.size(); ++k) {
+      if (!std::isfinite(s.x[k]) || !std::isfinite(s.y[k])) continue;
+      const std::string tooltip = k < s.tooltips.size() ? s.tooltips[k] : "";
+      const bool link = k < s.links.size() && !s.links[k].empty();
+      if (link) figure.BeginLink(s.links[k]);
+      figure.Circle(sx(s.x[k]), sy(s.y[k]), 3.0, color,
+                    "fill-opacity=\"0.8\" class=\"point\" data-series=\"" + Escape(s.name) +
+                        "\" data-x=\"" + Number(s.x[k], 6) + "\" data-y=\"" + Number(s.y[k], 6) + "\"" +
+                        (k < s.ids.size() ? " data-id=\"" + Escape(s.ids[k]) + "\"" : std::string()),
+                    tooltip);
+      if (link) figure.EndLink();
+    }
+    const double ly = chart.height - 10;
+    figure.Circle(legend_x + 5, ly - 3.5, 4.0, color);
+    figure.Text(legend_x + 13, ly, s.name, "start", 10);
+    legend_x += 24 + 6.0 * static_cast<double>(s.name.size());
+  }
+  if (std::isfinite(chart.reference_radius) && !chart.reference_label.empty()) {
+    figure.Line(legend_x, chart.height - 13.5, legend_x + 16, chart.height - 13.5, "#888", 1.0,
+                "stroke-dasharray=\"5 3\"");
+    figure.Text(legend_x + 20, chart.height - 10, chart.reference_label, "start", 10);
+  }
   return figure.ToString();
 }
 

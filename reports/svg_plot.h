@@ -77,6 +77,23 @@ class Figure {
   // [x.range_min, x.range_max] × [y.range_max, y.range_min] (y down).
   void Axes(const Scale& x, const Scale& y, const std::string& x_label,
             const std::string& y_label, int x_ticks = 6, int y_ticks = 5);
+  // A line from (x1, y1) to (x2, y2) ending in a filled arrowhead of
+  // length `head` (a line alone when shorter than the head), as one group
+  // carrying `extra`.
+  void Arrow(double x1, double y1, double x2, double y2, const std::string& stroke,
+             double width = 1.0, double head = 5.0, const std::string& extra = "");
+  // An embedded image (a data: URI: a page needs nothing else) stretched
+  // over (x, y, w, h), pixels drawn as squares.
+  void Image(double x, double y, double w, double h, const std::string& href,
+             const std::string& extra = "");
+  // What is drawn between BeginLink and EndLink links to `href` (an anchor
+  // on the page) and shows `tooltip`; links do not nest.
+  void BeginLink(const std::string& href, const std::string& tooltip = "",
+                 const std::string& extra = "");
+  void EndLink();
+  // The same without a link: a group that shows `tooltip`.
+  void BeginGroup(const std::string& tooltip = "", const std::string& extra = "");
+  void EndGroup();
   // A vertical colour bar for [min, max] at (x, y), size (w, h).
   // `saturates`: values above max are drawn in its colour (label "≥ max").
   void ColorBar(double x, double y, double w, double h, double min, double max,
@@ -152,9 +169,39 @@ struct BarChart {
   std::vector<std::string> series_names;
   // values[s][c]: series s, category c.
   std::vector<std::vector<double>> values;
+  // Decimals of the axis labels (0: whole ticks only); -1: 3 below 0.1, else 2.
+  int tick_precision = -1;
   double width = 520.0;
   double height = 260.0;
 };
 std::string RenderBarChart(const BarChart& chart);
+
+// Points in a plane, one colour per series; markers get class "point" and
+// data-series, data-x, data-y (and data-id where ids are given).
+struct ScatterSeries {
+  std::string name;
+  std::vector<double> x;
+  std::vector<double> y;
+  // Per point, all optional (empty = none): its tooltip, an id written as
+  // data-id, an anchor its marker links to.
+  std::vector<std::string> tooltips;
+  std::vector<std::string> ids;
+  std::vector<std::string> links;
+};
+struct ScatterChart {
+  std::string title;
+  std::string x_label;
+  std::string y_label;
+  std::vector<ScatterSeries> series;
+  // One scale for x and y (positions in one plane), the origin in view.
+  bool equal_aspect = false;
+  // A dashed circle of this radius around the origin (NaN = none), drawn
+  // with its label (class "reference").
+  double reference_radius = std::numeric_limits<double>::quiet_NaN();
+  std::string reference_label;
+  double width = 420.0;
+  double height = 360.0;
+};
+std::string RenderScatterChart(const ScatterChart& chart);
 
 }  // namespace brushlab::svg

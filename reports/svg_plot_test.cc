@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <array>
 #include <regex>
 
 namespace brushlab::svg {
@@ -86,6 +87,51 @@ TEST(SvgPlot, LineChartMarksEveryFinitePoint) {
   EXPECT_EQ(Count(svg, "class=\"highlight\""), 1);
   EXPECT_EQ(Count(svg, "class=\"reference\""), 1);
   EXPECT_THAT(svg, ::testing::Not(::testing::HasSubstr("nan\"")));
+}
+
+TEST(SvgPlot, ArrowsImagesAndLinks) {
+  Figure figure(100, 80, "f");
+  figure.Arrow(10, 10, 40, 50, "#123456", 1.5, 5.0, "class=\"residual\"");
+  figure.Arrow(10, 10, 12, 11, "#123456", 1.5, 5.0, "class=\"residual\"");  // shorter than its head
+  figure.BeginLink("#stroke-3", "stroke <3>");
+  figure.Image(0, 0, 20, 10, "data:image/png;base64,AAAA");
+  figure.EndLink();
+  figure.BeginGroup("a group");
+  figure.Circle(1, 1, 1, "#000");
+  figure.EndGroup();
+  const std::string svg = figure.ToString();
+  // Every arrow is one group carrying its class, a head only where it fits.
+  EXPECT_EQ(Count(svg, "<g class=\"residual\">"), 2);
+  EXPECT_EQ(Count(svg, "<polygon"), 1);
+  // The head's tip is the arrow's end.
+  EXPECT_THAT(svg, ::testing::HasSubstr("<polygon points=\"40.00,50.00 "));
+  EXPECT_THAT(svg, ::testing::HasSubstr("<a href=\"#stroke-3\"><title>stroke &lt;3&gt;</title>"));
+  EXPECT_THAT(svg, ::testing::HasSubstr("href=\"data:image/png;base64,AAAA\""));
+  EXPECT_EQ(Count(svg, "<a "), Count(svg, "</a>"));
+  EXPECT_EQ(Count(svg, "<g"), Count(svg, "</g>"));
+}
+
+TEST(SvgPlot, ScatterChartMarksEveryFinitePointOnOneScale) {
+  ScatterChart chart;
+  chart.series = {{"a", {0.1, -0.3, std::nan("")}, {0.2, 0.1, 1.0}, {"one", "two", "three"}, {"1", "2", "3"}, {"#s1", "", ""}},
+                  {"b", {1.0}, {-2.0}, {}, {}, {}}};
+  chart.equal_aspect = true;
+  const std::string svg = RenderScatterChart(chart);
+  EXPECT_EQ(Count(svg, "class=\"point\""), 3);
+  EXPECT_EQ(Count(svg, "data-id=\""), 2);
+  EXPECT_EQ(Count(svg, "<a href=\"#s1\">"), 1);
+  EXPECT_THAT(svg, ::testing::HasSubstr("<title>two</title>"));
+  // One unit is as long across as up: the points' pixel offsets from the
+  // origin keep the data's ratio.
+  const std::regex point("<circle cx=\"([-0-9.]+)\" cy=\"([-0-9.]+)\"[^>]*data-x=\"([-0-9.]+)\" data-y=\"([-0-9.]+)\"");
+  std::vector<std::array<double, 4>> p;
+  for (auto it = std::sregex_iterator(svg.begin(), svg.end(), point); it != std::sregex_iterator(); ++it) {
+    p.push_back({std::stod((*it)[1]), std::stod((*it)[2]), std::stod((*it)[3]), std::stod((*it)[4])});
+  }
+  ASSERT_EQ(p.size(), 3u);
+  const double kx = (p[2][0] - p[0][0]) / (p[2][2] - p[0][2]);
+  const double ky = (p[2][1] - p[0][1]) / (p[2][3] - p[0][3]);
+  EXPECT_NEAR(kx, -ky, 0.02 * std::abs(kx));  // y up on the page is y down in SVG
 }
 
 }  // namespace
