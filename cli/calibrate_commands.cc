@@ -1,4 +1,4 @@
-// calibrate (one photo or a folder), calibrate evaluate, correct, report calibration.
+// calibrate (one photo or a folder), calibrate evaluate, correct.
 
 #include <iomanip>
 #include <iostream>
@@ -133,21 +133,6 @@ void RegisterCalibrateCommands(CLI::App& app) {
   correct->add_option("--operator", corr->operator_name, "Who corrects.")->capture_default_str();
   correct->footer("Example:\n  brushlab correct s.h5 --apply fixes.csv --operator Lam");
   correct->callback([corr] { RunCorrect(*corr); });
-
-  CLI::App* report = nullptr;
-  for (CLI::App* sub : app.get_subcommands([](CLI::App* a) { return a->get_name() == "report"; })) {
-    report = sub;
-  }
-  if (report == nullptr) {
-    report = app.add_subcommand("report", "Reports a person reads.");
-    report->require_subcommand(1);
-  }
-  auto report_session = std::make_shared<std::string>();
-  CLI::App* calibration = report->add_subcommand(
-      "calibration",
-      "Per sheet the homography, per stroke quality and flags, what to review and why.");
-  calibration->add_option("SESSION", *report_session, "The session file.")->required();
-  calibration->callback([report_session] { std::cout << FormatCalibrationReport(*report_session); });
 }
 
 }  // namespace brushlab::cli

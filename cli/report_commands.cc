@@ -1,4 +1,4 @@
-// report fit.
+// report fit, report calibration.
 
 #include <unistd.h>
 
@@ -6,7 +6,10 @@
 #include <iostream>
 #include <memory>
 
+#include "calibration/calibrate_session.h"
 #include "cli/commands.h"
+#include "datasets/error.h"
+#include "reports/calibration_report.h"
 #include "reports/fit_report.h"
 
 namespace brushlab::cli {
@@ -31,6 +34,27 @@ void RunReportFit(const ReportFitArgs& args) {
   for (const std::string& w : s.warnings) std::cerr << "brushlab: warning: " << w << "\n";
   std::cout << s.BriefReport() << "\n";
   std::cout << "wrote " << s.html_path << ", " << s.summary_path << ", " << s.residuals_path;
+  if (!s.pdf_path.empty()) std::cout << ", " << s.pdf_path;
+  std::cout << "\n";
+}
+
+struct ReportCalibrationArgs {
+  std::string session;
+  CalibrationReportOptions options;
+  bool no_thumbnails = false;
+};
+
+void RunReportCalibration(ReportCalibrationArgs& args) {
+  if (args.options.output_dir.empty()) {
+    if (args.options.pdf) throw Error("--pdf needs a report folder (-o DIR)");
+    std::cout << FormatCalibrationReport(args.session);
+    return;
+  }
+  args.options.thumbnails = !args.no_thumbnails;
+  const CalibrationReportSummary s = WriteCalibrationReport(args.session, args.options);
+  for (const std::string& w : s.warnings) std::cerr << "brushlab: note: " << w << "\n";
+  std::cout << s.BriefReport() << "\n";
+  std::cout << "wrote " << s.html_path << ", " << s.summary_path;
   if (!s.pdf_path.empty()) std::cout << ", " << s.pdf_path;
   std::cout << "\n";
 }
@@ -74,6 +98,28 @@ void RegisterReportCommands(CLI::App& app) {
       "  brushlab report fit model.h5 new.h5 -o held-out/   # against a session it never saw\n"
       "  brushlab report fit model.h5 -o report/ --pdf      # and report/report.pdf");
   fit->callback([args] { RunReportFit(*args); });
+
+  auto cal = std::make_shared<ReportCalibrationArgs>();
+  CLI::App* calibration = report->add_subcommand(
+      "calibration",
+      "Calibration report of a session: with -o, a self-contained HTML page with SVG figures "
+      "(marker residuals per sheet, the grid by quality and flags, thumbnails of the flagged and "
+      "missing footprints, dwell-position corrections, yield) and summary.json; without, as text.");
+  calibration->add_option("SESSION", cal->session, "A calibrated session file.")->required();
+  calibration->add_option("-o,--output", cal->options.output_dir,
+                          "Report folder: index.html, summary.json (report.pdf); new, or holding "
+                          "only an earlier report. Without it the report is printed as text.");
+  calibration->add_flag("--pdf", cal->options.pdf, "Also print the page to report.pdf (headless Chromium).");
+  calibration->add_option("--chromium", cal->options.chromium,
+                          "The Chromium to print with (default: $BRUSHLAB_CHROMIUM or chromium on PATH).");
+  calibration->add_flag("--no-thumbnails", cal->no_thumbnails,
+                        "No thumbnails (a sheet calibrated with --no-top-view is then no error).");
+  calibration->footer(
+      "Examples:\n"
+      "  brushlab report calibration s.h5                 # as text: homography, quality, what to review\n"
+      "  brushlab report calibration s.h5 -o cal-report/  # the page: cal-report/index.html\n"
+      "  brushlab report calibration s.h5 -o cal-report/ --pdf");
+  calibration->callback([cal] { RunReportCalibration(*cal); });
 }
 
 }  // namespace brushlab::cli

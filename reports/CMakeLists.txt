@@ -3,6 +3,7 @@
 # figures, summary.json, a PDF through Chromium), on one HTML/SVG toolkit.
 brushlab_add_library(NAME reports
   SRCS
+    calibration_report.cc
     fit_report.cc
     html_page.cc
     svg_plot.cc

@@ -99,3 +99,18 @@ target_compile_definitions(tests_fit_report_test PRIVATE
   BROWSER_SCRIPT="${CMAKE_CURRENT_SOURCE_DIR}/report/check_fit_report_browser.mjs"
   NODE_EXE="${BRUSHLAB_NODE}"
   CHROMIUM_EXE="${BRUSHLAB_CHROMIUM}")
+# The calibration report: on a calibrated session with problems put in,
+# against what the session holds, an independent reading (h5py, numpy,
+# html.parser) and a real browser (Debian's chromium driven by npm
+# playwright-core).
+brushlab_add_test(NAME tests/calibration_report_test SRCS calibration_report_test.cc
+  LINK_LIBS brushlab_test_calibrated brushlab_hdf5 Eigen3::Eigen nlohmann_json::nlohmann_json)
+add_dependencies(tests_calibration_report_test brushlab)
+target_compile_definitions(tests_calibration_report_test PRIVATE
+  BRUSHLAB_EXE="$<TARGET_FILE:brushlab>"
+  BRUSHLAB_PYTHON3="${BRUSHLAB_PYTHON3}"
+  BRUSHLAB_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+  CHECK_SCRIPT="${CMAKE_CURRENT_SOURCE_DIR}/report/check_calibration_report.py"
+  BROWSER_SCRIPT="${CMAKE_CURRENT_SOURCE_DIR}/report/check_calibration_report_browser.mjs"
+  NODE_EXE="${BRUSHLAB_NODE}"
+  CHROMIUM_EXE="${BRUSHLAB_CHROMIUM}")
