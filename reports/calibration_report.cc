@@ -3,6 +3,7 @@
 #include <nlohmann/json.hpp>
 
 #include <algorithm>
+#include <cctype>
 #include <array>
 #include <cmath>
 #include <filesystem>
@@ -298,7 +299,7 @@ ReportData Read(const std::string& session_path, const CalibrationReportOptions&
   return r;
 }
 
-void Summarise(ReportData& r) {
+void Summarise(ReportData& r, const CalibrationReportOptions& options) {
   CalibrationReportSummary& s = r.summary;
   s.strokes = static_cast<int>(r.strokes.size());
   s.per_flag.clear();
@@ -350,6 +351,8 @@ void Summarise(ReportData& r) {
                          "alone, computed from the stored homography (no distortion correction)");
   }
   r.arrow_bar_px = longest > 0 ? RoundDown125(longest) : 1.0;
+  r.arrow_scale = longest > 0 ? RoundDown125(options.longest_residual_arrow_px / longest) : 1.0;
+  r.longest_arrow_px = options.longest_residual_arrow_px;
   s.sheets.clear();
   for (const SheetData& sheet : r.sheets) s.sheets.push_back(sheet.figures);
 }
@@ -430,7 +433,110 @@ void MakeThumbnails(ReportData& r, const CalibrationReportOptions& options) {
 // ---------------------------------------------------------------------------
 // Figures
 
-bool DarkFill(double quality) { return !(quality > 0.62); }
+// Viridis is dark below about this value: text on it is white.
+constexpr double kViridisDarkBelow = 0.62;
+
+bool DarkFill(double quality) { return !(quality > kViridisDarkBelow); }
+
+// One stroke's cell of the grid at (x, y0), size (w, ch): its quality's
+// colour, its flags' codes or a cross, a corner mark once reviewed, its
+// tooltip, a link to its thumbnail.
+void DrawGridCell(const ReportData& r, const StrokeRow& s, double x, double y0, double w, double ch,
+                  svg::Figure& figure) {
+  std::string tooltip = StrokeTitle(s) + "; ";
+  if (s.found) {
+    tooltip += "quality " + Number(s.quality, 2);
+  } else {
+    tooltip += "no footprint";
+  }
+  if (s.flags != 0) tooltip += "; flags: " + FlagList(s);
+  for (const std::string& reason : s.reasons) tooltip += "\n· " + reason;
+  if (s.source == FootprintSource::kCorrected) tooltip += "\ncorrected by the operator";
+  if (s.source == FootprintSource::kRejected) tooltip += "\nrejected by the operator";
+  const bool link = r.thumbnails.count(s.plan.stroke) > 0;
+  if (link) {
+    figure.BeginLink("#" + StrokeAnchor(s.plan.stroke), tooltip);
+  } else {
+    figure.BeginGroup(tooltip);
+  }
+  std::string flags;
+  for (const std::string& f : s.flag_names) flags += (flags.empty() ? "" : "|") + f;
+  const std::string data = "class=\"grid-cell\" data-stroke=\"" + std::to_string(s.plan.stroke) +
+                           "\" data-sheet=\"" + std::to_string(s.plan.sheet) + "\" data-inclination=\"" +
+                           Number(s.plan.inclination_deg, 4) + "\" data-pressure=\"" +
+                           Number(s.plan.pressure_mm, 4) + "\" data-quality=\"" +
+                           (s.found ? Number(s.quality, 6) : std::string("nan")) +
+                           "\" data-flags=\"" + flags + "\"";
+  const std::string fill = s.found ? svg::Viridis(s.quality).Hex() : (s.NotPhotographed() ? "#d9d9d9" : "#f4f4f4");
+  figure.Rect(x + 0.5, y0 + 0.5, w - 1, ch - 1, fill, data + " stroke=\"#fff\"");
+  const double cx = x + 0.5 * w, cy = y0 + 0.5 * ch;
+  if (!s.found) {
+    if (s.NotPhotographed()) {
+      figure.Text(cx, cy + 3, "no photo", "middle", 8, "fill=\"#666\"");
+    } else {
+      figure.Line(x + 6, y0 + 5, x + w - 6, y0 + ch - 5, "#d62728", 2.5, "class=\"missing-mark\"");
+      figure.Line(x + w - 6, y0 + 5, x + 6, y0 + ch - 5, "#d62728", 2.5);
+    }
+  } else {
+    const std::string ink = DarkFill(s.quality) ? "#ffffff" : "#222222";
+    if (s.flags != 0) {
+      figure.Rect(x + 2, y0 + 2, w - 4, ch - 4, "none", "stroke=\"#d62728\" stroke-width=\"3\" class=\"flag-mark\"");
+      std::string codes;
+      int shown = 0;
+      for (std::size_t b = 0; b < 32; ++b) {
+        if (!(s.flags & (1u << b)) || b >= r.flag_codes.size()) continue;
+        if (shown == 2) {
+          codes += "+";
+          break;
+        }
+        codes += (shown ? " " : "") + r.flag_codes[b];
+        ++shown;
+      }
+      figure.Text(cx, cy + 3, codes, "middle", 8, "font-weight=\"bold\" fill=\"" + ink + "\"");
+    } else {
+      figure.Text(cx, cy + 3.5, Number(s.quality, 2), "middle", 9, "fill=\"" + ink + "\"");
+    }
+  }
+  if (s.source == FootprintSource::kCorrected || s.source == FootprintSource::kRejected) {
+    figure.Polyline({{x + w - 10, y0 + 1}, {x + w - 1, y0 + 1}, {x + w - 1, y0 + 10}}, "none", 0, true,
+                    "class=\"review-mark\"", s.source == FootprintSource::kCorrected ? "#ff7f0e" : "#111111");
+  }
+  if (link) {
+    figure.EndLink();
+  } else {
+    figure.EndGroup();
+  }
+}
+
+// The grid's colour bar, marks and the codes of the flags it shows.
+void GridLegend(const ReportData& r, double legend_x, double top, svg::Figure& figure) {
+  figure.ColorBar(legend_x, top, 12, 110, 0.0, 1.0, "quality");
+  double ly = top + 140;
+  figure.Rect(legend_x, ly - 10, 16, 13, svg::Viridis(0.8).Hex(), "stroke=\"#d62728\" stroke-width=\"3\"");
+  figure.Text(legend_x + 22, ly, "flagged (codes below)", "start", 10);
+  ly += 18;
+  figure.Rect(legend_x, ly - 10, 16, 13, "#f4f4f4");
+  figure.Line(legend_x + 3, ly - 8, legend_x + 13, ly + 1, "#d62728", 2.0);
+  figure.Line(legend_x + 13, ly - 8, legend_x + 3, ly + 1, "#d62728", 2.0);
+  figure.Text(legend_x + 22, ly, "missing (no footprint found)", "start", 10);
+  ly += 18;
+  figure.Rect(legend_x, ly - 10, 16, 13, "#d9d9d9");
+  figure.Text(legend_x + 22, ly, "sheet not photographed", "start", 10);
+  ly += 18;
+  figure.Polyline({{legend_x + 6, ly - 10}, {legend_x + 16, ly - 10}, {legend_x + 16, ly}}, "none", 0, true, "", "#ff7f0e");
+  figure.Text(legend_x + 22, ly, "corrected (black: rejected)", "start", 10);
+  ly += 20;
+  std::vector<bool> present(r.flag_names.size(), false);
+  for (const StrokeRow& s : r.strokes) {
+    for (std::size_t b = 0; b < present.size(); ++b) present[b] = present[b] || ((s.flags >> b) & 1u);
+  }
+  for (std::size_t b = 0; b < r.flag_names.size(); ++b) {
+    if (!present[b] || r.flag_names[b] == "missing" || r.flag_names[b] == "not_photographed") continue;
+    figure.Text(legend_x, ly, r.flag_codes[b], "start", 10, "font-weight=\"bold\"");
+    figure.Text(legend_x + 30, ly, Words(r.flag_names[b]), "start", 10);
+    ly += 14;
+  }
+}
 
 // The plan's grid, one cell per stroke, coloured by quality.
 std::string GridFigure(const ReportData& r) {
@@ -477,101 +583,9 @@ std::string GridFigure(const ReportData& r) {
   for (const auto& [ij, list] : cells) {
     const double x0 = left + cw * static_cast<double>(ij.first), y0 = top + ch * static_cast<double>(ij.second);
     const double w = cw / static_cast<double>(list.size());
-    for (std::size_t k = 0; k < list.size(); ++k) {
-      const StrokeRow& s = *list[k];
-      const double x = x0 + w * static_cast<double>(k);
-      std::string tooltip = StrokeTitle(s) + "; ";
-      if (s.found) {
-        tooltip += "quality " + Number(s.quality, 2);
-      } else {
-        tooltip += "no footprint";
-      }
-      if (s.flags != 0) tooltip += "; flags: " + FlagList(s);
-      for (const std::string& reason : s.reasons) tooltip += "\n· " + reason;
-      if (s.source == FootprintSource::kCorrected) tooltip += "\ncorrected by the operator";
-      if (s.source == FootprintSource::kRejected) tooltip += "\nrejected by the operator";
-      const bool link = r.thumbnails.count(s.plan.stroke) > 0;
-      if (link) {
-        figure.BeginLink("#" + StrokeAnchor(s.plan.stroke), tooltip);
-      } else {
-        figure.BeginGroup(tooltip);
-      }
-      std::string flags;
-      for (const std::string& f : s.flag_names) flags += (flags.empty() ? "" : "|") + f;
-      const std::string data = "class=\"grid-cell\" data-stroke=\"" + std::to_string(s.plan.stroke) +
-                               "\" data-sheet=\"" + std::to_string(s.plan.sheet) + "\" data-inclination=\"" +
-                               Number(s.plan.inclination_deg, 4) + "\" data-pressure=\"" +
-                               Number(s.plan.pressure_mm, 4) + "\" data-quality=\"" +
-                               (s.found ? Number(s.quality, 6) : std::string("nan")) +
-                               "\" data-flags=\"" + flags + "\"";
-      const std::string fill = s.found ? svg::Viridis(s.quality).Hex() : (s.NotPhotographed() ? "#d9d9d9" : "#f4f4f4");
-      figure.Rect(x + 0.5, y0 + 0.5, w - 1, ch - 1, fill, data + " stroke=\"#fff\"");
-      const double cx = x + 0.5 * w, cy = y0 + 0.5 * ch;
-      if (!s.found) {
-        if (s.NotPhotographed()) {
-          figure.Text(cx, cy + 3, "no photo", "middle", 8, "fill=\"#666\"");
-        } else {
-          figure.Line(x + 6, y0 + 5, x + w - 6, y0 + ch - 5, "#d62728", 2.5, "class=\"missing-mark\"");
-          figure.Line(x + w - 6, y0 + 5, x + 6, y0 + ch - 5, "#d62728", 2.5);
-        }
-      } else {
-        const std::string ink = DarkFill(s.quality) ? "#ffffff" : "#222222";
-        if (s.flags != 0) {
-          figure.Rect(x + 2, y0 + 2, w - 4, ch - 4, "none", "stroke=\"#d62728\" stroke-width=\"3\" class=\"flag-mark\"");
-          std::string codes;
-          int shown = 0;
-          for (std::size_t b = 0; b < 32; ++b) {
-            if (!(s.flags & (1u << b)) || b >= r.flag_codes.size()) continue;
-            if (shown == 2) {
-              codes += "+";
-              break;
-            }
-            codes += (shown ? " " : "") + r.flag_codes[b];
-            ++shown;
-          }
-          figure.Text(cx, cy + 3, codes, "middle", 8, "font-weight=\"bold\" fill=\"" + ink + "\"");
-        } else {
-          figure.Text(cx, cy + 3.5, Number(s.quality, 2), "middle", 9, "fill=\"" + ink + "\"");
-        }
-      }
-      if (s.source == FootprintSource::kCorrected || s.source == FootprintSource::kRejected) {
-        figure.Polyline({{x + w - 10, y0 + 1}, {x + w - 1, y0 + 1}, {x + w - 1, y0 + 10}}, "none", 0, true,
-                        "class=\"review-mark\"", s.source == FootprintSource::kCorrected ? "#ff7f0e" : "#111111");
-      }
-      if (link) {
-        figure.EndLink();
-      } else {
-        figure.EndGroup();
-      }
-    }
+    for (std::size_t k = 0; k < list.size(); ++k) DrawGridCell(r, *list[k], x0 + w * static_cast<double>(k), y0, w, ch, figure);
   }
-  // Legend.
-  figure.ColorBar(legend_x, top, 12, 110, 0.0, 1.0, "quality");
-  double ly = top + 140;
-  figure.Rect(legend_x, ly - 10, 16, 13, svg::Viridis(0.8).Hex(), "stroke=\"#d62728\" stroke-width=\"3\"");
-  figure.Text(legend_x + 22, ly, "flagged (codes below)", "start", 10);
-  ly += 18;
-  figure.Rect(legend_x, ly - 10, 16, 13, "#f4f4f4");
-  figure.Line(legend_x + 3, ly - 8, legend_x + 13, ly + 1, "#d62728", 2.0);
-  figure.Line(legend_x + 13, ly - 8, legend_x + 3, ly + 1, "#d62728", 2.0);
-  figure.Text(legend_x + 22, ly, "missing (no footprint found)", "start", 10);
-  ly += 18;
-  figure.Rect(legend_x, ly - 10, 16, 13, "#d9d9d9");
-  figure.Text(legend_x + 22, ly, "sheet not photographed", "start", 10);
-  ly += 18;
-  figure.Polyline({{legend_x + 6, ly - 10}, {legend_x + 16, ly - 10}, {legend_x + 16, ly}}, "none", 0, true, "", "#ff7f0e");
-  figure.Text(legend_x + 22, ly, "corrected (black: rejected)", "start", 10);
-  ly += 20;
-  std::vector<bool> present(r.flag_names.size(), false);
-  for (const StrokeRow& s : r.strokes) {
-    for (std::size_t b = 0; b < present.size(); ++b) present[b] = present[b] || ((s.flags >> b) & 1u);
-  }
-  for (std::size_t b = 0; b < r.flag_names.size(); ++b) {
-    if (!present[b] || r.flag_names[b] == "missing" || r.flag_names[b] == "not_photographed") continue;
-    figure.Text(legend_x, ly, r.flag_codes[b], "start", 10, "font-weight=\"bold\"");
-    figure.Text(legend_x + 30, ly, Words(r.flag_names[b]), "start", 10);
-    ly += 14;
-  }
+  GridLegend(r, legend_x, top, figure);
   return figure.ToString();
 }
 
@@ -849,11 +863,10 @@ constexpr char kCss[] =
     "ul.reasons{margin:2px 0 0 0;padding-left:1.1em;color:#333}\n"
     "td.sheet-bad{color:#c0392b;font-weight:bold}\n";
 
-std::string Html(const ReportData& r, const CalibrationReportOptions& options) {
+// The title, the session, the counts at a glance, the warnings, the contents.
+void HeaderSection(const ReportData& r, std::ostringstream& h) {
   const CalibrationReportSummary& s = r.summary;
   const std::string file = fs::path(r.session_path).filename().string();
-  std::ostringstream h;
-  h << html::PageStart("Calibration report: " + file, kCss);
   h << "<h1>Calibration report: " << Escape(file) << "</h1>\n";
   int calibrated = 0;
   for (const SheetData& sheet : r.sheets) calibrated += sheet.stored.has_value();
@@ -892,14 +905,20 @@ std::string Html(const ReportData& r, const CalibrationReportOptions& options) {
        "<a href=\"#yield\">yield</a> · <a href=\"#dwell\">dwell-position corrections</a> · "
        "<a href=\"#sheets\">marker corners per sheet</a>. Data: <a href=\"summary.json\">summary.json</a>."
        "</p>\n";
+}
 
+// The grid by quality and flags.
+void GridSection(const ReportData& r, std::ostringstream& h) {
   h << "<h2 id=\"grid\">The grid: quality and flags</h2>\n<p>One cell per stroke of the plan, at its "
        "inclination and pressure, coloured by the extraction's quality figure (higher is better). A "
        "red frame marks a flagged footprint (the codes name its flags), a red cross a footprint not "
        "found. Hover a cell for its stroke, flags and reasons; a flagged or missing cell links to its "
        "thumbnail below.</p>\n<div class=\"figures\" id=\"grid-figure\">"
     << GridFigure(r) << "</div>\n";
+}
 
+// The thumbnails of the flagged and missing footprints.
+void ReviewSection(const ReportData& r, const CalibrationReportOptions& options, std::ostringstream& h) {
   h << "<h2 id=\"review\">Footprints to look at</h2>\n";
   std::vector<const StrokeRow*> shown, unphotographed;
   for (const StrokeRow& st : r.strokes) {
@@ -954,7 +973,11 @@ std::string Html(const ReportData& r, const CalibrationReportOptions& options) {
     }
     h << ".</p>\n";
   }
+}
 
+// The yield per sheet and per flag.
+void YieldSection(const ReportData& r, std::ostringstream& h) {
+  const CalibrationReportSummary& s = r.summary;
   h << "<h2 id=\"yield\">Yield</h2>\n<table id=\"sheet-yield\"><tr><th>sheet</th><th>strokes</th>"
        "<th>found</th><th>unflagged</th><th>flagged</th><th>missing</th></tr>\n";
   for (const SheetData& sheet : r.sheets) {
@@ -975,7 +998,10 @@ std::string Html(const ReportData& r, const CalibrationReportOptions& options) {
   h << "</table>\n<p>A stroke may have several flags. Operator: " << s.corrected << " corrected, "
     << s.rejected << " rejected.</p>\n";
   if (s.flagged + s.missing > 0) h << "<div class=\"figures\" id=\"flag-chart\">" << YieldChart(r) << "</div>\n";
+}
 
+// The dwell-position corrections.
+void DwellSection(const ReportData& r, std::ostringstream& h) {
   const OffsetFigures along = Offsets(r, true), across = Offsets(r, false);
   h << "<h2 id=\"dwell\">Dwell-position corrections</h2>\n<p>Where the extraction put each footprint's "
        "origin (the tool point's dwell position) relative to the plan: along the stroke from the "
@@ -994,7 +1020,10 @@ std::string Html(const ReportData& r, const CalibrationReportOptions& options) {
   }
   h << "</table>\n<div class=\"figures\" id=\"dwell-figures\">" << DwellScatter(r) << DwellMap(r, true)
     << DwellMap(r, false) << "</div>\n";
+}
 
+// The marker corners per sheet.
+void SheetsSection(const ReportData& r, std::ostringstream& h) {
   h << "<h2 id=\"sheets\">Marker corners per sheet</h2>\n<p>Each detected marker corner's residual: "
        "the detected corner minus where the homography puts the marker's planned corner, drawn as an "
        "arrow on the sheet (its direction on the sheet, its length magnified, one scale for all "
@@ -1025,7 +1054,18 @@ std::string Html(const ReportData& r, const CalibrationReportOptions& options) {
     h << "<div id=\"residuals-sheet" << sheet.figures.sheet << "\">" << ResidualFigure(r, sheet) << "</div>\n";
   }
   h << "</div>\n";
-  h << "<p>Made by brushlab " << BRUSHLAB_VERSION << " from " << Escape(file) << ".</p>\n";
+}
+
+std::string Html(const ReportData& r, const CalibrationReportOptions& options) {
+  std::ostringstream h;
+  h << html::PageStart("Calibration report: " + fs::path(r.session_path).filename().string(), kCss);
+  HeaderSection(r, h);
+  GridSection(r, h);
+  ReviewSection(r, options, h);
+  YieldSection(r, h);
+  DwellSection(r, h);
+  SheetsSection(r, h);
+  h << "<p>Made by brushlab " << BRUSHLAB_VERSION << " from " << Escape(fs::path(r.session_path).filename().string()) << ".</p>\n";
   h << html::PageEnd();
   return h.str();
 }
@@ -1152,13 +1192,7 @@ CalibrationReportSummary WriteCalibrationReport(const std::string& session_path,
   options.Check();
   CheckOutputFolder(options.output_dir);
   ReportData r = Read(session_path, options);
-  Summarise(r);
-  double longest = 0.0;
-  for (const SheetData& sheet : r.sheets) {
-    for (const CornerVector& c : sheet.corners) longest = std::max(longest, c.stored.corner.residual_px);
-  }
-  r.arrow_scale = longest > 0 ? RoundDown125(options.longest_residual_arrow_px / longest) : 1.0;
-  r.longest_arrow_px = options.longest_residual_arrow_px;
+  Summarise(r, options);
   MakeThumbnails(r, options);
   std::error_code error;
   fs::create_directories(options.output_dir, error);
