@@ -5,8 +5,10 @@ brushlab_add_library(NAME calibration
     corrections.cc
     extraction/footprint_refinement.cc
     extraction/polygon_coverage.cc
+    footprint_crop.cc
     footprint_extraction.cc
     sheet_homography.cc
+    stored_calibration.cc
     truth_comparison.cc
   PUBLIC_LINK_LIBS brushlab_datasets
   PRIVATE_LINK_LIBS ${OpenCV_LIBS} nlohmann_json::nlohmann_json Eigen3::Eigen)
@@ -34,4 +36,8 @@ brushlab_add_test(NAME calibration/polygon_coverage_test SRCS extraction/polygon
   LINK_LIBS brushlab_calibration ${OpenCV_LIBS})
 brushlab_add_test(NAME calibration/footprint_refinement_test SRCS extraction/footprint_refinement_test.cc
   LINK_LIBS brushlab_calibration brushlab_acquisition brushlab_datasets ${OpenCV_LIBS})
+brushlab_add_test(NAME calibration/footprint_crop_test SRCS footprint_crop_test.cc
+  LINK_LIBS brushlab_calibration brushlab_datasets ${OpenCV_LIBS})
+brushlab_add_test(NAME calibration/stored_calibration_test SRCS stored_calibration_test.cc
+  LINK_LIBS brushlab_calibration brushlab_datasets brushlab_hdf5)
 add_subdirectory(review)
