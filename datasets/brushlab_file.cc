@@ -104,7 +104,15 @@ void HashStrings(PipelinedSha256& sha, const std::vector<std::string>& strings) 
 void CheckReadableHdf5(const std::string& path) {
   std::error_code error;
   if (!fs::exists(path, error)) throw Error(path + ": no such file");
-  if (fs::is_directory(path, error)) throw Error(path + ": is a folder, not a file");
+  const fs::file_status status = fs::status(path, error);
+  if (fs::is_directory(status)) throw Error(path + ": is a folder, not a file");
+  if (!fs::is_regular_file(status)) {
+    const char* what = fs::is_fifo(status)     ? "a named pipe"
+                       : fs::is_socket(status) ? "a socket"
+                       : fs::is_block_file(status) || fs::is_character_file(status) ? "a device"
+                                                                                      : "a special file";
+    throw Error(path + ": is " + std::string(what) + ", not a regular file; brushlab reads only files");
+  }
   std::ifstream probe(path, std::ios::binary);
   if (!probe) throw Error(path + ": cannot read: " + std::strerror(errno));
   if (!HasHdf5Signature(path)) throw Error(path + ": not an HDF5 file");
@@ -118,6 +126,20 @@ FileKind ReadFileKind(const h5::File& file, const std::string& path) {
   if (schema == FileKindToString(FileKind::kSession)) return FileKind::kSession;
   if (schema == FileKindToString(FileKind::kModel)) return FileKind::kModel;
   throw Error(path + ": schema is '" + schema + "', not a brushlab file");
+}
+
+void RefuseToReplaceOtherKind(const std::string& path, const std::string& schema) {
+  std::string kind;
+  try {
+    CheckReadableHdf5(path);
+    const h5::File file = h5::File::Open(path, h5::File::Access::kReadOnly);
+    kind = file.HasAttribute("schema") ? file.GetStringAttribute("schema") : "";
+  } catch (const Error&) {
+    kind = "";
+  }
+  if (kind == schema) return;
+  throw Error(path + ": is " + (kind.empty() ? std::string("not a brushlab file") : "a " + kind + " file") +
+              "; --force replaces only a " + schema + " file: choose another name");
 }
 
 std::int64_t CheckHeader(const h5::File& file, FileKind expected, const std::string& path) {
@@ -186,14 +208,16 @@ std::string ComputeContentHash(const h5::Group& root) {
   return sha.Hex();
 }
 
-void StampHeader(h5::File& file, FileKind kind) {
+std::string StampHeader(h5::File& file, FileKind kind) {
   const std::string now = UtcNowIso8601();
   file.SetAttribute("schema", FileKindToString(kind));
   file.SetAttribute("schema_version", CurrentVersion(kind));
   file.SetAttribute("software_version", std::string("brushlab ") + BRUSHLAB_VERSION);
   if (!file.HasAttribute("created_utc")) file.SetAttribute("created_utc", now);
   file.SetAttribute("modified_utc", now);
-  file.SetAttribute("content_sha256", ComputeContentHash(file));
+  const std::string hash = ComputeContentHash(file);
+  file.SetAttribute("content_sha256", hash);
+  return hash;
 }
 
 }  // namespace brushlab

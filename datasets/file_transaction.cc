@@ -34,6 +34,18 @@ std::string Sidecar(const std::string& path, const std::string& suffix) {
 
 std::string TemporaryPrefix(const std::string& path) { return Sidecar(path, ".tmp-"); }
 
+// Gives the new version the mode and group of the one it replaces (a copy
+// is made with the writer's umask and primary group). A group the writer is
+// not in cannot be given: the file then keeps the writer's.
+void KeepModeAndGroup(const struct stat& original, const std::string& path) {
+  if (::chown(path.c_str(), static_cast<uid_t>(-1), original.st_gid) != 0 && errno != EPERM) {
+    throw Error(path + ": cannot keep the file's group: " + std::strerror(errno));
+  }
+  if (::chmod(path.c_str(), original.st_mode & 07777) != 0) {
+    throw Error(path + ": cannot keep the file's mode: " + std::strerror(errno));
+  }
+}
+
 void FsyncPath(const std::string& path, bool directory) {
   const int fd = ::open(path.c_str(), (directory ? O_DIRECTORY : 0) | O_RDONLY | O_CLOEXEC);
   if (fd < 0) throw Error(path + ": cannot open to sync: " + std::strerror(errno));
@@ -121,7 +133,17 @@ std::string RandomSuffix() {
 
 }  // namespace
 
-WriteLock WriteLock::Acquire(const std::string& path) {
+std::string ResolveWritePath(const std::string& path) {
+  std::error_code error;
+  if (!fs::is_symlink(path, error)) return path;
+  const fs::path target = fs::canonical(path, error);
+  if (error) throw Error(path + ": a symbolic link to a file that does not exist (" + error.message() + ")");
+  return target.string();
+}
+
+WriteLock WriteLock::Acquire(const std::string& given_path) {
+  // Beside the file itself, so that a link and its target share one lock.
+  const std::string path = ResolveWritePath(given_path);
   WriteLock lock;
   lock.path_ = Sidecar(path, ".lock");
   // The lock file usually exists already (every write leaves it), and then
@@ -136,17 +158,27 @@ WriteLock WriteLock::Acquire(const std::string& path) {
     throw Error(path + ": cannot write in folder " + Folder(path) + ": " + std::strerror(errno));
   }
   if (::flock(lock.fd_, LOCK_EX | LOCK_NB) != 0) {
-    char holder[256] = {0};
-    const ssize_t n = ::pread(lock.fd_, holder, sizeof(holder) - 1, 0);
-    std::string who = n > 0 ? std::string(holder, static_cast<std::size_t>(n)) : "unknown";
+    // The holder writes its line just after taking the lock: a refusal in
+    // between waits a moment for it rather than naming nobody.
+    std::string who;
+    for (int attempt = 0; attempt < 50; ++attempt) {
+      char holder[256] = {0};
+      const ssize_t n = ::pread(lock.fd_, holder, sizeof(holder) - 1, 0);
+      who = n > 0 ? std::string(holder, static_cast<std::size_t>(n)) : "";
+      if (who.find('\n') != std::string::npos) break;
+      ::usleep(2000);
+    }
     while (!who.empty() && (who.back() == '\n' || who.back() == ' ')) who.pop_back();
-    throw Error(path + ": is being written by another brushlab process (" + who +
+    throw Error(given_path + ": is being written by another brushlab process (" +
+                (who.empty() ? std::string("its process id is not recorded") : who) +
                 "); wait for it to finish or stop it");
   }
+  // The new line over the old one, then the rest cut: the file never reads
+  // empty, and a complete line ends with its newline.
   const std::string holder =
       "pid " + std::to_string(::getpid()) + " since " + UtcNowIso8601() + "\n";
-  if (::ftruncate(lock.fd_, 0) == 0) {
-    [[maybe_unused]] const ssize_t written = ::pwrite(lock.fd_, holder.data(), holder.size(), 0);
+  if (::pwrite(lock.fd_, holder.data(), holder.size(), 0) == static_cast<ssize_t>(holder.size())) {
+    [[maybe_unused]] const int cut = ::ftruncate(lock.fd_, static_cast<off_t>(holder.size()));
   }
   return lock;
 }
@@ -169,7 +201,8 @@ WriteLock& WriteLock::operator=(WriteLock&& other) noexcept {
   return *this;
 }
 
-void RemoveStaleTemporaries(const std::string& path, const WriteLock& lock) {
+void RemoveStaleTemporaries(const std::string& given_path, const WriteLock& lock) {
+  const std::string path = ResolveWritePath(given_path);
   THROW_CHECK_MSG(lock.held() && lock.path() == Sidecar(path, ".lock"), "lock not held on " + path);
   const std::string prefix = fs::path(TemporaryPrefix(path)).filename().string();
   std::error_code error;
@@ -179,14 +212,20 @@ void RemoveStaleTemporaries(const std::string& path, const WriteLock& lock) {
   }
 }
 
-void WriteTransaction(const std::string& path, const WriteLock& lock,
+bool WriteTransaction(const std::string& given_path, const WriteLock& lock,
                       const std::function<void(h5::File&)>& edit,
                       const TransactionOptions& options) {
+  // A symbolic link stays one: the new version replaces its target.
+  const std::string path = options.create ? given_path : ResolveWritePath(given_path);
   THROW_CHECK_MSG(lock.held() && lock.path() == Sidecar(path, ".lock"), "lock not held on " + path);
   if (options.create && fs::exists(path)) {
-    throw Error(path + ": exists already; brushlab does not overwrite it");
+    throw Error(given_path + ": exists already; brushlab does not overwrite it");
   }
-  if (!options.create && !fs::exists(path)) throw Error(path + ": no such file");
+  struct stat original {};
+  if (!options.create) {
+    if (::stat(path.c_str(), &original) != 0) throw Error(given_path + ": no such file");
+    if (!S_ISREG(original.st_mode)) throw Error(given_path + ": not a regular file");
+  }
   const std::string temporary =
       TemporaryPrefix(path) + std::to_string(::getpid()) + "-" + RandomSuffix();
   try {
@@ -194,13 +233,19 @@ void WriteTransaction(const std::string& path, const WriteLock& lock,
     h5::File file = options.create ? h5::File::Create(temporary)
                                    : h5::File::Open(temporary, h5::File::Access::kReadWrite);
     edit(file);
-    if (options.finalize) options.finalize(file);
+    const bool changed = options.finalize ? options.finalize(file) : true;
     file.Close();
+    if (!changed) {
+      std::error_code ignored;
+      fs::remove(temporary, ignored);
+      return false;
+    }
+    if (!options.create) KeepModeAndGroup(original, temporary);
     FsyncPath(temporary, false);
     if (options.create) {
       RenameNoReplace(temporary, path);
     } else if (::rename(temporary.c_str(), path.c_str()) != 0) {
-      throw Error(path + ": cannot replace: " + std::strerror(errno));
+      throw Error(given_path + ": cannot replace: " + std::strerror(errno));
     }
     FsyncPath(Folder(path), true);
   } catch (const Error& e) {
@@ -209,7 +254,7 @@ void WriteTransaction(const std::string& path, const WriteLock& lock,
     // Name the user's file, not the hidden temporary one.
     std::string message = e.what();
     for (std::size_t at; (at = message.find(temporary)) != std::string::npos;) {
-      message.replace(at, temporary.size(), path);
+      message.replace(at, temporary.size(), given_path);
     }
     throw Error(message);
   } catch (...) {
@@ -217,6 +262,7 @@ void WriteTransaction(const std::string& path, const WriteLock& lock,
     fs::remove(temporary, ignored);
     throw;
   }
+  return true;
 }
 
 void WriteTextFileAtomically(const std::string& path, const std::string& text) {

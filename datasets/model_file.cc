@@ -36,10 +36,14 @@ void WriteModelFile(const std::string& path, const ModelFileData& input, bool re
   if (model.model_id.empty()) model.model_id = NewUuid();
   if (model.created_utc.empty()) model.created_utc = UtcNowIso8601();
 
+  if (replace && std::filesystem::exists(path)) RefuseToReplaceOtherKind(path, "brushlab.model");
   const WriteLock lock = WriteLock::Acquire(path);
   TransactionOptions options;
   options.create = !(replace && std::filesystem::exists(path));
-  options.finalize = [](h5::File& file) { StampHeader(file, FileKind::kModel); };
+  options.finalize = [](h5::File& file) {
+    StampHeader(file, FileKind::kModel);
+    return true;
+  };
   WriteTransaction(
       path, lock,
       [&](h5::File& file) {
@@ -48,6 +52,11 @@ void WriteModelFile(const std::string& path, const ModelFileData& input, bool re
         file.SetAttribute("created_utc", model.created_utc);
         file.SetAttribute("brush", model.brush);
         file.SetAttribute("notes", model.notes);
+        if (!model.changed_content_accepted.empty()) {
+          file.SetAttribute(kModelChangedContentAttribute, model.changed_content_accepted);
+        } else if (file.HasAttribute(kModelChangedContentAttribute)) {
+          file.DeleteAttribute(kModelChangedContentAttribute);
+        }
 
         const h5::Group m = file.CreateGroup("/model");
         m.SetAttribute("order_d", static_cast<std::int64_t>(model.order_d));
@@ -144,6 +153,9 @@ ModelFileData ReadModelFile(const std::string& path) {
   model.software_version = text("software_version");
   model.brush = text("brush");
   model.notes = text("notes");
+  if (file.HasAttribute(kModelChangedContentAttribute)) {
+    model.changed_content_accepted = file.GetStringAttribute(kModelChangedContentAttribute);
+  }
 
   const h5::Group m = file.OpenGroup("/model");
   model.order_d = static_cast<int>(m.GetIntAttribute("order_d"));

@@ -38,6 +38,11 @@ struct ModelFileData {
   double inclination_min_deg = 0.0;
   double inclination_max_deg = 1.0;
   std::vector<TrainingSession> training;
+  // One line per training session whose data did not match its
+  // content_sha256 (changed outside brushlab) and was fitted on as it was
+  // (`fit --accept-changed`), with both hashes; "" when none. The training
+  // table holds the hash of the data fitted on.
+  std::string changed_content_accepted;
   // Fit figures: RMS residual per coordinate (16), numerical rank of the
   // design matrix, its condition number, footprints used.
   std::vector<double> rms_mm;
@@ -85,8 +90,12 @@ struct ModelFileData {
 // Names of the 16 coordinates, in the order of the coefficient rows.
 const std::vector<std::string>& ModelCoordinateNames();
 
+// Root attribute of a model file holding changed_content_accepted.
+inline constexpr char kModelChangedContentAttribute[] = "changed_content_accepted";
+
 // Writes a new model file at `path` crash-safely; never replaces an existing
-// file unless `replace` is set (then atomically).
+// file unless `replace` is set (then atomically, and only a model file: a
+// session or any other file is refused).
 void WriteModelFile(const std::string& path, const ModelFileData& model, bool replace = false);
 
 // Reads and checks a model file (header, shapes, orders).

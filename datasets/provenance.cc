@@ -1,11 +1,13 @@
 #include "datasets/provenance.h"
 
+#include <libdeflate.h>
 #include <openssl/evp.h>
 #include <uuid/uuid.h>
 
 #include <cerrno>
 #include <cstring>
 #include <ctime>
+#include <filesystem>
 #include <fstream>
 #include <iterator>
 
@@ -65,7 +67,14 @@ std::string Sha256Hex(const void* data, std::size_t size) {
   return sha.Hex();
 }
 
+std::uint32_t Crc32(const void* data, std::size_t size) { return libdeflate_crc32(0, data, size); }
+
 std::vector<std::uint8_t> ReadFileBytes(const std::string& path) {
+  std::error_code error;
+  const std::filesystem::file_status status = std::filesystem::status(path, error);
+  if (!std::filesystem::exists(status)) throw Error(path + ": no such file");
+  if (std::filesystem::is_directory(status)) throw Error(path + ": is a folder, not a file");
+  if (!std::filesystem::is_regular_file(status)) throw Error(path + ": is not a regular file (a pipe or a device?)");
   std::ifstream in(path, std::ios::binary);
   if (!in) throw Error(path + ": cannot read: " + std::strerror(errno));
   std::vector<std::uint8_t> bytes((std::istreambuf_iterator<char>(in)),

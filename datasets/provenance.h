@@ -35,6 +35,9 @@ class Sha256 {
 
 std::string Sha256Hex(const void* data, std::size_t size);
 
+// CRC-32 as zlib and PNG compute it (libdeflate).
+std::uint32_t Crc32(const void* data, std::size_t size);
+
 // Reads a whole file; throws brushlab::Error naming the file on failure.
 std::vector<std::uint8_t> ReadFileBytes(const std::string& path);
 

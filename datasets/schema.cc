@@ -9,6 +9,7 @@
 
 #include "datasets/brushlab_file.h"
 #include "datasets/error.h"
+#include "datasets/session_journal.h"
 #include "datasets/h5.h"
 #include "datasets/session.h"
 
@@ -90,6 +91,10 @@ std::vector<SchemaEntry> MakeSessionSchema() {
   s.push_back(Attr("/", "journal_sequence", "int64", false,
                    "Number of the last record of the write-ahead journal `.NAME.journal` folded "
                    "into the file (see Safety); absent until the first."));
+  s.push_back(Attr("/", "changed_content_accepted", "string", false,
+                   "One line per time a writer was told (`--accept-changed`) to work on the file "
+                   "although its data did not match its `content_sha256` (changed outside "
+                   "brushlab): when, and both hashes. Absent when never."));
 
   s.push_back(Group("/plan", true, "What the session is to draw."));
   s.push_back(Group("/plan/grid", true, "The (inclination, pressure) grid measured."));
@@ -313,6 +318,11 @@ std::vector<SchemaEntry> MakeModelSchema() {
   s.push_back(Data("/model/inclination_range_deg", "float64", {"2"}, "deg", true,
                    "[min, max] of the training inclinations: the scaling of θ."));
   s.push_back(Group("/training", true, "The exact training set."));
+  s.push_back(Attr("/", "changed_content_accepted", "string", false,
+                   "One line per training session whose data did not match its `content_sha256` "
+                   "(changed outside brushlab) and was fitted on as it was (`fit "
+                   "--accept-changed`): when, and both hashes. /training/sessions holds the hash "
+                   "of the data fitted on. Absent when none."));
   s.push_back(Table("/training/sessions", "S", true, "One row per session trained on.",
                     {{"session_id", "string", "", "The session's `session_id`."},
                      {"content_sha256", "string", "", "The session's `content_sha256`."},
@@ -870,6 +880,12 @@ ValidationReport ValidateFile(const std::string& path) {
     report.schema_version = CheckHeader(file, report.kind, path);
     report.readable = true;
     Validator(file, report.kind, report).Run();
+    if (report.kind == FileKind::kSession) {
+      const std::size_t unfolded = UnfoldedJournalRecords(path, file).size();
+      if (unfolded > 0) {
+        report.issues.push_back({ValidationIssue::Severity::kWarning, "/", UnfoldedJournalMessage(path, unfolded)});
+      }
+    }
   } catch (const Error& e) {
     report.issues.push_back({ValidationIssue::Severity::kError, "/", e.what()});
   }

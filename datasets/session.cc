@@ -255,6 +255,12 @@ RawPhoto ReadRawPhoto(const h5::Group& root, int index) {
 }
 
 int AddRawPhoto(const h5::Group& root, const RawPhoto& photo) {
+  const std::string sha256 = photo.sha256.empty() ? Sha256Hex(photo.bytes.data(), photo.bytes.size()) : photo.sha256;
+  // A photo is stored once: calibrating the same photo again refers to it.
+  const std::vector<RawPhoto> stored = ReadRawPhotoIndex(root);
+  for (std::size_t i = 0; i < stored.size(); ++i) {
+    if (stored[i].sha256 == sha256 && stored[i].sheet == photo.sheet) return static_cast<int>(i);
+  }
   const h5::Group photos = root.OpenOrCreateGroup("/photos");
   const int index = static_cast<int>(photos.Children().size());
   h5::StorageOptions storage;
@@ -264,9 +270,7 @@ int AddRawPhoto(const h5::Group& root, const RawPhoto& photo) {
   dataset.SetAttribute("sheet", static_cast<std::int64_t>(photo.sheet));
   dataset.SetAttribute("file_name", photo.file_name);
   dataset.SetAttribute("mime_type", photo.mime_type);
-  dataset.SetAttribute("sha256", photo.sha256.empty()
-                                     ? Sha256Hex(photo.bytes.data(), photo.bytes.size())
-                                     : photo.sha256);
+  dataset.SetAttribute("sha256", sha256);
   dataset.SetAttribute("imported_utc",
                        photo.imported_utc.empty() ? UtcNowIso8601() : photo.imported_utc);
   return index;
@@ -490,7 +494,10 @@ SessionMetadata CreateSessionFile(const std::string& path, SessionMetadata metad
   const WriteLock lock = WriteLock::Acquire(path);
   TransactionOptions options;
   options.create = true;
-  options.finalize = [](h5::File& file) { StampHeader(file, FileKind::kSession); };
+  options.finalize = [](h5::File& file) {
+    StampHeader(file, FileKind::kSession);
+    return true;
+  };
   WriteTransaction(
       path, lock,
       [&](h5::File& file) {
@@ -513,6 +520,14 @@ WriteLock LockExistingSession(const std::string& path) {
 }
 }  // namespace
 
+std::string ChangedContentNote(const h5::File& file) {
+  if (!file.HasAttribute("content_sha256")) return "";
+  const std::string stored = file.GetStringAttribute("content_sha256");
+  const std::string actual = ComputeContentHash(file);
+  if (stored == actual) return "";
+  return "content_sha256 " + stored + " did not match the data (" + actual + ")";
+}
+
 struct SessionWriter::JournalState {
   // Held for the whole of a Commit; taken before `mutex` when both are.
   std::mutex commit_mutex;
@@ -532,9 +547,21 @@ std::int64_t FoldedSequence(const h5::File& file) {
 }
 }  // namespace
 
-SessionWriter::SessionWriter(const std::string& path)
+SessionWriter::SessionWriter(const std::string& path, const SessionWriterOptions& options)
     : path_(path), lock_(LockExistingSession(path)), journal_(std::make_unique<JournalState>()) {
   RemoveStaleTemporaries(path, lock_);
+  {
+    const h5::File file = OpenSessionFile(path_);
+    const std::string changed = ChangedContentNote(file);
+    if (!changed.empty()) {
+      if (!options.accept_changed_content) {
+        throw Error(path_ + ": " + changed + ": the file was changed outside brushlab (or is damaged) "
+                    "since brushlab last wrote it; check it (brushlab dataset validate) and pass "
+                    "--accept-changed to work on it as it is (recorded in the file)");
+      }
+      accepted_change_ = UtcNowIso8601() + ": " + changed + "; accepted as it was";
+    }
+  }
   journal_->journal_path = JournalPath(path);
   Replay();
 }
@@ -574,9 +601,12 @@ void SessionWriter::Replay() {
   }
   j.next_sequence = last + 1;
   FoldJournal();
+  // An accepted change is recorded by the first commit, which also stamps
+  // the hash of the data as it is.
+  if (!accepted_change_.empty()) Commit([](h5::File&) {});
 }
 
-void SessionWriter::Commit(const std::function<void(h5::File&)>& edit) {
+bool SessionWriter::Commit(const std::function<void(h5::File&)>& edit, IfUnchanged if_unchanged) {
   JournalState& j = *journal_;
   const std::lock_guard<std::mutex> committing(j.commit_mutex);
   std::vector<JournalRecord> batch;
@@ -584,23 +614,32 @@ void SessionWriter::Commit(const std::function<void(h5::File&)>& edit) {
     const std::lock_guard<std::mutex> hold(j.mutex);
     batch = j.pending;
   }
+  const bool must_write = !batch.empty() || !accepted_change_.empty() || if_unchanged == IfUnchanged::kWrite;
+  std::string hash_before;
   TransactionOptions options;
-  options.finalize = [](h5::File& file) { StampHeader(file, FileKind::kSession); };
-  WriteTransaction(
+  options.finalize = [&](h5::File& file) {
+    return StampHeader(file, FileKind::kSession) != hash_before || must_write;
+  };
+  const bool written = WriteTransaction(
       path_, lock_,
       [&](h5::File& file) {
-        for (const JournalRecord& r : batch) {
-          try {
-            ApplyJournalRecord(file, r);
-          } catch (const Error& e) {
-            throw Error(path_ + ": journal record " + std::to_string(r.sequence) + ": " + e.what());
-          }
+        if (file.HasAttribute("content_sha256")) hash_before = file.GetStringAttribute("content_sha256");
+        if (!accepted_change_.empty()) {
+          std::string history =
+              file.HasAttribute(kChangedContentAttribute) ? file.GetStringAttribute(kChangedContentAttribute) + "\n" : "";
+          file.SetAttribute(kChangedContentAttribute, history + accepted_change_);
+        }
+        try {
+          ApplyJournalRecords(file, batch);
+        } catch (const Error& e) {
+          throw Error(path_ + ": " + e.what());
         }
         if (!batch.empty()) file.SetAttribute(kJournalSequenceAttribute, batch.back().sequence);
         edit(file);
       },
       options);
-  if (batch.empty()) return;
+  accepted_change_.clear();
+  if (batch.empty()) return written;
   const std::lock_guard<std::mutex> hold(j.mutex);
   const std::int64_t folded = batch.back().sequence;
   j.pending.erase(std::remove_if(j.pending.begin(), j.pending.end(),
@@ -612,6 +651,7 @@ void SessionWriter::Commit(const std::function<void(h5::File&)>& edit) {
     j.file = JournalFile();
     RemoveJournal(j.journal_path);
   }
+  return written;
 }
 
 std::int64_t SessionWriter::Journal(const std::string& kind, const std::string& payload) {

@@ -199,7 +199,8 @@ void WritePlan(const h5::Group& root, const Plan& plan);
 
 std::vector<RawPhoto> ReadRawPhotoIndex(const h5::Group& root);  // without bytes
 RawPhoto ReadRawPhoto(const h5::Group& root, int index);
-// Appends a photo; returns its index under /photos.
+// Appends a photo, unless the session holds one of the same sheet with the
+// same SHA-256 (a photo is stored once); returns its index under /photos.
 int AddRawPhoto(const h5::Group& root, const RawPhoto& photo);
 
 std::optional<TopView> ReadTopView(const h5::Group& root, int sheet);
@@ -233,9 +234,36 @@ h5::File OpenSessionFile(const std::string& path);
 // left behind, so every writer (and every reader that opens one) starts from
 // a session holding every saved edit. Read-only readers see journaled edits
 // once they are folded in.
+// Root attribute of a session: one line per time a writer was told to work
+// on a file whose content_sha256 did not match its data (changed outside
+// brushlab), with the time and both hashes.
+inline constexpr char kChangedContentAttribute[] = "changed_content_accepted";
+
+// "" when `file` holds the data its content_sha256 stamps (or
+// has no hash), else what differs, with both hashes.
+std::string ChangedContentNote(const h5::File& file);
+
+struct SessionWriterOptions {
+  // Work on a file whose data no longer match its content_sha256 (edited
+  // outside brushlab) instead of refusing it; the first commit records it
+  // (kChangedContentAttribute) and stamps the hash of the data as they are.
+  bool accept_changed_content = false;
+};
+
+// What Commit does when the edit leaves every dataset as it was.
+enum class IfUnchanged {
+  // Writes the new version anyway (the edit may change attributes only).
+  kWrite,
+  // Leaves the file as it was, not rewritten: for edits whose attributes
+  // follow their data (a calibration of the same photo, no corrections).
+  kSkip,
+};
+
 class SessionWriter {
  public:
-  explicit SessionWriter(const std::string& path);
+  // Refuses (brushlab::Error) a file whose content_sha256 does not match
+  // its data unless options say to accept it.
+  explicit SessionWriter(const std::string& path, const SessionWriterOptions& options = {});
   // Folds pending journal records in; on failure they stay in the journal
   // and are folded in by the next SessionWriter.
   ~SessionWriter();
@@ -243,8 +271,9 @@ class SessionWriter {
   SessionWriter& operator=(SessionWriter&&) noexcept;
 
   // Folds pending journal records in, then runs `edit`, in one transaction.
-  // Safe to call while another thread calls Journal.
-  void Commit(const std::function<void(h5::File&)>& edit);
+  // Safe to call while another thread calls Journal. Returns whether the
+  // file was rewritten (see IfUnchanged; records folded in always are).
+  bool Commit(const std::function<void(h5::File&)>& edit, IfUnchanged if_unchanged = IfUnchanged::kWrite);
   // Appends a record of `kind` (see RegisterJournalApplier) to the journal;
   // durable on return. Returns its sequence number. Throws brushlab::Error
   // (and the edit does not count) if the journal cannot be written.
@@ -262,6 +291,8 @@ class SessionWriter {
   std::string path_;
   WriteLock lock_;
   std::unique_ptr<JournalState> journal_;
+  // What the next commit records in kChangedContentAttribute; "" none.
+  std::string accepted_change_;
 };
 
 }  // namespace brushlab

@@ -15,6 +15,7 @@
 #include <mutex>
 
 #include "datasets/error.h"
+#include "datasets/file_transaction.h"
 
 namespace brushlab {
 namespace {
@@ -103,9 +104,16 @@ std::map<std::string, JournalApplier>& Appliers() {
   return appliers;
 }
 
+std::map<std::string, JournalBatchApplier>& BatchAppliers() {
+  static std::map<std::string, JournalBatchApplier> appliers;
+  return appliers;
+}
+
 }  // namespace
 
-std::string JournalPath(const std::string& session_path) {
+std::string JournalPath(const std::string& given_path) {
+  // Beside the file itself, as its lock (a link and its target share both).
+  const std::string session_path = ResolveWritePath(given_path);
   const fs::path p(session_path);
   return (fs::path(Folder(session_path)) / ("." + p.filename().string() + ".journal")).string();
 }
@@ -268,18 +276,73 @@ void RegisterJournalApplier(const std::string& kind, JournalApplier apply) {
   Appliers()[kind] = std::move(apply);
 }
 
-void ApplyJournalRecord(h5::File& file, const JournalRecord& record) {
-  JournalApplier apply;
-  {
-    const std::lock_guard<std::mutex> hold(AppliersMutex());
-    const auto it = Appliers().find(record.kind);
-    if (it != Appliers().end()) apply = it->second;
+void RegisterJournalBatchApplier(const std::string& kind, JournalBatchApplier apply) {
+  const std::lock_guard<std::mutex> hold(AppliersMutex());
+  BatchAppliers()[kind] = std::move(apply);
+}
+
+void ApplyJournalRecords(h5::File& file, const std::vector<JournalRecord>& records) {
+  for (std::size_t first = 0; first < records.size();) {
+    const std::string& kind = records[first].kind;
+    std::size_t end = first;
+    while (end < records.size() && records[end].kind == kind) ++end;
+    JournalApplier apply;
+    JournalBatchApplier apply_batch;
+    {
+      const std::lock_guard<std::mutex> hold(AppliersMutex());
+      if (const auto it = BatchAppliers().find(kind); it != BatchAppliers().end()) apply_batch = it->second;
+      if (const auto it = Appliers().find(kind); it != Appliers().end()) apply = it->second;
+    }
+    if (!apply && !apply_batch) {
+      throw Error("its journal holds edits of kind '" + kind +
+                  "' that this program cannot fold in; open the session with brushlab first");
+    }
+    const auto where = [&](std::size_t i) {
+      return "journal record " + std::to_string(records[i].sequence) + ": ";
+    };
+    if (apply_batch) {
+      std::vector<std::string> payloads;
+      for (std::size_t i = first; i < end; ++i) payloads.push_back(records[i].payload);
+      try {
+        apply_batch(file, payloads);
+      } catch (const Error& e) {
+        throw Error(where(first) + "(to " + std::to_string(records[end - 1].sequence) + "): " + e.what());
+      }
+    } else {
+      for (std::size_t i = first; i < end; ++i) {
+        try {
+          apply(file, records[i].payload);
+        } catch (const Error& e) {
+          throw Error(where(i) + e.what());
+        }
+      }
+    }
+    first = end;
   }
-  if (!apply) {
-    throw Error("its journal holds edits of kind '" + record.kind +
-                "' that this program cannot fold in; open the session with brushlab first");
+}
+
+void ApplyJournalRecord(h5::File& file, const JournalRecord& record) { ApplyJournalRecords(file, {record}); }
+
+std::string UnfoldedJournalMessage(const std::string& session_path, std::size_t count) {
+  return std::to_string(count) + " saved review edit" + (count == 1 ? "" : "s") + " in " +
+         JournalPath(session_path) + (count == 1 ? " is" : " are") +
+         " not folded into the file yet (a review server was stopped before it folded them in, "
+         "or is running); readers of the file alone miss them: the next brushlab command that "
+         "writes the session (brushlab review, or `brushlab fit`, which folds them first) folds them in";
+}
+
+std::vector<JournalRecord> UnfoldedJournalRecords(const std::string& session_path, const h5::File& session) {
+  const std::string journal = JournalPath(session_path);
+  std::error_code error;
+  if (!fs::exists(journal, error)) return {};
+  const std::int64_t folded =
+      session.HasAttribute(kJournalSequenceAttribute) ? session.GetIntAttribute(kJournalSequenceAttribute) : 0;
+  const std::string id = session.HasAttribute("session_id") ? session.GetStringAttribute("session_id") : "";
+  std::vector<JournalRecord> out;
+  for (JournalRecord& r : ReadJournal(journal)) {
+    if (r.sequence > folded && r.session_id == id) out.push_back(std::move(r));
   }
-  apply(file, record.payload);
+  return out;
 }
 
 }  // namespace brushlab

@@ -93,9 +93,26 @@ void RemoveJournal(const std::string& journal_path);
 using JournalApplier = std::function<void(h5::File& file, const std::string& payload)>;
 void RegisterJournalApplier(const std::string& kind, JournalApplier apply);
 
-// Folds one record into `file`. Throws brushlab::Error if no applier of its
-// kind is registered in this program.
+// Folds many records of one kind in one go (one read and one write of what
+// they change, however many there are); preferred over the applier of one
+// record when both are registered.
+using JournalBatchApplier = std::function<void(h5::File& file, const std::vector<std::string>& payloads)>;
+void RegisterJournalBatchApplier(const std::string& kind, JournalBatchApplier apply);
+
+// Folds records into `file`, in order: each run of records of one kind by
+// its batch applier, else one by one. Throws brushlab::Error naming the
+// record if no applier of its kind is registered in this program or one
+// fails.
+void ApplyJournalRecords(h5::File& file, const std::vector<JournalRecord>& records);
 void ApplyJournalRecord(h5::File& file, const JournalRecord& record);
+
+// The records of the journal beside `session_path` that `session` (that
+// file, open) does not hold yet: what a reader of the file alone misses.
+std::vector<JournalRecord> UnfoldedJournalRecords(const std::string& session_path, const h5::File& session);
+
+// What a reader says of `count` such records: where they are, that the
+// file lacks them, and what folds them in.
+std::string UnfoldedJournalMessage(const std::string& session_path, std::size_t count);
 
 // The record's bytes as stored (for tests that tear a record).
 std::string EncodeJournalRecord(const JournalRecord& record);

@@ -29,6 +29,17 @@ const bool kTestApplier = [] {
   return true;
 }();
 
+// Records of kind "batch" count, in the root attributes "batch_calls" and
+// "batch_records", how often their applier ran and on how many records.
+const bool kBatchApplier = [] {
+  RegisterJournalBatchApplier("batch", [](h5::File& file, const std::vector<std::string>& payloads) {
+    const auto get = [&](const char* name) { return file.HasAttribute(name) ? file.GetIntAttribute(name) : 0; };
+    file.SetAttribute("batch_calls", get("batch_calls") + 1);
+    file.SetAttribute("batch_records", get("batch_records") + static_cast<std::int64_t>(payloads.size()));
+  });
+  return true;
+}();
+
 Plan OneStrokePlan() {
   Plan plan;
   plan.grid.inclinations_deg = {10};
@@ -69,6 +80,23 @@ class SessionJournalTest : public ::testing::Test {
   std::string path_;
   std::string session_id_;
 };
+
+TEST_F(SessionJournalTest, ManyRecordsFoldInWithOneApplicationOfTheirKind) {
+  ASSERT_TRUE(kBatchApplier);
+  {
+    SessionWriter writer(path_);
+    for (int i = 0; i < 300; ++i) writer.Journal("batch", std::to_string(i));
+    writer.Journal("test", "after");
+    for (int i = 0; i < 5; ++i) writer.Journal("batch", std::to_string(i));
+    writer.FoldJournal();
+  }
+  const h5::File file = OpenSessionFile(path_);
+  // In order, each run of one kind at once: 300, then the other kind, then 5.
+  EXPECT_EQ(file.GetIntAttribute("batch_calls"), 2);
+  EXPECT_EQ(file.GetIntAttribute("batch_records"), 305);
+  EXPECT_EQ(Folded(), std::vector<std::string>{"after"});
+  EXPECT_EQ(file.GetIntAttribute(kJournalSequenceAttribute), 306);
+}
 
 TEST_F(SessionJournalTest, TheJournalIsASidecarBesideTheLock) {
   EXPECT_EQ(std::filesystem::path(JournalPath(path_)).filename(), ".s.h5.journal");

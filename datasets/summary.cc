@@ -7,6 +7,7 @@
 
 #include "datasets/brushlab_file.h"
 #include "datasets/error.h"
+#include "datasets/session_journal.h"
 
 namespace brushlab {
 namespace {
@@ -33,6 +34,7 @@ SessionSummary SummarizeSession(const std::string& path) {
   if (file.HasAttribute("content_sha256")) s.content_sha256 = file.GetStringAttribute("content_sha256");
   if (file.HasAttribute("modified_utc")) s.modified_utc = file.GetStringAttribute("modified_utc");
   s.metadata = ReadSessionMetadata(file);
+  s.journal_unfolded = UnfoldedJournalRecords(path, file).size();
   const Plan plan = ReadPlan(file);
   s.grid = plan.grid;
   s.strokes = plan.strokes.size();
@@ -129,6 +131,7 @@ std::string FormatSessionSummary(const SessionSummary& s) {
     out << "    final footprints  not built\n";
   }
   out << "  content      sha256 " << OrDash(s.content_sha256) << "\n";
+  if (s.journal_unfolded > 0) out << "  journal      " << UnfoldedJournalMessage(s.file, s.journal_unfolded) << "\n";
   return out.str();
 }
 

@@ -43,6 +43,8 @@ struct SessionSummary {
   std::size_t final_corrected = 0;
   std::size_t final_rejected = 0;
   std::size_t final_missing = 0;
+  // Saved review edits in the session's journal not folded into the file.
+  std::size_t journal_unfolded = 0;
 };
 
 SessionSummary SummarizeSession(const std::string& path);
