@@ -7,8 +7,15 @@
 // Security: bound to loopback unless told otherwise; a request whose Host
 // header is not the bound address and port is refused (DNS rebinding); every
 // request carries the random token of the printed URL (as `?token=`, or the
-// cookie the first page load sets); only the files of the web folder are
-// served, by exact name; request bodies are limited in size.
+// cookie that the printed URL sets for the page's own random path
+// /s/<hex>/, where it then redirects: other servers of this machine never
+// receive the cookie); an edit (any method but GET and HEAD) must be
+// application/json and come from the page's own origin (Origin,
+// Sec-Fetch-Site); only the files of the web folder are served, by exact
+// name. A request's head and body are read within request_timeout_s and
+// max_head_bytes + max_body_bytes; a body must declare its length; a
+// refused request is answered before its body is read and its connection
+// closed.
 
 #include <cstddef>
 #include <memory>
@@ -29,6 +36,16 @@ struct ReviewServerOptions {
   std::string token;
   // Largest request body, bytes.
   std::size_t max_body_bytes = 64 * 1024;
+  // Largest request line and headers, bytes (a browser's are below 4 KiB).
+  std::size_t max_head_bytes = 16 * 1024;
+  // Time to receive one whole request from its first byte, s: a slow client
+  // holds a worker at most this long.
+  double request_timeout_s = 5.0;
+  // Time for the client to take each part of an answer, s.
+  double write_timeout_s = 10.0;
+  // Connections served at once (the others wait): a browser holds up to six
+  // per tab, each slow or hostile client one.
+  int worker_threads = 64;
 
   void Check() const;
 };

@@ -3,10 +3,14 @@
 // landing in the session's log with the same result as `brushlab correct`
 // and the footprint construction, stale revisions, restarts.
 
+#include <arpa/inet.h>
 #include <gtest/gtest.h>
+#include <netinet/in.h>
+#include <sys/socket.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <atomic>
 #include <bit>
 #include <chrono>
 #include <cmath>
@@ -131,18 +135,32 @@ TEST_F(ReviewServerTest, EveryRequestNeedsTheToken) {
   EXPECT_EQ(res->status, 403);
   EXPECT_TRUE(Log().empty());
 
+  // The printed address sends the browser to the page's own path, with the
+  // token as a cookie of that path only: servers on other ports of this
+  // machine (cookies do not tell ports apart) never receive it.
   res = client.Get(r.Q("/"));
+  ASSERT_TRUE(res);
+  EXPECT_EQ(res->status, 303);
+  const std::string page = res->get_header_value("Location");
+  ASSERT_EQ(page.rfind("/s/", 0), 0u) << page;
+  EXPECT_EQ(page.find(r.server->token()), std::string::npos);
+  const std::string cookie = res->get_header_value("Set-Cookie");
+  ASSERT_NE(cookie.find(r.server->token()), std::string::npos);
+  EXPECT_NE(cookie.find("; Path=" + page + ";"), std::string::npos) << cookie;
+  const std::string pair = cookie.substr(0, cookie.find(';'));
+  res = client.Get(page, {{"Cookie", pair}});
   ASSERT_TRUE(res);
   EXPECT_EQ(res->status, 200);
   EXPECT_NE(res->body.find("<html"), std::string::npos);
-  // The page's later requests carry the cookie set by the first load.
-  const std::string cookie = res->get_header_value("Set-Cookie");
-  ASSERT_NE(cookie.find(r.server->token()), std::string::npos);
-  const std::string pair = cookie.substr(0, cookie.find(';'));
-  res = client.Get("/api/session", {{"Cookie", pair}});
+  // The page's later requests carry the cookie.
+  res = client.Get(page + "api/session", {{"Cookie", pair}});
   ASSERT_TRUE(res);
   EXPECT_EQ(res->status, 200);
   EXPECT_EQ(Json::parse(res->body)["strokes"], automatic_.size());
+  // Another session path is not the page's.
+  res = client.Get("/s/0123456789abcdef/api/session", {{"Cookie", pair}});
+  ASSERT_TRUE(res);
+  EXPECT_EQ(res->status, 404);
 }
 
 TEST_F(ReviewServerTest, OtherHostHeadersAreRefused) {
@@ -198,6 +216,10 @@ TEST_F(ReviewServerTest, OversizedAndMalformedRequestsWriteNothing) {
   for (const std::string& body :
        {std::string("{not json"), std::string("[]"), std::string("{\"action\":\"move\"}"),
         Json{{"revision", 0}, {"action", "move"}, {"vertex", 9}, {"u_mm", 0}, {"v_mm", 0}}.dump(),
+        // 2^32 + 3 must not wrap to vertex 3, nor 2^64 - 1 to revision -1.
+        Json{{"revision", 0}, {"action", "move"}, {"vertex", 4294967299u}, {"u_mm", AutoVertex(2).u},
+             {"v_mm", AutoVertex(2).v}}.dump(),
+        Json{{"revision", 18446744073709551615u}, {"action", "reject"}}.dump(),
         Json{{"revision", 0}, {"action", "move"}, {"vertex", 3}, {"u_mm", "a"}, {"v_mm", 0}}.dump(),
         Json{{"revision", 0}, {"action", "move"}, {"vertex", 3}, {"u_mm", 80.0}, {"v_mm", 80.0}}.dump(),
         Json{{"revision", 0}, {"action", "explode"}}.dump(),
@@ -211,6 +233,178 @@ TEST_F(ReviewServerTest, OversizedAndMalformedRequestsWriteNothing) {
   ASSERT_TRUE(res);
   EXPECT_EQ(res->status, 404);
   EXPECT_TRUE(Log().empty());
+}
+
+// A raw connection to the server, for what httplib's client does not send
+// (chunked bodies, slow heads, a body that never comes).
+class RawConnection {
+ public:
+  explicit RawConnection(int port) {
+    fd_ = ::socket(AF_INET, SOCK_STREAM, 0);
+    sockaddr_in address{};
+    address.sin_family = AF_INET;
+    address.sin_port = htons(static_cast<std::uint16_t>(port));
+    address.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+    connected_ = ::connect(fd_, reinterpret_cast<sockaddr*>(&address), sizeof(address)) == 0;
+  }
+  ~RawConnection() { ::close(fd_); }
+  RawConnection(const RawConnection&) = delete;
+  RawConnection& operator=(const RawConnection&) = delete;
+
+  bool connected() const { return connected_; }
+  // False once the server has closed the connection (or reset it).
+  bool Send(const std::string& bytes) {
+    return ::send(fd_, bytes.data(), bytes.size(), MSG_NOSIGNAL) == static_cast<ssize_t>(bytes.size());
+  }
+  // What the server sends until it closes, or until `timeout_s` passes
+  // without a byte; `closed` says which.
+  std::string Receive(double timeout_s, bool* closed = nullptr) {
+    timeval tv{static_cast<time_t>(timeout_s), static_cast<suseconds_t>(std::fmod(timeout_s, 1.0) * 1e6)};
+    ::setsockopt(fd_, SOL_SOCKET, SO_RCVTIMEO, &tv, sizeof(tv));
+    std::string out;
+    char buffer[4096];
+    for (;;) {
+      const ssize_t n = ::recv(fd_, buffer, sizeof(buffer), 0);
+      if (n > 0) {
+        out.append(buffer, static_cast<std::size_t>(n));
+        continue;
+      }
+      if (closed) *closed = n == 0 || (errno != EAGAIN && errno != EWOULDBLOCK);
+      return out;
+    }
+  }
+
+ private:
+  int fd_ = -1;
+  bool connected_ = false;
+};
+
+// The status code of a raw HTTP answer, -1 if none.
+int StatusOf(const std::string& answer) {
+  if (answer.rfind("HTTP/1.1 ", 0) != 0 || answer.size() < 12) return -1;
+  return std::atoi(answer.substr(9, 3).c_str());
+}
+
+TEST_F(ReviewServerTest, EditsFromOtherPagesAreRefused) {
+  Running r(path_);
+  httplib::Client client = r.Client();
+  const std::string target = r.Q("/api/footprints/" + std::to_string(stroke_));
+  const std::string port = std::to_string(r.server->port());
+  const std::string edit = Move(0, 3, {AutoVertex(2).u - 0.1, AutoVertex(2).v});
+  // A page of another origin (another port of this machine included) that
+  // has the session's cookie sends it along with a form or a no-cors fetch.
+  for (const httplib::Headers& headers : std::vector<httplib::Headers>{
+           {{"Origin", "http://evil.example"}},
+           {{"Origin", "http://127.0.0.1:1"}},
+           {{"Origin", "null"}},
+           {{"Sec-Fetch-Site", "same-site"}},
+           {{"Sec-Fetch-Site", "cross-site"}}}) {
+    const auto res = client.Post(target, headers, edit, "application/json");
+    ASSERT_TRUE(res);
+    EXPECT_EQ(res->status, 403) << headers.begin()->first << ": " << headers.begin()->second;
+  }
+  // A form's or a simple fetch's content type needs no CORS preflight.
+  for (const std::string type : {"text/plain", "application/x-www-form-urlencoded", "multipart/form-data"}) {
+    const auto res = client.Post(target, edit, type);
+    ASSERT_TRUE(res);
+    EXPECT_EQ(res->status, 415) << type;
+  }
+  EXPECT_TRUE(Log().empty());
+  EXPECT_EQ(Json::parse(r.session->FootprintJson(stroke_))["revision"], 0);
+  // The page itself: its own origin, same-origin fetch, JSON.
+  const auto res = client.Post(target, {{"Origin", "http://127.0.0.1:" + port}, {"Sec-Fetch-Site", "same-origin"}},
+                               edit, "application/json; charset=utf-8");
+  ASSERT_TRUE(res);
+  EXPECT_EQ(res->status, 200) << res->body;
+  EXPECT_EQ(Json::parse(r.session->FootprintJson(stroke_))["revision"], 1);
+}
+
+TEST_F(ReviewServerTest, BodiesBeyondTheLimitAreRefusedBeforeTheyAreRead) {
+  Running r(path_);
+  const std::string host = "Host: 127.0.0.1:" + std::to_string(r.server->port()) + "\r\n";
+  const std::string head = "POST " + r.Q("/api/footprints/" + std::to_string(stroke_)) + " HTTP/1.1\r\n" + host +
+                           "Content-Type: application/json\r\n";
+  {
+    // A valid edit padded with 256 KiB of JSON white space, chunked: the
+    // 64 KiB limit holds whatever the framing.
+    RawConnection c(r.server->port());
+    ASSERT_TRUE(c.connected());
+    const std::string body = Move(0, 3, {AutoVertex(2).u - 0.1, AutoVertex(2).v}) + std::string(256 << 10, ' ');
+    std::string chunked;
+    for (std::size_t at = 0; at < body.size(); at += 8192) {
+      const std::string piece = body.substr(at, 8192);
+      char size[16];
+      std::snprintf(size, sizeof(size), "%zx\r\n", piece.size());
+      chunked += size + piece + "\r\n";
+    }
+    chunked += "0\r\n\r\n";
+    c.Send(head + "Transfer-Encoding: chunked\r\n\r\n");
+    c.Send(chunked);
+    EXPECT_EQ(StatusOf(c.Receive(10)), 411);
+  }
+  {
+    // A declared 400 MB body that never comes: answered at once, not after
+    // a read timeout (a client would wait that long with nothing sent).
+    RawConnection c(r.server->port());
+    ASSERT_TRUE(c.connected());
+    c.Send(head + "Content-Length: 400000000\r\n\r\n");
+    bool closed = false;
+    const std::string answer = c.Receive(3, &closed);
+    EXPECT_EQ(StatusOf(answer), 413) << answer;
+    EXPECT_TRUE(closed);
+  }
+  {
+    // Without the token, a request is refused without waiting for its body.
+    RawConnection c(r.server->port());
+    ASSERT_TRUE(c.connected());
+    c.Send("POST /api/footprints/0 HTTP/1.1\r\n" + host + "Content-Type: application/json\r\n"
+           "Content-Length: 60000\r\n\r\n");
+    EXPECT_EQ(StatusOf(c.Receive(3)), 403);
+  }
+  EXPECT_TRUE(Log().empty());
+  EXPECT_EQ(Json::parse(r.session->FootprintJson(stroke_))["revision"], 0);
+}
+
+TEST_F(ReviewServerTest, SlowClientsDoNotStarveThePage) {
+  ReviewServerOptions options;
+  options.request_timeout_s = 2;
+  Running r(path_, options);
+  const std::string host = "Host: 127.0.0.1:" + std::to_string(r.server->port()) + "\r\n";
+  // Clients without the token that send their request head a byte at a time.
+  std::vector<std::unique_ptr<RawConnection>> slow;
+  for (int i = 0; i < 32; ++i) {
+    slow.push_back(std::make_unique<RawConnection>(r.server->port()));
+    ASSERT_TRUE(slow.back()->connected());
+    slow.back()->Send("GET /api/session HTTP/1.1\r\n" + host + "X-Slow: ");
+  }
+  std::atomic<bool> stop{false};
+  std::atomic<int> cut{0};
+  std::thread trickle([&] {
+    std::vector<bool> open(slow.size(), true);
+    while (!stop) {
+      for (std::size_t i = 0; i < slow.size(); ++i) {
+        if (open[i] && !slow[i]->Send("a")) {
+          open[i] = false;
+          ++cut;
+        }
+      }
+      std::this_thread::sleep_for(std::chrono::milliseconds(100));
+    }
+  });
+  std::this_thread::sleep_for(std::chrono::milliseconds(300));
+  httplib::Client client = r.Client();
+  client.set_read_timeout(5, 0);
+  const auto res = client.Get(r.Q("/api/session"));
+  // The slow heads are cut off once their time is up (the trickle then
+  // finds the connection closed).
+  for (int waited = 0; cut < static_cast<int>(slow.size()) && waited < 200; ++waited) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  }
+  stop = true;
+  trickle.join();
+  ASSERT_TRUE(res) << "the page's request was not answered while slow clients were connected";
+  EXPECT_EQ(res->status, 200);
+  EXPECT_EQ(cut, static_cast<int>(slow.size()));
 }
 
 TEST_F(ReviewServerTest, MovingTheTipIsTheCorrectionOfBrushlabCorrect) {

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <filesystem>
 #include <limits>
 #include <map>
@@ -151,6 +152,23 @@ double NumberField(const Json& json, const char* name) {
   return value;
 }
 
+// An integer field in lo..hi, checked before it is narrowed: JSON numbers
+// beyond the type's range must not wrap into it ("vertex": 4294967299).
+std::int64_t IntegerField(const Json& json, const char* name, std::int64_t lo, std::int64_t hi,
+                          const std::string& what) {
+  const std::string message = std::string("'") + name + "' must be " + what;
+  if (!json.contains(name) || !json[name].is_number_integer()) throw Error(message);
+  const Json& value = json[name];
+  if (value.is_number_unsigned()) {
+    const std::uint64_t u = value.get<std::uint64_t>();
+    if (u > static_cast<std::uint64_t>(hi) || static_cast<std::int64_t>(u) < lo) throw Error(message);
+    return static_cast<std::int64_t>(u);
+  }
+  const std::int64_t i = value.get<std::int64_t>();
+  if (i < lo || i > hi) throw Error(message);
+  return i;
+}
+
 std::vector<std::uint8_t> Encode(const char* extension, const cv::Mat& image,
                                  const std::vector<int>& params) {
   std::vector<std::uint8_t> bytes;
@@ -247,7 +265,8 @@ struct ReviewSession::Impl {
     if (committer.joinable()) committer.join();
   }
 
-  Impl(const std::string& path, const ReviewSessionOptions& o) : options(o), writer(path) {
+  Impl(const std::string& path, const ReviewSessionOptions& o)
+      : options(o), writer(path, SessionWriterOptions{o.accept_changed_content}) {
     options.Check();
     const h5::File file = OpenSessionFile(path);
     session_id = ReadSessionMetadata(file).session_id;
@@ -506,13 +525,12 @@ std::string ReviewSession::Edit(int stroke, const std::string& request_json) {
       throw Error(std::string("malformed request: ") + e.what());
     }
     if (!request.is_object()) throw Error("malformed request: expected a JSON object");
-    if (!request.contains("revision") || !request["revision"].is_number_integer()) {
-      throw Error("'revision' must be an integer (the footprint's revision the edit was made on)");
-    }
     if (!request.contains("action") || !request["action"].is_string()) {
       throw Error("'action' must be one of move, accept, reject, flag, clear, restore");
     }
-    const long revision = request["revision"].get<long>();
+    const long revision = static_cast<long>(
+        IntegerField(request, "revision", 0, std::numeric_limits<std::int32_t>::max(),
+                     "an integer >= 0 (the footprint's revision the edit was made on)"));
     const std::string action = request["action"].get<std::string>();
     std::string note;
     if (request.contains("note")) {
@@ -538,11 +556,8 @@ std::string ReviewSession::Edit(int stroke, const std::string& request_json) {
     };
     std::vector<Correction> corrections;
     if (action == "move") {
-      if (!request.contains("vertex") || !request["vertex"].is_number_integer() ||
-          request["vertex"].get<int>() < 1 || request["vertex"].get<int>() > 8) {
-        throw Error("'vertex' must be an integer 1..8");
-      }
-      corrections.push_back(make(request["vertex"].get<int>(), NumberField(request, "u_mm"),
+      const int vertex = static_cast<int>(IntegerField(request, "vertex", 1, 8, "an integer 1..8"));
+      corrections.push_back(make(vertex, NumberField(request, "u_mm"),
                                  NumberField(request, "v_mm"), note));
     } else if (action == "accept") {
       corrections.push_back(make(kCodeAccept, kNaN, kNaN, note));

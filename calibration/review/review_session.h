@@ -60,6 +60,9 @@ struct ReviewSessionOptions {
   // Largest distance of a moved vertex from the footprint, mm (as
   // ApplyCorrections).
   double max_distance_mm = 10.0;
+  // Open a session whose data no longer match its content hash (changed
+  // outside brushlab) as it is, instead of refusing it (SessionWriterOptions).
+  bool accept_changed_content = false;
   // The journal is folded into the file once no edit came for this long, s.
   double fold_idle_s = 0.5;
   // ... or at the latest this long after the first edit not yet folded, s.

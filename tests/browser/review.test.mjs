@@ -19,7 +19,16 @@ import assert from 'node:assert/strict';
 import {spawn, spawnSync, execFileSync} from 'node:child_process';
 import fs from 'node:fs';
 import path from 'node:path';
-import {chromium} from 'playwright-core';
+
+// Without the npm package (npm ci not run) the test reports itself skipped
+// (ctest's SKIP_RETURN_CODE), not passed or failed.
+let chromium;
+try {
+  ({chromium} = await import('playwright-core'));
+} catch (e) {
+  console.log('skipped: the npm package playwright-core is not installed (run npm ci): ' + e.message);
+  process.exit(77);
+}
 
 const args = {};
 for (let i = 2; i < process.argv.length; i += 2) args[process.argv[i].replace(/^--/, '')] = process.argv[i + 1];
@@ -312,7 +321,8 @@ try {
   step('two tabs on the same footprint: the stale save is refused and the page says so');
   const second = await context.newPage();
   second.on('pageerror', (e) => { failed = failed || e; });
-  await second.goto(url.replace(/\?.*$/, '#stroke=' + stroke));
+  // The page's own address (the cookie belongs to its path), not the token's.
+  await second.goto(page.url().replace(/#.*$/, '') + '#stroke=' + stroke);
   await ready(second);
   assert.equal((await current(second)).stroke, stroke);
   await second.keyboard.press('Enter');  // accept, in the second tab

@@ -720,8 +720,9 @@ async function main() {
   const started = performance.now();
   setUpCloseup();
   setUpKeys();
-  // The token has done its work (the server set the cookie): keep it out of
-  // the address bar and of bookmarks.
+  // The token has done its work (the server set the cookie of the page's
+  // path, where the printed address redirects): keep it out of the address
+  // bar and of bookmarks when the page was opened with it directly.
   if (location.search.includes('token=')) history.replaceState(null, '', location.pathname + location.hash);
   if (!(await loadSession(false))) return;
   const fromHash = Number((location.hash.match(/stroke=(\d+)/) || [])[1]);
