@@ -5,6 +5,7 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <functional>
 #include <iomanip>
 #include <limits>
 #include <map>
@@ -107,6 +108,7 @@ std::string SheetCalibrationSummary::BriefReport() const {
       << " s, markers+homography " << markers_s << " s, top view " << top_view_s
       << " s, extraction " << extraction_s << " s, write " << write_s << " s, total " << total_s
       << " s";
+  if (!written) out << "; the session already held this calibration: left as it was";
   return out.str();
 }
 
@@ -158,7 +160,9 @@ SheetCalibrationSummary CalibrateSheetPhoto(SessionWriter& writer, int sheet,
     s.unflagged += e.found && e.flags == 0;
   }
   const std::size_t n = plan.strokes.size();
-  writer.Commit([&](h5::File& file) {
+  // The same photo calibrated again with the same options gives the same
+  // data: the file is then left as it was.
+  s.written = writer.Commit([&](h5::File& file) {
     s.photo_index = AddRawPhoto(file, raw);
     WriteSheetCalibration(file, s);
     if (options.write_top_view) WriteTopView(file, top);
@@ -229,7 +233,7 @@ SheetCalibrationSummary CalibrateSheetPhoto(SessionWriter& writer, int sheet,
         .Add("edge_width_mm", edge_width, "mm");
     file.OpenGroup("/footprints/auto").WriteTable("strokes", table);
     RebuildFinalFootprints(file);
-  });
+  }, IfUnchanged::kSkip);
   const auto t5 = Clock::now();
   s.decode_s = Seconds(t0, t1);
   s.markers_s = Seconds(t1, t2);
@@ -238,6 +242,41 @@ SheetCalibrationSummary CalibrateSheetPhoto(SessionWriter& writer, int sheet,
   s.write_s = Seconds(t4, t5);
   s.total_s = Seconds(t0, t5);
   return s;
+}
+
+std::vector<SheetCalibrationSummary> CalibrateSheetPhotos(
+    SessionWriter& writer, const std::vector<std::pair<int, std::string>>& photos, const CalibrateOptions& options,
+    const std::function<void(const SheetCalibrationSummary&)>& done) {
+  // What can be checked without the work: every photo is there and a file.
+  for (const auto& [sheet, path] : photos) {
+    std::error_code error;
+    const fs::file_status status = fs::status(path, error);
+    if (!fs::is_regular_file(status)) {
+      throw Error(path + " (sheet " + std::to_string(sheet) + "): " +
+                  (!fs::exists(status)         ? "no such photo file"
+                   : fs::is_directory(status) ? "is a folder, not a photo"
+                                               : "is not a regular file (a pipe or a device?)") +
+                  "; no sheet was calibrated");
+    }
+  }
+  std::vector<SheetCalibrationSummary> out;
+  for (std::size_t i = 0; i < photos.size(); ++i) {
+    try {
+      out.push_back(CalibrateSheetPhoto(writer, photos[i].first, photos[i].second, options));
+    } catch (const Error& e) {
+      // "sheet 0 was", "sheets 0, 1 were".
+      const auto sheets = [&](std::size_t from, std::size_t to) {
+        std::string list;
+        for (std::size_t k = from; k < to; ++k) list += (list.empty() ? "" : ", ") + std::to_string(photos[k].first);
+        return (to - from == 1 ? "sheet " : "sheets ") + list + (to - from == 1 ? " was" : " were");
+      };
+      std::string state = i == 0 ? "no sheet was calibrated" : sheets(0, i) + " calibrated and saved";
+      state += "; " + sheets(i, photos.size()) + " not";
+      throw Error(std::string(e.what()) + " (" + state + ")");
+    }
+    if (done) done(out.back());
+  }
+  return out;
 }
 
 std::vector<std::pair<int, std::string>> FindSheetPhotos(const std::string& dir) {

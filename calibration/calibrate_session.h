@@ -10,6 +10,7 @@
 // written when the photo fails (bad file, markers missing, residual over
 // the limit).
 
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -46,6 +47,9 @@ struct SheetCalibrationSummary {
   double extraction_s = 0.0;
   double write_s = 0.0;
   double total_s = 0.0;
+  // False when the session already held exactly this calibration (the same
+  // photo, the same results): the file was left as it was.
+  bool written = true;
 
   // "sheet 0: 6/6 markers, 24/24 corners, RMS 0.11 px; 50 strokes, 50 found,
   // 49 unflagged; decode 0.31 s, markers 0.12 s, ..."
@@ -57,6 +61,14 @@ struct SheetCalibrationSummary {
 SheetCalibrationSummary CalibrateSheetPhoto(SessionWriter& writer, int sheet,
                                             const std::string& photo_path,
                                             const CalibrateOptions& options = {});
+
+// Calibrates each (sheet, photo) in turn, one commit per sheet, calling
+// `done` after each. When one fails, the error says which sheets were
+// calibrated and saved and which were not (missing photo files are found
+// before any work).
+std::vector<SheetCalibrationSummary> CalibrateSheetPhotos(
+    SessionWriter& writer, const std::vector<std::pair<int, std::string>>& photos, const CalibrateOptions& options,
+    const std::function<void(const SheetCalibrationSummary&)>& done = nullptr);
 
 // The photos `sheet-K.{jpg,jpeg,png,tif,tiff}` in `dir`, by sheet; throws
 // brushlab::Error naming the folder when it holds none.

@@ -341,6 +341,30 @@ TEST(FootprintExtraction, BlankSheetIsAllMissing) {
   }
 }
 
+TEST(FootprintExtraction, AStrokeWhoseExtractionFailsIsMissingWithTheReason) {
+  const Rendered& r = Shared();
+  const Image8 gray = DecodePhotoGray(r.jpeg, "sheet-0.jpg");
+  const SheetHomography h = EstimateSheetHomography(gray, r.plan.sheets[0], "sheet-0.jpg");
+#if defined(__SANITIZE_ADDRESS__)
+  GTEST_SKIP() << "AddressSanitizer aborts on the allocation that fails here instead of failing it";
+#endif
+  std::vector<PlannedStroke> strokes = r.plan.strokes;
+  // A plan no session holds (a stroke 100 km long): its patch (2 TB) cannot
+  // be allocated, and OpenCV throws in the worker thread that extracts it.
+  strokes[1].length_mm = 1e8;
+  std::vector<FootprintExtraction> extracted;
+  ASSERT_NO_THROW(extracted = ExtractFootprints(gray, h, strokes, 7.0, 5.0));
+  ASSERT_EQ(extracted.size(), strokes.size());
+  EXPECT_EQ(extracted[1].stroke, strokes[1].stroke);
+  EXPECT_FALSE(extracted[1].found);
+  EXPECT_TRUE(extracted[1].flags & kFlagMissing);
+  EXPECT_TRUE(std::isnan(extracted[1].vertices[0].u));
+  EXPECT_NE(extracted[1].why.find("extraction failed"), std::string::npos) << extracted[1].why;
+  // The other strokes are extracted as ever.
+  EXPECT_TRUE(extracted[0].found);
+  EXPECT_TRUE(extracted[2].found);
+}
+
 TEST(CalibrateSession, CalibratedSessionValidatesAndCorrectionsRoundTrip) {
   const Rendered& r = Shared();
   test::TempDir dir;

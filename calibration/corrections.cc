@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <fstream>
+#include <iterator>
 #include <limits>
 #include <map>
 #include <sstream>
@@ -82,6 +83,9 @@ std::vector<Correction> ReadCorrectionsCsv(const std::string& path) {
   std::vector<Correction> out;
   while (std::getline(in, line)) {
     ++number;
+    // A UTF-8 byte-order mark, as spreadsheet programs write, is no part of
+    // the first column's name.
+    if (number == 1 && line.rfind("\xEF\xBB\xBF", 0) == 0) line.erase(0, 3);
     const std::string where = path + " line " + std::to_string(number);
     if (Trim(line).empty() || Trim(line)[0] == '#') continue;
     const std::vector<std::string> fields = SplitCsv(line);
@@ -105,7 +109,10 @@ std::vector<Correction> ReadCorrectionsCsv(const std::string& path) {
     c.origin = where;
     const double stroke = ParseNumber(get("stroke"), where, "stroke");
     const double vertex = ParseNumber(get("vertex"), where, "vertex");
-    if (stroke != std::floor(stroke) || stroke < 0) throw Error(where + ": stroke must be an integer >= 0");
+    // Checked before it is narrowed: 1e10 must not wrap into another stroke.
+    if (stroke != std::floor(stroke) || stroke < 0 || stroke > std::numeric_limits<std::int32_t>::max()) {
+      throw Error(where + ": stroke '" + Trim(get("stroke")) + "' is not a stroke number (an integer 0..N-1)");
+    }
     if (vertex != std::floor(vertex) || vertex < 0 || vertex > 8) {
       throw Error(where + ": vertex must be 1..8 (or 0 to reject the footprint)");
     }
@@ -374,10 +381,17 @@ double NumberOf(const Json& json, const char* name) {
   return value.is_null() ? kNaN : value.get<double>();
 }
 
-// Journal records of kind kCorrectionJournalKind fold in as AppendCorrectionRecords.
+// Journal records of kind kCorrectionJournalKind fold in as one
+// AppendCorrectionRecords of them all: one read and one write of the log
+// and the final footprints, however many edits a review saved.
 const bool kCorrectionJournalRegistered = [] {
-  RegisterJournalApplier(kCorrectionJournalKind, [](h5::File& file, const std::string& payload) {
-    AppendCorrectionRecords(file, DecodeCorrectionRecords(payload));
+  RegisterJournalBatchApplier(kCorrectionJournalKind, [](h5::File& file, const std::vector<std::string>& payloads) {
+    std::vector<CorrectionRecord> records;
+    for (const std::string& payload : payloads) {
+      std::vector<CorrectionRecord> more = DecodeCorrectionRecords(payload);
+      records.insert(records.end(), std::make_move_iterator(more.begin()), std::make_move_iterator(more.end()));
+    }
+    AppendCorrectionRecords(file, records);
   });
   return true;
 }();
@@ -435,9 +449,13 @@ CorrectionSummary ApplyCorrections(const h5::Group& root, const std::vector<Corr
   log.insert(log.end(), added.begin(), added.end());
   CorrectionSummary summary;
   summary.applied = static_cast<int>(added.size());
-  WriteCorrectionLog(root, log);
   const FinalFootprints final_footprints = BuildFinalFootprints(*automatic, outlines, log);
-  WriteFinalFootprints(root, final_footprints);
+  // No corrections, no change: the file is left as it was (an empty log is
+  // not written where there was none).
+  if (!added.empty()) {
+    WriteCorrectionLog(root, log);
+    WriteFinalFootprints(root, final_footprints);
+  }
   for (FootprintSource s : final_footprints.source) {
     summary.corrected_strokes += s == FootprintSource::kCorrected;
     summary.rejected_strokes += s == FootprintSource::kRejected;

@@ -1904,10 +1904,25 @@ std::vector<FootprintExtraction> ExtractFootprints(const Image8& gray,
                       const_cast<std::uint8_t*>(gray.pixels.data()));
   std::vector<FootprintExtraction> out(strokes.size());
   std::atomic<std::size_t> next{0};
+  // An exception in a worker thread would end the process: the stroke is
+  // given as missing, with the reason, and the others are extracted.
   const auto work = [&] {
     for (std::size_t i = next++; i < strokes.size(); i = next++) {
-      out[i] = ExtractOne(image, homography, strokes[i], reference_offset_mm, reference_length_mm,
-                          options);
+      try {
+        out[i] = ExtractOne(image, homography, strokes[i], reference_offset_mm, reference_length_mm,
+                            options);
+      } catch (const std::exception& e) {
+        FootprintExtraction& failed = out[i] = FootprintExtraction();
+        failed.stroke = strokes[i].stroke;
+        for (Point2& p : failed.vertices) p = {kNaN, kNaN};
+        failed.quality = kNaN;
+        failed.dwell_x_mm = strokes[i].x_mm;
+        failed.dwell_y_mm = strokes[i].y_mm;
+        failed.reference_end_offset_across_mm = kNaN;
+        failed.flags = kFlagMissing;
+        failed.why = std::string("extraction failed: ") + e.what();
+        std::replace(failed.why.begin(), failed.why.end(), '\n', ' ');
+      }
     }
   };
   const int threads = options.threads > 0

@@ -13,6 +13,7 @@
 
 #include "datasets/error.h"
 #include "datasets/marker_dictionary.h"
+#include "datasets/provenance.h"
 
 namespace brushlab {
 namespace {
@@ -69,6 +70,28 @@ bool HasPngEnd(const std::vector<std::uint8_t>& b) {
   return b.size() >= 12 &&
          std::search(b.end() - std::min<std::size_t>(b.size(), 64), b.end(), std::begin(kIend),
                      std::end(kIend)) != b.end();
+}
+
+// "" when every chunk of the PNG up to IEND holds the data its CRC was
+// computed over, else which chunk does not: libpng would print its own
+// line on stderr for such a file before OpenCV gives up.
+std::string DamagedPngChunk(const std::vector<std::uint8_t>& b) {
+  std::size_t at = 8;
+  while (at + 12 <= b.size()) {
+    const std::uint32_t length = (std::uint32_t{b[at]} << 24) | (std::uint32_t{b[at + 1]} << 16) |
+                                 (std::uint32_t{b[at + 2]} << 8) | std::uint32_t{b[at + 3]};
+    const std::string type(b.begin() + static_cast<std::ptrdiff_t>(at + 4), b.begin() + static_cast<std::ptrdiff_t>(at + 8));
+    if (length > b.size() - at - 12) return "chunk " + type + " at byte " + std::to_string(at) + " runs past the end";
+    const std::size_t crc_at = at + 8 + length;
+    const std::uint32_t stored = (std::uint32_t{b[crc_at]} << 24) | (std::uint32_t{b[crc_at + 1]} << 16) |
+                                 (std::uint32_t{b[crc_at + 2]} << 8) | std::uint32_t{b[crc_at + 3]};
+    if (Crc32(b.data() + at + 4, length + 4) != stored) {
+      return "chunk " + type + " at byte " + std::to_string(at) + " fails its CRC";
+    }
+    if (type == "IEND") return "";
+    at = crc_at + 4;
+  }
+  return "no IEND chunk";
 }
 
 // The sheet position of corner `c` of a marker (order of the header).
@@ -174,6 +197,11 @@ Image8 DecodePhotoGray(const std::vector<std::uint8_t>& bytes, const std::string
   }
   if (mime == "image/png" && !HasPngEnd(bytes)) {
     throw Error(what + ": the PNG is truncated (no IEND chunk)");
+  }
+  if (mime == "image/png") {
+    if (const std::string damaged = DamagedPngChunk(bytes); !damaged.empty()) {
+      throw Error(what + ": the PNG is damaged: " + damaged);
+    }
   }
   const auto [w, h] = HeaderSize(bytes);
   if (w * h > options.max_pixels) {
