@@ -12,6 +12,7 @@
 #include <sstream>
 
 #include "cli/commands.h"
+#include "datasets/brushlab_file.h"
 #include "datasets/error.h"
 #include "datasets/model_file.h"
 #include "datasets/provenance.h"
@@ -37,6 +38,7 @@ struct FitArgs {
   bool pool_grids = false;
   bool force = false;
   bool flag_outliers = false;
+  bool accept_changed = false;
   std::string notes;
 };
 
@@ -57,6 +59,8 @@ void RunFit(const FitArgs& args) {
   if (!args.force && fs::exists(args.output)) {
     throw Error(args.output + ": exists; choose another name or pass --force to replace it");
   }
+  // Before the fit's work: --force replaces a model, never a session.
+  if (fs::exists(args.output)) RefuseToReplaceOtherKind(args.output, "brushlab.model");
   const bool auto_order = args.order == "auto";
   std::pair<int, int> order{3, 3};
   if (!auto_order) order = ParseOrder(args.order);
@@ -74,6 +78,7 @@ void RunFit(const FitArgs& args) {
   TrainingSetOptions options;
   options.strict_brush = args.strict;
   options.strict_grid = !args.pool_grids;
+  options.accept_changed_content = args.accept_changed;
   const TrainingSet set = ReadTrainingSet(
       paths, options, [&](std::size_t done, std::size_t total, const std::string& path) {
         if (!terminal) return;
@@ -82,6 +87,10 @@ void RunFit(const FitArgs& args) {
         if (done == total) std::cerr << "\n";
       });
   for (const std::string& w : set.warnings) std::cerr << "brushlab: warning: " << w << "\n";
+  for (const std::string& f : set.folded_journals) std::cout << f << "\n";
+  for (const std::string& c : set.changed_content_accepted) {
+    std::cerr << "brushlab: warning: " << c << " (--accept-changed; recorded in the model)\n";
+  }
   std::cout << "read " << set.sessions.size() << " session(s): " << set.data.size()
             << " footprints used, " << set.rejected << " rejected, " << set.missing
             << " missing\n";
@@ -99,19 +108,26 @@ void RunFit(const FitArgs& args) {
   if (fit.cv) std::cout << fit.cv->BriefReport() << "\n";
   ModelFileData& file = fit.file;
   const RobustFitSummary& robust = fit.robust;
-  if (args.flag_outliers && !robust.outliers.empty()) {
-    // The sessions change (a review request each): the model records the
-    // versions that hold the requests, whose footprints it was fitted on.
-    file.model_id = NewUuid();
-    for (const FlaggedSession& f : RequestReviewOfOutliers(paths, robust.outliers, file.model_id)) {
+  const bool flag = args.flag_outliers && !robust.outliers.empty();
+  if (flag) file.model_id = NewUuid();
+  // The model first: a review request names a model that exists, whatever
+  // fails later.
+  WriteModelFile(args.output, file, args.force);
+  if (flag) {
+    // The sessions change (a review request each): the model then records
+    // the versions that hold the requests (their footprints are the ones it
+    // was fitted on).
+    SessionWriterOptions writer_options;
+    writer_options.accept_changed_content = args.accept_changed;
+    for (const FlaggedSession& f : RequestReviewOfOutliers(paths, robust.outliers, file.model_id, writer_options)) {
       for (std::size_t s = 0; s < paths.size(); ++s) {
         if (paths[s] == f.path) file.training[s].content_sha256 = f.content_sha256;
       }
       std::cout << f.path << ": " << f.outliers << " outlier(s) sent back to review ("
                 << f.added << " new request(s) in /footprints/review_requests)\n";
     }
+    WriteModelFile(args.output, file, /*replace=*/true);
   }
-  WriteModelFile(args.output, file, args.force);
 
   std::cout << fit.BriefReport() << "\n";
   if (loss != RobustLoss::kNone) {
@@ -152,6 +168,10 @@ void RunModelShow(const std::string& path) {
     out << "\n";
   }
   out << "  training set: " << m.training.size() << " session(s)\n";
+  if (!m.changed_content_accepted.empty()) {
+    out << "  fitted on sessions changed outside brushlab (--accept-changed):\n    " << m.changed_content_accepted
+        << "\n";
+  }
   for (const TrainingSession& s : m.training) {
     out << "    " << s.session_id << "  " << s.file_name << "  " << s.footprints
         << " footprints  sha256 " << s.content_sha256.substr(0, 16) << "\n";
@@ -338,7 +358,10 @@ void RegisterModelCommands(CLI::App& app) {
   fit->add_flag("--flag-outliers", args->flag_outliers,
                 "With --robust: send each outlier back to review (a request in its session's "
                 "/footprints/review_requests; no footprint is changed).");
-  fit->add_flag("--force", args->force, "Replace MODEL if it exists (atomically).");
+  fit->add_flag("--force", args->force, "Replace MODEL if it exists and is a model file (atomically).");
+  fit->add_flag("--accept-changed", args->accept_changed,
+                "Fit on sessions whose data no longer match their content hash (changed outside "
+                "brushlab) as they are, instead of refusing them; the model records it.");
   fit->add_option("--notes", args->notes, "Free text kept in the model.");
   fit->footer(
       "Examples:\n"

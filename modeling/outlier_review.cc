@@ -10,7 +10,8 @@ namespace brushlab {
 
 std::vector<FlaggedSession> RequestReviewOfOutliers(const std::vector<std::string>& paths,
                                                     const std::vector<Outlier>& outliers,
-                                                    const std::string& model_id) {
+                                                    const std::string& model_id,
+                                                    const SessionWriterOptions& writer_options) {
   std::map<int, std::vector<ReviewRequest>> by_session;
   for (const Outlier& o : outliers) {
     if (o.session < 0 || static_cast<std::size_t>(o.session) >= paths.size() || o.stroke < 0) {
@@ -29,7 +30,7 @@ std::vector<FlaggedSession> RequestReviewOfOutliers(const std::vector<std::strin
     FlaggedSession f;
     f.path = paths[static_cast<std::size_t>(session)];
     f.outliers = static_cast<int>(requests.size());
-    SessionWriter writer(f.path);
+    SessionWriter writer(f.path, writer_options);
     writer.Commit([&](h5::File& file) { f.added = AppendReviewRequests(file, requests); });
     const h5::File file = OpenSessionFile(f.path);
     f.content_sha256 = file.GetStringAttribute("content_sha256");

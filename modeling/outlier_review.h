@@ -8,6 +8,7 @@
 #include <string>
 #include <vector>
 
+#include "datasets/session.h"
 #include "modeling/robust_fit.h"
 
 namespace brushlab {
@@ -27,6 +28,7 @@ struct FlaggedSession {
 // written before it keep their requests.
 std::vector<FlaggedSession> RequestReviewOfOutliers(const std::vector<std::string>& paths,
                                                     const std::vector<Outlier>& outliers,
-                                                    const std::string& model_id);
+                                                    const std::string& model_id,
+                                                    const SessionWriterOptions& writer_options = {});
 
 }  // namespace brushlab

@@ -53,6 +53,9 @@ SessionFit FitTrainingSet(const TrainingSet& set, const SessionFitOptions& optio
                                    ? "least_squares"
                                    : RobustLossToString(options.loss));
   out.file.training = set.sessions;
+  for (const std::string& line : set.changed_content_accepted) {
+    out.file.changed_content_accepted += (out.file.changed_content_accepted.empty() ? "" : "\n") + line;
+  }
   out.file.brush = set.brush;
   out.file.notes = options.notes;
   if (out.cv) AddCrossValidation(*out.cv, &out.file);

@@ -7,7 +7,9 @@
 
 #include "datasets/brushlab_file.h"
 #include "datasets/error.h"
+#include "datasets/provenance.h"
 #include "datasets/session.h"
+#include "datasets/session_journal.h"
 
 namespace brushlab {
 namespace {
@@ -77,6 +79,33 @@ std::vector<std::string> ExpandSessionPaths(const std::vector<std::string>& inpu
   return paths;
 }
 
+namespace {
+
+// A session read while its journal holds saved review edits the file lacks
+// would be fitted without them: fold them in first (or refuse).
+void FoldPendingJournal(const std::string& path, const TrainingSetOptions& options, TrainingSet& set) {
+  std::size_t unfolded = 0;
+  {
+    const h5::File file = OpenSessionFile(path);
+    unfolded = UnfoldedJournalRecords(path, file).size();
+  }
+  if (unfolded == 0) return;
+  const std::string message = UnfoldedJournalMessage(path, unfolded);
+  if (!options.fold_journals) throw Error(path + ": " + message);
+  try {
+    SessionWriterOptions writer_options;
+    writer_options.accept_changed_content = options.accept_changed_content;
+    const SessionWriter writer(path, writer_options);  // folds the journal in
+  } catch (const Error& e) {
+    throw Error(path + ": " + std::to_string(unfolded) + " saved review edits are not folded into the file "
+                "yet, and fit cannot fold them in: " + e.what());
+  }
+  set.folded_journals.push_back(path + ": " + std::to_string(unfolded) + " saved review edit" +
+                                (unfolded == 1 ? "" : "s") + " folded in from its journal before fitting");
+}
+
+}  // namespace
+
 TrainingSet ReadTrainingSet(const std::vector<std::string>& paths,
                             const TrainingSetOptions& options,
                             const TrainingProgress& progress) {
@@ -87,7 +116,19 @@ TrainingSet ReadTrainingSet(const std::vector<std::string>& paths,
   std::vector<int> session, stroke;
   for (std::size_t s = 0; s < paths.size(); ++s) {
     const std::string& path = paths[s];
+    FoldPendingJournal(path, options, set);
     const h5::File file = OpenSessionFile(path);
+    const std::string changed = ChangedContentNote(file);
+    if (!changed.empty()) {
+      if (!options.accept_changed_content) {
+        throw Error(path + ": " + changed + ": the file was changed outside brushlab (or is damaged) "
+                    "since brushlab last wrote it, so a model could not name the data it was fitted "
+                    "on; check it (brushlab dataset validate) and pass --accept-changed to fit on it "
+                    "as it is (recorded in the model)");
+      }
+      set.changed_content_accepted.push_back(std::filesystem::path(path).filename().string() + ": " +
+                                             UtcNowIso8601() + ": " + changed + "; fitted on as it was");
+    }
     const SessionMetadata metadata = ReadSessionMetadata(file);
     const Plan plan = ReadPlan(file);
     const std::optional<FinalFootprints> final = ReadFinalFootprints(file);
@@ -157,8 +198,11 @@ TrainingSet ReadTrainingSet(const std::vector<std::string>& paths,
     }
     TrainingSession record;
     record.session_id = metadata.session_id;
-    record.content_sha256 =
-        file.HasAttribute("content_sha256") ? file.GetStringAttribute("content_sha256") : "";
+    // The hash of the data fitted on (the stored one, unless it was stale).
+    record.content_sha256 = changed.empty() ? (file.HasAttribute("content_sha256")
+                                                   ? file.GetStringAttribute("content_sha256")
+                                                   : "")
+                                            : ComputeContentHash(file);
     record.file_name = std::filesystem::path(path).filename().string();
     record.footprints = used;
     set.sessions.push_back(record);

@@ -32,6 +32,14 @@ struct TrainingSetOptions {
   // a function of (d, θ), so footprints from any grid inform it, but the
   // reader should know (the fit report shows each grid).
   bool strict_grid = false;
+  // Fit on a session whose data no longer match its content_sha256 (changed
+  // outside brushlab) instead of refusing it; the model records it.
+  bool accept_changed_content = false;
+  // Fold a session's saved review edits that its journal holds but the file
+  // does not yet (a review server killed or running) into the file before
+  // reading it (takes the session's write lock for that); false refuses
+  // such a session.
+  bool fold_journals = true;
 
   void Check() const {}
 };
@@ -46,6 +54,11 @@ struct TrainingSet {
   // Problems that do not stop the fit (mixed brushes, mixed grids), one
   // line each.
   std::vector<std::string> warnings;
+  // One line per session read although its data did not match its
+  // content_sha256 (accept_changed_content); empty when none.
+  std::vector<std::string> changed_content_accepted;
+  // Sessions whose journal was folded in before they were read.
+  std::vector<std::string> folded_journals;
   std::int64_t rejected = 0;
   std::int64_t missing = 0;
 

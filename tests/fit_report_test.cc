@@ -168,6 +168,18 @@ TEST_F(FitReport, RendersInChromiumAndPrintsToPdf) {
   EXPECT_GT(fs::file_size(dir_.File("report/report.pdf")), 20000u);
 }
 
+TEST_F(FitReport, NoReviewRequestNamesAModelThatWasNotWritten) {
+  FootprintData data = Footprints(plan_, 0.02);
+  data.coordinates_mm(17, 1) -= 3.0;
+  test::WriteSyntheticSession(dir_.File("blotted.h5"), plan_, data);
+  std::string output;
+  // The model cannot be written there: the session must get no request.
+  EXPECT_EQ(Run("fit blotted.h5 -o no-such-folder/robust.h5 --robust cauchy --flag-outliers", &output), 1)
+      << output;
+  const h5::File file = OpenSessionFile(dir_.File("blotted.h5"));
+  EXPECT_TRUE(ReadReviewRequests(file).empty()) << output;
+}
+
 TEST_F(FitReport, OutliersAreSentBackToReviewNeverChanged) {
   FootprintData data = Footprints(plan_, 0.02);
   data.coordinates_mm(17, 1) -= 3.0;
