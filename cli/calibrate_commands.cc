@@ -20,6 +20,7 @@ struct CalibrateArgs {
   std::string all_dir;
   CalibrateOptions options;
   bool no_top_view = false;
+  bool accept_changed = false;
 };
 
 void RunCalibrate(CalibrateArgs& args) {
@@ -34,13 +35,12 @@ void RunCalibrate(CalibrateArgs& args) {
   } else {
     photos = FindSheetPhotos(args.all_dir);
   }
-  SessionWriter writer(args.session);
+  SessionWriter writer(args.session, SessionWriterOptions{args.accept_changed});
   double total = 0;
-  for (const auto& [sheet, path] : photos) {
-    const SheetCalibrationSummary s = CalibrateSheetPhoto(writer, sheet, path, args.options);
-    std::cout << s.BriefReport() << "\n";
+  CalibrateSheetPhotos(writer, photos, args.options, [&](const SheetCalibrationSummary& s) {
+    std::cout << s.BriefReport() << std::endl;
     total += s.total_s;
-  }
+  });
   std::cout << std::fixed << std::setprecision(3) << photos.size() << " photos calibrated in "
             << total << " s\n";
 }
@@ -65,16 +65,16 @@ struct CorrectArgs {
   std::string session;
   std::string apply;
   std::string operator_name = "operator";
+  bool accept_changed = false;
 };
 
 void RunCorrect(const CorrectArgs& args) {
   const std::vector<Correction> corrections = ReadCorrectionsCsv(args.apply);
-  SessionWriter writer(args.session);
+  SessionWriter writer(args.session, SessionWriterOptions{args.accept_changed});
   CorrectionSummary summary;
-  writer.Commit([&](h5::File& file) {
-    summary = ApplyCorrections(file, corrections, args.operator_name);
-  });
-  std::cout << summary.BriefReport() << "\n";
+  const bool written = writer.Commit(
+      [&](h5::File& file) { summary = ApplyCorrections(file, corrections, args.operator_name); }, IfUnchanged::kSkip);
+  std::cout << summary.BriefReport() << (written ? "" : "; nothing changed: the session was left as it was") << "\n";
 }
 
 }  // namespace
@@ -91,6 +91,9 @@ void RegisterCalibrateCommands(CLI::App& app) {
                         "Resolution of the stored top view.")
       ->capture_default_str();
   calibrate->add_flag("--no-top-view", args->no_top_view, "Do not store the rectified top view.");
+  calibrate->add_flag("--accept-changed", args->accept_changed,
+                      "Work on a session whose data no longer match its content hash (changed "
+                      "outside brushlab) as it is, instead of refusing it; recorded in the file.");
   calibrate->add_option("--max-rms-px", args->options.homography.max_rms_px,
                         "Largest acceptable homography reprojection RMS, px.")
       ->capture_default_str();
@@ -131,6 +134,9 @@ void RegisterCalibrateCommands(CLI::App& app) {
                       "CSV with columns stroke,vertex,u_mm,v_mm,note (vertex 0 rejects).")
       ->required();
   correct->add_option("--operator", corr->operator_name, "Who corrects.")->capture_default_str();
+  correct->add_flag("--accept-changed", corr->accept_changed,
+                    "Work on a session whose data no longer match its content hash (changed outside "
+                    "brushlab) as it is, instead of refusing it; recorded in the file.");
   correct->footer("Example:\n  brushlab correct s.h5 --apply fixes.csv --operator Lam");
   correct->callback([corr] { RunCorrect(*corr); });
 

@@ -150,8 +150,10 @@ void RunDemo(const DemoArgs& args) {
   const std::string report_dir = (fs::path(args.out_dir) / "fit-report").string();
   fs::remove(model, error);
   fs::remove_all(report_dir, error);
+  // Every step must succeed: a failed fit is the demo's failure (exit 1),
+  // not a plan quietly left out.
   std::string report_page;
-  try {
+  {
     const TrainingSet set = ReadTrainingSet({session});
     std::cout << "      " << set.data.size() << " footprints used, " << set.rejected
               << " rejected, " << set.missing << " missing\n";
@@ -159,7 +161,12 @@ void RunDemo(const DemoArgs& args) {
     fit_options.loss = RobustLoss::kCauchy;
     fit_options.cross_validate = true;
     fit_options.notes = "made by brushlab demo";
-    const SessionFit fit = FitTrainingSet(set, fit_options);
+    SessionFit fit;
+    try {
+      fit = FitTrainingSet(set, fit_options);
+    } catch (const Error& e) {
+      throw Error(std::string("demo: no model could be fitted from the calibrated session, so no plan: ") + e.what());
+    }
     WriteModelFile(model, fit.file);
     std::cout << "      " << fit.BriefReport() << "\n";
     FitReportOptions report_options;
@@ -167,12 +174,8 @@ void RunDemo(const DemoArgs& args) {
     const FitReportSummary fit_report = WriteFitReport(model, {session}, report_options);
     std::cout << "      " << fit_report.BriefReport() << "\n";
     report_page = fit_report.html_path;
-  } catch (const Error& e) {
-    // The calibration may leave too few footprints for a model; the rest of
-    // the demo still stands.
-    std::cout << "      no model: " << e.what() << "\n";
   }
-  if (!report_page.empty()) {
+  {
     const FootprintModel model_fitted = ModelFromFileData(ReadModelFile(model));
     const FootprintModel& fitted_model = model_fitted;
     std::cout << "[6/6] planning 永 with that model, writing it with the virtual robot, comparing "
@@ -212,14 +215,10 @@ void RunDemo(const DemoArgs& args) {
       std::cout << "      written by the virtual robot: " << check.written_metrics->BriefReport() << "\n";
     }
     std::cout << "      wrote " << plan_path << " and " << report_dir << "/index.html\n";
-  } else {
-    std::cout << "[6/6] no model, so no plan\n";
   }
   std::cout << "demo output in " << args.out_dir << ": " << fs::path(session).filename().string()
-            << ", photos/sheet-*.jpg, photos/truth.csv";
-  if (!report_page.empty()) std::cout << ", demo-model.h5, fit-report/, yong-plan.h5, yong-report/";
-  std::cout << "\n";
-  if (!report_page.empty()) std::cout << "fit report: " << report_page << "\n";
+            << ", photos/sheet-*.jpg, photos/truth.csv, demo-model.h5, fit-report/, yong-plan.h5, yong-report/\n";
+  std::cout << "fit report: " << report_page << "\n";
   std::cout << "review and correct its footprints in a browser: brushlab review " << session << "\n";
 }
 

@@ -51,6 +51,14 @@ int main(int argc, char** argv) {
   brushlab::cli::RegisterDemoCommand(app);
   brushlab::cli::RegisterPlanCommands(app);
 
+  // A command that does not exist is wrong usage, whatever follows it
+  // (CLI11 would print the main help for `brushlab nosuchcommand --help`
+  // and exit 0: a script could not tell).
+  if (argc > 1 && argv[1][0] != '-' &&
+      app.get_subcommands([&](CLI::App* a) { return a->check_name(argv[1]); }).empty()) {
+    std::cerr << "brushlab: unknown command '" << argv[1] << "'\nRun 'brushlab --help' for the commands.\n";
+    return 2;
+  }
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {

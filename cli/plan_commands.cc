@@ -17,6 +17,7 @@
 #include "acquisition/motion.h"
 #include "acquisition/sheet_renderer.h"
 #include "cli/commands.h"
+#include "datasets/brushlab_file.h"
 #include "datasets/error.h"
 #include "datasets/file_transaction.h"
 #include "datasets/model_file.h"
@@ -79,6 +80,19 @@ PlanImage MakeImage(const std::string& name, const PlanCheck& check, const Mask&
 }
 
 // Overlays (covered grey, outlying red, missed blue) as PNG files.
+// The overlay files WriteOverlays writes into its folder.
+const std::vector<std::string>& OverlayNames() {
+  static const std::vector<std::string> names = {"simulated.png", "robot.png", "robot-top-view.png"};
+  return names;
+}
+
+// A PNG through a temporary and a rename: a reader sees the old picture or
+// the whole new one.
+void WritePngAtomically(const Image8& image, const std::string& path) {
+  const std::vector<std::uint8_t> bytes = EncodePhoto(image, PhotoFormat::kPng);
+  WriteTextFileAtomically(path, std::string(bytes.begin(), bytes.end()));
+}
+
 void WriteOverlays(const std::string& dir, const PlanCheck& check) {
   fs::create_directories(dir);
   const auto write = [&](const std::string& name, const Mask& ink) {
@@ -88,7 +102,7 @@ void WriteOverlays(const std::string& dir, const PlanCheck& check) {
     image.channels = 3;
     image.pixels = OverlayImage(check.target, ink);
     const std::string path = (fs::path(dir) / name).string();
-    WritePhoto(image, path);
+    WritePngAtomically(image, path);
     std::cout << "wrote " << path << "\n";
   };
   write("simulated.png", check.simulated);
@@ -99,7 +113,7 @@ void WriteOverlays(const std::string& dir, const PlanCheck& check) {
     grey.height = static_cast<std::uint64_t>(check.frame.height_px);
     grey.pixels = check.written_grey;
     const std::string path = (fs::path(dir) / "robot-top-view.png").string();
-    WritePhoto(grey, path);
+    WritePngAtomically(grey, path);
     std::cout << "wrote " << path << "\n";
   }
 }
@@ -215,8 +229,22 @@ void RunPlan(const PlanArgs& args) {
     throw Error("plan: give one of: the characters (e.g. 'brushlab plan 永' or --text 永和九年), "
                 "--json FILE or --image FILE");
   }
+  // Every output checked before any work or write: nothing is written when
+  // one of them would be refused.
   if (!args.force && fs::exists(args.output)) {
     throw Error(args.output + ": exists; choose another name or pass --force to replace it");
+  }
+  if (fs::exists(args.output)) RefuseToReplaceOtherKind(args.output, "brushlab.plan");
+  if (!args.gcode.empty() && !args.force && fs::exists(args.gcode)) {
+    throw Error(args.gcode + ": exists; choose another name or pass --force to replace it");
+  }
+  if (!args.images.empty()) {
+    for (const std::string& name : OverlayNames()) {
+      const fs::path overlay = fs::path(args.images) / name;
+      if (!args.force && fs::exists(overlay)) {
+        throw Error(overlay.string() + ": exists; choose another folder or pass --force to replace it");
+      }
+    }
   }
   ModelFileData model_file;
   const FootprintModel model = LoadModel(args.model, &model_file);

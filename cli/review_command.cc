@@ -67,6 +67,9 @@ void RegisterReviewCommand(CLI::App& app) {
       ->capture_default_str();
   review->add_option("--model", args->session_options.model_path,
                      "A model file: its prediction at each stroke's (d, theta) is drawn too.");
+  review->add_flag("--accept-changed", args->session_options.accept_changed_content,
+                   "Open a session whose data no longer match its content hash (changed outside "
+                   "brushlab) as it is, instead of refusing it; recorded in the file.");
   review->add_option("--operator", args->session_options.operator_name,
                      "Who reviews (recorded with every correction).")
       ->capture_default_str();

@@ -3,6 +3,7 @@
 #include <filesystem>
 
 #include "brushlab_version.h"
+#include "datasets/brushlab_file.h"
 #include "datasets/error.h"
 #include "datasets/file_transaction.h"
 #include "datasets/h5.h"
@@ -42,6 +43,7 @@ void WritePlanFile(const std::string& path, const PlanFileData& input, bool repl
   if (!replace && std::filesystem::exists(path)) {
     throw Error(path + ": exists; choose another name or pass --force to replace it");
   }
+  if (replace && std::filesystem::exists(path)) RefuseToReplaceOtherKind(path, "brushlab.plan");
   const WriteLock lock = WriteLock::Acquire(path);
   TransactionOptions options;
   options.create = !(replace && std::filesystem::exists(path));

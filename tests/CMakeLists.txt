@@ -67,6 +67,8 @@ add_executable(make_calibrated_session make_calibrated_session.cc)
 target_link_libraries(make_calibrated_session PRIVATE brushlab_test_calibrated)
 find_program(BRUSHLAB_NODE node)
 find_program(BRUSHLAB_CHROMIUM chromium PATHS /usr/bin)
+# Registered whatever is installed: without node or chromium it reports
+# itself as skipped (exit 77), so a run that did not check the page says so.
 if(BRUSHLAB_NODE AND BRUSHLAB_CHROMIUM)
   add_test(NAME tests/browser.review
     COMMAND ${BRUSHLAB_NODE} ${CMAKE_CURRENT_SOURCE_DIR}/browser/review.test.mjs
@@ -75,10 +77,11 @@ if(BRUSHLAB_NODE AND BRUSHLAB_CHROMIUM)
       --chromium ${BRUSHLAB_CHROMIUM}
       --python ${BRUSHLAB_PYTHON3}
       --dir ${CMAKE_CURRENT_BINARY_DIR}/browser-review)
-  set_tests_properties(tests/browser.review PROPERTIES TIMEOUT 300)
 else()
-  message(WARNING "node or chromium not found: the browser test of brushlab review is not registered")
+  add_test(NAME tests/browser.review
+    COMMAND sh -c "echo 'skipped: node or chromium not found (tools/setup installs them)'; exit 77")
 endif()
+set_tests_properties(tests/browser.review PROPERTIES TIMEOUT 300 SKIP_RETURN_CODE 77)
 # `brushlab plan` as a user runs it: a model fitted from the virtual brush's
 # truth, 永 planned, simulated and written by the virtual robot.
 brushlab_add_test(NAME tests/plan_cli_test SRCS plan_cli_test.cc
@@ -99,3 +102,15 @@ target_compile_definitions(tests_fit_report_test PRIVATE
   BROWSER_SCRIPT="${CMAKE_CURRENT_SOURCE_DIR}/report/check_fit_report_browser.mjs"
   NODE_EXE="${BRUSHLAB_NODE}"
   CHROMIUM_EXE="${BRUSHLAB_CHROMIUM}")
+# Files as users keep them (links, modes, special files, files changed
+# outside brushlab, journals not folded in, work that changes nothing) and
+# the messages about them, with brushlab run as a user runs it.
+brushlab_add_test(NAME tests/files_test SRCS files_test.cc
+  LINK_LIBS brushlab_test_calibrated brushlab_calibration brushlab_acquisition brushlab_datasets brushlab_hdf5)
+add_dependencies(tests_files_test brushlab)
+target_compile_definitions(tests_files_test PRIVATE BRUSHLAB_EXE="$<TARGET_FILE:brushlab>")
+# `brushlab demo` end to end, against the virtual robot's truth.
+brushlab_add_test(NAME tests/demo_test SRCS demo_test.cc
+  LINK_LIBS brushlab_modeling brushlab_acquisition brushlab_datasets brushlab_hdf5)
+add_dependencies(tests_demo_test brushlab)
+target_compile_definitions(tests_demo_test PRIVATE BRUSHLAB_EXE="$<TARGET_FILE:brushlab>")
