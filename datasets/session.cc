@@ -552,6 +552,9 @@ SessionWriter::SessionWriter(const std::string& path, const SessionWriterOptions
   RemoveStaleTemporaries(path, lock_);
   {
     const h5::File file = OpenSessionFile(path_);
+    // A session whose plan cannot be read is refused naming what is wrong
+    // with it, before its hash is looked at.
+    ReadPlan(file);
     const std::string changed = ChangedContentNote(file);
     if (!changed.empty()) {
       if (!options.accept_changed_content) {

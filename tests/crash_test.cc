@@ -471,7 +471,13 @@ TEST(CrashTest, FullDiskLeavesTheOldFile) {
       try {
         SessionWriter writer(path);
         writer.Commit([&](h5::File& file) {
-          if (c.large_edit) AddRawPhoto(file, photo);
+          if (c.large_edit) {
+            // Another photo (the same one is stored once).
+            RawPhoto other = photo;
+            other.bytes.back() ^= 1;
+            other.sha256.clear();
+            AddRawPhoto(file, other);
+          }
           const AutoFootprints footprints = test::CrashVersionFootprints(2, n);
           WriteAutoFootprints(file, footprints);
           // New data beside the replaced footprints, so that the copy must

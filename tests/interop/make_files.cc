@@ -266,6 +266,12 @@ int Run(const fs::path& out_dir) {
     SessionWriter writer(session_path);
     writer.Journal("interop", "");
     writer.FoldJournal();
+    // As a writer told to accept a file changed outside brushlab records it.
+    writer.Commit([](h5::File& file) {
+      file.SetAttribute(kChangedContentAttribute,
+                        std::string("2026-01-01T05:00:00Z: content_sha256 0123 did not match the data (4567); "
+                                    "accepted as it was"));
+    });
   }
 
   std::string session_sha256;
@@ -278,6 +284,8 @@ int Run(const fs::path& out_dir) {
   ModelFileData model;
   model.brush = metadata.brush;
   model.notes = "interoperability test model";
+  model.changed_content_accepted =
+      "session.h5: 2026-01-01T05:00:00Z: content_sha256 0123 did not match the data (4567); fitted on as it was";
   model.order_d = 3;
   model.order_theta = 3;
   const std::size_t p = model.num_terms();
