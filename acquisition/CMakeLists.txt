@@ -12,6 +12,7 @@ brushlab_add_library(NAME acquisition
     grid_plan.cc
     kinematics.cc
     motion.cc
+    motion_time.cc
     sheet_renderer.cc
     ${CMAKE_CURRENT_BINARY_DIR}/shipped_brushes.cc
     synthetic_ink.cc
@@ -36,6 +37,8 @@ brushlab_add_test(NAME acquisition/virtual_brush_test SRCS virtual_brush_test.cc
 brushlab_add_test(NAME acquisition/sheet_renderer_test SRCS sheet_renderer_test.cc
   LINK_LIBS brushlab_acquisition ${OpenCV_LIBS})
 brushlab_add_test(NAME acquisition/grbl_test SRCS grbl_test.cc
+  LINK_LIBS brushlab_acquisition)
+brushlab_add_test(NAME acquisition/motion_time_test SRCS motion_time_test.cc
   LINK_LIBS brushlab_acquisition)
 brushlab_add_test(NAME acquisition/virtual_controller_test SRCS virtual_controller_test.cc
   LINK_LIBS brushlab_acquisition)

@@ -5,7 +5,6 @@
 #include <regex>
 #include <sstream>
 
-#include "acquisition/grbl.h"
 #include "datasets/error.h"
 #include "datasets/provenance.h"
 
@@ -14,6 +13,464 @@ namespace {
 
 using Clock = std::chrono::steady_clock;
 using std::chrono::milliseconds;
+
+std::string Describe(std::size_t index, const ProgramLineRecord& line) {
+  return "line " + std::to_string(index + 1) + " '" + line.text + "'" +
+         (line.stroke >= 0 ? " (stroke " + std::to_string(line.stroke) + ")" : "");
+}
+
+// The text a line goes out as: whole when it fits in the receive buffer,
+// else without its comments (GRBL drops them anyway).
+std::string SendableText(const std::string& text, int rx_buffer_bytes) {
+  if (static_cast<int>(text.size()) + 1 <= rx_buffer_bytes) return text;
+  std::string code;
+  int depth = 0;
+  for (char c : text) {
+    if (c == ';' && depth == 0) break;
+    if (c == '(') ++depth;
+    else if (c == ')' && depth > 0) --depth;
+    else if (depth == 0) code += c;
+  }
+  while (!code.empty() && code.back() == ' ') code.pop_back();
+  return code;
+}
+
+// A line the controller refused with error:N.
+class RefusedLine : public Error {
+ public:
+  explicit RefusedLine(const std::string& message) : Error(message) {}
+};
+
+// The operator said no at a pause or a resume question.
+class Declined : public Error {
+ public:
+  Declined(const std::string& message, std::string record)
+      : Error(message), record(std::move(record)) {}
+  std::string record;
+};
+
+class SessionStore : public RunRecordStore {
+ public:
+  explicit SessionStore(const std::string& path) : path_(path), writer_(path) {}
+  const std::string& path() const override { return path_; }
+  void Commit(const AcquisitionRecord& record) override {
+    writer_.Commit([&](h5::File& file) { WriteAcquisition(file, record); });
+  }
+
+ private:
+  std::string path_;
+  SessionWriter writer_;
+};
+
+// One run, in stages: Prepare (the record), Connect, Resume (home, the
+// preamble), Stream (the lines), Finish; Halt when it cannot go on.
+class ProgramRunner {
+ public:
+  ProgramRunner(RunRecordStore& store, const ProgramJob& job,
+                const std::vector<ProgramLineRecord>& program, const RunOptions& options)
+      : store_(store), job_(job), fresh_program_(program), options_(options) {}
+
+  RunSummary Run() {
+    started_ = Clock::now();
+    Prepare();
+    if (record_.NumCompleted() + CountInterrupted() == job_.stroke_sheets.size()) {
+      Finish("completed", "nothing left to draw");
+      return summary_;
+    }
+    Connect();
+    try {
+      std::size_t begin = 0;
+      if (options_.resume) {
+        const std::optional<std::size_t> first = Resume();
+        if (!first) {
+          Finish("completed", "no pending stroke in the program");
+          return summary_;
+        }
+        begin = *first;
+      }
+      PlanTimes(begin);
+      streaming_started_ = Clock::now();
+      Stream(begin);
+      Drain();
+    } catch (const OperatorStop&) {
+      Halt("stopped", "stopped by the operator", "stopped by the operator");
+    } catch (const Declined& e) {
+      Finish("stopped", e.record);
+      throw Error(e.what());
+    } catch (const LostConnection& e) {
+      LostLink(e.what());
+    } catch (const RefusedLine& e) {
+      Halt("controller error", e.what(), std::string("the controller refused ") + e.what());
+    } catch (const ControllerFault& e) {
+      const std::string outcome =
+          e.kind == ControllerFault::Kind::kAlarm ? "alarm" : "controller error";
+      const std::string message = std::string(e.what()) + " at " + Oldest();
+      Halt(outcome, message, message);
+    }
+    try {
+      if (const auto status = client_->QueryStatus(milliseconds(2000))) {
+        record_.runs.back().last_position = status->position;
+      }
+    } catch (const Error&) {
+      // The program is done; a last report that does not come changes nothing.
+    }
+    Finish("completed", "");
+    return summary_;
+  }
+
+ private:
+  // --- Prepare ---------------------------------------------------------------
+  void Prepare() {
+    const std::size_t num_strokes = job_.stroke_sheets.size();
+    const std::string& path = store_.path();
+    if (job_.existing) {
+      record_ = *job_.existing;
+      const bool touched =
+          std::any_of(record_.strokes.begin(), record_.strokes.end(),
+                      [](const auto& s) { return s.state != StrokeState::kPending; });
+      if (!options_.resume && touched) {
+        throw Error(path + ": " + std::to_string(record_.NumCompleted()) + " of " +
+                    std::to_string(num_strokes) +
+                    " strokes were completed by earlier runs; use --resume to continue "
+                    "(no stroke is drawn twice)");
+      }
+      if (record_.strokes.size() != num_strokes) {
+        throw Error(path + ": the record has " + std::to_string(record_.strokes.size()) +
+                    " stroke rows for " + std::to_string(num_strokes) + " planned strokes");
+      }
+    } else {
+      if (options_.resume) throw Error(path + ": nothing to resume: no run was made yet");
+      record_.program = fresh_program_;
+      record_.strokes.assign(num_strokes, StrokeRecord{});
+    }
+    for (const ProgramLineRecord& line : record_.program) {
+      if (line.stroke >= static_cast<std::int32_t>(num_strokes)) {
+        throw Error(path + ": the program names stroke " + std::to_string(line.stroke) +
+                    " but the plan has " + std::to_string(num_strokes));
+      }
+    }
+    summary_.total = num_strokes;
+    summary_.completed_before = record_.NumCompleted();
+
+    // Strokes a dead run left started may be half drawn: never draw them again.
+    run_number_ = static_cast<std::int32_t>(record_.runs.size());
+    for (StrokeRecord& s : record_.strokes) {
+      if (s.state == StrokeState::kStarted) {
+        s.state = StrokeState::kInterrupted;
+        s.run = run_number_;
+      }
+    }
+    if (!record_.runs.empty() && record_.runs.back().outcome == "running") {
+      record_.runs.back().outcome = "connection lost";
+      record_.runs.back().message = "the brushlab process running it died";
+    }
+    RunRecord run;
+    run.run = run_number_;
+    run.started_utc = UtcNowIso8601();
+    run.robot = options_.robot;
+    run.outcome = "running";
+    run.resumed = options_.resume;
+    record_.runs.push_back(run);
+    Commit();
+  }
+
+  // --- Connect ---------------------------------------------------------------
+  void Connect() {
+    try {
+      const RobotAddress address = ParseRobotAddress(options_.robot);
+      ConnectOptions connect;
+      connect.connect_timeout_s = options_.connect_timeout_s;
+      StreamOptions stream;
+      stream.protocol = options_.protocol;
+      stream.silence_s = options_.silence_timeout_s;
+      client_ = std::make_unique<GrblClient>(OpenTransport(address, connect), stream);
+      for (const std::string& note : client_->transport().notes()) summary_.notes.push_back(note);
+      const std::string greeting = client_->AwaitGreeting(
+          milliseconds(static_cast<std::int64_t>(options_.connect_timeout_s * 1000)));
+      if (address.kind == RobotAddress::Kind::kSerial && address.keep_dtr && !greeting.empty()) {
+        summary_.notes.push_back(options_.robot + ": the controller greeted ('" + greeting +
+                                 "') when the port was opened: it was reset (by DTR, see "
+                                 "dtr=off), so its position may be lost");
+      }
+      int rx = options_.rx_buffer_bytes;
+      if (rx <= 0) {
+        rx = 128;
+        const double wait_s = std::min(2.0, std::max(0.5, options_.connect_timeout_s));
+        const auto status = client_->QueryStatus(milliseconds(static_cast<int>(wait_s * 1000)));
+        if (status && status->state == "Idle" && status->free_rx_bytes > 1) {
+          rx = status->free_rx_bytes;
+        }
+      }
+      client_->set_rx_buffer_bytes(rx);
+    } catch (const LostConnection& e) {
+      Finish("connection lost", e.what());
+      throw;
+    } catch (const Error& e) {
+      Finish(client_ ? "controller error" : "connection lost", e.what());
+      throw;
+    }
+  }
+
+  // --- Resume ----------------------------------------------------------------
+  // Returns the index of the first pending stroke's first line, or nothing
+  // when no stroke is pending.
+  std::optional<std::size_t> Resume() {
+    int first_stroke = -1;
+    for (std::size_t i = 0; i < record_.program.size(); ++i) {
+      const int s = record_.program[i].stroke;
+      if (s >= 0 && record_.strokes[static_cast<std::size_t>(s)].state == StrokeState::kPending) {
+        first_stroke = s;
+        break;
+      }
+    }
+    if (first_stroke < 0) return std::nullopt;
+    const int sheet = job_.stroke_sheets[static_cast<std::size_t>(first_stroke)];
+    Ask("Resuming at stroke " + std::to_string(first_stroke) + " on sheet " +
+            std::to_string(sheet) + ": put sheet " + std::to_string(sheet) + " in place" +
+            (options_.home_on_resume ? "; the robot will home first"
+                                     : "; confirm the robot's position is known"),
+        "the operator declined to resume", "resume cancelled by the operator");
+    // The controller may still run what a lost link left in its buffers.
+    const auto status = client_->AwaitStopped(
+        milliseconds(static_cast<std::int64_t>(options_.silence_timeout_s * 1000)));
+    if (!status || (status->state != "Idle" && status->state != "Alarm")) ResetController();
+    if (options_.home_on_resume) {
+      ExecuteOrThrow("$H");
+    } else if (client_->last_status() && client_->last_status()->state == "Alarm") {
+      ExecuteOrThrow("$X");
+    }
+    // The preamble: modal state, lift, inking; then the first pending
+    // stroke's own lines (what lies between belongs to strokes already done).
+    std::size_t preamble_end = 0;
+    while (preamble_end < record_.program.size() && record_.program[preamble_end].stroke < 0) {
+      ++preamble_end;
+    }
+    for (std::size_t i = 0; i < preamble_end; ++i) {
+      if (!IsProgramPause(record_.program[i].text)) Send(i);
+    }
+    Drain();
+    std::size_t begin = preamble_end;
+    while (begin < record_.program.size() && record_.program[begin].stroke != first_stroke) ++begin;
+    return begin;
+  }
+
+  // --- Stream ----------------------------------------------------------------
+  void Stream(std::size_t begin) {
+    for (std::size_t i = begin; i < record_.program.size(); ++i) {
+      const ProgramLineRecord& line = record_.program[i];
+      if (line.stroke >= 0) {
+        StrokeRecord& s = record_.strokes[static_cast<std::size_t>(line.stroke)];
+        if (s.state == StrokeState::kCompleted || s.state == StrokeState::kInterrupted) continue;
+        if (s.state == StrokeState::kPending) {
+          CheckStop();
+          // Every line before the stroke acknowledged (the stroke before it
+          // completed and recorded), then the stroke recorded as started.
+          Drain();
+          s.state = StrokeState::kStarted;
+          s.run = run_number_;
+          Commit();
+        }
+      } else {
+        CheckStop();
+      }
+      if (IsProgramPause(line.text)) {
+        // The controller holds at M0/M1 until cycle start.
+        Drain();
+        Send(i);
+        Drain();
+        const auto asked = Clock::now();
+        Ask("Program pause at " + Describe(i, line), "the operator stopped at a program pause",
+            "stopped by the operator at a program pause; run again with --resume");
+        paused_ += Clock::now() - asked;
+        client_->Resume();
+        continue;
+      }
+      Send(i);
+    }
+  }
+
+  void Send(std::size_t i) {
+    const std::string text = SendableText(record_.program[i].text, client_->options().rx_buffer_bytes);
+    while (!client_->CanSend(text)) Take(client_->AwaitAnswer(options_.stop));
+    client_->SendLine(text, static_cast<std::int64_t>(i));
+    last_sent_ = static_cast<std::int64_t>(i);
+  }
+
+  void Drain() {
+    while (client_->lines_in_flight() > 0) Take(client_->AwaitAnswer(options_.stop));
+  }
+
+  void CheckStop() {
+    if (options_.stop != nullptr && options_.stop->load()) throw OperatorStop();
+  }
+
+  // An answer to program line `answer.tag`.
+  void Take(const LineAnswer& answer) {
+    if (answer.tag < 0) return;
+    const std::size_t i = static_cast<std::size_t>(answer.tag);
+    const ProgramLineRecord& line = record_.program[i];
+    if (answer.reply.kind == GrblReply::Kind::kError) {
+      throw RefusedLine(Describe(i, line) + ": error:" + std::to_string(answer.reply.code) +
+                        " (" + GrblErrorMessage(answer.reply.code) + ")");
+    }
+    record_.runs.back().last_acknowledged_line = static_cast<std::int64_t>(i);
+    if (i < model_s_.size()) model_done_s_ += model_s_[i];
+    if (!line.ends_stroke || line.stroke < 0) return;
+    StrokeRecord& s = record_.strokes[static_cast<std::size_t>(line.stroke)];
+    if (s.state != StrokeState::kStarted) return;
+    s.state = StrokeState::kCompleted;
+    s.completed_utc = UtcNowIso8601();
+    if (client_->last_status()) record_.runs.back().last_position = client_->last_status()->position;
+    Commit();
+    ++summary_.completed_now;
+    if (options_.progress) options_.progress(Progress(i, line.stroke));
+  }
+
+  // --- Time left -------------------------------------------------------------
+  // The model's time per line, and from each line to the end over the lines
+  // this run will send.
+  void PlanTimes(std::size_t begin) {
+    std::vector<std::string> texts;
+    for (const ProgramLineRecord& line : record_.program) texts.push_back(line.text);
+    model_s_ = EstimateLineSeconds(texts, options_.motion);
+    to_end_s_.assign(model_s_.size() + 1, 0.0);
+    for (std::size_t i = model_s_.size(); i-- > 0;) {
+      const int stroke = record_.program[i].stroke;
+      const bool sent =
+          i >= begin && (stroke < 0 || record_.strokes[static_cast<std::size_t>(stroke)].state ==
+                                           StrokeState::kPending ||
+                         record_.strokes[static_cast<std::size_t>(stroke)].state ==
+                             StrokeState::kStarted);
+      to_end_s_[i] = to_end_s_[i + 1] + (sent ? model_s_[i] : 0.0);
+    }
+  }
+
+  RunProgress Progress(std::size_t line, int stroke) const {
+    RunProgress p;
+    p.completed = record_.NumCompleted();
+    p.total = job_.stroke_sheets.size();
+    p.stroke = stroke;
+    p.elapsed_s =
+        std::chrono::duration<double>(Clock::now() - streaming_started_ - paused_).count();
+    if (line + 1 < to_end_s_.size()) {
+      p.model_seconds_left = to_end_s_[line + 1];
+      p.seconds_left = model_done_s_ > 0 ? p.model_seconds_left * p.elapsed_s / model_done_s_
+                                         : p.model_seconds_left;
+    }
+    return p;
+  }
+
+  // --- Stops -----------------------------------------------------------------
+  void Ask(const std::string& request, const std::string& record, const std::string& message) {
+    if (options_.confirm && !options_.confirm(request)) throw Declined(message, record);
+  }
+
+  void ExecuteOrThrow(const std::string& text) {
+    const GrblReply reply = client_->Execute(text, options_.stop);
+    if (reply.kind == GrblReply::Kind::kError) {
+      throw RefusedLine("'" + text + "': error:" + std::to_string(reply.code) + " (" +
+                        GrblErrorMessage(reply.code) + ")");
+    }
+  }
+
+  // Soft reset, then its greeting; alarms on the way (ALARM:3 for a reset
+  // in motion) are expected.
+  void ResetController() {
+    for (const LineAnswer& answer : client_->TakeAnswered()) {
+      if (answer.tag >= 0 && answer.reply.kind == GrblReply::Kind::kOk) Take(answer);
+    }
+    client_->SoftReset();
+    client_->AwaitGreetingAfterReset(milliseconds(3000));
+  }
+
+  // The oldest line not yet acknowledged, for messages.
+  std::string Oldest() const {
+    const std::int64_t acknowledged = record_.runs.back().last_acknowledged_line;
+    const std::size_t i = static_cast<std::size_t>(std::max<std::int64_t>(0, acknowledged + 1));
+    if (i >= record_.program.size()) return "the end of the program";
+    return Describe(i, record_.program[i]);
+  }
+
+  // Feed hold, standstill, soft reset, unlock, lift; records and throws.
+  [[noreturn]] void Halt(const std::string& outcome, const std::string& record_message,
+                         const std::string& message) {
+    std::string lifted = "; the brush is lifted";
+    try {
+      client_->FeedHold();
+      try {
+        client_->AwaitStopped(milliseconds(5000));
+      } catch (const ControllerFault&) {
+        // An alarm halts the machine anyway.
+      }
+      ResetController();
+      const auto status = client_->QueryStatus(milliseconds(1000));
+      if (status && status->state == "Alarm") ExecuteOrThrow("$X");
+      std::ostringstream lift;
+      lift << "G91 G0 Z" << options_.lift_mm;
+      ExecuteOrThrow(lift.str());
+      ExecuteOrThrow("G90");
+      if (const auto after = client_->QueryStatus(milliseconds(1000))) {
+        record_.runs.back().last_position = after->position;
+      }
+    } catch (const std::exception& e) {
+      lifted = std::string("; the brush could not be lifted (") + e.what() + ")";
+      if (client_->last_status()) record_.runs.back().last_position = client_->last_status()->position;
+    }
+    Finish(outcome, record_message + lifted);
+    throw Error(message + lifted + "; run again with --resume to continue");
+  }
+
+  [[noreturn]] void LostLink(const std::string& what) {
+    record_.runs.back().last_position =
+        client_->last_status() ? client_->last_status()->position : "";
+    const std::string message = "connection lost: " + what + " at " + Oldest() +
+                                (last_sent_ >= 0 ? " (lines up to " +
+                                                       std::to_string(last_sent_ + 1) + " sent)"
+                                                 : "") +
+                                "; the robot's position is unknown";
+    Finish("connection lost", message);
+    throw Error(message + "; check the robot, then run again with --resume");
+  }
+
+  // --- Record ----------------------------------------------------------------
+  void Commit() { store_.Commit(record_); }
+
+  std::size_t CountInterrupted() const {
+    std::size_t n = 0;
+    for (const auto& s : record_.strokes) n += s.state == StrokeState::kInterrupted;
+    return n;
+  }
+
+  void Finish(const std::string& outcome, const std::string& message) {
+    RunRecord& r = record_.runs.back();
+    r.outcome = outcome;
+    r.message = message;
+    for (const std::string& note : summary_.notes) {
+      r.message += (r.message.empty() ? "" : "; ") + note;
+    }
+    r.ended_utc = UtcNowIso8601();
+    Commit();
+    summary_.outcome = outcome;
+    summary_.interrupted = CountInterrupted();
+    summary_.seconds = std::chrono::duration<double>(Clock::now() - started_).count();
+  }
+
+  RunRecordStore& store_;
+  const ProgramJob& job_;
+  const std::vector<ProgramLineRecord>& fresh_program_;
+  const RunOptions& options_;
+  AcquisitionRecord record_;
+  RunSummary summary_;
+  std::int32_t run_number_ = 0;
+  std::unique_ptr<GrblClient> client_;
+  std::int64_t last_sent_ = -1;
+  Clock::time_point started_, streaming_started_;
+  Clock::duration paused_{0};
+  std::vector<double> model_s_, to_end_s_;
+  double model_done_s_ = 0.0;
+};
+
+}  // namespace
 
 bool IsProgramPause(const std::string& line) {
   static const std::regex kPause(R"((^|[^A-Za-z0-9.])[Mm]0*[01]([^0-9.]|$))");
@@ -29,12 +486,15 @@ bool IsProgramPause(const std::string& line) {
   return std::regex_search(code, kPause);
 }
 
-std::string Describe(std::size_t index, const ProgramLineRecord& line) {
-  return "line " + std::to_string(index + 1) + " '" + line.text + "'" +
-         (line.stroke >= 0 ? " (stroke " + std::to_string(line.stroke) + ")" : "");
+void RunOptions::Check() const {
+  if (!(connect_timeout_s > 0)) throw Error("connect_timeout_s must be > 0");
+  if (!(silence_timeout_s > 0)) throw Error("silence_timeout_s must be > 0");
+  if (rx_buffer_bytes < 0 || rx_buffer_bytes == 1) {
+    throw Error("rx_buffer_bytes must be 0 (ask the controller) or at least 2");
+  }
+  if (!(lift_mm > 0)) throw Error("lift_mm must be > 0");
+  motion.Check();
 }
-
-}  // namespace
 
 std::string RunSummary::BriefReport() const {
   std::ostringstream out;
@@ -45,260 +505,25 @@ std::string RunSummary::BriefReport() const {
   return out.str();
 }
 
+RunSummary RunProgram(RunRecordStore& store, const ProgramJob& job,
+                      const std::vector<ProgramLineRecord>& program, const RunOptions& options) {
+  options.Check();
+  return ProgramRunner(store, job, program, options).Run();
+}
+
 RunSummary RunAcquisition(const std::string& session_path,
-                          const std::vector<ProgramLineRecord>& fresh_program,
+                          const std::vector<ProgramLineRecord>& program,
                           const RunOptions& options) {
-  const auto started = Clock::now();
-  SessionWriter writer(session_path);
-  Plan plan;
-  std::optional<AcquisitionRecord> existing;
+  options.Check();
+  SessionStore store(session_path);
+  ProgramJob job;
   {
     const h5::File file = OpenSessionFile(session_path);
-    plan = ReadPlan(file);
-    existing = ReadAcquisition(file);
+    const Plan plan = ReadPlan(file);
+    for (const PlannedStroke& s : plan.strokes) job.stroke_sheets.push_back(s.sheet);
+    job.existing = ReadAcquisition(file);
   }
-  const std::size_t num_strokes = plan.strokes.size();
-  AcquisitionRecord record;
-  if (existing) {
-    record = *existing;
-    const bool touched = std::any_of(record.strokes.begin(), record.strokes.end(),
-                                     [](const auto& s) { return s.state != StrokeState::kPending; });
-    if (!options.resume && touched) {
-      throw Error(session_path + ": " + std::to_string(record.NumCompleted()) + " of " +
-                  std::to_string(num_strokes) +
-                  " strokes were completed by earlier runs; use --resume to continue "
-                  "(no stroke is drawn twice)");
-    }
-    if (record.strokes.size() != num_strokes) {
-      throw Error(session_path + ":/acquisition/strokes: " +
-                  std::to_string(record.strokes.size()) + " rows for " +
-                  std::to_string(num_strokes) + " planned strokes");
-    }
-  } else {
-    if (options.resume) throw Error(session_path + ": nothing to resume: no run was made yet");
-    record.program = fresh_program;
-    record.strokes.assign(num_strokes, StrokeRecord{});
-  }
-  for (const ProgramLineRecord& line : record.program) {
-    if (line.stroke >= static_cast<std::int32_t>(num_strokes)) {
-      throw Error(session_path + ": the program names stroke " + std::to_string(line.stroke) +
-                  " but the plan has " + std::to_string(num_strokes));
-    }
-  }
-
-  RunSummary summary;
-  summary.total = num_strokes;
-  summary.completed_before = record.NumCompleted();
-
-  // Strokes a dead run left started may be half drawn: never draw them again.
-  const std::int32_t run_number = static_cast<std::int32_t>(record.runs.size());
-  for (StrokeRecord& s : record.strokes) {
-    if (s.state == StrokeState::kStarted) {
-      s.state = StrokeState::kInterrupted;
-      s.run = run_number;
-    }
-  }
-  if (!record.runs.empty() && record.runs.back().outcome == "running") {
-    record.runs.back().outcome = "connection lost";
-    record.runs.back().message = "the brushlab process running it died";
-  }
-  RunRecord run;
-  run.run = run_number;
-  run.started_utc = UtcNowIso8601();
-  run.robot = options.robot;
-  run.outcome = "running";
-  run.resumed = options.resume;
-  record.runs.push_back(run);
-  const auto commit = [&] {
-    writer.Commit([&](h5::File& file) { WriteAcquisition(file, record); });
-  };
-  const auto count_interrupted = [&] {
-    std::size_t n = 0;
-    for (const auto& s : record.strokes) n += s.state == StrokeState::kInterrupted;
-    return n;
-  };
-  // Ends the run with `outcome`, recorded, and the error to throw.
-  const auto finish = [&](const std::string& outcome, const std::string& message) {
-    RunRecord& r = record.runs.back();
-    r.outcome = outcome;
-    r.message = message;
-    r.ended_utc = UtcNowIso8601();
-    commit();
-    summary.outcome = outcome;
-    summary.interrupted = count_interrupted();
-    summary.seconds = std::chrono::duration<double>(Clock::now() - started).count();
-  };
-  commit();
-
-  if (record.NumCompleted() + count_interrupted() == num_strokes) {
-    finish("completed", "nothing left to draw");
-    return summary;
-  }
-
-  std::unique_ptr<GrblClient> client;
-  try {
-    ConnectOptions connect;
-    connect.connect_timeout_s = options.connect_timeout_s;
-    client = std::make_unique<GrblClient>(OpenTransport(ParseRobotAddress(options.robot), connect));
-    client->AwaitGreeting(milliseconds(static_cast<int>(options.connect_timeout_s * 1000)));
-  } catch (const Error& e) {
-    finish("connection lost", e.what());
-    throw;
-  }
-
-  const milliseconds silence(static_cast<int>(options.silence_timeout_s * 1000));
-  // Ctrl-C: feed hold at once, then a soft reset to drop the queue, unlock,
-  // and lift the brush; the stroke under way stays started (interrupted on
-  // resume).
-  const auto stop_now = [&] {
-    client->FeedHold();
-    client->QueryStatus(milliseconds(2000));
-    client->SoftReset();
-    client->AwaitGreeting(milliseconds(2000));
-    try {
-      client->Send("$X", silence);
-      client->Send("G91 G0 Z10", silence);
-      client->Send("G90", silence);
-    } catch (const Error&) {
-      // Best effort: the record below says where the run stopped.
-    }
-    if (const auto status = client->QueryStatus(milliseconds(1000))) {
-      record.runs.back().last_position = status->position;
-    }
-    finish("stopped", "stopped by the operator");
-    throw Error("stopped by the operator; the brush is lifted; run again with --resume to "
-                "continue");
-  };
-  const auto send = [&](std::size_t index, const ProgramLineRecord& line) {
-    GrblReply reply;
-    try {
-      reply = client->Send(line.text, silence, milliseconds(1000), options.stop);
-    } catch (const OperatorStop&) {
-      stop_now();
-    } catch (const LostConnection& e) {
-      record.runs.back().last_position =
-          client->last_status() ? client->last_status()->position : "";
-      const std::string message = "connection lost: " + std::string(e.what()) + " at " +
-                                  Describe(index, line) + "; the robot's position is unknown";
-      finish("connection lost", message);
-      throw Error(message + "; check the robot, then run again with --resume");
-    } catch (const Error& e) {
-      finish("controller error", e.what());
-      throw;
-    }
-    if (reply.kind == GrblReply::Kind::kError) {
-      const std::string message = Describe(index, line) + ": error:" +
-                                  std::to_string(reply.code) + " (" +
-                                  GrblErrorMessage(reply.code) + ")";
-      finish("controller error", message);
-      throw Error("the controller refused " + message);
-    }
-    if (reply.kind == GrblReply::Kind::kAlarm) {
-      const std::string message = Describe(index, line) + ": ALARM:" +
-                                  std::to_string(reply.code) + " (" +
-                                  GrblAlarmMessage(reply.code) + ")";
-      finish("alarm", message);
-      throw Error("the controller raised an alarm at " + message);
-    }
-  };
-  const auto check_stop = [&] {
-    if (options.stop != nullptr && options.stop->load()) stop_now();
-  };
-
-  // First resumable stroke, and where its lines start.
-  std::size_t begin = 0;
-  if (options.resume) {
-    int first_stroke = -1;
-    for (std::size_t i = 0; i < record.program.size(); ++i) {
-      const int s = record.program[i].stroke;
-      if (s >= 0 && record.strokes[static_cast<std::size_t>(s)].state == StrokeState::kPending) {
-        first_stroke = s;
-        break;
-      }
-    }
-    if (first_stroke < 0) {
-      finish("completed", "no pending stroke in the program");
-      return summary;
-    }
-    const int sheet = plan.strokes[static_cast<std::size_t>(first_stroke)].sheet;
-    if (options.confirm &&
-        !options.confirm("Resuming at stroke " + std::to_string(first_stroke) + " on sheet " +
-                         std::to_string(sheet) + ": put sheet " + std::to_string(sheet) +
-                         " in place" +
-                         (options.home_on_resume ? "; the robot will home first"
-                                                 : "; confirm the robot's position is known"))) {
-      finish("stopped", "the operator declined to resume");
-      throw Error("resume cancelled by the operator");
-    }
-    // Re-home, then the program's preamble: modal state, lift, inking.
-    if (options.home_on_resume) send(0, {"$H", -1, false});
-    std::size_t preamble_end = 0;
-    while (preamble_end < record.program.size() && record.program[preamble_end].stroke < 0) {
-      ++preamble_end;
-    }
-    for (std::size_t i = 0; i < preamble_end; ++i) {
-      if (!IsProgramPause(record.program[i].text)) send(i, record.program[i]);
-    }
-    // Continue with the first pending stroke's own lines: what lies between
-    // (inking, sheet pauses) belongs to strokes already done.
-    begin = preamble_end;
-    while (begin < record.program.size() && record.program[begin].stroke != first_stroke) ++begin;
-  }
-
-  std::vector<double> stroke_seconds;
-  auto stroke_started = Clock::now();
-  for (std::size_t i = begin; i < record.program.size(); ++i) {
-    const ProgramLineRecord& line = record.program[i];
-    if (line.stroke >= 0) {
-      StrokeRecord& s = record.strokes[static_cast<std::size_t>(line.stroke)];
-      if (s.state == StrokeState::kCompleted || s.state == StrokeState::kInterrupted) continue;
-      if (s.state == StrokeState::kPending) {
-        check_stop();
-        s.state = StrokeState::kStarted;
-        s.run = run_number;
-        commit();
-        stroke_started = Clock::now();
-      }
-    } else {
-      check_stop();
-    }
-    send(i, line);
-    record.runs.back().last_acknowledged_line = static_cast<std::int64_t>(i);
-    if (IsProgramPause(line.text)) {
-      // The controller holds at M0/M1 until cycle start.
-      if (options.confirm && !options.confirm("Program pause at " + Describe(i, line))) {
-        finish("stopped", "the operator stopped at a program pause");
-        throw Error("stopped by the operator at a program pause; run again with --resume");
-      }
-      client->Resume();
-    }
-    if (line.ends_stroke && line.stroke >= 0) {
-      StrokeRecord& s = record.strokes[static_cast<std::size_t>(line.stroke)];
-      s.state = StrokeState::kCompleted;
-      s.completed_utc = UtcNowIso8601();
-      if (client->last_status()) record.runs.back().last_position = client->last_status()->position;
-      commit();
-      ++summary.completed_now;
-      stroke_seconds.push_back(std::chrono::duration<double>(Clock::now() - stroke_started).count());
-      if (options.progress) {
-        RunProgress progress;
-        progress.completed = record.NumCompleted();
-        progress.total = num_strokes;
-        progress.stroke = line.stroke;
-        double mean = 0;
-        for (double t : stroke_seconds) mean += t;
-        mean /= static_cast<double>(stroke_seconds.size());
-        progress.seconds_left =
-            mean * static_cast<double>(num_strokes - record.NumCompleted() - count_interrupted());
-        options.progress(progress);
-      }
-    }
-  }
-  if (const auto status = client->QueryStatus(milliseconds(2000))) {
-    record.runs.back().last_position = status->position;
-  }
-  finish("completed", "");
-  return summary;
+  return RunProgram(store, job, program, options);
 }
 
 }  // namespace brushlab

@@ -12,10 +12,12 @@
 #include <sys/ioctl.h>
 
 #include <cerrno>
+#include <cstdio>
 #include <cstring>
 #include <algorithm>
 #include <map>
 #include <regex>
+#include <thread>
 
 namespace brushlab {
 namespace {
@@ -26,19 +28,15 @@ using std::chrono::milliseconds;
 // Reads and writes a file descriptor (socket or tty), framing lines.
 class FdTransport : public Transport {
  public:
-  FdTransport(int fd, std::string name) : fd_(fd), name_(std::move(name)) {}
+  FdTransport(int fd, std::string name, std::vector<std::string> notes = {})
+      : fd_(fd), name_(std::move(name)), notes_(std::move(notes)) {}
   ~FdTransport() override { ::close(fd_); }
 
   void Write(const std::string& bytes) override {
     std::size_t done = 0;
     while (done < bytes.size()) {
-      const ssize_t n = ::send(fd_, bytes.data() + done, bytes.size() - done, MSG_NOSIGNAL);
-      if (n < 0 && errno == ENOTSOCK) {
-        const ssize_t w = ::write(fd_, bytes.data() + done, bytes.size() - done);
-        if (w < 0) throw LostConnection(name_ + ": write failed: " + std::strerror(errno));
-        done += static_cast<std::size_t>(w);
-        continue;
-      }
+      ssize_t n = ::send(fd_, bytes.data() + done, bytes.size() - done, MSG_NOSIGNAL);
+      if (n < 0 && errno == ENOTSOCK) n = ::write(fd_, bytes.data() + done, bytes.size() - done);
       if (n < 0) {
         if (errno == EINTR) continue;
         throw LostConnection(name_ + ": connection lost while sending: " + std::strerror(errno));
@@ -81,10 +79,13 @@ class FdTransport : public Transport {
     }
   }
 
+  const std::vector<std::string>& notes() const override { return notes_; }
+
  private:
   int fd_;
   std::string name_;
   std::string buffer_;
+  std::vector<std::string> notes_;
 };
 
 std::unique_ptr<Transport> OpenTcp(const RobotAddress& address, const ConnectOptions& options) {
@@ -142,32 +143,55 @@ speed_t BaudConstant(int baud) {
 
 std::unique_ptr<Transport> OpenSerial(const RobotAddress& address) {
   const std::string name = address.ToString();
+  // open() raises DTR before it returns (see grbl.h): nothing done after it
+  // can prevent that edge.
   const int fd = ::open(address.device.c_str(), O_RDWR | O_NOCTTY | O_CLOEXEC);
   if (fd < 0) throw Error(name + ": cannot open the serial port: " + std::strerror(errno));
-  termios tty{};
-  if (::tcgetattr(fd, &tty) != 0) {
+  const auto fail = [&](const std::string& call) {
+    const std::string message = name + ": " + call + " failed: " + std::strerror(errno);
     ::close(fd);
-    throw Error(name + ": not a serial port: " + std::strerror(errno));
-  }
+    throw Error(message);
+  };
+  termios tty{};
+  if (::tcgetattr(fd, &tty) != 0) fail("tcgetattr (is it a serial port?)");
+  const bool hupcl_was_set = (tty.c_cflag & HUPCL) != 0;
   ::cfmakeraw(&tty);
   tty.c_cflag |= CLOCAL | CREAD;
-  if (address.keep_dtr_low) tty.c_cflag &= ~HUPCL;
+  if (address.keep_dtr) tty.c_cflag &= ~static_cast<tcflag_t>(HUPCL);
   const speed_t speed = BaudConstant(address.baud);
-  ::cfsetispeed(&tty, speed);
-  ::cfsetospeed(&tty, speed);
-  ::tcsetattr(fd, TCSANOW, &tty);
-  if (address.keep_dtr_low) {
-    int bits = TIOCM_DTR;
-    ::ioctl(fd, TIOCMBIC, &bits);
+  if (::cfsetispeed(&tty, speed) != 0 || ::cfsetospeed(&tty, speed) != 0) fail("cfsetspeed");
+  if (::tcsetattr(fd, TCSANOW, &tty) != 0) fail("tcsetattr");
+  std::vector<std::string> notes;
+  if (address.keep_dtr) {
+    // tcsetattr succeeds when any one change took: read back what stuck.
+    termios now{};
+    if (::tcgetattr(fd, &now) != 0) fail("tcgetattr");
+    if ((now.c_cflag & HUPCL) != 0) {
+      ::close(fd);
+      throw Error(name + ": dtr=off: the driver keeps HUPCL set, so closing the port will drop "
+                  "DTR and the next open will reset the board; use the board's reset jumper");
+    }
+    int bits = 0;
+    if (::ioctl(fd, TIOCMGET, &bits) != 0) {
+      if (errno != ENOTTY && errno != EINVAL) fail("ioctl(TIOCMGET)");
+      notes.push_back(name + ": the port has no modem control lines (DTR): nothing can reset "
+                      "the controller through it");
+    } else if (hupcl_was_set) {
+      notes.push_back(name + ": HUPCL was set when the port was opened, so open() raised DTR "
+                      "and may have reset an Arduino-based controller (its position is then "
+                      "lost); HUPCL is now cleared, so later opens will not. To avoid the first "
+                      "reset: 'stty -F " + address.device +
+                      " -hupcl' after plugging in, or the board's reset-disable jumper");
+    }
   }
-  return std::make_unique<FdTransport>(fd, name);
+  return std::make_unique<FdTransport>(fd, name, std::move(notes));
 }
 
 }  // namespace
 
 std::string RobotAddress::ToString() const {
   if (kind == Kind::kTcp) return "tcp://" + host + ":" + std::to_string(port);
-  return "serial://" + device + "?baud=" + std::to_string(baud) + (keep_dtr_low ? "&dtr=off" : "");
+  return "serial://" + device + "?baud=" + std::to_string(baud) + (keep_dtr ? "&dtr=off" : "");
 }
 
 RobotAddress ParseRobotAddress(const std::string& text) {
@@ -204,7 +228,7 @@ RobotAddress ParseRobotAddress(const std::string& text) {
         BaudConstant(address.baud);
       } else if (key == "dtr") {
         if (value != "on" && value != "off") throw Error(text + ": dtr must be on or off");
-        address.keep_dtr_low = value == "off";
+        address.keep_dtr = value == "off";
       } else {
         throw Error(text + ": unknown serial option '" + key + "' (baud, dtr)");
       }
@@ -230,11 +254,14 @@ GrblReply ParseGrblReply(const std::string& line) {
   } else if (std::regex_match(line, m, kAlarm)) {
     reply.kind = GrblReply::Kind::kAlarm;
     reply.code = std::stoi(m[1].str());
-  } else if (line.size() >= 2 && line.front() == '<' && line.back() == '>') {
-    reply.kind = GrblReply::Kind::kStatus;
+  } else if (!line.empty() && line.front() == '<') {
+    reply.kind = line.size() >= 2 && line.back() == '>' && line.find('>') == line.size() - 1 &&
+                         line.find('<', 1) == std::string::npos
+                     ? GrblReply::Kind::kStatus
+                     : GrblReply::Kind::kCutStatus;
   } else if (line.rfind("Grbl", 0) == 0) {
     reply.kind = GrblReply::Kind::kWelcome;
-  } else if (line.front() == '[' || line.front() == '$' || line.rfind(">", 0) == 0) {
+  } else if (!line.empty() && (line.front() == '[' || line.front() == '$' || line.front() == '>')) {
     reply.kind = GrblReply::Kind::kMessage;  // [MSG:...], [GC:...], settings, startup lines
   }
   return reply;
@@ -243,15 +270,42 @@ GrblReply ParseGrblReply(const std::string& line) {
 std::string GrblErrorMessage(int code) {
   static const std::map<int, std::string> kErrors = {
       {1, "G-code words consist of a letter and a value; letter was not found"},
-      {2, "numeric value format is not valid or missing an expected value"},
+      {2, "missing the expected G-code word value or numeric value format is not valid"},
       {3, "Grbl '$' system command was not recognized or supported"},
-      {8, "Grbl '$' command cannot be used unless Grbl is idle"},
-      {9, "G-code locked out during alarm or jog state"},
-      {15, "target exceeds machine travel"},
+      {4, "negative value received for an expected positive value"},
+      {5, "homing cycle failure: homing is not enabled via settings"},
+      {6, "minimum step pulse time must be greater than 3 usec"},
+      {7, "an EEPROM read failed: auto-restoring affected EEPROM to default values"},
+      {8, "Grbl '$' command cannot be used unless Grbl is IDLE"},
+      {9, "G-code commands are locked out during alarm or jog state"},
+      {10, "soft limits cannot be enabled without homing also enabled"},
+      {11, "max characters per line exceeded: the line was not executed"},
+      {12, "a '$' setting value would make the step rate exceed the maximum supported"},
+      {13, "safety door detected as opened and door state initiated"},
+      {14, "build info or startup line exceeded EEPROM line length limit"},
+      {15, "jog target exceeds machine travel: the jog command has been ignored"},
+      {16, "jog command has no '=' or contains prohibited g-code"},
+      {17, "laser mode requires PWM output"},
       {20, "unsupported or invalid g-code command found in block"},
+      {21, "more than one g-code command from the same modal group found in block"},
       {22, "feed rate has not yet been set or is undefined"},
-      {24, "two G-code commands that both require the use of the XYZ axis words were detected"},
-      {33, "the motion command has an invalid target"},
+      {23, "g-code command in block requires an integer value"},
+      {24, "more than one g-code command that requires axis words found in block"},
+      {25, "repeated g-code word found in block"},
+      {26, "no axis words found in block for g-code command or current modal state which "
+           "requires them"},
+      {27, "line number value is invalid"},
+      {28, "g-code command is missing a required value word"},
+      {29, "G59.x work coordinate systems are not supported"},
+      {30, "G53 only allowed with G0 and G1 motion modes"},
+      {31, "axis words found in block when no command or current modal state uses them"},
+      {32, "G2 and G3 arcs require at least one in-plane axis word"},
+      {33, "motion command target is invalid"},
+      {34, "arc radius value is invalid"},
+      {35, "G2 and G3 arcs require at least one in-plane offset word"},
+      {36, "unused value words found in block"},
+      {37, "G43.1 dynamic tool length offset is not assigned to configured tool length axis"},
+      {38, "tool number greater than max supported value"},
   };
   const auto it = kErrors.find(code);
   return it != kErrors.end() ? it->second : "controller error " + std::to_string(code);
@@ -259,17 +313,30 @@ std::string GrblErrorMessage(int code) {
 
 std::string GrblAlarmMessage(int code) {
   static const std::map<int, std::string> kAlarms = {
-      {1, "hard limit triggered; position lost, re-home"},
-      {2, "soft limit: target exceeds machine travel"},
-      {3, "reset while in motion; position may be lost, re-home"},
-      {9, "homing fail: could not find limit switch"},
+      {1, "hard limit triggered; machine position is likely lost, re-homing is highly "
+          "recommended"},
+      {2, "soft limit: G-code motion target exceeds machine travel; machine position retained"},
+      {3, "reset while in motion; machine position is likely lost, re-homing is highly "
+          "recommended"},
+      {4, "probe fail: the probe is not in the expected initial state"},
+      {5, "probe fail: the probe did not contact the workpiece"},
+      {6, "homing fail: the active homing cycle was reset"},
+      {7, "homing fail: safety door was opened during homing cycle"},
+      {8, "homing fail: pull off travel failed to clear limit switch"},
+      {9, "homing fail: could not find limit switch within search distances"},
+      {10, "homing fail: second dual axis limit switch failed to trigger"},
   };
   const auto it = kAlarms.find(code);
   return it != kAlarms.end() ? it->second : "controller alarm " + std::to_string(code);
 }
 
+bool GrblStatus::IsStopped() const {
+  return state == "Idle" || state == "Hold:0" || state == "Alarm" || state == "Check" ||
+         state == "Door:0" || state == "Sleep";
+}
+
 std::optional<GrblStatus> ParseGrblStatus(const std::string& line) {
-  if (line.size() < 2 || line.front() != '<' || line.back() != '>') return std::nullopt;
+  if (ParseGrblReply(line).kind != GrblReply::Kind::kStatus) return std::nullopt;
   const std::string body = line.substr(1, line.size() - 2);
   GrblStatus status;
   std::size_t start = 0;
@@ -283,6 +350,12 @@ std::optional<GrblStatus> ParseGrblStatus(const std::string& line) {
       first = false;
     } else if (field.rfind("MPos:", 0) == 0 || field.rfind("WPos:", 0) == 0) {
       status.position = field;
+    } else if (field.rfind("Bf:", 0) == 0) {
+      if (std::sscanf(field.c_str(), "Bf:%d,%d", &status.free_blocks, &status.free_rx_bytes) != 2) {
+        status.free_blocks = status.free_rx_bytes = -1;
+      }
+    } else if (field.rfind("FS:", 0) == 0 || field.rfind("F:", 0) == 0) {
+      std::sscanf(field.c_str() + field.find(':') + 1, "%lf", &status.feed_mm_per_min);
     }
     start = end + 1;
   }
@@ -290,10 +363,32 @@ std::optional<GrblStatus> ParseGrblStatus(const std::string& line) {
   return status;
 }
 
+std::string StreamingProtocolToString(StreamingProtocol protocol) {
+  return protocol == StreamingProtocol::kCharacterCounting ? "character-counting"
+                                                           : "send-response";
+}
+
+StreamingProtocol StringToStreamingProtocol(const std::string& text) {
+  if (text == "character-counting") return StreamingProtocol::kCharacterCounting;
+  if (text == "send-response") return StreamingProtocol::kSendResponse;
+  throw Error("streaming protocol '" + text + "' is not character-counting or send-response");
+}
+
+void StreamOptions::Check() const {
+  if (rx_buffer_bytes < 2) throw Error("rx_buffer_bytes must be at least 2");
+  if (!(silence_s > 0)) throw Error("silence_s must be > 0");
+  if (!(poll_s > 0)) throw Error("poll_s must be > 0");
+}
+
 std::unique_ptr<Transport> OpenTransport(const RobotAddress& address,
                                          const ConnectOptions& options) {
   return address.kind == RobotAddress::Kind::kTcp ? OpenTcp(address, options)
                                                   : OpenSerial(address);
+}
+
+GrblClient::GrblClient(std::unique_ptr<Transport> transport, const StreamOptions& options)
+    : transport_(std::move(transport)), options_(options) {
+  options_.Check();
 }
 
 std::string GrblClient::AwaitGreeting(milliseconds timeout) {
@@ -304,71 +399,176 @@ std::string GrblClient::AwaitGreeting(milliseconds timeout) {
     if (!line) break;
     const GrblReply reply = ParseGrblReply(*line);
     if (reply.kind == GrblReply::Kind::kWelcome) return *line;
+    if (reply.kind == GrblReply::Kind::kStatus) last_status_ = ParseGrblStatus(*line);
   }
   return "";
 }
 
-GrblReply GrblClient::Send(const std::string& line, milliseconds silence, milliseconds poll,
-                           const std::atomic<bool>* stop) {
+bool GrblClient::CanSend(const std::string& line) const {
+  if (options_.protocol == StreamingProtocol::kSendResponse) return in_flight_.empty();
+  return bytes_in_flight_ + line.size() + 1 <= static_cast<std::size_t>(options_.rx_buffer_bytes);
+}
+
+void GrblClient::SendLine(const std::string& line, std::int64_t tag) {
+  if (line.size() + 1 > static_cast<std::size_t>(options_.rx_buffer_bytes)) {
+    throw Error("the line '" + line + "' has " + std::to_string(line.size() + 1) +
+                " bytes with its line end, more than the controller's receive buffer (" +
+                std::to_string(options_.rx_buffer_bytes) + " bytes)");
+  }
   transport_->Write(line + "\n");
+  in_flight_.push_back({tag, line, line.size() + 1});
+  bytes_in_flight_ += line.size() + 1;
+}
+
+std::optional<GrblReply> GrblClient::ReadReply(milliseconds timeout) {
+  const auto text = transport_->ReadLine(timeout);
+  if (!text) return std::nullopt;
+  GrblReply reply = ParseGrblReply(*text);
+  const std::string after =
+      in_flight_.empty() ? "" : " (while '" + in_flight_.front().line + "' was in flight)";
+  switch (reply.kind) {
+    case GrblReply::Kind::kOk:
+    case GrblReply::Kind::kError:
+      // An answer with nothing in flight belongs to a line dropped by a
+      // soft reset the controller had not yet seen.
+      if (!in_flight_.empty()) {
+        const InFlight done = in_flight_.front();
+        in_flight_.pop_front();
+        bytes_in_flight_ -= done.bytes;
+        answered_.push_back({done.tag, reply, done.line});
+      }
+      break;
+    case GrblReply::Kind::kStatus:
+      last_status_ = ParseGrblStatus(*text);
+      break;
+    case GrblReply::Kind::kAlarm:
+      throw ControllerFault(ControllerFault::Kind::kAlarm,
+                            "ALARM:" + std::to_string(reply.code) + " (" +
+                                GrblAlarmMessage(reply.code) + ")" + after,
+                            reply.code);
+    case GrblReply::Kind::kWelcome:
+      if (expect_greeting_) {
+        expect_greeting_ = false;
+        break;
+      }
+      throw ControllerFault(ControllerFault::Kind::kReset,
+                            "the controller reset itself (it greeted again: '" + *text + "')" +
+                                after);
+    case GrblReply::Kind::kCutStatus:
+      throw ControllerFault(ControllerFault::Kind::kCutStatus,
+                            "the controller sent a cut-off status report '" + *text + "'" + after);
+    case GrblReply::Kind::kOther:
+      throw ControllerFault(ControllerFault::Kind::kGarbage,
+                            "the controller answers garbage ('" + *text + "')" + after +
+                                ": is this a GRBL controller?");
+    case GrblReply::Kind::kMessage:
+      break;
+  }
+  return reply;
+}
+
+LineAnswer GrblClient::AwaitAnswer(const std::atomic<bool>* stop) {
+  THROW_CHECK(!in_flight_.empty() || !answered_.empty());
+  const milliseconds poll(static_cast<std::int64_t>(options_.poll_s * 1000));
+  const milliseconds silence(static_cast<std::int64_t>(options_.silence_s * 1000));
   auto last_heard = Clock::now();
   auto next_poll = Clock::now() + poll;
-  int garbage = 0;
-  for (;;) {
+  while (answered_.empty()) {
     if (stop != nullptr && stop->load()) throw OperatorStop();
     const auto wait = std::clamp(std::chrono::duration_cast<milliseconds>(next_poll - Clock::now()),
                                  milliseconds(1), std::min(poll, milliseconds(100)));
-    const auto text = transport_->ReadLine(wait);
-    if (text) {
+    if (ReadReply(wait)) {
       last_heard = Clock::now();
-      const GrblReply reply = ParseGrblReply(*text);
-      switch (reply.kind) {
-        case GrblReply::Kind::kOk:
-        case GrblReply::Kind::kError:
-        case GrblReply::Kind::kAlarm:
-          return reply;
-        case GrblReply::Kind::kStatus:
-          last_status_ = ParseGrblStatus(*text);
-          break;
-        case GrblReply::Kind::kWelcome:
-          // A greeting in the middle of a run means the controller reset.
-          throw LostConnection("the controller reset (it greeted again: '" + *text +
-                               "') while running '" + line + "'");
-        case GrblReply::Kind::kMessage:
-          break;
-        case GrblReply::Kind::kOther:
-          if (++garbage >= 3) {
-            throw Error("the controller answers garbage ('" + *text + "' to '" + line +
-                        "'): is this a GRBL controller?");
-          }
-          break;
-      }
       continue;
     }
     if (Clock::now() - last_heard > silence) {
       throw LostConnection("the controller stopped answering (nothing for " +
-                           std::to_string(silence.count() / 1000) + " s) after '" + line + "'");
+                           std::to_string(silence.count() / 1000) + " s) after '" +
+                           in_flight_.front().line + "'");
     }
     if (Clock::now() >= next_poll) {
       transport_->Write("?");
       next_poll = Clock::now() + poll;
     }
   }
+  LineAnswer answer = answered_.front();
+  answered_.pop_front();
+  return answer;
+}
+
+std::vector<LineAnswer> GrblClient::TakeAnswered() {
+  std::vector<LineAnswer> answers(answered_.begin(), answered_.end());
+  answered_.clear();
+  return answers;
+}
+
+GrblReply GrblClient::Execute(const std::string& line, const std::atomic<bool>* stop) {
+  const auto take = [&]() -> LineAnswer {
+    const LineAnswer answer = AwaitAnswer(stop);
+    return answer;
+  };
+  const auto check = [&](const LineAnswer& answer) {
+    if (answer.reply.kind != GrblReply::Kind::kOk) {
+      throw Error("the controller answered '" + answer.reply.text + "' to '" + answer.line + "'");
+    }
+  };
+  while (!CanSend(line)) check(take());
+  const std::int64_t tag = next_execute_tag_--;
+  SendLine(line, tag);
+  for (;;) {
+    const LineAnswer answer = take();
+    if (answer.tag == tag) return answer.reply;
+    check(answer);
+  }
+}
+
+void GrblClient::SoftReset() {
+  transport_->Write("\x18");
+  in_flight_.clear();
+  bytes_in_flight_ = 0;
+  expect_greeting_ = true;
 }
 
 std::optional<GrblStatus> GrblClient::QueryStatus(milliseconds timeout) {
   transport_->Write("?");
   const auto deadline = Clock::now() + timeout;
   while (Clock::now() < deadline) {
-    const auto text =
-        transport_->ReadLine(std::chrono::duration_cast<milliseconds>(deadline - Clock::now()));
-    if (!text) break;
-    if (auto status = ParseGrblStatus(*text)) {
-      last_status_ = status;
-      return status;
-    }
+    const auto reply =
+        ReadReply(std::chrono::duration_cast<milliseconds>(deadline - Clock::now()));
+    if (!reply) break;
+    if (reply->kind == GrblReply::Kind::kStatus) return last_status_;
   }
   return std::nullopt;
+}
+
+std::string GrblClient::AwaitGreetingAfterReset(milliseconds timeout) {
+  const auto deadline = Clock::now() + timeout;
+  while (expect_greeting_ && Clock::now() < deadline) {
+    std::optional<GrblReply> reply;
+    try {
+      reply = ReadReply(std::chrono::duration_cast<milliseconds>(deadline - Clock::now()));
+    } catch (const ControllerFault& fault) {
+      // ALARM:3 (reset in motion) comes before the greeting.
+      if (fault.kind == ControllerFault::Kind::kAlarm) continue;
+      throw;
+    }
+    if (!reply) break;
+    if (reply->kind == GrblReply::Kind::kWelcome) return reply->text;
+  }
+  return "";
+}
+
+std::optional<GrblStatus> GrblClient::AwaitStopped(milliseconds timeout) {
+  const auto deadline = Clock::now() + timeout;
+  std::optional<GrblStatus> status;
+  while (Clock::now() < deadline) {
+    if (auto now = QueryStatus(milliseconds(500))) {
+      status = now;
+      if (now->IsStopped()) return status;
+    }
+    std::this_thread::sleep_for(milliseconds(20));
+  }
+  return status;
 }
 
 }  // namespace brushlab

@@ -1,26 +1,55 @@
 #pragma once
 
-// The virtual robot's controller: what a GRBL controller does with each line
-// and real-time byte, plus what the brush leaves on the paper. No sockets
-// here (virtual_robot.h serves it over TCP), so that it can be tested line by
-// line.
+// The virtual robot's controller: a GRBL 1.1 controller as its interface and
+// commands documents describe it, plus what the brush leaves on the paper.
+// No sockets here (virtual_robot.h serves it over TCP or a pseudo-terminal),
+// so that it can be tested byte by byte.
 //
-// Motion follows the pose convention of kinematics.h. Every G0/G1 is
+// The protocol. Bytes arrive through a serial receive buffer of
+// rx_buffer_bytes (a ring: one byte less usable) that drops what overflows;
+// the real-time bytes `?` `!` `~` and Ctrl-X are picked out as they arrive
+// and take no room. The protocol loop takes one line at a time (comments and
+// spaces stripped, at most line_buffer_bytes, else error:11), answers `ok`
+// once a motion line is parsed into the planner buffer of planner_blocks (a
+// line that finds it full waits, and the bytes behind it stay in the receive
+// buffer), and `error:N` with GRBL's numbers for what it refuses. G4, M0,
+// M2 and $H wait until every motion before them has run (their `ok` comes
+// after); M0 then holds the feed until `~`. The greeting comes on connect
+// and after every reset; a soft reset while the machine moves raises
+// ALARM:3 (the position may be lost), at a standstill it keeps the position.
+// Soft limits: a target beyond travel stops the machine under control,
+// flushes the planner and raises ALARM:2 ("Reset to continue"). In alarm,
+// G-code is refused with error:9 until $X or $H. Status reports follow
+// GRBL's format, with the buffer states: `<Run|MPos:...|Bf:12,64|FS:600,0>`.
+//
+// The motion. Machine time passes only in Advance (or RunUntilIdle); blocks
+// run in order at their feed with one acceleration along the path, corners
+// taken at GRBL's junction-deviation speed, and the planner can only look
+// ahead as far as its buffer: with few blocks queued it must plan to stop at
+// the end of the last one. That is how a sender that cannot keep the buffer
+// filled starves the machine: the brush slows on the paper although the
+// program asks for its feed (stats().starved_moments).
+//
+// The brush follows the pose convention of kinematics.h, every block
 // interpolated linearly in X Y Z A B C (as a trivial-kinematics machine
 // does); wherever the tip of the undeformed brush (brush_length_mm below the
 // tool point along the brush axis) is below the paper (z < 0), the brush is
 // in contact with pressure = -tip z, and an ink sample is recorded at the
 // tool point's projection. Strokes and sheets are told by the program's
-// comments "(stroke N: ..., sheet K)": ink belongs to the stroke named last.
-// Each stroke gets a random placement error (along and across its first
-// direction of travel) applied to everything drawn while it is current, so
-// the reference line is drawn where the brush really stopped.
+// comments "(stroke N: ..., sheet K)": ink belongs to the stroke named last
+// before its block was parsed (stroke -1 and sheet 0 when no comment named
+// one: a sender that strips comments still draws). Each stroke gets a random placement error
+// (along and across its first direction of travel) applied to everything
+// drawn while it is current, so the reference line is drawn where the brush
+// really stopped.
 
 #include <cstdint>
+#include <deque>
 #include <map>
 #include <optional>
 #include <random>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "acquisition/kinematics.h"
@@ -29,12 +58,15 @@
 namespace brushlab {
 
 struct VirtualControllerOptions {
-  // Machine travel, mm and degrees; a target outside is refused with
-  // error:15 (target exceeds machine travel).
+  // Machine travel, mm and degrees. A target outside is a soft-limit alarm
+  // (ALARM:2) when soft_limits is on, else the axes stop at the limits'
+  // switches as a hard limit (ALARM:1).
   double min_x_mm = 0.0, max_x_mm = 500.0;
   double min_y_mm = 0.0, max_y_mm = 400.0;
   double min_z_mm = -20.0, max_z_mm = 200.0;
   double max_tilt_deg = 70.0;  // |A|, |B|
+  // GRBL $20: soft limits on.
+  bool soft_limits = true;
   // Where each sheet's lower-left corner lies in the machine frame, and its
   // size, mm. Contact off the sheet (ink well, blotting pad) leaves no ink.
   double sheet_origin_x_mm = 40.0;
@@ -50,28 +82,45 @@ struct VirtualControllerOptions {
   double sample_step_mm = 0.1;
   // Home position (after $H), machine frame.
   double home_x_mm = 0.0, home_y_mm = 0.0, home_z_mm = 100.0;
+
+  // Planner blocks the sender can fill: GRBL 1.1 has 16, one kept free, so
+  // its status says Bf:15 when empty (grblHAL: 35 or more).
+  int planner_blocks = 15;
+  // Serial receive buffer, bytes: GRBL 1.1 on an ATmega328p has 128.
+  int rx_buffer_bytes = 128;
+  // Longest line after comments and spaces are stripped, bytes with its
+  // end (GRBL LINE_BUFFER_SIZE 80; grblHAL 256).
+  int line_buffer_bytes = 80;
+  // Acceleration along the path, mm/s² (deg/s² for a turn-only move).
+  double acceleration_mm_per_s2 = 500.0;
+  // G0 rate, mm/min.
+  double rapid_mm_per_min = 3000.0;
+  // GRBL $11, mm.
+  double junction_deviation_mm = 0.01;
+  // Step of the motion's time integration, s.
+  double time_step_s = 0.001;
+
   std::uint64_t seed = 1;
-  // Fault injection, by the number of lines received (1-based; 0 = never):
-  // close the connection on receiving line N; answer error:20 to line N;
-  // stop answering from line N on. Each fires once.
+  // Fault injection, by the number of lines received (1-based; 0 = never),
+  // each fired once: close the connection on receiving line N (that line and
+  // what follows it in the receive buffer are lost, the planner runs on);
+  // answer error:20 to line N; stop answering from line N until the client
+  // reconnects; reset itself at line N (as a brown-out: greeting, ALARM:3 if
+  // moving); answer line N with a garbled `ok`; cut off the first status
+  // report after line N; hit a limit switch at line N (ALARM:1).
   int drop_at_line = 0;
   int error_at_line = 0;
   int stall_at_line = 0;
+  int reset_at_line = 0;
+  int garble_at_line = 0;
+  int cut_status_at_line = 0;
+  int hard_limit_at_line = 0;
+
+  void Check() const;
 };
 
 struct Pose6 {
   double x = 0, y = 0, z = 0, a = 0, b = 0, c = 0;
-};
-
-// What the controller does with one line.
-struct ControllerReaction {
-  // Lines to send back ("ok", "error:N", ...), after `busy_s` of simulated
-  // machine time (motion and dwell) has passed.
-  std::vector<std::string> replies;
-  double busy_s = 0.0;
-  // Fault injection: close the connection / never answer.
-  bool drop_connection = false;
-  bool stall = false;
 };
 
 // The truth about one drawn stroke, for the ground-truth file.
@@ -79,7 +128,7 @@ struct DrawnStroke {
   int stroke = -1;
   int sheet = 0;
   // Times the brush touched down while this stroke was current (the stroke
-  // body and its reference line: 2 for a complete stroke).
+  // body and its reference line: 2 for a complete grid stroke).
   int touchdowns = 0;
   // Dwell: the tool point's true position (sheet frame) and the true
   // pressure and inclination there; valid once the stroke dwelt in contact.
@@ -90,21 +139,63 @@ struct DrawnStroke {
   double error_along_mm = 0, error_across_mm = 0;
 };
 
+// How the link and the planner fared, over the controller's life.
+struct ControllerStats {
+  double machine_time_s = 0.0;
+  // Brush on the sheet while a block runs (dwells not counted), s.
+  double brush_down_s = 0.0;
+  // Times the machine, brush on the sheet, had to run slower than its
+  // block's feed because the planner held too little path to stop within
+  // (the sender did not keep it filled), and for how long in all, s.
+  int starved_moments = 0;
+  double starved_s = 0.0;
+  // Times the planner ran empty with the brush on the sheet, outside a
+  // dwell or pause: the brush stood still on the paper.
+  int empty_with_brush_down = 0;
+  // Bytes the receive buffer dropped, and its fullest, bytes.
+  std::int64_t rx_bytes_dropped = 0;
+  int rx_max_bytes = 0;
+  int max_blocks_queued = 0;
+  std::int64_t lines_received = 0;
+};
+
 class VirtualController {
  public:
   explicit VirtualController(const VirtualControllerOptions& options);
 
-  // One received line (without its line end).
-  ControllerReaction OnLine(const std::string& line);
-  // A real-time byte: '?' returns a status report to send; '!' holds, '~'
-  // resumes, 0x18 resets (flushes the modal state, keeps the position).
-  std::optional<std::string> OnRealtime(char byte);
-  std::string StatusReport() const;
+  // Bytes from the link, in order. The greeting is not sent here: the
+  // server sends Greeting() when a client connects.
+  void Receive(std::string_view bytes);
+  // Lets `seconds` of machine time pass.
+  void Advance(double seconds);
+  // Runs until the machine waits for input, for `~` or for a reset,
+  // regardless of time (the virtual robot's instant mode). Returns the
+  // machine time that passed, s.
+  double RunUntilIdle();
+  // What the controller sent since the last call, lines ended by "\r\n".
+  std::string TakeOutput();
+  // The client went away (the stall fault ends with it, and so does a line
+  // it left unfinished).
+  void OnDisconnect();
+
+  // Sends `line` and its line end as fast as the receive buffer takes it,
+  // runs until idle and returns what the controller said (its `ok` or
+  // `error:N`, messages): the protocol in process, for tests and for
+  // writing a program in one go.
+  std::vector<std::string> ExecuteLine(const std::string& line);
+
+  std::string StatusReport();
   static std::string Greeting() { return "Grbl 1.1h ['$' for help]"; }
 
   const Pose6& pose() const { return pose_; }
-  int lines_received() const { return lines_received_; }
+  int lines_received() const { return static_cast<int>(stats_.lines_received); }
   bool program_ended() const { return program_ended_; }
+  // The drop fault fired: the server closes the connection. Cleared by the
+  // call.
+  bool TakeDropRequest();
+  const ControllerStats& stats() const { return stats_; }
+  // Blocks in the planner now (the one running included).
+  int blocks_queued() const { return static_cast<int>(planner_.size()); }
   // Ink per sheet, per stroke (contact runs of strokes, in drawing order).
   const std::map<int, std::vector<InkTrace>>& ink() const { return ink_; }
   const std::map<int, DrawnStroke>& strokes() const { return strokes_; }
@@ -112,24 +203,99 @@ class VirtualController {
   int TouchdownsOf(int stroke) const;
 
  private:
-  std::optional<std::string> Execute(const std::string& code, double* busy_s);
-  void MoveTo(const Pose6& target, double feed_mm_per_min, bool rapid, double* busy_s);
+  struct Block {
+    Pose6 from, to;
+    double length = 0.0;         // mm, or deg for a turn-only move
+    double nominal_speed = 0.0;  // per s
+    double direction[3] = {0, 0, 0};
+    bool has_direction = false;
+    double travelled = 0.0;
+    int samples = 1;       // ink samples along the block
+    int next_sample = 1;   // the next one to take, 1-based
+    double heading_deg = 0.0;
+    bool moving_xy = false;
+    int stroke = -1, sheet = 0;
+    // The entry speed its junction with the block before allows, per s.
+    double max_entry_speed = 0.0;
+  };
+  // A line the protocol loop has taken but not yet answered.
+  struct Pending {
+    enum class Kind { kNone, kBlock, kDwell, kPause, kEnd, kHome };
+    Kind kind = Kind::kNone;
+    Block block;
+    double dwell_s = 0.0;
+    bool started = false;  // kDwell: counting down; kHome: moving
+    double elapsed_s = 0.0;  // kDwell
+  };
+
+  void OnRealtime(char byte);
+  void Emit(const std::string& line) { output_ += line + "\r\n"; }
+  // `ok` and `error:N`: the answers a sender counts.
+  void EmitAnswer(const std::string& answer);
+  // Takes lines while it can; returns when it waits (planner full, sync,
+  // alarm, stall) or has no complete line.
+  void ProcessInput();
+  bool ResolvePending();
+  void HandleLine(const std::string& raw);
+  std::optional<std::string> HandleSystemCommand(const std::string& code);
+  std::optional<std::string> HandleGcode(const std::string& code);
+  bool MakeBlock(const Pose6& target, bool rapid, Block* block) const;
+  bool WithinTravel(const Pose6& p) const;
+  void PushBlock(Block block);
+  // The fastest the running block may go now so that the machine can stop
+  // by the end of the planned path; `ideal`: had the sender kept the
+  // planner filled.
+  double AllowedSpeed(bool ideal) const;
+  void RunMotion(double dt);
+  void FinishBlock();
+  void SoftReset(bool self);
+  void RaiseAlarm(int code, bool needs_reset);
+  bool BrushOnSheet(const Pose6& p) const;
   void Sample(const Pose6& p, double heading_deg, bool moving_xy);
   void Dwell(double seconds);
   void StartStroke(int stroke, int sheet);
+  bool Moving() const { return !planner_.empty() && speed_ > 1e-9; }
+  bool Busy() const;
 
   VirtualControllerOptions options_;
   std::mt19937_64 rng_;
   Pose6 pose_;
+  // Where the parsed program has brought the machine (the end of the last
+  // planned block): targets of relative moves start here.
+  Pose6 planned_;
+  // Modal state.
   bool absolute_ = true;
   bool inverse_time_ = false;
-  double feed_mm_per_min_ = 0.0;
-  bool hold_ = false;
-  bool alarm_ = false;
+  bool inch_ = false;
+  int motion_mode_ = 0;
+  double feed_ = 0.0;  // mm/min, or 1/min in G93
+  // Buffers.
+  std::string rx_;
+  // The line the protocol loop is reading (raw, with its comments).
+  std::string line_;
+  std::string output_;
+  std::deque<Block> planner_;
+  // Lines taken and not yet answered, in order (a line may hold a move and
+  // then a pause).
+  std::deque<Pending> pending_;
+  double speed_ = 0.0;  // along the running block, per s
+  bool starved_ = false;
+  // States.
+  bool hold_ = false;           // feed hold (decelerating, or complete)
+  bool alarm_ = false;          // G-code locked until $X / $H
+  bool wait_reset_ = false;     // after ALARM:1/2: nothing until Ctrl-X
+  bool soft_limit_stop_ = false;  // stopping under control for ALARM:2
   bool program_ended_ = false;
-  int lines_received_ = 0;
-  bool drop_fired_ = false, error_fired_ = false, stall_fired_ = false;
-  // The stroke and sheet ink goes to.
+  bool stalled_ = false;
+  bool drop_request_ = false;
+  bool cut_next_status_ = false;
+  bool garble_next_ok_ = false;
+  bool drop_fired_ = false, error_fired_ = false, stall_fired_ = false, reset_fired_ = false,
+       garble_fired_ = false, cut_fired_ = false, limit_fired_ = false;
+  // The stroke and sheet named last by the parsed program, and the one ink
+  // goes to now.
+  int parse_stroke_ = -1;
+  int parse_sheet_ = 0;
   int stroke_ = -1;
   int sheet_ = 0;
   bool in_contact_ = false;
@@ -138,6 +304,7 @@ class VirtualController {
   double error_along_ = 0.0, error_across_ = 0.0;
   std::map<int, std::vector<InkTrace>> ink_;
   std::map<int, DrawnStroke> strokes_;
+  ControllerStats stats_;
 };
 
 }  // namespace brushlab

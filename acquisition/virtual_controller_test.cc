@@ -9,42 +9,200 @@
 namespace brushlab {
 namespace {
 
+// The controller's answer to `line` (its last line: messages come first).
 std::string Reply(VirtualController& c, const std::string& line) {
-  const ControllerReaction r = c.OnLine(line);
-  return r.replies.empty() ? "" : r.replies.front();
+  const std::vector<std::string> replies = c.ExecuteLine(line);
+  return replies.empty() ? "" : replies.back();
 }
 
+std::vector<std::string> Lines(const std::string& output) {
+  std::vector<std::string> lines;
+  std::size_t start = 0;
+  for (std::size_t end; (end = output.find("\r\n", start)) != std::string::npos; start = end + 2) {
+    if (end > start) lines.push_back(output.substr(start, end - start));
+  }
+  return lines;
+}
+
+std::string Status(VirtualController& c) {
+  c.Receive("?");
+  const std::vector<std::string> lines = Lines(c.TakeOutput());
+  return lines.empty() ? "" : lines.back();
+}
+
+// Error numbers as GRBL 1.1's interface document lists them.
 TEST(VirtualController, SpeaksGrbl) {
   VirtualController c({});
   EXPECT_EQ(Reply(c, "G21 G90 G94"), "ok");
   EXPECT_EQ(Reply(c, "(just a comment)"), "ok");
+  EXPECT_EQ(Reply(c, ""), "ok");
   EXPECT_EQ(Reply(c, "G1 X10 Y10 Z50"), "error:22");  // no feed yet
   EXPECT_EQ(Reply(c, "G1 X10 Y10 Z50 F600"), "ok");
   EXPECT_NEAR(c.pose().x, 10, 1e-12);
-  EXPECT_EQ(Reply(c, "G0 X9999"), "error:15");  // beyond travel
-  EXPECT_NEAR(c.pose().x, 10, 1e-12);
-  EXPECT_EQ(Reply(c, "G0 A80"), "error:15");  // beyond the head's tilt
-  EXPECT_EQ(Reply(c, "G20"), "error:20");  // inches are not for this machine
+  EXPECT_EQ(Reply(c, "X12"), "ok");  // the motion mode is modal
+  EXPECT_NEAR(c.pose().x, 12, 1e-12);
   EXPECT_EQ(Reply(c, "Q1"), "error:20");
   EXPECT_EQ(Reply(c, "G1 X1 X2"), "error:25");
+  EXPECT_EQ(Reply(c, "G0 G1 X1"), "error:21");
+  EXPECT_EQ(Reply(c, "G4"), "error:28");
+  EXPECT_EQ(Reply(c, "G1 F-5"), "error:4");
+  EXPECT_EQ(Reply(c, "X"), "error:2");
+  EXPECT_EQ(Reply(c, "1"), "error:1");
   EXPECT_EQ(Reply(c, "$Q"), "error:3");
+  EXPECT_EQ(Reply(c, "G1 X1 Y2 Z3 A4 B5 C6 F600 (" + std::string(100, 'c') + ")"), "ok");
+  EXPECT_EQ(Reply(c, "G1 X1.000000000000 Y2.000000000000 Z3.000000000000 A4.0000000000000 "
+                     "B5.000000000000 F600.00000"),
+            "error:11");  // over 79 characters without spaces
   EXPECT_EQ(Reply(c, "$H"), "ok");
-  EXPECT_EQ(c.OnRealtime('?').value().rfind("<Idle|MPos:", 0), 0u);
-  c.OnRealtime('!');
-  EXPECT_EQ(c.OnRealtime('?').value().rfind("<Hold", 0), 0u);
-  c.OnRealtime('~');
-  EXPECT_EQ(c.OnRealtime('\x18').value().rfind("Grbl", 0), 0u);
+  EXPECT_EQ(Status(c).rfind("<Idle|MPos:", 0), 0u);
+  EXPECT_NE(Status(c).find("|Bf:15,128|"), std::string::npos) << Status(c);
+  const std::vector<std::string> info = c.ExecuteLine("$I");
+  ASSERT_EQ(info.size(), 3u);
+  EXPECT_EQ(info[1], "[OPT:V,15,128]");
+  c.Receive("!");
+  EXPECT_EQ(Status(c).rfind("<Hold:0", 0), 0u);
+  c.Receive("~");
+  EXPECT_EQ(Status(c).rfind("<Idle", 0), 0u);
+  c.Receive("\x18");
+  const std::vector<std::string> reset = Lines(c.TakeOutput());
+  ASSERT_EQ(reset.size(), 1u);  // at a standstill: no alarm
+  EXPECT_EQ(reset[0], VirtualController::Greeting());
 }
 
-TEST(VirtualController, MachineTimeFollowsFeedAndDwell) {
+// Soft limits (GRBL $20): a target beyond travel halts the machine and
+// raises ALARM:2; nothing runs until a reset, then G-code is locked until $X.
+TEST(VirtualController, SoftLimitAlarmAndUnlock) {
   VirtualController c({});
+  EXPECT_EQ(Reply(c, "G0 X9999"), "[MSG:Reset to continue]");
+  EXPECT_EQ(Status(c).rfind("<Alarm", 0), 0u);
+  EXPECT_TRUE(c.ExecuteLine("G0 X10").empty());  // not even read
+  c.Receive("\x18");
+  const std::vector<std::string> reset = Lines(c.TakeOutput());
+  ASSERT_EQ(reset.size(), 2u);
+  EXPECT_EQ(reset[1], "[MSG:'$H'|'$X' to unlock]");
+  EXPECT_EQ(Reply(c, "G0 X10"), "error:9");
+  EXPECT_EQ(Reply(c, "$X"), "ok");
+  EXPECT_EQ(Reply(c, "G0 X10 Y10 Z50"), "ok");
+  EXPECT_NEAR(c.pose().x, 10, 1e-12);
+  EXPECT_EQ(Reply(c, "G0 A80"), "[MSG:Reset to continue]");  // beyond the head's tilt
+  EXPECT_NEAR(c.pose().a, 0, 1e-12);
+}
+
+// GRBL answers `ok` when a line is in the planner, not when it has run; a
+// line that finds the planner full waits, and what follows it stays in the
+// receive buffer, which drops what overflows.
+TEST(VirtualController, OkOnParseAndBoundedBuffers) {
+  VirtualControllerOptions o;
+  o.planner_blocks = 4;
+  VirtualController c(o);
+  c.Receive("G1 X10 Y10 Z50 F600\n");
+  c.Receive("G1 X20\nG1 X30\nG1 X40\n");
+  EXPECT_EQ(Lines(c.TakeOutput()), std::vector<std::string>(4, "ok"));
+  c.Receive("G1 X50\n");  // the planner is full: no answer yet
+  EXPECT_TRUE(c.TakeOutput().empty());
+  EXPECT_EQ(c.blocks_queued(), 4);
+  const std::string waiting = "G1 X60\n";
+  c.Receive(waiting);
+  EXPECT_NE(Status(c).find("|Bf:0," + std::to_string(128 - waiting.size()) + "|"),
+            std::string::npos);
+  // 127 bytes fit in a 128-byte ring; the rest is lost.
+  c.Receive(std::string(200, ' '));
+  EXPECT_EQ(c.stats().rx_bytes_dropped, static_cast<std::int64_t>(200 - (127 - waiting.size())));
+  // The first block (from the home position to X10 Y10 Z50) runs; then the
+  // waiting line goes in and is answered.
+  c.Advance(30.0);
+  EXPECT_FALSE(Lines(c.TakeOutput()).empty());
+  EXPECT_EQ(c.stats().max_blocks_queued, 4);
+}
+
+// Machine time: the programmed feed with acceleration, a dwell's P, and
+// the `ok` of a dwell only once it is over.
+TEST(VirtualController, MachineTimeFollowsFeedAccelerationAndDwell) {
+  VirtualControllerOptions o;
+  o.acceleration_mm_per_s2 = 500;
+  VirtualController c(o);
   Reply(c, "G0 X100 Y100 Z50");
-  ControllerReaction r = c.OnLine("G1 X160 F600");  // 60 mm at 600 mm/min
-  EXPECT_NEAR(r.busy_s, 6.0, 1e-9);
-  r = c.OnLine("G4 P2.5");
-  EXPECT_NEAR(r.busy_s, 2.5, 1e-9);
-  r = c.OnLine("G93 G1 X170 F30");  // inverse time: 1/30 min
-  EXPECT_NEAR(r.busy_s, 2.0, 1e-9);
+  const double start = c.stats().machine_time_s;
+  c.Receive("G1 X160 F600\n");  // 60 mm at 10 mm/s: 6 s + 10/500 s
+  EXPECT_EQ(Lines(c.TakeOutput()), std::vector<std::string>{"ok"});
+  while (c.blocks_queued() > 0) c.Advance(0.01);
+  EXPECT_NEAR(c.stats().machine_time_s - start, 6.02, 0.02);
+  c.Receive("G4 P2.5\n");
+  c.Advance(2.4);
+  EXPECT_TRUE(c.TakeOutput().empty());
+  c.Advance(0.2);
+  EXPECT_EQ(Lines(c.TakeOutput()), std::vector<std::string>{"ok"});
+  // Inverse time: F30 is 1/30 min.
+  c.Receive("G93 G1 X170 F30\n");
+  const double before = c.stats().machine_time_s;
+  while (c.blocks_queued() > 0) c.Advance(0.01);
+  EXPECT_NEAR(c.stats().machine_time_s - before, 2.0 + 5.0 / 500, 0.02);
+}
+
+// Feed hold brakes at the acceleration (Hold:1, then Hold:0), cycle start
+// resumes; a soft reset in motion raises ALARM:3.
+TEST(VirtualController, FeedHoldResumeAndResetInMotion) {
+  VirtualControllerOptions o;
+  o.acceleration_mm_per_s2 = 100;
+  VirtualController c(o);
+  Reply(c, "G0 X100 Y100 Z50");
+  c.Receive("G1 X200 F1200\n");  // 20 mm/s
+  c.Advance(1.0);
+  EXPECT_EQ(Status(c).rfind("<Run", 0), 0u);
+  c.Receive("!");
+  const double at = c.pose().x;
+  c.Advance(0.05);
+  EXPECT_EQ(Status(c).rfind("<Hold:1", 0), 0u);
+  c.Advance(1.0);
+  EXPECT_EQ(Status(c).rfind("<Hold:0", 0), 0u);
+  // It stopped within the braking distance v²/2a = 2 mm.
+  EXPECT_NEAR(c.pose().x - at, 2.0, 0.05);
+  c.Receive("~");
+  c.Advance(0.5);
+  EXPECT_EQ(Status(c).rfind("<Run", 0), 0u);
+  c.Receive("\x18");
+  const std::vector<std::string> reset = Lines(c.TakeOutput());
+  ASSERT_EQ(reset.size(), 3u);
+  EXPECT_EQ(reset[0], "ALARM:3");
+  EXPECT_EQ(reset[1], VirtualController::Greeting());
+  EXPECT_EQ(c.blocks_queued(), 0);
+  EXPECT_EQ(Reply(c, "G0 X10"), "error:9");
+}
+
+// A sender that keeps the planner filled never starves it; one that sends
+// the next short segment only after a delay does, with the brush on the
+// paper.
+TEST(VirtualController, StarvesWhenThePlannerRunsShort) {
+  const RollPitch ab = RollPitchFor(10, 0);
+  const double pressed = ToolPointZ(2, 10, 40);
+  const auto draw = [&](bool filled) {
+    VirtualControllerOptions o;
+    o.brush_length_mm = 40;
+    VirtualController c(o);
+    Reply(c, "(stroke 0: test, sheet 0)");
+    Reply(c, "G0 X100 Y100 Z" + std::to_string(pressed + 20) + " A" +
+                 std::to_string(ab.roll_deg) + " B" + std::to_string(ab.pitch_deg));
+    // Pressed down on its own (sent and run alone, it starves too).
+    Reply(c, "G1 Z" + std::to_string(pressed) + " F600");
+    const ControllerStats before = c.stats();
+    for (int i = 1; i <= 60; ++i) {
+      c.Receive("G1 X" + std::to_string(100 + 0.5 * i) + " F3600\n");
+      if (!filled) c.Advance(0.012);  // 12 ms for each 0.5 mm at 60 mm/s (8.3 ms)
+      while (filled && c.blocks_queued() >= 15) c.Advance(0.001);
+    }
+    c.Receive("G4 P1\n");
+    c.RunUntilIdle();
+    ControllerStats stats = c.stats();
+    EXPECT_GT(stats.brush_down_s, before.brush_down_s);
+    stats.starved_moments -= before.starved_moments;
+    stats.starved_s -= before.starved_s;
+    return stats;
+  };
+  const ControllerStats filled = draw(true);
+  const ControllerStats starved = draw(false);
+  EXPECT_EQ(filled.starved_moments, 0);
+  EXPECT_GT(starved.starved_moments, 0);
+  EXPECT_GT(starved.starved_s, 0.1);
 }
 
 // The brush inks where its tip goes below the paper, with the pressure and
@@ -121,12 +279,26 @@ TEST(VirtualController, FaultsFireOnce) {
   VirtualControllerOptions options;
   options.error_at_line = 2;
   options.drop_at_line = 4;
+  options.garble_at_line = 6;
+  options.cut_status_at_line = 7;
+  options.hard_limit_at_line = 8;
   VirtualController c(options);
   EXPECT_EQ(Reply(c, "G21"), "ok");
   EXPECT_EQ(Reply(c, "G21"), "error:20");
   EXPECT_EQ(Reply(c, "G21"), "ok");
-  EXPECT_TRUE(c.OnLine("G21").drop_connection);
+  EXPECT_TRUE(c.ExecuteLine("G21").empty());
+  EXPECT_TRUE(c.TakeDropRequest());
+  EXPECT_FALSE(c.TakeDropRequest());
   EXPECT_EQ(Reply(c, "G21"), "ok");
+  EXPECT_EQ(Reply(c, "G21"), "o k");
+  EXPECT_EQ(Reply(c, "G21"), "ok");
+  const std::string cut = Status(c);
+  EXPECT_EQ(cut.front(), '<');
+  EXPECT_NE(cut.back(), '>');
+  EXPECT_EQ(Status(c).back(), '>');
+  const std::vector<std::string> limit = c.ExecuteLine("G21");
+  ASSERT_EQ(limit.size(), 2u);
+  EXPECT_EQ(limit[0], "ALARM:1");
 }
 
 }  // namespace

@@ -2,17 +2,20 @@
 
 #include <arpa/inet.h>
 #include <netinet/in.h>
+#include <netinet/tcp.h>
 #include <poll.h>
 #include <pty.h>
 #include <termios.h>
 #include <sys/socket.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cerrno>
 #include <chrono>
 #include <cstring>
 #include <deque>
 #include <thread>
+#include <tuple>
 
 #include <filesystem>
 #include <fstream>
@@ -27,8 +30,6 @@ namespace {
 
 using Clock = std::chrono::steady_clock;
 
-bool IsRealtime(char c) { return c == '?' || c == '!' || c == '~' || c == '\x18'; }
-
 // Writes to a socket or a terminal (a pseudo-terminal standing in for a
 // serial port).
 void SendAll(int fd, const std::string& text) {
@@ -36,6 +37,7 @@ void SendAll(int fd, const std::string& text) {
   while (done < text.size()) {
     ssize_t n = ::send(fd, text.data() + done, text.size() - done, MSG_NOSIGNAL);
     if (n < 0 && errno == ENOTSOCK) n = ::write(fd, text.data() + done, text.size() - done);
+    if (n < 0 && errno == EINTR) continue;
     if (n <= 0) return;  // the client went away; the accept loop notices
     done += static_cast<std::size_t>(n);
   }
@@ -73,106 +75,112 @@ int Listen(const std::string& listen, std::string* bound) {
   return fd;
 }
 
-// One client's session.
-class Connection {
+// Runs the controller's machine time along with the clock (or, instant,
+// until it waits), under the state lock when there is one.
+class MachineClock {
  public:
-  Connection(int fd, VirtualController& controller, const VirtualRobotOptions& options,
-             const std::atomic<bool>& stop)
-      : fd_(fd),
-        controller_(controller),
-        time_scale_(options.time_scale),
-        mutex_(options.state_mutex),
-        stop_(stop) {}
+  MachineClock(VirtualController& controller, const VirtualRobotOptions& options)
+      : controller_(controller), options_(options), last_(Clock::now()) {}
 
-  // Runs `f` under the state lock, when there is one.
   template <typename F>
   auto Locked(F f) -> decltype(f()) {
-    if (mutex_ == nullptr) return f();
-    std::lock_guard<std::mutex> lock(*mutex_);
+    if (options_.state_mutex == nullptr) return f();
+    std::lock_guard<std::mutex> lock(*options_.state_mutex);
     return f();
   }
 
+  void Tick() {
+    const auto now = Clock::now();
+    const double real_s = std::chrono::duration<double>(now - last_).count();
+    last_ = now;
+    Locked([&] {
+      if (options_.time_scale <= 0.0) {
+        controller_.RunUntilIdle();
+      } else {
+        controller_.Advance(real_s / options_.time_scale);
+      }
+    });
+  }
+
+  // How long the server may sleep before the machine needs time again.
+  int SleepMs() const { return options_.time_scale <= 0.0 ? 50 : 1; }
+
+ private:
+  VirtualController& controller_;
+  const VirtualRobotOptions& options_;
+  Clock::time_point last_;
+};
+
+// One client's session. Bytes in both directions are held for
+// link_latency_s, as on a slow link.
+class Connection {
+ public:
+  Connection(int fd, VirtualController& controller, const VirtualRobotOptions& options,
+             MachineClock& clock, const std::atomic<bool>& stop)
+      : fd_(fd), controller_(controller), options_(options), clock_(clock), stop_(stop) {}
+
   // Serves until the client leaves, a fault drops it, or the server stops.
   void Serve(const std::function<void()>& on_program_end) {
-    SendAll(fd_, VirtualController::Greeting() + "\r\n");
+    const auto latency = std::chrono::duration_cast<Clock::duration>(
+        std::chrono::duration<double>(std::max(0.0, options_.link_latency_s)));
+    outbound_.push_back({Clock::now() + latency, "\r\n" + VirtualController::Greeting() + "\r\n"});
+    bool ended = false;
     while (!stop_) {
-      if (!lines_.empty() && !held_) {
-        const std::string line = lines_.front();
-        lines_.pop_front();
-        const ControllerReaction reaction = Locked([&] { return controller_.OnLine(line); });
-        if (reaction.drop_connection) return;
-        if (reaction.stall) stalled_ = true;
-        if (stalled_) continue;
-        aborted_ = false;
-        if (!WaitMachineTime(reaction.busy_s)) return;
-        // A soft reset aborts the line under way: no answer for it.
-        if (aborted_) continue;
-        for (const std::string& reply : reaction.replies) SendAll(fd_, reply + "\r\n");
-        if (controller_.program_ended()) on_program_end();
-        continue;
+      auto now = Clock::now();
+      while (!inbound_.empty() && inbound_.front().due <= now) {
+        const std::string bytes = std::move(inbound_.front().bytes);
+        inbound_.pop_front();
+        clock_.Locked([&] { controller_.Receive(bytes); });
       }
-      if (!Pump(100)) return;
+      clock_.Tick();
+      const auto [output, drop, program_end] = clock_.Locked([&] {
+        return std::make_tuple(controller_.TakeOutput(), controller_.TakeDropRequest(),
+                               controller_.program_ended());
+      });
+      now = Clock::now();
+      if (!output.empty()) outbound_.push_back({now + latency, output});
+      while (!outbound_.empty() && outbound_.front().due <= now) {
+        SendAll(fd_, outbound_.front().bytes);
+        outbound_.pop_front();
+      }
+      if (drop) break;
+      if (options_.drop_connection != nullptr && options_.drop_connection->exchange(false)) break;
+      if (program_end && !ended) {
+        ended = true;
+        on_program_end();
+      }
+      int timeout_ms = clock_.SleepMs();
+      for (const auto* queue : {&inbound_, &outbound_}) {
+        if (queue->empty()) continue;
+        const auto left = std::chrono::duration_cast<std::chrono::milliseconds>(
+                              queue->front().due - Clock::now()).count();
+        timeout_ms = static_cast<int>(std::clamp<long>(left, 0, timeout_ms));
+      }
+      pollfd p{fd_, POLLIN, 0};
+      const int r = ::poll(&p, 1, timeout_ms);
+      if (r < 0 && errno != EINTR) break;
+      if (r <= 0) continue;
+      char chunk[4096];
+      const ssize_t n = ::read(fd_, chunk, sizeof(chunk));
+      if (n <= 0) break;
+      inbound_.push_back({Clock::now() + latency, std::string(chunk, static_cast<std::size_t>(n))});
     }
+    clock_.Locked([&] { controller_.OnDisconnect(); });
   }
 
  private:
-  // Reads what arrived within `timeout_ms`; real-time bytes are answered at
-  // once, line bytes queue up. False when the client left.
-  bool Pump(int timeout_ms) {
-    pollfd p{fd_, POLLIN, 0};
-    const int r = ::poll(&p, 1, timeout_ms);
-    if (r <= 0) return r == 0 || errno == EINTR;
-    char chunk[4096];
-    const ssize_t n = ::read(fd_, chunk, sizeof(chunk));
-    if (n <= 0) return false;
-    for (ssize_t i = 0; i < n; ++i) {
-      const char c = chunk[i];
-      if (IsRealtime(c)) {
-        if (stalled_) continue;
-        if (c == '!') held_ = true;
-        if (c == '~') held_ = false;
-        if (c == '\x18') {
-          held_ = false;
-          aborted_ = true;
-          lines_.clear();
-          partial_.clear();
-        }
-        if (auto reply = Locked([&] { return controller_.OnRealtime(c); })) {
-          SendAll(fd_, *reply + "\r\n");
-        }
-      } else if (c == '\n') {
-        lines_.push_back(partial_);
-        partial_.clear();
-      } else if (c != '\r') {
-        partial_ += c;
-      }
-    }
-    return true;
-  }
-
-  // Lets `seconds` of machine time pass (scaled), answering real-time bytes
-  // meanwhile. False when the client left.
-  bool WaitMachineTime(double seconds) {
-    const auto until = Clock::now() + std::chrono::duration_cast<Clock::duration>(
-                                          std::chrono::duration<double>(seconds * time_scale_));
-    while (Clock::now() < until || held_) {
-      if (stop_) return false;
-      const auto left = std::chrono::duration_cast<std::chrono::milliseconds>(until - Clock::now());
-      if (!Pump(static_cast<int>(std::clamp<long>(left.count(), 1, 50)))) return false;
-    }
-    return true;
-  }
+  struct InTransit {
+    Clock::time_point due;
+    std::string bytes;
+  };
 
   int fd_;
   VirtualController& controller_;
-  double time_scale_;
-  std::mutex* mutex_;
+  const VirtualRobotOptions& options_;
+  MachineClock& clock_;
   const std::atomic<bool>& stop_;
-  std::deque<std::string> lines_;
-  std::string partial_;
-  bool held_ = false;
-  bool stalled_ = false;
-  bool aborted_ = false;
+  std::deque<InTransit> inbound_;
+  std::deque<InTransit> outbound_;
 };
 
 }  // namespace
@@ -189,12 +197,18 @@ void ServeVirtualRobot(const VirtualRobotOptions& options, VirtualController& co
     if (!photographed && on_photos) on_photos(controller);
     photographed = true;
   };
+  MachineClock clock(controller, options);
   while (!stop) {
+    // The machine runs on between clients: a dropped link does not stop
+    // what the controller has already taken.
+    clock.Tick();
     pollfd p{server, POLLIN, 0};
-    if (::poll(&p, 1, 100) <= 0) continue;
+    if (::poll(&p, 1, clock.SleepMs()) <= 0) continue;
     const int client = ::accept4(server, nullptr, nullptr, SOCK_CLOEXEC);
     if (client < 0) continue;
-    Connection(client, controller, options, stop).Serve(photograph);
+    int one = 1;
+    ::setsockopt(client, IPPROTO_TCP, TCP_NODELAY, &one, sizeof(one));
+    Connection(client, controller, options, clock, stop).Serve(photograph);
     ::close(client);
   }
   ::close(server);
@@ -256,7 +270,8 @@ void ServeVirtualRobotOnTerminal(const VirtualRobotOptions& options, VirtualCont
   // Keeping the slave open lets clients come and go (a pty's master reads
   // EIO while no one holds the slave); a closed client is not noticed, which
   // is how a serial line behaves too.
-  while (!stop) Connection(master, controller, options, stop).Serve(photograph);
+  MachineClock clock(controller, options);
+  while (!stop) Connection(master, controller, options, clock, stop).Serve(photograph);
   ::close(master);
   ::close(slave);
   if (!controller.ink().empty()) photograph();

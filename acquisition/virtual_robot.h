@@ -24,10 +24,17 @@ struct VirtualRobotOptions {
   // Simulated machine time runs this many times slower than real time:
   // 1 = real time, 0 = instant (tests).
   double time_scale = 1.0;
+  // Bytes take this long each way, s (a USB-serial adapter's latency, a
+  // network): 0 = none.
+  double link_latency_s = 0.0;
   VirtualControllerOptions controller;
   // When set, held whenever the server changes the controller's state, so
   // that another thread (a test) can look at it safely under the same lock.
   std::mutex* state_mutex = nullptr;
+  // When set, the server closes the client's connection as soon as it turns
+  // true (and sets it back): a link drop chosen from outside. The machine
+  // runs on with what it has.
+  std::atomic<bool>* drop_connection = nullptr;
 };
 
 // The controller of a virtual robot for a session's plan (its machine

@@ -351,6 +351,14 @@ void RunPlan(const PlanArgs& args) {
   }
   const std::string gcode = ToGcode(plan.program);
   file.gcode = gcode;
+  for (const ProgramLine& line : ToProgramLines(plan.program)) {
+    file.program.push_back({line.text, line.stroke, line.ends_stroke});
+  }
+  file.has_sheet = true;
+  file.sheet_origin_x_mm = layout.sheet_origin_x_mm;
+  file.sheet_origin_y_mm = layout.sheet_origin_y_mm;
+  file.sheet_width_mm = layout.sheet_width_mm;
+  file.sheet_height_mm = layout.sheet_height_mm;
   WritePlanFile(args.output, file, args.force);
   std::cout << "wrote " << args.output << "\n";
   if (!args.gcode.empty()) {

@@ -387,17 +387,17 @@ std::size_t AcquisitionRecord::NumCompleted() const {
   }));
 }
 
-std::optional<AcquisitionRecord> ReadAcquisition(const h5::Group& root) {
-  if (!root.IsGroup("/acquisition")) return std::nullopt;
+std::optional<AcquisitionRecord> ReadAcquisition(const h5::Group& root, const std::string& group) {
+  if (!root.IsGroup(group)) return std::nullopt;
   AcquisitionRecord record;
-  const h5::Dataset program = root.OpenDataset("/acquisition/program");
+  const h5::Dataset program = root.OpenDataset(group + "/program");
   const auto text = program.ReadStringField("text");
   const auto stroke = program.ReadIntField("stroke");
   const auto ends = program.ReadIntField("ends_stroke");
   for (std::size_t i = 0; i < text.size(); ++i) {
     record.program.push_back({text[i], static_cast<std::int32_t>(stroke[i]), ends[i] != 0});
   }
-  const h5::Dataset strokes = root.OpenDataset("/acquisition/strokes");
+  const h5::Dataset strokes = root.OpenDataset(group + "/strokes");
   const auto state = strokes.ReadStringField("state");
   const auto run = strokes.ReadIntField("run");
   const auto completed = strokes.ReadStringField("completed_utc");
@@ -409,7 +409,7 @@ std::optional<AcquisitionRecord> ReadAcquisition(const h5::Group& root) {
       throw Error(strokes.Where() + ": stroke " + std::to_string(i) + ": " + e.what());
     }
   }
-  const h5::Dataset runs = root.OpenDataset("/acquisition/runs");
+  const h5::Dataset runs = root.OpenDataset(group + "/runs");
   const auto number = runs.ReadIntField("run");
   const auto started = runs.ReadStringField("started_utc");
   const auto ended = runs.ReadStringField("ended_utc");
@@ -426,8 +426,9 @@ std::optional<AcquisitionRecord> ReadAcquisition(const h5::Group& root) {
   return record;
 }
 
-void WriteAcquisition(const h5::Group& root, const AcquisitionRecord& record) {
-  const h5::Group group = root.OpenOrCreateGroup("/acquisition");
+void WriteAcquisition(const h5::Group& root, const AcquisitionRecord& record,
+                      const std::string& path) {
+  const h5::Group group = root.OpenOrCreateGroup(path);
   {
     std::vector<std::string> text;
     std::vector<std::int32_t> stroke, ends;

@@ -185,8 +185,12 @@ struct AcquisitionRecord {
   std::size_t NumCompleted() const;
 };
 
-std::optional<AcquisitionRecord> ReadAcquisition(const h5::Group& root);
-void WriteAcquisition(const h5::Group& root, const AcquisitionRecord& record);
+// In a session at /acquisition; a plan file keeps the same record of its
+// writing at /writing (docs/plan_schema.md).
+std::optional<AcquisitionRecord> ReadAcquisition(const h5::Group& root,
+                                                 const std::string& group = "/acquisition");
+void WriteAcquisition(const h5::Group& root, const AcquisitionRecord& record,
+                      const std::string& group = "/acquisition");
 
 // Reading and writing the parts of a session on an open file. Readers check
 // presence, shapes and types and throw brushlab::Error naming the HDF5 path;

@@ -8,6 +8,8 @@ brushlab_add_library(NAME planner
     plan_file.cc
     plan_report.cc
     plan_program.cc
+    plan_writing.cc
+    link_evaluation.cc
     simulation.cc
     trajectory.cc
   PUBLIC_LINK_LIBS brushlab_modeling brushlab_acquisition

@@ -1,5 +1,6 @@
 #include "planner/plan_file.h"
 
+#include <array>
 #include <filesystem>
 
 #include "brushlab_version.h"
@@ -11,7 +12,8 @@
 namespace brushlab {
 namespace {
 
-constexpr std::int64_t kPlanSchemaVersion = 1;
+// 2: /program, /sheet and /writing.
+constexpr std::int64_t kPlanSchemaVersion = 2;
 
 std::vector<double> Flatten(const Polyline2& points) {
   std::vector<double> out;
@@ -142,6 +144,27 @@ void WritePlanFile(const std::string& path, const PlanFileData& input, bool repl
           file.WriteTable("figures", figures);
         }
         if (!plan.gcode.empty()) file.WriteStrings("gcode", {plan.gcode});
+        if (plan.has_sheet) {
+          const h5::Group sheet = file.CreateGroup("/sheet");
+          sheet.SetAttribute("origin_x_mm", plan.sheet_origin_x_mm);
+          sheet.SetAttribute("origin_y_mm", plan.sheet_origin_y_mm);
+          sheet.SetAttribute("width_mm", plan.sheet_width_mm);
+          sheet.SetAttribute("height_mm", plan.sheet_height_mm);
+          sheet.SetAttribute("frame", "the sheet's lower-left corner in the machine frame, mm");
+        }
+        if (!plan.program.empty()) {
+          std::vector<std::string> text;
+          std::vector<std::int32_t> stroke, ends;
+          for (const ProgramLineRecord& line : plan.program) {
+            text.push_back(line.text);
+            stroke.push_back(line.stroke);
+            ends.push_back(line.ends_stroke ? 1 : 0);
+          }
+          h5::Table table;
+          table.Add("text", text).Add("stroke", stroke, "1").Add("ends_stroke", ends, "1");
+          file.WriteTable("program", table);
+        }
+        if (plan.writing) WriteAcquisition(file, *plan.writing, kPlanWritingGroup);
         for (const PlanImage& image : plan.images) {
           const h5::Group images = file.OpenOrCreateGroup("/images");
           std::string name = image.name;
@@ -206,8 +229,19 @@ PlanFileData ReadPlanFile(const std::string& path) {
         heading.size() != n || arc.size() != n || fp.size() != 16 * n) {
       throw Error(path + ": /strokes/" + std::to_string(k) + ": datasets of different lengths");
     }
+    std::vector<double> poses;
+    if (g.Exists("poses")) poses = g.OpenDataset("poses").Read<double>();
+    if (!poses.empty() && poses.size() != 5 * n) {
+      throw Error(path + ": /strokes/" + std::to_string(k) + "/poses: " +
+                  std::to_string(poses.size() / 5) + " poses for " + std::to_string(n) + " samples");
+    }
+    std::vector<std::array<double, 5>> stroke_poses;
     for (std::size_t i = 0; i < n; ++i) {
       PlannedSample p;
+      if (!poses.empty()) {
+        stroke_poses.push_back({poses[5 * i], poses[5 * i + 1], poses[5 * i + 2],
+                                poses[5 * i + 3], poses[5 * i + 4]});
+      }
       p.medial.point = medial[i];
       p.medial.arc_mm = arc[i];
       p.medial.left_mm = p.medial.right_mm = 0.5 * sw[i];
@@ -220,6 +254,7 @@ PlanFileData ReadPlanFile(const std::string& path) {
       for (int v = 0; v < 8; ++v) p.footprint[v] = Vec2(fp[16 * i + 2 * v], fp[16 * i + 2 * v + 1]);
       s.samples.push_back(p);
     }
+    if (!stroke_poses.empty()) plan.poses.push_back(std::move(stroke_poses));
     plan.strokes.push_back(std::move(s));
   }
   if (file.Exists("figures")) {
@@ -234,6 +269,38 @@ PlanFileData ReadPlanFile(const std::string& path) {
       f.metrics.covered_mm2 = table.Doubles("coverage")[i] * f.metrics.target_mm2;
       f.metrics.outlying_mm2 = table.Doubles("outlying")[i] * f.metrics.target_mm2;
       plan.figures.push_back(f);
+    }
+  }
+  if (file.IsGroup("/sheet")) {
+    const h5::Group sheet = file.OpenGroup("/sheet");
+    plan.has_sheet = true;
+    plan.sheet_origin_x_mm = sheet.GetDoubleAttribute("origin_x_mm");
+    plan.sheet_origin_y_mm = sheet.GetDoubleAttribute("origin_y_mm");
+    plan.sheet_width_mm = sheet.GetDoubleAttribute("width_mm");
+    plan.sheet_height_mm = sheet.GetDoubleAttribute("height_mm");
+  }
+  if (file.Exists("program")) {
+    const h5::Dataset program = file.OpenDataset("program");
+    const auto text = program.ReadStringField("text");
+    const auto stroke = program.ReadIntField("stroke");
+    const auto ends = program.ReadIntField("ends_stroke");
+    for (std::size_t i = 0; i < text.size(); ++i) {
+      if (stroke[i] >= static_cast<std::int64_t>(plan.strokes.size())) {
+        throw Error(path + ": /program: line " + std::to_string(i + 1) + " names stroke " +
+                    std::to_string(stroke[i]) + " but the plan has " +
+                    std::to_string(plan.strokes.size()));
+      }
+      plan.program.push_back({text[i], static_cast<std::int32_t>(stroke[i]), ends[i] != 0});
+    }
+  }
+  plan.writing = ReadAcquisition(file, kPlanWritingGroup);
+  // The tool points, sheet frame: the poses less the sheet's origin.
+  if (plan.has_sheet && plan.poses.size() == plan.strokes.size()) {
+    for (std::size_t k = 0; k < plan.strokes.size(); ++k) {
+      for (std::size_t i = 0; i < plan.strokes[k].samples.size(); ++i) {
+        plan.strokes[k].samples[i].tool = Vec2(plan.poses[k][i][0] - plan.sheet_origin_x_mm,
+                                               plan.poses[k][i][1] - plan.sheet_origin_y_mm);
+      }
     }
   }
   if (file.Exists("images")) {

@@ -9,9 +9,11 @@
 // virtual robot when they were computed.
 
 #include <cstdint>
+#include <optional>
 #include <string>
 #include <vector>
 
+#include "datasets/session.h"
 #include "planner/character.h"
 #include "planner/simulation.h"
 #include "planner/trajectory.h"
@@ -61,15 +63,33 @@ struct PlanFileData {
   std::vector<PlanImage> images;
   // The G-code program, as written with --gcode (may be empty).
   std::string gcode;
+  // The same program line by line with the stroke each line draws, as
+  // `brushlab write` streams it; empty for a plan written before it existed.
+  std::vector<ProgramLineRecord> program;
+  // Where the sheet lies: its lower-left corner in the machine frame, and
+  // its size, mm.
+  double sheet_origin_x_mm = 0.0;
+  double sheet_origin_y_mm = 0.0;
+  double sheet_width_mm = 0.0;
+  double sheet_height_mm = 0.0;
+  // Set when the file says where the sheet lies (files before version 2
+  // do not).
+  bool has_sheet = false;
+  // The record of writing the plan on a robot (`brushlab write`), if any.
+  std::optional<AcquisitionRecord> writing;
 };
+
+// The group of the writing record in a plan file.
+inline constexpr const char* kPlanWritingGroup = "/writing";
 
 // Writes atomically (a new file, or with `replace` a new version). Throws
 // brushlab::Error naming the file.
 void WritePlanFile(const std::string& path, const PlanFileData& plan, bool replace = false);
 
 // Reads what WritePlanFile wrote (strokes with outline, median, samples'
-// centre, SW, d, θ, heading, footprints; poses; figures). Throws
-// brushlab::Error naming the file and the HDF5 path.
+// centre, SW, d, θ, heading, footprints; poses, and from them the tool
+// points in the sheet frame; figures; program, sheet, writing record).
+// Throws brushlab::Error naming the file and the HDF5 path.
 PlanFileData ReadPlanFile(const std::string& path);
 
 }  // namespace brushlab

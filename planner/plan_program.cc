@@ -185,8 +185,8 @@ VirtualWriting WriteWithVirtualRobot(const RobotProgram& program, const LayoutOp
   VirtualWriting out;
   const std::vector<ProgramLine> lines = ToProgramLines(program);
   for (std::size_t n = 0; n < lines.size(); ++n) {
-    const ControllerReaction reaction = controller.OnLine(lines[n].text);
-    const std::string reply = reaction.replies.empty() ? "" : reaction.replies.front();
+    const std::vector<std::string> replies = controller.ExecuteLine(lines[n].text);
+    const std::string reply = replies.empty() ? "" : replies.back();
     if (reply != "ok") {
       throw Error("the virtual robot answered '" + reply + "' to line " + std::to_string(n + 1) +
                   ": " + lines[n].text);

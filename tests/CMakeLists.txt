@@ -37,6 +37,20 @@ foreach(reader h5py h5dump)
   set_tests_properties(tests/interop.${reader} PROPERTIES TIMEOUT 120)
 endforeach()
 
+# A sender nobody here wrote checks the virtual controller: cncjs (npm)
+# streams an exported program over the virtual robot's pseudo-terminal, and
+# the sheet must come out as with brushlab's own sender.
+find_program(BRUSHLAB_NODE_FOR_CNCJS node)
+if(BRUSHLAB_NODE_FOR_CNCJS)
+  add_test(NAME tests/interop.cncjs
+    COMMAND ${BRUSHLAB_NODE_FOR_CNCJS} ${CMAKE_CURRENT_SOURCE_DIR}/interop/cncjs_stream.mjs
+      --brushlab $<TARGET_FILE:brushlab>
+      --dir ${CMAKE_CURRENT_BINARY_DIR}/interop-cncjs)
+  set_tests_properties(tests/interop.cncjs PROPERTIES TIMEOUT 300)
+else()
+  message(WARNING "node not found: the cncjs check of the virtual controller is not registered")
+endif()
+
 # Acquisition sessions against the virtual robot over loopback: a full
 # session, resumption after faults and kill -9, bad controllers.
 brushlab_add_test(NAME tests/acquisition_run_test SRCS acquisition_run_test.cc

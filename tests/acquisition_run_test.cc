@@ -64,6 +64,10 @@ class Robot {
     controller.drop_at_line = options.faults.drop_at_line;
     controller.error_at_line = options.faults.error_at_line;
     controller.stall_at_line = options.faults.stall_at_line;
+    controller.reset_at_line = options.faults.reset_at_line;
+    controller.garble_at_line = options.faults.garble_at_line;
+    controller.cut_status_at_line = options.faults.cut_status_at_line;
+    controller.hard_limit_at_line = options.faults.hard_limit_at_line;
     controller_ = std::make_unique<VirtualController>(controller);
     VirtualRobotOptions robot;
     robot.time_scale = options.time_scale;
@@ -101,6 +105,15 @@ class Robot {
   DrawnStroke Drawn(int stroke) const {
     std::lock_guard<std::mutex> lock(mutex_);
     return controller_->strokes().at(stroke);
+  }
+  ControllerStats Stats() const {
+    std::lock_guard<std::mutex> lock(mutex_);
+    return controller_->stats();
+  }
+  // The tip of the true brush is above the paper.
+  bool BrushLifted() const {
+    const Pose6 p = pose();
+    return p.z - brush_.geometry.brush_length_mm * BrushAxis({p.a, p.b}).z > 0.0;
   }
 
  private:
@@ -165,15 +178,21 @@ TEST_F(AcquisitionRun, FullDefaultSessionOverLoopback) {
   Robot robot(plan_);
   std::size_t progress_calls = 0;
   RunOptions options = Options(robot.address());
+  double model_left = 1e30;
   options.progress = [&](const RunProgress& p) {
     ++progress_calls;
     EXPECT_EQ(p.total, 150u);
     EXPECT_EQ(p.completed, progress_calls);
+    // The model's time left only shrinks, and ends near nothing (parking).
+    EXPECT_GE(p.model_seconds_left, 0.0);
+    EXPECT_LE(p.model_seconds_left, model_left + 1e-9);
+    model_left = p.model_seconds_left;
   };
   const RunSummary summary = RunAcquisition(path_, ProgramOf(plan_), options);
   EXPECT_TRUE(summary.IsUsable()) << summary.BriefReport();
   EXPECT_EQ(summary.completed_now, 150u);
   EXPECT_EQ(progress_calls, 150u);
+  EXPECT_LT(model_left, 60.0);
   const AcquisitionRecord record = Record();
   EXPECT_EQ(record.NumCompleted(), 150u);
   ASSERT_EQ(record.runs.size(), 1u);
@@ -361,6 +380,106 @@ TEST_F(AcquisitionRun, CtrlCHoldsLiftsAndRecords) {
   record = Record();
   EXPECT_EQ(record.NumCompleted() + summary.interrupted, plan_.strokes.size());
   ExpectDrawnOnce(robot);
+}
+
+// Character counting against GRBL's buffers: a stroke of 60 short segments
+// keeps the planner full (15 blocks) and the receive buffer never
+// overflows (no byte dropped), with more than one line in flight.
+TEST_F(AcquisitionRun, CharacterCountingFillsThePlannerWithoutOverflow) {
+  GridOptions grid;
+  grid.inclinations_deg = {10};
+  grid.pressures_mm = {4};
+  MakeSession(grid);
+  const Robot robot(plan_, Robot::Options{{}, /*time_scale=*/0.2, false});
+  const PlannedStroke& s = plan_.strokes[0];
+  const auto number = [](double v) { return std::to_string(v); };
+  const double touch = ToolPointZ(0, 0, robot.brush().geometry.brush_length_mm);
+  const double pressed = ToolPointZ(2, 0, robot.brush().geometry.brush_length_mm);
+  const double x0 = s.x_mm + 40.0, y = s.y_mm + 50.0;  // the default sheet origin
+  std::vector<ProgramLineRecord> program = {
+      {"G21 G90 G94", -1, false},
+      {"(stroke 0: 60 short segments, sheet 0)", 0, false},
+      {"G0 X" + number(x0) + " Y" + number(y) + " Z" + number(touch + 10), 0, false},
+      {"G1 Z" + number(touch) + " F300", 0, false},
+      {"G1 Z" + number(pressed) + " F300", 0, false}};
+  for (int i = 1; i <= 60; ++i) {
+    program.push_back({"G1 X" + number(x0 - 0.5 * i) + " Y" + number(y) + " F600", 0, false});
+  }
+  program.push_back({"G0 Z" + number(touch + 10), 0, false});
+  program.push_back({"G4 P0.01", 0, true});
+  program.push_back({"M2", -1, false});
+  EXPECT_TRUE(RunAcquisition(path_, program, Options(robot.address())).IsUsable());
+  const ControllerStats stats = robot.Stats();
+  EXPECT_EQ(stats.max_blocks_queued, 15);
+  EXPECT_EQ(stats.rx_bytes_dropped, 0);
+  EXPECT_LE(stats.rx_max_bytes, 127);
+  EXPECT_GT(stats.rx_max_bytes, 40);  // more than one line in flight
+  EXPECT_EQ(Record().NumCompleted(), 1u);
+  EXPECT_EQ(robot.TouchdownsOf(0), 1);
+}
+
+// Bad answers in the middle of a stroke: the run stops with the brush
+// lifted, records what happened in words with the line, and --resume
+// finishes without drawing any stroke twice.
+TEST_F(AcquisitionRun, ControllerFaultsMidStrokeStopLiftedAndResume) {
+  GridOptions grid;
+  grid.inclinations_deg = {10, 30};
+  grid.pressures_mm = {3, 6};
+  struct Case {
+    std::string name;
+    int VirtualControllerOptions::*fault;
+    std::string outcome;
+    std::string words;
+    double time_scale;
+  };
+  const std::vector<Case> cases = {
+      {"error", &VirtualControllerOptions::error_at_line, "controller error", "error:20", 0.0},
+      {"limit", &VirtualControllerOptions::hard_limit_at_line, "alarm", "ALARM:1", 0.0},
+      {"reset", &VirtualControllerOptions::reset_at_line, "", "reset", 0.0},
+      {"garble", &VirtualControllerOptions::garble_at_line, "controller error", "garbage", 0.0},
+      // Status is asked every second while waiting: a slower machine.
+      {"cut", &VirtualControllerOptions::cut_status_at_line, "controller error", "cut-off", 0.05},
+  };
+  for (const Case& c : cases) {
+    SCOPED_TRACE(c.name);
+    path_ = dir_.File(c.name + ".h5");
+    plan_ = MakeGridPlan(grid, LayoutOptions());
+    CreateSessionFile(path_, {}, plan_);
+    const auto program = ProgramOf(plan_);
+    // A line of stroke 1's body, the brush on the paper.
+    std::size_t line = 0;
+    while (line < program.size() && !(program[line].stroke == 1 &&
+                                      program[line].text.find("G1") == 0 &&
+                                      program[line].text.find("Z") != std::string::npos)) {
+      ++line;
+    }
+    line += 2;
+    ASSERT_LT(line, program.size());
+    VirtualControllerOptions faults;
+    faults.*c.fault = static_cast<int>(line) + 1;
+    const Robot robot(plan_, Robot::Options{faults, c.time_scale, false});
+    try {
+      RunAcquisition(path_, program, Options(robot.address()));
+      FAIL() << "expected the run to stop";
+    } catch (const Error& e) {
+      EXPECT_NE(std::string(e.what()).find(c.words), std::string::npos) << e.what();
+      EXPECT_NE(std::string(e.what()).find("--resume"), std::string::npos) << e.what();
+    }
+    const AcquisitionRecord record = Record();
+    if (!c.outcome.empty()) EXPECT_EQ(record.runs.back().outcome, c.outcome);
+    EXPECT_NE(record.runs.back().message.find("line "), std::string::npos)
+        << record.runs.back().message;
+    EXPECT_NE(record.runs.back().message.find("the brush is lifted"), std::string::npos)
+        << record.runs.back().message;
+    EXPECT_TRUE(robot.BrushLifted());
+    ExpectDrawnOnce(robot);
+    RunOptions resume = Options(robot.address());
+    resume.resume = true;
+    const RunSummary summary = RunAcquisition(path_, program, resume);
+    EXPECT_TRUE(summary.IsUsable()) << summary.BriefReport();
+    EXPECT_EQ(Record().NumCompleted() + summary.interrupted, plan_.strokes.size());
+    ExpectDrawnOnce(robot);
+  }
 }
 
 TEST_F(AcquisitionRun, UnreachableRobotFailsInSeconds) {

@@ -11,7 +11,11 @@
 #include <filesystem>
 #include <fstream>
 #include <regex>
+#include <thread>
 
+#include "acquisition/brush_profile.h"
+#include "acquisition/virtual_controller.h"
+#include "acquisition/virtual_robot.h"
 #include "planner/plan_file.h"
 #include "tests/synthetic_brush.h"
 #include "tests/test_support.h"
@@ -136,6 +140,131 @@ TEST_F(PlanCli, PassageInColumns) {
   // One column: the second character below the first.
   EXPECT_DOUBLE_EQ(plan.placements[0].x_mm, plan.placements[1].x_mm);
   EXPECT_GT(plan.placements[0].y_mm, plan.placements[1].y_mm);
+}
+
+// A virtual robot served from a thread of the test, the sheet where the
+// plan file says, with the faults of `faults`.
+class PlanRobot {
+ public:
+  PlanRobot(const PlanFileData& plan, const VirtualControllerOptions& faults) {
+    BrushProfile brush = LoadBrushProfile("fresh");
+    brush.placement = {0.0, 0.0};
+    options_ = ControllerOptionsFor(LayoutOptions(), brush);
+    options_.sheet_origin_x_mm = plan.sheet_origin_x_mm;
+    options_.sheet_origin_y_mm = plan.sheet_origin_y_mm;
+    options_.drop_at_line = faults.drop_at_line;
+    controller_ = std::make_unique<VirtualController>(options_);
+    VirtualRobotOptions robot;
+    robot.time_scale = 0.0;
+    robot.state_mutex = &mutex_;
+    std::atomic<bool> listening{false};
+    thread_ = std::thread([this, robot, &listening] {
+      ServeVirtualRobot(robot, *controller_, stop_,
+                        [&](const std::string& bound) {
+                          address_ = "tcp://" + bound;
+                          listening = true;
+                        },
+                        nullptr);
+    });
+    while (!listening) std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  }
+  ~PlanRobot() {
+    stop_ = true;
+    thread_.join();
+  }
+  const std::string& address() const { return address_; }
+  int TouchdownsOf(int stroke) const {
+    std::lock_guard<std::mutex> lock(mutex_);
+    return controller_->TouchdownsOf(stroke);
+  }
+  std::vector<InkTrace> Ink() const {
+    std::lock_guard<std::mutex> lock(mutex_);
+    const auto it = controller_->ink().find(0);
+    return it == controller_->ink().end() ? std::vector<InkTrace>{} : it->second;
+  }
+  const VirtualControllerOptions& options() const { return options_; }
+
+ private:
+  VirtualControllerOptions options_;
+  mutable std::mutex mutex_;
+  std::unique_ptr<VirtualController> controller_;
+  std::atomic<bool> stop_{false};
+  std::thread thread_;
+  std::string address_;
+};
+
+// `brushlab write`: the plan's program streamed to the virtual robot, the
+// link dropped half-way, `--resume`; the record in the plan file against
+// what the robot drew (ground truth: the same program drawn once, in one go,
+// by another controller), and the ink where the plan put the tool point.
+TEST_F(PlanCli, WritesThePlanOnTheRobotAndResumes) {
+  std::string output;
+  ASSERT_EQ(Run("plan 永 --model model.h5 -o w.h5 --no-compare --robot-brush none", &output), 0)
+      << output;
+  const PlanFileData plan = ReadPlanFile(dir_->File("w.h5"));
+  ASSERT_FALSE(plan.program.empty());
+  ASSERT_TRUE(plan.has_sheet);
+  EXPECT_FALSE(plan.writing.has_value());
+  VirtualControllerOptions faults;
+  faults.drop_at_line = static_cast<int>(plan.program.size()) / 2;
+  const PlanRobot robot(plan, faults);
+  EXPECT_EQ(Run("write w.h5 --robot " + robot.address() + " --yes", &output), 1) << output;
+  EXPECT_THAT(output, HasSubstr("connection lost"));
+  EXPECT_THAT(output, HasSubstr("--resume"));
+  EXPECT_EQ(Run("write w.h5 --robot " + robot.address() + " --yes", &output), 1) << output;
+  EXPECT_THAT(output, HasSubstr("use --resume"));
+  ASSERT_EQ(Run("write w.h5 --robot " + robot.address() + " --yes --resume", &output), 0)
+      << output;
+
+  const PlanFileData written = ReadPlanFile(dir_->File("w.h5"));
+  ASSERT_TRUE(written.writing.has_value());
+  const AcquisitionRecord& record = *written.writing;
+  // The refused run left no record.
+  ASSERT_EQ(record.runs.size(), 2u);
+  EXPECT_EQ(record.runs[0].outcome, "connection lost");
+  EXPECT_EQ(record.runs[1].outcome, "completed");
+  EXPECT_TRUE(record.runs[1].resumed);
+  VirtualController once(robot.options());
+  for (const ProgramLineRecord& line : plan.program) once.ExecuteLine(line.text);
+  std::size_t interrupted = 0;
+  ASSERT_EQ(record.strokes.size(), plan.strokes.size());
+  for (std::size_t k = 0; k < plan.strokes.size(); ++k) {
+    const int reference = once.TouchdownsOf(static_cast<int>(k));
+    EXPECT_GT(reference, 0) << k;
+    const StrokeState state = record.strokes[k].state;
+    if (state == StrokeState::kCompleted) {
+      EXPECT_EQ(robot.TouchdownsOf(static_cast<int>(k)), reference) << "stroke " << k;
+    } else {
+      EXPECT_EQ(state, StrokeState::kInterrupted) << "stroke " << k;
+      EXPECT_LE(robot.TouchdownsOf(static_cast<int>(k)), reference) << "stroke " << k;
+      ++interrupted;
+    }
+  }
+  EXPECT_LE(interrupted, 1u);
+  // The ink lies where the plan put the tool point (the sheet's origin in
+  // the file is the one the poses were made with): every planned sample of
+  // a completed stroke has ink within a sample step of it.
+  const std::vector<InkTrace> ink = robot.Ink();
+  for (std::size_t k = 0; k < plan.strokes.size(); ++k) {
+    if (record.strokes[k].state != StrokeState::kCompleted) continue;
+    for (const PlannedSample& p : plan.strokes[k].samples) {
+      double nearest = 1e9;
+      for (const InkTrace& trace : ink) {
+        if (trace.stroke != static_cast<int>(k)) continue;
+        for (const ContactSample& c : trace.samples) {
+          nearest = std::min(nearest, std::hypot(c.x_mm - p.tool.x(), c.y_mm - p.tool.y()));
+        }
+      }
+      if (p.pressure_mm > 0.05) EXPECT_LT(nearest, 0.3) << "stroke " << k;
+    }
+  }
+
+  // A plan without a program.
+  PlanFileData old = plan;
+  old.program.clear();
+  WritePlanFile(dir_->File("old.h5"), old);
+  EXPECT_EQ(Run("write old.h5 --robot " + robot.address() + " --yes", &output), 1) << output;
+  EXPECT_THAT(output, HasSubstr("old.h5: the plan has no robot program"));
 }
 
 TEST_F(PlanCli, BadInputIsOneClearLine) {

@@ -1,0 +1,439 @@
+#include "planner/link_evaluation.h"
+
+#include <fcntl.h>
+#include <signal.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <atomic>
+#include <chrono>
+#include <cstdio>
+#include <filesystem>
+#include <iomanip>
+#include <memory>
+#include <mutex>
+#include <random>
+#include <set>
+#include <sstream>
+#include <thread>
+
+#include "acquisition/acquisition_run.h"
+#include "acquisition/brush_profile.h"
+#include "acquisition/motion.h"
+#include "acquisition/virtual_robot.h"
+#include "datasets/error.h"
+#include "datasets/schema.h"
+#include "datasets/session.h"
+#include "planner/plan_program.h"
+
+namespace brushlab {
+namespace {
+
+namespace fs = std::filesystem;
+using Clock = std::chrono::steady_clock;
+
+// A record kept in memory: runs that need no file.
+class MemoryStore : public RunRecordStore {
+ public:
+  const std::string& path() const override { return path_; }
+  void Commit(const AcquisitionRecord& record) override { record_ = record; }
+
+ private:
+  std::string path_ = "(in memory)";
+  AcquisitionRecord record_;
+};
+
+// A virtual robot served on loopback from a thread of this process.
+class RobotThread {
+ public:
+  RobotThread(const VirtualControllerOptions& controller, double time_scale, double latency_s)
+      : controller_(std::make_unique<VirtualController>(controller)) {
+    options_.time_scale = time_scale;
+    options_.link_latency_s = latency_s;
+    options_.state_mutex = &mutex_;
+    options_.drop_connection = &drop_;
+    std::atomic<bool> listening{false};
+    thread_ = std::thread([this, &listening] {
+      ServeVirtualRobot(
+          options_, *controller_, stop_,
+          [&](const std::string& bound) {
+            address_ = "tcp://" + bound;
+            listening = true;
+          },
+          nullptr);
+    });
+    while (!listening) std::this_thread::sleep_for(std::chrono::milliseconds(2));
+  }
+  ~RobotThread() {
+    stop_ = true;
+    thread_.join();
+  }
+  RobotThread(const RobotThread&) = delete;
+  RobotThread& operator=(const RobotThread&) = delete;
+
+  const std::string& address() const { return address_; }
+  void Drop() { drop_ = true; }
+  template <typename F>
+  auto Locked(F f) -> decltype(f(std::declval<const VirtualController&>())) {
+    std::lock_guard<std::mutex> lock(mutex_);
+    return f(*controller_);
+  }
+
+ private:
+  VirtualRobotOptions options_;
+  std::mutex mutex_;
+  std::unique_ptr<VirtualController> controller_;
+  std::atomic<bool> stop_{false};
+  std::atomic<bool> drop_{false};
+  std::thread thread_;
+  std::string address_;
+};
+
+VirtualControllerOptions ControllerFor(const VirtualControllerOptions& base,
+                                       const LinkControllerOptions& link) {
+  VirtualControllerOptions c = base;
+  c.placement_sigma_along_mm = c.placement_sigma_across_mm = 0.0;
+  c.planner_blocks = link.planner_blocks;
+  c.rx_buffer_bytes = link.rx_buffer_bytes;
+  c.acceleration_mm_per_s2 = link.acceleration_mm_per_s2;
+  c.Check();
+  return c;
+}
+
+VirtualControllerOptions PlanController(const PlanFileData& plan,
+                                        const LinkControllerOptions& link) {
+  VirtualControllerOptions c =
+      ControllerFor(ControllerOptionsFor(LayoutOptions(), LoadBrushProfile(link.brush)), link);
+  if (plan.has_sheet) {
+    c.sheet_origin_x_mm = plan.sheet_origin_x_mm;
+    c.sheet_origin_y_mm = plan.sheet_origin_y_mm;
+    c.sheet_width_mm = plan.sheet_width_mm;
+    c.sheet_height_mm = plan.sheet_height_mm;
+  }
+  return c;
+}
+
+std::vector<ProgramLineRecord> Records(const std::vector<ProgramLine>& lines) {
+  std::vector<ProgramLineRecord> records;
+  for (const ProgramLine& line : lines) records.push_back({line.text, line.stroke, line.ends_stroke});
+  return records;
+}
+
+// Touch-downs per stroke of the program drawn once, uninterrupted.
+std::vector<int> ReferenceTouchdowns(const VirtualControllerOptions& options,
+                                     const std::vector<ProgramLineRecord>& program,
+                                     std::size_t num_strokes) {
+  VirtualController controller(options);
+  for (const ProgramLineRecord& line : program) {
+    controller.ExecuteLine(line.text);
+    controller.Receive("~");  // through the sheet changes
+  }
+  std::vector<int> touchdowns;
+  for (std::size_t s = 0; s < num_strokes; ++s) {
+    touchdowns.push_back(controller.TouchdownsOf(static_cast<int>(s)));
+  }
+  return touchdowns;
+}
+
+// One job of the interruption figure: a file, a robot and what was drawn
+// once.
+struct Job {
+  std::string path;
+  bool writing = false;
+  std::unique_ptr<RobotThread> robot;
+  std::vector<int> reference;
+  std::set<std::size_t> completed;
+};
+
+std::optional<AcquisitionRecord> ReadRecord(const Job& job) {
+  if (job.writing) return ReadPlanFile(job.path).writing;
+  return ReadAcquisition(OpenSessionFile(job.path));
+}
+
+bool FileIsValid(const Job& job) {
+  if (!job.writing) return ValidateFile(job.path).IsValid();
+  try {
+    const PlanFileData plan = ReadPlanFile(job.path);
+    return !plan.writing || plan.writing->strokes.size() == plan.strokes.size();
+  } catch (const Error&) {
+    return false;
+  }
+}
+
+pid_t Spawn(const InterruptionOptions& options, const Job& job, bool resume,
+            const std::string& log) {
+  std::vector<std::string> args = {options.brushlab_exe};
+  if (job.writing) {
+    args.push_back("write");
+  } else {
+    args.push_back("acquire");
+    args.push_back("run");
+  }
+  for (const std::string& a : {job.path, std::string("--robot"), job.robot->address(),
+                               std::string("--yes"), std::string("--connect-timeout-s"),
+                               std::string("2"), std::string("--silence-timeout-s"),
+                               std::string("3")}) {
+    args.push_back(a);
+  }
+  if (resume) args.push_back("--resume");
+  std::vector<char*> argv;
+  for (std::string& a : args) argv.push_back(a.data());
+  argv.push_back(nullptr);
+  std::fflush(nullptr);
+  const pid_t pid = ::fork();
+  if (pid < 0) throw Error("cannot fork a run of " + options.brushlab_exe);
+  if (pid == 0) {
+    const int fd = ::open(log.c_str(), O_WRONLY | O_CREAT | O_APPEND, 0644);
+    if (fd >= 0) {
+      ::dup2(fd, STDOUT_FILENO);
+      ::dup2(fd, STDERR_FILENO);
+    }
+    ::execv(argv[0], argv.data());
+    ::_exit(127);
+  }
+  return pid;
+}
+
+// Waits for `pid` up to `timeout`; kills it after that. True if it exited
+// by itself.
+bool Reap(pid_t pid, std::chrono::milliseconds timeout) {
+  const auto deadline = Clock::now() + timeout;
+  int status = 0;
+  while (Clock::now() < deadline) {
+    if (::waitpid(pid, &status, WNOHANG) == pid) return true;
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  }
+  ::kill(pid, SIGKILL);
+  ::waitpid(pid, &status, 0);
+  return false;
+}
+
+}  // namespace
+
+void StarvationOptions::Check() const {
+  if (feeds_mm_per_s.empty()) throw Error("name at least one feed");
+  for (double f : feeds_mm_per_s) {
+    if (!(f > 0)) throw Error("feeds must be > 0 mm/s");
+  }
+  if (!(latency_s >= 0)) throw Error("latency_s must be >= 0");
+  if (protocols.empty()) throw Error("name at least one streaming protocol");
+}
+
+void InterruptionOptions::Check() const {
+  if (interruptions < 1) throw Error("interruptions must be at least 1");
+  if (!(drop_fraction >= 0 && drop_fraction <= 1)) throw Error("drop_fraction must be in [0, 1]");
+  if (min_delay_ms < 0 || max_delay_ms < min_delay_ms) {
+    throw Error("the delays must satisfy 0 <= min_delay_ms <= max_delay_ms");
+  }
+  if (brushlab_exe.empty()) throw Error("brushlab_exe is not set");
+  if (work_dir.empty()) throw Error("work_dir is not set");
+}
+
+std::vector<StarvationRow> EvaluateStarvation(const PlanFileData& plan,
+                                              const StarvationOptions& options) {
+  options.Check();
+  if (!plan.has_sheet || plan.poses.size() != plan.strokes.size()) {
+    throw Error("the plan file does not say where its sheet lies or has no poses: plan it again "
+                "with this brushlab");
+  }
+  const VirtualControllerOptions controller = PlanController(plan, options.controller);
+  std::vector<StarvationRow> rows;
+  for (double feed : options.feeds_mm_per_s) {
+    LayoutOptions layout;
+    layout.draw_feed_mm_per_min = feed * 60.0;
+    const std::vector<ProgramLineRecord> program =
+        Records(ToProgramLines(MakePlanProgram(plan.strokes, layout)));
+    for (StreamingProtocol protocol : options.protocols) {
+      RobotThread robot(controller, 1.0, options.latency_s);
+      MemoryStore store;
+      ProgramJob job;
+      job.stroke_sheets.assign(plan.strokes.size(), 0);
+      RunOptions run;
+      run.robot = robot.address();
+      run.protocol = protocol;
+      run.motion.acceleration_mm_per_s2 = options.controller.acceleration_mm_per_s2;
+      StarvationRow row;
+      row.feed_mm_per_s = feed;
+      row.protocol = protocol;
+      const auto start = Clock::now();
+      try {
+        row.outcome = RunProgram(store, job, program, run).outcome;
+      } catch (const Error& e) {
+        row.outcome = e.what();
+      }
+      row.seconds = std::chrono::duration<double>(Clock::now() - start).count();
+      row.stats = robot.Locked([](const VirtualController& c) { return c.stats(); });
+      rows.push_back(row);
+    }
+  }
+  return rows;
+}
+
+std::string InterruptionFigures::BriefReport() const {
+  std::ostringstream out;
+  out << job << ": " << kills + drops << " interruptions (" << kills << " kill -9, " << drops
+      << " link drops) over " << runs << " runs, " << jobs << " whole job(s): "
+      << strokes_completed << " strokes completed, " << strokes_interrupted
+      << " interrupted; " << completed_lost << " completed strokes lost, " << drawn_twice
+      << " drawn twice, " << unrecorded << " drawn unrecorded, " << invalid_files << " of "
+      << checks << " checks found the file invalid";
+  return out.str();
+}
+
+InterruptionFigures EvaluateInterruptions(const std::string& plan_path,
+                                          const InterruptionOptions& options) {
+  options.Check();
+  fs::create_directories(options.work_dir);
+  const std::string log = (fs::path(options.work_dir) / "runs.log").string();
+  std::mt19937_64 rng(options.seed);
+  std::uniform_int_distribution<int> delay(options.min_delay_ms, options.max_delay_ms);
+  std::bernoulli_distribution drop(options.drop_fraction);
+  InterruptionFigures figures;
+  figures.job = plan_path.empty() ? "acquisition" : "writing";
+  PlanFileData plan;
+  if (!plan_path.empty()) {
+    plan = ReadPlanFile(plan_path);
+    if (plan.program.empty()) throw Error(plan_path + ": the plan has no robot program");
+    plan.writing.reset();
+    plan.plan_id.clear();
+  }
+  int serial = 0;
+  const auto make_job = [&] {
+    auto job = std::make_unique<Job>();
+    const std::string name = std::to_string(serial++);
+    std::vector<ProgramLineRecord> program;
+    VirtualControllerOptions controller;
+    std::size_t strokes = 0;
+    if (plan_path.empty()) {
+      job->path = (fs::path(options.work_dir) / ("session-" + name + ".h5")).string();
+      const Plan grid = MakeGridPlan(GridOptions(), LayoutOptions());
+      CreateSessionFile(job->path, {}, grid);
+      controller = ControllerFor(ControllerOptionsFor(grid, LoadBrushProfile(options.controller.brush)),
+                                 options.controller);
+      program = Records(ToProgramLines(MakeRobotProgram(grid)));
+      strokes = grid.strokes.size();
+    } else {
+      job->writing = true;
+      job->path = (fs::path(options.work_dir) / ("plan-" + name + ".h5")).string();
+      WritePlanFile(job->path, plan, /*replace=*/true);
+      controller = PlanController(plan, options.controller);
+      program = plan.program;
+      strokes = plan.strokes.size();
+    }
+    job->reference = ReferenceTouchdowns(controller, program, strokes);
+    job->robot = std::make_unique<RobotThread>(controller, 0.0, 0.0);
+    return job;
+  };
+  // Checks the file against the robot; true when the job is done.
+  const auto check = [&](Job& job) {
+    ++figures.checks;
+    if (!FileIsValid(job)) ++figures.invalid_files;
+    AcquisitionRecord record;
+    try {
+      record = ReadRecord(job).value_or(AcquisitionRecord{});
+    } catch (const Error&) {
+      ++figures.invalid_files;
+    }
+    const std::size_t n = job.reference.size();
+    if (record.strokes.empty()) record.strokes.assign(n, StrokeRecord{});
+    const std::vector<int> touchdowns = job.robot->Locked([&](const VirtualController& c) {
+      std::vector<int> t;
+      for (std::size_t s = 0; s < n; ++s) t.push_back(c.TouchdownsOf(static_cast<int>(s)));
+      return t;
+    });
+    std::set<std::size_t> completed;
+    std::size_t done = 0;
+    for (std::size_t s = 0; s < n && s < record.strokes.size(); ++s) {
+      const StrokeState state = record.strokes[s].state;
+      if (touchdowns[s] > job.reference[s]) ++figures.drawn_twice;
+      if (state == StrokeState::kCompleted) {
+        completed.insert(s);
+        if (touchdowns[s] != job.reference[s]) ++figures.completed_lost;
+      }
+      if (state == StrokeState::kPending && touchdowns[s] > 0) ++figures.unrecorded;
+      done += state == StrokeState::kCompleted || state == StrokeState::kInterrupted;
+    }
+    for (std::size_t s : job.completed) figures.completed_lost += completed.count(s) == 0;
+    job.completed = completed;
+    if (done < n) return false;
+    figures.strokes_completed += static_cast<int>(completed.size());
+    figures.strokes_interrupted += static_cast<int>(n - completed.size());
+    ++figures.jobs;
+    return true;
+  };
+  const auto has_record = [&](const Job& job) {
+    try {
+      return ReadRecord(job).has_value();
+    } catch (const Error&) {
+      return true;
+    }
+  };
+
+  std::unique_ptr<Job> job = make_job();
+  for (int i = 0; i < options.interruptions; ++i) {
+    const pid_t pid = Spawn(options, *job, has_record(*job), log);
+    std::this_thread::sleep_for(std::chrono::milliseconds(delay(rng)));
+    if (drop(rng)) {
+      job->robot->Drop();
+      Reap(pid, std::chrono::seconds(20));
+      ++figures.drops;
+    } else {
+      ::kill(pid, SIGKILL);
+      Reap(pid, std::chrono::seconds(5));
+      ++figures.kills;
+    }
+    ++figures.runs;
+    if (check(*job)) job = make_job();
+  }
+  // The last job, to its end without interruption.
+  for (int attempt = 0; attempt < 3; ++attempt) {
+    const pid_t pid = Spawn(options, *job, has_record(*job), log);
+    Reap(pid, std::chrono::minutes(15));
+    ++figures.runs;
+    if (check(*job)) break;
+  }
+  return figures;
+}
+
+std::string TimeLeftFigure::BriefReport() const {
+  std::ostringstream out;
+  out << std::fixed << std::setprecision(1) << "time left at half-way (" << strokes / 2 << " of "
+      << strokes << " strokes): estimated " << estimate_s << " s, took " << actual_s << " s ("
+      << std::showpos << 100.0 * Error() << std::noshowpos << " %); the model alone said "
+      << model_s << " s of machine time";
+  return out.str();
+}
+
+TimeLeftFigure EvaluateTimeLeft(const TimeLeftOptions& options) {
+  if (!(options.time_scale > 0)) throw Error("time_scale must be > 0");
+  fs::create_directories(options.work_dir);
+  const std::string path = (fs::path(options.work_dir) / "time-left.h5").string();
+  fs::remove(path);
+  const Plan grid = MakeGridPlan(options.grid, LayoutOptions());
+  CreateSessionFile(path, {}, grid);
+  RobotThread robot(
+      ControllerFor(ControllerOptionsFor(grid, LoadBrushProfile(options.controller.brush)),
+                    options.controller),
+      options.time_scale, 0.0);
+  TimeLeftFigure figure;
+  figure.strokes = grid.strokes.size();
+  Clock::time_point half;
+  bool seen = false;
+  RunOptions run;
+  run.robot = robot.address();
+  run.motion.acceleration_mm_per_s2 = options.controller.acceleration_mm_per_s2;
+  run.progress = [&](const RunProgress& p) {
+    if (!seen && p.completed == p.total / 2) {
+      seen = true;
+      half = Clock::now();
+      figure.estimate_s = p.seconds_left;
+      figure.model_s = p.model_seconds_left;
+    }
+  };
+  RunAcquisition(path, Records(ToProgramLines(MakeRobotProgram(grid))), run);
+  figure.actual_s = std::chrono::duration<double>(Clock::now() - half).count();
+  figure.total_s = robot.Locked([](const VirtualController& c) { return c.stats().machine_time_s; });
+  return figure;
+}
+
+}  // namespace brushlab

@@ -1,0 +1,136 @@
+#pragma once
+
+// The robot link's figures, measured on the virtual robot and printed by
+// `brushlab robot evaluate` (never asserted as timings in tests):
+//   - starvation: a plan's program written at given feeds over a link with
+//     latency, by character counting and by waiting for each `ok`: the
+//     times the planner ran short with the brush on the paper;
+//   - interruptions: random kill -9 of the sender (`brushlab acquire run`,
+//     `brushlab write`) and link drops over whole runs, checked against the
+//     virtual robot's own count of what it drew: completed strokes lost,
+//     strokes drawn twice, files that do not read back;
+//   - time left: the sender's estimate at half-way against the time the rest
+//     of the run really took.
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "acquisition/grbl.h"
+#include "acquisition/grid_plan.h"
+#include "acquisition/virtual_controller.h"
+#include "planner/plan_file.h"
+
+namespace brushlab {
+
+// The virtual robot's controller for the figures: GRBL 1.1's buffers.
+struct LinkControllerOptions {
+  int planner_blocks = 15;
+  int rx_buffer_bytes = 128;
+  // mm/s².
+  double acceleration_mm_per_s2 = 500.0;
+  // The true brush: a shipped profile name or a profile file.
+  std::string brush = "fresh";
+};
+
+struct StarvationOptions {
+  // The draw feeds the plan's strokes are written at, mm/s.
+  std::vector<double> feeds_mm_per_s = {30.0, 60.0};
+  // Latency of the link, each way, s.
+  double latency_s = 0.005;
+  std::vector<StreamingProtocol> protocols = {StreamingProtocol::kCharacterCounting,
+                                              StreamingProtocol::kSendResponse};
+  LinkControllerOptions controller;
+
+  void Check() const;
+};
+
+struct StarvationRow {
+  double feed_mm_per_s = 0.0;
+  StreamingProtocol protocol = StreamingProtocol::kCharacterCounting;
+  ControllerStats stats;
+  // The run's own time, s, and its outcome.
+  double seconds = 0.0;
+  std::string outcome;
+};
+
+// Writes the plan's strokes (their samples as planned, the program made
+// afresh at each feed) on a virtual robot served on loopback in real time.
+std::vector<StarvationRow> EvaluateStarvation(const PlanFileData& plan,
+                                              const StarvationOptions& options);
+
+struct InterruptionOptions {
+  // Interruptions in all; each is a kill -9 of the sender or a link drop.
+  int interruptions = 200;
+  // Fraction of them that are link drops.
+  double drop_fraction = 0.5;
+  // Each run is interrupted after a random delay in this range, ms.
+  int min_delay_ms = 50;
+  int max_delay_ms = 600;
+  // The brushlab executable the runs are made with.
+  std::string brushlab_exe;
+  // Where the sessions, plan copies and the runs' log go.
+  std::string work_dir;
+  std::uint64_t seed = 1;
+  LinkControllerOptions controller;
+
+  void Check() const;
+};
+
+struct InterruptionFigures {
+  std::string job;  // "acquisition" (the default grid) or "writing" (a plan)
+  int kills = 0;
+  int drops = 0;
+  int runs = 0;
+  // Whole jobs done (a job done before the interruptions are spent starts
+  // again on a fresh file and a fresh robot).
+  int jobs = 0;
+  int strokes_completed = 0;
+  int strokes_interrupted = 0;
+  // Strokes recorded completed and later not, or recorded completed but not
+  // drawn whole by the robot.
+  int completed_lost = 0;
+  // Strokes the robot drew more than once (more touch-downs than one
+  // drawing makes).
+  int drawn_twice = 0;
+  // Strokes the robot touched that the record calls pending.
+  int unrecorded = 0;
+  // Checks after which the file did not read back or validate.
+  int invalid_files = 0;
+  int checks = 0;
+
+  std::string BriefReport() const;
+};
+
+// Interrupts runs of the default grid's session (`acquire run`), or of the
+// plan at `plan_path` (`write`, on copies of it) when given.
+InterruptionFigures EvaluateInterruptions(const std::string& plan_path,
+                                          const InterruptionOptions& options);
+
+struct TimeLeftOptions {
+  GridOptions grid;
+  // The virtual robot's time scale (machine time runs this many times
+  // slower than real time).
+  double time_scale = 0.02;
+  std::string work_dir;
+  LinkControllerOptions controller;
+};
+
+struct TimeLeftFigure {
+  std::size_t strokes = 0;
+  // At the completion of the middle stroke: the sender's estimate of the
+  // time left, s, and how long the rest really took, s.
+  double estimate_s = 0.0;
+  double actual_s = 0.0;
+  // The model's own figure then (machine time, s), and the machine time the
+  // rest took, s.
+  double model_s = 0.0;
+  double total_s = 0.0;
+
+  double Error() const { return actual_s > 0 ? (estimate_s - actual_s) / actual_s : 0.0; }
+  std::string BriefReport() const;
+};
+
+TimeLeftFigure EvaluateTimeLeft(const TimeLeftOptions& options);
+
+}  // namespace brushlab
