@@ -1,6 +1,7 @@
 #include "acquisition/acquisition_run.h"
 
 #include <algorithm>
+#include <cctype>
 #include <chrono>
 #include <regex>
 #include <sstream>
@@ -19,20 +20,25 @@ std::string Describe(std::size_t index, const ProgramLineRecord& line) {
          (line.stroke >= 0 ? " (stroke " + std::to_string(line.stroke) + ")" : "");
 }
 
-// The text a line goes out as: whole when it fits in the receive buffer,
-// else without its comments (GRBL drops them anyway).
+// The text a line goes out as. A line with code goes without its comments
+// and spaces: GRBL drops them anyway, and in its 128-byte receive buffer
+// they would leave room for one line only ("G93 G1 X... (sample 17: d 8.920
+// ...)" is about 100 bytes, 59 without), which is waiting for each `ok`
+// again. A comment-only
+// line (a block's title, "(stroke 12: ..., sheet 0)") goes as it is, so that
+// a controller's log (and the virtual robot) sees which stroke follows;
+// one longer than the buffer goes empty (GRBL answers an empty line `ok`).
 std::string SendableText(const std::string& text, int rx_buffer_bytes) {
-  if (static_cast<int>(text.size()) + 1 <= rx_buffer_bytes) return text;
   std::string code;
   int depth = 0;
   for (char c : text) {
     if (c == ';' && depth == 0) break;
     if (c == '(') ++depth;
     else if (c == ')' && depth > 0) --depth;
-    else if (depth == 0) code += c;
+    else if (depth == 0 && !std::isspace(static_cast<unsigned char>(c))) code += c;
   }
-  while (!code.empty() && code.back() == ' ') code.pop_back();
-  return code;
+  if (!code.empty()) return code;
+  return static_cast<int>(text.size()) + 1 <= rx_buffer_bytes ? text : "";
 }
 
 // A line the controller refused with error:N.

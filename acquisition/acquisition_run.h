@@ -4,9 +4,9 @@
 // stroke durably: a session's grid (`brushlab acquire run`) or a plan's
 // characters (`brushlab write`, planner/plan_writing.h).
 //
-// The lines go out by GRBL's character-counting protocol (grbl.h), so that
-// the controller's planner buffer stays filled while the brush is on the
-// paper. A GRBL `ok` only means a line was parsed into the planner, so a
+// The lines go out by GRBL's character-counting protocol (grbl.h), code
+// lines without their comments and spaces, so that the controller's
+// planner buffer stays filled while the brush is on the paper. A GRBL `ok` only means a line was parsed into the planner, so a
 // stroke counts as completed when the controller acknowledges the line that
 // ends it (a G4 after all its motion: GRBL answers a G4 only once every
 // motion before it has finished and the dwell is over). Before a stroke's

@@ -472,10 +472,16 @@ LineAnswer GrblClient::AwaitAnswer(const std::atomic<bool>* stop) {
   const milliseconds poll(static_cast<std::int64_t>(options_.poll_s * 1000));
   const milliseconds silence(static_cast<std::int64_t>(options_.silence_s * 1000));
   auto last_heard = Clock::now();
-  auto next_poll = Clock::now() + poll;
+  // Status is asked every poll whatever the answers do, as senders do: the
+  // last position stays fresh, and a report that comes back broken is seen.
+  if (next_poll_ == Clock::time_point()) next_poll_ = Clock::now() + poll;
   while (answered_.empty()) {
     if (stop != nullptr && stop->load()) throw OperatorStop();
-    const auto wait = std::clamp(std::chrono::duration_cast<milliseconds>(next_poll - Clock::now()),
+    if (Clock::now() >= next_poll_) {
+      transport_->Write("?");
+      next_poll_ = Clock::now() + poll;
+    }
+    const auto wait = std::clamp(std::chrono::duration_cast<milliseconds>(next_poll_ - Clock::now()),
                                  milliseconds(1), std::min(poll, milliseconds(100)));
     if (ReadReply(wait)) {
       last_heard = Clock::now();
@@ -485,10 +491,6 @@ LineAnswer GrblClient::AwaitAnswer(const std::atomic<bool>* stop) {
       throw LostConnection("the controller stopped answering (nothing for " +
                            std::to_string(silence.count() / 1000) + " s) after '" +
                            in_flight_.front().line + "'");
-    }
-    if (Clock::now() >= next_poll) {
-      transport_->Write("?");
-      next_poll = Clock::now() + poll;
     }
   }
   LineAnswer answer = answered_.front();

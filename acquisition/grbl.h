@@ -256,6 +256,8 @@ class GrblClient {
   std::size_t bytes_in_flight_ = 0;
   std::optional<GrblStatus> last_status_;
   bool expect_greeting_ = false;
+  // When AwaitAnswer asks for status next.
+  std::chrono::steady_clock::time_point next_poll_;
   // Tags of Execute's lines: negative, apart from the caller's.
   std::int64_t next_execute_tag_ = -2;
 };

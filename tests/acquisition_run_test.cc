@@ -466,7 +466,9 @@ TEST_F(AcquisitionRun, ControllerFaultsMidStrokeStopLiftedAndResume) {
       EXPECT_NE(std::string(e.what()).find("--resume"), std::string::npos) << e.what();
     }
     const AcquisitionRecord record = Record();
-    if (!c.outcome.empty()) EXPECT_EQ(record.runs.back().outcome, c.outcome);
+    if (!c.outcome.empty()) {
+      EXPECT_EQ(record.runs.back().outcome, c.outcome);
+    }
     EXPECT_NE(record.runs.back().message.find("line "), std::string::npos)
         << record.runs.back().message;
     EXPECT_NE(record.runs.back().message.find("the brush is lifted"), std::string::npos)

@@ -224,7 +224,9 @@ TEST_F(PlanCli, WritesThePlanOnTheRobotAndResumes) {
   EXPECT_EQ(record.runs[0].outcome, "connection lost");
   EXPECT_EQ(record.runs[1].outcome, "completed");
   EXPECT_TRUE(record.runs[1].resumed);
-  VirtualController once(robot.options());
+  VirtualControllerOptions no_faults = robot.options();
+  no_faults.drop_at_line = 0;
+  VirtualController once(no_faults);
   for (const ProgramLineRecord& line : plan.program) once.ExecuteLine(line.text);
   std::size_t interrupted = 0;
   ASSERT_EQ(record.strokes.size(), plan.strokes.size());
