@@ -73,6 +73,7 @@ class RobotThread {
 
   const std::string& address() const { return address_; }
   void Drop() { drop_ = true; }
+  void ClearDrop() { drop_ = false; }
   template <typename F>
   auto Locked(F f) -> decltype(f(std::declval<const VirtualController&>())) {
     std::lock_guard<std::mutex> lock(mutex_);
@@ -369,11 +370,27 @@ InterruptionFigures EvaluateInterruptions(const std::string& plan_path,
     }
   };
 
+  const auto lines_received = [](Job& job) {
+    return job.robot->Locked([](const VirtualController& c) { return c.lines_received(); });
+  };
   std::unique_ptr<Job> job = make_job();
   for (int i = 0; i < options.interruptions; ++i) {
+    job->robot->ClearDrop();
+    const int before = lines_received(*job);
     const pid_t pid = Spawn(options, *job, has_record(*job), log);
+    // The delay counts from the run's first line at the robot (starting
+    // brushlab and opening the file take a while on a busy machine).
+    const auto give_up = Clock::now() + std::chrono::seconds(20);
+    int status = 0;
+    bool exited = false;
+    while (lines_received(*job) == before && Clock::now() < give_up && !exited) {
+      exited = ::waitpid(pid, &status, WNOHANG) == pid;
+      std::this_thread::sleep_for(std::chrono::milliseconds(2));
+    }
     std::this_thread::sleep_for(std::chrono::milliseconds(delay(rng)));
-    if (drop(rng)) {
+    if (exited) {
+      // It ended before streaming (nothing left, or it could not start).
+    } else if (drop(rng)) {
       job->robot->Drop();
       Reap(pid, std::chrono::seconds(20));
       ++figures.drops;
