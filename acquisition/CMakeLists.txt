@@ -13,6 +13,7 @@ brushlab_add_library(NAME acquisition
     ink_effects.cc
     kinematics.cc
     motion.cc
+    motion_time.cc
     photo_optics.cc
     sheet_renderer.cc
     ${CMAKE_CURRENT_BINARY_DIR}/shipped_brushes.cc
@@ -42,6 +43,8 @@ brushlab_add_test(NAME acquisition/photo_optics_test SRCS photo_optics_test.cc
 brushlab_add_test(NAME acquisition/ink_effects_test SRCS ink_effects_test.cc
   LINK_LIBS brushlab_acquisition ${OpenCV_LIBS})
 brushlab_add_test(NAME acquisition/grbl_test SRCS grbl_test.cc
+  LINK_LIBS brushlab_acquisition)
+brushlab_add_test(NAME acquisition/motion_time_test SRCS motion_time_test.cc
   LINK_LIBS brushlab_acquisition)
 brushlab_add_test(NAME acquisition/virtual_controller_test SRCS virtual_controller_test.cc
   LINK_LIBS brushlab_acquisition)
