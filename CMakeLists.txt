@@ -41,7 +41,7 @@ include(GoogleTest)
 include_directories(${PROJECT_SOURCE_DIR} ${PROJECT_BINARY_DIR})
 configure_file(cmake/version.h.in ${PROJECT_BINARY_DIR}/brushlab_version.h @ONLY)
 
-# Modules, bottom layer first (see DESIGN.md: dependencies point one way).
+# Modules, bottom layer first (see docs/design.md: dependencies point one way).
 add_subdirectory(datasets)
 add_subdirectory(acquisition)
 add_subdirectory(calibration)

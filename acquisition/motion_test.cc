@@ -28,7 +28,7 @@ struct V3 {
 };
 
 // The brush axis a stroke needs, written out from the lean alone: θ from
-// the vertical towards the direction of travel φ (DESIGN.md, kinematics.h).
+// the vertical towards the direction of travel φ (docs/design.md, kinematics.h).
 V3 ExpectedAxis(double theta_deg, double phi_deg) {
   const double t = theta_deg * kPi / 180, p = phi_deg * kPi / 180;
   return {std::sin(t) * std::cos(p), std::sin(t) * std::sin(p), std::cos(t)};

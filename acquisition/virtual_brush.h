@@ -5,7 +5,7 @@
 // line (unless the brush is worn), enlarged with pressure and inclination,
 // its centre shifting toward the tip as the inclination grows.
 //
-// Footprint frame (DESIGN.md): (u, v) in mm, origin the vertical projection
+// Footprint frame (docs/design.md): (u, v) in mm, origin the vertical projection
 // of the tool point, +v the direction of travel, +u to the right of travel.
 // The tip trails at the most negative v: the undeformed tip lies L sin θ
 // behind the origin (kinematics.h), and a part `trail_fraction` of the

@@ -19,7 +19,7 @@ struct Family {
 };
 
 constexpr Family kFamilies[] = {
-    {"sharp", "Gaussian blur 0.3-0.7 px, area-sampled sensor (ink 2x finer), 12-24 MP"},
+    {"sharp", "Gaussian blur 0.3-0.7 px, area-sampled (ink 2x finer) or point-sampled (aliased), 12-24 MP"},
     {"soft", "Gaussian blur 1.5-3 px"},
     {"psf", "defocus disc 0.8-2.5 px, motion smear 0-1.5 px, residual Gaussian 0.3-0.6 px"},
     {"noise", "sensor noise 1-8 levels, JPEG quality 50-95"},
@@ -73,7 +73,10 @@ void SetSize(double megapixels, PhotoOptions* photo) {
 
 void DrawSharp(Draws& d, PhotoOptions* photo) {
   photo->blur_sigma_px = d.Uniform(0.3, 0.7);
-  photo->sensor_supersampling = 2;
+  // Half of them area-sampled (the sensor integrates over its pixels), half
+  // point-sampled: aliased, as a camera without a low-pass filter or a
+  // renderer that samples at pixel centres gives them.
+  photo->sensor_supersampling = d.Integer(1, 2);
   SetSize(d.Uniform(12.0, 24.0), photo);
 }
 

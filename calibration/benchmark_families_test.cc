@@ -52,7 +52,8 @@ TEST(BenchmarkFamilies, DrawsStayInTheirRanges) {
       const DrawnPhoto sharp = DrawBenchmarkPhoto("sharp", split, i);
       EXPECT_GE(sharp.photo.blur_sigma_px, 0.3);
       EXPECT_LE(sharp.photo.blur_sigma_px, 0.7);
-      EXPECT_EQ(sharp.photo.sensor_supersampling, 2);
+      EXPECT_GE(sharp.photo.sensor_supersampling, 1);
+      EXPECT_LE(sharp.photo.sensor_supersampling, 2);
       const double mp = sharp.photo.width_px * sharp.photo.height_px / 1e6;
       EXPECT_GE(mp, 11.9);
       EXPECT_LE(mp, 24.1);

@@ -1,7 +1,7 @@
 #pragma once
 
 // A close-up of one footprint cut from its sheet's rectified top view, in
-// the footprint frame (DESIGN.md): +v (the direction of travel) up, +u to
+// the footprint frame (docs/design.md): +v (the direction of travel) up, +u to
 // the right, so that every footprint shows the same way round. The review
 // tool's close-ups and the calibration report's thumbnails are both made
 // here.

@@ -69,7 +69,7 @@ TEST(FootprintCrop, EveryPixelSamplesTheSheetPointOfItsFootprintCoordinates) {
     const double phi = direction_deg * std::numbers::pi / 180.0;
     for (int r = 0; r < box.height; r += 7) {
       for (int c = 0; c < box.width; c += 5) {
-        // DESIGN.md: +v along travel, +u to its right seen from above.
+        // docs/design.md: +v along travel, +u to its right seen from above.
         const double u = box.u_min + c / box.px_per_mm, v = box.v_max - r / box.px_per_mm;
         const double x = x0 + v * std::cos(phi) + u * std::sin(phi);
         const double y = y0 + v * std::sin(phi) - u * std::cos(phi);

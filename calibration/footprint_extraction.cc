@@ -12,6 +12,7 @@
 
 #include <opencv2/imgproc.hpp>
 
+#include "calibration/extraction/footprint_refinement.h"
 #include "datasets/error.h"
 
 namespace brushlab {

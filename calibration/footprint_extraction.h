@@ -1,7 +1,7 @@
 #pragma once
 
 // Automatic extraction of each stroke's dwell footprint from a calibrated
-// photo (paper section III.B), in the footprint frame of DESIGN.md.
+// photo (paper section III.B), in the footprint frame of docs/design.md.
 //
 // Per stroke, a patch around the planned stroke is resampled from the photo
 // in footprint-frame coordinates (the homography maps coordinates: a patch
@@ -69,7 +69,7 @@
 #include <string>
 #include <vector>
 
-#include "calibration/extraction/footprint_refinement.h"
+#include "calibration/extraction/refinement_options.h"
 #include "calibration/sheet_homography.h"
 #include "datasets/footprint.h"
 #include "datasets/session.h"

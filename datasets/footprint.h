@@ -4,7 +4,7 @@
 // the virtual robot's ground truth (acquisition/) and the extraction from
 // photos (calibration/), so that both measure the same thing.
 //
-// Footprint frame (DESIGN.md): (u, v) in mm, +v the direction of travel, +u
+// Footprint frame (docs/design.md): (u, v) in mm, +v the direction of travel, +u
 // to the right of travel seen from above. Vertices are numbered 1..8
 // clockwise seen from above, starting at the tip (vertex 1, the most
 // negative v): 2, 3, 4 climb the left side (u below the centre line) at 1/4,
@@ -47,7 +47,7 @@ std::optional<FootprintVertices> ConstructVertices(const std::vector<Point2>& ou
 std::optional<FootprintVertices> ConstructVertices(const std::vector<Point2>& outline,
                                                    const Point2& tip, const Point2& bottom);
 
-// Width |u7 - u3| and centre (midpoint of vertices 3 and 7), DESIGN.md.
+// Width |u7 - u3| and centre (midpoint of vertices 3 and 7), docs/design.md.
 double FootprintWidth(const FootprintVertices& vertices);
 Point2 FootprintCentre(const FootprintVertices& vertices);
 

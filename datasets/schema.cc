@@ -772,7 +772,7 @@ h5dump, HDFView) without brushlab code. Two kinds exist: **session files**
 
 ## Conventions
 
-- Frames (DESIGN.md): the **sheet frame** is in mm, x to the right, y away
+- Frames (docs/design.md): the **sheet frame** is in mm, x to the right, y away
   from the operator, origin at the sheet's lower-left corner, seen from
   above. The **footprint frame** (u, v) is in mm, origin at the vertical
   projection of the tool point at the dwell position, +v the direction of

@@ -262,7 +262,7 @@ TEST(SchemaDocument, MatchesDocsSchemaMd) {
 }
 
 // Every documented name appears in the schema table and the other way round
-// for the names DESIGN.md fixes.
+// for the names docs/design.md fixes.
 TEST(SchemaDocument, HoldsTheNamesOtherToolsRelyOn) {
   const std::string doc = SchemaDocument();
   for (const char* name :

@@ -2,7 +2,7 @@
 
 // Session files (schema brushlab.session): one acquisition session, whole.
 // docs/schema.md lists every group, dataset, shape, type and unit; this
-// header is the C++ view of them. Frames and units follow DESIGN.md: sheet
+// header is the C++ view of them. Frames and units follow docs/design.md: sheet
 // frame in mm (x right, y away from the operator), footprint frame (u, v) in
 // mm, angles in degrees. Stroke and sheet numbers start at 0.
 

@@ -10,7 +10,7 @@
 //  - a JSON file in that format (`--json FILE`);
 //  - an image of calligraphy (planner/image_input.h).
 //
-// Em coordinates are mapped to the sheet frame (DESIGN.md: mm, x right, y
+// Em coordinates are mapped to the sheet frame (docs/design.md: mm, x right, y
 // away from the operator) by a CharacterPlacement: the em box, 1024 units
 // square, becomes size_mm square with its centre at (x_mm, y_mm). Both frames
 // have y up, so no flip is needed.

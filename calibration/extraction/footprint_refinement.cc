@@ -3,7 +3,9 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <iomanip>
 #include <limits>
+#include <sstream>
 
 #include <Eigen/Dense>
 #include <opencv2/imgproc.hpp>
@@ -1100,6 +1102,60 @@ RefinementResult RefineFootprintOutline(const RefinementProblem& problem,
   result.pixels = static_cast<int>(window.pixels.size());
   result.ok = true;
   return result;
+}
+
+void RefinementVerdictOptions::Check() const {
+  if (!(max_misfit > 0.0)) throw Error("RefinementVerdictOptions: max_misfit must be > 0");
+  if (!(max_normal_se_mm > 0.0)) throw Error("RefinementVerdictOptions: max_normal_se_mm must be > 0");
+}
+
+RefinementVerdict JudgeRefinement(const RefinementResult& result, double px_per_mm,
+                                  const RefinementVerdictOptions& options) {
+  options.Check();
+  RefinementVerdict v;
+  const std::size_t m = result.outline.size();
+  if (!result.ok || m < 3 || result.misfit.size() != m || result.normal_se_px.size() != m) return v;
+  std::vector<double> length(m), se(m);
+  std::vector<bool> explained(m);
+  double total = 0.0, good = 0.0;
+  for (std::size_t i = 0; i < m; ++i) {
+    length[i] = 0.5 * (cv::norm(result.outline[(i + 1) % m] - result.outline[i]) +
+                       cv::norm(result.outline[i] - result.outline[(i + m - 1) % m])) / px_per_mm;
+    se[i] = result.normal_se_px[i] / px_per_mm;
+    explained[i] = result.misfit[i] <= options.max_misfit && se[i] <= options.max_normal_se_mm;
+    total += length[i];
+    if (explained[i]) good += length[i];
+    v.max_misfit = std::max(v.max_misfit, result.misfit[i]);
+  }
+  v.explained_fraction = total > 0 ? good / total : 0.0;
+  // Longest run of unexplained points, round the closed outline.
+  std::size_t start = 0;
+  while (start < m && !explained[start]) ++start;
+  if (start == m) {
+    v.longest_unexplained_mm = total;
+  } else {
+    double run = 0.0;
+    for (std::size_t k = 1; k <= m; ++k) {
+      const std::size_t i = (start + k) % m;
+      if (explained[i]) {
+        run = 0.0;
+      } else {
+        run += length[i];
+        v.longest_unexplained_mm = std::max(v.longest_unexplained_mm, run);
+      }
+    }
+  }
+  std::nth_element(se.begin(), se.begin() + static_cast<std::ptrdiff_t>(m / 2), se.end());
+  v.median_normal_se_mm = se[m / 2];
+  return v;
+}
+
+std::string RefinementVerdict::BriefReport() const {
+  std::ostringstream out;
+  out << std::setprecision(3) << "the model explains " << std::lround(100.0 * explained_fraction)
+      << " % of the outline (longest stretch not explained " << longest_unexplained_mm
+      << " mm, median standard error " << median_normal_se_mm << " mm)";
+  return out.str();
 }
 
 }  // namespace brushlab

@@ -49,45 +49,9 @@
 
 #include <opencv2/core.hpp>
 
+#include "calibration/extraction/refinement_options.h"
+
 namespace brushlab {
-
-struct RefinementOptions {
-  // Spacing of the displacement's knots along the outline, mm; at least 1.5
-  // blur sigmas (detail finer than the blur is not in the pixels).
-  double knot_spacing_mm = 0.25;
-  // Most knots on one outline (bounds the work on a long footprint).
-  int max_knots = 192;
-  // Half-width of the band of pixels around the outline that the model is
-  // fitted to, mm, and at least this many blur sigmas: it must hold both
-  // levels beside each edge and the halo's tail.
-  double band_mm = 0.5;
-  double band_blur_sigmas = 5.0;
-  // Prior standard deviation of the displacement's second difference
-  // between neighbouring knots, mm (a footprint's outline bends smoothly).
-  double smoothness_mm = 0.005;
-  // Prior standard deviation of the body sides' shifts from their measured
-  // lines, mm (they are measured well on the body behind).
-  double side_shift_sd_mm = 0.1;
-  // Levenberg-Marquardt iterations at most, and the largest displacement
-  // change at which it stops, mm.
-  int max_iterations = 15;
-  double convergence_mm = 0.0005;
-  // Residuals beyond this many robust sigmas count linearly (Huber).
-  double huber_sigmas = 2.0;
-  // Scale over which the inks' levels are taken as constant, mm: the ink's
-  // slow unevenness and the paper's texture vary over longer distances, an
-  // edge's blur over far shorter ones.
-  double level_scale_mm = 0.8;
-  // Fit a halo of feathered ink beyond the stroke's ink; its length scale
-  // to start from, mm.
-  bool fit_halo = true;
-  double initial_halo_mm = 0.15;
-  // Smallest blur sigma the model may take, patch px (a sharp photo is
-  // still sampled through its pixels and the resampling).
-  double min_blur_px = 0.35;
-
-  void Check() const;
-};
 
 // A straight side of the stroke body in the patch: column = at0 + slope * row.
 struct BodySide {
@@ -154,5 +118,22 @@ struct RefinementResult {
 // be made says why in `failure`.
 RefinementResult RefineFootprintOutline(const RefinementProblem& problem,
                                         const RefinementOptions& options = {});
+
+// How well a refined outline explains its pixels, all round.
+struct RefinementVerdict {
+  // Share of the outline's length explained, in [0, 1].
+  double explained_fraction = 0.0;
+  // Longest stretch of outline not explained, mm.
+  double longest_unexplained_mm = 0.0;
+  // Median standard error along the normal, mm, and the largest misfit.
+  double median_normal_se_mm = 0.0;
+  double max_misfit = 0.0;
+  // "explains 97 % of the outline (longest stretch not explained 0.3 mm,
+  // median standard error 0.008 mm)"
+  std::string BriefReport() const;
+};
+
+RefinementVerdict JudgeRefinement(const RefinementResult& result, double px_per_mm,
+                                  const RefinementVerdictOptions& options = {});
 
 }  // namespace brushlab

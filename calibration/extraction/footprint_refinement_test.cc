@@ -312,6 +312,25 @@ TEST(Refinement, MisfitMarksWhatTheModelDoesNotExplain) {
   }
   EXPECT_GT(near_blot, 3.0);
   EXPECT_LT(elsewhere / n_else, 1.5);
+  // The verdict: most of the outline explained, not the stretch by the blot.
+  const RefinementVerdict verdict = JudgeRefinement(r, patch.s);
+  EXPECT_GT(verdict.explained_fraction, 0.8) << verdict.BriefReport();
+  EXPECT_LT(verdict.explained_fraction, 0.99) << verdict.BriefReport();
+  EXPECT_GT(verdict.longest_unexplained_mm, 0.2) << verdict.BriefReport();
+}
+
+// A clean footprint is explained all round; one whose edges are uncertain
+// beyond the limit is not.
+TEST(Refinement, VerdictFollowsTheFit) {
+  const SyntheticPatch patch = Draw(PatchSpec{});
+  const RefinementResult r = RefineFootprintOutline(Problem(patch, Perturbed(patch, 0.03, 0.25), 1.4));
+  ASSERT_TRUE(r.ok);
+  const RefinementVerdict clear = JudgeRefinement(r, patch.s);
+  EXPECT_GT(clear.explained_fraction, 0.97) << clear.BriefReport();
+  EXPECT_LT(clear.longest_unexplained_mm, 0.5) << clear.BriefReport();
+  RefinementVerdictOptions strict;
+  strict.max_normal_se_mm = 0.2 * clear.median_normal_se_mm;
+  EXPECT_LT(JudgeRefinement(r, patch.s, strict).explained_fraction, 0.2);
 }
 
 // The virtual robot's own renderer (its clean top view: ink rasterised at

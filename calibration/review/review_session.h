@@ -19,7 +19,7 @@
 // The session's write lock is held for the object's lifetime, so no other
 // writer can change the file under it.
 //
-// Frames (DESIGN.md): vertices and outlines in the footprint frame (u, v) in
+// Frames (docs/design.md): vertices and outlines in the footprint frame (u, v) in
 // mm; the sheet frame in mm. JSON is produced and parsed here so that the
 // server (review_server.h) only routes requests.
 
