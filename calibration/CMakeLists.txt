@@ -3,6 +3,11 @@ brushlab_add_library(NAME calibration
   SRCS
     calibrate_session.cc
     corrections.cc
+    extraction/common.cc
+    extraction/edge_models.cc
+    extraction/extraction_options.cc
+    extraction/flags.cc
+    extraction/patch.cc
     footprint_extraction.cc
     sheet_homography.cc
   PUBLIC_LINK_LIBS brushlab_datasets

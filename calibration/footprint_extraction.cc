@@ -12,508 +12,16 @@
 
 #include <opencv2/imgproc.hpp>
 
+#include "calibration/extraction/common.h"
+#include "calibration/extraction/edge_models.h"
+#include "calibration/extraction/flags.h"
+#include "calibration/extraction/patch.h"
 #include "datasets/error.h"
 
 namespace brushlab {
 namespace {
 
-constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
-constexpr double kPi = 3.14159265358979323846;
-
-double Median(std::vector<double> v) {
-  if (v.empty()) return kNaN;
-  const auto mid = v.begin() + static_cast<std::ptrdiff_t>(v.size() / 2);
-  std::nth_element(v.begin(), mid, v.end());
-  return *mid;
-}
-
-// Otsu's threshold of values in [lo, hi], 256 bins.
-double OtsuThreshold(const std::vector<float>& values, double lo, double hi) {
-  std::vector<double> hist(256, 0.0);
-  for (float x : values) {
-    const int b = std::clamp(static_cast<int>((x - lo) / (hi - lo) * 255.0), 0, 255);
-    hist[static_cast<std::size_t>(b)] += 1.0;
-  }
-  double total = 0, sum = 0;
-  for (int i = 0; i < 256; ++i) {
-    total += hist[i];
-    sum += i * hist[i];
-  }
-  double w0 = 0, sum0 = 0, best = -1;
-  int best_i = 127;
-  for (int i = 0; i < 255; ++i) {
-    w0 += hist[i];
-    sum0 += i * hist[i];
-    const double w1 = total - w0;
-    if (w0 <= 0 || w1 <= 0) continue;
-    const double m0 = sum0 / w0, m1 = (sum - sum0) / w1;
-    const double between = w0 * w1 * (m0 - m1) * (m0 - m1);
-    if (between > best) {
-      best = between;
-      best_i = i;
-    }
-  }
-  return lo + (best_i + 0.5) / 255.0 * (hi - lo);
-}
-
-// 8-connected components of a mask and the area of each. Labelled by
-// cv::connectedComponents, as cv::connectedComponentsWithStats labels them
-// (the same labelling), the areas counted here: that function's
-// statistics, most of which nothing here uses, cost it ten times the
-// labelling (~2.5 ms a patch on one thread, three times per stroke).
-struct Components {
-  cv::Mat labels;         // CV_32S, 0 = background
-  std::vector<int> area;  // pixels per label; the background's is not counted
-  int count() const { return static_cast<int>(area.size()); }
-};
-
-Components LabelComponents(const cv::Mat& mask) {
-  Components c;
-  const int n = cv::connectedComponents(mask, c.labels, 8, CV_32S);
-  c.area.assign(static_cast<std::size_t>(n), 0);
-  for (int r = 0; r < c.labels.rows; ++r) {
-    const int* row = c.labels.ptr<int>(r);
-    for (int col = 0; col < c.labels.cols; ++col) {
-      if (row[col] != 0) ++c.area[static_cast<std::size_t>(row[col])];
-    }
-  }
-  return c;
-}
-
-float Bilinear(const cv::Mat& m, double x, double y) {
-  const int x0 = static_cast<int>(std::floor(x)), y0 = static_cast<int>(std::floor(y));
-  if (x0 < 0 || y0 < 0 || x0 + 1 >= m.cols || y0 + 1 >= m.rows) return std::nanf("");
-  const double fx = x - x0, fy = y - y0;
-  const float* r0 = m.ptr<float>(y0);
-  const float* r1 = m.ptr<float>(y0 + 1);
-  return static_cast<float>((1 - fy) * ((1 - fx) * r0[x0] + fx * r0[x0 + 1]) +
-                            fy * ((1 - fx) * r1[x0] + fx * r1[x0 + 1]));
-}
-
-// Sub-pixel crossing of `level` along a sampled profile between i and i+1.
-double Cross(double a, double b, double level) { return (level - a) / (b - a); }
-
-// The outline's points furthest back (the tip's side) and forward.
-std::vector<Point2>::const_iterator Rearmost(const std::vector<Point2>& outline) {
-  return std::min_element(outline.begin(), outline.end(), [](const Point2& a, const Point2& b) { return a.v < b.v; });
-}
-std::vector<Point2>::const_iterator Foremost(const std::vector<Point2>& outline) {
-  return std::max_element(outline.begin(), outline.end(), [](const Point2& a, const Point2& b) { return a.v < b.v; });
-}
-
-// Per point of a closed outline, its distance from the midpoint of its
-// second neighbours (what a smooth outline keeps small).
-std::vector<double> SecondNeighbourDeviations(const std::vector<Point2>& outline) {
-  const std::size_t m = outline.size();
-  std::vector<double> deviation(m);
-  for (std::size_t i = 0; i < m; ++i) {
-    const Point2& a = outline[(i + m - 2) % m];
-    const Point2& b = outline[i];
-    const Point2& c = outline[(i + 2) % m];
-    deviation[i] = std::hypot(b.u - 0.5 * (a.u + c.u), b.v - 0.5 * (a.v + c.v));
-  }
-  return deviation;
-}
-
-// ------------------------------------------------------------ edge models --
-//
-// An edge in the photo is a step in reflectance blurred by the lens, the ink's
-// bleed and the resampling: close to a Gaussian-blurred step,
-// lo + (hi - lo) Phi((x - edge) / sigma). The footprint's edge is either one
-// such step (footprint to paper, ahead of its widest part) or two (footprint
-// to body, then body to paper: behind its widest part the body, swept by the
-// footprints before it, runs beside it out to its straight sides).
-
-// Tabulated (the fits evaluate them millions of times per photo), linear
-// between entries 1/512 apart: errors below 1e-6.
-struct NormalTable {
-  static constexpr double kRange = 8.0;
-  static constexpr int kPerUnit = 512;
-  static constexpr int kSize = static_cast<int>(2 * kRange * kPerUnit) + 2;
-  std::vector<double> cdf, pdf;
-  NormalTable() : cdf(kSize), pdf(kSize) {
-    for (int i = 0; i < kSize; ++i) {
-      const double z = -kRange + static_cast<double>(i) / kPerUnit;
-      cdf[static_cast<std::size_t>(i)] = 0.5 * std::erfc(-z * 0.70710678118654752);
-      pdf[static_cast<std::size_t>(i)] = 0.39894228040143268 * std::exp(-0.5 * z * z);
-    }
-  }
-  static double Lookup(const std::vector<double>& t, double z, double below, double above) {
-    if (!(z > -kRange)) return below;
-    if (!(z < kRange)) return above;
-    const double x = (z + kRange) * kPerUnit;
-    const int i = static_cast<int>(x);
-    const double f = x - i;
-    return t[static_cast<std::size_t>(i)] + f * (t[static_cast<std::size_t>(i) + 1] - t[static_cast<std::size_t>(i)]);
-  }
-};
-const NormalTable& Normal() {
-  static const NormalTable table;
-  return table;
-}
-const std::vector<double>& kCdf = Normal().cdf;
-const std::vector<double>& kPdf = Normal().pdf;
-inline double Phi(double z) { return NormalTable::Lookup(kCdf, z, 0.0, 1.0); }
-inline double PhiDensity(double z) { return NormalTable::Lookup(kPdf, z, 0.0, 0.0); }
-
-// Solves the 2x2 system [a b; b c] x = (p, q) with a little damping; false
-// if singular.
-bool Solve2(double a, double b, double c, double p, double q, double* x, double* y) {
-  a *= 1.0 + 1e-9;
-  c *= 1.0 + 1e-9;
-  const double det = a * c - b * b;
-  if (!(std::abs(det) > 1e-300)) return false;
-  *x = (c * p - b * q) / det;
-  *y = (a * q - b * p) / det;
-  return std::isfinite(*x) && std::isfinite(*y);
-}
-
-// Solves the 3x3 system a x = b by Cramer's rule; false if singular. This
-// is what cv::solve does for a 3x3 system (its small-matrix path, the same
-// operations in the same order, so the fits keep their exact results),
-// without the Mat headers it builds at each call: the edge fit solves
-// millions of these per photo.
-bool Solve3(const cv::Matx33d& a, const cv::Vec3d& b, cv::Vec3d* x) {
-  double d = a(0, 0) * (a(1, 1) * a(2, 2) - a(1, 2) * a(2, 1)) -
-             a(0, 1) * (a(1, 0) * a(2, 2) - a(1, 2) * a(2, 0)) +
-             a(0, 2) * (a(1, 0) * a(2, 1) - a(1, 1) * a(2, 0));
-  if (d == 0.) return false;
-  d = 1. / d;
-  (*x)[0] = ((a(1, 1) * a(2, 2) - a(1, 2) * a(2, 1)) * b[0] +
-             (a(0, 2) * a(2, 1) - a(0, 1) * a(2, 2)) * b[1] +
-             (a(0, 1) * a(1, 2) - a(0, 2) * a(1, 1)) * b[2]) * d;
-  (*x)[1] = ((a(1, 2) * a(2, 0) - a(1, 0) * a(2, 2)) * b[0] +
-             (a(0, 0) * a(2, 2) - a(0, 2) * a(2, 0)) * b[1] +
-             (a(0, 2) * a(1, 0) - a(0, 0) * a(1, 2)) * b[2]) * d;
-  (*x)[2] = ((a(1, 0) * a(2, 1) - a(1, 1) * a(2, 0)) * b[0] +
-             (a(0, 1) * a(2, 0) - a(0, 0) * a(2, 1)) * b[1] +
-             (a(0, 0) * a(1, 1) - a(0, 1) * a(1, 0)) * b[2]) * d;
-  return true;
-}
-
-// One blurred step fitted to samples y[k] at x = x0 + k dx: edge and sigma
-// by Gauss-Newton, the two levels by linear least squares at each step.
-struct StepFit {
-  bool ok = false;
-  double edge = 0, sigma = 0, lo = 0, hi = 0, rms = 0;
-};
-
-StepFit FitBlurredStep(const std::vector<double>& y, double x0, double dx, double edge,
-                       double sigma) {
-  StepFit f;
-  const std::size_t n = y.size();
-  if (n < 6) return f;
-  double lo = 0, hi = 0;
-  const auto levels = [&](double e, double s) {
-    double s1 = 0, sp = 0, spp = 0, sy = 0, spy = 0;
-    for (std::size_t k = 0; k < n; ++k) {
-      const double ph = Phi((x0 + k * dx - e) / s);
-      s1 += 1;
-      sp += ph;
-      spp += ph * ph;
-      sy += y[k];
-      spy += ph * y[k];
-    }
-    double a, b;  // lo, hi - lo
-    if (!Solve2(s1, sp, spp, sy, spy, &a, &b)) return false;
-    lo = a;
-    hi = a + b;
-    return true;
-  };
-  for (int it = 0; it < 12; ++it) {
-    if (!levels(edge, sigma)) return f;
-    double jee = 0, jes = 0, jss = 0, je_r = 0, js_r = 0;
-    for (std::size_t k = 0; k < n; ++k) {
-      const double z = (x0 + k * dx - edge) / sigma;
-      const double r = y[k] - (lo + (hi - lo) * Phi(z));
-      const double g = -(hi - lo) * PhiDensity(z) / sigma;  // d model / d edge
-      const double gs = g * z;                             // d model / d sigma
-      jee += g * g;
-      jes += g * gs;
-      jss += gs * gs;
-      je_r += g * r;
-      js_r += gs * r;
-    }
-    double de, ds;
-    if (!Solve2(jee, jes, jss, je_r, js_r, &de, &ds)) return f;
-    de = std::clamp(de, -2.0 * sigma, 2.0 * sigma);
-    ds = std::clamp(ds, -0.5 * sigma, 0.5 * sigma);
-    edge += de;
-    sigma = std::max(0.05 * std::abs(dx) + 1e-3, sigma + ds);
-    if (std::abs(de) < 1e-4 * std::abs(dx) && std::abs(ds) < 1e-4 * std::abs(dx)) break;
-  }
-  if (!levels(edge, sigma)) return f;
-  double sse = 0;
-  for (std::size_t k = 0; k < n; ++k) {
-    const double r = y[k] - (lo + (hi - lo) * Phi((x0 + k * dx - edge) / sigma));
-    sse += r * r;
-  }
-  f.ok = edge > x0 && edge < x0 + (n - 1) * dx;
-  f.edge = edge;
-  f.sigma = sigma;
-  f.lo = lo;
-  f.hi = hi;
-  f.rms = std::sqrt(sse / n);
-  return f;
-}
-
-// The footprint's edge on a profile y[k] at x = x0 + k dx (outward), the
-// blur `sigma` known: a step at e1 from the footprint's level to the level
-// outside it, and, when the body's paper edge lies further out on this
-// normal (at `outer`, known from the body's straight sides; NaN or beyond
-// the profile: none), a second step there from the body to the paper. The
-// levels are fitted (linear least squares for each e1, so the ink's slow
-// unevenness does not bias the edge); e1 by a scan then golden section,
-// over [lo, hi]. The outer step's place is measured, not fitted: fitted,
-// two steps could stand in for one anywhere between them.
-struct EdgeFit {
-  bool ok = false;
-  double edge = 0;
-  double inside = 0, beyond = 0;  // levels either side of e1
-  double band = 0;                // outer - e1 when two steps were fitted
-  double rms = 0;
-};
-
-EdgeFit FitEdgeProfile(const std::vector<double>& y, double x0, double dx, double sigma,
-                       double outer, double lo, double hi, double fixed_body = kNaN) {
-  const std::size_t n = y.size();
-  const double x_end = x0 + (n - 1) * dx;
-  // An outer edge behind the search's start (the body's side at the
-  // footprint's widest part) leaves one step.
-  const bool has_outer = std::isfinite(outer) && outer < x_end + 2.5 * sigma && outer > lo;
-  EdgeFit best;
-  // What does not move with e1: the samples' places, the outer step's
-  // column and the sums.
-  const double inv_sigma = 1.0 / sigma;
-  std::vector<double> xs(n), p2(n, 0.0);
-  double s1 = static_cast<double>(n), s2 = 0, s22 = 0, sy = 0, s2y = 0, syy = 0;
-  for (std::size_t k = 0; k < n; ++k) {
-    xs[k] = x0 + k * dx;
-    if (has_outer) p2[k] = Phi((xs[k] - outer) * inv_sigma);
-    s2 += p2[k];
-    s22 += p2[k] * p2[k];
-    sy += y[k];
-    s2y += p2[k] * y[k];
-    syy += y[k] * y[k];
-  }
-  const auto fit_at = [&](double e1) {
-    EdgeFit f;
-    const bool given = std::isfinite(fixed_body) && has_outer;
-    const double e = given ? std::min(e1, outer) : e1;
-    f.edge = e;
-    double s_1 = 0, s_11 = 0, s_12 = 0, s_1y = 0;
-    for (std::size_t k = 0; k < n; ++k) {
-      const double p1 = Phi((xs[k] - e) * inv_sigma);
-      s_1 += p1;
-      s_11 += p1 * p1;
-      s_12 += p1 * p2[k];
-      s_1y += p1 * y[k];
-    }
-    if (given) {
-      // The body's level B known: y - B (P1 - P2) = D (1 - P1) + P P2, one
-      // step when e1 reaches the outer edge.
-      const double B = fixed_body;
-      const double a11 = s1 - 2 * s_1 + s_11, a12 = s2 - s_12, a22 = s22;
-      // t = y - B (p1 - p2)
-      const double st_q1 = (sy - s_1y) - B * ((s_1 - s_11) - (s2 - s_12));  // sum (1 - p1) t
-      const double st_p2 = s2y - B * (s_12 - s22);                          // sum p2 t
-      double dwell, paper;
-      if (!Solve2(a11, a12, a22, st_q1, st_p2, &dwell, &paper)) return f;
-      // sum t^2 - solution . rhs
-      const double stt = syy - 2 * B * (s_1y - s2y) + B * B * (s_11 - 2 * s_12 + s22);
-      const double sse = std::max(0.0, stt - dwell * st_q1 - paper * st_p2);
-      f.inside = dwell;
-      f.beyond = outer - e > 0.5 * sigma ? B : paper;
-      f.rms = std::sqrt(sse / n);
-      f.ok = true;
-      return f;
-    }
-    // Two steps only while they are apart; closer, they are one.
-    const bool two = has_outer && outer - e > 0.5 * sigma;
-    cv::Matx33d a(s1, s_1, two ? s2 : 0.0, s_1, s_11, two ? s_12 : 0.0, two ? s2 : 0.0,
-                  two ? s_12 : 0.0, two ? s22 : 1.0);
-    cv::Vec3d b(sy, s_1y, two ? s2y : 0.0);
-    cv::Vec3d c;
-    if (!Solve3(a, b, &c)) return f;
-    f.inside = c[0];
-    f.beyond = c[0] + c[1];
-    f.band = two ? outer - e : 0.0;
-    const double sse = std::max(0.0, syy - c.dot(b));
-    f.rms = std::sqrt(sse / n);
-    f.ok = true;
-    return f;
-  };
-  if (std::isfinite(fixed_body) && has_outer) hi = std::min(hi, outer);
-  if (!(hi > lo)) return best;
-  const double step = std::max(0.05, 0.25 * sigma);
-  double best_e = kNaN;
-  for (double e = lo; e <= hi; e += step) {
-    const EdgeFit f = fit_at(e);
-    if (f.ok && f.beyond > f.inside && (!best.ok || f.rms < best.rms)) {
-      best = f;
-      best_e = e;
-    }
-  }
-  if (!best.ok) return best;
-  double a = std::max(lo, best_e - step), b = std::min(hi, best_e + step);
-  constexpr double kGolden = 0.6180339887498949;
-  double c = b - kGolden * (b - a), d = a + kGolden * (b - a);
-  EdgeFit fc = fit_at(c), fd = fit_at(d);
-  for (int it = 0; it < 14; ++it) {
-    if (fc.ok && (!fd.ok || fc.rms < fd.rms)) {
-      b = d;
-      d = c;
-      fd = fc;
-      c = b - kGolden * (b - a);
-      fc = fit_at(c);
-    } else {
-      a = c;
-      c = d;
-      fc = fd;
-      d = a + kGolden * (b - a);
-      fd = fit_at(d);
-    }
-  }
-  const EdgeFit f = fit_at(0.5 * (a + b));
-  if (f.ok && f.beyond > f.inside && f.rms <= best.rms) best = f;
-  best.ok = best.edge > x0 && best.edge < x_end;
-  return best;
-}
-
-struct Patch {
-  cv::Mat r;       // reflectance, CV_32F
-  cv::Mat smooth;  // smoothed reflectance
-  double s = 16;   // px/mm
-  double u0 = 0;   // u of column 0
-  double v0 = 0;   // v of row 0 (rows go up in v)
-  double U(double col) const { return u0 + col / s; }
-  double V(double row) const { return v0 + row / s; }
-  double Col(double u) const { return (u - u0) * s; }
-  double Row(double v) const { return (v - v0) * s; }
-  // The photo's blur seen in the patch: a blur isotropic in the photo is,
-  // in patch pixels, sigma^2 n^T m n along a unit normal n (m = J^-1 J^-T,
-  // J = d photo / d patch at the patch's centre).
-  double m00 = 1, m01 = 0, m11 = 1;
-  double BlurScale(double nx, double ny) const {
-    return std::sqrt(std::max(1e-12, m00 * nx * nx + 2 * m01 * nx * ny + m11 * ny * ny));
-  }
-};
-
-// Resamples the photo on the footprint-frame grid of the planned stroke.
-bool MakePatch(const cv::Mat& image, const SheetHomography& h, const PlannedStroke& stroke,
-               double u_min, double u_max, double v_min, double v_max, double s, Patch* patch) {
-  const double phi = stroke.direction_deg * kPi / 180.0;
-  const double tx = std::cos(phi), ty = std::sin(phi);  // +v
-  const double rx = std::sin(phi), ry = -std::cos(phi);  // +u
-  const int cols = static_cast<int>(std::ceil((u_max - u_min) * s)) + 1;
-  const int rows = static_cast<int>(std::ceil((v_max - v_min) * s)) + 1;
-  // patch (col, row) -> sheet mm
-  const cv::Matx33d sheet_from_patch(rx / s, tx / s, stroke.x_mm + u_min * rx + v_min * tx,
-                                     ry / s, ty / s, stroke.y_mm + u_min * ry + v_min * ty, 0, 0, 1);
-  cv::Matx33d image_from_sheet;
-  for (int i = 0; i < 9; ++i) image_from_sheet.val[i] = h.image_from_sheet[static_cast<std::size_t>(i)];
-  const cv::Matx33d image_from_patch = image_from_sheet * sheet_from_patch;
-  // The photo region the patch covers, converted to float alone.
-  double x_lo = 1e18, x_hi = -1e18, y_lo = 1e18, y_hi = -1e18;
-  for (double c : {0.0, cols - 1.0}) {
-    for (double r : {0.0, rows - 1.0}) {
-      const cv::Vec3d p = image_from_patch * cv::Vec3d(c, r, 1);
-      x_lo = std::min(x_lo, p[0] / p[2]);
-      x_hi = std::max(x_hi, p[0] / p[2]);
-      y_lo = std::min(y_lo, p[1] / p[2]);
-      y_hi = std::max(y_hi, p[1] / p[2]);
-    }
-  }
-  const int x0 = std::max(0, static_cast<int>(std::floor(x_lo)) - 2);
-  const int y0 = std::max(0, static_cast<int>(std::floor(y_lo)) - 2);
-  const int x1 = std::min(image.cols, static_cast<int>(std::ceil(x_hi)) + 3);
-  const int y1 = std::min(image.rows, static_cast<int>(std::ceil(y_hi)) + 3);
-  if (x1 - x0 < 8 || y1 - y0 < 8) return false;
-  cv::Mat roi;
-  image(cv::Rect(x0, y0, x1 - x0, y1 - y0)).convertTo(roi, CV_32F);
-  const cv::Matx33d shift(1, 0, -x0, 0, 1, -y0, 0, 0, 1);
-  cv::Mat raw;
-  cv::warpPerspective(roi, raw, cv::Mat(shift * image_from_patch), cv::Size(cols, rows),
-                      cv::INTER_LINEAR | cv::WARP_INVERSE_MAP, cv::BORDER_CONSTANT,
-                      cv::Scalar(std::numeric_limits<float>::quiet_NaN()));
-  // Lighting: plane through the paper pixels (the brightest), twice.
-  std::vector<float> sample;
-  for (int r = 0; r < rows; r += 3) {
-    for (int c = 0; c < cols; c += 3) {
-      const float x = raw.at<float>(r, c);
-      if (std::isfinite(x)) sample.push_back(x);
-    }
-  }
-  if (sample.size() < 100) return false;
-  std::vector<float> sorted = sample;
-  std::nth_element(sorted.begin(), sorted.begin() + sorted.size() * 7 / 10, sorted.end());
-  const double p70 = sorted[sorted.size() * 7 / 10];
-  cv::Vec3d plane(p70, 0, 0);
-  for (int pass = 0; pass < 3; ++pass) {
-    // The normal equations a = sum f f^T, b = sum f x of f = (1, c, r),
-    // summed element by element (Matx expressions per sample cost more
-    // than the sums): the same products, added in the same order.
-    double s1 = 0, sc = 0, sr = 0, scc = 0, scr = 0, srr = 0, sx = 0, scx = 0, srx = 0;
-    for (int r = 0; r < rows; r += 3) {
-      for (int c = 0; c < cols; c += 3) {
-        const float x = raw.at<float>(r, c);
-        if (!std::isfinite(x)) continue;
-        const double expected = plane[0] + plane[1] * c + plane[2] * r;
-        if (x < 0.88 * expected || x > 1.12 * expected) continue;
-        const double fc = c, fr = r, fx = x;
-        s1 += 1.0;
-        sc += fc;
-        sr += fr;
-        scc += fc * fc;
-        scr += fc * fr;
-        srr += fr * fr;
-        sx += fx;
-        scx += fc * fx;
-        srx += fr * fx;
-      }
-    }
-    const cv::Matx33d a(s1, sc, sr, sc, scc, scr, sr, scr, srr);
-    const cv::Vec3d b(sx, scx, srx);
-    if (cv::determinant(a) == 0) return false;
-    plane = a.solve(b, cv::DECOMP_CHOLESKY);
-  }
-  patch->r.create(rows, cols, CV_32F);
-  // The plane's part along a row once: plane[0] + plane[1] c + plane[2] r
-  // is (plane[0] + plane[1] c) + plane[2] r, the same sum.
-  std::vector<double> along_row(static_cast<std::size_t>(cols));
-  for (int c = 0; c < cols; ++c) along_row[static_cast<std::size_t>(c)] = plane[0] + plane[1] * c;
-  for (int r = 0; r < rows; ++r) {
-    float* out = patch->r.ptr<float>(r);
-    const float* in = raw.ptr<float>(r);
-    const double across = plane[2] * r;
-    for (int c = 0; c < cols; ++c) {
-      const double bg = along_row[static_cast<std::size_t>(c)] + across;
-      out[c] = std::isfinite(in[c]) && bg > 1 ? static_cast<float>(in[c] / bg) : 1.0f;
-    }
-  }
-  {
-    const double c = 0.5 * (cols - 1), r = 0.5 * (rows - 1);
-    const auto map = [&](double x, double y, double* px, double* py) {
-      const cv::Vec3d q = image_from_patch * cv::Vec3d(x, y, 1);
-      *px = q[0] / q[2];
-      *py = q[1] / q[2];
-    };
-    double x0, y0, x1, y1, x2, y2;
-    map(c, r, &x0, &y0);
-    map(c + 1, r, &x1, &y1);
-    map(c, r + 1, &x2, &y2);
-    const cv::Matx22d jac(x1 - x0, x2 - x0, y1 - y0, y2 - y0);
-    const cv::Matx22d inv = jac.inv();
-    const cv::Matx22d m = inv * inv.t();
-    patch->m00 = m(0, 0);
-    patch->m01 = m(0, 1);
-    patch->m11 = m(1, 1);
-  }
-  patch->s = s;
-  patch->u0 = u_min;
-  patch->v0 = v_min;
-  return true;
-}
+using namespace extraction;  // NOLINT: the stages' types and helpers
 
 // Sub-pixel left/right paper edges of the ink run through column `c_hint`
 // on row `row`; false if none.
@@ -557,39 +65,16 @@ FootprintExtraction ExtractOne(const cv::Mat& image, const SheetHomography& h,
   e.dwell_x_mm = stroke.x_mm;
   e.dwell_y_mm = stroke.y_mm;
   e.reference_end_offset_across_mm = kNaN;
-  // Sets a flag and says why, in words and figures (shown to the operator).
-  const auto flag = [&](std::uint32_t bit, const std::string& why) {
-    e.flags |= bit;
-    if (!e.why.empty()) e.why += "; ";
-    e.why += why;
-  };
-  const auto figure = [](double x) {
-    std::ostringstream out;
-    out << std::setprecision(3) << x;
-    return out.str();
-  };
+  FlagCollector flags;
+  const auto flag = [&](std::uint32_t bit, const std::string& why) { flags.Raise(bit, why); };
+  const auto figure = [](double x) { return Figure(x); };
   const auto missing = [&](std::uint32_t more, const std::string& why) {
-    flag(kFlagMissing | more, why);
-    e.found = false;
-    e.outline.clear();
-    for (Point2& p : e.vertices) p = {kNaN, kNaN};
-    e.quality = kNaN;
-    return e;
+    flags.Missing(more, why);
+    return flags.Close(e);
   };
-  // Checks failed so far beyond what a measurement survives (the outline
-  // mostly a guess): the footprint is then given as missing, with the
-  // reasons, not as vertices a model would be fitted to.
-  bool guess = false;
-  const double u_min = -o.side_margin_mm;
-  const double u_max = ref_offset + ref_length + 3.0;
-  const double v_min = -stroke.length_mm - 4.0;
-  const double v_max = o.end_margin_mm;
-  Patch p;
-  if (!MakePatch(image, h, stroke, u_min, u_max, v_min, v_max, o.patch_px_per_mm, &p)) {
-    return missing(0, "the photo does not cover the stroke");
-  }
-  const double sigma_px = std::max(0.5, o.smoothing_mm * p.s);
-  cv::GaussianBlur(p.r, p.smooth, cv::Size(0, 0), sigma_px);
+  Patch p = SamplePatch(image, h, stroke, ref_offset, ref_length, o, &flags);
+  if (flags.missing()) return flags.Close(e);
+  const double sigma_px = p.smoothing_px;
 
   // Ink: Otsu over the patch.
   THROW_CHECK(p.smooth.isContinuous());  // GaussianBlur allocates it whole
@@ -887,8 +372,7 @@ FootprintExtraction ExtractOne(const cv::Mat& image, const SheetHomography& h,
   // each side of that tip.
   // The smoothed reflectance's gradient along v (rows): for the tip here,
   // for the footprint's edges below.
-  cv::Mat gy;
-  cv::Sobel(p.smooth, gy, CV_32F, 0, 1, 3);
+  const cv::Mat& gy = p.gy;
   std::size_t split = 0;
   {
     const std::size_t n_all = along.size();
@@ -1018,8 +502,7 @@ FootprintExtraction ExtractOne(const cv::Mat& image, const SheetHomography& h,
   // The ink's slow unevenness can be as deep as the footprint's darkening,
   // but it is smooth; the footprint's edge is a blurred step. So the region
   // is bounded by edges as strong as half that step's, not by a level alone.
-  cv::Mat gx;
-  cv::Sobel(p.smooth, gx, CV_32F, 1, 0, 3);
+  const cv::Mat& gx = p.gx;
   cv::Mat edge;
   {
     const double sigma_total = std::hypot(blur_v, sigma_px);
@@ -1454,7 +937,7 @@ FootprintExtraction ExtractOne(const cv::Mat& image, const SheetHomography& h,
   }
   if (e.edge_fraction < o.min_edge_fraction) {
     flag(kFlagIrregularOutline, "edges found on " + figure(100 * e.edge_fraction) + " % of the outline");
-    guess |= e.edge_fraction < 0.5;
+    flags.Doubt(e.edge_fraction < 0.5);
   }
   // Spikes along the outline (a profile whose fit took another edge): a
   // point far from both its neighbours, which are close to each other.
@@ -1540,7 +1023,7 @@ FootprintExtraction ExtractOne(const cv::Mat& image, const SheetHomography& h,
     if (widest > 4.0 * o.max_outline_gap_mm || worst_sag > o.max_gap_sag_mm) {
       flag(kFlagIrregularOutline, "no edge over " + figure(widest) + " mm of the outline (chord up to " +
                                       figure(worst_sag) + " mm off)");
-      guess |= worst_sag > 0.2;
+      flags.Doubt(worst_sag > 0.2);
     }
   }
   // A footprint is convex; two overlapping ones (a stroke drawn twice,
@@ -1795,7 +1278,7 @@ FootprintExtraction ExtractOne(const cv::Mat& image, const SheetHomography& h,
     if (quarter > 0.95 * width_mm) {
       flag(kFlagIrregularOutline, "as wide at the 1/4 line as the body (" + figure(quarter) + " of " +
                                       figure(width_mm) + " mm): its back along the body's sides?");
-      guess = true;
+      flags.Doubt(true);
     }
   }
   // A footprint's tip lies near its axis: one far to the side of the
@@ -1837,7 +1320,7 @@ FootprintExtraction ExtractOne(const cv::Mat& image, const SheetHomography& h,
     if (std::isfinite(v_tip_rays) && !rays_agree) {
       flag(kFlagIrregularOutline, "tip " + figure(v_tip_contour - v_tip_rays) +
                                       " mm from the back the rays found");
-      guess |= std::abs(v_tip_contour - v_tip_rays) > 1.0;
+      flags.Doubt(std::abs(v_tip_contour - v_tip_rays) > 1.0);
     }
     if (std::abs(v_tip_contour - v_tip_line) > 0.3 && !rays_agree) {
       flag(kFlagIrregularOutline, "tip " + figure(v_tip_contour - v_tip_line) +
@@ -1846,17 +1329,17 @@ FootprintExtraction ExtractOne(const cv::Mat& image, const SheetHomography& h,
     if (std::abs(e.vertices[4].v - v_front_line) > 0.2) {
       flag(kFlagIrregularOutline, "bottom " + figure(e.vertices[4].v - v_front_line) +
                                       " mm from the body's front end");
-      guess |= std::abs(e.vertices[4].v - v_front_line) > 1.0;
+      flags.Doubt(std::abs(e.vertices[4].v - v_front_line) > 1.0);
     }
   }
-  if (guess) return missing(kFlagIrregularOutline, "too uncertain to give");
+  if (flags.doubtful()) return missing(kFlagIrregularOutline, "too uncertain to give");
   e.outline = std::move(smoothed);
   e.found = true;
   // Quality in [0, 1]: contrast, edges found, agreement with the plan.
   const double contrast_term = std::min(1.0, 0.5 * o.max_edge_se_mm / edge_se_mm);
   const double plan_term = std::exp(-std::hypot(u_path, v_ref) / o.max_plan_offset_mm);
   e.quality = contrast_term * e.edge_fraction * (0.5 + 0.5 * plan_term);
-  return e;
+  return flags.Close(std::move(e));
 }
 
 }  // namespace
@@ -1890,6 +1373,7 @@ void ExtractionOptions::Check() const {
   if (!(smoothing_mm >= 0)) throw Error("ExtractionOptions: smoothing_mm must be >= 0");
   if (!(max_outline_gap_mm > 0)) throw Error("ExtractionOptions: max_outline_gap_mm must be > 0");
   if (threads < 0) throw Error("ExtractionOptions: threads must be >= 0");
+  patch.Check();
 }
 
 std::vector<FootprintExtraction> ExtractFootprints(const Image8& gray,

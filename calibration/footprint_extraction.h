@@ -69,6 +69,7 @@
 #include <string>
 #include <vector>
 
+#include "calibration/extraction/extraction_options.h"
 #include "calibration/sheet_homography.h"
 #include "datasets/footprint.h"
 #include "datasets/session.h"
@@ -139,6 +140,9 @@ struct ExtractionOptions {
   double max_across_offset_mm = 0.25;
   // Worker threads over strokes (0 = hardware concurrency).
   int threads = 0;
+
+  // Each stage's tuned numbers (calibration/extraction/extraction_options.h).
+  PatchOptions patch;
 
   void Check() const;
 };

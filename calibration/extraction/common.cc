@@ -1,0 +1,80 @@
+#include "calibration/extraction/common.h"
+
+#include <algorithm>
+#include <cmath>
+
+#include <opencv2/imgproc.hpp>
+
+namespace brushlab::extraction {
+
+double Median(std::vector<double> v) {
+  if (v.empty()) return kNaN;
+  const auto mid = v.begin() + static_cast<std::ptrdiff_t>(v.size() / 2);
+  std::nth_element(v.begin(), mid, v.end());
+  return *mid;
+}
+
+double OtsuThreshold(const std::vector<float>& values, double lo, double hi) {
+  constexpr int kLast = kOtsuBins - 1;
+  std::vector<double> hist(kOtsuBins, 0.0);
+  for (float x : values) {
+    const int b = std::clamp(static_cast<int>((x - lo) / (hi - lo) * kLast), 0, kLast);
+    hist[static_cast<std::size_t>(b)] += 1.0;
+  }
+  double total = 0, sum = 0;
+  for (int i = 0; i < kOtsuBins; ++i) {
+    total += hist[i];
+    sum += i * hist[i];
+  }
+  double w0 = 0, sum0 = 0, best = -1;
+  int best_i = kOtsuBins / 2 - 1;
+  for (int i = 0; i < kLast; ++i) {
+    w0 += hist[i];
+    sum0 += i * hist[i];
+    const double w1 = total - w0;
+    if (w0 <= 0 || w1 <= 0) continue;
+    const double m0 = sum0 / w0, m1 = (sum - sum0) / w1;
+    const double between = w0 * w1 * (m0 - m1) * (m0 - m1);
+    if (between > best) {
+      best = between;
+      best_i = i;
+    }
+  }
+  // The bin's middle.
+  return lo + (best_i + 0.5) / kLast * (hi - lo);
+}
+
+Components LabelComponents(const cv::Mat& mask) {
+  Components c;
+  const int n = cv::connectedComponents(mask, c.labels, 8, CV_32S);
+  c.area.assign(static_cast<std::size_t>(n), 0);
+  for (int r = 0; r < c.labels.rows; ++r) {
+    const int* row = c.labels.ptr<int>(r);
+    for (int col = 0; col < c.labels.cols; ++col) {
+      if (row[col] != 0) ++c.area[static_cast<std::size_t>(row[col])];
+    }
+  }
+  return c;
+}
+
+std::vector<Point2>::const_iterator Rearmost(const std::vector<Point2>& outline) {
+  return std::min_element(outline.begin(), outline.end(), [](const Point2& a, const Point2& b) { return a.v < b.v; });
+}
+
+std::vector<Point2>::const_iterator Foremost(const std::vector<Point2>& outline) {
+  return std::max_element(outline.begin(), outline.end(), [](const Point2& a, const Point2& b) { return a.v < b.v; });
+}
+
+std::vector<double> SecondNeighbourDeviations(const std::vector<Point2>& outline) {
+  const std::size_t m = outline.size();
+  std::vector<double> deviation(m);
+  for (std::size_t i = 0; i < m; ++i) {
+    const Point2& a = outline[(i + m - 2) % m];
+    const Point2& b = outline[i];
+    const Point2& c = outline[(i + 2) % m];
+    deviation[i] = std::hypot(b.u - 0.5 * (a.u + c.u), b.v - 0.5 * (a.v + c.v));
+  }
+  return deviation;
+}
+
+}  // namespace brushlab::extraction

@@ -1,0 +1,48 @@
+#pragma once
+
+// Small numerical helpers shared by the extraction's stages (internal to
+// the calibration library).
+
+#include <cstddef>
+#include <limits>
+#include <vector>
+
+#include <opencv2/core.hpp>
+
+#include "datasets/footprint.h"
+
+namespace brushlab::extraction {
+
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+constexpr double kPi = 3.14159265358979323846;
+// A Gaussian's sigma per median absolute deviation.
+constexpr double kMadToSigma = 1.4826;
+
+// The upper median (element size/2 of the sorted values); NaN if empty.
+double Median(std::vector<double> v);
+
+// Otsu's threshold of values in [lo, hi], on kOtsuBins bins.
+constexpr int kOtsuBins = 256;
+double OtsuThreshold(const std::vector<float>& values, double lo, double hi);
+
+// 8-connected components of a mask and the area of each. Labelled by
+// cv::connectedComponents, as cv::connectedComponentsWithStats labels them
+// (the same labelling), the areas counted here: that function's
+// statistics, most of which nothing here uses, cost it ten times the
+// labelling (~2.5 ms a patch on one thread, three times per stroke).
+struct Components {
+  cv::Mat labels;         // CV_32S, 0 = background
+  std::vector<int> area;  // pixels per label; the background's is not counted
+  int count() const { return static_cast<int>(area.size()); }
+};
+Components LabelComponents(const cv::Mat& mask);
+
+// The outline's points furthest back (the tip's side) and forward.
+std::vector<Point2>::const_iterator Rearmost(const std::vector<Point2>& outline);
+std::vector<Point2>::const_iterator Foremost(const std::vector<Point2>& outline);
+
+// Per point of a closed outline, its distance from the midpoint of its
+// second neighbours (what a smooth outline keeps small).
+std::vector<double> SecondNeighbourDeviations(const std::vector<Point2>& outline);
+
+}  // namespace brushlab::extraction
