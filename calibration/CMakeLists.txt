@@ -3,11 +3,19 @@ brushlab_add_library(NAME calibration
   SRCS
     calibrate_session.cc
     corrections.cc
+    extraction/back_rays.cc
+    extraction/checks.cc
     extraction/common.cc
+    extraction/dark_region.cc
     extraction/edge_models.cc
     extraction/extraction_options.cc
     extraction/flags.cc
+    extraction/levels.cc
+    extraction/outline.cc
     extraction/patch.cc
+    extraction/reference_line.cc
+    extraction/stroke_body.cc
+    extraction/tip.cc
     footprint_extraction.cc
     sheet_homography.cc
   PUBLIC_LINK_LIBS brushlab_datasets

@@ -64,6 +64,14 @@
 // line as the body. `why` says which, with figures. A footprint that cannot
 // be found, or whose checks fail far beyond their limits, is NaN with the
 // `missing` flag and its reasons, never a guess.
+//
+// The stages, each a function with its inputs and outputs as structs, in
+// calibration/extraction/ (internal to this library): patch (resampling,
+// lighting), stroke_body (ink, neck, sides, blur), reference_line (and the
+// dwell position), levels, dark_region, back_rays, outline, tip (and the
+// bottom, the vertices), checks (and the quality), on the edge models of
+// edge_models; flags raised through one FlagCollector (flags.h). Their
+// tuned numbers are ExtractionOptions' groups (extraction_options.h).
 
 #include <cstdint>
 #include <string>
@@ -143,6 +151,14 @@ struct ExtractionOptions {
 
   // Each stage's tuned numbers (calibration/extraction/extraction_options.h).
   PatchOptions patch;
+  BodyOptions body;
+  ReferenceOptions reference;
+  LevelOptions levels;
+  DarkRegionOptions dark;
+  RayOptions rays;
+  OutlineOptions outline;
+  TipOptions tip;
+  CheckOptions checks;
 
   void Check() const;
 };

@@ -30,4 +30,339 @@ struct PatchOptions {
   void Check() const;
 };
 
+// Stroke body: segmentation, sides and blur (extraction/stroke_body.h).
+struct BodyOptions {
+  // Otsu's ink threshold at most, reflectance: on a patch of faint ink
+  // Otsu can split the paper's own shades.
+  double max_ink_threshold = 0.8;
+  // The corridor whose ink component is the stroke: half its width, mm
+  // (a brush's full-pressure width is 2-6 mm); from this far after the
+  // stroke's start, mm, to this fraction of its length before the dwell
+  // point (behind any footprint: a long footprint reaches 40 %).
+  double corridor_half_width_mm = 2.0;
+  double corridor_start_mm = 3.0;
+  double corridor_end_fraction = 0.4;
+  // Fewest ink pixels on the corridor for a stroke (a speck is not one).
+  int min_corridor_pixels = 20;
+  // The neck cut: the walk along the body starts this fraction of the
+  // stroke's length before the dwell point (ahead of the ramp); the front
+  // begins where the width falls under this fraction of the widest;
+  // widths within max(tolerance_px, tolerance x the narrowest) of the
+  // narrowest are the neck (the cut's row jitters by a pixel or two).
+  double neck_start_fraction = 0.5;
+  double neck_narrowing = 0.5;
+  double neck_tolerance_px = 2.0;
+  double neck_tolerance = 0.25;
+  // The body's sides: on rows from this fraction of the stroke's length
+  // before the dwell point (the full-pressure part), to this far behind
+  // it, mm (clear of the footprint's widest part), every this many rows.
+  double sides_start_fraction = 0.6;
+  double sides_end_mm = 2.0;
+  int sides_row_step_px = 2;
+  // A row's hint, the darkest body pixel, within this of the planned
+  // centre, mm (a misplaced stroke is still found).
+  double hint_half_width_mm = 3.0;
+  // A run is ink when its darkest pixel is under this fraction of paper
+  // (clearly darker: its half-way crossings are then well defined).
+  double max_ink_reflectance = 0.75;
+  // The levels either side of a side edge are read this far from it, mm:
+  // beyond the blur of any photo that is not out of focus.
+  double side_level_depth_mm = 0.35;
+  // Fewest rows with both sides for a body (its centre line and sides
+  // are medians and fits over them).
+  int min_side_rows = 10;
+  // A row is at full width within tolerance x the median width plus
+  // tolerance_px (the ramp at the start narrows it by far more).
+  double full_width_tolerance = 0.05;
+  double full_width_tolerance_px = 2.0;
+  // Clear of the body's paper edges (the tip's step, another region's
+  // surroundings): max(mm, blurs x hypot(blur, smoothing) + px), so that
+  // the paper edges' own gradient does not count.
+  double clear_of_edges_mm = 0.3;
+  double clear_of_edges_blurs = 3.0;
+  double clear_of_edges_px = 1.0;
+  // The blur: steps fitted on profiles of max(mm, px) either side of a
+  // side edge (several blurs), on up to blur_rows rows spread along the
+  // sides, from this start, patch px; sigmas over max_blur_mm are not a
+  // side's edge; the median of at least min_blur_fits.
+  double blur_profile_half_mm = 0.6;
+  int blur_profile_min_half_px = 6;
+  int blur_rows = 24;
+  double blur_start_px = 1.5;
+  double max_blur_mm = 0.5;
+  int min_blur_fits = 4;
+
+  void Check() const;
+};
+
+// Reference line (extraction/reference_line.h).
+struct ReferenceOptions {
+  // Searched this far either side of the planned dwell point, mm (the
+  // largest placement error along the stroke that is still found).
+  double search_half_mm = 4.0;
+  // This fraction of the line at each end is left out (its ends are
+  // rounded by the brush).
+  double end_skip = 0.25;
+  // The level beside the line is read this far from its half-way
+  // crossing, mm.
+  double level_depth_mm = 0.6;
+  // An ink run wider than this across the line is not the line, mm.
+  double max_width_mm = 3.0;
+  // Fewest columns whose crossings were found, of those in the middle part.
+  double min_column_fraction = 0.5;
+  // The near end is searched up to this far short of its planned place, mm.
+  double end_search_mm = 2.0;
+
+  void Check() const;
+};
+
+// Levels along the centre line (extraction/levels.h).
+struct LevelOptions {
+  // The body eroded by this, mm: its pixels clear of the paper edges' blur.
+  double interior_erosion_mm = 0.3;
+  // The band read about the centre line: half of it this fraction of the
+  // body's width, at most band_max_mm (wide enough to average the noise,
+  // narrow enough to stay inside a narrow footprint).
+  double band_fraction = 0.15;
+  double band_max_mm = 1.0;
+  // Rows left out at the run's ends and about the tip: mm + blurs (the
+  // edges' blur).
+  double run_clearance_mm = 0.2;
+  double run_clearance_blurs = 3.0;
+  // Fewest rows in the run.
+  int min_run_rows = 8;
+  // The footprint's first level from this much of the run's front, mm.
+  double front_level_mm = 0.5;
+  // The body's first level: this percentile of the run, % (the lighter
+  // part: most of the run is body).
+  int body_start_percent = 75;
+  // The tip's gradient is read on a band of this half-width, mm.
+  double tip_band_half_mm = 0.1;
+  // The strongest darkening must stand out of the gradient's noise by
+  // this many sigmas; the tip is the first peak at least this fraction of
+  // it, walking back from the front.
+  double tip_step_min_snr = 4.0;
+  double tip_step_peak_fraction = 0.5;
+  // Fewest pixels for the body's and the footprint's levels (the
+  // footprint's run is short on a small footprint).
+  int min_body_pixels = 20;
+  int min_dwell_pixels = 4;
+  // The breakpoint's sides at least max(rows, mm) long.
+  int breakpoint_min_rows = 4;
+  double breakpoint_min_mm = 0.5;
+  // Fewest pixels for the pixel noise (else the body's spread).
+  int min_noise_pixels = 20;
+
+  void Check() const;
+};
+
+// Dark region and other footprint-like regions (extraction/dark_region.h).
+struct DarkRegionOptions {
+  // Edges bounding the region: gradient over this fraction of a blurred
+  // step's peak as deep as the footprint's.
+  double edge_gradient_fraction = 0.5;
+  // Dark: under the body's level by this fraction of the step (lenient:
+  // the edges, not the level, bound the region).
+  double threshold_fraction = 0.2;
+  // The region reaches at most mm + fraction x (front - tip) behind the
+  // centre line's tip (a loose guard: the edges bound it).
+  double behind_tip_mm = 2.0;
+  double behind_tip_fraction = 0.3;
+  // The smallest footprint region, mm^2.
+  double min_area_mm2 = 0.25;
+  // Another region looks like a footprint when: its area over this
+  // fraction of the footprint's and over min_area_mm2 (not a speck)...
+  double other_min_area_fraction = 0.25;
+  double other_min_area_mm2 = 2.0;
+  // ...its area this fraction of its convex hull's (solid, not mottled)...
+  double other_min_solidity = 0.8;
+  // ...its mean darker than the body by this fraction of the step...
+  double other_min_darkness = 0.5;
+  // ...this fraction of its ring on the body is strong edge...
+  double other_min_edge_ring = 0.5;
+  // ...and the body between near_mm and far_mm around it is lighter by
+  // this fraction of the step (a step down, not a slope of uneven ink).
+  double other_step_near_mm = 0.2;
+  double other_step_far_mm = 0.5;
+  double other_min_step = 0.6;
+
+  void Check() const;
+};
+
+// The back along rays (extraction/back_rays.h).
+struct RayOptions {
+  // The widest part: the first row from the front whose width is within
+  // max(px, fraction x the body's width) of the body's.
+  double widest_tolerance_px = 2.0;
+  double widest_tolerance = 0.03;
+  // Each step is read as the difference of two windows this long, mm.
+  double window_mm = 0.3;
+  // Rays over the half-turn behind the widest part (1 degree apart).
+  int count = 181;
+  // Rays reach max(widths x the body's width, mm) (the longest footprint).
+  double reach_widths = 3.0;
+  double reach_mm = 3.0;
+  // Steps nearer the centre than this fraction of the body's width are
+  // not the back (the footprint's front part).
+  double min_radius_widths = 0.15;
+  // Ray samples count when clear of the body's edges by blurs x blur + px.
+  double clearance_blurs = 3.0;
+  double clearance_px = 1.0;
+  // The back moves at most this far from one ray to the next, mm, and
+  // each pixel of change costs this many pixel noises (one smooth curve).
+  double max_jump_mm = 0.6;
+  double smoothness = 0.05;
+  // Its mean step on the middle rays at least this many noises of a step.
+  double min_back_snr = 4.0;
+
+  void Check() const;
+};
+
+// The outline (extraction/outline.h).
+struct OutlineOptions {
+  // Hull points this far apart, mm; the normal from the hull's direction
+  // over this far either side, mm (a corner turns it over a few points).
+  double spacing_mm = 0.06;
+  double normal_span_mm = 0.15;
+  // The profile along a normal: samples this far apart, px; reaching
+  // max(mm, blurs) either side (the levels on both sides).
+  double profile_step_px = 0.5;
+  double profile_reach_mm = 0.5;
+  double profile_reach_blurs = 5.0;
+  // The edge is searched within min(fraction x the reach, max(px,
+  // blurs)) of the profile's middle, re-centred up to this many times.
+  double search_reach_fraction = 0.6;
+  double search_px = 4.0;
+  double search_blurs = 3.0;
+  int recentring_passes = 4;
+  // The dark region stops short of the footprint's strong edges (up to
+  // ~0.75 mm at the front): an edge further than this from it is not
+  // the footprint's, mm.
+  double max_edge_offset_mm = 1.0;
+  // The fit explains the profile: rms at most noises x the body's noise
+  // plus extra (the model's own misfit), reflectance.
+  double max_rms_noises = 3.0;
+  double max_rms_extra = 0.02;
+  // Its step at least this fraction of the footprint's.
+  double min_step_fraction = 0.5;
+  // Paper lies beyond this fraction of the way from the body's level to 1.
+  double paper_fraction = 0.5;
+  // A band of body at least this many blurs wide shows its level.
+  double min_band_blurs = 3.0;
+  // The refit along the gradient: where it turns from the hull's normal by
+  // more than min_turn_deg (less is noise) and its cosine is at least
+  // this (a turn over 60 degrees is another edge's); kept if the edge
+  // moved at most max_refit_move_mm.
+  double refit_min_turn_deg = 3.0;
+  double refit_max_turn_cosine = 0.5;
+  double max_refit_move_mm = 1.0;
+  // A side's body level from at least this many wide-band fits.
+  int min_side_level_fits = 3;
+  // Fewest outline points (the construction and the tip's sides need them).
+  int min_points = 16;
+  // The tip's zone, left to the tip model: max(mm, blurs) from the
+  // rearmost point.
+  double tip_zone_mm = 0.3;
+  double tip_zone_blurs = 4.0;
+  // A footprint with edges on less than this fraction is a guess.
+  double doubt_edge_fraction = 0.5;
+  // A spike: a point further than spacings x the typical spacing + mm
+  // from both neighbours, which are closer than this fraction of that.
+  double spike_spacings = 3.0;
+  double spike_mm = 0.05;
+  double spike_return_fraction = 0.5;
+  // Points off the outline: further from their second neighbours'
+  // midpoint than max(mm, sigmas x the outline's robust deviation), up to
+  // this many passes.
+  int off_point_passes = 3;
+  double off_point_min_mm = 0.03;
+  double off_point_sigmas = 4.0;
+  // A gap longer than this many max_outline_gap_mm is flagged whatever
+  // its chord; one whose chord may lie more than doubt_gap_sag_mm off
+  // makes the footprint a guess, mm.
+  double max_gap_multiple = 4.0;
+  double doubt_gap_sag_mm = 0.2;
+
+  void Check() const;
+};
+
+// The tip and the bottom (extraction/tip.h).
+struct TipOptions {
+  // The sides are fitted from this many blurs ahead of the rounded tip
+  // (beyond the rounding), over max(mm, fraction x the footprint's
+  // length); their start moves forward by up to this fraction of that
+  // until the wedge is this many blurs wide.
+  double rounding_blurs = 3.0;
+  double sides_span_mm = 1.2;
+  double sides_span_fraction = 0.4;
+  double sides_max_shift_fraction = 0.5;
+  double sides_min_width_blurs = 5.0;
+  // The region's rows are this far apart, px.
+  double row_step_px = 0.25;
+  // They start blurs + mm behind the tip (the blur's reach beyond the
+  // window).
+  double rows_below_blurs = 6.0;
+  double rows_below_mm = 0.3;
+  // The window of pixels compared: from blurs + mm behind the tip to mm
+  // beyond the sides' start, and blurs + mm either side of them.
+  double window_below_blurs = 4.0;
+  double window_below_mm = 0.2;
+  double window_above_mm = 0.1;
+  double window_side_blurs = 3.0;
+  double window_side_mm = 0.1;
+  // Pixels clear of the body's edges by blurs x blur + px.
+  double clearance_blurs = 3.0;
+  double clearance_px = 1.0;
+  // Fewest pixels in the window.
+  int min_pixels = 30;
+  // Cuts are tried up to this many blurs ahead of the rounded tip.
+  double cut_ahead_blurs = 2.0;
+  // The apex is taken unless the best cut fits better by more than this
+  // many residual variances per blur area (2 sigma for one parameter).
+  double apex_variances = 4.0;
+  // A cut further ahead of the outline's own tip than this is flagged, mm.
+  double cut_ahead_flag_mm = 0.1;
+  // The apex counts when it lies aside of the outline's tip by at most
+  // blurs + slope x its distance behind + mm (the axis tilted 15 degrees
+  // at most: tan 15 = 0.27).
+  double axis_blurs = 2.0;
+  double axis_slope = 0.27;
+  double axis_mm = 0.05;
+  // The bottom's parabola: on the front's points within max(mm, a blur)
+  // of the highest, at least this many, its top at most this fraction of
+  // max(the footprint's length, mm) aside of the highest point.
+  double bottom_depth_mm = 0.04;
+  int bottom_min_points = 5;
+  double bottom_max_shift_fraction = 0.5;
+  double bottom_min_length_mm = 0.1;
+
+  void Check() const;
+};
+
+// The final checks and the quality (extraction/checks.h).
+struct CheckOptions {
+  // The footprint at its 1/4 line at most this fraction of the body's width.
+  double max_quarter_width = 0.95;
+  // Its tip aside of its bottom by at most this fraction of its width.
+  double max_tip_aside = 0.3;
+  // Another footprint-like region is flagged when the footprint covers
+  // less than this fraction of it.
+  double other_max_overlap = 0.2;
+  // The tip within this of the rays' back, mm (beyond doubt_tip_mm a
+  // guess), and of the centre line's step, mm.
+  double tip_rays_tolerance_mm = 0.3;
+  double doubt_tip_mm = 1.0;
+  double tip_line_tolerance_mm = 0.3;
+  // The bottom within this of the body's front end, mm (beyond
+  // doubt_bottom_mm a guess).
+  double bottom_tolerance_mm = 0.2;
+  double doubt_bottom_mm = 1.0;
+  // Quality: full marks for contrast at this fraction of max_edge_se_mm;
+  // the agreement with the plan weighs this much.
+  double quality_contrast_fraction = 0.5;
+  double quality_plan_weight = 0.5;
+
+  void Check() const;
+};
+
 }  // namespace brushlab

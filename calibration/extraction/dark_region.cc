@@ -1,0 +1,158 @@
+#include "calibration/extraction/dark_region.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+#include <opencv2/imgproc.hpp>
+
+#include "calibration/extraction/common.h"
+
+namespace brushlab::extraction {
+namespace {
+
+// The 3x3 Sobel's response to a unit slope per pixel.
+constexpr double kSobelGain = 8.0;
+// sqrt(2 pi): a blurred step of height A peaks at A / (sqrt(2 pi) sigma).
+constexpr double kSqrt2Pi = 2.5066282746;
+// Kernels, px: the edges widened by one pixel each way so that they close
+// the region; the opening that takes single pixels off the region; the
+// ring read around another region; the regrowth over the edge band.
+constexpr int kEdgeDilatePx = 3;
+constexpr int kOpenPx = 3;
+constexpr int kRingPx = 5;
+constexpr int kRegrowPx = 5;
+// Around another region: the least zone width, px, and pixels to read.
+constexpr int kMinZonePx = 2;
+constexpr int kMinAroundPixels = 10;
+
+cv::Mat Disc(int size) { return cv::getStructuringElement(cv::MORPH_ELLIPSE, cv::Size(size, size)); }
+
+}  // namespace
+
+FootprintRegion FindDarkRegion(const Patch& p, const StrokeBody& stroke_body, const Blur& blur, const Levels& levels,
+                               const ExtractionOptions& options, FlagCollector* flags) {
+  const DarkRegionOptions& o = options.dark;
+  const BodyOptions& b = options.body;
+  FootprintRegion out;
+  const cv::Mat& body = stroke_body.body;
+  const double body_level = levels.body, dwell_level = levels.dwell;
+  const int r_tip = levels.r_tip, r_front = levels.run.r_front, cu = levels.run.cu, band = levels.run.band;
+  cv::Mat& edge = out.edge;
+  {
+    const double sigma_total = std::hypot(blur.v_px, p.smoothing_px);
+    const double step_gradient = kSobelGain * (body_level - dwell_level) / (sigma_total * kSqrt2Pi);
+    cv::Mat magnitude;
+    cv::magnitude(p.gx, p.gy, magnitude);
+    edge = magnitude > o.edge_gradient_fraction * step_gradient;
+    cv::dilate(edge, edge, Disc(kEdgeDilatePx));
+  }
+  const double t_lenient = body_level - o.threshold_fraction * (body_level - dwell_level);
+  cv::Mat dark = (p.smooth < t_lenient) & body & ~edge;
+  cv::morphologyEx(dark, dark, cv::MORPH_OPEN, Disc(kOpenPx));
+  // A loose guard behind the tip: the edges bound the region.
+  const int behind = static_cast<int>(std::ceil(o.behind_tip_mm * p.s + o.behind_tip_fraction * (r_front - r_tip)));
+  cv::Mat behind_tip = dark.clone();
+  behind_tip.rowRange(std::max(0, r_tip - behind), behind_tip.rows).setTo(0);
+  dark.rowRange(0, std::max(0, r_tip - behind)).setTo(0);
+  const Components dark_components = LabelComponents(dark);
+  const cv::Mat& dl = dark_components.labels;
+  const int dn = dark_components.count();
+  int best = 0;
+  {
+    // The label under the centre line's dark run, nearest its middle.
+    const int r_mid = (r_tip + r_front) / 2;
+    int best_distance = std::numeric_limits<int>::max();
+    for (int r = r_tip; r <= r_front; ++r) {
+      for (int c = std::max(0, cu - band); c <= std::min(p.r.cols - 1, cu + band); ++c) {
+        const int l = dl.at<int>(r, c);
+        const int distance = std::abs(r - r_mid) + std::abs(c - cu);
+        if (l > 0 && distance < best_distance) {
+          best_distance = distance;
+          best = l;
+        }
+      }
+    }
+  }
+  if (best == 0) {
+    flags->Missing(0, "no dark region at the stroke's end");
+    return out;
+  }
+  const int best_area = dark_components.area[static_cast<std::size_t>(best)];
+  if (best_area < o.min_area_mm2 * p.s * p.s) {
+    flags->Missing(0, "the dark region at the stroke's end is too small");
+    return out;
+  }
+  // Dark regions on the stroke besides the footprint (drawn twice?); judged
+  // against the footprint's final outline at the end.
+  {
+    // Another dark region as large elsewhere on the stroke, and bounded by
+    // sharp edges as a footprint is (not a smooth patch of uneven ink):
+    // drawn twice?
+    const cv::Mat ring_kernel = Disc(kRingPx);
+    const cv::Mat well_inside =
+        stroke_body.body_distance >
+        std::max(b.clear_of_edges_mm * p.s,
+                 b.clear_of_edges_blurs * std::hypot(blur.max_px, p.smoothing_px) + b.clear_of_edges_px);
+    const auto footprint_like = [&](const Components& components, int label) {
+      const cv::Mat& labels = components.labels;
+      const int area = components.area[static_cast<std::size_t>(label)];
+      if (!(area > o.other_min_area_fraction * best_area && area > o.other_min_area_mm2 * p.s * p.s)) return false;
+      const cv::Mat component = labels == label;
+      // Solid and convex as a footprint is, not a mottled patch of ink
+      // (holes and ragged sides): its area most of its convex hull's.
+      {
+        std::vector<cv::Point> points, hull;
+        cv::findNonZero(component, points);
+        cv::convexHull(points, hull);
+        const double solidity = area / std::max(1.0, cv::contourArea(hull));
+        if (solidity < o.other_min_solidity) return false;
+      }
+      // As dark as a footprint, not a patch of uneven ink just below the
+      // lenient level.
+      if (!(cv::mean(p.smooth, component)[0] < body_level - o.other_min_darkness * (body_level - dwell_level))) {
+        return false;
+      }
+      cv::Mat ring;
+      cv::dilate(component, ring, ring_kernel);
+      // Only inside the body: its paper edges bound everything on it.
+      ring &= ~component & well_inside;
+      const int ring_pixels = cv::countNonZero(ring);
+      if (!(ring_pixels > 0 && cv::countNonZero(ring & edge) > o.other_min_edge_ring * ring_pixels)) return false;
+      // And a step as deep as the footprint's down from the body around
+      // it, not a slope of uneven ink.
+      const int near_px = std::max(kMinZonePx, static_cast<int>(std::lround(o.other_step_near_mm * p.s)));
+      const int far_px = std::max(near_px + kMinZonePx, static_cast<int>(std::lround(o.other_step_far_mm * p.s)));
+      cv::Mat near_zone, far_zone;
+      cv::dilate(component, near_zone, Disc(2 * near_px + 1));
+      cv::dilate(component, far_zone, Disc(2 * far_px + 1));
+      const cv::Mat around = far_zone & ~near_zone & well_inside;
+      if (cv::countNonZero(around) < kMinAroundPixels) return false;
+      const double step_down = cv::mean(p.smooth, around)[0] - cv::mean(p.smooth, component)[0];
+      return step_down > o.other_min_step * (body_level - dwell_level);
+    };
+    for (int l = 1; l < dn; ++l) {
+      if (l != best && footprint_like(dark_components, l)) {
+        out.others.push_back({dl == l, "another edge-bounded dark region of " +
+                                           Figure(dark_components.area[static_cast<std::size_t>(l)] / (p.s * p.s)) +
+                                           " mm2 on the stroke"});
+      }
+    }
+    const Components behind_components = LabelComponents(behind_tip);
+    const cv::Mat& bl = behind_components.labels;
+    for (int l = 1; l < behind_components.count(); ++l) {
+      if (footprint_like(behind_components, l)) {
+        out.others.push_back({bl == l, "an edge-bounded dark region of " +
+                                           Figure(behind_components.area[static_cast<std::size_t>(l)] / (p.s * p.s)) +
+                                           " mm2 behind the tip"});
+      }
+    }
+  }
+  out.region = dl == best;
+  // Back over the edge band the barrier took away.
+  cv::dilate(out.region, out.region, Disc(kRegrowPx));
+  out.region &= body;
+  return out;
+}
+
+}  // namespace brushlab::extraction

@@ -1,0 +1,262 @@
+#include "calibration/extraction/tip.h"
+
+#include <algorithm>
+#include <cmath>
+
+#include <opencv2/core.hpp>
+
+#include "calibration/extraction/common.h"
+#include "calibration/extraction/edge_models.h"
+
+namespace brushlab::extraction {
+namespace {
+
+// Fewest outline points a side's quadratic is fitted to, and the normal
+// equations' determinant below which it is singular.
+constexpr int kMinSidePoints = 6;
+constexpr double kMinDeterminant = 1e-18;
+// The sides' start walks forward in these steps, mm.
+constexpr double kSideWalkStepMm = 0.01;
+// A Gaussian's support, sigmas: beyond it its weight is negligible.
+constexpr double kGaussianSupport = 4.0;
+// The resampling's own blur, px, combined with the photo's.
+constexpr double kResamplingBlurPx = 1.0;
+// Parameters of the cut's fit (the two levels and the cut): the
+// residuals' degrees of freedom.
+constexpr double kCutParameters = 3.0;
+// The parabola's vertex is taken within one row of its minimum.
+constexpr double kMaxVertexShiftRows = 1.0;
+// Lowest start for the sides' crossing search, frame mm: below any patch.
+constexpr double kFarBelow = -1e9;
+
+}  // namespace
+
+std::vector<Point2> ModelTip(const Patch& p, const StrokeBody& stroke_body, const Blur& blur, const DwellPosition& dwell,
+                             std::vector<Point2> smoothed, const ExtractionOptions& options, FlagCollector* flags) {
+  const TipOptions& o = options.tip;
+  const std::size_t min_points = static_cast<std::size_t>(options.outline.min_points);
+  const double blur_u = blur.u_px, blur_v = blur.v_px, blur_max = blur.max_px;
+  const double u_origin = dwell.u_origin_mm, v_ref = dwell.v_mm;
+  const cv::Mat& body_distance = stroke_body.body_distance;
+  const double su = blur_u / p.s, sv = blur_v / p.s;  // mm
+  const double sigma_mm = std::max(su, sv);
+  const Point2 tip = *Rearmost(smoothed);
+  const double v_top = Foremost(smoothed)->v;
+  TipSide left, right;
+  left.tip_v = right.tip_v = tip.v;
+  // The sides from where the wedge is wide enough that each side's edge
+  // is clear of the other's blur: nearer the apex both are drawn in.
+  const auto fit_sides = [&](double lo, double hi) {
+    cv::Matx33d a[2] = {cv::Matx33d::zeros(), cv::Matx33d::zeros()};
+    cv::Vec3d b[2] = {{0, 0, 0}, {0, 0, 0}};
+    int n[2] = {0, 0};
+    for (const Point2& q : smoothed) {
+      if (q.v < lo || q.v > hi) continue;
+      const int side = q.u < tip.u ? 0 : 1;
+      const double x = q.v - tip.v;
+      const cv::Vec3d f(1, x, x * x);
+      a[side] += f * f.t();
+      b[side] += f * q.u;
+      ++n[side];
+    }
+    for (int i = 0; i < 2; ++i) {
+      if (n[i] < kMinSidePoints || !(cv::determinant(a[i]) > kMinDeterminant)) return false;
+    }
+    const cv::Vec3d cl = a[0].solve(b[0], cv::DECOMP_CHOLESKY);
+    const cv::Vec3d cr = a[1].solve(b[1], cv::DECOMP_CHOLESKY);
+    for (int i = 0; i < 3; ++i) {
+      left.c[i] = cl[i];
+      right.c[i] = cr[i];
+    }
+    return true;
+  };
+  double from = tip.v + o.rounding_blurs * sigma_mm;
+  const double span = std::max(o.sides_span_mm, o.sides_span_fraction * (v_top - tip.v));
+  bool ok = fit_sides(from, from + span);
+  if (ok) {
+    double v = from;
+    while (v < from + o.sides_max_shift_fraction * span && right.At(v) - left.At(v) < o.sides_min_width_blurs * su) {
+      v += kSideWalkStepMm;
+    }
+    if (v > from) {
+      from = v;
+      ok = fit_sides(from, from + span);
+    }
+  }
+  // Rows of the region, finely (h mm apart), from well below the tip up
+  // to beyond the window; pixels of the window well inside the body.
+  const double h = o.row_step_px / p.s;
+  const double v_lo = tip.v - o.rows_below_blurs * sigma_mm - o.rows_below_mm;
+  const double v_win_lo = tip.v - o.window_below_blurs * sigma_mm - o.window_below_mm, v_win_hi = from + o.window_above_mm;
+  const double v_hi = v_win_hi + kGaussianSupport * sv;
+  std::vector<double> rows_v;
+  for (double v = v_lo; v <= v_hi; v += h) rows_v.push_back(v);
+  // Where the sides cross below the tip, the region ends.
+  double v_cross = kFarBelow;
+  for (double v : rows_v) {
+    if (v < tip.v && left.At(v) >= right.At(v)) v_cross = std::max(v_cross, v);
+  }
+  struct Pixel {
+    double value;
+    std::vector<float> weights;  // per fine row
+  };
+  std::vector<Pixel> pixels;
+  if (ok) {
+    double u_lo = 1e9, u_hi = -1e9;
+    for (double v = std::max(v_win_lo, v_cross); v <= v_win_hi; v += h) {
+      u_lo = std::min(u_lo, left.At(v));
+      u_hi = std::max(u_hi, right.At(v));
+    }
+    u_lo -= o.window_side_blurs * su + o.window_side_mm;
+    u_hi += o.window_side_blurs * su + o.window_side_mm;
+    const double margin = o.clearance_blurs * std::hypot(blur_max, kResamplingBlurPx) + o.clearance_px;
+    const int c_a = std::max(0, static_cast<int>(std::floor(p.Col(u_lo + u_origin))));
+    const int c_b = std::min(p.r.cols - 1, static_cast<int>(std::ceil(p.Col(u_hi + u_origin))));
+    const int r_a = std::max(0, static_cast<int>(std::floor(p.Row(v_win_lo + v_ref))));
+    const int r_b = std::min(p.r.rows - 1, static_cast<int>(std::ceil(p.Row(v_win_hi + v_ref))));
+    for (int r = r_a; r <= r_b; ++r) {
+      for (int c = c_a; c <= c_b; ++c) {
+        if (body_distance.at<float>(r, c) <= margin) continue;
+        const double u = p.U(c) - u_origin, v = p.V(r) - v_ref;
+        Pixel px{p.r.at<float>(r, c), std::vector<float>(rows_v.size(), 0.0f)};
+        for (std::size_t k = 0; k < rows_v.size(); ++k) {
+          const double dv = (v - rows_v[k]) / sv;
+          if (std::abs(dv) > kGaussianSupport || rows_v[k] < v_cross) continue;
+          const double l = left.At(rows_v[k]), rr = right.At(rows_v[k]);
+          if (!(rr > l)) continue;
+          const double across = Phi((rr - u) / su) - Phi((l - u) / su);
+          px.weights[k] = static_cast<float>(across * PhiDensity(dv) * h / sv);
+        }
+        pixels.push_back(std::move(px));
+      }
+    }
+  }
+  if (!(ok && pixels.size() >= static_cast<std::size_t>(o.min_pixels))) return smoothed;
+  // The region's blurred indicator for each cut: sums from the top.
+  const std::size_t nk = rows_v.size();
+  std::vector<double> sse(nk, kNaN);
+  std::vector<double> cover(pixels.size(), 0.0);
+  std::size_t k_first = 0;
+  while (k_first < nk && rows_v[k_first] < v_cross) ++k_first;
+  std::size_t k_last = k_first;
+  while (k_last + 1 < nk && rows_v[k_last + 1] <= tip.v + o.cut_ahead_blurs * sigma_mm) ++k_last;
+  // Start the sums above the last cut tried.
+  for (std::size_t i = 0; i < pixels.size(); ++i) {
+    for (std::size_t k = k_last + 1; k < nk; ++k) cover[i] += pixels[i].weights[k];
+  }
+  for (std::size_t k = k_last + 1; k-- > k_first;) {
+    double s1 = 0, sc = 0, scc = 0, sy = 0, scy = 0, syy = 0;
+    for (std::size_t i = 0; i < pixels.size(); ++i) {
+      cover[i] += pixels[i].weights[k];
+      const double c = cover[i], y = pixels[i].value;
+      s1 += 1;
+      sc += c;
+      scc += c * c;
+      sy += y;
+      scy += c * y;
+      syy += y * y;
+    }
+    double outer_level, step_level;  // y = B + (D - B) c
+    if (!Solve2(s1, sc, scc, sy, scy, &outer_level, &step_level)) continue;
+    if (!(step_level < 0)) continue;
+    sse[k] = syy - outer_level * sy - step_level * scy;
+  }
+  std::size_t best = nk;
+  for (std::size_t k = k_first; k <= k_last; ++k) {
+    if (std::isfinite(sse[k]) && (best == nk || sse[k] < sse[best])) best = k;
+  }
+  // Cutting a thin wedge's end changes little: where the data cannot
+  // tell a cut from the full wedge, the wedge's apex is taken; the
+  // minimum alone would lean forward, the cut only ever being ahead of
+  // where the sides meet. "Cannot tell": the squared error within
+  // o.apex_variances residual variances (2 sigma for one parameter) per
+  // independent pixel: the residuals (pixel noise through the blur, the
+  // ink's unevenness) are alike over about the blur's area (that of its
+  // Gaussian, 2 pi sigma_u sigma_v), not pixel by pixel.
+  if (best < nk && best > k_first && std::isfinite(sse[k_first])) {
+    const double variance = sse[best] / std::max<double>(1.0, static_cast<double>(pixels.size()) - kCutParameters);
+    const double correlated = std::max(1.0, 2.0 * kPi * blur_u * blur_v);
+    if (sse[k_first] - sse[best] < o.apex_variances * correlated * variance) best = k_first;
+  }
+  // At the first row the sides meet: the wedge's apex.
+  if (!(best < nk && best >= k_first && best < k_last)) return smoothed;
+  // Parabola through the minimum and its neighbours.
+  double shift = 0;
+  if (best > k_first) {
+    const double a = sse[best - 1], b = sse[best], c = sse[best + 1];
+    if (std::isfinite(a) && std::isfinite(c) && a + c - 2 * b > 0) shift = 0.5 * (a - c) / (a + c - 2 * b);
+  }
+  const double v_apex = rows_v[best] + std::clamp(shift, -kMaxVertexShiftRows, kMaxVertexShiftRows) * h;
+  const double l = left.At(v_apex), rr = right.At(v_apex);
+  const double u_apex = 0.5 * (l + rr);
+  // The blur only ever rounds a tip inwards: a cut ahead of the outline's
+  // own tip is the model's mistake.
+  if (v_apex > tip.v + o.cut_ahead_flag_mm) {
+    flags->Raise(kFlagIrregularOutline, "the tip model cuts " + Figure(v_apex - tip.v) + " mm ahead of the outline's tip");
+  }
+  // And it rounds a tip back along the wedge's axis, not sideways (the
+  // axis tilted a little at most): sides that meet well aside of the
+  // outline's own tip (extrapolated from a short footprint's curved sides)
+  // do not give its apex, and the outline's tip stays.
+  const double aside = std::abs(u_apex - tip.u);
+  const bool along_axis = aside <= o.axis_blurs * su + o.axis_slope * std::abs(tip.v - v_apex) + o.axis_mm;
+  if (!along_axis) return smoothed;
+  // The rounded points give way to the tip.
+  std::vector<Point2> sharp;
+  bool placed = false;
+  for (const Point2& q : smoothed) {
+    if (q.v < from) {
+      if (!placed) sharp.push_back({u_apex, v_apex});
+      placed = true;
+      continue;
+    }
+    sharp.push_back(q);
+  }
+  if (placed && sharp.size() >= min_points) smoothed = std::move(sharp);
+  return smoothed;
+}
+
+Point2 FitBottom(const std::vector<Point2>& smoothed, const Patch& p, const Blur& blur, const TipOptions& o) {
+  const auto lowest = Rearmost(smoothed);
+  const auto highest = Foremost(smoothed);
+  Point2 bottom = *highest;
+  const double depth = std::max(o.bottom_depth_mm, blur.v_px / p.s);
+  cv::Matx33d a = cv::Matx33d::zeros();
+  cv::Vec3d b(0, 0, 0);
+  int n_front = 0;
+  for (const Point2& q : smoothed) {
+    if (q.v < highest->v - depth) continue;
+    const double x = q.u - highest->u;
+    const cv::Vec3d f(1, x, x * x);
+    a += f * f.t();
+    b += f * q.v;
+    ++n_front;
+  }
+  if (n_front >= o.bottom_min_points && cv::determinant(a) > kMinDeterminant) {
+    const cv::Vec3d c = a.solve(b, cv::DECOMP_CHOLESKY);
+    if (c[2] < 0) {
+      const double x = -c[1] / (2 * c[2]);
+      if (std::abs(x) < o.bottom_max_shift_fraction * std::max(o.bottom_min_length_mm, (*highest).v - (*lowest).v)) {
+        bottom = {highest->u + x, c[0] + c[1] * x + c[2] * x * x};
+      }
+    }
+  }
+  return bottom;
+}
+
+FootprintShape ShapeFootprint(const Patch& p, const StrokeBody& body, const Blur& blur, const DwellPosition& dwell,
+                              const std::vector<Point2>& outline, const ExtractionOptions& options,
+                              FlagCollector* flags) {
+  FootprintShape out;
+  out.outline = ModelTip(p, body, blur, dwell, outline, options, flags);
+  const Point2 bottom = FitBottom(out.outline, p, blur, options.tip);
+  const std::optional<FootprintVertices> vertices = ConstructVertices(out.outline, *Rearmost(out.outline), bottom);
+  if (!vertices) {
+    flags->Missing(kFlagIrregularOutline, "the 8-vertex construction failed on the outline");
+    return out;
+  }
+  out.vertices = *vertices;
+  return out;
+}
+
+}  // namespace brushlab::extraction

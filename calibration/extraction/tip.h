@@ -1,0 +1,59 @@
+#pragma once
+
+// The tip and the bottom (internal to the calibration library). Blur
+// rounds the tip: the rounded outline's extreme point lies inside the true
+// one (by over a sigma at a sharp wedge). Beyond the rounding the sides are
+// measured well; each is fitted by a quadratic u(v). Near the tip the
+// footprint is taken as the region between them cut off at v_a, blurred by
+// the measured blur, and v_a is fitted to the body's pixels around the tip
+// (levels by least squares): a sharp wedge gives the apex where the sides
+// meet, a blunt tip its extreme point. The bottom: the top of a parabola
+// fitted to the front. Then the 8 vertices (datasets/footprint.h).
+
+#include <vector>
+
+#include "calibration/extraction/flags.h"
+#include "calibration/extraction/patch.h"
+#include "calibration/extraction/reference_line.h"
+#include "calibration/extraction/stroke_body.h"
+#include "calibration/footprint_extraction.h"
+#include "datasets/footprint.h"
+
+namespace brushlab::extraction {
+
+// A side of the wedge near the tip, u = c0 + c1 x + c2 x^2, x = v - tip_v
+// (frame mm).
+struct TipSide {
+  double c[3] = {0, 0, 0};
+  double tip_v = 0;
+  double At(double v) const {
+    const double x = v - tip_v;
+    return c[0] + c[1] * x + c[2] * x * x;
+  }
+};
+
+// `outline` (frame mm) with its rounded tip given way to the blurred-wedge
+// model's apex, where the cut is found along the wedge's axis; unchanged
+// otherwise. Flags irregular_outline when the cut lies ahead of the
+// outline's own tip.
+std::vector<Point2> ModelTip(const Patch& patch, const StrokeBody& body, const Blur& blur, const DwellPosition& dwell,
+                             std::vector<Point2> outline, const ExtractionOptions& options, FlagCollector* flags);
+
+// The bottom, the extreme point of a front that is often blunt: the top of
+// a parabola v(u) fitted to the front's points, not the single highest
+// point (whose u is noise along a flat front); the highest point where the
+// parabola does not fit.
+Point2 FitBottom(const std::vector<Point2>& outline, const Patch& patch, const Blur& blur, const TipOptions& options);
+
+struct FootprintShape {
+  std::vector<Point2> outline;  // with the tip model's apex, frame mm
+  FootprintVertices vertices{};
+};
+
+// The stage: the tip model, the bottom and the vertices. Missing if the
+// construction fails.
+FootprintShape ShapeFootprint(const Patch& patch, const StrokeBody& body, const Blur& blur, const DwellPosition& dwell,
+                              const std::vector<Point2>& outline, const ExtractionOptions& options,
+                              FlagCollector* flags);
+
+}  // namespace brushlab::extraction
