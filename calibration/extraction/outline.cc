@@ -204,6 +204,16 @@ std::vector<Point2> RemoveOffPoints(std::vector<Point2> outline, double tip_zone
   return outline;
 }
 
+double DeepestConcavity(const std::vector<Point2>& outline) {
+  std::vector<cv::Point2f> points;
+  for (const Point2& q : outline) points.emplace_back(static_cast<float>(q.u), static_cast<float>(q.v));
+  std::vector<cv::Point2f> hull;
+  cv::convexHull(points, hull);
+  double concave = 0;
+  for (const cv::Point2f& q : points) concave = std::max(concave, std::abs(cv::pointPolygonTest(hull, q, true)));
+  return concave;
+}
+
 std::vector<Point2> SmoothOutline(const std::vector<Point2>& outline) {
   std::vector<Point2> smoothed(outline.size());
   const std::size_t m = outline.size();
@@ -326,12 +336,7 @@ Outline TraceOutline(const Patch& p, const BodySides& sides, const Blur& blur, c
   // where their outlines cross: the outline's deepest point inside its
   // convex hull.
   {
-    std::vector<cv::Point2f> points;
-    for (const Point2& q : smoothed) points.emplace_back(static_cast<float>(q.u), static_cast<float>(q.v));
-    std::vector<cv::Point2f> hull;
-    cv::convexHull(points, hull);
-    double concave = 0;
-    for (const cv::Point2f& q : points) concave = std::max(concave, std::abs(cv::pointPolygonTest(hull, q, true)));
+    const double concave = DeepestConcavity(smoothed);
     if (concave > options.max_concavity_mm) {
       flags->Raise(kFlagMultipleFootprints, "the outline is concave (" + Figure(concave) +
                                                 " mm deep): two footprints overlapping?");

@@ -101,6 +101,10 @@ std::vector<Point2> RemoveSpikes(std::vector<Point2> outline, const OutlineOptio
 // `tip_zone_v` (the tip's corner) are kept.
 std::vector<Point2> RemoveOffPoints(std::vector<Point2> outline, double tip_zone_v, const OutlineOptions& options);
 
+// The deepest point of a closed outline inside its convex hull, mm (0 for
+// a convex outline; two overlapping footprints leave a notch).
+double DeepestConcavity(const std::vector<Point2>& outline);
+
 // (1, 2, 1) / 4 along the closed outline, against pixel noise.
 std::vector<Point2> SmoothOutline(const std::vector<Point2>& outline);
 

@@ -1,0 +1,119 @@
+#include "calibration/extraction/checks.h"
+
+#include <cmath>
+
+#include <gtest/gtest.h>
+
+#include "calibration/extraction/synthetic_patch.h"
+
+namespace brushlab::extraction {
+namespace {
+
+using testing::RunStages;
+using testing::Stage;
+using testing::SyntheticStroke;
+
+testing::StageRun Drawn(const SyntheticStroke& d) {
+  testing::StageRun run = RunStages(d, Stage::kShape);
+  EXPECT_FALSE(run.flags.missing()) << run.flags.why();
+  return run;
+}
+
+TEST(CheckFootprint, AWellDrawnFootprintPasses) {
+  SyntheticStroke d;
+  d.noise = 0.01;
+  const testing::StageRun run = Drawn(d);
+  FlagCollector flags;
+  CheckFootprint(run.patch, run.body, run.sides, run.levels, run.dwell, run.region, run.outline, run.shape,
+                 CheckOptions(), &flags);
+  EXPECT_EQ(flags.bits(), 0u) << flags.why();
+  EXPECT_FALSE(flags.doubtful());
+}
+
+TEST(CheckFootprint, AnotherFootprintOnTheStroke) {
+  SyntheticStroke d;
+  d.noise = 0.01;
+  std::vector<Point2> disc;
+  for (int i = 0; i < 48; ++i) disc.push_back({d.body_u_mm + 1.2 * std::cos(i * kPi / 24), -12.0 + 1.2 * std::sin(i * kPi / 24)});
+  d.others.push_back({disc, d.dwell_level});
+  const testing::StageRun run = Drawn(d);
+  FlagCollector flags;
+  CheckFootprint(run.patch, run.body, run.sides, run.levels, run.dwell, run.region, run.outline, run.shape,
+                 CheckOptions(), &flags);
+  EXPECT_EQ(flags.bits(), kFlagMultipleFootprints) << flags.why();
+}
+
+TEST(CheckFootprint, VerticesThatAreNotAFootprints) {
+  SyntheticStroke d;
+  d.noise = 0.01;
+  const testing::StageRun run = Drawn(d);
+  const auto check = [&](const FootprintShape& shape, FlagCollector* flags) {
+    CheckFootprint(run.patch, run.body, run.sides, run.levels, run.dwell, run.region, run.outline, shape,
+                   CheckOptions(), flags);
+  };
+  const double width = run.sides.full_width_px / d.s;
+  {
+    // As wide at the 1/4 line as the body: its back along the body's sides.
+    FootprintShape shape = run.shape;
+    shape.vertices[1].u = shape.vertices[7].u - width;
+    FlagCollector flags;
+    check(shape, &flags);
+    EXPECT_EQ(flags.bits(), kFlagIrregularOutline);
+    EXPECT_TRUE(flags.doubtful());
+  }
+  {
+    // The tip far aside of the bottom.
+    FootprintShape shape = run.shape;
+    shape.vertices[0].u += 0.6 * width;
+    FlagCollector flags;
+    check(shape, &flags);
+    EXPECT_EQ(flags.bits(), kFlagIrregularOutline);
+    EXPECT_NE(flags.why().find("aside of the bottom"), std::string::npos) << flags.why();
+    EXPECT_FALSE(flags.doubtful());
+  }
+  {
+    // The bottom 0.5 mm and then 1.5 mm short of the body's front end.
+    for (const double short_mm : {0.5, 1.5}) {
+      FootprintShape shape = run.shape;
+      shape.vertices[4].v -= short_mm;
+      FlagCollector flags;
+      check(shape, &flags);
+      EXPECT_EQ(flags.bits(), kFlagIrregularOutline);
+      EXPECT_NE(flags.why().find("from the body's front end"), std::string::npos) << flags.why();
+      EXPECT_EQ(flags.doubtful(), short_mm > 1.0);
+    }
+  }
+  {
+    // A contour tip far from the rays' back and the centre line's step.
+    Outline outline = run.outline;
+    outline.v_tip_contour += 1.5;
+    FlagCollector flags;
+    CheckFootprint(run.patch, run.body, run.sides, run.levels, run.dwell, run.region, outline, run.shape,
+                   CheckOptions(), &flags);
+    EXPECT_EQ(flags.bits(), kFlagIrregularOutline);
+    EXPECT_NE(flags.why().find("the back the rays found"), std::string::npos) << flags.why();
+    EXPECT_NE(flags.why().find("darkening step"), std::string::npos) << flags.why();
+    EXPECT_TRUE(flags.doubtful());
+  }
+}
+
+TEST(FootprintQuality, ContrastEdgesAndPlan) {
+  ExtractionOptions o;
+  Levels levels;
+  DwellPosition dwell;
+  Outline outline;
+  outline.edge_fraction = 0.9;
+  // Full contrast marks at half the largest standard error, on the plan.
+  levels.edge_se_mm = 0.5 * o.max_edge_se_mm;
+  EXPECT_NEAR(FootprintQuality(levels, dwell, outline, o), 0.9, 1e-12);
+  // Twice that error: half the contrast term.
+  levels.edge_se_mm = o.max_edge_se_mm;
+  EXPECT_NEAR(FootprintQuality(levels, dwell, outline, o), 0.45, 1e-12);
+  // max_plan_offset_mm off the plan: the plan's half weighs exp(-1).
+  dwell.u_path_mm = 0.6 * o.max_plan_offset_mm;
+  dwell.v_mm = 0.8 * o.max_plan_offset_mm;
+  EXPECT_NEAR(FootprintQuality(levels, dwell, outline, o), 0.45 * (0.5 + 0.5 * std::exp(-1.0)), 1e-12);
+}
+
+}  // namespace
+}  // namespace brushlab::extraction

@@ -1,0 +1,81 @@
+#include "calibration/extraction/dark_region.h"
+
+#include <cmath>
+#include <cstdint>
+
+#include <gtest/gtest.h>
+#include <opencv2/imgproc.hpp>
+
+#include "calibration/extraction/synthetic_patch.h"
+
+namespace brushlab::extraction {
+namespace {
+
+using testing::RunStages;
+using testing::Stage;
+using testing::SyntheticStroke;
+
+// The drawn polygon (plan frame) as a mask of the patch.
+cv::Mat Mask(const Patch& p, const std::vector<Point2>& polygon) {
+  std::vector<cv::Point> points;
+  for (const Point2& q : polygon) {
+    points.emplace_back(static_cast<int>(std::lround(p.Col(q.u))), static_cast<int>(std::lround(p.Row(q.v))));
+  }
+  cv::Mat mask = cv::Mat::zeros(p.r.size(), CV_8U);
+  cv::fillPoly(mask, std::vector<std::vector<cv::Point>>{points}, cv::Scalar(255));
+  return mask;
+}
+
+std::vector<Point2> Disc(double u, double v, double radius) {
+  std::vector<Point2> disc;
+  for (int i = 0; i < 48; ++i) disc.push_back({u + radius * std::cos(i * kPi / 24), v + radius * std::sin(i * kPi / 24)});
+  return disc;
+}
+
+TEST(FindDarkRegion, HoldsTheFootprintAndNotTheBodyBehindIt) {
+  for (const double blur : {0.6, 1.5, 2.5}) {
+    SyntheticStroke d;
+    d.blur_px = blur;
+    d.noise = 0.01;
+    const testing::StageRun run = RunStages(d, Stage::kRegion);
+    ASSERT_FALSE(run.flags.missing()) << run.flags.why();
+    const Patch& p = run.patch;
+    cv::Mat inside;
+    cv::erode(Mask(p, d.Footprint()), inside, cv::Mat::ones(9, 9, CV_8U));  // 0.25 mm in
+    const double held = cv::countNonZero(inside & run.region.region) / static_cast<double>(cv::countNonZero(inside));
+    EXPECT_GT(held, 0.97) << blur;
+    // The body more than 0.5 mm behind the tip is not the footprint.
+    const double half = 0.5 * d.body_width_mm;
+    const cv::Mat behind = Mask(p, {{d.body_u_mm - half, d.v_start_mm}, {d.body_u_mm + half, d.v_start_mm},
+                                    {d.body_u_mm + half, d.v_tip_mm - 0.5}, {d.body_u_mm - half, d.v_tip_mm - 0.5}});
+    EXPECT_LT(cv::countNonZero(behind & run.region.region), 0.01 * cv::countNonZero(behind)) << blur;
+    EXPECT_TRUE(run.region.others.empty()) << blur;
+  }
+}
+
+TEST(FindDarkRegion, AnotherEdgeBoundedDarkRegionOnTheStroke) {
+  SyntheticStroke d;
+  d.noise = 0.01;
+  d.others.push_back({Disc(d.body_u_mm, -12.0, 1.2), d.dwell_level});
+  const testing::StageRun run = RunStages(d, Stage::kRegion);
+  ASSERT_FALSE(run.flags.missing()) << run.flags.why();
+  ASSERT_EQ(run.region.others.size(), 1u);
+  // Inside its edges (the region stops short of the edge band, ~0.25 mm).
+  const double area_mm2 = cv::countNonZero(run.region.others[0].mask) / (d.s * d.s);
+  EXPECT_LT(area_mm2, kPi * 1.2 * 1.2);
+  EXPECT_GT(area_mm2, kPi * 0.8 * 0.8);
+  EXPECT_NE(run.region.others[0].why.find("behind the tip"), std::string::npos);
+}
+
+TEST(FindDarkRegion, AShallowDarkeningOfTheBodyIsNotAnotherFootprint) {
+  SyntheticStroke d;
+  d.noise = 0.01;
+  // Darker than the body by a quarter of the footprint's step (uneven ink).
+  d.others.push_back({Disc(d.body_u_mm, -12.0, 1.2), d.body_level - 0.06});
+  const testing::StageRun run = RunStages(d, Stage::kRegion);
+  ASSERT_FALSE(run.flags.missing()) << run.flags.why();
+  EXPECT_TRUE(run.region.others.empty());
+}
+
+}  // namespace
+}  // namespace brushlab::extraction

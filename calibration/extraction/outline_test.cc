@@ -1,0 +1,115 @@
+#include "calibration/extraction/outline.h"
+
+#include <algorithm>
+#include <cmath>
+
+#include <gtest/gtest.h>
+
+#include "calibration/extraction/synthetic_patch.h"
+
+namespace brushlab::extraction {
+namespace {
+
+using testing::DistanceToOutline;
+using testing::InFrame;
+using testing::RunStages;
+using testing::Stage;
+using testing::SyntheticStroke;
+
+TEST(TraceOutline, OnTheDrawnEdgesFromSharpToSoft) {
+  for (const double blur : {0.6, 1.2, 2.0, 3.0}) {
+    SyntheticStroke d;
+    d.blur_px = blur;
+    d.noise = 0.01;
+    const testing::StageRun run = RunStages(d, Stage::kOutline);
+    ASSERT_FALSE(run.flags.missing()) << run.flags.why();
+    EXPECT_EQ(run.flags.bits(), 0u) << blur << ": " << run.flags.why();
+    const std::vector<Point2> truth = InFrame(d.Footprint(), run.dwell);
+    const double v_tip = d.v_tip_mm - run.dwell.v_mm;
+    // Off the tip's rounding (the tip model's), the points on the drawn
+    // outline: the median to a few microns. Where the footprint's back
+    // nears the body's side, the band of body between them narrower than
+    // a few blurs, the edge is pulled outwards, by up to ~0.1 mm on a
+    // blur of 2-3 px (the outward bias of vertices 2 and 8 issue 12
+    // reports); elsewhere and on a sharper photo the points lie within
+    // 0.05 mm.
+    std::vector<double> distance;
+    for (const Point2& q : run.outline.points) {
+      if (q.v < v_tip + 0.6) continue;
+      distance.push_back(DistanceToOutline(truth, q));
+    }
+    ASSERT_GT(distance.size(), 100u) << blur;
+    std::sort(distance.begin(), distance.end());
+    EXPECT_LT(distance[distance.size() / 2], 0.012) << blur;
+    EXPECT_LT(distance.back(), blur <= 1.5 ? 0.05 : 0.2) << blur;
+    EXPECT_GT(run.outline.edge_fraction, 0.9) << blur;
+    EXPECT_LT(run.outline.roughness_mm, 0.015) << blur;
+    EXPECT_NEAR(run.outline.edge_width_mm, 2.563 * d.EffectiveBlurPx() / d.s, 0.1 * 2.563 * d.EffectiveBlurPx() / d.s)
+        << blur;
+    // The tip as the contour has it: rounded inwards by the blur.
+    EXPECT_GT(run.outline.v_tip_contour, v_tip - 0.02) << blur;
+    EXPECT_LT(run.outline.v_tip_contour, v_tip + 0.5) << blur;
+  }
+}
+
+TEST(EdgeLocator, TheStepToTheBodyBesideTheWedge) {
+  SyntheticStroke d;
+  d.noise = 0.005;
+  const testing::StageRun run = RunStages(d, Stage::kOutline);
+  ASSERT_FALSE(run.flags.missing()) << run.flags.why();
+  const EdgeLocator locator(run.patch, run.sides, run.blur, run.levels, run.dwell, OutlineOptions());
+  // On the wedge's right side half-way back (u = half x (2 - x), x = 0.5):
+  // its outward normal.
+  const double half = 0.5 * d.body_width_mm, back = d.v_wide_mm - d.v_tip_mm;
+  const Point2 mid{d.body_u_mm + 0.75 * half, d.v_tip_mm + 0.5 * back};
+  const double slope = half / back;  // du/dv there
+  const double nu = 1.0, nv = -slope, g = std::hypot(nu, nv);
+  // From 0.2 mm inside, along the normal (rows and columns, patch px).
+  const HullSample q{run.patch.Col(mid.u - 0.2 * nu / g), run.patch.Row(mid.v - 0.2 * nv / g), nu / g, nv / g};
+  const LocatedEdge l = locator.Locate(q, kNaN);
+  ASSERT_TRUE(l.ok);
+  EXPECT_LT(DistanceToOutline(InFrame(d.Footprint(), run.dwell), l.at), 0.01);
+  // Footprint inside, body beyond, and the body's side further out.
+  EXPECT_NEAR(l.fit.inside, d.dwell_level, 0.02);
+  EXPECT_NEAR(l.fit.beyond, d.body_level, 0.02);
+  EXPECT_TRUE(std::isfinite(l.outer));
+}
+
+TEST(OutlineCleanUp, ASpikeAndAPointOffTheOutlineGoSmoothingKeepsACircle) {
+  std::vector<Point2> circle;
+  for (int i = 0; i < 60; ++i) circle.push_back({std::cos(i * kPi / 30), std::sin(i * kPi / 30)});
+  std::vector<Point2> spiky = circle;
+  spiky[10] = {1.6 * spiky[10].u, 1.6 * spiky[10].v};
+  const std::vector<Point2> despiked = RemoveSpikes(spiky, OutlineOptions());
+  EXPECT_EQ(despiked.size(), 59u);
+  // A point 0.05 mm off a smooth outline (its own deviations ~0.0005 mm):
+  // beyond off_point_min_mm; its second neighbours, 0.025 mm off, stay.
+  std::vector<Point2> off;
+  for (int i = 0; i < 400; ++i) off.push_back({std::cos(i * kPi / 200), std::sin(i * kPi / 200)});
+  off[100] = {1.05 * off[100].u, 1.05 * off[100].v};
+  const std::vector<Point2> kept = RemoveOffPoints(off, -10.0, OutlineOptions());
+  EXPECT_EQ(kept.size(), 399u);
+  for (const Point2& q : kept) EXPECT_NEAR(std::hypot(q.u, q.v), 1.0, 1e-9);
+  // Unless behind the tip's zone.
+  EXPECT_EQ(RemoveOffPoints(off, 2.0, OutlineOptions()).size(), 400u);
+  for (const Point2& q : SmoothOutline(circle)) EXPECT_NEAR(std::hypot(q.u, q.v), 1.0, 3e-3);
+}
+
+TEST(DeepestConcavity, TheNotchOfTwoOverlappingDiscs) {
+  // Two unit circles 1.6 apart: they cross at (0.8, +-0.6); the notch is
+  // 1 - 0.6 = 0.4 deep below the hull's bridge.
+  const double t0 = std::atan2(0.6, 0.8);
+  std::vector<Point2> outline;
+  for (int i = 0; i <= 200; ++i) {
+    const double t = t0 + (2 * kPi - 2 * t0) * i / 200;  // the left circle, outside the right one
+    outline.push_back({std::cos(t), std::sin(t)});
+  }
+  for (int i = 200; i >= 0; --i) outline.push_back({1.6 - outline[i].u, outline[i].v});
+  EXPECT_NEAR(DeepestConcavity(outline), 0.4, 0.01);
+  std::vector<Point2> circle;
+  for (int i = 0; i < 100; ++i) circle.push_back({std::cos(i * kPi / 50), std::sin(i * kPi / 50)});
+  EXPECT_LT(DeepestConcavity(circle), 1e-6);
+}
+
+}  // namespace
+}  // namespace brushlab::extraction

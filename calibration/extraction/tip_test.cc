@@ -1,0 +1,93 @@
+#include "calibration/extraction/tip.h"
+
+#include <cmath>
+
+#include <gtest/gtest.h>
+
+#include "calibration/extraction/common.h"
+#include "calibration/extraction/synthetic_patch.h"
+
+namespace brushlab::extraction {
+namespace {
+
+using testing::InFrame;
+using testing::RunStages;
+using testing::Stage;
+using testing::SyntheticStroke;
+
+TEST(ModelTip, TheSharpWedgesApexFromItsRoundedOutline) {
+  for (const double blur : {0.6, 1.5, 2.5}) {
+    SyntheticStroke d;
+    d.blur_px = blur;
+    d.noise = 0.01;
+    const testing::StageRun run = RunStages(d, Stage::kShape);
+    ASSERT_FALSE(run.flags.missing()) << run.flags.why();
+    const Point2 apex{d.body_u_mm - run.dwell.u_origin_mm, d.v_tip_mm - run.dwell.v_mm};
+    const Point2 rounded = *Rearmost(run.outline.points);
+    const Point2 modelled = run.shape.vertices[0];
+    // The rounded contour's tip lies inside the apex by about a blur; the
+    // model gives it back, fully on a sharp photo, partly on a soft one.
+    EXPECT_GT(rounded.v - apex.v, 0.05) << blur;
+    EXPECT_NEAR(modelled.v, apex.v, blur <= 1.5 ? 0.04 : 0.15) << blur;
+    EXPECT_NEAR(modelled.u, apex.u, 0.03) << blur;
+    EXPECT_LT(std::abs(modelled.v - apex.v), std::abs(rounded.v - apex.v)) << blur;
+  }
+}
+
+TEST(ModelTip, ABluntTipKeepsItsExtremePoint) {
+  // The wedge's end cut off square, 1 mm wide, 1 mm ahead of its apex.
+  SyntheticStroke d;
+  d.noise = 0.005;
+  const double cut = d.v_tip_mm + 1.0;
+  const double half_cut = 0.5 * d.body_width_mm * (cut - d.v_tip_mm) / (d.v_wide_mm - d.v_tip_mm);
+  // The cut's left and right corners, then the outline ahead of the cut
+  // (its right side, its front, its left side).
+  std::vector<Point2> blunt = {{d.body_u_mm - half_cut, cut}, {d.body_u_mm + half_cut, cut}};
+  for (const Point2& q : d.Footprint()) {
+    if (q.v > cut) blunt.push_back(q);
+  }
+  d.draw_stroke = false;
+  const double half = 0.5 * d.body_width_mm;
+  d.others.push_back({{{d.body_u_mm - half, d.v_start_mm}, {d.body_u_mm + half, d.v_start_mm},
+                       {d.body_u_mm + half, d.v_wide_mm}, {d.body_u_mm - half, d.v_wide_mm}},
+                      d.body_level});
+  d.others.push_back({blunt, d.dwell_level});
+  const testing::StageRun run = RunStages(d, Stage::kShape);
+  ASSERT_FALSE(run.flags.missing()) << run.flags.why();
+  // Not the apex the sides would meet at, 1 mm further back.
+  EXPECT_NEAR(run.shape.vertices[0].v, cut - run.dwell.v_mm, 0.1);
+}
+
+TEST(FitBottom, TheFrontsTopNotItsHighestPoint) {
+  // A flat front (a parabola v = 1 - 0.5 u^2) whose highest sample lies aside.
+  std::vector<Point2> outline;
+  for (int i = 0; i <= 40; ++i) {
+    const double u = -1.0 + 0.05 * i;
+    outline.push_back({u, 1.0 - 0.5 * u * u + (i == 26 ? 0.004 : 0.0)});
+  }
+  outline.push_back({0.0, -3.0});
+  Patch p;
+  p.s = 16;
+  Blur blur;
+  blur.v_px = 1.0;
+  const Point2 bottom = FitBottom(outline, p, blur, TipOptions());
+  EXPECT_NEAR(bottom.u, 0.0, 0.05);
+  EXPECT_NEAR(bottom.v, 1.0, 0.003);
+}
+
+TEST(ShapeFootprint, TheVerticesOfTheDrawnFootprint) {
+  SyntheticStroke d;
+  d.noise = 0.01;
+  const testing::StageRun run = RunStages(d, Stage::kShape);
+  ASSERT_FALSE(run.flags.missing()) << run.flags.why();
+  const std::optional<FootprintVertices> truth =
+      ConstructVertices(InFrame(d.Footprint(256), run.dwell));
+  ASSERT_TRUE(truth.has_value());
+  for (int k = 0; k < 8; ++k) {
+    EXPECT_LT(std::hypot(run.shape.vertices[k].u - (*truth)[k].u, run.shape.vertices[k].v - (*truth)[k].v), 0.06)
+        << "vertex " << k + 1;
+  }
+}
+
+}  // namespace
+}  // namespace brushlab::extraction
