@@ -16,6 +16,9 @@ namespace {
 // the fewest of a jump allowed from one ray to the next.
 constexpr int kMinWindowPx = 3;
 constexpr int kMinJumpPx = 4;
+// Steps are read from two windows out from the centre (the first inside
+// window clear of it).
+constexpr int kMinRadiusWindows = 2;
 // A score no path reaches, and one above which a path reached it.
 constexpr double kUnreached = -1e18;
 constexpr double kReached = -1e17;
@@ -57,7 +60,7 @@ BackRays FindBackAlongRays(const Patch& p, const StrokeBody& stroke_body, const 
   // other (2 pi).
   const auto ray_angle = [&](int k) { return kPi + kPi * k / (n_angles - 1); };
   const int n_radii = static_cast<int>(std::max(o.reach_widths * full_width, o.reach_mm * p.s));
-  const int r_min = std::max(2 * w, static_cast<int>(o.min_radius_widths * full_width));
+  const int r_min = std::max(kMinRadiusWindows * w, static_cast<int>(o.min_radius_widths * full_width));
   // Half-way from the body to the paper: beyond it the ray is on paper.
   const double paper_gate = 0.5 * (levels.body + 1.0);
   if (r_wide <= 0) return out;

@@ -36,9 +36,9 @@ struct BodyOptions {
   // Otsu can split the paper's own shades.
   double max_ink_threshold = 0.8;
   // The corridor whose ink component is the stroke: half its width, mm
-  // (a brush's full-pressure width is 2-6 mm); from this far after the
-  // stroke's start, mm, to this fraction of its length before the dwell
-  // point (behind any footprint: a long footprint reaches 40 %).
+  // (on the body of any brush's stroke); from this far after the stroke's
+  // start, mm (past the touch-down), to this fraction of its length before
+  // the dwell point (behind any footprint).
   double corridor_half_width_mm = 2.0;
   double corridor_start_mm = 3.0;
   double corridor_end_fraction = 0.4;

@@ -151,6 +151,7 @@ bool MakePatch(const cv::Mat& image, const SheetHomography& h, const PlannedStro
 void SmoothPatch(const ExtractionOptions& options, Patch* patch) {
   patch->smoothing_px = std::max(kMinSmoothingPx, options.smoothing_mm * patch->s);
   cv::GaussianBlur(patch->r, patch->smooth, cv::Size(0, 0), patch->smoothing_px);
+  // The 3x3 Sobel (gain 8 on a unit slope: dark_region.cc's edge strength).
   cv::Sobel(patch->smooth, patch->gy, CV_32F, 0, 1, 3);
   cv::Sobel(patch->smooth, patch->gx, CV_32F, 1, 0, 3);
 }
