@@ -53,7 +53,8 @@ struct LocatedEdge {
 // Locates the footprint's edge along a hull point's normal, and again
 // along the brightness gradient where it was found (the hull's normal can
 // be off the edge's by several degrees, enough to put the outer step
-// where there is none).
+// where there is none). It refers to the stage outputs it is given (they
+// must outlive it) and keeps a copy of the options.
 class EdgeLocator {
  public:
   EdgeLocator(const Patch& patch, const BodySides& sides, const Blur& blur, const Levels& levels,
@@ -68,7 +69,7 @@ class EdgeLocator {
   const Blur& blur_;
   const Levels& levels_;
   const DwellPosition& dwell_;
-  const OutlineOptions& o_;
+  const OutlineOptions o_;
   double reach_px_ = 0;
   int reach_ = 0;  // samples each side of the hull point
 };
