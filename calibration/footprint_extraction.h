@@ -64,11 +64,20 @@
 // line as the body. `why` says which, with figures. A footprint that cannot
 // be found, or whose checks fail far beyond their limits, is NaN with the
 // `missing` flag and its reasons, never a guess.
+//
+// The stages, each a function with its inputs and outputs as structs, in
+// calibration/extraction/ (internal to this library): patch (resampling,
+// lighting), stroke_body (ink, neck, sides, blur), reference_line (and the
+// dwell position), levels, dark_region, back_rays, outline, tip (and the
+// bottom, the vertices), checks (and the quality), on the edge models of
+// edge_models; flags raised through one FlagCollector (flags.h). Their
+// tuned numbers are ExtractionOptions' groups (extraction_options.h).
 
 #include <cstdint>
 #include <string>
 #include <vector>
 
+#include "calibration/extraction/extraction_options.h"
 #include "calibration/extraction/refinement_options.h"
 #include "calibration/sheet_homography.h"
 #include "datasets/footprint.h"
@@ -146,6 +155,17 @@ struct ExtractionOptions {
   RefinementOptions refinement;
   // Worker threads over strokes (0 = hardware concurrency).
   int threads = 0;
+
+  // Each stage's tuned numbers (calibration/extraction/extraction_options.h).
+  PatchOptions patch;
+  BodyOptions body;
+  ReferenceOptions reference;
+  LevelOptions levels;
+  DarkRegionOptions dark;
+  RayOptions rays;
+  OutlineOptions outline;
+  TipOptions tip;
+  CheckOptions checks;
 
   void Check() const;
 };
