@@ -193,6 +193,9 @@ void RunDemo(const DemoArgs& args) {
     plan_file.model_file = fs::path(model).filename().string();
     plan_file.model_brush = args.brush;
     plan_file.method = PlannerMethodToString(PlannerOptions().method);
+    plan_file.model_pressure_range_mm = fitted_model.pressure_range_mm();
+    plan_file.model_inclination_range_deg = fitted_model.inclination_range_deg();
+    plan_file.range_policy = RangePolicyToString(PlannerOptions().range_policy);
     plan_file.strokes = yong.strokes;
     plan_file.gcode = ToGcode(yong.program);
     plan_file.figures.push_back({"simulated", "", check.simulated_metrics, plan_file.method});

@@ -44,6 +44,8 @@ struct PlannerArgs {
   double split_turn_deg = PlannerOptions().split_turn_deg;
   double extend_ends_mm = PlannerOptions().extend_ends_mm;
   bool centre_on_medial_axis = false;
+  bool keep_ends = false;
+  std::string range_policy = RangePolicyToString(PlannerOptions().range_policy);
 };
 
 struct PlanArgs {
@@ -145,6 +147,8 @@ PlannerOptions MakePlannerOptions(const PlannerArgs& a) {
   o.split_turn_deg = a.split_turn_deg;
   o.extend_ends_mm = a.extend_ends_mm;
   o.centre_on_chord = !a.centre_on_medial_axis;
+  o.range_policy = StringToRangePolicy(a.range_policy);
+  o.trim_ends = !a.keep_ends;
   o.Check();
   return o;
 }
@@ -178,6 +182,13 @@ void AddPlannerOptions(CLI::App* app, PlannerArgs& a) {
                   "inside: extend the medial axis into the stroke's start and end caps by up "
                   "to this much.")
       ->capture_default_str();
+  app->add_option("--range-policy", a.range_policy,
+                  "bound: keep d and θ within the model's training range; report: let d go "
+                  "down to 0 where the model extrapolates, and count those samples.")
+      ->capture_default_str();
+  app->add_flag("--keep-ends", a.keep_ends,
+                "inside: write the end samples whose footprint sticks out even at the smallest "
+                "pressure allowed (default: touch down and lift off where it fits).");
   app->add_flag("--centre-on-medial-axis", a.centre_on_medial_axis,
                 "inside: keep the footprint centre on the medial axis, not the chord's middle.");
 }
@@ -268,6 +279,13 @@ void RunPlan(const PlanArgs& args) {
   std::cout << "planned " << em.size() << " character(s), " << plan.strokes.size() << " strokes, "
             << samples << " samples (method " << PlannerMethodToString(planner.method) << "), "
             << outside << " footprint(s) still outside their stroke\n";
+  const RangeCount range = CountOutOfRange(plan.strokes);
+  std::cout << range.out_of_range << " of " << range.samples
+            << " samples outside the model's training range (pressure "
+            << model.pressure_range_mm().min << ".." << model.pressure_range_mm().max
+            << " mm, inclination " << model.inclination_range_deg().min << ".."
+            << model.inclination_range_deg().max << " deg; range policy "
+            << RangePolicyToString(planner.range_policy) << ")\n";
   std::cout << "program: " << plan.program.BriefReport() << "\n";
 
   // A model of one shipped brush checked with another is allowed (that is
@@ -302,6 +320,9 @@ void RunPlan(const PlanArgs& args) {
   file.model_sha256 = FileSha256(args.model);
   file.model_brush = model_file.brush;
   file.method = PlannerMethodToString(planner.method);
+  file.model_pressure_range_mm = model.pressure_range_mm();
+  file.model_inclination_range_deg = model.inclination_range_deg();
+  file.range_policy = RangePolicyToString(planner.range_policy);
   file.options = {{"step_mm", planner.medial.step_mm},
                   {"tangent_window_mm", planner.medial.tangent_window_mm},
                   {"min_inclination_deg", planner.min_inclination_deg},
@@ -424,6 +445,15 @@ void RunEvaluate(const EvaluateArgs& args) {
                 << e.MeanWritten(&CoverageMetrics::iou);
     }
     std::cout << "\n";
+  }
+  std::cout << "planning time per character (trajectories and robot program), samples outside "
+               "the model's training range:\n";
+  for (const MethodEvaluation& e : results) {
+    std::cout << std::left << std::setw(8) << PlannerMethodToString(e.method) << std::right
+              << " | mean " << std::setprecision(1) << 1e3 * e.MeanPlanningSeconds() << " ms, max "
+              << 1e3 * e.MaxPlanningSeconds() << " ms | " << e.samples_out_of_range << " of "
+              << e.samples << " samples out of range\n"
+              << std::setprecision(3);
   }
   std::cout << "where the area is lost (" << (options.check.robot_brush.empty() ? "simulated" : "robot")
             << "), % of the target area: outlying start/body/end/turn | missed start/body/end/turn/crossing\n";
@@ -571,6 +601,10 @@ void RegisterPlanCommands(CLI::App& app) {
       std::cout << f.method << " " << f.kind << (f.brush.empty() ? "" : " (" + f.brush + ")") << ": "
                 << f.metrics.BriefReport() << "\n";
     }
+    const RangeCount range = CountOutOfRange(plan.strokes);
+    std::cout << range.out_of_range << " of " << range.samples
+              << " samples outside the model's training range (range policy "
+              << (plan.range_policy.empty() ? "not recorded" : plan.range_policy) << ")\n";
     std::cout << "wrote " << (fs::path(report_args->output) / "index.html").string() << " and "
               << files.size() - 1 << " other files\n";
   });

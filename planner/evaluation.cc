@@ -1,5 +1,7 @@
 #include "planner/evaluation.h"
 
+#include <algorithm>
+#include <chrono>
 #include <numeric>
 
 #include "datasets/error.h"
@@ -64,6 +66,16 @@ double MethodEvaluation::MeanWritten(double (CoverageMetrics::*figure)() const) 
   return sum / static_cast<double>(written.size());
 }
 
+double MethodEvaluation::MeanPlanningSeconds() const {
+  if (planning_s.empty()) return 0.0;
+  return std::accumulate(planning_s.begin(), planning_s.end(), 0.0) /
+         static_cast<double>(planning_s.size());
+}
+
+double MethodEvaluation::MaxPlanningSeconds() const {
+  return planning_s.empty() ? 0.0 : *std::max_element(planning_s.begin(), planning_s.end());
+}
+
 std::vector<MethodEvaluation> EvaluatePlanner(
     const std::vector<Character>& em_characters, const FootprintModel& model,
     const LayoutOptions& layout, const EvaluationOptions& options,
@@ -84,10 +96,16 @@ std::vector<MethodEvaluation> EvaluatePlanner(
     for (std::size_t m = 0; m < options.methods.size(); ++m) {
       PlannerOptions planner = options.planner;
       planner.method = options.methods[m];
+      const auto start = std::chrono::steady_clock::now();
       const PassagePlan plan = PlanPassage({c}, {placement}, model, planner, layout);
+      const std::chrono::duration<double> planning = std::chrono::steady_clock::now() - start;
       const PlanCheck check = CheckPlan(plan, layout, options.check);
       MethodEvaluation& e = out[m];
       e.characters.push_back(c.name);
+      e.planning_s.push_back(planning.count());
+      const RangeCount range = CountOutOfRange(plan.strokes);
+      e.samples += range.samples;
+      e.samples_out_of_range += range.out_of_range;
       e.simulated.push_back(check.simulated_metrics);
       e.target_mm2 += check.simulated_metrics.target_mm2;
       const PartCosts& costs = check.written_costs ? *check.written_costs : check.simulated_costs;

@@ -4,6 +4,7 @@
 // checked in simulation and by the virtual robot, and the evaluation over a
 // fixed set of characters that compares the planner's methods.
 
+#include <cstdint>
 #include <functional>
 #include <optional>
 #include <string>
@@ -81,6 +82,16 @@ struct MethodEvaluation {
   std::array<double, 4> missed_mm2{};
   double missed_crossing_mm2 = 0.0;
   double target_mm2 = 0.0;
+  // Samples planned, and those outside the model's training range.
+  std::int64_t samples = 0;
+  std::int64_t samples_out_of_range = 0;
+  // Wall-clock time of planning (PlanPassage: trajectories and robot
+  // program, no checks) per character, s, in set order.
+  std::vector<double> planning_s;
+
+  // Mean and largest planning time per character, s.
+  double MeanPlanningSeconds() const;
+  double MaxPlanningSeconds() const;
 
   // Means over the characters.
   double MeanSimulated(double (CoverageMetrics::*figure)() const) const;

@@ -11,7 +11,9 @@
 namespace brushlab {
 namespace {
 
-constexpr std::int64_t kPlanSchemaVersion = 1;
+// 2: per-sample out_of_range, the model's training range and the range
+// policy; stroke holes.
+constexpr std::int64_t kPlanSchemaVersion = 2;
 
 std::vector<double> Flatten(const Polyline2& points) {
   std::vector<double> out;
@@ -62,6 +64,14 @@ void WritePlanFile(const std::string& path, const PlanFileData& input, bool repl
         file.SetAttribute("model_sha256", plan.model_sha256);
         file.SetAttribute("model_brush", plan.model_brush);
         file.SetAttribute("method", plan.method);
+        file.SetAttribute("range_policy", plan.range_policy);
+        file.SetAttribute("model_pressure_range_mm",
+                          std::vector<double>{plan.model_pressure_range_mm.min,
+                                              plan.model_pressure_range_mm.max});
+        file.SetAttribute("model_inclination_range_deg",
+                          std::vector<double>{plan.model_inclination_range_deg.min,
+                                              plan.model_inclination_range_deg.max});
+        file.SetAttribute("samples_out_of_range", CountOutOfRange(plan.strokes).out_of_range);
         file.SetAttribute("frame", "sheet frame: mm, x right, y away from the operator, origin "
                                    "at the sheet's lower-left corner; poses in the machine "
                                    "frame of acquisition/kinematics.h");
@@ -91,6 +101,7 @@ void WritePlanFile(const std::string& path, const PlanFileData& input, bool repl
           g.Write<double>("median", {U(s.median.size()), 2}, Flatten(s.median), "mm");
           const std::size_t n = s.samples.size();
           std::vector<double> medial, centre, sw, d, t, md, mt, heading, arc, outside, fp;
+          std::vector<std::uint8_t> out_of_range;
           for (const PlannedSample& p : s.samples) {
             medial.insert(medial.end(), {p.medial.point.x(), p.medial.point.y()});
             centre.insert(centre.end(), {p.centre.x(), p.centre.y()});
@@ -102,6 +113,7 @@ void WritePlanFile(const std::string& path, const PlanFileData& input, bool repl
             heading.push_back(p.heading_deg);
             arc.push_back(p.medial.arc_mm);
             outside.push_back(p.outside_mm);
+            out_of_range.push_back(p.out_of_range ? 1 : 0);
             for (const Vec2& v : p.footprint) fp.insert(fp.end(), {v.x(), v.y()});
           }
           g.Write<double>("samples", {U(n), 2}, medial, "mm");
@@ -114,6 +126,7 @@ void WritePlanFile(const std::string& path, const PlanFileData& input, bool repl
           g.Write<double>("matched_inclination_deg", {U(n)}, mt, "deg");
           g.Write<double>("heading_deg", {U(n)}, heading, "deg");
           g.Write<double>("outside_mm", {U(n)}, outside, "mm");
+          g.Write<std::uint8_t>("out_of_range", {U(n)}, out_of_range, "1");
           g.Write<double>("footprints", {U(n), 8, 2}, fp, "mm");
           if (!plan.poses.empty()) {
             std::vector<double> poses;
@@ -176,6 +189,17 @@ PlanFileData ReadPlanFile(const std::string& path) {
   plan.model_sha256 = file.GetStringAttribute("model_sha256");
   plan.model_brush = file.GetStringAttribute("model_brush");
   plan.method = file.GetStringAttribute("method");
+  if (file.HasAttribute("range_policy")) {
+    plan.range_policy = file.GetStringAttribute("range_policy");
+    const std::vector<double> d = file.GetDoublesAttribute("model_pressure_range_mm");
+    const std::vector<double> t = file.GetDoublesAttribute("model_inclination_range_deg");
+    if (d.size() != 2 || t.size() != 2) {
+      throw Error(path + ": / @model_pressure_range_mm and @model_inclination_range_deg must "
+                  "hold 2 values (min, max)");
+    }
+    plan.model_pressure_range_mm = {d[0], d[1]};
+    plan.model_inclination_range_deg = {t[0], t[1]};
+  }
   if (file.Exists("characters")) {
     const h5::Table table = file.OpenDataset("characters").ReadTable();
     for (std::size_t i = 0; i < table.rows(); ++i) {
@@ -201,9 +225,13 @@ PlanFileData ReadPlanFile(const std::string& path) {
     const auto t = g.OpenDataset("inclination_deg").Read<double>();
     const auto heading = g.OpenDataset("heading_deg").Read<double>();
     const auto fp = g.OpenDataset("footprints").Read<double>();
+    const std::vector<std::uint8_t> out_of_range =
+        g.Exists("out_of_range") ? g.OpenDataset("out_of_range").Read<std::uint8_t>()
+                                 : std::vector<std::uint8_t>(medial.size(), 0);
     const std::size_t n = medial.size();
     if (centres.size() != n || sw.size() != n || d.size() != n || t.size() != n ||
-        heading.size() != n || arc.size() != n || fp.size() != 16 * n) {
+        heading.size() != n || arc.size() != n || fp.size() != 16 * n ||
+        out_of_range.size() != n) {
       throw Error(path + ": /strokes/" + std::to_string(k) + ": datasets of different lengths");
     }
     for (std::size_t i = 0; i < n; ++i) {
@@ -217,6 +245,8 @@ PlanFileData ReadPlanFile(const std::string& path) {
       p.pressure_mm = d[i];
       p.inclination_deg = t[i];
       p.heading_deg = heading[i];
+      p.out_of_range = out_of_range[i] != 0;
+      s.out_of_range += p.out_of_range;
       for (int v = 0; v < 8; ++v) p.footprint[v] = Vec2(fp[16 * i + 2 * v], fp[16 * i + 2 * v + 1]);
       s.samples.push_back(p);
     }

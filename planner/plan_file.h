@@ -52,6 +52,12 @@ struct PlanFileData {
   std::string model_sha256;
   std::string model_brush;
   std::string method;
+  // The model's training range, mm and deg, and what the planner did at its
+  // edge (trajectory.h RangePolicy: "bound" or "report"; empty in files
+  // written before it was recorded).
+  VariableRange model_pressure_range_mm;
+  VariableRange model_inclination_range_deg;
+  std::string range_policy;
   // Options as name = value, for the record.
   std::vector<std::pair<std::string, double>> options;
   std::vector<StrokeTrajectory> strokes;

@@ -93,6 +93,14 @@ std::vector<std::string> WritePlanReport(const PlanFileData& plan, const std::st
        << "; model " << Escape(plan.model_file) << " (" << Escape(plan.model_brush)
        << ", sha256 " << Escape(plan.model_sha256.substr(0, 16)) << "); method <b>"
        << Escape(plan.method) << "</b>; " << plan.strokes.size() << " strokes planned</p>";
+  const RangeCount range = CountOutOfRange(plan.strokes);
+  html << "<p>Training range of the model: pressure " << Fixed(plan.model_pressure_range_mm.min, 2)
+       << ".." << Fixed(plan.model_pressure_range_mm.max, 2) << " mm, inclination "
+       << Fixed(plan.model_inclination_range_deg.min, 1) << ".."
+       << Fixed(plan.model_inclination_range_deg.max, 1) << " deg; range policy <b>"
+       << Escape(plan.range_policy.empty() ? "not recorded" : plan.range_policy) << "</b>: <b>"
+       << range.out_of_range << "</b> of " << range.samples
+       << " samples outside it (their footprints are extrapolated).</p>";
 
   // Figures side by side: one row per method, simulated and robot.
   std::vector<std::string> methods;

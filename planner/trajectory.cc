@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <sstream>
 
 #include "datasets/error.h"
 
@@ -178,10 +179,16 @@ struct Bounds {
   double d_min, d_max, t_min, t_max;
 };
 
+Bounds ToBounds(const SearchBounds& b) {
+  return {b.min_pressure_mm, b.max_pressure_mm, b.min_inclination_deg, b.max_inclination_deg};
+}
+
 // Paper eq. (4): projected Gauss-Newton on r = u7 - u3 - SW.
 int MatchWidth(FootprintEvaluator& e, double target, const Bounds& b, bool fix_theta,
                const PlannerOptions& o, double* d, double* t) {
   int iterations = 0;
+  *d = std::clamp(*d, b.d_min, b.d_max);
+  *t = std::clamp(*t, b.t_min, b.t_max);
   e.Evaluate(*d, *t);
   double r = e.width_mm() - target;
   for (; iterations < o.max_width_iterations && std::abs(r) > o.width_tolerance_mm; ++iterations) {
@@ -320,6 +327,63 @@ PlannerMethod StringToPlannerMethod(const std::string& text) {
   throw Error("unknown planner method '" + text + "' (width, paper or inside)");
 }
 
+std::string RangePolicyToString(RangePolicy policy) {
+  switch (policy) {
+    case RangePolicy::kBound: return "bound";
+    case RangePolicy::kReport: return "report";
+  }
+  THROW_CHECK_MSG(false, "unknown range policy");
+}
+
+RangePolicy StringToRangePolicy(const std::string& text) {
+  if (text == "bound") return RangePolicy::kBound;
+  if (text == "report") return RangePolicy::kReport;
+  throw Error("unknown training-range policy '" + text + "' (bound or report)");
+}
+
+RangeCount CountOutOfRange(const std::vector<StrokeTrajectory>& strokes) {
+  RangeCount count;
+  for (const StrokeTrajectory& s : strokes) {
+    count.samples += static_cast<std::int64_t>(s.samples.size());
+    for (const PlannedSample& p : s.samples) count.out_of_range += p.out_of_range;
+  }
+  return count;
+}
+
+SearchBounds PlannerSearchBounds(const FootprintModel& model, const PlannerOptions& options) {
+  const VariableRange& pressure = model.pressure_range_mm();
+  const VariableRange& inclination = model.inclination_range_deg();
+  SearchBounds b;
+  b.min_pressure_mm = 0.0;
+  b.max_pressure_mm = options.max_pressure_mm > 0.0 ? options.max_pressure_mm : pressure.max;
+  b.min_inclination_deg = options.min_inclination_deg;
+  b.max_inclination_deg = options.max_inclination_deg;
+  if (options.range_policy == RangePolicy::kBound) {
+    b.min_pressure_mm = std::max(b.min_pressure_mm, pressure.min);
+    b.max_pressure_mm = std::min(b.max_pressure_mm, pressure.max);
+    b.min_inclination_deg = std::max(b.min_inclination_deg, inclination.min);
+    b.max_inclination_deg = std::min(b.max_inclination_deg, inclination.max);
+    const auto text = [](double lo, double hi) {
+      std::ostringstream out;
+      out << "[" << lo << ", " << hi << "]";
+      return out.str();
+    };
+    if (b.min_pressure_mm > b.max_pressure_mm) {
+      throw Error("the largest pressure allowed (" + std::to_string(options.max_pressure_mm) +
+                  " mm) is below the model's training range " + text(pressure.min, pressure.max) +
+                  " mm; raise it or plan with --range-policy report");
+    }
+    if (b.min_inclination_deg > b.max_inclination_deg) {
+      throw Error("the planner's inclination range " +
+                  text(options.min_inclination_deg, options.max_inclination_deg) +
+                  " deg does not meet the model's training range " +
+                  text(inclination.min, inclination.max) +
+                  " deg; change it or plan with --range-policy report");
+    }
+  }
+  return b;
+}
+
 void PlannerOptions::Check() const {
   medial.Check();
   const auto require = [](bool ok, const std::string& what) {
@@ -387,12 +451,7 @@ StrokeTrajectory PlanStroke(const CharacterStroke& stroke, const FootprintModel&
                 "width can be matched");
   }
   const bool inside = options.method == PlannerMethod::kInside;
-  Bounds bounds;
-  bounds.d_min = 0.0;
-  bounds.d_max = options.max_pressure_mm > 0.0 ? options.max_pressure_mm
-                                               : model.pressure_range_mm().max;
-  bounds.t_min = options.min_inclination_deg;
-  bounds.t_max = options.max_inclination_deg;
+  const Bounds bounds = ToBounds(PlannerSearchBounds(model, options));
 
   StrokeTrajectory out;
   out.outline = stroke.outline;
@@ -520,20 +579,41 @@ StrokeTrajectory PlanStroke(const CharacterStroke& stroke, const FootprintModel&
   }
 
   // 4. The final placement and figures.
-  Trail trail;
-  for (PlannedSample& s : out.samples) {
-    e.Evaluate(s.pressure_mm, s.inclination_deg);
-    trail = PursuitPlacement(e, trail, path, s.medial.arc_mm, s.medial.tangent);
-    const Placed placed = PlaceAtTool(e, trail.tool, trail.heading);
-    s.tool = placed.tool;
-    s.footprint = placed.vertices;
-    s.centre = 0.5 * (placed.vertices[2] + placed.vertices[6]);
-    s.heading_deg = std::atan2(trail.heading.y(), trail.heading.x()) * 180.0 / kPi;
-    s.width_mm = e.width_mm();
-    int worst = -1;
-    Vec2 g;
-    s.outside_mm = OutsideDistance(placed, stroke.outline, &worst, &g);
-    if (s.outside_mm > options.inside_tolerance_mm) ++out.outside;
+  const auto finalise = [&] {
+    out.outside = out.out_of_range = 0;
+    Trail trail;
+    for (PlannedSample& s : out.samples) {
+      e.Evaluate(s.pressure_mm, s.inclination_deg);
+      trail = PursuitPlacement(e, trail, path, s.medial.arc_mm, s.medial.tangent);
+      const Placed placed = PlaceAtTool(e, trail.tool, trail.heading);
+      s.tool = placed.tool;
+      s.footprint = placed.vertices;
+      s.centre = 0.5 * (placed.vertices[2] + placed.vertices[6]);
+      s.heading_deg = std::atan2(trail.heading.y(), trail.heading.x()) * 180.0 / kPi;
+      s.width_mm = e.width_mm();
+      int worst = -1;
+      Vec2 g;
+      s.outside_mm = OutsideDistance(placed, stroke.outline, &worst, &g);
+      if (s.outside_mm > options.inside_tolerance_mm) ++out.outside;
+      s.out_of_range = e.out_of_range();
+      out.out_of_range += s.out_of_range;
+    }
+  };
+  finalise();
+  // 5. Lift off (and touch down) where the footprint fits: the end samples
+  // that stick out although at the smallest pressure allowed are dropped.
+  if (inside && options.trim_ends && out.samples.size() > 2) {
+    const auto sticks_out = [&](const PlannedSample& s) {
+      return s.outside_mm > options.inside_tolerance_mm && s.pressure_mm <= bounds.d_min + 1e-9;
+    };
+    std::size_t first = 0, last = out.samples.size();
+    while (last - first > 2 && sticks_out(out.samples[first])) ++first;
+    while (last - first > 2 && sticks_out(out.samples[last - 1])) --last;
+    if (first > 0 || last < out.samples.size()) {
+      out.samples.erase(out.samples.begin() + static_cast<long>(last), out.samples.end());
+      out.samples.erase(out.samples.begin(), out.samples.begin() + static_cast<long>(first));
+      finalise();
+    }
   }
   return out;
 }

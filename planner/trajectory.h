@@ -39,6 +39,7 @@
 // lifts and presses again).
 
 #include <array>
+#include <cstdint>
 #include <string>
 #include <vector>
 
@@ -56,10 +57,24 @@ enum class PlannerMethod {
 std::string PlannerMethodToString(PlannerMethod method);
 PlannerMethod StringToPlannerMethod(const std::string& text);
 
+// What the planner does with a pressure or inclination outside the range the
+// model was trained on (where the polynomial extrapolates: below the
+// smallest pressure measured it predicts a footprint the true brush does not
+// make, e.g. 0.9 mm wide at d = 0 where the brush barely touches).
+enum class RangePolicy {
+  kBound,   // "bound": d and θ are searched within the training range only
+  kReport,  // "report": d may go down to 0 (extrapolated); such samples are flagged and counted
+};
+std::string RangePolicyToString(RangePolicy policy);
+RangePolicy StringToRangePolicy(const std::string& text);
+
 struct PlannerOptions {
   PlannerMethod method = PlannerMethod::kInside;
   MedialAxisOptions medial;
-  // Bounds of the search (paper: θ in [5°, 20°], d >= 0). The largest
+  // What to do at the edge of the model's training range (see RangePolicy).
+  RangePolicy range_policy = RangePolicy::kBound;
+  // Bounds of the search (paper: θ in [5°, 20°], d >= 0), intersected with
+  // the model's training range under RangePolicy::kBound. The largest
   // pressure is the model's training maximum when <= 0, mm.
   double min_inclination_deg = 5.0;
   double max_inclination_deg = 20.0;
@@ -98,6 +113,11 @@ struct PlannerOptions {
   // stroke's start and end caps, mm; 0 = never.
   double extend_ends_mm = 4.0;
   double extend_clearance_mm = 0.5;
+  // kInside: samples at a stroke's ends whose footprint sticks out although
+  // at the smallest pressure allowed are not written: the brush touches down
+  // and lifts off where its footprint fits (with RangePolicy::kBound that
+  // footprint is the model's smallest trained one, about 2 mm wide).
+  bool trim_ends = true;
   // Largest change of d per mm of travel, mm/mm, and of θ, deg/mm (0 =
   // unlimited). Applied by lowering d, never raising it. The tool point
   // keeps moving forward while the centre offset c_v changes slower than
@@ -115,6 +135,8 @@ class FootprintEvaluator {
   explicit FootprintEvaluator(const FootprintModel& model);
   // Vertices 1..8 in the footprint frame (u, v), mm, and their derivatives.
   void Evaluate(double pressure_mm, double inclination_deg);
+  // Whether the last Evaluate() left the model's training range.
+  bool out_of_range() const { return prediction_.out_of_range.front(); }
   Vec2 vertex(int k) const;  // k = 0..7
   Vec2 by_pressure(int k) const;
   Vec2 by_inclination(int k) const;
@@ -149,6 +171,9 @@ struct PlannedSample {
   double width_mm = 0.0;
   // The worst vertex's distance outside the stroke outline, mm (0 = inside).
   double outside_mm = 0.0;
+  // (d, θ) lies outside the model's training range (the footprint is an
+  // extrapolation); only under RangePolicy::kReport.
+  bool out_of_range = false;
   // Vertices 1..8, sheet frame, mm.
   std::array<Vec2, 8> footprint;
 };
@@ -162,11 +187,31 @@ struct StrokeTrajectory {
   Polyline2 outline;
   Polyline2 median;
   std::vector<PlannedSample> samples;
-  // Gauss-Newton iterations, samples shrunk, samples still outside.
+  // Gauss-Newton iterations, samples shrunk, samples still outside, samples
+  // outside the model's training range.
   int width_iterations = 0;
   int shrunk = 0;
   int outside = 0;
+  int out_of_range = 0;
 };
+
+// The samples of `strokes` outside the model's training range, and all samples.
+struct RangeCount {
+  std::int64_t out_of_range = 0;
+  std::int64_t samples = 0;
+};
+RangeCount CountOutOfRange(const std::vector<StrokeTrajectory>& strokes);
+
+// The (d, θ) box the planner searches: the options' bounds, intersected with
+// the model's training range under RangePolicy::kBound. Throws
+// brushlab::Error when they do not meet.
+struct SearchBounds {
+  double min_pressure_mm = 0.0;
+  double max_pressure_mm = 0.0;
+  double min_inclination_deg = 0.0;
+  double max_inclination_deg = 0.0;
+};
+SearchBounds PlannerSearchBounds(const FootprintModel& model, const PlannerOptions& options);
 
 // Plans one stroke (sheet frame, mm). Throws brushlab::Error for options
 // that fail Check() or a model of order 0 in d (no width to match).

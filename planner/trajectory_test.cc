@@ -92,17 +92,69 @@ TEST(Improvement, ShrinksOutlyingFootprints) {
   const StrokeTrajectory b = PlanStroke(bar, TrueBrushModel(), inside);
   ASSERT_GT(w.outside, 0);
   double worst_w = 0, worst_p = 0, worst_b = 0;
+  int outside_above_floor = 0;
+  const double floor_mm = PlannerSearchBounds(TrueBrushModel(), inside).min_pressure_mm;
   for (std::size_t i = 0; i < w.samples.size(); ++i) {
     worst_w = std::max(worst_w, w.samples[i].outside_mm);
     worst_p = std::max(worst_p, p.samples[i].outside_mm);
-    // At d = 0 the footprint cannot shrink further: its tip may still trail
-    // out of a stroke whose medial axis starts close to the end.
-    if (b.samples[i].pressure_mm > 0.0) worst_b = std::max(worst_b, b.samples[i].outside_mm);
+    // At the smallest pressure allowed (the model's smallest trained one)
+    // the footprint cannot shrink further: its tip may still trail out of a
+    // stroke whose medial axis starts close to the end.
+    if (b.samples[i].pressure_mm > floor_mm + 1e-9) {
+      worst_b = std::max(worst_b, b.samples[i].outside_mm);
+      outside_above_floor += b.samples[i].outside_mm > inside.inside_tolerance_mm;
+    }
     EXPECT_LE(p.samples[i].outside_mm, w.samples[i].outside_mm + 1e-9);
   }
   EXPECT_LT(worst_p, worst_w);
   EXPECT_LE(worst_b, inside.inside_tolerance_mm + 1e-9);
-  EXPECT_LE(b.outside, 2);
+  EXPECT_EQ(outside_above_floor, 0);
+  EXPECT_LE(b.outside, 8);
+}
+
+// A stroke narrower than the footprint at the model's smallest trained
+// pressure: bounded, no sample leaves the training range (and the footprints
+// stick out, counted); reported, the planner extrapolates below it and flags
+// exactly the samples whose (d, θ) the training range does not contain.
+TEST(TrainingRange, BoundedOrReportedPerSample) {
+  const FootprintModel& model = TrueBrushModel();
+  const CharacterStroke bar = Bar(Vec2(50, 50), 0, 40, 1.2, 2);
+  PlannerOptions bound;
+  const StrokeTrajectory b = PlanStroke(bar, model, bound);
+  EXPECT_EQ(b.out_of_range, 0);
+  for (const PlannedSample& s : b.samples) {
+    EXPECT_GE(s.pressure_mm, model.pressure_range_mm().min);
+    EXPECT_FALSE(s.out_of_range);
+  }
+  EXPECT_GT(b.outside, 0);
+
+  PlannerOptions report;
+  report.range_policy = RangePolicy::kReport;
+  const StrokeTrajectory r = PlanStroke(bar, model, report);
+  int expected = 0;
+  for (const PlannedSample& s : r.samples) {
+    const bool outside = !model.pressure_range_mm().Contains(s.pressure_mm) ||
+                         !model.inclination_range_deg().Contains(s.inclination_deg);
+    EXPECT_EQ(s.out_of_range, outside) << "d " << s.pressure_mm;
+    expected += outside;
+  }
+  EXPECT_GT(expected, static_cast<int>(r.samples.size()) / 2);
+  EXPECT_EQ(r.out_of_range, expected);
+  EXPECT_EQ(CountOutOfRange({b, r}).out_of_range, expected);
+}
+
+TEST(TrainingRange, BoundsThatMissTheTrainingRangeAreAnError) {
+  PlannerOptions options;
+  options.min_inclination_deg = 60.0;
+  options.max_inclination_deg = 70.0;
+  try {
+    PlanStroke(Bar(Vec2(50, 50), 0, 40, 4, 2), TrueBrushModel(), options);
+    FAIL() << "no error";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("does not meet the model's training range"),
+              std::string::npos)
+        << e.what();
+  }
 }
 
 }  // namespace
