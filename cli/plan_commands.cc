@@ -24,6 +24,7 @@
 #include "modeling/model_io.h"
 #include "planner/character.h"
 #include "planner/evaluation.h"
+#include "planner/glyph_image.h"
 #include "planner/image_input.h"
 #include "planner/plan_file.h"
 #include "planner/plan_report.h"
@@ -390,16 +391,31 @@ struct EvaluateArgs {
   double px_per_mm = 10.0;
   std::string csv;
   bool photo = false;
+  bool glyphs = false;
+  std::string font;
   PlannerArgs planner;
 };
 
 void RunEvaluate(const EvaluateArgs& args) {
   ModelFileData model_file;
   const FootprintModel model = LoadModel(args.model, &model_file);
-  const std::string dir = FindHanziDataDir(args.data_dir);
   const std::string text = args.chars.empty() ? EvaluationCharacters() : args.chars;
   std::vector<Character> em;
-  for (const std::string& c : SplitUtf8(text)) em.push_back(LoadHanziCharacter(c, dir));
+  // Glyphs: the image spans more than the font's em square, so the em box
+  // grows for the glyph's own em to be size_mm.
+  double size_mm = args.size_mm;
+  std::string source = "hanzi-writer-data";
+  if (args.glyphs || !args.font.empty()) {
+    GlyphImageOptions glyph;
+    glyph.font_path = FindCjkFont(args.font);
+    em = GlyphCharacters(text, glyph);
+    size_mm = args.size_mm / GlyphEmFraction(glyph);
+    source = "glyph images of " + fs::path(glyph.font_path).filename().string() +
+             " read by the image input";
+  } else {
+    const std::string dir = FindHanziDataDir(args.data_dir);
+    for (const std::string& c : SplitUtf8(text)) em.push_back(LoadHanziCharacter(c, dir));
+  }
   EvaluationOptions options;
   options.methods.clear();
   std::stringstream in(args.methods);
@@ -410,7 +426,7 @@ void RunEvaluate(const EvaluateArgs& args) {
   options.check.simulation.px_per_mm = args.px_per_mm;
   options.check.robot_brush = args.robot_brush == "none" ? "" : args.robot_brush;
   options.check.writing.photo = args.photo;
-  options.size_mm = args.size_mm;
+  options.size_mm = size_mm;
   const bool terminal = ::isatty(STDERR_FILENO) != 0;
   std::vector<MethodEvaluation> results;
   {
@@ -428,7 +444,7 @@ void RunEvaluate(const EvaluateArgs& args) {
       results.push_back(r.front());
     }
   }
-  std::cout << "evaluation: " << em.size() << " characters of hanzi-writer-data at " << args.size_mm
+  std::cout << "evaluation: " << em.size() << " characters of " << source << " at " << args.size_mm
             << " mm, model " << fs::path(args.model).filename().string()
             << (options.check.robot_brush.empty() ? "" : ", virtual robot brush " + options.check.robot_brush)
             << "\n";
@@ -566,12 +582,19 @@ void RegisterPlanCommands(CLI::App& app) {
   evaluate->add_option("--csv", eval->csv, "Per character figures as CSV.");
   evaluate->add_flag("--photo", eval->photo,
                      "Compare the virtual robot's rectified photo instead of its top view.");
+  evaluate->add_flag("--glyphs", eval->glyphs,
+                     "Characters from images instead: each glyph rendered from a CJK font "
+                     "(Noto Serif CJK of fonts-noto-cjk) and read by the image input, holes "
+                     "included; its em square at --size-mm.");
+  evaluate->add_option("--font", eval->font,
+                       "The font for --glyphs (default: $BRUSHLAB_CJK_FONT, else Noto Serif CJK).");
   AddPlannerOptions(evaluate, eval->planner);
   evaluate->footer(
       "Examples:\n"
       "  brushlab plan evaluate --model model.h5\n"
       "  brushlab plan evaluate --model model.h5 --chars 永和九年 --methods inside --csv e.csv\n"
-      "  brushlab plan evaluate --model model.h5 --robot-brush none   # simulation only");
+      "  brushlab plan evaluate --model model.h5 --robot-brush none   # simulation only\n"
+      "  brushlab plan evaluate --model model.h5 --glyphs --chars 国和书永口日田");
   evaluate->callback([eval] { RunEvaluate(*eval); });
 
   // report plan: beside the other reports.

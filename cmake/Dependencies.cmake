@@ -8,7 +8,7 @@ find_package(OpenSSL 3 REQUIRED)
 find_package(CLI11 2.1 REQUIRED)
 find_package(GTest 1.12 REQUIRED)
 find_package(benchmark 1.7 REQUIRED)
-find_package(OpenCV 4.6 REQUIRED COMPONENTS core imgproc imgcodecs calib3d aruco ximgproc)
+find_package(OpenCV 4.6 REQUIRED COMPONENTS core imgproc imgcodecs calib3d aruco ximgproc freetype)
 find_package(nlohmann_json 3.11 REQUIRED)
 # Robust fitting of the footprint model (modeling/robust_fit.cc).
 find_package(Ceres 2.1 REQUIRED)

@@ -3,6 +3,7 @@ brushlab_add_library(NAME planner
   SRCS
     character.cc
     evaluation.cc
+    glyph_image.cc
     image_input.cc
     medial_axis.cc
     plan_file.cc
@@ -21,3 +22,5 @@ brushlab_add_test(NAME planner/trajectory_test SRCS trajectory_test.cc
   LINK_LIBS brushlab_planner brushlab_test_synthetic)
 brushlab_add_test(NAME planner/image_input_test SRCS image_input_test.cc
   LINK_LIBS brushlab_planner ${OpenCV_LIBS})
+brushlab_add_test(NAME planner/glyph_plan_test SRCS glyph_plan_test.cc
+  LINK_LIBS brushlab_planner brushlab_test_synthetic)

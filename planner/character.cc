@@ -186,6 +186,20 @@ double SignedArea(const Polyline2& ring) {
   return 0.5 * a;
 }
 
+// Even-odd test of p against a closed ring.
+bool InsideRing(const Vec2& p, const Polyline2& ring) {
+  bool inside = false;
+  for (std::size_t i = 0, j = ring.size() - 1; i < ring.size(); j = i++) {
+    const Vec2& a = ring[j];
+    const Vec2& b = ring[i];
+    if ((b.y() > p.y()) != (a.y() > p.y()) &&
+        p.x() < (a.x() - b.x()) * (p.y() - b.y()) / (a.y() - b.y()) + b.x()) {
+      inside = !inside;
+    }
+  }
+  return inside;
+}
+
 std::string ReadText(const std::string& path) {
   std::ifstream in(path, std::ios::binary);
   if (!in) throw Error(path + ": cannot open");
@@ -250,6 +264,11 @@ Character ParseCharacterJson(const std::string& json_text, const std::string& na
       throw Error(where + ": the outline encloses no area");
     }
     CharacterStroke stroke;
+    // The other rings that lie inside it are its holes.
+    for (auto ring = rings.begin(); ring != rings.end(); ++ring) {
+      if (ring == largest || ring->size() < 3 || std::abs(SignedArea(*ring)) <= 0.0) continue;
+      if (InsideRing(ring->front(), *largest)) stroke.holes.push_back(*ring);
+    }
     stroke.outline = std::move(*largest);
     const auto& median = medians[k];
     if (!median.is_array() || median.size() < 2) {
@@ -375,6 +394,9 @@ Character PlaceCharacter(const Character& em, const CharacterPlacement& placemen
   for (CharacterStroke& s : out.strokes) {
     for (Vec2& p : s.outline) p = SheetFromEm(placement, p);
     for (Vec2& p : s.median) p = SheetFromEm(placement, p);
+    for (Polyline2& hole : s.holes) {
+      for (Vec2& p : hole) p = SheetFromEm(placement, p);
+    }
     for (double& w : s.median_width) w *= placement.size_mm / kEmUnits;
   }
   return out;

@@ -33,6 +33,9 @@ struct CharacterStroke {
   // Closed outline, first point not repeated, counter-clockwise or
   // clockwise as the source has it.
   Polyline2 outline;
+  // Closed outlines of the holes inside it (the counters of 口, 日, 国 when
+  // the stroke's region comes from an image), not ink; may be empty.
+  std::vector<Polyline2> holes;
   // Medial axis from the stroke's start to its end (at least 2 points).
   Polyline2 median;
   // The stroke's width at each median point, when the source knows it (an

@@ -99,26 +99,49 @@ class Skeleton {
   cv::Mat visited_;
 };
 
+// A closed contour through the centres of boundary pixels moved by `px`
+// along its vertex normals, out of the polygon for px > 0: onto the edge of
+// the pixels it runs through (half a pixel out for an outer contour, half a
+// pixel in for a hole's).
+std::vector<cv::Point2d> Offset(const std::vector<cv::Point>& contour, double px) {
+  const std::size_t n = contour.size();
+  std::vector<cv::Point2d> out(contour.begin(), contour.end());
+  if (n < 3) return out;
+  double area = 0.0;
+  for (std::size_t i = 0; i < n; ++i) {
+    const cv::Point& a = contour[i];
+    const cv::Point& b = contour[(i + 1) % n];
+    area += static_cast<double>(a.x) * b.y - static_cast<double>(b.x) * a.y;
+  }
+  const double sign = area > 0 ? 1.0 : -1.0;
+  const auto normal = [&](const cv::Point& a, const cv::Point& b) {
+    const cv::Point2d e(b.x - a.x, b.y - a.y);
+    const double l = std::hypot(e.x, e.y);
+    return l > 0 ? cv::Point2d(sign * e.y / l, -sign * e.x / l) : cv::Point2d(0, 0);
+  };
+  for (std::size_t i = 0; i < n; ++i) {
+    const cv::Point2d n1 = normal(contour[(i + n - 1) % n], contour[i]);
+    const cv::Point2d n2 = normal(contour[i], contour[(i + 1) % n]);
+    cv::Point2d v = n1 + n2;
+    const double l = std::hypot(v.x, v.y);
+    if (l < 1e-9) continue;
+    v /= l;
+    // The edges move by px: the vertex by px / cos(half the turn), at most 2 px.
+    const double along = px / std::max(0.5, v.dot(n1));
+    out[i] += along * v;
+  }
+  return out;
+}
+
 double Length(const std::vector<cv::Point>& pixels) {
   double l = 0.0;
   for (std::size_t i = 1; i < pixels.size(); ++i) l += cv::norm(pixels[i] - pixels[i - 1]);
   return l;
 }
 
-}  // namespace
-
-void ImageInputOptions::Check() const {
-  if (threshold > 255.0) throw Error("--threshold must be at most 255 (or < 0 for Otsu)");
-  if (!(min_path_px >= 0.0) || !(min_blob_px2 >= 0.0)) {
-    throw Error("image input: min_path_px and min_blob_px2 must be >= 0");
-  }
-}
-
-Character LoadCharacterImage(const std::string& path, const ImageInputOptions& options) {
-  options.Check();
-  if (!std::filesystem::is_regular_file(path)) throw Error(path + ": no such image file");
-  const cv::Mat grey = cv::imread(path, cv::IMREAD_GRAYSCALE);
-  if (grey.empty()) throw Error(path + ": cannot read the image (not a format OpenCV reads)");
+// The character in a grey image; `path` names it in errors.
+Character CharacterFromMat(const cv::Mat& grey, const std::string& name, const std::string& path,
+                           const ImageInputOptions& options) {
   cv::Mat ink;
   const double used = options.threshold < 0
                           ? cv::threshold(grey, ink, 0, 255, cv::THRESH_BINARY_INV | cv::THRESH_OTSU)
@@ -160,10 +183,28 @@ Character LoadCharacterImage(const std::string& path, const ImageInputOptions& o
   cv::Mat skeleton;
   cv::ximgproc::thinning(kept, skeleton, cv::ximgproc::THINNING_ZHANGSUEN);
 
+  // Two levels: outer contours of the blobs, and the holes of each (a blob
+  // inside a hole is an outer contour again).
   std::vector<std::vector<cv::Point>> contours;
-  cv::findContours(kept, contours, cv::RETR_EXTERNAL, cv::CHAIN_APPROX_SIMPLE);
-  cv::Mat blob_of(kept.size(), CV_32S, cv::Scalar(-1));
+  std::vector<cv::Vec4i> hierarchy;
+  cv::findContours(kept, contours, hierarchy, cv::RETR_CCOMP, cv::CHAIN_APPROX_SIMPLE);
+  if (options.outline_tolerance_px > 0.0) {
+    for (std::vector<cv::Point>& c : contours) {
+      std::vector<cv::Point> simple;
+      cv::approxPolyDP(c, simple, options.outline_tolerance_px, true);
+      if (simple.size() >= 3) c = std::move(simple);
+    }
+  }
+  // A blob inside another's hole is smaller: drawn later, it keeps its pixels.
+  std::vector<std::size_t> outer;
   for (std::size_t c = 0; c < contours.size(); ++c) {
+    if (hierarchy[c][3] < 0) outer.push_back(c);
+  }
+  std::sort(outer.begin(), outer.end(), [&](std::size_t a, std::size_t b) {
+    return cv::contourArea(contours[a]) > cv::contourArea(contours[b]);
+  });
+  cv::Mat blob_of(kept.size(), CV_32S, cv::Scalar(-1));
+  for (std::size_t c : outer) {
     cv::drawContours(blob_of, contours, static_cast<int>(c), cv::Scalar(static_cast<int>(c)), cv::FILLED);
   }
 
@@ -246,7 +287,7 @@ Character LoadCharacterImage(const std::string& path, const ImageInputOptions& o
   if (strokes.empty()) throw Error(path + ": the ink has no strokes long enough to write");
 
   Character character;
-  character.name = std::filesystem::path(path).stem().string();
+  character.name = name;
   character.source = path;
   for (const Path& p : strokes) {
     CharacterStroke s;
@@ -264,12 +305,51 @@ Character LoadCharacterImage(const std::string& path, const ImageInputOptions& o
     const cv::Point mid = p.pixels[p.pixels.size() / 2];
     const int blob = blob_of.at<int>(mid.y, mid.x);
     if (blob < 0) continue;
-    for (const cv::Point& q : contours[static_cast<std::size_t>(blob)]) s.outline.push_back(em(q.x, q.y));
+    for (const cv::Point2d& q : Offset(contours[static_cast<std::size_t>(blob)], 0.5)) {
+      s.outline.push_back(em(q.x, q.y));
+    }
+    for (int h = hierarchy[static_cast<std::size_t>(blob)][2]; h >= 0;
+         h = hierarchy[static_cast<std::size_t>(h)][0]) {
+      Polyline2 hole;
+      for (const cv::Point2d& q : Offset(contours[static_cast<std::size_t>(h)], -0.5)) {
+        hole.push_back(em(q.x, q.y));
+      }
+      if (hole.size() >= 3) s.holes.push_back(std::move(hole));
+    }
     if (s.median.size() < 2 || s.outline.size() < 3) continue;
     character.strokes.push_back(std::move(s));
   }
   if (character.strokes.empty()) throw Error(path + ": the ink has no strokes long enough to write");
   return character;
+}
+
+}  // namespace
+
+void ImageInputOptions::Check() const {
+  if (threshold > 255.0) throw Error("--threshold must be at most 255 (or < 0 for Otsu)");
+  if (!(min_path_px >= 0.0) || !(min_blob_px2 >= 0.0) || !(outline_tolerance_px >= 0.0)) {
+    throw Error("image input: min_path_px, min_blob_px2 and outline_tolerance_px must be >= 0");
+  }
+}
+
+Character LoadCharacterImage(const std::string& path, const ImageInputOptions& options) {
+  options.Check();
+  if (!std::filesystem::is_regular_file(path)) throw Error(path + ": no such image file");
+  const cv::Mat grey = cv::imread(path, cv::IMREAD_GRAYSCALE);
+  if (grey.empty()) throw Error(path + ": cannot read the image (not a format OpenCV reads)");
+  return CharacterFromMat(grey, std::filesystem::path(path).stem().string(), path, options);
+}
+
+Character CharacterFromGrey(const Image8& grey, const std::string& name, const std::string& source,
+                            const ImageInputOptions& options) {
+  options.Check();
+  if (grey.channels != 1 || grey.width == 0 || grey.height == 0 ||
+      grey.pixels.size() != grey.width * grey.height) {
+    throw Error(source + ": expected a non-empty one-channel grey image");
+  }
+  const cv::Mat view(static_cast<int>(grey.height), static_cast<int>(grey.width), CV_8U,
+                     const_cast<std::uint8_t*>(grey.pixels.data()));
+  return CharacterFromMat(view, name, source, options);
 }
 
 }  // namespace brushlab

@@ -61,6 +61,33 @@ TEST_F(ImageInput, HorizontalStrokesRunLeftToRightTopFirst) {
   EXPECT_GT(c.strokes[0].median.front().y(), c.strokes[1].median.front().y());
 }
 
+// A square ring (口 without its strokes' ends): every stroke's region is
+// the ring, its counter a hole of the drawn size (em scale 2.56 units a px).
+TEST_F(ImageInput, AClosedCounterIsAHole) {
+  const std::string path = Draw("ring.png", [](cv::Mat& m) {
+    cv::rectangle(m, cv::Point(100, 100), cv::Point(299, 299), cv::Scalar(20), cv::FILLED);
+    cv::rectangle(m, cv::Point(130, 130), cv::Point(269, 269), cv::Scalar(235), cv::FILLED);
+  });
+  const Character c = LoadCharacterImage(path);
+  ASSERT_GE(c.strokes.size(), 1u);
+  const auto area = [](const Polyline2& ring) {
+    double a = 0;
+    for (std::size_t i = 0; i < ring.size(); ++i) {
+      const Vec2& p = ring[i];
+      const Vec2& q = ring[(i + 1) % ring.size()];
+      a += p.x() * q.y() - q.x() * p.y();
+    }
+    return std::abs(a) / 2;
+  };
+  const double unit = 1024.0 / 400;
+  for (const CharacterStroke& s : c.strokes) {
+    ASSERT_EQ(s.holes.size(), 1u);
+    // The ink's edges, not the boundary pixels' centres: 200 px and 140 px squares.
+    EXPECT_NEAR(area(s.outline), 200 * 200 * unit * unit, 0.01 * 200 * 200 * unit * unit);
+    EXPECT_NEAR(area(s.holes[0]), 140 * 140 * unit * unit, 0.01 * 140 * 140 * unit * unit);
+  }
+}
+
 TEST_F(ImageInput, BadImagesNameTheProblem) {
   const auto message = [](const std::string& path) {
     try {

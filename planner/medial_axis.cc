@@ -1,5 +1,6 @@
 #include "planner/medial_axis.h"
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 
@@ -51,9 +52,17 @@ double RayToPolygon(const Vec2& p, const Vec2& dir, const Polyline2& polygon) {
   return best;
 }
 
+double RayToRegion(const Vec2& p, const Vec2& dir, const Polyline2& outline,
+                   const std::vector<Polyline2>& holes) {
+  double best = RayToPolygon(p, dir, outline);
+  for (const Polyline2& hole : holes) best = std::min(best, RayToPolygon(p, dir, hole));
+  return best;
+}
+
 std::vector<MedialSample> SampleMedialAxis(const Polyline2& median, const Polyline2& outline,
                                            const MedialAxisOptions& options,
-                                           const std::vector<double>& widths) {
+                                           const std::vector<double>& widths,
+                                           const std::vector<Polyline2>& holes) {
   options.Check();
   THROW_CHECK(median.size() >= 2);
   THROW_CHECK(widths.empty() || widths.size() == median.size());
@@ -83,8 +92,8 @@ std::vector<MedialSample> SampleMedialAxis(const Polyline2& median, const Polyli
       continue;
     }
     const Vec2 left(-s.tangent.y(), s.tangent.x());
-    const double l = RayToPolygon(s.point, left, outline);
-    const double r = RayToPolygon(s.point, -left, outline);
+    const double l = RayToRegion(s.point, left, outline, holes);
+    const double r = RayToRegion(s.point, -left, outline, holes);
     s.left_mm = std::isfinite(l) ? l : 0.0;
     s.right_mm = std::isfinite(r) ? r : 0.0;
     samples.push_back(s);

@@ -42,13 +42,18 @@ struct MedialSample {
 // Samples `median` (>= 2 points) evenly, about every options.step_mm, from
 // its start to its end (both included) and measures the chord of `outline`
 // at each sample; with `widths` (one per median point) the width is
-// interpolated from them instead, centred on the medial axis.
+// interpolated from them instead, centred on the medial axis. The chords
+// end at the outline or at a hole's outline, whichever comes first.
 std::vector<MedialSample> SampleMedialAxis(const Polyline2& median, const Polyline2& outline,
                                            const MedialAxisOptions& options = {},
-                                           const std::vector<double>& widths = {});
+                                           const std::vector<double>& widths = {},
+                                           const std::vector<Polyline2>& holes = {});
 
 // Distance along the ray p + t·dir (t > 0, dir unit) to the first crossing
 // of the closed polygon's boundary; +infinity if none.
 double RayToPolygon(const Vec2& p, const Vec2& dir, const Polyline2& polygon);
+// The same for a region: the first crossing of its outline or of a hole's.
+double RayToRegion(const Vec2& p, const Vec2& dir, const Polyline2& outline,
+                   const std::vector<Polyline2>& holes);
 
 }  // namespace brushlab

@@ -99,6 +99,13 @@ void WritePlanFile(const std::string& path, const PlanFileData& input, bool repl
           g.SetAttribute("part", static_cast<std::int64_t>(s.part));
           g.Write<double>("outline", {U(s.outline.size()), 2}, Flatten(s.outline), "mm");
           g.Write<double>("median", {U(s.median.size()), 2}, Flatten(s.median), "mm");
+          if (!s.holes.empty()) {
+            const h5::Group holes = g.CreateGroup("holes");
+            for (std::size_t h = 0; h < s.holes.size(); ++h) {
+              holes.Write<double>(std::to_string(h), {U(s.holes[h].size()), 2}, Flatten(s.holes[h]),
+                                  "mm");
+            }
+          }
           const std::size_t n = s.samples.size();
           std::vector<double> medial, centre, sw, d, t, md, mt, heading, arc, outside, fp;
           std::vector<std::uint8_t> out_of_range;
@@ -217,6 +224,12 @@ PlanFileData ReadPlanFile(const std::string& path) {
     s.part = static_cast<int>(g.GetIntAttribute("part"));
     s.outline = Unflatten(g.OpenDataset("outline").Read<double>());
     s.median = Unflatten(g.OpenDataset("median").Read<double>());
+    if (g.Exists("holes")) {
+      const h5::Group holes = g.OpenGroup("holes");
+      for (std::size_t h = 0; holes.Exists(std::to_string(h)); ++h) {
+        s.holes.push_back(Unflatten(holes.OpenDataset(std::to_string(h)).Read<double>()));
+      }
+    }
     const Polyline2 medial = Unflatten(g.OpenDataset("samples").Read<double>());
     const Polyline2 centres = Unflatten(g.OpenDataset("centres").Read<double>());
     const auto arc = g.OpenDataset("arc_mm").Read<double>();

@@ -29,6 +29,14 @@ std::vector<cv::Point> ToPixels(const RasterFrame& f, const std::vector<Vec2>& p
   return out;
 }
 
+// The stroke's region as polygons for cv::fillPoly, which fills by the
+// even-odd rule: the holes inside the outline stay empty.
+std::vector<std::vector<cv::Point>> RegionPixels(const RasterFrame& f, const StrokeTrajectory& s) {
+  std::vector<std::vector<cv::Point>> polygons{ToPixels(f, s.outline)};
+  for (const Polyline2& hole : s.holes) polygons.push_back(ToPixels(f, hole));
+  return polygons;
+}
+
 cv::Mat View(Mask& m) {
   return cv::Mat(m.frame.height_px, m.frame.width_px, CV_8U, m.pixels.data());
 }
@@ -113,9 +121,17 @@ RasterFrame FrameFor(const std::vector<StrokeTrajectory>& strokes,
 Mask RasteriseTarget(const std::vector<StrokeTrajectory>& strokes, const RasterFrame& frame) {
   Mask m = Empty(frame);
   cv::Mat view = View(m);
+  cv::Mat one;
   for (const StrokeTrajectory& s : strokes) {
-    const std::vector<std::vector<cv::Point>> polygon{ToPixels(frame, s.outline)};
-    cv::fillPoly(view, polygon, cv::Scalar(1), cv::LINE_8, kShift);
+    if (s.holes.empty()) {
+      cv::fillPoly(view, RegionPixels(frame, s), cv::Scalar(1), cv::LINE_8, kShift);
+      continue;
+    }
+    // One stroke at a time: its holes must not cut into the other strokes.
+    one.create(frame.height_px, frame.width_px, CV_8U);
+    one.setTo(0);
+    cv::fillPoly(one, RegionPixels(frame, s), cv::Scalar(1), cv::LINE_8, kShift);
+    view |= one;
   }
   return m;
 }
@@ -232,8 +248,7 @@ PartCosts AttributeCosts(const std::vector<StrokeTrajectory>& strokes, const Mas
                              strokes[k - 1].stroke == strokes[k].stroke;
     if (!same_stroke) {
       cv::Mat one(f.height_px, f.width_px, CV_8U, cv::Scalar(0));
-      const std::vector<std::vector<cv::Point>> polygon{ToPixels(f, strokes[k].outline)};
-      cv::fillPoly(one, polygon, cv::Scalar(1), cv::LINE_8, kShift);
+      cv::fillPoly(one, RegionPixels(f, strokes[k]), cv::Scalar(1), cv::LINE_8, kShift);
       overlap += one;
     }
     for (std::size_t i = 0; i < strokes[k].samples.size(); ++i) {

@@ -65,6 +65,50 @@ bool InsidePolygonFast(const Vec2& p, const Polyline2& polygon) {
 
 Vec2 Right(const Vec2& forward) { return Vec2(forward.y(), -forward.x()); }
 
+// A target region: an outline less its holes.
+struct Region {
+  const Polyline2& outline;
+  const std::vector<Polyline2>& holes;
+};
+
+bool InsideRegionFast(const Vec2& p, const Region& region) {
+  if (!InsidePolygonFast(p, region.outline)) return false;
+  for (const Polyline2& hole : region.holes) {
+    if (InsidePolygonFast(p, hole)) return false;
+  }
+  return true;
+}
+
+// Signed distance from the region's boundary (every ring), > 0 outside, and
+// its gradient as for one polygon.
+double RegionDistanceWithGradient(const Vec2& p, const Region& region, Vec2* gradient) {
+  Vec2 g_best = Vec2::Zero();
+  double best = std::abs(SignedDistanceWithGradient(p, region.outline, &g_best));
+  bool inside = InsidePolygonFast(p, region.outline);
+  Vec2 nearest_away = g_best;
+  const bool in_outline = inside;
+  for (const Polyline2& hole : region.holes) {
+    Vec2 g;
+    const double d = SignedDistanceWithGradient(p, hole, &g);
+    if (d < 0.0) inside = false;
+    if (std::abs(d) < best) {
+      best = std::abs(d);
+      // g points away from the hole, i.e. into the region.
+      nearest_away = -g;
+      g_best = Vec2::Zero();
+    }
+  }
+  if (gradient != nullptr) {
+    if (g_best != Vec2::Zero()) {
+      // The outline is nearest: its gradient was signed by the outline alone.
+      *gradient = in_outline == inside ? g_best : Vec2(-g_best);
+    } else {
+      *gradient = nearest_away;
+    }
+  }
+  return inside ? -best : best;
+}
+
 // The footprint at the evaluator's current (d, θ), its centre at `centre`,
 // turned to `forward`.
 struct Placed {
@@ -156,16 +200,16 @@ Trail PursuitPlacement(const FootprintEvaluator& e, const Trail& previous, const
 
 // D of eq. (5): the worst vertex's distance outside the outline (0 if all
 // are inside), its index and the distance field's gradient there.
-double OutsideDistance(const Placed& placed, const Polyline2& outline, int* worst,
+double OutsideDistance(const Placed& placed, const Region& region, int* worst,
                        Vec2* gradient) {
   double d_max = 0.0;
   *worst = -1;
   for (int k = 0; k < 8; ++k) {
     // The parity test alone settles a vertex inside; only those outside need
     // the distance.
-    if (InsidePolygonFast(placed.vertices[k], outline)) continue;
+    if (InsideRegionFast(placed.vertices[k], region)) continue;
     Vec2 g;
-    const double d = SignedDistanceWithGradient(placed.vertices[k], outline, &g);
+    const double d = RegionDistanceWithGradient(placed.vertices[k], region, &g);
     if (d > d_max) {
       d_max = d;
       *worst = k;
@@ -236,7 +280,7 @@ int MatchWidth(FootprintEvaluator& e, double target, const Bounds& b, bool fix_t
 }
 
 // Paper eq. (6) by steepest descent: λ1 D + λ2 |θ - θ0| + λ3 |d - d0|.
-void PaperShrink(FootprintEvaluator& e, const Polyline2& outline, const Vec2& centre,
+void PaperShrink(FootprintEvaluator& e, const Region& outline, const Vec2& centre,
                  const Vec2& forward, const Bounds& b, const PlannerOptions& o, double* d,
                  double* t) {
   const double d0 = *d, t0 = *t;
@@ -286,7 +330,7 @@ void PaperShrink(FootprintEvaluator& e, const Polyline2& outline, const Vec2& ce
 }
 
 // The largest d in [0, d] whose footprint is inside (bisection; D grows with d).
-void ShrinkInside(FootprintEvaluator& e, const Polyline2& outline, const Trail& trail,
+void ShrinkInside(FootprintEvaluator& e, const Region& outline, const Trail& trail,
                   const CentrePath& path, double arc_mm, const Vec2& tangent, const PlannerOptions& o, double min_d,
                   double* d, double t) {
   const auto outside = [&](double dd) {
@@ -439,6 +483,15 @@ bool InsidePolygon(const Vec2& p, const Polyline2& polygon) {
   return SignedDistanceWithGradient(p, polygon, nullptr) < 0.0;
 }
 
+double SignedDistanceToRegion(const Vec2& p, const Polyline2& outline,
+                              const std::vector<Polyline2>& holes) {
+  return RegionDistanceWithGradient(p, Region{outline, holes}, nullptr);
+}
+
+bool InsideRegion(const Vec2& p, const Polyline2& outline, const std::vector<Polyline2>& holes) {
+  return SignedDistanceToRegion(p, outline, holes) < 0.0;
+}
+
 Vec2 SheetFromFootprint(const Vec2& origin, const Vec2& forward, const Vec2& p_in_footprint) {
   return origin + p_in_footprint.x() * Right(forward) + p_in_footprint.y() * forward;
 }
@@ -455,6 +508,8 @@ StrokeTrajectory PlanStroke(const CharacterStroke& stroke, const FootprintModel&
 
   StrokeTrajectory out;
   out.outline = stroke.outline;
+  out.holes = stroke.holes;
+  const Region region{stroke.outline, stroke.holes};
   out.median = stroke.median;
   Polyline2 median = stroke.median;
   std::vector<double> widths = stroke.median_width;
@@ -463,8 +518,11 @@ StrokeTrajectory PlanStroke(const CharacterStroke& stroke, const FootprintModel&
       const Vec2 d = end - towards;
       if (d.norm() < 1e-9) return end;
       const Vec2 u = d.normalized();
-      const double room = RayToPolygon(end, u, stroke.outline) - options.extend_clearance_mm;
-      if (!std::isfinite(room) || room <= 0.0 || !InsidePolygon(end, stroke.outline)) return end;
+      const double room =
+          RayToRegion(end, u, stroke.outline, stroke.holes) - options.extend_clearance_mm;
+      if (!std::isfinite(room) || room <= 0.0 || !InsideRegion(end, stroke.outline, stroke.holes)) {
+        return end;
+      }
       return Vec2(end + std::min(room, options.extend_ends_mm) * u);
     };
     const Vec2 first = extend(median.front(), median[1]);
@@ -479,7 +537,7 @@ StrokeTrajectory PlanStroke(const CharacterStroke& stroke, const FootprintModel&
     }
   }
   const std::vector<MedialSample> medial =
-      SampleMedialAxis(median, stroke.outline, options.medial, widths);
+      SampleMedialAxis(median, stroke.outline, options.medial, widths, stroke.holes);
   FootprintEvaluator e(model);
   const std::size_t n = medial.size();
   out.samples.resize(n);
@@ -556,10 +614,10 @@ StrokeTrajectory PlanStroke(const CharacterStroke& stroke, const FootprintModel&
       e.Evaluate(fd, ft);
       const Trail here = PursuitPlacement(e, trail, path, s.medial.arc_mm, s.medial.tangent);
       if (improve && options.method == PlannerMethod::kPaper) {
-        PaperShrink(e, stroke.outline, SheetFromFootprint(here.tool, here.heading, e.centre()),
+        PaperShrink(e, region, SheetFromFootprint(here.tool, here.heading, e.centre()),
                     here.heading, bounds, options, &fd, &ft);
       } else if (improve && inside) {
-        ShrinkInside(e, stroke.outline, trail, path, s.medial.arc_mm, s.medial.tangent, options,
+        ShrinkInside(e, region, trail, path, s.medial.arc_mm, s.medial.tangent, options,
                      bounds.d_min, &fd, ft);
       }
       if (improve && (fd != s.pressure_mm || ft != s.inclination_deg)) ++out.shrunk;
@@ -593,7 +651,7 @@ StrokeTrajectory PlanStroke(const CharacterStroke& stroke, const FootprintModel&
       s.width_mm = e.width_mm();
       int worst = -1;
       Vec2 g;
-      s.outside_mm = OutsideDistance(placed, stroke.outline, &worst, &g);
+      s.outside_mm = OutsideDistance(placed, region, &worst, &g);
       if (s.outside_mm > options.inside_tolerance_mm) ++out.outside;
       s.out_of_range = e.out_of_range();
       out.out_of_range += s.out_of_range;
@@ -664,7 +722,8 @@ std::vector<StrokeTrajectory> PlanCharacters(const std::vector<Character>& chara
           split && stroke.median_width.empty() ? SplitAtSharpTurns(stroke.median, options.split_turn_deg, options.split_window_mm)
                 : std::vector<Polyline2>{stroke.median};
       for (std::size_t p = 0; p < parts.size(); ++p) {
-        CharacterStroke piece{stroke.outline, parts[p], parts.size() == 1 ? stroke.median_width : std::vector<double>{}};
+        CharacterStroke piece{stroke.outline, stroke.holes, parts[p],
+                              parts.size() == 1 ? stroke.median_width : std::vector<double>{}};
         StrokeTrajectory s = PlanStroke(piece, model, options);
         s.character = static_cast<int>(c);
         s.stroke = static_cast<int>(k);

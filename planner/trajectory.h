@@ -184,7 +184,9 @@ struct StrokeTrajectory {
   int stroke = 0;
   // The part of the stroke (a stroke split at a sharp turn has several).
   int part = 0;
+  // The stroke's target region: its outline less its holes.
   Polyline2 outline;
+  std::vector<Polyline2> holes;
   Polyline2 median;
   std::vector<PlannedSample> samples;
   // Gauss-Newton iterations, samples shrunk, samples still outside, samples
@@ -233,6 +235,10 @@ std::vector<StrokeTrajectory> PlanCharacters(const std::vector<Character>& chara
 // < 0 inside, mm.
 double SignedDistanceToPolygon(const Vec2& p, const Polyline2& polygon);
 bool InsidePolygon(const Vec2& p, const Polyline2& polygon);
+// The same for a region with holes: inside the outline and in no hole.
+double SignedDistanceToRegion(const Vec2& p, const Polyline2& outline,
+                              const std::vector<Polyline2>& holes);
+bool InsideRegion(const Vec2& p, const Polyline2& outline, const std::vector<Polyline2>& holes);
 
 // The footprint frame of a sample on the sheet: +v = heading, +u = its right.
 Vec2 SheetFromFootprint(const Vec2& origin, const Vec2& forward, const Vec2& p_in_footprint);
