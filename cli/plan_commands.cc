@@ -462,7 +462,7 @@ void RunEvaluate(const EvaluateArgs& args) {
     }
     std::cout << "\n";
   }
-  std::cout << "planning time per character (trajectories and robot program), samples outside "
+  std::cout << "planning CPU time per character (trajectories and robot program), samples outside "
                "the model's training range:\n";
   for (const MethodEvaluation& e : results) {
     std::cout << std::left << std::setw(8) << PlannerMethodToString(e.method) << std::right

@@ -1,12 +1,22 @@
 #include "planner/evaluation.h"
 
 #include <algorithm>
-#include <chrono>
+#include <ctime>
 #include <numeric>
 
 #include "datasets/error.h"
 
 namespace brushlab {
+namespace {
+
+// CPU time of this thread: the planning's own cost, not the machine's load.
+double ThreadCpuSeconds() {
+  timespec t{};
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &t);
+  return static_cast<double>(t.tv_sec) + 1e-9 * static_cast<double>(t.tv_nsec);
+}
+
+}  // namespace
 
 PassagePlan PlanPassage(const std::vector<Character>& em_characters,
                         const std::vector<CharacterPlacement>& placements,
@@ -96,13 +106,13 @@ std::vector<MethodEvaluation> EvaluatePlanner(
     for (std::size_t m = 0; m < options.methods.size(); ++m) {
       PlannerOptions planner = options.planner;
       planner.method = options.methods[m];
-      const auto start = std::chrono::steady_clock::now();
+      const double start = ThreadCpuSeconds();
       const PassagePlan plan = PlanPassage({c}, {placement}, model, planner, layout);
-      const std::chrono::duration<double> planning = std::chrono::steady_clock::now() - start;
+      const double planning_s = ThreadCpuSeconds() - start;
       const PlanCheck check = CheckPlan(plan, layout, options.check);
       MethodEvaluation& e = out[m];
       e.characters.push_back(c.name);
-      e.planning_s.push_back(planning.count());
+      e.planning_s.push_back(planning_s);
       const RangeCount range = CountOutOfRange(plan.strokes);
       e.samples += range.samples;
       e.samples_out_of_range += range.out_of_range;

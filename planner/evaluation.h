@@ -85,8 +85,8 @@ struct MethodEvaluation {
   // Samples planned, and those outside the model's training range.
   std::int64_t samples = 0;
   std::int64_t samples_out_of_range = 0;
-  // Wall-clock time of planning (PlanPassage: trajectories and robot
-  // program, no checks) per character, s, in set order.
+  // CPU time of planning (PlanPassage: trajectories and robot program, no
+  // checks) per character, s, in set order.
   std::vector<double> planning_s;
 
   // Mean and largest planning time per character, s.

@@ -65,13 +65,67 @@ bool InsidePolygonFast(const Vec2& p, const Polyline2& polygon) {
 
 Vec2 Right(const Vec2& forward) { return Vec2(forward.y(), -forward.x()); }
 
-// A target region: an outline less its holes.
+// The edges of a region's rings bucketed into horizontal slabs: the
+// even-odd test over every ring (inside the outline and in no hole) looks
+// at the edges of one slab only, a few instead of the hundreds of an
+// image's blob.
+class RegionIndex {
+ public:
+  RegionIndex(const Polyline2& outline, const std::vector<Polyline2>& holes) {
+    double lo = std::numeric_limits<double>::infinity(), hi = -lo;
+    for (const Vec2& p : outline) {
+      lo = std::min(lo, p.y());
+      hi = std::max(hi, p.y());
+    }
+    y0_ = lo;
+    const int count = std::clamp(static_cast<int>(outline.size()) / 4, 1, kMaxSlabs);
+    slab_ = std::max((hi - lo) / count, 1e-9);
+    slabs_.resize(static_cast<std::size_t>(count));
+    const auto add_ring = [&](const Polyline2& ring) {
+      for (std::size_t i = 0, j = ring.size() - 1; i < ring.size(); j = i++) {
+        const Vec2& a = ring[j];
+        const Vec2& b = ring[i];
+        if (a.y() == b.y()) continue;  // never crossed by the half-open test
+        const int first = Slab(std::min(a.y(), b.y()));
+        const int last = Slab(std::max(a.y(), b.y()));
+        for (int k = first; k <= last; ++k) slabs_[static_cast<std::size_t>(k)].push_back({a, b});
+      }
+    };
+    add_ring(outline);
+    for (const Polyline2& hole : holes) add_ring(hole);
+  }
+
+  bool Inside(const Vec2& p) const {
+    if (p.y() < y0_ || p.y() > y0_ + slab_ * static_cast<double>(slabs_.size())) return false;
+    bool inside = false;
+    for (const auto& [a, b] : slabs_[static_cast<std::size_t>(Slab(p.y()))]) {
+      if ((b.y() > p.y()) != (a.y() > p.y()) &&
+          p.x() < (a.x() - b.x()) * (p.y() - b.y()) / (a.y() - b.y()) + b.x()) {
+        inside = !inside;
+      }
+    }
+    return inside;
+  }
+
+ private:
+  static constexpr int kMaxSlabs = 512;
+  int Slab(double y) const {
+    return std::clamp(static_cast<int>((y - y0_) / slab_), 0, static_cast<int>(slabs_.size()) - 1);
+  }
+  double y0_ = 0.0;
+  double slab_ = 1.0;
+  std::vector<std::vector<std::pair<Vec2, Vec2>>> slabs_;
+};
+
+// A target region: an outline less its holes, and optionally its index.
 struct Region {
   const Polyline2& outline;
   const std::vector<Polyline2>& holes;
+  const RegionIndex* index = nullptr;
 };
 
 bool InsideRegionFast(const Vec2& p, const Region& region) {
+  if (region.index != nullptr) return region.index->Inside(p);
   if (!InsidePolygonFast(p, region.outline)) return false;
   for (const Polyline2& hole : region.holes) {
     if (InsidePolygonFast(p, hole)) return false;
@@ -219,6 +273,26 @@ double OutsideDistance(const Placed& placed, const Region& region, int* worst,
   return d_max;
 }
 
+// Whether some vertex lies more than `tolerance` outside the region: the
+// question the bisection asks, answered without the worst distance (a
+// vertex is settled by the first boundary edge within the tolerance).
+bool OutsideBeyond(const Placed& placed, const Region& region, double tolerance) {
+  const auto near_ring = [&](const Vec2& p, const Polyline2& ring) {
+    for (std::size_t i = 0, j = ring.size() - 1; i < ring.size(); j = i++) {
+      Vec2 c;
+      if (SegmentDistance(p, ring[j], ring[i], &c) <= tolerance) return true;
+    }
+    return false;
+  };
+  for (const Vec2& v : placed.vertices) {
+    if (InsideRegionFast(v, region)) continue;
+    bool near = near_ring(v, region.outline);
+    for (std::size_t h = 0; !near && h < region.holes.size(); ++h) near = near_ring(v, region.holes[h]);
+    if (!near) return true;
+  }
+  return false;
+}
+
 struct Bounds {
   double d_min, d_max, t_min, t_max;
 };
@@ -336,19 +410,17 @@ void ShrinkInside(FootprintEvaluator& e, const Region& outline, const Trail& tra
   const auto outside = [&](double dd) {
     e.Evaluate(dd, t);
     const Trail here = PursuitPlacement(e, trail, path, arc_mm, tangent);
-    int worst = -1;
-    Vec2 g;
-    return OutsideDistance(PlaceAtTool(e, here.tool, here.heading), outline, &worst, &g);
+    return OutsideBeyond(PlaceAtTool(e, here.tool, here.heading), outline, o.inside_tolerance_mm);
   };
-  if (outside(*d) <= o.inside_tolerance_mm) return;
+  if (!outside(*d)) return;
   double lo = min_d, hi = *d;
-  if (outside(lo) > o.inside_tolerance_mm) {
+  if (outside(lo)) {
     *d = lo;
     return;
   }
   for (int it = 0; it < 10; ++it) {
     const double mid = 0.5 * (lo + hi);
-    (outside(mid) <= o.inside_tolerance_mm ? lo : hi) = mid;
+    (outside(mid) ? hi : lo) = mid;
   }
   *d = lo;
 }
@@ -509,7 +581,8 @@ StrokeTrajectory PlanStroke(const CharacterStroke& stroke, const FootprintModel&
   StrokeTrajectory out;
   out.outline = stroke.outline;
   out.holes = stroke.holes;
-  const Region region{stroke.outline, stroke.holes};
+  const RegionIndex index(stroke.outline, stroke.holes);
+  const Region region{stroke.outline, stroke.holes, &index};
   out.median = stroke.median;
   Polyline2 median = stroke.median;
   std::vector<double> widths = stroke.median_width;
