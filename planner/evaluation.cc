@@ -1,10 +1,22 @@
 #include "planner/evaluation.h"
 
+#include <algorithm>
+#include <ctime>
 #include <numeric>
 
 #include "datasets/error.h"
 
 namespace brushlab {
+namespace {
+
+// CPU time of this thread: the planning's own cost, not the machine's load.
+double ThreadCpuSeconds() {
+  timespec t{};
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &t);
+  return static_cast<double>(t.tv_sec) + 1e-9 * static_cast<double>(t.tv_nsec);
+}
+
+}  // namespace
 
 PassagePlan PlanPassage(const std::vector<Character>& em_characters,
                         const std::vector<CharacterPlacement>& placements,
@@ -64,6 +76,16 @@ double MethodEvaluation::MeanWritten(double (CoverageMetrics::*figure)() const) 
   return sum / static_cast<double>(written.size());
 }
 
+double MethodEvaluation::MeanPlanningSeconds() const {
+  if (planning_s.empty()) return 0.0;
+  return std::accumulate(planning_s.begin(), planning_s.end(), 0.0) /
+         static_cast<double>(planning_s.size());
+}
+
+double MethodEvaluation::MaxPlanningSeconds() const {
+  return planning_s.empty() ? 0.0 : *std::max_element(planning_s.begin(), planning_s.end());
+}
+
 std::vector<MethodEvaluation> EvaluatePlanner(
     const std::vector<Character>& em_characters, const FootprintModel& model,
     const LayoutOptions& layout, const EvaluationOptions& options,
@@ -84,10 +106,16 @@ std::vector<MethodEvaluation> EvaluatePlanner(
     for (std::size_t m = 0; m < options.methods.size(); ++m) {
       PlannerOptions planner = options.planner;
       planner.method = options.methods[m];
+      const double start = ThreadCpuSeconds();
       const PassagePlan plan = PlanPassage({c}, {placement}, model, planner, layout);
+      const double planning_s = ThreadCpuSeconds() - start;
       const PlanCheck check = CheckPlan(plan, layout, options.check);
       MethodEvaluation& e = out[m];
       e.characters.push_back(c.name);
+      e.planning_s.push_back(planning_s);
+      const RangeCount range = CountOutOfRange(plan.strokes);
+      e.samples += range.samples;
+      e.samples_out_of_range += range.out_of_range;
       e.simulated.push_back(check.simulated_metrics);
       e.target_mm2 += check.simulated_metrics.target_mm2;
       const PartCosts& costs = check.written_costs ? *check.written_costs : check.simulated_costs;

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <sstream>
 
 #include "datasets/error.h"
 
@@ -63,6 +64,104 @@ bool InsidePolygonFast(const Vec2& p, const Polyline2& polygon) {
 }
 
 Vec2 Right(const Vec2& forward) { return Vec2(forward.y(), -forward.x()); }
+
+// The edges of a region's rings bucketed into horizontal slabs: the
+// even-odd test over every ring (inside the outline and in no hole) looks
+// at the edges of one slab only, a few instead of the hundreds of an
+// image's blob.
+class RegionIndex {
+ public:
+  RegionIndex(const Polyline2& outline, const std::vector<Polyline2>& holes) {
+    double lo = std::numeric_limits<double>::infinity(), hi = -lo;
+    for (const Vec2& p : outline) {
+      lo = std::min(lo, p.y());
+      hi = std::max(hi, p.y());
+    }
+    y0_ = lo;
+    const int count = std::clamp(static_cast<int>(outline.size()) / 4, 1, kMaxSlabs);
+    slab_ = std::max((hi - lo) / count, 1e-9);
+    slabs_.resize(static_cast<std::size_t>(count));
+    const auto add_ring = [&](const Polyline2& ring) {
+      for (std::size_t i = 0, j = ring.size() - 1; i < ring.size(); j = i++) {
+        const Vec2& a = ring[j];
+        const Vec2& b = ring[i];
+        if (a.y() == b.y()) continue;  // never crossed by the half-open test
+        const int first = Slab(std::min(a.y(), b.y()));
+        const int last = Slab(std::max(a.y(), b.y()));
+        for (int k = first; k <= last; ++k) slabs_[static_cast<std::size_t>(k)].push_back({a, b});
+      }
+    };
+    add_ring(outline);
+    for (const Polyline2& hole : holes) add_ring(hole);
+  }
+
+  bool Inside(const Vec2& p) const {
+    if (p.y() < y0_ || p.y() > y0_ + slab_ * static_cast<double>(slabs_.size())) return false;
+    bool inside = false;
+    for (const auto& [a, b] : slabs_[static_cast<std::size_t>(Slab(p.y()))]) {
+      if ((b.y() > p.y()) != (a.y() > p.y()) &&
+          p.x() < (a.x() - b.x()) * (p.y() - b.y()) / (a.y() - b.y()) + b.x()) {
+        inside = !inside;
+      }
+    }
+    return inside;
+  }
+
+ private:
+  static constexpr int kMaxSlabs = 512;
+  int Slab(double y) const {
+    return std::clamp(static_cast<int>((y - y0_) / slab_), 0, static_cast<int>(slabs_.size()) - 1);
+  }
+  double y0_ = 0.0;
+  double slab_ = 1.0;
+  std::vector<std::vector<std::pair<Vec2, Vec2>>> slabs_;
+};
+
+// A target region: an outline less its holes, and optionally its index.
+struct Region {
+  const Polyline2& outline;
+  const std::vector<Polyline2>& holes;
+  const RegionIndex* index = nullptr;
+};
+
+bool InsideRegionFast(const Vec2& p, const Region& region) {
+  if (region.index != nullptr) return region.index->Inside(p);
+  if (!InsidePolygonFast(p, region.outline)) return false;
+  for (const Polyline2& hole : region.holes) {
+    if (InsidePolygonFast(p, hole)) return false;
+  }
+  return true;
+}
+
+// Signed distance from the region's boundary (every ring), > 0 outside, and
+// its gradient as for one polygon.
+double RegionDistanceWithGradient(const Vec2& p, const Region& region, Vec2* gradient) {
+  Vec2 g_best = Vec2::Zero();
+  double best = std::abs(SignedDistanceWithGradient(p, region.outline, &g_best));
+  bool inside = InsidePolygonFast(p, region.outline);
+  Vec2 nearest_away = g_best;
+  const bool in_outline = inside;
+  for (const Polyline2& hole : region.holes) {
+    Vec2 g;
+    const double d = SignedDistanceWithGradient(p, hole, &g);
+    if (d < 0.0) inside = false;
+    if (std::abs(d) < best) {
+      best = std::abs(d);
+      // g points away from the hole, i.e. into the region.
+      nearest_away = -g;
+      g_best = Vec2::Zero();
+    }
+  }
+  if (gradient != nullptr) {
+    if (g_best != Vec2::Zero()) {
+      // The outline is nearest: its gradient was signed by the outline alone.
+      *gradient = in_outline == inside ? g_best : Vec2(-g_best);
+    } else {
+      *gradient = nearest_away;
+    }
+  }
+  return inside ? -best : best;
+}
 
 // The footprint at the evaluator's current (d, θ), its centre at `centre`,
 // turned to `forward`.
@@ -155,16 +254,16 @@ Trail PursuitPlacement(const FootprintEvaluator& e, const Trail& previous, const
 
 // D of eq. (5): the worst vertex's distance outside the outline (0 if all
 // are inside), its index and the distance field's gradient there.
-double OutsideDistance(const Placed& placed, const Polyline2& outline, int* worst,
+double OutsideDistance(const Placed& placed, const Region& region, int* worst,
                        Vec2* gradient) {
   double d_max = 0.0;
   *worst = -1;
   for (int k = 0; k < 8; ++k) {
     // The parity test alone settles a vertex inside; only those outside need
     // the distance.
-    if (InsidePolygonFast(placed.vertices[k], outline)) continue;
+    if (InsideRegionFast(placed.vertices[k], region)) continue;
     Vec2 g;
-    const double d = SignedDistanceWithGradient(placed.vertices[k], outline, &g);
+    const double d = RegionDistanceWithGradient(placed.vertices[k], region, &g);
     if (d > d_max) {
       d_max = d;
       *worst = k;
@@ -174,14 +273,40 @@ double OutsideDistance(const Placed& placed, const Polyline2& outline, int* wors
   return d_max;
 }
 
+// Whether some vertex lies more than `tolerance` outside the region: the
+// question the bisection asks, answered without the worst distance (a
+// vertex is settled by the first boundary edge within the tolerance).
+bool OutsideBeyond(const Placed& placed, const Region& region, double tolerance) {
+  const auto near_ring = [&](const Vec2& p, const Polyline2& ring) {
+    for (std::size_t i = 0, j = ring.size() - 1; i < ring.size(); j = i++) {
+      Vec2 c;
+      if (SegmentDistance(p, ring[j], ring[i], &c) <= tolerance) return true;
+    }
+    return false;
+  };
+  for (const Vec2& v : placed.vertices) {
+    if (InsideRegionFast(v, region)) continue;
+    bool near = near_ring(v, region.outline);
+    for (std::size_t h = 0; !near && h < region.holes.size(); ++h) near = near_ring(v, region.holes[h]);
+    if (!near) return true;
+  }
+  return false;
+}
+
 struct Bounds {
   double d_min, d_max, t_min, t_max;
 };
+
+Bounds ToBounds(const SearchBounds& b) {
+  return {b.min_pressure_mm, b.max_pressure_mm, b.min_inclination_deg, b.max_inclination_deg};
+}
 
 // Paper eq. (4): projected Gauss-Newton on r = u7 - u3 - SW.
 int MatchWidth(FootprintEvaluator& e, double target, const Bounds& b, bool fix_theta,
                const PlannerOptions& o, double* d, double* t) {
   int iterations = 0;
+  *d = std::clamp(*d, b.d_min, b.d_max);
+  *t = std::clamp(*t, b.t_min, b.t_max);
   e.Evaluate(*d, *t);
   double r = e.width_mm() - target;
   for (; iterations < o.max_width_iterations && std::abs(r) > o.width_tolerance_mm; ++iterations) {
@@ -229,7 +354,7 @@ int MatchWidth(FootprintEvaluator& e, double target, const Bounds& b, bool fix_t
 }
 
 // Paper eq. (6) by steepest descent: λ1 D + λ2 |θ - θ0| + λ3 |d - d0|.
-void PaperShrink(FootprintEvaluator& e, const Polyline2& outline, const Vec2& centre,
+void PaperShrink(FootprintEvaluator& e, const Region& outline, const Vec2& centre,
                  const Vec2& forward, const Bounds& b, const PlannerOptions& o, double* d,
                  double* t) {
   const double d0 = *d, t0 = *t;
@@ -279,25 +404,23 @@ void PaperShrink(FootprintEvaluator& e, const Polyline2& outline, const Vec2& ce
 }
 
 // The largest d in [0, d] whose footprint is inside (bisection; D grows with d).
-void ShrinkInside(FootprintEvaluator& e, const Polyline2& outline, const Trail& trail,
+void ShrinkInside(FootprintEvaluator& e, const Region& outline, const Trail& trail,
                   const CentrePath& path, double arc_mm, const Vec2& tangent, const PlannerOptions& o, double min_d,
                   double* d, double t) {
   const auto outside = [&](double dd) {
     e.Evaluate(dd, t);
     const Trail here = PursuitPlacement(e, trail, path, arc_mm, tangent);
-    int worst = -1;
-    Vec2 g;
-    return OutsideDistance(PlaceAtTool(e, here.tool, here.heading), outline, &worst, &g);
+    return OutsideBeyond(PlaceAtTool(e, here.tool, here.heading), outline, o.inside_tolerance_mm);
   };
-  if (outside(*d) <= o.inside_tolerance_mm) return;
+  if (!outside(*d)) return;
   double lo = min_d, hi = *d;
-  if (outside(lo) > o.inside_tolerance_mm) {
+  if (outside(lo)) {
     *d = lo;
     return;
   }
   for (int it = 0; it < 10; ++it) {
     const double mid = 0.5 * (lo + hi);
-    (outside(mid) <= o.inside_tolerance_mm ? lo : hi) = mid;
+    (outside(mid) ? hi : lo) = mid;
   }
   *d = lo;
 }
@@ -318,6 +441,63 @@ PlannerMethod StringToPlannerMethod(const std::string& text) {
   if (text == "paper") return PlannerMethod::kPaper;
   if (text == "inside") return PlannerMethod::kInside;
   throw Error("unknown planner method '" + text + "' (width, paper or inside)");
+}
+
+std::string RangePolicyToString(RangePolicy policy) {
+  switch (policy) {
+    case RangePolicy::kBound: return "bound";
+    case RangePolicy::kReport: return "report";
+  }
+  THROW_CHECK_MSG(false, "unknown range policy");
+}
+
+RangePolicy StringToRangePolicy(const std::string& text) {
+  if (text == "bound") return RangePolicy::kBound;
+  if (text == "report") return RangePolicy::kReport;
+  throw Error("unknown training-range policy '" + text + "' (bound or report)");
+}
+
+RangeCount CountOutOfRange(const std::vector<StrokeTrajectory>& strokes) {
+  RangeCount count;
+  for (const StrokeTrajectory& s : strokes) {
+    count.samples += static_cast<std::int64_t>(s.samples.size());
+    for (const PlannedSample& p : s.samples) count.out_of_range += p.out_of_range;
+  }
+  return count;
+}
+
+SearchBounds PlannerSearchBounds(const FootprintModel& model, const PlannerOptions& options) {
+  const VariableRange& pressure = model.pressure_range_mm();
+  const VariableRange& inclination = model.inclination_range_deg();
+  SearchBounds b;
+  b.min_pressure_mm = 0.0;
+  b.max_pressure_mm = options.max_pressure_mm > 0.0 ? options.max_pressure_mm : pressure.max;
+  b.min_inclination_deg = options.min_inclination_deg;
+  b.max_inclination_deg = options.max_inclination_deg;
+  if (options.range_policy == RangePolicy::kBound) {
+    b.min_pressure_mm = std::max(b.min_pressure_mm, pressure.min);
+    b.max_pressure_mm = std::min(b.max_pressure_mm, pressure.max);
+    b.min_inclination_deg = std::max(b.min_inclination_deg, inclination.min);
+    b.max_inclination_deg = std::min(b.max_inclination_deg, inclination.max);
+    const auto text = [](double lo, double hi) {
+      std::ostringstream out;
+      out << "[" << lo << ", " << hi << "]";
+      return out.str();
+    };
+    if (b.min_pressure_mm > b.max_pressure_mm) {
+      throw Error("the largest pressure allowed (" + std::to_string(options.max_pressure_mm) +
+                  " mm) is below the model's training range " + text(pressure.min, pressure.max) +
+                  " mm; raise it or plan with --range-policy report");
+    }
+    if (b.min_inclination_deg > b.max_inclination_deg) {
+      throw Error("the planner's inclination range " +
+                  text(options.min_inclination_deg, options.max_inclination_deg) +
+                  " deg does not meet the model's training range " +
+                  text(inclination.min, inclination.max) +
+                  " deg; change it or plan with --range-policy report");
+    }
+  }
+  return b;
 }
 
 void PlannerOptions::Check() const {
@@ -375,6 +555,15 @@ bool InsidePolygon(const Vec2& p, const Polyline2& polygon) {
   return SignedDistanceWithGradient(p, polygon, nullptr) < 0.0;
 }
 
+double SignedDistanceToRegion(const Vec2& p, const Polyline2& outline,
+                              const std::vector<Polyline2>& holes) {
+  return RegionDistanceWithGradient(p, Region{outline, holes}, nullptr);
+}
+
+bool InsideRegion(const Vec2& p, const Polyline2& outline, const std::vector<Polyline2>& holes) {
+  return SignedDistanceToRegion(p, outline, holes) < 0.0;
+}
+
 Vec2 SheetFromFootprint(const Vec2& origin, const Vec2& forward, const Vec2& p_in_footprint) {
   return origin + p_in_footprint.x() * Right(forward) + p_in_footprint.y() * forward;
 }
@@ -387,15 +576,13 @@ StrokeTrajectory PlanStroke(const CharacterStroke& stroke, const FootprintModel&
                 "width can be matched");
   }
   const bool inside = options.method == PlannerMethod::kInside;
-  Bounds bounds;
-  bounds.d_min = 0.0;
-  bounds.d_max = options.max_pressure_mm > 0.0 ? options.max_pressure_mm
-                                               : model.pressure_range_mm().max;
-  bounds.t_min = options.min_inclination_deg;
-  bounds.t_max = options.max_inclination_deg;
+  const Bounds bounds = ToBounds(PlannerSearchBounds(model, options));
 
   StrokeTrajectory out;
   out.outline = stroke.outline;
+  out.holes = stroke.holes;
+  const RegionIndex index(stroke.outline, stroke.holes);
+  const Region region{stroke.outline, stroke.holes, &index};
   out.median = stroke.median;
   Polyline2 median = stroke.median;
   std::vector<double> widths = stroke.median_width;
@@ -404,8 +591,11 @@ StrokeTrajectory PlanStroke(const CharacterStroke& stroke, const FootprintModel&
       const Vec2 d = end - towards;
       if (d.norm() < 1e-9) return end;
       const Vec2 u = d.normalized();
-      const double room = RayToPolygon(end, u, stroke.outline) - options.extend_clearance_mm;
-      if (!std::isfinite(room) || room <= 0.0 || !InsidePolygon(end, stroke.outline)) return end;
+      const double room =
+          RayToRegion(end, u, stroke.outline, stroke.holes) - options.extend_clearance_mm;
+      if (!std::isfinite(room) || room <= 0.0 || !InsideRegion(end, stroke.outline, stroke.holes)) {
+        return end;
+      }
       return Vec2(end + std::min(room, options.extend_ends_mm) * u);
     };
     const Vec2 first = extend(median.front(), median[1]);
@@ -420,7 +610,7 @@ StrokeTrajectory PlanStroke(const CharacterStroke& stroke, const FootprintModel&
     }
   }
   const std::vector<MedialSample> medial =
-      SampleMedialAxis(median, stroke.outline, options.medial, widths);
+      SampleMedialAxis(median, stroke.outline, options.medial, widths, stroke.holes);
   FootprintEvaluator e(model);
   const std::size_t n = medial.size();
   out.samples.resize(n);
@@ -497,10 +687,10 @@ StrokeTrajectory PlanStroke(const CharacterStroke& stroke, const FootprintModel&
       e.Evaluate(fd, ft);
       const Trail here = PursuitPlacement(e, trail, path, s.medial.arc_mm, s.medial.tangent);
       if (improve && options.method == PlannerMethod::kPaper) {
-        PaperShrink(e, stroke.outline, SheetFromFootprint(here.tool, here.heading, e.centre()),
+        PaperShrink(e, region, SheetFromFootprint(here.tool, here.heading, e.centre()),
                     here.heading, bounds, options, &fd, &ft);
       } else if (improve && inside) {
-        ShrinkInside(e, stroke.outline, trail, path, s.medial.arc_mm, s.medial.tangent, options,
+        ShrinkInside(e, region, trail, path, s.medial.arc_mm, s.medial.tangent, options,
                      bounds.d_min, &fd, ft);
       }
       if (improve && (fd != s.pressure_mm || ft != s.inclination_deg)) ++out.shrunk;
@@ -520,20 +710,41 @@ StrokeTrajectory PlanStroke(const CharacterStroke& stroke, const FootprintModel&
   }
 
   // 4. The final placement and figures.
-  Trail trail;
-  for (PlannedSample& s : out.samples) {
-    e.Evaluate(s.pressure_mm, s.inclination_deg);
-    trail = PursuitPlacement(e, trail, path, s.medial.arc_mm, s.medial.tangent);
-    const Placed placed = PlaceAtTool(e, trail.tool, trail.heading);
-    s.tool = placed.tool;
-    s.footprint = placed.vertices;
-    s.centre = 0.5 * (placed.vertices[2] + placed.vertices[6]);
-    s.heading_deg = std::atan2(trail.heading.y(), trail.heading.x()) * 180.0 / kPi;
-    s.width_mm = e.width_mm();
-    int worst = -1;
-    Vec2 g;
-    s.outside_mm = OutsideDistance(placed, stroke.outline, &worst, &g);
-    if (s.outside_mm > options.inside_tolerance_mm) ++out.outside;
+  const auto finalise = [&] {
+    out.outside = out.out_of_range = 0;
+    Trail trail;
+    for (PlannedSample& s : out.samples) {
+      e.Evaluate(s.pressure_mm, s.inclination_deg);
+      trail = PursuitPlacement(e, trail, path, s.medial.arc_mm, s.medial.tangent);
+      const Placed placed = PlaceAtTool(e, trail.tool, trail.heading);
+      s.tool = placed.tool;
+      s.footprint = placed.vertices;
+      s.centre = 0.5 * (placed.vertices[2] + placed.vertices[6]);
+      s.heading_deg = std::atan2(trail.heading.y(), trail.heading.x()) * 180.0 / kPi;
+      s.width_mm = e.width_mm();
+      int worst = -1;
+      Vec2 g;
+      s.outside_mm = OutsideDistance(placed, region, &worst, &g);
+      if (s.outside_mm > options.inside_tolerance_mm) ++out.outside;
+      s.out_of_range = e.out_of_range();
+      out.out_of_range += s.out_of_range;
+    }
+  };
+  finalise();
+  // 5. Lift off (and touch down) where the footprint fits: the end samples
+  // that stick out although at the smallest pressure allowed are dropped.
+  if (inside && options.trim_ends && out.samples.size() > 2) {
+    const auto sticks_out = [&](const PlannedSample& s) {
+      return s.outside_mm > options.inside_tolerance_mm && s.pressure_mm <= bounds.d_min + 1e-9;
+    };
+    std::size_t first = 0, last = out.samples.size();
+    while (last - first > 2 && sticks_out(out.samples[first])) ++first;
+    while (last - first > 2 && sticks_out(out.samples[last - 1])) --last;
+    if (first > 0 || last < out.samples.size()) {
+      out.samples.erase(out.samples.begin() + static_cast<long>(last), out.samples.end());
+      out.samples.erase(out.samples.begin(), out.samples.begin() + static_cast<long>(first));
+      finalise();
+    }
   }
   return out;
 }
@@ -584,7 +795,8 @@ std::vector<StrokeTrajectory> PlanCharacters(const std::vector<Character>& chara
           split && stroke.median_width.empty() ? SplitAtSharpTurns(stroke.median, options.split_turn_deg, options.split_window_mm)
                 : std::vector<Polyline2>{stroke.median};
       for (std::size_t p = 0; p < parts.size(); ++p) {
-        CharacterStroke piece{stroke.outline, parts[p], parts.size() == 1 ? stroke.median_width : std::vector<double>{}};
+        CharacterStroke piece{stroke.outline, stroke.holes, parts[p],
+                              parts.size() == 1 ? stroke.median_width : std::vector<double>{}};
         StrokeTrajectory s = PlanStroke(piece, model, options);
         s.character = static_cast<int>(c);
         s.stroke = static_cast<int>(k);
