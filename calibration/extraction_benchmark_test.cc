@@ -14,6 +14,10 @@
 namespace brushlab {
 namespace {
 
+// The bit of irregular_outline (footprint_extraction.h).
+constexpr int kIrregularOutlineBit = 5;
+static_assert((1u << kIrregularOutlineBit) == kFlagIrregularOutline);
+
 Plan SmallPlan() {
   GridOptions grid;
   grid.inclinations_deg = {20};
@@ -64,6 +68,27 @@ TEST(ExtractionBenchmark, AMeasuredSheetComparesEachStrokeWithItsTruth) {
     EXPECT_LT(m.errors[i].worst_mm, 0.5);
   }
   EXPECT_THROW(MeasureSheetPhoto(plan, 5, {}, BrushProfile(), SmallPhoto()), Error);
+}
+
+// The camera scenario's soft, noisy photo from the other side: the tracing
+// finds the edges of many outlines only part of the way round and flags
+// them. Refining those by a model of their pixels gives back the ones it
+// explains all round, and none of them is then far from the true brush.
+TEST(ExtractionBenchmark, FlaggedOutlinesTheModelExplainsAreGivenBack) {
+  BenchmarkOptions o;
+  o.sheets = 1;
+  o.extraction.refine_flagged = false;
+  const BenchmarkScenario camera = FindNamedBenchmarkScenario("camera");
+  const TruthComparisonSummary traced = RunBenchmarkScenario(camera, o).figures;
+  o.extraction.refine_flagged = true;
+  const TruthComparisonSummary refined = RunBenchmarkScenario(camera, o).figures;
+  // Outlines flagged for their tracing: the case at hand.
+  ASSERT_GT(traced.flag_counts[kIrregularOutlineBit], 10) << traced.BriefReport();
+  EXPECT_EQ(refined.found, traced.found);
+  EXPECT_GE(refined.unflagged, traced.unflagged + traced.flag_counts[kIrregularOutlineBit] / 2) << refined.BriefReport();
+  EXPECT_EQ(refined.silent_bad, 0) << refined.BriefReport();
+  EXPECT_LT(refined.unflagged_p95_mm, 0.4) << refined.BriefReport();
+  EXPECT_LT(refined.median_mm, traced.median_mm + 0.01) << refined.BriefReport();
 }
 
 }  // namespace

@@ -74,12 +74,32 @@ FootprintExtraction ExtractOne(const cv::Mat& image, const SheetHomography& h, c
   if (flags.missing()) return flags.Close(std::move(e));
   JoinBack(FindBackAlongRays(patch, body, sides, blur, levels, dwell, o.rays), body, &region);
 
-  const Outline outline = TraceOutline(patch, sides, blur, levels, dwell, region, o, &flags);
+  // The outline's tracing flags its own doubts apart: a model that explains
+  // the pixels all round may answer them (refine_flagged).
+  FlagCollector trace;
+  const Outline outline = TraceOutline(patch, sides, blur, levels, dwell, region, o, &trace);
   e.edge_width_mm = outline.edge_width_mm;
   e.edge_fraction = outline.edge_fraction;
   e.outline_roughness_mm = outline.roughness_mm;
-  if (flags.missing()) return flags.Close(std::move(e));
-  FootprintShape shape = ShapeFootprint(patch, body, sides, blur, dwell, outline.points, o, &flags);
+  if (trace.missing()) {
+    flags.Merge(trace);
+    return flags.Close(std::move(e));
+  }
+  FlagCollector shaping;
+  FootprintShape shape = ShapeFootprint(patch, body, sides, blur, dwell, outline.points, o, &shaping);
+  if (o.refine_flagged && !o.refine && trace.bits() == kFlagIrregularOutline && !shaping.missing()) {
+    ExtractionOptions refining = o;
+    refining.refine = true;
+    FlagCollector refined_shaping;
+    FootprintShape refined = ShapeFootprint(patch, body, sides, blur, dwell, outline.points, refining, &refined_shaping);
+    if (refined.refined && refined.verdict.explains_outline && !refined_shaping.missing()) {
+      shape = std::move(refined);
+      shaping = std::move(refined_shaping);
+      trace = FlagCollector();
+    }
+  }
+  flags.Merge(trace);
+  flags.Merge(shaping);
   if (flags.missing()) return flags.Close(std::move(e));
   e.vertices = shape.vertices;
 
@@ -136,6 +156,8 @@ void ExtractionOptions::Check() const {
   outline.Check();
   tip.Check();
   checks.Check();
+  refinement.Check();
+  verdict.Check();
 }
 
 std::vector<FootprintExtraction> ExtractFootprints(const Image8& gray,

@@ -152,7 +152,13 @@ struct ExtractionOptions {
   // blur and halo at once. Off until it beats the edge fits on every kind
   // of photo (calibrate benchmark --refine).
   bool refine = false;
+  // Refine only the outlines whose tracing was flagged irregular_outline
+  // (edges not found all round, gaps, a ragged outline) and answer the
+  // flag from the pixels: the refined outline is kept, and the flag
+  // dropped, where the model explains the whole outline (`verdict`).
+  bool refine_flagged = true;
   RefinementOptions refinement;
+  RefinementVerdictOptions verdict;
   // Worker threads over strokes (0 = hardware concurrency).
   int threads = 0;
 

@@ -89,6 +89,10 @@ void AddCalibrateBenchmark(CLI::App* calibrate) {
   bench->add_flag("--refine", o.extraction.refine,
                   "Refine each outline by a model of its pixels (outline, levels, blur and halo "
                   "fitted at once).");
+  bench->add_flag("!--no-refine-flagged", o.extraction.refine_flagged,
+                  "Keep the tracing's irregular_outline flags as they are (by default the flagged "
+                  "outlines are refined by a model of their pixels, and given back where it "
+                  "explains the whole outline).");
   bench->add_option("--dump", o.dump_dir,
                     "Named scenarios: write a close-up per footprint to this folder: the photo in "
                     "the true footprint frame, the true outline and vertices (green) and the "

@@ -104,6 +104,10 @@ void RegisterCalibrateCommands(CLI::App& app) {
                       "Put the footprint frame's origin across the stroke on the planned path "
                       "instead of the stroke body's measured centre line (for a robot placed "
                       "exactly across: an asymmetric brush then keeps its offset).");
+  calibrate->add_flag("!--no-refine-flagged", args->options.extraction.refine_flagged,
+                      "Keep the outline tracing's irregular_outline flags as they are (by default "
+                      "a flagged outline is refined by a model of its pixels and given back where "
+                      "the model explains it all round).");
   calibrate->footer(
       "Examples:\n"
       "  brushlab calibrate s.h5 --sheet 0 --image sheet-0.jpg\n"

@@ -18,6 +18,15 @@ void FlagCollector::Raise(std::uint32_t bit, const std::string& why) {
   why_ += why;
 }
 
+void FlagCollector::Merge(const FlagCollector& other) {
+  bits_ |= other.bits_;
+  if (!other.why_.empty()) {
+    if (!why_.empty()) why_ += "; ";
+    why_ += other.why_;
+  }
+  doubtful_ |= other.doubtful_;
+}
+
 void FlagCollector::Missing(std::uint32_t more, const std::string& why) { Raise(kFlagMissing | more, why); }
 
 FootprintExtraction FlagCollector::Close(FootprintExtraction e) const {

@@ -25,6 +25,8 @@ class FlagCollector {
   // reasons, not as vertices a model would be fitted to.
   void Doubt(bool far_beyond) { doubtful_ |= far_beyond; }
 
+  // Takes `other`'s flags, reasons and doubt after its own.
+  void Merge(const FlagCollector& other);
   bool missing() const { return (bits_ & kFlagMissing) != 0; }
   bool doubtful() const { return doubtful_; }
   std::uint32_t bits() const { return bits_; }

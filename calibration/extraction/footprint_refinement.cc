@@ -1107,6 +1107,10 @@ RefinementResult RefineFootprintOutline(const RefinementProblem& problem,
 void RefinementVerdictOptions::Check() const {
   if (!(max_misfit > 0.0)) throw Error("RefinementVerdictOptions: max_misfit must be > 0");
   if (!(max_normal_se_mm > 0.0)) throw Error("RefinementVerdictOptions: max_normal_se_mm must be > 0");
+  if (!(min_explained_fraction >= 0.0 && min_explained_fraction <= 1.0)) {
+    throw Error("RefinementVerdictOptions: min_explained_fraction must be in [0, 1]");
+  }
+  if (!(max_unexplained_mm >= 0.0)) throw Error("RefinementVerdictOptions: max_unexplained_mm must be >= 0");
 }
 
 RefinementVerdict JudgeRefinement(const RefinementResult& result, double px_per_mm,
@@ -1147,6 +1151,8 @@ RefinementVerdict JudgeRefinement(const RefinementResult& result, double px_per_
   }
   std::nth_element(se.begin(), se.begin() + static_cast<std::ptrdiff_t>(m / 2), se.end());
   v.median_normal_se_mm = se[m / 2];
+  v.explains_outline = v.explained_fraction >= options.min_explained_fraction &&
+                       v.longest_unexplained_mm <= options.max_unexplained_mm;
   return v;
 }
 

@@ -53,6 +53,12 @@ struct RefinementVerdictOptions {
   double max_misfit = 2.5;
   // And its standard error along its normal under this, mm.
   double max_normal_se_mm = 0.035;
+  // The model explains the whole outline where at least this share of it
+  // is explained and no stretch longer than `max_unexplained_mm` is not
+  // (a stretch about as long as a vertex's neighbourhood on a small
+  // footprint could move a vertex).
+  double min_explained_fraction = 0.9;
+  double max_unexplained_mm = 0.3;
   void Check() const;
 };
 

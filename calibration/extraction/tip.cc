@@ -38,12 +38,16 @@ constexpr double kOtherInkMarginMm = 0.3;
 // result is not taken.
 constexpr std::size_t kMinOutlinePoints = 16;
 
-// `outline` (frame mm) refined by a model of the footprint's pixels
-// (footprint_refinement.h): the edges, the tip, the levels, the blur and a
-// halo fitted at once; unchanged where the fit fails.
-std::vector<Point2> RefineOutline(const Patch& p, const StrokeBody& stroke_body, const BodySides& sides,
-                                  const Blur& blur, const DwellPosition& dwell, std::vector<Point2> outline,
-                                  const RefinementOptions& options) {
+}  // namespace
+
+namespace {
+
+}  // namespace
+
+RefinedOutline RefineOutline(const Patch& p, const StrokeBody& stroke_body, const BodySides& sides, const Blur& blur,
+                             const DwellPosition& dwell, std::vector<Point2> outline, const RefinementOptions& options,
+                             const RefinementVerdictOptions& verdict_options) {
+  RefinedOutline out;
   RefinementProblem problem;
   problem.reflectance = p.r;
   cv::Mat other = stroke_body.ink & ~stroke_body.body;
@@ -59,16 +63,16 @@ std::vector<Point2> RefineOutline(const Patch& p, const StrokeBody& stroke_body,
   problem.blur_row_px = blur.v_px;
   problem.photo_px_per_patch_px = 1.0 / std::sqrt(p.BlurScale(1.0, 0.0) * p.BlurScale(0.0, 1.0));
   const RefinementResult refined = RefineFootprintOutline(problem, options);
-  if (!refined.ok) return outline;
   // About one point per patch pixel of outline, as the traced one.
   std::vector<Point2> outline_mm;
-  for (std::size_t i = 0; i < refined.outline.size(); i += 2) {
+  for (std::size_t i = 0; refined.ok && i < refined.outline.size(); i += 2) {
     outline_mm.push_back({p.U(refined.outline[i].x) - dwell.u_origin_mm, p.V(refined.outline[i].y) - dwell.v_mm});
   }
-  return outline_mm.size() >= kMinOutlinePoints ? outline_mm : outline;
+  out.ok = outline_mm.size() >= kMinOutlinePoints;
+  if (out.ok) out.verdict = JudgeRefinement(refined, p.s, verdict_options);
+  out.outline = out.ok ? std::move(outline_mm) : std::move(outline);
+  return out;
 }
-
-}  // namespace
 
 std::vector<Point2> ModelTip(const Patch& p, const StrokeBody& stroke_body, const Blur& blur, const DwellPosition& dwell,
                              std::vector<Point2> smoothed, const ExtractionOptions& options, FlagCollector* flags) {
@@ -289,7 +293,11 @@ FootprintShape ShapeFootprint(const Patch& p, const StrokeBody& body, const Body
   FootprintShape out;
   out.outline = ModelTip(p, body, blur, dwell, outline, options, flags);
   if (options.refine) {
-    out.outline = RefineOutline(p, body, sides, blur, dwell, std::move(out.outline), options.refinement);
+    RefinedOutline refined =
+        RefineOutline(p, body, sides, blur, dwell, std::move(out.outline), options.refinement, options.verdict);
+    out.outline = std::move(refined.outline);
+    out.refined = refined.ok;
+    out.verdict = refined.verdict;
   }
   const Point2 bottom = FitBottom(out.outline, p, blur, options.tip);
   const std::optional<FootprintVertices> vertices = ConstructVertices(out.outline, *Rearmost(out.outline), bottom);

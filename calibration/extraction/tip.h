@@ -13,6 +13,7 @@
 #include <vector>
 
 #include "calibration/extraction/flags.h"
+#include "calibration/extraction/footprint_refinement.h"
 #include "calibration/extraction/patch.h"
 #include "calibration/extraction/reference_line.h"
 #include "calibration/extraction/stroke_body.h"
@@ -45,9 +46,24 @@ std::vector<Point2> ModelTip(const Patch& patch, const StrokeBody& body, const B
 // parabola does not fit.
 Point2 FitBottom(const std::vector<Point2>& outline, const Patch& patch, const Blur& blur, const TipOptions& options);
 
+// `outline` (frame mm) refined by a model of the footprint's pixels
+// (footprint_refinement.h): the edges, the tip, the levels, the blur and a
+// halo fitted at once, and how well it explains them; unchanged (!ok)
+// where the fit fails.
+struct RefinedOutline {
+  std::vector<Point2> outline;
+  bool ok = false;
+  RefinementVerdict verdict;
+};
+RefinedOutline RefineOutline(const Patch& patch, const StrokeBody& body, const BodySides& sides, const Blur& blur,
+                             const DwellPosition& dwell, std::vector<Point2> outline, const RefinementOptions& options,
+                             const RefinementVerdictOptions& verdict_options);
+
 struct FootprintShape {
   std::vector<Point2> outline;  // with the tip model's apex, frame mm
   FootprintVertices vertices{};
+  bool refined = false;         // the outline is the refinement's
+  RefinementVerdict verdict;    // how well it explains the pixels, if refined
 };
 
 // The stage: the tip model, the model-based refinement of the outline
