@@ -6,7 +6,9 @@
 #include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <limits>
 #include <map>
+#include <random>
 #include <sstream>
 
 #include <opencv2/aruco.hpp>
@@ -515,7 +517,216 @@ void ComposeRow(int begin, int end, const float* light, const float* reflectance
   }
 }
 
+// Photo pixels between the exact nodes of SeeThroughLens's map: its
+// bilinear interpolation errs by under 1e-3 px for the distortions and
+// cockles PhotoOptions::Check admits (the mapping's second derivative times
+// kMapStep^2 / 8).
+constexpr int kMapStep = 8;
+
+// The raster as the camera sees it through its lens on the (cockled) paper:
+// the exact inverse mapping on a grid of nodes every kMapStep photo pixels,
+// bilinear between them, remapped band by band; outside the sheet (or where
+// the mapping fails) `border`.
+cv::Mat SeeThroughLens(const cv::Mat& ink, const SheetRaster& raster,
+                       const PhotoGeometry& geometry, int width, int height, double border) {
+  const int node_cols = width / kMapStep + 2;
+  const int node_rows = height / kMapStep + 2;
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  cv::Mat node_col(node_rows, node_cols, CV_64F, cv::Scalar(nan));
+  cv::Mat node_row(node_rows, node_cols, CV_64F, cv::Scalar(nan));
+  cv::parallel_for_(cv::Range(0, node_rows), [&](const cv::Range& range) {
+    for (int j = range.start; j < range.end; ++j) {
+      for (int i = 0; i < node_cols; ++i) {
+        double x_mm = 0.0, y_mm = 0.0;
+        if (geometry.SheetPoint(i * kMapStep, j * kMapStep, &x_mm, &y_mm)) {
+          node_col.at<double>(j, i) = raster.Col(x_mm);
+          node_row.at<double>(j, i) = raster.Row(y_mm);
+        }
+      }
+    }
+  });
+  cv::Mat seen(height, width, CV_8UC1);
+  const int bands = (height + kMapStep - 1) / kMapStep;
+  cv::parallel_for_(cv::Range(0, bands), [&](const cv::Range& range) {
+    cv::Mat map_col(kMapStep, width, CV_32F), map_row(kMapStep, width, CV_32F);
+    for (int band = range.start; band < range.end; ++band) {
+      const int r0 = band * kMapStep;
+      const int r1 = std::min(height, r0 + kMapStep);
+      for (int r = r0; r < r1; ++r) {
+        const double wy = static_cast<double>(r - r0) / kMapStep;
+        float* out_col = map_col.ptr<float>(r - r0);
+        float* out_row = map_row.ptr<float>(r - r0);
+        for (int c = 0; c < width; ++c) {
+          const int i = c / kMapStep;
+          const double wx = static_cast<double>(c % kMapStep) / kMapStep;
+          const auto lerp = [&](const cv::Mat& node) {
+            const double* n0 = node.ptr<double>(band);
+            const double* n1 = node.ptr<double>(band + 1);
+            return (1 - wy) * ((1 - wx) * n0[i] + wx * n0[i + 1]) +
+                   wy * ((1 - wx) * n1[i] + wx * n1[i + 1]);
+          };
+          const double mc = lerp(node_col), mr = lerp(node_row);
+          // A failed node (NaN) sends the pixel off the raster.
+          const bool ok = std::isfinite(mc) && std::isfinite(mr);
+          out_col[c] = ok ? static_cast<float>(mc) : -1e5f;
+          out_row[c] = ok ? static_cast<float>(mr) : -1e5f;
+        }
+      }
+      cv::Mat dst = seen.rowRange(r0, r1);
+      cv::remap(ink, dst, map_col.rowRange(0, r1 - r0), map_row.rowRange(0, r1 - r0),
+                cv::INTER_LINEAR, cv::BORDER_CONSTANT, cv::Scalar(border));
+    }
+  });
+  return seen;
+}
+
+// The sheet's outline in the photo, a polygon: its corners for a pinhole on
+// flat paper, else its edges' curves (bent by the lens and the cockle)
+// sampled finely.
+std::vector<std::array<double, 2>> SheetOutlineInPhoto(const SheetPlan& sheet,
+                                                       const PhotoGeometry& geometry) {
+  const auto corners = SheetCorners(sheet);
+  std::vector<std::array<double, 2>> outline;
+  const int per_edge = geometry.IsPinholeOnFlatPaper() ? 1 : 256;
+  for (int e = 0; e < 4; ++e) {
+    const auto& a = corners[e];
+    const auto& b = corners[(e + 1) % 4];
+    for (int k = 0; k < per_edge; ++k) {
+      const double t = static_cast<double>(k) / per_edge;
+      std::array<double, 2> p{};
+      if (per_edge == 1) {
+        ApplyHomography(geometry.photo_from_sheet(), a[0], a[1], &p[0], &p[1]);
+      } else {
+        geometry.PhotoPoint(a[0] + t * (b[0] - a[0]), a[1] + t * (b[1] - a[1]), &p[0], &p[1]);
+      }
+      outline.push_back(p);
+    }
+  }
+  return outline;
+}
+
 }  // namespace
+
+PhotoGeometry::PhotoGeometry(const SheetPlan& sheet, const PhotoOptions& o) {
+  o.Check();
+  if (!(sheet.width_mm > 0.0) || !(sheet.height_mm > 0.0)) {
+    throw Error("sheet: width and height must be > 0");
+  }
+  const Camera camera = MakeCamera(sheet, o, CameraDistance(sheet, o));
+  photo_from_sheet_ = camera.PhotoFromSheet();
+  camera_matrix_ = {camera.f_px, 0.0, camera.cx, 0.0, camera.f_px, camera.cy, 0.0, 0.0, 1.0};
+  distortion_ = {o.k1, o.k2, o.p1, o.p2, o.k3};
+  rotation_ = camera.rotation;
+  centre_ = camera.centre;
+  cockle_amplitude_mm_ = o.cockle_amplitude_mm;
+  cockle_wavenumber_ = 2.0 * kPi / o.cockle_wavelength_mm;
+  // The waves' orientation and phases: their own generator, so that the
+  // other random fields of a seed stay as they were.
+  std::mt19937_64 random(o.seed ^ 0xC0C7'1ED0'0000'0001ULL);
+  std::uniform_real_distribution<double> uniform(0.0, 1.0);
+  const double orientation = uniform(random) * kPi / 3.0;
+  for (int i = 0; i < 3; ++i) {
+    const double angle = orientation + i * kPi / 3.0;
+    wave_dx_[i] = std::cos(angle);
+    wave_dy_[i] = std::sin(angle);
+    wave_phase_[i] = uniform(random) * 2.0 * kPi;
+  }
+}
+
+bool PhotoGeometry::IsPinholeOnFlatPaper() const {
+  return cockle_amplitude_mm_ == 0.0 &&
+         std::all_of(distortion_.begin(), distortion_.end(), [](double k) { return k == 0.0; });
+}
+
+double PhotoGeometry::PaperHeight(double x_mm, double y_mm) const {
+  if (cockle_amplitude_mm_ == 0.0) return 0.0;
+  double sum = 0.0;
+  for (int i = 0; i < 3; ++i) {
+    sum += std::cos(cockle_wavenumber_ * (wave_dx_[i] * x_mm + wave_dy_[i] * y_mm) + wave_phase_[i]);
+  }
+  return cockle_amplitude_mm_ * sum / 3.0;
+}
+
+void PhotoGeometry::Distort(double col, double row, double* out_col, double* out_row) const {
+  const double f = camera_matrix_[0], cx = camera_matrix_[2], cy = camera_matrix_[5];
+  const auto& [k1, k2, p1, p2, k3] = distortion_;
+  const double x = (col - cx) / f, y = (row - cy) / f;
+  const double r2 = x * x + y * y;
+  const double radial = 1.0 + r2 * (k1 + r2 * (k2 + r2 * k3));
+  const double xd = x * radial + 2.0 * p1 * x * y + p2 * (r2 + 2.0 * x * x);
+  const double yd = y * radial + p1 * (r2 + 2.0 * y * y) + 2.0 * p2 * x * y;
+  *out_col = cx + f * xd;
+  *out_row = cy + f * yd;
+}
+
+bool PhotoGeometry::Undistort(double col, double row, double* out_col, double* out_row) const {
+  const double f = camera_matrix_[0], cx = camera_matrix_[2], cy = camera_matrix_[5];
+  const auto& [k1, k2, p1, p2, k3] = distortion_;
+  const double xd = (col - cx) / f, yd = (row - cy) / f;
+  // Newton's method on the distortion, from the distorted point.
+  double x = xd, y = yd;
+  for (int iteration = 0; iteration < 50; ++iteration) {
+    const double r2 = x * x + y * y;
+    const double radial = 1.0 + r2 * (k1 + r2 * (k2 + r2 * k3));
+    const double dradial = 2.0 * (k1 + r2 * (2.0 * k2 + 3.0 * r2 * k3));  // d radial / d r2 * 2
+    const double fx = x * radial + 2.0 * p1 * x * y + p2 * (r2 + 2.0 * x * x) - xd;
+    const double fy = y * radial + p1 * (r2 + 2.0 * y * y) + 2.0 * p2 * x * y - yd;
+    const double a = radial + x * x * dradial + 2.0 * p1 * y + 6.0 * p2 * x;
+    const double b = x * y * dradial + 2.0 * p1 * x + 2.0 * p2 * y;
+    const double c = x * y * dradial + 2.0 * p1 * x + 2.0 * p2 * y;
+    const double d = radial + y * y * dradial + 6.0 * p1 * y + 2.0 * p2 * x;
+    const double det = a * d - b * c;
+    if (!(std::abs(det) > 1e-12)) return false;
+    const double dx = (d * fx - b * fy) / det;
+    const double dy = (a * fy - c * fx) / det;
+    x -= dx;
+    y -= dy;
+    if (std::hypot(dx, dy) < 1e-14) break;
+  }
+  double check_col = 0.0, check_row = 0.0;
+  *out_col = cx + f * x;
+  *out_row = cy + f * y;
+  Distort(*out_col, *out_row, &check_col, &check_row);
+  return std::hypot(check_col - col, check_row - row) < 1e-6;
+}
+
+void PhotoGeometry::PhotoPoint(double x_mm, double y_mm, double* col, double* row) const {
+  const std::array<double, 3> p = {x_mm - centre_[0], y_mm - centre_[1],
+                                   PaperHeight(x_mm, y_mm) - centre_[2]};
+  std::array<double, 3> in_camera{};
+  for (int i = 0; i < 3; ++i) {
+    in_camera[i] = rotation_[i * 3] * p[0] + rotation_[i * 3 + 1] * p[1] + rotation_[i * 3 + 2] * p[2];
+  }
+  const double f = camera_matrix_[0], cx = camera_matrix_[2], cy = camera_matrix_[5];
+  Distort(cx + f * in_camera[0] / in_camera[2], cy + f * in_camera[1] / in_camera[2], col, row);
+}
+
+bool PhotoGeometry::SheetPoint(double col, double row, double* x_mm, double* y_mm) const {
+  double ideal_col = 0.0, ideal_row = 0.0;
+  if (!Undistort(col, row, &ideal_col, &ideal_row)) return false;
+  const double f = camera_matrix_[0], cx = camera_matrix_[2], cy = camera_matrix_[5];
+  const double xn = (ideal_col - cx) / f, yn = (ideal_row - cy) / f;
+  // The ray's direction in the sheet frame: R^T (xn, yn, 1).
+  std::array<double, 3> d{};
+  for (int i = 0; i < 3; ++i) d[i] = rotation_[i] * xn + rotation_[3 + i] * yn + rotation_[6 + i];
+  if (!(d[2] < -1e-9)) return false;
+  // Where the ray meets the paper: on the plane at the height found at the
+  // last point, until the height settles (the paper's slope times the ray's
+  // obliquity is well under 1, so this contracts fast).
+  double height = 0.0;
+  double x = 0.0, y = 0.0;
+  for (int iteration = 0; iteration < 50; ++iteration) {
+    const double t = (height - centre_[2]) / d[2];
+    x = centre_[0] + t * d[0];
+    y = centre_[1] + t * d[1];
+    const double next = PaperHeight(x, y);
+    if (std::abs(next - height) < 1e-12) break;
+    height = next;
+  }
+  *x_mm = x;
+  *y_mm = y;
+  return true;
+}
 
 void TopViewOptions::Check() const {
   if (!(px_per_mm >= 0.5 && px_per_mm <= 200.0)) {
@@ -546,6 +757,33 @@ void PhotoOptions::Check() const {
     fail("focal_length_mm and sensor_width_mm must be > 0");
   }
   if (!(tilt_deg >= 0.0 && tilt_deg <= 75.0)) fail("tilt_deg must be in [0, 75]");
+  for (const double k : {k1, k2, k3, p1, p2}) {
+    if (!(std::abs(k) <= 10.0)) fail("k1, k2, k3, p1 and p2 must be in [-10, 10]");
+  }
+  {
+    // The radial distortion must not fold the image back on itself inside
+    // the frame: r (1 + k1 r^2 + k2 r^4 + k3 r^6) rising up to the corners.
+    const double f_px = focal_length_mm * width_px / sensor_width_mm;
+    const double corner = 0.5 * std::hypot(width_px - 1.0, height_px - 1.0) / f_px;
+    const double step = corner / 1000.0;
+    double previous = 0.0;
+    for (double r = step;; r += step) {
+      const double r2 = r * r;
+      const double distorted = r * (1.0 + r2 * (k1 + r2 * (k2 + r2 * k3)));
+      if (!(distorted > previous)) {
+        fail("the lens distortion folds the image before its corners (radial distortion too "
+             "strong for this field of view)");
+      }
+      if (distorted >= 1.05 * corner || r > 20.0 * corner) break;
+      previous = distorted;
+    }
+  }
+  if (!(cockle_amplitude_mm >= 0.0 && cockle_amplitude_mm <= 20.0)) {
+    fail("cockle_amplitude_mm must be in [0, 20]");
+  }
+  if (!(cockle_wavelength_mm >= 10.0 && cockle_wavelength_mm <= 10000.0)) {
+    fail("cockle_wavelength_mm must be in [10, 10000]");
+  }
   if (!std::isfinite(azimuth_deg) || !std::isfinite(roll_deg)) {
     fail("azimuth_deg and roll_deg must be finite");
   }
@@ -592,24 +830,29 @@ void ApplyHomography(const std::array<double, 9>& h, double x, double y, double*
   *out_y = (h[3] * x + h[4] * y + h[5]) / w;
 }
 
-RenderedPhoto RenderSheetPhoto(const SheetPlan& sheet, const std::vector<InkTrace>& traces,
-                               const BrushProfile& profile, const PhotoOptions& o) {
-  const Matrix3 photo_from_sheet = PhotoFromSheet(sheet, o);
-  const double finest = FinestScale(photo_from_sheet, sheet);
-  const double ink_px_per_mm =
-      o.ink_px_per_mm > 0.0 ? o.ink_px_per_mm : std::clamp(std::ceil(finest), 1.0, 100.0);
-  const cv::Mat ink = RenderInk(sheet, traces, profile, ink_px_per_mm);
+namespace {
+
+// The photo of a sheet whose brightness before any camera is `ink` (a
+// SheetRaster at ink_px_per_mm): the camera's geometry, then its light.
+RenderedPhoto PhotographSheet(const SheetPlan& sheet, const cv::Mat& ink, double ink_px_per_mm,
+                              const BrushProfile& profile, const PhotoOptions& o) {
+  const PhotoGeometry geometry(sheet, o);
+  const Matrix3& photo_from_sheet = geometry.photo_from_sheet();
   const SheetRaster raster{ink_px_per_mm, sheet.height_mm};
 
   // The camera sees the raster; outside the sheet, the table.
-  const Matrix3 photo_from_ink = Multiply(photo_from_sheet, raster.ToSheet());
-  const cv::Mat m(3, 3, CV_64F, const_cast<double*>(photo_from_ink.data()));
   // The table's reflectance relative to the paper (kept above 0: the composite
   // divides by it to give the table its own colour).
   const double table = std::clamp(o.table_level / o.paper_level, 0.02, 1.0) * 255.0;
   cv::Mat seen;
-  cv::warpPerspective(ink, seen, m, cv::Size(o.width_px, o.height_px), cv::INTER_LINEAR,
-                      cv::BORDER_CONSTANT, cv::Scalar(table));
+  if (geometry.IsPinholeOnFlatPaper()) {
+    const Matrix3 photo_from_ink = Multiply(photo_from_sheet, raster.ToSheet());
+    const cv::Mat m(3, 3, CV_64F, const_cast<double*>(photo_from_ink.data()));
+    cv::warpPerspective(ink, seen, m, cv::Size(o.width_px, o.height_px), cv::INTER_LINEAR,
+                        cv::BORDER_CONSTANT, cv::Scalar(table));
+  } else {
+    seen = SeeThroughLens(ink, raster, geometry, o.width_px, o.height_px, table);
+  }
   // Lens blur and the ink's bleed (at the sheet's mean scale), one pass.
   const double centre_scale =
       LocalScale(photo_from_sheet, sheet.width_mm / 2, sheet.height_mm / 2).mean;
@@ -653,19 +896,12 @@ RenderedPhoto RenderSheetPhoto(const SheetPlan& sheet, const std::vector<InkTrac
   }
 
   // Where the sheet lies on each photo row (its outline is convex).
-  std::array<std::array<double, 2>, 4> quad{};
-  {
-    int i = 0;
-    for (const auto& [x, y] : SheetCorners(sheet)) {
-      ApplyHomography(photo_from_sheet, x, y, &quad[i][0], &quad[i][1]);
-      ++i;
-    }
-  }
+  const std::vector<std::array<double, 2>> quad = SheetOutlineInPhoto(sheet, geometry);
   const auto sheet_span = [&](double y, int* begin, int* end) {
     double lo = 1e18, hi = -1e18;
-    for (int i = 0; i < 4; ++i) {
+    for (std::size_t i = 0; i < quad.size(); ++i) {
       const auto& a = quad[i];
-      const auto& b = quad[(i + 1) % 4];
+      const auto& b = quad[(i + 1) % quad.size()];
       if ((a[1] <= y && b[1] > y) || (b[1] <= y && a[1] > y)) {
         const double x = a[0] + (y - a[1]) / (b[1] - a[1]) * (b[0] - a[0]);
         lo = std::min(lo, x);
@@ -691,6 +927,8 @@ RenderedPhoto RenderSheetPhoto(const SheetPlan& sheet, const std::vector<InkTrac
 
   RenderedPhoto photo;
   photo.photo_from_sheet = photo_from_sheet;
+  photo.camera_matrix = geometry.camera_matrix();
+  photo.distortion = geometry.distortion();
   Image8& image = photo.image;
   image.width = static_cast<std::uint64_t>(o.width_px);
   image.height = static_cast<std::uint64_t>(o.height_px);
@@ -755,6 +993,40 @@ RenderedPhoto RenderSheetPhoto(const SheetPlan& sheet, const std::vector<InkTrac
     compose(sheet_end, width, table_color, 1.0f / table_reflectance);
   }
   return photo;
+}
+
+}  // namespace
+
+RenderedPhoto RenderSheetPhoto(const SheetPlan& sheet, const std::vector<InkTrace>& traces,
+                               const BrushProfile& profile, const PhotoOptions& o) {
+  const Matrix3 photo_from_sheet = PhotoFromSheet(sheet, o);
+  const double finest = FinestScale(photo_from_sheet, sheet);
+  const double ink_px_per_mm =
+      o.ink_px_per_mm > 0.0 ? o.ink_px_per_mm : std::clamp(std::ceil(finest), 1.0, 100.0);
+  const cv::Mat ink = RenderInk(sheet, traces, profile, ink_px_per_mm);
+  return PhotographSheet(sheet, ink, ink_px_per_mm, profile, o);
+}
+
+RenderedPhoto RenderPlanarTargetPhoto(const Image8& target, double px_per_mm,
+                                      const PhotoOptions& options) {
+  if (target.channels != 1 || target.width < 2 || target.height < 2 ||
+      target.pixels.size() != target.width * target.height) {
+    throw Error("planar target: a grey image of at least 2 x 2 pixels is needed");
+  }
+  if (!(px_per_mm >= 0.5 && px_per_mm <= 200.0)) {
+    throw Error("planar target: px_per_mm must be in [0.5, 200] (got " +
+                std::to_string(px_per_mm) + ")");
+  }
+  SheetPlan sheet;
+  sheet.width_mm = static_cast<double>(target.width) / px_per_mm;
+  sheet.height_mm = static_cast<double>(target.height) / px_per_mm;
+  const cv::Mat ink(static_cast<int>(target.height), static_cast<int>(target.width), CV_8UC1,
+                    const_cast<std::uint8_t*>(target.pixels.data()));
+  // Printed, not inked: no bleed, no uneven density.
+  BrushProfile printed;
+  printed.ink.bleed_mm = 0.0;
+  printed.ink.body_variation = 0.0;
+  return PhotographSheet(sheet, ink, px_per_mm, printed, options);
 }
 
 std::vector<std::uint8_t> EncodePhoto(const Image8& image, PhotoFormat format, int jpeg_quality) {

@@ -67,10 +67,11 @@ std::string PhotoFormatToString(PhotoFormat format);  // "jpeg", "png"
 PhotoFormat StringToPhotoFormat(const std::string& text);
 std::string PhotoMimeType(PhotoFormat format);  // "image/jpeg", "image/png"
 
-// The camera and what it adds. The camera is a pinhole (no lens distortion,
-// so that a homography maps the sheet exactly) standing on the operator's
-// side by default, looking at the sheet's centre from `tilt_deg` off the
-// vertical.
+// The camera and what it adds. The camera stands on the operator's side by
+// default, looking at the sheet's centre from `tilt_deg` off the vertical. By
+// default it is a pinhole on flat paper, so that a homography maps the sheet
+// exactly; lens distortion and cockled paper bend that mapping (PhotoGeometry
+// below is its truth).
 struct PhotoOptions {
   // Image size, px (default 24 MP, 3:2).
   int width_px = 6000;
@@ -85,6 +86,22 @@ struct PhotoOptions {
   double azimuth_deg = -90.0;
   // Rotation of the camera about its optical axis, deg.
   double roll_deg = 1.0;
+  // Lens distortion in OpenCV's model (radial k1, k2, k3, tangential p1, p2,
+  // unitless, on normalised image coordinates: principal point at the image
+  // centre, focal length focal_length_mm * width_px / sensor_width_mm in px);
+  // all 0 = a pinhole. k1 < 0 is barrel distortion.
+  double k1 = 0.0;
+  double k2 = 0.0;
+  double k3 = 0.0;
+  double p1 = 0.0;
+  double p2 = 0.0;
+  // Cockled paper: every sheet point raised by a smooth height field, the
+  // mean of three plane waves of this wavelength at 60 deg to each other
+  // (orientation and phases from `seed`), its peak height
+  // `cockle_amplitude_mm` (0 = flat paper), mm. The paper's stretch (second
+  // order in the slope) is neglected.
+  double cockle_amplitude_mm = 0.0;
+  double cockle_wavelength_mm = 80.0;
   // Camera centre to the sheet's centre, mm; 0 = as close as keeps the whole
   // sheet in the frame with `margin_fraction` of the image free on each side.
   double distance_mm = 0.0;
@@ -125,8 +142,55 @@ struct RenderedPhoto {
   // 8-bit grey or RGB (datasets/session.h Image8).
   Image8 image;
   // The true homography, sheet mm -> photo pixels (row-major 3x3, pixel
-  // centres at integer coordinates): p ~ H (x_mm, y_mm, 1).
+  // centres at integer coordinates): p ~ H (x_mm, y_mm, 1). With a lens or
+  // cockled paper, the pinhole's on flat paper: the ideal pixel before the
+  // lens (PhotoGeometry maps exactly).
   std::array<double, 9> photo_from_sheet{};
+  // The true lens: camera matrix (row-major 3x3, px) and OpenCV distortion
+  // coefficients (k1, k2, p1, p2, k3); zero distortion for a pinhole.
+  std::array<double, 9> camera_matrix{};
+  std::array<double, 5> distortion{};
+};
+
+// The geometry of a photo of one sheet, exactly as RenderSheetPhoto renders
+// it: camera pose, lens and cockled paper. Tests take it as the truth.
+class PhotoGeometry {
+ public:
+  // Throws brushlab::Error for invalid options or a sheet that does not fit.
+  PhotoGeometry(const SheetPlan& sheet, const PhotoOptions& options);
+
+  // Where the sheet point (x_mm, y_mm), raised to the paper's height, is
+  // seen in the photo, px (pixel centres at integer coordinates).
+  void PhotoPoint(double x_mm, double y_mm, double* col, double* row) const;
+  // The sheet point seen at photo pixel (col, row); false where none is (the
+  // ray misses the paper's plane or the lens cannot be inverted there).
+  bool SheetPoint(double col, double row, double* x_mm, double* y_mm) const;
+  // The paper's height at a sheet point, mm (0 on flat paper).
+  double PaperHeight(double x_mm, double y_mm) const;
+  // Ideal (pinhole) pixel -> photo pixel through the lens, and back (false
+  // where the inversion fails).
+  void Distort(double col, double row, double* out_col, double* out_row) const;
+  bool Undistort(double col, double row, double* out_col, double* out_row) const;
+  // True without lens distortion and cockling: a homography maps exactly.
+  bool IsPinholeOnFlatPaper() const;
+
+  const std::array<double, 9>& photo_from_sheet() const { return photo_from_sheet_; }
+  const std::array<double, 9>& camera_matrix() const { return camera_matrix_; }
+  // OpenCV order: k1, k2, p1, p2, k3.
+  const std::array<double, 5>& distortion() const { return distortion_; }
+
+ private:
+  std::array<double, 9> photo_from_sheet_{};
+  std::array<double, 9> camera_matrix_{};
+  std::array<double, 5> distortion_{};
+  // Rows: the camera's x, y, z axes in the sheet frame; its centre, mm.
+  std::array<double, 9> rotation_{};
+  std::array<double, 3> centre_{};
+  // Cockle: peak height, mm; wavenumber, rad/mm; the waves' directions and
+  // phases.
+  double cockle_amplitude_mm_ = 0.0;
+  double cockle_wavenumber_ = 0.0;
+  std::array<double, 3> wave_dx_{}, wave_dy_{}, wave_phase_{};
 };
 
 // The clean top view of a sheet.
@@ -137,7 +201,15 @@ RenderedPhoto RenderTopView(const SheetPlan& sheet, const std::vector<InkTrace>&
 RenderedPhoto RenderSheetPhoto(const SheetPlan& sheet, const std::vector<InkTrace>& traces,
                                const BrushProfile& profile, const PhotoOptions& options = {});
 
-// The camera alone: the homography RenderSheetPhoto uses for this sheet.
+// A photo of any flat target (a calibration board): `target` is its grey
+// top view at `px_per_mm`, row 0 at the target's top, the target's frame as a
+// sheet's (x right, y up, origin at the lower-left corner). The same camera,
+// lens and light as RenderSheetPhoto; no ink.
+RenderedPhoto RenderPlanarTargetPhoto(const Image8& target, double px_per_mm,
+                                      const PhotoOptions& options = {});
+
+// The camera alone: the homography RenderSheetPhoto uses for this sheet (the
+// pinhole's, on flat paper).
 std::array<double, 9> PhotoFromSheet(const SheetPlan& sheet, const PhotoOptions& options);
 
 // Applies a row-major homography to a point.

@@ -7,6 +7,7 @@
 #include <cmath>
 #include <fstream>
 #include <opencv2/aruco.hpp>
+#include <opencv2/calib3d.hpp>
 #include <opencv2/core.hpp>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
@@ -519,6 +520,242 @@ TEST(SheetRendererTest, BadInputIsAnError) {
   broken.geometry.max_width_mm = -1.0;
   EXPECT_THROW(RenderTopView(BlankSheet(), {}, broken, TopViewOptions{2.0}), Error);
   EXPECT_THROW(StringToPhotoFormat("tiff"), Error);
+}
+
+// ------------------------------------------------- lens and cockled paper
+
+// PhotoGeometry's lens is OpenCV's model: cv::projectPoints of points on the
+// camera's z = 1 plane lands where Distort puts their ideal pixels, and
+// Undistort inverts it.
+TEST(PhotoGeometryTest, TheLensIsOpenCvsDistortionModel) {
+  PhotoOptions options;
+  options.focal_length_mm = 20.0;
+  options.k1 = -0.05;
+  options.k2 = 0.01;
+  options.k3 = -0.002;
+  options.p1 = 3e-4;
+  options.p2 = -2e-4;
+  const PhotoGeometry geometry(BlankSheet(420, 297), options);
+  const auto& k = geometry.camera_matrix();
+  EXPECT_DOUBLE_EQ(k[0], 20.0 * 6000 / 23.5);
+  EXPECT_DOUBLE_EQ(k[2], 2999.5);
+  EXPECT_DOUBLE_EQ(k[5], 1999.5);
+  std::vector<cv::Point3d> rays;
+  for (double x = -0.6; x <= 0.6; x += 0.1) {
+    for (double y = -0.4; y <= 0.4; y += 0.1) rays.emplace_back(x, y, 1.0);
+  }
+  const cv::Matx33d camera(k.data());
+  const std::vector<double> distortion(geometry.distortion().begin(), geometry.distortion().end());
+  std::vector<cv::Point2d> projected;
+  cv::projectPoints(rays, cv::Vec3d(0, 0, 0), cv::Vec3d(0, 0, 0), camera, distortion, projected);
+  double worst = 0.0, worst_inverse = 0.0;
+  for (std::size_t i = 0; i < rays.size(); ++i) {
+    double col = 0, row = 0;
+    geometry.Distort(k[2] + k[0] * rays[i].x, k[5] + k[4] * rays[i].y, &col, &row);
+    worst = std::max(worst, std::hypot(col - projected[i].x, row - projected[i].y));
+    double ideal_col = 0, ideal_row = 0;
+    ASSERT_TRUE(geometry.Undistort(col, row, &ideal_col, &ideal_row));
+    worst_inverse = std::max(worst_inverse, std::hypot(ideal_col - (k[2] + k[0] * rays[i].x),
+                                                       ideal_row - (k[5] + k[4] * rays[i].y)));
+  }
+  EXPECT_LT(worst, 1e-6) << "px";
+  EXPECT_LT(worst_inverse, 1e-6) << "px";
+  EXPECT_FALSE(geometry.IsPinholeOnFlatPaper());
+  // Sheet point -> photo -> sheet point.
+  for (double x = 10; x <= 410; x += 50) {
+    for (double y = 10; y <= 290; y += 40) {
+      double col = 0, row = 0, bx = 0, by = 0;
+      geometry.PhotoPoint(x, y, &col, &row);
+      ASSERT_TRUE(geometry.SheetPoint(col, row, &bx, &by));
+      EXPECT_NEAR(bx, x, 1e-7);
+      EXPECT_NEAR(by, y, 1e-7);
+    }
+  }
+}
+
+// Marker corners found by cv::aruco in the photo (independent of the
+// renderer) against where `geometry` sees the plan's corners: worst and
+// best distance, px.
+std::pair<double, double> MarkerCornerErrors(const RenderedPhoto& photo, const SheetPlan& sheet,
+                                             const PhotoGeometry& geometry) {
+  cv::Mat gray = AsMat(photo.image);
+  if (photo.image.channels == 3) cv::cvtColor(gray, gray, cv::COLOR_RGB2GRAY);
+  const cv::Ptr<cv::aruco::Dictionary> dictionary =
+      cv::aruco::getPredefinedDictionary(cv::aruco::DICT_4X4_50);
+  cv::Ptr<cv::aruco::DetectorParameters> parameters = cv::aruco::DetectorParameters::create();
+  parameters->cornerRefinementMethod = cv::aruco::CORNER_REFINE_SUBPIX;
+  std::vector<std::vector<cv::Point2f>> corners;
+  std::vector<int> ids;
+  cv::aruco::detectMarkers(gray, dictionary, corners, ids, parameters);
+  EXPECT_EQ(ids.size(), sheet.markers.size());
+  double worst = 0.0;
+  for (const Marker& marker : sheet.markers) {
+    const auto it = std::find(ids.begin(), ids.end(), marker.id);
+    if (it == ids.end()) {
+      ADD_FAILURE() << "marker " << marker.id << " not detected";
+      continue;
+    }
+    const auto& found = corners[static_cast<std::size_t>(it - ids.begin())];
+    const auto expected = MarkerCorners(marker);
+    for (int k = 0; k < 4; ++k) {
+      double c = 0, r = 0;
+      geometry.PhotoPoint(expected[k][0], expected[k][1], &c, &r);
+      worst = std::max(worst, std::hypot(found[k].x - c, found[k].y - r));
+    }
+  }
+  // How far the pinhole on flat paper is from the truth at the same corners.
+  double pinhole_worst = 0.0;
+  for (const Marker& marker : sheet.markers) {
+    for (const auto& [x, y] : MarkerCorners(marker)) {
+      double c = 0, r = 0, hc = 0, hr = 0;
+      geometry.PhotoPoint(x, y, &c, &r);
+      ApplyHomography(photo.photo_from_sheet, x, y, &hc, &hr);
+      pinhole_worst = std::max(pinhole_worst, std::hypot(hc - c, hr - r));
+    }
+  }
+  return {worst, pinhole_worst};
+}
+
+TEST(PhotoGeometryTest, MarkersThroughADistortingLensSitWhereTheLensPutsThem) {
+  const Plan plan = DefaultPlan();
+  PhotoOptions options;
+  options.width_px = 3000;
+  options.height_px = 2000;
+  options.focal_length_mm = 20.0;
+  options.k1 = -0.03;  // 1.5 % barrel at the corners
+  options.p1 = 2e-4;
+  options.p2 = -1e-4;
+  const RenderedPhoto photo = RenderSheetPhoto(plan.sheets[0], {}, ShippedBrushProfile("fresh"), options);
+  const PhotoGeometry geometry(plan.sheets[0], options);
+  EXPECT_EQ(photo.distortion, (std::array<double, 5>{-0.03, 0.0, 2e-4, -1e-4, 0.0}));
+  const auto [worst, pinhole_worst] = MarkerCornerErrors(photo, plan.sheets[0], geometry);
+  EXPECT_LT(worst, 1.0) << "px";
+  EXPECT_GT(pinhole_worst, 10.0) << "px: the lens must bend the mapping";
+}
+
+TEST(PhotoGeometryTest, CockledPaperIsSeenRaised) {
+  const Plan plan = DefaultPlan();
+  PhotoOptions options;
+  options.width_px = 3000;
+  options.height_px = 2000;
+  options.cockle_amplitude_mm = 3.0;
+  options.cockle_wavelength_mm = 120.0;
+  const PhotoGeometry geometry(plan.sheets[0], options);
+  double highest = 0.0;
+  for (double x = 0; x <= 420; x += 5) {
+    for (double y = 0; y <= 297; y += 5) {
+      highest = std::max(highest, std::abs(geometry.PaperHeight(x, y)));
+    }
+  }
+  EXPECT_LE(highest, 3.0 + 1e-12);
+  EXPECT_GT(highest, 1.5);
+  const RenderedPhoto photo = RenderSheetPhoto(plan.sheets[0], {}, ShippedBrushProfile("fresh"), options);
+  const auto [worst, flat_worst] = MarkerCornerErrors(photo, plan.sheets[0], geometry);
+  EXPECT_LT(worst, 1.0) << "px";
+  EXPECT_GT(flat_worst, 2.0) << "px: the raised paper must be seen displaced";
+}
+
+// With a distortion far below a pixel, the lens path (remap) must render what
+// the pinhole path (warpPerspective) does.
+TEST(PhotoGeometryTest, ANegligibleLensRendersAsThePinhole) {
+  const Plan plan = DefaultPlan();
+  PhotoOptions options;
+  options.width_px = 1500;
+  options.height_px = 1000;
+  options.noise_sigma = 0.0;
+  const BrushProfile profile = ShippedBrushProfile("fresh");
+  const std::vector<InkTrace> ink = SynthesizePlanInk(plan, 0);
+  const RenderedPhoto pinhole = RenderSheetPhoto(plan.sheets[0], ink, profile, options);
+  options.k1 = 1e-9;
+  const RenderedPhoto lens = RenderSheetPhoto(plan.sheets[0], ink, profile, options);
+  cv::Mat difference;
+  cv::absdiff(AsMat(pinhole.image), AsMat(lens.image), difference);
+  // Both sample the raster to 1/32 px (OpenCV's fixed point), rounded at
+  // slightly different places: a level or a few at the sharpest edges; a
+  // shift of a tenth of a pixel would be tens of levels there.
+  double largest = 0.0;
+  cv::minMaxLoc(difference.reshape(1), nullptr, &largest);
+  EXPECT_LE(largest, 8.0);
+  EXPECT_LT(cv::mean(difference)[0], 0.05);
+  EXPECT_LT(cv::countNonZero(difference.reshape(1) > 2), difference.total() / 1000);
+}
+
+// A chessboard as a planar target: its corners found by OpenCV in the photo
+// lie where the geometry sees them (the target's frame is a sheet's).
+TEST(PhotoGeometryTest, APlanarTargetIsPhotographedWhereTheGeometrySays) {
+  const double px_per_mm = 8.0;
+  const int squares_x = 9, squares_y = 6;
+  const double square_mm = 30.0, margin_mm = 20.0;
+  Image8 target;
+  target.width = static_cast<std::uint64_t>((squares_x * square_mm + 2 * margin_mm) * px_per_mm);
+  target.height = static_cast<std::uint64_t>((squares_y * square_mm + 2 * margin_mm) * px_per_mm);
+  target.pixels.assign(target.width * target.height, 255);
+  for (std::uint64_t r = 0; r < target.height; ++r) {
+    for (std::uint64_t c = 0; c < target.width; ++c) {
+      const double x = (c + 0.5) / px_per_mm - margin_mm;
+      const double y = target.height / px_per_mm - (r + 0.5) / px_per_mm - margin_mm;
+      if (x < 0 || y < 0 || x >= squares_x * square_mm || y >= squares_y * square_mm) continue;
+      const int i = static_cast<int>(x / square_mm), j = static_cast<int>(y / square_mm);
+      if ((i + j) % 2 == 0) target.pixels[r * target.width + c] = 0;
+    }
+  }
+  PhotoOptions options;
+  options.width_px = 2400;
+  options.height_px = 1600;
+  options.tilt_deg = 25.0;
+  options.focal_length_mm = 20.0;
+  options.k1 = -0.04;
+  options.k2 = 0.01;
+  options.format = PhotoFormat::kPng;
+  options.color = false;
+  const RenderedPhoto photo = RenderPlanarTargetPhoto(target, px_per_mm, options);
+  SheetPlan board;
+  board.width_mm = target.width / px_per_mm;
+  board.height_mm = target.height / px_per_mm;
+  const PhotoGeometry geometry(board, options);
+  const cv::Mat gray = AsMat(photo.image);
+  std::vector<cv::Point2f> found;
+  ASSERT_TRUE(cv::findChessboardCorners(gray, cv::Size(squares_x - 1, squares_y - 1), found));
+  cv::cornerSubPix(gray, found, cv::Size(7, 7), cv::Size(-1, -1),
+                   cv::TermCriteria(cv::TermCriteria::EPS + cv::TermCriteria::COUNT, 50, 1e-3));
+  // Each found corner is near exactly one true inner corner.
+  double worst = 0.0;
+  for (const cv::Point2f& p : found) {
+    double nearest = 1e9;
+    for (int i = 1; i < squares_x; ++i) {
+      for (int j = 1; j < squares_y; ++j) {
+        double c = 0, r = 0;
+        geometry.PhotoPoint(margin_mm + i * square_mm, margin_mm + j * square_mm, &c, &r);
+        nearest = std::min(nearest, std::hypot(p.x - c, p.y - r));
+      }
+    }
+    worst = std::max(worst, nearest);
+  }
+  EXPECT_EQ(found.size(), static_cast<std::size_t>((squares_x - 1) * (squares_y - 1)));
+  EXPECT_LT(worst, 0.3) << "px";
+}
+
+TEST(PhotoGeometryTest, AFoldingLensAndBadCocklesAreErrors) {
+  PhotoOptions options;
+  options.focal_length_mm = 20.0;
+  options.k1 = -1.0;
+  try {
+    PhotoGeometry(BlankSheet(), options);
+    FAIL();
+  } catch (const Error& e) {
+    EXPECT_THAT(e.what(), HasSubstr("folds the image"));
+  }
+  options.k1 = 0.0;
+  options.cockle_amplitude_mm = -1.0;
+  EXPECT_THROW(PhotoGeometry(BlankSheet(), options), Error);
+  options.cockle_amplitude_mm = 1.0;
+  options.cockle_wavelength_mm = 1.0;
+  EXPECT_THROW(PhotoGeometry(BlankSheet(), options), Error);
+  Image8 rgb;
+  rgb.width = rgb.height = 10;
+  rgb.channels = 3;
+  rgb.pixels.assign(300, 0);
+  EXPECT_THROW(RenderPlanarTargetPhoto(rgb, 10.0), Error);
 }
 
 TEST(SyntheticInkTest, OneBodyAndOneReferenceLinePerStrokeOfTheSheet) {
