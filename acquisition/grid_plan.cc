@@ -105,6 +105,7 @@ void LayoutOptions::Check() const {
   non_negative(marker_gap_mm, "marker_gap_mm");
   non_negative(dwell_s, "dwell_s");
   if (reink_every_strokes < 1) throw Error("layout: reink_every_strokes must be >= 1");
+  if (markers_per_edge < 2) throw Error("layout: markers_per_edge must be >= 2 (the corners)");
   if (reference_offset_mm + reference_length_mm >= stroke_spacing_mm) {
     throw Error("layout: the reference line (offset " + Mm(reference_offset_mm) + " + length " +
                 Mm(reference_length_mm) + ") reaches the next stroke (spacing " +
@@ -178,18 +179,22 @@ std::vector<std::pair<std::string, double>> LayoutOptions::ToNamedValues() const
   BRUSHLAB_LAYOUT_FIELDS(BRUSHLAB_ADD)
 #undef BRUSHLAB_ADD
   values.emplace_back("reink_every_strokes", reink_every_strokes);
+  values.emplace_back("markers_per_edge", markers_per_edge);
   return values;
 }
 
 LayoutOptions LayoutOptions::FromNamedValues(
     const std::vector<std::pair<std::string, double>>& values) {
   LayoutOptions layout;
+  // A plan stored before markers_per_edge was had three per edge.
+  layout.markers_per_edge = 3;
   for (const auto& [key, value] : values) {
 #define BRUSHLAB_SET(name) \
   if (key == #name) layout.name = value;
     BRUSHLAB_LAYOUT_FIELDS(BRUSHLAB_SET)
 #undef BRUSHLAB_SET
     if (key == "reink_every_strokes") layout.reink_every_strokes = static_cast<int>(value);
+    if (key == "markers_per_edge") layout.markers_per_edge = static_cast<int>(value);
   }
   return layout;
 }
@@ -238,11 +243,15 @@ Plan MakeGridPlan(const GridOptions& grid, const LayoutOptions& layout) {
   const int total = static_cast<int>(grid.inclinations_deg.size() * grid.pressures_mm.size());
   const int sheets = (total + per_sheet - 1) / per_sheet;
 
-  // Markers: four corners and the middle of the top and bottom edges.
+  // Markers: along the bottom edge, then the top, corners included, evenly
+  // spaced.
   const double s = layout.marker_size_mm;
-  const std::vector<std::pair<double, double>> marker_centres = {
-      {m + s / 2, m + s / 2},     {w / 2, m + s / 2},     {w - m - s / 2, m + s / 2},
-      {m + s / 2, h - m - s / 2}, {w / 2, h - m - s / 2}, {w - m - s / 2, h - m - s / 2}};
+  const int per_edge = layout.markers_per_edge;
+  const double marker_pitch = (w - 2 * m - s) / (per_edge - 1);
+  std::vector<std::pair<double, double>> marker_centres;
+  for (const double y : {m + s / 2, h - m - s / 2}) {
+    for (int i = 0; i < per_edge; ++i) marker_centres.emplace_back(m + s / 2 + i * marker_pitch, y);
+  }
   const int markers_per_sheet = static_cast<int>(marker_centres.size());
   const int dictionary_size = MarkerDictionarySize(layout.marker_dictionary);
   if (sheets * markers_per_sheet > dictionary_size) {
@@ -251,9 +260,10 @@ Plan MakeGridPlan(const GridOptions& grid, const LayoutOptions& layout) {
                 layout.marker_dictionary + " has " + std::to_string(dictionary_size) +
                 "; use a larger dictionary or larger sheets");
   }
-  if (w / 2 - s / 2 < m + s || w / 2 + s / 2 > w - m - s) {
-    throw Error("layout does not fit: the sheet is too narrow for three markers of " + Mm(s) +
-                " per edge");
+  if (marker_pitch < s + layout.marker_gap_mm) {
+    throw Error("layout does not fit: the sheet is too narrow for " + std::to_string(per_edge) +
+                " markers of " + Mm(s) + " per edge, " + Mm(layout.marker_gap_mm) +
+                " apart (fewer markers_per_edge or smaller markers)");
   }
 
   // The whole sheet must lie in the robot's workspace.

@@ -3,14 +3,17 @@
 // The calibration grid and its layout on sheets (paper section III.B): one
 // test stroke per (inclination, pressure), each a straight line in +y of the
 // sheet frame ending at its dwell position, with a short reference line
-// beside it, perpendicular to it, at the dwell position; fiducial markers in
-// the corners and the middle of the top and bottom edges of every sheet.
+// beside it, perpendicular to it, at the dwell position; fiducial markers
+// along the top and bottom edges of every sheet, corners included (five per
+// edge by default: besides the homography, their corners along the border
+// let the calibration fit a lens's radial distortion,
+// calibration/marker_lens_fit.h).
 //
-//   y ^   [M]          [M]          [M]      <- markers (top band)
-//     |    |  |  |  |  |  |  |  |  ...       <- row: strokes drawn upwards,
-//     |    |- |- |- |- |- |- |- |-  ...         reference line at the dwell end
-//     |   [M]          [M]          [M]      <- markers (bottom band)
-//     +----------------------------------> x
+//   y ^   [M]     [M]     [M]     [M]     [M]   <- markers (top band)
+//     |    |  |  |  |  |  |  |  |  ...          <- row: strokes drawn upwards,
+//     |    |- |- |- |- |- |- |- |-  ...            reference line at the dwell end
+//     |   [M]     [M]     [M]     [M]     [M]   <- markers (bottom band)
+//     +-------------------------------------> x
 //
 // Strokes fill rows left to right, rows top to bottom, sheets in turn, in
 // grid order (inclination major, pressure minor).
@@ -55,6 +58,9 @@ struct LayoutOptions {
   // Side of the square fiducial markers, and their gap to the stroke area, mm.
   double marker_size_mm = 20.0;
   double marker_gap_mm = 5.0;
+  // Markers along each of the top and bottom edges, evenly spaced from corner
+  // to corner, >= 2 (plans made before this was stored had 3).
+  int markers_per_edge = 5;
   // OpenCV aruco dictionary the markers come from.
   std::string marker_dictionary = "DICT_4X4_50";
   // Dwell at the end of each stroke, s.

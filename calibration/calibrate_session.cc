@@ -65,7 +65,7 @@ void WriteSheetCalibration(h5::File& file, const SheetCalibrationSummary& s) {
                       std::vector<double>(h.sheet_from_image.begin(), h.sheet_from_image.end()),
                       "mm/px");
   std::vector<std::int32_t> id, corner, inlier;
-  std::vector<double> ix, iy, sx, sy, res;
+  std::vector<double> ix, iy, sx, sy, res, res_x, res_y, res_before;
   for (const CornerResidual& c : h.corners) {
     id.push_back(c.marker_id);
     corner.push_back(c.corner);
@@ -75,15 +75,38 @@ void WriteSheetCalibration(h5::File& file, const SheetCalibrationSummary& s) {
     sy.push_back(c.sheet_y_mm);
     res.push_back(c.residual_px);
     inlier.push_back(c.inlier ? 1 : 0);
+    res_x.push_back(c.residual_x_px);
+    res_y.push_back(c.residual_y_px);
+    res_before.push_back(c.residual_before_distortion_px);
   }
   h5::Table table;
   table.Add("marker_id", id, "1").Add("corner", corner, "1")
       .Add("image_x_px", ix, "px").Add("image_y_px", iy, "px")
       .Add("sheet_x_mm", sx, "mm").Add("sheet_y_mm", sy, "mm")
-      .Add("residual_px", res, "px").Add("inlier", inlier, "1");
+      .Add("residual_px", res, "px").Add("inlier", inlier, "1")
+      .Add("residual_x_px", res_x, "px").Add("residual_y_px", res_y, "px")
+      .Add("residual_before_distortion_px", res_before, "px");
   group.WriteTable("corner_residuals", table);
   group.SetAttribute("photo", static_cast<std::int64_t>(s.photo_index));
   group.SetAttribute("rms_px", h.rms_px);
+  group.SetAttribute("rms_before_distortion_px", h.rms_before_distortion_px);
+  // The camera model, whole: a sheet calibrated again loses the old one.
+  if (group.Exists("camera")) group.Remove("camera");
+  const h5::Group camera = group.CreateGroup("camera");
+  const CameraModel& lens = h.camera;
+  camera.SetAttribute("source", CameraModelSourceToString(lens.source));
+  camera.SetAttribute("rms_px", lens.rms_px);
+  camera.SetAttribute("width_px", static_cast<std::int64_t>(lens.width_px));
+  camera.SetAttribute("height_px", static_cast<std::int64_t>(lens.height_px));
+  if (!lens.file_name.empty()) camera.SetAttribute("file_name", lens.file_name);
+  if (!h.lens_selection.empty()) camera.SetAttribute("selection", h.lens_selection);
+  if (lens.source != CameraModelSource::kNone) {
+    camera.Write<double>("camera_matrix", {3, 3},
+                         {lens.fx_px, 0.0, lens.cx_px, 0.0, lens.fy_px, lens.cy_px, 0.0, 0.0, 1.0},
+                         "px");
+    camera.Write<double>("distortion_coefficients", {5},
+                         std::vector<double>(lens.distortion.begin(), lens.distortion.end()), "1");
+  }
   std::string found;
   for (int m : h.markers_found) found += (found.empty() ? "" : ",") + std::to_string(m);
   group.SetAttribute("markers_found", found);
@@ -374,7 +397,23 @@ std::string FormatCalibrationReport(const std::string& session_path) {
     const h5::Group g = file.OpenGroup(path);
     out << "  sheet " << k << ": photo " << g.GetIntAttribute("photo") << ", markers "
         << g.GetStringAttribute("markers_found") << " of " << plan.sheets[k].markers.size()
-        << ", homography RMS " << g.GetDoubleAttribute("rms_px") << " px\n";
+        << ", homography RMS " << g.GetDoubleAttribute("rms_px") << " px";
+    // Sessions calibrated before lens models have no camera group: none.
+    if (g.IsGroup("camera")) {
+      const h5::Group camera = g.OpenGroup("camera");
+      const std::string source = camera.GetStringAttribute("source");
+      out << ", camera model " << source;
+      if (source != "none" && camera.IsDataset("distortion_coefficients")) {
+        const std::vector<double> d =
+            camera.OpenDataset("distortion_coefficients").Read<double>();
+        out << " (k1 " << std::setprecision(5) << d.at(0) << " k2 " << d.at(1) << " p1 " << d.at(2)
+            << " p2 " << d.at(3) << " k3 " << d.at(4) << std::setprecision(3) << ")";
+        if (g.HasAttribute("rms_before_distortion_px")) {
+          out << ", RMS without it " << g.GetDoubleAttribute("rms_before_distortion_px") << " px";
+        }
+      }
+    }
+    out << "\n";
   }
   const auto automatic = ReadAutoFootprints(file);
   if (!automatic) {

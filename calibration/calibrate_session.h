@@ -4,8 +4,8 @@
 // robot's ground truth, and the calibration report.
 //
 // CalibrateSheetPhoto is one crash-safe commit per sheet: the raw photo
-// (bytes, file name, SHA-256), /calibration/sheets/<k> (homography, corner
-// residuals, markers, top view), that sheet's rows of /footprints/auto and
+// (bytes, file name, SHA-256), /calibration/sheets/<k> (homography, camera
+// model, corner residuals, markers, top view), that sheet's rows of /footprints/auto and
 // its outlines, and /footprints/final rebuilt (corrections kept). Nothing is
 // written when the photo fails (bad file, markers missing, residual over
 // the limit).

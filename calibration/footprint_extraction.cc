@@ -12,6 +12,7 @@
 
 #include <opencv2/imgproc.hpp>
 
+#include "calibration/lens_resampling.h"
 #include "datasets/error.h"
 
 namespace brushlab {
@@ -431,11 +432,8 @@ bool MakePatch(const cv::Mat& image, const SheetHomography& h, const PlannedStro
   if (x1 - x0 < 8 || y1 - y0 < 8) return false;
   cv::Mat roi;
   image(cv::Rect(x0, y0, x1 - x0, y1 - y0)).convertTo(roi, CV_32F);
-  const cv::Matx33d shift(1, 0, -x0, 0, 1, -y0, 0, 0, 1);
   cv::Mat raw;
-  cv::warpPerspective(roi, raw, cv::Mat(shift * image_from_patch), cv::Size(cols, rows),
-                      cv::INTER_LINEAR | cv::WARP_INVERSE_MAP, cv::BORDER_CONSTANT,
-                      cv::Scalar(std::numeric_limits<float>::quiet_NaN()));
+  ResamplePatch(image, roi, x0, y0, image_from_patch, h.camera, cv::Size(cols, rows), &raw);
   // Lighting: plane through the paper pixels (the brightest), twice.
   std::vector<float> sample;
   for (int r = 0; r < rows; r += 3) {

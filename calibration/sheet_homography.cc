@@ -100,6 +100,12 @@ void HomographyOptions::Check() const {
   if (!(ransac_threshold_px > 0)) throw Error("HomographyOptions: ransac_threshold_px must be > 0");
   if (min_markers < 2) throw Error("HomographyOptions: min_markers must be >= 2 (8 corners)");
   if (!(max_rms_px > 0)) throw Error("HomographyOptions: max_rms_px must be > 0");
+  lens.Check();
+  edges.Check();
+  if (camera.source == CameraModelSource::kSelf) {
+    throw Error("HomographyOptions: camera must come from a camera file or be none");
+  }
+  if (camera.source == CameraModelSource::kFile) camera.Check("HomographyOptions: camera");
 }
 
 void TopViewRenderOptions::Check() const {
@@ -224,6 +230,10 @@ std::string SheetHomography::BriefReport(int markers_planned) const {
   out.precision(3);
   out << markers_found.size() << "/" << markers_planned << " markers, " << num_inliers << "/"
       << corners.size() << " corners, RMS " << rms_px << " px";
+  if (camera.source != CameraModelSource::kNone) {
+    out << " (" << rms_before_distortion_px << " px without the lens), lens "
+        << camera.BriefReport();
+  }
   return out.str();
 }
 
@@ -232,6 +242,10 @@ SheetHomography EstimateSheetHomography(const Image8& gray, const SheetPlan& she
                                         const HomographyOptions& options) {
   options.Check();
   THROW_CHECK(gray.channels == 1 && gray.pixels.size() == gray.width * gray.height);
+  if (options.camera.source == CameraModelSource::kFile) {
+    CheckCameraFitsPhoto(options.camera, static_cast<int>(gray.width),
+                         static_cast<int>(gray.height), what);
+  }
   const cv::Mat full(static_cast<int>(gray.height), static_cast<int>(gray.width), CV_8U,
                      const_cast<std::uint8_t*>(gray.pixels.data()));
   const int longest = std::max(full.cols, full.rows);
@@ -254,8 +268,11 @@ SheetHomography EstimateSheetHomography(const Image8& gray, const SheetPlan& she
   SheetHomography result;
   result.image_width_px = full.cols;
   result.image_height_px = full.rows;
-  std::vector<cv::Point2f> image_points;
-  std::vector<cv::Point2f> sheet_points;
+  std::vector<std::array<double, 2>> image_points;
+  std::vector<std::array<double, 2>> sheet_points;
+  // Per marker kept, its sides' edge points (empty where its corners stay
+  // cornerSubPix's).
+  std::vector<MarkerEdges> marker_edges;
   std::set<int> seen;
   for (std::size_t i = 0; i < found_ids.size(); ++i) {
     const int id = found_ids[i];
@@ -273,6 +290,20 @@ SheetHomography EstimateSheetHomography(const Image8& gray, const SheetPlan& she
     const int window = options.corner_refine_half_window_px;
     cv::cornerSubPix(full, corners, cv::Size(window, window), cv::Size(-1, -1),
                      cv::TermCriteria(cv::TermCriteria::EPS + cv::TermCriteria::COUNT, 40, 0.001));
+    marker_edges.emplace_back();
+    if (options.corners_from_edges) {
+      std::array<PixelPoint, 4> quad{};
+      for (int c = 0; c < 4; ++c) quad[c] = {corners[c].x, corners[c].y};
+      MarkerEdges edges = FindMarkerEdges(gray, quad, options.edges);
+      std::array<PixelPoint, 4> from_edges{};
+      if (CornersFromEdges(edges, options.camera, &from_edges, options.edges)) {
+        for (int c = 0; c < 4; ++c) {
+          corners[c] = cv::Point2f(static_cast<float>(from_edges[c][0]),
+                                   static_cast<float>(from_edges[c][1]));
+        }
+        marker_edges.back() = std::move(edges);
+      }
+    }
     for (int c = 0; c < 4; ++c) {
       const cv::Point2d s = CornerInSheet(*it->second, c);
       CornerResidual r;
@@ -283,8 +314,8 @@ SheetHomography EstimateSheetHomography(const Image8& gray, const SheetPlan& she
       r.sheet_x_mm = s.x;
       r.sheet_y_mm = s.y;
       result.corners.push_back(r);
-      image_points.push_back(corners[static_cast<std::size_t>(c)]);
-      sheet_points.emplace_back(static_cast<float>(s.x), static_cast<float>(s.y));
+      image_points.push_back({r.image_x_px, r.image_y_px});
+      sheet_points.push_back({s.x, s.y});
     }
   }
   result.markers_found.assign(seen.begin(), seen.end());
@@ -297,53 +328,73 @@ SheetHomography EstimateSheetHomography(const Image8& gray, const SheetPlan& she
                                       ? std::string()
                                       : ", and markers " + IdList(result.foreign_markers) +
                                             " this sheet does not have");
+  // Markers found, but no sheet mapping through them: a lens beyond what
+  // the markers can fit is the likely cause.
+  const std::string lens_hint =
+      " (a lens that bends the sheet this much needs a camera file: brushlab camera calibrate, "
+      "then calibrate --camera)";
   if (static_cast<int>(result.markers_found.size()) < options.min_markers) {
     throw Error(what + ": " + found_text + "; at least " + std::to_string(options.min_markers) +
-                " are needed (is this a photo of this session's sheet?)");
+                " are needed (is this a photo of this session's sheet, all of it in the frame? "
+                "A lens that bends the markers out of shape needs a camera file: brushlab "
+                "camera calibrate, then calibrate --camera)");
   }
   // Sheet mm -> image px: the residuals are in photo pixels.
-  std::vector<unsigned char> mask;
-  cv::Mat h = cv::findHomography(sheet_points, image_points, cv::RANSAC,
-                                 options.ransac_threshold_px, mask, 2000, 0.999);
-  if (h.empty()) throw Error(what + ": " + found_text + "; no homography fits their corners");
-  std::vector<cv::Point2f> in_sheet, in_image;
-  for (std::size_t i = 0; i < mask.size(); ++i) {
-    if (mask[i]) {
-      in_sheet.push_back(sheet_points[i]);
-      in_image.push_back(image_points[i]);
+  SheetCameraFit fit;
+  if (!FitSheetCamera(sheet_points, image_points, full.cols, full.rows, options.camera,
+                      options.ransac_threshold_px, options.lens, &fit)) {
+    throw Error(what + ": " + found_text + "; no homography fits their corners" + lens_hint);
+  }
+  if (fit.camera.source == CameraModelSource::kSelf) {
+    // The sides are bent by the lens just found: their lines again, in
+    // undistorted pixels, and the fit again on those corners.
+    for (std::size_t m = 0; m < marker_edges.size(); ++m) {
+      std::array<PixelPoint, 4> from_edges{};
+      if (marker_edges[m].sides[0].empty() ||
+          !CornersFromEdges(marker_edges[m], fit.camera, &from_edges, options.edges)) {
+        continue;
+      }
+      for (int c = 0; c < 4; ++c) {
+        CornerResidual& r = result.corners[m * 4 + static_cast<std::size_t>(c)];
+        r.image_x_px = from_edges[c][0];
+        r.image_y_px = from_edges[c][1];
+        image_points[m * 4 + static_cast<std::size_t>(c)] = from_edges[c];
+      }
+    }
+    if (!FitSheetCamera(sheet_points, image_points, full.cols, full.rows, options.camera,
+                        options.ransac_threshold_px, options.lens, &fit)) {
+      throw Error(what + ": " + found_text + "; no homography fits their corners" + lens_hint);
     }
   }
-  if (in_sheet.size() >= 8) {
-    const cv::Mat refined = cv::findHomography(in_sheet, in_image, 0);
-    if (!refined.empty()) h = refined;
-  }
-  result.image_from_sheet = ToArray(h);
-  result.sheet_from_image = ToArray(h.inv());
-  double sum = 0.0;
+  result.image_from_sheet = fit.image_from_sheet;
+  cv::Matx33d image_from_sheet;
+  for (int i = 0; i < 9; ++i) image_from_sheet.val[i] = fit.image_from_sheet[static_cast<std::size_t>(i)];
+  result.sheet_from_image = ToArray(cv::Mat(image_from_sheet.inv()));
+  result.camera = fit.camera;
+  result.lens_selection = fit.selection;
   std::set<int> inlier_markers;
   for (std::size_t i = 0; i < result.corners.size(); ++i) {
     CornerResidual& r = result.corners[i];
-    double x, y;
-    MapPoint(result.image_from_sheet, r.sheet_x_mm, r.sheet_y_mm, &x, &y);
-    r.residual_px = std::hypot(x - r.image_x_px, y - r.image_y_px);
-    r.inlier = mask[i] != 0;
-    if (r.inlier) {
-      sum += r.residual_px * r.residual_px;
-      ++result.num_inliers;
-      inlier_markers.insert(r.marker_id);
-    }
+    r.residual_x_px = fit.residual_px[i][0];
+    r.residual_y_px = fit.residual_px[i][1];
+    r.residual_px = std::hypot(r.residual_x_px, r.residual_y_px);
+    r.residual_before_distortion_px = fit.residual_before_distortion_px[i];
+    r.inlier = fit.inlier[i];
+    if (r.inlier) inlier_markers.insert(r.marker_id);
   }
-  result.rms_px = result.num_inliers ? std::sqrt(sum / result.num_inliers) : 0.0;
+  result.num_inliers = fit.num_inliers;
+  result.rms_px = fit.rms_px;
+  result.rms_before_distortion_px = fit.rms_before_distortion_px;
   if (static_cast<int>(inlier_markers.size()) < options.min_markers) {
     throw Error(what + ": " + found_text + "; only markers " +
                 IdList({inlier_markers.begin(), inlier_markers.end()}) +
                 " agree on one homography, at least " + std::to_string(options.min_markers) +
-                " are needed");
+                " are needed" + lens_hint);
   }
   if (result.rms_px > options.max_rms_px) {
     std::ostringstream out;
     out << what << ": " << found_text << "; the homography's reprojection RMS is "
-        << result.rms_px << " px, over the limit of " << options.max_rms_px << " px";
+        << result.rms_px << " px, over the limit of " << options.max_rms_px << " px" << lens_hint;
     throw Error(out.str());
   }
   return result;
@@ -367,11 +418,40 @@ TopView RenderRectifiedTopView(const Image8& gray, const SheetHomography& homogr
   view.sheet = sheet_index;
   view.px_per_mm = s;
   view.image = AllocateImage(static_cast<std::uint64_t>(height), static_cast<std::uint64_t>(width), 1);
-  // Rendered in place: warpPerspective keeps a destination of the right
-  // size and type.
+  // Rendered in place: warpPerspective and remap keep a destination of the
+  // right size and type.
   cv::Mat top(height, width, CV_8U, view.image.pixels.data());
-  cv::warpPerspective(full, top, cv::Mat(image_from_top), cv::Size(width, height),
-                      cv::INTER_LINEAR | cv::WARP_INVERSE_MAP, cv::BORDER_CONSTANT, cv::Scalar(0));
+  const CameraModel& lens = homography.camera;
+  if (!lens.HasDistortion()) {
+    cv::warpPerspective(full, top, cv::Mat(image_from_top), cv::Size(width, height),
+                        cv::INTER_LINEAR | cv::WARP_INVERSE_MAP, cv::BORDER_CONSTANT, cv::Scalar(0));
+  } else {
+    // Through the lens: top view -> undistorted px -> photo px, in bands
+    // of rows (no full-size map).
+    constexpr int kBand = 16;
+    const int bands = (height + kBand - 1) / kBand;
+    cv::parallel_for_(cv::Range(0, bands), [&](const cv::Range& range) {
+      cv::Mat map_col(kBand, width, CV_32F), map_row(kBand, width, CV_32F);
+      for (int band = range.start; band < range.end; ++band) {
+        const int r0 = band * kBand;
+        const int r1 = std::min(height, r0 + kBand);
+        for (int r = r0; r < r1; ++r) {
+          float* mc = map_col.ptr<float>(r - r0);
+          float* mr = map_row.ptr<float>(r - r0);
+          for (int c = 0; c < width; ++c) {
+            const cv::Vec3d p = image_from_top * cv::Vec3d(c, r, 1.0);
+            double col = 0.0, row = 0.0;
+            lens.Distort(p[0] / p[2], p[1] / p[2], &col, &row);
+            mc[c] = static_cast<float>(col);
+            mr[c] = static_cast<float>(row);
+          }
+        }
+        cv::Mat dst = top.rowRange(r0, r1);
+        cv::remap(full, dst, map_col.rowRange(0, r1 - r0), map_row.rowRange(0, r1 - r0),
+                  cv::INTER_LINEAR, cv::BORDER_CONSTANT, cv::Scalar(0));
+      }
+    });
+  }
   THROW_CHECK(top.data == view.image.pixels.data());
   return view;
 }

@@ -7,6 +7,7 @@ add_executable(brushlab
   robot_commands.cc
   calibrate_commands.cc
   calibrate_benchmark.cc
+  camera_commands.cc
   review_command.cc
   plan_commands.cc
 

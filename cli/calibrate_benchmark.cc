@@ -92,6 +92,22 @@ std::vector<Scenario> Scenarios() {
   }
   {
     Scenario s;
+    s.name = "lens";
+    s.what = "wide-angle lens (20 mm on APS-C), barrel distortion 1.5 % at the photo's corners";
+    s.photo.focal_length_mm = 20.0;
+    s.photo.k1 = -0.0301;
+    all.push_back(s);
+  }
+  {
+    Scenario s;
+    s.name = "cockled";
+    s.what = "default photos of cockled paper (height waves of 0.5 mm, 100 mm long)";
+    s.photo.cockle_amplitude_mm = 0.5;
+    s.photo.cockle_wavelength_mm = 100.0;
+    all.push_back(s);
+  }
+  {
+    Scenario s;
     s.name = "clean";
     s.what = "diagnostic: camera straight above, light blur, no noise, even light, PNG";
     s.photo.tilt_deg = 0.0;
@@ -224,6 +240,7 @@ void RunScenario(const Scenario& scenario, const BenchmarkArgs& args) {
     total_markers += seconds(t1, t2);
     total_extract += seconds(t2, t3);
     std::cout << std::fixed << std::setprecision(3) << "  sheet " << sheet << ": "
+              << h.BriefReport(static_cast<int>(plan.sheets[sheet].markers.size())) << "; "
               << ExtractionBriefReport(extracted) << "; decode " << seconds(t0, t1) << " s, markers+homography "
               << seconds(t1, t2) << " s, extraction " << seconds(t2, t3) << " s\n";
     for (std::size_t i = 0; i < extracted.size(); ++i) {

@@ -18,8 +18,10 @@ struct CalibrateArgs {
   int sheet = -1;
   std::string image;
   std::string all_dir;
+  std::string camera_file;
   CalibrateOptions options;
   bool no_top_view = false;
+  bool no_lens_fit = false;
 };
 
 void RunCalibrate(CalibrateArgs& args) {
@@ -28,6 +30,8 @@ void RunCalibrate(CalibrateArgs& args) {
   }
   if (!args.image.empty() && args.sheet < 0) throw Error("--image needs --sheet K");
   args.options.write_top_view = !args.no_top_view;
+  args.options.homography.lens.self_calibrate = !args.no_lens_fit;
+  if (!args.camera_file.empty()) args.options.homography.camera = ReadCameraFile(args.camera_file);
   std::vector<std::pair<int, std::string>> photos;
   if (!args.image.empty()) {
     photos.emplace_back(args.sheet, args.image);
@@ -91,6 +95,12 @@ void RegisterCalibrateCommands(CLI::App& app) {
                         "Resolution of the stored top view.")
       ->capture_default_str();
   calibrate->add_flag("--no-top-view", args->no_top_view, "Do not store the rectified top view.");
+  calibrate->add_option("--camera", args->camera_file,
+                        "A camera file (brushlab camera calibrate): its lens is taken out of "
+                        "the photos, none is fitted to the markers.");
+  calibrate->add_flag("--no-lens-fit", args->no_lens_fit,
+                      "Fit no lens to the markers (a plain homography) when no --camera is given; "
+                      "by default a lens is kept only where the marker corners show one.");
   calibrate->add_option("--max-rms-px", args->options.homography.max_rms_px,
                         "Largest acceptable homography reprojection RMS, px.")
       ->capture_default_str();
@@ -105,6 +115,7 @@ void RegisterCalibrateCommands(CLI::App& app) {
       "Examples:\n"
       "  brushlab calibrate s.h5 --sheet 0 --image sheet-0.jpg\n"
       "  brushlab calibrate s.h5 --all photos/\n"
+      "  brushlab calibrate s.h5 --all photos/ --camera camera.yaml\n"
       "  brushlab calibrate evaluate s.h5 --truth photos/truth.csv");
   calibrate->callback([args, calibrate] {
     if (calibrate->get_subcommands().empty()) {

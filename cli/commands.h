@@ -19,6 +19,8 @@ void RegisterCalibrateCommands(CLI::App& app);
 // `calibrate benchmark` (cli/calibrate_benchmark.cc), under `calibrate`.
 void AddCalibrateBenchmark(CLI::App* calibrate);
 void RegisterReviewCommand(CLI::App& app);  // review
+// camera board, camera calibrate (cli/camera_commands.cc).
+void RegisterCameraCommands(CLI::App& app);
 // plan, plan evaluate.
 void RegisterPlanCommands(CLI::App& app);
 void RegisterReportCommands(CLI::App& app);  // report fit

@@ -46,6 +46,7 @@ int main(int argc, char** argv) {
   brushlab::cli::RegisterRobotCommands(app);
   brushlab::cli::RegisterModelCommands(app);
   brushlab::cli::RegisterCalibrateCommands(app);
+  brushlab::cli::RegisterCameraCommands(app);
   brushlab::cli::RegisterReviewCommand(app);
   brushlab::cli::RegisterReportCommands(app);
   brushlab::cli::RegisterDemoCommand(app);

@@ -185,7 +185,11 @@ std::vector<SchemaEntry> MakeSessionSchema() {
   s.push_back(Attr("/calibration/sheets/<k>", "photo", "int64", false,
                    "The photo (child of /photos) the sheet was calibrated from."));
   s.push_back(Attr("/calibration/sheets/<k>", "rms_px", "float64", false,
-                   "Reprojection RMS of the homography over the inlier marker corners, photo px."));
+                   "Reprojection RMS of the homography (and the lens model, where the sheet "
+                   "has one) over the inlier marker corners, photo px."));
+  s.push_back(Attr("/calibration/sheets/<k>", "rms_before_distortion_px", "float64", false,
+                   "The same RMS for a plain homography (no lens model) fitted to the same "
+                   "corners, photo px. Absent in sessions calibrated before lens models."));
   s.push_back(Attr("/calibration/sheets/<k>", "markers_found", "string", false,
                    "Ids of the plan's markers found in the photo, comma-separated."));
   s.push_back(Attr("/calibration/sheets/<k>", "calibrated_utc", "string", false,
@@ -193,7 +197,37 @@ std::vector<SchemaEntry> MakeSessionSchema() {
   s.push_back(Data("/calibration/sheets/<k>/sheet_from_image", "float64", {"3", "3"}, "mm/px",
                    false,
                    "Homography, row-major: (x_mm, y_mm, 1) ~ H (col, row, 1), photo pixel "
-                   "centres at integer coordinates (OpenCV), sheet frame in mm; H[2][2] = 1."));
+                   "centres at integer coordinates (OpenCV), sheet frame in mm; H[2][2] = 1. "
+                   "(col, row) are undistorted pixels where the sheet's camera model has a "
+                   "lens (`camera`): the photo pixel undistorted by it, same camera matrix."));
+  s.push_back(Group("/calibration/sheets/<k>/camera", false,
+                    "The camera model the homography is in: OpenCV's pinhole and distortion. "
+                    "Absent in sessions calibrated before lens models (read as `none`)."));
+  s.push_back(Attr("/calibration/sheets/<k>/camera", "source", "string", true,
+                   "`none` (photo pixels as they are), `self` (fitted to the sheet's own "
+                   "marker corners) or `file` (a camera calibrated once from ChArUco board "
+                   "photos, `brushlab camera calibrate`)."));
+  s.push_back(Attr("/calibration/sheets/<k>/camera", "rms_px", "float64", true,
+                   "Reprojection RMS of the calibration that made the model, px: the board's "
+                   "corners (file) or the sheet's marker corners (self); 0 for none."));
+  s.push_back(Attr("/calibration/sheets/<k>/camera", "width_px", "int64", true,
+                   "Photo width the model holds for, px."));
+  s.push_back(Attr("/calibration/sheets/<k>/camera", "height_px", "int64", true,
+                   "Photo height the model holds for, px."));
+  s.push_back(Attr("/calibration/sheets/<k>/camera", "file_name", "string", false,
+                   "The camera file's name (source `file`)."));
+  s.push_back(Attr("/calibration/sheets/<k>/camera", "selection", "string", false,
+                   "The lens models tried on the marker corners and their RMS, and the one "
+                   "chosen (source `self` or `none`)."));
+  s.push_back(Data("/calibration/sheets/<k>/camera/camera_matrix", "float64", {"3", "3"}, "px",
+                   false,
+                   "K = [fx 0 cx; 0 fy cy; 0 0 1], row-major (not for source `none`). A self "
+                   "model has the principal point at the image centre and fx = fy = half the "
+                   "diagonal (only f times the coefficients shows in one photo)."));
+  s.push_back(Data("/calibration/sheets/<k>/camera/distortion_coefficients", "float64", {"5"},
+                   "1", false,
+                   "OpenCV's k1, k2, p1, p2, k3 of normalised coordinates (not for source "
+                   "`none`)."));
   s.push_back(Table("/calibration/sheets/<k>/corner_residuals", "*", false,
                     "One row per marker corner found: where it is in the photo and the sheet, "
                     "and how far the homography maps the sheet corner from it.",
@@ -204,8 +238,20 @@ std::vector<SchemaEntry> MakeSessionSchema() {
                      {"image_y_px", "float64", "px", "Detected corner, photo row."},
                      {"sheet_x_mm", "float64", "mm", "The corner in the sheet frame (plan)."},
                      {"sheet_y_mm", "float64", "mm", "The corner in the sheet frame (plan)."},
-                     {"residual_px", "float64", "px", "Reprojection residual."},
-                     {"inlier", "int32", "1", "1 if the corner was used (RANSAC inlier)."}}));
+                     {"residual_px", "float64", "px",
+                      "Reprojection residual (homography and lens model), photo px."},
+                     {"inlier", "int32", "1", "1 if the corner was used (RANSAC inlier)."},
+                     {"residual_x_px", "float64", "px",
+                      "Detected minus predicted (homography and lens model), photo column. "
+                      "Optional: absent in sessions calibrated before lens models.",
+                      false},
+                     {"residual_y_px", "float64", "px",
+                      "Detected minus predicted, photo row. Optional, as residual_x_px.", false},
+                     {"residual_before_distortion_px", "float64", "px",
+                      "Distance from the prediction of a plain homography (no lens model) "
+                      "fitted to the same inlier corners, photo px. Optional, as "
+                      "residual_x_px.",
+                      false}}));
 
   s.push_back(Group("/footprints", false, "Footprints measured from the photos."));
   s.push_back(Group("/footprints/auto", false,
@@ -569,7 +615,7 @@ class Validator {
     for (const FieldSpec& field : entry.fields) {
       const auto it = std::find(type.field_names.begin(), type.field_names.end(), field.name);
       if (it == type.field_names.end()) {
-        Error(path, "missing field '" + field.name + "'");
+        if (field.required) Error(path, "missing field '" + field.name + "'");
         continue;
       }
       const std::size_t i = static_cast<std::size_t>(it - type.field_names.begin());

@@ -25,6 +25,8 @@ struct FieldSpec {
   std::string dtype;
   std::string units;
   std::string description;
+  // False for a field added later: tables written before it lack it.
+  bool required = true;
 };
 
 struct SchemaEntry {

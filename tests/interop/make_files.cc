@@ -225,8 +225,22 @@ int Run(const fs::path& out_dir) {
           .Add("sheet_x_mm", std::vector<double>{10, 30}, "mm")
           .Add("sheet_y_mm", std::vector<double>{280, 280}, "mm")
           .Add("residual_px", std::vector<double>{0.2, 0.3}, "px")
-          .Add("inlier", std::vector<std::int32_t>{1, 1}, "1");
+          .Add("inlier", std::vector<std::int32_t>{1, 1}, "1")
+          .Add("residual_x_px", std::vector<double>{0.12, -0.18}, "px")
+          .Add("residual_y_px", std::vector<double>{-0.16, 0.24}, "px")
+          .Add("residual_before_distortion_px", std::vector<double>{2.5, 3.1}, "px");
       sheet.WriteTable("corner_residuals", corners);
+      sheet.SetAttribute("rms_before_distortion_px", 2.8);
+      const h5::Group camera = sheet.CreateGroup("camera");
+      camera.SetAttribute("source", "self");
+      camera.SetAttribute("rms_px", 0.25);
+      camera.SetAttribute("width_px", static_cast<std::int64_t>(6000));
+      camera.SetAttribute("height_px", static_cast<std::int64_t>(4000));
+      camera.SetAttribute("file_name", "");
+      camera.SetAttribute("selection", "none 2.800 px, k1 0.250 px -> k1");
+      camera.Write<double>("camera_matrix", {3, 3}, {3605.6, 0, 2999.5, 0, 3605.6, 1999.5, 0, 0, 1},
+                           "px");
+      camera.Write<double>("distortion_coefficients", {5}, {-0.015, 0, 0, 0, 0}, "1");
       const std::size_t n = found.size();
       h5::Table outlines;
       outlines.Add("stroke", std::vector<std::int32_t>{0, 0, 0}, "1")
