@@ -5,16 +5,46 @@ brushlab_add_library(NAME calibration
     camera_model.cc
     charuco_calibration.cc
     corrections.cc
+    extraction/footprint_refinement.cc
+    extraction/polygon_coverage.cc
+    footprint_crop.cc
     footprint_extraction.cc
     lens_resampling.cc
     marker_edges.cc
     marker_lens_fit.cc
     sheet_homography.cc
+    stored_calibration.cc
+    truth_comparison.cc
   PUBLIC_LINK_LIBS brushlab_datasets
-  PRIVATE_LINK_LIBS ${OpenCV_LIBS} Ceres::ceres nlohmann_json::nlohmann_json)
+  PRIVATE_LINK_LIBS ${OpenCV_LIBS} Ceres::ceres nlohmann_json::nlohmann_json Eigen3::Eigen)
 
+# The extraction measured on the virtual robot's photos: links the renderer,
+# which the calibration library itself does not.
+brushlab_add_library(NAME calibration_benchmark
+  SRCS
+    benchmark_families.cc
+    benchmark_overlay.cc
+    extraction_benchmark.cc
+  PUBLIC_LINK_LIBS brushlab_calibration brushlab_acquisition
+  PRIVATE_LINK_LIBS ${OpenCV_LIBS})
+
+brushlab_add_test(NAME calibration/truth_comparison_test SRCS truth_comparison_test.cc
+  LINK_LIBS brushlab_calibration)
+brushlab_add_test(NAME calibration/extraction_benchmark_test SRCS extraction_benchmark_test.cc
+  LINK_LIBS brushlab_calibration_benchmark)
+brushlab_add_test(NAME calibration/benchmark_families_test SRCS benchmark_families_test.cc
+  LINK_LIBS brushlab_calibration_benchmark)
 brushlab_add_test(NAME calibration/calibration_test SRCS calibration_test.cc
-  LINK_LIBS brushlab_calibration brushlab_acquisition brushlab_datasets brushlab_hdf5 ${OpenCV_LIBS})
+  LINK_LIBS brushlab_calibration_benchmark brushlab_calibration brushlab_acquisition brushlab_datasets
+    brushlab_hdf5 ${OpenCV_LIBS})
+brushlab_add_test(NAME calibration/polygon_coverage_test SRCS extraction/polygon_coverage_test.cc
+  LINK_LIBS brushlab_calibration ${OpenCV_LIBS})
+brushlab_add_test(NAME calibration/footprint_refinement_test SRCS extraction/footprint_refinement_test.cc
+  LINK_LIBS brushlab_calibration brushlab_acquisition brushlab_datasets ${OpenCV_LIBS})
+brushlab_add_test(NAME calibration/footprint_crop_test SRCS footprint_crop_test.cc
+  LINK_LIBS brushlab_calibration brushlab_datasets ${OpenCV_LIBS})
+brushlab_add_test(NAME calibration/stored_calibration_test SRCS stored_calibration_test.cc
+  LINK_LIBS brushlab_calibration brushlab_datasets brushlab_hdf5)
 add_subdirectory(review)
 brushlab_add_test(NAME calibration/marker_lens_fit_test SRCS marker_lens_fit_test.cc
   LINK_LIBS brushlab_calibration brushlab_acquisition brushlab_datasets)

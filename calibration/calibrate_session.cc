@@ -5,13 +5,16 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <functional>
 #include <iomanip>
 #include <limits>
 #include <map>
+#include <numbers>
 #include <regex>
 #include <sstream>
 
 #include "calibration/corrections.h"
+#include "calibration/truth_comparison.h"
 #include "datasets/error.h"
 #include "datasets/provenance.h"
 
@@ -31,15 +34,6 @@ double LayoutValue(const Plan& plan, const std::string& name, double fallback) {
     if (key == name) return value;
   }
   return fallback;
-}
-
-double Quantile(std::vector<double> v, double q) {
-  if (v.empty()) return kNaN;
-  std::sort(v.begin(), v.end());
-  const double pos = q * (v.size() - 1);
-  const std::size_t i = static_cast<std::size_t>(std::floor(pos));
-  const std::size_t j = std::min(v.size() - 1, i + 1);
-  return v[i] + (pos - i) * (v[j] - v[i]);
 }
 
 std::string NotPhotographedReason(int sheet) {
@@ -130,6 +124,7 @@ std::string SheetCalibrationSummary::BriefReport() const {
       << " s, markers+homography " << markers_s << " s, top view " << top_view_s
       << " s, extraction " << extraction_s << " s, write " << write_s << " s, total " << total_s
       << " s";
+  if (!written) out << "; the session already held this calibration: left as it was";
   return out.str();
 }
 
@@ -181,7 +176,9 @@ SheetCalibrationSummary CalibrateSheetPhoto(SessionWriter& writer, int sheet,
     s.unflagged += e.found && e.flags == 0;
   }
   const std::size_t n = plan.strokes.size();
-  writer.Commit([&](h5::File& file) {
+  // The same photo calibrated again with the same options gives the same
+  // data: the file is then left as it was.
+  s.written = writer.Commit([&](h5::File& file) {
     s.photo_index = AddRawPhoto(file, raw);
     WriteSheetCalibration(file, s);
     if (options.write_top_view) WriteTopView(file, top);
@@ -252,7 +249,7 @@ SheetCalibrationSummary CalibrateSheetPhoto(SessionWriter& writer, int sheet,
         .Add("edge_width_mm", edge_width, "mm");
     file.OpenGroup("/footprints/auto").WriteTable("strokes", table);
     RebuildFinalFootprints(file);
-  });
+  }, IfUnchanged::kSkip);
   const auto t5 = Clock::now();
   s.decode_s = Seconds(t0, t1);
   s.markers_s = Seconds(t1, t2);
@@ -261,6 +258,41 @@ SheetCalibrationSummary CalibrateSheetPhoto(SessionWriter& writer, int sheet,
   s.write_s = Seconds(t4, t5);
   s.total_s = Seconds(t0, t5);
   return s;
+}
+
+std::vector<SheetCalibrationSummary> CalibrateSheetPhotos(
+    SessionWriter& writer, const std::vector<std::pair<int, std::string>>& photos, const CalibrateOptions& options,
+    const std::function<void(const SheetCalibrationSummary&)>& done) {
+  // What can be checked without the work: every photo is there and a file.
+  for (const auto& [sheet, path] : photos) {
+    std::error_code error;
+    const fs::file_status status = fs::status(path, error);
+    if (!fs::is_regular_file(status)) {
+      throw Error(path + " (sheet " + std::to_string(sheet) + "): " +
+                  (!fs::exists(status)         ? "no such photo file"
+                   : fs::is_directory(status) ? "is a folder, not a photo"
+                                               : "is not a regular file (a pipe or a device?)") +
+                  "; no sheet was calibrated");
+    }
+  }
+  std::vector<SheetCalibrationSummary> out;
+  for (std::size_t i = 0; i < photos.size(); ++i) {
+    try {
+      out.push_back(CalibrateSheetPhoto(writer, photos[i].first, photos[i].second, options));
+    } catch (const Error& e) {
+      // "sheet 0 was", "sheets 0, 1 were".
+      const auto sheets = [&](std::size_t from, std::size_t to) {
+        std::string list;
+        for (std::size_t k = from; k < to; ++k) list += (list.empty() ? "" : ", ") + std::to_string(photos[k].first);
+        return (to - from == 1 ? "sheet " : "sheets ") + list + (to - from == 1 ? " was" : " were");
+      };
+      std::string state = i == 0 ? "no sheet was calibrated" : sheets(0, i) + " calibrated and saved";
+      state += "; " + sheets(i, photos.size()) + " not";
+      throw Error(std::string(e.what()) + " (" + state + ")");
+    }
+    if (done) done(out.back());
+  }
+  return out;
 }
 
 std::vector<std::pair<int, std::string>> FindSheetPhotos(const std::string& dir) {
@@ -285,15 +317,16 @@ std::vector<std::pair<int, std::string>> FindSheetPhotos(const std::string& dir)
 }
 
 std::string EvaluationSummary::BriefReport() const {
+  const TruthComparisonSummary& f = footprints;
   std::ostringstream out;
   out << std::fixed << std::setprecision(3);
-  out << "vertex error over " << vertex_errors_mm.size() << " vertices of " << found << "/" << strokes
-      << " footprints: median " << median_mm << " mm, p95 " << p95_mm << " mm, max " << max_mm
-      << " mm; unflagged " << unflagged << " (" << std::setprecision(1) << UnflaggedPercent()
-      << " %), their median " << std::setprecision(3) << unflagged_median_mm << " mm, p95 "
-      << unflagged_p95_mm << " mm; footprints over " << bad_mm << " mm without a flag: " << silent_bad
-      << "; dwell position error median along " << dwell_along_median_mm << " mm, across "
-      << dwell_across_median_mm << " mm";
+  out << "vertex error over " << f.vertex_errors_mm.size() << " vertices of " << f.found << "/"
+      << f.strokes << " footprints: median " << f.median_mm << " mm, p95 " << f.p95_mm << " mm, max "
+      << f.max_mm << " mm; unflagged " << f.unflagged << " (" << std::setprecision(1)
+      << f.UnflaggedPercent() << " %), their median " << std::setprecision(3)
+      << f.unflagged_median_mm << " mm, p95 " << f.unflagged_p95_mm << " mm; footprints over "
+      << f.bad_mm << " mm without a flag: " << f.silent_bad << "; dwell position error median along "
+      << dwell_along_median_mm << " mm, across " << dwell_across_median_mm << " mm";
   return out.str();
 }
 
@@ -322,9 +355,8 @@ EvaluationSummary EvaluateAgainstTruth(const std::string& session_path, const st
   for (const char* needed : {"stroke", "dwelt", "dwell_x_mm", "dwell_y_mm", "u1_mm", "v8_mm"}) {
     if (!col.count(needed)) throw Error(truth_csv + " line 1: no column '" + needed + "'");
   }
-  EvaluationSummary s;
-  s.bad_mm = bad_mm;
-  std::vector<double> unflagged_errors, along, across;
+  TruthComparison comparison(bad_mm);
+  std::vector<double> along, across;
   int number = 1;
   while (std::getline(in, line)) {
     ++number;
@@ -345,38 +377,21 @@ EvaluationSummary EvaluateAgainstTruth(const std::string& session_path, const st
                   " is not in the session");
     }
     const std::size_t i = static_cast<std::size_t>(stroke);
-    ++s.strokes;
-    const bool found = std::isfinite(automatic->vertices_mm[i * 16]);
-    if (!found) continue;
-    ++s.found;
-    const bool flagged = automatic->flags[i] != 0;
-    double worst = 0;
-    for (int k = 1; k <= 8; ++k) {
-      const double tu = num("u" + std::to_string(k) + "_mm"), tv = num("v" + std::to_string(k) + "_mm");
-      const double mu = automatic->vertices_mm[(i * 8 + k - 1) * 2];
-      const double mv = automatic->vertices_mm[(i * 8 + k - 1) * 2 + 1];
-      const double err = std::hypot(mu - tu, mv - tv);
-      s.vertex_errors_mm.push_back(err);
-      if (!flagged) unflagged_errors.push_back(err);
-      worst = std::max(worst, err);
+    FootprintVertices truth, measured;
+    for (int k = 0; k < 8; ++k) {
+      truth[k] = {num("u" + std::to_string(k + 1) + "_mm"), num("v" + std::to_string(k + 1) + "_mm")};
+      measured[k] = {automatic->vertices_mm[(i * 8 + k) * 2], automatic->vertices_mm[(i * 8 + k) * 2 + 1]};
     }
-    if (!flagged) ++s.unflagged;
-    if (!flagged && worst > bad_mm) {
-      ++s.silent_bad;
-      s.silent_bad_strokes.push_back(stroke);
-    }
+    if (!comparison.Add(stroke, measured, automatic->flags[i], truth).found) continue;
     if (i < dwell_x.size()) {
-      const double phi = plan.strokes[i].direction_deg * 3.14159265358979323846 / 180.0;
+      const double phi = plan.strokes[i].direction_deg * std::numbers::pi / 180.0;
       const double ex = dwell_x[i] - num("dwell_x_mm"), ey = dwell_y[i] - num("dwell_y_mm");
       along.push_back(std::abs(ex * std::cos(phi) + ey * std::sin(phi)));
       across.push_back(std::abs(ex * std::sin(phi) - ey * std::cos(phi)));
     }
   }
-  s.median_mm = Quantile(s.vertex_errors_mm, 0.5);
-  s.p95_mm = Quantile(s.vertex_errors_mm, 0.95);
-  s.max_mm = s.vertex_errors_mm.empty() ? kNaN : *std::max_element(s.vertex_errors_mm.begin(), s.vertex_errors_mm.end());
-  s.unflagged_median_mm = Quantile(unflagged_errors, 0.5);
-  s.unflagged_p95_mm = Quantile(unflagged_errors, 0.95);
+  EvaluationSummary s;
+  s.footprints = comparison.Summary();
   s.dwell_along_median_mm = Quantile(along, 0.5);
   s.dwell_across_median_mm = Quantile(across, 0.5);
   return s;

@@ -10,11 +10,13 @@
 // written when the photo fails (bad file, markers missing, residual over
 // the limit).
 
+#include <functional>
 #include <string>
 #include <vector>
 
 #include "calibration/footprint_extraction.h"
 #include "calibration/sheet_homography.h"
+#include "calibration/truth_comparison.h"
 #include "datasets/session.h"
 
 namespace brushlab {
@@ -46,6 +48,9 @@ struct SheetCalibrationSummary {
   double extraction_s = 0.0;
   double write_s = 0.0;
   double total_s = 0.0;
+  // False when the session already held exactly this calibration (the same
+  // photo, the same results): the file was left as it was.
+  bool written = true;
 
   // "sheet 0: 6/6 markers, 24/24 corners, RMS 0.11 px; 50 strokes, 50 found,
   // 49 unflagged; decode 0.31 s, markers 0.12 s, ..."
@@ -58,30 +63,26 @@ SheetCalibrationSummary CalibrateSheetPhoto(SessionWriter& writer, int sheet,
                                             const std::string& photo_path,
                                             const CalibrateOptions& options = {});
 
+// Calibrates each (sheet, photo) in turn, one commit per sheet, calling
+// `done` after each. When one fails, the error says which sheets were
+// calibrated and saved and which were not (missing photo files are found
+// before any work).
+std::vector<SheetCalibrationSummary> CalibrateSheetPhotos(
+    SessionWriter& writer, const std::vector<std::pair<int, std::string>>& photos, const CalibrateOptions& options,
+    const std::function<void(const SheetCalibrationSummary&)>& done = nullptr);
+
 // The photos `sheet-K.{jpg,jpeg,png,tif,tiff}` in `dir`, by sheet; throws
 // brushlab::Error naming the folder when it holds none.
 std::vector<std::pair<int, std::string>> FindSheetPhotos(const std::string& dir);
 
 // Accuracy of /footprints/auto against a truth.csv of the virtual robot.
 struct EvaluationSummary {
-  int strokes = 0;           // strokes in the truth that dwelt
-  int found = 0;             // of them, with a footprint
-  int unflagged = 0;         // found without a flag
-  std::vector<double> vertex_errors_mm;  // every vertex of every found footprint
-  double median_mm = 0.0;
-  double p95_mm = 0.0;
-  double max_mm = 0.0;
-  double unflagged_median_mm = 0.0;
-  double unflagged_p95_mm = 0.0;
-  // Footprints whose worst vertex error exceeds `bad_mm` and have no flag.
-  int silent_bad = 0;
-  std::vector<int> silent_bad_strokes;
-  double bad_mm = 0.5;
+  // Every stroke of the truth that dwelt against its automatic footprint.
+  TruthComparisonSummary footprints;
   // Dwell position error (measured vs true), mm: median of |along|, |across|.
   double dwell_along_median_mm = 0.0;
   double dwell_across_median_mm = 0.0;
 
-  double UnflaggedPercent() const { return strokes ? 100.0 * unflagged / strokes : 0.0; }
   std::string BriefReport() const;
 };
 

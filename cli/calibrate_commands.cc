@@ -1,4 +1,4 @@
-// calibrate (one photo or a folder), calibrate evaluate, correct, report calibration.
+// calibrate (one photo or a folder), calibrate evaluate, correct.
 
 #include <iomanip>
 #include <iostream>
@@ -22,6 +22,7 @@ struct CalibrateArgs {
   CalibrateOptions options;
   bool no_top_view = false;
   bool no_lens_fit = false;
+  bool accept_changed = false;
 };
 
 void RunCalibrate(CalibrateArgs& args) {
@@ -38,13 +39,12 @@ void RunCalibrate(CalibrateArgs& args) {
   } else {
     photos = FindSheetPhotos(args.all_dir);
   }
-  SessionWriter writer(args.session);
+  SessionWriter writer(args.session, SessionWriterOptions{args.accept_changed});
   double total = 0;
-  for (const auto& [sheet, path] : photos) {
-    const SheetCalibrationSummary s = CalibrateSheetPhoto(writer, sheet, path, args.options);
-    std::cout << s.BriefReport() << "\n";
+  CalibrateSheetPhotos(writer, photos, args.options, [&](const SheetCalibrationSummary& s) {
+    std::cout << s.BriefReport() << std::endl;
     total += s.total_s;
-  }
+  });
   std::cout << std::fixed << std::setprecision(3) << photos.size() << " photos calibrated in "
             << total << " s\n";
 }
@@ -58,9 +58,9 @@ struct EvaluateArgs {
 void RunEvaluate(const EvaluateArgs& args) {
   const EvaluationSummary s = EvaluateAgainstTruth(args.session, args.truth, args.bad_mm);
   std::cout << s.BriefReport() << "\n";
-  if (!s.silent_bad_strokes.empty()) {
+  if (!s.footprints.silent_bad_strokes.empty()) {
     std::cout << "unflagged footprints over " << args.bad_mm << " mm:";
-    for (int stroke : s.silent_bad_strokes) std::cout << " " << stroke;
+    for (int stroke : s.footprints.silent_bad_strokes) std::cout << " " << stroke;
     std::cout << "\n";
   }
 }
@@ -69,16 +69,16 @@ struct CorrectArgs {
   std::string session;
   std::string apply;
   std::string operator_name = "operator";
+  bool accept_changed = false;
 };
 
 void RunCorrect(const CorrectArgs& args) {
   const std::vector<Correction> corrections = ReadCorrectionsCsv(args.apply);
-  SessionWriter writer(args.session);
+  SessionWriter writer(args.session, SessionWriterOptions{args.accept_changed});
   CorrectionSummary summary;
-  writer.Commit([&](h5::File& file) {
-    summary = ApplyCorrections(file, corrections, args.operator_name);
-  });
-  std::cout << summary.BriefReport() << "\n";
+  const bool written = writer.Commit(
+      [&](h5::File& file) { summary = ApplyCorrections(file, corrections, args.operator_name); }, IfUnchanged::kSkip);
+  std::cout << summary.BriefReport() << (written ? "" : "; nothing changed: the session was left as it was") << "\n";
 }
 
 }  // namespace
@@ -101,6 +101,9 @@ void RegisterCalibrateCommands(CLI::App& app) {
   calibrate->add_flag("--no-lens-fit", args->no_lens_fit,
                       "Fit no lens to the markers (a plain homography) when no --camera is given; "
                       "by default a lens is kept only where the marker corners show one.");
+  calibrate->add_flag("--accept-changed", args->accept_changed,
+                      "Work on a session whose data no longer match its content hash (changed "
+                      "outside brushlab) as it is, instead of refusing it; recorded in the file.");
   calibrate->add_option("--max-rms-px", args->options.homography.max_rms_px,
                         "Largest acceptable homography reprojection RMS, px.")
       ->capture_default_str();
@@ -142,23 +145,11 @@ void RegisterCalibrateCommands(CLI::App& app) {
                       "CSV with columns stroke,vertex,u_mm,v_mm,note (vertex 0 rejects).")
       ->required();
   correct->add_option("--operator", corr->operator_name, "Who corrects.")->capture_default_str();
+  correct->add_flag("--accept-changed", corr->accept_changed,
+                    "Work on a session whose data no longer match its content hash (changed outside "
+                    "brushlab) as it is, instead of refusing it; recorded in the file.");
   correct->footer("Example:\n  brushlab correct s.h5 --apply fixes.csv --operator Lam");
   correct->callback([corr] { RunCorrect(*corr); });
-
-  CLI::App* report = nullptr;
-  for (CLI::App* sub : app.get_subcommands([](CLI::App* a) { return a->get_name() == "report"; })) {
-    report = sub;
-  }
-  if (report == nullptr) {
-    report = app.add_subcommand("report", "Reports a person reads.");
-    report->require_subcommand(1);
-  }
-  auto report_session = std::make_shared<std::string>();
-  CLI::App* calibration = report->add_subcommand(
-      "calibration",
-      "Per sheet the homography, per stroke quality and flags, what to review and why.");
-  calibration->add_option("SESSION", *report_session, "The session file.")->required();
-  calibration->callback([report_session] { std::cout << FormatCalibrationReport(*report_session); });
 }
 
 }  // namespace brushlab::cli

@@ -19,7 +19,7 @@
 // The session's write lock is held for the object's lifetime, so no other
 // writer can change the file under it.
 //
-// Frames (DESIGN.md): vertices and outlines in the footprint frame (u, v) in
+// Frames (docs/design.md): vertices and outlines in the footprint frame (u, v) in
 // mm; the sheet frame in mm. JSON is produced and parsed here so that the
 // server (review_server.h) only routes requests.
 
@@ -60,6 +60,9 @@ struct ReviewSessionOptions {
   // Largest distance of a moved vertex from the footprint, mm (as
   // ApplyCorrections).
   double max_distance_mm = 10.0;
+  // Open a session whose data no longer match its content hash (changed
+  // outside brushlab) as it is, instead of refusing it (SessionWriterOptions).
+  bool accept_changed_content = false;
   // The journal is folded into the file once no edit came for this long, s.
   double fold_idle_s = 0.5;
   // ... or at the latest this long after the first edit not yet folded, s.
