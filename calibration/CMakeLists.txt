@@ -5,8 +5,21 @@ brushlab_add_library(NAME calibration
     camera_model.cc
     charuco_calibration.cc
     corrections.cc
+    extraction/back_rays.cc
+    extraction/checks.cc
+    extraction/common.cc
+    extraction/dark_region.cc
+    extraction/edge_models.cc
+    extraction/extraction_options.cc
+    extraction/flags.cc
     extraction/footprint_refinement.cc
+    extraction/levels.cc
+    extraction/outline.cc
+    extraction/patch.cc
     extraction/polygon_coverage.cc
+    extraction/reference_line.cc
+    extraction/stroke_body.cc
+    extraction/tip.cc
     footprint_crop.cc
     footprint_extraction.cc
     lens_resampling.cc
@@ -34,6 +47,15 @@ brushlab_add_test(NAME calibration/extraction_benchmark_test SRCS extraction_ben
   LINK_LIBS brushlab_calibration_benchmark)
 brushlab_add_test(NAME calibration/benchmark_families_test SRCS benchmark_families_test.cc
   LINK_LIBS brushlab_calibration_benchmark)
+# The extraction's stages, each on small drawn patches.
+add_library(brushlab_extraction_testing STATIC extraction/synthetic_patch.cc)
+target_link_libraries(brushlab_extraction_testing PUBLIC brushlab_calibration ${OpenCV_LIBS})
+foreach(stage edge_models extraction_options flags patch stroke_body reference_line levels dark_region
+              back_rays outline tip checks)
+  brushlab_add_test(NAME calibration/extraction_${stage}_test SRCS extraction/${stage}_test.cc
+    LINK_LIBS brushlab_extraction_testing brushlab_calibration brushlab_datasets ${OpenCV_LIBS})
+endforeach()
+
 brushlab_add_test(NAME calibration/calibration_test SRCS calibration_test.cc
   LINK_LIBS brushlab_calibration_benchmark brushlab_calibration brushlab_acquisition brushlab_datasets
     brushlab_hdf5 ${OpenCV_LIBS})

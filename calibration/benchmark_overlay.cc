@@ -9,6 +9,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include "acquisition/virtual_brush.h"
+#include "calibration/lens_resampling.h"
 #include "datasets/error.h"
 
 namespace brushlab {
@@ -49,9 +50,16 @@ void WriteBenchmarkOverlay(const Image8& gray, const SheetHomography& homography
   const cv::Mat src(static_cast<int>(gray.height), static_cast<int>(gray.width), CV_8UC1,
                     const_cast<std::uint8_t*>(gray.pixels.data()));
   cv::Mat out;
-  cv::warpPerspective(src, out, cv::Mat(image_from_sheet * sheet_from_out), cv::Size(cols, rows),
-                      cv::INTER_LINEAR | cv::WARP_INVERSE_MAP);
-  cv::normalize(out, out, 0, 255, cv::NORM_MINMAX);
+  if (homography.camera.HasDistortion()) {
+    // The homography is in undistorted pixels: the photo read through the lens.
+    ResamplePatch(src, src, 0, 0, image_from_sheet * sheet_from_out, homography.camera,
+                  cv::Size(cols, rows), &out);
+    cv::patchNaNs(out, 0.0);
+  } else {
+    cv::warpPerspective(src, out, cv::Mat(image_from_sheet * sheet_from_out), cv::Size(cols, rows),
+                        cv::INTER_LINEAR | cv::WARP_INVERSE_MAP);
+  }
+  cv::normalize(out, out, 0, 255, cv::NORM_MINMAX, CV_8U);
   cv::cvtColor(out, out, cv::COLOR_GRAY2BGR);
   const auto to_px = [&](const Point2& q) {
     return cv::Point(static_cast<int>(std::lround((q.u - u_lo) * kPxPerMm * (1 << kShift))),
