@@ -77,13 +77,20 @@ void WriteSheetCalibration(h5::File& file, const SheetCalibrationSummary& s) {
   table.Add("marker_id", id, "1").Add("corner", corner, "1")
       .Add("image_x_px", ix, "px").Add("image_y_px", iy, "px")
       .Add("sheet_x_mm", sx, "mm").Add("sheet_y_mm", sy, "mm")
-      .Add("residual_px", res, "px").Add("inlier", inlier, "1")
-      .Add("residual_x_px", res_x, "px").Add("residual_y_px", res_y, "px")
-      .Add("residual_before_distortion_px", res_before, "px");
+      .Add("residual_px", res, "px").Add("inlier", inlier, "1");
+  // The residuals before and after the distortion correction only where
+  // there is one: their presence is what tells a reader the sheet has a lens
+  // model (calibration/stored_calibration.h).
+  const bool lens_model = h.camera.source != CameraModelSource::kNone;
+  if (lens_model) {
+    table.Add("residual_x_px", res_x, "px").Add("residual_y_px", res_y, "px")
+        .Add("residual_before_distortion_px", res_before, "px");
+  }
   group.WriteTable("corner_residuals", table);
   group.SetAttribute("photo", static_cast<std::int64_t>(s.photo_index));
   group.SetAttribute("rms_px", h.rms_px);
-  group.SetAttribute("rms_before_distortion_px", h.rms_before_distortion_px);
+  if (group.HasAttribute("rms_before_distortion_px")) group.DeleteAttribute("rms_before_distortion_px");
+  if (lens_model) group.SetAttribute("rms_before_distortion_px", h.rms_before_distortion_px);
   // The camera model, whole: a sheet calibrated again loses the old one.
   if (group.Exists("camera")) group.Remove("camera");
   const h5::Group camera = group.CreateGroup("camera");

@@ -264,6 +264,24 @@ TEST(LensCalibration, TheCameraModelIsStoredPerSheetAndOldSessionsStillRead) {
     EXPECT_NE(FormatCalibrationReport(session).find("camera model self (k1 "), std::string::npos)
         << FormatCalibrationReport(session);
   }
+  {
+    // The same sheet again from an undistorted photo: no lens, and none of
+    // the lens's residuals left behind from the first calibration.
+    PhotoOptions pinhole = BarrelLens();
+    pinhole.k1 = 0.0;
+    const std::string flat = WriteFile(dir.File("sheet-0-flat.jpg"), PhotoBytes(pinhole, true));
+    const SheetCalibrationSummary again = CalibrateSheetPhoto(writer, 0, flat, options);
+    ASSERT_EQ(again.homography.camera.source, CameraModelSource::kNone);
+    const h5::File file = OpenSessionFile(session);
+    const h5::Group sheet = file.OpenGroup("/calibration/sheets/0");
+    EXPECT_EQ(sheet.OpenGroup("camera").GetStringAttribute("source"), "none");
+    EXPECT_FALSE(sheet.HasAttribute("rms_before_distortion_px"));
+    const h5::Table corners = sheet.OpenDataset("corner_residuals").ReadTable();
+    EXPECT_FALSE(corners.Has("residual_x_px"));
+    EXPECT_TRUE(ValidateFile(session).IsValid()) << ValidateFile(session).BriefReport();
+  }
+  ASSERT_EQ(CalibrateSheetPhoto(writer, 0, photo, options).homography.camera.source,
+            CameraModelSource::kSelf);
   // As a session calibrated before lens models: no camera group, no
   // rms_before_distortion_px, corner_residuals without the new fields.
   writer.Commit([&](h5::File& file) {

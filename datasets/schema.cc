@@ -194,7 +194,7 @@ std::vector<SchemaEntry> MakeSessionSchema() {
                    "has one) over the inlier marker corners, photo px."));
   s.push_back(Attr("/calibration/sheets/<k>", "rms_before_distortion_px", "float64", false,
                    "The same RMS for a plain homography (no lens model) fitted to the same "
-                   "corners, photo px. Absent in sessions calibrated before lens models."));
+                   "corners, photo px. Only where the sheet has a lens model (camera source not `none`)."));
   s.push_back(Attr("/calibration/sheets/<k>", "markers_found", "string", false,
                    "Ids of the plan's markers found in the photo, comma-separated."));
   s.push_back(Attr("/calibration/sheets/<k>", "calibrated_utc", "string", false,
@@ -248,7 +248,7 @@ std::vector<SchemaEntry> MakeSessionSchema() {
                      {"inlier", "int32", "1", "1 if the corner was used (RANSAC inlier)."},
                      {"residual_x_px", "float64", "px",
                       "Detected minus predicted (homography and lens model), photo column. "
-                      "Optional: absent in sessions calibrated before lens models.",
+                      "Only where the sheet has a lens model (camera source not `none`).",
                       false},
                      {"residual_y_px", "float64", "px",
                       "Detected minus predicted, photo row. Optional, as residual_x_px.", false},
