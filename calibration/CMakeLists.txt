@@ -2,6 +2,8 @@
 brushlab_add_library(NAME calibration
   SRCS
     calibrate_session.cc
+    camera_model.cc
+    charuco_calibration.cc
     corrections.cc
     extraction/back_rays.cc
     extraction/checks.cc
@@ -20,11 +22,14 @@ brushlab_add_library(NAME calibration
     extraction/tip.cc
     footprint_crop.cc
     footprint_extraction.cc
+    lens_resampling.cc
+    marker_edges.cc
+    marker_lens_fit.cc
     sheet_homography.cc
     stored_calibration.cc
     truth_comparison.cc
   PUBLIC_LINK_LIBS brushlab_datasets
-  PRIVATE_LINK_LIBS ${OpenCV_LIBS} nlohmann_json::nlohmann_json Eigen3::Eigen)
+  PRIVATE_LINK_LIBS ${OpenCV_LIBS} Ceres::ceres nlohmann_json::nlohmann_json Eigen3::Eigen)
 
 # The extraction measured on the virtual robot's photos: links the renderer,
 # which the calibration library itself does not.
@@ -63,3 +68,9 @@ brushlab_add_test(NAME calibration/footprint_crop_test SRCS footprint_crop_test.
 brushlab_add_test(NAME calibration/stored_calibration_test SRCS stored_calibration_test.cc
   LINK_LIBS brushlab_calibration brushlab_datasets brushlab_hdf5)
 add_subdirectory(review)
+brushlab_add_test(NAME calibration/marker_lens_fit_test SRCS marker_lens_fit_test.cc
+  LINK_LIBS brushlab_calibration brushlab_acquisition brushlab_datasets)
+brushlab_add_test(NAME calibration/lens_calibration_test SRCS lens_calibration_test.cc
+  LINK_LIBS brushlab_calibration brushlab_acquisition brushlab_datasets brushlab_hdf5 ${OpenCV_LIBS})
+brushlab_add_test(NAME calibration/charuco_calibration_test SRCS charuco_calibration_test.cc
+  LINK_LIBS brushlab_calibration brushlab_acquisition brushlab_datasets ${OpenCV_LIBS})

@@ -73,6 +73,32 @@ std::string StrokeLine(const PlannedStroke& s, const FootprintExtraction& e,
   return out.str();
 }
 
+// The fitted mapping (sheet -> undistorted px by the homography, then the
+// lens) against the photo's true geometry, every 10 mm over the sheet.
+void MeasureMapping(const SheetPlan& sheet, const PhotoOptions& photo, const SheetHomography& h,
+                    double* rms_px, double* max_px) {
+  const PhotoGeometry truth(sheet, photo);
+  const std::array<double, 9>& m = h.image_from_sheet;
+  double sum = 0.0, largest = 0.0;
+  int n = 0;
+  for (double y = 0.0; y <= sheet.height_mm; y += 10.0) {
+    for (double x = 0.0; x <= sheet.width_mm; x += 10.0) {
+      const double w = m[6] * x + m[7] * y + m[8];
+      double col = (m[0] * x + m[1] * y + m[2]) / w;
+      double row = (m[3] * x + m[4] * y + m[5]) / w;
+      if (h.camera.HasDistortion()) h.camera.Distort(col, row, &col, &row);
+      double true_col = 0.0, true_row = 0.0;
+      truth.PhotoPoint(x, y, &true_col, &true_row);
+      const double d = std::hypot(col - true_col, row - true_row);
+      sum += d * d;
+      largest = std::max(largest, d);
+      ++n;
+    }
+  }
+  *rms_px = n > 0 ? std::sqrt(sum / n) : 0.0;
+  *max_px = largest;
+}
+
 }  // namespace
 
 std::vector<BenchmarkScenario> NamedBenchmarkScenarios() {
@@ -128,6 +154,23 @@ std::vector<BenchmarkScenario> NamedBenchmarkScenarios() {
   }
   {
     BenchmarkScenario s;
+    s.name = "lens";
+    s.what = "default photos through a wide-angle lens (20 mm on APS-C), barrel distortion 1.5 % "
+             "at the photo's corners";
+    s.photo.focal_length_mm = 20.0;
+    s.photo.k1 = -0.0301;
+    all.push_back(s);
+  }
+  {
+    BenchmarkScenario s;
+    s.name = "cockled";
+    s.what = "default photos of cockled paper (height waves of 0.5 mm, 100 mm long)";
+    s.photo.cockle_amplitude_mm = 0.5;
+    s.photo.cockle_wavelength_mm = 100.0;
+    all.push_back(s);
+  }
+  {
+    BenchmarkScenario s;
     s.name = "clean";
     s.what = "diagnostic: camera straight above, light blur, no noise, even light, PNG";
     s.photo.tilt_deg = 0.0;
@@ -154,14 +197,16 @@ BenchmarkScenario FindNamedBenchmarkScenario(const std::string& name) {
 std::string SheetMeasurement::BriefReport() const {
   std::ostringstream out;
   out << std::fixed << std::setprecision(3) << "sheet " << sheet << ": "
-      << ExtractionBriefReport(extracted) << "; decode " << decode_s << " s, markers+homography "
+      << homography.BriefReport(corners_planned / 4) << "; mapping vs truth RMS " << mapping_rms_px
+      << " px, max " << mapping_max_px << " px; " << ExtractionBriefReport(extracted) << "; decode " << decode_s << " s, markers+homography "
       << markers_s << " s, extraction " << extraction_s << " s";
   return out.str();
 }
 
 SheetMeasurement MeasureSheetPhoto(const Plan& plan, int sheet, const std::vector<InkTrace>& traces,
                                    const BrushProfile& profile, const PhotoOptions& photo,
-                                   const ExtractionOptions& extraction) {
+                                   const ExtractionOptions& extraction,
+                                   const HomographyOptions& homography) {
   if (sheet < 0 || sheet >= static_cast<int>(plan.sheets.size())) {
     throw Error("benchmark: the plan has no sheet " + std::to_string(sheet));
   }
@@ -175,8 +220,10 @@ SheetMeasurement MeasureSheetPhoto(const Plan& plan, int sheet, const std::vecto
   const auto t0 = std::chrono::steady_clock::now();
   m.gray = DecodePhotoGray(bytes, name);
   const auto t1 = std::chrono::steady_clock::now();
-  m.homography = EstimateSheetHomography(m.gray, plan.sheets[sheet], name);
+  m.homography = EstimateSheetHomography(m.gray, plan.sheets[sheet], name, homography);
   const auto t2 = std::chrono::steady_clock::now();
+  m.corners_planned = 4 * static_cast<int>(plan.sheets[sheet].markers.size());
+  MeasureMapping(plan.sheets[sheet], photo, m.homography, &m.mapping_rms_px, &m.mapping_max_px);
   for (const PlannedStroke& s : plan.strokes) {
     if (s.sheet == sheet) m.strokes.push_back(s);
   }
@@ -210,6 +257,10 @@ std::string ScenarioSummary::Report() const {
     out << " " << k + 1 << " (" << figures.median_delta_mm[k].u << ", "
         << figures.median_delta_mm[k].v << ")";
   }
+  out << "\n  marker corners: " << corners_used << "/" << corners_planned << " used, RMS "
+      << corner_rms_px << " px (plain homography " << corner_rms_before_distortion_px
+      << " px); lens " << lens_sources << "; mapping vs truth RMS " << mapping_rms_px
+      << " px, max " << mapping_max_px << " px";
   out << "\n  per sheet: decode " << decode_s << " s, markers+homography " << markers_s
       << " s, extraction " << extraction_s << " s\n";
   return out.str();
@@ -235,6 +286,8 @@ ScenarioSummary RunBenchmarkScenario(const BenchmarkScenario& scenario,
   summary.sheets = sheets;
   say("scenario " + scenario.name + ": " + scenario.what);
   TruthComparison comparison(options.bad_mm);
+  double corner_sum = 0.0, corner_sum_before = 0.0, mapping_sum = 0.0;
+  std::map<std::string, int> lens_count;
   for (int sheet = 0; sheet < sheets; ++sheet) {
     std::vector<InkTrace> traces = SynthesizePlanInk(plan, sheet);
     // Placement error: the stroke and its reference line move together
@@ -253,7 +306,16 @@ ScenarioSummary RunBenchmarkScenario(const BenchmarkScenario& scenario,
     }
     PhotoOptions photo = scenario.photo;
     photo.seed = options.seed + static_cast<std::uint64_t>(sheet);
-    const SheetMeasurement m = MeasureSheetPhoto(plan, sheet, traces, profile, photo, options.extraction);
+    const SheetMeasurement m =
+        MeasureSheetPhoto(plan, sheet, traces, profile, photo, options.extraction, options.homography);
+    const SheetHomography& h = m.homography;
+    summary.corners_planned += m.corners_planned;
+    summary.corners_used += h.num_inliers;
+    corner_sum += h.rms_px * h.rms_px * h.num_inliers;
+    corner_sum_before += h.rms_before_distortion_px * h.rms_before_distortion_px * h.num_inliers;
+    mapping_sum += m.mapping_rms_px * m.mapping_rms_px;
+    summary.mapping_max_px = std::max(summary.mapping_max_px, m.mapping_max_px);
+    ++lens_count[CameraModelSourceToString(h.camera.source)];
     summary.decode_s += m.decode_s / sheets;
     summary.markers_s += m.markers_s / sheets;
     summary.extraction_s += m.extraction_s / sheets;
@@ -270,6 +332,15 @@ ScenarioSummary RunBenchmarkScenario(const BenchmarkScenario& scenario,
     }
   }
   summary.figures = comparison.Summary();
+  if (summary.corners_used > 0) {
+    summary.corner_rms_px = std::sqrt(corner_sum / summary.corners_used);
+    summary.corner_rms_before_distortion_px = std::sqrt(corner_sum_before / summary.corners_used);
+  }
+  if (sheets > 0) summary.mapping_rms_px = std::sqrt(mapping_sum / sheets);
+  for (const auto& [source, count] : lens_count) {
+    summary.lens_sources += (summary.lens_sources.empty() ? "" : ", ") + source + " " +
+                            std::to_string(count);
+  }
   return summary;
 }
 

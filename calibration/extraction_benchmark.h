@@ -43,7 +43,7 @@ struct BenchmarkScenario {
   double dwell_contrast = -1.0;
 };
 
-// default, hard, placement, worn, camera, clean.
+// default, hard, placement, worn, camera, lens, cockled, clean.
 std::vector<BenchmarkScenario> NamedBenchmarkScenarios();
 // Throws brushlab::Error naming the scenario and the names there are.
 BenchmarkScenario FindNamedBenchmarkScenario(const std::string& name);
@@ -60,13 +60,22 @@ struct SheetMeasurement {
   // The decoded grey photo and its homography (for close-ups).
   Image8 gray;
   SheetHomography homography;
+  // The marker corners: planned, used in the fit (inliers), their RMS with
+  // the lens model and of a plain homography, px.
+  int corners_planned = 0;
+  // The fitted mapping (homography and lens) against the photo's true
+  // geometry over the sheet (every 10 mm): RMS and largest distance between
+  // where it puts a sheet point and where the camera saw it, photo px.
+  double mapping_rms_px = 0.0;
+  double mapping_max_px = 0.0;
   // Wall time, s.
   double decode_s = 0.0;
   double markers_s = 0.0;  // marker detection and homography
   double extraction_s = 0.0;
 
-  // "sheet 0: 57/57 found, ...; decode 0.3 s, markers+homography 0.1 s,
-  // extraction 1.2 s"
+  // "sheet 0: 10/10 markers, 40/40 corners, RMS 0.12 px ...; mapping ...;
+  // 57/57 found, ...; decode 0.3 s, markers+homography 0.1 s, extraction
+  // 1.2 s"
   std::string BriefReport() const;
 };
 
@@ -75,9 +84,11 @@ struct SheetMeasurement {
 // decodes, calibrates and extracts it (`extraction`) and compares every
 // footprint planned on the sheet with `profile`'s truth. Throws
 // brushlab::Error when the photo's markers are not found.
+// `homography`: the marker detection and lens fit.
 SheetMeasurement MeasureSheetPhoto(const Plan& plan, int sheet, const std::vector<InkTrace>& traces,
                                    const BrushProfile& profile, const PhotoOptions& photo,
-                                   const ExtractionOptions& extraction = {});
+                                   const ExtractionOptions& extraction = {},
+                                   const HomographyOptions& homography = {});
 
 struct BenchmarkOptions {
   // Only the first N sheets of the grid (0 = all).
@@ -91,6 +102,9 @@ struct BenchmarkOptions {
   // Folder for a close-up per footprint (BenchmarkOverlay); "" = none.
   std::string dump_dir;
   ExtractionOptions extraction;
+  // Marker detection and lens fit (e.g. lens.self_calibrate = false: a plain
+  // homography, the figures before the lens model).
+  HomographyOptions homography;
   // Called with each line of progress (a sheet's figures, a stroke's
   // errors) as the run goes; may be empty.
   std::function<void(const std::string&)> progress;
@@ -103,6 +117,17 @@ struct ScenarioSummary {
   std::string what;
   int sheets = 0;
   TruthComparisonSummary figures;
+  // Over all sheets: marker corners planned and used in the fit, their RMS
+  // with the lens model and of a plain homography, px; the fitted mapping
+  // against the true geometry (SheetMeasurement), RMS and largest, px.
+  int corners_planned = 0;
+  int corners_used = 0;
+  double corner_rms_px = 0.0;
+  double corner_rms_before_distortion_px = 0.0;
+  double mapping_rms_px = 0.0;
+  double mapping_max_px = 0.0;
+  // The lens models the sheets got, e.g. "self 3" or "none 3".
+  std::string lens_sources;
   // Mean wall time per sheet, s.
   double decode_s = 0.0;
   double markers_s = 0.0;

@@ -93,6 +93,9 @@ void AddCalibrateBenchmark(CLI::App* calibrate) {
                   "Keep the tracing's irregular_outline flags as they are (by default the flagged "
                   "outlines are refined by a model of their pixels, and given back where it "
                   "explains the whole outline).");
+  bench->add_flag("--no-lens-fit", [&o](std::int64_t) { o.homography.lens.self_calibrate = false; },
+                  "Named scenarios: fit no lens to the markers (a plain homography: the figures "
+                  "without the lens model).");
   bench->add_option("--dump", o.dump_dir,
                     "Named scenarios: write a close-up per footprint to this folder: the photo in "
                     "the true footprint frame, the true outline and vertices (green) and the "
@@ -101,6 +104,8 @@ void AddCalibrateBenchmark(CLI::App* calibrate) {
       "Examples:\n"
       "  brushlab calibrate benchmark                       # default, hard, placement\n"
       "  brushlab calibrate benchmark --scenario worn --sheets 1 --per-stroke\n"
+      "  brushlab calibrate benchmark --scenario lens,default --sheets 3\n"
+      "  brushlab calibrate benchmark --scenario lens --sheets 3 --no-lens-fit\n"
       "  brushlab calibrate benchmark --family all          # every family, both splits, 3 photos each\n"
       "  brushlab calibrate benchmark --family sharp,ink --split tune --photos 6\n"
       "  brushlab calibrate benchmark --family ink --split held-out --index 3 --verbose");

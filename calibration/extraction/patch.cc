@@ -2,12 +2,12 @@
 
 #include <algorithm>
 #include <cmath>
-#include <limits>
 #include <vector>
 
 #include <opencv2/imgproc.hpp>
 
 #include "calibration/extraction/common.h"
+#include "calibration/lens_resampling.h"
 
 namespace brushlab::extraction {
 namespace {
@@ -61,11 +61,10 @@ bool MakePatch(const cv::Mat& image, const SheetHomography& h, const PlannedStro
   if (x1 - x0 < kMinPhotoRegionPx || y1 - y0 < kMinPhotoRegionPx) return false;
   cv::Mat roi;
   image(cv::Rect(x0, y0, x1 - x0, y1 - y0)).convertTo(roi, CV_32F);
-  const cv::Matx33d shift(1, 0, -x0, 0, 1, -y0, 0, 0, 1);
+  // Through the homography's lens where it has one (the photo is read as it
+  // is, one interpolation); without, the warpPerspective of `roi`.
   cv::Mat raw;
-  cv::warpPerspective(roi, raw, cv::Mat(shift * image_from_patch), cv::Size(cols, rows),
-                      cv::INTER_LINEAR | cv::WARP_INVERSE_MAP, cv::BORDER_CONSTANT,
-                      cv::Scalar(std::numeric_limits<float>::quiet_NaN()));
+  ResamplePatch(image, roi, x0, y0, image_from_patch, h.camera, cv::Size(cols, rows), &raw);
   // Lighting: plane through the paper pixels (the brightest), refitted to
   // those near the last plane.
   std::vector<float> sample;
