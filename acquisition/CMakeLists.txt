@@ -21,6 +21,7 @@ brushlab_add_library(NAME acquisition
     virtual_brush.cc
     virtual_controller.cc
     virtual_robot.cc
+    virtual_time_robot.cc
   PUBLIC_LINK_LIBS brushlab_datasets
   PRIVATE_LINK_LIBS ${OpenCV_LIBS} nlohmann_json::nlohmann_json)
 
@@ -47,4 +48,6 @@ brushlab_add_test(NAME acquisition/grbl_test SRCS grbl_test.cc
 brushlab_add_test(NAME acquisition/motion_time_test SRCS motion_time_test.cc
   LINK_LIBS brushlab_acquisition)
 brushlab_add_test(NAME acquisition/virtual_controller_test SRCS virtual_controller_test.cc
+  LINK_LIBS brushlab_acquisition)
+brushlab_add_test(NAME acquisition/virtual_time_robot_test SRCS virtual_time_robot_test.cc
   LINK_LIBS brushlab_acquisition)

@@ -95,7 +95,8 @@ class ProgramRunner {
         begin = *first;
       }
       PlanTimes(begin);
-      streaming_started_ = Clock::now();
+      streaming_started_ = LinkNow();
+      streaming_ = true;
       Stream(begin);
       Drain();
     } catch (const OperatorStop&) {
@@ -183,13 +184,18 @@ class ProgramRunner {
   // --- Connect ---------------------------------------------------------------
   void Connect() {
     try {
-      const RobotAddress address = ParseRobotAddress(options_.robot);
-      ConnectOptions connect;
-      connect.connect_timeout_s = options_.connect_timeout_s;
       StreamOptions stream;
       stream.protocol = options_.protocol;
       stream.silence_s = options_.silence_timeout_s;
-      client_ = std::make_unique<GrblClient>(OpenTransport(address, connect), stream);
+      RobotAddress address;
+      if (options_.open_transport) {
+        client_ = std::make_unique<GrblClient>(options_.open_transport(), stream);
+      } else {
+        address = ParseRobotAddress(options_.robot);
+        ConnectOptions connect;
+        connect.connect_timeout_s = options_.connect_timeout_s;
+        client_ = std::make_unique<GrblClient>(OpenTransport(address, connect), stream);
+      }
       for (const std::string& note : client_->transport().notes()) summary_.notes.push_back(note);
       const std::string greeting = client_->AwaitGreeting(
           milliseconds(static_cast<std::int64_t>(options_.connect_timeout_s * 1000)));
@@ -284,10 +290,10 @@ class ProgramRunner {
         Drain();
         Send(i);
         Drain();
-        const auto asked = Clock::now();
+        const auto asked = LinkNow();
         Ask("Program pause at " + Describe(i, line), "the operator stopped at a program pause",
             "stopped by the operator at a program pause; run again with --resume");
-        paused_ += Clock::now() - asked;
+        paused_ += LinkNow() - asked;
         client_->Resume();
         continue;
       }
@@ -329,6 +335,7 @@ class ProgramRunner {
     if (client_->last_status()) record_.runs.back().last_position = client_->last_status()->position;
     Commit();
     ++summary_.completed_now;
+    if (!pace_origin_.set) pace_origin_ = {true, Elapsed(), commit_s_, model_done_s_};
     if (options_.progress) options_.progress(Progress(i, line.stroke));
   }
 
@@ -351,17 +358,35 @@ class ProgramRunner {
     }
   }
 
+  // Streaming time without the operator's pauses, s.
+  double Elapsed() const {
+    return std::chrono::duration<double>(LinkNow() - streaming_started_ - paused_).count();
+  }
+
   RunProgress Progress(std::size_t line, int stroke) const {
     RunProgress p;
     p.completed = record_.NumCompleted();
     p.total = job_.stroke_sheets.size();
     p.stroke = stroke;
-    p.elapsed_s =
-        std::chrono::duration<double>(Clock::now() - streaming_started_ - paused_).count();
+    p.elapsed_s = Elapsed();
+    p.commit_s = commit_s_;
     if (line + 1 < to_end_s_.size()) {
       p.model_seconds_left = to_end_s_[line + 1];
-      p.seconds_left = model_done_s_ > 0 ? p.model_seconds_left * p.elapsed_s / model_done_s_
-                                         : p.model_seconds_left;
+      // The pace counts from the first stroke this run completed: what came
+      // before it (travel from a start the model does not know, homing, the
+      // first inking) happens once.
+      const double model_s = model_done_s_ - pace_origin_.model_s;
+      const double machine_s =
+          (p.elapsed_s - pace_origin_.elapsed_s) - (commit_s_ - pace_origin_.commit_s);
+      p.seconds_left = pace_origin_.set && model_s > 0
+                           ? p.model_seconds_left * std::max(0.0, machine_s) / model_s
+                           : p.model_seconds_left;
+      // Two commits per stroke still to draw, and the run's last one.
+      std::size_t pending = 0;
+      for (const StrokeRecord& s : record_.strokes) pending += s.state == StrokeState::kPending;
+      if (commits_ > 0) {
+        p.seconds_left += static_cast<double>(2 * pending + 1) * commit_s_ / commits_;
+      }
     }
     return p;
   }
@@ -439,7 +464,21 @@ class ProgramRunner {
   }
 
   // --- Record ----------------------------------------------------------------
-  void Commit() { store_.Commit(record_); }
+  // Durable on return. Once streaming, its cost is measured on the link's
+  // clock for the time-left figure.
+  void Commit() {
+    const bool streaming = client_ != nullptr && streaming_;
+    const auto before = streaming ? LinkNow() : Clock::time_point();
+    store_.Commit(record_);
+    if (streaming) {
+      commit_s_ += std::chrono::duration<double>(LinkNow() - before).count();
+      ++commits_;
+    }
+  }
+
+  // The link's clock (virtual time on a simulated link), else the steady
+  // clock.
+  Clock::time_point LinkNow() const { return client_ ? client_->transport().Now() : Clock::now(); }
 
   std::size_t CountInterrupted() const {
     std::size_t n = 0;
@@ -471,9 +510,18 @@ class ProgramRunner {
   std::unique_ptr<GrblClient> client_;
   std::int64_t last_sent_ = -1;
   Clock::time_point started_, streaming_started_;
+  bool streaming_ = false;
   Clock::duration paused_{0};
   std::vector<double> model_s_, to_end_s_;
   double model_done_s_ = 0.0;
+  // Commits since streaming began, and their time in all, s.
+  int commits_ = 0;
+  double commit_s_ = 0.0;
+  // Elapsed, commit and model time at the first stroke this run completed.
+  struct PaceOrigin {
+    bool set = false;
+    double elapsed_s = 0.0, commit_s = 0.0, model_s = 0.0;
+  } pace_origin_;
 };
 
 }  // namespace

@@ -39,10 +39,18 @@
 // model of motion_time.h, not from lines sent: at each completed stroke (a
 // moment at which the machine has run every acknowledged line) the model's
 // time of the lines still to run, scaled by how long the machine took for
-// the model's time so far in this run.
+// the model's time since the first stroke this run completed (what comes
+// before it happens once: travel from a start the model does not know,
+// homing, the first inking), plus the sender's own cost still to
+// come (the record's commits, two a stroke, at the mean cost measured so
+// far). The machine's time is the run's time without the commits and the
+// operator's pauses: at a fast virtual robot the commits would otherwise
+// pass for slow motion. Every time is read on the link's clock
+// (Transport::Now).
 
 #include <atomic>
 #include <functional>
+#include <memory>
 #include <optional>
 #include <string>
 #include <vector>
@@ -57,17 +65,24 @@ struct RunProgress {
   std::size_t completed = 0;  // strokes completed, all runs
   std::size_t total = 0;
   int stroke = -1;            // the stroke just completed
-  // Time left, s, < 0 when unknown: the model's, scaled by this run's pace.
+  // Time left, s, < 0 when unknown: the model's, scaled by this run's pace,
+  // and the commits still to come.
   double seconds_left = -1;
   // The model's own figure, s.
   double model_seconds_left = -1;
   // Time since the run began streaming, without the operator's pauses, s.
   double elapsed_s = 0;
+  // Of that, the time the record's commits took, s.
+  double commit_s = 0;
 };
 
 struct RunOptions {
   // tcp://HOST:PORT or serial:///dev/ttyX?baud=115200[&dtr=off].
   std::string robot;
+  // When set, the run talks through the link this returns instead of
+  // opening `robot` (which then only names it in the record): the virtual
+  // robot in virtual time (virtual_time_robot.h), for figures and tests.
+  std::function<std::unique_ptr<Transport>()> open_transport;
   // Continue an interrupted run (see above).
   bool resume = false;
   // Re-home before resuming; without it `confirm` must vouch for the position.

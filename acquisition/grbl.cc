@@ -380,6 +380,12 @@ void StreamOptions::Check() const {
   if (!(poll_s > 0)) throw Error("poll_s must be > 0");
 }
 
+std::chrono::steady_clock::time_point Transport::Now() const {
+  return std::chrono::steady_clock::now();
+}
+
+void Transport::Sleep(std::chrono::milliseconds duration) { std::this_thread::sleep_for(duration); }
+
 std::unique_ptr<Transport> OpenTransport(const RobotAddress& address,
                                          const ConnectOptions& options) {
   return address.kind == RobotAddress::Kind::kTcp ? OpenTcp(address, options)
@@ -392,10 +398,10 @@ GrblClient::GrblClient(std::unique_ptr<Transport> transport, const StreamOptions
 }
 
 std::string GrblClient::AwaitGreeting(milliseconds timeout) {
-  const auto deadline = Clock::now() + timeout;
-  while (Clock::now() < deadline) {
+  const auto deadline = transport_->Now() + timeout;
+  while (transport_->Now() < deadline) {
     const auto line =
-        transport_->ReadLine(std::chrono::duration_cast<milliseconds>(deadline - Clock::now()));
+        transport_->ReadLine(std::chrono::duration_cast<milliseconds>(deadline - transport_->Now()));
     if (!line) break;
     const GrblReply reply = ParseGrblReply(*line);
     if (reply.kind == GrblReply::Kind::kWelcome) return *line;
@@ -471,23 +477,23 @@ LineAnswer GrblClient::AwaitAnswer(const std::atomic<bool>* stop) {
   THROW_CHECK(!in_flight_.empty() || !answered_.empty());
   const milliseconds poll(static_cast<std::int64_t>(options_.poll_s * 1000));
   const milliseconds silence(static_cast<std::int64_t>(options_.silence_s * 1000));
-  auto last_heard = Clock::now();
+  auto last_heard = transport_->Now();
   // Status is asked every poll whatever the answers do, as senders do: the
   // last position stays fresh, and a report that comes back broken is seen.
-  if (next_poll_ == Clock::time_point()) next_poll_ = Clock::now() + poll;
+  if (next_poll_ == Clock::time_point()) next_poll_ = transport_->Now() + poll;
   while (answered_.empty()) {
     if (stop != nullptr && stop->load()) throw OperatorStop();
-    if (Clock::now() >= next_poll_) {
+    if (transport_->Now() >= next_poll_) {
       transport_->Write("?");
-      next_poll_ = Clock::now() + poll;
+      next_poll_ = transport_->Now() + poll;
     }
-    const auto wait = std::clamp(std::chrono::duration_cast<milliseconds>(next_poll_ - Clock::now()),
+    const auto wait = std::clamp(std::chrono::duration_cast<milliseconds>(next_poll_ - transport_->Now()),
                                  milliseconds(1), std::min(poll, milliseconds(100)));
     if (ReadReply(wait)) {
-      last_heard = Clock::now();
+      last_heard = transport_->Now();
       continue;
     }
-    if (Clock::now() - last_heard > silence) {
+    if (transport_->Now() - last_heard > silence) {
       throw LostConnection("the controller stopped answering (nothing for " +
                            std::to_string(silence.count() / 1000) + " s) after '" +
                            in_flight_.front().line + "'");
@@ -533,10 +539,10 @@ void GrblClient::SoftReset() {
 
 std::optional<GrblStatus> GrblClient::QueryStatus(milliseconds timeout) {
   transport_->Write("?");
-  const auto deadline = Clock::now() + timeout;
-  while (Clock::now() < deadline) {
+  const auto deadline = transport_->Now() + timeout;
+  while (transport_->Now() < deadline) {
     const auto reply =
-        ReadReply(std::chrono::duration_cast<milliseconds>(deadline - Clock::now()));
+        ReadReply(std::chrono::duration_cast<milliseconds>(deadline - transport_->Now()));
     if (!reply) break;
     if (reply->kind == GrblReply::Kind::kStatus) return last_status_;
   }
@@ -544,11 +550,11 @@ std::optional<GrblStatus> GrblClient::QueryStatus(milliseconds timeout) {
 }
 
 std::string GrblClient::AwaitGreetingAfterReset(milliseconds timeout) {
-  const auto deadline = Clock::now() + timeout;
-  while (expect_greeting_ && Clock::now() < deadline) {
+  const auto deadline = transport_->Now() + timeout;
+  while (expect_greeting_ && transport_->Now() < deadline) {
     std::optional<GrblReply> reply;
     try {
-      reply = ReadReply(std::chrono::duration_cast<milliseconds>(deadline - Clock::now()));
+      reply = ReadReply(std::chrono::duration_cast<milliseconds>(deadline - transport_->Now()));
     } catch (const ControllerFault& fault) {
       // ALARM:3 (reset in motion) comes before the greeting.
       if (fault.kind == ControllerFault::Kind::kAlarm) continue;
@@ -561,14 +567,14 @@ std::string GrblClient::AwaitGreetingAfterReset(milliseconds timeout) {
 }
 
 std::optional<GrblStatus> GrblClient::AwaitStopped(milliseconds timeout) {
-  const auto deadline = Clock::now() + timeout;
+  const auto deadline = transport_->Now() + timeout;
   std::optional<GrblStatus> status;
-  while (Clock::now() < deadline) {
+  while (transport_->Now() < deadline) {
     if (auto now = QueryStatus(milliseconds(500))) {
       status = now;
       if (now->IsStopped()) return status;
     }
-    std::this_thread::sleep_for(milliseconds(20));
+    transport_->Sleep(milliseconds(20));
   }
   return status;
 }

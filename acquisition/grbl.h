@@ -110,6 +110,13 @@ class Transport {
   // What opening the connection found worth telling the operator (a serial
   // port whose open may have reset the board, ...); empty for TCP.
   virtual const std::vector<std::string>& notes() const = 0;
+  // The link's clock, which every timeout and poll of GrblClient (and the
+  // run's progress) reads: the steady clock, or the virtual time of a
+  // simulated link (virtual_time_robot.h), which passes only while the
+  // sender waits.
+  virtual std::chrono::steady_clock::time_point Now() const;
+  // Lets `duration` pass on the link's clock.
+  virtual void Sleep(std::chrono::milliseconds duration);
 };
 
 struct ConnectOptions {

@@ -235,6 +235,9 @@ void VirtualController::ProcessInput() {
 
 bool VirtualController::ResolvePending() {
   Pending& p = pending_.front();
+  // A planner that ran empty before a dwell, pause, homing or the end
+  // waited for the program, not for the sender.
+  if (p.kind != Pending::Kind::kBlock) empty_since_s_.reset();
   switch (p.kind) {
     case Pending::Kind::kBlock:
       if (static_cast<int>(planner_.size()) >= options_.planner_blocks) return false;
@@ -584,8 +587,17 @@ bool VirtualController::MakeBlock(const Pose6& target, bool rapid, Block* block)
   return true;
 }
 
+void VirtualController::OnBlockQueued() {
+  if (empty_since_s_ && BrushOnSheet(pose_)) {
+    ++stats_.starved_moments;
+    stats_.starved_s += stats_.machine_time_s - *empty_since_s_;
+  }
+  empty_since_s_.reset();
+}
+
 void VirtualController::PushBlock(Block block) {
   if (planner_.empty()) {
+    OnBlockQueued();
     block.max_entry_speed = 0.0;
   } else {
     const Block& previous = planner_.back();
@@ -600,22 +612,23 @@ void VirtualController::PushBlock(Block block) {
   stats_.max_blocks_queued = std::max(stats_.max_blocks_queued, static_cast<int>(planner_.size()));
 }
 
-double VirtualController::AllowedSpeed(bool ideal) const {
+double VirtualController::AllowedSpeed(double dt) const {
   const double a = options_.acceleration_mm_per_s2;
-  // The planner must be able to stop at the end of the last block it has,
-  // unless (ideal) more path would have followed had the sender kept up: a
-  // planner that is full, or waits for a dwell or pause, stops there anyway.
+  // GRBL plans only what its buffer holds: the machine must be able to stop
+  // at the end of the last block queued.
   double exit = 0.0;
-  const bool sender_short =
-      static_cast<int>(planner_.size()) < options_.planner_blocks && pending_.empty();
-  if (ideal && sender_short) exit = planner_.back().nominal_speed;
   for (std::size_t k = planner_.size(); k-- > 1;) {
     exit = std::min(planner_[k].max_entry_speed,
                     std::sqrt(exit * exit + 2 * a * planner_[k].length));
   }
   const Block& b = planner_.front();
   const double remaining = std::max(0.0, b.length - b.travelled);
-  return std::min(b.nominal_speed, std::sqrt(exit * exit + 2 * a * remaining));
+  // The speed v' at the end of the step from which it can still brake in
+  // time, the step covering (v + v')/2 dt: v'² = exit² + 2a (remaining -
+  // (v + v')/2 dt), solved for v'. On the braking curve it gives v - a dt.
+  const double c = exit * exit + 2 * a * remaining - a * speed_ * dt;
+  const double brake = 0.5 * (-a * dt + std::sqrt(std::max(0.0, a * a * dt * dt + 4 * c)));
+  return std::min(b.nominal_speed, std::max(0.0, brake));
 }
 
 bool VirtualController::BrushOnSheet(const Pose6& p) const {
@@ -626,33 +639,27 @@ bool VirtualController::BrushOnSheet(const Pose6& p) const {
   return x >= 0 && y >= 0 && x <= options_.sheet_width_mm && y <= options_.sheet_height_mm;
 }
 
-void VirtualController::RunMotion(double dt) {
+double VirtualController::RunMotion(double dt) {
   Block& b = planner_.front();
   if (b.travelled == 0.0 && b.next_sample == 1 && b.stroke >= 0 && b.stroke != stroke_) {
     StartStroke(b.stroke, b.sheet);
   }
   const double a = options_.acceleration_mm_per_s2;
   const bool brush_down = BrushOnSheet(pose_);
-  double next_speed;
-  if (hold_) {
-    next_speed = std::max(0.0, speed_ - a * dt);
-    starved_ = false;
-  } else {
-    const double allowed = AllowedSpeed(false);
-    next_speed = std::min(speed_ + a * dt, allowed);
-    bool starving = false;
-    if (brush_down) {
-      const double unconstrained = std::min(speed_ + a * dt, AllowedSpeed(true));
-      starving = next_speed < unconstrained - 1e-6;
-    }
-    if (starving) {
-      stats_.starved_s += dt;
-      if (!starved_) ++stats_.starved_moments;
-    }
-    starved_ = starving;
+  double next_speed = hold_ ? std::max(0.0, speed_ - a * dt)
+                            : std::min(speed_ + a * dt, AllowedSpeed(dt));
+  double ds = 0.5 * (speed_ + next_speed) * dt;
+  double used = dt;
+  const double remaining = b.length - b.travelled;
+  if (ds >= remaining) {
+    // The block ends within the step: it takes only its share of the step
+    // (the speed taken as linear in time), the rest goes to the next block.
+    used = ds > 0.0 ? dt * remaining / ds : dt;
+    next_speed = speed_ + (next_speed - speed_) * used / dt;
+    ds = remaining;
   }
-  if (brush_down) stats_.brush_down_s += dt;
-  const double ds = 0.5 * (speed_ + next_speed) * dt;
+  if (brush_down) stats_.brush_down_s += used;
+  stats_.machine_time_s += used;
   speed_ = next_speed;
   b.travelled = std::min(b.length, b.travelled + ds);
   const double f = b.travelled / b.length;
@@ -685,13 +692,17 @@ void VirtualController::RunMotion(double dt) {
       RaiseAlarm(2, true);
     }
   }
+  return used;
 }
 
 void VirtualController::FinishBlock() {
   planner_.pop_front();
   if (planner_.empty()) {
     speed_ = 0.0;
-    if (pending_.empty() && !hold_ && BrushOnSheet(pose_)) ++stats_.empty_with_brush_down;
+    // Whether it starved shows when the next line is taken.
+    if (pending_.empty() && !hold_ && BrushOnSheet(pose_)) {
+      empty_since_s_ = stats_.machine_time_s;
+    }
   } else {
     speed_ = std::min(speed_, planner_.front().max_entry_speed);
   }
@@ -715,10 +726,7 @@ void VirtualController::Advance(double seconds) {
       continue;
     }
     if (!planner_.empty() && !(hold_ && speed_ <= 0.0)) {
-      const double dt = std::min(seconds, options_.time_step_s);
-      RunMotion(dt);
-      stats_.machine_time_s += dt;
-      seconds -= dt;
+      seconds -= RunMotion(std::min(seconds, options_.time_step_s));
       continue;
     }
     break;
@@ -744,7 +752,6 @@ double VirtualController::RunUntilIdle() {
     }
     if (!planner_.empty() && !(hold_ && speed_ <= 0.0)) {
       RunMotion(step);
-      stats_.machine_time_s += step;
       continue;
     }
     break;
@@ -782,6 +789,7 @@ std::vector<std::string> VirtualController::ExecuteLine(const std::string& line)
 }
 
 void VirtualController::RaiseAlarm(int code, bool needs_reset) {
+  empty_since_s_.reset();
   planner_.clear();
   pending_.clear();
   speed_ = 0.0;
@@ -811,7 +819,7 @@ void VirtualController::SoftReset(bool self) {
   hold_ = false;
   soft_limit_stop_ = false;
   wait_reset_ = false;
-  starved_ = false;
+  empty_since_s_.reset();
   absolute_ = true;
   inverse_time_ = false;
   inch_ = false;

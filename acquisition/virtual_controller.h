@@ -28,7 +28,10 @@
 // ahead as far as its buffer: with few blocks queued it must plan to stop at
 // the end of the last one. That is how a sender that cannot keep the buffer
 // filled starves the machine: the brush slows on the paper although the
-// program asks for its feed (stats().starved_moments).
+// program asks for its feed, and stops on it when the buffer runs dry
+// (stats().starved_moments). A block that ends inside a time step hands the
+// rest of the step to the next one, so that short segments do not each
+// lose part of a step.
 //
 // The brush follows the pose convention of kinematics.h, every block
 // interpolated linearly in X Y Z A B C (as a trivial-kinematics machine
@@ -142,16 +145,17 @@ struct DrawnStroke {
 // How the link and the planner fared, over the controller's life.
 struct ControllerStats {
   double machine_time_s = 0.0;
-  // Brush on the sheet while a block runs (dwells not counted), s.
+  // Brush on the sheet while a block runs (dwells, pauses and starved
+  // standstills not counted), s.
   double brush_down_s = 0.0;
-  // Times the machine, brush on the sheet, had to run slower than its
-  // block's feed because the planner held too little path to stop within
-  // (the sender did not keep it filled), and for how long in all, s.
+  // Starvation: the planner ran empty with the brush on the sheet and the
+  // next line it took was more motion (not a dwell, pause, homing or the
+  // program's end), so the brush stood still on the paper waiting for the
+  // sender: how often, and how long it stood in all, s. A corner the
+  // planner must stop at is not starvation (the planner is not empty
+  // there), nor is the planner running empty before a dwell.
   int starved_moments = 0;
   double starved_s = 0.0;
-  // Times the planner ran empty with the brush on the sheet, outside a
-  // dwell or pause: the brush stood still on the paper.
-  int empty_with_brush_down = 0;
   // Bytes the receive buffer dropped, and its fullest, bytes.
   std::int64_t rx_bytes_dropped = 0;
   int rx_max_bytes = 0;
@@ -187,6 +191,7 @@ class VirtualController {
   std::string StatusReport();
   static std::string Greeting() { return "Grbl 1.1h ['$' for help]"; }
 
+  const VirtualControllerOptions& options() const { return options_; }
   const Pose6& pose() const { return pose_; }
   int lines_received() const { return static_cast<int>(stats_.lines_received); }
   bool program_ended() const { return program_ended_; }
@@ -196,6 +201,8 @@ class VirtualController {
   const ControllerStats& stats() const { return stats_; }
   // Blocks in the planner now (the one running included).
   int blocks_queued() const { return static_cast<int>(planner_.size()); }
+  // Nothing to run and no line waiting (machine time may jump ahead).
+  bool Idle() const { return planner_.empty() && pending_.empty(); }
   // Ink per sheet, per stroke (contact runs of strokes, in drawing order).
   const std::map<int, std::vector<InkTrace>>& ink() const { return ink_; }
   const std::map<int, DrawnStroke>& strokes() const { return strokes_; }
@@ -242,11 +249,14 @@ class VirtualController {
   bool MakeBlock(const Pose6& target, bool rapid, Block* block) const;
   bool WithinTravel(const Pose6& p) const;
   void PushBlock(Block block);
-  // The fastest the running block may go now so that the machine can stop
-  // by the end of the planned path; `ideal`: had the sender kept the
-  // planner filled.
-  double AllowedSpeed(bool ideal) const;
-  void RunMotion(double dt);
+  // The fastest the running block may go at the end of a step of `dt` so
+  // that the machine can still stop by the end of the planned path.
+  double AllowedSpeed(double dt) const;
+  // Runs the front block for at most `dt`; returns the time used (less
+  // when the block ends within it).
+  double RunMotion(double dt);
+  // Starvation bookkeeping when a block enters an empty planner.
+  void OnBlockQueued();
   void FinishBlock();
   void SoftReset(bool self);
   void RaiseAlarm(int code, bool needs_reset);
@@ -279,7 +289,9 @@ class VirtualController {
   // then a pause).
   std::deque<Pending> pending_;
   double speed_ = 0.0;  // along the running block, per s
-  bool starved_ = false;
+  // Machine time at which the planner ran empty with the brush on the
+  // sheet, while it is not yet known whether motion or a dwell follows.
+  std::optional<double> empty_since_s_;
   // States.
   bool hold_ = false;           // feed hold (decelerating, or complete)
   bool alarm_ = false;          // G-code locked until $X / $H

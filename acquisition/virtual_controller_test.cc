@@ -169,40 +169,93 @@ TEST(VirtualController, FeedHoldResumeAndResetInMotion) {
   EXPECT_EQ(Reply(c, "G0 X10"), "error:9");
 }
 
-// A sender that keeps the planner filled never starves it; one that sends
-// the next short segment only after a delay does, with the brush on the
-// paper.
-TEST(VirtualController, StarvesWhenThePlannerRunsShort) {
+// Starvation is the brush standing on the paper with the planner empty and
+// more motion to come: a sender that keeps the planner filled never causes
+// it, not even where a corner stops the machine; one that sends the next
+// segment only after the machine has run the last one causes it at every
+// segment, for as long as it waits; a planner that runs empty before a
+// dwell is not starved.
+TEST(VirtualController, StarvesOnlyWhenThePlannerRunsEmptyBeforeMoreMotion) {
   const RollPitch ab = RollPitchFor(10, 0);
   const double pressed = ToolPointZ(2, 10, 40);
-  const auto draw = [&](bool filled) {
-    VirtualControllerOptions o;
-    o.brush_length_mm = 40;
-    VirtualController c(o);
+  const auto pressed_down = [&](VirtualController& c) {
     Reply(c, "(stroke 0: test, sheet 0)");
     Reply(c, "G0 X100 Y100 Z" + std::to_string(pressed + 20) + " A" +
                  std::to_string(ab.roll_deg) + " B" + std::to_string(ab.pitch_deg));
-    // Pressed down on its own (sent and run alone, it starves too).
-    Reply(c, "G1 Z" + std::to_string(pressed) + " F600");
-    const ControllerStats before = c.stats();
+    // Queued, not run: the segments that follow join it in the planner.
+    c.Receive("G1 Z" + std::to_string(pressed) + " F600\n");
+  };
+  VirtualControllerOptions o;
+  o.brush_length_mm = 40;
+  {
+    // Filled, with a reversal half-way (junction speed 0: a full stop).
+    VirtualController c(o);
+    pressed_down(c);
     for (int i = 1; i <= 60; ++i) {
-      c.Receive("G1 X" + std::to_string(100 + 0.5 * i) + " F3600\n");
-      if (!filled) c.Advance(0.012);  // 12 ms for each 0.5 mm at 60 mm/s (8.3 ms)
-      while (filled && c.blocks_queued() >= 15) c.Advance(0.001);
+      const double x = 100 + 0.5 * (i <= 30 ? i : 60 - i);
+      c.Receive("G1 X" + std::to_string(x) + " F3600\n");
+      while (c.blocks_queued() >= 15) c.Advance(0.001);
     }
     c.Receive("G4 P1\n");
     c.RunUntilIdle();
-    ControllerStats stats = c.stats();
-    EXPECT_GT(stats.brush_down_s, before.brush_down_s);
-    stats.starved_moments -= before.starved_moments;
-    stats.starved_s -= before.starved_s;
-    return stats;
+    EXPECT_GT(c.stats().brush_down_s, 0.3);
+    EXPECT_EQ(c.stats().starved_moments, 0);
+    EXPECT_EQ(c.stats().starved_s, 0.0);
+  }
+  {
+    // Each segment sent 20 ms after the machine ran the one before.
+    VirtualController c(o);
+    pressed_down(c);
+    const int segments = 20;
+    for (int i = 1; i <= segments; ++i) {
+      c.Receive("G1 X" + std::to_string(100 + 0.5 * i) + " F3600\n");
+      while (c.blocks_queued() > 0) c.Advance(0.001);
+      c.Advance(0.020);
+    }
+    c.Receive("G4 P1\n");
+    c.RunUntilIdle();
+    // The first segment joined the plunge; every later one waited 20 ms
+    // (and the rest of the millisecond in which the one before ended).
+    EXPECT_EQ(c.stats().starved_moments, segments - 1);
+    EXPECT_GE(c.stats().starved_s, (segments - 1) * 0.020 - 1e-9);
+    EXPECT_LE(c.stats().starved_s, (segments - 1) * 0.021 + 1e-9);
+  }
+  {
+    // Empty before the stroke's dwell: the program stops there anyway.
+    VirtualController c(o);
+    pressed_down(c);
+    c.Receive("G1 X101 F3600\n");
+    c.Advance(3.0);
+    EXPECT_EQ(c.blocks_queued(), 0);
+    c.Receive("G4 P1\n");
+    c.RunUntilIdle();
+    EXPECT_EQ(c.stats().starved_moments, 0);
+  }
+}
+
+// A block that ends inside a time step hands the rest of the step on: 200
+// segments of 0.5 mm take the time of one 100 mm move (nearly straight
+// segments join at full speed), not a step more each.
+TEST(VirtualController, ShortBlocksTakeTheirTimeNotWholeSteps) {
+  const auto run = [](int segments) {
+    VirtualControllerOptions o;
+    VirtualController c(o);
+    Reply(c, "G1 X10 Y10 Z50 F3600");
+    c.Receive("G4 P0\n");
+    c.RunUntilIdle();
+    const double start = c.stats().machine_time_s;
+    for (int i = 1; i <= segments; ++i) {
+      c.Receive("G1 X" + std::to_string(10 + 100.0 * i / segments) + "\n");
+      while (c.blocks_queued() >= 15) c.Advance(0.001);
+    }
+    c.Receive("G4 P0\n");
+    while (!c.Idle()) c.Advance(0.001);
+    return c.stats().machine_time_s - start;
   };
-  const ControllerStats filled = draw(true);
-  const ControllerStats starved = draw(false);
-  EXPECT_EQ(filled.starved_moments, 0);
-  EXPECT_GT(starved.starved_moments, 0);
-  EXPECT_GT(starved.starved_s, 0.1);
+  // 100 mm at 60 mm/s with 500 mm/s²: 100/60 + 60/500 s.
+  const double expected = 100.0 / 60.0 + 60.0 / 500.0;
+  EXPECT_NEAR(run(1), expected, 0.003);
+  EXPECT_NEAR(run(200), expected, 0.003);
 }
 
 // The brush inks where its tip goes below the paper, with the pressure and

@@ -245,6 +245,7 @@ struct EvaluateArgs {
   std::string plan_file;
   std::string work_dir = "robot-evaluation";
   double latency_ms = 5.0;
+  int baud = 115200;
   std::vector<double> feeds = {30.0, 60.0};
   InterruptionOptions interruptions;
   TimeLeftOptions time_left;
@@ -275,19 +276,21 @@ void RunEvaluate(EvaluateArgs& args) {
     StarvationOptions options;
     options.feeds_mm_per_s = args.feeds;
     options.latency_s = args.latency_ms / 1000.0;
+    options.baud = args.baud;
     const PlanFileData plan = ReadPlanFile(args.plan_file);
     std::cout << "starvation: " << args.plan_file << " (" << plan.text << ", "
-              << plan.strokes.size() << " strokes) written by the virtual robot in real time, "
-              << args.latency_ms << " ms latency each way, GRBL 1.1 buffers (15 blocks, 128 "
-              << "bytes)\n";
-    std::cout << "feed mm/s | protocol           | starved moments | starved s | brush down s | "
-                 "planner empty, brush down | run s\n";
+              << plan.strokes.size() << " strokes) written by the virtual robot in virtual time, "
+              << args.latency_ms << " ms latency each way, "
+              << (args.baud > 0 ? std::to_string(args.baud) + " baud" : "no baud limit")
+              << ", GRBL 1.1 buffers (15 blocks, 128 bytes)\n";
+    std::cout << "feed mm/s | protocol           | starved moments | standing s | brush on paper s "
+                 "| beyond a filled planner s | machine s\n";
     for (const StarvationRow& row : EvaluateStarvation(plan, options)) {
       std::cout << std::setw(9) << row.feed_mm_per_s << " | " << std::left << std::setw(18)
                 << StreamingProtocolToString(row.protocol) << std::right << " | " << std::setw(15)
-                << row.stats.starved_moments << " | " << std::setw(9) << row.stats.starved_s
-                << " | " << std::setw(12) << row.stats.brush_down_s << " | " << std::setw(25)
-                << row.stats.empty_with_brush_down << " | " << std::setw(5) << row.seconds
+                << row.stats.starved_moments << " | " << std::setw(10) << row.stats.starved_s
+                << " | " << std::setw(16) << row.PaperS() << " | " << std::setw(25)
+                << row.SlowedS() << " | " << std::setw(9) << row.machine_s
                 << (row.outcome == "completed" ? "" : "  (" + row.outcome + ")") << "\n";
     }
   }
@@ -305,6 +308,8 @@ void RunEvaluate(EvaluateArgs& args) {
   }
   if (figures.count("time-left")) {
     TimeLeftOptions options = args.time_left;
+    options.latency_s = args.latency_ms / 1000.0;
+    options.baud = args.baud;
     options.work_dir = (std::filesystem::path(args.work_dir) / "time-left").string();
     std::cout << EvaluateTimeLeft(options).BriefReport() << std::endl;
   }
@@ -442,7 +447,11 @@ void RegisterRobotCommands(CLI::App& app) {
                                "Folder for the sessions, plan copies and the runs' log.")
       ->capture_default_str();
   evaluate_command->add_option("--latency-ms", evaluate->latency_ms,
-                               "starvation: the link's latency each way.")
+                               "starvation, time-left: the link's latency each way.")
+      ->capture_default_str();
+  evaluate_command->add_option("--baud", evaluate->baud,
+                               "starvation, time-left: the serial line's rate, bit/s (0: no "
+                               "limit).")
       ->capture_default_str();
   evaluate_command->add_option("--feeds", evaluate->feeds, "starvation: draw feeds, mm/s.")
       ->delimiter(',')
@@ -450,11 +459,16 @@ void RegisterRobotCommands(CLI::App& app) {
   evaluate_command->add_option("--interruptions", evaluate->interruptions.interruptions,
                                "interruptions: how many, per job (acquisition, writing).")
       ->capture_default_str();
+  evaluate_command->add_option("--budget-min", evaluate->interruptions.budget_min,
+                               "interruptions: wall-clock budget per job kind, min (what was "
+                               "done by then is counted).")
+      ->capture_default_str();
   evaluate_command->add_option("--seed", evaluate->interruptions.seed,
                                "interruptions: seed of the delays and of kill or drop.")
       ->capture_default_str();
   evaluate_command->add_option("--time-scale", evaluate->time_left.time_scale,
-                               "time-left: the virtual robot's time scale.")
+                               "time-left: 0 measures in virtual time; else the virtual robot "
+                               "runs in real time at this time scale (0.02: 50 times faster).")
       ->capture_default_str();
   evaluate_command->footer(
       "Examples:\n"
@@ -462,7 +476,8 @@ void RegisterRobotCommands(CLI::App& app) {
       "  brushlab robot evaluate --plan yong.h5                      # all three figures\n"
       "  brushlab robot evaluate --figures starvation --plan yong.h5 --feeds 30,45,60\n"
       "  brushlab robot evaluate --figures interruptions --interruptions 50\n"
-      "  brushlab robot evaluate --figures time-left --time-scale 0.05");
+      "  brushlab robot evaluate --figures time-left                 # in virtual time\n"
+      "  brushlab robot evaluate --figures time-left --time-scale 0.02   # real time, 50x");
   evaluate_command->callback([evaluate] { RunEvaluate(*evaluate); });
 
 }

@@ -21,6 +21,7 @@
 #include "acquisition/brush_profile.h"
 #include "acquisition/motion.h"
 #include "acquisition/virtual_robot.h"
+#include "acquisition/virtual_time_robot.h"
 #include "datasets/error.h"
 #include "datasets/schema.h"
 #include "datasets/session.h"
@@ -118,6 +119,35 @@ std::vector<ProgramLineRecord> Records(const std::vector<ProgramLine>& lines) {
   std::vector<ProgramLineRecord> records;
   for (const ProgramLine& line : lines) records.push_back({line.text, line.stroke, line.ends_stroke});
   return records;
+}
+
+// One run of `program` through the sender of acquisition_run.h on a virtual
+// robot in virtual time.
+struct VirtualTimeRun {
+  ControllerStats stats;
+  double machine_s = 0.0;
+  std::string outcome;
+};
+
+VirtualTimeRun RunInVirtualTime(const VirtualControllerOptions& controller,
+                                const VirtualTimeLinkOptions& link,
+                                const std::vector<ProgramLineRecord>& program,
+                                std::size_t num_strokes, RunOptions run) {
+  VirtualTimeRobot robot(controller, link);
+  MemoryStore store;
+  ProgramJob job;
+  job.stroke_sheets.assign(num_strokes, 0);
+  run.robot = "virtual robot (virtual time)";
+  run.open_transport = [&robot] { return robot.Connect(); };
+  VirtualTimeRun result;
+  try {
+    result.outcome = RunProgram(store, job, program, run).outcome;
+  } catch (const Error& e) {
+    result.outcome = e.what();
+  }
+  result.stats = robot.controller().stats();
+  result.machine_s = robot.now_s();
+  return result;
 }
 
 // Touch-downs per stroke of the program drawn once, uninterrupted.
@@ -223,6 +253,9 @@ void StarvationOptions::Check() const {
 void InterruptionOptions::Check() const {
   if (interruptions < 1) throw Error("interruptions must be at least 1");
   if (!(drop_fraction >= 0 && drop_fraction <= 1)) throw Error("drop_fraction must be in [0, 1]");
+  if (!(budget_min > 0) || !(last_run_min > 0)) {
+    throw Error("budget_min and last_run_min must be > 0");
+  }
   if (min_delay_ms < 0 || max_delay_ms < min_delay_ms) {
     throw Error("the delays must satisfy 0 <= min_delay_ms <= max_delay_ms");
   }
@@ -238,32 +271,36 @@ std::vector<StarvationRow> EvaluateStarvation(const PlanFileData& plan,
                 "with this brushlab");
   }
   const VirtualControllerOptions controller = PlanController(plan, options.controller);
+  VirtualTimeLinkOptions link;
+  link.latency_s = options.latency_s;
+  link.baud = options.baud;
   std::vector<StarvationRow> rows;
   for (double feed : options.feeds_mm_per_s) {
     LayoutOptions layout;
     layout.draw_feed_mm_per_min = feed * 60.0;
+    layout.sheet_origin_x_mm = plan.sheet_origin_x_mm;
+    layout.sheet_origin_y_mm = plan.sheet_origin_y_mm;
     const std::vector<ProgramLineRecord> program =
         Records(ToProgramLines(MakePlanProgram(plan.strokes, layout)));
+    RunOptions run;
+    run.motion.acceleration_mm_per_s2 = options.controller.acceleration_mm_per_s2;
+    const VirtualTimeRun filled =
+        RunInVirtualTime(controller, VirtualTimeLinkOptions(), program, plan.strokes.size(), run);
+    if (filled.outcome != "completed") {
+      throw Error("the plan's program at " + std::to_string(feed) +
+                  " mm/s did not run on the virtual robot: " + filled.outcome);
+    }
     for (StreamingProtocol protocol : options.protocols) {
-      RobotThread robot(controller, 1.0, options.latency_s);
-      MemoryStore store;
-      ProgramJob job;
-      job.stroke_sheets.assign(plan.strokes.size(), 0);
-      RunOptions run;
-      run.robot = robot.address();
       run.protocol = protocol;
-      run.motion.acceleration_mm_per_s2 = options.controller.acceleration_mm_per_s2;
+      const VirtualTimeRun written =
+          RunInVirtualTime(controller, link, program, plan.strokes.size(), run);
       StarvationRow row;
       row.feed_mm_per_s = feed;
       row.protocol = protocol;
-      const auto start = Clock::now();
-      try {
-        row.outcome = RunProgram(store, job, program, run).outcome;
-      } catch (const Error& e) {
-        row.outcome = e.what();
-      }
-      row.seconds = std::chrono::duration<double>(Clock::now() - start).count();
-      row.stats = robot.Locked([](const VirtualController& c) { return c.stats(); });
+      row.stats = written.stats;
+      row.filled_paper_s = filled.stats.brush_down_s + filled.stats.starved_s;
+      row.machine_s = written.machine_s;
+      row.outcome = written.outcome;
       rows.push_back(row);
     }
   }
@@ -277,7 +314,8 @@ std::string InterruptionFigures::BriefReport() const {
       << strokes_completed << " strokes completed, " << strokes_interrupted
       << " interrupted; " << completed_lost << " completed strokes lost, " << drawn_twice
       << " drawn twice, " << unrecorded << " drawn unrecorded, " << invalid_files << " of "
-      << checks << " checks found the file invalid";
+      << checks << " checks found the file invalid; " << static_cast<int>(seconds) << " s"
+      << (budget_spent ? " (the time budget ran out first)" : "");
   return out.str();
 }
 
@@ -373,8 +411,17 @@ InterruptionFigures EvaluateInterruptions(const std::string& plan_path,
   const auto lines_received = [](Job& job) {
     return job.robot->Locked([](const VirtualController& c) { return c.lines_received(); });
   };
+  const auto started = Clock::now();
+  const auto budget_end =
+      started + std::chrono::duration_cast<Clock::duration>(
+                    std::chrono::duration<double>(60.0 * options.budget_min));
   std::unique_ptr<Job> job = make_job();
-  for (int i = 0; i < options.interruptions; ++i) {
+  while (figures.kills + figures.drops < options.interruptions &&
+         figures.runs < 3 * options.interruptions) {
+    if (Clock::now() >= budget_end) {
+      figures.budget_spent = true;
+      break;
+    }
     job->robot->ClearDrop();
     const int before = lines_received(*job);
     const pid_t pid = Spawn(options, *job, has_record(*job), log);
@@ -388,9 +435,12 @@ InterruptionFigures EvaluateInterruptions(const std::string& plan_path,
       std::this_thread::sleep_for(std::chrono::milliseconds(2));
     }
     std::this_thread::sleep_for(std::chrono::milliseconds(delay(rng)));
+    const bool interrupt_by_drop = drop(rng);
+    if (!exited) exited = ::waitpid(pid, &status, WNOHANG) == pid;
     if (exited) {
-      // It ended before streaming (nothing left, or it could not start).
-    } else if (drop(rng)) {
+      // It ended by itself (nothing left, the job's last strokes done
+      // within the delay, or it could not start): no interruption.
+    } else if (interrupt_by_drop) {
       job->robot->Drop();
       Reap(pid, std::chrono::seconds(20));
       ++figures.drops;
@@ -403,51 +453,93 @@ InterruptionFigures EvaluateInterruptions(const std::string& plan_path,
     if (check(*job)) job = make_job();
   }
   // The last job, to its end without interruption.
+  const auto last_run = std::chrono::duration_cast<std::chrono::milliseconds>(
+      std::chrono::duration<double>(60.0 * options.last_run_min));
   for (int attempt = 0; attempt < 3; ++attempt) {
     const pid_t pid = Spawn(options, *job, has_record(*job), log);
-    Reap(pid, std::chrono::minutes(15));
+    Reap(pid, last_run);
     ++figures.runs;
     if (check(*job)) break;
   }
+  figures.seconds = std::chrono::duration<double>(Clock::now() - started).count();
   return figures;
+}
+
+void TimeLeftOptions::Check() const {
+  if (!(time_scale >= 0)) throw Error("time_scale must be >= 0 (0: virtual time)");
+  if (!(latency_s >= 0)) throw Error("latency_s must be >= 0");
+  if (baud < 0) throw Error("baud must be >= 0 (0: no limit)");
+  if (time_scale > 0 && work_dir.empty()) throw Error("work_dir is not set");
 }
 
 std::string TimeLeftFigure::BriefReport() const {
   std::ostringstream out;
   out << std::fixed << std::setprecision(1) << "time left at half-way (" << strokes / 2 << " of "
-      << strokes << " strokes): estimated " << estimate_s << " s, took " << actual_s << " s ("
-      << std::showpos << 100.0 * Error() << std::noshowpos << " %); the model alone said "
-      << model_s << " s of machine time";
+      << strokes << " strokes, ";
+  if (time_scale > 0) {
+    out << "real time at time scale " << std::setprecision(3) << time_scale
+        << std::setprecision(1);
+  } else {
+    out << "virtual time";
+  }
+  out << "): estimated " << estimate_s << " s, took " << actual_s << " s (" << std::showpos
+      << 100.0 * Error() << std::noshowpos << " %); the model alone said " << model_s
+      << " s of machine time";
+  if (time_scale > 0) out << ", the sender's commits had taken " << commit_s << " s";
   return out.str();
 }
 
 TimeLeftFigure EvaluateTimeLeft(const TimeLeftOptions& options) {
-  if (!(options.time_scale > 0)) throw Error("time_scale must be > 0");
+  options.Check();
+  const Plan grid = MakeGridPlan(options.grid, LayoutOptions());
+  const VirtualControllerOptions controller =
+      ControllerFor(ControllerOptionsFor(grid, LoadBrushProfile(options.controller.brush)),
+                    options.controller);
+  const std::vector<ProgramLineRecord> program = Records(ToProgramLines(MakeRobotProgram(grid)));
+  TimeLeftFigure figure;
+  figure.strokes = grid.strokes.size();
+  figure.time_scale = options.time_scale;
+  RunOptions run;
+  run.motion.acceleration_mm_per_s2 = options.controller.acceleration_mm_per_s2;
+  bool seen = false;
+  const auto at_half = [&](const RunProgress& p) {
+    if (seen || p.completed != p.total / 2) return false;
+    seen = true;
+    figure.estimate_s = p.seconds_left;
+    figure.model_s = p.model_seconds_left;
+    figure.commit_s = p.commit_s;
+    return true;
+  };
+  if (options.time_scale <= 0) {
+    VirtualTimeLinkOptions link;
+    link.latency_s = options.latency_s;
+    link.baud = options.baud;
+    VirtualTimeRobot robot(controller, link);
+    MemoryStore store;
+    ProgramJob job;
+    for (const PlannedStroke& s : grid.strokes) job.stroke_sheets.push_back(s.sheet);
+    run.robot = "virtual robot (virtual time)";
+    run.open_transport = [&robot] { return robot.Connect(); };
+    double half_s = 0.0;
+    run.progress = [&](const RunProgress& p) {
+      if (at_half(p)) half_s = robot.now_s();
+    };
+    RunProgram(store, job, program, run);
+    figure.actual_s = robot.now_s() - half_s;
+    figure.total_s = robot.controller().stats().machine_time_s;
+    return figure;
+  }
   fs::create_directories(options.work_dir);
   const std::string path = (fs::path(options.work_dir) / "time-left.h5").string();
   fs::remove(path);
-  const Plan grid = MakeGridPlan(options.grid, LayoutOptions());
   CreateSessionFile(path, {}, grid);
-  RobotThread robot(
-      ControllerFor(ControllerOptionsFor(grid, LoadBrushProfile(options.controller.brush)),
-                    options.controller),
-      options.time_scale, 0.0);
-  TimeLeftFigure figure;
-  figure.strokes = grid.strokes.size();
+  RobotThread robot(controller, options.time_scale, options.latency_s);
   Clock::time_point half;
-  bool seen = false;
-  RunOptions run;
   run.robot = robot.address();
-  run.motion.acceleration_mm_per_s2 = options.controller.acceleration_mm_per_s2;
   run.progress = [&](const RunProgress& p) {
-    if (!seen && p.completed == p.total / 2) {
-      seen = true;
-      half = Clock::now();
-      figure.estimate_s = p.seconds_left;
-      figure.model_s = p.model_seconds_left;
-    }
+    if (at_half(p)) half = Clock::now();
   };
-  RunAcquisition(path, Records(ToProgramLines(MakeRobotProgram(grid))), run);
+  RunAcquisition(path, program, run);
   figure.actual_s = std::chrono::duration<double>(Clock::now() - half).count();
   figure.total_s = robot.Locked([](const VirtualController& c) { return c.stats().machine_time_s; });
   return figure;
