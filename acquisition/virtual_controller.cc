@@ -612,11 +612,16 @@ void VirtualController::PushBlock(Block block) {
   stats_.max_blocks_queued = std::max(stats_.max_blocks_queued, static_cast<int>(planner_.size()));
 }
 
-double VirtualController::AllowedSpeed(double dt) const {
+double VirtualController::AllowedSpeed(double dt, bool had_more) const {
   const double a = options_.acceleration_mm_per_s2;
   // GRBL plans only what its buffer holds: the machine must be able to stop
-  // at the end of the last block queued.
+  // at the end of the last block queued. Had the sender kept up, a planner
+  // with room and no line waiting would hold more path beyond it.
   double exit = 0.0;
+  if (had_more && static_cast<int>(planner_.size()) < options_.planner_blocks &&
+      pending_.empty()) {
+    exit = planner_.back().nominal_speed;
+  }
   for (std::size_t k = planner_.size(); k-- > 1;) {
     exit = std::min(planner_[k].max_entry_speed,
                     std::sqrt(exit * exit + 2 * a * planner_[k].length));
@@ -647,7 +652,12 @@ double VirtualController::RunMotion(double dt) {
   const double a = options_.acceleration_mm_per_s2;
   const bool brush_down = BrushOnSheet(pose_);
   double next_speed = hold_ ? std::max(0.0, speed_ - a * dt)
-                            : std::min(speed_ + a * dt, AllowedSpeed(dt));
+                            : std::min(speed_ + a * dt, AllowedSpeed(dt, false));
+  // Slowed for want of lines: the brush on the paper below the speed that
+  // more queued path would have allowed (corners constrain both alike).
+  const bool slowed =
+      brush_down && !hold_ &&
+      next_speed < std::min(speed_ + a * dt, AllowedSpeed(dt, true)) - 1e-6;
   double ds = 0.5 * (speed_ + next_speed) * dt;
   double used = dt;
   const double remaining = b.length - b.travelled;
@@ -659,6 +669,10 @@ double VirtualController::RunMotion(double dt) {
     ds = remaining;
   }
   if (brush_down) stats_.brush_down_s += used;
+  if (slowed) {
+    stats_.slowed_s += used;
+    b.slowed = true;
+  }
   stats_.machine_time_s += used;
   speed_ = next_speed;
   b.travelled = std::min(b.length, b.travelled + ds);
@@ -696,6 +710,7 @@ double VirtualController::RunMotion(double dt) {
 }
 
 void VirtualController::FinishBlock() {
+  stats_.slowed_blocks += planner_.front().slowed;
   planner_.pop_front();
   if (planner_.empty()) {
     speed_ = 0.0;

@@ -156,6 +156,14 @@ struct ControllerStats {
   // there), nor is the planner running empty before a dwell.
   int starved_moments = 0;
   double starved_s = 0.0;
+  // Slowed: the brush on the sheet, moving slower than it could have had
+  // the sender queued more path (the planner has room, no line waits, and
+  // it must plan to stop at the end of what it holds): the blocks that ran
+  // so at some point, and the time in all, s. The mild form of starvation,
+  // before the planner runs empty; corners slow the machine either way and
+  // are not counted.
+  int slowed_blocks = 0;
+  double slowed_s = 0.0;
   // Bytes the receive buffer dropped, and its fullest, bytes.
   std::int64_t rx_bytes_dropped = 0;
   int rx_max_bytes = 0;
@@ -224,6 +232,8 @@ class VirtualController {
     int stroke = -1, sheet = 0;
     // The entry speed its junction with the block before allows, per s.
     double max_entry_speed = 0.0;
+    // Run slower, at some step, than more queued path would have allowed.
+    bool slowed = false;
   };
   // A line the protocol loop has taken but not yet answered.
   struct Pending {
@@ -250,8 +260,10 @@ class VirtualController {
   bool WithinTravel(const Pose6& p) const;
   void PushBlock(Block block);
   // The fastest the running block may go at the end of a step of `dt` so
-  // that the machine can still stop by the end of the planned path.
-  double AllowedSpeed(double dt) const;
+  // that the machine can still stop by the end of the planned path;
+  // `had_more`: as if, where the planner has room and no line waits, the
+  // sender had queued more path at the last block's feed.
+  double AllowedSpeed(double dt, bool had_more) const;
   // Runs the front block for at most `dt`; returns the time used (less
   // when the block ends within it).
   double RunMotion(double dt);

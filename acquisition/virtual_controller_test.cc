@@ -173,8 +173,9 @@ TEST(VirtualController, FeedHoldResumeAndResetInMotion) {
 // more motion to come: a sender that keeps the planner filled never causes
 // it, not even where a corner stops the machine; one that sends the next
 // segment only after the machine has run the last one causes it at every
-// segment, for as long as it waits; a planner that runs empty before a
-// dwell is not starved.
+// segment, for as long as it waits; one that keeps a block or two queued
+// never empties the planner but slows the brush; a planner that runs empty
+// before a dwell is not starved.
 TEST(VirtualController, StarvesOnlyWhenThePlannerRunsEmptyBeforeMoreMotion) {
   const RollPitch ab = RollPitchFor(10, 0);
   const double pressed = ToolPointZ(2, 10, 40);
@@ -201,6 +202,25 @@ TEST(VirtualController, StarvesOnlyWhenThePlannerRunsEmptyBeforeMoreMotion) {
     EXPECT_GT(c.stats().brush_down_s, 0.3);
     EXPECT_EQ(c.stats().starved_moments, 0);
     EXPECT_EQ(c.stats().starved_s, 0.0);
+    EXPECT_EQ(c.stats().slowed_blocks, 0);
+  }
+  {
+    // The next segment sent as the one before starts: the planner never
+    // runs empty, but with 1 mm ahead at most the brush cannot reach its
+    // 60 mm/s (sqrt(2 * 500 * 1) = 31.6 mm/s).
+    VirtualController c(o);
+    pressed_down(c);
+    for (int i = 1; i <= 40; ++i) {
+      c.Receive("G1 X" + std::to_string(100 + 0.5 * i) + " F3600\n");
+      while (c.blocks_queued() >= 2) c.Advance(0.001);
+    }
+    c.Receive("G4 P1\n");
+    c.RunUntilIdle();
+    EXPECT_EQ(c.stats().starved_moments, 0);
+    EXPECT_GE(c.stats().slowed_blocks, 1);
+    // 20 mm at no more than 31.6 mm/s instead of 60: 0.63 s instead of 0.33.
+    EXPECT_GT(c.stats().slowed_s, 0.25);
+    EXPECT_GT(c.stats().brush_down_s, 20.0 / 31.7);
   }
   {
     // Each segment sent 20 ms after the machine ran the one before.

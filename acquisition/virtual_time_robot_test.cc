@@ -122,7 +122,8 @@ Written Write(const VirtualTimeLinkOptions& link, StreamingProtocol protocol) {
 // counting keeps GRBL's 15-block planner filled: the brush never stands on
 // the paper, and it stays there no longer than with a sender that has no
 // latency at all. Waiting for each `ok` (a round trip and a line's time on
-// the wire for every 8.3 ms segment) slows the brush on the paper.
+// the wire for every 8.3 ms segment) slows the brush on the paper, at most
+// segments.
 TEST(VirtualTimeRobot, CharacterCountingKeepsThePlannerFilled) {
   VirtualTimeLinkOptions slow;
   slow.latency_s = 0.005;
@@ -142,6 +143,11 @@ TEST(VirtualTimeRobot, CharacterCountingKeepsThePlannerFilled) {
   EXPECT_LT(paper_s(filled), 2.5 + 0.2 + 0.2);
   EXPECT_EQ(filled.stats.starved_moments, 0);
   EXPECT_EQ(counted.stats.starved_moments, 0);
+  EXPECT_EQ(counted.stats.slowed_blocks, 0);
+  // GRBL's planner slows the brush rather than run dry: the segments come
+  // one a round trip, and it must be able to stop at the end of the last.
+  EXPECT_EQ(waited.stats.starved_moments, 0);
+  EXPECT_GT(waited.stats.slowed_blocks, 150);
   EXPECT_NEAR(paper_s(counted), paper_s(filled), 0.01);
   EXPECT_GT(paper_s(waited), 1.3 * paper_s(filled));
 }

@@ -283,14 +283,18 @@ void RunEvaluate(EvaluateArgs& args) {
               << args.latency_ms << " ms latency each way, "
               << (args.baud > 0 ? std::to_string(args.baud) + " baud" : "no baud limit")
               << ", GRBL 1.1 buffers (15 blocks, 128 bytes)\n";
-    std::cout << "feed mm/s | protocol           | starved moments | standing s | brush on paper s "
-                 "| beyond a filled planner s | machine s\n";
+    std::cout << "starved: the planner empty with the brush on the paper and more motion to "
+                 "come (the brush stands); slowed: segments the brush ran, on the paper, slower "
+                 "than more queued path allowed\n";
+    std::cout << "feed mm/s | protocol           | starved | standing s | slowed segments | "
+                 "slowed s | brush on paper s | beyond a filled planner s | machine s\n";
     for (const StarvationRow& row : EvaluateStarvation(plan, options)) {
       std::cout << std::setw(9) << row.feed_mm_per_s << " | " << std::left << std::setw(18)
-                << StreamingProtocolToString(row.protocol) << std::right << " | " << std::setw(15)
+                << StreamingProtocolToString(row.protocol) << std::right << " | " << std::setw(7)
                 << row.stats.starved_moments << " | " << std::setw(10) << row.stats.starved_s
-                << " | " << std::setw(16) << row.PaperS() << " | " << std::setw(25)
-                << row.SlowedS() << " | " << std::setw(9) << row.machine_s
+                << " | " << std::setw(15) << row.stats.slowed_blocks << " | " << std::setw(8)
+                << row.stats.slowed_s << " | " << std::setw(16) << row.PaperS() << " | "
+                << std::setw(25) << row.SlowedS() << " | " << std::setw(9) << row.machine_s
                 << (row.outcome == "completed" ? "" : "  (" + row.outcome + ")") << "\n";
     }
   }

@@ -44,6 +44,31 @@ class MemoryStore : public RunRecordStore {
   AcquisitionRecord record_;
 };
 
+// A session file's record whose every commit (durable, as in `acquire run`)
+// takes its wall-clock time on the virtual robot's clock too: the sender's
+// own cost, at a machine running at its true speed.
+class TimedSessionStore : public RunRecordStore {
+ public:
+  TimedSessionStore(const std::string& path, VirtualTimeRobot& robot)
+      : path_(path), writer_(path), robot_(robot) {}
+  const std::string& path() const override { return path_; }
+  void Commit(const AcquisitionRecord& record) override {
+    const auto start = Clock::now();
+    writer_.Commit([&](h5::File& file) { WriteAcquisition(file, record); });
+    const double took = std::chrono::duration<double>(Clock::now() - start).count();
+    seconds_ += took;
+    robot_.Pass(took);
+  }
+  // All commits' time, s.
+  double seconds() const { return seconds_; }
+
+ private:
+  std::string path_;
+  SessionWriter writer_;
+  VirtualTimeRobot& robot_;
+  double seconds_ = 0.0;
+};
+
 // A virtual robot served on loopback from a thread of this process.
 class RobotThread {
  public:
@@ -469,7 +494,7 @@ void TimeLeftOptions::Check() const {
   if (!(time_scale >= 0)) throw Error("time_scale must be >= 0 (0: virtual time)");
   if (!(latency_s >= 0)) throw Error("latency_s must be >= 0");
   if (baud < 0) throw Error("baud must be >= 0 (0: no limit)");
-  if (time_scale > 0 && work_dir.empty()) throw Error("work_dir is not set");
+  if (work_dir.empty()) throw Error("work_dir is not set");
 }
 
 std::string TimeLeftFigure::BriefReport() const {
@@ -485,7 +510,8 @@ std::string TimeLeftFigure::BriefReport() const {
   out << "): estimated " << estimate_s << " s, took " << actual_s << " s (" << std::showpos
       << 100.0 * Error() << std::noshowpos << " %); the model alone said " << model_s
       << " s of machine time";
-  if (time_scale > 0) out << ", the sender's commits had taken " << commit_s << " s";
+  out << "; the sender's commits had taken " << commit_s << " s";
+  if (time_scale <= 0) out << " (" << all_commits_s << " s in all)";
   return out.str();
 }
 
@@ -510,12 +536,16 @@ TimeLeftFigure EvaluateTimeLeft(const TimeLeftOptions& options) {
     figure.commit_s = p.commit_s;
     return true;
   };
+  fs::create_directories(options.work_dir);
+  const std::string path = (fs::path(options.work_dir) / "time-left.h5").string();
+  fs::remove(path);
+  CreateSessionFile(path, {}, grid);
   if (options.time_scale <= 0) {
     VirtualTimeLinkOptions link;
     link.latency_s = options.latency_s;
     link.baud = options.baud;
     VirtualTimeRobot robot(controller, link);
-    MemoryStore store;
+    TimedSessionStore store(path, robot);
     ProgramJob job;
     for (const PlannedStroke& s : grid.strokes) job.stroke_sheets.push_back(s.sheet);
     run.robot = "virtual robot (virtual time)";
@@ -524,15 +554,13 @@ TimeLeftFigure EvaluateTimeLeft(const TimeLeftOptions& options) {
     run.progress = [&](const RunProgress& p) {
       if (at_half(p)) half_s = robot.now_s();
     };
-    RunProgram(store, job, program, run);
+    const RunSummary summary = RunProgram(store, job, program, run);
+    if (!summary.IsUsable()) throw Error("the time-left run did not complete: " + summary.outcome);
     figure.actual_s = robot.now_s() - half_s;
     figure.total_s = robot.controller().stats().machine_time_s;
+    figure.all_commits_s = store.seconds();
     return figure;
   }
-  fs::create_directories(options.work_dir);
-  const std::string path = (fs::path(options.work_dir) / "time-left.h5").string();
-  fs::remove(path);
-  CreateSessionFile(path, {}, grid);
   RobotThread robot(controller, options.time_scale, options.latency_s);
   Clock::time_point half;
   run.robot = robot.address();

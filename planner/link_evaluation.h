@@ -7,8 +7,10 @@
 //     virtual time (virtual_time_robot.h: the sender and the machine on one
 //     event clock, so the figures are the protocol's, not the computer's
 //     load): the times the planner ran empty with the brush on the paper
-//     and more motion to come, and how much longer the brush stayed on the
-//     paper than with a planner the sender keeps filled;
+//     and more motion to come (the brush stands), the segments it ran
+//     slower than more queued path allowed (GRBL slows before it runs dry),
+//     and how much longer the brush stayed on the paper than with a planner
+//     the sender keeps filled;
 //   - interruptions: random kill -9 of the sender (`brushlab acquire run`,
 //     `brushlab write`) and link drops over whole runs, checked against the
 //     virtual robot's own count of what it drew: completed strokes lost,
@@ -138,10 +140,10 @@ InterruptionFigures EvaluateInterruptions(const std::string& plan_path,
 
 struct TimeLeftOptions {
   GridOptions grid;
-  // 0: in virtual time (the estimate against the machine's own time);
-  // else a virtual robot served in real time at this time scale (machine
-  // time runs this many times slower than real time), the sender's file
-  // commits included.
+  // 0: in virtual time: the machine at its true speed, the session file's
+  // commits (durable, as in `acquire run`) taking their wall-clock time on
+  // the same clock; else a virtual robot served in real time at this time
+  // scale (machine time runs this many times slower than real time).
   double time_scale = 0.0;
   // The link, each way, s, and its rate, bit/s (0: no limit); virtual time
   // only.
@@ -161,8 +163,10 @@ struct TimeLeftFigure {
   // time left, s, and how long the rest really took, s.
   double estimate_s = 0.0;
   double actual_s = 0.0;
-  // The time the sender's commits took up to then, s.
+  // The time the sender's commits took up to then, s, and (virtual time)
+  // in all, s.
   double commit_s = 0.0;
+  double all_commits_s = 0.0;
   // The model's own figure then (machine time, s), and the machine time the
   // rest took, s.
   double model_s = 0.0;
