@@ -452,6 +452,13 @@ class ProgramRunner {
   }
 
   [[noreturn]] void LostLink(const std::string& what) {
+    // A write can fail with answers already arrived and unread: a stroke
+    // whose closing G4 was acknowledged is completed.
+    client_->ReadArrived();
+    for (const LineAnswer& answer : client_->TakeAnswered()) {
+      if (answer.reply.kind != GrblReply::Kind::kOk) break;
+      Take(answer);
+    }
     record_.runs.back().last_position =
         client_->last_status() ? client_->last_status()->position : "";
     const std::string message = "connection lost: " + what + " at " + Oldest() +

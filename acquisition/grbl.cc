@@ -510,6 +510,15 @@ std::vector<LineAnswer> GrblClient::TakeAnswered() {
   return answers;
 }
 
+void GrblClient::ReadArrived() {
+  try {
+    while (ReadReply(milliseconds(1))) {
+    }
+  } catch (const Error&) {
+    // The end of what arrived.
+  }
+}
+
 GrblReply GrblClient::Execute(const std::string& line, const std::atomic<bool>* stop) {
   const auto take = [&]() -> LineAnswer {
     const LineAnswer answer = AwaitAnswer(stop);

@@ -234,6 +234,10 @@ class GrblClient {
   // Answers that arrived while waiting for something else (a status report,
   // the greeting) and were not yet taken by AwaitAnswer, oldest first.
   std::vector<LineAnswer> TakeAnswered();
+  // After the link failed (a write the peer no longer took): reads the
+  // answers that had already arrived, for TakeAnswered, until none is left
+  // or the link or the controller fails again (which it does not throw).
+  void ReadArrived();
   // Asks for a status report and waits for it; answers that come first are
   // kept for AwaitAnswer / TakeAnswered, faults thrown as usual.
   std::optional<GrblStatus> QueryStatus(std::chrono::milliseconds timeout);
