@@ -247,6 +247,7 @@ struct EvaluateArgs {
   double latency_ms = 5.0;
   int baud = 115200;
   std::vector<double> feeds = {30.0, 60.0};
+  std::vector<std::string> interruption_jobs = {"acquisition", "writing"};
   InterruptionOptions interruptions;
   TimeLeftOptions time_left;
 };
@@ -302,8 +303,22 @@ void RunEvaluate(EvaluateArgs& args) {
     InterruptionOptions options = args.interruptions;
     options.brushlab_exe = SelfExecutable();
     // The default grid's session, then the plan when there is one.
-    std::vector<std::string> jobs = {""};
-    if (!args.plan_file.empty()) jobs.push_back(args.plan_file);
+    std::vector<std::string> jobs;
+    for (const std::string& kind : args.interruption_jobs) {
+      if (kind == "acquisition") {
+        jobs.push_back("");
+      } else if (kind == "writing") {
+        if (args.plan_file.empty()) {
+          if (args.interruption_jobs.size() == 1) {
+            throw Error("--interruption-jobs writing needs --plan PLAN.h5");
+          }
+          continue;
+        }
+        jobs.push_back(args.plan_file);
+      } else {
+        throw Error("--interruption-jobs: '" + kind + "' is not acquisition or writing");
+      }
+    }
     for (const std::string& plan : jobs) {
       options.work_dir = (std::filesystem::path(args.work_dir) /
                           (plan.empty() ? "acquisition" : "writing")).string();
@@ -463,6 +478,16 @@ void RegisterRobotCommands(CLI::App& app) {
   evaluate_command->add_option("--interruptions", evaluate->interruptions.interruptions,
                                "interruptions: how many, per job (acquisition, writing).")
       ->capture_default_str();
+  evaluate_command->add_option("--interruption-jobs", evaluate->interruption_jobs,
+                               "interruptions: which jobs, acquisition (the default grid) and "
+                               "writing (--plan).")
+      ->delimiter(',')
+      ->capture_default_str();
+  evaluate_command->add_option("--writing-time-scale",
+                               evaluate->interruptions.writing_time_scale,
+                               "interruptions: the virtual robot's time scale when writing (0: "
+                               "instant).")
+      ->capture_default_str();
   evaluate_command->add_option("--budget-min", evaluate->interruptions.budget_min,
                                "interruptions: wall-clock budget per job kind, min (what was "
                                "done by then is counted).")
@@ -480,6 +505,7 @@ void RegisterRobotCommands(CLI::App& app) {
       "  brushlab robot evaluate --plan yong.h5                      # all three figures\n"
       "  brushlab robot evaluate --figures starvation --plan yong.h5 --feeds 30,45,60\n"
       "  brushlab robot evaluate --figures interruptions --interruptions 50\n"
+      "  brushlab robot evaluate --figures interruptions --interruption-jobs writing --plan yong.h5\n"
       "  brushlab robot evaluate --figures time-left                 # in virtual time\n"
       "  brushlab robot evaluate --figures time-left --time-scale 0.02   # real time, 50x");
   evaluate_command->callback([evaluate] { RunEvaluate(*evaluate); });

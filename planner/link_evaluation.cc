@@ -278,6 +278,7 @@ void StarvationOptions::Check() const {
 void InterruptionOptions::Check() const {
   if (interruptions < 1) throw Error("interruptions must be at least 1");
   if (!(drop_fraction >= 0 && drop_fraction <= 1)) throw Error("drop_fraction must be in [0, 1]");
+  if (!(writing_time_scale >= 0)) throw Error("writing_time_scale must be >= 0 (0: instant)");
   if (!(budget_min > 0) || !(last_run_min > 0)) {
     throw Error("budget_min and last_run_min must be > 0");
   }
@@ -385,7 +386,8 @@ InterruptionFigures EvaluateInterruptions(const std::string& plan_path,
       strokes = plan.strokes.size();
     }
     job->reference = ReferenceTouchdowns(controller, program, strokes);
-    job->robot = std::make_unique<RobotThread>(controller, 0.0, 0.0);
+    job->robot = std::make_unique<RobotThread>(
+        controller, job->writing ? options.writing_time_scale : 0.0, 0.0);
     return job;
   };
   // Checks the file against the robot; true when the job is done.

@@ -94,6 +94,12 @@ struct InterruptionOptions {
   // Each run is interrupted after a random delay in this range, ms.
   int min_delay_ms = 50;
   int max_delay_ms = 600;
+  // The virtual robot's time scale when writing a plan (machine time runs
+  // this many times slower than real time; 0: instant): a plan's few
+  // strokes written instantly would mostly end before their interruption,
+  // and at a time scale the interruptions land while lines are in flight
+  // and the planner holds motion not yet run.
+  double writing_time_scale = 0.01;
   // The brushlab executable the runs are made with.
   std::string brushlab_exe;
   // Where the sessions, plan copies and the runs' log go.
