@@ -1,7 +1,7 @@
 #pragma once
 
 // Automatic extraction of each stroke's dwell footprint from a calibrated
-// photo (paper section III.B), in the footprint frame of DESIGN.md.
+// photo (paper section III.B), in the footprint frame of docs/design.md.
 //
 // Per stroke, a patch around the planned stroke is resampled from the photo
 // in footprint-frame coordinates (the homography maps coordinates: a patch
@@ -64,12 +64,21 @@
 // line as the body. `why` says which, with figures. A footprint that cannot
 // be found, or whose checks fail far beyond their limits, is NaN with the
 // `missing` flag and its reasons, never a guess.
+//
+// The stages, each a function with its inputs and outputs as structs, in
+// calibration/extraction/ (internal to this library): patch (resampling,
+// lighting), stroke_body (ink, neck, sides, blur), reference_line (and the
+// dwell position), levels, dark_region, back_rays, outline, tip (and the
+// bottom, the vertices), checks (and the quality), on the edge models of
+// edge_models; flags raised through one FlagCollector (flags.h). Their
+// tuned numbers are ExtractionOptions' groups (extraction_options.h).
 
 #include <cstdint>
 #include <string>
 #include <vector>
 
-#include "calibration/extraction/footprint_refinement.h"
+#include "calibration/extraction/extraction_options.h"
+#include "calibration/extraction/refinement_options.h"
 #include "calibration/sheet_homography.h"
 #include "datasets/footprint.h"
 #include "datasets/session.h"
@@ -146,6 +155,17 @@ struct ExtractionOptions {
   RefinementOptions refinement;
   // Worker threads over strokes (0 = hardware concurrency).
   int threads = 0;
+
+  // Each stage's tuned numbers (calibration/extraction/extraction_options.h).
+  PatchOptions patch;
+  BodyOptions body;
+  ReferenceOptions reference;
+  LevelOptions levels;
+  DarkRegionOptions dark;
+  RayOptions rays;
+  OutlineOptions outline;
+  TipOptions tip;
+  CheckOptions checks;
 
   void Check() const;
 };
