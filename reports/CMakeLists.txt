@@ -8,9 +8,7 @@ brushlab_add_library(NAME reports
     html_page.cc
     svg_plot.cc
   PUBLIC_LINK_LIBS brushlab_datasets brushlab_modeling brushlab_calibration brushlab_planner
-  # calibration/footprint_extraction.h includes OpenCV's core (through the
-  # refinement's results).
-  PRIVATE_LINK_LIBS nlohmann_json::nlohmann_json ${OpenCV_LIBS})
+  PRIVATE_LINK_LIBS nlohmann_json::nlohmann_json)
 
 brushlab_add_test(NAME reports/svg_plot_test SRCS svg_plot_test.cc LINK_LIBS brushlab_reports)
 brushlab_add_test(NAME reports/html_page_test SRCS html_page_test.cc LINK_LIBS brushlab_reports)
