@@ -278,6 +278,7 @@ void RunEvaluate(EvaluateArgs& args) {
     options.feeds_mm_per_s = args.feeds;
     options.latency_s = args.latency_ms / 1000.0;
     options.baud = args.baud;
+    options.Check();
     const PlanFileData plan = ReadPlanFile(args.plan_file);
     std::cout << "starvation: " << args.plan_file << " (" << plan.text << ", "
               << plan.strokes.size() << " strokes) written by the virtual robot in virtual time, "

@@ -272,6 +272,7 @@ void StarvationOptions::Check() const {
     if (!(f > 0)) throw Error("feeds must be > 0 mm/s");
   }
   if (!(latency_s >= 0)) throw Error("latency_s must be >= 0");
+  if (baud < 0) throw Error("baud must be >= 0 (0: no limit)");
   if (protocols.empty()) throw Error("name at least one streaming protocol");
 }
 
