@@ -25,6 +25,7 @@
 #include "modeling/model_io.h"
 #include "planner/character.h"
 #include "planner/evaluation.h"
+#include "planner/glyph_image.h"
 #include "planner/image_input.h"
 #include "planner/plan_file.h"
 #include "planner/plan_report.h"
@@ -45,6 +46,8 @@ struct PlannerArgs {
   double split_turn_deg = PlannerOptions().split_turn_deg;
   double extend_ends_mm = PlannerOptions().extend_ends_mm;
   bool centre_on_medial_axis = false;
+  bool keep_ends = false;
+  std::string range_policy = RangePolicyToString(PlannerOptions().range_policy);
 };
 
 struct PlanArgs {
@@ -159,6 +162,8 @@ PlannerOptions MakePlannerOptions(const PlannerArgs& a) {
   o.split_turn_deg = a.split_turn_deg;
   o.extend_ends_mm = a.extend_ends_mm;
   o.centre_on_chord = !a.centre_on_medial_axis;
+  o.range_policy = StringToRangePolicy(a.range_policy);
+  o.trim_ends = !a.keep_ends;
   o.Check();
   return o;
 }
@@ -192,6 +197,13 @@ void AddPlannerOptions(CLI::App* app, PlannerArgs& a) {
                   "inside: extend the medial axis into the stroke's start and end caps by up "
                   "to this much.")
       ->capture_default_str();
+  app->add_option("--range-policy", a.range_policy,
+                  "bound: keep d and θ within the model's training range; report: let d go "
+                  "down to 0 where the model extrapolates, and count those samples.")
+      ->capture_default_str();
+  app->add_flag("--keep-ends", a.keep_ends,
+                "inside: write the end samples whose footprint sticks out even at the smallest "
+                "pressure allowed (default: touch down and lift off where it fits).");
   app->add_flag("--centre-on-medial-axis", a.centre_on_medial_axis,
                 "inside: keep the footprint centre on the medial axis, not the chord's middle.");
 }
@@ -296,6 +308,13 @@ void RunPlan(const PlanArgs& args) {
   std::cout << "planned " << em.size() << " character(s), " << plan.strokes.size() << " strokes, "
             << samples << " samples (method " << PlannerMethodToString(planner.method) << "), "
             << outside << " footprint(s) still outside their stroke\n";
+  const RangeCount range = CountOutOfRange(plan.strokes);
+  std::cout << range.out_of_range << " of " << range.samples
+            << " samples outside the model's training range (pressure "
+            << model.pressure_range_mm().min << ".." << model.pressure_range_mm().max
+            << " mm, inclination " << model.inclination_range_deg().min << ".."
+            << model.inclination_range_deg().max << " deg; range policy "
+            << RangePolicyToString(planner.range_policy) << ")\n";
   std::cout << "program: " << plan.program.BriefReport() << "\n";
 
   // A model of one shipped brush checked with another is allowed (that is
@@ -330,6 +349,9 @@ void RunPlan(const PlanArgs& args) {
   file.model_sha256 = FileSha256(args.model);
   file.model_brush = model_file.brush;
   file.method = PlannerMethodToString(planner.method);
+  file.model_pressure_range_mm = model.pressure_range_mm();
+  file.model_inclination_range_deg = model.inclination_range_deg();
+  file.range_policy = RangePolicyToString(planner.range_policy);
   file.options = {{"step_mm", planner.medial.step_mm},
                   {"tangent_window_mm", planner.medial.tangent_window_mm},
                   {"min_inclination_deg", planner.min_inclination_deg},
@@ -405,16 +427,31 @@ struct EvaluateArgs {
   double px_per_mm = 10.0;
   std::string csv;
   bool photo = false;
+  bool glyphs = false;
+  std::string font;
   PlannerArgs planner;
 };
 
 void RunEvaluate(const EvaluateArgs& args) {
   ModelFileData model_file;
   const FootprintModel model = LoadModel(args.model, &model_file);
-  const std::string dir = FindHanziDataDir(args.data_dir);
   const std::string text = args.chars.empty() ? EvaluationCharacters() : args.chars;
   std::vector<Character> em;
-  for (const std::string& c : SplitUtf8(text)) em.push_back(LoadHanziCharacter(c, dir));
+  // Glyphs: the image spans more than the font's em square, so the em box
+  // grows for the glyph's own em to be size_mm.
+  double size_mm = args.size_mm;
+  std::string source = "hanzi-writer-data";
+  if (args.glyphs || !args.font.empty()) {
+    GlyphImageOptions glyph;
+    glyph.font_path = FindCjkFont(args.font);
+    em = GlyphCharacters(text, glyph);
+    size_mm = args.size_mm / GlyphEmFraction(glyph);
+    source = "glyph images of " + fs::path(glyph.font_path).filename().string() +
+             " read by the image input";
+  } else {
+    const std::string dir = FindHanziDataDir(args.data_dir);
+    for (const std::string& c : SplitUtf8(text)) em.push_back(LoadHanziCharacter(c, dir));
+  }
   EvaluationOptions options;
   options.methods.clear();
   std::stringstream in(args.methods);
@@ -425,7 +462,7 @@ void RunEvaluate(const EvaluateArgs& args) {
   options.check.simulation.px_per_mm = args.px_per_mm;
   options.check.robot_brush = args.robot_brush == "none" ? "" : args.robot_brush;
   options.check.writing.photo = args.photo;
-  options.size_mm = args.size_mm;
+  options.size_mm = size_mm;
   const bool terminal = ::isatty(STDERR_FILENO) != 0;
   std::vector<MethodEvaluation> results;
   {
@@ -443,7 +480,7 @@ void RunEvaluate(const EvaluateArgs& args) {
       results.push_back(r.front());
     }
   }
-  std::cout << "evaluation: " << em.size() << " characters of hanzi-writer-data at " << args.size_mm
+  std::cout << "evaluation: " << em.size() << " characters of " << source << " at " << args.size_mm
             << " mm, model " << fs::path(args.model).filename().string()
             << (options.check.robot_brush.empty() ? "" : ", virtual robot brush " + options.check.robot_brush)
             << "\n";
@@ -460,6 +497,15 @@ void RunEvaluate(const EvaluateArgs& args) {
                 << e.MeanWritten(&CoverageMetrics::iou);
     }
     std::cout << "\n";
+  }
+  std::cout << "planning CPU time per character (trajectories and robot program), samples outside "
+               "the model's training range:\n";
+  for (const MethodEvaluation& e : results) {
+    std::cout << std::left << std::setw(8) << PlannerMethodToString(e.method) << std::right
+              << " | mean " << std::setprecision(1) << 1e3 * e.MeanPlanningSeconds() << " ms, max "
+              << 1e3 * e.MaxPlanningSeconds() << " ms | " << e.samples_out_of_range << " of "
+              << e.samples << " samples out of range\n"
+              << std::setprecision(3);
   }
   std::cout << "where the area is lost (" << (options.check.robot_brush.empty() ? "simulated" : "robot")
             << "), % of the target area: outlying start/body/end/turn | missed start/body/end/turn/crossing\n";
@@ -572,12 +618,19 @@ void RegisterPlanCommands(CLI::App& app) {
   evaluate->add_option("--csv", eval->csv, "Per character figures as CSV.");
   evaluate->add_flag("--photo", eval->photo,
                      "Compare the virtual robot's rectified photo instead of its top view.");
+  evaluate->add_flag("--glyphs", eval->glyphs,
+                     "Characters from images instead: each glyph rendered from a CJK font "
+                     "(Noto Serif CJK of fonts-noto-cjk) and read by the image input, holes "
+                     "included; its em square at --size-mm.");
+  evaluate->add_option("--font", eval->font,
+                       "The font for --glyphs (default: $BRUSHLAB_CJK_FONT, else Noto Serif CJK).");
   AddPlannerOptions(evaluate, eval->planner);
   evaluate->footer(
       "Examples:\n"
       "  brushlab plan evaluate --model model.h5\n"
       "  brushlab plan evaluate --model model.h5 --chars 永和九年 --methods inside --csv e.csv\n"
-      "  brushlab plan evaluate --model model.h5 --robot-brush none   # simulation only");
+      "  brushlab plan evaluate --model model.h5 --robot-brush none   # simulation only\n"
+      "  brushlab plan evaluate --model model.h5 --glyphs --chars 国和书永口日田");
   evaluate->callback([eval] { RunEvaluate(*eval); });
 
   // report plan: beside the other reports.
@@ -607,6 +660,10 @@ void RegisterPlanCommands(CLI::App& app) {
       std::cout << f.method << " " << f.kind << (f.brush.empty() ? "" : " (" + f.brush + ")") << ": "
                 << f.metrics.BriefReport() << "\n";
     }
+    const RangeCount range = CountOutOfRange(plan.strokes);
+    std::cout << range.out_of_range << " of " << range.samples
+              << " samples outside the model's training range (range policy "
+              << (plan.range_policy.empty() ? "not recorded" : plan.range_policy) << ")\n";
     std::cout << "wrote " << (fs::path(report_args->output) / "index.html").string() << " and "
               << files.size() - 1 << " other files\n";
   });
