@@ -110,6 +110,13 @@ class Transport {
   // What opening the connection found worth telling the operator (a serial
   // port whose open may have reset the board, ...); empty for TCP.
   virtual const std::vector<std::string>& notes() const = 0;
+  // The link's clock, which every timeout and poll of GrblClient (and the
+  // run's progress) reads: the steady clock, or the virtual time of a
+  // simulated link (virtual_time_robot.h), which passes only while the
+  // sender waits.
+  virtual std::chrono::steady_clock::time_point Now() const;
+  // Lets `duration` pass on the link's clock.
+  virtual void Sleep(std::chrono::milliseconds duration);
 };
 
 struct ConnectOptions {
@@ -227,6 +234,10 @@ class GrblClient {
   // Answers that arrived while waiting for something else (a status report,
   // the greeting) and were not yet taken by AwaitAnswer, oldest first.
   std::vector<LineAnswer> TakeAnswered();
+  // After the link failed (a write the peer no longer took): reads the
+  // answers that had already arrived, for TakeAnswered, until none is left
+  // or the link or the controller fails again (which it does not throw).
+  void ReadArrived();
   // Asks for a status report and waits for it; answers that come first are
   // kept for AwaitAnswer / TakeAnswered, faults thrown as usual.
   std::optional<GrblStatus> QueryStatus(std::chrono::milliseconds timeout);
