@@ -15,6 +15,7 @@ brushlab_add_library(NAME acquisition
     motion.cc
     motion_time.cc
     photo_optics.cc
+    sheet_placement.cc
     sheet_renderer.cc
     ${CMAKE_CURRENT_BINARY_DIR}/shipped_brushes.cc
     synthetic_ink.cc

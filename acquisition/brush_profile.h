@@ -68,6 +68,17 @@ struct BrushGeometry {
   // prong's. 0 = no split.
   double split_depth = 0.0;
   double split_gap = 0.0;
+  // A brush that prints beside its axis (bent in its holder, worn to one
+  // side): the whole contact stands offset_u = offset_u_mm +
+  // offset_u_per_pressure d + offset_u_per_inclination θ (θ in deg) to the
+  // right of travel (+u) of the tool point's projection, a smooth function
+  // of pressure and inclination (virtual_brush.h SidewaysOffsetMm). It
+  // applies to every contact, the reference line's included. mm in
+  // [-5, 5]; mm per mm of insertion in [-1, 1]; mm per degree in [-0.1,
+  // 0.1]. 0 = a brush centred on its axis.
+  double offset_u_mm = 0.0;
+  double offset_u_per_pressure = 0.0;
+  double offset_u_per_inclination = 0.0;
 };
 
 struct BrushInk {

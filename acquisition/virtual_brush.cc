@@ -42,6 +42,12 @@ FootprintSize TrueFootprintSize(const BrushProfile& profile, double pressure_mm,
   return size;
 }
 
+double SidewaysOffsetMm(const BrushProfile& profile, double pressure_mm, double inclination_deg) {
+  const BrushGeometry& g = profile.geometry;
+  return g.offset_u_mm + g.offset_u_per_pressure * pressure_mm +
+         g.offset_u_per_inclination * inclination_deg;
+}
+
 std::vector<Point2> FootprintOutline(const BrushProfile& profile, double pressure_mm,
                                      double inclination_deg, int num_points) {
   CheckInputs(pressure_mm, inclination_deg);
@@ -108,6 +114,12 @@ std::vector<Point2> FootprintOutline(const BrushProfile& profile, double pressur
     for (int k = 1; k <= notch; ++k) outline.push_back(inner(s_split * k / (notch + 1.0), true));
     outline.push_back(inner(s_split, true));
     for (int k = notch; k >= 1; --k) outline.push_back(inner(s_split * k / (notch + 1.0), false));
+  }
+  // The sideways offset moves the whole contact; a centred brush keeps its
+  // outline bit for bit.
+  const double offset_u = SidewaysOffsetMm(profile, pressure_mm, inclination_deg);
+  if (offset_u != 0.0) {
+    for (Point2& q : outline) q.u += offset_u;
   }
   return outline;
 }

@@ -33,6 +33,12 @@ struct FootprintSize {
 FootprintSize TrueFootprintSize(const BrushProfile& profile, double pressure_mm,
                                 double inclination_deg);
 
+// How far the brush's whole contact stands to the right of travel (+u) of
+// the tool point's projection, mm: BrushGeometry's offset_u_mm +
+// offset_u_per_pressure d + offset_u_per_inclination θ (0 for a centred
+// brush). FootprintOutline and TrueVertices include it.
+double SidewaysOffsetMm(const BrushProfile& profile, double pressure_mm, double inclination_deg);
+
 // The true outline: a closed polygon of `num_points` (>= 8) points in the
 // footprint frame, clockwise seen from above, starting at the tip (point 0,
 // the unique most negative v); dense near the tip and the front. Empty for

@@ -93,10 +93,16 @@ void VirtualControllerOptions::Check() const {
   if (!(junction_deviation_mm >= 0)) throw Error("junction_deviation_mm must be >= 0");
   if (!(time_step_s > 0 && time_step_s <= 0.05)) throw Error("time_step_s must be in (0, 0.05]");
   if (!(sample_step_mm > 0)) throw Error("sample_step_mm must be > 0");
+  if (!(repeatability_sigma_mm >= 0 && repeatability_sigma_mm <= 10)) {
+    throw Error("repeatability_sigma_mm must be in [0, 10]");
+  }
+  for (const SheetPlacement& p : sheet_placements) p.Check();
 }
 
 VirtualController::VirtualController(const VirtualControllerOptions& options)
-    : options_(options), rng_(options.seed) {
+    // The repeatability's stream is the seed's, mixed (SplitMix64's
+    // increment), so that it does not repeat the placement errors' draws.
+    : options_(options), rng_(options.seed), repeat_rng_(options.seed ^ 0x9E3779B97F4A7C15ull) {
   options_.Check();
   pose_.x = options.home_x_mm;
   pose_.y = options.home_y_mm;
@@ -618,11 +624,19 @@ double VirtualController::AllowedSpeed(bool ideal) const {
   return std::min(b.nominal_speed, std::sqrt(exit * exit + 2 * a * remaining));
 }
 
+Rigid2 VirtualController::SheetFromRobotOf(int sheet) const {
+  const std::vector<SheetPlacement>& all = options_.sheet_placements;
+  if (all.size() > 1 && (sheet < 0 || static_cast<std::size_t>(sheet) >= all.size())) return {};
+  return SheetFromRobot(PlacementOfSheet(all, sheet), options_.sheet_width_mm,
+                        options_.sheet_height_mm);
+}
+
 bool VirtualController::BrushOnSheet(const Pose6& p) const {
   if (stroke_ < 0) return false;
   const Axis3 axis = BrushAxis({p.a, p.b});
   if (p.z - options_.brush_length_mm * axis.z >= 0.0) return false;
-  const double x = p.x - options_.sheet_origin_x_mm, y = p.y - options_.sheet_origin_y_mm;
+  double x = p.x - options_.sheet_origin_x_mm, y = p.y - options_.sheet_origin_y_mm;
+  if (!options_.sheet_placements.empty()) SheetFromRobotOf(sheet_).Apply(x, y, &x, &y);
   return x >= 0 && y >= 0 && x <= options_.sheet_width_mm && y <= options_.sheet_height_mm;
 }
 
@@ -830,6 +844,12 @@ void VirtualController::StartStroke(int stroke, int sheet) {
   std::normal_distribution<double> along(0.0, 1.0), across(0.0, 1.0);
   error_along_ = options_.placement_sigma_along_mm * along(rng_);
   error_across_ = options_.placement_sigma_across_mm * across(rng_);
+  repeat_x_ = repeat_y_ = 0.0;
+  if (options_.repeatability_sigma_mm > 0.0) {
+    std::normal_distribution<double> unit(0.0, 1.0);
+    repeat_x_ = options_.repeatability_sigma_mm * unit(repeat_rng_);
+    repeat_y_ = options_.repeatability_sigma_mm * unit(repeat_rng_);
+  }
   DrawnStroke& drawn = strokes_[stroke];
   drawn.stroke = stroke;
   drawn.sheet = sheet;
@@ -842,23 +862,29 @@ void VirtualController::Sample(const Pose6& p, double heading_deg, bool moving_x
     in_contact_ = false;
     return;
   }
-  const double sheet_x = p.x - options_.sheet_origin_x_mm;
-  const double sheet_y = p.y - options_.sheet_origin_y_mm;
+  const double robot_x = p.x - options_.sheet_origin_x_mm;
+  const double robot_y = p.y - options_.sheet_origin_y_mm;
+  // The heading of a stationary brush is the way it leans (machine frame).
+  const double robot_heading =
+      moving_xy ? heading_deg : (in_contact_ ? heading_deg_ : LeanAzimuthDeg(axis));
+  double sheet_x = robot_x, sheet_y = robot_y, heading = robot_heading;
+  if (!options_.sheet_placements.empty()) {
+    const Rigid2 sheet_from_robot = SheetFromRobotOf(sheet_);
+    sheet_from_robot.Apply(robot_x, robot_y, &sheet_x, &sheet_y);
+    heading = sheet_from_robot.ApplyToHeading(robot_heading);
+  }
   if (sheet_x < 0 || sheet_y < 0 || sheet_x > options_.sheet_width_mm ||
       sheet_y > options_.sheet_height_mm) {
     in_contact_ = false;  // the ink well or the blotting pad: no ink on the sheet
     return;
   }
-  // The heading of a stationary brush is the way it leans.
-  const double heading =
-      moving_xy ? heading_deg : (in_contact_ ? heading_deg_ : LeanAzimuthDeg(axis));
   if (!stroke_heading_deg_) stroke_heading_deg_ = heading;
   const double h = *stroke_heading_deg_ * kPi / 180.0;
   const double ex = error_along_ * std::cos(h) + error_across_ * std::sin(h);
   const double ey = error_along_ * std::sin(h) - error_across_ * std::cos(h);
   ContactSample sample;
-  sample.x_mm = sheet_x + ex;
-  sample.y_mm = sheet_y + ey;
+  sample.x_mm = sheet_x + ex + repeat_x_;
+  sample.y_mm = sheet_y + ey + repeat_y_;
   sample.pressure_mm = -tip_z;
   sample.inclination_deg = InclinationDeg(axis);
   sample.heading_deg = heading;
@@ -870,10 +896,15 @@ void VirtualController::Sample(const Pose6& p, double heading_deg, bool moving_x
     in_contact_ = true;
   }
   traces.back().samples.push_back(sample);
-  heading_deg_ = heading;
+  heading_deg_ = robot_heading;
+  last_robot_x_ = robot_x;
+  last_robot_y_ = robot_y;
+  last_robot_heading_deg_ = robot_heading;
   DrawnStroke& drawn = strokes_[stroke_];
   drawn.error_along_mm = error_along_;
   drawn.error_across_mm = error_across_;
+  drawn.repeat_x_mm = repeat_x_;
+  drawn.repeat_y_mm = repeat_y_;
 }
 
 void VirtualController::Dwell(double seconds) {
@@ -890,6 +921,9 @@ void VirtualController::Dwell(double seconds) {
     drawn.pressure_mm = last.pressure_mm;
     drawn.inclination_deg = last.inclination_deg;
     drawn.heading_deg = last.heading_deg;
+    drawn.robot_x_mm = last_robot_x_;
+    drawn.robot_y_mm = last_robot_y_;
+    drawn.robot_heading_deg = last_robot_heading_deg_;
   }
   drawn.dwell_s += seconds;
 }

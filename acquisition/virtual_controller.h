@@ -41,7 +41,11 @@
 // one: a sender that strips comments still draws). Each stroke gets a random placement error
 // (along and across its first direction of travel) applied to everything
 // drawn while it is current, so the reference line is drawn where the brush
-// really stopped.
+// really stopped. On top of it comes the robot's own repeatability, an
+// isotropic random shift per stroke. The sheets may lie off and turned on
+// the bed (sheet_placement.h): the brush draws where the machine frame says
+// and its ink lands, in the sheet's own frame, through each sheet's
+// sheet_from_robot.
 
 #include <cstdint>
 #include <deque>
@@ -53,6 +57,7 @@
 #include <vector>
 
 #include "acquisition/kinematics.h"
+#include "acquisition/sheet_placement.h"
 #include "acquisition/sheet_renderer.h"
 
 namespace brushlab {
@@ -78,6 +83,14 @@ struct VirtualControllerOptions {
   // Placement error of the robot, standard deviation per stroke, mm.
   double placement_sigma_along_mm = 0.0;
   double placement_sigma_across_mm = 0.0;
+  // The robot's repeatability: an isotropic random shift per stroke,
+  // standard deviation per axis, mm (drawn from its own random stream, so
+  // that the placement errors stay those of `seed` without it).
+  double repeatability_sigma_mm = 0.0;
+  // Where each sheet really lies against the plan's sheet origin
+  // (sheet_placement.h): none = every sheet exact, one = every sheet, else
+  // per sheet (a sheet beyond the list lies exact).
+  std::vector<SheetPlacement> sheet_placements;
   // Ink samples every this much travel of the tool point, mm.
   double sample_step_mm = 0.1;
   // Home position (after $H), machine frame.
@@ -137,6 +150,11 @@ struct DrawnStroke {
   double pressure_mm = 0, inclination_deg = 0, heading_deg = 0, dwell_s = 0;
   // The placement error applied, mm.
   double error_along_mm = 0, error_across_mm = 0;
+  // The repeatability shift applied, sheet frame, mm.
+  double repeat_x_mm = 0, repeat_y_mm = 0;
+  // Where the robot believed the tool point was at the dwell, and its
+  // direction of travel there: robot frame (sheet_placement.h), mm, deg.
+  double robot_x_mm = 0, robot_y_mm = 0, robot_heading_deg = 0;
 };
 
 // How the link and the planner fared, over the controller's life.
@@ -194,6 +212,9 @@ class VirtualController {
   // call.
   bool TakeDropRequest();
   const ControllerStats& stats() const { return stats_; }
+  const VirtualControllerOptions& options() const { return options_; }
+  // sheet_from_robot of `sheet` (sheet_placement.h) under the options.
+  Rigid2 SheetFromRobotOf(int sheet) const;
   // Blocks in the planner now (the one running included).
   int blocks_queued() const { return static_cast<int>(planner_.size()); }
   // Ink per sheet, per stroke (contact runs of strokes, in drawing order).
@@ -259,6 +280,7 @@ class VirtualController {
 
   VirtualControllerOptions options_;
   std::mt19937_64 rng_;
+  std::mt19937_64 repeat_rng_;
   Pose6 pose_;
   // Where the parsed program has brought the machine (the end of the last
   // planned block): targets of relative moves start here.
@@ -302,6 +324,9 @@ class VirtualController {
   double heading_deg_ = 90.0;
   std::optional<double> stroke_heading_deg_;
   double error_along_ = 0.0, error_across_ = 0.0;
+  double repeat_x_ = 0.0, repeat_y_ = 0.0;
+  // The last ink sample in the robot frame (position, heading).
+  double last_robot_x_ = 0.0, last_robot_y_ = 0.0, last_robot_heading_deg_ = 0.0;
   std::map<int, std::vector<InkTrace>> ink_;
   std::map<int, DrawnStroke> strokes_;
   ControllerStats stats_;

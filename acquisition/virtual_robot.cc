@@ -22,6 +22,7 @@
 #include <iomanip>
 
 #include "acquisition/grid_plan.h"
+#include "acquisition/sheet_placement.h"
 #include "acquisition/virtual_brush.h"
 #include "datasets/error.h"
 
@@ -303,10 +304,16 @@ std::vector<std::string> WriteSheetPhotosAndTruth(const VirtualController& contr
   }
   const std::string truth = (fs::path(out_dir) / "truth.csv").string();
   std::ofstream out(truth);
+  // The columns up to v8_mm are the first version's; later ones are added
+  // at the end, so that readers by name and by position both keep working.
   out << "stroke,sheet,touchdowns,dwelt,dwell_x_mm,dwell_y_mm,pressure_mm,inclination_deg,"
          "heading_deg,dwell_s,error_along_mm,error_across_mm";
   for (int k = 1; k <= 8; ++k) out << ",u" << k << "_mm,v" << k << "_mm";
+  out << ",offset_u_mm,repeat_x_mm,repeat_y_mm,robot_x_mm,robot_y_mm,robot_heading_deg,"
+         "sheet_dx_mm,sheet_dy_mm,sheet_turn_deg,sheet_from_robot_deg,sheet_from_robot_tx_mm,"
+         "sheet_from_robot_ty_mm";
   out << "\n" << std::setprecision(10);
+  const VirtualControllerOptions& options = controller.options();
   for (const auto& [stroke, drawn] : controller.strokes()) {
     out << stroke << "," << drawn.sheet << "," << drawn.touchdowns << "," << (drawn.dwelt ? 1 : 0)
         << "," << drawn.dwell_x_mm << "," << drawn.dwell_y_mm << "," << drawn.pressure_mm << ","
@@ -316,9 +323,23 @@ std::vector<std::string> WriteSheetPhotosAndTruth(const VirtualController& contr
       for (const Point2& p : TrueVertices(profile, drawn.pressure_mm, drawn.inclination_deg)) {
         out << "," << p.u << "," << p.v;
       }
+      out << "," << SidewaysOffsetMm(profile, drawn.pressure_mm, drawn.inclination_deg);
     } else {
-      for (int k = 0; k < 16; ++k) out << ",nan";
+      for (int k = 0; k < 17; ++k) out << ",nan";
     }
+    out << "," << drawn.repeat_x_mm << "," << drawn.repeat_y_mm;
+    if (drawn.dwelt) {
+      out << "," << drawn.robot_x_mm << "," << drawn.robot_y_mm << "," << drawn.robot_heading_deg;
+    } else {
+      out << ",nan,nan,nan";
+    }
+    const std::vector<SheetPlacement>& all = options.sheet_placements;
+    const bool listed = all.size() <= 1 || static_cast<std::size_t>(drawn.sheet) < all.size();
+    const SheetPlacement placement = listed ? PlacementOfSheet(all, drawn.sheet) : SheetPlacement();
+    const Rigid2 sheet_from_robot = controller.SheetFromRobotOf(drawn.sheet);
+    out << "," << placement.dx_mm << "," << placement.dy_mm << "," << placement.turn_deg << ","
+        << sheet_from_robot.angle_deg << "," << sheet_from_robot.tx_mm << ","
+        << sheet_from_robot.ty_mm;
     out << "\n";
   }
   if (!out) throw Error(truth + ": cannot write");

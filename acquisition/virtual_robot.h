@@ -62,13 +62,17 @@ void ServeVirtualRobotOnTerminal(const VirtualRobotOptions& options, VirtualCont
                                  const std::function<void(const VirtualController&)>& on_photos);
 
 // What the virtual robot leaves for the operator when it photographs: for
-// every sheet it drew on, a photo `sheet-K.jpg` (or .png), and `truth.csv`
-// with, per stroke, how often the brush touched down, where it really
-// dwelt (sheet frame, with the placement error), the true pressure and
-// inclination there, and the true 8 vertices (footprint frame, origin at the
-// true dwell position: the reference line is drawn there) from the brush
-// profile by the construction of datasets/footprint.h. Returns the files
-// written.
+// every sheet it drew on, a photo `sheet-K.jpg` (or .png), and `truth.csv`,
+// one row per stroke (README, "truth.csv"): how often the brush touched
+// down; the true tool point at the dwell (sheet frame, with the placement
+// and repeatability errors and the sheet's placement) and the true direction
+// of travel there (heading_deg, sheet frame); the true pressure and
+// inclination; the true 8 vertices in the footprint frame of that true tool
+// point and direction (from the brush profile by the construction of
+// datasets/footprint.h, the brush's sideways offset included), and that
+// offset; the errors applied; where the robot believed it was (robot frame);
+// and the sheet's placement and sheet_from_robot (sheet_placement.h).
+// Returns the files written.
 std::vector<std::string> WriteSheetPhotosAndTruth(const VirtualController& controller,
                                                   const std::vector<SheetPlan>& sheets,
                                                   const BrushProfile& profile,

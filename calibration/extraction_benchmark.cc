@@ -139,6 +139,22 @@ std::vector<BenchmarkScenario> NamedBenchmarkScenarios() {
     s.photo.format = PhotoFormat::kPng;
     all.push_back(s);
   }
+  {
+    // Issue 13's case: what registration must measure. Every sheet 1.2 mm
+    // right, 0.8 mm towards the operator and turned 0.4 deg; the brush
+    // printing 0.15 mm (d 1, theta 5) to 0.45 mm (d 15, theta 50) right of
+    // its axis; the robot repeating to 0.02 mm.
+    BenchmarkScenario s;
+    s.name = "registration";
+    s.what = "default photos, the sheet 1.2/-0.8 mm off and turned 0.4 deg, the brush printing "
+             "0.15-0.45 mm right of its axis, repeatability 0.02 mm";
+    s.sheet_placement = {1.2, -0.8, 0.4};
+    s.offset_u_mm = 0.122;
+    s.offset_u_per_pressure = 0.01;
+    s.offset_u_per_inclination = 0.0036;
+    s.repeatability_sigma_mm = 0.02;
+    all.push_back(s);
+  }
   return all;
 }
 
@@ -224,7 +240,14 @@ ScenarioSummary RunBenchmarkScenario(const BenchmarkScenario& scenario,
   const Plan plan = MakeGridPlan(GridOptions(), LayoutOptions());
   BrushProfile profile = LoadBrushProfile(scenario.brush);
   if (scenario.dwell_contrast >= 0.0) profile.ink.dwell_contrast = scenario.dwell_contrast;
+  profile.geometry.offset_u_mm += scenario.offset_u_mm;
+  profile.geometry.offset_u_per_pressure += scenario.offset_u_per_pressure;
+  profile.geometry.offset_u_per_inclination += scenario.offset_u_per_inclination;
+  profile.Check();
   std::mt19937_64 random(options.seed);
+  // Its own stream, so that the placement errors stay those of the seed.
+  std::mt19937_64 repeat_random(options.seed ^ 0x9E3779B97F4A7C15ull);
+  std::normal_distribution<double> repeat_unit(0.0, 1.0);
   std::normal_distribution<double> along(0.0, 1.0);
   const int sheets = options.sheets > 0
                          ? std::min<int>(options.sheets, static_cast<int>(plan.sheets.size()))
@@ -243,14 +266,27 @@ ScenarioSummary RunBenchmarkScenario(const BenchmarkScenario& scenario,
     for (const PlannedStroke& s : plan.strokes) {
       if (s.sheet == sheet) offset[s.stroke] = scenario.placement_sigma_mm * along(random);
     }
+    std::map<int, Point2> repeat;
+    if (scenario.repeatability_sigma_mm > 0.0) {
+      for (const PlannedStroke& s : plan.strokes) {
+        if (s.sheet != sheet) continue;
+        const double dx = scenario.repeatability_sigma_mm * repeat_unit(repeat_random);
+        repeat[s.stroke] = {dx, scenario.repeatability_sigma_mm * repeat_unit(repeat_random)};
+      }
+    }
     for (InkTrace& t : traces) {
       const PlannedStroke& s = plan.strokes[static_cast<std::size_t>(t.stroke)];
       const double delta = offset[t.stroke];
+      const Point2 shift = repeat.count(t.stroke) ? repeat[t.stroke] : Point2{0.0, 0.0};
       for (ContactSample& c : t.samples) {
-        c.x_mm += delta * std::cos(s.direction_deg * kRad);
-        c.y_mm += delta * std::sin(s.direction_deg * kRad);
+        c.x_mm += delta * std::cos(s.direction_deg * kRad) + shift.u;
+        c.y_mm += delta * std::sin(s.direction_deg * kRad) + shift.v;
       }
     }
+    const Rigid2 sheet_from_robot =
+        SheetFromRobot(scenario.sheet_placement, plan.sheets[sheet].width_mm,
+                       plan.sheets[sheet].height_mm);
+    PlaceTracesOnSheet(sheet_from_robot, &traces);
     PhotoOptions photo = scenario.photo;
     photo.seed = options.seed + static_cast<std::uint64_t>(sheet);
     const SheetMeasurement m = MeasureSheetPhoto(plan, sheet, traces, profile, photo, options.extraction);

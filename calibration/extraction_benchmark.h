@@ -19,6 +19,7 @@
 #include <vector>
 
 #include "acquisition/brush_profile.h"
+#include "acquisition/sheet_placement.h"
 #include "acquisition/sheet_renderer.h"
 #include "calibration/footprint_extraction.h"
 #include "calibration/sheet_homography.h"
@@ -41,9 +42,20 @@ struct BenchmarkScenario {
   double placement_sigma_mm = 0.0;
   // The footprint's darkening over the body; < 0 keeps the brush's own.
   double dwell_contrast = -1.0;
+  // The robot's repeatability: an isotropic shift per stroke (stroke and
+  // reference line together), standard deviation per axis, mm.
+  double repeatability_sigma_mm = 0.0;
+  // Where every sheet lies against the plan (sheet_placement.h): the
+  // strokes are drawn in the robot frame and land through sheet_from_robot.
+  SheetPlacement sheet_placement;
+  // The brush's sideways offset (brush_profile.h BrushGeometry offset_u_*),
+  // added to the brush's own: mm, mm per mm of insertion, mm per degree.
+  double offset_u_mm = 0.0;
+  double offset_u_per_pressure = 0.0;
+  double offset_u_per_inclination = 0.0;
 };
 
-// default, hard, placement, worn, camera, clean.
+// default, hard, placement, worn, camera, clean, registration.
 std::vector<BenchmarkScenario> NamedBenchmarkScenarios();
 // Throws brushlab::Error naming the scenario and the names there are.
 BenchmarkScenario FindNamedBenchmarkScenario(const std::string& name);

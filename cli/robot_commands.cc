@@ -17,6 +17,7 @@
 #include "acquisition/brush_profile.h"
 #include "acquisition/grid_plan.h"
 #include "acquisition/motion.h"
+#include "acquisition/sheet_placement.h"
 #include "acquisition/virtual_robot.h"
 #include "planner/link_evaluation.h"
 #include "planner/plan_file.h"
@@ -176,6 +177,8 @@ struct SimArgs {
   VirtualRobotOptions robot;
   double latency_ms = 0.0;
   bool no_placement_error = false;
+  std::vector<std::string> sheet_placements;
+  double repeatability_mm = 0.0;
   std::string session;
   std::string plan_file;
   std::string brush = "fresh";
@@ -218,6 +221,15 @@ void RunSim(SimArgs& args) {
   c.rx_buffer_bytes = asked.rx_buffer_bytes;
   c.acceleration_mm_per_s2 = asked.acceleration_mm_per_s2;
   if (args.no_placement_error) c.placement_sigma_along_mm = c.placement_sigma_across_mm = 0.0;
+  c.repeatability_sigma_mm = args.repeatability_mm;
+  for (const std::string& text : args.sheet_placements) {
+    c.sheet_placements.push_back(ParseSheetPlacement(text));
+  }
+  if (c.sheet_placements.size() > 1 && c.sheet_placements.size() != plan.sheets.size()) {
+    throw Error("--sheet-placement given " + std::to_string(c.sheet_placements.size()) +
+                " times for " + std::to_string(plan.sheets.size()) +
+                " sheets: give it once for every sheet, or once for all");
+  }
   c.Check();
   args.robot.link_latency_s = args.latency_ms / 1000.0;
   args.photo.format = StringToPhotoFormat(args.format);
@@ -372,6 +384,16 @@ void RegisterRobotCommands(CLI::App& app) {
                           "Place the sheet where this plan file says (brushlab write).");
   sim_command->add_flag("--no-placement-error", sim->no_placement_error,
                         "Place every stroke exactly (the brush profile's placement error off).");
+  sim_command
+      ->add_option("--sheet-placement", sim->sheet_placements,
+                   "DX,DY,DEG: the sheet laid DX, DY mm off (its centre, machine frame) and "
+                   "turned DEG counter-clockwise about its centre; once for all sheets or once "
+                   "per sheet in order (a negative first number: --sheet-placement=-1,0.5,0).")
+      ->take_all();
+  sim_command->add_option("--repeatability", sim->repeatability_mm,
+                          "The robot's repeatability: a random shift per stroke, standard "
+                          "deviation per axis, mm (seeded by --seed).")
+      ->capture_default_str();
   sim_command->add_option("--latency-ms", sim->latency_ms,
                           "Hold every byte this long each way, as a slow link does.")
       ->capture_default_str();
@@ -424,7 +446,9 @@ void RegisterRobotCommands(CLI::App& app) {
   sim_command->footer(
       "Examples:\n"
       "  brushlab robot sim --listen 127.0.0.1:23000 --session s.h5 --out photos\n"
-      "  brushlab robot sim --listen 127.0.0.1:0 --time-scale 0 --brush worn --drop-at-line 500");
+      "  brushlab robot sim --listen 127.0.0.1:0 --time-scale 0 --brush worn --drop-at-line 500\n"
+      "  brushlab robot sim --listen 127.0.0.1:23000 --session s.h5 --out photos \\\n"
+      "      --sheet-placement 1.2,-0.8,0.4 --repeatability 0.02 --brush offset-brush.json");
   sim_command->callback([sim] { RunSim(*sim); });
 
   // --- robot evaluate --------------------------------------------------------
