@@ -248,6 +248,46 @@ INSTANTIATE_TEST_SUITE_P(
 
 // ------------------------------------------------------------------ strokes
 
+// Darkness-weighted centre of a top view's ink, sheet frame up to a
+// constant (which cancels between two views), mm.
+std::pair<double, double> InkCentre(const RenderedPhoto& view, double px_per_mm) {
+  const cv::Mat m = AsMat(view.image);
+  double sum = 0, sx = 0, sy = 0;
+  for (int r = 0; r < m.rows; ++r) {
+    for (int c = 0; c < m.cols; ++c) {
+      const double dark = 255.0 - m.at<std::uint8_t>(r, c);
+      sum += dark, sx += dark * c, sy += dark * r;
+    }
+  }
+  return {sx / sum / px_per_mm, -sy / sum / px_per_mm};
+}
+
+// A brush that prints beside its axis: its rendered footprint's centre
+// stands offset_u = a + b d + c theta to the right of travel of the centred
+// brush's, and not along it (to a fifth of a pixel: the raster of a moved
+// outline differs at its edge).
+TEST(SheetRendererTest, SidewaysOffsetMovesTheRenderedFootprintToTheRight) {
+  const BrushProfile centred = ShippedBrushProfile("fresh");
+  BrushProfile offset = centred;
+  offset.geometry.offset_u_mm = 0.12;
+  offset.geometry.offset_u_per_pressure = 0.01;
+  offset.geometry.offset_u_per_inclination = 0.004;
+  const SheetPlan sheet = BlankSheet();
+  for (const auto& [d, theta, heading] :
+       {std::tuple{2.0, 5.0, 90.0}, {8.0, 30.0, 30.0}, {14.0, 45.0, -120.0}}) {
+    const Placement at = Centred(centred, d, theta, heading, sheet);
+    const InkTrace dwell{0, {{at.x_mm, at.y_mm, d, theta, heading, 4.0}}};
+    const auto [x0, y0] = InkCentre(RenderTopView(sheet, {dwell}, centred, TopViewOptions{kPxPerMm}), kPxPerMm);
+    const auto [x1, y1] = InkCentre(RenderTopView(sheet, {dwell}, offset, TopViewOptions{kPxPerMm}), kPxPerMm);
+    // Right of travel is (sin h, -cos h); along is (cos h, sin h).
+    const double h = heading * kPi / 180;
+    const double du = (x1 - x0) * std::sin(h) - (y1 - y0) * std::cos(h);
+    const double dv = (x1 - x0) * std::cos(h) + (y1 - y0) * std::sin(h);
+    EXPECT_NEAR(du, 0.12 + 0.01 * d + 0.004 * theta, 0.2 * kPx) << d << " " << theta;
+    EXPECT_NEAR(dv, 0.0, 0.2 * kPx) << d << " " << theta;
+  }
+}
+
 TEST(SheetRendererTest, StrokeBodyIsContinuousAndAsWideAsTheFootprint) {
   const BrushProfile profile = ShippedBrushProfile("fresh");
   const SheetPlan sheet = BlankSheet(60.0, 100.0);

@@ -3,11 +3,14 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <map>
 
 #include "acquisition/kinematics.h"
 
 namespace brushlab {
 namespace {
+
+constexpr double kPi = 3.14159265358979323846;
 
 // The controller's answer to `line` (its last line: messages come first).
 std::string Reply(VirtualController& c, const std::string& line) {
@@ -299,6 +302,93 @@ TEST(VirtualController, FaultsFireOnce) {
   const std::vector<std::string> limit = c.ExecuteLine("G21");
   ASSERT_EQ(limit.size(), 2u);
   EXPECT_EQ(limit[0], "ALARM:1");
+}
+
+// A short vertical-brush stroke at robot-frame (x, y) (machine = sheet
+// origin + robot), 2 mm deep, drawn along +y for 4 mm, then a dwell.
+void DrawShortStroke(VirtualController& c, int stroke, double x, double y) {
+  const VirtualControllerOptions& o = c.options();
+  const auto num = [](double v) { return std::to_string(v); };
+  Reply(c, "(stroke " + std::to_string(stroke) + ": test, sheet 0)");
+  Reply(c, "G0 X" + num(o.sheet_origin_x_mm + x) + " Y" + num(o.sheet_origin_y_mm + y - 4) +
+               " Z45 A0 B0");
+  Reply(c, "G1 Z38 F600");
+  Reply(c, "G1 Y" + num(o.sheet_origin_y_mm + y) + " F600");
+  Reply(c, "G4 P0.5");
+  Reply(c, "G0 Z45");
+}
+
+// The ink's dwell sample of every stroke (where the footprint is printed).
+std::map<int, ContactSample> DwellSamples(const VirtualController& c) {
+  std::map<int, ContactSample> dwell;
+  for (const InkTrace& t : c.ink().at(0)) {
+    for (const ContactSample& s : t.samples) {
+      if (s.dwell_s > 0) dwell[t.stroke] = s;
+    }
+  }
+  return dwell;
+}
+
+// The robot's repeatability: the printed dwell positions scatter about the
+// commanded ones by sigma per axis, each stroke on its own.
+TEST(VirtualController, RepeatabilitySpreadMatchesSigma) {
+  VirtualControllerOptions o;
+  o.repeatability_sigma_mm = 0.05;
+  o.seed = 7;
+  VirtualController c(o);
+  const int n = 400;
+  for (int k = 0; k < n; ++k) DrawShortStroke(c, k, 20 + 9.0 * (k % 40), 20 + 12.0 * (k / 40));
+  const std::map<int, ContactSample> dwell = DwellSamples(c);
+  ASSERT_EQ(dwell.size(), static_cast<std::size_t>(n));
+  double sx = 0, sy = 0, sxx = 0, syy = 0, sxy = 0;
+  for (const auto& [k, s] : dwell) {
+    const double ex = s.x_mm - (20 + 9.0 * (k % 40)), ey = s.y_mm - (20 + 12.0 * (k / 40));
+    sx += ex, sy += ey, sxx += ex * ex, syy += ey * ey, sxy += ex * ey;
+    EXPECT_NEAR(c.strokes().at(k).repeat_x_mm, ex, 1e-9);
+  }
+  const double mx = sx / n, my = sy / n;
+  const double std_x = std::sqrt(sxx / n - mx * mx), std_y = std::sqrt(syy / n - my * my);
+  // n = 400: the sample deviation's relative error is 1/sqrt(2n) = 3.5 %;
+  // the mean's 0.0025 mm.
+  EXPECT_NEAR(std_x, 0.05, 0.15 * 0.05);
+  EXPECT_NEAR(std_y, 0.05, 0.15 * 0.05);
+  EXPECT_NEAR(mx, 0.0, 0.01);
+  EXPECT_NEAR(my, 0.0, 0.01);
+  EXPECT_LT(std::abs(sxy / n - mx * my) / (std_x * std_y), 0.2);  // independent axes
+
+  // Without it, every stroke lands where commanded.
+  VirtualController exact(VirtualControllerOptions{});
+  DrawShortStroke(exact, 0, 100, 100);
+  EXPECT_NEAR(DwellSamples(exact).at(0).x_mm, 100, 1e-9);
+  EXPECT_NEAR(DwellSamples(exact).at(0).y_mm, 100, 1e-9);
+}
+
+// A sheet laid off and turned: the ink lands, in the sheet's frame, where
+// the placement's definition (sheet_placement.h, written out here) puts the
+// commanded point, and the direction of travel turns with it.
+TEST(VirtualController, InkLandsOnTheSheetAsItLies) {
+  VirtualControllerOptions o;
+  o.sheet_placements = {{1.2, -0.8, 0.4}, {-2.0, 1.0, -1.0}};
+  VirtualController c(o);
+  const double w = o.sheet_width_mm, h = o.sheet_height_mm;
+  const double turn = 0.4 * kPi / 180, cs = std::cos(turn), sn = std::sin(turn);
+  const std::vector<std::pair<double, double>> at = {{30, 40}, {380, 260}, {210, 150}};
+  for (std::size_t k = 0; k < at.size(); ++k) DrawShortStroke(c, static_cast<int>(k), at[k].first, at[k].second);
+  const std::map<int, ContactSample> dwell = DwellSamples(c);
+  for (std::size_t k = 0; k < at.size(); ++k) {
+    // p = c + R(-turn) (q - c - d)
+    const double qx = at[k].first - w / 2 - 1.2, qy = at[k].second - h / 2 + 0.8;
+    const ContactSample& s = dwell.at(static_cast<int>(k));
+    EXPECT_NEAR(s.x_mm, w / 2 + cs * qx + sn * qy, 1e-9) << k;
+    EXPECT_NEAR(s.y_mm, h / 2 - sn * qx + cs * qy, 1e-9) << k;
+    EXPECT_NEAR(s.heading_deg, 89.6, 1e-9) << k;
+    const DrawnStroke& drawn = c.strokes().at(static_cast<int>(k));
+    EXPECT_NEAR(drawn.robot_x_mm, at[k].first, 1e-9);
+    EXPECT_NEAR(drawn.robot_y_mm, at[k].second, 1e-9);
+    EXPECT_NEAR(drawn.robot_heading_deg, 90, 1e-9);
+    EXPECT_NEAR(drawn.dwell_x_mm, s.x_mm, 1e-12);
+  }
+  EXPECT_NEAR(c.SheetFromRobotOf(1).angle_deg, 1.0, 1e-12);
 }
 
 }  // namespace
