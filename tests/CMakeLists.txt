@@ -143,3 +143,8 @@ brushlab_add_test(NAME tests/demo_test SRCS demo_test.cc
   LINK_LIBS brushlab_modeling brushlab_acquisition brushlab_datasets brushlab_hdf5)
 add_dependencies(tests_demo_test brushlab)
 target_compile_definitions(tests_demo_test PRIVATE BRUSHLAB_EXE="$<TARGET_FILE:brushlab>")
+
+# The virtual robot's sheet laid off and turned, measured in its photo
+# through the markers' homography.
+brushlab_add_test(NAME tests/sheet_placement_photo_test SRCS sheet_placement_photo_test.cc
+  LINK_LIBS brushlab_acquisition brushlab_calibration)
