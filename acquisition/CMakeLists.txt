@@ -49,5 +49,7 @@ brushlab_add_test(NAME acquisition/motion_time_test SRCS motion_time_test.cc
   LINK_LIBS brushlab_acquisition)
 brushlab_add_test(NAME acquisition/sheet_placement_test SRCS sheet_placement_test.cc
   LINK_LIBS brushlab_acquisition)
+brushlab_add_test(NAME acquisition/virtual_robot_truth_test SRCS virtual_robot_truth_test.cc
+  LINK_LIBS brushlab_acquisition)
 brushlab_add_test(NAME acquisition/virtual_controller_test SRCS virtual_controller_test.cc
   LINK_LIBS brushlab_acquisition)
