@@ -91,6 +91,26 @@ TEST(BrushProfileTest, OutOfRangeValuesNameTheFileAndKey) {
   EXPECT_EQ(ErrorOf(R"({"geometry": {"length_depth_scale_mm": 0}})", "b.json"),
             "b.json: key geometry.length_depth_scale_mm must be > 0 (got 0)");
   EXPECT_THAT(ErrorOf(R"({"geometry": {"asymmetry": 0.5}})"), HasSubstr("geometry.asymmetry"));
+  EXPECT_EQ(ErrorOf(R"({"geometry": {"offset_u_per_inclination": 0.5}})", "b.json"),
+            "b.json: key geometry.offset_u_per_inclination must be in [-0.1, 0.1] (got 0.5)");
+}
+
+// A brush printing beside its axis, read from its file; the shipped ones are
+// centred.
+TEST(BrushProfileTest, SidewaysOffsetIsReadAndOffByDefault) {
+  const BrushProfile profile = ParseBrushProfile(
+      R"({"name": "bent", "geometry": {"offset_u_mm": 0.12, "offset_u_per_pressure": 0.01,
+          "offset_u_per_inclination": -0.002}})",
+      "bent.json");
+  EXPECT_EQ(profile.geometry.offset_u_mm, 0.12);
+  EXPECT_EQ(profile.geometry.offset_u_per_pressure, 0.01);
+  EXPECT_EQ(profile.geometry.offset_u_per_inclination, -0.002);
+  for (const std::string& name : ShippedBrushProfileNames()) {
+    const BrushGeometry& g = ShippedBrushProfile(name).geometry;
+    EXPECT_EQ(g.offset_u_mm, 0.0) << name;
+    EXPECT_EQ(g.offset_u_per_pressure, 0.0) << name;
+    EXPECT_EQ(g.offset_u_per_inclination, 0.0) << name;
+  }
 }
 
 TEST(BrushProfileTest, BadTypesAndBadJson) {
