@@ -68,6 +68,12 @@ SheetPlacement PlacementOfSheet(const std::vector<SheetPlacement>& placements, i
   return placements[static_cast<std::size_t>(sheet)];
 }
 
+void CheckPlacementsForSheets(const std::vector<SheetPlacement>& placements, int num_sheets) {
+  if (placements.size() <= 1 || placements.size() == static_cast<std::size_t>(num_sheets)) return;
+  throw Error("sheet placement given " + std::to_string(placements.size()) + " times for " +
+              std::to_string(num_sheets) + " sheets: give it once for every sheet, or once for all");
+}
+
 void Rigid2::Apply(double x, double y, double* out_x, double* out_y) const {
   const double c = std::cos(angle_deg * kRad), s = std::sin(angle_deg * kRad);
   *out_x = c * x - s * y + tx_mm;
@@ -81,6 +87,7 @@ Rigid2 Rigid2::Inverse() const {
 }
 
 Rigid2 SheetFromRobot(const SheetPlacement& placement, double width_mm, double height_mm) {
+  if (placement.IsExact()) return {};
   // robot_from_sheet: q = R p + (c + d - R c).
   const double cx = 0.5 * width_mm, cy = 0.5 * height_mm;
   Rigid2 robot_from_sheet{placement.turn_deg, 0.0, 0.0};

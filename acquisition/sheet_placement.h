@@ -46,6 +46,10 @@ SheetPlacement ParseSheetPlacement(const std::string& text);
 // brushlab::Error when the list has neither one entry nor one for `sheet`.
 SheetPlacement PlacementOfSheet(const std::vector<SheetPlacement>& placements, int sheet);
 
+// Throws brushlab::Error unless `placements` has none, one, or one per
+// sheet of `num_sheets`.
+void CheckPlacementsForSheets(const std::vector<SheetPlacement>& placements, int num_sheets);
+
 // A rigid transform of the plane: p_in_target = R(angle) p_in_source + t.
 struct Rigid2 {
   double angle_deg = 0.0;

@@ -42,6 +42,9 @@ TEST(SheetPlacement, OneForAllOrOnePerSheet) {
   EXPECT_EQ(PlacementOfSheet({a}, 5).dx_mm, 1);
   EXPECT_EQ(PlacementOfSheet({a, b}, 1).dy_mm, 2);
   EXPECT_THROW(PlacementOfSheet({a, b}, 2), Error);
+  EXPECT_NO_THROW(CheckPlacementsForSheets({a}, 3));
+  EXPECT_NO_THROW(CheckPlacementsForSheets({a, b}, 2));
+  EXPECT_THROW(CheckPlacementsForSheets({a, b}, 3), Error);
 }
 
 // The definition, written out here: the sheet's centre lies (dx, dy) off

@@ -10,12 +10,15 @@
 #include <atomic>
 #include <filesystem>
 #include <iostream>
+#include <string>
 #include <thread>
+#include <vector>
 
 #include "acquisition/acquisition_run.h"
 #include "acquisition/brush_profile.h"
 #include "acquisition/grid_plan.h"
 #include "acquisition/motion.h"
+#include "acquisition/sheet_placement.h"
 #include "acquisition/virtual_robot.h"
 #include "calibration/calibrate_session.h"
 #include "cli/commands.h"
@@ -42,6 +45,8 @@ struct DemoArgs {
   std::string brush = "fresh";
   double time_scale = 0.0;
   PhotoOptions photo;
+  std::vector<std::string> sheet_placements;
+  double repeatability_mm = 0.0;
 };
 
 void RunDemo(const DemoArgs& args) {
@@ -66,7 +71,15 @@ void RunDemo(const DemoArgs& args) {
 
   std::cout << "[2/6] drawing the grid with the virtual robot over loopback\n";
   const BrushProfile profile = LoadBrushProfile(args.brush);
-  VirtualController controller(ControllerOptionsFor(plan, profile));
+  VirtualControllerOptions controller_options = ControllerOptionsFor(plan, profile);
+  controller_options.repeatability_sigma_mm = args.repeatability_mm;
+  for (const std::string& text : args.sheet_placements) {
+    controller_options.sheet_placements.push_back(ParseSheetPlacement(text));
+  }
+  CheckPlacementsForSheets(controller_options.sheet_placements,
+                           static_cast<int>(plan.sheets.size()));
+  controller_options.Check();
+  VirtualController controller(controller_options);
   VirtualRobotOptions robot;
   robot.time_scale = args.time_scale;
   std::atomic<bool> stop{false}, listening{false};
@@ -237,7 +250,15 @@ void RegisterDemoCommand(CLI::App& app) {
       ->capture_default_str();
   demo->add_option("--width-px", args->photo.width_px, "Photo width.")->capture_default_str();
   demo->add_option("--height-px", args->photo.height_px, "Photo height.")->capture_default_str();
-  demo->footer("Examples:\n  brushlab demo --out /tmp/brushlab-demo\n  brushlab demo --brush worn");
+  demo->add_option("--sheet-placement", args->sheet_placements,
+                   "DX,DY,DEG: the virtual robot's sheets laid off and turned (as robot sim "
+                   "--sheet-placement; once for all sheets or once per sheet).");
+  demo->add_option("--repeatability", args->repeatability_mm,
+                   "The virtual robot's repeatability, mm (as robot sim --repeatability).")
+      ->capture_default_str();
+  demo->footer(
+      "Examples:\n  brushlab demo --out /tmp/brushlab-demo\n  brushlab demo --brush worn\n"
+      "  brushlab demo --sheet-placement 1.2,-0.8,0.4 --repeatability 0.02 --brush bent.json");
   demo->callback([args] { RunDemo(*args); });
 }
 

@@ -225,11 +225,7 @@ void RunSim(SimArgs& args) {
   for (const std::string& text : args.sheet_placements) {
     c.sheet_placements.push_back(ParseSheetPlacement(text));
   }
-  if (c.sheet_placements.size() > 1 && c.sheet_placements.size() != plan.sheets.size()) {
-    throw Error("--sheet-placement given " + std::to_string(c.sheet_placements.size()) +
-                " times for " + std::to_string(plan.sheets.size()) +
-                " sheets: give it once for every sheet, or once for all");
-  }
+  CheckPlacementsForSheets(c.sheet_placements, static_cast<int>(plan.sheets.size()));
   c.Check();
   args.robot.link_latency_s = args.latency_ms / 1000.0;
   args.photo.format = StringToPhotoFormat(args.format);
