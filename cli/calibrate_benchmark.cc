@@ -97,6 +97,7 @@ void AddCalibrateBenchmark(CLI::App* calibrate) {
       "Examples:\n"
       "  brushlab calibrate benchmark                       # default, hard, placement\n"
       "  brushlab calibrate benchmark --scenario worn --sheets 1 --per-stroke\n"
+      "  brushlab calibrate benchmark --scenario registration   # sheet off and turned, brush offset\n"
       "  brushlab calibrate benchmark --family all          # every family, both splits, 3 photos each\n"
       "  brushlab calibrate benchmark --family sharp,ink --split tune --photos 6\n"
       "  brushlab calibrate benchmark --family ink --split held-out --index 3 --verbose");

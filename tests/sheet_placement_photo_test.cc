@@ -35,7 +35,6 @@ Vec Turn(Vec a, double deg) {
   const double c = std::cos(deg * kPi / 180), s = std::sin(deg * kPi / 180);
   return {c * a.x - s * a.y, s * a.x + c * a.y};
 }
-Vec Unit(double heading_deg) { return Turn({1, 0}, heading_deg); }
 // Right of travel, seen from above.
 Vec Right(Vec along) { return {along.y, -along.x}; }
 
