@@ -15,6 +15,7 @@ brushlab_add_library(NAME acquisition
     motion.cc
     motion_time.cc
     photo_optics.cc
+    sheet_placement.cc
     sheet_renderer.cc
     ${CMAKE_CURRENT_BINARY_DIR}/shipped_brushes.cc
     synthetic_ink.cc
@@ -46,6 +47,10 @@ brushlab_add_test(NAME acquisition/ink_effects_test SRCS ink_effects_test.cc
 brushlab_add_test(NAME acquisition/grbl_test SRCS grbl_test.cc
   LINK_LIBS brushlab_acquisition)
 brushlab_add_test(NAME acquisition/motion_time_test SRCS motion_time_test.cc
+  LINK_LIBS brushlab_acquisition)
+brushlab_add_test(NAME acquisition/sheet_placement_test SRCS sheet_placement_test.cc
+  LINK_LIBS brushlab_acquisition)
+brushlab_add_test(NAME acquisition/virtual_robot_truth_test SRCS virtual_robot_truth_test.cc
   LINK_LIBS brushlab_acquisition)
 brushlab_add_test(NAME acquisition/virtual_controller_test SRCS virtual_controller_test.cc
   LINK_LIBS brushlab_acquisition)
