@@ -7,7 +7,7 @@ endfunction()
 
 # One default sheet photo (24 MP) of the virtual robot, on one core.
 brushlab_add_benchmark(render_benchmark render_benchmark.cc)
-target_link_libraries(render_benchmark PRIVATE brushlab_acquisition ${OpenCV_LIBS})
+target_link_libraries(render_benchmark PRIVATE brushlab_virtual_robot ${OpenCV_LIBS})
 
 # The footprint model: fit one session, evaluate 1,000,000 points, 5-fold
 # cross-validation over orders, robust fit, reading session files.

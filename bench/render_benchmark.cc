@@ -7,10 +7,10 @@
 
 #include <opencv2/core.hpp>
 
-#include "acquisition/brush_profile.h"
+#include "acquisition/virtual/brush_profile.h"
 #include "acquisition/grid_plan.h"
-#include "acquisition/sheet_renderer.h"
-#include "acquisition/synthetic_ink.h"
+#include "acquisition/virtual/sheet_renderer.h"
+#include "acquisition/virtual/synthetic_ink.h"
 
 namespace brushlab {
 namespace {

@@ -38,7 +38,7 @@ brushlab_add_library(NAME calibration_benchmark
     benchmark_families.cc
     benchmark_overlay.cc
     extraction_benchmark.cc
-  PUBLIC_LINK_LIBS brushlab_calibration brushlab_acquisition
+  PUBLIC_LINK_LIBS brushlab_calibration brushlab_virtual_robot
   PRIVATE_LINK_LIBS ${OpenCV_LIBS})
 
 brushlab_add_test(NAME calibration/truth_comparison_test SRCS truth_comparison_test.cc
@@ -57,20 +57,20 @@ foreach(stage edge_models extraction_options flags patch stroke_body reference_l
 endforeach()
 
 brushlab_add_test(NAME calibration/calibration_test SRCS calibration_test.cc
-  LINK_LIBS brushlab_calibration_benchmark brushlab_calibration brushlab_acquisition brushlab_datasets
+  LINK_LIBS brushlab_calibration_benchmark brushlab_calibration brushlab_virtual_robot brushlab_datasets
     brushlab_hdf5 ${OpenCV_LIBS})
 brushlab_add_test(NAME calibration/polygon_coverage_test SRCS extraction/polygon_coverage_test.cc
   LINK_LIBS brushlab_calibration ${OpenCV_LIBS})
 brushlab_add_test(NAME calibration/footprint_refinement_test SRCS extraction/footprint_refinement_test.cc
-  LINK_LIBS brushlab_calibration brushlab_acquisition brushlab_datasets ${OpenCV_LIBS})
+  LINK_LIBS brushlab_calibration brushlab_virtual_robot brushlab_datasets ${OpenCV_LIBS})
 brushlab_add_test(NAME calibration/footprint_crop_test SRCS footprint_crop_test.cc
   LINK_LIBS brushlab_calibration brushlab_datasets ${OpenCV_LIBS})
 brushlab_add_test(NAME calibration/stored_calibration_test SRCS stored_calibration_test.cc
   LINK_LIBS brushlab_calibration brushlab_datasets brushlab_hdf5)
 add_subdirectory(review)
 brushlab_add_test(NAME calibration/marker_lens_fit_test SRCS marker_lens_fit_test.cc
-  LINK_LIBS brushlab_calibration brushlab_acquisition brushlab_datasets)
+  LINK_LIBS brushlab_calibration brushlab_virtual_robot brushlab_datasets)
 brushlab_add_test(NAME calibration/lens_calibration_test SRCS lens_calibration_test.cc
-  LINK_LIBS brushlab_calibration brushlab_acquisition brushlab_datasets brushlab_hdf5 ${OpenCV_LIBS})
+  LINK_LIBS brushlab_calibration brushlab_virtual_robot brushlab_datasets brushlab_hdf5 ${OpenCV_LIBS})
 brushlab_add_test(NAME calibration/charuco_calibration_test SRCS charuco_calibration_test.cc
-  LINK_LIBS brushlab_calibration brushlab_acquisition brushlab_datasets ${OpenCV_LIBS})
+  LINK_LIBS brushlab_calibration brushlab_virtual_robot brushlab_datasets ${OpenCV_LIBS})

@@ -6,7 +6,7 @@
 #include <sstream>
 
 #include "acquisition/grid_plan.h"
-#include "acquisition/synthetic_ink.h"
+#include "acquisition/virtual/synthetic_ink.h"
 #include "calibration/extraction_benchmark.h"
 #include "datasets/error.h"
 

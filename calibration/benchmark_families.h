@@ -36,8 +36,8 @@
 #include <string>
 #include <vector>
 
-#include "acquisition/brush_profile.h"
-#include "acquisition/sheet_renderer.h"
+#include "acquisition/virtual/brush_profile.h"
+#include "acquisition/virtual/sheet_renderer.h"
 #include "calibration/footprint_extraction.h"
 #include "calibration/truth_comparison.h"
 

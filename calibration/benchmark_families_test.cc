@@ -9,7 +9,7 @@
 #include <set>
 
 #include "acquisition/grid_plan.h"
-#include "acquisition/synthetic_ink.h"
+#include "acquisition/virtual/synthetic_ink.h"
 #include "datasets/error.h"
 
 namespace brushlab {

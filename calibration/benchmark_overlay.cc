@@ -8,7 +8,7 @@
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
-#include "acquisition/virtual_brush.h"
+#include "acquisition/virtual/virtual_brush.h"
 #include "calibration/lens_resampling.h"
 #include "datasets/error.h"
 

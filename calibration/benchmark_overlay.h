@@ -6,7 +6,7 @@
 
 #include <string>
 
-#include "acquisition/brush_profile.h"
+#include "acquisition/virtual/brush_profile.h"
 #include "calibration/footprint_extraction.h"
 #include "calibration/sheet_homography.h"
 #include "datasets/session.h"

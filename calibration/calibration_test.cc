@@ -10,11 +10,11 @@
 #include <opencv2/core.hpp>
 #include <opencv2/imgcodecs.hpp>
 
-#include "acquisition/brush_profile.h"
+#include "acquisition/virtual/brush_profile.h"
 #include "acquisition/grid_plan.h"
-#include "acquisition/sheet_renderer.h"
-#include "acquisition/synthetic_ink.h"
-#include "acquisition/virtual_brush.h"
+#include "acquisition/virtual/sheet_renderer.h"
+#include "acquisition/virtual/synthetic_ink.h"
+#include "acquisition/virtual/virtual_brush.h"
 #include "calibration/calibrate_session.h"
 #include "calibration/corrections.h"
 #include "calibration/extraction_benchmark.h"

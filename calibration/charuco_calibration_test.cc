@@ -1,5 +1,5 @@
 // Camera calibration from ChArUco boards photographed by the virtual camera
-// through a known lens (acquisition/sheet_renderer.h PhotoGeometry): judged by
+// through a known lens (acquisition/virtual/sheet_renderer.h PhotoGeometry): judged by
 // how well the calibrated model straightens the true image of a new view
 // (its residual to a pinhole), not by its coefficients.
 
@@ -15,7 +15,7 @@
 #include <opencv2/calib3d.hpp>
 #include <opencv2/imgproc.hpp>
 
-#include "acquisition/sheet_renderer.h"
+#include "acquisition/virtual/sheet_renderer.h"
 #include "datasets/error.h"
 #include "tests/test_support.h"
 

@@ -12,8 +12,8 @@
 #include <opencv2/imgproc.hpp>
 
 #include "acquisition/grid_plan.h"
-#include "acquisition/synthetic_ink.h"
-#include "acquisition/virtual_brush.h"
+#include "acquisition/virtual/synthetic_ink.h"
+#include "acquisition/virtual/virtual_brush.h"
 #include "calibration/benchmark_overlay.h"
 #include "datasets/error.h"
 

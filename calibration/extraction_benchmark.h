@@ -18,9 +18,9 @@
 #include <string>
 #include <vector>
 
-#include "acquisition/brush_profile.h"
-#include "acquisition/sheet_placement.h"
-#include "acquisition/sheet_renderer.h"
+#include "acquisition/virtual/brush_profile.h"
+#include "acquisition/virtual/sheet_placement.h"
+#include "acquisition/virtual/sheet_renderer.h"
 #include "calibration/footprint_extraction.h"
 #include "calibration/sheet_homography.h"
 #include "calibration/truth_comparison.h"

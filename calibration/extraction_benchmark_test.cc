@@ -8,7 +8,7 @@
 #include <cmath>
 
 #include "acquisition/grid_plan.h"
-#include "acquisition/synthetic_ink.h"
+#include "acquisition/virtual/synthetic_ink.h"
 #include "datasets/error.h"
 
 namespace brushlab {

@@ -1,5 +1,5 @@
 // Calibration through a lens, on photos rendered through a known one
-// (acquisition/sheet_renderer.h PhotoGeometry is the truth): the sheet's
+// (acquisition/virtual/sheet_renderer.h PhotoGeometry is the truth): the sheet's
 // markers self-calibrate it, a camera file supplies it, an undistorted photo
 // gets none, the footprints are measured through it, it is stored in the
 // session, and bad input is refused with nothing written.
@@ -11,11 +11,11 @@
 #include <fstream>
 #include <functional>
 
-#include "acquisition/brush_profile.h"
+#include "acquisition/virtual/brush_profile.h"
 #include "acquisition/grid_plan.h"
-#include "acquisition/sheet_renderer.h"
-#include "acquisition/synthetic_ink.h"
-#include "acquisition/virtual_brush.h"
+#include "acquisition/virtual/sheet_renderer.h"
+#include "acquisition/virtual/synthetic_ink.h"
+#include "acquisition/virtual/virtual_brush.h"
 #include "calibration/calibrate_session.h"
 #include "calibration/camera_model.h"
 #include "calibration/footprint_extraction.h"

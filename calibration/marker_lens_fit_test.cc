@@ -1,5 +1,5 @@
 // The homography and lens fitted to marker corners, against the renderer's
-// true camera (acquisition/sheet_renderer.h PhotoGeometry): corners placed
+// true camera (acquisition/virtual/sheet_renderer.h PhotoGeometry): corners placed
 // exactly, then with noise, then with a marker at the wrong place; compared
 // by where the fit sees the sheet, not by its coefficients.
 
@@ -12,7 +12,7 @@
 #include <random>
 
 #include "acquisition/grid_plan.h"
-#include "acquisition/sheet_renderer.h"
+#include "acquisition/virtual/sheet_renderer.h"
 #include "datasets/session.h"
 
 namespace brushlab {

@@ -12,7 +12,7 @@
 // copy (speed), their corners refined on the full image (cornerSubPix) and
 // then taken from lines fitted to the markers' sides (marker_edges.h: a
 // blurred corner is found inside the square by cornerSubPix).
-// Corner order (acquisition/sheet_renderer.h): 0 = the marker's (-x, +y)
+// Corner order (acquisition/virtual/sheet_renderer.h): 0 = the marker's (-x, +y)
 // corner in the sheet frame, then (+x, +y), (+x, -y), (-x, -y); the corners
 // are the outer corners of the black square of side size_mm.
 //

@@ -13,6 +13,6 @@ add_executable(brushlab
 
   report_commands.cc)
 target_link_libraries(brushlab PRIVATE
-  brushlab_datasets brushlab_acquisition brushlab_calibration brushlab_calibration_benchmark brushlab_modeling
+  brushlab_datasets brushlab_virtual_robot brushlab_calibration brushlab_calibration_benchmark brushlab_modeling
   brushlab_planner brushlab_reports CLI11::CLI11 ${OpenCV_LIBS})
 target_link_libraries(brushlab PRIVATE brushlab_review)

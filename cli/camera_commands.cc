@@ -4,7 +4,7 @@
 #include <iostream>
 #include <memory>
 
-#include "acquisition/sheet_renderer.h"
+#include "acquisition/virtual/sheet_renderer.h"
 #include "calibration/camera_model.h"
 #include "calibration/charuco_calibration.h"
 #include "cli/commands.h"

@@ -15,11 +15,11 @@
 #include <vector>
 
 #include "acquisition/acquisition_run.h"
-#include "acquisition/brush_profile.h"
+#include "acquisition/virtual/brush_profile.h"
 #include "acquisition/grid_plan.h"
 #include "acquisition/motion.h"
-#include "acquisition/sheet_placement.h"
-#include "acquisition/virtual_robot.h"
+#include "acquisition/virtual/sheet_placement.h"
+#include "acquisition/virtual/virtual_robot.h"
 #include "calibration/calibrate_session.h"
 #include "cli/commands.h"
 #include "datasets/error.h"

@@ -12,10 +12,10 @@
 #include <memory>
 #include <sstream>
 
-#include "acquisition/brush_profile.h"
+#include "acquisition/virtual/brush_profile.h"
 #include "acquisition/grid_plan.h"
 #include "acquisition/motion.h"
-#include "acquisition/sheet_renderer.h"
+#include "acquisition/virtual/sheet_renderer.h"
 #include "cli/commands.h"
 #include "datasets/brushlab_file.h"
 #include "datasets/error.h"

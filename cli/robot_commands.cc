@@ -14,11 +14,11 @@
 #include <memory>
 
 #include "acquisition/acquisition_run.h"
-#include "acquisition/brush_profile.h"
+#include "acquisition/virtual/brush_profile.h"
 #include "acquisition/grid_plan.h"
 #include "acquisition/motion.h"
-#include "acquisition/sheet_placement.h"
-#include "acquisition/virtual_robot.h"
+#include "acquisition/virtual/sheet_placement.h"
+#include "acquisition/virtual/virtual_robot.h"
 #include "planner/link_evaluation.h"
 #include "planner/plan_file.h"
 #include "planner/plan_writing.h"

@@ -18,10 +18,10 @@
 #include <thread>
 
 #include "acquisition/acquisition_run.h"
-#include "acquisition/brush_profile.h"
+#include "acquisition/virtual/brush_profile.h"
 #include "acquisition/motion.h"
-#include "acquisition/virtual_robot.h"
-#include "acquisition/virtual_time_robot.h"
+#include "acquisition/virtual/virtual_robot.h"
+#include "acquisition/virtual/virtual_time_robot.h"
 #include "datasets/error.h"
 #include "datasets/schema.h"
 #include "datasets/session.h"

@@ -25,7 +25,7 @@
 
 #include "acquisition/grbl.h"
 #include "acquisition/grid_plan.h"
-#include "acquisition/virtual_controller.h"
+#include "acquisition/virtual/virtual_controller.h"
 #include "planner/plan_file.h"
 
 namespace brushlab {

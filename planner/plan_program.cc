@@ -7,9 +7,9 @@
 #include <opencv2/imgproc.hpp>
 
 #include "acquisition/kinematics.h"
-#include "acquisition/sheet_renderer.h"
-#include "acquisition/virtual_controller.h"
-#include "acquisition/virtual_robot.h"
+#include "acquisition/virtual/sheet_renderer.h"
+#include "acquisition/virtual/virtual_controller.h"
+#include "acquisition/virtual/virtual_robot.h"
 #include "datasets/error.h"
 
 namespace brushlab {

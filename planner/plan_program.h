@@ -5,7 +5,7 @@
 // sample, linearly interpolated by the controller, with lift moves between
 // strokes and re-inking before every character; G-code by the acquisition
 // program writer (acquisition/motion.h ToGcode), and the check by writing
-// it with the virtual robot (acquisition/virtual_controller.h).
+// it with the virtual robot (acquisition/virtual/virtual_controller.h).
 //
 // Per stroke: travel lifted to above the first sample's tool point with
 // A/B of its (θ, heading) already set; down to the tip at safe height;
@@ -19,10 +19,10 @@
 #include <string>
 #include <vector>
 
-#include "acquisition/brush_profile.h"
+#include "acquisition/virtual/brush_profile.h"
 #include "acquisition/grid_plan.h"
 #include "acquisition/motion.h"
-#include "acquisition/sheet_renderer.h"
+#include "acquisition/virtual/sheet_renderer.h"
 #include "planner/simulation.h"
 #include "planner/trajectory.h"
 

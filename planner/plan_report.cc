@@ -7,7 +7,7 @@
 #include <iomanip>
 #include <sstream>
 
-#include "acquisition/sheet_renderer.h"
+#include "acquisition/virtual/sheet_renderer.h"
 #include "datasets/error.h"
 #include "datasets/file_transaction.h"
 

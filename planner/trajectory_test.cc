@@ -4,8 +4,8 @@
 
 #include <cmath>
 
-#include "acquisition/brush_profile.h"
-#include "acquisition/virtual_brush.h"
+#include "acquisition/virtual/brush_profile.h"
+#include "acquisition/virtual/virtual_brush.h"
 #include "datasets/error.h"
 #include "modeling/footprint_model.h"
 #include "planner/plan_program.h"

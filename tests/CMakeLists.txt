@@ -11,12 +11,12 @@ target_compile_definitions(tests_cli_test PRIVATE BRUSHLAB_EXE="$<TARGET_FILE:br
 # A writer that commits numbered versions of a session in a loop, for the
 # kill -9 test.
 add_executable(crash_writer crash_writer.cc)
-target_link_libraries(crash_writer PRIVATE brushlab_datasets brushlab_acquisition)
+target_link_libraries(crash_writer PRIVATE brushlab_datasets brushlab_virtual_robot)
 
 # Crash safety and locking of session writes: kill -9, a second writer, a
 # full disk, a read-only folder.
 brushlab_add_test(NAME tests/crash_test SRCS crash_test.cc
-  LINK_LIBS brushlab_datasets brushlab_acquisition)
+  LINK_LIBS brushlab_datasets brushlab_virtual_robot)
 add_dependencies(tests_crash_test crash_writer)
 target_compile_definitions(tests_crash_test PRIVATE CRASH_WRITER_EXE="$<TARGET_FILE:crash_writer>")
 
@@ -25,7 +25,7 @@ target_compile_definitions(tests_crash_test PRIVATE CRASH_WRITER_EXE="$<TARGET_F
 # names, types, shapes and units docs/schema.md documents. Each test writes
 # its files afresh into its own folder of the build tree.
 add_executable(interop_make_files interop/make_files.cc)
-target_link_libraries(interop_make_files PRIVATE brushlab_datasets brushlab_acquisition)
+target_link_libraries(interop_make_files PRIVATE brushlab_datasets brushlab_virtual_robot)
 foreach(reader h5py h5dump)
   add_test(NAME tests/interop.${reader}
     COMMAND ${BRUSHLAB_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/interop/check_files.py
@@ -54,7 +54,7 @@ endif()
 # Acquisition sessions against the virtual robot over loopback: a full
 # session, resumption after faults and kill -9, bad controllers.
 brushlab_add_test(NAME tests/acquisition_run_test SRCS acquisition_run_test.cc
-  LINK_LIBS brushlab_acquisition brushlab_datasets brushlab_hdf5)
+  LINK_LIBS brushlab_virtual_robot brushlab_datasets brushlab_hdf5)
 add_dependencies(tests_acquisition_run_test brushlab)
 target_compile_definitions(tests_acquisition_run_test PRIVATE BRUSHLAB_EXE="$<TARGET_FILE:brushlab>")
 
@@ -62,7 +62,7 @@ target_compile_definitions(tests_acquisition_run_test PRIVATE BRUSHLAB_EXE="$<TA
 # with synthetic footprints (shared with bench/), the fit against the truth,
 # and `brushlab fit` / `model show` / `model predict` run as a user does.
 add_library(brushlab_test_synthetic STATIC synthetic_brush.cc)
-target_link_libraries(brushlab_test_synthetic PUBLIC brushlab_modeling brushlab_acquisition
+target_link_libraries(brushlab_test_synthetic PUBLIC brushlab_modeling brushlab_virtual_robot
   brushlab_datasets)
 brushlab_add_test(NAME tests/modeling_truth_test SRCS modeling_truth_test.cc
   LINK_LIBS brushlab_test_synthetic)
@@ -75,7 +75,7 @@ target_compile_definitions(tests_model_cli_test PRIVATE BRUSHLAB_EXE="$<TARGET_F
 # for its HTTP tests, and the browser test (Playwright driving Debian's
 # chromium) against `brushlab review`.
 add_library(brushlab_test_calibrated STATIC calibrated_session.cc)
-target_link_libraries(brushlab_test_calibrated PUBLIC brushlab_calibration brushlab_acquisition
+target_link_libraries(brushlab_test_calibrated PUBLIC brushlab_calibration brushlab_virtual_robot
   brushlab_datasets)
 add_executable(make_calibrated_session make_calibrated_session.cc)
 target_link_libraries(make_calibrated_session PRIVATE brushlab_test_calibrated)
@@ -135,16 +135,16 @@ target_compile_definitions(tests_calibration_report_test PRIVATE
 # outside brushlab, journals not folded in, work that changes nothing) and
 # the messages about them, with brushlab run as a user runs it.
 brushlab_add_test(NAME tests/files_test SRCS files_test.cc
-  LINK_LIBS brushlab_test_calibrated brushlab_calibration brushlab_acquisition brushlab_datasets brushlab_hdf5)
+  LINK_LIBS brushlab_test_calibrated brushlab_calibration brushlab_virtual_robot brushlab_datasets brushlab_hdf5)
 add_dependencies(tests_files_test brushlab)
 target_compile_definitions(tests_files_test PRIVATE BRUSHLAB_EXE="$<TARGET_FILE:brushlab>")
 # `brushlab demo` end to end, against the virtual robot's truth.
 brushlab_add_test(NAME tests/demo_test SRCS demo_test.cc
-  LINK_LIBS brushlab_modeling brushlab_acquisition brushlab_datasets brushlab_hdf5)
+  LINK_LIBS brushlab_modeling brushlab_virtual_robot brushlab_datasets brushlab_hdf5)
 add_dependencies(tests_demo_test brushlab)
 target_compile_definitions(tests_demo_test PRIVATE BRUSHLAB_EXE="$<TARGET_FILE:brushlab>")
 
 # The virtual robot's sheet laid off and turned, measured in its photo
 # through the markers' homography.
 brushlab_add_test(NAME tests/sheet_placement_photo_test SRCS sheet_placement_photo_test.cc
-  LINK_LIBS brushlab_acquisition brushlab_calibration)
+  LINK_LIBS brushlab_virtual_robot brushlab_calibration)

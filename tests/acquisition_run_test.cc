@@ -22,7 +22,7 @@
 #include "acquisition/acquisition_run.h"
 #include "acquisition/grid_plan.h"
 #include "acquisition/motion.h"
-#include "acquisition/virtual_robot.h"
+#include "acquisition/virtual/virtual_robot.h"
 #include "datasets/error.h"
 #include "datasets/schema.h"
 #include "datasets/session.h"

@@ -3,10 +3,10 @@
 #include <filesystem>
 #include <fstream>
 
-#include "acquisition/brush_profile.h"
+#include "acquisition/virtual/brush_profile.h"
 #include "acquisition/grid_plan.h"
-#include "acquisition/sheet_renderer.h"
-#include "acquisition/synthetic_ink.h"
+#include "acquisition/virtual/sheet_renderer.h"
+#include "acquisition/virtual/synthetic_ink.h"
 #include "calibration/calibrate_session.h"
 #include "datasets/error.h"
 #include "datasets/session.h"

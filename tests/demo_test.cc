@@ -2,7 +2,7 @@
 // and checked against the robot's truth, not against its own figures: the
 // calibrated footprints against the true vertices the robot wrote in
 // truth.csv, the fitted model's predictions against the true brush
-// (acquisition/virtual_brush.h) over the grid, and the plan of 永 written by
+// (acquisition/virtual/virtual_brush.h) over the grid, and the plan of 永 written by
 // the virtual robot against its target. Smaller photos than the default
 // keep it to about a minute.
 
@@ -16,8 +16,8 @@
 #include <regex>
 #include <sstream>
 
-#include "acquisition/brush_profile.h"
-#include "acquisition/virtual_brush.h"
+#include "acquisition/virtual/brush_profile.h"
+#include "acquisition/virtual/virtual_brush.h"
 #include "datasets/model_file.h"
 #include "datasets/session.h"
 #include "modeling/model_io.h"

@@ -15,7 +15,7 @@
 #include <fstream>
 #include <sstream>
 
-#include "acquisition/sheet_renderer.h"
+#include "acquisition/virtual/sheet_renderer.h"
 #include "calibration/corrections.h"
 #include "datasets/brushlab_file.h"
 #include "datasets/h5.h"

@@ -13,9 +13,9 @@
 #include <regex>
 #include <thread>
 
-#include "acquisition/brush_profile.h"
-#include "acquisition/virtual_controller.h"
-#include "acquisition/virtual_robot.h"
+#include "acquisition/virtual/brush_profile.h"
+#include "acquisition/virtual/virtual_controller.h"
+#include "acquisition/virtual/virtual_robot.h"
 #include "planner/plan_file.h"
 #include "tests/synthetic_brush.h"
 #include "tests/test_support.h"

@@ -12,11 +12,11 @@
 #include <string>
 #include <vector>
 
-#include "acquisition/brush_profile.h"
+#include "acquisition/virtual/brush_profile.h"
 #include "acquisition/grid_plan.h"
-#include "acquisition/sheet_renderer.h"
-#include "acquisition/virtual_controller.h"
-#include "acquisition/virtual_robot.h"
+#include "acquisition/virtual/sheet_renderer.h"
+#include "acquisition/virtual/virtual_controller.h"
+#include "acquisition/virtual/virtual_robot.h"
 #include "calibration/sheet_homography.h"
 
 namespace brushlab {

@@ -1,8 +1,8 @@
 #include "tests/synthetic_brush.h"
 
-#include "acquisition/brush_profile.h"
+#include "acquisition/virtual/brush_profile.h"
 #include "acquisition/grid_plan.h"
-#include "acquisition/virtual_brush.h"
+#include "acquisition/virtual/virtual_brush.h"
 #include "datasets/error.h"
 
 namespace brushlab::test {

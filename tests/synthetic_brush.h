@@ -1,7 +1,7 @@
 #pragma once
 
 // Test data that crosses modules: the virtual robot's true brush
-// (acquisition/virtual_brush.h, not a polynomial) sampled over a grid, and
+// (acquisition/virtual/virtual_brush.h, not a polynomial) sampled over a grid, and
 // session files holding synthetic final footprints, so that `brushlab fit`
 // can be run as a user runs it. Shared by tests/ and bench/.
 

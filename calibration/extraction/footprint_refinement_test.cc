@@ -6,9 +6,9 @@
 #include <gtest/gtest.h>
 #include <opencv2/imgproc.hpp>
 
-#include "acquisition/brush_profile.h"
-#include "acquisition/sheet_renderer.h"
-#include "acquisition/virtual_brush.h"
+#include "acquisition/virtual/brush_profile.h"
+#include "acquisition/virtual/sheet_renderer.h"
+#include "acquisition/virtual/virtual_brush.h"
 #include "datasets/footprint.h"
 
 namespace brushlab {

@@ -1,4 +1,4 @@
-#include "acquisition/brush_profile.h"
+#include "acquisition/virtual/brush_profile.h"
 
 #include <cmath>
 #include <fstream>
@@ -12,7 +12,7 @@
 
 namespace brushlab {
 
-// The compiled-in texts of acquisition/brushes/*.json (shipped_brushes.cc.in).
+// The compiled-in texts of acquisition/virtual/brushes/*.json (shipped_brushes.cc.in).
 namespace internal {
 extern const char* const kShippedFreshBrushJson;
 extern const char* const kShippedWornBrushJson;
@@ -176,10 +176,10 @@ std::vector<std::string> ShippedBrushProfileNames() { return {"fresh", "worn"}; 
 
 BrushProfile ShippedBrushProfile(const std::string& name) {
   if (name == "fresh") {
-    return ParseBrushProfile(internal::kShippedFreshBrushJson, "acquisition/brushes/fresh.json");
+    return ParseBrushProfile(internal::kShippedFreshBrushJson, "acquisition/virtual/brushes/fresh.json");
   }
   if (name == "worn") {
-    return ParseBrushProfile(internal::kShippedWornBrushJson, "acquisition/brushes/worn.json");
+    return ParseBrushProfile(internal::kShippedWornBrushJson, "acquisition/virtual/brushes/worn.json");
   }
   throw Error("unknown brush profile '" + name + "' (shipped: fresh, worn; or a .json file)");
 }

@@ -1,7 +1,7 @@
 // Feathering and mottled drying, measured on the clean top view of one
 // straight stroke against the same stroke without them.
 
-#include "acquisition/ink_effects.h"
+#include "acquisition/virtual/ink_effects.h"
 
 #include <gtest/gtest.h>
 
@@ -10,8 +10,8 @@
 
 #include <opencv2/core.hpp>
 
-#include "acquisition/sheet_renderer.h"
-#include "acquisition/virtual_brush.h"
+#include "acquisition/virtual/sheet_renderer.h"
+#include "acquisition/virtual/virtual_brush.h"
 
 namespace brushlab {
 namespace {

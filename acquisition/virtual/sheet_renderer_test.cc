@@ -1,4 +1,4 @@
-#include "acquisition/sheet_renderer.h"
+#include "acquisition/virtual/sheet_renderer.h"
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
@@ -16,8 +16,8 @@
 #include <vector>
 
 #include "acquisition/grid_plan.h"
-#include "acquisition/synthetic_ink.h"
-#include "acquisition/virtual_brush.h"
+#include "acquisition/virtual/synthetic_ink.h"
+#include "acquisition/virtual/virtual_brush.h"
 #include "datasets/error.h"
 #include "tests/test_support.h"
 

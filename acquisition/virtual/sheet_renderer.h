@@ -26,7 +26,7 @@
 #include <string>
 #include <vector>
 
-#include "acquisition/brush_profile.h"
+#include "acquisition/virtual/brush_profile.h"
 #include "datasets/session.h"
 
 namespace brushlab {

@@ -15,7 +15,7 @@
 
 #include <opencv2/core.hpp>
 
-#include "acquisition/brush_profile.h"
+#include "acquisition/virtual/brush_profile.h"
 
 namespace brushlab {
 

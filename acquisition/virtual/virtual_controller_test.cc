@@ -1,4 +1,4 @@
-#include "acquisition/virtual_controller.h"
+#include "acquisition/virtual/virtual_controller.h"
 
 #include <gtest/gtest.h>
 

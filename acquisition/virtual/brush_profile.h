@@ -3,8 +3,8 @@
 // The virtual robot's ground-truth brush: its geometry (how the footprint
 // grows with insertion and inclination, virtual_brush.h), its ink (how dark
 // the body and the dwell footprint are) and the robot's placement error, read
-// from a JSON brush profile. Two are shipped, `acquisition/brushes/fresh.json`
-// and `acquisition/brushes/worn.json`, and compiled in (ShippedBrushProfile).
+// from a JSON brush profile. Two are shipped, `acquisition/virtual/brushes/fresh.json`
+// and `acquisition/virtual/brushes/worn.json`, and compiled in (ShippedBrushProfile).
 //
 // A profile file is one JSON object; every key is optional (a missing key
 // keeps the default below, which is the fresh brush), an unknown key or a
@@ -137,7 +137,7 @@ BrushProfile ParseBrushProfile(const std::string& json_text, const std::string& 
 std::string BrushProfileToJson(const BrushProfile& profile);
 
 // The shipped profiles by name ("fresh", "worn"), compiled in from
-// acquisition/brushes/*.json.
+// acquisition/virtual/brushes/*.json.
 std::vector<std::string> ShippedBrushProfileNames();
 BrushProfile ShippedBrushProfile(const std::string& name);
 // A shipped profile's name or a file's path.

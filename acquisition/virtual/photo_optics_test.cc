@@ -3,7 +3,7 @@
 // placed by its distance from the true edge (the true homography), so the
 // edge's profile is sampled far finer than the pixels.
 
-#include "acquisition/photo_optics.h"
+#include "acquisition/virtual/photo_optics.h"
 
 #include <gtest/gtest.h>
 
@@ -14,8 +14,8 @@
 
 #include <opencv2/core.hpp>
 
-#include "acquisition/brush_profile.h"
-#include "acquisition/sheet_renderer.h"
+#include "acquisition/virtual/brush_profile.h"
+#include "acquisition/virtual/sheet_renderer.h"
 
 namespace brushlab {
 namespace {

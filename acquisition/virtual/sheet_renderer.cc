@@ -1,4 +1,4 @@
-#include "acquisition/sheet_renderer.h"
+#include "acquisition/virtual/sheet_renderer.h"
 
 #include <algorithm>
 #include <cctype>
@@ -16,9 +16,9 @@
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
-#include "acquisition/ink_effects.h"
-#include "acquisition/photo_optics.h"
-#include "acquisition/virtual_brush.h"
+#include "acquisition/virtual/ink_effects.h"
+#include "acquisition/virtual/photo_optics.h"
+#include "acquisition/virtual/virtual_brush.h"
 #include "datasets/error.h"
 #include "datasets/marker_dictionary.h"
 

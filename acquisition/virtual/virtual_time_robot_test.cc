@@ -1,4 +1,4 @@
-#include "acquisition/virtual_time_robot.h"
+#include "acquisition/virtual/virtual_time_robot.h"
 
 #include <gtest/gtest.h>
 

@@ -1,4 +1,4 @@
-#include "acquisition/synthetic_ink.h"
+#include "acquisition/virtual/synthetic_ink.h"
 
 #include <cmath>
 

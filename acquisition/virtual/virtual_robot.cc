@@ -1,4 +1,4 @@
-#include "acquisition/virtual_robot.h"
+#include "acquisition/virtual/virtual_robot.h"
 
 #include <arpa/inet.h>
 #include <netinet/in.h>
@@ -22,8 +22,8 @@
 #include <iomanip>
 
 #include "acquisition/grid_plan.h"
-#include "acquisition/sheet_placement.h"
-#include "acquisition/virtual_brush.h"
+#include "acquisition/virtual/sheet_placement.h"
+#include "acquisition/virtual/virtual_brush.h"
 #include "datasets/error.h"
 
 namespace brushlab {

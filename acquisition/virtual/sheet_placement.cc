@@ -1,4 +1,4 @@
-#include "acquisition/sheet_placement.h"
+#include "acquisition/virtual/sheet_placement.h"
 
 #include <cmath>
 #include <numbers>

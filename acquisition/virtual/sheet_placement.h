@@ -17,7 +17,7 @@
 #include <string>
 #include <vector>
 
-#include "acquisition/sheet_renderer.h"
+#include "acquisition/virtual/sheet_renderer.h"
 
 namespace brushlab {
 

@@ -10,7 +10,7 @@
 
 #include <vector>
 
-#include "acquisition/sheet_renderer.h"
+#include "acquisition/virtual/sheet_renderer.h"
 #include "datasets/session.h"
 
 namespace brushlab {

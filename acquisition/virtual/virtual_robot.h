@@ -13,7 +13,7 @@
 #include <string>
 
 #include "acquisition/grid_plan.h"
-#include "acquisition/virtual_controller.h"
+#include "acquisition/virtual/virtual_controller.h"
 #include "datasets/session.h"
 
 namespace brushlab {

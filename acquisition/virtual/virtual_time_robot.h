@@ -24,7 +24,7 @@
 #include <string>
 
 #include "acquisition/grbl.h"
-#include "acquisition/virtual_controller.h"
+#include "acquisition/virtual/virtual_controller.h"
 
 namespace brushlab {
 

@@ -60,8 +60,8 @@
 #include <vector>
 
 #include "acquisition/kinematics.h"
-#include "acquisition/sheet_placement.h"
-#include "acquisition/sheet_renderer.h"
+#include "acquisition/virtual/sheet_placement.h"
+#include "acquisition/virtual/sheet_renderer.h"
 
 namespace brushlab {
 

@@ -1,4 +1,4 @@
-#include "acquisition/virtual_brush.h"
+#include "acquisition/virtual/virtual_brush.h"
 
 #include <gtest/gtest.h>
 

@@ -1,4 +1,4 @@
-#include "acquisition/brush_profile.h"
+#include "acquisition/virtual/brush_profile.h"
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
@@ -31,7 +31,7 @@ std::string ErrorOf(const std::string& json, const std::string& source = "brush.
 
 TEST(BrushProfileTest, ShippedFilesAreTheCompiledInProfiles) {
   for (const std::string& name : ShippedBrushProfileNames()) {
-    const std::string path = SourceDir() + "/acquisition/brushes/" + name + ".json";
+    const std::string path = SourceDir() + "/acquisition/virtual/brushes/" + name + ".json";
     const BrushProfile from_file = ReadBrushProfile(path);
     const BrushProfile shipped = ShippedBrushProfile(name);
     EXPECT_EQ(from_file.name, name);

@@ -19,7 +19,7 @@
 
 #include <vector>
 
-#include "acquisition/brush_profile.h"
+#include "acquisition/virtual/brush_profile.h"
 #include "datasets/footprint.h"
 
 namespace brushlab {

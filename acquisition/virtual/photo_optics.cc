@@ -1,4 +1,4 @@
-#include "acquisition/photo_optics.h"
+#include "acquisition/virtual/photo_optics.h"
 
 #include <algorithm>
 #include <cmath>

@@ -1,4 +1,4 @@
-#include "acquisition/ink_effects.h"
+#include "acquisition/virtual/ink_effects.h"
 
 #include <algorithm>
 #include <cmath>

@@ -2,7 +2,7 @@
 // footprint relative to the true tool point and direction of travel, the
 // sheet's placement, and the first version's columns where they were.
 
-#include "acquisition/virtual_robot.h"
+#include "acquisition/virtual/virtual_robot.h"
 
 #include <gtest/gtest.h>
 
@@ -13,7 +13,7 @@
 #include <string>
 #include <vector>
 
-#include "acquisition/virtual_brush.h"
+#include "acquisition/virtual/virtual_brush.h"
 #include "tests/test_support.h"
 
 namespace brushlab {
