@@ -16,24 +16,6 @@ namespace {
 constexpr double kUnbounded = 1e12;
 constexpr double kInchMm = 25.4;
 
-// A G-code number as GRBL reads one: an optional sign, digits, at most one
-// decimal point; no exponent, no hexadecimal (strtod would take "0X1" as
-// hex). Returns the characters used, 0 if none.
-std::size_t ReadGcodeNumber(const std::string& text, std::size_t at, double* value) {
-  std::size_t i = at;
-  if (i < text.size() && (text[i] == '+' || text[i] == '-')) ++i;
-  const std::size_t digits_start = i;
-  bool point = false;
-  while (i < text.size() && (std::isdigit(static_cast<unsigned char>(text[i])) ||
-                             (text[i] == '.' && !point))) {
-    point = point || text[i] == '.';
-    ++i;
-  }
-  if (i == digits_start || (i == digits_start + 1 && point)) return 0;
-  *value = std::strtod(text.substr(at, i - at).c_str(), nullptr);
-  return i - at;
-}
-
 // What one line asks of the machine.
 struct Step {
   enum class Kind { kNothing, kMove, kDwell, kStop };
@@ -171,6 +153,21 @@ class Interpreter {
 };
 
 }  // namespace
+
+std::size_t ReadGcodeNumber(const std::string& text, std::size_t at, double* value) {
+  std::size_t i = at;
+  if (i < text.size() && (text[i] == '+' || text[i] == '-')) ++i;
+  const std::size_t digits_start = i;
+  bool point = false;
+  while (i < text.size() && (std::isdigit(static_cast<unsigned char>(text[i])) ||
+                             (text[i] == '.' && !point))) {
+    point = point || text[i] == '.';
+    ++i;
+  }
+  if (i == digits_start || (i == digits_start + 1 && point)) return 0;
+  *value = std::strtod(text.substr(at, i - at).c_str(), nullptr);
+  return i - at;
+}
 
 void MotionTimeOptions::Check() const {
   if (!(acceleration_mm_per_s2 > 0)) throw Error("acceleration_mm_per_s2 must be > 0");

@@ -13,6 +13,7 @@
 // in deg/min and the acceleration in deg/s², as the virtual controller and
 // LinuxCNC read it.
 
+#include <cstddef>
 #include <string>
 #include <vector>
 
@@ -52,5 +53,10 @@ double TrapezoidSeconds(double length, double entry_speed, double exit_speed, do
 // reversal, unbounded (a large number) for a straight continuation.
 double JunctionSpeed(const double from[3], const double to[3], double acceleration,
                      double junction_deviation);
+
+// A G-code number as GRBL reads one at `text[at]`: an optional sign,
+// digits, at most one decimal point; no exponent, no hexadecimal (strtod
+// would take "0X1" as hex). Returns the characters used, 0 if none.
+std::size_t ReadGcodeNumber(const std::string& text, std::size_t at, double* value);
 
 }  // namespace brushlab

@@ -23,24 +23,6 @@ struct Words {
   bool Has(char c) const { return values.count(c) > 0; }
 };
 
-// A G-code number as GRBL reads one: an optional sign, digits, at most one
-// decimal point; no exponent, no hexadecimal (strtod would take "0X1" as
-// hex). Returns the characters used, 0 if none.
-std::size_t ReadGcodeNumber(const std::string& text, std::size_t at, double* value) {
-  std::size_t i = at;
-  if (i < text.size() && (text[i] == '+' || text[i] == '-')) ++i;
-  const std::size_t digits_start = i;
-  bool point = false;
-  while (i < text.size() && (std::isdigit(static_cast<unsigned char>(text[i])) ||
-                             (text[i] == '.' && !point))) {
-    point = point || text[i] == '.';
-    ++i;
-  }
-  if (i == digits_start || (i == digits_start + 1 && point)) return 0;
-  *value = std::strtod(text.substr(at, i - at).c_str(), nullptr);
-  return i - at;
-}
-
 // Splits a block (upper case, no spaces) into words; returns an error
 // number (GRBL 1.1) or 0.
 int ParseWords(const std::string& block, Words* words) {
