@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <functional>
 #include <cmath>
 #include <fstream>
 #include <opencv2/aruco.hpp>
@@ -380,9 +381,11 @@ std::array<std::array<double, 2>, 4> MarkerCorners(const Marker& m) {
            {m.x_mm - h, m.y_mm - h}}};
 }
 
-// Detects the markers and returns the worst corner distance to the true
-// homography's projection, px; fails if a marker is missing or unknown.
-double WorstMarkerCornerError(const RenderedPhoto& photo, const SheetPlan& sheet) {
+// Detects the markers with cv::aruco (independent of the renderer) and
+// returns the worst distance of their corners from where `project` (sheet
+// mm -> photo px) puts the plan's; fails if a marker is missing or unknown.
+double WorstMarkerCornerError(const RenderedPhoto& photo, const SheetPlan& sheet,
+                              const std::function<void(double, double, double*, double*)>& project) {
   cv::Mat gray = AsMat(photo.image);
   if (photo.image.channels == 3) cv::cvtColor(gray, gray, cv::COLOR_RGB2GRAY);
   const cv::Ptr<cv::aruco::Dictionary> dictionary =
@@ -404,11 +407,18 @@ double WorstMarkerCornerError(const RenderedPhoto& photo, const SheetPlan& sheet
     const auto expected = MarkerCorners(marker);
     for (int k = 0; k < 4; ++k) {
       double c = 0, r = 0;
-      ApplyHomography(photo.photo_from_sheet, expected[k][0], expected[k][1], &c, &r);
+      project(expected[k][0], expected[k][1], &c, &r);
       worst = std::max(worst, std::hypot(found[k].x - c, found[k].y - r));
     }
   }
   return worst;
+}
+
+// The same against the true homography.
+double WorstMarkerCornerError(const RenderedPhoto& photo, const SheetPlan& sheet) {
+  return WorstMarkerCornerError(photo, sheet, [&photo](double x, double y, double* c, double* r) {
+    ApplyHomography(photo.photo_from_sheet, x, y, c, r);
+  });
 }
 
 Plan DefaultPlan() { return MakeGridPlan(GridOptions(), LayoutOptions()); }
@@ -618,31 +628,9 @@ TEST(PhotoGeometryTest, TheLensIsOpenCvsDistortionModel) {
 // best distance, px.
 std::pair<double, double> MarkerCornerErrors(const RenderedPhoto& photo, const SheetPlan& sheet,
                                              const PhotoGeometry& geometry) {
-  cv::Mat gray = AsMat(photo.image);
-  if (photo.image.channels == 3) cv::cvtColor(gray, gray, cv::COLOR_RGB2GRAY);
-  const cv::Ptr<cv::aruco::Dictionary> dictionary =
-      cv::aruco::getPredefinedDictionary(cv::aruco::DICT_4X4_50);
-  cv::Ptr<cv::aruco::DetectorParameters> parameters = cv::aruco::DetectorParameters::create();
-  parameters->cornerRefinementMethod = cv::aruco::CORNER_REFINE_SUBPIX;
-  std::vector<std::vector<cv::Point2f>> corners;
-  std::vector<int> ids;
-  cv::aruco::detectMarkers(gray, dictionary, corners, ids, parameters);
-  EXPECT_EQ(ids.size(), sheet.markers.size());
-  double worst = 0.0;
-  for (const Marker& marker : sheet.markers) {
-    const auto it = std::find(ids.begin(), ids.end(), marker.id);
-    if (it == ids.end()) {
-      ADD_FAILURE() << "marker " << marker.id << " not detected";
-      continue;
-    }
-    const auto& found = corners[static_cast<std::size_t>(it - ids.begin())];
-    const auto expected = MarkerCorners(marker);
-    for (int k = 0; k < 4; ++k) {
-      double c = 0, r = 0;
-      geometry.PhotoPoint(expected[k][0], expected[k][1], &c, &r);
-      worst = std::max(worst, std::hypot(found[k].x - c, found[k].y - r));
-    }
-  }
+  const double worst = WorstMarkerCornerError(photo, sheet, [&geometry](double x, double y, double* c, double* r) {
+    geometry.PhotoPoint(x, y, c, r);
+  });
   // How far the pinhole on flat paper is from the truth at the same corners.
   double pinhole_worst = 0.0;
   for (const Marker& marker : sheet.markers) {
