@@ -24,10 +24,11 @@ constexpr Family kFamilies[] = {
     {"psf", "defocus disc 0.8-2.5 px, motion smear 0-1.5 px, residual Gaussian 0.3-0.6 px"},
     {"noise", "sensor noise 1-8 levels, JPEG quality 50-95"},
     {"lighting", "vignette 0-0.5, light gradient 0-0.5 in any direction"},
-    {"paper", "paper level 150-245, fibre texture 0-0.1, table level 30-200"},
+    {"paper", "paper level 150-245, fibre texture 0-0.1, table level 30-200, cockled 0-0.6 mm"},
     {"ink", "feathering halo 0.1-0.5 mm, mottled drying, body and dwell contrast"},
     {"brush", "blunt, split, bent tips, asymmetric sides, other sizes"},
     {"camera", "tilt 0-35 deg, any azimuth, roll +-5 deg, 12-45 MP, focal 24-50 mm"},
+    {"lens", "focal 16-35 mm, radial distortion -2.5 to +1 % at the corners, tangential up to 0.1 %"},
     {"mixed", "all of the above at once"},
 };
 
@@ -138,6 +139,27 @@ void DrawCamera(Draws& d, PhotoOptions* photo) {
   photo->focal_length_mm = d.Uniform(24.0, 50.0);
 }
 
+// The distortion is drawn as the fraction it moves the photo's corners by
+// (what a lens datasheet quotes), so that it means the same at every focal
+// length: k1 r^2 + k2 r^4 at the corner's normalised radius r, a fifth of
+// it from k2.
+void DrawLens(Draws& d, PhotoOptions* photo) {
+  photo->focal_length_mm = d.Uniform(16.0, 35.0);
+  const double corner_fraction = d.Uniform(-0.025, 0.01);
+  const double sensor_height_mm = photo->sensor_width_mm * photo->height_px / photo->width_px;
+  const double r2 = (photo->sensor_width_mm * photo->sensor_width_mm + sensor_height_mm * sensor_height_mm) /
+                    (4.0 * photo->focal_length_mm * photo->focal_length_mm);
+  photo->k1 = 0.8 * corner_fraction / r2;
+  photo->k2 = 0.2 * corner_fraction / (r2 * r2);
+  photo->p1 = d.Uniform(-0.001, 0.001);
+  photo->p2 = d.Uniform(-0.001, 0.001);
+}
+
+void DrawCockle(Draws& d, PhotoOptions* photo) {
+  photo->cockle_amplitude_mm = d.Uniform(0.0, 0.6);
+  photo->cockle_wavelength_mm = d.Uniform(60.0, 150.0);
+}
+
 }  // namespace
 
 std::string BenchmarkSplitToString(BenchmarkSplit split) {
@@ -207,6 +229,9 @@ DrawnPhoto DrawBenchmarkPhoto(const std::string& family, BenchmarkSplit split, i
     p.photo.width_px = width;
     p.photo.height_px = height;
   }
+  // Drawn last, so that the other families' photos stay those they were.
+  if (all || family == "lens") DrawLens(d, &p.photo);
+  if (all || family == "paper") DrawCockle(d, &p.photo);
   p.brush.name = "drawn";
   p.brush.Check();
   p.photo.Check();
@@ -228,7 +253,9 @@ std::string DrawnPhoto::Describe() const {
       << o.motion_deg << " deg; noise " << o.noise_sigma << " jpeg " << o.jpeg_quality
       << "; light vignette " << o.vignette << " gradient " << o.light_gradient << " @ "
       << o.light_gradient_deg << " deg; paper " << o.paper_level << " texture " << o.paper_texture
-      << " table " << o.table_level << "; ink body " << i.body_transmittance << " dwell "
+      << " table " << o.table_level << " cockle " << o.cockle_amplitude_mm << " mm @ "
+      << o.cockle_wavelength_mm << " mm; lens k1 " << o.k1 << " k2 " << o.k2 << " p1 " << o.p1
+      << " p2 " << o.p2 << "; ink body " << i.body_transmittance << " dwell "
       << i.dwell_contrast << " halo " << i.halo_mm << " mm x " << i.halo_darkening << " mottle "
       << i.dwell_mottle << " @ " << i.mottle_scale_mm << " mm; brush tip " << g.tip_exponent
       << " front " << g.front_exponent << " asym " << g.asymmetry << " bend " << g.tip_bend
@@ -291,7 +318,11 @@ std::vector<FamilySummary> RunBenchmarkFamily(const std::string& family,
             ": " + e.what());
       }
       ++summary.photos;
-      if (options.verbose) say("    " + photo.Summary().BriefReport());
+      if (options.verbose) {
+        const TruthComparisonSummary figures = photo.Summary();
+        say("    " + figures.BriefReport());
+        say("    " + figures.BiasReport());
+      }
     }
     summary.figures = comparison.Summary();
     say(summary.BriefReport());

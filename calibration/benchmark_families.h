@@ -21,7 +21,8 @@
 //             residual Gaussian 0.3-0.6 px
 //   noise     sensor noise 1-8 levels, JPEG quality 50-95
 //   lighting  vignette 0-0.5, light gradient 0-0.5 in any direction
-//   paper     paper level 150-245, fibre texture 0-0.1, table level 30-200
+//   paper     paper level 150-245, fibre texture 0-0.1, table level 30-200,
+//             cockled paper (height waves 0-0.6 mm, 60-150 mm long)
 //   ink       feathering halo 0.1-0.5 mm (2-15 % darker), mottled drying
 //             10-40 % at 0.5-2 mm, body 20-42 % transmittance, dwell
 //             contrast 0.15-0.5
@@ -29,6 +30,9 @@
 //             brushes), bent tips, asymmetric sides, other sizes
 //   camera    tilt 0-35 deg, any azimuth, roll +-5 deg, 12-45 MP, focal
 //             length 24-50 mm
+//   lens      focal length 16-35 mm, radial distortion moving the corners
+//             by -2.5 % (barrel) to +1 % (pincushion), tangential terms
+//             up to 0.001
 //   mixed     all of the above
 
 #include <cstdint>
@@ -48,7 +52,7 @@ std::string BenchmarkSplitToString(BenchmarkSplit split);  // "tune", "held-out"
 // Throws brushlab::Error for another name.
 BenchmarkSplit StringToBenchmarkSplit(const std::string& text);
 
-// sharp, soft, psf, noise, lighting, paper, ink, brush, camera, mixed.
+// sharp, soft, psf, noise, lighting, paper, ink, brush, camera, lens, mixed.
 std::vector<std::string> BenchmarkFamilyNames();
 // One line for --help; throws brushlab::Error naming the families for an
 // unknown one.

@@ -6,6 +6,7 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <set>
 
 #include "acquisition/grid_plan.h"
@@ -69,6 +70,27 @@ TEST(BenchmarkFamilies, DrawsStayInTheirRanges) {
       EXPECT_GE(camera_mp, 11.9);
       EXPECT_LE(camera_mp, 45.1);
       EXPECT_EQ(camera.photo.blur_sigma_px, base.blur_sigma_px);
+      EXPECT_EQ(camera.photo.k1, 0.0);
+
+      // The corner's radial displacement, as a fraction of its radius, from
+      // OpenCV's model at the corner's normalised radius.
+      const DrawnPhoto lens = DrawBenchmarkPhoto("lens", split, i);
+      const PhotoOptions& o = lens.photo;
+      const double half_w = 0.5 * o.sensor_width_mm / o.focal_length_mm;
+      const double r2 = half_w * half_w * (1.0 + std::pow(double(o.height_px) / o.width_px, 2));
+      const double corner = o.k1 * r2 + o.k2 * r2 * r2 + o.k3 * r2 * r2 * r2;
+      EXPECT_GE(corner, -0.025 - 1e-9);
+      EXPECT_LE(corner, 0.01 + 1e-9);
+      EXPECT_LE(std::abs(o.p1), 0.001);
+      EXPECT_LE(std::abs(o.p2), 0.001);
+      EXPECT_GE(o.focal_length_mm, 16.0);
+      EXPECT_LE(o.focal_length_mm, 35.0);
+      EXPECT_EQ(o.tilt_deg, base.tilt_deg);
+
+      const DrawnPhoto paper = DrawBenchmarkPhoto("paper", split, i);
+      EXPECT_GE(paper.photo.cockle_amplitude_mm, 0.0);
+      EXPECT_LE(paper.photo.cockle_amplitude_mm, 0.6);
+      EXPECT_EQ(paper.photo.k1, 0.0);
 
       const DrawnPhoto ink = DrawBenchmarkPhoto("ink", split, i);
       EXPECT_GE(ink.brush.ink.halo_mm, 0.1);

@@ -267,12 +267,8 @@ std::string ScenarioSummary::BriefReport() const { return figures.BriefReport();
 
 std::string ScenarioSummary::Report() const {
   std::ostringstream out;
-  out << std::fixed << std::setprecision(3) << "  " << figures.BriefReport()
-      << "\n  median signed error per vertex (du, dv), mm:";
-  for (int k = 0; k < 8; ++k) {
-    out << " " << k + 1 << " (" << figures.median_delta_mm[k].u << ", "
-        << figures.median_delta_mm[k].v << ")";
-  }
+  out << std::fixed << std::setprecision(3) << "  " << figures.BriefReport() << "\n  "
+      << figures.BiasReport();
   out << "\n  marker corners: " << corners_used << "/" << corners_planned << " used, RMS "
       << corner_rms_px << " px (plain homography " << corner_rms_before_distortion_px
       << " px); lens " << lens_sources << "; mapping vs truth RMS " << mapping_rms_px

@@ -105,4 +105,13 @@ std::string TruthComparisonSummary::BriefReport() const {
   return out.str();
 }
 
+std::string TruthComparisonSummary::BiasReport() const {
+  std::ostringstream out;
+  out << std::fixed << std::setprecision(3) << "median signed error per vertex (du, dv), mm:";
+  for (int k = 0; k < 8; ++k) {
+    out << " " << k + 1 << " (" << median_delta_mm[k].u << ", " << median_delta_mm[k].v << ")";
+  }
+  return out.str();
+}
+
 }  // namespace brushlab
