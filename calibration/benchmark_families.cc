@@ -7,6 +7,7 @@
 
 #include "acquisition/grid_plan.h"
 #include "acquisition/virtual/synthetic_ink.h"
+#include "calibration/benchmark_overlay.h"
 #include "calibration/extraction_benchmark.h"
 #include "datasets/error.h"
 
@@ -300,9 +301,16 @@ std::vector<FamilySummary> RunBenchmarkFamily(const std::string& family,
       try {
         const SheetMeasurement m = MeasureSheetPhoto(plan, p.sheet, SynthesizePlanInk(plan, p.sheet),
                                                      p.brush, p.photo, options.extraction);
-        for (const FootprintTruthError& e : m.errors) {
-          comparison.Add(e);
-          photo.Add(e);
+        for (std::size_t i = 0; i < m.errors.size(); ++i) {
+          comparison.Add(m.errors[i]);
+          photo.Add(m.errors[i]);
+          if (options.per_stroke) say(BenchmarkStrokeLine(m.strokes[i], m.extracted[i], m.errors[i], p.brush, 0.0));
+          if (!options.dump_dir.empty() && m.extracted[i].found) {
+            WriteBenchmarkOverlay(m.gray, m.homography, m.strokes[i], 0.0, p.brush, m.extracted[i],
+                                  options.dump_dir + "/" + family + "-" + BenchmarkSplitToString(split) +
+                                      "-" + std::to_string(index) + "-stroke-" +
+                                      std::to_string(m.strokes[i].stroke) + ".png");
+          }
         }
         if (options.verbose) say("    " + m.BriefReport());
       } catch (const Error& e) {

@@ -94,6 +94,12 @@ struct FamilyRunOptions {
   ExtractionOptions extraction;
   // Report each photo's drawn parameters and figures through `progress`.
   bool verbose = false;
+  // Report every stroke's errors and the extraction's reasons
+  // (BenchmarkStrokeLine).
+  bool per_stroke = false;
+  // Folder for a close-up per footprint (BenchmarkOverlay), named
+  // <family>-<split>-<index>-stroke-<n>.png; "" = none.
+  std::string dump_dir;
   std::function<void(const std::string&)> progress;
 
   void Check() const;

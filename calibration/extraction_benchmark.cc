@@ -26,15 +26,11 @@ double Seconds(std::chrono::steady_clock::time_point a, std::chrono::steady_cloc
   return std::chrono::duration<double>(b - a).count();
 }
 
-// One stroke's line of --per-stroke: its vertex errors and, for a found
-// footprint, diagnostics: the tip's error along the stroke; the signed
-// distance of the extracted outline's points to the true outline (> 0
-// outside), median over its front half and its back half; the dwell
-// position's error; the vertices' common shift and the largest error left
-// once it is taken out.
-std::string StrokeLine(const PlannedStroke& s, const FootprintExtraction& e,
-                       const FootprintTruthError& error, const BrushProfile& profile,
-                       double placement_along_mm) {
+}  // namespace
+
+std::string BenchmarkStrokeLine(const PlannedStroke& s, const FootprintExtraction& e,
+                                const FootprintTruthError& error, const BrushProfile& profile,
+                                double placement_along_mm) {
   std::ostringstream out;
   out << std::fixed << std::setprecision(3) << "    stroke " << s.stroke << " d " << s.pressure_mm
       << " theta " << s.inclination_deg << " flags " << FootprintFlagsToString(e.flags);
@@ -72,6 +68,8 @@ std::string StrokeLine(const PlannedStroke& s, const FootprintExtraction& e,
   if (!e.why.empty()) out << " | why: " << e.why;
   return out.str();
 }
+
+namespace {
 
 // The fitted mapping (sheet -> undistorted px by the homography, then the
 // lens) against the photo's true geometry, every 10 mm over the sheet.
@@ -355,7 +353,7 @@ ScenarioSummary RunBenchmarkScenario(const BenchmarkScenario& scenario,
     for (std::size_t i = 0; i < m.extracted.size(); ++i) {
       const PlannedStroke& s = m.strokes[i];
       comparison.Add(m.errors[i]);
-      if (options.per_stroke) say(StrokeLine(s, m.extracted[i], m.errors[i], profile, offset[s.stroke]));
+      if (options.per_stroke) say(BenchmarkStrokeLine(s, m.extracted[i], m.errors[i], profile, offset[s.stroke]));
       if (!options.dump_dir.empty() && m.extracted[i].found) {
         WriteBenchmarkOverlay(m.gray, m.homography, s, offset[s.stroke], profile, m.extracted[i],
                               options.dump_dir + "/" + scenario.name + "-stroke-" +

@@ -102,6 +102,17 @@ SheetMeasurement MeasureSheetPhoto(const Plan& plan, int sheet, const std::vecto
                                    const ExtractionOptions& extraction = {},
                                    const HomographyOptions& homography = {});
 
+// One stroke's line of --per-stroke: its vertex errors and, for a found
+// footprint, diagnostics: the tip's error along the stroke; the signed
+// distance of the extracted outline's points to the true outline (> 0
+// outside), median over its front half and its back half; the dwell
+// position's error (less the robot's placement error along,
+// `placement_along_mm`); the vertices' common shift and the largest error
+// left once it is taken out; the extraction's reasons.
+std::string BenchmarkStrokeLine(const PlannedStroke& s, const FootprintExtraction& e,
+                                const FootprintTruthError& error, const BrushProfile& profile,
+                                double placement_along_mm);
+
 struct BenchmarkOptions {
   // Only the first N sheets of the grid (0 = all).
   int sheets = 0;

@@ -38,6 +38,8 @@ void RunBenchmark(BenchmarkArgs& args) {
   args.family.bad_mm = args.options.bad_mm;
   args.family.extraction = args.options.extraction;
   args.family.progress = print;
+  args.family.per_stroke = args.options.per_stroke;
+  args.family.dump_dir = args.options.dump_dir;
   std::vector<FamilySummary> all;
   for (const std::string& family : args.families) {
     for (FamilySummary& s : RunBenchmarkFamily(family, args.family)) all.push_back(std::move(s));
@@ -82,7 +84,7 @@ void AddCalibrateBenchmark(CLI::App* calibrate) {
       ->capture_default_str();
   bench->add_option("--seed", o.seed, "Named scenarios: seed of the photos and the placement errors.")
       ->capture_default_str();
-  bench->add_flag("--per-stroke", o.per_stroke, "Named scenarios: print every stroke's vertex errors.");
+  bench->add_flag("--per-stroke", o.per_stroke, "Print every stroke's vertex errors and the extraction's reasons.");
   bench->add_flag("--across-from-plan", o.extraction.across_from_plan,
                   "The footprint frame's origin across the stroke on the planned path, not the "
                   "body's centre line.");
@@ -97,7 +99,7 @@ void AddCalibrateBenchmark(CLI::App* calibrate) {
                   "Named scenarios: fit no lens to the markers (a plain homography: the figures "
                   "without the lens model).");
   bench->add_option("--dump", o.dump_dir,
-                    "Named scenarios: write a close-up per footprint to this folder: the photo in "
+                    "Write a close-up per footprint to this folder: the photo in "
                     "the true footprint frame, the true outline and vertices (green) and the "
                     "extracted ones (red).");
   bench->footer(
