@@ -43,6 +43,7 @@ configure_file(cmake/version.h.in ${PROJECT_BINARY_DIR}/brushlab_version.h @ONLY
 
 # Modules, bottom layer first (see docs/design.md: dependencies point one way).
 add_subdirectory(datasets)
+add_subdirectory(imaging)
 add_subdirectory(acquisition)
 add_subdirectory(calibration)
 add_subdirectory(modeling)

@@ -28,7 +28,7 @@ brushlab_add_library(NAME calibration
     sheet_homography.cc
     stored_calibration.cc
     truth_comparison.cc
-  PUBLIC_LINK_LIBS brushlab_datasets
+  PUBLIC_LINK_LIBS brushlab_datasets brushlab_imaging
   PRIVATE_LINK_LIBS ${OpenCV_LIBS} Ceres::ceres nlohmann_json::nlohmann_json Eigen3::Eigen)
 
 # The extraction measured on the virtual robot's photos: links the renderer,

@@ -5,12 +5,12 @@
 #include <numbers>
 #include <vector>
 
-#include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
 #include "acquisition/virtual/virtual_brush.h"
 #include "calibration/lens_resampling.h"
 #include "datasets/error.h"
+#include "imaging/photo_io.h"
 
 namespace brushlab {
 namespace {
@@ -76,7 +76,10 @@ void WriteBenchmarkOverlay(const Image8& gray, const SheetHomography& homography
   };
   draw(truth_outline, TrueVertices(profile, s.pressure_mm, s.inclination_deg), cv::Scalar(0, 200, 0));
   draw(e.outline, e.vertices, cv::Scalar(0, 0, 255));
-  if (!cv::imwrite(path, out)) throw Error(path + ": cannot write the close-up");
+  Image8 rgb = AllocateImage(static_cast<std::uint64_t>(out.rows), static_cast<std::uint64_t>(out.cols), 3);
+  cv::Mat into(out.rows, out.cols, CV_8UC3, rgb.pixels.data());
+  cv::cvtColor(out, into, cv::COLOR_BGR2RGB);
+  WritePhoto(rgb, path);
 }
 
 }  // namespace brushlab

@@ -18,6 +18,7 @@
 #include "calibration/sheet_homography.h"
 #include "calibration/truth_comparison.h"
 #include "datasets/session.h"
+#include "imaging/photo_io.h"
 
 namespace brushlab {
 

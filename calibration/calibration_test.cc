@@ -24,6 +24,7 @@
 #include "datasets/error.h"
 #include "datasets/schema.h"
 #include "datasets/session.h"
+#include "imaging/photo_io.h"
 #include "tests/test_support.h"
 
 namespace brushlab {

@@ -12,6 +12,7 @@
 #include "datasets/error.h"
 #include "datasets/marker_dictionary.h"
 #include "datasets/provenance.h"
+#include "imaging/photo_io.h"
 
 namespace brushlab {
 namespace {

@@ -16,6 +16,7 @@
 #include "acquisition/virtual/virtual_brush.h"
 #include "calibration/benchmark_overlay.h"
 #include "datasets/error.h"
+#include "imaging/photo_io.h"
 
 namespace brushlab {
 namespace {

@@ -5,7 +5,6 @@
 #include <numbers>
 
 #include <opencv2/core.hpp>
-#include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
 #include "datasets/error.h"
@@ -64,17 +63,6 @@ Image8 CropTopView(const TopView& view, double sheet_height_mm, double origin_x_
   crop.channels = static_cast<std::uint64_t>(out.channels());
   crop.pixels.assign(out.data, out.data + out.total() * out.elemSize());
   return crop;
-}
-
-std::vector<std::uint8_t> EncodePng(const Image8& image, int compression) {
-  cv::Mat mat = Wrap(image);
-  if (image.channels == 3) cv::cvtColor(mat, mat, cv::COLOR_RGB2BGR);
-  std::vector<std::uint8_t> bytes;
-  if (!cv::imencode(".png", mat, bytes, {cv::IMWRITE_PNG_COMPRESSION, std::clamp(compression, 0, 9)})) {
-    throw Error("cannot encode a " + std::to_string(image.width) + " x " + std::to_string(image.height) +
-                " image as PNG");
-  }
-  return bytes;
 }
 
 }  // namespace brushlab

@@ -49,8 +49,4 @@ FootprintCropBox FootprintCropBoxAround(const std::vector<Point2>& points,
 Image8 CropTopView(const TopView& view, double sheet_height_mm, double origin_x_mm,
                    double origin_y_mm, double direction_deg, const FootprintCropBox& box);
 
-// `image` as a PNG file's bytes (zlib level `compression`, 0..9). Throws
-// brushlab::Error if it cannot be encoded.
-std::vector<std::uint8_t> EncodePng(const Image8& image, int compression = 6);
-
 }  // namespace brushlab

@@ -8,6 +8,7 @@
 #include <opencv2/imgcodecs.hpp>
 
 #include "datasets/error.h"
+#include "imaging/photo_io.h"
 
 namespace brushlab {
 namespace {

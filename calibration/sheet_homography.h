@@ -1,12 +1,7 @@
 #pragma once
 
-// Photo decoding, fiducial markers and the homography photo -> sheet.
-//
-// Photos are decoded to 8-bit grey (the ink is black, the markers are black
-// and white: colour carries nothing the measurements use, and a grey JPEG
-// decode skips the chroma work). A truncated file, a file that is not an
-// image, or an image larger than `max_pixels` is refused with a message
-// naming the file.
+// Fiducial markers and the homography photo -> sheet, on the photo decoded
+// to grey (imaging/photo_io.h).
 //
 // Markers: cv::aruco with the plan's dictionary, detected on a downscaled
 // copy (speed), their corners refined on the full image (cornerSubPix) and
@@ -39,24 +34,6 @@
 #include "datasets/session.h"
 
 namespace brushlab {
-
-struct DecodeOptions {
-  // Refuse images with more pixels than this (a huge image would exhaust
-  // memory), px.
-  std::uint64_t max_pixels = 100'000'000;
-
-  void Check() const;
-};
-
-// "image/png", "image/jpeg", "image/tiff" from the file's signature; throws
-// brushlab::Error naming `what` for anything else.
-std::string PhotoMimeTypeOf(const std::vector<std::uint8_t>& bytes, const std::string& what);
-
-// Decodes a PNG, JPEG or TIFF to grey. Throws brushlab::Error naming `what`
-// (the file name) for an unknown format, a truncated or corrupt file, or an
-// image over options.max_pixels.
-Image8 DecodePhotoGray(const std::vector<std::uint8_t>& bytes, const std::string& what,
-                       const DecodeOptions& options = {});
 
 struct HomographyOptions {
   // Longest side of the downscaled copy markers are detected on, px

@@ -13,7 +13,7 @@ brushlab_add_library(NAME planner
     link_evaluation.cc
     simulation.cc
     trajectory.cc
-  PUBLIC_LINK_LIBS brushlab_modeling brushlab_virtual_robot
+  PUBLIC_LINK_LIBS brushlab_modeling brushlab_virtual_robot brushlab_imaging
   PRIVATE_LINK_LIBS ${OpenCV_LIBS} nlohmann_json::nlohmann_json)
 # The default data folder: the source tree's node_modules (tools/setup).
 target_compile_definitions(brushlab_planner PRIVATE BRUSHLAB_SOURCE_TREE="${PROJECT_SOURCE_DIR}")

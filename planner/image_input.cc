@@ -1,6 +1,5 @@
 #include "planner/image_input.h"
 
-#include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 #include <opencv2/ximgproc.hpp>
 
@@ -10,6 +9,7 @@
 #include <map>
 
 #include "datasets/error.h"
+#include "imaging/photo_io.h"
 
 namespace brushlab {
 namespace {
@@ -334,10 +334,10 @@ void ImageInputOptions::Check() const {
 
 Character LoadCharacterImage(const std::string& path, const ImageInputOptions& options) {
   options.Check();
-  if (!std::filesystem::is_regular_file(path)) throw Error(path + ": no such image file");
-  const cv::Mat grey = cv::imread(path, cv::IMREAD_GRAYSCALE);
-  if (grey.empty()) throw Error(path + ": cannot read the image (not a format OpenCV reads)");
-  return CharacterFromMat(grey, std::filesystem::path(path).stem().string(), path, options);
+  const Image8 grey = ReadPhotoGray(path);
+  const cv::Mat view(static_cast<int>(grey.height), static_cast<int>(grey.width), CV_8U,
+                     const_cast<std::uint8_t*>(grey.pixels.data()));
+  return CharacterFromMat(view, std::filesystem::path(path).stem().string(), path, options);
 }
 
 Character CharacterFromGrey(const Image8& grey, const std::string& name, const std::string& source,

@@ -107,7 +107,7 @@ TEST_F(ImageInput, BadImagesNameTheProblem) {
     std::ofstream bad(dir_.File("bad.png"));
     bad << "not an image";
   }
-  EXPECT_THAT(message(dir_.File("bad.png")), HasSubstr("cannot read the image"));
+  EXPECT_THAT(message(dir_.File("bad.png")), HasSubstr("bad.png: not a PNG, JPEG or TIFF image"));
 }
 
 }  // namespace

@@ -7,9 +7,9 @@
 #include <iomanip>
 #include <sstream>
 
-#include "acquisition/virtual/sheet_renderer.h"
 #include "datasets/error.h"
 #include "datasets/file_transaction.h"
+#include "imaging/photo_io.h"
 
 namespace brushlab {
 namespace {

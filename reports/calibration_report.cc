@@ -20,6 +20,7 @@
 #include "datasets/error.h"
 #include "datasets/file_transaction.h"
 #include "datasets/session.h"
+#include "imaging/photo_io.h"
 #include "reports/html_page.h"
 #include "reports/svg_plot.h"
 

@@ -21,7 +21,7 @@ brushlab_add_library(NAME virtual_robot
     virtual_controller.cc
     virtual_robot.cc
     virtual_time_robot.cc
-  PUBLIC_LINK_LIBS brushlab_acquisition brushlab_datasets
+  PUBLIC_LINK_LIBS brushlab_acquisition brushlab_datasets brushlab_imaging
   PRIVATE_LINK_LIBS ${OpenCV_LIBS} nlohmann_json::nlohmann_json)
 
 brushlab_add_test(NAME acquisition/brush_profile_test SRCS brush_profile_test.cc

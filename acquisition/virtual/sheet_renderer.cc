@@ -13,7 +13,6 @@
 
 #include <opencv2/aruco.hpp>
 #include <opencv2/core.hpp>
-#include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
 #include "acquisition/virtual/ink_effects.h"
@@ -750,20 +749,6 @@ void TopViewOptions::Check() const {
   }
 }
 
-std::string PhotoFormatToString(PhotoFormat format) {
-  return format == PhotoFormat::kPng ? "png" : "jpeg";
-}
-
-PhotoFormat StringToPhotoFormat(const std::string& text) {
-  if (text == "jpeg" || text == "jpg") return PhotoFormat::kJpeg;
-  if (text == "png") return PhotoFormat::kPng;
-  throw Error("unknown photo format '" + text + "' (jpeg or png)");
-}
-
-std::string PhotoMimeType(PhotoFormat format) {
-  return format == PhotoFormat::kPng ? "image/png" : "image/jpeg";
-}
-
 void PhotoOptions::Check() const {
   const auto fail = [](const std::string& what) { throw Error("photo options: " + what); };
   if (width_px < 16 || height_px < 16 || width_px > 20000 || height_px > 20000) {
@@ -1069,52 +1054,6 @@ RenderedPhoto RenderPlanarTargetPhoto(const Image8& target, double px_per_mm,
   printed.ink.bleed_mm = 0.0;
   printed.ink.body_variation = 0.0;
   return PhotographSheet(sheet, ink, px_per_mm, printed, options);
-}
-
-std::vector<std::uint8_t> EncodePhoto(const Image8& image, PhotoFormat format, int jpeg_quality) {
-  if (image.channels != 1 && image.channels != 3) {
-    throw Error("photo: cannot encode an image with " + std::to_string(image.channels) +
-                " channels");
-  }
-  if (image.pixels.size() != image.width * image.height * image.channels || image.width == 0) {
-    throw Error("photo: the image's pixels do not match its size");
-  }
-  if (jpeg_quality < 1 || jpeg_quality > 100) throw Error("photo: jpeg quality must be in [1, 100]");
-  const int type = image.channels == 3 ? CV_8UC3 : CV_8UC1;
-  cv::Mat view(static_cast<int>(image.height), static_cast<int>(image.width), type,
-               const_cast<std::uint8_t*>(image.pixels.data()));
-  cv::Mat bgr;
-  if (image.channels == 3) {
-    cv::cvtColor(view, bgr, cv::COLOR_RGB2BGR);
-  } else {
-    bgr = view;
-  }
-  std::vector<std::uint8_t> bytes;
-  bool ok = false;
-  if (format == PhotoFormat::kJpeg) {
-    ok = cv::imencode(".jpg", bgr, bytes, {cv::IMWRITE_JPEG_QUALITY, jpeg_quality});
-  } else {
-    ok = cv::imencode(".png", bgr, bytes, {cv::IMWRITE_PNG_COMPRESSION, 3});
-  }
-  if (!ok) throw Error("photo: encoding as " + PhotoFormatToString(format) + " failed");
-  return bytes;
-}
-
-void WritePhoto(const Image8& image, const std::string& path, int jpeg_quality) {
-  std::string extension = std::filesystem::path(path).extension().string();
-  std::transform(extension.begin(), extension.end(), extension.begin(),
-                 [](unsigned char ch) { return static_cast<char>(std::tolower(ch)); });
-  PhotoFormat format = PhotoFormat::kJpeg;
-  if (extension == ".png") {
-    format = PhotoFormat::kPng;
-  } else if (extension != ".jpg" && extension != ".jpeg") {
-    throw Error(path + ": unknown photo extension '" + extension + "' (.jpg, .jpeg or .png)");
-  }
-  const std::vector<std::uint8_t> bytes = EncodePhoto(image, format, jpeg_quality);
-  std::ofstream out(path, std::ios::binary | std::ios::trunc);
-  out.write(reinterpret_cast<const char*>(bytes.data()), static_cast<std::streamsize>(bytes.size()));
-  out.close();
-  if (!out) throw Error(path + ": cannot write the photo");
 }
 
 }  // namespace brushlab

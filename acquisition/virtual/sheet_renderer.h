@@ -28,6 +28,7 @@
 
 #include "acquisition/virtual/brush_profile.h"
 #include "datasets/session.h"
+#include "imaging/photo_io.h"
 
 namespace brushlab {
 
@@ -63,11 +64,6 @@ struct TopViewOptions {
 
   void Check() const;
 };
-
-enum class PhotoFormat { kJpeg, kPng };
-std::string PhotoFormatToString(PhotoFormat format);  // "jpeg", "png"
-PhotoFormat StringToPhotoFormat(const std::string& text);
-std::string PhotoMimeType(PhotoFormat format);  // "image/jpeg", "image/png"
 
 // The camera and what it adds. The camera stands on the operator's side by
 // default, looking at the sheet's centre from `tilt_deg` off the vertical. By
@@ -231,12 +227,5 @@ std::array<double, 9> PhotoFromSheet(const SheetPlan& sheet, const PhotoOptions&
 // Applies a row-major homography to a point.
 void ApplyHomography(const std::array<double, 9>& h, double x, double y, double* out_x,
                      double* out_y);
-
-// Encodes an image as JPEG (quality 1..100) or PNG.
-std::vector<std::uint8_t> EncodePhoto(const Image8& image, PhotoFormat format,
-                                      int jpeg_quality = 92);
-// Writes an image to `path`, its format by extension (.jpg, .jpeg, .png).
-// Throws brushlab::Error for another extension or a failed write.
-void WritePhoto(const Image8& image, const std::string& path, int jpeg_quality = 92);
 
 }  // namespace brushlab

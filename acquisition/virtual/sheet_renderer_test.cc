@@ -511,33 +511,6 @@ TEST(SheetRendererTest, PhotosAreDeterministicPerSeed) {
 
 // ------------------------------------------------------------- files, errors
 
-TEST(SheetRendererTest, WritesPhotosByExtension) {
-  test::TempDir dir;
-  Image8 image;
-  image.width = 4;
-  image.height = 2;
-  image.channels = 3;
-  image.pixels.assign(4 * 2 * 3, 0);
-  image.pixels[0] = 255;  // pixel (0, 0) pure red (RGB)
-  WritePhoto(image, dir.File("a.png"));
-  const cv::Mat back = cv::imread(dir.File("a.png"), cv::IMREAD_UNCHANGED);
-  ASSERT_EQ(back.type(), CV_8UC3);
-  EXPECT_EQ(back.at<cv::Vec3b>(0, 0), cv::Vec3b(0, 0, 255));  // OpenCV reads BGR
-  EXPECT_EQ(back.at<cv::Vec3b>(1, 3), cv::Vec3b(0, 0, 0));
-  WritePhoto(image, dir.File("b.JPG"), 90);
-  EXPECT_EQ(cv::imread(dir.File("b.JPG")).cols, 4);
-  const std::vector<std::uint8_t> jpeg = EncodePhoto(image, PhotoFormat::kJpeg);
-  ASSERT_GT(jpeg.size(), 3u);
-  EXPECT_EQ(jpeg[0], 0xFF);
-  EXPECT_EQ(jpeg[1], 0xD8);
-  EXPECT_EQ(PhotoMimeType(StringToPhotoFormat(PhotoFormatToString(PhotoFormat::kPng))),
-            "image/png");
-  EXPECT_THROW(WritePhoto(image, dir.File("c.bmp")), Error);
-  EXPECT_THROW(WritePhoto(image, dir.File("no/such/folder/d.png")), Error);
-  image.pixels.pop_back();
-  EXPECT_THROW(EncodePhoto(image, PhotoFormat::kPng), Error);
-}
-
 TEST(SheetRendererTest, BadInputIsAnError) {
   const BrushProfile profile = ShippedBrushProfile("fresh");
   PhotoOptions options;

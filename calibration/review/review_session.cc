@@ -15,11 +15,11 @@
 
 #include <nlohmann/json.hpp>
 #include <opencv2/core.hpp>
-#include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
 #include "calibration/corrections.h"
 #include "calibration/footprint_crop.h"
+#include "imaging/photo_io.h"
 #include "calibration/footprint_extraction.h"
 #include "datasets/footprint.h"
 #include "datasets/model_file.h"
@@ -169,15 +169,6 @@ std::int64_t IntegerField(const Json& json, const char* name, std::int64_t lo, s
   return i;
 }
 
-std::vector<std::uint8_t> Encode(const char* extension, const cv::Mat& image,
-                                 const std::vector<int>& params) {
-  std::vector<std::uint8_t> bytes;
-  if (!cv::imencode(extension, image, bytes, params)) {
-    throw Error(std::string("cannot encode the ") + extension + " image");
-  }
-  return bytes;
-}
-
 }  // namespace
 
 void ReviewSessionOptions::Check() const {
@@ -324,11 +315,11 @@ struct ReviewSession::Impl {
                        CV_8UC(static_cast<int>(image.channels)), const_cast<std::uint8_t*>(image.pixels.data()));
     const double w = static_cast<double>(image.width), h = static_cast<double>(image.height);
     const double scale = std::min(1.0, options.preview_max_px / std::max(w, h));
-    cv::Mat small;
-    cv::resize(full, small, cv::Size(static_cast<int>(std::lround(w * scale)), static_cast<int>(std::lround(h * scale))),
-               0, 0, cv::INTER_AREA);
-    if (small.channels() == 3) cv::cvtColor(small, small, cv::COLOR_RGB2BGR);
-    return Encode(".jpg", small, {cv::IMWRITE_JPEG_QUALITY, 85});
+    const int cols = static_cast<int>(std::lround(w * scale)), rows = static_cast<int>(std::lround(h * scale));
+    Image8 small = AllocateImage(static_cast<std::uint64_t>(rows), static_cast<std::uint64_t>(cols), image.channels);
+    cv::Mat into(rows, cols, full.type(), small.pixels.data());
+    cv::resize(full, into, into.size(), 0, 0, cv::INTER_AREA);
+    return EncodeJpeg(small, 85);
   }
 
   void Reload(const h5::File& file) {
