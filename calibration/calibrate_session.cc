@@ -13,6 +13,9 @@
 #include <regex>
 #include <sstream>
 
+#include <sys/resource.h>
+#include <unistd.h>
+
 #include "calibration/corrections.h"
 #include "calibration/truth_comparison.h"
 #include "datasets/error.h"
@@ -128,7 +131,7 @@ std::string SheetCalibrationSummary::BriefReport() const {
   out << std::fixed << std::setprecision(3);
   out << "sheet " << sheet << ": " << homography.BriefReport(markers_planned) << "; " << strokes
       << " strokes, " << found << " found, " << unflagged << " unflagged; decode " << decode_s
-      << " s, markers+homography " << markers_s << " s, top view " << top_view_s
+      << " s, markers " << markers_s << " s, homography " << homography_s << " s, top view " << top_view_s
       << " s, extraction " << extraction_s << " s, write " << write_s << " s, total " << total_s
       << " s";
   if (!written) out << "; the session already held this calibration: left as it was";
@@ -140,6 +143,7 @@ SheetCalibrationSummary CalibrateSheetPhoto(SessionWriter& writer, int sheet,
                                             const CalibrateOptions& options) {
   options.Check();
   const auto t0 = Clock::now();
+  const double c0 = CurrentProcessUsage().cpu_s;
   Plan plan;
   {
     const h5::File file = OpenSessionFile(writer.path());
@@ -160,23 +164,39 @@ SheetCalibrationSummary CalibrateSheetPhoto(SessionWriter& writer, int sheet,
   raw.sha256 = Sha256Hex(raw.bytes.data(), raw.bytes.size());
   raw.imported_utc = UtcNowIso8601();
   const Image8 gray = DecodePhotoGray(raw.bytes, photo_path, options.decode);
+  s.width_px = static_cast<int>(gray.width);
+  s.height_px = static_cast<int>(gray.height);
+  s.decoded_rgb_bytes = 3.0 * static_cast<double>(gray.width) * static_cast<double>(gray.height);
   const auto t1 = Clock::now();
+  const ProcessUsage u1 = CurrentProcessUsage();
+  const double c1 = u1.cpu_s;
+  s.decode_peak_bytes = u1.peak_rss_bytes;
   const SheetPlan& sheet_plan = plan.sheets[static_cast<std::size_t>(sheet)];
   s.markers_planned = static_cast<int>(sheet_plan.markers.size());
   s.homography = EstimateSheetHomography(gray, sheet_plan, photo_path + " (sheet " + std::to_string(sheet) + ")",
                                          options.homography);
   const auto t2 = Clock::now();
+  const ProcessUsage u2 = CurrentProcessUsage();
+  const double c2 = u2.cpu_s;
+  s.markers_peak_bytes = u2.peak_rss_bytes;
   TopView top;
   if (options.write_top_view) top = RenderRectifiedTopView(gray, s.homography, sheet_plan, sheet, options.top_view);
   const auto t3 = Clock::now();
+  const ProcessUsage u3 = CurrentProcessUsage();
+  const double c3 = u3.cpu_s;
+  s.top_view_peak_bytes = u3.peak_rss_bytes;
   std::vector<PlannedStroke> strokes;
   for (const PlannedStroke& p : plan.strokes) {
     if (p.sheet == sheet) strokes.push_back(p);
   }
   const std::vector<FootprintExtraction> extracted =
       ExtractFootprints(gray, s.homography, strokes, LayoutValue(plan, "reference_offset_mm", 7.0),
-                        LayoutValue(plan, "reference_length_mm", 5.0), options.extraction);
+                        LayoutValue(plan, "reference_length_mm", 5.0), options.extraction,
+                        &s.extraction_timing);
   const auto t4 = Clock::now();
+  const ProcessUsage u4 = CurrentProcessUsage();
+  const double c4 = u4.cpu_s;
+  s.extraction_peak_bytes = u4.peak_rss_bytes;
   s.strokes = static_cast<int>(extracted.size());
   for (const auto& e : extracted) {
     s.found += e.found;
@@ -258,8 +278,18 @@ SheetCalibrationSummary CalibrateSheetPhoto(SessionWriter& writer, int sheet,
     RebuildFinalFootprints(file);
   }, IfUnchanged::kSkip);
   const auto t5 = Clock::now();
+  const ProcessUsage u5 = CurrentProcessUsage();
+  const double c5 = u5.cpu_s;
+  s.write_peak_bytes = u5.peak_rss_bytes;
+  s.decode_cpu_s = c1 - c0;
+  s.markers_cpu_s = c2 - c1;
+  s.top_view_cpu_s = c3 - c2;
+  s.extraction_cpu_s = c4 - c3;
+  s.write_cpu_s = c5 - c4;
+  s.total_cpu_s = c5 - c0;
   s.decode_s = Seconds(t0, t1);
-  s.markers_s = Seconds(t1, t2);
+  s.markers_s = s.homography.markers_s;
+  s.homography_s = Seconds(t1, t2) - s.markers_s;
   s.top_view_s = Seconds(t2, t3);
   s.extraction_s = Seconds(t3, t4);
   s.write_s = Seconds(t4, t5);
@@ -300,6 +330,76 @@ std::vector<SheetCalibrationSummary> CalibrateSheetPhotos(
     if (done) done(out.back());
   }
   return out;
+}
+
+ProcessUsage CurrentProcessUsage() {
+  rusage r{};
+  getrusage(RUSAGE_SELF, &r);
+  const auto seconds = [](const timeval& t) { return static_cast<double>(t.tv_sec) + 1e-6 * static_cast<double>(t.tv_usec); };
+  ProcessUsage u;
+  u.cpu_s = seconds(r.ru_utime) + seconds(r.ru_stime);
+  u.peak_rss_bytes = 1024.0 * static_cast<double>(r.ru_maxrss);  // Linux: kB
+  // Field 22 of /proc/self/stat, after the parenthesised name: the start, in
+  // clock ticks since boot; /proc/uptime: now, s since boot.
+  std::ifstream stat("/proc/self/stat"), uptime("/proc/uptime");
+  std::string text((std::istreambuf_iterator<char>(stat)), std::istreambuf_iterator<char>());
+  double now_s = 0.0;
+  uptime >> now_s;
+  const std::size_t name_end = text.rfind(')');
+  if (name_end != std::string::npos && now_s > 0) {
+    std::istringstream fields(text.substr(name_end + 2));
+    std::string field;
+    for (int i = 3; i <= 22 && fields >> field; ++i) {
+      if (i == 22) u.wall_s = now_s - std::stod(field) / static_cast<double>(sysconf(_SC_CLK_TCK));
+    }
+  }
+  return u;
+}
+
+std::string FormatCalibrationTiming(const std::vector<SheetCalibrationSummary>& sheets,
+                                    const ProcessUsage& usage) {
+  std::ostringstream out;
+  out << std::fixed << std::setprecision(3);
+  double largest_rgb = 0.0;
+  for (const SheetCalibrationSummary& s : sheets) {
+    largest_rgb = std::max(largest_rgb, s.decoded_rgb_bytes);
+    out << "sheet " << s.sheet << " (" << s.width_px << " x " << s.height_px << " px, "
+        << std::setprecision(1) << s.width_px * static_cast<double>(s.height_px) / 1e6 << " MP)"
+        << std::setprecision(3) << ":\n  stage           wall s    CPU s  peak MB\n";
+    // A stage's row; a CPU time or peak < 0: not measured apart.
+    const auto row = [&](const char* name, double wall_s, double cpu_s, double peak_bytes, const std::string& note) {
+      out << "  " << std::left << std::setw(14) << name << std::right << std::setprecision(3) << std::setw(7)
+          << wall_s << "  " << std::setw(7);
+      if (cpu_s >= 0) {
+        out << cpu_s;
+      } else {
+        out << "";
+      }
+      out << "  " << std::setw(7) << std::setprecision(1);
+      if (peak_bytes >= 0) {
+        out << peak_bytes / 1e6;
+      } else {
+        out << "";
+      }
+      out << (note.empty() ? "" : "  (" + note + ")") << "\n";
+    };
+    row("decode", s.decode_s, s.decode_cpu_s, s.decode_peak_bytes, "");
+    row("markers", s.markers_s, s.markers_cpu_s, s.markers_peak_bytes, "CPU and peak with the homography");
+    row("homography", s.homography_s, -1, -1, "and lens");
+    row("top view", s.top_view_s, s.top_view_cpu_s, s.top_view_peak_bytes, "");
+    row("extraction", s.extraction_s, s.extraction_cpu_s, s.extraction_peak_bytes, s.extraction_timing.BriefReport());
+    row("write", s.write_s, s.write_cpu_s, s.write_peak_bytes, "");
+    row("total", s.total_s, s.total_cpu_s, -1, "");
+  }
+  out << std::setprecision(3);
+  out << "process: wall " << usage.wall_s << " s, CPU " << usage.cpu_s << " s, peak memory "
+      << std::setprecision(1) << usage.peak_rss_bytes / 1e6 << " MB";
+  if (largest_rgb > 0) {
+    out << " = " << std::setprecision(2) << usage.peak_rss_bytes / largest_rgb << " x the decoded RGB photo ("
+        << std::setprecision(1) << largest_rgb / 1e6 << " MB)";
+  }
+  out << "\n";
+  return out.str();
 }
 
 std::vector<std::pair<int, std::string>> FindSheetPhotos(const std::string& dir) {

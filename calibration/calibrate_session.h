@@ -42,13 +42,38 @@ struct SheetCalibrationSummary {
   int strokes = 0;
   int found = 0;
   int unflagged = 0;
-  // Wall time of each stage, s.
+  // Wall time of each stage, s: reading and decoding the photo, finding the
+  // markers and their corners, fitting the homography and lens, the top
+  // view, the footprints, the session's commit.
   double decode_s = 0.0;
-  double markers_s = 0.0;  // detection and homography
+  double markers_s = 0.0;
+  double homography_s = 0.0;
   double top_view_s = 0.0;
   double extraction_s = 0.0;
   double write_s = 0.0;
   double total_s = 0.0;
+  // The process's CPU time over the same stages (every thread's), s; the
+  // markers' includes the homography's.
+  double decode_cpu_s = 0.0;
+  double markers_cpu_s = 0.0;
+  double top_view_cpu_s = 0.0;
+  double extraction_cpu_s = 0.0;
+  double write_cpu_s = 0.0;
+  double total_cpu_s = 0.0;
+  // The process's peak resident set at the end of each stage, bytes (where
+  // the peak is reached).
+  double decode_peak_bytes = 0.0;
+  double markers_peak_bytes = 0.0;
+  double top_view_peak_bytes = 0.0;
+  double extraction_peak_bytes = 0.0;
+  double write_peak_bytes = 0.0;
+  // The extraction's parts (patches, stages, refinement) in CPU time.
+  ExtractionTiming extraction_timing;
+  // The photo's size, px, and what it takes decoded as 8-bit RGB, bytes (the
+  // yardstick of the calibration's peak memory).
+  int width_px = 0;
+  int height_px = 0;
+  double decoded_rgb_bytes = 0.0;
   // False when the session already held exactly this calibration (the same
   // photo, the same results): the file was left as it was.
   bool written = true;
@@ -71,6 +96,22 @@ SheetCalibrationSummary CalibrateSheetPhoto(SessionWriter& writer, int sheet,
 std::vector<SheetCalibrationSummary> CalibrateSheetPhotos(
     SessionWriter& writer, const std::vector<std::pair<int, std::string>>& photos, const CalibrateOptions& options,
     const std::function<void(const SheetCalibrationSummary&)>& done = nullptr);
+
+// What the process has used so far: the wall time since it started
+// (/proc/self/stat, 10 ms steps; loading its libraries included), its CPU
+// time, user and system, s, and its peak resident set, bytes (getrusage).
+struct ProcessUsage {
+  double wall_s = 0.0;
+  double cpu_s = 0.0;
+  double peak_rss_bytes = 0.0;
+};
+ProcessUsage CurrentProcessUsage();
+
+// Where a calibration's time and memory went, for `calibrate --timing`: per
+// sheet each stage's wall time, the extraction's parts in CPU time, and the
+// process's CPU time and peak memory against the decoded RGB photo.
+std::string FormatCalibrationTiming(const std::vector<SheetCalibrationSummary>& sheets,
+                                    const ProcessUsage& usage);
 
 // The photos `sheet-K.{jpg,jpeg,png,tif,tiff}` in `dir`, by sheet; throws
 // brushlab::Error naming the folder when it holds none.

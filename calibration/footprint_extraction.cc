@@ -2,8 +2,12 @@
 
 #include <algorithm>
 #include <atomic>
+#include <chrono>
+#include <iomanip>
 #include <sstream>
 #include <thread>
+
+#include <time.h>
 
 #include <opencv2/core.hpp>
 
@@ -26,6 +30,23 @@ namespace {
 
 using namespace extraction;  // NOLINT: the stages' types and helpers
 
+// The calling thread's CPU time, s.
+double ThreadCpuSeconds() {
+  timespec t{};
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &t);
+  return static_cast<double>(t.tv_sec) + 1e-9 * static_cast<double>(t.tv_nsec);
+}
+
+// One worker's share of ExtractionTiming, summed into it at the end;
+// ExtractOne adds the patches' and the refinement's time, its caller the
+// stroke's whole time to `total_s`.
+struct StrokeTiming {
+  double total_s = 0.0;
+  double patches_s = 0.0;
+  double refinement_s = 0.0;
+  int refined = 0;
+};
+
 // A footprint not measured yet: NaN vertices and quality, the planned
 // dwell position.
 FootprintExtraction Unmeasured(const PlannedStroke& stroke) {
@@ -44,11 +65,14 @@ FootprintExtraction Unmeasured(const PlannedStroke& stroke) {
 // marks the footprint missing, and what the stages measured until then
 // stays in the result.
 FootprintExtraction ExtractOne(const cv::Mat& image, const SheetHomography& h, const PlannedStroke& stroke,
-                               double reference_offset_mm, double reference_length_mm, const ExtractionOptions& o) {
+                               double reference_offset_mm, double reference_length_mm, const ExtractionOptions& o,
+                               StrokeTiming* timing) {
+  const double start = ThreadCpuSeconds();
   FootprintExtraction e = Unmeasured(stroke);
   FlagCollector flags;
 
   const Patch patch = SamplePatch(image, h, stroke, reference_offset_mm, reference_length_mm, o, &flags);
+  timing->patches_s += ThreadCpuSeconds() - start;
   if (flags.missing()) return flags.Close(std::move(e));
   const StrokeBody body = SegmentStroke(patch, stroke, o.body, &flags);
   if (flags.missing()) return flags.Close(std::move(e));
@@ -88,10 +112,13 @@ FootprintExtraction ExtractOne(const cv::Mat& image, const SheetHomography& h, c
   FlagCollector shaping;
   FootprintShape shape = ShapeFootprint(patch, body, sides, blur, dwell, outline.points, o, &shaping);
   if (o.refine_flagged && !o.refine && trace.bits() == kFlagIrregularOutline && !shaping.missing()) {
+    const double refine_start = ThreadCpuSeconds();
     ExtractionOptions refining = o;
     refining.refine = true;
     FlagCollector refined_shaping;
     FootprintShape refined = ShapeFootprint(patch, body, sides, blur, dwell, outline.points, refining, &refined_shaping);
+    timing->refinement_s += ThreadCpuSeconds() - refine_start;
+    ++timing->refined;
     if (refined.refined && refined.verdict.explains_outline && !refined_shaping.missing()) {
       shape = std::move(refined);
       shaping = std::move(refined_shaping);
@@ -165,20 +192,28 @@ std::vector<FootprintExtraction> ExtractFootprints(const Image8& gray,
                                                    const std::vector<PlannedStroke>& strokes,
                                                    double reference_offset_mm,
                                                    double reference_length_mm,
-                                                   const ExtractionOptions& options) {
+                                                   const ExtractionOptions& options,
+                                                   ExtractionTiming* timing) {
   options.Check();
+  const auto wall_start = std::chrono::steady_clock::now();
   THROW_CHECK(gray.channels == 1);
   const cv::Mat image(static_cast<int>(gray.height), static_cast<int>(gray.width), CV_8U,
                       const_cast<std::uint8_t*>(gray.pixels.data()));
   std::vector<FootprintExtraction> out(strokes.size());
   std::atomic<std::size_t> next{0};
+  const int threads = options.threads > 0
+                          ? options.threads
+                          : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+  std::vector<StrokeTiming> worker_timing(static_cast<std::size_t>(threads));
   // An exception in a worker thread would end the process: the stroke is
   // given as missing, with the reason, and the others are extracted.
-  const auto work = [&] {
+  const auto work = [&](int worker) {
+    StrokeTiming* clock = &worker_timing[static_cast<std::size_t>(worker)];
     for (std::size_t i = next++; i < strokes.size(); i = next++) {
+      const double start = ThreadCpuSeconds();
       try {
         out[i] = ExtractOne(image, homography, strokes[i], reference_offset_mm, reference_length_mm,
-                            options);
+                            options, clock);
       } catch (const std::exception& e) {
         FootprintExtraction& failed = out[i] = FootprintExtraction();
         failed.stroke = strokes[i].stroke;
@@ -191,16 +226,33 @@ std::vector<FootprintExtraction> ExtractFootprints(const Image8& gray,
         failed.why = std::string("extraction failed: ") + e.what();
         std::replace(failed.why.begin(), failed.why.end(), '\n', ' ');
       }
+      clock->total_s += ThreadCpuSeconds() - start;
     }
   };
-  const int threads = options.threads > 0
-                          ? options.threads
-                          : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
   std::vector<std::thread> pool;
-  for (int t = 1; t < threads; ++t) pool.emplace_back(work);
-  work();
+  for (int t = 1; t < threads; ++t) pool.emplace_back(work, t);
+  work(0);
   for (auto& t : pool) t.join();
+  if (timing != nullptr) {
+    *timing = ExtractionTiming();
+    for (const StrokeTiming& w : worker_timing) {
+      timing->patches_cpu_s += w.patches_s;
+      timing->stages_cpu_s += w.total_s - w.patches_s - w.refinement_s;
+      timing->refinement_cpu_s += w.refinement_s;
+      timing->refined += w.refined;
+    }
+    timing->threads = threads;
+    timing->wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_start).count();
+  }
   return out;
+}
+
+std::string ExtractionTiming::BriefReport() const {
+  std::ostringstream out;
+  out << std::fixed << std::setprecision(3) << threads << " threads, wall " << wall_s << " s; CPU: patches "
+      << patches_cpu_s << " s, stages " << stages_cpu_s << " s, refinement " << refinement_cpu_s << " s ("
+      << refined << " strokes)";
+  return out.str();
 }
 
 std::string ExtractionBriefReport(const std::vector<FootprintExtraction>& extractions) {

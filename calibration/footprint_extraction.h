@@ -209,15 +209,38 @@ struct FootprintExtraction {
   double edge_width_mm = 0.0;
 };
 
+// Where an extraction's time went: CPU time of each part, summed over the
+// strokes and the worker threads (so with two threads busy the parts add up
+// to about twice the wall time), s.
+struct ExtractionTiming {
+  // Resampling each stroke's patch from the photo, lighting, smoothing.
+  double patches_cpu_s = 0.0;
+  // The stages from the stroke body to the checks, the refinement apart.
+  double stages_cpu_s = 0.0;
+  // The model-based refinement of outlines flagged irregular_outline.
+  double refinement_cpu_s = 0.0;
+  // Strokes whose outline was refined (kept or not).
+  int refined = 0;
+  int threads = 0;
+  double wall_s = 0.0;
+
+  // "2 threads, wall 0.61 s; CPU: patches 0.20 s, stages 0.85 s,
+  // refinement 0.12 s (3 strokes)"
+  std::string BriefReport() const;
+};
+
 // Extracts every stroke of `strokes` (all on the photographed sheet).
 // `reference_offset_mm` and `reference_length_mm` come from the plan's
 // layout. Never throws for a bad photo: what cannot be found is flagged.
+// The results are in the order of `strokes` whatever the threads; `timing`
+// (optional) receives where the time went.
 std::vector<FootprintExtraction> ExtractFootprints(const Image8& gray,
                                                    const SheetHomography& homography,
                                                    const std::vector<PlannedStroke>& strokes,
                                                    double reference_offset_mm,
                                                    double reference_length_mm,
-                                                   const ExtractionOptions& options = {});
+                                                   const ExtractionOptions& options = {},
+                                                   ExtractionTiming* timing = nullptr);
 
 // "47/50 found, 46 unflagged, median quality 0.93"
 std::string ExtractionBriefReport(const std::vector<FootprintExtraction>& extractions);

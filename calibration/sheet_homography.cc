@@ -1,6 +1,7 @@
 #include "calibration/sheet_homography.h"
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <map>
 #include <set>
@@ -93,6 +94,11 @@ SheetHomography EstimateSheetHomography(const Image8& gray, const SheetPlan& she
                                         const HomographyOptions& options) {
   options.Check();
   THROW_CHECK(gray.channels == 1 && gray.pixels.size() == gray.width * gray.height);
+  using Clock = std::chrono::steady_clock;
+  const auto seconds_since = [](Clock::time_point t) {
+    return std::chrono::duration<double>(Clock::now() - t).count();
+  };
+  const auto start = Clock::now();
   if (options.camera.source == CameraModelSource::kFile) {
     CheckCameraFitsPhoto(options.camera, static_cast<int>(gray.width),
                          static_cast<int>(gray.height), what);
@@ -190,6 +196,8 @@ SheetHomography EstimateSheetHomography(const Image8& gray, const SheetPlan& she
                 "A lens that bends the markers out of shape needs a camera file: brushlab "
                 "camera calibrate, then calibrate --camera)");
   }
+  result.markers_s = seconds_since(start);
+  const auto fit_start = Clock::now();
   // Sheet mm -> image px: the residuals are in photo pixels.
   SheetCameraFit fit;
   if (!FitSheetCamera(sheet_points, image_points, full.cols, full.rows, options.camera,
@@ -242,6 +250,7 @@ SheetHomography EstimateSheetHomography(const Image8& gray, const SheetPlan& she
                 " agree on one homography, at least " + std::to_string(options.min_markers) +
                 " are needed" + lens_hint);
   }
+  result.fit_s = seconds_since(fit_start);
   if (result.rms_px > options.max_rms_px) {
     std::ostringstream out;
     out << what << ": " << found_text << "; the homography's reprojection RMS is "

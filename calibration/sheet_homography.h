@@ -100,6 +100,10 @@ struct SheetHomography {
   std::string lens_selection;
   double image_width_px = 0.0;
   double image_height_px = 0.0;
+  // Wall time of finding the markers and their corners, and of fitting the
+  // homography and lens to them, s.
+  double markers_s = 0.0;
+  double fit_s = 0.0;
 
   bool IsUsable() const { return num_inliers >= 8; }
   // "6/6 markers, 24/24 corners, RMS 0.12 px" and, with a lens, "(0.83 px

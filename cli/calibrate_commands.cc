@@ -23,6 +23,7 @@ struct CalibrateArgs {
   bool no_top_view = false;
   bool no_lens_fit = false;
   bool accept_changed = false;
+  bool timing = false;
 };
 
 void RunCalibrate(CalibrateArgs& args) {
@@ -41,12 +42,14 @@ void RunCalibrate(CalibrateArgs& args) {
   }
   SessionWriter writer(args.session, SessionWriterOptions{args.accept_changed});
   double total = 0;
-  CalibrateSheetPhotos(writer, photos, args.options, [&](const SheetCalibrationSummary& s) {
-    std::cout << s.BriefReport() << std::endl;
-    total += s.total_s;
-  });
+  const std::vector<SheetCalibrationSummary> sheets =
+      CalibrateSheetPhotos(writer, photos, args.options, [&](const SheetCalibrationSummary& s) {
+        std::cout << s.BriefReport() << std::endl;
+        total += s.total_s;
+      });
   std::cout << std::fixed << std::setprecision(3) << photos.size() << " photos calibrated in "
             << total << " s\n";
+  if (args.timing) std::cout << FormatCalibrationTiming(sheets, CurrentProcessUsage());
 }
 
 struct EvaluateArgs {
@@ -101,6 +104,9 @@ void RegisterCalibrateCommands(CLI::App& app) {
   calibrate->add_flag("--no-lens-fit", args->no_lens_fit,
                       "Fit no lens to the markers (a plain homography) when no --camera is given; "
                       "by default a lens is kept only where the marker corners show one.");
+  calibrate->add_flag("--timing", args->timing,
+                      "Print where the time went (each stage's wall time, the extraction's parts in CPU "
+                      "time) and the process's CPU time and peak memory against the decoded RGB photo.");
   calibrate->add_flag("--accept-changed", args->accept_changed,
                       "Work on a session whose data no longer match its content hash (changed "
                       "outside brushlab) as it is, instead of refusing it; recorded in the file.");
@@ -123,6 +129,7 @@ void RegisterCalibrateCommands(CLI::App& app) {
       "  brushlab calibrate s.h5 --sheet 0 --image sheet-0.jpg\n"
       "  brushlab calibrate s.h5 --all photos/\n"
       "  brushlab calibrate s.h5 --all photos/ --camera camera.yaml\n"
+      "  brushlab calibrate s.h5 --sheet 0 --image sheet-0.jpg --timing   # stages, CPU, peak memory\n"
       "  brushlab calibrate evaluate s.h5 --truth photos/truth.csv");
   calibrate->callback([args, calibrate] {
     if (calibrate->get_subcommands().empty()) {
