@@ -165,6 +165,9 @@ EdgeFit FitEdgeProfile(const std::vector<double>& y, double x0, double dx, doubl
     s2y += p2[k] * y[k];
     syy += y[k] * y[k];
   }
+  // The table once, not through Normal() per sample (the scan and the
+  // golden section evaluate ~50 trial edges): the same lookups.
+  const std::vector<double>& cdf = Normal().cdf;
   const auto fit_at = [&](double e1) {
     EdgeFit f;
     const bool given = std::isfinite(fixed_body) && has_outer;
@@ -172,7 +175,7 @@ EdgeFit FitEdgeProfile(const std::vector<double>& y, double x0, double dx, doubl
     f.edge = e;
     double s_1 = 0, s_11 = 0, s_12 = 0, s_1y = 0;
     for (std::size_t k = 0; k < n; ++k) {
-      const double p1 = Phi((xs[k] - e) * inv_sigma);
+      const double p1 = NormalTable::Lookup(cdf, (xs[k] - e) * inv_sigma, 0.0, 1.0);
       s_1 += p1;
       s_11 += p1 * p1;
       s_12 += p1 * p2[k];
