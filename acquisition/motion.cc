@@ -509,6 +509,14 @@ std::string ToGcode(const RobotProgram& program) {
   return text;
 }
 
+std::vector<ProgramLineRecord> ToProgramRecords(const RobotProgram& program) {
+  std::vector<ProgramLineRecord> records;
+  for (const ProgramLine& line : ToProgramLines(program)) {
+    records.push_back({line.text, line.stroke, line.ends_stroke});
+  }
+  return records;
+}
+
 namespace {
 
 std::string CsvField(const std::string& text) {

@@ -181,6 +181,9 @@ struct ProgramLine {
 std::vector<ProgramLine> ToProgramLines(const RobotProgram& program);
 // The lines joined, each ended by "\n".
 std::string ToGcode(const RobotProgram& program);
+// The lines as a run records and streams them (acquisition_run.h): text,
+// stroke, whether the line's ok completes the stroke.
+std::vector<ProgramLineRecord> ToProgramRecords(const RobotProgram& program);
 
 // The waypoints as CSV, header
 // index,kind,x_mm,y_mm,z_mm,a_deg,b_deg,c_deg,feed_mm_per_min,dwell_s,stroke,comment

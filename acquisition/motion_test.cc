@@ -342,6 +342,24 @@ TEST_F(DefaultGrid, EachStrokeIsOneBlockEndedByAG4ThatCompletesIt) {
   }
 }
 
+// What a run streams and records is the exported G-code line for line, each
+// stroke completed by the ok of its own G4 and by nothing else.
+TEST_F(DefaultGrid, RecordsAreTheGcodeLinesWithTheirStrokesEnds) {
+  const std::vector<ProgramLineRecord> records = ToProgramRecords(program_);
+  std::string joined;
+  std::map<int, int> ends;
+  for (const ProgramLineRecord& r : records) {
+    joined += r.text + "\n";
+    if (r.ends_stroke) {
+      ++ends[r.stroke];
+      EXPECT_EQ(r.text.rfind("G4 P0.01", 0), 0u) << r.text;
+    }
+  }
+  EXPECT_EQ(joined, ToGcode(program_));
+  ASSERT_EQ(ends.size(), plan_.strokes.size());
+  for (const PlannedStroke& s : plan_.strokes) EXPECT_EQ(ends[s.stroke], 1) << "stroke " << s.stroke;
+}
+
 TEST_F(DefaultGrid, HeaderDocumentsTheConventionsAndLinesFitTheControllers) {
   const std::string gcode = ToGcode(program_);
   EXPECT_NE(gcode.find("G4 P is the dwell in seconds, on LinuxCNC and Grbl alike"),

@@ -4,6 +4,7 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cerrno>
 #include <cstring>
 #include <filesystem>
@@ -117,11 +118,9 @@ void RunAcquireExport(const ExportArgs& args) {
     program.description = "session " + metadata.session_id + ", " +
                           fs::path(args.session).filename().string();
   }
-  const std::vector<ProgramLine> lines = ToProgramLines(program);
-  std::string gcode;
-  for (const ProgramLine& line : lines) gcode += line.text + "\n";
+  const std::string gcode = ToGcode(program);
   WriteFileAtomically(args.gcode, gcode, args.force);
-  std::cout << "wrote " << args.gcode << " (" << lines.size()
+  std::cout << "wrote " << args.gcode << " (" << std::count(gcode.begin(), gcode.end(), '\n')
             << " lines): " << program.BriefReport() << "\n";
   if (!args.waypoints.empty()) {
     WriteFileAtomically(args.waypoints,

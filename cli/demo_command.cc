@@ -20,6 +20,7 @@
 #include "acquisition/motion.h"
 #include "acquisition/virtual/sheet_placement.h"
 #include "acquisition/virtual/virtual_robot.h"
+#include "acquisition/virtual/virtual_robot_server.h"
 #include "calibration/calibrate_session.h"
 #include "cli/commands.h"
 #include "datasets/error.h"
@@ -79,39 +80,18 @@ void RunDemo(const DemoArgs& args) {
   CheckPlacementsForSheets(controller_options.sheet_placements,
                            static_cast<int>(plan.sheets.size()));
   controller_options.Check();
-  VirtualController controller(controller_options);
   VirtualRobotOptions robot;
   robot.time_scale = args.time_scale;
-  std::atomic<bool> stop{false}, listening{false};
-  std::string address;
-  std::exception_ptr robot_error;
-  std::thread server([&] {
-    try {
-      ServeVirtualRobot(
-          robot, controller, stop,
-          [&](const std::string& bound) {
-            address = "tcp://" + bound;
-            listening = true;
-          },
-          [&](const VirtualController& drawn) {
-            std::cout << "      photographing " << drawn.ink().size() << " sheets\n";
-            for (const std::string& file :
-                 WriteSheetPhotosAndTruth(drawn, plan.sheets, profile, args.photo, photos)) {
-              std::cout << "      wrote " << file << "\n";
-            }
-          });
-    } catch (...) {
-      robot_error = std::current_exception();
-      listening = true;
+  robot.controller = controller_options;
+  VirtualRobotServer server(robot, VirtualRobotTransport::kTcp, [&](const VirtualController& drawn) {
+    std::cout << "      photographing " << drawn.ink().size() << " sheets\n";
+    for (const std::string& file :
+         WriteSheetPhotosAndTruth(drawn, plan.sheets, profile, args.photo, photos)) {
+      std::cout << "      wrote " << file << "\n";
     }
   });
-  while (!listening) std::this_thread::sleep_for(std::chrono::milliseconds(5));
-  if (robot_error) {
-    server.join();
-    std::rethrow_exception(robot_error);
-  }
   RunOptions options;
-  options.robot = address;
+  options.robot = server.address();
   std::size_t last_shown = 0;
   options.progress = [&](const RunProgress& p) {
     if (p.completed == p.total || p.completed >= last_shown + 25) {
@@ -119,22 +99,9 @@ void RunDemo(const DemoArgs& args) {
       last_shown = p.completed;
     }
   };
-  std::vector<ProgramLineRecord> program;
-  for (const ProgramLine& line : ToProgramLines(MakeRobotProgram(plan))) {
-    program.push_back({line.text, line.stroke, line.ends_stroke});
-  }
-  RunSummary summary;
-  try {
-    summary = RunAcquisition(session, program, options);
-  } catch (...) {
-    stop = true;
-    server.join();
-    throw;
-  }
+  const RunSummary summary = RunAcquisition(session, ToProgramRecords(MakeRobotProgram(plan)), options);
   // The robot photographs when the program ends (M2); give it the time.
-  stop = true;
-  server.join();
-  if (robot_error) std::rethrow_exception(robot_error);
+  server.Stop();
   std::cout << "      " << summary.BriefReport() << "\n";
 
   std::cout << "[3/6] calibrating the photos\n";

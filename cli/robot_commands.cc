@@ -19,6 +19,7 @@
 #include "acquisition/motion.h"
 #include "acquisition/virtual/sheet_placement.h"
 #include "acquisition/virtual/virtual_robot.h"
+#include "acquisition/virtual/virtual_robot_server.h"
 #include "planner/link_evaluation.h"
 #include "planner/plan_file.h"
 #include "planner/plan_writing.h"
@@ -110,13 +111,8 @@ void Report(const std::string& file, const RunSummary& summary) {
 }
 
 void RunAcquire(RunArgs& args) {
-  std::vector<ProgramLineRecord> program;
-  {
-    const Plan plan = ReadPlan(OpenSessionFile(args.file));
-    for (const ProgramLine& line : ToProgramLines(MakeRobotProgram(plan))) {
-      program.push_back({line.text, line.stroke, line.ends_stroke});
-    }
-  }
+  const std::vector<ProgramLineRecord> program =
+      ToProgramRecords(MakeRobotProgram(ReadPlan(OpenSessionFile(args.file))));
   ConfigureRun(args);
   StopOnSignals signals;
   args.options.stop = &g_stop;
@@ -231,13 +227,10 @@ void RunSim(SimArgs& args) {
   args.photo.format = StringToPhotoFormat(args.format);
   args.photo.Check();
 
+  args.robot.controller = c;
   StopOnSignals signals;
-  VirtualController controller(c);
-  (args.pty ? ServeVirtualRobotOnTerminal : ServeVirtualRobot)(
-      args.robot, controller, g_stop,
-      [](const std::string& bound) {
-        std::cout << "listening on " << bound << std::endl;
-      },
+  VirtualRobotServer server(
+      args.robot, args.pty ? VirtualRobotTransport::kPseudoTerminal : VirtualRobotTransport::kTcp,
       [&](const VirtualController& controller) {
         std::cout << "photographing " << controller.ink().size() << " sheet(s) into "
                   << args.out_dir << std::endl;
@@ -246,6 +239,8 @@ void RunSim(SimArgs& args) {
           std::cout << "wrote " << file << std::endl;
         }
       });
+  std::cout << "listening on " << server.bound() << std::endl;
+  server.ServeUntil(g_stop);
 }
 
 struct EvaluateArgs {

@@ -21,6 +21,7 @@
 #include "acquisition/virtual/brush_profile.h"
 #include "acquisition/motion.h"
 #include "acquisition/virtual/virtual_robot.h"
+#include "acquisition/virtual/virtual_robot_server.h"
 #include "acquisition/virtual/virtual_time_robot.h"
 #include "datasets/error.h"
 #include "datasets/schema.h"
@@ -70,51 +71,14 @@ class TimedSessionStore : public RunRecordStore {
 };
 
 // A virtual robot served on loopback from a thread of this process.
-class RobotThread {
- public:
-  RobotThread(const VirtualControllerOptions& controller, double time_scale, double latency_s)
-      : controller_(std::make_unique<VirtualController>(controller)) {
-    options_.time_scale = time_scale;
-    options_.link_latency_s = latency_s;
-    options_.state_mutex = &mutex_;
-    options_.drop_connection = &drop_;
-    std::atomic<bool> listening{false};
-    thread_ = std::thread([this, &listening] {
-      ServeVirtualRobot(
-          options_, *controller_, stop_,
-          [&](const std::string& bound) {
-            address_ = "tcp://" + bound;
-            listening = true;
-          },
-          nullptr);
-    });
-    while (!listening) std::this_thread::sleep_for(std::chrono::milliseconds(2));
-  }
-  ~RobotThread() {
-    stop_ = true;
-    thread_.join();
-  }
-  RobotThread(const RobotThread&) = delete;
-  RobotThread& operator=(const RobotThread&) = delete;
-
-  const std::string& address() const { return address_; }
-  void Drop() { drop_ = true; }
-  void ClearDrop() { drop_ = false; }
-  template <typename F>
-  auto Locked(F f) -> decltype(f(std::declval<const VirtualController&>())) {
-    std::lock_guard<std::mutex> lock(mutex_);
-    return f(*controller_);
-  }
-
- private:
-  VirtualRobotOptions options_;
-  std::mutex mutex_;
-  std::unique_ptr<VirtualController> controller_;
-  std::atomic<bool> stop_{false};
-  std::atomic<bool> drop_{false};
-  std::thread thread_;
-  std::string address_;
-};
+std::unique_ptr<VirtualRobotServer> ServeRobot(const VirtualControllerOptions& controller,
+                                               double time_scale, double latency_s) {
+  VirtualRobotOptions options;
+  options.time_scale = time_scale;
+  options.link_latency_s = latency_s;
+  options.controller = controller;
+  return std::make_unique<VirtualRobotServer>(options);
+}
 
 VirtualControllerOptions ControllerFor(const VirtualControllerOptions& base,
                                        const LinkControllerOptions& link) {
@@ -138,12 +102,6 @@ VirtualControllerOptions PlanController(const PlanFileData& plan,
     c.sheet_height_mm = plan.sheet_height_mm;
   }
   return c;
-}
-
-std::vector<ProgramLineRecord> Records(const std::vector<ProgramLine>& lines) {
-  std::vector<ProgramLineRecord> records;
-  for (const ProgramLine& line : lines) records.push_back({line.text, line.stroke, line.ends_stroke});
-  return records;
 }
 
 // One run of `program` through the sender of acquisition_run.h on a virtual
@@ -196,7 +154,7 @@ std::vector<int> ReferenceTouchdowns(const VirtualControllerOptions& options,
 struct Job {
   std::string path;
   bool writing = false;
-  std::unique_ptr<RobotThread> robot;
+  std::unique_ptr<VirtualRobotServer> robot;
   std::vector<int> reference;
   std::set<std::size_t> completed;
 };
@@ -308,7 +266,7 @@ std::vector<StarvationRow> EvaluateStarvation(const PlanFileData& plan,
     layout.sheet_origin_x_mm = plan.sheet_origin_x_mm;
     layout.sheet_origin_y_mm = plan.sheet_origin_y_mm;
     const std::vector<ProgramLineRecord> program =
-        Records(ToProgramLines(MakePlanProgram(plan.strokes, layout)));
+        ToProgramRecords(MakePlanProgram(plan.strokes, layout));
     RunOptions run;
     run.motion.acceleration_mm_per_s2 = options.controller.acceleration_mm_per_s2;
     const VirtualTimeRun filled =
@@ -376,7 +334,7 @@ InterruptionFigures EvaluateInterruptions(const std::string& plan_path,
       CreateSessionFile(job->path, {}, grid);
       controller = ControllerFor(ControllerOptionsFor(grid, LoadBrushProfile(options.controller.brush)),
                                  options.controller);
-      program = Records(ToProgramLines(MakeRobotProgram(grid)));
+      program = ToProgramRecords(MakeRobotProgram(grid));
       strokes = grid.strokes.size();
     } else {
       job->writing = true;
@@ -387,7 +345,7 @@ InterruptionFigures EvaluateInterruptions(const std::string& plan_path,
       strokes = plan.strokes.size();
     }
     job->reference = ReferenceTouchdowns(controller, program, strokes);
-    job->robot = std::make_unique<RobotThread>(
+    job->robot = ServeRobot(
         controller, job->writing ? options.writing_time_scale : 0.0, 0.0);
     return job;
   };
@@ -469,7 +427,7 @@ InterruptionFigures EvaluateInterruptions(const std::string& plan_path,
       // It ended by itself (nothing left, the job's last strokes done
       // within the delay, or it could not start): no interruption.
     } else if (interrupt_by_drop) {
-      job->robot->Drop();
+      job->robot->DropConnection();
       Reap(pid, std::chrono::seconds(20));
       ++figures.drops;
     } else {
@@ -524,7 +482,7 @@ TimeLeftFigure EvaluateTimeLeft(const TimeLeftOptions& options) {
   const VirtualControllerOptions controller =
       ControllerFor(ControllerOptionsFor(grid, LoadBrushProfile(options.controller.brush)),
                     options.controller);
-  const std::vector<ProgramLineRecord> program = Records(ToProgramLines(MakeRobotProgram(grid)));
+  const std::vector<ProgramLineRecord> program = ToProgramRecords(MakeRobotProgram(grid));
   TimeLeftFigure figure;
   figure.strokes = grid.strokes.size();
   figure.time_scale = options.time_scale;
@@ -564,15 +522,16 @@ TimeLeftFigure EvaluateTimeLeft(const TimeLeftOptions& options) {
     figure.all_commits_s = store.seconds();
     return figure;
   }
-  RobotThread robot(controller, options.time_scale, options.latency_s);
+  const std::unique_ptr<VirtualRobotServer> robot =
+      ServeRobot(controller, options.time_scale, options.latency_s);
   Clock::time_point half;
-  run.robot = robot.address();
+  run.robot = robot->address();
   run.progress = [&](const RunProgress& p) {
     if (at_half(p)) half = Clock::now();
   };
   RunAcquisition(path, program, run);
   figure.actual_s = std::chrono::duration<double>(Clock::now() - half).count();
-  figure.total_s = robot.Locked([](const VirtualController& c) { return c.stats().machine_time_s; });
+  figure.total_s = robot->Locked([](const VirtualController& c) { return c.stats().machine_time_s; });
   return figure;
 }
 

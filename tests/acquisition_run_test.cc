@@ -23,6 +23,7 @@
 #include "acquisition/grid_plan.h"
 #include "acquisition/motion.h"
 #include "acquisition/virtual/virtual_robot.h"
+#include "acquisition/virtual/virtual_robot_server.h"
 #include "datasets/error.h"
 #include "datasets/schema.h"
 #include "datasets/session.h"
@@ -37,11 +38,7 @@ using ::brushlab::test::TempDir;
 constexpr int kTouchdownsPerStroke = 2;
 
 std::vector<ProgramLineRecord> ProgramOf(const Plan& plan) {
-  std::vector<ProgramLineRecord> lines;
-  for (const ProgramLine& line : ToProgramLines(MakeRobotProgram(plan))) {
-    lines.push_back({line.text, line.stroke, line.ends_stroke});
-  }
-  return lines;
+  return ToProgramRecords(MakeRobotProgram(plan));
 }
 
 // A virtual robot served from a thread of the test: over TCP, or over a
@@ -56,59 +53,38 @@ class Robot {
 
   // Holds a brush of the plan's length with no placement error, and the
   // faults of `options`.
-  Robot(const Plan& plan, const Options& options) {
-    brush_.geometry.brush_length_mm =
-        LayoutOptions::FromNamedValues(plan.layout).brush_length_mm;
-    brush_.placement = {0.0, 0.0};
-    VirtualControllerOptions controller = ControllerOptionsFor(plan, brush_);
-    controller.drop_at_line = options.faults.drop_at_line;
-    controller.error_at_line = options.faults.error_at_line;
-    controller.stall_at_line = options.faults.stall_at_line;
-    controller.reset_at_line = options.faults.reset_at_line;
-    controller.garble_at_line = options.faults.garble_at_line;
-    controller.cut_status_at_line = options.faults.cut_status_at_line;
-    controller.hard_limit_at_line = options.faults.hard_limit_at_line;
-    controller_ = std::make_unique<VirtualController>(controller);
+  Robot(const Plan& plan, const Options& options) : brush_(PlanBrush(plan)) {
     VirtualRobotOptions robot;
     robot.time_scale = options.time_scale;
-    robot.state_mutex = &mutex_;
-    std::atomic<bool> listening{false};
-    thread_ = std::thread([this, robot, options, &listening] {
-      (options.serial ? ServeVirtualRobotOnTerminal : ServeVirtualRobot)(
-          robot, *controller_, stop_,
-          [&](const std::string& bound) {
-            address_ = options.serial ? bound + "?baud=115200&dtr=off" : "tcp://" + bound;
-            listening = true;
-          },
-          nullptr);
-    });
-    while (!listening) std::this_thread::sleep_for(std::chrono::milliseconds(5));
+    robot.controller = ControllerOptionsFor(plan, brush_);
+    robot.controller.drop_at_line = options.faults.drop_at_line;
+    robot.controller.error_at_line = options.faults.error_at_line;
+    robot.controller.stall_at_line = options.faults.stall_at_line;
+    robot.controller.reset_at_line = options.faults.reset_at_line;
+    robot.controller.garble_at_line = options.faults.garble_at_line;
+    robot.controller.cut_status_at_line = options.faults.cut_status_at_line;
+    robot.controller.hard_limit_at_line = options.faults.hard_limit_at_line;
+    server_ = std::make_unique<VirtualRobotServer>(
+        robot, options.serial ? VirtualRobotTransport::kPseudoTerminal : VirtualRobotTransport::kTcp);
+    address_ = options.serial ? server_->address() + "?baud=115200&dtr=off" : server_->address();
   }
   explicit Robot(const Plan& plan, const VirtualControllerOptions& faults = {})
       : Robot(plan, Options{faults, 0.0, false}) {}
-  ~Robot() {
-    stop_ = true;
-    thread_.join();
-  }
   const std::string& address() const { return address_; }
   const BrushProfile& brush() const { return brush_; }
   // The controller's state, read under the server's lock: a killed client's
   // last lines may still be in the server's hands.
   int TouchdownsOf(int stroke) const {
-    std::lock_guard<std::mutex> lock(mutex_);
-    return controller_->TouchdownsOf(stroke);
+    return server_->Locked([&](const VirtualController& c) { return c.TouchdownsOf(stroke); });
   }
   Pose6 pose() const {
-    std::lock_guard<std::mutex> lock(mutex_);
-    return controller_->pose();
+    return server_->Locked([](const VirtualController& c) { return c.pose(); });
   }
   DrawnStroke Drawn(int stroke) const {
-    std::lock_guard<std::mutex> lock(mutex_);
-    return controller_->strokes().at(stroke);
+    return server_->Locked([&](const VirtualController& c) { return c.strokes().at(stroke); });
   }
   ControllerStats Stats() const {
-    std::lock_guard<std::mutex> lock(mutex_);
-    return controller_->stats();
+    return server_->Locked([](const VirtualController& c) { return c.stats(); });
   }
   // The tip of the true brush is above the paper.
   bool BrushLifted() const {
@@ -117,11 +93,15 @@ class Robot {
   }
 
  private:
-  mutable std::mutex mutex_;
+  static BrushProfile PlanBrush(const Plan& plan) {
+    BrushProfile brush;
+    brush.geometry.brush_length_mm = LayoutOptions::FromNamedValues(plan.layout).brush_length_mm;
+    brush.placement = {0.0, 0.0};
+    return brush;
+  }
+
   BrushProfile brush_;
-  std::unique_ptr<VirtualController> controller_;
-  std::atomic<bool> stop_{false};
-  std::thread thread_;
+  std::unique_ptr<VirtualRobotServer> server_;
   std::string address_;
 };
 

@@ -16,6 +16,7 @@
 #include "acquisition/virtual/brush_profile.h"
 #include "acquisition/virtual/virtual_controller.h"
 #include "acquisition/virtual/virtual_robot.h"
+#include "acquisition/virtual/virtual_robot_server.h"
 #include "planner/plan_file.h"
 #include "tests/synthetic_brush.h"
 #include "tests/test_support.h"
@@ -149,48 +150,30 @@ class PlanRobot {
   PlanRobot(const PlanFileData& plan, const VirtualControllerOptions& faults) {
     BrushProfile brush = LoadBrushProfile("fresh");
     brush.placement = {0.0, 0.0};
-    options_ = ControllerOptionsFor(LayoutOptions(), brush);
-    options_.sheet_origin_x_mm = plan.sheet_origin_x_mm;
-    options_.sheet_origin_y_mm = plan.sheet_origin_y_mm;
-    options_.drop_at_line = faults.drop_at_line;
-    controller_ = std::make_unique<VirtualController>(options_);
     VirtualRobotOptions robot;
     robot.time_scale = 0.0;
-    robot.state_mutex = &mutex_;
-    std::atomic<bool> listening{false};
-    thread_ = std::thread([this, robot, &listening] {
-      ServeVirtualRobot(robot, *controller_, stop_,
-                        [&](const std::string& bound) {
-                          address_ = "tcp://" + bound;
-                          listening = true;
-                        },
-                        nullptr);
-    });
-    while (!listening) std::this_thread::sleep_for(std::chrono::milliseconds(5));
+    robot.controller = ControllerOptionsFor(LayoutOptions(), brush);
+    robot.controller.sheet_origin_x_mm = plan.sheet_origin_x_mm;
+    robot.controller.sheet_origin_y_mm = plan.sheet_origin_y_mm;
+    robot.controller.drop_at_line = faults.drop_at_line;
+    options_ = robot.controller;
+    server_ = std::make_unique<VirtualRobotServer>(robot);
   }
-  ~PlanRobot() {
-    stop_ = true;
-    thread_.join();
-  }
-  const std::string& address() const { return address_; }
+  const std::string& address() const { return server_->address(); }
   int TouchdownsOf(int stroke) const {
-    std::lock_guard<std::mutex> lock(mutex_);
-    return controller_->TouchdownsOf(stroke);
+    return server_->Locked([&](const VirtualController& c) { return c.TouchdownsOf(stroke); });
   }
   std::vector<InkTrace> Ink() const {
-    std::lock_guard<std::mutex> lock(mutex_);
-    const auto it = controller_->ink().find(0);
-    return it == controller_->ink().end() ? std::vector<InkTrace>{} : it->second;
+    return server_->Locked([](const VirtualController& c) {
+      const auto it = c.ink().find(0);
+      return it == c.ink().end() ? std::vector<InkTrace>{} : it->second;
+    });
   }
   const VirtualControllerOptions& options() const { return options_; }
 
  private:
   VirtualControllerOptions options_;
-  mutable std::mutex mutex_;
-  std::unique_ptr<VirtualController> controller_;
-  std::atomic<bool> stop_{false};
-  std::thread thread_;
-  std::string address_;
+  std::unique_ptr<VirtualRobotServer> server_;
 };
 
 // `brushlab write`: the plan's program streamed to the virtual robot, the

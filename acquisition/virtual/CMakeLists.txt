@@ -20,6 +20,7 @@ brushlab_add_library(NAME virtual_robot
     virtual_brush.cc
     virtual_controller.cc
     virtual_robot.cc
+    virtual_robot_server.cc
     virtual_time_robot.cc
   PUBLIC_LINK_LIBS brushlab_acquisition brushlab_datasets
   PRIVATE_LINK_LIBS ${OpenCV_LIBS} nlohmann_json::nlohmann_json)
@@ -41,4 +42,6 @@ brushlab_add_test(NAME acquisition/virtual_robot_truth_test SRCS virtual_robot_t
 brushlab_add_test(NAME acquisition/virtual_controller_test SRCS virtual_controller_test.cc
   LINK_LIBS brushlab_virtual_robot)
 brushlab_add_test(NAME acquisition/virtual_time_robot_test SRCS virtual_time_robot_test.cc
+  LINK_LIBS brushlab_virtual_robot)
+brushlab_add_test(NAME acquisition/virtual_robot_server_test SRCS virtual_robot_server_test.cc
   LINK_LIBS brushlab_virtual_robot)
