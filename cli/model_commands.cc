@@ -19,7 +19,9 @@
 #include "modeling/footprint_model.h"
 #include "modeling/model_io.h"
 #include "modeling/model_selection.h"
+#include "modeling/model_summary.h"
 #include "modeling/outlier_review.h"
+#include "modeling/prediction_io.h"
 #include "modeling/robust_fit.h"
 #include "modeling/session_fit.h"
 #include "modeling/training_set.h"
@@ -119,10 +121,7 @@ void RunFit(const FitArgs& args) {
     // was fitted on).
     SessionWriterOptions writer_options;
     writer_options.accept_changed_content = args.accept_changed;
-    for (const FlaggedSession& f : RequestReviewOfOutliers(paths, robust.outliers, file.model_id, writer_options)) {
-      for (std::size_t s = 0; s < paths.size(); ++s) {
-        if (paths[s] == f.path) file.training[s].content_sha256 = f.content_sha256;
-      }
+    for (const FlaggedSession& f : FlagOutliersForReview(paths, robust.outliers, &file, writer_options)) {
       std::cout << f.path << ": " << f.outliers << " outlier(s) sent back to review ("
                 << f.added << " new request(s) in /footprints/review_requests)\n";
     }
@@ -130,72 +129,11 @@ void RunFit(const FitArgs& args) {
   }
 
   std::cout << fit.BriefReport() << "\n";
-  if (loss != RobustLoss::kNone) {
-    for (const auto& o : file.outliers) {
-      std::cout << "  outlier: session " << o.session_id << " stroke " << o.stroke << ": RMS "
-                << std::setprecision(3) << o.rms_residual_mm << " mm (" << o.standardized
-                << " sigma)\n";
-    }
-  }
+  if (loss != RobustLoss::kNone) std::cout << FormatOutliers(file);
   std::cout << "wrote " << args.output << "\n";
 }
 
-void RunModelShow(const std::string& path) {
-  const ModelFileData m = ReadModelFile(path);
-  std::ostringstream out;
-  out << std::fixed;
-  out << path << ": brushlab model " << m.model_id << "\n";
-  out << "  created " << m.created_utc << " by " << m.software_version << "\n";
-  out << "  brush: " << (m.brush.empty() ? "(not given)" : m.brush) << "\n";
-  out << "  orders (d, theta): (" << m.order_d << ", " << m.order_theta << "), " << m.num_terms()
-      << " terms, fitted by " << m.fit_method << "\n";
-  out << std::setprecision(3) << "  training range: pressure " << m.pressure_min_mm << ".."
-      << m.pressure_max_mm << " mm, inclination " << m.inclination_min_deg << ".."
-      << m.inclination_max_deg << " deg\n";
-  out << "  fit: " << m.footprints << " footprints, rank " << m.rank << ", condition "
-      << std::setprecision(1) << m.condition_number << "\n";
-  const auto& names = ModelCoordinateNames();
-  out << std::setprecision(4) << "  RMS residual (mm):";
-  for (std::size_t c = 0; c < m.rms_mm.size(); ++c) {
-    out << (c % 8 == 0 ? "\n    " : " ") << names[c] << "=" << m.rms_mm[c];
-  }
-  out << "\n";
-  if (!m.sigma_mm.empty()) {
-    out << "  residual sigma (mm):";
-    for (std::size_t c = 0; c < m.sigma_mm.size(); ++c) {
-      out << (c % 8 == 0 ? "\n    " : " ") << names[c] << "=" << m.sigma_mm[c];
-    }
-    out << "\n";
-  }
-  out << "  training set: " << m.training.size() << " session(s)\n";
-  if (!m.changed_content_accepted.empty()) {
-    out << "  fitted on sessions changed outside brushlab (--accept-changed):\n    " << m.changed_content_accepted
-        << "\n";
-  }
-  for (const TrainingSession& s : m.training) {
-    out << "    " << s.session_id << "  " << s.file_name << "  " << s.footprints
-        << " footprints  sha256 " << s.content_sha256.substr(0, 16) << "\n";
-  }
-  if (!m.cross_validation.empty()) {
-    out << "  cross-validation (" << m.cv_method << ", " << m.cv_folds
-        << " folds): RMS held-out error, mm\n";
-    for (const auto& row : m.cross_validation) {
-      out << "    (" << row.order_d << ", " << row.order_theta << ")  " << row.rms_mm << " ± "
-          << row.standard_error_mm
-          << ((row.order_d == m.order_d && row.order_theta == m.order_theta) ? "  <- fitted" : "")
-          << "\n";
-    }
-  }
-  if (!m.outliers.empty()) {
-    out << "  outliers: " << m.outliers.size() << "\n";
-    for (const auto& o : m.outliers) {
-      out << "    session " << o.session_id << " stroke " << o.stroke << ": RMS "
-          << o.rms_residual_mm << " mm (" << std::setprecision(1) << o.standardized
-          << " sigma)\n" << std::setprecision(4);
-    }
-  }
-  std::cout << out.str();
-}
+void RunModelShow(const std::string& path) { std::cout << FormatModelFile(path, ReadModelFile(path)); }
 
 std::pair<double, double> ParsePoint(const std::string& text) {
   double d = 0, t = 0;
@@ -208,121 +146,31 @@ std::pair<double, double> ParsePoint(const std::string& text) {
   return {d, t};
 }
 
-std::vector<std::string> SplitCsv(const std::string& line) {
-  std::vector<std::string> fields;
-  std::string field;
-  std::istringstream in(line);
-  while (std::getline(in, field, ',')) {
-    while (!field.empty() && (field.back() == '\r' || field.back() == ' ')) field.pop_back();
-    while (!field.empty() && field.front() == ' ') field.erase(field.begin());
-    fields.push_back(field);
-  }
-  return fields;
-}
-
-void ReadPointsCsv(const std::string& path, std::vector<double>* d, std::vector<double>* t) {
-  std::ifstream in(path);
-  if (!in) throw Error(path + ": cannot open");
-  std::string line;
-  if (!std::getline(in, line)) throw Error(path + ": empty; expected a header line");
-  const std::vector<std::string> header = SplitCsv(line);
-  int col_d = -1, col_t = -1;
-  for (std::size_t i = 0; i < header.size(); ++i) {
-    if (header[i] == "pressure_mm") col_d = static_cast<int>(i);
-    if (header[i] == "inclination_deg") col_t = static_cast<int>(i);
-  }
-  if (col_d < 0 || col_t < 0) {
-    throw Error(path + ": line 1: needs columns pressure_mm and inclination_deg");
-  }
-  int number = 1;
-  while (std::getline(in, line)) {
-    ++number;
-    if (line.empty() || line == "\r") continue;
-    const std::vector<std::string> fields = SplitCsv(line);
-    auto value = [&](int col) {
-      if (static_cast<std::size_t>(col) >= fields.size()) {
-        throw Error(path + ": line " + std::to_string(number) + ": too few columns");
-      }
-      std::size_t used = 0;
-      double v = 0;
-      try {
-        v = std::stod(fields[static_cast<std::size_t>(col)], &used);
-      } catch (const std::exception&) {
-        used = 0;
-      }
-      if (used == 0 || used != fields[static_cast<std::size_t>(col)].size() || !std::isfinite(v)) {
-        throw Error(path + ": line " + std::to_string(number) + ": '" +
-                    fields[static_cast<std::size_t>(col)] + "' is not a finite number");
-      }
-      return v;
-    };
-    d->push_back(value(col_d));
-    t->push_back(value(col_t));
-  }
-}
-
 void RunModelPredict(const std::string& model_path, const std::vector<std::string>& at,
-                     const std::string& points, const std::string& output) {
-  if (at.empty() == points.empty()) throw Error("model predict: give either --at or --points");
-  if (!points.empty() && output.empty()) throw Error("model predict: --points needs -o OUT.csv");
+                     const std::string& points_path, const std::string& output) {
+  if (at.empty() == points_path.empty()) throw Error("model predict: give either --at or --points");
+  if (!points_path.empty() && output.empty()) throw Error("model predict: --points needs -o OUT.csv");
   const FootprintModel model = ModelFromFileData(ReadModelFile(model_path));
-  std::vector<double> d, t;
+  PredictionPoints points;
   if (!at.empty()) {
     for (const std::string& a : at) {
-      const auto [pd, pt] = ParsePoint(a);
-      d.push_back(pd);
-      t.push_back(pt);
+      const auto [d, t] = ParsePoint(a);
+      points.pressure_mm.push_back(d);
+      points.inclination_deg.push_back(t);
     }
   } else {
-    ReadPointsCsv(points, &d, &t);
+    points = ReadPredictionPointsCsv(points_path);
   }
   EvaluateOptions options;
   options.derivatives = false;
   options.standard_errors = model.HasStandardErrors() && !at.empty();
-  const ModelPrediction p = model.Evaluate(d, t, options);
+  const ModelPrediction p = model.Evaluate(points.pressure_mm, points.inclination_deg, options);
   if (!at.empty()) {
-    std::ostringstream out;
-    out << std::fixed << std::setprecision(4);
-    for (std::size_t k = 0; k < d.size(); ++k) {
-      out << "d = " << d[k] << " mm, theta = " << t[k] << " deg"
-          << (p.out_of_range[k] ? "  (outside the training range: extrapolated)" : "") << "\n";
-      out << "  vertex    u_mm      v_mm" << (options.standard_errors ? "   se_u_mm  se_v_mm" : "")
-          << "\n";
-      for (int v = 0; v < 8; ++v) {
-        const Eigen::Index row = static_cast<Eigen::Index>(k);
-        out << "  " << v + 1 << "  " << std::setw(9) << p.coordinates_mm(row, 2 * v) << " "
-            << std::setw(9) << p.coordinates_mm(row, 2 * v + 1);
-        if (options.standard_errors) {
-          out << "  " << std::setw(8) << p.standard_error_mm(row, 2 * v) << " " << std::setw(8)
-              << p.standard_error_mm(row, 2 * v + 1);
-        }
-        out << "\n";
-      }
-    }
-    std::cout << out.str();
+    std::cout << FormatPredictions(points, p, options.standard_errors);
     return;
   }
-  // Written beside the target and renamed: never a half-written OUT.csv.
-  const std::string temporary = output + ".partial";
-  {
-    std::ofstream out(temporary);
-    if (!out) throw Error(output + ": cannot write");
-    out << "pressure_mm,inclination_deg";
-    for (const std::string& name : ModelCoordinateNames()) out << "," << name;
-    out << "\n" << std::setprecision(10);
-    for (std::size_t k = 0; k < d.size(); ++k) {
-      out << d[k] << "," << t[k];
-      for (int c = 0; c < 16; ++c) out << "," << p.coordinates_mm(static_cast<Eigen::Index>(k), c);
-      out << "\n";
-    }
-    out.flush();
-    if (!out) {
-      std::filesystem::remove(temporary);
-      throw Error(output + ": write failed");
-    }
-  }
-  std::filesystem::rename(temporary, output);
-  std::cout << "wrote " << d.size() << " predictions to " << output;
+  WritePredictionsCsv(output, points, p);
+  std::cout << "wrote " << points.pressure_mm.size() << " predictions to " << output;
   if (p.NumOutOfRange() > 0) {
     std::cout << " (" << p.NumOutOfRange() << " outside the training range: extrapolated)";
   }

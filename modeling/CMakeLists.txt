@@ -4,7 +4,9 @@ brushlab_add_library(NAME modeling
     footprint_model.cc
     model_io.cc
     model_selection.cc
+    model_summary.cc
     outlier_review.cc
+    prediction_io.cc
     robust_fit.cc
     session_fit.cc
     synthetic.cc
@@ -21,3 +23,7 @@ brushlab_add_test(NAME modeling/model_selection_test SRCS model_selection_test.c
   LINK_LIBS brushlab_modeling)
 brushlab_add_test(NAME modeling/robust_fit_test SRCS robust_fit_test.cc
   LINK_LIBS brushlab_modeling Ceres::ceres)
+brushlab_add_test(NAME modeling/model_summary_test SRCS model_summary_test.cc
+  LINK_LIBS brushlab_modeling)
+brushlab_add_test(NAME modeling/prediction_io_test SRCS prediction_io_test.cc
+  LINK_LIBS brushlab_modeling)

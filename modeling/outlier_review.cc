@@ -39,4 +39,18 @@ std::vector<FlaggedSession> RequestReviewOfOutliers(const std::vector<std::strin
   return out;
 }
 
+std::vector<FlaggedSession> FlagOutliersForReview(const std::vector<std::string>& paths,
+                                                  const std::vector<Outlier>& outliers,
+                                                  ModelFileData* model,
+                                                  const SessionWriterOptions& writer_options) {
+  const std::vector<FlaggedSession> flagged =
+      RequestReviewOfOutliers(paths, outliers, model->model_id, writer_options);
+  for (const FlaggedSession& f : flagged) {
+    for (std::size_t s = 0; s < paths.size() && s < model->training.size(); ++s) {
+      if (paths[s] == f.path) model->training[s].content_sha256 = f.content_sha256;
+    }
+  }
+  return flagged;
+}
+
 }  // namespace brushlab

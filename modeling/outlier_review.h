@@ -8,6 +8,7 @@
 #include <string>
 #include <vector>
 
+#include "datasets/model_file.h"
 #include "datasets/session.h"
 #include "modeling/robust_fit.h"
 
@@ -30,5 +31,14 @@ std::vector<FlaggedSession> RequestReviewOfOutliers(const std::vector<std::strin
                                                     const std::vector<Outlier>& outliers,
                                                     const std::string& model_id,
                                                     const SessionWriterOptions& writer_options = {});
+
+// The same for the outliers of `model` (a robust fit of the sessions at
+// `paths`, in its training order), which then records the content hash of
+// each session as written with its requests: the versions that hold them,
+// whose footprints are the ones it was fitted on.
+std::vector<FlaggedSession> FlagOutliersForReview(const std::vector<std::string>& paths,
+                                                  const std::vector<Outlier>& outliers,
+                                                  ModelFileData* model,
+                                                  const SessionWriterOptions& writer_options = {});
 
 }  // namespace brushlab
