@@ -124,6 +124,14 @@ void CameraCalibrationOptions::Check() const {
   if (!(max_rms_px > 0.0)) throw Error("camera calibration: max_rms_px must be > 0");
 }
 
+std::string CameraCalibrationSummary::PhotoReport() const {
+  std::ostringstream out;
+  for (std::size_t i = 0; i < photos.size() && i < corners.size(); ++i) {
+    out << "  " << photos[i] << ": " << corners[i] << " corners\n";
+  }
+  return out.str();
+}
+
 std::string CameraCalibrationSummary::BriefReport() const {
   std::ostringstream out;
   out << std::fixed << std::setprecision(3) << photos.size() << " photos, " << model.corners

@@ -73,6 +73,8 @@ struct CameraCalibrationSummary {
   std::vector<int> corners;
   // "6 photos, 312 corners, RMS 0.08 px; f 5108.2 px, k1 -0.0301 ..."
   std::string BriefReport() const;
+  // "  NAME: N corners\n" per photo.
+  std::string PhotoReport() const;
 };
 
 // Calibrates the camera from the corners found in photos named `names`, all

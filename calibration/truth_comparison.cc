@@ -105,4 +105,13 @@ std::string TruthComparisonSummary::BriefReport() const {
   return out.str();
 }
 
+std::string TruthComparisonSummary::SilentBadReport() const {
+  if (silent_bad_strokes.empty()) return "";
+  std::ostringstream out;
+  out << "unflagged footprints over " << bad_mm << " mm:";
+  for (int stroke : silent_bad_strokes) out << " " << stroke;
+  out << "\n";
+  return out.str();
+}
+
 }  // namespace brushlab

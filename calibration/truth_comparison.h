@@ -73,6 +73,8 @@ struct TruthComparisonSummary {
   // p95 0.100 mm, max 0.412 mm; unflagged median ... ; unflagged over 0.5 mm: 0;
   // flags: missing 1, irregular_outline 1" (the flags only when any)
   std::string BriefReport() const;
+  // "unflagged footprints over 0.5 mm: 12 40\n", or "" when there are none.
+  std::string SilentBadReport() const;
 };
 
 // Collects footprint comparisons (of one photo or of many) into a summary.

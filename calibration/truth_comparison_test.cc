@@ -98,6 +98,7 @@ TEST(TruthComparison, FiguresOfAHandMadeSet) {
   }
   EXPECT_NE(s.BriefReport().find("3/4 found, 2 unflagged (50.0 %)"), std::string::npos) << s.BriefReport();
   EXPECT_NE(s.BriefReport().find("unflagged over 0.500 mm: 1 3"), std::string::npos) << s.BriefReport();
+  EXPECT_EQ(s.SilentBadReport(), "unflagged footprints over 0.5 mm: 3\n");
 }
 
 TEST(TruthComparison, NothingAddedGivesNaNFigures) {
@@ -105,6 +106,7 @@ TEST(TruthComparison, NothingAddedGivesNaNFigures) {
   EXPECT_EQ(s.strokes, 0);
   EXPECT_TRUE(std::isnan(s.median_mm));
   EXPECT_DOUBLE_EQ(s.UnflaggedPercent(), 0.0);
+  EXPECT_EQ(s.SilentBadReport(), "");
 }
 
 }  // namespace

@@ -58,11 +58,7 @@ struct EvaluateArgs {
 void RunEvaluate(const EvaluateArgs& args) {
   const EvaluationSummary s = EvaluateAgainstTruth(args.session, args.truth, args.bad_mm);
   std::cout << s.BriefReport() << "\n";
-  if (!s.footprints.silent_bad_strokes.empty()) {
-    std::cout << "unflagged footprints over " << args.bad_mm << " mm:";
-    for (int stroke : s.footprints.silent_bad_strokes) std::cout << " " << stroke;
-    std::cout << "\n";
-  }
+  std::cout << s.footprints.SilentBadReport();
 }
 
 struct CorrectArgs {

@@ -88,9 +88,7 @@ void RegisterCameraCommands(CLI::App& app) {
     const CameraCalibrationSummary summary =
         CalibrateCameraFromPhotoFiles(args->photos, args->options);
     WriteCameraFile(summary.model, args->out);
-    for (std::size_t i = 0; i < summary.photos.size(); ++i) {
-      std::cout << "  " << summary.photos[i] << ": " << summary.corners[i] << " corners\n";
-    }
+    std::cout << summary.PhotoReport();
     std::cout << summary.BriefReport() << "\nwrote " << args->out << "\n";
   });
 }
