@@ -5,11 +5,16 @@ add_executable(brushlab
   acquire_commands.cc
   model_commands.cc
   robot_commands.cc
+  robot_evaluate_command.cc
+  robot_sim_command.cc
+  stop_on_signals.cc
   calibrate_commands.cc
   calibrate_benchmark.cc
   camera_commands.cc
   review_command.cc
   plan_commands.cc
+  plan_evaluate_command.cc
+  planner_options.cc
 
   report_commands.cc)
 target_link_libraries(brushlab PRIVATE

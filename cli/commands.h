@@ -21,8 +21,14 @@ void AddCalibrateBenchmark(CLI::App* calibrate);
 void RegisterReviewCommand(CLI::App& app);  // review
 // camera board, camera calibrate (cli/camera_commands.cc).
 void RegisterCameraCommands(CLI::App& app);
-// plan, plan evaluate.
+// `robot sim` and `robot evaluate` (cli/robot_sim_command.cc,
+// cli/robot_evaluate_command.cc), under `robot`.
+void AddRobotSimCommand(CLI::App* robot);
+void AddRobotEvaluateCommand(CLI::App* robot);
+// plan, report plan (cli/plan_commands.cc), plan evaluate.
 void RegisterPlanCommands(CLI::App& app);
+// `plan evaluate` (cli/plan_evaluate_command.cc), under `plan`.
+void AddPlanEvaluateCommand(CLI::App* plan);
 void RegisterReportCommands(CLI::App& app);  // report fit
 
 // Thrown by a command to end with an exit code without an error message

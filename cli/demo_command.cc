@@ -33,6 +33,7 @@
 #include "modeling/training_set.h"
 #include "planner/evaluation.h"
 #include "planner/plan_file.h"
+#include "planner/plan_job.h"
 #include "planner/plan_report.h"
 #include "reports/fit_report.h"
 
@@ -107,9 +108,10 @@ void RunDemo(const DemoArgs& args) {
   std::cout << "[3/6] calibrating the photos\n";
   {
     SessionWriter writer(session);
-    for (const auto& [sheet, path] : FindSheetPhotos(photos)) {
-      std::cout << "      " << CalibrateSheetPhoto(writer, sheet, path).BriefReport() << "\n";
-    }
+    CalibrateSheetPhotos(writer, FindSheetPhotos(photos), CalibrateOptions(),
+                         [](const SheetCalibrationSummary& s) {
+                           std::cout << "      " << s.BriefReport() << "\n";
+                         });
   }
   std::cout << "      against the robot's truth: "
             << EvaluateAgainstTruth(session, (fs::path(photos) / "truth.csv").string()).BriefReport()
@@ -155,50 +157,24 @@ void RunDemo(const DemoArgs& args) {
     std::cout << "      " << fit_report.BriefReport() << "\n";
     report_page = fit_report.html_path;
   }
-  {
-    const FootprintModel model_fitted = ModelFromFileData(ReadModelFile(model));
-    const FootprintModel& fitted_model = model_fitted;
-    std::cout << "[6/6] planning 永 with that model, writing it with the virtual robot, comparing "
-                 "with the target\n";
-    const LayoutOptions layout;
-    CharacterPlacement placement;
-    placement.x_mm = layout.sheet_width_mm / 2.0;
-    placement.y_mm = layout.sheet_height_mm / 2.0;
-    const PassagePlan yong = PlanPassage({LoadHanziCharacter("永", FindHanziDataDir())}, {placement},
-                                         fitted_model, PlannerOptions(), layout);
-    PlanCheckOptions check_options;
-    check_options.robot_brush = args.brush;
-    const PlanCheck check = CheckPlan(yong, layout, check_options);
-    PlanFileData plan_file;
-    plan_file.text = "永";
-    plan_file.character_source = "hanzi-writer-data";
-    plan_file.placements = yong.placements;
-    plan_file.model_file = fs::path(model).filename().string();
-    plan_file.model_brush = args.brush;
-    plan_file.method = PlannerMethodToString(PlannerOptions().method);
-    plan_file.model_pressure_range_mm = fitted_model.pressure_range_mm();
-    plan_file.model_inclination_range_deg = fitted_model.inclination_range_deg();
-    plan_file.range_policy = RangePolicyToString(PlannerOptions().range_policy);
-    plan_file.strokes = yong.strokes;
-    plan_file.gcode = ToGcode(yong.program);
-    plan_file.figures.push_back({"simulated", "", check.simulated_metrics, plan_file.method});
-    if (check.written_metrics) {
-      plan_file.figures.push_back({"robot", args.brush, *check.written_metrics, plan_file.method});
-      PlanImage image{"robot", check.frame.width_px, check.frame.height_px,
-                      OverlayImage(check.target, *check.written)};
-      plan_file.images.push_back(std::move(image));
-    }
-    const std::string plan_path = (fs::path(args.out_dir) / "yong-plan.h5").string();
-    fs::remove(plan_path, error);
-    WritePlanFile(plan_path, plan_file);
-    const std::string report_dir = (fs::path(args.out_dir) / "yong-report").string();
-    WritePlanReport(plan_file, plan_path, report_dir);
-    std::cout << "      simulated (model footprints): " << check.simulated_metrics.BriefReport() << "\n";
-    if (check.written_metrics) {
-      std::cout << "      written by the virtual robot: " << check.written_metrics->BriefReport() << "\n";
-    }
-    std::cout << "      wrote " << plan_path << " and " << report_dir << "/index.html\n";
+  std::cout << "[6/6] planning 永 with that model, writing it with the virtual robot, comparing "
+               "with the target\n";
+  PlanRequest request;
+  request.text = "永";
+  request.model_path = model;
+  PlanJobOptions plan_options;
+  plan_options.check.robot_brush = args.brush;
+  plan_options.output = (fs::path(args.out_dir) / "yong-plan.h5").string();
+  plan_options.replace = true;
+  fs::remove(plan_options.output, error);
+  const PlanJobSummary yong = RunPlanJob(request, plan_options);
+  const std::string yong_report = (fs::path(args.out_dir) / "yong-report").string();
+  WritePlanReport(ReadPlanFile(yong.plan_file), yong.plan_file, yong_report);
+  std::cout << "      simulated (model footprints): " << yong.simulated.BriefReport() << "\n";
+  if (yong.written) {
+    std::cout << "      written by the virtual robot: " << yong.written->BriefReport() << "\n";
   }
+  std::cout << "      wrote " << yong.plan_file << " and " << yong_report << "/index.html\n";
   std::cout << "demo output in " << args.out_dir << ": " << fs::path(session).filename().string()
             << ", photos/sheet-*.jpg, photos/truth.csv, demo-model.h5, fit-report/, yong-plan.h5, yong-report/\n";
   std::cout << "fit report: " << report_page << "\n";

@@ -7,6 +7,7 @@ brushlab_add_library(NAME planner
     image_input.cc
     medial_axis.cc
     plan_file.cc
+    plan_job.cc
     plan_report.cc
     plan_program.cc
     plan_writing.cc
@@ -26,3 +27,5 @@ brushlab_add_test(NAME planner/image_input_test SRCS image_input_test.cc
   LINK_LIBS brushlab_planner ${OpenCV_LIBS})
 brushlab_add_test(NAME planner/glyph_plan_test SRCS glyph_plan_test.cc
   LINK_LIBS brushlab_planner brushlab_test_synthetic)
+brushlab_add_test(NAME planner/plan_job_test SRCS plan_job_test.cc
+  LINK_LIBS brushlab_planner brushlab_test_synthetic ${OpenCV_LIBS})

@@ -375,6 +375,15 @@ Character LoadHanziCharacter(const std::string& character, const std::string& da
   return ParseCharacterJson(ReadText(path.string()), character, path.string(), options);
 }
 
+std::vector<Character> LoadHanziCharacters(const std::string& text, const std::string& data_dir,
+                                           const SvgPathOptions& options) {
+  std::vector<Character> characters;
+  for (const std::string& c : SplitUtf8(text)) {
+    characters.push_back(LoadHanziCharacter(c, data_dir, options));
+  }
+  return characters;
+}
+
 Character LoadCharacterJson(const std::string& path, const SvgPathOptions& options) {
   return ParseCharacterJson(ReadText(path), fs::path(path).stem().string(), path, options);
 }

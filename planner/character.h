@@ -86,6 +86,9 @@ std::string FindHanziDataDir(const std::string& option = "");
 // at DIR").
 Character LoadHanziCharacter(const std::string& character, const std::string& data_dir,
                              const SvgPathOptions& options = {});
+// Every character of the UTF-8 `text`, in order, as LoadHanziCharacter.
+std::vector<Character> LoadHanziCharacters(const std::string& text, const std::string& data_dir,
+                                           const SvgPathOptions& options = {});
 Character LoadCharacterJson(const std::string& path, const SvgPathOptions& options = {});
 
 // The UTF-8 characters of `text` (each a string), spaces and controls

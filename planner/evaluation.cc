@@ -2,7 +2,9 @@
 
 #include <algorithm>
 #include <ctime>
+#include <iomanip>
 #include <numeric>
+#include <sstream>
 
 #include "datasets/error.h"
 
@@ -130,6 +132,85 @@ std::vector<MethodEvaluation> EvaluatePlanner(
     }
   }
   return out;
+}
+
+std::vector<MethodEvaluation> EvaluatePlannerMethods(
+    const std::vector<Character>& em_characters, const FootprintModel& model,
+    const LayoutOptions& layout, const std::vector<PlannerOptions>& planners,
+    const EvaluationOptions& options,
+    const std::function<void(PlannerMethod, std::size_t, std::size_t)>& progress) {
+  std::vector<MethodEvaluation> results;
+  for (const PlannerOptions& planner : planners) {
+    EvaluationOptions one = options;
+    one.methods = {planner.method};
+    one.planner = planner;
+    const auto step = [&](std::size_t done, std::size_t total) {
+      if (progress) progress(planner.method, done, total);
+    };
+    results.push_back(EvaluatePlanner(em_characters, model, layout, one, step).front());
+  }
+  return results;
+}
+
+std::string FormatEvaluationTables(const std::vector<MethodEvaluation>& results, bool robot) {
+  std::ostringstream out;
+  out << std::fixed << std::setprecision(3);
+  out << "method   | simulated: coverage outlying  IoU  | robot: coverage outlying  IoU\n";
+  for (const MethodEvaluation& e : results) {
+    out << std::left << std::setw(8) << PlannerMethodToString(e.method) << std::right
+        << " |            " << e.MeanSimulated(&CoverageMetrics::coverage) << "    "
+        << e.MeanSimulated(&CoverageMetrics::outlying) << "  "
+        << e.MeanSimulated(&CoverageMetrics::iou) << " |";
+    if (!e.written.empty()) {
+      out << "        " << e.MeanWritten(&CoverageMetrics::coverage) << "    "
+          << e.MeanWritten(&CoverageMetrics::outlying) << "  "
+          << e.MeanWritten(&CoverageMetrics::iou);
+    }
+    out << "\n";
+  }
+  out << "planning CPU time per character (trajectories and robot program), samples outside "
+         "the model's training range:\n";
+  for (const MethodEvaluation& e : results) {
+    out << std::left << std::setw(8) << PlannerMethodToString(e.method) << std::right
+        << " | mean " << std::setprecision(1) << 1e3 * e.MeanPlanningSeconds() << " ms, max "
+        << 1e3 * e.MaxPlanningSeconds() << " ms | " << e.samples_out_of_range << " of "
+        << e.samples << " samples out of range\n"
+        << std::setprecision(3);
+  }
+  out << "where the area is lost (" << (robot ? "robot" : "simulated")
+      << "), % of the target area: outlying start/body/end/turn | missed "
+         "start/body/end/turn/crossing\n";
+  for (const MethodEvaluation& e : results) {
+    const double scale = e.target_mm2 > 0 ? 100.0 / e.target_mm2 : 0.0;
+    out << std::left << std::setw(8) << PlannerMethodToString(e.method) << std::right << " |"
+        << std::setprecision(1);
+    for (double a : e.outlying_mm2) out << " " << std::setw(5) << a * scale;
+    out << " |";
+    for (double a : e.missed_mm2) out << " " << std::setw(5) << a * scale;
+    out << " " << std::setw(5) << e.missed_crossing_mm2 * scale << "\n" << std::setprecision(3);
+  }
+  return out.str();
+}
+
+std::string EvaluationCsv(const std::vector<MethodEvaluation>& results) {
+  std::ostringstream out;
+  out << "method,character,sim_coverage,sim_outlying,sim_iou,robot_coverage,robot_outlying,robot_iou\n";
+  out << std::setprecision(5);
+  for (const MethodEvaluation& e : results) {
+    for (std::size_t i = 0; i < e.characters.size(); ++i) {
+      out << PlannerMethodToString(e.method) << "," << e.characters[i] << ","
+          << e.simulated[i].coverage() << "," << e.simulated[i].outlying() << ","
+          << e.simulated[i].iou();
+      if (i < e.written.size()) {
+        out << "," << e.written[i].coverage() << "," << e.written[i].outlying() << ","
+            << e.written[i].iou();
+      } else {
+        out << ",,,";
+      }
+      out << "\n";
+    }
+  }
+  return out.str();
 }
 
 }  // namespace brushlab

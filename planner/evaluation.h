@@ -105,4 +105,25 @@ std::vector<MethodEvaluation> EvaluatePlanner(
     const LayoutOptions& layout, const EvaluationOptions& options,
     const std::function<void(std::size_t, std::size_t)>& progress = {});
 
+// Each method with its own planner options (PlannerOptions::method names
+// it), evaluated as EvaluatePlanner does, one after the other. `progress`
+// (may be empty) gets (method, done, total) after each character.
+std::vector<MethodEvaluation> EvaluatePlannerMethods(
+    const std::vector<Character>& em_characters, const FootprintModel& model,
+    const LayoutOptions& layout, const std::vector<PlannerOptions>& planners,
+    const EvaluationOptions& options,
+    const std::function<void(PlannerMethod, std::size_t, std::size_t)>& progress = {});
+
+// The tables `brushlab plan evaluate` prints, each line ended by "\n": the
+// mean figures per method, simulated and (when written) on the robot; the
+// planning time and the samples out of range; where the area is lost, in %
+// of the target area, of the robot's ink when `robot`, else of the
+// simulation's.
+std::string FormatEvaluationTables(const std::vector<MethodEvaluation>& results, bool robot);
+
+// Per character figures as CSV: method, character, sim_coverage,
+// sim_outlying, sim_iou, robot_coverage, robot_outlying, robot_iou (empty
+// without the robot).
+std::string EvaluationCsv(const std::vector<MethodEvaluation>& results);
+
 }  // namespace brushlab

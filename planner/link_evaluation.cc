@@ -451,6 +451,32 @@ InterruptionFigures EvaluateInterruptions(const std::string& plan_path,
   return figures;
 }
 
+std::string FormatStarvationTable(const std::string& plan_path, const PlanFileData& plan,
+                                  const StarvationOptions& options) {
+  std::ostringstream out;
+  out << std::fixed << std::setprecision(2);
+  out << "starvation: " << plan_path << " (" << plan.text << ", " << plan.strokes.size()
+      << " strokes) written by the virtual robot in virtual time, " << options.latency_s * 1000.0
+      << " ms latency each way, "
+      << (options.baud > 0 ? std::to_string(options.baud) + " baud" : "no baud limit")
+      << ", GRBL 1.1 buffers (15 blocks, 128 bytes)\n";
+  out << "starved: the planner empty with the brush on the paper and more motion to "
+         "come (the brush stands); slowed: segments the brush ran, on the paper, slower "
+         "than more queued path allowed\n";
+  out << "feed mm/s | protocol           | starved | standing s | slowed segments | "
+         "slowed s | brush on paper s | beyond a filled planner s | machine s\n";
+  for (const StarvationRow& row : EvaluateStarvation(plan, options)) {
+    out << std::setw(9) << row.feed_mm_per_s << " | " << std::left << std::setw(18)
+        << StreamingProtocolToString(row.protocol) << std::right << " | " << std::setw(7)
+        << row.stats.starved_moments << " | " << std::setw(10) << row.stats.starved_s << " | "
+        << std::setw(15) << row.stats.slowed_blocks << " | " << std::setw(8) << row.stats.slowed_s
+        << " | " << std::setw(16) << row.PaperS() << " | " << std::setw(25) << row.SlowedS()
+        << " | " << std::setw(9) << row.machine_s
+        << (row.outcome == "completed" ? "" : "  (" + row.outcome + ")") << "\n";
+  }
+  return out.str();
+}
+
 void TimeLeftOptions::Check() const {
   if (!(time_scale >= 0)) throw Error("time_scale must be >= 0 (0: virtual time)");
   if (!(latency_s >= 0)) throw Error("latency_s must be >= 0");

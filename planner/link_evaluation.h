@@ -78,6 +78,11 @@ struct StarvationRow {
 // virtual robot in virtual time.
 std::vector<StarvationRow> EvaluateStarvation(const PlanFileData& plan,
                                               const StarvationOptions& options);
+// EvaluateStarvation's rows as the table `brushlab robot evaluate` prints,
+// under a header naming the plan (its file at `plan_path`), the link and
+// the columns; lines ended by "\n".
+std::string FormatStarvationTable(const std::string& plan_path, const PlanFileData& plan,
+                                  const StarvationOptions& options);
 
 struct InterruptionOptions {
   // Interruptions in all; each is a kill -9 of the sender or a link drop.

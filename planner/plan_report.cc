@@ -185,4 +185,17 @@ std::vector<std::string> WritePlanReport(const PlanFileData& plan, const std::st
   return written;
 }
 
+std::string FormatPlanFigures(const PlanFileData& plan) {
+  std::ostringstream out;
+  for (const PlanFigures& f : plan.figures) {
+    out << f.method << " " << f.kind << (f.brush.empty() ? "" : " (" + f.brush + ")") << ": "
+        << f.metrics.BriefReport() << "\n";
+  }
+  const RangeCount range = CountOutOfRange(plan.strokes);
+  out << range.out_of_range << " of " << range.samples
+      << " samples outside the model's training range (range policy "
+      << (plan.range_policy.empty() ? "not recorded" : plan.range_policy) << ")\n";
+  return out.str();
+}
+
 }  // namespace brushlab

@@ -19,4 +19,9 @@ namespace brushlab {
 std::vector<std::string> WritePlanReport(const PlanFileData& plan, const std::string& plan_path,
                                          const std::string& dir);
 
+// What `brushlab report plan` prints beside the page, each line ended by
+// "\n": the figures the plan file holds, one line each, and its samples
+// outside the model's training range.
+std::string FormatPlanFigures(const PlanFileData& plan);
+
 }  // namespace brushlab

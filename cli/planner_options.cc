@@ -1,0 +1,102 @@
+#include "cli/planner_options.h"
+
+#include <cmath>
+#include <sstream>
+
+#include "datasets/error.h"
+
+namespace brushlab::cli {
+
+std::vector<double> ParseNumbers(const std::string& text, std::size_t count, const std::string& flag,
+                                 const std::string& example) {
+  std::vector<double> values;
+  std::stringstream in(text);
+  std::string field;
+  while (std::getline(in, field, ',')) {
+    std::size_t used = 0;
+    double v = 0;
+    try {
+      v = std::stod(field, &used);
+    } catch (const std::exception&) {
+      used = 0;
+    }
+    if (used == 0 || used != field.size() || !std::isfinite(v)) {
+      throw Error(flag + " '" + text + "': expected " + example);
+    }
+    values.push_back(v);
+  }
+  if (values.size() != count) throw Error(flag + " '" + text + "': expected " + example);
+  return values;
+}
+
+PlannerOptions MakePlannerOptions(const PlannerArgs& a) {
+  PlannerOptions o;
+  o.method = StringToPlannerMethod(a.method);
+  o.medial.step_mm = a.step_mm;
+  const std::vector<double> l = ParseNumbers(a.lambdas, 3, "--lambda", "L1,L2,L3 (e.g. 1,0.8,0.5)");
+  o.lambda_distance = l[0];
+  o.lambda_inclination = l[1];
+  o.lambda_pressure = l[2];
+  // The rate limit belongs to the default method; the paper's methods run
+  // without it unless asked.
+  o.max_pressure_rate = a.max_pressure_rate >= 0.0 ? a.max_pressure_rate
+                        : o.method == PlannerMethod::kInside ? PlannerOptions().max_pressure_rate
+                                                             : 0.0;
+  o.max_inclination_rate_deg_per_mm = a.max_inclination_rate;
+  o.inside_tolerance_mm = a.inside_tolerance_mm;
+  o.width_margin_mm = a.width_margin_mm;
+  o.split_turn_deg = a.split_turn_deg;
+  o.extend_ends_mm = a.extend_ends_mm;
+  o.centre_on_chord = !a.centre_on_medial_axis;
+  o.range_policy = StringToRangePolicy(a.range_policy);
+  o.trim_ends = !a.keep_ends;
+  o.Check();
+  return o;
+}
+
+PlannerOptions MakePlannerOptions(PlannerArgs a, PlannerMethod method) {
+  a.method = PlannerMethodToString(method);
+  return MakePlannerOptions(a);
+}
+
+void AddPlannerOptions(CLI::App* app, PlannerArgs& a) {
+  app->add_option("--method", a.method,
+                  "inside (default: shrink every footprint inside the outline, centre on the "
+                  "chord, θ at 5°, rate-limited d), paper (width matching + the paper's "
+                  "shrink, eq. (6)) or width (width matching only).")
+      ->capture_default_str();
+  app->add_option("--step-mm", a.step_mm, "Medial-axis sample spacing, mm.")->capture_default_str();
+  app->add_option("--lambda", a.lambdas, "Weights λ1,λ2,λ3 of the paper's shrink (eq. (6)).")
+      ->capture_default_str();
+  app->add_option("--max-pressure-rate", a.max_pressure_rate,
+                  "Largest change of d per mm of travel, mm/mm (0 = unlimited; default 2 for "
+                  "inside, 0 for the paper's methods).");
+  app->add_option("--max-inclination-rate", a.max_inclination_rate,
+                  "Largest change of θ per mm of travel, deg/mm (0 = unlimited).")
+      ->capture_default_str();
+  app->add_option("--inside-tolerance-mm", a.inside_tolerance_mm,
+                  "inside: a vertex this far outside the outline counts as inside.")
+      ->capture_default_str();
+  app->add_option("--width-margin-mm", a.width_margin_mm,
+                  "inside: match the footprint to SW plus this much.")
+      ->capture_default_str();
+  app->add_option("--split-turn-deg", a.split_turn_deg,
+                  "inside: lift and press again where the stroke turns by more than this (0 = "
+                  "never).")
+      ->capture_default_str();
+  app->add_option("--extend-ends-mm", a.extend_ends_mm,
+                  "inside: extend the medial axis into the stroke's start and end caps by up "
+                  "to this much.")
+      ->capture_default_str();
+  app->add_option("--range-policy", a.range_policy,
+                  "bound: keep d and θ within the model's training range; report: let d go "
+                  "down to 0 where the model extrapolates, and count those samples.")
+      ->capture_default_str();
+  app->add_flag("--keep-ends", a.keep_ends,
+                "inside: write the end samples whose footprint sticks out even at the smallest "
+                "pressure allowed (default: touch down and lift off where it fits).");
+  app->add_flag("--centre-on-medial-axis", a.centre_on_medial_axis,
+                "inside: keep the footprint centre on the medial axis, not the chord's middle.");
+}
+
+}  // namespace brushlab::cli
