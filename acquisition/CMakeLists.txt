@@ -4,6 +4,7 @@
 brushlab_add_library(NAME acquisition
   SRCS
     acquisition_run.cc
+    commit_cost.cc
     grbl.cc
     grid_plan.cc
     kinematics.cc
@@ -11,6 +12,8 @@ brushlab_add_library(NAME acquisition
     motion_time.cc
   PUBLIC_LINK_LIBS brushlab_datasets)
 
+brushlab_add_test(NAME acquisition/commit_cost_test SRCS commit_cost_test.cc
+  LINK_LIBS brushlab_acquisition)
 brushlab_add_test(NAME acquisition/grid_plan_test SRCS grid_plan_test.cc
   LINK_LIBS brushlab_acquisition)
 brushlab_add_test(NAME acquisition/kinematics_test SRCS kinematics_test.cc

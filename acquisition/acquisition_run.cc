@@ -6,6 +6,7 @@
 #include <regex>
 #include <sstream>
 
+#include "acquisition/commit_cost.h"
 #include "datasets/error.h"
 #include "datasets/provenance.h"
 
@@ -384,9 +385,7 @@ class ProgramRunner {
       // Two commits per stroke still to draw, and the run's last one.
       std::size_t pending = 0;
       for (const StrokeRecord& s : record_.strokes) pending += s.state == StrokeState::kPending;
-      if (commits_ > 0) {
-        p.seconds_left += static_cast<double>(2 * pending + 1) * commit_s_ / commits_;
-      }
+      p.seconds_left += commit_costs_.Predict(2 * pending + 1);
     }
     return p;
   }
@@ -478,8 +477,9 @@ class ProgramRunner {
     const auto before = streaming ? LinkNow() : Clock::time_point();
     store_.Commit(record_);
     if (streaming) {
-      commit_s_ += std::chrono::duration<double>(LinkNow() - before).count();
-      ++commits_;
+      const double took = std::chrono::duration<double>(LinkNow() - before).count();
+      commit_s_ += took;
+      commit_costs_.Add(took);
     }
   }
 
@@ -521,9 +521,10 @@ class ProgramRunner {
   Clock::duration paused_{0};
   std::vector<double> model_s_, to_end_s_;
   double model_done_s_ = 0.0;
-  // Commits since streaming began, and their time in all, s.
-  int commits_ = 0;
+  // The time of the commits since streaming began, s, in all and one by one
+  // (for those still to come: they grow).
   double commit_s_ = 0.0;
+  CommitCostTrend commit_costs_;
   // Elapsed, commit and model time at the first stroke this run completed.
   struct PaceOrigin {
     bool set = false;
