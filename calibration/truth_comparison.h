@@ -75,6 +75,8 @@ struct TruthComparisonSummary {
   std::string BriefReport() const;
   // "median signed error per vertex (du, dv), mm: 1 (0.001, -0.002) 2 ..."
   std::string BiasReport() const;
+  // "unflagged footprints over 0.5 mm: 12 40\n", or "" when there are none.
+  std::string SilentBadReport() const;
 };
 
 // Collects footprint comparisons (of one photo or of many) into a summary.
