@@ -10,6 +10,7 @@ add_executable(brushlab
   camera_commands.cc
   review_command.cc
   plan_commands.cc
+  assess_command.cc
 
   report_commands.cc)
 target_link_libraries(brushlab PRIVATE

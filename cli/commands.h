@@ -24,6 +24,8 @@ void RegisterCameraCommands(CLI::App& app);
 // plan, plan evaluate.
 void RegisterPlanCommands(CLI::App& app);
 void RegisterReportCommands(CLI::App& app);  // report fit
+// assess, assess evaluate (cli/assess_command.cc).
+void RegisterAssessCommand(CLI::App& app);
 
 // Thrown by a command to end with an exit code without an error message
 // (e.g. `dataset validate` found problems and has printed them).

@@ -51,6 +51,7 @@ int main(int argc, char** argv) {
   brushlab::cli::RegisterReportCommands(app);
   brushlab::cli::RegisterDemoCommand(app);
   brushlab::cli::RegisterPlanCommands(app);
+  brushlab::cli::RegisterAssessCommand(app);
 
   // A command that does not exist is wrong usage, whatever follows it
   // (CLI11 would print the main help for `brushlab nosuchcommand --help`

@@ -1,6 +1,9 @@
 # Character input, medial axes, trajectory search, robot program, simulation.
 brushlab_add_library(NAME planner
   SRCS
+    assessment.cc
+    assessment_evaluation.cc
+    assessment_file.cc
     character.cc
     evaluation.cc
     glyph_image.cc
@@ -13,7 +16,7 @@ brushlab_add_library(NAME planner
     link_evaluation.cc
     simulation.cc
     trajectory.cc
-  PUBLIC_LINK_LIBS brushlab_modeling brushlab_virtual_robot
+  PUBLIC_LINK_LIBS brushlab_modeling brushlab_virtual_robot brushlab_calibration
   PRIVATE_LINK_LIBS ${OpenCV_LIBS} nlohmann_json::nlohmann_json)
 # The default data folder: the source tree's node_modules (tools/setup).
 target_compile_definitions(brushlab_planner PRIVATE BRUSHLAB_SOURCE_TREE="${PROJECT_SOURCE_DIR}")
@@ -25,4 +28,6 @@ brushlab_add_test(NAME planner/trajectory_test SRCS trajectory_test.cc
 brushlab_add_test(NAME planner/image_input_test SRCS image_input_test.cc
   LINK_LIBS brushlab_planner ${OpenCV_LIBS})
 brushlab_add_test(NAME planner/glyph_plan_test SRCS glyph_plan_test.cc
+  LINK_LIBS brushlab_planner brushlab_test_synthetic)
+brushlab_add_test(NAME planner/assessment_test SRCS assessment_test.cc
   LINK_LIBS brushlab_planner brushlab_test_synthetic)

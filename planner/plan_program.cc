@@ -173,40 +173,55 @@ RobotProgram MakePlanProgram(const std::vector<StrokeTrajectory>& strokes,
   return program;
 }
 
-VirtualWriting WriteWithVirtualRobot(const RobotProgram& program, const LayoutOptions& layout,
-                                     const RasterFrame& frame,
-                                     const VirtualWritingOptions& options) {
+VirtualInk RunOnVirtualRobot(const std::vector<std::string>& lines, const LayoutOptions& layout,
+                             const VirtualWritingOptions& options) {
   const BrushProfile profile = LoadBrushProfile(options.brush);
   VirtualControllerOptions c = ControllerOptionsFor(layout, profile);
   if (!options.placement_error) c.placement_sigma_along_mm = c.placement_sigma_across_mm = 0.0;
   c.seed = options.seed;
   VirtualController controller(c);
 
-  VirtualWriting out;
-  const std::vector<ProgramLine> lines = ToProgramLines(program);
+  VirtualInk out;
   for (std::size_t n = 0; n < lines.size(); ++n) {
-    const std::vector<std::string> replies = controller.ExecuteLine(lines[n].text);
+    const std::vector<std::string> replies = controller.ExecuteLine(lines[n]);
     const std::string reply = replies.empty() ? "" : replies.back();
     if (reply != "ok") {
       throw Error("the virtual robot answered '" + reply + "' to line " + std::to_string(n + 1) +
-                  ": " + lines[n].text);
+                  ": " + lines[n]);
     }
   }
   out.lines = static_cast<int>(lines.size());
+  const auto it = controller.ink().find(0);
+  if (it != controller.ink().end()) out.traces = it->second;
+  for (const auto& [stroke, drawn] : controller.strokes()) out.touchdowns += drawn.touchdowns;
+  return out;
+}
+
+VirtualWriting WriteWithVirtualRobot(const RobotProgram& program, const LayoutOptions& layout,
+                                     const RasterFrame& frame,
+                                     const VirtualWritingOptions& options) {
+  std::vector<std::string> lines;
+  for (const ProgramLine& line : ToProgramLines(program)) lines.push_back(line.text);
+  return InkOnRaster(RunOnVirtualRobot(lines, layout, options), frame, options);
+}
+
+VirtualWriting InkOnRaster(VirtualInk ink, const RasterFrame& frame,
+                           const VirtualWritingOptions& options) {
+  const BrushProfile profile = LoadBrushProfile(options.brush);
+  VirtualWriting out;
+  out.lines = ink.lines;
+  out.touchdowns = ink.touchdowns;
 
   // Render only the frame's part of the sheet: the traces moved so that
   // the frame's lower-left corner is a small sheet's origin.
   const double min_y_mm = frame.max_y_mm - frame.height_px / frame.px_per_mm;
-  std::vector<InkTrace> traces;
-  const auto it = controller.ink().find(0);
-  if (it != controller.ink().end()) traces = it->second;
+  std::vector<InkTrace> traces = std::move(ink.traces);
   for (InkTrace& t : traces) {
     for (ContactSample& s : t.samples) {
       s.x_mm -= frame.min_x_mm;
       s.y_mm -= min_y_mm;
     }
   }
-  for (const auto& [stroke, drawn] : controller.strokes()) out.touchdowns += drawn.touchdowns;
   SheetPlan sheet;
   sheet.width_mm = frame.width_px / frame.px_per_mm;
   sheet.height_mm = frame.height_px / frame.px_per_mm;

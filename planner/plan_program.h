@@ -56,6 +56,20 @@ struct VirtualWritingOptions {
   }();
 };
 
+// What the virtual robot drew on the plan's sheet (sheet frame, mm).
+struct VirtualInk {
+  std::vector<InkTrace> traces;
+  int lines = 0;
+  int touchdowns = 0;
+};
+
+// Streams G-code lines (a plan's /program, as `brushlab write` does) to a
+// virtual controller (the GRBL line protocol in process, as `robot sim`
+// serves it) holding options.brush. Throws brushlab::Error naming the line
+// the controller refused.
+VirtualInk RunOnVirtualRobot(const std::vector<std::string>& lines, const LayoutOptions& layout,
+                             const VirtualWritingOptions& options = {});
+
 struct VirtualWriting {
   // The written ink on `frame`, and the clean top view it came from (grey).
   Mask ink;
@@ -73,5 +87,9 @@ struct VirtualWriting {
 VirtualWriting WriteWithVirtualRobot(const RobotProgram& program, const LayoutOptions& layout,
                                      const RasterFrame& frame,
                                      const VirtualWritingOptions& options = {});
+
+// The second half of WriteWithVirtualRobot: what the robot drew, on the raster.
+VirtualWriting InkOnRaster(VirtualInk ink, const RasterFrame& frame,
+                           const VirtualWritingOptions& options = {});
 
 }  // namespace brushlab

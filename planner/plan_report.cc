@@ -10,6 +10,7 @@
 #include "acquisition/virtual/sheet_renderer.h"
 #include "datasets/error.h"
 #include "datasets/file_transaction.h"
+#include "planner/assessment_file.h"
 
 namespace brushlab {
 namespace {
@@ -70,6 +71,53 @@ std::string Plot(const std::vector<double>& x, const std::vector<double>& y1,
       << "<text x='" << w / 2 - 40 << "' y='" << h - 2
       << "' font-size='10'>arc length 0.." << Fixed(x1, 1) << " mm</text></svg>";
   return svg.str();
+}
+
+// The assessment from the photo of the written sheet (assessment_file.h),
+// when the plan has one: figures per sheet, character and stroke, where the
+// area was lost, and its overlay (written as assessed.png).
+std::string AssessmentSection(const Assessment& a, const std::string& dir,
+                              std::vector<std::string>* written, std::ostringstream* csv) {
+  std::ostringstream html;
+  html << "<h2>Assessed from the photo of the written sheet</h2><p>Photo "
+       << Escape(a.photo_file) << " (sha256 " << Escape(a.photo_sha256.substr(0, 16)) << "), "
+       << Escape(a.created_utc) << "; registration by " << Escape(a.registration.method) << ": "
+       << Escape(a.registration.summary) << "; ink levels (paper 1 after the light): paper "
+       << Fixed(a.levels.paper, 3) << ", body " << Fixed(a.levels.ink, 3) << ", threshold "
+       << Fixed(a.levels.threshold, 3) << "; " << Fixed(a.seconds, 2) << " s.</p>";
+  html << "<table><tr><th></th><th>coverage</th><th>outlying</th><th>IoU</th>";
+  for (int p = 0; p < kAssessedParts; ++p) {
+    html << "<th>missed " << AssessedPartToString(static_cast<AssessedPart>(p)) << " mm²</th>";
+  }
+  for (int p = 0; p < kAssessedParts - 1; ++p) {
+    html << "<th>outlying " << AssessedPartToString(static_cast<AssessedPart>(p)) << " mm²</th>";
+  }
+  html << "</tr>";
+  const auto row = [&](const std::string& name, const RegionAssessment& r) {
+    html << "<tr><th>" << Escape(name) << "</th><td>" << Fixed(r.metrics.coverage(), 3) << "</td><td>"
+         << Fixed(r.metrics.outlying(), 3) << "</td><td>" << Fixed(r.metrics.iou(), 3) << "</td>";
+    for (int p = 0; p < kAssessedParts; ++p) html << "<td>" << Fixed(r.missed_mm2[p], 1) << "</td>";
+    for (int p = 0; p < kAssessedParts - 1; ++p) html << "<td>" << Fixed(r.outlying_mm2[p], 1) << "</td>";
+    html << "</tr>";
+  };
+  row("sheet", a.sheet);
+  *csv << "assessed,photo," << a.photo_file << "," << a.sheet.metrics.coverage() << ","
+       << a.sheet.metrics.outlying() << "," << a.sheet.metrics.iou() << ","
+       << a.sheet.metrics.target_mm2 << "\n";
+  for (std::size_t c = 0; c < a.characters.size(); ++c) row("character " + std::to_string(c + 1), a.characters[c]);
+  for (std::size_t k = 0; k < a.strokes.size(); ++k) row("row " + std::to_string(k) + " of /strokes", a.strokes[k]);
+  html << "</table>";
+  Image8 rgb;
+  rgb.width = static_cast<std::uint64_t>(a.frame.width_px);
+  rgb.height = static_cast<std::uint64_t>(a.frame.height_px);
+  rgb.channels = 3;
+  rgb.pixels = a.OverlayRgb();
+  const std::string path = (fs::path(dir) / "assessed.png").string();
+  WritePhoto(rgb, path);
+  written->push_back(path);
+  html << "<figure style='display:inline-block'><img src='assessed.png'><figcaption>assessed from "
+       << "the photo</figcaption></figure>";
+  return html.str();
 }
 
 }  // namespace
@@ -139,6 +187,9 @@ std::vector<std::string> WritePlanReport(const PlanFileData& plan, const std::st
     html << "</tr>";
   }
   html << "</table>";
+  if (const std::optional<Assessment> a = ReadAssessment(plan_path)) {
+    html << AssessmentSection(*a, dir, &written, &csv);
+  }
 
   html << "<h2>Target and ink</h2><p class='key'><span style='background:#5a5a5a'>covered</span>"
        << "<span style='background:#dc2828'>outlying</span><span style='background:#3c6ee6'>"

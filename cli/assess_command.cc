@@ -1,0 +1,175 @@
+// assess, assess evaluate: a written sheet measured from its photo against
+// the plan's targets (planner/assessment.h).
+
+#include <filesystem>
+#include <iomanip>
+#include <iostream>
+#include <memory>
+
+#include "acquisition/virtual/sheet_renderer.h"
+#include "cli/commands.h"
+#include "datasets/error.h"
+#include "datasets/file_transaction.h"
+#include "datasets/provenance.h"
+#include "planner/assessment.h"
+#include "planner/assessment_evaluation.h"
+#include "planner/assessment_file.h"
+#include "planner/plan_file.h"
+
+namespace brushlab::cli {
+namespace {
+
+namespace fs = std::filesystem;
+
+struct AssessArgs {
+  std::string plan;
+  std::string image;
+  std::string overlay;
+  double px_per_mm = 10.0;
+  bool no_lens = false;
+  bool force = false;
+};
+
+void PrintAssessment(const Assessment& a) {
+  std::cout << "registration (" << a.registration.method << "): " << a.registration.summary << "\n";
+  std::cout << std::fixed << std::setprecision(3) << "ink levels (paper = 1 after the light): paper "
+            << a.levels.paper << ", body " << a.levels.ink << ", threshold " << a.levels.threshold
+            << " (Otsu's " << a.levels.otsu_threshold << ")\n";
+  std::cout << "sheet: " << a.BriefReport() << "\n";
+  for (std::size_t c = 0; c < a.characters.size(); ++c) {
+    std::cout << "character " << c << ": " << a.characters[c].metrics.BriefReport() << "\n";
+  }
+  std::cout << "stroke | coverage outlying  IoU  | missed mm^2 start body end turn hook crossing | "
+               "outlying mm^2 start body end turn hook\n";
+  for (std::size_t k = 0; k < a.strokes.size(); ++k) {
+    const RegionAssessment& r = a.strokes[k];
+    std::cout << std::setw(6) << k << " | " << std::setprecision(3) << std::setw(8)
+              << r.metrics.coverage() << " " << std::setw(8) << r.metrics.outlying() << " "
+              << std::setw(5) << r.metrics.iou() << " |" << std::setprecision(1);
+    for (int p = 0; p < kAssessedParts; ++p) std::cout << " " << std::setw(5) << r.missed_mm2[p];
+    std::cout << " |";
+    for (int p = 0; p < kAssessedParts - 1; ++p) std::cout << " " << std::setw(5) << r.outlying_mm2[p];
+    std::cout << "\n";
+  }
+  std::cout << std::setprecision(3) << "assessed in " << a.seconds << " s (CPU " << a.cpu_seconds
+            << " s)\n";
+}
+
+void RunAssess(const AssessArgs& args) {
+  if (args.image.empty()) throw CLI::RequiredError("assess needs --image PHOTO");
+  // Everything checked before anything is written.
+  if (!args.overlay.empty() && !args.force && fs::exists(args.overlay)) {
+    throw Error(args.overlay + ": exists; choose another name or pass --force to replace it");
+  }
+  const PlanFileData plan = ReadPlanFile(args.plan);
+  const SheetPlan sheet = PlanSheet(plan, args.plan);
+  AssessmentOptions options;
+  options.px_per_mm = args.px_per_mm;
+  options.homography.lens.self_calibrate = !args.no_lens;
+  const std::vector<std::uint8_t> bytes = ReadFileBytes(args.image);
+  Assessment a = AssessPlanPhoto(plan, sheet, bytes, args.image, options);
+  a.photo_file = fs::path(args.image).filename().string();
+  PrintAssessment(a);
+  WriteAssessment(args.plan, a);
+  std::cout << "wrote the assessment into " << args.plan << " (/assessment)\n";
+  if (!args.overlay.empty()) {
+    Image8 image;
+    image.width = static_cast<std::uint64_t>(a.frame.width_px);
+    image.height = static_cast<std::uint64_t>(a.frame.height_px);
+    image.channels = 3;
+    image.pixels = a.OverlayRgb();
+    const std::vector<std::uint8_t> png = EncodePhoto(image, PhotoFormat::kPng);
+    WriteTextFileAtomically(args.overlay, std::string(png.begin(), png.end()));
+    std::cout << "wrote " << args.overlay << "\n";
+  }
+}
+
+struct EvaluateArgs {
+  std::string plan;
+  std::string brush = "fresh";
+  std::uint64_t seed = 1;
+  std::string conditions;
+};
+
+void RunEvaluate(const EvaluateArgs& args) {
+  const PlanFileData plan = ReadPlanFile(args.plan);
+  AssessmentEvaluationOptions options;
+  options.writing.brush = args.brush;
+  options.writing.seed = args.seed;
+  if (!args.conditions.empty()) {
+    std::vector<PhotoCondition> chosen;
+    for (const PhotoCondition& c : options.conditions) {
+      if (c.name.find(args.conditions) != std::string::npos) chosen.push_back(c);
+    }
+    if (chosen.empty()) throw Error("--conditions '" + args.conditions + "' matches no condition");
+    options.conditions = chosen;
+  }
+  std::cout << "assessment of " << args.plan << " (" << plan.text << ") written by the virtual "
+            << "robot (brush " << args.brush << "), photographed as robot sim does; truth: the "
+            << "robot's top view\n";
+  std::cout << "photo                               | true: coverage outlying  IoU  | assessed: "
+               "coverage outlying  IoU  | IoU error | pixels differing | seconds | CPU s\n";
+  std::cout << std::fixed;
+  for (const AssessmentEvaluationRow& r : EvaluateAssessment(plan, args.plan, options)) {
+    std::cout << std::left << std::setw(35) << r.condition << std::right << " | " << std::setprecision(3)
+              << std::setw(14) << r.truth.coverage() << " " << std::setw(8) << r.truth.outlying()
+              << " " << std::setw(5) << r.truth.iou() << " | " << std::setw(18)
+              << r.assessed.coverage() << " " << std::setw(8) << r.assessed.outlying() << " "
+              << std::setw(5) << r.assessed.iou() << " | " << std::showpos << std::setprecision(4)
+              << std::setw(9) << r.IouError() << std::noshowpos << " | " << std::setw(16)
+              << r.disagreement << " | " << std::setprecision(2) << std::setw(7) << r.seconds
+              << " | " << std::setw(5) << r.cpu_seconds << "\n";
+  }
+}
+
+}  // namespace
+
+void RegisterAssessCommand(CLI::App& app) {
+  auto args = std::make_shared<AssessArgs>();
+  CLI::App* assess = app.add_subcommand(
+      "assess", "Measure a written sheet from its photo against the plan's targets: coverage, "
+                "outlying area and IoU per sheet, character and stroke, where area was lost; "
+                "stored in the plan file (/assessment).");
+  assess->add_option("PLAN", args->plan, "The plan file that was written (brushlab plan, write).");
+  assess->add_option("--image", args->image,
+                     "The photo of the written sheet (PNG, JPEG or TIFF), markers in view.");
+  assess->add_option("--overlay", args->overlay,
+                     "Also write the overlay here (PNG: covered grey, outlying red, missed blue).");
+  assess->add_option("--px-per-mm", args->px_per_mm, "Resolution of the comparison.")
+      ->capture_default_str();
+  assess->add_flag("--no-lens", args->no_lens,
+                   "A plain homography: do not self-calibrate the lens from the markers.");
+  assess->add_flag("--force", args->force, "Replace the overlay file if it exists.");
+  assess->footer(
+      "Examples:\n"
+      "  brushlab robot sim --listen 127.0.0.1:23000 --plan yong.h5 --out photos &\n"
+      "  brushlab write yong.h5 --robot tcp://127.0.0.1:23000\n"
+      "  brushlab assess yong.h5 --image photos/sheet-0.jpg --overlay yong-assessed.png\n"
+      "  brushlab report plan yong.h5 -o yong-report/\n"
+      "  brushlab assess evaluate --plan yong.h5 --brush worn");
+  assess->callback([assess, args] {
+    if (!assess->get_subcommands().empty()) return;
+    if (args->plan.empty()) throw CLI::RequiredError("assess needs PLAN");
+    RunAssess(*args);
+  });
+
+  auto eval = std::make_shared<EvaluateArgs>();
+  CLI::App* evaluate = assess->add_subcommand(
+      "evaluate", "The assessment against the truth: the plan written by the virtual robot, "
+                  "photographed with blur, uneven light, noise and a lens, assessed; the IoU "
+                  "from the photo beside the IoU of the robot's true ink, and the time.");
+  evaluate->add_option("--plan", eval->plan, "A plan file with a program (brushlab plan).")->required();
+  evaluate->add_option("--brush", eval->brush, "The virtual robot's brush (fresh, worn, a file).")
+      ->capture_default_str();
+  evaluate->add_option("--seed", eval->seed, "The virtual robot's seed.")->capture_default_str();
+  evaluate->add_option("--conditions", eval->conditions,
+                       "Only the photo conditions whose name contains this.");
+  evaluate->footer(
+      "Examples:\n"
+      "  brushlab assess evaluate --plan yong.h5\n"
+      "  brushlab assess evaluate --plan yong.h5 --brush worn --conditions lens");
+  evaluate->callback([eval] { RunEvaluate(*eval); });
+
+}
+
+}  // namespace brushlab::cli

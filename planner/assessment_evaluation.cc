@@ -1,0 +1,105 @@
+#include "planner/assessment_evaluation.h"
+
+#include "acquisition/virtual/brush_profile.h"
+#include "datasets/error.h"
+
+namespace brushlab {
+
+std::vector<PhotoCondition> AssessmentPhotoConditions() {
+  std::vector<PhotoCondition> out;
+  PhotoOptions base;  // robot sim's photo
+  out.push_back({"robot sim's photo", base});
+  PhotoOptions blur = base;
+  blur.blur_sigma_px = 2.5;
+  blur.defocus_radius_px = 2.0;
+  out.push_back({"blur 2.5 px + defocus 2 px", blur});
+  PhotoOptions light = base;
+  light.vignette = 0.45;
+  light.light_gradient = 0.4;
+  out.push_back({"vignette 0.45, light gradient 0.4", light});
+  PhotoOptions noise = base;
+  noise.noise_sigma = 6.0;
+  noise.paper_texture = 0.06;
+  noise.jpeg_quality = 80;
+  out.push_back({"noise 6, texture 0.06, JPEG 80", noise});
+  PhotoOptions all = blur;
+  all.vignette = light.vignette;
+  all.light_gradient = light.light_gradient;
+  all.noise_sigma = noise.noise_sigma;
+  all.paper_texture = noise.paper_texture;
+  all.jpeg_quality = noise.jpeg_quality;
+  out.push_back({"all three", all});
+  PhotoOptions lens = all;
+  lens.k1 = -0.06;
+  lens.k2 = 0.02;
+  out.push_back({"all three + lens k1 -0.06 k2 0.02", lens});
+  return out;
+}
+
+void AssessmentEvaluationOptions::Check() const {
+  if (conditions.empty()) throw Error("assessment evaluation: no photo conditions");
+  for (const PhotoCondition& c : conditions) c.photo.Check();
+  assessment.Check();
+}
+
+LayoutOptions PlanLayout(const PlanFileData& plan) {
+  LayoutOptions layout;
+  layout.sheet_width_mm = plan.sheet_width_mm;
+  layout.sheet_height_mm = plan.sheet_height_mm;
+  layout.sheet_origin_x_mm = plan.sheet_origin_x_mm;
+  layout.sheet_origin_y_mm = plan.sheet_origin_y_mm;
+  return layout;
+}
+
+VirtualSheet WriteAndPhotograph(const PlanFileData& plan, const std::string& plan_path,
+                                const RasterFrame& frame, const VirtualWritingOptions& writing,
+                                const PhotoOptions& photo) {
+  if (plan.program.empty()) throw Error(plan_path + ": the plan has no robot program (/program)");
+  const SheetPlan sheet = PlanSheet(plan, plan_path);
+  const LayoutOptions layout = PlanLayout(plan);
+  std::vector<std::string> lines;
+  for (const ProgramLineRecord& line : plan.program) lines.push_back(line.text);
+  VirtualInk ink = RunOnVirtualRobot(lines, layout, writing);
+  const BrushProfile profile = LoadBrushProfile(writing.brush);
+  VirtualSheet out;
+  const RenderedPhoto rendered = RenderSheetPhoto(sheet, ink.traces, profile, photo);
+  out.photo_bytes = EncodePhoto(rendered.image, photo.format, photo.jpeg_quality);
+  out.true_ink = InkOnRaster(std::move(ink), frame, writing).ink;
+  return out;
+}
+
+std::vector<AssessmentEvaluationRow> EvaluateAssessment(const PlanFileData& plan,
+                                                        const std::string& plan_path,
+                                                        const AssessmentEvaluationOptions& options) {
+  options.Check();
+  SimulationOptions simulation;
+  simulation.px_per_mm = options.assessment.px_per_mm;
+  simulation.margin_mm = options.assessment.margin_mm;
+  const RasterFrame frame = FrameFor(plan.strokes, simulation);
+  const Mask target = RasteriseTarget(plan.strokes, frame);
+  const SheetPlan sheet = PlanSheet(plan, plan_path);
+  std::vector<AssessmentEvaluationRow> rows;
+  for (const PhotoCondition& condition : options.conditions) {
+    const VirtualSheet written =
+        WriteAndPhotograph(plan, plan_path, frame, options.writing, condition.photo);
+    const Assessment a = AssessPlanPhoto(plan, sheet, written.photo_bytes,
+                                         "photo '" + condition.name + "'", options.assessment);
+    AssessmentEvaluationRow row;
+    row.condition = condition.name;
+    row.truth = CompareMasks(target, written.true_ink);
+    row.assessed = a.sheet.metrics;
+    std::int64_t differ = 0;
+    for (std::size_t i = 0; i < target.pixels.size(); ++i) {
+      differ += (a.ink.pixels[i] != 0) != (written.true_ink.pixels[i] != 0);
+    }
+    row.disagreement = static_cast<double>(differ) / std::max<double>(1.0, static_cast<double>(target.Count()));
+    row.seconds = a.seconds;
+    row.cpu_seconds = a.cpu_seconds;
+    row.width_px = condition.photo.width_px;
+    row.height_px = condition.photo.height_px;
+    rows.push_back(row);
+  }
+  return rows;
+}
+
+}  // namespace brushlab

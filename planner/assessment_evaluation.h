@@ -1,0 +1,80 @@
+#pragma once
+
+// The assessment's figure, measured on the virtual robot and printed by
+// `brushlab assess evaluate` (never asserted as timings in tests): a plan
+// written by the virtual robot, photographed as `robot sim` photographs its
+// sheet (markers, perspective, lens blur, uneven light, paper texture,
+// noise, JPEG) under several conditions, assessed from the photo; against
+// the IoU of the robot's true ink (its clean top view, ink below half way
+// between paper and the brush's body, as `plan` checks it).
+
+#include <string>
+#include <vector>
+
+#include "acquisition/grid_plan.h"
+#include "acquisition/virtual/sheet_renderer.h"
+#include "planner/assessment.h"
+#include "planner/plan_file.h"
+#include "planner/plan_program.h"
+
+namespace brushlab {
+
+// A photo condition: a name and the camera's options.
+struct PhotoCondition {
+  std::string name;
+  PhotoOptions photo;
+};
+
+// The conditions of the figure: `robot sim`'s photo (24 MP JPEG, blur 1 px,
+// vignette, light gradient, texture, noise), then heavier blur (and
+// defocus), uneven light, noise, all three at once, and a lens.
+std::vector<PhotoCondition> AssessmentPhotoConditions();
+
+struct AssessmentEvaluationOptions {
+  // The virtual robot's brush and its seed.
+  VirtualWritingOptions writing;
+  std::vector<PhotoCondition> conditions = AssessmentPhotoConditions();
+  AssessmentOptions assessment;
+
+  void Check() const;
+};
+
+struct AssessmentEvaluationRow {
+  std::string condition;
+  // From the true ink, and assessed from the photo.
+  CoverageMetrics truth;
+  CoverageMetrics assessed;
+  // Pixels where the assessed ink and the true ink differ, per target pixel.
+  double disagreement = 0.0;
+  // The assessment's wall-clock and CPU time (decoding included), s.
+  double seconds = 0.0;
+  double cpu_seconds = 0.0;
+  // The photo's size, px.
+  int width_px = 0;
+  int height_px = 0;
+
+  double IouError() const { return assessed.iou() - truth.iou(); }
+};
+
+// The ink the virtual robot writes for the plan's program, truly (top view)
+// and as assessed from its photo, for each condition. Throws
+// brushlab::Error for a plan without a program or a sheet.
+std::vector<AssessmentEvaluationRow> EvaluateAssessment(const PlanFileData& plan,
+                                                        const std::string& plan_path,
+                                                        const AssessmentEvaluationOptions& options);
+
+// The layout the plan's program was made for (the sheet where the plan
+// says, the default machine).
+LayoutOptions PlanLayout(const PlanFileData& plan);
+
+// The true ink of a virtual writing on `frame` and its photo (encoded as
+// photo.format says), for the evaluations.
+struct VirtualSheet {
+  Mask true_ink;
+  std::vector<std::uint8_t> photo_bytes;
+};
+VirtualSheet WriteAndPhotograph(const PlanFileData& plan, const std::string& plan_path,
+                                const RasterFrame& frame, const VirtualWritingOptions& writing,
+                                const PhotoOptions& photo);
+
+}  // namespace brushlab
