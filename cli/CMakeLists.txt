@@ -11,6 +11,7 @@ add_executable(brushlab
   review_command.cc
   plan_commands.cc
   assess_command.cc
+  refine_command.cc
 
   report_commands.cc)
 target_link_libraries(brushlab PRIVATE

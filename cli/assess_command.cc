@@ -15,6 +15,8 @@
 #include "planner/assessment_evaluation.h"
 #include "planner/assessment_file.h"
 #include "planner/plan_file.h"
+#include "datasets/model_file.h"
+#include "modeling/model_io.h"
 
 namespace brushlab::cli {
 namespace {
@@ -122,6 +124,39 @@ void RunEvaluate(const EvaluateArgs& args) {
   }
 }
 
+struct LoopArgs {
+  std::string plan;
+  std::string model;
+  std::string brush = "worn";
+  std::uint64_t seed = 1;
+  int refinements = 2;
+  std::string work_dir = "closed-loop";
+};
+
+void RunLoop(const LoopArgs& args) {
+  const FootprintModel model = ModelFromFileData(ReadModelFile(args.model));
+  ClosedLoopOptions options;
+  options.writing.brush = args.brush;
+  options.writing.seed = args.seed;
+  options.refinements = args.refinements;
+  options.work_dir = args.work_dir;
+  std::cout << "closed loop: " << args.plan << " written by the virtual robot (brush " << args.brush
+            << ", model " << fs::path(args.model).filename().string()
+            << "), photographed as robot sim does, assessed, refined from the assessment\n";
+  std::cout << "refinement | assessed: coverage outlying  IoU  | true ink: coverage outlying  IoU  "
+               "| assess s | plan\n";
+  std::cout << std::fixed;
+  for (const ClosedLoopRow& r : EvaluateClosedLoop(args.plan, model, options)) {
+    std::cout << std::setw(10) << r.refinement << " | " << std::setprecision(3) << std::setw(18)
+              << r.assessed.coverage() << " " << std::setw(8) << r.assessed.outlying() << " "
+              << std::setw(5) << r.assessed.iou() << " | " << std::setw(18) << r.truth.coverage()
+              << " " << std::setw(8) << r.truth.outlying() << " " << std::setw(5) << r.truth.iou()
+              << " | " << std::setprecision(2) << std::setw(8) << r.assess_seconds << " | "
+              << r.plan_file << "\n";
+    if (!r.refinement_summary.empty()) std::cout << "           refined: " << r.refinement_summary << "\n";
+  }
+}
+
 }  // namespace
 
 void RegisterAssessCommand(CLI::App& app) {
@@ -170,6 +205,25 @@ void RegisterAssessCommand(CLI::App& app) {
       "  brushlab assess evaluate --plan yong.h5 --brush worn --conditions lens");
   evaluate->callback([eval] { RunEvaluate(*eval); });
 
+  auto loop = std::make_shared<LoopArgs>();
+  CLI::App* loop_command = assess->add_subcommand(
+      "loop", "The closed loop on the virtual robot: write, photograph, assess, refine "
+              "(brushlab plan refine), up to N times; the written IoU through the assessment "
+              "of each photo, and from the robot's true ink beside it.");
+  loop_command->add_option("--plan", loop->plan, "The plan to start from (brushlab plan).")->required();
+  loop_command->add_option("--model", loop->model, "The model it was planned with.")->required();
+  loop_command->add_option("--brush", loop->brush, "The virtual robot's brush.")->capture_default_str();
+  loop_command->add_option("--seed", loop->seed, "The first writing's seed (then +1 each).")
+      ->capture_default_str();
+  loop_command->add_option("--refinements", loop->refinements, "How many refinements.")
+      ->capture_default_str();
+  loop_command->add_option("--work-dir", loop->work_dir, "Where the plans and photos go.")
+      ->capture_default_str();
+  loop_command->footer(
+      "Examples:\n"
+      "  brushlab plan 永 --model model.h5 -o yong.h5\n"
+      "  brushlab assess loop --plan yong.h5 --model model.h5 --brush worn --refinements 2");
+  loop_command->callback([loop] { RunLoop(*loop); });
 }
 
 }  // namespace brushlab::cli

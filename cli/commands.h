@@ -26,6 +26,8 @@ void RegisterPlanCommands(CLI::App& app);
 void RegisterReportCommands(CLI::App& app);  // report fit
 // assess, assess evaluate (cli/assess_command.cc).
 void RegisterAssessCommand(CLI::App& app);
+// plan refine (cli/refine_command.cc); after RegisterPlanCommands.
+void RegisterRefineCommand(CLI::App& app);
 
 // Thrown by a command to end with an exit code without an error message
 // (e.g. `dataset validate` found problems and has printed them).

@@ -52,6 +52,7 @@ int main(int argc, char** argv) {
   brushlab::cli::RegisterDemoCommand(app);
   brushlab::cli::RegisterPlanCommands(app);
   brushlab::cli::RegisterAssessCommand(app);
+  brushlab::cli::RegisterRefineCommand(app);
 
   // A command that does not exist is wrong usage, whatever follows it
   // (CLI11 would print the main help for `brushlab nosuchcommand --help`

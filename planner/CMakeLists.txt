@@ -12,6 +12,7 @@ brushlab_add_library(NAME planner
     plan_file.cc
     plan_report.cc
     plan_program.cc
+    plan_refinement.cc
     plan_writing.cc
     link_evaluation.cc
     simulation.cc

@@ -1,7 +1,11 @@
 #include "planner/assessment_evaluation.h"
 
+#include <filesystem>
+
 #include "acquisition/virtual/brush_profile.h"
 #include "datasets/error.h"
+#include "datasets/file_transaction.h"
+#include "planner/assessment_file.h"
 
 namespace brushlab {
 
@@ -98,6 +102,57 @@ std::vector<AssessmentEvaluationRow> EvaluateAssessment(const PlanFileData& plan
     row.width_px = condition.photo.width_px;
     row.height_px = condition.photo.height_px;
     rows.push_back(row);
+  }
+  return rows;
+}
+
+void ClosedLoopOptions::Check() const {
+  photo.Check();
+  assessment.Check();
+  refinement.Check();
+  if (refinements < 0) throw Error("closed loop: refinements must be >= 0");
+  if (work_dir.empty()) throw Error("closed loop: a work folder is needed");
+}
+
+std::vector<ClosedLoopRow> EvaluateClosedLoop(const std::string& plan_path,
+                                              const FootprintModel& model,
+                                              const ClosedLoopOptions& options) {
+  namespace fs = std::filesystem;
+  options.Check();
+  fs::create_directories(options.work_dir);
+  std::vector<ClosedLoopRow> rows;
+  std::string path = (fs::path(options.work_dir) / "plan-0.h5").string();
+  WritePlanFile(path, ReadPlanFile(plan_path), true);
+  const PlanFileData first = ReadPlanFile(path);
+  const SheetPlan sheet = PlanSheet(first, path);
+  for (int r = 0; r <= options.refinements; ++r) {
+    const PlanFileData plan = ReadPlanFile(path);
+    VirtualWritingOptions writing = options.writing;
+    writing.seed = options.writing.seed + static_cast<std::uint64_t>(r);
+    SimulationOptions simulation;
+    simulation.px_per_mm = options.assessment.px_per_mm;
+    simulation.margin_mm = options.assessment.margin_mm;
+    const RasterFrame frame = FrameFor(plan.strokes, simulation);
+    const VirtualSheet written = WriteAndPhotograph(plan, path, frame, writing, options.photo);
+    const std::string photo_path =
+        (fs::path(options.work_dir) / ("photo-" + std::to_string(r) + ".jpg")).string();
+    WriteTextFileAtomically(photo_path, std::string(written.photo_bytes.begin(), written.photo_bytes.end()));
+    Assessment a = AssessPlanPhoto(plan, sheet, written.photo_bytes, photo_path, options.assessment);
+    a.photo_file = fs::path(photo_path).filename().string();
+    WriteAssessment(path, a);
+    ClosedLoopRow row;
+    row.refinement = r;
+    row.plan_file = path;
+    row.assessed = a.sheet.metrics;
+    row.truth = CompareMasks(RasteriseTarget(plan.strokes, frame), written.true_ink);
+    row.refinement_summary = plan.refinement_summary;
+    row.assess_seconds = a.seconds;
+    rows.push_back(row);
+    if (r == options.refinements) break;
+    PlanRefinementSummary summary;
+    const PlanFileData refined = RefinePlan(plan, path, a, model, options.refinement, &summary);
+    path = (fs::path(options.work_dir) / ("plan-" + std::to_string(r + 1) + ".h5")).string();
+    WritePlanFile(path, refined, true);
   }
   return rows;
 }

@@ -16,6 +16,7 @@
 #include "planner/assessment.h"
 #include "planner/plan_file.h"
 #include "planner/plan_program.h"
+#include "planner/plan_refinement.h"
 
 namespace brushlab {
 
@@ -76,5 +77,39 @@ struct VirtualSheet {
 VirtualSheet WriteAndPhotograph(const PlanFileData& plan, const std::string& plan_path,
                                 const RasterFrame& frame, const VirtualWritingOptions& writing,
                                 const PhotoOptions& photo);
+
+// The closed loop (`brushlab assess loop`): the plan written by the virtual
+// robot, photographed, assessed, refined from the assessment, written
+// again, up to `refinements` times; each written sheet measured through the
+// assessment of its photo (what the refinement sees) and, beside it, from
+// the robot's true ink (what the refinement never sees).
+struct ClosedLoopOptions {
+  // The virtual robot; each writing uses the next seed (its placement
+  // errors differ from one writing to the next, as a real robot's do).
+  VirtualWritingOptions writing;
+  PhotoOptions photo;
+  AssessmentOptions assessment;
+  PlanRefinementOptions refinement;
+  int refinements = 2;
+  // Where the plans (plan-0.h5 = a copy of the given plan, plan-1.h5, ...)
+  // and photos go.
+  std::string work_dir;
+
+  void Check() const;
+};
+
+struct ClosedLoopRow {
+  int refinement = 0;
+  std::string plan_file;
+  CoverageMetrics assessed;
+  CoverageMetrics truth;
+  // The refinement that made this plan (none for the first).
+  std::string refinement_summary;
+  double assess_seconds = 0.0;
+};
+
+std::vector<ClosedLoopRow> EvaluateClosedLoop(const std::string& plan_path,
+                                              const FootprintModel& model,
+                                              const ClosedLoopOptions& options);
 
 }  // namespace brushlab

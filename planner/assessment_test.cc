@@ -1,5 +1,6 @@
 // The assessment of a written sheet from its photo, against the virtual
-// robot's true ink; its bad input; its record in the plan file.
+// robot's true ink; its bad input; its record in the plan file; and the
+// refinement from it, judged by the robot's true ink.
 
 #include "planner/assessment.h"
 
@@ -14,6 +15,7 @@
 #include "planner/assessment_file.h"
 #include "planner/evaluation.h"
 #include "planner/glyph_image.h"
+#include "planner/plan_refinement.h"
 #include "tests/synthetic_brush.h"
 #include "tests/test_support.h"
 
@@ -195,6 +197,44 @@ TEST(Assessment, StoredInThePlanFileAndReadBack) {
   const PlanFileData again = ReadPlanFile(path);
   EXPECT_EQ(again.strokes.size(), plan.strokes.size());
   EXPECT_EQ(again.program.size(), plan.program.size());
+}
+
+// The worn brush written with the fresh brush's plan; one refinement from
+// the assessment of its photo brings the true ink closer to the target.
+TEST(Refinement, FromTheAssessedPhotoTheWornBrushsTrueInkGetsCloser) {
+  test::TempDir dir;
+  const std::string path = dir.File("guo.h5");
+  const PlanFileData plan = PlanGlyph(path);
+  VirtualWritingOptions worn;
+  worn.brush = "worn";
+  const RasterFrame frame = FrameFor(plan.strokes, SimulationOptions());
+  const Mask target = RasteriseTarget(plan.strokes, frame);
+  const PhotoOptions photo = TestConditions().front().photo;
+  const VirtualSheet first = WriteAndPhotograph(plan, path, frame, worn, photo);
+  const Assessment a = AssessPlanPhoto(plan, PlanSheet(plan, path), first.photo_bytes, "photo.jpg");
+  PlanRefinementSummary summary;
+  const PlanFileData refined = RefinePlan(plan, path, a, FreshModel(), PlanRefinementOptions(), &summary);
+  EXPECT_EQ(refined.parent_plan_id, plan.plan_id);
+  EXPECT_EQ(refined.refinement, 1);
+  EXPECT_GT(summary.changed, 0);
+  const std::string refined_path = dir.File("guo-1.h5");
+  WritePlanFile(refined_path, refined);
+  const PlanFileData read = ReadPlanFile(refined_path);
+  EXPECT_EQ(read.parent_plan_id, plan.plan_id);
+  // Every sample within the model's training range.
+  for (const StrokeTrajectory& s : read.strokes) {
+    for (const PlannedSample& p : s.samples) {
+      EXPECT_GE(p.pressure_mm, FreshModel().pressure_range_mm().min - 1e-9);
+      EXPECT_LE(p.pressure_mm, FreshModel().pressure_range_mm().max + 1e-9);
+      EXPECT_GE(p.inclination_deg, FreshModel().inclination_range_deg().min - 1e-9);
+    }
+  }
+  worn.seed = 2;
+  const VirtualSheet second = WriteAndPhotograph(read, refined_path, frame, worn, photo);
+  const double before = CompareMasks(target, first.true_ink).iou();
+  const double after = CompareMasks(target, second.true_ink).iou();
+  EXPECT_GT(after, before + 0.03) << "true IoU " << before << " -> " << after << "; "
+                                  << summary.BriefReport();
 }
 
 }  // namespace

@@ -75,6 +75,12 @@ void WritePlanFile(const std::string& path, const PlanFileData& input, bool repl
                           std::vector<double>{plan.model_inclination_range_deg.min,
                                               plan.model_inclination_range_deg.max});
         file.SetAttribute("samples_out_of_range", CountOutOfRange(plan.strokes).out_of_range);
+        if (!plan.parent_plan_id.empty()) {
+          file.SetAttribute("parent_plan_id", plan.parent_plan_id);
+          file.SetAttribute("parent_plan_file", plan.parent_plan_file);
+          file.SetAttribute("refinement", static_cast<std::int64_t>(plan.refinement));
+          file.SetAttribute("refinement_summary", plan.refinement_summary);
+        }
         file.SetAttribute("frame", "sheet frame: mm, x right, y away from the operator, origin "
                                    "at the sheet's lower-left corner; poses in the machine "
                                    "frame of acquisition/kinematics.h");
@@ -220,6 +226,12 @@ PlanFileData ReadPlanFile(const std::string& path) {
   plan.model_sha256 = file.GetStringAttribute("model_sha256");
   plan.model_brush = file.GetStringAttribute("model_brush");
   plan.method = file.GetStringAttribute("method");
+  if (file.HasAttribute("parent_plan_id")) {
+    plan.parent_plan_id = file.GetStringAttribute("parent_plan_id");
+    plan.parent_plan_file = file.GetStringAttribute("parent_plan_file");
+    plan.refinement = static_cast<int>(file.GetIntAttribute("refinement"));
+    plan.refinement_summary = file.GetStringAttribute("refinement_summary");
+  }
   if (file.HasAttribute("range_policy")) {
     plan.range_policy = file.GetStringAttribute("range_policy");
     const std::vector<double> d = file.GetDoublesAttribute("model_pressure_range_mm");

@@ -81,6 +81,13 @@ struct PlanFileData {
   // Set when the file says where the sheet lies (files before version 2
   // do not).
   bool has_sheet = false;
+  // A refined plan (plan_refinement.h): the plan it was refined from (its
+  // plan_id and file name) and how many refinements lie between it and the
+  // planned one (0: planned, no parent); what the refinement changed.
+  std::string parent_plan_id;
+  std::string parent_plan_file;
+  int refinement = 0;
+  std::string refinement_summary;
   // The record of writing the plan on a robot (`brushlab write`), if any.
   std::optional<AcquisitionRecord> writing;
 };

@@ -187,6 +187,10 @@ std::vector<std::string> WritePlanReport(const PlanFileData& plan, const std::st
     html << "</tr>";
   }
   html << "</table>";
+  if (!plan.parent_plan_id.empty()) {
+    html << "<p>Refinement " << plan.refinement << " of plan " << Escape(plan.parent_plan_id) << " ("
+         << Escape(plan.parent_plan_file) << "): " << Escape(plan.refinement_summary) << ".</p>";
+  }
   if (const std::optional<Assessment> a = ReadAssessment(plan_path)) {
     html << AssessmentSection(*a, dir, &written, &csv);
   }

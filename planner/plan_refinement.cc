@@ -1,0 +1,305 @@
+#include "planner/plan_refinement.h"
+
+#include <algorithm>
+#include <cmath>
+#include <filesystem>
+#include <iomanip>
+#include <limits>
+#include <map>
+#include <optional>
+#include <sstream>
+
+#include "acquisition/kinematics.h"
+#include "datasets/error.h"
+#include "planner/plan_program.h"
+#include "planner/trajectory.h"
+
+namespace brushlab {
+namespace {
+
+constexpr double kPi = 3.14159265358979323846;
+
+Vec2 Forward(double heading_deg) {
+  const double h = heading_deg * kPi / 180.0;
+  return Vec2(std::cos(h), std::sin(h));
+}
+Vec2 Right(const Vec2& forward) { return Vec2(forward.y(), -forward.x()); }
+
+// What the photo shows across one sample, from the area the assessment
+// attributed to it (assessment.h SampleAssessment: the ink outside the
+// target and the target missed nearest to this sample, left and right of
+// travel): over the stretch of stroke the sample stands for, an area beyond
+// (or short of) an edge is that edge's displacement times the stretch.
+struct Across {
+  // Ink minus target: width and centre (along +u, right of travel), mm.
+  std::optional<double> width_error_mm;
+  std::optional<double> centre_error_mm;
+};
+
+Across MeasureAcross(const SampleAssessment* a, double stretch_mm, const PlanRefinementOptions& o) {
+  Across out;
+  if (a == nullptr) return out;
+  const double right = std::clamp((a->outlying_right_mm2 - a->missed_right_mm2) / stretch_mm,
+                                  -o.search_mm, o.search_mm);
+  const double left = std::clamp((a->outlying_left_mm2 - a->missed_left_mm2) / stretch_mm,
+                                 -o.search_mm, o.search_mm);
+  out.width_error_mm = right + left;
+  out.centre_error_mm = 0.5 * (right - left);
+  return out;
+}
+
+// Averages over +- window along the arc of the measured values; samples not
+// measured take the nearest measured average (0 when the stroke has none).
+std::vector<double> Smooth(const std::vector<std::optional<double>>& values,
+                           const std::vector<double>& arc, double window) {
+  const std::size_t n = values.size();
+  std::vector<double> out(n, 0.0);
+  std::vector<bool> have(n, false);
+  for (std::size_t i = 0; i < n; ++i) {
+    double sum = 0.0;
+    int count = 0;
+    for (std::size_t j = 0; j < n; ++j) {
+      if (values[j] && std::abs(arc[j] - arc[i]) <= window) {
+        sum += *values[j];
+        ++count;
+      }
+    }
+    if (count > 0) {
+      out[i] = sum / count;
+      have[i] = true;
+    }
+  }
+  for (std::size_t i = 0; i < n; ++i) {
+    if (have[i]) continue;
+    double best = std::numeric_limits<double>::infinity();
+    for (std::size_t j = 0; j < n; ++j) {
+      if (have[j] && std::abs(arc[j] - arc[i]) < best) {
+        best = std::abs(arc[j] - arc[i]);
+        out[i] = out[j];
+      }
+    }
+  }
+  return out;
+}
+
+double Clamp(double v, double lo, double hi, bool* clamped) {
+  const double c = std::clamp(v, lo, hi);
+  if (c != v) *clamped = true;
+  return c;
+}
+
+bool PoseWithinMachine(const PlannedSample& s, const LayoutOptions& layout) {
+  const Pose5 p = SamplePose(s, layout);
+  const RollPitch ab = RollPitchFor(s.inclination_deg, s.heading_deg);
+  return p.x_mm >= layout.workspace_min_x_mm && p.x_mm <= layout.workspace_max_x_mm &&
+         p.y_mm >= layout.workspace_min_y_mm && p.y_mm <= layout.workspace_max_y_mm &&
+         p.z_mm >= layout.workspace_min_z_mm && p.z_mm <= layout.workspace_max_z_mm &&
+         std::max(std::abs(ab.roll_deg), std::abs(ab.pitch_deg)) <= layout.workspace_max_tilt_deg;
+}
+
+// The sample's footprint at its (d, θ), centre and heading.
+void Place(FootprintEvaluator& e, PlannedSample* s) {
+  e.Evaluate(s->pressure_mm, s->inclination_deg);
+  const Vec2 forward = Forward(s->heading_deg);
+  s->tool = s->centre - SheetFromFootprint(Vec2::Zero(), forward, e.centre());
+  for (int k = 0; k < 8; ++k) s->footprint[k] = SheetFromFootprint(s->tool, forward, e.vertex(k));
+  s->width_mm = e.width_mm();
+  s->out_of_range = e.out_of_range();
+  s->outside_mm = 0.0;
+}
+
+}  // namespace
+
+void PlanRefinementOptions::Check() const {
+  if (!(gain > 0.0 && gain <= 1.0)) throw Error("PlanRefinementOptions: gain must be in (0, 1]");
+  if (!(max_pressure_step_mm > 0.0)) throw Error("PlanRefinementOptions: max_pressure_step_mm must be > 0");
+  if (!(max_inclination_step_deg >= 0.0)) {
+    throw Error("PlanRefinementOptions: max_inclination_step_deg must be >= 0");
+  }
+  if (!(max_shift_mm >= 0.0)) throw Error("PlanRefinementOptions: max_shift_mm must be >= 0");
+  if (!(min_inclination_deg < max_inclination_deg)) {
+    throw Error("PlanRefinementOptions: min_inclination_deg must be < max_inclination_deg");
+  }
+  if (!(inclination_scale_deg > 0.0)) throw Error("PlanRefinementOptions: inclination_scale_deg must be > 0");
+  if (!(search_mm > 0.0)) throw Error("PlanRefinementOptions: search_mm must be > 0");
+  if (!(min_stretch_mm > 0.0)) throw Error("PlanRefinementOptions: min_stretch_mm must be > 0");
+  if (!(smoothing_mm >= 0.0)) throw Error("PlanRefinementOptions: smoothing_mm must be >= 0");
+  if (!(shift_smoothing_mm >= 0.0)) throw Error("PlanRefinementOptions: shift_smoothing_mm must be >= 0");
+  if (!(max_shift_rate >= 0.0)) throw Error("PlanRefinementOptions: max_shift_rate must be >= 0");
+  if (!(dead_band_mm >= 0.0)) throw Error("PlanRefinementOptions: dead_band_mm must be >= 0");
+}
+
+std::string PlanRefinementSummary::BriefReport() const {
+  std::ostringstream out;
+  out << std::fixed << std::setprecision(3) << changed << " of " << samples
+      << " samples changed (" << measured << " measured across; width error mean "
+      << mean_width_error_mm << " mm, |centre error| " << mean_abs_centre_error_mm
+      << " mm); mean |Δd| " << mean_abs_pressure_step_mm << " mm, |Δθ| "
+      << mean_abs_inclination_step_deg << " deg, |shift| " << mean_abs_shift_mm << " mm; "
+      << bounded_steps << " steps bounded, " << at_range_edge << " held at the training range "
+      << "or inclination bounds, " << at_machine_limit << " at the machine's limits";
+  return out.str();
+}
+
+PlanFileData RefinePlan(const PlanFileData& parent, const std::string& parent_path,
+                        const Assessment& assessment, const FootprintModel& model,
+                        const PlanRefinementOptions& o, PlanRefinementSummary* summary_out) {
+  o.Check();
+  if (assessment.plan_id != parent.plan_id) {
+    throw Error(parent_path + ": its assessment is of plan " + assessment.plan_id +
+                ", not of this plan (" + parent.plan_id + "): assess it again");
+  }
+  if (!parent.has_sheet) {
+    throw Error(parent_path + ": the plan does not say where its sheet lies (/sheet)");
+  }
+  if (parent.strokes.empty()) throw Error(parent_path + ": the plan has no strokes");
+  LayoutOptions layout;
+  layout.sheet_width_mm = parent.sheet_width_mm;
+  layout.sheet_height_mm = parent.sheet_height_mm;
+  layout.sheet_origin_x_mm = parent.sheet_origin_x_mm;
+  layout.sheet_origin_y_mm = parent.sheet_origin_y_mm;
+  const VariableRange d_range = model.pressure_range_mm();
+  const VariableRange t_range = model.inclination_range_deg();
+  const double t_lo = std::max(t_range.min, o.min_inclination_deg);
+  const double t_hi = std::min(t_range.max, o.max_inclination_deg);
+
+  PlanFileData out = parent;
+  out.plan_id.clear();
+  out.created_utc.clear();
+  out.software_version.clear();
+  out.figures.clear();
+  out.images.clear();
+  out.writing.reset();
+  out.parent_plan_id = parent.plan_id;
+  out.parent_plan_file = std::filesystem::path(parent_path).filename().string();
+  out.refinement = parent.refinement + 1;
+
+  std::map<std::pair<int, int>, const SampleAssessment*> by_sample;
+  for (const SampleAssessment& a : assessment.samples) by_sample[{a.stroke, a.sample}] = &a;
+  PlanRefinementSummary sum;
+  FootprintEvaluator e(model);
+  double width_sum = 0.0, centre_sum = 0.0;
+  for (std::size_t k = 0; k < out.strokes.size(); ++k) {
+    StrokeTrajectory& s = out.strokes[k];
+    const std::size_t n = s.samples.size();
+    std::vector<std::optional<double>> width(n), centre(n);
+    std::vector<double> arc(n);
+    for (std::size_t i = 0; i < n; ++i) arc[i] = s.samples[i].medial.arc_mm;
+    for (std::size_t i = 0; i < n; ++i) {
+      const double before = i > 0 ? arc[i] - arc[i - 1] : 0.0;
+      const double after = i + 1 < n ? arc[i + 1] - arc[i] : 0.0;
+      const double stretch = std::max(o.min_stretch_mm, 0.5 * (before + after));
+      const auto it = by_sample.find({static_cast<int>(k), static_cast<int>(i)});
+      const Across m = MeasureAcross(it == by_sample.end() ? nullptr : it->second, stretch, o);
+      width[i] = m.width_error_mm;
+      centre[i] = m.centre_error_mm;
+      if (m.width_error_mm && m.centre_error_mm) {
+        ++sum.measured;
+        width_sum += *m.width_error_mm;
+        centre_sum += std::abs(*m.centre_error_mm);
+      }
+    }
+    const std::vector<double> width_error = Smooth(width, arc, o.smoothing_mm);
+    // The shifts along the stroke, smooth and slowly varying: the robot
+    // turns the brush to the tool point's direction of travel, so a shift
+    // that changes fast along the stroke turns the footprints.
+    std::vector<double> shift = Smooth(centre, arc, o.shift_smoothing_mm);
+    for (double& v : shift) v = std::abs(v) > o.dead_band_mm ? -o.gain * v : 0.0;
+    std::vector<bool> shift_bounded(n, false);
+    for (std::size_t i = 0; i < n; ++i) {
+      bool b = false;
+      shift[i] = Clamp(shift[i], -o.max_shift_mm, o.max_shift_mm, &b);
+      shift_bounded[i] = b;
+    }
+    for (int pass = 0; pass < 2; ++pass) {
+      for (std::size_t step = 1; step < n; ++step) {
+        const std::size_t i = pass == 0 ? step : n - 1 - step;
+        const std::size_t j = pass == 0 ? i - 1 : i + 1;
+        const double limit = o.max_shift_rate * std::abs(arc[i] - arc[j]);
+        bool b = false;
+        shift[i] = Clamp(shift[i], shift[j] - limit, shift[j] + limit, &b);
+        shift_bounded[i] = shift_bounded[i] || b;
+      }
+    }
+    for (std::size_t i = 0; i < n; ++i) {
+      PlannedSample& p = s.samples[i];
+      ++sum.samples;
+      const PlannedSample before = p;
+      bool bounded = false, edge = false;
+      // Width: a minimum-norm step in (d, θ / scale).
+      const double dw = -o.gain * width_error[i];
+      if (std::abs(width_error[i]) > o.dead_band_mm) {
+        e.Evaluate(p.pressure_mm, p.inclination_deg);
+        const double w_d = e.by_pressure(6).x() - e.by_pressure(2).x();
+        const double w_t = (e.by_inclination(6).x() - e.by_inclination(2).x()) * o.inclination_scale_deg;
+        // θ moves only where it may (the default plans hold θ at its lower
+        // bound: a step below it is d's alone).
+        const bool t_free = !(dw * w_t < 0.0 && p.inclination_deg <= t_lo + 1e-9) &&
+                            !(dw * w_t > 0.0 && p.inclination_deg >= t_hi - 1e-9);
+        const double norm = w_d * w_d + (t_free ? w_t * w_t : 0.0);
+        if (norm > 1e-12) {
+          double step_d = dw * w_d / norm;
+          double step_t = t_free ? dw * w_t / norm * o.inclination_scale_deg : 0.0;
+          step_d = Clamp(step_d, -o.max_pressure_step_mm, o.max_pressure_step_mm, &bounded);
+          step_t = Clamp(step_t, -o.max_inclination_step_deg, o.max_inclination_step_deg, &bounded);
+          p.pressure_mm = Clamp(p.pressure_mm + step_d, d_range.min, d_range.max, &edge);
+          p.inclination_deg = Clamp(p.inclination_deg + step_t, t_lo, t_hi, &edge);
+        }
+      }
+      // Position: the centre across the stroke.
+      p.centre += shift[i] * Right(Forward(p.heading_deg));
+      bounded = bounded || shift_bounded[i];
+      Place(e, &p);
+      if (!PoseWithinMachine(p, layout)) {
+        p = before;
+        ++sum.at_machine_limit;
+      }
+      sum.bounded_steps += bounded;
+      sum.at_range_edge += edge;
+      const double dd = std::abs(p.pressure_mm - before.pressure_mm);
+      const double dt = std::abs(p.inclination_deg - before.inclination_deg);
+      const double ds = (p.centre - before.centre).norm();
+      if (dd > 0 || dt > 0 || ds > 0) ++sum.changed;
+      sum.mean_abs_pressure_step_mm += dd;
+      sum.mean_abs_inclination_step_deg += dt;
+      sum.mean_abs_shift_mm += ds;
+    }
+  }
+  if (sum.samples > 0) {
+    sum.mean_abs_pressure_step_mm /= sum.samples;
+    sum.mean_abs_inclination_step_deg /= sum.samples;
+    sum.mean_abs_shift_mm /= sum.samples;
+  }
+  if (sum.measured > 0) {
+    sum.mean_width_error_mm = width_sum / sum.measured;
+    sum.mean_abs_centre_error_mm = centre_sum / sum.measured;
+  }
+  // Poses and the program, made afresh.
+  out.poses.clear();
+  for (const StrokeTrajectory& s : out.strokes) {
+    std::vector<std::array<double, 5>> poses;
+    for (const PlannedSample& p : s.samples) {
+      const Pose5 pose = SamplePose(p, layout);
+      poses.push_back({pose.x_mm, pose.y_mm, pose.z_mm, pose.a_deg, pose.b_deg});
+    }
+    out.poses.push_back(std::move(poses));
+  }
+  const RobotProgram program =
+      MakePlanProgram(out.strokes, layout, "refinement " + std::to_string(out.refinement) + " of " +
+                                               out.parent_plan_file);
+  out.gcode = ToGcode(program);
+  out.program.clear();
+  for (const ProgramLine& line : ToProgramLines(program)) {
+    out.program.push_back({line.text, line.stroke, line.ends_stroke});
+  }
+  SimulationOptions simulation;
+  const RasterFrame frame = FrameFor(out.strokes, simulation);
+  const CoverageMetrics simulated =
+      CompareMasks(RasteriseTarget(out.strokes, frame), RasteriseSweep(out.strokes, frame));
+  out.figures.push_back({"simulated", "", simulated, out.method});
+  out.refinement_summary = sum.BriefReport();
+  if (summary_out != nullptr) *summary_out = sum;
+  return out;
+}
+
+}  // namespace brushlab

@@ -1,0 +1,99 @@
+#pragma once
+
+// Refining a plan from what its assessment measured (`brushlab plan refine`):
+// write, photograph, assess, refine, write again.
+//
+// Per planned sample, from its assessment (assessment.h SampleAssessment:
+// the ink outside the target and the target missed nearest to it, left and
+// right of travel), the displacement of each edge: the area over the stretch
+// of stroke the sample stands for. Their sum is the width error (ink wider
+// or narrower than the target), half their difference the centre error
+// (ink shifted to one side); both are smoothed along the stroke, and the
+// samples without an assessment take their neighbours'.
+// Then:
+//  - the footprint's width is changed by the measured error: a minimum-norm
+//    step in (d, θ) on the model's analytic width derivatives (θ scaled as
+//    the planner scales it, PlannerOptions::inclination_scale_deg): the
+//    model's own error cancels in the step, the photo measured the true
+//    brush;
+//  - the footprint's centre moves across the stroke by the centre error,
+//    smoothed and rate-limited along the stroke (the robot turns the brush
+//    to its direction of travel: a shift that changed fast would turn it);
+//  - each step is bounded (PlanRefinementOptions), d and θ kept within the
+//    model's training range and the planner's inclination bounds, the pose
+//    within the machine's limits (acquisition/grid_plan.h LayoutOptions:
+//    z, tilt, x, y); every bounded step is counted and reported.
+// The new plan records its parent (plan_id and file) and the number of
+// refinements; its robot program is made afresh (plan_program.h).
+
+#include <string>
+
+#include "acquisition/grid_plan.h"
+#include "modeling/footprint_model.h"
+#include "planner/assessment.h"
+#include "planner/plan_file.h"
+
+namespace brushlab {
+
+struct PlanRefinementOptions {
+  // Fraction of the measured error corrected in one refinement, (0, 1].
+  double gain = 1.0;
+  // Largest change in one refinement of d (mm), θ (deg) and the centre's
+  // position across the stroke (mm), per sample.
+  double max_pressure_step_mm = 1.5;
+  double max_inclination_step_deg = 5.0;
+  double max_shift_mm = 1.0;
+  // The inclination's bounds (the planner's, PlannerOptions), deg, and the
+  // weight of θ against d in the minimum-norm step, deg per mm.
+  double min_inclination_deg = 5.0;
+  double max_inclination_deg = 20.0;
+  double inclination_scale_deg = 5.0;
+  // An edge's displacement is taken as at most this, mm.
+  double search_mm = 4.0;
+  // The least stretch of stroke a sample stands for (its ends'), mm.
+  double min_stretch_mm = 0.25;
+  // The width errors are averaged along the stroke over +- this, mm; the
+  // centre errors over +- shift_smoothing_mm, and the shift changes along
+  // the stroke by at most max_shift_rate mm per mm of travel (the robot
+  // turns the brush to the tool point's direction of travel: 0.05 turns it
+  // by 3 deg).
+  double smoothing_mm = 1.5;
+  double shift_smoothing_mm = 4.0;
+  double max_shift_rate = 0.05;
+  // Errors smaller than this are left alone (the raster's resolution), mm.
+  double dead_band_mm = 0.05;
+
+  void Check() const;
+};
+
+struct PlanRefinementSummary {
+  int samples = 0;
+  // Samples measured across (both sides), and changed.
+  int measured = 0;
+  int changed = 0;
+  // Steps cut to PlanRefinementOptions' bounds, and values held at the model's
+  // training range, the inclination bounds or the machine's limits.
+  int bounded_steps = 0;
+  int at_range_edge = 0;
+  int at_machine_limit = 0;
+  // Mean width and centre error measured, mm (ink minus target), and mean
+  // |Δd| (mm), |Δθ| (deg), |shift| (mm) applied.
+  double mean_width_error_mm = 0.0;
+  double mean_abs_centre_error_mm = 0.0;
+  double mean_abs_pressure_step_mm = 0.0;
+  double mean_abs_inclination_step_deg = 0.0;
+  double mean_abs_shift_mm = 0.0;
+
+  std::string BriefReport() const;
+};
+
+// The refined plan (a new plan_id, parent recorded, program made afresh,
+// the simulated figures of `model`, no writing record, no assessment).
+// `assessment` must be of `parent` (its plan_id). Throws brushlab::Error
+// naming `parent_path` for an assessment of another plan, a plan without
+// samples or sheet.
+PlanFileData RefinePlan(const PlanFileData& parent, const std::string& parent_path,
+                        const Assessment& assessment, const FootprintModel& model,
+                        const PlanRefinementOptions& options, PlanRefinementSummary* summary);
+
+}  // namespace brushlab
