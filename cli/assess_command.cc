@@ -131,6 +131,7 @@ struct LoopArgs {
   std::uint64_t seed = 1;
   int refinements = 2;
   std::string work_dir = "closed-loop";
+  PlanRefinementOptions refinement;
 };
 
 void RunLoop(const LoopArgs& args) {
@@ -140,6 +141,7 @@ void RunLoop(const LoopArgs& args) {
   options.writing.seed = args.seed;
   options.refinements = args.refinements;
   options.work_dir = args.work_dir;
+  options.refinement = args.refinement;
   std::cout << "closed loop: " << args.plan << " written by the virtual robot (brush " << args.brush
             << ", model " << fs::path(args.model).filename().string()
             << "), photographed as robot sim does, assessed, refined from the assessment\n";
@@ -218,6 +220,12 @@ void RegisterAssessCommand(CLI::App& app) {
   loop_command->add_option("--refinements", loop->refinements, "How many refinements.")
       ->capture_default_str();
   loop_command->add_option("--work-dir", loop->work_dir, "Where the plans and photos go.")
+      ->capture_default_str();
+  loop_command->add_option("--gain", loop->refinement.gain, "plan refine's --gain.")->capture_default_str();
+  loop_command->add_option("--max-shift-mm", loop->refinement.max_shift_mm, "plan refine's --max-shift-mm.")
+      ->capture_default_str();
+  loop_command->add_option("--max-pressure-step-mm", loop->refinement.max_pressure_step_mm,
+                           "plan refine's --max-pressure-step-mm.")
       ->capture_default_str();
   loop_command->footer(
       "Examples:\n"

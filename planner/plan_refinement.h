@@ -36,8 +36,11 @@
 namespace brushlab {
 
 struct PlanRefinementOptions {
-  // Fraction of the measured error corrected in one refinement, (0, 1].
-  double gain = 1.0;
+  // Fraction of the measured error corrected in one refinement, (0, 1]: the
+  // step uses the model's width derivative, not the true brush's, and a
+  // full step overshoots (永, worn brush: 0.733 -> 0.768 -> 0.746 written
+  // IoU at 1.0, -> 0.807 -> 0.811 at 0.5).
+  double gain = 0.5;
   // Largest change in one refinement of d (mm), θ (deg) and the centre's
   // position across the stroke (mm), per sample.
   double max_pressure_step_mm = 1.5;
