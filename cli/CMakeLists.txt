@@ -15,6 +15,8 @@ add_executable(brushlab
   plan_commands.cc
   plan_evaluate_command.cc
   planner_options.cc
+  assess_command.cc
+  refine_command.cc
 
   report_commands.cc)
 target_link_libraries(brushlab PRIVATE

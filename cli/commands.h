@@ -30,6 +30,10 @@ void RegisterPlanCommands(CLI::App& app);
 // `plan evaluate` (cli/plan_evaluate_command.cc), under `plan`.
 void AddPlanEvaluateCommand(CLI::App* plan);
 void RegisterReportCommands(CLI::App& app);  // report fit
+// assess, assess evaluate (cli/assess_command.cc).
+void RegisterAssessCommand(CLI::App& app);
+// plan refine (cli/refine_command.cc); after RegisterPlanCommands.
+void RegisterRefineCommand(CLI::App& app);
 
 // Thrown by a command to end with an exit code without an error message
 // (e.g. `dataset validate` found problems and has printed them).

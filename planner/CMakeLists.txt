@@ -1,6 +1,9 @@
 # Character input, medial axes, trajectory search, robot program, simulation.
 brushlab_add_library(NAME planner
   SRCS
+    assessment.cc
+    assessment_evaluation.cc
+    assessment_file.cc
     character.cc
     evaluation.cc
     glyph_image.cc
@@ -10,11 +13,12 @@ brushlab_add_library(NAME planner
     plan_job.cc
     plan_report.cc
     plan_program.cc
+    plan_refinement.cc
     plan_writing.cc
     link_evaluation.cc
     simulation.cc
     trajectory.cc
-  PUBLIC_LINK_LIBS brushlab_modeling brushlab_virtual_robot brushlab_imaging
+  PUBLIC_LINK_LIBS brushlab_modeling brushlab_virtual_robot brushlab_imaging brushlab_calibration
   PRIVATE_LINK_LIBS ${OpenCV_LIBS} nlohmann_json::nlohmann_json)
 # The default data folder: the source tree's node_modules (tools/setup).
 target_compile_definitions(brushlab_planner PRIVATE BRUSHLAB_SOURCE_TREE="${PROJECT_SOURCE_DIR}")
@@ -29,3 +33,5 @@ brushlab_add_test(NAME planner/glyph_plan_test SRCS glyph_plan_test.cc
   LINK_LIBS brushlab_planner brushlab_test_synthetic)
 brushlab_add_test(NAME planner/plan_job_test SRCS plan_job_test.cc
   LINK_LIBS brushlab_planner brushlab_test_synthetic ${OpenCV_LIBS})
+brushlab_add_test(NAME planner/assessment_test SRCS assessment_test.cc
+  LINK_LIBS brushlab_planner brushlab_test_synthetic)
