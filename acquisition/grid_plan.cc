@@ -41,6 +41,66 @@ double ParseNumber(const std::string& text, const std::string& what) {
   return value;
 }
 
+
+// The registration marks of one sheet (LayoutOptions::registration_marks),
+// in the marker bands: per gap between neighbouring markers a pair drawn in
+// opposite directions, along the edge (0 and 180 deg, on the markers'
+// centre line) in one gap and across it (90 and 270 deg) in the next; the
+// top band alternates the other way, so that both bands hold both kinds.
+// A gap too narrow for mark_length_mm shortens the marks along the edge
+// down to kMinMarkLengthMm; where even those, or the marks across, do not
+// fit (small sheets, many markers), the plan has no marks.
+constexpr double kMinMarkLengthMm = 8.0;
+
+std::vector<PlannedStroke> RegistrationMarks(const LayoutOptions& layout, int sheet) {
+  std::vector<PlannedStroke> marks;
+  if (layout.registration_marks == 0) return marks;
+  const double w = layout.sheet_width_mm, h = layout.sheet_height_mm, m = layout.margin_mm;
+  const double s = layout.marker_size_mm;
+  const int per_edge = layout.markers_per_edge;
+  const double pitch = (w - 2 * m - s) / (per_edge - 1);
+  const double gap = pitch - s;
+  const double c = layout.mark_clearance_mm;
+  const double along_length =
+      std::min(layout.mark_length_mm, (gap - 2 * c - layout.mark_dwell_gap_mm) / 2);
+  const double ref_far = layout.reference_offset_mm + layout.reference_length_mm;
+  const bool fits = along_length >= kMinMarkLengthMm &&
+                    gap >= layout.mark_cross_spacing_mm + 2 * c &&
+                    layout.mark_cross_length_mm + 2 * c <= s + layout.marker_gap_mm + m &&
+                    ref_far <= m + s / 2;
+  if (!fits) return marks;
+  const auto mark = [&](double x, double y, double direction_deg, double length_mm) {
+    PlannedStroke p;
+    p.inclination_deg = layout.mark_inclination_deg;
+    p.pressure_mm = layout.mark_pressure_mm;
+    p.sheet = sheet;
+    p.x_mm = x;
+    p.y_mm = y;
+    p.direction_deg = direction_deg;
+    p.length_mm = length_mm;
+    p.role = StrokeRole::kRegistration;
+    marks.push_back(p);
+  };
+  const double half_cross = layout.mark_cross_length_mm / 2;
+  int band_index = 0;
+  for (const double yc : {m + s / 2, h - m - s / 2}) {
+    for (int g = 0; g + 1 < per_edge; ++g) {
+      const double a = m + s + g * pitch;  // the gap's left end
+      const double b = a + gap;
+      if ((g + band_index) % 2 == 0) {
+        mark(a + c + along_length, yc, 0.0, along_length);
+        mark(b - c - along_length, yc, 180.0, along_length);
+      } else {
+        const double xm = 0.5 * (a + b);
+        mark(xm - layout.mark_cross_spacing_mm / 2, yc + half_cross, 90.0, layout.mark_cross_length_mm);
+        mark(xm + layout.mark_cross_spacing_mm / 2, yc - half_cross, 270.0, layout.mark_cross_length_mm);
+      }
+    }
+    ++band_index;
+  }
+  return marks;
+}
+
 }  // namespace
 
 void GridOptions::Check() const {
@@ -105,6 +165,20 @@ void LayoutOptions::Check() const {
   non_negative(marker_gap_mm, "marker_gap_mm");
   non_negative(dwell_s, "dwell_s");
   if (reink_every_strokes < 1) throw Error("layout: reink_every_strokes must be >= 1");
+  if (registration_marks != 0 && registration_marks != 1) {
+    throw Error("layout: registration_marks must be 0 (none) or 1 (got " +
+                std::to_string(registration_marks) + ")");
+  }
+  positive(mark_length_mm, "mark_length_mm");
+  positive(mark_cross_length_mm, "mark_cross_length_mm");
+  non_negative(mark_pressure_mm, "mark_pressure_mm");
+  if (!(mark_inclination_deg >= 0.0 && mark_inclination_deg < 90.0)) {
+    throw Error("layout: mark_inclination_deg must be in [0, 90) (got " +
+                std::to_string(mark_inclination_deg) + ")");
+  }
+  non_negative(mark_clearance_mm, "mark_clearance_mm");
+  non_negative(mark_dwell_gap_mm, "mark_dwell_gap_mm");
+  positive(mark_cross_spacing_mm, "mark_cross_spacing_mm");
   if (markers_per_edge < 2) throw Error("layout: markers_per_edge must be >= 2 (the corners)");
   if (reference_offset_mm + reference_length_mm >= stroke_spacing_mm) {
     throw Error("layout: the reference line (offset " + Mm(reference_offset_mm) + " + length " +
@@ -171,7 +245,9 @@ void LayoutOptions::Check() const {
   X(reference_pressure_mm) X(ink_surface_z_mm) X(ink_dip_depth_mm) X(ink_dip_s)           \
   X(blot_x_mm) X(blot_y_mm) X(blot_surface_z_mm) X(blot_pressure_mm) X(hair_turn_deg)     \
   X(hair_turn_feed_deg_per_min) X(park_x_mm) X(park_y_mm) X(workspace_min_z_mm)           \
-  X(workspace_max_z_mm) X(workspace_max_tilt_deg)
+  X(workspace_max_z_mm) X(workspace_max_tilt_deg) X(mark_length_mm) X(mark_cross_length_mm) \
+  X(mark_pressure_mm) X(mark_inclination_deg) X(mark_clearance_mm) X(mark_dwell_gap_mm)    \
+  X(mark_cross_spacing_mm)
 
 std::vector<std::pair<std::string, double>> LayoutOptions::ToNamedValues() const {
   std::vector<std::pair<std::string, double>> values;
@@ -180,6 +256,7 @@ std::vector<std::pair<std::string, double>> LayoutOptions::ToNamedValues() const
 #undef BRUSHLAB_ADD
   values.emplace_back("reink_every_strokes", reink_every_strokes);
   values.emplace_back("markers_per_edge", markers_per_edge);
+  values.emplace_back("registration_marks", registration_marks);
   return values;
 }
 
@@ -188,6 +265,8 @@ LayoutOptions LayoutOptions::FromNamedValues(
   LayoutOptions layout;
   // A plan stored before markers_per_edge was had three per edge.
   layout.markers_per_edge = 3;
+  // ... and no registration marks.
+  layout.registration_marks = 0;
   for (const auto& [key, value] : values) {
 #define BRUSHLAB_SET(name) \
   if (key == #name) layout.name = value;
@@ -195,6 +274,7 @@ LayoutOptions LayoutOptions::FromNamedValues(
 #undef BRUSHLAB_SET
     if (key == "reink_every_strokes") layout.reink_every_strokes = static_cast<int>(value);
     if (key == "markers_per_edge") layout.markers_per_edge = static_cast<int>(value);
+    if (key == "registration_marks") layout.registration_marks = static_cast<int>(value);
   }
   return layout;
 }
@@ -325,6 +405,12 @@ Plan MakeGridPlan(const GridOptions& grid, const LayoutOptions& layout) {
       stroke.length_mm = layout.stroke_length_mm;
       plan.strokes.push_back(stroke);
       ++n;
+    }
+  }
+  for (int k = 0; k < sheets; ++k) {
+    for (PlannedStroke mark : RegistrationMarks(layout, k)) {
+      mark.stroke = static_cast<std::int32_t>(plan.strokes.size());
+      plan.strokes.push_back(mark);
     }
   }
   return plan;

@@ -16,7 +16,10 @@
 //     +-------------------------------------> x
 //
 // Strokes fill rows left to right, rows top to bottom, sheets in turn, in
-// grid order (inclination major, pressure minor).
+// grid order (inclination major, pressure minor). The registration marks
+// (LayoutOptions::registration_marks) follow the grid's strokes in
+// /plan/strokes, sheet by sheet, with role kRegistration: the program draws
+// a sheet's strokes in row order, so a sheet's marks after its grid strokes.
 
 #include <string>
 #include <vector>
@@ -63,6 +66,31 @@ struct LayoutOptions {
   int markers_per_edge = 5;
   // OpenCV aruco dictionary the markers come from.
   std::string marker_dictionary = "DICT_4X4_50";
+  // Registration marks (1) or none (0): in the marker bands, between
+  // neighbouring markers, pairs of short strokes drawn in opposite
+  // directions, along the edge in one gap and across it in the next
+  // (alternating, the top band the other way round), so that the
+  // robot-to-sheet transform follows from their centre lines with a brush's
+  // sideways offset cancelled (calibration/sheet_registration.h). Where
+  // they do not fit (a sheet too small, markers too close), none: the
+  // calibration then says the plan has none. Plans stored before marks had
+  // none.
+  int registration_marks = 1;
+  // Length of a mark along the band's edge, mm (shortened to fit between
+  // the markers, down to 8 mm), and across it (it must fit the marker
+  // band's height), mm.
+  double mark_length_mm = 20.0;
+  double mark_cross_length_mm = 14.0;
+  // Pressure and inclination the marks are drawn with: a narrow body whose
+  // two sides stand out sharply, a short trailing tip.
+  double mark_pressure_mm = 2.0;
+  double mark_inclination_deg = 5.0;
+  // Clear paper between a mark's ink and a marker, and between the dwell
+  // ends of a pair drawn towards each other, mm.
+  double mark_clearance_mm = 6.0;
+  double mark_dwell_gap_mm = 14.0;
+  // Distance between the two marks of a pair drawn across the edge, mm.
+  double mark_cross_spacing_mm = 25.0;
   // Dwell at the end of each stroke, s.
   double dwell_s = 4.0;
   // Re-ink before the first stroke and every this many strokes.

@@ -2,6 +2,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <map>
 
@@ -32,7 +33,18 @@ Box StrokeBox(const PlannedStroke& s, const LayoutOptions& layout, double pad) {
           std::max({sx, s.x_mm, rx}) + pad, std::max({sy, s.y_mm, ry}) + pad};
 }
 
-void ExpectPlanIsSound(const Plan& plan, const GridOptions& grid, const LayoutOptions& layout) {
+// The grid's strokes (registration marks apart: GridPlan.RegistrationMarks).
+std::vector<PlannedStroke> GridStrokes(const Plan& plan) {
+  std::vector<PlannedStroke> out;
+  for (const PlannedStroke& s : plan.strokes) {
+    if (s.role == StrokeRole::kGrid) out.push_back(s);
+  }
+  return out;
+}
+
+void ExpectPlanIsSound(const Plan& whole_plan, const GridOptions& grid, const LayoutOptions& layout) {
+  Plan plan = whole_plan;
+  plan.strokes = GridStrokes(whole_plan);
   ASSERT_EQ(plan.strokes.size(), grid.inclinations_deg.size() * grid.pressures_mm.size());
   // Every (inclination, pressure) exactly once.
   std::map<std::pair<double, double>, int> seen;
@@ -87,7 +99,7 @@ TEST(GridPlan, DefaultGridFitsOnA3Sheets) {
   const GridOptions grid;
   const LayoutOptions layout;
   const Plan plan = MakeGridPlan(grid, layout);
-  EXPECT_EQ(plan.strokes.size(), 150u);
+  EXPECT_EQ(GridStrokes(plan).size(), 150u);
   ExpectPlanIsSound(plan, grid, layout);
   // Neighbours in a row are exactly one spacing apart.
   EXPECT_DOUBLE_EQ(plan.strokes[1].x_mm - plan.strokes[0].x_mm, layout.stroke_spacing_mm);
@@ -174,6 +186,77 @@ TEST(GridPlan, LayoutNamedValuesRoundTrip) {
   EXPECT_EQ(back.ToNamedValues(), layout.ToNamedValues());
 }
 
+// The marks: on every sheet, in the marker bands clear of the markers and
+// of the grid's strokes, in pairs drawn in opposite directions along both
+// axes, numbered after the grid, of the layout's (d, θ).
+TEST(GridPlan, RegistrationMarks) {
+  const LayoutOptions layout;
+  const Plan plan = MakeGridPlan(GridOptions(), layout);
+  ASSERT_TRUE(PlanHasRegistrationMarks(plan));
+  const std::size_t grid_size = GridStrokes(plan).size();
+  for (std::size_t i = 0; i < plan.strokes.size(); ++i) {
+    EXPECT_EQ(plan.strokes[i].role == StrokeRole::kRegistration, i >= grid_size) << "stroke " << i;
+  }
+  for (std::size_t k = 0; k < plan.sheets.size(); ++k) {
+    std::map<int, int> directions;
+    const SheetPlan& sheet = plan.sheets[k];
+    for (const PlannedStroke& s : plan.strokes) {
+      if (s.sheet != static_cast<int>(k) || s.role != StrokeRole::kRegistration) continue;
+      const int d = static_cast<int>(std::lround(std::fmod(s.direction_deg + 360.0, 360.0)));
+      ++directions[d];
+      EXPECT_EQ(s.pressure_mm, layout.mark_pressure_mm);
+      EXPECT_EQ(s.inclination_deg, layout.mark_inclination_deg);
+      const Box box = StrokeBox(s, layout, 0.0);
+      EXPECT_GE(box.x0, 0.0);
+      EXPECT_GE(box.y0, 0.0);
+      EXPECT_LE(box.x1, sheet.width_mm);
+      EXPECT_LE(box.y1, sheet.height_mm);
+      // Clear of the markers by the clearance asked for, and of the grid.
+      for (const Marker& m : sheet.markers) {
+        const double half = m.size_mm / 2 + layout.mark_clearance_mm - 1e-9;
+        const Box marker{m.x_mm - half, m.y_mm - half, m.x_mm + half, m.y_mm + half};
+        EXPECT_FALSE(StrokeBox(s, layout, 0.0).Overlaps(marker)) << "mark " << s.stroke << ", marker " << m.id;
+      }
+      for (const PlannedStroke& g : plan.strokes) {
+        if (g.sheet != s.sheet || g.role != StrokeRole::kGrid) continue;
+        EXPECT_FALSE(StrokeBox(s, layout, 1.0).Overlaps(StrokeBox(g, layout, 1.0)))
+            << "mark " << s.stroke << ", stroke " << g.stroke;
+      }
+    }
+    // Both ways along both axes, as many each way.
+    ASSERT_EQ(directions.size(), 4u) << "sheet " << k;
+    EXPECT_EQ(directions[0], directions[180]);
+    EXPECT_EQ(directions[90], directions[270]);
+    EXPECT_GE(directions[0], 2);
+    EXPECT_GE(directions[90], 2);
+  }
+  // Marks off: the grid alone; a plan stored before marks has none.
+  LayoutOptions none = layout;
+  none.registration_marks = 0;
+  EXPECT_FALSE(PlanHasRegistrationMarks(MakeGridPlan(GridOptions(), none)));
+  std::vector<std::pair<std::string, double>> old = layout.ToNamedValues();
+  old.erase(std::remove_if(old.begin(), old.end(), [](const auto& v) { return v.first == "registration_marks"; }),
+            old.end());
+  EXPECT_EQ(LayoutOptions::FromNamedValues(old).registration_marks, 0);
+  // Gaps between markers too narrow for the marks: none. An A4 sheet's
+  // marks along the edge are shortened to fit.
+  LayoutOptions crowded = layout;
+  crowded.markers_per_edge = 8;
+  EXPECT_FALSE(PlanHasRegistrationMarks(MakeGridPlan(GridOptions(), crowded)));
+  LayoutOptions a4 = layout;
+  a4.sheet_width_mm = 297;
+  a4.sheet_height_mm = 210;
+  a4.marker_dictionary = "DICT_4X4_250";
+  const Plan small = MakeGridPlan(GridOptions(), a4);
+  ASSERT_TRUE(PlanHasRegistrationMarks(small));
+  for (const PlannedStroke& s : small.strokes) {
+    if (s.role == StrokeRole::kRegistration && std::fmod(s.direction_deg, 180.0) == 0.0) {
+      EXPECT_LT(s.length_mm, layout.mark_length_mm);
+      EXPECT_GE(s.length_mm, 8.0);
+    }
+  }
+}
+
 TEST(GridPlan, DefaultPlanRoundTripsThroughASessionFile) {
   test::TempDir dir;
   const std::string path = dir.File("s.h5");
@@ -187,6 +270,9 @@ TEST(GridPlan, DefaultPlanRoundTripsThroughASessionFile) {
     EXPECT_EQ(back.strokes[i].sheet, plan.strokes[i].sheet);
     EXPECT_EQ(back.strokes[i].inclination_deg, plan.strokes[i].inclination_deg);
     EXPECT_EQ(back.strokes[i].pressure_mm, plan.strokes[i].pressure_mm);
+    EXPECT_EQ(back.strokes[i].direction_deg, plan.strokes[i].direction_deg);
+    EXPECT_EQ(back.strokes[i].length_mm, plan.strokes[i].length_mm);
+    EXPECT_EQ(back.strokes[i].role, plan.strokes[i].role);
   }
   const LayoutOptions layout = LayoutOptions::FromNamedValues(back.layout);
   EXPECT_EQ(layout.ToNamedValues(), LayoutOptions().ToNamedValues());

@@ -113,6 +113,21 @@ void WriteSessionMetadata(const h5::File& file, const SessionMetadata& metadata)
   }
 }
 
+std::string StrokeRoleToString(StrokeRole role) {
+  return role == StrokeRole::kRegistration ? "registration" : "grid";
+}
+
+StrokeRole StringToStrokeRole(const std::string& text) {
+  if (text == "grid") return StrokeRole::kGrid;
+  if (text == "registration") return StrokeRole::kRegistration;
+  throw Error("unknown stroke role '" + text + "' (grid or registration)");
+}
+
+bool PlanHasRegistrationMarks(const Plan& plan) {
+  return std::any_of(plan.strokes.begin(), plan.strokes.end(),
+                     [](const PlannedStroke& s) { return s.role == StrokeRole::kRegistration; });
+}
+
 Plan ReadPlan(const h5::Group& root) {
   Plan plan;
   plan.grid.inclinations_deg = ReadChecked<double>(root, "/plan/grid/inclinations_deg", {0});
@@ -128,10 +143,22 @@ Plan ReadPlan(const h5::Group& root) {
   const auto y = strokes.ReadDoubleField("y_mm");
   const auto direction = strokes.ReadDoubleField("direction_deg");
   const auto length = strokes.ReadDoubleField("length_mm");
+  const std::vector<std::string>& fields = strokes.type().field_names;
+  std::vector<std::string> role;
+  if (std::find(fields.begin(), fields.end(), "role") != fields.end()) {
+    role = strokes.ReadStringField("role");
+  }
   for (std::size_t i = 0; i < index.size(); ++i) {
-    plan.strokes.push_back({static_cast<std::int32_t>(index[i]), inclination[i], pressure[i],
-                            static_cast<std::int32_t>(sheet[i]), x[i], y[i], direction[i],
-                            length[i]});
+    PlannedStroke s{static_cast<std::int32_t>(index[i]), inclination[i], pressure[i],
+                    static_cast<std::int32_t>(sheet[i]), x[i], y[i], direction[i], length[i]};
+    if (i < role.size()) {
+      try {
+        s.role = StringToStrokeRole(role[i]);
+      } catch (const Error& e) {
+        throw Error(strokes.Where() + " row " + std::to_string(i) + ": " + e.what());
+      }
+    }
+    plan.strokes.push_back(s);
   }
 
   const h5::Group sheets = root.OpenGroup("/plan/sheets");
@@ -177,7 +204,9 @@ void WritePlan(const h5::Group& root, const Plan& plan) {
 
   std::vector<std::int32_t> index, sheet;
   std::vector<double> inclination, pressure, x, y, direction, length;
+  std::vector<std::string> role;
   for (const PlannedStroke& s : plan.strokes) {
+    role.push_back(StrokeRoleToString(s.role));
     index.push_back(s.stroke);
     inclination.push_back(s.inclination_deg);
     pressure.push_back(s.pressure_mm);
@@ -195,7 +224,8 @@ void WritePlan(const h5::Group& root, const Plan& plan) {
       .Add("x_mm", x, "mm")
       .Add("y_mm", y, "mm")
       .Add("direction_deg", direction, "deg")
-      .Add("length_mm", length, "mm");
+      .Add("length_mm", length, "mm")
+      .Add("role", role);
   group.WriteTable("strokes", strokes);
 
   const h5::Group sheets = group.CreateGroup("sheets");

@@ -40,6 +40,17 @@ struct Grid {
   std::size_t size() const { return inclinations_deg.size() * pressures_mm.size(); }
 };
 
+// What a planned stroke is for. Every role is drawn the same way (a straight
+// stroke ending in a dwell, with its reference line); a registration mark's
+// body tells where the robot drew against the sheet's markers
+// (calibration/sheet_registration.h), a grid stroke's footprint is the
+// measurement.
+enum class StrokeRole { kGrid = 0, kRegistration = 1 };
+// "grid", "registration".
+std::string StrokeRoleToString(StrokeRole role);
+// Throws brushlab::Error naming the roles for another text.
+StrokeRole StringToStrokeRole(const std::string& text);
+
 // One test stroke, as planned. The dwell position (x_mm, y_mm) is where the
 // tool point stops, in the sheet frame; the stroke starts length_mm before it
 // along direction_deg (0 = +x, counter-clockwise).
@@ -52,6 +63,8 @@ struct PlannedStroke {
   double y_mm = 0.0;
   double direction_deg = 90.0;
   double length_mm = 50.0;
+  // Plans stored before roles were have only grid strokes.
+  StrokeRole role = StrokeRole::kGrid;
 };
 
 // A square fiducial marker: centre and side in the sheet frame.
@@ -79,6 +92,10 @@ struct Plan {
   // attributes of /plan/layout so that a plan can be remade and explained.
   std::vector<std::pair<std::string, double>> layout;
 };
+
+// True when any stroke of `plan` is a registration mark (plans made before
+// there were marks have none).
+bool PlanHasRegistrationMarks(const Plan& plan);
 
 // A raw photo, kept as the original file's bytes.
 struct RawPhoto {

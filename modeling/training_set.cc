@@ -163,6 +163,9 @@ TrainingSet ReadTrainingSet(const std::vector<std::string>& paths,
     std::int64_t used = 0;
     for (std::size_t k = 0; k < final->size(); ++k) {
       const FootprintSource source = final->source[k];
+      // A registration mark's footprint would weigh its one (d, θ) many
+      // times over: marks tell where the robot drew, the grid is fitted.
+      if (k < plan.strokes.size() && plan.strokes[k].role != StrokeRole::kGrid) continue;
       if (source == FootprintSource::kRejected) {
         ++set.rejected;
         continue;
