@@ -23,9 +23,11 @@ brushlab_add_library(NAME calibration
     footprint_crop.cc
     footprint_extraction.cc
     lens_resampling.cc
+    registration_storage.cc
     marker_edges.cc
     marker_lens_fit.cc
     sheet_homography.cc
+    sheet_registration.cc
     stored_calibration.cc
     truth_comparison.cc
   PUBLIC_LINK_LIBS brushlab_datasets
@@ -39,7 +41,7 @@ brushlab_add_library(NAME calibration_benchmark
     benchmark_overlay.cc
     extraction_benchmark.cc
   PUBLIC_LINK_LIBS brushlab_calibration brushlab_virtual_robot
-  PRIVATE_LINK_LIBS ${OpenCV_LIBS})
+  PRIVATE_LINK_LIBS brushlab_modeling ${OpenCV_LIBS})
 
 brushlab_add_test(NAME calibration/truth_comparison_test SRCS truth_comparison_test.cc
   LINK_LIBS brushlab_calibration)
@@ -59,6 +61,8 @@ endforeach()
 brushlab_add_test(NAME calibration/calibration_test SRCS calibration_test.cc
   LINK_LIBS brushlab_calibration_benchmark brushlab_calibration brushlab_virtual_robot brushlab_datasets
     brushlab_hdf5 ${OpenCV_LIBS})
+brushlab_add_test(NAME calibration/sheet_registration_test SRCS sheet_registration_test.cc
+  LINK_LIBS brushlab_calibration brushlab_virtual_robot brushlab_datasets brushlab_hdf5)
 brushlab_add_test(NAME calibration/polygon_coverage_test SRCS extraction/polygon_coverage_test.cc
   LINK_LIBS brushlab_calibration ${OpenCV_LIBS})
 brushlab_add_test(NAME calibration/footprint_refinement_test SRCS extraction/footprint_refinement_test.cc

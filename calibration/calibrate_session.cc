@@ -14,6 +14,7 @@
 #include <sstream>
 
 #include "calibration/corrections.h"
+#include "calibration/registration_storage.h"
 #include "calibration/truth_comparison.h"
 #include "datasets/error.h"
 #include "datasets/provenance.h"
@@ -112,6 +113,14 @@ void WriteSheetCalibration(h5::File& file, const SheetCalibrationSummary& s) {
   for (int m : h.markers_found) found += (found.empty() ? "" : ",") + std::to_string(m);
   group.SetAttribute("markers_found", found);
   group.SetAttribute("calibrated_utc", UtcNowIso8601());
+  WriteSheetRegistration(group, s.registration);
+}
+
+// Where each footprint frame's origin came from (/footprints/auto/strokes
+// `origin`).
+std::string OriginOf(const SheetRegistration& registration, const ExtractionOptions& extraction) {
+  if (registration.IsUsable()) return "registered";
+  return extraction.across_from_plan ? "plan" : "centre_line";
 }
 
 }  // namespace
@@ -121,6 +130,7 @@ void CalibrateOptions::Check() const {
   homography.Check();
   top_view.Check();
   extraction.Check();
+  registration.Check();
 }
 
 std::string SheetCalibrationSummary::BriefReport() const {
@@ -130,7 +140,7 @@ std::string SheetCalibrationSummary::BriefReport() const {
       << " strokes, " << found << " found, " << unflagged << " unflagged; decode " << decode_s
       << " s, markers+homography " << markers_s << " s, top view " << top_view_s
       << " s, extraction " << extraction_s << " s, write " << write_s << " s, total " << total_s
-      << " s";
+      << " s; " << registration.BriefReport();
   if (!written) out << "; the session already held this calibration: left as it was";
   return out.str();
 }
@@ -173,9 +183,16 @@ SheetCalibrationSummary CalibrateSheetPhoto(SessionWriter& writer, int sheet,
   for (const PlannedStroke& p : plan.strokes) {
     if (p.sheet == sheet) strokes.push_back(p);
   }
+  s.registration = RegisterSheet(gray, s.homography, sheet_plan, strokes, options.registration);
+  ExtractionOptions extraction = options.extraction;
+  if (s.registration.IsUsable()) {
+    for (PlannedStroke& p : strokes) p = s.registration.Register(p);
+    extraction.origin_from_stroke = true;
+  }
+  const std::string origin = OriginOf(s.registration, extraction);
   const std::vector<FootprintExtraction> extracted =
       ExtractFootprints(gray, s.homography, strokes, LayoutValue(plan, "reference_offset_mm", 7.0),
-                        LayoutValue(plan, "reference_length_mm", 5.0), options.extraction);
+                        LayoutValue(plan, "reference_length_mm", 5.0), extraction);
   const auto t4 = Clock::now();
   s.strokes = static_cast<int>(extracted.size());
   for (const auto& e : extracted) {
@@ -208,7 +225,9 @@ SheetCalibrationSummary CalibrateSheetPhoto(SessionWriter& writer, int sheet,
     h5::Table old_strokes;
     std::vector<std::int32_t> index(n), sheet_of(n);
     std::vector<double> dx(n, kNaN), dy(n, kNaN), along(n, kNaN), across(n, kNaN), ref_across(n, kNaN),
-        snr(n, kNaN), edge_fraction(n, kNaN), edge_width(n, kNaN);
+        snr(n, kNaN), edge_fraction(n, kNaN), edge_width(n, kNaN), reference_along(n, kNaN),
+        body_across(n, kNaN);
+    std::vector<std::string> origins(n);
     if (file.IsDataset("/footprints/auto/strokes")) {
       const h5::Table t = file.OpenDataset("/footprints/auto/strokes").ReadTable();
       if (t.rows() == n) {
@@ -220,6 +239,10 @@ SheetCalibrationSummary CalibrateSheetPhoto(SessionWriter& writer, int sheet,
         snr = t.Doubles("contrast_snr");
         edge_fraction = t.Doubles("edge_fraction");
         edge_width = t.Doubles("edge_width_mm");
+        // Sessions calibrated before registration lack these three.
+        if (t.Has("origin")) origins = t.Strings("origin");
+        if (t.Has("reference_along_mm")) reference_along = t.Doubles("reference_along_mm");
+        if (t.Has("body_centre_across_mm")) body_across = t.Doubles("body_centre_across_mm");
       }
     }
     for (std::size_t i = 0; i < n; ++i) {
@@ -244,6 +267,9 @@ SheetCalibrationSummary CalibrateSheetPhoto(SessionWriter& writer, int sheet,
       snr[i] = e.contrast_snr;
       edge_fraction[i] = e.edge_fraction;
       edge_width[i] = e.edge_width_mm;
+      origins[i] = origin;
+      reference_along[i] = e.reference_along_mm - e.offset_along_mm;
+      body_across[i] = e.body_centre_offset_mm - e.offset_across_mm;
     }
     WriteAutoFootprints(file, automatic);
     WriteOutlines(file, outlines);
@@ -253,7 +279,9 @@ SheetCalibrationSummary CalibrateSheetPhoto(SessionWriter& writer, int sheet,
         .Add("offset_along_mm", along, "mm").Add("offset_across_mm", across, "mm")
         .Add("reference_end_offset_across_mm", ref_across, "mm")
         .Add("contrast_snr", snr, "1").Add("edge_fraction", edge_fraction, "1")
-        .Add("edge_width_mm", edge_width, "mm");
+        .Add("edge_width_mm", edge_width, "mm")
+        .Add("origin", origins).Add("reference_along_mm", reference_along, "mm")
+        .Add("body_centre_across_mm", body_across, "mm");
     file.OpenGroup("/footprints/auto").WriteTable("strokes", table);
     RebuildFinalFootprints(file);
   }, IfUnchanged::kSkip);
@@ -436,6 +464,13 @@ std::string FormatCalibrationReport(const std::string& session_path) {
       }
     }
     out << "\n";
+    // Sessions calibrated before registration have none stored.
+    if (const auto registration = ReadSheetRegistration(g)) {
+      out << "    " << registration->BriefReport() << "\n";
+      for (const MarkMeasurement& m : registration->marks) {
+        if (!m.used) out << "    mark " << m.stroke << " not used: " << m.why << "\n";
+      }
+    }
   }
   const auto automatic = ReadAutoFootprints(file);
   if (!automatic) {

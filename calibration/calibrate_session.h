@@ -16,6 +16,7 @@
 
 #include "calibration/footprint_extraction.h"
 #include "calibration/sheet_homography.h"
+#include "calibration/sheet_registration.h"
 #include "calibration/truth_comparison.h"
 #include "datasets/session.h"
 
@@ -26,6 +27,10 @@ struct CalibrateOptions {
   HomographyOptions homography;
   TopViewRenderOptions top_view;
   ExtractionOptions extraction;
+  // Where the robot drew against the sheet, from the plan's registration
+  // marks; a registered sheet's footprints have their origin at the
+  // registered tool point (extraction.origin_from_stroke).
+  RegistrationOptions registration;
   // Store the rectified top view.
   bool write_top_view = true;
 
@@ -37,6 +42,8 @@ struct SheetCalibrationSummary {
   int photo_index = -1;
   std::string photo;
   SheetHomography homography;
+  // The robot-to-sheet transform from the registration marks, or why none.
+  SheetRegistration registration;
   int markers_planned = 0;
   int strokes = 0;
   int found = 0;

@@ -4,6 +4,7 @@
 #include <chrono>
 #include <cmath>
 #include <iomanip>
+#include <limits>
 #include <map>
 #include <numbers>
 #include <random>
@@ -16,6 +17,8 @@
 #include "acquisition/virtual/virtual_brush.h"
 #include "calibration/benchmark_overlay.h"
 #include "datasets/error.h"
+#include "modeling/footprint_model.h"
+#include "modeling/sideways_offset.h"
 
 namespace brushlab {
 namespace {
@@ -97,6 +100,78 @@ void MeasureMapping(const SheetPlan& sheet, const PhotoOptions& photo, const She
   }
   *rms_px = n > 0 ? std::sqrt(sum / n) : 0.0;
   *max_px = largest;
+}
+
+// The fitted registration against the true sheet_from_robot, into the
+// summary's largest errors.
+void CompareRegistration(const SheetRegistration& fitted, const Rigid2& truth, const SheetPlan& sheet,
+                         ScenarioSummary* summary) {
+  if (!fitted.IsUsable()) {
+    summary->registration_notes += (summary->registration_notes.empty() ? "" : "; ") + fitted.BriefReport();
+    return;
+  }
+  ++summary->sheets_registered;
+  const auto error_at = [&](double x, double y) {
+    double fx = 0, fy = 0, tx = 0, ty = 0;
+    fitted.Apply(x, y, &fx, &fy);
+    truth.Apply(x, y, &tx, &ty);
+    return std::hypot(fx - tx, fy - ty);
+  };
+  summary->transform_centre_error_mm =
+      std::max(summary->transform_centre_error_mm, error_at(0.5 * sheet.width_mm, 0.5 * sheet.height_mm));
+  for (const double x : {0.0, sheet.width_mm}) {
+    for (const double y : {0.0, sheet.height_mm}) {
+      summary->transform_corner_error_mm = std::max(summary->transform_corner_error_mm, error_at(x, y));
+    }
+  }
+  summary->transform_angle_error_deg =
+      std::max(summary->transform_angle_error_deg, std::abs(fitted.angle_deg - truth.angle_deg));
+  summary->transform_sigma_mm =
+      std::max({summary->transform_sigma_mm, fitted.sigma_tx_mm, fitted.sigma_ty_mm});
+  summary->transform_sigma_deg = std::max(summary->transform_sigma_deg, fitted.sigma_angle_deg);
+  summary->mark_offset_mm += fitted.mark_offset_mm;
+}
+
+// Fits the model to the unflagged footprints and compares its sideways
+// offset with the brush's over the grid.
+void CompareModelOffset(const std::vector<std::pair<PlannedStroke, FootprintVertices>>& footprints,
+                        const Grid& grid, const BrushProfile& profile, ScenarioSummary* summary) {
+  constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+  summary->model_offset_error_mm = kNaN;
+  FootprintData data;
+  data.coordinates_mm.resize(static_cast<Eigen::Index>(footprints.size()), 16);
+  for (std::size_t i = 0; i < footprints.size(); ++i) {
+    data.pressure_mm.push_back(footprints[i].first.pressure_mm);
+    data.inclination_deg.push_back(footprints[i].first.inclination_deg);
+    for (int k = 0; k < 8; ++k) {
+      data.coordinates_mm(static_cast<Eigen::Index>(i), 2 * k) = footprints[i].second[k].u;
+      data.coordinates_mm(static_cast<Eigen::Index>(i), 2 * k + 1) = footprints[i].second[k].v;
+    }
+  }
+  FootprintModel model;
+  try {
+    model = FitFootprintModel(data, FitOptions());
+  } catch (const Error&) {
+    return;  // too few footprints (a run of one sheet): no figure
+  }
+  double worst = 0.0, sum_squares = 0.0;
+  int points = 0;
+  summary->true_offset_min_mm = std::numeric_limits<double>::infinity();
+  summary->true_offset_max_mm = -std::numeric_limits<double>::infinity();
+  for (double d : grid.pressures_mm) {
+    for (double t : grid.inclinations_deg) {
+      const double truth = SidewaysOffsetMm(profile, d, t);
+      const double error = ModelSidewaysOffsetMm(model, d, t) - truth;
+      worst = std::max(worst, std::abs(error));
+      sum_squares += error * error;
+      ++points;
+      summary->true_offset_min_mm = std::min(summary->true_offset_min_mm, truth);
+      summary->true_offset_max_mm = std::max(summary->true_offset_max_mm, truth);
+    }
+  }
+  summary->model_offset_error_mm = worst;
+  summary->model_offset_rms_mm = std::sqrt(sum_squares / points);
+  summary->model_offset = ModelSidewaysOffset(model, grid.pressures_mm, grid.inclinations_deg).BriefReport();
 }
 
 }  // namespace
@@ -198,6 +273,22 @@ std::vector<BenchmarkScenario> NamedBenchmarkScenarios() {
     s.repeatability_sigma_mm = 0.02;
     all.push_back(s);
   }
+  {
+    // Issue 13's figures: every sheet 2.4 mm right, 1.8 mm towards the
+    // operator (3 mm off) and turned 1 deg; the brush printing 0.23 mm (d 1,
+    // theta 5) to 0.5 mm (d 15, theta 50) right of its axis; the robot
+    // repeating to 0.02 mm.
+    BenchmarkScenario s;
+    s.name = "misplaced";
+    s.what = "default photos, the sheet 3 mm off (2.4/-1.8 mm) and turned 1 deg, the brush printing "
+             "0.23-0.5 mm right of its axis, repeatability 0.02 mm";
+    s.sheet_placement = {2.4, -1.8, 1.0};
+    s.offset_u_mm = 0.2;
+    s.offset_u_per_pressure = 0.01;
+    s.offset_u_per_inclination = 0.003;
+    s.repeatability_sigma_mm = 0.02;
+    all.push_back(s);
+  }
   return all;
 }
 
@@ -222,7 +313,8 @@ std::string SheetMeasurement::BriefReport() const {
 SheetMeasurement MeasureSheetPhoto(const Plan& plan, int sheet, const std::vector<InkTrace>& traces,
                                    const BrushProfile& profile, const PhotoOptions& photo,
                                    const ExtractionOptions& extraction,
-                                   const HomographyOptions& homography) {
+                                   const HomographyOptions& homography,
+                                   const RegistrationOptions& registration) {
   if (sheet < 0 || sheet >= static_cast<int>(plan.sheets.size())) {
     throw Error("benchmark: the plan has no sheet " + std::to_string(sheet));
   }
@@ -240,11 +332,21 @@ SheetMeasurement MeasureSheetPhoto(const Plan& plan, int sheet, const std::vecto
   const auto t2 = std::chrono::steady_clock::now();
   m.corners_planned = 4 * static_cast<int>(plan.sheets[sheet].markers.size());
   MeasureMapping(plan.sheets[sheet], photo, m.homography, &m.mapping_rms_px, &m.mapping_max_px);
+  std::vector<PlannedStroke> on_sheet;
   for (const PlannedStroke& s : plan.strokes) {
-    if (s.sheet == sheet) m.strokes.push_back(s);
+    if (s.sheet != sheet) continue;
+    on_sheet.push_back(s);
+    if (s.role == StrokeRole::kGrid) m.strokes.push_back(s);
   }
-  m.extracted = ExtractFootprints(m.gray, m.homography, m.strokes, layout.reference_offset_mm,
-                                  layout.reference_length_mm, extraction);
+  m.registration = RegisterSheet(m.gray, m.homography, plan.sheets[sheet], on_sheet, registration);
+  ExtractionOptions registered = extraction;
+  std::vector<PlannedStroke> drawn = m.strokes;
+  if (m.registration.IsUsable()) {
+    for (PlannedStroke& s : drawn) s = m.registration.Register(s);
+    registered.origin_from_stroke = true;
+  }
+  m.extracted = ExtractFootprints(m.gray, m.homography, drawn, layout.reference_offset_mm,
+                                  layout.reference_length_mm, registered);
   const auto t3 = std::chrono::steady_clock::now();
   m.decode_s = Seconds(t0, t1);
   m.markers_s = Seconds(t1, t2);
@@ -277,6 +379,21 @@ std::string ScenarioSummary::Report() const {
       << corner_rms_px << " px (plain homography " << corner_rms_before_distortion_px
       << " px); lens " << lens_sources << "; mapping vs truth RMS " << mapping_rms_px
       << " px, max " << mapping_max_px << " px";
+  out << "\n  registration: " << sheets_registered << "/" << sheets << " sheets registered";
+  if (sheets_registered > 0) {
+    out << "; transform vs truth: sheet centre within " << transform_centre_error_mm
+        << " mm, corners within " << transform_corner_error_mm << " mm, angle within "
+        << std::setprecision(4) << transform_angle_error_deg << " deg (fitted standard errors up to "
+        << std::setprecision(3) << transform_sigma_mm << " mm, " << std::setprecision(4)
+        << transform_sigma_deg << std::setprecision(3) << " deg); the brush's offset at the marks "
+        << mark_offset_mm << " mm (true " << true_mark_offset_mm << " mm)";
+  }
+  if (!registration_notes.empty()) out << "; " << registration_notes;
+  if (std::isfinite(model_offset_error_mm)) {
+    out << "\n  fitted model: " << model_offset << "; vs the brush's (" << true_offset_min_mm << ".."
+        << true_offset_max_mm << " mm): within " << model_offset_error_mm << " mm, RMS "
+        << model_offset_rms_mm << " mm";
+  }
   out << "\n  per sheet: decode " << decode_s << " s, markers+homography " << markers_s
       << " s, extraction " << extraction_s << " s\n";
   return out.str();
@@ -310,6 +427,7 @@ ScenarioSummary RunBenchmarkScenario(const BenchmarkScenario& scenario,
   say("scenario " + scenario.name + ": " + scenario.what);
   TruthComparison comparison(options.bad_mm);
   double corner_sum = 0.0, corner_sum_before = 0.0, mapping_sum = 0.0;
+  std::vector<std::pair<PlannedStroke, FootprintVertices>> fitted;
   std::map<std::string, int> lens_count;
   for (int sheet = 0; sheet < sheets; ++sheet) {
     std::vector<InkTrace> traces = SynthesizePlanInk(plan, sheet);
@@ -342,8 +460,9 @@ ScenarioSummary RunBenchmarkScenario(const BenchmarkScenario& scenario,
     PlaceTracesOnSheet(sheet_from_robot, &traces);
     PhotoOptions photo = scenario.photo;
     photo.seed = options.seed + static_cast<std::uint64_t>(sheet);
-    const SheetMeasurement m =
-        MeasureSheetPhoto(plan, sheet, traces, profile, photo, options.extraction, options.homography);
+    const SheetMeasurement m = MeasureSheetPhoto(plan, sheet, traces, profile, photo, options.extraction,
+                                                 options.homography, options.registration);
+    CompareRegistration(m.registration, sheet_from_robot, plan.sheets[sheet], &summary);
     const SheetHomography& h = m.homography;
     summary.corners_planned += m.corners_planned;
     summary.corners_used += h.num_inliers;
@@ -359,6 +478,7 @@ ScenarioSummary RunBenchmarkScenario(const BenchmarkScenario& scenario,
     for (std::size_t i = 0; i < m.extracted.size(); ++i) {
       const PlannedStroke& s = m.strokes[i];
       comparison.Add(m.errors[i]);
+      if (m.extracted[i].found && m.extracted[i].flags == 0) fitted.emplace_back(s, m.extracted[i].vertices);
       if (options.per_stroke) say(StrokeLine(s, m.extracted[i], m.errors[i], profile, offset[s.stroke]));
       if (!options.dump_dir.empty() && m.extracted[i].found) {
         WriteBenchmarkOverlay(m.gray, m.homography, s, offset[s.stroke], profile, m.extracted[i],
@@ -368,6 +488,13 @@ ScenarioSummary RunBenchmarkScenario(const BenchmarkScenario& scenario,
     }
   }
   summary.figures = comparison.Summary();
+  if (summary.sheets_registered > 0) summary.mark_offset_mm /= summary.sheets_registered;
+  CompareModelOffset(fitted, plan.grid, profile, &summary);
+  for (const PlannedStroke& s : plan.strokes) {
+    if (s.role != StrokeRole::kRegistration) continue;
+    summary.true_mark_offset_mm = SidewaysOffsetMm(profile, s.pressure_mm, s.inclination_deg);
+    break;
+  }
   if (summary.corners_used > 0) {
     summary.corner_rms_px = std::sqrt(corner_sum / summary.corners_used);
     summary.corner_rms_before_distortion_px = std::sqrt(corner_sum_before / summary.corners_used);

@@ -23,6 +23,7 @@
 #include "acquisition/virtual/sheet_renderer.h"
 #include "calibration/footprint_extraction.h"
 #include "calibration/sheet_homography.h"
+#include "calibration/sheet_registration.h"
 #include "calibration/truth_comparison.h"
 #include "datasets/session.h"
 
@@ -55,7 +56,8 @@ struct BenchmarkScenario {
   double offset_u_per_inclination = 0.0;
 };
 
-// default, hard, placement, worn, camera, lens, cockled, clean, registration.
+// default, hard, placement, worn, camera, lens, cockled, clean, registration,
+// misplaced.
 std::vector<BenchmarkScenario> NamedBenchmarkScenarios();
 // Throws brushlab::Error naming the scenario and the names there are.
 BenchmarkScenario FindNamedBenchmarkScenario(const std::string& name);
@@ -64,8 +66,13 @@ BenchmarkScenario FindNamedBenchmarkScenario(const std::string& name);
 // truth, and the time each stage took.
 struct SheetMeasurement {
   int sheet = 0;
-  // The strokes planned on the sheet, in plan order, and their extractions.
+  // The grid strokes planned on the sheet, in plan order (registration
+  // marks apart), and their extractions.
   std::vector<PlannedStroke> strokes;
+  // Where the robot drew against the sheet, from the plan's registration
+  // marks; a registered sheet's footprints are extracted in the registered
+  // frame (ExtractionOptions::origin_from_stroke).
+  SheetRegistration registration;
   std::vector<FootprintExtraction> extracted;
   // Per stroke (same order), against the true vertices.
   std::vector<FootprintTruthError> errors;
@@ -100,7 +107,8 @@ struct SheetMeasurement {
 SheetMeasurement MeasureSheetPhoto(const Plan& plan, int sheet, const std::vector<InkTrace>& traces,
                                    const BrushProfile& profile, const PhotoOptions& photo,
                                    const ExtractionOptions& extraction = {},
-                                   const HomographyOptions& homography = {});
+                                   const HomographyOptions& homography = {},
+                                   const RegistrationOptions& registration = {});
 
 struct BenchmarkOptions {
   // Only the first N sheets of the grid (0 = all).
@@ -117,6 +125,7 @@ struct BenchmarkOptions {
   // Marker detection and lens fit (e.g. lens.self_calibrate = false: a plain
   // homography, the figures before the lens model).
   HomographyOptions homography;
+  RegistrationOptions registration;
   // Called with each line of progress (a sheet's figures, a stroke's
   // errors) as the run goes; may be empty.
   std::function<void(const std::string&)> progress;
@@ -140,6 +149,32 @@ struct ScenarioSummary {
   double mapping_max_px = 0.0;
   // The lens models the sheets got, e.g. "self 3" or "none 3".
   std::string lens_sources;
+  // Registration against the virtual robot's true sheet_from_robot: the
+  // sheets registered (of `sheets`), the largest distance between the
+  // fitted and the true transform's image of the sheet centre and of its
+  // corners, mm, the largest angle between them, deg, and the largest
+  // fitted standard errors; the brush's sideways offset at the marks'
+  // (d, θ), fitted (mean over the sheets registered) and true, mm.
+  int sheets_registered = 0;
+  double transform_centre_error_mm = 0.0;
+  double transform_corner_error_mm = 0.0;
+  double transform_angle_error_deg = 0.0;
+  double transform_sigma_mm = 0.0;
+  double transform_sigma_deg = 0.0;
+  double mark_offset_mm = 0.0;
+  double true_mark_offset_mm = 0.0;
+  // Why sheets were not registered, one per sheet ("" when all were).
+  std::string registration_notes;
+  // A bivariate cubic fitted to the unflagged footprints (all sheets run):
+  // its sideways offset (modeling/sideways_offset.h) against the brush's
+  // true one over the grid's (d, θ): the largest difference, mm, and the
+  // true range; NaN when too few footprints for the fit. Also the RMS of
+  // the difference over the grid, mm.
+  double model_offset_error_mm = 0.0;
+  double model_offset_rms_mm = 0.0;
+  double true_offset_min_mm = 0.0;
+  double true_offset_max_mm = 0.0;
+  std::string model_offset;
   // Mean wall time per sheet, s.
   double decode_s = 0.0;
   double markers_s = 0.0;

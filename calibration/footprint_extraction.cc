@@ -36,6 +36,7 @@ FootprintExtraction Unmeasured(const PlannedStroke& stroke) {
   e.dwell_x_mm = stroke.x_mm;
   e.dwell_y_mm = stroke.y_mm;
   e.reference_end_offset_across_mm = kNaN;
+  e.reference_along_mm = kNaN;
   return e;
 }
 
@@ -61,6 +62,7 @@ FootprintExtraction ExtractOne(const cv::Mat& image, const SheetHomography& h, c
   e.body_centre_offset_mm = dwell.u_path_mm;
   e.offset_along_mm = dwell.v_mm;
   e.reference_end_offset_across_mm = dwell.reference_end_offset_across_mm;
+  e.reference_along_mm = line.v_mm;
   e.dwell_x_mm = dwell.x_mm;
   e.dwell_y_mm = dwell.y_mm;
 
@@ -146,6 +148,8 @@ void ExtractionOptions::Check() const {
   if (!(max_outline_roughness_mm >= 0)) throw Error("ExtractionOptions: max_outline_roughness_mm must be >= 0");
   if (!(max_concavity_mm > 0)) throw Error("ExtractionOptions: max_concavity_mm must be > 0");
   if (!(max_across_offset_mm > 0)) throw Error("ExtractionOptions: max_across_offset_mm must be > 0");
+  if (!(max_registered_across_mm > 0)) throw Error("ExtractionOptions: max_registered_across_mm must be > 0");
+  if (!(max_reference_along_mm > 0)) throw Error("ExtractionOptions: max_reference_along_mm must be > 0");
   if (threads < 0) throw Error("ExtractionOptions: threads must be >= 0");
   patch.Check();
   body.Check();
@@ -187,6 +191,7 @@ std::vector<FootprintExtraction> ExtractFootprints(const Image8& gray,
         failed.dwell_x_mm = strokes[i].x_mm;
         failed.dwell_y_mm = strokes[i].y_mm;
         failed.reference_end_offset_across_mm = kNaN;
+        failed.reference_along_mm = kNaN;
         failed.flags = kFlagMissing;
         failed.why = std::string("extraction failed: ") + e.what();
         std::replace(failed.why.begin(), failed.why.end(), '\n', ' ');

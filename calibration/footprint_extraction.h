@@ -147,6 +147,19 @@ struct ExtractionOptions {
   // before the footprint is flagged far_from_plan (its origin across is
   // then in doubt), mm.
   double max_across_offset_mm = 0.25;
+  // The footprint frame's origin is the stroke's dwell position and
+  // direction as given, along and across: the registered tool path
+  // (calibration/sheet_registration.h), the strokes passed being where the
+  // robot drew them on the sheet. The reference line is then a check
+  // along and the body's centre line one across (the brush's sideways
+  // offset); across_from_plan is ignored.
+  bool origin_from_stroke = false;
+  // With origin_from_stroke: the largest distance of the body's centre line
+  // from the registered path (a brush's offset is well under it), and of
+  // the reference line's centre from the registered dwell position, before
+  // the footprint is flagged far_from_plan and reference_disagrees, mm.
+  double max_registered_across_mm = 1.0;
+  double max_reference_along_mm = 0.5;
   // Refine each footprint's outline by fitting a model of its pixels
   // (calibration/extraction/footprint_refinement.h): the outline, levels,
   // blur and halo at once. Off until it beats the edge fits on every kind
@@ -198,6 +211,9 @@ struct FootprintExtraction {
   double body_centre_offset_mm = 0.0;
   // u origin from the reference line's near end (NaN if not found), plan frame, mm.
   double reference_end_offset_across_mm = 0.0;
+  // The reference line's centre along the stroke from the stroke's dwell
+  // position, mm (with origin_from_stroke: the check along; NaN if not found).
+  double reference_along_mm = 0.0;
   // (body - footprint) / the pixel noise.
   double contrast_snr = 0.0;
   // Fraction of outline points whose edge was located.

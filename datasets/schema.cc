@@ -6,6 +6,7 @@
 #include <regex>
 #include <set>
 #include <sstream>
+#include <tuple>
 
 #include "datasets/brushlab_file.h"
 #include "datasets/error.h"
@@ -104,7 +105,7 @@ std::vector<SchemaEntry> MakeSessionSchema() {
                    "Pressures (insertion depths below the touch height), ascending."));
   s.push_back(Table(
       "/plan/strokes", "N", true,
-      "One row per test stroke, in drawing order. The dwell position is where the tool point "
+      "One row per stroke, drawn sheet by sheet, in row order within a sheet. The dwell position is where the tool point "
       "stops, in the sheet frame; the stroke starts `length_mm` before it along `direction_deg`.",
       {{"stroke", "int32", "1", "Stroke number 0..N-1 (row index)."},
        {"inclination_deg", "float64", "deg", "Inclination of the brush."},
@@ -114,7 +115,16 @@ std::vector<SchemaEntry> MakeSessionSchema() {
        {"y_mm", "float64", "mm", "Dwell position, sheet frame."},
        {"direction_deg", "float64", "deg",
         "Direction of travel, 0 = +x, counter-clockwise seen from above."},
-       {"length_mm", "float64", "mm", "Stroke length, start to dwell position."}}));
+       {"length_mm", "float64", "mm", "Stroke length, start to dwell position."},
+       {"role", "string", "",
+        "`grid`: a test stroke of the grid, its footprint measured; `registration`: a "
+        "registration mark, drawn like any other stroke (straight, with its reference line), "
+        "whose body's centre line tells where the robot drew against the sheet's markers "
+        "(`/calibration/sheets/<k>/sheet_from_robot`). Marks come in pairs drawn in opposite "
+        "directions, so that a brush's own sideways offset cancels between them, and in two "
+        "perpendicular directions. Absent in plans made before marks: every row a grid "
+        "stroke.",
+        false}}));
   s.push_back(Group("/plan/sheets", true, "One numbered child group per sheet: 0, 1, ..."));
   s.push_back(Group("/plan/sheets/<k>", true, "Sheet k."));
   s.push_back(Attr("/plan/sheets/<k>", "width_mm", "float64", true, "Sheet width (x), mm."));
@@ -233,6 +243,56 @@ std::vector<SchemaEntry> MakeSessionSchema() {
                    "1", false,
                    "OpenCV's k1, k2, p1, p2, k3 of normalised coordinates (not for source "
                    "`none`)."));
+  s.push_back(Data("/calibration/sheets/<k>/sheet_from_robot", "float64", {"3", "3"}, "mm", false,
+                   "Where the robot drew against the sheet, from the registration marks "
+                   "(`role` `registration` in /plan/strokes): row-major, (x_sheet, y_sheet, 1) = M "
+                   "(x_robot, y_robot, 1), the robot frame being the plan's coordinates as the robot "
+                   "draws them; M = [R(angle) diag(scale_x, scale_y) | c + t - R S c] with c the "
+                   "sheet's centre. The identity unless `status` is `registered`. Footprints of a "
+                   "registered sheet have their frame's origin at the registered tool point."));
+  for (const auto& [name, dtype, text] : std::vector<std::tuple<std::string, std::string, std::string>>{
+           {"status", "string",
+            "`registered` (the transform is used), `fallback` (marks too few or disagreeing: "
+            "each footprint's origin across is its body's centre line, as without marks), "
+            "`no_marks` (the plan has none: the same)."},
+           {"reason", "string", "Why not registered, in words and figures (\"\" if registered)."},
+           {"tx_mm", "float64", "t: the sheet centre's shift, x, mm."},
+           {"ty_mm", "float64", "t: the sheet centre's shift, y, mm."},
+           {"angle_deg", "float64", "The robot frame's turn on the sheet, counter-clockwise, deg."},
+           {"scale_x", "float64", "Scale of the robot's x (1 unless fitted)."},
+           {"scale_y", "float64", "Scale of the robot's y (1 unless fitted)."},
+           {"sigma_tx_mm", "float64", "Standard error of tx_mm, mm."},
+           {"sigma_ty_mm", "float64", "Standard error of ty_mm, mm."},
+           {"sigma_angle_deg", "float64", "Standard error of angle_deg, deg."},
+           {"sigma_scale_x", "float64", "Standard error of scale_x (0 when not fitted)."},
+           {"sigma_scale_y", "float64", "Standard error of scale_y (0 when not fitted)."},
+           {"centre_x_mm", "float64", "c: the sheet's centre, x, mm."},
+           {"centre_y_mm", "float64", "c: the sheet's centre, y, mm."},
+           {"mark_offset_mm", "float64",
+            "The brush's sideways offset (to the right of travel) at the marks' pressure and "
+            "inclination, fitted with the transform, mm."},
+           {"sigma_mark_offset_mm", "float64", "Its standard error, mm."},
+           {"rms_mm", "float64", "RMS of the used marks' residuals, mm."},
+           {"marks_planned", "int64", "Registration marks planned on the sheet."},
+           {"marks_found", "int64", "Marks whose body was found on enough profiles."},
+           {"marks_used", "int64", "Marks the transform was fitted to (found, not rejected)."}}) {
+    s.push_back(Attr("/calibration/sheets/<k>/sheet_from_robot", name, dtype, true, text));
+  }
+  s.push_back(Table("/calibration/sheets/<k>/mark_residuals", "*", false,
+                    "One row per registration mark of the sheet: what was measured of it and how "
+                    "far the fitted transform leaves it.",
+                    {{"stroke", "int32", "1", "The mark (row of /plan/strokes)."},
+                     {"direction_deg", "float64", "deg", "Its planned direction of travel."},
+                     {"profiles", "int32", "1", "Profiles across its body tried."},
+                     {"found", "int32", "1", "Profiles where its body was found."},
+                     {"across_mm", "float64", "mm",
+                      "Its body's centre line across from the planned path (the robot frame taken "
+                      "as the sheet's), +u, median over its profiles; NaN if not found."},
+                     {"residual_mm", "float64", "mm",
+                      "Its centre line less the transformed path and the brush's offset, median "
+                      "over its profiles; NaN if not fitted."},
+                     {"used", "int32", "1", "1 if the transform was fitted to it."},
+                     {"why", "string", "", "Why not used (\"\" if used): not found, or rejected."}}));
   s.push_back(Table("/calibration/sheets/<k>/corner_residuals", "*", false,
                     "One row per marker corner found: where it is in the photo and the sheet, "
                     "and how far the homography maps the sheet corner from it.",
@@ -299,7 +359,24 @@ std::vector<SchemaEntry> MakeSessionSchema() {
                      {"contrast_snr", "float64", "1",
                       "(body - footprint) darkness over the photo's pixel noise in the body."},
                      {"edge_fraction", "float64", "1", "Part of the outline whose edge was located."},
-                     {"edge_width_mm", "float64", "mm", "Mean 10-90 % width of the footprint's edges (from the measured blur)."}}));
+                     {"edge_width_mm", "float64", "mm", "Mean 10-90 % width of the footprint's edges (from the measured blur)."},
+                     {"origin", "string", "",
+                      "Where the footprint frame's origin comes from: `registered` (the tool "
+                      "point and direction through the sheet's sheet_from_robot; the reference "
+                      "line and the body's centre line are checks), `centre_line` (across, the "
+                      "body's centre line; along, the reference line: a sheet not registered), "
+                      "`plan` (across, the planned path: --across-from-plan).",
+                      false},
+                     {"reference_along_mm", "float64", "mm",
+                      "The reference line's centre along the stroke from the footprint frame's "
+                      "origin: with `registered`, the check along (the robot's placement along, "
+                      "and the reference brush's own offset).",
+                      false},
+                     {"body_centre_across_mm", "float64", "mm",
+                      "The stroke body's centre line across from the footprint frame's origin, "
+                      "+u: with `registered`, the brush's sideways offset at the stroke's "
+                      "pressure and inclination.",
+                      false}}));
   s.push_back(Group("/footprints/final", false,
                     "The footprints models are fitted from: automatic, corrected by hand, "
                     "or rejected."));

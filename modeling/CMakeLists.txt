@@ -7,6 +7,7 @@ brushlab_add_library(NAME modeling
     outlier_review.cc
     robust_fit.cc
     session_fit.cc
+    sideways_offset.cc
     synthetic.cc
     training_set.cc
   PUBLIC_LINK_LIBS brushlab_datasets Eigen3::Eigen

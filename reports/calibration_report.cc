@@ -16,6 +16,7 @@
 #include "brushlab_version.h"
 #include "calibration/corrections.h"
 #include "calibration/footprint_extraction.h"
+#include "calibration/registration_storage.h"
 #include "calibration/stored_calibration.h"
 #include "datasets/error.h"
 #include "datasets/file_transaction.h"
@@ -243,6 +244,13 @@ ReportData Read(const std::string& session_path, const CalibrationReportOptions&
     sheet.figures.sheet = static_cast<int>(k);
     sheet.figures.markers_planned = static_cast<int>(r.plan.sheets[k].markers.size());
     sheet.stored = ReadSheetCalibration(file, static_cast<int>(k));
+    const std::string group = "/calibration/sheets/" + std::to_string(k);
+    if (file.IsGroup(group)) {
+      if (const auto registration = ReadSheetRegistration(file.OpenGroup(group))) {
+        sheet.figures.registration_status = RegistrationStatusToString(registration->status);
+        sheet.figures.registration = registration->BriefReport();
+      }
+    }
     r.sheets.push_back(std::move(sheet));
   }
   const bool any = std::any_of(r.sheets.begin(), r.sheets.end(), [](const SheetData& s) { return s.stored.has_value(); });
@@ -1048,6 +1056,15 @@ void SheetsSection(const ReportData& r, std::ostringstream& h) {
       << (f.lens_model ? "the lens model's stored vectors" : "the stored homography") << "</td></tr>\n";
   }
   h << "</table>\n";
+  // Where the robot drew against each sheet (registration marks).
+  h << "<ul id=\"registration\">\n";
+  for (const SheetData& sheet : r.sheets) {
+    const SheetReportFigures& f = sheet.figures;
+    if (!f.calibrated || f.registration_status.empty()) continue;
+    h << "<li class=\"registration-" << f.registration_status << "\">sheet " << f.sheet << ": "
+      << svg::Escape(f.registration) << "</li>\n";
+  }
+  h << "</ul>\n";
   h << "<div class=\"figures\" id=\"residuals\">\n";
   for (const SheetData& sheet : r.sheets) {
     if (!sheet.stored) continue;
@@ -1123,6 +1140,8 @@ nlohmann::ordered_json Json(const ReportData& r) {
                       {"found", f.found},
                       {"unflagged", f.unflagged},
                       {"missing", f.missing},
+                      {"registration_status", f.registration_status},
+                      {"registration", f.registration},
                       {"corner_residuals", corners}});
   }
   j["sheets"] = sheets;

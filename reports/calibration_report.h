@@ -78,6 +78,11 @@ struct SheetReportFigures {
   int found = 0;
   int unflagged = 0;
   int missing = 0;
+  // The robot-to-sheet registration (calibration/sheet_registration.h):
+  // `registered`, `fallback`, `no_marks`, or "" for a sheet calibrated
+  // before registration; its one line (the transform, or the reason).
+  std::string registration_status;
+  std::string registration;
 };
 
 struct CalibrationReportSummary {

@@ -86,11 +86,37 @@ ReferenceLine FindReferenceLine(const Patch& p, const StrokeBody& stroke_body, d
   return out;
 }
 
+namespace {
+
+// The origin is the (registered) stroke's dwell position: the reference
+// line and the body's centre line are checks.
+DwellPosition PlaceRegisteredDwell(const PlannedStroke& stroke, double u_path, const ReferenceLine& line,
+                                   const ExtractionOptions& o, FlagCollector* flags) {
+  DwellPosition out;
+  out.u_path_mm = u_path;
+  out.reference_end_offset_across_mm = line.end_offset_across_mm;
+  if (std::abs(u_path) > o.max_registered_across_mm) {
+    flags->Raise(kFlagFarFromPlan, "the body's centre line is " + Figure(u_path) +
+                                       " mm across from the registered tool path (a brush's offset is under " +
+                                       Figure(o.max_registered_across_mm) + " mm)");
+  }
+  if (std::isfinite(line.v_mm) && std::abs(line.v_mm) > o.max_reference_along_mm) {
+    flags->Raise(kFlagReferenceDisagrees, "the reference line is " + Figure(line.v_mm) +
+                                              " mm along from the registered dwell position");
+  }
+  out.x_mm = stroke.x_mm;
+  out.y_mm = stroke.y_mm;
+  return out;
+}
+
+}  // namespace
+
 DwellPosition PlaceDwell(const PlannedStroke& stroke, const BodySides& sides, const ReferenceLine& line,
                          const ExtractionOptions& o, FlagCollector* flags) {
   DwellPosition out;
   const double u_path = sides.u_path_mm;
   out.u_path_mm = u_path;
+  if (o.origin_from_stroke) return PlaceRegisteredDwell(stroke, u_path, line, o, flags);
   // Across, the footprint frame's origin is the tool path: the body's
   // centre line follows the path the robot actually took (its deviations
   // across, a sheet placed off its frame), or on request the planned path

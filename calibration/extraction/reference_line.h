@@ -38,7 +38,9 @@ struct DwellPosition {
 // The footprint frame's origin from the body's centre line (or the plan's
 // path, options.across_from_plan) and the reference line. Flags
 // reference_not_found, reference_disagrees (its end vs the centre line)
-// and far_from_plan.
+// and far_from_plan. With options.origin_from_stroke the origin is the
+// stroke's own dwell position (registered): the body's centre line and the
+// reference line only checked (far_from_plan, reference_disagrees).
 DwellPosition PlaceDwell(const PlannedStroke& stroke, const BodySides& sides, const ReferenceLine& line,
                          const ExtractionOptions& options, FlagCollector* flags);
 

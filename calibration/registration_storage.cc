@@ -1,0 +1,109 @@
+#include "calibration/registration_storage.h"
+
+#include <cstdint>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "datasets/error.h"
+
+namespace brushlab {
+namespace {
+
+constexpr const char* kTransform = "sheet_from_robot";
+constexpr const char* kResiduals = "mark_residuals";
+
+// The transform's figures, as attributes of the dataset: name, member, unit.
+struct Figure {
+  const char* name;
+  double SheetRegistration::*member;
+};
+constexpr Figure kFigures[] = {
+    {"tx_mm", &SheetRegistration::tx_mm},
+    {"ty_mm", &SheetRegistration::ty_mm},
+    {"angle_deg", &SheetRegistration::angle_deg},
+    {"scale_x", &SheetRegistration::scale_x},
+    {"scale_y", &SheetRegistration::scale_y},
+    {"sigma_tx_mm", &SheetRegistration::sigma_tx_mm},
+    {"sigma_ty_mm", &SheetRegistration::sigma_ty_mm},
+    {"sigma_angle_deg", &SheetRegistration::sigma_angle_deg},
+    {"sigma_scale_x", &SheetRegistration::sigma_scale_x},
+    {"sigma_scale_y", &SheetRegistration::sigma_scale_y},
+    {"centre_x_mm", &SheetRegistration::centre_x_mm},
+    {"centre_y_mm", &SheetRegistration::centre_y_mm},
+    {"mark_offset_mm", &SheetRegistration::mark_offset_mm},
+    {"sigma_mark_offset_mm", &SheetRegistration::sigma_mark_offset_mm},
+    {"rms_mm", &SheetRegistration::rms_mm},
+};
+
+h5::Table ResidualTable(const SheetRegistration& r) {
+  std::vector<std::int32_t> stroke, profiles, found, used;
+  std::vector<double> direction, across, residual;
+  std::vector<std::string> why;
+  for (const MarkMeasurement& m : r.marks) {
+    stroke.push_back(m.stroke);
+    direction.push_back(m.direction_deg);
+    profiles.push_back(m.profiles);
+    found.push_back(m.found);
+    across.push_back(m.across_mm);
+    residual.push_back(m.residual_mm);
+    used.push_back(m.used ? 1 : 0);
+    why.push_back(m.why);
+  }
+  h5::Table t;
+  t.Add("stroke", stroke, "1").Add("direction_deg", direction, "deg").Add("profiles", profiles, "1")
+      .Add("found", found, "1").Add("across_mm", across, "mm").Add("residual_mm", residual, "mm")
+      .Add("used", used, "1").Add("why", why);
+  return t;
+}
+
+}  // namespace
+
+void WriteSheetRegistration(const h5::Group& group, const SheetRegistration& r) {
+  if (group.Exists(kTransform)) group.Remove(kTransform);
+  if (group.Exists(kResiduals)) group.Remove(kResiduals);
+  const std::array<double, 9> m = r.Matrix();
+  const h5::Dataset transform =
+      group.Write<double>(kTransform, {3, 3}, std::vector<double>(m.begin(), m.end()), "mm");
+  transform.SetAttribute("status", RegistrationStatusToString(r.status));
+  transform.SetAttribute("reason", r.reason);
+  for (const Figure& f : kFigures) transform.SetAttribute(f.name, r.*f.member);
+  transform.SetAttribute("marks_planned", static_cast<std::int64_t>(r.marks_planned));
+  transform.SetAttribute("marks_found", static_cast<std::int64_t>(r.marks_found));
+  transform.SetAttribute("marks_used", static_cast<std::int64_t>(r.marks_used));
+  if (!r.marks.empty()) group.WriteTable(kResiduals, ResidualTable(r));
+}
+
+std::optional<SheetRegistration> ReadSheetRegistration(const h5::Group& group) {
+  if (!group.IsDataset(kTransform)) return std::nullopt;
+  const h5::Dataset transform = group.OpenDataset(kTransform);
+  SheetRegistration r;
+  try {
+    r.status = StringToRegistrationStatus(transform.GetStringAttribute("status"));
+  } catch (const Error& e) {
+    throw Error(transform.Where() + ": " + e.what());
+  }
+  r.reason = transform.GetStringAttribute("reason");
+  for (const Figure& f : kFigures) r.*f.member = transform.GetDoubleAttribute(f.name);
+  r.marks_planned = static_cast<int>(transform.GetIntAttribute("marks_planned"));
+  r.marks_found = static_cast<int>(transform.GetIntAttribute("marks_found"));
+  r.marks_used = static_cast<int>(transform.GetIntAttribute("marks_used"));
+  if (group.IsDataset(kResiduals)) {
+    const h5::Table t = group.OpenDataset(kResiduals).ReadTable();
+    for (std::size_t i = 0; i < t.rows(); ++i) {
+      MarkMeasurement m;
+      m.stroke = t.Int32s("stroke")[i];
+      m.direction_deg = t.Doubles("direction_deg")[i];
+      m.profiles = t.Int32s("profiles")[i];
+      m.found = t.Int32s("found")[i];
+      m.across_mm = t.Doubles("across_mm")[i];
+      m.residual_mm = t.Doubles("residual_mm")[i];
+      m.used = t.Int32s("used")[i] != 0;
+      m.why = t.Strings("why")[i];
+      r.marks.push_back(std::move(m));
+    }
+  }
+  return r;
+}
+
+}  // namespace brushlab

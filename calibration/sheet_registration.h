@@ -1,0 +1,162 @@
+#pragma once
+
+// Registration: where the robot drew, measured against the sheet's markers.
+//
+// A sheet laid by hand lies millimetres off and a little turned from where
+// the plan puts it, so the robot's frame (the plan's coordinates as the
+// robot draws them) is not the sheet's (the markers'). The plan's
+// registration marks (acquisition/grid_plan.h) are ordinary straight strokes
+// laid in pairs drawn in opposite directions, along x in some places and
+// along y in others. In the photo, through the markers' homography, each
+// mark's body has a centre line; it lies on the robot's path moved sideways
+// by the brush's own offset, to the right of travel, which flips sign
+// between the two marks of a pair. So, over every mark j and every profile
+// k across its body (at distance s_k from its start),
+//   (m_jk - T(p_j(s_k))) . n_j(T) = o
+// where m_jk is the body's measured centre, p_j(s) the planned path in the
+// robot frame, T = sheet_from_robot, n_j(T) the right-hand normal of the
+// path's direction through T and o the brush's sideways offset at the
+// marks' (d, θ). T is rigid (x, y, rotation about the sheet centre),
+// optionally with a scale per axis; it and o are fitted by Ceres with a
+// Cauchy loss, each mark weighing as one observation whatever its number of
+// profiles; a mark whose residual is far beyond the others' is rejected and
+// the fit repeated. The uncertainty is the covariance scaled by the marks'
+// residual scatter.
+//
+// Too few marks (by direction), or marks that disagree beyond their
+// uncertainty, give no transform: status kFallback with the reason, and the
+// calibration keeps today's footprint frame (the body's centre line).
+
+#include <array>
+#include <string>
+#include <vector>
+
+#include "calibration/sheet_homography.h"
+#include "datasets/session.h"
+
+namespace brushlab {
+
+struct RegistrationOptions {
+  // How far across each planned mark its body is searched for, mm: a sheet
+  // 3 mm off and turned 1 deg moves a mark at its corner by 7 mm.
+  double search_half_width_mm = 10.0;
+  // Where along each mark its body is profiled: from this fraction of its
+  // length from the start (past the pressure ramp) to that fraction (short
+  // of the dwell footprint's widening), and every this many mm.
+  double profile_start_fraction = 0.4;
+  double profile_end_fraction = 0.75;
+  double profile_step_mm = 0.5;
+  // Samples per mm along a profile (bilinear in the photo).
+  double profile_samples_per_mm = 20.0;
+  // Narrowest and widest body a mark may have, mm (else the run is not it).
+  double min_body_width_mm = 0.4;
+  double max_body_width_mm = 8.0;
+  // The second pass searches this far across the line the first pass's
+  // transform predicts, mm: the body and paper on both sides of it (the
+  // paper's level is the profile's bright part).
+  double refine_half_width_mm = 5.0;
+  // Least fraction of a mark's profiles where the body was found.
+  double min_profile_fraction = 0.5;
+  // Scale of the Cauchy loss on the marks' residuals, mm.
+  double loss_scale_mm = 0.03;
+  // A mark whose residual (its profiles' median) is over this is rejected,
+  // mm (a smudge, a mark drawn elsewhere).
+  double max_mark_residual_mm = 0.15;
+  // Largest RMS of the kept marks' residuals for the marks to agree on a
+  // rigid transform, mm; and the most marks that may be rejected, as a
+  // fraction of those found.
+  double max_rms_mm = 0.06;
+  double max_rejected_fraction = 0.34;
+  // Least marks kept per direction of travel (0, 90, 180, 270 deg); any
+  // direction of the plan's marks below it: no transform.
+  int min_marks_per_direction = 1;
+  // Fit a scale per axis as well (a machine whose steps are off); needs
+  // marks spread over both axes.
+  bool estimate_scale = false;
+
+  void Check() const;
+};
+
+enum class RegistrationStatus {
+  kNoMarks = 0,     // the plan has no marks on the sheet: today's frame
+  kRegistered = 1,  // the transform is estimated and used
+  kFallback = 2,    // marks too few or disagreeing: today's frame, `reason`
+};
+// "no_marks", "registered", "fallback".
+std::string RegistrationStatusToString(RegistrationStatus status);
+RegistrationStatus StringToRegistrationStatus(const std::string& text);
+
+// One mark as measured.
+struct MarkMeasurement {
+  int stroke = -1;
+  double direction_deg = 0.0;
+  // Profiles tried and those where the body was found.
+  int profiles = 0;
+  int found = 0;
+  // The body's centre across from the planned path (robot frame taken as
+  // the sheet's), median over its profiles, mm; NaN if not found.
+  double across_mm = 0.0;
+  // Its residual after the fit (median over its profiles), mm; NaN if not
+  // fitted.
+  double residual_mm = 0.0;
+  bool used = false;
+  // Why it was not used ("" if used).
+  std::string why;
+  // Per profile found: its distance from the mark's start, and the body's
+  // centre in the sheet frame, mm.
+  std::vector<double> along_mm;
+  std::vector<double> centre_x_mm, centre_y_mm;
+};
+
+// sheet_from_robot: p_sheet = c + t + R(angle) diag(scale_x, scale_y)
+// (p_robot - c), c the sheet's centre.
+struct SheetRegistration {
+  RegistrationStatus status = RegistrationStatus::kNoMarks;
+  std::string reason;
+  double centre_x_mm = 0.0, centre_y_mm = 0.0;
+  double tx_mm = 0.0, ty_mm = 0.0, angle_deg = 0.0, scale_x = 1.0, scale_y = 1.0;
+  // Standard errors, same units; the scales' 0 when not fitted.
+  double sigma_tx_mm = 0.0, sigma_ty_mm = 0.0, sigma_angle_deg = 0.0;
+  double sigma_scale_x = 0.0, sigma_scale_y = 0.0;
+  // The brush's sideways offset at the marks' (d, θ), to the right of
+  // travel, and its standard error, mm.
+  double mark_offset_mm = 0.0;
+  double sigma_mark_offset_mm = 0.0;
+  // RMS of the used marks' residuals, mm.
+  double rms_mm = 0.0;
+  int marks_planned = 0;
+  int marks_found = 0;
+  int marks_used = 0;
+  std::vector<MarkMeasurement> marks;
+
+  bool IsUsable() const { return status == RegistrationStatus::kRegistered; }
+  // Row-major 3x3, (x_sheet, y_sheet, 1) = M (x_robot, y_robot, 1); the
+  // identity unless registered.
+  std::array<double, 9> Matrix() const;
+  void Apply(double x_robot, double y_robot, double* x_sheet, double* y_sheet) const;
+  // A direction of travel (0 = +x, counter-clockwise, deg) through it.
+  double ApplyToHeading(double heading_deg) const;
+  // The stroke where the robot drew it, in the sheet frame: dwell position
+  // and direction through the transform (the identity unless registered).
+  PlannedStroke Register(const PlannedStroke& stroke) const;
+  // "registered from 16/16 marks: 1.203, -0.798 mm, 0.401 deg (+-0.004 mm,
+  // 0.001 deg), RMS 0.008 mm, brush offset 0.142 mm" or the reason.
+  std::string BriefReport() const;
+};
+
+// Measures the sheet's registration marks (the strokes of role
+// kRegistration among `strokes`) in the photo through `homography`, and
+// estimates sheet_from_robot. Never throws for a bad photo: too few or
+// disagreeing marks give kFallback with the reason; no marks, kNoMarks.
+SheetRegistration RegisterSheet(const Image8& gray, const SheetHomography& homography,
+                                const SheetPlan& sheet, const std::vector<PlannedStroke>& strokes,
+                                const RegistrationOptions& options = {});
+
+// Fits sheet_from_robot to marks already measured (their along_mm and
+// centres; `strokes` gives their planned paths). The second half of
+// RegisterSheet, for tests: marks with no profiles count as not found.
+SheetRegistration FitSheetRegistration(const SheetPlan& sheet, const std::vector<PlannedStroke>& strokes,
+                                       std::vector<MarkMeasurement> marks,
+                                       const RegistrationOptions& options = {});
+
+}  // namespace brushlab
