@@ -18,6 +18,7 @@
 #include "datasets/provenance.h"
 #include "modeling/footprint_model.h"
 #include "modeling/model_io.h"
+#include "modeling/sideways_offset.h"
 #include "modeling/model_selection.h"
 #include "modeling/outlier_review.h"
 #include "modeling/robust_fit.h"
@@ -154,6 +155,7 @@ void RunModelShow(const std::string& path) {
       << m.inclination_max_deg << " deg\n";
   out << "  fit: " << m.footprints << " footprints, rank " << m.rank << ", condition "
       << std::setprecision(1) << m.condition_number << "\n";
+  out << "  " << ModelSidewaysOffsetOverRange(ModelFromFileData(m)).BriefReport() << "\n";
   const auto& names = ModelCoordinateNames();
   out << std::setprecision(4) << "  RMS residual (mm):";
   for (std::size_t c = 0; c < m.rms_mm.size(); ++c) {

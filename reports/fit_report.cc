@@ -123,6 +123,7 @@ ReportData Compute(const std::string& model_path, const std::vector<std::string>
   r.model_path = model_path;
   r.model = ReadModelFile(model_path);
   r.fitted = ModelFromFileData(r.model);
+  r.summary.sideways_offset = ModelSidewaysOffsetOverRange(r.fitted);
   r.session_paths = sessions.empty() ? FindTrainingSessions(model_path, r.model)
                                      : ExpandSessionPaths(sessions);
   TrainingSetOptions read;
@@ -497,6 +498,9 @@ std::string Html(const ReportData& r) {
        "href=\"#training\">training set and provenance</a>. Data: <a "
        "href=\"summary.json\">summary.json</a>, <a href=\"residuals.csv\">residuals.csv</a>.</p>\n";
 
+  h << "<p id=\"sideways-offset\">The model's " << Escape(s.sideways_offset.BriefReport())
+    << " over its training range: where the footprint stands across the stroke from the tool point "
+       "(a brush printing beside its axis; the planner compensates it).</p>\n";
   h << "<h2 id=\"errors\">Errors per vertex and coordinate</h2>\n";
   h << "<table id=\"error-table\">\n<tr><th>vertex</th><th>u RMS</th><th>u max</th><th>u 95%</th>"
        "<th>v RMS</th><th>v max</th><th>v 95%</th><th>distance RMS</th><th>distance max</th>"
@@ -733,6 +737,10 @@ nlohmann::ordered_json Json(const ReportData& r, double cv_threshold) {
                         {"mean_standard_error_mm", number(r.se_mean[static_cast<std::size_t>(v)])},
                         {"max_standard_error_mm", number(r.se_max[static_cast<std::size_t>(v)])}});
   }
+  j["sideways_offset"] = {{"min_mm", number(s.sideways_offset.min_mm)},
+                          {"max_mm", number(s.sideways_offset.max_mm)},
+                          {"mean_mm", number(s.sideways_offset.mean_mm)},
+                          {"points", s.sideways_offset.points}};
   j["errors"] = {{"total_rms_mm", number(s.total_rms_mm)},
                  {"percentile", "95th, linear interpolation (numpy.percentile default)"},
                  {"coordinates", coordinates},
@@ -871,6 +879,7 @@ std::string FitReportSummary::BriefReport() const {
   out << Number(worst, 4) << " mm (vertex " << which << ")";
   if (out_of_range > 0) out << ", " << out_of_range << " extrapolated";
   if (!warnings.empty()) out << ", " << warnings.size() << " warning(s)";
+  out << "; " << sideways_offset.BriefReport();
   return out.str();
 }
 

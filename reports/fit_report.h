@@ -25,6 +25,7 @@
 #include <vector>
 
 #include "datasets/model_file.h"
+#include "modeling/sideways_offset.h"
 #include "modeling/training_set.h"
 
 namespace brushlab {
@@ -76,6 +77,9 @@ struct FitReportSummary {
   std::vector<ErrorFigures> vertices;
   // Sessions of different grids were pooled.
   bool grids_pooled = false;
+  // The model's sideways offset over its training range
+  // (modeling/sideways_offset.h).
+  SidewaysOffsetSummary sideways_offset;
   // Things a reader should know (changed sessions, pooled grids, brushes).
   std::vector<std::string> warnings;
 
