@@ -5,6 +5,7 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdlib>
 #include <fstream>
@@ -82,19 +83,20 @@ class DefaultGrid : public ::testing::Test {
 };
 
 TEST_F(DefaultGrid, EveryStrokeIsDrawnOnceInSheetAndStrokeOrder) {
-  EXPECT_EQ(program_.num_strokes, 150);
+  // The grid's 150 and the registration marks (numbered after the grid).
+  EXPECT_EQ(program_.num_strokes, static_cast<int>(plan_.strokes.size()));
+  EXPECT_GT(plan_.strokes.size(), 150u);
   EXPECT_EQ(program_.num_sheets, static_cast<int>(plan_.sheets.size()));
   std::vector<int> order;
   for (const ProgramBlock& b : program_.blocks) {
     if (b.kind == ProgramBlock::Kind::kStroke) order.push_back(b.stroke);
   }
   ASSERT_EQ(order.size(), plan_.strokes.size());
-  for (std::size_t i = 0; i < order.size(); ++i) {
-    EXPECT_EQ(order[i], static_cast<int>(i));
-    if (i > 0) {
-      EXPECT_LE(plan_.strokes[i - 1].sheet, plan_.strokes[i].sheet);
-    }
-  }
+  std::vector<int> expected(plan_.strokes.size());
+  for (std::size_t i = 0; i < expected.size(); ++i) expected[i] = static_cast<int>(i);
+  std::stable_sort(expected.begin(), expected.end(),
+                   [&](int a, int b) { return plan_.strokes[a].sheet < plan_.strokes[b].sheet; });
+  EXPECT_EQ(order, expected);
 }
 
 TEST_F(DefaultGrid, BrushAxisOfEveryStrokeLeansAsPlanned) {
@@ -208,8 +210,8 @@ TEST_F(DefaultGrid, ReferenceLineIsPerpendicularToTheRightAtTheDwellPoint) {
 TEST_F(DefaultGrid, InkingBeforeTheFirstStrokeOfEachSheetAndEveryNStrokes) {
   const LayoutOptions& l = layout_;
   const double length = l.brush_length_mm;
-  std::map<int, int> first_of_sheet;
-  for (const PlannedStroke& s : plan_.strokes) first_of_sheet.emplace(s.sheet, s.stroke);
+  // Strokes are drawn sheet by sheet: count them in that order.
+  std::map<int, int> drawn_on_sheet;
   // Walk the waypoints: a dip (tip below the ink at the well), then a blot
   // with the C turn, must come before exactly the strokes expected.
   bool dipped = false, blotted = false, turned = false;
@@ -232,7 +234,7 @@ TEST_F(DefaultGrid, InkingBeforeTheFirstStrokeOfEachSheetAndEveryNStrokes) {
     if (w.stroke >= 0 && w.stroke != current) {
       current = w.stroke;
       const PlannedStroke& s = plan_.strokes[current];
-      const int since_sheet_start = current - first_of_sheet[s.sheet];
+      const int since_sheet_start = drawn_on_sheet[s.sheet]++;
       const bool want = since_sheet_start % l.reink_every_strokes == 0;
       EXPECT_EQ(dipped && blotted && turned, want) << "stroke " << current;
       if (want) ++inkings;

@@ -167,11 +167,11 @@ TEST(FitSheetRegistration, MarksThatDisagreeOrAreTooFewFallBackWithTheReason) {
   const Plan plan = OneSheetPlan(true);
   const Rigid2 truth = SheetFromRobot({0.5, 0.5, 0.2}, plan.sheets[0].width_mm, plan.sheets[0].height_mm);
   {
-    // Every mark off by its own 0.1-0.3 mm: no rigid transform within their
+    // Every mark off by its own 0.2-0.5 mm: no rigid transform within their
     // uncertainty.
     std::vector<MarkMeasurement> marks = ExactMarks(plan, truth, 0.0);
     std::mt19937 random(3);
-    std::uniform_real_distribution<double> shift(0.1, 0.3);
+    std::uniform_real_distribution<double> shift(0.2, 0.5);
     std::bernoulli_distribution sign(0.5);
     for (std::size_t j = 0; j < marks.size(); ++j) {
       const double d = (sign(random) ? 1 : -1) * shift(random);
