@@ -33,7 +33,11 @@ Plan SmallPlan() {
   GridOptions grid;
   grid.inclinations_deg = {10, 30};
   grid.pressures_mm = {4, 8, 12};
-  return MakeGridPlan(grid, LayoutOptions());
+  // Without registration marks: the footprint frame of a sheet not
+  // registered (calibration/sheet_registration_test.cc has the marks).
+  LayoutOptions layout;
+  layout.registration_marks = 0;
+  return MakeGridPlan(grid, layout);
 }
 
 PhotoOptions SmallPhoto() {

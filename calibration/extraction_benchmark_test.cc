@@ -43,12 +43,16 @@ TEST(ExtractionBenchmark, UnknownScenarioNamesTheKnownOnes) {
   EXPECT_EQ(FindNamedBenchmarkScenario("camera").photo.width_px, 4240);
 }
 
-// Every planned stroke of the sheet is compared: on a sheet drawn without
-// ink, every one is missing.
+// Every planned grid stroke of the sheet is compared (registration marks
+// apart): on a sheet drawn without ink, every one is missing, and the sheet
+// is not registered.
 TEST(ExtractionBenchmark, ABlankSheetIsAllMissing) {
   const Plan plan = SmallPlan();
   const SheetMeasurement m = MeasureSheetPhoto(plan, 0, {}, BrushProfile(), SmallPhoto());
-  ASSERT_EQ(m.errors.size(), plan.strokes.size());
+  std::size_t grid = 0;
+  for (const PlannedStroke& s : plan.strokes) grid += s.role == StrokeRole::kGrid;
+  ASSERT_EQ(m.errors.size(), grid);
+  EXPECT_EQ(m.registration.status, RegistrationStatus::kFallback);
   for (const FootprintTruthError& e : m.errors) {
     EXPECT_FALSE(e.found);
     EXPECT_TRUE(std::isnan(e.worst_mm));
