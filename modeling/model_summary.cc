@@ -4,6 +4,8 @@
 #include <sstream>
 
 #include "modeling/footprint_model.h"
+#include "modeling/model_io.h"
+#include "modeling/sideways_offset.h"
 
 namespace brushlab {
 
@@ -20,6 +22,7 @@ std::string FormatModelFile(const std::string& path, const ModelFileData& m) {
       << m.inclination_max_deg << " deg\n";
   out << "  fit: " << m.footprints << " footprints, rank " << m.rank << ", condition "
       << std::setprecision(1) << m.condition_number << "\n";
+  out << "  " << ModelSidewaysOffsetOverRange(ModelFromFileData(m)).BriefReport() << "\n";
   const auto& names = ModelCoordinateNames();
   out << std::setprecision(4) << "  RMS residual (mm):";
   for (std::size_t c = 0; c < m.rms_mm.size(); ++c) {
