@@ -135,76 +135,34 @@ std::vector<std::vector<Point2>> ReadOutlines(const h5::Group& root, std::size_t
   std::vector<std::vector<Point2>> out(n);
   if (!root.IsDataset("/footprints/auto/outlines")) return out;
   const h5::Dataset d = root.OpenDataset("/footprints/auto/outlines");
-  const auto stroke = d.ReadIntField("stroke");
-  const auto u = d.ReadDoubleField("u_mm");
-  const auto v = d.ReadDoubleField("v_mm");
-  for (std::size_t i = 0; i < stroke.size(); ++i) {
-    if (stroke[i] < 0 || static_cast<std::size_t>(stroke[i]) >= n) {
+  const std::vector<OutlinePointRecord> points = OutlinePointTable().Read(d);
+  for (std::size_t i = 0; i < points.size(); ++i) {
+    const OutlinePointRecord& p = points[i];
+    if (p.stroke < 0 || static_cast<std::size_t>(p.stroke) >= n) {
       throw Error(d.Where() + ": row " + std::to_string(i) + " names stroke " +
-                  std::to_string(stroke[i]) + ", which the plan does not have");
+                  std::to_string(p.stroke) + ", which the plan does not have");
     }
-    out[static_cast<std::size_t>(stroke[i])].push_back({u[i], v[i]});
+    out[static_cast<std::size_t>(p.stroke)].push_back({p.u_mm, p.v_mm});
   }
   return out;
 }
 
 void WriteOutlines(const h5::Group& root, const std::vector<std::vector<Point2>>& outlines) {
-  std::vector<std::int32_t> stroke;
-  std::vector<double> u, v;
+  std::vector<OutlinePointRecord> points;
   for (std::size_t s = 0; s < outlines.size(); ++s) {
-    for (const Point2& p : outlines[s]) {
-      stroke.push_back(static_cast<std::int32_t>(s));
-      u.push_back(p.u);
-      v.push_back(p.v);
-    }
+    for (const Point2& p : outlines[s]) points.push_back({static_cast<std::int32_t>(s), p.u, p.v});
   }
-  h5::Table table;
-  table.Add("stroke", stroke, "1").Add("u_mm", u, "mm").Add("v_mm", v, "mm");
-  root.OpenOrCreateGroup("/footprints/auto").WriteTable("outlines", table);
+  OutlinePointTable().Write(root.OpenOrCreateGroup("/footprints/auto"), "outlines", points);
 }
 
 std::vector<CorrectionRecord> ReadCorrectionLog(const h5::Group& root) {
-  std::vector<CorrectionRecord> out;
-  if (!root.IsDataset("/footprints/corrections")) return out;
-  const h5::Dataset d = root.OpenDataset("/footprints/corrections");
-  const auto stroke = d.ReadIntField("stroke");
-  const auto vertex = d.ReadIntField("vertex");
-  const auto ou = d.ReadDoubleField("old_u_mm");
-  const auto ov = d.ReadDoubleField("old_v_mm");
-  const auto nu = d.ReadDoubleField("new_u_mm");
-  const auto nv = d.ReadDoubleField("new_v_mm");
-  const auto op = d.ReadStringField("operator");
-  const auto t = d.ReadStringField("time_utc");
-  const auto note = d.ReadStringField("note");
-  for (std::size_t i = 0; i < stroke.size(); ++i) {
-    out.push_back({static_cast<int>(stroke[i]), static_cast<int>(vertex[i]), ou[i], ov[i], nu[i],
-                   nv[i], op[i], t[i], note[i]});
-  }
-  return out;
+  if (!root.IsDataset("/footprints/corrections")) return {};
+  return CorrectionLogTable().Read(root.OpenDataset("/footprints/corrections"));
 }
 
 namespace {
 void WriteCorrectionLog(const h5::Group& root, const std::vector<CorrectionRecord>& log) {
-  std::vector<std::int32_t> stroke, vertex;
-  std::vector<double> ou, ov, nu, nv;
-  std::vector<std::string> op, t, note;
-  for (const auto& r : log) {
-    stroke.push_back(r.stroke);
-    vertex.push_back(r.vertex);
-    ou.push_back(r.old_u_mm);
-    ov.push_back(r.old_v_mm);
-    nu.push_back(r.new_u_mm);
-    nv.push_back(r.new_v_mm);
-    op.push_back(r.operator_name);
-    t.push_back(r.time_utc);
-    note.push_back(r.note);
-  }
-  h5::Table table;
-  table.Add("stroke", stroke, "1").Add("vertex", vertex, "1")
-      .Add("old_u_mm", ou, "mm").Add("old_v_mm", ov, "mm")
-      .Add("new_u_mm", nu, "mm").Add("new_v_mm", nv, "mm")
-      .Add("operator", op).Add("time_utc", t).Add("note", note);
-  root.OpenOrCreateGroup("/footprints").WriteTable("corrections", table);
+  CorrectionLogTable().Write(root.OpenOrCreateGroup("/footprints"), "corrections", log);
 }
 }  // namespace
 

@@ -19,6 +19,7 @@
 #include <string>
 #include <vector>
 
+#include "datasets/correction_log.h"
 #include "datasets/footprint.h"
 #include "datasets/h5.h"
 #include "datasets/session.h"
@@ -45,18 +46,6 @@ struct Correction {
   std::string note;
   // Where it came from, for messages ("fix.csv line 3").
   std::string origin;
-};
-
-struct CorrectionRecord {
-  int stroke = 0;
-  int vertex = 0;
-  double old_u_mm = 0.0;
-  double old_v_mm = 0.0;
-  double new_u_mm = 0.0;
-  double new_v_mm = 0.0;
-  std::string operator_name;
-  std::string time_utc;
-  std::string note;
 };
 
 // Reads a corrections file: a header `stroke,vertex,u_mm,v_mm,note` (note

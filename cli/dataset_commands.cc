@@ -149,28 +149,28 @@ void RegisterDatasetCommands(CLI::App& app) {
   create->callback([create, args] { RunSessionNew(*create, *args); });
 
   // --- dataset ------------------------------------------------------------
-  CLI::App* dataset = app.add_subcommand("dataset", "See and check session and model files.");
+  CLI::App* dataset = app.add_subcommand("dataset", "See and check session, model and plan files.");
   dataset->require_subcommand(1);
 
   auto info_file = std::make_shared<std::string>();
   CLI::App* info = dataset->add_subcommand(
-      "info", "What a file holds: grid, sheets, stages done and counts (or a model's fit).");
-  info->add_option("FILE", *info_file, "A session or model file.")->required();
-  info->footer("Example:\n  brushlab dataset info session.h5");
+      "info", "What a file holds: grid, sheets, stages done and counts (or a model's fit, a plan's strokes and checks).");
+  info->add_option("FILE", *info_file, "A session, model or plan file.")->required();
+  info->footer("Examples:\n  brushlab dataset info session.h5\n  brushlab dataset info plan.h5");
   info->callback([info_file] { std::cout << DescribeFile(*info_file); });
 
   auto validate_files = std::make_shared<std::vector<std::string>>();
   auto errors_only = std::make_shared<bool>(false);
   CLI::App* validate = dataset->add_subcommand(
       "validate", "Check files against the schema; list every problem; exit 1 if any.");
-  validate->add_option("FILE", *validate_files, "Session or model files.")->required();
+  validate->add_option("FILE", *validate_files, "Session, model or plan files.")->required();
   validate->add_flag("--errors-only", *errors_only, "Do not list warnings.");
   validate->footer("Example:\n  brushlab dataset validate archive/*.h5");
   validate->callback(
       [validate_files, errors_only] { RunDatasetValidate(*validate_files, *errors_only); });
 
   CLI::App* schema = dataset->add_subcommand(
-      "schema", "Print the schema document (docs/schema.md) of session and model files.");
+      "schema", "Print the schema document (docs/schema.md) of session, model and plan files.");
   schema->footer("Example:\n  brushlab dataset schema > schema.md");
   schema->callback([] { std::cout << SchemaDocument(); });
 }

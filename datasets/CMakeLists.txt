@@ -1,13 +1,16 @@
 brushlab_add_library(NAME datasets
   SRCS
     brushlab_file.cc
+    correction_log.cc
     deflated_chunks.cc
+    file_kind.cc
     file_transaction.cc
     footprint.cc
     marker_dictionary.cc
     h5.cc
     huge_pages.cc
     model_file.cc
+    plan_records.cc
     provenance.cc
     review_requests.cc
     schema.cc
@@ -30,3 +33,5 @@ brushlab_add_test(NAME datasets/file_transaction_test SRCS file_transaction_test
   LINK_LIBS brushlab_datasets brushlab_hdf5)
 brushlab_add_test(NAME datasets/footprint_test SRCS footprint_test.cc
   LINK_LIBS brushlab_datasets)
+brushlab_add_test(NAME datasets/record_table_test SRCS record_table_test.cc
+  LINK_LIBS brushlab_datasets brushlab_hdf5)

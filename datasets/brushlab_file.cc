@@ -16,10 +16,6 @@ namespace {
 
 namespace fs = std::filesystem;
 
-std::int64_t CurrentVersion(FileKind kind) {
-  return kind == FileKind::kSession ? kSessionSchemaVersion : kModelSchemaVersion;
-}
-
 // The HDF5 signature sits at offset 0 or after a user block (512, 1024, ...).
 bool HasHdf5Signature(const std::string& path) {
   static const char kSignature[8] = {'\x89', 'H', 'D', 'F', '\r', '\n', '\x1a', '\n'};
@@ -123,9 +119,11 @@ FileKind ReadFileKind(const h5::File& file, const std::string& path) {
     throw Error(path + ": no root attribute 'schema': not a brushlab file");
   }
   const std::string schema = file.GetStringAttribute("schema");
-  if (schema == FileKindToString(FileKind::kSession)) return FileKind::kSession;
-  if (schema == FileKindToString(FileKind::kModel)) return FileKind::kModel;
-  throw Error(path + ": schema is '" + schema + "', not a brushlab file");
+  try {
+    return StringToFileKind(schema);
+  } catch (const Error&) {
+    throw Error(path + ": schema is '" + schema + "', not a brushlab file");
+  }
 }
 
 void RefuseToReplaceOtherKind(const std::string& path, const std::string& schema) {
@@ -152,9 +150,9 @@ std::int64_t CheckHeader(const h5::File& file, FileKind expected, const std::str
     throw Error(path + ":/: missing root attribute 'schema_version'");
   }
   const std::int64_t version = file.GetIntAttribute("schema_version");
-  if (version > CurrentVersion(kind)) {
+  if (version > CurrentSchemaVersion(kind)) {
     throw Error(path + ": written by a newer brushlab: schema_version " + std::to_string(version) +
-                " > " + std::to_string(CurrentVersion(kind)) + "; update brushlab to read it");
+                " > " + std::to_string(CurrentSchemaVersion(kind)) + "; update brushlab to read it");
   }
   if (version < 1) {
     throw Error(path + ":/: schema_version " + std::to_string(version) + " is not valid");
@@ -211,7 +209,7 @@ std::string ComputeContentHash(const h5::Group& root) {
 std::string StampHeader(h5::File& file, FileKind kind) {
   const std::string now = UtcNowIso8601();
   file.SetAttribute("schema", FileKindToString(kind));
-  file.SetAttribute("schema_version", CurrentVersion(kind));
+  file.SetAttribute("schema_version", CurrentSchemaVersion(kind));
   file.SetAttribute("software_version", std::string("brushlab ") + BRUSHLAB_VERSION);
   if (!file.HasAttribute("created_utc")) file.SetAttribute("created_utc", now);
   file.SetAttribute("modified_utc", now);

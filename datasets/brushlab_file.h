@@ -7,7 +7,7 @@
 #include <string>
 
 #include "datasets/h5.h"
-#include "datasets/schema.h"
+#include "datasets/file_kind.h"
 
 namespace brushlab {
 

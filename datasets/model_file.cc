@@ -23,6 +23,39 @@ const std::vector<std::string>& ModelCoordinateNames() {
   return names;
 }
 
+const RecordTable<TrainingSession>& TrainingSessionTable() {
+  using T = TrainingSession;
+  static const RecordTable<T> table({
+      MakeColumn("session_id", &T::session_id, "", "The session's `session_id`."),
+      MakeColumn("content_sha256", &T::content_sha256, "", "The session's `content_sha256`."),
+      MakeColumn("file_name", &T::file_name, "", "The file it was read from."),
+      MakeColumn("footprints", &T::footprints, "1", "Footprints used from it."),
+  });
+  return table;
+}
+
+const RecordTable<ModelFileData::CrossValidationRow>& CrossValidationTable() {
+  using R = ModelFileData::CrossValidationRow;
+  static const RecordTable<R> table({
+      MakeColumn("order_d", &R::order_d, "1", "m."),
+      MakeColumn("order_theta", &R::order_theta, "1", "n."),
+      MakeColumn("rms_mm", &R::rms_mm, "mm", "sqrt of the mean held-out squared error."),
+      MakeColumn("standard_error_mm", &R::standard_error_mm, "mm", "Its standard error over folds."),
+  });
+  return table;
+}
+
+const RecordTable<ModelFileData::OutlierRow>& OutlierTable() {
+  using R = ModelFileData::OutlierRow;
+  static const RecordTable<R> table({
+      MakeColumn("session_id", &R::session_id, "", "The session."),
+      MakeColumn("stroke", &R::stroke, "1", "The stroke of that session."),
+      MakeColumn("rms_residual_mm", &R::rms_residual_mm, "mm", "RMS residual over 16 coordinates."),
+      MakeColumn("standardized", &R::standardized, "1", "The same in robust sigmas."),
+  });
+  return table;
+}
+
 void WriteModelFile(const std::string& path, const ModelFileData& input, bool replace) {
   ModelFileData model = input;
   if (model.order_d < 0 || model.order_theta < 0) throw Error("model orders must be >= 0");
@@ -71,20 +104,7 @@ void WriteModelFile(const std::string& path, const ModelFileData& input, bool re
         m.Write<double>("inclination_range_deg", {2},
                         {model.inclination_min_deg, model.inclination_max_deg}, "deg");
 
-        std::vector<std::string> ids, hashes, names;
-        std::vector<std::int64_t> counts;
-        for (const TrainingSession& s : model.training) {
-          ids.push_back(s.session_id);
-          hashes.push_back(s.content_sha256);
-          names.push_back(s.file_name);
-          counts.push_back(s.footprints);
-        }
-        h5::Table sessions;
-        sessions.Add("session_id", ids)
-            .Add("content_sha256", hashes)
-            .Add("file_name", names)
-            .Add("footprints", counts, "1");
-        file.CreateGroup("/training").WriteTable("sessions", sessions);
+        TrainingSessionTable().Write(file.CreateGroup("/training"), "sessions", model.training);
 
         const h5::Group fit = file.CreateGroup("/fit");
         fit.SetAttribute("rank", model.rank);
@@ -104,39 +124,13 @@ void WriteModelFile(const std::string& path, const ModelFileData& input, bool re
                             model.coefficient_standard_errors_mm, "mm");
         }
         if (!model.cross_validation.empty()) {
-          std::vector<std::int64_t> od, ot;
-          std::vector<double> cv_rms, cv_se;
-          for (const auto& row : model.cross_validation) {
-            od.push_back(row.order_d);
-            ot.push_back(row.order_theta);
-            cv_rms.push_back(row.rms_mm);
-            cv_se.push_back(row.standard_error_mm);
-          }
-          h5::Table cv;
-          cv.Add("order_d", od, "1")
-              .Add("order_theta", ot, "1")
-              .Add("rms_mm", cv_rms, "mm")
-              .Add("standard_error_mm", cv_se, "mm");
-          const h5::Dataset d = fit.WriteTable("cross_validation", cv);
+          const h5::Dataset d =
+              CrossValidationTable().Write(fit, "cross_validation", model.cross_validation);
           d.SetAttribute("method", model.cv_method);
           d.SetAttribute("folds", model.cv_folds);
         }
         if (!model.outliers.empty()) {
-          std::vector<std::string> sid;
-          std::vector<std::int64_t> stroke;
-          std::vector<double> orms, ostd;
-          for (const auto& row : model.outliers) {
-            sid.push_back(row.session_id);
-            stroke.push_back(row.stroke);
-            orms.push_back(row.rms_residual_mm);
-            ostd.push_back(row.standardized);
-          }
-          h5::Table out;
-          out.Add("session_id", sid)
-              .Add("stroke", stroke, "1")
-              .Add("rms_residual_mm", orms, "mm")
-              .Add("standardized", ostd, "1");
-          fit.WriteTable("outliers", out);
+          OutlierTable().Write(fit, "outliers", model.outliers);
         }
       },
       options);
@@ -183,13 +177,7 @@ ModelFileData ReadModelFile(const std::string& path) {
   model.inclination_max_deg = inclination[1];
 
   const h5::Dataset sessions = file.OpenDataset("/training/sessions");
-  const auto ids = sessions.ReadStringField("session_id");
-  const auto hashes = sessions.ReadStringField("content_sha256");
-  const auto names = sessions.ReadStringField("file_name");
-  const auto counts = sessions.ReadIntField("footprints");
-  for (std::size_t i = 0; i < ids.size(); ++i) {
-    model.training.push_back({ids[i], hashes[i], names[i], counts[i]});
-  }
+  model.training = TrainingSessionTable().Read(sessions);
 
   const h5::Group fit = file.OpenGroup("/fit");
   model.rank = fit.GetIntAttribute("rank");
@@ -215,23 +203,11 @@ ModelFileData ReadModelFile(const std::string& path) {
     const h5::Dataset d = fit.OpenDataset("cross_validation");
     model.cv_method = d.HasAttribute("method") ? d.GetStringAttribute("method") : "";
     model.cv_folds = d.HasAttribute("folds") ? d.GetIntAttribute("folds") : 0;
-    const auto od = d.ReadIntField("order_d");
-    const auto ot = d.ReadIntField("order_theta");
-    const auto cv_rms = d.ReadDoubleField("rms_mm");
-    const auto cv_se = d.ReadDoubleField("standard_error_mm");
-    for (std::size_t i = 0; i < od.size(); ++i) {
-      model.cross_validation.push_back({od[i], ot[i], cv_rms[i], cv_se[i]});
-    }
+    model.cross_validation = CrossValidationTable().Read(d);
   }
   if (fit.IsDataset("outliers")) {
     const h5::Dataset d = fit.OpenDataset("outliers");
-    const auto sid = d.ReadStringField("session_id");
-    const auto stroke = d.ReadIntField("stroke");
-    const auto orms = d.ReadDoubleField("rms_residual_mm");
-    const auto ostd = d.ReadDoubleField("standardized");
-    for (std::size_t i = 0; i < sid.size(); ++i) {
-      model.outliers.push_back({sid[i], stroke[i], orms[i], ostd[i]});
-    }
+    model.outliers = OutlierTable().Read(d);
   }
   return model;
 }

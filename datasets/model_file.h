@@ -9,6 +9,8 @@
 #include <string>
 #include <vector>
 
+#include "datasets/record_table.h"
+
 namespace brushlab {
 
 // One session a model was trained on.
@@ -86,6 +88,11 @@ struct ModelFileData {
     return static_cast<std::size_t>((order_d + 1) * (order_theta + 1));
   }
 };
+
+// The columns of /training/sessions, /fit/cross_validation and /fit/outliers.
+const RecordTable<TrainingSession>& TrainingSessionTable();
+const RecordTable<ModelFileData::CrossValidationRow>& CrossValidationTable();
+const RecordTable<ModelFileData::OutlierRow>& OutlierTable();
 
 // Names of the 16 coordinates, in the order of the coefficient rows.
 const std::vector<std::string>& ModelCoordinateNames();

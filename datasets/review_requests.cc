@@ -13,21 +13,23 @@ constexpr const char* kPath = "/footprints/review_requests";
 
 }  // namespace
 
+const RecordTable<ReviewRequest>& ReviewRequestTable() {
+  using R = ReviewRequest;
+  static const RecordTable<R> table({
+      MakeColumn("stroke", &R::stroke, "1", "Stroke number."),
+      MakeColumn("reason", &R::reason, "", "Why: `model_outlier`."),
+      MakeColumn("requested_by", &R::requested_by, "", "Who asks: the model's `model_id`."),
+      MakeColumn("rms_residual_mm", &R::rms_residual_mm, "mm",
+                 "RMS residual of the footprint over its 16 coordinates."),
+      MakeColumn("standardized", &R::standardized, "1", "The same in robust sigmas."),
+      MakeColumn("time_utc", &R::time_utc, "", "ISO 8601 UTC time of the request."),
+  });
+  return table;
+}
+
 std::vector<ReviewRequest> ReadReviewRequests(const h5::Group& root) {
-  std::vector<ReviewRequest> out;
-  if (!root.IsDataset(kPath)) return out;
-  const h5::Dataset d = root.OpenDataset(kPath);
-  const auto stroke = d.ReadIntField("stroke");
-  const auto reason = d.ReadStringField("reason");
-  const auto by = d.ReadStringField("requested_by");
-  const auto rms = d.ReadDoubleField("rms_residual_mm");
-  const auto standardized = d.ReadDoubleField("standardized");
-  const auto time = d.ReadStringField("time_utc");
-  for (std::size_t i = 0; i < stroke.size(); ++i) {
-    out.push_back({static_cast<std::int32_t>(stroke[i]), reason[i], by[i], rms[i], standardized[i],
-                   time[i]});
-  }
-  return out;
+  if (!root.IsDataset(kPath)) return {};
+  return ReviewRequestTable().Read(root.OpenDataset(kPath));
 }
 
 int AppendReviewRequests(const h5::Group& root, const std::vector<ReviewRequest>& requests) {
@@ -51,25 +53,7 @@ int AppendReviewRequests(const h5::Group& root, const std::vector<ReviewRequest>
     ++added;
   }
   if (added == 0) return 0;
-  std::vector<std::int32_t> stroke;
-  std::vector<std::string> reason, by, time;
-  std::vector<double> rms, standardized;
-  for (const ReviewRequest& r : log) {
-    stroke.push_back(r.stroke);
-    reason.push_back(r.reason);
-    by.push_back(r.requested_by);
-    rms.push_back(r.rms_residual_mm);
-    standardized.push_back(r.standardized);
-    time.push_back(r.time_utc);
-  }
-  h5::Table table;
-  table.Add("stroke", stroke, "1")
-      .Add("reason", reason)
-      .Add("requested_by", by)
-      .Add("rms_residual_mm", rms, "mm")
-      .Add("standardized", standardized, "1")
-      .Add("time_utc", time);
-  root.OpenOrCreateGroup("/footprints").WriteTable("review_requests", table);
+  ReviewRequestTable().Write(root.OpenOrCreateGroup("/footprints"), "review_requests", log);
   return added;
 }
 

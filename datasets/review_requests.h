@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "datasets/h5.h"
+#include "datasets/record_table.h"
 
 namespace brushlab {
 
@@ -29,6 +30,9 @@ struct ReviewRequest {
   // ISO 8601 UTC.
   std::string time_utc;
 };
+
+// The columns of /footprints/review_requests.
+const RecordTable<ReviewRequest>& ReviewRequestTable();
 
 // The log, in the order made; empty when the session has none.
 std::vector<ReviewRequest> ReadReviewRequests(const h5::Group& root);

@@ -8,9 +8,13 @@
 #include <sstream>
 
 #include "datasets/brushlab_file.h"
+#include "datasets/correction_log.h"
 #include "datasets/error.h"
 #include "datasets/session_journal.h"
 #include "datasets/h5.h"
+#include "datasets/model_file.h"
+#include "datasets/plan_records.h"
+#include "datasets/review_requests.h"
 #include "datasets/session.h"
 
 namespace brushlab {
@@ -66,8 +70,7 @@ void AddHeader(std::vector<SchemaEntry>& s, FileKind kind) {
                    "`" + FileKindToString(kind) + "`: what kind of brushlab file this is."));
   s.push_back(Attr("/", "schema_version", "int64", true,
                    "Version of this layout (" +
-                       std::to_string(kind == FileKind::kSession ? kSessionSchemaVersion
-                                                                 : kModelSchemaVersion) +
+                       std::to_string(CurrentSchemaVersion(kind)) +
                        "). A reader refuses a newer version."));
   s.push_back(Attr("/", "software_version", "string", true,
                    "The brushlab that last wrote the file, e.g. `brushlab 0.1.0`."));
@@ -106,25 +109,14 @@ std::vector<SchemaEntry> MakeSessionSchema() {
       "/plan/strokes", "N", true,
       "One row per test stroke, in drawing order. The dwell position is where the tool point "
       "stops, in the sheet frame; the stroke starts `length_mm` before it along `direction_deg`.",
-      {{"stroke", "int32", "1", "Stroke number 0..N-1 (row index)."},
-       {"inclination_deg", "float64", "deg", "Inclination of the brush."},
-       {"pressure_mm", "float64", "mm", "Pressure (insertion depth)."},
-       {"sheet", "int32", "1", "Sheet the stroke is drawn on (a child of /plan/sheets)."},
-       {"x_mm", "float64", "mm", "Dwell position, sheet frame."},
-       {"y_mm", "float64", "mm", "Dwell position, sheet frame."},
-       {"direction_deg", "float64", "deg",
-        "Direction of travel, 0 = +x, counter-clockwise seen from above."},
-       {"length_mm", "float64", "mm", "Stroke length, start to dwell position."}}));
+      PlannedStrokeTable().Fields()));
   s.push_back(Group("/plan/sheets", true, "One numbered child group per sheet: 0, 1, ..."));
   s.push_back(Group("/plan/sheets/<k>", true, "Sheet k."));
   s.push_back(Attr("/plan/sheets/<k>", "width_mm", "float64", true, "Sheet width (x), mm."));
   s.push_back(Attr("/plan/sheets/<k>", "height_mm", "float64", true, "Sheet height (y), mm."));
   s.push_back(Table("/plan/sheets/<k>/markers", "*", true,
                     "Fiducial markers printed on sheet k.",
-                    {{"id", "int32", "1", "Marker id in the dictionary."},
-                     {"x_mm", "float64", "mm", "Marker centre, sheet frame."},
-                     {"y_mm", "float64", "mm", "Marker centre, sheet frame."},
-                     {"size_mm", "float64", "mm", "Marker side (outer black square)."}}));
+                    MarkerTable().Fields()));
   s.push_back(Attr("/plan/sheets/<k>/markers", "dictionary", "string", true,
                    "OpenCV name of the marker dictionary, e.g. `DICT_4X4_50`."));
   s.push_back(Group("/plan/layout", true,
@@ -136,36 +128,12 @@ std::vector<SchemaEntry> MakeSessionSchema() {
                     "completed stroke."));
   s.push_back(Table("/acquisition/program", "L", true,
                     "The program streamed to the controller, one row per G-code line.",
-                    {{"text", "string", "", "The G-code line as sent."},
-                     {"stroke", "int32", "1", "Stroke the line belongs to, -1 none."},
-                     {"ends_stroke", "int32", "1",
-                      "1 if the controller's `ok` to this line completes the stroke (a G4 "
-                      "after all of the stroke's motion)."}}));
+                    ProgramLineTable().Fields()));
   s.push_back(Table("/acquisition/strokes", "N", true,
                     "Per planned stroke: whether it was completed.",
-                    {{"stroke", "int32", "1", "Stroke number (row of /plan/strokes)."},
-                     {"state", "string", "",
-                      "`pending`, `started` (its first line was sent), `completed` (its "
-                      "ending line acknowledged), or `interrupted` (started, never "
-                      "acknowledged, found so by a resuming run: possibly half drawn, never "
-                      "redrawn)."},
-                     {"run", "int32", "1", "Run (row of /acquisition/runs) that completed or "
-                                           "interrupted it, -1 none."},
-                     {"completed_utc", "string", "", "ISO 8601 UTC time of completion."}}));
+                    StrokeRecordTable().Fields()));
   s.push_back(Table("/acquisition/runs", "R", true, "One row per run of `acquire run`.",
-                    {{"run", "int32", "1", "Run number 0, 1, ..."},
-                     {"started_utc", "string", "", "ISO 8601 UTC."},
-                     {"ended_utc", "string", "", "ISO 8601 UTC; empty while running."},
-                     {"robot", "string", "", "The controller's address."},
-                     {"outcome", "string", "",
-                      "`running`, `completed`, `connection lost`, `controller error`, "
-                      "`alarm`, `stopped`."},
-                     {"message", "string", "", "What the controller or the link said."},
-                     {"last_acknowledged_line", "int64", "1",
-                      "Row of /acquisition/program last acknowledged, -1 none."},
-                     {"last_position", "string", "",
-                      "The controller's last status report position, e.g. `MPos:...`."},
-                     {"resumed", "int32", "1", "1 if the run resumed an earlier one."}}));
+                    RunRecordTable().Fields()));
 
   s.push_back(Group("/photos", false, "Raw photos as imported, numbered 0, 1, ..."));
   s.push_back(Data("/photos/<k>", "uint8", {"*"}, "byte", true,
@@ -280,9 +248,7 @@ std::vector<SchemaEntry> MakeSessionSchema() {
                     "stroke, its points in order, footprint frame (origin at the measured "
                     "dwell position). Vertices 2-4 and 6-8 are recomputed from it when an "
                     "operator moves vertex 1 or 5.",
-                    {{"stroke", "int32", "1", "Stroke (row of /plan/strokes)."},
-                     {"u_mm", "float64", "mm", "Outline point, footprint frame."},
-                     {"v_mm", "float64", "mm", "Outline point, footprint frame."}}));
+                    OutlinePointTable().Fields()));
   s.push_back(Table("/footprints/auto/strokes", "N", false,
                     "Per stroke, what the extraction measured; NaN where not measured.",
                     {{"stroke", "int32", "1", "Stroke number."},
@@ -312,30 +278,12 @@ std::vector<SchemaEntry> MakeSessionSchema() {
                     "/footprints/final is rebuilt from /footprints/auto, the outlines and "
                     "this log. Vertex 0 rejects the stroke's footprint; -1, -2, -3 are "
                     "the review tool's verdicts (accepted, flagged, withdrawn).",
-                    {{"stroke", "int32", "1", "Stroke number."},
-                     {"vertex", "int32", "1",
-                      "Vertex 1..8 moved, or 0 = rejected, -1 = accepted as it is, -2 = flagged "
-                      "for a second look (the note says why), -3 = verdict withdrawn."},
-                     {"old_u_mm", "float64", "mm", "The vertex before (NaN for a rejection)."},
-                     {"old_v_mm", "float64", "mm", "The vertex before."},
-                     {"new_u_mm", "float64", "mm",
-                      "The vertex as given by the operator; NaN = back to the automatic value "
-                      "(an undo), or a verdict."},
-                     {"new_v_mm", "float64", "mm", "The vertex as given by the operator."},
-                     {"operator", "string", "", "Who made the correction."},
-                     {"time_utc", "string", "", "ISO 8601 UTC time of the correction."},
-                     {"note", "string", "", "The operator's note."}}));
+                    CorrectionLogTable().Fields()));
   s.push_back(Table("/footprints/review_requests", "*", false,
                     "Append-only log of requests to review a footprint, e.g. an outlier of a "
                     "robust model fit (`brushlab fit --flag-outliers`). A request changes no "
                     "footprint; the operator corrects, rejects or keeps it.",
-                    {{"stroke", "int32", "1", "Stroke number."},
-                     {"reason", "string", "", "Why: `model_outlier`."},
-                     {"requested_by", "string", "", "Who asks: the model's `model_id`."},
-                     {"rms_residual_mm", "float64", "mm",
-                      "RMS residual of the footprint over its 16 coordinates."},
-                     {"standardized", "float64", "1", "The same in robust sigmas."},
-                     {"time_utc", "string", "", "ISO 8601 UTC time of the request."}}));
+                    ReviewRequestTable().Fields()));
   return s;
 }
 
@@ -370,10 +318,7 @@ std::vector<SchemaEntry> MakeModelSchema() {
                    "--accept-changed`): when, and both hashes. /training/sessions holds the hash "
                    "of the data fitted on. Absent when none."));
   s.push_back(Table("/training/sessions", "S", true, "One row per session trained on.",
-                    {{"session_id", "string", "", "The session's `session_id`."},
-                     {"content_sha256", "string", "", "The session's `content_sha256`."},
-                     {"file_name", "string", "", "The file it was read from."},
-                     {"footprints", "int64", "1", "Footprints used from it."}}));
+                    TrainingSessionTable().Fields()));
   s.push_back(Group("/fit", true, "Fit figures."));
   s.push_back(Attr("/fit", "rank", "int64", true, "Numerical rank of the design matrix."));
   s.push_back(Attr("/fit", "condition_number", "float64", true,
@@ -397,17 +342,144 @@ std::vector<SchemaEntry> MakeModelSchema() {
   s.push_back(Table("/fit/cross_validation", "K", false,
                     "Cross-validation over orders, one row per order tried (infeasible orders: "
                     "inf); attributes `method` (`kfold`, `loso`) and `folds`.",
-                    {{"order_d", "int64", "1", "m."},
-                     {"order_theta", "int64", "1", "n."},
-                     {"rms_mm", "float64", "mm", "sqrt of the mean held-out squared error."},
-                     {"standard_error_mm", "float64", "mm", "Its standard error over folds."}}));
+                    CrossValidationTable().Fields()));
   s.push_back(Table("/fit/outliers", "O", false,
                     "Footprints whose residual stayed large in a robust fit (kept in the fit, "
                     "down-weighted; to be sent back to review).",
-                    {{"session_id", "string", "", "The session."},
-                     {"stroke", "int64", "1", "The stroke of that session."},
-                     {"rms_residual_mm", "float64", "mm", "RMS residual over 16 coordinates."},
-                     {"standardized", "float64", "1", "The same in robust sigmas."}}));
+                    OutlierTable().Fields()));
+  return s;
+}
+
+std::vector<SchemaEntry> MakePlanSchema() {
+  std::vector<SchemaEntry> s;
+  s.push_back(Attr("/", "schema", "string", true,
+                   "`brushlab.plan`: what kind of brushlab file this is."));
+  s.push_back(Attr("/", "schema_version", "int64", true,
+                   "Version of this layout (" + std::to_string(kPlanSchemaVersion) +
+                       "; 1 had no `/program`, `/sheet`, `/writing`, training range, "
+                       "`out_of_range` or holes; readers take both). A reader refuses a newer "
+                       "version."));
+  s.push_back(Attr("/", "plan_id", "string", true, "RFC 4122 UUID of the plan."));
+  s.push_back(Attr("/", "created_utc", "string", true, "ISO 8601 UTC time of creation."));
+  s.push_back(Attr("/", "software_version", "string", true,
+                   "The brushlab that wrote the file, e.g. `brushlab 0.1.0`."));
+  s.push_back(Attr("/", "text", "string", true,
+                   "The characters planned (UTF-8), or the image's or JSON file's name."));
+  s.push_back(Attr("/", "character_source", "string", true,
+                   "`hanzi-writer-data`, `json file NAME` or `image NAME`."));
+  s.push_back(Attr("/", "model_file", "string", true, "File name of the footprint model used."));
+  s.push_back(Attr("/", "model_id", "string", true, "Its `model_id`."));
+  s.push_back(Attr("/", "model_sha256", "string", true,
+                   "SHA-256 (hex) of the model file's bytes."));
+  s.push_back(Attr("/", "model_brush", "string", true, "The model's `brush`."));
+  s.push_back(Attr("/", "method", "string", true,
+                   "`inside` (default), `paper` or `width` (planner/trajectory.h)."));
+  s.push_back(Attr("/", "model_pressure_range_mm", "float64", false,
+                   "The model's training range of d, (min, max), mm."));
+  s.push_back(Attr("/", "model_inclination_range_deg", "float64", false,
+                   "The model's training range of θ, (min, max), deg."));
+  s.push_back(Attr("/", "range_policy", "string", false,
+                   "What the planner did at the edge of the training range: `bound` (d and θ "
+                   "searched within it) or `report` (d down to 0, extrapolated samples flagged)."));
+  s.push_back(Attr("/", "samples_out_of_range", "int64", false,
+                   "The number of samples outside the training range (the sum of every "
+                   "`out_of_range`)."));
+  s.push_back(Attr("/", "frame", "string", false, "The frames of the file, in words."));
+  s.push_back(Group("/options", true,
+                    "One float64 attribute per planner option (`step_mm`, `lambda_distance`, "
+                    "...)."));
+  s.push_back(Table("/characters", "C", false, "One row per character planned.",
+                    PlanCharacterTable().Fields()));
+  s.push_back(Group("/strokes", true,
+                    "Attribute `count`: the number of planned strokes K; groups `0` .. `K-1` in "
+                    "writing order."));
+  s.push_back(Attr("/strokes", "count", "int64", true, "K, the number of planned strokes."));
+  s.push_back(Group("/strokes/<k>", true, "Planned stroke (or part of a stroke) k."));
+  s.push_back(Attr("/strokes/<k>", "character", "int64", true,
+                   "Character (0-based, row of `/characters`)."));
+  s.push_back(Attr("/strokes/<k>", "stroke", "int64", true,
+                   "Its stroke (0-based, in the source's stroke order)."));
+  s.push_back(Attr("/strokes/<k>", "part", "int64", true,
+                   "The part (0-based: a stroke split at a sharp turn is written in parts)."));
+  s.push_back(Data("/strokes/<k>/outline", "float64", {"*", "2"}, "mm", true,
+                   "The target outline of the stroke, a closed polygon (first point not "
+                   "repeated), sheet frame."));
+  s.push_back(Group("/strokes/<k>/holes", false,
+                    "The holes of the stroke's region (the counters of 口 or 国 when the region "
+                    "comes from an image); absent when the region has none."));
+  s.push_back(Data("/strokes/<k>/holes/<k>", "float64", {"*", "2"}, "mm", true,
+                   "One hole, a closed polygon, sheet frame; not ink."));
+  s.push_back(Data("/strokes/<k>/median", "float64", {"*", "2"}, "mm", true,
+                   "The medial axis the part was planned along."));
+  s.push_back(Data("/strokes/<k>/samples", "float64", {"S<k>", "2"}, "mm", true,
+                   "Medial-axis samples."));
+  s.push_back(Data("/strokes/<k>/arc_mm", "float64", {"S<k>"}, "mm", true,
+                   "Their arc length from the part's start."));
+  s.push_back(Data("/strokes/<k>/stroke_width_mm", "float64", {"S<k>"}, "mm", true,
+                   "SW: the outline's chord across the medial direction (or the image's "
+                   "width)."));
+  s.push_back(Data("/strokes/<k>/pressure_mm", "float64", {"S<k>"}, "mm", true, "d, final."));
+  s.push_back(Data("/strokes/<k>/inclination_deg", "float64", {"S<k>"}, "deg", true,
+                   "θ, final."));
+  s.push_back(Data("/strokes/<k>/matched_pressure_mm", "float64", {"S<k>"}, "mm", true,
+                   "d after width matching, before the improvement."));
+  s.push_back(Data("/strokes/<k>/matched_inclination_deg", "float64", {"S<k>"}, "deg", true,
+                   "θ after width matching, before the improvement."));
+  s.push_back(Data("/strokes/<k>/heading_deg", "float64", {"S<k>"}, "deg", true,
+                   "Direction of travel of the tool point (the footprint's +v), 0 = +x, "
+                   "counter-clockwise."));
+  s.push_back(Data("/strokes/<k>/centres", "float64", {"S<k>", "2"}, "mm", true,
+                   "Footprint centres (midpoint of vertices 3 and 7)."));
+  s.push_back(Data("/strokes/<k>/footprints", "float64", {"S<k>", "8", "2"}, "mm", true,
+                   "The model's predicted 8 vertices per sample, sheet frame."));
+  s.push_back(Data("/strokes/<k>/outside_mm", "float64", {"S<k>"}, "mm", true,
+                   "Distance of the worst vertex outside the outline (0 = inside)."));
+  s.push_back(Data("/strokes/<k>/out_of_range", "uint8", {"S<k>"}, "1", false,
+                   "1 where the sample's (d, θ) lies outside the model's training range (its "
+                   "footprint is extrapolated)."));
+  s.push_back(Data("/strokes/<k>/poses", "float64", {"S<k>", "5"}, "mm, mm, mm, deg, deg", false,
+                   "Robot pose per sample: x, y, z of the tool point, roll A, pitch B (attribute "
+                   "`columns`). The controller interpolates linearly between them."));
+  s.push_back(Attr("/strokes/<k>/poses", "columns", "string", true,
+                   "`x_mm`, `y_mm`, `z_mm`, `roll_deg`, `pitch_deg`."));
+  s.push_back(Table("/figures", "F", false,
+                    "One row per check of the plan; areas are fractions of the target area.",
+                    PlanFiguresTable().Fields()));
+  s.push_back(Group("/images", false,
+                    "Overlays of target and ink: covered grey, outlying red, missed blue; the "
+                    "same raster as `/figures`."));
+  s.push_back(Data("/images/<name>", "uint8", {"*", "*", "3"}, "1", true,
+                   "An RGB HDF5 image (`CLASS=IMAGE`), (H, W, 3)."));
+  s.push_back(Attr("/images/<name>", "title", "string", true,
+                   "`simulated`, `robot`, `width/simulated`, ..."));
+  s.push_back(Data("/gcode", "string", {"1"}, "", false,
+                   "The robot program, as `--gcode` writes it (acquisition's writer)."));
+  s.push_back(Table("/program", "L", false,
+                    "The same program line by line, as `brushlab write` streams it; `stroke` is "
+                    "the row of `/strokes` the line draws.",
+                    ProgramLineTable().Fields()));
+  s.push_back(Group("/sheet", false, "Where the sheet lies in the machine frame."));
+  s.push_back(Attr("/sheet", "origin_x_mm", "float64", true,
+                   "The sheet's lower-left corner (the sheet frame's origin) in the machine "
+                   "frame: poses = sheet frame + origin."));
+  s.push_back(Attr("/sheet", "origin_y_mm", "float64", true, "The same, y."));
+  s.push_back(Attr("/sheet", "width_mm", "float64", true, "The sheet's width."));
+  s.push_back(Attr("/sheet", "height_mm", "float64", true, "The sheet's height."));
+  s.push_back(Attr("/sheet", "frame", "string", false, "The frame, in words."));
+  s.push_back(Group("/writing", false,
+                    "The record of writing the plan on a robot (`brushlab write`), updated "
+                    "durably before each stroke's first line is sent and after its closing line "
+                    "is acknowledged. Absent until the first `write`."));
+  s.push_back(Table("/writing/program", "L", true, "The program as streamed.",
+                    ProgramLineTable().Fields()));
+  s.push_back(Table("/writing/strokes", "K", true,
+                    "Per row of `/strokes`: whether it was written; `run` is the row of "
+                    "`/writing/runs`.",
+                    StrokeRecordTable().Fields()));
+  s.push_back(Table("/writing/runs", "R", true,
+                    "One row per run of `brushlab write`; `last_acknowledged_line` is a row of "
+                    "`/writing/program`.",
+                    RunRecordTable().Fields()));
   return s;
 }
 
@@ -425,8 +497,9 @@ bool TypeMatches(const std::string& dtype, const h5::TypeInfo& type) {
   return false;
 }
 
-// Concrete paths matching a pattern with "<k>" components that exist in the
-// file. Non-numbered children where numbered ones are expected are reported.
+// Concrete paths matching a pattern with "<k>" components (numbered
+// children) or "<name>" components (any child) that exist in the file.
+// Non-numbered children where numbered ones are expected are reported.
 std::vector<std::string> Expand(const h5::File& file, const std::string& pattern,
                                 std::vector<ValidationIssue>& issues) {
   std::vector<std::string> current = {""};
@@ -440,14 +513,14 @@ std::vector<std::string> Expand(const h5::File& file, const std::string& pattern
   for (std::size_t c = 0; c < components.size(); ++c) {
     std::vector<std::string> next;
     for (const std::string& prefix : current) {
-      if (components[c] != "<k>") {
+      if (components[c] != "<k>" && components[c] != "<name>") {
         next.push_back(prefix + "/" + components[c]);
         continue;
       }
       const std::string parent = prefix.empty() ? "/" : prefix;
       if (!file.IsGroup(parent)) continue;
       for (const std::string& child : file.OpenGroup(parent).Children()) {
-        if (std::regex_match(child, kNumber)) {
+        if (components[c] == "<name>" || std::regex_match(child, kNumber)) {
           next.push_back(prefix + "/" + child);
         } else if (c + 1 == components.size()) {
           issues.push_back({ValidationIssue::Severity::kError, prefix + "/" + child,
@@ -559,7 +632,12 @@ class Validator {
                       ", expected " + symbol);
       return false;
     }
-    auto [it, inserted] = symbols_.emplace(symbol, std::make_pair(value, path));
+    // "S<k>" is bound once per numbered group: its size may differ from one
+    // group to the next, not between the datasets of one group.
+    const std::string key = symbol.size() > 3 && symbol.compare(symbol.size() - 3, 3, "<k>") == 0
+                                ? symbol + "@" + Parent(path)
+                                : symbol;
+    auto [it, inserted] = symbols_.emplace(key, std::make_pair(value, path));
     if (inserted || it->second.first == value) return true;
     Error(path, "dimension " + std::to_string(axis) + " is " + std::to_string(value) +
                     ", but " + symbol + " = " + std::to_string(it->second.first) + " (from " +
@@ -795,14 +873,16 @@ void AppendEntryTable(std::ostringstream& out, FileKind kind) {
 
 }  // namespace
 
-std::string FileKindToString(FileKind kind) {
-  return kind == FileKind::kSession ? "brushlab.session" : "brushlab.model";
-}
-
 const std::vector<SchemaEntry>& SchemaEntries(FileKind kind) {
   static const std::vector<SchemaEntry> session = MakeSessionSchema();
   static const std::vector<SchemaEntry> model = MakeModelSchema();
-  return kind == FileKind::kSession ? session : model;
+  static const std::vector<SchemaEntry> plan = MakePlanSchema();
+  switch (kind) {
+    case FileKind::kSession: return session;
+    case FileKind::kModel: return model;
+    case FileKind::kPlan: return plan;
+  }
+  return plan;
 }
 
 std::string SchemaDocument() {
@@ -813,8 +893,9 @@ std::string SchemaDocument() {
      fails when this file and the code differ. Do not edit by hand. -->
 
 brushlab keeps its data in HDF5 files that any HDF5 tool reads (h5py,
-h5dump, HDFView) without brushlab code. Two kinds exist: **session files**
-(`schema = brushlab.session`) and **model files** (`schema = brushlab.model`).
+h5dump, HDFView) without brushlab code. Three kinds exist: **session files**
+(`schema = brushlab.session`), **model files** (`schema = brushlab.model`)
+and **plan files** (`schema = brushlab.plan`, written by `brushlab plan`).
 
 ## Conventions
 
@@ -845,7 +926,9 @@ h5dump, HDFView) without brushlab code. Two kinds exist: **session files**
   `n_theta`, `n_d` = grid sizes, `L` = program lines, `R` = runs,
   `S` = training sessions,
   `P` = (order_d+1)*(order_theta+1), `H`, `W` = image size, `*` = any.
-  The same symbol means the same size everywhere in a file.
+  The same symbol means the same size everywhere in a file, except a
+  symbol ending in `<k>` (`S<k>`, the samples of planned stroke k), which
+  means the same size within one numbered group.
 - "required" means required whenever the parent group exists; `<k>` stands
   for numbered children 0, 1, 2, ...
 - NaN marks a missing value (a stroke with no footprint); it is never a
@@ -885,6 +968,13 @@ read the file (`dataset info`, h5py) see a review edit once it is folded in.
   AppendEntryTable(out, FileKind::kSession);
   out << "\n## Model files (`brushlab.model`, version " << kModelSchemaVersion << ")\n\n";
   AppendEntryTable(out, FileKind::kModel);
+  out << "\n## Plan files (`brushlab.plan`, version " << kPlanSchemaVersion << ")\n\n";
+  out << "Written by `brushlab plan` (planner/plan_file.h): the planned trajectories of a\n"
+         "passage, all in sheet millimetres, with no content hash. To redo the comparison:\n"
+         "rasterise every `/strokes/<k>/outline` less its `holes` (the union of these\n"
+         "regions is the target) and the convex hull of consecutive `footprints` of each\n"
+         "stroke (the sweep), and compare areas.\n\n";
+  AppendEntryTable(out, FileKind::kPlan);
   return out.str();
 }
 

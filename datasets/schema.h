@@ -8,32 +8,17 @@
 #include <string>
 #include <vector>
 
+#include "datasets/file_kind.h"
+#include "datasets/record_table.h"
+
 namespace brushlab {
-
-enum class FileKind { kSession, kModel };
-std::string FileKindToString(FileKind kind);  // "brushlab.session" / "brushlab.model"
-
-// The schema version this build writes and reads. A file with a newer
-// version is refused ("written by a newer brushlab"); older versions are
-// migrated on reading once there are any.
-inline constexpr std::int64_t kSessionSchemaVersion = 1;
-inline constexpr std::int64_t kModelSchemaVersion = 1;
-
-struct FieldSpec {
-  std::string name;
-  // "float64", "int32", "int64", "string".
-  std::string dtype;
-  std::string units;
-  std::string description;
-  // False for a field added later: tables written before it lack it.
-  bool required = true;
-};
 
 struct SchemaEntry {
   enum class Kind { kGroup, kDataset, kAttribute };
   Kind kind = Kind::kDataset;
   // Absolute HDF5 path; a component "<k>" stands for numbered children
-  // 0, 1, 2, ... For an attribute, the path of the object carrying it.
+  // 0, 1, 2, ..., a component "<name>" for children of any name. For an
+  // attribute, the path of the object carrying it.
   std::string path;
   // Attribute name (kAttribute only).
   std::string attribute;
@@ -42,7 +27,8 @@ struct SchemaEntry {
   // float specs any float width (files written by other tools).
   std::string dtype;
   // Dimensions: a number, or a symbol bound on first use and checked on every
-  // later use ("N" = strokes, "n_theta", "n_d", ...), or "*" for any size.
+  // later use ("N" = strokes, "n_theta", "n_d", ...), or "*" for any size. A
+  // symbol ending in "<k>" ("S<k>") is bound once per parent group.
   std::vector<std::string> shape;
   // Required value of the `units` attribute (datasets of numbers only).
   std::string units;
@@ -55,7 +41,7 @@ struct SchemaEntry {
 
 const std::vector<SchemaEntry>& SchemaEntries(FileKind kind);
 
-// The schema document (Markdown) for both file kinds, as docs/schema.md holds it.
+// The schema document (Markdown) for every file kind, as docs/schema.md holds it.
 std::string SchemaDocument();
 
 struct ValidationIssue {

@@ -113,26 +113,90 @@ void WriteSessionMetadata(const h5::File& file, const SessionMetadata& metadata)
   }
 }
 
+const RecordTable<PlannedStroke>& PlannedStrokeTable() {
+  using S = PlannedStroke;
+  static const RecordTable<S> table({
+      MakeColumn("stroke", &S::stroke, "1", "Stroke number 0..N-1 (row index)."),
+      MakeColumn("inclination_deg", &S::inclination_deg, "deg", "Inclination of the brush."),
+      MakeColumn("pressure_mm", &S::pressure_mm, "mm", "Pressure (insertion depth)."),
+      MakeColumn("sheet", &S::sheet, "1",
+                 "Sheet the stroke is drawn on (a child of /plan/sheets)."),
+      MakeColumn("x_mm", &S::x_mm, "mm", "Dwell position, sheet frame."),
+      MakeColumn("y_mm", &S::y_mm, "mm", "Dwell position, sheet frame."),
+      MakeColumn("direction_deg", &S::direction_deg, "deg",
+                 "Direction of travel, 0 = +x, counter-clockwise seen from above."),
+      MakeColumn("length_mm", &S::length_mm, "mm", "Stroke length, start to dwell position."),
+  });
+  return table;
+}
+
+const RecordTable<Marker>& MarkerTable() {
+  static const RecordTable<Marker> table({
+      MakeColumn("id", &Marker::id, "1", "Marker id in the dictionary."),
+      MakeColumn("x_mm", &Marker::x_mm, "mm", "Marker centre, sheet frame."),
+      MakeColumn("y_mm", &Marker::y_mm, "mm", "Marker centre, sheet frame."),
+      MakeColumn("size_mm", &Marker::size_mm, "mm", "Marker side (outer black square)."),
+  });
+  return table;
+}
+
+const RecordTable<ProgramLineRecord>& ProgramLineTable() {
+  using L = ProgramLineRecord;
+  static const RecordTable<L> table({
+      MakeColumn("text", &L::text, "", "The G-code line as sent."),
+      MakeColumn("stroke", &L::stroke, "1", "Stroke the line belongs to, -1 none."),
+      MakeColumn("ends_stroke", &L::ends_stroke, "1",
+                 "1 if the controller's `ok` to this line completes the stroke (a G4 after all "
+                 "of the stroke's motion)."),
+  });
+  return table;
+}
+
+const RecordTable<StrokeRecord>& StrokeRecordTable() {
+  using R = StrokeRecord;
+  static const RecordTable<R> table({
+      MakeRowNumberColumn<R>("stroke", "Stroke number (row of /plan/strokes)."),
+      MakeColumn<std::string, R>(
+          "state", "",
+          "`pending`, `started` (its first line was sent), `completed` (its ending line "
+          "acknowledged), or `interrupted` (started, never acknowledged, found so by a "
+          "resuming run: possibly half drawn, never redrawn).",
+          [](const R& r) { return StrokeStateToString(r.state); },
+          [](R& r, std::string text) { r.state = StringToStrokeState(text); }),
+      MakeColumn("run", &R::run, "1",
+                 "Run (row of /acquisition/runs) that completed or interrupted it, -1 none."),
+      MakeColumn("completed_utc", &R::completed_utc, "", "ISO 8601 UTC time of completion."),
+  });
+  return table;
+}
+
+const RecordTable<RunRecord>& RunRecordTable() {
+  using R = RunRecord;
+  static const RecordTable<R> table({
+      MakeColumn("run", &R::run, "1", "Run number 0, 1, ..."),
+      MakeColumn("started_utc", &R::started_utc, "", "ISO 8601 UTC."),
+      MakeColumn("ended_utc", &R::ended_utc, "", "ISO 8601 UTC; empty while running."),
+      MakeColumn("robot", &R::robot, "", "The controller's address."),
+      MakeColumn("outcome", &R::outcome, "",
+                 "`running`, `completed`, `connection lost`, `controller error`, `alarm`, "
+                 "`stopped`."),
+      MakeColumn("message", &R::message, "", "What the controller or the link said."),
+      MakeColumn("last_acknowledged_line", &R::last_acknowledged_line, "1",
+                 "Row of /acquisition/program last acknowledged, -1 none."),
+      MakeColumn("last_position", &R::last_position, "",
+                 "The controller's last status report position, e.g. `MPos:...`."),
+      MakeColumn("resumed", &R::resumed, "1", "1 if the run resumed an earlier one."),
+  });
+  return table;
+}
+
 Plan ReadPlan(const h5::Group& root) {
   Plan plan;
   plan.grid.inclinations_deg = ReadChecked<double>(root, "/plan/grid/inclinations_deg", {0});
   plan.grid.pressures_mm = ReadChecked<double>(root, "/plan/grid/pressures_mm", {0});
 
   const h5::Dataset strokes = root.OpenDataset("/plan/strokes");
-  if (strokes.shape().size() != 1) throw Error(strokes.Where() + ": expected a 1-D table");
-  const auto index = strokes.ReadIntField("stroke");
-  const auto inclination = strokes.ReadDoubleField("inclination_deg");
-  const auto pressure = strokes.ReadDoubleField("pressure_mm");
-  const auto sheet = strokes.ReadIntField("sheet");
-  const auto x = strokes.ReadDoubleField("x_mm");
-  const auto y = strokes.ReadDoubleField("y_mm");
-  const auto direction = strokes.ReadDoubleField("direction_deg");
-  const auto length = strokes.ReadDoubleField("length_mm");
-  for (std::size_t i = 0; i < index.size(); ++i) {
-    plan.strokes.push_back({static_cast<std::int32_t>(index[i]), inclination[i], pressure[i],
-                            static_cast<std::int32_t>(sheet[i]), x[i], y[i], direction[i],
-                            length[i]});
-  }
+  plan.strokes = PlannedStrokeTable().Read(strokes);
 
   const h5::Group sheets = root.OpenGroup("/plan/sheets");
   const std::size_t num_sheets = sheets.Children().size();
@@ -148,13 +212,7 @@ Plan ReadPlan(const h5::Group& root) {
     sheet_plan.height_mm = group.GetDoubleAttribute("height_mm");
     const h5::Dataset markers = group.OpenDataset("markers");
     sheet_plan.dictionary = markers.GetStringAttribute("dictionary");
-    const auto id = markers.ReadIntField("id");
-    const auto mx = markers.ReadDoubleField("x_mm");
-    const auto my = markers.ReadDoubleField("y_mm");
-    const auto size = markers.ReadDoubleField("size_mm");
-    for (std::size_t i = 0; i < id.size(); ++i) {
-      sheet_plan.markers.push_back({static_cast<std::int32_t>(id[i]), mx[i], my[i], size[i]});
-    }
+    sheet_plan.markers = MarkerTable().Read(markers);
     plan.sheets.push_back(std::move(sheet_plan));
   }
 
@@ -175,28 +233,7 @@ void WritePlan(const h5::Group& root, const Plan& plan) {
   group.Write<double>("grid/pressures_mm", {plan.grid.pressures_mm.size()},
                       plan.grid.pressures_mm, "mm");
 
-  std::vector<std::int32_t> index, sheet;
-  std::vector<double> inclination, pressure, x, y, direction, length;
-  for (const PlannedStroke& s : plan.strokes) {
-    index.push_back(s.stroke);
-    inclination.push_back(s.inclination_deg);
-    pressure.push_back(s.pressure_mm);
-    sheet.push_back(s.sheet);
-    x.push_back(s.x_mm);
-    y.push_back(s.y_mm);
-    direction.push_back(s.direction_deg);
-    length.push_back(s.length_mm);
-  }
-  h5::Table strokes;
-  strokes.Add("stroke", index, "1")
-      .Add("inclination_deg", inclination, "deg")
-      .Add("pressure_mm", pressure, "mm")
-      .Add("sheet", sheet, "1")
-      .Add("x_mm", x, "mm")
-      .Add("y_mm", y, "mm")
-      .Add("direction_deg", direction, "deg")
-      .Add("length_mm", length, "mm");
-  group.WriteTable("strokes", strokes);
+  PlannedStrokeTable().Write(group, "strokes", plan.strokes);
 
   const h5::Group sheets = group.CreateGroup("sheets");
   for (std::size_t k = 0; k < plan.sheets.size(); ++k) {
@@ -204,17 +241,9 @@ void WritePlan(const h5::Group& root, const Plan& plan) {
     const h5::Group sheet_group = sheets.CreateGroup(std::to_string(k));
     sheet_group.SetAttribute("width_mm", sheet_plan.width_mm);
     sheet_group.SetAttribute("height_mm", sheet_plan.height_mm);
-    std::vector<std::int32_t> id;
-    std::vector<double> mx, my, size;
-    for (const Marker& m : sheet_plan.markers) {
-      id.push_back(m.id);
-      mx.push_back(m.x_mm);
-      my.push_back(m.y_mm);
-      size.push_back(m.size_mm);
-    }
-    h5::Table markers;
-    markers.Add("id", id, "1").Add("x_mm", mx, "mm").Add("y_mm", my, "mm").Add("size_mm", size, "mm");
-    sheet_group.WriteTable("markers", markers).SetAttribute("dictionary", sheet_plan.dictionary);
+    MarkerTable()
+        .Write(sheet_group, "markers", sheet_plan.markers)
+        .SetAttribute("dictionary", sheet_plan.dictionary);
   }
 
   const h5::Group layout = group.CreateGroup("layout");
@@ -394,98 +423,18 @@ std::size_t AcquisitionRecord::NumCompleted() const {
 std::optional<AcquisitionRecord> ReadAcquisition(const h5::Group& root, const std::string& group) {
   if (!root.IsGroup(group)) return std::nullopt;
   AcquisitionRecord record;
-  const h5::Dataset program = root.OpenDataset(group + "/program");
-  const auto text = program.ReadStringField("text");
-  const auto stroke = program.ReadIntField("stroke");
-  const auto ends = program.ReadIntField("ends_stroke");
-  for (std::size_t i = 0; i < text.size(); ++i) {
-    record.program.push_back({text[i], static_cast<std::int32_t>(stroke[i]), ends[i] != 0});
-  }
-  const h5::Dataset strokes = root.OpenDataset(group + "/strokes");
-  const auto state = strokes.ReadStringField("state");
-  const auto run = strokes.ReadIntField("run");
-  const auto completed = strokes.ReadStringField("completed_utc");
-  for (std::size_t i = 0; i < state.size(); ++i) {
-    try {
-      record.strokes.push_back(
-          {StringToStrokeState(state[i]), static_cast<std::int32_t>(run[i]), completed[i]});
-    } catch (const Error& e) {
-      throw Error(strokes.Where() + ": stroke " + std::to_string(i) + ": " + e.what());
-    }
-  }
-  const h5::Dataset runs = root.OpenDataset(group + "/runs");
-  const auto number = runs.ReadIntField("run");
-  const auto started = runs.ReadStringField("started_utc");
-  const auto ended = runs.ReadStringField("ended_utc");
-  const auto robot = runs.ReadStringField("robot");
-  const auto outcome = runs.ReadStringField("outcome");
-  const auto message = runs.ReadStringField("message");
-  const auto last_line = runs.ReadIntField("last_acknowledged_line");
-  const auto position = runs.ReadStringField("last_position");
-  const auto resumed = runs.ReadIntField("resumed");
-  for (std::size_t i = 0; i < number.size(); ++i) {
-    record.runs.push_back({static_cast<std::int32_t>(number[i]), started[i], ended[i], robot[i],
-                           outcome[i], message[i], last_line[i], position[i], resumed[i] != 0});
-  }
+  record.program = ProgramLineTable().Read(root.OpenDataset(group + "/program"));
+  record.strokes = StrokeRecordTable().Read(root.OpenDataset(group + "/strokes"));
+  record.runs = RunRecordTable().Read(root.OpenDataset(group + "/runs"));
   return record;
 }
 
 void WriteAcquisition(const h5::Group& root, const AcquisitionRecord& record,
                       const std::string& path) {
   const h5::Group group = root.OpenOrCreateGroup(path);
-  {
-    std::vector<std::string> text;
-    std::vector<std::int32_t> stroke, ends;
-    for (const auto& line : record.program) {
-      text.push_back(line.text);
-      stroke.push_back(line.stroke);
-      ends.push_back(line.ends_stroke ? 1 : 0);
-    }
-    h5::Table table;
-    table.Add("text", text).Add("stroke", stroke, "1").Add("ends_stroke", ends, "1");
-    group.WriteTable("program", table);
-  }
-  {
-    std::vector<std::string> state, completed;
-    std::vector<std::int32_t> index, run;
-    for (std::size_t i = 0; i < record.strokes.size(); ++i) {
-      index.push_back(static_cast<std::int32_t>(i));
-      state.push_back(StrokeStateToString(record.strokes[i].state));
-      run.push_back(record.strokes[i].run);
-      completed.push_back(record.strokes[i].completed_utc);
-    }
-    h5::Table table;
-    table.Add("stroke", index, "1").Add("state", state).Add("run", run, "1")
-        .Add("completed_utc", completed);
-    group.WriteTable("strokes", table);
-  }
-  {
-    std::vector<std::int32_t> number, resumed;
-    std::vector<std::string> started, ended, robot, outcome, message, position;
-    std::vector<std::int64_t> last_line;
-    for (const RunRecord& r : record.runs) {
-      number.push_back(r.run);
-      started.push_back(r.started_utc);
-      ended.push_back(r.ended_utc);
-      robot.push_back(r.robot);
-      outcome.push_back(r.outcome);
-      message.push_back(r.message);
-      last_line.push_back(r.last_acknowledged_line);
-      position.push_back(r.last_position);
-      resumed.push_back(r.resumed ? 1 : 0);
-    }
-    h5::Table table;
-    table.Add("run", number, "1")
-        .Add("started_utc", started)
-        .Add("ended_utc", ended)
-        .Add("robot", robot)
-        .Add("outcome", outcome)
-        .Add("message", message)
-        .Add("last_acknowledged_line", last_line, "1")
-        .Add("last_position", position)
-        .Add("resumed", resumed, "1");
-    group.WriteTable("runs", table);
-  }
+  ProgramLineTable().Write(group, "program", record.program);
+  StrokeRecordTable().Write(group, "strokes", record.strokes);
+  RunRecordTable().Write(group, "runs", record.runs);
 }
 
 SessionMetadata CreateSessionFile(const std::string& path, SessionMetadata metadata,

@@ -15,6 +15,7 @@
 
 #include "datasets/file_transaction.h"
 #include "datasets/h5.h"
+#include "datasets/record_table.h"
 
 namespace brushlab {
 
@@ -185,8 +186,17 @@ struct AcquisitionRecord {
   std::size_t NumCompleted() const;
 };
 
+// The columns of /plan/strokes, /plan/sheets/<k>/markers and of the
+// acquisition record's tables (a session's /acquisition, a plan file's
+// /writing, a plan file's /program): written, read and documented from these.
+const RecordTable<PlannedStroke>& PlannedStrokeTable();
+const RecordTable<Marker>& MarkerTable();
+const RecordTable<ProgramLineRecord>& ProgramLineTable();
+const RecordTable<StrokeRecord>& StrokeRecordTable();
+const RecordTable<RunRecord>& RunRecordTable();
+
 // In a session at /acquisition; a plan file keeps the same record of its
-// writing at /writing (docs/plan_schema.md).
+// writing at /writing (docs/schema.md).
 std::optional<AcquisitionRecord> ReadAcquisition(const h5::Group& root,
                                                  const std::string& group = "/acquisition");
 void WriteAcquisition(const h5::Group& root, const AcquisitionRecord& record,

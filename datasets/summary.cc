@@ -160,6 +160,79 @@ std::string FormatModelSummary(const std::string& path, const ModelFileData& m) 
   return out.str();
 }
 
+PlanSummary SummarizePlan(const std::string& path) {
+  const h5::File file = OpenBrushlabFile(path, FileKind::kPlan);
+  PlanSummary s;
+  s.file = path;
+  s.schema_version = file.GetIntAttribute("schema_version");
+  auto text = [&](const char* name) {
+    return file.HasAttribute(name) ? file.GetStringAttribute(name) : std::string();
+  };
+  s.plan_id = text("plan_id");
+  s.created_utc = text("created_utc");
+  s.text = text("text");
+  s.character_source = text("character_source");
+  s.method = text("method");
+  s.model_file = text("model_file");
+  s.model_id = text("model_id");
+  if (file.HasAttribute("samples_out_of_range")) {
+    s.samples_out_of_range = file.GetIntAttribute("samples_out_of_range");
+  }
+  if (file.IsDataset("/characters")) {
+    s.characters = PlanCharacterTable().Read(file.OpenDataset("/characters")).size();
+  }
+  const h5::Group strokes = file.OpenGroup("/strokes");
+  s.strokes = static_cast<std::size_t>(strokes.GetIntAttribute("count"));
+  for (std::size_t k = 0; k < s.strokes; ++k) {
+    const std::string samples = std::to_string(k) + "/arc_mm";
+    if (!strokes.IsDataset(samples)) throw Error(strokes.Where() + "/" + samples + ": missing");
+    s.samples += strokes.OpenDataset(samples).num_elements();
+  }
+  if (file.IsDataset("/figures")) s.figures = PlanFiguresTable().Read(file.OpenDataset("/figures"));
+  if (file.IsDataset("/program")) s.program_lines = file.OpenDataset("/program").num_elements();
+  if (file.IsGroup("/sheet")) {
+    const h5::Group sheet = file.OpenGroup("/sheet");
+    s.has_sheet = true;
+    s.sheet_width_mm = sheet.GetDoubleAttribute("width_mm");
+    s.sheet_height_mm = sheet.GetDoubleAttribute("height_mm");
+  }
+  s.writing = ReadAcquisition(file, "/writing");
+  return s;
+}
+
+std::string FormatPlanSummary(const PlanSummary& s) {
+  std::ostringstream out;
+  out << std::setprecision(3) << std::fixed;
+  out << s.file << ": brushlab plan (schema version " << s.schema_version << ")\n";
+  out << "  plan id      " << OrDash(s.plan_id) << "\n";
+  out << "  created      " << OrDash(s.created_utc) << "\n";
+  out << "  text         " << OrDash(s.text) << " (" << OrDash(s.character_source) << ")\n";
+  out << "  model        " << OrDash(s.model_file) << " (" << OrDash(s.model_id) << ")\n";
+  out << "  method       " << OrDash(s.method) << "\n";
+  out << "  strokes      " << s.strokes << " planned for " << s.characters << " character"
+      << (s.characters == 1 ? "" : "s") << ", " << s.samples << " samples, "
+      << s.samples_out_of_range << " outside the model's training range\n";
+  if (s.has_sheet) {
+    out << "  sheet        " << s.sheet_width_mm << " x " << s.sheet_height_mm << " mm\n";
+  }
+  for (const PlanFiguresRecord& f : s.figures) {
+    out << "  check        " << f.kind << " (" << OrDash(f.method) << ", brush "
+        << OrDash(f.brush) << "): coverage " << f.coverage << ", outlying " << f.outlying
+        << ", IoU " << f.iou << "\n";
+  }
+  out << "  program      " << s.program_lines << " lines\n";
+  if (s.writing) {
+    out << "  writing      " << s.writing->NumCompleted() << " of " << s.writing->strokes.size()
+        << " strokes written in " << s.writing->runs.size() << " run"
+        << (s.writing->runs.size() == 1 ? "" : "s");
+    if (!s.writing->runs.empty()) out << " (last: " << s.writing->runs.back().outcome << ")";
+    out << "\n";
+  } else {
+    out << "  writing      not written\n";
+  }
+  return out.str();
+}
+
 std::string DescribeFile(const std::string& path) {
   CheckReadableHdf5(path);
   FileKind kind;
@@ -167,7 +240,11 @@ std::string DescribeFile(const std::string& path) {
     const h5::File file = h5::File::Open(path, h5::File::Access::kReadOnly);
     kind = ReadFileKind(file, path);
   }
-  if (kind == FileKind::kModel) return FormatModelSummary(path, ReadModelFile(path));
+  switch (kind) {
+    case FileKind::kModel: return FormatModelSummary(path, ReadModelFile(path));
+    case FileKind::kPlan: return FormatPlanSummary(SummarizePlan(path));
+    case FileKind::kSession: break;
+  }
   return FormatSessionSummary(SummarizeSession(path));
 }
 

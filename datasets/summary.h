@@ -2,13 +2,16 @@
 
 // What a person wants to see first about a file (`brushlab dataset info`):
 // for a session its grid, sheets, which stages are done and the counts; for a
-// model its orders, training set and fit figures.
+// model its orders, training set and fit figures; for a plan its text,
+// model, strokes and check figures.
 
 #include <cstdint>
+#include <optional>
 #include <string>
 #include <vector>
 
 #include "datasets/model_file.h"
+#include "datasets/plan_records.h"
 #include "datasets/schema.h"
 #include "datasets/session.h"
 
@@ -51,6 +54,34 @@ SessionSummary SummarizeSession(const std::string& path);
 std::string FormatSessionSummary(const SessionSummary& summary);
 
 std::string FormatModelSummary(const std::string& path, const ModelFileData& model);
+
+// A plan file (brushlab.plan), read as the schema has it (the planner's own
+// reader is planner/plan_file.h).
+struct PlanSummary {
+  std::string file;
+  std::int64_t schema_version = 0;
+  std::string plan_id;
+  std::string created_utc;
+  std::string text;
+  std::string character_source;
+  std::string method;
+  std::string model_file;
+  std::string model_id;
+  std::size_t characters = 0;
+  std::size_t strokes = 0;
+  std::size_t samples = 0;
+  std::int64_t samples_out_of_range = 0;
+  std::vector<PlanFiguresRecord> figures;
+  std::size_t program_lines = 0;
+  bool has_sheet = false;
+  double sheet_width_mm = 0.0;
+  double sheet_height_mm = 0.0;
+  // The record of writing it on a robot, if any.
+  std::optional<AcquisitionRecord> writing;
+};
+
+PlanSummary SummarizePlan(const std::string& path);
+std::string FormatPlanSummary(const PlanSummary& summary);
 
 // Summarises any brushlab file, whatever its kind.
 std::string DescribeFile(const std::string& path);

@@ -7,15 +7,13 @@
 #include "datasets/brushlab_file.h"
 #include "datasets/error.h"
 #include "datasets/file_transaction.h"
+#include "datasets/file_kind.h"
 #include "datasets/h5.h"
+#include "datasets/plan_records.h"
 #include "datasets/provenance.h"
 
 namespace brushlab {
 namespace {
-
-// 2: /program, /sheet and /writing; per-sample out_of_range, the model's
-// training range and the range policy; stroke holes.
-constexpr std::int64_t kPlanSchemaVersion = 2;
 
 std::vector<double> Flatten(const Polyline2& points) {
   std::vector<double> out;
@@ -82,15 +80,13 @@ void WritePlanFile(const std::string& path, const PlanFileData& input, bool repl
         const h5::Group options_group = file.CreateGroup("/options");
         for (const auto& [name, value] : plan.options) options_group.SetAttribute(name, value);
 
-        h5::Table characters;
-        std::vector<double> cx, cy, cs;
-        for (const CharacterPlacement& p : plan.placements) {
-          cx.push_back(p.x_mm);
-          cy.push_back(p.y_mm);
-          cs.push_back(p.size_mm);
+        if (!plan.placements.empty()) {
+          std::vector<PlanCharacterRecord> characters;
+          for (const CharacterPlacement& p : plan.placements) {
+            characters.push_back({p.x_mm, p.y_mm, p.size_mm});
+          }
+          PlanCharacterTable().Write(file, "characters", characters);
         }
-        characters.Add("x_mm", cx, "mm").Add("y_mm", cy, "mm").Add("size_mm", cs, "mm");
-        if (!plan.placements.empty()) file.WriteTable("characters", characters);
 
         const h5::Group strokes = file.CreateGroup("/strokes");
         strokes.SetAttribute("count", static_cast<std::int64_t>(plan.strokes.size()));
@@ -147,22 +143,12 @@ void WritePlanFile(const std::string& path, const PlanFileData& input, bool repl
           }
         }
         if (!plan.figures.empty()) {
-          h5::Table figures;
-          std::vector<std::string> kind, brush, method;
-          std::vector<double> coverage, outlying, iou, target;
+          std::vector<PlanFiguresRecord> figures;
           for (const PlanFigures& f : plan.figures) {
-            kind.push_back(f.kind);
-            brush.push_back(f.brush);
-            method.push_back(f.method);
-            coverage.push_back(f.metrics.coverage());
-            outlying.push_back(f.metrics.outlying());
-            iou.push_back(f.metrics.iou());
-            target.push_back(f.metrics.target_mm2);
+            figures.push_back({f.kind, f.brush, f.method, f.metrics.coverage(),
+                               f.metrics.outlying(), f.metrics.iou(), f.metrics.target_mm2});
           }
-          figures.Add("kind", kind).Add("brush", brush).Add("method", method).Add("coverage", coverage, "1")
-              .Add("outlying", outlying, "1").Add("iou", iou, "1")
-              .Add("target_area_mm2", target, "mm^2");
-          file.WriteTable("figures", figures);
+          PlanFiguresTable().Write(file, "figures", figures);
         }
         if (!plan.gcode.empty()) file.WriteStrings("gcode", {plan.gcode});
         if (plan.has_sheet) {
@@ -173,18 +159,7 @@ void WritePlanFile(const std::string& path, const PlanFileData& input, bool repl
           sheet.SetAttribute("height_mm", plan.sheet_height_mm);
           sheet.SetAttribute("frame", "the sheet's lower-left corner in the machine frame, mm");
         }
-        if (!plan.program.empty()) {
-          std::vector<std::string> text;
-          std::vector<std::int32_t> stroke, ends;
-          for (const ProgramLineRecord& line : plan.program) {
-            text.push_back(line.text);
-            stroke.push_back(line.stroke);
-            ends.push_back(line.ends_stroke ? 1 : 0);
-          }
-          h5::Table table;
-          table.Add("text", text).Add("stroke", stroke, "1").Add("ends_stroke", ends, "1");
-          file.WriteTable("program", table);
-        }
+        if (!plan.program.empty()) ProgramLineTable().Write(file, "program", plan.program);
         if (plan.writing) WriteAcquisition(file, *plan.writing, kPlanWritingGroup);
         for (const PlanImage& image : plan.images) {
           const h5::Group images = file.OpenOrCreateGroup("/images");
@@ -232,10 +207,8 @@ PlanFileData ReadPlanFile(const std::string& path) {
     plan.model_inclination_range_deg = {t[0], t[1]};
   }
   if (file.Exists("characters")) {
-    const h5::Table table = file.OpenDataset("characters").ReadTable();
-    for (std::size_t i = 0; i < table.rows(); ++i) {
-      plan.placements.push_back({table.Doubles("x_mm")[i], table.Doubles("y_mm")[i],
-                                 table.Doubles("size_mm")[i]});
+    for (const PlanCharacterRecord& c : PlanCharacterTable().Read(file.OpenDataset("characters"))) {
+      plan.placements.push_back({c.x_mm, c.y_mm, c.size_mm});
     }
   }
   const h5::Group strokes = file.OpenGroup("/strokes");
@@ -302,16 +275,15 @@ PlanFileData ReadPlanFile(const std::string& path) {
     plan.strokes.push_back(std::move(s));
   }
   if (file.Exists("figures")) {
-    const h5::Table table = file.OpenDataset("figures").ReadTable();
-    for (std::size_t i = 0; i < table.rows(); ++i) {
+    for (const PlanFiguresRecord& r : PlanFiguresTable().Read(file.OpenDataset("figures"))) {
       PlanFigures f;
-      f.kind = table.Strings("kind")[i];
-      f.brush = table.Strings("brush")[i];
-      if (table.Has("method")) f.method = table.Strings("method")[i];
+      f.kind = r.kind;
+      f.brush = r.brush;
+      f.method = r.method;
       // Only the ratios are stored; areas are relative to the target.
-      f.metrics.target_mm2 = table.Doubles("target_area_mm2")[i];
-      f.metrics.covered_mm2 = table.Doubles("coverage")[i] * f.metrics.target_mm2;
-      f.metrics.outlying_mm2 = table.Doubles("outlying")[i] * f.metrics.target_mm2;
+      f.metrics.target_mm2 = r.target_area_mm2;
+      f.metrics.covered_mm2 = r.coverage * r.target_area_mm2;
+      f.metrics.outlying_mm2 = r.outlying * r.target_area_mm2;
       plan.figures.push_back(f);
     }
   }
@@ -324,17 +296,13 @@ PlanFileData ReadPlanFile(const std::string& path) {
     plan.sheet_height_mm = sheet.GetDoubleAttribute("height_mm");
   }
   if (file.Exists("program")) {
-    const h5::Dataset program = file.OpenDataset("program");
-    const auto text = program.ReadStringField("text");
-    const auto stroke = program.ReadIntField("stroke");
-    const auto ends = program.ReadIntField("ends_stroke");
-    for (std::size_t i = 0; i < text.size(); ++i) {
-      if (stroke[i] >= static_cast<std::int64_t>(plan.strokes.size())) {
+    plan.program = ProgramLineTable().Read(file.OpenDataset("program"));
+    for (std::size_t i = 0; i < plan.program.size(); ++i) {
+      if (plan.program[i].stroke >= static_cast<std::int32_t>(plan.strokes.size())) {
         throw Error(path + ": /program: line " + std::to_string(i + 1) + " names stroke " +
-                    std::to_string(stroke[i]) + " but the plan has " +
+                    std::to_string(plan.program[i].stroke) + " but the plan has " +
                     std::to_string(plan.strokes.size()));
       }
-      plan.program.push_back({text[i], static_cast<std::int32_t>(stroke[i]), ends[i] != 0});
     }
   }
   plan.writing = ReadAcquisition(file, kPlanWritingGroup);

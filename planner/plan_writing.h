@@ -6,7 +6,7 @@
 // strokes recorded started before their first byte and completed at the
 // `ok` of their closing G4, the brush lifted at a stop), with the record of
 // every run kept in the plan file itself at /writing, in the layout of a
-// session's /acquisition (docs/plan_schema.md), by the same crash-safe
+// session's /acquisition (docs/schema.md), by the same crash-safe
 // write. `--resume` after a lost connection or a stop homes, sends the
 // preamble again and goes on with the first stroke not yet begun; a stroke
 // that was under way is left interrupted (possibly half written), never

@@ -16,6 +16,7 @@
 #include "acquisition/virtual/brush_profile.h"
 #include "acquisition/virtual/virtual_controller.h"
 #include "acquisition/virtual/virtual_robot.h"
+#include "datasets/h5.h"
 #include "planner/plan_file.h"
 #include "tests/synthetic_brush.h"
 #include "tests/test_support.h"
@@ -93,6 +94,18 @@ TEST_F(PlanCli, PlansYongAndWritesItWithTheVirtualRobot) {
       EXPECT_GE(p.pressure_mm, 0.0);
     }
   }
+  // The schema knows plan files: the plan `brushlab plan` wrote is valid
+  // with nothing undocumented, and `dataset info` shows what it holds.
+  ASSERT_EQ(Run("dataset validate yong.h5", &output), 0) << output;
+  EXPECT_THAT(output, HasSubstr("yong.h5: brushlab.plan v2, valid (0 errors, 0 warnings)"));
+  ASSERT_EQ(Run("dataset info yong.h5", &output), 0) << output;
+  EXPECT_THAT(output, HasSubstr("brushlab plan"));
+  EXPECT_THAT(output, HasSubstr("text         永 (hanzi-writer-data"));
+  EXPECT_THAT(output, HasSubstr("strokes      " + std::to_string(plan.strokes.size()) +
+                                " planned for 1 character"));
+  EXPECT_THAT(output, HasSubstr("check        robot (inside, brush fresh)"));
+  EXPECT_THAT(output, HasSubstr("writing      not written"));
+
   // The G-code is the acquisition writer's: its header and a stroke block.
   std::ifstream in(dir_->File("yong.ngc"));
   std::stringstream gcode;
@@ -260,6 +273,41 @@ TEST_F(PlanCli, WritesThePlanOnTheRobotAndResumes) {
       if (p.pressure_mm > 0.05) EXPECT_LT(nearest, 0.3) << "stroke " << k;
     }
   }
+
+  // The writing record is part of the plan file's schema.
+  ASSERT_EQ(Run("dataset validate w.h5", &output), 0) << output;
+  EXPECT_THAT(output, HasSubstr("valid (0 errors, 0 warnings)"));
+  ASSERT_EQ(Run("dataset info w.h5", &output), 0) << output;
+  EXPECT_THAT(output, HasSubstr("written in 2 runs (last: completed)"));
+
+  // A plan file damaged outside brushlab: the samples of one stroke
+  // disagree in number, a table lacks a field.
+  fs::copy_file(dir_->File("w.h5"), dir_->File("damaged.h5"));
+  {
+    h5::File file = h5::File::Open(dir_->File("damaged.h5"), h5::File::Access::kReadWrite);
+    file.Remove("/strokes/1/arc_mm");
+    file.Write<double>("/strokes/1/arc_mm", {2}, {0.0, 1.0}, "mm");
+    h5::Table runs = file.OpenDataset("/writing/runs").ReadTable();
+    h5::Table without;
+    for (const h5::Column& c : runs.columns()) {
+      if (c.name == "outcome") continue;
+      std::visit(
+          [&](const auto& v) {
+            if constexpr (std::is_same_v<typename std::decay_t<decltype(v)>::value_type,
+                                         std::string>) {
+              without.Add(c.name, v);
+            } else {
+              without.Add(c.name, v, c.units);
+            }
+          },
+          c.values);
+    }
+    file.WriteTable("/writing/runs", without);
+    file.Close();
+  }
+  EXPECT_EQ(Run("dataset validate damaged.h5", &output), 1) << output;
+  EXPECT_THAT(output, HasSubstr("error: /strokes/1/arc_mm: dimension 0 is 2, but S<k>"));
+  EXPECT_THAT(output, HasSubstr("error: /writing/runs: missing field 'outcome'"));
 
   // A plan without a program.
   PlanFileData old = plan;
