@@ -9,9 +9,13 @@
 #include <tuple>
 
 #include "datasets/brushlab_file.h"
+#include "datasets/correction_log.h"
 #include "datasets/error.h"
 #include "datasets/session_journal.h"
 #include "datasets/h5.h"
+#include "datasets/model_file.h"
+#include "datasets/plan_records.h"
+#include "datasets/review_requests.h"
 #include "datasets/session.h"
 
 namespace brushlab {
@@ -67,8 +71,7 @@ void AddHeader(std::vector<SchemaEntry>& s, FileKind kind) {
                    "`" + FileKindToString(kind) + "`: what kind of brushlab file this is."));
   s.push_back(Attr("/", "schema_version", "int64", true,
                    "Version of this layout (" +
-                       std::to_string(kind == FileKind::kSession ? kSessionSchemaVersion
-                                                                 : kModelSchemaVersion) +
+                       std::to_string(CurrentSchemaVersion(kind)) +
                        "). A reader refuses a newer version."));
   s.push_back(Attr("/", "software_version", "string", true,
                    "The brushlab that last wrote the file, e.g. `brushlab 0.1.0`."));
@@ -107,34 +110,14 @@ std::vector<SchemaEntry> MakeSessionSchema() {
       "/plan/strokes", "N", true,
       "One row per stroke, drawn sheet by sheet, in row order within a sheet. The dwell position is where the tool point "
       "stops, in the sheet frame; the stroke starts `length_mm` before it along `direction_deg`.",
-      {{"stroke", "int32", "1", "Stroke number 0..N-1 (row index)."},
-       {"inclination_deg", "float64", "deg", "Inclination of the brush."},
-       {"pressure_mm", "float64", "mm", "Pressure (insertion depth)."},
-       {"sheet", "int32", "1", "Sheet the stroke is drawn on (a child of /plan/sheets)."},
-       {"x_mm", "float64", "mm", "Dwell position, sheet frame."},
-       {"y_mm", "float64", "mm", "Dwell position, sheet frame."},
-       {"direction_deg", "float64", "deg",
-        "Direction of travel, 0 = +x, counter-clockwise seen from above."},
-       {"length_mm", "float64", "mm", "Stroke length, start to dwell position."},
-       {"role", "string", "",
-        "`grid`: a test stroke of the grid, its footprint measured; `registration`: a "
-        "registration mark, drawn like any other stroke (straight, with its reference line), "
-        "whose body's centre line tells where the robot drew against the sheet's markers "
-        "(`/calibration/sheets/<k>/sheet_from_robot`). Marks come in pairs drawn in opposite "
-        "directions, so that a brush's own sideways offset cancels between them, and in two "
-        "perpendicular directions. Absent in plans made before marks: every row a grid "
-        "stroke.",
-        false}}));
+      PlannedStrokeTable().Fields()));
   s.push_back(Group("/plan/sheets", true, "One numbered child group per sheet: 0, 1, ..."));
   s.push_back(Group("/plan/sheets/<k>", true, "Sheet k."));
   s.push_back(Attr("/plan/sheets/<k>", "width_mm", "float64", true, "Sheet width (x), mm."));
   s.push_back(Attr("/plan/sheets/<k>", "height_mm", "float64", true, "Sheet height (y), mm."));
   s.push_back(Table("/plan/sheets/<k>/markers", "*", true,
                     "Fiducial markers printed on sheet k.",
-                    {{"id", "int32", "1", "Marker id in the dictionary."},
-                     {"x_mm", "float64", "mm", "Marker centre, sheet frame."},
-                     {"y_mm", "float64", "mm", "Marker centre, sheet frame."},
-                     {"size_mm", "float64", "mm", "Marker side (outer black square)."}}));
+                    MarkerTable().Fields()));
   s.push_back(Attr("/plan/sheets/<k>/markers", "dictionary", "string", true,
                    "OpenCV name of the marker dictionary, e.g. `DICT_4X4_50`."));
   s.push_back(Group("/plan/layout", true,
@@ -146,36 +129,12 @@ std::vector<SchemaEntry> MakeSessionSchema() {
                     "completed stroke."));
   s.push_back(Table("/acquisition/program", "L", true,
                     "The program streamed to the controller, one row per G-code line.",
-                    {{"text", "string", "", "The G-code line as sent."},
-                     {"stroke", "int32", "1", "Stroke the line belongs to, -1 none."},
-                     {"ends_stroke", "int32", "1",
-                      "1 if the controller's `ok` to this line completes the stroke (a G4 "
-                      "after all of the stroke's motion)."}}));
+                    ProgramLineTable().Fields()));
   s.push_back(Table("/acquisition/strokes", "N", true,
                     "Per planned stroke: whether it was completed.",
-                    {{"stroke", "int32", "1", "Stroke number (row of /plan/strokes)."},
-                     {"state", "string", "",
-                      "`pending`, `started` (its first line was sent), `completed` (its "
-                      "ending line acknowledged), or `interrupted` (started, never "
-                      "acknowledged, found so by a resuming run: possibly half drawn, never "
-                      "redrawn)."},
-                     {"run", "int32", "1", "Run (row of /acquisition/runs) that completed or "
-                                           "interrupted it, -1 none."},
-                     {"completed_utc", "string", "", "ISO 8601 UTC time of completion."}}));
+                    StrokeRecordTable().Fields()));
   s.push_back(Table("/acquisition/runs", "R", true, "One row per run of `acquire run`.",
-                    {{"run", "int32", "1", "Run number 0, 1, ..."},
-                     {"started_utc", "string", "", "ISO 8601 UTC."},
-                     {"ended_utc", "string", "", "ISO 8601 UTC; empty while running."},
-                     {"robot", "string", "", "The controller's address."},
-                     {"outcome", "string", "",
-                      "`running`, `completed`, `connection lost`, `controller error`, "
-                      "`alarm`, `stopped`."},
-                     {"message", "string", "", "What the controller or the link said."},
-                     {"last_acknowledged_line", "int64", "1",
-                      "Row of /acquisition/program last acknowledged, -1 none."},
-                     {"last_position", "string", "",
-                      "The controller's last status report position, e.g. `MPos:...`."},
-                     {"resumed", "int32", "1", "1 if the run resumed an earlier one."}}));
+                    RunRecordTable().Fields()));
 
   s.push_back(Group("/photos", false, "Raw photos as imported, numbered 0, 1, ..."));
   s.push_back(Data("/photos/<k>", "uint8", {"*"}, "byte", true,
@@ -340,9 +299,7 @@ std::vector<SchemaEntry> MakeSessionSchema() {
                     "stroke, its points in order, footprint frame (origin at the measured "
                     "dwell position). Vertices 2-4 and 6-8 are recomputed from it when an "
                     "operator moves vertex 1 or 5.",
-                    {{"stroke", "int32", "1", "Stroke (row of /plan/strokes)."},
-                     {"u_mm", "float64", "mm", "Outline point, footprint frame."},
-                     {"v_mm", "float64", "mm", "Outline point, footprint frame."}}));
+                    OutlinePointTable().Fields()));
   s.push_back(Table("/footprints/auto/strokes", "N", false,
                     "Per stroke, what the extraction measured; NaN where not measured.",
                     {{"stroke", "int32", "1", "Stroke number."},
@@ -389,30 +346,12 @@ std::vector<SchemaEntry> MakeSessionSchema() {
                     "/footprints/final is rebuilt from /footprints/auto, the outlines and "
                     "this log. Vertex 0 rejects the stroke's footprint; -1, -2, -3 are "
                     "the review tool's verdicts (accepted, flagged, withdrawn).",
-                    {{"stroke", "int32", "1", "Stroke number."},
-                     {"vertex", "int32", "1",
-                      "Vertex 1..8 moved, or 0 = rejected, -1 = accepted as it is, -2 = flagged "
-                      "for a second look (the note says why), -3 = verdict withdrawn."},
-                     {"old_u_mm", "float64", "mm", "The vertex before (NaN for a rejection)."},
-                     {"old_v_mm", "float64", "mm", "The vertex before."},
-                     {"new_u_mm", "float64", "mm",
-                      "The vertex as given by the operator; NaN = back to the automatic value "
-                      "(an undo), or a verdict."},
-                     {"new_v_mm", "float64", "mm", "The vertex as given by the operator."},
-                     {"operator", "string", "", "Who made the correction."},
-                     {"time_utc", "string", "", "ISO 8601 UTC time of the correction."},
-                     {"note", "string", "", "The operator's note."}}));
+                    CorrectionLogTable().Fields()));
   s.push_back(Table("/footprints/review_requests", "*", false,
                     "Append-only log of requests to review a footprint, e.g. an outlier of a "
                     "robust model fit (`brushlab fit --flag-outliers`). A request changes no "
                     "footprint; the operator corrects, rejects or keeps it.",
-                    {{"stroke", "int32", "1", "Stroke number."},
-                     {"reason", "string", "", "Why: `model_outlier`."},
-                     {"requested_by", "string", "", "Who asks: the model's `model_id`."},
-                     {"rms_residual_mm", "float64", "mm",
-                      "RMS residual of the footprint over its 16 coordinates."},
-                     {"standardized", "float64", "1", "The same in robust sigmas."},
-                     {"time_utc", "string", "", "ISO 8601 UTC time of the request."}}));
+                    ReviewRequestTable().Fields()));
   return s;
 }
 
@@ -447,10 +386,7 @@ std::vector<SchemaEntry> MakeModelSchema() {
                    "--accept-changed`): when, and both hashes. /training/sessions holds the hash "
                    "of the data fitted on. Absent when none."));
   s.push_back(Table("/training/sessions", "S", true, "One row per session trained on.",
-                    {{"session_id", "string", "", "The session's `session_id`."},
-                     {"content_sha256", "string", "", "The session's `content_sha256`."},
-                     {"file_name", "string", "", "The file it was read from."},
-                     {"footprints", "int64", "1", "Footprints used from it."}}));
+                    TrainingSessionTable().Fields()));
   s.push_back(Group("/fit", true, "Fit figures."));
   s.push_back(Attr("/fit", "rank", "int64", true, "Numerical rank of the design matrix."));
   s.push_back(Attr("/fit", "condition_number", "float64", true,
@@ -474,17 +410,221 @@ std::vector<SchemaEntry> MakeModelSchema() {
   s.push_back(Table("/fit/cross_validation", "K", false,
                     "Cross-validation over orders, one row per order tried (infeasible orders: "
                     "inf); attributes `method` (`kfold`, `loso`) and `folds`.",
-                    {{"order_d", "int64", "1", "m."},
-                     {"order_theta", "int64", "1", "n."},
-                     {"rms_mm", "float64", "mm", "sqrt of the mean held-out squared error."},
-                     {"standard_error_mm", "float64", "mm", "Its standard error over folds."}}));
+                    CrossValidationTable().Fields()));
   s.push_back(Table("/fit/outliers", "O", false,
                     "Footprints whose residual stayed large in a robust fit (kept in the fit, "
                     "down-weighted; to be sent back to review).",
-                    {{"session_id", "string", "", "The session."},
-                     {"stroke", "int64", "1", "The stroke of that session."},
-                     {"rms_residual_mm", "float64", "mm", "RMS residual over 16 coordinates."},
-                     {"standardized", "float64", "1", "The same in robust sigmas."}}));
+                    OutlierTable().Fields()));
+  return s;
+}
+
+std::vector<SchemaEntry> MakePlanSchema() {
+  std::vector<SchemaEntry> s;
+  s.push_back(Attr("/", "schema", "string", true,
+                   "`brushlab.plan`: what kind of brushlab file this is."));
+  s.push_back(Attr("/", "schema_version", "int64", true,
+                   "Version of this layout (" + std::to_string(kPlanSchemaVersion) +
+                       "; 1 had no `/program`, `/sheet`, `/writing`, training range, "
+                       "`out_of_range` or holes; readers take both). A reader refuses a newer "
+                       "version."));
+  s.push_back(Attr("/", "plan_id", "string", true, "RFC 4122 UUID of the plan."));
+  s.push_back(Attr("/", "created_utc", "string", true, "ISO 8601 UTC time of creation."));
+  s.push_back(Attr("/", "software_version", "string", true,
+                   "The brushlab that wrote the file, e.g. `brushlab 0.1.0`."));
+  s.push_back(Attr("/", "text", "string", true,
+                   "The characters planned (UTF-8), or the image's or JSON file's name."));
+  s.push_back(Attr("/", "character_source", "string", true,
+                   "`hanzi-writer-data`, `json file NAME` or `image NAME`."));
+  s.push_back(Attr("/", "model_file", "string", true, "File name of the footprint model used."));
+  s.push_back(Attr("/", "model_id", "string", true, "Its `model_id`."));
+  s.push_back(Attr("/", "model_sha256", "string", true,
+                   "SHA-256 (hex) of the model file's bytes."));
+  s.push_back(Attr("/", "model_brush", "string", true, "The model's `brush`."));
+  s.push_back(Attr("/", "method", "string", true,
+                   "`inside` (default), `paper` or `width` (planner/trajectory.h)."));
+  s.push_back(Attr("/", "model_pressure_range_mm", "float64", false,
+                   "The model's training range of d, (min, max), mm."));
+  s.push_back(Attr("/", "model_inclination_range_deg", "float64", false,
+                   "The model's training range of θ, (min, max), deg."));
+  s.push_back(Attr("/", "range_policy", "string", false,
+                   "What the planner did at the edge of the training range: `bound` (d and θ "
+                   "searched within it) or `report` (d down to 0, extrapolated samples flagged)."));
+  s.push_back(Attr("/", "samples_out_of_range", "int64", false,
+                   "The number of samples outside the training range (the sum of every "
+                   "`out_of_range`)."));
+  s.push_back(Attr("/", "frame", "string", false, "The frames of the file, in words."));
+  s.push_back(Group("/options", true,
+                    "One float64 attribute per planner option (`step_mm`, `lambda_distance`, "
+                    "...)."));
+  s.push_back(Table("/characters", "C", false, "One row per character planned.",
+                    PlanCharacterTable().Fields()));
+  s.push_back(Group("/strokes", true,
+                    "Attribute `count`: the number of planned strokes K; groups `0` .. `K-1` in "
+                    "writing order."));
+  s.push_back(Attr("/strokes", "count", "int64", true, "K, the number of planned strokes."));
+  s.push_back(Group("/strokes/<k>", true, "Planned stroke (or part of a stroke) k."));
+  s.push_back(Attr("/strokes/<k>", "character", "int64", true,
+                   "Character (0-based, row of `/characters`)."));
+  s.push_back(Attr("/strokes/<k>", "stroke", "int64", true,
+                   "Its stroke (0-based, in the source's stroke order)."));
+  s.push_back(Attr("/strokes/<k>", "part", "int64", true,
+                   "The part (0-based: a stroke split at a sharp turn is written in parts)."));
+  s.push_back(Data("/strokes/<k>/outline", "float64", {"*", "2"}, "mm", true,
+                   "The target outline of the stroke, a closed polygon (first point not "
+                   "repeated), sheet frame."));
+  s.push_back(Group("/strokes/<k>/holes", false,
+                    "The holes of the stroke's region (the counters of 口 or 国 when the region "
+                    "comes from an image); absent when the region has none."));
+  s.push_back(Data("/strokes/<k>/holes/<k>", "float64", {"*", "2"}, "mm", true,
+                   "One hole, a closed polygon, sheet frame; not ink."));
+  s.push_back(Data("/strokes/<k>/median", "float64", {"*", "2"}, "mm", true,
+                   "The medial axis the part was planned along."));
+  s.push_back(Data("/strokes/<k>/samples", "float64", {"S<k>", "2"}, "mm", true,
+                   "Medial-axis samples."));
+  s.push_back(Data("/strokes/<k>/arc_mm", "float64", {"S<k>"}, "mm", true,
+                   "Their arc length from the part's start."));
+  s.push_back(Data("/strokes/<k>/stroke_width_mm", "float64", {"S<k>"}, "mm", true,
+                   "SW: the outline's chord across the medial direction (or the image's "
+                   "width)."));
+  s.push_back(Data("/strokes/<k>/pressure_mm", "float64", {"S<k>"}, "mm", true, "d, final."));
+  s.push_back(Data("/strokes/<k>/inclination_deg", "float64", {"S<k>"}, "deg", true,
+                   "θ, final."));
+  s.push_back(Data("/strokes/<k>/matched_pressure_mm", "float64", {"S<k>"}, "mm", true,
+                   "d after width matching, before the improvement."));
+  s.push_back(Data("/strokes/<k>/matched_inclination_deg", "float64", {"S<k>"}, "deg", true,
+                   "θ after width matching, before the improvement."));
+  s.push_back(Data("/strokes/<k>/heading_deg", "float64", {"S<k>"}, "deg", true,
+                   "Direction of travel of the tool point (the footprint's +v), 0 = +x, "
+                   "counter-clockwise."));
+  s.push_back(Data("/strokes/<k>/centres", "float64", {"S<k>", "2"}, "mm", true,
+                   "Footprint centres (midpoint of vertices 3 and 7)."));
+  s.push_back(Data("/strokes/<k>/footprints", "float64", {"S<k>", "8", "2"}, "mm", true,
+                   "The model's predicted 8 vertices per sample, sheet frame."));
+  s.push_back(Data("/strokes/<k>/outside_mm", "float64", {"S<k>"}, "mm", true,
+                   "Distance of the worst vertex outside the outline (0 = inside)."));
+  s.push_back(Data("/strokes/<k>/out_of_range", "uint8", {"S<k>"}, "1", false,
+                   "1 where the sample's (d, θ) lies outside the model's training range (its "
+                   "footprint is extrapolated)."));
+  s.push_back(Data("/strokes/<k>/poses", "float64", {"S<k>", "5"}, "mm, mm, mm, deg, deg", false,
+                   "Robot pose per sample: x, y, z of the tool point, roll A, pitch B (attribute "
+                   "`columns`). The controller interpolates linearly between them."));
+  s.push_back(Attr("/strokes/<k>/poses", "columns", "string", true,
+                   "`x_mm`, `y_mm`, `z_mm`, `roll_deg`, `pitch_deg`."));
+  s.push_back(Table("/figures", "F", false,
+                    "One row per check of the plan; areas are fractions of the target area.",
+                    PlanFiguresTable().Fields()));
+  s.push_back(Group("/images", false,
+                    "Overlays of target and ink: covered grey, outlying red, missed blue; the "
+                    "same raster as `/figures`."));
+  s.push_back(Data("/images/<name>", "uint8", {"*", "*", "3"}, "1", true,
+                   "An RGB HDF5 image (`CLASS=IMAGE`), (H, W, 3)."));
+  s.push_back(Attr("/images/<name>", "title", "string", true,
+                   "`simulated`, `robot`, `width/simulated`, ..."));
+  s.push_back(Data("/gcode", "string", {"1"}, "", false,
+                   "The robot program, as `--gcode` writes it (acquisition's writer)."));
+  s.push_back(Table("/program", "L", false,
+                    "The same program line by line, as `brushlab write` streams it; `stroke` is "
+                    "the row of `/strokes` the line draws.",
+                    ProgramLineTable().Fields()));
+  s.push_back(Group("/sheet", false, "Where the sheet lies in the machine frame."));
+  s.push_back(Attr("/sheet", "origin_x_mm", "float64", true,
+                   "The sheet's lower-left corner (the sheet frame's origin) in the machine "
+                   "frame: poses = sheet frame + origin."));
+  s.push_back(Attr("/sheet", "origin_y_mm", "float64", true, "The same, y."));
+  s.push_back(Attr("/sheet", "width_mm", "float64", true, "The sheet's width."));
+  s.push_back(Attr("/sheet", "height_mm", "float64", true, "The sheet's height."));
+  s.push_back(Attr("/sheet", "frame", "string", false, "The frame, in words."));
+  s.push_back(Group("/writing", false,
+                    "The record of writing the plan on a robot (`brushlab write`), updated "
+                    "durably before each stroke's first line is sent and after its closing line "
+                    "is acknowledged. Absent until the first `write`."));
+  s.push_back(Table("/writing/program", "L", true, "The program as streamed.",
+                    ProgramLineTable().Fields()));
+  s.push_back(Table("/writing/strokes", "K", true,
+                    "Per row of `/strokes`: whether it was written; `run` is the row of "
+                    "`/writing/runs`.",
+                    StrokeRecordTable().Fields()));
+  s.push_back(Table("/writing/runs", "R", true,
+                    "One row per run of `brushlab write`; `last_acknowledged_line` is a row of "
+                    "`/writing/program`.",
+                    RunRecordTable().Fields()));
+  s.push_back(Attr("/", "parent_plan_id", "string", false,
+                   "A plan refined from another (`brushlab plan refine`): its parent's "
+                   "`plan_id`. Absent in a planned plan."));
+  s.push_back(Attr("/", "parent_plan_file", "string", false, "The parent's file name."));
+  s.push_back(Attr("/", "refinement", "int64", false,
+                   "Refinements since the planned plan (1, 2, ...)."));
+  s.push_back(Attr("/", "refinement_summary", "string", false,
+                   "What the refinement changed: samples measured and changed, mean steps, "
+                   "steps bounded, values held at the training range or the machine's limits."));
+  s.push_back(Group("/assessment", false,
+                    "The written sheet measured from its photo (`brushlab assess`, "
+                    "planner/assessment.h), replaced by the next assessment, dropped when the "
+                    "plan is planned again."));
+  s.push_back(Attr("/assessment", "photo_file", "string", true, "The photo's file name."));
+  s.push_back(Attr("/assessment", "photo_sha256", "string", true, "SHA-256 (hex) of the photo's bytes."));
+  s.push_back(Attr("/assessment", "plan_id", "string", true, "The `plan_id` of the plan assessed."));
+  s.push_back(Attr("/assessment", "created_utc", "string", true, "ISO 8601 UTC time of the assessment."));
+  s.push_back(Attr("/assessment", "software_version", "string", true, "The brushlab that assessed it."));
+  s.push_back(Attr("/assessment", "registration", "string", true, "How the photo was registered to the sheet: `markers` (the printed markers, the calibration's homography and lens)."));
+  s.push_back(Attr("/assessment", "registration_summary", "string", true, "The registration in words."));
+  s.push_back(Attr("/assessment", "markers_found", "int64", true, "Markers found on the photo."));
+  s.push_back(Attr("/assessment", "markers_planned", "int64", true, "Markers printed on the sheet."));
+  s.push_back(Attr("/assessment", "rms_px", "float64", true, "The markers' corner RMS, photo px."));
+  s.push_back(Attr("/assessment", "lens", "string", true, "The lens model used."));
+  s.push_back(Attr("/assessment", "paper_level", "float64", true, "Paper's brightness once the light is divided out."));
+  s.push_back(Attr("/assessment", "ink_level", "float64", true, "Ink's brightness, the same way."));
+  s.push_back(Attr("/assessment", "threshold", "float64", true, "Ink is below this: half way between the two levels."));
+  s.push_back(Attr("/assessment", "otsu_threshold", "float64", true, "Otsu's split of the same histogram, for the record."));
+  s.push_back(Attr("/assessment", "seconds", "float64", true, "The assessment's wall-clock time, s."));
+  s.push_back(Attr("/assessment", "cpu_seconds", "float64", true, "Its CPU time, s."));
+  s.push_back(Attr("/assessment", "raster_min_x_mm", "float64", true, "The comparison raster, as `/figures`'s: pixel (c, r) centred at x = min_x + (c + 0.5) / s, y = max_y - (r + 0.5) / s."));
+  s.push_back(Attr("/assessment", "raster_max_y_mm", "float64", true, "See `raster_min_x_mm`."));
+  s.push_back(Attr("/assessment", "raster_px_per_mm", "float64", true, "s, the raster's resolution, px/mm."));
+  s.push_back(Data("/assessment/ink", "uint8", {"H", "W"}, "1", true,
+                   "The ink segmented from the photo on the comparison raster, 1 = ink."));
+  s.push_back(Data("/assessment/overlay", "uint8", {"H", "W", "3"}, "", true,
+                   "The target and the ink overlaid (HDF5 image): covered grey, outlying red, "
+                   "missed blue."));
+  s.push_back(Table(
+      "/assessment/regions", "R", true,
+      "One row for the sheet, one per character, one per row of `/strokes`; every raster pixel "
+      "belongs to the stroke of the nearest planned sample, so the strokes' areas add up to the "
+      "sheet's. Parts as `plan evaluate` names them; `hook`: a turn within 8 mm of a stroke's "
+      "end; `crossing`: missed target inside two or more strokes' regions.",
+      {{"scope", "string", "", "`sheet`, `character` or `stroke`."},
+       {"index", "int32", "1", "Row of `/characters` or `/strokes`; -1 for the sheet."},
+       {"target_mm2", "float64", "mm^2", "Target area."},
+       {"ink_mm2", "float64", "mm^2", "Ink area."},
+       {"covered_mm2", "float64", "mm^2", "Target covered by ink."},
+       {"missed_mm2", "float64", "mm^2", "Target not covered."},
+       {"outlying_mm2", "float64", "mm^2", "Ink outside the target."},
+       {"coverage", "float64", "1", "covered / target."},
+       {"outlying", "float64", "1", "outlying / target."},
+       {"iou", "float64", "1", "covered / (target + outlying)."},
+       {"missed_start_mm2", "float64", "mm^2", "Target missed in its `start` parts."},
+       {"outlying_start_mm2", "float64", "mm^2", "Ink outside the target by its `start` parts."},
+       {"missed_body_mm2", "float64", "mm^2", "Target missed in its `body` parts."},
+       {"outlying_body_mm2", "float64", "mm^2", "Ink outside the target by its `body` parts."},
+       {"missed_end_mm2", "float64", "mm^2", "Target missed in its `end` parts."},
+       {"outlying_end_mm2", "float64", "mm^2", "Ink outside the target by its `end` parts."},
+       {"missed_turn_mm2", "float64", "mm^2", "Target missed in its `turn` parts."},
+       {"outlying_turn_mm2", "float64", "mm^2", "Ink outside the target by its `turn` parts."},
+       {"missed_hook_mm2", "float64", "mm^2", "Target missed in its `hook` parts."},
+       {"outlying_hook_mm2", "float64", "mm^2", "Ink outside the target by its `hook` parts."},
+       {"missed_crossing_mm2", "float64", "mm^2", "Target missed in its `crossing` parts."},
+       {"outlying_crossing_mm2", "float64", "mm^2", "Ink outside the target by its `crossing` parts."},
+      }));
+  s.push_back(Table("/assessment/samples", "S", true,
+                    "Per planned sample: the target missed and the ink outside the target "
+                    "nearest to it, left and right of its direction of travel.",
+                    {{"stroke", "int32", "1", "Row of `/strokes`."},
+                     {"sample", "int32", "1", "Sample of the stroke."},
+                     {"part", "string", "", "As in `/assessment/regions`."},
+                     {"missed_left_mm2", "float64", "mm^2", "Missed, left."},
+                     {"missed_right_mm2", "float64", "mm^2", "Missed, right."},
+                     {"outlying_left_mm2", "float64", "mm^2", "Outlying, left."},
+                     {"outlying_right_mm2", "float64", "mm^2", "Outlying, right."}}));
   return s;
 }
 
@@ -502,8 +642,9 @@ bool TypeMatches(const std::string& dtype, const h5::TypeInfo& type) {
   return false;
 }
 
-// Concrete paths matching a pattern with "<k>" components that exist in the
-// file. Non-numbered children where numbered ones are expected are reported.
+// Concrete paths matching a pattern with "<k>" components (numbered
+// children) or "<name>" components (any child) that exist in the file.
+// Non-numbered children where numbered ones are expected are reported.
 std::vector<std::string> Expand(const h5::File& file, const std::string& pattern,
                                 std::vector<ValidationIssue>& issues) {
   std::vector<std::string> current = {""};
@@ -517,14 +658,14 @@ std::vector<std::string> Expand(const h5::File& file, const std::string& pattern
   for (std::size_t c = 0; c < components.size(); ++c) {
     std::vector<std::string> next;
     for (const std::string& prefix : current) {
-      if (components[c] != "<k>") {
+      if (components[c] != "<k>" && components[c] != "<name>") {
         next.push_back(prefix + "/" + components[c]);
         continue;
       }
       const std::string parent = prefix.empty() ? "/" : prefix;
       if (!file.IsGroup(parent)) continue;
       for (const std::string& child : file.OpenGroup(parent).Children()) {
-        if (std::regex_match(child, kNumber)) {
+        if (components[c] == "<name>" || std::regex_match(child, kNumber)) {
           next.push_back(prefix + "/" + child);
         } else if (c + 1 == components.size()) {
           issues.push_back({ValidationIssue::Severity::kError, prefix + "/" + child,
@@ -636,7 +777,12 @@ class Validator {
                       ", expected " + symbol);
       return false;
     }
-    auto [it, inserted] = symbols_.emplace(symbol, std::make_pair(value, path));
+    // "S<k>" is bound once per numbered group: its size may differ from one
+    // group to the next, not between the datasets of one group.
+    const std::string key = symbol.size() > 3 && symbol.compare(symbol.size() - 3, 3, "<k>") == 0
+                                ? symbol + "@" + Parent(path)
+                                : symbol;
+    auto [it, inserted] = symbols_.emplace(key, std::make_pair(value, path));
     if (inserted || it->second.first == value) return true;
     Error(path, "dimension " + std::to_string(axis) + " is " + std::to_string(value) +
                     ", but " + symbol + " = " + std::to_string(it->second.first) + " (from " +
@@ -872,14 +1018,16 @@ void AppendEntryTable(std::ostringstream& out, FileKind kind) {
 
 }  // namespace
 
-std::string FileKindToString(FileKind kind) {
-  return kind == FileKind::kSession ? "brushlab.session" : "brushlab.model";
-}
-
 const std::vector<SchemaEntry>& SchemaEntries(FileKind kind) {
   static const std::vector<SchemaEntry> session = MakeSessionSchema();
   static const std::vector<SchemaEntry> model = MakeModelSchema();
-  return kind == FileKind::kSession ? session : model;
+  static const std::vector<SchemaEntry> plan = MakePlanSchema();
+  switch (kind) {
+    case FileKind::kSession: return session;
+    case FileKind::kModel: return model;
+    case FileKind::kPlan: return plan;
+  }
+  return plan;
 }
 
 std::string SchemaDocument() {
@@ -890,8 +1038,9 @@ std::string SchemaDocument() {
      fails when this file and the code differ. Do not edit by hand. -->
 
 brushlab keeps its data in HDF5 files that any HDF5 tool reads (h5py,
-h5dump, HDFView) without brushlab code. Two kinds exist: **session files**
-(`schema = brushlab.session`) and **model files** (`schema = brushlab.model`).
+h5dump, HDFView) without brushlab code. Three kinds exist: **session files**
+(`schema = brushlab.session`), **model files** (`schema = brushlab.model`)
+and **plan files** (`schema = brushlab.plan`, written by `brushlab plan`).
 
 ## Conventions
 
@@ -922,7 +1071,9 @@ h5dump, HDFView) without brushlab code. Two kinds exist: **session files**
   `n_theta`, `n_d` = grid sizes, `L` = program lines, `R` = runs,
   `S` = training sessions,
   `P` = (order_d+1)*(order_theta+1), `H`, `W` = image size, `*` = any.
-  The same symbol means the same size everywhere in a file.
+  The same symbol means the same size everywhere in a file, except a
+  symbol ending in `<k>` (`S<k>`, the samples of planned stroke k), which
+  means the same size within one numbered group.
 - "required" means required whenever the parent group exists; `<k>` stands
   for numbered children 0, 1, 2, ...
 - NaN marks a missing value (a stroke with no footprint); it is never a
@@ -962,6 +1113,13 @@ read the file (`dataset info`, h5py) see a review edit once it is folded in.
   AppendEntryTable(out, FileKind::kSession);
   out << "\n## Model files (`brushlab.model`, version " << kModelSchemaVersion << ")\n\n";
   AppendEntryTable(out, FileKind::kModel);
+  out << "\n## Plan files (`brushlab.plan`, version " << kPlanSchemaVersion << ")\n\n";
+  out << "Written by `brushlab plan` (planner/plan_file.h): the planned trajectories of a\n"
+         "passage, all in sheet millimetres, with no content hash. To redo the comparison:\n"
+         "rasterise every `/strokes/<k>/outline` less its `holes` (the union of these\n"
+         "regions is the target) and the convex hull of consecutive `footprints` of each\n"
+         "stroke (the sweep), and compare areas.\n\n";
+  AppendEntryTable(out, FileKind::kPlan);
   return out.str();
 }
 

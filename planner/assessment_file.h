@@ -1,7 +1,7 @@
 #pragma once
 
 // The assessment of a written sheet (planner/assessment.h) kept in the plan
-// file itself, at /assessment (docs/plan_schema.md), by a new version of the
+// file itself, at /assessment (docs/schema.md), by a new version of the
 // whole file (datasets/file_transaction.h): a crash leaves the previous
 // version, and nothing else in the file changes. A later assessment
 // replaces it; `brushlab plan --force` (a new plan) drops it.
