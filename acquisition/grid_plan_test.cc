@@ -190,7 +190,8 @@ TEST(GridPlan, LayoutNamedValuesRoundTrip) {
 // of the grid's strokes, in pairs drawn in opposite directions along both
 // axes, numbered after the grid, of the layout's (d, θ).
 TEST(GridPlan, RegistrationMarks) {
-  const LayoutOptions layout;
+  LayoutOptions layout;
+  layout.registration_marks = 1;
   const Plan plan = MakeGridPlan(GridOptions(), layout);
   ASSERT_TRUE(PlanHasRegistrationMarks(plan));
   const std::size_t grid_size = GridStrokes(plan).size();

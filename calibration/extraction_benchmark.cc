@@ -400,7 +400,12 @@ ScenarioSummary RunBenchmarkScenario(const BenchmarkScenario& scenario,
   const auto say = [&](const std::string& line) {
     if (options.progress) options.progress(line);
   };
-  const Plan plan = MakeGridPlan(GridOptions(), LayoutOptions());
+  // The named scenarios are measured with the registration marks laid
+  // out (the footprint frame from the registered tool path); their figures
+  // count the grid's strokes only.
+  LayoutOptions layout;
+  layout.registration_marks = 1;
+  const Plan plan = MakeGridPlan(GridOptions(), layout);
   BrushProfile profile = LoadBrushProfile(scenario.brush);
   if (scenario.dwell_contrast >= 0.0) profile.ink.dwell_contrast = scenario.dwell_contrast;
   profile.geometry.offset_u_mm += scenario.offset_u_mm;

@@ -22,7 +22,9 @@ Plan SmallPlan() {
   GridOptions grid;
   grid.inclinations_deg = {20};
   grid.pressures_mm = {5, 9};
-  return MakeGridPlan(grid, LayoutOptions());
+  LayoutOptions layout;
+  layout.registration_marks = 1;
+  return MakeGridPlan(grid, layout);
 }
 
 PhotoOptions SmallPhoto() {

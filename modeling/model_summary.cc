@@ -22,7 +22,10 @@ std::string FormatModelFile(const std::string& path, const ModelFileData& m) {
       << m.inclination_max_deg << " deg\n";
   out << "  fit: " << m.footprints << " footprints, rank " << m.rank << ", condition "
       << std::setprecision(1) << m.condition_number << "\n";
-  out << "  " << ModelSidewaysOffsetOverRange(ModelFromFileData(m)).BriefReport() << "\n";
+  // The sideways offset over the grid, for a file that holds its model.
+  if (!m.coefficients.empty()) {
+    out << "  " << ModelSidewaysOffsetOverRange(ModelFromFileData(m)).BriefReport() << "\n";
+  }
   const auto& names = ModelCoordinateNames();
   out << std::setprecision(4) << "  RMS residual (mm):";
   for (std::size_t c = 0; c < m.rms_mm.size(); ++c) {

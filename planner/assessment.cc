@@ -14,6 +14,7 @@
 #include "calibration/lens_resampling.h"
 #include "datasets/error.h"
 #include "datasets/provenance.h"
+#include "imaging/photo_io.h"
 
 namespace brushlab {
 namespace {

@@ -256,8 +256,35 @@ int Run(const fs::path& out_dir) {
           .Add("offset_along_mm", values, "mm").Add("offset_across_mm", values, "mm")
           .Add("reference_end_offset_across_mm", values, "mm")
           .Add("contrast_snr", values, "1").Add("edge_fraction", values, "1")
-          .Add("edge_width_mm", values, "mm");
+          .Add("edge_width_mm", values, "mm")
+          .Add("origin", std::vector<std::string>(n, "registered"))
+          .Add("reference_along_mm", values, "mm").Add("body_centre_across_mm", values, "mm");
       file.OpenGroup("/footprints/auto").WriteTable("strokes", strokes);
+      // The registration (calibration/registration_storage.cc).
+      const h5::Dataset registration =
+          sheet.Write<double>("sheet_from_robot", {3, 3}, {1, 0, 1.2, 0, 1, -0.8, 0, 0, 1}, "mm");
+      registration.SetAttribute("status", "registered");
+      registration.SetAttribute("reason", "");
+      for (const char* name : {"tx_mm", "ty_mm", "angle_deg", "sigma_tx_mm", "sigma_ty_mm", "sigma_angle_deg",
+                               "sigma_scale_x", "sigma_scale_y", "centre_x_mm", "centre_y_mm",
+                               "mark_offset_mm", "sigma_mark_offset_mm", "rms_mm"}) {
+        registration.SetAttribute(name, 0.01);
+      }
+      registration.SetAttribute("scale_x", 1.0);
+      registration.SetAttribute("scale_y", 1.0);
+      for (const char* name : {"marks_planned", "marks_found", "marks_used"}) {
+        registration.SetAttribute(name, static_cast<std::int64_t>(2));
+      }
+      h5::Table marks;
+      marks.Add("stroke", std::vector<std::int32_t>{150, 151}, "1")
+          .Add("direction_deg", std::vector<double>{0, 180}, "deg")
+          .Add("profiles", std::vector<std::int32_t>{20, 20}, "1")
+          .Add("found", std::vector<std::int32_t>{20, 19}, "1")
+          .Add("across_mm", std::vector<double>{0.3, -0.1}, "mm")
+          .Add("residual_mm", std::vector<double>{0.01, -0.01}, "mm")
+          .Add("used", std::vector<std::int32_t>{1, 1}, "1")
+          .Add("why", std::vector<std::string>{"", ""});
+      sheet.WriteTable("mark_residuals", marks);
       h5::Table corrections;
       corrections.Add("stroke", std::vector<std::int32_t>{0}, "1")
           .Add("vertex", std::vector<std::int32_t>{1}, "1")
