@@ -74,7 +74,9 @@ Uv ToUv(const PlannedStroke& s, const LayoutOptions& layout, double x, double y)
 class DefaultGrid : public ::testing::Test {
  protected:
   void SetUp() override {
-    plan_ = DefaultPlan();
+    // With the registration marks, drawn like every other stroke.
+    layout_.registration_marks = 1;
+    plan_ = MakeGridPlan(GridOptions(), layout_);
     program_ = MakeRobotProgram(plan_);
   }
   Plan plan_;
