@@ -75,11 +75,8 @@ void RunDemo(const DemoArgs& args) {
   const BrushProfile profile = LoadBrushProfile(args.brush);
   VirtualControllerOptions controller_options = ControllerOptionsFor(plan, profile);
   controller_options.repeatability_sigma_mm = args.repeatability_mm;
-  for (const std::string& text : args.sheet_placements) {
-    controller_options.sheet_placements.push_back(ParseSheetPlacement(text));
-  }
-  CheckPlacementsForSheets(controller_options.sheet_placements,
-                           static_cast<int>(plan.sheets.size()));
+  controller_options.sheet_placements =
+      ParseSheetPlacements(args.sheet_placements, static_cast<int>(plan.sheets.size()));
   controller_options.Check();
   VirtualRobotOptions robot;
   robot.time_scale = args.time_scale;

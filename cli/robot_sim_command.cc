@@ -67,10 +67,7 @@ void RunSim(SimArgs& args) {
   c.acceleration_mm_per_s2 = asked.acceleration_mm_per_s2;
   if (args.no_placement_error) c.placement_sigma_along_mm = c.placement_sigma_across_mm = 0.0;
   c.repeatability_sigma_mm = args.repeatability_mm;
-  for (const std::string& text : args.sheet_placements) {
-    c.sheet_placements.push_back(ParseSheetPlacement(text));
-  }
-  CheckPlacementsForSheets(c.sheet_placements, static_cast<int>(plan.sheets.size()));
+  c.sheet_placements = ParseSheetPlacements(args.sheet_placements, static_cast<int>(plan.sheets.size()));
   c.Check();
   args.robot.link_latency_s = args.latency_ms / 1000.0;
   args.photo.format = StringToPhotoFormat(args.format);

@@ -74,6 +74,13 @@ void CheckPlacementsForSheets(const std::vector<SheetPlacement>& placements, int
               std::to_string(num_sheets) + " sheets: give it once for every sheet, or once for all");
 }
 
+std::vector<SheetPlacement> ParseSheetPlacements(const std::vector<std::string>& texts, int num_sheets) {
+  std::vector<SheetPlacement> placements;
+  for (const std::string& text : texts) placements.push_back(ParseSheetPlacement(text));
+  CheckPlacementsForSheets(placements, num_sheets);
+  return placements;
+}
+
 void Rigid2::Apply(double x, double y, double* out_x, double* out_y) const {
   const double c = std::cos(angle_deg * kRad), s = std::sin(angle_deg * kRad);
   *out_x = c * x - s * y + tx_mm;

@@ -50,6 +50,10 @@ SheetPlacement PlacementOfSheet(const std::vector<SheetPlacement>& placements, i
 // sheet of `num_sheets`.
 void CheckPlacementsForSheets(const std::vector<SheetPlacement>& placements, int num_sheets);
 
+// The placements given as "DX,DY,DEG" texts (ParseSheetPlacement), checked
+// against `num_sheets` (CheckPlacementsForSheets).
+std::vector<SheetPlacement> ParseSheetPlacements(const std::vector<std::string>& texts, int num_sheets);
+
 // A rigid transform of the plane: p_in_target = R(angle) p_in_source + t.
 struct Rigid2 {
   double angle_deg = 0.0;

@@ -45,6 +45,11 @@ TEST(SheetPlacement, OneForAllOrOnePerSheet) {
   EXPECT_NO_THROW(CheckPlacementsForSheets({a}, 3));
   EXPECT_NO_THROW(CheckPlacementsForSheets({a, b}, 2));
   EXPECT_THROW(CheckPlacementsForSheets({a, b}, 3), Error);
+  const std::vector<SheetPlacement> parsed = ParseSheetPlacements({"1,0,0", "0,2,0"}, 2);
+  ASSERT_EQ(parsed.size(), 2u);
+  EXPECT_EQ(parsed[1].dy_mm, 2);
+  EXPECT_THROW(ParseSheetPlacements({"1,0,0", "0,2,0"}, 3), Error);
+  EXPECT_THROW(ParseSheetPlacements({"1,0"}, 3), Error);
 }
 
 // The definition, written out here: the sheet's centre lies (dx, dy) off
