@@ -25,6 +25,10 @@ target_compile_definitions(brushlab_planner PRIVATE BRUSHLAB_SOURCE_TREE="${PROJ
 
 brushlab_add_test(NAME planner/character_test SRCS character_test.cc
   LINK_LIBS brushlab_planner)
+brushlab_add_test(NAME planner/medial_axis_test SRCS medial_axis_test.cc
+  LINK_LIBS brushlab_planner)
+brushlab_add_test(NAME planner/simulation_test SRCS simulation_test.cc
+  LINK_LIBS brushlab_planner)
 brushlab_add_test(NAME planner/trajectory_test SRCS trajectory_test.cc
   LINK_LIBS brushlab_planner brushlab_test_synthetic)
 brushlab_add_test(NAME planner/image_input_test SRCS image_input_test.cc

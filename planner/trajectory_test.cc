@@ -40,18 +40,6 @@ CharacterStroke Bar(const Vec2& start, double direction_deg, double length, doub
   return s;
 }
 
-TEST(MedialAxis, ChordsOfABar) {
-  const CharacterStroke bar = Bar(Vec2(100, 100), 30, 60, 6, 5);
-  const auto samples = SampleMedialAxis(bar.median, bar.outline);
-  ASSERT_EQ(samples.size(), 101u);
-  for (const MedialSample& s : samples) {
-    EXPECT_NEAR(s.width_mm(), 6.0, 1e-9);
-    EXPECT_NEAR(s.left_mm, 3.0, 1e-9);
-    EXPECT_NEAR(std::atan2(s.tangent.y(), s.tangent.x()) * 180 / 3.14159265358979, 30.0, 1e-6);
-  }
-  EXPECT_NEAR(samples.back().arc_mm, 50.0, 1e-9);
-}
-
 TEST(Geometry, SignedDistance) {
   const Polyline2 square = {Vec2(0, 0), Vec2(10, 0), Vec2(10, 10), Vec2(0, 10)};
   EXPECT_NEAR(SignedDistanceToPolygon(Vec2(5, 5), square), -5.0, 1e-12);
