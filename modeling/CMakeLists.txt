@@ -20,6 +20,8 @@ brushlab_add_test(NAME modeling/footprint_model_test SRCS footprint_model_test.c
 target_compile_definitions(modeling_footprint_model_test PRIVATE
   BRUSHLAB_PYTHON3="${BRUSHLAB_PYTHON3}"
   LSTSQ_SCRIPT="${CMAKE_CURRENT_SOURCE_DIR}/testdata/lstsq_fit.py")
+brushlab_add_test(NAME modeling/model_io_test SRCS model_io_test.cc
+  LINK_LIBS brushlab_modeling)
 brushlab_add_test(NAME modeling/model_selection_test SRCS model_selection_test.cc
   LINK_LIBS brushlab_modeling)
 brushlab_add_test(NAME modeling/robust_fit_test SRCS robust_fit_test.cc
@@ -27,4 +29,8 @@ brushlab_add_test(NAME modeling/robust_fit_test SRCS robust_fit_test.cc
 brushlab_add_test(NAME modeling/model_summary_test SRCS model_summary_test.cc
   LINK_LIBS brushlab_modeling)
 brushlab_add_test(NAME modeling/prediction_io_test SRCS prediction_io_test.cc
+  LINK_LIBS brushlab_modeling)
+brushlab_add_test(NAME modeling/sideways_offset_test SRCS sideways_offset_test.cc
+  LINK_LIBS brushlab_modeling)
+brushlab_add_test(NAME modeling/synthetic_test SRCS synthetic_test.cc
   LINK_LIBS brushlab_modeling)

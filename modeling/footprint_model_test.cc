@@ -12,9 +12,7 @@
 #include <random>
 
 #include "datasets/error.h"
-#include "datasets/h5.h"
 #include "datasets/model_file.h"
-#include "modeling/model_io.h"
 #include "modeling/synthetic.h"
 #include "tests/test_support.h"
 
@@ -305,40 +303,6 @@ TEST(FootprintModel, RefusesBadInput) {
   FitOptions bad;
   bad.order_d = -1;
   EXPECT_THROW(FitFootprintModel(data, bad), Error);
-}
-
-TEST(FootprintModel, RoundTripsThroughAModelFile) {
-  const FootprintModel truth = SynthesizeModel(ModelOptions(3, 2));
-  const FootprintData data = NoisyGrid(truth, 0.02);
-  FitOptions options;
-  options.order_theta = 2;
-  FitSummary summary;
-  const FootprintModel fit = FitFootprintModel(data, options, &summary);
-  test::TempDir dir;
-  const std::string path = dir.File("model.h5");
-  WriteModelFile(path, MakeModelFileData(fit, summary));
-  const ModelFileData read = ReadModelFile(path);
-  EXPECT_EQ(read.rank, 12);
-  const FootprintModel back = ModelFromFileData(read);
-  ASSERT_TRUE(back.HasStandardErrors());
-  EvaluateOptions eval;
-  eval.standard_errors = true;
-  const auto a = fit.Evaluate({3.3, 7.0}, {12.0, 60.0}, eval);
-  const auto b = back.Evaluate({3.3, 7.0}, {12.0, 60.0}, eval);
-  EXPECT_EQ(a.coordinates_mm, b.coordinates_mm);
-  EXPECT_EQ(a.standard_error_mm, b.standard_error_mm);
-
-  // A file from a newer brushlab is refused.
-  {
-    h5::File file = h5::File::Open(path, h5::File::Access::kReadWrite);
-    file.SetAttribute("schema_version", static_cast<std::int64_t>(99));
-  }
-  try {
-    ReadModelFile(path);
-    FAIL();
-  } catch (const Error& e) {
-    EXPECT_THAT(e.what(), HasSubstr("newer"));
-  }
 }
 
 }  // namespace
