@@ -34,3 +34,8 @@ brushlab_add_test(NAME modeling/sideways_offset_test SRCS sideways_offset_test.c
   LINK_LIBS brushlab_modeling)
 brushlab_add_test(NAME modeling/synthetic_test SRCS synthetic_test.cc
   LINK_LIBS brushlab_modeling)
+brushlab_add_test(NAME modeling/session_fit_test SRCS session_fit_test.cc
+  LINK_LIBS brushlab_modeling)
+# Session files with known footprints (tests/synthetic_brush.h).
+brushlab_add_test(NAME modeling/training_set_test SRCS training_set_test.cc
+  LINK_LIBS brushlab_modeling brushlab_test_synthetic)
