@@ -39,3 +39,5 @@ brushlab_add_test(NAME modeling/session_fit_test SRCS session_fit_test.cc
 # Session files with known footprints (tests/synthetic_brush.h).
 brushlab_add_test(NAME modeling/training_set_test SRCS training_set_test.cc
   LINK_LIBS brushlab_modeling brushlab_test_synthetic)
+brushlab_add_test(NAME modeling/outlier_review_test SRCS outlier_review_test.cc
+  LINK_LIBS brushlab_modeling brushlab_test_synthetic)
