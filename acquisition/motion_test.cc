@@ -2,20 +2,16 @@
 
 #include <gtest/gtest.h>
 
-#include <sys/stat.h>
-#include <unistd.h>
-
 #include <algorithm>
 #include <cmath>
-#include <cstdlib>
 #include <fstream>
 #include <map>
-#include <regex>
 #include <sstream>
 
 #include "acquisition/grid_plan.h"
 #include "acquisition/kinematics.h"
 #include "datasets/error.h"
+#include "tests/rs274.h"
 #include "tests/test_support.h"
 
 namespace brushlab {
@@ -396,67 +392,8 @@ TEST_F(DefaultGrid, HeaderDocumentsTheConventionsAndLinesFitTheControllers) {
 // LinuxCNC's rs274: every line accepted, its canonical moves equal the
 // waypoints.
 
-// rs274 from $BRUSHLAB_RS274, the PATH, or /usr/bin; "" if there is none.
-std::string FindRs274() {
-  if (const char* env = std::getenv("BRUSHLAB_RS274"); env != nullptr && *env != '\0') return env;
-  if (const char* path = std::getenv("PATH"); path != nullptr) {
-    std::stringstream dirs(path);
-    for (std::string dir; std::getline(dirs, dir, ':');) {
-      const std::string candidate = dir + "/rs274";
-      if (!dir.empty() && ::access(candidate.c_str(), X_OK) == 0) return candidate;
-    }
-  }
-  return ::access("/usr/bin/rs274", X_OK) == 0 ? "/usr/bin/rs274" : "";
-}
-
-struct Canonical {
-  std::string name;
-  std::vector<double> args;
-};
-
-// Runs rs274 in batch mode on `gcode`; fails the test if it is missing or
-// rejects a line. Returns its canonical calls.
-std::vector<Canonical> RunRs274(const std::string& gcode) {
-  const std::string rs274 = FindRs274();
-  EXPECT_FALSE(rs274.empty())
-      << "LinuxCNC's rs274 is not installed: install Debian linuxcnc-uspace (tools/setup)";
-  if (rs274.empty()) return {};
-  test::TempDir dir;
-  const std::string program = dir.File("program.ngc"), canon = dir.File("canon.txt");
-  std::ofstream(program) << gcode;
-  std::string output;
-  const int status =
-      test::RunCommand("cd '" + dir.path().string() + "' && '" + rs274 + "' -g '" + program +
-                           "' '" + canon + "' < /dev/null",
-                       &output);
-  EXPECT_EQ(status, 0) << "rs274 rejected the program:\n" << output;
-  // rs274 prints "executing" and, on a bad line, the error and the line.
-  const std::size_t end = output.find_last_not_of(" \n");
-  EXPECT_EQ(output.substr(0, end == std::string::npos ? 0 : end + 1), "executing") << output;
-
-  std::vector<Canonical> calls;
-  std::ifstream in(canon);
-  static const std::regex kCall(R"(^\s*\d+\s+N\S*\s+([A-Z0-9_]+)\((.*)\)\s*$)");
-  for (std::string line; std::getline(in, line);) {
-    std::smatch m;
-    if (!std::regex_match(line, m, kCall)) {
-      ADD_FAILURE() << "unexpected rs274 output line: " << line;
-      continue;
-    }
-    Canonical call;
-    call.name = m[1].str();
-    if (call.name != "COMMENT") {
-      std::stringstream args(m[2].str());
-      for (std::string arg; std::getline(args, arg, ',');) {
-        char* end = nullptr;
-        const double value = std::strtod(arg.c_str(), &end);
-        if (end != arg.c_str()) call.args.push_back(value);
-      }
-    }
-    calls.push_back(std::move(call));
-  }
-  return calls;
-}
+using Canonical = test::Rs274Call;
+using test::RunRs274;
 
 void ExpectPose(const Canonical& call, const Pose5& pose, const std::string& what) {
   ASSERT_EQ(call.args.size(), 6u) << what;

@@ -27,6 +27,9 @@ brushlab_add_test(NAME planner/character_test SRCS character_test.cc
   LINK_LIBS brushlab_planner)
 brushlab_add_test(NAME planner/medial_axis_test SRCS medial_axis_test.cc
   LINK_LIBS brushlab_planner)
+# The program read back by LinuxCNC's rs274 (Debian linuxcnc-uspace).
+brushlab_add_test(NAME planner/plan_program_test SRCS plan_program_test.cc
+  LINK_LIBS brushlab_planner)
 brushlab_add_test(NAME planner/simulation_test SRCS simulation_test.cc
   LINK_LIBS brushlab_planner)
 brushlab_add_test(NAME planner/trajectory_test SRCS trajectory_test.cc

@@ -1,6 +1,6 @@
-# Shared test helpers: the gtest main (seeds randomness per test) and
-# temporary folders.
-add_library(brushlab_test_main STATIC test_main.cc test_support.cc)
+# Shared test helpers: the gtest main (seeds randomness per test),
+# temporary folders, and LinuxCNC's rs274 as an independent G-code reader.
+add_library(brushlab_test_main STATIC test_main.cc test_support.cc rs274.cc)
 target_link_libraries(brushlab_test_main PUBLIC GTest::gtest GTest::gmock)
 
 # Tests that cross modules or run the CLI as a user does.
