@@ -27,6 +27,8 @@ brushlab_add_test(NAME planner/character_test SRCS character_test.cc
   LINK_LIBS brushlab_planner)
 brushlab_add_test(NAME planner/medial_axis_test SRCS medial_axis_test.cc
   LINK_LIBS brushlab_planner)
+brushlab_add_test(NAME planner/plan_file_test SRCS plan_file_test.cc
+  LINK_LIBS brushlab_planner brushlab_hdf5)
 # The program read back by LinuxCNC's rs274 (Debian linuxcnc-uspace).
 brushlab_add_test(NAME planner/plan_program_test SRCS plan_program_test.cc
   LINK_LIBS brushlab_planner)

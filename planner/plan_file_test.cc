@@ -1,0 +1,331 @@
+#include "planner/plan_file.h"
+
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include <hdf5.h>
+#include <hdf5_hl.h>
+
+#include <fstream>
+
+#include "datasets/error.h"
+#include "datasets/h5.h"
+#include "tests/test_support.h"
+
+namespace brushlab {
+namespace {
+
+using ::testing::HasSubstr;
+
+constexpr double kOriginX = 40.0, kOriginY = 50.0;
+
+// A plan of two strokes (the second with a hole), with figures, an image,
+// a program and the sheet; every value distinct, so that a value read from
+// the wrong place shows.
+PlanFileData SmallPlan() {
+  PlanFileData plan;
+  plan.text = "永";
+  plan.character_source = "json file yong.json";
+  plan.placements = {{150.0, 120.0, 90.0}};
+  plan.model_file = "fresh.h5";
+  plan.model_id = "model-1";
+  plan.model_sha256 = std::string(64, 'c');
+  plan.model_brush = "fresh";
+  plan.method = "inside";
+  plan.model_pressure_range_mm = {1.0, 15.0};
+  plan.model_inclination_range_deg = {5.0, 50.0};
+  plan.range_policy = "bound";
+  plan.options = {{"step_mm", 0.5}, {"lambda_distance", 1.0}};
+  for (int k = 0; k < 2; ++k) {
+    StrokeTrajectory s;
+    s.character = 0;
+    s.stroke = k;
+    s.part = k;
+    s.outline = {Vec2(100 + k, 100), Vec2(140, 101 + k), Vec2(141, 120), Vec2(99, 119 - k)};
+    if (k == 1) s.holes = {{Vec2(110, 105), Vec2(120, 105), Vec2(115, 112)}};
+    s.median = {Vec2(102, 110 + k), Vec2(138, 111)};
+    std::vector<std::array<double, 5>> poses;
+    for (int i = 0; i < 3 + k; ++i) {
+      PlannedSample p;
+      p.medial.point = Vec2(103 + i, 110 + 0.1 * k);
+      p.medial.arc_mm = 0.5 * i;
+      p.medial.left_mm = 2.0 + 0.01 * i;
+      p.medial.right_mm = 2.5;
+      p.centre = Vec2(103.2 + i, 110.3);
+      p.tool = Vec2(104.0 + i, 110.4 + k);
+      p.heading_deg = 10.0 * i - 5.0 * k;
+      p.matched_pressure_mm = 3.0 + 0.1 * i;
+      p.matched_inclination_deg = 6.0 + i;
+      p.pressure_mm = 2.5 + 0.1 * i;
+      p.inclination_deg = 5.5 + i;
+      p.outside_mm = 0.01 * i;
+      p.out_of_range = i == 1;
+      for (int v = 0; v < 8; ++v) p.footprint[static_cast<std::size_t>(v)] = Vec2(100 + 10 * k + i + 0.1 * v, 200 + v);
+      s.samples.push_back(p);
+      poses.push_back({p.tool.x() + kOriginX, p.tool.y() + kOriginY, 37.0 - p.pressure_mm, 1.5 * i, -2.0 * k});
+    }
+    plan.strokes.push_back(s);
+    plan.poses.push_back(poses);
+  }
+  PlanFigures simulated;
+  simulated.kind = "simulated";
+  simulated.brush = "fresh";
+  simulated.method = "inside";
+  simulated.metrics.target_mm2 = 800.0;
+  simulated.metrics.covered_mm2 = 760.0;
+  simulated.metrics.outlying_mm2 = 40.0;
+  plan.figures = {simulated};
+  PlanImage image;
+  image.name = "simulated";
+  image.width_px = 4;
+  image.height_px = 2;
+  for (int i = 0; i < 24; ++i) image.rgb.push_back(static_cast<std::uint8_t>(10 * i));
+  plan.images = {image};
+  plan.gcode = "G21\nG90\n";
+  plan.program = {{"G21", -1, false}, {"G1 X1", 0, false}, {"G4 P0.01", 0, true}, {"G4 P0.01", 1, true}};
+  plan.has_sheet = true;
+  plan.sheet_origin_x_mm = kOriginX;
+  plan.sheet_origin_y_mm = kOriginY;
+  plan.sheet_width_mm = 420.0;
+  plan.sheet_height_mm = 297.0;
+  return plan;
+}
+
+// Reads a whole float64 dataset and its shape through the HDF5 C API.
+std::vector<double> ReadDoubles(hid_t file, const char* path, std::vector<hsize_t>* shape) {
+  const hid_t d = H5Dopen2(file, path, H5P_DEFAULT);
+  EXPECT_GE(d, 0) << path;
+  if (d < 0) return {};
+  const hid_t space = H5Dget_space(d);
+  const int rank = H5Sget_simple_extent_ndims(space);
+  shape->assign(static_cast<std::size_t>(rank), 0);
+  H5Sget_simple_extent_dims(space, shape->data(), nullptr);
+  std::vector<double> values(static_cast<std::size_t>(H5Sget_simple_extent_npoints(space)));
+  EXPECT_GE(H5Dread(d, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, values.data()), 0) << path;
+  H5Sclose(space);
+  H5Dclose(d);
+  return values;
+}
+
+std::string StringAttribute(hid_t file, const char* object, const char* name) {
+  const hid_t a = H5Aopen_by_name(file, object, name, H5P_DEFAULT, H5P_DEFAULT);
+  EXPECT_GE(a, 0) << object << " @" << name;
+  const hid_t type = H5Aget_type(a);
+  std::string out;
+  if (H5Tis_variable_str(type) > 0) {
+    char* value = nullptr;
+    const hid_t memory = H5Tcopy(H5T_C_S1);
+    H5Tset_size(memory, H5T_VARIABLE);
+    H5Tset_cset(memory, H5Tget_cset(type));
+    EXPECT_GE(H5Aread(a, memory, &value), 0);
+    out = value != nullptr ? value : "";
+    H5free_memory(value);
+    H5Tclose(memory);
+  } else {
+    std::vector<char> buffer(H5Tget_size(type) + 1, '\0');
+    EXPECT_GE(H5Aread(a, type, buffer.data()), 0);
+    out = buffer.data();
+  }
+  H5Tclose(type);
+  H5Aclose(a);
+  return out;
+}
+
+std::int64_t IntAttribute(hid_t file, const char* object, const char* name) {
+  std::int64_t value = -1;
+  const hid_t a = H5Aopen_by_name(file, object, name, H5P_DEFAULT, H5P_DEFAULT);
+  EXPECT_GE(a, 0) << object << " @" << name;
+  EXPECT_GE(H5Aread(a, H5T_NATIVE_INT64, &value), 0);
+  H5Aclose(a);
+  return value;
+}
+
+// What the file holds, through the HDF5 C API alone, at the names and
+// shapes docs/schema.md documents.
+TEST(PlanFile, HoldsTheDocumentedDatasetsThroughTheHdf5CApi) {
+  test::TempDir dir;
+  const std::string path = dir.File("plan.h5");
+  const PlanFileData plan = SmallPlan();
+  WritePlanFile(path, plan);
+  const hid_t file = H5Fopen(path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
+  ASSERT_GE(file, 0);
+  EXPECT_EQ(StringAttribute(file, "/", "schema"), "brushlab.plan");
+  EXPECT_EQ(IntAttribute(file, "/", "schema_version"), 2);
+  EXPECT_EQ(StringAttribute(file, "/", "text"), "永");
+  EXPECT_EQ(StringAttribute(file, "/", "model_id"), "model-1");
+  EXPECT_EQ(StringAttribute(file, "/", "method"), "inside");
+  EXPECT_EQ(IntAttribute(file, "/strokes", "count"), 2);
+  EXPECT_EQ(IntAttribute(file, "/strokes/1", "stroke"), 1);
+  EXPECT_EQ(IntAttribute(file, "/strokes/1", "part"), 1);
+  EXPECT_EQ(IntAttribute(file, "/", "samples_out_of_range"), 2);
+
+  std::vector<hsize_t> shape;
+  const std::vector<double> footprints = ReadDoubles(file, "/strokes/1/footprints", &shape);
+  EXPECT_EQ(shape, (std::vector<hsize_t>{4, 8, 2}));
+  for (std::size_t i = 0; i < 4; ++i) {
+    for (std::size_t v = 0; v < 8; ++v) {
+      EXPECT_EQ(footprints[16 * i + 2 * v], plan.strokes[1].samples[i].footprint[v].x());
+      EXPECT_EQ(footprints[16 * i + 2 * v + 1], plan.strokes[1].samples[i].footprint[v].y());
+    }
+  }
+  const std::vector<double> width = ReadDoubles(file, "/strokes/0/stroke_width_mm", &shape);
+  EXPECT_EQ(shape, (std::vector<hsize_t>{3}));
+  EXPECT_NEAR(width[2], 2.02 + 2.5, 1e-12);
+  const std::vector<double> pressure = ReadDoubles(file, "/strokes/0/pressure_mm", &shape);
+  EXPECT_EQ(pressure[1], 2.6);
+  const std::vector<double> matched = ReadDoubles(file, "/strokes/0/matched_inclination_deg", &shape);
+  EXPECT_EQ(matched[2], 8.0);
+  const std::vector<double> poses = ReadDoubles(file, "/strokes/1/poses", &shape);
+  EXPECT_EQ(shape, (std::vector<hsize_t>{4, 5}));
+  EXPECT_EQ(poses[5 * 3 + 0], 107.0 + kOriginX);
+  EXPECT_EQ(poses[5 * 3 + 4], -2.0);
+  const std::vector<double> hole = ReadDoubles(file, "/strokes/1/holes/0", &shape);
+  EXPECT_EQ(shape, (std::vector<hsize_t>{3, 2}));
+  EXPECT_EQ(hole[5], 112.0);
+  EXPECT_GT(H5Lexists(file, "/strokes/0/holes", H5P_DEFAULT), -1);
+  EXPECT_EQ(H5Lexists(file, "/strokes/0/holes", H5P_DEFAULT), 0);
+  const std::vector<double> outline = ReadDoubles(file, "/strokes/0/outline", &shape);
+  EXPECT_EQ(shape, (std::vector<hsize_t>{4, 2}));
+  EXPECT_EQ(outline[2], 140.0);
+  EXPECT_EQ(StringAttribute(file, "/strokes/0/pressure_mm", "units"), "mm");
+  EXPECT_EQ(StringAttribute(file, "/strokes/0/heading_deg", "units"), "deg");
+
+  // The figures: a compound table; coverage read through a one-member type.
+  const hid_t figures = H5Dopen2(file, "/figures", H5P_DEFAULT);
+  ASSERT_GE(figures, 0);
+  const hid_t coverage_type = H5Tcreate(H5T_COMPOUND, sizeof(double));
+  H5Tinsert(coverage_type, "coverage", 0, H5T_NATIVE_DOUBLE);
+  double coverage = 0.0;
+  ASSERT_GE(H5Dread(figures, coverage_type, H5S_ALL, H5S_ALL, H5P_DEFAULT, &coverage), 0);
+  EXPECT_NEAR(coverage, 760.0 / 800.0, 1e-12);
+  H5Tclose(coverage_type);
+  H5Dclose(figures);
+
+  // The image: an HDF5 image (CLASS=IMAGE) of (H, W, 3) bytes.
+  EXPECT_EQ(H5IMis_image(file, "/images/simulated"), 1);
+  const hid_t image = H5Dopen2(file, "/images/simulated", H5P_DEFAULT);
+  std::uint8_t rgb[24] = {};
+  ASSERT_GE(H5Dread(image, H5T_NATIVE_UINT8, H5S_ALL, H5S_ALL, H5P_DEFAULT, rgb), 0);
+  EXPECT_EQ(rgb[23], 230);
+  EXPECT_EQ(rgb[3], 30);
+  H5Dclose(image);
+  EXPECT_EQ(H5Lexists(file, "/gcode", H5P_DEFAULT), 1);
+  H5Fclose(file);
+}
+
+TEST(PlanFile, ReadsBackWhatWasWrittenWithTheToolPointsFromThePoses) {
+  test::TempDir dir;
+  const std::string path = dir.File("plan.h5");
+  const PlanFileData plan = SmallPlan();
+  WritePlanFile(path, plan);
+  const PlanFileData back = ReadPlanFile(path);
+  EXPECT_EQ(back.plan_id.size(), 36u);
+  EXPECT_EQ(back.text, plan.text);
+  EXPECT_EQ(back.character_source, plan.character_source);
+  ASSERT_EQ(back.placements.size(), 1u);
+  EXPECT_EQ(back.placements[0].size_mm, 90.0);
+  EXPECT_EQ(back.model_sha256, plan.model_sha256);
+  EXPECT_EQ(back.range_policy, "bound");
+  EXPECT_EQ(back.model_pressure_range_mm.max, 15.0);
+  ASSERT_EQ(back.strokes.size(), 2u);
+  for (std::size_t k = 0; k < 2; ++k) {
+    const StrokeTrajectory& a = plan.strokes[k];
+    const StrokeTrajectory& b = back.strokes[k];
+    EXPECT_EQ(b.stroke, a.stroke);
+    EXPECT_EQ(b.part, a.part);
+    EXPECT_EQ(b.outline, a.outline);
+    EXPECT_EQ(b.holes, a.holes);
+    EXPECT_EQ(b.median, a.median);
+    ASSERT_EQ(b.samples.size(), a.samples.size());
+    for (std::size_t i = 0; i < a.samples.size(); ++i) {
+      const PlannedSample& p = a.samples[i];
+      const PlannedSample& q = b.samples[i];
+      EXPECT_EQ(q.centre, p.centre);
+      EXPECT_NEAR((q.tool - p.tool).norm(), 0.0, 1e-12) << "the poses less the sheet's origin";
+      EXPECT_EQ(q.pressure_mm, p.pressure_mm);
+      EXPECT_EQ(q.inclination_deg, p.inclination_deg);
+      EXPECT_EQ(q.heading_deg, p.heading_deg);
+      EXPECT_NEAR(q.medial.width_mm(), p.medial.width_mm(), 1e-12);
+      EXPECT_EQ(q.out_of_range, p.out_of_range);
+      EXPECT_EQ(q.footprint, p.footprint);
+    }
+  }
+  EXPECT_EQ(back.poses, plan.poses);
+  ASSERT_EQ(back.figures.size(), 1u);
+  EXPECT_NEAR(back.figures[0].metrics.coverage(), 0.95, 1e-12);
+  ASSERT_EQ(back.program.size(), 4u);
+  EXPECT_TRUE(back.program[3].ends_stroke);
+  EXPECT_EQ(back.program[3].stroke, 1);
+  // The G-code is kept for other tools (read through the HDF5 C API
+  // above); ReadPlanFile does not read it back.
+  ASSERT_EQ(back.images.size(), 1u);
+  EXPECT_EQ(back.images[0].rgb, plan.images[0].rgb);
+  EXPECT_TRUE(back.has_sheet);
+  EXPECT_EQ(back.sheet_width_mm, 420.0);
+  EXPECT_FALSE(back.writing.has_value());
+}
+
+TEST(PlanFile, BadFilesAreRefusedNamingTheFile) {
+  test::TempDir dir;
+  const std::string path = dir.File("plan.h5");
+  WritePlanFile(path, SmallPlan());
+  try {
+    WritePlanFile(path, SmallPlan());
+    FAIL() << "no error";
+  } catch (const Error& e) {
+    EXPECT_THAT(e.what(), HasSubstr("plan.h5: exists"));
+  }
+  EXPECT_NO_THROW(WritePlanFile(path, SmallPlan(), /*replace=*/true));
+  std::ofstream(dir.File("text.h5")) << "not HDF5";
+  try {
+    ReadPlanFile(dir.File("text.h5"));
+    FAIL() << "no error";
+  } catch (const Error& e) {
+    EXPECT_THAT(e.what(), HasSubstr("text.h5: not an HDF5 file"));
+  }
+  EXPECT_THROW(ReadPlanFile(dir.File("none.h5")), Error);
+  {
+    h5::File file = h5::File::Open(path, h5::File::Access::kReadWrite);
+    file.SetAttribute("schema_version", static_cast<std::int64_t>(99));
+  }
+  try {
+    ReadPlanFile(path);
+    FAIL() << "no error";
+  } catch (const Error& e) {
+    EXPECT_THAT(e.what(), HasSubstr("newer brushlab"));
+  }
+  {
+    h5::File file = h5::File::Open(path, h5::File::Access::kReadWrite);
+    file.SetAttribute("schema", "brushlab.session");
+  }
+  try {
+    ReadPlanFile(path);
+    FAIL() << "no error";
+  } catch (const Error& e) {
+    EXPECT_THAT(e.what(), HasSubstr("not a brushlab plan file"));
+  }
+  // --force replaces only a plan file.
+  try {
+    WritePlanFile(path, SmallPlan(), true);
+    FAIL() << "no error";
+  } catch (const Error& e) {
+    EXPECT_THAT(e.what(), HasSubstr("is a brushlab.session file"));
+  }
+  // Poses of another length than the samples.
+  const std::string short_poses = dir.File("short_poses.h5");
+  WritePlanFile(short_poses, SmallPlan());
+  {
+    h5::File file = h5::File::Open(short_poses, h5::File::Access::kReadWrite);
+    file.OpenGroup("/strokes/1").Remove("poses");
+    file.OpenGroup("/strokes/1").Write<double>("poses", {2, 5}, std::vector<double>(10, 0.0), "mm");
+  }
+  try {
+    ReadPlanFile(short_poses);
+    FAIL() << "no error";
+  } catch (const Error& e) {
+    EXPECT_THAT(e.what(), HasSubstr("short_poses.h5: /strokes/1/poses: 2 poses for 4 samples"));
+  }
+}
+
+}  // namespace
+}  // namespace brushlab
