@@ -38,7 +38,9 @@ brushlab_add_test(NAME planner/trajectory_test SRCS trajectory_test.cc
   LINK_LIBS brushlab_planner brushlab_test_synthetic)
 brushlab_add_test(NAME planner/image_input_test SRCS image_input_test.cc
   LINK_LIBS brushlab_planner ${OpenCV_LIBS})
-brushlab_add_test(NAME planner/glyph_plan_test SRCS glyph_plan_test.cc
+brushlab_add_test(NAME planner/glyph_image_test SRCS glyph_image_test.cc
+  LINK_LIBS brushlab_planner)
+brushlab_add_test(NAME planner/evaluation_test SRCS evaluation_test.cc
   LINK_LIBS brushlab_planner brushlab_test_synthetic)
 brushlab_add_test(NAME planner/plan_job_test SRCS plan_job_test.cc
   LINK_LIBS brushlab_planner brushlab_test_synthetic ${OpenCV_LIBS})

@@ -1,24 +1,24 @@
-// The image input and the planner on glyphs of a CJK font (Debian's
-// fonts-noto-cjk, rendered by FreeType): the target regions, holes
-// included, against the font's own ink, and the plans' figures against
-// that target.
+// Glyphs of a CJK font (Debian's fonts-noto-cjk, rendered by FreeType) and
+// the image input on them: the target regions, holes included, against the
+// font's own ink.
 
 #include "planner/glyph_image.h"
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <fstream>
 
-#include "acquisition/grid_plan.h"
-#include "planner/evaluation.h"
+#include "datasets/error.h"
 #include "planner/simulation.h"
-#include "tests/synthetic_brush.h"
+#include "tests/test_support.h"
 
 namespace brushlab {
 namespace {
 
 // Characters whose counters are closed (口, 日, 国, 田, 回) and others.
-const char kGlyphs[] = "口日国田回和书永";
+constexpr char kGlyphs[] = "口日国田回和书永";
 
 // The font's ink at a point of the sheet: the glyph image's pixel there
 // (the image spans the em box of the placement, y down).
@@ -73,26 +73,62 @@ TEST(GlyphInput, TargetRegionsWithTheirHolesAreTheFontsInk) {
   }
 }
 
-// A model fitted on the virtual robot's true fresh brush; the plans of the
-// glyphs cover their targets (holes not counted as ink to cover).
-TEST(GlyphInput, PlansCoverTheGlyphs) {
-  FootprintData data = test::PlanPoints(test::DefaultPlan());
-  test::SynthesizeVirtualBrush("fresh", &data);
-  const FootprintModel model = FitFootprintModel(data, FitOptions());
-  const GlyphImageOptions glyph;
-  EvaluationOptions options;
-  options.methods = {PlannerMethod::kInside};
-  options.check.robot_brush = "";
-  options.size_mm = 100.0 / GlyphEmFraction(glyph);
-  const std::vector<MethodEvaluation> e =
-      EvaluatePlanner(GlyphCharacters(kGlyphs, glyph), model, LayoutOptions(), options);
-  ASSERT_EQ(e.size(), 1u);
-  for (std::size_t i = 0; i < e[0].characters.size(); ++i) {
-    EXPECT_GT(e[0].simulated[i].coverage(), 0.85) << e[0].characters[i];
-    EXPECT_GT(e[0].simulated[i].iou(), 0.8) << e[0].characters[i];
+// The glyph's ink is centred in its image, the em square em_px wide with
+// margin_px of paper around it.
+TEST(RenderGlyph, InkCentredInTheEmSquareWithPaperAround) {
+  GlyphImageOptions options;
+  options.em_px = 200;
+  options.margin_px = 10;
+  const Image8 glyph = RenderGlyph("口", options);
+  ASSERT_EQ(glyph.width, 220u);
+  ASSERT_EQ(glyph.height, 220u);
+  ASSERT_EQ(glyph.channels, 1u);
+  EXPECT_DOUBLE_EQ(GlyphEmFraction(options), 200.0 / 220.0);
+  long min_col = 1 << 20, max_col = -1, min_row = 1 << 20, max_row = -1, ink = 0;
+  for (long r = 0; r < 220; ++r) {
+    for (long c = 0; c < 220; ++c) {
+      const std::uint8_t v = glyph.pixels[static_cast<std::size_t>(r * 220 + c)];
+      if (v >= 128) continue;
+      ++ink;
+      min_col = std::min(min_col, c);
+      max_col = std::max(max_col, c);
+      min_row = std::min(min_row, r);
+      max_row = std::max(max_row, r);
+    }
   }
-  EXPECT_GT(e[0].MeanSimulated(&CoverageMetrics::coverage), 0.9);
-  EXPECT_GT(e[0].MeanSimulated(&CoverageMetrics::iou), 0.85);
+  // 口 is a box: ink near its four sides, paper in its middle and margins.
+  ASSERT_GT(ink, 0);
+  EXPECT_NEAR(0.5 * (min_col + max_col), 109.5, 1.5);
+  EXPECT_NEAR(0.5 * (min_row + max_row), 109.5, 1.5);
+  EXPECT_GE(min_col, 10);
+  EXPECT_GE(min_row, 10);
+  EXPECT_LE(max_col, 209);
+  EXPECT_LE(max_row, 209);
+  EXPECT_GT(max_col - min_col, 100);
+  EXPECT_EQ(glyph.pixels[110 * 220 + 110], 255);
+}
+
+TEST(RenderGlyph, BadOptionsFontsAndCharactersAreNamed) {
+  GlyphImageOptions small;
+  small.em_px = 32;
+  EXPECT_THROW(small.Check(), Error);
+  GlyphImageOptions thin;
+  thin.margin_px = 1;
+  EXPECT_THROW(thin.Check(), Error);
+  test::TempDir dir;
+  const std::string not_a_font = dir.File("font.ttf");
+  std::ofstream(not_a_font) << "not a font";
+  GlyphImageOptions bad_font;
+  bad_font.font_path = not_a_font;
+  try {
+    RenderGlyph("口", bad_font);
+    FAIL() << "no error";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("font.ttf"), std::string::npos) << e.what();
+  }
+  // A space draws nothing.
+  EXPECT_THROW(RenderGlyph(" ", GlyphImageOptions()), Error);
+  EXPECT_THROW(FindCjkFont(dir.File("missing.ttc")), Error);
 }
 
 }  // namespace
