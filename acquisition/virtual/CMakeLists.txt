@@ -37,7 +37,9 @@ brushlab_add_test(NAME acquisition/ink_effects_test SRCS ink_effects_test.cc
   LINK_LIBS brushlab_virtual_robot ${OpenCV_LIBS})
 brushlab_add_test(NAME acquisition/sheet_placement_test SRCS sheet_placement_test.cc
   LINK_LIBS brushlab_virtual_robot)
-brushlab_add_test(NAME acquisition/virtual_robot_truth_test SRCS virtual_robot_truth_test.cc
+brushlab_add_test(NAME acquisition/synthetic_ink_test SRCS synthetic_ink_test.cc
+  LINK_LIBS brushlab_virtual_robot)
+brushlab_add_test(NAME acquisition/virtual_robot_test SRCS virtual_robot_test.cc
   LINK_LIBS brushlab_virtual_robot)
 brushlab_add_test(NAME acquisition/virtual_controller_test SRCS virtual_controller_test.cc
   LINK_LIBS brushlab_virtual_robot)

@@ -13,6 +13,7 @@
 #include <string>
 #include <vector>
 
+#include "acquisition/virtual/brush_profile.h"
 #include "acquisition/virtual/virtual_brush.h"
 #include "tests/test_support.h"
 
@@ -116,6 +117,33 @@ TEST(VirtualRobotTruth, FootprintsRelativeToTheTrueToolPointAndTheSheetPlacement
   EXPECT_EQ(value(1, "dwelt"), 0);
   EXPECT_TRUE(std::isnan(value(1, "u1_mm")));
   EXPECT_TRUE(std::isnan(value(1, "offset_u_mm")));
+}
+
+// The controller for a layout keeps to its workspace (a move beyond it is a
+// soft-limit alarm), holds the profile's brush and homes at the park
+// position.
+TEST(VirtualRobot, ControllerForALayoutKeepsToItsWorkspace) {
+  LayoutOptions layout;
+  layout.workspace_max_x_mm = 300.0;
+  layout.park_x_mm = 30.0;
+  layout.park_y_mm = 250.0;
+  BrushProfile profile = ShippedBrushProfile("worn");
+  const VirtualControllerOptions options = ControllerOptionsFor(layout, profile);
+  EXPECT_EQ(options.brush_length_mm, profile.geometry.brush_length_mm);
+  VirtualController inside(options);
+  const auto reply = [](VirtualController& c, const std::string& line) {
+    const std::vector<std::string> replies = c.ExecuteLine(line);
+    return replies.empty() ? std::string() : replies.back();
+  };
+  EXPECT_EQ(reply(inside, "G21 G90"), "ok");
+  EXPECT_EQ(reply(inside, "G0 X290 Y100 Z60"), "ok");
+  EXPECT_EQ(reply(inside, "$H"), "ok");
+  EXPECT_NEAR(inside.pose().x, 30.0, 1e-9);
+  EXPECT_NEAR(inside.pose().y, 250.0, 1e-9);
+  VirtualController outside(options);
+  EXPECT_EQ(reply(outside, "G21 G90"), "ok");
+  EXPECT_EQ(reply(outside, "G0 X310 Y100 Z60"), "[MSG:Reset to continue]");
+  EXPECT_LT(outside.pose().x, 300.0);
 }
 
 }  // namespace
