@@ -29,6 +29,9 @@ brushlab_add_test(NAME planner/medial_axis_test SRCS medial_axis_test.cc
   LINK_LIBS brushlab_planner)
 brushlab_add_test(NAME planner/plan_file_test SRCS plan_file_test.cc
   LINK_LIBS brushlab_planner brushlab_hdf5)
+# The plan written by the virtual robot over loopback.
+brushlab_add_test(NAME planner/plan_writing_test SRCS plan_writing_test.cc
+  LINK_LIBS brushlab_planner)
 # The program read back by LinuxCNC's rs274 (Debian linuxcnc-uspace).
 brushlab_add_test(NAME planner/plan_program_test SRCS plan_program_test.cc
   LINK_LIBS brushlab_planner)
