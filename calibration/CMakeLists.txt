@@ -58,9 +58,13 @@ foreach(stage edge_models extraction_options flags patch stroke_body reference_l
     LINK_LIBS brushlab_extraction_testing brushlab_calibration brushlab_datasets ${OpenCV_LIBS})
 endforeach()
 
-brushlab_add_test(NAME calibration/calibration_test SRCS calibration_test.cc
-  LINK_LIBS brushlab_calibration_benchmark brushlab_calibration brushlab_virtual_robot brushlab_datasets
-    brushlab_hdf5 ${OpenCV_LIBS})
+# Against the renderer's truth, on one small photo (tests/small_sheet_photo.h).
+brushlab_add_test(NAME calibration/sheet_homography_test SRCS sheet_homography_test.cc
+  LINK_LIBS brushlab_test_calibrated brushlab_calibration)
+brushlab_add_test(NAME calibration/footprint_extraction_test SRCS footprint_extraction_test.cc
+  LINK_LIBS brushlab_test_calibrated brushlab_calibration_benchmark brushlab_calibration)
+brushlab_add_test(NAME calibration/calibrate_session_test SRCS calibrate_session_test.cc
+  LINK_LIBS brushlab_test_calibrated brushlab_calibration brushlab_datasets brushlab_hdf5)
 brushlab_add_test(NAME calibration/sheet_registration_test SRCS sheet_registration_test.cc
   LINK_LIBS brushlab_calibration brushlab_virtual_robot brushlab_datasets brushlab_hdf5)
 brushlab_add_test(NAME calibration/polygon_coverage_test SRCS extraction/polygon_coverage_test.cc

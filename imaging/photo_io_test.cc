@@ -3,6 +3,7 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <functional>
 #include <string>
 #include <vector>
@@ -121,6 +122,12 @@ TEST(PhotoIo, RefusesBadFilesNamingThem) {
   EXPECT_THAT(ErrorOf([&] { DecodePhotoGray(damaged, "d.png"); }), HasSubstr("d.png: the PNG is damaged: chunk IDAT"));
   std::vector<std::uint8_t> no_end(png.begin(), png.end() - 12);
   EXPECT_THAT(ErrorOf([&] { DecodePhotoGray(no_end, "e.png"); }), HasSubstr("e.png: the PNG is truncated"));
+  // A JPEG whose entropy-coded data is overwritten: refused, not decoded to
+  // whatever pixels came out.
+  const std::vector<std::uint8_t> large_jpeg = OpenCvEncoded(RandomImage(300, 400, 1, 5), ".jpg");
+  std::vector<std::uint8_t> corrupt = large_jpeg;
+  std::fill(corrupt.begin() + 200, corrupt.begin() + 2000, 0xFF);
+  EXPECT_THAT(ErrorOf([&] { DecodePhotoGray(corrupt, "c.jpg"); }), HasSubstr("c.jpg"));
   DecodeOptions small;
   small.max_pixels = 1000;
   EXPECT_THAT(ErrorOf([&] { DecodePhotoGray(jpeg, "big.jpg", small); }),

@@ -72,9 +72,10 @@ add_dependencies(tests_model_cli_test brushlab)
 target_compile_definitions(tests_model_cli_test PRIVATE BRUSHLAB_EXE="$<TARGET_FILE:brushlab>")
 
 # The review tool: a small calibrated session (tests/calibrated_session.h)
-# for its HTTP tests, and the browser test (Playwright driving Debian's
+# for its HTTP tests (and one small sheet photo, tests/small_sheet_photo.h,
+# for the calibration's tests), and the browser test (Playwright driving Debian's
 # chromium) against `brushlab review`.
-add_library(brushlab_test_calibrated STATIC calibrated_session.cc)
+add_library(brushlab_test_calibrated STATIC calibrated_session.cc small_sheet_photo.cc)
 target_link_libraries(brushlab_test_calibrated PUBLIC brushlab_calibration brushlab_virtual_robot
   brushlab_datasets)
 add_executable(make_calibrated_session make_calibrated_session.cc)
