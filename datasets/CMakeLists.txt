@@ -35,3 +35,19 @@ brushlab_add_test(NAME datasets/footprint_test SRCS footprint_test.cc
   LINK_LIBS brushlab_datasets)
 brushlab_add_test(NAME datasets/record_table_test SRCS record_table_test.cc
   LINK_LIBS brushlab_datasets brushlab_hdf5)
+brushlab_add_test(NAME datasets/provenance_test SRCS provenance_test.cc
+  LINK_LIBS brushlab_datasets)
+brushlab_add_test(NAME datasets/file_kind_test SRCS file_kind_test.cc
+  LINK_LIBS brushlab_datasets)
+# Against OpenCV's own aruco dictionaries (the library itself does not link
+# OpenCV).
+brushlab_add_test(NAME datasets/marker_dictionary_test SRCS marker_dictionary_test.cc
+  LINK_LIBS brushlab_datasets ${OpenCV_LIBS})
+brushlab_add_test(NAME datasets/brushlab_file_test SRCS brushlab_file_test.cc
+  LINK_LIBS brushlab_datasets brushlab_hdf5)
+brushlab_add_test(NAME datasets/review_requests_test SRCS review_requests_test.cc
+  LINK_LIBS brushlab_datasets brushlab_hdf5)
+brushlab_add_test(NAME datasets/model_file_test SRCS model_file_test.cc
+  LINK_LIBS brushlab_datasets brushlab_hdf5)
+brushlab_add_test(NAME datasets/summary_test SRCS summary_test.cc
+  LINK_LIBS brushlab_datasets brushlab_hdf5)
