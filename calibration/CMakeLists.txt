@@ -52,8 +52,8 @@ brushlab_add_test(NAME calibration/benchmark_families_test SRCS benchmark_famili
 # The extraction's stages, each on small drawn patches.
 add_library(brushlab_extraction_testing STATIC extraction/synthetic_patch.cc)
 target_link_libraries(brushlab_extraction_testing PUBLIC brushlab_calibration ${OpenCV_LIBS})
-foreach(stage edge_models extraction_options flags patch stroke_body reference_line levels dark_region
-              back_rays outline tip checks)
+foreach(stage common synthetic_patch edge_models extraction_options flags patch stroke_body reference_line
+              levels dark_region back_rays outline tip checks)
   brushlab_add_test(NAME calibration/extraction_${stage}_test SRCS extraction/${stage}_test.cc
     LINK_LIBS brushlab_extraction_testing brushlab_calibration brushlab_datasets ${OpenCV_LIBS})
 endforeach()
@@ -65,6 +65,18 @@ brushlab_add_test(NAME calibration/footprint_extraction_test SRCS footprint_extr
   LINK_LIBS brushlab_test_calibrated brushlab_calibration_benchmark brushlab_calibration)
 brushlab_add_test(NAME calibration/calibrate_session_test SRCS calibrate_session_test.cc
   LINK_LIBS brushlab_test_calibrated brushlab_calibration brushlab_datasets brushlab_hdf5)
+brushlab_add_test(NAME calibration/camera_model_test SRCS camera_model_test.cc
+  LINK_LIBS brushlab_calibration ${OpenCV_LIBS})
+brushlab_add_test(NAME calibration/lens_resampling_test SRCS lens_resampling_test.cc
+  LINK_LIBS brushlab_calibration ${OpenCV_LIBS})
+brushlab_add_test(NAME calibration/marker_edges_test SRCS marker_edges_test.cc
+  LINK_LIBS brushlab_calibration ${OpenCV_LIBS})
+brushlab_add_test(NAME calibration/registration_storage_test SRCS registration_storage_test.cc
+  LINK_LIBS brushlab_calibration brushlab_datasets brushlab_hdf5)
+brushlab_add_test(NAME calibration/benchmark_overlay_test SRCS benchmark_overlay_test.cc
+  LINK_LIBS brushlab_test_calibrated brushlab_calibration_benchmark ${OpenCV_LIBS})
+brushlab_add_test(NAME calibration/corrections_test SRCS corrections_test.cc
+  LINK_LIBS brushlab_calibration brushlab_datasets)
 brushlab_add_test(NAME calibration/sheet_registration_test SRCS sheet_registration_test.cc
   LINK_LIBS brushlab_calibration brushlab_virtual_robot brushlab_datasets brushlab_hdf5)
 brushlab_add_test(NAME calibration/polygon_coverage_test SRCS extraction/polygon_coverage_test.cc
