@@ -12,3 +12,9 @@ brushlab_add_library(NAME reports
 
 brushlab_add_test(NAME reports/svg_plot_test SRCS svg_plot_test.cc LINK_LIBS brushlab_reports)
 brushlab_add_test(NAME reports/html_page_test SRCS html_page_test.cc LINK_LIBS brushlab_reports)
+# Unit tests on hand-made inputs; `brushlab report ...` run end to end is
+# tested in tests/.
+brushlab_add_test(NAME reports/fit_report_test SRCS fit_report_test.cc
+  LINK_LIBS brushlab_reports brushlab_datasets nlohmann_json::nlohmann_json)
+brushlab_add_test(NAME reports/calibration_report_test SRCS calibration_report_test.cc
+  LINK_LIBS brushlab_reports brushlab_test_calibrated brushlab_datasets nlohmann_json::nlohmann_json)
