@@ -15,6 +15,7 @@
 
 #include <opencv2/imgcodecs.hpp>
 
+#include "acquisition/virtual/brush_profile.h"
 #include "acquisition/virtual/virtual_brush.h"
 #include "datasets/error.h"
 #include "imaging/photo_io.h"
@@ -81,13 +82,20 @@ TEST(BenchmarkOverlay, ShowsTheFootprintAndBothOutlinesInTheTrueFrame) {
 }
 
 TEST(BenchmarkOverlay, AnUnwritablePathIsNamed) {
-  const test::SmallSheetPhoto& r = test::SharedSmallSheetPhoto();
-  const Image8 gray = DecodePhotoGray(r.jpeg, "sheet-0.jpg");
-  SheetHomography truth;
-  std::copy(r.photo.photo_from_sheet.begin(), r.photo.photo_from_sheet.end(), truth.image_from_sheet.begin());
+  Image8 blank;
+  blank.width = 200;
+  blank.height = 100;
+  blank.pixels.assign(200 * 100, 200);
+  SheetHomography identity;
+  identity.image_from_sheet = {1, 0, 0, 0, 1, 0, 0, 0, 1};
+  PlannedStroke stroke;
+  stroke.x_mm = 100;
+  stroke.y_mm = 50;
+  stroke.pressure_mm = 4;
+  stroke.inclination_deg = 10;
   test::TempDir dir;
   try {
-    WriteBenchmarkOverlay(gray, truth, r.plan.strokes[0], 0.0, r.profile, FootprintExtraction(),
+    WriteBenchmarkOverlay(blank, identity, stroke, 0.0, LoadBrushProfile("fresh"), FootprintExtraction(),
                           dir.File("no/such/folder/o.png"));
     ADD_FAILURE() << "written";
   } catch (const Error& e) {

@@ -104,7 +104,7 @@ std::string MakeFile(const test::TempDir& dir, const std::string& name, const st
   const hid_t group = H5Gcreate2(file, "g", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
   const std::vector<double> a = {1.5, -2.0, 3.25};
   if (reversed) {
-    WriteDoubles(group, "b", b, 2);
+    WriteDoubles(group, "b", b, 4096);
     WriteDoubles(file, "a", a, 2);
     SetStringAttribute(group, "note", "a note is not content");
   } else {
