@@ -131,6 +131,80 @@ void CompareRegistration(const SheetRegistration& fitted, const Rigid2& truth, c
   summary->mark_offset_mm += fitted.mark_offset_mm;
 }
 
+// The registration marks against the truth: each mark's measured centre
+// line against where the brush truly put it (the true transform of the
+// planned path moved by the robot's repeatability, plus the brush's true
+// offset to the right of travel), and the fit repeated with the
+// repeatability taken out of the measurements, so that the transform's
+// error splits into what the robot's own scatter makes and what the
+// measurement and the estimator make.
+void DiagnoseMarks(const SheetRegistration& fitted, const Rigid2& truth, const Plan& plan, int sheet,
+                   const std::map<int, Point2>& repeat, const BrushProfile& profile,
+                   const RegistrationOptions& options, ScenarioSummary* summary) {
+  if (!fitted.IsUsable()) return;
+  std::vector<MarkMeasurement> corrected = fitted.marks;
+  // The marks' true centre lines at the same profiles (the repeatability
+  // in, the measurement's error out).
+  std::vector<MarkMeasurement> exact = fitted.marks;
+  const double c = std::cos(truth.angle_deg * kRad), sn = std::sin(truth.angle_deg * kRad);
+  for (MarkMeasurement& m : corrected) {
+    if (m.along_mm.empty()) continue;
+    const PlannedStroke& s = plan.strokes[static_cast<std::size_t>(m.stroke)];
+    const double ex = std::cos(s.direction_deg * kRad), ey = std::sin(s.direction_deg * kRad);
+    const Point2 shift = repeat.count(m.stroke) ? repeat.at(m.stroke) : Point2{0.0, 0.0};
+    // The shift and the right-hand normal in the sheet frame.
+    const double sx = c * shift.u - sn * shift.v, sy = sn * shift.u + c * shift.v;
+    const double nx = sn * ex + c * ey, ny = -(c * ex - sn * ey);
+    const double offset = SidewaysOffsetMm(profile, s.pressure_mm, s.inclination_deg);
+    std::vector<double> error;
+    MarkMeasurement& ideal = exact[static_cast<std::size_t>(&m - corrected.data())];
+    for (std::size_t k = 0; k < m.along_mm.size(); ++k) {
+      const double x0 = s.x_mm - (s.length_mm - m.along_mm[k]) * ex;
+      const double y0 = s.y_mm - (s.length_mm - m.along_mm[k]) * ey;
+      double tx = 0, ty = 0;
+      truth.Apply(x0, y0, &tx, &ty);
+      error.push_back((m.centre_x_mm[k] - tx - sx) * nx + (m.centre_y_mm[k] - ty - sy) * ny - offset);
+      m.centre_x_mm[k] -= sx;
+      m.centre_y_mm[k] -= sy;
+      ideal.centre_x_mm[k] = tx + sx + offset * nx;
+      ideal.centre_y_mm[k] = ty + sy + offset * ny;
+    }
+    std::nth_element(error.begin(), error.begin() + static_cast<std::ptrdiff_t>(error.size() / 2), error.end());
+    const double e = error[error.size() / 2];
+    const double across = sx * nx + sy * ny;
+    summary->mark_error_sum_squares += e * e;
+    summary->mark_repeat_sum_squares += across * across;
+    summary->mark_error_by_direction[static_cast<std::size_t>(
+        std::lround(std::fmod(std::fmod(s.direction_deg, 360.0) + 360.0, 360.0) / 90.0) % 4)] += e;
+    ++summary->mark_count_by_direction[static_cast<std::size_t>(
+        std::lround(std::fmod(std::fmod(s.direction_deg, 360.0) + 360.0, 360.0) / 90.0) % 4)];
+    ++summary->marks_compared;
+  }
+  std::vector<PlannedStroke> on_sheet;
+  for (const PlannedStroke& s : plan.strokes) {
+    if (s.sheet == sheet) on_sheet.push_back(s);
+  }
+  const SheetPlan& sp = plan.sheets[sheet];
+  const auto centre_error = [&](const SheetRegistration& r) {
+    double fx = 0, fy = 0, tx = 0, ty = 0;
+    r.Apply(0.5 * sp.width_mm, 0.5 * sp.height_mm, &fx, &fy);
+    truth.Apply(0.5 * sp.width_mm, 0.5 * sp.height_mm, &tx, &ty);
+    return std::hypot(fx - tx, fy - ty);
+  };
+  const SheetRegistration steady = FitSheetRegistration(sp, on_sheet, corrected, options);
+  if (steady.IsUsable()) {
+    summary->steady_centre_error_mm = std::max(summary->steady_centre_error_mm, centre_error(steady));
+    summary->steady_angle_error_deg =
+        std::max(summary->steady_angle_error_deg, std::abs(steady.angle_deg - truth.angle_deg));
+  }
+  const SheetRegistration ideal = FitSheetRegistration(sp, on_sheet, exact, options);
+  if (ideal.IsUsable()) {
+    summary->exact_centre_error_mm = std::max(summary->exact_centre_error_mm, centre_error(ideal));
+    summary->exact_angle_error_deg =
+        std::max(summary->exact_angle_error_deg, std::abs(ideal.angle_deg - truth.angle_deg));
+  }
+}
+
 // Fits the model to the unflagged footprints and compares its sideways
 // offset with the brush's over the grid.
 void CompareModelOffset(const std::vector<std::pair<PlannedStroke, FootprintVertices>>& footprints,
@@ -384,6 +458,20 @@ std::string ScenarioSummary::Report() const {
         << mark_offset_mm << " mm (true " << true_mark_offset_mm << " mm)";
   }
   if (!registration_notes.empty()) out << "; " << registration_notes;
+  if (marks_compared > 0) {
+    out << "\n  marks vs truth: centre line error RMS " << std::sqrt(mark_error_sum_squares / marks_compared)
+        << " mm, mean by direction 0/90/180/270 deg";
+    for (std::size_t d = 0; d < 4; ++d) {
+      out << (d == 0 ? " " : "/")
+          << (mark_count_by_direction[d] > 0 ? mark_error_by_direction[d] / mark_count_by_direction[d] : 0.0);
+    }
+    out << " mm; the robot's repeatability across them RMS "
+        << std::sqrt(mark_repeat_sum_squares / marks_compared)
+        << " mm; with it taken out, the transform within " << steady_centre_error_mm << " mm at the centre, "
+        << std::setprecision(4) << steady_angle_error_deg << std::setprecision(3)
+        << " deg; from the marks' true centre lines (the repeatability in), within " << exact_centre_error_mm
+        << " mm, " << std::setprecision(4) << exact_angle_error_deg << std::setprecision(3) << " deg";
+  }
   if (std::isfinite(model_offset_error_mm)) {
     out << "\n  fitted model: " << model_offset << "; vs the brush's (" << true_offset_min_mm << ".."
         << true_offset_max_mm << " mm): within " << model_offset_error_mm << " mm, RMS "
@@ -463,6 +551,7 @@ ScenarioSummary RunBenchmarkScenario(const BenchmarkScenario& scenario,
     const SheetMeasurement m = MeasureSheetPhoto(plan, sheet, traces, profile, photo, options.extraction,
                                                  options.homography, options.registration);
     CompareRegistration(m.registration, sheet_from_robot, plan.sheets[sheet], &summary);
+    DiagnoseMarks(m.registration, sheet_from_robot, plan, sheet, repeat, profile, options.registration, &summary);
     const SheetHomography& h = m.homography;
     summary.corners_planned += m.corners_planned;
     summary.corners_used += h.num_inliers;

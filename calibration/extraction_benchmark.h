@@ -13,6 +13,7 @@
 // This library links the renderer (acquisition) and the extraction
 // (calibration); the calibration library itself does not know the renderer.
 
+#include <array>
 #include <cstdint>
 #include <functional>
 #include <string>
@@ -174,6 +175,24 @@ struct ScenarioSummary {
   double transform_sigma_deg = 0.0;
   double mark_offset_mm = 0.0;
   double true_mark_offset_mm = 0.0;
+  // The marks against the truth (registered sheets): sums over the marks of
+  // the squared error of each one's measured centre line (median over its
+  // profiles, the robot's repeatability and the brush's offset taken out),
+  // mm^2, and of the repeatability's component across it, mm^2; the errors
+  // summed and counted per direction of travel (0, 90, 180, 270 deg); and
+  // the transform refitted with the repeatability taken out of the
+  // measurements against the truth: the largest distance at the sheet
+  // centre, mm, and angle, deg; and fitted to the marks' true centre lines
+  // (the repeatability in, no measurement error), the same figures.
+  int marks_compared = 0;
+  double mark_error_sum_squares = 0.0;
+  double mark_repeat_sum_squares = 0.0;
+  std::array<double, 4> mark_error_by_direction{};
+  std::array<int, 4> mark_count_by_direction{};
+  double steady_centre_error_mm = 0.0;
+  double steady_angle_error_deg = 0.0;
+  double exact_centre_error_mm = 0.0;
+  double exact_angle_error_deg = 0.0;
   // Why sheets were not registered, one per sheet ("" when all were).
   std::string registration_notes;
   // A bivariate cubic fitted to the unflagged footprints (all sheets run):
