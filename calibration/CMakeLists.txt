@@ -40,8 +40,8 @@ brushlab_add_library(NAME calibration_benchmark
     benchmark_families.cc
     benchmark_overlay.cc
     extraction_benchmark.cc
-  PUBLIC_LINK_LIBS brushlab_calibration brushlab_virtual_robot
-  PRIVATE_LINK_LIBS brushlab_modeling ${OpenCV_LIBS})
+  PUBLIC_LINK_LIBS brushlab_calibration brushlab_virtual_robot brushlab_modeling
+  PRIVATE_LINK_LIBS ${OpenCV_LIBS})
 
 brushlab_add_test(NAME calibration/truth_comparison_test SRCS truth_comparison_test.cc
   LINK_LIBS brushlab_calibration)

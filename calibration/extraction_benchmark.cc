@@ -245,6 +245,7 @@ void CompareModelOffset(const std::vector<std::pair<PlannedStroke, FootprintVert
   summary->model_offset_error_mm = worst;
   summary->model_offset_rms_mm = std::sqrt(sum_squares / points);
   summary->model_offset = ModelSidewaysOffset(model, grid.pressures_mm, grid.inclinations_deg).BriefReport();
+  summary->model = std::move(model);
 }
 
 }  // namespace
@@ -482,6 +483,16 @@ std::string ScenarioSummary::Report() const {
   return out.str();
 }
 
+BrushProfile ScenarioBrushProfile(const BenchmarkScenario& scenario) {
+  BrushProfile profile = LoadBrushProfile(scenario.brush);
+  if (scenario.dwell_contrast >= 0.0) profile.ink.dwell_contrast = scenario.dwell_contrast;
+  profile.geometry.offset_u_mm += scenario.offset_u_mm;
+  profile.geometry.offset_u_per_pressure += scenario.offset_u_per_pressure;
+  profile.geometry.offset_u_per_inclination += scenario.offset_u_per_inclination;
+  profile.Check();
+  return profile;
+}
+
 ScenarioSummary RunBenchmarkScenario(const BenchmarkScenario& scenario,
                                      const BenchmarkOptions& options) {
   options.Check();
@@ -494,12 +505,7 @@ ScenarioSummary RunBenchmarkScenario(const BenchmarkScenario& scenario,
   LayoutOptions layout;
   layout.registration_marks = 1;
   const Plan plan = MakeGridPlan(GridOptions(), layout);
-  BrushProfile profile = LoadBrushProfile(scenario.brush);
-  if (scenario.dwell_contrast >= 0.0) profile.ink.dwell_contrast = scenario.dwell_contrast;
-  profile.geometry.offset_u_mm += scenario.offset_u_mm;
-  profile.geometry.offset_u_per_pressure += scenario.offset_u_per_pressure;
-  profile.geometry.offset_u_per_inclination += scenario.offset_u_per_inclination;
-  profile.Check();
+  const BrushProfile profile = ScenarioBrushProfile(scenario);
   std::mt19937_64 random(options.seed);
   // Its own stream, so that the placement errors stay those of the seed.
   std::mt19937_64 repeat_random(options.seed ^ 0x9E3779B97F4A7C15ull);
@@ -578,7 +584,8 @@ ScenarioSummary RunBenchmarkScenario(const BenchmarkScenario& scenario,
   }
   summary.figures = comparison.Summary();
   if (summary.sheets_registered > 0) summary.mark_offset_mm /= summary.sheets_registered;
-  CompareModelOffset(fitted, plan.grid, profile, &summary);
+  // A model over part of the grid says nothing of the offset over the rest.
+  if (sheets == static_cast<int>(plan.sheets.size())) CompareModelOffset(fitted, plan.grid, profile, &summary);
   for (const PlannedStroke& s : plan.strokes) {
     if (s.role != StrokeRole::kRegistration) continue;
     summary.true_mark_offset_mm = SidewaysOffsetMm(profile, s.pressure_mm, s.inclination_deg);

@@ -16,6 +16,8 @@
 #include <array>
 #include <cstdint>
 #include <functional>
+#include <limits>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -27,6 +29,7 @@
 #include "calibration/sheet_registration.h"
 #include "calibration/truth_comparison.h"
 #include "datasets/session.h"
+#include "modeling/footprint_model.h"
 
 namespace brushlab {
 
@@ -62,6 +65,10 @@ struct BenchmarkScenario {
 std::vector<BenchmarkScenario> NamedBenchmarkScenarios();
 // Throws brushlab::Error naming the scenario and the names there are.
 BenchmarkScenario FindNamedBenchmarkScenario(const std::string& name);
+// The brush the scenario's robot holds: its profile with the scenario's
+// dwell contrast and sideways offset. Throws brushlab::Error for an unknown
+// profile or offsets out of the profile's range.
+BrushProfile ScenarioBrushProfile(const BenchmarkScenario& scenario);
 
 // One photo's measurement: what was extracted, its comparison with the
 // truth, and the time each stage took.
@@ -198,13 +205,16 @@ struct ScenarioSummary {
   // A bivariate cubic fitted to the unflagged footprints (all sheets run):
   // its sideways offset (modeling/sideways_offset.h) against the brush's
   // true one over the grid's (d, θ): the largest difference, mm, and the
-  // true range; NaN when too few footprints for the fit. Also the RMS of
+  // true range; NaN when too few footprints for the fit or when only some
+  // of the sheets were run (--sheets). Also the RMS of
   // the difference over the grid, mm.
-  double model_offset_error_mm = 0.0;
+  double model_offset_error_mm = std::numeric_limits<double>::quiet_NaN();
   double model_offset_rms_mm = 0.0;
   double true_offset_min_mm = 0.0;
   double true_offset_max_mm = 0.0;
   std::string model_offset;
+  // That model (none when too few footprints for the fit).
+  std::optional<FootprintModel> model;
   // Mean wall time per sheet, s.
   double decode_s = 0.0;
   double markers_s = 0.0;

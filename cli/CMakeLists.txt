@@ -14,6 +14,7 @@ add_executable(brushlab
   review_command.cc
   plan_commands.cc
   plan_evaluate_command.cc
+  plan_offset_command.cc
   planner_options.cc
   assess_command.cc
   refine_command.cc

@@ -29,6 +29,8 @@ void AddRobotEvaluateCommand(CLI::App* robot);
 void RegisterPlanCommands(CLI::App& app);
 // `plan evaluate` (cli/plan_evaluate_command.cc), under `plan`.
 void AddPlanEvaluateCommand(CLI::App* plan);
+// `plan evaluate-offset` (cli/plan_offset_command.cc), under `plan`.
+void AddPlanOffsetEvaluateCommand(CLI::App* plan);
 void RegisterReportCommands(CLI::App& app);  // report fit
 // assess, assess evaluate (cli/assess_command.cc).
 void RegisterAssessCommand(CLI::App& app);

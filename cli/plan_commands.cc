@@ -139,6 +139,7 @@ void RegisterPlanCommands(CLI::App& app) {
   });
 
   AddPlanEvaluateCommand(plan);
+  AddPlanOffsetEvaluateCommand(plan);
 
   // report plan: beside the other reports.
   CLI::App* report = nullptr;

@@ -9,6 +9,7 @@ brushlab_add_library(NAME planner
     glyph_image.cc
     image_input.cc
     medial_axis.cc
+    offset_evaluation.cc
     plan_file.cc
     plan_job.cc
     plan_report.cc
@@ -19,7 +20,7 @@ brushlab_add_library(NAME planner
     simulation.cc
     trajectory.cc
   PUBLIC_LINK_LIBS brushlab_modeling brushlab_virtual_robot brushlab_imaging brushlab_calibration
-  PRIVATE_LINK_LIBS ${OpenCV_LIBS} nlohmann_json::nlohmann_json)
+  PRIVATE_LINK_LIBS brushlab_calibration_benchmark ${OpenCV_LIBS} nlohmann_json::nlohmann_json)
 # The default data folder: the source tree's node_modules (tools/setup).
 target_compile_definitions(brushlab_planner PRIVATE BRUSHLAB_SOURCE_TREE="${PROJECT_SOURCE_DIR}")
 
@@ -35,3 +36,5 @@ brushlab_add_test(NAME planner/plan_job_test SRCS plan_job_test.cc
   LINK_LIBS brushlab_planner brushlab_test_synthetic ${OpenCV_LIBS})
 brushlab_add_test(NAME planner/assessment_test SRCS assessment_test.cc
   LINK_LIBS brushlab_planner brushlab_test_synthetic)
+brushlab_add_test(NAME planner/plan_program_test SRCS plan_program_test.cc
+  LINK_LIBS brushlab_planner)

@@ -173,9 +173,13 @@ RobotProgram MakePlanProgram(const std::vector<StrokeTrajectory>& strokes,
   return program;
 }
 
+BrushProfile WritingBrush(const VirtualWritingOptions& options) {
+  return options.profile ? *options.profile : LoadBrushProfile(options.brush);
+}
+
 VirtualInk RunOnVirtualRobot(const std::vector<std::string>& lines, const LayoutOptions& layout,
                              const VirtualWritingOptions& options) {
-  const BrushProfile profile = LoadBrushProfile(options.brush);
+  const BrushProfile profile = WritingBrush(options);
   VirtualControllerOptions c = ControllerOptionsFor(layout, profile);
   if (!options.placement_error) c.placement_sigma_along_mm = c.placement_sigma_across_mm = 0.0;
   c.seed = options.seed;
@@ -207,7 +211,7 @@ VirtualWriting WriteWithVirtualRobot(const RobotProgram& program, const LayoutOp
 
 VirtualWriting InkOnRaster(VirtualInk ink, const RasterFrame& frame,
                            const VirtualWritingOptions& options) {
-  const BrushProfile profile = LoadBrushProfile(options.brush);
+  const BrushProfile profile = WritingBrush(options);
   VirtualWriting out;
   out.lines = ink.lines;
   out.touchdowns = ink.touchdowns;

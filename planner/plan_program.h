@@ -16,6 +16,7 @@
 // sheet S" names the stroke for the controller (and the virtual robot).
 
 #include <cstdint>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -40,6 +41,9 @@ RobotProgram MakePlanProgram(const std::vector<StrokeTrajectory>& strokes,
 struct VirtualWritingOptions {
   // The virtual robot's true brush: a shipped profile name or a profile file.
   std::string brush = "fresh";
+  // The brush itself, when given (it wins over `brush`): one made for an
+  // evaluation, e.g. a shipped brush given a sideways offset.
+  std::optional<BrushProfile> profile;
   // Apply the profile's placement error per stroke.
   bool placement_error = true;
   std::uint64_t seed = 1;
@@ -55,6 +59,9 @@ struct VirtualWritingOptions {
     return o;
   }();
 };
+
+// The brush options.profile gives, else LoadBrushProfile(options.brush).
+BrushProfile WritingBrush(const VirtualWritingOptions& options);
 
 // What the virtual robot drew on the plan's sheet (sheet frame, mm).
 struct VirtualInk {
