@@ -13,8 +13,11 @@
 // This library links the renderer (acquisition) and the extraction
 // (calibration); the calibration library itself does not know the renderer.
 
+#include <array>
 #include <cstdint>
 #include <functional>
+#include <limits>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -26,6 +29,7 @@
 #include "calibration/sheet_registration.h"
 #include "calibration/truth_comparison.h"
 #include "datasets/session.h"
+#include "modeling/footprint_model.h"
 
 namespace brushlab {
 
@@ -61,6 +65,10 @@ struct BenchmarkScenario {
 std::vector<BenchmarkScenario> NamedBenchmarkScenarios();
 // Throws brushlab::Error naming the scenario and the names there are.
 BenchmarkScenario FindNamedBenchmarkScenario(const std::string& name);
+// The brush the scenario's robot holds: its profile with the scenario's
+// dwell contrast and sideways offset. Throws brushlab::Error for an unknown
+// profile or offsets out of the profile's range.
+BrushProfile ScenarioBrushProfile(const BenchmarkScenario& scenario);
 
 // One photo's measurement: what was extracted, its comparison with the
 // truth, and the time each stage took.
@@ -174,18 +182,39 @@ struct ScenarioSummary {
   double transform_sigma_deg = 0.0;
   double mark_offset_mm = 0.0;
   double true_mark_offset_mm = 0.0;
+  // The marks against the truth (registered sheets): sums over the marks of
+  // the squared error of each one's measured centre line (median over its
+  // profiles, the robot's repeatability and the brush's offset taken out),
+  // mm^2, and of the repeatability's component across it, mm^2; the errors
+  // summed and counted per direction of travel (0, 90, 180, 270 deg); and
+  // the transform refitted with the repeatability taken out of the
+  // measurements against the truth: the largest distance at the sheet
+  // centre, mm, and angle, deg; and fitted to the marks' true centre lines
+  // (the repeatability in, no measurement error), the same figures.
+  int marks_compared = 0;
+  double mark_error_sum_squares = 0.0;
+  double mark_repeat_sum_squares = 0.0;
+  std::array<double, 4> mark_error_by_direction{};
+  std::array<int, 4> mark_count_by_direction{};
+  double steady_centre_error_mm = 0.0;
+  double steady_angle_error_deg = 0.0;
+  double exact_centre_error_mm = 0.0;
+  double exact_angle_error_deg = 0.0;
   // Why sheets were not registered, one per sheet ("" when all were).
   std::string registration_notes;
   // A bivariate cubic fitted to the unflagged footprints (all sheets run):
   // its sideways offset (modeling/sideways_offset.h) against the brush's
   // true one over the grid's (d, θ): the largest difference, mm, and the
-  // true range; NaN when too few footprints for the fit. Also the RMS of
+  // true range; NaN when too few footprints for the fit or when only some
+  // of the sheets were run (--sheets). Also the RMS of
   // the difference over the grid, mm.
-  double model_offset_error_mm = 0.0;
+  double model_offset_error_mm = std::numeric_limits<double>::quiet_NaN();
   double model_offset_rms_mm = 0.0;
   double true_offset_min_mm = 0.0;
   double true_offset_max_mm = 0.0;
   std::string model_offset;
+  // That model (none when too few footprints for the fit).
+  std::optional<FootprintModel> model;
   // Mean wall time per sheet, s.
   double decode_s = 0.0;
   double markers_s = 0.0;
