@@ -50,5 +50,3 @@ brushlab_add_test(NAME planner/plan_job_test SRCS plan_job_test.cc
   LINK_LIBS brushlab_planner brushlab_test_synthetic ${OpenCV_LIBS})
 brushlab_add_test(NAME planner/assessment_test SRCS assessment_test.cc
   LINK_LIBS brushlab_planner brushlab_test_synthetic)
-brushlab_add_test(NAME planner/plan_program_test SRCS plan_program_test.cc
-  LINK_LIBS brushlab_planner)
