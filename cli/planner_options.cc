@@ -50,6 +50,14 @@ PlannerOptions MakePlannerOptions(const PlannerArgs& a) {
   o.centre_on_chord = !a.centre_on_medial_axis;
   o.range_policy = StringToRangePolicy(a.range_policy);
   o.trim_ends = !a.keep_ends;
+  o.corner_gesture = StringToCornerGesture(a.corner);
+  o.hook_flick_mm = a.hook_flick_mm;
+  o.vary_inclination = a.vary_inclination;
+  // Varying θ needs a rate limit (PlannerOptions::Check); 2 deg/mm unless set.
+  if (o.vary_inclination && o.max_inclination_rate_deg_per_mm <= 0.0) {
+    o.max_inclination_rate_deg_per_mm = 2.0;
+  }
+  o.max_inclination_deg = a.max_inclination_deg;
   o.Check();
   return o;
 }
@@ -91,6 +99,22 @@ void AddPlannerOptions(CLI::App* app, PlannerArgs& a) {
   app->add_option("--range-policy", a.range_policy,
                   "bound: keep d and θ within the model's training range; report: let d go "
                   "down to 0 where the model extrapolates, and count those samples.")
+      ->capture_default_str();
+  app->add_option("--corner", a.corner,
+                  "inside: at a sharp turn (--split-turn-deg) the brush lifts and presses again "
+                  "(lift) or stays down and turns at the corner (turn).")
+      ->capture_default_str();
+  app->add_option("--hook-flick-mm", a.hook_flick_mm,
+                  "inside: the flick of a hook: no lift at a sharp turn followed by less than "
+                  "this much of the stroke; the brush runs on and leaves along the hook while "
+                  "lifting, mm (0 = no flick).")
+      ->capture_default_str();
+  app->add_flag("--vary-inclination,!--no-vary-inclination", a.vary_inclination,
+                "inside: where a footprint sticks out, choose d and θ together (the largest "
+                "footprint inside, θ up to --max-inclination-deg) instead of pressing less at "
+                "the lowest θ; θ changes by at most --max-inclination-rate, 2 deg/mm unless set).");
+  app->add_option("--max-inclination-deg", a.max_inclination_deg,
+                  "The largest inclination searched (within the model's training range), deg.")
       ->capture_default_str();
   app->add_flag("--keep-ends", a.keep_ends,
                 "inside: write the end samples whose footprint sticks out even at the smallest "

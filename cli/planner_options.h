@@ -24,6 +24,10 @@ struct PlannerArgs {
   double extend_ends_mm = PlannerOptions().extend_ends_mm;
   bool centre_on_medial_axis = false;
   bool keep_ends = false;
+  std::string corner = CornerGestureToString(PlannerOptions().corner_gesture);
+  double hook_flick_mm = PlannerOptions().hook_flick_mm;
+  bool vary_inclination = PlannerOptions().vary_inclination;
+  double max_inclination_deg = PlannerOptions().max_inclination_deg;
   std::string range_policy = RangePolicyToString(PlannerOptions().range_policy);
 };
 

@@ -35,3 +35,5 @@ brushlab_add_test(NAME planner/plan_job_test SRCS plan_job_test.cc
   LINK_LIBS brushlab_planner brushlab_test_synthetic ${OpenCV_LIBS})
 brushlab_add_test(NAME planner/assessment_test SRCS assessment_test.cc
   LINK_LIBS brushlab_planner brushlab_test_synthetic)
+brushlab_add_test(NAME planner/gestures_test SRCS gestures_test.cc
+  LINK_LIBS brushlab_planner brushlab_test_synthetic)

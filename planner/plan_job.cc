@@ -180,6 +180,9 @@ PlanFileData MakePlanFile(const RequestedCharacters& characters, const PlanReque
                   {"inside_tolerance_mm", planner.inside_tolerance_mm},
                   {"max_pressure_rate", planner.max_pressure_rate},
                   {"max_inclination_rate_deg_per_mm", planner.max_inclination_rate_deg_per_mm},
+                  {"corner_turn", planner.corner_gesture == CornerGesture::kTurn ? 1.0 : 0.0},
+                  {"hook_flick_mm", planner.hook_flick_mm},
+                  {"vary_inclination", planner.vary_inclination ? 1.0 : 0.0},
                   {"size_mm", options.passage.size_mm},
                   {"px_per_mm", options.check.simulation.px_per_mm}};
   file.strokes = plan.strokes;

@@ -11,6 +11,9 @@ namespace brushlab {
 namespace {
 
 constexpr double kPi = 3.14159265358979323846;
+// CornerGesture::kTurn: the first move after the corner advances at least
+// this much in the new direction, mm.
+constexpr double kCornerMinMoveMm = 0.5;
 
 // Distance from p to segment ab and the closest point.
 double SegmentDistance(const Vec2& p, const Vec2& a, const Vec2& b, Vec2* closest) {
@@ -425,7 +428,76 @@ void ShrinkInside(FootprintEvaluator& e, const Region& outline, const Trail& tra
   *d = lo;
 }
 
+// The area of the footprint at the evaluator's (d, θ), mm^2 (shoelace).
+double FootprintArea(const FootprintEvaluator& e) {
+  double twice = 0.0;
+  for (int k = 0, j = 7; k < 8; j = k++) {
+    twice += e.vertex(j).x() * e.vertex(k).y() - e.vertex(k).x() * e.vertex(j).y();
+  }
+  return 0.5 * std::abs(twice);
+}
+
+// PlannerOptions::vary_inclination: among the candidate inclinations, each
+// pressed as hard as width matching asks and then shrunk inside, the pair
+// whose footprint is largest and inside; (d, θ) is left as it is when no
+// candidate fits better.
+void ChooseInclination(FootprintEvaluator& e, const Region& region, const Trail& trail,
+                       const CentrePath& path, const MedialSample& medial, double target_mm,
+                       const Bounds& b, double previous_deg, double max_step_deg,
+                       const PlannerOptions& o, double* d, double* t) {
+  const auto fits = [&](double dd, double tt) {
+    e.Evaluate(dd, tt);
+    const Trail here = PursuitPlacement(e, trail, path, medial.arc_mm, medial.tangent);
+    return !OutsideBeyond(PlaceAtTool(e, here.tool, here.heading), region, o.inside_tolerance_mm);
+  };
+  if (!fits(*d, *t)) return;
+  e.Evaluate(*d, *t);
+  double best_area = FootprintArea(e);
+  double best_d = *d, best_t = *t;
+  // The candidates lie within the rate limit of the previous sample's θ, so
+  // that the limit does not move θ afterwards (and the footprint out of the
+  // outline): θ climbs or falls gradually along the stroke.
+  const int n = o.inclination_candidates;
+  for (int j = 0; j < n; ++j) {
+    double tt = std::clamp(previous_deg + max_step_deg * (2.0 * j / (n - 1) - 1.0), b.t_min, b.t_max);
+    if (std::abs(tt - *t) < 1e-9) continue;
+    double dd = *d;
+    MatchWidth(e, target_mm, b, /*fix_theta=*/true, o, &dd, &tt);
+    ShrinkInside(e, region, trail, path, medial.arc_mm, medial.tangent, o, b.d_min, &dd, tt);
+    if (!fits(dd, tt)) continue;
+    const double area = FootprintArea(e);
+    if (area > best_area + 1e-6) {
+      best_area = area;
+      best_d = dd;
+      best_t = tt;
+    }
+  }
+  *d = best_d;
+  *t = best_t;
+  e.Evaluate(*d, *t);
+}
+
+double PolylineLength(const Polyline2& line) {
+  double length = 0.0;
+  for (std::size_t i = 1; i < line.size(); ++i) length += (line[i] - line[i - 1]).norm();
+  return length;
+}
+
 }  // namespace
+
+std::string CornerGestureToString(CornerGesture gesture) {
+  switch (gesture) {
+    case CornerGesture::kLift: return "lift";
+    case CornerGesture::kTurn: return "turn";
+  }
+  THROW_CHECK_MSG(false, "unknown corner gesture");
+}
+
+CornerGesture StringToCornerGesture(const std::string& text) {
+  if (text == "lift") return CornerGesture::kLift;
+  if (text == "turn") return CornerGesture::kTurn;
+  throw Error("unknown corner gesture '" + text + "' (lift or turn)");
+}
 
 std::string PlannerMethodToString(PlannerMethod method) {
   switch (method) {
@@ -523,6 +595,12 @@ void PlannerOptions::Check() const {
           "need 0 <= split_turn_deg < 180 and split_window_mm > 0");
   require(max_pressure_rate >= 0.0 && max_inclination_rate_deg_per_mm >= 0.0,
           "rate limits must be >= 0 (0 = unlimited)");
+  require(hook_flick_mm >= 0.0, "hook_flick_mm must be >= 0");
+  require(inclination_candidates >= 2, "inclination_candidates must be >= 2");
+  require(!vary_inclination || max_inclination_rate_deg_per_mm > 0.0,
+          "vary_inclination needs max_inclination_rate_deg_per_mm > 0 (a jump of θ moves the "
+          "footprint far along the stroke: its centre lies behind the tool point by c_v, "
+          "which grows with θ)");
 }
 
 FootprintEvaluator::FootprintEvaluator(const FootprintModel& model)
@@ -679,7 +757,9 @@ StrokeTrajectory PlanStroke(const CharacterStroke& stroke, const FootprintModel&
     targets = smooth;
   }
   const CentrePath path(targets);
-  const auto place_all = [&](bool improve) {
+  // `choose`: vary the inclination where a footprint is shrunk (the first
+  // pass only; the later pass only lowers d at the inclination chosen).
+  const auto place_all = [&](bool improve, bool choose) {
     Trail trail;
     for (std::size_t i = 0; i < n; ++i) {
       PlannedSample& s = out.samples[i];
@@ -690,8 +770,19 @@ StrokeTrajectory PlanStroke(const CharacterStroke& stroke, const FootprintModel&
         PaperShrink(e, region, SheetFromFootprint(here.tool, here.heading, e.centre()),
                     here.heading, bounds, options, &fd, &ft);
       } else if (improve && inside) {
+        const double matched = fd;
         ShrinkInside(e, region, trail, path, s.medial.arc_mm, s.medial.tangent, options,
                      bounds.d_min, &fd, ft);
+        if (choose && options.vary_inclination && fd < matched) {
+          const double target = s.medial.width_mm() + options.width_margin_mm;
+          const bool first = i == 0;
+          const double previous = first ? ft : out.samples[i - 1].inclination_deg;
+          const double step = first ? 0.0
+                                    : options.max_inclination_rate_deg_per_mm *
+                                          (s.medial.arc_mm - out.samples[i - 1].medial.arc_mm);
+          ChooseInclination(e, region, trail, path, s.medial, target, bounds, previous, step,
+                            options, &fd, &ft);
+        }
       }
       if (improve && (fd != s.pressure_mm || ft != s.inclination_deg)) ++out.shrunk;
       s.pressure_mm = fd;
@@ -700,12 +791,12 @@ StrokeTrajectory PlanStroke(const CharacterStroke& stroke, const FootprintModel&
       trail = PursuitPlacement(e, trail, path, s.medial.arc_mm, s.medial.tangent);
     }
   };
-  place_all(true);
+  place_all(true, true);
   limit_rates();
   // A drop spread backwards moves the tool points before it; check those
   // footprints again (shrinking only lowers d, so this settles).
   if (inside) {
-    place_all(true);
+    place_all(true, false);
     limit_rates();
   }
 
@@ -791,17 +882,58 @@ std::vector<StrokeTrajectory> PlanCharacters(const std::vector<Character>& chara
   for (std::size_t c = 0; c < characters.size(); ++c) {
     for (std::size_t k = 0; k < characters[c].strokes.size(); ++k) {
       const CharacterStroke& stroke = characters[c].strokes[k];
-      const std::vector<Polyline2> parts =
+      std::vector<Polyline2> parts =
           split && stroke.median_width.empty() ? SplitAtSharpTurns(stroke.median, options.split_turn_deg, options.split_window_mm)
                 : std::vector<Polyline2>{stroke.median};
+      // The flick of a hook: no lift before a short last part.
+      if (parts.size() > 1 && options.hook_flick_mm > 0.0 &&
+          PolylineLength(parts.back()) < options.hook_flick_mm) {
+        Polyline2& before = parts[parts.size() - 2];
+        before.insert(before.end(), parts.back().begin() + 1, parts.back().end());
+        parts.pop_back();
+      }
+      const bool turn = options.corner_gesture == CornerGesture::kTurn && parts.size() > 1;
+      double offset_mm = 0.0;
       for (std::size_t p = 0; p < parts.size(); ++p) {
         CharacterStroke piece{stroke.outline, stroke.holes, parts[p],
                               parts.size() == 1 ? stroke.median_width : std::vector<double>{}};
         StrokeTrajectory s = PlanStroke(piece, model, options);
         s.character = static_cast<int>(c);
         s.stroke = static_cast<int>(k);
-        s.part = static_cast<int>(p);
-        out.push_back(std::move(s));
+        s.part = turn ? 0 : static_cast<int>(p);
+        if (turn && p > 0) {
+          // The brush stays down: this part's samples continue the previous
+          // part's run, their arc lengths along the whole medial axis.
+          StrokeTrajectory& run = out.back();
+          // The move from the corner goes the new way: samples whose tool
+          // point lies behind the last one (the new part's extension back
+          // into the corner) would turn the brush backwards.
+          std::size_t first = 0;
+          if (!run.samples.empty()) {
+            const Vec2 from = run.samples.back().tool;
+            while (first + 1 < s.samples.size()) {
+              const double h = s.samples[first].heading_deg * 3.14159265358979323846 / 180.0;
+              if ((s.samples[first].tool - from).dot(Vec2(std::cos(h), std::sin(h))) >
+                  kCornerMinMoveMm) {
+                break;
+              }
+              ++first;
+            }
+          }
+          for (std::size_t j = first; j < s.samples.size(); ++j) {
+            PlannedSample sample = s.samples[j];
+            sample.medial.arc_mm += offset_mm;
+            run.samples.push_back(sample);
+          }
+          run.width_iterations += s.width_iterations;
+          run.shrunk += s.shrunk;
+          run.outside += s.outside;
+          run.out_of_range += s.out_of_range;
+          run.median = stroke.median;
+        } else {
+          out.push_back(std::move(s));
+        }
+        offset_mm += PolylineLength(parts[p]);
       }
     }
   }

@@ -68,6 +68,15 @@ enum class RangePolicy {
 std::string RangePolicyToString(RangePolicy policy);
 RangePolicy StringToRangePolicy(const std::string& text);
 
+// What the brush does at a sharp turn of the medial axis (kInside, see
+// PlannerOptions::split_turn_deg).
+enum class CornerGesture {
+  kLift,  // "lift": the stroke is written in two parts; the brush lifts and presses again
+  kTurn,  // "turn": each side is planned as a part, but the brush stays down and turns at the corner
+};
+std::string CornerGestureToString(CornerGesture gesture);
+CornerGesture StringToCornerGesture(const std::string& text);
+
 struct PlannerOptions {
   PlannerMethod method = PlannerMethod::kInside;
   MedialAxisOptions medial;
@@ -107,6 +116,23 @@ struct PlannerOptions {
   // deg, 0 = never.
   double split_turn_deg = 60.0;
   double split_window_mm = 3.0;
+  // kInside: at a sharp turn (above), whether the brush lifts and presses
+  // again or stays down and turns at the corner.
+  CornerGesture corner_gesture = CornerGesture::kLift;
+  // kInside: the flick of a hook. Where a sharp turn is followed by less
+  // than this much of the medial axis (the hook at the end of 竖钩), the
+  // brush does not lift at the turn: it runs on through it and leaves along
+  // the hook's direction while lifting (d follows the narrowing hook, and
+  // the tip is left where the smallest footprint no longer fits), mm;
+  // 0 = no flick (the turn is treated as any other).
+  double hook_flick_mm = 0.0;
+  // kInside: a footprint that sticks out at the lower inclination bound is
+  // not only pressed less: (d, θ) is chosen among `inclination_candidates`
+  // inclinations evenly spread over the search bounds, each with the largest
+  // d inside, as the pair whose footprint has the largest area (best fills
+  // the local outline without leaving it); false = θ at its lower bound.
+  bool vary_inclination = false;
+  int inclination_candidates = 10;
   // kInside: the medial axis is extended at both ends along its end
   // directions by up to this much, stopping this far short of the outline
   // (`extend_clearance_mm`), so that the (shrunk) footprints reach into the
