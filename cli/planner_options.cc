@@ -53,9 +53,11 @@ PlannerOptions MakePlannerOptions(const PlannerArgs& a) {
   o.corner_gesture = StringToCornerGesture(a.corner);
   o.hook_flick_mm = a.hook_flick_mm;
   o.vary_inclination = a.vary_inclination;
-  // Varying θ needs a rate limit (PlannerOptions::Check); 2 deg/mm unless set.
+  // Varying θ needs a rate limit (PlannerOptions::Check); 0.5 deg/mm unless
+  // set: at 2 deg/mm the virtual robot's ink spreads where the brush tilts
+  // (written outlying 0.09 at 0.5 against 0.49 at 2, on 10 characters).
   if (o.vary_inclination && o.max_inclination_rate_deg_per_mm <= 0.0) {
-    o.max_inclination_rate_deg_per_mm = 2.0;
+    o.max_inclination_rate_deg_per_mm = 0.5;
   }
   o.max_inclination_deg = a.max_inclination_deg;
   o.Check();
@@ -112,7 +114,7 @@ void AddPlannerOptions(CLI::App* app, PlannerArgs& a) {
   app->add_flag("--vary-inclination,!--no-vary-inclination", a.vary_inclination,
                 "inside: where a footprint sticks out, choose d and θ together (the largest "
                 "footprint inside, θ up to --max-inclination-deg) instead of pressing less at "
-                "the lowest θ; θ changes by at most --max-inclination-rate, 2 deg/mm unless set).");
+                "the lowest θ; θ changes by at most --max-inclination-rate, 0.5 deg/mm unless set).");
   app->add_option("--max-inclination-deg", a.max_inclination_deg,
                   "The largest inclination searched (within the model's training range), deg.")
       ->capture_default_str();
