@@ -912,7 +912,7 @@ std::vector<StrokeTrajectory> PlanCharacters(const std::vector<Character>& chara
           if (!run.samples.empty()) {
             const Vec2 from = run.samples.back().tool;
             while (first + 1 < s.samples.size()) {
-              const double h = s.samples[first].heading_deg * 3.14159265358979323846 / 180.0;
+              const double h = s.samples[first].heading_deg * kPi / 180.0;
               if ((s.samples[first].tool - from).dot(Vec2(std::cos(h), std::sin(h))) >
                   kCornerMinMoveMm) {
                 break;
