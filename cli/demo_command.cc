@@ -34,8 +34,8 @@
 #include "planner/evaluation.h"
 #include "planner/plan_file.h"
 #include "planner/plan_job.h"
-#include "planner/plan_report.h"
 #include "reports/fit_report.h"
+#include "reports/plan_report.h"
 
 namespace brushlab::cli {
 namespace {

@@ -9,7 +9,7 @@
 #include "cli/planner_options.h"
 #include "datasets/error.h"
 #include "planner/plan_job.h"
-#include "planner/plan_report.h"
+#include "reports/plan_report.h"
 
 namespace brushlab::cli {
 namespace {

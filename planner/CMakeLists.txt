@@ -11,7 +11,6 @@ brushlab_add_library(NAME planner
     medial_axis.cc
     plan_file.cc
     plan_job.cc
-    plan_report.cc
     plan_program.cc
     plan_refinement.cc
     plan_writing.cc

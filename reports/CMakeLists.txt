@@ -1,14 +1,18 @@
-# Pages a person reads: the fit-error report of a footprint model and the
-# calibration report of a session (self-contained HTML with inline SVG
-# figures, summary.json, a PDF through Chromium), on one HTML/SVG toolkit.
+# Pages a person reads: the fit-error report of a footprint model, the
+# calibration report of a session and the page about a plan (self-contained
+# HTML with inline SVG figures, summary files, a PDF through Chromium), on
+# one HTML/SVG toolkit.
 brushlab_add_library(NAME reports
   SRCS
     calibration_report.cc
     fit_report.cc
     html_page.cc
+    plan_report.cc
     svg_plot.cc
   PUBLIC_LINK_LIBS brushlab_datasets brushlab_modeling brushlab_calibration brushlab_planner
   PRIVATE_LINK_LIBS nlohmann_json::nlohmann_json)
 
 brushlab_add_test(NAME reports/svg_plot_test SRCS svg_plot_test.cc LINK_LIBS brushlab_reports)
 brushlab_add_test(NAME reports/html_page_test SRCS html_page_test.cc LINK_LIBS brushlab_reports)
+brushlab_add_test(NAME reports/plan_report_test SRCS plan_report_test.cc
+  LINK_LIBS brushlab_reports brushlab_test_synthetic ${OpenCV_LIBS})
