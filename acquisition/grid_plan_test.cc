@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cmath>
 #include <map>
+#include <numbers>
 
 #include "datasets/error.h"
 #include "datasets/schema.h"
@@ -13,7 +14,6 @@
 namespace brushlab {
 namespace {
 
-constexpr double kPi = 3.14159265358979323846;
 
 struct Box {
   double x0, y0, x1, y1;
@@ -23,8 +23,8 @@ struct Box {
 // The area a stroke occupies: its line from start to dwell, its reference
 // line to the right, widened by `pad` on each side.
 Box StrokeBox(const PlannedStroke& s, const LayoutOptions& layout, double pad) {
-  const double dx = std::cos(s.direction_deg * kPi / 180.0);
-  const double dy = std::sin(s.direction_deg * kPi / 180.0);
+  const double dx = std::cos(s.direction_deg * std::numbers::pi / 180.0);
+  const double dy = std::sin(s.direction_deg * std::numbers::pi / 180.0);
   const double sx = s.x_mm - s.length_mm * dx, sy = s.y_mm - s.length_mm * dy;
   // Right of travel is (dy, -dx).
   const double rx = s.x_mm + (layout.reference_offset_mm + layout.reference_length_mm) * dy;

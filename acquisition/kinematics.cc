@@ -1,11 +1,11 @@
 #include "acquisition/kinematics.h"
 
 #include <cmath>
+#include <numbers>
 
 namespace brushlab {
 namespace {
-constexpr double kPi = 3.14159265358979323846;
-constexpr double kRad = kPi / 180.0;
+constexpr double kRad = std::numbers::pi / 180.0;
 }  // namespace
 
 RollPitch RollPitchFor(double inclination_deg, double direction_deg) {

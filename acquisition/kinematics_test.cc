@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <numbers>
 #include <random>
 
 #include "tests/test_support.h"
@@ -10,12 +11,11 @@
 namespace brushlab {
 namespace {
 
-constexpr double kPi = 3.14159265358979323846;
 
 // The axis a stroke needs, written out independently of the A/B formulas:
 // the handle leans by θ from the vertical towards the direction of travel.
 Axis3 ExpectedAxis(double theta_deg, double phi_deg) {
-  const double t = theta_deg * kPi / 180, p = phi_deg * kPi / 180;
+  const double t = theta_deg * std::numbers::pi / 180, p = phi_deg * std::numbers::pi / 180;
   return {std::sin(t) * std::cos(p), std::sin(t) * std::sin(p), std::cos(t)};
 }
 
@@ -57,7 +57,7 @@ TEST(Kinematics, PressureLowersTheToolPointBelowTouch) {
   const double length = 40;
   for (double t : {5.0, 20.0, 50.0}) {
     const double touch = ToolPointZ(0, t, length);
-    EXPECT_NEAR(touch, length * std::cos(t * kPi / 180), 1e-12);
+    EXPECT_NEAR(touch, length * std::cos(t * std::numbers::pi / 180), 1e-12);
     EXPECT_NEAR(touch - ToolPointZ(7.5, t, length), 7.5, 1e-12);
     // The undeformed tip at touch lies exactly on the paper (z = 0).
     const Axis3 axis = BrushAxis(RollPitchFor(t, 90));

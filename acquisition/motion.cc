@@ -4,6 +4,7 @@
 #include <charconv>
 #include <cstdio>
 #include <cmath>
+#include <numbers>
 #include <sstream>
 
 #include "acquisition/kinematics.h"
@@ -12,8 +13,7 @@
 namespace brushlab {
 namespace {
 
-constexpr double kPi = 3.14159265358979323846;
-constexpr double kRad = kPi / 180.0;
+constexpr double kRad = std::numbers::pi / 180.0;
 // Poses closer than this are the same (a move to them is dropped).
 constexpr double kSamePoseTolerance = 1e-9;
 

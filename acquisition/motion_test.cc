@@ -10,6 +10,7 @@
 #include <cstdlib>
 #include <fstream>
 #include <map>
+#include <numbers>
 #include <regex>
 #include <sstream>
 
@@ -21,7 +22,6 @@
 namespace brushlab {
 namespace {
 
-constexpr double kPi = 3.14159265358979323846;
 constexpr double kEps = 1e-9;
 
 struct V3 {
@@ -31,7 +31,7 @@ struct V3 {
 // The brush axis a stroke needs, written out from the lean alone: θ from
 // the vertical towards the direction of travel φ (docs/design.md, kinematics.h).
 V3 ExpectedAxis(double theta_deg, double phi_deg) {
-  const double t = theta_deg * kPi / 180, p = phi_deg * kPi / 180;
+  const double t = theta_deg * std::numbers::pi / 180, p = phi_deg * std::numbers::pi / 180;
   return {std::sin(t) * std::cos(p), std::sin(t) * std::sin(p), std::cos(t)};
 }
 
@@ -60,8 +60,8 @@ struct Uv {
   double u, v;
 };
 Uv ToUv(const PlannedStroke& s, const LayoutOptions& layout, double x, double y) {
-  const double dx = std::cos(s.direction_deg * kPi / 180);
-  const double dy = std::sin(s.direction_deg * kPi / 180);
+  const double dx = std::cos(s.direction_deg * std::numbers::pi / 180);
+  const double dy = std::sin(s.direction_deg * std::numbers::pi / 180);
   const double px = x - (s.x_mm + layout.sheet_origin_x_mm);
   const double py = y - (s.y_mm + layout.sheet_origin_y_mm);
   // (dx, dy, 0) x (0, 0, 1) = (dy, -dx, 0).

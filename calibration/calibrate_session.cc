@@ -21,6 +21,7 @@
 #include "calibration/truth_comparison.h"
 #include "datasets/error.h"
 #include "datasets/provenance.h"
+#include "datasets/statistics.h"
 
 namespace brushlab {
 namespace {

@@ -17,6 +17,7 @@
 #include "acquisition/virtual/virtual_brush.h"
 #include "calibration/benchmark_overlay.h"
 #include "datasets/error.h"
+#include "datasets/statistics.h"
 #include "imaging/photo_io.h"
 #include "modeling/footprint_model.h"
 #include "modeling/sideways_offset.h"

@@ -271,7 +271,7 @@ std::string ExtractionBriefReport(const std::vector<FootprintExtraction>& extrac
   std::ostringstream out;
   out.precision(3);
   out << found << "/" << extractions.size() << " found, " << clean << " unflagged, median quality "
-      << (quality.empty() ? kNaN : Median(quality));
+      << (quality.empty() ? kNaN : UpperMedian(quality));
   return out.str();
 }
 

@@ -4,6 +4,7 @@
 #include <cmath>
 
 #include "datasets/error.h"
+#include "datasets/statistics.h"
 
 namespace brushlab {
 namespace {
@@ -46,9 +47,7 @@ bool FitLine(std::vector<PixelPoint> points, int min_points, std::array<double, 
     if (pass == 1) break;
     std::vector<double> distance;
     for (const PixelPoint& p : points) distance.push_back(std::abs(a * p[0] + b * p[1] - (*line)[2]));
-    std::vector<double> sorted = distance;
-    std::nth_element(sorted.begin(), sorted.begin() + sorted.size() / 2, sorted.end());
-    const double limit = std::max(0.05, 4.0 * 1.4826 * sorted[sorted.size() / 2]);
+    const double limit = std::max(0.05, 4.0 * 1.4826 * UpperMedian(distance));
     std::vector<PixelPoint> kept;
     for (std::size_t i = 0; i < points.size(); ++i) {
       if (distance[i] <= limit) kept.push_back(points[i]);

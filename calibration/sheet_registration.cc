@@ -14,6 +14,7 @@
 #include <ceres/ceres.h>
 
 #include "datasets/error.h"
+#include "datasets/statistics.h"
 
 namespace brushlab {
 namespace {
@@ -28,19 +29,6 @@ constexpr int kTransformParameters = 5;
 constexpr double kPaperQuantile = 0.8;
 // The least darkening of a body below the paper, as a fraction of the paper.
 constexpr double kMinContrast = 0.15;
-
-double Median(std::vector<double> v) {
-  if (v.empty()) return kNaN;
-  const std::size_t mid = v.size() / 2;
-  std::nth_element(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(mid), v.end());
-  return v[mid];
-}
-
-double Quantile(std::vector<double> v, double q) {
-  if (v.empty()) return kNaN;
-  std::sort(v.begin(), v.end());
-  return v[static_cast<std::size_t>(std::clamp(q, 0.0, 1.0) * static_cast<double>(v.size() - 1))];
-}
 
 // The grey level at a sheet point: through the homography, then the lens.
 class PhotoSampler {
@@ -99,7 +87,7 @@ bool ProfileCentre(const PhotoSampler& photo, double qx, double qy, double nx, d
     g[i] = photo.At(qx + t[i] * nx, qy + t[i] * ny);
     if (!std::isfinite(g[i])) return false;
   }
-  const double paper = Quantile(g, kPaperQuantile);
+  const double paper = LowerQuantile(g, kPaperQuantile);
   const double darkest = *std::min_element(g.begin(), g.end());
   if (!(paper - darkest > kMinContrast * paper)) return false;
   // Runs below the half level between the paper and the darkest sample.
@@ -133,7 +121,7 @@ bool ProfileCentre(const PhotoSampler& photo, double qx, double qy, double nx, d
   std::vector<double> inside;
   const int quarter = (run.b - run.a) / 4;
   for (int k = run.a + quarter; k <= run.b - quarter; ++k) inside.push_back(g[k]);
-  const double level = 0.5 * (paper + Median(inside));
+  const double level = 0.5 * (paper + UpperMedian(inside));
   int a = run.a, b = run.b;
   while (a > 0 && g[a - 1] < level) --a;
   while (a < b && g[a] >= level) ++a;
@@ -328,7 +316,7 @@ std::vector<MarkMeasurement> MeasureMarks(const PhotoSampler& photo, const std::
       across.push_back((qx + t * nx - px) * std::sin(s.direction_deg * kRad) -
                        (qy + t * ny - py) * std::cos(s.direction_deg * kRad));
     }
-    m.across_mm = across.empty() ? kNaN : Median(across);
+    m.across_mm = across.empty() ? kNaN : UpperMedian(across);
     m.residual_mm = kNaN;
     out.push_back(std::move(m));
   }
@@ -498,7 +486,7 @@ SheetRegistration FitSheetRegistration(const SheetPlan& sheet, const std::vector
   int rejected = 0;
   for (std::size_t j = 0; j < costs.size(); ++j) {
     if (!use[j]) continue;
-    const double residual = std::abs(Median(MarkResiduals(costs[j], fit.p, fit.offset)));
+    const double residual = std::abs(UpperMedian(MarkResiduals(costs[j], fit.p, fit.offset)));
     if (residual > o.max_mark_residual_mm) {
       use[j] = false;
       ++rejected;
@@ -509,7 +497,7 @@ SheetRegistration FitSheetRegistration(const SheetPlan& sheet, const std::vector
   double sum = 0.0;
   for (std::size_t j = 0; j < costs.size(); ++j) {
     if (marks[j].along_mm.empty()) continue;
-    marks[j].residual_mm = Median(MarkResiduals(costs[j], fit.p, fit.offset));
+    marks[j].residual_mm = UpperMedian(MarkResiduals(costs[j], fit.p, fit.offset));
     marks[j].used = use[j];
     if (use[j]) {
       sum += marks[j].residual_mm * marks[j].residual_mm;

@@ -9,6 +9,7 @@
 
 #include <cmath>
 #include <fstream>
+#include <numbers>
 #include <random>
 
 #include "acquisition/grid_plan.h"
@@ -26,7 +27,7 @@
 namespace brushlab {
 namespace {
 
-constexpr double kRad = 3.14159265358979323846 / 180.0;
+constexpr double kRad = std::numbers::pi / 180.0;
 
 Plan OneSheetPlan(bool marks) {
   GridOptions grid;

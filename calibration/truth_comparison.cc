@@ -1,6 +1,7 @@
 #include "calibration/truth_comparison.h"
 
 #include "calibration/footprint_extraction.h"
+#include "datasets/statistics.h"
 
 #include <algorithm>
 #include <cmath>
@@ -14,13 +15,6 @@ namespace {
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
 }  // namespace
-
-double Quantile(std::vector<double> values, double q) {
-  if (values.empty()) return kNaN;
-  std::sort(values.begin(), values.end());
-  const double position = std::clamp(q, 0.0, 1.0) * static_cast<double>(values.size() - 1);
-  return values[std::min(values.size() - 1, static_cast<std::size_t>(position + 0.5))];
-}
 
 FootprintTruthError CompareWithTruth(int stroke, const FootprintVertices& measured,
                                      std::uint32_t flags, const FootprintVertices& truth) {

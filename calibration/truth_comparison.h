@@ -97,9 +97,4 @@ class TruthComparison {
   std::vector<FootprintTruthError> footprints_;
 };
 
-// The q-quantile (q in [0, 1]) of `values`: the order statistic at
-// q (n - 1) rounded to the nearest (halves up), so that every figure is a
-// measured error; NaN for none.
-double Quantile(std::vector<double> values, double q);
-
 }  // namespace brushlab

@@ -26,17 +26,6 @@ FootprintVertices Moved(const FootprintVertices& truth, double du, double dv) {
   return v;
 }
 
-TEST(Quantile, IsTheNearestOrderStatistic) {
-  // Positions q * 3 in the sorted {1, 2, 3, 4}: 1.5 rounds up to 2, 0.75 to
-  // 1, 2.85 to 3.
-  EXPECT_DOUBLE_EQ(Quantile({4, 1, 3, 2}, 0.5), 3.0);
-  EXPECT_DOUBLE_EQ(Quantile({4, 1, 3, 2}, 0.25), 2.0);
-  EXPECT_DOUBLE_EQ(Quantile({4, 1, 3, 2}, 0.95), 4.0);
-  EXPECT_DOUBLE_EQ(Quantile({4, 1, 3, 2}, 0.0), 1.0);
-  EXPECT_DOUBLE_EQ(Quantile({4, 1, 3, 2}, 1.0), 4.0);
-  EXPECT_TRUE(std::isnan(Quantile({}, 0.5)));
-}
-
 TEST(CompareWithTruth, ErrorsPerVertex) {
   const FootprintVertices truth = Truth();
   FootprintVertices measured = Moved(truth, 0.03, -0.04);

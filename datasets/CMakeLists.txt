@@ -16,6 +16,7 @@ brushlab_add_library(NAME datasets
     schema.cc
     session.cc
     session_journal.cc
+    statistics.cc
     summary.cc
   PRIVATE_LINK_LIBS brushlab_hdf5 OpenSSL::Crypto PkgConfig::UUID PkgConfig::LIBDEFLATE)
 
@@ -32,6 +33,8 @@ brushlab_add_test(NAME datasets/schema_test SRCS schema_test.cc
 brushlab_add_test(NAME datasets/file_transaction_test SRCS file_transaction_test.cc
   LINK_LIBS brushlab_datasets brushlab_hdf5)
 brushlab_add_test(NAME datasets/footprint_test SRCS footprint_test.cc
+  LINK_LIBS brushlab_datasets)
+brushlab_add_test(NAME datasets/statistics_test SRCS statistics_test.cc
   LINK_LIBS brushlab_datasets)
 brushlab_add_test(NAME datasets/record_table_test SRCS record_table_test.cc
   LINK_LIBS brushlab_datasets brushlab_hdf5)

@@ -3,18 +3,18 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <numbers>
 
 namespace brushlab {
 namespace {
 
-constexpr double kPi = 3.14159265358979323846;
 
 // An ellipse centred at (cu, cv) with semi-axes a (across) and b (along),
 // as a dense polygon, counter-clockwise or clockwise.
 std::vector<Point2> Ellipse(double cu, double cv, double a, double b, int n, bool clockwise) {
   std::vector<Point2> outline;
   for (int i = 0; i < n; ++i) {
-    const double t = (clockwise ? -1.0 : 1.0) * 2.0 * kPi * i / n - kPi / 2;
+    const double t = (clockwise ? -1.0 : 1.0) * 2.0 * std::numbers::pi * i / n - std::numbers::pi / 2;
     outline.push_back({cu + a * std::cos(t), cv + b * std::sin(t)});
   }
   return outline;

@@ -8,8 +8,10 @@
 #include <iomanip>
 #include <memory>
 #include <sstream>
+#include <vector>
 
 #include "datasets/error.h"
+#include "datasets/statistics.h"
 #include "modeling/footprint_residual.h"
 
 namespace brushlab {
@@ -17,17 +19,10 @@ namespace {
 
 // 1.4826 × median absolute deviation: the standard deviation of normal
 // data, unmoved by a minority of outliers.
-double RobustScale(Eigen::VectorXd r) {
-  auto median = [](Eigen::VectorXd& x) {
-    const Eigen::Index mid = x.size() / 2;
-    std::nth_element(x.data(), x.data() + mid, x.data() + x.size());
-    double m = x[mid];
-    if (x.size() % 2 == 0) m = 0.5 * (m + *std::max_element(x.data(), x.data() + mid));
-    return m;
-  };
-  const double centre = median(r);
-  Eigen::VectorXd dev = (r.array() - centre).abs();
-  return 1.4826 * median(dev);
+double RobustScale(const Eigen::VectorXd& r) {
+  const double centre = Median(std::vector<double>(r.data(), r.data() + r.size()));
+  const Eigen::VectorXd dev = (r.array() - centre).abs();
+  return 1.4826 * Median(std::vector<double>(dev.data(), dev.data() + dev.size()));
 }
 
 std::array<double, 16> Scales(const CoordinateMatrix& residuals) {

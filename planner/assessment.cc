@@ -8,6 +8,7 @@
 #include <ctime>
 #include <iomanip>
 #include <limits>
+#include <numbers>
 #include <sstream>
 
 #include "acquisition/grid_plan.h"
@@ -19,7 +20,6 @@
 namespace brushlab {
 namespace {
 
-constexpr double kPi = 3.14159265358979323846;
 // Normalised brightness histogram: bins over [0, kHistogramTop).
 constexpr int kHistogramBins = 600;
 constexpr double kHistogramTop = 1.5;
@@ -369,7 +369,7 @@ void CompareWithTargets(const std::vector<StrokeTrajectory>& strokes, int charac
       SampleAssessment& s = a->samples[static_cast<std::size_t>(sample_of_seed[n])];
       RegionAssessment& region = a->strokes[static_cast<std::size_t>(s.stroke)];
       const PlannedSample& planned = strokes[s.stroke].samples[s.sample];
-      const double h = planned.heading_deg * kPi / 180.0;
+      const double h = planned.heading_deg * std::numbers::pi / 180.0;
       const Vec2 p = f.SheetFromPixel(c, r);
       const bool right = (p - planned.centre).dot(Vec2(std::sin(h), -std::cos(h))) > 0.0;
       if (t) region.metrics.target_mm2 += px2;

@@ -2,6 +2,7 @@
 
 #include <array>
 #include <filesystem>
+#include <numbers>
 
 #include "brushlab_version.h"
 #include "datasets/brushlab_file.h"
@@ -272,7 +273,7 @@ PlanFileData ReadPlanFile(const std::string& path) {
       p.medial.point = medial[i];
       p.medial.arc_mm = arc[i];
       p.medial.left_mm = p.medial.right_mm = 0.5 * sw[i];
-      const double a = heading[i] * 3.14159265358979323846 / 180.0;
+      const double a = heading[i] * std::numbers::pi / 180.0;
       p.medial.tangent = Vec2(std::cos(a), std::sin(a));
       p.centre = centres[i];
       p.pressure_mm = d[i];

@@ -6,6 +6,7 @@
 #include <iomanip>
 #include <limits>
 #include <map>
+#include <numbers>
 #include <optional>
 #include <sstream>
 
@@ -17,10 +18,9 @@
 namespace brushlab {
 namespace {
 
-constexpr double kPi = 3.14159265358979323846;
 
 Vec2 Forward(double heading_deg) {
-  const double h = heading_deg * kPi / 180.0;
+  const double h = heading_deg * std::numbers::pi / 180.0;
   return Vec2(std::cos(h), std::sin(h));
 }
 Vec2 Right(const Vec2& forward) { return Vec2(forward.y(), -forward.x()); }

@@ -7,6 +7,7 @@
 #include <cmath>
 #include <iomanip>
 #include <limits>
+#include <numbers>
 #include <sstream>
 
 #include "datasets/error.h"
@@ -209,7 +210,7 @@ StrokePart ClassifySample(const StrokeTrajectory& stroke, std::size_t i,
   };
   const Vec2 before = direction_at(std::max(0.0, arc - options.turn_window_mm));
   const Vec2 after = direction_at(std::min(length, arc + options.turn_window_mm));
-  const double turn = std::acos(std::clamp(before.dot(after), -1.0, 1.0)) * 180.0 / 3.14159265358979;
+  const double turn = std::acos(std::clamp(before.dot(after), -1.0, 1.0)) * 180.0 / std::numbers::pi;
   if (turn > options.turn_angle_deg) return StrokePart::kTurn;
   if (arc < options.end_length_mm) return StrokePart::kStart;
   if (arc > length - options.end_length_mm) return StrokePart::kEnd;

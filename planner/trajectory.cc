@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <numbers>
 #include <sstream>
 
 #include "datasets/error.h"
@@ -10,7 +11,6 @@
 namespace brushlab {
 namespace {
 
-constexpr double kPi = 3.14159265358979323846;
 
 // Distance from p to segment ab and the closest point.
 double SegmentDistance(const Vec2& p, const Vec2& a, const Vec2& b, Vec2* closest) {
@@ -720,7 +720,7 @@ StrokeTrajectory PlanStroke(const CharacterStroke& stroke, const FootprintModel&
       s.tool = placed.tool;
       s.footprint = placed.vertices;
       s.centre = 0.5 * (placed.vertices[2] + placed.vertices[6]);
-      s.heading_deg = std::atan2(trail.heading.y(), trail.heading.x()) * 180.0 / kPi;
+      s.heading_deg = std::atan2(trail.heading.y(), trail.heading.x()) * 180.0 / std::numbers::pi;
       s.width_mm = e.width_mm();
       int worst = -1;
       Vec2 g;
@@ -770,7 +770,7 @@ std::vector<Polyline2> SplitAtSharpTurns(const Polyline2& median, double turn_de
     const Vec2 after = at(arc[i] + window_mm) - median[i];
     if (before.norm() < 1e-9 || after.norm() < 1e-9) continue;
     const double turn = std::acos(std::clamp(before.normalized().dot(after.normalized()), -1.0, 1.0)) *
-                        180.0 / kPi;
+                        180.0 / std::numbers::pi;
     // A part shorter than the window is no part: keep it with its neighbour.
     if (turn > turn_deg && arc[i] - last_cut >= window_mm && arc.back() - arc[i] >= 0.5 * window_mm) {
       parts.push_back(current);

@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <numbers>
 
 #include "acquisition/virtual/brush_profile.h"
 #include "acquisition/virtual/virtual_brush.h"
@@ -31,7 +32,7 @@ const FootprintModel& TrueBrushModel() {
 // on its centre line, ends inset by `inset`.
 CharacterStroke Bar(const Vec2& start, double direction_deg, double length, double width,
                     double inset) {
-  const double a = direction_deg * 3.14159265358979 / 180.0;
+  const double a = direction_deg * std::numbers::pi / 180.0;
   const Vec2 t(std::cos(a), std::sin(a)), n(-t.y(), t.x());
   CharacterStroke s;
   s.outline = {start - 0.5 * width * n, start + length * t - 0.5 * width * n,
@@ -47,7 +48,7 @@ TEST(MedialAxis, ChordsOfABar) {
   for (const MedialSample& s : samples) {
     EXPECT_NEAR(s.width_mm(), 6.0, 1e-9);
     EXPECT_NEAR(s.left_mm, 3.0, 1e-9);
-    EXPECT_NEAR(std::atan2(s.tangent.y(), s.tangent.x()) * 180 / 3.14159265358979, 30.0, 1e-6);
+    EXPECT_NEAR(std::atan2(s.tangent.y(), s.tangent.x()) * 180 / std::numbers::pi, 30.0, 1e-6);
   }
   EXPECT_NEAR(samples.back().arc_mm, 50.0, 1e-9);
 }

@@ -21,6 +21,7 @@
 #include "datasets/error.h"
 #include "datasets/file_transaction.h"
 #include "datasets/session.h"
+#include "datasets/statistics.h"
 #include "imaging/photo_io.h"
 #include "reports/html_page.h"
 #include "reports/svg_plot.h"
@@ -388,9 +389,7 @@ std::pair<Point2, Point2> TypicalBox(const ReportData& r, double pressure_mm) {
     if (sides[0].empty()) continue;
     std::array<double, 4> median{};
     for (std::size_t k = 0; k < 4; ++k) {
-      std::vector<double>& values = sides[k];
-      std::nth_element(values.begin(), values.begin() + static_cast<std::ptrdiff_t>(values.size() / 2), values.end());
-      median[k] = values[values.size() / 2];
+      median[k] = UpperMedian(std::move(sides[k]));
     }
     return {{median[0], median[2]}, {median[1], median[3]}};
   }

@@ -16,6 +16,7 @@
 #include "datasets/file_transaction.h"
 #include "datasets/h5.h"
 #include "datasets/session.h"
+#include "datasets/statistics.h"
 #include "modeling/footprint_model.h"
 #include "modeling/model_io.h"
 #include "reports/html_page.h"
@@ -881,15 +882,6 @@ std::string FitReportSummary::BriefReport() const {
   if (!warnings.empty()) out << ", " << warnings.size() << " warning(s)";
   out << "; " << sideways_offset.BriefReport();
   return out.str();
-}
-
-double Percentile(std::vector<double> values, double p) {
-  if (values.empty()) return kNaN;
-  std::sort(values.begin(), values.end());
-  const double rank = std::clamp(p, 0.0, 100.0) / 100.0 * static_cast<double>(values.size() - 1);
-  const std::size_t lo = static_cast<std::size_t>(std::floor(rank));
-  const std::size_t hi = std::min(values.size() - 1, lo + 1);
-  return values[lo] + (rank - static_cast<double>(lo)) * (values[hi] - values[lo]);
 }
 
 std::vector<std::string> FindTrainingSessions(const std::string& model_path,

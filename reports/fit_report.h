@@ -92,10 +92,6 @@ struct FitReportSummary {
 std::vector<std::string> FindTrainingSessions(const std::string& model_path,
                                               const ModelFileData& model);
 
-// P-th percentile (0..100) of `values` as numpy.percentile computes it by
-// default (linear interpolation); NaN for no values.
-double Percentile(std::vector<double> values, double p);
-
 // Reads the model and the sessions (the training sessions when `sessions`
 // is empty), computes the residuals and writes the report. Throws
 // brushlab::Error for an unreadable model or session, no usable footprints,

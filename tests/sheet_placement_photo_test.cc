@@ -9,6 +9,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <numbers>
 #include <string>
 #include <vector>
 
@@ -22,7 +23,6 @@
 namespace brushlab {
 namespace {
 
-constexpr double kPi = 3.14159265358979323846;
 
 struct Vec {
   double x = 0, y = 0;
@@ -32,7 +32,7 @@ Vec operator-(Vec a, Vec b) { return {a.x - b.x, a.y - b.y}; }
 Vec operator*(double k, Vec a) { return {k * a.x, k * a.y}; }
 double Cross(Vec a, Vec b) { return a.x * b.y - a.y * b.x; }
 Vec Turn(Vec a, double deg) {
-  const double c = std::cos(deg * kPi / 180), s = std::sin(deg * kPi / 180);
+  const double c = std::cos(deg * std::numbers::pi / 180), s = std::sin(deg * std::numbers::pi / 180);
   return {c * a.x - s * a.y, s * a.x + c * a.y};
 }
 // Right of travel, seen from above.
@@ -144,7 +144,7 @@ TEST(SheetPlacementPhoto, InkLiesWhereThePlacementAndTheOffsetPutIt) {
     EXPECT_GT(predicted_sum / n, 0.4) << "stroke " << k;
     // The residual's slope along the stroke: the ink turned as the sheet is.
     const double slope = (n * sts - st * ss) / (n * stt - st * st);
-    EXPECT_LT(std::abs(std::atan(slope) * 180 / kPi), 0.03) << "stroke " << k;
+    EXPECT_LT(std::abs(std::atan(slope) * 180 / std::numbers::pi), 0.03) << "stroke " << k;
   }
 }
 

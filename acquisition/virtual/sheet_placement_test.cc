@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <numbers>
 
 #include "datasets/error.h"
 
@@ -12,7 +13,6 @@ namespace {
 
 using ::testing::HasSubstr;
 
-constexpr double kPi = 3.14159265358979323846;
 
 std::string ErrorOf(const std::string& text) {
   try {
@@ -59,7 +59,7 @@ TEST(SheetPlacement, SheetFromRobotInvertsTheDefinition) {
   const double w = 420, h = 297;
   const SheetPlacement placement{1.2, -0.8, 0.4};
   const Rigid2 sheet_from_robot = SheetFromRobot(placement, w, h);
-  const double c = std::cos(0.4 * kPi / 180), s = std::sin(0.4 * kPi / 180);
+  const double c = std::cos(0.4 * std::numbers::pi / 180), s = std::sin(0.4 * std::numbers::pi / 180);
   for (const auto& [px, py] : {std::pair{0.0, 0.0}, {w, 0.0}, {w, h}, {0.0, h}, {210.0, 148.5},
                                {33.0, 250.0}}) {
     const double qx = w / 2 + 1.2 + c * (px - w / 2) - s * (py - h / 2);

@@ -8,6 +8,7 @@
 #include <fstream>
 #include <limits>
 #include <map>
+#include <numbers>
 #include <random>
 #include <sstream>
 
@@ -24,8 +25,7 @@
 namespace brushlab {
 namespace {
 
-constexpr double kPi = 3.14159265358979323846;
-constexpr double kRad = kPi / 180.0;
+constexpr double kRad = std::numbers::pi / 180.0;
 // Fixed-point bits of polygon vertices (exact in the hull computation).
 constexpr int kShift = 8;
 constexpr double kOne = 1 << kShift;
@@ -634,17 +634,17 @@ PhotoGeometry::PhotoGeometry(const SheetPlan& sheet, const PhotoOptions& o) {
   rotation_ = camera.rotation;
   centre_ = camera.centre;
   cockle_amplitude_mm_ = o.cockle_amplitude_mm;
-  cockle_wavenumber_ = 2.0 * kPi / o.cockle_wavelength_mm;
+  cockle_wavenumber_ = 2.0 * std::numbers::pi / o.cockle_wavelength_mm;
   // The waves' orientation and phases: their own generator, so that the
   // other random fields of a seed stay as they were.
   std::mt19937_64 random(o.seed ^ 0xC0C7'1ED0'0000'0001ULL);
   std::uniform_real_distribution<double> uniform(0.0, 1.0);
-  const double orientation = uniform(random) * kPi / 3.0;
+  const double orientation = uniform(random) * std::numbers::pi / 3.0;
   for (int i = 0; i < 3; ++i) {
-    const double angle = orientation + i * kPi / 3.0;
+    const double angle = orientation + i * std::numbers::pi / 3.0;
     wave_dx_[i] = std::cos(angle);
     wave_dy_[i] = std::sin(angle);
-    wave_phase_[i] = uniform(random) * 2.0 * kPi;
+    wave_phase_[i] = uniform(random) * 2.0 * std::numbers::pi;
   }
 }
 

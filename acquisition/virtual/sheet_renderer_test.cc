@@ -7,6 +7,7 @@
 #include <functional>
 #include <cmath>
 #include <fstream>
+#include <numbers>
 #include <opencv2/aruco.hpp>
 #include <opencv2/calib3d.hpp>
 #include <opencv2/core.hpp>
@@ -27,7 +28,6 @@ namespace {
 
 using ::testing::HasSubstr;
 
-constexpr double kPi = 3.14159265358979323846;
 constexpr double kPxPerMm = 20.0;
 constexpr double kPx = 1.0 / kPxPerMm;  // one pixel, mm
 
@@ -51,8 +51,8 @@ struct Placement {
 
 // Written here, not taken from the renderer: footprint frame <-> sheet.
 Point2 SheetToFootprint(const Placement& at, double x, double y) {
-  const double c = std::cos(at.heading_deg * kPi / 180.0);
-  const double s = std::sin(at.heading_deg * kPi / 180.0);
+  const double c = std::cos(at.heading_deg * std::numbers::pi / 180.0);
+  const double s = std::sin(at.heading_deg * std::numbers::pi / 180.0);
   const double dx = x - at.x_mm, dy = y - at.y_mm;
   return {dx * s - dy * c, dx * c + dy * s};
 }
@@ -62,7 +62,7 @@ Placement Centred(const BrushProfile& profile, double d, double theta, double he
                   const SheetPlan& sheet) {
   const FootprintVertices v = TrueVertices(profile, d, theta);
   const double mid_v = 0.5 * (v[0].v + v[4].v);
-  const double c = std::cos(heading * kPi / 180.0), s = std::sin(heading * kPi / 180.0);
+  const double c = std::cos(heading * std::numbers::pi / 180.0), s = std::sin(heading * std::numbers::pi / 180.0);
   // The footprint point (0, mid_v) goes to the centre.
   return {sheet.width_mm / 2 - mid_v * c, sheet.height_mm / 2 - mid_v * s, heading};
 }
@@ -150,7 +150,7 @@ int DwellLevel(const BrushProfile& profile, double dwell_s) {
 // three corner samples (the renderer interpolates).
 InkTrace Stroke(const Placement& at, double d, double theta, double length_mm, double dwell_s,
                 double step_mm = 0.0) {
-  const double c = std::cos(at.heading_deg * kPi / 180.0), s = std::sin(at.heading_deg * kPi / 180.0);
+  const double c = std::cos(at.heading_deg * std::numbers::pi / 180.0), s = std::sin(at.heading_deg * std::numbers::pi / 180.0);
   InkTrace trace{0, {}};
   const auto add = [&](double back, double pressure, double dwell) {
     trace.samples.push_back({at.x_mm - back * c, at.y_mm - back * s, pressure, theta,
@@ -282,7 +282,7 @@ TEST(SheetRendererTest, SidewaysOffsetMovesTheRenderedFootprintToTheRight) {
     const auto [x0, y0] = InkCentre(RenderTopView(sheet, {dwell}, centred, TopViewOptions{kPxPerMm}), kPxPerMm);
     const auto [x1, y1] = InkCentre(RenderTopView(sheet, {dwell}, offset, TopViewOptions{kPxPerMm}), kPxPerMm);
     // Right of travel is (sin h, -cos h); along is (cos h, sin h).
-    const double h = heading * kPi / 180;
+    const double h = heading * std::numbers::pi / 180;
     const double du = (x1 - x0) * std::sin(h) - (y1 - y0) * std::cos(h);
     const double dv = (x1 - x0) * std::cos(h) + (y1 - y0) * std::sin(h);
     EXPECT_NEAR(du, 0.12 + 0.01 * d + 0.004 * theta, 0.2 * kPx) << d << " " << theta;

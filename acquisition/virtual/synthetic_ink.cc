@@ -1,13 +1,14 @@
 #include "acquisition/virtual/synthetic_ink.h"
 
 #include <cmath>
+#include <numbers>
 
 #include "acquisition/grid_plan.h"
 #include "datasets/error.h"
 
 namespace brushlab {
 namespace {
-constexpr double kRad = 3.14159265358979323846 / 180.0;
+constexpr double kRad = std::numbers::pi / 180.0;
 }  // namespace
 
 void SyntheticInkOptions::Check() const {

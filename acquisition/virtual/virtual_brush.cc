@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <numbers>
 #include <optional>
 #include <sstream>
 
@@ -10,8 +11,7 @@
 namespace brushlab {
 namespace {
 
-constexpr double kPi = 3.14159265358979323846;
-constexpr double kRad = kPi / 180.0;
+constexpr double kRad = std::numbers::pi / 180.0;
 
 void CheckInputs(double pressure_mm, double inclination_deg) {
   if (!std::isfinite(pressure_mm) || !std::isfinite(inclination_deg)) {
@@ -80,7 +80,7 @@ std::vector<Point2> FootprintOutline(const BrushProfile& profile, double pressur
   const auto point_at = [&](double t, bool right) {
     // Cosine spacing: dense at the tip and at the front, where the outline
     // turns fastest.
-    const double s = 0.5 * (1.0 - std::cos(kPi * t));
+    const double s = 0.5 * (1.0 - std::cos(std::numbers::pi * t));
     const double f = std::pow(s, p) * std::pow(1.0 - s, q);
     const double u_centre = u_centre_at(s);
     const double gap = gap_at(s);

@@ -5,6 +5,7 @@
 #include <Eigen/Dense>
 #include <algorithm>
 #include <cmath>
+#include <numbers>
 #include <vector>
 
 #include "datasets/error.h"
@@ -12,7 +13,6 @@
 namespace brushlab {
 namespace {
 
-constexpr double kPi = 3.14159265358979323846;
 
 // Extents of an outline measured from its points alone.
 struct Extent {
@@ -50,7 +50,7 @@ double AngleAt(const std::vector<Point2>& outline, std::size_t i) {
   const Point2& b = outline[(i + 1) % n];
   const double dot = (a.u - p.u) * (b.u - p.u) + (a.v - p.v) * (b.v - p.v);
   const double na = std::hypot(a.u - p.u, a.v - p.v), nb = std::hypot(b.u - p.u, b.v - p.v);
-  return std::acos(std::clamp(dot / (na * nb), -1.0, 1.0)) * 180.0 / kPi;
+  return std::acos(std::clamp(dot / (na * nb), -1.0, 1.0)) * 180.0 / std::numbers::pi;
 }
 
 class VirtualBrushTest : public ::testing::TestWithParam<const char*> {
@@ -110,7 +110,7 @@ TEST_P(VirtualBrushTest, TipTrailsAtTheMostNegativeV) {
       // The undeformed tip lies L sin θ behind the tool point; the
       // footprint's tip at or behind it.
       const double undeformed_tip =
-          -profile_.geometry.brush_length_mm * std::sin(theta * kPi / 180.0);
+          -profile_.geometry.brush_length_mm * std::sin(theta * std::numbers::pi / 180.0);
       EXPECT_LE(vertices[0].v, undeformed_tip + 1e-12);
       EXPECT_GE(vertices[4].v, undeformed_tip);
       // Vertices climb from the tip to the bottom on both sides.

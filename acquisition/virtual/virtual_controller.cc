@@ -4,6 +4,7 @@
 #include <cctype>
 #include <cmath>
 #include <iomanip>
+#include <numbers>
 #include <regex>
 #include <sstream>
 
@@ -13,7 +14,6 @@
 namespace brushlab {
 namespace {
 
-constexpr double kPi = 3.14159265358979323846;
 constexpr double kInchMm = 25.4;
 
 struct Words {
@@ -566,7 +566,7 @@ bool VirtualController::MakeBlock(const Pose6& target, bool rapid, Block* block)
     b.has_direction = true;
   }
   b.moving_xy = std::hypot(dx, dy) > 1e-9;
-  b.heading_deg = b.moving_xy ? std::atan2(dy, dx) * 180.0 / kPi : 0.0;
+  b.heading_deg = b.moving_xy ? std::atan2(dy, dx) * 180.0 / std::numbers::pi : 0.0;
   b.samples = std::max(
       1, static_cast<int>(std::ceil(std::max(distance / options_.sample_step_mm, turn / 0.5))));
   b.stroke = parse_stroke_;
@@ -884,7 +884,7 @@ void VirtualController::Sample(const Pose6& p, double heading_deg, bool moving_x
     return;
   }
   if (!stroke_heading_deg_) stroke_heading_deg_ = heading;
-  const double h = *stroke_heading_deg_ * kPi / 180.0;
+  const double h = *stroke_heading_deg_ * std::numbers::pi / 180.0;
   const double ex = error_along_ * std::cos(h) + error_across_ * std::sin(h);
   const double ey = error_along_ * std::sin(h) - error_across_ * std::cos(h);
   ContactSample sample;

@@ -4,13 +4,13 @@
 
 #include <cmath>
 #include <map>
+#include <numbers>
 
 #include "acquisition/kinematics.h"
 
 namespace brushlab {
 namespace {
 
-constexpr double kPi = 3.14159265358979323846;
 
 // The controller's answer to `line` (its last line: messages come first).
 std::string Reply(VirtualController& c, const std::string& line) {
@@ -444,7 +444,7 @@ TEST(VirtualController, InkLandsOnTheSheetAsItLies) {
   o.sheet_placements = {{1.2, -0.8, 0.4}, {-2.0, 1.0, -1.0}};
   VirtualController c(o);
   const double w = o.sheet_width_mm, h = o.sheet_height_mm;
-  const double turn = 0.4 * kPi / 180, cs = std::cos(turn), sn = std::sin(turn);
+  const double turn = 0.4 * std::numbers::pi / 180, cs = std::cos(turn), sn = std::sin(turn);
   const std::vector<std::pair<double, double>> at = {{30, 40}, {380, 260}, {210, 150}};
   for (std::size_t k = 0; k < at.size(); ++k) DrawShortStroke(c, static_cast<int>(k), at[k].first, at[k].second);
   const std::map<int, ContactSample> dwell = DwellSamples(c);

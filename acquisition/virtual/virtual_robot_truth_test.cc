@@ -9,6 +9,7 @@
 #include <cmath>
 #include <fstream>
 #include <map>
+#include <numbers>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -19,7 +20,6 @@
 namespace brushlab {
 namespace {
 
-constexpr double kPi = 3.14159265358979323846;
 
 std::vector<std::string> Split(const std::string& line) {
   std::vector<std::string> fields;
@@ -80,7 +80,7 @@ TEST(VirtualRobotTruth, FootprintsRelativeToTheTrueToolPointAndTheSheetPlacement
   // Stroke 0: where the placement (written out) puts the commanded dwell
   // point, plus the repeatability shift it reports.
   const double w = plan.sheets[0].width_mm, h = plan.sheets[0].height_mm;
-  const double c = std::cos(0.4 * kPi / 180), s = std::sin(0.4 * kPi / 180);
+  const double c = std::cos(0.4 * std::numbers::pi / 180), s = std::sin(0.4 * std::numbers::pi / 180);
   const double qx = 50 - w / 2 - 1.2, qy = 80 - h / 2 + 0.8;
   EXPECT_NEAR(value(0, "robot_x_mm"), 50, 1e-6);
   EXPECT_NEAR(value(0, "robot_y_mm"), 80, 1e-6);
@@ -96,7 +96,7 @@ TEST(VirtualRobotTruth, FootprintsRelativeToTheTrueToolPointAndTheSheetPlacement
   EXPECT_NEAR(value(0, "sheet_turn_deg"), 0.4, 1e-12);
   // sheet_from_robot maps the commanded point to the true one (less the
   // repeatability shift).
-  const double a = value(0, "sheet_from_robot_deg") * kPi / 180;
+  const double a = value(0, "sheet_from_robot_deg") * std::numbers::pi / 180;
   EXPECT_NEAR(value(0, "sheet_from_robot_deg"), -0.4, 1e-12);
   EXPECT_NEAR(std::cos(a) * 50 - std::sin(a) * 80 + value(0, "sheet_from_robot_tx_mm"),
               value(0, "dwell_x_mm") - rx, 1e-6);

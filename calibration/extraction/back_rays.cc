@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
+#include <numbers>
 #include <vector>
 
 #include <opencv2/imgproc.hpp>
@@ -58,7 +59,7 @@ BackRays FindBackAlongRays(const Patch& p, const StrokeBody& stroke_body, const 
   const int n_angles = o.count;
   // Ray k's direction: from one side (pi) through straight back to the
   // other (2 pi).
-  const auto ray_angle = [&](int k) { return kPi + kPi * k / (n_angles - 1); };
+  const auto ray_angle = [&](int k) { return std::numbers::pi + std::numbers::pi * k / (n_angles - 1); };
   const int n_radii = static_cast<int>(std::max(o.reach_widths * full_width, o.reach_mm * p.s));
   const int r_min = std::max(kMinRadiusWindows * w, static_cast<int>(o.min_radius_widths * full_width));
   // Half-way from the body to the paper: beyond it the ray is on paper.

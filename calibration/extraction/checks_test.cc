@@ -1,6 +1,7 @@
 #include "calibration/extraction/checks.h"
 
 #include <cmath>
+#include <numbers>
 
 #include <gtest/gtest.h>
 
@@ -34,7 +35,7 @@ TEST(CheckFootprint, AnotherFootprintOnTheStroke) {
   SyntheticStroke d;
   d.noise = 0.01;
   std::vector<Point2> disc;
-  for (int i = 0; i < 48; ++i) disc.push_back({d.body_u_mm + 1.2 * std::cos(i * kPi / 24), -12.0 + 1.2 * std::sin(i * kPi / 24)});
+  for (int i = 0; i < 48; ++i) disc.push_back({d.body_u_mm + 1.2 * std::cos(i * std::numbers::pi / 24), -12.0 + 1.2 * std::sin(i * std::numbers::pi / 24)});
   d.others.push_back({disc, d.dwell_level});
   const testing::StageRun run = Drawn(d);
   FlagCollector flags;

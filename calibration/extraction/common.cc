@@ -7,13 +7,6 @@
 
 namespace brushlab::extraction {
 
-double Median(std::vector<double> v) {
-  if (v.empty()) return kNaN;
-  const auto mid = v.begin() + static_cast<std::ptrdiff_t>(v.size() / 2);
-  std::nth_element(v.begin(), mid, v.end());
-  return *mid;
-}
-
 double OtsuThreshold(const std::vector<float>& values, double lo, double hi) {
   constexpr int kLast = kOtsuBins - 1;
   std::vector<double> hist(kOtsuBins, 0.0);

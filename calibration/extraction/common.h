@@ -5,21 +5,19 @@
 
 #include <cstddef>
 #include <limits>
+#include <numbers>
 #include <vector>
 
 #include <opencv2/core.hpp>
 
 #include "datasets/footprint.h"
+#include "datasets/statistics.h"
 
 namespace brushlab::extraction {
 
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
-constexpr double kPi = 3.14159265358979323846;
 // A Gaussian's sigma per median absolute deviation.
 constexpr double kMadToSigma = 1.4826;
-
-// The upper median (element size/2 of the sorted values); NaN if empty.
-double Median(std::vector<double> v);
 
 // Otsu's threshold of values in [lo, hi], on kOtsuBins bins.
 constexpr int kOtsuBins = 256;

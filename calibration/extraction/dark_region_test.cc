@@ -2,6 +2,7 @@
 
 #include <cmath>
 #include <cstdint>
+#include <numbers>
 
 #include <gtest/gtest.h>
 #include <opencv2/imgproc.hpp>
@@ -28,7 +29,7 @@ cv::Mat Mask(const Patch& p, const std::vector<Point2>& polygon) {
 
 std::vector<Point2> Disc(double u, double v, double radius) {
   std::vector<Point2> disc;
-  for (int i = 0; i < 48; ++i) disc.push_back({u + radius * std::cos(i * kPi / 24), v + radius * std::sin(i * kPi / 24)});
+  for (int i = 0; i < 48; ++i) disc.push_back({u + radius * std::cos(i * std::numbers::pi / 24), v + radius * std::sin(i * std::numbers::pi / 24)});
   return disc;
 }
 
@@ -62,8 +63,8 @@ TEST(FindDarkRegion, AnotherEdgeBoundedDarkRegionOnTheStroke) {
   ASSERT_EQ(run.region.others.size(), 1u);
   // Inside its edges (the region stops short of the edge band, ~0.25 mm).
   const double area_mm2 = cv::countNonZero(run.region.others[0].mask) / (d.s * d.s);
-  EXPECT_LT(area_mm2, kPi * 1.2 * 1.2);
-  EXPECT_GT(area_mm2, kPi * 0.8 * 0.8);
+  EXPECT_LT(area_mm2, std::numbers::pi * 1.2 * 1.2);
+  EXPECT_GT(area_mm2, std::numbers::pi * 0.8 * 0.8);
   EXPECT_NE(run.region.others[0].why.find("behind the tip"), std::string::npos);
 }
 

@@ -1,6 +1,7 @@
 #include "calibration/extraction/edge_models.h"
 
 #include <cmath>
+#include <numbers>
 #include <random>
 #include <vector>
 
@@ -20,7 +21,7 @@ double Step(double x, double edge, double sigma, double lo, double hi) {
 TEST(NormalTable, MatchesTheExactDistributionAndDensity) {
   for (double z = -9.0; z <= 9.0; z += 0.0137) {
     EXPECT_NEAR(Phi(z), 0.5 * std::erfc(-z / std::sqrt(2.0)), 1e-6) << z;
-    EXPECT_NEAR(PhiDensity(z), std::exp(-0.5 * z * z) / std::sqrt(2.0 * kPi), 1e-6) << z;
+    EXPECT_NEAR(PhiDensity(z), std::exp(-0.5 * z * z) / std::sqrt(2.0 * std::numbers::pi), 1e-6) << z;
   }
   EXPECT_EQ(Phi(-1e300), 0.0);
   EXPECT_EQ(Phi(1e300), 1.0);

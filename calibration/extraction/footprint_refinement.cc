@@ -5,6 +5,7 @@
 #include <cmath>
 #include <iomanip>
 #include <limits>
+#include <numbers>
 #include <sstream>
 
 #include <Eigen/Dense>
@@ -12,11 +13,11 @@
 
 #include "calibration/extraction/polygon_coverage.h"
 #include "datasets/error.h"
+#include "datasets/statistics.h"
 
 namespace brushlab {
 namespace {
 
-constexpr double kPi = 3.14159265358979323846;
 // Outline samples per patch pixel of its length (the shape derivative's
 // quadrature, and the rendered polygon).
 constexpr double kSamplesPerPx = 2.0;
@@ -568,7 +569,7 @@ void Splat(const FitWindow& w, const cv::Point2d& q, double sc, double sr, doubl
   if (x0 > x1 || y0 > y1) return;
   std::array<double, 64> gx{}, gy{};
   if (x1 - x0 >= 64 || y1 - y0 >= 64) return;
-  const double nx = 1.0 / (std::sqrt(2 * kPi) * sc), ny = 1.0 / (std::sqrt(2 * kPi) * sr);
+  const double nx = 1.0 / (std::sqrt(2 * std::numbers::pi) * sc), ny = 1.0 / (std::sqrt(2 * std::numbers::pi) * sr);
   for (int x = x0; x <= x1; ++x) {
     const double d = (x - q.x) / sc;
     gx[static_cast<std::size_t>(x - x0)] = nx * std::exp(-0.5 * d * d);
@@ -655,9 +656,7 @@ double RobustScale(const std::vector<double>& residuals) {
   std::vector<double> a(residuals.size());
   for (std::size_t i = 0; i < residuals.size(); ++i) a[i] = std::abs(residuals[i]);
   if (a.empty()) return 1.0;
-  const auto mid = a.begin() + static_cast<std::ptrdiff_t>(a.size() / 2);
-  std::nth_element(a.begin(), mid, a.end());
-  return std::max(1e-4, 1.4826 * *mid);
+  return std::max(1e-4, 1.4826 * UpperMedian(std::move(a)));
 }
 
 void Pin(int i, Eigen::MatrixXd* h, Eigen::VectorXd* grad);
@@ -1149,8 +1148,7 @@ RefinementVerdict JudgeRefinement(const RefinementResult& result, double px_per_
       }
     }
   }
-  std::nth_element(se.begin(), se.begin() + static_cast<std::ptrdiff_t>(m / 2), se.end());
-  v.median_normal_se_mm = se[m / 2];
+  v.median_normal_se_mm = UpperMedian(std::move(se));
   v.explains_outline = v.explained_fraction >= options.min_explained_fraction &&
                        v.longest_unexplained_mm <= options.max_unexplained_mm;
   return v;

@@ -1,6 +1,7 @@
 #include "calibration/extraction/footprint_refinement.h"
 
 #include <cmath>
+#include <numbers>
 #include <random>
 
 #include <gtest/gtest.h>
@@ -109,7 +110,7 @@ std::vector<cv::Point2d> Perturbed(const SyntheticPatch& patch, double amplitude
     const Point2& b = t[(i + 1) % n];
     double nu = b.v - a.v, nv = -(b.u - a.u);
     const double g = std::hypot(nu, nv);
-    const double phase = 2.0 * 3.14159265358979 * static_cast<double>(i) / n;
+    const double phase = 2.0 * std::numbers::pi * static_cast<double>(i) / n;
     const double d = amplitude_mm * std::sin(3.0 * phase + 0.5);
     moved[i] = {t[i].u - nu / g * d, t[i].v - nv / g * d};
   }

@@ -84,7 +84,7 @@ std::size_t FindTipStep(const Patch& p, const StrokeBody& stroke_body, const Blu
   const std::size_t n_all = along.size();
   const std::size_t front_rows = std::max<std::size_t>(kMinFrontRows, static_cast<std::size_t>(o.front_level_mm * p.s));
   std::vector<double> front(along.end() - static_cast<std::ptrdiff_t>(std::min(n_all, front_rows)), along.end());
-  const double d_level = Median(front);
+  const double d_level = UpperMedian(front);
   std::vector<double> sorted = along;
   std::sort(sorted.begin(), sorted.end());
   const double b_level = sorted[sorted.size() * static_cast<std::size_t>(o.body_start_percent) / 100];
@@ -106,7 +106,7 @@ std::size_t FindTipStep(const Patch& p, const StrokeBody& stroke_body, const Blu
   const double g_max = *std::max_element(g.begin(), g.end());
   std::vector<double> g_abs;
   for (std::size_t k = 0; k < n_all; ++k) g_abs.push_back(std::abs(g[k]));
-  const double g_noise = kMadToSigma * Median(g_abs);
+  const double g_noise = kMadToSigma * UpperMedian(g_abs);
   if (b_level > d_level && g_max > o.tip_step_min_snr * g_noise) {
     for (std::size_t k = n_all - 1; k-- > 1;) {
       if (g[k] >= o.tip_step_peak_fraction * g_max && g[k] >= g[k - 1] && g[k] >= g[k + 1]) {
@@ -192,11 +192,11 @@ Levels MeasureLevels(const Patch& p, const StrokeBody& stroke_body, const BodySi
     r_tip = run.along_rows[best_k];
   }
   out.r_tip = r_tip;
-  out.body = Median(body_values);
-  out.dwell = Median(dwell_values);
+  out.body = UpperMedian(body_values);
+  out.dwell = UpperMedian(dwell_values);
   std::vector<double> deviation;
   for (double x : body_values) deviation.push_back(std::abs(x - out.body));
-  out.noise = std::max(kMinNoise, kMadToSigma * Median(deviation));
+  out.noise = std::max(kMinNoise, kMadToSigma * UpperMedian(deviation));
   // The pixel noise (what the edges' positions suffer from), apart from the
   // ink's slow unevenness: the body's pixels less their smoothed values.
   out.pixel_noise = out.noise;
@@ -208,7 +208,7 @@ Levels MeasureLevels(const Patch& p, const StrokeBody& stroke_body, const BodySi
       }
     }
     if (fine.size() >= static_cast<std::size_t>(o.min_noise_pixels)) {
-      out.pixel_noise = std::max(kMinNoise, kMadToSigma * Median(fine));
+      out.pixel_noise = std::max(kMinNoise, kMadToSigma * UpperMedian(fine));
     }
   }
   out.contrast_snr = (out.body - out.dwell) / out.pixel_noise;

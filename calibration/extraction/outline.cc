@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <numbers>
 
 #include <opencv2/imgproc.hpp>
 
@@ -160,7 +161,7 @@ LocatedEdge EdgeLocator::Locate(const HullSample& q, double fixed_body) const {
   if (!(g > kMinGradient)) return l;
   const HullSample along_gradient{ex, ey, gxe / g, gye / g};
   const double turn = along_gradient.nx * q.nx + along_gradient.ny * q.ny;
-  if (turn > std::cos(o_.refit_min_turn_deg * kPi / 180) || turn < o_.refit_max_turn_cosine) return l;
+  if (turn > std::cos(o_.refit_min_turn_deg * std::numbers::pi / 180) || turn < o_.refit_max_turn_cosine) return l;
   LocatedEdge again = LocateAlong(along_gradient, fixed_body);
   if (!again.ok) return l;
   const double moved = std::hypot(ex + again.fit.edge * along_gradient.nx - q.x,
@@ -175,7 +176,7 @@ std::vector<Point2> RemoveSpikes(std::vector<Point2> outline, const OutlineOptio
   };
   std::vector<double> spacing;
   for (std::size_t i = 0; i < m0; ++i) spacing.push_back(gap(i, i + 1));
-  const double typical = Median(spacing);
+  const double typical = UpperMedian(spacing);
   std::vector<Point2> kept;
   for (std::size_t i = 0; i < m0; ++i) {
     const double before = gap(i + m0 - 1, i), after = gap(i, i + 1), across = gap(i + m0 - 1, i + 1);
@@ -193,7 +194,7 @@ std::vector<Point2> RemoveOffPoints(std::vector<Point2> outline, double tip_zone
   for (int pass = 0; pass < o.off_point_passes && outline.size() >= min_points; ++pass) {
     const std::size_t m0 = outline.size();
     const std::vector<double> deviation = SecondNeighbourDeviations(outline);
-    const double limit = std::max(o.off_point_min_mm, o.off_point_sigmas * kMadToSigma * Median(deviation));
+    const double limit = std::max(o.off_point_min_mm, o.off_point_sigmas * kMadToSigma * UpperMedian(deviation));
     std::vector<Point2> kept;
     for (std::size_t i = 0; i < m0; ++i) {
       if (deviation[i] <= limit || outline[i].v < tip_zone_v) kept.push_back(outline[i]);
@@ -253,7 +254,7 @@ Outline TraceOutline(const Patch& p, const BodySides& sides, const Blur& blur, c
       if (!std::isfinite(l.outer) || (l.ok && l.fit.band > o.min_band_blurs * l.blur)) continue;
       const std::vector<double>& side = side_levels[l.nx > 0];
       if (side.size() < static_cast<std::size_t>(o.min_side_level_fits)) continue;
-      l = locator.Locate(sampled[i], Median(side));
+      l = locator.Locate(sampled[i], UpperMedian(side));
     }
   }
   std::vector<Point2> outline;
@@ -298,7 +299,7 @@ Outline TraceOutline(const Patch& p, const BodySides& sides, const Blur& blur, c
   // each point from the midpoint of its second neighbours, robustly (a
   // median: a lone spike or the tip's corner does not count), against what
   // a smooth outline's curvature and the edges' own noise give.
-  out.roughness_mm = kMadToSigma * Median(SecondNeighbourDeviations(smoothed));
+  out.roughness_mm = kMadToSigma * UpperMedian(SecondNeighbourDeviations(smoothed));
   if (out.roughness_mm > options.max_outline_roughness_mm + levels.edge_se_mm) {
     flags->Raise(kFlagIrregularOutline, "ragged outline (" + Figure(out.roughness_mm) + " mm)");
   }
@@ -321,7 +322,7 @@ Outline TraceOutline(const Patch& p, const BodySides& sides, const Blur& blur, c
       const double g = std::hypot(a.u - b.u, a.v - b.v);
       if (g <= options.max_outline_gap_mm) continue;
       double turn = std::abs(direction(i + m3 - kGapDirectionPoints, i) - direction(i + 1, i + 1 + kGapDirectionPoints));
-      if (turn > kPi) turn = 2 * kPi - turn;
+      if (turn > std::numbers::pi) turn = 2 * std::numbers::pi - turn;
       widest = std::max(widest, g);
       worst_sag = std::max(worst_sag, g * turn / 8.0);
     }

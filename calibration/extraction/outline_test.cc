@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <numbers>
 
 #include <gtest/gtest.h>
 
@@ -77,7 +78,7 @@ TEST(EdgeLocator, TheStepToTheBodyBesideTheWedge) {
 
 TEST(OutlineCleanUp, ASpikeAndAPointOffTheOutlineGoSmoothingKeepsACircle) {
   std::vector<Point2> circle;
-  for (int i = 0; i < 60; ++i) circle.push_back({std::cos(i * kPi / 30), std::sin(i * kPi / 30)});
+  for (int i = 0; i < 60; ++i) circle.push_back({std::cos(i * std::numbers::pi / 30), std::sin(i * std::numbers::pi / 30)});
   std::vector<Point2> spiky = circle;
   spiky[10] = {1.6 * spiky[10].u, 1.6 * spiky[10].v};
   const std::vector<Point2> despiked = RemoveSpikes(spiky, OutlineOptions());
@@ -85,7 +86,7 @@ TEST(OutlineCleanUp, ASpikeAndAPointOffTheOutlineGoSmoothingKeepsACircle) {
   // A point 0.05 mm off a smooth outline (its own deviations ~0.0005 mm):
   // beyond off_point_min_mm; its second neighbours, 0.025 mm off, stay.
   std::vector<Point2> off;
-  for (int i = 0; i < 400; ++i) off.push_back({std::cos(i * kPi / 200), std::sin(i * kPi / 200)});
+  for (int i = 0; i < 400; ++i) off.push_back({std::cos(i * std::numbers::pi / 200), std::sin(i * std::numbers::pi / 200)});
   off[100] = {1.05 * off[100].u, 1.05 * off[100].v};
   const std::vector<Point2> kept = RemoveOffPoints(off, -10.0, OutlineOptions());
   EXPECT_EQ(kept.size(), 399u);
@@ -101,13 +102,13 @@ TEST(DeepestConcavity, TheNotchOfTwoOverlappingDiscs) {
   const double t0 = std::atan2(0.6, 0.8);
   std::vector<Point2> outline;
   for (int i = 0; i <= 200; ++i) {
-    const double t = t0 + (2 * kPi - 2 * t0) * i / 200;  // the left circle, outside the right one
+    const double t = t0 + (2 * std::numbers::pi - 2 * t0) * i / 200;  // the left circle, outside the right one
     outline.push_back({std::cos(t), std::sin(t)});
   }
   for (int i = 200; i >= 0; --i) outline.push_back({1.6 - outline[i].u, outline[i].v});
   EXPECT_NEAR(DeepestConcavity(outline), 0.4, 0.01);
   std::vector<Point2> circle;
-  for (int i = 0; i < 100; ++i) circle.push_back({std::cos(i * kPi / 50), std::sin(i * kPi / 50)});
+  for (int i = 0; i < 100; ++i) circle.push_back({std::cos(i * std::numbers::pi / 50), std::sin(i * std::numbers::pi / 50)});
   EXPECT_LT(DeepestConcavity(circle), 1e-6);
 }
 

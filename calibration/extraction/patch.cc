@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <numbers>
 #include <vector>
 
 #include <opencv2/imgproc.hpp>
@@ -32,7 +33,7 @@ constexpr double kMinSmoothingPx = 0.5;
 
 bool MakePatch(const cv::Mat& image, const SheetHomography& h, const PlannedStroke& stroke, double u_min,
                double u_max, double v_min, double v_max, double s, const PatchOptions& options, Patch* patch) {
-  const double phi = stroke.direction_deg * kPi / 180.0;
+  const double phi = stroke.direction_deg * std::numbers::pi / 180.0;
   const double tx = std::cos(phi), ty = std::sin(phi);  // +v
   const double rx = std::sin(phi), ry = -std::cos(phi);  // +u
   const int cols = static_cast<int>(std::ceil((u_max - u_min) * s)) + 1;

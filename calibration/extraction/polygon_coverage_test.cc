@@ -1,6 +1,7 @@
 #include "calibration/extraction/polygon_coverage.h"
 
 #include <cmath>
+#include <numbers>
 #include <random>
 
 #include <gtest/gtest.h>
@@ -21,7 +22,7 @@ TEST(PolygonCoverage, TotalIsThePolygonsArea) {
     const int n = 5 + trial % 7;
     const double r = radius(random);
     for (int i = 0; i < n; ++i) {
-      const double a = 2 * 3.14159265358979 * i / n + 0.1 * trial;
+      const double a = 2 * std::numbers::pi * i / n + 0.1 * trial;
       polygon.push_back(c + cv::Point2d(std::cos(a), std::sin(a)) * r * (0.7 + 0.3 * ((i * 7) % 3) / 2.0));
     }
     std::vector<cv::Point2f> f(polygon.begin(), polygon.end());

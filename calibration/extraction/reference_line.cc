@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
+#include <numbers>
 #include <vector>
 
 #include "calibration/extraction/common.h"
@@ -66,7 +67,7 @@ ReferenceLine FindReferenceLine(const Patch& p, const StrokeBody& stroke_body, d
   // Columns in the middle part, one per patch pixel.
   const double expected = (1.0 - 2 * o.end_skip) * ref_length * p.s;
   if (vs.size() >= o.min_column_fraction * expected) {
-    out.v_mm = p.V(Median(vs));
+    out.v_mm = p.V(UpperMedian(vs));
     // Near end: along the line's centre row, where it first reaches half
     // its darkness, searched from the stroke side.
     const double row = p.Row(out.v_mm);
@@ -147,7 +148,7 @@ DwellPosition PlaceDwell(const PlannedStroke& stroke, const BodySides& sides, co
   if (std::hypot(u_path, v_ref) > o.max_plan_offset_mm) {
     flags->Raise(kFlagFarFromPlan, "dwell " + Figure(std::hypot(u_path, v_ref)) + " mm from the plan");
   }
-  const double phi = stroke.direction_deg * kPi / 180.0;
+  const double phi = stroke.direction_deg * std::numbers::pi / 180.0;
   out.x_mm = stroke.x_mm + out.u_origin_mm * std::sin(phi) + v_ref * std::cos(phi);
   out.y_mm = stroke.y_mm - out.u_origin_mm * std::cos(phi) + v_ref * std::sin(phi);
   return out;

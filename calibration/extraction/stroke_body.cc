@@ -172,13 +172,13 @@ BodySides FindBodySides(const Patch& p, const StrokeBody& stroke_body, const Pla
     return out;
   }
   // Keep the rows of full width (the ramp narrows the start).
-  const double full_width = Median(widths);
+  const double full_width = UpperMedian(widths);
   out.full_width_px = full_width;
   std::vector<double> full_centres;
   for (std::size_t i = 0; i < centres.size(); ++i) {
     if (AtFullWidth(widths[i], full_width, o)) full_centres.push_back(centres[i]);
   }
-  out.u_path_mm = p.U(Median(full_centres));
+  out.u_path_mm = p.U(UpperMedian(full_centres));
   // The body's straight sides over its full-pressure part, extended to the
   // footprint.
   cv::Matx22d a = cv::Matx22d::zeros();
@@ -223,7 +223,7 @@ Blur MeasureBlur(const Patch& p, const BodySides& sides, const BodyOptions& o, F
     }
   }
   // As the photo's own blur, px of the photo.
-  if (sigmas.size() >= static_cast<std::size_t>(o.min_blur_fits)) out.photo_px = Median(sigmas) / p.BlurScale(1.0, 0.0);
+  if (sigmas.size() >= static_cast<std::size_t>(o.min_blur_fits)) out.photo_px = UpperMedian(sigmas) / p.BlurScale(1.0, 0.0);
   if (!std::isfinite(out.photo_px)) {
     flags->Missing(kFlagIrregularOutline, "the blur could not be measured on the body's edges");
     return out;

@@ -1,6 +1,7 @@
 #include "calibration/extraction/synthetic_patch.h"
 
 #include <cmath>
+#include <numbers>
 
 #include <opencv2/imgproc.hpp>
 
@@ -51,7 +52,7 @@ std::vector<Point2> SyntheticStroke::Footprint(int n) const {
     outline.push_back({body_u_mm + side(x), v_tip_mm + x * back});
   }
   for (int i = 0; i <= n; ++i) {
-    const double t = 3.14159265358979323846 * i / n;  // from the right side over the front
+    const double t = std::numbers::pi * i / n;  // from the right side over the front
     outline.push_back({body_u_mm + half * std::cos(t), v_wide_mm + front_mm * std::sin(t)});
   }
   for (int i = n - 1; i > 0; --i) {

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <numbers>
 
 #include <opencv2/core.hpp>
 #include <opencv2/imgproc.hpp>
@@ -218,7 +219,7 @@ std::vector<Point2> ModelTip(const Patch& p, const StrokeBody& stroke_body, cons
   // Gaussian, 2 pi sigma_u sigma_v), not pixel by pixel.
   if (best < nk && best > k_first && std::isfinite(sse[k_first])) {
     const double variance = sse[best] / std::max<double>(1.0, static_cast<double>(pixels.size()) - kCutParameters);
-    const double correlated = std::max(1.0, 2.0 * kPi * blur_u * blur_v);
+    const double correlated = std::max(1.0, 2.0 * std::numbers::pi * blur_u * blur_v);
     if (sse[k_first] - sse[best] < o.apex_variances * correlated * variance) best = k_first;
   }
   // At the first row the sides meet: the wedge's apex.

@@ -1,0 +1,58 @@
+#include "datasets/statistics.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstddef>
+#include <limits>
+
+namespace brushlab {
+namespace {
+
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+
+// q (n - 1) for q clamped to [0, 1].
+double Rank(const std::vector<double>& sorted, double q) {
+  return std::clamp(q, 0.0, 1.0) * static_cast<double>(sorted.size() - 1);
+}
+
+}  // namespace
+
+double Median(std::vector<double> values) {
+  if (values.empty()) return kNaN;
+  const auto mid = values.begin() + static_cast<std::ptrdiff_t>(values.size() / 2);
+  std::nth_element(values.begin(), mid, values.end());
+  double median = *mid;
+  // nth_element leaves the lower half before mid: its largest is the other middle value.
+  if (values.size() % 2 == 0) median = 0.5 * (median + *std::max_element(values.begin(), mid));
+  return median;
+}
+
+double UpperMedian(std::vector<double> values) {
+  if (values.empty()) return kNaN;
+  const auto mid = values.begin() + static_cast<std::ptrdiff_t>(values.size() / 2);
+  std::nth_element(values.begin(), mid, values.end());
+  return *mid;
+}
+
+double Quantile(std::vector<double> values, double q) {
+  if (values.empty()) return kNaN;
+  std::sort(values.begin(), values.end());
+  return values[std::min(values.size() - 1, static_cast<std::size_t>(Rank(values, q) + 0.5))];
+}
+
+double LowerQuantile(std::vector<double> values, double q) {
+  if (values.empty()) return kNaN;
+  std::sort(values.begin(), values.end());
+  return values[static_cast<std::size_t>(Rank(values, q))];
+}
+
+double Percentile(std::vector<double> values, double p) {
+  if (values.empty()) return kNaN;
+  std::sort(values.begin(), values.end());
+  const double rank = Rank(values, p / 100.0);
+  const std::size_t lo = static_cast<std::size_t>(std::floor(rank));
+  const std::size_t hi = std::min(values.size() - 1, lo + 1);
+  return values[lo] + (rank - static_cast<double>(lo)) * (values[hi] - values[lo]);
+}
+
+}  // namespace brushlab
