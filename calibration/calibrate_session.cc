@@ -18,7 +18,9 @@
 
 #include "calibration/corrections.h"
 #include "calibration/registration_storage.h"
+#include "calibration/stored_calibration.h"
 #include "calibration/truth_comparison.h"
+#include "datasets/calibration_records.h"
 #include "datasets/error.h"
 #include "datasets/provenance.h"
 #include "datasets/statistics.h"
@@ -63,35 +65,14 @@ void WriteSheetCalibration(h5::File& file, const SheetCalibrationSummary& s) {
   group.Write<double>("sheet_from_image", {3, 3},
                       std::vector<double>(h.sheet_from_image.begin(), h.sheet_from_image.end()),
                       "mm/px");
-  std::vector<std::int32_t> id, corner, inlier;
-  std::vector<double> ix, iy, sx, sy, res, res_x, res_y, res_before;
-  for (const CornerResidual& c : h.corners) {
-    id.push_back(c.marker_id);
-    corner.push_back(c.corner);
-    ix.push_back(c.image_x_px);
-    iy.push_back(c.image_y_px);
-    sx.push_back(c.sheet_x_mm);
-    sy.push_back(c.sheet_y_mm);
-    res.push_back(c.residual_px);
-    inlier.push_back(c.inlier ? 1 : 0);
-    res_x.push_back(c.residual_x_px);
-    res_y.push_back(c.residual_y_px);
-    res_before.push_back(c.residual_before_distortion_px);
-  }
-  h5::Table table;
-  table.Add("marker_id", id, "1").Add("corner", corner, "1")
-      .Add("image_x_px", ix, "px").Add("image_y_px", iy, "px")
-      .Add("sheet_x_mm", sx, "mm").Add("sheet_y_mm", sy, "mm")
-      .Add("residual_px", res, "px").Add("inlier", inlier, "1");
+  std::vector<CornerResidualRecord> corners;
+  for (const CornerResidual& c : h.corners) corners.push_back(CornerRecord(c));
   // The residuals before and after the distortion correction only where
   // there is one: their presence is what tells a reader the sheet has a lens
   // model (calibration/stored_calibration.h).
   const bool lens_model = h.camera.source != CameraModelSource::kNone;
-  if (lens_model) {
-    table.Add("residual_x_px", res_x, "px").Add("residual_y_px", res_y, "px")
-        .Add("residual_before_distortion_px", res_before, "px");
-  }
-  group.WriteTable("corner_residuals", table);
+  (lens_model ? CornerResidualTable() : CornerResidualTableWithoutLens())
+      .Write(group, "corner_residuals", corners);
   group.SetAttribute("photo", static_cast<std::int64_t>(s.photo_index));
   group.SetAttribute("rms_px", h.rms_px);
   if (group.HasAttribute("rms_before_distortion_px")) group.DeleteAttribute("rms_before_distortion_px");
@@ -242,33 +223,17 @@ SheetCalibrationSummary CalibrateSheetPhoto(SessionWriter& writer, int sheet,
       }
     }
     std::vector<std::vector<Point2>> outlines = ReadOutlines(file, n);
-    // Per-stroke extraction figures, kept beside the footprints.
-    h5::Table old_strokes;
-    std::vector<std::int32_t> index(n), sheet_of(n);
-    std::vector<double> dx(n, kNaN), dy(n, kNaN), along(n, kNaN), across(n, kNaN), ref_across(n, kNaN),
-        snr(n, kNaN), edge_fraction(n, kNaN), edge_width(n, kNaN), reference_along(n, kNaN),
-        body_across(n, kNaN);
-    std::vector<std::string> origins(n);
+    // Per-stroke extraction figures, kept beside the footprints: the other
+    // sheets' rows as they were (sessions calibrated before registration
+    // lack origin, reference_along_mm and body_centre_across_mm).
+    std::vector<StrokeFiguresRecord> figures(n);
     if (file.IsDataset("/footprints/auto/strokes")) {
-      const h5::Table t = file.OpenDataset("/footprints/auto/strokes").ReadTable();
-      if (t.rows() == n) {
-        dx = t.Doubles("dwell_x_mm");
-        dy = t.Doubles("dwell_y_mm");
-        along = t.Doubles("offset_along_mm");
-        across = t.Doubles("offset_across_mm");
-        ref_across = t.Doubles("reference_end_offset_across_mm");
-        snr = t.Doubles("contrast_snr");
-        edge_fraction = t.Doubles("edge_fraction");
-        edge_width = t.Doubles("edge_width_mm");
-        // Sessions calibrated before registration lack these three.
-        if (t.Has("origin")) origins = t.Strings("origin");
-        if (t.Has("reference_along_mm")) reference_along = t.Doubles("reference_along_mm");
-        if (t.Has("body_centre_across_mm")) body_across = t.Doubles("body_centre_across_mm");
-      }
+      std::vector<StrokeFiguresRecord> old = StrokeFiguresTable().Read(file.OpenDataset("/footprints/auto/strokes"));
+      if (old.size() == n) figures = std::move(old);
     }
     for (std::size_t i = 0; i < n; ++i) {
-      index[i] = static_cast<std::int32_t>(i);
-      sheet_of[i] = plan.strokes[i].sheet;
+      figures[i].stroke = static_cast<std::int32_t>(i);
+      figures[i].sheet = plan.strokes[i].sheet;
     }
     for (const FootprintExtraction& e : extracted) {
       const std::size_t i = static_cast<std::size_t>(e.stroke);
@@ -280,30 +245,22 @@ SheetCalibrationSummary CalibrateSheetPhoto(SessionWriter& writer, int sheet,
       automatic.flags[i] = e.flags;
       automatic.flag_reasons[i] = e.why;  // the extraction gives every flag its reasons
       outlines[i] = e.outline;
-      dx[i] = e.dwell_x_mm;
-      dy[i] = e.dwell_y_mm;
-      along[i] = e.offset_along_mm;
-      across[i] = e.offset_across_mm;
-      ref_across[i] = e.reference_end_offset_across_mm;
-      snr[i] = e.contrast_snr;
-      edge_fraction[i] = e.edge_fraction;
-      edge_width[i] = e.edge_width_mm;
-      origins[i] = origin;
-      reference_along[i] = e.reference_along_mm - e.offset_along_mm;
-      body_across[i] = e.body_centre_offset_mm - e.offset_across_mm;
+      StrokeFiguresRecord& f = figures[i];
+      f.dwell_x_mm = e.dwell_x_mm;
+      f.dwell_y_mm = e.dwell_y_mm;
+      f.offset_along_mm = e.offset_along_mm;
+      f.offset_across_mm = e.offset_across_mm;
+      f.reference_end_offset_across_mm = e.reference_end_offset_across_mm;
+      f.contrast_snr = e.contrast_snr;
+      f.edge_fraction = e.edge_fraction;
+      f.edge_width_mm = e.edge_width_mm;
+      f.origin = origin;
+      f.reference_along_mm = e.reference_along_mm - e.offset_along_mm;
+      f.body_centre_across_mm = e.body_centre_offset_mm - e.offset_across_mm;
     }
     WriteAutoFootprints(file, automatic);
     WriteOutlines(file, outlines);
-    h5::Table table;
-    table.Add("stroke", index, "1").Add("sheet", sheet_of, "1")
-        .Add("dwell_x_mm", dx, "mm").Add("dwell_y_mm", dy, "mm")
-        .Add("offset_along_mm", along, "mm").Add("offset_across_mm", across, "mm")
-        .Add("reference_end_offset_across_mm", ref_across, "mm")
-        .Add("contrast_snr", snr, "1").Add("edge_fraction", edge_fraction, "1")
-        .Add("edge_width_mm", edge_width, "mm")
-        .Add("origin", origins).Add("reference_along_mm", reference_along, "mm")
-        .Add("body_centre_across_mm", body_across, "mm");
-    file.OpenGroup("/footprints/auto").WriteTable("strokes", table);
+    StrokeFiguresTable().Write(file.OpenGroup("/footprints/auto"), "strokes", figures);
     RebuildFinalFootprints(file);
   }, IfUnchanged::kSkip);
   const auto t5 = Clock::now();
@@ -471,11 +428,9 @@ EvaluationSummary EvaluateAgainstTruth(const std::string& session_path, const st
   const h5::File file = OpenSessionFile(session_path);
   const auto automatic = ReadAutoFootprints(file);
   if (!automatic) throw Error(session_path + ": no /footprints/auto (run brushlab calibrate first)");
-  std::vector<double> dwell_x, dwell_y;
+  std::vector<StrokeFiguresRecord> figures;
   if (file.IsDataset("/footprints/auto/strokes")) {
-    const h5::Table t = file.OpenDataset("/footprints/auto/strokes").ReadTable();
-    dwell_x = t.Doubles("dwell_x_mm");
-    dwell_y = t.Doubles("dwell_y_mm");
+    figures = StrokeFiguresTable().Read(file.OpenDataset("/footprints/auto/strokes"));
   }
   const Plan plan = ReadPlan(file);
   std::ifstream in(truth_csv);
@@ -519,9 +474,10 @@ EvaluationSummary EvaluateAgainstTruth(const std::string& session_path, const st
       measured[k] = {automatic->vertices_mm[(i * 8 + k) * 2], automatic->vertices_mm[(i * 8 + k) * 2 + 1]};
     }
     if (!comparison.Add(stroke, measured, automatic->flags[i], truth).found) continue;
-    if (i < dwell_x.size()) {
+    if (i < figures.size()) {
       const double phi = plan.strokes[i].direction_deg * std::numbers::pi / 180.0;
-      const double ex = dwell_x[i] - num("dwell_x_mm"), ey = dwell_y[i] - num("dwell_y_mm");
+      const double ex = figures[i].dwell_x_mm - num("dwell_x_mm");
+      const double ey = figures[i].dwell_y_mm - num("dwell_y_mm");
       along.push_back(std::abs(ex * std::cos(phi) + ey * std::sin(phi)));
       across.push_back(std::abs(ex * std::sin(phi) - ey * std::cos(phi)));
     }

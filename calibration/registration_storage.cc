@@ -5,6 +5,7 @@
 #include <utility>
 #include <vector>
 
+#include "datasets/calibration_records.h"
 #include "datasets/error.h"
 
 namespace brushlab {
@@ -36,27 +37,6 @@ constexpr Figure kFigures[] = {
     {"rms_mm", &SheetRegistration::rms_mm},
 };
 
-h5::Table ResidualTable(const SheetRegistration& r) {
-  std::vector<std::int32_t> stroke, profiles, found, used;
-  std::vector<double> direction, across, residual;
-  std::vector<std::string> why;
-  for (const MarkMeasurement& m : r.marks) {
-    stroke.push_back(m.stroke);
-    direction.push_back(m.direction_deg);
-    profiles.push_back(m.profiles);
-    found.push_back(m.found);
-    across.push_back(m.across_mm);
-    residual.push_back(m.residual_mm);
-    used.push_back(m.used ? 1 : 0);
-    why.push_back(m.why);
-  }
-  h5::Table t;
-  t.Add("stroke", stroke, "1").Add("direction_deg", direction, "deg").Add("profiles", profiles, "1")
-      .Add("found", found, "1").Add("across_mm", across, "mm").Add("residual_mm", residual, "mm")
-      .Add("used", used, "1").Add("why", why);
-  return t;
-}
-
 }  // namespace
 
 void WriteSheetRegistration(const h5::Group& group, const SheetRegistration& r) {
@@ -71,7 +51,9 @@ void WriteSheetRegistration(const h5::Group& group, const SheetRegistration& r) 
   transform.SetAttribute("marks_planned", static_cast<std::int64_t>(r.marks_planned));
   transform.SetAttribute("marks_found", static_cast<std::int64_t>(r.marks_found));
   transform.SetAttribute("marks_used", static_cast<std::int64_t>(r.marks_used));
-  if (!r.marks.empty()) group.WriteTable(kResiduals, ResidualTable(r));
+  if (!r.marks.empty()) {
+    MarkResidualTable().Write(group, kResiduals, std::vector<MarkResidualRecord>(r.marks.begin(), r.marks.end()));
+  }
 }
 
 std::optional<SheetRegistration> ReadSheetRegistration(const h5::Group& group) {
@@ -89,17 +71,9 @@ std::optional<SheetRegistration> ReadSheetRegistration(const h5::Group& group) {
   r.marks_found = static_cast<int>(transform.GetIntAttribute("marks_found"));
   r.marks_used = static_cast<int>(transform.GetIntAttribute("marks_used"));
   if (group.IsDataset(kResiduals)) {
-    const h5::Table t = group.OpenDataset(kResiduals).ReadTable();
-    for (std::size_t i = 0; i < t.rows(); ++i) {
+    for (MarkResidualRecord& stored : MarkResidualTable().Read(group.OpenDataset(kResiduals))) {
       MarkMeasurement m;
-      m.stroke = t.Int32s("stroke")[i];
-      m.direction_deg = t.Doubles("direction_deg")[i];
-      m.profiles = t.Int32s("profiles")[i];
-      m.found = t.Int32s("found")[i];
-      m.across_mm = t.Doubles("across_mm")[i];
-      m.residual_mm = t.Doubles("residual_mm")[i];
-      m.used = t.Int32s("used")[i] != 0;
-      m.why = t.Strings("why")[i];
+      static_cast<MarkResidualRecord&>(m) = std::move(stored);
       r.marks.push_back(std::move(m));
     }
   }

@@ -32,6 +32,7 @@
 #include <vector>
 
 #include "calibration/sheet_homography.h"
+#include "datasets/calibration_records.h"
 #include "datasets/session.h"
 
 namespace brushlab {
@@ -87,21 +88,12 @@ std::string RegistrationStatusToString(RegistrationStatus status);
 RegistrationStatus StringToRegistrationStatus(const std::string& text);
 
 // One mark as measured.
-struct MarkMeasurement {
-  int stroke = -1;
-  double direction_deg = 0.0;
-  // Profiles tried and those where the body was found.
-  int profiles = 0;
-  int found = 0;
-  // The body's centre across from the planned path (robot frame taken as
-  // the sheet's), median over its profiles, mm; NaN if not found.
-  double across_mm = 0.0;
-  // Its residual after the fit (median over its profiles), mm; NaN if not
-  // fitted.
-  double residual_mm = 0.0;
-  bool used = false;
-  // Why it was not used ("" if used).
-  std::string why;
+// What is stored of it (mark_residuals) is the MarkResidualRecord: the
+// stroke, its direction, the profiles tried and found, the body's centre
+// across from the planned path (robot frame taken as the sheet's) and its
+// residual after the fit (medians over its profiles, mm; NaN if not found
+// or not fitted), used, and why not.
+struct MarkMeasurement : MarkResidualRecord {
   // Per profile found: its distance from the mark's start, and the body's
   // centre in the sheet frame, mm.
   std::vector<double> along_mm;

@@ -25,12 +25,39 @@ std::vector<int> ParseIds(const std::string& text, const std::string& where) {
   return ids;
 }
 
-// The column `name` if the table has it, else `rows` NaNs.
-std::vector<double> DoublesOrNaN(const h5::Table& table, const std::string& name, std::size_t rows) {
-  return table.Has(name) ? table.Doubles(name) : std::vector<double>(rows, kNaN);
+}  // namespace
+
+CornerResidualRecord CornerRecord(const CornerResidual& c) {
+  CornerResidualRecord r;
+  r.marker_id = c.marker_id;
+  r.corner = c.corner;
+  r.image_x_px = c.image_x_px;
+  r.image_y_px = c.image_y_px;
+  r.sheet_x_mm = c.sheet_x_mm;
+  r.sheet_y_mm = c.sheet_y_mm;
+  r.residual_px = c.residual_px;
+  r.inlier = c.inlier;
+  r.residual_x_px = c.residual_x_px;
+  r.residual_y_px = c.residual_y_px;
+  r.residual_before_distortion_px = c.residual_before_distortion_px;
+  return r;
 }
 
-}  // namespace
+StoredCorner StoredCornerFromRecord(const CornerResidualRecord& r) {
+  StoredCorner c;
+  c.corner.marker_id = r.marker_id;
+  c.corner.corner = r.corner;
+  c.corner.image_x_px = r.image_x_px;
+  c.corner.image_y_px = r.image_y_px;
+  c.corner.sheet_x_mm = r.sheet_x_mm;
+  c.corner.sheet_y_mm = r.sheet_y_mm;
+  c.corner.residual_px = r.residual_px;
+  c.corner.inlier = r.inlier;
+  c.residual_x_px = r.residual_x_px;
+  c.residual_y_px = r.residual_y_px;
+  c.residual_before_distortion_px = r.residual_before_distortion_px;
+  return c;
+}
 
 bool StoredSheetCalibration::HasLensModel() const { return std::isfinite(rms_before_distortion_px); }
 
@@ -55,30 +82,8 @@ std::optional<StoredSheetCalibration> ReadSheetCalibration(const h5::Group& root
   if (values.size() != 9) throw Error(h.Where() + ": expected a 3x3 homography");
   std::copy(values.begin(), values.end(), s.sheet_from_image.begin());
   if (root.IsDataset(path + "/corner_residuals")) {
-    const h5::Dataset dataset = root.OpenDataset(path + "/corner_residuals");
-    const h5::Table t = dataset.ReadTable();
-    for (const char* needed : {"marker_id", "corner", "image_x_px", "image_y_px", "sheet_x_mm",
-                               "sheet_y_mm", "residual_px", "inlier"}) {
-      if (!t.Has(needed)) throw Error(dataset.Where() + ": no field '" + needed + "'");
-    }
-    const std::size_t n = t.rows();
-    const std::vector<double> rx = DoublesOrNaN(t, "residual_x_px", n);
-    const std::vector<double> ry = DoublesOrNaN(t, "residual_y_px", n);
-    const std::vector<double> before = DoublesOrNaN(t, "residual_before_distortion_px", n);
-    for (std::size_t i = 0; i < n; ++i) {
-      StoredCorner c;
-      c.corner.marker_id = t.Int32s("marker_id")[i];
-      c.corner.corner = t.Int32s("corner")[i];
-      c.corner.image_x_px = t.Doubles("image_x_px")[i];
-      c.corner.image_y_px = t.Doubles("image_y_px")[i];
-      c.corner.sheet_x_mm = t.Doubles("sheet_x_mm")[i];
-      c.corner.sheet_y_mm = t.Doubles("sheet_y_mm")[i];
-      c.corner.residual_px = t.Doubles("residual_px")[i];
-      c.corner.inlier = t.Int32s("inlier")[i] != 0;
-      c.residual_x_px = rx[i];
-      c.residual_y_px = ry[i];
-      c.residual_before_distortion_px = before[i];
-      s.corners.push_back(c);
+    for (const CornerResidualRecord& r : CornerResidualTable().Read(root.OpenDataset(path + "/corner_residuals"))) {
+      s.corners.push_back(StoredCornerFromRecord(r));
     }
   }
   s.has_top_view = root.IsDataset(path + "/top_view");

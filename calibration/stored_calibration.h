@@ -19,6 +19,7 @@
 #include <vector>
 
 #include "calibration/sheet_homography.h"
+#include "datasets/calibration_records.h"
 #include "datasets/h5.h"
 
 namespace brushlab {
@@ -54,6 +55,11 @@ struct StoredSheetCalibration {
   // The session's calibration corrected the photo's lens distortion.
   bool HasLensModel() const;
 };
+
+// A corner as the corner_residuals table holds it, and back. The lens
+// model's residuals are NaN in the record where the table has none.
+CornerResidualRecord CornerRecord(const CornerResidual& corner);
+StoredCorner StoredCornerFromRecord(const CornerResidualRecord& record);
 
 // Sheet `sheet`'s calibration, or nullopt when that sheet was never
 // calibrated. Throws brushlab::Error naming the HDF5 path when what is

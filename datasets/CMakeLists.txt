@@ -1,6 +1,7 @@
 brushlab_add_library(NAME datasets
   SRCS
     brushlab_file.cc
+    calibration_records.cc
     correction_log.cc
     deflated_chunks.cc
     file_kind.cc

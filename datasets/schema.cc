@@ -9,6 +9,7 @@
 #include <tuple>
 
 #include "datasets/brushlab_file.h"
+#include "datasets/calibration_records.h"
 #include "datasets/correction_log.h"
 #include "datasets/error.h"
 #include "datasets/session_journal.h"
@@ -240,42 +241,11 @@ std::vector<SchemaEntry> MakeSessionSchema() {
   s.push_back(Table("/calibration/sheets/<k>/mark_residuals", "*", false,
                     "One row per registration mark of the sheet: what was measured of it and how "
                     "far the fitted transform leaves it.",
-                    {{"stroke", "int32", "1", "The mark (row of /plan/strokes)."},
-                     {"direction_deg", "float64", "deg", "Its planned direction of travel."},
-                     {"profiles", "int32", "1", "Profiles across its body tried."},
-                     {"found", "int32", "1", "Profiles where its body was found."},
-                     {"across_mm", "float64", "mm",
-                      "Its body's centre line across from the planned path (the robot frame taken "
-                      "as the sheet's), +u, median over its profiles; NaN if not found."},
-                     {"residual_mm", "float64", "mm",
-                      "Its centre line less the transformed path and the brush's offset, median "
-                      "over its profiles; NaN if not fitted."},
-                     {"used", "int32", "1", "1 if the transform was fitted to it."},
-                     {"why", "string", "", "Why not used (\"\" if used): not found, or rejected."}}));
+                    MarkResidualTable().Fields()));
   s.push_back(Table("/calibration/sheets/<k>/corner_residuals", "*", false,
                     "One row per marker corner found: where it is in the photo and the sheet, "
                     "and how far the homography maps the sheet corner from it.",
-                    {{"marker_id", "int32", "1", "Marker id."},
-                     {"corner", "int32", "1",
-                      "0 = the marker's (-x, +y) corner, 1 = (+x, +y), 2 = (+x, -y), 3 = (-x, -y)."},
-                     {"image_x_px", "float64", "px", "Detected corner, photo column."},
-                     {"image_y_px", "float64", "px", "Detected corner, photo row."},
-                     {"sheet_x_mm", "float64", "mm", "The corner in the sheet frame (plan)."},
-                     {"sheet_y_mm", "float64", "mm", "The corner in the sheet frame (plan)."},
-                     {"residual_px", "float64", "px",
-                      "Reprojection residual (homography and lens model), photo px."},
-                     {"inlier", "int32", "1", "1 if the corner was used (RANSAC inlier)."},
-                     {"residual_x_px", "float64", "px",
-                      "Detected minus predicted (homography and lens model), photo column. "
-                      "Only where the sheet has a lens model (camera source not `none`).",
-                      false},
-                     {"residual_y_px", "float64", "px",
-                      "Detected minus predicted, photo row. Optional, as residual_x_px.", false},
-                     {"residual_before_distortion_px", "float64", "px",
-                      "Distance from the prediction of a plain homography (no lens model) "
-                      "fitted to the same inlier corners, photo px. Optional, as "
-                      "residual_x_px.",
-                      false}}));
+                    CornerResidualTable().Fields()));
 
   s.push_back(Group("/footprints", false, "Footprints measured from the photos."));
   s.push_back(Group("/footprints/auto", false,
@@ -302,38 +272,7 @@ std::vector<SchemaEntry> MakeSessionSchema() {
                     OutlinePointTable().Fields()));
   s.push_back(Table("/footprints/auto/strokes", "N", false,
                     "Per stroke, what the extraction measured; NaN where not measured.",
-                    {{"stroke", "int32", "1", "Stroke number."},
-                     {"sheet", "int32", "1", "Sheet of the stroke."},
-                     {"dwell_x_mm", "float64", "mm", "Measured dwell position, sheet frame."},
-                     {"dwell_y_mm", "float64", "mm", "Measured dwell position, sheet frame."},
-                     {"offset_along_mm", "float64", "mm",
-                      "Measured minus planned dwell position along the stroke (from the "
-                      "reference line's centre)."},
-                     {"offset_across_mm", "float64", "mm",
-                      "The same across the stroke, +u (from the stroke body's centre line)."},
-                     {"reference_end_offset_across_mm", "float64", "mm",
-                      "Across offset from the reference line's near end instead (a check)."},
-                     {"contrast_snr", "float64", "1",
-                      "(body - footprint) darkness over the photo's pixel noise in the body."},
-                     {"edge_fraction", "float64", "1", "Part of the outline whose edge was located."},
-                     {"edge_width_mm", "float64", "mm", "Mean 10-90 % width of the footprint's edges (from the measured blur)."},
-                     {"origin", "string", "",
-                      "Where the footprint frame's origin comes from: `registered` (the tool "
-                      "point and direction through the sheet's sheet_from_robot; the reference "
-                      "line and the body's centre line are checks), `centre_line` (across, the "
-                      "body's centre line; along, the reference line: a sheet not registered), "
-                      "`plan` (across, the planned path: --across-from-plan).",
-                      false},
-                     {"reference_along_mm", "float64", "mm",
-                      "The reference line's centre along the stroke from the footprint frame's "
-                      "origin: with `registered`, the check along (the robot's placement along, "
-                      "and the reference brush's own offset).",
-                      false},
-                     {"body_centre_across_mm", "float64", "mm",
-                      "The stroke body's centre line across from the footprint frame's origin, "
-                      "+u: with `registered`, the brush's sideways offset at the stroke's "
-                      "pressure and inclination.",
-                      false}}));
+                    StrokeFiguresTable().Fields()));
   s.push_back(Group("/footprints/final", false,
                     "The footprints models are fitted from: automatic, corrected by hand, "
                     "or rejected."));
@@ -592,39 +531,11 @@ std::vector<SchemaEntry> MakePlanSchema() {
       "belongs to the stroke of the nearest planned sample, so the strokes' areas add up to the "
       "sheet's. Parts as `plan evaluate` names them; `hook`: a turn within 8 mm of a stroke's "
       "end; `crossing`: missed target inside two or more strokes' regions.",
-      {{"scope", "string", "", "`sheet`, `character` or `stroke`."},
-       {"index", "int32", "1", "Row of `/characters` or `/strokes`; -1 for the sheet."},
-       {"target_mm2", "float64", "mm^2", "Target area."},
-       {"ink_mm2", "float64", "mm^2", "Ink area."},
-       {"covered_mm2", "float64", "mm^2", "Target covered by ink."},
-       {"missed_mm2", "float64", "mm^2", "Target not covered."},
-       {"outlying_mm2", "float64", "mm^2", "Ink outside the target."},
-       {"coverage", "float64", "1", "covered / target."},
-       {"outlying", "float64", "1", "outlying / target."},
-       {"iou", "float64", "1", "covered / (target + outlying)."},
-       {"missed_start_mm2", "float64", "mm^2", "Target missed in its `start` parts."},
-       {"outlying_start_mm2", "float64", "mm^2", "Ink outside the target by its `start` parts."},
-       {"missed_body_mm2", "float64", "mm^2", "Target missed in its `body` parts."},
-       {"outlying_body_mm2", "float64", "mm^2", "Ink outside the target by its `body` parts."},
-       {"missed_end_mm2", "float64", "mm^2", "Target missed in its `end` parts."},
-       {"outlying_end_mm2", "float64", "mm^2", "Ink outside the target by its `end` parts."},
-       {"missed_turn_mm2", "float64", "mm^2", "Target missed in its `turn` parts."},
-       {"outlying_turn_mm2", "float64", "mm^2", "Ink outside the target by its `turn` parts."},
-       {"missed_hook_mm2", "float64", "mm^2", "Target missed in its `hook` parts."},
-       {"outlying_hook_mm2", "float64", "mm^2", "Ink outside the target by its `hook` parts."},
-       {"missed_crossing_mm2", "float64", "mm^2", "Target missed in its `crossing` parts."},
-       {"outlying_crossing_mm2", "float64", "mm^2", "Ink outside the target by its `crossing` parts."},
-      }));
+      AssessmentRegionTable().Fields()));
   s.push_back(Table("/assessment/samples", "S", true,
                     "Per planned sample: the target missed and the ink outside the target "
                     "nearest to it, left and right of its direction of travel.",
-                    {{"stroke", "int32", "1", "Row of `/strokes`."},
-                     {"sample", "int32", "1", "Sample of the stroke."},
-                     {"part", "string", "", "As in `/assessment/regions`."},
-                     {"missed_left_mm2", "float64", "mm^2", "Missed, left."},
-                     {"missed_right_mm2", "float64", "mm^2", "Missed, right."},
-                     {"outlying_left_mm2", "float64", "mm^2", "Outlying, left."},
-                     {"outlying_right_mm2", "float64", "mm^2", "Outlying, right."}}));
+                    AssessmentSampleTable().Fields()));
   return s;
 }
 

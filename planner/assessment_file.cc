@@ -7,61 +7,57 @@
 #include "datasets/error.h"
 #include "datasets/file_transaction.h"
 #include "datasets/h5.h"
+#include "datasets/plan_records.h"
 
 namespace brushlab {
 namespace {
 
 std::uint64_t U(std::size_t n) { return static_cast<std::uint64_t>(n); }
 
-// One row per region: the sheet, each character, each planned stroke.
-h5::Table RegionTable(const Assessment& a) {
-  std::vector<std::string> scope;
-  std::vector<std::int32_t> index;
-  std::vector<double> target, ink, covered, missed, outlying, coverage, outlying_fraction, iou;
-  std::vector<std::vector<double>> missed_by_part(kAssessedParts), outlying_by_part(kAssessedParts);
-  const auto add = [&](const std::string& s, int i, const RegionAssessment& r) {
-    scope.push_back(s);
-    index.push_back(i);
-    target.push_back(r.metrics.target_mm2);
-    ink.push_back(r.metrics.ink_mm2);
-    covered.push_back(r.metrics.covered_mm2);
-    missed.push_back(r.metrics.missed_mm2);
-    outlying.push_back(r.metrics.outlying_mm2);
-    coverage.push_back(r.metrics.coverage());
-    outlying_fraction.push_back(r.metrics.outlying());
-    iou.push_back(r.metrics.iou());
-    for (int p = 0; p < kAssessedParts; ++p) {
-      missed_by_part[p].push_back(r.missed_mm2[p]);
-      outlying_by_part[p].push_back(r.outlying_mm2[p]);
-    }
-  };
-  add("sheet", -1, a.sheet);
-  for (std::size_t c = 0; c < a.characters.size(); ++c) add("character", static_cast<int>(c), a.characters[c]);
-  for (std::size_t k = 0; k < a.strokes.size(); ++k) add("stroke", static_cast<int>(k), a.strokes[k]);
-  h5::Table t;
-  t.Add("scope", scope).Add("index", index, "1").Add("target_mm2", target, "mm^2")
-      .Add("ink_mm2", ink, "mm^2").Add("covered_mm2", covered, "mm^2")
-      .Add("missed_mm2", missed, "mm^2").Add("outlying_mm2", outlying, "mm^2")
-      .Add("coverage", coverage, "1").Add("outlying", outlying_fraction, "1").Add("iou", iou, "1");
+static_assert(kAssessedParts == static_cast<int>(kAssessedPartNames.size()),
+              "the assessment's tables name every part");
+
+AssessmentRegionRecord RegionRecord(const std::string& scope, int index, const RegionAssessment& r) {
+  AssessmentRegionRecord row;
+  row.scope = scope;
+  row.index = index;
+  row.target_mm2 = r.metrics.target_mm2;
+  row.ink_mm2 = r.metrics.ink_mm2;
+  row.covered_mm2 = r.metrics.covered_mm2;
+  row.missed_mm2 = r.metrics.missed_mm2;
+  row.outlying_mm2 = r.metrics.outlying_mm2;
+  row.coverage = r.metrics.coverage();
+  row.outlying = r.metrics.outlying();
+  row.iou = r.metrics.iou();
   for (int p = 0; p < kAssessedParts; ++p) {
-    const std::string part = AssessedPartToString(static_cast<AssessedPart>(p));
-    t.Add("missed_" + part + "_mm2", missed_by_part[p], "mm^2");
-    t.Add("outlying_" + part + "_mm2", outlying_by_part[p], "mm^2");
+    row.missed_by_part_mm2[p] = r.missed_mm2[p];
+    row.outlying_by_part_mm2[p] = r.outlying_mm2[p];
   }
-  return t;
+  return row;
 }
 
-RegionAssessment RegionRow(const h5::Table& t, std::size_t i) {
+// One row per region: the sheet, each character, each planned stroke.
+std::vector<AssessmentRegionRecord> RegionRecords(const Assessment& a) {
+  std::vector<AssessmentRegionRecord> rows = {RegionRecord("sheet", -1, a.sheet)};
+  for (std::size_t c = 0; c < a.characters.size(); ++c) {
+    rows.push_back(RegionRecord("character", static_cast<int>(c), a.characters[c]));
+  }
+  for (std::size_t k = 0; k < a.strokes.size(); ++k) {
+    rows.push_back(RegionRecord("stroke", static_cast<int>(k), a.strokes[k]));
+  }
+  return rows;
+}
+
+RegionAssessment RegionFromRecord(const AssessmentRegionRecord& row) {
   RegionAssessment r;
-  r.metrics.target_mm2 = t.Doubles("target_mm2")[i];
-  r.metrics.ink_mm2 = t.Doubles("ink_mm2")[i];
-  r.metrics.covered_mm2 = t.Doubles("covered_mm2")[i];
-  r.metrics.missed_mm2 = t.Doubles("missed_mm2")[i];
-  r.metrics.outlying_mm2 = t.Doubles("outlying_mm2")[i];
+  r.metrics.target_mm2 = row.target_mm2;
+  r.metrics.ink_mm2 = row.ink_mm2;
+  r.metrics.covered_mm2 = row.covered_mm2;
+  r.metrics.missed_mm2 = row.missed_mm2;
+  r.metrics.outlying_mm2 = row.outlying_mm2;
   for (int p = 0; p < kAssessedParts; ++p) {
-    const std::string part = AssessedPartToString(static_cast<AssessedPart>(p));
-    r.missed_mm2[p] = t.Doubles("missed_" + part + "_mm2")[i];
-    r.outlying_mm2[p] = t.Doubles("outlying_" + part + "_mm2")[i];
+    r.missed_mm2[p] = row.missed_by_part_mm2[p];
+    r.outlying_mm2[p] = row.outlying_by_part_mm2[p];
   }
   return r;
 }
@@ -99,24 +95,13 @@ void WriteAssessment(const std::string& plan_path, const Assessment& a) {
     g.SetAttribute("raster_min_x_mm", a.frame.min_x_mm);
     g.SetAttribute("raster_max_y_mm", a.frame.max_y_mm);
     g.SetAttribute("raster_px_per_mm", a.frame.px_per_mm);
-    file.WriteTable(std::string(kAssessmentGroup) + "/regions", RegionTable(a));
-    h5::Table samples;
-    std::vector<std::int32_t> stroke, sample;
-    std::vector<std::string> part;
-    std::vector<double> ml, mr, ol, orr;
+    AssessmentRegionTable().Write(g, "regions", RegionRecords(a));
+    std::vector<AssessmentSampleRecord> samples;
     for (const SampleAssessment& s : a.samples) {
-      stroke.push_back(s.stroke);
-      sample.push_back(s.sample);
-      part.push_back(AssessedPartToString(s.part));
-      ml.push_back(s.missed_left_mm2);
-      mr.push_back(s.missed_right_mm2);
-      ol.push_back(s.outlying_left_mm2);
-      orr.push_back(s.outlying_right_mm2);
+      samples.push_back({s.stroke, s.sample, AssessedPartToString(s.part), s.missed_left_mm2,
+                         s.missed_right_mm2, s.outlying_left_mm2, s.outlying_right_mm2});
     }
-    samples.Add("stroke", stroke, "1").Add("sample", sample, "1").Add("part", part)
-        .Add("missed_left_mm2", ml, "mm^2").Add("missed_right_mm2", mr, "mm^2")
-        .Add("outlying_left_mm2", ol, "mm^2").Add("outlying_right_mm2", orr, "mm^2");
-    file.WriteTable(std::string(kAssessmentGroup) + "/samples", samples);
+    AssessmentSampleTable().Write(g, "samples", samples);
     const RasterFrame& f = a.frame;
     g.Write<std::uint8_t>("ink", {U(f.height_px), U(f.width_px)}, a.ink.pixels, "1");
     g.WriteImage("overlay", {U(f.height_px), U(f.width_px), 3}, a.OverlayRgb())
@@ -157,15 +142,15 @@ std::optional<Assessment> ReadAssessment(const std::string& plan_path) {
   a.ink.frame = a.frame;
   a.ink.pixels = ink.Read<std::uint8_t>();
   a.target = RasteriseTarget(plan.strokes, a.frame);
-  const h5::Table regions = g.OpenDataset("regions").ReadTable();
-  for (std::size_t i = 0; i < regions.rows(); ++i) {
-    const std::string& scope = regions.Strings("scope")[i];
+  const std::vector<AssessmentRegionRecord> regions = AssessmentRegionTable().Read(g.OpenDataset("regions"));
+  for (std::size_t i = 0; i < regions.size(); ++i) {
+    const std::string& scope = regions[i].scope;
     if (scope == "sheet") {
-      a.sheet = RegionRow(regions, i);
+      a.sheet = RegionFromRecord(regions[i]);
     } else if (scope == "character") {
-      a.characters.push_back(RegionRow(regions, i));
+      a.characters.push_back(RegionFromRecord(regions[i]));
     } else if (scope == "stroke") {
-      a.strokes.push_back(RegionRow(regions, i));
+      a.strokes.push_back(RegionFromRecord(regions[i]));
     } else {
       throw Error(where + "/regions: row " + std::to_string(i) + " has scope '" + scope +
                   "' (sheet, character or stroke)");
@@ -175,16 +160,17 @@ std::optional<Assessment> ReadAssessment(const std::string& plan_path) {
     throw Error(where + "/regions: " + std::to_string(a.strokes.size()) + " strokes, the plan has " +
                 std::to_string(plan.strokes.size()));
   }
-  const h5::Table samples = g.OpenDataset("samples").ReadTable();
-  for (std::size_t i = 0; i < samples.rows(); ++i) {
+  const std::vector<AssessmentSampleRecord> samples = AssessmentSampleTable().Read(g.OpenDataset("samples"));
+  for (std::size_t i = 0; i < samples.size(); ++i) {
+    const AssessmentSampleRecord& row = samples[i];
     SampleAssessment s;
-    s.stroke = samples.Int32s("stroke")[i];
-    s.sample = samples.Int32s("sample")[i];
-    s.part = StringToAssessedPart(samples.Strings("part")[i]);
-    s.missed_left_mm2 = samples.Doubles("missed_left_mm2")[i];
-    s.missed_right_mm2 = samples.Doubles("missed_right_mm2")[i];
-    s.outlying_left_mm2 = samples.Doubles("outlying_left_mm2")[i];
-    s.outlying_right_mm2 = samples.Doubles("outlying_right_mm2")[i];
+    s.stroke = row.stroke;
+    s.sample = row.sample;
+    s.part = StringToAssessedPart(row.part);
+    s.missed_left_mm2 = row.missed_left_mm2;
+    s.missed_right_mm2 = row.missed_right_mm2;
+    s.outlying_left_mm2 = row.outlying_left_mm2;
+    s.outlying_right_mm2 = row.outlying_right_mm2;
     if (s.stroke < 0 || s.stroke >= static_cast<int>(plan.strokes.size()) || s.sample < 0 ||
         s.sample >= static_cast<int>(plan.strokes[s.stroke].samples.size())) {
       throw Error(where + "/samples: row " + std::to_string(i) + " names stroke " +

@@ -21,6 +21,7 @@
 #include "calibration/footprint_crop.h"
 #include "imaging/photo_io.h"
 #include "calibration/footprint_extraction.h"
+#include "datasets/calibration_records.h"
 #include "datasets/footprint.h"
 #include "datasets/model_file.h"
 #include "datasets/provenance.h"
@@ -271,18 +272,15 @@ struct ReviewSession::Impl {
     outlines = ReadOutlines(file, n);
     origin_x_mm.resize(n);
     origin_y_mm.resize(n);
-    std::vector<double> dx, dy;
+    std::vector<StrokeFiguresRecord> figures;
     if (file.IsDataset("/footprints/auto/strokes")) {
-      const h5::Table t = file.OpenDataset("/footprints/auto/strokes").ReadTable();
-      if (t.Has("dwell_x_mm") && t.Has("dwell_y_mm")) {
-        dx = t.Doubles("dwell_x_mm");
-        dy = t.Doubles("dwell_y_mm");
-      }
+      figures = StrokeFiguresTable().Read(file.OpenDataset("/footprints/auto/strokes"));
     }
     for (std::size_t i = 0; i < n; ++i) {
-      const bool measured = i < dx.size() && i < dy.size() && std::isfinite(dx[i]) && std::isfinite(dy[i]);
-      origin_x_mm[i] = measured ? dx[i] : plan.strokes[i].x_mm;
-      origin_y_mm[i] = measured ? dy[i] : plan.strokes[i].y_mm;
+      const bool measured = i < figures.size() && std::isfinite(figures[i].dwell_x_mm) &&
+                            std::isfinite(figures[i].dwell_y_mm);
+      origin_x_mm[i] = measured ? figures[i].dwell_x_mm : plan.strokes[i].x_mm;
+      origin_y_mm[i] = measured ? figures[i].dwell_y_mm : plan.strokes[i].y_mm;
     }
     for (std::size_t k = 0; k < plan.sheets.size(); ++k) {
       if (auto view = ReadTopView(file, static_cast<int>(k))) top_views[static_cast<int>(k)] = std::move(*view);
