@@ -12,7 +12,6 @@ brushlab_add_library(NAME planner
     offset_evaluation.cc
     plan_file.cc
     plan_job.cc
-    plan_report.cc
     plan_program.cc
     plan_refinement.cc
     plan_writing.cc
