@@ -60,7 +60,7 @@ endforeach()
 
 brushlab_add_test(NAME calibration/calibration_test SRCS calibration_test.cc
   LINK_LIBS brushlab_calibration_benchmark brushlab_calibration brushlab_virtual_robot brushlab_datasets
-    brushlab_hdf5 ${OpenCV_LIBS})
+    brushlab_hdf5 ${OpenCV_LIBS} ${BRUSHLAB_OPENCV_REFERENCE_LIBS})
 brushlab_add_test(NAME calibration/sheet_registration_test SRCS sheet_registration_test.cc
   LINK_LIBS brushlab_calibration brushlab_virtual_robot brushlab_datasets brushlab_hdf5)
 brushlab_add_test(NAME calibration/polygon_coverage_test SRCS extraction/polygon_coverage_test.cc
@@ -68,7 +68,7 @@ brushlab_add_test(NAME calibration/polygon_coverage_test SRCS extraction/polygon
 brushlab_add_test(NAME calibration/footprint_refinement_test SRCS extraction/footprint_refinement_test.cc
   LINK_LIBS brushlab_calibration brushlab_virtual_robot brushlab_datasets ${OpenCV_LIBS})
 brushlab_add_test(NAME calibration/footprint_crop_test SRCS footprint_crop_test.cc
-  LINK_LIBS brushlab_calibration brushlab_datasets ${OpenCV_LIBS})
+  LINK_LIBS brushlab_calibration brushlab_datasets ${OpenCV_LIBS} ${BRUSHLAB_OPENCV_REFERENCE_LIBS})
 brushlab_add_test(NAME calibration/stored_calibration_test SRCS stored_calibration_test.cc
   LINK_LIBS brushlab_calibration brushlab_datasets brushlab_hdf5)
 add_subdirectory(review)

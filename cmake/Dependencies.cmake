@@ -9,6 +9,16 @@ find_package(CLI11 2.1 REQUIRED)
 find_package(GTest 1.12 REQUIRED)
 find_package(benchmark 1.7 REQUIRED)
 find_package(OpenCV 4.6 REQUIRED COMPONENTS core imgproc imgcodecs calib3d aruco ximgproc freetype)
+# The program links OpenCV without imgcodecs and ximgproc: imgcodecs brings
+# GDAL, Poppler and ~140 more shared libraries, loaded at every start (0.2 s
+# of CPU and 40 MB, more than calibrating a photo's markers). Photos are
+# decoded by libjpeg-turbo, libpng and libtiff (imaging/photo_io.h); tests
+# that compare with OpenCV's codecs or thinning link the reference libraries.
+set(BRUSHLAB_OPENCV_REFERENCE_LIBS opencv_imgcodecs opencv_ximgproc)
+list(REMOVE_ITEM OpenCV_LIBS ${BRUSHLAB_OPENCV_REFERENCE_LIBS})
+find_package(JPEG REQUIRED)
+find_package(PNG 1.6 REQUIRED)
+find_package(TIFF 4 REQUIRED)
 find_package(nlohmann_json 3.11 REQUIRED)
 # Robust fitting of the footprint model (modeling/robust_fit.cc).
 find_package(Ceres 2.1 REQUIRED)

@@ -1,18 +1,21 @@
 #pragma once
 
 // Photo encoding and decoding, in one place: PNG, JPEG and TIFF bytes and
-// files to and from Image8 (8-bit, grey or RGB), by OpenCV's imdecode and
-// imencode. Every error is a brushlab::Error naming the file (or what the
+// files to and from Image8 (8-bit, grey or RGB), by libjpeg-turbo, libpng
+// and libtiff themselves. Not OpenCV's imgcodecs: it brings GDAL, Poppler
+// and ~140 more shared libraries, whose loading took 0.2 s of CPU and
+// 40 MB of memory at every start of the program, more than decoding a
+// 24 MP photo. Every error is a brushlab::Error naming the file (or what the
 // caller calls the bytes) and what is wrong with it.
 //
 // Decoding is to grey: the ink is black and the markers black and white, so
 // colour carries nothing the measurements use, and a grey JPEG decode skips
 // the chroma work. A truncated file, a file that is not an image, or an
-// image larger than `max_pixels` is refused before any pixel is decoded
-// where its header tells.
+// image larger than `max_pixels` is refused before any pixel is decoded.
 //
 // Image8 pixels are row-major, channels interleaved, RGB order for three
-// channels (OpenCV's BGR stays inside photo_io.cc).
+// channels. A JPEG is turned upright by its EXIF orientation, as OpenCV's
+// imdecode turns it.
 
 #include <cstdint>
 #include <string>
@@ -45,7 +48,8 @@ struct DecodeOptions {
 std::string PhotoMimeTypeOf(const std::vector<std::uint8_t>& bytes, const std::string& what);
 
 // Decodes a PNG, JPEG or TIFF to grey, straight into the result's pixels
-// where the header tells the size (no second full-size buffer). Throws
+// (no second full-size buffer; a JPEG turned by its EXIF orientation is
+// the exception). Throws
 // brushlab::Error naming `what` (the file name) for an unknown format, a
 // truncated or corrupt file, or an image over options.max_pixels.
 Image8 DecodePhotoGray(const std::vector<std::uint8_t>& bytes, const std::string& what,

@@ -15,6 +15,7 @@ brushlab_add_library(NAME planner
     plan_program.cc
     plan_refinement.cc
     plan_writing.cc
+    thinning.cc
     link_evaluation.cc
     simulation.cc
     trajectory.cc
@@ -27,11 +28,13 @@ brushlab_add_test(NAME planner/character_test SRCS character_test.cc
   LINK_LIBS brushlab_planner)
 brushlab_add_test(NAME planner/trajectory_test SRCS trajectory_test.cc
   LINK_LIBS brushlab_planner brushlab_test_synthetic)
+brushlab_add_test(NAME planner/thinning_test SRCS thinning_test.cc
+  LINK_LIBS brushlab_planner ${OpenCV_LIBS} ${BRUSHLAB_OPENCV_REFERENCE_LIBS})
 brushlab_add_test(NAME planner/image_input_test SRCS image_input_test.cc
-  LINK_LIBS brushlab_planner ${OpenCV_LIBS})
+  LINK_LIBS brushlab_planner ${OpenCV_LIBS} ${BRUSHLAB_OPENCV_REFERENCE_LIBS})
 brushlab_add_test(NAME planner/glyph_plan_test SRCS glyph_plan_test.cc
   LINK_LIBS brushlab_planner brushlab_test_synthetic)
 brushlab_add_test(NAME planner/plan_job_test SRCS plan_job_test.cc
-  LINK_LIBS brushlab_planner brushlab_test_synthetic ${OpenCV_LIBS})
+  LINK_LIBS brushlab_planner brushlab_test_synthetic ${OpenCV_LIBS} ${BRUSHLAB_OPENCV_REFERENCE_LIBS})
 brushlab_add_test(NAME planner/assessment_test SRCS assessment_test.cc
   LINK_LIBS brushlab_planner brushlab_test_synthetic)

@@ -1,7 +1,6 @@
 #include "planner/image_input.h"
 
 #include <opencv2/imgproc.hpp>
-#include <opencv2/ximgproc.hpp>
 
 #include <algorithm>
 #include <cmath>
@@ -10,6 +9,7 @@
 
 #include "datasets/error.h"
 #include "imaging/photo_io.h"
+#include "planner/thinning.h"
 
 namespace brushlab {
 namespace {
@@ -180,8 +180,7 @@ Character CharacterFromMat(const cv::Mat& grey, const std::string& name, const s
   }
   cv::Mat distance;
   cv::distanceTransform(kept, distance, cv::DIST_L2, cv::DIST_MASK_PRECISE);
-  cv::Mat skeleton;
-  cv::ximgproc::thinning(kept, skeleton, cv::ximgproc::THINNING_ZHANGSUEN);
+  const cv::Mat skeleton = ThinZhangSuen(kept);
 
   // Two levels: outer contours of the blobs, and the holes of each (a blob
   // inside a hole is an outer contour again).

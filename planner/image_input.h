@@ -2,7 +2,7 @@
 
 // A character from an image of calligraphy (a scan or a photo taken from
 // above): binarised (Otsu's threshold unless given), its skeleton
-// (cv::ximgproc::thinning, Zhang-Suen), the skeleton split into paths
+// (Zhang-Suen, planner/thinning.h), the skeleton split into paths
 // between end points and junctions, each path a stroke whose widths come
 // from the distance transform of the ink.
 //

@@ -30,7 +30,7 @@ brushlab_add_test(NAME acquisition/brush_profile_test SRCS brush_profile_test.cc
 brushlab_add_test(NAME acquisition/virtual_brush_test SRCS virtual_brush_test.cc
   LINK_LIBS brushlab_virtual_robot Eigen3::Eigen)
 brushlab_add_test(NAME acquisition/sheet_renderer_test SRCS sheet_renderer_test.cc
-  LINK_LIBS brushlab_virtual_robot ${OpenCV_LIBS})
+  LINK_LIBS brushlab_virtual_robot ${OpenCV_LIBS} ${BRUSHLAB_OPENCV_REFERENCE_LIBS})
 brushlab_add_test(NAME acquisition/photo_optics_test SRCS photo_optics_test.cc
   LINK_LIBS brushlab_virtual_robot ${OpenCV_LIBS})
 brushlab_add_test(NAME acquisition/ink_effects_test SRCS ink_effects_test.cc
