@@ -74,7 +74,7 @@ brushlab_add_test(NAME calibration/marker_edges_test SRCS marker_edges_test.cc
 brushlab_add_test(NAME calibration/registration_storage_test SRCS registration_storage_test.cc
   LINK_LIBS brushlab_calibration brushlab_datasets brushlab_hdf5)
 brushlab_add_test(NAME calibration/benchmark_overlay_test SRCS benchmark_overlay_test.cc
-  LINK_LIBS brushlab_test_calibrated brushlab_calibration_benchmark ${OpenCV_LIBS})
+  LINK_LIBS brushlab_test_calibrated brushlab_calibration_benchmark ${OpenCV_LIBS} ${BRUSHLAB_OPENCV_REFERENCE_LIBS})
 brushlab_add_test(NAME calibration/corrections_test SRCS corrections_test.cc
   LINK_LIBS brushlab_calibration brushlab_datasets)
 brushlab_add_test(NAME calibration/sheet_registration_test SRCS sheet_registration_test.cc
@@ -84,7 +84,7 @@ brushlab_add_test(NAME calibration/polygon_coverage_test SRCS extraction/polygon
 brushlab_add_test(NAME calibration/footprint_refinement_test SRCS extraction/footprint_refinement_test.cc
   LINK_LIBS brushlab_calibration brushlab_virtual_robot brushlab_datasets ${OpenCV_LIBS})
 brushlab_add_test(NAME calibration/footprint_crop_test SRCS footprint_crop_test.cc
-  LINK_LIBS brushlab_calibration brushlab_datasets ${OpenCV_LIBS})
+  LINK_LIBS brushlab_calibration brushlab_datasets ${OpenCV_LIBS} ${BRUSHLAB_OPENCV_REFERENCE_LIBS})
 brushlab_add_test(NAME calibration/stored_calibration_test SRCS stored_calibration_test.cc
   LINK_LIBS brushlab_calibration brushlab_datasets brushlab_hdf5)
 add_subdirectory(review)

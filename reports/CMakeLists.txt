@@ -21,4 +21,4 @@ brushlab_add_test(NAME reports/fit_report_test SRCS fit_report_test.cc
 brushlab_add_test(NAME reports/calibration_report_test SRCS calibration_report_test.cc
   LINK_LIBS brushlab_reports brushlab_test_calibrated brushlab_datasets nlohmann_json::nlohmann_json)
 brushlab_add_test(NAME reports/plan_report_test SRCS plan_report_test.cc
-  LINK_LIBS brushlab_reports brushlab_test_synthetic ${OpenCV_LIBS})
+  LINK_LIBS brushlab_reports brushlab_test_synthetic ${OpenCV_LIBS} ${BRUSHLAB_OPENCV_REFERENCE_LIBS})
