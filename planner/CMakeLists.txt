@@ -47,5 +47,13 @@ brushlab_add_test(NAME planner/evaluation_test SRCS evaluation_test.cc
   LINK_LIBS brushlab_planner brushlab_test_synthetic)
 brushlab_add_test(NAME planner/plan_job_test SRCS plan_job_test.cc
   LINK_LIBS brushlab_planner brushlab_test_synthetic ${OpenCV_LIBS})
+# The assessment, its record, its evaluation and the refinement on a planned
+# glyph (tests/planned_glyph.h).
 brushlab_add_test(NAME planner/assessment_test SRCS assessment_test.cc
-  LINK_LIBS brushlab_planner brushlab_test_synthetic)
+  LINK_LIBS brushlab_planner brushlab_test_planned_glyph)
+brushlab_add_test(NAME planner/assessment_file_test SRCS assessment_file_test.cc
+  LINK_LIBS brushlab_planner brushlab_test_planned_glyph)
+brushlab_add_test(NAME planner/assessment_evaluation_test SRCS assessment_evaluation_test.cc
+  LINK_LIBS brushlab_planner brushlab_test_planned_glyph)
+brushlab_add_test(NAME planner/plan_refinement_test SRCS plan_refinement_test.cc
+  LINK_LIBS brushlab_planner brushlab_test_planned_glyph)

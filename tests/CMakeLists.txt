@@ -64,6 +64,10 @@ target_compile_definitions(tests_acquisition_run_test PRIVATE BRUSHLAB_EXE="$<TA
 add_library(brushlab_test_synthetic STATIC synthetic_brush.cc)
 target_link_libraries(brushlab_test_synthetic PUBLIC brushlab_modeling brushlab_virtual_robot
   brushlab_datasets)
+# A planned glyph and small photo conditions for the planner's tests of the
+# assessment and the refinement.
+add_library(brushlab_test_planned_glyph STATIC planned_glyph.cc)
+target_link_libraries(brushlab_test_planned_glyph PUBLIC brushlab_planner brushlab_test_synthetic)
 brushlab_add_test(NAME tests/modeling_truth_test SRCS modeling_truth_test.cc
   LINK_LIBS brushlab_test_synthetic)
 brushlab_add_test(NAME tests/model_cli_test SRCS model_cli_test.cc
