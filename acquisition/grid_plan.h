@@ -74,10 +74,8 @@ struct LayoutOptions {
   // sideways offset cancelled (calibration/sheet_registration.h). Where
   // they do not fit (a sheet too small, markers too close), none: the
   // calibration then says the plan has none. Plans stored before marks had
-  // none. Off by default for now (`--registration-marks 1` lays them out):
-  // the grid's 150 strokes stay what earlier sessions and tools count on
-  // until every consumer has been checked with the marks' rows.
-  int registration_marks = 0;
+  // none (LayoutOptions::FromNamedValues keeps that for them).
+  int registration_marks = 1;
   // Length of a mark along the band's edge, mm (shortened to fit between
   // the markers, down to 8 mm), and across it (it must fit the marker
   // band's height), mm.

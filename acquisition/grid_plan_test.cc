@@ -190,8 +190,8 @@ TEST(GridPlan, LayoutNamedValuesRoundTrip) {
 // of the grid's strokes, in pairs drawn in opposite directions along both
 // axes, numbered after the grid, of the layout's (d, θ).
 TEST(GridPlan, RegistrationMarks) {
-  LayoutOptions layout;
-  layout.registration_marks = 1;
+  // Laid out by default: a sheet laid by hand is registered.
+  const LayoutOptions layout;
   const Plan plan = MakeGridPlan(GridOptions(), layout);
   ASSERT_TRUE(PlanHasRegistrationMarks(plan));
   const std::size_t grid_size = GridStrokes(plan).size();

@@ -318,7 +318,7 @@ std::vector<FamilySummary> RunBenchmarkFamily(const std::string& family,
         FootprintVertices none;
         none.fill({std::nan(""), std::nan("")});
         for (const PlannedStroke& s : plan.strokes) {
-          if (s.sheet != p.sheet) continue;
+          if (s.sheet != p.sheet || s.role != StrokeRole::kGrid) continue;
           comparison.Add(s.stroke, none, kFlagMissing, none);
           photo.Add(s.stroke, none, kFlagMissing, none);
         }

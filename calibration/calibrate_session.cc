@@ -214,8 +214,10 @@ SheetCalibrationSummary CalibrateSheetPhoto(SessionWriter& writer, int sheet,
   const ProcessUsage u4 = CurrentProcessUsage();
   const double c4 = u4.cpu_s;
   s.extraction_peak_bytes = u4.peak_rss_bytes;
-  s.strokes = static_cast<int>(extracted.size());
+  // The counts are the grid's footprints; the marks' say the registration.
   for (const auto& e : extracted) {
+    if (plan.strokes[static_cast<std::size_t>(e.stroke)].role != StrokeRole::kGrid) continue;
+    ++s.strokes;
     s.found += e.found;
     s.unflagged += e.found && e.flags == 0;
   }
@@ -512,6 +514,8 @@ EvaluationSummary EvaluateAgainstTruth(const std::string& session_path, const st
                   " is not in the session");
     }
     const std::size_t i = static_cast<std::size_t>(stroke);
+    // A registration mark's footprint is no measurement of the brush.
+    if (i < plan.strokes.size() && plan.strokes[i].role != StrokeRole::kGrid) continue;
     FootprintVertices truth, measured;
     for (int k = 0; k < 8; ++k) {
       truth[k] = {num("u" + std::to_string(k + 1) + "_mm"), num("v" + std::to_string(k + 1) + "_mm")};
@@ -581,8 +585,15 @@ std::string FormatCalibrationReport(const std::string& session_path) {
   out << "\nstrokes (quality higher is better; flags name the problems):\n";
   out << "  stroke sheet  incl_deg press_mm  quality  width_mm  source     flags\n";
   std::vector<std::pair<double, int>> review;
+  std::size_t marks = 0;
   for (std::size_t i = 0; i < automatic->size(); ++i) {
     const auto& p = plan.strokes[i];
+    // A registration mark is no footprint to review: its residual is in
+    // its sheet's registration above.
+    if (p.role != StrokeRole::kGrid) {
+      ++marks;
+      continue;
+    }
     double width = kNaN;
     if (std::isfinite(automatic->vertices_mm[i * 16])) {
       width = std::abs(automatic->vertices_mm[(i * 8 + 6) * 2] - automatic->vertices_mm[(i * 8 + 2) * 2]);
@@ -600,6 +611,7 @@ std::string FormatCalibrationReport(const std::string& session_path) {
       review.push_back({std::isfinite(automatic->quality[i]) ? automatic->quality[i] : -1.0, static_cast<int>(i)});
     }
   }
+  if (marks > 0) out << "  (" << marks << " registration marks not listed: see their sheets' registration)\n";
   std::sort(review.begin(), review.end());
   out << "\nto review (" << review.size() << ", worst first):";
   for (const auto& [q, stroke] : review) out << " " << stroke;

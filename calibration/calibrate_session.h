@@ -46,6 +46,8 @@ struct SheetCalibrationSummary {
   // The robot-to-sheet transform from the registration marks, or why none.
   SheetRegistration registration;
   int markers_planned = 0;
+  // The grid's strokes on the sheet (registration marks not counted), of
+  // them found and found without a flag.
   int strokes = 0;
   int found = 0;
   int unflagged = 0;

@@ -49,6 +49,7 @@ struct DemoArgs {
   PhotoOptions photo;
   std::vector<std::string> sheet_placements;
   double repeatability_mm = 0.0;
+  int registration_marks = LayoutOptions().registration_marks;
 };
 
 void RunDemo(const DemoArgs& args) {
@@ -68,7 +69,9 @@ void RunDemo(const DemoArgs& args) {
   metadata.paper = "virtual paper";
   metadata.ink = "virtual ink";
   metadata.notes = "made by brushlab demo";
-  const Plan plan = MakeGridPlan(GridOptions(), LayoutOptions());
+  LayoutOptions layout;
+  layout.registration_marks = args.registration_marks;
+  const Plan plan = MakeGridPlan(GridOptions(), layout);
   CreateSessionFile(session, metadata, plan);
 
   std::cout << "[2/6] drawing the grid with the virtual robot over loopback\n";
@@ -199,8 +202,13 @@ void RegisterDemoCommand(CLI::App& app) {
   demo->add_option("--repeatability", args->repeatability_mm,
                    "The virtual robot's repeatability, mm (as robot sim --repeatability).")
       ->capture_default_str();
+  demo->add_option("--registration-marks", args->registration_marks,
+                   "1: the plan's registration marks (the footprint frame from the registered tool "
+                   "path); 0: none, as sessions planned before them.")
+      ->capture_default_str();
   demo->footer(
       "Examples:\n  brushlab demo --out /tmp/brushlab-demo\n  brushlab demo --brush worn\n"
+      "  brushlab demo --registration-marks 0   # as a session planned without marks\n"
       "  brushlab demo --sheet-placement 1.2,-0.8,0.4 --repeatability 0.02 --brush bent.json");
   demo->callback([args] { RunDemo(*args); });
 }

@@ -38,6 +38,14 @@ SessionSummary SummarizeSession(const std::string& path) {
   const Plan plan = ReadPlan(file);
   s.grid = plan.grid;
   s.strokes = plan.strokes.size();
+  // A mark's footprint is no measurement of the brush: the footprints'
+  // counts are the grid's.
+  std::vector<bool> grid_row(plan.strokes.size());
+  for (std::size_t n = 0; n < plan.strokes.size(); ++n) {
+    grid_row[n] = plan.strokes[n].role == StrokeRole::kGrid;
+    s.registration_marks += !grid_row[n];
+  }
+  const auto is_grid = [&](std::size_t n) { return n >= grid_row.size() || grid_row[n]; };
   s.sheets = plan.sheets;
 
   if (const auto acquisition = ReadAcquisition(file)) {
@@ -65,14 +73,16 @@ SessionSummary SummarizeSession(const std::string& path) {
   if (const auto automatic = ReadAutoFootprints(file)) {
     s.auto_extracted = true;
     for (std::size_t n = 0; n < automatic->size(); ++n) {
+      if (!is_grid(n)) continue;
       if (std::isfinite(automatic->vertices_mm[n * 16])) ++s.auto_found;
       if (automatic->flags[n] != 0) ++s.auto_flagged;
     }
   }
   if (const auto final_footprints = ReadFinalFootprints(file)) {
     s.final_built = true;
-    for (FootprintSource source : final_footprints->source) {
-      switch (source) {
+    for (std::size_t n = 0; n < final_footprints->source.size(); ++n) {
+      if (!is_grid(n)) continue;
+      switch (final_footprints->source[n]) {
         case FootprintSource::kAuto: ++s.final_auto; break;
         case FootprintSource::kCorrected: ++s.final_corrected; break;
         case FootprintSource::kRejected: ++s.final_rejected; break;
@@ -103,6 +113,12 @@ std::string FormatSessionSummary(const SessionSummary& s) {
         << s.sheets.front().markers.size() << " markers each, " << s.sheets.front().dictionary
         << ")";
   }
+  const std::size_t grid_strokes = s.strokes - s.registration_marks;
+  if (s.registration_marks > 0) {
+    out << ": " << grid_strokes << " grid strokes, " << s.registration_marks << " registration marks";
+  } else {
+    out << ": no registration marks";
+  }
   out << "\n  stages\n";
   out << "    plan              done\n";
   if (s.acquired) {
@@ -118,7 +134,7 @@ std::string FormatSessionSummary(const SessionSummary& s) {
       << s.sheets_photographed << " of " << num_sheets << " sheets\n";
   out << "    top views         " << s.sheets_rectified << " of " << num_sheets << " sheets\n";
   if (s.auto_extracted) {
-    out << "    auto footprints   " << s.auto_found << " of " << s.strokes << " found, "
+    out << "    auto footprints   " << s.auto_found << " of " << grid_strokes << " found, "
         << s.auto_flagged << " flagged\n";
   } else {
     out << "    auto footprints   not extracted\n";

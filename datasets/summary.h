@@ -24,7 +24,10 @@ struct SessionSummary {
   std::string modified_utc;
   SessionMetadata metadata;
   Grid grid;
+  // Rows of /plan/strokes, and of them the registration marks (role
+  // `registration`): the rest are the grid's footprints.
   std::size_t strokes = 0;
+  std::size_t registration_marks = 0;
   std::vector<SheetPlan> sheets;  // without markers' detail needed
   // Acquisition runs: strokes completed and interrupted, runs, last outcome.
   bool acquired = false;
@@ -36,7 +39,8 @@ struct SessionSummary {
   // Sheets with at least one photo / with a top view.
   std::size_t sheets_photographed = 0;
   std::size_t sheets_rectified = 0;
-  // Automatic footprints: whether extracted, found (finite), flagged.
+  // Automatic footprints: whether extracted, found (finite), flagged; the
+  // grid's only (this and the final footprints' counts).
   bool auto_extracted = false;
   std::size_t auto_found = 0;
   std::size_t auto_flagged = 0;

@@ -160,12 +160,13 @@ TrainingSet ReadTrainingSet(const std::vector<std::string>& paths,
       }
       set.warnings.push_back(message + ": footprints pooled over (d, θ)");
     }
-    std::int64_t used = 0;
+    std::int64_t used = 0, grid_footprints = 0;
     for (std::size_t k = 0; k < final->size(); ++k) {
       const FootprintSource source = final->source[k];
       // A registration mark's footprint would weigh its one (d, θ) many
       // times over: marks tell where the robot drew, the grid is fitted.
       if (k < plan.strokes.size() && plan.strokes[k].role != StrokeRole::kGrid) continue;
+      ++grid_footprints;
       if (source == FootprintSource::kRejected) {
         ++set.rejected;
         continue;
@@ -196,7 +197,7 @@ TrainingSet ReadTrainingSet(const std::vector<std::string>& paths,
       ++used;
     }
     if (used == 0) {
-      throw Error(path + ": all " + std::to_string(final->size()) +
+      throw Error(path + ": all " + std::to_string(grid_footprints) +
                   " footprints are rejected or missing: nothing to fit from this session");
     }
     TrainingSession record;

@@ -90,6 +90,7 @@ struct ReportData {
   std::vector<std::vector<Point2>> outlines;
   std::vector<std::string> flag_names;
   std::vector<std::string> flag_codes;
+  // The grid's strokes, in plan order (registration marks left out).
   std::vector<StrokeRow> strokes;
   std::vector<SheetData> sheets;
   std::map<int, Thumbnail> thumbnails;
@@ -250,6 +251,10 @@ ReportData Read(const std::string& session_path, const CalibrationReportOptions&
       if (const auto registration = ReadSheetRegistration(file.OpenGroup(group))) {
         sheet.figures.registration_status = RegistrationStatusToString(registration->status);
         sheet.figures.registration = registration->BriefReport();
+        for (const MarkMeasurement& m : registration->marks) {
+          sheet.figures.registration_marks.push_back(
+              {m.stroke, m.direction_deg, m.profiles, m.found, m.across_mm, m.residual_mm, m.used, m.why});
+        }
       }
     }
     r.sheets.push_back(std::move(sheet));
@@ -284,6 +289,9 @@ ReportData Read(const std::string& session_path, const CalibrationReportOptions&
   const StoredStrokeFigures figures = ReadStoredStrokeFigures(file, n);
   r.automatic.flag_reasons.resize(n);
   for (std::size_t i = 0; i < n; ++i) {
+    // A registration mark is no footprint of the grid: the registration
+    // section shows it, as its sheet's transform and residuals.
+    if (r.plan.strokes[i].role != StrokeRole::kGrid) continue;
     StrokeRow s;
     s.plan = r.plan.strokes[i];
     s.found = std::isfinite(r.automatic.vertices_mm[i * 16]);
@@ -375,8 +383,8 @@ void Summarise(ReportData& r, const CalibrationReportOptions& options) {
 std::pair<Point2, Point2> TypicalBox(const ReportData& r, double pressure_mm) {
   for (bool same_pressure : {true, false}) {
     std::array<std::vector<double>, 4> sides;
-    for (std::size_t j = 0; j < r.strokes.size(); ++j) {
-      const StrokeRow& s = r.strokes[j];
+    for (const StrokeRow& s : r.strokes) {
+      const std::size_t j = static_cast<std::size_t>(s.plan.stroke);
       if (!s.found || (same_pressure && s.plan.pressure_mm != pressure_mm)) continue;
       double u_lo = 1e300, u_hi = -1e300, v_lo = 1e300, v_hi = -1e300;
       for (std::size_t v = 0; v < 8; ++v) {
@@ -413,8 +421,10 @@ void MakeThumbnails(ReportData& r, const CalibrationReportOptions& options) {
     if (!view) throw Error(r.session_path + ": " + SheetPath(k) + "/top_view: missing");
     FootprintCropOptions crop = options.thumbnail;
     crop.px_per_mm = std::min(crop.px_per_mm, view->px_per_mm);
-    for (std::size_t i : wanted) {
-      const StrokeRow& s = r.strokes[i];
+    for (std::size_t k_row : wanted) {
+      const StrokeRow& s = r.strokes[k_row];
+      // r.strokes holds the grid's rows; the file's arrays every row.
+      const std::size_t i = static_cast<std::size_t>(s.plan.stroke);
       // The dwell position (the frame's origin) always in view.
       std::vector<Point2> points = r.outlines[i];
       points.push_back({0.0, 0.0});
@@ -1063,7 +1073,20 @@ void SheetsSection(const ReportData& r, std::ostringstream& h) {
     const SheetReportFigures& f = sheet.figures;
     if (!f.calibrated || f.registration_status.empty()) continue;
     h << "<li class=\"registration-" << f.registration_status << "\">sheet " << f.sheet << ": "
-      << svg::Escape(f.registration) << "</li>\n";
+      << svg::Escape(f.registration);
+    if (!f.registration_marks.empty()) {
+      h << "\n<table class=\"registration-marks\" id=\"registration-marks-sheet" << f.sheet
+        << "\"><tr><th>mark (stroke)</th><th>direction, deg</th><th>profiles found</th>"
+           "<th>across, mm</th><th>residual, mm</th><th>used</th></tr>\n";
+      for (const SheetReportFigures::Mark& m : f.registration_marks) {
+        h << "<tr><td class=\"num\">" << m.stroke << "</td>" << html::NumberCell(m.direction_deg, 0)
+          << "<td class=\"num\">" << m.found << " / " << m.profiles << "</td>" << html::NumberCell(m.across_mm, 3)
+          << html::NumberCell(m.residual_mm, 3) << "<td>" << (m.used ? "yes" : "no: " + svg::Escape(m.why))
+          << "</td></tr>\n";
+      }
+      h << "</table>";
+    }
+    h << "</li>\n";
   }
   h << "</ul>\n";
   h << "<div class=\"figures\" id=\"residuals\">\n";
@@ -1126,6 +1149,17 @@ nlohmann::ordered_json Json(const ReportData& r) {
     }
     std::vector<int> found;
     if (sheet.stored) found = sheet.stored->markers_found;
+    ordered_json marks = ordered_json::array();
+    for (const SheetReportFigures::Mark& m : f.registration_marks) {
+      marks.push_back({{"stroke", m.stroke},
+                       {"direction_deg", m.direction_deg},
+                       {"profiles", m.profiles},
+                       {"found", m.found},
+                       {"across_mm", number(m.across_mm)},
+                       {"residual_mm", number(m.residual_mm)},
+                       {"used", m.used},
+                       {"why", m.why}});
+    }
     sheets.push_back({{"sheet", f.sheet},
                       {"calibrated", f.calibrated},
                       {"markers_planned", f.markers_planned},
@@ -1143,6 +1177,7 @@ nlohmann::ordered_json Json(const ReportData& r) {
                       {"missing", f.missing},
                       {"registration_status", f.registration_status},
                       {"registration", f.registration},
+                      {"registration_marks", marks},
                       {"corner_residuals", corners}});
   }
   j["sheets"] = sheets;

@@ -155,13 +155,17 @@ class AcquisitionRun : public ::testing::Test {
 
 TEST_F(AcquisitionRun, FullDefaultSessionOverLoopback) {
   MakeSession();
+  // Every row of the plan is drawn: the grid's 150 strokes and the
+  // registration marks the default layout adds.
+  const std::size_t rows = plan_.strokes.size();
+  ASSERT_GT(rows, plan_.grid.size());
   Robot robot(plan_);
   std::size_t progress_calls = 0;
   RunOptions options = Options(robot.address());
   double model_left = 1e30;
   options.progress = [&](const RunProgress& p) {
     ++progress_calls;
-    EXPECT_EQ(p.total, 150u);
+    EXPECT_EQ(p.total, rows);
     EXPECT_EQ(p.completed, progress_calls);
     // The model's time left only shrinks, and ends near nothing (parking).
     EXPECT_GE(p.model_seconds_left, 0.0);
@@ -170,11 +174,11 @@ TEST_F(AcquisitionRun, FullDefaultSessionOverLoopback) {
   };
   const RunSummary summary = RunAcquisition(path_, ProgramOf(plan_), options);
   EXPECT_TRUE(summary.IsUsable()) << summary.BriefReport();
-  EXPECT_EQ(summary.completed_now, 150u);
-  EXPECT_EQ(progress_calls, 150u);
+  EXPECT_EQ(summary.completed_now, rows);
+  EXPECT_EQ(progress_calls, rows);
   EXPECT_LT(model_left, 60.0);
   const AcquisitionRecord record = Record();
-  EXPECT_EQ(record.NumCompleted(), 150u);
+  EXPECT_EQ(record.NumCompleted(), rows);
   ASSERT_EQ(record.runs.size(), 1u);
   EXPECT_EQ(record.runs[0].outcome, "completed");
   EXPECT_FALSE(record.runs[0].last_position.empty());

@@ -9,6 +9,7 @@
 
 #include "datasets/h5.h"
 #include "datasets/provenance.h"
+#include "datasets/session.h"
 #include "tests/test_support.h"
 
 namespace brushlab {
@@ -80,7 +81,18 @@ TEST_F(Cli, WrongUsageExitsWithTwo) {
 TEST_F(Cli, NewInfoValidateOnTheDefaultGrid) {
   Result r = Run("session new s.h5 --operator Lam --brush 'wolf hair' --paper xuan --ink sumi");
   ASSERT_EQ(r.code, 0) << r.err;
-  EXPECT_NE(r.out.find("150 planned on 3 sheets"), std::string::npos) << r.out;
+  // The default layout adds registration marks to the grid's 150 strokes;
+  // the counts printed are those of the file's /plan/strokes.
+  const Plan plan = ReadPlan(OpenSessionFile(dir_.File("s.h5")));
+  const std::size_t marks = plan.strokes.size() - plan.grid.size();
+  EXPECT_EQ(plan.grid.size(), 150u);
+  EXPECT_GT(marks, 0u);
+  for (const PlannedStroke& s : plan.strokes) {
+    EXPECT_EQ(s.role == StrokeRole::kRegistration, s.stroke >= 150) << "stroke " << s.stroke;
+  }
+  EXPECT_NE(r.out.find(std::to_string(plan.strokes.size()) + " planned on 3 sheets"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("150 grid strokes, " + std::to_string(marks) + " registration marks"), std::string::npos)
+      << r.out;
   r = Run("dataset info s.h5");
   ASSERT_EQ(r.code, 0) << r.err;
   for (const char* text : {"Lam", "wolf hair", "xuan", "sumi", "10 (5..50 deg) inclinations",
@@ -91,6 +103,13 @@ TEST_F(Cli, NewInfoValidateOnTheDefaultGrid) {
   r = Run("dataset validate s.h5");
   EXPECT_EQ(r.code, 0) << r.out << r.err;
   EXPECT_NE(r.out.find("valid (0 errors, 0 warnings)"), std::string::npos) << r.out;
+  // A plan without marks, as sessions planned before them: said once.
+  r = Run("session new none.h5 --registration-marks 0");
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_EQ(ReadPlan(OpenSessionFile(dir_.File("none.h5"))).strokes.size(), 150u);
+  EXPECT_NE(r.out.find("150 planned on 3 sheets"), std::string::npos) << r.out;
+  EXPECT_EQ(r.out.find("registration marks"), r.out.rfind("registration marks")) << r.out;
+  EXPECT_NE(r.out.find(": no registration marks\n"), std::string::npos) << r.out;
 }
 
 TEST_F(Cli, OtherGridsAndLayoutFiles) {
@@ -225,7 +244,12 @@ TEST_F(Cli, DemoMakesAValidSession) {
     EXPECT_TRUE(std::filesystem::exists(dir_.File("out/photos/sheet-" + std::to_string(k) + ".jpg")));
   }
   EXPECT_TRUE(std::filesystem::exists(dir_.File("out/photos/truth.csv")));
-  EXPECT_NE(r.out.find("150 of 150 strokes completed in 1 run"), std::string::npos) << r.out;
+  // Every row of the plan is drawn: the grid's strokes and the marks.
+  const std::string rows =
+      std::to_string(ReadPlan(OpenSessionFile(dir_.File("out/demo-session.h5"))).strokes.size());
+  EXPECT_NE(r.out.find(rows + " of " + rows + " strokes completed in 1 run"), std::string::npos) << r.out;
+  // The footprints counted are the grid's.
+  EXPECT_NE(r.out.find(" of 150 found, "), std::string::npos) << r.out;
   EXPECT_NE(r.out.find("valid (0 errors"), std::string::npos) << r.out;
   // The model fitted from the session's footprints, and its fit report.
   EXPECT_TRUE(std::filesystem::exists(dir_.File("out/demo-model.h5"))) << r.out;

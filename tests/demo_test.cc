@@ -82,15 +82,20 @@ TEST(Demo, TheWholeJobMatchesTheVirtualRobotsTruth) {
   ASSERT_EQ(status, 0) << output;
 
   // The calibrated footprints against the true vertices.
+  // The robot dwelt on every row of the plan: the grid's strokes and the
+  // registration marks; the footprints measured are the grid's.
   const std::map<int, std::vector<double>> truth = ReadTruth(out + "/photos/truth.csv");
-  ASSERT_EQ(truth.size(), 150u);
   const h5::File session = OpenSessionFile(out + "/demo-session.h5");
   const FinalFootprints final_footprints = *ReadFinalFootprints(session);
   const Plan plan = ReadPlan(session);
+  ASSERT_EQ(truth.size(), plan.strokes.size());
+  ASSERT_TRUE(PlanHasRegistrationMarks(plan));
+  EXPECT_NE(output.find("registered from"), std::string::npos) << output;
   std::vector<double> errors;
   int measured = 0;
   for (const auto& [stroke, vertices] : truth) {
     const std::size_t s = static_cast<std::size_t>(stroke);
+    if (plan.strokes[s].role != StrokeRole::kGrid) continue;
     if (final_footprints.source[s] != FootprintSource::kAuto) continue;
     ++measured;
     for (int k = 0; k < 8; ++k) {
@@ -105,6 +110,7 @@ TEST(Demo, TheWholeJobMatchesTheVirtualRobotsTruth) {
   const FootprintModel model = ModelFromFileData(ReadModelFile(out + "/demo-model.h5"));
   std::vector<double> pressure, inclination;
   for (const PlannedStroke& p : plan.strokes) {
+    if (p.role != StrokeRole::kGrid) continue;
     pressure.push_back(p.pressure_mm);
     inclination.push_back(p.inclination_deg);
   }

@@ -230,8 +230,11 @@ TEST_F(Files, ReadersSeeSavedEditsNotFoldedInAndFitFoldsThemFirst) {
   {
     const h5::File file = OpenSessionFile(session_);
     const std::vector<FootprintSource> sources = ReadFinalFootprints(file)->source;
+    // The model is fitted from the grid's footprints, not the plan's
+    // registration marks.
+    const Plan plan = ReadPlan(file);
     for (std::size_t s = 0; s < sources.size(); ++s) {
-      if (sources[s] != FootprintSource::kAuto) continue;
+      if (sources[s] != FootprintSource::kAuto || plan.strokes[s].role != StrokeRole::kGrid) continue;
       ++used_before;
       if (stroke < 0) stroke = static_cast<int>(s);
     }

@@ -68,7 +68,7 @@ class ModelCli : public ::testing::Test {
 
 TEST_F(ModelCli, FitsAFolderOfSessionsAndRecordsTheTrainingSet) {
   Session("archive/a.h5");
-  std::vector<FootprintSource> sources(150, FootprintSource::kAuto);
+  std::vector<FootprintSource> sources(plan_.strokes.size(), FootprintSource::kAuto);
   sources[3] = FootprintSource::kRejected;
   sources[4] = FootprintSource::kMissing;
   sources[5] = FootprintSource::kCorrected;
@@ -190,8 +190,11 @@ TEST_F(ModelCli, BadInputIsOneClearLineAndNoModel) {
   CreateSessionFile(dir_.File("raw.h5"), SessionMetadata(), plan_);
   ExpectRefused("fit raw.h5", "/footprints/final is missing");
 
-  Session("rejected.h5", 0.02, std::vector<FootprintSource>(150, FootprintSource::kRejected));
-  ExpectRefused("fit rejected.h5", "all 150 footprints are rejected or missing");
+  Session("rejected.h5", 0.02, std::vector<FootprintSource>(plan_.strokes.size(), FootprintSource::kRejected));
+  // The count is of the grid's footprints: the plan's registration marks are none.
+  ASSERT_GT(plan_.strokes.size(), plan_.grid.size());
+  ExpectRefused("fit rejected.h5",
+                "all " + std::to_string(plan_.grid.size()) + " footprints are rejected or missing");
 
   FootprintData data = Footprints(0.02);
   data.coordinates_mm(9, 6) = std::numeric_limits<double>::quiet_NaN();

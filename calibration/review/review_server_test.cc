@@ -10,6 +10,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <atomic>
 #include <bit>
 #include <chrono>
@@ -91,7 +92,15 @@ class ReviewServerTest : public ::testing::Test {
     const h5::File file = OpenSessionFile(path_);
     automatic_ = *ReadAutoFootprints(file);
     outlines_ = ReadOutlines(file, automatic_.size());
-    for (std::size_t s = 0; s < automatic_.size(); ++s) {
+    // The footprints the review lists: the plan's grid strokes, not its
+    // registration marks.
+    const Plan plan = ReadPlan(file);
+    ASSERT_EQ(plan.strokes.size(), automatic_.size());
+    for (std::size_t s = 0; s < plan.strokes.size(); ++s) {
+      (plan.strokes[s].role == StrokeRole::kGrid ? footprints_ : marks_).push_back(s);
+    }
+    ASSERT_FALSE(marks_.empty()) << "the test session's default plan has registration marks";
+    for (std::size_t s : footprints_) {
       if (std::isfinite(automatic_.vertices_mm[s * 16]) && outlines_[s].size() > 10) {
         stroke_ = static_cast<int>(s);
         break;
@@ -116,6 +125,8 @@ class ReviewServerTest : public ::testing::Test {
   std::string path_;
   AutoFootprints automatic_;
   std::vector<std::vector<Point2>> outlines_;
+  // Rows of /plan/strokes: the grid's footprints, the registration marks.
+  std::vector<std::size_t> footprints_, marks_;
   int stroke_ = -1;
 };
 
@@ -687,11 +698,14 @@ TEST_F(ReviewServerTest, TheFlagsReasonsAreServedWithTheFlags) {
     ReviewSession session(path_);
     const Json all = Json::parse(session.SessionJson());
     ASSERT_EQ(automatic_.flag_reasons.size(), automatic_.size());
-    for (std::size_t s = 0; s < automatic_.size(); ++s) {
+    ASSERT_EQ(all["footprints"].size(), footprints_.size());
+    for (std::size_t k = 0; k < footprints_.size(); ++k) {
+      const std::size_t s = footprints_[k];
       EXPECT_EQ(automatic_.flags[s] == 0, automatic_.flag_reasons[s].empty()) << "stroke " << s;
       const Json footprint = Json::parse(session.FootprintJson(static_cast<int>(s)));
       EXPECT_EQ(footprint["flag_reasons"], automatic_.flag_reasons[s]) << "stroke " << s;
-      EXPECT_EQ(all["footprints"][s]["flag_reasons"], automatic_.flag_reasons[s]) << "stroke " << s;
+      EXPECT_EQ(all["footprints"][k]["stroke"], s);
+      EXPECT_EQ(all["footprints"][k]["flag_reasons"], automatic_.flag_reasons[s]) << "stroke " << s;
     }
   }
   // Any text reaches the page unchanged (the page shows it as text).
@@ -723,9 +737,10 @@ TEST_F(ReviewServerTest, TheFlagsReasonsAreServedWithTheFlags) {
   ASSERT_TRUE(res);
   ASSERT_EQ(res->status, 200);
   const Json all = Json::parse(res->body);
-  ASSERT_EQ(all["footprints"].size(), automatic_.size());
-  for (std::size_t s = 0; s < automatic_.size(); ++s) {
-    EXPECT_EQ(all["footprints"][s]["flag_reasons"], "") << "stroke " << s;
+  ASSERT_EQ(all["footprints"].size(), footprints_.size());
+  for (std::size_t k = 0; k < footprints_.size(); ++k) {
+    const std::size_t s = footprints_[k];
+    EXPECT_EQ(all["footprints"][k]["flag_reasons"], "") << "stroke " << s;
     const auto one = client.Get(r.Q("/api/footprints/" + std::to_string(s)));
     ASSERT_TRUE(one);
     ASSERT_EQ(one->status, 200);
@@ -755,7 +770,7 @@ TEST_F(ReviewServerTest, TheModelsPredictionIsShownAtTheStrokesPressureAndInclin
   options.model_path = model_path;
   ReviewSession session(path_, options);
   const Plan plan = ReadPlan(OpenSessionFile(path_));
-  for (std::size_t s = 0; s < plan.strokes.size(); ++s) {
+  for (std::size_t s : footprints_) {
     const Json footprint = Json::parse(session.FootprintJson(static_cast<int>(s)));
     const double sd = 2 * (plan.strokes[s].pressure_mm - 2) / 12 - 1;
     const double st = 2 * (plan.strokes[s].inclination_deg - 5) / 40 - 1;
@@ -787,12 +802,40 @@ TEST_F(ReviewServerTest, AModelsOutliersAreSentBackToReview) {
   const auto& flags = footprint["flags"];
   EXPECT_NE(std::find(flags.begin(), flags.end(), "model_outlier"), flags.end()) << footprint.dump();
   // The others are not.
-  const Plan plan = ReadPlan(OpenSessionFile(path_));
-  for (std::size_t s = 0; s < plan.strokes.size(); ++s) {
+  for (std::size_t s : footprints_) {
     if (static_cast<int>(s) == stroke_) continue;
     const Json other = Json::parse(session.FootprintJson(static_cast<int>(s)));
     EXPECT_EQ(std::find(other["flags"].begin(), other["flags"].end(), "model_outlier"), other["flags"].end());
   }
+}
+
+// The review is of the grid's footprints: the plan's registration marks
+// are counted apart, not listed, and cannot be opened or edited.
+TEST_F(ReviewServerTest, RegistrationMarksAreNoFootprintsToReview) {
+  Running r(path_);
+  httplib::Client client = r.Client();
+  auto res = client.Get(r.Q("/api/session"));
+  ASSERT_TRUE(res);
+  ASSERT_EQ(res->status, 200);
+  const Json all = Json::parse(res->body);
+  EXPECT_EQ(all["strokes"], automatic_.size());
+  EXPECT_EQ(all["registration_marks"], marks_.size());
+  std::vector<std::size_t> listed;
+  for (const Json& f : all["footprints"]) listed.push_back(f["stroke"].get<std::size_t>());
+  std::sort(listed.begin(), listed.end());
+  EXPECT_EQ(listed, footprints_);
+  int counted = 0;
+  for (const auto& [status, count] : all["counts"].items()) counted += count.get<int>();
+  EXPECT_EQ(counted, static_cast<int>(footprints_.size()));
+  const std::string mark = "/api/footprints/" + std::to_string(marks_.front());
+  res = client.Get(r.Q(mark));
+  ASSERT_TRUE(res);
+  EXPECT_EQ(res->status, 404);
+  EXPECT_NE(res->body.find("registration mark"), std::string::npos) << res->body;
+  res = client.Post(r.Q(mark), Json{{"revision", 0}, {"action", "reject"}}.dump(), "application/json");
+  ASSERT_TRUE(res);
+  EXPECT_EQ(res->status, 404);
+  EXPECT_TRUE(Log().empty());
 }
 
 }  // namespace

@@ -331,10 +331,18 @@ struct ReviewSession::Impl {
 
   std::size_t Size() const { return plan.strokes.size(); }
 
+  // A registration mark's footprint is no measurement of the brush: the
+  // review lists, counts and edits the grid's footprints only.
+  bool IsFootprint(std::size_t s) const { return plan.strokes[s].role == StrokeRole::kGrid; }
+
   void CheckStroke(int stroke) const {
     if (stroke < 0 || static_cast<std::size_t>(stroke) >= Size()) {
       throw ReviewNotFound("no stroke " + std::to_string(stroke) + " (the session has " +
                            std::to_string(Size()) + ")");
+    }
+    if (!IsFootprint(static_cast<std::size_t>(stroke))) {
+      throw ReviewNotFound("stroke " + std::to_string(stroke) +
+                           " is a registration mark, not a footprint to review");
     }
     if (!automatic) throw ReviewNotFound("the session has no automatic footprints yet");
   }
@@ -388,6 +396,7 @@ struct ReviewSession::Impl {
     Json counts = {{"accepted", 0}, {"corrected", 0}, {"rejected", 0}, {"flagged", 0}, {"to_review", 0}};
     if (!automatic) return counts;
     for (std::size_t s = 0; s < Size(); ++s) {
+      if (!IsFootprint(s)) continue;
       const std::string status = Status(s, Replay(log, static_cast<int>(s)));
       counts[status] = counts[status].get<int>() + 1;
     }
@@ -448,6 +457,10 @@ std::string ReviewSession::SessionJson() const {
               {"session_id", m.session_id},
               {"operator", m.options.operator_name},
               {"strokes", m.Size()},
+              {"registration_marks", std::count_if(m.plan.strokes.begin(), m.plan.strokes.end(),
+                                                   [](const PlannedStroke& p) {
+                                                     return p.role != StrokeRole::kGrid;
+                                                   })},
               {"calibrated", m.automatic.has_value()},
               {"model", m.model_name.empty() ? Json(nullptr) : Json(m.model_name)},
               {"sheets", sheets},
@@ -459,7 +472,9 @@ std::string ReviewSession::SessionJson() const {
   }
   Json footprints = Json::array();
   if (m.automatic) {
-    for (std::size_t s = 0; s < m.Size(); ++s) footprints.push_back(m.Summary(static_cast<int>(s)));
+    for (std::size_t s = 0; s < m.Size(); ++s) {
+      if (m.IsFootprint(s)) footprints.push_back(m.Summary(static_cast<int>(s)));
+    }
   }
   out["footprints"] = footprints;
   return out.dump();

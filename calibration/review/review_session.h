@@ -82,10 +82,13 @@ class ReviewSession {
   ReviewSession(const ReviewSession&) = delete;
   ReviewSession& operator=(const ReviewSession&) = delete;
 
-  // Every footprint's summary, the sheets, the counts (JSON).
+  // Every footprint's summary, the sheets, the counts (JSON). The
+  // footprints and counts are the grid's: registration marks (rows of
+  // /plan/strokes with role `registration`) are counted apart
+  // ("registration_marks"), neither listed nor editable.
   std::string SessionJson() const;
   // One footprint with its outline, close-up geometry, model prediction and
-  // correction history (JSON). Throws ReviewNotFound.
+  // correction history (JSON). Throws ReviewNotFound, also for a mark.
   std::string FootprintJson(int stroke) const;
 
   // Applies an edit given as JSON and returns FootprintJson of the stroke.

@@ -61,6 +61,9 @@ out = {
               else [''] * len(f['/footprints/auto/flags'])),
   'final': [clean(v) for v in f['/footprints/final/vertices'][()]],
   'source': [s.decode() if isinstance(s, bytes) else s for s in f['/footprints/final/source'][()]],
+  # What each row of the plan is for (plans made before roles: every row a grid stroke).
+  'roles': ([r.decode() if isinstance(r, bytes) else r for r in f['/plan/strokes']['role']]
+            if 'role' in f['/plan/strokes'].dtype.names else ['grid'] * len(f['/plan/strokes'])),
   'log': [],
 }
 if '/footprints/corrections' in f:
@@ -190,11 +193,13 @@ try {
 
   // The list, worst first, against the file: missing footprints, then more
   // flags, then lower quality.
-  const n = truth.auto.length;
+  // The review lists the grid's footprints, not the plan's registration marks.
+  const footprints = [...Array(truth.auto.length).keys()].filter((s) => truth.roles[s] === 'grid');
+  const n = footprints.length;
   const badness = (s) => [truth.auto[s][0][0] === null ? 0 : 1,
     -truth.flags[s].toString(2).split('').filter((c) => c === '1').length,
     truth.quality[s] === null ? -1 : truth.quality[s]];
-  const expectedOrder = [...Array(n).keys()].sort((a, b) => {
+  const expectedOrder = footprints.slice().sort((a, b) => {
     const x = badness(a), y = badness(b);
     for (let i = 0; i < 3; ++i) if (x[i] !== y[i]) return x[i] - y[i];
     return a - b;

@@ -581,15 +581,29 @@ def check_with_h5py(c, sections, expected, directory):
         n = len(strokes)
         c.equal(strokes["stroke"].tolist(), list(range(n)), "/plan/strokes",
                 "field stroke (must be the row index)")
+        def field(value):
+            # h5py reads a variable-length string field of a compound as bytes.
+            if isinstance(value, bytes):
+                return value.decode("utf-8")
+            return value.item() if isinstance(value, np.generic) else value
         for row in s_exp["strokes"]:
             record = strokes[row["row"]]
             for name, value in row.items():
                 if name != "row":
-                    c.equal(record[name].item(), value, f"/plan/strokes[{row['row']}]", name)
+                    c.equal(field(record[name]), value, f"/plan/strokes[{row['row']}]", name)
+        # What each row is for; a plan made before roles has grid rows only.
+        roles = ([field(x) for x in strokes["role"]] if "role" in strokes.dtype.names
+                 else ["grid"] * n)
+        c.equal(roles, s_exp["roles"], "/plan/strokes", "field role")
+        c.expect(set(roles) <= {"grid", "registration"}, "/plan/strokes",
+                 f"roles {sorted(set(roles) - {'grid', 'registration'})} are not documented")
+        c.expect("registration" in roles, "/plan/strokes",
+                 "no registration marks in a plan made with the default layout")
+        grid_rows = [i for i, role in enumerate(roles) if role == "grid"]
         pairs = [(a, b) for a in s_exp["inclinations_deg"] for b in s_exp["pressures_mm"]]
-        c.equal(list(zip(strokes["inclination_deg"].tolist(), strokes["pressure_mm"].tolist())),
-                pairs, "/plan/strokes",
-                "(inclination_deg, pressure_mm) of the rows (grid order: inclination major)")
+        c.equal([(strokes["inclination_deg"][i].item(), strokes["pressure_mm"][i].item())
+                 for i in grid_rows], pairs, "/plan/strokes",
+                "(inclination_deg, pressure_mm) of the grid's rows (grid order: inclination major)")
         sheets = f["/plan/sheets"]
         c.equal(len(sheets), len(s_exp["sheets"]), "/plan/sheets", "number of sheets")
         c.expect(set(strokes["sheet"].tolist()) <= set(range(len(sheets))), "/plan/strokes",
@@ -1061,7 +1075,12 @@ def check_with_h5dump(c, sections, expected, directory, h5dump):
         got = dict(zip(field_names, records.get(row["row"], [])))
         for name, value in row.items():
             if name != "row":
-                c.equal(got.get(name), float(value), f"/plan/strokes({row['row']}) (h5dump)", name)
+                c.equal(got.get(name), value if isinstance(value, str) else float(value),
+                        f"/plan/strokes({row['row']}) (h5dump)", name)
+    if "role" in field_names:
+        at = field_names.index("role")
+        c.equal([records.get(i, [None] * (at + 1))[at] for i in range(n)], s_exp["roles"],
+                "/plan/strokes (h5dump)", "field role")
 
     # Row-major: h5dump's index (n, k, c) is numpy's [n, k, c].
     for kind in ("auto", "final"):

@@ -390,7 +390,13 @@ int Run(const fs::path& out_dir) {
     << ", \"W\": " << view.image.width << "},\n";
   j << "    \"inclinations_deg\": " << List(plan.grid.inclinations_deg) << ",\n";
   j << "    \"pressures_mm\": " << List(plan.grid.pressures_mm) << ",\n";
+  std::vector<std::string> roles;
+  for (const PlannedStroke& s : plan.strokes) roles.push_back(Quote(StrokeRoleToString(s.role)));
+  j << "    \"roles\": [";
+  for (std::size_t i = 0; i < roles.size(); ++i) j << (i ? ", " : "") << roles[i];
+  j << "],\n";
   j << "    \"strokes\": [\n";
+  // The last row is a registration mark (the default plan lays them out).
   const std::vector<std::size_t> stroke_rows = {0, 1, 14, 15, 75, n - 1};
   for (std::size_t i = 0; i < stroke_rows.size(); ++i) {
     const PlannedStroke& s = plan.strokes[stroke_rows[i]];
@@ -399,7 +405,8 @@ int Run(const fs::path& out_dir) {
       << ", \"pressure_mm\": " << Number(s.pressure_mm) << ", \"sheet\": " << s.sheet
       << ", \"x_mm\": " << Number(s.x_mm) << ", \"y_mm\": " << Number(s.y_mm)
       << ", \"direction_deg\": " << Number(s.direction_deg)
-      << ", \"length_mm\": " << Number(s.length_mm) << "}"
+      << ", \"length_mm\": " << Number(s.length_mm)
+      << ", \"role\": " << Quote(StrokeRoleToString(s.role)) << "}"
       << (i + 1 < stroke_rows.size() ? "," : "") << "\n";
   }
   j << "    ],\n";

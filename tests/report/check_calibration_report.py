@@ -74,6 +74,7 @@ def read_session(path):
                 "H": np.array(g["sheet_from_image"]),
                 "corners": g["corner_residuals"][()],
                 "top_view": "top_view" in g,
+                "marks": g["mark_residuals"][()] if "mark_residuals" in g else None,
             }
         return plan, flags, names, reasons, vertices, source, table, sheets
 
@@ -142,24 +143,31 @@ def main():
     summary = json.load(open(args.dir + "/summary.json"))
     page = open(args.dir + "/index.html", encoding="utf-8").read()
     plan, flags, names, reasons, vertices, source, table, sheets = read_session(args.session)
-    n = len(flags)
+    # The grid's footprints are the report's strokes; a registration mark
+    # (role "registration"; plans made before roles have none) is not one.
+    roles = [text(r) for r in plan["role"]] if "role" in plan.dtype.names else ["grid"] * len(flags)
+    grid = np.array([r == "grid" for r in roles])
+    n = int(grid.sum())
 
     check(summary["schema"] == "brushlab.calibration_report", "schema")
     found = np.isfinite(vertices[:, 0, 0])
     y = summary["yield"]
     check(y["strokes"] == n, "strokes %s != %d" % (y["strokes"], n))
-    check(y["found"] == int(found.sum()), "found %s != %d" % (y["found"], found.sum()))
-    check(y["unflagged"] == int((found & (flags == 0)).sum()), "unflagged")
-    check(y["flagged"] == int((found & (flags != 0)).sum()), "flagged")
-    check(y["missing"] == int((~found).sum()), "missing")
-    check(y["corrected"] == source.count("corrected"), "corrected")
-    check(y["rejected"] == source.count("rejected"), "rejected")
+    check(y["found"] == int((grid & found).sum()), "found %s != %d" % (y["found"], (grid & found).sum()))
+    check(y["unflagged"] == int((grid & found & (flags == 0)).sum()), "unflagged")
+    check(y["flagged"] == int((grid & found & (flags != 0)).sum()), "flagged")
+    check(y["missing"] == int((grid & ~found).sum()), "missing")
+    grid_source = [s for s, g in zip(source, grid) if g]
+    check(y["corrected"] == grid_source.count("corrected"), "corrected")
+    check(y["rejected"] == grid_source.count("rejected"), "rejected")
     for b, name in enumerate(names):
-        want = int(((flags >> b) & 1).sum())
+        want = int((((flags >> b) & 1) * grid).sum())
         check(y["per_flag"].get(name) == want, "per_flag %s: %s != %d" % (name, y["per_flag"].get(name), want))
 
     # Per stroke.
     check(len(summary["strokes"]) == n, "stroke rows")
+    check(sorted(row["stroke"] for row in summary["strokes"]) == [i for i in range(len(grid)) if grid[i]],
+          "stroke rows are not the plan's grid strokes")
     for row in summary["strokes"]:
         i = row["stroke"]
         want_flags = [name for b, name in enumerate(names) if (int(flags[i]) >> b) & 1]
@@ -185,6 +193,19 @@ def main():
         if k not in sheets:
             continue
         stored = sheets[k]
+        # The registration marks, as stored, shown as marks (not footprints).
+        marks = stored["marks"]
+        check(len(s["registration_marks"]) == (0 if marks is None else len(marks)), "sheet %d marks" % k)
+        for j, row in enumerate(s["registration_marks"]):
+            m = marks[j]
+            check(row["stroke"] == int(m["stroke"]) and roles[int(m["stroke"])] == "registration",
+                  "sheet %d mark %d: stroke %s is not a registration mark of the plan" % (k, j, row["stroke"]))
+            check(row["used"] == bool(m["used"]) and row["why"] == text(m["why"]), "sheet %d mark %d used" % (k, j))
+            check(row["found"] == int(m["found"]) and row["profiles"] == int(m["profiles"]),
+                  "sheet %d mark %d profiles" % (k, j))
+            for name in ("across_mm", "residual_mm"):
+                check(close(row[name], finite_or_none(m[name])), "sheet %d mark %d %s" % (k, j, name))
+            check(("id=\"registration-marks-sheet%d\"" % k) in page, "sheet %d: no table of its marks" % k)
         c = stored["corners"]
         inlier = c["inlier"] != 0
         check(close(s["rms_px"], stored["rms_px"]), "sheet %d rms %s != %s" % (k, s["rms_px"], stored["rms_px"]))

@@ -73,6 +73,11 @@ def read_session(path):
         strokes = f["plan/strokes"][()]
         vertices = np.array(f["footprints/final/vertices"])
         source = [s.decode() if isinstance(s, bytes) else str(s) for s in f["footprints/final/source"][()]]
+        # A registration mark (role "registration"; plans made before roles
+        # have none) is no footprint of the model: counted as not usable.
+        if "role" in strokes.dtype.names:
+            roles = [r.decode() if isinstance(r, bytes) else str(r) for r in strokes["role"]]
+            source = [s if r == "grid" else "registration mark" for s, r in zip(source, roles)]
         return sid, strokes["pressure_mm"], strokes["inclination_deg"], vertices, source
 
 
