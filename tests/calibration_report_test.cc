@@ -143,6 +143,8 @@ TEST_F(CalibrationReport, FiguresAreWhatTheSessionHolds) {
   int found = 0, unflagged = 0;
   std::map<std::string, int> per_flag;
   for (std::size_t i = 0; i < automatic.size(); ++i) {
+    // The plan's registration marks are no footprints of the grid.
+    if (plan.strokes[i].role != StrokeRole::kGrid) continue;
     const bool has = std::isfinite(automatic.vertices_mm[i * 16]);
     found += has;
     unflagged += has && automatic.flags[i] == 0;

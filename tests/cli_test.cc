@@ -222,7 +222,9 @@ TEST_F(Cli, AcquireRunBadInput) {
   EXPECT_EQ(Run("acquire run s.h5").code, 2);  // --robot is required
   // The failed connection is on record; the session still validates.
   const Result info = Run("dataset info s.h5");
-  EXPECT_NE(info.out.find("0 of 1 strokes completed"), std::string::npos) << info.out;
+  // Of every row of the plan: its one grid stroke and its registration marks.
+  const std::size_t rows = ReadPlan(OpenSessionFile(dir_.File("s.h5"))).strokes.size();
+  EXPECT_NE(info.out.find("0 of " + std::to_string(rows) + " strokes completed"), std::string::npos) << info.out;
   EXPECT_EQ(Run("dataset validate s.h5").code, 0);
   ExpectOneLineError(Run("robot sim --listen nowhere"), "is not HOST:PORT");
 }
