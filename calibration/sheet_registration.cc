@@ -193,6 +193,20 @@ std::vector<double> MarkResiduals(const MarkCost& cost, const double* p, double 
   return r;
 }
 
+// What a mark's residual (its profiles' median) may be by its measurement
+// alone: the profiles' robust scatter over the square root of their number,
+// with the robot's repeatability across the stroke, mm.
+double ExpectedMarkScatter(const std::vector<double>& profile_residuals, double repeatability_mm) {
+  if (profile_residuals.empty()) return repeatability_mm;
+  const double centre = UpperMedian(profile_residuals);
+  std::vector<double> deviations;
+  deviations.reserve(profile_residuals.size());
+  for (double v : profile_residuals) deviations.push_back(std::abs(v - centre));
+  const double sigma = 1.4826 * UpperMedian(deviations);
+  const double of_median = sigma / std::sqrt(static_cast<double>(profile_residuals.size()));
+  return std::sqrt(of_median * of_median + repeatability_mm * repeatability_mm);
+}
+
 int DirectionIndex(double direction_deg) {
   const double d = std::fmod(std::fmod(direction_deg, 360.0) + 360.0, 360.0);
   return static_cast<int>(std::lround(d / 90.0)) % 4;
@@ -339,6 +353,11 @@ void RegistrationOptions::Check() const {
   positive(loss_scale_mm, "loss_scale_mm");
   positive(max_mark_residual_mm, "max_mark_residual_mm");
   positive(max_rms_mm, "max_rms_mm");
+  positive(rejection_factor, "rejection_factor");
+  positive(agreement_factor, "agreement_factor");
+  if (!(repeatability_mm >= 0.0) || !std::isfinite(repeatability_mm)) {
+    throw Error("RegistrationOptions: repeatability_mm must be >= 0");
+  }
   if (!(profile_start_fraction >= 0.0 && profile_start_fraction < profile_end_fraction &&
         profile_end_fraction <= 1.0)) {
     throw Error("RegistrationOptions: need 0 <= profile_start_fraction < profile_end_fraction <= 1");
@@ -482,29 +501,38 @@ SheetRegistration FitSheetRegistration(const SheetPlan& sheet, const std::vector
     return r;
   }
   FitResult fit = Solve(costs, use, FitResult(), o);
-  // Reject marks far beyond the others, once, and fit again without them.
+  // Reject marks far beyond the others and beyond what their own
+  // measurement explains, once, and fit again without them.
   int rejected = 0;
   for (std::size_t j = 0; j < costs.size(); ++j) {
     if (!use[j]) continue;
-    const double residual = std::abs(UpperMedian(MarkResiduals(costs[j], fit.p, fit.offset)));
-    if (residual > o.max_mark_residual_mm) {
+    const std::vector<double> profiles = MarkResiduals(costs[j], fit.p, fit.offset);
+    const double residual = std::abs(UpperMedian(profiles));
+    const double limit =
+        std::max(o.max_mark_residual_mm, o.rejection_factor * ExpectedMarkScatter(profiles, o.repeatability_mm));
+    if (residual > limit) {
       use[j] = false;
       ++rejected;
-      marks[j].why = "its residual " + Num(residual) + " mm is over " + Num(o.max_mark_residual_mm) + " mm";
+      marks[j].why = "its residual " + Num(residual) + " mm is over " + Num(limit) + " mm";
     }
   }
   if (rejected > 0) fit = Solve(costs, use, fit, o);
-  double sum = 0.0;
+  double sum = 0.0, expected = 0.0;
   for (std::size_t j = 0; j < costs.size(); ++j) {
     if (marks[j].along_mm.empty()) continue;
-    marks[j].residual_mm = UpperMedian(MarkResiduals(costs[j], fit.p, fit.offset));
+    const std::vector<double> profiles = MarkResiduals(costs[j], fit.p, fit.offset);
+    marks[j].residual_mm = UpperMedian(profiles);
     marks[j].used = use[j];
     if (use[j]) {
       sum += marks[j].residual_mm * marks[j].residual_mm;
+      const double e = ExpectedMarkScatter(profiles, o.repeatability_mm);
+      expected += e * e;
       ++r.marks_used;
     }
   }
   r.rms_mm = r.marks_used > 0 ? std::sqrt(sum / r.marks_used) : kNaN;
+  r.expected_rms_mm = r.marks_used > 0 ? std::sqrt(expected / r.marks_used) : kNaN;
+  const double max_rms = std::max(o.max_rms_mm, o.agreement_factor * r.expected_rms_mm);
   r.tx_mm = fit.p[0];
   r.ty_mm = fit.p[1];
   r.angle_deg = fit.p[2] / kRad;
@@ -521,9 +549,10 @@ SheetRegistration FitSheetRegistration(const SheetPlan& sheet, const std::vector
   } else if (rejected > o.max_rejected_fraction * r.marks_found) {
     r.reason = "the marks disagree: " + std::to_string(rejected) + " of " + std::to_string(r.marks_found) +
                " found are over " + Num(o.max_mark_residual_mm) + " mm from the transform of the others";
-  } else if (!(r.rms_mm <= o.max_rms_mm)) {
-    r.reason = "the marks disagree: their residuals' RMS " + Num(r.rms_mm) + " mm is over " +
-               Num(o.max_rms_mm) + " mm (not rigid within their uncertainty)";
+  } else if (!(r.rms_mm <= max_rms)) {
+    r.reason = "the marks disagree: their residuals' RMS " + Num(r.rms_mm) + " mm is over " + Num(max_rms) +
+               " mm (not rigid within their uncertainty: their measurement explains " +
+               Num(r.expected_rms_mm) + " mm)";
   } else {
     r.status = RegistrationStatus::kRegistered;
   }

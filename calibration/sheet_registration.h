@@ -60,13 +60,23 @@ struct RegistrationOptions {
   double min_profile_fraction = 0.5;
   // Scale of the Cauchy loss on the marks' residuals, mm.
   double loss_scale_mm = 0.03;
-  // A mark whose residual (its profiles' median) is over this is rejected,
-  // mm (a smudge, a mark drawn elsewhere).
+  // What a mark's residual may be by its measurement alone: its own
+  // profiles' scatter (1.4826 MAD over the square root of their number)
+  // combined with the robot's repeatability across a stroke, mm. A coarse
+  // photo measures each mark less well, and the limits below widen with it.
+  double repeatability_mm = 0.02;
+  // A mark whose residual (its profiles' median) is over this, or over
+  // `rejection_factor` times what its measurement explains, whichever is
+  // larger, is rejected, mm (a smudge, a mark drawn elsewhere).
   double max_mark_residual_mm = 0.15;
-  // Largest RMS of the kept marks' residuals for the marks to agree on a
-  // rigid transform, mm; and the most marks that may be rejected, as a
-  // fraction of those found.
+  double rejection_factor = 5.0;
+  // The kept marks agree on a rigid transform when their residuals' RMS is
+  // at most this, or at most `agreement_factor` times the RMS their
+  // measurement explains, whichever is larger, mm (for 10 or more marks an
+  // RMS twice the expected one has a chance well under 1e-4); and the most
+  // marks that may be rejected, as a fraction of those found.
   double max_rms_mm = 0.06;
+  double agreement_factor = 2.0;
   double max_rejected_fraction = 0.34;
   // Least marks kept per direction of travel (0, 90, 180, 270 deg); any
   // direction of the plan's marks below it: no transform.
@@ -114,8 +124,10 @@ struct SheetRegistration {
   // travel, and its standard error, mm.
   double mark_offset_mm = 0.0;
   double sigma_mark_offset_mm = 0.0;
-  // RMS of the used marks' residuals, mm.
+  // RMS of the used marks' residuals, and the RMS their measurement
+  // explains (RegistrationOptions::repeatability_mm), mm.
   double rms_mm = 0.0;
+  double expected_rms_mm = 0.0;
   int marks_planned = 0;
   int marks_found = 0;
   int marks_used = 0;

@@ -203,6 +203,36 @@ TEST(FitSheetRegistration, MarksThatDisagreeOrAreTooFewFallBackWithTheReason) {
   }
 }
 
+TEST(FitSheetRegistration, MarksMeasuredCoarselyAgreeWithinTheirOwnScatter) {
+  // A coarse photo: every profile's centre off by 0.3 mm (Gaussian), every
+  // mark by the robot's repeatability (0.02 mm). The medians' RMS is well
+  // over the 0.06 mm floor, yet it is what their measurement explains: the
+  // marks agree, and the transform is the truth within its uncertainty.
+  const Plan plan = OneSheetPlan(true);
+  const Rigid2 truth = SheetFromRobot({1.2, -0.8, 0.4}, plan.sheets[0].width_mm, plan.sheets[0].height_mm);
+  std::vector<MarkMeasurement> marks = ExactMarks(plan, truth, 0.0);
+  std::mt19937 random(7);
+  std::normal_distribution<double> profile(0.0, 0.3), repeat(0.0, 0.02);
+  for (MarkMeasurement& m : marks) {
+    const double heading = truth.ApplyToHeading(m.direction_deg) * kRad;
+    const double mark = repeat(random);
+    for (std::size_t i = 0; i < m.centre_x_mm.size(); ++i) {
+      const double across = mark + profile(random);
+      m.centre_x_mm[i] += across * std::sin(heading);
+      m.centre_y_mm[i] -= across * std::cos(heading);
+    }
+  }
+  const SheetRegistration r = FitSheetRegistration(plan.sheets[0], StrokesOfSheet(plan, 0), marks);
+  ASSERT_TRUE(r.IsUsable()) << r.BriefReport() << " " << r.reason;
+  EXPECT_GT(r.rms_mm, 0.06) << "the case must be one the fixed floor alone refuses";
+  EXPECT_EQ(r.marks_used, r.marks_found);
+  double x = 0, y = 0, tx = 0, ty = 0;
+  const double cx = 0.5 * plan.sheets[0].width_mm, cy = 0.5 * plan.sheets[0].height_mm;
+  r.Apply(cx, cy, &x, &y);
+  truth.Apply(cx, cy, &tx, &ty);
+  EXPECT_LT(std::hypot(x - tx, y - ty), 4.0 * std::hypot(r.sigma_tx_mm, r.sigma_ty_mm) + 0.01);
+}
+
 // A session of `plan` with sheet 0 photographed as rendered, calibrated.
 SheetCalibrationSummary CalibrateRendered(const Plan& plan, const test::TempDir& dir, const std::string& name) {
   const std::string session = dir.File(name + ".h5");
