@@ -1,7 +1,7 @@
 // The fit report's figures on a case computed by hand: a constant model
 // (orders 0, 0) and a session whose footprints are that constant but for
-// one vertex of one stroke, moved by (0.3, 0.4) mm. Percentiles against
-// numpy.percentile's documented default. (tests/fit_report_test.cc runs
+// one vertex of one stroke, moved by (0.3, 0.4) mm (the percentile itself is
+// tested in datasets/statistics_test). (tests/fit_report_test.cc runs
 // `brushlab report fit` end to end, against h5py and numpy and a browser.)
 
 #include "reports/fit_report.h"
@@ -35,16 +35,6 @@ std::string ErrorOf(const std::function<void()>& f) {
     return e.what();
   }
   return "";
-}
-
-TEST(Percentile, IsNumpysLinearInterpolation) {
-  // numpy.percentile([1, 2, 3, 4], q): rank (n - 1) q / 100.
-  EXPECT_DOUBLE_EQ(Percentile({4, 1, 3, 2}, 95), 3.85);
-  EXPECT_DOUBLE_EQ(Percentile({4, 1, 3, 2}, 50), 2.5);
-  EXPECT_DOUBLE_EQ(Percentile({4, 1, 3, 2}, 0), 1);
-  EXPECT_DOUBLE_EQ(Percentile({4, 1, 3, 2}, 100), 4);
-  EXPECT_DOUBLE_EQ(Percentile({7}, 95), 7);
-  EXPECT_TRUE(std::isnan(Percentile({}, 95)));
 }
 
 constexpr int kStrokes = 6;
