@@ -77,7 +77,7 @@ FootprintExtraction ExtractOne(const cv::Mat& image, const SheetHomography& h, c
   if (flags.missing()) return flags.Close(std::move(e));
   const StrokeBody body = SegmentStroke(patch, stroke, o.body, &flags);
   if (flags.missing()) return flags.Close(std::move(e));
-  BodySides sides = FindBodySides(patch, body, stroke, o.body, &flags);
+  const BodySides sides = FindBodySides(patch, body, stroke, o.body, &flags);
   if (flags.missing()) return flags.Close(std::move(e));
 
   const ReferenceLine line = FindReferenceLine(patch, body, reference_offset_mm, reference_length_mm, o.reference);
@@ -95,8 +95,6 @@ FootprintExtraction ExtractOne(const cv::Mat& image, const SheetHomography& h, c
   const Levels levels = MeasureLevels(patch, body, sides, blur, o, &flags);
   e.contrast_snr = levels.contrast_snr;
   if (flags.missing()) return flags.Close(std::move(e));
-  // The tip found, the sides again from the rows clear of the footprint.
-  sides = SidesBehindTip(sides, levels.r_tip, blur, o.body);
 
   FootprintRegion region = FindDarkRegion(patch, body, blur, levels, o, &flags);
   if (flags.missing()) return flags.Close(std::move(e));

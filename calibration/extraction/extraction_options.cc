@@ -45,7 +45,6 @@ void BodyOptions::Check() const {
   Require(max_ink_reflectance > 0 && max_ink_reflectance < 1, "body.max_ink_reflectance", "in (0, 1)");
   Positive(side_level_depth_mm, "body.side_level_depth_mm");
   AtLeast(min_side_rows, 2, "body.min_side_rows");
-  NonNegative(tip_clearance_blurs, "body.tip_clearance_blurs");
   NonNegative(full_width_tolerance, "body.full_width_tolerance");
   NonNegative(full_width_tolerance_px, "body.full_width_tolerance_px");
   NonNegative(clear_of_edges_mm, "body.clear_of_edges_mm");

@@ -71,10 +71,6 @@ struct BodyOptions {
   // Fewest rows with both sides for a body (its centre line and sides
   // are medians and fits over them).
   int min_side_rows = 10;
-  // Rows at least this many blurs behind the footprint's tip are clear of
-  // it (its blurred step reaches no further): the sides are fitted again
-  // on them alone (SidesBehindTip).
-  double tip_clearance_blurs = 3.0;
   // A row is at full width within tolerance x the median width plus
   // tolerance_px (the ramp at the start narrows it by far more).
   double full_width_tolerance = 0.05;

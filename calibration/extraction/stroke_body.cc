@@ -3,7 +3,6 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
-#include <limits>
 
 #include <opencv2/imgproc.hpp>
 
@@ -30,26 +29,6 @@ constexpr double kBlurSampleStepPx = 1.0;
 
 bool AtFullWidth(double width, double full_width, const BodyOptions& o) {
   return std::abs(width - full_width) < o.full_width_tolerance * full_width + o.full_width_tolerance_px;
-}
-
-// Straight lines through the left and right edges of the rows at full
-// width before `before_row`; false if they cannot be fitted.
-bool FitSides(const std::vector<SideEdge>& edges, double full_width, const BodyOptions& o, int before_row,
-              SideLine* left_line, SideLine* right_line) {
-  cv::Matx22d a = cv::Matx22d::zeros();
-  cv::Vec2d bl(0, 0), br(0, 0);
-  for (const auto& [row, left, right] : edges) {
-    if (row >= before_row || !AtFullWidth(right - left, full_width, o)) continue;
-    const cv::Vec2d f(1.0, row);
-    a += f * f.t();
-    bl += f * left;
-    br += f * right;
-  }
-  cv::Vec2d cl, cr;
-  if (!cv::solve(a, bl, cl, cv::DECOMP_CHOLESKY) || !cv::solve(a, br, cr, cv::DECOMP_CHOLESKY)) return false;
-  *left_line = {cl[0], cl[1]};
-  *right_line = {cr[0], cr[1]};
-  return true;
 }
 
 }  // namespace
@@ -202,21 +181,22 @@ BodySides FindBodySides(const Patch& p, const StrokeBody& stroke_body, const Pla
   out.u_path_mm = p.U(UpperMedian(full_centres));
   // The body's straight sides over its full-pressure part, extended to the
   // footprint.
-  if (!FitSides(out.edges, full_width, o, std::numeric_limits<int>::max(), &out.left, &out.right)) {
+  cv::Matx22d a = cv::Matx22d::zeros();
+  cv::Vec2d bl(0, 0), br(0, 0);
+  for (const auto& [row, left, right] : out.edges) {
+    if (!AtFullWidth(right - left, full_width, o)) continue;
+    const cv::Vec2d f(1.0, row);
+    a += f * f.t();
+    bl += f * left;
+    br += f * right;
+  }
+  cv::Vec2d cl, cr;
+  if (cv::solve(a, bl, cl, cv::DECOMP_CHOLESKY) && cv::solve(a, br, cr, cv::DECOMP_CHOLESKY)) {
+    out.left = {cl[0], cl[1]};
+    out.right = {cr[0], cr[1]};
+  } else {
     flags->Missing(kFlagIrregularOutline, "the stroke body's sides are not straight lines");
   }
-  return out;
-}
-
-BodySides SidesBehindTip(const BodySides& sides, int r_tip, const Blur& blur, const BodyOptions& o) {
-  const int before_row = r_tip - static_cast<int>(std::ceil(o.tip_clearance_blurs * blur.v_px));
-  int rows = 0;
-  for (const SideEdge& e : sides.edges) {
-    if (e.row < before_row && AtFullWidth(e.right - e.left, sides.full_width_px, o)) ++rows;
-  }
-  if (rows < o.min_side_rows) return sides;
-  BodySides out = sides;
-  if (!FitSides(sides.edges, sides.full_width_px, o, before_row, &out.left, &out.right)) return sides;
   return out;
 }
 

@@ -75,13 +75,4 @@ struct Blur {
 // sides are clean single steps), the median sigma. Missing if too few fit.
 Blur MeasureBlur(const Patch& patch, const BodySides& sides, const BodyOptions& options, FlagCollector* flags);
 
-// The sides again from the rows behind the footprint's tip (row `r_tip`,
-// less options.tip_clearance_blurs blurs) only: where the footprint lies
-// within a few blurs of a side, the half-way crossing between its darker
-// level and the paper lies inside the body's edge, and the rows there tilt
-// the lines inwards towards the footprint, by up to a blur where they are
-// used most (the narrow band of body beside its back). The sides given
-// where too few rows are left.
-BodySides SidesBehindTip(const BodySides& sides, int r_tip, const Blur& blur, const BodyOptions& options);
-
 }  // namespace brushlab::extraction

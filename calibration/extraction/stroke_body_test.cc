@@ -106,33 +106,6 @@ TEST(FindBodySides, SlantedSidesOfAStrokeOffItsPath) {
   EXPECT_NEAR(sides.full_width_px, 2.0 * d.s, 0.3);
 }
 
-TEST(SidesBehindTip, TheSidesBesideTheFootprintsBack) {
-  for (const double blur : {1.2, 2.0, 3.0}) {
-    SyntheticStroke d;
-    d.blur_px = blur;
-    d.noise = 0.01;
-    const testing::StageRun run = testing::RunStages(d, testing::Stage::kLevels);
-    ASSERT_FALSE(run.flags.missing()) << run.flags.why();
-    // Half-way along the footprint's back, where the band of body between
-    // its edge and the body's side is about a blur wide: each pixel a side
-    // is off moves the edge found there by (paper - body) / (body -
-    // footprint) ~ 1.8 pixels.
-    const double row = run.patch.Row(d.v_tip_mm + 0.6 * (d.v_wide_mm - d.v_tip_mm));
-    const double left = run.patch.Col(d.body_u_mm - 0.5 * d.body_width_mm);
-    const double right = run.patch.Col(d.body_u_mm + 0.5 * d.body_width_mm);
-    EXPECT_NEAR(run.sides.left.at0 + run.sides.left.slope * row, left, 0.4) << blur;
-    EXPECT_NEAR(run.sides.right.at0 + run.sides.right.slope * row, right, 0.4) << blur;
-    // The rows beside the footprint tilt the sides of all rows inwards
-    // there on a soft patch.
-    if (blur == 3.0) {
-      FlagCollector flags;
-      const BodySides all_rows = FindBodySides(run.patch, run.body, d.Stroke(), BodyOptions(), &flags);
-      EXPECT_GT(all_rows.left.at0 + all_rows.left.slope * row, left + 0.5);
-      EXPECT_LT(all_rows.right.at0 + all_rows.right.slope * row, right - 0.5);
-    }
-  }
-}
-
 TEST(MeasureBlur, TheDrawnBlur) {
   for (const double blur : {0.6, 1.2, 2.0, 3.0}) {
     SyntheticStroke d;

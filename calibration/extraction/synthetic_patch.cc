@@ -125,9 +125,7 @@ StageRun RunStages(const SyntheticStroke& d, Stage last, const ExtractionOptions
   run.blur = MeasureBlur(run.patch, run.sides, o.body, &flags);
   if (flags.missing() || last == Stage::kBody) return run;
   run.levels = MeasureLevels(run.patch, run.body, run.sides, run.blur, o, &flags);
-  if (flags.missing()) return run;
-  run.sides = SidesBehindTip(run.sides, run.levels.r_tip, run.blur, o.body);
-  if (last == Stage::kLevels) return run;
+  if (flags.missing() || last == Stage::kLevels) return run;
   run.region = FindDarkRegion(run.patch, run.body, run.blur, run.levels, o, &flags);
   if (flags.missing()) return run;
   run.rays = FindBackAlongRays(run.patch, run.body, run.sides, run.blur, run.levels, run.dwell, o.rays);
