@@ -522,11 +522,11 @@ std::vector<SchemaEntry> MakePlanSchema() {
   s.push_back(Attr("/assessment", "raster_px_per_mm", "float64", true, "s, the raster's resolution, px/mm."));
   s.push_back(Data("/assessment/ink", "uint8", {"H", "W"}, "1", true,
                    "The ink segmented from the photo on the comparison raster, 1 = ink."));
-  s.push_back(Data("/assessment/overlay", "uint8", {"H", "W", "3"}, "", true,
+  s.push_back(Data("/assessment/overlay", "uint8", {"H", "W", "3"}, "1", true,
                    "The target and the ink overlaid (HDF5 image): covered grey, outlying red, "
                    "missed blue."));
   s.push_back(Table(
-      "/assessment/regions", "R", true,
+      "/assessment/regions", "G", true,
       "One row for the sheet, one per character, one per row of `/strokes`; every raster pixel "
       "belongs to the stroke of the nearest planned sample, so the strokes' areas add up to the "
       "sheet's. Parts as `plan evaluate` names them; `hook`: a turn within 8 mm of a stroke's "
@@ -980,7 +980,8 @@ and **plan files** (`schema = brushlab.plan`, written by `brushlab plan`).
   where float64 is (files written by other tools).
 - Shape symbols: `N` = number of strokes (rows of `/plan/strokes`),
   `n_theta`, `n_d` = grid sizes, `L` = program lines, `R` = runs,
-  `S` = training sessions,
+  `S` = training sessions (in a plan file: planned samples), `G` = the
+  assessment's regions,
   `P` = (order_d+1)*(order_theta+1), `H`, `W` = image size, `*` = any.
   The same symbol means the same size everywhere in a file, except a
   symbol ending in `<k>` (`S<k>`, the samples of planned stroke k), which

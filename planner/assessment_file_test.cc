@@ -5,6 +5,7 @@
 
 #include <gtest/gtest.h>
 
+#include "datasets/schema.h"
 #include "planner/assessment.h"
 #include "planner/assessment_evaluation.h"
 #include "tests/planned_glyph.h"
@@ -33,10 +34,14 @@ TEST(AssessmentFile, StoredInThePlanFileAndReadBack) {
   double missed = 0.0;
   for (int p = 0; p < kAssessedParts; ++p) missed += b->sheet.missed_mm2[p];
   EXPECT_NEAR(missed, a.sheet.metrics.missed_mm2, 1e-6);
-  // The plan itself is untouched.
+  // The plan itself is untouched, and the file, assessment included, is
+  // what the schema documents.
   const PlanFileData again = ReadPlanFile(path);
   EXPECT_EQ(again.strokes.size(), plan.strokes.size());
   EXPECT_EQ(again.program.size(), plan.program.size());
+  const ValidationReport report = ValidateFile(path);
+  EXPECT_TRUE(report.IsValid()) << report.BriefReport();
+  for (const ValidationIssue& issue : report.issues) ADD_FAILURE() << issue.ToString();
 }
 
 }  // namespace

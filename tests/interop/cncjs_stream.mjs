@@ -79,6 +79,10 @@ function touchdowns(truth) {
   return lines.slice(1).reduce((sum, line) => sum + Number(line.split(',')[column]), 0);
 }
 
+function strokeCount(truth) {
+  return fs.readFileSync(truth, 'utf8').trim().split('\n').length - 1;
+}
+
 async function main() {
   fs.rmSync(dir, { recursive: true, force: true });
   fs.mkdirSync(dir, { recursive: true });
@@ -161,8 +165,11 @@ async function main() {
     console.error(`FAIL: the sheet cncjs drew differs from brushlab's (${a.length} vs ${b.length} bytes)`);
     failed++;
   }
-  if (ownTouchdowns !== cncjsTouchdowns || ownTouchdowns !== 4 * 2) {
-    console.error(`FAIL: touch-downs: brushlab ${ownTouchdowns}, cncjs ${cncjsTouchdowns}, expected 8`);
+  // Two touch-downs per planned stroke (the stroke and its reference line),
+  // registration marks included: one per row of truth.csv.
+  const expected = 2 * strokeCount(path.join(dir, 'own', 'truth.csv'));
+  if (ownTouchdowns !== cncjsTouchdowns || ownTouchdowns !== expected) {
+    console.error(`FAIL: touch-downs: brushlab ${ownTouchdowns}, cncjs ${cncjsTouchdowns}, expected ${expected}`);
     failed++;
   }
   // cncjs counts the empty line after the last line end too.
