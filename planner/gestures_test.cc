@@ -84,7 +84,7 @@ TEST(HookFlick, CoversMoreOfTheHook) {
   flick.hook_flick_mm = 12.0;
   const AreaFigures a = AreasWhere(VerticalHook(), lift, hook);
   const AreaFigures b = AreasWhere(VerticalHook(), flick, hook);
-  EXPECT_GT(b.covered_mm2, a.covered_mm2 + 2.0) << a.covered_mm2 << " -> " << b.covered_mm2;
+  EXPECT_GT(b.covered_mm2, 1.05 * a.covered_mm2) << a.covered_mm2 << " -> " << b.covered_mm2;
   EXPECT_LE(b.outlying_mm2, a.outlying_mm2 + 1.0) << a.outlying_mm2 << " -> " << b.outlying_mm2;
 }
 

@@ -10,6 +10,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -91,7 +92,12 @@ TEST(CalibrationReport, CountsTheFootprintsFlagsAndVerdictsTheSessionHolds) {
   CalibrationReportOptions options;
   options.output_dir = dir.File("report");
   const CalibrationReportSummary s = WriteCalibrationReport(session, options);
-  const int strokes = static_cast<int>(n);
+  // The report counts the grid's footprints, not the registration marks.
+  const Plan plan = ReadPlan(OpenSessionFile(session));
+  for (std::size_t i = 0; i < 6; ++i) ASSERT_EQ(plan.strokes[i].role, StrokeRole::kGrid);
+  const int strokes = static_cast<int>(std::count_if(plan.strokes.begin(), plan.strokes.end(), [](const PlannedStroke& p) {
+    return p.role == StrokeRole::kGrid;
+  }));
   EXPECT_EQ(s.strokes, strokes);
   EXPECT_EQ(s.found, strokes - 1);
   EXPECT_EQ(s.unflagged, strokes - 3);

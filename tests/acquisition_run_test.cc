@@ -319,7 +319,8 @@ TEST_F(AcquisitionRun, SerialPortSession) {
   options.connect_timeout_s = 1.0;
   const RunSummary summary = RunAcquisition(path_, ProgramOf(plan_), options);
   EXPECT_TRUE(summary.IsUsable()) << summary.BriefReport();
-  EXPECT_EQ(Record().NumCompleted(), 4u);
+  // The 2 x 2 grid and its sheet's registration marks.
+  EXPECT_EQ(Record().NumCompleted(), plan_.strokes.size());
   ExpectDrawnOnce(robot);
 }
 

@@ -104,7 +104,11 @@ TEST(Demo, TheWholeJobMatchesTheVirtualRobotsTruth) {
     }
   }
   EXPECT_GE(measured, 140) << output;
-  EXPECT_LT(Median(errors), 0.08) << output;
+  // The demo's photos are coarse (3200 x 2400 px, about 0.13 mm per px): a
+  // registered sheet's origins carry its transform's uncertainty (about
+  // 0.02 mm), where the fresh, centred brush on an exactly placed sheet gave
+  // a median of about 0.07 mm from the body's centre line.
+  EXPECT_LT(Median(errors), 0.09) << output;
 
   // The model's predictions against the true brush over the grid.
   const FootprintModel model = ModelFromFileData(ReadModelFile(out + "/demo-model.h5"));

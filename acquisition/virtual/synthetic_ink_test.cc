@@ -41,6 +41,9 @@ TEST(SyntheticInk, StrokesAndReferenceLinesWhereThePlanPutsThem) {
   ASSERT_EQ(traces.size(), 2 * plan.strokes.size());
   for (std::size_t k = 0; k < plan.strokes.size(); ++k) {
     const PlannedStroke& s = plan.strokes[k];
+    // The grid's strokes; the registration marks are shorter strokes of
+    // their own layout.
+    if (s.role != StrokeRole::kGrid) continue;
     const UnitVector along{std::cos(s.direction_deg * kDeg), std::sin(s.direction_deg * kDeg)};
     const InkTrace& body = traces[2 * k];
     const InkTrace& reference = traces[2 * k + 1];

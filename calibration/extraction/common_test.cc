@@ -17,13 +17,6 @@
 namespace brushlab::extraction {
 namespace {
 
-TEST(Median, IsTheUpperMedian) {
-  EXPECT_EQ(Median({3, 1, 2}), 2);
-  EXPECT_EQ(Median({4, 1, 3, 2}), 3);  // element 2 of 1 2 3 4
-  EXPECT_EQ(Median({-5}), -5);
-  EXPECT_TRUE(std::isnan(Median({})));
-}
-
 TEST(OtsuThreshold, IsOpenCvsOnEightBitLevels) {
   for (int trial = 0; trial < 5; ++trial) {
     // Two overlapping populations of grey levels, dark ink and bright

@@ -105,9 +105,13 @@ TEST(ReviewSession, PreviewsAndCloseUpsAreTheSizesAnnounced) {
   options.preview_max_px = 300;
   ReviewSession review(path, options);
   const Json session = Json::parse(review.SessionJson());
-  const std::size_t strokes = ReadPlan(OpenSessionFile(path)).strokes.size();
+  const Plan plan = ReadPlan(OpenSessionFile(path));
+  const std::size_t strokes = plan.strokes.size();
   EXPECT_EQ(session["strokes"].get<std::size_t>(), strokes);
-  EXPECT_EQ(session["footprints"].size(), strokes);
+  // One footprint per grid stroke: the registration marks are not reviewed.
+  const auto grid = static_cast<std::size_t>(std::count_if(
+      plan.strokes.begin(), plan.strokes.end(), [](const PlannedStroke& p) { return p.role == StrokeRole::kGrid; }));
+  EXPECT_EQ(session["footprints"].size(), grid);
   EXPECT_TRUE(session["calibrated"].get<bool>());
   const Json& sheet = session["sheets"][0];
   ASSERT_TRUE(sheet["has_top_view"].get<bool>());
