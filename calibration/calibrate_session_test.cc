@@ -26,18 +26,10 @@
 namespace brushlab {
 namespace {
 
+using test::ErrorOf;
 using test::SharedSmallSheetPhoto;
 using test::SmallSheetPhoto;
 using test::SmallSheetPhotoOptions;
-
-std::string ErrorOf(const std::function<void()>& f) {
-  try {
-    f();
-  } catch (const Error& e) {
-    return e.what();
-  }
-  return "";
-}
 
 TEST(CalibrateSession, CalibratedSessionValidatesAndCorrectionsRoundTrip) {
   const SmallSheetPhoto& r = SharedSmallSheetPhoto();

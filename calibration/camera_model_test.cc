@@ -21,16 +21,8 @@
 namespace brushlab {
 namespace {
 
+using test::ErrorOf;
 using ::testing::HasSubstr;
-
-std::string ErrorOf(const std::function<void()>& f) {
-  try {
-    f();
-  } catch (const Error& e) {
-    return e.what();
-  }
-  return "";
-}
 
 CameraModel Lens() {
   CameraModel m = NominalCameraModel(6000, 4000);

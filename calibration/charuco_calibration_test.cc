@@ -22,6 +22,7 @@
 namespace brushlab {
 namespace {
 
+using test::ErrorOf;
 using ::brushlab::test::TempDir;
 
 CharucoBoardOptions SmallBoard() {
@@ -153,15 +154,6 @@ TEST(CharucoCalibration, TheCalibratedLensStraightensANewView) {
   for (int i = 0; i < 5; ++i) EXPECT_DOUBLE_EQ(back.distortion[i], written.distortion[i]);
   EXPECT_DOUBLE_EQ(back.rms_px, written.rms_px);
   EXPECT_EQ(back.views, 7);
-}
-
-std::string ErrorOf(const std::function<void()>& f) {
-  try {
-    f();
-  } catch (const Error& e) {
-    return e.what();
-  }
-  return "";
 }
 
 TEST(CharucoCalibration, APhotoWithTooFewCornersIsNamed) {

@@ -20,18 +20,10 @@
 namespace brushlab {
 namespace {
 
+using test::ErrorOf;
 using ::testing::HasSubstr;
 
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
-
-std::string ErrorOf(const std::function<void()>& f) {
-  try {
-    f();
-  } catch (const Error& e) {
-    return e.what();
-  }
-  return "";
-}
 
 const std::vector<Point2> kHexagon = {{0, -6}, {-2, -3}, {-2, 3}, {0, 6}, {2, 3}, {2, -3}};
 // Its vertices: cross lines at v = -3, 0, 3.

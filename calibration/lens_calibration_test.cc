@@ -30,6 +30,7 @@
 namespace brushlab {
 namespace {
 
+using test::ErrorOf;
 using ::brushlab::test::TempDir;
 
 const Plan& DefaultPlan() {
@@ -87,15 +88,6 @@ CameraModel TrueCamera(const PhotoOptions& options) {
   camera.distortion = truth.distortion();
   camera.file_name = "camera.yaml";
   return camera;
-}
-
-std::string ErrorOf(const std::function<void()>& f) {
-  try {
-    f();
-  } catch (const Error& e) {
-    return e.what();
-  }
-  return "";
 }
 
 TEST(LensCalibration, TheMarkersSelfCalibrateABarrelLens) {

@@ -14,22 +14,15 @@
 #include "datasets/error.h"
 #include "imaging/photo_io.h"
 #include "tests/small_sheet_photo.h"
+#include "tests/test_support.h"
 
 namespace brushlab {
 namespace {
 
+using test::ErrorOf;
 using test::SharedSmallSheetPhoto;
 using test::SmallSheetPhoto;
 using test::SmallSheetPhotoOptions;
-
-std::string ErrorOf(const std::function<void()>& f) {
-  try {
-    f();
-  } catch (const Error& e) {
-    return e.what();
-  }
-  return "";
-}
 
 TEST(SheetHomography, MatchesTheRenderersTrueHomography) {
   const SmallSheetPhoto& r = SharedSmallSheetPhoto();

@@ -21,16 +21,8 @@
 namespace brushlab {
 namespace {
 
+using test::ErrorOf;
 using ::testing::HasSubstr;
-
-std::string ErrorOf(const std::function<void()>& f) {
-  try {
-    f();
-  } catch (const Error& e) {
-    return e.what();
-  }
-  return "";
-}
 
 void SetStringAttribute(hid_t object, const char* name, const std::string& value) {
   const hid_t type = H5Tcopy(H5T_C_S1);

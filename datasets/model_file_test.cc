@@ -23,16 +23,8 @@
 namespace brushlab {
 namespace {
 
+using test::ErrorOf;
 using ::testing::HasSubstr;
-
-std::string ErrorOf(const std::function<void()>& f) {
-  try {
-    f();
-  } catch (const Error& e) {
-    return e.what();
-  }
-  return "";
-}
 
 // Orders (2, 1): 6 terms; coefficient (r, i, j) = 100 r + 10 i + j.
 ModelFileData SmallModel() {

@@ -21,17 +21,9 @@
 namespace brushlab {
 namespace {
 
+using test::ErrorOf;
 using ::testing::HasSubstr;
 using ::testing::MatchesRegex;
-
-std::string ErrorOf(const std::function<void()>& f) {
-  try {
-    f();
-  } catch (const Error& e) {
-    return e.what();
-  }
-  return "";
-}
 
 TEST(Sha256, MatchesThePublishedTestVectors) {
   EXPECT_EQ(Sha256Hex("", 0), "e3b0c44298fc1c149afbf4c8996fb92427ae41e4649b934ca495991b7852b855");

@@ -18,16 +18,8 @@
 namespace brushlab {
 namespace {
 
+using test::ErrorOf;
 using ::testing::HasSubstr;
-
-std::string ErrorOf(const std::function<void()>& f) {
-  try {
-    f();
-  } catch (const Error& e) {
-    return e.what();
-  }
-  return "";
-}
 
 Image8 RandomImage(int rows, int cols, int channels, int seed) {
   cv::Mat m(rows, cols, CV_8UC(channels));

@@ -29,17 +29,9 @@
 namespace brushlab {
 namespace {
 
+using test::ErrorOf;
 using ::testing::HasSubstr;
 namespace fs = std::filesystem;
-
-std::string ErrorOf(const std::function<void()>& f) {
-  try {
-    f();
-  } catch (const Error& e) {
-    return e.what();
-  }
-  return "";
-}
 
 // The calibrated session (tests/calibrated_session.h), made once per test
 // program; each test works on a copy.

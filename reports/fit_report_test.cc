@@ -26,16 +26,8 @@
 namespace brushlab {
 namespace {
 
+using test::ErrorOf;
 using ::testing::HasSubstr;
-
-std::string ErrorOf(const std::function<void()>& f) {
-  try {
-    f();
-  } catch (const Error& e) {
-    return e.what();
-  }
-  return "";
-}
 
 constexpr int kStrokes = 6;
 

@@ -7,6 +7,8 @@
 #include <array>
 #include <stdexcept>
 
+#include "datasets/error.h"
+
 namespace brushlab::test {
 
 std::mt19937_64& Rng() {
@@ -15,6 +17,15 @@ std::mt19937_64& Rng() {
 }
 
 void ReseedRng(std::uint64_t seed) { Rng().seed(seed); }
+
+std::string ErrorOf(const std::function<void()>& f) {
+  try {
+    f();
+  } catch (const Error& e) {
+    return e.what();
+  }
+  return "";
+}
 
 TempDir::TempDir() {
   std::string pattern = (std::filesystem::temp_directory_path() / "brushlab-test-XXXXXX").string();

@@ -6,6 +6,7 @@
 
 #include <cstdint>
 #include <filesystem>
+#include <functional>
 #include <random>
 #include <string>
 
@@ -29,6 +30,10 @@ class TempDir {
  private:
   std::filesystem::path path_;
 };
+
+// The message of the brushlab::Error `f` throws, or "" if it throws none
+// (any other exception propagates).
+std::string ErrorOf(const std::function<void()>& f);
 
 // Runs a shell command; returns its exit status and fills `output` with what
 // it printed on stdout and stderr.
