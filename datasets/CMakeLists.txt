@@ -55,3 +55,14 @@ brushlab_add_test(NAME datasets/model_file_test SRCS model_file_test.cc
   LINK_LIBS brushlab_datasets brushlab_hdf5)
 brushlab_add_test(NAME datasets/summary_test SRCS summary_test.cc
   LINK_LIBS brushlab_datasets brushlab_hdf5)
+# The record types' columns against what the HDF5 C API reads and writes
+# (tests/hdf5_c_api.h).
+brushlab_add_test(NAME datasets/correction_log_test SRCS correction_log_test.cc
+  LINK_LIBS brushlab_datasets brushlab_test_hdf5)
+brushlab_add_test(NAME datasets/calibration_records_test SRCS calibration_records_test.cc
+  LINK_LIBS brushlab_datasets brushlab_test_hdf5)
+brushlab_add_test(NAME datasets/plan_records_test SRCS plan_records_test.cc
+  LINK_LIBS brushlab_datasets brushlab_test_hdf5)
+# Against the kernel's record of the advice (/proc/self/smaps).
+brushlab_add_test(NAME datasets/huge_pages_test SRCS huge_pages_test.cc
+  LINK_LIBS brushlab_datasets)

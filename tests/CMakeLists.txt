@@ -2,6 +2,10 @@
 # temporary folders, and LinuxCNC's rs274 as an independent G-code reader.
 add_library(brushlab_test_main STATIC test_main.cc test_support.cc rs274.cc)
 target_link_libraries(brushlab_test_main PUBLIC GTest::gtest GTest::gmock)
+# Files read and tables written through the HDF5 C API alone: the independent
+# side of the tests of what brushlab's files hold.
+add_library(brushlab_test_hdf5 STATIC hdf5_c_api.cc)
+target_link_libraries(brushlab_test_hdf5 PUBLIC brushlab_hdf5)
 
 # Tests that cross modules or run the CLI as a user does.
 brushlab_add_test(NAME tests/cli_test SRCS cli_test.cc LINK_LIBS brushlab_datasets brushlab_hdf5)
