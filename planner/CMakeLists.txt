@@ -62,3 +62,9 @@ brushlab_add_test(NAME planner/plan_refinement_test SRCS plan_refinement_test.cc
   LINK_LIBS brushlab_planner brushlab_test_planned_glyph)
 brushlab_add_test(NAME planner/gestures_test SRCS gestures_test.cc
   LINK_LIBS brushlab_planner brushlab_test_synthetic)
+# The link's figures against the virtual robot's own clock and counts.
+# The interruptions are runs of the brushlab executable, killed or cut off.
+brushlab_add_test(NAME planner/link_evaluation_test SRCS link_evaluation_test.cc
+  LINK_LIBS brushlab_planner brushlab_test_planned_glyph)
+add_dependencies(planner_link_evaluation_test brushlab)
+target_compile_definitions(planner_link_evaluation_test PRIVATE BRUSHLAB_EXE="$<TARGET_FILE:brushlab>")

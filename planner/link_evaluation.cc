@@ -330,7 +330,7 @@ InterruptionFigures EvaluateInterruptions(const std::string& plan_path,
     std::size_t strokes = 0;
     if (plan_path.empty()) {
       job->path = (fs::path(options.work_dir) / ("session-" + name + ".h5")).string();
-      const Plan grid = MakeGridPlan(GridOptions(), LayoutOptions());
+      const Plan grid = MakeGridPlan(options.grid, LayoutOptions());
       CreateSessionFile(job->path, {}, grid);
       controller = ControllerFor(ControllerOptionsFor(grid, LoadBrushProfile(options.controller.brush)),
                                  options.controller);

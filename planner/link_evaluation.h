@@ -105,6 +105,8 @@ struct InterruptionOptions {
   // and at a time scale the interruptions land while lines are in flight
   // and the planner holds motion not yet run.
   double writing_time_scale = 0.01;
+  // The acquisition job's grid (the default grid's session).
+  GridOptions grid;
   // The brushlab executable the runs are made with.
   std::string brushlab_exe;
   // Where the sessions, plan copies and the runs' log go.
@@ -144,8 +146,8 @@ struct InterruptionFigures {
   std::string BriefReport() const;
 };
 
-// Interrupts runs of the default grid's session (`acquire run`), or of the
-// plan at `plan_path` (`write`, on copies of it) when given.
+// Interrupts runs of the grid's session (`acquire run`), or of the plan at
+// `plan_path` (`write`, on copies of it) when given.
 InterruptionFigures EvaluateInterruptions(const std::string& plan_path,
                                           const InterruptionOptions& options);
 
