@@ -505,7 +505,7 @@ ScenarioSummary RunBenchmarkScenario(const BenchmarkScenario& scenario,
   // count the grid's strokes only.
   LayoutOptions layout;
   layout.registration_marks = 1;
-  const Plan plan = MakeGridPlan(GridOptions(), layout);
+  const Plan plan = MakeGridPlan(options.grid, layout);
   const BrushProfile profile = ScenarioBrushProfile(scenario);
   std::mt19937_64 random(options.seed);
   // Its own stream, so that the placement errors stay those of the seed.

@@ -21,6 +21,7 @@
 #include <string>
 #include <vector>
 
+#include "acquisition/grid_plan.h"
 #include "acquisition/virtual/brush_profile.h"
 #include "acquisition/virtual/sheet_placement.h"
 #include "acquisition/virtual/sheet_renderer.h"
@@ -130,6 +131,8 @@ std::string BenchmarkStrokeLine(const PlannedStroke& s, const FootprintExtractio
                                 double placement_along_mm);
 
 struct BenchmarkOptions {
+  // The grid drawn (its registration marks laid out).
+  GridOptions grid;
   // Only the first N sheets of the grid (0 = all).
   int sheets = 0;
   // A footprint with a vertex further off than this must be flagged, mm.

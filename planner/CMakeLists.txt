@@ -68,3 +68,7 @@ brushlab_add_test(NAME planner/link_evaluation_test SRCS link_evaluation_test.cc
   LINK_LIBS brushlab_planner brushlab_test_planned_glyph)
 add_dependencies(planner_link_evaluation_test brushlab)
 target_compile_definitions(planner_link_evaluation_test PRIVATE BRUSHLAB_EXE="$<TARGET_FILE:brushlab>")
+# Two calibration sessions of one sheet and one character, against the virtual
+# robot's true brush and ink.
+brushlab_add_test(NAME planner/offset_evaluation_test SRCS offset_evaluation_test.cc
+  LINK_LIBS brushlab_planner)
