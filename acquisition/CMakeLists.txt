@@ -28,3 +28,7 @@ brushlab_add_test(NAME acquisition/motion_time_test SRCS motion_time_test.cc
   LINK_LIBS brushlab_acquisition)
 
 add_subdirectory(virtual)
+
+# Runs against the virtual robot over loopback (tests/served_robot.h).
+brushlab_add_test(NAME acquisition/acquisition_run_test SRCS acquisition_run_test.cc
+  LINK_LIBS brushlab_acquisition brushlab_virtual_robot brushlab_datasets)

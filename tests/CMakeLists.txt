@@ -55,12 +55,12 @@ else()
   message(WARNING "node not found: the cncjs check of the virtual controller is not registered")
 endif()
 
-# Acquisition sessions against the virtual robot over loopback: a full
-# session, resumption after faults and kill -9, bad controllers.
-brushlab_add_test(NAME tests/acquisition_run_test SRCS acquisition_run_test.cc
-  LINK_LIBS brushlab_virtual_robot brushlab_datasets brushlab_hdf5)
-add_dependencies(tests_acquisition_run_test brushlab)
-target_compile_definitions(tests_acquisition_run_test PRIVATE BRUSHLAB_EXE="$<TARGET_FILE:brushlab>")
+# `brushlab acquire run` against the virtual robot over loopback: Ctrl-C
+# holds, lifts and records (the run's library tests are in acquisition/).
+brushlab_add_test(NAME tests/acquire_cli_test SRCS acquire_cli_test.cc
+  LINK_LIBS brushlab_virtual_robot brushlab_datasets)
+add_dependencies(tests_acquire_cli_test brushlab)
+target_compile_definitions(tests_acquire_cli_test PRIVATE BRUSHLAB_EXE="$<TARGET_FILE:brushlab>")
 
 # Modelling across modules: the virtual brush's truth and session files
 # with synthetic footprints (shared with bench/), the fit against the truth,

@@ -1,8 +1,10 @@
-// Acquisition sessions against the virtual robot over loopback: a full
-// session, resumption after a dropped connection, a controller error and a
-// kill -9 of the client, and the bad inputs a run must survive. The virtual
-// robot's own count of what it drew is the ground truth: every completed
-// stroke drawn exactly once, none drawn twice.
+// Acquisition runs against the virtual robot over loopback
+// (tests/served_robot.h): a full session, resumption after a dropped
+// connection, a controller error and a kill -9 of the client, GRBL's
+// buffers, and the bad inputs a run must survive, checked against the
+// virtual robot's own count of what it drew.
+
+#include "acquisition/acquisition_run.h"
 
 #include <arpa/inet.h>
 #include <netinet/in.h>
@@ -19,139 +21,15 @@
 #include <mutex>
 #include <thread>
 
-#include "acquisition/acquisition_run.h"
-#include "acquisition/grid_plan.h"
-#include "acquisition/motion.h"
-#include "acquisition/virtual/virtual_robot.h"
-#include "acquisition/virtual/virtual_robot_server.h"
 #include "datasets/error.h"
-#include "datasets/schema.h"
-#include "datasets/session.h"
-#include "tests/test_support.h"
+#include "tests/served_robot.h"
 
 namespace brushlab {
 namespace {
 
-using ::brushlab::test::TempDir;
-
-// Body and reference line: the touch-downs of one completely drawn stroke.
-constexpr int kTouchdownsPerStroke = 2;
-
-std::vector<ProgramLineRecord> ProgramOf(const Plan& plan) {
-  return ToProgramRecords(MakeRobotProgram(plan));
-}
-
-// A virtual robot served from a thread of the test: over TCP, or over a
-// pseudo-terminal as a serial port; instant unless `time_scale` says.
-class Robot {
- public:
-  struct Options {
-    VirtualControllerOptions faults;
-    double time_scale = 0.0;
-    bool serial = false;
-  };
-
-  // Holds a brush of the plan's length with no placement error, and the
-  // faults of `options`.
-  Robot(const Plan& plan, const Options& options) : brush_(PlanBrush(plan)) {
-    VirtualRobotOptions robot;
-    robot.time_scale = options.time_scale;
-    robot.controller = ControllerOptionsFor(plan, brush_);
-    robot.controller.drop_at_line = options.faults.drop_at_line;
-    robot.controller.error_at_line = options.faults.error_at_line;
-    robot.controller.stall_at_line = options.faults.stall_at_line;
-    robot.controller.reset_at_line = options.faults.reset_at_line;
-    robot.controller.garble_at_line = options.faults.garble_at_line;
-    robot.controller.cut_status_at_line = options.faults.cut_status_at_line;
-    robot.controller.hard_limit_at_line = options.faults.hard_limit_at_line;
-    server_ = std::make_unique<VirtualRobotServer>(
-        robot, options.serial ? VirtualRobotTransport::kPseudoTerminal : VirtualRobotTransport::kTcp);
-    address_ = options.serial ? server_->address() + "?baud=115200&dtr=off" : server_->address();
-  }
-  explicit Robot(const Plan& plan, const VirtualControllerOptions& faults = {})
-      : Robot(plan, Options{faults, 0.0, false}) {}
-  const std::string& address() const { return address_; }
-  const BrushProfile& brush() const { return brush_; }
-  // The controller's state, read under the server's lock: a killed client's
-  // last lines may still be in the server's hands.
-  int TouchdownsOf(int stroke) const {
-    return server_->Locked([&](const VirtualController& c) { return c.TouchdownsOf(stroke); });
-  }
-  Pose6 pose() const {
-    return server_->Locked([](const VirtualController& c) { return c.pose(); });
-  }
-  DrawnStroke Drawn(int stroke) const {
-    return server_->Locked([&](const VirtualController& c) { return c.strokes().at(stroke); });
-  }
-  ControllerStats Stats() const {
-    return server_->Locked([](const VirtualController& c) { return c.stats(); });
-  }
-  // The tip of the true brush is above the paper.
-  bool BrushLifted() const {
-    const Pose6 p = pose();
-    return p.z - brush_.geometry.brush_length_mm * BrushAxis({p.a, p.b}).z > 0.0;
-  }
-
- private:
-  static BrushProfile PlanBrush(const Plan& plan) {
-    BrushProfile brush;
-    brush.geometry.brush_length_mm = LayoutOptions::FromNamedValues(plan.layout).brush_length_mm;
-    brush.placement = {0.0, 0.0};
-    return brush;
-  }
-
-  BrushProfile brush_;
-  std::unique_ptr<VirtualRobotServer> server_;
-  std::string address_;
-};
-
-class AcquisitionRun : public ::testing::Test {
- protected:
-  void MakeSession(const GridOptions& grid = GridOptions()) {
-    path_ = dir_.File("s.h5");
-    plan_ = MakeGridPlan(grid, LayoutOptions());
-    CreateSessionFile(path_, {}, plan_);
-  }
-  RunOptions Options(const std::string& robot) {
-    RunOptions options;
-    options.robot = robot;
-    options.silence_timeout_s = 3.0;
-    return options;
-  }
-  // The session's acquisition record; a client killed before its first
-  // commit leaves none: every stroke pending.
-  AcquisitionRecord Record() {
-    AcquisitionRecord record =
-        ReadAcquisition(OpenSessionFile(path_)).value_or(AcquisitionRecord{});
-    if (record.strokes.empty()) record.strokes.assign(plan_.strokes.size(), StrokeRecord{});
-    return record;
-  }
-
-  // Every completed stroke drawn exactly once; nothing drawn twice; the
-  // session valid.
-  void ExpectDrawnOnce(const Robot& robot) {
-    const AcquisitionRecord record = Record();
-    for (std::size_t n = 0; n < record.strokes.size(); ++n) {
-      const int touchdowns = robot.TouchdownsOf(static_cast<int>(n));
-      switch (record.strokes[n].state) {
-        case StrokeState::kCompleted:
-          EXPECT_EQ(touchdowns, kTouchdownsPerStroke) << "stroke " << n;
-          break;
-        case StrokeState::kPending:
-          EXPECT_EQ(touchdowns, 0) << "stroke " << n;
-          break;
-        default:
-          EXPECT_LE(touchdowns, kTouchdownsPerStroke) << "stroke " << n;
-      }
-    }
-    const ValidationReport report = ValidateFile(path_);
-    EXPECT_TRUE(report.IsValid()) << (report.issues.empty() ? "" : report.issues[0].ToString());
-  }
-
-  TempDir dir_;
-  std::string path_;
-  Plan plan_;
-};
+using test::ProgramOf;
+using test::ServedRobot;
+using AcquisitionRun = test::AcquisitionRunTest;
 
 TEST_F(AcquisitionRun, FullDefaultSessionOverLoopback) {
   MakeSession();
@@ -159,7 +37,7 @@ TEST_F(AcquisitionRun, FullDefaultSessionOverLoopback) {
   // registration marks the default layout adds.
   const std::size_t rows = plan_.strokes.size();
   ASSERT_GT(rows, plan_.grid.size());
-  Robot robot(plan_);
+  ServedRobot robot(plan_);
   std::size_t progress_calls = 0;
   RunOptions options = Options(robot.address());
   double model_left = 1e30;
@@ -211,7 +89,7 @@ TEST_F(AcquisitionRun, ResumeAfterADroppedConnection) {
   std::uniform_int_distribution<int> line(20, static_cast<int>(program.size()) - 20);
   VirtualControllerOptions faults;
   faults.drop_at_line = line(test::Rng());
-  Robot robot(plan_, faults);
+  ServedRobot robot(plan_, faults);
   try {
     RunAcquisition(path_, program, Options(robot.address()));
     FAIL() << "expected the run to stop";
@@ -248,7 +126,7 @@ TEST_F(AcquisitionRun, ResumeAfterAControllerError) {
   const auto program = ProgramOf(plan_);
   VirtualControllerOptions faults;
   faults.error_at_line = static_cast<int>(program.size()) / 2;
-  Robot robot(plan_, faults);
+  ServedRobot robot(plan_, faults);
   try {
     RunAcquisition(path_, program, Options(robot.address()));
     FAIL() << "expected the run to stop";
@@ -270,7 +148,7 @@ TEST_F(AcquisitionRun, KillNineOfTheClientNeverLosesOrRedrawsAStroke) {
   grid.inclinations_deg = {10, 20, 30, 40, 50};
   grid.pressures_mm = {2, 4, 6, 8, 10, 12};
   MakeSession(grid);
-  Robot robot(plan_);
+  ServedRobot robot(plan_);
   // A run of these 30 strokes takes from half a second (idle machine) to
   // several: the kills land before, inside and after runs.
   std::uniform_int_distribution<int> delay_ms(20, 300);
@@ -314,56 +192,13 @@ TEST_F(AcquisitionRun, SerialPortSession) {
   grid.inclinations_deg = {10, 40};
   grid.pressures_mm = {3, 12};
   MakeSession(grid);
-  const Robot robot(plan_, Robot::Options{{}, 0.0, /*serial=*/true});
+  const ServedRobot robot(plan_, ServedRobot::Options{{}, 0.0, /*serial=*/true});
   RunOptions options = Options(robot.address());
   options.connect_timeout_s = 1.0;
   const RunSummary summary = RunAcquisition(path_, ProgramOf(plan_), options);
   EXPECT_TRUE(summary.IsUsable()) << summary.BriefReport();
   // The 2 x 2 grid and its sheet's registration marks.
   EXPECT_EQ(Record().NumCompleted(), plan_.strokes.size());
-  ExpectDrawnOnce(robot);
-}
-
-// Ctrl-C of `brushlab acquire run`: feed hold, brush lifted, run recorded
-// as stopped, and a resume finishes the session.
-TEST_F(AcquisitionRun, CtrlCHoldsLiftsAndRecords) {
-  GridOptions grid;
-  grid.inclinations_deg = {10, 20};
-  grid.pressures_mm = {2, 4, 6};
-  MakeSession(grid);
-  const Robot robot(plan_, Robot::Options{{}, /*time_scale=*/0.05, false});  // ~1 s a stroke
-  const pid_t child = fork();
-  ASSERT_GE(child, 0);
-  if (child == 0) {
-    execl(BRUSHLAB_EXE, BRUSHLAB_EXE, "acquire", "run", path_.c_str(), "--robot",
-          robot.address().c_str(), "--yes", static_cast<char*>(nullptr));
-    _exit(127);
-  }
-  // Interrupt once the run is under way: a stroke done, others to go.
-  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(60);
-  while (std::chrono::steady_clock::now() < deadline) {
-    const auto record = ReadAcquisition(OpenSessionFile(path_));
-    if (record && record->NumCompleted() >= 1) break;
-    std::this_thread::sleep_for(std::chrono::milliseconds(50));
-  }
-  kill(child, SIGINT);
-  int status = 0;
-  waitpid(child, &status, 0);
-  ASSERT_TRUE(WIFEXITED(status));
-  EXPECT_EQ(WEXITSTATUS(status), 1);
-  AcquisitionRecord record = Record();
-  EXPECT_EQ(record.runs.back().outcome, "stopped");
-  EXPECT_LT(record.NumCompleted(), plan_.strokes.size());
-  // The brush is off the paper.
-  const Pose6 pose = robot.pose();
-  const Axis3 axis = BrushAxis({pose.a, pose.b});
-  EXPECT_GT(pose.z - robot.brush().geometry.brush_length_mm * axis.z, 0.0);
-  RunOptions options = Options(robot.address());
-  options.resume = true;
-  const RunSummary summary = RunAcquisition(path_, ProgramOf(plan_), options);
-  EXPECT_TRUE(summary.IsUsable());
-  record = Record();
-  EXPECT_EQ(record.NumCompleted() + summary.interrupted, plan_.strokes.size());
   ExpectDrawnOnce(robot);
 }
 
@@ -375,7 +210,7 @@ TEST_F(AcquisitionRun, CharacterCountingFillsThePlannerWithoutOverflow) {
   grid.inclinations_deg = {10};
   grid.pressures_mm = {4};
   MakeSession(grid);
-  const Robot robot(plan_, Robot::Options{{}, /*time_scale=*/0.2, false});
+  const ServedRobot robot(plan_, ServedRobot::Options{{}, /*time_scale=*/0.2, false});
   const PlannedStroke& s = plan_.strokes[0];
   const auto number = [](double v) { return std::to_string(v); };
   const double touch = ToolPointZ(0, 0, robot.brush().geometry.brush_length_mm);
@@ -442,7 +277,7 @@ TEST_F(AcquisitionRun, ControllerFaultsMidStrokeStopLiftedAndResume) {
     ASSERT_LT(line, program.size());
     VirtualControllerOptions faults;
     faults.*c.fault = static_cast<int>(line) + 1;
-    const Robot robot(plan_, Robot::Options{faults, c.time_scale, false});
+    const ServedRobot robot(plan_, ServedRobot::Options{faults, c.time_scale, false});
     try {
       RunAcquisition(path_, program, Options(robot.address()));
       FAIL() << "expected the run to stop";
@@ -581,7 +416,7 @@ TEST_F(AcquisitionRun, StalledControllerIsALostConnection) {
   MakeSession(grid);
   VirtualControllerOptions faults;
   faults.stall_at_line = 30;
-  Robot robot(plan_, faults);
+  ServedRobot robot(plan_, faults);
   RunOptions options = Options(robot.address());
   options.silence_timeout_s = 1.0;
   try {
