@@ -86,7 +86,7 @@ brushlab_add_test(NAME calibration/footprint_refinement_test SRCS extraction/foo
 brushlab_add_test(NAME calibration/footprint_crop_test SRCS footprint_crop_test.cc
   LINK_LIBS brushlab_calibration brushlab_datasets ${OpenCV_LIBS} ${BRUSHLAB_OPENCV_REFERENCE_LIBS})
 brushlab_add_test(NAME calibration/stored_calibration_test SRCS stored_calibration_test.cc
-  LINK_LIBS brushlab_calibration brushlab_datasets brushlab_hdf5)
+  LINK_LIBS brushlab_calibration brushlab_datasets brushlab_hdf5 brushlab_test_hdf5)
 add_subdirectory(review)
 brushlab_add_test(NAME calibration/marker_lens_fit_test SRCS marker_lens_fit_test.cc
   LINK_LIBS brushlab_calibration brushlab_virtual_robot brushlab_datasets)

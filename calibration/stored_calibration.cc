@@ -1,15 +1,12 @@
 #include "calibration/stored_calibration.h"
 
 #include <cmath>
-#include <limits>
 #include <sstream>
 
 #include "datasets/error.h"
 
 namespace brushlab {
 namespace {
-
-constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
 std::vector<int> ParseIds(const std::string& text, const std::string& where) {
   std::vector<int> ids;
@@ -90,30 +87,20 @@ std::optional<StoredSheetCalibration> ReadSheetCalibration(const h5::Group& root
   return s;
 }
 
-StoredStrokeFigures ReadStoredStrokeFigures(const h5::Group& root, std::size_t n) {
-  StoredStrokeFigures f;
-  h5::Table t;
+std::vector<StrokeFiguresRecord> ReadStoredStrokeFigures(const h5::Group& root, std::size_t n) {
   const std::string path = "/footprints/auto/strokes";
-  if (root.IsDataset(path)) {
-    const h5::Dataset dataset = root.OpenDataset(path);
-    t = dataset.ReadTable();
-    if (t.rows() != n) {
-      throw Error(dataset.Where() + ": " + std::to_string(t.rows()) + " rows for a plan of " +
-                  std::to_string(n) + " strokes");
-    }
+  if (!root.IsDataset(path)) {
+    std::vector<StrokeFiguresRecord> none(n);
+    for (std::size_t i = 0; i < n; ++i) none[i].stroke = static_cast<std::int32_t>(i);
+    return none;
   }
-  const std::size_t rows = t.rows() == n ? n : 0;
-  auto column = [&](const char* name) {
-    return rows > 0 && t.Has(name) ? t.Doubles(name) : std::vector<double>(n, kNaN);
-  };
-  f.dwell_x_mm = column("dwell_x_mm");
-  f.dwell_y_mm = column("dwell_y_mm");
-  f.offset_along_mm = column("offset_along_mm");
-  f.offset_across_mm = column("offset_across_mm");
-  f.contrast_snr = column("contrast_snr");
-  f.edge_fraction = column("edge_fraction");
-  f.edge_width_mm = column("edge_width_mm");
-  return f;
+  const h5::Dataset dataset = root.OpenDataset(path);
+  std::vector<StrokeFiguresRecord> figures = StrokeFiguresTable().Read(dataset);
+  if (figures.size() != n) {
+    throw Error(dataset.Where() + ": " + std::to_string(figures.size()) + " rows for a plan of " +
+                std::to_string(n) + " strokes");
+  }
+  return figures;
 }
 
 }  // namespace brushlab

@@ -66,17 +66,12 @@ StoredCorner StoredCornerFromRecord(const CornerResidualRecord& record);
 // stored is malformed.
 std::optional<StoredSheetCalibration> ReadSheetCalibration(const h5::Group& root, int sheet);
 
-// /footprints/auto/strokes, by stroke (n rows: the plan's strokes); NaN
-// where a figure was not measured or the table is absent.
-struct StoredStrokeFigures {
-  std::vector<double> dwell_x_mm;
-  std::vector<double> dwell_y_mm;
-  std::vector<double> offset_along_mm;
-  std::vector<double> offset_across_mm;
-  std::vector<double> contrast_snr;
-  std::vector<double> edge_fraction;
-  std::vector<double> edge_width_mm;
-};
-StoredStrokeFigures ReadStoredStrokeFigures(const h5::Group& root, std::size_t n);
+// /footprints/auto/strokes, one record per stroke of the plan (`n`), read
+// through its one description (datasets/calibration_records.h); NaN where a
+// figure was not measured, where a session calibrated before it lacks an
+// optional column, or everywhere (record i for stroke i) when the table is
+// absent. Throws brushlab::Error naming the dataset when its rows are not the
+// plan's strokes or a required column is missing.
+std::vector<StrokeFiguresRecord> ReadStoredStrokeFigures(const h5::Group& root, std::size_t n);
 
 }  // namespace brushlab

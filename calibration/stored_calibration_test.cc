@@ -1,14 +1,19 @@
 #include "calibration/stored_calibration.h"
 
+#include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
 #include <cmath>
 
 #include "datasets/error.h"
+#include "tests/hdf5_c_api.h"
 #include "tests/test_support.h"
 
 namespace brushlab {
 namespace {
+
+namespace c_api = test::c_api;
+using ::testing::HasSubstr;
 
 // A sheet calibration as calibrate_session.cc writes it, with the lens
 // model's fields when `lens`.
@@ -91,18 +96,51 @@ TEST(StoredCalibration, MalformedIsAnErrorNamingThePath) {
 
 TEST(StoredCalibration, StrokeFiguresAreNaNWhereNotMeasured) {
   test::TempDir dir;
-  h5::File file = h5::File::Create(dir.File("s.h5"));
-  StoredStrokeFigures none = ReadStoredStrokeFigures(file, 3);
-  ASSERT_EQ(none.offset_along_mm.size(), 3u);
-  EXPECT_TRUE(std::isnan(none.offset_across_mm[2]));
-  h5::Table table;
-  table.Add("stroke", std::vector<std::int32_t>{0, 1, 2}, "1")
-      .Add("offset_along_mm", std::vector<double>{0.1, -0.2, NAN}, "mm");
-  file.OpenOrCreateGroup("/footprints/auto").WriteTable("strokes", table);
-  const StoredStrokeFigures f = ReadStoredStrokeFigures(file, 3);
-  EXPECT_DOUBLE_EQ(f.offset_along_mm[1], -0.2);
-  EXPECT_TRUE(std::isnan(f.offset_across_mm[0]));  // a column the table lacks
-  EXPECT_THROW(ReadStoredStrokeFigures(file, 4), Error);
+  const std::string path = dir.File("s.h5");
+  h5::File file = h5::File::Create(path);
+  const std::vector<StrokeFiguresRecord> none = ReadStoredStrokeFigures(file, 3);
+  ASSERT_EQ(none.size(), 3u);
+  EXPECT_EQ(none[2].stroke, 2);
+  EXPECT_TRUE(std::isnan(none[2].offset_across_mm));
+  EXPECT_TRUE(std::isnan(none[0].dwell_x_mm));
+  file.Close();
+  // As a session calibrated before the origin and its checks were stored,
+  // written by the HDF5 C API alone.
+  const std::vector<double> nan3(3, NAN);
+  c_api::WriteCompound(path, "/footprints/auto/strokes",
+                       {{"stroke", std::vector<std::int32_t>{0, 1, 2}},
+                        {"sheet", std::vector<std::int32_t>{0, 0, 1}},
+                        {"dwell_x_mm", std::vector<double>{10, 20, 30}},
+                        {"dwell_y_mm", std::vector<double>{5, 6, 7}},
+                        {"offset_along_mm", std::vector<double>{0.1, -0.2, NAN}},
+                        {"offset_across_mm", nan3},
+                        {"reference_end_offset_across_mm", nan3},
+                        {"contrast_snr", std::vector<double>{8, 9, 1}},
+                        {"edge_fraction", nan3},
+                        {"edge_width_mm", nan3}});
+  const h5::File old = h5::File::Open(path, h5::File::Access::kReadOnly);
+  const std::vector<StrokeFiguresRecord> f = ReadStoredStrokeFigures(old, 3);
+  EXPECT_EQ(f[1].offset_along_mm, -0.2);
+  EXPECT_EQ(f[2].dwell_x_mm, 30);
+  EXPECT_EQ(f[2].sheet, 1);
+  EXPECT_EQ(f[1].contrast_snr, 9);
+  EXPECT_TRUE(std::isnan(f[0].offset_across_mm));
+  EXPECT_TRUE(std::isnan(f[0].body_centre_across_mm));  // a column the table lacks
+  EXPECT_EQ(f[0].origin, "");
+  EXPECT_THAT(test::ErrorOf([&] { ReadStoredStrokeFigures(old, 4); }),
+              HasSubstr("/footprints/auto/strokes: 3 rows for a plan of 4 strokes"));
+}
+
+TEST(StoredCalibration, StrokeFiguresWithoutARequiredColumnAreAnErrorNamingIt) {
+  test::TempDir dir;
+  const std::string path = dir.File("s.h5");
+  c_api::WriteCompound(path, "/footprints/auto/strokes",
+                       {{"stroke", std::vector<std::int32_t>{0}},
+                        {"offset_along_mm", std::vector<double>{0.1}}});
+  const h5::File file = h5::File::Open(path, h5::File::Access::kReadOnly);
+  const std::string error = test::ErrorOf([&] { ReadStoredStrokeFigures(file, 1); });
+  EXPECT_THAT(error, HasSubstr("/footprints/auto/strokes"));
+  EXPECT_THAT(error, HasSubstr("'sheet'"));
 }
 
 }  // namespace

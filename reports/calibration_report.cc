@@ -287,7 +287,7 @@ ReportData Read(const std::string& session_path, const CalibrationReportOptions&
   r.outlines = ReadOutlines(file, n);
   r.flag_names = r.automatic.flag_names.empty() ? FootprintFlagNames() : r.automatic.flag_names;
   r.flag_codes = FlagCodes(r.flag_names);
-  const StoredStrokeFigures figures = ReadStoredStrokeFigures(file, n);
+  const std::vector<StrokeFiguresRecord> figures = ReadStoredStrokeFigures(file, n);
   r.automatic.flag_reasons.resize(n);
   for (std::size_t i = 0; i < n; ++i) {
     // A registration mark is no footprint of the grid: the registration
@@ -307,11 +307,12 @@ ReportData Read(const std::string& session_path, const CalibrationReportOptions&
                    : (s.found ? FootprintSource::kAuto : FootprintSource::kMissing);
     const std::size_t sheet = static_cast<std::size_t>(s.plan.sheet);
     s.sheet_calibrated = sheet < r.sheets.size() && r.sheets[sheet].stored.has_value();
-    s.along_mm = figures.offset_along_mm[i];
-    s.across_mm = figures.offset_across_mm[i];
-    const bool measured = std::isfinite(figures.dwell_x_mm[i]) && std::isfinite(figures.dwell_y_mm[i]);
-    s.origin_x_mm = measured ? figures.dwell_x_mm[i] : s.plan.x_mm;
-    s.origin_y_mm = measured ? figures.dwell_y_mm[i] : s.plan.y_mm;
+    const StrokeFiguresRecord& f = figures[i];
+    s.along_mm = f.offset_along_mm;
+    s.across_mm = f.offset_across_mm;
+    const bool measured = std::isfinite(f.dwell_x_mm) && std::isfinite(f.dwell_y_mm);
+    s.origin_x_mm = measured ? f.dwell_x_mm : s.plan.x_mm;
+    s.origin_y_mm = measured ? f.dwell_y_mm : s.plan.y_mm;
     r.strokes.push_back(std::move(s));
   }
   return r;
