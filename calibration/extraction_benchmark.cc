@@ -170,8 +170,7 @@ void DiagnoseMarks(const SheetRegistration& fitted, const Rigid2& truth, const P
       ideal.centre_x_mm[k] = tx + sx + offset * nx;
       ideal.centre_y_mm[k] = ty + sy + offset * ny;
     }
-    std::nth_element(error.begin(), error.begin() + static_cast<std::ptrdiff_t>(error.size() / 2), error.end());
-    const double e = error[error.size() / 2];
+    const double e = UpperMedianInPlace(error);
     const double across = sx * nx + sy * ny;
     summary->mark_error_sum_squares += e * e;
     summary->mark_repeat_sum_squares += across * across;

@@ -27,11 +27,36 @@ double Median(std::vector<double> values) {
   return median;
 }
 
-double UpperMedian(std::vector<double> values) {
+// The k-th smallest (0-based, k < n) of `values`, reordering them.
+template <typename T>
+double NthSmallestInPlace(std::vector<T>& values, std::size_t k) {
+  const auto nth = values.begin() + static_cast<std::ptrdiff_t>(k);
+  std::nth_element(values.begin(), nth, values.end());
+  return static_cast<double>(*nth);
+}
+
+template <typename T>
+double UpperMedianInPlace(std::vector<T>& values) {
   if (values.empty()) return kNaN;
-  const auto mid = values.begin() + static_cast<std::ptrdiff_t>(values.size() / 2);
-  std::nth_element(values.begin(), mid, values.end());
-  return *mid;
+  return NthSmallestInPlace(values, values.size() / 2);
+}
+
+template <typename T>
+double PercentOrderStatisticInPlace(std::vector<T>& values, int percent) {
+  if (values.empty()) return kNaN;
+  const auto p = static_cast<std::size_t>(std::clamp(percent, 0, 100));
+  return NthSmallestInPlace(values, std::min(values.size() - 1, values.size() * p / 100));
+}
+
+template double UpperMedianInPlace(std::vector<float>& values);
+template double UpperMedianInPlace(std::vector<double>& values);
+template double PercentOrderStatisticInPlace(std::vector<float>& values, int percent);
+template double PercentOrderStatisticInPlace(std::vector<double>& values, int percent);
+
+double UpperMedian(std::vector<double> values) { return UpperMedianInPlace(values); }
+
+double PercentOrderStatistic(std::vector<double> values, int percent) {
+  return PercentOrderStatisticInPlace(values, percent);
 }
 
 double Quantile(std::vector<double> values, double q) {

@@ -4,7 +4,9 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <vector>
 
 namespace brushlab {
 namespace {
@@ -24,6 +26,38 @@ TEST(UpperMedian, IsAMeasuredValue) {
   EXPECT_DOUBLE_EQ(UpperMedian({4, 1, 3, 2}), 3.0);
   EXPECT_DOUBLE_EQ(UpperMedian({2, 2, 9}), 2.0);
   EXPECT_TRUE(std::isnan(UpperMedian({})));
+}
+
+TEST(PercentOrderStatistic, IsTheValueAtNTimesPercentRoundedDown) {
+  // Sorted {1, ..., 8}: 8 * 75 / 100 = 6 -> 7; 8 * 70 / 100 = 5.6 -> 5 -> 6.
+  const std::vector<double> eight = {8, 3, 6, 1, 7, 2, 5, 4};
+  EXPECT_DOUBLE_EQ(PercentOrderStatistic(eight, 75), 7.0);
+  EXPECT_DOUBLE_EQ(PercentOrderStatistic(eight, 70), 6.0);
+  EXPECT_DOUBLE_EQ(PercentOrderStatistic(eight, 0), 1.0);
+  EXPECT_DOUBLE_EQ(PercentOrderStatistic(eight, 100), 8.0);  // the index clamped to n - 1
+  EXPECT_DOUBLE_EQ(PercentOrderStatistic(eight, 250), 8.0);
+  EXPECT_DOUBLE_EQ(PercentOrderStatistic(eight, -5), 1.0);
+  EXPECT_DOUBLE_EQ(PercentOrderStatistic({9}, 75), 9.0);
+  EXPECT_TRUE(std::isnan(PercentOrderStatistic({}, 50)));
+}
+
+// The in-place variants give the same values on float and double buffers,
+// leaving the buffer a permutation of what it held.
+TEST(InPlace, SameDefinitionsOnTheCallersBuffer) {
+  std::vector<float> f = {0.5f, 4.25f, -1.0f, 3.0f, 2.0f, 7.5f};
+  // Sorted {-1, 0.5, 2, 3, 4.25, 7.5}: the upper median is index 3.
+  EXPECT_DOUBLE_EQ(UpperMedianInPlace(f), 3.0);
+  // 6 * 70 / 100 = 4.2 -> 4.
+  EXPECT_DOUBLE_EQ(PercentOrderStatisticInPlace(f, 70), 4.25);
+  std::vector<float> sorted = f;
+  std::sort(sorted.begin(), sorted.end());
+  EXPECT_EQ(sorted, (std::vector<float>{-1.0f, 0.5f, 2.0f, 3.0f, 4.25f, 7.5f}));
+  std::vector<double> d = {0.1, 0.7, 0.3, 0.5};
+  EXPECT_DOUBLE_EQ(UpperMedianInPlace(d), 0.5);
+  EXPECT_DOUBLE_EQ(PercentOrderStatisticInPlace(d, 75), 0.7);
+  std::vector<float> none;
+  EXPECT_TRUE(std::isnan(UpperMedianInPlace(none)));
+  EXPECT_TRUE(std::isnan(PercentOrderStatisticInPlace(none, 10)));
 }
 
 TEST(Quantile, IsTheNearestOrderStatistic) {

@@ -511,9 +511,7 @@ LevelFields EstimateFields(const cv::Mat& observed, const cv::Mat& usable, const
   for (int k = 0; k < 3; ++k) {
     double fallback = 1.0;
     if (!values[k].empty()) {
-      auto mid = values[k].begin() + static_cast<std::ptrdiff_t>(values[k].size() / 2);
-      std::nth_element(values[k].begin(), mid, values[k].end());
-      fallback = *mid;
+      fallback = UpperMedianInPlace(values[k]);
     } else if (k > 0) {
       fallback = k == 1 ? 0.5 : 0.3;
     }

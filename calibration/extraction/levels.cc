@@ -7,6 +7,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include "calibration/extraction/common.h"
+#include "datasets/statistics.h"
 
 namespace brushlab::extraction {
 namespace {
@@ -85,9 +86,7 @@ std::size_t FindTipStep(const Patch& p, const StrokeBody& stroke_body, const Blu
   const std::size_t front_rows = std::max<std::size_t>(kMinFrontRows, static_cast<std::size_t>(o.front_level_mm * p.s));
   std::vector<double> front(along.end() - static_cast<std::ptrdiff_t>(std::min(n_all, front_rows)), along.end());
   const double d_level = UpperMedian(front);
-  std::vector<double> sorted = along;
-  std::sort(sorted.begin(), sorted.end());
-  const double b_level = sorted[sorted.size() * static_cast<std::size_t>(o.body_start_percent) / 100];
+  const double b_level = PercentOrderStatistic(along, o.body_start_percent);
   // Only well inside the body: its paper edges are strong steps too.
   const double clear = std::max(b.clear_of_edges_mm * p.s,
                                 b.clear_of_edges_blurs * std::hypot(blur.max_px, p.smoothing_px) + b.clear_of_edges_px);

@@ -9,6 +9,7 @@
 
 #include "calibration/extraction/common.h"
 #include "calibration/lens_resampling.h"
+#include "datasets/statistics.h"
 
 namespace brushlab::extraction {
 namespace {
@@ -76,10 +77,7 @@ bool MakePatch(const cv::Mat& image, const SheetHomography& h, const PlannedStro
     }
   }
   if (sample.size() < kMinLightingSamples) return false;
-  std::vector<float> sorted = sample;
-  const std::size_t start = sorted.size() * static_cast<std::size_t>(options.lighting_start_percent) / 100;
-  std::nth_element(sorted.begin(), sorted.begin() + start, sorted.end());
-  const double paper_start = sorted[start];
+  const double paper_start = PercentOrderStatisticInPlace(sample, options.lighting_start_percent);
   cv::Vec3d plane(paper_start, 0, 0);
   const double inlier_lo = 1.0 - options.lighting_inlier_band, inlier_hi = 1.0 + options.lighting_inlier_band;
   for (int pass = 0; pass < options.lighting_passes; ++pass) {
