@@ -11,6 +11,7 @@
 #include "datasets/model_file.h"
 #include "datasets/provenance.h"
 #include "datasets/schema.h"
+#include "tests/small_plan.h"
 #include "tests/test_support.h"
 
 namespace brushlab {
@@ -18,29 +19,6 @@ namespace {
 
 using ::brushlab::test::Rng;
 using ::brushlab::test::TempDir;
-
-Plan SmallPlan() {
-  Plan plan;
-  plan.grid.inclinations_deg = {5, 10};
-  plan.grid.pressures_mm = {1, 2, 3};
-  int n = 0;
-  for (double t : plan.grid.inclinations_deg) {
-    for (double d : plan.grid.pressures_mm) {
-      plan.strokes.push_back({n, t, d, n % 2, 20.0 + n, 100.5 - n, 90.0, 50.0});
-      ++n;
-    }
-  }
-  for (int k = 0; k < 2; ++k) {
-    SheetPlan sheet;
-    sheet.width_mm = 420;
-    sheet.height_mm = 297;
-    sheet.dictionary = "DICT_4X4_50";
-    sheet.markers = {{6 * k, 20, 20, 20}, {6 * k + 1, 400, 277, 20}};
-    plan.sheets.push_back(sheet);
-  }
-  plan.layout = {{"stroke_length_mm", 50.0}, {"dwell_s", 4.0}};
-  return plan;
-}
 
 void ExpectPlansEqual(const Plan& a, const Plan& b) {
   EXPECT_EQ(a.grid.inclinations_deg, b.grid.inclinations_deg);
@@ -85,7 +63,7 @@ TEST(Session, CreateThenReadMetadataAndPlan) {
   metadata.paper = "xuan";
   metadata.ink = "bottled";
   metadata.notes = "first";
-  const Plan plan = SmallPlan();
+  const Plan plan = test::SmallTwoSheetPlan();
   const SessionMetadata made = CreateSessionFile(path, metadata, plan);
   EXPECT_EQ(made.session_id.size(), 36u);
 
@@ -106,7 +84,7 @@ TEST(Session, CreateThenReadMetadataAndPlan) {
 TEST(Session, PhotosTopViewsAndFootprintsRoundTrip) {
   TempDir dir;
   const std::string path = dir.File("s.h5");
-  const Plan plan = SmallPlan();
+  const Plan plan = test::SmallTwoSheetPlan();
   CreateSessionFile(path, {}, plan);
   const std::size_t n = plan.strokes.size();
 
@@ -198,7 +176,7 @@ TEST(Session, PhotosTopViewsAndFootprintsRoundTrip) {
 
 TEST(Session, ContentHashFollowsDataNotTimestamps) {
   TempDir dir;
-  const Plan plan = SmallPlan();
+  const Plan plan = test::SmallTwoSheetPlan();
   CreateSessionFile(dir.File("a.h5"), {}, plan);
   SessionMetadata other;
   other.operator_name = "someone else";
@@ -218,7 +196,7 @@ TEST(Session, ContentHashFollowsDataNotTimestamps) {
 TEST(Session, FailedCommitLeavesThePreviousVersion) {
   TempDir dir;
   const std::string path = dir.File("s.h5");
-  CreateSessionFile(path, {}, SmallPlan());
+  CreateSessionFile(path, {}, test::SmallTwoSheetPlan());
   const auto before = ReadFileBytes(path);
   SessionWriter writer(path);
   EXPECT_THROW(writer.Commit([](h5::File& file) {
@@ -236,10 +214,10 @@ TEST(Session, FailedCommitLeavesThePreviousVersion) {
 TEST(Session, NeverOverwritesOnCreate) {
   TempDir dir;
   const std::string path = dir.File("s.h5");
-  CreateSessionFile(path, {}, SmallPlan());
+  CreateSessionFile(path, {}, test::SmallTwoSheetPlan());
   const auto before = ReadFileBytes(path);
   try {
-    CreateSessionFile(path, {}, SmallPlan());
+    CreateSessionFile(path, {}, test::SmallTwoSheetPlan());
     FAIL() << "expected an error";
   } catch (const Error& e) {
     EXPECT_NE(std::string(e.what()).find("exists already"), std::string::npos) << e.what();

@@ -19,6 +19,7 @@
 #include "datasets/model_file.h"
 #include "datasets/plan_records.h"
 #include "datasets/session.h"
+#include "tests/small_plan.h"
 #include "tests/test_support.h"
 
 namespace brushlab {
@@ -28,35 +29,12 @@ using ::testing::HasSubstr;
 
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
-// 2 inclinations x 3 pressures on 2 sheets of 2 markers.
-Plan SmallPlan() {
-  Plan plan;
-  plan.grid.inclinations_deg = {5, 10};
-  plan.grid.pressures_mm = {1, 2, 3};
-  int n = 0;
-  for (double t : plan.grid.inclinations_deg) {
-    for (double d : plan.grid.pressures_mm) {
-      plan.strokes.push_back({n, t, d, n % 2, 20.0 + n, 100.5 - n, 90.0, 50.0});
-      ++n;
-    }
-  }
-  for (int k = 0; k < 2; ++k) {
-    SheetPlan sheet;
-    sheet.width_mm = 420;
-    sheet.height_mm = 297;
-    sheet.dictionary = "DICT_4X4_50";
-    sheet.markers = {{6 * k, 20, 20, 20}, {6 * k + 1, 400, 277, 20}};
-    plan.sheets.push_back(sheet);
-  }
-  return plan;
-}
-
 TEST(SummarizeSession, ANewSessionHasOnlyItsPlan) {
   test::TempDir dir;
   const std::string path = dir.File("s.h5");
   SessionMetadata metadata;
   metadata.operator_name = "ann";
-  CreateSessionFile(path, metadata, SmallPlan());
+  CreateSessionFile(path, metadata, test::SmallTwoSheetPlan());
   const SessionSummary s = SummarizeSession(path);
   EXPECT_EQ(s.strokes, 6u);
   EXPECT_EQ(s.sheets.size(), 2u);
@@ -77,7 +55,7 @@ TEST(SummarizeSession, ANewSessionHasOnlyItsPlan) {
 TEST(SummarizeSession, CountsThePhotosAndFootprintsPutIn) {
   test::TempDir dir;
   const std::string path = dir.File("s.h5");
-  CreateSessionFile(path, {}, SmallPlan());
+  CreateSessionFile(path, {}, test::SmallTwoSheetPlan());
   {
     SessionWriter writer(path);
     writer.Commit([](h5::File& file) {

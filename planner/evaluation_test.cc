@@ -11,17 +11,6 @@
 namespace brushlab {
 namespace {
 
-// A model fitted on the virtual robot's true fresh brush over the default
-// grid (no noise).
-const FootprintModel& TrueBrushModel() {
-  static const FootprintModel model = [] {
-    FootprintData data = test::PlanPoints(test::DefaultPlan());
-    test::SynthesizeVirtualBrush("fresh", &data);
-    return FitFootprintModel(data, FitOptions());
-  }();
-  return model;
-}
-
 // A character of one bar in em units: `length` x `width` about the em
 // box's centre (512, 388), horizontal or vertical, its median inset 60
 // units from the ends.
@@ -44,7 +33,7 @@ TEST(PlanPassage, PlacesPlansAndProgramsEveryStroke) {
   const std::vector<Character> em = {Bar("一", false), Bar("丨", true)};
   const std::vector<CharacterPlacement> placements = {{300, 150, 100}, {150, 150, 80}};
   const LayoutOptions layout;
-  const PassagePlan plan = PlanPassage(em, placements, TrueBrushModel(), PlannerOptions(), layout);
+  const PassagePlan plan = PlanPassage(em, placements, test::FreshBrushModel(), PlannerOptions(), layout);
   ASSERT_EQ(plan.characters.size(), 2u);
   // Em units to the sheet: the em box's centre at the placement, size / 1024 mm a unit.
   for (std::size_t c = 0; c < 2; ++c) {
@@ -65,7 +54,7 @@ TEST(PlanPassage, PlacesPlansAndProgramsEveryStroke) {
   EXPECT_EQ(inking_blocks, 2);
   // Off the sheet: the error names the character and stroke.
   try {
-    PlanPassage({em[0]}, {{405, 150, 100}}, TrueBrushModel(), PlannerOptions(), layout);
+    PlanPassage({em[0]}, {{405, 150, 100}}, test::FreshBrushModel(), PlannerOptions(), layout);
     FAIL() << "no error";
   } catch (const Error& e) {
     EXPECT_NE(std::string(e.what()).find("character 1 stroke 1"), std::string::npos) << e.what();
@@ -77,7 +66,7 @@ TEST(PlanPassage, PlacesPlansAndProgramsEveryStroke) {
 // fitted on) cover it nearly whole.
 TEST(CheckPlan, TargetIsTheBarAndBothInksCoverIt) {
   const LayoutOptions layout;
-  const PassagePlan plan = PlanPassage({Bar("一", false, 624, 50)}, {{210, 150, 100}}, TrueBrushModel(),
+  const PassagePlan plan = PlanPassage({Bar("一", false, 624, 50)}, {{210, 150, 100}}, test::FreshBrushModel(),
                                        PlannerOptions(), layout);
   PlanCheckOptions options;
   options.writing.placement_error = false;
@@ -112,7 +101,7 @@ TEST(EvaluatePlanner, ComparesMethodsPerCharacterAndWritesThemAsCsv) {
   options.check.robot_brush = "";
   std::vector<std::pair<std::size_t, std::size_t>> progress;
   const std::vector<MethodEvaluation> e = EvaluatePlanner(
-      {Bar("一", false), Bar("丨", true, 500, 80)}, TrueBrushModel(), LayoutOptions(), options,
+      {Bar("一", false), Bar("丨", true, 500, 80)}, test::FreshBrushModel(), LayoutOptions(), options,
       [&](std::size_t done, std::size_t total) { progress.emplace_back(done, total); });
   ASSERT_EQ(e.size(), 2u);
   EXPECT_EQ(progress.back(), (std::pair<std::size_t, std::size_t>{4, 4}));

@@ -18,17 +18,6 @@
 namespace brushlab {
 namespace {
 
-// A model fitted on the virtual robot's true fresh brush over the default
-// grid (no noise).
-const FootprintModel& TrueBrushModel() {
-  static const FootprintModel model = [] {
-    FootprintData data = test::PlanPoints(test::DefaultPlan());
-    test::SynthesizeVirtualBrush("fresh", &data);
-    return FitFootprintModel(data, FitOptions());
-  }();
-  return model;
-}
-
 // 竖钩: a vertical bar 6 mm wide, 43 mm long, whose foot turns into a hook
 // pointing up and to the left, tip at (40, 56).
 CharacterStroke VerticalHook() {
@@ -58,7 +47,7 @@ AreaFigures AreasWhere(const CharacterStroke& stroke, const PlannerOptions& opti
                        const std::function<bool(const Vec2&)>& where) {
   Character character;
   character.strokes = {stroke};
-  const std::vector<StrokeTrajectory> plan = PlanCharacters({character}, TrueBrushModel(), options);
+  const std::vector<StrokeTrajectory> plan = PlanCharacters({character}, test::FreshBrushModel(), options);
   const RasterFrame frame = FrameFor(plan, SimulationOptions());
   const Mask target = RasteriseTarget(plan, frame);
   const Mask ink = RasteriseSweep(plan, frame);
@@ -93,11 +82,11 @@ TEST(HookFlick, NoLiftBeforeAShortLastPart) {
   character.strokes = {VerticalHook()};
   PlannerOptions lift, flick;
   flick.hook_flick_mm = 12.0;
-  EXPECT_EQ(PlanCharacters({character}, TrueBrushModel(), lift).size(), 2u);
-  EXPECT_EQ(PlanCharacters({character}, TrueBrushModel(), flick).size(), 1u);
+  EXPECT_EQ(PlanCharacters({character}, test::FreshBrushModel(), lift).size(), 2u);
+  EXPECT_EQ(PlanCharacters({character}, test::FreshBrushModel(), flick).size(), 1u);
   // A hook longer than the flick is split as before.
   flick.hook_flick_mm = 5.0;
-  EXPECT_EQ(PlanCharacters({character}, TrueBrushModel(), flick).size(), 2u);
+  EXPECT_EQ(PlanCharacters({character}, test::FreshBrushModel(), flick).size(), 2u);
 }
 
 // Turning at the corner instead of lifting: one brush-down run whose arc
@@ -108,8 +97,8 @@ TEST(CornerGesture, TurnKeepsTheBrushDownAndFillsTheCorner) {
   character.strokes = {HorizontalTurn()};
   PlannerOptions lift, turn;
   turn.corner_gesture = CornerGesture::kTurn;
-  EXPECT_EQ(PlanCharacters({character}, TrueBrushModel(), lift).size(), 2u);
-  const std::vector<StrokeTrajectory> run = PlanCharacters({character}, TrueBrushModel(), turn);
+  EXPECT_EQ(PlanCharacters({character}, test::FreshBrushModel(), lift).size(), 2u);
+  const std::vector<StrokeTrajectory> run = PlanCharacters({character}, test::FreshBrushModel(), turn);
   ASSERT_EQ(run.size(), 1u);
   for (std::size_t i = 1; i < run[0].samples.size(); ++i) {
     EXPECT_GE(run[0].samples[i].medial.arc_mm, run[0].samples[i - 1].medial.arc_mm - 5.0);
@@ -127,7 +116,7 @@ TEST(CornerGesture, TurnKeepsTheBrushDownAndFillsTheCorner) {
 // varied footprint may end further outside the outline than a fixed one, 2.7
 // against 1.8 mm on this hook.)
 TEST(VaryInclination, StaysInTheTrainingRangeAndInside) {
-  const FootprintModel& model = TrueBrushModel();
+  const FootprintModel& model = test::FreshBrushModel();
   PlannerOptions fixed, vary;
   vary.vary_inclination = true;
   vary.max_inclination_deg = 50.0;

@@ -23,13 +23,6 @@ namespace {
 
 namespace fs = std::filesystem;
 
-std::string ReadText(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  std::ostringstream text;
-  text << in.rdbuf();
-  return text.str();
-}
-
 class PlanJob : public ::testing::Test {
  protected:
   void SetUp() override {
@@ -60,12 +53,12 @@ TEST_F(PlanJob, RefusesAnExistingOutputBeforeAnyWork) {
   } catch (const Error& e) {
     EXPECT_NE(std::string(e.what()).find(options_.output + ": exists"), std::string::npos) << e.what();
   }
-  EXPECT_EQ(ReadText(options_.output), "not a plan");
+  EXPECT_EQ(test::ReadFileText(options_.output), "not a plan");
   EXPECT_FALSE(fs::exists(options_.gcode));
   // With replace, a file of another kind is still not replaced.
   options_.replace = true;
   EXPECT_THROW(RunPlanJob(request_, options_), Error);
-  EXPECT_EQ(ReadText(options_.output), "not a plan");
+  EXPECT_EQ(test::ReadFileText(options_.output), "not a plan");
   EXPECT_FALSE(fs::exists(options_.gcode));
 }
 
@@ -111,7 +104,7 @@ TEST_F(PlanJob, WritesThePlanFileTheGcodeAndTheOverlays) {
   // What `brushlab write` streams is the G-code file, line for line.
   std::string joined;
   for (const ProgramLineRecord& line : plan.program) joined += line.text + "\n";
-  EXPECT_EQ(joined, ReadText(options_.gcode));
+  EXPECT_EQ(joined, test::ReadFileText(options_.gcode));
 
   // The width method planned beside it, its own method not twice.
   ASSERT_EQ(summary.compared.size(), 1u);

@@ -17,17 +17,6 @@
 namespace brushlab {
 namespace {
 
-// A model fitted on the virtual robot's true fresh brush over the default
-// grid (no noise): the truth is no polynomial, so the model errs a little.
-const FootprintModel& TrueBrushModel() {
-  static const FootprintModel model = [] {
-    FootprintData data = test::PlanPoints(test::DefaultPlan());
-    test::SynthesizeVirtualBrush("fresh", &data);
-    return FitFootprintModel(data, FitOptions());
-  }();
-  return model;
-}
-
 // A stroke of known width: a long rectangle along `direction`, the median
 // on its centre line, ends inset by `inset`.
 CharacterStroke Bar(const Vec2& start, double direction_deg, double length, double width,
@@ -56,7 +45,7 @@ TEST(WidthMatching, TrueFootprintWidthMatchesStrokeWidth) {
   for (double width : {2.5, 4.0, 6.0, 8.0}) {
     PlannerOptions options;
     options.method = PlannerMethod::kWidth;
-    const StrokeTrajectory t = PlanStroke(Bar(Vec2(50, 50), -20, 80, width, 6), TrueBrushModel(), options);
+    const StrokeTrajectory t = PlanStroke(Bar(Vec2(50, 50), -20, 80, width, 6), test::FreshBrushModel(), options);
     ASSERT_GT(t.samples.size(), 100u);
     for (std::size_t i = 2; i < t.samples.size(); ++i) {
       const PlannedSample& s = t.samples[i];
@@ -76,13 +65,13 @@ TEST(Improvement, ShrinksOutlyingFootprints) {
   PlannerOptions width, paper, inside;
   width.method = PlannerMethod::kWidth;
   paper.method = PlannerMethod::kPaper;
-  const StrokeTrajectory w = PlanStroke(bar, TrueBrushModel(), width);
-  const StrokeTrajectory p = PlanStroke(bar, TrueBrushModel(), paper);
-  const StrokeTrajectory b = PlanStroke(bar, TrueBrushModel(), inside);
+  const StrokeTrajectory w = PlanStroke(bar, test::FreshBrushModel(), width);
+  const StrokeTrajectory p = PlanStroke(bar, test::FreshBrushModel(), paper);
+  const StrokeTrajectory b = PlanStroke(bar, test::FreshBrushModel(), inside);
   ASSERT_GT(w.outside, 0);
   double worst_w = 0, worst_p = 0, worst_b = 0;
   int outside_above_floor = 0;
-  const double floor_mm = PlannerSearchBounds(TrueBrushModel(), inside).min_pressure_mm;
+  const double floor_mm = PlannerSearchBounds(test::FreshBrushModel(), inside).min_pressure_mm;
   for (std::size_t i = 0; i < w.samples.size(); ++i) {
     worst_w = std::max(worst_w, w.samples[i].outside_mm);
     worst_p = std::max(worst_p, p.samples[i].outside_mm);
@@ -106,7 +95,7 @@ TEST(Improvement, ShrinksOutlyingFootprints) {
 // stick out, counted); reported, the planner extrapolates below it and flags
 // exactly the samples whose (d, θ) the training range does not contain.
 TEST(TrainingRange, BoundedOrReportedPerSample) {
-  const FootprintModel& model = TrueBrushModel();
+  const FootprintModel& model = test::FreshBrushModel();
   const CharacterStroke bar = Bar(Vec2(50, 50), 0, 40, 1.2, 2);
   PlannerOptions bound;
   const StrokeTrajectory b = PlanStroke(bar, model, bound);
@@ -137,7 +126,7 @@ TEST(TrainingRange, BoundsThatMissTheTrainingRangeAreAnError) {
   options.min_inclination_deg = 60.0;
   options.max_inclination_deg = 70.0;
   try {
-    PlanStroke(Bar(Vec2(50, 50), 0, 40, 4, 2), TrueBrushModel(), options);
+    PlanStroke(Bar(Vec2(50, 50), 0, 40, 4, 2), test::FreshBrushModel(), options);
     FAIL() << "no error";
   } catch (const Error& e) {
     EXPECT_NE(std::string(e.what()).find("does not meet the model's training range"),

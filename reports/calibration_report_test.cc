@@ -33,24 +33,12 @@ using test::ErrorOf;
 using ::testing::HasSubstr;
 namespace fs = std::filesystem;
 
-// The calibrated session (tests/calibrated_session.h), made once per test
-// program; each test works on a copy.
-const std::string& CalibratedSession() {
-  static const test::TempDir* dir = new test::TempDir;
-  static const std::string path = [] {
-    const std::string p = dir->File("calibrated.h5");
-    test::MakeCalibratedSession(p);
-    return p;
-  }();
-  return path;
-}
-
 int Bit(std::uint32_t flag) { return __builtin_ctz(flag); }
 
 TEST(CalibrationReport, CountsTheFootprintsFlagsAndVerdictsTheSessionHolds) {
   test::TempDir dir;
   const std::string session = dir.File("s.h5");
-  fs::copy_file(CalibratedSession(), session);
+  fs::copy_file(test::SharedCalibratedSession(), session);
   constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
   std::size_t n = 0;
   {
@@ -124,7 +112,7 @@ TEST(CalibrationReport, RefusesBeforeWritingAnything) {
   // A session with its plan only.
   const std::string plain = dir.File("plain.h5");
   {
-    const h5::File calibrated = OpenSessionFile(CalibratedSession());
+    const h5::File calibrated = OpenSessionFile(test::SharedCalibratedSession());
     CreateSessionFile(plain, {}, ReadPlan(calibrated));
   }
   CalibrationReportOptions options;
@@ -135,7 +123,7 @@ TEST(CalibrationReport, RefusesBeforeWritingAnything) {
   // An output folder holding something else.
   fs::create_directories(options.output_dir);
   std::ofstream(dir.File("report/notes.txt")) << "mine\n";
-  EXPECT_THAT(ErrorOf([&] { WriteCalibrationReport(CalibratedSession(), options); }),
+  EXPECT_THAT(ErrorOf([&] { WriteCalibrationReport(test::SharedCalibratedSession(), options); }),
               HasSubstr("report: the folder holds other files than a report's (notes.txt)"));
   EXPECT_FALSE(fs::exists(dir.File("report/index.html")));
   // Options.

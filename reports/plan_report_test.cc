@@ -28,13 +28,6 @@ namespace {
 
 namespace fs = std::filesystem;
 
-std::string ReadText(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  std::ostringstream text;
-  text << in.rdbuf();
-  return text.str();
-}
-
 std::size_t Count(const std::string& text, const std::string& what) {
   std::size_t n = 0;
   for (std::size_t at = text.find(what); at != std::string::npos; at = text.find(what, at + 1)) ++n;
@@ -76,11 +69,11 @@ TEST_F(PlanReport, ShowsEveryFigureOfThePlanFile) {
   ASSERT_GE(plan.figures.size(), 2u);
   const std::string out = dir_->File("report");
   const std::vector<std::string> written = WritePlanReport(plan, path, out);
-  const std::string html = ReadText(out + "/index.html");
+  const std::string html = test::ReadFileText(out + "/index.html");
   EXPECT_EQ(html.rfind("<!DOCTYPE html>", 0), 0u);
   EXPECT_NE(html.find("<th>inside (this plan)</th>"), std::string::npos);
   EXPECT_NE(html.find("<th>width</th>"), std::string::npos);
-  const std::string csv = ReadText(out + "/summary.csv");
+  const std::string csv = test::ReadFileText(out + "/summary.csv");
   for (const PlanFigures& f : plan.figures) {
     for (double value : {f.metrics.coverage(), f.metrics.outlying(), f.metrics.iou()}) {
       EXPECT_NE(html.find("data-value=\"" + svg::Exact(value) + "\""), std::string::npos)

@@ -85,7 +85,7 @@ target_compile_definitions(tests_model_cli_test PRIVATE BRUSHLAB_EXE="$<TARGET_F
 # chromium) against `brushlab review`.
 add_library(brushlab_test_calibrated STATIC calibrated_session.cc small_sheet_photo.cc)
 target_link_libraries(brushlab_test_calibrated PUBLIC brushlab_calibration brushlab_virtual_robot
-  brushlab_datasets)
+  brushlab_datasets brushlab_test_main)
 add_executable(make_calibrated_session make_calibrated_session.cc)
 target_link_libraries(make_calibrated_session PRIVATE brushlab_test_calibrated)
 find_program(BRUSHLAB_NODE node)

@@ -10,6 +10,7 @@
 #include "calibration/calibrate_session.h"
 #include "datasets/error.h"
 #include "datasets/session.h"
+#include "tests/test_support.h"
 
 namespace brushlab::test {
 
@@ -38,6 +39,16 @@ void MakeCalibratedSession(const std::string& session_path) {
   }
   SessionWriter writer(session_path);
   CalibrateSheetPhoto(writer, 0, photo_path);
+}
+
+const std::string& SharedCalibratedSession() {
+  static const TempDir* dir = new TempDir;
+  static const std::string path = [] {
+    const std::string p = dir->File("calibrated.h5");
+    MakeCalibratedSession(p);
+    return p;
+  }();
+  return path;
 }
 
 }  // namespace brushlab::test

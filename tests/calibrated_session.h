@@ -13,4 +13,8 @@ namespace brushlab::test {
 // sheet-0.jpg); throws brushlab::Error if the file exists.
 void MakeCalibratedSession(const std::string& session_path);
 
+// The session made once per test program, in a folder of its own kept to the
+// program's end: a test that changes it works on a copy.
+const std::string& SharedCalibratedSession();
+
 }  // namespace brushlab::test

@@ -43,13 +43,6 @@ constexpr int kCorrectedStroke = 4;
 constexpr char kFlagReason[] = "edges found on 52.0 % of the outline; the outline is ragged";
 constexpr char kMissingReason[] = "the dark region at the stroke's end is too small";
 
-std::string Slurp(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  std::stringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
-
 int Count(const std::string& text, const std::string& what) {
   int n = 0;
   for (std::size_t at = text.find(what); at != std::string::npos; at = text.find(what, at + 1)) ++n;
@@ -219,7 +212,7 @@ TEST_F(CalibrationReport, FiguresAreWhatTheSessionHolds) {
   // embedded PNG) for the flagged and the missing footprint with their
   // reasons, the corrected vertices drawn on none of them (stroke 4 is
   // neither flagged nor missing).
-  const std::string page = Slurp(dir_.File("report/index.html"));
+  const std::string page = test::ReadFileText(dir_.File("report/index.html"));
   EXPECT_EQ(Count(page, "class=\"grid-cell\""), 6);
   EXPECT_EQ(Count(page, "class=\"residual\""), static_cast<int>(corners.rows()));
   EXPECT_EQ(Count(page, "<figure class=\"thumbnail\""), 2);
@@ -237,7 +230,7 @@ TEST_F(CalibrationReport, FiguresAreWhatTheSessionHolds) {
   ASSERT_EQ(Run("report calibration s.h5 -o again", &output), 0) << output;
   ASSERT_EQ(Run("report calibration s.h5 -o report", &output), 0) << output;
   for (const char* name : {"index.html", "summary.json"}) {
-    EXPECT_EQ(Slurp(dir_.File(std::string("report/") + name)), Slurp(dir_.File(std::string("again/") + name)))
+    EXPECT_EQ(test::ReadFileText(dir_.File(std::string("report/") + name)), test::ReadFileText(dir_.File(std::string("again/") + name)))
         << name;
   }
 }
@@ -281,7 +274,7 @@ TEST_F(CalibrationReport, ShowsTheResidualsBeforeAndAfterALensModel) {
     EXPECT_DOUBLE_EQ(row["dy_px"].get<double>(), -0.02);
     EXPECT_DOUBLE_EQ(row["before_distortion_px"].get<double>(), before[c % before.size()]);
   }
-  const std::string page = Slurp(dir_.File("report/index.html"));
+  const std::string page = test::ReadFileText(dir_.File("report/index.html"));
   EXPECT_EQ(Count(page, "class=\"before\""), static_cast<int>(rows));
   EXPECT_THAT(page, HasSubstr("id=\"rms-before-sheet0\""));
   ExpectIndependentCheckPasses("report");
@@ -351,7 +344,7 @@ TEST_F(CalibrationReport, BadInputIsOneClearLineAndWritesNothing) {
   EXPECT_EQ(Run("report calibration s.h5 -o notes", &output), 1) << output;
   EXPECT_THAT(output, HasSubstr("notes: the folder holds other files than a report's (plan.txt)"));
   EXPECT_FALSE(fs::exists(dir_.File("notes/index.html")));
-  EXPECT_EQ(Slurp(dir_.File("notes/plan.txt")), "keep me");
+  EXPECT_EQ(test::ReadFileText(dir_.File("notes/plan.txt")), "keep me");
   { std::ofstream(dir_.File("file")) << "x"; }
   EXPECT_EQ(Run("report calibration s.h5 -o file", &output), 1) << output;
   EXPECT_THAT(output, HasSubstr("file: exists and is not a folder"));

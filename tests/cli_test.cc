@@ -23,13 +23,6 @@ struct Result {
   std::string err;
 };
 
-std::string Slurp(const std::string& path) {
-  std::ifstream in(path);
-  std::stringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
-
 class Cli : public ::testing::Test {
  protected:
   Result Run(const std::string& args) {
@@ -38,8 +31,8 @@ class Cli : public ::testing::Test {
                                 " >'" + out + "' 2>'" + err + "' </dev/null";
     Result r;
     r.code = test::RunCommand("(" + command + ")", nullptr);
-    r.out = Slurp(out);
-    r.err = Slurp(err);
+    r.out = test::ReadFileText(out);
+    r.err = test::ReadFileText(err);
     return r;
   }
 
@@ -200,16 +193,16 @@ TEST_F(Cli, AcquireExportWritesTheProgramOnce) {
   ASSERT_EQ(Run("session new s.h5 --inclinations-deg 10,20 --pressures-mm 2,4").code, 0);
   Result r = Run("acquire export s.h5 -o grid.ngc --waypoints grid.csv");
   ASSERT_EQ(r.code, 0) << r.err;
-  const std::string program = Slurp(dir_.File("grid.ngc"));
+  const std::string program = test::ReadFileText(dir_.File("grid.ngc"));
   EXPECT_NE(program.find("G21"), std::string::npos);
   for (int n = 0; n < 4; ++n) {
     EXPECT_NE(program.find("(stroke " + std::to_string(n) + ":"), std::string::npos) << n;
   }
-  const std::string csv = Slurp(dir_.File("grid.csv"));
+  const std::string csv = test::ReadFileText(dir_.File("grid.csv"));
   EXPECT_EQ(csv.rfind("index,kind,x_mm,y_mm,z_mm,a_deg,b_deg,c_deg", 0), 0u) << csv.substr(0, 80);
   // Existing outputs are kept unless --force.
   ExpectOneLineError(Run("acquire export s.h5 -o grid.ngc"), "grid.ngc");
-  EXPECT_EQ(Slurp(dir_.File("grid.ngc")), program);
+  EXPECT_EQ(test::ReadFileText(dir_.File("grid.ngc")), program);
   EXPECT_EQ(Run("acquire export s.h5 -o grid.ngc --force").code, 0);
   ExpectOneLineError(Run("acquire export missing.h5 -o x.ngc"), "no such file");
 }
@@ -234,7 +227,7 @@ TEST_F(Cli, SchemaCommandPrintsTheDocument) {
   EXPECT_EQ(r.code, 0);
   const char* source = std::getenv("BRUSHLAB_SOURCE_DIR");
   ASSERT_NE(source, nullptr);
-  EXPECT_EQ(r.out, Slurp(std::string(source) + "/docs/schema.md"));
+  EXPECT_EQ(r.out, test::ReadFileText(std::string(source) + "/docs/schema.md"));
 }
 
 TEST_F(Cli, DemoMakesAValidSession) {

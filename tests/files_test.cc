@@ -36,25 +36,6 @@ struct Result {
   std::string err;
 };
 
-std::string Slurp(const std::string& path) {
-  std::ifstream in(path);
-  std::stringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
-
-// One calibrated session (2 x 3 grid, one sheet) for every test; each test
-// works on its own copy, with the photo in photos/.
-const std::string& SharedSession() {
-  static test::TempDir* dir = new test::TempDir();
-  static const std::string path = [] {
-    const std::string p = dir->File("calibrated.h5");
-    test::MakeCalibratedSession(p);
-    return p;
-  }();
-  return path;
-}
-
 struct FileIdentity {
   ino_t inode = 0;
   timespec modified{};
@@ -75,9 +56,9 @@ class Files : public ::testing::Test {
  protected:
   void SetUp() override {
     session_ = dir_.File("s.h5");
-    fs::copy_file(SharedSession(), session_);
+    fs::copy_file(test::SharedCalibratedSession(), session_);
     fs::create_directories(dir_.File("photos"));
-    fs::copy_file(fs::path(SharedSession()).parent_path() / "sheet-0.jpg", dir_.File("photos/sheet-0.jpg"));
+    fs::copy_file(fs::path(test::SharedCalibratedSession()).parent_path() / "sheet-0.jpg", dir_.File("photos/sheet-0.jpg"));
   }
 
   Result Run(const std::string& args) {
@@ -87,8 +68,8 @@ class Files : public ::testing::Test {
                                 " >'" + out + "' 2>'" + err + "' </dev/null";
     Result r;
     r.code = test::RunCommand("(" + command + ")", nullptr);
-    r.out = Slurp(out);
-    r.err = Slurp(err);
+    r.out = test::ReadFileText(out);
+    r.err = test::ReadFileText(err);
     return r;
   }
 
@@ -323,7 +304,7 @@ TEST_F(Files, ForceNeverReplacesAnotherKindOfFile) {
   ExpectOneLineError(Run("plan 永 --model m.h5 -o other.h5 --force"), "is a brushlab.session file");
   ExpectOneLineError(Run("plan 永 --model m.h5 -o m.h5 --force"), "is a brushlab.model file");
   EXPECT_TRUE(SameVersion(Identity(dir_.File("other.h5")), before));
-  EXPECT_EQ(Slurp(dir_.File("notes.txt")), "my notes");
+  EXPECT_EQ(test::ReadFileText(dir_.File("notes.txt")), "my notes");
   // A model replaces a model.
   EXPECT_EQ(Run("fit s.h5 -o m.h5 --order 1,1 --force").code, 0);
 }

@@ -7,15 +7,6 @@
 
 namespace brushlab::test {
 
-const FootprintModel& FreshBrushModel() {
-  static const FootprintModel model = [] {
-    FootprintData data = PlanPoints(DefaultPlan());
-    SynthesizeVirtualBrush("fresh", &data);
-    return FitFootprintModel(data, FitOptions());
-  }();
-  return model;
-}
-
 PlanFileData PlanGlyphFile(const std::string& path, const std::string& glyph_text) {
   const GlyphImageOptions glyph;
   const LayoutOptions layout;

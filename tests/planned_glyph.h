@@ -12,11 +12,9 @@
 #include "modeling/footprint_model.h"
 #include "planner/assessment_evaluation.h"
 #include "planner/plan_file.h"
+#include "tests/synthetic_brush.h"
 
 namespace brushlab::test {
-
-// Fitted on the fresh brush's truth over the default grid (no noise).
-const FootprintModel& FreshBrushModel();
 
 // A plan of one glyph (国: a box with its hole, strokes crossing inside),
 // centred on the default layout's sheet, written to `path` (replacing it)

@@ -52,4 +52,13 @@ std::string WriteSyntheticSession(const std::string& path, const Plan& plan,
   return metadata.session_id;
 }
 
+const FootprintModel& FreshBrushModel() {
+  static const FootprintModel model = [] {
+    FootprintData data = PlanPoints(DefaultPlan());
+    SynthesizeVirtualBrush("fresh", &data);
+    return FitFootprintModel(data, FitOptions());
+  }();
+  return model;
+}
+
 }  // namespace brushlab::test

@@ -22,6 +22,11 @@ FootprintData PlanPoints(const Plan& plan);
 // The true vertices of a shipped brush ("fresh", "worn") at data's (d, θ).
 void SynthesizeVirtualBrush(const std::string& brush, FootprintData* data);
 
+// A model fitted on the fresh brush's truth over the default grid (no
+// noise; the truth is no polynomial, so the model errs a little). Fitted
+// once per test program.
+const FootprintModel& FreshBrushModel();
+
 // A new session file for `plan` whose final footprints are
 // data.coordinates_mm (one row per planned stroke) with `sources` (all
 // `auto` when empty). Returns the session id.

@@ -35,6 +35,10 @@ class TempDir {
 // (any other exception propagates).
 std::string ErrorOf(const std::function<void()>& f);
 
+// The whole content of the file at `path`, byte for byte; "" if it cannot
+// be read.
+std::string ReadFileText(const std::string& path);
+
 // Runs a shell command; returns its exit status and fills `output` with what
 // it printed on stdout and stderr.
 int RunCommand(const std::string& command, std::string* output);

@@ -47,17 +47,6 @@ namespace {
 namespace fs = std::filesystem;
 using Json = nlohmann::json;
 
-// One calibrated session for every test; each test works on its own copy.
-const std::string& SharedSession() {
-  static test::TempDir* dir = new test::TempDir();
-  static const std::string path = [] {
-    const std::string p = dir->File("calibrated.h5");
-    test::MakeCalibratedSession(p);
-    return p;
-  }();
-  return path;
-}
-
 // A review server on a free loopback port, serving in a thread.
 struct Running {
   std::unique_ptr<ReviewSession> session;
@@ -88,7 +77,7 @@ class ReviewServerTest : public ::testing::Test {
  protected:
   void SetUp() override {
     path_ = dir_.File("s.h5");
-    fs::copy_file(SharedSession(), path_);
+    fs::copy_file(test::SharedCalibratedSession(), path_);
     const h5::File file = OpenSessionFile(path_);
     automatic_ = *ReadAutoFootprints(file);
     outlines_ = ReadOutlines(file, automatic_.size());

@@ -37,14 +37,8 @@ using Json = nlohmann::json;
 // The calibrated session (tests/calibrated_session.h), made once; each test
 // reviews a copy.
 std::string CopyOfCalibratedSession(const test::TempDir& dir) {
-  static const test::TempDir* made = new test::TempDir;
-  static const std::string path = [] {
-    const std::string p = made->File("calibrated.h5");
-    test::MakeCalibratedSession(p);
-    return p;
-  }();
   const std::string copy = dir.File("s.h5");
-  std::filesystem::copy_file(path, copy);
+  std::filesystem::copy_file(test::SharedCalibratedSession(), copy);
   return copy;
 }
 
