@@ -72,7 +72,7 @@ brushlab_add_test(NAME calibration/lens_resampling_test SRCS lens_resampling_tes
 brushlab_add_test(NAME calibration/marker_edges_test SRCS marker_edges_test.cc
   LINK_LIBS brushlab_calibration ${OpenCV_LIBS})
 brushlab_add_test(NAME calibration/registration_storage_test SRCS registration_storage_test.cc
-  LINK_LIBS brushlab_calibration brushlab_datasets brushlab_hdf5)
+  LINK_LIBS brushlab_calibration brushlab_datasets brushlab_test_hdf5)
 brushlab_add_test(NAME calibration/benchmark_overlay_test SRCS benchmark_overlay_test.cc
   LINK_LIBS brushlab_test_calibrated brushlab_calibration_benchmark ${OpenCV_LIBS} ${BRUSHLAB_OPENCV_REFERENCE_LIBS})
 brushlab_add_test(NAME calibration/corrections_test SRCS corrections_test.cc

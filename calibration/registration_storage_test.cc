@@ -6,7 +6,6 @@
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
-#include <hdf5.h>
 
 #include <cmath>
 #include <cstdint>
@@ -16,6 +15,7 @@
 
 #include "datasets/error.h"
 #include "datasets/h5.h"
+#include "tests/hdf5_c_api.h"
 #include "tests/test_support.h"
 
 namespace brushlab {
@@ -54,61 +54,32 @@ SheetRegistration Registered() {
   return r;
 }
 
+// sheet_from_robot as the HDF5 C API reads it, with its attributes checked.
 std::vector<double> ReadMatrixWithCApi(const std::string& path) {
-  const hid_t file = H5Fopen(path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
-  const hid_t dataset = H5Dopen2(file, "/calibration/sheets/0/sheet_from_robot", H5P_DEFAULT);
-  const hid_t space = H5Dget_space(dataset);
-  hsize_t dims[2] = {0, 0};
-  EXPECT_EQ(H5Sget_simple_extent_ndims(space), 2);
-  H5Sget_simple_extent_dims(space, dims, nullptr);
-  EXPECT_EQ(dims[0], 3u);
-  EXPECT_EQ(dims[1], 3u);
-  std::vector<double> m(9);
-  H5Dread(dataset, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, m.data());
-  double angle = 0;
-  const hid_t attribute = H5Aopen(dataset, "angle_deg", H5P_DEFAULT);
-  H5Aread(attribute, H5T_NATIVE_DOUBLE, &angle);
-  EXPECT_EQ(angle, 0.4);
-  std::int64_t used = 0;
-  const hid_t count = H5Aopen(dataset, "marks_used", H5P_DEFAULT);
-  H5Aread(count, H5T_NATIVE_INT64, &used);
-  EXPECT_EQ(used, 1);
-  H5Aclose(count);
-  H5Aclose(attribute);
-  H5Sclose(space);
-  H5Dclose(dataset);
-  H5Fclose(file);
+  const std::string d = "/calibration/sheets/0/sheet_from_robot";
+  std::vector<std::uint64_t> shape;
+  const std::vector<double> m = test::c_api::ReadDoubles(path, d, &shape);
+  EXPECT_EQ(shape, (std::vector<std::uint64_t>{3, 3}));
+  EXPECT_EQ(test::c_api::DoubleAttribute(path, d, "angle_deg"), 0.4);
+  EXPECT_EQ(test::c_api::IntAttribute(path, d, "marks_used"), 1);
   return m;
 }
 
 struct ResidualRow {
-  std::int32_t stroke;
+  std::int64_t stroke;
   double residual_mm;
-  std::int32_t used;
-  char* why;
+  std::int64_t used;
 };
 
+// mark_residuals as the HDF5 C API reads it (tests/hdf5_c_api.h).
 std::vector<ResidualRow> ReadResidualsWithCApi(const std::string& path, std::vector<std::string>* why) {
-  const hid_t file = H5Fopen(path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
-  const hid_t dataset = H5Dopen2(file, "/calibration/sheets/0/mark_residuals", H5P_DEFAULT);
-  const hid_t string = H5Tcopy(H5T_C_S1);
-  H5Tset_size(string, H5T_VARIABLE);
-  H5Tset_cset(string, H5T_CSET_UTF8);
-  const hid_t type = H5Tcreate(H5T_COMPOUND, sizeof(ResidualRow));
-  H5Tinsert(type, "stroke", HOFFSET(ResidualRow, stroke), H5T_NATIVE_INT32);
-  H5Tinsert(type, "residual_mm", HOFFSET(ResidualRow, residual_mm), H5T_NATIVE_DOUBLE);
-  H5Tinsert(type, "used", HOFFSET(ResidualRow, used), H5T_NATIVE_INT32);
-  H5Tinsert(type, "why", HOFFSET(ResidualRow, why), string);
-  const hid_t space = H5Dget_space(dataset);
-  std::vector<ResidualRow> rows(static_cast<std::size_t>(H5Sget_simple_extent_npoints(space)));
-  EXPECT_GE(H5Dread(dataset, type, H5S_ALL, H5S_ALL, H5P_DEFAULT, rows.data()), 0);
-  for (const ResidualRow& r : rows) why->push_back(r.why != nullptr ? r.why : "");
-  H5Dvlen_reclaim(type, space, H5P_DEFAULT, rows.data());
-  H5Sclose(space);
-  H5Tclose(type);
-  H5Tclose(string);
-  H5Dclose(dataset);
-  H5Fclose(file);
+  const std::string d = "/calibration/sheets/0/mark_residuals";
+  const std::vector<std::int64_t> stroke = test::c_api::ReadIntField(path, d, "stroke");
+  const std::vector<double> residual = test::c_api::ReadDoubleField(path, d, "residual_mm");
+  const std::vector<std::int64_t> used = test::c_api::ReadIntField(path, d, "used");
+  *why = test::c_api::ReadStringField(path, d, "why");
+  std::vector<ResidualRow> rows;
+  for (std::size_t i = 0; i < stroke.size(); ++i) rows.push_back({stroke[i], residual[i], used[i]});
   return rows;
 }
 

@@ -50,7 +50,7 @@ brushlab_add_test(NAME datasets/marker_dictionary_test SRCS marker_dictionary_te
 brushlab_add_test(NAME datasets/brushlab_file_test SRCS brushlab_file_test.cc
   LINK_LIBS brushlab_datasets brushlab_hdf5)
 brushlab_add_test(NAME datasets/review_requests_test SRCS review_requests_test.cc
-  LINK_LIBS brushlab_datasets brushlab_hdf5)
+  LINK_LIBS brushlab_datasets brushlab_hdf5 brushlab_test_hdf5)
 brushlab_add_test(NAME datasets/model_file_test SRCS model_file_test.cc
   LINK_LIBS brushlab_datasets brushlab_hdf5)
 brushlab_add_test(NAME datasets/summary_test SRCS summary_test.cc

@@ -14,6 +14,7 @@
 
 #include "datasets/error.h"
 #include "datasets/h5.h"
+#include "tests/hdf5_c_api.h"
 #include "tests/test_support.h"
 
 namespace brushlab {
@@ -46,35 +47,17 @@ struct LoggedRow {
   std::string time_utc;
 };
 
-// /footprints/review_requests as the HDF5 C API reads it.
+// /footprints/review_requests as the HDF5 C API reads it (tests/hdf5_c_api.h).
 std::vector<LoggedRow> ReadWithCApi(const std::string& path) {
-  struct Row {
-    std::int32_t stroke;
-    char* requested_by;
-    double rms_residual_mm;
-    char* time_utc;
-  };
-  const hid_t file = H5Fopen(path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
-  const hid_t dataset = H5Dopen2(file, "/footprints/review_requests", H5P_DEFAULT);
-  const hid_t string = H5Tcopy(H5T_C_S1);
-  H5Tset_size(string, H5T_VARIABLE);
-  H5Tset_cset(string, H5T_CSET_UTF8);
-  const hid_t type = H5Tcreate(H5T_COMPOUND, sizeof(Row));
-  H5Tinsert(type, "stroke", HOFFSET(Row, stroke), H5T_NATIVE_INT32);
-  H5Tinsert(type, "requested_by", HOFFSET(Row, requested_by), string);
-  H5Tinsert(type, "rms_residual_mm", HOFFSET(Row, rms_residual_mm), H5T_NATIVE_DOUBLE);
-  H5Tinsert(type, "time_utc", HOFFSET(Row, time_utc), string);
-  const hid_t space = H5Dget_space(dataset);
-  std::vector<Row> rows(static_cast<std::size_t>(H5Sget_simple_extent_npoints(space)));
-  EXPECT_GE(H5Dread(dataset, type, H5S_ALL, H5S_ALL, H5P_DEFAULT, rows.data()), 0);
+  const std::string d = "/footprints/review_requests";
+  const std::vector<std::int64_t> stroke = test::c_api::ReadIntField(path, d, "stroke");
+  const std::vector<std::string> by = test::c_api::ReadStringField(path, d, "requested_by");
+  const std::vector<double> rms = test::c_api::ReadDoubleField(path, d, "rms_residual_mm");
+  const std::vector<std::string> time = test::c_api::ReadStringField(path, d, "time_utc");
   std::vector<LoggedRow> logged;
-  for (const Row& r : rows) logged.push_back({r.stroke, r.requested_by, r.rms_residual_mm, r.time_utc});
-  H5Dvlen_reclaim(type, space, H5P_DEFAULT, rows.data());
-  H5Sclose(space);
-  H5Tclose(type);
-  H5Tclose(string);
-  H5Dclose(dataset);
-  H5Fclose(file);
+  for (std::size_t i = 0; i < stroke.size(); ++i) {
+    logged.push_back({static_cast<std::int32_t>(stroke[i]), by[i], rms[i], time[i]});
+  }
   return logged;
 }
 

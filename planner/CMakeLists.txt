@@ -29,7 +29,7 @@ brushlab_add_test(NAME planner/character_test SRCS character_test.cc
 brushlab_add_test(NAME planner/medial_axis_test SRCS medial_axis_test.cc
   LINK_LIBS brushlab_planner)
 brushlab_add_test(NAME planner/plan_file_test SRCS plan_file_test.cc
-  LINK_LIBS brushlab_planner brushlab_hdf5)
+  LINK_LIBS brushlab_planner brushlab_hdf5 brushlab_test_hdf5)
 # The plan written by the virtual robot over loopback.
 brushlab_add_test(NAME planner/plan_writing_test SRCS plan_writing_test.cc
   LINK_LIBS brushlab_planner)

@@ -10,10 +10,13 @@
 
 #include "datasets/error.h"
 #include "datasets/h5.h"
+#include "tests/hdf5_c_api.h"
 #include "tests/test_support.h"
 
 namespace brushlab {
 namespace {
+
+namespace c_api = test::c_api;
 
 using ::testing::HasSubstr;
 
@@ -91,55 +94,6 @@ PlanFileData SmallPlan() {
   return plan;
 }
 
-// Reads a whole float64 dataset and its shape through the HDF5 C API.
-std::vector<double> ReadDoubles(hid_t file, const char* path, std::vector<hsize_t>* shape) {
-  const hid_t d = H5Dopen2(file, path, H5P_DEFAULT);
-  EXPECT_GE(d, 0) << path;
-  if (d < 0) return {};
-  const hid_t space = H5Dget_space(d);
-  const int rank = H5Sget_simple_extent_ndims(space);
-  shape->assign(static_cast<std::size_t>(rank), 0);
-  H5Sget_simple_extent_dims(space, shape->data(), nullptr);
-  std::vector<double> values(static_cast<std::size_t>(H5Sget_simple_extent_npoints(space)));
-  EXPECT_GE(H5Dread(d, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, values.data()), 0) << path;
-  H5Sclose(space);
-  H5Dclose(d);
-  return values;
-}
-
-std::string StringAttribute(hid_t file, const char* object, const char* name) {
-  const hid_t a = H5Aopen_by_name(file, object, name, H5P_DEFAULT, H5P_DEFAULT);
-  EXPECT_GE(a, 0) << object << " @" << name;
-  const hid_t type = H5Aget_type(a);
-  std::string out;
-  if (H5Tis_variable_str(type) > 0) {
-    char* value = nullptr;
-    const hid_t memory = H5Tcopy(H5T_C_S1);
-    H5Tset_size(memory, H5T_VARIABLE);
-    H5Tset_cset(memory, H5Tget_cset(type));
-    EXPECT_GE(H5Aread(a, memory, &value), 0);
-    out = value != nullptr ? value : "";
-    H5free_memory(value);
-    H5Tclose(memory);
-  } else {
-    std::vector<char> buffer(H5Tget_size(type) + 1, '\0');
-    EXPECT_GE(H5Aread(a, type, buffer.data()), 0);
-    out = buffer.data();
-  }
-  H5Tclose(type);
-  H5Aclose(a);
-  return out;
-}
-
-std::int64_t IntAttribute(hid_t file, const char* object, const char* name) {
-  std::int64_t value = -1;
-  const hid_t a = H5Aopen_by_name(file, object, name, H5P_DEFAULT, H5P_DEFAULT);
-  EXPECT_GE(a, 0) << object << " @" << name;
-  EXPECT_GE(H5Aread(a, H5T_NATIVE_INT64, &value), 0);
-  H5Aclose(a);
-  return value;
-}
-
 // What the file holds, through the HDF5 C API alone, at the names and
 // shapes docs/schema.md documents.
 TEST(PlanFile, HoldsTheDocumentedDatasetsThroughTheHdf5CApi) {
@@ -149,67 +103,57 @@ TEST(PlanFile, HoldsTheDocumentedDatasetsThroughTheHdf5CApi) {
   WritePlanFile(path, plan);
   const hid_t file = H5Fopen(path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
   ASSERT_GE(file, 0);
-  EXPECT_EQ(StringAttribute(file, "/", "schema"), "brushlab.plan");
-  EXPECT_EQ(IntAttribute(file, "/", "schema_version"), 2);
-  EXPECT_EQ(StringAttribute(file, "/", "text"), "永");
-  EXPECT_EQ(StringAttribute(file, "/", "model_id"), "model-1");
-  EXPECT_EQ(StringAttribute(file, "/", "method"), "inside");
-  EXPECT_EQ(IntAttribute(file, "/strokes", "count"), 2);
-  EXPECT_EQ(IntAttribute(file, "/strokes/1", "stroke"), 1);
-  EXPECT_EQ(IntAttribute(file, "/strokes/1", "part"), 1);
-  EXPECT_EQ(IntAttribute(file, "/", "samples_out_of_range"), 2);
+  EXPECT_EQ(c_api::StringAttribute(path, "/", "schema"), "brushlab.plan");
+  EXPECT_EQ(c_api::IntAttribute(path, "/", "schema_version"), 2);
+  EXPECT_EQ(c_api::StringAttribute(path, "/", "text"), "永");
+  EXPECT_EQ(c_api::StringAttribute(path, "/", "model_id"), "model-1");
+  EXPECT_EQ(c_api::StringAttribute(path, "/", "method"), "inside");
+  EXPECT_EQ(c_api::IntAttribute(path, "/strokes", "count"), 2);
+  EXPECT_EQ(c_api::IntAttribute(path, "/strokes/1", "stroke"), 1);
+  EXPECT_EQ(c_api::IntAttribute(path, "/strokes/1", "part"), 1);
+  EXPECT_EQ(c_api::IntAttribute(path, "/", "samples_out_of_range"), 2);
 
-  std::vector<hsize_t> shape;
-  const std::vector<double> footprints = ReadDoubles(file, "/strokes/1/footprints", &shape);
-  EXPECT_EQ(shape, (std::vector<hsize_t>{4, 8, 2}));
+  std::vector<std::uint64_t> shape;
+  const std::vector<double> footprints = c_api::ReadDoubles(path, "/strokes/1/footprints", &shape);
+  EXPECT_EQ(shape, (std::vector<std::uint64_t>{4, 8, 2}));
   for (std::size_t i = 0; i < 4; ++i) {
     for (std::size_t v = 0; v < 8; ++v) {
       EXPECT_EQ(footprints[16 * i + 2 * v], plan.strokes[1].samples[i].footprint[v].x());
       EXPECT_EQ(footprints[16 * i + 2 * v + 1], plan.strokes[1].samples[i].footprint[v].y());
     }
   }
-  const std::vector<double> width = ReadDoubles(file, "/strokes/0/stroke_width_mm", &shape);
-  EXPECT_EQ(shape, (std::vector<hsize_t>{3}));
+  const std::vector<double> width = c_api::ReadDoubles(path, "/strokes/0/stroke_width_mm", &shape);
+  EXPECT_EQ(shape, (std::vector<std::uint64_t>{3}));
   EXPECT_NEAR(width[2], 2.02 + 2.5, 1e-12);
-  const std::vector<double> pressure = ReadDoubles(file, "/strokes/0/pressure_mm", &shape);
+  const std::vector<double> pressure = c_api::ReadDoubles(path, "/strokes/0/pressure_mm", &shape);
   EXPECT_EQ(pressure[1], 2.6);
-  const std::vector<double> matched = ReadDoubles(file, "/strokes/0/matched_inclination_deg", &shape);
+  const std::vector<double> matched = c_api::ReadDoubles(path, "/strokes/0/matched_inclination_deg", &shape);
   EXPECT_EQ(matched[2], 8.0);
-  const std::vector<double> poses = ReadDoubles(file, "/strokes/1/poses", &shape);
-  EXPECT_EQ(shape, (std::vector<hsize_t>{4, 5}));
+  const std::vector<double> poses = c_api::ReadDoubles(path, "/strokes/1/poses", &shape);
+  EXPECT_EQ(shape, (std::vector<std::uint64_t>{4, 5}));
   EXPECT_EQ(poses[5 * 3 + 0], 107.0 + kOriginX);
   EXPECT_EQ(poses[5 * 3 + 4], -2.0);
-  const std::vector<double> hole = ReadDoubles(file, "/strokes/1/holes/0", &shape);
-  EXPECT_EQ(shape, (std::vector<hsize_t>{3, 2}));
+  const std::vector<double> hole = c_api::ReadDoubles(path, "/strokes/1/holes/0", &shape);
+  EXPECT_EQ(shape, (std::vector<std::uint64_t>{3, 2}));
   EXPECT_EQ(hole[5], 112.0);
-  EXPECT_GT(H5Lexists(file, "/strokes/0/holes", H5P_DEFAULT), -1);
-  EXPECT_EQ(H5Lexists(file, "/strokes/0/holes", H5P_DEFAULT), 0);
-  const std::vector<double> outline = ReadDoubles(file, "/strokes/0/outline", &shape);
-  EXPECT_EQ(shape, (std::vector<hsize_t>{4, 2}));
+  EXPECT_FALSE(c_api::Exists(path, "/strokes/0/holes"));
+  const std::vector<double> outline = c_api::ReadDoubles(path, "/strokes/0/outline", &shape);
+  EXPECT_EQ(shape, (std::vector<std::uint64_t>{4, 2}));
   EXPECT_EQ(outline[2], 140.0);
-  EXPECT_EQ(StringAttribute(file, "/strokes/0/pressure_mm", "units"), "mm");
-  EXPECT_EQ(StringAttribute(file, "/strokes/0/heading_deg", "units"), "deg");
+  EXPECT_EQ(c_api::StringAttribute(path, "/strokes/0/pressure_mm", "units"), "mm");
+  EXPECT_EQ(c_api::StringAttribute(path, "/strokes/0/heading_deg", "units"), "deg");
 
-  // The figures: a compound table; coverage read through a one-member type.
-  const hid_t figures = H5Dopen2(file, "/figures", H5P_DEFAULT);
-  ASSERT_GE(figures, 0);
-  const hid_t coverage_type = H5Tcreate(H5T_COMPOUND, sizeof(double));
-  H5Tinsert(coverage_type, "coverage", 0, H5T_NATIVE_DOUBLE);
-  double coverage = 0.0;
-  ASSERT_GE(H5Dread(figures, coverage_type, H5S_ALL, H5S_ALL, H5P_DEFAULT, &coverage), 0);
-  EXPECT_NEAR(coverage, 760.0 / 800.0, 1e-12);
-  H5Tclose(coverage_type);
-  H5Dclose(figures);
+  // The figures: a compound table, its coverage read by name.
+  EXPECT_NEAR(c_api::ReadDoubleField(path, "/figures", "coverage")[0], 760.0 / 800.0, 1e-12);
 
   // The image: an HDF5 image (CLASS=IMAGE) of (H, W, 3) bytes.
   EXPECT_EQ(H5IMis_image(file, "/images/simulated"), 1);
-  const hid_t image = H5Dopen2(file, "/images/simulated", H5P_DEFAULT);
-  std::uint8_t rgb[24] = {};
-  ASSERT_GE(H5Dread(image, H5T_NATIVE_UINT8, H5S_ALL, H5S_ALL, H5P_DEFAULT, rgb), 0);
+  const std::vector<double> rgb = c_api::ReadDoubles(path, "/images/simulated", &shape);
+  EXPECT_EQ(shape.size(), 3u);
+  EXPECT_EQ(shape.back(), 3u);
   EXPECT_EQ(rgb[23], 230);
   EXPECT_EQ(rgb[3], 30);
-  H5Dclose(image);
-  EXPECT_EQ(H5Lexists(file, "/gcode", H5P_DEFAULT), 1);
+  EXPECT_TRUE(c_api::Exists(path, "/gcode"));
   H5Fclose(file);
 }
 

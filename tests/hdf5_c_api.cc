@@ -130,6 +130,13 @@ T NumericAttribute(const std::string& path, const std::string& object, const std
 
 }  // namespace
 
+bool Exists(const std::string& path, const std::string& object) {
+  const Id file = OpenFile(path);
+  const htri_t exists = H5Lexists(file, object.c_str(), H5P_DEFAULT);
+  if (exists < 0) Fail(path, object, "H5Lexists failed");
+  return exists > 0;
+}
+
 std::vector<double> ReadDoubles(const std::string& path, const std::string& dataset,
                                 std::vector<std::uint64_t>* shape) {
   const Id file = OpenFile(path);

@@ -13,6 +13,10 @@
 
 namespace brushlab::test::c_api {
 
+// Whether the link `object` (a group or a dataset, by its full path, every
+// group on the way existing) is in the file.
+bool Exists(const std::string& path, const std::string& object);
+
 // A whole dataset as float64 (HDF5 converts any stored numeric type); its
 // shape in `shape` when given.
 std::vector<double> ReadDoubles(const std::string& path, const std::string& dataset,

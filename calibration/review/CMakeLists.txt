@@ -14,5 +14,5 @@ brushlab_add_test(NAME calibration/review_server_test SRCS review_server_test.cc
   LINK_LIBS brushlab_review brushlab_test_calibrated brushlab_calibration brushlab_modeling brushlab_hdf5
     PkgConfig::HTTPLIB nlohmann_json::nlohmann_json)
 brushlab_add_test(NAME calibration/review_session_test SRCS review_session_test.cc
-  LINK_LIBS brushlab_review brushlab_test_calibrated brushlab_calibration brushlab_hdf5 ${OpenCV_LIBS} ${BRUSHLAB_OPENCV_REFERENCE_LIBS}
+  LINK_LIBS brushlab_review brushlab_test_calibrated brushlab_calibration brushlab_test_hdf5 ${OpenCV_LIBS} ${BRUSHLAB_OPENCV_REFERENCE_LIBS}
     nlohmann_json::nlohmann_json)

@@ -8,7 +8,6 @@
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
-#include <hdf5.h>
 
 #include <nlohmann/json.hpp>
 
@@ -26,6 +25,7 @@
 #include "datasets/h5.h"
 #include "datasets/session.h"
 #include "tests/calibrated_session.h"
+#include "tests/hdf5_c_api.h"
 #include "tests/test_support.h"
 
 namespace brushlab {
@@ -42,8 +42,7 @@ std::string CopyOfCalibratedSession(const test::TempDir& dir) {
   return copy;
 }
 
-// A (rows) x 2 field of /footprints/corrections or a row of
-// /footprints/final/vertices, as the HDF5 C API reads them.
+// A row of /footprints/corrections as the HDF5 C API reads it.
 struct LoggedCorrection {
   std::int32_t stroke;
   std::int32_t vertex;
@@ -51,37 +50,24 @@ struct LoggedCorrection {
   double new_v_mm;
 };
 
+// The correction log as the HDF5 C API reads it (tests/hdf5_c_api.h); none
+// before the first correction.
 std::vector<LoggedCorrection> ReadLogWithCApi(const std::string& path) {
-  const hid_t file = H5Fopen(path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
+  const std::string d = "/footprints/corrections";
+  if (!test::c_api::Exists(path, d)) return {};
+  const std::vector<std::int64_t> stroke = test::c_api::ReadIntField(path, d, "stroke");
+  const std::vector<std::int64_t> vertex = test::c_api::ReadIntField(path, d, "vertex");
+  const std::vector<double> u = test::c_api::ReadDoubleField(path, d, "new_u_mm");
+  const std::vector<double> v = test::c_api::ReadDoubleField(path, d, "new_v_mm");
   std::vector<LoggedCorrection> rows;
-  if (H5Lexists(file, "/footprints/corrections", H5P_DEFAULT) > 0) {
-    const hid_t dataset = H5Dopen2(file, "/footprints/corrections", H5P_DEFAULT);
-    const hid_t type = H5Tcreate(H5T_COMPOUND, sizeof(LoggedCorrection));
-    H5Tinsert(type, "stroke", HOFFSET(LoggedCorrection, stroke), H5T_NATIVE_INT32);
-    H5Tinsert(type, "vertex", HOFFSET(LoggedCorrection, vertex), H5T_NATIVE_INT32);
-    H5Tinsert(type, "new_u_mm", HOFFSET(LoggedCorrection, new_u_mm), H5T_NATIVE_DOUBLE);
-    H5Tinsert(type, "new_v_mm", HOFFSET(LoggedCorrection, new_v_mm), H5T_NATIVE_DOUBLE);
-    const hid_t space = H5Dget_space(dataset);
-    rows.resize(static_cast<std::size_t>(H5Sget_simple_extent_npoints(space)));
-    EXPECT_GE(H5Dread(dataset, type, H5S_ALL, H5S_ALL, H5P_DEFAULT, rows.data()), 0);
-    H5Sclose(space);
-    H5Tclose(type);
-    H5Dclose(dataset);
+  for (std::size_t i = 0; i < stroke.size(); ++i) {
+    rows.push_back({static_cast<std::int32_t>(stroke[i]), static_cast<std::int32_t>(vertex[i]), u[i], v[i]});
   }
-  H5Fclose(file);
   return rows;
 }
 
 std::vector<double> ReadFinalVerticesWithCApi(const std::string& path) {
-  const hid_t file = H5Fopen(path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
-  const hid_t dataset = H5Dopen2(file, "/footprints/final/vertices", H5P_DEFAULT);
-  const hid_t space = H5Dget_space(dataset);
-  std::vector<double> values(static_cast<std::size_t>(H5Sget_simple_extent_npoints(space)));
-  H5Dread(dataset, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, values.data());
-  H5Sclose(space);
-  H5Dclose(dataset);
-  H5Fclose(file);
-  return values;
+  return test::c_api::ReadDoubles(path, "/footprints/final/vertices");
 }
 
 // A stroke whose automatic footprint was found.
