@@ -32,31 +32,6 @@ struct AssessArgs {
   bool force = false;
 };
 
-void PrintAssessment(const Assessment& a) {
-  std::cout << "registration (" << a.registration.method << "): " << a.registration.summary << "\n";
-  std::cout << std::fixed << std::setprecision(3) << "ink levels (paper = 1 after the light): paper "
-            << a.levels.paper << ", body " << a.levels.ink << ", threshold " << a.levels.threshold
-            << " (Otsu's " << a.levels.otsu_threshold << ")\n";
-  std::cout << "sheet: " << a.BriefReport() << "\n";
-  for (std::size_t c = 0; c < a.characters.size(); ++c) {
-    std::cout << "character " << c << ": " << a.characters[c].metrics.BriefReport() << "\n";
-  }
-  std::cout << "stroke | coverage outlying  IoU  | missed mm^2 start body end turn hook crossing | "
-               "outlying mm^2 start body end turn hook\n";
-  for (std::size_t k = 0; k < a.strokes.size(); ++k) {
-    const RegionAssessment& r = a.strokes[k];
-    std::cout << std::setw(6) << k << " | " << std::setprecision(3) << std::setw(8)
-              << r.metrics.coverage() << " " << std::setw(8) << r.metrics.outlying() << " "
-              << std::setw(5) << r.metrics.iou() << " |" << std::setprecision(1);
-    for (int p = 0; p < kAssessedParts; ++p) std::cout << " " << std::setw(5) << r.missed_mm2[p];
-    std::cout << " |";
-    for (int p = 0; p < kAssessedParts - 1; ++p) std::cout << " " << std::setw(5) << r.outlying_mm2[p];
-    std::cout << "\n";
-  }
-  std::cout << std::setprecision(3) << "assessed in " << a.seconds << " s (CPU " << a.cpu_seconds
-            << " s)\n";
-}
-
 void RunAssess(const AssessArgs& args) {
   if (args.image.empty()) throw CLI::RequiredError("assess needs --image PHOTO");
   // Everything checked before anything is written.
@@ -71,7 +46,7 @@ void RunAssess(const AssessArgs& args) {
   const std::vector<std::uint8_t> bytes = ReadFileBytes(args.image);
   Assessment a = AssessPlanPhoto(plan, sheet, bytes, args.image, options);
   a.photo_file = fs::path(args.image).filename().string();
-  PrintAssessment(a);
+  std::cout << a.Report();
   WriteAssessment(args.plan, a);
   std::cout << "wrote the assessment into " << args.plan << " (/assessment)\n";
   if (!args.overlay.empty()) {

@@ -481,6 +481,32 @@ Assessment AssessPlanPhoto(const PlanFileData& plan, const SheetPlan& sheet,
   return a;
 }
 
+std::string Assessment::Report() const {
+  std::ostringstream out;
+  out << "registration (" << registration.method << "): " << registration.summary << "\n";
+  out << std::fixed << std::setprecision(3) << "ink levels (paper = 1 after the light): paper "
+      << levels.paper << ", body " << levels.ink << ", threshold " << levels.threshold << " (Otsu's "
+      << levels.otsu_threshold << ")\n";
+  out << "sheet: " << BriefReport() << "\n";
+  for (std::size_t c = 0; c < characters.size(); ++c) {
+    out << "character " << c << ": " << characters[c].metrics.BriefReport() << "\n";
+  }
+  out << "stroke | coverage outlying  IoU  | missed mm^2 start body end turn hook crossing | "
+         "outlying mm^2 start body end turn hook\n";
+  for (std::size_t k = 0; k < strokes.size(); ++k) {
+    const RegionAssessment& r = strokes[k];
+    out << std::setw(6) << k << " | " << std::setprecision(3) << std::setw(8) << r.metrics.coverage()
+        << " " << std::setw(8) << r.metrics.outlying() << " " << std::setw(5) << r.metrics.iou() << " |"
+        << std::setprecision(1);
+    for (int p = 0; p < kAssessedParts; ++p) out << " " << std::setw(5) << r.missed_mm2[p];
+    out << " |";
+    for (int p = 0; p < kAssessedParts - 1; ++p) out << " " << std::setw(5) << r.outlying_mm2[p];
+    out << "\n";
+  }
+  out << std::setprecision(3) << "assessed in " << seconds << " s (CPU " << cpu_seconds << " s)\n";
+  return out.str();
+}
+
 std::string Assessment::BriefReport() const {
   std::ostringstream out;
   out << sheet.metrics.BriefReport();

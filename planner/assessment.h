@@ -184,6 +184,10 @@ struct Assessment {
 
   // "coverage 0.95, outlying 0.04, IoU 0.91; missed most at end (..), ..."
   std::string BriefReport() const;
+  // The registration, the ink levels, the sheet, each character and a
+  // table of the strokes (coverage, outlying, IoU, missed and outlying area
+  // by part), one line each, as `brushlab assess` prints them.
+  std::string Report() const;
   // covered grey, outlying red, missed blue (simulation.h OverlayImage).
   std::vector<std::uint8_t> OverlayRgb() const;
 };

@@ -6,6 +6,9 @@
 #include <gtest/gtest.h>
 
 #include <filesystem>
+#include <sstream>
+#include <string>
+#include <vector>
 
 #include "acquisition/grid_plan.h"
 #include "acquisition/virtual/brush_profile.h"
@@ -89,6 +92,48 @@ TEST(Assessment, BadInputIsRefusedAndNothingIsWritten) {
   EXPECT_THROW(WriteAssessment(path, a), Error);
   EXPECT_EQ(std::filesystem::last_write_time(path), before);
   EXPECT_FALSE(ReadAssessment(path).has_value());
+}
+
+// The report's stroke table: a row per stroke, its figures those of the
+// stroke's areas (worked out here from the areas, not by the metrics'
+// own code), every part's missed area and all but the crossing's outlying.
+TEST(Assessment, ReportHasARowPerStrokeWithItsFigures) {
+  Assessment a;
+  a.registration.method = "markers";
+  a.registration.summary = "10/10 markers";
+  a.sheet.metrics = {200.0, 190.0, 180.0, 10.0, 20.0};
+  a.characters.resize(1);
+  a.characters[0].metrics = a.sheet.metrics;
+  a.strokes.resize(2);
+  a.strokes[0].metrics = {100.0, 95.0, 90.0, 5.0, 10.0};
+  a.strokes[1].metrics = {100.0, 95.0, 90.0, 5.0, 10.0};
+  for (int p = 0; p < kAssessedParts; ++p) {
+    a.strokes[1].missed_mm2[p] = 1.0 + p;
+    a.strokes[1].outlying_mm2[p] = 10.0 + p;
+  }
+  const std::string report = a.Report();
+  std::vector<std::string> lines;
+  std::istringstream in(report);
+  for (std::string line; std::getline(in, line);) lines.push_back(line);
+  // registration, levels, sheet, one character, the header, two strokes, the time.
+  ASSERT_EQ(lines.size(), 8u) << report;
+  EXPECT_EQ(lines[0], "registration (markers): 10/10 markers");
+  std::istringstream row(lines[6]);
+  int stroke = -1;
+  double coverage = 0, outlying = 0, iou = 0;
+  std::string bar;
+  row >> stroke >> bar >> coverage >> outlying >> iou >> bar;
+  EXPECT_EQ(stroke, 1);
+  EXPECT_NEAR(coverage, 90.0 / 100.0, 5e-4);
+  EXPECT_NEAR(outlying, 5.0 / 100.0, 5e-4);
+  EXPECT_NEAR(iou, 90.0 / 105.0, 5e-4);
+  std::vector<double> missed(kAssessedParts), outlying_by_part(kAssessedParts - 1);
+  for (double& m : missed) row >> m;
+  row >> bar;
+  for (double& o : outlying_by_part) row >> o;
+  EXPECT_EQ(bar, "|");
+  EXPECT_EQ(missed, (std::vector<double>{1, 2, 3, 4, 5, 6}));
+  EXPECT_EQ(outlying_by_part, (std::vector<double>{10, 11, 12, 13, 14}));
 }
 
 }  // namespace
