@@ -17,31 +17,13 @@ namespace {
 
 using ::brushlab::test::TempDir;
 
-struct Result {
-  int code = 0;
-  std::string out;
-  std::string err;
-};
+using Result = test::CommandResult;
 
 class Cli : public ::testing::Test {
  protected:
-  Result Run(const std::string& args) {
-    const std::string out = dir_.File(".out"), err = dir_.File(".err");
-    const std::string command = "cd '" + dir_.path().string() + "' && " BRUSHLAB_EXE " " + args +
-                                " >'" + out + "' 2>'" + err + "' </dev/null";
-    Result r;
-    r.code = test::RunCommand("(" + command + ")", nullptr);
-    r.out = test::ReadFileText(out);
-    r.err = test::ReadFileText(err);
-    return r;
-  }
+  Result Run(const std::string& args) { return test::RunIn(dir_.path(), BRUSHLAB_EXE, args); }
 
-  // A failed run: exit code 1 and exactly one line on stderr containing `text`.
-  void ExpectOneLineError(const Result& r, const std::string& text) {
-    EXPECT_EQ(r.code, 1) << r.out << r.err;
-    EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
-    EXPECT_NE(r.err.find(text), std::string::npos) << r.err;
-  }
+  void ExpectOneLineError(const Result& r, const std::string& text) { test::ExpectOneLineError(r, text); }
 
   TempDir dir_;
 };

@@ -30,11 +30,7 @@ namespace {
 
 namespace fs = std::filesystem;
 
-struct Result {
-  int code = 0;
-  std::string out;
-  std::string err;
-};
+using Result = test::CommandResult;
 
 struct FileIdentity {
   ino_t inode = 0;
@@ -61,24 +57,9 @@ class Files : public ::testing::Test {
     fs::copy_file(fs::path(test::SharedCalibratedSession()).parent_path() / "sheet-0.jpg", dir_.File("photos/sheet-0.jpg"));
   }
 
-  Result Run(const std::string& args) {
-    const std::string out = dir_.File(".out"), err = dir_.File(".err");
-    // A bound, so that a command that hangs fails the test instead.
-    const std::string command = "cd '" + dir_.path().string() + "' && timeout 120 " BRUSHLAB_EXE " " + args +
-                                " >'" + out + "' 2>'" + err + "' </dev/null";
-    Result r;
-    r.code = test::RunCommand("(" + command + ")", nullptr);
-    r.out = test::ReadFileText(out);
-    r.err = test::ReadFileText(err);
-    return r;
-  }
+  Result Run(const std::string& args) { return test::RunIn(dir_.path(), BRUSHLAB_EXE, args); }
 
-  // A failed run: exit code 1 and exactly one line on stderr containing `text`.
-  void ExpectOneLineError(const Result& r, const std::string& text) {
-    EXPECT_EQ(r.code, 1) << r.out << r.err;
-    EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
-    EXPECT_NE(r.err.find(text), std::string::npos) << r.err;
-  }
+  void ExpectOneLineError(const Result& r, const std::string& text) { test::ExpectOneLineError(r, text); }
 
   void WriteCsv(const std::string& name, const std::string& text) { std::ofstream(dir_.File(name)) << text; }
 

@@ -9,6 +9,10 @@
 #include <sstream>
 #include <stdexcept>
 
+#include <gtest/gtest.h>
+
+#include <algorithm>
+
 #include "datasets/error.h"
 
 namespace brushlab::test {
@@ -60,6 +64,24 @@ int RunCommand(const std::string& command, std::string* output) {
   const int status = pclose(pipe);
   if (output != nullptr) *output = text;
   return WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
+}
+
+CommandResult RunIn(const std::filesystem::path& dir, const std::string& executable,
+                    const std::string& args, int timeout_s) {
+  const std::string out = (dir / ".out").string(), err = (dir / ".err").string();
+  const std::string command = "cd '" + dir.string() + "' && timeout " + std::to_string(timeout_s) + " " +
+                              executable + " " + args + " >'" + out + "' 2>'" + err + "' </dev/null";
+  CommandResult r;
+  r.code = RunCommand("(" + command + ")", nullptr);
+  r.out = ReadFileText(out);
+  r.err = ReadFileText(err);
+  return r;
+}
+
+void ExpectOneLineError(const CommandResult& r, const std::string& text) {
+  EXPECT_EQ(r.code, 1) << r.out << r.err;
+  EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
+  EXPECT_NE(r.err.find(text), std::string::npos) << r.err;
 }
 
 }  // namespace brushlab::test

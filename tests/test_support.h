@@ -43,4 +43,21 @@ std::string ReadFileText(const std::string& path);
 // it printed on stdout and stderr.
 int RunCommand(const std::string& command, std::string* output);
 
+// What a command printed, stdout and stderr apart, and its exit status.
+struct CommandResult {
+  int code = 0;
+  std::string out;
+  std::string err;
+};
+
+// Runs `executable args` in the folder `dir` with no input, as a user does
+// from a shell; bounded by `timeout_s` so that a command that hangs fails the
+// test instead (exit status 124).
+CommandResult RunIn(const std::filesystem::path& dir, const std::string& executable,
+                    const std::string& args, int timeout_s = 120);
+
+// A failed run as the CLI makes one: exit code 1 and exactly one line on
+// stderr, containing `text` (a gtest expectation).
+void ExpectOneLineError(const CommandResult& r, const std::string& text);
+
 }  // namespace brushlab::test
