@@ -52,7 +52,7 @@ brushlab_add_test(NAME datasets/brushlab_file_test SRCS brushlab_file_test.cc
 brushlab_add_test(NAME datasets/review_requests_test SRCS review_requests_test.cc
   LINK_LIBS brushlab_datasets brushlab_hdf5 brushlab_test_hdf5)
 brushlab_add_test(NAME datasets/model_file_test SRCS model_file_test.cc
-  LINK_LIBS brushlab_datasets brushlab_hdf5)
+  LINK_LIBS brushlab_datasets brushlab_hdf5 brushlab_test_hdf5)
 brushlab_add_test(NAME datasets/summary_test SRCS summary_test.cc
   LINK_LIBS brushlab_datasets brushlab_hdf5)
 # The record types' columns against what the HDF5 C API reads and writes

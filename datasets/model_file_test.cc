@@ -6,7 +6,6 @@
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
-#include <hdf5.h>
 
 #include <cmath>
 #include <cstdint>
@@ -18,10 +17,13 @@
 #include "datasets/error.h"
 #include "datasets/file_kind.h"
 #include "datasets/h5.h"
+#include "tests/hdf5_c_api.h"
 #include "tests/test_support.h"
 
 namespace brushlab {
 namespace {
+
+namespace c_api = test::c_api;
 
 using test::ErrorOf;
 using ::testing::HasSubstr;
@@ -51,67 +53,26 @@ ModelFileData SmallModel() {
   return m;
 }
 
-std::int64_t IntAttribute(hid_t object, const char* name) {
-  std::int64_t value = -1;
-  const hid_t a = H5Aopen(object, name, H5P_DEFAULT);
-  EXPECT_GE(H5Aread(a, H5T_NATIVE_INT64, &value), 0) << name;
-  H5Aclose(a);
-  return value;
-}
-
 TEST(ModelFile, LayoutIsTheSchemasForOtherReaders) {
   test::TempDir dir;
   const std::string path = dir.File("m.h5");
   WriteModelFile(path, SmallModel());
-  const hid_t file = H5Fopen(path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
-  ASSERT_GE(file, 0);
-  const hid_t model = H5Gopen2(file, "/model", H5P_DEFAULT);
-  EXPECT_EQ(IntAttribute(model, "order_d"), 2);
-  EXPECT_EQ(IntAttribute(model, "order_theta"), 1);
+  EXPECT_EQ(c_api::IntAttribute(path, "/model", "order_d"), 2);
+  EXPECT_EQ(c_api::IntAttribute(path, "/model", "order_theta"), 1);
   // (16, (m+1)(n+1)) row-major, column i*(n+1)+j holds a_ij.
-  const hid_t coefficients = H5Dopen2(model, "coefficients", H5P_DEFAULT);
-  const hid_t space = H5Dget_space(coefficients);
-  hsize_t dims[2] = {0, 0};
-  ASSERT_EQ(H5Sget_simple_extent_ndims(space), 2);
-  H5Sget_simple_extent_dims(space, dims, nullptr);
-  EXPECT_EQ(dims[0], 16u);
-  EXPECT_EQ(dims[1], 6u);
-  std::vector<double> values(96);
-  H5Dread(coefficients, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, values.data());
+  std::vector<std::uint64_t> shape;
+  const std::vector<double> values = c_api::ReadDoubles(path, "/model/coefficients", &shape);
+  EXPECT_EQ(shape, (std::vector<std::uint64_t>{16, 6}));
   EXPECT_EQ(values[5 * 6 + 2 * 2 + 1], 521.0) << "row u3_mm, a_21";
   EXPECT_EQ(values[15 * 6 + 1 * 2 + 0], 1510.0) << "row v8_mm, a_10";
-  double range[2] = {0, 0};
-  const hid_t pressure = H5Dopen2(model, "pressure_range_mm", H5P_DEFAULT);
-  H5Dread(pressure, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, range);
-  EXPECT_EQ(range[0], 1.0);
-  EXPECT_EQ(range[1], 15.0);
+  EXPECT_EQ(c_api::ReadDoubles(path, "/model/pressure_range_mm"), (std::vector<double>{1.0, 15.0}));
   // The training table: one row per session, footprints as int64.
-  struct Row {
-    std::int64_t footprints;
-  };
-  const hid_t sessions = H5Dopen2(file, "/training/sessions", H5P_DEFAULT);
-  const hid_t row = H5Tcreate(H5T_COMPOUND, sizeof(Row));
-  H5Tinsert(row, "footprints", 0, H5T_NATIVE_INT64);
-  Row rows[2] = {{0}, {0}};
-  const hid_t rows_space = H5Dget_space(sessions);
-  EXPECT_EQ(H5Sget_simple_extent_npoints(rows_space), 2);
-  H5Dread(sessions, row, H5S_ALL, H5S_ALL, H5P_DEFAULT, rows);
-  EXPECT_EQ(rows[0].footprints, 140);
-  EXPECT_EQ(rows[1].footprints, 10);
-  const hid_t fit = H5Gopen2(file, "/fit", H5P_DEFAULT);
-  EXPECT_EQ(IntAttribute(fit, "rank"), 6);
-  EXPECT_GT(H5Lexists(fit, "outliers", H5P_DEFAULT), 0);
-  EXPECT_EQ(H5Lexists(fit, "cross_validation", H5P_DEFAULT), 0) << "written only when run";
-  EXPECT_EQ(IntAttribute(file, "schema_version"), kModelSchemaVersion);
-  H5Gclose(fit);
-  H5Sclose(rows_space);
-  H5Tclose(row);
-  H5Dclose(sessions);
-  H5Dclose(pressure);
-  H5Sclose(space);
-  H5Dclose(coefficients);
-  H5Gclose(model);
-  H5Fclose(file);
+  EXPECT_EQ(c_api::ReadIntField(path, "/training/sessions", "footprints"),
+            (std::vector<std::int64_t>{140, 10}));
+  EXPECT_EQ(c_api::IntAttribute(path, "/fit", "rank"), 6);
+  EXPECT_TRUE(c_api::Exists(path, "/fit/outliers"));
+  EXPECT_FALSE(c_api::Exists(path, "/fit/cross_validation")) << "written only when run";
+  EXPECT_EQ(c_api::IntAttribute(path, "/", "schema_version"), kModelSchemaVersion);
 }
 
 TEST(ModelFile, ReadsBackWhatWasWritten) {
