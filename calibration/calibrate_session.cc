@@ -104,7 +104,7 @@ void WriteSheetCalibration(h5::File& file, const SheetCalibrationSummary& s) {
 // Where each footprint frame's origin came from (/footprints/auto/strokes
 // `origin`).
 std::string OriginOf(const SheetRegistration& registration, const ExtractionOptions& extraction) {
-  if (registration.IsUsable()) return "registered";
+  if (registration.OriginFromPath()) return "registered";
   return extraction.across_from_plan ? "plan" : "centre_line";
 }
 
@@ -185,7 +185,7 @@ SheetCalibrationSummary CalibrateSheetPhoto(SessionWriter& writer, int sheet,
   ExtractionOptions extraction = options.extraction;
   if (s.registration.IsUsable()) {
     for (PlannedStroke& p : strokes) p = s.registration.Register(p);
-    extraction.origin_from_stroke = true;
+    extraction.origin_from_stroke = s.registration.OriginFromPath();
   }
   const std::string origin = OriginOf(s.registration, extraction);
   const std::vector<FootprintExtraction> extracted =

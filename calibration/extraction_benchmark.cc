@@ -111,6 +111,8 @@ void CompareRegistration(const SheetRegistration& fitted, const Rigid2& truth, c
     return;
   }
   ++summary->sheets_registered;
+  if (!fitted.OriginFromPath()) ++summary->sheets_placed;
+  summary->robot_scatter_mm = std::max(summary->robot_scatter_mm, fitted.robot_scatter_mm);
   const auto error_at = [&](double x, double y) {
     double fx = 0, fy = 0, tx = 0, ty = 0;
     fitted.Apply(x, y, &fx, &fy);
@@ -418,7 +420,7 @@ SheetMeasurement MeasureSheetPhoto(const Plan& plan, int sheet, const std::vecto
   std::vector<PlannedStroke> drawn = m.strokes;
   if (m.registration.IsUsable()) {
     for (PlannedStroke& s : drawn) s = m.registration.Register(s);
-    registered.origin_from_stroke = true;
+    registered.origin_from_stroke = m.registration.OriginFromPath();
   }
   m.extracted = ExtractFootprints(m.gray, m.homography, drawn, layout.reference_offset_mm,
                                   layout.reference_length_mm, registered);
@@ -452,6 +454,8 @@ std::string ScenarioSummary::Report() const {
       << " px, max " << mapping_max_px << " px";
   out << "\n  registration: " << sheets_registered << "/" << sheets << " sheets registered";
   if (sheets_registered > 0) {
+    out << " (" << sheets_placed << " of them with the origin at the body's centre line), the robot's "
+        << "scatter across up to " << robot_scatter_mm << " mm";
     out << "; transform vs truth: sheet centre within " << transform_centre_error_mm
         << " mm, corners within " << transform_corner_error_mm << " mm, angle within "
         << std::setprecision(4) << transform_angle_error_deg << " deg (fitted standard errors up to "

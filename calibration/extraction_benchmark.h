@@ -175,6 +175,10 @@ struct ScenarioSummary {
   // fitted standard errors; the brush's sideways offset at the marks'
   // (d, θ), fitted (mean over the sheets registered) and true, mm.
   int sheets_registered = 0;
+  // Of them, the sheets whose footprints' origin is the body's centre line
+  // (kPlaced), and the largest robot's scatter the marks gave, mm.
+  int sheets_placed = 0;
+  double robot_scatter_mm = 0.0;
   double transform_centre_error_mm = 0.0;
   double transform_corner_error_mm = 0.0;
   double transform_angle_error_deg = 0.0;

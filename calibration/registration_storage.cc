@@ -1,6 +1,7 @@
 #include "calibration/registration_storage.h"
 
 #include <cstdint>
+#include <limits>
 #include <string>
 #include <utility>
 #include <vector>
@@ -36,6 +37,17 @@ constexpr Figure kFigures[] = {
     {"sigma_mark_offset_mm", &SheetRegistration::sigma_mark_offset_mm},
     {"rms_mm", &SheetRegistration::rms_mm},
 };
+// Figures added with the robot's scatter: a sheet calibrated before them
+// reads NaN.
+constexpr Figure kScatterFigures[] = {
+    {"expected_rms_mm", &SheetRegistration::expected_rms_mm},
+    {"robot_scatter_mm", &SheetRegistration::robot_scatter_mm},
+    {"marks_scatter_mm", &SheetRegistration::marks_scatter_mm},
+    {"measurement_scatter_mm", &SheetRegistration::measurement_scatter_mm},
+    {"path_error_mm", &SheetRegistration::path_error_mm},
+    {"centre_line_error_mm", &SheetRegistration::centre_line_error_mm},
+};
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
 }  // namespace
 
@@ -48,6 +60,8 @@ void WriteSheetRegistration(const h5::Group& group, const SheetRegistration& r) 
   transform.SetAttribute("status", RegistrationStatusToString(r.status));
   transform.SetAttribute("reason", r.reason);
   for (const Figure& f : kFigures) transform.SetAttribute(f.name, r.*f.member);
+  for (const Figure& f : kScatterFigures) transform.SetAttribute(f.name, r.*f.member);
+  transform.SetAttribute("robot_scatter_source", r.robot_scatter_source);
   transform.SetAttribute("marks_planned", static_cast<std::int64_t>(r.marks_planned));
   transform.SetAttribute("marks_found", static_cast<std::int64_t>(r.marks_found));
   transform.SetAttribute("marks_used", static_cast<std::int64_t>(r.marks_used));
@@ -67,6 +81,12 @@ std::optional<SheetRegistration> ReadSheetRegistration(const h5::Group& group) {
   }
   r.reason = transform.GetStringAttribute("reason");
   for (const Figure& f : kFigures) r.*f.member = transform.GetDoubleAttribute(f.name);
+  for (const Figure& f : kScatterFigures) {
+    r.*f.member = transform.HasAttribute(f.name) ? transform.GetDoubleAttribute(f.name) : kNaN;
+  }
+  if (transform.HasAttribute("robot_scatter_source")) {
+    r.robot_scatter_source = transform.GetStringAttribute("robot_scatter_source");
+  }
   r.marks_planned = static_cast<int>(transform.GetIntAttribute("marks_planned"));
   r.marks_found = static_cast<int>(transform.GetIntAttribute("marks_found"));
   r.marks_used = static_cast<int>(transform.GetIntAttribute("marks_used"));

@@ -29,6 +29,9 @@ constexpr int kTransformParameters = 5;
 constexpr double kPaperQuantile = 0.8;
 // The least darkening of a body below the paper, as a fraction of the paper.
 constexpr double kMinContrast = 0.15;
+// Fits and rejections until the marks used settle (they settle in two or
+// three: a mark comes back at most once the scatter is known).
+constexpr int kMaxRejectionPasses = 6;
 
 // The grey level at a sheet point: through the homography, then the lens.
 class PhotoSampler {
@@ -337,6 +340,115 @@ std::vector<MarkMeasurement> MeasureMarks(const PhotoSampler& photo, const std::
   return out;
 }
 
+// The robot's scatter across a stroke: from the used marks' residuals
+// (1.4826 times their median absolute value, for the parameters fitted,
+// each mark's own measurement scatter taken out), pooled with the prior.
+struct Scatter {
+  double sigma_mm = kNaN;
+  std::string source;
+  double marks_sigma_mm = kNaN;
+  double measurement_mm = 0.0;
+};
+Scatter EstimateScatter(const std::vector<MarkCost>& costs, const std::vector<bool>& use, const FitResult& fit,
+                        int parameters, const RegistrationOptions& o) {
+  std::vector<double> magnitudes, measurement;
+  double measurement_squares = 0.0;
+  for (std::size_t j = 0; j < costs.size(); ++j) {
+    if (!use[j]) continue;
+    const std::vector<double> profiles = MarkResiduals(costs[j], fit.p, fit.offset);
+    magnitudes.push_back(std::abs(UpperMedian(profiles)));
+    const double m = ExpectedMarkScatter(profiles, 0.0);
+    measurement.push_back(m);
+    measurement_squares += m * m;
+  }
+  Scatter out;
+  const int n = static_cast<int>(magnitudes.size());
+  if (n > 0) out.measurement_mm = UpperMedian(measurement);
+  const int dof = n - parameters;
+  double marks_variance = kNaN;
+  if (dof >= o.min_scatter_dof) {
+    const double s = 1.4826 * UpperMedian(magnitudes) * std::sqrt(static_cast<double>(n) / dof);
+    marks_variance = std::max(0.0, s * s - measurement_squares / n);
+    out.marks_sigma_mm = std::sqrt(marks_variance);
+  }
+  const double prior = o.repeatability_prior_mm;
+  if (std::isfinite(prior) && std::isfinite(marks_variance)) {
+    out.sigma_mm = std::sqrt((o.prior_weight_marks * prior * prior + dof * marks_variance) /
+                             (o.prior_weight_marks + dof));
+    out.source = "marks and prior";
+  } else if (std::isfinite(prior)) {
+    out.sigma_mm = prior;
+    out.source = "prior";
+  } else {
+    out.sigma_mm = out.marks_sigma_mm;
+    out.source = "marks";
+  }
+  return out;
+}
+
+// Why the marks are not rigid ("" when they are): fitted with a scale per
+// axis as well, one that is well beyond its standard error and moves the
+// sheet's edge by more than max_scale_effect_mm.
+std::string NotRigid(const std::vector<MarkCost>& costs, const std::vector<bool>& use, const FitResult& rigid,
+                     const SheetPlan& sheet, const RegistrationOptions& o) {
+  // The scales need marks beyond their parameters to be told from scatter.
+  const int used = static_cast<int>(std::count(use.begin(), use.end(), true));
+  if (used - 6 < o.min_scatter_dof) return "";
+  RegistrationOptions scaled = o;
+  scaled.estimate_scale = true;
+  const FitResult fit = Solve(costs, use, rigid, scaled);
+  if (!fit.converged) return "";
+  SheetRegistration r;
+  Uncertainty(costs, use, fit, scaled, &r);
+  const double half[2] = {0.5 * sheet.width_mm, 0.5 * sheet.height_mm};
+  const double sigma[2] = {r.sigma_scale_x, r.sigma_scale_y};
+  for (int axis = 0; axis < 2; ++axis) {
+    const double excess = fit.p[3 + axis];
+    const double effect = std::abs(excess) * half[axis];
+    if (std::abs(excess) > o.scale_sigmas * sigma[axis] && effect > o.max_scale_effect_mm) {
+      std::ostringstream out;
+      out << std::fixed << std::setprecision(5) << "the marks are not rigid: they fit a scale of "
+          << 1.0 + fit.p[3] << " x " << 1.0 + fit.p[4] << " (+- " << r.sigma_scale_x << ", " << r.sigma_scale_y
+          << "), " << std::setprecision(3) << effect << " mm at the sheet's " << (axis == 0 ? "side" : "top")
+          << " edge (a stretched or cockled sheet, a machine whose steps are off)";
+      return out.str();
+    }
+  }
+  return "";
+}
+
+// kRegistered or kPlaced, with the reason: a footprint's origin across from
+// the registered path is off by the robot's scatter and the transform's
+// error (over the sheet); from the body's centre line, by the brush's
+// offset (at the marks' pressure and inclination) and the measurement.
+void ChooseOrigin(const SheetPlan& sheet, const RegistrationOptions& o, SheetRegistration* r) {
+  const double spread_sq = (sheet.width_mm * sheet.width_mm + sheet.height_mm * sheet.height_mm) / 12.0;
+  const double angle = r->sigma_angle_deg * kRad;
+  const double transform =
+      std::sqrt(r->sigma_tx_mm * r->sigma_tx_mm + r->sigma_ty_mm * r->sigma_ty_mm + angle * angle * spread_sq);
+  r->path_error_mm = std::hypot(r->robot_scatter_mm, transform);
+  r->centre_line_error_mm =
+      std::sqrt(r->mark_offset_mm * r->mark_offset_mm + r->measurement_scatter_mm * r->measurement_scatter_mm +
+                o.centre_line_sigma_mm * o.centre_line_sigma_mm);
+  std::ostringstream out;
+  out << std::fixed << std::setprecision(3);
+  if (r->path_error_mm <= r->centre_line_error_mm) {
+    r->status = RegistrationStatus::kRegistered;
+    out << "origin at the registered tool point: off by " << r->path_error_mm << " mm (the robot's scatter "
+        << r->robot_scatter_mm << " mm from the " << r->robot_scatter_source << ", the transform's "
+        << transform << " mm), the body's centre line by " << r->centre_line_error_mm
+        << " mm (the brush's offset " << r->mark_offset_mm << " mm)";
+  } else {
+    r->status = RegistrationStatus::kPlaced;
+    out << "origin across at the body's centre line: off by " << r->centre_line_error_mm
+        << " mm (the brush's offset " << r->mark_offset_mm << " mm, the measurement's "
+        << r->measurement_scatter_mm << " mm), the registered tool point by " << r->path_error_mm
+        << " mm (the robot's scatter " << r->robot_scatter_mm << " mm from the " << r->robot_scatter_source
+        << ")";
+  }
+  r->reason = out.str();
+}
+
 }  // namespace
 
 void RegistrationOptions::Check() const {
@@ -355,8 +467,18 @@ void RegistrationOptions::Check() const {
   positive(max_rms_mm, "max_rms_mm");
   positive(rejection_factor, "rejection_factor");
   positive(agreement_factor, "agreement_factor");
-  if (!(repeatability_mm >= 0.0) || !std::isfinite(repeatability_mm)) {
-    throw Error("RegistrationOptions: repeatability_mm must be >= 0");
+  if (!(std::isnan(repeatability_prior_mm) || (repeatability_prior_mm >= 0.0 && std::isfinite(repeatability_prior_mm)))) {
+    throw Error("RegistrationOptions: repeatability_prior_mm must be >= 0 (or NaN: unknown)");
+  }
+  if (!(prior_weight_marks >= 0.0) || !std::isfinite(prior_weight_marks)) {
+    throw Error("RegistrationOptions: prior_weight_marks must be >= 0");
+  }
+  if (min_scatter_dof < 1) throw Error("RegistrationOptions: min_scatter_dof must be >= 1");
+  positive(max_scatter_mm, "max_scatter_mm");
+  positive(scale_sigmas, "scale_sigmas");
+  positive(max_scale_effect_mm, "max_scale_effect_mm");
+  if (!(centre_line_sigma_mm >= 0.0) || !std::isfinite(centre_line_sigma_mm)) {
+    throw Error("RegistrationOptions: centre_line_sigma_mm must be >= 0");
   }
   if (!(profile_start_fraction >= 0.0 && profile_start_fraction < profile_end_fraction &&
         profile_end_fraction <= 1.0)) {
@@ -379,6 +501,7 @@ std::string RegistrationStatusToString(RegistrationStatus status) {
     case RegistrationStatus::kNoMarks: return "no_marks";
     case RegistrationStatus::kRegistered: return "registered";
     case RegistrationStatus::kFallback: return "fallback";
+    case RegistrationStatus::kPlaced: return "placed";
   }
   return "no_marks";
 }
@@ -387,7 +510,8 @@ RegistrationStatus StringToRegistrationStatus(const std::string& text) {
   if (text == "no_marks") return RegistrationStatus::kNoMarks;
   if (text == "registered") return RegistrationStatus::kRegistered;
   if (text == "fallback") return RegistrationStatus::kFallback;
-  throw Error("unknown registration status '" + text + "' (no_marks, registered or fallback)");
+  if (text == "placed") return RegistrationStatus::kPlaced;
+  throw Error("unknown registration status '" + text + "' (no_marks, registered, fallback or placed)");
 }
 
 std::array<double, 9> SheetRegistration::Matrix() const {
@@ -430,15 +554,16 @@ std::string SheetRegistration::BriefReport() const {
     return "not registered (" + std::to_string(marks_found) + "/" + std::to_string(marks_planned) +
            " marks found): " + reason;
   }
-  out << std::fixed << std::setprecision(3) << "registered from " << marks_used << "/" << marks_planned
-      << " marks: sheet_from_robot " << tx_mm << ", " << ty_mm << " mm, " << angle_deg << " deg (+- "
+  out << std::fixed << std::setprecision(3) << (OriginFromPath() ? "registered" : "placed") << " from "
+      << marks_used << "/" << marks_planned << " marks: sheet_from_robot " << tx_mm << ", " << ty_mm << " mm, " << angle_deg << " deg (+- "
       << sigma_tx_mm << ", " << sigma_ty_mm << " mm, " << std::setprecision(4) << sigma_angle_deg
       << " deg)";
   if (sigma_scale_x > 0.0 || sigma_scale_y > 0.0) {
     out << std::setprecision(5) << ", scale " << scale_x << " x " << scale_y;
   }
   out << std::setprecision(3) << ", RMS " << rms_mm << " mm; the brush's offset at the marks "
-      << mark_offset_mm << " mm (+- " << sigma_mark_offset_mm << ")";
+      << mark_offset_mm << " mm (+- " << sigma_mark_offset_mm << "); the robot's scatter across "
+      << robot_scatter_mm << " mm (" << robot_scatter_source << "); " << reason;
   return out.str();
 }
 
@@ -500,23 +625,52 @@ SheetRegistration FitSheetRegistration(const SheetPlan& sheet, const std::vector
     r.marks = std::move(marks);
     return r;
   }
-  FitResult fit = Solve(costs, use, FitResult(), o);
-  // Reject marks far beyond the others and beyond what their own
-  // measurement explains, once, and fit again without them.
+  // The robot's scatter, robustly from the marks (a wrong one cannot
+  // inflate it); the marks far beyond it and beyond what their own
+  // measurement explains rejected, and the fit repeated with the loss at
+  // the scatter, until the marks used no longer change: a mark rejected
+  // against a first, narrow estimate comes back when the refit says the
+  // robot scatters that much. The first fit's loss is as wide as a robot
+  // may scatter, so that no subset of the marks captures it.
+  const int parameters = (o.estimate_scale ? 5 : 3) + 1;
+  const std::vector<bool> found = use;
+  RegistrationOptions fitting = o;
+  fitting.loss_scale_mm = std::max(o.loss_scale_mm, o.max_scatter_mm);
+  FitResult fit;
+  Scatter scatter;
   int rejected = 0;
-  for (std::size_t j = 0; j < costs.size(); ++j) {
-    if (!use[j]) continue;
-    const std::vector<double> profiles = MarkResiduals(costs[j], fit.p, fit.offset);
-    const double residual = std::abs(UpperMedian(profiles));
-    const double limit =
-        std::max(o.max_mark_residual_mm, o.rejection_factor * ExpectedMarkScatter(profiles, o.repeatability_mm));
-    if (residual > limit) {
-      use[j] = false;
-      ++rejected;
-      marks[j].why = "its residual " + Num(residual) + " mm is over " + Num(limit) + " mm";
+  for (int pass = 0; pass < kMaxRejectionPasses; ++pass) {
+    fit = Solve(costs, use, fit, fitting);
+    scatter = EstimateScatter(costs, use, fit, parameters, o);
+    std::vector<bool> next = found;
+    rejected = 0;
+    for (std::size_t j = 0; j < costs.size(); ++j) {
+      if (!found[j]) continue;
+      const std::vector<double> profiles = MarkResiduals(costs[j], fit.p, fit.offset);
+      const double residual = std::abs(UpperMedian(profiles));
+      const double expected = std::hypot(ExpectedMarkScatter(profiles, 0.0), scatter.sigma_mm);
+      const double limit = std::max(o.max_mark_residual_mm, o.rejection_factor * expected);
+      marks[j].why.clear();
+      if (residual > limit) {
+        next[j] = false;
+        ++rejected;
+        marks[j].why = "its residual " + Num(residual) + " mm is over " + Num(limit) + " mm";
+      }
+    }
+    if (std::isfinite(scatter.sigma_mm)) {
+      fitting.loss_scale_mm = std::max(o.loss_scale_mm, 2.0 * scatter.sigma_mm);
+    }
+    if (next == use) break;
+    use = next;
+    if (pass + 1 == kMaxRejectionPasses) {
+      fit = Solve(costs, use, fit, fitting);
+      scatter = EstimateScatter(costs, use, fit, parameters, o);
     }
   }
-  if (rejected > 0) fit = Solve(costs, use, fit, o);
+  r.robot_scatter_mm = scatter.sigma_mm;
+  r.robot_scatter_source = scatter.source;
+  r.marks_scatter_mm = scatter.marks_sigma_mm;
+  r.measurement_scatter_mm = scatter.measurement_mm;
   double sum = 0.0, expected = 0.0;
   for (std::size_t j = 0; j < costs.size(); ++j) {
     if (marks[j].along_mm.empty()) continue;
@@ -525,7 +679,7 @@ SheetRegistration FitSheetRegistration(const SheetPlan& sheet, const std::vector
     marks[j].used = use[j];
     if (use[j]) {
       sum += marks[j].residual_mm * marks[j].residual_mm;
-      const double e = ExpectedMarkScatter(profiles, o.repeatability_mm);
+      const double e = std::hypot(ExpectedMarkScatter(profiles, 0.0), scatter.sigma_mm);
       expected += e * e;
       ++r.marks_used;
     }
@@ -533,6 +687,13 @@ SheetRegistration FitSheetRegistration(const SheetPlan& sheet, const std::vector
   r.rms_mm = r.marks_used > 0 ? std::sqrt(sum / r.marks_used) : kNaN;
   r.expected_rms_mm = r.marks_used > 0 ? std::sqrt(expected / r.marks_used) : kNaN;
   const double max_rms = std::max(o.max_rms_mm, o.agreement_factor * r.expected_rms_mm);
+  // The scatter the residuals' RMS says, beside the robust estimate: marks
+  // wrong each by their own amount have tails no robot's scatter has.
+  const double rms_scatter =
+      r.marks_used > 0
+          ? std::sqrt(std::max(0.0, r.rms_mm * r.rms_mm -
+                                        scatter.measurement_mm * scatter.measurement_mm))
+          : kNaN;
   r.tx_mm = fit.p[0];
   r.ty_mm = fit.p[1];
   r.angle_deg = fit.p[2] / kRad;
@@ -541,6 +702,9 @@ SheetRegistration FitSheetRegistration(const SheetPlan& sheet, const std::vector
   r.mark_offset_mm = fit.offset;
   Uncertainty(costs, use, fit, o, &r);
   const bool agree = enough(&why);
+  const std::string not_rigid = agree && fit.converged && !o.estimate_scale
+                                    ? NotRigid(costs, use, fit, sheet, o)
+                                    : std::string();
   r.marks = std::move(marks);
   if (!fit.converged) {
     r.reason = "the fit of the marks did not converge";
@@ -548,13 +712,21 @@ SheetRegistration FitSheetRegistration(const SheetPlan& sheet, const std::vector
     r.reason = "too few registration marks agree (" + why + "; " + std::to_string(rejected) + " rejected)";
   } else if (rejected > o.max_rejected_fraction * r.marks_found) {
     r.reason = "the marks disagree: " + std::to_string(rejected) + " of " + std::to_string(r.marks_found) +
-               " found are over " + Num(o.max_mark_residual_mm) + " mm from the transform of the others";
+               " found are far from the transform of the others";
+  } else if (!std::isfinite(scatter.sigma_mm)) {
+    r.reason = "too few marks (" + std::to_string(r.marks_used) +
+               ") to estimate the robot's scatter across a stroke, and no repeatability given";
+  } else if (!(std::max(scatter.sigma_mm, rms_scatter) <= o.max_scatter_mm)) {
+    r.reason = "the marks disagree: they scatter " + Num(std::max(scatter.sigma_mm, rms_scatter)) +
+               " mm across, over the " + Num(o.max_scatter_mm) + " mm a robot may";
   } else if (!(r.rms_mm <= max_rms)) {
     r.reason = "the marks disagree: their residuals' RMS " + Num(r.rms_mm) + " mm is over " + Num(max_rms) +
-               " mm (not rigid within their uncertainty: their measurement explains " +
-               Num(r.expected_rms_mm) + " mm)";
+               " mm (not rigid within their uncertainty: their measurement and the robot's scatter " +
+               Num(scatter.sigma_mm) + " mm explain " + Num(r.expected_rms_mm) + " mm)";
+  } else if (!not_rigid.empty()) {
+    r.reason = not_rigid;
   } else {
-    r.status = RegistrationStatus::kRegistered;
+    ChooseOrigin(sheet, o, &r);
   }
   return r;
 }

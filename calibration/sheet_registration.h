@@ -23,11 +23,26 @@
 // the fit repeated. The uncertainty is the covariance scaled by the marks'
 // residual scatter.
 //
-// Too few marks (by direction), or marks that disagree beyond their
-// uncertainty, give no transform: status kFallback with the reason, and the
-// calibration keeps today's footprint frame (the body's centre line).
+// The robot's own scatter across a stroke (its repeatability, a placement
+// error per stroke) is not known in advance: it is estimated from the marks'
+// residuals, robustly (their median absolute residual, each mark's own
+// measurement scatter taken out), pooled with the robot's repeatability
+// when one is given (RegistrationOptions::repeatability_prior_mm). The
+// marks' agreement and each mark's rejection are judged against it.
+//
+// Too few marks (by direction), marks that disagree beyond their
+// uncertainty, or marks that fit a scale well beyond it (a sheet or machine
+// that is not rigid) give no transform: status kFallback with the reason,
+// and the calibration keeps today's footprint frame (the body's centre
+// line). Marks that agree place the sheet's strokes; each footprint's
+// origin across is then the registered tool path where that is the better
+// of the two (kRegistered: its error is the robot's scatter and the
+// transform's), else the body's centre line (kPlaced: its error is the
+// brush's own offset, which the marks measure, and the centre line's
+// measurement).
 
 #include <array>
+#include <limits>
 #include <string>
 #include <vector>
 
@@ -60,11 +75,23 @@ struct RegistrationOptions {
   double min_profile_fraction = 0.5;
   // Scale of the Cauchy loss on the marks' residuals, mm.
   double loss_scale_mm = 0.03;
-  // What a mark's residual may be by its measurement alone: its own
-  // profiles' scatter (1.4826 MAD over the square root of their number)
-  // combined with the robot's repeatability across a stroke, mm. A coarse
-  // photo measures each mark less well, and the limits below widen with it.
-  double repeatability_mm = 0.02;
+  // What a mark's residual may be: its own profiles' scatter (1.4826 MAD
+  // over the square root of their number) combined with the robot's scatter
+  // across a stroke. That scatter is estimated from the marks' residuals;
+  // the robot's repeatability, when known (the session's or the operator's
+  // figure, mm; NaN = unknown), is pooled with the estimate as
+  // `prior_weight_marks` marks' worth of evidence, and stands alone when
+  // the marks are too few to estimate it (fewer than `min_scatter_dof`
+  // marks beyond the fitted parameters). A coarse photo measures each mark
+  // less well, and the limits below widen with it.
+  double repeatability_prior_mm = std::numeric_limits<double>::quiet_NaN();
+  double prior_weight_marks = 8.0;
+  int min_scatter_dof = 4;
+  // The largest scatter across a robot may have, mm, by the robust estimate
+  // and by the residuals' RMS: marks scattering more disagree (a smudged
+  // sheet, marks not the robot's, each wrong by its own amount). A robot
+  // scattering more is better measured by each stroke's own centre line.
+  double max_scatter_mm = 0.15;
   // A mark whose residual (its profiles' median) is over this, or over
   // `rejection_factor` times what its measurement explains, whichever is
   // larger, is rejected, mm (a smudge, a mark drawn elsewhere).
@@ -84,16 +111,31 @@ struct RegistrationOptions {
   // Fit a scale per axis as well (a machine whose steps are off); needs
   // marks spread over both axes.
   bool estimate_scale = false;
+  // Without estimate_scale, the marks are also fitted with scales: a scale
+  // this many standard errors from 1 that moves the sheet's edge by more
+  // than `max_scale_effect_mm` says the sheet or the machine is not rigid
+  // (a sheet cockled or stretched, steps off): no transform.
+  double scale_sigmas = 4.0;
+  double max_scale_effect_mm = 0.03;
+  // How well a grid stroke's body gives its centre line on a photo, mm: its
+  // body is wider than a mark's and measured over fewer rows (the dwell
+  // position's error across, median, is about 0.01 mm on the benchmark's
+  // and the demo's photos). Part of the centre line's error when choosing
+  // the origin.
+  double centre_line_sigma_mm = 0.015;
 
   void Check() const;
 };
 
 enum class RegistrationStatus {
   kNoMarks = 0,     // the plan has no marks on the sheet: today's frame
-  kRegistered = 1,  // the transform is estimated and used
+  kRegistered = 1,  // the transform is used, the origin is the registered tool point
   kFallback = 2,    // marks too few or disagreeing: today's frame, `reason`
+  kPlaced = 3,      // the transform places the strokes; the origin across is the
+                    // body's centre line (the robot scatters more than the brush's
+                    // offset), `reason`
 };
-// "no_marks", "registered", "fallback".
+// "no_marks", "registered", "fallback", "placed".
 std::string RegistrationStatusToString(RegistrationStatus status);
 RegistrationStatus StringToRegistrationStatus(const std::string& text);
 
@@ -124,18 +166,39 @@ struct SheetRegistration {
   // travel, and its standard error, mm.
   double mark_offset_mm = 0.0;
   double sigma_mark_offset_mm = 0.0;
-  // RMS of the used marks' residuals, and the RMS their measurement
-  // explains (RegistrationOptions::repeatability_mm), mm.
+  // RMS of the used marks' residuals, and the RMS their measurement and
+  // the robot's scatter explain, mm.
   double rms_mm = 0.0;
   double expected_rms_mm = 0.0;
+  // The robot's scatter across a stroke the marks were judged with, mm, and
+  // where it came from: "marks" (their residuals), "marks and prior",
+  // "prior" (RegistrationOptions::repeatability_prior_mm); its estimate
+  // from the marks alone (NaN when too few); the typical measurement
+  // scatter of a mark's centre line on this photo (median over the marks),
+  // mm.
+  double robot_scatter_mm = 0.0;
+  std::string robot_scatter_source;
+  double marks_scatter_mm = std::numeric_limits<double>::quiet_NaN();
+  double measurement_scatter_mm = 0.0;
+  // A footprint's origin error across expected from the registered path
+  // (the robot's scatter and the transform's), and from the body's centre
+  // line (the brush's offset at the marks and the measurement), mm: the
+  // smaller decides kRegistered against kPlaced.
+  double path_error_mm = std::numeric_limits<double>::quiet_NaN();
+  double centre_line_error_mm = std::numeric_limits<double>::quiet_NaN();
   int marks_planned = 0;
   int marks_found = 0;
   int marks_used = 0;
   std::vector<MarkMeasurement> marks;
 
-  bool IsUsable() const { return status == RegistrationStatus::kRegistered; }
+  // The transform places the sheet's strokes (kRegistered or kPlaced).
+  bool IsUsable() const {
+    return status == RegistrationStatus::kRegistered || status == RegistrationStatus::kPlaced;
+  }
+  // The footprints' origin is the registered tool point (kRegistered).
+  bool OriginFromPath() const { return status == RegistrationStatus::kRegistered; }
   // Row-major 3x3, (x_sheet, y_sheet, 1) = M (x_robot, y_robot, 1); the
-  // identity unless registered.
+  // identity unless usable.
   std::array<double, 9> Matrix() const;
   void Apply(double x_robot, double y_robot, double* x_sheet, double* y_sheet) const;
   // A direction of travel (0 = +x, counter-clockwise, deg) through it.
@@ -144,7 +207,8 @@ struct SheetRegistration {
   // and direction through the transform (the identity unless registered).
   PlannedStroke Register(const PlannedStroke& stroke) const;
   // "registered from 16/16 marks: 1.203, -0.798 mm, 0.401 deg (+-0.004 mm,
-  // 0.001 deg), RMS 0.008 mm, brush offset 0.142 mm" or the reason.
+  // 0.001 deg), RMS 0.008 mm, brush offset 0.142 mm; the robot's scatter
+  // ...; origin at ..." ("placed from" for kPlaced), or why not.
   std::string BriefReport() const;
 };
 

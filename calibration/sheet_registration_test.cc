@@ -11,6 +11,7 @@
 #include <fstream>
 #include <numbers>
 #include <random>
+#include <set>
 
 #include "acquisition/grid_plan.h"
 #include "acquisition/virtual/brush_profile.h"
@@ -231,6 +232,140 @@ TEST(FitSheetRegistration, MarksMeasuredCoarselyAgreeWithinTheirOwnScatter) {
   r.Apply(cx, cy, &x, &y);
   truth.Apply(cx, cy, &tx, &ty);
   EXPECT_LT(std::hypot(x - tx, y - ty), 4.0 * std::hypot(r.sigma_tx_mm, r.sigma_ty_mm) + 0.01);
+}
+
+// Each mark moved across its path by the robot's own scatter: one normal
+// shift per mark (the stroke drawn off as a whole), sigma `sigma_mm`.
+void ScatterMarks(const Rigid2& truth, double sigma_mm, unsigned seed, std::vector<MarkMeasurement>* marks) {
+  std::mt19937 random(seed);
+  std::normal_distribution<double> shift(0.0, sigma_mm);
+  for (MarkMeasurement& m : *marks) {
+    const double heading = truth.ApplyToHeading(m.direction_deg) * kRad;
+    const double across = shift(random);
+    for (std::size_t i = 0; i < m.centre_x_mm.size(); ++i) {
+      m.centre_x_mm[i] += across * std::sin(heading);
+      m.centre_y_mm[i] -= across * std::cos(heading);
+    }
+  }
+}
+
+// Distance between where the fitted and the true transform put the sheet's
+// centre, mm.
+double CentreError(const SheetRegistration& r, const Rigid2& truth, const SheetPlan& sheet) {
+  double x = 0, y = 0, tx = 0, ty = 0;
+  r.Apply(0.5 * sheet.width_mm, 0.5 * sheet.height_mm, &x, &y);
+  truth.Apply(0.5 * sheet.width_mm, 0.5 * sheet.height_mm, &tx, &ty);
+  return std::hypot(x - tx, y - ty);
+}
+
+TEST(FitSheetRegistration, TheRobotsScatterComesFromTheMarksAndDecidesTheOrigin) {
+  // A robot leaving every stroke 0.08 mm off across (RMS), as the virtual
+  // controller's placement error does: the marks agree within that scatter.
+  const Plan plan = OneSheetPlan(true);
+  const Rigid2 truth = SheetFromRobot({1.2, -0.8, 0.4}, plan.sheets[0].width_mm, plan.sheets[0].height_mm);
+  for (const unsigned seed : {1u, 2u, 3u}) {
+    // A centred brush: the body's centre line follows each stroke as drawn
+    // and is the better origin.
+    std::vector<MarkMeasurement> marks = ExactMarks(plan, truth, 0.0);
+    ScatterMarks(truth, 0.08, seed, &marks);
+    const SheetRegistration centred = FitSheetRegistration(plan.sheets[0], StrokesOfSheet(plan, 0), marks);
+    ASSERT_TRUE(centred.IsUsable()) << centred.BriefReport();
+    EXPECT_EQ(centred.status, RegistrationStatus::kPlaced) << centred.BriefReport();
+    EXPECT_EQ(centred.robot_scatter_source, "marks");
+    EXPECT_GT(centred.robot_scatter_mm, 0.04) << centred.BriefReport();
+    EXPECT_LT(centred.robot_scatter_mm, 0.14) << centred.BriefReport();
+    EXPECT_LT(CentreError(centred, truth, plan.sheets[0]), 4.0 * std::hypot(centred.sigma_tx_mm, centred.sigma_ty_mm));
+    EXPECT_NE(centred.reason.find("centre line"), std::string::npos) << centred.reason;
+    // A brush printing 0.4 mm right of its axis: the registered path is the
+    // better origin although the robot scatters.
+    std::vector<MarkMeasurement> offset = ExactMarks(plan, truth, 0.4);
+    ScatterMarks(truth, 0.08, seed, &offset);
+    const SheetRegistration r = FitSheetRegistration(plan.sheets[0], StrokesOfSheet(plan, 0), offset);
+    EXPECT_EQ(r.status, RegistrationStatus::kRegistered) << r.BriefReport();
+    EXPECT_NEAR(r.mark_offset_mm, 0.4, 4.0 * r.sigma_mark_offset_mm + 0.01);
+    EXPECT_LT(r.path_error_mm, r.centre_line_error_mm);
+  }
+  // A robot repeating to 0.02 mm and a brush 0.25 mm off: registered, the
+  // scatter estimated near the truth.
+  std::vector<MarkMeasurement> marks = ExactMarks(plan, truth, 0.25);
+  ScatterMarks(truth, 0.02, 5, &marks);
+  const SheetRegistration r = FitSheetRegistration(plan.sheets[0], StrokesOfSheet(plan, 0), marks);
+  EXPECT_EQ(r.status, RegistrationStatus::kRegistered) << r.BriefReport();
+  EXPECT_LT(r.robot_scatter_mm, 0.045) << r.BriefReport();
+  EXPECT_LT(CentreError(r, truth, plan.sheets[0]), 0.02);
+}
+
+TEST(FitSheetRegistration, APlantedBadMarkIsRejectedWithoutInflatingTheScatter) {
+  const Plan plan = OneSheetPlan(true);
+  const Rigid2 truth = SheetFromRobot({-2.0, 1.5, -0.8}, plan.sheets[0].width_mm, plan.sheets[0].height_mm);
+  std::vector<MarkMeasurement> marks = ExactMarks(plan, truth, 0.3);
+  ScatterMarks(truth, 0.05, 11, &marks);
+  // One mark 0.7 mm beside where the robot drew it (a wrong line).
+  const double heading = truth.ApplyToHeading(marks[5].direction_deg) * kRad;
+  for (std::size_t i = 0; i < marks[5].centre_x_mm.size(); ++i) {
+    marks[5].centre_x_mm[i] += 0.7 * std::sin(heading);
+    marks[5].centre_y_mm[i] -= 0.7 * std::cos(heading);
+  }
+  const SheetRegistration r = FitSheetRegistration(plan.sheets[0], StrokesOfSheet(plan, 0), marks);
+  ASSERT_TRUE(r.IsUsable()) << r.BriefReport();
+  EXPECT_FALSE(r.marks[5].used);
+  EXPECT_NE(r.marks[5].why.find("residual"), std::string::npos) << r.marks[5].why;
+  EXPECT_LT(r.robot_scatter_mm, 0.09) << r.BriefReport();
+  EXPECT_LT(CentreError(r, truth, plan.sheets[0]), 0.05);
+}
+
+TEST(FitSheetRegistration, ASheetWithAScaleErrorIsNotRigidAndFallsBack) {
+  // The robot's x steps 0.06 % long (0.13 mm at the sheet's side edges),
+  // the robot repeating to 0.02 mm: a rigid transform leaves residuals that
+  // a scale explains, however the scatter is estimated.
+  const Plan plan = OneSheetPlan(true);
+  std::vector<MarkMeasurement> marks = ExactMarks(plan, Rigid2{}, 0.2);
+  ScatterMarks(Rigid2{}, 0.02, 9, &marks);
+  for (MarkMeasurement& m : marks) {
+    for (double& x : m.centre_x_mm) x = 210 + 1.0006 * (x - 210);
+  }
+  const SheetRegistration r = FitSheetRegistration(plan.sheets[0], StrokesOfSheet(plan, 0), marks);
+  EXPECT_EQ(r.status, RegistrationStatus::kFallback) << r.BriefReport();
+  EXPECT_NE(r.reason.find("not rigid"), std::string::npos) << r.reason;
+  // Fitted with scales, the same marks register with the true scale.
+  RegistrationOptions scaled;
+  scaled.estimate_scale = true;
+  const SheetRegistration s = FitSheetRegistration(plan.sheets[0], StrokesOfSheet(plan, 0), marks, scaled);
+  ASSERT_TRUE(s.IsUsable()) << s.BriefReport();
+  EXPECT_NEAR(s.scale_x, 1.0006, 4.0 * s.sigma_scale_x + 1e-5);
+}
+
+TEST(FitSheetRegistration, FewMarksNeedTheRobotsRepeatability) {
+  // One mark per direction and one more: too few to tell the robot's
+  // scatter from the fit; with the repeatability given they register.
+  const Plan plan = OneSheetPlan(true);
+  const Rigid2 truth = SheetFromRobot({0.6, 0.9, 0.3}, plan.sheets[0].width_mm, plan.sheets[0].height_mm);
+  std::vector<MarkMeasurement> marks = ExactMarks(plan, truth, 0.3);
+  ScatterMarks(truth, 0.02, 2, &marks);
+  std::set<int> seen;
+  int kept = 0;
+  for (MarkMeasurement& m : marks) {
+    const int d = static_cast<int>(std::lround(std::fmod(m.direction_deg + 360.0, 360.0) / 90.0)) % 4;
+    if (seen.insert(d).second || kept == 4) {
+      ++kept;
+      continue;
+    }
+    m.along_mm.clear();
+    m.centre_x_mm.clear();
+    m.centre_y_mm.clear();
+    m.found = 0;
+  }
+  ASSERT_EQ(kept, 5);
+  const SheetRegistration unknown = FitSheetRegistration(plan.sheets[0], StrokesOfSheet(plan, 0), marks);
+  EXPECT_EQ(unknown.status, RegistrationStatus::kFallback) << unknown.BriefReport();
+  EXPECT_NE(unknown.reason.find("repeatability"), std::string::npos) << unknown.reason;
+  RegistrationOptions given;
+  given.repeatability_prior_mm = 0.02;
+  const SheetRegistration r = FitSheetRegistration(plan.sheets[0], StrokesOfSheet(plan, 0), marks, given);
+  EXPECT_EQ(r.status, RegistrationStatus::kRegistered) << r.BriefReport();
+  EXPECT_EQ(r.robot_scatter_source, "prior");
+  EXPECT_DOUBLE_EQ(r.robot_scatter_mm, 0.02);
+  EXPECT_LT(CentreError(r, truth, plan.sheets[0]), 0.06);
 }
 
 // A session of `plan` with sheet 0 photographed as rendered, calibrated.

@@ -82,6 +82,9 @@ void AddCalibrateBenchmark(CLI::App* calibrate) {
       ->capture_default_str();
   bench->add_option("--bad-mm", o.bad_mm, "A footprint worse than this must be flagged.")
       ->capture_default_str();
+  bench->add_option("--repeatability-mm", o.registration.repeatability_prior_mm,
+                    "Named scenarios: the robot's repeatability given to the registration, mm "
+                    "(as calibrate --repeatability-mm; by default the marks' scatter decides).");
   bench->add_option("--seed", o.seed, "Named scenarios: seed of the photos and the placement errors.")
       ->capture_default_str();
   bench->add_flag("--per-stroke", o.per_stroke, "Print every stroke's vertex errors and the extraction's reasons.");

@@ -116,6 +116,10 @@ void RegisterCalibrateCommands(CLI::App& app) {
                       "Put the footprint frame's origin across the stroke on the planned path "
                       "instead of the stroke body's measured centre line (for a robot placed "
                       "exactly across: an asymmetric brush then keeps its offset).");
+  calibrate->add_option("--repeatability-mm", args->options.registration.repeatability_prior_mm,
+                        "The robot's repeatability across a stroke, mm, if known: pooled with the "
+                        "scatter the registration marks show (and used alone when a sheet has too "
+                        "few marks to show it); by default the marks' own scatter decides.");
   calibrate->add_flag("!--no-refine-flagged", args->options.extraction.refine_flagged,
                       "Keep the outline tracing's irregular_outline flags as they are (by default "
                       "a flagged outline is refined by a model of its pixels and given back where "
@@ -125,6 +129,7 @@ void RegisterCalibrateCommands(CLI::App& app) {
       "  brushlab calibrate s.h5 --sheet 0 --image sheet-0.jpg\n"
       "  brushlab calibrate s.h5 --all photos/\n"
       "  brushlab calibrate s.h5 --all photos/ --camera camera.yaml\n"
+      "  brushlab calibrate s.h5 --all photos/ --repeatability-mm 0.02   # the robot's known figure\n"
       "  brushlab calibrate s.h5 --sheet 0 --image sheet-0.jpg --timing   # stages, CPU, peak memory\n"
       "  brushlab calibrate evaluate s.h5 --truth photos/truth.csv");
   calibrate->callback([args, calibrate] {

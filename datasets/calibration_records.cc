@@ -97,7 +97,8 @@ const RecordTable<StrokeFiguresRecord>& StrokeFiguresTable() {
                  "Where the footprint frame's origin comes from: `registered` (the tool "
                  "point and direction through the sheet's sheet_from_robot; the reference "
                  "line and the body's centre line are checks), `centre_line` (across, the "
-                 "body's centre line; along, the reference line: a sheet not registered), "
+                 "body's centre line; along, the reference line: a sheet not registered, or "
+                 "placed by its marks when the robot scatters more than the brush's offset), "
                  "`plan` (across, the planned path: --across-from-plan).",
                  false),
       MakeColumn("reference_along_mm", &R::reference_along_mm, "mm",

@@ -208,14 +208,19 @@ std::vector<SchemaEntry> MakeSessionSchema() {
                    "(`role` `registration` in /plan/strokes): row-major, (x_sheet, y_sheet, 1) = M "
                    "(x_robot, y_robot, 1), the robot frame being the plan's coordinates as the robot "
                    "draws them; M = [R(angle) diag(scale_x, scale_y) | c + t - R S c] with c the "
-                   "sheet's centre. The identity unless `status` is `registered`. Footprints of a "
-                   "registered sheet have their frame's origin at the registered tool point."));
+                   "sheet's centre. The identity unless `status` is `registered` or `placed`. Footprints "
+                   "of a registered sheet have their frame's origin at the registered tool point."));
   for (const auto& [name, dtype, text] : std::vector<std::tuple<std::string, std::string, std::string>>{
            {"status", "string",
-            "`registered` (the transform is used), `fallback` (marks too few or disagreeing: "
-            "each footprint's origin across is its body's centre line, as without marks), "
-            "`no_marks` (the plan has none: the same)."},
-           {"reason", "string", "Why not registered, in words and figures (\"\" if registered)."},
+            "`registered` (the transform places the strokes and each footprint's origin is the "
+            "registered tool point), `placed` (the transform places the strokes; each footprint's "
+            "origin across is its body's centre line, the robot scattering more than the brush's "
+            "offset), `fallback` (marks too few, disagreeing or not rigid: each footprint's origin "
+            "across is its body's centre line, as without marks), `no_marks` (the plan has none: "
+            "the same)."},
+           {"reason", "string",
+            "Why this status, in words and figures: why not registered, or the two origins' "
+            "expected errors that chose it."},
            {"tx_mm", "float64", "t: the sheet centre's shift, x, mm."},
            {"ty_mm", "float64", "t: the sheet centre's shift, y, mm."},
            {"angle_deg", "float64", "The robot frame's turn on the sheet, counter-clockwise, deg."},
@@ -233,6 +238,23 @@ std::vector<SchemaEntry> MakeSessionSchema() {
             "inclination, fitted with the transform, mm."},
            {"sigma_mark_offset_mm", "float64", "Its standard error, mm."},
            {"rms_mm", "float64", "RMS of the used marks' residuals, mm."},
+           {"expected_rms_mm", "float64",
+            "The RMS their measurement and the robot's scatter explain, mm (NaN: calibrated "
+            "before it was stored)."},
+           {"robot_scatter_mm", "float64",
+            "The robot's scatter across a stroke the marks were judged with, mm: estimated from "
+            "their residuals, pooled with the repeatability given at calibration."},
+           {"robot_scatter_source", "string", "`marks`, `marks and prior` or `prior`."},
+           {"marks_scatter_mm", "float64",
+            "The robot's scatter from the marks alone, mm (NaN: too few marks)."},
+           {"measurement_scatter_mm", "float64",
+            "A mark's centre line's measurement scatter on this photo, median over the marks, mm."},
+           {"path_error_mm", "float64",
+            "A footprint origin's expected error across from the registered path (the robot's "
+            "scatter and the transform's), mm."},
+           {"centre_line_error_mm", "float64",
+            "The same from the body's centre line (the brush's offset at the marks and the "
+            "measurement), mm; the smaller decides `registered` against `placed`."},
            {"marks_planned", "int64", "Registration marks planned on the sheet."},
            {"marks_found", "int64", "Marks whose body was found on enough profiles."},
            {"marks_used", "int64", "Marks the transform was fitted to (found, not rejected)."}}) {
