@@ -12,6 +12,7 @@
 
 #include "datasets/error.h"
 #include "datasets/provenance.h"
+#include "datasets/session.h"
 #include "datasets/session_journal.h"
 
 namespace brushlab {
@@ -400,6 +401,19 @@ CorrectionSummary ApplyCorrections(const h5::Group& root, const std::vector<Corr
     throw Error(root.file_name() + ": no automatic footprints to correct (run brushlab calibrate first)");
   }
   const std::size_t n = automatic->size();
+  // A registration mark's row is no footprint of the brush (its residual is
+  // its sheet's registration): a correction to it would enter the model.
+  const Plan plan = ReadPlan(root);
+  for (const Correction& c : corrections) {
+    if (c.stroke < 0 || static_cast<std::size_t>(c.stroke) >= plan.strokes.size()) continue;
+    const PlannedStroke& p = plan.strokes[static_cast<std::size_t>(c.stroke)];
+    if (p.role != StrokeRole::kGrid) {
+      throw Error(c.origin + ": stroke " + std::to_string(c.stroke) + " is a registration mark of sheet " +
+                  std::to_string(p.sheet) +
+                  ", not a footprint of the grid (its residual is in the sheet's registration: brushlab "
+                  "report calibration)");
+    }
+  }
   const auto outlines = ReadOutlines(root, n);
   std::vector<CorrectionRecord> log = ReadCorrectionLog(root);
   const std::vector<CorrectionRecord> added =

@@ -6,6 +6,7 @@
 
 #include "calibration/extraction_benchmark.h"
 #include "cli/commands.h"
+#include "cli/planner_options.h"
 #include "planner/character.h"
 #include "planner/offset_evaluation.h"
 
@@ -17,11 +18,13 @@ struct OffsetArgs {
   std::string chars = "永";
   std::string data_dir;
   bool verbose = false;
+  PlannerArgs planner;
   OffsetEvaluationOptions options;
 };
 
 void RunOffsetEvaluation(OffsetArgs& args) {
   args.options.scenario = FindNamedBenchmarkScenario(args.scenario);
+  args.options.planner = MakePlannerOptions(args.planner);
   if (args.verbose) args.options.progress = [](const std::string& line) { std::cout << line << "\n" << std::flush; };
   const std::vector<Character> em = LoadHanziCharacters(args.chars, FindHanziDataDir(args.data_dir));
   std::cout << EvaluateOffsetCompensation(em, args.options).Report();
@@ -56,11 +59,14 @@ void AddPlanOffsetEvaluateCommand(CLI::App* plan) {
                       "Seed of the writing robot's placement errors (the same for every writing).")
       ->capture_default_str();
   command->add_flag("--verbose", args->verbose, "Print the sessions' progress and each character's figures.");
+  // The planner's flags as `plan` and `plan evaluate` take them.
+  AddPlannerOptions(command, args->planner);
   command->footer(
       "Examples:\n"
       "  brushlab plan evaluate-offset                       # misplaced sheets, 永\n"
       "  brushlab plan evaluate-offset --chars 永和九年 --seed 7\n"
-      "  brushlab plan evaluate-offset --scenario registration --verbose");
+      "  brushlab plan evaluate-offset --scenario registration --verbose\n"
+      "  brushlab plan evaluate-offset --method width --step-mm 0.25   # the planner's flags as plan's");
   command->callback([args] { RunOffsetEvaluation(*args); });
 }
 

@@ -122,6 +122,25 @@ class CalibrationReport : public ::testing::Test {
 
 test::TempDir* CalibrationReport::shared_ = nullptr;
 
+TEST_F(CalibrationReport, ACorrectionToARegistrationMarkIsRefused) {
+  const Plan plan = ReadPlan(OpenSessionFile(dir_.File("s.h5")));
+  int mark = -1;
+  for (const PlannedStroke& p : plan.strokes) {
+    if (p.role == StrokeRole::kRegistration) {
+      mark = p.stroke;
+      break;
+    }
+  }
+  ASSERT_GE(mark, 0) << "the session's plan must have registration marks";
+  std::ofstream(dir_.File("mark.csv")) << "stroke,vertex,u_mm,v_mm,note\n" << mark << ",1,0.1,-3.0,moved\n";
+  std::string output;
+  EXPECT_EQ(Run("correct s.h5 --apply mark.csv", &output), 1) << output;
+  EXPECT_THAT(output, HasSubstr("mark.csv line 2: stroke " + std::to_string(mark) + " is a registration mark"))
+      << output;
+  EXPECT_FALSE(ReadFinalFootprints(OpenSessionFile(dir_.File("s.h5")))->source.empty());
+  EXPECT_TRUE(ReadCorrectionLog(OpenSessionFile(dir_.File("s.h5"))).empty());
+}
+
 TEST_F(CalibrationReport, FiguresAreWhatTheSessionHolds) {
   PutInProblems();
   std::string output;

@@ -316,6 +316,10 @@ TEST_F(PlanCli, BadInputIsOneClearLine) {
   refused("plan 永 --model model.h5 -o a.h5 --size-mm 600", "off the sheet");
   refused("plan 永 --model model.h5 -o a.h5 --method fastest", "unknown planner method 'fastest'");
   refused("plan 永 --model model.h5", "plan needs --model MODEL and -o PLAN", 2);
+  // plan evaluate-offset takes the planner's flags as plan does, checked
+  // before any session is drawn.
+  refused("plan evaluate-offset --method fastest", "unknown planner method 'fastest'");
+  refused("plan evaluate-offset --lambda 1,2", "--lambda '1,2': expected");
   EXPECT_FALSE(fs::exists(dir_->File("a.h5")));
 }
 
