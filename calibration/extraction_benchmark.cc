@@ -210,10 +210,8 @@ void DiagnoseMarks(const SheetRegistration& fitted, const Rigid2& truth, const P
 
 // Fits the model to the unflagged footprints and compares its sideways
 // offset with the brush's over the grid.
-void CompareModelOffset(const std::vector<std::pair<PlannedStroke, FootprintVertices>>& footprints,
-                        const Grid& grid, const BrushProfile& profile, ScenarioSummary* summary) {
-  constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
-  summary->model_offset_error_mm = kNaN;
+// A bicubic fitted to footprints (pressure, inclination, vertices).
+std::optional<FootprintModel> FitCubic(const std::vector<std::pair<PlannedStroke, FootprintVertices>>& footprints) {
   FootprintData data;
   data.coordinates_mm.resize(static_cast<Eigen::Index>(footprints.size()), 16);
   for (std::size_t i = 0; i < footprints.size(); ++i) {
@@ -224,30 +222,66 @@ void CompareModelOffset(const std::vector<std::pair<PlannedStroke, FootprintVert
       data.coordinates_mm(static_cast<Eigen::Index>(i), 2 * k + 1) = footprints[i].second[k].v;
     }
   }
-  FootprintModel model;
   try {
-    model = FitFootprintModel(data, FitOptions());
+    return FitFootprintModel(data, FitOptions());
   } catch (const Error&) {
-    return;  // too few footprints (a run of one sheet): no figure
+    return std::nullopt;  // too few footprints (a run of one sheet): no figure
   }
-  double worst = 0.0, sum_squares = 0.0;
-  int points = 0;
+}
+
+// |model's offset - the brush's| at every (d, θ) of the grid, mm.
+std::vector<double> OffsetErrors(const FootprintModel& model, const Grid& grid, const BrushProfile& profile) {
+  std::vector<double> errors;
+  for (double d : grid.pressures_mm) {
+    for (double t : grid.inclinations_deg) {
+      errors.push_back(std::abs(ModelSidewaysOffsetMm(model, d, t) - SidewaysOffsetMm(profile, d, t)));
+    }
+  }
+  return errors;
+}
+
+// The fitted model's sideways offset against the brush's over the grid,
+// and where its error comes from: the same cubic fitted to the brush's
+// true footprints at the same (d, θ) (what the polynomial cannot follow of
+// the brush's shape), and each measured footprint's own offset against the
+// truth (the extraction's placement across and the robot's scatter, which
+// the fit averages and, at the grid's corners, extrapolates).
+void CompareModelOffset(const std::vector<std::pair<PlannedStroke, FootprintVertices>>& footprints,
+                        const Grid& grid, const BrushProfile& profile, ScenarioSummary* summary) {
+  constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+  summary->model_offset_error_mm = kNaN;
+  std::optional<FootprintModel> model = FitCubic(footprints);
+  if (!model) return;
+  const std::vector<double> errors = OffsetErrors(*model, grid, profile);
+  summary->model_offset_error_mm = *std::max_element(errors.begin(), errors.end());
+  summary->model_offset_median_mm = Median(errors);
+  summary->model_offset_p95_mm = Percentile(errors, 95.0);
+  double sum_squares = 0.0;
+  for (double e : errors) sum_squares += e * e;
+  summary->model_offset_rms_mm = std::sqrt(sum_squares / static_cast<double>(errors.size()));
   summary->true_offset_min_mm = std::numeric_limits<double>::infinity();
   summary->true_offset_max_mm = -std::numeric_limits<double>::infinity();
   for (double d : grid.pressures_mm) {
     for (double t : grid.inclinations_deg) {
-      const double truth = SidewaysOffsetMm(profile, d, t);
-      const double error = ModelSidewaysOffsetMm(model, d, t) - truth;
-      worst = std::max(worst, std::abs(error));
-      sum_squares += error * error;
-      ++points;
-      summary->true_offset_min_mm = std::min(summary->true_offset_min_mm, truth);
-      summary->true_offset_max_mm = std::max(summary->true_offset_max_mm, truth);
+      summary->true_offset_min_mm = std::min(summary->true_offset_min_mm, SidewaysOffsetMm(profile, d, t));
+      summary->true_offset_max_mm = std::max(summary->true_offset_max_mm, SidewaysOffsetMm(profile, d, t));
     }
   }
-  summary->model_offset_error_mm = worst;
-  summary->model_offset_rms_mm = std::sqrt(sum_squares / points);
-  summary->model_offset = ModelSidewaysOffset(model, grid.pressures_mm, grid.inclinations_deg).BriefReport();
+  std::vector<std::pair<PlannedStroke, FootprintVertices>> truth;
+  std::vector<double> measured;
+  for (const auto& [stroke, vertices] : footprints) {
+    const FootprintVertices t = TrueVertices(profile, stroke.pressure_mm, stroke.inclination_deg);
+    truth.emplace_back(stroke, t);
+    measured.push_back(std::abs(0.5 * (vertices[2].u + vertices[6].u) - 0.5 * (t[2].u + t[6].u)));
+  }
+  if (const std::optional<FootprintModel> ideal = FitCubic(truth)) {
+    const std::vector<double> e = OffsetErrors(*ideal, grid, profile);
+    summary->truth_fit_offset_error_mm = *std::max_element(e.begin(), e.end());
+  }
+  summary->footprint_offset_median_mm = Median(measured);
+  summary->footprint_offset_p95_mm = Percentile(measured, 95.0);
+  summary->footprint_offset_max_mm = *std::max_element(measured.begin(), measured.end());
+  summary->model_offset = ModelSidewaysOffset(*model, grid.pressures_mm, grid.inclinations_deg).BriefReport();
   summary->model = std::move(model);
 }
 
@@ -481,7 +515,11 @@ std::string ScenarioSummary::Report() const {
   if (std::isfinite(model_offset_error_mm)) {
     out << "\n  fitted model: " << model_offset << "; vs the brush's (" << true_offset_min_mm << ".."
         << true_offset_max_mm << " mm): within " << model_offset_error_mm << " mm, RMS "
-        << model_offset_rms_mm << " mm";
+        << model_offset_rms_mm << " mm; offset error over the grid median " << model_offset_median_mm
+        << " mm, p95 " << model_offset_p95_mm << " mm, max " << model_offset_error_mm
+        << " mm; the same cubic fitted to the brush's true footprints within " << truth_fit_offset_error_mm
+        << " mm; the footprints' own offset error (extraction and robot) median " << footprint_offset_median_mm
+        << " mm, p95 " << footprint_offset_p95_mm << " mm, max " << footprint_offset_max_mm << " mm";
   }
   out << "\n  per sheet: decode " << decode_s << " s, markers+homography " << markers_s
       << " s, extraction " << extraction_s << " s\n";

@@ -214,6 +214,17 @@ struct ScenarioSummary {
   // the difference over the grid, mm.
   double model_offset_error_mm = std::numeric_limits<double>::quiet_NaN();
   double model_offset_rms_mm = 0.0;
+  // The same difference's median and 95th percentile over the grid, mm;
+  // the largest difference of the same cubic fitted to the brush's true
+  // footprints at the footprints' (d, θ) (the polynomial's own share), mm;
+  // the measured footprints' own offset against the truth (the extraction
+  // and the robot's scatter across), median, p95 and largest, mm.
+  double model_offset_median_mm = 0.0;
+  double model_offset_p95_mm = 0.0;
+  double truth_fit_offset_error_mm = std::numeric_limits<double>::quiet_NaN();
+  double footprint_offset_median_mm = 0.0;
+  double footprint_offset_p95_mm = 0.0;
+  double footprint_offset_max_mm = 0.0;
   double true_offset_min_mm = 0.0;
   double true_offset_max_mm = 0.0;
   std::string model_offset;

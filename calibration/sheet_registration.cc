@@ -341,7 +341,8 @@ std::vector<MarkMeasurement> MeasureMarks(const PhotoSampler& photo, const std::
 }
 
 // The robot's scatter across a stroke: from the used marks' residuals
-// (1.4826 times their median absolute value, for the parameters fitted,
+// (`robust`: 1.4826 times their median absolute value, for a first fit
+// before any mark is rejected; else their RMS; for the parameters fitted,
 // each mark's own measurement scatter taken out), pooled with the prior.
 struct Scatter {
   double sigma_mm = kNaN;
@@ -350,7 +351,7 @@ struct Scatter {
   double measurement_mm = 0.0;
 };
 Scatter EstimateScatter(const std::vector<MarkCost>& costs, const std::vector<bool>& use, const FitResult& fit,
-                        int parameters, const RegistrationOptions& o) {
+                        int parameters, bool robust, const RegistrationOptions& o) {
   std::vector<double> magnitudes, measurement;
   double measurement_squares = 0.0;
   for (std::size_t j = 0; j < costs.size(); ++j) {
@@ -367,7 +368,10 @@ Scatter EstimateScatter(const std::vector<MarkCost>& costs, const std::vector<bo
   const int dof = n - parameters;
   double marks_variance = kNaN;
   if (dof >= o.min_scatter_dof) {
-    const double s = 1.4826 * UpperMedian(magnitudes) * std::sqrt(static_cast<double>(n) / dof);
+    double sum_squares = 0.0;
+    for (double m : magnitudes) sum_squares += m * m;
+    const double s = robust ? 1.4826 * UpperMedian(magnitudes) * std::sqrt(static_cast<double>(n) / dof)
+                            : std::sqrt(sum_squares / dof);
     marks_variance = std::max(0.0, s * s - measurement_squares / n);
     out.marks_sigma_mm = std::sqrt(marks_variance);
   }
@@ -625,12 +629,13 @@ SheetRegistration FitSheetRegistration(const SheetPlan& sheet, const std::vector
     r.marks = std::move(marks);
     return r;
   }
-  // The robot's scatter, robustly from the marks (a wrong one cannot
-  // inflate it); the marks far beyond it and beyond what their own
+  // The robot's scatter, first robustly from every mark found (a wrong one
+  // cannot inflate it); the marks far beyond it and beyond what their own
   // measurement explains rejected, and the fit repeated with the loss at
-  // the scatter, until the marks used no longer change: a mark rejected
-  // against a first, narrow estimate comes back when the refit says the
-  // robot scatters that much. The first fit's loss is as wide as a robot
+  // the scatter, the scatter now from the kept marks' RMS (the median of a
+  // few marks' residuals is a noisy figure), until the marks used no
+  // longer change: a mark rejected against a first, narrow estimate comes
+  // back when the refit says the robot scatters that much. The first fit's loss is as wide as a robot
   // may scatter, so that no subset of the marks captures it.
   const int parameters = (o.estimate_scale ? 5 : 3) + 1;
   const std::vector<bool> found = use;
@@ -641,7 +646,7 @@ SheetRegistration FitSheetRegistration(const SheetPlan& sheet, const std::vector
   int rejected = 0;
   for (int pass = 0; pass < kMaxRejectionPasses; ++pass) {
     fit = Solve(costs, use, fit, fitting);
-    scatter = EstimateScatter(costs, use, fit, parameters, o);
+    scatter = EstimateScatter(costs, use, fit, parameters, pass == 0, o);
     std::vector<bool> next = found;
     rejected = 0;
     for (std::size_t j = 0; j < costs.size(); ++j) {
@@ -660,13 +665,11 @@ SheetRegistration FitSheetRegistration(const SheetPlan& sheet, const std::vector
     if (std::isfinite(scatter.sigma_mm)) {
       fitting.loss_scale_mm = std::max(o.loss_scale_mm, 2.0 * scatter.sigma_mm);
     }
-    if (next == use) break;
+    if (next == use && pass > 0) break;
     use = next;
-    if (pass + 1 == kMaxRejectionPasses) {
-      fit = Solve(costs, use, fit, fitting);
-      scatter = EstimateScatter(costs, use, fit, parameters, o);
-    }
   }
+  fit = Solve(costs, use, fit, fitting);
+  scatter = EstimateScatter(costs, use, fit, parameters, false, o);
   r.robot_scatter_mm = scatter.sigma_mm;
   r.robot_scatter_source = scatter.source;
   r.marks_scatter_mm = scatter.marks_sigma_mm;

@@ -145,7 +145,7 @@ add_dependencies(tests_files_test brushlab)
 target_compile_definitions(tests_files_test PRIVATE BRUSHLAB_EXE="$<TARGET_FILE:brushlab>")
 # `brushlab demo` end to end, against the virtual robot's truth.
 brushlab_add_test(NAME tests/demo_test SRCS demo_test.cc
-  LINK_LIBS brushlab_modeling brushlab_virtual_robot brushlab_datasets brushlab_hdf5)
+  LINK_LIBS brushlab_calibration brushlab_modeling brushlab_virtual_robot brushlab_datasets brushlab_hdf5)
 add_dependencies(tests_demo_test brushlab)
 target_compile_definitions(tests_demo_test PRIVATE BRUSHLAB_EXE="$<TARGET_FILE:brushlab>")
 

@@ -18,6 +18,7 @@
 
 #include "acquisition/virtual/brush_profile.h"
 #include "acquisition/virtual/virtual_brush.h"
+#include "calibration/registration_storage.h"
 #include "datasets/model_file.h"
 #include "datasets/session.h"
 #include "modeling/model_io.h"
@@ -63,6 +64,30 @@ double Median(std::vector<double> v) {
   return v.empty() ? NAN : v[v.size() / 2];
 }
 
+// One column of truth.csv per stroke that dwelt.
+std::map<int, double> ReadTruthColumn(const std::string& path, const std::string& name) {
+  std::ifstream in(path);
+  std::string line;
+  std::getline(in, line);
+  std::vector<std::string> names;
+  {
+    std::stringstream header(line);
+    for (std::string n; std::getline(header, n, ',');) names.push_back(n);
+  }
+  const auto column = [&](const std::string& n) {
+    return static_cast<std::size_t>(std::find(names.begin(), names.end(), n) - names.begin());
+  };
+  std::map<int, double> out;
+  while (std::getline(in, line)) {
+    std::vector<std::string> fields;
+    std::stringstream row(line);
+    for (std::string field; std::getline(row, field, ',');) fields.push_back(field);
+    if (fields.size() != names.size() || fields[column("dwelt")] != "1") continue;
+    out[std::stoi(fields[column("stroke")])] = std::stod(fields[column(name)]);
+  }
+  return out;
+}
+
 // The figure `name` on the output line starting with `line_start`.
 double Figure(const std::string& output, const std::string& line_start, const std::string& name) {
   const std::size_t at = output.find(line_start);
@@ -90,7 +115,35 @@ TEST(Demo, TheWholeJobMatchesTheVirtualRobotsTruth) {
   const Plan plan = ReadPlan(session);
   ASSERT_EQ(truth.size(), plan.strokes.size());
   ASSERT_TRUE(PlanHasRegistrationMarks(plan));
-  EXPECT_NE(output.find("registered from"), std::string::npos) << output;
+  // The robot leaves each stroke off across by its own placement error
+  // (truth.csv error_across_mm) and the fresh brush prints on its axis
+  // (offset_u_mm): each sheet's marks must show that scatter, and the
+  // strokes' own centre lines, which follow where the robot drew, are then
+  // the better origin across (status placed), the transform placing them.
+  {
+    const std::string truth_csv = out + "/photos/truth.csv";
+    const std::map<int, double> across = ReadTruthColumn(truth_csv, "error_across_mm");
+    const std::map<int, double> offset = ReadTruthColumn(truth_csv, "offset_u_mm");
+    for (std::size_t k = 0; k < plan.sheets.size(); ++k) {
+      double squares = 0.0, largest_offset = 0.0;
+      int marks = 0;
+      for (const PlannedStroke& p : plan.strokes) {
+        if (p.role != StrokeRole::kRegistration || p.sheet != static_cast<int>(k)) continue;
+        squares += std::pow(across.at(p.stroke), 2);
+        largest_offset = std::max(largest_offset, std::abs(offset.at(p.stroke)));
+        ++marks;
+      }
+      const double true_scatter = std::sqrt(squares / marks);
+      ASSERT_GT(true_scatter, 0.03) << "the demo's robot scatters (brush profile placement.sigma_across_mm)";
+      ASSERT_LT(largest_offset, 0.01) << "the demo's fresh brush prints on its axis";
+      const auto stored = ReadSheetRegistration(session.OpenGroup("/calibration/sheets/" + std::to_string(k)));
+      ASSERT_TRUE(stored) << "sheet " << k;
+      EXPECT_EQ(stored->status, RegistrationStatus::kPlaced) << "sheet " << k << ": " << stored->BriefReport();
+      EXPECT_GT(stored->robot_scatter_mm, 0.4 * true_scatter) << "sheet " << k << ": true " << true_scatter;
+      EXPECT_LT(stored->robot_scatter_mm, 1.8 * true_scatter) << "sheet " << k << ": true " << true_scatter;
+    }
+  }
+  EXPECT_NE(output.find("placed from"), std::string::npos) << output;
   std::vector<double> errors;
   int measured = 0;
   for (const auto& [stroke, vertices] : truth) {
@@ -104,10 +157,8 @@ TEST(Demo, TheWholeJobMatchesTheVirtualRobotsTruth) {
     }
   }
   EXPECT_GE(measured, 140) << output;
-  // The demo's photos are coarse (3200 x 2400 px, about 0.13 mm per px): a
-  // registered sheet's origins carry its transform's uncertainty (about
-  // 0.02 mm), where the fresh, centred brush on an exactly placed sheet gave
-  // a median of about 0.07 mm from the body's centre line.
+  // The demo's photos are coarse (3200 x 2400 px, about 0.13 mm per px):
+  // the body's centre line on them gives a median of about 0.065 mm.
   EXPECT_LT(Median(errors), 0.09) << output;
 
   // The model's predictions against the true brush over the grid.
