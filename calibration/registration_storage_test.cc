@@ -34,6 +34,11 @@ SheetRegistration Registered() {
   r.sigma_tx_mm = 0.004;
   r.mark_offset_mm = 0.142;
   r.rms_mm = 0.008;
+  r.robot_scatter_mm = 0.021;
+  r.robot_scatter_source = "marks and prior";
+  r.marks_scatter_mm = 0.023;
+  r.path_error_mm = 0.024;
+  r.centre_line_error_mm = 0.143;
   r.marks_planned = 2;
   r.marks_found = 2;
   r.marks_used = 1;
@@ -162,6 +167,11 @@ TEST(RegistrationStorage, ReadsBackWhatWasWrittenAndRewritesInPlace) {
   EXPECT_EQ(back->sigma_tx_mm, r.sigma_tx_mm);
   EXPECT_EQ(back->mark_offset_mm, r.mark_offset_mm);
   EXPECT_EQ(back->marks_found, 2);
+  EXPECT_EQ(back->robot_scatter_mm, r.robot_scatter_mm);
+  EXPECT_EQ(back->robot_scatter_source, "marks and prior");
+  EXPECT_EQ(back->marks_scatter_mm, r.marks_scatter_mm);
+  EXPECT_EQ(back->path_error_mm, r.path_error_mm);
+  EXPECT_EQ(back->centre_line_error_mm, r.centre_line_error_mm);
   ASSERT_EQ(back->marks.size(), 2u);
   EXPECT_EQ(back->marks[1].why, r.marks[1].why);
   EXPECT_EQ(back->marks[1].profiles, 12);
@@ -176,9 +186,22 @@ TEST(RegistrationStorage, ReadsBackWhatWasWrittenAndRewritesInPlace) {
   const auto again = ReadSheetRegistration(sheet);
   ASSERT_TRUE(again.has_value());
   EXPECT_EQ(again->status, RegistrationStatus::kFallback);
+  EXPECT_TRUE(std::isnan(again->path_error_mm)) << "not chosen for a fallback";
   EXPECT_EQ(again->reason, "2 of 16 marks found");
   EXPECT_TRUE(again->marks.empty());
   EXPECT_FALSE(sheet.Exists("mark_residuals"));
+  // A placed sheet: its transform is used (the matrix stored is not the
+  // identity), its origin is the centre line.
+  SheetRegistration placed = Registered();
+  placed.status = RegistrationStatus::kPlaced;
+  WriteSheetRegistration(sheet, placed);
+  const auto third = ReadSheetRegistration(sheet);
+  ASSERT_TRUE(third.has_value());
+  EXPECT_EQ(third->status, RegistrationStatus::kPlaced);
+  EXPECT_TRUE(third->IsUsable());
+  EXPECT_FALSE(third->OriginFromPath());
+  EXPECT_EQ(sheet.OpenDataset("sheet_from_robot").Read<double>()[2], placed.Matrix()[2]);
+  EXPECT_NE(placed.Matrix()[2], 0.0);
 }
 
 TEST(RegistrationStorage, AnUnknownStatusIsNamedWithItsPath) {
