@@ -104,7 +104,7 @@ void WriteSheetCalibration(h5::File& file, const SheetCalibrationSummary& s) {
 // Where each footprint frame's origin came from (/footprints/auto/strokes
 // `origin`).
 std::string OriginOf(const SheetRegistration& registration, const ExtractionOptions& extraction) {
-  if (registration.OriginFromPath()) return "registered";
+  if (registration.OriginFromPath()) return registration.along_from_reference ? "registered_across" : "registered";
   return extraction.across_from_plan ? "plan" : "centre_line";
 }
 
@@ -187,11 +187,24 @@ SheetCalibrationSummary CalibrateSheetPhoto(SessionWriter& writer, int sheet,
     for (PlannedStroke& p : strokes) p = s.registration.Register(p);
     extraction.origin_from_stroke = s.registration.OriginFromPath();
   }
+  const double reference_offset_mm = LayoutValue(plan, "reference_offset_mm", 7.0);
+  const double reference_length_mm = LayoutValue(plan, "reference_length_mm", 5.0);
+  std::vector<FootprintExtraction> extracted = ExtractFootprints(
+      gray, s.homography, strokes, reference_offset_mm, reference_length_mm, extraction, &s.extraction_timing);
+  // A robot scattering along its strokes (the grid's reference lines show
+  // it, the marks cannot): the origin along from each reference line.
+  std::vector<double> reference_along;
+  for (const FootprintExtraction& e : extracted) {
+    if (plan.strokes[static_cast<std::size_t>(e.stroke)].role == StrokeRole::kGrid) {
+      reference_along.push_back(e.found ? e.reference_along_mm : std::nan(""));
+    }
+  }
+  if (ChooseAlongOrigin(reference_along, options.registration, &s.registration)) {
+    extraction.registered_along_from_reference = true;
+    extracted = ExtractFootprints(gray, s.homography, strokes, reference_offset_mm, reference_length_mm, extraction,
+                                  &s.extraction_timing);
+  }
   const std::string origin = OriginOf(s.registration, extraction);
-  const std::vector<FootprintExtraction> extracted =
-      ExtractFootprints(gray, s.homography, strokes, LayoutValue(plan, "reference_offset_mm", 7.0),
-                        LayoutValue(plan, "reference_length_mm", 5.0), extraction,
-                        &s.extraction_timing);
   const auto t4 = Clock::now();
   const ProcessUsage u4 = CurrentProcessUsage();
   const double c4 = u4.cpu_s;

@@ -458,6 +458,15 @@ SheetMeasurement MeasureSheetPhoto(const Plan& plan, int sheet, const std::vecto
   }
   m.extracted = ExtractFootprints(m.gray, m.homography, drawn, layout.reference_offset_mm,
                                   layout.reference_length_mm, registered);
+  // As the calibration does (calibrate_session.cc): a robot scattering
+  // along, the origin along from each reference line.
+  std::vector<double> reference_along;
+  for (const FootprintExtraction& e : m.extracted) reference_along.push_back(e.found ? e.reference_along_mm : std::nan(""));
+  if (ChooseAlongOrigin(reference_along, registration, &m.registration)) {
+    registered.registered_along_from_reference = true;
+    m.extracted = ExtractFootprints(m.gray, m.homography, drawn, layout.reference_offset_mm,
+                                    layout.reference_length_mm, registered);
+  }
   const auto t3 = std::chrono::steady_clock::now();
   m.decode_s = Seconds(t0, t1);
   m.markers_s = Seconds(t1, t2);

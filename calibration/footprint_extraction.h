@@ -160,6 +160,11 @@ struct ExtractionOptions {
   // the footprint is flagged far_from_plan and reference_disagrees, mm.
   double max_registered_across_mm = 1.0;
   double max_reference_along_mm = 0.5;
+  // With origin_from_stroke: the origin along is the reference line's
+  // centre where it is found (the registered dwell where not), for a robot
+  // whose placement along scatters beyond the transform's error (the line
+  // is drawn where the brush stopped); across it stays the registered path.
+  bool registered_along_from_reference = false;
   // Refine each footprint's outline by fitting a model of its pixels
   // (calibration/extraction/footprint_refinement.h): the outline, levels,
   // blur and halo at once. Off until it beats the edge fits on every kind

@@ -46,6 +46,7 @@ constexpr Figure kScatterFigures[] = {
     {"measurement_scatter_mm", &SheetRegistration::measurement_scatter_mm},
     {"path_error_mm", &SheetRegistration::path_error_mm},
     {"centre_line_error_mm", &SheetRegistration::centre_line_error_mm},
+    {"along_scatter_mm", &SheetRegistration::along_scatter_mm},
 };
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
@@ -62,6 +63,7 @@ void WriteSheetRegistration(const h5::Group& group, const SheetRegistration& r) 
   for (const Figure& f : kFigures) transform.SetAttribute(f.name, r.*f.member);
   for (const Figure& f : kScatterFigures) transform.SetAttribute(f.name, r.*f.member);
   transform.SetAttribute("robot_scatter_source", r.robot_scatter_source);
+  transform.SetAttribute("along_origin", std::string(r.along_from_reference ? "reference_line" : "registered"));
   transform.SetAttribute("marks_planned", static_cast<std::int64_t>(r.marks_planned));
   transform.SetAttribute("marks_found", static_cast<std::int64_t>(r.marks_found));
   transform.SetAttribute("marks_used", static_cast<std::int64_t>(r.marks_used));
@@ -83,6 +85,9 @@ std::optional<SheetRegistration> ReadSheetRegistration(const h5::Group& group) {
   for (const Figure& f : kFigures) r.*f.member = transform.GetDoubleAttribute(f.name);
   for (const Figure& f : kScatterFigures) {
     r.*f.member = transform.HasAttribute(f.name) ? transform.GetDoubleAttribute(f.name) : kNaN;
+  }
+  if (transform.HasAttribute("along_origin")) {
+    r.along_from_reference = transform.GetStringAttribute("along_origin") == "reference_line";
   }
   if (transform.HasAttribute("robot_scatter_source")) {
     r.robot_scatter_source = transform.GetStringAttribute("robot_scatter_source");

@@ -734,6 +734,25 @@ SheetRegistration FitSheetRegistration(const SheetPlan& sheet, const std::vector
   return r;
 }
 
+bool ChooseAlongOrigin(const std::vector<double>& reference_along_mm, const RegistrationOptions& o,
+                       SheetRegistration* r) {
+  if (!r->OriginFromPath()) return false;
+  std::vector<double> along;
+  for (double v : reference_along_mm) {
+    if (std::isfinite(v)) along.push_back(v);
+  }
+  if (static_cast<int>(along.size()) < o.min_along_lines) return false;
+  const double centre = UpperMedian(along);
+  std::vector<double> deviations;
+  for (double v : along) deviations.push_back(std::abs(v - centre));
+  r->along_scatter_mm = 1.4826 * UpperMedian(deviations);
+  const double limit = std::max(o.min_along_scatter_mm, o.along_scatter_factor * r->path_error_mm);
+  r->along_from_reference = r->along_scatter_mm > limit;
+  r->reason += "; along, " + std::string(r->along_from_reference ? "each footprint's reference line" : "the registered dwell") +
+               ": the reference lines scatter " + Num(r->along_scatter_mm) + " mm along (limit " + Num(limit) + " mm)";
+  return r->along_from_reference;
+}
+
 SheetRegistration RegisterSheet(const Image8& gray, const SheetHomography& homography, const SheetPlan& sheet,
                                 const std::vector<PlannedStroke>& strokes, const RegistrationOptions& o) {
   o.Check();

@@ -123,6 +123,15 @@ struct RegistrationOptions {
   // and the demo's photos). Part of the centre line's error when choosing
   // the origin.
   double centre_line_sigma_mm = 0.015;
+  // A registered sheet's origin along is its reference lines instead of
+  // the registered dwell when their positions along scatter (1.4826 MAD
+  // about their median) by more than this many times the path's error and
+  // more than `min_along_scatter_mm`: the robot's placement along is then
+  // its own (the marks, straight lines, cannot show it), mm. Needs at
+  // least `min_along_lines` lines found.
+  double along_scatter_factor = 3.0;
+  double min_along_scatter_mm = 0.05;
+  int min_along_lines = 8;
 
   void Check() const;
 };
@@ -186,6 +195,12 @@ struct SheetRegistration {
   // smaller decides kRegistered against kPlaced.
   double path_error_mm = std::numeric_limits<double>::quiet_NaN();
   double centre_line_error_mm = std::numeric_limits<double>::quiet_NaN();
+  // kRegistered: the robot's scatter along its strokes, from the grid
+  // footprints' reference lines (ChooseAlongOrigin; NaN until chosen), mm,
+  // and whether the origin along is each footprint's reference line
+  // instead of the registered dwell.
+  double along_scatter_mm = std::numeric_limits<double>::quiet_NaN();
+  bool along_from_reference = false;
   int marks_planned = 0;
   int marks_found = 0;
   int marks_used = 0;
@@ -219,6 +234,15 @@ struct SheetRegistration {
 SheetRegistration RegisterSheet(const Image8& gray, const SheetHomography& homography,
                                 const SheetPlan& sheet, const std::vector<PlannedStroke>& strokes,
                                 const RegistrationOptions& options = {});
+
+// For a registered sheet (kRegistered), from the reference lines' positions
+// along the grid's strokes (FootprintExtraction::reference_along_mm, NaN
+// where none was found) measured from the registered dwell: sets
+// along_scatter_mm and along_from_reference (RegistrationOptions::
+// along_scatter_factor) and appends the reason. Returns
+// along_from_reference. A sheet not registered is left as it is.
+bool ChooseAlongOrigin(const std::vector<double>& reference_along_mm, const RegistrationOptions& options,
+                       SheetRegistration* registration);
 
 // Fits sheet_from_robot to marks already measured (their along_mm and
 // centres; `strokes` gives their planned paths). The second half of

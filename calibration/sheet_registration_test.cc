@@ -368,6 +368,39 @@ TEST(FitSheetRegistration, FewMarksNeedTheRobotsRepeatability) {
   EXPECT_LT(CentreError(r, truth, plan.sheets[0]), 0.06);
 }
 
+TEST(ChooseAlongOrigin, ARobotScatteringAlongTakesTheReferenceLines) {
+  // A registered sheet whose path is good to 0.02 mm; its grid's reference
+  // lines, drawn where the brush stopped, sit along from the registered
+  // dwell by the robot's own placement error (normal, sigma 0.3 mm as the
+  // benchmark's placement scenario) or by their measurement alone (0.01).
+  SheetRegistration r;
+  r.status = RegistrationStatus::kRegistered;
+  r.path_error_mm = 0.02;
+  std::mt19937 random(5);
+  std::normal_distribution<double> scatter(0.0, 0.3), measurement(0.0, 0.01);
+  std::vector<double> scattered, steady;
+  for (int i = 0; i < 50; ++i) {
+    scattered.push_back(0.05 + scatter(random));
+    steady.push_back(0.05 + measurement(random));
+  }
+  scattered[3] = std::nan("");
+  SheetRegistration a = r;
+  EXPECT_TRUE(ChooseAlongOrigin(scattered, {}, &a));
+  EXPECT_NEAR(a.along_scatter_mm, 0.3, 0.1);
+  EXPECT_NE(a.reason.find("reference line"), std::string::npos) << a.reason;
+  SheetRegistration b = r;
+  EXPECT_FALSE(ChooseAlongOrigin(steady, {}, &b));
+  EXPECT_LT(b.along_scatter_mm, 0.02);
+  EXPECT_FALSE(b.along_from_reference);
+  // Too few lines, or a sheet whose origin is not the path: unchanged.
+  SheetRegistration c = r;
+  EXPECT_FALSE(ChooseAlongOrigin({0.4, -0.3, 0.2}, {}, &c));
+  EXPECT_TRUE(std::isnan(c.along_scatter_mm));
+  SheetRegistration placed = r;
+  placed.status = RegistrationStatus::kPlaced;
+  EXPECT_FALSE(ChooseAlongOrigin(scattered, {}, &placed));
+}
+
 // A session of `plan` with sheet 0 photographed as rendered, calibrated.
 SheetCalibrationSummary CalibrateRendered(const Plan& plan, const test::TempDir& dir, const std::string& name) {
   const std::string session = dir.File(name + ".h5");

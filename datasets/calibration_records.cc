@@ -99,6 +99,8 @@ const RecordTable<StrokeFiguresRecord>& StrokeFiguresTable() {
                  "line and the body's centre line are checks), `centre_line` (across, the "
                  "body's centre line; along, the reference line: a sheet not registered, or "
                  "placed by its marks when the robot scatters more than the brush's offset), "
+                 "`registered_across` (across, the registered tool path; along, the "
+                 "reference line: a registered sheet whose robot scatters along), "
                  "`plan` (across, the planned path: --across-from-plan).",
                  false),
       MakeColumn("reference_along_mm", &R::reference_along_mm, "mm",

@@ -255,6 +255,14 @@ std::vector<SchemaEntry> MakeSessionSchema() {
            {"centre_line_error_mm", "float64",
             "The same from the body's centre line (the brush's offset at the marks and the "
             "measurement), mm; the smaller decides `registered` against `placed`."},
+           {"along_scatter_mm", "float64",
+            "`registered`: how far the grid's reference lines scatter along their strokes from "
+            "the registered dwell (1.4826 MAD), mm: the robot's placement along, which the marks "
+            "cannot show (NaN: not measured)."},
+           {"along_origin", "string",
+            "`registered`: the footprints' origin along, `registered` (the registered dwell) or "
+            "`reference_line` (each footprint's reference line: the robot scatters along beyond "
+            "the path's error)."},
            {"marks_planned", "int64", "Registration marks planned on the sheet."},
            {"marks_found", "int64", "Marks whose body was found on enough profiles."},
            {"marks_used", "int64", "Marks the transform was fitted to (found, not rejected)."}}) {

@@ -101,12 +101,20 @@ DwellPosition PlaceRegisteredDwell(const PlannedStroke& stroke, double u_path, c
                                        " mm across from the registered tool path (a brush's offset is under " +
                                        Figure(o.max_registered_across_mm) + " mm)");
   }
+  out.x_mm = stroke.x_mm;
+  out.y_mm = stroke.y_mm;
+  if (o.registered_along_from_reference) {
+    if (!std::isfinite(line.v_mm)) return out;
+    out.v_mm = line.v_mm;
+    const double phi = stroke.direction_deg * std::numbers::pi / 180.0;
+    out.x_mm += line.v_mm * std::cos(phi);
+    out.y_mm += line.v_mm * std::sin(phi);
+    return out;
+  }
   if (std::isfinite(line.v_mm) && std::abs(line.v_mm) > o.max_reference_along_mm) {
     flags->Raise(kFlagReferenceDisagrees, "the reference line is " + Figure(line.v_mm) +
                                               " mm along from the registered dwell position");
   }
-  out.x_mm = stroke.x_mm;
-  out.y_mm = stroke.y_mm;
   return out;
 }
 
