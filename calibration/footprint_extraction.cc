@@ -131,6 +131,7 @@ FootprintExtraction ExtractOne(const cv::Mat& image, const SheetHomography& h, c
   flags.Merge(shaping);
   if (flags.missing()) return flags.Close(std::move(e));
   e.vertices = shape.vertices;
+  e.tip_se_mm = shape.tip_se_mm;
 
   CheckFootprint(patch, body, sides, levels, dwell, region, outline, shape, o.checks, &flags);
   if (flags.doubtful()) flags.Missing(kFlagIrregularOutline, "too uncertain to give");

@@ -74,6 +74,7 @@
 // tuned numbers are ExtractionOptions' groups (extraction_options.h).
 
 #include <cstdint>
+#include <limits>
 #include <string>
 #include <vector>
 
@@ -223,6 +224,10 @@ struct FootprintExtraction {
   double outline_roughness_mm = 0.0;
   // Mean 10-90 % edge width, mm.
   double edge_width_mm = 0.0;
+  // The tip's standard error along the footprint's axis from the model that
+  // placed it (the blurred wedge's cut, or the refinement), mm; NaN where
+  // neither did (the traced outline's own tip).
+  double tip_se_mm = std::numeric_limits<double>::quiet_NaN();
 };
 
 // Where an extraction's time went: CPU time of each part, summed over the

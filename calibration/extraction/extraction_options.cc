@@ -174,6 +174,8 @@ void TipOptions::Check() const {
   NonNegative(axis_blurs, "tip.axis_blurs");
   NonNegative(axis_slope, "tip.axis_slope");
   NonNegative(axis_mm, "tip.axis_mm");
+  Positive(flat_back_min_width_blurs, "tip.flat_back_min_width_blurs");
+  Require(flat_back_min_aside >= 0 && flat_back_min_aside <= 0.5, "tip.flat_back_min_aside", "in [0, 0.5]");
   Positive(bottom_depth_mm, "tip.bottom_depth_mm");
   AtLeast(bottom_min_points, 3, "tip.bottom_min_points");
   Positive(bottom_max_shift_fraction, "tip.bottom_max_shift_fraction");
@@ -183,6 +185,7 @@ void TipOptions::Check() const {
 void CheckOptions::Check() const {
   Positive(max_quarter_width, "checks.max_quarter_width");
   Positive(max_tip_aside, "checks.max_tip_aside");
+  Positive(max_tip_se_mm, "checks.max_tip_se_mm");
   Fraction(other_max_overlap, "checks.other_max_overlap");
   Positive(tip_rays_tolerance_mm, "checks.tip_rays_tolerance_mm");
   Require(doubt_tip_mm >= tip_rays_tolerance_mm, "checks.doubt_tip_mm", ">= checks.tip_rays_tolerance_mm");

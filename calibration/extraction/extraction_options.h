@@ -328,6 +328,14 @@ struct TipOptions {
   double axis_blurs = 2.0;
   double axis_slope = 0.27;
   double axis_mm = 0.05;
+  // A back is flat across the wedge (the tip no point: flagged) where the
+  // sides, at the outline's tip, are wider apart than this many blurs (a
+  // sharp tip's rounding leaves them 1-3 blurs apart) and the tip lies
+  // aside of their middle by more than this fraction of that width (a
+  // round end's extreme point lies near the middle, a flat back's anywhere
+  // along it).
+  double flat_back_min_width_blurs = 4.0;
+  double flat_back_min_aside = 0.25;
   // The bottom's parabola: on the front's points within max(mm, a blur)
   // of the highest, at least this many, its top at most this fraction of
   // max(the footprint's length, mm) aside of the highest point.
@@ -345,6 +353,10 @@ struct CheckOptions {
   double max_quarter_width = 0.95;
   // Its tip aside of its bottom by at most this fraction of its width.
   double max_tip_aside = 0.3;
+  // The tip's standard error along the axis at most this, mm: vertex 2
+  // moves by 3/4 of the tip's error, so 2 standard errors over it stay
+  // within the 0.5 mm an unflagged vertex is trusted to.
+  double max_tip_se_mm = 0.3;
   // Another footprint-like region is flagged when the footprint covers
   // less than this fraction of it.
   double other_max_overlap = 0.2;

@@ -1148,6 +1148,8 @@ RefinementVerdict JudgeRefinement(const RefinementResult& result, double px_per_
       }
     }
   }
+  v.tip_normal_se_mm = se[0];
+  v.tip_misfit = result.misfit[0];
   v.median_normal_se_mm = UpperMedian(std::move(se));
   v.explains_outline = v.explained_fraction >= options.min_explained_fraction &&
                        v.longest_unexplained_mm <= options.max_unexplained_mm;

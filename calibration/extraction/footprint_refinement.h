@@ -128,6 +128,10 @@ struct RefinementVerdict {
   // Median standard error along the normal, mm, and the largest misfit.
   double median_normal_se_mm = 0.0;
   double max_misfit = 0.0;
+  // The tip's (the outline's first point's) standard error along its
+  // normal, mm, and its local misfit.
+  double tip_normal_se_mm = 0.0;
+  double tip_misfit = 0.0;
   // The whole outline explained (RefinementVerdictOptions).
   bool explains_outline = false;
   // "explains 97 % of the outline (longest stretch not explained 0.3 mm,

@@ -76,7 +76,9 @@ RefinedOutline RefineOutline(const Patch& p, const StrokeBody& stroke_body, cons
 }
 
 std::vector<Point2> ModelTip(const Patch& p, const StrokeBody& stroke_body, const Blur& blur, const DwellPosition& dwell,
-                             std::vector<Point2> smoothed, const ExtractionOptions& options, FlagCollector* flags) {
+                             std::vector<Point2> smoothed, const ExtractionOptions& options, FlagCollector* flags,
+                             double* apex_se_mm) {
+  if (apex_se_mm != nullptr) *apex_se_mm = kNaN;
   const TipOptions& o = options.tip;
   const std::size_t min_points = static_cast<std::size_t>(options.outline.min_points);
   const double blur_u = blur.u_px, blur_v = blur.v_px, blur_max = blur.max_px;
@@ -125,6 +127,21 @@ std::vector<Point2> ModelTip(const Patch& p, const StrokeBody& stroke_body, cons
     if (v > from) {
       from = v;
       ok = fit_sides(from, from + span);
+    }
+  }
+  // The sides still far apart at the outline's tip while that tip lies
+  // towards one of them: the back is flat across the wedge (lighter ink
+  // there, mottled or feathered, or a flat-ended brush), its rearmost
+  // point anywhere along it. The tip is then no point the pixels place:
+  // vertex 1, and the 1/4, 1/2, 3/4 lines with it, may be far off. A
+  // blunt but round end keeps its extreme point near the middle.
+  if (ok) {
+    const double width = right.At(tip.v) - left.At(tip.v);
+    const double aside = tip.u - 0.5 * (right.At(tip.v) + left.At(tip.v));
+    if (width > o.flat_back_min_width_blurs * sigma_mm && std::abs(aside) > o.flat_back_min_aside * width) {
+      flags->Raise(kFlagIrregularOutline, "the back is flat across the wedge (" + Figure(width) +
+                                              " mm wide at the tip, the tip " + Figure(aside) +
+                                              " mm aside of its middle): the tip is no point");
     }
   }
   // Rows of the region, finely (h mm apart), from well below the tip up
@@ -217,13 +234,25 @@ std::vector<Point2> ModelTip(const Patch& p, const StrokeBody& stroke_body, cons
   // independent pixel: the residuals (pixel noise through the blur, the
   // ink's unevenness) are alike over about the blur's area (that of its
   // Gaussian, 2 pi sigma_u sigma_v), not pixel by pixel.
+  const double correlated = std::max(1.0, 2.0 * std::numbers::pi * blur_u * blur_v);
+  const double variance =
+      best < nk ? sse[best] / std::max<double>(1.0, static_cast<double>(pixels.size()) - kCutParameters) : kNaN;
   if (best < nk && best > k_first && std::isfinite(sse[k_first])) {
-    const double variance = sse[best] / std::max<double>(1.0, static_cast<double>(pixels.size()) - kCutParameters);
-    const double correlated = std::max(1.0, 2.0 * std::numbers::pi * blur_u * blur_v);
     if (sse[k_first] - sse[best] < o.apex_variances * correlated * variance) best = k_first;
   }
   // At the first row the sides meet: the wedge's apex.
   if (!(best < nk && best >= k_first && best < k_last)) return smoothed;
+  // The apex's profile: the cuts that fit within one variance per blur area
+  // of the chosen one (one sigma for one parameter). It holds the cut's
+  // uncertainty given the sides, not that of the sides' extrapolation to
+  // where they meet.
+  {
+    const double within = sse[best] + correlated * variance;
+    std::size_t lo = best, hi = best;
+    while (lo > k_first && !(sse[lo - 1] > within)) --lo;
+    while (hi < k_last && !(sse[hi + 1] > within)) ++hi;
+    if (apex_se_mm != nullptr) *apex_se_mm = 0.5 * (rows_v[hi] - rows_v[lo]) + 0.5 * h;
+  }
   // Parabola through the minimum and its neighbours.
   double shift = 0;
   if (best > k_first) {
@@ -244,7 +273,10 @@ std::vector<Point2> ModelTip(const Patch& p, const StrokeBody& stroke_body, cons
   // do not give its apex, and the outline's tip stays.
   const double aside = std::abs(u_apex - tip.u);
   const bool along_axis = aside <= o.axis_blurs * su + o.axis_slope * std::abs(tip.v - v_apex) + o.axis_mm;
-  if (!along_axis) return smoothed;
+  if (!along_axis) {
+    if (apex_se_mm != nullptr) *apex_se_mm = kNaN;
+    return smoothed;
+  }
   // The rounded points give way to the tip.
   std::vector<Point2> sharp;
   bool placed = false;
@@ -256,7 +288,11 @@ std::vector<Point2> ModelTip(const Patch& p, const StrokeBody& stroke_body, cons
     }
     sharp.push_back(q);
   }
-  if (placed && sharp.size() >= min_points) smoothed = std::move(sharp);
+  if (placed && sharp.size() >= min_points) {
+    smoothed = std::move(sharp);
+  } else if (apex_se_mm != nullptr) {
+    *apex_se_mm = kNaN;
+  }
   return smoothed;
 }
 
@@ -292,13 +328,14 @@ FootprintShape ShapeFootprint(const Patch& p, const StrokeBody& body, const Body
                               const DwellPosition& dwell, const std::vector<Point2>& outline,
                               const ExtractionOptions& options, FlagCollector* flags) {
   FootprintShape out;
-  out.outline = ModelTip(p, body, blur, dwell, outline, options, flags);
+  out.outline = ModelTip(p, body, blur, dwell, outline, options, flags, &out.tip_se_mm);
   if (options.refine) {
     RefinedOutline refined =
         RefineOutline(p, body, sides, blur, dwell, std::move(out.outline), options.refinement, options.verdict);
     out.outline = std::move(refined.outline);
     out.refined = refined.ok;
     out.verdict = refined.verdict;
+    if (refined.ok) out.tip_se_mm = refined.verdict.tip_normal_se_mm;
   }
   const Point2 bottom = FitBottom(out.outline, p, blur, options.tip);
   const std::optional<FootprintVertices> vertices = ConstructVertices(out.outline, *Rearmost(out.outline), bottom);

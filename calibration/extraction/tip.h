@@ -12,6 +12,7 @@
 
 #include <vector>
 
+#include "calibration/extraction/common.h"
 #include "calibration/extraction/flags.h"
 #include "calibration/extraction/footprint_refinement.h"
 #include "calibration/extraction/patch.h"
@@ -36,9 +37,13 @@ struct TipSide {
 // `outline` (frame mm) with its rounded tip given way to the blurred-wedge
 // model's apex, where the cut is found along the wedge's axis; unchanged
 // otherwise. Flags irregular_outline when the cut lies ahead of the
-// outline's own tip.
+// outline's own tip. `apex_se_mm` (may be null): the apex's standard error
+// along the wedge's axis from the cut's profile (the cuts whose squared
+// error lies within one residual variance per blur area of the best), mm;
+// NaN where the model gave no apex.
 std::vector<Point2> ModelTip(const Patch& patch, const StrokeBody& body, const Blur& blur, const DwellPosition& dwell,
-                             std::vector<Point2> outline, const ExtractionOptions& options, FlagCollector* flags);
+                             std::vector<Point2> outline, const ExtractionOptions& options, FlagCollector* flags,
+                             double* apex_se_mm = nullptr);
 
 // The bottom, the extreme point of a front that is often blunt: the top of
 // a parabola v(u) fitted to the front's points, not the single highest
@@ -63,6 +68,7 @@ struct FootprintShape {
   std::vector<Point2> outline;  // with the tip model's apex, frame mm
   FootprintVertices vertices{};
   bool refined = false;         // the outline is the refinement's
+  double tip_se_mm = kNaN;      // the tip's standard error along its axis, mm (NaN: not measured)
   RefinementVerdict verdict;    // how well it explains the pixels, if refined
 };
 

@@ -1,6 +1,7 @@
 #include "calibration/extraction/tip.h"
 
 #include <cmath>
+#include <string>
 
 #include <gtest/gtest.h>
 
@@ -56,6 +57,46 @@ TEST(ModelTip, ABluntTipKeepsItsExtremePoint) {
   ASSERT_FALSE(run.flags.missing()) << run.flags.why();
   // Not the apex the sides would meet at, 1 mm further back.
   EXPECT_NEAR(run.shape.vertices[0].v, cut - run.dwell.v_mm, 0.1);
+}
+
+// The wedge's end gone from the pixels behind a cut `tilt_mm` higher on
+// its right than on its left, 1 mm ahead of the apex (lighter ink there).
+testing::StageRun RunCutWedge(double tilt_mm, SyntheticStroke* d) {
+  d->noise = 0.005;
+  const double cut = d->v_tip_mm + 1.0;
+  const double half_cut = 0.5 * d->body_width_mm * (cut - d->v_tip_mm) / (d->v_wide_mm - d->v_tip_mm);
+  std::vector<Point2> lost = {{d->body_u_mm - half_cut, cut - 0.5 * tilt_mm},
+                              {d->body_u_mm + half_cut, cut + 0.5 * tilt_mm}};
+  for (const Point2& q : d->Footprint()) {
+    if (q.v > cut + 0.5 * tilt_mm) lost.push_back(q);
+  }
+  d->draw_stroke = false;
+  const double half = 0.5 * d->body_width_mm;
+  d->others.push_back({{{d->body_u_mm - half, d->v_start_mm}, {d->body_u_mm + half, d->v_start_mm},
+                        {d->body_u_mm + half, d->v_wide_mm}, {d->body_u_mm - half, d->v_wide_mm}},
+                       d->body_level});
+  d->others.push_back({lost, d->dwell_level});
+  return RunStages(*d, Stage::kShape);
+}
+
+TEST(ModelTip, AFlatBackWhoseTipLiesAtOneEndIsFlagged) {
+  // The rearmost point at the cut's left corner, 1 mm from the apex the
+  // vertices should start at: flagged, not given as a tip.
+  SyntheticStroke d;
+  const testing::StageRun run = RunCutWedge(0.15, &d);
+  ASSERT_FALSE(run.flags.missing()) << run.flags.why();
+  EXPECT_TRUE(run.flags.bits() & kFlagIrregularOutline) << run.flags.why();
+  EXPECT_NE(run.flags.why().find("the back is flat across the wedge"), std::string::npos) << run.flags.why();
+}
+
+TEST(ModelTip, ASharpOrRoundTipIsNotAFlatBack) {
+  for (const double blur : {0.6, 1.5, 2.5}) {
+    SyntheticStroke d;
+    d.blur_px = blur;
+    d.noise = 0.01;
+    const testing::StageRun run = RunStages(d, Stage::kShape);
+    EXPECT_EQ(run.flags.why().find("flat across"), std::string::npos) << blur << ": " << run.flags.why();
+  }
 }
 
 TEST(FitBottom, TheFrontsTopNotItsHighestPoint) {
