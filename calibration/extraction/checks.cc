@@ -36,13 +36,6 @@ void CheckFootprint(const Patch& p, const StrokeBody& body, const BodySides& sid
                                               Figure(width) + " mm wide");
     }
   }
-  // The tip as well placed as the 1/4, 1/2, 3/4 lines need: vertex 2
-  // moves by 3/4 of the tip's error, and an unflagged vertex is trusted to
-  // well under half a millimetre.
-  if (std::isfinite(shape.tip_se_mm) && shape.tip_se_mm > o.max_tip_se_mm) {
-    flags->Raise(kFlagIrregularOutline, "the tip placed within " + Figure(shape.tip_se_mm) +
-                                            " mm only (standard error along the footprint's axis)");
-  }
   // The other dark regions that are not part of the footprint found.
   {
     std::vector<cv::Point> polygon;

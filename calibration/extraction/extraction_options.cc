@@ -185,7 +185,6 @@ void TipOptions::Check() const {
 void CheckOptions::Check() const {
   Positive(max_quarter_width, "checks.max_quarter_width");
   Positive(max_tip_aside, "checks.max_tip_aside");
-  Positive(max_tip_se_mm, "checks.max_tip_se_mm");
   Fraction(other_max_overlap, "checks.other_max_overlap");
   Positive(tip_rays_tolerance_mm, "checks.tip_rays_tolerance_mm");
   Require(doubt_tip_mm >= tip_rays_tolerance_mm, "checks.doubt_tip_mm", ">= checks.tip_rays_tolerance_mm");

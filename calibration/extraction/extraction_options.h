@@ -353,10 +353,6 @@ struct CheckOptions {
   double max_quarter_width = 0.95;
   // Its tip aside of its bottom by at most this fraction of its width.
   double max_tip_aside = 0.3;
-  // The tip's standard error along the axis at most this, mm: vertex 2
-  // moves by 3/4 of the tip's error, so 2 standard errors over it stay
-  // within the 0.5 mm an unflagged vertex is trusted to.
-  double max_tip_se_mm = 0.3;
   // Another footprint-like region is flagged when the footprint covers
   // less than this fraction of it.
   double other_max_overlap = 0.2;
