@@ -44,6 +44,7 @@ PlannerOptions MakePlannerOptions(const PlannerArgs& a) {
                                                              : 0.0;
   o.max_inclination_rate_deg_per_mm = a.max_inclination_rate;
   o.inside_tolerance_mm = a.inside_tolerance_mm;
+  o.end_inside_tolerance_mm = a.end_inside_tolerance_mm;
   o.width_margin_mm = a.width_margin_mm;
   o.split_turn_deg = a.split_turn_deg;
   o.extend_ends_mm = a.extend_ends_mm;
@@ -86,6 +87,10 @@ void AddPlannerOptions(CLI::App* app, PlannerArgs& a) {
       ->capture_default_str();
   app->add_option("--inside-tolerance-mm", a.inside_tolerance_mm,
                   "inside: a vertex this far outside the outline counts as inside.")
+      ->capture_default_str();
+  app->add_option("--end-tolerance-mm", a.end_inside_tolerance_mm,
+                  "inside: within 3 mm of a stroke's (or a split stroke part's) ends, a vertex "
+                  "this far outside the outline counts as inside (< 0 = --inside-tolerance-mm).")
       ->capture_default_str();
   app->add_option("--width-margin-mm", a.width_margin_mm,
                   "inside: match the footprint to SW plus this much.")

@@ -19,6 +19,7 @@ struct PlannerArgs {
   double max_pressure_rate = -1.0;
   double max_inclination_rate = 0.0;
   double inside_tolerance_mm = PlannerOptions().inside_tolerance_mm;
+  double end_inside_tolerance_mm = PlannerOptions().end_inside_tolerance_mm;
   double width_margin_mm = PlannerOptions().width_margin_mm;
   double split_turn_deg = PlannerOptions().split_turn_deg;
   double extend_ends_mm = PlannerOptions().extend_ends_mm;

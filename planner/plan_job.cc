@@ -178,6 +178,7 @@ PlanFileData MakePlanFile(const RequestedCharacters& characters, const PlanReque
                   {"lambda_inclination", planner.lambda_inclination},
                   {"lambda_pressure", planner.lambda_pressure},
                   {"inside_tolerance_mm", planner.inside_tolerance_mm},
+                  {"end_inside_tolerance_mm", planner.end_inside_tolerance_mm},
                   {"max_pressure_rate", planner.max_pressure_rate},
                   {"max_inclination_rate_deg_per_mm", planner.max_inclination_rate_deg_per_mm},
                   {"corner_turn", planner.corner_gesture == CornerGesture::kTurn ? 1.0 : 0.0},

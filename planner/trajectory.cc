@@ -408,12 +408,12 @@ void PaperShrink(FootprintEvaluator& e, const Region& outline, const Vec2& centr
 
 // The largest d in [0, d] whose footprint is inside (bisection; D grows with d).
 void ShrinkInside(FootprintEvaluator& e, const Region& outline, const Trail& trail,
-                  const CentrePath& path, double arc_mm, const Vec2& tangent, const PlannerOptions& o, double min_d,
-                  double* d, double t) {
+                  const CentrePath& path, double arc_mm, const Vec2& tangent, double tolerance_mm,
+                  double min_d, double* d, double t) {
   const auto outside = [&](double dd) {
     e.Evaluate(dd, t);
     const Trail here = PursuitPlacement(e, trail, path, arc_mm, tangent);
-    return OutsideBeyond(PlaceAtTool(e, here.tool, here.heading), outline, o.inside_tolerance_mm);
+    return OutsideBeyond(PlaceAtTool(e, here.tool, here.heading), outline, tolerance_mm);
   };
   if (!outside(*d)) return;
   double lo = min_d, hi = *d;
@@ -463,7 +463,8 @@ void ChooseInclination(FootprintEvaluator& e, const Region& region, const Trail&
     if (std::abs(tt - *t) < 1e-9) continue;
     double dd = *d;
     MatchWidth(e, target_mm, b, /*fix_theta=*/true, o, &dd, &tt);
-    ShrinkInside(e, region, trail, path, medial.arc_mm, medial.tangent, o, b.d_min, &dd, tt);
+    ShrinkInside(e, region, trail, path, medial.arc_mm, medial.tangent, o.inside_tolerance_mm,
+                 b.d_min, &dd, tt);
     if (!fits(dd, tt)) continue;
     const double area = FootprintArea(e);
     if (area > best_area + 1e-6) {
@@ -588,6 +589,7 @@ void PlannerOptions::Check() const {
   require(lambda_distance > 0.0 && lambda_inclination >= 0.0 && lambda_pressure >= 0.0,
           "need lambda_distance > 0 and lambda_inclination, lambda_pressure >= 0");
   require(inside_tolerance_mm >= 0.0, "inside_tolerance_mm must be >= 0");
+  require(end_tolerance_length_mm >= 0.0, "end_tolerance_length_mm must be >= 0");
   require(extend_ends_mm >= 0.0 && extend_clearance_mm >= 0.0,
           "extend_ends_mm and extend_clearance_mm must be >= 0");
   require(width_margin_mm >= 0.0 && width_margin_mm < 5.0, "width_margin_mm must be in [0, 5)");
@@ -757,6 +759,15 @@ StrokeTrajectory PlanStroke(const CharacterStroke& stroke, const FootprintModel&
     targets = smooth;
   }
   const CentrePath path(targets);
+  // The tolerance at a sample: larger within end_tolerance_length_mm of the
+  // part's ends (its tips and the sides of a sharp turn) when asked.
+  const double length_mm = n > 0 ? medial.back().arc_mm : 0.0;
+  const auto tolerance_at = [&](double arc_mm) {
+    const bool at_end = options.end_inside_tolerance_mm >= 0.0 &&
+                        (arc_mm < options.end_tolerance_length_mm ||
+                         arc_mm > length_mm - options.end_tolerance_length_mm);
+    return at_end ? options.end_inside_tolerance_mm : options.inside_tolerance_mm;
+  };
   // `choose`: vary the inclination where a footprint is shrunk (the first
   // pass only; the later pass only lowers d at the inclination chosen).
   const auto place_all = [&](bool improve, bool choose) {
@@ -771,8 +782,8 @@ StrokeTrajectory PlanStroke(const CharacterStroke& stroke, const FootprintModel&
                     here.heading, bounds, options, &fd, &ft);
       } else if (improve && inside) {
         const double matched = fd;
-        ShrinkInside(e, region, trail, path, s.medial.arc_mm, s.medial.tangent, options,
-                     bounds.d_min, &fd, ft);
+        ShrinkInside(e, region, trail, path, s.medial.arc_mm, s.medial.tangent,
+                     tolerance_at(s.medial.arc_mm), bounds.d_min, &fd, ft);
         if (choose && options.vary_inclination && fd < matched) {
           const double target = s.medial.width_mm() + options.width_margin_mm;
           const bool first = i == 0;
@@ -816,7 +827,7 @@ StrokeTrajectory PlanStroke(const CharacterStroke& stroke, const FootprintModel&
       int worst = -1;
       Vec2 g;
       s.outside_mm = OutsideDistance(placed, region, &worst, &g);
-      if (s.outside_mm > options.inside_tolerance_mm) ++out.outside;
+      if (s.outside_mm > tolerance_at(s.medial.arc_mm)) ++out.outside;
       s.out_of_range = e.out_of_range();
       out.out_of_range += s.out_of_range;
     }
@@ -826,7 +837,7 @@ StrokeTrajectory PlanStroke(const CharacterStroke& stroke, const FootprintModel&
   // that stick out although at the smallest pressure allowed are dropped.
   if (inside && options.trim_ends && out.samples.size() > 2) {
     const auto sticks_out = [&](const PlannedSample& s) {
-      return s.outside_mm > options.inside_tolerance_mm && s.pressure_mm <= bounds.d_min + 1e-9;
+      return s.outside_mm > tolerance_at(s.medial.arc_mm) && s.pressure_mm <= bounds.d_min + 1e-9;
     };
     std::size_t first = 0, last = out.samples.size();
     while (last - first > 2 && sticks_out(out.samples[first])) ++first;

@@ -103,13 +103,25 @@ struct PlannerOptions {
   double lambda_inclination = 0.8;
   double lambda_pressure = 0.5;
   int max_shrink_iterations = 50;
-  // kInside: a vertex this far outside counts as inside, mm, >= 0.
-  double inside_tolerance_mm = 0.2;
+  // kInside: a vertex this far outside counts as inside, mm, >= 0. Most
+  // outlying ink lies along the bodies, where it grows with this (first 50
+  // evaluation characters, simulated: body outlying 1.1 % of the target
+  // at 0.05 mm, 4.1 % at 0.2 mm, the body's missed area 0.8 % both).
+  double inside_tolerance_mm = 0.05;
+  // kInside: within `end_tolerance_length_mm` of a part's ends (its tips,
+  // and each side of a sharp turn where the stroke is split) a vertex this
+  // far outside counts as inside instead, mm; < 0 = inside_tolerance_mm
+  // there too. A stroke's tip is narrower than the smallest trained
+  // footprint: a little ink beyond it buys the cap's area (first 50
+  // characters, simulated: missed at starts and ends 3.6 -> 2.7 % of the
+  // target for 1.0 % more outlying at 0.5 mm).
+  double end_inside_tolerance_mm = 0.5;
+  double end_tolerance_length_mm = 3.0;
   // kInside: centre on the chord's midpoint instead of the medial axis.
   bool centre_on_chord = true;
   // kInside: the footprint is matched to SW + this much, so that small
   // heading and centring errors leave no unpainted rim along the edges, mm.
-  double width_margin_mm = 0.2;
+  double width_margin_mm = 0.1;
   // kInside: where the medial axis turns by more than this within
   // `split_window_mm` on either side, the stroke is written in two parts (the
   // brush lifts and presses again, as a calligrapher does at a sharp turn);

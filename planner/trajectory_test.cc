@@ -2,6 +2,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <numbers>
 
@@ -70,9 +71,13 @@ TEST(WidthMatching, TrueFootprintWidthMatchesStrokeWidth) {
 }
 
 // The improved methods never leave a footprint vertex further outside than
-// width matching does, and the default one keeps every vertex inside.
+// width matching does, and the default one keeps every vertex inside: to
+// inside_tolerance_mm along the body, to end_inside_tolerance_mm near the
+// ends (the distances measured against the rectangle itself).
 TEST(Improvement, ShrinksOutlyingFootprints) {
-  const CharacterStroke bar = Bar(Vec2(50, 50), 10, 60, 5, 1);
+  const Vec2 start(50, 50);
+  const double direction_deg = 10, length = 60, half_width = 2.5, inset = 1;
+  const CharacterStroke bar = Bar(start, direction_deg, length, 2 * half_width, inset);
   PlannerOptions width, paper, inside;
   width.method = PlannerMethod::kWidth;
   paper.method = PlannerMethod::kPaper;
@@ -80,24 +85,41 @@ TEST(Improvement, ShrinksOutlyingFootprints) {
   const StrokeTrajectory p = PlanStroke(bar, TrueBrushModel(), paper);
   const StrokeTrajectory b = PlanStroke(bar, TrueBrushModel(), inside);
   ASSERT_GT(w.outside, 0);
-  double worst_w = 0, worst_p = 0, worst_b = 0;
-  int outside_above_floor = 0;
-  const double floor_mm = PlannerSearchBounds(TrueBrushModel(), inside).min_pressure_mm;
+  double worst_w = 0, worst_p = 0;
   for (std::size_t i = 0; i < w.samples.size(); ++i) {
     worst_w = std::max(worst_w, w.samples[i].outside_mm);
     worst_p = std::max(worst_p, p.samples[i].outside_mm);
-    // At the smallest pressure allowed (the model's smallest trained one)
-    // the footprint cannot shrink further: its tip may still trail out of a
-    // stroke whose medial axis starts close to the end.
-    if (b.samples[i].pressure_mm > floor_mm + 1e-9) {
-      worst_b = std::max(worst_b, b.samples[i].outside_mm);
-      outside_above_floor += b.samples[i].outside_mm > inside.inside_tolerance_mm;
-    }
     EXPECT_LE(p.samples[i].outside_mm, w.samples[i].outside_mm + 1e-9);
   }
   EXPECT_LT(worst_p, worst_w);
-  EXPECT_LE(worst_b, inside.inside_tolerance_mm + 1e-9);
-  EXPECT_EQ(outside_above_floor, 0);
+
+  const double a = direction_deg * std::numbers::pi / 180.0;
+  const Vec2 t(std::cos(a), std::sin(a)), n(-t.y(), t.x());
+  // Distance of p outside the rectangle, from its own sides.
+  const auto outside_bar = [&](const Vec2& q) {
+    const double along = (q - start).dot(t), across = std::abs((q - start).dot(n));
+    return std::hypot(std::max({-along, along - length, 0.0}), std::max(across - half_width, 0.0));
+  };
+  // At the smallest pressure allowed (the model's smallest trained one)
+  // the footprint cannot shrink further: its tip may still trail out of a
+  // stroke whose medial axis starts close to the end.
+  const double floor_mm = PlannerSearchBounds(TrueBrushModel(), inside).min_pressure_mm;
+  int body = 0;
+  for (const PlannedSample& s : b.samples) {
+    if (s.pressure_mm <= floor_mm + 1e-9) continue;
+    double worst = 0;
+    for (const Vec2& v : s.footprint) worst = std::max(worst, outside_bar(v));
+    EXPECT_LE(worst, inside.end_inside_tolerance_mm + 1e-6);
+    // Further than end_tolerance_length_mm from the given median's ends is
+    // the body whatever the extension into the caps added.
+    const double along = (s.medial.point - start).dot(t);
+    if (along > inset + inside.end_tolerance_length_mm &&
+        along < length - inset - inside.end_tolerance_length_mm) {
+      ++body;
+      EXPECT_LE(worst, inside.inside_tolerance_mm + 1e-6) << "along " << along;
+    }
+  }
+  EXPECT_GT(body, 80);
   EXPECT_LE(b.outside, 8);
 }
 
