@@ -222,6 +222,9 @@ void RegisterAssessCommand(CLI::App& app) {
   loop_command->add_option("--work-dir", loop->work_dir, "Where the plans and photos go.")
       ->capture_default_str();
   loop_command->add_option("--gain", loop->refinement.gain, "plan refine's --gain.")->capture_default_str();
+  loop_command->add_option("--min-advance-mm", loop->refinement.min_advance_mm,
+                           "plan refine's --min-advance-mm.")
+      ->capture_default_str();
   loop_command->add_option("--max-shift-mm", loop->refinement.max_shift_mm, "plan refine's --max-shift-mm.")
       ->capture_default_str();
   loop_command->add_option("--max-pressure-step-mm", loop->refinement.max_pressure_step_mm,

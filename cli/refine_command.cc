@@ -76,6 +76,10 @@ void RegisterRefineCommand(CLI::App& app) {
   PlanRefinementOptions& o = args->options;
   refine->add_option("--gain", o.gain, "Fraction of the measured error corrected, (0, 1].")
       ->capture_default_str();
+  refine->add_option("--min-advance-mm", o.min_advance_mm,
+                     "A refined sample whose tool point advances less than this from the previous "
+                     "one is not written, mm (< 0 = keep every sample).")
+      ->capture_default_str();
   refine->add_option("--max-pressure-step-mm", o.max_pressure_step_mm,
                      "Largest change of d per sample, mm.")
       ->capture_default_str();

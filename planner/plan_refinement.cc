@@ -127,6 +127,7 @@ void PlanRefinementOptions::Check() const {
   if (!(shift_smoothing_mm >= 0.0)) throw Error("PlanRefinementOptions: shift_smoothing_mm must be >= 0");
   if (!(max_shift_rate >= 0.0)) throw Error("PlanRefinementOptions: max_shift_rate must be >= 0");
   if (!(dead_band_mm >= 0.0)) throw Error("PlanRefinementOptions: dead_band_mm must be >= 0");
+  if (!std::isfinite(min_advance_mm)) throw Error("PlanRefinementOptions: min_advance_mm must be finite");
 }
 
 std::string PlanRefinementSummary::BriefReport() const {
@@ -136,7 +137,7 @@ std::string PlanRefinementSummary::BriefReport() const {
       << mean_width_error_mm << " mm, |centre error| " << mean_abs_centre_error_mm
       << " mm); mean |Δd| " << mean_abs_pressure_step_mm << " mm, |Δθ| "
       << mean_abs_inclination_step_deg << " deg, |shift| " << mean_abs_shift_mm << " mm; "
-      << bounded_steps << " steps bounded, " << at_range_edge << " held at the training range "
+      << bounded_steps << " steps bounded, " << dropped << " samples dropped (the tool point not moving forward), " << at_range_edge << " held at the training range "
       << "or inclination bounds, " << at_machine_limit << " at the machine's limits";
   return out.str();
 }
@@ -263,6 +264,23 @@ PlanFileData RefinePlan(const PlanFileData& parent, const std::string& parent_pa
       sum.mean_abs_pressure_step_mm += dd;
       sum.mean_abs_inclination_step_deg += dt;
       sum.mean_abs_shift_mm += ds;
+    }
+    // The tool point keeps moving forward: a change of d moves it along the
+    // stroke (the footprint's centre lies c_v behind it, and c_v grows with
+    // d), and where it would stop or step back the robot dwells there and
+    // the ink spreads into a blob; such samples are not written.
+    if (o.min_advance_mm >= 0.0 && s.samples.size() > 2) {
+      std::vector<PlannedSample> kept{s.samples.front()};
+      for (std::size_t i = 1; i < s.samples.size(); ++i) {
+        const PlannedSample& q = s.samples[i];
+        const bool last = i + 1 == s.samples.size();
+        if (!last && (q.tool - kept.back().tool).dot(Forward(q.heading_deg)) <= o.min_advance_mm) {
+          ++sum.dropped;
+          continue;
+        }
+        kept.push_back(q);
+      }
+      s.samples = std::move(kept);
     }
   }
   if (sum.samples > 0) {

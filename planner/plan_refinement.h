@@ -22,7 +22,8 @@
 //  - each step is bounded (PlanRefinementOptions), d and θ kept within the
 //    model's training range and the planner's inclination bounds, the pose
 //    within the machine's limits (acquisition/grid_plan.h LayoutOptions:
-//    z, tilt, x, y); every bounded step is counted and reported.
+//    z, tilt, x, y); every bounded step is counted and reported;
+//  - a sample whose tool point would not move forward is not written.
 // The new plan records its parent (plan_id and file) and the number of
 // refinements; its robot program is made afresh (plan_program.h).
 
@@ -65,6 +66,15 @@ struct PlanRefinementOptions {
   double max_shift_rate = 0.05;
   // Errors smaller than this are left alone (the raster's resolution), mm.
   double dead_band_mm = 0.05;
+  // A refined sample whose tool point advances less than this along its
+  // heading from the previous one written is not written, mm; < 0 = every
+  // sample is written. A change of d moves the tool point along the stroke
+  // (c_v grows with d); where it stops or steps back the robot dwells and
+  // the ink spreads into a blob (`assess loop --refinements 2`, IoU of the
+  // true ink after two refinements, every sample written -> these dropped:
+  // worn brush 国 0.885 -> 0.886, 和 0.861 -> 0.888, 永 0.827 -> 0.823;
+  // fresh brush 永 0.805 -> 0.861).
+  double min_advance_mm = 0.05;
 
   void Check() const;
 };
@@ -79,6 +89,8 @@ struct PlanRefinementSummary {
   int bounded_steps = 0;
   int at_range_edge = 0;
   int at_machine_limit = 0;
+  // Samples not written because their tool point would not move forward.
+  int dropped = 0;
   // Mean width and centre error measured, mm (ink minus target), and mean
   // |Δd| (mm), |Δθ| (deg), |shift| (mm) applied.
   double mean_width_error_mm = 0.0;

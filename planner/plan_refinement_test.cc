@@ -51,5 +51,56 @@ TEST(Refinement, FromTheAssessedPhotoTheWornBrushsTrueInkGetsCloser) {
                                   << summary.BriefReport();
 }
 
+// A pressure that falls fast along a stroke moves the tool point back (the
+// footprint's centre lies c_v behind it, and c_v shrinks with d): the robot
+// would dwell there and the ink spread into a blob. The refined plan writes
+// only samples whose tool point moves forward, measured on its poses.
+TEST(Refinement, TheToolPointKeepsMovingForward) {
+  test::TempDir dir;
+  const std::string path = dir.File("guo.h5");
+  const PlanFileData plan = test::PlanGlyphFile(path);
+  // The photo "shows" ink missing over the first half of every stroke and
+  // overflowing over the second: d steps up, then down at the middle.
+  Assessment a;
+  a.plan_id = plan.plan_id;
+  for (std::size_t k = 0; k < plan.strokes.size(); ++k) {
+    const std::size_t n = plan.strokes[k].samples.size();
+    for (std::size_t i = 0; i < n; ++i) {
+      SampleAssessment s;
+      s.stroke = static_cast<int>(k);
+      s.sample = static_cast<int>(i);
+      double& side = 2 * i < n ? s.missed_left_mm2 : s.outlying_left_mm2;
+      side = 2.0;
+      (2 * i < n ? s.missed_right_mm2 : s.outlying_right_mm2) = 2.0;
+      a.samples.push_back(s);
+    }
+  }
+  PlanRefinementOptions o;
+  o.gain = 1.0;
+  o.smoothing_mm = 0.0;
+  o.max_pressure_step_mm = 10.0;
+  const auto backward_steps = [](const PlanFileData& p) {
+    int back = 0;
+    for (const auto& poses : p.poses) {
+      for (std::size_t i = 2; i < poses.size(); ++i) {
+        const Vec2 before(poses[i - 1][0] - poses[i - 2][0], poses[i - 1][1] - poses[i - 2][1]);
+        const Vec2 now(poses[i][0] - poses[i - 1][0], poses[i][1] - poses[i - 1][1]);
+        back += now.dot(before) < 0.0;
+      }
+    }
+    return back;
+  };
+  PlanRefinementOptions every = o;
+  every.min_advance_mm = -1.0;
+  PlanRefinementSummary kept, dropped;
+  const PlanFileData all = RefinePlan(plan, path, a, test::FreshBrushModel(), every, &kept);
+  const PlanFileData forward = RefinePlan(plan, path, a, test::FreshBrushModel(), o, &dropped);
+  EXPECT_EQ(backward_steps(plan), 0);
+  ASSERT_GT(backward_steps(all), 0) << "the test's pressure drop does not move the tool back";
+  EXPECT_EQ(kept.dropped, 0);
+  EXPECT_GT(dropped.dropped, 0);
+  EXPECT_EQ(backward_steps(forward), 0) << dropped.BriefReport();
+}
+
 }  // namespace
 }  // namespace brushlab
