@@ -30,6 +30,7 @@ struct EvaluateArgs {
   std::string robot_brush = "fresh";
   double size_mm = 100.0;
   double px_per_mm = 10.0;
+  double hook_length_mm = PartCostOptions().hook_length_mm;
   std::string csv;
   bool photo = false;
   bool glyphs = false;
@@ -65,6 +66,7 @@ void RunEvaluate(const EvaluateArgs& args) {
   if (planners.empty()) throw Error("--methods: name at least one method");
   EvaluationOptions options;
   options.check.simulation.px_per_mm = args.px_per_mm;
+  options.check.parts.hook_length_mm = args.hook_length_mm;
   options.check.robot_brush = args.robot_brush == "none" ? "" : args.robot_brush;
   options.check.writing.photo = args.photo;
   options.size_mm = size_mm;
@@ -104,6 +106,10 @@ void AddPlanEvaluateCommand(CLI::App* plan) {
       ->capture_default_str();
   evaluate->add_option("--size-mm", eval->size_mm, "Em box side, mm.")->capture_default_str();
   evaluate->add_option("--px-per-mm", eval->px_per_mm, "Resolution.")->capture_default_str();
+  evaluate->add_option("--hook-length-mm", eval->hook_length_mm,
+                       "Where the area is lost: a turn this close to a stroke's end, or a split "
+                       "stroke's last part this short, is a hook, mm.")
+      ->capture_default_str();
   evaluate->add_option("--csv", eval->csv, "Per character figures as CSV.");
   evaluate->add_flag("--photo", eval->photo,
                      "Compare the virtual robot's rectified photo instead of its top view.");

@@ -136,24 +136,16 @@ cv::Mat RegionMask(const RasterFrame& f, const StrokeTrajectory& s) {
   return one;
 }
 
-// Where each sample lies along its stroke, with hooks.
+// Where each sample lies along its stroke, with hooks (simulation.h
+// ClassifySamples; StrokePart and AssessedPart share their first five).
 std::vector<std::vector<AssessedPart>> SampleParts(const std::vector<StrokeTrajectory>& strokes,
                                                    const AssessmentOptions& o) {
-  std::vector<std::vector<AssessedPart>> parts(strokes.size());
-  for (std::size_t k = 0; k < strokes.size(); ++k) {
-    const StrokeTrajectory& s = strokes[k];
-    if (s.samples.empty()) continue;
-    const double length = s.samples.back().medial.arc_mm;
-    const bool last_part = k + 1 == strokes.size() || strokes[k + 1].character != s.character ||
-                           strokes[k + 1].stroke != s.stroke;
-    const bool short_flick = s.part > 0 && last_part && length <= o.hook_length_mm;
-    for (std::size_t i = 0; i < s.samples.size(); ++i) {
-      const StrokePart p = ClassifySample(s, i, o.parts);
-      AssessedPart a = static_cast<AssessedPart>(static_cast<int>(p));
-      const bool near_end = s.samples[i].medial.arc_mm > length - o.hook_length_mm;
-      if (short_flick || (p == StrokePart::kTurn && near_end && last_part)) a = AssessedPart::kHook;
-      parts[k].push_back(a);
-    }
+  PartCostOptions options = o.parts;
+  options.hook_length_mm = o.hook_length_mm;
+  std::vector<std::vector<AssessedPart>> parts;
+  for (const std::vector<StrokePart>& stroke : ClassifySamples(strokes, options)) {
+    parts.emplace_back();
+    for (StrokePart p : stroke) parts.back().push_back(static_cast<AssessedPart>(static_cast<int>(p)));
   }
   return parts;
 }

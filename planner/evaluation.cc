@@ -122,7 +122,7 @@ std::vector<MethodEvaluation> EvaluatePlanner(
       e.target_mm2 += check.simulated_metrics.target_mm2;
       const PartCosts& costs = check.written_costs ? *check.written_costs : check.simulated_costs;
       if (check.written_metrics) e.written.push_back(*check.written_metrics);
-      for (int p = 0; p < 4; ++p) {
+      for (int p = 0; p < kStrokeParts; ++p) {
         e.outlying_mm2[p] += costs.outlying_total_mm2[p];
         e.missed_mm2[p] += costs.missed_total_mm2[p];
       }
@@ -178,8 +178,8 @@ std::string FormatEvaluationTables(const std::vector<MethodEvaluation>& results,
         << std::setprecision(3);
   }
   out << "where the area is lost (" << (robot ? "robot" : "simulated")
-      << "), % of the target area: outlying start/body/end/turn | missed "
-         "start/body/end/turn/crossing\n";
+      << "), % of the target area: outlying start/body/end/turn/hook | missed "
+         "start/body/end/turn/hook/crossing\n";
   for (const MethodEvaluation& e : results) {
     const double scale = e.target_mm2 > 0 ? 100.0 / e.target_mm2 : 0.0;
     out << std::left << std::setw(8) << PlannerMethodToString(e.method) << std::right << " |"

@@ -78,8 +78,8 @@ struct MethodEvaluation {
   std::vector<CoverageMetrics> simulated;
   std::vector<CoverageMetrics> written;
   // Summed over the set, mm^2, per part (StrokePart) and crossings.
-  std::array<double, 4> outlying_mm2{};
-  std::array<double, 4> missed_mm2{};
+  std::array<double, kStrokeParts> outlying_mm2{};
+  std::array<double, kStrokeParts> missed_mm2{};
   double missed_crossing_mm2 = 0.0;
   double target_mm2 = 0.0;
   // Samples planned, and those outside the model's training range.

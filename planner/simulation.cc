@@ -188,8 +188,29 @@ std::string StrokePartToString(StrokePart part) {
     case StrokePart::kBody: return "body";
     case StrokePart::kEnd: return "end";
     case StrokePart::kTurn: return "turn";
+    case StrokePart::kHook: return "hook";
   }
   return "?";
+}
+
+std::vector<std::vector<StrokePart>> ClassifySamples(const std::vector<StrokeTrajectory>& strokes,
+                                                     const PartCostOptions& options) {
+  std::vector<std::vector<StrokePart>> parts(strokes.size());
+  for (std::size_t k = 0; k < strokes.size(); ++k) {
+    const StrokeTrajectory& s = strokes[k];
+    if (s.samples.empty()) continue;
+    const double length = s.samples.back().medial.arc_mm;
+    const bool last_part = k + 1 == strokes.size() || strokes[k + 1].character != s.character ||
+                           strokes[k + 1].stroke != s.stroke;
+    const bool short_flick = s.part > 0 && last_part && length <= options.hook_length_mm;
+    for (std::size_t i = 0; i < s.samples.size(); ++i) {
+      StrokePart p = ClassifySample(s, i, options);
+      const bool near_end = s.samples[i].medial.arc_mm > length - options.hook_length_mm;
+      if (short_flick || (p == StrokePart::kTurn && near_end && last_part)) p = StrokePart::kHook;
+      parts[k].push_back(p);
+    }
+  }
+  return parts;
 }
 
 StrokePart ClassifySample(const StrokeTrajectory& stroke, std::size_t i,
@@ -221,16 +242,17 @@ PartCosts AttributeCosts(const std::vector<StrokeTrajectory>& strokes, const Mas
                          const Mask& ink, const PartCostOptions& options) {
   const RasterFrame& f = target.frame;
   PartCosts costs;
-  costs.outlying_mm2.assign(strokes.size(), {0, 0, 0, 0});
-  costs.missed_mm2.assign(strokes.size(), {0, 0, 0, 0});
+  costs.outlying_mm2.assign(strokes.size(), {});
+  costs.missed_mm2.assign(strokes.size(), {});
   costs.missed_crossing_mm2.assign(strokes.size(), 0.0);
   // Label per sample: 1 + index into a flat list.
   std::vector<std::pair<int, StrokePart>> labels;
   std::vector<std::size_t> first(strokes.size(), 0);
+  const std::vector<std::vector<StrokePart>> parts = ClassifySamples(strokes, options);
   for (std::size_t k = 0; k < strokes.size(); ++k) {
     first[k] = labels.size();
     for (std::size_t i = 0; i < strokes[k].samples.size(); ++i) {
-      labels.emplace_back(static_cast<int>(k), ClassifySample(strokes[k], i, options));
+      labels.emplace_back(static_cast<int>(k), parts[k][i]);
     }
   }
   cv::Mat drawn(f.height_px, f.width_px, CV_32S, cv::Scalar(0));

@@ -80,7 +80,10 @@ struct CoverageMetrics {
 CoverageMetrics CompareMasks(const Mask& target, const Mask& ink);
 
 // Where along a stroke a sample lies, for saying what costs the figures.
-enum class StrokePart { kStart, kBody, kEnd, kTurn };
+// kHook: a turn near a stroke's end, or the short last part of a stroke
+// split at a sharp turn (the flick of 竖钩).
+enum class StrokePart { kStart, kBody, kEnd, kTurn, kHook };
+inline constexpr int kStrokeParts = 5;
 std::string StrokePartToString(StrokePart part);
 
 struct PartCostOptions {
@@ -91,23 +94,31 @@ struct PartCostOptions {
   // `turn_window_mm` (both sides) is at a turn (or a hook), deg / mm.
   double turn_angle_deg = 35.0;
   double turn_window_mm = 3.0;
+  // A turn this close to a stroke's end, or the last part of a split stroke
+  // when it is this short, is a hook, mm.
+  double hook_length_mm = 8.0;
 };
 
+// Start, body, end or turn of one stroke part alone (never kHook).
 StrokePart ClassifySample(const StrokeTrajectory& stroke, std::size_t sample,
                           const PartCostOptions& options = {});
+// Every sample of the plan's strokes, [stroke][sample], with hooks: a
+// hook needs to know whether a part is its stroke's last.
+std::vector<std::vector<StrokePart>> ClassifySamples(const std::vector<StrokeTrajectory>& strokes,
+                                                     const PartCostOptions& options = {});
 
 // Outlying and missed area attributed to strokes and parts: outlying ink
 // to the stroke segment whose footprints drew it (the last one drawn there),
 // missed target to the nearest medial sample; missed target inside two or
 // more outlines counts as a crossing.
 struct PartCosts {
-  // [stroke][part] in mm^2; part = StrokePart (4), crossings separately.
-  std::vector<std::array<double, 4>> outlying_mm2;
-  std::vector<std::array<double, 4>> missed_mm2;
+  // [stroke][part] in mm^2; part = StrokePart, crossings separately.
+  std::vector<std::array<double, kStrokeParts>> outlying_mm2;
+  std::vector<std::array<double, kStrokeParts>> missed_mm2;
   std::vector<double> missed_crossing_mm2;
   // Totals per part over the strokes (index StrokePart), and crossings.
-  std::array<double, 4> outlying_total_mm2{};
-  std::array<double, 4> missed_total_mm2{};
+  std::array<double, kStrokeParts> outlying_total_mm2{};
+  std::array<double, kStrokeParts> missed_total_mm2{};
   double missed_crossing_total_mm2 = 0.0;
 };
 

@@ -194,6 +194,37 @@ TEST(Simulation, StartBodyEndAndTurnAlongTheMedialAxis) {
   EXPECT_EQ(StrokePartToString(StrokePart::kTurn), "turn");
 }
 
+// A hook: a turn within hook_length_mm of the stroke's end (not of a part
+// another part follows), or the short last part of a split stroke.
+TEST(Simulation, HooksAreTurnsNearTheEndAndShortLastParts) {
+  // 40 mm straight, a right angle, 5 mm more (the hook of 竖钩).
+  StrokeTrajectory hooked = Sweep(Vec2(0, 0), Vec2(40, 0), 2, 40, {});
+  for (int i = 1; i <= 5; ++i) {
+    PlannedSample p = hooked.samples.back();
+    p.medial.arc_mm += 1.0;
+    hooked.samples.push_back(p);
+  }
+  hooked.median = {Vec2(0, 0), Vec2(40, 0), Vec2(40, 5)};
+  PartCostOptions options;
+  ASSERT_EQ(ClassifySample(hooked, 40, options), StrokePart::kTurn);
+  EXPECT_EQ(ClassifySamples({hooked}, options)[0][40], StrokePart::kHook);
+  EXPECT_EQ(ClassifySamples({hooked}, options)[0][20], StrokePart::kBody);
+  // The same stroke followed by another part of it: a turn, no hook.
+  StrokeTrajectory next = Sweep(Vec2(40, 5), Vec2(40, 30), 2, 25, {});
+  next.part = 1;
+  const auto both = ClassifySamples({hooked, next}, options);
+  EXPECT_EQ(both[0][40], StrokePart::kTurn);
+  // A stroke split at its hook: the short last part is the hook, a long one is not.
+  StrokeTrajectory flick = Sweep(Vec2(40, 0), Vec2(40, 5), 2, 5, {});
+  flick.part = 1;
+  const auto split = ClassifySamples({Sweep(Vec2(0, 0), Vec2(40, 0), 2, 40, {}), flick}, options);
+  for (StrokePart p : split[1]) EXPECT_EQ(p, StrokePart::kHook);
+  EXPECT_NE(split[0][20], StrokePart::kHook);
+  const auto long_part = ClassifySamples({Sweep(Vec2(0, 0), Vec2(40, 0), 2, 40, {}), next}, options);
+  EXPECT_EQ(long_part[1][12], StrokePart::kBody);
+  EXPECT_EQ(StrokePartToString(StrokePart::kHook), "hook");
+}
+
 // The offset sweep above: its outlying ink lies along the body and both
 // ends; the target's missed area beyond the sweep is split among the parts
 // of the stroke nearest to it. Two crossing bars with no ink: the missed
@@ -206,7 +237,7 @@ TEST(Simulation, CostsAreAttributedToThePartsThatCauseThem) {
   const PartCosts costs = AttributeCosts({s}, target, ink);
   ASSERT_EQ(costs.outlying_mm2.size(), 1u);
   double outlying = 0, missed = 0;
-  for (int part = 0; part < 4; ++part) {
+  for (int part = 0; part < kStrokeParts; ++part) {
     outlying += costs.outlying_total_mm2[part];
     missed += costs.missed_total_mm2[part];
   }
