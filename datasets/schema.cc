@@ -266,7 +266,14 @@ std::vector<SchemaEntry> MakeSessionSchema() {
            {"marks_planned", "int64", "Registration marks planned on the sheet."},
            {"marks_found", "int64", "Marks whose body was found on enough profiles."},
            {"marks_used", "int64", "Marks the transform was fitted to (found, not rejected)."}}) {
-    s.push_back(Attr("/calibration/sheets/<k>/sheet_from_robot", name, dtype, true, text));
+    // The figures added with the robot's scatter are absent from sheets
+    // calibrated before them (read as NaN), so a reader may not rely on them.
+    const bool late = name == "expected_rms_mm" || name == "robot_scatter_mm" ||
+                      name == "robot_scatter_source" || name == "marks_scatter_mm" ||
+                      name == "measurement_scatter_mm" || name == "path_error_mm" ||
+                      name == "centre_line_error_mm" || name == "along_scatter_mm" ||
+                      name == "along_origin";
+    s.push_back(Attr("/calibration/sheets/<k>/sheet_from_robot", name, dtype, !late, text));
   }
   s.push_back(Table("/calibration/sheets/<k>/mark_residuals", "*", false,
                     "One row per registration mark of the sheet: what was measured of it and how "

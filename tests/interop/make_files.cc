@@ -267,9 +267,13 @@ int Run(const fs::path& out_dir) {
       registration.SetAttribute("reason", "");
       for (const char* name : {"tx_mm", "ty_mm", "angle_deg", "sigma_tx_mm", "sigma_ty_mm", "sigma_angle_deg",
                                "sigma_scale_x", "sigma_scale_y", "centre_x_mm", "centre_y_mm",
-                               "mark_offset_mm", "sigma_mark_offset_mm", "rms_mm"}) {
+                               "mark_offset_mm", "sigma_mark_offset_mm", "rms_mm", "expected_rms_mm",
+                               "robot_scatter_mm", "marks_scatter_mm", "measurement_scatter_mm",
+                               "path_error_mm", "centre_line_error_mm", "along_scatter_mm"}) {
         registration.SetAttribute(name, 0.01);
       }
+      registration.SetAttribute("robot_scatter_source", "marks");
+      registration.SetAttribute("along_origin", "registered");
       registration.SetAttribute("scale_x", 1.0);
       registration.SetAttribute("scale_y", 1.0);
       for (const char* name : {"marks_planned", "marks_found", "marks_used"}) {
