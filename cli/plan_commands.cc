@@ -132,6 +132,7 @@ void RegisterPlanCommands(CLI::App& app) {
       "  brushlab plan --text 永和九年 --model model.h5 -o passage.h5 --size-mm 80\n"
       "  brushlab plan --json my-character.json --model model.h5 -o mine.h5 --at 200,150\n"
       "  brushlab plan 永 --model model.h5 -o paper.h5 --method paper\n"
+      "  brushlab plan 口 --model model.h5 -o kou.h5 --gcode kou.ngc --corner-pause-s 0.5\n"
       "  brushlab plan --image scan.png --model model.h5 -o scan.h5 --size-mm 120\n"
       "  brushlab plan evaluate --model model.h5          # the fixed set, every method");
   plan->callback([plan, args] {

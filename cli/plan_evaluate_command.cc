@@ -126,6 +126,7 @@ void AddPlanEvaluateCommand(CLI::App* plan) {
       "  brushlab plan evaluate --model model.h5 --chars 永和九年 --methods inside --csv e.csv\n"
       "  brushlab plan evaluate --model model.h5 --robot-brush none   # simulation only\n"
       "  brushlab plan evaluate --model model.h5 --methods inside --hook-flick-mm 10 --corner turn\n"
+      "  brushlab plan evaluate --model model.h5 --methods inside --corner-pause-s 0.5\n"
       "  brushlab plan evaluate --model model.h5 --glyphs --chars 国和书永口日田");
   evaluate->callback([eval] { RunEvaluate(*eval); });
 

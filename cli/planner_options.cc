@@ -53,6 +53,7 @@ PlannerOptions MakePlannerOptions(const PlannerArgs& a) {
   o.trim_ends = !a.keep_ends;
   o.corner_gesture = StringToCornerGesture(a.corner);
   o.hook_flick_mm = a.hook_flick_mm;
+  o.corner_pause_s = a.corner_pause_s;
   o.vary_inclination = a.vary_inclination;
   // Varying θ needs a rate limit (PlannerOptions::Check); 0.5 deg/mm unless
   // set: at 2 deg/mm the virtual robot's ink spreads where the brush tilts
@@ -115,6 +116,11 @@ void AddPlannerOptions(CLI::App* app, PlannerArgs& a) {
                   "inside: the flick of a hook: no lift at a sharp turn followed by less than "
                   "this much of the stroke; the brush runs on and leaves along the hook while "
                   "lifting, mm (0 = no flick).")
+      ->capture_default_str();
+  app->add_option("--corner-pause-s", a.corner_pause_s,
+                  "inside: at a sharp turn (--split-turn-deg, and the turn before a flicked "
+                  "hook) the brush stays pressed this long before it turns or lifts, written as "
+                  "G4 P<seconds> at that sample, s (0 = no pause).")
       ->capture_default_str();
   app->add_flag("--vary-inclination,!--no-vary-inclination", a.vary_inclination,
                 "inside: where a footprint sticks out, choose d and θ together (the largest "

@@ -474,6 +474,11 @@ std::vector<SchemaEntry> MakePlanSchema() {
   s.push_back(Data("/strokes/<k>/out_of_range", "uint8", {"S<k>"}, "1", false,
                    "1 where the sample's (d, θ) lies outside the model's training range (its "
                    "footprint is extrapolated)."));
+  s.push_back(Data("/strokes/<k>/dwell_s", "float64", {"S<k>"}, "s", false,
+                   "How long the brush stays pressed at the sample before it moves on (the "
+                   "corner pause, `plan --corner-pause-s`; the program's `G4 P` after the "
+                   "sample's move); 0 = none. Absent in files written before it existed: read "
+                   "as 0."));
   s.push_back(Data("/strokes/<k>/poses", "float64", {"S<k>", "5"}, "mm, mm, mm, deg, deg", false,
                    "Robot pose per sample: x, y, z of the tool point, roll A, pitch B (attribute "
                    "`columns`). The controller interpolates linearly between them."));

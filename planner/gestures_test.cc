@@ -3,9 +3,11 @@
 // polygon (the model footprints swept over the target's raster) and by the
 // training range, never by the planner's own figures.
 
+#include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <cmath>
 #include <functional>
 
 #include "datasets/error.h"
@@ -142,10 +144,128 @@ TEST(VaryInclination, StaysInTheTrainingRangeAndInside) {
   EXPECT_GE(b.covered_mm2, a.covered_mm2 - 1.0) << a.covered_mm2 << " -> " << b.covered_mm2;
 }
 
+// The samples of `plan` that pause, as (trajectory, sample).
+std::vector<std::pair<std::size_t, std::size_t>> Pauses(const std::vector<StrokeTrajectory>& plan) {
+  std::vector<std::pair<std::size_t, std::size_t>> out;
+  for (std::size_t k = 0; k < plan.size(); ++k) {
+    for (std::size_t i = 0; i < plan[k].samples.size(); ++i) {
+      if (plan[k].samples[i].dwell_s != 0.0) out.emplace_back(k, i);
+    }
+  }
+  return out;
+}
+
+std::vector<StrokeTrajectory> PlanOne(const CharacterStroke& stroke, const PlannerOptions& options) {
+  Character character;
+  character.strokes = {stroke};
+  return PlanCharacters({character}, test::FreshBrushModel(), options);
+}
+
+// 横折's corner: the median's vertex (60, 80), where the bar turns down.
+const Vec2 kTurnCorner(60, 80);
+
+// The pause at a corner the brush lifts at: the last sample before the
+// lift, the one nearest the corner of the outline, pauses; no other does.
+TEST(CornerPause, TheBrushPausesAtTheCornerBeforeItLifts) {
+  PlannerOptions o;
+  o.corner_pause_s = 0.4;
+  const std::vector<StrokeTrajectory> plan = PlanOne(HorizontalTurn(), o);
+  ASSERT_EQ(plan.size(), 2u);
+  const auto pauses = Pauses(plan);
+  ASSERT_EQ(pauses.size(), 1u);
+  EXPECT_EQ(pauses[0].first, 0u);
+  EXPECT_EQ(pauses[0].second + 1, plan[0].samples.size());
+  const PlannedSample& p = plan[0].samples.back();
+  EXPECT_EQ(p.dwell_s, 0.4);
+  // On the bar (y = 80) within 4 mm of the corner: the part ends where the
+  // bar's footprint no longer fits (the chord there runs down the leg).
+  EXPECT_NEAR(p.medial.point.y(), 80.0, 1e-9);
+  EXPECT_LT((p.medial.point - kTurnCorner).norm(), 4.0) << p.medial.point.transpose();
+  for (const PlannedSample& q : plan[0].samples) {
+    EXPECT_LE((p.medial.point - kTurnCorner).norm(), (q.medial.point - kTurnCorner).norm() + 1e-9);
+  }
+}
+
+// The pause at a corner the brush turns at: in the one run, the sample
+// where the heading changes from along the bar (+x) to down the leg (-y).
+TEST(CornerPause, TheBrushPausesWhereItTurns) {
+  PlannerOptions o;
+  o.corner_gesture = CornerGesture::kTurn;
+  o.corner_pause_s = 0.4;
+  const std::vector<StrokeTrajectory> plan = PlanOne(HorizontalTurn(), o);
+  ASSERT_EQ(plan.size(), 1u);
+  const auto pauses = Pauses(plan);
+  ASSERT_EQ(pauses.size(), 1u);
+  const std::size_t i = pauses[0].second;
+  const std::vector<PlannedSample>& run = plan[0].samples;
+  ASSERT_LT(i + 1, run.size());
+  // The bar's medial axis is y = 80 up to x = 60, the leg's x = 60 below
+  // y = 80: the paused sample is the bar's last, the next one the leg's.
+  EXPECT_NEAR(run[i].medial.point.y(), 80.0, 1e-9);
+  EXPECT_LT(run[i].medial.point.x(), 60.0);
+  EXPECT_GT(run[i].medial.point.x(), 56.0) << "within 4 mm of the corner";
+  EXPECT_NEAR(run[i + 1].medial.point.x(), 60.0, 1e-9);
+  EXPECT_LT(run[i + 1].medial.point.y(), 80.0);
+  for (std::size_t j = 0; j < i; ++j) EXPECT_NEAR(run[j].medial.point.y(), 80.0, 1e-9) << j;
+}
+
+// The turn a flicked hook runs through: the sample nearest the hook's root.
+TEST(CornerPause, TheBrushPausesBeforeTheFlick) {
+  PlannerOptions o;
+  o.hook_flick_mm = 12.0;
+  o.corner_pause_s = 0.3;
+  const std::vector<StrokeTrajectory> plan = PlanOne(VerticalHook(), o);
+  ASSERT_EQ(plan.size(), 1u);
+  const auto pauses = Pauses(plan);
+  ASSERT_EQ(pauses.size(), 1u);
+  const Vec2 root(50, 51);
+  const PlannedSample& p = plan[0].samples[pauses[0].second];
+  EXPECT_EQ(p.dwell_s, 0.3);
+  EXPECT_LT((p.medial.point - root).norm(), 1.0) << p.medial.point.transpose();
+}
+
+// No pause where nothing turns (a straight bar, a gentle bend), nor with
+// the option off, and the plan is otherwise the same as without it.
+TEST(CornerPause, NoPauseWithoutATurnOrWithTheOptionOff) {
+  PlannerOptions o;
+  o.corner_pause_s = 0.5;
+  CharacterStroke bar;
+  bar.outline = {Vec2(20, 77), Vec2(70, 77), Vec2(70, 83), Vec2(20, 83)};
+  bar.median = {Vec2(22, 80), Vec2(68, 80)};
+  EXPECT_TRUE(Pauses(PlanOne(bar, o)).empty());
+  // A bend of 30 deg, under split_turn_deg (60).
+  CharacterStroke bend;
+  bend.outline = {Vec2(20, 77), Vec2(44.2, 77), Vec2(69.43, 62.4), Vec2(72.43, 67.6), Vec2(45.8, 83),
+                  Vec2(20, 83)};
+  bend.median = {Vec2(22, 80), Vec2(45, 80), Vec2(69.2, 66.0)};
+  ASSERT_EQ(PlanOne(bend, o).size(), 1u);
+  EXPECT_TRUE(Pauses(PlanOne(bend, o)).empty());
+  for (const CornerGesture gesture : {CornerGesture::kLift, CornerGesture::kTurn}) {
+    PlannerOptions off;
+    off.corner_gesture = gesture;
+    EXPECT_TRUE(Pauses(PlanOne(HorizontalTurn(), off)).empty());
+    PlannerOptions on = off;
+    on.corner_pause_s = 0.5;
+    const std::vector<StrokeTrajectory> a = PlanOne(HorizontalTurn(), off);
+    const std::vector<StrokeTrajectory> b = PlanOne(HorizontalTurn(), on);
+    ASSERT_EQ(a.size(), b.size());
+    for (std::size_t k = 0; k < a.size(); ++k) {
+      ASSERT_EQ(a[k].samples.size(), b[k].samples.size());
+      for (std::size_t i = 0; i < a[k].samples.size(); ++i) {
+        EXPECT_EQ(a[k].samples[i].tool, b[k].samples[i].tool);
+        EXPECT_EQ(a[k].samples[i].pressure_mm, b[k].samples[i].pressure_mm);
+      }
+    }
+  }
+}
+
 TEST(Gestures, OptionsAreChecked) {
   PlannerOptions o;
   o.hook_flick_mm = -1.0;
   EXPECT_THROW(o.Check(), Error);
+  o = PlannerOptions();
+  o.corner_pause_s = -0.1;
+  EXPECT_THAT(test::ErrorOf([&] { o.Check(); }), ::testing::HasSubstr("corner_pause_s"));
   o = PlannerOptions();
   o.inclination_candidates = 1;
   EXPECT_THROW(o.Check(), Error);

@@ -1,6 +1,7 @@
 #include "planner/plan_file.h"
 
 #include <array>
+#include <cmath>
 #include <filesystem>
 #include <numbers>
 
@@ -113,7 +114,7 @@ void WritePlanFile(const std::string& path, const PlanFileData& input, bool repl
             }
           }
           const std::size_t n = s.samples.size();
-          std::vector<double> medial, centre, sw, d, t, md, mt, heading, arc, outside, fp;
+          std::vector<double> medial, centre, sw, d, t, md, mt, heading, arc, outside, dwell, fp;
           std::vector<std::uint8_t> out_of_range;
           for (const PlannedSample& p : s.samples) {
             medial.insert(medial.end(), {p.medial.point.x(), p.medial.point.y()});
@@ -126,6 +127,7 @@ void WritePlanFile(const std::string& path, const PlanFileData& input, bool repl
             heading.push_back(p.heading_deg);
             arc.push_back(p.medial.arc_mm);
             outside.push_back(p.outside_mm);
+            dwell.push_back(p.dwell_s);
             out_of_range.push_back(p.out_of_range ? 1 : 0);
             for (const Vec2& v : p.footprint) fp.insert(fp.end(), {v.x(), v.y()});
           }
@@ -140,6 +142,7 @@ void WritePlanFile(const std::string& path, const PlanFileData& input, bool repl
           g.Write<double>("heading_deg", {U(n)}, heading, "deg");
           g.Write<double>("outside_mm", {U(n)}, outside, "mm");
           g.Write<std::uint8_t>("out_of_range", {U(n)}, out_of_range, "1");
+          g.Write<double>("dwell_s", {U(n)}, dwell, "s");
           g.Write<double>("footprints", {U(n), 8, 2}, fp, "mm");
           if (!plan.poses.empty()) {
             std::vector<double> poses;
@@ -251,10 +254,13 @@ PlanFileData ReadPlanFile(const std::string& path) {
     const std::vector<std::uint8_t> out_of_range =
         g.Exists("out_of_range") ? g.OpenDataset("out_of_range").Read<std::uint8_t>()
                                  : std::vector<std::uint8_t>(medial.size(), 0);
+    // Files written before the corner pause have no dwell: none.
+    const std::vector<double> dwell = g.Exists("dwell_s") ? g.OpenDataset("dwell_s").Read<double>()
+                                                          : std::vector<double>(medial.size(), 0.0);
     const std::size_t n = medial.size();
     if (centres.size() != n || sw.size() != n || d.size() != n || t.size() != n ||
         heading.size() != n || arc.size() != n || fp.size() != 16 * n ||
-        out_of_range.size() != n) {
+        out_of_range.size() != n || dwell.size() != n) {
       throw Error(path + ": /strokes/" + std::to_string(k) + ": datasets of different lengths");
     }
     std::vector<double> poses;
@@ -280,6 +286,11 @@ PlanFileData ReadPlanFile(const std::string& path) {
       p.inclination_deg = t[i];
       p.heading_deg = heading[i];
       p.out_of_range = out_of_range[i] != 0;
+      if (!std::isfinite(dwell[i]) || dwell[i] < 0.0) {
+        throw Error(path + ": /strokes/" + std::to_string(k) + "/dwell_s: sample " +
+                    std::to_string(i) + " has a negative or non-finite dwell");
+      }
+      p.dwell_s = dwell[i];
       s.out_of_range += p.out_of_range;
       for (int v = 0; v < 8; ++v) p.footprint[v] = Vec2(fp[16 * i + 2 * v], fp[16 * i + 2 * v + 1]);
       s.samples.push_back(p);

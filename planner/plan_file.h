@@ -100,7 +100,7 @@ inline constexpr const char* kPlanWritingGroup = "/writing";
 void WritePlanFile(const std::string& path, const PlanFileData& plan, bool replace = false);
 
 // Reads what WritePlanFile wrote (strokes with outline, median, samples'
-// centre, SW, d, θ, heading, footprints; poses, and from them the tool
+// centre, SW, d, θ, heading, dwell, footprints; poses, and from them the tool
 // points in the sheet frame; figures; program, sheet, writing record).
 // Throws brushlab::Error naming the file and the HDF5 path.
 PlanFileData ReadPlanFile(const std::string& path);

@@ -209,6 +209,59 @@ TEST(PlanFile, ReadsBackWhatWasWrittenWithTheToolPointsFromThePoses) {
   EXPECT_FALSE(back.writing.has_value());
 }
 
+// The corner pause: each sample's dwell in /strokes/<k>/dwell_s (seconds),
+// read by the HDF5 C API; a file another tool wrote without it (as files
+// before it were) reads as no pause, and one whose dwell it set reads as set.
+TEST(PlanFile, TheCornerPauseRoundTripsThroughTheHdf5CApi) {
+  test::TempDir dir;
+  const std::string path = dir.File("plan.h5");
+  PlanFileData plan = SmallPlan();
+  plan.strokes[1].samples[2].dwell_s = 0.75;
+  WritePlanFile(path, plan);
+  std::vector<std::uint64_t> shape;
+  EXPECT_EQ(c_api::ReadDoubles(path, "/strokes/1/dwell_s", &shape),
+            (std::vector<double>{0.0, 0.0, 0.75, 0.0}));
+  EXPECT_EQ(shape, (std::vector<std::uint64_t>{4}));
+  EXPECT_EQ(c_api::ReadDoubles(path, "/strokes/0/dwell_s"), (std::vector<double>{0.0, 0.0, 0.0}));
+  EXPECT_EQ(c_api::StringAttribute(path, "/strokes/1/dwell_s", "units"), "s");
+  EXPECT_EQ(ReadPlanFile(path).strokes[1].samples[2].dwell_s, 0.75);
+
+  const auto rewrite_dwell = [&](const std::vector<double>* dwell) {
+    const hid_t file = H5Fopen(path.c_str(), H5F_ACC_RDWR, H5P_DEFAULT);
+    ASSERT_GE(file, 0);
+    if (H5Lexists(file, "/strokes/1/dwell_s", H5P_DEFAULT) > 0) {
+      EXPECT_GE(H5Ldelete(file, "/strokes/1/dwell_s", H5P_DEFAULT), 0);
+    }
+    if (dwell != nullptr) {
+      const hsize_t n = dwell->size();
+      EXPECT_GE(H5LTmake_dataset_double(file, "/strokes/1/dwell_s", 1, &n, dwell->data()), 0);
+    }
+    H5Fclose(file);
+  };
+  rewrite_dwell(nullptr);
+  for (const PlannedSample& p : ReadPlanFile(path).strokes[1].samples) EXPECT_EQ(p.dwell_s, 0.0);
+  const std::vector<double> set = {0.0, 1.25, 0.0, 0.0};
+  rewrite_dwell(&set);
+  const PlanFileData back = ReadPlanFile(path);
+  for (std::size_t i = 0; i < 4; ++i) EXPECT_EQ(back.strokes[1].samples[i].dwell_s, set[i]);
+  const std::vector<double> negative = {0.0, -1.0, 0.0, 0.0};
+  rewrite_dwell(&negative);
+  try {
+    ReadPlanFile(path);
+    FAIL() << "no error";
+  } catch (const Error& e) {
+    EXPECT_THAT(e.what(), HasSubstr("plan.h5: /strokes/1/dwell_s: sample 1 has a negative"));
+  }
+  const std::vector<double> short_dwell = {0.0, 1.0};
+  rewrite_dwell(&short_dwell);
+  try {
+    ReadPlanFile(path);
+    FAIL() << "no error";
+  } catch (const Error& e) {
+    EXPECT_THAT(e.what(), HasSubstr("plan.h5: /strokes/1: datasets of different lengths"));
+  }
+}
+
 TEST(PlanFile, BadFilesAreRefusedNamingTheFile) {
   test::TempDir dir;
   const std::string path = dir.File("plan.h5");

@@ -183,6 +183,7 @@ PlanFileData MakePlanFile(const RequestedCharacters& characters, const PlanReque
                   {"max_inclination_rate_deg_per_mm", planner.max_inclination_rate_deg_per_mm},
                   {"corner_turn", planner.corner_gesture == CornerGesture::kTurn ? 1.0 : 0.0},
                   {"hook_flick_mm", planner.hook_flick_mm},
+                  {"corner_pause_s", planner.corner_pause_s},
                   {"vary_inclination", planner.vary_inclination ? 1.0 : 0.0},
                   {"size_mm", options.passage.size_mm},
                   {"px_per_mm", options.check.simulation.px_per_mm}};

@@ -142,6 +142,10 @@ RobotProgram MakePlanProgram(const std::vector<StrokeTrajectory>& strokes,
               << s.samples[i].inclination_deg;
       add(Waypoint::Kind::kFeed, pose,
           same_xy ? layout.plunge_feed_mm_per_min : layout.draw_feed_mm_per_min, 0, comment.str());
+      if (s.samples[i].dwell_s > 0.0) {
+        add(Waypoint::Kind::kDwell, pose, 0, s.samples[i].dwell_s,
+            "pause at sample " + std::to_string(i));
+      }
     }
     const Pose5 last = w.back().pose;
     Pose5 lift = last;

@@ -10,7 +10,8 @@
 // Per stroke: travel lifted to above the first sample's tool point with
 // A/B of its (θ, heading) already set; down to the tip at safe height;
 // plunge until the tip just touches (insertion 0); then one G1 per sample
-// to (tool point, z = ToolPointZ(d, θ, L), A, B of (θ, heading)); straight
+// to (tool point, z = ToolPointZ(d, θ, L), A, B of (θ, heading)), and after
+// a sample with a dwell (the corner pause) G4 P<dwell_s> there; straight
 // up to safe height, up to travel height; G4 P0.01 as the stroke's
 // completion marker. The block's title "stroke N: character C stroke K,
 // sheet S" names the stroke for the controller (and the virtual robot).

@@ -123,6 +123,63 @@ TEST(PlanProgram, LinuxCncReadsTheSamplesPosesInOrder) {
   }
 }
 
+// The corner pause: LinuxCNC's interpreter dwells, for the planned
+// seconds, right after the move to the paused sample and before any other
+// move; no other sample is followed by a dwell but the strokes' completion
+// markers.
+TEST(PlanProgram, LinuxCncDwellsAtThePausedSamples) {
+  const LayoutOptions layout;
+  std::vector<StrokeTrajectory> strokes = TwoCharacters();
+  strokes[0].samples[5].dwell_s = 0.8;
+  strokes[2].samples[9].dwell_s = 1.5;
+  const std::vector<test::Rs274Call> calls = test::RunRs274(ToGcode(MakePlanProgram(strokes, layout)));
+  std::vector<std::pair<const test::Rs274Call*, double>> pauses;  // the move before, seconds
+  const test::Rs274Call* last_move = nullptr;
+  for (const test::Rs274Call& c : calls) {
+    if (c.name == "STRAIGHT_FEED" || c.name == "STRAIGHT_TRAVERSE") last_move = &c;
+    if (c.name != "DWELL" || c.args.size() != 1) continue;
+    if (std::abs(c.args[0] - kStrokeEndDwellS) < 1e-9 || std::abs(c.args[0] - layout.ink_dip_s) < 1e-9) {
+      continue;
+    }
+    pauses.emplace_back(last_move, c.args[0]);
+  }
+  ASSERT_EQ(pauses.size(), 2u);
+  ASSERT_NE(pauses[0].first, nullptr);
+  EXPECT_EQ(pauses[0].first->name, "STRAIGHT_FEED");
+  EXPECT_TRUE(SamePose(*pauses[0].first, ExpectedPose(strokes[0].samples[5], layout)));
+  EXPECT_NEAR(pauses[0].second, 0.8, 1e-9);
+  ASSERT_NE(pauses[1].first, nullptr);
+  EXPECT_TRUE(SamePose(*pauses[1].first, ExpectedPose(strokes[2].samples[9], layout)));
+  EXPECT_NEAR(pauses[1].second, 1.5, 1e-9);
+}
+
+// The virtual robot's GRBL controller reads the pause's G4 P as seconds
+// (GRBL 1.1) and holds the brush pressed at the paused sample: its ink
+// trace has that dwell at the sample's tool point and insertion, and no
+// other contact dwells.
+TEST(PlanProgram, TheVirtualRobotDwellsPressedAtThePausedSample) {
+  const LayoutOptions layout;
+  StrokeTrajectory s = Straight(0, 0, Vec2(150, 150), 0, 21, 1.0, 4.0, 10.0, 10.0);
+  s.samples[12].dwell_s = 0.6;
+  std::vector<std::string> lines;
+  for (const ProgramLine& line : ToProgramLines(MakePlanProgram({s}, layout))) lines.push_back(line.text);
+  VirtualWritingOptions options;
+  options.placement_error = false;
+  const VirtualInk ink = RunOnVirtualRobot(lines, layout, options);
+  EXPECT_EQ(ink.touchdowns, 1);
+  std::vector<ContactSample> dwelt;
+  for (const InkTrace& t : ink.traces) {
+    for (const ContactSample& c : t.samples) {
+      if (c.dwell_s > 0.0) dwelt.push_back(c);
+    }
+  }
+  ASSERT_EQ(dwelt.size(), 1u);
+  EXPECT_NEAR(dwelt[0].dwell_s, 0.6, 1e-9);
+  EXPECT_NEAR(dwelt[0].x_mm, s.samples[12].tool.x(), 1e-3);
+  EXPECT_NEAR(dwelt[0].y_mm, s.samples[12].tool.y(), 1e-3);
+  EXPECT_NEAR(dwelt[0].pressure_mm, s.samples[12].pressure_mm, 1e-3);
+}
+
 TEST(PlanProgram, BadStrokesNameTheCharacterAndTheStroke) {
   const LayoutOptions layout;
   EXPECT_THROW(MakePlanProgram({}, layout), Error);

@@ -275,6 +275,8 @@ PlanFileData RefinePlan(const PlanFileData& parent, const std::string& parent_pa
         const PlannedSample& q = s.samples[i];
         const bool last = i + 1 == s.samples.size();
         if (!last && (q.tool - kept.back().tool).dot(Forward(q.heading_deg)) <= o.min_advance_mm) {
+          // A corner pause stays where the brush now stops.
+          kept.back().dwell_s = std::max(kept.back().dwell_s, q.dwell_s);
           ++sum.dropped;
           continue;
         }

@@ -4,6 +4,7 @@
 #include <cmath>
 #include <limits>
 #include <numbers>
+#include <optional>
 #include <sstream>
 
 #include "datasets/error.h"
@@ -598,6 +599,8 @@ void PlannerOptions::Check() const {
   require(max_pressure_rate >= 0.0 && max_inclination_rate_deg_per_mm >= 0.0,
           "rate limits must be >= 0 (0 = unlimited)");
   require(hook_flick_mm >= 0.0, "hook_flick_mm must be >= 0");
+  require(std::isfinite(corner_pause_s) && corner_pause_s >= 0.0,
+          "corner_pause_s must be a finite number >= 0");
   require(inclination_candidates >= 2, "inclination_candidates must be >= 2");
   require(!vary_inclination || max_inclination_rate_deg_per_mm > 0.0,
           "vary_inclination needs max_inclination_rate_deg_per_mm > 0 (a jump of θ moves the "
@@ -885,6 +888,33 @@ std::vector<Polyline2> SplitAtSharpTurns(const Polyline2& median, double turn_de
   return parts;
 }
 
+namespace {
+
+// PlannerOptions::corner_pause_s on the samples that part `part` of
+// `num_parts` wrote into `run` (from sample `written_from` on): the last
+// one when another part follows (the brush turns or lifts there), and the
+// one nearest `hook_turn` (the turn a flicked hook runs through) in the
+// last part.
+void MarkCornerPauses(std::size_t num_parts, std::size_t part,
+                      const std::optional<Vec2>& hook_turn, double pause_s,
+                      std::size_t written_from, StrokeTrajectory* run) {
+  std::vector<PlannedSample>& samples = run->samples;
+  if (pause_s <= 0.0 || written_from >= samples.size()) return;
+  if (part + 1 < num_parts) samples.back().dwell_s = pause_s;
+  if (part + 1 == num_parts && hook_turn) {
+    std::size_t nearest = written_from;
+    for (std::size_t i = written_from; i < samples.size(); ++i) {
+      if ((samples[i].medial.point - *hook_turn).squaredNorm() <
+          (samples[nearest].medial.point - *hook_turn).squaredNorm()) {
+        nearest = i;
+      }
+    }
+    samples[nearest].dwell_s = pause_s;
+  }
+}
+
+}  // namespace
+
 std::vector<StrokeTrajectory> PlanCharacters(const std::vector<Character>& characters,
                                              const FootprintModel& model,
                                              const PlannerOptions& options) {
@@ -897,8 +927,10 @@ std::vector<StrokeTrajectory> PlanCharacters(const std::vector<Character>& chara
           split && stroke.median_width.empty() ? SplitAtSharpTurns(stroke.median, options.split_turn_deg, options.split_window_mm)
                 : std::vector<Polyline2>{stroke.median};
       // The flick of a hook: no lift before a short last part.
+      std::optional<Vec2> hook_turn;
       if (parts.size() > 1 && options.hook_flick_mm > 0.0 &&
           PolylineLength(parts.back()) < options.hook_flick_mm) {
+        hook_turn = parts.back().front();
         Polyline2& before = parts[parts.size() - 2];
         before.insert(before.end(), parts.back().begin() + 1, parts.back().end());
         parts.pop_back();
@@ -909,6 +941,7 @@ std::vector<StrokeTrajectory> PlanCharacters(const std::vector<Character>& chara
         CharacterStroke piece{stroke.outline, stroke.holes, parts[p],
                               parts.size() == 1 ? stroke.median_width : std::vector<double>{}};
         StrokeTrajectory s = PlanStroke(piece, model, options);
+        std::size_t written_from = 0;
         s.character = static_cast<int>(c);
         s.stroke = static_cast<int>(k);
         s.part = turn ? 0 : static_cast<int>(p);
@@ -931,6 +964,7 @@ std::vector<StrokeTrajectory> PlanCharacters(const std::vector<Character>& chara
               ++first;
             }
           }
+          written_from = run.samples.size();
           for (std::size_t j = first; j < s.samples.size(); ++j) {
             PlannedSample sample = s.samples[j];
             sample.medial.arc_mm += offset_mm;
@@ -944,6 +978,8 @@ std::vector<StrokeTrajectory> PlanCharacters(const std::vector<Character>& chara
         } else {
           out.push_back(std::move(s));
         }
+        MarkCornerPauses(parts.size(), p, hook_turn, options.corner_pause_s, written_from,
+                         &out.back());
         offset_mm += PolylineLength(parts[p]);
       }
     }

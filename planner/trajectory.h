@@ -145,6 +145,13 @@ struct PlannerOptions {
   // the local outline without leaving it); false = θ at its lower bound.
   bool vary_inclination = false;
   int inclination_candidates = 10;
+  // kInside: the pause at a sharp turn (the turns that split a stroke,
+  // above, and the turn before a flicked hook): the brush stops at the
+  // sample that ends the part before the turn (the one nearest the turn
+  // for a hook) and stays pressed this long before it turns or lifts, as a
+  // calligrapher pauses at a corner, s, >= 0 (0 = no pause). Written as a
+  // G4 dwell at that sample (PlannedSample::dwell_s).
+  double corner_pause_s = 0.0;
   // kInside: the medial axis is extended at both ends along its end
   // directions by up to this much, stopping this far short of the outline
   // (`extend_clearance_mm`), so that the (shrunk) footprints reach into the
@@ -212,6 +219,9 @@ struct PlannedSample {
   // (d, θ) lies outside the model's training range (the footprint is an
   // extrapolation); only under RangePolicy::kReport.
   bool out_of_range = false;
+  // How long the brush stays at this sample, pressed, before it moves on
+  // (PlannerOptions::corner_pause_s), s; 0 = it moves on at once.
+  double dwell_s = 0.0;
   // Vertices 1..8, sheet frame, mm.
   std::array<Vec2, 8> footprint;
 };
