@@ -3,6 +3,7 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdint>
 #include <numbers>
@@ -178,6 +179,35 @@ TEST(PlanProgram, TheVirtualRobotDwellsPressedAtThePausedSample) {
   EXPECT_NEAR(dwelt[0].x_mm, s.samples[12].tool.x(), 1e-3);
   EXPECT_NEAR(dwelt[0].y_mm, s.samples[12].tool.y(), 1e-3);
   EXPECT_NEAR(dwelt[0].pressure_mm, s.samples[12].pressure_mm, 1e-3);
+}
+
+// What the virtual robot makes of the pause: the paused footprint darker
+// than the body (its ink condenses, brush_profile.h dwell_contrast and
+// dwell_time_constant_s), its area the same: the virtual brush does not
+// spread with time.
+TEST(PlanProgram, TheVirtualRobotDarkensThePausedFootprintOnly) {
+  const LayoutOptions layout;
+  StrokeTrajectory s = Straight(0, 0, Vec2(150, 150), 0, 21, 3.0, 3.0, 10.0, 10.0);
+  VirtualWritingOptions options;
+  options.placement_error = false;
+  RasterFrame frame;
+  frame.min_x_mm = 130;
+  frame.max_y_mm = 170;
+  frame.px_per_mm = 10;
+  frame.width_px = 60 * 10;
+  frame.height_px = 40 * 10;
+  const VirtualWriting plain = WriteWithVirtualRobot(MakePlanProgram({s}, layout), layout, frame, options);
+  s.samples[12].dwell_s = 1.5;
+  const VirtualWriting paused = WriteWithVirtualRobot(MakePlanProgram({s}, layout), layout, frame, options);
+  const BrushInk ink = ShippedBrushProfile("fresh").ink;
+  const double body = 255.0 * ink.body_transmittance;
+  const double darkened = body * (1.0 - ink.dwell_contrast * (1.0 - std::exp(-1.5 / ink.dwell_time_constant_s)));
+  const auto darkest = [](const VirtualWriting& w) {
+    return *std::min_element(w.grey.begin(), w.grey.end());
+  };
+  EXPECT_NEAR(darkest(plain), body, 1.0);
+  EXPECT_NEAR(darkest(paused), darkened, 1.0);
+  EXPECT_EQ(plain.ink.pixels, paused.ink.pixels);
 }
 
 TEST(PlanProgram, BadStrokesNameTheCharacterAndTheStroke) {
