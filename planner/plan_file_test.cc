@@ -239,7 +239,8 @@ TEST(PlanFile, TheCornerPauseRoundTripsThroughTheHdf5CApi) {
     H5Fclose(file);
   };
   rewrite_dwell(nullptr);
-  for (const PlannedSample& p : ReadPlanFile(path).strokes[1].samples) EXPECT_EQ(p.dwell_s, 0.0);
+  const PlanFileData old = ReadPlanFile(path);
+  for (const PlannedSample& p : old.strokes[1].samples) EXPECT_EQ(p.dwell_s, 0.0);
   const std::vector<double> set = {0.0, 1.25, 0.0, 0.0};
   rewrite_dwell(&set);
   const PlanFileData back = ReadPlanFile(path);
