@@ -100,6 +100,30 @@ TEST(Refinement, TheToolPointKeepsMovingForward) {
   EXPECT_EQ(kept.dropped, 0);
   EXPECT_GT(dropped.dropped, 0);
   EXPECT_EQ(backward_steps(forward), 0) << dropped.BriefReport();
+
+  // A corner pause on a sample that is not written stays in the stroke:
+  // the brush pauses at the kept sample before it instead.
+  PlanFileData paused = plan;
+  std::size_t stroke = 0, sample = 0;
+  for (std::size_t k = 0; k < plan.strokes.size() && sample == 0; ++k) {
+    if (forward.strokes[k].samples.size() == all.strokes[k].samples.size()) continue;
+    for (std::size_t i = 1; i < all.strokes[k].samples.size(); ++i) {
+      const Vec2& tool = all.strokes[k].samples[i].tool;
+      bool written = false;
+      for (const PlannedSample& q : forward.strokes[k].samples) written = written || q.tool == tool;
+      if (!written) {
+        stroke = k;
+        sample = i;
+        break;
+      }
+    }
+  }
+  ASSERT_GT(sample, 0u) << "no sample was dropped";
+  paused.strokes[stroke].samples[sample].dwell_s = 0.7;
+  const PlanFileData refined = RefinePlan(paused, path, a, test::FreshBrushModel(), o, nullptr);
+  int pauses = 0;
+  for (const PlannedSample& q : refined.strokes[stroke].samples) pauses += q.dwell_s == 0.7;
+  EXPECT_EQ(pauses, 1) << "stroke " << stroke << " sample " << sample;
 }
 
 }  // namespace
