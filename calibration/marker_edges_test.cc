@@ -15,7 +15,7 @@
 #include <opencv2/calib3d.hpp>
 #include <opencv2/imgproc.hpp>
 
-#include "datasets/error.h"
+#include "tests/test_support.h"
 
 namespace brushlab {
 namespace {
@@ -157,14 +157,11 @@ TEST(MarkerEdges, ALowContrastOrSmallMarkerHasNoCorners) {
 
 TEST(MarkerEdgeOptions, CheckNamesTheViolatedConstraint) {
   const auto error = [](const std::function<void(MarkerEdgeOptions&)>& change) {
-    MarkerEdgeOptions o;
-    change(o);
-    try {
+    return test::ErrorOf([&] {
+      MarkerEdgeOptions o;
+      change(o);
       o.Check();
-    } catch (const Error& e) {
-      return std::string(e.what());
-    }
-    return std::string();
+    });
   };
   EXPECT_EQ(error([](MarkerEdgeOptions&) {}), "");
   EXPECT_THAT(error([](MarkerEdgeOptions& o) { o.side_fraction = 1.0; }), ::testing::HasSubstr("side_fraction must be in (0, 1)"));

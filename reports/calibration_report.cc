@@ -252,10 +252,7 @@ ReportData Read(const std::string& session_path, const CalibrationReportOptions&
       if (const auto registration = ReadSheetRegistration(file.OpenGroup(group))) {
         sheet.figures.registration_status = RegistrationStatusToString(registration->status);
         sheet.figures.registration = registration->BriefReport();
-        for (const MarkMeasurement& m : registration->marks) {
-          sheet.figures.registration_marks.push_back(
-              {m.stroke, m.direction_deg, m.profiles, m.found, m.across_mm, m.residual_mm, m.used, m.why});
-        }
+        sheet.figures.registration_marks.assign(registration->marks.begin(), registration->marks.end());
       }
     }
     r.sheets.push_back(std::move(sheet));
@@ -1078,7 +1075,7 @@ void SheetsSection(const ReportData& r, std::ostringstream& h) {
       h << "\n<table class=\"registration-marks\" id=\"registration-marks-sheet" << f.sheet
         << "\"><tr><th>mark (stroke)</th><th>direction, deg</th><th>profiles found</th>"
            "<th>across, mm</th><th>residual, mm</th><th>used</th></tr>\n";
-      for (const SheetReportFigures::Mark& m : f.registration_marks) {
+      for (const MarkResidualRecord& m : f.registration_marks) {
         h << "<tr><td class=\"num\">" << m.stroke << "</td>" << html::NumberCell(m.direction_deg, 0)
           << "<td class=\"num\">" << m.found << " / " << m.profiles << "</td>" << html::NumberCell(m.across_mm, 3)
           << html::NumberCell(m.residual_mm, 3) << "<td>" << (m.used ? "yes" : "no: " + svg::Escape(m.why))
@@ -1150,7 +1147,7 @@ nlohmann::ordered_json Json(const ReportData& r) {
     std::vector<int> found;
     if (sheet.stored) found = sheet.stored->markers_found;
     ordered_json marks = ordered_json::array();
-    for (const SheetReportFigures::Mark& m : f.registration_marks) {
+    for (const MarkResidualRecord& m : f.registration_marks) {
       marks.push_back({{"stroke", m.stroke},
                        {"direction_deg", m.direction_deg},
                        {"profiles", m.profiles},

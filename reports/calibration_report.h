@@ -31,6 +31,7 @@
 #include <vector>
 
 #include "calibration/footprint_crop.h"
+#include "datasets/calibration_records.h"
 
 namespace brushlab {
 
@@ -79,28 +80,13 @@ struct SheetReportFigures {
   int unflagged = 0;
   int missing = 0;
   // The robot-to-sheet registration (calibration/sheet_registration.h):
-  // `registered`, `fallback`, `no_marks`, or "" for a sheet calibrated
+  // `registered`, `placed`, `fallback`, `no_marks`, or "" for a sheet calibrated
   // before registration; its one line (the transform, or the reason).
   std::string registration_status;
   std::string registration;
   // The sheet's registration marks as the calibration measured them
   // (/calibration/sheets/<k>/mark_residuals): shown here, not as footprints.
-  struct Mark {
-    int stroke = -1;
-    // Direction of travel, deg.
-    double direction_deg = 0.0;
-    // Profiles across the body tried and found.
-    int profiles = 0;
-    int found = 0;
-    // The body's centre across from the planned path, and its residual
-    // after the fit, mm; NaN where not measured or not fitted.
-    double across_mm = 0.0;
-    double residual_mm = 0.0;
-    bool used = false;
-    // Why it was not used ("" if used).
-    std::string why;
-  };
-  std::vector<Mark> registration_marks;
+  std::vector<MarkResidualRecord> registration_marks;
 };
 
 struct CalibrationReportSummary {

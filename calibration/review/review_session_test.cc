@@ -191,14 +191,11 @@ TEST(ReviewSession, BadEditsAndUnknownStrokesAreRefusedAndNothingIsWritten) {
 
 TEST(ReviewSessionOptions, CheckNamesTheViolatedConstraint) {
   const auto error = [](const std::function<void(ReviewSessionOptions&)>& change) {
-    ReviewSessionOptions o;
-    change(o);
-    try {
+    return test::ErrorOf([&] {
+      ReviewSessionOptions o;
+      change(o);
       o.Check();
-    } catch (const Error& e) {
-      return std::string(e.what());
-    }
-    return std::string();
+    });
   };
   EXPECT_EQ(error([](ReviewSessionOptions&) {}), "");
   EXPECT_THAT(error([](ReviewSessionOptions& o) { o.preview_max_px = 15; }), HasSubstr("preview_max_px must be >= 16"));
