@@ -201,11 +201,7 @@ std::vector<double> MarkResiduals(const MarkCost& cost, const double* p, double 
 // with the robot's repeatability across the stroke, mm.
 double ExpectedMarkScatter(const std::vector<double>& profile_residuals, double repeatability_mm) {
   if (profile_residuals.empty()) return repeatability_mm;
-  const double centre = UpperMedian(profile_residuals);
-  std::vector<double> deviations;
-  deviations.reserve(profile_residuals.size());
-  for (double v : profile_residuals) deviations.push_back(std::abs(v - centre));
-  const double sigma = 1.4826 * UpperMedian(deviations);
+  const double sigma = RobustSigma(profile_residuals, UpperMedian(profile_residuals));
   const double of_median = sigma / std::sqrt(static_cast<double>(profile_residuals.size()));
   return std::sqrt(of_median * of_median + repeatability_mm * repeatability_mm);
 }
@@ -742,10 +738,7 @@ bool ChooseAlongOrigin(const std::vector<double>& reference_along_mm, const Regi
     if (std::isfinite(v)) along.push_back(v);
   }
   if (static_cast<int>(along.size()) < o.min_along_lines) return false;
-  const double centre = UpperMedian(along);
-  std::vector<double> deviations;
-  for (double v : along) deviations.push_back(std::abs(v - centre));
-  r->along_scatter_mm = 1.4826 * UpperMedian(deviations);
+  r->along_scatter_mm = RobustSigma(along, UpperMedian(along));
   const double limit = std::max(o.min_along_scatter_mm, o.along_scatter_factor * r->path_error_mm);
   r->along_from_reference = r->along_scatter_mm > limit;
   r->reason += "; along, " + std::string(r->along_from_reference ? "each footprint's reference line" : "the registered dwell") +

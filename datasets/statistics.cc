@@ -55,6 +55,13 @@ template double PercentOrderStatisticInPlace(std::vector<double>& values, int pe
 
 double UpperMedian(std::vector<double> values) { return UpperMedianInPlace(values); }
 
+double RobustSigma(const std::vector<double>& values, double centre) {
+  std::vector<double> deviations;
+  deviations.reserve(values.size());
+  for (double v : values) deviations.push_back(std::abs(v - centre));
+  return 1.4826 * UpperMedianInPlace(deviations);
+}
+
 double PercentOrderStatistic(std::vector<double> values, int percent) {
   return PercentOrderStatisticInPlace(values, percent);
 }

@@ -17,6 +17,11 @@ double Median(std::vector<double> values);
 // robust scales (1.4826 × MAD) of the extraction and registration use.
 double UpperMedian(std::vector<double> values);
 
+// The robust standard deviation of normally scattered values: 1.4826 times
+// the UpperMedian of their absolute deviations from `centre` (usually their
+// own UpperMedian, which the caller has at hand).
+double RobustSigma(const std::vector<double>& values, double centre);
+
 // The q-quantile (q in [0, 1], clamped) as a measured value: the order
 // statistic at q (n - 1) rounded to the nearest, halves up.
 double Quantile(std::vector<double> values, double q);

@@ -28,6 +28,15 @@ TEST(UpperMedian, IsAMeasuredValue) {
   EXPECT_TRUE(std::isnan(UpperMedian({})));
 }
 
+// 1, 2, 4, 7, 100 about their upper median 4: deviations 0, 2, 3, 3, 96,
+// whose upper median is 3 (the outlier does not count); about 0: 4.
+TEST(RobustSigma, IsTheScaledMedianAbsoluteDeviationFromTheCentre) {
+  const std::vector<double> values = {7, 1, 100, 4, 2};
+  EXPECT_DOUBLE_EQ(RobustSigma(values, 4.0), 1.4826 * 3);
+  EXPECT_DOUBLE_EQ(RobustSigma(values, 0.0), 1.4826 * 4);
+  EXPECT_TRUE(std::isnan(RobustSigma({}, 0.0)));
+}
+
 TEST(PercentOrderStatistic, IsTheValueAtNTimesPercentRoundedDown) {
   // Sorted {1, ..., 8}: 8 * 75 / 100 = 6 -> 7; 8 * 70 / 100 = 5.6 -> 5 -> 6.
   const std::vector<double> eight = {8, 3, 6, 1, 7, 2, 5, 4};

@@ -193,9 +193,7 @@ Levels MeasureLevels(const Patch& p, const StrokeBody& stroke_body, const BodySi
   out.r_tip = r_tip;
   out.body = UpperMedian(body_values);
   out.dwell = UpperMedian(dwell_values);
-  std::vector<double> deviation;
-  for (double x : body_values) deviation.push_back(std::abs(x - out.body));
-  out.noise = std::max(kMinNoise, kMadToSigma * UpperMedian(deviation));
+  out.noise = std::max(kMinNoise, RobustSigma(body_values, out.body));
   // The pixel noise (what the edges' positions suffer from), apart from the
   // ink's slow unevenness: the body's pixels less their smoothed values.
   out.pixel_noise = out.noise;
