@@ -305,7 +305,7 @@ std::vector<FamilySummary> RunBenchmarkFamily(const std::string& family,
           comparison.Add(m.errors[i]);
           photo.Add(m.errors[i]);
           if (options.per_stroke) say(BenchmarkStrokeLine(m.strokes[i], m.extracted[i], m.errors[i], p.brush, 0.0));
-          if (!options.dump_dir.empty() && m.extracted[i].found) {
+          if (!options.dump_dir.empty()) {
             WriteBenchmarkOverlay(m.gray, m.homography, m.strokes[i], 0.0, p.brush, m.extracted[i],
                                   options.dump_dir + "/" + family + "-" + BenchmarkSplitToString(split) +
                                       "-" + std::to_string(index) + "-stroke-" +

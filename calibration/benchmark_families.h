@@ -97,8 +97,8 @@ struct FamilyRunOptions {
   // Report every stroke's errors and the extraction's reasons
   // (BenchmarkStrokeLine).
   bool per_stroke = false;
-  // Folder for a close-up per footprint (BenchmarkOverlay), named
-  // <family>-<split>-<index>-stroke-<n>.png; "" = none.
+  // Folder for a close-up per footprint, found or missing (BenchmarkOverlay),
+  // named <family>-<split>-<index>-stroke-<n>.png; "" = none.
   std::string dump_dir;
   std::function<void(const std::string&)> progress;
 

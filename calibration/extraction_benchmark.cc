@@ -626,7 +626,7 @@ ScenarioSummary RunBenchmarkScenario(const BenchmarkScenario& scenario,
       comparison.Add(m.errors[i]);
       if (m.extracted[i].found && m.extracted[i].flags == 0) fitted.emplace_back(s, m.extracted[i].vertices);
       if (options.per_stroke) say(BenchmarkStrokeLine(s, m.extracted[i], m.errors[i], profile, offset[s.stroke]));
-      if (!options.dump_dir.empty() && m.extracted[i].found) {
+      if (!options.dump_dir.empty()) {
         WriteBenchmarkOverlay(m.gray, m.homography, s, offset[s.stroke], profile, m.extracted[i],
                               options.dump_dir + "/" + scenario.name + "-stroke-" +
                                   std::to_string(s.stroke) + ".png");

@@ -141,7 +141,8 @@ struct BenchmarkOptions {
   std::uint64_t seed = 1;
   // Report every stroke's vertex errors and diagnostics.
   bool per_stroke = false;
-  // Folder for a close-up per footprint (BenchmarkOverlay); "" = none.
+  // Folder for a close-up per footprint, found or missing (BenchmarkOverlay);
+  // "" = none.
   std::string dump_dir;
   ExtractionOptions extraction;
   // Marker detection and lens fit (e.g. lens.self_calibrate = false: a plain

@@ -102,9 +102,9 @@ void AddCalibrateBenchmark(CLI::App* calibrate) {
                   "Named scenarios: fit no lens to the markers (a plain homography: the figures "
                   "without the lens model).");
   bench->add_option("--dump", o.dump_dir,
-                    "Write a close-up per footprint to this folder: the photo in "
+                    "Write a close-up per footprint, found or missing, to this folder: the photo in "
                     "the true footprint frame, the true outline and vertices (green) and the "
-                    "extracted ones (red).");
+                    "extracted ones (red; none where missing).");
   bench->footer(
       "Examples:\n"
       "  brushlab calibrate benchmark                       # default, hard, placement\n"
