@@ -28,6 +28,25 @@ constexpr int kMinAroundPixels = 10;
 
 cv::Mat Disc(int size) { return cv::getStructuringElement(cv::MORPH_ELLIPSE, cv::Size(size, size)); }
 
+// The label under the centre line's dark run (rows r_tip..r_front, band
+// columns about cu), nearest its middle; 0 if none.
+int LabelUnderRun(const cv::Mat& labels, int r_tip, int r_front, int cu, int band) {
+  const int r_mid = (r_tip + r_front) / 2;
+  int best = 0;
+  int best_distance = std::numeric_limits<int>::max();
+  for (int r = r_tip; r <= r_front; ++r) {
+    for (int c = std::max(0, cu - band); c <= std::min(labels.cols - 1, cu + band); ++c) {
+      const int l = labels.at<int>(r, c);
+      const int distance = std::abs(r - r_mid) + std::abs(c - cu);
+      if (l > 0 && distance < best_distance) {
+        best_distance = distance;
+        best = l;
+      }
+    }
+  }
+  return best;
+}
+
 }  // namespace
 
 FootprintRegion FindDarkRegion(const Patch& p, const StrokeBody& stroke_body, const Blur& blur, const Levels& levels,
@@ -48,32 +67,37 @@ FootprintRegion FindDarkRegion(const Patch& p, const StrokeBody& stroke_body, co
     cv::dilate(edge, edge, Disc(kEdgeDilatePx));
   }
   const double t_lenient = body_level - o.threshold_fraction * (body_level - dwell_level);
-  cv::Mat dark = (p.smooth < t_lenient) & body & ~edge;
+  const cv::Mat by_level = (p.smooth < t_lenient) & body;
+  cv::Mat dark = by_level & ~edge;
   cv::morphologyEx(dark, dark, cv::MORPH_OPEN, Disc(kOpenPx));
   // A loose guard behind the tip: the edges bound the region.
   const int behind = static_cast<int>(std::ceil(o.behind_tip_mm * p.s + o.behind_tip_fraction * (r_front - r_tip)));
+  const int guard_row = std::max(0, r_tip - behind);
   cv::Mat behind_tip = dark.clone();
-  behind_tip.rowRange(std::max(0, r_tip - behind), behind_tip.rows).setTo(0);
-  dark.rowRange(0, std::max(0, r_tip - behind)).setTo(0);
-  const Components dark_components = LabelComponents(dark);
-  const cv::Mat& dl = dark_components.labels;
-  const int dn = dark_components.count();
-  int best = 0;
+  behind_tip.rowRange(guard_row, behind_tip.rows).setTo(0);
+  dark.rowRange(0, guard_row).setTo(0);
+  Components dark_components = LabelComponents(dark);
+  int best = LabelUnderRun(dark_components.labels, r_tip, r_front, cu, band);
+  // Mottled drying: where the footprint's own darkening varies as steeply
+  // as its edge, the edges cut its inside into pieces, and none under the
+  // run is a footprint's size. The level alone then bounds the region (the
+  // outline's edge fits, not the region, place the edges; a body patch it
+  // takes in shows no step there).
   {
-    // The label under the centre line's dark run, nearest its middle.
-    const int r_mid = (r_tip + r_front) / 2;
-    int best_distance = std::numeric_limits<int>::max();
-    for (int r = r_tip; r <= r_front; ++r) {
-      for (int c = std::max(0, cu - band); c <= std::min(p.r.cols - 1, cu + band); ++c) {
-        const int l = dl.at<int>(r, c);
-        const int distance = std::abs(r - r_mid) + std::abs(c - cu);
-        if (l > 0 && distance < best_distance) {
-          best_distance = distance;
-          best = l;
-        }
-      }
+    cv::Mat level_only;
+    cv::morphologyEx(by_level, level_only, cv::MORPH_OPEN, Disc(kOpenPx));
+    level_only.rowRange(0, guard_row).setTo(0);
+    Components level_components = LabelComponents(level_only);
+    const int level_best = LabelUnderRun(level_components.labels, r_tip, r_front, cu, band);
+    const int edge_bound_area = best > 0 ? dark_components.area[static_cast<std::size_t>(best)] : 0;
+    if (level_best > 0 && edge_bound_area < o.min_area_mm2 * p.s * p.s) {
+      dark = level_only;
+      dark_components = std::move(level_components);
+      best = level_best;
     }
   }
+  const cv::Mat& dl = dark_components.labels;
+  const int dn = dark_components.count();
   if (best == 0) {
     flags->Missing(0, "no dark region at the stroke's end");
     return out;

@@ -78,5 +78,42 @@ TEST(FindDarkRegion, AShallowDarkeningOfTheBodyIsNotAnotherFootprint) {
   EXPECT_TRUE(run.region.others.empty());
 }
 
+TEST(FindDarkRegion, AMottledFootprintWhoseInsideTheEdgesCutIntoPieces) {
+  SyntheticStroke d;
+  d.noise = 0.01;
+  // Mottled drying: the footprint's darkening in 0.4 mm squares, lighter
+  // by 0.15 and darker by 0.1 in turn (steps as steep as its own edge):
+  // the edges cut its inside into pieces far under a footprint's size.
+  cv::Mat inside_mask;
+  {
+    SyntheticStroke plain = d;
+    const Patch p = DrawPatch(plain);
+    cv::erode(Mask(p, d.Footprint()), inside_mask, cv::Mat::ones(5, 5, CV_8U));
+    const double cell = 0.4;
+    for (double u = d.body_u_mm - 2.0; u < d.body_u_mm + 2.0; u += cell) {
+      for (double v = d.v_tip_mm; v < d.v_wide_mm + d.front_mm; v += cell) {
+        const int c = static_cast<int>(std::lround(p.Col(u + 0.5 * cell)));
+        const int r = static_cast<int>(std::lround(p.Row(v + 0.5 * cell)));
+        if (r < 0 || r >= p.r.rows || c < 0 || c >= p.r.cols || !inside_mask.at<std::uint8_t>(r, c)) continue;
+        const bool light = (std::lround(u / cell) + std::lround(v / cell)) % 2 == 0;
+        d.others.push_back({{{u, v}, {u + cell, v}, {u + cell, v + cell}, {u, v + cell}},
+                            d.dwell_level + (light ? 0.15 : -0.1)});
+      }
+    }
+  }
+  ASSERT_GT(d.others.size(), 20u);
+  const testing::StageRun run = RunStages(d, Stage::kRegion);
+  ASSERT_FALSE(run.flags.missing()) << run.flags.why();
+  const Patch& p = run.patch;
+  cv::Mat inside;
+  cv::erode(Mask(p, d.Footprint()), inside, cv::Mat::ones(9, 9, CV_8U));
+  const double held = cv::countNonZero(inside & run.region.region) / static_cast<double>(cv::countNonZero(inside));
+  EXPECT_GT(held, 0.9);
+  const double half = 0.5 * d.body_width_mm;
+  const cv::Mat behind = Mask(p, {{d.body_u_mm - half, d.v_start_mm}, {d.body_u_mm + half, d.v_start_mm},
+                                  {d.body_u_mm + half, d.v_tip_mm - 0.5}, {d.body_u_mm - half, d.v_tip_mm - 0.5}});
+  EXPECT_LT(cv::countNonZero(behind & run.region.region), 0.01 * cv::countNonZero(behind));
+}
+
 }  // namespace
 }  // namespace brushlab::extraction
