@@ -177,6 +177,9 @@ void ExtractionOptions::Check() const {
   if (!(max_concavity_mm > 0)) throw Error("ExtractionOptions: max_concavity_mm must be > 0");
   if (!(max_across_offset_mm > 0)) throw Error("ExtractionOptions: max_across_offset_mm must be > 0");
   if (!(max_registered_across_mm > 0)) throw Error("ExtractionOptions: max_registered_across_mm must be > 0");
+  if (!(max_registered_across_widths >= 0 && max_registered_across_widths < 0.5)) {
+    throw Error("ExtractionOptions: max_registered_across_widths must be in [0, 0.5)");
+  }
   if (!(max_reference_along_mm > 0)) throw Error("ExtractionOptions: max_reference_along_mm must be > 0");
   if (threads < 0) throw Error("ExtractionOptions: threads must be >= 0");
   patch.Check();

@@ -160,6 +160,11 @@ struct ExtractionOptions {
   // the reference line's centre from the registered dwell position, before
   // the footprint is flagged far_from_plan and reference_disagrees, mm.
   double max_registered_across_mm = 1.0;
+  // ...the first plus this fraction of the body's width: an asymmetric
+  // brush (half-widths (1 -+ a) w / 2 about its tool point) stands its
+  // centre line a w / 2 aside, and its footprint keeps that offset; 0.2
+  // admits a up to 0.4.
+  double max_registered_across_widths = 0.2;
   double max_reference_along_mm = 0.5;
   // With origin_from_stroke: the origin along is the reference line's
   // centre where it is found (the registered dwell where not), for a robot

@@ -91,15 +91,17 @@ namespace {
 
 // The origin is the (registered) stroke's dwell position: the reference
 // line and the body's centre line are checks.
-DwellPosition PlaceRegisteredDwell(const PlannedStroke& stroke, double u_path, const ReferenceLine& line,
+DwellPosition PlaceRegisteredDwell(const PlannedStroke& stroke, const BodySides& sides, const ReferenceLine& line,
                                    const ExtractionOptions& o, FlagCollector* flags) {
   DwellPosition out;
+  const double u_path = sides.u_path_mm;
   out.u_path_mm = u_path;
   out.reference_end_offset_across_mm = line.end_offset_across_mm;
-  if (std::abs(u_path) > o.max_registered_across_mm) {
+  const double most = o.max_registered_across_mm + o.max_registered_across_widths * sides.full_width_mm;
+  if (std::abs(u_path) > most) {
     flags->Raise(kFlagFarFromPlan, "the body's centre line is " + Figure(u_path) +
-                                       " mm across from the registered tool path (a brush's offset is under " +
-                                       Figure(o.max_registered_across_mm) + " mm)");
+                                       " mm across from the registered tool path (a brush's offset, its "
+                                       "asymmetry's included, is under " + Figure(most) + " mm)");
   }
   out.x_mm = stroke.x_mm;
   out.y_mm = stroke.y_mm;
@@ -125,7 +127,7 @@ DwellPosition PlaceDwell(const PlannedStroke& stroke, const BodySides& sides, co
   DwellPosition out;
   const double u_path = sides.u_path_mm;
   out.u_path_mm = u_path;
-  if (o.origin_from_stroke) return PlaceRegisteredDwell(stroke, u_path, line, o, flags);
+  if (o.origin_from_stroke) return PlaceRegisteredDwell(stroke, sides, line, o, flags);
   // Across, the footprint frame's origin is the tool path: the body's
   // centre line follows the path the robot actually took (its deviations
   // across, a sheet placed off its frame), or on request the planned path

@@ -69,5 +69,27 @@ TEST(PlaceDwell, FlagsAFarBodyAndADisagreeingLine) {
   EXPECT_NEAR(run.dwell.reference_end_offset_across_mm, 3.8, 0.03);
 }
 
+TEST(PlaceDwell, ARegisteredOriginAdmitsAnAsymmetricBrushsOffsetByItsWidth) {
+  // An 8 mm wide body whose centre line stands 1.3 mm aside of the
+  // registered path: an asymmetric brush (a = 0.33), not a misplaced
+  // stroke; 3 mm aside is more than any brush's asymmetry.
+  ExtractionOptions registered;
+  registered.origin_from_stroke = true;
+  for (const double u : {1.3, -1.3, 3.0}) {
+    SyntheticStroke d;
+    d.body_width_mm = 8.0;
+    d.body_u_mm = u;
+    d.reference = false;
+    const testing::StageRun run = RunStages(d, Stage::kBody);
+    ASSERT_FALSE(run.flags.missing()) << run.flags.why();
+    EXPECT_NEAR(run.sides.full_width_mm, 8.0, 0.05);
+    FlagCollector flags;
+    const DwellPosition dwell = PlaceDwell(d.Stroke(), run.sides, run.line, registered, &flags);
+    EXPECT_EQ(dwell.u_origin_mm, 0.0);
+    EXPECT_NEAR(dwell.u_path_mm, u, 0.02);
+    EXPECT_EQ(flags.bits(), std::abs(u) < 2.0 ? 0u : kFlagFarFromPlan) << u << ": " << flags.why();
+  }
+}
+
 }  // namespace
 }  // namespace brushlab::extraction

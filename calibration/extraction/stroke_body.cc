@@ -174,6 +174,7 @@ BodySides FindBodySides(const Patch& p, const StrokeBody& stroke_body, const Pla
   // Keep the rows of full width (the ramp narrows the start).
   const double full_width = UpperMedian(widths);
   out.full_width_px = full_width;
+  out.full_width_mm = full_width / p.s;
   std::vector<double> full_centres;
   for (std::size_t i = 0; i < centres.size(); ++i) {
     if (AtFullWidth(widths[i], full_width, o)) full_centres.push_back(centres[i]);

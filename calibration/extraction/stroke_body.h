@@ -44,6 +44,7 @@ struct SideEdge {
 struct BodySides {
   std::vector<SideEdge> edges;  // rows of the full-pressure part whose two edges were found
   double full_width_px = 0;     // the body's width there (median)
+  double full_width_mm = 0;     // the same, mm
   double u_path_mm = 0;         // its centre line's u, plan frame (the path the robot took)
   SideLine left, right;         // straight sides fitted to the rows of full width
 };
