@@ -76,24 +76,29 @@ FootprintRegion FindDarkRegion(const Patch& p, const StrokeBody& stroke_body, co
   cv::Mat behind_tip = dark.clone();
   behind_tip.rowRange(guard_row, behind_tip.rows).setTo(0);
   dark.rowRange(0, guard_row).setTo(0);
-  Components dark_components = LabelComponents(dark);
+  const Components dark_components = LabelComponents(dark);
   int best = LabelUnderRun(dark_components.labels, r_tip, r_front, cu, band);
+  // The region's own components: the edge-bounded ones, or the level's.
+  const Components* region_components = &dark_components;
+  Components level_components;
   // Mottled drying: where the footprint's own darkening varies as steeply
   // as its edge, the edges cut its inside into pieces, and none under the
   // run is a footprint's size. The level alone then bounds the region (the
   // outline's edge fits, not the region, place the edges; a body patch it
-  // takes in shows no step there).
+  // takes in shows no step there). The other footprint-like regions stay
+  // the edge-bounded ones: such a body patch is no other footprint.
+  int other_skip = best;
   {
     cv::Mat level_only;
     cv::morphologyEx(by_level, level_only, cv::MORPH_OPEN, Disc(kOpenPx));
     level_only.rowRange(0, guard_row).setTo(0);
-    Components level_components = LabelComponents(level_only);
+    level_components = LabelComponents(level_only);
     const int level_best = LabelUnderRun(level_components.labels, r_tip, r_front, cu, band);
     const int edge_bound_area = best > 0 ? dark_components.area[static_cast<std::size_t>(best)] : 0;
     if (level_best > 0 && edge_bound_area < o.min_area_mm2 * p.s * p.s) {
-      dark = level_only;
-      dark_components = std::move(level_components);
+      region_components = &level_components;
       best = level_best;
+      other_skip = 0;
     }
   }
   const cv::Mat& dl = dark_components.labels;
@@ -102,7 +107,7 @@ FootprintRegion FindDarkRegion(const Patch& p, const StrokeBody& stroke_body, co
     flags->Missing(0, "no dark region at the stroke's end");
     return out;
   }
-  const int best_area = dark_components.area[static_cast<std::size_t>(best)];
+  const int best_area = region_components->area[static_cast<std::size_t>(best)];
   if (best_area < o.min_area_mm2 * p.s * p.s) {
     flags->Missing(0, "the dark region at the stroke's end is too small");
     return out;
@@ -156,7 +161,7 @@ FootprintRegion FindDarkRegion(const Patch& p, const StrokeBody& stroke_body, co
       return step_down > o.other_min_step * (body_level - dwell_level);
     };
     for (int l = 1; l < dn; ++l) {
-      if (l != best && footprint_like(dark_components, l)) {
+      if (l != other_skip && footprint_like(dark_components, l)) {
         out.others.push_back({dl == l, "another edge-bounded dark region of " +
                                            Figure(dark_components.area[static_cast<std::size_t>(l)] / (p.s * p.s)) +
                                            " mm2 on the stroke"});
@@ -172,7 +177,7 @@ FootprintRegion FindDarkRegion(const Patch& p, const StrokeBody& stroke_body, co
       }
     }
   }
-  out.region = dl == best;
+  out.region = region_components->labels == best;
   // Back over the edge band the barrier took away.
   cv::dilate(out.region, out.region, Disc(kRegrowPx));
   out.region &= body;
