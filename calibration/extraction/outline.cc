@@ -335,12 +335,13 @@ Outline TraceOutline(const Patch& p, const BodySides& sides, const Blur& blur, c
   // A footprint is convex; two overlapping ones (a stroke drawn twice,
   // stopping short the second time) make one dark region with a notch
   // where their outlines cross: the outline's deepest point inside its
-  // convex hull.
+  // convex hull. A split brush's tip leaves such a notch too (between its
+  // prongs): the eight vertices of a convex outline cannot hold it either.
   {
     const double concave = DeepestConcavity(smoothed);
     if (concave > options.max_concavity_mm) {
       flags->Raise(kFlagMultipleFootprints, "the outline is concave (" + Figure(concave) +
-                                                " mm deep): two footprints overlapping?");
+                                                " mm deep): two footprints overlapping, or a split tip?");
     }
   }
   // The tip as the half-way contour has it, before any apex restoration
