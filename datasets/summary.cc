@@ -2,6 +2,7 @@
 
 #include <cmath>
 #include <iomanip>
+#include <optional>
 #include <set>
 #include <sstream>
 
@@ -203,6 +204,19 @@ PlanSummary SummarizePlan(const std::string& path) {
     const std::string samples = std::to_string(k) + "/arc_mm";
     if (!strokes.IsDataset(samples)) throw Error(strokes.Where() + "/" + samples + ": missing");
     s.samples += strokes.OpenDataset(samples).num_elements();
+    const std::string dwell = std::to_string(k) + "/dwell_s";
+    if (strokes.IsDataset(dwell)) {
+      for (double v : strokes.OpenDataset(dwell).Read<double>()) {
+        s.pauses += v > 0.0;
+        s.pause_s += v > 0.0 ? v : 0.0;
+      }
+    }
+  }
+  if (file.IsGroup("/options")) {
+    const h5::Group options = file.OpenGroup("/options");
+    for (const std::string& name : options.AttributeNames()) {
+      s.options.emplace_back(name, options.GetDoubleAttribute(name));
+    }
   }
   if (file.IsDataset("/figures")) s.figures = PlanFiguresTable().Read(file.OpenDataset("/figures"));
   if (file.IsDataset("/program")) s.program_lines = file.OpenDataset("/program").num_elements();
@@ -214,6 +228,43 @@ PlanSummary SummarizePlan(const std::string& path) {
   }
   s.writing = ReadAcquisition(file, "/writing");
   return s;
+}
+
+std::string FormatPlanGestures(const std::vector<std::pair<std::string, double>>& options,
+                               std::size_t pauses, double pause_s) {
+  const auto value = [&](const char* name) -> std::optional<double> {
+    for (const auto& [n, v] : options) {
+      if (n == name) return v;
+    }
+    return std::nullopt;
+  };
+  const std::optional<double> turn = value("corner_turn");
+  const std::optional<double> flick = value("hook_flick_mm");
+  const std::optional<double> pause = value("corner_pause_s");
+  const std::optional<double> vary = value("vary_inclination");
+  if (!turn && !flick && !pause && !vary) return "not recorded";
+  std::ostringstream out;
+  out << std::setprecision(3) << std::defaultfloat;
+  out << "corner " << (turn.value_or(0.0) != 0.0 ? "turn" : "lift");
+  if (flick.value_or(0.0) > 0.0) {
+    out << ", hook flick within " << *flick << " mm";
+  } else {
+    out << ", no hook flick";
+  }
+  if (pause.value_or(0.0) > 0.0 || pauses > 0) {
+    out << ", corner pause " << pause.value_or(0.0) << " s at " << pauses << " sample"
+        << (pauses == 1 ? "" : "s") << " (" << std::fixed << std::setprecision(1) << pause_s
+        << " s)" << std::defaultfloat << std::setprecision(3);
+  } else {
+    out << ", no corner pause";
+  }
+  if (vary.value_or(0.0) != 0.0) {
+    out << ", inclination varied";
+    if (const std::optional<double> max = value("max_inclination_deg")) out << " up to " << *max << " deg";
+  } else {
+    out << ", no inclination gesture";
+  }
+  return out.str();
 }
 
 std::string FormatPlanSummary(const PlanSummary& s) {
@@ -228,6 +279,7 @@ std::string FormatPlanSummary(const PlanSummary& s) {
   out << "  strokes      " << s.strokes << " planned for " << s.characters << " character"
       << (s.characters == 1 ? "" : "s") << ", " << s.samples << " samples, "
       << s.samples_out_of_range << " outside the model's training range\n";
+  out << "  gestures     " << FormatPlanGestures(s.options, s.pauses, s.pause_s) << "\n";
   if (s.has_sheet) {
     out << "  sheet        " << s.sheet_width_mm << " x " << s.sheet_height_mm << " mm\n";
   }

@@ -75,6 +75,11 @@ struct PlanSummary {
   std::size_t strokes = 0;
   std::size_t samples = 0;
   std::int64_t samples_out_of_range = 0;
+  // The planner's options as /options holds them (name = value), and the
+  // corner pauses: samples with /strokes/<k>/dwell_s > 0 and their seconds.
+  std::vector<std::pair<std::string, double>> options;
+  std::size_t pauses = 0;
+  double pause_s = 0.0;
   std::vector<PlanFiguresRecord> figures;
   std::size_t program_lines = 0;
   bool has_sheet = false;
@@ -85,6 +90,14 @@ struct PlanSummary {
 };
 
 PlanSummary SummarizePlan(const std::string& path);
+
+// The gestures a plan was made with, from its options (corner_turn,
+// hook_flick_mm, corner_pause_s, vary_inclination, max_inclination_deg) and
+// its pauses: "corner lift, no hook flick, corner pause 0.5 s at 12 samples
+// (6.0 s), no inclination gesture"; "not recorded" for a plan
+// without these options.
+std::string FormatPlanGestures(const std::vector<std::pair<std::string, double>>& options,
+                               std::size_t pauses, double pause_s);
 std::string FormatPlanSummary(const PlanSummary& summary);
 
 // Summarises any brushlab file, whatever its kind.

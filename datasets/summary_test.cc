@@ -153,6 +153,27 @@ TEST(DescribeFile, SaysWhatAModelAndAPlanHold) {
   EXPECT_THAT(p, HasSubstr("strokes      2 planned for 1 character, 7 samples, 0 outside"));
   EXPECT_THAT(p, HasSubstr("check        simulated (-, brush -): coverage 0.950, outlying 0.040, IoU 0.900"));
   EXPECT_THAT(p, HasSubstr("writing      not written"));
+  EXPECT_THAT(p, HasSubstr("gestures     not recorded"));
+
+  // Its gestures: the options it was planned with and the pauses its samples hold.
+  {
+    h5::File file = h5::File::Open(dir.File("p.h5"), h5::File::Access::kReadWrite);
+    const h5::Group options = file.CreateGroup("/options");
+    options.SetAttribute("corner_turn", 1.0);
+    options.SetAttribute("hook_flick_mm", 10.0);
+    options.SetAttribute("corner_pause_s", 0.5);
+    options.SetAttribute("vary_inclination", 0.0);
+    file.OpenGroup("/strokes/0").Write<double>("dwell_s", {3}, {0, 0.5, 0}, "s");
+    file.OpenGroup("/strokes/1").Write<double>("dwell_s", {4}, {0.5, 0, 0, 0.5}, "s");
+    file.Close();
+  }
+  EXPECT_THAT(DescribeFile(dir.File("p.h5")),
+              HasSubstr("gestures     corner turn, hook flick within 10 mm, corner pause 0.5 s at 3 "
+                        "samples (1.5 s), no inclination gesture\n"));
+  EXPECT_EQ(FormatPlanGestures({{"corner_turn", 0.0}, {"hook_flick_mm", 0.0}, {"corner_pause_s", 0.0},
+                                {"vary_inclination", 1.0}, {"max_inclination_deg", 30.0}},
+                               0, 0.0),
+            "corner lift, no hook flick, no corner pause, inclination varied up to 30 deg");
 
   std::ofstream(dir.File("t.h5")) << "text";
   try {

@@ -311,6 +311,12 @@ PlanFileData ReadPlanFile(const std::string& path) {
       plan.figures.push_back(f);
     }
   }
+  if (file.IsGroup("/options")) {
+    const h5::Group options = file.OpenGroup("/options");
+    for (const std::string& name : options.AttributeNames()) {
+      plan.options.emplace_back(name, options.GetDoubleAttribute(name));
+    }
+  }
   if (file.IsGroup("/sheet")) {
     const h5::Group sheet = file.OpenGroup("/sheet");
     plan.has_sheet = true;

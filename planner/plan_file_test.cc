@@ -6,6 +6,7 @@
 #include <hdf5.h>
 #include <hdf5_hl.h>
 
+#include <algorithm>
 #include <fstream>
 
 #include "datasets/error.h"
@@ -195,6 +196,13 @@ TEST(PlanFile, ReadsBackWhatWasWrittenWithTheToolPointsFromThePoses) {
     }
   }
   EXPECT_EQ(back.poses, plan.poses);
+  // The planner's options (/options), whatever order the file lists them in:
+  // a refined plan, read from its parent's file, keeps them.
+  auto sorted = [](std::vector<std::pair<std::string, double>> v) {
+    std::sort(v.begin(), v.end());
+    return v;
+  };
+  EXPECT_EQ(sorted(back.options), sorted(plan.options));
   ASSERT_EQ(back.figures.size(), 1u);
   EXPECT_NEAR(back.figures[0].metrics.coverage(), 0.95, 1e-12);
   ASSERT_EQ(back.program.size(), 4u);

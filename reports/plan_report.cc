@@ -7,6 +7,7 @@
 
 #include "datasets/error.h"
 #include "datasets/file_transaction.h"
+#include "datasets/summary.h"
 #include "imaging/photo_io.h"
 #include "planner/assessment_file.h"
 #include "reports/html_page.h"
@@ -140,6 +141,15 @@ std::string MethodSection(const PlanFileData& plan, std::ostringstream* csv) {
     html << "</tr>\n";
   }
   html << "</table>\n";
+  std::size_t pauses = 0;
+  double pause_s = 0.0;
+  for (const StrokeTrajectory& s : plan.strokes) {
+    for (const PlannedSample& p : s.samples) {
+      pauses += p.dwell_s > 0.0;
+      pause_s += std::max(0.0, p.dwell_s);
+    }
+  }
+  html << "<p>Gestures: " << Escape(FormatPlanGestures(plan.options, pauses, pause_s)) << ".</p>\n";
   if (!plan.parent_plan_id.empty()) {
     html << "<p>Refinement " << plan.refinement << " of plan " << Escape(plan.parent_plan_id)
          << " (" << Escape(plan.parent_plan_file) << "): " << Escape(plan.refinement_summary)

@@ -5,6 +5,7 @@
 
 #include "reports/plan_report.h"
 
+#include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -27,6 +28,7 @@ namespace brushlab {
 namespace {
 
 namespace fs = std::filesystem;
+using ::testing::HasSubstr;
 
 std::size_t Count(const std::string& text, const std::string& what) {
   std::size_t n = 0;
@@ -115,6 +117,29 @@ TEST_F(PlanReport, ShowsEveryFigureOfThePlanFile) {
     EXPECT_EQ(points[k + 1], s.samples.size());
     k += 2;
   }
+}
+
+// The gestures the plan was made with and its corner pauses, as the plan
+// file records them.
+TEST_F(PlanReport, SaysWhichGesturesThePlanUses) {
+  const std::string path = dir_->File("yong.h5");
+  PlanFileData plan = ReadPlanFile(path);
+  const std::string out = dir_->File("report-gestures");
+  WritePlanReport(plan, path, out);
+  EXPECT_THAT(test::ReadFileText(out + "/index.html"),
+              HasSubstr("<p>Gestures: corner lift, no hook flick, no corner pause, no inclination "
+                        "gesture.</p>"));
+  for (auto& [name, value] : plan.options) {
+    if (name == "hook_flick_mm") value = 10.0;
+    if (name == "corner_pause_s") value = 0.5;
+  }
+  plan.strokes[0].samples[1].dwell_s = 0.5;
+  plan.strokes[1].samples[2].dwell_s = 0.5;
+  const std::string paused = dir_->File("report-paused");
+  WritePlanReport(plan, path, paused);
+  EXPECT_THAT(test::ReadFileText(paused + "/index.html"),
+              HasSubstr("<p>Gestures: corner lift, hook flick within 10 mm, corner pause 0.5 s at 2 "
+                        "samples (1.0 s), no inclination gesture.</p>"));
 }
 
 TEST_F(PlanReport, FormatsTheFiguresOneLineEach) {
