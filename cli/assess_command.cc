@@ -200,6 +200,9 @@ void RegisterAssessCommand(CLI::App& app) {
   loop_command->add_option("--min-advance-mm", loop->refinement.min_advance_mm,
                            "plan refine's --min-advance-mm.")
       ->capture_default_str();
+  loop_command->add_flag("--trim-ends,!--no-trim-ends", loop->refinement.trim_ends,
+                         "plan refine's --trim-ends.")
+      ->capture_default_str();
   loop_command->add_option("--max-shift-mm", loop->refinement.max_shift_mm, "plan refine's --max-shift-mm.")
       ->capture_default_str();
   loop_command->add_option("--max-pressure-step-mm", loop->refinement.max_pressure_step_mm,

@@ -80,6 +80,13 @@ void RegisterRefineCommand(CLI::App& app) {
                      "A refined sample whose tool point advances less than this from the previous "
                      "one is not written, mm (< 0 = keep every sample).")
       ->capture_default_str();
+  refine->add_flag("--trim-ends,!--no-trim-ends", o.trim_ends,
+                   "Do not write a stroke's first and last samples that the photo shows too wide "
+                   "even at the smallest trained pressure (by more than --trim-width-error-mm).")
+      ->capture_default_str();
+  refine->add_option("--trim-width-error-mm", o.trim_width_error_mm,
+                     "The width error beyond which --trim-ends drops an end sample, mm.")
+      ->capture_default_str();
   refine->add_option("--max-pressure-step-mm", o.max_pressure_step_mm,
                      "Largest change of d per sample, mm.")
       ->capture_default_str();

@@ -108,6 +108,26 @@ void Place(FootprintEvaluator& e, PlannedSample* s) {
   s->outside_mm = 0.0;
 }
 
+// Drops the runs of `too_wide` samples at the stroke's start and end
+// (keeping two samples at least): the brush touches down later and lifts
+// earlier where even the smallest trained footprint overflows. A corner
+// pause on a dropped end sample moves to the new last sample. Returns how
+// many were dropped.
+int TrimEnds(const std::vector<bool>& too_wide, std::vector<PlannedSample>* samples) {
+  const std::size_t n = samples->size();
+  std::size_t first = 0, last = n;
+  while (first + 2 < last && too_wide[first]) ++first;
+  while (last > first + 2 && too_wide[last - 1]) --last;
+  if (first == 0 && last == n) return 0;
+  double dwell_s = 0.0;
+  for (std::size_t i = last; i < n; ++i) dwell_s = std::max(dwell_s, (*samples)[i].dwell_s);
+  std::vector<PlannedSample> kept(samples->begin() + static_cast<std::ptrdiff_t>(first),
+                                  samples->begin() + static_cast<std::ptrdiff_t>(last));
+  kept.back().dwell_s = std::max(kept.back().dwell_s, dwell_s);
+  *samples = std::move(kept);
+  return static_cast<int>(n - (last - first));
+}
+
 }  // namespace
 
 void PlanRefinementOptions::Check() const {
@@ -128,6 +148,7 @@ void PlanRefinementOptions::Check() const {
   if (!(max_shift_rate >= 0.0)) throw Error("PlanRefinementOptions: max_shift_rate must be >= 0");
   if (!(dead_band_mm >= 0.0)) throw Error("PlanRefinementOptions: dead_band_mm must be >= 0");
   if (!std::isfinite(min_advance_mm)) throw Error("PlanRefinementOptions: min_advance_mm must be finite");
+  if (!(trim_width_error_mm >= 0.0)) throw Error("PlanRefinementOptions: trim_width_error_mm must be >= 0");
 }
 
 std::string PlanRefinementSummary::BriefReport() const {
@@ -137,7 +158,8 @@ std::string PlanRefinementSummary::BriefReport() const {
       << mean_width_error_mm << " mm, |centre error| " << mean_abs_centre_error_mm
       << " mm); mean |Δd| " << mean_abs_pressure_step_mm << " mm, |Δθ| "
       << mean_abs_inclination_step_deg << " deg, |shift| " << mean_abs_shift_mm << " mm; "
-      << bounded_steps << " steps bounded, " << dropped << " samples dropped (the tool point not moving forward), " << at_range_edge << " held at the training range "
+      << bounded_steps << " steps bounded, " << dropped << " samples dropped (the tool point not moving forward), "
+      << trimmed << " trimmed at stroke ends (too wide at the smallest pressure), " << at_range_edge << " held at the training range "
       << "or inclination bounds, " << at_machine_limit << " at the machine's limits";
   return out.str();
 }
@@ -222,6 +244,9 @@ PlanFileData RefinePlan(const PlanFileData& parent, const std::string& parent_pa
         shift_bounded[i] = shift_bounded[i] || b;
       }
     }
+    // Samples the photo shows too wide even at the smallest trained
+    // pressure (by more than trim_width_error_mm).
+    std::vector<bool> too_wide(n, false);
     for (std::size_t i = 0; i < n; ++i) {
       PlannedSample& p = s.samples[i];
       ++sum.samples;
@@ -243,6 +268,8 @@ PlanFileData RefinePlan(const PlanFileData& parent, const std::string& parent_pa
           double step_t = t_free ? dw * w_t / norm * o.inclination_scale_deg : 0.0;
           step_d = Clamp(step_d, -o.max_pressure_step_mm, o.max_pressure_step_mm, &bounded);
           step_t = Clamp(step_t, -o.max_inclination_step_deg, o.max_inclination_step_deg, &bounded);
+          too_wide[i] = dw < 0.0 && p.pressure_mm + step_d < d_range.min &&
+                        width_error[i] > o.trim_width_error_mm;
           p.pressure_mm = Clamp(p.pressure_mm + step_d, d_range.min, d_range.max, &edge);
           p.inclination_deg = Clamp(p.inclination_deg + step_t, t_lo, t_hi, &edge);
         }
@@ -265,6 +292,7 @@ PlanFileData RefinePlan(const PlanFileData& parent, const std::string& parent_pa
       sum.mean_abs_inclination_step_deg += dt;
       sum.mean_abs_shift_mm += ds;
     }
+    if (o.trim_ends) sum.trimmed += TrimEnds(too_wide, &s.samples);
     // The tool point keeps moving forward: a change of d moves it along the
     // stroke (the footprint's centre lies c_v behind it, and c_v grows with
     // d), and where it would stop or step back the robot dwells there and

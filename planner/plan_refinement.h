@@ -23,7 +23,9 @@
 //    model's training range and the planner's inclination bounds, the pose
 //    within the machine's limits (acquisition/grid_plan.h LayoutOptions:
 //    z, tilt, x, y); every bounded step is counted and reported;
-//  - a sample whose tool point would not move forward is not written.
+//  - a sample whose tool point would not move forward is not written, and
+//    (trim_ends) a stroke's ends too wide even at the smallest trained
+//    pressure are not written.
 // The new plan records its parent (plan_id and file) and the number of
 // refinements; its robot program is made afresh (plan_program.h).
 
@@ -75,6 +77,16 @@ struct PlanRefinementOptions {
   // worn brush 国 0.885 -> 0.886, 和 0.861 -> 0.888, 永 0.827 -> 0.823;
   // fresh brush 永 0.805 -> 0.861).
   double min_advance_mm = 0.05;
+  // The first and last samples of a stroke that the photo shows too wide by
+  // more than trim_width_error_mm (mm) even at the smallest trained pressure
+  // are not written: the brush touches down later and lifts earlier (the
+  // ink at a corner or a narrowing end that no trained footprint fits).
+  // Off by default: `assess loop --brush worn --refinements 2`, 7
+  // characters x 3 seeds, mean written IoU 0.859 -> 0.861 (永 0.845 ->
+  // 0.855), within the seeds' spread; without the worn brush's placement
+  // scatter 0.887 -> 0.882.
+  bool trim_ends = false;
+  double trim_width_error_mm = 0.3;
 
   void Check() const;
 };
@@ -91,6 +103,8 @@ struct PlanRefinementSummary {
   int at_machine_limit = 0;
   // Samples not written because their tool point would not move forward.
   int dropped = 0;
+  // Samples not written at a stroke's ends (PlanRefinementOptions::trim_ends).
+  int trimmed = 0;
   // Mean width and centre error measured, mm (ink minus target), and mean
   // |Δd| (mm), |Δθ| (deg), |shift| (mm) applied.
   double mean_width_error_mm = 0.0;

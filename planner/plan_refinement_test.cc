@@ -126,5 +126,58 @@ TEST(Refinement, TheToolPointKeepsMovingForward) {
   EXPECT_EQ(pauses, 1) << "stroke " << stroke << " sample " << sample;
 }
 
+// The photo "shows" every footprint 4 mm too wide: the samples at the
+// strokes' ends, already at the smallest trained pressure, cannot shrink.
+// With trim_ends they are not written (only they, and only at the ends),
+// and the simulated ink (the swept footprint polygons) lies less outside
+// the target.
+TEST(Refinement, EndsTooWideAtTheSmallestPressureAreTrimmed) {
+  test::TempDir dir;
+  const std::string path = dir.File("guo.h5");
+  const PlanFileData plan = test::PlanGlyphFile(path);
+  Assessment a;
+  a.plan_id = plan.plan_id;
+  for (std::size_t k = 0; k < plan.strokes.size(); ++k) {
+    for (std::size_t i = 0; i < plan.strokes[k].samples.size(); ++i) {
+      SampleAssessment s;
+      s.stroke = static_cast<int>(k);
+      s.sample = static_cast<int>(i);
+      s.outlying_left_mm2 = s.outlying_right_mm2 = 1.0;
+      a.samples.push_back(s);
+    }
+  }
+  PlanRefinementOptions o;
+  o.min_advance_mm = -1.0;
+  PlanRefinementOptions trim = o;
+  trim.trim_ends = true;
+  PlanRefinementSummary kept_summary, trimmed_summary;
+  const FootprintModel& model = test::FreshBrushModel();
+  const PlanFileData kept = RefinePlan(plan, path, a, model, o, &kept_summary);
+  const PlanFileData trimmed = RefinePlan(plan, path, a, model, trim, &trimmed_summary);
+  EXPECT_EQ(kept_summary.trimmed, 0);
+  ASSERT_GT(trimmed_summary.trimmed, 0) << trimmed_summary.BriefReport();
+  int dropped = 0;
+  for (std::size_t k = 0; k < kept.strokes.size(); ++k) {
+    const std::vector<PlannedSample>& all = kept.strokes[k].samples;
+    const std::vector<PlannedSample>& some = trimmed.strokes[k].samples;
+    ASSERT_GE(some.size(), 2u);
+    std::size_t first = 0;
+    while (first < all.size() && all[first].tool != some.front().tool) ++first;
+    ASSERT_LE(first + some.size(), all.size()) << "stroke " << k << ": not a run of the samples";
+    for (std::size_t i = 0; i < some.size(); ++i) EXPECT_EQ(some[i].tool, all[first + i].tool);
+    for (std::size_t i = 0; i < all.size(); ++i) {
+      if (i >= first && i < first + some.size()) continue;
+      ++dropped;
+      EXPECT_EQ(all[i].pressure_mm, model.pressure_range_mm().min) << "stroke " << k << " sample " << i;
+    }
+  }
+  EXPECT_EQ(dropped, trimmed_summary.trimmed);
+  const RasterFrame frame = FrameFor(plan.strokes, SimulationOptions());
+  const Mask target = RasteriseTarget(plan.strokes, frame);
+  const CoverageMetrics with = CompareMasks(target, RasteriseSweep(kept.strokes, frame));
+  const CoverageMetrics without = CompareMasks(target, RasteriseSweep(trimmed.strokes, frame));
+  EXPECT_LT(without.outlying_mm2, with.outlying_mm2);
+}
+
 }  // namespace
 }  // namespace brushlab
