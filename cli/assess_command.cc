@@ -203,6 +203,9 @@ void RegisterAssessCommand(CLI::App& app) {
   loop_command->add_flag("--trim-ends,!--no-trim-ends", loop->refinement.trim_ends,
                          "plan refine's --trim-ends.")
       ->capture_default_str();
+  loop_command->add_option("--trim-width-error-mm", loop->refinement.trim_width_error_mm,
+                           "plan refine's --trim-width-error-mm.")
+      ->capture_default_str();
   loop_command->add_option("--max-shift-mm", loop->refinement.max_shift_mm, "plan refine's --max-shift-mm.")
       ->capture_default_str();
   loop_command->add_option("--max-pressure-step-mm", loop->refinement.max_pressure_step_mm,
