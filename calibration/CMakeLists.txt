@@ -1,6 +1,7 @@
 # Marker detection, homography, footprint extraction, corrections.
 brushlab_add_library(NAME calibration
   SRCS
+    across_origin.cc
     calibrate_session.cc
     camera_model.cc
     charuco_calibration.cc
@@ -94,3 +95,5 @@ brushlab_add_test(NAME calibration/lens_calibration_test SRCS lens_calibration_t
   LINK_LIBS brushlab_calibration brushlab_virtual_robot brushlab_datasets brushlab_hdf5 ${OpenCV_LIBS})
 brushlab_add_test(NAME calibration/charuco_calibration_test SRCS charuco_calibration_test.cc
   LINK_LIBS brushlab_calibration brushlab_virtual_robot brushlab_datasets ${OpenCV_LIBS})
+brushlab_add_test(NAME calibration/across_origin_test SRCS across_origin_test.cc
+  LINK_LIBS brushlab_calibration)

@@ -204,6 +204,11 @@ SheetCalibrationSummary CalibrateSheetPhoto(SessionWriter& writer, int sheet,
     extracted = ExtractFootprints(gray, s.homography, strokes, reference_offset_mm, reference_length_mm, extraction,
                                   &s.extraction_timing);
   }
+  if (s.registration.OriginFromPath()) {
+    const AcrossOriginSummary across = PlaceOriginAcross(strokes, s.registration.robot_scatter_mm,
+                                                         options.registration.across_origin, &extracted);
+    s.registration.reason += "; " + across.BriefReport();
+  }
   const std::string origin = OriginOf(s.registration, extraction);
   const auto t4 = Clock::now();
   const ProcessUsage u4 = CurrentProcessUsage();

@@ -15,6 +15,7 @@
 #include "acquisition/grid_plan.h"
 #include "acquisition/virtual/synthetic_ink.h"
 #include "acquisition/virtual/virtual_brush.h"
+#include "calibration/across_origin.h"
 #include "calibration/benchmark_overlay.h"
 #include "datasets/error.h"
 #include "datasets/statistics.h"
@@ -69,7 +70,9 @@ std::string BenchmarkStrokeLine(const PlannedStroke& s, const FootprintExtractio
   }
   out << " | tip dv " << error.delta_mm[0].v << " se " << e.tip_se_mm << " | outline front " << Quantile(front, 0.5)
       << " back " << Quantile(back, 0.5) << " | dwell " << e.offset_along_mm - placement_along_mm
-      << " " << e.offset_across_mm << " | shift " << mu << " " << mv << " shape max " << shape;
+      << " " << e.offset_across_mm << " | shift " << mu << " " << mv << " shape max " << shape
+      << " | centre across " << 0.5 * (error.delta_mm[2].u + error.delta_mm[6].u) << " body "
+      << e.body_centre_offset_mm;
   if (!e.why.empty()) out << " | why: " << e.why;
   return out.str();
 }
@@ -465,6 +468,11 @@ SheetMeasurement MeasureSheetPhoto(const Plan& plan, int sheet, const std::vecto
     registered.registered_along_from_reference = true;
     m.extracted = ExtractFootprints(m.gray, m.homography, drawn, layout.reference_offset_mm,
                                     layout.reference_length_mm, registered);
+  }
+  if (m.registration.OriginFromPath()) {
+    const AcrossOriginSummary across = PlaceOriginAcross(drawn, m.registration.robot_scatter_mm,
+                                                         registration.across_origin, &m.extracted);
+    m.registration.reason += "; " + across.BriefReport();
   }
   const auto t3 = std::chrono::steady_clock::now();
   m.decode_s = Seconds(t0, t1);

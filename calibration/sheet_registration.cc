@@ -494,6 +494,7 @@ void RegistrationOptions::Check() const {
     throw Error("RegistrationOptions: max_rejected_fraction must be in [0, 1)");
   }
   if (min_marks_per_direction < 1) throw Error("RegistrationOptions: min_marks_per_direction must be >= 1");
+  across_origin.Check();
 }
 
 std::string RegistrationStatusToString(RegistrationStatus status) {

@@ -46,6 +46,7 @@
 #include <string>
 #include <vector>
 
+#include "calibration/across_origin.h"
 #include "calibration/sheet_homography.h"
 #include "datasets/calibration_records.h"
 #include "datasets/session.h"
@@ -132,6 +133,9 @@ struct RegistrationOptions {
   double along_scatter_factor = 3.0;
   double min_along_scatter_mm = 0.05;
   int min_along_lines = 8;
+  // A registered sheet's origin across: the registered path moved towards
+  // each stroke's body by the robot's scatter (calibration/across_origin.h).
+  AcrossOriginOptions across_origin;
 
   void Check() const;
 };

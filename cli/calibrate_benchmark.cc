@@ -85,6 +85,10 @@ void AddCalibrateBenchmark(CLI::App* calibrate) {
   bench->add_option("--repeatability-mm", o.registration.repeatability_prior_mm,
                     "Named scenarios: the robot's repeatability given to the registration, mm "
                     "(as calibrate --repeatability-mm; by default the marks' scatter decides).");
+  bench->add_flag("!--registered-path-across", o.registration.across_origin.enabled,
+                  "Named scenarios: a registered sheet's origin across on the registered tool path "
+                  "alone (as calibrate --registered-path-across; by default moved towards each "
+                  "stroke's body by the robot's scatter).");
   bench->add_option("--seed", o.seed, "Named scenarios: seed of the photos and the placement errors.")
       ->capture_default_str();
   bench->add_flag("--per-stroke", o.per_stroke, "Print every stroke's vertex errors and the extraction's reasons.");

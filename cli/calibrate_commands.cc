@@ -120,6 +120,10 @@ void RegisterCalibrateCommands(CLI::App& app) {
                         "The robot's repeatability across a stroke, mm, if known: pooled with the "
                         "scatter the registration marks show (and used alone when a sheet has too "
                         "few marks to show it); by default the marks' own scatter decides.");
+  calibrate->add_flag("!--registered-path-across", args->options.registration.across_origin.enabled,
+                      "On a registered sheet, keep each footprint's origin across on the registered "
+                      "tool path (by default it is moved towards the stroke's body by the robot's "
+                      "scatter: the body shows where the robot truly drew).");
   calibrate->add_flag("!--no-refine-flagged", args->options.extraction.refine_flagged,
                       "Keep the outline tracing's irregular_outline flags as they are (by default "
                       "a flagged outline is refined by a model of its pixels and given back where "

@@ -84,7 +84,9 @@ const RecordTable<StrokeFiguresRecord>& StrokeFiguresTable() {
                  "Measured minus planned dwell position along the stroke (from the "
                  "reference line's centre)."),
       MakeColumn("offset_across_mm", &R::offset_across_mm, "mm",
-                 "The same across the stroke, +u (from the stroke body's centre line)."),
+                 "The same across the stroke, +u (from the stroke body's centre line; with "
+                 "`registered`, the origin's move from the registered tool path towards the "
+                 "body: the robot's shift across that the body shows)."),
       MakeColumn("reference_end_offset_across_mm", &R::reference_end_offset_across_mm, "mm",
                  "Across offset from the reference line's near end instead (a check)."),
       MakeColumn("contrast_snr", &R::contrast_snr, "1",
