@@ -165,6 +165,10 @@ void LayoutOptions::Check() const {
   non_negative(marker_gap_mm, "marker_gap_mm");
   non_negative(dwell_s, "dwell_s");
   if (reink_every_strokes < 1) throw Error("layout: reink_every_strokes must be >= 1");
+  if (!(robot_repeatability_mm >= 0.0) || !std::isfinite(robot_repeatability_mm)) {
+    throw Error("layout: robot_repeatability_mm must be >= 0 (0 = not known; got " +
+                std::to_string(robot_repeatability_mm) + ")");
+  }
   if (registration_marks != 0 && registration_marks != 1) {
     throw Error("layout: registration_marks must be 0 (none) or 1 (got " +
                 std::to_string(registration_marks) + ")");
@@ -247,7 +251,7 @@ void LayoutOptions::Check() const {
   X(hair_turn_feed_deg_per_min) X(park_x_mm) X(park_y_mm) X(workspace_min_z_mm)           \
   X(workspace_max_z_mm) X(workspace_max_tilt_deg) X(mark_length_mm) X(mark_cross_length_mm) \
   X(mark_pressure_mm) X(mark_inclination_deg) X(mark_clearance_mm) X(mark_dwell_gap_mm)    \
-  X(mark_cross_spacing_mm)
+  X(mark_cross_spacing_mm) X(robot_repeatability_mm)
 
 std::vector<std::pair<std::string, double>> LayoutOptions::ToNamedValues() const {
   std::vector<std::pair<std::string, double>> values;

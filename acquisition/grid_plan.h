@@ -143,6 +143,11 @@ struct LayoutOptions {
   // at the end, machine frame, mm (off the sheet).
   double park_x_mm = 20.0;
   double park_y_mm = 380.0;
+  // The robot's repeatability across a stroke (its random placement error
+  // per stroke, one standard deviation), mm, as its maker or the lab gives
+  // it; 0 = not known. The calibration pools it with the scatter the
+  // registration marks show (calibrate --repeatability-mm overrides it).
+  double robot_repeatability_mm = 0.0;
   // The robot's reachable tool point height, mm.
   double workspace_min_z_mm = -20.0;
   double workspace_max_z_mm = 200.0;

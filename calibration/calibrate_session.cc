@@ -181,7 +181,14 @@ SheetCalibrationSummary CalibrateSheetPhoto(SessionWriter& writer, int sheet,
   for (const PlannedStroke& p : plan.strokes) {
     if (p.sheet == sheet) strokes.push_back(p);
   }
-  s.registration = RegisterSheet(gray, s.homography, sheet_plan, strokes, options.registration);
+  // The robot's repeatability: the operator's figure, else the session's
+  // (recorded when it was created), else the marks' scatter alone.
+  RegistrationOptions registration = options.registration;
+  if (std::isnan(registration.repeatability_prior_mm)) {
+    const double recorded = LayoutValue(plan, "robot_repeatability_mm", 0.0);
+    if (recorded > 0.0) registration.repeatability_prior_mm = recorded;
+  }
+  s.registration = RegisterSheet(gray, s.homography, sheet_plan, strokes, registration);
   ExtractionOptions extraction = options.extraction;
   if (s.registration.IsUsable()) {
     for (PlannedStroke& p : strokes) p = s.registration.Register(p);
@@ -199,14 +206,14 @@ SheetCalibrationSummary CalibrateSheetPhoto(SessionWriter& writer, int sheet,
       reference_along.push_back(e.found ? e.reference_along_mm : std::nan(""));
     }
   }
-  if (ChooseAlongOrigin(reference_along, options.registration, &s.registration)) {
+  if (ChooseAlongOrigin(reference_along, registration, &s.registration)) {
     extraction.registered_along_from_reference = true;
     extracted = ExtractFootprints(gray, s.homography, strokes, reference_offset_mm, reference_length_mm, extraction,
                                   &s.extraction_timing);
   }
   if (s.registration.OriginFromPath()) {
     const AcrossOriginSummary across = PlaceOriginAcross(strokes, s.registration.robot_scatter_mm,
-                                                         options.registration.across_origin, &extracted);
+                                                         registration.across_origin, &extracted);
     s.registration.reason += "; " + across.BriefReport();
   }
   const std::string origin = OriginOf(s.registration, extraction);

@@ -30,12 +30,13 @@ namespace {
 
 constexpr double kRad = std::numbers::pi / 180.0;
 
-Plan OneSheetPlan(bool marks) {
+Plan OneSheetPlan(bool marks, double robot_repeatability_mm = 0.0) {
   GridOptions grid;
   grid.inclinations_deg = {10, 30};
   grid.pressures_mm = {4, 8, 12};
   LayoutOptions layout;
   layout.registration_marks = marks ? 1 : 0;
+  layout.robot_repeatability_mm = robot_repeatability_mm;
   return MakeGridPlan(grid, layout);
 }
 
@@ -402,7 +403,8 @@ TEST(ChooseAlongOrigin, ARobotScatteringAlongTakesTheReferenceLines) {
 }
 
 // A session of `plan` with sheet 0 photographed as rendered, calibrated.
-SheetCalibrationSummary CalibrateRendered(const Plan& plan, const test::TempDir& dir, const std::string& name) {
+SheetCalibrationSummary CalibrateRendered(const Plan& plan, const test::TempDir& dir, const std::string& name,
+                                          const CalibrateOptions& options = {}) {
   const std::string session = dir.File(name + ".h5");
   CreateSessionFile(session, {}, plan);
   PhotoOptions photo;
@@ -415,7 +417,7 @@ SheetCalibrationSummary CalibrateRendered(const Plan& plan, const test::TempDir&
   std::ofstream(path, std::ios::binary).write(reinterpret_cast<const char*>(jpeg.data()),
                                               static_cast<std::streamsize>(jpeg.size()));
   SessionWriter writer(session);
-  return CalibrateSheetPhoto(writer, 0, path);
+  return CalibrateSheetPhoto(writer, 0, path, options);
 }
 
 TEST(CalibrateSession, APlanWithoutMarksSaysSoOnceAndKeepsTheCentreLineOrigin) {
@@ -461,6 +463,27 @@ TEST(CalibrateSession, MarksRegisterTheSheetAndTheResidualsAreStoredAndReported)
   const ValidationReport report = ValidateFile(dir.File("new.h5"));
   EXPECT_TRUE(report.IsValid()) << report.BriefReport();
   for (const auto& issue : report.issues) ADD_FAILURE() << issue.ToString();
+}
+
+// The robot's repeatability recorded when the session was created (its
+// plan's layout) is the registration's prior: pooled with the marks'
+// scatter (here about 0.005 mm: the sheet is drawn exactly), it lifts the
+// scatter towards the recorded figure; the operator's figure overrides it;
+// a session without one leaves the marks alone.
+TEST(CalibrateSession, TheSessionsRecordedRepeatabilityIsThePrior) {
+  test::TempDir dir;
+  const SheetCalibrationSummary none = CalibrateRendered(OneSheetPlan(true), dir, "none");
+  ASSERT_TRUE(none.registration.IsUsable()) << none.registration.BriefReport();
+  EXPECT_EQ(none.registration.robot_scatter_source, "marks");
+  const SheetCalibrationSummary recorded = CalibrateRendered(OneSheetPlan(true, 0.1), dir, "recorded");
+  ASSERT_TRUE(recorded.registration.IsUsable()) << recorded.registration.BriefReport();
+  EXPECT_EQ(recorded.registration.robot_scatter_source, "marks and prior");
+  EXPECT_GT(recorded.registration.robot_scatter_mm, 0.05);
+  CalibrateOptions given;
+  given.registration.repeatability_prior_mm = 0.002;
+  const SheetCalibrationSummary overridden = CalibrateRendered(OneSheetPlan(true, 0.1), dir, "given", given);
+  ASSERT_TRUE(overridden.registration.IsUsable()) << overridden.registration.BriefReport();
+  EXPECT_LT(overridden.registration.robot_scatter_mm, 0.02);
 }
 
 }  // namespace

@@ -119,7 +119,8 @@ void RegisterCalibrateCommands(CLI::App& app) {
   calibrate->add_option("--repeatability-mm", args->options.registration.repeatability_prior_mm,
                         "The robot's repeatability across a stroke, mm, if known: pooled with the "
                         "scatter the registration marks show (and used alone when a sheet has too "
-                        "few marks to show it); by default the marks' own scatter decides.");
+                        "few marks to show it); by default the figure the session recorded "
+                        "(session new --robot-repeatability-mm), else the marks' own scatter.");
   calibrate->add_flag("!--registered-path-across", args->options.registration.across_origin.enabled,
                       "On a registered sheet, keep each footprint's origin across on the registered "
                       "tool path (by default it is moved towards the stroke's body by the robot's "

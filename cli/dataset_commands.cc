@@ -145,7 +145,8 @@ void RegisterDatasetCommands(CLI::App& app) {
       "  brushlab session new s.h5 --operator Lam --brush 'wolf hair #3'\n"
       "  brushlab session new small.h5 --inclinations-deg 10,20,30 --pressures-mm 2:10:2\n"
       "  brushlab session new a4.h5 --sheet-width-mm 297 --sheet-height-mm 210\n"
-      "  brushlab session new s.h5 --layout lab-layout.toml");
+      "  brushlab session new s.h5 --layout lab-layout.toml\n"
+      "  brushlab session new s.h5 --robot-repeatability-mm 0.02   # the robot's known figure");
   create->callback([create, args] { RunSessionNew(*create, *args); });
 
   // --- dataset ------------------------------------------------------------
