@@ -1108,6 +1108,7 @@ void RefinementVerdictOptions::Check() const {
     throw Error("RefinementVerdictOptions: min_explained_fraction must be in [0, 1]");
   }
   if (!(max_unexplained_mm >= 0.0)) throw Error("RefinementVerdictOptions: max_unexplained_mm must be >= 0");
+  if (!(max_tip_se_mm > 0.0)) throw Error("RefinementVerdictOptions: max_tip_se_mm must be > 0");
 }
 
 RefinementVerdict JudgeRefinement(const RefinementResult& result, double px_per_mm,
@@ -1149,8 +1150,9 @@ RefinementVerdict JudgeRefinement(const RefinementResult& result, double px_per_
   v.tip_normal_se_mm = se[0];
   v.tip_misfit = result.misfit[0];
   v.median_normal_se_mm = UpperMedian(std::move(se));
+  v.explains_tip = v.tip_misfit <= options.max_misfit && v.tip_normal_se_mm <= options.max_tip_se_mm;
   v.explains_outline = v.explained_fraction >= options.min_explained_fraction &&
-                       v.longest_unexplained_mm <= options.max_unexplained_mm;
+                       v.longest_unexplained_mm <= options.max_unexplained_mm && v.explains_tip;
   return v;
 }
 
@@ -1158,7 +1160,9 @@ std::string RefinementVerdict::BriefReport() const {
   std::ostringstream out;
   out << std::setprecision(3) << "the model explains " << std::lround(100.0 * explained_fraction)
       << " % of the outline (longest stretch not explained " << longest_unexplained_mm
-      << " mm, median standard error " << median_normal_se_mm << " mm)";
+      << " mm, median standard error " << median_normal_se_mm << " mm; the tip "
+      << (explains_tip ? "explained" : "not explained") << ": misfit " << tip_misfit << ", standard error "
+      << tip_normal_se_mm << " mm)";
   return out.str();
 }
 

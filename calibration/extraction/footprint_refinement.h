@@ -132,7 +132,9 @@ struct RefinementVerdict {
   // normal, mm, and its local misfit.
   double tip_normal_se_mm = 0.0;
   double tip_misfit = 0.0;
-  // The whole outline explained (RefinementVerdictOptions).
+  // The tip explained on its own, and the whole outline with it
+  // (RefinementVerdictOptions).
+  bool explains_tip = false;
   bool explains_outline = false;
   // "explains 97 % of the outline (longest stretch not explained 0.3 mm,
   // median standard error 0.008 mm)"

@@ -334,6 +334,31 @@ TEST(Refinement, VerdictFollowsTheFit) {
   EXPECT_LT(JudgeRefinement(r, patch.s, strict).explained_fraction, 0.2);
 }
 
+// A blot of other ink at the tip is a short stretch of the outline: most of
+// it is explained, but not the tip, vertex 1, and the verdict does not let
+// the share of its length clear it.
+TEST(Refinement, VerdictJudgesTheTipItself) {
+  PatchSpec spec;
+  SyntheticPatch patch = Draw(spec);
+  const auto found = ConstructVertices(patch.truth);
+  ASSERT_TRUE(found.has_value());
+  const Point2 tip = (*found)[0];
+  const cv::Point2d centre = patch.ToPx({tip.u + 0.25, tip.v - 0.25});
+  cv::circle(patch.reflectance, cv::Point(static_cast<int>(centre.x), static_cast<int>(centre.y)), 3,
+             cv::Scalar(0.45), cv::FILLED);
+  const RefinementResult r = RefineFootprintOutline(Problem(patch, Perturbed(patch, 0.03, 0.25), 1.4));
+  ASSERT_TRUE(r.ok);
+  const RefinementVerdict verdict = JudgeRefinement(r, patch.s);
+  EXPECT_GT(verdict.tip_misfit, RefinementVerdictOptions().max_misfit) << verdict.BriefReport();
+  EXPECT_FALSE(verdict.explains_tip) << verdict.BriefReport();
+  EXPECT_FALSE(verdict.explains_outline) << verdict.BriefReport();
+  // Without the blot the tip is explained.
+  const SyntheticPatch clean = Draw(spec);
+  const RefinementVerdict clear =
+      JudgeRefinement(RefineFootprintOutline(Problem(clean, Perturbed(clean, 0.03, 0.25), 1.4)), clean.s);
+  EXPECT_TRUE(clear.explains_tip) << clear.BriefReport();
+}
+
 // The virtual robot's own renderer (its clean top view: ink rasterised at
 // the patch's resolution, then blurred here): started on the true outline,
 // the fit stays on it.

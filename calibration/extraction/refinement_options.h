@@ -59,6 +59,11 @@ struct RefinementVerdictOptions {
   // footprint could move a vertex).
   double min_explained_fraction = 0.9;
   double max_unexplained_mm = 0.3;
+  // And its tip explained on its own: the tip's misfit under `max_misfit`
+  // and its standard error along its normal under this, mm (a share of the
+  // outline's length does not judge the one point vertex 1 is; as
+  // TipOptions::max_apex_se_mm).
+  double max_tip_se_mm = 0.1;
   void Check() const;
 };
 
