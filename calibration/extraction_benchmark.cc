@@ -67,7 +67,7 @@ std::string BenchmarkStrokeLine(const PlannedStroke& s, const FootprintExtractio
         true_outline, cv::Point2f(static_cast<float>(q.u), static_cast<float>(q.v)), true);
     (q.v > v_mid ? front : back).push_back(-inside);
   }
-  out << " | tip dv " << error.delta_mm[0].v << " se " << e.tip_se_mm << " | outline front " << Quantile(front, 0.5)
+  out << " | tip dv " << error.delta_mm[0].v << " se " << e.tip_se_mm << " misfit " << e.tip_misfit << " | outline front " << Quantile(front, 0.5)
       << " back " << Quantile(back, 0.5) << " | dwell " << e.offset_along_mm - placement_along_mm
       << " " << e.offset_across_mm << " | shift " << mu << " " << mv << " shape max " << shape;
   if (!e.why.empty()) out << " | why: " << e.why;

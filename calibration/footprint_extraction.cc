@@ -112,13 +112,13 @@ FootprintExtraction ExtractOne(const cv::Mat& image, const SheetHomography& h, c
     return flags.Close(std::move(e));
   }
   FlagCollector shaping;
-  FootprintShape shape = ShapeFootprint(patch, body, sides, blur, dwell, outline.points, o, &shaping);
+  FootprintShape shape = ShapeFootprint(patch, body, sides, blur, levels, dwell, outline.points, o, &shaping);
   if (o.refine_flagged && !o.refine && trace.bits() == kFlagIrregularOutline && !shaping.missing()) {
     const double refine_start = ThreadCpuSeconds();
     ExtractionOptions refining = o;
     refining.refine = true;
     FlagCollector refined_shaping;
-    FootprintShape refined = ShapeFootprint(patch, body, sides, blur, dwell, outline.points, refining, &refined_shaping);
+    FootprintShape refined = ShapeFootprint(patch, body, sides, blur, levels, dwell, outline.points, refining, &refined_shaping);
     timing->refinement_s += ThreadCpuSeconds() - refine_start;
     ++timing->refined;
     if (refined.refined && refined.verdict.explains_outline && !refined_shaping.missing()) {
@@ -132,6 +132,7 @@ FootprintExtraction ExtractOne(const cv::Mat& image, const SheetHomography& h, c
   if (flags.missing()) return flags.Close(std::move(e));
   e.vertices = shape.vertices;
   e.tip_se_mm = shape.tip_se_mm;
+  e.tip_misfit = shape.tip_misfit;
 
   CheckFootprint(patch, body, sides, levels, dwell, region, outline, shape, o.checks, &flags);
   if (flags.doubtful()) flags.Missing(kFlagIrregularOutline, "too uncertain to give");

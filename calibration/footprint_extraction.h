@@ -230,9 +230,13 @@ struct FootprintExtraction {
   // Mean 10-90 % edge width, mm.
   double edge_width_mm = 0.0;
   // The tip's standard error along the footprint's axis from the model that
-  // placed it (the blurred wedge's cut, or the refinement), mm; NaN where
-  // neither did (the traced outline's own tip).
+  // placed it (the fit of the tip's pixels, with tip.fit_to_pixels, or the
+  // refinement), mm; NaN where neither did.
   double tip_se_mm = std::numeric_limits<double>::quiet_NaN();
+  // The tip's pixels' RMS residual about the blurred wedge fitted to them,
+  // over their noise (1: explained as well as the noise allows); NaN where
+  // no fit placed the tip.
+  double tip_misfit = std::numeric_limits<double>::quiet_NaN();
 };
 
 // Where an extraction's time went: CPU time of each part, summed over the

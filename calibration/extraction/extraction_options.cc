@@ -180,6 +180,18 @@ void TipOptions::Check() const {
   AtLeast(bottom_min_points, 3, "tip.bottom_min_points");
   Positive(bottom_max_shift_fraction, "tip.bottom_max_shift_fraction");
   Positive(bottom_min_length_mm, "tip.bottom_min_length_mm");
+  Require(fit_window_span_fraction >= 0 && fit_window_span_fraction <= 1, "tip.fit_window_span_fraction",
+          "in [0, 1]");
+  fit.Check();
+  Positive(max_apex_se_mm, "tip.max_apex_se_mm");
+}
+
+void TipFitOptions::Check() const {
+  AtLeast(max_iterations, 1, "tip.fit.max_iterations");
+  Positive(convergence_mm, "tip.fit.convergence_mm");
+  Require(row_step_blurs > 0 && row_step_blurs <= 1, "tip.fit.row_step_blurs", "in (0, 1]");
+  Require(support_blurs >= 2, "tip.fit.support_blurs", ">= 2");
+  Positive(huber_sigmas, "tip.fit.huber_sigmas");
 }
 
 void CheckOptions::Check() const {

@@ -287,6 +287,25 @@ struct OutlineOptions {
 };
 
 // The tip and the bottom (extraction/tip.h).
+// The tip's fit to its pixels (extraction/tip_fit.h).
+struct TipFitOptions {
+  // Levenberg-Marquardt iterations at most, and the largest change of a
+  // side or the cut at which it stops, mm.
+  int max_iterations = 20;
+  double convergence_mm = 0.0005;
+  // The wedge's rows this many blur sigmas apart along v: a Gaussian
+  // sampled every half sigma sums to its integral (the cut's row is
+  // taken in part, so the model stays continuous in the cut).
+  double row_step_blurs = 0.5;
+  // A Gaussian's reach, sigmas: beyond it its weight is negligible.
+  double support_blurs = 4.0;
+  // Residuals beyond this many robust sigmas count linearly (Huber): a
+  // fibre or a blot does not pull the sides.
+  double huber_sigmas = 2.0;
+
+  void Check() const;
+};
+
 struct TipOptions {
   // The sides are fitted from this many blurs ahead of the rounded tip
   // (beyond the rounding), over max(mm, fraction x the footprint's
@@ -343,6 +362,22 @@ struct TipOptions {
   int bottom_min_points = 5;
   double bottom_max_shift_fraction = 0.5;
   double bottom_min_length_mm = 0.1;
+  // Place the tip by the fit of its pixels (tip_fit.h), and flag it by
+  // the fit's standard error. Off: on the virtual robot's soft photos it
+  // placed the tips no better than the cut along the outline's sides
+  // (median |error along v| 0.088 against 0.081 mm, soft family, 3 photos
+  // a split), their tips not a blurred uniform wedge.
+  bool fit_to_pixels = false;
+  // The window reaches this fraction
+  // of the sides' span beyond their start (the sides' slopes are fitted
+  // too and need the pixels where they are clear of each other's blur).
+  double fit_window_span_fraction = 0.5;
+  TipFitOptions fit;
+  // With fit_to_pixels, the tip is flagged irregular_outline where its
+  // pixels do not place it: the apex's standard error along the axis over
+  // this, mm (three of them stay within a vertex's tolerance of 0.3 mm: an
+  // unflagged tip must be trustworthy).
+  double max_apex_se_mm = 0.1;
 
   void Check() const;
 };

@@ -133,7 +133,7 @@ StageRun RunStages(const SyntheticStroke& d, Stage last, const ExtractionOptions
   if (last == Stage::kRegion) return run;
   run.outline = TraceOutline(run.patch, run.sides, run.blur, run.levels, run.dwell, run.region, o, &flags);
   if (flags.missing() || last == Stage::kOutline) return run;
-  run.shape = ShapeFootprint(run.patch, run.body, run.sides, run.blur, run.dwell, run.outline.points, o, &flags);
+  run.shape = ShapeFootprint(run.patch, run.body, run.sides, run.blur, run.levels, run.dwell, run.outline.points, o, &flags);
   return run;
 }
 

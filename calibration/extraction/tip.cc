@@ -10,6 +10,7 @@
 #include "calibration/extraction/common.h"
 #include "calibration/extraction/edge_models.h"
 #include "calibration/extraction/footprint_refinement.h"
+#include "calibration/extraction/tip_fit.h"
 
 namespace brushlab::extraction {
 namespace {
@@ -75,10 +76,12 @@ RefinedOutline RefineOutline(const Patch& p, const StrokeBody& stroke_body, cons
   return out;
 }
 
-std::vector<Point2> ModelTip(const Patch& p, const StrokeBody& stroke_body, const Blur& blur, const DwellPosition& dwell,
-                             std::vector<Point2> smoothed, const ExtractionOptions& options, FlagCollector* flags,
-                             double* apex_se_mm) {
-  if (apex_se_mm != nullptr) *apex_se_mm = kNaN;
+std::vector<Point2> ModelTip(const Patch& p, const StrokeBody& stroke_body, const Blur& blur, const Levels& levels,
+                             const DwellPosition& dwell, std::vector<Point2> smoothed, const ExtractionOptions& options,
+                             FlagCollector* flags, TipEstimate* estimate) {
+  TipEstimate unused;
+  if (estimate == nullptr) estimate = &unused;
+  *estimate = TipEstimate();
   const TipOptions& o = options.tip;
   const std::size_t min_points = static_cast<std::size_t>(options.outline.min_points);
   const double blur_u = blur.u_px, blur_v = blur.v_px, blur_max = blur.max_px;
@@ -241,17 +244,20 @@ std::vector<Point2> ModelTip(const Patch& p, const StrokeBody& stroke_body, cons
     if (sse[k_first] - sse[best] < o.apex_variances * correlated * variance) best = k_first;
   }
   // At the first row the sides meet: the wedge's apex.
-  if (!(best < nk && best >= k_first && best < k_last)) return smoothed;
+  if (!(best < nk && best >= k_first && best < k_last)) {
+    estimate->failure = "no cut of the wedge fits the tip's pixels";
+    return smoothed;
+  }
   // The apex's profile: the cuts that fit within one variance per blur area
   // of the chosen one (one sigma for one parameter). It holds the cut's
   // uncertainty given the sides, not that of the sides' extrapolation to
-  // where they meet.
+  // where they meet (the fit to the pixels, below, holds both).
   {
     const double within = sse[best] + correlated * variance;
     std::size_t lo = best, hi = best;
     while (lo > k_first && !(sse[lo - 1] > within)) --lo;
     while (hi < k_last && !(sse[hi + 1] > within)) ++hi;
-    if (apex_se_mm != nullptr) *apex_se_mm = 0.5 * (rows_v[hi] - rows_v[lo]) + 0.5 * h;
+    estimate->se_mm = 0.5 * (rows_v[hi] - rows_v[lo]) + 0.5 * h;
   }
   // Parabola through the minimum and its neighbours.
   double shift = 0;
@@ -260,8 +266,7 @@ std::vector<Point2> ModelTip(const Patch& p, const StrokeBody& stroke_body, cons
     if (std::isfinite(a) && std::isfinite(c) && a + c - 2 * b > 0) shift = 0.5 * (a - c) / (a + c - 2 * b);
   }
   const double v_apex = rows_v[best] + std::clamp(shift, -kMaxVertexShiftRows, kMaxVertexShiftRows) * h;
-  const double l = left.At(v_apex), rr = right.At(v_apex);
-  const double u_apex = 0.5 * (l + rr);
+  const double u_apex = 0.5 * (left.At(v_apex) + right.At(v_apex));
   // The blur only ever rounds a tip inwards: a cut ahead of the outline's
   // own tip is the model's mistake.
   if (v_apex > tip.v + o.cut_ahead_flag_mm) {
@@ -271,27 +276,113 @@ std::vector<Point2> ModelTip(const Patch& p, const StrokeBody& stroke_body, cons
   // axis tilted a little at most): sides that meet well aside of the
   // outline's own tip (extrapolated from a short footprint's curved sides)
   // do not give its apex, and the outline's tip stays.
-  const double aside = std::abs(u_apex - tip.u);
-  const bool along_axis = aside <= o.axis_blurs * su + o.axis_slope * std::abs(tip.v - v_apex) + o.axis_mm;
-  if (!along_axis) {
-    if (apex_se_mm != nullptr) *apex_se_mm = kNaN;
+  const auto along_axis = [&](const Point2& apex) {
+    return std::abs(apex.u - tip.u) <= o.axis_blurs * su + o.axis_slope * std::abs(tip.v - apex.v) + o.axis_mm;
+  };
+  if (!along_axis({u_apex, v_apex})) {
+    estimate->se_mm = kNaN;
+    estimate->failure = "the sides meet aside of the outline's tip";
     return smoothed;
   }
-  // The rounded points give way to the tip.
+  Point2 apex{u_apex, v_apex};
+  TipSide near_left = left, near_right = right;
+  if (o.fit_to_pixels) {
+    // The sides and the cut fitted to the tip's pixels, from the window's
+    // bottom to a part of the sides' span beyond their start.
+    TipFitProblem problem;
+    problem.v0 = tip.v;
+    for (int i = 0; i < 3; ++i) {
+      problem.left[i] = left.c[i];
+      problem.right[i] = right.c[i];
+    }
+    problem.v_cut = kFarBelow;
+    problem.blur_u_mm = su;
+    problem.blur_v_mm = sv;
+    problem.noise = levels.pixel_noise;
+    problem.correlated = correlated;
+    {
+      const double v_fit_hi = from + std::max(o.window_above_mm, o.fit_window_span_fraction * span);
+      double u_lo = 1e9, u_hi = -1e9;
+      for (double v = std::max(v_win_lo, v_cross); v <= v_fit_hi; v += h) {
+        u_lo = std::min(u_lo, left.At(v));
+        u_hi = std::max(u_hi, right.At(v));
+      }
+      u_lo -= o.window_side_blurs * su + o.window_side_mm;
+      u_hi += o.window_side_blurs * su + o.window_side_mm;
+      const double margin = o.clearance_blurs * std::hypot(blur_max, kResamplingBlurPx) + o.clearance_px;
+      const int c_a = std::max(0, static_cast<int>(std::floor(p.Col(u_lo + u_origin))));
+      const int c_b = std::min(p.r.cols - 1, static_cast<int>(std::ceil(p.Col(u_hi + u_origin))));
+      const int r_a = std::max(0, static_cast<int>(std::floor(p.Row(v_win_lo + v_ref))));
+      const int r_b = std::min(p.r.rows - 1, static_cast<int>(std::ceil(p.Row(v_fit_hi + v_ref))));
+      for (int r = r_a; r <= r_b; ++r) {
+        for (int c = c_a; c <= c_b; ++c) {
+          if (body_distance.at<float>(r, c) <= margin) continue;
+          problem.pixels.push_back({p.U(c) - u_origin, p.V(r) - v_ref, p.r.at<float>(r, c)});
+        }
+      }
+    }
+    // A sharp wedge first; a blunt end (the cut) where the cut model found
+    // one and the pixels tell it from the wedge, as for the cut above.
+    TipFit fit = FitTip(problem, o.fit);
+    if (best > k_first) {
+      problem.v_cut = v_apex;
+      TipFit cut = FitTip(problem, o.fit);
+      if (cut.ok && (!fit.ok || fit.sse - cut.sse > o.apex_variances * correlated * cut.variance)) fit = std::move(cut);
+    }
+    estimate->se_mm = kNaN;
+    if (!fit.ok) {
+      estimate->failure = fit.failure;
+    } else if (!(fit.apex.v >= v_lo && fit.apex.v < from) || !along_axis(fit.apex)) {
+      estimate->failure = "the fitted apex lies outside the tip's window or aside of its axis";
+    } else {
+      apex = fit.apex;
+      for (int i = 0; i < 3; ++i) {
+        near_left.c[i] = fit.left[i];
+        near_right.c[i] = fit.right[i];
+      }
+      estimate->fitted = true;
+      estimate->se_mm = fit.apex_se_mm;
+      estimate->misfit = fit.misfit;
+    }
+  }
+  // The rounded points give way to the tip and the sides that meet there,
+  // about one point per patch pixel. The outline is walked from a point
+  // beyond the sides' start, so that the rounded points are one run.
+  const std::size_t n = smoothed.size();
+  std::size_t first = 0;
+  while (first < n && smoothed[first].v < from) ++first;
+  if (first == n) return smoothed;
   std::vector<Point2> sharp;
   bool placed = false;
-  for (const Point2& q : smoothed) {
-    if (q.v < from) {
-      if (!placed) sharp.push_back({u_apex, v_apex});
-      placed = true;
+  for (std::size_t j = 0; j < n; ++j) {
+    const Point2& q = smoothed[(first + j) % n];
+    if (q.v >= from) {
+      sharp.push_back(q);
       continue;
     }
-    sharp.push_back(q);
+    if (placed) continue;
+    placed = true;
+    // The side the outline comes down: the one nearer the last point kept.
+    const Point2& last = sharp.back();
+    const bool left_first = std::abs(last.u - near_left.At(last.v)) < std::abs(last.u - near_right.At(last.v));
+    const TipSide& down = left_first ? near_left : near_right;
+    const TipSide& up = left_first ? near_right : near_left;
+    // The sides the outline's points gave are what the rounded points
+    // are not: where the pixels did not fit them, the apex alone.
+    const double step = 1.0 / p.s;
+    if (estimate->fitted) {
+      for (double v = from - step; v > apex.v; v -= step) sharp.push_back({down.At(v), v});
+    }
+    sharp.push_back(apex);
+    if (estimate->fitted) {
+      for (double v = apex.v + step; v < from; v += step) sharp.push_back({up.At(v), v});
+    }
   }
   if (placed && sharp.size() >= min_points) {
     smoothed = std::move(sharp);
-  } else if (apex_se_mm != nullptr) {
-    *apex_se_mm = kNaN;
+  } else {
+    *estimate = TipEstimate();
+    estimate->failure = "too few outline points beside the tip";
   }
   return smoothed;
 }
@@ -325,10 +416,19 @@ Point2 FitBottom(const std::vector<Point2>& smoothed, const Patch& p, const Blur
 }
 
 FootprintShape ShapeFootprint(const Patch& p, const StrokeBody& body, const BodySides& sides, const Blur& blur,
-                              const DwellPosition& dwell, const std::vector<Point2>& outline,
+                              const Levels& levels, const DwellPosition& dwell, const std::vector<Point2>& outline,
                               const ExtractionOptions& options, FlagCollector* flags) {
   FootprintShape out;
-  out.outline = ModelTip(p, body, blur, dwell, outline, options, flags, &out.tip_se_mm);
+  TipEstimate tip;
+  out.outline = ModelTip(p, body, blur, levels, dwell, outline, options, flags, &tip);
+  out.tip_se_mm = tip.se_mm;
+  out.tip_misfit = tip.misfit;
+  // What is given unflagged must be trustworthy: a tip its own pixels
+  // place only loosely, or do not explain, is flagged, however the rest
+  // of the outline looks.
+  if (tip.fitted && tip.se_mm > options.tip.max_apex_se_mm) {
+    flags->Raise(kFlagIrregularOutline, "the tip's pixels place it to " + Figure(tip.se_mm) + " mm (standard error)");
+  }
   if (options.refine) {
     RefinedOutline refined =
         RefineOutline(p, body, sides, blur, dwell, std::move(out.outline), options.refinement, options.verdict);

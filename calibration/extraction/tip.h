@@ -10,10 +10,12 @@
 // meet, a blunt tip its extreme point. The bottom: the top of a parabola
 // fitted to the front. Then the 8 vertices (datasets/footprint.h).
 
+#include <string>
 #include <vector>
 
 #include "calibration/extraction/common.h"
 #include "calibration/extraction/flags.h"
+#include "calibration/extraction/levels.h"
 #include "calibration/extraction/footprint_refinement.h"
 #include "calibration/extraction/patch.h"
 #include "calibration/extraction/reference_line.h"
@@ -34,16 +36,28 @@ struct TipSide {
   }
 };
 
-// `outline` (frame mm) with its rounded tip given way to the blurred-wedge
-// model's apex, where the cut is found along the wedge's axis; unchanged
-// otherwise. Flags irregular_outline when the cut lies ahead of the
-// outline's own tip. `apex_se_mm` (may be null): the apex's standard error
-// along the wedge's axis from the cut's profile (the cuts whose squared
-// error lies within one residual variance per blur area of the best), mm;
-// NaN where the model gave no apex.
-std::vector<Point2> ModelTip(const Patch& patch, const StrokeBody& body, const Blur& blur, const DwellPosition& dwell,
-                             std::vector<Point2> outline, const ExtractionOptions& options, FlagCollector* flags,
-                             double* apex_se_mm = nullptr);
+// How the tip was placed: `fitted` by the fit of the tip's pixels
+// (tip_fit.h), its standard error along v (else the cut's, given the
+// sides) and its misfit; NaN where no model placed it.
+struct TipEstimate {
+  bool fitted = false;
+  double se_mm = kNaN;
+  double misfit = kNaN;
+  // Why the fit did not place the tip, when !fitted.
+  std::string failure;
+};
+
+// `outline` (frame mm) with its rounded tip given way to the apex found
+// from the tip's pixels: the blurred-wedge model's cut along the sides
+// fitted to the outline, then (TipOptions::fit_to_pixels) the sides and the
+// cut fitted to the pixels (tip_fit.h), whose sides replace the rounded
+// outline; unchanged where no
+// model places it. Flags irregular_outline when the cut lies ahead of the
+// outline's own tip, or the back is flat across the wedge. `estimate`
+// (may be null): how the tip was placed.
+std::vector<Point2> ModelTip(const Patch& patch, const StrokeBody& body, const Blur& blur, const Levels& levels,
+                             const DwellPosition& dwell, std::vector<Point2> outline, const ExtractionOptions& options,
+                             FlagCollector* flags, TipEstimate* estimate = nullptr);
 
 // The bottom, the extreme point of a front that is often blunt: the top of
 // a parabola v(u) fitted to the front's points, not the single highest
@@ -69,14 +83,18 @@ struct FootprintShape {
   FootprintVertices vertices{};
   bool refined = false;         // the outline is the refinement's
   double tip_se_mm = kNaN;      // the tip's standard error along its axis, mm (NaN: not measured)
+  double tip_misfit = kNaN;     // the tip's pixels' RMS residual over their noise (NaN: not fitted)
   RefinementVerdict verdict;    // how well it explains the pixels, if refined
 };
 
 // The stage: the tip model, the model-based refinement of the outline
-// (with ExtractionOptions::refine), the bottom and the vertices. Missing
-// if the construction fails.
+// (with ExtractionOptions::refine), the bottom and the vertices. Flags
+// irregular_outline where the tip's pixels do not place it (with
+// TipOptions::fit_to_pixels: its fit's standard error over
+// TipOptions::max_apex_se_mm); missing if the
+// construction fails.
 FootprintShape ShapeFootprint(const Patch& patch, const StrokeBody& body, const BodySides& sides, const Blur& blur,
-                              const DwellPosition& dwell, const std::vector<Point2>& outline,
+                              const Levels& levels, const DwellPosition& dwell, const std::vector<Point2>& outline,
                               const ExtractionOptions& options, FlagCollector* flags);
 
 }  // namespace brushlab::extraction

@@ -1,0 +1,311 @@
+#include "calibration/extraction/tip_fit.h"
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+
+#include <Eigen/Dense>
+
+#include "calibration/extraction/edge_models.h"
+
+namespace brushlab::extraction {
+namespace {
+
+// The parameters: the body's level, the step at the tip and its change
+// along v (per mm), the left side's offset and slope, the right side's,
+// the cut.
+constexpr int kParameters = 8;
+enum Parameter { kBody = 0, kStep, kStepSlope, kLeft0, kLeft1, kRight0, kRight1, kCut };
+using Vector = Eigen::Matrix<double, kParameters, 1>;
+using Matrix = Eigen::Matrix<double, kParameters, kParameters>;
+
+// Below this a polynomial coefficient is zero (frame mm).
+constexpr double kTinyCoefficient = 1e-12;
+// Levenberg-Marquardt: the damping to start from (of the normal equations'
+// diagonal), its change on a step taken or refused, the refusals in a row
+// at which it gives up, and a ridge (of the diagonal's mean) that keeps a
+// parameter the pixels do not see (the cut below where the sides meet)
+// from making the equations singular.
+constexpr double kInitialDamping = 1e-3;
+constexpr double kDampingDown = 0.3;
+constexpr double kDampingUp = 4.0;
+constexpr int kMaxRefusals = 8;
+constexpr double kRidge = 1e-9;
+// The apex's derivatives by central differences of this step (mm, and
+// mm per mm for slopes).
+constexpr double kApexStep = 1e-4;
+// Fewest pixels per parameter.
+constexpr int kPixelsPerParameter = 4;
+// A robust scale never below this (reflectance): noiseless drawn pixels.
+constexpr double kMinScale = 1e-6;
+
+double Quadratic(const double c[3], double x) { return c[0] + c[1] * x + c[2] * x * x; }
+
+struct Model {
+  // Per pixel: the first row within the blur's reach and the weights of its
+  // rows (the Gaussian along v, times the row step over sigma).
+  std::vector<int> first_row;
+  std::vector<int> weights_at;
+  std::vector<float> weights;
+  std::vector<double> rows_v;
+  double h = 0.0;
+};
+
+// Residuals (pixel - model) and, if `jacobian`, the model's derivatives,
+// for parameters `x`.
+void Evaluate(const TipFitProblem& p, const Model& m, const Vector& x, double v_top, std::vector<double>* residual,
+              std::vector<Vector>* jacobian) {
+  const double left[3] = {x[kLeft0], x[kLeft1], p.left[2]};
+  const double right[3] = {x[kRight0], x[kRight1], p.right[2]};
+  const double v_meet = TipApex(p.v0, left, right, -1e30, v_top).v;
+  const std::size_t nk = m.rows_v.size();
+  std::vector<double> l(nk), r(nk), w(nk), dw(nk);
+  for (std::size_t k = 0; k < nk; ++k) {
+    const double xk = m.rows_v[k] - p.v0;
+    l[k] = Quadratic(left, xk);
+    r[k] = Quadratic(right, xk);
+    // The row stands for [v - h/2, v + h/2]: the cut takes part of it.
+    const double f = (m.rows_v[k] + 0.5 * m.h - x[kCut]) / m.h;
+    w[k] = std::clamp(f, 0.0, 1.0);
+    dw[k] = f > 0.0 && f < 1.0 ? -1.0 / m.h : 0.0;
+    // Below where the sides meet the wedge has ended (a quadratic's sides
+    // may part again further on).
+    if (!(m.rows_v[k] >= v_meet) || !(r[k] > l[k])) w[k] = dw[k] = 0.0;
+  }
+  const double su = p.blur_u_mm;
+  residual->resize(p.pixels.size());
+  if (jacobian != nullptr) jacobian->resize(p.pixels.size());
+  for (std::size_t i = 0; i < p.pixels.size(); ++i) {
+    const TipPixel& px = p.pixels[i];
+    double cover = 0, cover_x = 0, d_l0 = 0, d_l1 = 0, d_r0 = 0, d_r1 = 0, d_cut = 0;
+    const int n = (i + 1 < p.pixels.size() ? m.weights_at[i + 1] : static_cast<int>(m.weights.size())) - m.weights_at[i];
+    for (int j = 0; j < n; ++j) {
+      const std::size_t k = static_cast<std::size_t>(m.first_row[i] + j);
+      if (w[k] == 0.0 && dw[k] == 0.0) continue;
+      const double g = m.weights[static_cast<std::size_t>(m.weights_at[i] + j)];
+      const double zl = (l[k] - px.u) / su, zr = (r[k] - px.u) / su;
+      const double across = Phi(zr) - Phi(zl);
+      const double xk = m.rows_v[k] - p.v0;
+      const double step = x[kStep] + x[kStepSlope] * xk;
+      cover += w[k] * g * across;
+      cover_x += w[k] * g * across * xk;
+      if (jacobian == nullptr) continue;
+      const double gl = -w[k] * g * step * PhiDensity(zl) / su, gr = w[k] * g * step * PhiDensity(zr) / su;
+      d_l0 += gl;
+      d_l1 += gl * xk;
+      d_r0 += gr;
+      d_r1 += gr * xk;
+      d_cut += dw[k] * g * across * step;
+    }
+    (*residual)[i] = px.value - (x[kBody] + x[kStep] * cover + x[kStepSlope] * cover_x);
+    if (jacobian != nullptr) {
+      Vector& d = (*jacobian)[i];
+      d << 1.0, cover, cover_x, d_l0, d_l1, d_r0, d_r1, d_cut;
+    }
+  }
+}
+
+double HuberCost(const std::vector<double>& residual, double threshold) {
+  double cost = 0.0;
+  for (double r : residual) {
+    const double a = std::abs(r);
+    cost += a <= threshold ? 0.5 * r * r : threshold * (a - 0.5 * threshold);
+  }
+  return cost;
+}
+
+double RobustScale(const std::vector<double>& residual) {
+  std::vector<double> a(residual.size());
+  for (std::size_t i = 0; i < a.size(); ++i) a[i] = std::abs(residual[i]);
+  if (a.empty()) return kMinScale;
+  std::nth_element(a.begin(), a.begin() + static_cast<std::ptrdiff_t>(a.size() / 2), a.end());
+  return std::max(kMinScale, kMadToSigma * a[a.size() / 2]);
+}
+
+}  // namespace
+
+Point2 TipApex(double v0, const double left[3], const double right[3], double v_cut, double v_top, bool* by_cut) {
+  if (by_cut != nullptr) *by_cut = false;
+  // The width r - l = c + b x + a x^2; the sides meet at its largest root
+  // below the top, where it is positive.
+  const double a = right[2] - left[2], b = right[1] - left[1], c = right[0] - left[0];
+  const double x_top = v_top - v0;
+  const auto width = [&](double x) { return c + b * x + a * x * x; };
+  double x_meet = -std::numeric_limits<double>::infinity();
+  if (width(x_top) > 0) {
+    std::array<double, 2> roots = {kNaN, kNaN};
+    if (std::abs(a) < kTinyCoefficient) {
+      if (std::abs(b) > kTinyCoefficient) roots[0] = -c / b;
+    } else {
+      const double disc = b * b - 4 * a * c;
+      if (disc >= 0) {
+        const double q = -0.5 * (b + std::copysign(std::sqrt(disc), b));
+        roots = {q / a, std::abs(q) > kTinyCoefficient ? c / q : kNaN};
+      }
+    }
+    for (double x : roots) {
+      if (std::isfinite(x) && x < x_top) x_meet = std::max(x_meet, x);
+    }
+  } else {
+    return {kNaN, kNaN};
+  }
+  const double v_meet = v0 + x_meet;
+  if (!(v_cut < v_top)) return {kNaN, kNaN};
+  const double v = std::max(v_meet, v_cut);
+  if (!std::isfinite(v)) return {kNaN, kNaN};
+  if (by_cut != nullptr) *by_cut = v_cut > v_meet;
+  const double x = v - v0;
+  return {0.5 * (Quadratic(left, x) + Quadratic(right, x)), v};
+}
+
+TipFit FitTip(const TipFitProblem& p, const TipFitOptions& o) {
+  TipFit out;
+  out.v0 = p.v0;
+  out.pixels = static_cast<int>(p.pixels.size());
+  if (p.pixels.size() < static_cast<std::size_t>(kPixelsPerParameter * kParameters)) {
+    out.failure = "too few pixels around the tip (" + std::to_string(p.pixels.size()) + ")";
+    return out;
+  }
+  if (!(p.blur_u_mm > 0 && p.blur_v_mm > 0)) {
+    out.failure = "no blur";
+    return out;
+  }
+  // The rows, and each pixel's weights on those within the blur's reach.
+  Model m;
+  const double sv = p.blur_v_mm, reach = o.support_blurs * sv;
+  m.h = o.row_step_blurs * sv;
+  double v_min = 1e30, v_max = -1e30;
+  for (const TipPixel& px : p.pixels) {
+    v_min = std::min(v_min, px.v);
+    v_max = std::max(v_max, px.v);
+  }
+  const double v_lo = v_min - reach;
+  for (double v = v_lo; v <= v_max + reach; v += m.h) m.rows_v.push_back(v);
+  // The wedge beyond the window's top still has two sides: they are taken
+  // to meet below it.
+  const double v_top = v_max + reach;
+  for (const TipPixel& px : p.pixels) {
+    const int k0 = std::max(0, static_cast<int>(std::ceil((px.v - reach - v_lo) / m.h)));
+    const int k1 = std::min(static_cast<int>(m.rows_v.size()) - 1, static_cast<int>(std::floor((px.v + reach - v_lo) / m.h)));
+    m.first_row.push_back(k0);
+    m.weights_at.push_back(static_cast<int>(m.weights.size()));
+    for (int k = k0; k <= k1; ++k) {
+      m.weights.push_back(static_cast<float>(PhiDensity((px.v - m.rows_v[static_cast<std::size_t>(k)]) / sv) * m.h / sv));
+    }
+  }
+  Vector x;
+  x << 0.0, 0.0, 0.0, p.left[0], p.left[1], p.right[0], p.right[1], std::max(p.v_cut, v_lo - reach);
+  if (!std::isfinite(TipApex(p.v0, p.left, p.right, x[kCut], v_top).v)) {
+    out.failure = "the sides to start from do not bound a tip";
+    return out;
+  }
+  // The levels to start from, by least squares with the wedge given.
+  std::vector<double> residual;
+  std::vector<Vector> jacobian;
+  {
+    Evaluate(p, m, x, v_top, &residual, &jacobian);
+    double s1 = 0, sc = 0, scc = 0, sy = 0, scy = 0;
+    for (std::size_t i = 0; i < p.pixels.size(); ++i) {
+      const double c = jacobian[i][kStep], y = p.pixels[i].value;
+      s1 += 1;
+      sc += c;
+      scc += c * c;
+      sy += y;
+      scy += c * y;
+    }
+    if (!Solve2(s1, sc, scc, sy, scy, &x[kBody], &x[kStep])) {
+      out.failure = "the wedge covers none of the pixels";
+      return out;
+    }
+  }
+  double damping = kInitialDamping;
+  Evaluate(p, m, x, v_top, &residual, &jacobian);
+  for (out.iterations = 0; out.iterations < o.max_iterations; ++out.iterations) {
+    const double threshold = o.huber_sigmas * RobustScale(residual);
+    Matrix a = Matrix::Zero();
+    Vector g = Vector::Zero();
+    for (std::size_t i = 0; i < residual.size(); ++i) {
+      const double weight = std::abs(residual[i]) <= threshold ? 1.0 : threshold / std::abs(residual[i]);
+      a.noalias() += weight * jacobian[i] * jacobian[i].transpose();
+      g.noalias() += weight * residual[i] * jacobian[i];
+    }
+    const double cost = HuberCost(residual, threshold);
+    const double ridge = kRidge * a.trace() / kParameters;
+    bool taken = false;
+    Vector step = Vector::Zero();
+    std::vector<double> trial_residual;
+    for (int refusal = 0; refusal < kMaxRefusals && !taken; ++refusal) {
+      Matrix damped = a;
+      for (int j = 0; j < kParameters; ++j) damped(j, j) += damping * a(j, j) + ridge;
+      step = damped.ldlt().solve(g);
+      const Vector trial = x + step;
+      if (!std::isfinite(TipApex(p.v0, std::array{trial[kLeft0], trial[kLeft1], p.left[2]}.data(),
+                                 std::array{trial[kRight0], trial[kRight1], p.right[2]}.data(), trial[kCut], v_top)
+                             .v)) {
+        damping *= kDampingUp;
+        continue;
+      }
+      Evaluate(p, m, trial, v_top, &trial_residual, nullptr);
+      if (HuberCost(trial_residual, threshold) < cost) {
+        x = trial;
+        damping *= kDampingDown;
+        taken = true;
+      } else {
+        damping *= kDampingUp;
+      }
+    }
+    if (!taken) break;
+    Evaluate(p, m, x, v_top, &residual, &jacobian);
+    // How far the sides moved within the window, and the cut.
+    const double window = v_max - v_min;
+    const double moved = std::max({std::abs(step[kLeft0]) + std::abs(step[kLeft1]) * window,
+                                   std::abs(step[kRight0]) + std::abs(step[kRight1]) * window, std::abs(step[kCut])});
+    if (moved < o.convergence_mm) break;
+  }
+  const double left[3] = {x[kLeft0], x[kLeft1], p.left[2]};
+  const double right[3] = {x[kRight0], x[kRight1], p.right[2]};
+  out.apex = TipApex(p.v0, left, right, x[kCut], v_top, &out.cut_apex);
+  if (!std::isfinite(out.apex.v)) {
+    out.failure = "the fitted sides do not bound a tip";
+    return out;
+  }
+  for (int i = 0; i < 3; ++i) {
+    out.left[i] = left[i];
+    out.right[i] = right[i];
+  }
+  out.v_cut = x[kCut];
+  out.body_level = x[kBody];
+  out.step = x[kStep] + x[kStepSlope] * (0.5 * (v_min + v_max) - p.v0);
+  // The apex's variance through the fit's covariance: the residuals'
+  // variance, alike over `correlated` pixels, and the apex's derivatives.
+  Matrix a = Matrix::Zero();
+  double sse = 0.0;
+  for (std::size_t i = 0; i < residual.size(); ++i) {
+    a.noalias() += jacobian[i] * jacobian[i].transpose();
+    sse += residual[i] * residual[i];
+  }
+  const double n = static_cast<double>(residual.size());
+  const double ridge = kRidge * a.trace() / kParameters;
+  for (int j = 0; j < kParameters; ++j) a(j, j) += ridge;
+  Vector d = Vector::Zero();
+  for (int j : {kLeft0, kLeft1, kRight0, kRight1, kCut}) {
+    Vector plus = x, minus = x;
+    plus[j] += kApexStep;
+    minus[j] -= kApexStep;
+    const auto apex_v = [&](const Vector& y) {
+      const double l[3] = {y[kLeft0], y[kLeft1], p.left[2]}, r[3] = {y[kRight0], y[kRight1], p.right[2]};
+      return TipApex(p.v0, l, r, y[kCut], v_top).v;
+    };
+    d[j] = (apex_v(plus) - apex_v(minus)) / (2 * kApexStep);
+  }
+  const double variance = sse / std::max(1.0, n - kParameters) * std::max(1.0, p.correlated);
+  out.apex_se_mm = std::sqrt(std::max(0.0, variance * d.dot(a.ldlt().solve(d))));
+  out.misfit = std::sqrt(sse / n) / std::max(kMinScale, p.noise);
+  out.sse = sse;
+  out.variance = sse / std::max(1.0, n - kParameters);
+  out.ok = std::isfinite(out.apex_se_mm) && out.step < 0;
+  if (!out.ok) out.failure = out.step < 0 ? "the apex's standard error is not finite" : "the wedge is not darker";
+  return out;
+}
+
+}  // namespace brushlab::extraction
