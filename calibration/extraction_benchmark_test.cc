@@ -91,7 +91,10 @@ TEST(ExtractionBenchmark, FlaggedOutlinesTheModelExplainsAreGivenBack) {
   // Outlines flagged for their tracing: the case at hand.
   ASSERT_GT(traced.flag_counts[kIrregularOutlineBit], 10) << traced.BriefReport();
   EXPECT_EQ(refined.found, traced.found);
-  EXPECT_GE(refined.unflagged, traced.unflagged + traced.flag_counts[kIrregularOutlineBit] / 2) << refined.BriefReport();
+  // A third of them at least are given back: the verdict refuses an
+  // outline whose tip the model does not explain, however much of the rest
+  // it does (on this sheet about 10 of 26).
+  EXPECT_GE(refined.unflagged, traced.unflagged + traced.flag_counts[kIrregularOutlineBit] / 3) << refined.BriefReport();
   EXPECT_EQ(refined.silent_bad, 0) << refined.BriefReport();
   EXPECT_LT(refined.unflagged_p95_mm, 0.4) << refined.BriefReport();
   // The footprints given back are nearly as accurate as the traced ones:

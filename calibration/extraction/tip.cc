@@ -160,40 +160,47 @@ std::vector<Point2> ModelTip(const Patch& p, const StrokeBody& stroke_body, cons
   for (double v : rows_v) {
     if (v < tip.v && left.At(v) >= right.At(v)) v_cross = std::max(v_cross, v);
   }
+  // The window's pixels (row, column) from its bottom up to v_top, between
+  // the sides widened by the blur, clear of the body: the cut's pixels and
+  // the tip fit's.
+  const double margin = o.clearance_blurs * std::hypot(blur_max, kResamplingBlurPx) + o.clearance_px;
+  const auto for_window_pixels = [&](double v_top, const auto& visit) {
+    double u_lo = 1e9, u_hi = -1e9;
+    for (double v = std::max(v_win_lo, v_cross); v <= v_top; v += h) {
+      u_lo = std::min(u_lo, left.At(v));
+      u_hi = std::max(u_hi, right.At(v));
+    }
+    u_lo -= o.window_side_blurs * su + o.window_side_mm;
+    u_hi += o.window_side_blurs * su + o.window_side_mm;
+    const int c_a = std::max(0, static_cast<int>(std::floor(p.Col(u_lo + u_origin))));
+    const int c_b = std::min(p.r.cols - 1, static_cast<int>(std::ceil(p.Col(u_hi + u_origin))));
+    const int r_a = std::max(0, static_cast<int>(std::floor(p.Row(v_win_lo + v_ref))));
+    const int r_b = std::min(p.r.rows - 1, static_cast<int>(std::ceil(p.Row(v_top + v_ref))));
+    for (int r = r_a; r <= r_b; ++r) {
+      for (int c = c_a; c <= c_b; ++c) {
+        if (body_distance.at<float>(r, c) > margin) visit(r, c);
+      }
+    }
+  };
   struct Pixel {
     double value;
     std::vector<float> weights;  // per fine row
   };
   std::vector<Pixel> pixels;
   if (ok) {
-    double u_lo = 1e9, u_hi = -1e9;
-    for (double v = std::max(v_win_lo, v_cross); v <= v_win_hi; v += h) {
-      u_lo = std::min(u_lo, left.At(v));
-      u_hi = std::max(u_hi, right.At(v));
-    }
-    u_lo -= o.window_side_blurs * su + o.window_side_mm;
-    u_hi += o.window_side_blurs * su + o.window_side_mm;
-    const double margin = o.clearance_blurs * std::hypot(blur_max, kResamplingBlurPx) + o.clearance_px;
-    const int c_a = std::max(0, static_cast<int>(std::floor(p.Col(u_lo + u_origin))));
-    const int c_b = std::min(p.r.cols - 1, static_cast<int>(std::ceil(p.Col(u_hi + u_origin))));
-    const int r_a = std::max(0, static_cast<int>(std::floor(p.Row(v_win_lo + v_ref))));
-    const int r_b = std::min(p.r.rows - 1, static_cast<int>(std::ceil(p.Row(v_win_hi + v_ref))));
-    for (int r = r_a; r <= r_b; ++r) {
-      for (int c = c_a; c <= c_b; ++c) {
-        if (body_distance.at<float>(r, c) <= margin) continue;
-        const double u = p.U(c) - u_origin, v = p.V(r) - v_ref;
-        Pixel px{p.r.at<float>(r, c), std::vector<float>(rows_v.size(), 0.0f)};
-        for (std::size_t k = 0; k < rows_v.size(); ++k) {
-          const double dv = (v - rows_v[k]) / sv;
-          if (std::abs(dv) > kGaussianSupport || rows_v[k] < v_cross) continue;
-          const double l = left.At(rows_v[k]), rr = right.At(rows_v[k]);
-          if (!(rr > l)) continue;
-          const double across = Phi((rr - u) / su) - Phi((l - u) / su);
-          px.weights[k] = static_cast<float>(across * PhiDensity(dv) * h / sv);
-        }
-        pixels.push_back(std::move(px));
+    for_window_pixels(v_win_hi, [&](int r, int c) {
+      const double u = p.U(c) - u_origin, v = p.V(r) - v_ref;
+      Pixel px{p.r.at<float>(r, c), std::vector<float>(rows_v.size(), 0.0f)};
+      for (std::size_t k = 0; k < rows_v.size(); ++k) {
+        const double dv = (v - rows_v[k]) / sv;
+        if (std::abs(dv) > kGaussianSupport || rows_v[k] < v_cross) continue;
+        const double l = left.At(rows_v[k]), rr = right.At(rows_v[k]);
+        if (!(rr > l)) continue;
+        const double across = Phi((rr - u) / su) - Phi((l - u) / su);
+        px.weights[k] = static_cast<float>(across * PhiDensity(dv) * h / sv);
       }
-    }
+      pixels.push_back(std::move(px));
+    });
   }
   if (!(ok && pixels.size() >= static_cast<std::size_t>(o.min_pixels))) return smoothed;
   // The region's blurred indicator for each cut: sums from the top.
@@ -302,24 +309,9 @@ std::vector<Point2> ModelTip(const Patch& p, const StrokeBody& stroke_body, cons
     problem.correlated = correlated;
     {
       const double v_fit_hi = from + std::max(o.window_above_mm, o.fit_window_span_fraction * span);
-      double u_lo = 1e9, u_hi = -1e9;
-      for (double v = std::max(v_win_lo, v_cross); v <= v_fit_hi; v += h) {
-        u_lo = std::min(u_lo, left.At(v));
-        u_hi = std::max(u_hi, right.At(v));
-      }
-      u_lo -= o.window_side_blurs * su + o.window_side_mm;
-      u_hi += o.window_side_blurs * su + o.window_side_mm;
-      const double margin = o.clearance_blurs * std::hypot(blur_max, kResamplingBlurPx) + o.clearance_px;
-      const int c_a = std::max(0, static_cast<int>(std::floor(p.Col(u_lo + u_origin))));
-      const int c_b = std::min(p.r.cols - 1, static_cast<int>(std::ceil(p.Col(u_hi + u_origin))));
-      const int r_a = std::max(0, static_cast<int>(std::floor(p.Row(v_win_lo + v_ref))));
-      const int r_b = std::min(p.r.rows - 1, static_cast<int>(std::ceil(p.Row(v_fit_hi + v_ref))));
-      for (int r = r_a; r <= r_b; ++r) {
-        for (int c = c_a; c <= c_b; ++c) {
-          if (body_distance.at<float>(r, c) <= margin) continue;
-          problem.pixels.push_back({p.U(c) - u_origin, p.V(r) - v_ref, p.r.at<float>(r, c)});
-        }
-      }
+      for_window_pixels(v_fit_hi, [&](int r, int c) {
+        problem.pixels.push_back({p.U(c) - u_origin, p.V(r) - v_ref, p.r.at<float>(r, c)});
+      });
     }
     // A sharp wedge first; a blunt end (the cut) where the cut model found
     // one and the pixels tell it from the wedge, as for the cut above.
