@@ -439,9 +439,11 @@ class ProgramRunner {
       lift << "G91 G0 Z" << options_.lift_mm;
       ExecuteOrThrow(lift.str());
       ExecuteOrThrow("G90");
-      if (const auto after = client_->QueryStatus(milliseconds(1000))) {
-        record_.runs.back().last_position = after->position;
-      }
+      // The lift's `ok` says only that it is planned: the brush is lifted,
+      // and the machine's position worth recording, once it stands still.
+      const auto after = client_->AwaitStopped(milliseconds(5000));
+      if (after) record_.runs.back().last_position = after->position;
+      if (!(after && after->IsStopped())) lifted = "; the brush's lift was sent but not seen to finish";
     } catch (const std::exception& e) {
       lifted = std::string("; the brush could not be lifted (") + e.what() + ")";
       if (client_->last_status()) record_.runs.back().last_position = client_->last_status()->position;
