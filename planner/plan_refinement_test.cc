@@ -13,6 +13,26 @@
 namespace brushlab {
 namespace {
 
+// An assessment of every sample of the plan, each's areas set by
+// fill(sample, its index i in its stroke, the stroke's sample count n): what
+// a photo would "show".
+template <typename Fill>
+Assessment AssessEverySample(const PlanFileData& plan, const Fill& fill) {
+  Assessment a;
+  a.plan_id = plan.plan_id;
+  for (std::size_t k = 0; k < plan.strokes.size(); ++k) {
+    const std::size_t n = plan.strokes[k].samples.size();
+    for (std::size_t i = 0; i < n; ++i) {
+      SampleAssessment s;
+      s.stroke = static_cast<int>(k);
+      s.sample = static_cast<int>(i);
+      fill(s, i, n);
+      a.samples.push_back(s);
+    }
+  }
+  return a;
+}
+
 // The worn brush written with the fresh brush's plan; one refinement from
 // the assessment of its photo brings the true ink closer to the target.
 TEST(Refinement, FromTheAssessedPhotoTheWornBrushsTrueInkGetsCloser) {
@@ -61,20 +81,10 @@ TEST(Refinement, TheToolPointKeepsMovingForward) {
   const PlanFileData plan = test::PlanGlyphFile(path);
   // The photo "shows" ink missing over the first half of every stroke and
   // overflowing over the second: d steps up, then down at the middle.
-  Assessment a;
-  a.plan_id = plan.plan_id;
-  for (std::size_t k = 0; k < plan.strokes.size(); ++k) {
-    const std::size_t n = plan.strokes[k].samples.size();
-    for (std::size_t i = 0; i < n; ++i) {
-      SampleAssessment s;
-      s.stroke = static_cast<int>(k);
-      s.sample = static_cast<int>(i);
-      double& side = 2 * i < n ? s.missed_left_mm2 : s.outlying_left_mm2;
-      side = 2.0;
-      (2 * i < n ? s.missed_right_mm2 : s.outlying_right_mm2) = 2.0;
-      a.samples.push_back(s);
-    }
-  }
+  const Assessment a = AssessEverySample(plan, [](SampleAssessment& s, std::size_t i, std::size_t n) {
+    (2 * i < n ? s.missed_left_mm2 : s.outlying_left_mm2) = 2.0;
+    (2 * i < n ? s.missed_right_mm2 : s.outlying_right_mm2) = 2.0;
+  });
   PlanRefinementOptions o;
   o.gain = 1.0;
   o.smoothing_mm = 0.0;
@@ -135,17 +145,9 @@ TEST(Refinement, EndsTooWideAtTheSmallestPressureAreTrimmed) {
   test::TempDir dir;
   const std::string path = dir.File("guo.h5");
   const PlanFileData plan = test::PlanGlyphFile(path);
-  Assessment a;
-  a.plan_id = plan.plan_id;
-  for (std::size_t k = 0; k < plan.strokes.size(); ++k) {
-    for (std::size_t i = 0; i < plan.strokes[k].samples.size(); ++i) {
-      SampleAssessment s;
-      s.stroke = static_cast<int>(k);
-      s.sample = static_cast<int>(i);
-      s.outlying_left_mm2 = s.outlying_right_mm2 = 1.0;
-      a.samples.push_back(s);
-    }
-  }
+  const Assessment a = AssessEverySample(plan, [](SampleAssessment& s, std::size_t, std::size_t) {
+    s.outlying_left_mm2 = s.outlying_right_mm2 = 1.0;
+  });
   PlanRefinementOptions o;
   o.min_advance_mm = -1.0;
   PlanRefinementOptions trim = o;
