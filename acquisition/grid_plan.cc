@@ -43,14 +43,41 @@ double ParseNumber(const std::string& text, const std::string& what) {
 
 
 // The registration marks of one sheet (LayoutOptions::registration_marks),
-// in the marker bands: per gap between neighbouring markers a pair drawn in
-// opposite directions, along the edge (0 and 180 deg, on the markers'
-// centre line) in one gap and across it (90 and 270 deg) in the next; the
-// top band alternates the other way, so that both bands hold both kinds.
-// A gap too narrow for mark_length_mm shortens the marks along the edge
-// down to kMinMarkLengthMm; where even those, or the marks across, do not
-// fit (small sheets, many markers), the plan has no marks.
+// in the marker bands: per gap between neighbouring markers, side by side,
+// up to mark_pairs_per_gap pairs drawn in opposite directions, along the
+// edge (0 and 180 deg, on the markers' centre line) in one gap and across
+// it (90 and 270 deg) in the next; the top band alternates the other way,
+// so that both bands hold both kinds. The gap, less the clearance to the
+// markers, is split into one cell per pair. A cell too narrow for
+// mark_length_mm shortens the marks along the edge down to
+// kMinMarkLengthMm; where even those, or the marks across, do not fit, one
+// pair fewer per gap, and where not one fits (small sheets, many markers),
+// the plan has no marks.
 constexpr double kMinMarkLengthMm = 8.0;
+
+// Where the pairs of one gap go: the cells' ends (along the edge, from the
+// gap's left end), and the length of the marks along the edge.
+struct MarkCells {
+  int pairs = 0;
+  double along_length_mm = 0.0;
+  std::vector<std::pair<double, double>> cells;
+};
+
+MarkCells FitMarkCells(const LayoutOptions& layout, double gap, int pairs) {
+  const double c = layout.mark_clearance_mm;
+  const double width = (gap - 2 * c) / pairs;
+  MarkCells out;
+  out.pairs = pairs;
+  out.along_length_mm = layout.mark_length_mm;
+  for (int i = 0; i < pairs; ++i) {
+    const double lo = c + i * width + (i > 0 ? layout.mark_pair_gap_mm / 2 : 0.0);
+    const double hi = c + (i + 1) * width - (i + 1 < pairs ? layout.mark_pair_gap_mm / 2 : 0.0);
+    out.cells.emplace_back(lo, hi);
+    out.along_length_mm = std::min(out.along_length_mm, (hi - lo - layout.mark_dwell_gap_mm) / 2);
+    if (hi - lo < layout.mark_cross_spacing_mm) out.along_length_mm = 0.0;
+  }
+  return out;
+}
 
 std::vector<PlannedStroke> RegistrationMarks(const LayoutOptions& layout, int sheet) {
   std::vector<PlannedStroke> marks;
@@ -61,14 +88,17 @@ std::vector<PlannedStroke> RegistrationMarks(const LayoutOptions& layout, int sh
   const double pitch = (w - 2 * m - s) / (per_edge - 1);
   const double gap = pitch - s;
   const double c = layout.mark_clearance_mm;
-  const double along_length =
-      std::min(layout.mark_length_mm, (gap - 2 * c - layout.mark_dwell_gap_mm) / 2);
   const double ref_far = layout.reference_offset_mm + layout.reference_length_mm;
-  const bool fits = along_length >= kMinMarkLengthMm &&
-                    gap >= layout.mark_cross_spacing_mm + 2 * c &&
-                    layout.mark_cross_length_mm + 2 * c <= s + layout.marker_gap_mm + m &&
-                    ref_far <= m + s / 2;
-  if (!fits) return marks;
+  if (!(layout.mark_cross_length_mm + 2 * c <= s + layout.marker_gap_mm + m && ref_far <= m + s / 2)) {
+    return marks;
+  }
+  MarkCells fitted;
+  for (int pairs = layout.mark_pairs_per_gap; pairs >= 1; --pairs) {
+    fitted = FitMarkCells(layout, gap, pairs);
+    if (fitted.along_length_mm >= kMinMarkLengthMm) break;
+  }
+  if (!(fitted.along_length_mm >= kMinMarkLengthMm)) return marks;
+  const double along_length = fitted.along_length_mm;
   const auto mark = [&](double x, double y, double direction_deg, double length_mm) {
     PlannedStroke p;
     p.inclination_deg = layout.mark_inclination_deg;
@@ -86,14 +116,15 @@ std::vector<PlannedStroke> RegistrationMarks(const LayoutOptions& layout, int sh
   for (const double yc : {m + s / 2, h - m - s / 2}) {
     for (int g = 0; g + 1 < per_edge; ++g) {
       const double a = m + s + g * pitch;  // the gap's left end
-      const double b = a + gap;
-      if ((g + band_index) % 2 == 0) {
-        mark(a + c + along_length, yc, 0.0, along_length);
-        mark(b - c - along_length, yc, 180.0, along_length);
-      } else {
-        const double xm = 0.5 * (a + b);
-        mark(xm - layout.mark_cross_spacing_mm / 2, yc + half_cross, 90.0, layout.mark_cross_length_mm);
-        mark(xm + layout.mark_cross_spacing_mm / 2, yc - half_cross, 270.0, layout.mark_cross_length_mm);
+      for (const auto& [lo, hi] : fitted.cells) {
+        if ((g + band_index) % 2 == 0) {
+          mark(a + lo + along_length, yc, 0.0, along_length);
+          mark(a + hi - along_length, yc, 180.0, along_length);
+        } else {
+          const double xm = a + 0.5 * (lo + hi);
+          mark(xm - layout.mark_cross_spacing_mm / 2, yc + half_cross, 90.0, layout.mark_cross_length_mm);
+          mark(xm + layout.mark_cross_spacing_mm / 2, yc - half_cross, 270.0, layout.mark_cross_length_mm);
+        }
       }
     }
     ++band_index;
@@ -173,6 +204,9 @@ void LayoutOptions::Check() const {
     throw Error("layout: registration_marks must be 0 (none) or 1 (got " +
                 std::to_string(registration_marks) + ")");
   }
+  if (mark_pairs_per_gap < 1) {
+    throw Error("layout: mark_pairs_per_gap must be >= 1 (got " + std::to_string(mark_pairs_per_gap) + ")");
+  }
   positive(mark_length_mm, "mark_length_mm");
   positive(mark_cross_length_mm, "mark_cross_length_mm");
   non_negative(mark_pressure_mm, "mark_pressure_mm");
@@ -182,6 +216,7 @@ void LayoutOptions::Check() const {
   }
   non_negative(mark_clearance_mm, "mark_clearance_mm");
   non_negative(mark_dwell_gap_mm, "mark_dwell_gap_mm");
+  non_negative(mark_pair_gap_mm, "mark_pair_gap_mm");
   positive(mark_cross_spacing_mm, "mark_cross_spacing_mm");
   if (markers_per_edge < 2) throw Error("layout: markers_per_edge must be >= 2 (the corners)");
   if (reference_offset_mm + reference_length_mm >= stroke_spacing_mm) {
@@ -251,7 +286,7 @@ void LayoutOptions::Check() const {
   X(hair_turn_feed_deg_per_min) X(park_x_mm) X(park_y_mm) X(workspace_min_z_mm)           \
   X(workspace_max_z_mm) X(workspace_max_tilt_deg) X(mark_length_mm) X(mark_cross_length_mm) \
   X(mark_pressure_mm) X(mark_inclination_deg) X(mark_clearance_mm) X(mark_dwell_gap_mm)    \
-  X(mark_cross_spacing_mm) X(robot_repeatability_mm)
+  X(mark_cross_spacing_mm) X(robot_repeatability_mm) X(mark_pair_gap_mm)
 
 std::vector<std::pair<std::string, double>> LayoutOptions::ToNamedValues() const {
   std::vector<std::pair<std::string, double>> values;
@@ -261,6 +296,7 @@ std::vector<std::pair<std::string, double>> LayoutOptions::ToNamedValues() const
   values.emplace_back("reink_every_strokes", reink_every_strokes);
   values.emplace_back("markers_per_edge", markers_per_edge);
   values.emplace_back("registration_marks", registration_marks);
+  values.emplace_back("mark_pairs_per_gap", mark_pairs_per_gap);
   return values;
 }
 
@@ -269,8 +305,10 @@ LayoutOptions LayoutOptions::FromNamedValues(
   LayoutOptions layout;
   // A plan stored before markers_per_edge was had three per edge.
   layout.markers_per_edge = 3;
-  // ... and no registration marks.
+  // ... and no registration marks, and those stored before
+  // mark_pairs_per_gap one pair per gap.
   layout.registration_marks = 0;
+  layout.mark_pairs_per_gap = 1;
   for (const auto& [key, value] : values) {
 #define BRUSHLAB_SET(name) \
   if (key == #name) layout.name = value;
@@ -279,6 +317,7 @@ LayoutOptions LayoutOptions::FromNamedValues(
     if (key == "reink_every_strokes") layout.reink_every_strokes = static_cast<int>(value);
     if (key == "markers_per_edge") layout.markers_per_edge = static_cast<int>(value);
     if (key == "registration_marks") layout.registration_marks = static_cast<int>(value);
+    if (key == "mark_pairs_per_gap") layout.mark_pairs_per_gap = static_cast<int>(value);
   }
   return layout;
 }

@@ -76,6 +76,15 @@ struct LayoutOptions {
   // calibration then says the plan has none. Plans stored before marks had
   // none (LayoutOptions::FromNamedValues keeps that for them).
   int registration_marks = 1;
+  // Pairs of marks per gap between markers, side by side along the edge, >=
+  // 1 (fewer where they do not fit, down to one). The transform's error is
+  // the robot's own scatter per stroke averaged over the marks: with the
+  // robot repeating to 0.02 mm per axis (and each mark measured to about
+  // 0.01 mm), one pair per gap (16 marks on an A3 sheet, 8 across each
+  // axis: 0.0078 mm per axis at the sheet's centre) leaves the centre over
+  // 0.02 mm off on about one sheet in 30, two pairs (0.0056 mm) on about
+  // one in 600. Plans stored before this was had one pair per gap.
+  int mark_pairs_per_gap = 2;
   // Length of a mark along the band's edge, mm (shortened to fit between
   // the markers, down to 8 mm), and across it (it must fit the marker
   // band's height), mm.
@@ -85,10 +94,13 @@ struct LayoutOptions {
   // two sides stand out sharply, a short trailing tip.
   double mark_pressure_mm = 2.0;
   double mark_inclination_deg = 5.0;
-  // Clear paper between a mark's ink and a marker, and between the dwell
-  // ends of a pair drawn towards each other, mm.
+  // Clear paper between a mark's ink and a marker, between the dwell ends
+  // of a pair drawn towards each other (the fresh brush's dwell footprint
+  // reaches 0.4 mm beyond it at the marks' d and θ), and between the
+  // neighbouring pairs of one gap (their start ends, the thin touchdowns), mm.
   double mark_clearance_mm = 6.0;
-  double mark_dwell_gap_mm = 14.0;
+  double mark_dwell_gap_mm = 6.0;
+  double mark_pair_gap_mm = 4.0;
   // Distance between the two marks of a pair drawn across the edge, mm.
   double mark_cross_spacing_mm = 25.0;
   // Dwell at the end of each stroke, s.

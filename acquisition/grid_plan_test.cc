@@ -223,7 +223,34 @@ TEST(GridPlan, RegistrationMarks) {
         EXPECT_FALSE(StrokeBox(s, layout, 1.0).Overlaps(StrokeBox(g, layout, 1.0)))
             << "mark " << s.stroke << ", stroke " << g.stroke;
       }
+      // Clear of the other marks (lines and reference lines a millimetre
+      // apart at least), the two of a pair drawn along the edge towards each
+      // other by the dwell gap asked for.
+      for (const PlannedStroke& o : plan.strokes) {
+        if (o.sheet != s.sheet || o.role != StrokeRole::kRegistration || o.stroke == s.stroke) continue;
+        const Box a = StrokeBox(s, layout, 0.5), b = StrokeBox(o, layout, 0.5);
+        const bool same_line = std::abs(s.y_mm - o.y_mm) < 1e-9 && std::fmod(s.direction_deg, 180.0) == 0.0 &&
+                               std::fmod(o.direction_deg, 180.0) == 0.0;
+        if (!same_line) {
+          EXPECT_FALSE(a.Overlaps(b)) << "mark " << s.stroke << ", mark " << o.stroke;
+          continue;
+        }
+        // On one line: their spans along it apart.
+        const double s0 = std::min(s.x_mm, s.x_mm - s.length_mm * std::cos(s.direction_deg * std::numbers::pi / 180.0));
+        const double s1 = std::max(s.x_mm, s.x_mm - s.length_mm * std::cos(s.direction_deg * std::numbers::pi / 180.0));
+        const double o0 = std::min(o.x_mm, o.x_mm - o.length_mm * std::cos(o.direction_deg * std::numbers::pi / 180.0));
+        const double o1 = std::max(o.x_mm, o.x_mm - o.length_mm * std::cos(o.direction_deg * std::numbers::pi / 180.0));
+        const double apart = std::max(o0 - s1, s0 - o1);
+        EXPECT_GE(apart, std::min(layout.mark_dwell_gap_mm, layout.mark_pair_gap_mm) - 1e-9)
+            << "mark " << s.stroke << ", mark " << o.stroke;
+      }
     }
+    // As many pairs per gap as the layout asks for (they fit on A3):
+    // along and across alternating over the gaps of both bands.
+    const int gaps = 2 * (layout.markers_per_edge - 1);
+    EXPECT_EQ(directions[0] + directions[90] + directions[180] + directions[270],
+              gaps * layout.mark_pairs_per_gap * 2)
+        << "sheet " << k;
     // Both ways along both axes, as many each way.
     ASSERT_EQ(directions.size(), 4u) << "sheet " << k;
     EXPECT_EQ(directions[0], directions[180]);
@@ -239,6 +266,35 @@ TEST(GridPlan, RegistrationMarks) {
   old.erase(std::remove_if(old.begin(), old.end(), [](const auto& v) { return v.first == "registration_marks"; }),
             old.end());
   EXPECT_EQ(LayoutOptions::FromNamedValues(old).registration_marks, 0);
+  // A plan stored before mark_pairs_per_gap had one pair per gap, and lays
+  // them out again as it did: the two marks of a pair along the edge at the
+  // gap's ends, those across it about the gap's middle.
+  std::vector<std::pair<std::string, double>> one_pair = layout.ToNamedValues();
+  one_pair.erase(std::remove_if(one_pair.begin(), one_pair.end(),
+                                [](const auto& v) { return v.first == "mark_pairs_per_gap"; }),
+                 one_pair.end());
+  const LayoutOptions before = LayoutOptions::FromNamedValues(one_pair);
+  EXPECT_EQ(before.mark_pairs_per_gap, 1);
+  const Plan single = MakeGridPlan(GridOptions(), before);
+  const double pitch = (layout.sheet_width_mm - 2 * layout.margin_mm - layout.marker_size_mm) /
+                       (layout.markers_per_edge - 1);
+  const double gap_start = layout.margin_mm + layout.marker_size_mm;
+  const double gap = pitch - layout.marker_size_mm;
+  int marks_on_first_sheet = 0;
+  for (const PlannedStroke& s : single.strokes) {
+    if (s.role != StrokeRole::kRegistration || s.sheet != 0) continue;
+    ++marks_on_first_sheet;
+    // Where the mark lies in its gap (from the gap's left end).
+    const double in_gap = std::fmod(s.x_mm - gap_start, pitch);
+    if (s.direction_deg == 0.0) {
+      EXPECT_NEAR(in_gap, layout.mark_clearance_mm + s.length_mm, 1e-9);
+    } else if (s.direction_deg == 180.0) {
+      EXPECT_NEAR(in_gap, gap - layout.mark_clearance_mm - s.length_mm, 1e-9);
+    } else {
+      EXPECT_NEAR(std::abs(in_gap - gap / 2), layout.mark_cross_spacing_mm / 2, 1e-9);
+    }
+  }
+  EXPECT_EQ(marks_on_first_sheet, 2 * (layout.markers_per_edge - 1) * 2);
   // Gaps between markers too narrow for the marks: none. An A4 sheet's
   // marks along the edge are shortened to fit.
   LayoutOptions crowded = layout;
