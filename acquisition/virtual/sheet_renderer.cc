@@ -127,15 +127,46 @@ void DrawMarkers(const SheetPlan& sheet, const SheetRaster& raster, cv::Mat* can
   }
 }
 
-// Fills exactly the pixels whose centres lie inside the polygon (vertices in
-// fixed point, kShift bits; even-odd rule, rows half-open so that each
-// crossing counts once). cv::fillPoly also draws the edges, which fills
-// pixels up to ~0.7 px outside: a bias the ground truth cannot have.
-class PolygonFiller {
+// Ink by the share of each pixel the polygon covers (vertices in fixed
+// point, kShift bits; even-odd rule): a raster that only fills the pixels
+// whose centres lie inside puts every straight edge on the pixel grid, up to
+// half a pixel (at the photo's resolution, about 0.035 mm) from where the
+// brush put it, by an amount that depends on where the sheet lies under the
+// raster: a bias per stroke that no calibration can remove. The share is
+// exact across each of kCoverageSubrows lines per pixel row (a horizontal
+// edge is placed to 1/(2 kCoverageSubrows) px). cv::fillPoly also draws the
+// edges, which fills pixels up to ~0.7 px outside.
+constexpr int kCoverageSubrows = 16;
+
+class CoverageFiller {
  public:
-  void Fill(const std::vector<cv::Point>& polygon, std::uint8_t value, cv::Mat* canvas) {
-    crossings_.clear();
+  // How the polygon's ink meets what is there: kUnion for the overlapping
+  // hulls of one swept body (coincident edges must not add up: the darker of
+  // the two), kOver for a dwell footprint laid on its own body (its
+  // darkening below the body level, by its share: exact where the body
+  // covers the pixel at least as much).
+  enum class Mode { kUnion, kOver };
+
+  void Fill(const std::vector<cv::Point>& polygon, std::uint8_t value, Mode mode, std::uint8_t body,
+            cv::Mat* canvas) {
     const std::size_t n = polygon.size();
+    if (n < 3) return;
+    double y_lo = std::numeric_limits<double>::infinity(), y_hi = -y_lo;
+    double x_lo = y_lo, x_hi = -y_lo;
+    for (const cv::Point& p : polygon) {
+      y_lo = std::min(y_lo, p.y / kOne), y_hi = std::max(y_hi, p.y / kOne);
+      x_lo = std::min(x_lo, p.x / kOne), x_hi = std::max(x_hi, p.x / kOne);
+    }
+    // Pixel (c, r) covers [c - 0.5, c + 0.5] x [r - 0.5, r + 0.5].
+    const int r0 = std::max(0, static_cast<int>(std::floor(y_lo + 0.5)));
+    const int r1 = std::min(canvas->rows - 1, static_cast<int>(std::floor(y_hi + 0.5)));
+    const int c0 = std::max(0, static_cast<int>(std::floor(x_lo + 0.5)));
+    const int c1 = std::min(canvas->cols - 1, static_cast<int>(std::floor(x_hi + 0.5)));
+    if (r1 < r0 || c1 < c0) return;
+    const int rows = r1 - r0 + 1, cols = c1 - c0 + 1;
+    // Sub-row j of the tile lies at y = r0 - 0.5 + (j + 0.5) / S.
+    const int subrows = rows * kCoverageSubrows;
+    crossings_.clear();
     for (std::size_t i = 0; i < n; ++i) {
       const cv::Point& a = polygon[i];
       const cv::Point& b = polygon[(i + 1) % n];
@@ -143,33 +174,80 @@ class PolygonFiller {
       const double ya = a.y / kOne, yb = b.y / kOne;
       const double xa = a.x / kOne, xb = b.x / kOne;
       const double lo = std::min(ya, yb), hi = std::max(ya, yb);
-      const int r0 = std::max(0, static_cast<int>(std::ceil(lo)));
-      const int r1 = std::min(canvas->rows - 1, static_cast<int>(std::ceil(hi)) - 1);
+      const auto index = [&](double y) { return (y - r0 + 0.5) * kCoverageSubrows - 0.5; };
+      const int j0 = std::max(0, static_cast<int>(std::ceil(index(lo))));
+      const int j1 = std::min(subrows - 1, static_cast<int>(std::ceil(index(hi))) - 1);
       const double slope = (xb - xa) / (yb - ya);
-      for (int r = r0; r <= r1; ++r) crossings_.push_back({r, xa + (r - ya) * slope});
+      for (int j = j0; j <= j1; ++j) {
+        const double y = r0 - 0.5 + (j + 0.5) / kCoverageSubrows;
+        crossings_.push_back({j, xa + (y - ya) * slope});
+      }
     }
     std::sort(crossings_.begin(), crossings_.end(), [](const Crossing& p, const Crossing& q) {
-      return p.row < q.row || (p.row == q.row && p.x < q.x);
+      return p.subrow < q.subrow || (p.subrow == q.subrow && p.x < q.x);
     });
-    for (std::size_t i = 0; i + 1 < crossings_.size(); i += 2) {
-      const Crossing& left = crossings_[i];
-      const Crossing& right = crossings_[i + 1];
-      if (left.row != right.row) {  // cannot happen for a closed polygon
-        --i;
-        continue;
+    // Per pixel row: the partial pixels' shares directly, the fully covered
+    // runs as differences (summed once per row).
+    cover_.assign(static_cast<std::size_t>(cols + 1), 0.0f);
+    const float w = 1.0f / kCoverageSubrows;
+    std::size_t i = 0;
+    for (int row = 0; row < rows; ++row) {
+      std::fill(cover_.begin(), cover_.end(), 0.0f);
+      delta_.assign(static_cast<std::size_t>(cols + 1), 0.0f);
+      int used_lo = cols, used_hi = -1;
+      const int j_end = (row + 1) * kCoverageSubrows;
+      while (i < crossings_.size() && crossings_[i].subrow < j_end) {
+        if (i + 1 >= crossings_.size() || crossings_[i + 1].subrow != crossings_[i].subrow) {
+          ++i;  // cannot happen for a closed polygon
+          continue;
+        }
+        const double left = std::max(crossings_[i].x - c0, -0.5);
+        const double right = std::min(crossings_[i + 1].x - c0, cols - 0.5);
+        i += 2;
+        if (!(right > left)) continue;
+        const int a = static_cast<int>(std::floor(left + 0.5));
+        const int b = std::min(cols - 1, static_cast<int>(std::floor(right + 0.5)));
+        used_lo = std::min(used_lo, a), used_hi = std::max(used_hi, b);
+        if (a == b) {
+          cover_[a] += w * static_cast<float>(right - left);
+          continue;
+        }
+        cover_[a] += w * static_cast<float>(a + 0.5 - left);
+        cover_[b] += w * static_cast<float>(right - (b - 0.5));
+        delta_[a + 1] += w;
+        delta_[b] -= w;
       }
-      const int c0 = std::max(0, static_cast<int>(std::ceil(left.x)));
-      const int c1 = std::min(canvas->cols - 1, static_cast<int>(std::floor(right.x)));
-      if (c1 >= c0) std::memset(canvas->ptr<std::uint8_t>(left.row) + c0, value, c1 - c0 + 1);
+      if (used_hi < used_lo) continue;
+      std::uint8_t* out = canvas->ptr<std::uint8_t>(r0 + row) + c0;
+      float run = 0.0f;
+      for (int c = used_lo; c <= used_hi; ++c) {
+        run += delta_[c];
+        const float share = std::min(1.0f, cover_[c] + run);
+        if (share <= 0.0f) continue;
+        Composite(share, value, mode, body, &out[c]);
+      }
     }
   }
 
  private:
+  static void Composite(float share, std::uint8_t value, Mode mode, std::uint8_t body, std::uint8_t* pixel) {
+    const float old = *pixel;
+    float next = old;
+    if (mode == Mode::kUnion) {
+      next = std::min(old, 255.0f - share * (255.0f - value));
+    } else {
+      next = std::max(old - share * (static_cast<float>(body) - value), std::min(old, static_cast<float>(value)));
+      next = std::min(next, old);
+    }
+    *pixel = static_cast<std::uint8_t>(std::clamp(std::lround(next), 0L, 255L));
+  }
+
   struct Crossing {
-    int row;
+    int subrow;
     double x;
   };
   std::vector<Crossing> crossings_;
+  std::vector<float> cover_, delta_;
 };
 
 // A brush state along a trace.
@@ -288,7 +366,8 @@ cv::Mat RenderInk(const SheetPlan& sheet, const std::vector<InkTrace>& traces,
   };
   std::vector<Dwell> dwells;
   std::vector<cv::Point> hull;
-  PolygonFiller filler;
+  CoverageFiller filler;
+  using Mode = CoverageFiller::Mode;
   for (const InkTrace& trace : traces) {
     for (const ContactSample& s : trace.samples) CheckSample(s, trace.stroke);
     // Contact runs: consecutive samples with d >= 0.
@@ -304,13 +383,13 @@ cv::Mat RenderInk(const SheetPlan& sheet, const std::vector<InkTrace>& traces,
                                            trace.samples.begin() + end);
       const std::vector<BrushState> states = SweepStates(run);
       std::vector<cv::Point> previous = PlacedOutline(profile, states[0], kBodyOutlinePoints, raster);
-      if (states.size() == 1) filler.Fill(previous, body, &canvas);
+      if (states.size() == 1) filler.Fill(previous, body, Mode::kUnion, body, &canvas);
       for (std::size_t i = 1; i < states.size(); ++i) {
         std::vector<cv::Point> current = PlacedOutline(profile, states[i], kBodyOutlinePoints, raster);
         std::vector<cv::Point> both = previous;
         both.insert(both.end(), current.begin(), current.end());
         cv::convexHull(both, hull);
-        filler.Fill(hull, body, &canvas);
+        filler.Fill(hull, body, Mode::kUnion, body, &canvas);
         previous = std::move(current);
       }
       for (const ContactSample& s : run) {
@@ -327,7 +406,7 @@ cv::Mat RenderInk(const SheetPlan& sheet, const std::vector<InkTrace>& traces,
   std::stable_sort(dwells.begin(), dwells.end(),
                    [](const Dwell& a, const Dwell& b) { return a.brightness > b.brightness; });
   for (const Dwell& dwell : dwells) {
-    filler.Fill(dwell.outline, Level(dwell.brightness), &canvas);
+    filler.Fill(dwell.outline, Level(dwell.brightness), Mode::kOver, body, &canvas);
   }
   ApplyInkEffects(ink, px_per_mm, body, seed, &canvas);
   DrawMarkers(sheet, raster, &canvas);

@@ -186,13 +186,15 @@ std::ostream& operator<<(std::ostream& out, const FootprintCase& c) {
 
 class FootprintTruthTest : public ::testing::TestWithParam<FootprintCase> {
  protected:
-  void Check(const std::vector<Point2>& segmented) {
+  // `tolerance_px`: how far the segmented outline may lie from the true
+  // one, raster px.
+  void Check(const std::vector<Point2>& segmented, double tolerance_px = 1.0) {
     const FootprintCase& c = GetParam();
     const BrushProfile profile = ShippedBrushProfile(c.profile);
     const std::vector<Point2> truth =
         FootprintOutline(profile, c.pressure_mm, c.inclination_deg);
     const double hausdorff = Hausdorff(segmented, truth);
-    EXPECT_LE(hausdorff, 1.0 * kPx);
+    EXPECT_LE(hausdorff, tolerance_px * kPx);
     RecordProperty("hausdorff_px", std::to_string(hausdorff / kPx));
 
     const std::optional<FootprintVertices> measured = ConstructVertices(segmented);
@@ -207,7 +209,7 @@ class FootprintTruthTest : public ::testing::TestWithParam<FootprintCase> {
         continue;
       }
       EXPECT_LE(std::hypot((*measured)[k].u - expected[k].u, (*measured)[k].v - expected[k].v),
-                1.0 * kPx)
+                tolerance_px * kPx)
           << "vertex " << k + 1;
     }
     // Two edges, each found to within half a pixel and a little.
@@ -238,7 +240,11 @@ TEST_P(FootprintTruthTest, SegmentedDarkerPartOfAStrokeMatchesTheTrueOutline) {
   const int body = Level(profile.ink.body_transmittance);
   const int dwell = DwellLevel(profile, 4.0);
   ASSERT_LT(dwell, body);
-  Check(SegmentDarker(view, sheet, (body + dwell + 1) / 2, at));
+  // Where the footprint meets the paper (its front), a pixel the ink
+  // covers by a share a is 255 - a (255 - dwell): the level between body
+  // and dwell is crossed at a share of about 0.94, up to half a pixel inside
+  // the true edge (on top of the pixel grid's own half pixel).
+  Check(SegmentDarker(view, sheet, (body + dwell + 1) / 2, at), 1.5);
 }
 
 INSTANTIATE_TEST_SUITE_P(
@@ -287,6 +293,30 @@ TEST(SheetRendererTest, SidewaysOffsetMovesTheRenderedFootprintToTheRight) {
     const double dv = (x1 - x0) * std::cos(h) + (y1 - y0) * std::sin(h);
     EXPECT_NEAR(du, 0.12 + 0.01 * d + 0.004 * theta, 0.2 * kPx) << d << " " << theta;
     EXPECT_NEAR(dv, 0.0, 0.2 * kPx) << d << " " << theta;
+  }
+}
+
+// Ink is drawn where the brush was, at any placement under the raster: a
+// stroke moved by a fraction of a pixel moves its ink by as much, across and
+// along (a raster that inks whole pixels moves it in steps of a pixel, by up
+// to half a pixel wrong), on a coarse raster (4 px/mm: a pixel is 0.25 mm).
+TEST(SheetRendererTest, InkMovesWithTheBrushBySubPixelSteps) {
+  const BrushProfile profile = ShippedBrushProfile("fresh");
+  const SheetPlan sheet = BlankSheet(100.0, 100.0);
+  constexpr double kCoarse = 4.0;
+  for (const double heading : {90.0, 0.0, 30.0}) {
+    const Placement base{65.0, 50.0, heading};
+    const auto [x0, y0] =
+        InkCentre(RenderTopView(sheet, {Stroke(base, 6.0, 20.0, 30.0, 4.0)}, profile, TopViewOptions{kCoarse}), kCoarse);
+    for (const double shift : {0.03, 0.07, 0.11, 0.16, 0.2}) {
+      for (const auto& [sx, sy] : {std::pair{shift, 0.0}, std::pair{0.0, shift}}) {
+        const Placement moved{base.x_mm + sx, base.y_mm + sy, heading};
+        const auto [x1, y1] = InkCentre(
+            RenderTopView(sheet, {Stroke(moved, 6.0, 20.0, 30.0, 4.0)}, profile, TopViewOptions{kCoarse}), kCoarse);
+        EXPECT_NEAR(x1 - x0, sx, 0.01) << "heading " << heading << ", moved " << sx << ", " << sy;
+        EXPECT_NEAR(y1 - y0, sy, 0.01) << "heading " << heading << ", moved " << sx << ", " << sy;
+      }
+    }
   }
 }
 
