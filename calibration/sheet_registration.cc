@@ -9,6 +9,7 @@
 #include <set>
 #include <numbers>
 #include <sstream>
+#include <tuple>
 
 #include <Eigen/Dense>
 #include <ceres/ceres.h>
@@ -32,6 +33,18 @@ constexpr double kMinContrast = 0.15;
 // Fits and rejections until the marks used settle (they settle in two or
 // three: a mark comes back at most once the scatter is known).
 constexpr int kMaxRejectionPasses = 6;
+// The coarse placement's search (CoarsePlacement): steps of its first
+// level (a mark's body is about 1.5 mm wide: a step of 1 mm keeps a sample
+// on it), and of its second about the best of the first, mm and deg; the
+// largest turn of a sheet laid by hand it tries, deg.
+constexpr double kCoarseStepMm = 1.0;
+constexpr double kCoarseStepDeg = 0.2;
+constexpr double kFineStepMm = 0.25;
+constexpr double kFineStepDeg = 0.05;
+constexpr double kCoarseMaxTurnDeg = 1.6;
+// How far short of a marker's square a mark's profile stops, mm: its black
+// border blurred in the photo.
+constexpr double kMarkerMarginMm = 1.0;
 
 // The grey level at a sheet point: through the homography, then the lens.
 class PhotoSampler {
@@ -80,13 +93,13 @@ Path PathOf(const PlannedStroke& s) {
 // half-level crossings (between the paper and the run's inside) of the dark
 // run chosen (nearest t = 0 when `nearest`, else the darkest by area).
 // False when none fits.
-bool ProfileCentre(const PhotoSampler& photo, double qx, double qy, double nx, double ny, double half,
-                   bool nearest, const RegistrationOptions& o, double* t_centre) {
+bool ProfileCentre(const PhotoSampler& photo, double qx, double qy, double nx, double ny, double t_lo,
+                   double t_hi, bool nearest, const RegistrationOptions& o, double* t_centre) {
   const double dt = 1.0 / o.profile_samples_per_mm;
-  const int n = static_cast<int>(std::ceil(2 * half / dt)) + 1;
+  const int n = static_cast<int>(std::ceil((t_hi - t_lo) / dt)) + 1;
   std::vector<double> g(static_cast<std::size_t>(n)), t(static_cast<std::size_t>(n));
   for (int i = 0; i < n; ++i) {
-    t[i] = -half + i * dt;
+    t[i] = t_lo + i * dt;
     g[i] = photo.At(qx + t[i] * nx, qy + t[i] * ny);
     if (!std::isfinite(g[i])) return false;
   }
@@ -136,6 +149,34 @@ bool ProfileCentre(const PhotoSampler& photo, double qx, double qy, double nx, d
   const double width = right - left;
   if (!(width >= o.min_body_width_mm && width <= o.max_body_width_mm)) return false;
   *t_centre = 0.5 * (left + right);
+  return true;
+}
+
+// The profile q + t n, t in [-half, half], cut short of every marker (its
+// square widened by kMarkerMarginMm): a marker's black cells are runs as
+// dark as a mark's body. False when q itself lies on a marker.
+bool ClipAtMarkers(const std::vector<Marker>& markers, double qx, double qy, double nx, double ny, double half,
+                   double* t_lo, double* t_hi) {
+  *t_lo = -half;
+  *t_hi = half;
+  for (const Marker& m : markers) {
+    const double h = 0.5 * m.size_mm + kMarkerMarginMm;
+    // The slabs |x - m.x| <= h and |y - m.y| <= h along the line.
+    double enter = -std::numeric_limits<double>::infinity(), leave = -enter;
+    for (const auto& [q, d, c] : {std::tuple{qx, nx, m.x_mm}, std::tuple{qy, ny, m.y_mm}}) {
+      if (std::abs(d) < 1e-12) {
+        if (std::abs(q - c) > h) enter = leave = kNaN;
+        continue;
+      }
+      const double a = (c - h - q) / d, b = (c + h - q) / d;
+      enter = std::max(enter, std::min(a, b));
+      leave = std::min(leave, std::max(a, b));
+    }
+    if (!(enter <= leave)) continue;  // the line misses it (NaN included)
+    if (enter <= 0.0 && leave >= 0.0) return false;
+    if (enter > 0.0) *t_hi = std::min(*t_hi, enter);
+    if (leave < 0.0) *t_lo = std::max(*t_lo, leave);
+  }
   return true;
 }
 
@@ -298,7 +339,8 @@ void Uncertainty(const std::vector<MarkCost>& costs, const std::vector<bool>& us
 }
 
 // Measures each mark's body along its path as `predict` puts it.
-std::vector<MarkMeasurement> MeasureMarks(const PhotoSampler& photo, const std::vector<PlannedStroke>& marks,
+std::vector<MarkMeasurement> MeasureMarks(const PhotoSampler& photo, const SheetPlan& sheet,
+                                          const std::vector<PlannedStroke>& marks,
                                           const SheetRegistration* predict, double half, bool nearest,
                                           const RegistrationOptions& o) {
   std::vector<MarkMeasurement> out;
@@ -318,8 +360,9 @@ std::vector<MarkMeasurement> MeasureMarks(const PhotoSampler& photo, const std::
         heading = predict->ApplyToHeading(heading);
       }
       const double nx = std::sin(heading * kRad), ny = -std::cos(heading * kRad);
-      double t = 0.0;
-      if (!ProfileCentre(photo, qx, qy, nx, ny, half, nearest, o, &t)) continue;
+      double t = 0.0, t_lo = 0.0, t_hi = 0.0;
+      if (!ClipAtMarkers(sheet.markers, qx, qy, nx, ny, half, &t_lo, &t_hi)) continue;
+      if (!ProfileCentre(photo, qx, qy, nx, ny, t_lo, t_hi, nearest, o, &t)) continue;
       ++m.found;
       m.along_mm.push_back(along);
       m.centre_x_mm.push_back(qx + t * nx);
@@ -334,6 +377,71 @@ std::vector<MarkMeasurement> MeasureMarks(const PhotoSampler& photo, const std::
     out.push_back(std::move(m));
   }
   return out;
+}
+
+// sheet_from_robot to about a quarter of a millimetre before any mark is
+// measured: the rigid placement (shift within search_half_width_mm, turn
+// within kCoarseMaxTurnDeg) that puts the profiled parts of the marks'
+// planned paths on the most ink, searched on a grid and then on a finer
+// one about its best. Points on a marker do not count.
+SheetRegistration CoarsePlacement(const PhotoSampler& photo, const SheetPlan& sheet,
+                                  const std::vector<PlannedStroke>& marks, const RegistrationOptions& o) {
+  std::vector<std::pair<double, double>> points;
+  for (const PlannedStroke& s : marks) {
+    const Path p = PathOf(s);
+    for (double along = o.profile_start_fraction * p.length; along <= o.profile_end_fraction * p.length + 1e-9;
+         along += o.profile_step_mm) {
+      points.emplace_back(p.x0 + along * p.ex, p.y0 + along * p.ey);
+    }
+  }
+  SheetRegistration r;
+  r.status = RegistrationStatus::kRegistered;
+  r.centre_x_mm = 0.5 * sheet.width_mm;
+  r.centre_y_mm = 0.5 * sheet.height_mm;
+  const auto on_marker = [&](double x, double y) {
+    for (const Marker& m : sheet.markers) {
+      const double h = 0.5 * m.size_mm + kMarkerMarginMm;
+      if (std::abs(x - m.x_mm) <= h && std::abs(y - m.y_mm) <= h) return true;
+    }
+    return false;
+  };
+  // Mean darkness (255 less the grey level) over the points placed by (tx, ty, angle).
+  const auto score = [&](double tx, double ty, double angle_deg) {
+    const double c = std::cos(angle_deg * kRad), sn = std::sin(angle_deg * kRad);
+    double sum = 0.0;
+    int n = 0;
+    for (const auto& [x, y] : points) {
+      const double dx = x - r.centre_x_mm, dy = y - r.centre_y_mm;
+      const double px = r.centre_x_mm + tx + c * dx - sn * dy, py = r.centre_y_mm + ty + sn * dx + c * dy;
+      if (on_marker(px, py)) continue;
+      const double g = photo.At(px, py);
+      if (!std::isfinite(g)) continue;
+      sum += 255.0 - g;
+      ++n;
+    }
+    return n > 0 ? sum / n : -1.0;
+  };
+  double best = -2.0, best_tx = 0.0, best_ty = 0.0, best_angle = 0.0;
+  const auto search = [&](double tx0, double ty0, double a0, double half_mm, double step_mm, double half_deg,
+                          double step_deg) {
+    const int nt = static_cast<int>(std::lround(half_mm / step_mm)), na = static_cast<int>(std::lround(half_deg / step_deg));
+    double tx1 = tx0, ty1 = ty0, a1 = a0;
+    for (int i = -nt; i <= nt; ++i) {
+      for (int j = -nt; j <= nt; ++j) {
+        for (int k = -na; k <= na; ++k) {
+          const double v = score(tx0 + i * step_mm, ty0 + j * step_mm, a0 + k * step_deg);
+          if (v > best) best = v, tx1 = tx0 + i * step_mm, ty1 = ty0 + j * step_mm, a1 = a0 + k * step_deg;
+        }
+      }
+    }
+    best_tx = tx1, best_ty = ty1, best_angle = a1;
+  };
+  search(0.0, 0.0, 0.0, o.search_half_width_mm, kCoarseStepMm, kCoarseMaxTurnDeg, kCoarseStepDeg);
+  search(best_tx, best_ty, best_angle, kCoarseStepMm, kFineStepMm, kCoarseStepDeg, kFineStepDeg);
+  r.tx_mm = best_tx;
+  r.ty_mm = best_ty;
+  r.angle_deg = best_angle;
+  return r;
 }
 
 // The robot's scatter across a stroke: from the used marks' residuals
@@ -755,13 +863,17 @@ SheetRegistration RegisterSheet(const Image8& gray, const SheetHomography& homog
     if (s.role == StrokeRole::kRegistration) marks.push_back(s);
   }
   const PhotoSampler photo(gray, homography);
-  // First the darkest run within the wide search, then, along the lines the
-  // first transform predicts, the run nearest each.
-  SheetRegistration first =
-      FitSheetRegistration(sheet, strokes, MeasureMarks(photo, marks, nullptr, o.search_half_width_mm, false, o), o);
+  // First where the marks' ink lies as a whole (their paths moved and
+  // turned as one: marks side by side, their reference lines and the dwell
+  // footprints, which a wide search across each mark alone may take for its
+  // body, do not line up with the others); then, twice, along the lines
+  // the placement predicts, the run nearest each.
+  const SheetRegistration coarse = CoarsePlacement(photo, sheet, marks, o);
+  SheetRegistration first = FitSheetRegistration(
+      sheet, strokes, MeasureMarks(photo, sheet, marks, &coarse, o.refine_half_width_mm, true, o), o);
   if (!first.IsUsable()) return first;
   SheetRegistration second =
-      FitSheetRegistration(sheet, strokes, MeasureMarks(photo, marks, &first, o.refine_half_width_mm, true, o), o);
+      FitSheetRegistration(sheet, strokes, MeasureMarks(photo, sheet, marks, &first, o.refine_half_width_mm, true, o), o);
   return second;
 }
 

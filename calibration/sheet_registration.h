@@ -54,8 +54,10 @@
 namespace brushlab {
 
 struct RegistrationOptions {
-  // How far across each planned mark its body is searched for, mm: a sheet
-  // 3 mm off and turned 1 deg moves a mark at its corner by 7 mm.
+  // How far from where the plan puts them the marks' ink is searched for
+  // (the shift of the coarse placement that comes first, turned up to 1.6
+  // deg), mm: a sheet 3 mm off and turned 1 deg moves a mark at its corner
+  // by 7 mm.
   double search_half_width_mm = 10.0;
   // Where along each mark its body is profiled: from this fraction of its
   // length from the start (past the pressure ramp) to that fraction (short

@@ -337,8 +337,10 @@ TEST(FitSheetRegistration, ASheetWithAScaleErrorIsNotRigidAndFallsBack) {
 }
 
 TEST(FitSheetRegistration, FewMarksNeedTheRobotsRepeatability) {
-  // One mark per direction and one more: too few to tell the robot's
-  // scatter from the fit; with the repeatability given they register.
+  // One mark per direction and one more, the sheet's last (in the other
+  // band, at the other end: the turn rests on it): too few to tell the
+  // robot's scatter from the fit; with the repeatability given they
+  // register.
   const Plan plan = OneSheetPlan(true);
   const Rigid2 truth = SheetFromRobot({0.6, 0.9, 0.3}, plan.sheets[0].width_mm, plan.sheets[0].height_mm);
   std::vector<MarkMeasurement> marks = ExactMarks(plan, truth, 0.3);
@@ -347,7 +349,7 @@ TEST(FitSheetRegistration, FewMarksNeedTheRobotsRepeatability) {
   int kept = 0;
   for (MarkMeasurement& m : marks) {
     const int d = static_cast<int>(std::lround(std::fmod(m.direction_deg + 360.0, 360.0) / 90.0)) % 4;
-    if (seen.insert(d).second || kept == 4) {
+    if (seen.insert(d).second || &m == &marks.back()) {
       ++kept;
       continue;
     }
@@ -468,8 +470,9 @@ TEST(CalibrateSession, MarksRegisterTheSheetAndTheResidualsAreStoredAndReported)
 // The robot's repeatability recorded when the session was created (its
 // plan's layout) is the registration's prior: pooled with the marks'
 // scatter (here about 0.005 mm: the sheet is drawn exactly), it lifts the
-// scatter towards the recorded figure; the operator's figure overrides it;
-// a session without one leaves the marks alone.
+// scatter well towards the recorded figure, as far as the marks' number
+// lets it; the operator's figure overrides it; a session without one
+// leaves the marks alone.
 TEST(CalibrateSession, TheSessionsRecordedRepeatabilityIsThePrior) {
   test::TempDir dir;
   const SheetCalibrationSummary none = CalibrateRendered(OneSheetPlan(true), dir, "none");
@@ -478,7 +481,8 @@ TEST(CalibrateSession, TheSessionsRecordedRepeatabilityIsThePrior) {
   const SheetCalibrationSummary recorded = CalibrateRendered(OneSheetPlan(true, 0.1), dir, "recorded");
   ASSERT_TRUE(recorded.registration.IsUsable()) << recorded.registration.BriefReport();
   EXPECT_EQ(recorded.registration.robot_scatter_source, "marks and prior");
-  EXPECT_GT(recorded.registration.robot_scatter_mm, 0.05);
+  EXPECT_GT(recorded.registration.robot_scatter_mm, 4.0 * none.registration.robot_scatter_mm);
+  EXPECT_LT(recorded.registration.robot_scatter_mm, 0.1);
   CalibrateOptions given;
   given.registration.repeatability_prior_mm = 0.002;
   const SheetCalibrationSummary overridden = CalibrateRendered(OneSheetPlan(true, 0.1), dir, "given", given);
