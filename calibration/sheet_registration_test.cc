@@ -79,38 +79,42 @@ TEST(RegisterSheet, TheTransformIsTheVirtualRobotsTruePlacementAndTheBrushsOffse
   BrushProfile profile = LoadBrushProfile("fresh");
   profile.geometry.offset_u_mm = 0.3;
   profile.geometry.offset_u_per_pressure = 0.01;
-  const SheetPlacement placement{2.4, -1.8, 1.0};
-  const Rigid2 truth = SheetFromRobot(placement, plan.sheets[0].width_mm, plan.sheets[0].height_mm);
-  std::vector<InkTrace> traces = SynthesizePlanInk(plan, 0);
-  PlaceTracesOnSheet(truth, &traces);
-  PhotoOptions photo;
-  photo.seed = 7;
-  const RenderedPhoto rendered = RenderSheetPhoto(plan.sheets[0], traces, profile, photo);
-  const Image8 gray =
-      DecodePhotoGray(EncodePhoto(rendered.image, PhotoFormat::kJpeg, photo.jpeg_quality), "sheet-0.jpg");
-  const SheetHomography h = EstimateSheetHomography(gray, plan.sheets[0], "sheet-0.jpg");
-  const SheetRegistration r = RegisterSheet(gray, h, plan.sheets[0], StrokesOfSheet(plan, 0));
-  ASSERT_TRUE(r.IsUsable()) << r.BriefReport();
-  EXPECT_EQ(r.marks_used, r.marks_planned);
-  // Where the fitted and the true transform put the sheet's centre and
-  // corners, and their turn.
-  for (const auto& [x, y] : std::vector<std::pair<double, double>>{{210, 148.5}, {0, 0}, {420, 297}}) {
-    double fx = 0, fy = 0, tx = 0, ty = 0;
-    r.Apply(x, y, &fx, &fy);
-    truth.Apply(x, y, &tx, &ty);
-    EXPECT_LT(std::hypot(fx - tx, fy - ty), x == 210 ? 0.02 : 0.05) << "at " << x << ", " << y;
+  // The sheet 3 mm off and turned 1 deg one way and the other (the marks
+  // are placed as a whole before each is measured).
+  for (const SheetPlacement& placement : {SheetPlacement{2.4, -1.8, 1.0}, SheetPlacement{-2.1, 2.0, -0.9}}) {
+    SCOPED_TRACE(placement.turn_deg);
+    const Rigid2 truth = SheetFromRobot(placement, plan.sheets[0].width_mm, plan.sheets[0].height_mm);
+    std::vector<InkTrace> traces = SynthesizePlanInk(plan, 0);
+    PlaceTracesOnSheet(truth, &traces);
+    PhotoOptions photo;
+    photo.seed = 7;
+    const RenderedPhoto rendered = RenderSheetPhoto(plan.sheets[0], traces, profile, photo);
+    const Image8 gray =
+        DecodePhotoGray(EncodePhoto(rendered.image, PhotoFormat::kJpeg, photo.jpeg_quality), "sheet-0.jpg");
+    const SheetHomography h = EstimateSheetHomography(gray, plan.sheets[0], "sheet-0.jpg");
+    const SheetRegistration r = RegisterSheet(gray, h, plan.sheets[0], StrokesOfSheet(plan, 0));
+    ASSERT_TRUE(r.IsUsable()) << r.BriefReport();
+    EXPECT_EQ(r.marks_used, r.marks_planned);
+    // Where the fitted and the true transform put the sheet's centre and
+    // corners, and their turn.
+    for (const auto& [x, y] : std::vector<std::pair<double, double>>{{210, 148.5}, {0, 0}, {420, 297}}) {
+      double fx = 0, fy = 0, tx = 0, ty = 0;
+      r.Apply(x, y, &fx, &fy);
+      truth.Apply(x, y, &tx, &ty);
+      EXPECT_LT(std::hypot(fx - tx, fy - ty), x == 210 ? 0.02 : 0.05) << "at " << x << ", " << y;
+    }
+    EXPECT_NEAR(r.angle_deg, truth.angle_deg, 0.01);
+    EXPECT_NEAR(r.mark_offset_mm, SidewaysOffsetMm(profile, 2.0, 5.0), 0.03);
+    EXPECT_LT(r.sigma_tx_mm, 0.02);
+    EXPECT_LT(r.sigma_angle_deg, 0.01);
+    // A registered stroke lies where the robot drew it on the sheet.
+    const PlannedStroke& planned = plan.strokes[0];
+    const PlannedStroke drawn = r.Register(planned);
+    double tx = 0, ty = 0;
+    truth.Apply(planned.x_mm, planned.y_mm, &tx, &ty);
+    EXPECT_LT(std::hypot(drawn.x_mm - tx, drawn.y_mm - ty), 0.03);
+    EXPECT_NEAR(drawn.direction_deg, truth.ApplyToHeading(planned.direction_deg), 0.01);
   }
-  EXPECT_NEAR(r.angle_deg, truth.angle_deg, 0.01);
-  EXPECT_NEAR(r.mark_offset_mm, SidewaysOffsetMm(profile, 2.0, 5.0), 0.03);
-  EXPECT_LT(r.sigma_tx_mm, 0.02);
-  EXPECT_LT(r.sigma_angle_deg, 0.01);
-  // A registered stroke lies where the robot drew it on the sheet.
-  const PlannedStroke& planned = plan.strokes[0];
-  const PlannedStroke drawn = r.Register(planned);
-  double tx = 0, ty = 0;
-  truth.Apply(planned.x_mm, planned.y_mm, &tx, &ty);
-  EXPECT_LT(std::hypot(drawn.x_mm - tx, drawn.y_mm - ty), 0.03);
-  EXPECT_NEAR(drawn.direction_deg, truth.ApplyToHeading(planned.direction_deg), 0.01);
 }
 
 TEST(FitSheetRegistration, ExactMarksGiveTheTransformAndADisagreeingMarkIsRejected) {
