@@ -68,7 +68,8 @@ std::string BenchmarkStrokeLine(const PlannedStroke& s, const FootprintExtractio
         true_outline, cv::Point2f(static_cast<float>(q.u), static_cast<float>(q.v)), true);
     (q.v > v_mid ? front : back).push_back(-inside);
   }
-  out << " | tip dv " << error.delta_mm[0].v << " se " << e.tip_se_mm << " misfit " << e.tip_misfit << " | outline front " << Quantile(front, 0.5)
+  out << " | tip dv " << error.delta_mm[0].v << " se " << e.tip_se_mm << " misfit " << e.tip_misfit << " ink beyond "
+      << e.tip_ink_beyond_mm << " se " << e.tip_ink_se_mm << " | outline front " << Quantile(front, 0.5)
       << " back " << Quantile(back, 0.5) << " | dwell " << e.offset_along_mm - placement_along_mm
       << " " << e.offset_across_mm << " | shift " << mu << " " << mv << " shape max " << shape
       << " | centre across " << 0.5 * (error.delta_mm[2].u + error.delta_mm[6].u) << " body "

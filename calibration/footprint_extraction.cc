@@ -133,6 +133,8 @@ FootprintExtraction ExtractOne(const cv::Mat& image, const SheetHomography& h, c
   e.vertices = shape.vertices;
   e.tip_se_mm = shape.tip_se_mm;
   e.tip_misfit = shape.tip_misfit;
+  e.tip_ink_beyond_mm = shape.tip_ink.beyond_tip_mm;
+  e.tip_ink_se_mm = shape.tip_ink.apex_se_mm;
 
   CheckFootprint(patch, body, sides, levels, dwell, region, outline, shape, o.checks, &flags);
   if (flags.doubtful()) flags.Missing(kFlagIrregularOutline, "too uncertain to give");

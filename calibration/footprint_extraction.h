@@ -242,6 +242,11 @@ struct FootprintExtraction {
   // over their noise (1: explained as well as the noise allows); NaN where
   // no fit placed the tip.
   double tip_misfit = std::numeric_limits<double>::quiet_NaN();
+  // How far behind the tip the ink along its axis goes on, mm (< 0: the
+  // tip lies behind where it ends), and that end's standard error, mm
+  // (extraction/tip_ink.h); NaN where not measured.
+  double tip_ink_beyond_mm = std::numeric_limits<double>::quiet_NaN();
+  double tip_ink_se_mm = std::numeric_limits<double>::quiet_NaN();
 };
 
 // Where an extraction's time went: CPU time of each part, summed over the

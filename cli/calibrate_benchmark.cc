@@ -102,6 +102,9 @@ void AddCalibrateBenchmark(CLI::App* calibrate) {
                   "Keep the tracing's irregular_outline flags as they are (by default the flagged "
                   "outlines are refined by a model of their pixels, and given back where it "
                   "explains the whole outline).");
+  bench->add_flag("--tip-ink", o.extraction.tip.ink.enabled,
+                  "Measure the ink along each tip's axis and flag a tip it goes on behind "
+                  "(printed by --per-stroke as 'ink beyond').");
   bench->add_flag("--no-lens-fit", [&o](std::int64_t) { o.homography.lens.self_calibrate = false; },
                   "Named scenarios: fit no lens to the markers (a plain homography: the figures "
                   "without the lens model).");

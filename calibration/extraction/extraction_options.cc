@@ -184,6 +184,29 @@ void TipOptions::Check() const {
           "in [0, 1]");
   fit.Check();
   Positive(max_apex_se_mm, "tip.max_apex_se_mm");
+  ink.Check();
+}
+
+void TipInkOptions::Check() const {
+  NonNegative(behind_mm, "tip.ink.behind_mm");
+  NonNegative(behind_blurs, "tip.ink.behind_blurs");
+  Positive(ahead_min_mm, "tip.ink.ahead_min_mm");
+  Require(ahead_max_mm >= ahead_min_mm, "tip.ink.ahead_max_mm", ">= tip.ink.ahead_min_mm");
+  Positive(max_width_mm, "tip.ink.max_width_mm");
+  NonNegative(band_blurs, "tip.ink.band_blurs");
+  NonNegative(band_mm, "tip.ink.band_mm");
+  Positive(background_mm, "tip.ink.background_mm");
+  NonNegative(clearance_blurs, "tip.ink.clearance_blurs");
+  NonNegative(clearance_px, "tip.ink.clearance_px");
+  NonNegative(background_gap_blurs, "tip.ink.background_gap_blurs");
+  NonNegative(background_smoothing_mm, "tip.ink.background_smoothing_mm");
+  NonNegative(axis_slope, "tip.ink.axis_slope");
+  NonNegative(apex_ahead_mm, "tip.ink.apex_ahead_mm");
+  Positive(apex_step_px, "tip.ink.apex_step_px");
+  AtLeast(min_rows, 6, "tip.ink.min_rows");
+  NonNegative(cut_variances, "tip.ink.cut_variances");
+  NonNegative(max_beyond_tip_mm, "tip.ink.max_beyond_tip_mm");
+  NonNegative(beyond_tip_ses, "tip.ink.beyond_tip_ses");
 }
 
 void TipFitOptions::Check() const {

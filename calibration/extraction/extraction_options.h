@@ -306,6 +306,66 @@ struct TipFitOptions {
   void Check() const;
 };
 
+// The ink along the tip's axis, behind and ahead of the tip
+// (extraction/tip_ink.h).
+struct TipInkOptions {
+  // Measure it, and flag a tip the ink goes on behind. Off: on the
+  // virtual robot's soft photos (tune split, one photo) it flagged 13
+  // accurate footprints (under 0.3 mm) for ink 0.4-1.3 mm behind the tip
+  // and none over 0.5 mm: the ink's uneven density (~4 %, over ~1.7 mm)
+  // beside the tip, summed across the band, weighs as much as a faint
+  // tip's last millimetre; the rows' misfit (3-8 noises) says so.
+  bool enabled = false;
+  // Rows from mm + blurs behind the tip (a continuation the outline did not
+  // reach, ~0.5-0.9 mm on soft photos, and the blur's reach beyond it)...
+  double behind_mm = 1.0;
+  double behind_blurs = 4.0;
+  // ...to where the footprint is max_width_mm wide, at least ahead_min_mm
+  // and at most ahead_max_mm ahead of it (the width profile's slope and
+  // curvature need rows where the wedge is clear; a narrow band keeps the
+  // noise of the sum low).
+  double ahead_min_mm = 0.5;
+  double ahead_max_mm = 1.0;
+  double max_width_mm = 0.8;
+  // The band summed across the axis: half the footprint's width (behind
+  // the tip, its width just ahead of it) plus blurs x the blur + mm (the
+  // blurred ink's reach: 2.5 sigma leave 0.6 % of it out each side).
+  double band_blurs = 2.5;
+  double band_mm = 0.05;
+  // The background beside the band: from blurs beyond it (clear of the
+  // blurred ink's last tail), this wide each side, mm; each side's level
+  // per row, averaged over rows within smoothing_mm (the ink's unevenness
+  // varies over longer distances, a row's noise does not).
+  double background_gap_blurs = 1.0;
+  double background_mm = 0.2;
+  double background_smoothing_mm = 0.2;
+  // Pixels clear of the body's paper edges by blurs x blur + px (the
+  // paper's step is 0.6 % of itself 2.5 sigma inside: under the noise).
+  double clearance_blurs = 2.5;
+  double clearance_px = 1.0;
+  // The axis's slope behind the tip at most (tan 15 deg, as
+  // TipOptions::axis_slope).
+  double axis_slope = 0.27;
+  // Apexes tried from the rows' back to this far ahead of the tip, mm, on
+  // a grid this fine, patch px.
+  double apex_ahead_mm = 0.5;
+  double apex_step_px = 0.25;
+  // Fewest rows fitted (four parameters and their noise).
+  int min_rows = 12;
+  // A cut is taken over the sharp apex where it fits better by more than
+  // this many residual variances per blur length (2 sigma for one
+  // parameter, as TipOptions::apex_variances).
+  double cut_variances = 4.0;
+  // Flagged where the ink goes on behind the tip by more than this, mm
+  // (half of what a footprint may be off before it is wrong, 0.5 mm: the
+  // tip's error moves the 1/4, 1/2, 3/4 lines too), and by more than this
+  // many standard errors (2: one-sided, 2.3 % of accurate tips at most).
+  double max_beyond_tip_mm = 0.25;
+  double beyond_tip_ses = 2.0;
+
+  void Check() const;
+};
+
 struct TipOptions {
   // The sides are fitted from this many blurs ahead of the rounded tip
   // (beyond the rounding), over max(mm, fraction x the footprint's
@@ -378,6 +438,8 @@ struct TipOptions {
   // this, mm (three of them stay within a vertex's tolerance of 0.3 mm: an
   // unflagged tip must be trustworthy).
   double max_apex_se_mm = 0.1;
+  // The ink along the tip's axis.
+  TipInkOptions ink;
 
   void Check() const;
 };

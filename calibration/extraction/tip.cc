@@ -436,6 +436,10 @@ FootprintShape ShapeFootprint(const Patch& p, const StrokeBody& body, const Body
     return out;
   }
   out.vertices = *vertices;
+  if (options.tip.ink.enabled) {
+    out.tip_ink = MeasureTipInk(p, body, blur, levels, dwell, out.outline, out.vertices[0], options.tip.ink);
+    CheckTipInk(out.tip_ink, options.tip.ink, flags);
+  }
   return out;
 }
 

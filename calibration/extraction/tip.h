@@ -20,6 +20,7 @@
 #include "calibration/extraction/patch.h"
 #include "calibration/extraction/reference_line.h"
 #include "calibration/extraction/stroke_body.h"
+#include "calibration/extraction/tip_ink.h"
 #include "calibration/footprint_extraction.h"
 #include "datasets/footprint.h"
 
@@ -85,6 +86,7 @@ struct FootprintShape {
   double tip_se_mm = kNaN;      // the tip's standard error along its axis, mm (NaN: not measured)
   double tip_misfit = kNaN;     // the tip's pixels' RMS residual over their noise (NaN: not fitted)
   RefinementVerdict verdict;    // how well it explains the pixels, if refined
+  TipInk tip_ink;               // the ink along the tip's axis (TipOptions::ink)
 };
 
 // The stage: the tip model, the model-based refinement of the outline
@@ -92,7 +94,8 @@ struct FootprintShape {
 // irregular_outline where the tip's pixels do not place it (with
 // TipOptions::fit_to_pixels: its fit's standard error over
 // TipOptions::max_apex_se_mm); missing if the
-// construction fails.
+// construction fails. With TipOptions::ink, the ink along the tip's axis
+// measured (tip_ink.h) and a tip it goes on behind flagged.
 FootprintShape ShapeFootprint(const Patch& patch, const StrokeBody& body, const BodySides& sides, const Blur& blur,
                               const Levels& levels, const DwellPosition& dwell, const std::vector<Point2>& outline,
                               const ExtractionOptions& options, FlagCollector* flags);
