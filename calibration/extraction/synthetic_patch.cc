@@ -62,6 +62,11 @@ std::vector<Point2> SyntheticStroke::Footprint(int n) const {
   return outline;
 }
 
+std::vector<Point2> SyntheticStroke::Body() const {
+  const double half = 0.5 * body_width_mm;
+  return Rectangle(body_u_mm - half, body_u_mm + half, v_start_mm, v_wide_mm);
+}
+
 PlannedStroke SyntheticStroke::Stroke() const {
   PlannedStroke stroke;
   stroke.stroke = 0;

@@ -67,6 +67,8 @@ struct SyntheticStroke {
   // The footprint's outline, plan frame, mm (`n` points on its front and
   // on each side of its back; the tip first).
   std::vector<Point2> Footprint(int n = 64) const;
+  // The body's rectangle, plan frame, mm (to draw it as one of `others`).
+  std::vector<Point2> Body() const;
   // The planned stroke that goes with it (length from the patch's start).
   PlannedStroke Stroke() const;
   // The blur as the patch shows it: the Gaussian with the area sampling's

@@ -98,10 +98,7 @@ TEST(MeasureTipInk, ABluntEndIsWhereTheInkEnds) {
     const DwellPosition plan_frame;  // the drawn shapes are in the plan frame
     const std::vector<Point2> blunt = ShortOutline(d, plan_frame, 1.0, &tip);
     d.draw_stroke = false;
-    const double half = 0.5 * d.body_width_mm;
-    d.others.push_back({{{d.body_u_mm - half, d.v_start_mm}, {d.body_u_mm + half, d.v_start_mm},
-                         {d.body_u_mm + half, d.v_wide_mm}, {d.body_u_mm - half, d.v_wide_mm}},
-                        d.body_level});
+    d.others.push_back({d.Body(), d.body_level});
     d.others.push_back({blunt, d.dwell_level});
     const testing::StageRun run = RunStages(d, Stage::kLevels);
     ASSERT_FALSE(run.flags.missing()) << run.flags.why();

@@ -48,10 +48,7 @@ TEST(ModelTip, ABluntTipKeepsItsExtremePoint) {
     if (q.v > cut) blunt.push_back(q);
   }
   d.draw_stroke = false;
-  const double half = 0.5 * d.body_width_mm;
-  d.others.push_back({{{d.body_u_mm - half, d.v_start_mm}, {d.body_u_mm + half, d.v_start_mm},
-                       {d.body_u_mm + half, d.v_wide_mm}, {d.body_u_mm - half, d.v_wide_mm}},
-                      d.body_level});
+  d.others.push_back({d.Body(), d.body_level});
   d.others.push_back({blunt, d.dwell_level});
   const testing::StageRun run = RunStages(d, Stage::kShape);
   ASSERT_FALSE(run.flags.missing()) << run.flags.why();
@@ -71,10 +68,7 @@ testing::StageRun RunCutWedge(double tilt_mm, SyntheticStroke* d) {
     if (q.v > cut + 0.5 * tilt_mm) lost.push_back(q);
   }
   d->draw_stroke = false;
-  const double half = 0.5 * d->body_width_mm;
-  d->others.push_back({{{d->body_u_mm - half, d->v_start_mm}, {d->body_u_mm + half, d->v_start_mm},
-                        {d->body_u_mm + half, d->v_wide_mm}, {d->body_u_mm - half, d->v_wide_mm}},
-                       d->body_level});
+  d->others.push_back({d->Body(), d->body_level});
   d->others.push_back({lost, d->dwell_level});
   return RunStages(*d, Stage::kShape);
 }
