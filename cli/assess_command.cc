@@ -1,6 +1,7 @@
 // assess, assess evaluate: a written sheet measured from its photo against
 // the plan's targets (planner/assessment.h).
 
+#include <algorithm>
 #include <filesystem>
 #include <iomanip>
 #include <iostream>
@@ -105,6 +106,7 @@ struct LoopArgs {
   std::string brush = "worn";
   std::uint64_t seed = 1;
   int refinements = 2;
+  int writings = 1;
   std::string work_dir = "closed-loop";
   PlanRefinementOptions refinement;
 };
@@ -115,21 +117,28 @@ void RunLoop(const LoopArgs& args) {
   options.writing.brush = args.brush;
   options.writing.seed = args.seed;
   options.refinements = args.refinements;
+  options.writings = args.writings;
   options.work_dir = args.work_dir;
   options.refinement = args.refinement;
   std::cout << "closed loop: " << args.plan << " written by the virtual robot (brush " << args.brush
             << ", model " << fs::path(args.model).filename().string()
             << "), photographed as robot sim does, assessed, refined from the assessment\n";
   std::cout << "refinement | assessed: coverage outlying  IoU  | true ink: coverage outlying  IoU  "
-               "| assess s | plan\n";
+               "| writings' true IoU | assess s | plan\n";
   std::cout << std::fixed;
   for (const ClosedLoopRow& r : EvaluateClosedLoop(args.plan, model, options)) {
+    double lo = 1.0, hi = 0.0;
+    for (const CoverageMetrics& m : r.truth_writings) {
+      lo = std::min(lo, m.iou());
+      hi = std::max(hi, m.iou());
+    }
     std::cout << std::setw(10) << r.refinement << " | " << std::setprecision(3) << std::setw(18)
               << r.assessed.coverage() << " " << std::setw(8) << r.assessed.outlying() << " "
               << std::setw(5) << r.assessed.iou() << " | " << std::setw(18) << r.truth.coverage()
               << " " << std::setw(8) << r.truth.outlying() << " " << std::setw(5) << r.truth.iou()
-              << " | " << std::setprecision(2) << std::setw(8) << r.assess_seconds << " | "
-              << r.plan_file << "\n";
+              << " | " << std::setw(18) << (std::to_string(r.truth_writings.size()) + ": ") << lo
+              << ".." << hi << " | " << std::setprecision(2) << std::setw(8) << r.assess_seconds
+              << " | " << r.plan_file << "\n";
     if (!r.refinement_summary.empty()) std::cout << "           refined: " << r.refinement_summary << "\n";
   }
 }
@@ -193,6 +202,14 @@ void RegisterAssessCommand(CLI::App& app) {
   loop_command->add_option("--seed", loop->seed, "The first writing's seed (then +1 each).")
       ->capture_default_str();
   loop_command->add_option("--refinements", loop->refinements, "How many refinements.")
+      ->capture_default_str();
+  loop_command->add_option("--writings", loop->writings,
+                           "Writings of each plan, each photographed and assessed; the refinement "
+                           "corrects what repeats over them beyond their scatter, the figures "
+                           "pool them.")
+      ->capture_default_str();
+  loop_command->add_option("--scatter-z", loop->refinement.scatter_z,
+                           "plan refine's --scatter-z.")
       ->capture_default_str();
   loop_command->add_option("--work-dir", loop->work_dir, "Where the plans and photos go.")
       ->capture_default_str();

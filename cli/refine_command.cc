@@ -4,6 +4,7 @@
 #include <filesystem>
 #include <iostream>
 #include <memory>
+#include <vector>
 
 #include "cli/commands.h"
 #include "datasets/brushlab_file.h"
@@ -24,6 +25,7 @@ struct RefineArgs {
   std::string plan;
   std::string model;
   std::string output;
+  std::vector<std::string> assessed;
   bool force = false;
   PlanRefinementOptions options;
 };
@@ -44,6 +46,17 @@ void RunRefine(const RefineArgs& args) {
     throw Error(args.plan + ": the plan has no assessment (/assessment): write it, photograph "
                 "it and run 'brushlab assess " + args.plan + " --image PHOTO' first");
   }
+  std::vector<Assessment> assessments{*assessment};
+  for (const std::string& copy : args.assessed) {
+    std::optional<Assessment> other = ReadAssessment(copy);
+    if (!other) throw Error(copy + ": the plan has no assessment (/assessment)");
+    if (other->plan_id != parent.plan_id) {
+      throw Error(copy + ": its assessment is of plan " + other->plan_id + ", not of " + args.plan +
+                  " (" + parent.plan_id + "): --assessed takes copies of the same plan, each "
+                  "assessed from the photo of another writing");
+    }
+    assessments.push_back(std::move(*other));
+  }
   const ModelFileData model_file = ReadModelFile(args.model);
   const std::vector<std::uint8_t> bytes = ReadFileBytes(args.model);
   if (!parent.model_sha256.empty() && Sha256Hex(bytes.data(), bytes.size()) != parent.model_sha256) {
@@ -52,7 +65,7 @@ void RunRefine(const RefineArgs& args) {
   }
   const FootprintModel model = ModelFromFileData(model_file);
   PlanRefinementSummary summary;
-  const PlanFileData refined = RefinePlan(parent, args.plan, *assessment, model, args.options, &summary);
+  const PlanFileData refined = RefinePlan(parent, args.plan, assessments, model, args.options, &summary);
   std::cout << "assessed: " << assessment->BriefReport() << "\n";
   std::cout << "refinement " << refined.refinement << ": " << summary.BriefReport() << "\n";
   std::cout << "simulated (model footprints): " << refined.figures.front().metrics.BriefReport() << "\n";
@@ -73,6 +86,13 @@ void RegisterRefineCommand(CLI::App& app) {
   refine->add_option("--model", args->model, "The model the plan was made with.")->required();
   refine->add_option("-o,--output", args->output, "The refined plan file to write.")->required();
   refine->add_flag("--force", args->force, "Replace the output file if it exists.");
+  refine->add_option("--assessed", args->assessed,
+                     "Copies of PLAN each assessed from the photo of another writing of it: the "
+                     "refinement corrects what repeats over the writings beyond their scatter.");
+  refine->add_option("--scatter-z", args->options.scatter_z,
+                     "With several writings, the mean error is corrected only beyond this many of "
+                     "its standard errors (0 = the plain mean).")
+      ->capture_default_str();
   PlanRefinementOptions& o = args->options;
   refine->add_option("--gain", o.gain, "Fraction of the measured error corrected, (0, 1].")
       ->capture_default_str();
@@ -103,6 +123,8 @@ void RegisterRefineCommand(CLI::App& app) {
       "Examples:\n"
       "  brushlab assess yong.h5 --image photos/sheet-0.jpg\n"
       "  brushlab plan refine yong.h5 --model model.h5 -o yong-1.h5\n"
+      "  cp yong.h5 yong-b.h5; brushlab assess yong-b.h5 --image photos-b/sheet-0.jpg\n"
+      "  brushlab plan refine yong.h5 --assessed yong-b.h5 --model model.h5 -o yong-1.h5\n"
       "  brushlab write yong-1.h5 --robot tcp://127.0.0.1:23000   # then assess it again");
   refine->callback([args] { RunRefine(*args); });
 }

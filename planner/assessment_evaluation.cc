@@ -1,5 +1,6 @@
 #include "planner/assessment_evaluation.h"
 
+#include <algorithm>
 #include <filesystem>
 
 #include "acquisition/virtual/brush_profile.h"
@@ -111,8 +112,32 @@ void ClosedLoopOptions::Check() const {
   assessment.Check();
   refinement.Check();
   if (refinements < 0) throw Error("closed loop: refinements must be >= 0");
+  if (writings < 1) throw Error("closed loop: writings must be >= 1");
   if (work_dir.empty()) throw Error("closed loop: a work folder is needed");
 }
+
+namespace {
+
+// The areas' mean over the writings.
+CoverageMetrics Pooled(const std::vector<CoverageMetrics>& writings) {
+  CoverageMetrics out;
+  for (const CoverageMetrics& m : writings) {
+    out.target_mm2 += m.target_mm2;
+    out.ink_mm2 += m.ink_mm2;
+    out.covered_mm2 += m.covered_mm2;
+    out.outlying_mm2 += m.outlying_mm2;
+    out.missed_mm2 += m.missed_mm2;
+  }
+  const double n = std::max<double>(1.0, static_cast<double>(writings.size()));
+  out.target_mm2 /= n;
+  out.ink_mm2 /= n;
+  out.covered_mm2 /= n;
+  out.outlying_mm2 /= n;
+  out.missed_mm2 /= n;
+  return out;
+}
+
+}  // namespace
 
 std::vector<ClosedLoopRow> EvaluateClosedLoop(const std::string& plan_path,
                                               const FootprintModel& model,
@@ -127,30 +152,46 @@ std::vector<ClosedLoopRow> EvaluateClosedLoop(const std::string& plan_path,
   const SheetPlan sheet = PlanSheet(first, path);
   for (int r = 0; r <= options.refinements; ++r) {
     const PlanFileData plan = ReadPlanFile(path);
-    VirtualWritingOptions writing = options.writing;
-    writing.seed = options.writing.seed + static_cast<std::uint64_t>(r);
     SimulationOptions simulation;
     simulation.px_per_mm = options.assessment.px_per_mm;
     simulation.margin_mm = options.assessment.margin_mm;
     const RasterFrame frame = FrameFor(plan.strokes, simulation);
-    const VirtualSheet written = WriteAndPhotograph(plan, path, frame, writing, options.photo);
-    const std::string photo_path =
-        (fs::path(options.work_dir) / ("photo-" + std::to_string(r) + ".jpg")).string();
-    WriteTextFileAtomically(photo_path, std::string(written.photo_bytes.begin(), written.photo_bytes.end()));
-    Assessment a = AssessPlanPhoto(plan, sheet, written.photo_bytes, photo_path, options.assessment);
-    a.photo_file = fs::path(photo_path).filename().string();
-    WriteAssessment(path, a);
+    const Mask target = RasteriseTarget(plan.strokes, frame);
     ClosedLoopRow row;
     row.refinement = r;
     row.plan_file = path;
-    row.assessed = a.sheet.metrics;
-    row.truth = CompareMasks(RasteriseTarget(plan.strokes, frame), written.true_ink);
     row.refinement_summary = plan.refinement_summary;
-    row.assess_seconds = a.seconds;
+    std::vector<Assessment> assessments;
+    for (int w = 0; w < options.writings; ++w) {
+      VirtualWritingOptions writing = options.writing;
+      writing.seed = options.writing.seed + static_cast<std::uint64_t>(r * options.writings + w);
+      const VirtualSheet written = WriteAndPhotograph(plan, path, frame, writing, options.photo);
+      const std::string name = "photo-" + std::to_string(r) + (w > 0 ? "-" + std::to_string(w) : "");
+      const std::string photo_path = (fs::path(options.work_dir) / (name + ".jpg")).string();
+      WriteTextFileAtomically(photo_path,
+                              std::string(written.photo_bytes.begin(), written.photo_bytes.end()));
+      Assessment a = AssessPlanPhoto(plan, sheet, written.photo_bytes, photo_path, options.assessment);
+      a.photo_file = fs::path(photo_path).filename().string();
+      std::string assessed_path = path;
+      if (w > 0) {
+        assessed_path = (fs::path(options.work_dir) /
+                         ("plan-" + std::to_string(r) + "-writing-" + std::to_string(w) + ".h5"))
+                            .string();
+        WritePlanFile(assessed_path, plan, true);
+      }
+      WriteAssessment(assessed_path, a);
+      row.assessed_writings.push_back(a.sheet.metrics);
+      row.truth_writings.push_back(CompareMasks(target, written.true_ink));
+      row.assess_seconds += a.seconds;
+      assessments.push_back(std::move(a));
+    }
+    row.assess_seconds /= options.writings;
+    row.assessed = Pooled(row.assessed_writings);
+    row.truth = Pooled(row.truth_writings);
     rows.push_back(row);
     if (r == options.refinements) break;
     PlanRefinementSummary summary;
-    const PlanFileData refined = RefinePlan(plan, path, a, model, options.refinement, &summary);
+    const PlanFileData refined = RefinePlan(plan, path, assessments, model, options.refinement, &summary);
     path = (fs::path(options.work_dir) / ("plan-" + std::to_string(r + 1) + ".h5")).string();
     WritePlanFile(path, refined, true);
   }

@@ -87,12 +87,18 @@ struct ClosedLoopOptions {
   // The virtual robot; each writing uses the next seed (its placement
   // errors differ from one writing to the next, as a real robot's do).
   VirtualWritingOptions writing;
+  // Writings of each plan, each photographed and assessed: the refinement
+  // takes what repeats over them from what scatters (plan_refinement.h),
+  // and the figures are their pooled areas.
+  int writings = 1;
   PhotoOptions photo;
   AssessmentOptions assessment;
   PlanRefinementOptions refinement;
   int refinements = 2;
   // Where the plans (plan-0.h5 = a copy of the given plan, plan-1.h5, ...)
-  // and photos go.
+  // and photos go; a plan's second and later writings are assessed in
+  // copies of it (plan-R-writing-W.h5), as `plan refine --assessed` takes
+  // them.
   std::string work_dir;
 
   void Check() const;
@@ -101,10 +107,14 @@ struct ClosedLoopOptions {
 struct ClosedLoopRow {
   int refinement = 0;
   std::string plan_file;
+  // Pooled over the plan's writings (their areas' mean), and per writing.
   CoverageMetrics assessed;
   CoverageMetrics truth;
+  std::vector<CoverageMetrics> assessed_writings;
+  std::vector<CoverageMetrics> truth_writings;
   // The refinement that made this plan (none for the first).
   std::string refinement_summary;
+  // Per writing, on average.
   double assess_seconds = 0.0;
 };
 

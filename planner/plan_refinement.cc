@@ -82,6 +82,36 @@ std::vector<double> Smooth(const std::vector<std::optional<double>>& values,
   return out;
 }
 
+// Each writing's errors smoothed along the stroke (Smooth), then their mean
+// over the writings shrunk towards 0 by z of its standard errors (a soft
+// threshold): what repeats from one writing to the next, less what may
+// scatter. `se` gets the standard error per sample, `within` is set where
+// the mean lay within z of it.
+std::vector<double> SystematicPart(const std::vector<std::vector<std::optional<double>>>& writings,
+                                   const std::vector<double>& arc, double window, double z,
+                                   std::vector<double>* se, std::vector<bool>* within) {
+  const std::size_t n = arc.size();
+  const std::size_t m = writings.size();
+  std::vector<std::vector<double>> smoothed;
+  for (const auto& values : writings) smoothed.push_back(Smooth(values, arc, window));
+  std::vector<double> out(n, 0.0);
+  se->assign(n, 0.0);
+  for (std::size_t i = 0; i < n; ++i) {
+    double sum = 0.0;
+    for (std::size_t w = 0; w < m; ++w) sum += smoothed[w][i];
+    const double mean = sum / static_cast<double>(m);
+    out[i] = mean;
+    if (m < 2) continue;
+    double squares = 0.0;
+    for (std::size_t w = 0; w < m; ++w) squares += (smoothed[w][i] - mean) * (smoothed[w][i] - mean);
+    (*se)[i] = std::sqrt(squares / static_cast<double>(m - 1) / static_cast<double>(m));
+    const double bound = z * (*se)[i];
+    if (std::abs(mean) <= bound) (*within)[i] = true;
+    out[i] = mean > 0.0 ? std::max(0.0, mean - bound) : std::min(0.0, mean + bound);
+  }
+  return out;
+}
+
 double Clamp(double v, double lo, double hi, bool* clamped) {
   const double c = std::clamp(v, lo, hi);
   if (c != v) *clamped = true;
@@ -149,12 +179,19 @@ void PlanRefinementOptions::Check() const {
   if (!(dead_band_mm >= 0.0)) throw Error("PlanRefinementOptions: dead_band_mm must be >= 0");
   if (!std::isfinite(min_advance_mm)) throw Error("PlanRefinementOptions: min_advance_mm must be finite");
   if (!(trim_width_error_mm >= 0.0)) throw Error("PlanRefinementOptions: trim_width_error_mm must be >= 0");
+  if (!(scatter_z >= 0.0)) throw Error("PlanRefinementOptions: scatter_z must be >= 0");
 }
 
 std::string PlanRefinementSummary::BriefReport() const {
   std::ostringstream out;
   out << std::fixed << std::setprecision(3) << changed << " of " << samples
-      << " samples changed (" << measured << " measured across; width error mean "
+      << " samples changed (" << measured << " measured across";
+  if (writings > 1) {
+    out << " on " << writings << " writings, standard error of width " << mean_width_se_mm
+        << " mm and centre " << mean_centre_se_mm << " mm, " << within_scatter
+        << " samples within " << "the scatter";
+  }
+  out << "; width error mean "
       << mean_width_error_mm << " mm, |centre error| " << mean_abs_centre_error_mm
       << " mm); mean |Δd| " << mean_abs_pressure_step_mm << " mm, |Δθ| "
       << mean_abs_inclination_step_deg << " deg, |shift| " << mean_abs_shift_mm << " mm; "
@@ -167,10 +204,19 @@ std::string PlanRefinementSummary::BriefReport() const {
 PlanFileData RefinePlan(const PlanFileData& parent, const std::string& parent_path,
                         const Assessment& assessment, const FootprintModel& model,
                         const PlanRefinementOptions& o, PlanRefinementSummary* summary_out) {
+  return RefinePlan(parent, parent_path, std::vector<Assessment>{assessment}, model, o, summary_out);
+}
+
+PlanFileData RefinePlan(const PlanFileData& parent, const std::string& parent_path,
+                        const std::vector<Assessment>& assessments, const FootprintModel& model,
+                        const PlanRefinementOptions& o, PlanRefinementSummary* summary_out) {
   o.Check();
-  if (assessment.plan_id != parent.plan_id) {
-    throw Error(parent_path + ": its assessment is of plan " + assessment.plan_id +
-                ", not of this plan (" + parent.plan_id + "): assess it again");
+  if (assessments.empty()) throw Error(parent_path + ": no assessment to refine the plan from");
+  for (const Assessment& assessment : assessments) {
+    if (assessment.plan_id != parent.plan_id) {
+      throw Error(parent_path + ": its assessment is of plan " + assessment.plan_id +
+                  ", not of this plan (" + parent.plan_id + "): assess it again");
+    }
   }
   if (!parent.has_sheet) {
     throw Error(parent_path + ": the plan does not say where its sheet lies (/sheet)");
@@ -197,36 +243,52 @@ PlanFileData RefinePlan(const PlanFileData& parent, const std::string& parent_pa
   out.parent_plan_file = std::filesystem::path(parent_path).filename().string();
   out.refinement = parent.refinement + 1;
 
-  std::map<std::pair<int, int>, const SampleAssessment*> by_sample;
-  for (const SampleAssessment& a : assessment.samples) by_sample[{a.stroke, a.sample}] = &a;
+  const std::size_t writings = assessments.size();
+  std::vector<std::map<std::pair<int, int>, const SampleAssessment*>> by_sample(writings);
+  for (std::size_t w = 0; w < writings; ++w) {
+    for (const SampleAssessment& a : assessments[w].samples) by_sample[w][{a.stroke, a.sample}] = &a;
+  }
   PlanRefinementSummary sum;
+  sum.writings = static_cast<int>(writings);
   FootprintEvaluator e(model);
-  double width_sum = 0.0, centre_sum = 0.0;
+  double width_sum = 0.0, centre_sum = 0.0, width_se_sum = 0.0, centre_se_sum = 0.0;
   for (std::size_t k = 0; k < out.strokes.size(); ++k) {
     StrokeTrajectory& s = out.strokes[k];
     const std::size_t n = s.samples.size();
-    std::vector<std::optional<double>> width(n), centre(n);
+    std::vector<std::vector<std::optional<double>>> width(writings, std::vector<std::optional<double>>(n));
+    std::vector<std::vector<std::optional<double>>> centre = width;
     std::vector<double> arc(n);
     for (std::size_t i = 0; i < n; ++i) arc[i] = s.samples[i].medial.arc_mm;
     for (std::size_t i = 0; i < n; ++i) {
       const double before = i > 0 ? arc[i] - arc[i - 1] : 0.0;
       const double after = i + 1 < n ? arc[i + 1] - arc[i] : 0.0;
       const double stretch = std::max(o.min_stretch_mm, 0.5 * (before + after));
-      const auto it = by_sample.find({static_cast<int>(k), static_cast<int>(i)});
-      const Across m = MeasureAcross(it == by_sample.end() ? nullptr : it->second, stretch, o);
-      width[i] = m.width_error_mm;
-      centre[i] = m.centre_error_mm;
-      if (m.width_error_mm && m.centre_error_mm) {
-        ++sum.measured;
-        width_sum += *m.width_error_mm;
-        centre_sum += std::abs(*m.centre_error_mm);
+      for (std::size_t w = 0; w < writings; ++w) {
+        const auto it = by_sample[w].find({static_cast<int>(k), static_cast<int>(i)});
+        const Across m = MeasureAcross(it == by_sample[w].end() ? nullptr : it->second, stretch, o);
+        width[w][i] = m.width_error_mm;
+        centre[w][i] = m.centre_error_mm;
+        if (m.width_error_mm && m.centre_error_mm) {
+          ++sum.measured;
+          width_sum += *m.width_error_mm;
+          centre_sum += std::abs(*m.centre_error_mm);
+        }
       }
     }
-    const std::vector<double> width_error = Smooth(width, arc, o.smoothing_mm);
+    std::vector<double> width_se, centre_se;
+    std::vector<bool> within(n, false);
+    const std::vector<double> width_error =
+        SystematicPart(width, arc, o.smoothing_mm, o.scatter_z, &width_se, &within);
     // The shifts along the stroke, smooth and slowly varying: the robot
     // turns the brush to the tool point's direction of travel, so a shift
     // that changes fast along the stroke turns the footprints.
-    std::vector<double> shift = Smooth(centre, arc, o.shift_smoothing_mm);
+    std::vector<double> shift =
+        SystematicPart(centre, arc, o.shift_smoothing_mm, o.scatter_z, &centre_se, &within);
+    for (std::size_t i = 0; i < n; ++i) {
+      width_se_sum += width_se[i];
+      centre_se_sum += centre_se[i];
+      sum.within_scatter += within[i];
+    }
     for (double& v : shift) v = std::abs(v) > o.dead_band_mm ? -o.gain * v : 0.0;
     std::vector<bool> shift_bounded(n, false);
     for (std::size_t i = 0; i < n; ++i) {
@@ -321,6 +383,10 @@ PlanFileData RefinePlan(const PlanFileData& parent, const std::string& parent_pa
   if (sum.measured > 0) {
     sum.mean_width_error_mm = width_sum / sum.measured;
     sum.mean_abs_centre_error_mm = centre_sum / sum.measured;
+  }
+  if (sum.samples > 0) {
+    sum.mean_width_se_mm = width_se_sum / sum.samples;
+    sum.mean_centre_se_mm = centre_se_sum / sum.samples;
   }
   // Poses and the program, made afresh.
   out.poses.clear();

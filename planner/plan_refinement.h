@@ -26,10 +26,18 @@
 //  - a sample whose tool point would not move forward is not written, and
 //    (trim_ends) a stroke's ends too wide even at the smallest trained
 //    pressure are not written.
+// Several writings of the same plan (a lab writes a character more than
+// once) separate what repeats from what scatters: each writing's errors are
+// smoothed along the stroke, their mean is the systematic error, and their
+// scatter over the writings (the robot's placement, the brush landing
+// differently each time) its uncertainty: a sample is changed only by the
+// part of the mean beyond scatter_z standard errors of it (a soft
+// threshold), so an error drawn anew at each writing is not chased.
 // The new plan records its parent (plan_id and file) and the number of
 // refinements; its robot program is made afresh (plan_program.h).
 
 #include <string>
+#include <vector>
 
 #include "acquisition/grid_plan.h"
 #include "modeling/footprint_model.h"
@@ -87,13 +95,20 @@ struct PlanRefinementOptions {
   // scatter 0.887 -> 0.882.
   bool trim_ends = false;
   double trim_width_error_mm = 0.3;
+  // With several writings: the mean error is corrected only beyond this
+  // many of its standard errors (the writings' standard deviation over the
+  // square root of their number); 0 = the plain mean.
+  double scatter_z = 1.0;
 
   void Check() const;
 };
 
 struct PlanRefinementSummary {
   int samples = 0;
-  // Samples measured across (both sides), and changed.
+  // Writings of the plan the errors were measured on.
+  int writings = 1;
+  // Sample measurements across (both sides, over every writing), and
+  // samples changed.
   int measured = 0;
   int changed = 0;
   // Steps cut to PlanRefinementOptions' bounds, and values held at the model's
@@ -112,6 +127,12 @@ struct PlanRefinementSummary {
   double mean_abs_pressure_step_mm = 0.0;
   double mean_abs_inclination_step_deg = 0.0;
   double mean_abs_shift_mm = 0.0;
+  // With several writings: the mean standard error of the smoothed width
+  // and centre errors, mm, and the samples whose width or centre error lay
+  // within scatter_z of them (left alone, or only partly changed).
+  double mean_width_se_mm = 0.0;
+  double mean_centre_se_mm = 0.0;
+  int within_scatter = 0;
 
   std::string BriefReport() const;
 };
@@ -123,6 +144,12 @@ struct PlanRefinementSummary {
 // samples or sheet.
 PlanFileData RefinePlan(const PlanFileData& parent, const std::string& parent_path,
                         const Assessment& assessment, const FootprintModel& model,
+                        const PlanRefinementOptions& options, PlanRefinementSummary* summary);
+
+// The same from the assessments of several writings of `parent` (each of
+// its plan_id; at least one).
+PlanFileData RefinePlan(const PlanFileData& parent, const std::string& parent_path,
+                        const std::vector<Assessment>& assessments, const FootprintModel& model,
                         const PlanRefinementOptions& options, PlanRefinementSummary* summary);
 
 }  // namespace brushlab

@@ -5,6 +5,12 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <cmath>
+#include <numbers>
+
+#include "datasets/error.h"
+
 #include "planner/assessment.h"
 #include "planner/assessment_evaluation.h"
 #include "tests/planned_glyph.h"
@@ -179,6 +185,106 @@ TEST(Refinement, EndsTooWideAtTheSmallestPressureAreTrimmed) {
   const CoverageMetrics with = CompareMasks(target, RasteriseSweep(kept.strokes, frame));
   const CoverageMetrics without = CompareMasks(target, RasteriseSweep(trimmed.strokes, frame));
   EXPECT_LT(without.outlying_mm2, with.outlying_mm2);
+}
+
+// Several writings of the plan, each photo "showing" every stroke shifted
+// sideways by a shift of its own (centre_mm(writing, stroke), right of
+// travel), every edge displaced by it over the stretch the sample stands
+// for.
+template <typename Shift>
+std::vector<Assessment> ShiftedWritings(const PlanFileData& plan, int writings, const Shift& centre_mm) {
+  std::vector<Assessment> out;
+  for (int w = 0; w < writings; ++w) {
+    out.push_back(AssessEverySample(plan, [&](SampleAssessment& s, std::size_t i, std::size_t n) {
+      const std::vector<PlannedSample>& samples = plan.strokes[static_cast<std::size_t>(s.stroke)].samples;
+      const double before = i > 0 ? samples[i].medial.arc_mm - samples[i - 1].medial.arc_mm : 0.0;
+      const double after = i + 1 < n ? samples[i + 1].medial.arc_mm - samples[i].medial.arc_mm : 0.0;
+      const double area = centre_mm(w, s.stroke) * std::max(0.25, 0.5 * (before + after));
+      (area > 0 ? s.outlying_right_mm2 : s.missed_right_mm2) = std::abs(area);
+      (area > 0 ? s.missed_left_mm2 : s.outlying_left_mm2) = std::abs(area);
+    }));
+  }
+  return out;
+}
+
+// The mean sideways move of the refined plan's footprint centres, right of
+// travel, mm, over the samples kept.
+double MeanShiftRight(const PlanFileData& before, const PlanFileData& after) {
+  double sum = 0.0;
+  int count = 0;
+  for (std::size_t k = 0; k < before.strokes.size(); ++k) {
+    for (const PlannedSample& q : after.strokes[k].samples) {
+      for (const PlannedSample& p : before.strokes[k].samples) {
+        if (p.medial.arc_mm != q.medial.arc_mm) continue;
+        const double h = p.heading_deg * std::numbers::pi / 180.0;
+        sum += (q.centre - p.centre).dot(Vec2(std::sin(h), -std::cos(h)));
+        ++count;
+      }
+    }
+  }
+  return count > 0 ? sum / count : 0.0;
+}
+
+// Three writings that agree (every stroke 0.4 mm right of its target each
+// time) are corrected as one writing is; three that scatter around the
+// target (+-0.4 mm, a different stroke each time, as the robot's placement
+// error drawn anew at each writing) move nothing, though each of them
+// alone would move the strokes it shows shifted.
+TEST(Refinement, SeveralWritingsCorrectWhatRepeatsNotWhatScatters) {
+  test::TempDir dir;
+  const std::string path = dir.File("guo.h5");
+  const PlanFileData plan = test::PlanGlyphFile(path);
+  const FootprintModel& model = test::FreshBrushModel();
+  PlanRefinementOptions o;
+  o.min_advance_mm = -1.0;
+  const std::vector<Assessment> agree = ShiftedWritings(plan, 3, [](int, int) { return 0.4; });
+  PlanRefinementSummary one_summary, three_summary;
+  const PlanFileData one = RefinePlan(plan, path, agree.front(), model, o, &one_summary);
+  const PlanFileData three = RefinePlan(plan, path, agree, model, o, &three_summary);
+  EXPECT_EQ(three_summary.writings, 3);
+  EXPECT_NEAR(MeanShiftRight(plan, one), -o.gain * 0.4, 0.05) << one_summary.BriefReport();
+  EXPECT_NEAR(MeanShiftRight(plan, three), MeanShiftRight(plan, one), 0.01) << three_summary.BriefReport();
+
+  const auto scatter = [](int w, int k) {
+    return (k + w) % 3 == 0 ? 0.4 : (k + w) % 3 == 1 ? -0.4 : 0.0;
+  };
+  ASSERT_GE(plan.strokes.size(), 3u);
+  const std::vector<Assessment> scattered = ShiftedWritings(plan, 3, scatter);
+  PlanRefinementSummary summary;
+  const PlanFileData refined = RefinePlan(plan, path, scattered, model, o, &summary);
+  EXPECT_EQ(summary.changed, 0) << summary.BriefReport();
+  EXPECT_GT(summary.within_scatter, 0);
+  const PlanFileData first = RefinePlan(plan, path, scattered.front(), model, o, nullptr);
+  double moved = 0.0;
+  for (std::size_t k = 0; k < plan.strokes.size(); ++k) {
+    for (std::size_t i = 0; i < plan.strokes[k].samples.size(); ++i) {
+      moved = std::max(moved, (first.strokes[k].samples[i].centre - plan.strokes[k].samples[i].centre).norm());
+      EXPECT_EQ(refined.strokes[k].samples[i].centre, plan.strokes[k].samples[i].centre);
+    }
+  }
+  EXPECT_GT(moved, 0.1) << "one writing alone should have moved its shifted strokes";
+
+  // A systematic 0.4 mm under a scatter of +-0.4 mm: the mean is 0.4, its
+  // standard error 0.4 / sqrt(3), so the correction is less than one
+  // writing's, in the same direction.
+  const std::vector<Assessment> both =
+      ShiftedWritings(plan, 3, [&](int w, int k) { return 0.4 + scatter(w, k); });
+  const double corrected = MeanShiftRight(plan, RefinePlan(plan, path, both, model, o, nullptr));
+  EXPECT_LT(corrected, -0.05);
+  EXPECT_GT(corrected, -o.gain * 0.4);
+}
+
+TEST(Refinement, AssessmentsOfAnotherPlanAreRefused) {
+  test::TempDir dir;
+  const std::string path = dir.File("guo.h5");
+  const PlanFileData plan = test::PlanGlyphFile(path);
+  std::vector<Assessment> writings = ShiftedWritings(plan, 2, [](int, int) { return 0.2; });
+  writings.back().plan_id = "another";
+  EXPECT_THROW(RefinePlan(plan, path, writings, test::FreshBrushModel(), PlanRefinementOptions(), nullptr),
+               Error);
+  EXPECT_THROW(RefinePlan(plan, path, std::vector<Assessment>{}, test::FreshBrushModel(),
+                          PlanRefinementOptions(), nullptr),
+               Error);
 }
 
 }  // namespace
