@@ -106,7 +106,7 @@ struct LoopArgs {
   std::string brush = "worn";
   std::uint64_t seed = 1;
   int refinements = 2;
-  int writings = 1;
+  int writings = ClosedLoopOptions().writings;
   std::string work_dir = "closed-loop";
   PlanRefinementOptions refinement;
 };

@@ -89,8 +89,13 @@ struct ClosedLoopOptions {
   VirtualWritingOptions writing;
   // Writings of each plan, each photographed and assessed: the refinement
   // takes what repeats over them from what scatters (plan_refinement.h),
-  // and the figures are their pooled areas.
-  int writings = 1;
+  // and the figures are their pooled areas. A lab writes a character more
+  // than once; one writing's figure moves by 0.02-0.04 of IoU with the
+  // worn brush's placement scatter, and a refinement from one writing
+  // chases that scatter (README, the closed loop: 7 characters x 3 seeds
+  // after two refinements, mean IoU 0.859 from one writing each, 0.863
+  // from three; never-tuned seeds 0.846 -> see README).
+  int writings = 3;
   PhotoOptions photo;
   AssessmentOptions assessment;
   PlanRefinementOptions refinement;
