@@ -205,7 +205,7 @@ void RegisterAssessCommand(CLI::App& app) {
       ->capture_default_str();
   loop_command->add_option("--writings", loop->writings,
                            "Writings of each plan, each photographed and assessed; the refinement "
-                           "corrects what repeats over them beyond their scatter, the figures "
+                           "corrects their mean (what repeats, not what scatters), the figures "
                            "pool them.")
       ->capture_default_str();
   loop_command->add_option("--scatter-z", loop->refinement.scatter_z,

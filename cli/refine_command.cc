@@ -88,10 +88,10 @@ void RegisterRefineCommand(CLI::App& app) {
   refine->add_flag("--force", args->force, "Replace the output file if it exists.");
   refine->add_option("--assessed", args->assessed,
                      "Copies of PLAN each assessed from the photo of another writing of it: the "
-                     "refinement corrects what repeats over the writings beyond their scatter.");
+                     "refinement corrects the writings' mean error (what repeats, not what scatters).");
   refine->add_option("--scatter-z", args->options.scatter_z,
                      "With several writings, the mean error is corrected only beyond this many of "
-                     "its standard errors (0 = the plain mean).")
+                     "its standard errors (0 = the plain mean, the default).")
       ->capture_default_str();
   PlanRefinementOptions& o = args->options;
   refine->add_option("--gain", o.gain, "Fraction of the measured error corrected, (0, 1].")

@@ -93,8 +93,8 @@ struct ClosedLoopOptions {
   // than once; one writing's figure moves by 0.02-0.04 of IoU with the
   // worn brush's placement scatter, and a refinement from one writing
   // chases that scatter (README, the closed loop: 7 characters x 3 seeds
-  // after two refinements, mean IoU 0.859 from one writing each, 0.863
-  // from three; never-tuned seeds 0.846 -> see README).
+  // after two refinements, mean IoU 0.859 from one writing each, 0.864
+  // from three; never-tuned seeds 0.846 -> 0.866).
   int writings = 3;
   PhotoOptions photo;
   AssessmentOptions assessment;

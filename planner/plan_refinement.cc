@@ -106,7 +106,7 @@ std::vector<double> SystematicPart(const std::vector<std::vector<std::optional<d
     for (std::size_t w = 0; w < m; ++w) squares += (smoothed[w][i] - mean) * (smoothed[w][i] - mean);
     (*se)[i] = std::sqrt(squares / static_cast<double>(m - 1) / static_cast<double>(m));
     const double bound = z * (*se)[i];
-    if (std::abs(mean) <= bound) (*within)[i] = true;
+    if (z > 0.0 && std::abs(mean) <= bound) (*within)[i] = true;
     out[i] = mean > 0.0 ? std::max(0.0, mean - bound) : std::min(0.0, mean + bound);
   }
   return out;

@@ -30,9 +30,10 @@
 // once) separate what repeats from what scatters: each writing's errors are
 // smoothed along the stroke, their mean is the systematic error, and their
 // scatter over the writings (the robot's placement, the brush landing
-// differently each time) its uncertainty: a sample is changed only by the
-// part of the mean beyond scatter_z standard errors of it (a soft
-// threshold), so an error drawn anew at each writing is not chased.
+// differently each time) its uncertainty: the mean averages an error drawn
+// anew at each writing away instead of chasing it, and (scatter_z) a
+// sample may be changed only by the part of the mean beyond scatter_z
+// standard errors of it (a soft threshold).
 // The new plan records its parent (plan_id and file) and the number of
 // refinements; its robot program is made afresh (plan_program.h).
 
@@ -97,8 +98,13 @@ struct PlanRefinementOptions {
   double trim_width_error_mm = 0.3;
   // With several writings: the mean error is corrected only beyond this
   // many of its standard errors (the writings' standard deviation over the
-  // square root of their number); 0 = the plain mean.
-  double scatter_z = 1.0;
+  // square root of their number); 0 = the plain mean. With the worn brush
+  // the systematic errors are mostly larger than the scatter, and the
+  // threshold only slows the correction (`assess loop --writings 3`, 7
+  // characters after two refinements, mean IoU at 0 / 1: tune seeds 0.864
+  // / 0.863, never-tuned seeds 0.866 / 0.864); it is there to hold a plan
+  // still where the writings disagree.
+  double scatter_z = 0.0;
 
   void Check() const;
 };

@@ -229,7 +229,8 @@ double MeanShiftRight(const PlanFileData& before, const PlanFileData& after) {
 // time) are corrected as one writing is; three that scatter around the
 // target (+-0.4 mm, a different stroke each time, as the robot's placement
 // error drawn anew at each writing) move nothing, though each of them
-// alone would move the strokes it shows shifted.
+// alone would move the strokes it shows shifted; with the threshold at one
+// standard error, a systematic shift under scatter is corrected in part.
 TEST(Refinement, SeveralWritingsCorrectWhatRepeatsNotWhatScatters) {
   test::TempDir dir;
   const std::string path = dir.File("guo.h5");
@@ -237,6 +238,7 @@ TEST(Refinement, SeveralWritingsCorrectWhatRepeatsNotWhatScatters) {
   const FootprintModel& model = test::FreshBrushModel();
   PlanRefinementOptions o;
   o.min_advance_mm = -1.0;
+  o.scatter_z = 1.0;
   const std::vector<Assessment> agree = ShiftedWritings(plan, 3, [](int, int) { return 0.4; });
   PlanRefinementSummary one_summary, three_summary;
   const PlanFileData one = RefinePlan(plan, path, agree.front(), model, o, &one_summary);
