@@ -7,6 +7,26 @@
 #include <opencv2/imgproc.hpp>
 
 namespace brushlab::extraction {
+namespace {
+
+// The body's front row in the column nearest `col` (patch px), walked from
+// the centre line's front row: where the body ends in the bottom's own
+// column. An asymmetric brush's front peaks aside of the body's centre
+// line, and in the centre line's column the body ends short of its bottom.
+// The centre line's front row where the column lies off the patch.
+int BodyFrontRow(const cv::Mat& body, const CentreRun& run, double col) {
+  const int c = static_cast<int>(std::lround(col));
+  if (!(c >= 0 && c < body.cols)) return run.r_front;
+  int r = run.r_front;
+  if (body.at<std::uint8_t>(r, c)) {
+    while (r + 1 < body.rows && body.at<std::uint8_t>(r + 1, c)) ++r;
+    return r;
+  }
+  while (r > run.r_back && !body.at<std::uint8_t>(r, c)) --r;
+  return body.at<std::uint8_t>(r, c) ? r : run.r_front;
+}
+
+}  // namespace
 
 void CheckFootprint(const Patch& p, const StrokeBody& body, const BodySides& sides, const Levels& levels,
                     const DwellPosition& dwell, const FootprintRegion& region, const Outline& outline,
@@ -26,8 +46,10 @@ void CheckFootprint(const Patch& p, const StrokeBody& body, const BodySides& sid
     }
   }
   // A footprint's tip lies near its axis: one far to the side of the
-  // bottom is the extreme point of a back too flat to locate it.
-  {
+  // bottom is the extreme point of a back too flat to locate it, unless
+  // the tip's sides meet at it (a bent tip lies well aside of the bottom,
+  // and the tip stage flags a back flat across the wedge itself).
+  if (!shape.tip_is_point) {
     const double width = std::max({std::abs(vertices[1].u - vertices[7].u), std::abs(vertices[2].u - vertices[6].u),
                                    std::abs(vertices[3].u - vertices[5].u)});
     const double aside = std::abs(vertices[0].u - vertices[4].u);
@@ -57,7 +79,7 @@ void CheckFootprint(const Patch& p, const StrokeBody& body, const BodySides& sid
   // row's far edge, half a row on).
   {
     const double v_tip_line = p.V(levels.r_tip) - v_ref;
-    const double v_front_line = p.V(levels.run.r_front + 0.5) - v_ref;
+    const double v_front_line = p.V(BodyFrontRow(body.body, levels.run, p.Col(vertices[4].u + u_origin)) + 0.5) - v_ref;
     const double v_tip_contour = outline.v_tip_contour, v_tip_rays = region.v_tip_rays;
     // Against the back the rays found, and against the centre line's
     // first sharp step. That step can be a fold of uneven ink on a long

@@ -63,9 +63,11 @@ TEST(CheckFootprint, VerticesThatAreNotAFootprints) {
     EXPECT_TRUE(flags.doubtful());
   }
   {
-    // The tip far aside of the bottom.
+    // The tip far aside of the bottom, where the tip's sides do not meet
+    // at it.
     FootprintShape shape = run.shape;
     shape.vertices[0].u += 0.6 * width;
+    shape.tip_is_point = false;
     FlagCollector flags;
     check(shape, &flags);
     EXPECT_EQ(flags.bits(), kFlagIrregularOutline);
@@ -96,6 +98,25 @@ TEST(CheckFootprint, VerticesThatAreNotAFootprints) {
     EXPECT_NE(flags.why().find("darkening step"), std::string::npos) << flags.why();
     EXPECT_TRUE(flags.doubtful());
   }
+}
+
+// A bent tip lies well aside of the bottom, and is where it is: its sides
+// meet at it, so it is not taken for the extreme point of a flat back.
+TEST(CheckFootprint, ABentTipAsideOfTheBottomPasses) {
+  SyntheticStroke d;
+  d.noise = 0.01;
+  d.tip_bend_mm = 0.4 * d.body_width_mm;
+  const testing::StageRun run = Drawn(d);
+  EXPECT_TRUE(run.shape.tip_is_point);
+  const Point2 tip = d.Footprint().front();
+  EXPECT_NEAR(run.shape.vertices[0].u + run.dwell.u_origin_mm, tip.u, 0.1);
+  EXPECT_NEAR(run.shape.vertices[0].v + run.dwell.v_mm, tip.v, 0.1);
+  const double width = std::abs(run.shape.vertices[2].u - run.shape.vertices[6].u);
+  ASSERT_GT(std::abs(run.shape.vertices[0].u - run.shape.vertices[4].u), CheckOptions().max_tip_aside * width);
+  FlagCollector flags;
+  CheckFootprint(run.patch, run.body, run.sides, run.levels, run.dwell, run.region, run.outline, run.shape,
+                 CheckOptions(), &flags);
+  EXPECT_EQ(flags.bits(), 0u) << flags.why();
 }
 
 TEST(FootprintQuality, ContrastEdgesAndPlan) {

@@ -46,10 +46,11 @@ std::vector<Point2> SyntheticStroke::Footprint(int n) const {
   // The back's sides: u = +-half x (2 - x), x = (v - v_tip) / back (a
   // sharp tip, tangent to the body's sides at the widest part).
   const auto side = [&](double x) { return half * x * (2.0 - x); };
+  const auto bend = [&](double x) { return tip_bend_mm * (1.0 - x) * (1.0 - x); };
   std::vector<Point2> outline;
   for (int i = 0; i < n; ++i) {
     const double x = static_cast<double>(i) / n;
-    outline.push_back({body_u_mm + side(x), v_tip_mm + x * back});
+    outline.push_back({body_u_mm + bend(x) + side(x), v_tip_mm + x * back});
   }
   for (int i = 0; i <= n; ++i) {
     const double t = std::numbers::pi * i / n;  // from the right side over the front
@@ -57,7 +58,7 @@ std::vector<Point2> SyntheticStroke::Footprint(int n) const {
   }
   for (int i = n - 1; i > 0; --i) {
     const double x = static_cast<double>(i) / n;
-    outline.push_back({body_u_mm - side(x), v_tip_mm + x * back});
+    outline.push_back({body_u_mm + bend(x) - side(x), v_tip_mm + x * back});
   }
   return outline;
 }

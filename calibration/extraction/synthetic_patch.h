@@ -46,6 +46,10 @@ struct SyntheticStroke {
   double front_mm = 1.6;
   double v_tip_mm = -5.5;
   double dwell_level = 0.3;
+  // A bent tip: the back's middle moves aside by tip_bend_mm (1 - x)^2,
+  // x from 0 at the tip to 1 at the widest part (the tip this far aside of
+  // the body's centre line, the sides still tangent to the body's), mm.
+  double tip_bend_mm = 0.0;
   // The reference line: from reference_end_mm to reference_offset_mm +
   // reference_length_mm across, reference_width_mm wide about
   // reference_v_mm along (none if !reference).

@@ -141,7 +141,9 @@ std::vector<Point2> ModelTip(const Patch& p, const StrokeBody& stroke_body, cons
   if (ok) {
     const double width = right.At(tip.v) - left.At(tip.v);
     const double aside = tip.u - 0.5 * (right.At(tip.v) + left.At(tip.v));
-    if (width > o.flat_back_min_width_blurs * sigma_mm && std::abs(aside) > o.flat_back_min_aside * width) {
+    const bool flat = width > o.flat_back_min_width_blurs * sigma_mm && std::abs(aside) > o.flat_back_min_aside * width;
+    estimate->point = !flat;
+    if (flat) {
       flags->Raise(kFlagIrregularOutline, "the back is flat across the wedge (" + Figure(width) +
                                               " mm wide at the tip, the tip " + Figure(aside) +
                                               " mm aside of its middle): the tip is no point");
@@ -415,6 +417,7 @@ FootprintShape ShapeFootprint(const Patch& p, const StrokeBody& body, const Body
   out.outline = ModelTip(p, body, blur, levels, dwell, outline, options, flags, &tip);
   out.tip_se_mm = tip.se_mm;
   out.tip_misfit = tip.misfit;
+  out.tip_is_point = tip.point;
   // What is given unflagged must be trustworthy: a tip its own pixels
   // place only loosely, or do not explain, is flagged, however the rest
   // of the outline looks.

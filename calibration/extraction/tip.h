@@ -43,6 +43,10 @@ struct TipEstimate {
   bool fitted = false;
   double se_mm = kNaN;
   double misfit = kNaN;
+  // The sides fitted beside the tip meet there (the back is not flat
+  // across the wedge): the tip is a point of the outline, wherever it lies
+  // across (a bent tip's lies well aside of the bottom).
+  bool point = false;
   // Why the fit did not place the tip, when !fitted.
   std::string failure;
 };
@@ -84,6 +88,7 @@ struct FootprintShape {
   bool refined = false;         // the outline is the refinement's
   double tip_se_mm = kNaN;      // the tip's standard error along its axis, mm (NaN: not measured)
   double tip_misfit = kNaN;     // the tip's pixels' RMS residual over their noise (NaN: not fitted)
+  bool tip_is_point = false;    // the tip's sides meet at it (TipEstimate::point)
   RefinementVerdict verdict;    // how well it explains the pixels, if refined
 };
 
