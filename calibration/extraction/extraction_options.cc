@@ -149,6 +149,8 @@ void OutlineOptions::Check() const {
   Positive(off_point_sigmas, "outline.off_point_sigmas");
   Require(max_gap_multiple >= 1, "outline.max_gap_multiple", ">= 1");
   Positive(doubt_gap_sag_mm, "outline.doubt_gap_sag_mm");
+  Require(split_notch_max_tilt_deg >= 0 && split_notch_max_tilt_deg < 90, "outline.split_notch_max_tilt_deg",
+          "in [0, 90)");
 }
 
 void TipOptions::Check() const {

@@ -282,6 +282,11 @@ struct OutlineOptions {
   // makes the footprint a guess, mm.
   double max_gap_multiple = 4.0;
   double doubt_gap_sag_mm = 0.2;
+  // A notch is a split tip's when its hull bridge faces the tip (-v)
+  // within this, deg: the prongs part about the footprint's axis, tilted by
+  // a bent tip; two footprints overlapping along the path notch their sides
+  // (bridges facing +-u, 90 deg off), across it their front too.
+  double split_notch_max_tilt_deg = 45.0;
 
   void Check() const;
 };

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <numbers>
 
 #include <opencv2/imgproc.hpp>
@@ -215,6 +216,51 @@ double DeepestConcavity(const std::vector<Point2>& outline) {
   return concave;
 }
 
+Notches DeepestNotches(const std::vector<Point2>& outline, double max_tilt_deg) {
+  Notches out;
+  const std::size_t m = outline.size();
+  if (m < 3) return out;
+  std::vector<cv::Point2f> points;
+  for (const Point2& q : outline) points.emplace_back(static_cast<float>(q.u), static_cast<float>(q.v));
+  std::vector<int> hull;
+  cv::convexHull(points, hull, false, false);
+  const std::size_t h = hull.size();
+  if (h < 3) return out;
+  // The hull's vertices in the outline's own order (each pocket the
+  // outline's points between two of them).
+  std::size_t increasing = 0;
+  for (std::size_t k = 0; k < h; ++k) increasing += hull[(k + 1) % h] > hull[k];
+  if (2 * increasing < h) std::reverse(hull.begin(), hull.end());
+  cv::Point2d centre(0, 0);
+  for (int i : hull) centre += cv::Point2d(points[static_cast<std::size_t>(i)]) / static_cast<double>(h);
+  const double v_middle = 0.5 * (Rearmost(outline)->v + Foremost(outline)->v);
+  const double min_facing = std::cos(max_tilt_deg * std::numbers::pi / 180.0);
+  for (std::size_t k = 0; k < h; ++k) {
+    const std::size_t from = static_cast<std::size_t>(hull[k]), to = static_cast<std::size_t>(hull[(k + 1) % h]);
+    const cv::Point2d a(points[from]), b(points[to]);
+    const cv::Point2d ab = b - a;
+    const double length = cv::norm(ab);
+    if (!(length > 0)) continue;
+    cv::Point2d normal(ab.y / length, -ab.x / length);
+    if (normal.dot(a - centre) < 0) normal = -normal;
+    // The pocket under this bridge: its deepest point.
+    double depth = 0.0;
+    cv::Point2d deepest = a;
+    for (std::size_t i = (from + 1) % m; i != to; i = (i + 1) % m) {
+      const cv::Point2d q(points[i]);
+      const double d = (a - q).dot(normal);
+      if (d > depth) {
+        depth = d;
+        deepest = q;
+      }
+    }
+    const bool split_tip = deepest.y < v_middle && -normal.y >= min_facing;
+    double& notch = split_tip ? out.split_tip_mm : out.other_mm;
+    notch = std::max(notch, depth);
+  }
+  return out;
+}
+
 std::vector<Point2> SmoothOutline(const std::vector<Point2>& outline) {
   std::vector<Point2> smoothed(outline.size());
   const std::size_t m = outline.size();
@@ -337,11 +383,14 @@ Outline TraceOutline(const Patch& p, const BodySides& sides, const Blur& blur, c
   // where their outlines cross: the outline's deepest point inside its
   // convex hull. A split brush's tip leaves such a notch too (between its
   // prongs): the eight vertices of a convex outline cannot hold it either.
+  // A split tip's notch is the brush's own shape, which the eight vertices
+  // measure as they are (vertex 1 the longer prong's tip); only the other
+  // notches are flagged.
   {
-    const double concave = DeepestConcavity(smoothed);
+    const double concave = DeepestNotches(smoothed, o.split_notch_max_tilt_deg).other_mm;
     if (concave > options.max_concavity_mm) {
       flags->Raise(kFlagMultipleFootprints, "the outline is concave (" + Figure(concave) +
-                                                " mm deep): two footprints overlapping, or a split tip?");
+                                                " mm deep): two footprints overlapping?");
     }
   }
   // The tip as the half-way contour has it, before any apex restoration

@@ -106,6 +106,17 @@ std::vector<Point2> RemoveOffPoints(std::vector<Point2> outline, double tip_zone
 // a convex outline; two overlapping footprints leave a notch).
 double DeepestConcavity(const std::vector<Point2>& outline);
 
+// The outline's notches apart: `split_tip_mm` the deepest of those a split
+// tip leaves (in the outline's back half, under a hull bridge that faces
+// the tip, -v, within `max_tilt_deg`: its prongs part about the
+// footprint's axis), `other_mm` the deepest of the rest (two footprints
+// overlapping along or across the path notch their sides or their front).
+struct Notches {
+  double split_tip_mm = 0.0;
+  double other_mm = 0.0;
+};
+Notches DeepestNotches(const std::vector<Point2>& outline, double max_tilt_deg);
+
 // (1, 2, 1) / 4 along the closed outline, against pixel noise.
 std::vector<Point2> SmoothOutline(const std::vector<Point2>& outline);
 

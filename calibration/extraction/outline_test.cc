@@ -110,6 +110,41 @@ TEST(DeepestConcavity, TheNotchOfTwoOverlappingDiscs) {
   std::vector<Point2> circle;
   for (int i = 0; i < 100; ++i) circle.push_back({std::cos(i * std::numbers::pi / 50), std::sin(i * std::numbers::pi / 50)});
   EXPECT_LT(DeepestConcavity(circle), 1e-6);
+  // Side by side across the path, their notches face the front and the
+  // tip: the front's is no split tip's.
+  EXPECT_NEAR(DeepestNotches(outline, 45.0).other_mm, 0.4, 0.01);
+  // One behind the other along the path (a stroke drawn twice, stopping
+  // short): the notches face the sides.
+  std::vector<Point2> along;
+  for (const Point2& q : outline) along.push_back({q.v, q.u});
+  const Notches overlapping = DeepestNotches(along, 45.0);
+  EXPECT_NEAR(overlapping.other_mm, 0.4, 0.01);
+  EXPECT_LT(overlapping.split_tip_mm, 0.05);
+}
+
+// A split tip: two prongs at the back (-v), a V-shaped notch between them
+// facing the tip; the front a half-disc. The notch is the split tip's, and
+// no other notch is left.
+TEST(DeepestNotches, ASplitTipsNotchFacesTheTip) {
+  std::vector<Point2> outline;
+  const int n = 100;
+  for (int i = 0; i <= n; ++i) {  // the front, from the right side over to the left
+    const double t = std::numbers::pi * i / n;
+    outline.push_back({2.0 * std::cos(t), 2.0 * std::sin(t)});
+  }
+  const auto line = [&](Point2 a, Point2 b) {
+    for (int i = 1; i <= n; ++i) outline.push_back({a.u + (b.u - a.u) * i / n, a.v + (b.v - a.v) * i / n});
+  };
+  // Left side down to the left prong, up into the notch, down to the right
+  // prong (shorter), and up the right side.
+  line({-2.0, 0.0}, {-0.8, -6.0});
+  line({-0.8, -6.0}, {0.0, -4.8});
+  line({0.0, -4.8}, {0.8, -5.8});
+  line({0.8, -5.8}, {2.0, 0.0});
+  const Notches notches = DeepestNotches(outline, 45.0);
+  EXPECT_GT(notches.split_tip_mm, 0.8);
+  EXPECT_LT(notches.other_mm, 0.05);
+  EXPECT_GT(DeepestConcavity(outline), 0.8);
 }
 
 }  // namespace
