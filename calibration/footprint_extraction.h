@@ -57,11 +57,13 @@
 // Flags: low_contrast from an edge point's predicted standard error;
 // touches_other_ink for ink running out of the patch sideways or on from the
 // front; multiple_footprints for another solid edge-bounded region as dark
-// as a footprint on the stroke, or a concave outline (two overlapping);
+// as a footprint on the stroke, or a concave outline (two overlapping; a
+// split tip's notch, facing the tip, is the brush's shape and not flagged);
 // irregular_outline for too few edges, a ragged outline, a gap whose chord
 // may lie off it, a tip or bottom that disagrees with the rays' back or the
-// body's end, a tip far aside of the bottom, a footprint as wide at its 1/4
-// line as the body. `why` says which, with figures. A footprint that cannot
+// body's end (in the bottom's own column), a tip far aside of the bottom
+// whose sides do not meet at it (a bent tip's do), a footprint as wide at
+// its 1/4 line as the body. `why` says which, with figures. A footprint that cannot
 // be found, or whose checks fail far beyond their limits, is NaN with the
 // `missing` flag and its reasons, never a guess.
 //

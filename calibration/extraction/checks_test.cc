@@ -119,6 +119,35 @@ TEST(CheckFootprint, ABentTipAsideOfTheBottomPasses) {
   EXPECT_EQ(flags.bits(), 0u) << flags.why();
 }
 
+// A lopsided front peaks aside of the body's centre line, where the body
+// ends short of the bottom: the bottom is where the body ends in its own
+// column.
+TEST(CheckFootprint, ALopsidedFrontsBottomPasses) {
+  SyntheticStroke d;
+  d.noise = 0.01;
+  // A long front leaning by a quarter of the width: inside the body's sides.
+  d.front_mm = 4.0;
+  d.front_lean_mm = 0.25 * d.body_width_mm;
+  const testing::StageRun run = Drawn(d);
+  double apex_u = 0, apex_v = -1e9;
+  for (const Point2& q : d.Footprint()) {
+    if (q.v > apex_v) {
+      apex_u = q.u;
+      apex_v = q.v;
+    }
+  }
+  EXPECT_NEAR(run.shape.vertices[4].v + run.dwell.v_mm, apex_v, 0.1);
+  EXPECT_NEAR(run.shape.vertices[4].u + run.dwell.u_origin_mm, apex_u, 0.2);
+  // The body's front in the centre line's column lies behind the bottom by
+  // more than the check's tolerance.
+  const double v_front_centre = run.patch.V(run.levels.run.r_front + 0.5) - run.dwell.v_mm;
+  ASSERT_GT(run.shape.vertices[4].v - v_front_centre, CheckOptions().bottom_tolerance_mm);
+  FlagCollector flags;
+  CheckFootprint(run.patch, run.body, run.sides, run.levels, run.dwell, run.region, run.outline, run.shape,
+                 CheckOptions(), &flags);
+  EXPECT_EQ(flags.bits(), 0u) << flags.why();
+}
+
 TEST(FootprintQuality, ContrastEdgesAndPlan) {
   ExtractionOptions o;
   Levels levels;

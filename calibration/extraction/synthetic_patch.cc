@@ -54,7 +54,8 @@ std::vector<Point2> SyntheticStroke::Footprint(int n) const {
   }
   for (int i = 0; i <= n; ++i) {
     const double t = std::numbers::pi * i / n;  // from the right side over the front
-    outline.push_back({body_u_mm + half * std::cos(t), v_wide_mm + front_mm * std::sin(t)});
+    outline.push_back({body_u_mm + half * std::cos(t) + front_lean_mm * std::sin(t) * std::sin(t),
+                       v_wide_mm + front_mm * std::sin(t)});
   }
   for (int i = n - 1; i > 0; --i) {
     const double x = static_cast<double>(i) / n;

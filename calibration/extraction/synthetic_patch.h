@@ -50,6 +50,11 @@ struct SyntheticStroke {
   // x from 0 at the tip to 1 at the widest part (the tip this far aside of
   // the body's centre line, the sides still tangent to the body's), mm.
   double tip_bend_mm = 0.0;
+  // A lopsided front: its points move aside by front_lean_mm sin^2 of
+  // their angle on the half-ellipse (the front's extreme point this far
+  // aside of the body's centre line, the sides still tangent to the
+  // body's), mm.
+  double front_lean_mm = 0.0;
   // The reference line: from reference_end_mm to reference_offset_mm +
   // reference_length_mm across, reference_width_mm wide about
   // reference_v_mm along (none if !reference).
