@@ -58,6 +58,14 @@ void CheckFootprint(const Patch& p, const StrokeBody& body, const BodySides& sid
                                               Figure(width) + " mm wide");
     }
   }
+  // A notch facing the tip is a split tip's only behind a tip its model
+  // places; behind one it does not, it may be a blot or a second
+  // footprint's back.
+  if (outline.split_notch_mm > 0 && !(shape.tip_se_mm <= o.split_tip_max_se_mm)) {
+    flags->Raise(kFlagMultipleFootprints, "the outline is concave (" + Figure(outline.split_notch_mm) +
+                                              " mm deep, facing the tip) behind a tip placed to " +
+                                              Figure(shape.tip_se_mm) + " mm: a split tip, or two footprints?");
+  }
   // The other dark regions that are not part of the footprint found.
   {
     std::vector<cv::Point> polygon;

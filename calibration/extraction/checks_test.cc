@@ -1,6 +1,7 @@
 #include "calibration/extraction/checks.h"
 
 #include <cmath>
+#include <limits>
 #include <numbers>
 
 #include <gtest/gtest.h>
@@ -146,6 +147,27 @@ TEST(CheckFootprint, ALopsidedFrontsBottomPasses) {
   CheckFootprint(run.patch, run.body, run.sides, run.levels, run.dwell, run.region, run.outline, run.shape,
                  CheckOptions(), &flags);
   EXPECT_EQ(flags.bits(), 0u) << flags.why();
+}
+
+// A split tip's notch behind a tip its model does not place is flagged;
+// behind a placed one it is the brush's shape.
+TEST(CheckFootprint, ASplitTipsNotchNeedsAPlacedTip) {
+  SyntheticStroke d;
+  d.noise = 0.01;
+  const testing::StageRun run = Drawn(d);
+  Outline outline = run.outline;
+  outline.split_notch_mm = 0.5;
+  FootprintShape shape = run.shape;
+  const auto check = [&](double tip_se_mm) {
+    shape.tip_se_mm = tip_se_mm;
+    FlagCollector flags;
+    CheckFootprint(run.patch, run.body, run.sides, run.levels, run.dwell, run.region, outline, shape,
+                   CheckOptions(), &flags);
+    return flags.bits();
+  };
+  EXPECT_EQ(check(0.05), 0u);
+  EXPECT_EQ(check(0.5), kFlagMultipleFootprints);
+  EXPECT_EQ(check(std::numeric_limits<double>::quiet_NaN()), kFlagMultipleFootprints);
 }
 
 TEST(FootprintQuality, ContrastEdgesAndPlan) {

@@ -199,6 +199,7 @@ void TipFitOptions::Check() const {
 void CheckOptions::Check() const {
   Positive(max_quarter_width, "checks.max_quarter_width");
   Positive(max_tip_aside, "checks.max_tip_aside");
+  Positive(split_tip_max_se_mm, "checks.split_tip_max_se_mm");
   Fraction(other_max_overlap, "checks.other_max_overlap");
   Positive(tip_rays_tolerance_mm, "checks.tip_rays_tolerance_mm");
   Require(doubt_tip_mm >= tip_rays_tolerance_mm, "checks.doubt_tip_mm", ">= checks.tip_rays_tolerance_mm");

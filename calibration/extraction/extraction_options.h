@@ -393,6 +393,11 @@ struct CheckOptions {
   double max_quarter_width = 0.95;
   // Its tip aside of its bottom by at most this fraction of its width.
   double max_tip_aside = 0.3;
+  // A split tip's notch (OutlineOptions::split_notch_max_tilt_deg) is
+  // accepted where the tip's standard error along its axis is at most
+  // this, mm (a vertex's tolerance); a notch behind a tip that is not
+  // placed is flagged multiple_footprints.
+  double split_tip_max_se_mm = 0.3;
   // Another footprint-like region is flagged when the footprint covers
   // less than this fraction of it.
   double other_max_overlap = 0.2;

@@ -385,9 +385,12 @@ Outline TraceOutline(const Patch& p, const BodySides& sides, const Blur& blur, c
   // prongs): the eight vertices of a convex outline cannot hold it either.
   // A split tip's notch is the brush's own shape, which the eight vertices
   // measure as they are (vertex 1 the longer prong's tip); only the other
-  // notches are flagged.
+  // notches are flagged here, a split tip's by the checks where the tip is
+  // not placed.
   {
-    const double concave = DeepestNotches(smoothed, o.split_notch_max_tilt_deg).other_mm;
+    const Notches notches = DeepestNotches(smoothed, o.split_notch_max_tilt_deg);
+    if (notches.split_tip_mm > options.max_concavity_mm) out.split_notch_mm = notches.split_tip_mm;
+    const double concave = notches.other_mm;
     if (concave > options.max_concavity_mm) {
       flags->Raise(kFlagMultipleFootprints, "the outline is concave (" + Figure(concave) +
                                                 " mm deep): two footprints overlapping?");

@@ -80,6 +80,9 @@ struct Outline {
   double edge_fraction = 0.0;  // of the hull points outside the tip's zone, those whose edge was located
   double roughness_mm = 0.0;   // robust RMS distance from the midpoint of the second neighbours
   double v_tip_contour = kNaN; // the smoothed outline's rearmost v (before the tip model)
+  // A split tip's notch deeper than max_concavity_mm, mm (0: none): not
+  // flagged here; the checks accept it only where the tip is placed.
+  double split_notch_mm = 0.0;
 };
 
 // The stage: hull samples, edges, clean-up, smoothing and checks. Flags
