@@ -21,6 +21,14 @@ testing::StageRun Drawn(const SyntheticStroke& d) {
   return run;
 }
 
+// The checks' flags on a drawn footprint as its stages found it.
+FlagCollector Checked(const testing::StageRun& run) {
+  FlagCollector flags;
+  CheckFootprint(run.patch, run.body, run.sides, run.levels, run.dwell, run.region, run.outline, run.shape,
+                 CheckOptions(), &flags);
+  return flags;
+}
+
 TEST(CheckFootprint, AWellDrawnFootprintPasses) {
   SyntheticStroke d;
   d.noise = 0.01;
@@ -114,9 +122,7 @@ TEST(CheckFootprint, ABentTipAsideOfTheBottomPasses) {
   EXPECT_NEAR(run.shape.vertices[0].v + run.dwell.v_mm, tip.v, 0.1);
   const double width = std::abs(run.shape.vertices[2].u - run.shape.vertices[6].u);
   ASSERT_GT(std::abs(run.shape.vertices[0].u - run.shape.vertices[4].u), CheckOptions().max_tip_aside * width);
-  FlagCollector flags;
-  CheckFootprint(run.patch, run.body, run.sides, run.levels, run.dwell, run.region, run.outline, run.shape,
-                 CheckOptions(), &flags);
+  const FlagCollector flags = Checked(run);
   EXPECT_EQ(flags.bits(), 0u) << flags.why();
 }
 
@@ -143,9 +149,7 @@ TEST(CheckFootprint, ALopsidedFrontsBottomPasses) {
   // more than the check's tolerance.
   const double v_front_centre = run.patch.V(run.levels.run.r_front + 0.5) - run.dwell.v_mm;
   ASSERT_GT(run.shape.vertices[4].v - v_front_centre, CheckOptions().bottom_tolerance_mm);
-  FlagCollector flags;
-  CheckFootprint(run.patch, run.body, run.sides, run.levels, run.dwell, run.region, run.outline, run.shape,
-                 CheckOptions(), &flags);
+  const FlagCollector flags = Checked(run);
   EXPECT_EQ(flags.bits(), 0u) << flags.why();
 }
 
