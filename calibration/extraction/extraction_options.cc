@@ -149,6 +149,8 @@ void OutlineOptions::Check() const {
   Positive(off_point_sigmas, "outline.off_point_sigmas");
   Require(max_gap_multiple >= 1, "outline.max_gap_multiple", ">= 1");
   Positive(doubt_gap_sag_mm, "outline.doubt_gap_sag_mm");
+  Require(split_notch_max_tilt_deg >= 0 && split_notch_max_tilt_deg < 90, "outline.split_notch_max_tilt_deg",
+          "in [0, 90)");
 }
 
 void TipOptions::Check() const {
@@ -220,6 +222,7 @@ void TipFitOptions::Check() const {
 void CheckOptions::Check() const {
   Positive(max_quarter_width, "checks.max_quarter_width");
   Positive(max_tip_aside, "checks.max_tip_aside");
+  Positive(split_tip_max_se_mm, "checks.split_tip_max_se_mm");
   Fraction(other_max_overlap, "checks.other_max_overlap");
   Positive(tip_rays_tolerance_mm, "checks.tip_rays_tolerance_mm");
   Require(doubt_tip_mm >= tip_rays_tolerance_mm, "checks.doubt_tip_mm", ">= checks.tip_rays_tolerance_mm");

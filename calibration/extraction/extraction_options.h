@@ -282,6 +282,11 @@ struct OutlineOptions {
   // makes the footprint a guess, mm.
   double max_gap_multiple = 4.0;
   double doubt_gap_sag_mm = 0.2;
+  // A notch is a split tip's when its hull bridge faces the tip (-v)
+  // within this, deg: the prongs part about the footprint's axis, tilted by
+  // a bent tip; two footprints overlapping along the path notch their sides
+  // (bridges facing +-u, 90 deg off), across it their front too.
+  double split_notch_max_tilt_deg = 45.0;
 
   void Check() const;
 };
@@ -450,6 +455,11 @@ struct CheckOptions {
   double max_quarter_width = 0.95;
   // Its tip aside of its bottom by at most this fraction of its width.
   double max_tip_aside = 0.3;
+  // A split tip's notch (OutlineOptions::split_notch_max_tilt_deg) is
+  // accepted where the tip's standard error along its axis is at most
+  // this, mm (a vertex's tolerance); a notch behind a tip that is not
+  // placed is flagged multiple_footprints.
+  double split_tip_max_se_mm = 0.3;
   // Another footprint-like region is flagged when the footprint covers
   // less than this fraction of it.
   double other_max_overlap = 0.2;

@@ -80,6 +80,9 @@ struct Outline {
   double edge_fraction = 0.0;  // of the hull points outside the tip's zone, those whose edge was located
   double roughness_mm = 0.0;   // robust RMS distance from the midpoint of the second neighbours
   double v_tip_contour = kNaN; // the smoothed outline's rearmost v (before the tip model)
+  // A split tip's notch deeper than max_concavity_mm, mm (0: none): not
+  // flagged here; the checks accept it only where the tip is placed.
+  double split_notch_mm = 0.0;
 };
 
 // The stage: hull samples, edges, clean-up, smoothing and checks. Flags
@@ -105,6 +108,17 @@ std::vector<Point2> RemoveOffPoints(std::vector<Point2> outline, double tip_zone
 // The deepest point of a closed outline inside its convex hull, mm (0 for
 // a convex outline; two overlapping footprints leave a notch).
 double DeepestConcavity(const std::vector<Point2>& outline);
+
+// The outline's notches apart: `split_tip_mm` the deepest of those a split
+// tip leaves (in the outline's back half, under a hull bridge that faces
+// the tip, -v, within `max_tilt_deg`: its prongs part about the
+// footprint's axis), `other_mm` the deepest of the rest (two footprints
+// overlapping along or across the path notch their sides or their front).
+struct Notches {
+  double split_tip_mm = 0.0;
+  double other_mm = 0.0;
+};
+Notches DeepestNotches(const std::vector<Point2>& outline, double max_tilt_deg);
 
 // (1, 2, 1) / 4 along the closed outline, against pixel noise.
 std::vector<Point2> SmoothOutline(const std::vector<Point2>& outline);
