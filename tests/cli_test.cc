@@ -21,7 +21,9 @@ using Result = test::CommandResult;
 
 class Cli : public ::testing::Test {
  protected:
-  Result Run(const std::string& args) { return test::RunIn(dir_.path(), BRUSHLAB_EXE, args); }
+  Result Run(const std::string& args, int timeout_s = 120) {
+    return test::RunIn(dir_.path(), BRUSHLAB_EXE, args, timeout_s);
+  }
 
   void ExpectOneLineError(const Result& r, const std::string& text) { test::ExpectOneLineError(r, text); }
 
@@ -214,7 +216,9 @@ TEST_F(Cli, SchemaCommandPrintsTheDocument) {
 
 TEST_F(Cli, DemoMakesAValidSession) {
   const std::string demo = "demo --out out --width-px 900 --height-px 600";
-  const Result r = Run(demo);
+  // The whole pipeline: a bound for a hang, not for speed, on a loaded machine.
+  constexpr int kDemoTimeoutS = 600;
+  const Result r = Run(demo, kDemoTimeoutS);
   ASSERT_EQ(r.code, 0) << r.out << r.err;
   EXPECT_TRUE(std::filesystem::exists(dir_.File("out/demo-session.h5")));
   for (int k = 0; k < 3; ++k) {
@@ -233,7 +237,7 @@ TEST_F(Cli, DemoMakesAValidSession) {
   EXPECT_TRUE(std::filesystem::exists(dir_.File("out/fit-report/index.html"))) << r.out;
   EXPECT_NE(r.out.find("fit report: out/fit-report/index.html"), std::string::npos) << r.out;
   // Running it again replaces its own output.
-  EXPECT_EQ(Run(demo).code, 0);
+  EXPECT_EQ(Run(demo, kDemoTimeoutS).code, 0);
 }
 
 }  // namespace

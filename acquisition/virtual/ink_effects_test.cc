@@ -82,15 +82,18 @@ TEST(InkEffects, HaloDarkensThePaperBeyondTheMarkAndLeavesTheMark) {
   const auto darkening_at = [&](double beyond_mm) {
     return 1.0 - after.at<std::uint8_t>(Row(edge_y + beyond_mm), c) / 255.0;
   };
-  EXPECT_GT(darkening_at(0.03), 0.10);
-  EXPECT_LE(darkening_at(0.03), 0.15 + 1e-9);
+  // Just beyond the mark: a pixel wholly outside it (the raster inks a
+  // pixel by the share of it the footprint covers).
+  const double just_beyond = 1.0 / kPxPerMm + 0.01;
+  EXPECT_GT(darkening_at(just_beyond), 0.10);
+  EXPECT_LE(darkening_at(just_beyond), 0.15 + 1e-9);
   EXPECT_GT(darkening_at(0.2), 0.03);
-  EXPECT_LT(darkening_at(0.2), darkening_at(0.03));
+  EXPECT_LT(darkening_at(0.2), darkening_at(just_beyond));
   EXPECT_LT(darkening_at(0.6), 0.005);
   // The mark's 50 % edge (halfway between the body and the paper next to
   // it) is where the outline is, within a raster pixel.
   const double body = after.at<std::uint8_t>(Row(30.0), c);
-  const double paper_next = after.at<std::uint8_t>(Row(edge_y + 0.03), c);
+  const double paper_next = after.at<std::uint8_t>(Row(edge_y + just_beyond), c);
   double crossing_y = std::nan("");
   for (int r = Row(30.0); r > Row(edge_y + 1.0); --r) {
     const double level = after.at<std::uint8_t>(r, c);
