@@ -127,7 +127,9 @@ std::string DecodeJpegGray(const std::vector<std::uint8_t>& bytes, const Allocat
   codec.err = jpeg_std_error(&error.manager);
   error.manager.error_exit = JpegErrorExit;
   error.manager.output_message = JpegSilent;
-  std::uint8_t* cmyk_row = nullptr;
+  // Set after setjmp and read after its longjmp: volatile, so the value is
+  // the one last stored, not a register's copy from before.
+  std::uint8_t* volatile cmyk_row = nullptr;
   if (setjmp(error.jump) != 0) {
     std::free(cmyk_row);
     jpeg_destroy_decompress(&codec);
@@ -141,7 +143,13 @@ std::string DecodeJpegGray(const std::vector<std::uint8_t>& bytes, const Allocat
   const bool cmyk = codec.num_components == 4;
   codec.out_color_space = cmyk ? JCS_CMYK : JCS_GRAYSCALE;
   jpeg_start_decompress(&codec);
-  std::uint8_t* pixels = allocate(codec.output_width, codec.output_height);
+  std::uint8_t* pixels = nullptr;
+  try {
+    pixels = allocate(codec.output_width, codec.output_height);
+  } catch (...) {  // refused (empty, over the limit): the codec's memory is freed
+    jpeg_destroy_decompress(&codec);
+    throw;
+  }
   if (cmyk) cmyk_row = static_cast<std::uint8_t*>(std::malloc(4 * std::size_t{codec.output_width}));
   while (codec.output_scanline < codec.output_height) {
     std::uint8_t* row = pixels + std::size_t{codec.output_scanline} * codec.output_width;
@@ -195,7 +203,7 @@ std::string DecodePngGray(const std::vector<std::uint8_t>& bytes, const Allocate
   png_structp png = png_create_read_struct(PNG_LIBPNG_VER_STRING, &reader, PngErrorExit, PngSilent);
   if (png == nullptr) return "out of memory";
   png_infop info = png_create_info_struct(png);
-  png_bytep* rows = nullptr;
+  png_bytep* volatile rows = nullptr;  // set after setjmp: see DecodeJpegGray
   if (info == nullptr || setjmp(png_jmpbuf(png)) != 0) {
     std::free(rows);
     png_destroy_read_struct(&png, &info, nullptr);
@@ -212,7 +220,13 @@ std::string DecodePngGray(const std::vector<std::uint8_t>& bytes, const Allocate
   if (type & PNG_COLOR_MASK_COLOR) png_set_rgb_to_gray(png, 1, 0.299, 0.587);
   png_set_interlace_handling(png);
   png_read_update_info(png, info);
-  std::uint8_t* pixels = allocate(width, height);
+  std::uint8_t* pixels = nullptr;
+  try {
+    pixels = allocate(width, height);
+  } catch (...) {  // refused (empty, over the limit): libpng's memory is freed
+    png_destroy_read_struct(&png, &info, nullptr);
+    throw;
+  }
   rows = static_cast<png_bytep*>(std::malloc(sizeof(png_bytep) * height));
   if (rows == nullptr) png_error(png, "out of memory");
   for (png_uint_32 r = 0; r < height; ++r) rows[r] = pixels + std::size_t{r} * width;

@@ -159,6 +159,8 @@ TEST(PhotoIo, RefusesBadFilesNamingThem) {
   small.max_pixels = 1000;
   EXPECT_THAT(ErrorOf([&] { DecodePhotoGray(jpeg, "big.jpg", small); }),
               HasSubstr("big.jpg: the image is 60 x 40 px, over the limit of 1000 pixels"));
+  EXPECT_THAT(ErrorOf([&] { DecodePhotoGray(png, "big.png", small); }),
+              HasSubstr("big.png: the image is 60 x 40 px, over the limit of 1000 pixels"));
   DecodeOptions none;
   none.max_pixels = 0;
   EXPECT_THAT(ErrorOf([&] { DecodePhotoGray(jpeg, "x.jpg", none); }), HasSubstr("max_pixels must be > 0"));
