@@ -5,6 +5,7 @@ brushlab_add_library(NAME modeling
     model_io.cc
     model_selection.cc
     model_summary.cc
+    offset_order.cc
     outlier_review.cc
     prediction_io.cc
     robust_fit.cc
@@ -31,6 +32,8 @@ brushlab_add_test(NAME modeling/model_summary_test SRCS model_summary_test.cc
 brushlab_add_test(NAME modeling/prediction_io_test SRCS prediction_io_test.cc
   LINK_LIBS brushlab_modeling)
 brushlab_add_test(NAME modeling/sideways_offset_test SRCS sideways_offset_test.cc
+  LINK_LIBS brushlab_modeling)
+brushlab_add_test(NAME modeling/offset_order_test SRCS offset_order_test.cc
   LINK_LIBS brushlab_modeling)
 brushlab_add_test(NAME modeling/synthetic_test SRCS synthetic_test.cc
   LINK_LIBS brushlab_modeling)
