@@ -21,6 +21,7 @@
 #include "datasets/statistics.h"
 #include "imaging/photo_io.h"
 #include "modeling/footprint_model.h"
+#include "modeling/offset_order.h"
 #include "modeling/sideways_offset.h"
 
 namespace brushlab {
@@ -211,10 +212,11 @@ void DiagnoseMarks(const SheetRegistration& fitted, const Rigid2& truth, const P
   }
 }
 
-// Fits the model to the unflagged footprints and compares its sideways
-// offset with the brush's over the grid.
-// A bicubic fitted to footprints (pressure, inclination, vertices).
-std::optional<FootprintModel> FitCubic(const std::vector<std::pair<PlannedStroke, FootprintVertices>>& footprints) {
+// A bicubic fitted to footprints (pressure, inclination, vertices), its
+// sideways offset at the orders the footprints' centres support
+// (modeling/offset_order.h); `choice` (may be null) says which.
+std::optional<FootprintModel> FitCubic(const std::vector<std::pair<PlannedStroke, FootprintVertices>>& footprints,
+                                       OffsetOrderChoice* choice = nullptr) {
   FootprintData data;
   data.coordinates_mm.resize(static_cast<Eigen::Index>(footprints.size()), 16);
   for (std::size_t i = 0; i < footprints.size(); ++i) {
@@ -226,7 +228,7 @@ std::optional<FootprintModel> FitCubic(const std::vector<std::pair<PlannedStroke
     }
   }
   try {
-    return FitFootprintModel(data, FitOptions());
+    return FitFootprintModelWithOffsetOrder(data, FitOptions(), OffsetOrderOptions(), nullptr, choice);
   } catch (const Error&) {
     return std::nullopt;  // too few footprints (a run of one sheet): no figure
   }
@@ -253,8 +255,10 @@ void CompareModelOffset(const std::vector<std::pair<PlannedStroke, FootprintVert
                         const Grid& grid, const BrushProfile& profile, ScenarioSummary* summary) {
   constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
   summary->model_offset_error_mm = kNaN;
-  std::optional<FootprintModel> model = FitCubic(footprints);
+  OffsetOrderChoice choice;
+  std::optional<FootprintModel> model = FitCubic(footprints, &choice);
   if (!model) return;
+  summary->model_offset_order = choice.BriefReport();
   const std::vector<double> errors = OffsetErrors(*model, grid, profile);
   summary->model_offset_error_mm = *std::max_element(errors.begin(), errors.end());
   summary->model_offset_median_mm = Median(errors);
@@ -534,7 +538,7 @@ std::string ScenarioSummary::Report() const {
         << true_offset_max_mm << " mm): within " << model_offset_error_mm << " mm, RMS "
         << model_offset_rms_mm << " mm; offset error over the grid median " << model_offset_median_mm
         << " mm, p95 " << model_offset_p95_mm << " mm, max " << model_offset_error_mm
-        << " mm; the same cubic fitted to the brush's true footprints within " << truth_fit_offset_error_mm
+        << " mm; " << model_offset_order << "; the same fit to the brush's true footprints within " << truth_fit_offset_error_mm
         << " mm; the footprints' own offset error (extraction and robot) median " << footprint_offset_median_mm
         << " mm, p95 " << footprint_offset_p95_mm << " mm, max " << footprint_offset_max_mm << " mm";
   }

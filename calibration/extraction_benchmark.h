@@ -210,16 +210,18 @@ struct ScenarioSummary {
   double exact_angle_error_deg = 0.0;
   // Why sheets were not registered, one per sheet ("" when all were).
   std::string registration_notes;
-  // A bivariate cubic fitted to the unflagged footprints (all sheets run):
-  // its sideways offset (modeling/sideways_offset.h) against the brush's
-  // true one over the grid's (d, θ): the largest difference, mm, and the
+  // A bivariate cubic fitted to the unflagged footprints (all sheets run),
+  // its offset at the orders the footprints support (modeling/
+  // offset_order.h): its sideways offset (modeling/sideways_offset.h)
+  // against the brush's true one over the grid's (d, θ): the largest
+  // difference, mm, and the
   // true range; NaN when too few footprints for the fit or when only some
   // of the sheets were run (--sheets). Also the RMS of
   // the difference over the grid, mm.
   double model_offset_error_mm = std::numeric_limits<double>::quiet_NaN();
   double model_offset_rms_mm = 0.0;
   // The same difference's median and 95th percentile over the grid, mm;
-  // the largest difference of the same cubic fitted to the brush's true
+  // the largest difference of the same fit to the brush's true
   // footprints at the footprints' (d, θ) (the polynomial's own share), mm;
   // the measured footprints' own offset against the truth (the extraction
   // and the robot's scatter across), median, p95 and largest, mm.
@@ -232,6 +234,8 @@ struct ScenarioSummary {
   double true_offset_min_mm = 0.0;
   double true_offset_max_mm = 0.0;
   std::string model_offset;
+  // The orders its offset was fitted at (modeling/offset_order.h).
+  std::string model_offset_order;
   // That model (none when too few footprints for the fit).
   std::optional<FootprintModel> model;
   // Mean wall time per sheet, s.

@@ -41,6 +41,7 @@ struct FitArgs {
   bool force = false;
   bool flag_outliers = false;
   bool accept_changed = false;
+  bool offset_at_model_order = false;
   std::string notes;
 };
 
@@ -105,6 +106,7 @@ void RunFit(const FitArgs& args) {
       args.cv_folds > 0 || cv_options.method == CrossValidationMethod::kLeaveOneSessionOut;
   fit_options.cv = cv_options;
   fit_options.loss = loss;
+  fit_options.offset.enabled = !args.offset_at_model_order;
   fit_options.notes = args.notes;
   SessionFit fit = FitTrainingSet(set, fit_options);
   if (fit.cv) std::cout << fit.cv->BriefReport() << "\n";
@@ -198,6 +200,10 @@ void RegisterModelCommands(CLI::App& app) {
       ->capture_default_str();
   fit->add_option("--robust", args->robust, "none, huber or cauchy (Ceres; lists outliers).")
       ->capture_default_str();
+  fit->add_flag("--offset-at-model-order", args->offset_at_model_order,
+                "Fit the sideways offset (the centre of vertices 3 and 7) at the model's orders "
+                "like every coordinate (by default at the orders cross-validation of the "
+                "footprints' centres supports, at most the model's).");
   fit->add_flag("--strict", args->strict,
                 "A session with another brush than the first is an error (otherwise a warning).");
   fit->add_flag("--pool-grids", args->pool_grids,

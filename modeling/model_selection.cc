@@ -50,6 +50,34 @@ std::string CrossValidationSummary::BriefReport() const {
   return out.str();
 }
 
+void ChooseByOneStandardError(CrossValidationSummary* summary) {
+  summary->best = -1;
+  summary->chosen = -1;
+  for (std::size_t i = 0; i < summary->scores.size(); ++i) {
+    const OrderScore& s = summary->scores[i];
+    if (!s.feasible) continue;
+    if (summary->best < 0 || s.rms_mm < summary->scores[static_cast<std::size_t>(summary->best)].rms_mm) {
+      summary->best = static_cast<int>(i);
+    }
+  }
+  if (summary->best < 0) return;
+  const OrderScore& best = summary->scores[static_cast<std::size_t>(summary->best)];
+  const double limit = best.rms_mm + best.standard_error_mm;
+  auto terms = [](const OrderScore& s) { return (s.order_d + 1) * (s.order_theta + 1); };
+  for (std::size_t i = 0; i < summary->scores.size(); ++i) {
+    const OrderScore& s = summary->scores[i];
+    if (!s.feasible || s.rms_mm > limit) continue;
+    if (summary->chosen < 0) {
+      summary->chosen = static_cast<int>(i);
+      continue;
+    }
+    const OrderScore& c = summary->scores[static_cast<std::size_t>(summary->chosen)];
+    if (terms(s) < terms(c) || (terms(s) == terms(c) && s.rms_mm < c.rms_mm)) {
+      summary->chosen = static_cast<int>(i);
+    }
+  }
+}
+
 CrossValidationSummary CrossValidateOrders(const FootprintData& data,
                                            const CrossValidationOptions& options) {
   options.Check();
@@ -251,29 +279,7 @@ CrossValidationSummary CrossValidateOrders(const FootprintData& data,
       summary.scores.push_back(score);
     }
   }
-  for (std::size_t i = 0; i < summary.scores.size(); ++i) {
-    const OrderScore& s = summary.scores[i];
-    if (!s.feasible) continue;
-    if (summary.best < 0 || s.rms_mm < summary.scores[static_cast<std::size_t>(summary.best)].rms_mm) {
-      summary.best = static_cast<int>(i);
-    }
-  }
-  if (summary.best < 0) return summary;
-  const OrderScore& best = summary.scores[static_cast<std::size_t>(summary.best)];
-  const double limit = best.rms_mm + best.standard_error_mm;
-  auto terms = [](const OrderScore& s) { return (s.order_d + 1) * (s.order_theta + 1); };
-  for (std::size_t i = 0; i < summary.scores.size(); ++i) {
-    const OrderScore& s = summary.scores[i];
-    if (!s.feasible || s.rms_mm > limit) continue;
-    if (summary.chosen < 0) {
-      summary.chosen = static_cast<int>(i);
-      continue;
-    }
-    const OrderScore& c = summary.scores[static_cast<std::size_t>(summary.chosen)];
-    if (terms(s) < terms(c) || (terms(s) == terms(c) && s.rms_mm < c.rms_mm)) {
-      summary.chosen = static_cast<int>(i);
-    }
-  }
+  ChooseByOneStandardError(&summary);
   return summary;
 }
 

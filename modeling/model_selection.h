@@ -60,6 +60,11 @@ struct CrossValidationSummary {
   std::string BriefReport() const;
 };
 
+// Sets summary's best (the feasible score of least rms_mm) and chosen (the
+// fewest terms within one standard error of it) over its scores; -1 when
+// none is feasible.
+void ChooseByOneStandardError(CrossValidationSummary* summary);
+
 // Throws brushlab::Error for too few footprints or sessions for the folds.
 CrossValidationSummary CrossValidateOrders(const FootprintData& data,
                                            const CrossValidationOptions& options);

@@ -5,6 +5,7 @@
 #include <iomanip>
 #include <limits>
 #include <sstream>
+#include <vector>
 
 #include "datasets/error.h"
 
@@ -18,7 +19,7 @@ constexpr int kU7 = 12;
 }  // namespace
 
 void OffsetOrderOptions::Check() const {
-  if (folds < 2) throw Error("offset order: the cross-validation needs at least 2 folds");
+  if (max_folds < 2) throw Error("offset order: the cross-validation needs at least 2 folds");
 }
 
 SplitOffset SplitSidewaysOffset(const FootprintData& data) {
@@ -40,12 +41,14 @@ std::string OffsetOrderChoice::BriefReport() const {
     out << "sideways offset at the shape's order (" << order_d << ", " << order_theta << ")";
     return out.str();
   }
-  out << "sideways offset at order (" << order_d << ", " << order_theta << ") by cross-validation of the centres";
+  out << "sideways offset at order (" << order_d << ", " << order_theta << ") by cross-validation of the centres ("
+      << cv.folds << " folds)";
   if (cv.best >= 0) {
     const OrderScore& b = cv.scores[static_cast<std::size_t>(cv.best)];
     out << std::setprecision(3) << " (best (" << b.order_d << ", " << b.order_theta << ") " << b.rms_mm << " ± "
         << b.standard_error_mm << " mm)";
   }
+  out << ", " << (loss == RobustLoss::kNone ? "least squares" : RobustLossToString(loss)) << " fit";
   return out.str();
 }
 
@@ -57,22 +60,40 @@ OffsetOrderChoice ChooseOffsetOrders(const FootprintData& offset, int max_order_
   choice.order_theta = max_order_theta;
   CrossValidationOptions cv;
   cv.method = CrossValidationMethod::kKFold;
-  cv.folds = options.folds;
+  cv.folds = static_cast<int>(std::min<std::size_t>(offset.size(), static_cast<std::size_t>(options.max_folds)));
   cv.seed = options.seed;
   cv.min_order = 0;
-  // The square of orders the cross-validation tries must fit under both.
-  cv.max_order = std::min(max_order_d, max_order_theta);
+  cv.max_order = std::max(max_order_d, max_order_theta);
   try {
     choice.cv = CrossValidateOrders(offset, cv);
   } catch (const Error&) {
     return choice;  // too few footprints for the folds: the shape's orders
   }
+  // Of the square of orders tried, those under the shape's.
+  std::vector<OrderScore> under;
+  for (const OrderScore& s : choice.cv.scores) {
+    if (s.order_d <= max_order_d && s.order_theta <= max_order_theta) under.push_back(s);
+  }
+  choice.cv.scores = under;
+  ChooseByOneStandardError(&choice.cv);
   if (!choice.cv.IsUsable()) return choice;
   const OrderScore& chosen = choice.cv.scores[static_cast<std::size_t>(choice.cv.chosen)];
   choice.order_d = chosen.order_d;
   choice.order_theta = chosen.order_theta;
   choice.own_orders = true;
+  choice.loss = options.loss;
   return choice;
+}
+
+FootprintModel FitOffset(const FootprintData& offset, const FitOptions& fit, const OffsetOrderChoice& choice,
+                         const OffsetOrderOptions& options) {
+  FitOptions at = fit;
+  at.order_d = choice.order_d;
+  at.order_theta = choice.order_theta;
+  if (!choice.own_orders || options.loss == RobustLoss::kNone) return FitFootprintModel(offset, at);
+  RobustFitOptions robust;
+  robust.loss = options.loss;
+  return RobustFitFootprintModel(offset, at, robust);
 }
 
 FootprintModel JoinSidewaysOffset(const FootprintModel& shape, const FootprintModel& offset,
@@ -147,10 +168,7 @@ FootprintModel FitFootprintModelWithOffsetOrder(const FootprintData& data, const
   // 3. Each part at its orders.
   FitSummary shape_summary;
   const FootprintModel shape = FitFootprintModel(split.shape, fit, &shape_summary);
-  FitOptions offset_fit = fit;
-  offset_fit.order_d = chosen.order_d;
-  offset_fit.order_theta = chosen.order_theta;
-  const FootprintModel offset = FitFootprintModel(split.offset, offset_fit);
+  const FootprintModel offset = FitOffset(split.offset, fit, chosen, options);
   // 4. Joined, with its residuals over the footprints as they are.
   const FootprintModel joined = JoinSidewaysOffset(shape, offset);
   const FootprintModel out = JoinSidewaysOffset(shape, offset, ResidualSigma(joined, data));

@@ -15,9 +15,11 @@
 //   1. SplitSidewaysOffset: each footprint's centre c = (u3 + u7) / 2, and
 //      its shape: every u less c, the v as they are;
 //   2. ChooseOffsetOrders: the offset's orders (m', n') <= the shape's by
-//      k-fold cross-validation over the centres, the fewest terms within one
-//      standard error of the best (modeling/model_selection.h's rule);
-//   3. the shape fitted at the shape's orders, the offset at (m', n');
+//      leave-one-out cross-validation over the centres, the fewest terms
+//      within one standard error of the best (modeling/model_selection.h's
+//      rule);
+//   3. the shape fitted at the shape's orders, the offset at (m', n')
+//      (with a robust loss: the centres' errors have long tails);
 //   4. JoinSidewaysOffset: the offset added back to every u, in the shape's
 //      basis (a lower-order polynomial is one with its higher terms zero),
 //      so the model is an ordinary model of its orders (same file, same
@@ -29,6 +31,7 @@
 
 #include "modeling/footprint_model.h"
 #include "modeling/model_selection.h"
+#include "modeling/robust_fit.h"
 
 namespace brushlab {
 
@@ -36,10 +39,21 @@ struct OffsetOrderOptions {
   // Fit the offset at its own orders (false: every coordinate at the
   // shape's orders, the paper's fit).
   bool enabled = true;
-  // Folds and seed of the cross-validation over the centres (its orders are
-  // 0 .. the shape's).
-  int folds = 5;
+  // The cross-validation over the centres (its orders 0 .. the shape's)
+  // leaves one footprint out at a time up to this many footprints, so that
+  // no draw of folds decides the order (five folds of 150 footprints whose
+  // centres are off by a few large width-line errors choose differently
+  // from one draw to the next); k-fold with this many folds above, >= 2.
+  int max_folds = 300;
+  // Seed of the k-fold draw (above max_folds footprints).
   std::uint64_t seed = 1;
+  // The loss of the offset's fit at its orders (modeling/robust_fit.h, its
+  // default scale): a footprint's centre is off by half of one width-line
+  // vertex's error, and those errors have long tails (on the benchmark's
+  // photos a p95 of 0.08 mm per footprint, the largest 0.18-0.4 mm), which
+  // a quadratic loss lets pull the offset at the grid's edges. kNone:
+  // least squares.
+  RobustLoss loss = RobustLoss::kCauchy;
 
   // Throws brushlab::Error naming the violated constraint.
   void Check() const;
@@ -59,13 +73,16 @@ SplitOffset SplitSidewaysOffset(const FootprintData& data);
 struct OffsetOrderChoice {
   int order_d = 0;
   int order_theta = 0;
+  // The loss the offset was fitted with at its own orders.
+  RobustLoss loss = RobustLoss::kNone;
   // The cross-validation's curve (empty scores when it was not run).
   CrossValidationSummary cv;
   // True when the offset was fitted at its own orders.
   bool own_orders = false;
 
   // "sideways offset at order (1, 1) by cross-validation of the centres
-  // (best (2, 1) 0.0401 ± 0.0030 mm)" or "... at the shape's order (3, 3)".
+  // (150 folds) (best (2, 1) 0.0401 ± 0.0030 mm), cauchy fit" or "... at
+  // the shape's order (3, 3)".
   std::string BriefReport() const;
 };
 
@@ -84,7 +101,12 @@ OffsetOrderChoice ChooseOffsetOrders(const FootprintData& offset, int max_order_
 FootprintModel JoinSidewaysOffset(const FootprintModel& shape, const FootprintModel& offset,
                                   const std::vector<double>& sigma_mm = {});
 
-// Stages 1-4 by least squares at `fit`'s orders for the shape. `summary`
+// Fits `offset` (SplitOffset::offset, or rows of it) at `choice`'s orders
+// with options.loss.
+FootprintModel FitOffset(const FootprintData& offset, const FitOptions& fit, const OffsetOrderChoice& choice,
+                         const OffsetOrderOptions& options);
+
+// Stages 1-4, the shape by least squares at `fit`'s orders. `summary`
 // (may be null) describes the joined model over `data`; `choice` (may be
 // null) the offset's orders. With options.enabled false: FitFootprintModel.
 // Throws brushlab::Error as FitFootprintModel does.

@@ -108,6 +108,7 @@ TEST(OffsetOrder, ALinearOffsetIsFittedAtALowOrderAndCloserToTheBrush) {
     EXPECT_GE(choice.order_theta, 1) << seed;
     EXPECT_LT((choice.order_d + 1) * (choice.order_theta + 1), 16) << seed;
     EXPECT_THAT(choice.BriefReport(), HasSubstr("by cross-validation"));
+    EXPECT_EQ(choice.loss, RobustLoss::kCauchy);
     // The shape is the paper's fit's: the v as they are, the u's distance
     // from the centre too.
     const std::vector<double> d = {1, 8, 15}, t = {5, 25, 50};
@@ -166,7 +167,7 @@ TEST(OffsetOrder, RefusesAnOffsetAboveTheShapesOrderOrOverAnotherRange) {
   FootprintData part = data.Subset({0, 1, 2, 3, 4, 5, 20, 21, 22, 23, 24, 40, 41, 42, 43, 60, 61, 62, 80});
   EXPECT_THROW(JoinSidewaysOffset(cubic, FitFootprintModel(part, low)), Error);
   OffsetOrderOptions bad;
-  bad.folds = 1;
+  bad.max_folds = 1;
   EXPECT_THROW(bad.Check(), Error);
 }
 

@@ -1,5 +1,7 @@
 #include "modeling/session_fit.h"
 
+#include <vector>
+
 #include "datasets/error.h"
 #include "modeling/model_io.h"
 
@@ -16,7 +18,8 @@ void SessionFitOptions::Check() const {
 }
 
 std::string SessionFit::BriefReport() const {
-  return file.fit_method == "least_squares" ? summary.BriefReport() : robust.BriefReport();
+  return (file.fit_method == "least_squares" ? summary.BriefReport() : robust.BriefReport()) + "; " +
+         offset.BriefReport();
 }
 
 SessionFit FitTrainingSet(const TrainingSet& set, const SessionFitOptions& options) {
@@ -41,12 +44,35 @@ SessionFit FitTrainingSet(const TrainingSet& set, const SessionFitOptions& optio
   }
   FootprintModel model;
   if (options.loss == RobustLoss::kNone) {
-    model = FitFootprintModel(set.data, fit, &out.summary);
+    model = FitFootprintModelWithOffsetOrder(set.data, fit, options.offset, &out.summary, &out.offset);
   } else {
     RobustFitOptions robust;
     robust.loss = options.loss;
-    model = RobustFitFootprintModel(set.data, fit, robust, &out.robust);
-    out.summary = out.robust.robust;
+    out.offset.order_d = fit.order_d;
+    out.offset.order_theta = fit.order_theta;
+    if (!options.offset.enabled) {
+      model = RobustFitFootprintModel(set.data, fit, robust, &out.robust);
+      out.summary = out.robust.robust;
+    } else {
+      // The shape robustly (its outliers are the footprints'), the offset
+      // robustly at its orders, joined.
+      const SplitOffset split = SplitSidewaysOffset(set.data);
+      const FootprintModel shape = RobustFitFootprintModel(split.shape, fit, robust, &out.robust);
+      // Its orders chosen without the shape's outliers, which would hide
+      // every order's difference under their own error.
+      std::vector<bool> outlier(set.data.size(), false);
+      for (const Outlier& o : out.robust.outliers) outlier[o.index] = true;
+      std::vector<std::size_t> kept;
+      for (std::size_t k = 0; k < set.data.size(); ++k) {
+        if (!outlier[k]) kept.push_back(k);
+      }
+      out.offset = ChooseOffsetOrders(split.offset.Subset(kept), fit.order_d, fit.order_theta, options.offset);
+      OffsetOrderOptions offset = options.offset;
+      offset.loss = options.loss;
+      out.offset.loss = out.offset.own_orders ? options.loss : RobustLoss::kNone;
+      model = JoinSidewaysOffset(shape, FitOffset(split.offset, fit, out.offset, offset));
+      out.summary = JoinedFitSummary(model, set.data, out.robust.robust);
+    }
   }
   out.file = MakeModelFileData(model, out.summary,
                                options.loss == RobustLoss::kNone

@@ -11,6 +11,7 @@
 
 #include "datasets/model_file.h"
 #include "modeling/model_selection.h"
+#include "modeling/offset_order.h"
 #include "modeling/robust_fit.h"
 #include "modeling/training_set.h"
 
@@ -27,6 +28,10 @@ struct SessionFitOptions {
   CrossValidationOptions cv;
   // kNone: least squares (column-pivoted QR); else a robust Ceres fit.
   RobustLoss loss = RobustLoss::kNone;
+  // The sideways offset at the orders its centres support (modeling/
+  // offset_order.h; enabled = false: at the model's orders). A robust fit
+  // fits both with `loss`; its outliers are the shape's.
+  OffsetOrderOptions offset;
   std::string notes;
 
   void Check() const;
@@ -39,8 +44,10 @@ struct SessionFit {
   // Filled for a robust fit.
   RobustFitSummary robust;
   std::optional<CrossValidationSummary> cv;
+  // The orders the sideways offset was fitted at.
+  OffsetOrderChoice offset;
 
-  // The fit's one line (robust: with the outlier count).
+  // The fit's one line (robust: with the outlier count), and the offset's orders.
   std::string BriefReport() const;
 };
 

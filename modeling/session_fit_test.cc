@@ -68,7 +68,7 @@ TEST(SessionFit, LeastSquaresRecoversTheKnownModelAndRecordsTheTrainingSet) {
   EXPECT_EQ(fit.file.notes, "bench 3");
   EXPECT_EQ(fit.file.changed_content_accepted, "a.h5: changed\nb.h5: changed too");
   EXPECT_TRUE(fit.file.outliers.empty());
-  EXPECT_EQ(fit.BriefReport(), fit.summary.BriefReport());
+  EXPECT_EQ(fit.BriefReport(), fit.summary.BriefReport() + "; " + fit.offset.BriefReport());
 }
 
 // Automatic order by cross-validation: the known order (2, 1) fits within
@@ -112,7 +112,7 @@ TEST(SessionFit, RobustFitNamesTheOutliersBySessionAndStroke) {
   }
   std::sort(strokes.begin(), strokes.end());
   EXPECT_EQ(strokes, bad);
-  EXPECT_EQ(fit.BriefReport(), fit.robust.BriefReport());
+  EXPECT_EQ(fit.BriefReport(), fit.robust.BriefReport() + "; " + fit.offset.BriefReport());
 }
 
 TEST(SessionFit, BadOptionsAndDataAreRefused) {
