@@ -2,16 +2,22 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
+#include <cstring>
 
 #include <opencv2/imgproc.hpp>
 
 namespace brushlab::extraction {
 
 double OtsuThreshold(const std::vector<float>& values, double lo, double hi) {
+  return OtsuThreshold(values.data(), values.size(), lo, hi);
+}
+
+double OtsuThreshold(const float* values, std::size_t n, double lo, double hi) {
   constexpr int kLast = kOtsuBins - 1;
   std::vector<double> hist(kOtsuBins, 0.0);
-  for (float x : values) {
-    const int b = std::clamp(static_cast<int>((x - lo) / (hi - lo) * kLast), 0, kLast);
+  for (std::size_t k = 0; k < n; ++k) {
+    const int b = std::clamp(static_cast<int>((values[k] - lo) / (hi - lo) * kLast), 0, kLast);
     hist[static_cast<std::size_t>(b)] += 1.0;
   }
   double total = 0, sum = 0;
@@ -41,10 +47,26 @@ Components LabelComponents(const cv::Mat& mask) {
   Components c;
   const int n = cv::connectedComponents(mask, c.labels, 8, CV_32S);
   c.area.assign(static_cast<std::size_t>(n), 0);
+  // A pixel is labelled where the mask is set: the mask's bytes are read,
+  // eight at a time over its empty stretches (most of a patch), and a
+  // label only under a set byte.
+  int* area = c.area.data();
   for (int r = 0; r < c.labels.rows; ++r) {
     const int* row = c.labels.ptr<int>(r);
-    for (int col = 0; col < c.labels.cols; ++col) {
-      if (row[col] != 0) ++c.area[static_cast<std::size_t>(row[col])];
+    const std::uint8_t* set = mask.ptr<std::uint8_t>(r);
+    const int cols = c.labels.cols;
+    int col = 0;
+    while (col < cols) {
+      if (col + 8 <= cols) {
+        std::uint64_t word;
+        std::memcpy(&word, set + col, sizeof(word));
+        if (word == 0) {
+          col += 8;
+          continue;
+        }
+      }
+      if (row[col] != 0) ++area[row[col]];
+      ++col;
     }
   }
   return c;

@@ -22,6 +22,8 @@ constexpr double kMadToSigma = 1.4826;
 // Otsu's threshold of values in [lo, hi], on kOtsuBins bins.
 constexpr int kOtsuBins = 256;
 double OtsuThreshold(const std::vector<float>& values, double lo, double hi);
+// The same over n values in place (a patch's pixels, without a copy).
+double OtsuThreshold(const float* values, std::size_t n, double lo, double hi);
 
 // 8-connected components of a mask and the area of each. Labelled by
 // cv::connectedComponents, as cv::connectedComponentsWithStats labels them

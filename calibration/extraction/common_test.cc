@@ -63,6 +63,26 @@ TEST(LabelComponents, AreasAreOpenCvsStatistics) {
   EXPECT_EQ(cv::countNonZero(c.labels != labels), 0);
 }
 
+TEST(LabelComponents, AreasAreOpenCvsOnScatteredMasksOfAnyWidthAndStride) {
+  // Widths that are no multiple of eight and a view into a wider image:
+  // every row's end and stride as a patch's can be.
+  std::bernoulli_distribution set(0.08);
+  for (const int cols : {1, 7, 8, 9, 83}) {
+    cv::Mat wide(31, cols + 5, CV_8U, cv::Scalar(0));
+    for (int r = 0; r < wide.rows; ++r) {
+      for (int c = 0; c < wide.cols; ++c) wide.at<std::uint8_t>(r, c) = set(test::Rng()) ? 255 : 0;
+    }
+    const cv::Mat mask = wide(cv::Rect(3, 0, cols, wide.rows));
+    const Components c = LabelComponents(mask);
+    cv::Mat labels, stats, centroids;
+    const int n = cv::connectedComponentsWithStats(mask, labels, stats, centroids, 8, CV_32S);
+    ASSERT_EQ(c.count(), n) << cols;
+    for (int i = 1; i < n; ++i) {
+      EXPECT_EQ(c.area[static_cast<std::size_t>(i)], stats.at<int>(i, cv::CC_STAT_AREA)) << cols << " label " << i;
+    }
+  }
+}
+
 TEST(Outline, RearmostForemostAndSecondNeighbourDeviations) {
   const std::vector<Point2> square = {{0, -2}, {-2, 0}, {0, 3}, {2, 0}};
   EXPECT_EQ(Rearmost(square) - square.begin(), 0);

@@ -37,9 +37,8 @@ StrokeBody SegmentStroke(const Patch& p, const PlannedStroke& stroke, const Body
   StrokeBody out;
   // Ink: Otsu over the patch.
   THROW_CHECK(p.smooth.isContinuous());  // GaussianBlur allocates it whole
-  const float* smooth = p.smooth.ptr<float>();
-  std::vector<float> all(smooth, smooth + p.smooth.total());
-  const double ink_t = std::min(o.max_ink_threshold, OtsuThreshold(all, 0.0, kOtsuRangeHigh));
+  const double ink_t =
+      std::min(o.max_ink_threshold, OtsuThreshold(p.smooth.ptr<float>(), p.smooth.total(), 0.0, kOtsuRangeHigh));
   out.ink = p.smooth < ink_t;
   cv::Mat labels;
   const int n = cv::connectedComponents(out.ink, labels, 8, CV_32S);
