@@ -6,6 +6,7 @@
 #include <filesystem>
 #include <fstream>
 #include <functional>
+#include <future>
 #include <iomanip>
 #include <limits>
 #include <map>
@@ -35,6 +36,13 @@ using Clock = std::chrono::steady_clock;
 double Seconds(Clock::time_point a, Clock::time_point b) {
   return std::chrono::duration<double>(b - a).count();
 }
+
+// The top view rendered beside the extraction, with its wall time.
+struct TimedTopView {
+  TopView view;
+  double wall_s = 0.0;
+};
+using TopViewJob = std::future<TimedTopView>;
 
 double LayoutValue(const Plan& plan, const std::string& name, double fallback) {
   for (const auto& [key, value] : plan.layout) {
@@ -171,12 +179,21 @@ SheetCalibrationSummary CalibrateSheetPhoto(SessionWriter& writer, int sheet,
   const ProcessUsage u2 = CurrentProcessUsage();
   const double c2 = u2.cpu_s;
   s.markers_peak_bytes = u2.peak_rss_bytes;
-  TopView top;
-  if (options.write_top_view) top = RenderRectifiedTopView(gray, s.homography, sheet_plan, sheet, options.top_view);
-  const auto t3 = Clock::now();
-  const ProcessUsage u3 = CurrentProcessUsage();
-  const double c3 = u3.cpu_s;
-  s.top_view_peak_bytes = u3.peak_rss_bytes;
+  // The top view is rendered on a thread of its own while the sheet is
+  // registered and its footprints extracted: it needs only the photo and
+  // the homography, and the registration leaves a core idle. Its wall time
+  // is its thread's; its CPU time is counted with the extraction's (OpenCV
+  // spreads the warp over its own threads).
+  TopViewJob top_view_job;
+  if (options.write_top_view) {
+    top_view_job = std::async(std::launch::async, [&gray, &s, &sheet_plan, sheet, &options] {
+      const auto start = Clock::now();
+      TimedTopView out;
+      out.view = RenderRectifiedTopView(gray, s.homography, sheet_plan, sheet, options.top_view);
+      out.wall_s = Seconds(start, Clock::now());
+      return out;
+    });
+  }
   std::vector<PlannedStroke> strokes;
   for (const PlannedStroke& p : plan.strokes) {
     if (p.sheet == sheet) strokes.push_back(p);
@@ -217,6 +234,12 @@ SheetCalibrationSummary CalibrateSheetPhoto(SessionWriter& writer, int sheet,
     s.registration.reason += "; " + across.BriefReport();
   }
   const std::string origin = OriginOf(s.registration, extraction);
+  TopView top;
+  if (top_view_job.valid()) {
+    TimedTopView timed = top_view_job.get();
+    top = std::move(timed.view);
+    s.top_view_s = timed.wall_s;
+  }
   const auto t4 = Clock::now();
   const ProcessUsage u4 = CurrentProcessUsage();
   const double c4 = u4.cpu_s;
@@ -296,15 +319,13 @@ SheetCalibrationSummary CalibrateSheetPhoto(SessionWriter& writer, int sheet,
   s.write_peak_bytes = u5.peak_rss_bytes;
   s.decode_cpu_s = c1 - c0;
   s.markers_cpu_s = c2 - c1;
-  s.top_view_cpu_s = c3 - c2;
-  s.extraction_cpu_s = c4 - c3;
+  s.extraction_cpu_s = c4 - c2;
   s.write_cpu_s = c5 - c4;
   s.total_cpu_s = c5 - c0;
   s.decode_s = Seconds(t0, t1);
   s.markers_s = s.homography.markers_s;
   s.homography_s = Seconds(t1, t2) - s.markers_s;
-  s.top_view_s = Seconds(t2, t3);
-  s.extraction_s = Seconds(t3, t4);
+  s.extraction_s = Seconds(t2, t4);
   s.write_s = Seconds(t4, t5);
   s.total_s = Seconds(t0, t5);
   return s;
@@ -399,7 +420,7 @@ std::string FormatCalibrationTiming(const std::vector<SheetCalibrationSummary>& 
     row("decode", s.decode_s, s.decode_cpu_s, s.decode_peak_bytes, "");
     row("markers", s.markers_s, s.markers_cpu_s, s.markers_peak_bytes, "CPU and peak with the homography");
     row("homography", s.homography_s, -1, -1, "and lens");
-    row("top view", s.top_view_s, s.top_view_cpu_s, s.top_view_peak_bytes, "");
+    row("top view", s.top_view_s, -1, -1, "beside the extraction: CPU and peak with it");
     row("extraction", s.extraction_s, s.extraction_cpu_s, s.extraction_peak_bytes, s.extraction_timing.BriefReport());
     row("write", s.write_s, s.write_cpu_s, s.write_peak_bytes, "");
     row("total", s.total_s, s.total_cpu_s, -1, "");

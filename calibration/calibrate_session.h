@@ -53,7 +53,9 @@ struct SheetCalibrationSummary {
   int unflagged = 0;
   // Wall time of each stage, s: reading and decoding the photo, finding the
   // markers and their corners, fitting the homography and lens, the top
-  // view, the footprints, the session's commit.
+  // view (rendered on its own thread during the registration and the
+  // extraction, whose wall time includes it), the footprints, the session's
+  // commit.
   double decode_s = 0.0;
   double markers_s = 0.0;
   double homography_s = 0.0;
@@ -62,10 +64,9 @@ struct SheetCalibrationSummary {
   double write_s = 0.0;
   double total_s = 0.0;
   // The process's CPU time over the same stages (every thread's), s; the
-  // markers' includes the homography's.
+  // markers' includes the homography's, the extraction's the top view's.
   double decode_cpu_s = 0.0;
   double markers_cpu_s = 0.0;
-  double top_view_cpu_s = 0.0;
   double extraction_cpu_s = 0.0;
   double write_cpu_s = 0.0;
   double total_cpu_s = 0.0;
@@ -73,7 +74,6 @@ struct SheetCalibrationSummary {
   // the peak is reached).
   double decode_peak_bytes = 0.0;
   double markers_peak_bytes = 0.0;
-  double top_view_peak_bytes = 0.0;
   double extraction_peak_bytes = 0.0;
   double write_peak_bytes = 0.0;
   // The extraction's parts (patches, stages, refinement) in CPU time.
