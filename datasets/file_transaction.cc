@@ -108,6 +108,15 @@ void CopyFile(const std::string& from, const std::string& to) {
   }
 }
 
+// Asks the kernel to start writing `path`'s dirty pages to disk, without
+// waiting (advisory: a failure only leaves the work to the fsync).
+void StartWriteback(const std::string& path) {
+  const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
+  if (fd < 0) return;
+  ::sync_file_range(fd, 0, 0, SYNC_FILE_RANGE_WRITE);
+  ::close(fd);
+}
+
 // rename(2) that refuses to replace an existing file (for creation).
 void RenameNoReplace(const std::string& from, const std::string& to) {
   if (::renameat2(AT_FDCWD, from.c_str(), AT_FDCWD, to.c_str(), RENAME_NOREPLACE) == 0) return;
@@ -233,6 +242,10 @@ bool WriteTransaction(const std::string& given_path, const WriteLock& lock,
     h5::File file = options.create ? h5::File::Create(temporary)
                                    : h5::File::Open(temporary, h5::File::Access::kReadWrite);
     edit(file);
+    // The disk starts on what the edit wrote (the photo, the top view's
+    // chunks) while the finalize reads it back for the content hash: the
+    // fsync that ends the transaction then waits for less.
+    StartWriteback(temporary);
     const bool changed = options.finalize ? options.finalize(file) : true;
     file.Close();
     if (!changed) {
