@@ -72,6 +72,21 @@ Components LabelComponents(const cv::Mat& mask) {
   return c;
 }
 
+std::vector<cv::Point> RowEnds(const cv::Mat& mask) {
+  std::vector<cv::Point> ends;
+  for (int r = 0; r < mask.rows; ++r) {
+    const std::uint8_t* row = mask.ptr<std::uint8_t>(r);
+    int first = 0;
+    while (first < mask.cols && row[first] == 0) ++first;
+    if (first == mask.cols) continue;
+    int last = mask.cols - 1;
+    while (row[last] == 0) --last;
+    ends.emplace_back(first, r);
+    if (last != first) ends.emplace_back(last, r);
+  }
+  return ends;
+}
+
 std::vector<Point2>::const_iterator Rearmost(const std::vector<Point2>& outline) {
   return std::min_element(outline.begin(), outline.end(), [](const Point2& a, const Point2& b) { return a.v < b.v; });
 }

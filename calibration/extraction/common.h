@@ -37,6 +37,11 @@ struct Components {
 };
 Components LabelComponents(const cv::Mat& mask);
 
+// The first and last set pixel of each row of a CV_8U mask, (col, row):
+// every set pixel lies between its row's two, so their convex hull is the
+// mask's, from a few points per row instead of every pixel.
+std::vector<cv::Point> RowEnds(const cv::Mat& mask);
+
 // The outline's points furthest back (the tip's side) and forward.
 std::vector<Point2>::const_iterator Rearmost(const std::vector<Point2>& outline);
 std::vector<Point2>::const_iterator Foremost(const std::vector<Point2>& outline);

@@ -83,6 +83,26 @@ TEST(LabelComponents, AreasAreOpenCvsOnScatteredMasksOfAnyWidthAndStride) {
   }
 }
 
+TEST(RowEnds, HullIsTheHullOfEverySetPixel) {
+  std::bernoulli_distribution set(0.05);
+  cv::Mat mask(40, 37, CV_8U, cv::Scalar(0));
+  cv::ellipse(mask, cv::Point(18, 20), cv::Size(12, 7), 30, 0, 360, cv::Scalar(255), cv::FILLED);
+  for (int r = 0; r < mask.rows; ++r) {
+    for (int c = 0; c < mask.cols; ++c) {
+      if (set(test::Rng())) mask.at<std::uint8_t>(r, c) = 255;
+    }
+  }
+  const std::vector<cv::Point> ends = RowEnds(mask);
+  for (const cv::Point& q : ends) EXPECT_NE(mask.at<std::uint8_t>(q), 0) << q;
+  std::vector<cv::Point> every, hull_of_every, hull_of_ends;
+  cv::findNonZero(mask, every);
+  cv::convexHull(every, hull_of_every);
+  cv::convexHull(ends, hull_of_ends);
+  EXPECT_EQ(cv::contourArea(hull_of_ends), cv::contourArea(hull_of_every));
+  EXPECT_LT(ends.size(), every.size());
+  EXPECT_TRUE(RowEnds(cv::Mat(5, 9, CV_8U, cv::Scalar(0))).empty());
+}
+
 TEST(Outline, RearmostForemostAndSecondNeighbourDeviations) {
   const std::vector<Point2> square = {{0, -2}, {-2, 0}, {0, 3}, {2, 0}};
   EXPECT_EQ(Rearmost(square) - square.begin(), 0);

@@ -131,9 +131,8 @@ FootprintRegion FindDarkRegion(const Patch& p, const StrokeBody& stroke_body, co
       // Solid and convex as a footprint is, not a mottled patch of ink
       // (holes and ragged sides): its area most of its convex hull's.
       {
-        std::vector<cv::Point> points, hull;
-        cv::findNonZero(component, points);
-        cv::convexHull(points, hull);
+        std::vector<cv::Point> hull;
+        cv::convexHull(RowEnds(component), hull);
         const double solidity = area / std::max(1.0, cv::contourArea(hull));
         if (solidity < o.other_min_solidity) return false;
       }
