@@ -22,6 +22,8 @@ constexpr double kMadToSigma = 1.4826;
 // Otsu's threshold of values in [lo, hi], on kOtsuBins bins.
 constexpr int kOtsuBins = 256;
 double OtsuThreshold(const std::vector<float>& values, double lo, double hi);
+// The same over n values in place (a patch's pixels, without a copy).
+double OtsuThreshold(const float* values, std::size_t n, double lo, double hi);
 
 // 8-connected components of a mask and the area of each. Labelled by
 // cv::connectedComponents, as cv::connectedComponentsWithStats labels them
@@ -34,6 +36,11 @@ struct Components {
   int count() const { return static_cast<int>(area.size()); }
 };
 Components LabelComponents(const cv::Mat& mask);
+
+// The first and last set pixel of each row of a CV_8U mask, (col, row):
+// every set pixel lies between its row's two, so their convex hull is the
+// mask's, from a few points per row instead of every pixel.
+std::vector<cv::Point> RowEnds(const cv::Mat& mask);
 
 // The outline's points furthest back (the tip's side) and forward.
 std::vector<Point2>::const_iterator Rearmost(const std::vector<Point2>& outline);
