@@ -125,6 +125,9 @@ FootprintExtraction ExtractOne(const cv::Mat& image, const SheetHomography& h, c
       shape = std::move(refined);
       shaping = std::move(refined_shaping);
       trace = FlagCollector();
+    } else if (refined.refined) {
+      // Why the flag stands: what the model did not explain.
+      trace.Raise(kFlagIrregularOutline, refined.verdict.BriefReport());
     }
   }
   flags.Merge(trace);

@@ -35,6 +35,11 @@ constexpr int kMaxSparse = 40;
 // A photo pixel's noise is shared with its neighbours by demosaicing and
 // JPEG: about this many photo pixels move together.
 constexpr double kNoiseCorrelationPhotoPx = 2.0;
+// A pixel is wholly on paper (or wholly in ink) where the blurred coverage
+// of the stroke's ink is under this (over 1 - this): its residual is that
+// ink's noise alone, no edge's. A scale needs at least this many of them.
+constexpr float kPureCoverage = 0.02f;
+constexpr std::size_t kMinNoisePixels = 30;
 // Knots are this finely spaced within this arc length of the tip, mm, and
 // no finer than this many blur sigmas.
 constexpr double kTipKnotSpacingMm = 0.08;
@@ -1063,6 +1068,27 @@ RefinementResult RefineFootprintOutline(const RefinementProblem& problem,
         }
       }
     }
+    // Each residual is judged against the noise of the inks it sees: the
+    // paper's (fibres, noise growing with the level) is often several times
+    // the ink's, and one scale for both makes every edge facing paper look
+    // unexplained. The noise of each, from the band's pixels wholly on
+    // paper (blurred coverage of the stroke's ink under kPureCoverage) or
+    // wholly in ink (over 1 - kPureCoverage), all round (a blot is a small
+    // share of them); a pixel between mixes the two by its coverage. The
+    // fit's robust scale is the floor: a quiet ink does not make its edges
+    // count more than the fit weighed them.
+    double paper_noise = scale, ink_noise = scale;
+    {
+      std::vector<double> on_paper, in_ink;
+      for (std::size_t j = 0; j < window.pixels.size(); ++j) {
+        const cv::Point& q = window.pixels[j];
+        const float c = rendered.ink.at<float>(q.y, q.x);
+        if (c < kPureCoverage) on_paper.push_back(residuals[j]);
+        if (c > 1.0f - kPureCoverage) in_ink.push_back(residuals[j]);
+      }
+      if (on_paper.size() >= kMinNoisePixels) paper_noise = std::max(scale, RobustScale(on_paper));
+      if (in_ink.size() >= kMinNoisePixels) ink_noise = std::max(scale, RobustScale(in_ink));
+    }
     std::vector<double> sum(static_cast<std::size_t>(geometry.knots), 0.0), count(sum.size(), 0.0);
     const double near = 3.0 * sigma + 1.5;
     for (std::size_t j = 0; j < window.pixels.size(); ++j) {
@@ -1072,12 +1098,14 @@ RefinementResult RefineFootprintOutline(const RefinementProblem& problem,
       if (l < 0 || l >= static_cast<int>(label_owner.size()) || label_owner[static_cast<std::size_t>(l)] < 0) continue;
       const std::size_t i = static_cast<std::size_t>(label_owner[static_cast<std::size_t>(l)]);
       const int k = geometry.weight[i] < 0.5 ? geometry.knot[i] : (geometry.knot[i] + 1) % geometry.knots;
-      sum[static_cast<std::size_t>(k)] += residuals[j] * residuals[j];
+      const double c = std::clamp(static_cast<double>(rendered.ink.at<float>(q.y, q.x)), 0.0, 1.0);
+      const double noise2 = (1.0 - c) * paper_noise * paper_noise + c * ink_noise * ink_noise;
+      sum[static_cast<std::size_t>(k)] += residuals[j] * residuals[j] / noise2;
       count[static_cast<std::size_t>(k)] += 1.0;
     }
     std::vector<double> knot_misfit(sum.size(), 0.0);
     for (std::size_t k = 0; k < sum.size(); ++k) {
-      knot_misfit[k] = count[k] > 0 ? std::sqrt(sum[k] / count[k]) / scale : 0.0;
+      knot_misfit[k] = count[k] > 0 ? std::sqrt(sum[k] / count[k]) : 0.0;
     }
     result.misfit.resize(m);
     for (std::size_t i = 0; i < m; ++i) {

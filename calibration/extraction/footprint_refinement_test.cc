@@ -320,6 +320,44 @@ TEST(Refinement, MisfitMarksWhatTheModelDoesNotExplain) {
   EXPECT_GT(verdict.longest_unexplained_mm, 0.2) << verdict.BriefReport();
 }
 
+// Paper whose texture is several times the ink's noise (fibres, noise
+// growing with the level) is not something the model fails to explain:
+// the residuals beside an edge facing paper are judged against the paper's
+// noise, and the outline is explained all round. A blot on that paper still
+// stands out.
+TEST(Refinement, MisfitIsJudgedAgainstTheNoiseOfEachInk) {
+  PatchSpec spec;
+  spec.noise = 0.006;
+  SyntheticPatch patch = Draw(spec);
+  const auto found = ConstructVertices(patch.truth);
+  ASSERT_TRUE(found.has_value());
+  // Texture four times the noise on the paper (the ink keeps the plain
+  // noise).
+  std::mt19937_64 random(7);
+  std::normal_distribution<float> texture(0.0f, 0.024f);
+  cv::Mat textured = patch.reflectance.clone();
+  for (int r = 0; r < textured.rows; ++r) {
+    for (int c = 0; c < textured.cols; ++c) {
+      if (patch.reflectance.at<float>(r, c) > 0.6f) textured.at<float>(r, c) += texture(random);
+    }
+  }
+  patch.reflectance = textured;
+  const std::vector<cv::Point2d> start = Perturbed(patch, 0.03, 0.25);
+  const RefinementResult r = RefineFootprintOutline(Problem(patch, start, 1.4));
+  ASSERT_TRUE(r.ok) << r.failure;
+  const Errors e = Measure(patch, r);
+  EXPECT_LT(e.outline_max, 0.03);
+  const RefinementVerdict verdict = JudgeRefinement(r, patch.s);
+  EXPECT_TRUE(verdict.explains_outline) << verdict.BriefReport();
+  // The same blot as above, beside vertex 7.
+  const Point2 side = (*found)[6];
+  const cv::Point2d centre = patch.ToPx({side.u + 0.45, side.v});
+  cv::circle(patch.reflectance, cv::Point(static_cast<int>(centre.x), static_cast<int>(centre.y)), 4,
+             cv::Scalar(0.45), cv::FILLED);
+  const RefinementVerdict blotted = JudgeRefinement(RefineFootprintOutline(Problem(patch, start, 1.4)), patch.s);
+  EXPECT_FALSE(blotted.explains_outline) << blotted.BriefReport();
+}
+
 // A clean footprint is explained all round; one whose edges are uncertain
 // beyond the limit is not.
 TEST(Refinement, VerdictFollowsTheFit) {
