@@ -303,7 +303,18 @@ struct Parameters {
 // The model rendered over the window at some parameters.
 struct Rendered {
   std::vector<cv::Point2d> outline;  // window px
-  double widest_row = 0.0;
+  // Where the body's band ends on each side: the row of F's outermost point
+  // on that side (a lopsided footprint's two sides peak at different rows,
+  // and the sweep behind it runs straight back from each).
+  double left_end_row = 0.0, right_end_row = 0.0;
+  double left_end_col = 0.0, right_end_col = 0.0;
+  // The band's end row at column x: the chord between the two ends (it
+  // lies inside F).
+  double EndRowAt(double x) const {
+    if (!(right_end_col > left_end_col)) return std::max(left_end_row, right_end_row);
+    const double f = std::clamp((x - left_end_col) / (right_end_col - left_end_col), 0.0, 1.0);
+    return left_end_row + f * (right_end_row - left_end_row);
+  }
   cv::Mat foot, ink;                 // blurred coverage of F and of I
   cv::Mat halo;                      // blurred halo field (empty without)
   cv::Mat halo_by_length;            // blurred d/lambda * halo field, for its derivative
@@ -322,7 +333,7 @@ class FootprintModel {
   BodySide Right(const Parameters& p) const { return Shifted(problem_.right, p.right_shift); }
 
   bool InStrip(const Parameters& p, const Rendered& r, const cv::Point2d& q) const {
-    if (!problem_.has_body || q.y > r.widest_row) return false;
+    if (!problem_.has_body || q.y > r.EndRowAt(q.x)) return false;
     return q.x >= Left(p).ColumnAt(q.y) && q.x <= Right(p).ColumnAt(q.y);
   }
 
@@ -338,31 +349,31 @@ class FootprintModel {
     r.sigma_row = std::max(options_.min_blur_px, problem_.blur_row_px * std::exp(p.log_blur));
     cv::Mat foot = cv::Mat::zeros(window_.rows, window_.cols, CV_32F);
     AddPolygonCoverage(r.outline, &foot);
-    // The widest row of F: where the body's band ends.
+    // Where the body's band ends on each side.
     {
-      std::vector<double> lo(static_cast<std::size_t>(window_.rows), 1e18),
-          hi(static_cast<std::size_t>(window_.rows), -1e18);
+      // Each side's outermost point (where F runs along the body's side,
+      // wherever on that stretch: the band's end and F then bound the
+      // same ink).
+      r.left_end_col = 1e18;
+      r.right_end_col = -1e18;
       for (const cv::Point2d& q : r.outline) {
-        const int y = std::clamp(static_cast<int>(std::lround(q.y)), 0, window_.rows - 1);
-        lo[static_cast<std::size_t>(y)] = std::min(lo[static_cast<std::size_t>(y)], q.x);
-        hi[static_cast<std::size_t>(y)] = std::max(hi[static_cast<std::size_t>(y)], q.x);
-      }
-      double widest = -1.0;
-      for (int y = 0; y < window_.rows; ++y) {
-        const double width = hi[static_cast<std::size_t>(y)] - lo[static_cast<std::size_t>(y)];
-        if (width >= widest) {
-          widest = width;
-          r.widest_row = y;
+        if (q.x < r.left_end_col) {
+          r.left_end_col = q.x;
+          r.left_end_row = q.y;
+        }
+        if (q.x > r.right_end_col) {
+          r.right_end_col = q.x;
+          r.right_end_row = q.y;
         }
       }
     }
     cv::Mat ink = foot.clone();
     if (problem_.has_body) {
       const BodySide left = Left(p), right = Right(p);
-      const double top = -2.0, bottom = r.widest_row;
+      const double top = -2.0;
       const std::vector<cv::Point2d> band = {{left.ColumnAt(top), top},
-                                             {left.ColumnAt(bottom), bottom},
-                                             {right.ColumnAt(bottom), bottom},
+                                             {left.ColumnAt(r.left_end_row), r.left_end_row},
+                                             {right.ColumnAt(r.right_end_row), r.right_end_row},
                                              {right.ColumnAt(top), top}};
       cv::Mat body = cv::Mat::zeros(window_.rows, window_.cols, CV_32F);
       AddPolygonCoverage(band, &body);
@@ -702,8 +713,9 @@ void Linearise(const FootprintModel& model, const OutlineGeometry& g, const FitW
   // Body sides: where they bound the ink (not inside F), the body/paper step.
   {
     const BodySide left = model.Left(p), right = model.Right(p);
-    for (double y = 0.0; y <= r.widest_row; y += 0.5) {
+    for (double y = 0.0; y <= std::max(r.left_end_row, r.right_end_row); y += 0.5) {
       for (int side = 0; side < 2; ++side) {
+        if (y > (side == 0 ? r.left_end_row : r.right_end_row)) continue;
         const cv::Point2d q((side == 0 ? left : right).ColumnAt(y), y);
         const int xi = static_cast<int>(std::lround(q.x)), yi = static_cast<int>(std::lround(y));
         if (xi < 0 || xi >= w.cols || yi < 0 || yi >= w.rows) continue;

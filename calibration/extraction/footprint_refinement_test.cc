@@ -27,6 +27,9 @@ struct PatchSpec {
   double body = 0.35, footprint = 0.22;
   double halo = 0.0, halo_mm = 0.2;
   double px_per_mm = 16.0;
+  // The outline sheared across, u += shear * v: a lopsided footprint whose
+  // two sides peak at different rows (a bent or asymmetric brush's).
+  double shear = 0.0;
   std::uint64_t seed = 1;
 };
 
@@ -43,6 +46,7 @@ SyntheticPatch Draw(const PatchSpec& spec) {
   patch.s = spec.px_per_mm;
   const BrushProfile profile = ShippedBrushProfile("fresh");
   patch.truth = FootprintOutline(profile, spec.pressure_mm, spec.inclination_deg, 512);
+  for (Point2& q : patch.truth) q.u += spec.shear * q.v;
   double u_lo = 1e9, u_hi = -1e9, v_lo = 1e9, v_hi = -1e9;
   for (const Point2& q : patch.truth) {
     u_lo = std::min(u_lo, q.u);
@@ -356,6 +360,26 @@ TEST(Refinement, MisfitIsJudgedAgainstTheNoiseOfEachInk) {
              cv::Scalar(0.45), cv::FILLED);
   const RefinementVerdict blotted = JudgeRefinement(RefineFootprintOutline(Problem(patch, start, 1.4)), patch.s);
   EXPECT_FALSE(blotted.explains_outline) << blotted.BriefReport();
+}
+
+// A lopsided footprint: its left side peaks well ahead of its right, and
+// the body swept behind it runs straight back from each side's outermost
+// point. The model's body ends there on each side, not at one row: the
+// outline is found and explained all round.
+TEST(Refinement, LopsidedFootprintIsExplained) {
+  PatchSpec spec;
+  spec.pressure_mm = 8.0;
+  spec.shear = 0.3;
+  const SyntheticPatch patch = Draw(spec);
+  const RefinementResult r = RefineFootprintOutline(Problem(patch, Perturbed(patch, 0.03, 0.25), 1.4));
+  ASSERT_TRUE(r.ok) << r.failure;
+  const Errors e = Measure(patch, r);
+  EXPECT_LT(e.outline_max, 0.02);
+  // The vertices as the low-contrast case's: the sheared tip is a thinner
+  // wedge on one side.
+  EXPECT_LT(e.vertex_max, 0.06);
+  const RefinementVerdict verdict = JudgeRefinement(r, patch.s);
+  EXPECT_TRUE(verdict.explains_outline) << verdict.BriefReport();
 }
 
 // A clean footprint is explained all round; one whose edges are uncertain
