@@ -8,7 +8,6 @@
 #include <cmath>
 
 #include "acquisition/grid_plan.h"
-#include "calibration/benchmark_families.h"
 #include "acquisition/virtual/synthetic_ink.h"
 #include "datasets/error.h"
 
@@ -101,44 +100,6 @@ TEST(ExtractionBenchmark, FlaggedOutlinesTheModelExplainsAreGivenBack) {
   // The footprints given back are nearly as accurate as the traced ones:
   // on this soft photo the model's edges sit about 0.01 mm further off.
   EXPECT_LT(refined.median_mm, traced.median_mm + 0.02) << refined.BriefReport();
-}
-
-// The brush family's bent, blunt and lopsided tips: the tip model flags
-// many of them irregular_outline (its cut ahead of the outline's tip, a
-// back flat across the wedge) on footprints no worse than the unflagged
-// ones. A model of the pixels that explains the whole outline, its tip
-// with it, answers those flags as it answers the tracing's: some are given
-// back, and none of them far from the true brush.
-TEST(ExtractionBenchmark, TipFlagsTheModelExplainsAreGivenBack) {
-  const DrawnPhoto p = DrawBenchmarkPhoto("brush", BenchmarkSplit::kTune, 0);
-  const Plan plan = MakeGridPlan(GridOptions(), LayoutOptions());
-  const std::vector<InkTrace> ink = SynthesizePlanInk(plan, p.sheet);
-  ExtractionOptions o;
-  o.refine_flagged = false;
-  const SheetMeasurement traced = MeasureSheetPhoto(plan, p.sheet, ink, p.brush, p.photo, o);
-  o.refine_flagged = true;
-  const SheetMeasurement refined = MeasureSheetPhoto(plan, p.sheet, ink, p.brush, p.photo, o);
-  ASSERT_EQ(traced.extracted.size(), refined.extracted.size());
-  int tip_flagged = 0, given_back = 0;
-  for (std::size_t i = 0; i < traced.extracted.size(); ++i) {
-    const FootprintExtraction& t = traced.extracted[i];
-    const bool tip_doubt = t.why.find("the tip model cuts") != std::string::npos ||
-                           t.why.find("the back is flat") != std::string::npos;
-    if (!(t.found && t.flags == kFlagIrregularOutline && tip_doubt)) continue;
-    ++tip_flagged;
-    const FootprintExtraction& r = refined.extracted[i];
-    if (!(r.found && r.flags == 0)) continue;
-    ++given_back;
-    EXPECT_LT(refined.errors[i].worst_mm, 0.5) << "stroke " << r.stroke;
-  }
-  // The case at hand.
-  ASSERT_GT(tip_flagged, 2);
-  EXPECT_GT(given_back, 0);
-  for (std::size_t i = 0; i < refined.extracted.size(); ++i) {
-    if (refined.extracted[i].found && refined.extracted[i].flags == 0) {
-      EXPECT_LT(refined.errors[i].worst_mm, 0.5) << "stroke " << refined.extracted[i].stroke << ": silent";
-    }
-  }
 }
 
 }  // namespace

@@ -113,11 +113,7 @@ FootprintExtraction ExtractOne(const cv::Mat& image, const SheetHomography& h, c
   }
   FlagCollector shaping;
   FootprintShape shape = ShapeFootprint(patch, body, sides, blur, levels, dwell, outline.points, o, &shaping);
-  // The tracing's doubts and the tip model's (irregular_outline, nothing
-  // else) are answered alike: by a model that explains the pixels all
-  // round, the tip's own with them.
-  const std::uint32_t doubts = trace.bits() | shaping.bits();
-  if (o.refine_flagged && !o.refine && doubts == kFlagIrregularOutline && !shaping.missing()) {
+  if (o.refine_flagged && !o.refine && trace.bits() == kFlagIrregularOutline && !shaping.missing()) {
     const double refine_start = ThreadCpuSeconds();
     ExtractionOptions refining = o;
     refining.refine = true;
@@ -126,10 +122,8 @@ FootprintExtraction ExtractOne(const cv::Mat& image, const SheetHomography& h, c
     timing->refinement_s += ThreadCpuSeconds() - refine_start;
     ++timing->refined;
     if (refined.refined && refined.verdict.explains_outline && !refined_shaping.missing()) {
-      // The tip stage's flags on the traced outline's tip, raised again on
-      // the refined one's, are what the verdict answered.
       shape = std::move(refined);
-      shaping = FlagCollector();
+      shaping = std::move(refined_shaping);
       trace = FlagCollector();
     } else if (refined.refined) {
       // Why the flag stands: what the model did not explain.

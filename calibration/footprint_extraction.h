@@ -178,13 +178,10 @@ struct ExtractionOptions {
   // blur and halo at once. Off until it beats the edge fits on every kind
   // of photo (calibrate benchmark --refine).
   bool refine = false;
-  // Refine only the outlines whose tracing or tip model flagged them
-  // irregular_outline and nothing else (edges not found all round, gaps, a
-  // ragged outline; the tip model's cut ahead of the outline's tip, a back
-  // flat across the wedge, a tip its pixels place loosely) and answer the
+  // Refine only the outlines whose tracing was flagged irregular_outline
+  // (edges not found all round, gaps, a ragged outline) and answer the
   // flag from the pixels: the refined outline is kept, and the flag
-  // dropped, where the model explains the whole outline, its tip with it
-  // (`verdict`).
+  // dropped, where the model explains the whole outline (`verdict`).
   bool refine_flagged = true;
   RefinementOptions refinement;
   RefinementVerdictOptions verdict;

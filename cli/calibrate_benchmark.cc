@@ -99,9 +99,9 @@ void AddCalibrateBenchmark(CLI::App* calibrate) {
                   "Refine each outline by a model of its pixels (outline, levels, blur and halo "
                   "fitted at once).");
   bench->add_flag("!--no-refine-flagged", o.extraction.refine_flagged,
-                  "Keep the tracing's and the tip model's irregular_outline flags as they are (by "
-                  "default the flagged outlines are refined by a model of their pixels, and given "
-                  "back where it explains the whole outline, its tip with it).");
+                  "Keep the tracing's irregular_outline flags as they are (by default the flagged "
+                  "outlines are refined by a model of their pixels, and given back where it "
+                  "explains the whole outline).");
   bench->add_flag("--tip-ink", o.extraction.tip.ink.enabled,
                   "Measure the ink along each tip's axis and flag a tip it goes on behind "
                   "(printed by --per-stroke as 'ink beyond').");

@@ -126,9 +126,9 @@ void RegisterCalibrateCommands(CLI::App& app) {
                       "tool path (by default it is moved towards the stroke's body by the robot's "
                       "scatter: the body shows where the robot truly drew).");
   calibrate->add_flag("!--no-refine-flagged", args->options.extraction.refine_flagged,
-                      "Keep the outline tracing's and the tip model's irregular_outline flags as they "
-                      "are (by default a flagged outline is refined by a model of its pixels and "
-                      "given back where the model explains it all round, its tip with it).");
+                      "Keep the outline tracing's irregular_outline flags as they are (by default "
+                      "a flagged outline is refined by a model of its pixels and given back where "
+                      "the model explains it all round).");
   calibrate->footer(
       "Examples:\n"
       "  brushlab calibrate s.h5 --sheet 0 --image sheet-0.jpg\n"
