@@ -27,6 +27,9 @@ struct PatchSpec {
   double body = 0.35, footprint = 0.22;
   double halo = 0.0, halo_mm = 0.2;
   double px_per_mm = 16.0;
+  // The outline sheared across, u += shear * v: a lopsided footprint whose
+  // two sides peak at different rows (a bent or asymmetric brush's).
+  double shear = 0.0;
   std::uint64_t seed = 1;
 };
 
@@ -43,6 +46,7 @@ SyntheticPatch Draw(const PatchSpec& spec) {
   patch.s = spec.px_per_mm;
   const BrushProfile profile = ShippedBrushProfile("fresh");
   patch.truth = FootprintOutline(profile, spec.pressure_mm, spec.inclination_deg, 512);
+  for (Point2& q : patch.truth) q.u += spec.shear * q.v;
   double u_lo = 1e9, u_hi = -1e9, v_lo = 1e9, v_hi = -1e9;
   for (const Point2& q : patch.truth) {
     u_lo = std::min(u_lo, q.u);
@@ -318,6 +322,64 @@ TEST(Refinement, MisfitMarksWhatTheModelDoesNotExplain) {
   EXPECT_GT(verdict.explained_fraction, 0.8) << verdict.BriefReport();
   EXPECT_LT(verdict.explained_fraction, 0.99) << verdict.BriefReport();
   EXPECT_GT(verdict.longest_unexplained_mm, 0.2) << verdict.BriefReport();
+}
+
+// Paper whose texture is several times the ink's noise (fibres, noise
+// growing with the level) is not something the model fails to explain:
+// the residuals beside an edge facing paper are judged against the paper's
+// noise, and the outline is explained all round. A blot on that paper still
+// stands out.
+TEST(Refinement, MisfitIsJudgedAgainstTheNoiseOfEachInk) {
+  PatchSpec spec;
+  spec.noise = 0.006;
+  SyntheticPatch patch = Draw(spec);
+  const auto found = ConstructVertices(patch.truth);
+  ASSERT_TRUE(found.has_value());
+  // Texture four times the noise on the paper (the ink keeps the plain
+  // noise).
+  std::mt19937_64 random(7);
+  std::normal_distribution<float> texture(0.0f, 0.024f);
+  cv::Mat textured = patch.reflectance.clone();
+  for (int r = 0; r < textured.rows; ++r) {
+    for (int c = 0; c < textured.cols; ++c) {
+      if (patch.reflectance.at<float>(r, c) > 0.6f) textured.at<float>(r, c) += texture(random);
+    }
+  }
+  patch.reflectance = textured;
+  const std::vector<cv::Point2d> start = Perturbed(patch, 0.03, 0.25);
+  const RefinementResult r = RefineFootprintOutline(Problem(patch, start, 1.4));
+  ASSERT_TRUE(r.ok) << r.failure;
+  const Errors e = Measure(patch, r);
+  EXPECT_LT(e.outline_max, 0.03);
+  const RefinementVerdict verdict = JudgeRefinement(r, patch.s);
+  EXPECT_TRUE(verdict.explains_outline) << verdict.BriefReport();
+  // The same blot as above, beside vertex 7.
+  const Point2 side = (*found)[6];
+  const cv::Point2d centre = patch.ToPx({side.u + 0.45, side.v});
+  cv::circle(patch.reflectance, cv::Point(static_cast<int>(centre.x), static_cast<int>(centre.y)), 4,
+             cv::Scalar(0.45), cv::FILLED);
+  const RefinementVerdict blotted = JudgeRefinement(RefineFootprintOutline(Problem(patch, start, 1.4)), patch.s);
+  EXPECT_FALSE(blotted.explains_outline) << blotted.BriefReport();
+}
+
+// A lopsided footprint: its left side peaks well ahead of its right, and
+// the body swept behind it runs straight back from each side's outermost
+// point. The model's body ends there on each side, not at one row: the
+// outline is found and explained all round.
+TEST(Refinement, LopsidedFootprintIsExplained) {
+  PatchSpec spec;
+  spec.pressure_mm = 8.0;
+  spec.shear = 0.3;
+  const SyntheticPatch patch = Draw(spec);
+  const RefinementResult r = RefineFootprintOutline(Problem(patch, Perturbed(patch, 0.03, 0.25), 1.4));
+  ASSERT_TRUE(r.ok) << r.failure;
+  const Errors e = Measure(patch, r);
+  EXPECT_LT(e.outline_max, 0.02);
+  // The vertices as the low-contrast case's: the sheared tip is a thinner
+  // wedge on one side.
+  EXPECT_LT(e.vertex_max, 0.06);
+  const RefinementVerdict verdict = JudgeRefinement(r, patch.s);
+  EXPECT_TRUE(verdict.explains_outline) << verdict.BriefReport();
 }
 
 // A clean footprint is explained all round; one whose edges are uncertain
