@@ -187,6 +187,7 @@ VirtualInk RunOnVirtualRobot(const std::vector<std::string>& lines, const Layout
   VirtualControllerOptions c = ControllerOptionsFor(layout, profile);
   if (!options.placement_error) c.placement_sigma_along_mm = c.placement_sigma_across_mm = 0.0;
   c.seed = options.seed;
+  c.follow_lean = options.follow_lean;
   VirtualController controller(c);
 
   VirtualInk out;

@@ -47,6 +47,9 @@ struct VirtualWritingOptions {
   std::optional<BrushProfile> profile;
   // Apply the profile's placement error per stroke.
   bool placement_error = true;
+  // The footprint of the moving brush lies along its lean, else along each
+  // move (VirtualControllerOptions::follow_lean).
+  bool follow_lean = true;
   std::uint64_t seed = 1;
   // Compare a photo instead of the clean top view: the sheet photographed
   // from the side (sheet_renderer.h: perspective, blur, uneven light, paper

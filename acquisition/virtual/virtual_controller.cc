@@ -869,9 +869,14 @@ void VirtualController::Sample(const Pose6& p, double heading_deg, bool moving_x
   }
   const double robot_x = p.x - options_.sheet_origin_x_mm;
   const double robot_y = p.y - options_.sheet_origin_y_mm;
-  // The heading of a stationary brush is the way it leans (machine frame).
+  // The heading (machine frame): the way the brush leans under follow_lean;
+  // else the direction of travel, a stationary brush keeping the one it had
+  // in contact and touching down the way it leans.
+  const bool follows_lean = options_.follow_lean && InclinationDeg(axis) >= kVerticalLeanDeg;
   const double robot_heading =
-      moving_xy ? heading_deg : (in_contact_ ? heading_deg_ : LeanAzimuthDeg(axis));
+      follows_lean ? LeanAzimuthDeg(axis)
+      : moving_xy  ? heading_deg
+                   : (in_contact_ ? heading_deg_ : LeanAzimuthDeg(axis));
   double sheet_x = robot_x, sheet_y = robot_y, heading = robot_heading;
   if (!options_.sheet_placements.empty()) {
     const Rigid2 sheet_from_robot = SheetFromRobotOf(sheet_);

@@ -65,6 +65,11 @@
 
 namespace brushlab {
 
+// Below this inclination the brush's lean azimuth is set by the rounding of
+// A and B rather than by a lean (the reference lines are drawn at 0 deg),
+// deg.
+inline constexpr double kVerticalLeanDeg = 0.5;
+
 struct VirtualControllerOptions {
   // Machine travel, mm and degrees. A target outside is a soft-limit alarm
   // (ALARM:2) when soft_limits is on, else the axes stop at the limits'
@@ -96,6 +101,16 @@ struct VirtualControllerOptions {
   std::vector<SheetPlacement> sheet_placements;
   // Ink samples every this much travel of the tool point, mm.
   double sample_step_mm = 0.1;
+  // What turns the footprint of a brush moving in contact. A tilted brush's
+  // hairs hang from the handle and its tip lies where the axis points, held
+  // on the paper by friction: the footprint lies along the way the handle
+  // leans (its azimuth, as standing still), and turns as A/B turn through a
+  // block (follow_lean = true). false: it turns at once to each block's
+  // direction of travel, about the tool point (the footprint's centre, up to
+  // 30 mm behind it, jumps sideways within one ink sample: no brush does).
+  // A brush within kVerticalLeanDeg of vertical has no lean and takes the
+  // direction of travel either way.
+  bool follow_lean = true;
   // Home position (after $H), machine frame.
   double home_x_mm = 0.0, home_y_mm = 0.0, home_z_mm = 100.0;
 

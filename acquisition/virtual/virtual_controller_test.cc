@@ -436,6 +436,70 @@ TEST(VirtualController, RepeatabilitySpreadMatchesSigma) {
   EXPECT_NEAR(DwellSamples(exact).at(0).y_mm, 100, 1e-9);
 }
 
+// A tilted brush turning through a block (the program turns A/B from one
+// direction of travel to the next while it moves, as a planned curve does):
+// the footprint's tip, L sin(theta) behind the tool point along its
+// heading, lies under the brush's own tip (the tool point less L along the
+// axis of the pose, A/B interpolated here along the block) at every ink
+// sample, and its heading turns with the lean; a footprint turned at once
+// to each move's direction puts its tip millimetres beside the brush's.
+TEST(VirtualController, FootprintTurnsWithTheLean) {
+  const double theta = 15, length = 40;
+  const RollPitch from = RollPitchFor(theta, 90), to = RollPitchFor(theta, 30);
+  const double x0 = 150, y0 = 160, x1 = 155, y1 = 160 + 5 * std::sqrt(3.0);
+  struct Figures {
+    double worst_tip_mm = 0;
+    double mid_heading_deg = 0;
+  };
+  const auto draw = [&](bool follow_lean) {
+    VirtualControllerOptions options;
+    options.brush_length_mm = length;
+    options.follow_lean = follow_lean;
+    VirtualController c(options);
+    auto f = [](double v) { return std::to_string(v); };
+    const auto pose = [&](double x, double y, double z, const RollPitch& ab) {
+      return " X" + f(x) + " Y" + f(y) + " Z" + f(z) + " A" + f(ab.roll_deg) + " B" +
+             f(ab.pitch_deg);
+    };
+    const double pressed = ToolPointZ(3, theta, length);
+    EXPECT_EQ(Reply(c, "(stroke 0: a curve, sheet 0)"), "ok");
+    Reply(c, "G0" + pose(x0, 150, pressed + 10, from));
+    Reply(c, "G1" + pose(x0, 150, pressed, from) + " F300");
+    Reply(c, "G1" + pose(x0, y0, pressed, from) + " F600");
+    // 10 mm heading 60 deg while the lean turns from 90 to 30 deg.
+    Reply(c, "G1" + pose(x1, y1, pressed, to));
+    Reply(c, "G0 Z" + f(pressed + 10));
+    Figures out;
+    double mid_gap = 1e9;
+    for (const ContactSample& s : c.ink().at(0).at(0).samples) {
+      const double x = s.x_mm + options.sheet_origin_x_mm, y = s.y_mm + options.sheet_origin_y_mm;
+      if (y <= y0 + 1e-9) continue;
+      const double t = std::hypot(x - x0, y - y0) / 10.0;
+      const Axis3 axis = BrushAxis({from.roll_deg + t * (to.roll_deg - from.roll_deg),
+                                    from.pitch_deg + t * (to.pitch_deg - from.pitch_deg)});
+      const double h = s.heading_deg * std::numbers::pi / 180;
+      const double behind = length * std::sin(s.inclination_deg * std::numbers::pi / 180);
+      out.worst_tip_mm = std::max(out.worst_tip_mm,
+                                  std::hypot(x - behind * std::cos(h) - (x - length * axis.x),
+                                             y - behind * std::sin(h) - (y - length * axis.y)));
+      if (std::abs(t - 0.5) < mid_gap) {
+        mid_gap = std::abs(t - 0.5);
+        out.mid_heading_deg = s.heading_deg;
+      }
+    }
+    return out;
+  };
+  const Figures lean = draw(true);
+  EXPECT_LT(lean.worst_tip_mm, 1e-3);
+  EXPECT_GT(lean.mid_heading_deg, 50);
+  EXPECT_LT(lean.mid_heading_deg, 70);
+  // Turned to the move: at the block's start the lean still points 90 deg,
+  // the footprint 60 deg, its tip 10.4 mm * 30 deg away.
+  const Figures travel = draw(false);
+  EXPECT_GT(travel.worst_tip_mm, 4.0);
+  EXPECT_NEAR(travel.mid_heading_deg, 60, 1e-6);
+}
+
 // A sheet laid off and turned: the ink lands, in the sheet's frame, where
 // the placement's definition (sheet_placement.h, written out here) puts the
 // commanded point, and the direction of travel turns with it.
