@@ -31,6 +31,8 @@ struct EvaluateArgs {
   double size_mm = 100.0;
   double px_per_mm = 10.0;
   double hook_length_mm = PartCostOptions().hook_length_mm;
+  int footprint_curve_points = SimulationOptions().footprint_curve_points;
+  bool travel_heading = false;
   std::string csv;
   bool photo = false;
   bool glyphs = false;
@@ -66,6 +68,8 @@ void RunEvaluate(const EvaluateArgs& args) {
   if (planners.empty()) throw Error("--methods: name at least one method");
   EvaluationOptions options;
   options.check.simulation.px_per_mm = args.px_per_mm;
+  options.check.simulation.footprint_curve_points = args.footprint_curve_points;
+  options.check.writing.follow_lean = !args.travel_heading;
   options.check.parts.hook_length_mm = args.hook_length_mm;
   options.check.robot_brush = args.robot_brush == "none" ? "" : args.robot_brush;
   options.check.writing.photo = args.photo;
@@ -110,6 +114,13 @@ void AddPlanEvaluateCommand(CLI::App* plan) {
                        "Where the area is lost: a turn this close to a stroke's end, or a split "
                        "stroke's last part this short, is a hook, mm.")
       ->capture_default_str();
+  evaluate->add_option("--footprint-curve-points", eval->footprint_curve_points,
+                       "The simulated footprint: points per side segment of the curve through "
+                       "its 8 vertices (1 = the 8-vertex polygon).")
+      ->capture_default_str();
+  evaluate->add_flag("--robot-travel-heading", eval->travel_heading,
+                     "The virtual robot turns a moving footprint at once to each move's "
+                     "direction instead of along the brush's lean (as before the lean).");
   evaluate->add_option("--csv", eval->csv, "Per character figures as CSV.");
   evaluate->add_flag("--photo", eval->photo,
                      "Compare the virtual robot's rectified photo instead of its top view.");

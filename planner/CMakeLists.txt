@@ -6,6 +6,7 @@ brushlab_add_library(NAME planner
     assessment_file.cc
     character.cc
     evaluation.cc
+    footprint_curve.cc
     glyph_image.cc
     image_input.cc
     medial_axis.cc
@@ -35,6 +36,8 @@ brushlab_add_test(NAME planner/plan_writing_test SRCS plan_writing_test.cc
   LINK_LIBS brushlab_planner)
 # The program read back by LinuxCNC's rs274 (Debian linuxcnc-uspace).
 brushlab_add_test(NAME planner/plan_program_test SRCS plan_program_test.cc
+  LINK_LIBS brushlab_planner)
+brushlab_add_test(NAME planner/footprint_curve_test SRCS footprint_curve_test.cc
   LINK_LIBS brushlab_planner)
 brushlab_add_test(NAME planner/simulation_test SRCS simulation_test.cc
   LINK_LIBS brushlab_planner)

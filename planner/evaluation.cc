@@ -42,15 +42,18 @@ PlanCheck CheckPlan(const PassagePlan& plan, const LayoutOptions& layout,
   PlanCheck check;
   check.frame = FrameFor(plan.strokes, options.simulation);
   check.target = RasteriseTarget(plan.strokes, check.frame);
-  check.simulated = RasteriseSweep(plan.strokes, check.frame);
+  check.simulated =
+      RasteriseSweep(plan.strokes, check.frame, options.simulation.footprint_curve_points);
   check.simulated_metrics = CompareMasks(check.target, check.simulated);
-  check.simulated_costs = AttributeCosts(plan.strokes, check.target, check.simulated, options.parts);
+  PartCostOptions parts = options.parts;
+  parts.footprint_curve_points = options.simulation.footprint_curve_points;
+  check.simulated_costs = AttributeCosts(plan.strokes, check.target, check.simulated, parts);
   if (!options.robot_brush.empty()) {
     VirtualWritingOptions writing = options.writing;
     writing.brush = options.robot_brush;
     VirtualWriting written = WriteWithVirtualRobot(plan.program, layout, check.frame, writing);
     check.written_metrics = CompareMasks(check.target, written.ink);
-    check.written_costs = AttributeCosts(plan.strokes, check.target, written.ink, options.parts);
+    check.written_costs = AttributeCosts(plan.strokes, check.target, written.ink, parts);
     check.written = std::move(written.ink);
     check.written_grey = std::move(written.grey);
   }

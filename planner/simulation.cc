@@ -51,9 +51,12 @@ Mask Empty(const RasterFrame& frame) {
 
 // Convex hull of two footprints as pixel polygon.
 std::vector<cv::Point> SweptHull(const RasterFrame& f, const PlannedSample& a,
-                                 const PlannedSample* b) {
-  std::vector<Vec2> points(a.footprint.begin(), a.footprint.end());
-  if (b != nullptr) points.insert(points.end(), b->footprint.begin(), b->footprint.end());
+                                 const PlannedSample* b, int curve_points) {
+  std::vector<Vec2> points = FootprintCurve(a.footprint, curve_points);
+  if (b != nullptr) {
+    const std::vector<Vec2> next = FootprintCurve(b->footprint, curve_points);
+    points.insert(points.end(), next.begin(), next.end());
+  }
   std::vector<cv::Point> pixels = ToPixels(f, points);
   std::vector<cv::Point> hull;
   cv::convexHull(pixels, hull);
@@ -61,12 +64,13 @@ std::vector<cv::Point> SweptHull(const RasterFrame& f, const PlannedSample& a,
 }
 
 template <typename Draw>
-void ForEachSweep(const std::vector<StrokeTrajectory>& strokes, const RasterFrame& f, Draw draw) {
+void ForEachSweep(const std::vector<StrokeTrajectory>& strokes, const RasterFrame& f,
+                  int curve_points, Draw draw) {
   for (std::size_t k = 0; k < strokes.size(); ++k) {
     const auto& samples = strokes[k].samples;
     for (std::size_t i = 0; i < samples.size(); ++i) {
       const PlannedSample* next = i + 1 < samples.size() ? &samples[i + 1] : nullptr;
-      draw(k, i, SweptHull(f, samples[i], next));
+      draw(k, i, SweptHull(f, samples[i], next, curve_points));
     }
   }
 }
@@ -94,6 +98,10 @@ void SimulationOptions::Check() const {
     throw Error("simulation resolution must be in (0, 200] px/mm, got " + std::to_string(px_per_mm));
   }
   if (!(margin_mm >= 0.0)) throw Error("simulation margin must be >= 0 mm");
+  if (footprint_curve_points < 1 || footprint_curve_points > 64) {
+    throw Error("simulation footprint_curve_points must be in [1, 64], got " +
+                std::to_string(footprint_curve_points));
+  }
 }
 
 RasterFrame FrameFor(const std::vector<StrokeTrajectory>& strokes,
@@ -137,10 +145,11 @@ Mask RasteriseTarget(const std::vector<StrokeTrajectory>& strokes, const RasterF
   return m;
 }
 
-Mask RasteriseSweep(const std::vector<StrokeTrajectory>& strokes, const RasterFrame& frame) {
+Mask RasteriseSweep(const std::vector<StrokeTrajectory>& strokes, const RasterFrame& frame,
+                    int footprint_curve_points) {
   Mask m = Empty(frame);
   cv::Mat view = View(m);
-  ForEachSweep(strokes, frame, [&](std::size_t, std::size_t, const std::vector<cv::Point>& hull) {
+  ForEachSweep(strokes, frame, footprint_curve_points, [&](std::size_t, std::size_t, const std::vector<cv::Point>& hull) {
     cv::fillConvexPoly(view, hull, cv::Scalar(1), cv::LINE_8, kShift);
   });
   return m;
@@ -256,7 +265,8 @@ PartCosts AttributeCosts(const std::vector<StrokeTrajectory>& strokes, const Mas
     }
   }
   cv::Mat drawn(f.height_px, f.width_px, CV_32S, cv::Scalar(0));
-  ForEachSweep(strokes, f, [&](std::size_t k, std::size_t i, const std::vector<cv::Point>& hull) {
+  ForEachSweep(strokes, f, options.footprint_curve_points,
+               [&](std::size_t k, std::size_t i, const std::vector<cv::Point>& hull) {
     cv::fillConvexPoly(drawn, hull, cv::Scalar(static_cast<int>(first[k] + i + 1)), cv::LINE_8,
                        kShift);
   });

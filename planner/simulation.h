@@ -12,13 +12,14 @@
 //
 // The sweep of a trajectory: between consecutive samples the convex hull
 // of both footprints (exact for a convex footprint that translates), each
-// footprint the model's 8-vertex polygon.
+// footprint the curve through the model's 8 vertices (footprint_curve.h).
 
 #include <array>
 #include <cstdint>
 #include <string>
 #include <vector>
 
+#include "planner/footprint_curve.h"
 #include "planner/trajectory.h"
 
 namespace brushlab {
@@ -48,6 +49,11 @@ struct SimulationOptions {
   double px_per_mm = 10.0;
   // Room around the target outlines' bounding box, mm, >= 0.
   double margin_mm = 15.0;
+  // Points per side segment of each footprint in the sweep (footprint_curve.h):
+  // 1 = the model's 8-vertex polygon; more = the curve through the vertices
+  // that a brush paints (the polygon falls about a tenth short of its area),
+  // in [1, 64].
+  int footprint_curve_points = kDefaultCurvePointsPerSegment;
 
   void Check() const;
 };
@@ -57,8 +63,10 @@ RasterFrame FrameFor(const std::vector<StrokeTrajectory>& strokes, const Simulat
 
 // The union of the target outlines.
 Mask RasteriseTarget(const std::vector<StrokeTrajectory>& strokes, const RasterFrame& frame);
-// The union of the swept model footprints.
-Mask RasteriseSweep(const std::vector<StrokeTrajectory>& strokes, const RasterFrame& frame);
+// The union of the swept model footprints, each the curve of
+// `footprint_curve_points` per side segment (SimulationOptions).
+Mask RasteriseSweep(const std::vector<StrokeTrajectory>& strokes, const RasterFrame& frame,
+                    int footprint_curve_points = kDefaultCurvePointsPerSegment);
 
 // Ink versus target, areas in mm^2.
 struct CoverageMetrics {
@@ -97,6 +105,9 @@ struct PartCostOptions {
   // A turn this close to a stroke's end, or the last part of a split stroke
   // when it is this short, is a hook, mm.
   double hook_length_mm = 8.0;
+  // The footprints whose ink is attributed, as RasteriseSweep draws them
+  // (SimulationOptions::footprint_curve_points).
+  int footprint_curve_points = kDefaultCurvePointsPerSegment;
 };
 
 // Start, body, end or turn of one stroke part alone (never kHook).

@@ -10,6 +10,10 @@
 namespace brushlab {
 namespace {
 
+// The tests' footprints are squares, not brushes: swept as the polygons they
+// are (no curve through their corners).
+constexpr int kPolygon = 1;
+
 constexpr double kDegToRad = std::numbers::pi / 180.0;
 
 // A rectangle centred at `centre`, `length` along `direction_deg`, `width`
@@ -128,16 +132,16 @@ TEST(Simulation, SweepOfAConstantFootprintIsTheAnalyticArea) {
     const Vec2 t(std::cos(direction * kDegToRad), std::sin(direction * kDegToRad));
     const Vec2 start = Vec2(50, 50) - 15 * t, end = Vec2(50, 50) + 15 * t;
     const StrokeTrajectory s = Sweep(start, end, 4, 30, Rectangle(Vec2(50, 50), direction, 40, 6));
-    const double area = RasteriseSweep({s}, f).AreaMm2();
+    const double area = RasteriseSweep({s}, f, kPolygon).AreaMm2();
     EXPECT_NEAR(area, 4.0 * (30.0 + 4.0), RimTolerance(2 * (34 + 4), 20)) << "direction " << direction;
   }
   // One sample alone is its footprint.
   StrokeTrajectory dab = Sweep(Vec2(50, 50), Vec2(60, 50), 5, 1, Rectangle(Vec2(50, 50), 0, 6, 6));
   dab.samples.pop_back();
-  EXPECT_NEAR(RasteriseSweep({dab}, f).AreaMm2(), 25.0, RimTolerance(20, 20));
+  EXPECT_NEAR(RasteriseSweep({dab}, f, kPolygon).AreaMm2(), 25.0, RimTolerance(20, 20));
   // At four times the resolution the rim is a quarter as wide.
   const RasterFrame fine = Frame(40, 60, 20, 20, 80);
-  EXPECT_NEAR(RasteriseSweep({dab}, fine).AreaMm2(), 25.0, RimTolerance(20, 80));
+  EXPECT_NEAR(RasteriseSweep({dab}, fine, kPolygon).AreaMm2(), 25.0, RimTolerance(20, 80));
 }
 
 // Target x 10..50, y 0..6; ink a 4 mm square swept from x 15 to 35 at
@@ -145,7 +149,8 @@ TEST(Simulation, SweepOfAConstantFootprintIsTheAnalyticArea) {
 TEST(Simulation, CoverageFiguresOfAnOffsetSweep) {
   const RasterFrame f = Frame(0, 20, 60, 25, 20);
   const StrokeTrajectory s = Sweep(Vec2(15, 5), Vec2(35, 5), 4, 20, Rectangle(Vec2(30, 3), 0, 40, 6));
-  const CoverageMetrics m = CompareMasks(RasteriseTarget({s}, f), RasteriseSweep({s}, f));
+  const CoverageMetrics m =
+      CompareMasks(RasteriseTarget({s}, f), RasteriseSweep({s}, f, kPolygon));
   // Perimeters: target 92, ink 56, covered 54, outlying 50, missed 98 mm.
   EXPECT_NEAR(m.target_mm2, 240.0, RimTolerance(92, 20));
   EXPECT_NEAR(m.ink_mm2, 96.0, RimTolerance(56, 20));
@@ -232,9 +237,11 @@ TEST(Simulation, HooksAreTurnsNearTheEndAndShortLastParts) {
 TEST(Simulation, CostsAreAttributedToThePartsThatCauseThem) {
   const RasterFrame f = Frame(0, 20, 60, 25, 20);
   const StrokeTrajectory s = Sweep(Vec2(15, 5), Vec2(35, 5), 4, 20, Rectangle(Vec2(30, 3), 0, 40, 6));
-  const Mask target = RasteriseTarget({s}, f), ink = RasteriseSweep({s}, f);
+  const Mask target = RasteriseTarget({s}, f), ink = RasteriseSweep({s}, f, kPolygon);
   const CoverageMetrics m = CompareMasks(target, ink);
-  const PartCosts costs = AttributeCosts({s}, target, ink);
+  PartCostOptions polygon;
+  polygon.footprint_curve_points = kPolygon;
+  const PartCosts costs = AttributeCosts({s}, target, ink, polygon);
   ASSERT_EQ(costs.outlying_mm2.size(), 1u);
   double outlying = 0, missed = 0;
   for (int part = 0; part < kStrokeParts; ++part) {
