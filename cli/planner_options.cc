@@ -54,6 +54,7 @@ PlannerOptions MakePlannerOptions(const PlannerArgs& a) {
   o.corner_gesture = StringToCornerGesture(a.corner);
   o.hook_flick_mm = a.hook_flick_mm;
   o.corner_pause_s = a.corner_pause_s;
+  o.inside_curve_points = a.inside_curve_points;
   o.vary_inclination = a.vary_inclination;
   // Varying θ needs a rate limit (PlannerOptions::Check); 0.5 deg/mm unless
   // set: at 2 deg/mm the virtual robot's ink spreads where the brush tilts
@@ -116,6 +117,10 @@ void AddPlannerOptions(CLI::App* app, PlannerArgs& a) {
                   "inside: the flick of a hook: no lift at a sharp turn followed by less than "
                   "this much of the stroke; the brush runs on and leaves along the hook while "
                   "lifting, mm (0 = no flick).")
+      ->capture_default_str();
+  app->add_option("--inside-curve-points", a.inside_curve_points,
+                  "inside: hold the curve through the footprint's 8 vertices inside the outline, "
+                  "this many points per side segment (1 = the vertices alone).")
       ->capture_default_str();
   app->add_option("--corner-pause-s", a.corner_pause_s,
                   "inside: at a sharp turn (--split-turn-deg, and the turn before a flicked "

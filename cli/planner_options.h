@@ -28,6 +28,7 @@ struct PlannerArgs {
   std::string corner = CornerGestureToString(PlannerOptions().corner_gesture);
   double hook_flick_mm = PlannerOptions().hook_flick_mm;
   double corner_pause_s = PlannerOptions().corner_pause_s;
+  int inside_curve_points = PlannerOptions().inside_curve_points;
   bool vary_inclination = PlannerOptions().vary_inclination;
   double max_inclination_deg = PlannerOptions().max_inclination_deg;
   std::string range_policy = RangePolicyToString(PlannerOptions().range_policy);

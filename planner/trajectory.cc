@@ -8,6 +8,7 @@
 #include <sstream>
 
 #include "datasets/error.h"
+#include "planner/footprint_curve.h"
 
 namespace brushlab {
 namespace {
@@ -280,7 +281,11 @@ double OutsideDistance(const Placed& placed, const Region& region, int* worst,
 // Whether some vertex lies more than `tolerance` outside the region: the
 // question the bisection asks, answered without the worst distance (a
 // vertex is settled by the first boundary edge within the tolerance).
-bool OutsideBeyond(const Placed& placed, const Region& region, double tolerance) {
+// With `curve_points` > 1 the points of the curve through the vertices
+// (footprint_curve.h) between them are asked too: the outline the brush
+// paints.
+bool OutsideBeyond(const Placed& placed, const Region& region, double tolerance,
+                   int curve_points) {
   const auto near_ring = [&](const Vec2& p, const Polyline2& ring) {
     for (std::size_t i = 0, j = ring.size() - 1; i < ring.size(); j = i++) {
       Vec2 c;
@@ -288,11 +293,22 @@ bool OutsideBeyond(const Placed& placed, const Region& region, double tolerance)
     }
     return false;
   };
-  for (const Vec2& v : placed.vertices) {
-    if (InsideRegionFast(v, region)) continue;
+  const auto beyond = [&](const Vec2& v) {
+    if (InsideRegionFast(v, region)) return false;
     bool near = near_ring(v, region.outline);
     for (std::size_t h = 0; !near && h < region.holes.size(); ++h) near = near_ring(v, region.holes[h]);
-    if (!near) return true;
+    return !near;
+  };
+  for (const Vec2& v : placed.vertices) {
+    if (beyond(v)) return true;
+  }
+  if (curve_points <= 1) return false;
+  const std::vector<CurveWeights>& weights = FootprintCurveWeights(curve_points);
+  for (std::size_t k = 0; k < weights.size(); ++k) {
+    if (k % static_cast<std::size_t>(curve_points) == 0) continue;  // a vertex
+    Vec2 p = Vec2::Zero();
+    for (int j = 0; j < 8; ++j) p += weights[k].weight[j] * placed.vertices[j];
+    if (beyond(p)) return true;
   }
   return false;
 }
@@ -410,11 +426,12 @@ void PaperShrink(FootprintEvaluator& e, const Region& outline, const Vec2& centr
 // The largest d in [0, d] whose footprint is inside (bisection; D grows with d).
 void ShrinkInside(FootprintEvaluator& e, const Region& outline, const Trail& trail,
                   const CentrePath& path, double arc_mm, const Vec2& tangent, double tolerance_mm,
-                  double min_d, double* d, double t) {
+                  int curve_points, double min_d, double* d, double t) {
   const auto outside = [&](double dd) {
     e.Evaluate(dd, t);
     const Trail here = PursuitPlacement(e, trail, path, arc_mm, tangent);
-    return OutsideBeyond(PlaceAtTool(e, here.tool, here.heading), outline, tolerance_mm);
+    return OutsideBeyond(PlaceAtTool(e, here.tool, here.heading), outline, tolerance_mm,
+                         curve_points);
   };
   if (!outside(*d)) return;
   double lo = min_d, hi = *d;
@@ -449,7 +466,8 @@ void ChooseInclination(FootprintEvaluator& e, const Region& region, const Trail&
   const auto fits = [&](double dd, double tt) {
     e.Evaluate(dd, tt);
     const Trail here = PursuitPlacement(e, trail, path, medial.arc_mm, medial.tangent);
-    return !OutsideBeyond(PlaceAtTool(e, here.tool, here.heading), region, o.inside_tolerance_mm);
+    return !OutsideBeyond(PlaceAtTool(e, here.tool, here.heading), region, o.inside_tolerance_mm,
+                          o.inside_curve_points);
   };
   if (!fits(*d, *t)) return;
   e.Evaluate(*d, *t);
@@ -465,7 +483,7 @@ void ChooseInclination(FootprintEvaluator& e, const Region& region, const Trail&
     double dd = *d;
     MatchWidth(e, target_mm, b, /*fix_theta=*/true, o, &dd, &tt);
     ShrinkInside(e, region, trail, path, medial.arc_mm, medial.tangent, o.inside_tolerance_mm,
-                 b.d_min, &dd, tt);
+                 o.inside_curve_points, b.d_min, &dd, tt);
     if (!fits(dd, tt)) continue;
     const double area = FootprintArea(e);
     if (area > best_area + 1e-6) {
@@ -590,6 +608,8 @@ void PlannerOptions::Check() const {
   require(lambda_distance > 0.0 && lambda_inclination >= 0.0 && lambda_pressure >= 0.0,
           "need lambda_distance > 0 and lambda_inclination, lambda_pressure >= 0");
   require(inside_tolerance_mm >= 0.0, "inside_tolerance_mm must be >= 0");
+  require(inside_curve_points >= 1 && inside_curve_points <= 64,
+          "inside_curve_points must be in [1, 64]");
   require(end_tolerance_length_mm >= 0.0, "end_tolerance_length_mm must be >= 0");
   require(extend_ends_mm >= 0.0 && extend_clearance_mm >= 0.0,
           "extend_ends_mm and extend_clearance_mm must be >= 0");
@@ -786,7 +806,8 @@ StrokeTrajectory PlanStroke(const CharacterStroke& stroke, const FootprintModel&
       } else if (improve && inside) {
         const double matched = fd;
         ShrinkInside(e, region, trail, path, s.medial.arc_mm, s.medial.tangent,
-                     tolerance_at(s.medial.arc_mm), bounds.d_min, &fd, ft);
+                     tolerance_at(s.medial.arc_mm), options.inside_curve_points, bounds.d_min,
+                     &fd, ft);
         if (choose && options.vary_inclination && fd < matched) {
           const double target = s.medial.width_mm() + options.width_margin_mm;
           const bool first = i == 0;

@@ -117,6 +117,13 @@ struct PlannerOptions {
   // target for 1.0 % more outlying at 0.5 mm).
   double end_inside_tolerance_mm = 0.5;
   double end_tolerance_length_mm = 3.0;
+  // kInside: the footprint held inside the outline is the curve through
+  // its 8 vertices (footprint_curve.h) at this many points per side
+  // segment, the outline a brush paints; 1 = the vertices alone, in [1, 64].
+  // Written IoU (virtual robot, fresh brush, model from its photos) 0.902
+  // -> 0.904 on the first 50 evaluation characters where it was chosen
+  // (0.904 at 4 points, 19 ms a character), 0.909 -> 0.911 on the last 50.
+  int inside_curve_points = 2;
   // kInside: centre on the chord's midpoint instead of the medial axis.
   bool centre_on_chord = true;
   // kInside: the footprint is matched to SW + this much, so that small

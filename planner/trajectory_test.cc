@@ -112,6 +112,44 @@ TEST(Improvement, ShrinksOutlyingFootprints) {
   EXPECT_LE(b.outside, 8);
 }
 
+// The true brush paints the curve through its vertices, not their polygon:
+// along the body of a bar, its true outline at the planned (d, θ), placed
+// at the tool point along the heading, stands out of the bar by little more
+// than the tolerance when the planner holds the curve inside (the default),
+// and further when it holds the vertices alone.
+TEST(Improvement, HoldsTheTrueOutlineInside) {
+  const BrushProfile fresh = ShippedBrushProfile("fresh");
+  const Vec2 start(50, 50);
+  const double direction_deg = -15, length = 60, half_width = 2.5, inset = 1;
+  const CharacterStroke bar = Bar(start, direction_deg, length, 2 * half_width, inset);
+  const double a = direction_deg * std::numbers::pi / 180.0;
+  const Vec2 t(std::cos(a), std::sin(a)), n(-t.y(), t.x());
+  const auto worst_body = [&](int curve_points) {
+    PlannerOptions options;
+    options.inside_curve_points = curve_points;
+    const StrokeTrajectory b = PlanStroke(bar, test::FreshBrushModel(), options);
+    double worst = 0;
+    for (const PlannedSample& s : b.samples) {
+      const double along = (s.medial.point - start).dot(t);
+      if (along < inset + options.end_tolerance_length_mm ||
+          along > length - inset - options.end_tolerance_length_mm) {
+        continue;
+      }
+      const double h = s.heading_deg * std::numbers::pi / 180.0;
+      const Vec2 forward(std::cos(h), std::sin(h)), right(std::sin(h), -std::cos(h));
+      for (const Point2& p : FootprintOutline(fresh, s.pressure_mm, s.inclination_deg, 256)) {
+        const Vec2 q = s.tool + p.u * right + p.v * forward;
+        worst = std::max(worst, std::abs((q - start).dot(n)) - half_width);
+      }
+    }
+    return worst;
+  };
+  EXPECT_EQ(PlannerOptions().inside_curve_points, 2);
+  const double curve = worst_body(2), vertices = worst_body(1);
+  EXPECT_LT(curve, PlannerOptions().inside_tolerance_mm + 0.05);
+  EXPECT_LT(curve, vertices - 0.03);
+}
+
 // A stroke narrower than the footprint at the model's smallest trained
 // pressure: bounded, no sample leaves the training range (and the footprints
 // stick out, counted); reported, the planner extrapolates below it and flags
