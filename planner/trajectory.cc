@@ -231,8 +231,9 @@ struct Trail {
   Vec2 heading = Vec2::UnitX();
 };
 
-// The brush trails the tool point: the robot (and the virtual robot) turn
-// the footprint to the direction the tool point moves in, and the footprint
+// The brush trails the tool point: the program leans the brush (A/B) along
+// the direction the tool point moves in, the footprint turns with the lean
+// (the virtual robot's follow_lean), and the footprint
 // centre c (footprint frame, c_v < 0: behind the tool point) follows it like
 // a trailer. The tool point therefore runs ahead on the centre path, at arc
 // length s - c_v for a sample at s (pure pursuit), never backwards, and the
