@@ -455,10 +455,25 @@ std::optional<AcquisitionRecord> ReadAcquisition(const h5::Group& root, const st
   return record;
 }
 
+namespace {
+bool SameProgram(const std::vector<ProgramLineRecord>& a, const std::vector<ProgramLineRecord>& b) {
+  const auto same = [](const ProgramLineRecord& x, const ProgramLineRecord& y) {
+    return x.text == y.text && x.stroke == y.stroke && x.ends_stroke == y.ends_stroke;
+  };
+  return std::equal(a.begin(), a.end(), b.begin(), b.end(), same);
+}
+}  // namespace
+
 void WriteAcquisition(const h5::Group& root, const AcquisitionRecord& record,
                       const std::string& path) {
   const h5::Group group = root.OpenOrCreateGroup(path);
-  ProgramLineTable().Write(group, "program", record.program);
+  // A run commits at every stroke, its program unchanged: rewritten each
+  // time, its thousands of lines would leave their old copy behind as dead
+  // space (HDF5 does not reuse the space freed in an earlier opening), about
+  // 0.6 MB a stroke, and every later commit copies the whole file.
+  const bool program_stored = group.IsDataset("program") &&
+                              SameProgram(ProgramLineTable().Read(group.OpenDataset("program")), record.program);
+  if (!program_stored) ProgramLineTable().Write(group, "program", record.program);
   StrokeRecordTable().Write(group, "strokes", record.strokes);
   RunRecordTable().Write(group, "runs", record.runs);
 }

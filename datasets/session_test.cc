@@ -211,6 +211,42 @@ TEST(Session, FailedCommitLeavesThePreviousVersion) {
   }
 }
 
+// A run commits its record at every stroke, the program unchanged: the file
+// grows by the strokes' states, not by a copy of the program each time; a
+// changed program is stored.
+TEST(Session, CommitsOfARunDoNotGrowTheFileByTheProgram) {
+  TempDir dir;
+  const std::string path = dir.File("s.h5");
+  CreateSessionFile(path, {}, test::SmallTwoSheetPlan());
+  AcquisitionRecord record;
+  for (int i = 0; i < 4000; ++i) {
+    record.program.push_back({"G1 X" + std::to_string(i) + ".125 Y" + std::to_string(i % 300) + ".5 F1200", i / 40,
+                              i % 40 == 39});
+  }
+  record.strokes.resize(100);
+  SessionWriter writer(path);
+  writer.Commit([&](h5::File& file) { WriteAcquisition(file, record); });
+  const auto first = std::filesystem::file_size(path);
+  for (std::size_t s = 0; s < 30; ++s) {
+    record.strokes[s].state = StrokeState::kCompleted;
+    record.strokes[s].run = 0;
+    writer.Commit([&](h5::File& file) { WriteAcquisition(file, record); });
+  }
+  // The program alone is about 0.1 MB: 30 copies of it would triple the file.
+  EXPECT_LT(std::filesystem::file_size(path), first + first / 2);
+  record.program[7].text = "G1 X7.5 Y0 F900";
+  writer.Commit([&](h5::File& file) { WriteAcquisition(file, record); });
+  const std::optional<AcquisitionRecord> read = ReadAcquisition(OpenSessionFile(path));
+  ASSERT_TRUE(read.has_value());
+  ASSERT_EQ(read->program.size(), record.program.size());
+  for (std::size_t i = 0; i < record.program.size(); ++i) {
+    EXPECT_EQ(read->program[i].text, record.program[i].text);
+    EXPECT_EQ(read->program[i].stroke, record.program[i].stroke);
+    EXPECT_EQ(read->program[i].ends_stroke, record.program[i].ends_stroke);
+  }
+  EXPECT_EQ(read->NumCompleted(), 30u);
+}
+
 TEST(Session, NeverOverwritesOnCreate) {
   TempDir dir;
   const std::string path = dir.File("s.h5");
