@@ -272,7 +272,7 @@ void AssessmentOptions::Check() const {
   }
 }
 
-SheetRegistration RegisterByMarkers(const Image8& grey, const SheetPlan& sheet,
+PhotoRegistration RegisterByMarkers(const Image8& grey, const SheetPlan& sheet,
                                     const std::string& what, const HomographyOptions& options) {
   SheetHomography h;
   try {
@@ -286,7 +286,7 @@ SheetRegistration RegisterByMarkers(const Image8& grey, const SheetPlan& sheet,
     throw Error(what + ": the photo shows markers " + ids + " of another sheet, more than of "
                 "the plan's own: a photo of another sheet");
   }
-  SheetRegistration r;
+  PhotoRegistration r;
   r.image_from_sheet = h.image_from_sheet;
   r.camera = h.camera;
   r.method = "markers";
@@ -393,7 +393,7 @@ void CompareWithTargets(const std::vector<StrokeTrajectory>& strokes, int charac
 }
 
 Assessment AssessRegisteredPhoto(const PlanFileData& plan, const Image8& grey,
-                                 const SheetRegistration& registration, const std::string& what,
+                                 const PhotoRegistration& registration, const std::string& what,
                                  const AssessmentOptions& options) {
   options.Check();
   bool any_outline = false;
@@ -465,7 +465,7 @@ Assessment AssessPlanPhoto(const PlanFileData& plan, const SheetPlan& sheet,
   const std::clock_t cpu_start = std::clock();
   options.Check();
   const Image8 grey = DecodePhotoGray(photo_bytes, what);
-  const SheetRegistration registration = RegisterByMarkers(grey, sheet, what, options.homography);
+  const PhotoRegistration registration = RegisterByMarkers(grey, sheet, what, options.homography);
   Assessment a = AssessRegisteredPhoto(plan, grey, registration, what, options);
   a.photo_sha256 = Sha256Hex(photo_bytes.data(), photo_bytes.size());
   a.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();

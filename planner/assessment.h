@@ -8,7 +8,7 @@
 //  1. Registration: the sheet's fiducial markers and the homography photo ->
 //     sheet with the lens model the calibration fits
 //     (calibration/sheet_homography.h, calibration/marker_lens_fit.h: the
-//     same code, nothing re-implemented). `SheetRegistration` is the seam
+//     same code, nothing re-implemented). `PhotoRegistration` is the seam
 //     for registration from marks the plan draws itself: a registration made
 //     another way enters AssessRegisteredPhoto the same way.
 //  2. Rectification: the photo sampled through the homography and lens onto
@@ -116,7 +116,7 @@ struct AssessmentOptions {
 // How the photo maps onto the sheet: the seam between registration and the
 // rest. Today from the sheet's printed markers; registration from marks
 // the plan draws would fill the same fields.
-struct SheetRegistration {
+struct PhotoRegistration {
   // Sheet mm -> undistorted photo px (row-major), and the lens from
   // undistorted to photo px.
   std::array<double, 9> image_from_sheet{};
@@ -133,7 +133,7 @@ struct SheetRegistration {
 // The markers' registration (EstimateSheetHomography). Throws
 // brushlab::Error naming `what`: too few of the sheet's markers (a photo
 // without markers), markers of another sheet, a bad fit.
-SheetRegistration RegisterByMarkers(const Image8& grey, const SheetPlan& sheet,
+PhotoRegistration RegisterByMarkers(const Image8& grey, const SheetPlan& sheet,
                                     const std::string& what, const HomographyOptions& options);
 
 // Figures of one planned sample's neighbourhood: the target missed and the
@@ -165,7 +165,7 @@ struct Assessment {
   std::string photo_sha256;
   std::string plan_id;
   std::string created_utc;
-  SheetRegistration registration;
+  PhotoRegistration registration;
   InkLevels levels;
   RasterFrame frame;
   Mask target;
@@ -202,7 +202,7 @@ SheetPlan PlanSheet(const PlanFileData& plan, const std::string& plan_path);
 // Throws brushlab::Error naming `what` for a plan without targets, a raster
 // outside the photo, a photo without ink.
 Assessment AssessRegisteredPhoto(const PlanFileData& plan, const Image8& grey,
-                                 const SheetRegistration& registration, const std::string& what,
+                                 const PhotoRegistration& registration, const std::string& what,
                                  const AssessmentOptions& options = {});
 
 // The whole assessment of a photo file's bytes (decoded to grey).
