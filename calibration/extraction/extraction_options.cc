@@ -187,6 +187,17 @@ void TipOptions::Check() const {
   fit.Check();
   Positive(max_apex_se_mm, "tip.max_apex_se_mm");
   ink.Check();
+  prongs.Check();
+}
+
+void TipProngOptions::Check() const {
+  NonNegative(notch_sigmas, "tip.prongs.notch_sigmas");
+  NonNegative(notch_blurs, "tip.prongs.notch_blurs");
+  Require(notch_sigmas + notch_blurs > 0, "tip.prongs.notch_sigmas + notch_blurs", "> 0");
+  Fraction(back_fraction, "tip.prongs.back_fraction");
+  NonNegative(lead_sigmas, "tip.prongs.lead_sigmas");
+  NonNegative(lead_blurs, "tip.prongs.lead_blurs");
+  NonNegative(ambiguous_apart_mm, "tip.prongs.ambiguous_apart_mm");
 }
 
 void TipInkOptions::Check() const {

@@ -311,6 +311,34 @@ struct TipFitOptions {
   void Check() const;
 };
 
+// A split tip's two prongs (extraction/tip_prongs.h).
+struct TipProngOptions {
+  // A notch facing the tip parts two prongs where it is deeper, seen from
+  // the shallower prong's end, than this many edge standard errors (the
+  // traced outline's own noise: a rounded tip's noise leaves dips of one or
+  // two) plus this many blur sigmas (a notch the blur fills less than that
+  // deep is no notch the outline resolves).
+  double notch_sigmas = 3.0;
+  double notch_blurs = 1.0;
+  // The prongs are looked for in the outline's back, up to this fraction of
+  // the way from the rearmost point to the foremost (a split tip's notch
+  // is at most 0.4 of the contact's length; two footprints overlapping
+  // notch the sides further ahead).
+  double back_fraction = 0.5;
+  // The prongs' ends are told apart when the rear one leads by more than
+  // this many standard errors of their difference (two edge standard
+  // errors, independent) plus this many blur sigmas (prongs of different
+  // widths are rounded by the blur differently, by a part of a sigma).
+  double lead_sigmas = 3.0;
+  double lead_blurs = 0.5;
+  // Prongs whose ends are not told apart are flagged when they lie further
+  // apart than this, mm: vertex 1 may be either, and so wrong by that much
+  // (the p95 of 0.12 mm is the vertices' tolerance).
+  double ambiguous_apart_mm = 0.12;
+
+  void Check() const;
+};
+
 // The ink along the tip's axis, behind and ahead of the tip
 // (extraction/tip_ink.h).
 struct TipInkOptions {
@@ -445,6 +473,8 @@ struct TipOptions {
   double max_apex_se_mm = 0.1;
   // The ink along the tip's axis.
   TipInkOptions ink;
+  // A split tip's prongs.
+  TipProngOptions prongs;
 
   void Check() const;
 };

@@ -11,6 +11,7 @@
 #include "calibration/extraction/edge_models.h"
 #include "calibration/extraction/footprint_refinement.h"
 #include "calibration/extraction/tip_fit.h"
+#include "calibration/extraction/tip_prongs.h"
 
 namespace brushlab::extraction {
 namespace {
@@ -413,6 +414,16 @@ FootprintShape ShapeFootprint(const Patch& p, const StrokeBody& body, const Body
                               const Levels& levels, const DwellPosition& dwell, const std::vector<Point2>& outline,
                               const ExtractionOptions& options, FlagCollector* flags) {
   FootprintShape out;
+  // A split tip: vertex 1 is the rear prong's end, and where the two
+  // prongs' ends are not told apart along the axis it may be either,
+  // however the tip's model below places it.
+  const TipProngOptions& prong_options = options.tip.prongs;
+  const double blur_sigma_mm = blur.max_px / p.s;
+  const TipProngs prongs =
+      FindTipProngs(outline, ProngNotchTolerance(levels.edge_se_mm, blur_sigma_mm, prong_options),
+                    prong_options.back_fraction);
+  out.split_tip = prongs.split;
+  CheckTipProngs(prongs, ProngLeadTolerance(levels.edge_se_mm, blur_sigma_mm, prong_options), prong_options, flags);
   TipEstimate tip;
   out.outline = ModelTip(p, body, blur, levels, dwell, outline, options, flags, &tip);
   out.tip_se_mm = tip.se_mm;

@@ -90,6 +90,7 @@ struct FootprintShape {
   double tip_se_mm = kNaN;      // the tip's standard error along its axis, mm (NaN: not measured)
   double tip_misfit = kNaN;     // the tip's pixels' RMS residual over their noise (NaN: not fitted)
   bool tip_is_point = false;    // the tip's sides meet at it (TipEstimate::point)
+  bool split_tip = false;       // two prongs, vertex 1 the rear one's end (tip_prongs.h)
   RefinementVerdict verdict;    // how well it explains the pixels, if refined
   TipInk tip_ink;               // the ink along the tip's axis (TipOptions::ink)
 };
