@@ -8,6 +8,7 @@
 #include <cmath>
 
 #include "acquisition/grid_plan.h"
+#include "calibration/benchmark_families.h"
 #include "acquisition/virtual/synthetic_ink.h"
 #include "datasets/error.h"
 
@@ -100,6 +101,46 @@ TEST(ExtractionBenchmark, FlaggedOutlinesTheModelExplainsAreGivenBack) {
   // The footprints given back are nearly as accurate as the traced ones:
   // on this soft photo the model's edges sit about 0.01 mm further off.
   EXPECT_LT(refined.median_mm, traced.median_mm + 0.02) << refined.BriefReport();
+}
+
+// The brush family's bent and lopsided tips: the tip model doubts many
+// of them (its cut ahead of the outline's tip) on footprints no worse than
+// the unflagged ones. A model of the pixels that explains the whole
+// outline, its tip with it, answers those doubts along the tip's axis:
+// some are given back, none far from the true brush; a back flat across
+// the wedge (a doubt about where the tip lies aside) is not answered.
+TEST(ExtractionBenchmark, TipDoubtsAlongItsAxisTheModelExplainsAreGivenBack) {
+  const DrawnPhoto p = DrawBenchmarkPhoto("brush", BenchmarkSplit::kTune, 0);
+  const Plan plan = MakeGridPlan(GridOptions(), LayoutOptions());
+  const std::vector<InkTrace> ink = SynthesizePlanInk(plan, p.sheet);
+  ExtractionOptions o;
+  o.refine_flagged = false;
+  const SheetMeasurement traced = MeasureSheetPhoto(plan, p.sheet, ink, p.brush, p.photo, o);
+  o.refine_flagged = true;
+  const SheetMeasurement refined = MeasureSheetPhoto(plan, p.sheet, ink, p.brush, p.photo, o);
+  ASSERT_EQ(traced.extracted.size(), refined.extracted.size());
+  int tip_doubted = 0, given_back = 0;
+  for (std::size_t i = 0; i < traced.extracted.size(); ++i) {
+    const FootprintExtraction& t = traced.extracted[i];
+    const FootprintExtraction& r = refined.extracted[i];
+    if (t.found && t.why.find("the back is flat") != std::string::npos) {
+      EXPECT_NE(r.flags, 0u) << "stroke " << r.stroke << ": a tip placed aside answered along its axis";
+    }
+    const bool along_axis = t.why.find("the tip model cuts") != std::string::npos;
+    if (!(t.found && t.flags == kFlagIrregularOutline && along_axis)) continue;
+    ++tip_doubted;
+    if (!(r.found && r.flags == 0)) continue;
+    ++given_back;
+    EXPECT_LT(refined.errors[i].worst_mm, 0.5) << "stroke " << r.stroke;
+  }
+  // The case at hand.
+  ASSERT_GT(tip_doubted, 2);
+  EXPECT_GT(given_back, 0);
+  for (std::size_t i = 0; i < refined.extracted.size(); ++i) {
+    if (refined.extracted[i].found && refined.extracted[i].flags == 0) {
+      EXPECT_LT(refined.errors[i].worst_mm, 0.5) << "stroke " << refined.extracted[i].stroke << ": silent";
+    }
+  }
 }
 
 }  // namespace

@@ -113,7 +113,15 @@ FootprintExtraction ExtractOne(const cv::Mat& image, const SheetHomography& h, c
   }
   FlagCollector shaping;
   FootprintShape shape = ShapeFootprint(patch, body, sides, blur, levels, dwell, outline.points, o, &shaping);
-  if (o.refine_flagged && !o.refine && trace.bits() == kFlagIrregularOutline && !shaping.missing()) {
+  // The tracing's doubts and the tip model's (irregular_outline, nothing
+  // else) are answered alike, by a model that explains the pixels all
+  // round, where they are doubts along the tip's axis: the model moves
+  // its tip along its bisector alone, and its verdict says nothing of a
+  // tip placed aside. So not a back flat across the wedge (the tip no
+  // point: anywhere along it), nor a split tip (which prong?).
+  const bool answers_tip = shape.tip_is_point && !shape.prongs.split;
+  const std::uint32_t doubts = trace.bits() | (answers_tip ? shaping.bits() : 0u);
+  if (o.refine_flagged && !o.refine && doubts == kFlagIrregularOutline && !shaping.missing()) {
     const double refine_start = ThreadCpuSeconds();
     ExtractionOptions refining = o;
     refining.refine = true;
@@ -123,7 +131,7 @@ FootprintExtraction ExtractOne(const cv::Mat& image, const SheetHomography& h, c
     ++timing->refined;
     if (refined.refined && refined.verdict.explains_outline && !refined_shaping.missing()) {
       shape = std::move(refined);
-      shaping = std::move(refined_shaping);
+      shaping = answers_tip ? FlagCollector() : std::move(refined_shaping);
       trace = FlagCollector();
     } else if (refined.refined) {
       // Why the flag stands: what the model did not explain.

@@ -58,6 +58,8 @@ void CheckFootprint(const Patch& p, const StrokeBody& body, const BodySides& sid
                                               Figure(width) + " mm wide");
     }
   }
+  // A split tip whose prongs end level: vertex 1 may be either.
+  FlagAmbiguousProngs(shape.prongs_ambiguous, shape.prongs, shape.prong_lead_tolerance_mm, flags);
   // A notch facing the tip is a split tip's only behind a tip its model
   // places; behind one it does not, it may be a blot or a second
   // footprint's back.

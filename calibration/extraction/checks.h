@@ -5,7 +5,7 @@
 // at its 1/4 line than the body it swept, its tip near its axis), against
 // the other footprint-like regions, and against the centre line (the tip
 // where its sharp step is, the bottom where the body ends) and the rays'
-// back.
+// back; and a split tip whose prongs end level (vertex 1 either).
 
 #include "calibration/extraction/dark_region.h"
 #include "calibration/extraction/flags.h"
@@ -19,7 +19,8 @@
 
 namespace brushlab::extraction {
 
-// Flags irregular_outline and multiple_footprints; doubts a footprint that
+// Flags irregular_outline (and a split tip's prongs not told apart,
+// FootprintShape::prongs_ambiguous) and multiple_footprints; doubts a footprint that
 // took the body's sides for its back or whose tip or bottom lies far from
 // where the rays and the body say.
 void CheckFootprint(const Patch& patch, const StrokeBody& body, const BodySides& sides, const Levels& levels,

@@ -416,14 +416,16 @@ FootprintShape ShapeFootprint(const Patch& p, const StrokeBody& body, const Body
   FootprintShape out;
   // A split tip: vertex 1 is the rear prong's end, and where the two
   // prongs' ends are not told apart along the axis it may be either,
-  // however the tip's model below places it.
+  // however the tip's model below places it (checked with the footprint,
+  // checks.h: no model of the pixels answers which prong it is).
   const TipProngOptions& prong_options = options.tip.prongs;
   const double blur_sigma_mm = blur.max_px / p.s;
   const TipProngs prongs =
       FindTipProngs(outline, ProngNotchTolerance(levels.edge_se_mm, blur_sigma_mm, prong_options),
                     prong_options.back_fraction);
-  out.split_tip = prongs.split;
-  CheckTipProngs(prongs, ProngLeadTolerance(levels.edge_se_mm, blur_sigma_mm, prong_options), prong_options, flags);
+  out.prongs = prongs;
+  out.prong_lead_tolerance_mm = ProngLeadTolerance(levels.edge_se_mm, blur_sigma_mm, prong_options);
+  out.prongs_ambiguous = ProngsAmbiguous(prongs, out.prong_lead_tolerance_mm, prong_options);
   TipEstimate tip;
   out.outline = ModelTip(p, body, blur, levels, dwell, outline, options, flags, &tip);
   out.tip_se_mm = tip.se_mm;

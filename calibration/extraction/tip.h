@@ -21,6 +21,7 @@
 #include "calibration/extraction/reference_line.h"
 #include "calibration/extraction/stroke_body.h"
 #include "calibration/extraction/tip_ink.h"
+#include "calibration/extraction/tip_prongs.h"
 #include "calibration/footprint_extraction.h"
 #include "datasets/footprint.h"
 
@@ -90,7 +91,9 @@ struct FootprintShape {
   double tip_se_mm = kNaN;      // the tip's standard error along its axis, mm (NaN: not measured)
   double tip_misfit = kNaN;     // the tip's pixels' RMS residual over their noise (NaN: not fitted)
   bool tip_is_point = false;    // the tip's sides meet at it (TipEstimate::point)
-  bool split_tip = false;       // two prongs, vertex 1 the rear one's end (tip_prongs.h)
+  TipProngs prongs;             // a split tip's prongs, vertex 1 the rear one's end (tip_prongs.h)
+  double prong_lead_tolerance_mm = kNaN;  // the lead that tells the prongs' ends apart
+  bool prongs_ambiguous = false;          // their ends not told apart (ProngsAmbiguous)
   RefinementVerdict verdict;    // how well it explains the pixels, if refined
   TipInk tip_ink;               // the ink along the tip's axis (TipOptions::ink)
 };

@@ -47,16 +47,16 @@ double ProngLeadTolerance(double edge_se_mm, double blur_sigma_mm, const TipPron
   return o.lead_sigmas * std::numbers::sqrt2 * edge_se_mm + o.lead_blurs * blur_sigma_mm;
 }
 
-bool CheckTipProngs(const TipProngs& prongs, double lead_tolerance_mm, const TipProngOptions& o,
-                    FlagCollector* flags) {
-  if (!prongs.split || !(prongs.lead_mm < lead_tolerance_mm) || !(prongs.apart_mm > o.ambiguous_apart_mm)) {
-    return false;
-  }
+bool ProngsAmbiguous(const TipProngs& prongs, double lead_tolerance_mm, const TipProngOptions& o) {
+  return prongs.split && prongs.lead_mm < lead_tolerance_mm && prongs.apart_mm > o.ambiguous_apart_mm;
+}
+
+void FlagAmbiguousProngs(bool ambiguous, const TipProngs& prongs, double lead_tolerance_mm, FlagCollector* flags) {
+  if (!ambiguous) return;
   flags->Raise(kFlagIrregularOutline, "a split tip whose prongs end " + Figure(prongs.lead_mm) +
                                           " mm apart along the axis (told apart beyond " +
                                           Figure(lead_tolerance_mm) + " mm), " + Figure(prongs.apart_mm) +
                                           " mm apart: vertex 1 may be either");
-  return true;
 }
 
 }  // namespace brushlab::extraction

@@ -48,10 +48,12 @@ TipProngs FindTipProngs(const std::vector<Point2>& outline, double min_notch_mm,
 double ProngNotchTolerance(double edge_se_mm, double blur_sigma_mm, const TipProngOptions& options);
 double ProngLeadTolerance(double edge_se_mm, double blur_sigma_mm, const TipProngOptions& options);
 
-// The stage's check: flags irregular_outline where two prongs' ends are
-// not told apart (lead under `lead_tolerance_mm`) and lie further apart
-// than TipProngOptions::ambiguous_apart_mm. True where it flagged.
-bool CheckTipProngs(const TipProngs& prongs, double lead_tolerance_mm, const TipProngOptions& options,
-                    FlagCollector* flags);
+// Two prongs whose ends are not told apart (lead under
+// `lead_tolerance_mm`) and lie further apart than
+// TipProngOptions::ambiguous_apart_mm: vertex 1 may be either.
+bool ProngsAmbiguous(const TipProngs& prongs, double lead_tolerance_mm, const TipProngOptions& options);
+
+// The check: flags irregular_outline, saying why, where `ambiguous`.
+void FlagAmbiguousProngs(bool ambiguous, const TipProngs& prongs, double lead_tolerance_mm, FlagCollector* flags);
 
 }  // namespace brushlab::extraction

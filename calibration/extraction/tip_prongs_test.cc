@@ -91,8 +91,9 @@ TEST(TipProngs, ProngsEndingLevelAreFlaggedAndOnesClearlyApartAreNot) {
   {
     const TipProngs prongs = FindTipProngs(Footprint(4.0, 8.0, 0.6, 0.4, 0.01, 0.0, 1), notch_tolerance, 0.5);
     ASSERT_TRUE(prongs.split);
+    EXPECT_TRUE(ProngsAmbiguous(prongs, lead_tolerance, o));
     FlagCollector flags;
-    EXPECT_TRUE(CheckTipProngs(prongs, lead_tolerance, o, &flags));
+    FlagAmbiguousProngs(true, prongs, lead_tolerance, &flags);
     EXPECT_EQ(flags.bits(), kFlagIrregularOutline);
   }
   // The right prong well ahead: the left one's end is vertex 1.
@@ -100,16 +101,13 @@ TEST(TipProngs, ProngsEndingLevelAreFlaggedAndOnesClearlyApartAreNot) {
     const TipProngs prongs =
         FindTipProngs(Footprint(4.0, 8.0, 0.6, 0.6, 4.0 * lead_tolerance, 0.0, 1), notch_tolerance, 0.5);
     ASSERT_TRUE(prongs.split);
-    FlagCollector flags;
-    EXPECT_FALSE(CheckTipProngs(prongs, lead_tolerance, o, &flags));
-    EXPECT_EQ(flags.bits(), 0u);
+    EXPECT_FALSE(ProngsAmbiguous(prongs, lead_tolerance, o));
   }
   // Level prongs closer together than a vertex's tolerance: either will do.
   {
     const TipProngs prongs = FindTipProngs(Footprint(4.0, 8.0, 0.08, 0.3, 0.0, 0.0, 1), notch_tolerance, 0.5);
     ASSERT_TRUE(prongs.split);
-    FlagCollector flags;
-    EXPECT_FALSE(CheckTipProngs(prongs, lead_tolerance, o, &flags));
+    EXPECT_FALSE(ProngsAmbiguous(prongs, lead_tolerance, o));
   }
 }
 
