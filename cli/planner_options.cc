@@ -56,6 +56,7 @@ PlannerOptions MakePlannerOptions(const PlannerArgs& a) {
   o.corner_pause_s = a.corner_pause_s;
   o.inside_curve_points = a.inside_curve_points;
   o.vary_inclination = a.vary_inclination;
+  o.split_image_strokes = a.split_image_strokes;
   // Varying θ needs a rate limit (PlannerOptions::Check); 0.5 deg/mm unless
   // set: at 2 deg/mm the virtual robot's ink spreads where the brush tilts
   // (written outlying 0.09 at 0.5 against 0.49 at 2, on 10 characters).
@@ -134,6 +135,10 @@ void AddPlannerOptions(CLI::App* app, PlannerArgs& a) {
   app->add_option("--max-inclination-deg", a.max_inclination_deg,
                   "The largest inclination searched (within the model's training range), deg.")
       ->capture_default_str();
+  app->add_flag("--split-image-strokes,!--no-split-image-strokes", a.split_image_strokes,
+                "inside: a stroke from an image (--image, glyphs) is split at its sharp turns "
+                "too, its widths with it (the brush lifts and presses again there); "
+                "--no-split-image-strokes writes it through its turns with the brush down.");
   app->add_flag("--keep-ends", a.keep_ends,
                 "inside: write the end samples whose footprint sticks out even at the smallest "
                 "pressure allowed (default: touch down and lift off where it fits).");

@@ -30,6 +30,7 @@ struct PlannerArgs {
   double corner_pause_s = PlannerOptions().corner_pause_s;
   int inside_curve_points = PlannerOptions().inside_curve_points;
   bool vary_inclination = PlannerOptions().vary_inclination;
+  bool split_image_strokes = PlannerOptions().split_image_strokes;
   double max_inclination_deg = PlannerOptions().max_inclination_deg;
   std::string range_policy = RangePolicyToString(PlannerOptions().range_policy);
 };

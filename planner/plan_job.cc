@@ -185,6 +185,7 @@ PlanFileData MakePlanFile(const RequestedCharacters& characters, const PlanReque
                   {"hook_flick_mm", planner.hook_flick_mm},
                   {"corner_pause_s", planner.corner_pause_s},
                   {"vary_inclination", planner.vary_inclination ? 1.0 : 0.0},
+                  {"split_image_strokes", planner.split_image_strokes ? 1.0 : 0.0},
                   {"size_mm", options.passage.size_mm},
                   {"px_per_mm", options.check.simulation.px_per_mm}};
   file.strokes = plan.strokes;

@@ -86,13 +86,15 @@ class RegionIndex {
     const int count = std::clamp(static_cast<int>(outline.size()) / 4, 1, kMaxSlabs);
     slab_ = std::max((hi - lo) / count, 1e-9);
     slabs_.resize(static_cast<std::size_t>(count));
+    near_.resize(static_cast<std::size_t>(count));
     const auto add_ring = [&](const Polyline2& ring) {
       for (std::size_t i = 0, j = ring.size() - 1; i < ring.size(); j = i++) {
         const Vec2& a = ring[j];
         const Vec2& b = ring[i];
-        if (a.y() == b.y()) continue;  // never crossed by the half-open test
         const int first = Slab(std::min(a.y(), b.y()));
         const int last = Slab(std::max(a.y(), b.y()));
+        for (int k = first; k <= last; ++k) near_[static_cast<std::size_t>(k)].push_back({a, b});
+        if (a.y() == b.y()) continue;  // never crossed by the half-open test
         for (int k = first; k <= last; ++k) slabs_[static_cast<std::size_t>(k)].push_back({a, b});
       }
     };
@@ -112,6 +114,23 @@ class RegionIndex {
     return inside;
   }
 
+  // Whether some edge of the region's rings lies within `tolerance` of p:
+  // only the slabs the band [y - tolerance, y + tolerance] meets can hold
+  // one (every edge, horizontal ones too, is in each slab its y-range meets).
+  bool NearBoundary(const Vec2& p, double tolerance) const {
+    const double top = y0_ + slab_ * static_cast<double>(near_.size());
+    if (p.y() + tolerance < y0_ || p.y() - tolerance > top) return false;
+    const int first = Slab(p.y() - tolerance);
+    const int last = Slab(p.y() + tolerance);
+    for (int k = first; k <= last; ++k) {
+      for (const auto& [a, b] : near_[static_cast<std::size_t>(k)]) {
+        Vec2 c;
+        if (SegmentDistance(p, a, b, &c) <= tolerance) return true;
+      }
+    }
+    return false;
+  }
+
  private:
   static constexpr int kMaxSlabs = 512;
   int Slab(double y) const {
@@ -120,6 +139,8 @@ class RegionIndex {
   double y0_ = 0.0;
   double slab_ = 1.0;
   std::vector<std::vector<std::pair<Vec2, Vec2>>> slabs_;
+  // Every edge by slab, for the distance (NearBoundary).
+  std::vector<std::vector<std::pair<Vec2, Vec2>>> near_;
 };
 
 // A target region: an outline less its holes, and optionally its index.
@@ -296,6 +317,7 @@ bool OutsideBeyond(const Placed& placed, const Region& region, double tolerance,
   };
   const auto beyond = [&](const Vec2& v) {
     if (InsideRegionFast(v, region)) return false;
+    if (region.index != nullptr) return !region.index->NearBoundary(v, tolerance);
     bool near = near_ring(v, region.outline);
     for (std::size_t h = 0; !near && h < region.holes.size(); ++h) near = near_ring(v, region.holes[h]);
     return !near;
@@ -878,7 +900,20 @@ StrokeTrajectory PlanStroke(const CharacterStroke& stroke, const FootprintModel&
 
 std::vector<Polyline2> SplitAtSharpTurns(const Polyline2& median, double turn_deg,
                                          double window_mm) {
-  if (turn_deg <= 0.0 || median.size() < 3) return {median};
+  if (median.empty()) return {median};
+  const std::vector<std::size_t> cuts = SharpTurnCuts(median, turn_deg, window_mm);
+  std::vector<Polyline2> parts;
+  for (std::size_t p = 0; p + 1 < cuts.size(); ++p) {
+    parts.emplace_back(median.begin() + static_cast<long>(cuts[p]),
+                       median.begin() + static_cast<long>(cuts[p + 1]) + 1);
+  }
+  return parts;
+}
+
+std::vector<std::size_t> SharpTurnCuts(const Polyline2& median, double turn_deg,
+                                       double window_mm) {
+  if (median.empty()) return {0, 0};
+  if (turn_deg <= 0.0 || median.size() < 3) return {0, median.size() - 1};
   std::vector<double> arc(median.size(), 0.0);
   for (std::size_t i = 1; i < median.size(); ++i) arc[i] = arc[i - 1] + (median[i] - median[i - 1]).norm();
   const auto at = [&](double s) {
@@ -888,11 +923,9 @@ std::vector<Polyline2> SplitAtSharpTurns(const Polyline2& median, double turn_de
     const double t = (s - arc[i - 1]) / std::max(arc[i] - arc[i - 1], 1e-12);
     return Vec2(median[i - 1] + t * (median[i] - median[i - 1]));
   };
-  std::vector<Polyline2> parts;
-  Polyline2 current{median.front()};
+  std::vector<std::size_t> cuts{0};
   double last_cut = 0.0;
   for (std::size_t i = 1; i + 1 < median.size(); ++i) {
-    current.push_back(median[i]);
     const Vec2 before = median[i] - at(arc[i] - window_mm);
     const Vec2 after = at(arc[i] + window_mm) - median[i];
     if (before.norm() < 1e-9 || after.norm() < 1e-9) continue;
@@ -900,14 +933,12 @@ std::vector<Polyline2> SplitAtSharpTurns(const Polyline2& median, double turn_de
                         180.0 / std::numbers::pi;
     // A part shorter than the window is no part: keep it with its neighbour.
     if (turn > turn_deg && arc[i] - last_cut >= window_mm && arc.back() - arc[i] >= 0.5 * window_mm) {
-      parts.push_back(current);
-      current = Polyline2{median[i]};
+      cuts.push_back(i);
       last_cut = arc[i];
     }
   }
-  current.push_back(median.back());
-  parts.push_back(current);
-  return parts;
+  cuts.push_back(median.size() - 1);
+  return cuts;
 }
 
 namespace {
@@ -945,23 +976,47 @@ std::vector<StrokeTrajectory> PlanCharacters(const std::vector<Character>& chara
   for (std::size_t c = 0; c < characters.size(); ++c) {
     for (std::size_t k = 0; k < characters[c].strokes.size(); ++k) {
       const CharacterStroke& stroke = characters[c].strokes[k];
-      std::vector<Polyline2> parts =
-          split && stroke.median_width.empty() ? SplitAtSharpTurns(stroke.median, options.split_turn_deg, options.split_window_mm)
-                : std::vector<Polyline2>{stroke.median};
+      // The parts between sharp turns, as index ranges of the medial axis:
+      // a stroke from an image has a width at each medial point, cut with it.
+      if (!stroke.median_width.empty() && stroke.median_width.size() != stroke.median.size()) {
+        throw Error("stroke " + std::to_string(k) + " of character " + std::to_string(c) + " has " +
+                    std::to_string(stroke.median_width.size()) + " widths for " +
+                    std::to_string(stroke.median.size()) + " medial points");
+      }
+      std::vector<std::size_t> cuts =
+          split && (stroke.median_width.empty() || options.split_image_strokes)
+              ? SharpTurnCuts(stroke.median, options.split_turn_deg, options.split_window_mm)
+              : std::vector<std::size_t>{0, stroke.median.empty() ? 0 : stroke.median.size() - 1};
+      const auto part_length = [&](std::size_t p) {
+        return PolylineLength(Polyline2(stroke.median.begin() + static_cast<long>(cuts[p]),
+                                        stroke.median.begin() + static_cast<long>(cuts[p + 1]) + 1));
+      };
       // The flick of a hook: no lift before a short last part.
       std::optional<Vec2> hook_turn;
-      if (parts.size() > 1 && options.hook_flick_mm > 0.0 &&
-          PolylineLength(parts.back()) < options.hook_flick_mm) {
-        hook_turn = parts.back().front();
-        Polyline2& before = parts[parts.size() - 2];
-        before.insert(before.end(), parts.back().begin() + 1, parts.back().end());
-        parts.pop_back();
+      if (cuts.size() > 2 && options.hook_flick_mm > 0.0 &&
+          part_length(cuts.size() - 2) < options.hook_flick_mm) {
+        hook_turn = stroke.median[cuts[cuts.size() - 2]];
+        cuts.erase(cuts.end() - 2);
+      }
+      std::vector<Polyline2> parts;
+      std::vector<std::vector<double>> part_widths;
+      if (stroke.median.empty()) {
+        parts.emplace_back();
+        part_widths.emplace_back();
+        cuts.clear();
+      }
+      for (std::size_t p = 0; p + 1 < cuts.size(); ++p) {
+        const long from = static_cast<long>(cuts[p]), to = static_cast<long>(cuts[p + 1]) + 1;
+        parts.emplace_back(stroke.median.begin() + from, stroke.median.begin() + to);
+        part_widths.push_back(stroke.median_width.empty()
+                                  ? std::vector<double>{}
+                                  : std::vector<double>(stroke.median_width.begin() + from,
+                                                        stroke.median_width.begin() + to));
       }
       const bool turn = options.corner_gesture == CornerGesture::kTurn && parts.size() > 1;
       double offset_mm = 0.0;
       for (std::size_t p = 0; p < parts.size(); ++p) {
-        CharacterStroke piece{stroke.outline, stroke.holes, parts[p],
-                              parts.size() == 1 ? stroke.median_width : std::vector<double>{}};
+        CharacterStroke piece{stroke.outline, stroke.holes, parts[p], part_widths[p]};
         StrokeTrajectory s = PlanStroke(piece, model, options);
         std::size_t written_from = 0;
         s.character = static_cast<int>(c);

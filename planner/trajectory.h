@@ -121,9 +121,12 @@ struct PlannerOptions {
   // its 8 vertices (footprint_curve.h) at this many points per side
   // segment, the outline a brush paints; 1 = the vertices alone, in [1, 64].
   // Written IoU (virtual robot, fresh brush, model from its photos) 0.902
-  // -> 0.904 on the first 50 evaluation characters where it was chosen
-  // (0.904 at 4 points, 19 ms a character), 0.909 -> 0.911 on the last 50.
-  int inside_curve_points = 2;
+  // -> 0.904 on the first 50 evaluation characters from the vertices to 2
+  // points; at 4 points, as many as the simulation sweeps, the simulated IoU
+  // 0.919 -> 0.924 there (where chosen), 0.925 -> 0.930 on the last 50 and
+  // 0.915 -> 0.918 on the glyphs, written 0.904 / 0.911 / 0.907 -> 0.904 /
+  // 0.911 / 0.905.
+  int inside_curve_points = 4;
   // kInside: centre on the chord's midpoint instead of the medial axis.
   bool centre_on_chord = true;
   // kInside: the footprint is matched to SW + this much, so that small
@@ -138,6 +141,11 @@ struct PlannerOptions {
   // kInside: at a sharp turn (above), whether the brush lifts and presses
   // again or stays down and turns at the corner.
   CornerGesture corner_gesture = CornerGesture::kLift;
+  // kInside: whether a stroke with a width at each medial point (from an
+  // image: plan --image, glyphs) is split at its sharp turns too, its widths
+  // cut with its medial axis; false = written through its turns with the
+  // brush down (as the image input did before).
+  bool split_image_strokes = true;
   // kInside: the flick of a hook. Where a sharp turn is followed by less
   // than this much of the medial axis (the hook at the end of 竖钩), the
   // brush does not lift at the turn: it runs on through it and leaves along
@@ -279,6 +287,11 @@ StrokeTrajectory PlanStroke(const CharacterStroke& stroke, const FootprintModel&
 // each part ends where the next begins. One part when nothing turns sharply.
 std::vector<Polyline2> SplitAtSharpTurns(const Polyline2& median, double turn_deg,
                                          double window_mm);
+
+// The same as indices of the medial axis' points: part p runs from point
+// cuts[p] to point cuts[p + 1] (first 0, last median.size() - 1).
+std::vector<std::size_t> SharpTurnCuts(const Polyline2& median, double turn_deg,
+                                       double window_mm);
 
 // Plans every stroke of the (placed) characters, in order; kInside splits
 // strokes at sharp turns.

@@ -144,8 +144,7 @@ TEST(Improvement, HoldsTheTrueOutlineInside) {
     }
     return worst;
   };
-  EXPECT_EQ(PlannerOptions().inside_curve_points, 2);
-  const double curve = worst_body(2), vertices = worst_body(1);
+  const double curve = worst_body(PlannerOptions().inside_curve_points), vertices = worst_body(1);
   EXPECT_LT(curve, PlannerOptions().inside_tolerance_mm + 0.05);
   EXPECT_LT(curve, vertices - 0.03);
 }
@@ -193,6 +192,47 @@ TEST(TrainingRange, BoundsThatMissTheTrainingRangeAreAnError) {
               std::string::npos)
         << e.what();
   }
+}
+
+// 横折 as the image input gives it: the medial axis a dense path (a
+// skeleton's), a width at each of its points, 6 mm along the horizontal leg
+// and 5 mm down the vertical one. It is cut at the corner with its widths:
+// each part's samples carry their own leg's width. The cut lies at the first
+// point whose turn within +-3 mm exceeds 60 deg: on a dense path 1 mm ahead
+// of the corner, within the window.
+TEST(SharpTurns, AStrokeFromAnImageIsCutWithItsWidths) {
+  CharacterStroke s;
+  s.outline = {Vec2(20, 77), Vec2(57, 77), Vec2(57, 40), Vec2(63, 40), Vec2(63, 83), Vec2(20, 83)};
+  for (double x = 22.0; x < 60.0; x += 0.5) {
+    s.median.push_back(Vec2(x, 80));
+    s.median_width.push_back(6.0);
+  }
+  for (double y = 80.0; y >= 42.0; y -= 0.5) {
+    s.median.push_back(Vec2(60, y));
+    s.median_width.push_back(5.0);
+  }
+  const std::vector<std::size_t> cuts = SharpTurnCuts(s.median, 60.0, 3.0);
+  ASSERT_EQ(cuts.size(), 3u);
+  EXPECT_EQ(cuts.front(), 0u);
+  EXPECT_EQ(cuts.back(), s.median.size() - 1);
+  EXPECT_LT((s.median[cuts[1]] - Vec2(60, 80)).norm(), 1.5);
+
+  Character character;
+  character.strokes = {s};
+  PlannerOptions options;
+  options.extend_ends_mm = 0.0;
+  const std::vector<StrokeTrajectory> parts = PlanCharacters({character}, test::FreshBrushModel(), options);
+  ASSERT_EQ(parts.size(), 2u);
+  const auto width_at = [](const StrokeTrajectory& part, double fraction) {
+    return part.samples[static_cast<std::size_t>(fraction * (part.samples.size() - 1))].medial.width_mm();
+  };
+  EXPECT_NEAR(width_at(parts[0], 0.5), 6.0, 1e-9);
+  EXPECT_NEAR(width_at(parts[1], 0.5), 5.0, 1e-9);
+  EXPECT_LT(parts[0].samples.front().medial.point.x(), 30.0);
+  EXPECT_LT(parts[1].samples.back().medial.point.y(), 50.0);
+
+  options.split_image_strokes = false;
+  EXPECT_EQ(PlanCharacters({character}, test::FreshBrushModel(), options).size(), 1u);
 }
 
 }  // namespace
