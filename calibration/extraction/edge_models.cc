@@ -50,6 +50,12 @@ NormalTable::NormalTable() : cdf(kSize), pdf(kSize) {
     cdf[static_cast<std::size_t>(i)] = 0.5 * std::erfc(-z * kInvSqrt2);
     pdf[static_cast<std::size_t>(i)] = kInvSqrt2Pi * std::exp(-0.5 * z * z);
   }
+  cdf_steps.resize(kSize);
+  for (int i = 0; i < kSize; ++i) {
+    const std::size_t k = static_cast<std::size_t>(i);
+    // The last entry is never read past: a z below kRange lands on i <= kSize - 2.
+    cdf_steps[k] = {cdf[k], i + 1 < kSize ? cdf[k + 1] - cdf[k] : 0.0};
+  }
 }
 
 const NormalTable& Normal() {
@@ -167,19 +173,29 @@ EdgeFit FitEdgeProfile(const std::vector<double>& y, double x0, double dx, doubl
   }
   // The table once, not through Normal() per sample (the scan and the
   // golden section evaluate ~50 trial edges): the same lookups.
-  const std::vector<double>& cdf = Normal().cdf;
+  const NormalTable::Entry* cdf = Normal().cdf_steps.data();
   const auto fit_at = [&](double e1) {
     EdgeFit f;
     const bool given = std::isfinite(fixed_body) && has_outer;
     const double e = given ? std::min(e1, outer) : e1;
     f.edge = e;
     double s_1 = 0, s_11 = 0, s_12 = 0, s_1y = 0;
-    for (std::size_t k = 0; k < n; ++k) {
-      const double p1 = NormalTable::Lookup(cdf, (xs[k] - e) * inv_sigma, 0.0, 1.0);
-      s_1 += p1;
-      s_11 += p1 * p1;
-      s_12 += p1 * p2[k];
-      s_1y += p1 * y[k];
+    if (has_outer) {
+      for (std::size_t k = 0; k < n; ++k) {
+        const double p1 = NormalTable::Lookup(cdf, (xs[k] - e) * inv_sigma, 0.0, 1.0);
+        s_1 += p1;
+        s_11 += p1 * p1;
+        s_12 += p1 * p2[k];
+        s_1y += p1 * y[k];
+      }
+    } else {
+      // No outer step: p2 is 0 and s_12 is read by neither system.
+      for (std::size_t k = 0; k < n; ++k) {
+        const double p1 = NormalTable::Lookup(cdf, (xs[k] - e) * inv_sigma, 0.0, 1.0);
+        s_1 += p1;
+        s_11 += p1 * p1;
+        s_1y += p1 * y[k];
+      }
     }
     if (given) {
       // The body's level B known: y - B (P1 - P2) = D (1 - P1) + P P2, one

@@ -27,6 +27,13 @@ struct NormalTable {
   static constexpr int kPerUnit = 512;
   static constexpr int kSize = static_cast<int>(2 * kRange * kPerUnit) + 2;
   std::vector<double> cdf, pdf;
+  // The distribution again, each entry with the step to the next one
+  // (cdf[i + 1] - cdf[i], the same difference Lookup takes): one read per
+  // lookup in the edge fit's inner loop, the same values.
+  struct Entry {
+    double value, step;
+  };
+  std::vector<Entry> cdf_steps;
   NormalTable();
   static double Lookup(const std::vector<double>& t, double z, double below, double above) {
     if (!(z > -kRange)) return below;
@@ -35,6 +42,15 @@ struct NormalTable {
     const int i = static_cast<int>(x);
     const double f = x - i;
     return t[static_cast<std::size_t>(i)] + f * (t[static_cast<std::size_t>(i) + 1] - t[static_cast<std::size_t>(i)]);
+  }
+  // Lookup of `cdf` through cdf_steps: the same value.
+  static double Lookup(const Entry* t, double z, double below, double above) {
+    if (!(z > -kRange)) return below;
+    if (!(z < kRange)) return above;
+    const double x = (z + kRange) * kPerUnit;
+    const int i = static_cast<int>(x);
+    const double f = x - i;
+    return t[i].value + f * t[i].step;
   }
 };
 const NormalTable& Normal();

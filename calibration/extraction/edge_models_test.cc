@@ -28,6 +28,20 @@ TEST(NormalTable, MatchesTheExactDistributionAndDensity) {
   EXPECT_EQ(Phi(std::nan("")), 0.0);
 }
 
+TEST(NormalTable, StepsEntriesLookUpTheSameDistribution) {
+  const NormalTable& t = Normal();
+  std::uniform_real_distribution<double> u(-9.0, 9.0);
+  for (int trial = 0; trial < 20000; ++trial) {
+    const double z = u(test::Rng());
+    // Bit for bit: the edge fit's figures must not move.
+    EXPECT_EQ(NormalTable::Lookup(t.cdf_steps.data(), z, 0.0, 1.0), NormalTable::Lookup(t.cdf, z, 0.0, 1.0)) << z;
+  }
+  for (const double z : {-8.0, 8.0, std::nextafter(8.0, 0.0), std::nextafter(-8.0, 0.0), 0.0, -1e300, 1e300}) {
+    EXPECT_EQ(NormalTable::Lookup(t.cdf_steps.data(), z, 0.0, 1.0), NormalTable::Lookup(t.cdf, z, 0.0, 1.0)) << z;
+  }
+  EXPECT_EQ(NormalTable::Lookup(t.cdf_steps.data(), std::nan(""), 0.0, 1.0), 0.0);
+}
+
 TEST(Solve, TwoAndThreeUnknownsAgreeWithOpenCv) {
   std::uniform_real_distribution<double> u(-2.0, 2.0);
   for (int trial = 0; trial < 50; ++trial) {
