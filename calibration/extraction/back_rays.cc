@@ -75,7 +75,7 @@ BackRays FindBackAlongRays(const Patch& p, const StrokeBody& stroke_body, const 
     int last = 0;
     for (int j = 0; j < n_radii + w + 1; ++j) {
       const double x = cx + j * dx, y = cy + j * dy;
-      const int xi = static_cast<int>(std::lround(x)), yi = static_cast<int>(std::lround(y));
+      const int xi = static_cast<int>(RoundToNearest(x)), yi = static_cast<int>(RoundToNearest(y));
       // On the body and clear of its paper edges (their blur).
       in_body[j] = xi >= 0 && yi >= 0 && xi < body.cols && yi < body.rows &&
                    body_distance.at<float>(yi, xi) > o.clearance_blurs * blur.max_px + o.clearance_px;

@@ -76,10 +76,15 @@ std::vector<cv::Point> RowEnds(const cv::Mat& mask) {
   std::vector<cv::Point> ends;
   for (int r = 0; r < mask.rows; ++r) {
     const std::uint8_t* row = mask.ptr<std::uint8_t>(r);
+    const int cols = mask.cols;
+    // Over empty stretches eight bytes at a time, from either end.
     int first = 0;
-    while (first < mask.cols && row[first] == 0) ++first;
-    if (first == mask.cols) continue;
-    int last = mask.cols - 1;
+    std::uint64_t word;
+    while (first + 8 <= cols && (std::memcpy(&word, row + first, sizeof(word)), word == 0)) first += 8;
+    while (first < cols && row[first] == 0) ++first;
+    if (first == cols) continue;
+    int last = cols - 1;
+    while (last - 7 > first && (std::memcpy(&word, row + last - 7, sizeof(word)), word == 0)) last -= 8;
     while (row[last] == 0) --last;
     ends.emplace_back(first, r);
     if (last != first) ends.emplace_back(last, r);

@@ -19,6 +19,15 @@ constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 // A Gaussian's sigma per median absolute deviation.
 constexpr double kMadToSigma = 1.4826;
 
+// std::lround(x) without its library call (which the compiler does not
+// inline): the same value for every x whose rounding fits a long. x minus
+// its integer part is exact, so the half-way test is too.
+inline long RoundToNearest(double x) {
+  const long whole = static_cast<long>(x);  // towards zero
+  const double rest = x - static_cast<double>(whole);
+  return whole + (rest >= 0.5) - (rest <= -0.5);
+}
+
 // Otsu's threshold of values in [lo, hi], on kOtsuBins bins.
 constexpr int kOtsuBins = 256;
 double OtsuThreshold(const std::vector<float>& values, double lo, double hi);

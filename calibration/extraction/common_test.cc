@@ -83,6 +83,42 @@ TEST(LabelComponents, AreasAreOpenCvsOnScatteredMasksOfAnyWidthAndStride) {
   }
 }
 
+TEST(RoundToNearest, IsLround) {
+  std::uniform_real_distribution<double> u(-1000.0, 1000.0);
+  for (int trial = 0; trial < 20000; ++trial) {
+    const double x = u(test::Rng());
+    EXPECT_EQ(RoundToNearest(x), std::lround(x)) << x;
+  }
+  // Halves go away from zero; just under a half does not round up.
+  for (const double x : {0.5, -0.5, 1.5, -1.5, 2.5, -2.5, 0.49999999999999994, -0.49999999999999994, 0.0, -0.0,
+                         4503599627370495.5, 1e15 + 0.5, -1e15 - 0.5}) {
+    EXPECT_EQ(RoundToNearest(x), std::lround(x)) << x;
+  }
+}
+
+TEST(RowEnds, FirstAndLastSetPixelOfEveryRowOfAnyWidth) {
+  std::uniform_int_distribution<int> width(1, 40), coin(0, 9);
+  for (int trial = 0; trial < 300; ++trial) {
+    cv::Mat mask(3, width(test::Rng()), CV_8U, cv::Scalar(0));
+    for (int r = 0; r < mask.rows; ++r) {
+      for (int c = 0; c < mask.cols; ++c) mask.at<std::uint8_t>(r, c) = coin(test::Rng()) == 0 ? 255 : 0;
+    }
+    std::vector<cv::Point> expected;
+    for (int r = 0; r < mask.rows; ++r) {
+      int first = -1, last = -1;
+      for (int c = 0; c < mask.cols; ++c) {
+        if (mask.at<std::uint8_t>(r, c) == 0) continue;
+        if (first < 0) first = c;
+        last = c;
+      }
+      if (first < 0) continue;
+      expected.emplace_back(first, r);
+      if (last != first) expected.emplace_back(last, r);
+    }
+    EXPECT_EQ(RowEnds(mask), expected);
+  }
+}
+
 TEST(RowEnds, HullIsTheHullOfEverySetPixel) {
   std::bernoulli_distribution set(0.05);
   cv::Mat mask(40, 37, CV_8U, cv::Scalar(0));

@@ -7,6 +7,10 @@
 
 #include <opencv2/imgproc.hpp>
 
+#if defined(__SSE2__)
+#include <emmintrin.h>
+#endif
+
 #include "calibration/extraction/common.h"
 #include "calibration/lens_resampling.h"
 #include "datasets/statistics.h"
@@ -61,8 +65,9 @@ bool MakePatch(const cv::Mat& image, const SheetHomography& h, const PlannedStro
   const int x1 = std::min(image.cols, static_cast<int>(std::ceil(x_hi)) + kPhotoMarginPx + 1);
   const int y1 = std::min(image.rows, static_cast<int>(std::ceil(y_hi)) + kPhotoMarginPx + 1);
   if (x1 - x0 < kMinPhotoRegionPx || y1 - y0 < kMinPhotoRegionPx) return false;
+  // The lens path reads the photo itself: no float copy for it.
   cv::Mat roi;
-  image(cv::Rect(x0, y0, x1 - x0, y1 - y0)).convertTo(roi, CV_32F);
+  if (!h.camera.HasDistortion()) image(cv::Rect(x0, y0, x1 - x0, y1 - y0)).convertTo(roi, CV_32F);
   // Through the homography's lens where it has one (the photo is read as it
   // is, one interpolation); without, the warpPerspective of `roi`.
   cv::Mat raw;
@@ -117,7 +122,23 @@ bool MakePatch(const cv::Mat& image, const SheetHomography& h, const PlannedStro
     float* out = patch->r.ptr<float>(r);
     const float* in = raw.ptr<float>(r);
     const double across = plane[2] * r;
-    for (int c = 0; c < cols; ++c) {
+    int c = 0;
+#if defined(__SSE2__)
+    // Two pixels at a time (the division is most of the loop's time): per
+    // lane the same double sum, division and rounding to float.
+    const __m128d across2 = _mm_set1_pd(across), least = _mm_set1_pd(kMinBackground);
+    const __m128d one = _mm_set1_pd(1.0), zero = _mm_setzero_pd();
+    for (; c + 2 <= cols; c += 2) {
+      const __m128d x = _mm_cvtps_pd(_mm_castsi128_ps(_mm_loadl_epi64(reinterpret_cast<const __m128i*>(in + c))));
+      const __m128d bg = _mm_add_pd(_mm_loadu_pd(&along_row[static_cast<std::size_t>(c)]), across2);
+      // x - x is 0 exactly where x is finite.
+      const __m128d ok = _mm_and_pd(_mm_cmpeq_pd(_mm_sub_pd(x, x), zero), _mm_cmpgt_pd(bg, least));
+      const __m128d q = _mm_div_pd(x, bg);
+      const __m128d v = _mm_or_pd(_mm_and_pd(ok, q), _mm_andnot_pd(ok, one));
+      _mm_storel_pi(reinterpret_cast<__m64*>(out + c), _mm_cvtpd_ps(v));
+    }
+#endif
+    for (; c < cols; ++c) {
       const double bg = along_row[static_cast<std::size_t>(c)] + across;
       out[c] = std::isfinite(in[c]) && bg > kMinBackground ? static_cast<float>(in[c] / bg) : 1.0f;
     }
@@ -168,16 +189,6 @@ Patch SamplePatch(const cv::Mat& image, const SheetHomography& h, const PlannedS
   }
   SmoothPatch(options, &p);
   return p;
-}
-
-float Bilinear(const cv::Mat& m, double x, double y) {
-  const int x0 = static_cast<int>(std::floor(x)), y0 = static_cast<int>(std::floor(y));
-  if (x0 < 0 || y0 < 0 || x0 + 1 >= m.cols || y0 + 1 >= m.rows) return std::nanf("");
-  const double fx = x - x0, fy = y - y0;
-  const float* r0 = m.ptr<float>(y0);
-  const float* r1 = m.ptr<float>(y0 + 1);
-  return static_cast<float>((1 - fy) * ((1 - fx) * r0[x0] + fx * r0[x0 + 1]) +
-                            fy * ((1 - fx) * r1[x0] + fx * r1[x0 + 1]));
 }
 
 }  // namespace brushlab::extraction

@@ -58,8 +58,20 @@ Patch SamplePatch(const cv::Mat& image, const SheetHomography& h, const PlannedS
                   double reference_offset_mm, double reference_length_mm, const ExtractionOptions& options,
                   FlagCollector* flags);
 
-// m (CV_32F) at (x = column, y = row), bilinear; NaN outside.
-float Bilinear(const cv::Mat& m, double x, double y);
+// m (CV_32F) at (x = column, y = row), bilinear; NaN outside. Inline:
+// the outline's profiles and the back's rays read millions of samples.
+inline float Bilinear(const cv::Mat& m, double x, double y) {
+  // Outside (or NaN) where floor(x) < 0 or floor(x) + 1 >= cols, that is
+  // unless 0 <= x < cols - 1; inside, floor is the truncation (no library
+  // call).
+  if (!(x >= 0 && y >= 0 && x < m.cols - 1 && y < m.rows - 1)) return std::nanf("");
+  const int x0 = static_cast<int>(x), y0 = static_cast<int>(y);
+  const double fx = x - x0, fy = y - y0;
+  const float* r0 = m.ptr<float>(y0);
+  const float* r1 = m.ptr<float>(y0 + 1);
+  return static_cast<float>((1 - fy) * ((1 - fx) * r0[x0] + fx * r0[x0 + 1]) +
+                            fy * ((1 - fx) * r1[x0] + fx * r1[x0 + 1]));
+}
 
 // Sub-pixel crossing of `level` along a sampled profile between samples a
 // and b, as a fraction of the way from a to b.
