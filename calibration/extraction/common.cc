@@ -7,6 +7,10 @@
 
 #include <opencv2/imgproc.hpp>
 
+#if defined(__SSE2__)
+#include <emmintrin.h>
+#endif
+
 namespace brushlab::extraction {
 
 double OtsuThreshold(const std::vector<float>& values, double lo, double hi) {
@@ -15,11 +19,27 @@ double OtsuThreshold(const std::vector<float>& values, double lo, double hi) {
 
 double OtsuThreshold(const float* values, std::size_t n, double lo, double hi) {
   constexpr int kLast = kOtsuBins - 1;
-  std::vector<double> hist(kOtsuBins, 0.0);
-  for (std::size_t k = 0; k < n; ++k) {
-    const int b = std::clamp(static_cast<int>((values[k] - lo) / (hi - lo) * kLast), 0, kLast);
-    hist[static_cast<std::size_t>(b)] += 1.0;
+  // Counted as integers (a double's sum of ones is exact: the same
+  // histogram), two values' bins at a time where SSE2 is (the division is
+  // most of the loop: per lane the same double arithmetic and truncation).
+  std::vector<std::int64_t> count(kOtsuBins, 0);
+  const double range = hi - lo;
+  std::size_t k = 0;
+#if defined(__SSE2__)
+  const __m128d lo2 = _mm_set1_pd(lo), range2 = _mm_set1_pd(range), last2 = _mm_set1_pd(kLast);
+  for (; k + 2 <= n; k += 2) {
+    const __m128d v = _mm_cvtps_pd(_mm_castsi128_ps(_mm_loadl_epi64(reinterpret_cast<const __m128i*>(values + k))));
+    const __m128i b = _mm_cvttpd_epi32(_mm_mul_pd(_mm_div_pd(_mm_sub_pd(v, lo2), range2), last2));
+    ++count[static_cast<std::size_t>(std::clamp(_mm_cvtsi128_si32(b), 0, kLast))];
+    ++count[static_cast<std::size_t>(std::clamp(_mm_cvtsi128_si32(_mm_shuffle_epi32(b, 1)), 0, kLast))];
   }
+#endif
+  for (; k < n; ++k) {
+    const int b = std::clamp(static_cast<int>((values[k] - lo) / range * kLast), 0, kLast);
+    ++count[static_cast<std::size_t>(b)];
+  }
+  std::vector<double> hist(kOtsuBins);
+  for (int i = 0; i < kOtsuBins; ++i) hist[static_cast<std::size_t>(i)] = static_cast<double>(count[static_cast<std::size_t>(i)]);
   double total = 0, sum = 0;
   for (int i = 0; i < kOtsuBins; ++i) {
     total += hist[i];

@@ -94,10 +94,20 @@ StrokeBody SegmentStroke(const Patch& p, const PlannedStroke& stroke, const Body
       break;
     }
   }
-  // The 3x3 mask: its distances are within 2 % of the Euclidean.
-  cv::distanceTransform(body, out.body_distance, cv::DIST_L2, 3);
+  const cv::Rect box = cv::boundingRect(body);
+  // The 3x3 mask: its distances are within 2 % of the Euclidean. Over the
+  // body's box and a pixel of background around it: outside it every pixel
+  // is background (distance 0), and each body pixel's nearest background
+  // pixel lies in it, the chamfer path there too (OpenCV's two passes sum
+  // integer steps: the same distances as over the whole patch).
+  out.body_distance = cv::Mat::zeros(body.size(), CV_32F);
   {
-    const cv::Rect box = cv::boundingRect(body);
+    const cv::Rect around = cv::Rect(box.x - 1, box.y - 1, box.width + 2, box.height + 2) & cv::Rect(0, 0, body.cols, body.rows);
+    cv::Mat part = out.body_distance(around);
+    cv::distanceTransform(body(around), part, cv::DIST_L2, 3);
+    THROW_CHECK(part.data == out.body_distance.ptr(around.y, around.x));  // written in place
+  }
+  {
     // Ink running out of the patch sideways joins a neighbour's stroke or
     // reference line (the ends of the patch reach the next row's strokes).
     if (box.x <= kBorderPx || box.x + box.width >= p.r.cols - kBorderPx) {
