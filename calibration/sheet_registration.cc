@@ -49,13 +49,14 @@ constexpr double kMarkerMarginMm = 1.0;
 // The grey level at a sheet point: through the homography, then the lens.
 class PhotoSampler {
  public:
-  PhotoSampler(const Image8& gray, const SheetHomography& h) : gray_(gray), h_(h) {}
+  PhotoSampler(const Image8& gray, const SheetHomography& h)
+      : gray_(gray), h_(h), distorted_(h.camera.HasDistortion()) {}
   double At(double x_mm, double y_mm) const {
     const std::array<double, 9>& m = h_.image_from_sheet;
     const double w = m[6] * x_mm + m[7] * y_mm + m[8];
     double col = (m[0] * x_mm + m[1] * y_mm + m[2]) / w;
     double row = (m[3] * x_mm + m[4] * y_mm + m[5]) / w;
-    if (h_.camera.HasDistortion()) h_.camera.Distort(col, row, &col, &row);
+    if (distorted_) h_.camera.Distort(col, row, &col, &row);
     const double c0 = std::floor(col), r0 = std::floor(row);
     if (!(c0 >= 0 && r0 >= 0 && c0 + 1 < static_cast<double>(gray_.width) &&
           r0 + 1 < static_cast<double>(gray_.height))) {
@@ -73,6 +74,8 @@ class PhotoSampler {
  private:
   const Image8& gray_;
   const SheetHomography& h_;
+  // Asked once, not per sample (the coarse placement reads millions).
+  bool distorted_;
 };
 
 // The planned path of a mark in the robot frame: its start, unit direction.
