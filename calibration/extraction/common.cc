@@ -7,6 +7,8 @@
 
 #include <opencv2/imgproc.hpp>
 
+#include "datasets/error.h"
+
 #if defined(__SSE2__)
 #include <emmintrin.h>
 #endif
@@ -65,16 +67,31 @@ double OtsuThreshold(const float* values, std::size_t n, double lo, double hi) {
 
 Components LabelComponents(const cv::Mat& mask) {
   Components c;
-  const int n = cv::connectedComponents(mask, c.labels, 8, CV_32S);
+  // Labelled over the set pixels' box alone (a patch's masks are mostly
+  // empty), its corner moved to even coordinates: OpenCV numbers the
+  // components in the order its 2 x 2 blocks first meet them, and the
+  // blocks stay those of the whole mask, so the labels are the same.
+  const cv::Rect box = cv::boundingRect(mask);
+  c.labels = cv::Mat::zeros(mask.size(), CV_32S);
+  if (box.empty()) {
+    c.area.assign(1, 0);  // the background alone
+    return c;
+  }
+  const int x0 = box.x & ~1, y0 = box.y & ~1;
+  const cv::Rect roi(x0, y0, box.x + box.width - x0, box.y + box.height - y0);
+  cv::Mat part = c.labels(roi);
+  const cv::Mat set_part = mask(roi);
+  const int n = cv::connectedComponents(set_part, part, 8, CV_32S);
+  THROW_CHECK(part.data == c.labels.ptr(roi.y, roi.x));  // written in place
   c.area.assign(static_cast<std::size_t>(n), 0);
   // A pixel is labelled where the mask is set: the mask's bytes are read,
   // eight at a time over its empty stretches (most of a patch), and a
   // label only under a set byte.
   int* area = c.area.data();
-  for (int r = 0; r < c.labels.rows; ++r) {
-    const int* row = c.labels.ptr<int>(r);
-    const std::uint8_t* set = mask.ptr<std::uint8_t>(r);
-    const int cols = c.labels.cols;
+  for (int r = 0; r < part.rows; ++r) {
+    const int* row = part.ptr<int>(r);
+    const std::uint8_t* set = set_part.ptr<std::uint8_t>(r);
+    const int cols = part.cols;
     int col = 0;
     while (col < cols) {
       if (col + 8 <= cols) {

@@ -83,6 +83,33 @@ TEST(LabelComponents, AreasAreOpenCvsOnScatteredMasksOfAnyWidthAndStride) {
   }
 }
 
+TEST(LabelComponents, LabelsAreOpenCvsOnTheWholeMaskWhereverTheInkLies) {
+  // Blobs and specks at odd and even offsets in a mostly empty mask, as a
+  // patch's: the labels, their numbers included, those of the whole mask.
+  std::uniform_int_distribution<int> offset(0, 150), size(1, 60), count(0, 6);
+  std::bernoulli_distribution set(0.3);
+  for (int trial = 0; trial < 200; ++trial) {
+    cv::Mat mask(480, 310, CV_8U, cv::Scalar(0));  // a patch's size
+    const int x0 = offset(test::Rng()), y0 = offset(test::Rng());
+    const int w = size(test::Rng()), h = size(test::Rng());
+    for (int r = y0; r < y0 + h; ++r) {
+      for (int c = x0; c < x0 + w; ++c) mask.at<std::uint8_t>(r, c) = set(test::Rng()) ? 255 : 0;
+    }
+    for (int k = count(test::Rng()); k > 0; --k) {
+      cv::circle(mask, cv::Point(offset(test::Rng()) * 2, offset(test::Rng()) * 2), size(test::Rng()) / 5,
+                 cv::Scalar(255), cv::FILLED);
+    }
+    const Components c = LabelComponents(mask);
+    cv::Mat labels;
+    const int n = cv::connectedComponents(mask, labels, 8, CV_32S);
+    ASSERT_EQ(c.count(), n) << trial;
+    EXPECT_EQ(cv::countNonZero(c.labels != labels), 0) << trial;
+  }
+  const Components empty = LabelComponents(cv::Mat(9, 9, CV_8U, cv::Scalar(0)));
+  EXPECT_EQ(empty.count(), 1);
+  EXPECT_EQ(cv::countNonZero(empty.labels), 0);
+}
+
 TEST(RoundToNearest, IsLround) {
   std::uniform_real_distribution<double> u(-1000.0, 1000.0);
   for (int trial = 0; trial < 20000; ++trial) {
