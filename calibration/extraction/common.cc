@@ -7,6 +7,12 @@
 
 #include <opencv2/imgproc.hpp>
 
+#include "datasets/error.h"
+
+#if defined(__SSE2__)
+#include <emmintrin.h>
+#endif
+
 namespace brushlab::extraction {
 
 double OtsuThreshold(const std::vector<float>& values, double lo, double hi) {
@@ -15,11 +21,27 @@ double OtsuThreshold(const std::vector<float>& values, double lo, double hi) {
 
 double OtsuThreshold(const float* values, std::size_t n, double lo, double hi) {
   constexpr int kLast = kOtsuBins - 1;
-  std::vector<double> hist(kOtsuBins, 0.0);
-  for (std::size_t k = 0; k < n; ++k) {
-    const int b = std::clamp(static_cast<int>((values[k] - lo) / (hi - lo) * kLast), 0, kLast);
-    hist[static_cast<std::size_t>(b)] += 1.0;
+  // Counted as integers (a double's sum of ones is exact: the same
+  // histogram), two values' bins at a time where SSE2 is (the division is
+  // most of the loop: per lane the same double arithmetic and truncation).
+  std::vector<std::int64_t> count(kOtsuBins, 0);
+  const double range = hi - lo;
+  std::size_t k = 0;
+#if defined(__SSE2__)
+  const __m128d lo2 = _mm_set1_pd(lo), range2 = _mm_set1_pd(range), last2 = _mm_set1_pd(kLast);
+  for (; k + 2 <= n; k += 2) {
+    const __m128d v = _mm_cvtps_pd(_mm_castsi128_ps(_mm_loadl_epi64(reinterpret_cast<const __m128i*>(values + k))));
+    const __m128i b = _mm_cvttpd_epi32(_mm_mul_pd(_mm_div_pd(_mm_sub_pd(v, lo2), range2), last2));
+    ++count[static_cast<std::size_t>(std::clamp(_mm_cvtsi128_si32(b), 0, kLast))];
+    ++count[static_cast<std::size_t>(std::clamp(_mm_cvtsi128_si32(_mm_shuffle_epi32(b, 1)), 0, kLast))];
   }
+#endif
+  for (; k < n; ++k) {
+    const int b = std::clamp(static_cast<int>((values[k] - lo) / range * kLast), 0, kLast);
+    ++count[static_cast<std::size_t>(b)];
+  }
+  std::vector<double> hist(kOtsuBins);
+  for (int i = 0; i < kOtsuBins; ++i) hist[static_cast<std::size_t>(i)] = static_cast<double>(count[static_cast<std::size_t>(i)]);
   double total = 0, sum = 0;
   for (int i = 0; i < kOtsuBins; ++i) {
     total += hist[i];
@@ -45,16 +67,31 @@ double OtsuThreshold(const float* values, std::size_t n, double lo, double hi) {
 
 Components LabelComponents(const cv::Mat& mask) {
   Components c;
-  const int n = cv::connectedComponents(mask, c.labels, 8, CV_32S);
+  // Labelled over the set pixels' box alone (a patch's masks are mostly
+  // empty), its corner moved to even coordinates: OpenCV numbers the
+  // components in the order its 2 x 2 blocks first meet them, and the
+  // blocks stay those of the whole mask, so the labels are the same.
+  const cv::Rect box = cv::boundingRect(mask);
+  c.labels = cv::Mat::zeros(mask.size(), CV_32S);
+  if (box.empty()) {
+    c.area.assign(1, 0);  // the background alone
+    return c;
+  }
+  const int x0 = box.x & ~1, y0 = box.y & ~1;
+  const cv::Rect roi(x0, y0, box.x + box.width - x0, box.y + box.height - y0);
+  cv::Mat part = c.labels(roi);
+  const cv::Mat set_part = mask(roi);
+  const int n = cv::connectedComponents(set_part, part, 8, CV_32S);
+  THROW_CHECK(part.data == c.labels.ptr(roi.y, roi.x));  // written in place
   c.area.assign(static_cast<std::size_t>(n), 0);
   // A pixel is labelled where the mask is set: the mask's bytes are read,
   // eight at a time over its empty stretches (most of a patch), and a
   // label only under a set byte.
   int* area = c.area.data();
-  for (int r = 0; r < c.labels.rows; ++r) {
-    const int* row = c.labels.ptr<int>(r);
-    const std::uint8_t* set = mask.ptr<std::uint8_t>(r);
-    const int cols = c.labels.cols;
+  for (int r = 0; r < part.rows; ++r) {
+    const int* row = part.ptr<int>(r);
+    const std::uint8_t* set = set_part.ptr<std::uint8_t>(r);
+    const int cols = part.cols;
     int col = 0;
     while (col < cols) {
       if (col + 8 <= cols) {
@@ -76,10 +113,15 @@ std::vector<cv::Point> RowEnds(const cv::Mat& mask) {
   std::vector<cv::Point> ends;
   for (int r = 0; r < mask.rows; ++r) {
     const std::uint8_t* row = mask.ptr<std::uint8_t>(r);
+    const int cols = mask.cols;
+    // Over empty stretches eight bytes at a time, from either end.
     int first = 0;
-    while (first < mask.cols && row[first] == 0) ++first;
-    if (first == mask.cols) continue;
-    int last = mask.cols - 1;
+    std::uint64_t word;
+    while (first + 8 <= cols && (std::memcpy(&word, row + first, sizeof(word)), word == 0)) first += 8;
+    while (first < cols && row[first] == 0) ++first;
+    if (first == cols) continue;
+    int last = cols - 1;
+    while (last - 7 > first && (std::memcpy(&word, row + last - 7, sizeof(word)), word == 0)) last -= 8;
     while (row[last] == 0) --last;
     ends.emplace_back(first, r);
     if (last != first) ends.emplace_back(last, r);
