@@ -98,7 +98,7 @@ FootprintExtraction ExtractOne(const cv::Mat& image, const SheetHomography& h, c
 
   FootprintRegion region = FindDarkRegion(patch, body, blur, levels, o, &flags);
   if (flags.missing()) return flags.Close(std::move(e));
-  JoinBack(FindBackAlongRays(patch, body, sides, blur, levels, dwell, o.rays), body, &region);
+  JoinBack(FindBackAlongRays(patch, body, sides, blur, levels, dwell, o.rays), body, patch, o, &region, &flags);
 
   // The outline's tracing flags its own doubts apart: a model that explains
   // the pixels all round may answer them (refine_flagged).

@@ -128,11 +128,13 @@ BackRays FindBackAlongRays(const Patch& p, const StrokeBody& stroke_body, const 
     if (k > 0) j_end = from[k][j_end];
     if (j_end < 0) break;
   }
+  // Ray k found the back: its step lies on the body, clear of the edges.
+  const auto found = [&](int k) { return path[k] >= r_min && path[k] + w <= reach_of[k]; };
   // Accept only a back that stands out of the noise on the middle rays.
   double sum = 0;
   int counted = 0;
   for (int k = n_angles / kSideRayDivisor; k < n_angles - n_angles / kSideRayDivisor; ++k) {
-    if (path[k] >= r_min && path[k] + w <= reach_of[k]) {
+    if (found(k)) {
       sum += strength[k][path[k]];
       ++counted;
     }
@@ -140,16 +142,30 @@ BackRays FindBackAlongRays(const Patch& p, const StrokeBody& stroke_body, const 
   // The noise of a difference of two means of w pixels.
   const double step_noise = pixel_noise * std::sqrt(2.0 / w);
   if (!(counted > n_angles / kMinRayDivisor && sum / counted > o.min_back_snr * step_noise)) return out;
-  std::vector<cv::Point> polygon;
+  std::vector<cv::Point> polygon, within;
+  // Out to the back where a ray found it, to the body's edge (and beyond:
+  // the body bounds it) where the ray reached the edges' clearance first;
+  // then widened by the step's blur all round.
+  const int margin =
+      static_cast<int>(std::ceil(std::max(o.region_margin_mm * p.s, o.region_margin_blurs * blur.max_px)));
+  const double beyond_edges = n_radii + w + body.cols + body.rows;
   for (int k = 0; k < n_angles; ++k) {
     const double a = ray_angle(k);
     const double radius = std::min(path[k], reach_of[k]);
+    const double allowed = found(k) ? path[k] : beyond_edges;
     polygon.push_back(cv::Point(static_cast<int>(std::lround(cx + radius * std::cos(a))),
                                 static_cast<int>(std::lround(cy + radius * std::sin(a)))));
+    within.push_back(cv::Point(static_cast<int>(std::lround(cx + allowed * std::cos(a))),
+                               static_cast<int>(std::lround(cy + allowed * std::sin(a)))));
   }
   out.back = cv::Mat::zeros(body.size(), CV_8U);
   cv::fillPoly(out.back, std::vector<std::vector<cv::Point>>{polygon}, cv::Scalar(255));
   out.back.rowRange(r_wide, out.back.rows).setTo(255);
+  out.within = cv::Mat::zeros(body.size(), CV_8U);
+  cv::fillPoly(out.within, std::vector<std::vector<cv::Point>>{within}, cv::Scalar(255));
+  out.within.rowRange(r_wide, out.within.rows).setTo(255);
+  cv::dilate(out.within, out.within,
+             cv::getStructuringElement(cv::MORPH_ELLIPSE, cv::Size(2 * margin + 1, 2 * margin + 1)));
   for (const cv::Point& q : polygon) {
     const double v = p.V(q.y) - dwell.v_mm;
     if (!std::isfinite(out.v_tip_mm) || v < out.v_tip_mm) out.v_tip_mm = v;
@@ -157,10 +173,31 @@ BackRays FindBackAlongRays(const Patch& p, const StrokeBody& stroke_body, const 
   return out;
 }
 
-void JoinBack(const BackRays& rays, const StrokeBody& body, FootprintRegion* region) {
+namespace {
+
+// The region's rearmost row (-1 if empty).
+int RearmostRow(const cv::Mat& region) {
+  for (int r = 0; r < region.rows; ++r) {
+    if (cv::countNonZero(region.row(r)) > 0) return r;
+  }
+  return -1;
+}
+
+}  // namespace
+
+void JoinBack(const BackRays& rays, const StrokeBody& body, const Patch& p, const ExtractionOptions& options,
+              FootprintRegion* region, FlagCollector* flags) {
   region->v_tip_rays = rays.v_tip_mm;
   if (rays.back.empty()) return;
-  region->region = (rays.back | region->region) & body.body;
+  const int uncut_back = RearmostRow(region->region);
+  region->region = ((region->region & rays.within) | rays.back) & body.body;
+  const int cut_back = RearmostRow(region->region);
+  if (uncut_back < 0 || cut_back < 0) return;
+  const double cut_mm = (cut_back - uncut_back) / p.s;
+  if (cut_mm > options.checks.tip_rays_tolerance_mm) {
+    flags->Raise(kFlagIrregularOutline,
+                 "the dark region ran on " + Figure(cut_mm) + " mm behind the back the rays found, cut there");
+  }
 }
 
 }  // namespace brushlab::extraction

@@ -15,6 +15,7 @@
 
 #include "calibration/extraction/common.h"
 #include "calibration/extraction/dark_region.h"
+#include "calibration/extraction/flags.h"
 #include "calibration/extraction/levels.h"
 #include "calibration/extraction/patch.h"
 #include "calibration/extraction/reference_line.h"
@@ -26,6 +27,9 @@ namespace brushlab::extraction {
 struct BackRays {
   int r_wide = -1;           // the widest part's row (-1: the body never reaches its full width)
   cv::Mat back;              // CV_8U, the region ahead of the back; empty if no back stands out of the noise
+  cv::Mat within;            // CV_8U, where the footprint may reach: ahead of the back where the rays found
+                             // it (the whole ray on the others), widened by the step's blur
+                             // (options.region_margin_*); empty with `back`
   double v_tip_mm = kNaN;    // the back's furthest point, frame mm; NaN if none
 };
 
@@ -33,7 +37,21 @@ BackRays FindBackAlongRays(const Patch& patch, const StrokeBody& body, const Bod
                            const Levels& levels, const DwellPosition& dwell, const RayOptions& options);
 
 // The region joined with what the rays found ahead of the back (the dark
-// region reaches the sides where the rays stop short of the body's edges).
-void JoinBack(const BackRays& rays, const StrokeBody& body, FootprintRegion* region);
+// region reaches the sides where the rays stop short of the body's edges),
+// and cut where it runs on behind that back by more than the step's own
+// blur (rays.within): the back is an edge the rays found standing out of
+// the noise, and dark body behind it (the ink's slow unevenness, as deep
+// as the footprint's darkening) is body, not footprint. The cut makes the
+// outline follow the rays, so the checks can no longer weigh the region's
+// back against the rays' (options.checks.tip_rays_tolerance_mm): where the
+// cut takes more than that off the region's back, flags irregular_outline:
+// the rays alone then place the tip, and nothing independent of them says
+// they are right. Neither the centre line's darkening step (where the rays
+// took a fold of the ink inside the footprint for its back, that step is
+// often the same fold) nor the refinement's verdict (on a split tip barely
+// darker than the body it explained an outline run along the body's side)
+// is such a check, so the flag stands.
+void JoinBack(const BackRays& rays, const StrokeBody& body, const Patch& patch, const ExtractionOptions& options,
+              FootprintRegion* region, FlagCollector* flags);
 
 }  // namespace brushlab::extraction

@@ -2,8 +2,10 @@
 
 #include <algorithm>
 #include <cmath>
+#include <tuple>
 
 #include <gtest/gtest.h>
+#include <opencv2/core.hpp>
 
 #include "calibration/extraction/synthetic_patch.h"
 
@@ -31,6 +33,8 @@ TEST(FindBackAlongRays, TheWedgesBack) {
     ASSERT_FALSE(run.rays.back.empty()) << blur;
     EXPECT_NEAR(run.rays.v_tip_mm, d.v_tip_mm - run.dwell.v_mm, 0.3) << blur;
     EXPECT_EQ(run.region.v_tip_rays, run.rays.v_tip_mm);
+    // The region by level ends at the wedge's back: nothing to cut, no flag.
+    EXPECT_EQ(run.flags.bits() & kFlagIrregularOutline, 0u) << blur << ": " << run.flags.why();
   }
 }
 
@@ -49,6 +53,55 @@ TEST(FindBackAlongRays, NoBackWithoutAStep) {
   EXPECT_GT(rays.r_wide, 0);
   EXPECT_TRUE(rays.back.empty());
   EXPECT_TRUE(std::isnan(rays.v_tip_mm));
+}
+
+
+// The region's rearmost point, frame v (mm; the stages' dwell position).
+double RegionBack(const testing::StageRun& run) {
+  for (int r = 0; r < run.region.region.rows; ++r) {
+    if (cv::countNonZero(run.region.region.row(r)) > 0) return run.patch.V(r) - run.dwell.v_mm;
+  }
+  return kNaN;
+}
+
+TEST(JoinBack, CutsDarkBodyBehindTheBack) {
+  // The ink's slow unevenness behind the tip: the body darkening towards
+  // it in shallow steps (none an edge: each under half the footprint's),
+  // darker than the region's level, and the footprint drawn over it. The
+  // region by level runs on into it through the tip; the rays find the
+  // wedge's back.
+  for (const double blur : {0.8, 2.0}) {
+    SyntheticStroke d;
+    d.blur_px = blur;
+    d.noise = 0.005;
+    const double step = d.body_level - d.dwell_level;
+    const double front = d.v_tip_mm + 0.3;
+    for (const auto& [half_width, length, darkening] :
+         {std::tuple{1.3, 2.6, 0.3}, std::tuple{1.0, 2.3, 0.45}, std::tuple{0.7, 2.0, 0.6}}) {
+      d.others.push_back({{{d.body_u_mm - half_width, d.v_tip_mm - length},
+                           {d.body_u_mm + half_width, d.v_tip_mm - length},
+                           {d.body_u_mm + half_width, front},
+                           {d.body_u_mm - half_width, front}},
+                          d.body_level - darkening * step});
+    }
+    d.others.push_back({d.Footprint(), d.dwell_level});
+    ExtractionOptions uncut;
+    uncut.rays.region_margin_mm = 100.0;
+    const testing::StageRun leaking = RunStages(d, Stage::kRegion, uncut);
+    ASSERT_FALSE(leaking.flags.missing()) << leaking.flags.why();
+    const double v_tip = d.v_tip_mm - leaking.dwell.v_mm;
+    // The drawn patch does leak into the region by level...
+    ASSERT_LT(RegionBack(leaking), v_tip - 1.0) << blur;
+    // ...and the back the rays found cuts it.
+    const testing::StageRun run = RunStages(d, Stage::kRegion);
+    ASSERT_FALSE(run.flags.missing()) << run.flags.why();
+    ASSERT_FALSE(run.rays.back.empty()) << blur;
+    EXPECT_NEAR(run.rays.v_tip_mm, v_tip, 0.3) << blur;
+    EXPECT_GT(RegionBack(run), v_tip - 0.5) << blur;
+    // Nothing independent of the rays says their back is right: the cut is
+    // flagged.
+    EXPECT_EQ(run.flags.bits(), kFlagIrregularOutline) << run.flags.why();
+  }
 }
 
 }  // namespace

@@ -115,6 +115,8 @@ void RayOptions::Check() const {
   Positive(max_jump_mm, "rays.max_jump_mm");
   NonNegative(smoothness, "rays.smoothness");
   Positive(min_back_snr, "rays.min_back_snr");
+  NonNegative(region_margin_mm, "rays.region_margin_mm");
+  NonNegative(region_margin_blurs, "rays.region_margin_blurs");
 }
 
 void OutlineOptions::Check() const {

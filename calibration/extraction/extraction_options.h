@@ -214,6 +214,11 @@ struct RayOptions {
   double smoothness = 0.05;
   // Its mean step on the middle rays at least this many noises of a step.
   double min_back_snr = 4.0;
+  // The dark region reaches at most max(mm, blurs x blur) behind the back
+  // the rays found (a blurred step's region by level runs on past its
+  // middle by about a blur; the outline's edges, not the region, place it).
+  double region_margin_mm = 0.2;
+  double region_margin_blurs = 2.0;
 
   void Check() const;
 };

@@ -36,6 +36,7 @@ TEST(ExtractionOptions, CheckNamesTheOptionItRefuses) {
   refused([](ExtractionOptions& o) { o.levels.tip_step_peak_fraction = 1.5; }, "levels.tip_step_peak_fraction");
   refused([](ExtractionOptions& o) { o.dark.other_step_far_mm = 0.1; }, "dark.other_step_far_mm");
   refused([](ExtractionOptions& o) { o.rays.count = 3; }, "rays.count");
+  refused([](ExtractionOptions& o) { o.rays.region_margin_blurs = -1; }, "rays.region_margin_blurs");
   refused([](ExtractionOptions& o) { o.outline.min_points = 4; }, "outline.min_points");
   refused([](ExtractionOptions& o) { o.outline.refit_max_turn_cosine = 1.0; }, "outline.refit_max_turn_cosine");
   refused([](ExtractionOptions& o) { o.tip.row_step_px = 0; }, "tip.row_step_px");
