@@ -61,45 +61,12 @@ FootprintExtraction Unmeasured(const PlannedStroke& stroke) {
   return e;
 }
 
-// The extraction of one stroke, stage by stage (calibration/extraction/).
-// Each stage raises its flags through `flags`; a stage that cannot go on
-// marks the footprint missing, and what the stages measured until then
-// stays in the result.
-FootprintExtraction ExtractOne(const cv::Mat& image, const SheetHomography& h, const PlannedStroke& stroke,
-                               double reference_offset_mm, double reference_length_mm, const ExtractionOptions& o,
-                               StrokeTiming* timing) {
-  const double start = ThreadCpuSeconds();
-  FootprintExtraction e = Unmeasured(stroke);
-  FlagCollector flags;
-
-  const Patch patch = SamplePatch(image, h, stroke, reference_offset_mm, reference_length_mm, o, &flags);
-  timing->patches_s += ThreadCpuSeconds() - start;
-  if (flags.missing()) return flags.Close(std::move(e));
-  const StrokeBody body = SegmentStroke(patch, stroke, o.body, &flags);
-  if (flags.missing()) return flags.Close(std::move(e));
-  const BodySides sides = FindBodySides(patch, body, stroke, o.body, &flags);
-  if (flags.missing()) return flags.Close(std::move(e));
-
-  const ReferenceLine line = FindReferenceLine(patch, body, reference_offset_mm, reference_length_mm, o.reference);
-  const DwellPosition dwell = PlaceDwell(stroke, sides, line, o, &flags);
-  e.offset_across_mm = dwell.u_origin_mm;
-  e.body_centre_offset_mm = dwell.u_path_mm;
-  e.offset_along_mm = dwell.v_mm;
-  e.reference_end_offset_across_mm = dwell.reference_end_offset_across_mm;
-  e.reference_along_mm = line.v_mm;
-  e.dwell_x_mm = dwell.x_mm;
-  e.dwell_y_mm = dwell.y_mm;
-
-  const Blur blur = MeasureBlur(patch, sides, o.body, &flags);
-  if (flags.missing()) return flags.Close(std::move(e));
-  const Levels levels = MeasureLevels(patch, body, sides, blur, o, &flags);
-  e.contrast_snr = levels.contrast_snr;
-  if (flags.missing()) return flags.Close(std::move(e));
-
-  FootprintRegion region = FindDarkRegion(patch, body, blur, levels, o, &flags);
-  if (flags.missing()) return flags.Close(std::move(e));
-  JoinBack(FindBackAlongRays(patch, body, sides, blur, levels, dwell, o.rays), body, patch, o, &region, &flags);
-
+// The stages from the region on: outline, tip and bottom (refined where
+// the tracing was flagged and a model explains it), checks and quality.
+FootprintExtraction FinishFootprint(const Patch& patch, const StrokeBody& body, const BodySides& sides, const Blur& blur,
+                                    const Levels& levels, const DwellPosition& dwell, const FootprintRegion& region,
+                                    const ExtractionOptions& o, FlagCollector flags, FootprintExtraction e,
+                                    StrokeTiming* timing) {
   // The outline's tracing flags its own doubts apart: a model that explains
   // the pixels all round may answer them (refine_flagged).
   FlagCollector trace;
@@ -146,6 +113,57 @@ FootprintExtraction ExtractOne(const cv::Mat& image, const SheetHomography& h, c
   e.found = true;
   e.quality = FootprintQuality(levels, dwell, outline, o);
   return flags.Close(std::move(e));
+}
+
+// The extraction of one stroke, stage by stage (calibration/extraction/).
+// Each stage raises its flags through `flags`; a stage that cannot go on
+// marks the footprint missing, and what the stages measured until then
+// stays in the result.
+FootprintExtraction ExtractOne(const cv::Mat& image, const SheetHomography& h, const PlannedStroke& stroke,
+                               double reference_offset_mm, double reference_length_mm, const ExtractionOptions& o,
+                               StrokeTiming* timing) {
+  const double start = ThreadCpuSeconds();
+  FootprintExtraction e = Unmeasured(stroke);
+  FlagCollector flags;
+
+  const Patch patch = SamplePatch(image, h, stroke, reference_offset_mm, reference_length_mm, o, &flags);
+  timing->patches_s += ThreadCpuSeconds() - start;
+  if (flags.missing()) return flags.Close(std::move(e));
+  const StrokeBody body = SegmentStroke(patch, stroke, o.body, &flags);
+  if (flags.missing()) return flags.Close(std::move(e));
+  const BodySides sides = FindBodySides(patch, body, stroke, o.body, &flags);
+  if (flags.missing()) return flags.Close(std::move(e));
+
+  const ReferenceLine line = FindReferenceLine(patch, body, reference_offset_mm, reference_length_mm, o.reference);
+  const DwellPosition dwell = PlaceDwell(stroke, sides, line, o, &flags);
+  e.offset_across_mm = dwell.u_origin_mm;
+  e.body_centre_offset_mm = dwell.u_path_mm;
+  e.offset_along_mm = dwell.v_mm;
+  e.reference_end_offset_across_mm = dwell.reference_end_offset_across_mm;
+  e.reference_along_mm = line.v_mm;
+  e.dwell_x_mm = dwell.x_mm;
+  e.dwell_y_mm = dwell.y_mm;
+
+  const Blur blur = MeasureBlur(patch, sides, o.body, &flags);
+  if (flags.missing()) return flags.Close(std::move(e));
+  const Levels levels = MeasureLevels(patch, body, sides, blur, o, &flags);
+  e.contrast_snr = levels.contrast_snr;
+  if (flags.missing()) return flags.Close(std::move(e));
+
+  FootprintRegion region = FindDarkRegion(patch, body, blur, levels, o, &flags);
+  if (flags.missing()) return flags.Close(std::move(e));
+  const BackRays rays = FindBackAlongRays(patch, body, sides, blur, levels, dwell, o.rays);
+  FootprintRegion joined = region;
+  JoinBack(rays, body, &joined);
+  FootprintExtraction uncut = FinishFootprint(patch, body, sides, blur, levels, dwell, joined, o, flags, e, timing);
+  if (uncut.found) return uncut;
+  // Refused: where the dark region ran on behind the back the rays found
+  // (dark, uneven body behind a faded tip), the footprint ahead of that
+  // back, flagged.
+  FlagCollector cut_flags = flags;
+  if (!CutAtBack(rays, body, patch, uncut.why, &region, &cut_flags)) return uncut;
+  FootprintExtraction cut = FinishFootprint(patch, body, sides, blur, levels, dwell, region, o, cut_flags, e, timing);
+  return cut.found ? cut : uncut;
 }
 
 }  // namespace

@@ -173,31 +173,28 @@ BackRays FindBackAlongRays(const Patch& p, const StrokeBody& stroke_body, const 
   return out;
 }
 
-namespace {
-
-// The region's rearmost row (-1 if empty).
-int RearmostRow(const cv::Mat& region) {
-  for (int r = 0; r < region.rows; ++r) {
-    if (cv::countNonZero(region.row(r)) > 0) return r;
-  }
-  return -1;
-}
-
-}  // namespace
-
-void JoinBack(const BackRays& rays, const StrokeBody& body, const Patch& p, const ExtractionOptions& options,
-              FootprintRegion* region, FlagCollector* flags) {
+void JoinBack(const BackRays& rays, const StrokeBody& body, FootprintRegion* region) {
   region->v_tip_rays = rays.v_tip_mm;
   if (rays.back.empty()) return;
-  const int uncut_back = RearmostRow(region->region);
+  region->region = (rays.back | region->region) & body.body;
+}
+
+bool CutAtBack(const BackRays& rays, const StrokeBody& body, const Patch& p, const std::string& refused_why,
+               FootprintRegion* region, FlagCollector* flags) {
+  region->v_tip_rays = rays.v_tip_mm;
+  if (rays.back.empty()) return false;
+  const cv::Mat removed = region->region & ~rays.within & body.body;
+  if (cv::countNonZero(removed) == 0) return false;
   region->region = ((region->region & rays.within) | rays.back) & body.body;
-  const int cut_back = RearmostRow(region->region);
-  if (uncut_back < 0 || cut_back < 0) return;
-  const double cut_mm = (cut_back - uncut_back) / p.s;
-  if (cut_mm > options.checks.tip_rays_tolerance_mm) {
-    flags->Raise(kFlagIrregularOutline,
-                 "the dark region ran on " + Figure(cut_mm) + " mm behind the back the rays found, cut there");
-  }
+  // How far the region ran on beyond what is kept: the cut part's furthest
+  // pixel from the kept region.
+  cv::Mat from_kept;
+  cv::distanceTransform(~region->region, from_kept, cv::DIST_L2, cv::DIST_MASK_PRECISE);
+  double farthest_px = 0;
+  cv::minMaxLoc(from_kept, nullptr, &farthest_px, nullptr, nullptr, removed);
+  flags->Raise(kFlagIrregularOutline, "refused with the whole dark region (" + refused_why + "); the region ran on " +
+                                          Figure(farthest_px / p.s) + " mm beyond the back the rays found, cut there");
+  return true;
 }
 
 }  // namespace brushlab::extraction

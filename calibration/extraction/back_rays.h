@@ -11,6 +11,8 @@
 // stands out of the body the ink's slow unevenness is as deep as the
 // footprint's darkening, and the dark region then stops short or leaks.
 
+#include <string>
+
 #include <opencv2/core.hpp>
 
 #include "calibration/extraction/common.h"
@@ -37,21 +39,23 @@ BackRays FindBackAlongRays(const Patch& patch, const StrokeBody& body, const Bod
                            const Levels& levels, const DwellPosition& dwell, const RayOptions& options);
 
 // The region joined with what the rays found ahead of the back (the dark
-// region reaches the sides where the rays stop short of the body's edges),
-// and cut where it runs on behind that back by more than the step's own
-// blur (rays.within): the back is an edge the rays found standing out of
-// the noise, and dark body behind it (the ink's slow unevenness, as deep
-// as the footprint's darkening) is body, not footprint. The cut makes the
-// outline follow the rays, so the checks can no longer weigh the region's
-// back against the rays' (options.checks.tip_rays_tolerance_mm): where the
-// cut takes more than that off the region's back, flags irregular_outline:
-// the rays alone then place the tip, and nothing independent of them says
-// they are right. Neither the centre line's darkening step (where the rays
-// took a fold of the ink inside the footprint for its back, that step is
-// often the same fold) nor the refinement's verdict (on a split tip barely
-// darker than the body it explained an outline run along the body's side)
-// is such a check, so the flag stands.
-void JoinBack(const BackRays& rays, const StrokeBody& body, const Patch& patch, const ExtractionOptions& options,
-              FootprintRegion* region, FlagCollector* flags);
+// region reaches the sides where the rays stop short of the body's edges).
+void JoinBack(const BackRays& rays, const StrokeBody& body, FootprintRegion* region);
+
+// The region (not yet joined) cut where it runs on behind the rays' back by
+// more than the step's own blur (rays.within), then joined with it: dark,
+// uneven body behind a faded tip (the ink's slow unevenness, as deep as the
+// footprint's darkening) is body, not footprint. Only for a footprint the
+// whole region gave none (`refused_why`: its reasons), and always flagged
+// irregular_outline: the rays alone then place the tip, and nothing
+// independent of them says they are right. Neither the centre line's
+// darkening step (where the rays took a fold of the ink inside the
+// footprint for its back, that step is often the same fold) nor the
+// refinement's verdict (on a split tip barely darker than the body it
+// explained an outline run along the body's side) is such a check; and on
+// blurred photos the region by level runs 0.3-1.5 mm past the rays' back
+// on accurate footprints too. False (nothing changed) if nothing was cut.
+bool CutAtBack(const BackRays& rays, const StrokeBody& body, const Patch& patch, const std::string& refused_why,
+               FootprintRegion* region, FlagCollector* flags);
 
 }  // namespace brushlab::extraction

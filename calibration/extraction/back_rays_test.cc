@@ -33,8 +33,6 @@ TEST(FindBackAlongRays, TheWedgesBack) {
     ASSERT_FALSE(run.rays.back.empty()) << blur;
     EXPECT_NEAR(run.rays.v_tip_mm, d.v_tip_mm - run.dwell.v_mm, 0.3) << blur;
     EXPECT_EQ(run.region.v_tip_rays, run.rays.v_tip_mm);
-    // The region by level ends at the wedge's back: nothing to cut, no flag.
-    EXPECT_EQ(run.flags.bits() & kFlagIrregularOutline, 0u) << blur << ": " << run.flags.why();
   }
 }
 
@@ -55,7 +53,6 @@ TEST(FindBackAlongRays, NoBackWithoutAStep) {
   EXPECT_TRUE(std::isnan(rays.v_tip_mm));
 }
 
-
 // The region's rearmost point, frame v (mm; the stages' dwell position).
 double RegionBack(const testing::StageRun& run) {
   for (int r = 0; r < run.region.region.rows; ++r) {
@@ -64,7 +61,7 @@ double RegionBack(const testing::StageRun& run) {
   return kNaN;
 }
 
-TEST(JoinBack, CutsDarkBodyBehindTheBack) {
+TEST(CutAtBack, CutsDarkBodyBehindTheBack) {
   // The ink's slow unevenness behind the tip: the body darkening towards
   // it in shallow steps (none an edge: each under half the footprint's),
   // darker than the region's level, and the footprint drawn over it. The
@@ -85,22 +82,22 @@ TEST(JoinBack, CutsDarkBodyBehindTheBack) {
                           d.body_level - darkening * step});
     }
     d.others.push_back({d.Footprint(), d.dwell_level});
-    ExtractionOptions uncut;
-    uncut.rays.region_margin_mm = 100.0;
-    const testing::StageRun leaking = RunStages(d, Stage::kRegion, uncut);
-    ASSERT_FALSE(leaking.flags.missing()) << leaking.flags.why();
-    const double v_tip = d.v_tip_mm - leaking.dwell.v_mm;
-    // The drawn patch does leak into the region by level...
-    ASSERT_LT(RegionBack(leaking), v_tip - 1.0) << blur;
-    // ...and the back the rays found cuts it.
     const testing::StageRun run = RunStages(d, Stage::kRegion);
     ASSERT_FALSE(run.flags.missing()) << run.flags.why();
+    const double v_tip = d.v_tip_mm - run.dwell.v_mm;
+    // The drawn patch does leak into the region by level...
+    ASSERT_LT(RegionBack(run), v_tip - 1.0) << blur;
     ASSERT_FALSE(run.rays.back.empty()) << blur;
     EXPECT_NEAR(run.rays.v_tip_mm, v_tip, 0.3) << blur;
-    EXPECT_GT(RegionBack(run), v_tip - 0.5) << blur;
-    // Nothing independent of the rays says their back is right: the cut is
-    // flagged.
-    EXPECT_EQ(run.flags.bits(), kFlagIrregularOutline) << run.flags.why();
+    // ...and the back the rays found cuts it, flagged: nothing independent
+    // of the rays says their back is right.
+    FlagCollector flags;
+    FootprintRegion region = FindDarkRegion(run.patch, run.body, run.blur, run.levels, ExtractionOptions(), &flags);
+    ASSERT_TRUE(CutAtBack(run.rays, run.body, run.patch, "refused", &region, &flags));
+    testing::StageRun cut = run;
+    cut.region = region;
+    EXPECT_GT(RegionBack(cut), v_tip - 0.5) << blur;
+    EXPECT_EQ(flags.bits(), kFlagIrregularOutline) << flags.why();
   }
 }
 

@@ -136,7 +136,7 @@ StageRun RunStages(const SyntheticStroke& d, Stage last, const ExtractionOptions
   run.region = FindDarkRegion(run.patch, run.body, run.blur, run.levels, o, &flags);
   if (flags.missing()) return run;
   run.rays = FindBackAlongRays(run.patch, run.body, run.sides, run.blur, run.levels, run.dwell, o.rays);
-  JoinBack(run.rays, run.body, run.patch, o, &run.region, &flags);
+  JoinBack(run.rays, run.body, &run.region);
   if (last == Stage::kRegion) return run;
   run.outline = TraceOutline(run.patch, run.sides, run.blur, run.levels, run.dwell, run.region, o, &flags);
   if (flags.missing() || last == Stage::kOutline) return run;
