@@ -11,10 +11,13 @@
 // stands out of the body the ink's slow unevenness is as deep as the
 // footprint's darkening, and the dark region then stops short or leaks.
 
+#include <string>
+
 #include <opencv2/core.hpp>
 
 #include "calibration/extraction/common.h"
 #include "calibration/extraction/dark_region.h"
+#include "calibration/extraction/flags.h"
 #include "calibration/extraction/levels.h"
 #include "calibration/extraction/patch.h"
 #include "calibration/extraction/reference_line.h"
@@ -26,6 +29,9 @@ namespace brushlab::extraction {
 struct BackRays {
   int r_wide = -1;           // the widest part's row (-1: the body never reaches its full width)
   cv::Mat back;              // CV_8U, the region ahead of the back; empty if no back stands out of the noise
+  cv::Mat within;            // CV_8U, where the footprint may reach: ahead of the back where the rays found
+                             // it (the whole ray on the others), widened by the step's blur
+                             // (options.region_margin_*); empty with `back`
   double v_tip_mm = kNaN;    // the back's furthest point, frame mm; NaN if none
 };
 
@@ -35,5 +41,21 @@ BackRays FindBackAlongRays(const Patch& patch, const StrokeBody& body, const Bod
 // The region joined with what the rays found ahead of the back (the dark
 // region reaches the sides where the rays stop short of the body's edges).
 void JoinBack(const BackRays& rays, const StrokeBody& body, FootprintRegion* region);
+
+// The region (not yet joined) cut where it runs on behind the rays' back by
+// more than the step's own blur (rays.within), then joined with it: dark,
+// uneven body behind a faded tip (the ink's slow unevenness, as deep as the
+// footprint's darkening) is body, not footprint. Only for a footprint the
+// whole region gave none (`refused_why`: its reasons), and always flagged
+// irregular_outline: the rays alone then place the tip, and nothing
+// independent of them says they are right. Neither the centre line's
+// darkening step (where the rays took a fold of the ink inside the
+// footprint for its back, that step is often the same fold) nor the
+// refinement's verdict (on a split tip barely darker than the body it
+// explained an outline run along the body's side) is such a check; and on
+// blurred photos the region by level runs 0.3-1.5 mm past the rays' back
+// on accurate footprints too. False (nothing changed) if nothing was cut.
+bool CutAtBack(const BackRays& rays, const StrokeBody& body, const Patch& patch, const std::string& refused_why,
+               FootprintRegion* region, FlagCollector* flags);
 
 }  // namespace brushlab::extraction

@@ -2,8 +2,10 @@
 
 #include <algorithm>
 #include <cmath>
+#include <tuple>
 
 #include <gtest/gtest.h>
+#include <opencv2/core.hpp>
 
 #include "calibration/extraction/synthetic_patch.h"
 
@@ -49,6 +51,54 @@ TEST(FindBackAlongRays, NoBackWithoutAStep) {
   EXPECT_GT(rays.r_wide, 0);
   EXPECT_TRUE(rays.back.empty());
   EXPECT_TRUE(std::isnan(rays.v_tip_mm));
+}
+
+// The region's rearmost point, frame v (mm; the stages' dwell position).
+double RegionBack(const testing::StageRun& run) {
+  for (int r = 0; r < run.region.region.rows; ++r) {
+    if (cv::countNonZero(run.region.region.row(r)) > 0) return run.patch.V(r) - run.dwell.v_mm;
+  }
+  return kNaN;
+}
+
+TEST(CutAtBack, CutsDarkBodyBehindTheBack) {
+  // The ink's slow unevenness behind the tip: the body darkening towards
+  // it in shallow steps (none an edge: each under half the footprint's),
+  // darker than the region's level, and the footprint drawn over it. The
+  // region by level runs on into it through the tip; the rays find the
+  // wedge's back.
+  for (const double blur : {0.8, 2.0}) {
+    SyntheticStroke d;
+    d.blur_px = blur;
+    d.noise = 0.005;
+    const double step = d.body_level - d.dwell_level;
+    const double front = d.v_tip_mm + 0.3;
+    for (const auto& [half_width, length, darkening] :
+         {std::tuple{1.3, 2.6, 0.3}, std::tuple{1.0, 2.3, 0.45}, std::tuple{0.7, 2.0, 0.6}}) {
+      d.others.push_back({{{d.body_u_mm - half_width, d.v_tip_mm - length},
+                           {d.body_u_mm + half_width, d.v_tip_mm - length},
+                           {d.body_u_mm + half_width, front},
+                           {d.body_u_mm - half_width, front}},
+                          d.body_level - darkening * step});
+    }
+    d.others.push_back({d.Footprint(), d.dwell_level});
+    const testing::StageRun run = RunStages(d, Stage::kRegion);
+    ASSERT_FALSE(run.flags.missing()) << run.flags.why();
+    const double v_tip = d.v_tip_mm - run.dwell.v_mm;
+    // The drawn patch does leak into the region by level...
+    ASSERT_LT(RegionBack(run), v_tip - 1.0) << blur;
+    ASSERT_FALSE(run.rays.back.empty()) << blur;
+    EXPECT_NEAR(run.rays.v_tip_mm, v_tip, 0.3) << blur;
+    // ...and the back the rays found cuts it, flagged: nothing independent
+    // of the rays says their back is right.
+    FlagCollector flags;
+    FootprintRegion region = FindDarkRegion(run.patch, run.body, run.blur, run.levels, ExtractionOptions(), &flags);
+    ASSERT_TRUE(CutAtBack(run.rays, run.body, run.patch, "refused", &region, &flags));
+    testing::StageRun cut = run;
+    cut.region = region;
+    EXPECT_GT(RegionBack(cut), v_tip - 0.5) << blur;
+    EXPECT_EQ(flags.bits(), kFlagIrregularOutline) << flags.why();
+  }
 }
 
 }  // namespace
