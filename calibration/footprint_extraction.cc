@@ -118,7 +118,8 @@ FootprintExtraction ExtractOne(const cv::Mat& image, const SheetHomography& h, c
     ExtractionOptions refining = o;
     refining.refine = true;
     FlagCollector refined_shaping;
-    FootprintShape refined = ShapeFootprint(patch, body, sides, blur, levels, dwell, outline.points, refining, &refined_shaping);
+    FootprintShape refined =
+        ShapeFootprint(patch, body, sides, blur, levels, dwell, outline.measured_points, refining, &refined_shaping);
     timing->refinement_s += ThreadCpuSeconds() - refine_start;
     ++timing->refined;
     if (refined.refined && refined.verdict.explains_outline && !refined_shaping.missing()) {

@@ -249,6 +249,14 @@ struct OutlineOptions {
   double paper_fraction = 0.5;
   // A band of body at least this many blurs wide shows its level.
   double min_band_blurs = 3.0;
+  // Where the band of body beside the footprint is narrower than that
+  // (behind the widest part, where the footprint's side leaves the body's
+  // tangentially), its profile does not show the footprint's own step:
+  // the fit matches the band's darkness, and an error in the body's level
+  // or side moves the edge by several times itself, mostly out onto the
+  // body's side. Those points are bridged by the cubic through the
+  // measured outline either side (BridgeUnresolved).
+  bool bridge_narrow_bands = true;
   // The refit along the gradient: where it turns from the hull's normal by
   // more than min_turn_deg (less is noise) and its cosine is at least
   // this (a turn over 60 degrees is another edge's); kept if the edge

@@ -25,6 +25,17 @@ constexpr double kEdgeWidthPerSigma = 2.563;
 // A gap's turn is read on the outline's direction over this many points
 // on either side.
 constexpr std::size_t kGapDirectionPoints = 3;
+// A bridge's cubic is fitted to the measured outline over half its chord
+// before and after it (a side that departs tangentially from the body's
+// is nearly a parabola over that span; longer, the front's turn enters),
+// with at least this many points each side (two determine a direction,
+// the others its noise).
+constexpr double kBridgeReachChords = 0.5;
+constexpr std::size_t kBridgeAnchorPoints = 4;
+// A bridge spans a smooth side's turn (a side leaving the body's
+// tangentially turns ~10 deg over the band's narrow stretch); a corner
+// (a split tip's notch, two footprints meeting) turns more: not bridged.
+constexpr double kBridgeMaxTurnDeg = 30.0;
 // The paper's reflectance once the lighting is divided out.
 constexpr double kPaper = 1.0;
 
@@ -261,6 +272,95 @@ Notches DeepestNotches(const std::vector<Point2>& outline, double max_tilt_deg) 
   return out;
 }
 
+std::vector<Point2> BridgeUnresolved(const std::vector<Point2>& outline, const std::vector<bool>& unresolved,
+                                     double spacing_mm, double reach_chords, std::size_t min_anchor_points) {
+  const std::size_t m = outline.size();
+  if (unresolved.size() != m || !(spacing_mm > 0) || !(reach_chords > 0)) return outline;
+  std::vector<std::size_t> measured;
+  for (std::size_t i = 0; i < m; ++i) {
+    if (!unresolved[i]) measured.push_back(i);
+  }
+  const std::size_t r = measured.size();
+  if (r == m || r < 2 * min_anchor_points + 2) return outline;
+  std::vector<Point2> out;
+  for (std::size_t j = 0; j < r; ++j) {
+    const std::size_t ia = measured[j], ib = measured[(j + 1) % r];
+    out.push_back(outline[ia]);
+    const std::size_t run = (ib + m - ia) % m;  // outline steps from a to b
+    if (run <= 1) continue;
+    const Point2& a = outline[ia];
+    const Point2& b = outline[ib];
+    const auto keep = [&] {
+      for (std::size_t k = 1; k < run; ++k) out.push_back(outline[(ia + k) % m]);
+    };
+    const double chord = std::hypot(b.u - a.u, b.v - a.v);
+    if (!(chord > kMinDirection)) {
+      keep();
+      continue;
+    }
+    // The chord's frame: x along it from a, y to its left.
+    const double cu = (b.u - a.u) / chord, cv = (b.v - a.v) / chord;
+    const auto x_of = [&](const Point2& q) { return (q.u - a.u) * cu + (q.v - a.v) * cv; };
+    const auto y_of = [&](const Point2& q) { return -(q.u - a.u) * cv + (q.v - a.v) * cu; };
+    // The measured points along the outline within reach before a and
+    // after b, each side's x going the chord's way (else the outline
+    // turns too much for a curve over the chord).
+    const double reach = reach_chords * chord;
+    std::vector<std::size_t> used;
+    std::size_t before = 0, after = 0, first = ia, last = ib;
+    bool monotone = true;
+    double last_x = kNaN;
+    for (std::size_t k = 0; k < r / 2; ++k) {
+      const Point2& q = outline[measured[(j + r - k) % r]];
+      const double x = x_of(q);
+      if (x < -reach) break;
+      if (std::isfinite(last_x) && !(x < last_x)) monotone = false;
+      last_x = x;
+      used.push_back(measured[(j + r - k) % r]);
+      first = measured[(j + r - k) % r];
+      ++before;
+    }
+    last_x = kNaN;
+    for (std::size_t k = 1; k <= r / 2; ++k) {
+      const Point2& q = outline[measured[(j + k) % r]];
+      const double x = x_of(q);
+      if (x > chord + reach) break;
+      if (std::isfinite(last_x) && !(x > last_x)) monotone = false;
+      last_x = x;
+      used.push_back(measured[(j + k) % r]);
+      last = measured[(j + k) % r];
+      ++after;
+    }
+    // y = c0 + c1 x + c2 x^2 + c3 x^3 by least squares (x over the chord).
+    cv::Matx44d ata = cv::Matx44d::zeros();
+    cv::Vec4d aty(0, 0, 0, 0);
+    for (std::size_t i : used) {
+      const double x = x_of(outline[i]) / chord, y = y_of(outline[i]);
+      const cv::Vec4d row(1, x, x * x, x * x * x);
+      ata += row * row.t();
+      aty += row * y;
+    }
+    // The outline's turn from before a to after b: a smooth side's, not a
+    // corner's.
+    const double turn = std::abs(std::remainder(
+        std::atan2(outline[last].v - b.v, outline[last].u - b.u) - std::atan2(a.v - outline[first].v, a.u - outline[first].u),
+        2 * std::numbers::pi));
+    cv::Vec4d c;
+    if (!monotone || turn > kBridgeMaxTurnDeg * std::numbers::pi / 180 || before < min_anchor_points || after < min_anchor_points ||
+        !cv::solve(ata, aty, c, cv::DECOMP_CHOLESKY)) {
+      keep();
+      continue;
+    }
+    const int pieces = std::max(1, static_cast<int>(std::lround(chord / spacing_mm)));
+    for (int k = 1; k < pieces; ++k) {
+      const double x = static_cast<double>(k) / pieces;
+      const double y = c[0] + c[1] * x + c[2] * x * x + c[3] * x * x * x;
+      out.push_back({a.u + x * chord * cu - y * cv, a.v + x * chord * cv + y * cu});
+    }
+  }
+  return out;
+}
+
 std::vector<Point2> SmoothOutline(const std::vector<Point2>& outline) {
   std::vector<Point2> smoothed(outline.size());
   const std::size_t m = outline.size();
@@ -304,11 +404,16 @@ Outline TraceOutline(const Patch& p, const BodySides& sides, const Blur& blur, c
     }
   }
   std::vector<Point2> outline;
+  std::vector<bool> unresolved;
   double width_sum = 0;
   int width_n = 0;
   for (const LocatedEdge& l : located) {
     if (!l.ok) continue;
     outline.push_back(l.at);
+    // The edge within a few blurs of the body's side: a band too narrow
+    // to show the footprint's step (or the two merged).
+    unresolved.push_back(o.bridge_narrow_bands && std::isfinite(l.outer) &&
+                         std::abs(l.outer - l.fit.edge) < o.min_band_blurs * l.blur);
     width_sum += kEdgeWidthPerSigma * l.blur / p.s;
     ++width_n;
   }
@@ -317,6 +422,10 @@ Outline TraceOutline(const Patch& p, const BodySides& sides, const Blur& blur, c
     flags->Missing(kFlagIrregularOutline, "edges found at too few outline points");
     return out;
   }
+  // The edges as measured (the refinement starts from them: its model of
+  // the pixels measures the narrow bands itself) and bridged (the shape).
+  std::vector<Point2> measured = outline;
+  outline = BridgeUnresolved(outline, unresolved, o.spacing_mm, kBridgeReachChords, kBridgeAnchorPoints);
   // The tip's rounding (a blurred wedge, not a step: its profiles fail
   // the step fit) is the tip model's; the checks of the edges found leave
   // it out.
@@ -339,6 +448,9 @@ Outline TraceOutline(const Patch& p, const BodySides& sides, const Blur& blur, c
   outline = RemoveSpikes(std::move(outline), o);
   const double off_point_zone_v = Rearmost(outline)->v + tip_zone_mm;
   outline = RemoveOffPoints(std::move(outline), off_point_zone_v, o);
+  measured = RemoveSpikes(std::move(measured), o);
+  measured = RemoveOffPoints(std::move(measured), Rearmost(measured)->v + tip_zone_mm, o);
+  out.measured_points = SmoothOutline(measured);
   const std::vector<Point2> smoothed = SmoothOutline(outline);
   // A ragged outline (edges taken from another step here and there, as
   // where the footprint barely stands out of the body): the distance of

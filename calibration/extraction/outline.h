@@ -76,6 +76,9 @@ class EdgeLocator {
 
 struct Outline {
   std::vector<Point2> points;  // the smoothed outline, frame mm (closed)
+  // The same before its narrow bands were bridged (the measured edges
+  // alone, smoothed alike): where the refinement starts.
+  std::vector<Point2> measured_points;
   double edge_width_mm = 0.0;  // mean 10-90 % width of the edges located
   double edge_fraction = 0.0;  // of the hull points outside the tip's zone, those whose edge was located
   double roughness_mm = 0.0;   // robust RMS distance from the midpoint of the second neighbours
@@ -119,6 +122,18 @@ struct Notches {
   double other_mm = 0.0;
 };
 Notches DeepestNotches(const std::vector<Point2>& outline, double max_tilt_deg);
+
+// The closed outline with each run of `unresolved` points (their edge not
+// measured by their own profile) replaced by a curve through the measured
+// points either side: a cubic across the run's chord fitted by least
+// squares to the measured points within reach_chords x the chord before
+// and after it (at least min_anchor_points each side, going the chord's
+// way), one point every `spacing_mm`. A smooth outline's run is matched to
+// third order; a run whose neighbours turn back or turn more than a smooth
+// side does across it (a corner, a run over most of the outline) keeps its
+// points.
+std::vector<Point2> BridgeUnresolved(const std::vector<Point2>& outline, const std::vector<bool>& unresolved,
+                                     double spacing_mm, double reach_chords, std::size_t min_anchor_points);
 
 // (1, 2, 1) / 4 along the closed outline, against pixel noise.
 std::vector<Point2> SmoothOutline(const std::vector<Point2>& outline);

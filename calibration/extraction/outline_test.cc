@@ -96,6 +96,71 @@ TEST(OutlineCleanUp, ASpikeAndAPointOffTheOutlineGoSmoothingKeepsACircle) {
   for (const Point2& q : SmoothOutline(circle)) EXPECT_NEAR(std::hypot(q.u, q.v), 1.0, 3e-3);
 }
 
+// A footprint-like outline (an ellipse, 12 x 30 mm, points 0.06 mm apart)
+// whose side points over 4 mm were pulled 0.1 mm outwards: bridged, the
+// curve through the measured points either side lies on the ellipse.
+TEST(BridgeUnresolved, ARunPulledOutwardsIsBridgedOnTheTrueOutline) {
+  const double a = 6.0, b = 15.0;
+  const auto on = [&](double t) { return Point2{a * std::cos(t), b * std::sin(t)}; };
+  const auto off_ellipse = [&](const Point2& q) {
+    // Signed distance, to first order: (F - 1) / |grad F|, F = (u/a)^2 + (v/b)^2.
+    const double f = q.u * q.u / (a * a) + q.v * q.v / (b * b);
+    const double g = 2 * std::hypot(q.u / (a * a), q.v / (b * b));
+    return (f - 1) / g;
+  };
+  std::vector<Point2> outline;
+  std::vector<bool> unresolved;
+  const int n = 1200;
+  for (int i = 0; i < n; ++i) {
+    const double t = 2 * std::numbers::pi * i / n;
+    Point2 q = on(t);
+    // The run: on the side u > 0, v from -3 to 1 mm.
+    const bool run = q.u > 0 && q.v > -3.0 && q.v < 1.0;
+    if (run) q.u += 0.1;
+    outline.push_back(q);
+    unresolved.push_back(run);
+  }
+  const std::vector<Point2> bridged = BridgeUnresolved(outline, unresolved, 0.06, 0.5, 4);
+  int in_run = 0;
+  for (const Point2& q : bridged) {
+    EXPECT_NEAR(off_ellipse(q), 0.0, 2e-3) << q.u << " " << q.v;
+    if (q.u > 0 && q.v > -2.9 && q.v < 0.9) ++in_run;
+  }
+  // About one point every 0.06 mm across the 4 mm run.
+  EXPECT_NEAR(in_run, 3.8 / 0.06, 3);
+  // Nothing unresolved, or too little measured: unchanged.
+  const std::vector<bool> none(outline.size(), false);
+  EXPECT_EQ(BridgeUnresolved(outline, none, 0.06, 0.5, 4).size(), outline.size());
+  std::vector<bool> most(outline.size(), true);
+  for (int i = 0; i < 6; ++i) most[static_cast<std::size_t>(i)] = false;
+  const std::vector<Point2> kept = BridgeUnresolved(outline, most, 0.06, 0.5, 4);
+  ASSERT_EQ(kept.size(), outline.size());
+  for (std::size_t i = 0; i < kept.size(); ++i) EXPECT_EQ(kept[i].u, outline[i].u);
+}
+
+// A run at a corner (a square's, its sides' directions 90 deg apart
+// either side): no cubic over the chord follows the outline there; the
+// points stay.
+TEST(BridgeUnresolved, ARunRoundACornerKeepsItsPoints) {
+  std::vector<Point2> square;
+  std::vector<bool> unresolved;
+  for (int side = 0; side < 4; ++side) {
+    for (int i = 0; i < 100; ++i) {
+      const double t = -1.0 + 0.02 * i;
+      const Point2 q = side == 0 ? Point2{t, -1.0} : side == 1 ? Point2{1.0, t} : side == 2 ? Point2{-t, 1.0}
+                                                                                      : Point2{-1.0, -t};
+      square.push_back(q);
+      unresolved.push_back(std::abs(q.u - 1.0) < 0.5 && std::abs(q.v + 1.0) < 0.5);
+    }
+  }
+  const std::vector<Point2> bridged = BridgeUnresolved(square, unresolved, 0.02, 2.0, 4);
+  ASSERT_EQ(bridged.size(), square.size());
+  for (std::size_t i = 0; i < square.size(); ++i) {
+    EXPECT_EQ(bridged[i].u, square[i].u);
+    EXPECT_EQ(bridged[i].v, square[i].v);
+  }
+}
+
 TEST(DeepestConcavity, TheNotchOfTwoOverlappingDiscs) {
   // Two unit circles 1.6 apart: they cross at (0.8, +-0.6); the notch is
   // 1 - 0.6 = 0.4 deep below the hull's bridge.
