@@ -102,6 +102,10 @@ void AddCalibrateBenchmark(CLI::App* calibrate) {
                   "Keep the tracing's irregular_outline flags as they are (by default the flagged "
                   "outlines are refined by a model of their pixels, and given back where it "
                   "explains the whole outline).");
+  bench->add_flag("--bridge-narrow-bands", o.extraction.outline.bridge_narrow_bands,
+                  "Where the band of body beside a footprint is narrower than a few blurs "
+                  "(behind its widest part), bridge the outline there by a cubic through the "
+                  "outline measured either side, instead of the edge found in the band.");
   bench->add_flag("--tip-ink", o.extraction.tip.ink.enabled,
                   "Measure the ink along each tip's axis and flag a tip it goes on behind "
                   "(printed by --per-stroke as 'ink beyond').");

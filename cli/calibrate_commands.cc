@@ -129,6 +129,10 @@ void RegisterCalibrateCommands(CLI::App& app) {
                       "Keep the outline tracing's irregular_outline flags as they are (by default "
                       "a flagged outline is refined by a model of its pixels and given back where "
                       "the model explains it all round).");
+  calibrate->add_flag("--bridge-narrow-bands", args->options.extraction.outline.bridge_narrow_bands,
+                      "Where the band of body beside a footprint is narrower than a few blurs "
+                      "(behind its widest part), bridge the outline there by a cubic through the "
+                      "outline measured either side, instead of the edge found in the band.");
   calibrate->footer(
       "Examples:\n"
       "  brushlab calibrate s.h5 --sheet 0 --image sheet-0.jpg\n"

@@ -260,8 +260,12 @@ struct OutlineOptions {
   // the fit matches the band's darkness, and an error in the body's level
   // or side moves the edge by several times itself, mostly out onto the
   // body's side. Those points are bridged by the cubic through the
-  // measured outline either side (BridgeUnresolved).
-  bool bridge_narrow_bands = true;
+  // measured outline either side (BridgeUnresolved). Off by default: on
+  // the benchmark's families it lowers the outward bias there (paper,
+  // camera, soft), but one more footprint goes out silently wrong (mixed)
+  // and the fitted model's sideways offset, from vertices 3 and 7, moves
+  // (misplaced seed 13 within 0.035 mm of the brush's instead of 0.011).
+  bool bridge_narrow_bands = false;
   // The refit along the gradient: where it turns from the hull's normal by
   // more than min_turn_deg (less is noise) and its cosine is at least
   // this (a turn over 60 degrees is another edge's); kept if the edge
