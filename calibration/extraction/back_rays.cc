@@ -158,12 +158,15 @@ BackRays FindBackAlongRays(const Patch& p, const StrokeBody& stroke_body, const 
     within.push_back(cv::Point(static_cast<int>(std::lround(cx + allowed * std::cos(a))),
                                static_cast<int>(std::lround(cy + allowed * std::sin(a)))));
   }
-  out.back = cv::Mat::zeros(body.size(), CV_8U);
-  cv::fillPoly(out.back, std::vector<std::vector<cv::Point>>{polygon}, cv::Scalar(255));
-  out.back.rowRange(r_wide, out.back.rows).setTo(255);
-  out.within = cv::Mat::zeros(body.size(), CV_8U);
-  cv::fillPoly(out.within, std::vector<std::vector<cv::Point>>{within}, cv::Scalar(255));
-  out.within.rowRange(r_wide, out.within.rows).setTo(255);
+  // Each polygon filled, with every row from the widest on behind it.
+  const auto filled = [&](const std::vector<cv::Point>& outline) {
+    cv::Mat mask = cv::Mat::zeros(body.size(), CV_8U);
+    cv::fillPoly(mask, std::vector<std::vector<cv::Point>>{outline}, cv::Scalar(255));
+    mask.rowRange(r_wide, mask.rows).setTo(255);
+    return mask;
+  };
+  out.back = filled(polygon);
+  out.within = filled(within);
   cv::dilate(out.within, out.within,
              cv::getStructuringElement(cv::MORPH_ELLIPSE, cv::Size(2 * margin + 1, 2 * margin + 1)));
   for (const cv::Point& q : polygon) {

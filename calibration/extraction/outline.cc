@@ -423,9 +423,14 @@ Outline TraceOutline(const Patch& p, const BodySides& sides, const Blur& blur, c
     return out;
   }
   // The edges as measured (the refinement starts from them: its model of
-  // the pixels measures the narrow bands itself) and bridged (the shape).
-  std::vector<Point2> measured = outline;
-  outline = BridgeUnresolved(outline, unresolved, o.spacing_mm, kBridgeReachChords, kBridgeAnchorPoints);
+  // the pixels measures the narrow bands itself) and bridged (the shape);
+  // one and the same where no band was too narrow (or none is bridged).
+  const bool bridging = std::find(unresolved.begin(), unresolved.end(), true) != unresolved.end();
+  std::vector<Point2> measured;
+  if (bridging) {
+    measured = outline;
+    outline = BridgeUnresolved(outline, unresolved, o.spacing_mm, kBridgeReachChords, kBridgeAnchorPoints);
+  }
   // The tip's rounding (a blurred wedge, not a step: its profiles fail
   // the step fit) is the tip model's; the checks of the edges found leave
   // it out.
@@ -448,10 +453,14 @@ Outline TraceOutline(const Patch& p, const BodySides& sides, const Blur& blur, c
   outline = RemoveSpikes(std::move(outline), o);
   const double off_point_zone_v = Rearmost(outline)->v + tip_zone_mm;
   outline = RemoveOffPoints(std::move(outline), off_point_zone_v, o);
-  measured = RemoveSpikes(std::move(measured), o);
-  measured = RemoveOffPoints(std::move(measured), Rearmost(measured)->v + tip_zone_mm, o);
-  out.measured_points = SmoothOutline(measured);
   const std::vector<Point2> smoothed = SmoothOutline(outline);
+  if (bridging) {
+    measured = RemoveSpikes(std::move(measured), o);
+    measured = RemoveOffPoints(std::move(measured), Rearmost(measured)->v + tip_zone_mm, o);
+    out.measured_points = SmoothOutline(measured);
+  } else {
+    out.measured_points = smoothed;
+  }
   // A ragged outline (edges taken from another step here and there, as
   // where the footprint barely stands out of the body): the distance of
   // each point from the midpoint of its second neighbours, robustly (a
