@@ -234,12 +234,21 @@ std::optional<FootprintModel> FitCubic(const std::vector<std::pair<PlannedStroke
   }
 }
 
+// The brush's offset as the model states its own: the u of the centre of
+// vertices 3 and 7 of the brush's true footprint at (d, θ) (for a footprint
+// symmetric about its centre line SidewaysOffsetMm; for a worn brush's, where
+// its width line truly stands).
+double TrueWidthLineCentreMm(const BrushProfile& profile, double pressure_mm, double inclination_deg) {
+  const FootprintVertices t = TrueVertices(profile, pressure_mm, inclination_deg);
+  return 0.5 * (t[2].u + t[6].u);
+}
+
 // |model's offset - the brush's| at every (d, θ) of the grid, mm.
 std::vector<double> OffsetErrors(const FootprintModel& model, const Grid& grid, const BrushProfile& profile) {
   std::vector<double> errors;
   for (double d : grid.pressures_mm) {
     for (double t : grid.inclinations_deg) {
-      errors.push_back(std::abs(ModelSidewaysOffsetMm(model, d, t) - SidewaysOffsetMm(profile, d, t)));
+      errors.push_back(std::abs(ModelSidewaysOffsetMm(model, d, t) - TrueWidthLineCentreMm(profile, d, t)));
     }
   }
   return errors;
@@ -270,8 +279,9 @@ void CompareModelOffset(const std::vector<std::pair<PlannedStroke, FootprintVert
   summary->true_offset_max_mm = -std::numeric_limits<double>::infinity();
   for (double d : grid.pressures_mm) {
     for (double t : grid.inclinations_deg) {
-      summary->true_offset_min_mm = std::min(summary->true_offset_min_mm, SidewaysOffsetMm(profile, d, t));
-      summary->true_offset_max_mm = std::max(summary->true_offset_max_mm, SidewaysOffsetMm(profile, d, t));
+      const double truth = TrueWidthLineCentreMm(profile, d, t);
+      summary->true_offset_min_mm = std::min(summary->true_offset_min_mm, truth);
+      summary->true_offset_max_mm = std::max(summary->true_offset_max_mm, truth);
     }
   }
   std::vector<std::pair<PlannedStroke, FootprintVertices>> truth;

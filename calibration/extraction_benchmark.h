@@ -213,8 +213,9 @@ struct ScenarioSummary {
   // A bivariate cubic fitted to the unflagged footprints (all sheets run),
   // its offset at the orders the footprints support (modeling/
   // offset_order.h): its sideways offset (modeling/sideways_offset.h)
-  // against the brush's true one over the grid's (d, θ): the largest
-  // difference, mm, and the
+  // against the brush's true one (the centre of vertices 3 and 7 of the
+  // brush's true footprint, as the model's) over the grid's (d, θ): the
+  // largest difference, mm, and the
   // true range; NaN when too few footprints for the fit or when only some
   // of the sheets were run (--sheets). Also the RMS of
   // the difference over the grid, mm.

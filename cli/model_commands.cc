@@ -42,6 +42,7 @@ struct FitArgs {
   bool flag_outliers = false;
   bool accept_changed = false;
   bool offset_at_model_order = false;
+  bool offset_from_width_line = false;
   std::string notes;
 };
 
@@ -107,6 +108,7 @@ void RunFit(const FitArgs& args) {
   fit_options.cv = cv_options;
   fit_options.loss = loss;
   fit_options.offset.enabled = !args.offset_at_model_order;
+  if (args.offset_from_width_line) fit_options.offset.centre = OffsetCentre::kWidthLine;
   fit_options.notes = args.notes;
   SessionFit fit = FitTrainingSet(set, fit_options);
   if (fit.cv) std::cout << fit.cv->BriefReport() << "\n";
@@ -204,6 +206,10 @@ void RegisterModelCommands(CLI::App& app) {
                 "Fit the sideways offset (the centre of vertices 3 and 7) at the model's orders "
                 "like every coordinate (by default at the orders cross-validation of the "
                 "footprints' centres supports, at most the model's).");
+  fit->add_flag("--offset-from-width-line", args->offset_from_width_line,
+                "Take each footprint's centre across as the midpoint of vertices 3 and 7 alone (by "
+                "default from the whole footprint: u1, u5 and the three pairs' midpoints, weighted by "
+                "their scatter, each one's departure from it fitted at its own orders).");
   fit->add_flag("--strict", args->strict,
                 "A session with another brush than the first is an error (otherwise a warning).");
   fit->add_flag("--pool-grids", args->pool_grids,

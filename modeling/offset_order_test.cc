@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <random>
 
@@ -42,6 +43,23 @@ FootprintData OffsetBrushFootprints(Offset offset, std::uint64_t seed) {
     const double c = 0.5 * (data.coordinates_mm(k, kU3) + data.coordinates_mm(k, kU7));
     for (int v = 0; v < 8; ++v) {
       data.coordinates_mm(k, 2 * v) += offset(data.pressure_mm[i], data.inclination_deg[i]) - c;
+    }
+  }
+  return data;
+}
+
+// The same footprints made symmetric about their centre line (u1, u5 and
+// every pair's midpoint on it), as the virtual robot's default brush's are.
+template <typename Offset>
+FootprintData SymmetricBrushFootprints(Offset offset, std::uint64_t seed) {
+  FootprintData data = OffsetBrushFootprints(offset, seed);
+  for (Eigen::Index k = 0; k < data.coordinates_mm.rows(); ++k) {
+    const std::size_t i = static_cast<std::size_t>(k);
+    const double centre = offset(data.pressure_mm[i], data.inclination_deg[i]);
+    for (const auto& [a, b] : kCentreEstimateColumns) {
+      const double shift = 0.5 * (data.coordinates_mm(k, a) + data.coordinates_mm(k, b)) - centre;
+      data.coordinates_mm(k, a) -= shift;
+      if (b != a) data.coordinates_mm(k, b) -= shift;
     }
   }
   return data;
@@ -91,15 +109,16 @@ TEST(OffsetOrder, SplitFittedAtTheShapesOrderIsThePapersFit) {
   }
 }
 
-TEST(OffsetOrder, ALinearOffsetIsFittedAtALowOrderAndCloserToTheBrush) {
+TEST(OffsetOrder, ALinearOffsetFromTheWidthLineIsFittedAtALowOrderAndCloserToTheBrush) {
   double own_sum = 0.0, paper_sum = 0.0;
+  OffsetOrderOptions width_line;
+  width_line.centre = OffsetCentre::kWidthLine;
   for (std::uint64_t seed = 1; seed <= 6; ++seed) {
     FootprintData data = OffsetBrushFootprints(LinearOffset, seed);
     AddWidthLineErrors(seed, &data);
     OffsetOrderChoice choice;
     FitSummary summary;
-    const FootprintModel own =
-        FitFootprintModelWithOffsetOrder(data, FitOptions(), OffsetOrderOptions(), &summary, &choice);
+    const FootprintModel own = FitFootprintModelWithOffsetOrder(data, FitOptions(), width_line, &summary, &choice);
     const FootprintModel paper = FitFootprintModel(data, FitOptions());
     ASSERT_TRUE(choice.own_orders);
     // The brush's offset changes with both d and θ: both orders >= 1, and
@@ -137,11 +156,145 @@ TEST(OffsetOrder, ALinearOffsetIsFittedAtALowOrderAndCloserToTheBrush) {
 
 TEST(OffsetOrder, AnOffsetThatBendsKeepsTheShapesOrder) {
   const FootprintData data = OffsetBrushFootprints(CubicOffset, 2);
+  for (OffsetCentre centre : {OffsetCentre::kWidthLine, OffsetCentre::kWholeFootprint}) {
+    OffsetOrderOptions options;
+    options.centre = centre;
+    OffsetOrderChoice choice;
+    const FootprintModel model = FitFootprintModelWithOffsetOrder(data, FitOptions(), options, nullptr, &choice);
+    EXPECT_EQ(choice.order_d, 3) << OffsetCentreToString(centre);
+    EXPECT_EQ(choice.order_theta, 3) << OffsetCentreToString(centre);
+    EXPECT_LT(WorstOffsetError(model, CubicOffset), 1e-6) << OffsetCentreToString(centre);
+  }
+}
+
+// Each of n footprints' five centre estimates off by its own scatter.
+TEST(OffsetOrder, CentreWeightsFollowEachEstimatesScatter) {
+  FootprintData data = SymmetricBrushFootprints(LinearOffset, 7);
+  std::array<double, kCentreEstimates> scatter{};
+  std::array<double, kCentreEstimates> w = CentreWeights(data, 3, 3, &scatter);
+  for (int q = 0; q < kCentreEstimates; ++q) {
+    EXPECT_NEAR(w[static_cast<std::size_t>(q)], 1.0 / kCentreEstimates, 1e-12) << "exact data: " << q;
+  }
+  // Vertex errors across of 0.01 mm everywhere and 0.04 mm at the width
+  // line: its midpoint scatters 4 times as much as the other pairs'.
+  std::mt19937_64 random(7);
+  std::normal_distribution<double> noise(0.0, 1.0);
+  for (Eigen::Index k = 0; k < data.coordinates_mm.rows(); ++k) {
+    for (int v = 0; v < 8; ++v) data.coordinates_mm(k, 2 * v) += (v == 2 || v == 6 ? 0.04 : 0.01) * noise(random);
+  }
+  w = CentreWeights(data, 3, 3, &scatter);
+  double sum = 0.0;
+  for (double x : w) sum += x;
+  EXPECT_NEAR(sum, 1.0, 1e-12);
+  // A pair's midpoint scatters 1/sqrt(2) of a vertex's: 3-7 about 0.028 mm,
+  // 2-8 and 4-6 about 0.007 mm (less the median's share they carry).
+  EXPECT_GT(scatter[3], 2.5 * scatter[2]);
+  EXPECT_GT(scatter[3], 2.5 * scatter[4]);
+  EXPECT_LT(w[3], 0.2 * w[2]);
+  EXPECT_LT(w[3], 0.2 * w[4]);
+  EXPECT_GT(w[2], w[0]);
+}
+
+TEST(OffsetOrder, TheWholeFootprintsCentreIsNearerABrushWithAWidthLineOff) {
+  double whole_sum = 0.0, width_sum = 0.0;
+  OffsetOrderOptions width_line;
+  width_line.centre = OffsetCentre::kWidthLine;
+  for (std::uint64_t seed = 1; seed <= 4; ++seed) {
+    FootprintData data = SymmetricBrushFootprints(LinearOffset, seed);
+    AddWidthLineErrors(seed, &data);
+    OffsetOrderChoice choice;
+    FitSummary summary;
+    const FootprintModel whole =
+        FitFootprintModelWithOffsetOrder(data, FitOptions(), OffsetOrderOptions(), &summary, &choice);
+    const FootprintModel width = FitFootprintModelWithOffsetOrder(data, FitOptions(), width_line);
+    ASSERT_TRUE(choice.own_orders);
+    EXPECT_EQ(choice.centre, OffsetCentre::kWholeFootprint);
+    EXPECT_LT((choice.order_d + 1) * (choice.order_theta + 1), 16) << seed;
+    // The width line scatters most: the least weight.
+    for (int q = 0; q < kCentreEstimates; ++q) {
+      if (q != 3) {
+        EXPECT_LT(choice.weights[3], choice.weights[static_cast<std::size_t>(q)]) << seed << " " << q;
+      }
+    }
+    // A symmetric brush: every departure a constant (zero, less the noise).
+    ASSERT_EQ(choice.departure_orders.size(), static_cast<std::size_t>(kCentreEstimates));
+    for (const auto& [m, n] : choice.departure_orders) EXPECT_EQ(m + n, 0) << seed;
+    EXPECT_THAT(choice.BriefReport(), HasSubstr("centre from the whole footprint"));
+    // Every v as the paper's fit has it, every half-width too.
+    const FootprintModel paper = FitFootprintModel(data, FitOptions());
+    const std::vector<double> d = {1, 8, 15}, t = {5, 25, 50};
+    EvaluateOptions eval;
+    eval.derivatives = false;
+    const ModelPrediction a = whole.Evaluate(d, t, eval), b = paper.Evaluate(d, t, eval);
+    for (int q = 0; q < 3; ++q) {
+      for (int v = 0; v < 8; ++v) EXPECT_NEAR(a.coordinates_mm(q, 2 * v + 1), b.coordinates_mm(q, 2 * v + 1), 1e-9);
+      for (const auto& [i, j] : kCentreEstimateColumns) {
+        EXPECT_NEAR(a.coordinates_mm(q, j) - a.coordinates_mm(q, i), b.coordinates_mm(q, j) - b.coordinates_mm(q, i),
+                    1e-9);
+      }
+    }
+    whole_sum += WorstOffsetError(whole, LinearOffset);
+    width_sum += WorstOffsetError(width, LinearOffset);
+  }
+  EXPECT_LT(whole_sum, 0.5 * width_sum) << whole_sum / 4 << " vs " << width_sum / 4;
+}
+
+// A worn brush: its pairs' midpoints depart from its centre as a bicubic.
+// The model still follows every vertex of its footprints.
+TEST(OffsetOrder, AnAsymmetricBrushIsFittedAsItsFootprintsAre) {
+  FootprintData data = OffsetBrushFootprints(LinearOffset, 8);
+  const FootprintModel paper = FitFootprintModel(data, FitOptions());
   OffsetOrderChoice choice;
-  const FootprintModel model = FitFootprintModelWithOffsetOrder(data, FitOptions(), OffsetOrderOptions(), nullptr, &choice);
-  EXPECT_EQ(choice.order_d, 3);
-  EXPECT_EQ(choice.order_theta, 3);
-  EXPECT_LT(WorstOffsetError(model, CubicOffset), 1e-9);
+  const FootprintModel whole =
+      FitFootprintModelWithOffsetOrder(data, FitOptions(), OffsetOrderOptions(), nullptr, &choice);
+  int bicubic = 0;
+  for (const auto& [m, n] : choice.departure_orders) bicubic += (m == 3 && n == 3);
+  EXPECT_GE(bicubic, 3) << choice.BriefReport();
+  const ModelPrediction a = whole.Evaluate(data.pressure_mm, data.inclination_deg);
+  const ModelPrediction b = paper.Evaluate(data.pressure_mm, data.inclination_deg);
+  EXPECT_LT((a.coordinates_mm - data.coordinates_mm).cwiseAbs().maxCoeff(), 1e-6);
+  EXPECT_LT((b.coordinates_mm - data.coordinates_mm).cwiseAbs().maxCoeff(), 1e-6);
+}
+
+TEST(OffsetOrder, SmoothDeparturesKeepsTheHalfWidthsAndTheV) {
+  const FootprintData data = SymmetricBrushFootprints(LinearOffset, 9);
+  const SplitOffset split = SplitSidewaysOffset(data, OffsetCentre::kWholeFootprint);
+  ASSERT_EQ(split.departures.size(), static_cast<std::size_t>(kCentreEstimates));
+  // Every footprint: shape + offset is the footprint; the weighted departures cancel.
+  for (Eigen::Index k = 0; k < data.coordinates_mm.rows(); ++k) {
+    double weighted = 0.0;
+    for (int q = 0; q < kCentreEstimates; ++q) {
+      weighted += split.weights[static_cast<std::size_t>(q)] *
+                  split.departures[static_cast<std::size_t>(q)].coordinates_mm(k, 0);
+    }
+    EXPECT_NEAR(weighted, 0.0, 1e-12);
+    for (int c = 0; c < 16; ++c) {
+      const double back = split.shape.coordinates_mm(k, c) + (c % 2 == 0 ? split.offset.coordinates_mm(k, c) : 0.0);
+      EXPECT_NEAR(back, data.coordinates_mm(k, c), 1e-12);
+    }
+  }
+  const FootprintModel shape = FitFootprintModel(split.shape, FitOptions());
+  FitOptions constant;
+  constant.order_d = constant.order_theta = 0;
+  std::vector<FootprintModel> departures;
+  for (int q = 0; q < kCentreEstimates; ++q) {
+    departures.push_back(FitFootprintModel(split.departures[static_cast<std::size_t>(q)], constant));
+  }
+  // One departure short: refused.
+  EXPECT_THROW(SmoothDepartures(shape, {departures.begin(), departures.end() - 1}), Error);
+  const FootprintModel smoothed = SmoothDepartures(shape, departures);
+  const ModelPrediction a = smoothed.Evaluate({3.0, 12.0}, {10.0, 45.0});
+  const ModelPrediction b = shape.Evaluate({3.0, 12.0}, {10.0, 45.0});
+  for (int p = 0; p < 2; ++p) {
+    for (int q = 0; q < kCentreEstimates; ++q) {
+      const auto [i, j] = kCentreEstimateColumns[static_cast<std::size_t>(q)];
+      EXPECT_NEAR(0.5 * (a.coordinates_mm(p, i) + a.coordinates_mm(p, j)),
+                  departures[static_cast<std::size_t>(q)].coefficients()(0, 0), 1e-9);
+      EXPECT_NEAR(a.coordinates_mm(p, j) - a.coordinates_mm(p, i), b.coordinates_mm(p, j) - b.coordinates_mm(p, i),
+                  1e-9);
+    }
+    for (int v = 0; v < 8; ++v) EXPECT_NEAR(a.coordinates_mm(p, 2 * v + 1), b.coordinates_mm(p, 2 * v + 1), 1e-12);
+  }
 }
 
 TEST(OffsetOrder, DisabledIsThePapersFit) {
@@ -166,6 +319,8 @@ TEST(OffsetOrder, RefusesAnOffsetAboveTheShapesOrderOrOverAnotherRange) {
   EXPECT_THROW(JoinSidewaysOffset(linear, cubic), Error);
   FootprintData part = data.Subset({0, 1, 2, 3, 4, 5, 20, 21, 22, 23, 24, 40, 41, 42, 43, 60, 61, 62, 80});
   EXPECT_THROW(JoinSidewaysOffset(cubic, FitFootprintModel(part, low)), Error);
+  EXPECT_THROW(StringToOffsetCentre("median"), Error);
+  EXPECT_EQ(StringToOffsetCentre(OffsetCentreToString(OffsetCentre::kWidthLine)), OffsetCentre::kWidthLine);
   OffsetOrderOptions bad;
   bad.max_folds = 1;
   EXPECT_THROW(bad.Check(), Error);

@@ -55,10 +55,11 @@ SessionFit FitTrainingSet(const TrainingSet& set, const SessionFitOptions& optio
       out.summary = out.robust.robust;
     } else {
       // The shape robustly (its outliers are the footprints'), the offset
-      // robustly at its orders, joined.
-      const SplitOffset split = SplitSidewaysOffset(set.data);
+      // and the departures robustly at their orders, joined.
+      const SplitOffset split =
+          SplitSidewaysOffset(set.data, options.offset.centre, fit.order_d, fit.order_theta);
       const FootprintModel shape = RobustFitFootprintModel(split.shape, fit, robust, &out.robust);
-      // Its orders chosen without the shape's outliers, which would hide
+      // Their orders chosen without the shape's outliers, which would hide
       // every order's difference under their own error.
       std::vector<bool> outlier(set.data.size(), false);
       for (const Outlier& o : out.robust.outliers) outlier[o.index] = true;
@@ -66,11 +67,10 @@ SessionFit FitTrainingSet(const TrainingSet& set, const SessionFitOptions& optio
       for (std::size_t k = 0; k < set.data.size(); ++k) {
         if (!outlier[k]) kept.push_back(k);
       }
-      out.offset = ChooseOffsetOrders(split.offset.Subset(kept), fit.order_d, fit.order_theta, options.offset);
       OffsetOrderOptions offset = options.offset;
       offset.loss = options.loss;
+      model = JoinOffsetToShape(split, shape, fit, offset, kept, &out.offset);
       out.offset.loss = out.offset.own_orders ? options.loss : RobustLoss::kNone;
-      model = JoinSidewaysOffset(shape, FitOffset(split.offset, fit, out.offset, offset));
       out.summary = JoinedFitSummary(model, set.data, out.robust.robust);
     }
   }
