@@ -83,12 +83,12 @@ struct OffsetOrderOptions {
   int max_folds = 300;
   // Seed of the k-fold draw (above max_folds footprints).
   std::uint64_t seed = 1;
-  // The loss of the offset's fit at its orders (modeling/robust_fit.h, its
-  // default scale): a footprint's centre is off by half of one width-line
-  // vertex's error, and those errors have long tails (on the benchmark's
-  // photos a p95 of 0.08 mm per footprint, the largest 0.18-0.4 mm), which
-  // a quadratic loss lets pull the offset at the grid's edges. kNone:
-  // least squares.
+  // The loss of the offset's and the departures' fits at their orders
+  // (modeling/robust_fit.h, its default scale): a width line's centre is
+  // off by half of one of its vertices' error, and those errors have long
+  // tails (on the benchmark's photos a p95 of 0.08 mm per footprint, the
+  // largest 0.18-0.4 mm), which a quadratic loss lets pull the offset (or
+  // the 3-7 departure) at the grid's edges. kNone: least squares.
   RobustLoss loss = RobustLoss::kCauchy;
 
   // Throws brushlab::Error naming the violated constraint.
