@@ -3,6 +3,10 @@
 #include <algorithm>
 #include <cmath>
 
+#if defined(__x86_64__)
+#include <immintrin.h>
+#endif
+
 namespace brushlab::extraction {
 namespace {
 
@@ -36,12 +40,171 @@ constexpr double kMergeSigmas = 0.5;
 constexpr double kScanStepSigmas = 0.25;
 constexpr double kMinScanStep = 0.05;
 constexpr int kGoldenIterations = 14;
+// The scan's trial edges are taken in batches of this many (on the stack;
+// a longer scan takes several).
+constexpr int kScanBatch = 64;
 constexpr double kGolden = 0.6180339887498949;
 
 // 1 / sqrt(2) and 1 / sqrt(2 pi).
 constexpr double kInvSqrt2 = 0.70710678118654752;
 constexpr double kInvSqrt2Pi = 0.39894228040143268;
 
+
+// FitEdgeProfile's sums over the samples for one trial edge e (already
+// held at the outer step where the body's level is given): of p1 =
+// Phi((x_k - e) / sigma), p1^2, p1 p2_k and p1 y_k.
+struct TrialSums {
+  double e = 0, s_1 = 0, s_11 = 0, s_12 = 0, s_1y = 0;
+};
+
+// What the sums read: the samples' places, the outer step's column (0
+// without one), the samples, and the table.
+struct ProfileColumns {
+  const double* xs = nullptr;
+  const double* p2 = nullptr;
+  const double* y = nullptr;
+  std::size_t n = 0;
+  double inv_sigma = 0;
+  bool has_outer = false;
+  const NormalTable::Entry* cdf = nullptr;
+};
+
+void SumTrial(const ProfileColumns& c, TrialSums* t) {
+  const double e = t->e;
+  double s_1 = 0, s_11 = 0, s_12 = 0, s_1y = 0;
+  if (c.has_outer) {
+    for (std::size_t k = 0; k < c.n; ++k) {
+      const double p1 = NormalTable::Lookup(c.cdf, (c.xs[k] - e) * c.inv_sigma, 0.0, 1.0);
+      s_1 += p1;
+      s_11 += p1 * p1;
+      s_12 += p1 * c.p2[k];
+      s_1y += p1 * c.y[k];
+    }
+  } else {
+    // No outer step: p2 is 0 and s_12 is read by neither system.
+    for (std::size_t k = 0; k < c.n; ++k) {
+      const double p1 = NormalTable::Lookup(c.cdf, (c.xs[k] - e) * c.inv_sigma, 0.0, 1.0);
+      s_1 += p1;
+      s_11 += p1 * p1;
+      s_1y += p1 * c.y[k];
+    }
+  }
+  t->s_1 = s_1;
+  t->s_11 = s_11;
+  t->s_12 = s_12;
+  t->s_1y = s_1y;
+}
+
+#if defined(__x86_64__)
+// Four trial edges at once, one per AVX2 lane; two per SSE2 lane pair.
+// Per lane the same operations in the same order as SumTrial (Lookup's
+// branches as masks: below and NaN 0, above 1, between the entry plus its
+// fraction of the step; no fused multiply-add), so the same values: the
+// lanes' chains of sums interleave, which is what makes it faster.
+__attribute__((target("avx2"))) void SumTrials4(const ProfileColumns& c, TrialSums* t) {
+  const __m256d e = _mm256_set_pd(t[3].e, t[2].e, t[1].e, t[0].e), inv = _mm256_set1_pd(c.inv_sigma);
+  const __m256d range = _mm256_set1_pd(NormalTable::kRange), minus_range = _mm256_set1_pd(-NormalTable::kRange);
+  const __m256d per_unit = _mm256_set1_pd(NormalTable::kPerUnit), one = _mm256_set1_pd(1.0);
+  __m256d s_1 = _mm256_setzero_pd(), s_11 = _mm256_setzero_pd(), s_12 = _mm256_setzero_pd(),
+          s_1y = _mm256_setzero_pd();
+  for (std::size_t k = 0; k < c.n; ++k) {
+    const __m256d z = _mm256_mul_pd(_mm256_sub_pd(_mm256_set1_pd(c.xs[k]), e), inv);
+    const __m256d above_low = _mm256_cmp_pd(z, minus_range, _CMP_GT_OQ);
+    const __m256d inside = _mm256_and_pd(above_low, _mm256_cmp_pd(z, range, _CMP_LT_OQ));
+    const __m256d x = _mm256_and_pd(inside, _mm256_mul_pd(_mm256_add_pd(z, range), per_unit));
+    const __m128i i = _mm256_cvttpd_epi32(x);
+    const __m256d f = _mm256_sub_pd(x, _mm256_cvtepi32_pd(i));
+    // The four entries read one by one (a gather is slower here), then
+    // their values and steps gathered into lanes.
+    const __m128d e0 = _mm_loadu_pd(&c.cdf[_mm_cvtsi128_si32(i)].value);
+    const __m128d e1 = _mm_loadu_pd(&c.cdf[_mm_extract_epi32(i, 1)].value);
+    const __m128d e2 = _mm_loadu_pd(&c.cdf[_mm_extract_epi32(i, 2)].value);
+    const __m128d e3 = _mm_loadu_pd(&c.cdf[_mm_extract_epi32(i, 3)].value);
+    const __m256d value = _mm256_set_m128d(_mm_unpacklo_pd(e2, e3), _mm_unpacklo_pd(e0, e1));
+    const __m256d step = _mm256_set_m128d(_mm_unpackhi_pd(e2, e3), _mm_unpackhi_pd(e0, e1));
+    const __m256d looked_up = _mm256_add_pd(value, _mm256_mul_pd(f, step));
+    const __m256d p1 =
+        _mm256_or_pd(_mm256_and_pd(inside, looked_up), _mm256_andnot_pd(inside, _mm256_and_pd(above_low, one)));
+    s_1 = _mm256_add_pd(s_1, p1);
+    s_11 = _mm256_add_pd(s_11, _mm256_mul_pd(p1, p1));
+    if (c.has_outer) s_12 = _mm256_add_pd(s_12, _mm256_mul_pd(p1, _mm256_set1_pd(c.p2[k])));
+    s_1y = _mm256_add_pd(s_1y, _mm256_mul_pd(p1, _mm256_set1_pd(c.y[k])));
+  }
+  double lanes[4][4];
+  _mm256_storeu_pd(lanes[0], s_1);
+  _mm256_storeu_pd(lanes[1], s_11);
+  _mm256_storeu_pd(lanes[2], s_12);
+  _mm256_storeu_pd(lanes[3], s_1y);
+  for (int j = 0; j < 4; ++j) {
+    t[j].s_1 = lanes[0][j];
+    t[j].s_11 = lanes[1][j];
+    t[j].s_12 = lanes[2][j];
+    t[j].s_1y = lanes[3][j];
+  }
+}
+
+void SumTrials2(const ProfileColumns& c, TrialSums* t) {
+  const __m128d e = _mm_set_pd(t[1].e, t[0].e), inv = _mm_set1_pd(c.inv_sigma);
+  const __m128d range = _mm_set1_pd(NormalTable::kRange), minus_range = _mm_set1_pd(-NormalTable::kRange);
+  const __m128d per_unit = _mm_set1_pd(NormalTable::kPerUnit), one = _mm_set1_pd(1.0);
+  __m128d s_1 = _mm_setzero_pd(), s_11 = _mm_setzero_pd(), s_12 = _mm_setzero_pd(), s_1y = _mm_setzero_pd();
+  for (std::size_t k = 0; k < c.n; ++k) {
+    const __m128d z = _mm_mul_pd(_mm_sub_pd(_mm_set1_pd(c.xs[k]), e), inv);
+    const __m128d above_low = _mm_cmpgt_pd(z, minus_range);
+    const __m128d inside = _mm_and_pd(above_low, _mm_cmplt_pd(z, range));
+    const __m128d x = _mm_and_pd(inside, _mm_mul_pd(_mm_add_pd(z, range), per_unit));
+    const __m128i i = _mm_cvttpd_epi32(x);
+    const __m128d f = _mm_sub_pd(x, _mm_cvtepi32_pd(i));
+    const __m128d entry_a = _mm_loadu_pd(&c.cdf[_mm_cvtsi128_si32(i)].value);
+    const __m128d entry_b = _mm_loadu_pd(&c.cdf[_mm_cvtsi128_si32(_mm_shuffle_epi32(i, 1))].value);
+    const __m128d value = _mm_unpacklo_pd(entry_a, entry_b), step = _mm_unpackhi_pd(entry_a, entry_b);
+    const __m128d looked_up = _mm_add_pd(value, _mm_mul_pd(f, step));
+    const __m128d p1 = _mm_or_pd(_mm_and_pd(inside, looked_up), _mm_andnot_pd(inside, _mm_and_pd(above_low, one)));
+    s_1 = _mm_add_pd(s_1, p1);
+    s_11 = _mm_add_pd(s_11, _mm_mul_pd(p1, p1));
+    if (c.has_outer) s_12 = _mm_add_pd(s_12, _mm_mul_pd(p1, _mm_set1_pd(c.p2[k])));
+    s_1y = _mm_add_pd(s_1y, _mm_mul_pd(p1, _mm_set1_pd(c.y[k])));
+  }
+  double lanes[4][2];
+  _mm_storeu_pd(lanes[0], s_1);
+  _mm_storeu_pd(lanes[1], s_11);
+  _mm_storeu_pd(lanes[2], s_12);
+  _mm_storeu_pd(lanes[3], s_1y);
+  for (int j = 0; j < 2; ++j) {
+    t[j].s_1 = lanes[0][j];
+    t[j].s_11 = lanes[1][j];
+    t[j].s_12 = lanes[2][j];
+    t[j].s_1y = lanes[3][j];
+  }
+}
+
+bool HasAvx2() {
+  static const bool has = __builtin_cpu_supports("avx2");
+  return has;
+}
+#endif
+
+// SumTrial for `count` trial edges, as many at once as the processor
+// takes: the same values.
+void SumTrials(const ProfileColumns& c, TrialSums* t, int count) {
+  int j = 0;
+#if defined(__x86_64__)
+  if (HasAvx2()) {
+    for (; j + 4 <= count; j += 4) SumTrials4(c, t + j);
+    if (count - j >= 2) {
+      // Two or three left: four lanes cost hardly more than two (the
+      // spare lanes sum the first one again, and are dropped).
+      TrialSums rest[4];
+      for (int k = 0; k < 4; ++k) rest[k] = t[j + (k < count - j ? k : 0)];
+      SumTrials4(c, rest);
+      for (int k = 0; j + k < count; ++k) t[j + k] = rest[k];
+      j = count;
+    }
+  }
+  for (; j + 2 <= count; j += 2) SumTrials2(c, t + j);
+#endif
+  for (; j < count; ++j) SumTrial(c, t + j);
+}
 }  // namespace
 
 NormalTable::NormalTable() : cdf(kSize), pdf(kSize) {
@@ -173,30 +336,26 @@ EdgeFit FitEdgeProfile(const std::vector<double>& y, double x0, double dx, doubl
   }
   // The table once, not through Normal() per sample (the scan and the
   // golden section evaluate ~50 trial edges): the same lookups.
-  const NormalTable::Entry* cdf = Normal().cdf_steps.data();
-  const auto fit_at = [&](double e1) {
+  const bool given = std::isfinite(fixed_body) && has_outer;
+  ProfileColumns columns;
+  columns.xs = xs.data();
+  columns.p2 = p2.data();
+  columns.y = y.data();
+  columns.n = n;
+  columns.inv_sigma = inv_sigma;
+  columns.has_outer = has_outer;
+  columns.cdf = Normal().cdf_steps.data();
+  // A trial edge e1: held at the outer step where the body's level is given.
+  const auto trial = [&](double e1) {
+    TrialSums t;
+    t.e = given ? std::min(e1, outer) : e1;
+    return t;
+  };
+  const auto fit_of = [&](const TrialSums& t) {
     EdgeFit f;
-    const bool given = std::isfinite(fixed_body) && has_outer;
-    const double e = given ? std::min(e1, outer) : e1;
+    const double e = t.e;
     f.edge = e;
-    double s_1 = 0, s_11 = 0, s_12 = 0, s_1y = 0;
-    if (has_outer) {
-      for (std::size_t k = 0; k < n; ++k) {
-        const double p1 = NormalTable::Lookup(cdf, (xs[k] - e) * inv_sigma, 0.0, 1.0);
-        s_1 += p1;
-        s_11 += p1 * p1;
-        s_12 += p1 * p2[k];
-        s_1y += p1 * y[k];
-      }
-    } else {
-      // No outer step: p2 is 0 and s_12 is read by neither system.
-      for (std::size_t k = 0; k < n; ++k) {
-        const double p1 = NormalTable::Lookup(cdf, (xs[k] - e) * inv_sigma, 0.0, 1.0);
-        s_1 += p1;
-        s_11 += p1 * p1;
-        s_1y += p1 * y[k];
-      }
-    }
+    const double s_1 = t.s_1, s_11 = t.s_11, s_12 = t.s_12, s_1y = t.s_1y;
     if (given) {
       // The body's level B known: y - B (P1 - P2) = D (1 - P1) + P P2, one
       // step when e1 reaches the outer edge.
@@ -234,31 +393,81 @@ EdgeFit FitEdgeProfile(const std::vector<double>& y, double x0, double dx, doubl
   if (std::isfinite(fixed_body) && has_outer) hi = std::min(hi, outer);
   if (!(hi > lo)) return best;
   const double step = std::max(kMinScanStep, kScanStepSigmas * sigma);
+  const auto fit_at = [&](double e1) {
+    TrialSums t = trial(e1);
+    SumTrial(columns, &t);
+    return fit_of(t);
+  };
+  // The scan: its trial edges (the same additions as stepping through
+  // them) summed several at a time, then read in order.
   double best_e = kNaN;
-  for (double e = lo; e <= hi; e += step) {
-    const EdgeFit f = fit_at(e);
-    if (f.ok && f.beyond > f.inside && (!best.ok || f.rms < best.rms)) {
-      best = f;
-      best_e = e;
+  TrialSums batch[kScanBatch];
+  double batch_e[kScanBatch];
+  for (double e = lo; e <= hi;) {
+    int trials = 0;
+    for (; e <= hi && trials < kScanBatch; e += step) {
+      batch_e[trials] = e;
+      batch[trials++] = trial(e);
+    }
+    SumTrials(columns, batch, trials);
+    for (int t = 0; t < trials; ++t) {
+      const EdgeFit f = fit_of(batch[t]);
+      if (f.ok && f.beyond > f.inside && (!best.ok || f.rms < best.rms)) {
+        best = f;
+        best_e = batch_e[t];
+      }
     }
   }
   if (!best.ok) return best;
+  // The golden section, two iterations per round: the next point and
+  // both of the points the iteration after it may need, summed together;
+  // the comparisons then take the same path, on the same values, as one
+  // iteration at a time.
   double a = std::max(lo, best_e - step), b = std::min(hi, best_e + step);
   double c = b - kGolden * (b - a), d = a + kGolden * (b - a);
-  EdgeFit fc = fit_at(c), fd = fit_at(d);
-  for (int it = 0; it < kGoldenIterations; ++it) {
-    if (fc.ok && (!fd.ok || fc.rms < fd.rms)) {
+  TrialSums ends[2] = {trial(c), trial(d)};
+  SumTrials(columns, ends, 2);
+  EdgeFit fc = fit_of(ends[0]), fd = fit_of(ends[1]);
+  const auto c_side = [](const EdgeFit& fc, const EdgeFit& fd) { return fc.ok && (!fd.ok || fc.rms < fd.rms); };
+  // One iteration, given the new point's sums (c_side: the bracket
+  // shrinks to [a, d] and c is new; else to [c, b] and d is).
+  const auto iterate = [&](bool toward_c, const TrialSums& sums) {
+    if (toward_c) {
       b = d;
       d = c;
       fd = fc;
       c = b - kGolden * (b - a);
-      fc = fit_at(c);
+      fc = fit_of(sums);
     } else {
       a = c;
       c = d;
       fc = fd;
       d = a + kGolden * (b - a);
-      fd = fit_at(d);
+      fd = fit_of(sums);
+    }
+  };
+  for (int it = 0; it < kGoldenIterations;) {
+    const bool first = c_side(fc, fd);
+    // The bracket after this iteration, and its new point.
+    const double a1 = first ? a : c, b1 = first ? d : b;
+    const double c1 = first ? b1 - kGolden * (b1 - a1) : d;
+    const double d1 = first ? c : a1 + kGolden * (b1 - a1);
+    TrialSums round[3] = {trial(first ? c1 : d1), {}, {}};
+    int count = 1;
+    if (it + 1 < kGoldenIterations) {
+      // The next iteration's new point either way.
+      const double b2 = d1, a2 = c1;
+      round[1] = trial(b2 - kGolden * (b2 - a1));  // toward c: [a1, d1]
+      round[2] = trial(a2 + kGolden * (b1 - a2));  // toward d: [c1, b1]
+      count = 3;
+    }
+    SumTrials(columns, round, count);
+    iterate(first, round[0]);
+    ++it;
+    if (it < kGoldenIterations) {
+      const bool second = c_side(fc, fd);
+      iterate(second, second ? round[1] : round[2]);
+      ++it;
     }
   }
   const EdgeFit f = fit_at(0.5 * (a + b));
