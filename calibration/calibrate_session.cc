@@ -10,6 +10,7 @@
 #include <iomanip>
 #include <limits>
 #include <map>
+#include <memory>
 #include <numbers>
 #include <regex>
 #include <sstream>
@@ -138,19 +139,24 @@ std::string SheetCalibrationSummary::BriefReport() const {
   return out.str();
 }
 
-SheetCalibrationSummary CalibrateSheetPhoto(SessionWriter& writer, int sheet,
-                                            const std::string& photo_path,
-                                            const CalibrateOptions& options) {
+namespace {
+
+// The session's writer, asked for only when the sheet is to be written: the
+// work before it needs the session's plan alone.
+using WriterFor = std::function<SessionWriter&()>;
+
+SheetCalibrationSummary CalibrateSheetPhotoIn(const std::string& session_path, const WriterFor& writer_for, int sheet,
+                                              const std::string& photo_path, const CalibrateOptions& options) {
   options.Check();
   const auto t0 = Clock::now();
   const double c0 = CurrentProcessUsage().cpu_s;
   Plan plan;
   {
-    const h5::File file = OpenSessionFile(writer.path());
+    const h5::File file = OpenSessionFile(session_path);
     plan = ReadPlan(file);
   }
   if (sheet < 0 || static_cast<std::size_t>(sheet) >= plan.sheets.size()) {
-    throw Error(writer.path() + ": the plan has no sheet " + std::to_string(sheet) + " (sheets 0.." +
+    throw Error(session_path + ": the plan has no sheet " + std::to_string(sheet) + " (sheets 0.." +
                 std::to_string(static_cast<int>(plan.sheets.size()) - 1) + ")");
   }
   SheetCalibrationSummary s;
@@ -254,6 +260,7 @@ SheetCalibrationSummary CalibrateSheetPhoto(SessionWriter& writer, int sheet,
   const std::size_t n = plan.strokes.size();
   // The same photo calibrated again with the same options gives the same
   // data: the file is then left as it was.
+  SessionWriter& writer = writer_for();
   s.written = writer.Commit([&](h5::File& file) {
     s.photo_index = AddRawPhoto(file, raw);
     WriteSheetCalibration(file, s);
@@ -331,10 +338,8 @@ SheetCalibrationSummary CalibrateSheetPhoto(SessionWriter& writer, int sheet,
   return s;
 }
 
-std::vector<SheetCalibrationSummary> CalibrateSheetPhotos(
-    SessionWriter& writer, const std::vector<std::pair<int, std::string>>& photos, const CalibrateOptions& options,
-    const std::function<void(const SheetCalibrationSummary&)>& done) {
-  // What can be checked without the work: every photo is there and a file.
+// What can be checked without the work: every photo is there and a file.
+void CheckPhotoFiles(const std::vector<std::pair<int, std::string>>& photos) {
   for (const auto& [sheet, path] : photos) {
     std::error_code error;
     const fs::file_status status = fs::status(path, error);
@@ -346,11 +351,21 @@ std::vector<SheetCalibrationSummary> CalibrateSheetPhotos(
                   "; no sheet was calibrated");
     }
   }
+}
+
+// Each photo in turn through CalibrateSheetPhotoIn; `before_wrapping` is
+// called with a sheet's error before it is given with the sheets' state
+// (it may throw an error of its own instead).
+std::vector<SheetCalibrationSummary> CalibrateEach(
+    const std::string& session_path, const WriterFor& writer_for,
+    const std::vector<std::pair<int, std::string>>& photos, const CalibrateOptions& options,
+    const std::function<void(const SheetCalibrationSummary&)>& done, const std::function<void()>& before_wrapping) {
   std::vector<SheetCalibrationSummary> out;
   for (std::size_t i = 0; i < photos.size(); ++i) {
     try {
-      out.push_back(CalibrateSheetPhoto(writer, photos[i].first, photos[i].second, options));
+      out.push_back(CalibrateSheetPhotoIn(session_path, writer_for, photos[i].first, photos[i].second, options));
     } catch (const Error& e) {
+      if (before_wrapping) before_wrapping();
       // "sheet 0 was", "sheets 0, 1 were".
       const auto sheets = [&](std::size_t from, std::size_t to) {
         std::string list;
@@ -364,6 +379,58 @@ std::vector<SheetCalibrationSummary> CalibrateSheetPhotos(
     if (done) done(out.back());
   }
   return out;
+}
+
+}  // namespace
+
+SheetCalibrationSummary CalibrateSheetPhoto(SessionWriter& writer, int sheet, const std::string& photo_path,
+                                            const CalibrateOptions& options) {
+  return CalibrateSheetPhotoIn(writer.path(), [&]() -> SessionWriter& { return writer; }, sheet, photo_path, options);
+}
+
+std::vector<SheetCalibrationSummary> CalibrateSheetPhotos(
+    SessionWriter& writer, const std::vector<std::pair<int, std::string>>& photos, const CalibrateOptions& options,
+    const std::function<void(const SheetCalibrationSummary&)>& done) {
+  CheckPhotoFiles(photos);
+  return CalibrateEach(writer.path(), [&]() -> SessionWriter& { return writer; }, photos, options, done, nullptr);
+}
+
+std::vector<SheetCalibrationSummary> CalibrateSessionPhotos(
+    const std::string& session_path, const SessionWriterOptions& writer_options,
+    const std::vector<std::pair<int, std::string>>& photos, const CalibrateOptions& options,
+    const std::function<void(const SheetCalibrationSummary&)>& done) {
+  // The writer's opening (its lock, and the check of the whole file's
+  // content hash) on a thread of its own while the first photo is read,
+  // decoded, registered and extracted: the decode and the markers leave a
+  // core idle. Its error, if it has one, is the one given, as when it is
+  // opened first.
+  std::future<std::unique_ptr<SessionWriter>> opening = std::async(std::launch::async, [&session_path, &writer_options] {
+    return std::make_unique<SessionWriter>(session_path, writer_options);
+  });
+  std::unique_ptr<SessionWriter> writer;
+  std::exception_ptr open_error;
+  const auto open = [&]() -> SessionWriter& {
+    if (!writer && !open_error) {
+      try {
+        writer = opening.get();
+      } catch (...) {
+        open_error = std::current_exception();
+      }
+    }
+    if (open_error) std::rethrow_exception(open_error);
+    return *writer;
+  };
+  try {
+    CheckPhotoFiles(photos);
+    std::vector<SheetCalibrationSummary> out = CalibrateEach(session_path, open, photos, options, done, [&] { open(); });
+    open();  // no photo asked for it: its error, if it has one, all the same
+    return out;
+  } catch (...) {
+    // An error before the writer was asked for: the writer's own error, if
+    // it has one, comes first (nothing was written either way).
+    if (!writer && !open_error) open();
+    throw;
+  }
 }
 
 ProcessUsage CurrentProcessUsage() {

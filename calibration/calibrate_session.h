@@ -106,6 +106,15 @@ std::vector<SheetCalibrationSummary> CalibrateSheetPhotos(
     SessionWriter& writer, const std::vector<std::pair<int, std::string>>& photos, const CalibrateOptions& options,
     const std::function<void(const SheetCalibrationSummary&)>& done = nullptr);
 
+// CalibrateSheetPhotos on the session file at `session_path`, its writer
+// opened (SessionWriter, with `writer_options`) while the first photo is
+// measured: the same results and errors, the check of the session's
+// content hash beside the first photo's decode and markers.
+std::vector<SheetCalibrationSummary> CalibrateSessionPhotos(
+    const std::string& session_path, const SessionWriterOptions& writer_options,
+    const std::vector<std::pair<int, std::string>>& photos, const CalibrateOptions& options,
+    const std::function<void(const SheetCalibrationSummary&)>& done = nullptr);
+
 // What the process has used so far: the wall time since it started
 // (/proc/self/stat, 10 ms steps; loading its libraries included), its CPU
 // time, user and system, s, and its peak resident set, bytes (getrusage).

@@ -231,5 +231,78 @@ TEST(CalibrateSession, FlagReasonsNameTheFlagsSubjectAndMayBeAbsent) {
   }
 }
 
+// The session's writer opened beside the first photo's measurement: the
+// same footprints as with the writer opened first, and the same errors, the
+// writer's (a file changed outside brushlab) before a photo's, with the
+// session left as it was.
+TEST(CalibrateSession, TheWriterOpenedBesideTheFirstPhotoChangesNeitherResultsNorErrors) {
+  const SmallSheetPhoto& r = SharedSmallSheetPhoto();
+  test::TempDir dir;
+  const std::string photo = dir.File("sheet-0.jpg");
+  {
+    std::ofstream out(photo, std::ios::binary);
+    out.write(reinterpret_cast<const char*>(r.jpeg.data()), static_cast<std::streamsize>(r.jpeg.size()));
+  }
+  const std::string first = dir.File("first.h5"), beside = dir.File("beside.h5");
+  CreateSessionFile(first, {}, r.plan);
+  CreateSessionFile(beside, {}, r.plan);
+  {
+    SessionWriter writer(first);
+    CalibrateSheetPhotos(writer, {{0, photo}}, CalibrateOptions());
+  }
+  const std::vector<SheetCalibrationSummary> sheets =
+      CalibrateSessionPhotos(beside, SessionWriterOptions(), {{0, photo}}, CalibrateOptions());
+  ASSERT_EQ(sheets.size(), 1u);
+  EXPECT_TRUE(sheets[0].written);
+  const auto footprints = [](const std::string& path) {
+    const h5::File file = OpenSessionFile(path);
+    return ReadAutoFootprints(file);
+  };
+  const auto a = footprints(first), b = footprints(beside);
+  ASSERT_TRUE(a && b);
+  EXPECT_GT(sheets[0].found, 0);
+  for (std::size_t i = 0; i < a->vertices_mm.size(); ++i) {
+    const double x = a->vertices_mm[i], y = b->vertices_mm[i];
+    EXPECT_TRUE(x == y || (std::isnan(x) && std::isnan(y))) << i << ": " << x << " vs " << y;
+  }
+  EXPECT_EQ(a->flags, b->flags);
+  EXPECT_EQ(a->flag_reasons, b->flag_reasons);
+
+  // A session changed outside brushlab: the writer's error, as when it is
+  // opened first, whether the photo is good or not a photo at all.
+  {
+    h5::File file = h5::File::Open(beside, h5::File::Access::kReadWrite);
+    const std::vector<double> quality = file.OpenDataset("/footprints/auto/quality").Read<double>();
+    file.Remove("/footprints/auto/quality");
+    file.OpenGroup("/footprints/auto").Write<double>("quality", {quality.size()}, std::vector<double>(quality.size(), 0.5), "1");
+  }
+  const std::string not_a_photo = dir.File("sheet-1.jpg");
+  { std::ofstream(not_a_photo) << "not a photo"; }
+  const std::string before = test::ReadFileText(beside);
+  std::string opened_first;
+  try {
+    SessionWriter writer(beside);
+  } catch (const Error& e) {
+    opened_first = e.what();
+  }
+  ASSERT_NE(opened_first.find("content_sha256"), std::string::npos) << opened_first;
+  for (const std::string& path : {photo, not_a_photo}) {
+    EXPECT_EQ(ErrorOf([&] { CalibrateSessionPhotos(beside, SessionWriterOptions(), {{0, path}}, CalibrateOptions()); }),
+              opened_first)
+        << path;
+  }
+  EXPECT_EQ(test::ReadFileText(beside), before);
+  // A good session and a bad photo: the photo's error, with the sheets'
+  // state, as through a writer opened first.
+  std::string through_writer;
+  {
+    SessionWriter writer(first);
+    through_writer = ErrorOf([&] { CalibrateSheetPhotos(writer, {{0, not_a_photo}}, CalibrateOptions()); });
+  }
+  EXPECT_NE(through_writer.find("no sheet was calibrated"), std::string::npos) << through_writer;
+  EXPECT_EQ(ErrorOf([&] { CalibrateSessionPhotos(first, SessionWriterOptions(), {{0, not_a_photo}}, CalibrateOptions()); }),
+            through_writer);
+}
+
 }  // namespace
 }  // namespace brushlab

@@ -40,10 +40,9 @@ void RunCalibrate(CalibrateArgs& args) {
   } else {
     photos = FindSheetPhotos(args.all_dir);
   }
-  SessionWriter writer(args.session, SessionWriterOptions{args.accept_changed});
   double total = 0;
-  const std::vector<SheetCalibrationSummary> sheets =
-      CalibrateSheetPhotos(writer, photos, args.options, [&](const SheetCalibrationSummary& s) {
+  const std::vector<SheetCalibrationSummary> sheets = CalibrateSessionPhotos(
+      args.session, SessionWriterOptions{args.accept_changed}, photos, args.options, [&](const SheetCalibrationSummary& s) {
         std::cout << s.BriefReport() << std::endl;
         total += s.total_s;
       });
