@@ -281,6 +281,7 @@ std::vector<FootprintExtraction> ExtractFootprints(const Image8& gray,
       timing->stages_cpu_s += w.total_s - w.patches_s - w.refinement_s;
       timing->refinement_cpu_s += w.refinement_s;
       timing->refined += w.refined;
+      timing->worker_cpu_s.push_back(w.total_s);
     }
     timing->threads = threads;
     timing->wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_start).count();
@@ -293,6 +294,10 @@ std::string ExtractionTiming::BriefReport() const {
   out << std::fixed << std::setprecision(3) << threads << " threads, wall " << wall_s << " s; CPU: patches "
       << patches_cpu_s << " s, stages " << stages_cpu_s << " s, refinement " << refinement_cpu_s << " s ("
       << refined << " strokes)";
+  for (std::size_t t = 0; t < worker_cpu_s.size(); ++t) {
+    out << (t == 0 ? "; per thread " : ", ") << worker_cpu_s[t];
+  }
+  if (!worker_cpu_s.empty()) out << " s";
   return out.str();
 }
 

@@ -265,9 +265,12 @@ struct ExtractionTiming {
   int refined = 0;
   int threads = 0;
   double wall_s = 0.0;
+  // Each worker's CPU time over its strokes, s: how evenly the strokes
+  // were shared out.
+  std::vector<double> worker_cpu_s;
 
   // "2 threads, wall 0.61 s; CPU: patches 0.20 s, stages 0.85 s,
-  // refinement 0.12 s (3 strokes)"
+  // refinement 0.12 s (3 strokes); per thread 0.59, 0.58 s"
   std::string BriefReport() const;
 };
 

@@ -203,5 +203,45 @@ TEST(FootprintExtraction, AStrokeWhoseExtractionFailsIsMissingWithTheReason) {
   EXPECT_TRUE(extracted[2].found);
 }
 
+// The strokes shared out over threads: the same footprints as on one, and
+// each thread's CPU time accounted for (the timing's parts add up to the
+// threads' sum).
+TEST(FootprintExtraction, ThreadsShareTheStrokesAndChangeNoFootprint) {
+  const SmallSheetPhoto& r = SharedSmallSheetPhoto();
+  const Image8 gray = DecodePhotoGray(r.jpeg, "sheet-0.jpg");
+  const SheetHomography h = EstimateSheetHomography(gray, r.plan.sheets[0], "sheet-0.jpg");
+  std::vector<std::vector<FootprintExtraction>> runs;
+  for (int threads : {1, 2}) {
+    ExtractionOptions options;
+    options.threads = threads;
+    ExtractionTiming timing;
+    runs.push_back(ExtractFootprints(gray, h, r.plan.strokes, 7.0, 5.0, options, &timing));
+    EXPECT_EQ(timing.threads, threads);
+    ASSERT_EQ(timing.worker_cpu_s.size(), static_cast<std::size_t>(threads));
+    double sum = 0.0;
+    for (double s : timing.worker_cpu_s) {
+      EXPECT_GE(s, 0.0);
+      sum += s;
+    }
+    EXPECT_NEAR(sum, timing.patches_cpu_s + timing.stages_cpu_s + timing.refinement_cpu_s, 1e-6);
+    EXPECT_NE(timing.BriefReport().find("per thread"), std::string::npos) << timing.BriefReport();
+  }
+  ASSERT_EQ(runs[0].size(), runs[1].size());
+  int found = 0;
+  for (std::size_t i = 0; i < runs[0].size(); ++i) {
+    const FootprintExtraction &a = runs[0][i], &b = runs[1][i];
+    EXPECT_EQ(a.found, b.found) << "stroke " << i;
+    EXPECT_EQ(a.flags, b.flags) << "stroke " << i;
+    EXPECT_EQ(a.why, b.why) << "stroke " << i;
+    found += a.found;
+    if (!a.found || !b.found) continue;
+    for (std::size_t k = 0; k < a.vertices.size(); ++k) {
+      EXPECT_EQ(a.vertices[k].u, b.vertices[k].u) << "stroke " << i << " vertex " << k + 1;
+      EXPECT_EQ(a.vertices[k].v, b.vertices[k].v) << "stroke " << i << " vertex " << k + 1;
+    }
+  }
+  EXPECT_GT(found, 0);
+}
+
 }  // namespace
 }  // namespace brushlab
