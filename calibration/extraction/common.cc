@@ -24,24 +24,37 @@ double OtsuThreshold(const float* values, std::size_t n, double lo, double hi) {
   // Counted as integers (a double's sum of ones is exact: the same
   // histogram), two values' bins at a time where SSE2 is (the division is
   // most of the loop: per lane the same double arithmetic and truncation).
-  std::vector<std::int64_t> count(kOtsuBins, 0);
+  // Four histograms, added up at the end (integers: the same counts),
+  // so that a run of values in one bin (the paper, most of a patch) is not
+  // one chain of increments of the same counter.
+  constexpr std::size_t kCopies = 4;
+  std::vector<std::int64_t> count(kCopies * kOtsuBins, 0);
+  std::int64_t* copy[kCopies] = {count.data(), count.data() + kOtsuBins, count.data() + 2 * kOtsuBins,
+                                 count.data() + 3 * kOtsuBins};
   const double range = hi - lo;
   std::size_t k = 0;
 #if defined(__SSE2__)
   const __m128d lo2 = _mm_set1_pd(lo), range2 = _mm_set1_pd(range), last2 = _mm_set1_pd(kLast);
-  for (; k + 2 <= n; k += 2) {
-    const __m128d v = _mm_cvtps_pd(_mm_castsi128_ps(_mm_loadl_epi64(reinterpret_cast<const __m128i*>(values + k))));
-    const __m128i b = _mm_cvttpd_epi32(_mm_mul_pd(_mm_div_pd(_mm_sub_pd(v, lo2), range2), last2));
-    ++count[static_cast<std::size_t>(std::clamp(_mm_cvtsi128_si32(b), 0, kLast))];
-    ++count[static_cast<std::size_t>(std::clamp(_mm_cvtsi128_si32(_mm_shuffle_epi32(b, 1)), 0, kLast))];
+  const auto bins = [&](std::size_t at) {
+    const __m128d v = _mm_cvtps_pd(_mm_castsi128_ps(_mm_loadl_epi64(reinterpret_cast<const __m128i*>(values + at))));
+    return _mm_cvttpd_epi32(_mm_mul_pd(_mm_div_pd(_mm_sub_pd(v, lo2), range2), last2));
+  };
+  for (; k + 4 <= n; k += 4) {
+    const __m128i a = bins(k), b = bins(k + 2);
+    ++copy[0][std::clamp(_mm_cvtsi128_si32(a), 0, kLast)];
+    ++copy[1][std::clamp(_mm_cvtsi128_si32(_mm_shuffle_epi32(a, 1)), 0, kLast)];
+    ++copy[2][std::clamp(_mm_cvtsi128_si32(b), 0, kLast)];
+    ++copy[3][std::clamp(_mm_cvtsi128_si32(_mm_shuffle_epi32(b, 1)), 0, kLast)];
   }
 #endif
   for (; k < n; ++k) {
     const int b = std::clamp(static_cast<int>((values[k] - lo) / range * kLast), 0, kLast);
-    ++count[static_cast<std::size_t>(b)];
+    ++copy[0][b];
   }
   std::vector<double> hist(kOtsuBins);
-  for (int i = 0; i < kOtsuBins; ++i) hist[static_cast<std::size_t>(i)] = static_cast<double>(count[static_cast<std::size_t>(i)]);
+  for (int i = 0; i < kOtsuBins; ++i) {
+    hist[static_cast<std::size_t>(i)] = static_cast<double>(copy[0][i] + copy[1][i] + copy[2][i] + copy[3][i]);
+  }
   double total = 0, sum = 0;
   for (int i = 0; i < kOtsuBins; ++i) {
     total += hist[i];
