@@ -20,12 +20,15 @@ brushlab_add_library(NAME planner
     link_evaluation.cc
     simulation.cc
     trajectory.cc
+    width_response.cc
   PUBLIC_LINK_LIBS brushlab_modeling brushlab_virtual_robot brushlab_imaging brushlab_calibration
   PRIVATE_LINK_LIBS brushlab_calibration_benchmark ${OpenCV_LIBS} nlohmann_json::nlohmann_json)
 # The default data folder: the source tree's node_modules (tools/setup).
 target_compile_definitions(brushlab_planner PRIVATE BRUSHLAB_SOURCE_TREE="${PROJECT_SOURCE_DIR}")
 
 brushlab_add_test(NAME planner/character_test SRCS character_test.cc
+  LINK_LIBS brushlab_planner)
+brushlab_add_test(NAME planner/width_response_test SRCS width_response_test.cc
   LINK_LIBS brushlab_planner)
 brushlab_add_test(NAME planner/medial_axis_test SRCS medial_axis_test.cc
   LINK_LIBS brushlab_planner)

@@ -19,6 +19,10 @@ namespace brushlab {
 namespace {
 
 
+// StepWidth stops once the model's width is this close to its goal, mm
+// (far below the photo's 0.1 mm pixel).
+constexpr double kWidthToleranceMm = 1e-3;
+
 Vec2 Forward(double heading_deg) {
   const double h = heading_deg * std::numbers::pi / 180.0;
   return Vec2(std::cos(h), std::sin(h));
@@ -138,6 +142,62 @@ void Place(FootprintEvaluator& e, PlannedSample* s) {
   s->outside_mm = 0.0;
 }
 
+// The (d, θ) that changes the true brush's width by dw, mm: minimum-norm
+// steps in (d, θ / scale) on the model's width derivatives, the change the
+// model should see being dw / derivative_scale (the true brush widens
+// derivative_scale times as fast, WidthResponse), iterated
+// (width_step_iterations, Newton's method on the model's width, whose curve
+// is not straight over a millimetre of d); the whole step bounded by
+// max_pressure_step_mm and max_inclination_step_deg, then held within the
+// model's training range and the inclination bounds.
+struct WidthStep {
+  double pressure_mm = 0.0;
+  double inclination_deg = 0.0;
+  bool bounded = false;
+  bool at_range_edge = false;
+  // Narrower than the smallest trained pressure gives.
+  bool below_range = false;
+};
+
+WidthStep StepWidth(FootprintEvaluator& e, const PlannedSample& p, double dw, double derivative_scale,
+                    const VariableRange& d_range, double t_lo, double t_hi,
+                    const PlanRefinementOptions& o) {
+  WidthStep out;
+  out.pressure_mm = p.pressure_mm;
+  out.inclination_deg = p.inclination_deg;
+  e.Evaluate(p.pressure_mm, p.inclination_deg);
+  const double goal = e.width_mm() + dw / derivative_scale;
+  for (int it = 0; it < o.width_step_iterations; ++it) {
+    if (it > 0) e.Evaluate(out.pressure_mm, out.inclination_deg);
+    const double miss = goal - e.width_mm();
+    if (it > 0 && std::abs(miss) < kWidthToleranceMm) break;
+    const double w_d = e.by_pressure(6).x() - e.by_pressure(2).x();
+    const double w_t = (e.by_inclination(6).x() - e.by_inclination(2).x()) * o.inclination_scale_deg;
+    // θ moves only where it may (the default plans hold θ at its lower
+    // bound: a step below it is d's alone).
+    const bool t_free = !(miss * w_t < 0.0 && out.inclination_deg <= t_lo + 1e-9) &&
+                        !(miss * w_t > 0.0 && out.inclination_deg >= t_hi - 1e-9);
+    const double norm = w_d * w_d + (t_free ? w_t * w_t : 0.0);
+    if (norm <= 1e-12) break;
+    const double d_raw = out.pressure_mm + miss * w_d / norm;
+    const double t_raw = out.inclination_deg + (t_free ? miss * w_t / norm * o.inclination_scale_deg : 0.0);
+    bool bounded = false, edge = false;
+    double d = p.pressure_mm +
+               Clamp(d_raw - p.pressure_mm, -o.max_pressure_step_mm, o.max_pressure_step_mm, &bounded);
+    double t = p.inclination_deg + Clamp(t_raw - p.inclination_deg, -o.max_inclination_step_deg,
+                                         o.max_inclination_step_deg, &bounded);
+    out.below_range = dw < 0.0 && d < d_range.min;
+    d = Clamp(d, d_range.min, d_range.max, &edge);
+    t = Clamp(t, t_lo, t_hi, &edge);
+    out.bounded = bounded;
+    out.at_range_edge = edge;
+    if (d == out.pressure_mm && t == out.inclination_deg) break;  // held at a bound
+    out.pressure_mm = d;
+    out.inclination_deg = t;
+  }
+  return out;
+}
+
 // Drops the runs of `too_wide` samples at the stroke's start and end
 // (keeping two samples at least): the brush touches down later and lifts
 // earlier where even the smallest trained footprint overflows. A corner
@@ -180,6 +240,11 @@ void PlanRefinementOptions::Check() const {
   if (!std::isfinite(min_advance_mm)) throw Error("PlanRefinementOptions: min_advance_mm must be finite");
   if (!(trim_width_error_mm >= 0.0)) throw Error("PlanRefinementOptions: trim_width_error_mm must be >= 0");
   if (!(scatter_z >= 0.0)) throw Error("PlanRefinementOptions: scatter_z must be >= 0");
+  if (width_step_iterations < 1) throw Error("PlanRefinementOptions: width_step_iterations must be >= 1");
+  if (!(min_response_scale > 0.0 && min_response_scale <= 1.0 && max_response_scale >= 1.0)) {
+    throw Error("PlanRefinementOptions: the response scale's bounds must be 0 < min <= 1 <= max");
+  }
+  response.Check();
 }
 
 std::string PlanRefinementSummary::BriefReport() const {
@@ -197,7 +262,9 @@ std::string PlanRefinementSummary::BriefReport() const {
       << mean_abs_inclination_step_deg << " deg, |shift| " << mean_abs_shift_mm << " mm; "
       << bounded_steps << " steps bounded, " << dropped << " samples dropped (the tool point not moving forward), "
       << trimmed << " trimmed at stroke ends (too wide at the smallest pressure), " << at_range_edge << " held at the training range "
-      << "or inclination bounds, " << at_machine_limit << " at the machine's limits";
+      << "or inclination bounds, " << at_machine_limit << " at the machine's limits; "
+      << response.BriefReport();
+  if (response.fitted) out << ", d stepped for a width " << derivative_scale << " times as steep as the model's";
   return out.str();
 }
 
@@ -252,8 +319,11 @@ PlanFileData RefinePlan(const PlanFileData& parent, const std::string& parent_pa
   sum.writings = static_cast<int>(writings);
   FootprintEvaluator e(model);
   double width_sum = 0.0, centre_sum = 0.0, width_se_sum = 0.0, centre_se_sum = 0.0;
+  // Per stroke and sample: the width error and the shift to make.
+  std::vector<std::vector<double>> width_errors(out.strokes.size()), shifts(out.strokes.size());
+  std::vector<std::vector<bool>> shifts_bounded(out.strokes.size());
   for (std::size_t k = 0; k < out.strokes.size(); ++k) {
-    StrokeTrajectory& s = out.strokes[k];
+    const StrokeTrajectory& s = out.strokes[k];
     const std::size_t n = s.samples.size();
     std::vector<std::vector<std::optional<double>>> width(writings, std::vector<std::optional<double>>(n));
     std::vector<std::vector<std::optional<double>>> centre = width;
@@ -306,6 +376,46 @@ PlanFileData RefinePlan(const PlanFileData& parent, const std::string& parent_pa
         shift_bounded[i] = shift_bounded[i] || b;
       }
     }
+    width_errors[k] = width_error;
+    shifts[k] = std::move(shift);
+    shifts_bounded[k] = std::move(shift_bounded);
+  }
+
+  // Whether the photo's first writing placed a sample in its stroke's body
+  // (not at a start, end, turn, hook or crossing, where the ink's outline
+  // is not the swept width's alone).
+  const auto in_body = [&](std::size_t k, std::size_t i) {
+    const auto it = by_sample[0].find({static_cast<int>(k), static_cast<int>(i)});
+    return it != by_sample[0].end() && it->second->part == AssessedPart::kBody;
+  };
+  // The brush's width response over the sheet (width_response.h): the
+  // errors of the body's samples against the model's width there.
+  WidthResponse response;
+  if (o.fit_width_response) {
+    std::vector<WidthResponseSample> fit_samples;
+    for (std::size_t k = 0; k < out.strokes.size(); ++k) {
+      const StrokeTrajectory& s = out.strokes[k];
+      for (std::size_t i = 0; i < s.samples.size(); ++i) {
+        if (!in_body(k, i)) continue;
+        e.Evaluate(s.samples[i].pressure_mm, s.samples[i].inclination_deg);
+        fit_samples.push_back({e.width_mm(), width_errors[k][i], static_cast<int>(k)});
+      }
+    }
+    response = FitWidthResponse(fit_samples, o.response);
+  }
+  bool scale_bounded = false;
+  const double derivative_scale =
+      Clamp(1.0 + response.slope, o.min_response_scale, o.max_response_scale, &scale_bounded);
+  sum.bounded_steps += scale_bounded;
+  sum.response = response;
+  sum.derivative_scale = derivative_scale;
+
+  for (std::size_t k = 0; k < out.strokes.size(); ++k) {
+    StrokeTrajectory& s = out.strokes[k];
+    const std::size_t n = s.samples.size();
+    const std::vector<double>& width_error = width_errors[k];
+    const std::vector<double>& shift = shifts[k];
+    const std::vector<bool>& shift_bounded = shifts_bounded[k];
     // Samples the photo shows too wide even at the smallest trained
     // pressure (by more than trim_width_error_mm).
     std::vector<bool> too_wide(n, false);
@@ -314,27 +424,21 @@ PlanFileData RefinePlan(const PlanFileData& parent, const std::string& parent_pa
       ++sum.samples;
       const PlannedSample before = p;
       bool bounded = false, edge = false;
-      // Width: a minimum-norm step in (d, θ / scale).
-      const double dw = -o.gain * width_error[i];
+      // Width: in the body, what the response says the brush repeats at
+      // this width is corrected whole, the rest (local to the sample, and
+      // what the writings' scatter left in their mean) by the gain.
       if (std::abs(width_error[i]) > o.dead_band_mm) {
         e.Evaluate(p.pressure_mm, p.inclination_deg);
-        const double w_d = e.by_pressure(6).x() - e.by_pressure(2).x();
-        const double w_t = (e.by_inclination(6).x() - e.by_inclination(2).x()) * o.inclination_scale_deg;
-        // θ moves only where it may (the default plans hold θ at its lower
-        // bound: a step below it is d's alone).
-        const bool t_free = !(dw * w_t < 0.0 && p.inclination_deg <= t_lo + 1e-9) &&
-                            !(dw * w_t > 0.0 && p.inclination_deg >= t_hi - 1e-9);
-        const double norm = w_d * w_d + (t_free ? w_t * w_t : 0.0);
-        if (norm > 1e-12) {
-          double step_d = dw * w_d / norm;
-          double step_t = t_free ? dw * w_t / norm * o.inclination_scale_deg : 0.0;
-          step_d = Clamp(step_d, -o.max_pressure_step_mm, o.max_pressure_step_mm, &bounded);
-          step_t = Clamp(step_t, -o.max_inclination_step_deg, o.max_inclination_step_deg, &bounded);
-          too_wide[i] = dw < 0.0 && p.pressure_mm + step_d < d_range.min &&
-                        width_error[i] > o.trim_width_error_mm;
-          p.pressure_mm = Clamp(p.pressure_mm + step_d, d_range.min, d_range.max, &edge);
-          p.inclination_deg = Clamp(p.inclination_deg + step_t, t_lo, t_hi, &edge);
-        }
+        // The line holds for the body it was fitted to; at the ends and
+        // turns the error is the gain's alone.
+        const double systematic = in_body(k, i) ? response.Predict(e.width_mm()) : 0.0;
+        const double dw = -(systematic + o.gain * (width_error[i] - systematic));
+        const WidthStep step = StepWidth(e, p, dw, derivative_scale, d_range, t_lo, t_hi, o);
+        bounded = step.bounded;
+        edge = step.at_range_edge;
+        too_wide[i] = step.below_range && width_error[i] > o.trim_width_error_mm;
+        p.pressure_mm = step.pressure_mm;
+        p.inclination_deg = step.inclination_deg;
       }
       // Position: the centre across the stroke.
       p.centre += shift[i] * Right(Forward(p.heading_deg));

@@ -44,6 +44,7 @@
 #include "modeling/footprint_model.h"
 #include "planner/assessment.h"
 #include "planner/plan_file.h"
+#include "planner/width_response.h"
 
 namespace brushlab {
 
@@ -105,6 +106,22 @@ struct PlanRefinementOptions {
   // / 0.863, never-tuned seeds 0.866 / 0.864); it is there to hold a plan
   // still where the writings disagree.
   double scatter_z = 0.0;
+  // The brush's width response fitted over the sheet (width_response.h):
+  // the part of each sample's width error that the line through all the
+  // body's errors predicts at its width is corrected whole (not by the
+  // gain: it is measured on hundreds of samples, and the step uses the
+  // brush's own derivative, 1 + slope times the model's), the rest by the
+  // gain. Off: every error by the gain on the model's derivative.
+  bool fit_width_response = true;
+  WidthResponseOptions response;
+  // The response's derivative scale 1 + slope is held within these (a brush
+  // widening less than half or more than twice as fast as the model says is
+  // not the brush the model was fitted to; beyond, the fit is no guide).
+  double min_response_scale = 0.5;
+  double max_response_scale = 2.0;
+  // Newton iterations of a width step on the model's width (1 = the linear
+  // step on the derivative at the planned d).
+  int width_step_iterations = 3;
 
   void Check() const;
 };
@@ -139,6 +156,10 @@ struct PlanRefinementSummary {
   double mean_width_se_mm = 0.0;
   double mean_centre_se_mm = 0.0;
   int within_scatter = 0;
+  // The brush's width response over the sheet and the derivative scale the
+  // steps used (1 + slope, held within the options' bounds).
+  WidthResponse response;
+  double derivative_scale = 1.0;
 
   std::string BriefReport() const;
 };

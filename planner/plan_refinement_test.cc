@@ -276,6 +276,70 @@ TEST(Refinement, SeveralWritingsCorrectWhatRepeatsNotWhatScatters) {
   EXPECT_GT(corrected, -o.gain * 0.4);
 }
 
+// A brush that writes every footprint wider than the model says, by a line
+// in the model's width (0.6 mm at 4 mm wide, 0.2 mm more per mm wider: as a
+// worn, splayed brush): the refinement fits that line over the sheet and
+// steps d so that this brush writes the planned width, where the gain alone
+// on the model's derivative would leave half the error.
+TEST(Refinement, TheWidthTheSheetRepeatsIsCorrectedWhole) {
+  test::TempDir dir;
+  const std::string path = dir.File("guo.h5");
+  const PlanFileData plan = test::PlanGlyphFile(path);
+  const FootprintModel& model = test::FreshBrushModel();
+  const double offset = 0.6, slope = 0.2, at_width = 4.0;
+  FootprintEvaluator e(model);
+  const auto true_width = [&](double d, double t) {
+    e.Evaluate(d, t);
+    return e.width_mm() + offset + slope * (e.width_mm() - at_width);
+  };
+  const Assessment a = AssessEverySample(plan, [&](SampleAssessment& s, std::size_t i, std::size_t n) {
+    const std::vector<PlannedSample>& samples = plan.strokes[static_cast<std::size_t>(s.stroke)].samples;
+    const PlannedSample& p = samples[i];
+    const double before = i > 0 ? p.medial.arc_mm - samples[i - 1].medial.arc_mm : 0.0;
+    const double after = i + 1 < n ? samples[i + 1].medial.arc_mm - p.medial.arc_mm : 0.0;
+    const double stretch = std::max(0.25, 0.5 * (before + after));
+    e.Evaluate(p.pressure_mm, p.inclination_deg);
+    const double error = true_width(p.pressure_mm, p.inclination_deg) - e.width_mm();
+    s.outlying_left_mm2 = s.outlying_right_mm2 = 0.5 * error * stretch;
+  });
+  PlanRefinementOptions o;
+  o.min_advance_mm = -1.0;
+  o.smoothing_mm = 0.0;
+  o.max_pressure_step_mm = 5.0;
+  PlanRefinementOptions gain_only = o;
+  gain_only.fit_width_response = false;
+  PlanRefinementSummary summary, gain_summary;
+  const PlanFileData fitted = RefinePlan(plan, path, a, model, o, &summary);
+  const PlanFileData gained = RefinePlan(plan, path, a, model, gain_only, &gain_summary);
+  ASSERT_TRUE(summary.response.fitted) << summary.BriefReport();
+  EXPECT_FALSE(gain_summary.response.fitted);
+  EXPECT_NEAR(summary.response.slope, slope, 0.01) << summary.BriefReport();
+  EXPECT_NEAR(summary.response.Predict(at_width), offset, 0.01) << summary.BriefReport();
+  EXPECT_NEAR(summary.derivative_scale, 1.0 + slope, 0.01);
+  // What the brush writes after the step, against the width planned,
+  // where d was free to move (not at the training range's edge).
+  const auto remaining = [&](const PlanFileData& refined) {
+    double sum = 0.0;
+    int count = 0;
+    for (std::size_t k = 0; k < plan.strokes.size(); ++k) {
+      for (std::size_t i = 0; i < plan.strokes[k].samples.size(); ++i) {
+        const PlannedSample& p = plan.strokes[k].samples[i];
+        const PlannedSample& q = refined.strokes[k].samples[i];
+        if (q.pressure_mm <= model.pressure_range_mm().min + 1e-6) continue;
+        e.Evaluate(p.pressure_mm, p.inclination_deg);
+        const double planned = e.width_mm();
+        sum += std::abs(true_width(q.pressure_mm, q.inclination_deg) - planned);
+        ++count;
+      }
+    }
+    EXPECT_GT(count, 20);
+    return sum / std::max(count, 1);
+  };
+  const double with_fit = remaining(fitted), with_gain = remaining(gained);
+  EXPECT_LT(with_fit, 0.05) << summary.BriefReport();
+  EXPECT_GT(with_gain, 0.2) << gain_summary.BriefReport();
+}
+
 TEST(Refinement, AssessmentsOfAnotherPlanAreRefused) {
   test::TempDir dir;
   const std::string path = dir.File("guo.h5");
