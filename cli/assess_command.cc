@@ -220,6 +220,15 @@ void RegisterAssessCommand(CLI::App& app) {
   loop_command->add_flag("--trim-ends,!--no-trim-ends", loop->refinement.trim_ends,
                          "plan refine's --trim-ends.")
       ->capture_default_str();
+  loop_command->add_flag("--width-response,!--no-width-response", loop->refinement.fit_width_response,
+                         "plan refine's --width-response.")
+      ->capture_default_str();
+  loop_command->add_flag("--correct-ends,!--no-correct-ends", loop->refinement.correct_ends,
+                         "plan refine's --correct-ends.")
+      ->capture_default_str();
+  loop_command->add_option("--max-end-shift-mm", loop->refinement.max_end_shift_mm,
+                           "plan refine's --max-end-shift-mm.")
+      ->capture_default_str();
   loop_command->add_option("--trim-width-error-mm", loop->refinement.trim_width_error_mm,
                            "plan refine's --trim-width-error-mm.")
       ->capture_default_str();

@@ -104,6 +104,18 @@ void RegisterRefineCommand(CLI::App& app) {
                    "Do not write a stroke's first and last samples that the photo shows too wide "
                    "even at the smallest trained pressure (by more than --trim-width-error-mm).")
       ->capture_default_str();
+  refine->add_flag("--width-response,!--no-width-response", o.fit_width_response,
+                   "Fit the brush's width response over the sheet (the body's width errors against "
+                   "the model's width, a robust line) and correct what it predicts whole, the rest "
+                   "by the gain.")
+      ->capture_default_str();
+  refine->add_flag("--correct-ends,!--no-correct-ends", o.correct_ends,
+                   "Move a stroke's first and last samples along the stroke by what the photo "
+                   "shows beyond its ends (at most --max-end-shift-mm).")
+      ->capture_default_str();
+  refine->add_option("--max-end-shift-mm", o.max_end_shift_mm,
+                     "Largest move of a stroke's end along the stroke, mm.")
+      ->capture_default_str();
   refine->add_option("--trim-width-error-mm", o.trim_width_error_mm,
                      "The width error beyond which --trim-ends drops an end sample, mm.")
       ->capture_default_str();

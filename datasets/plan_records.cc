@@ -76,6 +76,12 @@ const RecordTable<AssessmentSampleRecord>& AssessmentSampleTable() {
       MakeColumn("missed_right_mm2", &S::missed_right_mm2, "mm^2", "Missed, right."),
       MakeColumn("outlying_left_mm2", &S::outlying_left_mm2, "mm^2", "Outlying, left."),
       MakeColumn("outlying_right_mm2", &S::outlying_right_mm2, "mm^2", "Outlying, right."),
+      MakeColumn("missed_beyond_mm2", &S::missed_beyond_mm2, "mm^2",
+                 "A stroke's first and last samples: missed beyond the stroke's end (behind the "
+                 "first sample, ahead of the last; not in left or right). Optional (0).",
+                 false),
+      MakeColumn("outlying_beyond_mm2", &S::outlying_beyond_mm2, "mm^2",
+                 "Outlying beyond the stroke's end, as missed_beyond_mm2. Optional (0).", false),
   });
   return table;
 }

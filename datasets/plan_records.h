@@ -67,6 +67,10 @@ struct AssessmentSampleRecord {
   double missed_right_mm2 = 0.0;
   double outlying_left_mm2 = 0.0;
   double outlying_right_mm2 = 0.0;
+  // A stroke's first and last samples: the area beyond the stroke's end
+  // (behind the first, ahead of the last; not in left or right).
+  double missed_beyond_mm2 = 0.0;
+  double outlying_beyond_mm2 = 0.0;
 };
 
 // The columns of /characters, /figures, /assessment/regions and

@@ -364,6 +364,9 @@ void CompareWithTargets(const std::vector<StrokeTrajectory>& strokes, int charac
       const double h = planned.heading_deg * std::numbers::pi / 180.0;
       const Vec2 p = f.SheetFromPixel(c, r);
       const bool right = (p - planned.centre).dot(Vec2(std::sin(h), -std::cos(h))) > 0.0;
+      const double along = (p - planned.centre).dot(Vec2(std::cos(h), std::sin(h)));
+      const bool beyond = (s.sample == 0 && along < 0.0) ||
+                          (s.sample + 1 == static_cast<int>(strokes[s.stroke].samples.size()) && along > 0.0);
       if (t) region.metrics.target_mm2 += px2;
       if (i) region.metrics.ink_mm2 += px2;
       if (t && i) {
@@ -372,11 +375,11 @@ void CompareWithTargets(const std::vector<StrokeTrajectory>& strokes, int charac
         region.metrics.missed_mm2 += px2;
         const AssessedPart part = over[c] >= 2 ? AssessedPart::kCrossing : s.part;
         region.missed_mm2[static_cast<int>(part)] += px2;
-        (right ? s.missed_right_mm2 : s.missed_left_mm2) += px2;
+        (beyond ? s.missed_beyond_mm2 : right ? s.missed_right_mm2 : s.missed_left_mm2) += px2;
       } else {
         region.metrics.outlying_mm2 += px2;
         region.outlying_mm2[static_cast<int>(s.part)] += px2;
-        (right ? s.outlying_right_mm2 : s.outlying_left_mm2) += px2;
+        (beyond ? s.outlying_beyond_mm2 : right ? s.outlying_right_mm2 : s.outlying_left_mm2) += px2;
       }
     }
   }

@@ -146,6 +146,12 @@ struct SampleAssessment {
   double missed_right_mm2 = 0.0;
   double outlying_left_mm2 = 0.0;
   double outlying_right_mm2 = 0.0;
+  // A stroke's first and last samples: the part of their area beyond the
+  // stroke's end (behind the first sample's centre along its heading, ahead
+  // of the last's), counted here and not left or right: how far the ink
+  // falls short of the target's end or runs past it.
+  double missed_beyond_mm2 = 0.0;
+  double outlying_beyond_mm2 = 0.0;
 };
 
 // One stroke (or character): its region against the ink.

@@ -99,7 +99,8 @@ void WriteAssessment(const std::string& plan_path, const Assessment& a) {
     std::vector<AssessmentSampleRecord> samples;
     for (const SampleAssessment& s : a.samples) {
       samples.push_back({s.stroke, s.sample, AssessedPartToString(s.part), s.missed_left_mm2,
-                         s.missed_right_mm2, s.outlying_left_mm2, s.outlying_right_mm2});
+                         s.missed_right_mm2, s.outlying_left_mm2, s.outlying_right_mm2,
+                         s.missed_beyond_mm2, s.outlying_beyond_mm2});
     }
     AssessmentSampleTable().Write(g, "samples", samples);
     const RasterFrame& f = a.frame;
@@ -171,6 +172,8 @@ std::optional<Assessment> ReadAssessment(const std::string& plan_path) {
     s.missed_right_mm2 = row.missed_right_mm2;
     s.outlying_left_mm2 = row.outlying_left_mm2;
     s.outlying_right_mm2 = row.outlying_right_mm2;
+    s.missed_beyond_mm2 = row.missed_beyond_mm2;
+    s.outlying_beyond_mm2 = row.outlying_beyond_mm2;
     if (s.stroke < 0 || s.stroke >= static_cast<int>(plan.strokes.size()) || s.sample < 0 ||
         s.sample >= static_cast<int>(plan.strokes[s.stroke].samples.size())) {
       throw Error(where + "/samples: row " + std::to_string(i) + " names stroke " +

@@ -198,6 +198,47 @@ WidthStep StepWidth(FootprintEvaluator& e, const PlannedSample& p, double dw, do
   return out;
 }
 
+// A stroke's end (its last sample, or its first when !last) moved along its
+// heading by what the photos show beyond it (SampleAssessment's beyond
+// areas: the target missed past the ink's end, the ink run past the
+// target's), over the footprint's width: the ink's end moves with the
+// sample, one for one, so the move is gain times the mean error over the
+// writings, bounded by max_end_shift_mm, a shortening by half the way to
+// the neighbouring sample. Returns 1 if the end moved (`abs_sum` gets
+// |move|), 0 if not.
+int MoveEnd(FootprintEvaluator& e, const std::vector<const SampleAssessment*>& writings, bool last,
+            const LayoutOptions& layout, const PlanRefinementOptions& o,
+            std::vector<PlannedSample>* samples, double* abs_sum) {
+  const std::size_t n = samples->size();
+  if (n < 2) return 0;
+  PlannedSample& p = last ? samples->back() : samples->front();
+  const PlannedSample& neighbour = last ? (*samples)[n - 2] : (*samples)[1];
+  double error = 0.0;
+  int count = 0;
+  for (const SampleAssessment* a : writings) {
+    if (a == nullptr) continue;
+    error += (a->outlying_beyond_mm2 - a->missed_beyond_mm2) / std::max(p.width_mm, o.min_stretch_mm);
+    ++count;
+  }
+  if (count == 0) return 0;
+  error /= count;
+  if (std::abs(error) <= o.dead_band_mm) return 0;
+  // + extends the stroke.
+  double move = std::clamp(-o.gain * error, -o.max_end_shift_mm, o.max_end_shift_mm);
+  const Vec2 forward = Forward(p.heading_deg);
+  const double room = std::abs((p.centre - neighbour.centre).dot(forward));
+  move = std::max(move, -0.5 * room);
+  const PlannedSample before = p;
+  p.centre += (last ? move : -move) * forward;
+  Place(e, &p);
+  if (!PoseWithinMachine(p, layout)) {
+    p = before;
+    return 0;
+  }
+  *abs_sum += std::abs(move);
+  return 1;
+}
+
 // Drops the runs of `too_wide` samples at the stroke's start and end
 // (keeping two samples at least): the brush touches down later and lifts
 // earlier where even the smallest trained footprint overflows. A corner
@@ -245,6 +286,7 @@ void PlanRefinementOptions::Check() const {
     throw Error("PlanRefinementOptions: the response scale's bounds must be 0 < min <= 1 <= max");
   }
   response.Check();
+  if (!(max_end_shift_mm >= 0.0)) throw Error("PlanRefinementOptions: max_end_shift_mm must be >= 0");
 }
 
 std::string PlanRefinementSummary::BriefReport() const {
@@ -263,6 +305,7 @@ std::string PlanRefinementSummary::BriefReport() const {
       << bounded_steps << " steps bounded, " << dropped << " samples dropped (the tool point not moving forward), "
       << trimmed << " trimmed at stroke ends (too wide at the smallest pressure), " << at_range_edge << " held at the training range "
       << "or inclination bounds, " << at_machine_limit << " at the machine's limits; "
+      << ends_moved << " stroke ends moved along (mean " << mean_abs_end_shift_mm << " mm); "
       << response.BriefReport();
   if (response.fitted) out << ", d stepped for a width " << derivative_scale << " times as steep as the model's";
   return out.str();
@@ -458,6 +501,17 @@ PlanFileData RefinePlan(const PlanFileData& parent, const std::string& parent_pa
       sum.mean_abs_inclination_step_deg += dt;
       sum.mean_abs_shift_mm += ds;
     }
+    if (o.correct_ends) {
+      std::vector<const SampleAssessment*> first(writings, nullptr), last(writings, nullptr);
+      for (std::size_t w = 0; w < writings; ++w) {
+        const auto f = by_sample[w].find({static_cast<int>(k), 0});
+        const auto l = by_sample[w].find({static_cast<int>(k), static_cast<int>(n) - 1});
+        if (f != by_sample[w].end()) first[w] = f->second;
+        if (l != by_sample[w].end()) last[w] = l->second;
+      }
+      sum.ends_moved += MoveEnd(e, first, false, layout, o, &s.samples, &sum.mean_abs_end_shift_mm);
+      sum.ends_moved += MoveEnd(e, last, true, layout, o, &s.samples, &sum.mean_abs_end_shift_mm);
+    }
     if (o.trim_ends) sum.trimmed += TrimEnds(too_wide, &s.samples);
     // The tool point keeps moving forward: a change of d moves it along the
     // stroke (the footprint's centre lies c_v behind it, and c_v grows with
@@ -488,6 +542,7 @@ PlanFileData RefinePlan(const PlanFileData& parent, const std::string& parent_pa
     sum.mean_width_error_mm = width_sum / sum.measured;
     sum.mean_abs_centre_error_mm = centre_sum / sum.measured;
   }
+  if (sum.ends_moved > 0) sum.mean_abs_end_shift_mm /= sum.ends_moved;
   if (sum.samples > 0) {
     sum.mean_width_se_mm = width_se_sum / sum.samples;
     sum.mean_centre_se_mm = centre_se_sum / sum.samples;

@@ -122,6 +122,13 @@ struct PlanRefinementOptions {
   // Newton iterations of a width step on the model's width (1 = the linear
   // step on the derivative at the planned d).
   int width_step_iterations = 3;
+  // A stroke's first and last samples move along the stroke by what the
+  // photo shows beyond its ends (SampleAssessment's beyond areas over the
+  // footprint's width, by the gain), at most max_end_shift_mm in one
+  // refinement: the ink that falls short of a target's end or runs past
+  // it is a length, not a width, error.
+  bool correct_ends = true;
+  double max_end_shift_mm = 2.0;
 
   void Check() const;
 };
@@ -143,6 +150,9 @@ struct PlanRefinementSummary {
   int dropped = 0;
   // Samples not written at a stroke's ends (PlanRefinementOptions::trim_ends).
   int trimmed = 0;
+  // Stroke ends moved along the stroke (correct_ends) and their mean |move|, mm.
+  int ends_moved = 0;
+  double mean_abs_end_shift_mm = 0.0;
   // Mean width and centre error measured, mm (ink minus target), and mean
   // |Δd| (mm), |Δθ| (deg), |shift| (mm) applied.
   double mean_width_error_mm = 0.0;

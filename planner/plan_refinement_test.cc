@@ -340,6 +340,51 @@ TEST(Refinement, TheWidthTheSheetRepeatsIsCorrectedWhole) {
   EXPECT_GT(with_gain, 0.2) << gain_summary.BriefReport();
 }
 
+// Every stroke's ink "falls short" of its target's end by 2 mm (the photo
+// shows target missed ahead of the last sample, over the footprint's
+// width) and "runs past" its start by 2 mm: the last sample moves forward
+// by gain x 2 mm and the first forward too (the stroke starts later), at
+// most half the way to its neighbour; the samples between stay.
+TEST(Refinement, StrokeEndsMoveAlongByWhatLiesBeyondThem) {
+  test::TempDir dir;
+  const std::string path = dir.File("guo.h5");
+  const PlanFileData plan = test::PlanGlyphFile(path);
+  const double short_mm = 2.0, past_mm = 2.0;
+  FootprintEvaluator e(test::FreshBrushModel());
+  const Assessment a = AssessEverySample(plan, [&](SampleAssessment& s, std::size_t i, std::size_t n) {
+    const PlannedSample& p = plan.strokes[static_cast<std::size_t>(s.stroke)].samples[i];
+    e.Evaluate(p.pressure_mm, p.inclination_deg);
+    if (i + 1 == n) s.missed_beyond_mm2 = short_mm * e.width_mm();
+    if (i == 0) s.outlying_beyond_mm2 = past_mm * e.width_mm();
+  });
+  PlanRefinementOptions o;
+  o.min_advance_mm = -1.0;
+  PlanRefinementSummary summary;
+  const PlanFileData refined = RefinePlan(plan, path, a, test::FreshBrushModel(), o, &summary);
+  PlanRefinementOptions off = o;
+  off.correct_ends = false;
+  const PlanFileData still = RefinePlan(plan, path, a, test::FreshBrushModel(), off, nullptr);
+  EXPECT_EQ(summary.ends_moved, static_cast<int>(2 * plan.strokes.size())) << summary.BriefReport();
+  for (std::size_t k = 0; k < plan.strokes.size(); ++k) {
+    const std::vector<PlannedSample>& before = plan.strokes[k].samples;
+    const std::vector<PlannedSample>& after = refined.strokes[k].samples;
+    ASSERT_EQ(after.size(), before.size());
+    const auto along = [](const PlannedSample& p, const PlannedSample& q) {
+      const double h = p.heading_deg * std::numbers::pi / 180.0;
+      return (q.centre - p.centre).dot(Vec2(std::cos(h), std::sin(h)));
+    };
+    EXPECT_NEAR(along(before.back(), after.back()), o.gain * short_mm, 1e-6) << "stroke " << k;
+    const double room = along(before.front(), before[1]);
+    EXPECT_NEAR(along(before.front(), after.front()), std::min(o.gain * past_mm, 0.5 * room), 1e-6)
+        << "stroke " << k;
+    for (std::size_t i = 1; i + 1 < before.size(); ++i) {
+      EXPECT_EQ(after[i].centre, before[i].centre) << "stroke " << k << " sample " << i;
+    }
+    EXPECT_EQ(still.strokes[k].samples.back().centre, before.back().centre);
+    EXPECT_EQ(still.strokes[k].samples.front().centre, before.front().centre);
+  }
+}
+
 TEST(Refinement, AssessmentsOfAnotherPlanAreRefused) {
   test::TempDir dir;
   const std::string path = dir.File("guo.h5");
