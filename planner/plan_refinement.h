@@ -11,11 +11,17 @@
 // (ink shifted to one side); both are smoothed along the stroke, and the
 // samples without an assessment take their neighbours'.
 // Then:
-//  - the footprint's width is changed by the measured error: a minimum-norm
-//    step in (d, θ) on the model's analytic width derivatives (θ scaled as
-//    the planner scales it, PlannerOptions::inclination_scale_deg): the
-//    model's own error cancels in the step, the photo measured the true
-//    brush;
+//  - the brush's width response over the sheet (width_response.h: the
+//    body's width errors against the model's width, a robust line): in the
+//    body what it predicts at a sample's width is corrected whole, the rest
+//    of the sample's error by the gain;
+//  - the footprint's width is changed by that: minimum-norm steps in (d, θ)
+//    on the model's analytic width derivatives (θ scaled as the planner
+//    scales it, PlannerOptions::inclination_scale_deg) times the response's
+//    1 + slope (the true brush's derivative), Newton-iterated on the
+//    model's width;
+//  - a stroke's first and last samples move along the stroke by what the
+//    photo shows beyond its ends (correct_ends): a length error;
 //  - the footprint's centre moves across the stroke by the centre error,
 //    smoothed and rate-limited along the stroke (the robot turns the brush
 //    to its direction of travel: a shift that changed fast would turn it);
