@@ -11,11 +11,17 @@
 // (ink shifted to one side); both are smoothed along the stroke, and the
 // samples without an assessment take their neighbours'.
 // Then:
-//  - the footprint's width is changed by the measured error: a minimum-norm
-//    step in (d, θ) on the model's analytic width derivatives (θ scaled as
-//    the planner scales it, PlannerOptions::inclination_scale_deg): the
-//    model's own error cancels in the step, the photo measured the true
-//    brush;
+//  - the brush's width response over the sheet (width_response.h: the
+//    body's width errors against the model's width, a robust line): in the
+//    body what it predicts at a sample's width is corrected whole, the rest
+//    of the sample's error by the gain;
+//  - the footprint's width is changed by that: minimum-norm steps in (d, θ)
+//    on the model's analytic width derivatives (θ scaled as the planner
+//    scales it, PlannerOptions::inclination_scale_deg) times the response's
+//    1 + slope (the true brush's derivative), Newton-iterated on the
+//    model's width;
+//  - a stroke's first and last samples move along the stroke by what the
+//    photo shows beyond its ends (correct_ends): a length error;
 //  - the footprint's centre moves across the stroke by the centre error,
 //    smoothed and rate-limited along the stroke (the robot turns the brush
 //    to its direction of travel: a shift that changed fast would turn it);
@@ -44,6 +50,7 @@
 #include "modeling/footprint_model.h"
 #include "planner/assessment.h"
 #include "planner/plan_file.h"
+#include "planner/width_response.h"
 
 namespace brushlab {
 
@@ -105,6 +112,29 @@ struct PlanRefinementOptions {
   // / 0.863, never-tuned seeds 0.866 / 0.864); it is there to hold a plan
   // still where the writings disagree.
   double scatter_z = 0.0;
+  // The brush's width response fitted over the sheet (width_response.h):
+  // the part of each sample's width error that the line through all the
+  // body's errors predicts at its width is corrected whole (not by the
+  // gain: it is measured on hundreds of samples, and the step uses the
+  // brush's own derivative, 1 + slope times the model's), the rest by the
+  // gain. Off: every error by the gain on the model's derivative.
+  bool fit_width_response = true;
+  WidthResponseOptions response;
+  // The response's derivative scale 1 + slope is held within these (a brush
+  // widening less than half or more than twice as fast as the model says is
+  // not the brush the model was fitted to; beyond, the fit is no guide).
+  double min_response_scale = 0.5;
+  double max_response_scale = 2.0;
+  // Newton iterations of a width step on the model's width (1 = the linear
+  // step on the derivative at the planned d).
+  int width_step_iterations = 3;
+  // A stroke's first and last samples move along the stroke by what the
+  // photo shows beyond its ends (SampleAssessment's beyond areas over the
+  // footprint's width, by the gain), at most max_end_shift_mm in one
+  // refinement: the ink that falls short of a target's end or runs past
+  // it is a length, not a width, error.
+  bool correct_ends = true;
+  double max_end_shift_mm = 2.0;
 
   void Check() const;
 };
@@ -126,6 +156,9 @@ struct PlanRefinementSummary {
   int dropped = 0;
   // Samples not written at a stroke's ends (PlanRefinementOptions::trim_ends).
   int trimmed = 0;
+  // Stroke ends moved along the stroke (correct_ends) and their mean |move|, mm.
+  int ends_moved = 0;
+  double mean_abs_end_shift_mm = 0.0;
   // Mean width and centre error measured, mm (ink minus target), and mean
   // |Δd| (mm), |Δθ| (deg), |shift| (mm) applied.
   double mean_width_error_mm = 0.0;
@@ -139,6 +172,10 @@ struct PlanRefinementSummary {
   double mean_width_se_mm = 0.0;
   double mean_centre_se_mm = 0.0;
   int within_scatter = 0;
+  // The brush's width response over the sheet and the derivative scale the
+  // steps used (1 + slope, held within the options' bounds).
+  WidthResponse response;
+  double derivative_scale = 1.0;
 
   std::string BriefReport() const;
 };
