@@ -40,6 +40,10 @@ constexpr double kOtherInkMarginMm = 0.3;
 // Fewest points an outline (refined or not) has: below it the refinement's
 // result is not taken.
 constexpr std::size_t kMinOutlinePoints = 16;
+// A split tip's rear prong's pixels end this many blur sigmas below the
+// notch's top: nearer, the other prong's ink blurred across the notch's
+// top darkens pixels the prong's wedge has no side for.
+constexpr double kProngTopClearanceBlurs = 2.0;
 
 }  // namespace
 
@@ -382,6 +386,163 @@ std::vector<Point2> ModelTip(const Patch& p, const StrokeBody& stroke_body, cons
   return smoothed;
 }
 
+namespace {
+
+// Patch pixels that are not the rear prong's (CV_8U, non-zero): the region
+// the other prong's points and the chord across the notch's top bound,
+// grown by the tip window's clearance (its ink blurred beyond its edge).
+cv::Mat OtherProngMask(const Patch& p, const Blur& blur, const DwellPosition& dwell, const ProngCut& cut,
+                       const TipOptions& o) {
+  std::vector<cv::Point> polygon;
+  polygon.reserve(cut.other.size() + 2);
+  const auto add = [&](const Point2& q) {
+    polygon.emplace_back(static_cast<int>(std::lround(p.Col(q.u + dwell.u_origin_mm))),
+                         static_cast<int>(std::lround(p.Row(q.v + dwell.v_mm))));
+  };
+  add(cut.rear.back());
+  for (const Point2& q : cut.other) add(q);
+  add(cut.rear.front());
+  cv::Mat mask = cv::Mat::zeros(p.r.size(), CV_8U);
+  cv::fillPoly(mask, std::vector<std::vector<cv::Point>>{polygon}, cv::Scalar(255));
+  const int grow = std::max(1, static_cast<int>(std::ceil(o.clearance_blurs * blur.max_px)));
+  cv::dilate(mask, mask, cv::getStructuringElement(cv::MORPH_ELLIPSE, cv::Size(2 * grow + 1, 2 * grow + 1)));
+  return mask;
+}
+
+}  // namespace
+
+std::vector<Point2> ModelRearProng(const Patch& p, const StrokeBody& stroke_body, const Blur& blur, const Levels& levels,
+                                   const DwellPosition& dwell, const TipProngs& prongs, const ProngCut& cut,
+                                   const ExtractionOptions& options, TipEstimate* estimate) {
+  *estimate = TipEstimate();
+  const TipOptions& o = options.tip;
+  const double su = blur.u_px / p.s, sv = blur.v_px / p.s, sigma_mm = std::max(su, sv);
+  const double u_origin = dwell.u_origin_mm, v_ref = dwell.v_mm;
+  const std::vector<Point2>& run = cut.rear;
+  const Point2 tip = prongs.rear;
+  const auto rear_at = std::find_if(run.begin(), run.end(), [&](const Point2& q) { return q.u == tip.u && q.v == tip.v; });
+  if (!cut.ok || rear_at == run.end()) {
+    estimate->failure = "the rear prong's end is not on its outline";
+    return {};
+  }
+  const std::size_t n = run.size(), rear = static_cast<std::size_t>(rear_at - run.begin());
+  // The sides to start from: a line u(v) through the traced points on
+  // either side of the rear end, up to a blur below the notch's top (the
+  // inner side the way round to the other prong, TipProngs::way; `run`
+  // keeps the outline's order).
+  const double v_side_hi = cut.notch_top_v - sigma_mm;
+  double side_line[2][2];  // [inner, outer][offset at tip.v, slope]
+  std::size_t reach[2] = {0, 0};  // points of each side taken
+  for (int s_i = 0; s_i < 2; ++s_i) {
+    const int way = s_i == 0 ? prongs.way : -prongs.way;
+    double s1 = 0, sx = 0, sxx = 0, sy = 0, sxy = 0;
+    for (std::size_t k = 1; k < n; ++k) {
+      const Point2& q = run[(way > 0 ? rear + k : rear + n - k) % n];
+      if (q.v > v_side_hi) break;
+      const double x = q.v - tip.v;
+      s1 += 1;
+      sx += x;
+      sxx += x * x;
+      sy += q.u;
+      sxy += x * q.u;
+      reach[s_i] = k;
+    }
+    if (!Solve2(s1, sx, sxx, sy, sxy, &side_line[s_i][0], &side_line[s_i][1])) {
+      estimate->failure = "too few outline points on the rear prong's sides";
+      return {};
+    }
+  }
+  const double x_hi = v_side_hi - tip.v;
+  const int inner_is_left = side_line[0][0] + side_line[0][1] * x_hi < side_line[1][0] + side_line[1][1] * x_hi ? 1 : 0;
+  const double* left_line = side_line[inner_is_left ? 0 : 1];
+  const double* right_line = side_line[inner_is_left ? 1 : 0];
+  // The pixels: from below the tip to two blurs below the notch's top
+  // (beyond, the other prong's ink the wedge has no side for), between
+  // the sides widened as the tip's window is, clear of the body and of
+  // the other prong.
+  const double v_lo = tip.v - o.window_below_blurs * sigma_mm - o.window_below_mm;
+  const double v_hi = cut.notch_top_v - kProngTopClearanceBlurs * sigma_mm;
+  if (!(v_hi > tip.v)) {
+    estimate->failure = "the notch too shallow for the rear prong's pixels";
+    return {};
+  }
+  const double widen = o.window_side_blurs * su + o.window_side_mm;
+  const double u_lo = std::min(left_line[0] + left_line[1] * (v_lo - tip.v), left_line[0] + left_line[1] * x_hi) - widen;
+  const double u_hi = std::max(right_line[0] + right_line[1] * (v_lo - tip.v), right_line[0] + right_line[1] * x_hi) + widen;
+  const cv::Mat other_prong = OtherProngMask(p, blur, dwell, cut, o);
+  const double margin = o.clearance_blurs * std::hypot(blur.max_px, kResamplingBlurPx) + o.clearance_px;
+  TipFitProblem problem;
+  problem.v0 = tip.v;
+  problem.left[0] = left_line[0];
+  problem.left[1] = left_line[1];
+  problem.right[0] = right_line[0];
+  problem.right[1] = right_line[1];
+  problem.v_cut = kFarBelow;
+  problem.blur_u_mm = su;
+  problem.blur_v_mm = sv;
+  problem.noise = levels.pixel_noise;
+  problem.correlated = std::max(1.0, 2.0 * std::numbers::pi * blur.u_px * blur.v_px);
+  const int c_a = std::max(0, static_cast<int>(std::floor(p.Col(u_lo + u_origin))));
+  const int c_b = std::min(p.r.cols - 1, static_cast<int>(std::ceil(p.Col(u_hi + u_origin))));
+  const int r_a = std::max(0, static_cast<int>(std::floor(p.Row(v_lo + v_ref))));
+  const int r_b = std::min(p.r.rows - 1, static_cast<int>(std::ceil(p.Row(v_hi + v_ref))));
+  for (int r = r_a; r <= r_b; ++r) {
+    for (int c = c_a; c <= c_b; ++c) {
+      if (!(stroke_body.body_distance.at<float>(r, c) > margin) || other_prong.at<std::uint8_t>(r, c)) continue;
+      problem.pixels.push_back({p.U(c) - u_origin, p.V(r) - v_ref, p.r.at<float>(r, c)});
+    }
+  }
+  // A sharp wedge first; a blunt end (cut at the traced end) where the
+  // pixels tell it from the wedge, as for the tip's own model.
+  TipFit fit = FitTip(problem, o.fit);
+  problem.v_cut = tip.v;
+  TipFit cut_fit = FitTip(problem, o.fit);
+  if (cut_fit.ok && (!fit.ok || fit.sse - cut_fit.sse > o.apex_variances * problem.correlated * cut_fit.variance)) {
+    fit = std::move(cut_fit);
+  }
+  if (!fit.ok) {
+    estimate->failure = "the rear prong's pixels: " + fit.failure;
+    return {};
+  }
+  // The blur rounds the end by a few sigmas at most: an apex further from
+  // the traced end is no end of this prong.
+  const double moved = std::hypot(fit.apex.u - tip.u, fit.apex.v - tip.v);
+  if (!(moved <= o.rows_below_blurs * sigma_mm + o.rows_below_mm)) {
+    estimate->failure = "the rear prong's fitted apex lies " + Figure(moved) + " mm from its traced end";
+    return {};
+  }
+  estimate->fitted = true;
+  estimate->point = true;
+  estimate->se_mm = std::hypot(fit.apex_se_mm, fit.apex_u_se_mm);
+  estimate->misfit = fit.misfit;
+  // The rounded end gives way to the apex and the fitted sides, about one
+  // point per patch pixel, up to where each side's traced points were
+  // taken from.
+  const auto side_at = [&](const double* c, double v) { return c[0] + c[1] * (v - tip.v); };
+  const double* inner = inner_is_left ? fit.left : fit.right;
+  const double* outer = inner_is_left ? fit.right : fit.left;
+  const double v_round = std::min(tip.v + o.rounding_blurs * sigma_mm, v_side_hi);
+  std::size_t k_minus = 0, k_plus = 0;
+  while (k_minus + 1 < n / 2 && run[(rear + n - k_minus - 1) % n].v < v_round) ++k_minus;
+  while (k_plus + 1 < n / 2 && run[(rear + k_plus + 1) % n].v < v_round) ++k_plus;
+  const double* minus_side = prongs.way < 0 ? inner : outer;
+  const double* plus_side = prongs.way < 0 ? outer : inner;
+  std::vector<Point2> sharp;
+  const std::size_t kept = n - (k_minus + k_plus + 1);
+  for (std::size_t k = 0; k < kept; ++k) sharp.push_back(run[(rear + k_plus + 1 + k) % n]);
+  const double step = 1.0 / p.s;
+  for (double v = sharp.back().v - step; v > fit.apex.v; v -= step) sharp.push_back({side_at(minus_side, v), v});
+  sharp.push_back(fit.apex);
+  const double v_back = sharp.front().v;
+  for (double v = fit.apex.v + step; v < v_back; v += step) sharp.push_back({side_at(plus_side, v), v});
+  std::vector<Point2> rejoined = RejoinOtherProng(sharp, cut);
+  if (rejoined.empty()) {
+    *estimate = TipEstimate();
+    estimate->failure = "the notch's top given way to the rear prong's end";
+  }
+  return rejoined;
+}
+
 Point2 FitBottom(const std::vector<Point2>& smoothed, const Patch& p, const Blur& blur, const TipOptions& o) {
   const auto lowest = Rearmost(smoothed);
   const auto highest = Foremost(smoothed);
@@ -427,15 +588,34 @@ FootprintShape ShapeFootprint(const Patch& p, const StrokeBody& body, const Body
   out.prong_lead_tolerance_mm = ProngLeadTolerance(levels.edge_se_mm, blur_sigma_mm, prong_options);
   out.prongs_ambiguous = ProngsAmbiguous(prongs, out.prong_lead_tolerance_mm, prong_options);
   TipEstimate tip;
-  out.outline = ModelTip(p, body, blur, levels, dwell, outline, options, flags, &tip);
+  // Where the prongs' ends are told apart, vertex 1 is the rear prong's
+  // end: its own wedge's apex, taken where that wedge explains the prong's
+  // pixels (its misfit as the refinement's verdict asks of a tip) and
+  // places the end within TipOptions::max_apex_se_mm. Else the tip model
+  // of the whole back, as for any tip (and its flags).
+  const ProngCut cut = prongs.split && !out.prongs_ambiguous ? CutOffOtherProng(outline, prongs) : ProngCut();
+  if (cut.ok) {
+    TipEstimate prong_tip;
+    std::vector<Point2> modelled = ModelRearProng(p, body, blur, levels, dwell, prongs, cut, options, &prong_tip);
+    if (!modelled.empty() && prong_tip.se_mm <= options.tip.max_apex_se_mm &&
+        prong_tip.misfit <= options.verdict.max_misfit) {
+      out.outline = std::move(modelled);
+      out.rear_prong_modelled = true;
+      tip = prong_tip;
+    }
+  }
+  if (!out.rear_prong_modelled) out.outline = ModelTip(p, body, blur, levels, dwell, outline, options, flags, &tip);
   out.tip_se_mm = tip.se_mm;
   out.tip_misfit = tip.misfit;
   out.tip_is_point = tip.point;
   // What is given unflagged must be trustworthy: a tip its own pixels
   // place only loosely, or do not explain, is flagged, however the rest
   // of the outline looks.
-  if (tip.fitted && tip.se_mm > options.tip.max_apex_se_mm) {
-    flags->Raise(kFlagIrregularOutline, "the tip's pixels place it to " + Figure(tip.se_mm) + " mm (standard error)");
+  // The cut's own profile (the sides given) counts alike: a tip it places
+  // only that loosely is no surer for the sides.
+  if (tip.se_mm > options.tip.max_apex_se_mm) {
+    flags->Raise(kFlagIrregularOutline, std::string(tip.fitted ? "the tip's pixels" : "the tip model's cut") +
+                                            " place it to " + Figure(tip.se_mm) + " mm (standard error)");
   }
   if (options.refine) {
     RefinedOutline refined =

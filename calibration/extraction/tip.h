@@ -65,6 +65,20 @@ std::vector<Point2> ModelTip(const Patch& patch, const StrokeBody& body, const B
                              const DwellPosition& dwell, std::vector<Point2> outline, const ExtractionOptions& options,
                              FlagCollector* flags, TipEstimate* estimate = nullptr);
 
+// A split tip's rear prong's end (vertex 1), from its own pixels: the
+// prong is a wedge of its own two sides (its outer side and its side of the
+// notch, up to the notch's top), blurred, fitted to the pixels around its
+// traced end clear of the body and of the other prong (tip_fit.h). Lines
+// fitted to the traced outline's points on either side of the rear end
+// are where the fit starts; the apex's standard error (`estimate->se_mm`,
+// along the axis and across combined) is the fit's own. Returns `cut.rear`
+// rejoined with the other prong (tip_prongs.h), its rounded end given way
+// to the apex, or empty where the pixels do not place it (`estimate`'s
+// failure says why).
+std::vector<Point2> ModelRearProng(const Patch& patch, const StrokeBody& body, const Blur& blur, const Levels& levels,
+                                   const DwellPosition& dwell, const TipProngs& prongs, const ProngCut& cut,
+                                   const ExtractionOptions& options, TipEstimate* estimate);
+
 // The bottom, the extreme point of a front that is often blunt: the top of
 // a parabola v(u) fitted to the front's points, not the single highest
 // point (whose u is noise along a flat front); the highest point where the
@@ -94,17 +108,22 @@ struct FootprintShape {
   TipProngs prongs;             // a split tip's prongs, vertex 1 the rear one's end (tip_prongs.h)
   double prong_lead_tolerance_mm = kNaN;  // the lead that tells the prongs' ends apart
   bool prongs_ambiguous = false;          // their ends not told apart (ProngsAmbiguous)
+  bool rear_prong_modelled = false;       // vertex 1 the rear prong's own wedge's apex (ModelRearProng)
   RefinementVerdict verdict;    // how well it explains the pixels, if refined
   TipInk tip_ink;               // the ink along the tip's axis (TipOptions::ink)
 };
 
 // The stage: the tip model, the model-based refinement of the outline
 // (with ExtractionOptions::refine), the bottom and the vertices. Flags
-// irregular_outline where the tip's pixels do not place it (with
-// TipOptions::fit_to_pixels: its fit's standard error over
+// irregular_outline where the tip's pixels do not place it (its fit's
+// standard error, or without TipOptions::fit_to_pixels its cut's, over
 // TipOptions::max_apex_se_mm); missing if the
 // construction fails. With TipOptions::ink, the ink along the tip's axis
-// measured (tip_ink.h) and a tip it goes on behind flagged.
+// measured (tip_ink.h) and a tip it goes on behind flagged. A split tip
+// whose prongs' ends are told apart: vertex 1 the rear prong's own wedge's
+// apex (ModelRearProng) where that wedge explains its pixels (misfit within
+// RefinementVerdictOptions::max_misfit) and places it within
+// max_apex_se_mm; else the tip model of the whole back, as before.
 FootprintShape ShapeFootprint(const Patch& patch, const StrokeBody& body, const BodySides& sides, const Blur& blur,
                               const Levels& levels, const DwellPosition& dwell, const std::vector<Point2>& outline,
                               const ExtractionOptions& options, FlagCollector* flags);

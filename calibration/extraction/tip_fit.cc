@@ -287,19 +287,23 @@ TipFit FitTip(const TipFitProblem& p, const TipFitOptions& o) {
   const double n = static_cast<double>(residual.size());
   const double ridge = kRidge * a.trace() / kParameters;
   for (int j = 0; j < kParameters; ++j) a(j, j) += ridge;
-  Vector d = Vector::Zero();
+  Vector d = Vector::Zero(), d_u = Vector::Zero();
   for (int j : {kLeft0, kLeft1, kRight0, kRight1, kCut}) {
     Vector plus = x, minus = x;
     plus[j] += kApexStep;
     minus[j] -= kApexStep;
-    const auto apex_v = [&](const Vector& y) {
+    const auto apex = [&](const Vector& y) {
       const double l[3] = {y[kLeft0], y[kLeft1], p.left[2]}, r[3] = {y[kRight0], y[kRight1], p.right[2]};
-      return TipApex(p.v0, l, r, y[kCut], v_top).v;
+      return TipApex(p.v0, l, r, y[kCut], v_top);
     };
-    d[j] = (apex_v(plus) - apex_v(minus)) / (2 * kApexStep);
+    const Point2 a_plus = apex(plus), a_minus = apex(minus);
+    d[j] = (a_plus.v - a_minus.v) / (2 * kApexStep);
+    d_u[j] = (a_plus.u - a_minus.u) / (2 * kApexStep);
   }
   const double variance = sse / std::max(1.0, n - kParameters) * std::max(1.0, p.correlated);
-  out.apex_se_mm = std::sqrt(std::max(0.0, variance * d.dot(a.ldlt().solve(d))));
+  const auto solver = a.ldlt();
+  out.apex_se_mm = std::sqrt(std::max(0.0, variance * d.dot(solver.solve(d))));
+  out.apex_u_se_mm = std::sqrt(std::max(0.0, variance * d_u.dot(solver.solve(d_u))));
   out.misfit = std::sqrt(sse / n) / std::max(kMinScale, p.noise);
   out.sse = sse;
   out.variance = sse / std::max(1.0, n - kParameters);

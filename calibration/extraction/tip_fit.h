@@ -73,6 +73,8 @@ struct TipFit {
   Point2 apex{0.0, 0.0};
   bool cut_apex = false;
   double apex_se_mm = 0.0;
+  // And across (along u), mm: a tip placed aside shows here.
+  double apex_u_se_mm = 0.0;
   // The levels: the body's and the step to the footprint's (negative:
   // darker).
   double body_level = 0.0;

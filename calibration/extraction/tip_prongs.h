@@ -12,6 +12,7 @@
 // than their noise tells apart, vertex 1 may be either: the footprint is
 // flagged, whichever the outline's rearmost point is.
 
+#include <cstddef>
 #include <string>
 #include <vector>
 
@@ -35,7 +36,35 @@ struct TipProngs {
   // how far apart the two ends lie.
   double lead_mm = kNaN;
   double apart_mm = kNaN;
+  // Where they lie on the outline: the rear prong's end, the other's, and
+  // the notch's top between them (the highest point the walk climbed to),
+  // and the way round (+1 or -1 in index) from the rear end to the other.
+  std::size_t rear_index = 0;
+  std::size_t other_index = 0;
+  std::size_t notch_index = 0;
+  int way = 0;
 };
+
+// A split outline cut in two at the notch's top (TipProngs::notch_index):
+// `rear` is the outline without the other prong (the run from the notch's
+// top round the rear prong and the front to the other prong's outer side
+// where it comes back up to the notch's top, closed by the chord across),
+// in the outline's own order, ending at one end of the chord; `other` the
+// other prong's points the chord cuts off, in the same order (they follow
+// `rear`'s last point). The rear prong is then the tip of `rear`, its own
+// two sides meeting at its end; `notch_top_v` is where its inner side ends.
+struct ProngCut {
+  bool ok = false;
+  std::vector<Point2> rear;
+  std::vector<Point2> other;
+  double notch_top_v = kNaN;
+};
+ProngCut CutOffOtherProng(const std::vector<Point2>& outline, const TipProngs& prongs);
+
+// `rear` as the tip model left it (its points ahead of the tip kept as
+// they were) with the other prong's points put back after the chord's end
+// (ProngCut::rear's last point); empty where that point is no longer in it.
+std::vector<Point2> RejoinOtherProng(const std::vector<Point2>& rear, const ProngCut& cut);
 
 // The prongs of a closed outline (frame mm, tip at the smallest v): a
 // notch counts where it is deeper than `min_notch_mm`; the walk ends

@@ -1,5 +1,6 @@
 #include "calibration/extraction/tip_prongs.h"
 
+#include <algorithm>
 #include <cmath>
 #include <numbers>
 #include <random>
@@ -109,6 +110,55 @@ TEST(TipProngs, ProngsEndingLevelAreFlaggedAndOnesClearlyApartAreNot) {
     ASSERT_TRUE(prongs.split);
     EXPECT_FALSE(ProngsAmbiguous(prongs, lead_tolerance, o));
   }
+}
+
+// Cut at the notch's top, the rear prong is the tip of an outline of its
+// own, the other prong's points apart; put back, the outline is whole
+// again. Both ways round (the notch after or before the rear end).
+TEST(TipProngs, TheOtherProngCutOffAndPutBack) {
+  for (const bool reversed : {false, true}) {
+    Point2 left, right;
+    std::vector<Point2> outline = Footprint(4.0, 8.0, 0.8, 0.6, 0.2, 0.0, 1, &left, &right);
+    if (reversed) std::reverse(outline.begin(), outline.end());
+    const TipProngs prongs = FindTipProngs(outline, 0.1, 0.5);
+    ASSERT_TRUE(prongs.split) << reversed;
+    const ProngCut cut = CutOffOtherProng(outline, prongs);
+    ASSERT_TRUE(cut.ok) << reversed;
+    EXPECT_NEAR(cut.notch_top_v, 0.2 + 0.6, 0.01) << reversed;
+    EXPECT_EQ(cut.rear.size() + cut.other.size(), outline.size()) << reversed;
+    // The rear outline holds the rear prong's end and none of the other's
+    // points below the notch's top; the other holds the other's end.
+    const auto holds = [](const std::vector<Point2>& points, const Point2& q) {
+      return std::any_of(points.begin(), points.end(), [&](const Point2& p) { return std::hypot(p.u - q.u, p.v - q.v) < 0.03; });
+    };
+    EXPECT_TRUE(holds(cut.rear, left)) << reversed;
+    EXPECT_FALSE(holds(cut.rear, right)) << reversed;
+    EXPECT_TRUE(holds(cut.other, right)) << reversed;
+    for (const Point2& q : cut.rear) {
+      if (q.v < cut.notch_top_v - 0.01) EXPECT_LT(q.u, 0.0) << reversed << " " << q.u << " " << q.v;
+    }
+    // Put back into the rear outline as it was: the outline, as a cycle.
+    const std::vector<Point2> whole = RejoinOtherProng(cut.rear, cut);
+    ASSERT_EQ(whole.size(), outline.size()) << reversed;
+    const auto start = std::find_if(outline.begin(), outline.end(), [&](const Point2& q) {
+      return q.u == whole.front().u && q.v == whole.front().v;
+    });
+    ASSERT_NE(start, outline.end());
+    const std::size_t offset = static_cast<std::size_t>(start - outline.begin());
+    for (std::size_t i = 0; i < whole.size(); ++i) {
+      EXPECT_EQ(whole[i].u, outline[(offset + i) % outline.size()].u) << reversed << " " << i;
+      EXPECT_EQ(whole[i].v, outline[(offset + i) % outline.size()].v) << reversed << " " << i;
+    }
+    // Where the chord's end is gone, nothing is rejoined.
+    std::vector<Point2> without_end = cut.rear;
+    without_end.pop_back();
+    EXPECT_TRUE(RejoinOtherProng(without_end, cut).empty());
+  }
+}
+
+TEST(TipProngs, NoCutWithoutASplit) {
+  const std::vector<Point2> outline = Footprint(4.0, 8.0, 0.0, 0.0, 0.0, 0.0, 1);
+  EXPECT_FALSE(CutOffOtherProng(outline, FindTipProngs(outline, 0.1, 0.5)).ok);
 }
 
 TEST(TipProngs, TolerancesGrowWithTheNoiseAndTheBlur) {

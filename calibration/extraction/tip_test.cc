@@ -1,6 +1,9 @@
 #include "calibration/extraction/tip.h"
 
+#include <algorithm>
 #include <cmath>
+#include <numbers>
+#include <vector>
 #include <string>
 
 #include <gtest/gtest.h>
@@ -108,6 +111,88 @@ TEST(FitBottom, TheFrontsTopNotItsHighestPoint) {
   const Point2 bottom = FitBottom(outline, p, blur, TipOptions());
   EXPECT_NEAR(bottom.u, 0.0, 0.05);
   EXPECT_NEAR(bottom.v, 1.0, 0.003);
+}
+
+// A drawn split tip (the prongs standing `gap` aside of the wedge's sides,
+// the right one `lead` shorter, a V notch between them up to `depth` above
+// the left one's end): plan frame, mm, the left prong's end first.
+std::vector<Point2> SplitFootprint(const SyntheticStroke& d, double gap, double depth, double lead) {
+  const double half = 0.5 * d.body_width_mm, back = d.v_wide_mm - d.v_tip_mm, c = d.body_u_mm;
+  const double xs = depth / back;
+  const auto side = [&](double x) { return half * x * (2.0 - x); };
+  const auto aside = [&](double x) { return x < xs ? gap * (1.0 - x / xs) : 0.0; };
+  const auto shorter = [&](double x) { return x < xs ? lead * (1.0 - x / xs) : 0.0; };
+  const int n = 128;
+  std::vector<Point2> out;
+  for (int i = 0; i < n; ++i) {
+    const double x = static_cast<double>(i) / n;
+    out.push_back({c - aside(x) - side(x), d.v_tip_mm + x * back});
+  }
+  for (int i = 0; i <= n; ++i) {
+    const double t = std::numbers::pi * (1.0 - static_cast<double>(i) / n);  // from the left side over the front
+    out.push_back({c + half * std::cos(t), d.v_wide_mm + d.front_mm * std::sin(t)});
+  }
+  for (int i = n - 1; i >= 0; --i) {
+    const double x = static_cast<double>(i) / n;
+    out.push_back({c + aside(x) + side(x), d.v_tip_mm + shorter(x) + x * back});
+  }
+  // The notch's two sides, about 0.02 mm apart, from the right prong's end
+  // to its top and down to the left prong's end (the outline's first point).
+  const Point2 top{c, d.v_tip_mm + depth}, right_end = out.back(), left_end = out.front();
+  for (const auto& [a, b] : {std::pair{right_end, top}, std::pair{top, left_end}}) {
+    const int steps = static_cast<int>(std::hypot(b.u - a.u, b.v - a.v) / 0.02);
+    for (int i = 1; i <= steps; ++i) {
+      const double t = static_cast<double>(i) / (steps + 1);
+      out.push_back({a.u + t * (b.u - a.u), a.v + t * (b.v - a.v)});
+    }
+    if (b.v == top.v) out.push_back(top);
+  }
+  return out;
+}
+
+// The rear prong's end from its pixels: its own wedge's apex, fitted to
+// the drawn split tip's pixels, from an outline whose rear end is cut off
+// as a blur rounds it; nearer the drawn end than that outline's rearmost
+// point, on sharp and blurred patches.
+TEST(ModelRearProng, TheRearProngsEndFromItsPixels) {
+  for (const double blur : {0.8, 1.6}) {
+    SyntheticStroke d;
+    d.blur_px = blur;
+    d.noise = 0.01;
+    d.draw_stroke = false;
+    const double gap = 0.8, depth = 0.5, lead = 0.25, rounded = 0.1;
+    const std::vector<Point2> drawn = SplitFootprint(d, gap, depth, lead);
+    d.others = {{d.Body(), d.body_level}, {drawn, d.dwell_level}};
+    const testing::StageRun run = RunStages(d, Stage::kLevels);
+    ASSERT_FALSE(run.flags.missing()) << run.flags.why();
+    const Point2 end{d.body_u_mm - gap - run.dwell.u_origin_mm, d.v_tip_mm - run.dwell.v_mm};
+    std::vector<Point2> outline;
+    for (const Point2& q : InFrame(drawn, run.dwell)) {
+      if (!(q.u < end.u + gap && q.v < end.v + rounded)) outline.push_back(q);
+    }
+    const TipProngs prongs = FindTipProngs(outline, 0.1, 0.5);
+    ASSERT_TRUE(prongs.split) << blur;
+    const ProngCut cut = CutOffOtherProng(outline, prongs);
+    ASSERT_TRUE(cut.ok) << blur;
+    TipEstimate estimate;
+    const std::vector<Point2> modelled =
+        ModelRearProng(run.patch, run.body, run.blur, run.levels, run.dwell, prongs, cut, ExtractionOptions(), &estimate);
+    ASSERT_FALSE(modelled.empty()) << blur << " " << estimate.failure;
+    const Point2 apex = *Rearmost(modelled);
+    const double error = std::hypot(apex.u - end.u, apex.v - end.v);
+    EXPECT_LT(error, 0.05) << blur;
+    EXPECT_LT(error, std::hypot(prongs.rear.u - end.u, prongs.rear.v - end.v)) << blur;
+    // Its standard error covers its error, and on the sharp patch places
+    // it within the tip's tolerance.
+    EXPECT_LT(error, 3.0 * estimate.se_mm) << blur;
+    if (blur < 1.0) EXPECT_LE(estimate.se_mm, TipOptions().max_apex_se_mm) << blur;
+    // The other prong is back in the outline.
+    EXPECT_EQ(modelled.size() > cut.rear.size(), true) << blur;
+    const Point2 other{end.u + 2.0 * gap, end.v + lead};
+    double nearest = 1e9;
+    for (const Point2& q : modelled) nearest = std::min(nearest, std::hypot(q.u - other.u, q.v - other.v));
+    EXPECT_LT(nearest, 1e-9) << blur;
+  }
 }
 
 TEST(ShapeFootprint, TheVerticesOfTheDrawnFootprint) {
