@@ -611,6 +611,14 @@ FootprintShape ShapeFootprint(const Patch& p, const StrokeBody& body, const Body
   // What is given unflagged must be trustworthy: a tip its own pixels
   // place only loosely, or do not explain, is flagged, however the rest
   // of the outline looks.
+  // A tip no model placed is the outline's rearmost point, unchecked: on a
+  // split tip whose prongs the outline did not part (a faint or flared
+  // prong, the notch bridged) it may be the wrong prong's end.
+  if (!(tip.se_mm >= 0.0)) {
+    flags->Raise(kFlagIrregularOutline, "no model placed the tip (" +
+                                            (tip.failure.empty() ? std::string("its sides not fitted") : tip.failure) +
+                                            "): vertex 1 the outline's rearmost point");
+  }
   // The cut's own profile (the sides given) counts alike: a tip it places
   // only that loosely is no surer for the sides.
   if (tip.se_mm > options.tip.max_apex_se_mm) {
