@@ -593,7 +593,10 @@ FootprintShape ShapeFootprint(const Patch& p, const StrokeBody& body, const Body
   // pixels (its misfit as the refinement's verdict asks of a tip) and
   // places the end within TipOptions::max_apex_se_mm. Else the tip model
   // of the whole back, as for any tip (and its flags).
-  const ProngCut cut = prongs.split && !out.prongs_ambiguous ? CutOffOtherProng(outline, prongs) : ProngCut();
+  // Prongs closer together than TipProngOptions::ambiguous_apart_mm are one
+  // tip for the vertices (either end will do): the whole back's model.
+  const bool prongs_apart = prongs.split && !out.prongs_ambiguous && prongs.apart_mm > prong_options.ambiguous_apart_mm;
+  const ProngCut cut = prongs_apart ? CutOffOtherProng(outline, prongs) : ProngCut();
   if (cut.ok) {
     TipEstimate prong_tip;
     std::vector<Point2> modelled = ModelRearProng(p, body, blur, levels, dwell, prongs, cut, options, &prong_tip);
@@ -619,11 +622,8 @@ FootprintShape ShapeFootprint(const Patch& p, const StrokeBody& body, const Body
                                             (tip.failure.empty() ? std::string("its sides not fitted") : tip.failure) +
                                             "): vertex 1 the outline's rearmost point");
   }
-  // The cut's own profile (the sides given) counts alike: a tip it places
-  // only that loosely is no surer for the sides.
-  if (tip.se_mm > options.tip.max_apex_se_mm) {
-    flags->Raise(kFlagIrregularOutline, std::string(tip.fitted ? "the tip's pixels" : "the tip model's cut") +
-                                            " place it to " + Figure(tip.se_mm) + " mm (standard error)");
+  if (tip.fitted && tip.se_mm > options.tip.max_apex_se_mm) {
+    flags->Raise(kFlagIrregularOutline, "the tip's pixels place it to " + Figure(tip.se_mm) + " mm (standard error)");
   }
   if (options.refine) {
     RefinedOutline refined =

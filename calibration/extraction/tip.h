@@ -115,9 +115,9 @@ struct FootprintShape {
 
 // The stage: the tip model, the model-based refinement of the outline
 // (with ExtractionOptions::refine), the bottom and the vertices. Flags
-// irregular_outline where the tip's pixels do not place it (its fit's
-// standard error, or without TipOptions::fit_to_pixels its cut's, over
-// TipOptions::max_apex_se_mm, or no model placed it); missing if the
+// irregular_outline where the tip's pixels do not place it (with
+// TipOptions::fit_to_pixels: its fit's standard error over
+// TipOptions::max_apex_se_mm; or no model placed it); missing if the
 // construction fails. With TipOptions::ink, the ink along the tip's axis
 // measured (tip_ink.h) and a tip it goes on behind flagged. A split tip
 // whose prongs' ends are told apart: vertex 1 the rear prong's own wedge's
