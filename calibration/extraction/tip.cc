@@ -484,7 +484,6 @@ std::vector<Point2> ModelRearProng(const Patch& p, const StrokeBody& stroke_body
   // keeps the outline's order).
   const double v_side_hi = cut.notch_top_v - sigma_mm;
   double side_line[2][2];  // [inner, outer][offset at tip.v, slope]
-  std::size_t reach[2] = {0, 0};  // points of each side taken
   for (int s_i = 0; s_i < 2; ++s_i) {
     const int way = s_i == 0 ? prongs.way : -prongs.way;
     double s1 = 0, sx = 0, sxx = 0, sy = 0, sxy = 0;
@@ -497,7 +496,6 @@ std::vector<Point2> ModelRearProng(const Patch& p, const StrokeBody& stroke_body
       sxx += x * x;
       sy += q.u;
       sxy += x * q.u;
-      reach[s_i] = k;
     }
     if (!Solve2(s1, sx, sxx, sy, sxy, &side_line[s_i][0], &side_line[s_i][1])) {
       estimate->failure = "too few outline points on the rear prong's sides";

@@ -135,7 +135,9 @@ TEST(TipProngs, TheOtherProngCutOffAndPutBack) {
     EXPECT_FALSE(holds(cut.rear, right)) << reversed;
     EXPECT_TRUE(holds(cut.other, right)) << reversed;
     for (const Point2& q : cut.rear) {
-      if (q.v < cut.notch_top_v - 0.01) EXPECT_LT(q.u, 0.0) << reversed << " " << q.u << " " << q.v;
+      if (q.v < cut.notch_top_v - 0.01) {
+        EXPECT_LT(q.u, 0.0) << reversed << " " << q.u << " " << q.v;
+      }
     }
     // Put back into the rear outline as it was: the outline, as a cycle.
     const std::vector<Point2> whole = RejoinOtherProng(cut.rear, cut);

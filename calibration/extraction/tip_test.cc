@@ -250,7 +250,9 @@ TEST(ModelRearProng, TheRearProngsEndFromItsPixels) {
     // Its standard error covers its error, and on the sharp patch places
     // it within the tip's tolerance.
     EXPECT_LT(error, 3.0 * estimate.se_mm) << blur;
-    if (blur < 1.0) EXPECT_LE(estimate.se_mm, TipOptions().max_apex_se_mm) << blur;
+    if (blur < 1.0) {
+      EXPECT_LE(estimate.se_mm, TipOptions().max_apex_se_mm) << blur;
+    }
     // The other prong is back in the outline.
     EXPECT_EQ(modelled.size() > cut.rear.size(), true) << blur;
     const Point2 other{end.u + 2.0 * gap, end.v + lead};
