@@ -12,6 +12,7 @@
 #include "brushlab_version.h"
 #include "cli/commands.h"
 #include "datasets/error.h"
+#include "datasets/hdf5_exit.h"
 
 namespace {
 // Errors are printed as one line, whatever a library below put in them.
@@ -33,6 +34,7 @@ int main(int argc, char** argv) {
   // blocks the marker detection freed instead of faulting in an arena of
   // its own (peak memory of a 24 MP sheet's calibration 179 -> 164 MB).
   mallopt(M_ARENA_MAX, 1);
+  brushlab::h5::SkipHdf5CleanupAtExit();
   CLI::App app{"brushlab: footprint acquisition, calibration, modelling and trajectory planning "
                "for a robotic Chinese calligraphy lab."};
   app.set_version_flag("--version", std::string("brushlab ") + BRUSHLAB_VERSION);

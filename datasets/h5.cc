@@ -1,4 +1,5 @@
 #include "datasets/h5.h"
+#include "datasets/hdf5_exit.h"
 
 #include <hdf5.h>
 #include <hdf5_hl.h>
@@ -1008,6 +1009,8 @@ bool File::IsHdf5(const std::string& path) {
   H5Eclear2(H5E_DEFAULT);
   return result > 0;
 }
+
+void SkipHdf5CleanupAtExit() { H5dont_atexit(); }
 
 void File::Close() {
   if (!id_.valid()) return;

@@ -117,6 +117,21 @@ TEST_F(Cli, ExistingFileIsNeverOverwritten) {
   EXPECT_EQ(ReadFileBytes(dir_.File("s.h5")), before);
 }
 
+TEST_F(Cli, AFullDiskGetsOneClearLineAndLeavesNoFile) {
+  // A file size limit of 4 KB stands for a full disk: a write beyond it
+  // fails (EFBIG) as it does with ENOSPC, SIGXFSZ ignored so that the write
+  // returns the error. The new session (44 KB) fails when HDF5 flushes it,
+  // and its close then fails too; before, HDF5's own cleanup at exit
+  // crashed on that file after the error was printed (exit status 139).
+  const std::string limited =
+      std::string("sh -c 'trap \"\" XFSZ; ulimit -f 8; exec \"$0\" \"$@\"' ") + BRUSHLAB_EXE;
+  const Result r = test::RunIn(dir_.path(), limited, "session new s.h5");
+  ExpectOneLineError(r, "cannot write s.h5");
+  EXPECT_FALSE(std::filesystem::exists(dir_.File("s.h5")));
+  // Without the limit the same command makes the session.
+  EXPECT_EQ(Run("session new s.h5").code, 0);
+}
+
 TEST_F(Cli, BadInputGetsOneClearLine) {
   std::ofstream(dir_.File("text.h5")) << "plain text";
   {

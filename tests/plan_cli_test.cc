@@ -253,7 +253,9 @@ TEST_F(PlanCli, WritesThePlanOnTheRobotAndResumes) {
           nearest = std::min(nearest, std::hypot(c.x_mm - p.tool.x(), c.y_mm - p.tool.y()));
         }
       }
-      if (p.pressure_mm > 0.05) EXPECT_LT(nearest, 0.3) << "stroke " << k;
+      if (p.pressure_mm > 0.05) {
+        EXPECT_LT(nearest, 0.3) << "stroke " << k;
+      }
     }
   }
 
