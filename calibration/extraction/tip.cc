@@ -19,8 +19,6 @@ namespace {
 // Fewest outline points a side's quadratic is fitted to, and the normal
 // equations' determinant below which it is singular.
 constexpr int kMinSidePoints = 6;
-// A side's quadratic's parameters.
-constexpr int kSideParameters = 3;
 constexpr double kMinDeterminant = 1e-18;
 // The sides' start walks forward in these steps, mm.
 constexpr double kSideWalkStepMm = 0.01;
@@ -42,9 +40,6 @@ constexpr double kOtherInkMarginMm = 0.3;
 // Fewest points an outline (refined or not) has: below it the refinement's
 // result is not taken.
 constexpr std::size_t kMinOutlinePoints = 16;
-// The sides' slopes' difference below which they are taken as parallel
-// (tan 1 deg each side): where they meet is then undetermined.
-constexpr double kMinCrossingSlope = 0.035;
 // A split tip's rear prong's pixels end this many blur sigmas below the
 // notch's top: nearer, the other prong's ink blurred across the notch's
 // top darkens pixels the prong's wedge has no side for.
@@ -52,24 +47,13 @@ constexpr double kProngTopClearanceBlurs = 2.0;
 
 }  // namespace
 
-double SidesCrossingSe(const TipSide& left, const TipSide& right, const cv::Matx33d normal[2],
-                       const double residual_var[2], double edge_se_mm, double points_per_independent, double v) {
-  const double x = v - left.tip_v;
-  const cv::Vec3d g(1.0, x, x * x);
-  double var = 0.0;
-  for (int i = 0; i < 2; ++i) {
-    if (!(cv::determinant(normal[i]) > kMinDeterminant)) return kNaN;
-    const double point_var = std::max(edge_se_mm * edge_se_mm, residual_var[i]) * points_per_independent;
-    const cv::Vec3d w = normal[i].solve(g, cv::DECOMP_CHOLESKY);
-    var += point_var * g.dot(w);
-  }
-  const double slopes = std::abs((right.c[1] + 2.0 * right.c[2] * x) - (left.c[1] + 2.0 * left.c[2] * x));
-  return std::sqrt(var) / std::max(slopes, kMinCrossingSlope);
-}
+namespace {
+
+}  // namespace
 
 RefinedOutline RefineOutline(const Patch& p, const StrokeBody& stroke_body, const BodySides& sides, const Blur& blur,
                              const DwellPosition& dwell, std::vector<Point2> outline, const RefinementOptions& options,
-                             const RefinementVerdictOptions& verdict_options, double sides_se_mm) {
+                             const RefinementVerdictOptions& verdict_options) {
   RefinedOutline out;
   RefinementProblem problem;
   problem.reflectance = p.r;
@@ -85,13 +69,7 @@ RefinedOutline RefineOutline(const Patch& p, const StrokeBody& stroke_body, cons
   problem.blur_col_px = blur.u_px;
   problem.blur_row_px = blur.v_px;
   problem.photo_px_per_patch_px = 1.0 / std::sqrt(p.BlurScale(1.0, 0.0) * p.BlurScale(0.0, 1.0));
-  RefinementResult refined = RefineFootprintOutline(problem, options);
-  // The refinement moves its tip along the bisector with the sides beside
-  // it drawn along; where the sides meet at a sharp apex is theirs to say,
-  // and how far they are known down to it, the tip model's (SidesCrossingSe).
-  if (refined.ok && !refined.normal_se_px.empty() && sides_se_mm > 0) {
-    refined.normal_se_px[0] = std::hypot(refined.normal_se_px[0], sides_se_mm * p.s);
-  }
+  const RefinementResult refined = RefineFootprintOutline(problem, options);
   // About one point per patch pixel of outline, as the traced one.
   std::vector<Point2> outline_mm;
   for (std::size_t i = 0; refined.ok && i < refined.outline.size(); i += 2) {
@@ -120,10 +98,6 @@ std::vector<Point2> ModelTip(const Patch& p, const StrokeBody& stroke_body, cons
   const double v_top = Foremost(smoothed)->v;
   TipSide left, right;
   left.tip_v = right.tip_v = tip.v;
-  // Each side's normal matrix and residual variance, kept for the
-  // uncertainty of extrapolating it to where the sides meet.
-  cv::Matx33d side_normal[2] = {cv::Matx33d::zeros(), cv::Matx33d::zeros()};
-  double side_residual_var[2] = {0.0, 0.0};
   // The sides from where the wedge is wide enough that each side's edge
   // is clear of the other's blur: nearer the apex both are drawn in.
   const auto fit_sides = [&](double lo, double hi) {
@@ -147,17 +121,6 @@ std::vector<Point2> ModelTip(const Patch& p, const StrokeBody& stroke_body, cons
     for (int i = 0; i < 3; ++i) {
       left.c[i] = cl[i];
       right.c[i] = cr[i];
-    }
-    double ss[2] = {0.0, 0.0};
-    for (const Point2& q : smoothed) {
-      if (q.v < lo || q.v > hi) continue;
-      const int side = q.u < tip.u ? 0 : 1;
-      const double e = q.u - (side == 0 ? left : right).At(q.v);
-      ss[side] += e * e;
-    }
-    for (int i = 0; i < 2; ++i) {
-      side_normal[i] = a[i];
-      side_residual_var[i] = ss[i] / std::max(1, n[i] - kSideParameters);
     }
     return true;
   };
@@ -301,9 +264,8 @@ std::vector<Point2> ModelTip(const Patch& p, const StrokeBody& stroke_body, cons
   }
   // The apex's profile: the cuts that fit within one variance per blur area
   // of the chosen one (one sigma for one parameter). It holds the cut's
-  // uncertainty given the sides; at a sharp apex that of the sides'
-  // extrapolation to where they meet is added below (the fit to the
-  // pixels, further below, holds both).
+  // uncertainty given the sides, not that of the sides' extrapolation to
+  // where they meet (the fit to the pixels, below, holds both).
   {
     const double within = sse[best] + correlated * variance;
     std::size_t lo = best, hi = best;
@@ -311,7 +273,6 @@ std::vector<Point2> ModelTip(const Patch& p, const StrokeBody& stroke_body, cons
     while (hi < k_last && !(sse[hi + 1] > within)) ++hi;
     estimate->se_mm = 0.5 * (rows_v[hi] - rows_v[lo]) + 0.5 * h;
   }
-  const double se_cut = estimate->se_mm;
   // Parabola through the minimum and its neighbours.
   double shift = 0;
   if (best > k_first) {
@@ -320,18 +281,6 @@ std::vector<Point2> ModelTip(const Patch& p, const StrokeBody& stroke_body, cons
   }
   const double v_apex = rows_v[best] + std::clamp(shift, -kMaxVertexShiftRows, kMaxVertexShiftRows) * h;
   const double u_apex = 0.5 * (left.At(v_apex) + right.At(v_apex));
-  // A sharp wedge's apex is where its sides meet: the cuts near it differ
-  // by little ink (the wedge's width there is nil), so where it lies is the
-  // sides' to say, extrapolated from where they are measured down to it.
-  // The outline has about one point per patch pixel, and its edges move
-  // together over about the blur's length along v (sqrt(2 pi) sigma).
-  if (best == k_first) {
-    const double points_per_independent = std::max(1.0, std::sqrt(2.0 * std::numbers::pi) * blur_v);
-    const double se_cross = SidesCrossingSe(left, right, side_normal, side_residual_var, levels.edge_se_mm,
-                                            points_per_independent, v_apex);
-    estimate->se_mm = std::hypot(se_cut, se_cross);
-    estimate->sides_se_mm = se_cross;
-  }
   // The blur only ever rounds a tip inwards: a cut ahead of the outline's
   // own tip is the model's mistake.
   if (v_apex > tip.v + o.cut_ahead_flag_mm) {
@@ -345,7 +294,7 @@ std::vector<Point2> ModelTip(const Patch& p, const StrokeBody& stroke_body, cons
     return std::abs(apex.u - tip.u) <= o.axis_blurs * su + o.axis_slope * std::abs(tip.v - apex.v) + o.axis_mm;
   };
   if (!along_axis({u_apex, v_apex})) {
-    estimate->se_mm = estimate->sides_se_mm = kNaN;
+    estimate->se_mm = kNaN;
     estimate->failure = "the sides meet aside of the outline's tip";
     return smoothed;
   }
@@ -392,7 +341,6 @@ std::vector<Point2> ModelTip(const Patch& p, const StrokeBody& stroke_body, cons
       }
       estimate->fitted = true;
       estimate->se_mm = fit.apex_se_mm;
-      estimate->sides_se_mm = kNaN;  // the fit's covariance holds the sides'
       estimate->misfit = fit.misfit;
     }
   }
@@ -677,8 +625,7 @@ FootprintShape ShapeFootprint(const Patch& p, const StrokeBody& body, const Body
   }
   if (options.refine) {
     RefinedOutline refined =
-        RefineOutline(p, body, sides, blur, dwell, std::move(out.outline), options.refinement, options.verdict,
-                      std::isfinite(tip.sides_se_mm) ? tip.sides_se_mm : 0.0);
+        RefineOutline(p, body, sides, blur, dwell, std::move(out.outline), options.refinement, options.verdict);
     out.outline = std::move(refined.outline);
     out.refined = refined.ok;
     out.verdict = refined.verdict;

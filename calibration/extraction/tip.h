@@ -13,8 +13,6 @@
 #include <string>
 #include <vector>
 
-#include <opencv2/core/matx.hpp>
-
 #include "calibration/extraction/common.h"
 #include "calibration/extraction/flags.h"
 #include "calibration/extraction/levels.h"
@@ -40,27 +38,13 @@ struct TipSide {
   }
 };
 
-// The standard error along v of where the sides `left` and `right` meet
-// near row `v` (frame mm), extrapolated from the outline points they were
-// fitted to: each side's normal matrix (sum of (1, x, x^2)(1, x, x^2)^T
-// over its points) and its residual variance, each point's edge standard
-// error at least, `points_per_independent` outline points sharing one
-// error (the edges are alike over about the blur's length). NaN where a
-// side's fit is singular.
-double SidesCrossingSe(const TipSide& left, const TipSide& right, const cv::Matx33d normal[2],
-                       const double residual_var[2], double edge_se_mm, double points_per_independent, double v);
-
 // How the tip was placed: `fitted` by the fit of the tip's pixels
-// (tip_fit.h), its standard error along v (else the cut's, with at a sharp
-// apex the sides' extrapolation down to it) and its misfit; NaN where no
-// model placed it.
+// (tip_fit.h), its standard error along v (else the cut's, given the
+// sides) and its misfit; NaN where no model placed it.
 struct TipEstimate {
   bool fitted = false;
   double se_mm = kNaN;
   double misfit = kNaN;
-  // The part of se_mm that is the sides' extrapolation down to where they
-  // meet (a sharp apex; NaN for a cut or where not measured), mm.
-  double sides_se_mm = kNaN;
   // The sides fitted beside the tip meet there (the back is not flat
   // across the wedge): the tip is a point of the outline, wherever it lies
   // across (a bent tip's lies well aside of the bottom).
@@ -104,8 +88,7 @@ Point2 FitBottom(const std::vector<Point2>& outline, const Patch& patch, const B
 // `outline` (frame mm) refined by a model of the footprint's pixels
 // (footprint_refinement.h): the edges, the tip, the levels, the blur and a
 // halo fitted at once, and how well it explains them; unchanged (!ok)
-// where the fit fails. The tip's standard error holds `sides_se_mm`, the
-// uncertainty of where the sides meet (TipEstimate::sides_se_mm).
+// where the fit fails.
 struct RefinedOutline {
   std::vector<Point2> outline;
   bool ok = false;
@@ -113,7 +96,7 @@ struct RefinedOutline {
 };
 RefinedOutline RefineOutline(const Patch& patch, const StrokeBody& body, const BodySides& sides, const Blur& blur,
                              const DwellPosition& dwell, std::vector<Point2> outline, const RefinementOptions& options,
-                             const RefinementVerdictOptions& verdict_options, double sides_se_mm = 0.0);
+                             const RefinementVerdictOptions& verdict_options);
 
 struct FootprintShape {
   std::vector<Point2> outline;  // with the tip model's apex, frame mm

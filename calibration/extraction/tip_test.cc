@@ -3,7 +3,6 @@
 #include <algorithm>
 #include <cmath>
 #include <numbers>
-#include <random>
 #include <string>
 #include <vector>
 
@@ -37,70 +36,6 @@ TEST(ModelTip, TheSharpWedgesApexFromItsRoundedOutline) {
     EXPECT_NEAR(modelled.u, apex.u, 0.03) << blur;
     EXPECT_LT(std::abs(modelled.v - apex.v), std::abs(rounded.v - apex.v)) << blur;
   }
-}
-
-TEST(SidesCrossingSe, TheSpreadOfWhereNoisySidesMeet) {
-  // Two straight sides of a wedge (apex at v = 0, half-slope 0.3) measured
-  // with noise from v = 0.6 to 1.8 mm, fitted by quadratics and
-  // extrapolated to where they meet, many times: the formula's standard
-  // error against the crossings' own spread (the noise white: one point
-  // per independent error).
-  const double noise = 0.01, slope = 0.3;
-  std::mt19937 rng(7);
-  std::normal_distribution<double> gauss(0.0, noise);
-  std::vector<double> crossings;
-  double predicted = 0.0;
-  const int runs = 400;
-  for (int run = 0; run < runs; ++run) {
-    TipSide side[2];
-    cv::Matx33d normal[2] = {cv::Matx33d::zeros(), cv::Matx33d::zeros()};
-    double residual_var[2] = {0.0, 0.0};
-    for (int i = 0; i < 2; ++i) {
-      const double sign = i == 0 ? -1.0 : 1.0;
-      cv::Vec3d b(0, 0, 0);
-      for (double v = 0.6; v <= 1.8; v += 0.02) {
-        const cv::Vec3d f(1, v, v * v);
-        normal[i] += f * f.t();
-        b += f * (sign * slope * v + gauss(rng));
-      }
-      const cv::Vec3d c = normal[i].solve(b, cv::DECOMP_CHOLESKY);
-      for (int k = 0; k < 3; ++k) side[i].c[k] = c[k];
-    }
-    // Where they meet, by bisection on [-1, 0.6].
-    double lo = -1.0, hi = 0.6;
-    for (int it = 0; it < 60; ++it) {
-      const double mid = 0.5 * (lo + hi);
-      (side[1].At(mid) - side[0].At(mid) > 0 ? hi : lo) = mid;
-    }
-    crossings.push_back(0.5 * (lo + hi));
-    predicted += SidesCrossingSe(side[0], side[1], normal, residual_var, noise, 1.0, 0.5 * (lo + hi)) / runs;
-  }
-  double mean = 0.0, var = 0.0;
-  for (double v : crossings) mean += v / runs;
-  for (double v : crossings) var += (v - mean) * (v - mean) / (runs - 1);
-  // The extrapolation's spread is several times a point's noise.
-  EXPECT_GT(std::sqrt(var), 3.0 * noise);
-  EXPECT_NEAR(predicted, std::sqrt(var), 0.2 * std::sqrt(var));
-  EXPECT_NEAR(mean, 0.0, 4.0 * std::sqrt(var / runs) + 0.01);
-}
-
-TEST(SidesCrossingSe, ErrorsSharedByNeighbouringPointsWidenIt) {
-  TipSide left, right;
-  left.c[1] = -0.3;
-  right.c[1] = 0.3;
-  cv::Matx33d normal[2] = {cv::Matx33d::zeros(), cv::Matx33d::zeros()};
-  for (int i = 0; i < 2; ++i) {
-    for (double v = 0.6; v <= 1.8; v += 0.02) {
-      const cv::Vec3d f(1, v, v * v);
-      normal[i] += f * f.t();
-    }
-  }
-  const double residual_var[2] = {0.0, 0.0};
-  const double alone = SidesCrossingSe(left, right, normal, residual_var, 0.01, 1.0, 0.0);
-  EXPECT_NEAR(SidesCrossingSe(left, right, normal, residual_var, 0.01, 4.0, 0.0), 2.0 * alone, 1e-9);
-  // A fit's residuals larger than the edges' noise take their place.
-  const double rough[2] = {4e-4, 4e-4};
-  EXPECT_NEAR(SidesCrossingSe(left, right, normal, rough, 0.01, 1.0, 0.0), 2.0 * alone, 1e-9);
 }
 
 TEST(ModelTip, ABluntTipKeepsItsExtremePoint) {
