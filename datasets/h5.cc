@@ -6,7 +6,6 @@
 
 #include <algorithm>
 #include <cstring>
-#include <mutex>
 #include <sstream>
 
 #include "datasets/deflated_chunks.h"
@@ -17,10 +16,15 @@ namespace brushlab::h5 {
 namespace {
 
 // Library code never prints: HDF5's automatic error printing is switched off
-// once, and the innermost message of its error stack goes into our errors.
+// once per thread (the thread-safe library keeps an error stack, and its
+// printing, per thread: switched off once for the process, a file opened on
+// a second thread printed HDF5's whole stack), and the innermost message of
+// its error stack goes into our errors.
 void SilenceHdf5() {
-  static std::once_flag once;
-  std::call_once(once, [] { H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr); });
+  thread_local bool silenced = false;
+  if (silenced) return;
+  H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
+  silenced = true;
 }
 
 herr_t InnermostMessage(unsigned n, const H5E_error2_t* error, void* data) {

@@ -132,6 +132,17 @@ TEST_F(Cli, AFullDiskGetsOneClearLineAndLeavesNoFile) {
   EXPECT_EQ(Run("session new s.h5").code, 0);
 }
 
+TEST_F(Cli, CalibratingADamagedSessionGetsOneLine) {
+  // calibrate opens the session's writer on a thread of its own while the
+  // photo is read: HDF5's own diagnostics must stay silent there too.
+  ASSERT_EQ(Run("session new whole.h5").code, 0);
+  const std::vector<std::uint8_t> bytes = ReadFileBytes(dir_.File("whole.h5"));
+  std::ofstream(dir_.File("half.h5"), std::ios::binary)
+      .write(reinterpret_cast<const char*>(bytes.data()), static_cast<std::streamsize>(bytes.size() / 2));
+  std::ofstream(dir_.File("photo.jpg")) << "not a photo";
+  ExpectOneLineError(Run("calibrate half.h5 --sheet 0 --image photo.jpg"), "half.h5");
+}
+
 TEST_F(Cli, BadInputGetsOneClearLine) {
   std::ofstream(dir_.File("text.h5")) << "plain text";
   {
