@@ -18,6 +18,7 @@ add_executable(brushlab
   planner_options.cc
   assess_command.cc
   refine_command.cc
+  refinement_options.cc
 
   report_commands.cc)
 target_link_libraries(brushlab PRIVATE

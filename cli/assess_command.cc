@@ -9,6 +9,7 @@
 
 #include "acquisition/virtual/sheet_renderer.h"
 #include "cli/commands.h"
+#include "cli/refinement_options.h"
 #include "datasets/error.h"
 #include "datasets/file_transaction.h"
 #include "datasets/provenance.h"
@@ -208,35 +209,9 @@ void RegisterAssessCommand(CLI::App& app) {
                            "corrects their mean (what repeats, not what scatters), the figures "
                            "pool them.")
       ->capture_default_str();
-  loop_command->add_option("--scatter-z", loop->refinement.scatter_z,
-                           "plan refine's --scatter-z.")
-      ->capture_default_str();
   loop_command->add_option("--work-dir", loop->work_dir, "Where the plans and photos go.")
       ->capture_default_str();
-  loop_command->add_option("--gain", loop->refinement.gain, "plan refine's --gain.")->capture_default_str();
-  loop_command->add_option("--min-advance-mm", loop->refinement.min_advance_mm,
-                           "plan refine's --min-advance-mm.")
-      ->capture_default_str();
-  loop_command->add_flag("--trim-ends,!--no-trim-ends", loop->refinement.trim_ends,
-                         "plan refine's --trim-ends.")
-      ->capture_default_str();
-  loop_command->add_flag("--width-response,!--no-width-response", loop->refinement.fit_width_response,
-                         "plan refine's --width-response.")
-      ->capture_default_str();
-  loop_command->add_flag("--correct-ends,!--no-correct-ends", loop->refinement.correct_ends,
-                         "plan refine's --correct-ends.")
-      ->capture_default_str();
-  loop_command->add_option("--max-end-shift-mm", loop->refinement.max_end_shift_mm,
-                           "plan refine's --max-end-shift-mm.")
-      ->capture_default_str();
-  loop_command->add_option("--trim-width-error-mm", loop->refinement.trim_width_error_mm,
-                           "plan refine's --trim-width-error-mm.")
-      ->capture_default_str();
-  loop_command->add_option("--max-shift-mm", loop->refinement.max_shift_mm, "plan refine's --max-shift-mm.")
-      ->capture_default_str();
-  loop_command->add_option("--max-pressure-step-mm", loop->refinement.max_pressure_step_mm,
-                           "plan refine's --max-pressure-step-mm.")
-      ->capture_default_str();
+  AddRefinementOptions(loop_command, loop->refinement);
   loop_command->footer(
       "Examples:\n"
       "  brushlab plan 永 --model model.h5 -o yong.h5\n"

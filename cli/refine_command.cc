@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "cli/commands.h"
+#include "cli/refinement_options.h"
 #include "datasets/brushlab_file.h"
 #include "datasets/error.h"
 #include "datasets/model_file.h"
@@ -89,48 +90,7 @@ void RegisterRefineCommand(CLI::App& app) {
   refine->add_option("--assessed", args->assessed,
                      "Copies of PLAN each assessed from the photo of another writing of it: the "
                      "refinement corrects the writings' mean error (what repeats, not what scatters).");
-  refine->add_option("--scatter-z", args->options.scatter_z,
-                     "With several writings, the mean error is corrected only beyond this many of "
-                     "its standard errors (0 = the plain mean, the default).")
-      ->capture_default_str();
-  PlanRefinementOptions& o = args->options;
-  refine->add_option("--gain", o.gain, "Fraction of the measured error corrected, (0, 1].")
-      ->capture_default_str();
-  refine->add_option("--min-advance-mm", o.min_advance_mm,
-                     "A refined sample whose tool point advances less than this from the previous "
-                     "one is not written, mm (< 0 = keep every sample).")
-      ->capture_default_str();
-  refine->add_flag("--trim-ends,!--no-trim-ends", o.trim_ends,
-                   "Do not write a stroke's first and last samples that the photo shows too wide "
-                   "even at the smallest trained pressure (by more than --trim-width-error-mm).")
-      ->capture_default_str();
-  refine->add_flag("--width-response,!--no-width-response", o.fit_width_response,
-                   "Fit the brush's width response over the sheet (the body's width errors against "
-                   "the model's width, a robust line) and correct what it predicts whole, the rest "
-                   "by the gain.")
-      ->capture_default_str();
-  refine->add_flag("--correct-ends,!--no-correct-ends", o.correct_ends,
-                   "Move a stroke's first and last samples along the stroke by what the photo "
-                   "shows beyond its ends (at most --max-end-shift-mm).")
-      ->capture_default_str();
-  refine->add_option("--max-end-shift-mm", o.max_end_shift_mm,
-                     "Largest move of a stroke's end along the stroke, mm.")
-      ->capture_default_str();
-  refine->add_option("--trim-width-error-mm", o.trim_width_error_mm,
-                     "The width error beyond which --trim-ends drops an end sample, mm.")
-      ->capture_default_str();
-  refine->add_option("--max-pressure-step-mm", o.max_pressure_step_mm,
-                     "Largest change of d per sample, mm.")
-      ->capture_default_str();
-  refine->add_option("--max-inclination-step-deg", o.max_inclination_step_deg,
-                     "Largest change of θ per sample, deg.")
-      ->capture_default_str();
-  refine->add_option("--max-shift-mm", o.max_shift_mm,
-                     "Largest move of a footprint across its stroke, mm.")
-      ->capture_default_str();
-  refine->add_option("--max-inclination-deg", o.max_inclination_deg,
-                     "Upper bound of θ (the planner's), deg.")
-      ->capture_default_str();
+  AddRefinementOptions(refine, args->options);
   refine->footer(
       "Examples:\n"
       "  brushlab assess yong.h5 --image photos/sheet-0.jpg\n"

@@ -5,6 +5,7 @@
 
 #include <filesystem>
 #include <fstream>
+#include <set>
 #include <sstream>
 
 #include "datasets/h5.h"
@@ -44,6 +45,36 @@ TEST_F(Cli, EveryCommandHasHelpWithAnExample) {
     EXPECT_EQ(r.code, 0) << command;
     EXPECT_NE(r.out.find("Example"), std::string::npos) << command << ":\n" << r.out;
   }
+}
+
+// The closed loop refines as `plan refine` does, so it takes every one of
+// its refinement options: a value the user can give one must reach the other.
+TEST_F(Cli, TheClosedLoopTakesEveryRefinementOption) {
+  auto long_options = [](const std::string& help) {
+    std::set<std::string> names;
+    std::istringstream lines(help);
+    for (std::string line; std::getline(lines, line);) {
+      std::istringstream words(line);
+      std::string word;
+      words >> word;
+      if (word.rfind("--", 0) == 0 && word != "--help") names.insert(word.substr(0, word.find(',')));
+    }
+    return names;
+  };
+  const Result refine = Run("plan refine --help");
+  const Result loop = Run("assess loop --help");
+  ASSERT_EQ(refine.code, 0) << refine.err;
+  ASSERT_EQ(loop.code, 0) << loop.err;
+  const std::set<std::string> loop_options = long_options(loop.out);
+  // plan refine's own file options, which the loop makes itself.
+  const std::set<std::string> file_options = {"--model", "--output", "--force", "--assessed"};
+  int refinement_options = 0;
+  for (const std::string& name : long_options(refine.out)) {
+    if (file_options.count(name) != 0) continue;
+    ++refinement_options;
+    EXPECT_EQ(loop_options.count(name), 1u) << name << " is missing from assess loop:\n" << loop.out;
+  }
+  EXPECT_GE(refinement_options, 10) << refine.out;
 }
 
 TEST_F(Cli, WrongUsageExitsWithTwo) {
