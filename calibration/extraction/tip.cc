@@ -49,6 +49,37 @@ constexpr double kProngTopClearanceBlurs = 2.0;
 
 namespace {
 
+// The tip window's bottom: below the tip by the blur's reach and a margin.
+double WindowBottom(const TipOptions& o, double tip_v, double sigma_mm) {
+  return tip_v - o.window_below_blurs * sigma_mm - o.window_below_mm;
+}
+
+// How far the tip window reaches beyond the sides, mm.
+double WindowWidening(const TipOptions& o, double blur_u_mm) { return o.window_side_blurs * blur_u_mm + o.window_side_mm; }
+
+// Calls visit(row, column) for the patch pixels of the box [u_lo, u_hi] x
+// [v_lo, v_hi] (mm from the dwell position's origin) that lie further from
+// the body than the tip's clearance (its ink blurred beyond its edge) and,
+// where `exclude` is not empty, where it is zero: the pixels the tip's
+// models are fitted to.
+template <typename Visit>
+void ForWindowPixels(const Patch& p, const StrokeBody& body, const Blur& blur, const DwellPosition& dwell,
+                     const TipOptions& o, double u_lo, double u_hi, double v_lo, double v_hi, const cv::Mat& exclude,
+                     const Visit& visit) {
+  const double margin = o.clearance_blurs * std::hypot(blur.max_px, kResamplingBlurPx) + o.clearance_px;
+  const int c_a = std::max(0, static_cast<int>(std::floor(p.Col(u_lo + dwell.u_origin_mm))));
+  const int c_b = std::min(p.r.cols - 1, static_cast<int>(std::ceil(p.Col(u_hi + dwell.u_origin_mm))));
+  const int r_a = std::max(0, static_cast<int>(std::floor(p.Row(v_lo + dwell.v_mm))));
+  const int r_b = std::min(p.r.rows - 1, static_cast<int>(std::ceil(p.Row(v_hi + dwell.v_mm))));
+  for (int r = r_a; r <= r_b; ++r) {
+    for (int c = c_a; c <= c_b; ++c) {
+      if (!(body.body_distance.at<float>(r, c) > margin)) continue;
+      if (!exclude.empty() && exclude.at<std::uint8_t>(r, c)) continue;
+      visit(r, c);
+    }
+  }
+}
+
 }  // namespace
 
 RefinedOutline RefineOutline(const Patch& p, const StrokeBody& stroke_body, const BodySides& sides, const Blur& blur,
@@ -89,9 +120,8 @@ std::vector<Point2> ModelTip(const Patch& p, const StrokeBody& stroke_body, cons
   *estimate = TipEstimate();
   const TipOptions& o = options.tip;
   const std::size_t min_points = static_cast<std::size_t>(options.outline.min_points);
-  const double blur_u = blur.u_px, blur_v = blur.v_px, blur_max = blur.max_px;
+  const double blur_u = blur.u_px, blur_v = blur.v_px;
   const double u_origin = dwell.u_origin_mm, v_ref = dwell.v_mm;
-  const cv::Mat& body_distance = stroke_body.body_distance;
   const double su = blur_u / p.s, sv = blur_v / p.s;  // mm
   const double sigma_mm = std::max(su, sv);
   const Point2 tip = *Rearmost(smoothed);
@@ -158,7 +188,7 @@ std::vector<Point2> ModelTip(const Patch& p, const StrokeBody& stroke_body, cons
   // to beyond the window; pixels of the window well inside the body.
   const double h = o.row_step_px / p.s;
   const double v_lo = tip.v - o.rows_below_blurs * sigma_mm - o.rows_below_mm;
-  const double v_win_lo = tip.v - o.window_below_blurs * sigma_mm - o.window_below_mm, v_win_hi = from + o.window_above_mm;
+  const double v_win_lo = WindowBottom(o, tip.v, sigma_mm), v_win_hi = from + o.window_above_mm;
   const double v_hi = v_win_hi + kGaussianSupport * sv;
   std::vector<double> rows_v;
   for (double v = v_lo; v <= v_hi; v += h) rows_v.push_back(v);
@@ -170,24 +200,14 @@ std::vector<Point2> ModelTip(const Patch& p, const StrokeBody& stroke_body, cons
   // The window's pixels (row, column) from its bottom up to v_top, between
   // the sides widened by the blur, clear of the body: the cut's pixels and
   // the tip fit's.
-  const double margin = o.clearance_blurs * std::hypot(blur_max, kResamplingBlurPx) + o.clearance_px;
   const auto for_window_pixels = [&](double v_top, const auto& visit) {
     double u_lo = 1e9, u_hi = -1e9;
     for (double v = std::max(v_win_lo, v_cross); v <= v_top; v += h) {
       u_lo = std::min(u_lo, left.At(v));
       u_hi = std::max(u_hi, right.At(v));
     }
-    u_lo -= o.window_side_blurs * su + o.window_side_mm;
-    u_hi += o.window_side_blurs * su + o.window_side_mm;
-    const int c_a = std::max(0, static_cast<int>(std::floor(p.Col(u_lo + u_origin))));
-    const int c_b = std::min(p.r.cols - 1, static_cast<int>(std::ceil(p.Col(u_hi + u_origin))));
-    const int r_a = std::max(0, static_cast<int>(std::floor(p.Row(v_win_lo + v_ref))));
-    const int r_b = std::min(p.r.rows - 1, static_cast<int>(std::ceil(p.Row(v_top + v_ref))));
-    for (int r = r_a; r <= r_b; ++r) {
-      for (int c = c_a; c <= c_b; ++c) {
-        if (body_distance.at<float>(r, c) > margin) visit(r, c);
-      }
-    }
+    const double widen = WindowWidening(o, su);
+    ForWindowPixels(p, stroke_body, blur, dwell, o, u_lo - widen, u_hi + widen, v_win_lo, v_top, cv::Mat(), visit);
   };
   struct Pixel {
     double value;
@@ -458,17 +478,16 @@ std::vector<Point2> ModelRearProng(const Patch& p, const StrokeBody& stroke_body
   // (beyond, the other prong's ink the wedge has no side for), between
   // the sides widened as the tip's window is, clear of the body and of
   // the other prong.
-  const double v_lo = tip.v - o.window_below_blurs * sigma_mm - o.window_below_mm;
+  const double v_lo = WindowBottom(o, tip.v, sigma_mm);
   const double v_hi = cut.notch_top_v - kProngTopClearanceBlurs * sigma_mm;
   if (!(v_hi > tip.v)) {
     estimate->failure = "the notch too shallow for the rear prong's pixels";
     return {};
   }
-  const double widen = o.window_side_blurs * su + o.window_side_mm;
+  const double widen = WindowWidening(o, su);
   const double u_lo = std::min(left_line[0] + left_line[1] * (v_lo - tip.v), left_line[0] + left_line[1] * x_hi) - widen;
   const double u_hi = std::max(right_line[0] + right_line[1] * (v_lo - tip.v), right_line[0] + right_line[1] * x_hi) + widen;
   const cv::Mat other_prong = OtherProngMask(p, blur, dwell, cut, o);
-  const double margin = o.clearance_blurs * std::hypot(blur.max_px, kResamplingBlurPx) + o.clearance_px;
   TipFitProblem problem;
   problem.v0 = tip.v;
   problem.left[0] = left_line[0];
@@ -480,16 +499,9 @@ std::vector<Point2> ModelRearProng(const Patch& p, const StrokeBody& stroke_body
   problem.blur_v_mm = sv;
   problem.noise = levels.pixel_noise;
   problem.correlated = std::max(1.0, 2.0 * std::numbers::pi * blur.u_px * blur.v_px);
-  const int c_a = std::max(0, static_cast<int>(std::floor(p.Col(u_lo + u_origin))));
-  const int c_b = std::min(p.r.cols - 1, static_cast<int>(std::ceil(p.Col(u_hi + u_origin))));
-  const int r_a = std::max(0, static_cast<int>(std::floor(p.Row(v_lo + v_ref))));
-  const int r_b = std::min(p.r.rows - 1, static_cast<int>(std::ceil(p.Row(v_hi + v_ref))));
-  for (int r = r_a; r <= r_b; ++r) {
-    for (int c = c_a; c <= c_b; ++c) {
-      if (!(stroke_body.body_distance.at<float>(r, c) > margin) || other_prong.at<std::uint8_t>(r, c)) continue;
-      problem.pixels.push_back({p.U(c) - u_origin, p.V(r) - v_ref, p.r.at<float>(r, c)});
-    }
-  }
+  ForWindowPixels(p, stroke_body, blur, dwell, o, u_lo, u_hi, v_lo, v_hi, other_prong, [&](int r, int c) {
+    problem.pixels.push_back({p.U(c) - u_origin, p.V(r) - v_ref, p.r.at<float>(r, c)});
+  });
   // A sharp wedge first; a blunt end (cut at the traced end) where the
   // pixels tell it from the wedge, as for the tip's own model.
   TipFit fit = FitTip(problem, o.fit);
