@@ -2,12 +2,15 @@
 // virtual robot's ground truth (calibration/extraction_benchmark.h,
 // calibration/benchmark_families.h).
 
+#include <filesystem>
 #include <iostream>
 #include <memory>
+#include <system_error>
 
 #include "calibration/benchmark_families.h"
 #include "calibration/extraction_benchmark.h"
 #include "cli/commands.h"
+#include "datasets/error.h"
 
 namespace brushlab::cli {
 namespace {
@@ -22,6 +25,16 @@ struct BenchmarkArgs {
 };
 
 void RunBenchmark(BenchmarkArgs& args) {
+  // The close-ups' folder is made first: a photo whose close-ups cannot be
+  // written must not be counted as one whose footprints were not found.
+  if (!args.options.dump_dir.empty()) {
+    std::error_code error;
+    std::filesystem::create_directories(args.options.dump_dir, error);
+    if (error || !std::filesystem::is_directory(args.options.dump_dir)) {
+      throw Error("--dump " + args.options.dump_dir + ": cannot make the folder for the close-ups" +
+                  (error ? " (" + error.message() + ")" : " (a file of that name exists)"));
+    }
+  }
   const auto print = [](const std::string& line) { std::cout << line << "\n" << std::flush; };
   args.options.progress = print;
   const bool named = args.families.empty() || args.scenario_option->count() > 0;

@@ -77,6 +77,21 @@ TEST_F(Cli, TheClosedLoopTakesEveryRefinementOption) {
   EXPECT_GE(refinement_options, 10) << refine.out;
 }
 
+// The benchmark's close-ups go to a folder it makes; one it cannot make is
+// an error before any photo is rendered, not photos counted as unfound.
+TEST_F(Cli, TheBenchmarksCloseUpsFolderIsMadeOrRefused) {
+  std::ofstream(dir_.path() / "a-file") << "not a folder\n";
+  const Result refused = Run("calibrate benchmark --scenario default --sheets 1 --dump a-file/close-ups");
+  ExpectOneLineError(refused, "--dump a-file/close-ups: cannot make the folder");
+  const Result made = Run("calibrate benchmark --scenario default --sheets 1 --dump new/close-ups", 600);
+  ASSERT_EQ(made.code, 0) << made.err;
+  int pictures = 0;
+  for (const auto& entry : std::filesystem::directory_iterator(dir_.path() / "new" / "close-ups")) {
+    pictures += entry.path().extension() == ".png" ? 1 : 0;
+  }
+  EXPECT_GT(pictures, 0);
+}
+
 TEST_F(Cli, WrongUsageExitsWithTwo) {
   EXPECT_EQ(Run("").code, 2);
   EXPECT_EQ(Run("frobnicate").code, 2);
