@@ -193,8 +193,69 @@ std::uint64_t BenchmarkPhotoSeed(const std::string& family, BenchmarkSplit split
   return Mix(Hash(family) ^ (2 * static_cast<std::uint64_t>(index) + static_cast<std::uint64_t>(split)));
 }
 
-DrawnPhoto DrawBenchmarkPhoto(const std::string& family, BenchmarkSplit split, int index) {
+std::vector<std::string> MixedEffectNames() {
+  return {"blur", "noise", "lighting", "paper", "cockle", "ink", "brush", "camera", "lens"};
+}
+
+namespace {
+
+// The mixed photo `p` with `effect` back at the default look (the brush
+// and ink of the shipped fresh profile, PhotoOptions' defaults); the
+// photo's size and focal length stay as drawn (the lens's distortion is
+// drawn for that focal length).
+void LeaveOut(const std::string& effect, DrawnPhoto* p) {
+  const PhotoOptions base;
+  const BrushProfile fresh = ShippedBrushProfile("fresh");
+  PhotoOptions& o = p->photo;
+  if (effect == "blur") {
+    o.blur_sigma_px = base.blur_sigma_px;
+    o.defocus_radius_px = base.defocus_radius_px;
+    o.motion_length_px = base.motion_length_px;
+    o.motion_deg = base.motion_deg;
+    o.sensor_supersampling = base.sensor_supersampling;
+  } else if (effect == "noise") {
+    o.noise_sigma = base.noise_sigma;
+    o.jpeg_quality = base.jpeg_quality;
+  } else if (effect == "lighting") {
+    o.vignette = base.vignette;
+    o.light_gradient = base.light_gradient;
+    o.light_gradient_deg = base.light_gradient_deg;
+  } else if (effect == "paper") {
+    o.paper_level = base.paper_level;
+    o.paper_texture = base.paper_texture;
+    o.table_level = base.table_level;
+  } else if (effect == "cockle") {
+    o.cockle_amplitude_mm = base.cockle_amplitude_mm;
+    o.cockle_wavelength_mm = base.cockle_wavelength_mm;
+  } else if (effect == "ink") {
+    p->brush.ink = fresh.ink;
+  } else if (effect == "brush") {
+    p->brush.geometry = fresh.geometry;
+  } else if (effect == "camera") {
+    o.tilt_deg = base.tilt_deg;
+    o.azimuth_deg = base.azimuth_deg;
+    o.roll_deg = base.roll_deg;
+  } else if (effect == "lens") {
+    o.k1 = base.k1;
+    o.k2 = base.k2;
+    o.k3 = base.k3;
+    o.p1 = base.p1;
+    o.p2 = base.p2;
+  } else {
+    std::string names;
+    for (const std::string& n : MixedEffectNames()) names += (names.empty() ? "" : ", ") + n;
+    throw Error("benchmark: no effect '" + effect + "' to leave out (there are " + names + ")");
+  }
+}
+
+}  // namespace
+
+DrawnPhoto DrawBenchmarkPhoto(const std::string& family, BenchmarkSplit split, int index,
+                              const std::vector<std::string>& without) {
   BenchmarkFamilyDescription(family);  // throws for an unknown family
+  if (!without.empty() && family != "mixed") {
+    throw Error("benchmark: effects are left out of the mixed family only, not '" + family + "'");
+  }
   DrawnPhoto p;
   p.family = family;
   p.split = split;
@@ -233,6 +294,8 @@ DrawnPhoto DrawBenchmarkPhoto(const std::string& family, BenchmarkSplit split, i
   // Drawn last, so that the other families' photos stay those they were.
   if (all || family == "lens") DrawLens(d, &p.photo);
   if (all || family == "paper") DrawCockle(d, &p.photo);
+  // Drawn whole first, so that the other parameters stay those drawn.
+  for (const std::string& effect : without) LeaveOut(effect, &p);
   p.brush.name = "drawn";
   p.brush.Check();
   p.photo.Check();
@@ -270,6 +333,12 @@ void FamilyRunOptions::Check() const {
   if (index < -1) throw Error("benchmark: index must be >= 0 (or -1 for all)");
   if (splits.empty()) throw Error("benchmark: no split to run");
   if (!(bad_mm > 0.0)) throw Error("benchmark: bad_mm must be > 0");
+  for (const std::string& effect : without) {
+    const std::vector<std::string> names = MixedEffectNames();
+    if (std::find(names.begin(), names.end(), effect) == names.end()) {
+      throw Error("benchmark: no effect '" + effect + "' to leave out of the mixed family");
+    }
+  }
   extraction.Check();
 }
 
@@ -290,12 +359,15 @@ std::vector<FamilySummary> RunBenchmarkFamily(const std::string& family,
   for (BenchmarkSplit split : options.splits) {
     FamilySummary summary;
     summary.family = family;
+    if (family == "mixed") {
+      for (const std::string& effect : options.without) summary.family += " -" + effect;
+    }
     summary.split = split;
     TruthComparison comparison(options.bad_mm);
     const int first = options.index >= 0 ? options.index : 0;
     const int last = options.index >= 0 ? options.index : options.photos - 1;
     for (int index = first; index <= last; ++index) {
-      const DrawnPhoto p = DrawBenchmarkPhoto(family, split, index);
+      const DrawnPhoto p = DrawBenchmarkPhoto(family, split, index, family == "mixed" ? options.without : std::vector<std::string>());
       if (options.verbose) say("  " + p.Describe());
       TruthComparison photo(options.bad_mm);
       try {

@@ -79,9 +79,18 @@ struct DrawnPhoto {
   std::string Describe() const;
 };
 
-// Pure: the same arguments give the same parameters. Throws
-// brushlab::Error for an unknown family or a negative index.
-DrawnPhoto DrawBenchmarkPhoto(const std::string& family, BenchmarkSplit split, int index);
+// The effects the mixed family draws at once, each of which can be left
+// out: blur, noise, lighting, paper (its levels and texture), cockle, ink,
+// brush, camera (tilt, azimuth, roll), lens (distortion).
+std::vector<std::string> MixedEffectNames();
+
+// Pure: the same arguments give the same parameters. `without`: effects of
+// the mixed family left at the default look (MixedEffectNames), every other
+// parameter drawn as without it, so that the same photos measure what each
+// effect costs. Throws brushlab::Error for an unknown family, a negative
+// index, an unknown effect, or effects left out of another family.
+DrawnPhoto DrawBenchmarkPhoto(const std::string& family, BenchmarkSplit split, int index,
+                              const std::vector<std::string>& without = {});
 
 struct FamilyRunOptions {
   // Photos per family and split (indices 0..photos-1).
@@ -89,6 +98,9 @@ struct FamilyRunOptions {
   // Only this index (-1 = all of 0..photos-1).
   int index = -1;
   std::vector<BenchmarkSplit> splits = {BenchmarkSplit::kTune, BenchmarkSplit::kHeldOut};
+  // The mixed family's effects left out (DrawBenchmarkPhoto); other
+  // families take none.
+  std::vector<std::string> without;
   // A footprint with a vertex further off than this must be flagged, mm.
   double bad_mm = 0.5;
   ExtractionOptions extraction;

@@ -118,6 +118,41 @@ TEST(BenchmarkFamilies, BrushFamilySplitsAboutHalfItsTips) {
   EXPECT_LT(split, 70);
 }
 
+// Leaving an effect out of a mixed photo puts that effect back at the
+// default look and leaves every other drawn parameter as it was: the same
+// photo, less one effect.
+TEST(BenchmarkFamilies, LeavingAnEffectOutChangesThatEffectAlone) {
+  const PhotoOptions base;
+  const BrushProfile fresh = ShippedBrushProfile("fresh");
+  for (int i = 0; i < 20; ++i) {
+    const DrawnPhoto all = DrawBenchmarkPhoto("mixed", BenchmarkSplit::kTune, i);
+    const DrawnPhoto no_brush = DrawBenchmarkPhoto("mixed", BenchmarkSplit::kTune, i, {"brush"});
+    EXPECT_EQ(no_brush.brush.geometry.tip_exponent, fresh.geometry.tip_exponent);
+    EXPECT_EQ(no_brush.brush.geometry.split_depth, fresh.geometry.split_depth);
+    EXPECT_EQ(no_brush.brush.geometry.max_width_mm, fresh.geometry.max_width_mm);
+    EXPECT_EQ(no_brush.brush.ink.halo_mm, all.brush.ink.halo_mm);
+    EXPECT_EQ(no_brush.photo.tilt_deg, all.photo.tilt_deg);
+    EXPECT_EQ(no_brush.photo.k1, all.photo.k1);
+    EXPECT_EQ(no_brush.sheet, all.sheet);
+
+    const DrawnPhoto flat = DrawBenchmarkPhoto("mixed", BenchmarkSplit::kTune, i, {"cockle", "lens", "camera"});
+    EXPECT_EQ(flat.photo.cockle_amplitude_mm, 0.0);
+    EXPECT_EQ(flat.photo.k1, 0.0);
+    EXPECT_EQ(flat.photo.k2, 0.0);
+    EXPECT_EQ(flat.photo.p1, 0.0);
+    EXPECT_EQ(flat.photo.tilt_deg, base.tilt_deg);
+    EXPECT_EQ(flat.photo.blur_sigma_px, all.photo.blur_sigma_px);
+    EXPECT_EQ(flat.photo.noise_sigma, all.photo.noise_sigma);
+    EXPECT_EQ(flat.photo.width_px, all.photo.width_px);
+    EXPECT_EQ(flat.brush.geometry.tip_exponent, all.brush.geometry.tip_exponent);
+  }
+  EXPECT_THROW(DrawBenchmarkPhoto("mixed", BenchmarkSplit::kTune, 0, {"dust"}), Error);
+  EXPECT_THROW(DrawBenchmarkPhoto("ink", BenchmarkSplit::kTune, 0, {"brush"}), Error);
+  FamilyRunOptions options;
+  options.without = {"dust"};
+  EXPECT_THROW(options.Check(), Error);
+}
+
 // The same drawn photo, rendered twice (at a small size, to be quick),
 // gives the same pixels; another index does not.
 TEST(BenchmarkFamilies, TheSamePhotoRendersTheSamePixels) {

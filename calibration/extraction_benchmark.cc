@@ -433,7 +433,8 @@ std::string SheetMeasurement::BriefReport() const {
   std::ostringstream out;
   out << std::fixed << std::setprecision(3) << "sheet " << sheet << ": "
       << homography.BriefReport(corners_planned / 4) << "; mapping vs truth RMS " << mapping_rms_px
-      << " px, max " << mapping_max_px << " px; " << ExtractionBriefReport(extracted) << "; decode " << decode_s << " s, markers+homography "
+      << " px, max " << mapping_max_px << " px; " << registration.BriefReport() << "; "
+      << ExtractionBriefReport(extracted) << "; decode " << decode_s << " s, markers+homography "
       << markers_s << " s, extraction " << extraction_s << " s";
   return out.str();
 }

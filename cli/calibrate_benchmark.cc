@@ -75,6 +75,12 @@ void AddCalibrateBenchmark(CLI::App* calibrate) {
   bench->add_option("--photos", args->family.photos, "Photos per family and split.")->capture_default_str();
   bench->add_option("--index", args->family.index,
                     "Only this photo of each family and split (reproduce one photo alone).");
+  std::string effects;
+  for (const std::string& e : MixedEffectNames()) effects += (effects.empty() ? "" : ", ") + e;
+  bench->add_option("--without", args->family.without,
+                    "The mixed family with these effects left at the default look, the photos "
+                    "otherwise the same: what each effect costs (" + effects + ").")
+      ->delimiter(',');
   bench->add_flag("--verbose", args->family.verbose,
                   "Print each family photo's drawn parameters and figures.");
   BenchmarkOptions& o = args->options;
@@ -125,7 +131,8 @@ void AddCalibrateBenchmark(CLI::App* calibrate) {
       "  brushlab calibrate benchmark --scenario registration   # sheet off and turned, brush offset\n"
       "  brushlab calibrate benchmark --family all          # every family, both splits, 3 photos each\n"
       "  brushlab calibrate benchmark --family sharp,ink --split tune --photos 6\n"
-      "  brushlab calibrate benchmark --family ink --split held-out --index 3 --verbose");
+      "  brushlab calibrate benchmark --family ink --split held-out --index 3 --verbose\n"
+      "  brushlab calibrate benchmark --family mixed --split tune --photos 4 --without brush,cockle");
   bench->callback([args] { RunBenchmark(*args); });
 }
 
