@@ -419,7 +419,10 @@ std::string FormatFamilyTable(const std::vector<FamilySummary>& summaries) {
       << std::setw(8) << "silent" << "\n";
   for (const FamilySummary& s : summaries) {
     const TruthComparisonSummary& f = s.figures;
-    out << std::left << std::setw(10) << s.family << std::setw(10) << BenchmarkSplitToString(s.split)
+    // A family with effects left out ("mixed -brush -lens") keeps a space
+    // before its split.
+    out << std::left << std::setw(10) << s.family << (s.family.size() >= 10 ? " " : "") << std::setw(10)
+        << BenchmarkSplitToString(s.split)
         << std::right << std::setw(7) << s.photos << std::fixed << std::setprecision(3)
         << std::setw(11) << f.median_mm << std::setw(8) << f.p95_mm << std::setw(8) << f.max_mm
         << std::setprecision(1) << std::setw(9) << f.FoundPercent() << std::setw(13)
