@@ -86,7 +86,9 @@ FootprintExtraction FinishFootprint(const Patch& patch, const StrokeBody& body, 
   // its tip along its bisector alone, and its verdict says nothing of a
   // tip placed aside. So not a back flat across the wedge (the tip no
   // point: anywhere along it), nor a split tip (which prong?).
-  const bool answers_tip = shape.tip_is_point && !shape.prongs.split;
+  // Nor a tip its pixels did not place (FootprintShape::tip_unseen): the
+  // model's uniform ink sees a lighter end as the tip stage's cut does.
+  const bool answers_tip = shape.tip_is_point && !shape.prongs.split && !shape.tip_unseen;
   const std::uint32_t doubts = trace.bits() | (answers_tip ? shaping.bits() : 0u);
   if (o.refine_flagged && !o.refine && doubts == kFlagIrregularOutline && !shaping.missing()) {
     const double refine_start = ThreadCpuSeconds();
@@ -97,8 +99,15 @@ FootprintExtraction FinishFootprint(const Patch& patch, const StrokeBody& body, 
     timing->refinement_s += ThreadCpuSeconds() - refine_start;
     ++timing->refined;
     if (refined.refined && refined.verdict.explains_outline && !refined_shaping.missing()) {
+      // A tip its pixels did not place stays flagged, on the traced points
+      // or on the refinement's measured ones.
+      const bool unseen = shape.tip_unseen;
+      if (answers_tip && !refined.tip_unseen) {
+        shaping = FlagCollector();
+      } else if (!unseen) {
+        shaping = std::move(refined_shaping);
+      }
       shape = std::move(refined);
-      shaping = answers_tip ? FlagCollector() : std::move(refined_shaping);
       trace = FlagCollector();
     } else if (refined.refined) {
       // Why the flag stands: what the model did not explain.

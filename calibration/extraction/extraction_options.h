@@ -446,6 +446,13 @@ struct TipOptions {
   int min_pixels = 30;
   // Cuts are tried up to this many blurs ahead of the rounded tip.
   double cut_ahead_blurs = 2.0;
+  // Where the tip's pixels do not place it (TipEstimate::unseen: the sides
+  // meet at or ahead of the outline's tip, or a cut where the wedge is
+  // narrower than sides_min_width_blurs blurs), its standard error holds
+  // the sides' extrapolation to where they meet, the tip is flagged over
+  // max_apex_se_mm, and a narrow cut's apex is taken halfway to where the
+  // sides meet. Off: as before.
+  bool unseen_tips = true;
   // The apex is taken unless the best cut fits better by more than this
   // many residual variances per blur area (2 sigma for one parameter).
   double apex_variances = 4.0;

@@ -19,6 +19,8 @@ namespace {
 // Fewest outline points a side's quadratic is fitted to, and the normal
 // equations' determinant below which it is singular.
 constexpr int kMinSidePoints = 6;
+// A side's quadratic's parameters.
+constexpr int kSideParameters = 3;
 constexpr double kMinDeterminant = 1e-18;
 // The sides' start walks forward in these steps, mm.
 constexpr double kSideWalkStepMm = 0.01;
@@ -40,6 +42,12 @@ constexpr double kOtherInkMarginMm = 0.3;
 // Fewest points an outline (refined or not) has: below it the refinement's
 // result is not taken.
 constexpr std::size_t kMinOutlinePoints = 16;
+// The sides' slopes' difference below which they are taken as parallel
+// (tan 1 deg each side): where they meet is then undetermined.
+constexpr double kMinCrossingSlope = 0.035;
+// A bound is taken as this many standard errors (as
+// TipOptions::max_apex_se_mm is: a vertex's tolerance over three).
+constexpr double kSigmasPerBound = 3.0;
 // A split tip's rear prong's pixels end this many blur sigmas below the
 // notch's top: nearer, the other prong's ink blurred across the notch's
 // top darkens pixels the prong's wedge has no side for.
@@ -47,9 +55,20 @@ constexpr double kProngTopClearanceBlurs = 2.0;
 
 }  // namespace
 
-namespace {
-
-}  // namespace
+double SidesCrossingSe(const TipSide& left, const TipSide& right, const cv::Matx33d normal[2],
+                       const double residual_var[2], double edge_se_mm, double points_per_independent, double v) {
+  const double x = v - left.tip_v;
+  const cv::Vec3d g(1.0, x, x * x);
+  double var = 0.0;
+  for (int i = 0; i < 2; ++i) {
+    if (!(cv::determinant(normal[i]) > kMinDeterminant)) return kNaN;
+    const double point_var = std::max(edge_se_mm * edge_se_mm, residual_var[i]) * points_per_independent;
+    const cv::Vec3d w = normal[i].solve(g, cv::DECOMP_CHOLESKY);
+    var += point_var * g.dot(w);
+  }
+  const double slopes = std::abs((right.c[1] + 2.0 * right.c[2] * x) - (left.c[1] + 2.0 * left.c[2] * x));
+  return std::sqrt(var) / std::max(slopes, kMinCrossingSlope);
+}
 
 RefinedOutline RefineOutline(const Patch& p, const StrokeBody& stroke_body, const BodySides& sides, const Blur& blur,
                              const DwellPosition& dwell, std::vector<Point2> outline, const RefinementOptions& options,
@@ -98,6 +117,10 @@ std::vector<Point2> ModelTip(const Patch& p, const StrokeBody& stroke_body, cons
   const double v_top = Foremost(smoothed)->v;
   TipSide left, right;
   left.tip_v = right.tip_v = tip.v;
+  // Each side's normal matrix and residual variance, kept for the
+  // uncertainty of extrapolating it to where the sides meet.
+  cv::Matx33d side_normal[2] = {cv::Matx33d::zeros(), cv::Matx33d::zeros()};
+  double side_residual_var[2] = {0.0, 0.0};
   // The sides from where the wedge is wide enough that each side's edge
   // is clear of the other's blur: nearer the apex both are drawn in.
   const auto fit_sides = [&](double lo, double hi) {
@@ -121,6 +144,17 @@ std::vector<Point2> ModelTip(const Patch& p, const StrokeBody& stroke_body, cons
     for (int i = 0; i < 3; ++i) {
       left.c[i] = cl[i];
       right.c[i] = cr[i];
+    }
+    double ss[2] = {0.0, 0.0};
+    for (const Point2& q : smoothed) {
+      if (q.v < lo || q.v > hi) continue;
+      const int side = q.u < tip.u ? 0 : 1;
+      const double e = q.u - (side == 0 ? left : right).At(q.v);
+      ss[side] += e * e;
+    }
+    for (int i = 0; i < 2; ++i) {
+      side_normal[i] = a[i];
+      side_residual_var[i] = ss[i] / std::max(1, n[i] - kSideParameters);
     }
     return true;
   };
@@ -279,7 +313,38 @@ std::vector<Point2> ModelTip(const Patch& p, const StrokeBody& stroke_body, cons
     const double a = sse[best - 1], b = sse[best], c = sse[best + 1];
     if (std::isfinite(a) && std::isfinite(c) && a + c - 2 * b > 0) shift = 0.5 * (a - c) / (a + c - 2 * b);
   }
-  const double v_apex = rows_v[best] + std::clamp(shift, -kMaxVertexShiftRows, kMaxVertexShiftRows) * h;
+  double v_apex = rows_v[best] + std::clamp(shift, -kMaxVertexShiftRows, kMaxVertexShiftRows) * h;
+  // Where the pixels did not place the tip along the axis, the sides
+  // fitted to the outline did (TipEstimate::unseen): how well they place
+  // where they meet is what its standard error holds. The outline has
+  // about one point per patch pixel, and its edges move together over
+  // about the blur's length along v (sqrt(2 pi) sigma).
+  if (o.unseen_tips) {
+    const double points_per_independent = std::max(1.0, std::sqrt(2.0 * std::numbers::pi) * blur_v);
+    const auto crossing_se = [&](double v) {
+      return SidesCrossingSe(left, right, side_normal, side_residual_var, levels.edge_se_mm, points_per_independent, v);
+    };
+    const bool sides_cross = v_cross > kFarBelow;
+    // Met by the row behind the outline's tip (the cuts' resolution): the
+    // apex where they meet, the outline's tip.
+    if (!(right.At(tip.v - h) > left.At(tip.v - h))) {
+      estimate->unseen = "the sides fitted to the outline meet at or ahead of its tip";
+      estimate->unseen_se_mm = crossing_se(v_apex);
+    } else if (sides_cross && best > k_first && right.At(v_apex) - left.At(v_apex) < o.sides_min_width_blurs * su) {
+      // The tip lies between the cut (where the ink ends) and where the
+      // sides meet (where the wedge does), that point itself known to
+      // their extrapolation: halfway, within half the interval, and moving
+      // half as much as that point. Half the interval is taken as the
+      // bound three standard errors reach (as TipOptions::max_apex_se_mm
+      // is: three of them within a vertex's tolerance).
+      const double v_meet = rows_v[k_first], interval = v_apex - v_meet;
+      estimate->unseen = "a cut " + Figure(interval) + " mm ahead of where the sides meet, the wedge there " +
+                         Figure(right.At(v_apex) - left.At(v_apex)) + " mm wide (a lighter narrow end?)";
+      estimate->unseen_se_mm = std::hypot(0.5 * crossing_se(v_meet), 0.5 * interval / kSigmasPerBound);
+      v_apex = 0.5 * (v_meet + v_apex);
+    }
+    if (!estimate->unseen.empty()) estimate->se_mm = std::max(estimate->se_mm, estimate->unseen_se_mm);
+  }
   const double u_apex = 0.5 * (left.At(v_apex) + right.At(v_apex));
   // The blur only ever rounds a tip inwards: a cut ahead of the outline's
   // own tip is the model's mistake.
@@ -295,6 +360,7 @@ std::vector<Point2> ModelTip(const Patch& p, const StrokeBody& stroke_body, cons
   };
   if (!along_axis({u_apex, v_apex})) {
     estimate->se_mm = kNaN;
+    estimate->unseen.clear();
     estimate->failure = "the sides meet aside of the outline's tip";
     return smoothed;
   }
@@ -342,6 +408,8 @@ std::vector<Point2> ModelTip(const Patch& p, const StrokeBody& stroke_body, cons
       estimate->fitted = true;
       estimate->se_mm = fit.apex_se_mm;
       estimate->misfit = fit.misfit;
+      estimate->unseen.clear();  // the fit's covariance holds the sides'
+      estimate->unseen_se_mm = kNaN;
     }
   }
   // The rounded points give way to the tip and the sides that meet there,
@@ -622,6 +690,14 @@ FootprintShape ShapeFootprint(const Patch& p, const StrokeBody& body, const Body
   }
   if (tip.fitted && tip.se_mm > options.tip.max_apex_se_mm) {
     flags->Raise(kFlagIrregularOutline, "the tip's pixels place it to " + Figure(tip.se_mm) + " mm (standard error)");
+  }
+  // A tip its pixels did not place, the outline's sides only loosely: no
+  // model of uniform ink answers it (the refinement's tip, moving along
+  // its bisector, sees a lighter end as the cut does).
+  out.tip_unseen = !tip.unseen.empty() && !(tip.unseen_se_mm <= options.tip.max_apex_se_mm);
+  if (out.tip_unseen) {
+    flags->Raise(kFlagIrregularOutline, "the tip's pixels do not place it (" + tip.unseen + "): the sides place it to " +
+                                            Figure(tip.unseen_se_mm) + " mm (standard error)");
   }
   if (options.refine) {
     RefinedOutline refined =

@@ -38,6 +38,16 @@ struct TipSide {
   }
 };
 
+// The standard error along v of where the sides `left` and `right` meet
+// near row `v` (frame mm), extrapolated from the outline points they were
+// fitted to: each side's normal matrix (sum of (1, x, x^2)(1, x, x^2)^T
+// over its points) and its residual variance, each point's edge standard
+// error at least, `points_per_independent` outline points sharing one
+// error (the edges are alike over about the blur's length). NaN where a
+// side's fit is singular.
+double SidesCrossingSe(const TipSide& left, const TipSide& right, const cv::Matx33d normal[2],
+                       const double residual_var[2], double edge_se_mm, double points_per_independent, double v);
+
 // How the tip was placed: `fitted` by the fit of the tip's pixels
 // (tip_fit.h), its standard error along v (else the cut's, given the
 // sides) and its misfit; NaN where no model placed it.
@@ -49,6 +59,18 @@ struct TipEstimate {
   // across the wedge): the tip is a point of the outline, wherever it lies
   // across (a bent tip's lies well aside of the bottom).
   bool point = false;
+  // The tip's pixels did not place it along the axis, the sides fitted to
+  // the outline did (`unseen` says how): they meet at or ahead of the
+  // outline's own tip (the blur only ever draws a tip in: the apex is then
+  // the outline's rounded point), or the cut ahead of where they meet lies
+  // where the wedge is narrower than TipOptions::sides_min_width_blurs
+  // blurs (its blurred inside never reaches the footprint's level: a cut
+  // there and a lighter narrow end look alike, and the apex is taken
+  // between the two). `se_mm` then holds the sides' extrapolation down to
+  // where they meet (SidesCrossingSe) and, for a narrow cut, the interval
+  // (`unseen_se_mm`, what the tip is flagged by; `se_mm` at least that).
+  std::string unseen;
+  double unseen_se_mm = kNaN;
   // Why the fit did not place the tip, when !fitted.
   std::string failure;
 };
@@ -105,6 +127,7 @@ struct FootprintShape {
   double tip_se_mm = kNaN;      // the tip's standard error along its axis, mm (NaN: not measured)
   double tip_misfit = kNaN;     // the tip's pixels' RMS residual over their noise (NaN: not fitted)
   bool tip_is_point = false;    // the tip's sides meet at it (TipEstimate::point)
+  bool tip_unseen = false;      // flagged: the pixels did not place it, the sides only loosely (TipEstimate::unseen)
   TipProngs prongs;             // a split tip's prongs, vertex 1 the rear one's end (tip_prongs.h)
   double prong_lead_tolerance_mm = kNaN;  // the lead that tells the prongs' ends apart
   bool prongs_ambiguous = false;          // their ends not told apart (ProngsAmbiguous)

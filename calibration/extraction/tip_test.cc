@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <numbers>
+#include <random>
 #include <string>
 #include <vector>
 
@@ -38,6 +39,124 @@ TEST(ModelTip, TheSharpWedgesApexFromItsRoundedOutline) {
   }
 }
 
+TEST(SidesCrossingSe, TheSpreadOfWhereNoisySidesMeet) {
+  // Two straight sides of a wedge (apex at v = 0, half-slope 0.3) measured
+  // with noise from v = 0.6 to 1.8 mm, fitted by quadratics and
+  // extrapolated to where they meet, many times: the formula's standard
+  // error against the crossings' own spread (the noise white: one point
+  // per independent error).
+  const double noise = 0.01, slope = 0.3;
+  std::mt19937 rng(7);
+  std::normal_distribution<double> gauss(0.0, noise);
+  std::vector<double> crossings;
+  double predicted = 0.0;
+  const int runs = 400;
+  for (int run = 0; run < runs; ++run) {
+    TipSide side[2];
+    cv::Matx33d normal[2] = {cv::Matx33d::zeros(), cv::Matx33d::zeros()};
+    double residual_var[2] = {0.0, 0.0};
+    for (int i = 0; i < 2; ++i) {
+      const double sign = i == 0 ? -1.0 : 1.0;
+      cv::Vec3d b(0, 0, 0);
+      for (double v = 0.6; v <= 1.8; v += 0.02) {
+        const cv::Vec3d f(1, v, v * v);
+        normal[i] += f * f.t();
+        b += f * (sign * slope * v + gauss(rng));
+      }
+      const cv::Vec3d c = normal[i].solve(b, cv::DECOMP_CHOLESKY);
+      for (int k = 0; k < 3; ++k) side[i].c[k] = c[k];
+    }
+    // Where they meet, by bisection on [-1, 0.6].
+    double lo = -1.0, hi = 0.6;
+    for (int it = 0; it < 60; ++it) {
+      const double mid = 0.5 * (lo + hi);
+      (side[1].At(mid) - side[0].At(mid) > 0 ? hi : lo) = mid;
+    }
+    crossings.push_back(0.5 * (lo + hi));
+    predicted += SidesCrossingSe(side[0], side[1], normal, residual_var, noise, 1.0, 0.5 * (lo + hi)) / runs;
+  }
+  double mean = 0.0, var = 0.0;
+  for (double v : crossings) mean += v / runs;
+  for (double v : crossings) var += (v - mean) * (v - mean) / (runs - 1);
+  // The extrapolation's spread is several times a point's noise.
+  EXPECT_GT(std::sqrt(var), 3.0 * noise);
+  EXPECT_NEAR(predicted, std::sqrt(var), 0.2 * std::sqrt(var));
+  EXPECT_NEAR(mean, 0.0, 4.0 * std::sqrt(var / runs) + 0.01);
+}
+
+TEST(SidesCrossingSe, ErrorsSharedByNeighbouringPointsWidenIt) {
+  TipSide left, right;
+  left.c[1] = -0.3;
+  right.c[1] = 0.3;
+  cv::Matx33d normal[2] = {cv::Matx33d::zeros(), cv::Matx33d::zeros()};
+  for (int i = 0; i < 2; ++i) {
+    for (double v = 0.6; v <= 1.8; v += 0.02) {
+      const cv::Vec3d f(1, v, v * v);
+      normal[i] += f * f.t();
+    }
+  }
+  const double residual_var[2] = {0.0, 0.0};
+  const double alone = SidesCrossingSe(left, right, normal, residual_var, 0.01, 1.0, 0.0);
+  EXPECT_NEAR(SidesCrossingSe(left, right, normal, residual_var, 0.01, 4.0, 0.0), 2.0 * alone, 1e-9);
+  // A fit's residuals larger than the edges' noise take their place.
+  const double rough[2] = {4e-4, 4e-4};
+  EXPECT_NEAR(SidesCrossingSe(left, right, normal, rough, 0.01, 1.0, 0.0), 2.0 * alone, 1e-9);
+}
+
+// The sharp wedge's last `tail_mm` drawn lighter, at `tail_level` (a
+// lighter narrow end, as a brush's tip that pressed less ink).
+testing::StageRun RunLighterEnd(double tail_mm, double tail_level, bool unseen_tips, SyntheticStroke* d) {
+  const double cut = d->v_tip_mm + tail_mm;
+  const double half_cut = 0.5 * d->body_width_mm * (cut - d->v_tip_mm) / (d->v_wide_mm - d->v_tip_mm);
+  std::vector<Point2> tail = {{d->body_u_mm + half_cut, cut}, {d->body_u_mm - half_cut, cut}};
+  for (const Point2& q : d->Footprint()) {
+    if (q.v < cut) tail.push_back(q);
+  }
+  d->others.push_back({tail, tail_level});
+  ExtractionOptions options;
+  options.tip.unseen_tips = unseen_tips;
+  return RunStages(*d, Stage::kShape, options);
+}
+
+TEST(ModelTip, ALighterNarrowEndIsNoBluntTipGivenAsPlaced) {
+  // A soft photo (blur 2.5 px, 0.16 mm): the wedge's last 0.6 mm, where it
+  // is narrower than five blurs, as light as halfway to the body. Read as a
+  // cut there, the tip goes out about 0.2 mm short; the pixels cannot tell
+  // that cut from the lighter end, and the apex is taken halfway to where
+  // the sides meet, or the tip flagged.
+  SyntheticStroke d;
+  d.blur_px = 2.5;
+  d.noise = 0.01;
+  const double tail_level = 0.5 * (d.body_level + d.dwell_level);
+  const testing::StageRun run = RunLighterEnd(0.6, tail_level, true, &d);
+  ASSERT_FALSE(run.flags.missing()) << run.flags.why();
+  const double apex_v = d.v_tip_mm - run.dwell.v_mm;
+  const double error = std::abs(run.shape.vertices[0].v - apex_v);
+  if (run.flags.why().find("do not place it") == std::string::npos) {
+    EXPECT_LT(error, 0.1) << run.flags.why();
+  }
+  // Without it, the same tip goes out short, with no doubt of its own.
+  SyntheticStroke before;
+  before.blur_px = d.blur_px;
+  before.noise = d.noise;
+  const testing::StageRun old = RunLighterEnd(0.6, tail_level, false, &before);
+  ASSERT_FALSE(old.flags.missing()) << old.flags.why();
+  EXPECT_GT(std::abs(old.shape.vertices[0].v - apex_v), 0.15) << old.flags.why();
+  EXPECT_EQ(old.flags.why().find("do not place it"), std::string::npos) << old.flags.why();
+}
+
+TEST(ModelTip, ASharpTipSeenByItsPixelsIsNotFlagged) {
+  // The sides meet behind the rounded outline and the cut is the apex:
+  // nothing unseen, on a sharp and on a soft photo.
+  for (const double blur : {1.0, 2.5}) {
+    SyntheticStroke d;
+    d.blur_px = blur;
+    d.noise = 0.01;
+    const testing::StageRun run = RunStages(d, Stage::kShape);
+    EXPECT_EQ(run.flags.why().find("do not place it"), std::string::npos) << blur << ": " << run.flags.why();
+  }
+}
+
 TEST(ModelTip, ABluntTipKeepsItsExtremePoint) {
   // The wedge's end cut off square, 1 mm wide, 1 mm ahead of its apex.
   SyntheticStroke d;
@@ -57,6 +176,8 @@ TEST(ModelTip, ABluntTipKeepsItsExtremePoint) {
   ASSERT_FALSE(run.flags.missing()) << run.flags.why();
   // Not the apex the sides would meet at, 1 mm further back.
   EXPECT_NEAR(run.shape.vertices[0].v, cut - run.dwell.v_mm, 0.1);
+  // A cut where the wedge is wide is one the pixels see: not flagged.
+  EXPECT_EQ(run.flags.why().find("do not place it"), std::string::npos) << run.flags.why();
 }
 
 // The wedge's end gone from the pixels behind a cut `tilt_mm` higher on
