@@ -100,12 +100,15 @@ FootprintExtraction FinishFootprint(const Patch& patch, const StrokeBody& body, 
     ++timing->refined;
     if (refined.refined && refined.verdict.explains_outline && !refined_shaping.missing()) {
       // A tip its pixels did not place stays flagged, on the traced points
-      // or on the refinement's measured ones.
+      // or on the refinement's measured ones; a narrow cut's too, the
+      // model's tip drawn back to where the lighter ink ends.
       const bool unseen = shape.tip_unseen;
+      if (unseen && shape.tip_unseen_narrow) shaping.Raise(kFlagIrregularOutline, shape.tip_doubt);
       if (answers_tip && !refined.tip_unseen) {
         shaping = FlagCollector();
       } else if (!unseen) {
         shaping = std::move(refined_shaping);
+        if (refined.tip_unseen && refined.tip_unseen_narrow) shaping.Raise(kFlagIrregularOutline, refined.tip_doubt);
       }
       shape = std::move(refined);
       trace = FlagCollector();

@@ -106,6 +106,10 @@ void AddCalibrateBenchmark(CLI::App* calibrate) {
                   "Where the band of body beside a footprint is narrower than a few blurs "
                   "(behind its widest part), bridge the outline there by a cubic through the "
                   "outline measured either side, instead of the edge found in the band.");
+  bench->add_flag("!--no-unseen-tips", o.extraction.tip.unseen_tips,
+                  "Treat every tip as its pixels placed it (by default a tip whose sides meet at "
+                  "the outline's tip, or cut where the wedge is narrow, carries the sides' "
+                  "extrapolation in its standard error and is flagged when that is loose).");
   bench->add_flag("--tip-ink", o.extraction.tip.ink.enabled,
                   "Measure the ink along each tip's axis and flag a tip it goes on behind "
                   "(printed by --per-stroke as 'ink beyond').");

@@ -341,6 +341,7 @@ std::vector<Point2> ModelTip(const Patch& p, const StrokeBody& stroke_body, cons
       estimate->unseen = "a cut " + Figure(interval) + " mm ahead of where the sides meet, the wedge there " +
                          Figure(right.At(v_apex) - left.At(v_apex)) + " mm wide (a lighter narrow end?)";
       estimate->unseen_se_mm = std::hypot(0.5 * crossing_se(v_meet), 0.5 * interval / kSigmasPerBound);
+      estimate->narrow_cut = true;
       v_apex = 0.5 * (v_meet + v_apex);
     }
     if (!estimate->unseen.empty()) estimate->se_mm = std::max(estimate->se_mm, estimate->unseen_se_mm);
@@ -696,8 +697,10 @@ FootprintShape ShapeFootprint(const Patch& p, const StrokeBody& body, const Body
   // its bisector, sees a lighter end as the cut does).
   out.tip_unseen = !tip.unseen.empty() && !(tip.unseen_se_mm <= options.tip.max_apex_se_mm);
   if (out.tip_unseen) {
-    flags->Raise(kFlagIrregularOutline, "the tip's pixels do not place it (" + tip.unseen + "): the sides place it to " +
-                                            Figure(tip.unseen_se_mm) + " mm (standard error)");
+    out.tip_unseen_narrow = tip.narrow_cut;
+    out.tip_doubt = "the tip's pixels do not place it (" + tip.unseen + "): the sides place it to " +
+                    Figure(tip.unseen_se_mm) + " mm (standard error)";
+    if (!tip.narrow_cut) flags->Raise(kFlagIrregularOutline, out.tip_doubt);
   }
   if (options.refine) {
     RefinedOutline refined =

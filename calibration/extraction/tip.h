@@ -71,6 +71,8 @@ struct TipEstimate {
   // (`unseen_se_mm`, what the tip is flagged by; `se_mm` at least that).
   std::string unseen;
   double unseen_se_mm = kNaN;
+  // The unseen tip a narrow cut (else the sides meet at the outline's tip).
+  bool narrow_cut = false;
   // Why the fit did not place the tip, when !fitted.
   std::string failure;
 };
@@ -127,7 +129,15 @@ struct FootprintShape {
   double tip_se_mm = kNaN;      // the tip's standard error along its axis, mm (NaN: not measured)
   double tip_misfit = kNaN;     // the tip's pixels' RMS residual over their noise (NaN: not fitted)
   bool tip_is_point = false;    // the tip's sides meet at it (TipEstimate::point)
-  bool tip_unseen = false;      // flagged: the pixels did not place it, the sides only loosely (TipEstimate::unseen)
+  // The pixels did not place the tip, the sides only loosely
+  // (TipEstimate::unseen): no model of uniform ink answers it. Flagged
+  // (`tip_doubt` why) where the sides meet at the outline's tip; a narrow
+  // cut's apex, halfway, only where the refinement is asked for the
+  // tracing's doubts (FinishFootprint), as an unfitted cut's own standard
+  // error flags nothing.
+  bool tip_unseen = false;
+  bool tip_unseen_narrow = false;
+  std::string tip_doubt;
   TipProngs prongs;             // a split tip's prongs, vertex 1 the rear one's end (tip_prongs.h)
   double prong_lead_tolerance_mm = kNaN;  // the lead that tells the prongs' ends apart
   bool prongs_ambiguous = false;          // their ends not told apart (ProngsAmbiguous)
