@@ -3,10 +3,15 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
+#include <limits>
 #include <numbers>
 #include <vector>
 
 #include <opencv2/imgproc.hpp>
+
+#if defined(__x86_64__)
+#include <immintrin.h>
+#endif
 
 #include "calibration/extraction/common.h"
 
@@ -29,7 +34,93 @@ constexpr double kReached = -1e17;
 constexpr int kSideRayDivisor = 5;
 constexpr int kMinRayDivisor = 4;
 
+#if defined(__x86_64__)
+bool HasAvx2() {
+  static const bool has = __builtin_cpu_supports("avx2");
+  return has;
+}
+
+// BestPredecessors' loop four radii at a time in each AVX2 register: per lane the
+// same subtraction and the same strict comparison, in the same order, as
+// the one radius at a time below. Returns the radii done.
+__attribute__((target("avx2"))) int BestPredecessorsAvx2(const double* candidate, const double* pen, int span, int n,
+                                                         double* best, int* best_i, int max_jump) {
+  // Eight radii a round, two chains of comparisons side by side.
+  constexpr int kRound = 8;
+  int j = 0;
+  for (; j + kRound <= n; j += kRound) {
+    __m256d m0 = _mm256_set1_pd(-std::numeric_limits<double>::infinity()), m1 = m0;
+    __m256d at0 = _mm256_setzero_pd(), at1 = at0;
+    for (int d = 0; d < span; ++d) {
+      const __m256d penalty = _mm256_set1_pd(pen[d]), dd = _mm256_set1_pd(d);
+      const __m256d v0 = _mm256_sub_pd(_mm256_loadu_pd(candidate + j + d), penalty);
+      const __m256d v1 = _mm256_sub_pd(_mm256_loadu_pd(candidate + j + 4 + d), penalty);
+      // Ordered: false for a NaN, as v > m is.
+      const __m256d greater0 = _mm256_cmp_pd(v0, m0, _CMP_GT_OQ), greater1 = _mm256_cmp_pd(v1, m1, _CMP_GT_OQ);
+      m0 = _mm256_blendv_pd(m0, v0, greater0);
+      m1 = _mm256_blendv_pd(m1, v1, greater1);
+      at0 = _mm256_blendv_pd(at0, dd, greater0);
+      at1 = _mm256_blendv_pd(at1, dd, greater1);
+    }
+    alignas(32) double ms[kRound], ats[kRound];
+    _mm256_store_pd(ms, m0);
+    _mm256_store_pd(ms + 4, m1);
+    _mm256_store_pd(ats, at0);
+    _mm256_store_pd(ats + 4, at1);
+    for (int l = 0; l < kRound; ++l) {
+      if (!(ms[l] > kUnreached)) continue;
+      best[j + l] = ms[l];
+      best_i[j + l] = j + l + static_cast<int>(ats[l]) - max_jump;
+    }
+  }
+  return j;
+}
+#endif
+
 }  // namespace
+
+void BestPredecessors(const std::vector<double>& previous, const std::vector<double>& penalty, int max_jump,
+                      std::vector<double>* best, std::vector<int>* best_i) {
+  const int n = static_cast<int>(previous.size());
+  const int span = 2 * max_jump + 1;
+  best->assign(previous.size(), kUnreached);
+  best_i->assign(previous.size(), -1);
+  // The candidates padded by max_jump at both ends, an unreached radius
+  // -inf: its value v = -inf - penalty never exceeds the start, as the
+  // unreached one skipped never did; a NaN is never greater either. The
+  // padding stands for the radii beyond the ray's ends, never greater. So
+  // the same values are compared in the same order as radius by radius.
+  constexpr double kNone = -std::numeric_limits<double>::infinity();
+  std::vector<double> candidate(static_cast<std::size_t>(n + 2 * max_jump), kNone);
+  for (int i = 0; i < n; ++i) {
+    const double v = previous[static_cast<std::size_t>(i)];
+    if (!(v <= kReached)) candidate[static_cast<std::size_t>(i + max_jump)] = v;
+  }
+  const double* pen = penalty.data();
+  // Radius j's candidates are candidate[j .. j + span) (padded indices);
+  // the first of the greatest is kept (strictly greater replaces it).
+  const auto finish = [&](int j, double m, int d) {
+    if (!(m > kUnreached)) return;
+    (*best)[static_cast<std::size_t>(j)] = m;
+    (*best_i)[static_cast<std::size_t>(j)] = j + d - max_jump;
+  };
+  int j = 0;
+#if defined(__x86_64__)
+  if (HasAvx2()) j = BestPredecessorsAvx2(candidate.data(), pen, span, n, best->data(), best_i->data(), max_jump);
+#endif
+  for (; j < n; ++j) {
+    double m = kNone;
+    int at = 0;
+    const double* c = candidate.data() + j;
+    for (int d = 0; d < span; ++d) {
+      const double v = c[d] - pen[d];
+      const bool greater = v > m;
+      at = greater ? d : at;
+      m = greater ? v : m;
+    }
+    finish(j, m, at);
+  }
+}
 
 BackRays FindBackAlongRays(const Patch& p, const StrokeBody& stroke_body, const BodySides& sides, const Blur& blur,
                            const Levels& levels, const DwellPosition& dwell, const RayOptions& o) {
@@ -104,22 +195,8 @@ BackRays FindBackAlongRays(const Patch& p, const StrokeBody& stroke_body, const 
   std::vector<double> penalty(static_cast<std::size_t>(2 * max_jump + 1));  // by jump + max_jump
   for (int d = -max_jump; d <= max_jump; ++d) penalty[static_cast<std::size_t>(d + max_jump)] = lambda * std::abs(d);
   for (int k = 1; k < n_angles; ++k) {
-    const std::vector<double>& previous = score[k - 1];
-    for (int j = 0; j < n_radii; ++j) {
-      // The best predecessor within max_jump; of equal ones, the lowest i.
-      double best = score[k][j];
-      int best_i = from[k][j];
-      for (int i = std::max(0, j - max_jump); i <= std::min(n_radii - 1, j + max_jump); ++i) {
-        if (previous[i] <= kReached) continue;
-        const double v = previous[i] - penalty[static_cast<std::size_t>(i - j + max_jump)];
-        if (v > best) {
-          best = v;
-          best_i = i;
-        }
-      }
-      score[k][j] = best + strength[k][j];
-      from[k][j] = best_i;
-    }
+    BestPredecessors(score[k - 1], penalty, max_jump, &score[k], &from[k]);
+    for (int j = 0; j < n_radii; ++j) score[k][j] += strength[k][j];
   }
   int j_end = static_cast<int>(std::max_element(score.back().begin(), score.back().end()) - score.back().begin());
   std::vector<int> path(n_angles);

@@ -12,6 +12,7 @@
 // footprint's darkening, and the dark region then stops short or leaks.
 
 #include <string>
+#include <vector>
 
 #include <opencv2/core.hpp>
 
@@ -34,6 +35,14 @@ struct BackRays {
                              // (options.region_margin_*); empty with `back`
   double v_tip_mm = kNaN;    // the back's furthest point, frame mm; NaN if none
 };
+
+// One step of the rays' best path: for every radius j of the next ray,
+// of the radii i within max_jump of j whose `previous` score was reached
+// (above -1e17), the greatest previous[i] - penalty[i - j + max_jump] into
+// best[j] and its i into best_i[j], the lowest i of equal ones; -1e18 and
+// -1 where none was reached. `penalty` has 2 max_jump + 1 entries.
+void BestPredecessors(const std::vector<double>& previous, const std::vector<double>& penalty, int max_jump,
+                      std::vector<double>* best, std::vector<int>* best_i);
 
 BackRays FindBackAlongRays(const Patch& patch, const StrokeBody& body, const BodySides& sides, const Blur& blur,
                            const Levels& levels, const DwellPosition& dwell, const RayOptions& options);

@@ -2,6 +2,9 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
+#include <random>
+#include <vector>
 #include <tuple>
 
 #include <gtest/gtest.h>
@@ -51,6 +54,58 @@ TEST(FindBackAlongRays, NoBackWithoutAStep) {
   EXPECT_GT(rays.r_wide, 0);
   EXPECT_TRUE(rays.back.empty());
   EXPECT_TRUE(std::isnan(rays.v_tip_mm));
+}
+
+// The best predecessors as the path's definition reads, one radius after
+// another, one comparison after another (an independent reference).
+void ReferencePredecessors(const std::vector<double>& previous, const std::vector<double>& penalty, int max_jump,
+                           std::vector<double>* best, std::vector<int>* best_i) {
+  const int n = static_cast<int>(previous.size());
+  best->assign(previous.size(), -1e18);
+  best_i->assign(previous.size(), -1);
+  for (int j = 0; j < n; ++j) {
+    for (int i = std::max(0, j - max_jump); i <= std::min(n - 1, j + max_jump); ++i) {
+      if (previous[i] <= -1e17) continue;
+      const double v = previous[i] - penalty[i - j + max_jump];
+      if (v > (*best)[j]) {
+        (*best)[j] = v;
+        (*best_i)[j] = i;
+      }
+    }
+  }
+}
+
+TEST(BestPredecessors, AsOneComparisonAfterAnother) {
+  std::mt19937 rng(7);
+  std::uniform_real_distribution<double> uniform(-1.0, 1.0);
+  std::uniform_int_distribution<int> kind(0, 9);
+  int ties = 0, unreached = 0;
+  for (int trial = 0; trial < 200; ++trial) {
+    const int n = 1 + trial % 37;
+    const int max_jump = trial % 11;
+    const double lambda = trial % 3 == 0 ? 0.0 : 0.01 * (trial % 5);
+    std::vector<double> penalty;
+    for (int d = -max_jump; d <= max_jump; ++d) penalty.push_back(lambda * std::abs(d));
+    std::vector<double> previous(static_cast<std::size_t>(n));
+    for (double& v : previous) {
+      const int k = kind(rng);
+      // Unreached radii, NaN scores, and few distinct values (ties).
+      v = k == 0 ? -1e18 : k == 1 ? std::numeric_limits<double>::quiet_NaN() : k < 5 ? 0.25 * (k - 3) : uniform(rng);
+    }
+    std::vector<double> want, got;
+    std::vector<int> want_i, got_i;
+    ReferencePredecessors(previous, penalty, max_jump, &want, &want_i);
+    BestPredecessors(previous, penalty, max_jump, &got, &got_i);
+    ASSERT_EQ(got_i, want_i) << trial;
+    for (int j = 0; j < n; ++j) {
+      EXPECT_EQ(got[j], want[j]) << trial << " " << j;  // bit for bit
+      unreached += want_i[j] < 0;
+    }
+    for (int j = 0; j + 1 < n; ++j) ties += previous[j] == previous[j + 1];
+  }
+  // The draws held what the comparison order decides on.
+  EXPECT_GT(ties, 50);
+  EXPECT_GT(unreached, 5);
 }
 
 // The region's rearmost point, frame v (mm; the stages' dwell position).
