@@ -9,7 +9,6 @@
 #include <ctime>
 #include <filesystem>
 #include <fstream>
-#include <iterator>
 
 #include "datasets/error.h"
 
@@ -69,6 +68,11 @@ std::string Sha256Hex(const void* data, std::size_t size) {
 
 std::uint32_t Crc32(const void* data, std::size_t size) { return libdeflate_crc32(0, data, size); }
 
+namespace {
+// ReadFileBytes' blocks beyond the file's size as it was taken.
+constexpr std::size_t kReadBlockBytes = 1 << 20;
+}  // namespace
+
 std::vector<std::uint8_t> ReadFileBytes(const std::string& path) {
   std::error_code error;
   const std::filesystem::file_status status = std::filesystem::status(path, error);
@@ -77,8 +81,20 @@ std::vector<std::uint8_t> ReadFileBytes(const std::string& path) {
   if (!std::filesystem::is_regular_file(status)) throw Error(path + ": is not a regular file (a pipe or a device?)");
   std::ifstream in(path, std::ios::binary);
   if (!in) throw Error(path + ": cannot read: " + std::strerror(errno));
-  std::vector<std::uint8_t> bytes((std::istreambuf_iterator<char>(in)),
-                                  std::istreambuf_iterator<char>());
+  // Read whole, into a buffer of the file's size (byte by byte through a
+  // stream iterator the buffer grew and was copied again and again: 15 ms
+  // for a 3 MB photo); one byte more asked for, and blocks after it, for a
+  // file that grew since its size was taken.
+  const std::uintmax_t size = std::filesystem::file_size(path, error);
+  std::vector<std::uint8_t> bytes;
+  std::size_t want = error ? kReadBlockBytes : static_cast<std::size_t>(size) + 1;
+  while (in) {
+    const std::size_t have = bytes.size();
+    bytes.resize(have + want);
+    in.read(reinterpret_cast<char*>(bytes.data() + have), static_cast<std::streamsize>(want));
+    bytes.resize(have + static_cast<std::size_t>(in.gcount()));
+    want = kReadBlockBytes;
+  }
   if (in.bad()) throw Error(path + ": read failed");
   return bytes;
 }

@@ -81,6 +81,14 @@ TEST(ReadFileBytes, ReadsEveryByteAndNamesWhatIsWrong) {
     out.write(reinterpret_cast<const char*>(bytes.data()), static_cast<std::streamsize>(bytes.size()));
   }
   EXPECT_EQ(ReadFileBytes(dir.File("a.bin")), bytes);
+  // A photo's size, over several of the reader's blocks.
+  std::vector<std::uint8_t> large(3'000'005);
+  for (std::size_t i = 0; i < large.size(); ++i) large[i] = static_cast<std::uint8_t>(i * 13 + i / 4099);
+  {
+    std::ofstream out(dir.File("large.bin"), std::ios::binary);
+    out.write(reinterpret_cast<const char*>(large.data()), static_cast<std::streamsize>(large.size()));
+  }
+  EXPECT_EQ(ReadFileBytes(dir.File("large.bin")), large);
   std::ofstream(dir.File("empty.bin"));
   EXPECT_TRUE(ReadFileBytes(dir.File("empty.bin")).empty());
 
