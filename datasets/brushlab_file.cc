@@ -63,51 +63,18 @@ class PipelinedSha256 {
 
   std::string Hex() {
     Flush();
-    Wait();
+    hashing_.get();
     return sha_.Hex();
-  }
-
-  // A buffer the hashing thread is done with, of at least `size` bytes'
-  // capacity, for the next dataset's bytes; else an empty one. Only for
-  // datasets of kSpareBytes or more: a buffer shrunk to a small one would
-  // be zeroed again as it grows.
-  std::vector<unsigned char> Spare(std::size_t size) {
-    if (size < kSpareBytes) return {};
-    for (auto it = spares_.begin(); it != spares_.end(); ++it) {
-      if (it->capacity() >= size) {
-        std::vector<unsigned char> out = std::move(*it);
-        spares_.erase(it);
-        return out;
-      }
-    }
-    return {};
   }
 
  private:
   static constexpr std::size_t kPiece = 64 << 10;
   static constexpr std::size_t kFlush = 1 << 20;
-  // Buffers kept for the next datasets (a top view's, a photo's): as large
-  // as a dataset is worth the zeroing and page faults of a new buffer.
-  static constexpr std::size_t kSpareBytes = 1 << 20;
-  // At most this many kept: the one just hashed, for the one after the next
-  // (the next dataset is read while one is hashed).
-  static constexpr std::size_t kMaxSpares = 1;
-
-  // The batch handed to the hashing thread is given back, hashed; its
-  // large buffers are kept as spares.
-  void Wait() {
-    if (!hashing_.valid()) return;
-    std::vector<std::vector<unsigned char>> done = hashing_.get();
-    for (auto& piece : done) {
-      if (piece.capacity() >= kSpareBytes && spares_.size() < kMaxSpares) spares_.push_back(std::move(piece));
-    }
-  }
 
   void Flush() {
-    Wait();
-    hashing_ = std::async(std::launch::async, [this, batch = std::move(batch_)]() mutable {
+    if (hashing_.valid()) hashing_.get();
+    hashing_ = std::async(std::launch::async, [this, batch = std::move(batch_)] {
       for (const auto& piece : batch) sha_.Update(piece.data(), piece.size());
-      return std::move(batch);
     });
     batch_.clear();
     batch_bytes_ = 0;
@@ -116,8 +83,7 @@ class PipelinedSha256 {
   Sha256 sha_;
   std::vector<std::vector<unsigned char>> batch_;
   std::size_t batch_bytes_ = 0;
-  std::future<std::vector<std::vector<unsigned char>>> hashing_;
-  std::vector<std::vector<unsigned char>> spares_;
+  std::future<void> hashing_;
 };
 
 void HashUInt64(PipelinedSha256& sha, std::uint64_t value) { sha.Update(&value, sizeof(value)); }
@@ -233,11 +199,7 @@ std::string ComputeContentHash(const h5::Group& root) {
           }
         }
         break;
-      default: {
-        std::vector<unsigned char> bytes = sha.Spare(dataset.NativeByteCount());
-        dataset.ReadNativeBytes(&bytes);
-        sha.Update(std::move(bytes));
-      }
+      default: sha.Update(dataset.ReadNativeBytes());
     }
     sha.MaybeFlush();
   }

@@ -663,35 +663,18 @@ Table Dataset::ReadTable() const {
 }
 
 std::vector<unsigned char> Dataset::ReadNativeBytes() const {
-  std::vector<unsigned char> bytes;
-  ReadNativeBytes(&bytes);
-  return bytes;
-}
-
-std::size_t Dataset::NativeByteCount() const {
   SilenceHdf5();
   Id stored(H5Dget_type(id()), Id::Kind::kDatatype);
   Id native = Check(H5Tget_native_type(stored.get(), H5T_DIR_ASCEND), Id::Kind::kDatatype,
                     "cannot read " + Where());
-  return num_elements() * H5Tget_size(native.get());
-}
-
-void Dataset::ReadNativeBytes(std::vector<unsigned char>* bytes) const {
-  SilenceHdf5();
-  Id stored(H5Dget_type(id()), Id::Kind::kDatatype);
-  Id native = Check(H5Tget_native_type(stored.get(), H5T_DIR_ASCEND), Id::Kind::kDatatype,
-                    "cannot read " + Where());
-  const std::size_t size = num_elements() * H5Tget_size(native.get());
-  if (bytes->capacity() >= size) {
-    bytes->resize(size);
-  } else {
-    *bytes = LargeVector<unsigned char>(size);
-  }
-  if (bytes->empty()) return;
+  std::vector<unsigned char> bytes =
+      LargeVector<unsigned char>(num_elements() * H5Tget_size(native.get()));
+  if (bytes.empty()) return bytes;
   const auto chunks = FindDeflatedChunkLayout(id(), native.get());
-  if (chunks && ReadDeflatedChunks(id(), *chunks, bytes->data(), Where())) return;
-  Check(H5Dread(id(), native.get(), H5S_ALL, H5S_ALL, H5P_DEFAULT, bytes->data()),
+  if (chunks && ReadDeflatedChunks(id(), *chunks, bytes.data(), Where())) return bytes;
+  Check(H5Dread(id(), native.get(), H5S_ALL, H5S_ALL, H5P_DEFAULT, bytes.data()),
         "cannot read " + Where());
+  return bytes;
 }
 
 // ---------------------------------------------------------------------------

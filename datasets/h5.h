@@ -185,11 +185,6 @@ class Dataset : public Object {
   // Raw stored bytes of a numeric or fixed-size dataset, converted to the
   // native type of its stored type; for hashing.
   std::vector<unsigned char> ReadNativeBytes() const;
-  // The same into `bytes`, whose memory is used again where it holds them
-  // (a buffer new to the process costs its zeroing and page faults).
-  void ReadNativeBytes(std::vector<unsigned char>* bytes) const;
-  // How many bytes ReadNativeBytes gives.
-  std::size_t NativeByteCount() const;
 };
 
 class Group : public Object {
