@@ -188,6 +188,7 @@ void TipOptions::Check() const {
           "in [0, 1]");
   fit.Check();
   Positive(max_apex_se_mm, "tip.max_apex_se_mm");
+  Positive(split_tip_max_misfit, "tip.split_tip_max_misfit");
   ink.Check();
   prongs.Check();
 }

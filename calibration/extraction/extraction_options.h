@@ -488,6 +488,13 @@ struct TipOptions {
   // this, mm (three of them stay within a vertex's tolerance of 0.3 mm: an
   // unflagged tip must be trustworthy).
   double max_apex_se_mm = 0.1;
+  // The whole split tip's model (split_tip_fit.h) places vertex 1 only
+  // where its two wedges explain the pixels about as well as their noise
+  // allows (misfit at most this; drawn split tips fit within 1.5): a
+  // misfit of 2 or more is prongs the straight-sided wedges do not
+  // describe (blunt, curved), whose apex they misplace by more than its
+  // standard error says.
+  double split_tip_max_misfit = 1.5;
   // The ink along the tip's axis.
   TipInkOptions ink;
   // A split tip's prongs.

@@ -10,6 +10,7 @@
 #include "calibration/extraction/common.h"
 #include "calibration/extraction/edge_models.h"
 #include "calibration/extraction/footprint_refinement.h"
+#include "calibration/extraction/split_tip_fit.h"
 #include "calibration/extraction/tip_fit.h"
 #include "calibration/extraction/tip_prongs.h"
 
@@ -44,6 +45,11 @@ constexpr std::size_t kMinOutlinePoints = 16;
 // notch's top: nearer, the other prong's ink blurred across the notch's
 // top darkens pixels the prong's wedge has no side for.
 constexpr double kProngTopClearanceBlurs = 2.0;
+// The whole split tip's pixels reach this many blur sigmas beyond the
+// notch's top: there the two prongs' union is one region, whose outer
+// sides the notch's top is seen against (further on they may bend away
+// from the quadratics the model has).
+constexpr double kSplitTopReachBlurs = 3.0;
 
 }  // namespace
 
@@ -429,6 +435,38 @@ cv::Mat OtherProngMask(const Patch& p, const Blur& blur, const DwellPosition& dw
   return mask;
 }
 
+// `cut.rear` (the rear prong's end at index `rear`) with its rounded end
+// given way to `apex` and the sides `inner` and `outer` (u = c[0] + c[1] x
+// + c[2] x^2, x = v - the traced end's v), about one point per patch
+// pixel, up to where the sides' traced points were taken from
+// (`v_side_hi`), rejoined with the other prong (empty where that fails).
+std::vector<Point2> SharpenRearEnd(const Patch& p, const TipOptions& o, double sigma_mm, const TipProngs& prongs,
+                                   const ProngCut& cut, std::size_t rear, const double* inner, const double* outer,
+                                   const Point2& apex, double v_side_hi) {
+  const std::vector<Point2>& run = cut.rear;
+  const std::size_t n = run.size();
+  const Point2 tip = prongs.rear;
+  const auto side_at = [&](const double* c, double v) {
+    const double x = v - tip.v;
+    return c[0] + c[1] * x + c[2] * x * x;
+  };
+  const double v_round = std::min(tip.v + o.rounding_blurs * sigma_mm, v_side_hi);
+  std::size_t k_minus = 0, k_plus = 0;
+  while (k_minus + 1 < n / 2 && run[(rear + n - k_minus - 1) % n].v < v_round) ++k_minus;
+  while (k_plus + 1 < n / 2 && run[(rear + k_plus + 1) % n].v < v_round) ++k_plus;
+  const double* minus_side = prongs.way < 0 ? inner : outer;
+  const double* plus_side = prongs.way < 0 ? outer : inner;
+  std::vector<Point2> sharp;
+  const std::size_t kept = n - (k_minus + k_plus + 1);
+  for (std::size_t k = 0; k < kept; ++k) sharp.push_back(run[(rear + k_plus + 1 + k) % n]);
+  const double step = 1.0 / p.s;
+  for (double v = sharp.back().v - step; v > apex.v; v -= step) sharp.push_back({side_at(minus_side, v), v});
+  sharp.push_back(apex);
+  const double v_back = sharp.front().v;
+  for (double v = apex.v + step; v < v_back; v += step) sharp.push_back({side_at(plus_side, v), v});
+  return RejoinOtherProng(sharp, cut);
+}
+
 }  // namespace
 
 std::vector<Point2> ModelRearProng(const Patch& p, const StrokeBody& stroke_body, const Blur& blur, const Levels& levels,
@@ -525,27 +563,139 @@ std::vector<Point2> ModelRearProng(const Patch& p, const StrokeBody& stroke_body
   estimate->point = true;
   estimate->se_mm = std::hypot(fit.apex_se_mm, fit.apex_u_se_mm);
   estimate->misfit = fit.misfit;
-  // The rounded end gives way to the apex and the fitted sides, about one
-  // point per patch pixel, up to where each side's traced points were
-  // taken from.
-  const auto side_at = [&](const double* c, double v) { return c[0] + c[1] * (v - tip.v); };
   const double* inner = inner_is_left ? fit.left : fit.right;
   const double* outer = inner_is_left ? fit.right : fit.left;
-  const double v_round = std::min(tip.v + o.rounding_blurs * sigma_mm, v_side_hi);
-  std::size_t k_minus = 0, k_plus = 0;
-  while (k_minus + 1 < n / 2 && run[(rear + n - k_minus - 1) % n].v < v_round) ++k_minus;
-  while (k_plus + 1 < n / 2 && run[(rear + k_plus + 1) % n].v < v_round) ++k_plus;
-  const double* minus_side = prongs.way < 0 ? inner : outer;
-  const double* plus_side = prongs.way < 0 ? outer : inner;
-  std::vector<Point2> sharp;
-  const std::size_t kept = n - (k_minus + k_plus + 1);
-  for (std::size_t k = 0; k < kept; ++k) sharp.push_back(run[(rear + k_plus + 1 + k) % n]);
-  const double step = 1.0 / p.s;
-  for (double v = sharp.back().v - step; v > fit.apex.v; v -= step) sharp.push_back({side_at(minus_side, v), v});
-  sharp.push_back(fit.apex);
-  const double v_back = sharp.front().v;
-  for (double v = fit.apex.v + step; v < v_back; v += step) sharp.push_back({side_at(plus_side, v), v});
-  std::vector<Point2> rejoined = RejoinOtherProng(sharp, cut);
+  std::vector<Point2> rejoined = SharpenRearEnd(p, o, sigma_mm, prongs, cut, rear, inner, outer, fit.apex, v_side_hi);
+  if (rejoined.empty()) {
+    *estimate = TipEstimate();
+    estimate->failure = "the notch's top given way to the rear prong's end";
+  }
+  return rejoined;
+}
+
+std::vector<Point2> ModelSplitTip(const Patch& p, const StrokeBody& stroke_body, const Blur& blur, const Levels& levels,
+                                  const DwellPosition& dwell, const std::vector<Point2>& outline, const TipProngs& prongs,
+                                  const ProngCut& cut, const ExtractionOptions& options, TipEstimate* estimate) {
+  *estimate = TipEstimate();
+  const TipOptions& o = options.tip;
+  const double su = blur.u_px / p.s, sv = blur.v_px / p.s, sigma_mm = std::max(su, sv);
+  const std::vector<Point2>& run = cut.rear;
+  const Point2 tip = prongs.rear;
+  const auto rear_at = std::find_if(run.begin(), run.end(), [&](const Point2& q) { return q.u == tip.u && q.v == tip.v; });
+  const std::size_t n = outline.size();
+  if (!cut.ok || rear_at == run.end() || prongs.rear_index >= n || prongs.other_index >= n || prongs.notch_index >= n) {
+    estimate->failure = "the split tip's prongs are not on its outline";
+    return {};
+  }
+  // The sides to start from, each a line through its prong's traced end:
+  // the notch's sides through the notch's top, the outer sides through the
+  // outline's point where it comes level with the notch's top walking
+  // away from the notch.
+  const Point2 top = outline[prongs.notch_index];
+  const auto level_with_top = [&](std::size_t from, int way) {
+    for (std::size_t k = 1; k < n; ++k) {
+      const Point2& q = outline[(way > 0 ? from + k : from + n - k) % n];
+      if (q.v >= top.v) return q;
+    }
+    return outline[from];
+  };
+  const Point2 other = prongs.other;
+  const Point2 rear_outer = level_with_top(prongs.rear_index, -prongs.way);
+  const Point2 other_outer = level_with_top(prongs.other_index, prongs.way);
+  const auto through = [&](const Point2& a, const Point2& b) {
+    SplitTipLine line;
+    line.c[1] = (b.u - a.u) / (b.v - a.v);
+    line.c[0] = a.u + line.c[1] * (tip.v - a.v);
+    return line;
+  };
+  if (!(top.v > other.v && rear_outer.v > tip.v && other_outer.v > other.v)) {
+    estimate->failure = "the split tip's traced sides do not rise from its prongs' ends";
+    return {};
+  }
+  const bool rear_is_left = tip.u < other.u;
+  SplitTipFitProblem problem;
+  problem.v0 = tip.v;
+  problem.rear_is_left = rear_is_left;
+  // The outer sides' curvature (and where the fit starts them) from the
+  // traced outline beyond the rounded end, over the sides' span beyond the
+  // window (as the tip's own model fits them): a quadratic u(v), where
+  // enough points (else the line).
+  const double v_hi = top.v + kSplitTopReachBlurs * sigma_mm;
+  const auto outer_side = [&](std::size_t from, int way, const Point2& end, const Point2& level) {
+    SplitTipLine side = through(end, level);
+    cv::Matx33d a = cv::Matx33d::zeros();
+    cv::Vec3d b(0, 0, 0);
+    int used = 0;
+    const double lo = end.v + o.rounding_blurs * sigma_mm, hi = std::max(lo, v_hi) + o.sides_span_mm;
+    for (std::size_t k = 1; k < n; ++k) {
+      const Point2& q = outline[(way > 0 ? from + k : from + n - k) % n];
+      if (q.v > hi) break;
+      if (q.v < lo) continue;
+      const double x = q.v - tip.v;
+      const cv::Vec3d f(1, x, x * x);
+      a += f * f.t();
+      b += f * q.u;
+      ++used;
+    }
+    if (used >= kMinSidePoints && cv::determinant(a) > kMinDeterminant) {
+      const cv::Vec3d c = a.solve(b, cv::DECOMP_CHOLESKY);
+      side = {{c[0], c[1], c[2]}};
+    }
+    return side;
+  };
+  const SplitTipLine rear_lines[2] = {outer_side(prongs.rear_index, -prongs.way, tip, rear_outer), through(tip, top)};
+  const SplitTipLine other_lines[2] = {through(other, top), outer_side(prongs.other_index, prongs.way, other, other_outer)};
+  problem.sides[kLeftOuter] = rear_is_left ? rear_lines[0] : other_lines[1];
+  problem.sides[kLeftNotch] = rear_is_left ? rear_lines[1] : other_lines[0];
+  problem.sides[kRightNotch] = rear_is_left ? other_lines[0] : rear_lines[1];
+  problem.sides[kRightOuter] = rear_is_left ? other_lines[1] : rear_lines[0];
+  problem.blur_u_mm = su;
+  problem.blur_v_mm = sv;
+  problem.noise = levels.pixel_noise;
+  problem.correlated = std::max(1.0, 2.0 * std::numbers::pi * blur.u_px * blur.v_px);
+  // The pixels: from below the rear end to beyond the notch's top (where
+  // the prongs' union is one region between the outer sides), between the
+  // outer sides widened as the tip's window is, clear of the body.
+  const double v_lo = WindowBottom(o, tip.v, sigma_mm);
+  const double widen = WindowWidening(o, su);
+  const auto at = [&](const SplitTipLine& l, double v) {
+    const double x = v - tip.v;
+    return l.c[0] + l.c[1] * x + l.c[2] * x * x;
+  };
+  const double u_lo = std::min(at(problem.sides[kLeftOuter], v_lo), at(problem.sides[kLeftOuter], v_hi)) - widen;
+  const double u_hi = std::max(at(problem.sides[kRightOuter], v_lo), at(problem.sides[kRightOuter], v_hi)) + widen;
+  ForWindowPixels(p, stroke_body, blur, dwell, o, u_lo, u_hi, v_lo, v_hi, cv::Mat(), [&](int r, int c) {
+    problem.pixels.push_back({p.U(c) - dwell.u_origin_mm, p.V(r) - dwell.v_mm, p.r.at<float>(r, c)});
+  });
+  // Sharp prongs first; blunt ends (cut at the traced ends) where the
+  // pixels tell them from wedges, as for the tip's own model.
+  SplitTipFit fit = FitSplitTip(problem, o.fit);
+  problem.cut[rear_is_left ? 0 : 1] = tip.v;
+  problem.cut[rear_is_left ? 1 : 0] = other.v;
+  SplitTipFit cut_fit = FitSplitTip(problem, o.fit);
+  if (cut_fit.ok && (!fit.ok || fit.sse - cut_fit.sse > o.apex_variances * problem.correlated * cut_fit.variance)) {
+    fit = std::move(cut_fit);
+  }
+  if (!fit.ok) {
+    estimate->failure = "the split tip's pixels: " + fit.failure;
+    return {};
+  }
+  // The blur rounds the end by a few sigmas at most: an apex further from
+  // the traced end is no end of this prong.
+  const double moved = std::hypot(fit.rear_apex.u - tip.u, fit.rear_apex.v - tip.v);
+  if (!(moved <= o.rows_below_blurs * sigma_mm + o.rows_below_mm)) {
+    estimate->failure = "the split tip's fitted rear apex lies " + Figure(moved) + " mm from its traced end";
+    return {};
+  }
+  estimate->fitted = true;
+  estimate->point = true;
+  estimate->se_mm = std::hypot(fit.apex_se_mm, fit.apex_u_se_mm);
+  estimate->misfit = fit.misfit;
+  const SplitTipLine& inner = fit.sides[rear_is_left ? kLeftNotch : kRightNotch];
+  const SplitTipLine& outer = fit.sides[rear_is_left ? kLeftOuter : kRightOuter];
+  std::vector<Point2> rejoined =
+      SharpenRearEnd(p, o, sigma_mm, prongs, cut, static_cast<std::size_t>(rear_at - run.begin()), inner.c, outer.c,
+                     fit.rear_apex, top.v - sigma_mm);
   if (rejoined.empty()) {
     *estimate = TipEstimate();
     estimate->failure = "the notch's top given way to the rear prong's end";
@@ -615,6 +765,16 @@ FootprintShape ShapeFootprint(const Patch& p, const StrokeBody& body, const Body
       out.outline = std::move(modelled);
       out.rear_prong_modelled = true;
       tip = prong_tip;
+    } else {
+      // The notch too shallow for the rear prong's wedge alone (the other
+      // prong's ink blurred across it): the whole split tip's model.
+      modelled = ModelSplitTip(p, body, blur, levels, dwell, outline, prongs, cut, options, &prong_tip);
+          if (!modelled.empty() && prong_tip.se_mm <= options.tip.max_apex_se_mm &&
+          prong_tip.misfit <= options.tip.split_tip_max_misfit) {
+        out.outline = std::move(modelled);
+        out.rear_prong_modelled = out.split_tip_modelled = true;
+        tip = prong_tip;
+      }
     }
   }
   if (!out.rear_prong_modelled) out.outline = ModelTip(p, body, blur, levels, dwell, outline, options, flags, &tip);

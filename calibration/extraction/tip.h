@@ -79,6 +79,21 @@ std::vector<Point2> ModelRearProng(const Patch& patch, const StrokeBody& body, c
                                    const DwellPosition& dwell, const TipProngs& prongs, const ProngCut& cut,
                                    const ExtractionOptions& options, TipEstimate* estimate);
 
+// A split tip's rear prong's end (vertex 1) from the whole split tip's
+// pixels: both prongs and the notch as the union of two blurred wedges
+// (split_tip_fit.h), for a notch too shallow for the rear prong's wedge
+// alone (the other prong's ink blurred across it). Lines through each
+// prong's traced end and the notch's top (the notch's sides) or the
+// outline where it comes level with the notch's top (the outer sides) are
+// where the fit starts; the pixels reach from below the rear end to a few
+// blurs beyond the notch's top, clear of the body. Returns `cut.rear`
+// rejoined with the other prong, its rounded end given way to the rear
+// apex, or empty where the pixels do not place it (`estimate`'s failure
+// says why); `estimate->se_mm` is the fit's own (along and across).
+std::vector<Point2> ModelSplitTip(const Patch& patch, const StrokeBody& body, const Blur& blur, const Levels& levels,
+                                  const DwellPosition& dwell, const std::vector<Point2>& outline, const TipProngs& prongs,
+                                  const ProngCut& cut, const ExtractionOptions& options, TipEstimate* estimate);
+
 // The bottom, the extreme point of a front that is often blunt: the top of
 // a parabola v(u) fitted to the front's points, not the single highest
 // point (whose u is noise along a flat front); the highest point where the
@@ -108,7 +123,8 @@ struct FootprintShape {
   TipProngs prongs;             // a split tip's prongs, vertex 1 the rear one's end (tip_prongs.h)
   double prong_lead_tolerance_mm = kNaN;  // the lead that tells the prongs' ends apart
   bool prongs_ambiguous = false;          // their ends not told apart (ProngsAmbiguous)
-  bool rear_prong_modelled = false;       // vertex 1 the rear prong's own wedge's apex (ModelRearProng)
+  bool rear_prong_modelled = false;       // vertex 1 the rear prong's own apex (ModelRearProng or ModelSplitTip)
+  bool split_tip_modelled = false;        // ... placed by the whole split tip's model (ModelSplitTip)
   RefinementVerdict verdict;    // how well it explains the pixels, if refined
   TipInk tip_ink;               // the ink along the tip's axis (TipOptions::ink)
 };
@@ -123,7 +139,9 @@ struct FootprintShape {
 // whose prongs' ends are told apart: vertex 1 the rear prong's own wedge's
 // apex (ModelRearProng) where that wedge explains its pixels (misfit within
 // RefinementVerdictOptions::max_misfit) and places it within
-// max_apex_se_mm; else the tip model of the whole back, as before.
+// max_apex_se_mm; else the whole split tip's rear apex (ModelSplitTip)
+// where its two wedges explain the pixels and place it alike; else the tip
+// model of the whole back, as before.
 FootprintShape ShapeFootprint(const Patch& patch, const StrokeBody& body, const BodySides& sides, const Blur& blur,
                               const Levels& levels, const DwellPosition& dwell, const std::vector<Point2>& outline,
                               const ExtractionOptions& options, FlagCollector* flags);

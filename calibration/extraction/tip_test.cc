@@ -197,6 +197,61 @@ TEST(ModelRearProng, TheRearProngsEndFromItsPixels) {
   }
 }
 
+// The rear prong's end from the whole split tip's pixels, where the notch
+// is only a few blurs deep (its top filled in by the blur): both prongs
+// and the notch fitted at once, from an outline whose rear end is cut off
+// as a blur rounds it; the end covered by its standard error, within a few
+// hundredths where the stage takes it; and through the stage, vertex 1
+// there or flagged.
+TEST(ModelSplitTip, TheRearProngsEndFromTheWholeSplitTip) {
+  for (const double blur : {0.8, 1.6, 2.1, 2.4}) {
+    SyntheticStroke d;
+    d.blur_px = blur;
+    d.noise = 0.01;
+    d.draw_stroke = false;
+    const double gap = 0.6, depth = 0.6, lead = 0.2, rounded = 0.1;
+    const std::vector<Point2> drawn = SplitFootprint(d, gap, depth, lead);
+    d.others = {{d.Body(), d.body_level}, {drawn, d.dwell_level}};
+    const testing::StageRun run = RunStages(d, Stage::kShape);
+    ASSERT_FALSE(run.flags.missing()) << run.flags.why();
+    const Point2 end{d.body_u_mm - gap - run.dwell.u_origin_mm, d.v_tip_mm - run.dwell.v_mm};
+    std::vector<Point2> outline;
+    for (const Point2& q : InFrame(drawn, run.dwell)) {
+      if (!(q.u < end.u + gap && q.v < end.v + rounded)) outline.push_back(q);
+    }
+    const TipProngs prongs = FindTipProngs(outline, 0.1, 0.5);
+    ASSERT_TRUE(prongs.split) << blur;
+    const ProngCut cut = CutOffOtherProng(outline, prongs);
+    ASSERT_TRUE(cut.ok) << blur;
+    TipEstimate estimate;
+    const std::vector<Point2> modelled = ModelSplitTip(run.patch, run.body, run.blur, run.levels, run.dwell, outline,
+                                                       prongs, cut, ExtractionOptions(), &estimate);
+    ASSERT_FALSE(modelled.empty()) << blur << " " << estimate.failure;
+    const Point2 apex = *Rearmost(modelled);
+    const double error = std::hypot(apex.u - end.u, apex.v - end.v);
+    EXPECT_LT(error, 3.0 * estimate.se_mm + 0.01) << blur;
+    // Where the stage takes it (the pixels explained, the end placed
+    // within the tip's tolerance), within a few hundredths; and a notch
+    // four blurs deep (sigma 0.1 mm) is so placed. Sharper, the drawn
+    // outer sides' bend at the notch's top (where the prongs stop standing
+    // aside) is no quadratic's: its misfit shows; softer, the standard
+    // error grows past the tolerance.
+    const bool taken = estimate.misfit <= TipOptions().split_tip_max_misfit &&
+                       estimate.se_mm <= TipOptions().max_apex_se_mm;
+    if (taken) {
+      EXPECT_LT(error, 0.05) << blur << " se " << estimate.se_mm << " misfit " << estimate.misfit;
+    }
+    if (blur == 1.6) {
+      EXPECT_TRUE(taken) << "se " << estimate.se_mm << " misfit " << estimate.misfit;
+    }
+    // The stage: vertex 1 the rear prong's end, or flagged.
+    const Point2 vertex = run.shape.vertices[0];
+    const double vertex_error = std::hypot(vertex.u - end.u, vertex.v - end.v);
+    EXPECT_TRUE(vertex_error < 0.1 || run.flags.bits() != 0u)
+        << blur << ": " << vertex_error << " " << run.flags.why();
+  }
+}
+
 TEST(ShapeFootprint, TheVerticesOfTheDrawnFootprint) {
   SyntheticStroke d;
   d.noise = 0.01;
