@@ -172,23 +172,6 @@ void Evaluate(const SplitTipFitProblem& p, const Model& m, const Vector& x, std:
   }
 }
 
-double HuberCost(const std::vector<double>& residual, double threshold) {
-  double cost = 0.0;
-  for (double r : residual) {
-    const double a = std::abs(r);
-    cost += a <= threshold ? 0.5 * r * r : threshold * (a - 0.5 * threshold);
-  }
-  return cost;
-}
-
-double RobustScale(const std::vector<double>& residual) {
-  std::vector<double> a(residual.size());
-  for (std::size_t i = 0; i < a.size(); ++i) a[i] = std::abs(residual[i]);
-  if (a.empty()) return kMinScale;
-  std::nth_element(a.begin(), a.begin() + static_cast<std::ptrdiff_t>(a.size() / 2), a.end());
-  return std::max(kMinScale, kMadToSigma * a[a.size() / 2]);
-}
-
 }  // namespace
 
 Point2 ProngEnd(double v0, const SplitTipLine& left, const SplitTipLine& right, double cut, double v_top) {
@@ -264,7 +247,7 @@ SplitTipFit FitSplitTip(const SplitTipFitProblem& p, const TipFitOptions& o) {
   Evaluate(p, m, x, &residual, &jacobian);
   const double window = v_max - v_min;
   for (out.iterations = 0; out.iterations < o.max_iterations; ++out.iterations) {
-    const double threshold = o.huber_sigmas * RobustScale(residual);
+    const double threshold = o.huber_sigmas * TipRobustScale(residual);
     Matrix a = Matrix::Zero();
     Vector g = Vector::Zero();
     for (std::size_t i = 0; i < residual.size(); ++i) {
@@ -272,7 +255,7 @@ SplitTipFit FitSplitTip(const SplitTipFitProblem& p, const TipFitOptions& o) {
       a.noalias() += weight * jacobian[i] * jacobian[i].transpose();
       g.noalias() += weight * residual[i] * jacobian[i];
     }
-    const double cost = HuberCost(residual, threshold);
+    const double cost = TipHuberCost(residual, threshold);
     const double ridge = kRidge * a.trace() / kParameters;
     bool taken = false;
     Vector step = Vector::Zero();
@@ -290,7 +273,7 @@ SplitTipFit FitSplitTip(const SplitTipFitProblem& p, const TipFitOptions& o) {
         continue;
       }
       Evaluate(p, m, trial, &trial_residual, nullptr);
-      if (HuberCost(trial_residual, threshold) < cost) {
+      if (TipHuberCost(trial_residual, threshold) < cost) {
         x = trial;
         damping *= kDampingDown;
         taken = true;

@@ -105,7 +105,9 @@ void Evaluate(const TipFitProblem& p, const Model& m, const Vector& x, double v_
   }
 }
 
-double HuberCost(const std::vector<double>& residual, double threshold) {
+}  // namespace
+
+double TipHuberCost(const std::vector<double>& residual, double threshold) {
   double cost = 0.0;
   for (double r : residual) {
     const double a = std::abs(r);
@@ -114,15 +116,13 @@ double HuberCost(const std::vector<double>& residual, double threshold) {
   return cost;
 }
 
-double RobustScale(const std::vector<double>& residual) {
+double TipRobustScale(const std::vector<double>& residual) {
   std::vector<double> a(residual.size());
   for (std::size_t i = 0; i < a.size(); ++i) a[i] = std::abs(residual[i]);
   if (a.empty()) return kMinScale;
   std::nth_element(a.begin(), a.begin() + static_cast<std::ptrdiff_t>(a.size() / 2), a.end());
   return std::max(kMinScale, kMadToSigma * a[a.size() / 2]);
 }
-
-}  // namespace
 
 Point2 TipApex(double v0, const double left[3], const double right[3], double v_cut, double v_top, bool* by_cut) {
   if (by_cut != nullptr) *by_cut = false;
@@ -221,7 +221,7 @@ TipFit FitTip(const TipFitProblem& p, const TipFitOptions& o) {
   double damping = kInitialDamping;
   Evaluate(p, m, x, v_top, &residual, &jacobian);
   for (out.iterations = 0; out.iterations < o.max_iterations; ++out.iterations) {
-    const double threshold = o.huber_sigmas * RobustScale(residual);
+    const double threshold = o.huber_sigmas * TipRobustScale(residual);
     Matrix a = Matrix::Zero();
     Vector g = Vector::Zero();
     for (std::size_t i = 0; i < residual.size(); ++i) {
@@ -229,7 +229,7 @@ TipFit FitTip(const TipFitProblem& p, const TipFitOptions& o) {
       a.noalias() += weight * jacobian[i] * jacobian[i].transpose();
       g.noalias() += weight * residual[i] * jacobian[i];
     }
-    const double cost = HuberCost(residual, threshold);
+    const double cost = TipHuberCost(residual, threshold);
     const double ridge = kRidge * a.trace() / kParameters;
     bool taken = false;
     Vector step = Vector::Zero();
@@ -246,7 +246,7 @@ TipFit FitTip(const TipFitProblem& p, const TipFitOptions& o) {
         continue;
       }
       Evaluate(p, m, trial, v_top, &trial_residual, nullptr);
-      if (HuberCost(trial_residual, threshold) < cost) {
+      if (TipHuberCost(trial_residual, threshold) < cost) {
         x = trial;
         damping *= kDampingDown;
         taken = true;

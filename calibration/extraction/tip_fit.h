@@ -98,4 +98,10 @@ Point2 TipApex(double v0, const double left[3], const double right[3], double v_
 
 TipFit FitTip(const TipFitProblem& problem, const TipFitOptions& options = {});
 
+// The tip fits' reweighting (FitTip, FitSplitTip): the residuals' Huber
+// cost at `threshold`, and their robust scale (the median absolute
+// residual as a sigma, never below a floor for noiseless drawn pixels).
+double TipHuberCost(const std::vector<double>& residual, double threshold);
+double TipRobustScale(const std::vector<double>& residual);
+
 }  // namespace brushlab::extraction
