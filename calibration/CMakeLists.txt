@@ -58,10 +58,11 @@ brushlab_add_test(NAME calibration/benchmark_families_test SRCS benchmark_famili
 add_library(brushlab_extraction_testing STATIC extraction/synthetic_patch.cc)
 target_link_libraries(brushlab_extraction_testing PUBLIC brushlab_calibration ${OpenCV_LIBS})
 foreach(stage common synthetic_patch edge_models extraction_options flags patch stroke_body reference_line
-              levels dark_region back_rays outline tip tip_fit split_tip_fit tip_ink tip_prongs checks)
+              levels dark_region back_rays outline tip tip_fit tip_fit_solver split_tip_fit tip_ink tip_prongs checks)
   brushlab_add_test(NAME calibration/extraction_${stage}_test SRCS extraction/${stage}_test.cc
     LINK_LIBS brushlab_extraction_testing brushlab_calibration brushlab_datasets ${OpenCV_LIBS})
 endforeach()
+target_link_libraries(calibration_extraction_tip_fit_solver_test PRIVATE Eigen3::Eigen)
 
 # Against the renderer's truth, on one small photo (tests/small_sheet_photo.h).
 brushlab_add_test(NAME calibration/sheet_homography_test SRCS sheet_homography_test.cc

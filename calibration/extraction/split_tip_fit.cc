@@ -6,6 +6,7 @@
 #include <Eigen/Dense>
 
 #include "calibration/extraction/edge_models.h"
+#include "calibration/extraction/tip_fit_solver.h"
 
 namespace brushlab::extraction {
 namespace {
@@ -20,16 +21,7 @@ constexpr int Slope(int side) { return kFirstSide + 2 * side + 1; }
 using Vector = Eigen::Matrix<double, kParameters, 1>;
 using Matrix = Eigen::Matrix<double, kParameters, kParameters>;
 
-// Levenberg-Marquardt as FitTip's (tip_fit.cc): the damping to start from
-// (of the normal equations' diagonal), its change on a step taken or
-// refused, the refusals in a row at which it gives up, and a ridge (of the
-// diagonal's mean) that keeps a parameter the pixels hardly see from
-// making the equations singular.
-constexpr double kInitialDamping = 1e-3;
-constexpr double kDampingDown = 0.3;
-constexpr double kDampingUp = 4.0;
-constexpr int kMaxRefusals = 8;
-constexpr double kRidge = 1e-9;
+using tip_solver::kRidge;
 // The apex's derivatives by central differences of this step (mm, and mm
 // per mm for slopes).
 constexpr double kApexStep = 1e-4;
@@ -243,51 +235,23 @@ SplitTipFit FitSplitTip(const SplitTipFitProblem& p, const TipFitOptions& o) {
       return out;
     }
   }
-  double damping = kInitialDamping;
-  Evaluate(p, m, x, &residual, &jacobian);
   const double window = v_max - v_min;
-  for (out.iterations = 0; out.iterations < o.max_iterations; ++out.iterations) {
-    const double threshold = o.huber_sigmas * TipRobustScale(residual);
-    Matrix a = Matrix::Zero();
-    Vector g = Vector::Zero();
-    for (std::size_t i = 0; i < residual.size(); ++i) {
-      const double weight = std::abs(residual[i]) <= threshold ? 1.0 : threshold / std::abs(residual[i]);
-      a.noalias() += weight * jacobian[i] * jacobian[i].transpose();
-      g.noalias() += weight * residual[i] * jacobian[i];
-    }
-    const double cost = TipHuberCost(residual, threshold);
-    const double ridge = kRidge * a.trace() / kParameters;
-    bool taken = false;
-    Vector step = Vector::Zero();
-    std::vector<double> trial_residual;
-    for (int refusal = 0; refusal < kMaxRefusals && !taken; ++refusal) {
-      Matrix damped = a;
-      for (int j = 0; j < kParameters; ++j) damped(j, j) += damping * a(j, j) + ridge;
-      step = damped.ldlt().solve(g);
-      const Vector trial = x + step;
-      SplitTipLine sides[4];
-      Sides(trial, p.sides, sides);
-      const double cuts[2] = {trial[kCutLeft], trial[kCutRight]};
-      if (!Geometry(p.v0, sides, cuts).empty()) {
-        damping *= kDampingUp;
-        continue;
-      }
-      Evaluate(p, m, trial, &trial_residual, nullptr);
-      if (TipHuberCost(trial_residual, threshold) < cost) {
-        x = trial;
-        damping *= kDampingDown;
-        taken = true;
-      } else {
-        damping *= kDampingUp;
-      }
-    }
-    if (!taken) break;
-    Evaluate(p, m, x, &residual, &jacobian);
+  const auto evaluate = [&](const Vector& y, std::vector<double>* r, std::vector<Vector>* j) {
+    Evaluate(p, m, y, r, j);
+  };
+  const auto admissible = [&](const Vector& trial) {
+    SplitTipLine sides[4];
+    Sides(trial, p.sides, sides);
+    const double cuts[2] = {trial[kCutLeft], trial[kCutRight]};
+    return Geometry(p.v0, sides, cuts).empty();
+  };
+  const auto converged = [&](const Vector& step) {
     double moved = 0.0;
     for (int s = 0; s < 4; ++s) moved = std::max(moved, std::abs(step[Offset(s)]) + std::abs(step[Slope(s)]) * window);
     moved = std::max({moved, std::abs(step[kCutLeft]), std::abs(step[kCutRight])});
-    if (moved < o.convergence_mm) break;
-  }
+    return moved < o.convergence_mm;
+  };
+  out.iterations = tip_solver::MinimiseHuberCost<kParameters>(o, evaluate, admissible, converged, &x, &residual, &jacobian);
   Sides(x, p.sides, out.sides);
   const auto apices = [&](const Vector& y, Point2* rear, Point2* other) {
     SplitTipLine s[4];

@@ -7,6 +7,7 @@
 #include <Eigen/Dense>
 
 #include "calibration/extraction/edge_models.h"
+#include "calibration/extraction/tip_fit_solver.h"
 
 namespace brushlab::extraction {
 namespace {
@@ -21,16 +22,7 @@ using Matrix = Eigen::Matrix<double, kParameters, kParameters>;
 
 // Below this a polynomial coefficient is zero (frame mm).
 constexpr double kTinyCoefficient = 1e-12;
-// Levenberg-Marquardt: the damping to start from (of the normal equations'
-// diagonal), its change on a step taken or refused, the refusals in a row
-// at which it gives up, and a ridge (of the diagonal's mean) that keeps a
-// parameter the pixels do not see (the cut below where the sides meet)
-// from making the equations singular.
-constexpr double kInitialDamping = 1e-3;
-constexpr double kDampingDown = 0.3;
-constexpr double kDampingUp = 4.0;
-constexpr int kMaxRefusals = 8;
-constexpr double kRidge = 1e-9;
+using tip_solver::kRidge;
 // The apex's derivatives by central differences of this step (mm, and
 // mm per mm for slopes).
 constexpr double kApexStep = 1e-4;
@@ -218,50 +210,22 @@ TipFit FitTip(const TipFitProblem& p, const TipFitOptions& o) {
       return out;
     }
   }
-  double damping = kInitialDamping;
-  Evaluate(p, m, x, v_top, &residual, &jacobian);
-  for (out.iterations = 0; out.iterations < o.max_iterations; ++out.iterations) {
-    const double threshold = o.huber_sigmas * TipRobustScale(residual);
-    Matrix a = Matrix::Zero();
-    Vector g = Vector::Zero();
-    for (std::size_t i = 0; i < residual.size(); ++i) {
-      const double weight = std::abs(residual[i]) <= threshold ? 1.0 : threshold / std::abs(residual[i]);
-      a.noalias() += weight * jacobian[i] * jacobian[i].transpose();
-      g.noalias() += weight * residual[i] * jacobian[i];
-    }
-    const double cost = TipHuberCost(residual, threshold);
-    const double ridge = kRidge * a.trace() / kParameters;
-    bool taken = false;
-    Vector step = Vector::Zero();
-    std::vector<double> trial_residual;
-    for (int refusal = 0; refusal < kMaxRefusals && !taken; ++refusal) {
-      Matrix damped = a;
-      for (int j = 0; j < kParameters; ++j) damped(j, j) += damping * a(j, j) + ridge;
-      step = damped.ldlt().solve(g);
-      const Vector trial = x + step;
-      if (!std::isfinite(TipApex(p.v0, std::array{trial[kLeft0], trial[kLeft1], p.left[2]}.data(),
+  const auto evaluate = [&](const Vector& y, std::vector<double>* r, std::vector<Vector>* j) {
+    Evaluate(p, m, y, v_top, r, j);
+  };
+  const auto admissible = [&](const Vector& trial) {
+    return std::isfinite(TipApex(p.v0, std::array{trial[kLeft0], trial[kLeft1], p.left[2]}.data(),
                                  std::array{trial[kRight0], trial[kRight1], p.right[2]}.data(), trial[kCut], v_top)
-                             .v)) {
-        damping *= kDampingUp;
-        continue;
-      }
-      Evaluate(p, m, trial, v_top, &trial_residual, nullptr);
-      if (TipHuberCost(trial_residual, threshold) < cost) {
-        x = trial;
-        damping *= kDampingDown;
-        taken = true;
-      } else {
-        damping *= kDampingUp;
-      }
-    }
-    if (!taken) break;
-    Evaluate(p, m, x, v_top, &residual, &jacobian);
-    // How far the sides moved within the window, and the cut.
-    const double window = v_max - v_min;
+                             .v);
+  };
+  // How far the sides moved within the window, and the cut.
+  const double window = v_max - v_min;
+  const auto converged = [&](const Vector& step) {
     const double moved = std::max({std::abs(step[kLeft0]) + std::abs(step[kLeft1]) * window,
                                    std::abs(step[kRight0]) + std::abs(step[kRight1]) * window, std::abs(step[kCut])});
-    if (moved < o.convergence_mm) break;
-  }
+    return moved < o.convergence_mm;
+  };
+  out.iterations = tip_solver::MinimiseHuberCost<kParameters>(o, evaluate, admissible, converged, &x, &residual, &jacobian);
   const double left[3] = {x[kLeft0], x[kLeft1], p.left[2]};
   const double right[3] = {x[kRight0], x[kRight1], p.right[2]};
   out.apex = TipApex(p.v0, left, right, x[kCut], v_top, &out.cut_apex);
