@@ -19,12 +19,7 @@ enum Parameter { kBody = 0, kStep, kStepSlope, kCutLeft, kCutRight, kFirstSide }
 constexpr int Offset(int side) { return kFirstSide + 2 * side; }
 constexpr int Slope(int side) { return kFirstSide + 2 * side + 1; }
 using Vector = Eigen::Matrix<double, kParameters, 1>;
-using Matrix = Eigen::Matrix<double, kParameters, kParameters>;
 
-using tip_solver::kRidge;
-// The apex's derivatives by central differences of this step (mm, and mm
-// per mm for slopes).
-constexpr double kApexStep = 1e-4;
 // Fewest pixels per parameter.
 constexpr int kPixelsPerParameter = 4;
 // A robust scale never below this (reflectance): noiseless drawn pixels.
@@ -266,36 +261,21 @@ SplitTipFit FitSplitTip(const SplitTipFitProblem& p, const TipFitOptions& o) {
   out.notch_top = SplitTipLinesMeet(p.v0, out.sides[kLeftNotch], out.sides[kRightNotch]);
   out.body_level = x[kBody];
   out.step = x[kStep] + x[kStepSlope] * (0.5 * (v_min + v_max) - p.v0);
-  // The rear apex's variance through the fit's covariance: the residuals'
-  // variance, alike over `correlated` pixels, and the apex's derivatives.
-  Matrix a = Matrix::Zero();
-  double sse = 0.0;
-  for (std::size_t i = 0; i < residual.size(); ++i) {
-    a.noalias() += jacobian[i] * jacobian[i].transpose();
-    sse += residual[i] * residual[i];
-  }
-  const double n = static_cast<double>(residual.size());
-  const double ridge = kRidge * a.trace() / kParameters;
-  for (int j = 0; j < kParameters; ++j) a(j, j) += ridge;
-  Vector d = Vector::Zero(), d_u = Vector::Zero();
+  // The rear apex's standard errors through the fit's covariance.
   const int rear_sides[2] = {p.rear_is_left ? kLeftOuter : kRightNotch, p.rear_is_left ? kLeftNotch : kRightOuter};
   const int rear_cut = p.rear_is_left ? kCutLeft : kCutRight;
-  for (int s : rear_sides) {
-    for (int j : {Offset(s), Slope(s), rear_cut}) {
-      Vector plus = x, minus = x;
-      plus[j] += kApexStep;
-      minus[j] -= kApexStep;
-      Point2 a_plus, a_minus;
-      apices(plus, &a_plus, nullptr);
-      apices(minus, &a_minus, nullptr);
-      d[j] = (a_plus.v - a_minus.v) / (2 * kApexStep);
-      d_u[j] = (a_plus.u - a_minus.u) / (2 * kApexStep);
-    }
-  }
-  const double variance = sse / std::max(1.0, n - kParameters) * std::max(1.0, p.correlated);
-  const auto solver = a.ldlt();
-  out.apex_se_mm = std::sqrt(std::max(0.0, variance * d.dot(solver.solve(d))));
-  out.apex_u_se_mm = std::sqrt(std::max(0.0, variance * d_u.dot(solver.solve(d_u))));
+  std::vector<int> moving;
+  for (int s : rear_sides) moving.insert(moving.end(), {Offset(s), Slope(s), rear_cut});
+  const auto rear_apex = [&](const Vector& y) {
+    Point2 rear;
+    apices(y, &rear, nullptr);
+    return rear;
+  };
+  const tip_solver::ApexUncertainty se =
+      tip_solver::ApexStandardErrors<kParameters>(residual, jacobian, x, p.correlated, moving, rear_apex);
+  const double sse = se.sse, n = static_cast<double>(residual.size());
+  out.apex_se_mm = se.se_v_mm;
+  out.apex_u_se_mm = se.se_u_mm;
   out.misfit = std::sqrt(sse / n) / std::max(kMinScale, p.noise);
   out.sse = sse;
   out.variance = sse / std::max(1.0, n - kParameters);

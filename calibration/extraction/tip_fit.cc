@@ -18,14 +18,9 @@ namespace {
 constexpr int kParameters = 8;
 enum Parameter { kBody = 0, kStep, kStepSlope, kLeft0, kLeft1, kRight0, kRight1, kCut };
 using Vector = Eigen::Matrix<double, kParameters, 1>;
-using Matrix = Eigen::Matrix<double, kParameters, kParameters>;
 
 // Below this a polynomial coefficient is zero (frame mm).
 constexpr double kTinyCoefficient = 1e-12;
-using tip_solver::kRidge;
-// The apex's derivatives by central differences of this step (mm, and
-// mm per mm for slopes).
-constexpr double kApexStep = 1e-4;
 // Fewest pixels per parameter.
 constexpr int kPixelsPerParameter = 4;
 // A robust scale never below this (reflectance): noiseless drawn pixels.
@@ -240,34 +235,16 @@ TipFit FitTip(const TipFitProblem& p, const TipFitOptions& o) {
   out.v_cut = x[kCut];
   out.body_level = x[kBody];
   out.step = x[kStep] + x[kStepSlope] * (0.5 * (v_min + v_max) - p.v0);
-  // The apex's variance through the fit's covariance: the residuals'
-  // variance, alike over `correlated` pixels, and the apex's derivatives.
-  Matrix a = Matrix::Zero();
-  double sse = 0.0;
-  for (std::size_t i = 0; i < residual.size(); ++i) {
-    a.noalias() += jacobian[i] * jacobian[i].transpose();
-    sse += residual[i] * residual[i];
-  }
-  const double n = static_cast<double>(residual.size());
-  const double ridge = kRidge * a.trace() / kParameters;
-  for (int j = 0; j < kParameters; ++j) a(j, j) += ridge;
-  Vector d = Vector::Zero(), d_u = Vector::Zero();
-  for (int j : {kLeft0, kLeft1, kRight0, kRight1, kCut}) {
-    Vector plus = x, minus = x;
-    plus[j] += kApexStep;
-    minus[j] -= kApexStep;
-    const auto apex = [&](const Vector& y) {
-      const double l[3] = {y[kLeft0], y[kLeft1], p.left[2]}, r[3] = {y[kRight0], y[kRight1], p.right[2]};
-      return TipApex(p.v0, l, r, y[kCut], v_top);
-    };
-    const Point2 a_plus = apex(plus), a_minus = apex(minus);
-    d[j] = (a_plus.v - a_minus.v) / (2 * kApexStep);
-    d_u[j] = (a_plus.u - a_minus.u) / (2 * kApexStep);
-  }
-  const double variance = sse / std::max(1.0, n - kParameters) * std::max(1.0, p.correlated);
-  const auto solver = a.ldlt();
-  out.apex_se_mm = std::sqrt(std::max(0.0, variance * d.dot(solver.solve(d))));
-  out.apex_u_se_mm = std::sqrt(std::max(0.0, variance * d_u.dot(solver.solve(d_u))));
+  // The apex's standard errors through the fit's covariance.
+  const auto apex = [&](const Vector& y) {
+    const double l[3] = {y[kLeft0], y[kLeft1], p.left[2]}, r[3] = {y[kRight0], y[kRight1], p.right[2]};
+    return TipApex(p.v0, l, r, y[kCut], v_top);
+  };
+  const tip_solver::ApexUncertainty se = tip_solver::ApexStandardErrors<kParameters>(
+      residual, jacobian, x, p.correlated, {kLeft0, kLeft1, kRight0, kRight1, kCut}, apex);
+  const double sse = se.sse, n = static_cast<double>(residual.size());
+  out.apex_se_mm = se.se_v_mm;
+  out.apex_u_se_mm = se.se_u_mm;
   out.misfit = std::sqrt(sse / n) / std::max(kMinScale, p.noise);
   out.sse = sse;
   out.variance = sse / std::max(1.0, n - kParameters);

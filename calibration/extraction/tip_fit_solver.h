@@ -6,6 +6,7 @@
 
 #include <Eigen/Dense>
 
+#include <algorithm>
 #include <cmath>
 #include <vector>
 
@@ -24,6 +25,10 @@ inline constexpr double kDampingDown = 0.3;
 inline constexpr double kDampingUp = 4.0;
 inline constexpr int kMaxRefusals = 8;
 inline constexpr double kRidge = 1e-9;
+
+// The apex's derivatives by central differences of this step (mm, and mm
+// per mm for slopes).
+inline constexpr double kApexStep = 1e-4;
 
 template <int N>
 using Vector = Eigen::Matrix<double, N, 1>;
@@ -81,6 +86,48 @@ int MinimiseHuberCost(const TipFitOptions& o, const Evaluate& evaluate, const Ad
     if (converged(step)) break;
   }
   return iterations;
+}
+
+
+// The fit's apex and how well the fit places it.
+struct ApexUncertainty {
+  double se_v_mm = 0.0;  // along v
+  double se_u_mm = 0.0;  // across
+  double sse = 0.0;      // the residuals' sum of squares
+};
+
+// The standard errors of apex(x) (a Point2) through the fit's covariance at
+// x: the residuals' variance, alike over `correlated` pixels, and the apex's
+// derivatives by central differences in the parameters `moving` (the
+// others' derivatives taken as zero).
+template <int N, typename Apex>
+ApexUncertainty ApexStandardErrors(const std::vector<double>& residual, const std::vector<Vector<N>>& jacobian,
+                                   const Vector<N>& x, double correlated, const std::vector<int>& moving,
+                                   const Apex& apex) {
+  using Matrix = Eigen::Matrix<double, N, N>;
+  ApexUncertainty out;
+  Matrix a = Matrix::Zero();
+  for (std::size_t i = 0; i < residual.size(); ++i) {
+    a.noalias() += jacobian[i] * jacobian[i].transpose();
+    out.sse += residual[i] * residual[i];
+  }
+  const double n = static_cast<double>(residual.size());
+  const double ridge = kRidge * a.trace() / N;
+  for (int j = 0; j < N; ++j) a(j, j) += ridge;
+  Vector<N> d = Vector<N>::Zero(), d_u = Vector<N>::Zero();
+  for (int j : moving) {
+    Vector<N> plus = x, minus = x;
+    plus[j] += kApexStep;
+    minus[j] -= kApexStep;
+    const auto a_plus = apex(plus), a_minus = apex(minus);
+    d[j] = (a_plus.v - a_minus.v) / (2 * kApexStep);
+    d_u[j] = (a_plus.u - a_minus.u) / (2 * kApexStep);
+  }
+  const double variance = out.sse / std::max(1.0, n - N) * std::max(1.0, correlated);
+  const auto solver = a.ldlt();
+  out.se_v_mm = std::sqrt(std::max(0.0, variance * d.dot(solver.solve(d))));
+  out.se_u_mm = std::sqrt(std::max(0.0, variance * d_u.dot(solver.solve(d_u))));
+  return out;
 }
 
 }  // namespace brushlab::extraction::tip_solver
