@@ -399,12 +399,14 @@ std::vector<SheetCalibrationSummary> CalibrateSessionPhotos(
     const std::string& session_path, const SessionWriterOptions& writer_options,
     const std::vector<std::pair<int, std::string>>& photos, const CalibrateOptions& options,
     const std::function<void(const SheetCalibrationSummary&)>& done) {
-  // The writer's opening (its lock, and the check of the whole file's
-  // content hash) on a thread of its own while the first photo is read,
-  // decoded, registered and extracted: the decode and the markers leave a
-  // core idle. Its error, if it has one, is the one given, as when it is
-  // opened first.
-  std::future<std::unique_ptr<SessionWriter>> opening = std::async(std::launch::async, [&session_path, &writer_options] {
+  // The writer is opened (its lock, and the check of the whole file's
+  // content hash) when it is first asked for, on this thread: opened on a
+  // thread of its own beside the first photo's work, it read the file while
+  // this thread opened and closed the same file for the plan, and HDF5 1.10,
+  // sharing one file's state between the two opens, now and then crashed
+  // decoding an address on the other thread. Its error, if it has one, is
+  // the one given, as when it is opened first.
+  std::future<std::unique_ptr<SessionWriter>> opening = std::async(std::launch::deferred, [&session_path, &writer_options] {
     return std::make_unique<SessionWriter>(session_path, writer_options);
   });
   std::unique_ptr<SessionWriter> writer;
