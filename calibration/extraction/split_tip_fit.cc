@@ -48,15 +48,7 @@ std::string Geometry(double v0, const SplitTipLine s[4], const double cut[2]) {
   return {};
 }
 
-struct Model {
-  // Per pixel: the first row within the blur's reach and the weights of
-  // its rows (the Gaussian along v, times the row step over sigma).
-  std::vector<int> first_row;
-  std::vector<int> weights_at;
-  std::vector<float> weights;
-  std::vector<double> rows_v;
-  double h = 0.0;
-};
+using Model = tip_solver::BlurredRows;
 
 // One row's ink: up to two intervals across, each bounded by a side (its
 // index) at each end.
@@ -126,7 +118,7 @@ void Evaluate(const SplitTipFitProblem& p, const Model& m, const Vector& x, std:
     const TipPixel& px = p.pixels[i];
     double cover = 0, cover_x = 0;
     Vector d = Vector::Zero();
-    const int n = (i + 1 < p.pixels.size() ? m.weights_at[i + 1] : static_cast<int>(m.weights.size())) - m.weights_at[i];
+    const int n = m.Count(i);
     for (int j = 0; j < n; ++j) {
       const std::size_t k = static_cast<std::size_t>(m.first_row[i] + j);
       const Row& row = rows[k];
@@ -189,25 +181,8 @@ SplitTipFit FitSplitTip(const SplitTipFitProblem& p, const TipFitOptions& o) {
     return out;
   }
   // The rows, and each pixel's weights on those within the blur's reach.
-  Model m;
-  const double sv = p.blur_v_mm, reach = o.support_blurs * sv, h = o.row_step_blurs * sv;
-  m.h = h;
-  double v_min = 1e30, v_max = -1e30;
-  for (const TipPixel& px : p.pixels) {
-    v_min = std::min(v_min, px.v);
-    v_max = std::max(v_max, px.v);
-  }
-  const double v_lo = v_min - reach;
-  for (double v = v_lo; v <= v_max + reach; v += h) m.rows_v.push_back(v);
-  for (const TipPixel& px : p.pixels) {
-    const int k0 = std::max(0, static_cast<int>(std::ceil((px.v - reach - v_lo) / h)));
-    const int k1 = std::min(static_cast<int>(m.rows_v.size()) - 1, static_cast<int>(std::floor((px.v + reach - v_lo) / h)));
-    m.first_row.push_back(k0);
-    m.weights_at.push_back(static_cast<int>(m.weights.size()));
-    for (int k = k0; k <= k1; ++k) {
-      m.weights.push_back(static_cast<float>(PhiDensity((px.v - m.rows_v[static_cast<std::size_t>(k)]) / sv) * h / sv));
-    }
-  }
+  const Model m = tip_solver::MakeBlurredRows(p.pixels, p.blur_v_mm, o);
+  const double reach = m.reach, v_min = m.v_min, v_max = m.v_max, v_lo = v_min - reach;
   Vector x = Vector::Zero();
   for (int s = 0; s < 4; ++s) x[Offset(s)] = p.sides[s].c[0], x[Slope(s)] = p.sides[s].c[1];
   for (int c = 0; c < 2; ++c) x[kCutLeft + c] = std::max(p.cut[c], v_lo - reach);
@@ -216,16 +191,7 @@ SplitTipFit FitSplitTip(const SplitTipFitProblem& p, const TipFitOptions& o) {
   std::vector<Vector> jacobian;
   {
     Evaluate(p, m, x, &residual, &jacobian);
-    double s1 = 0, sc = 0, scc = 0, sy = 0, scy = 0;
-    for (std::size_t i = 0; i < p.pixels.size(); ++i) {
-      const double c = jacobian[i][kStep], y = p.pixels[i].value;
-      s1 += 1;
-      sc += c;
-      scc += c * c;
-      sy += y;
-      scy += c * y;
-    }
-    if (!Solve2(s1, sc, scc, sy, scy, &x[kBody], &x[kStep])) {
+    if (!tip_solver::StartingLevels<kParameters>(p.pixels, jacobian, kStep, &x[kBody], &x[kStep])) {
       out.failure = "the prongs cover none of the pixels";
       return out;
     }

@@ -28,15 +28,7 @@ constexpr double kMinScale = 1e-6;
 
 double Quadratic(const double c[3], double x) { return c[0] + c[1] * x + c[2] * x * x; }
 
-struct Model {
-  // Per pixel: the first row within the blur's reach and the weights of its
-  // rows (the Gaussian along v, times the row step over sigma).
-  std::vector<int> first_row;
-  std::vector<int> weights_at;
-  std::vector<float> weights;
-  std::vector<double> rows_v;
-  double h = 0.0;
-};
+using Model = tip_solver::BlurredRows;
 
 // Residuals (pixel - model) and, if `jacobian`, the model's derivatives,
 // for parameters `x`.
@@ -65,7 +57,7 @@ void Evaluate(const TipFitProblem& p, const Model& m, const Vector& x, double v_
   for (std::size_t i = 0; i < p.pixels.size(); ++i) {
     const TipPixel& px = p.pixels[i];
     double cover = 0, cover_x = 0, d_l0 = 0, d_l1 = 0, d_r0 = 0, d_r1 = 0, d_cut = 0;
-    const int n = (i + 1 < p.pixels.size() ? m.weights_at[i + 1] : static_cast<int>(m.weights.size())) - m.weights_at[i];
+    const int n = m.Count(i);
     for (int j = 0; j < n; ++j) {
       const std::size_t k = static_cast<std::size_t>(m.first_row[i] + j);
       if (w[k] == 0.0 && dw[k] == 0.0) continue;
@@ -158,28 +150,11 @@ TipFit FitTip(const TipFitProblem& p, const TipFitOptions& o) {
     return out;
   }
   // The rows, and each pixel's weights on those within the blur's reach.
-  Model m;
-  const double sv = p.blur_v_mm, reach = o.support_blurs * sv;
-  m.h = o.row_step_blurs * sv;
-  double v_min = 1e30, v_max = -1e30;
-  for (const TipPixel& px : p.pixels) {
-    v_min = std::min(v_min, px.v);
-    v_max = std::max(v_max, px.v);
-  }
-  const double v_lo = v_min - reach;
-  for (double v = v_lo; v <= v_max + reach; v += m.h) m.rows_v.push_back(v);
+  const Model m = tip_solver::MakeBlurredRows(p.pixels, p.blur_v_mm, o);
+  const double reach = m.reach, v_min = m.v_min, v_max = m.v_max, v_lo = v_min - reach;
   // The wedge beyond the window's top still has two sides: they are taken
   // to meet below it.
   const double v_top = v_max + reach;
-  for (const TipPixel& px : p.pixels) {
-    const int k0 = std::max(0, static_cast<int>(std::ceil((px.v - reach - v_lo) / m.h)));
-    const int k1 = std::min(static_cast<int>(m.rows_v.size()) - 1, static_cast<int>(std::floor((px.v + reach - v_lo) / m.h)));
-    m.first_row.push_back(k0);
-    m.weights_at.push_back(static_cast<int>(m.weights.size()));
-    for (int k = k0; k <= k1; ++k) {
-      m.weights.push_back(static_cast<float>(PhiDensity((px.v - m.rows_v[static_cast<std::size_t>(k)]) / sv) * m.h / sv));
-    }
-  }
   Vector x;
   x << 0.0, 0.0, 0.0, p.left[0], p.left[1], p.right[0], p.right[1], std::max(p.v_cut, v_lo - reach);
   if (!std::isfinite(TipApex(p.v0, p.left, p.right, x[kCut], v_top).v)) {
@@ -191,16 +166,7 @@ TipFit FitTip(const TipFitProblem& p, const TipFitOptions& o) {
   std::vector<Vector> jacobian;
   {
     Evaluate(p, m, x, v_top, &residual, &jacobian);
-    double s1 = 0, sc = 0, scc = 0, sy = 0, scy = 0;
-    for (std::size_t i = 0; i < p.pixels.size(); ++i) {
-      const double c = jacobian[i][kStep], y = p.pixels[i].value;
-      s1 += 1;
-      sc += c;
-      scc += c * c;
-      sy += y;
-      scy += c * y;
-    }
-    if (!Solve2(s1, sc, scc, sy, scy, &x[kBody], &x[kStep])) {
+    if (!tip_solver::StartingLevels<kParameters>(p.pixels, jacobian, kStep, &x[kBody], &x[kStep])) {
       out.failure = "the wedge covers none of the pixels";
       return out;
     }

@@ -1,8 +1,10 @@
 #pragma once
 
-// The tip fits' solver (tip_fit.cc, split_tip_fit.cc): Levenberg-Marquardt
-// on Huber-weighted residuals over a fixed number of parameters. Included
-// only by those fits' sources (it carries Eigen).
+// What the tip fits (tip_fit.cc, split_tip_fit.cc) share: the model's rows
+// seen through the blur along v, the levels to start from, Levenberg-
+// Marquardt on Huber-weighted residuals over a fixed number of parameters,
+// and the apex's standard errors. Included only by those fits' sources (it
+// carries Eigen).
 
 #include <Eigen/Dense>
 
@@ -10,6 +12,7 @@
 #include <cmath>
 #include <vector>
 
+#include "calibration/extraction/edge_models.h"
 #include "calibration/extraction/extraction_options.h"
 #include "calibration/extraction/tip_fit.h"
 
@@ -32,6 +35,77 @@ inline constexpr double kApexStep = 1e-4;
 
 template <int N>
 using Vector = Eigen::Matrix<double, N, 1>;
+
+// A tip model is drawn row by row along v (each row's ink blurred across)
+// and seen through the blur along v: a pixel's value is its rows' values
+// weighted by the Gaussian along v times the row step over sigma.
+struct BlurredRows {
+  // The rows (every o.row_step_blurs blurs, from the pixels' nearest less
+  // the blur's reach to their farthest plus it), their step, the reach.
+  std::vector<double> rows_v;
+  double h = 0.0;
+  double reach = 0.0;
+  // The pixels' extent along v.
+  double v_min = 0.0;
+  double v_max = 0.0;
+  // Per pixel: the first row within the blur's reach and where its weights
+  // start in `weights`.
+  std::vector<int> first_row;
+  std::vector<int> weights_at;
+  std::vector<float> weights;
+
+  // Pixel i's weights' count.
+  int Count(std::size_t i) const {
+    return (i + 1 < weights_at.size() ? weights_at[i + 1] : static_cast<int>(weights.size())) - weights_at[i];
+  }
+};
+
+// The rows and weights for `pixels` under the blur along v (blur_v_mm > 0,
+// pixels not empty).
+inline BlurredRows MakeBlurredRows(const std::vector<TipPixel>& pixels, double blur_v_mm, const TipFitOptions& o) {
+  BlurredRows m;
+  const double sv = blur_v_mm;
+  m.reach = o.support_blurs * sv;
+  m.h = o.row_step_blurs * sv;
+  m.v_min = 1e30;
+  m.v_max = -1e30;
+  for (const TipPixel& px : pixels) {
+    m.v_min = std::min(m.v_min, px.v);
+    m.v_max = std::max(m.v_max, px.v);
+  }
+  const double v_lo = m.v_min - m.reach;
+  for (double v = v_lo; v <= m.v_max + m.reach; v += m.h) m.rows_v.push_back(v);
+  for (const TipPixel& px : pixels) {
+    const int k0 = std::max(0, static_cast<int>(std::ceil((px.v - m.reach - v_lo) / m.h)));
+    const int k1 =
+        std::min(static_cast<int>(m.rows_v.size()) - 1, static_cast<int>(std::floor((px.v + m.reach - v_lo) / m.h)));
+    m.first_row.push_back(k0);
+    m.weights_at.push_back(static_cast<int>(m.weights.size()));
+    for (int k = k0; k <= k1; ++k) {
+      m.weights.push_back(static_cast<float>(PhiDensity((px.v - m.rows_v[static_cast<std::size_t>(k)]) / sv) * m.h / sv));
+    }
+  }
+  return m;
+}
+
+// The body's level and the step to start from, by least squares with the
+// model's shape given: the pixels' values against the model's derivative in
+// the step (the shape's blurred ink), the body's level the intercept. False
+// where the shape covers none of the pixels.
+template <int N>
+bool StartingLevels(const std::vector<TipPixel>& pixels, const std::vector<Vector<N>>& jacobian, int step_index,
+                    double* body, double* step) {
+  double s1 = 0, sc = 0, scc = 0, sy = 0, scy = 0;
+  for (std::size_t i = 0; i < pixels.size(); ++i) {
+    const double c = jacobian[i][step_index], y = pixels[i].value;
+    s1 += 1;
+    sc += c;
+    scc += c * c;
+    sy += y;
+    scy += c * y;
+  }
+  return Solve2(s1, sc, scc, sy, scy, body, step);
+}
 
 // Minimises the Huber cost (TipHuberCost, its threshold o.huber_sigmas
 // robust scales of the current residuals) from *x. evaluate(x, residual,

@@ -89,5 +89,47 @@ TEST(TipFitSolver, NeverTakesAStepTheModelRefuses) {
   EXPECT_GT(p[0], 0.0);  // it did move towards the truth
 }
 
+TEST(TipFitSolver, BlurredRowsWeighAPixelsRowsByTheBlurAlongV) {
+  const TipFitOptions o;
+  const double sigma = 0.07;
+  std::vector<TipPixel> pixels;
+  for (double v = -1.0; v <= 1.0; v += 0.013) pixels.push_back({0.0, v, 0.0});
+  const tip_solver::BlurredRows m = tip_solver::MakeBlurredRows(pixels, sigma, o);
+  EXPECT_DOUBLE_EQ(m.v_min, pixels.front().v);
+  EXPECT_DOUBLE_EQ(m.v_max, pixels.back().v);
+  ASSERT_EQ(m.first_row.size(), pixels.size());
+  for (std::size_t i = 0; i < pixels.size(); ++i) {
+    // A Gaussian of sigma about the pixel: its weights sum to one (less the
+    // tails beyond the reach) and their mean is the pixel's v.
+    double sum = 0.0, mean = 0.0;
+    for (int j = 0; j < m.Count(i); ++j) {
+      const double w = m.weights[static_cast<std::size_t>(m.weights_at[i] + j)];
+      sum += w;
+      mean += w * m.rows_v[static_cast<std::size_t>(m.first_row[i] + j)];
+    }
+    EXPECT_NEAR(sum, std::erf(o.support_blurs / std::sqrt(2.0)), 1e-3) << i;
+    EXPECT_NEAR(mean / sum, pixels[i].v, 0.01 * sigma) << i;
+  }
+}
+
+TEST(TipFitSolver, StartingLevelsAreTheLeastSquaresLine) {
+  std::vector<TipPixel> pixels;
+  std::vector<tip_solver::Vector<2>> jacobian;
+  // Pixels at body + step * ink, the ink (the model's step derivative)
+  // anywhere in [0, 1].
+  for (int i = 0; i < 50; ++i) {
+    const double ink = std::fmod(0.37 * i, 1.0);
+    pixels.push_back({0.0, 0.0, 0.8 - 0.45 * ink});
+    jacobian.push_back(tip_solver::Vector<2>(0.3, ink));
+  }
+  double body = 0.0, step = 0.0;
+  ASSERT_TRUE(tip_solver::StartingLevels<2>(pixels, jacobian, 1, &body, &step));
+  EXPECT_NEAR(body, 0.8, 1e-6);  // Solve2 damps its diagonal by 1e-9
+  EXPECT_NEAR(step, -0.45, 1e-6);
+  // A shape that covers no pixel tells no step.
+  for (auto& j : jacobian) j[1] = 0.0;
+  EXPECT_FALSE(tip_solver::StartingLevels<2>(pixels, jacobian, 1, &body, &step));
+}
+
 }  // namespace
 }  // namespace brushlab::extraction

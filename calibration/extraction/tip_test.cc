@@ -271,38 +271,68 @@ std::vector<Point2> SplitFootprint(const SyntheticStroke& d, double gap, double 
   return out;
 }
 
+// A drawn split tip's patch, run through the stages to `stage`, with the
+// rear (left) prong's drawn end in the footprint frame, and an outline of
+// the drawn footprint whose rear end is cut off as a blur rounds it, its
+// prongs told apart and the other prong cut off. `failure` says which step
+// did not go through.
+struct DrawnSplitTip {
+  testing::StageRun run;
+  Point2 end;
+  std::vector<Point2> outline;
+  TipProngs prongs;
+  ProngCut cut;
+  std::string failure;
+};
+
+DrawnSplitTip DrawSplitTip(double blur, double gap, double depth, double lead, Stage stage) {
+  // How much of the rear end a blur rounds off the outline (mm).
+  constexpr double kRounded = 0.1;
+  SyntheticStroke d;
+  d.blur_px = blur;
+  d.noise = 0.01;
+  d.draw_stroke = false;
+  const std::vector<Point2> drawn = SplitFootprint(d, gap, depth, lead);
+  d.others = {{d.Body(), d.body_level}, {drawn, d.dwell_level}};
+  DrawnSplitTip out;
+  out.run = RunStages(d, stage);
+  if (out.run.flags.missing()) {
+    out.failure = out.run.flags.why();
+    return out;
+  }
+  out.end = {d.body_u_mm - gap - out.run.dwell.u_origin_mm, d.v_tip_mm - out.run.dwell.v_mm};
+  for (const Point2& q : InFrame(drawn, out.run.dwell)) {
+    if (!(q.u < out.end.u + gap && q.v < out.end.v + kRounded)) out.outline.push_back(q);
+  }
+  out.prongs = FindTipProngs(out.outline, 0.1, 0.5);
+  if (!out.prongs.split) {
+    out.failure = "the prongs not told apart";
+    return out;
+  }
+  out.cut = CutOffOtherProng(out.outline, out.prongs);
+  if (!out.cut.ok) out.failure = "the other prong not cut off";
+  return out;
+}
+
 // The rear prong's end from its pixels: its own wedge's apex, fitted to
 // the drawn split tip's pixels, from an outline whose rear end is cut off
 // as a blur rounds it; nearer the drawn end than that outline's rearmost
 // point, on sharp and blurred patches.
 TEST(ModelRearProng, TheRearProngsEndFromItsPixels) {
   for (const double blur : {0.8, 1.6}) {
-    SyntheticStroke d;
-    d.blur_px = blur;
-    d.noise = 0.01;
-    d.draw_stroke = false;
-    const double gap = 0.8, depth = 0.5, lead = 0.25, rounded = 0.1;
-    const std::vector<Point2> drawn = SplitFootprint(d, gap, depth, lead);
-    d.others = {{d.Body(), d.body_level}, {drawn, d.dwell_level}};
-    const testing::StageRun run = RunStages(d, Stage::kLevels);
-    ASSERT_FALSE(run.flags.missing()) << run.flags.why();
-    const Point2 end{d.body_u_mm - gap - run.dwell.u_origin_mm, d.v_tip_mm - run.dwell.v_mm};
-    std::vector<Point2> outline;
-    for (const Point2& q : InFrame(drawn, run.dwell)) {
-      if (!(q.u < end.u + gap && q.v < end.v + rounded)) outline.push_back(q);
-    }
-    const TipProngs prongs = FindTipProngs(outline, 0.1, 0.5);
-    ASSERT_TRUE(prongs.split) << blur;
-    const ProngCut cut = CutOffOtherProng(outline, prongs);
-    ASSERT_TRUE(cut.ok) << blur;
+    const double gap = 0.8, depth = 0.5, lead = 0.25;
+    const DrawnSplitTip s = DrawSplitTip(blur, gap, depth, lead, Stage::kLevels);
+    ASSERT_TRUE(s.failure.empty()) << blur << ": " << s.failure;
+    const testing::StageRun& run = s.run;
+    const Point2& end = s.end;
     TipEstimate estimate;
-    const std::vector<Point2> modelled =
-        ModelRearProng(run.patch, run.body, run.blur, run.levels, run.dwell, prongs, cut, ExtractionOptions(), &estimate);
+    const std::vector<Point2> modelled = ModelRearProng(run.patch, run.body, run.blur, run.levels, run.dwell, s.prongs,
+                                                        s.cut, ExtractionOptions(), &estimate);
     ASSERT_FALSE(modelled.empty()) << blur << " " << estimate.failure;
     const Point2 apex = *Rearmost(modelled);
     const double error = std::hypot(apex.u - end.u, apex.v - end.v);
     EXPECT_LT(error, 0.05) << blur;
-    EXPECT_LT(error, std::hypot(prongs.rear.u - end.u, prongs.rear.v - end.v)) << blur;
+    EXPECT_LT(error, std::hypot(s.prongs.rear.u - end.u, s.prongs.rear.v - end.v)) << blur;
     // Its standard error covers its error, and on the sharp patch places
     // it within the tip's tolerance.
     EXPECT_LT(error, 3.0 * estimate.se_mm) << blur;
@@ -310,7 +340,7 @@ TEST(ModelRearProng, TheRearProngsEndFromItsPixels) {
       EXPECT_LE(estimate.se_mm, TipOptions().max_apex_se_mm) << blur;
     }
     // The other prong is back in the outline.
-    EXPECT_EQ(modelled.size() > cut.rear.size(), true) << blur;
+    EXPECT_EQ(modelled.size() > s.cut.rear.size(), true) << blur;
     const Point2 other{end.u + 2.0 * gap, end.v + lead};
     double nearest = 1e9;
     for (const Point2& q : modelled) nearest = std::min(nearest, std::hypot(q.u - other.u, q.v - other.v));
@@ -326,27 +356,13 @@ TEST(ModelRearProng, TheRearProngsEndFromItsPixels) {
 // there or flagged.
 TEST(ModelSplitTip, TheRearProngsEndFromTheWholeSplitTip) {
   for (const double blur : {0.8, 1.6, 2.1, 2.4}) {
-    SyntheticStroke d;
-    d.blur_px = blur;
-    d.noise = 0.01;
-    d.draw_stroke = false;
-    const double gap = 0.6, depth = 0.6, lead = 0.2, rounded = 0.1;
-    const std::vector<Point2> drawn = SplitFootprint(d, gap, depth, lead);
-    d.others = {{d.Body(), d.body_level}, {drawn, d.dwell_level}};
-    const testing::StageRun run = RunStages(d, Stage::kShape);
-    ASSERT_FALSE(run.flags.missing()) << run.flags.why();
-    const Point2 end{d.body_u_mm - gap - run.dwell.u_origin_mm, d.v_tip_mm - run.dwell.v_mm};
-    std::vector<Point2> outline;
-    for (const Point2& q : InFrame(drawn, run.dwell)) {
-      if (!(q.u < end.u + gap && q.v < end.v + rounded)) outline.push_back(q);
-    }
-    const TipProngs prongs = FindTipProngs(outline, 0.1, 0.5);
-    ASSERT_TRUE(prongs.split) << blur;
-    const ProngCut cut = CutOffOtherProng(outline, prongs);
-    ASSERT_TRUE(cut.ok) << blur;
+    const DrawnSplitTip s = DrawSplitTip(blur, 0.6, 0.6, 0.2, Stage::kShape);
+    ASSERT_TRUE(s.failure.empty()) << blur << ": " << s.failure;
+    const testing::StageRun& run = s.run;
+    const Point2& end = s.end;
     TipEstimate estimate;
-    const std::vector<Point2> modelled = ModelSplitTip(run.patch, run.body, run.blur, run.levels, run.dwell, outline,
-                                                       prongs, cut, ExtractionOptions(), &estimate);
+    const std::vector<Point2> modelled = ModelSplitTip(run.patch, run.body, run.blur, run.levels, run.dwell, s.outline,
+                                                       s.prongs, s.cut, ExtractionOptions(), &estimate);
     ASSERT_FALSE(modelled.empty()) << blur << " " << estimate.failure;
     const Point2 apex = *Rearmost(modelled);
     const double error = std::hypot(apex.u - end.u, apex.v - end.v);
