@@ -129,6 +129,9 @@ void AddCalibrateBenchmark(CLI::App* calibrate) {
                   "Treat every tip as its pixels placed it (by default a tip whose sides meet at "
                   "the outline's tip, or cut where the wedge is narrow, carries the sides' "
                   "extrapolation in its standard error and is flagged when that is loose).");
+  bench->add_flag("--no-edge-noise-floor", [&o](std::int64_t) { o.extraction.dark.edge_noise_sigmas = 0; },
+                  "Bound the dark region by edges over half the footprint's blurred step alone (by "
+                  "default also over the gradient's own noise, measured on the body).");
   bench->add_flag("--tip-ink", o.extraction.tip.ink.enabled,
                   "Measure the ink along each tip's axis and flag a tip it goes on behind "
                   "(printed by --per-stroke as 'ink beyond').");

@@ -2,7 +2,9 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <limits>
+#include <vector>
 
 #include <opencv2/imgproc.hpp>
 
@@ -22,6 +24,9 @@ constexpr int kEdgeDilatePx = 3;
 constexpr int kOpenPx = 3;
 constexpr int kRingPx = 5;
 constexpr int kRegrowPx = 5;
+// A region the noise's edges cut to under this fraction of what the edges
+// over the noise bound has lost most of its inside to the noise: half.
+constexpr double kNoiseCutFraction = 0.5;
 // Around another region: the least zone width, px, and pixels to read.
 constexpr int kMinZonePx = 2;
 constexpr int kMinAroundPixels = 10;
@@ -47,7 +52,58 @@ int LabelUnderRun(const cv::Mat& labels, int r_tip, int r_front, int cu, int ban
   return best;
 }
 
+// The centre line's dark run: rows r_tip..r_front, band columns about cu.
+struct Run {
+  int r_tip, r_front, cu, band;
+};
+
+// The dark pixels (by level) bounded by the edges over a threshold: those
+// behind the guard row apart, their components and the one under the run.
+struct EdgeBound {
+  double threshold = 0;
+  cv::Mat edge;      // CV_8U, the edges over it, dilated
+  Components dark;   // ahead of the guard row
+  Components behind; // behind it
+  int best = 0;      // the label under the run (0: none)
+  int Area() const { return best > 0 ? dark.area[static_cast<std::size_t>(best)] : 0; }
+};
+
+EdgeBound BoundByEdges(const cv::Mat& magnitude, double threshold, const cv::Mat& by_level, int guard_row,
+                       const Run& run) {
+  EdgeBound out;
+  out.threshold = threshold;
+  out.edge = magnitude > threshold;
+  cv::dilate(out.edge, out.edge, Disc(kEdgeDilatePx));
+  cv::Mat dark = by_level & ~out.edge;
+  cv::morphologyEx(dark, dark, cv::MORPH_OPEN, Disc(kOpenPx));
+  cv::Mat behind_tip = dark.clone();
+  behind_tip.rowRange(guard_row, behind_tip.rows).setTo(0);
+  dark.rowRange(0, guard_row).setTo(0);
+  out.dark = LabelComponents(dark);
+  out.behind = LabelComponents(behind_tip);
+  out.best = LabelUnderRun(out.dark.labels, run.r_tip, run.r_front, run.cu, run.band);
+  return out;
+}
+
 }  // namespace
+
+double GradientNoise(const cv::Mat& gx, const cv::Mat& gy, const cv::Mat& mask) {
+  // sqrt(2 ln 2): the median of a Rayleigh distribution of unit sigma.
+  constexpr double kRayleighMedian = 1.1774100225;
+  std::vector<float> magnitudes;
+  for (int r = 0; r < mask.rows; ++r) {
+    const std::uint8_t* m = mask.ptr<std::uint8_t>(r);
+    const float* x = gx.ptr<float>(r);
+    const float* y = gy.ptr<float>(r);
+    for (int c = 0; c < mask.cols; ++c) {
+      if (m[c]) magnitudes.push_back(std::hypot(x[c], y[c]));
+    }
+  }
+  if (magnitudes.empty()) return kNaN;
+  const auto middle = magnitudes.begin() + static_cast<std::ptrdiff_t>(magnitudes.size() / 2);
+  std::nth_element(magnitudes.begin(), middle, magnitudes.end());
+  return *middle / kRayleighMedian;
+}
 
 FootprintRegion FindDarkRegion(const Patch& p, const StrokeBody& stroke_body, const Blur& blur, const Levels& levels,
                                const ExtractionOptions& options, FlagCollector* flags) {
@@ -57,27 +113,43 @@ FootprintRegion FindDarkRegion(const Patch& p, const StrokeBody& stroke_body, co
   const cv::Mat& body = stroke_body.body;
   const double body_level = levels.body, dwell_level = levels.dwell;
   const int r_tip = levels.r_tip, r_front = levels.run.r_front, cu = levels.run.cu, band = levels.run.band;
-  cv::Mat& edge = out.edge;
-  {
-    const double sigma_total = std::hypot(blur.v_px, p.smoothing_px);
-    const double step_gradient = kSobelGain * (body_level - dwell_level) / (sigma_total * kSqrt2Pi);
-    cv::Mat magnitude;
-    cv::magnitude(p.gx, p.gy, magnitude);
-    edge = magnitude > o.edge_gradient_fraction * step_gradient;
-    cv::dilate(edge, edge, Disc(kEdgeDilatePx));
-  }
+  const cv::Mat well_inside =
+      stroke_body.body_distance >
+      std::max(b.clear_of_edges_mm * p.s,
+               b.clear_of_edges_blurs * std::hypot(blur.max_px, p.smoothing_px) + b.clear_of_edges_px);
+  // The edges' thresholds: half a blurred step's peak as deep as the
+  // footprint's, and the gradient's own noise.
+  cv::Mat magnitude;
+  cv::magnitude(p.gx, p.gy, magnitude);
+  const double sigma_total = std::hypot(blur.v_px, p.smoothing_px);
+  const double step_threshold =
+      o.edge_gradient_fraction * kSobelGain * (body_level - dwell_level) / (sigma_total * kSqrt2Pi);
+  out.gradient_noise = GradientNoise(p.gx, p.gy, well_inside);
+  const double noise_threshold = std::isfinite(out.gradient_noise) ? o.edge_noise_sigmas * out.gradient_noise : 0.0;
   const double t_lenient = body_level - o.threshold_fraction * (body_level - dwell_level);
   const cv::Mat by_level = (p.smooth < t_lenient) & body;
-  cv::Mat dark = by_level & ~edge;
-  cv::morphologyEx(dark, dark, cv::MORPH_OPEN, Disc(kOpenPx));
   // A loose guard behind the tip: the edges bound the region.
   const int behind = static_cast<int>(std::ceil(o.behind_tip_mm * p.s + o.behind_tip_fraction * (r_front - r_tip)));
   const int guard_row = std::max(0, r_tip - behind);
-  cv::Mat behind_tip = dark.clone();
-  behind_tip.rowRange(guard_row, behind_tip.rows).setTo(0);
-  dark.rowRange(0, guard_row).setTo(0);
-  const Components dark_components = LabelComponents(dark);
-  int best = LabelUnderRun(dark_components.labels, r_tip, r_front, cu, band);
+  const double min_area_px = o.min_area_mm2 * p.s * p.s;
+  const Run run{r_tip, r_front, cu, band};
+  // The region bounded by the step's edges. Where the noise's edges are
+  // stronger than the step's threshold, that threshold keeps the noise's
+  // edges too; where they cut the region under the run to under half of
+  // what the edges over the noise bound (or to none of a footprint's
+  // size), the edges over the noise bound it instead.
+  EdgeBound bound = BoundByEdges(magnitude, step_threshold, by_level, guard_row, run);
+  if (noise_threshold > step_threshold) {
+    EdgeBound over_noise = BoundByEdges(magnitude, noise_threshold, by_level, guard_row, run);
+    if (over_noise.Area() >= min_area_px &&
+        (bound.Area() < min_area_px || bound.Area() < kNoiseCutFraction * over_noise.Area())) {
+      bound = std::move(over_noise);
+    }
+  }
+  out.edge = bound.edge;
+  out.edge_threshold = bound.threshold;
+  const Components& dark_components = bound.dark;
+  int best = bound.best;
   // The region's own components: the edge-bounded ones, or the level's.
   const Components* region_components = &dark_components;
   Components level_components;
@@ -94,12 +166,18 @@ FootprintRegion FindDarkRegion(const Patch& p, const StrokeBody& stroke_body, co
     level_only.rowRange(0, guard_row).setTo(0);
     level_components = LabelComponents(level_only);
     const int level_best = LabelUnderRun(level_components.labels, r_tip, r_front, cu, band);
-    const int edge_bound_area = best > 0 ? dark_components.area[static_cast<std::size_t>(best)] : 0;
-    if (level_best > 0 && edge_bound_area < o.min_area_mm2 * p.s * p.s) {
+    if (level_best > 0 && bound.Area() < min_area_px) {
       region_components = &level_components;
       best = level_best;
       other_skip = 0;
     }
+  }
+  // Another region's ring counts only edges that stand out of the noise:
+  // a noisy body's own edges bound any patch of it.
+  cv::Mat strong_edge = out.edge;
+  if (noise_threshold > bound.threshold) {
+    strong_edge = magnitude > noise_threshold;
+    cv::dilate(strong_edge, strong_edge, Disc(kEdgeDilatePx));
   }
   const cv::Mat& dl = dark_components.labels;
   const int dn = dark_components.count();
@@ -108,7 +186,7 @@ FootprintRegion FindDarkRegion(const Patch& p, const StrokeBody& stroke_body, co
     return out;
   }
   const int best_area = region_components->area[static_cast<std::size_t>(best)];
-  if (best_area < o.min_area_mm2 * p.s * p.s) {
+  if (best_area < min_area_px) {
     flags->Missing(0, "the dark region at the stroke's end is too small");
     return out;
   }
@@ -119,10 +197,6 @@ FootprintRegion FindDarkRegion(const Patch& p, const StrokeBody& stroke_body, co
     // sharp edges as a footprint is (not a smooth patch of uneven ink):
     // drawn twice?
     const cv::Mat ring_kernel = Disc(kRingPx);
-    const cv::Mat well_inside =
-        stroke_body.body_distance >
-        std::max(b.clear_of_edges_mm * p.s,
-                 b.clear_of_edges_blurs * std::hypot(blur.max_px, p.smoothing_px) + b.clear_of_edges_px);
     const auto footprint_like = [&](const Components& components, int label) {
       const cv::Mat& labels = components.labels;
       const int area = components.area[static_cast<std::size_t>(label)];
@@ -146,7 +220,7 @@ FootprintRegion FindDarkRegion(const Patch& p, const StrokeBody& stroke_body, co
       // Only inside the body: its paper edges bound everything on it.
       ring &= ~component & well_inside;
       const int ring_pixels = cv::countNonZero(ring);
-      if (!(ring_pixels > 0 && cv::countNonZero(ring & edge) > o.other_min_edge_ring * ring_pixels)) return false;
+      if (!(ring_pixels > 0 && cv::countNonZero(ring & strong_edge) > o.other_min_edge_ring * ring_pixels)) return false;
       // And a step as deep as the footprint's down from the body around
       // it, not a slope of uneven ink.
       const int near_px = std::max(kMinZonePx, static_cast<int>(std::lround(o.other_step_near_mm * p.s)));
@@ -166,7 +240,7 @@ FootprintRegion FindDarkRegion(const Patch& p, const StrokeBody& stroke_body, co
                                            " mm2 on the stroke"});
       }
     }
-    const Components behind_components = LabelComponents(behind_tip);
+    const Components& behind_components = bound.behind;
     const cv::Mat& bl = behind_components.labels;
     for (int l = 1; l < behind_components.count(); ++l) {
       if (footprint_like(behind_components, l)) {

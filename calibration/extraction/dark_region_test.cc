@@ -115,5 +115,51 @@ TEST(FindDarkRegion, AMottledFootprintWhoseInsideTheEdgesCutIntoPieces) {
   EXPECT_LT(cv::countNonZero(behind & run.region.region), 0.01 * cv::countNonZero(behind));
 }
 
+TEST(GradientNoise, TheComponentsSigmaEvenWithSomeEdges) {
+  cv::RNG rng(7);
+  cv::Mat gx(200, 200, CV_32F), gy(200, 200, CV_32F);
+  rng.fill(gx, cv::RNG::NORMAL, 0.0, 0.3);
+  rng.fill(gy, cv::RNG::NORMAL, 0.0, 0.3);
+  const cv::Mat all(gx.size(), CV_8U, cv::Scalar(255));
+  EXPECT_NEAR(GradientNoise(gx, gy, all), 0.3, 0.01);
+  // A tenth of the pixels strong edges: the median moves little.
+  gx.rowRange(0, 20).setTo(5.0);
+  EXPECT_NEAR(GradientNoise(gx, gy, all), 0.3, 0.03);
+  // Only the mask's pixels count.
+  cv::Mat mask = cv::Mat::zeros(gx.size(), CV_8U);
+  mask.rowRange(100, 200).setTo(255);
+  gx.rowRange(0, 100).setTo(5.0);
+  EXPECT_NEAR(GradientNoise(gx, gy, mask), 0.3, 0.015);
+  EXPECT_TRUE(std::isnan(GradientNoise(gx, gy, cv::Mat::zeros(gx.size(), CV_8U))));
+}
+
+TEST(FindDarkRegion, GrainyNoiseOverHalfTheStepsPeakDoesNotCutTheRegion) {
+  // Noise with a grain (a photo coarser than the patch, and its JPEG):
+  // the gradient's noise then passes the smoothing, and half a low step's
+  // blurred peak lies 1.3 noise sigmas up: a fifth of the flat body's
+  // pixels would count as edge, cutting the footprint's region to a fifth
+  // or a third of it.
+  for (const std::uint64_t seed : {1u, 2u, 3u}) {
+    SyntheticStroke d;
+    d.blur_px = 2.0;
+    d.dwell_level = 0.42;  // a step of 0.13
+    d.noise = 0.04;
+    d.noise_grain_px = 1.5;
+    d.seed = seed;
+    const testing::StageRun run = RunStages(d, Stage::kRegion);
+    ASSERT_FALSE(run.flags.missing()) << run.flags.why() << " seed " << seed;
+    const Patch& p = run.patch;
+    const double half = 0.5 * d.body_width_mm - 0.5;
+    cv::Mat inside;
+    cv::erode(Mask(p, d.Footprint()), inside, cv::Mat::ones(9, 9, CV_8U));
+    const double held = cv::countNonZero(inside & run.region.region) / static_cast<double>(cv::countNonZero(inside));
+    EXPECT_GT(held, 0.9) << seed;
+    const cv::Mat behind = Mask(p, {{d.body_u_mm - half, d.v_start_mm}, {d.body_u_mm + half, d.v_start_mm},
+                                    {d.body_u_mm + half, d.v_tip_mm - 1.0}, {d.body_u_mm - half, d.v_tip_mm - 1.0}});
+    EXPECT_LT(cv::countNonZero(behind & run.region.region), 0.02 * cv::countNonZero(behind)) << seed;
+    EXPECT_TRUE(run.region.others.empty()) << seed;
+  }
+}
+
 }  // namespace
 }  // namespace brushlab::extraction

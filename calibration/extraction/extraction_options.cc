@@ -88,6 +88,7 @@ void LevelOptions::Check() const {
 
 void DarkRegionOptions::Check() const {
   Positive(edge_gradient_fraction, "dark.edge_gradient_fraction");
+  NonNegative(edge_noise_sigmas, "dark.edge_noise_sigmas");
   Require(threshold_fraction >= 0 && threshold_fraction < 1, "dark.threshold_fraction", "in [0, 1)");
   NonNegative(behind_tip_mm, "dark.behind_tip_mm");
   NonNegative(behind_tip_fraction, "dark.behind_tip_fraction");

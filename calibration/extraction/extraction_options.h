@@ -161,6 +161,15 @@ struct DarkRegionOptions {
   // Edges bounding the region: gradient over this fraction of a blurred
   // step's peak as deep as the footprint's.
   double edge_gradient_fraction = 0.5;
+  // The noise's edges: over this many of the gradient's own noise (each
+  // component's sigma, measured on the body's inside; the magnitude on
+  // flat noisy ink is Rayleigh, over k sigmas with probability
+  // exp(-k^2 / 2), 0.2 % at 3.5). Where half the step's peak lies under
+  // them, the edges it keeps are the noise's too and may cut the region
+  // into pieces: where they cut it to under half of what the edges over
+  // the noise bound, these bound it instead; and another region's ring
+  // counts only edges over the noise. 0: the step's edges alone.
+  double edge_noise_sigmas = 3.5;
   // Dark: under the body's level by this fraction of the step (lenient:
   // the edges, not the level, bound the region).
   double threshold_fraction = 0.2;

@@ -108,8 +108,14 @@ Patch DrawPatch(const SyntheticStroke& d, const ExtractionOptions& options) {
   if (d.noise > 0) {
     cv::Mat noise(rows, cols, CV_32F);
     cv::RNG rng(d.seed);
-    rng.fill(noise, cv::RNG::NORMAL, 0.0, d.noise);
-    p.r += noise;
+    rng.fill(noise, cv::RNG::NORMAL, 0.0, 1.0);
+    if (d.noise_grain_px > 0) {
+      cv::GaussianBlur(noise, noise, cv::Size(0, 0), d.noise_grain_px, d.noise_grain_px, cv::BORDER_REFLECT);
+      cv::Scalar mean, sigma;
+      cv::meanStdDev(noise, mean, sigma);
+      noise = (noise - mean[0]) / sigma[0];
+    }
+    p.r += d.noise * noise;
   }
   p.s = d.s;
   p.u0 = d.u_min;

@@ -71,6 +71,10 @@ struct SyntheticStroke {
   // Gaussian blur (patch px) and noise (reflectance) of the drawn patch.
   double blur_px = 1.2;
   double noise = 0.0;
+  // The noise's grain: white noise smoothed by a Gaussian of this sigma
+  // (patch px) and scaled back to `noise` (a photo's pixels coarser than
+  // the patch's, its demosaicing and JPEG); 0 = white.
+  double noise_grain_px = 0.0;
   std::uint64_t seed = 1;
 
   // The footprint's outline, plan frame, mm (`n` points on its front and
