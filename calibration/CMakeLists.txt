@@ -12,6 +12,7 @@ brushlab_add_library(NAME calibration
     extraction/dark_region.cc
     extraction/edge_models.cc
     extraction/extraction_options.cc
+    extraction/finish.cc
     extraction/flags.cc
     extraction/footprint_refinement.cc
     extraction/levels.cc
@@ -58,7 +59,7 @@ brushlab_add_test(NAME calibration/benchmark_families_test SRCS benchmark_famili
 add_library(brushlab_extraction_testing STATIC extraction/synthetic_patch.cc)
 target_link_libraries(brushlab_extraction_testing PUBLIC brushlab_calibration ${OpenCV_LIBS})
 foreach(stage common synthetic_patch edge_models extraction_options flags patch stroke_body reference_line
-              levels dark_region back_rays outline tip tip_fit tip_fit_solver split_tip_fit tip_ink tip_prongs checks)
+              levels dark_region back_rays outline finish tip tip_fit tip_fit_solver split_tip_fit tip_ink tip_prongs checks)
   brushlab_add_test(NAME calibration/extraction_${stage}_test SRCS extraction/${stage}_test.cc
     LINK_LIBS brushlab_extraction_testing brushlab_calibration brushlab_datasets ${OpenCV_LIBS})
 endforeach()

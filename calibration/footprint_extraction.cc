@@ -7,35 +7,23 @@
 #include <sstream>
 #include <thread>
 
-#include <time.h>
-
 #include <opencv2/core.hpp>
 
 #include "calibration/extraction/back_rays.h"
-#include "calibration/extraction/checks.h"
 #include "calibration/extraction/common.h"
 #include "calibration/extraction/dark_region.h"
+#include "calibration/extraction/finish.h"
 #include "calibration/extraction/flags.h"
-#include "calibration/extraction/footprint_refinement.h"
 #include "calibration/extraction/levels.h"
-#include "calibration/extraction/outline.h"
 #include "calibration/extraction/patch.h"
 #include "calibration/extraction/reference_line.h"
 #include "calibration/extraction/stroke_body.h"
-#include "calibration/extraction/tip.h"
 #include "datasets/error.h"
 
 namespace brushlab {
 namespace {
 
 using namespace extraction;  // NOLINT: the stages' types and helpers
-
-// The calling thread's CPU time, s.
-double ThreadCpuSeconds() {
-  timespec t{};
-  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &t);
-  return static_cast<double>(t.tv_sec) + 1e-9 * static_cast<double>(t.tv_nsec);
-}
 
 // One worker's share of ExtractionTiming, summed into it at the end;
 // ExtractOne adds the patches' and the refinement's time, its caller the
@@ -59,80 +47,6 @@ FootprintExtraction Unmeasured(const PlannedStroke& stroke) {
   e.reference_end_offset_across_mm = kNaN;
   e.reference_along_mm = kNaN;
   return e;
-}
-
-// The stages from the region on: outline, tip and bottom (refined where
-// the tracing was flagged and a model explains it), checks and quality.
-FootprintExtraction FinishFootprint(const Patch& patch, const StrokeBody& body, const BodySides& sides, const Blur& blur,
-                                    const Levels& levels, const DwellPosition& dwell, const FootprintRegion& region,
-                                    const ExtractionOptions& o, FlagCollector flags, FootprintExtraction e,
-                                    StrokeTiming* timing) {
-  // The outline's tracing flags its own doubts apart: a model that explains
-  // the pixels all round may answer them (refine_flagged).
-  FlagCollector trace;
-  const Outline outline = TraceOutline(patch, sides, blur, levels, dwell, region, o, &trace);
-  e.edge_width_mm = outline.edge_width_mm;
-  e.edge_fraction = outline.edge_fraction;
-  e.outline_roughness_mm = outline.roughness_mm;
-  if (trace.missing()) {
-    flags.Merge(trace);
-    return flags.Close(std::move(e));
-  }
-  FlagCollector shaping;
-  FootprintShape shape = ShapeFootprint(patch, body, sides, blur, levels, dwell, outline.points, o, &shaping);
-  // The tracing's doubts and the tip model's (irregular_outline, nothing
-  // else) are answered alike, by a model that explains the pixels all
-  // round, where they are doubts along the tip's axis: the model moves
-  // its tip along its bisector alone, and its verdict says nothing of a
-  // tip placed aside. So not a back flat across the wedge (the tip no
-  // point: anywhere along it), nor a split tip (which prong?).
-  // Nor a tip its pixels did not place (FootprintShape::tip_unseen): the
-  // model's uniform ink sees a lighter end as the tip stage's cut does.
-  const bool answers_tip = shape.tip_is_point && !shape.prongs.split && !shape.tip_unseen;
-  const std::uint32_t doubts = trace.bits() | (answers_tip ? shaping.bits() : 0u);
-  if (o.refine_flagged && !o.refine && doubts == kFlagIrregularOutline && !shaping.missing()) {
-    const double refine_start = ThreadCpuSeconds();
-    ExtractionOptions refining = o;
-    refining.refine = true;
-    FlagCollector refined_shaping;
-    FootprintShape refined = ShapeFootprint(patch, body, sides, blur, levels, dwell, outline.measured_points, refining, &refined_shaping);
-    timing->refinement_s += ThreadCpuSeconds() - refine_start;
-    ++timing->refined;
-    if (refined.refined && refined.verdict.explains_outline && !refined_shaping.missing()) {
-      // A tip its pixels did not place stays flagged, on the traced points
-      // or on the refinement's measured ones; a narrow cut's too, the
-      // model's tip drawn back to where the lighter ink ends.
-      const bool unseen = shape.tip_unseen;
-      if (unseen && shape.tip_unseen_narrow) shaping.Raise(kFlagIrregularOutline, shape.tip_doubt);
-      if (answers_tip && !refined.tip_unseen) {
-        shaping = FlagCollector();
-      } else if (!unseen) {
-        shaping = std::move(refined_shaping);
-        if (refined.tip_unseen && refined.tip_unseen_narrow) shaping.Raise(kFlagIrregularOutline, refined.tip_doubt);
-      }
-      shape = std::move(refined);
-      trace = FlagCollector();
-    } else if (refined.refined) {
-      // Why the flag stands: what the model did not explain.
-      trace.Raise(kFlagIrregularOutline, refined.verdict.BriefReport());
-    }
-  }
-  flags.Merge(trace);
-  flags.Merge(shaping);
-  if (flags.missing()) return flags.Close(std::move(e));
-  e.vertices = shape.vertices;
-  e.tip_se_mm = shape.tip_se_mm;
-  e.tip_misfit = shape.tip_misfit;
-  e.tip_ink_beyond_mm = shape.tip_ink.beyond_tip_mm;
-  e.tip_ink_se_mm = shape.tip_ink.apex_se_mm;
-
-  CheckFootprint(patch, body, sides, levels, dwell, region, outline, shape, o.checks, &flags);
-  if (flags.doubtful()) flags.Missing(kFlagIrregularOutline, "too uncertain to give");
-  if (flags.missing()) return flags.Close(std::move(e));
-  e.outline = std::move(shape.outline);
-  e.found = true;
-  e.quality = FootprintQuality(levels, dwell, outline, o);
-  return flags.Close(std::move(e));
 }
 
 // The extraction of one stroke, stage by stage (calibration/extraction/).
@@ -173,17 +87,12 @@ FootprintExtraction ExtractOne(const cv::Mat& image, const SheetHomography& h, c
   FootprintRegion region = FindDarkRegion(patch, body, blur, levels, o, &flags);
   if (flags.missing()) return flags.Close(std::move(e));
   const BackRays rays = FindBackAlongRays(patch, body, sides, blur, levels, dwell, o.rays);
-  FootprintRegion joined = region;
-  JoinBack(rays, body, &joined);
-  FootprintExtraction uncut = FinishFootprint(patch, body, sides, blur, levels, dwell, joined, o, flags, e, timing);
-  if (uncut.found) return uncut;
-  // Refused: where the dark region ran on behind the back the rays found
-  // (dark, uneven body behind a faded tip), the footprint ahead of that
-  // back, flagged.
-  FlagCollector cut_flags = flags;
-  if (!CutAtBack(rays, body, patch, uncut.why, &region, &cut_flags)) return uncut;
-  FootprintExtraction cut = FinishFootprint(patch, body, sides, blur, levels, dwell, region, o, cut_flags, e, timing);
-  return cut.found ? cut : uncut;
+  FinishTiming finishing;
+  FootprintExtraction out = FinishFromRegion(patch, body, sides, blur, levels, dwell, std::move(region), rays, o, flags,
+                                             e, &finishing);
+  timing->refinement_s += finishing.refinement_s;
+  timing->refined += finishing.refined;
+  return out;
 }
 
 }  // namespace

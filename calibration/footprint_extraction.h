@@ -179,9 +179,10 @@ struct ExtractionOptions {
   // of photo (calibrate benchmark --refine).
   bool refine = false;
   // Refine only the outlines whose tracing was flagged irregular_outline
-  // (edges not found all round, gaps, a ragged outline) and answer the
-  // flag from the pixels: the refined outline is kept, and the flag
-  // dropped, where the model explains the whole outline (`verdict`).
+  // (edges not found all round, gaps, a ragged outline, a region cut at
+  // the back the rays found) and answer the flag from the pixels: the
+  // refined outline is kept, and the flag dropped, where the model explains
+  // the whole outline (`verdict`).
   bool refine_flagged = true;
   RefinementOptions refinement;
   RefinementVerdictOptions verdict;

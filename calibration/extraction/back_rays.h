@@ -55,15 +55,17 @@ void JoinBack(const BackRays& rays, const StrokeBody& body, FootprintRegion* reg
 // more than the step's own blur (rays.within), then joined with it: dark,
 // uneven body behind a faded tip (the ink's slow unevenness, as deep as the
 // footprint's darkening) is body, not footprint. Only for a footprint the
-// whole region gave none (`refused_why`: its reasons), and always flagged
-// irregular_outline: the rays alone then place the tip, and nothing
-// independent of them says they are right. Neither the centre line's
-// darkening step (where the rays took a fold of the ink inside the
-// footprint for its back, that step is often the same fold) nor the
-// refinement's verdict (on a split tip barely darker than the body it
-// explained an outline run along the body's side) is such a check; and on
-// blurred photos the region by level runs 0.3-1.5 mm past the rays' back
-// on accurate footprints too. False (nothing changed) if nothing was cut.
+// whole region gave none (`refused_why`: its reasons), and flagged
+// irregular_outline in `flags`: the rays alone then place the tip. The
+// centre line's darkening step is no independent check of them (where the
+// rays took a fold of the ink inside the footprint for its back, that step
+// is often the same fold), and on blurred photos the region by level runs
+// 0.3-1.5 mm past the rays' back on accurate footprints too. A model of
+// the pixels that explains the whole outline is such a check where the
+// tip is one it answers (a point, not split, placed by its pixels: on a
+// split tip barely darker than the body the verdict explained an outline
+// run along the body's side), and FinishFromRegion (finish.h) drops the
+// flag there. False (nothing changed) if nothing was cut.
 bool CutAtBack(const BackRays& rays, const StrokeBody& body, const Patch& patch, const std::string& refused_why,
                FootprintRegion* region, FlagCollector* flags);
 
