@@ -23,7 +23,7 @@ FootprintExtraction FinishFootprint(const Patch& patch, const StrokeBody& body, 
                                     FootprintExtraction e, FinishTiming* timing) {
   // The outline's tracing flags its own doubts apart: a model that explains
   // the pixels all round may answer them (refine_flagged).
-  FlagCollector trace = answerable;
+  FlagCollector trace;
   const Outline outline = TraceOutline(patch, sides, blur, levels, dwell, region, o, &trace);
   e.edge_width_mm = outline.edge_width_mm;
   e.edge_fraction = outline.edge_fraction;
@@ -43,6 +43,19 @@ FootprintExtraction FinishFootprint(const Patch& patch, const StrokeBody& body, 
   // Nor a tip its pixels did not place (FootprintShape::tip_unseen): the
   // model's uniform ink sees a lighter end as the tip stage's cut does.
   const bool answers_tip = shape.tip_is_point && !shape.prongs.split && !shape.tip_unseen;
+  // The cut at the back the rays found (`answerable`) is answered alone,
+  // where the outline traced on the cut region found its edges all round
+  // and the tip model doubts nothing: answered together with the tracing's
+  // doubts, the verdict let out the worn brush's footprints 0.37-0.41 mm
+  // off at vertices 3 and 7 (`--scenario worn`, strokes 26 and 132). The
+  // model then judges the cut, and the traced shape stays: moved by the
+  // refinement, vertex 7 of another (stroke 94) went from 0.18 to 0.34 mm.
+  const bool cut_alone = answerable.bits() != 0 && trace.bits() == 0 && shaping.bits() == 0;
+  if (cut_alone) {
+    trace = answerable;
+  } else {
+    flags.Merge(answerable);
+  }
   const std::uint32_t doubts = trace.bits() | (answers_tip ? shaping.bits() : 0u);
   if (o.refine_flagged && !o.refine && doubts == kFlagIrregularOutline && !shaping.missing()) {
     const double refine_start = ThreadCpuSeconds();
@@ -52,7 +65,14 @@ FootprintExtraction FinishFootprint(const Patch& patch, const StrokeBody& body, 
     FootprintShape refined = ShapeFootprint(patch, body, sides, blur, levels, dwell, outline.measured_points, refining, &refined_shaping);
     timing->refinement_s += ThreadCpuSeconds() - refine_start;
     ++timing->refined;
-    if (refined.refined && refined.verdict.explains_outline && !refined_shaping.missing()) {
+    if (cut_alone) {
+      if (refined.refined && refined.verdict.explains_outline && refined_shaping.bits() == 0 && answers_tip &&
+          !refined.tip_unseen) {
+        trace = FlagCollector();
+      } else if (refined.refined) {
+        trace.Raise(kFlagIrregularOutline, refined.verdict.BriefReport());
+      }
+    } else if (refined.refined && refined.verdict.explains_outline && !refined_shaping.missing()) {
       // A tip its pixels did not place stays flagged, on the traced points
       // or on the refinement's measured ones; a narrow cut's too, the
       // model's tip drawn back to where the lighter ink ends.
@@ -65,9 +85,7 @@ FootprintExtraction FinishFootprint(const Patch& patch, const StrokeBody& body, 
         if (refined.tip_unseen && refined.tip_unseen_narrow) shaping.Raise(kFlagIrregularOutline, refined.tip_doubt);
       }
       shape = std::move(refined);
-      // A cut at the back the rays found is a doubt about the tip: answered
-      // where the model answers the tip.
-      trace = answers_tip ? FlagCollector() : answerable;
+      trace = FlagCollector();
     } else if (refined.refined) {
       // Why the flag stands: what the model did not explain.
       trace.Raise(kFlagIrregularOutline, refined.verdict.BriefReport());

@@ -69,10 +69,10 @@ std::pair<double, double> VertexErrors(const SyntheticStroke& d, const testing::
 }
 
 TEST(FinishFromRegion, ACutAtTheFootprintsBackThatTheModelExplainsIsGivenBack) {
-  // Cut at the back the rays found, the footprint is the drawn one; flagged
-  // without the refinement (nothing but the rays says their back is
-  // right), given back where a model of the pixels explains the outline
-  // and its tip.
+  // Cut at the back the rays found, the footprint is the drawn one, its
+  // outline traced all round; flagged without the refinement (nothing but
+  // the rays says their back is right), given back where a model of the
+  // pixels explains the outline and its tip.
   for (const double blur : {0.8, 2.0}) {
     const SyntheticStroke d = DarkBodyBehindTheTip(blur);
     ExtractionOptions unrefined;
@@ -89,6 +89,37 @@ TEST(FinishFromRegion, ACutAtTheFootprintsBackThatTheModelExplainsIsGivenBack) {
     const auto [worst, tip] = VertexErrors(d, run, given);
     EXPECT_LT(worst, 0.06) << blur;
     EXPECT_LT(tip, 0.1) << blur;
+  }
+}
+
+TEST(FinishFromRegion, ACutIsAnsweredAloneNotWithTheTracingsDoubts) {
+  // A gap between outline points wider than a hundredth of a millimetre
+  // doubted: the tracing on the cut region doubts its outline too. The verdict answers a cut alone (the outline traced
+  // all round); with the tracing's doubts beside it (which the verdict
+  // answers) the footprint stays flagged, and why says the region was cut.
+  for (const double blur : {0.8, 2.0}) {
+    const SyntheticStroke d = DarkBodyBehindTheTip(blur);
+    ExtractionOptions strict;
+    strict.max_outline_gap_mm = 0.01;
+    const testing::StageRun run = RunStages(d, Stage::kRegion, strict);
+    ASSERT_FALSE(run.flags.missing()) << run.flags.why();
+    FlagCollector flags, cut;
+    FootprintRegion region = FindDarkRegion(run.patch, run.body, run.blur, run.levels, strict, &flags);
+    ASSERT_TRUE(CutAtBack(run.rays, run.body, run.patch, "refused", &region, &cut));
+    FootprintExtraction measured;
+    measured.stroke = d.Stroke().stroke;
+    FinishTiming timing;
+    const FootprintExtraction e = FinishFootprint(run.patch, run.body, run.sides, run.blur, run.levels, run.dwell,
+                                                  region, strict, flags, cut, measured, &timing);
+    ASSERT_TRUE(e.found) << e.why;
+    EXPECT_EQ(e.flags, kFlagIrregularOutline) << blur << ": " << e.why;
+    EXPECT_NE(e.why.find("cut there"), std::string::npos) << blur << ": " << e.why;
+    // (The tracing did doubt it: unrefined, its gaps are flagged.)
+    ExtractionOptions unrefined = strict;
+    unrefined.refine_flagged = false;
+    const FootprintExtraction traced = FinishFootprint(run.patch, run.body, run.sides, run.blur, run.levels,
+                                                       run.dwell, region, unrefined, flags, cut, measured, &timing);
+    EXPECT_NE(traced.why.find("no edge over"), std::string::npos) << blur << ": " << traced.why;
   }
 }
 
