@@ -65,7 +65,8 @@ void JoinBack(const BackRays& rays, const StrokeBody& body, FootprintRegion* reg
 // tip is one it answers (a point, not split, placed by its pixels: on a
 // split tip barely darker than the body the verdict explained an outline
 // run along the body's side), and FinishFromRegion (finish.h) drops the
-// flag there. False (nothing changed) if nothing was cut.
+// flag there where the cut is the only doubt. False (nothing changed) if
+// nothing was cut.
 bool CutAtBack(const BackRays& rays, const StrokeBody& body, const Patch& patch, const std::string& refused_why,
                FootprintRegion* region, FlagCollector* flags);
 

@@ -7,8 +7,9 @@
 // rays found; where that footprint is refused (a dark, uneven body behind a
 // faded tip lets the region run on), the region is cut at that back. The
 // cut is a doubt about the tip (nothing but the rays says their back is
-// the footprint's): flagged irregular_outline unless a model of the
-// pixels explains the whole outline and its tip.
+// the footprint's): flagged irregular_outline unless it is the only doubt
+// (the outline traced on the cut region and the tip model doubt nothing)
+// and a model of the pixels explains the whole outline and its tip.
 
 #include "calibration/extraction/back_rays.h"
 #include "calibration/extraction/dark_region.h"
@@ -32,8 +33,9 @@ struct FinishTiming {
 
 // The footprint from `region`: `flags` are the earlier stages', `answerable`
 // doubts of irregular_outline raised before the tracing that a model which
-// explains the pixels all round, its tip with them, may answer (as it
-// answers the tracing's); `e` what the earlier stages measured.
+// explains the pixels all round, its tip with them, may answer where they
+// are the only doubts (the traced shape then kept); `e` what the earlier
+// stages measured.
 FootprintExtraction FinishFootprint(const Patch& patch, const StrokeBody& body, const BodySides& sides, const Blur& blur,
                                     const Levels& levels, const DwellPosition& dwell, const FootprintRegion& region,
                                     const ExtractionOptions& o, FlagCollector flags, const FlagCollector& answerable,
