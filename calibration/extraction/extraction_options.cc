@@ -231,6 +231,8 @@ void TipFitOptions::Check() const {
   Require(row_step_blurs > 0 && row_step_blurs <= 1, "tip.fit.row_step_blurs", "in (0, 1]");
   Require(support_blurs >= 2, "tip.fit.support_blurs", ">= 2");
   Positive(huber_sigmas, "tip.fit.huber_sigmas");
+  Positive(prong_min_exponent, "tip.fit.prong_min_exponent");
+  Require(prong_max_exponent > prong_min_exponent, "tip.fit.prong_max_exponent", "> tip.fit.prong_min_exponent");
 }
 
 void CheckOptions::Check() const {

@@ -324,6 +324,15 @@ struct TipFitOptions {
   // Residuals beyond this many robust sigmas count linearly (Huber): a
   // fibre or a blot does not pull the sides.
   double huber_sigmas = 2.0;
+  // A split tip's prongs' exponents (split_tip_fit.h) are kept within
+  // these: 0.2 is a flat, cut end (a hundredth of a millimetre from its
+  // end two fifths as wide as a millimetre on), below it the blurred
+  // pixels change no more; 1 a wedge, the sharpest end a brush's hairs
+  // make, beyond it a needle whose last part is too thin for any blurred
+  // pixel to place (on drawn split tips the fit ran out along one, its end
+  // 0.24 mm off).
+  double prong_min_exponent = 0.2;
+  double prong_max_exponent = 1.0;
 
   void Check() const;
 };
@@ -496,11 +505,11 @@ struct TipOptions {
   // unflagged tip must be trustworthy).
   double max_apex_se_mm = 0.1;
   // The whole split tip's model (split_tip_fit.h) places vertex 1 only
-  // where its two wedges explain the pixels about as well as their noise
-  // allows (misfit at most this; drawn split tips fit within 1.5): a
-  // misfit of 2 or more is prongs the straight-sided wedges do not
-  // describe (blunt, curved), whose apex they misplace by more than its
-  // standard error says.
+  // where its two prongs explain their edges about as well as the pixels
+  // explain themselves where the model is flat (misfit at most this; drawn
+  // sharp and blunt split tips fit within 1.5, wedges fitted to blunt
+  // prongs leave 2 or more and misplace their end by more than its
+  // standard error says).
   double split_tip_max_misfit = 1.5;
   // The ink along the tip's axis.
   TipInkOptions ink;

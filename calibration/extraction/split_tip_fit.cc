@@ -6,18 +6,20 @@
 #include <Eigen/Dense>
 
 #include "calibration/extraction/edge_models.h"
+#include "calibration/extraction/flags.h"
 #include "calibration/extraction/tip_fit_solver.h"
 
 namespace brushlab::extraction {
 namespace {
 
 // The parameters: the body's level, the step and its change along v (per
-// mm), the left prong's cut and the right's, then each side's offset and
-// slope (SplitTipSide's order).
-constexpr int kParameters = 13;
-enum Parameter { kBody = 0, kStep, kStepSlope, kCutLeft, kCutRight, kFirstSide };
-constexpr int Offset(int side) { return kFirstSide + 2 * side; }
-constexpr int Slope(int side) { return kFirstSide + 2 * side + 1; }
+// mm), then per prong (SplitTipSide's order) its end's u and v, its notch
+// side's slope, its width and its exponent.
+constexpr int kProngParameters = 5;
+constexpr int kParameters = 3 + 2 * kProngParameters;
+enum Parameter { kBody = 0, kStep, kStepSlope, kFirstProng };
+enum ProngParameter { kEndU = 0, kEndV, kSlope, kWidth, kExponent };
+constexpr int Index(int prong, int parameter) { return kFirstProng + kProngParameters * prong + parameter; }
 using Vector = Eigen::Matrix<double, kParameters, 1>;
 
 // Fewest pixels per parameter.
@@ -26,24 +28,41 @@ constexpr int kPixelsPerParameter = 4;
 constexpr double kMinScale = 1e-6;
 // Lines whose slopes differ by less than this are parallel (mm per mm).
 constexpr double kParallel = 1e-9;
+// A pixel is at the prongs' edges where their blurred cover lies between
+// this and 1 less this (within about 1.3 blurs of an edge), and where the
+// model is flat where it lies within this of 0 or 1 (over 2 blurs from
+// any edge); each zone counts where it has at least this many pixels.
+constexpr double kEdgeCover = 0.1;
+constexpr double kFlatCover = 0.02;
+constexpr int kMinZonePixels = 20;
 
-double At(const SplitTipLine& line, double x) { return line.c[0] + line.c[1] * x + line.c[2] * x * x; }
+// Each prong's outer side lies this way of its notch side.
+constexpr double kOutward[2] = {-1.0, 1.0};
 
-// The sides of parameters `x`, their curvatures those of `given`.
-void Sides(const Vector& x, const SplitTipLine given[4], SplitTipLine sides[4]) {
-  for (int s = 0; s < 4; ++s) sides[s] = {{x[Offset(s)], x[Slope(s)], given[s].c[2]}};
+void Prongs(const Vector& x, SplitTipProng prongs[2]) {
+  for (int p = 0; p < 2; ++p) {
+    prongs[p].end = {x[Index(p, kEndU)], x[Index(p, kEndV)]};
+    prongs[p].slope = x[Index(p, kSlope)];
+    prongs[p].width = x[Index(p, kWidth)];
+    prongs[p].exponent = x[Index(p, kExponent)];
+  }
 }
 
-// The geometry the model stands for: each prong wider further from its
-// apex, the notch closing towards its top, and the top behind (above)
-// both apices and both cuts. Empty where it holds, else why not.
-std::string Geometry(double v0, const SplitTipLine s[4], const double cut[2]) {
-  if (!(s[kRightNotch].c[1] - s[kLeftNotch].c[1] < 0)) return "the notch does not close";
-  const double top = SplitTipLinesMeet(v0, s[kLeftNotch], s[kRightNotch]).v;
-  if (!(top > cut[0] && top > cut[1])) return "the notch's top lies ahead of a prong's cut";
-  if (!std::isfinite(ProngEnd(v0, s[kLeftOuter], s[kLeftNotch], cut[0], top).v) ||
-      !std::isfinite(ProngEnd(v0, s[kRightNotch], s[kRightOuter], cut[1], top).v)) {
-    return "a prong's sides do not meet ahead of the notch's top";
+// The geometry the model stands for: each prong of some width and an
+// exponent within the options' bounds, the notch closing towards its top,
+// and the top a row or more behind (above) both ends (so that the union
+// above it is whole rows). Empty where it holds, else why not.
+std::string Geometry(const SplitTipProng s[2], const TipFitOptions& o, double row_mm) {
+  for (int p = 0; p < 2; ++p) {
+    if (!(s[p].width > 0)) return "a prong has no width";
+    if (!(s[p].exponent >= o.prong_min_exponent && s[p].exponent <= o.prong_max_exponent)) {
+      return "a prong's exponent is outside [" + Figure(o.prong_min_exponent) + ", " + Figure(o.prong_max_exponent) + "]";
+    }
+  }
+  if (!(s[kLeftProng].slope - s[kRightProng].slope > kParallel)) return "the notch does not close";
+  const double top = SplitTipNotchTop(s[kLeftProng], s[kRightProng]).v;
+  if (!(top >= std::max(s[kLeftProng].end.v, s[kRightProng].end.v) + row_mm)) {
+    return "the notch's top lies ahead of a prong's end";
   }
   return {};
 }
@@ -58,66 +77,86 @@ struct Model {
   double h = 0.0;
 };
 
-// One row's ink: up to two intervals across, each bounded by a side (its
-// index) at each end.
+// A side in one row: where it lies across and its derivatives by its
+// prong's parameters (ProngParameter's order).
+struct Side {
+  double u = 0.0;
+  double d[kProngParameters] = {0, 0, 0, 0, 0};
+};
+
+// One prong in one row. The row stands for [v - h/2, v + h/2]: the prong's
+// end takes part of it (`w`, its derivative by the end's v `dw`), and its
+// sides are taken at the middle of the part it covers.
+struct ProngRow {
+  bool there = false;
+  double w = 0.0, dw = 0.0;
+  Side notch, outer;
+};
+
+ProngRow ProngInRow(const SplitTipProng& s, double outward, double v, double h) {
+  ProngRow row;
+  const double f = (v + 0.5 * h - s.end.v) / h;
+  if (!(f > 0.0)) return row;
+  row.there = true;
+  row.w = std::min(f, 1.0);
+  row.dw = f < 1.0 ? -1.0 / h : 0.0;
+  const double x = f < 1.0 ? 0.5 * f * h : v - s.end.v;
+  const double dx = f < 1.0 ? -0.5 : -1.0;  // by the end's v
+  const double power = std::pow(x, s.exponent);
+  row.notch.u = s.end.u + s.slope * x;
+  row.notch.d[kEndU] = 1.0;
+  row.notch.d[kEndV] = s.slope * dx;
+  row.notch.d[kSlope] = x;
+  row.outer = row.notch;
+  row.outer.u += outward * s.width * power;
+  row.outer.d[kEndV] += outward * s.width * s.exponent * power / x * dx;
+  row.outer.d[kWidth] = outward * power;
+  row.outer.d[kExponent] = outward * s.width * power * std::log(x);
+  return row;
+}
+
+// One row's ink: up to two intervals across, each bounded by a side at
+// each end (its prong, and its derivatives).
 struct Interval {
-  double lo, hi;
-  int lo_side, hi_side;
-  // The row's part the prong's cut leaves (1 above the notch's top), and
-  // its derivative by the cut, and which cut (-1: none).
+  const Side* lo;
+  const Side* hi;
+  int lo_prong, hi_prong;
+  // The row's part the prong covers (1 above the notch's top), its
+  // derivative by the end's v, and which prong's end (-1: none).
   double w = 1.0, dw = 0.0;
-  int cut = -1;
+  int end = -1;
 };
 struct Row {
+  ProngRow prong[2];
   Interval part[2];
   int n = 0;
 };
 
-Row RowInk(const double u[4], const double w[2], const double dw[2]) {
-  Row row;
-  // A prong is there where its sides are apart, ahead of its end and cut.
-  const bool left = u[kLeftNotch] > u[kLeftOuter] && (w[0] > 0 || dw[0] != 0);
-  const bool right = u[kRightOuter] > u[kRightNotch] && (w[1] > 0 || dw[1] != 0);
-  if (left && right && u[kLeftNotch] >= u[kRightNotch]) {
-    // Above the notch's top: one region.
-    const int lo = u[kLeftOuter] <= u[kRightNotch] ? kLeftOuter : kRightNotch;
-    const int hi = u[kRightOuter] >= u[kLeftNotch] ? kRightOuter : kLeftNotch;
-    row.part[row.n++] = {u[lo], u[hi], lo, hi};
-    return row;
+void RowInk(Row* row) {
+  const ProngRow& l = row->prong[kLeftProng];
+  const ProngRow& r = row->prong[kRightProng];
+  row->n = 0;
+  if (l.there && r.there && l.notch.u >= r.notch.u) {
+    // Above the notch's top: one region (both prongs whole there).
+    const bool lo_left = l.outer.u <= r.notch.u, hi_right = r.outer.u >= l.notch.u;
+    row->part[row->n++] = {lo_left ? &l.outer : &r.notch, hi_right ? &r.outer : &l.notch, lo_left ? kLeftProng : kRightProng,
+                           hi_right ? kRightProng : kLeftProng};
+    return;
   }
-  if (left) {
-    row.part[row.n++] = {u[kLeftOuter], u[kLeftNotch], kLeftOuter, kLeftNotch, w[0], dw[0], kCutLeft};
-  }
-  if (right) {
-    row.part[row.n++] = {u[kRightNotch], u[kRightOuter], kRightNotch, kRightOuter, w[1], dw[1], kCutRight};
-  }
-  return row;
+  if (l.there) row->part[row->n++] = {&l.outer, &l.notch, kLeftProng, kLeftProng, l.w, l.dw, kLeftProng};
+  if (r.there) row->part[row->n++] = {&r.notch, &r.outer, kRightProng, kRightProng, r.w, r.dw, kRightProng};
 }
 
 // Residuals (pixel - model) and, if `jacobian`, the model's derivatives.
 void Evaluate(const SplitTipFitProblem& p, const Model& m, const Vector& x, std::vector<double>* residual,
               std::vector<Vector>* jacobian) {
-  SplitTipLine sides[4];
-  Sides(x, p.sides, sides);
+  SplitTipProng prongs[2];
+  Prongs(x, prongs);
   const std::size_t nk = m.rows_v.size();
-  // Below where a prong's sides meet it has ended (a curved side's may
-  // part again further on).
-  const double top = SplitTipLinesMeet(p.v0, sides[kLeftNotch], sides[kRightNotch]).v;
-  const double meet[2] = {ProngEnd(p.v0, sides[kLeftOuter], sides[kLeftNotch], -1e30, top).v,
-                          ProngEnd(p.v0, sides[kRightNotch], sides[kRightOuter], -1e30, top).v};
   std::vector<Row> rows(nk);
   for (std::size_t k = 0; k < nk; ++k) {
-    const double xk = m.rows_v[k] - p.v0;
-    const double u[4] = {At(sides[0], xk), At(sides[1], xk), At(sides[2], xk), At(sides[3], xk)};
-    // The row stands for [v - h/2, v + h/2]: a prong's cut takes part of it.
-    double w[2], dw[2];
-    for (int c = 0; c < 2; ++c) {
-      const double f = (m.rows_v[k] + 0.5 * m.h - x[kCutLeft + c]) / m.h;
-      w[c] = std::clamp(f, 0.0, 1.0);
-      dw[c] = f > 0.0 && f < 1.0 ? -1.0 / m.h : 0.0;
-      if (!(m.rows_v[k] >= meet[c])) w[c] = dw[c] = 0.0;
-    }
-    rows[k] = RowInk(u, w, dw);
+    for (int q = 0; q < 2; ++q) rows[k].prong[q] = ProngInRow(prongs[q], kOutward[q], m.rows_v[k], m.h);
+    RowInk(&rows[k]);
   }
   const double su = p.blur_u_mm;
   residual->resize(p.pixels.size());
@@ -136,17 +175,17 @@ void Evaluate(const SplitTipFitProblem& p, const Model& m, const Vector& x, std:
       const double step = x[kStep] + x[kStepSlope] * xk;
       for (int q = 0; q < row.n; ++q) {
         const Interval& in = row.part[q];
-        const double zlo = (in.lo - px.u) / su, zhi = (in.hi - px.u) / su;
+        const double zlo = (in.lo->u - px.u) / su, zhi = (in.hi->u - px.u) / su;
         const double across = Phi(zhi) - Phi(zlo);
         cover += in.w * g * across;
         cover_x += in.w * g * across * xk;
         if (jacobian == nullptr) continue;
-        if (in.cut >= 0) d[in.cut] += in.dw * g * across * step;
+        if (in.end >= 0) d[Index(in.end, kEndV)] += in.dw * g * across * step;
         const double d_hi = in.w * g * step * PhiDensity(zhi) / su, d_lo = -in.w * g * step * PhiDensity(zlo) / su;
-        d[Offset(in.hi_side)] += d_hi;
-        d[Slope(in.hi_side)] += d_hi * xk;
-        d[Offset(in.lo_side)] += d_lo;
-        d[Slope(in.lo_side)] += d_lo * xk;
+        for (int a = 0; a < kProngParameters; ++a) {
+          d[Index(in.hi_prong, a)] += d_hi * in.hi->d[a];
+          d[Index(in.lo_prong, a)] += d_lo * in.lo->d[a];
+        }
       }
     }
     (*residual)[i] = px.value - (x[kBody] + x[kStep] * cover + x[kStepSlope] * cover_x);
@@ -161,20 +200,21 @@ void Evaluate(const SplitTipFitProblem& p, const Model& m, const Vector& x, std:
 
 }  // namespace
 
-Point2 ProngEnd(double v0, const SplitTipLine& left, const SplitTipLine& right, double cut, double v_top) {
-  return TipApex(v0, left.c, right.c, cut, v_top);
+double SplitTipProng::OuterAt(double v, double outward) const {
+  const double x = std::max(0.0, v - end.v);
+  return NotchAt(v) + outward * width * std::pow(x, exponent);
 }
 
-Point2 SplitTipLinesMeet(double v0, const SplitTipLine& a, const SplitTipLine& b) {
-  const double slope = a.c[1] - b.c[1];
+Point2 SplitTipNotchTop(const SplitTipProng& left, const SplitTipProng& right) {
+  const double slope = left.slope - right.slope;
   if (std::abs(slope) < kParallel) return {kNaN, kNaN};
-  const double x = (b.c[0] - a.c[0]) / slope;
-  return {a.c[0] + a.c[1] * x, v0 + x};
+  // left.end.u + left.slope (v - left.end.v) = right.end.u + right.slope (v - right.end.v)
+  const double v = (right.end.u - left.end.u + left.slope * left.end.v - right.slope * right.end.v) / slope;
+  return {left.NotchAt(v), v};
 }
 
 SplitTipFit FitSplitTip(const SplitTipFitProblem& p, const TipFitOptions& o) {
   SplitTipFit out;
-  out.v0 = p.v0;
   out.pixels = static_cast<int>(p.pixels.size());
   if (p.pixels.size() < static_cast<std::size_t>(kPixelsPerParameter * kParameters)) {
     out.failure = "too few pixels around the split tip (" + std::to_string(p.pixels.size()) + ")";
@@ -184,14 +224,14 @@ SplitTipFit FitSplitTip(const SplitTipFitProblem& p, const TipFitOptions& o) {
     out.failure = "no blur";
     return out;
   }
-  if (const std::string why = Geometry(p.v0, p.sides, p.cut); !why.empty()) {
-    out.failure = "the sides to start from: " + why;
-    return out;
-  }
   // The rows, and each pixel's weights on those within the blur's reach.
   Model m;
   const double sv = p.blur_v_mm, reach = o.support_blurs * sv, h = o.row_step_blurs * sv;
   m.h = h;
+  if (const std::string why = Geometry(p.prongs, o, h); !why.empty()) {
+    out.failure = "the prongs to start from: " + why;
+    return out;
+  }
   double v_min = 1e30, v_max = -1e30;
   for (const TipPixel& px : p.pixels) {
     v_min = std::min(v_min, px.v);
@@ -209,8 +249,13 @@ SplitTipFit FitSplitTip(const SplitTipFitProblem& p, const TipFitOptions& o) {
     }
   }
   Vector x = Vector::Zero();
-  for (int s = 0; s < 4; ++s) x[Offset(s)] = p.sides[s].c[0], x[Slope(s)] = p.sides[s].c[1];
-  for (int c = 0; c < 2; ++c) x[kCutLeft + c] = std::max(p.cut[c], v_lo - reach);
+  for (int q = 0; q < 2; ++q) {
+    x[Index(q, kEndU)] = p.prongs[q].end.u;
+    x[Index(q, kEndV)] = p.prongs[q].end.v;
+    x[Index(q, kSlope)] = p.prongs[q].slope;
+    x[Index(q, kWidth)] = p.prongs[q].width;
+    x[Index(q, kExponent)] = p.prongs[q].exponent;
+  }
   // The levels to start from, by least squares with the prongs given.
   std::vector<double> residual;
   std::vector<Vector> jacobian;
@@ -230,65 +275,70 @@ SplitTipFit FitSplitTip(const SplitTipFitProblem& p, const TipFitOptions& o) {
       return out;
     }
   }
-  const double window = v_max - v_min;
   const auto evaluate = [&](const Vector& y, std::vector<double>* r, std::vector<Vector>* j) {
     Evaluate(p, m, y, r, j);
   };
   const auto admissible = [&](const Vector& trial) {
-    SplitTipLine sides[4];
-    Sides(trial, p.sides, sides);
-    const double cuts[2] = {trial[kCutLeft], trial[kCutRight]};
-    return Geometry(p.v0, sides, cuts).empty();
+    SplitTipProng prongs[2];
+    Prongs(trial, prongs);
+    return Geometry(prongs, o, h).empty();
   };
+  // How far the ends and the sides at the window's top moved.
   const auto converged = [&](const Vector& step) {
+    SplitTipProng before[2], after[2];
+    Prongs(x, before);
+    Prongs(x + step, after);
     double moved = 0.0;
-    for (int s = 0; s < 4; ++s) moved = std::max(moved, std::abs(step[Offset(s)]) + std::abs(step[Slope(s)]) * window);
-    moved = std::max({moved, std::abs(step[kCutLeft]), std::abs(step[kCutRight])});
+    for (int q = 0; q < 2; ++q) {
+      moved = std::max({moved, std::abs(after[q].end.u - before[q].end.u), std::abs(after[q].end.v - before[q].end.v),
+                        std::abs(after[q].NotchAt(v_max) - before[q].NotchAt(v_max)),
+                        std::abs(after[q].OuterAt(v_max, kOutward[q]) - before[q].OuterAt(v_max, kOutward[q]))});
+    }
     return moved < o.convergence_mm;
   };
   out.iterations = tip_solver::MinimiseHuberCost<kParameters>(o, evaluate, admissible, converged, &x, &residual, &jacobian);
-  Sides(x, p.sides, out.sides);
-  const auto apices = [&](const Vector& y, Point2* rear, Point2* other) {
-    SplitTipLine s[4];
-    Sides(y, p.sides, s);
-    const double top = SplitTipLinesMeet(p.v0, s[kLeftNotch], s[kRightNotch]).v;
-    const Point2 left = ProngEnd(p.v0, s[kLeftOuter], s[kLeftNotch], y[kCutLeft], top);
-    const Point2 right = ProngEnd(p.v0, s[kRightNotch], s[kRightOuter], y[kCutRight], top);
-    *rear = p.rear_is_left ? left : right;
-    if (other != nullptr) *other = p.rear_is_left ? right : left;
-  };
-  apices(x, &out.rear_apex, &out.other_apex);
-  out.notch_top = SplitTipLinesMeet(p.v0, out.sides[kLeftNotch], out.sides[kRightNotch]);
+  Prongs(x, out.prongs);
+  const int rear = p.rear_is_left ? kLeftProng : kRightProng;
+  out.rear_apex = out.prongs[rear].end;
+  out.other_apex = out.prongs[1 - rear].end;
+  out.notch_top = SplitTipNotchTop(out.prongs[kLeftProng], out.prongs[kRightProng]);
   out.body_level = x[kBody];
   out.step = x[kStep] + x[kStepSlope] * (0.5 * (v_min + v_max) - p.v0);
-  // The rear apex's standard errors through the fit's covariance.
-  const int rear_sides[2] = {p.rear_is_left ? kLeftOuter : kRightNotch, p.rear_is_left ? kLeftNotch : kRightOuter};
-  const int rear_cut = p.rear_is_left ? kCutLeft : kCutRight;
-  std::vector<int> moving;
-  for (int s : rear_sides) moving.insert(moving.end(), {Offset(s), Slope(s), rear_cut});
-  const auto rear_apex = [&](const Vector& y) {
-    Point2 rear;
-    apices(y, &rear, nullptr);
-    return rear;
-  };
-  const tip_solver::ApexUncertainty se =
-      tip_solver::ApexStandardErrors<kParameters>(residual, jacobian, x, p.correlated, moving, rear_apex);
+  // The rear end's standard errors through the fit's covariance: the end
+  // is two of the parameters.
+  const auto rear_end = [&](const Vector& y) { return Point2{y[Index(rear, kEndU)], y[Index(rear, kEndV)]}; };
+  const tip_solver::ApexUncertainty se = tip_solver::ApexStandardErrors<kParameters>(
+      residual, jacobian, x, p.correlated, {Index(rear, kEndU), Index(rear, kEndV)}, rear_end);
   const double sse = se.sse, n = static_cast<double>(residual.size());
   out.apex_se_mm = se.se_v_mm;
   out.apex_u_se_mm = se.se_u_mm;
-  out.misfit = std::sqrt(sse / n) / std::max(kMinScale, p.noise);
+  // The misfit: the residuals where the prongs' edges are (where their
+  // shape shows) against those where the model is flat, inside or out (the
+  // ink's and the paper's unevenness, which no model of uniform ink
+  // explains, and the noise), at least the pixels' noise.
+  double edge_sse = 0, flat_sse = 0;
+  int edge_n = 0, flat_n = 0;
+  for (std::size_t i = 0; i < residual.size(); ++i) {
+    const double cover = jacobian[i][kStep], r2 = residual[i] * residual[i];
+    if (cover > kEdgeCover && cover < 1.0 - kEdgeCover) {
+      edge_sse += r2;
+      ++edge_n;
+    } else if (cover < kFlatCover || cover > 1.0 - kFlatCover) {
+      flat_sse += r2;
+      ++flat_n;
+    }
+  }
+  out.spread = std::max(kMinScale, p.noise);
+  if (flat_n >= kMinZonePixels) out.spread = std::max(out.spread, std::sqrt(flat_sse / flat_n));
+  out.misfit = edge_n >= kMinZonePixels ? std::sqrt(edge_sse / edge_n) / out.spread : kNaN;
   out.sse = sse;
   out.variance = sse / std::max(1.0, n - kParameters);
-  const double cuts[2] = {x[kCutLeft], x[kCutRight]};
-  out.rear_cut = (p.rear_is_left ? cuts[0] : cuts[1]) >= out.rear_apex.v;
-  out.cut[0] = cuts[0];
-  out.cut[1] = cuts[1];
-  const std::string geometry = Geometry(p.v0, out.sides, cuts);
-  out.ok = geometry.empty() && std::isfinite(out.apex_se_mm) && std::isfinite(out.rear_apex.v) && out.step < 0;
+  const std::string geometry = Geometry(out.prongs, o, h);
+  out.ok = geometry.empty() && std::isfinite(out.apex_se_mm) && out.step < 0;
   if (!out.ok) {
-    out.failure = !geometry.empty()            ? "the fitted sides: " + geometry
+    out.failure = !geometry.empty()            ? "the fitted prongs: " + geometry
                   : !(out.step < 0)            ? "the prongs are not darker"
-                                               : "the apex's standard error is not finite";
+                                               : "the end's standard error is not finite";
   }
   return out;
 }

@@ -58,6 +58,11 @@ constexpr double kProngTopClearanceBlurs = 2.0;
 // sides the notch's top is seen against (further on they may bend away
 // from the quadratics the model has).
 constexpr double kSplitTopReachBlurs = 3.0;
+// The whole split tip's prongs are fitted from a nearly sharp end's
+// exponent (inside the bound of a wedge's, 1, where a step may go either
+// way) and a rounded end's, and the fit that explains the pixels best is
+// taken: the exponent's cost need not have one minimum.
+constexpr double kProngStartExponents[] = {0.9, 0.5};
 
 }  // namespace
 
@@ -509,34 +514,31 @@ cv::Mat OtherProngMask(const Patch& p, const Blur& blur, const DwellPosition& dw
 }
 
 // `cut.rear` (the rear prong's end at index `rear`) with its rounded end
-// given way to `apex` and the sides `inner` and `outer` (u = c[0] + c[1] x
-// + c[2] x^2, x = v - the traced end's v), about one point per patch
-// pixel, up to where the sides' traced points were taken from
-// (`v_side_hi`), rejoined with the other prong (empty where that fails).
+// given way to `apex` and the sides `inner` and `outer` (u as functions of
+// v, frame mm), about one point per patch pixel, up to where the sides'
+// traced points were taken from (`v_side_hi`), rejoined with the other
+// prong (empty where that fails).
+template <typename Inner, typename Outer>
 std::vector<Point2> SharpenRearEnd(const Patch& p, const TipOptions& o, double sigma_mm, const TipProngs& prongs,
-                                   const ProngCut& cut, std::size_t rear, const double* inner, const double* outer,
+                                   const ProngCut& cut, std::size_t rear, const Inner& inner, const Outer& outer,
                                    const Point2& apex, double v_side_hi) {
   const std::vector<Point2>& run = cut.rear;
   const std::size_t n = run.size();
   const Point2 tip = prongs.rear;
-  const auto side_at = [&](const double* c, double v) {
-    const double x = v - tip.v;
-    return c[0] + c[1] * x + c[2] * x * x;
-  };
   const double v_round = std::min(tip.v + o.rounding_blurs * sigma_mm, v_side_hi);
   std::size_t k_minus = 0, k_plus = 0;
   while (k_minus + 1 < n / 2 && run[(rear + n - k_minus - 1) % n].v < v_round) ++k_minus;
   while (k_plus + 1 < n / 2 && run[(rear + k_plus + 1) % n].v < v_round) ++k_plus;
-  const double* minus_side = prongs.way < 0 ? inner : outer;
-  const double* plus_side = prongs.way < 0 ? outer : inner;
+  const auto minus_side = [&](double v) { return prongs.way < 0 ? inner(v) : outer(v); };
+  const auto plus_side = [&](double v) { return prongs.way < 0 ? outer(v) : inner(v); };
   std::vector<Point2> sharp;
   const std::size_t kept = n - (k_minus + k_plus + 1);
   for (std::size_t k = 0; k < kept; ++k) sharp.push_back(run[(rear + k_plus + 1 + k) % n]);
   const double step = 1.0 / p.s;
-  for (double v = sharp.back().v - step; v > apex.v; v -= step) sharp.push_back({side_at(minus_side, v), v});
+  for (double v = sharp.back().v - step; v > apex.v; v -= step) sharp.push_back({minus_side(v), v});
   sharp.push_back(apex);
   const double v_back = sharp.front().v;
-  for (double v = apex.v + step; v < v_back; v += step) sharp.push_back({side_at(plus_side, v), v});
+  for (double v = apex.v + step; v < v_back; v += step) sharp.push_back({plus_side(v), v});
   return RejoinOtherProng(sharp, cut);
 }
 
@@ -638,7 +640,14 @@ std::vector<Point2> ModelRearProng(const Patch& p, const StrokeBody& stroke_body
   estimate->misfit = fit.misfit;
   const double* inner = inner_is_left ? fit.left : fit.right;
   const double* outer = inner_is_left ? fit.right : fit.left;
-  std::vector<Point2> rejoined = SharpenRearEnd(p, o, sigma_mm, prongs, cut, rear, inner, outer, fit.apex, v_side_hi);
+  const auto quadratic = [&](const double* c) {
+    return [c, &tip](double v) {
+      const double x = v - tip.v;
+      return c[0] + c[1] * x + c[2] * x * x;
+    };
+  };
+  std::vector<Point2> rejoined =
+      SharpenRearEnd(p, o, sigma_mm, prongs, cut, rear, quadratic(inner), quadratic(outer), fit.apex, v_side_hi);
   if (rejoined.empty()) {
     *estimate = TipEstimate();
     estimate->failure = "the notch's top given way to the rear prong's end";
@@ -660,10 +669,10 @@ std::vector<Point2> ModelSplitTip(const Patch& p, const StrokeBody& stroke_body,
     estimate->failure = "the split tip's prongs are not on its outline";
     return {};
   }
-  // The sides to start from, each a line through its prong's traced end:
-  // the notch's sides through the notch's top, the outer sides through the
-  // outline's point where it comes level with the notch's top walking
-  // away from the notch.
+  // The prongs to start from: each ending at its traced end, its side of
+  // the notch the line to the notch's top, its width reaching the
+  // outline's point where it comes level with the notch's top walking away
+  // from the notch.
   const Point2 top = outline[prongs.notch_index];
   const auto level_with_top = [&](std::size_t from, int way) {
     for (std::size_t k = 1; k < n; ++k) {
@@ -675,100 +684,73 @@ std::vector<Point2> ModelSplitTip(const Patch& p, const StrokeBody& stroke_body,
   const Point2 other = prongs.other;
   const Point2 rear_outer = level_with_top(prongs.rear_index, -prongs.way);
   const Point2 other_outer = level_with_top(prongs.other_index, prongs.way);
-  const auto through = [&](const Point2& a, const Point2& b) {
-    SplitTipLine line;
-    line.c[1] = (b.u - a.u) / (b.v - a.v);
-    line.c[0] = a.u + line.c[1] * (tip.v - a.v);
-    return line;
-  };
-  if (!(top.v > other.v && rear_outer.v > tip.v && other_outer.v > other.v)) {
+  if (!(top.v > other.v && top.v > tip.v && rear_outer.v > tip.v && other_outer.v > other.v)) {
     estimate->failure = "the split tip's traced sides do not rise from its prongs' ends";
     return {};
   }
   const bool rear_is_left = tip.u < other.u;
+  const auto start_prong = [&](const Point2& end, const Point2& outer, double exponent) {
+    SplitTipProng prong;
+    prong.end = end;
+    prong.slope = (top.u - end.u) / (top.v - end.v);
+    prong.exponent = exponent;
+    prong.width = std::abs(outer.u - prong.NotchAt(outer.v)) / std::pow(outer.v - end.v, exponent);
+    return prong;
+  };
   SplitTipFitProblem problem;
   problem.v0 = tip.v;
   problem.rear_is_left = rear_is_left;
-  // The outer sides' curvature (and where the fit starts them) from the
-  // traced outline beyond the rounded end, over the sides' span beyond the
-  // window (as the tip's own model fits them): a quadratic u(v), where
-  // enough points (else the line).
-  const double v_hi = top.v + kSplitTopReachBlurs * sigma_mm;
-  const auto outer_side = [&](std::size_t from, int way, const Point2& end, const Point2& level) {
-    SplitTipLine side = through(end, level);
-    cv::Matx33d a = cv::Matx33d::zeros();
-    cv::Vec3d b(0, 0, 0);
-    int used = 0;
-    const double lo = end.v + o.rounding_blurs * sigma_mm, hi = std::max(lo, v_hi) + o.sides_span_mm;
-    for (std::size_t k = 1; k < n; ++k) {
-      const Point2& q = outline[(way > 0 ? from + k : from + n - k) % n];
-      if (q.v > hi) break;
-      if (q.v < lo) continue;
-      const double x = q.v - tip.v;
-      const cv::Vec3d f(1, x, x * x);
-      a += f * f.t();
-      b += f * q.u;
-      ++used;
-    }
-    if (used >= kMinSidePoints && cv::determinant(a) > kMinDeterminant) {
-      const cv::Vec3d c = a.solve(b, cv::DECOMP_CHOLESKY);
-      side = {{c[0], c[1], c[2]}};
-    }
-    return side;
-  };
-  const SplitTipLine rear_lines[2] = {outer_side(prongs.rear_index, -prongs.way, tip, rear_outer), through(tip, top)};
-  const SplitTipLine other_lines[2] = {through(other, top), outer_side(prongs.other_index, prongs.way, other, other_outer)};
-  problem.sides[kLeftOuter] = rear_is_left ? rear_lines[0] : other_lines[1];
-  problem.sides[kLeftNotch] = rear_is_left ? rear_lines[1] : other_lines[0];
-  problem.sides[kRightNotch] = rear_is_left ? other_lines[0] : rear_lines[1];
-  problem.sides[kRightOuter] = rear_is_left ? other_lines[1] : rear_lines[0];
   problem.blur_u_mm = su;
   problem.blur_v_mm = sv;
   problem.noise = levels.pixel_noise;
   problem.correlated = std::max(1.0, 2.0 * std::numbers::pi * blur.u_px * blur.v_px);
+  const int rear = rear_is_left ? kLeftProng : kRightProng;
   // The pixels: from below the rear end to beyond the notch's top (where
   // the prongs' union is one region between the outer sides), between the
   // outer sides widened as the tip's window is, clear of the body.
   const double v_lo = WindowBottom(o, tip.v, sigma_mm);
+  const double v_hi = top.v + kSplitTopReachBlurs * sigma_mm;
   const double widen = WindowWidening(o, su);
-  const auto at = [&](const SplitTipLine& l, double v) {
-    const double x = v - tip.v;
-    return l.c[0] + l.c[1] * x + l.c[2] * x * x;
-  };
-  const double u_lo = std::min(at(problem.sides[kLeftOuter], v_lo), at(problem.sides[kLeftOuter], v_hi)) - widen;
-  const double u_hi = std::max(at(problem.sides[kRightOuter], v_lo), at(problem.sides[kRightOuter], v_hi)) + widen;
-  ForWindowPixels(p, stroke_body, blur, dwell, o, u_lo, u_hi, v_lo, v_hi, cv::Mat(), [&](int r, int c) {
-    problem.pixels.push_back({p.U(c) - dwell.u_origin_mm, p.V(r) - dwell.v_mm, p.r.at<float>(r, c)});
-  });
-  // Sharp prongs first; blunt ends (cut at the traced ends) where the
-  // pixels tell them from wedges, as for the tip's own model.
-  SplitTipFit fit = FitSplitTip(problem, o.fit);
-  problem.cut[rear_is_left ? 0 : 1] = tip.v;
-  problem.cut[rear_is_left ? 1 : 0] = other.v;
-  SplitTipFit cut_fit = FitSplitTip(problem, o.fit);
-  if (cut_fit.ok && (!fit.ok || fit.sse - cut_fit.sse > o.apex_variances * problem.correlated * cut_fit.variance)) {
-    fit = std::move(cut_fit);
+  {
+    const SplitTipProng rear_prong = start_prong(tip, rear_outer, 1.0), other_prong = start_prong(other, other_outer, 1.0);
+    const SplitTipProng& left = rear_is_left ? rear_prong : other_prong;
+    const SplitTipProng& right = rear_is_left ? other_prong : rear_prong;
+    const double u_lo = std::min(left.end.u, left.OuterAt(v_hi, -1.0)) - widen;
+    const double u_hi = std::max(right.end.u, right.OuterAt(v_hi, 1.0)) + widen;
+    ForWindowPixels(p, stroke_body, blur, dwell, o, u_lo, u_hi, v_lo, v_hi, cv::Mat(), [&](int r, int c) {
+      problem.pixels.push_back({p.U(c) - dwell.u_origin_mm, p.V(r) - dwell.v_mm, p.r.at<float>(r, c)});
+    });
+  }
+  // From each start, the fit that explains the pixels best.
+  SplitTipFit fit;
+  for (const double exponent : kProngStartExponents) {
+    problem.prongs[rear] = start_prong(tip, rear_outer, exponent);
+    problem.prongs[1 - rear] = start_prong(other, other_outer, exponent);
+    SplitTipFit tried = FitSplitTip(problem, o.fit);
+    if (tried.ok && (!fit.ok || tried.sse < fit.sse)) fit = std::move(tried);
+    if (!fit.ok && fit.failure.empty()) fit.failure = tried.failure;
   }
   if (!fit.ok) {
     estimate->failure = "the split tip's pixels: " + fit.failure;
     return {};
   }
-  // The blur rounds the end by a few sigmas at most: an apex further from
-  // the traced end is no end of this prong.
+  // The blur rounds the end by a few sigmas at most: an end further from
+  // the traced one is no end of this prong.
   const double moved = std::hypot(fit.rear_apex.u - tip.u, fit.rear_apex.v - tip.v);
   if (!(moved <= o.rows_below_blurs * sigma_mm + o.rows_below_mm)) {
-    estimate->failure = "the split tip's fitted rear apex lies " + Figure(moved) + " mm from its traced end";
+    estimate->failure = "the split tip's fitted rear end lies " + Figure(moved) + " mm from its traced end";
     return {};
   }
   estimate->fitted = true;
   estimate->point = true;
   estimate->se_mm = std::hypot(fit.apex_se_mm, fit.apex_u_se_mm);
   estimate->misfit = fit.misfit;
-  const SplitTipLine& inner = fit.sides[rear_is_left ? kLeftNotch : kRightNotch];
-  const SplitTipLine& outer = fit.sides[rear_is_left ? kLeftOuter : kRightOuter];
-  std::vector<Point2> rejoined =
-      SharpenRearEnd(p, o, sigma_mm, prongs, cut, static_cast<std::size_t>(rear_at - run.begin()), inner.c, outer.c,
-                     fit.rear_apex, top.v - sigma_mm);
+  const SplitTipProng& prong = fit.prongs[rear];
+  const double outward = rear_is_left ? -1.0 : 1.0;
+  std::vector<Point2> rejoined = SharpenRearEnd(
+      p, o, sigma_mm, prongs, cut, static_cast<std::size_t>(rear_at - run.begin()),
+      [&](double v) { return prong.NotchAt(v); }, [&](double v) { return prong.OuterAt(v, outward); }, fit.rear_apex,
+      top.v - sigma_mm);
   if (rejoined.empty()) {
     *estimate = TipEstimate();
     estimate->failure = "the notch's top given way to the rear prong's end";
@@ -830,8 +812,8 @@ FootprintShape ShapeFootprint(const Patch& p, const StrokeBody& body, const Body
   // tip for the vertices (either end will do): the whole back's model.
   const bool prongs_apart = prongs.split && !out.prongs_ambiguous && prongs.apart_mm > prong_options.ambiguous_apart_mm;
   const ProngCut cut = prongs_apart ? CutOffOtherProng(outline, prongs) : ProngCut();
+  TipEstimate prong_tip;
   if (cut.ok) {
-    TipEstimate prong_tip;
     std::vector<Point2> modelled = ModelRearProng(p, body, blur, levels, dwell, prongs, cut, options, &prong_tip);
     if (!modelled.empty() && prong_tip.se_mm <= options.tip.max_apex_se_mm &&
         prong_tip.misfit <= options.verdict.max_misfit) {
@@ -842,7 +824,7 @@ FootprintShape ShapeFootprint(const Patch& p, const StrokeBody& body, const Body
       // The notch too shallow for the rear prong's wedge alone (the other
       // prong's ink blurred across it): the whole split tip's model.
       modelled = ModelSplitTip(p, body, blur, levels, dwell, outline, prongs, cut, options, &prong_tip);
-          if (!modelled.empty() && prong_tip.se_mm <= options.tip.max_apex_se_mm &&
+      if (!modelled.empty() && prong_tip.se_mm <= options.tip.max_apex_se_mm &&
           prong_tip.misfit <= options.tip.split_tip_max_misfit) {
         out.outline = std::move(modelled);
         out.rear_prong_modelled = out.split_tip_modelled = true;
@@ -851,6 +833,17 @@ FootprintShape ShapeFootprint(const Patch& p, const StrokeBody& body, const Body
     }
   }
   if (!out.rear_prong_modelled) out.outline = ModelTip(p, body, blur, levels, dwell, outline, options, flags, &tip);
+  // Prongs told apart, further apart than a vertex's tolerance, whose
+  // rear end neither prong model placed: the whole back's tip is no model
+  // of a split tip (it may lie in the notch, or at the other prong's end).
+  if (cut.ok && !out.rear_prong_modelled) {
+    flags->Raise(kFlagIrregularOutline, "a split tip whose prongs' ends lie " + Figure(prongs.apart_mm) +
+                                            " mm apart, its rear end placed by no model of its prongs (" +
+                                            (prong_tip.failure.empty() ? "the whole split tip's model places it to " + Figure(prong_tip.se_mm) +
+                                                                                 " mm, misfit " + Figure(prong_tip.misfit)
+                                                                           : prong_tip.failure) +
+                                            "): vertex 1 the whole back's tip");
+  }
   out.tip_se_mm = tip.se_mm;
   out.tip_misfit = tip.misfit;
   out.tip_is_point = tip.point;

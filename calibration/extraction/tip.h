@@ -104,12 +104,13 @@ std::vector<Point2> ModelRearProng(const Patch& patch, const StrokeBody& body, c
                                    const ExtractionOptions& options, TipEstimate* estimate);
 
 // A split tip's rear prong's end (vertex 1) from the whole split tip's
-// pixels: both prongs and the notch as the union of two blurred wedges
-// (split_tip_fit.h), for a notch too shallow for the rear prong's wedge
-// alone (the other prong's ink blurred across it). Lines through each
-// prong's traced end and the notch's top (the notch's sides) or the
-// outline where it comes level with the notch's top (the outer sides) are
-// where the fit starts; the pixels reach from below the rear end to a few
+// pixels: both prongs and the notch as the union of two blurred prongs
+// whose bluntness is fitted (split_tip_fit.h), for a notch too shallow for
+// the rear prong's wedge alone (the other prong's ink blurred across it).
+// Each prong starts at its traced end, its side of the notch the line to
+// the notch's top, its width reaching the outline where it comes level
+// with the notch's top, from a nearly sharp end and from a rounded one
+// (the better fit taken); the pixels reach from below the rear end to a few
 // blurs beyond the notch's top, clear of the body. Returns `cut.rear`
 // rejoined with the other prong, its rounded end given way to the rear
 // apex, or empty where the pixels do not place it (`estimate`'s failure
@@ -172,9 +173,10 @@ struct FootprintShape {
 // whose prongs' ends are told apart: vertex 1 the rear prong's own wedge's
 // apex (ModelRearProng) where that wedge explains its pixels (misfit within
 // RefinementVerdictOptions::max_misfit) and places it within
-// max_apex_se_mm; else the whole split tip's rear apex (ModelSplitTip)
-// where its two wedges explain the pixels and place it alike; else the tip
-// model of the whole back, as before.
+// max_apex_se_mm; else the whole split tip's rear end (ModelSplitTip)
+// where its two prongs explain the pixels and place it alike; else the tip
+// model of the whole back, flagged irregular_outline (no model of the split
+// tip placed vertex 1).
 FootprintShape ShapeFootprint(const Patch& patch, const StrokeBody& body, const BodySides& sides, const Blur& blur,
                               const Levels& levels, const DwellPosition& dwell, const std::vector<Point2>& outline,
                               const ExtractionOptions& options, FlagCollector* flags);

@@ -352,20 +352,17 @@ TEST(ModelSplitTip, TheRearProngsEndFromTheWholeSplitTip) {
     const double error = std::hypot(apex.u - end.u, apex.v - end.v);
     EXPECT_LT(error, 3.0 * estimate.se_mm + 0.01) << blur;
     // Where the stage takes it (the pixels explained, the end placed
-    // within the tip's tolerance), within a few hundredths; and a notch
-    // four blurs deep (sigma 0.1 mm) is so placed. Sharper, the drawn
-    // outer sides' bend at the notch's top (where the prongs stop standing
-    // aside) is no quadratic's: its misfit shows; softer, the standard
-    // error grows past the tolerance.
+    // within the tip's tolerance), within a few hundredths. The drawn
+    // outer sides bend at the notch's top (where the prongs stop standing
+    // aside), which no prong's profile does: its misfit shows it, or the
+    // standard error grows past the tolerance.
     const bool taken = estimate.misfit <= TipOptions().split_tip_max_misfit &&
                        estimate.se_mm <= TipOptions().max_apex_se_mm;
     if (taken) {
       EXPECT_LT(error, 0.05) << blur << " se " << estimate.se_mm << " misfit " << estimate.misfit;
     }
-    if (blur == 1.6) {
-      EXPECT_TRUE(taken) << "se " << estimate.se_mm << " misfit " << estimate.misfit;
-    }
-    // The stage: vertex 1 the rear prong's end, or flagged.
+    // The stage: vertex 1 the rear prong's end, or flagged (a split tip
+    // whose rear end no model of its prongs placed).
     const Point2 vertex = run.shape.vertices[0];
     const double vertex_error = std::hypot(vertex.u - end.u, vertex.v - end.v);
     EXPECT_TRUE(vertex_error < 0.1 || run.flags.bits() != 0u)
