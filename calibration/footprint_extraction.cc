@@ -175,14 +175,17 @@ FootprintExtraction ExtractOne(const cv::Mat& image, const SheetHomography& h, c
   const BackRays rays = FindBackAlongRays(patch, body, sides, blur, levels, dwell, o.rays);
   FootprintRegion joined = region;
   JoinBack(rays, body, &joined);
-  FootprintExtraction uncut = FinishFootprint(patch, body, sides, blur, levels, dwell, joined, o, flags, e, timing);
+  // The body's sides again clear of the footprint, the blur now known: the
+  // outline's outer step where the footprint's back runs beside them.
+  const BodySides beside = RefitBodySides(patch, sides, blur, joined.region, o.body);
+  FootprintExtraction uncut = FinishFootprint(patch, body, beside, blur, levels, dwell, joined, o, flags, e, timing);
   if (uncut.found) return uncut;
   // Refused: where the dark region ran on behind the back the rays found
   // (dark, uneven body behind a faded tip), the footprint ahead of that
   // back, flagged.
   FlagCollector cut_flags = flags;
   if (!CutAtBack(rays, body, patch, uncut.why, &region, &cut_flags)) return uncut;
-  FootprintExtraction cut = FinishFootprint(patch, body, sides, blur, levels, dwell, region, o, cut_flags, e, timing);
+  FootprintExtraction cut = FinishFootprint(patch, body, beside, blur, levels, dwell, region, o, cut_flags, e, timing);
   return cut.found ? cut : uncut;
 }
 
