@@ -249,20 +249,14 @@ BodySides FindBodySides(const Patch& p, const StrokeBody& stroke_body, const Pla
   out.u_path_mm = p.U(UpperMedian(full_centres));
   // The body's straight sides over its full-pressure part, extended to the
   // footprint.
-  cv::Matx22d a = cv::Matx22d::zeros();
-  cv::Vec2d bl(0, 0), br(0, 0);
+  std::vector<double> rows, lefts, rights;
   for (const auto& [row, left, right] : out.edges) {
     if (!AtFullWidth(right - left, full_width, o)) continue;
-    const cv::Vec2d f(1.0, row);
-    a += f * f.t();
-    bl += f * left;
-    br += f * right;
+    rows.push_back(row);
+    lefts.push_back(left);
+    rights.push_back(right);
   }
-  cv::Vec2d cl, cr;
-  if (cv::solve(a, bl, cl, cv::DECOMP_CHOLESKY) && cv::solve(a, br, cr, cv::DECOMP_CHOLESKY)) {
-    out.left = {cl[0], cl[1]};
-    out.right = {cr[0], cr[1]};
-  } else {
+  if (!FitSideLine(rows, lefts, &out.left) || !FitSideLine(rows, rights, &out.right)) {
     flags->Missing(kFlagIrregularOutline, "the stroke body's sides are not straight lines");
   }
   return out;
