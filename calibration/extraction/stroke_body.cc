@@ -313,10 +313,10 @@ BodySides RefitBodySides(const Patch& p, const BodySides& sides, const Blur& blu
       cols[side].push_back(refit);
     }
   }
-  // A side keeps its line unless the refitted rows are as many and span
-  // as much of the stroke as the rows its line was fitted to (a slope
-  // from a short stretch, extrapolated to the footprint, is worse than
-  // the lean it would remove).
+  // A side keeps its line unless at least min_side_rows rows were
+  // refitted and they span at least kMinRefitSpan of the stretch its line
+  // was fitted to (a slope from a short stretch, extrapolated to the
+  // footprint, is worse than the lean it would remove).
   double first = kNaN, last = kNaN;
   for (const SideEdge& e : sides.edges) {
     if (!AtFullWidth(e.right - e.left, sides.full_width_px, o)) continue;
