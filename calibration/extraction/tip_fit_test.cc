@@ -121,12 +121,6 @@ TEST(FitTip, ASplitTipIsNotGivenSilently) {
     if (run.flags.missing()) continue;
     const double error = std::hypot(run.shape.vertices[0].u - TrueApex(d, run).u,
                                     run.shape.vertices[0].v - TrueApex(d, run).v);
-    // Not the narrower notch (2.4 blurs at the apex): on the body's sides
-    // refitted clear of the footprint (RefitBodySides) vertex 1 goes out
-    // 0.34 mm off unflagged, the wedge's fit placing it to 0.026 mm with a
-    // misfit of 1.54. The flat back's check had caught it only while the
-    // sides leaned in. A known gap: no check yet reads a tip's misfit.
-    if (gap < 0.5) continue;
     EXPECT_TRUE(error < 0.3 || run.flags.bits() != 0u) << gap << ": " << error;
   }
 }

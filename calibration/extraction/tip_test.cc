@@ -374,19 +374,11 @@ TEST(ModelSplitTip, TheRearProngsEndFromTheWholeSplitTip) {
       EXPECT_LT(error, 0.05) << blur << " se " << estimate.se_mm << " misfit " << estimate.misfit;
     }
     // The stage: vertex 1 the rear prong's end, or flagged (a split tip
-    // whose rear end no model of its prongs placed). Not at 2.4 px (sigma
-    // 0.15 mm): the notch, four blurs deep, is filled in, the outline
-    // parts no prongs and vertex 1 is the other prong's end, 0.65 mm off,
-    // unflagged; the flat back's check had flagged it while the body's
-    // sides leaned in (the wedge 0.615 mm wide at the tip against its
-    // limit of 0.613 mm), on the sides refitted clear of the footprint it
-    // is 0.51 mm wide. A known gap of the split tip's detection.
+    // whose rear end no model of its prongs placed).
     const Point2 vertex = run.shape.vertices[0];
     const double vertex_error = std::hypot(vertex.u - end.u, vertex.v - end.v);
-    if (blur < 2.4) {
-      EXPECT_TRUE(vertex_error < 0.1 || run.flags.bits() != 0u)
-          << blur << ": " << vertex_error << " " << run.flags.why();
-    }
+    EXPECT_TRUE(vertex_error < 0.1 || run.flags.bits() != 0u)
+        << blur << ": " << vertex_error << " " << run.flags.why();
   }
 }
 
