@@ -56,11 +56,6 @@ void BodyOptions::Check() const {
   Positive(blur_start_px, "body.blur_start_px");
   Positive(max_blur_mm, "body.max_blur_mm");
   AtLeast(min_blur_fits, 1, "body.min_blur_fits");
-  Positive(refit_reach_blurs, "body.refit_reach_blurs");
-  Positive(refit_search_blurs, "body.refit_search_blurs");
-  NonNegative(refit_clear_blurs, "body.refit_clear_blurs");
-  Positive(refit_min_inside_blurs, "body.refit_min_inside_blurs");
-  Require(refit_min_inside_blurs < refit_reach_blurs, "body.refit_min_inside_blurs", "below body.refit_reach_blurs");
 }
 
 void ReferenceOptions::Check() const {

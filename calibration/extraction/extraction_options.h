@@ -91,17 +91,6 @@ struct BodyOptions {
   double blur_start_px = 1.5;
   double max_blur_mm = 0.5;
   int min_blur_fits = 4;
-  // RefitBodySides: each row's window reaches max(side_level_depth_mm,
-  // refit_reach_blurs x the blur) either side of its edge (both levels
-  // shown), its edge searched within refit_search_blurs blurs of the
-  // half-way crossing; inside, the window stops refit_clear_blurs blurs
-  // short of the footprint's darker ink (its step's blur no longer reaches
-  // the samples), and a row whose window keeps less than
-  // refit_min_inside_blurs blurs of body is left out.
-  double refit_reach_blurs = 4.0;
-  double refit_search_blurs = 2.0;
-  double refit_clear_blurs = 3.0;
-  double refit_min_inside_blurs = 1.5;
 
   void Check() const;
 };

@@ -7,7 +7,6 @@
 #include "calibration/extraction/checks.h"
 #include "calibration/extraction/footprint_refinement.h"
 #include "calibration/extraction/outline.h"
-#include "calibration/extraction/stroke_body.h"
 #include "calibration/extraction/tip.h"
 
 namespace brushlab::extraction {
@@ -116,18 +115,15 @@ FootprintExtraction FinishFromRegion(const Patch& patch, const StrokeBody& body,
                                      const FlagCollector& flags, const FootprintExtraction& e, FinishTiming* timing) {
   FootprintRegion joined = region;
   JoinBack(rays, body, &joined);
-  // The body's sides again clear of the footprint, the blur now known: the
-  // outline's outer step where the footprint's back runs beside them.
-  const BodySides beside = RefitBodySides(patch, sides, blur, joined.region, o.body);
   FootprintExtraction uncut =
-      FinishFootprint(patch, body, beside, blur, levels, dwell, joined, o, flags, FlagCollector(), e, timing);
+      FinishFootprint(patch, body, sides, blur, levels, dwell, joined, o, flags, FlagCollector(), e, timing);
   if (uncut.found) return uncut;
   // Refused: where the dark region ran on behind the back the rays found
   // (dark, uneven body behind a faded tip), the footprint ahead of that
   // back, its cut a doubt.
   FlagCollector cut_doubt;
   if (!CutAtBack(rays, body, patch, uncut.why, &region, &cut_doubt)) return uncut;
-  FootprintExtraction cut = FinishFootprint(patch, body, beside, blur, levels, dwell, region, o, flags, cut_doubt, e, timing);
+  FootprintExtraction cut = FinishFootprint(patch, body, sides, blur, levels, dwell, region, o, flags, cut_doubt, e, timing);
   return cut.found ? cut : uncut;
 }
 

@@ -43,8 +43,7 @@ FootprintExtraction FinishFootprint(const Patch& patch, const StrokeBody& body, 
 
 // The footprint from the dark region and the back the rays found: joined,
 // or where that is refused, cut at the back (a doubt FinishFootprint's
-// refinement may answer); the body's sides refitted clear of the joined
-// region (RefitBodySides) for the outline and the checks.
+// refinement may answer).
 FootprintExtraction FinishFromRegion(const Patch& patch, const StrokeBody& body, const BodySides& sides,
                                      const Blur& blur, const Levels& levels, const DwellPosition& dwell,
                                      FootprintRegion region, const BackRays& rays, const ExtractionOptions& o,

@@ -26,67 +26,9 @@ constexpr float kAboveAnyReflectance = 10;
 constexpr double kPaper = 1.0;
 // The blur fit's samples are patch pixels, 1 px apart.
 constexpr double kBlurSampleStepPx = 1.0;
-// RefitBodySides: a side's refitted rows span at least this fraction of
-// its first rows' stretch (the footprint's back beside the body leaves out
-// the rows nearest it; the rest of the full-pressure part stays).
-constexpr double kMinRefitSpan = 0.5;
 
 bool AtFullWidth(double width, double full_width, const BodyOptions& o) {
   return std::abs(width - full_width) < o.full_width_tolerance * full_width + o.full_width_tolerance_px;
-}
-
-// col = at0 + slope * row by least squares through (rows[i], cols[i]);
-// false if the rows do not determine it.
-bool FitSideLine(const std::vector<double>& rows, const std::vector<double>& cols, SideLine* line) {
-  cv::Matx22d a = cv::Matx22d::zeros();
-  cv::Vec2d b(0, 0);
-  for (std::size_t i = 0; i < rows.size(); ++i) {
-    const cv::Vec2d f(1.0, rows[i]);
-    a += f * f.t();
-    b += f * cols[i];
-  }
-  cv::Vec2d c;
-  if (!cv::solve(a, b, c, cv::DECOMP_CHOLESKY)) return false;
-  *line = {c[0], c[1]};
-  return true;
-}
-
-// RefitBodySides' edge on one row: `edge` the half-way crossing (column),
-// `outward` +1 for the right side, -1 for the left. NaN if the window keeps
-// too little body or the step does not fit.
-double RefitRowEdge(const Patch& p, int row, double edge, int outward, double blur_px, const cv::Mat& footprint,
-                    const BodyOptions& o) {
-  const float* r = p.r.ptr<float>(row);
-  const std::uint8_t* inside_footprint = footprint.ptr<std::uint8_t>(row);
-  const int n = p.r.cols;
-  const double reach = std::max(o.side_level_depth_mm * p.s, o.refit_reach_blurs * blur_px);
-  const int c0 = static_cast<int>(std::lround(edge));
-  const int out_n = static_cast<int>(std::ceil(reach));
-  // Inwards, up to the reach or until refit_clear_blurs short of the
-  // footprint's ink.
-  int in_n = 0;
-  const int clear = static_cast<int>(std::ceil(o.refit_clear_blurs * blur_px));
-  for (int k = 1; k <= out_n + clear; ++k) {
-    const int c = c0 - outward * k;
-    if (c < 0 || c >= n) break;
-    if (inside_footprint[c]) {
-      in_n = std::min(in_n, k - clear);
-      break;
-    }
-    if (k <= out_n) in_n = k;
-  }
-  if (!(in_n >= o.refit_min_inside_blurs * blur_px)) return kNaN;
-  std::vector<double> y;
-  for (int k = -in_n; k <= out_n; ++k) {
-    const int c = c0 + outward * k;
-    if (c < 0 || c >= n) return kNaN;
-    y.push_back(r[c]);
-  }
-  const double start = outward * (edge - c0);
-  const double search = o.refit_search_blurs * blur_px;
-  const EdgeFit f = FitEdgeProfile(y, -in_n, 1.0, blur_px, kNaN, start - search, start + search);
-  if (!f.ok || !(f.beyond > f.inside)) return kNaN;
-  return c0 + outward * f.edge;
 }
 
 }  // namespace
@@ -249,14 +191,20 @@ BodySides FindBodySides(const Patch& p, const StrokeBody& stroke_body, const Pla
   out.u_path_mm = p.U(UpperMedian(full_centres));
   // The body's straight sides over its full-pressure part, extended to the
   // footprint.
-  std::vector<double> rows, lefts, rights;
+  cv::Matx22d a = cv::Matx22d::zeros();
+  cv::Vec2d bl(0, 0), br(0, 0);
   for (const auto& [row, left, right] : out.edges) {
     if (!AtFullWidth(right - left, full_width, o)) continue;
-    rows.push_back(row);
-    lefts.push_back(left);
-    rights.push_back(right);
+    const cv::Vec2d f(1.0, row);
+    a += f * f.t();
+    bl += f * left;
+    br += f * right;
   }
-  if (!FitSideLine(rows, lefts, &out.left) || !FitSideLine(rows, rights, &out.right)) {
+  cv::Vec2d cl, cr;
+  if (cv::solve(a, bl, cl, cv::DECOMP_CHOLESKY) && cv::solve(a, br, cr, cv::DECOMP_CHOLESKY)) {
+    out.left = {cl[0], cl[1]};
+    out.right = {cr[0], cr[1]};
+  } else {
     flags->Missing(kFlagIrregularOutline, "the stroke body's sides are not straight lines");
   }
   return out;
@@ -293,44 +241,6 @@ Blur MeasureBlur(const Patch& p, const BodySides& sides, const BodyOptions& o, F
   out.v_px = out.photo_px * p.BlurScale(0.0, 1.0);
   out.u_px = out.photo_px * p.BlurScale(1.0, 0.0);
   out.max_px = std::max(out.u_px, out.v_px);
-  return out;
-}
-
-BodySides RefitBodySides(const Patch& p, const BodySides& sides, const Blur& blur, const cv::Mat& footprint,
-                         const BodyOptions& o) {
-  BodySides out = sides;
-  const double blur_px = blur.u_px;
-  if (!(blur_px > 0)) return out;
-  std::vector<double> rows[2], cols[2];
-  for (SideEdge& e : out.edges) {
-    if (!AtFullWidth(e.right - e.left, sides.full_width_px, o)) continue;
-    double* edge[2] = {&e.left, &e.right};
-    for (int side = 0; side < 2; ++side) {
-      const double refit = RefitRowEdge(p, e.row, *edge[side], side ? 1 : -1, blur_px, footprint, o);
-      if (!std::isfinite(refit)) continue;
-      *edge[side] = refit;
-      rows[side].push_back(e.row);
-      cols[side].push_back(refit);
-    }
-  }
-  // A side keeps its line unless at least min_side_rows rows were
-  // refitted and they span at least kMinRefitSpan of the stretch its line
-  // was fitted to (a slope from a short stretch, extrapolated to the
-  // footprint, is worse than the lean it would remove).
-  double first = kNaN, last = kNaN;
-  for (const SideEdge& e : sides.edges) {
-    if (!AtFullWidth(e.right - e.left, sides.full_width_px, o)) continue;
-    first = std::isfinite(first) ? std::min<double>(first, e.row) : e.row;
-    last = std::isfinite(last) ? std::max<double>(last, e.row) : e.row;
-  }
-  SideLine* line[2] = {&out.left, &out.right};
-  for (int side = 0; side < 2; ++side) {
-    if (rows[side].size() < static_cast<std::size_t>(o.min_side_rows)) continue;
-    const auto [lo, hi] = std::minmax_element(rows[side].begin(), rows[side].end());
-    if (!(*hi - *lo >= kMinRefitSpan * (last - first))) continue;
-    SideLine fitted;
-    if (FitSideLine(rows[side], cols[side], &fitted)) *line[side] = fitted;
-  }
   return out;
 }
 

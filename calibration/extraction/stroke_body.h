@@ -76,21 +76,4 @@ struct Blur {
 // sides are clean single steps), the median sigma. Missing if too few fit.
 Blur MeasureBlur(const Patch& patch, const BodySides& sides, const BodyOptions& options, FlagCollector* flags);
 
-// The body's sides again, once the blur and the footprint's level are
-// known: on each row of `sides.edges`, the paper edge is the blurred step
-// (the blur given, its two levels fitted) that explains the row's pixels
-// over a few blurs either side of it, the window stopping a few blurs short
-// of the footprint (`footprint`, CV_8U, non-zero on its dark region); a row
-// whose window there leaves too little of the body to show its level is
-// left out of that side's line. The half-way
-// crossings (RowEdges) beside the footprint take a level between the
-// footprint's and the paper's and read the paper's within a blur or two
-// of the edge: they lie inside the body's side by up to ~0.7 blur, and the
-// straight sides fitted to them lean in where the footprint's edge leaves
-// the body's, which moves that edge outwards. A side with fewer than
-// min_side_rows rows left, or spanning much less of the stroke than its
-// first rows, keeps its line.
-BodySides RefitBodySides(const Patch& patch, const BodySides& sides, const Blur& blur, const cv::Mat& footprint,
-                         const BodyOptions& options);
-
 }  // namespace brushlab::extraction

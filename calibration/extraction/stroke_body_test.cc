@@ -6,15 +6,11 @@
 #include <gtest/gtest.h>
 
 #include "calibration/extraction/synthetic_patch.h"
-#include "datasets/footprint.h"
 
 namespace brushlab::extraction {
 namespace {
 
 using testing::DrawPatch;
-using testing::InFrame;
-using testing::RunStages;
-using testing::Stage;
 using testing::SyntheticStroke;
 
 std::uint8_t At(const cv::Mat& mask, const Patch& p, double u, double v) {
@@ -108,97 +104,6 @@ TEST(FindBodySides, SlantedSidesOfAStrokeOffItsPath) {
   EXPECT_NEAR(sides.left.slope, 1.4 / 18.0, 2e-3);
   EXPECT_NEAR(sides.right.slope, 1.4 / 18.0, 2e-3);
   EXPECT_NEAR(sides.full_width_px, 2.0 * d.s, 0.3);
-}
-
-// The drawn stroke at blur `blur_px` and `s` px/mm, its sides as found at
-// first (FindBodySides) and refitted (RefitBodySides, as the stages run it).
-struct SidesBesideTheBack {
-  SyntheticStroke d;
-  testing::StageRun run;
-  BodySides found;
-};
-SidesBesideTheBack DrawSides(double s, double blur_px) {
-  SidesBesideTheBack out;
-  out.d.s = s;
-  out.d.blur_px = blur_px;
-  out.d.noise = 0.01;
-  out.run = RunStages(out.d, Stage::kRegion);
-  out.found = RunStages(out.d, Stage::kBody).sides;
-  return out;
-}
-
-TEST(RefitBodySides, TheSidesBesideTheFootprintsBackFromSharpToSoft) {
-  // The body's true right side at the footprint's middle (where vertex 7
-  // is placed): found from the half-way crossings, it leans in there by
-  // 0.25-0.35 blur on soft photos (the rows beside the footprint's back
-  // take a darker level and read the paper's within a blur or two);
-  // refitted, within a tenth of the blur (plus a fifth of a pixel, the
-  // rows' sampling and noise).
-  for (const double s : {16.0, 10.0}) {
-    for (const double blur : {0.3, 0.6, 1.0, 1.5, 2.0, 3.0}) {
-      const SidesBesideTheBack t = DrawSides(s, blur);
-      ASSERT_FALSE(t.run.flags.missing()) << t.run.flags.why();
-      const double sigma = t.d.EffectiveBlurPx();
-      const double row = t.run.patch.Row(0.5 * (t.d.v_tip_mm + t.d.v_wide_mm + t.d.front_mm));
-      const double truth_right = t.run.patch.Col(t.d.body_u_mm + 0.5 * t.d.body_width_mm);
-      const double truth_left = t.run.patch.Col(t.d.body_u_mm - 0.5 * t.d.body_width_mm);
-      const auto at = [&](const SideLine& line) { return line.at0 + line.slope * row; };
-      EXPECT_NEAR(at(t.run.sides.right), truth_right, 0.1 * sigma + 0.2) << s << " " << blur;
-      EXPECT_NEAR(at(t.run.sides.left), truth_left, 0.1 * sigma + 0.2) << s << " " << blur;
-      if (blur >= 2.0) {
-        EXPECT_GT(truth_right - at(t.found.right), 0.2 * sigma) << s << " " << blur;
-        EXPECT_GT(at(t.found.left) - truth_left, 0.2 * sigma) << s << " " << blur;
-      }
-    }
-  }
-}
-
-// Signed distance of q from the closed polygon's boundary, outside positive.
-double SignedDistance(const std::vector<Point2>& polygon, const Point2& q) {
-  bool inside = false;
-  for (std::size_t i = 0, j = polygon.size() - 1; i < polygon.size(); j = i++) {
-    const Point2& a = polygon[i];
-    const Point2& b = polygon[j];
-    if ((a.v > q.v) != (b.v > q.v) && q.u < a.u + (q.v - a.v) * (b.u - a.u) / (b.v - a.v)) inside = !inside;
-  }
-  const double d = testing::DistanceToOutline(polygon, q);
-  return inside ? -d : d;
-}
-
-TEST(RefitBodySides, VerticesThreeAndSevenOnTheDrawnOutlineFromSharpToSoft) {
-  // Where vertices 3 and 7 are placed, the band of body beside the
-  // footprint is narrow: the outline's edge there is the step whose
-  // outer neighbour, the body's side, the sides give. Traced on the
-  // refitted sides, the two vertices lie on the drawn outline to a small
-  // fraction of the blur (plus a fifth of a pixel, the sampling's); on the
-  // sides found at first they lie outwards by ~0.45 blur on soft photos.
-  const ExtractionOptions o;
-  for (const double s : {16.0, 10.0}) {
-    for (const double blur : {0.3, 0.6, 1.0, 1.5, 2.0, 2.5, 3.0}) {
-      const SidesBesideTheBack t = DrawSides(s, blur);
-      ASSERT_FALSE(t.run.flags.missing()) << t.run.flags.why();
-      const std::vector<Point2> truth = InFrame(t.d.Footprint(256), t.run.dwell);
-      const double sigma_mm = t.d.EffectiveBlurPx() / s;
-      const auto vertices = [&](const BodySides& sides) {
-        const testing::StageRun& r = t.run;
-        FlagCollector flags;
-        const Outline outline = TraceOutline(r.patch, sides, r.blur, r.levels, r.dwell, r.region, o, &flags);
-        EXPECT_FALSE(flags.missing()) << s << " " << blur << ": " << flags.why();
-        return ShapeFootprint(r.patch, r.body, sides, r.blur, r.levels, r.dwell, outline.points, o, &flags).vertices;
-      };
-      const FootprintVertices refit = vertices(t.run.sides);
-      for (const int k : {2, 6}) {
-        EXPECT_LT(std::abs(SignedDistance(truth, refit[k])), 0.15 * sigma_mm + 0.2 / s)
-            << "vertex " << k + 1 << " at " << s << " px/mm, blur " << blur << " px";
-      }
-      if (s == 16.0 && blur >= 1.5) {
-        const FootprintVertices found = vertices(t.found);
-        for (const int k : {2, 6}) {
-          EXPECT_GT(SignedDistance(truth, found[k]), 0.2 * sigma_mm) << "vertex " << k + 1 << " at blur " << blur;
-        }
-      }
-    }
-  }
 }
 
 TEST(MeasureBlur, TheDrawnBlur) {

@@ -143,7 +143,6 @@ StageRun RunStages(const SyntheticStroke& d, Stage last, const ExtractionOptions
   if (flags.missing()) return run;
   run.rays = FindBackAlongRays(run.patch, run.body, run.sides, run.blur, run.levels, run.dwell, o.rays);
   JoinBack(run.rays, run.body, &run.region);
-  run.sides = RefitBodySides(run.patch, run.sides, run.blur, run.region.region, o.body);
   if (last == Stage::kRegion) return run;
   run.outline = TraceOutline(run.patch, run.sides, run.blur, run.levels, run.dwell, run.region, o, &flags);
   if (flags.missing() || last == Stage::kOutline) return run;

@@ -135,10 +135,14 @@ TEST(ModelTip, ALighterNarrowEndIsNoBluntTipGivenAsPlaced) {
   if (run.flags.why().find("do not place it") == std::string::npos) {
     EXPECT_LT(error, 0.1) << run.flags.why();
   }
-  // (Without unseen_tips this tip went out about 0.2 mm short while the
-  // body's sides leaned in beside the footprint's back and pushed the
-  // wedge's sides out; on the sides refitted clear of the footprint
-  // (RefitBodySides) the cut lands within 0.02 mm either way.)
+  // Without it, the same tip goes out short, with no doubt of its own.
+  SyntheticStroke before;
+  before.blur_px = d.blur_px;
+  before.noise = d.noise;
+  const testing::StageRun old = RunLighterEnd(0.6, tail_level, false, &before);
+  ASSERT_FALSE(old.flags.missing()) << old.flags.why();
+  EXPECT_GT(std::abs(old.shape.vertices[0].v - apex_v), 0.15) << old.flags.why();
+  EXPECT_EQ(old.flags.why().find("do not place it"), std::string::npos) << old.flags.why();
 }
 
 TEST(ModelTip, ASharpTipSeenByItsPixelsIsNotFlagged) {
