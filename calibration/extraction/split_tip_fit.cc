@@ -22,10 +22,6 @@ enum ProngParameter { kEndU = 0, kEndV, kSlope, kWidth, kExponent };
 constexpr int Index(int prong, int parameter) { return kFirstProng + kProngParameters * prong + parameter; }
 using Vector = Eigen::Matrix<double, kParameters, 1>;
 
-// Fewest pixels per parameter.
-constexpr int kPixelsPerParameter = 4;
-// A robust scale never below this (reflectance): noiseless drawn pixels.
-constexpr double kMinScale = 1e-6;
 // Lines whose slopes differ by less than this are parallel (mm per mm).
 constexpr double kParallel = 1e-9;
 // A pixel is at the prongs' edges where their blurred cover lies between
@@ -208,14 +204,8 @@ Point2 SplitTipNotchTop(const SplitTipProng& left, const SplitTipProng& right) {
 SplitTipFit FitSplitTip(const SplitTipFitProblem& p, const TipFitOptions& o) {
   SplitTipFit out;
   out.pixels = static_cast<int>(p.pixels.size());
-  if (p.pixels.size() < static_cast<std::size_t>(kPixelsPerParameter * kParameters)) {
-    out.failure = "too few pixels around the split tip (" + std::to_string(p.pixels.size()) + ")";
-    return out;
-  }
-  if (!(p.blur_u_mm > 0 && p.blur_v_mm > 0)) {
-    out.failure = "no blur";
-    return out;
-  }
+  out.failure = tip_solver::CannotFit(p.pixels.size(), kParameters, p.blur_u_mm, p.blur_v_mm, "the split tip");
+  if (!out.failure.empty()) return out;
   // The rows, and each pixel's weights on those within the blur's reach.
   const Model m = tip_solver::MakeBlurredRows(p.pixels, p.blur_v_mm, o);
   const double h = m.h, v_min = m.v_min, v_max = m.v_max;
@@ -294,7 +284,7 @@ SplitTipFit FitSplitTip(const SplitTipFitProblem& p, const TipFitOptions& o) {
       ++flat_n;
     }
   }
-  out.spread = std::max(kMinScale, p.noise);
+  out.spread = std::max(tip_solver::kMinScale, p.noise);
   if (flat_n >= kMinZonePixels) out.spread = std::max(out.spread, std::sqrt(flat_sse / flat_n));
   out.misfit = edge_n >= kMinZonePixels ? std::sqrt(edge_sse / edge_n) / out.spread : kNaN;
   out.sse = sse;

@@ -21,10 +21,6 @@ using Vector = Eigen::Matrix<double, kParameters, 1>;
 
 // Below this a polynomial coefficient is zero (frame mm).
 constexpr double kTinyCoefficient = 1e-12;
-// Fewest pixels per parameter.
-constexpr int kPixelsPerParameter = 4;
-// A robust scale never below this (reflectance): noiseless drawn pixels.
-constexpr double kMinScale = 1e-6;
 
 double Quadratic(const double c[3], double x) { return c[0] + c[1] * x + c[2] * x * x; }
 
@@ -98,9 +94,9 @@ double TipHuberCost(const std::vector<double>& residual, double threshold) {
 double TipRobustScale(const std::vector<double>& residual) {
   std::vector<double> a(residual.size());
   for (std::size_t i = 0; i < a.size(); ++i) a[i] = std::abs(residual[i]);
-  if (a.empty()) return kMinScale;
+  if (a.empty()) return tip_solver::kMinScale;
   std::nth_element(a.begin(), a.begin() + static_cast<std::ptrdiff_t>(a.size() / 2), a.end());
-  return std::max(kMinScale, kMadToSigma * a[a.size() / 2]);
+  return std::max(tip_solver::kMinScale, kMadToSigma * a[a.size() / 2]);
 }
 
 Point2 TipApex(double v0, const double left[3], const double right[3], double v_cut, double v_top, bool* by_cut) {
@@ -141,14 +137,8 @@ TipFit FitTip(const TipFitProblem& p, const TipFitOptions& o) {
   TipFit out;
   out.v0 = p.v0;
   out.pixels = static_cast<int>(p.pixels.size());
-  if (p.pixels.size() < static_cast<std::size_t>(kPixelsPerParameter * kParameters)) {
-    out.failure = "too few pixels around the tip (" + std::to_string(p.pixels.size()) + ")";
-    return out;
-  }
-  if (!(p.blur_u_mm > 0 && p.blur_v_mm > 0)) {
-    out.failure = "no blur";
-    return out;
-  }
+  out.failure = tip_solver::CannotFit(p.pixels.size(), kParameters, p.blur_u_mm, p.blur_v_mm, "the tip");
+  if (!out.failure.empty()) return out;
   // The rows, and each pixel's weights on those within the blur's reach.
   const Model m = tip_solver::MakeBlurredRows(p.pixels, p.blur_v_mm, o);
   const double reach = m.reach, v_min = m.v_min, v_max = m.v_max, v_lo = v_min - reach;
@@ -211,7 +201,7 @@ TipFit FitTip(const TipFitProblem& p, const TipFitOptions& o) {
   const double sse = se.sse, n = static_cast<double>(residual.size());
   out.apex_se_mm = se.se_v_mm;
   out.apex_u_se_mm = se.se_u_mm;
-  out.misfit = std::sqrt(sse / n) / std::max(kMinScale, p.noise);
+  out.misfit = std::sqrt(sse / n) / std::max(tip_solver::kMinScale, p.noise);
   out.sse = sse;
   out.variance = sse / std::max(1.0, n - kParameters);
   out.ok = std::isfinite(out.apex_se_mm) && out.step < 0;

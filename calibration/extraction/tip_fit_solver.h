@@ -10,6 +10,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <string>
 #include <vector>
 
 #include "calibration/extraction/edge_models.h"
@@ -35,6 +36,24 @@ inline constexpr double kApexStep = 1e-4;
 
 template <int N>
 using Vector = Eigen::Matrix<double, N, 1>;
+
+// Fewest pixels per parameter.
+inline constexpr int kPixelsPerParameter = 4;
+// A robust scale or spread never below this (reflectance): noiseless drawn
+// pixels.
+inline constexpr double kMinScale = 1e-6;
+
+// Why a fit of `parameters` parameters cannot start on `pixels` pixels
+// around `what` under the blur (too few of them, or no blur); empty where
+// it can.
+inline std::string CannotFit(std::size_t pixels, int parameters, double blur_u_mm, double blur_v_mm,
+                             const std::string& what) {
+  if (pixels < static_cast<std::size_t>(kPixelsPerParameter * parameters)) {
+    return "too few pixels around " + what + " (" + std::to_string(pixels) + ")";
+  }
+  if (!(blur_u_mm > 0 && blur_v_mm > 0)) return "no blur";
+  return {};
+}
 
 // A tip model is drawn row by row along v (each row's ink blurred across)
 // and seen through the blur along v: a pixel's value is its rows' values

@@ -4,6 +4,7 @@
 
 #include <cmath>
 #include <random>
+#include <string>
 #include <vector>
 
 namespace brushlab::extraction {
@@ -129,6 +130,15 @@ TEST(TipFitSolver, StartingLevelsAreTheLeastSquaresLine) {
   // A shape that covers no pixel tells no step.
   for (auto& j : jacobian) j[1] = 0.0;
   EXPECT_FALSE(tip_solver::StartingLevels<2>(pixels, jacobian, 1, &body, &step));
+}
+
+TEST(TipFitSolver, AFitNeedsPixelsForEveryParameterAndABlur) {
+  const int enough = tip_solver::kPixelsPerParameter * 8;
+  EXPECT_EQ(tip_solver::CannotFit(enough, 8, 0.1, 0.1, "the tip"), "");
+  EXPECT_EQ(tip_solver::CannotFit(enough - 1, 8, 0.1, 0.1, "the tip"),
+            "too few pixels around the tip (" + std::to_string(enough - 1) + ")");
+  EXPECT_EQ(tip_solver::CannotFit(enough, 8, 0.1, 0.0, "the tip"), "no blur");
+  EXPECT_EQ(tip_solver::CannotFit(enough, 8, std::nan(""), 0.1, "the tip"), "no blur");
 }
 
 }  // namespace
