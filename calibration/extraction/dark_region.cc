@@ -9,6 +9,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include "calibration/extraction/common.h"
+#include "datasets/statistics.h"
 
 namespace brushlab::extraction {
 namespace {
@@ -99,10 +100,7 @@ double GradientNoise(const cv::Mat& gx, const cv::Mat& gy, const cv::Mat& mask) 
       if (m[c]) magnitudes.push_back(std::hypot(x[c], y[c]));
     }
   }
-  if (magnitudes.empty()) return kNaN;
-  const auto middle = magnitudes.begin() + static_cast<std::ptrdiff_t>(magnitudes.size() / 2);
-  std::nth_element(magnitudes.begin(), middle, magnitudes.end());
-  return *middle / kRayleighMedian;
+  return UpperMedianInPlace(magnitudes) / kRayleighMedian;  // NaN where none
 }
 
 FootprintRegion FindDarkRegion(const Patch& p, const StrokeBody& stroke_body, const Blur& blur, const Levels& levels,
